@@ -1,0 +1,48 @@
+# Two commands on a fresh Debian 12 machine, as root:  make demo  |  make test
+# Both bootstrap .venv (apt + pip) when it is missing.
+SHELL := /bin/bash
+VENV ?= .venv
+PY := $(VENV)/bin/python
+PIP := $(VENV)/bin/pip
+STAMP := $(VENV)/.bootstrapped
+BENCH_STAMP := $(VENV)/.bench-deps
+PYTHON ?= python3
+
+# DDS stays on this machine; each entry point picks its own domain.
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
+HPP_LIB = $(shell $(PY) -c 'import sysconfig,os;print(os.path.join(sysconfig.get_paths()["purelib"],"cmeel.prefix","lib"))' 2>/dev/null)
+
+.PHONY: all venv test demo bench clean
+
+all: test
+
+venv: $(STAMP)
+
+$(STAMP): requirements.txt setup.py package.xml
+	@if ! dpkg -s libcdd-dev libgmp-dev python3-venv >/dev/null 2>&1; then \
+	  echo "== apt: libcdd-dev libgmp-dev (pycddlib builds against them)"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+	    libcdd-dev libgmp-dev python3-venv build-essential >/dev/null; fi
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PIP) install -q --upgrade pip setuptools wheel
+	$(PIP) install -q -r requirements.txt
+	$(PIP) install -q -e .
+	@touch $@
+
+$(BENCH_STAMP): $(STAMP) requirements-bench.txt
+	$(PIP) install -q -r requirements-bench.txt
+	@touch $@
+
+test: $(STAMP)
+	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-61} $(PY) -m pytest -q test
+
+demo: $(STAMP)
+	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-62} $(PY) -m robust_equilibrium_ros.demo
+
+bench: $(BENCH_STAMP)
+	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-63} LD_LIBRARY_PATH=$(HPP_LIB):$$LD_LIBRARY_PATH \
+	  $(PY) benchmarks/run_all.py
+
+clean:
+	rm -rf $(VENV) build install log *.egg-info .pytest_cache

@@ -1,0 +1,181 @@
+"""The stance: contact points, normals, tangents, friction and the robot's mass.
+
+Frame convention (paper, Section II-A): every quantity is expressed in one inertial frame
+whose z axis points up, against gravity ``g = (0, 0, -gravity)``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+STANDARD_GRAVITY = 9.81  # [m/s^2], the paper's value
+_MIN_NORM = 1e-9
+
+
+def _as_float_array(value, name: str) -> np.ndarray:
+    try:
+        array = np.array(value, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name}: not a numeric array ({error})") from None
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name}: contains NaN or inf")
+    return array
+
+
+def _unit_rows(vectors: np.ndarray, name: str) -> np.ndarray:
+    norms = np.linalg.norm(vectors, axis=1)
+    bad = np.flatnonzero(norms < _MIN_NORM)
+    if bad.size:
+        raise ValueError(f"{name}: row {int(bad[0])} has zero length")
+    return vectors / norms[:, None]
+
+
+def default_tangents(normals: np.ndarray) -> np.ndarray:
+    """First tangent t1 of each contact when the user gives none.
+
+    Rule (the one of hpp-centroidal-dynamics, so that generators match the authors'
+    library): ``t1 = normalize(n x e_y)``, or ``normalize(n x e_x)`` when n is (nearly)
+    parallel to e_y.
+
+    Args:
+        normals: (k, 3) unit normals.
+    Returns:
+        (k, 3) unit tangents orthogonal to the normals.
+    """
+    t1 = np.cross(normals, np.array([0.0, 1.0, 0.0]))
+    norms = np.linalg.norm(t1, axis=1)
+    near_y = norms < 1e-5
+    if np.any(near_y):
+        t1[near_y] = np.cross(normals[near_y], np.array([1.0, 0.0, 0.0]))
+        norms[near_y] = np.linalg.norm(t1[near_y], axis=1)
+    return t1 / norms[:, None]
+
+
+@dataclass(frozen=True, eq=False)
+class ContactSet:
+    """A stance: k contact points with their friction cones, and the robot's mass.
+
+    Args:
+        points: (k, 3) contact points p_i [m], z up.
+        normals: (k, 3) contact normals n_i pointing into the robot (normalized here).
+        friction: Coulomb coefficient mu, scalar or (k,), > 0.
+        mass: robot mass m [kg], > 0.
+        tangents: optional (k, 3) first tangent t1 per point; its component along the
+            normal is removed. None uses :func:`default_tangents`.
+        gravity: |g| [m/s^2], > 0; gravity acts along -z.
+
+    Raises:
+        ValueError naming the field for NaN/inf, wrong shapes, zero normals, tangents
+        parallel to their normal, friction <= 0, mass <= 0, gravity <= 0 or k = 0.
+    """
+
+    points: np.ndarray
+    normals: np.ndarray
+    friction: np.ndarray | float = 0.3
+    mass: float = 54.0
+    tangents: np.ndarray | None = None
+    gravity: float = STANDARD_GRAVITY
+    bitangents: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        points = _as_float_array(self.points, "points")
+        if points.ndim != 2 or points.shape[1] != 3:
+            raise ValueError(f"points: expected shape (k, 3), got {points.shape}")
+        k = points.shape[0]
+        if k == 0:
+            raise ValueError("points: a stance needs at least one contact point")
+        normals = _as_float_array(self.normals, "normals")
+        if normals.shape != points.shape:
+            raise ValueError(f"normals: expected shape {points.shape}, got {normals.shape}")
+        normals = _unit_rows(normals, "normals")
+        friction = _as_float_array(self.friction, "friction")
+        if friction.ndim == 0:
+            friction = np.full(k, float(friction))
+        if friction.shape != (k,):
+            raise ValueError(f"friction: expected a scalar or shape ({k},), got {friction.shape}")
+        if np.any(friction <= 0):
+            raise ValueError("friction: coefficients must be > 0")
+        mass = float(_as_float_array(self.mass, "mass"))
+        if mass <= 0:
+            raise ValueError("mass: must be > 0 kg")
+        gravity = float(_as_float_array(self.gravity, "gravity"))
+        if gravity <= 0:
+            raise ValueError("gravity: must be > 0 m/s^2")
+        tangents = self._tangents(normals)
+        bitangents = np.cross(normals, tangents)
+        for name, value in (("points", points), ("normals", normals), ("friction", friction),
+                            ("tangents", tangents), ("bitangents", bitangents)):
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "mass", mass)
+        object.__setattr__(self, "gravity", gravity)
+
+    def _tangents(self, normals: np.ndarray) -> np.ndarray:
+        if self.tangents is None:
+            return default_tangents(normals)
+        tangents = _as_float_array(self.tangents, "tangents")
+        if tangents.shape != normals.shape:
+            raise ValueError(f"tangents: expected shape {normals.shape}, got {tangents.shape}")
+        tangents = tangents - np.sum(tangents * normals, axis=1)[:, None] * normals
+        norms = np.linalg.norm(tangents, axis=1)
+        bad = np.flatnonzero(norms < 1e-6)
+        if bad.size:
+            raise ValueError(f"tangents: row {int(bad[0])} is zero or parallel to its normal")
+        return tangents / norms[:, None]
+
+    @property
+    def size(self) -> int:
+        """Number of contact points k."""
+        return self.points.shape[0]
+
+    def key(self, decimals: int = 9) -> bytes:
+        """A hashable digest of the stance's content (rounded to ``decimals``)."""
+        parts = [np.round(a, decimals).tobytes() for a in
+                 (self.points, self.normals, self.tangents, self.friction)]
+        parts.append(np.round([self.mass, self.gravity], decimals).tobytes())
+        return b"".join(parts)
+
+    def is_quasi_flat(self) -> bool:
+        """True when -g (straight up) lies inside every true (circular) friction cone.
+
+        Section IV-B: the angle between n_i and e_z must not exceed atan(mu_i).
+        """
+        cos_angle = self.normals[:, 2]
+        return bool(np.all(cos_angle >= 1.0 / np.sqrt(1.0 + self.friction ** 2) - 1e-12))
+
+
+def rectangle_contact_points(position, rotation, half_sizes) -> np.ndarray:
+    """The 4 corner points of a rectangular contact (a foot sole, a hand on a flat grip).
+
+    Args:
+        position: (3,) centre of the rectangle [m] in the world frame.
+        rotation: (3, 3) rotation matrix of the contact frame; its z column is the normal.
+        half_sizes: (2,) half length along the frame's x and half width along its y [m].
+    Returns:
+        (4, 3) corners, counter-clockwise seen from the normal.
+    """
+    position = _as_float_array(position, "position").reshape(3)
+    rotation = _as_float_array(rotation, "rotation")
+    if rotation.shape != (3, 3):
+        raise ValueError(f"rotation: expected shape (3, 3), got {rotation.shape}")
+    if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-6):
+        raise ValueError("rotation: not orthonormal")
+    half = _as_float_array(half_sizes, "half_sizes").reshape(2)
+    if np.any(half <= 0):
+        raise ValueError("half_sizes: must be > 0")
+    signs = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=float)
+    local = np.column_stack([signs * half, np.zeros(4)])
+    return position + local @ rotation.T
+
+
+def rectangle_contacts(position, rotation, half_sizes):
+    """Corner points and their (shared) normal and tangent for one rectangular contact.
+
+    Returns:
+        (points (4, 3), normals (4, 3), tangents (4, 3)); normal = rotation's z column,
+        tangent = its x column.
+    """
+    points = rectangle_contact_points(position, rotation, half_sizes)
+    rotation = np.asarray(rotation, dtype=float)
+    return points, np.tile(rotation[:, 2], (4, 1)), np.tile(rotation[:, 0], (4, 1))

@@ -1,0 +1,46 @@
+"""The registry: method name -> model class, and :func:`build_model`."""
+from __future__ import annotations
+
+from ..cones import INNER
+from ..contacts import ContactSet
+from .base import CheckResult, EquilibriumError, EquilibriumModel
+from .lp import LPModel
+from .pp import PPModel
+from .qf import QFModel
+
+METHODS: dict[str, type[EquilibriumModel]] = {"lp": LPModel, "pp": PPModel, "qf": QFModel}
+
+
+def register(name: str, model_class: type[EquilibriumModel]) -> None:
+    """Add a method (its class takes stance, generators, emax, linearization)."""
+    METHODS[name] = model_class
+
+
+def available_methods() -> tuple[str, ...]:
+    return tuple(METHODS)
+
+
+def build_model(stance: ContactSet, method: str = "ipr", generators: int = 8,
+                emax: float = 0.0, linearization: str = INNER) -> EquilibriumModel:
+    """Build the per-stance equilibrium model of ``method``.
+
+    Args:
+        stance: the contacts (:class:`ContactSet`).
+        method: one of :func:`available_methods` (``lp``, ``pp``, ``ip``, ``ipr``, ``qf``).
+        generators: m >= 3 generators per friction cone.
+        emax: force-tracking error bound [N] of Section V, >= 0.
+        linearization: ``"inner"`` (pyramid inscribed in the true cone) or ``"outer"``.
+    Raises:
+        ValueError for an unknown method or bad arguments; EquilibriumError when the model
+        cannot be built reliably (cdd failure).
+    """
+    try:
+        model_class = METHODS[method]
+    except (KeyError, TypeError):
+        raise ValueError(f"method: unknown {method!r}; expected one of "
+                         f"{', '.join(METHODS)}") from None
+    return model_class(stance, generators=generators, emax=emax, linearization=linearization)
+
+
+__all__ = ["METHODS", "CheckResult", "EquilibriumError", "EquilibriumModel", "available_methods",
+           "build_model", "register"]

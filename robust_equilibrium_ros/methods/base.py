@@ -1,0 +1,120 @@
+"""What every method shares: the result object, CoM validation, the model interface."""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..cones import INNER
+from ..contacts import ContactSet
+from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
+from ..wrench import WrenchModel, build_wrench_model
+
+
+class EquilibriumError(RuntimeError):
+    """A model cannot give a trustworthy answer (solver or cdd numerical failure)."""
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """Verdicts for a batch of CoMs.
+
+    Attributes:
+        equilibrium: (n,) bool, the CoM's xy lies in the (robust) support region.
+        margin: (n,) float [m], signed distance to the region's boundary as the model
+            knows it (+ inside); NaN where the method gives none (lp).
+    """
+
+    equilibrium: np.ndarray
+    margin: np.ndarray
+
+    def __len__(self) -> int:
+        return self.equilibrium.shape[0]
+
+
+def com_xy(coms) -> np.ndarray:
+    """(n, 3) or (n, 2) CoM positions [m] -> (n, 2) float xy; ValueError naming ``coms``."""
+    try:
+        coms = np.asarray(coms, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"coms: not a numeric array ({error})") from None
+    if coms.ndim == 1 and coms.shape[0] in (2, 3):
+        coms = coms[None, :]
+    if coms.ndim != 2 or coms.shape[1] not in (2, 3):
+        raise ValueError(f"coms: expected shape (n, 3) or (n, 2), got {coms.shape}")
+    xy = coms[:, :2]
+    if not np.all(np.isfinite(xy)):
+        raise ValueError("coms: contains NaN or inf")
+    return np.ascontiguousarray(xy)
+
+
+class EquilibriumModel:
+    """A per-stance equilibrium test. Subclasses implement ``_check_xy``.
+
+    Args:
+        stance: the contacts.
+        generators: m >= 3 friction-cone generators per contact point.
+        emax: force-tracking error bound [N] (Section V); 0 for plain equilibrium.
+        linearization: ``"inner"`` (default) or ``"outer"`` friction pyramids.
+    """
+
+    name = "base"
+
+    def __init__(self, stance: ContactSet, generators: int = 8, emax: float = 0.0,
+                 linearization: str = INNER):
+        if not isinstance(stance, ContactSet):
+            raise ValueError("stance: expected a ContactSet")
+        started = time.perf_counter()
+        self.stance = stance
+        self.wrench: WrenchModel = build_wrench_model(stance, generators, emax, linearization)
+        self.stats: dict[str, float] = {"lps": 0, "checks": 0, "coms_checked": 0,
+                                        "build_seconds": 0.0}
+        self._scale = max(float(np.ptp(stance.points[:, :2], axis=0).max()), 0.1)
+        self._build()
+        self.stats["build_seconds"] = time.perf_counter() - started
+
+    @property
+    def generators(self) -> int:
+        return self.wrench.generators
+
+    @property
+    def emax(self) -> float:
+        return self.wrench.force_error_bound
+
+    def _build(self) -> None:
+        """Per-stance preparation (override)."""
+
+    def check(self, coms) -> CheckResult:
+        """Test a batch of CoM positions.
+
+        Args:
+            coms: (n, 3) or (n, 2) CoM positions [m] in the stance's frame; z is ignored
+                (equilibrium does not depend on c_z, eq. 3).
+        """
+        xy = com_xy(coms)
+        self.stats["checks"] += 1
+        self.stats["coms_checked"] += xy.shape[0]
+        if xy.shape[0] == 0:
+            return CheckResult(np.zeros(0, dtype=bool), np.zeros(0))
+        return self._check_xy(xy)
+
+    def _check_xy(self, xy: np.ndarray) -> CheckResult:
+        raise NotImplementedError
+
+    def support_polygon(self) -> SupportPolygon:
+        """The (robust) support region as the model knows it now."""
+        raise NotImplementedError
+
+
+class PolygonModel(EquilibriumModel):
+    """A model whose region is an explicit polygon once built (pp, qf)."""
+
+    _polygon: SupportPolygon
+
+    def _check_xy(self, xy: np.ndarray) -> CheckResult:
+        margin = self._polygon.signed_distance(xy)
+        return CheckResult(margin >= -BOUNDARY_TOLERANCE, margin)
+
+    def support_polygon(self) -> SupportPolygon:
+        return self._polygon

@@ -1,0 +1,324 @@
+"""Planar convex regions: the support polygon Y of Section II-B and its approximations.
+
+A region is the intersection of half-planes ``a_i . c <= b_i`` (|a_i| = 1, c in metres, xy
+of the world frame). It may be bounded, unbounded or empty; it may also degenerate to a
+segment or a point (two contacts on flat ground).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+#: Points within this distance [m] of the boundary count as inside.
+BOUNDARY_TOLERANCE = 1e-9
+_PARALLEL = 1e-12
+
+
+@dataclass(frozen=True)
+class SupportPolygon:
+    """A convex planar region, as half-planes and as its boundary.
+
+    Attributes:
+        normals: (e, 2) unit outward normals a_i of the edges (non-redundant).
+        offsets: (e,) offsets b_i [m]: the region is {c : normals @ c <= offsets}.
+        vertices: (v, 2) finite vertices [m], counter-clockwise.
+        empty: no CoM position allows equilibrium.
+        bounded: the region is bounded (False for the whole plane, a half-plane, a
+            strip, a wedge...).
+        unbounded_directions: (r, 2) unit directions of the extreme rays of the region's
+            recession cone (r = 0 when bounded; two opposite rays for a line).
+    """
+
+    normals: np.ndarray
+    offsets: np.ndarray
+    vertices: np.ndarray
+    empty: bool
+    bounded: bool
+    unbounded_directions: np.ndarray
+    # boundary pieces c = start + t u, t in [t_low, t_high], for exterior distances
+    _starts: np.ndarray
+    _units: np.ndarray
+    _t_low: np.ndarray
+    _t_high: np.ndarray
+
+    @property
+    def area(self) -> float:
+        """Area [m^2] (inf when unbounded, 0 when empty or degenerate)."""
+        if self.empty:
+            return 0.0
+        if not self.bounded:
+            return float("inf")
+        x, y = self.vertices.T
+        return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+    def contains(self, points_xy: np.ndarray, tolerance: float = BOUNDARY_TOLERANCE) -> np.ndarray:
+        """(n, 2) -> (n,) bool: inside or within ``tolerance`` [m] of the boundary."""
+        return self.signed_distance(points_xy) >= -tolerance
+
+    def signed_distance(self, points_xy: np.ndarray) -> np.ndarray:
+        """Exact signed Euclidean distance [m] to the boundary, positive inside.
+
+        Inside, it is min_i (b_i - a_i . c) (the polygon is the intersection of its edge
+        half-planes); outside, the distance to the nearest boundary piece. An empty
+        region gives -inf everywhere, the whole plane +inf.
+        """
+        points_xy = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+        n = points_xy.shape[0]
+        if self.empty:
+            return np.full(n, -np.inf)
+        if self.normals.shape[0] == 0:
+            return np.full(n, np.inf)
+        slack = self.offsets - points_xy @ self.normals.T
+        distance = slack.min(axis=1)
+        outside = np.flatnonzero(distance < 0)
+        if outside.size:
+            distance[outside] = -self._exterior_distance(points_xy[outside])
+        return distance
+
+    def _exterior_distance(self, points_xy: np.ndarray) -> np.ndarray:
+        rel = points_xy[:, None, :] - self._starts[None, :, :]
+        t = np.einsum("nej,ej->ne", rel, self._units)
+        t = np.clip(t, self._t_low, self._t_high)
+        nearest = rel - t[..., None] * self._units[None, :, :]
+        return np.sqrt(np.einsum("nej,nej->ne", nearest, nearest).min(axis=1))
+
+
+def _empty_polygon() -> SupportPolygon:
+    z2, z1 = np.zeros((0, 2)), np.zeros(0)
+    return SupportPolygon(z2, z1, z2, True, True, z2, z2, z2, z1, z1)
+
+
+def _normalize(normals: np.ndarray, offsets: np.ndarray):
+    """Unit normals; returns None if a constant row 0 <= b is violated (empty region)."""
+    norms = np.linalg.norm(normals, axis=1)
+    scale = max(1.0, float(np.max(np.abs(offsets), initial=0.0)))
+    constant = norms <= 1e-12 * scale
+    if np.any(offsets[constant] < -1e-9 * scale):
+        return None
+    keep = ~constant
+    return normals[keep] / norms[keep, None], offsets[keep] / norms[keep]
+
+
+def _left_normal_angle(normals: np.ndarray) -> np.ndarray:
+    return np.arctan2(normals[:, 1], normals[:, 0])
+
+
+def _line_intersections(a1, b1, a2, b2):
+    det = a1[:, 0] * a2[:, 1] - a1[:, 1] * a2[:, 0]
+    x = (b1 * a2[:, 1] - b2 * a1[:, 1]) / det
+    y = (a1[:, 0] * b2 - a2[:, 0] * b1) / det
+    return np.column_stack([x, y])
+
+
+def _chebyshev_center(normals: np.ndarray, offsets: np.ndarray, radius_cap: float):
+    """Deepest point of the region (capped): (centre, radius) or None if infeasible."""
+    from .solvers import solve_lp
+
+    e = normals.shape[0]
+    cost = np.array([0.0, 0.0, -1.0])
+    A = np.column_stack([normals, np.ones(e)])
+    solution = solve_lp(cost, A_ub=A, b_ub=offsets,
+                        lower=np.array([-np.inf, -np.inf, -np.inf]),
+                        upper=np.array([np.inf, np.inf, radius_cap]))
+    if solution.status != "optimal":
+        return None
+    return solution.x[:2], float(solution.x[2])
+
+
+def polygon_from_halfplanes(normals, offsets, scale: float = 1.0) -> SupportPolygon:
+    """The region {c in R^2 : normals @ c <= offsets}, with redundant rows removed.
+
+    Args:
+        normals: (e, 2) (not necessarily unit) row vectors a_i.
+        offsets: (e,) right-hand sides b_i.
+        scale: a length [m] typical of the problem (e.g. the contacts' extent); sets the
+            tolerances and the cap of the interior-point search.
+    """
+    normals = np.asarray(normals, dtype=float).reshape(-1, 2)
+    offsets = np.asarray(offsets, dtype=float).reshape(-1)
+    normalized = _normalize(normals, offsets)
+    if normalized is None:
+        return _empty_polygon()
+    normals, offsets = normalized
+    if normals.shape[0] == 0:
+        z2, z1 = np.zeros((0, 2)), np.zeros(0)
+        return SupportPolygon(z2, z1, z2, False, False, z2, z2, z2, z1, z1)
+    scale = max(float(scale), 1e-3)
+    centre = _chebyshev_center(normals, offsets, radius_cap=1e3 * scale)
+    if centre is None:
+        return _empty_polygon()
+    point, radius = centre
+    if radius > 1e-9 * scale and normals.shape[0] >= 3:
+        try:
+            keep = _nonredundant_by_polarity(normals, offsets, point)
+        except QhullError:
+            keep = np.arange(normals.shape[0])
+    else:
+        keep = np.arange(normals.shape[0])
+    if radius < -1e-9 * scale:
+        return _empty_polygon()
+    return _assemble(normals[keep], offsets[keep], point, scale)
+
+
+def _nonredundant_by_polarity(normals, offsets, interior) -> np.ndarray:
+    """Rows that support an edge: vertices of the hull of the polar points a_i / s_i.
+
+    With the interior point at the origin the region is {c : (a_i / s_i) . c <= 1},
+    s_i = b_i - a_i . o > 0, and its non-redundant rows are the hull vertices of the polar
+    points together with the origin (Grünbaum, polarity of convex sets).
+    """
+    slack = offsets - normals @ interior
+    polar = normals / slack[:, None]
+    hull = ConvexHull(np.vstack([polar, np.zeros((1, 2))]))
+    vertices = hull.vertices[hull.vertices < normals.shape[0]]
+    return np.sort(vertices)
+
+
+def _assemble(normals, offsets, interior, scale) -> SupportPolygon:
+    """Order edges by normal angle, clip to a big box, and build the boundary pieces."""
+    order = np.argsort(_left_normal_angle(normals), kind="stable")
+    normals, offsets = normals[order], offsets[order]
+    box = 1e6 * scale + float(np.max(np.abs(interior)))
+    box_normals = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
+    clip_normals = np.vstack([normals, box_normals])
+    clip_offsets = np.concatenate([offsets, np.full(4, box) + box_normals @ np.zeros(2)])
+    polygon = _clip_box(clip_normals, clip_offsets, box, tolerance=1e-9 * scale)
+    if polygon.shape[0] == 0:
+        return _empty_polygon()
+    on_box = np.any(np.abs(np.abs(polygon) - box) <= 1e-6 * box, axis=1)
+    bounded = not np.any(on_box)
+    finite = polygon[~on_box] if not bounded else polygon
+    finite = _ccw_from(finite, polygon, on_box)
+    directions = _recession_rays(normals) if not bounded else np.zeros((0, 2))
+    # keep only rows that touch the finite boundary (or are unbounded edges)
+    active = _active_rows(normals, offsets, polygon, 1e-7 * max(scale, 1.0))
+    normals, offsets = normals[active], offsets[active]
+    starts, units, t_low, t_high = _pieces(polygon, on_box, normals, offsets, bounded)
+    return SupportPolygon(normals, offsets, finite, False, bounded, directions,
+                          starts, units, t_low, t_high)
+
+
+def _clip_box(normals, offsets, box, tolerance) -> np.ndarray:
+    """Sutherland-Hodgman: clip the square [-box, box]^2 by each half-plane, CCW out."""
+    polygon = np.array([[box, box], [-box, box], [-box, -box], [box, -box]], dtype=float)
+    for a, b in zip(normals, offsets):
+        if polygon.shape[0] == 0:
+            break
+        value = polygon @ a - b
+        inside = value <= tolerance
+        if np.all(inside):
+            continue
+        if not np.any(inside):
+            return np.zeros((0, 2))
+        nxt = np.roll(np.arange(polygon.shape[0]), -1)
+        out = []
+        for i in range(polygon.shape[0]):
+            j = nxt[i]
+            if inside[i]:
+                out.append(polygon[i])
+            if inside[i] != inside[j]:
+                t = value[i] / (value[i] - value[j])
+                out.append(polygon[i] + t * (polygon[j] - polygon[i]))
+        polygon = np.array(out)
+    return _dedupe(polygon, tolerance)
+
+
+def _dedupe(polygon: np.ndarray, tolerance: float) -> np.ndarray:
+    if polygon.shape[0] <= 1:
+        return polygon
+    keep = np.linalg.norm(polygon - np.roll(polygon, 1, axis=0), axis=1) > max(tolerance, 1e-12)
+    if not np.any(keep):
+        return polygon[:1]
+    return polygon[keep]
+
+
+def _ccw_from(finite, polygon, on_box):
+    """Finite vertices in CCW order, starting after the box part for unbounded regions."""
+    if not np.any(on_box):
+        return finite
+    n = polygon.shape[0]
+    box_indices = np.flatnonzero(on_box)
+    # rotate so the sequence starts right after the last box vertex of the box run
+    for start in box_indices:
+        if not on_box[(start + 1) % n]:
+            rolled = np.roll(np.arange(n), -(start + 1))
+            return polygon[rolled][~on_box[rolled]]
+    return finite
+
+
+def _recession_rays(normals: np.ndarray) -> np.ndarray:
+    """Extreme rays of {u : normals @ u <= 0}, as unit vectors."""
+    if normals.shape[0] == 0:
+        return np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
+    candidates = np.vstack([np.column_stack([-normals[:, 1], normals[:, 0]]),
+                            np.column_stack([normals[:, 1], -normals[:, 0]])])
+    feasible = np.all(candidates @ normals.T <= 1e-9, axis=1)
+    rays = candidates[feasible]
+    if rays.shape[0] == 0:
+        return np.zeros((0, 2))
+    angles = np.round(np.arctan2(rays[:, 1], rays[:, 0]), 9)
+    _, first = np.unique(angles, return_index=True)
+    return rays[np.sort(first)]
+
+
+def _active_rows(normals, offsets, polygon, tolerance) -> np.ndarray:
+    """Rows on which at least two boundary vertices (an edge) lie."""
+    touching = np.abs(polygon @ normals.T - offsets) <= tolerance
+    count = touching.sum(axis=0)
+    active = count >= 2
+    if not np.any(active):
+        active = count >= 1
+    return active
+
+
+def _pieces(polygon, on_box, normals, offsets, bounded):
+    """Boundary pieces for exterior distances: segments, plus rays/lines if unbounded."""
+    n = polygon.shape[0]
+    nxt = np.roll(np.arange(n), -1)
+    keep = ~(on_box & on_box[nxt]) if not bounded else np.ones(n, dtype=bool)
+    starts = polygon[keep]
+    vectors = polygon[nxt][keep] - starts
+    lengths = np.linalg.norm(vectors, axis=1)
+    units = np.where(lengths[:, None] > 0, vectors / np.where(lengths > 0, lengths, 1)[:, None],
+                     np.array([1.0, 0.0]))
+    t_low = np.zeros(starts.shape[0])
+    t_high = lengths
+    if not bounded:
+        # a piece that reaches the box is really a ray: let it run on
+        ends_on_box = on_box[nxt][keep]
+        starts_on_box = on_box[keep]
+        t_high = np.where(ends_on_box, np.inf, t_high)
+        t_low = np.where(starts_on_box, -np.inf, t_low)
+    return starts, units, t_low, t_high
+
+
+def polygon_from_points(points_xy) -> SupportPolygon:
+    """Convex hull of planar points (eq. 10), as a region; handles points and segments."""
+    points_xy = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    scale = max(float(np.ptp(points_xy, axis=0).max(initial=0.0)), 1e-3)
+    try:
+        hull = ConvexHull(points_xy)
+        vertices = points_xy[hull.vertices]
+        if hull.volume <= 1e-12 * scale ** 2:
+            raise QhullError("flat")
+    except (QhullError, ValueError):
+        return _degenerate_hull(points_xy, scale)
+    edges = np.roll(vertices, -1, axis=0) - vertices
+    normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+    offsets = np.einsum("ij,ij->i", normals, vertices)
+    return polygon_from_halfplanes(normals, offsets, scale)
+
+
+def _degenerate_hull(points_xy, scale) -> SupportPolygon:
+    """Hull of collinear or coincident points: a segment or a point, as half-planes."""
+    centre = points_xy.mean(axis=0)
+    spread = points_xy - centre
+    _, _, vt = np.linalg.svd(spread, full_matrices=True)
+    along = vt[0]
+    across = np.array([-along[1], along[0]])
+    t = spread @ along
+    normals = np.array([along, -along, across, -across])
+    offsets = np.array([t.max(), -t.min(), 0.0, 0.0]) + normals @ centre
+    return polygon_from_halfplanes(normals, offsets, scale)

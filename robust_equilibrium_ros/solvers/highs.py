@@ -1,0 +1,75 @@
+"""HiGHS backend (highspy): a persistent model, dual simplex, warm starts, no presolve."""
+from __future__ import annotations
+
+import numpy as np
+import highspy
+
+from .problem import LPSolution, LPStatus
+
+_INF = highspy.kHighsInf
+_STATUS = {
+    highspy.HighsModelStatus.kOptimal: LPStatus.OPTIMAL,
+    highspy.HighsModelStatus.kInfeasible: LPStatus.INFEASIBLE,
+    highspy.HighsModelStatus.kUnbounded: LPStatus.UNBOUNDED,
+}
+
+
+def _finite(values: np.ndarray) -> np.ndarray:
+    return np.clip(values, -_INF, _INF)
+
+
+class HighsModel:
+    """Holds one highspy.Highs instance; small LPs, so presolve is off."""
+
+    def __init__(self, cost, A, row_lower, row_upper, lower, upper):
+        self._highs = highspy.Highs()
+        for option, value in (("output_flag", False), ("presolve", "off"),
+                              ("threads", 1), ("simplex_iteration_limit", 100000)):
+            self._highs.setOptionValue(option, value)
+        lp = highspy.HighsLp()
+        lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
+        lp.col_cost_ = cost
+        lp.col_lower_, lp.col_upper_ = _finite(lower), _finite(upper)
+        lp.row_lower_, lp.row_upper_ = _finite(row_lower), _finite(row_upper)
+        columns = np.asfortranarray(A)
+        nonzero = columns != 0
+        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+        lp.a_matrix_.start_ = np.concatenate([[0], np.cumsum(nonzero.sum(axis=0))]).astype(np.int32)
+        lp.a_matrix_.index_ = np.nonzero(nonzero.T)[1].astype(np.int32)
+        lp.a_matrix_.value_ = A.T[nonzero.T]
+        self._highs.passModel(lp)
+        self._num_col = A.shape[1]
+
+    def set_row_bounds(self, rows, row_lower, row_upper) -> None:
+        rows = np.asarray(rows, dtype=np.int32)
+        self._highs.changeRowsBounds(rows.size, rows, _finite(np.asarray(row_lower, float)),
+                                     _finite(np.asarray(row_upper, float)))
+
+    def set_cost(self, columns, cost) -> None:
+        columns = np.asarray(columns, dtype=np.int32)
+        self._highs.changeColsCost(columns.size, columns, np.asarray(cost, float))
+
+    def solve(self) -> LPSolution:
+        status = self._highs.run()
+        model_status = self._highs.getModelStatus()
+        if model_status == highspy.HighsModelStatus.kUnboundedOrInfeasible:
+            return self._disambiguate()
+        mapped = _STATUS.get(model_status)
+        if mapped is None or status == highspy.HighsStatus.kError:
+            return LPSolution(LPStatus.ERROR,
+                              message=self._highs.modelStatusToString(model_status))
+        if mapped is not LPStatus.OPTIMAL:
+            return LPSolution(mapped)
+        x = np.array(self._highs.getSolution().col_value)
+        return LPSolution(LPStatus.OPTIMAL, x, float(self._highs.getInfo().objective_function_value))
+
+    def _disambiguate(self) -> LPSolution:
+        """Feasible with a zero cost? Then the LP was unbounded, else infeasible."""
+        lp = self._highs.getLp()
+        cost = np.array(lp.col_cost_)
+        columns = np.arange(self._num_col, dtype=np.int32)
+        self._highs.changeColsCost(columns.size, columns, np.zeros(self._num_col))
+        self._highs.run()
+        feasible = self._highs.getModelStatus() == highspy.HighsModelStatus.kOptimal
+        self._highs.changeColsCost(columns.size, columns, cost)
+        return LPSolution(LPStatus.UNBOUNDED if feasible else LPStatus.INFEASIBLE)

@@ -1,0 +1,32 @@
+"""Install with pip (``pip install -e .``) or with colcon (``colcon build``)."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "robust_equilibrium_ros"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(include=[PACKAGE, PACKAGE + ".*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
+        ("share/" + PACKAGE + "/msg_defs", glob("msg_defs/*.msg")),
+    ],
+    python_requires=">=3.10",
+    install_requires=["numpy", "scipy", "pycddlib>=3", "proxsuite", "highspy"],
+    zip_safe=True,
+    maintainer="robust_equilibrium_ros developers",
+    maintainer_email="dev@robust-equilibrium.invalid",
+    description="Fast robust static-equilibrium tests for legged robots, as a ROS 2 node.",
+    license="BSD-3-Clause",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+            "equilibrium_node = robust_equilibrium_ros.ros.node:main",
+            "equilibrium_demo_client = robust_equilibrium_ros.ros.demo_client:main",
+        ],
+    },
+)
