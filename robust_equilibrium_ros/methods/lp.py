@@ -23,17 +23,32 @@ class LPModel(EquilibriumModel):
         self._V = self.wrench.wrench_generators / weight
         self._D = self.wrench.D_xy / weight
         self._d = self.wrench.d / weight
-        rhs = self._d
-        self._lp = LinearProgram(np.zeros(self._V.shape[1]), self._V, rhs, rhs)
+        self._lp = self._new_program()
         self._rows = np.arange(6)
+
+    def _new_program(self) -> LinearProgram:
+        rhs = self._d
+        return LinearProgram(np.zeros(self._V.shape[1]), self._V, rhs, rhs)
+
+    def _solve(self, row):
+        self._lp.set_row_bounds(self._rows, row, row)
+        solution = self._lp.solve()
+        self.stats["lps"] += 1
+        if solution.status in (LPStatus.OPTIMAL, LPStatus.INFEASIBLE):
+            return solution
+        # A warm start from an earlier CoM's basis can leave HiGHS in an "Unknown" model
+        # status on an ordinary (infeasible) instance; a cold model answers it. Retry once.
+        self._lp = self._new_program()
+        self._lp.set_row_bounds(self._rows, row, row)
+        solution = self._lp.solve()
+        self.stats["lps"] += 1
+        return solution
 
     def _check_xy(self, xy: np.ndarray) -> CheckResult:
         rhs = xy @ self._D.T + self._d
         verdict = np.zeros(xy.shape[0], dtype=bool)
         for index, row in enumerate(rhs):
-            self._lp.set_row_bounds(self._rows, row, row)
-            solution = self._lp.solve()
-            self.stats["lps"] += 1
+            solution = self._solve(row)
             if solution.status == LPStatus.OPTIMAL:
                 verdict[index] = True
             elif solution.status != LPStatus.INFEASIBLE:
