@@ -1,0 +1,281 @@
+"""Hand-written CDR codec for the node's two hot messages, in numpy.
+
+Why: rclpy builds one Python object per pose; decoding a 100-CoM ``PoseArray`` that way
+costs ~0.6 ms and 1000 CoMs ~9 ms (benchmarks/results/node_latency.md), while the numbers
+are a contiguous block of float64 in the serialized bytes. Subscriptions created with
+``raw=True`` hand us those bytes; publishers accept bytes. This module reads and writes:
+
+- ``geometry_msgs/PoseArray`` (decode and encode), the stance and the CoM queries;
+- ``sensor_msgs/PointCloud2`` with the node's fixed result layout (encode and decode).
+
+Wire format: the ROS 2 default, plain CDR (XCDR1) behind a 4-byte encapsulation header
+(``00 01`` little endian, ``00 00`` big endian). Every primitive is aligned to its size,
+counted from the end of the encapsulation header. Strings are a uint32 length that
+includes the terminating NUL, then the bytes. Padding bytes are written as zeros (rclpy
+leaves them uninitialized; any value is valid on the wire).
+
+Everything here raises :class:`CdrError` (a ``ValueError``) on truncated or inconsistent
+bytes, never anything else, so callers can catch one type.
+"""
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+
+import numpy as np
+
+ENCAPSULATION_LE = b"\x00\x01\x00\x00"
+ENCAPSULATION_BE = b"\x00\x00\x00\x00"
+_PAYLOAD = 4  # alignment is counted from the end of the encapsulation header
+
+#: Result point layout: (name, offset [bytes], PointField datatype, numpy dtype).
+#: float64 members sit on 8-byte offsets, so a C++ reader can overlay a plain struct
+#: ``{double x, y, z; uint8_t equilibrium, status; uint8_t pad[6]; double margin;}``.
+RESULT_FIELDS = (("x", 0, 8, "<f8"), ("y", 8, 8, "<f8"), ("z", 16, 8, "<f8"),
+                 ("equilibrium", 24, 2, "u1"), ("margin", 32, 8, "<f8"),
+                 ("status", 25, 2, "u1"))
+RESULT_POINT_STEP = 40  # [bytes]
+RESULT_DTYPE = np.dtype({"names": [f[0] for f in RESULT_FIELDS],
+                         "formats": [f[3] for f in RESULT_FIELDS],
+                         "offsets": [f[1] for f in RESULT_FIELDS],
+                         "itemsize": RESULT_POINT_STEP})
+_POSE_DOUBLES = 7  # position x y z, orientation x y z w
+_MAX_FRAME_ID = 1 << 16  # longer frame ids mean garbage bytes, not a frame name
+
+
+class CdrError(ValueError):
+    """Serialized bytes that are not a valid message of the expected type."""
+
+
+@dataclass(frozen=True)
+class Header:
+    """``std_msgs/Header``: stamp (sec, nanosec) and frame_id."""
+
+    sec: int = 0
+    nanosec: int = 0
+    frame_id: str = ""
+
+    @property
+    def stamp_ns(self) -> int:
+        """The stamp as integer nanoseconds."""
+        return self.sec * 1_000_000_000 + self.nanosec
+
+
+@dataclass(frozen=True)
+class PoseArrayView:
+    """A decoded ``PoseArray``.
+
+    Attributes:
+        header: the message header.
+        poses: (n, 7) float64 ``[px, py, pz, qx, qy, qz, qw]`` (position [m], quaternion).
+        header_bytes: the header exactly as serialized (encapsulation included), so a reply
+            can copy it without re-encoding.
+    """
+
+    header: Header
+    poses: np.ndarray
+    header_bytes: bytes
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(n, 3) positions [m]."""
+        return self.poses[:, :3]
+
+    @property
+    def orientations(self) -> np.ndarray:
+        """(n, 4) quaternions ``[x, y, z, w]`` (not normalized)."""
+        return self.poses[:, 3:]
+
+
+def _align(offset: int, size: int) -> int:
+    """Next offset >= ``offset`` aligned to ``size`` relative to the payload start."""
+    return offset + (-(offset - _PAYLOAD)) % size
+
+
+def _endianness(data: bytes) -> str:
+    if len(data) < _PAYLOAD:
+        raise CdrError(f"{len(data)} bytes: shorter than the encapsulation header")
+    head = bytes(data[:2])
+    if head == ENCAPSULATION_LE[:2]:
+        return "<"
+    if head == ENCAPSULATION_BE[:2]:
+        return ">"
+    raise CdrError(f"unsupported CDR encapsulation {head.hex()}")
+
+
+def _read_u32(data: bytes, offset: int, order: str) -> tuple[int, int]:
+    offset = _align(offset, 4)
+    if offset + 4 > len(data):
+        raise CdrError(f"truncated at byte {offset} (need a uint32)")
+    return struct.unpack_from(order + "I", data, offset)[0], offset + 4
+
+
+def _read_string(data: bytes, offset: int, order: str) -> tuple[str, int]:
+    length, offset = _read_u32(data, offset, order)
+    if length == 0:  # some writers send 0 for the empty string
+        return "", offset
+    if length > _MAX_FRAME_ID or offset + length > len(data):
+        raise CdrError(f"string of {length} bytes at byte {offset} exceeds the message")
+    raw = bytes(data[offset:offset + length - 1])
+    try:
+        return raw.decode("utf-8"), offset + length
+    except UnicodeDecodeError as error:
+        raise CdrError(f"string at byte {offset} is not UTF-8 ({error})") from None
+
+
+def decode_header(data: bytes) -> tuple[Header, int, str]:
+    """Read the leading ``std_msgs/Header`` of a message.
+
+    Returns:
+        (header, offset just past it, byte order ``"<"`` or ``">"``).
+    """
+    order = _endianness(data)
+    if len(data) < _PAYLOAD + 8:
+        raise CdrError(f"{len(data)} bytes: truncated header stamp")
+    sec, nanosec = struct.unpack_from(order + "iI", data, _PAYLOAD)
+    frame_id, offset = _read_string(data, _PAYLOAD + 8, order)
+    return Header(sec, nanosec, frame_id), offset, order
+
+
+def decode_pose_array(data: bytes) -> PoseArrayView:
+    """Decode serialized ``geometry_msgs/PoseArray`` bytes.
+
+    Raises:
+        CdrError for truncated bytes, a pose count that does not match the size, or an
+        unknown encapsulation.
+    """
+    header, offset, order = decode_header(data)
+    little_endian = order == "<" and struct.unpack_from("<I", data, _PAYLOAD + 8)[0] > 0
+    # a reply copies these bytes, so they must be what encode_header would write
+    header_bytes = bytes(data[:offset]) if little_endian else encode_header(header)
+    count, offset = _read_u32(data, offset, order)
+    if count == 0:
+        return PoseArrayView(header, np.zeros((0, _POSE_DOUBLES)), header_bytes)
+    offset = _align(offset, 8)
+    size = count * _POSE_DOUBLES * 8
+    if offset + size > len(data):
+        raise CdrError(f"{count} poses need {offset + size} bytes, got {len(data)}")
+    poses = np.frombuffer(data, dtype=order + "f8", count=count * _POSE_DOUBLES,
+                          offset=offset).reshape(count, _POSE_DOUBLES)
+    # copy: native byte order, aligned, writable, and no reference to the DDS buffer
+    return PoseArrayView(header, poses.astype(np.float64), header_bytes)
+
+
+def encode_header(header: Header) -> bytes:
+    """Serialize a header (encapsulation included, little endian)."""
+    name = header.frame_id.encode("utf-8") + b"\x00"
+    return (ENCAPSULATION_LE + struct.pack("<iII", header.sec, header.nanosec, len(name))
+            + name)
+
+
+def _pad(buffer_length: int, size: int) -> bytes:
+    return bytes(_align(buffer_length, size) - buffer_length)
+
+
+def encode_pose_array(header: Header | bytes, poses: np.ndarray) -> bytes:
+    """Serialize a ``PoseArray``.
+
+    Args:
+        header: a :class:`Header`, or header bytes from :func:`encode_header` /
+            :attr:`PoseArrayView.header_bytes` (little endian).
+        poses: (n, 7) ``[px, py, pz, qx, qy, qz, qw]``, or (n, 3) positions (identity
+            orientations are filled in).
+    """
+    head = encode_header(header) if isinstance(header, Header) else bytes(header)
+    poses = np.asarray(poses, dtype="<f8")
+    if poses.ndim != 2 or poses.shape[1] not in (3, _POSE_DOUBLES):
+        raise ValueError(f"poses: expected shape (n, 7) or (n, 3), got {poses.shape}")
+    if poses.shape[1] == 3:
+        poses = np.hstack([poses, np.tile([0.0, 0.0, 0.0, 1.0], (poses.shape[0], 1))])
+    parts = [head, _pad(len(head), 4), struct.pack("<I", poses.shape[0])]
+    length = len(head) + len(parts[1]) + 4
+    if poses.shape[0]:
+        parts += [_pad(length, 8), np.ascontiguousarray(poses).tobytes()]
+    return b"".join(parts)
+
+
+def _result_fields_bytes() -> bytes:
+    """The constant ``fields`` sequence of the result cloud (starts 4-aligned)."""
+    parts = [struct.pack("<I", len(RESULT_FIELDS))]
+    length = _PAYLOAD + 4  # any 4-aligned start gives the same bytes
+    for name, offset, datatype, _ in RESULT_FIELDS:
+        raw = name.encode() + b"\x00"
+        block = struct.pack("<I", len(raw)) + raw
+        block += _pad(length + len(block), 4) + struct.pack("<IB", offset, datatype)
+        block += _pad(length + len(block), 4) + struct.pack("<I", 1)
+        parts.append(block)
+        length += len(block)
+    return b"".join(parts)
+
+
+_RESULT_FIELDS_BYTES = _result_fields_bytes()
+
+
+def encode_result_cloud(header: Header | bytes, coms: np.ndarray, equilibrium: np.ndarray,
+                        margin: np.ndarray, status: np.ndarray) -> bytes:
+    """Serialize the node's result ``PointCloud2`` (height 1, width n, one point per CoM).
+
+    Args:
+        header: :class:`Header` or little-endian header bytes (copied from the query).
+        coms: (n, 3) CoM positions [m], query frame.
+        equilibrium: (n,) bool/uint8 verdicts.
+        margin: (n,) float64 signed margins [m] (NaN when unknown).
+        status: (n,) uint8 status codes (see msg_defs/EquilibriumResult.msg).
+    """
+    head = encode_header(header) if isinstance(header, Header) else bytes(header)
+    n = len(coms)
+    points = np.zeros(n, dtype=RESULT_DTYPE)
+    if n:
+        coms = np.asarray(coms, dtype=float).reshape(n, 3)
+        points["x"], points["y"], points["z"] = coms[:, 0], coms[:, 1], coms[:, 2]
+        points["equilibrium"] = equilibrium
+        points["margin"] = margin
+        points["status"] = status
+    is_dense = bool(n == 0 or not np.any(points["status"]))
+    return b"".join((
+        head, _pad(len(head), 4), struct.pack("<II", 1, n), _RESULT_FIELDS_BYTES,
+        struct.pack("<?xxxIII", False, RESULT_POINT_STEP, RESULT_POINT_STEP * n,
+                    RESULT_POINT_STEP * n),
+        points.tobytes(), struct.pack("<?", is_dense)))
+
+
+@dataclass(frozen=True)
+class ResultCloud:
+    """A decoded result cloud: header and an (n,) structured array of RESULT_DTYPE."""
+
+    header: Header
+    points: np.ndarray
+
+
+def decode_result_cloud(data: bytes) -> ResultCloud:
+    """Decode a result ``PointCloud2`` produced by :func:`encode_result_cloud`.
+
+    The ``fields`` are read and checked against the node's layout, so a cloud from
+    another publisher with a different layout raises :class:`CdrError`.
+    """
+    header, offset, order = decode_header(data)
+    height, offset = _read_u32(data, offset, order)
+    width, offset = _read_u32(data, offset, order)
+    count, offset = _read_u32(data, offset, order)
+    fields = []
+    for _ in range(min(count, 64)):
+        name, offset = _read_string(data, offset, order)
+        field_offset, offset = _read_u32(data, offset, order)
+        if offset >= len(data):
+            raise CdrError("truncated PointField")
+        datatype = data[offset]
+        field_count, offset = _read_u32(data, offset + 1, order)
+        fields.append((name, field_offset, datatype))
+    if fields != [f[:3] for f in RESULT_FIELDS] or order != "<":
+        raise CdrError(f"not an equilibrium result layout: {fields}")
+    if offset + 1 > len(data):
+        raise CdrError("truncated after fields")
+    offset += 1  # is_bigendian
+    point_step, offset = _read_u32(data, offset, order)
+    _row_step, offset = _read_u32(data, offset, order)
+    size, offset = _read_u32(data, offset, order)
+    n = height * width
+    if point_step != RESULT_POINT_STEP or size != n * point_step or offset + size > len(data):
+        raise CdrError(f"data of {size} bytes does not hold {n} points of {point_step}")
+    points = np.frombuffer(data, dtype=RESULT_DTYPE, count=n, offset=offset).copy()
+    return ResultCloud(header, points)
