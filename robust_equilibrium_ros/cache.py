@@ -1,0 +1,130 @@
+"""An LRU cache of equilibrium models, one per (stance content, model settings).
+
+A controller switches between a handful of stances (left foot, right foot, both feet...);
+a planner revisits stances. Building a model costs milliseconds (cdd for pp, the first
+LPs for ipr) while a check on a built model costs microseconds, and an ipr model keeps
+refining its polygon with every query, so reusing the very same object matters.
+
+The key is everything that changes an answer: the stance's points, normals, tangents,
+friction, mass and gravity (:meth:`ContactSet.key`), plus method, generators per
+contact, the force error bound and the cone linearization. Two entries can never be
+mixed up by a parameter change because the parameter is part of the key. ROS-free.
+"""
+from __future__ import annotations
+
+import time
+from collections import OrderedDict
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from .cones import INNER
+from .contacts import ContactSet
+from .methods import EquilibriumModel, build_model
+
+
+@dataclass(frozen=True)
+class ModelSettings:
+    """The model parameters besides the stance.
+
+    Attributes:
+        method: a name of :func:`available_methods`.
+        generators: friction-cone generators per contact point (>= 3).
+        force_error_bound: emax [N] of Section V (0 = plain equilibrium).
+        linearization: ``"inner"`` or ``"outer"`` friction pyramids.
+    """
+
+    method: str = "ipr"
+    generators: int = 8
+    force_error_bound: float = 0.0
+    linearization: str = INNER
+
+    def key(self) -> tuple:
+        return (self.method, int(self.generators), round(float(self.force_error_bound), 9),
+                self.linearization)
+
+
+@dataclass
+class CacheStats:
+    """Counters since creation. ``build_seconds`` sums the builds of misses."""
+
+    hits: int = 0
+    misses: int = 0
+    evictions: int = 0
+    build_seconds: float = 0.0
+    last_build_seconds: float = 0.0
+    max_build_seconds: float = 0.0
+
+
+Builder = Callable[[ContactSet, ModelSettings], EquilibriumModel]
+
+
+def default_builder(stance: ContactSet, settings: ModelSettings) -> EquilibriumModel:
+    """Build with the core registry."""
+    return build_model(stance, method=settings.method, generators=settings.generators,
+                       emax=settings.force_error_bound, linearization=settings.linearization)
+
+
+class ModelCache:
+    """Least-recently-used models, at most ``capacity`` of them.
+
+    Args:
+        capacity: maximum number of models kept (>= 1).
+        builder: how a missing model is built (the core's ``build_model`` by default).
+    """
+
+    def __init__(self, capacity: int = 16, builder: Builder = default_builder):
+        self._models: OrderedDict[tuple, EquilibriumModel] = OrderedDict()
+        self._builder = builder
+        self.stats = CacheStats()
+        self.capacity = capacity
+
+    @property
+    def capacity(self) -> int:
+        return self._capacity
+
+    @capacity.setter
+    def capacity(self, value: int) -> None:
+        if int(value) < 1:
+            raise ValueError("capacity: must be >= 1")
+        self._capacity = int(value)
+        self._evict()
+
+    def __len__(self) -> int:
+        return len(self._models)
+
+    @staticmethod
+    def key(stance: ContactSet, settings: ModelSettings) -> tuple:
+        """The cache key: stance content + model settings."""
+        return (stance.key(),) + settings.key()
+
+    def get(self, stance: ContactSet, settings: ModelSettings) -> tuple[EquilibriumModel, bool]:
+        """The model for ``stance`` under ``settings``, built on a miss.
+
+        Returns:
+            (model, hit). A failed build (ValueError, EquilibriumError) propagates and
+            caches nothing.
+        """
+        key = self.key(stance, settings)
+        model = self._models.get(key)
+        if model is not None:
+            self._models.move_to_end(key)
+            self.stats.hits += 1
+            return model, True
+        started = time.perf_counter()
+        model = self._builder(stance, settings)
+        elapsed = time.perf_counter() - started
+        self.stats.misses += 1
+        self.stats.build_seconds += elapsed
+        self.stats.last_build_seconds = elapsed
+        self.stats.max_build_seconds = max(self.stats.max_build_seconds, elapsed)
+        self._models[key] = model
+        self._evict()
+        return model, False
+
+    def clear(self) -> None:
+        self._models.clear()
+
+    def _evict(self) -> None:
+        while len(self._models) > self._capacity:
+            self._models.popitem(last=False)
+            self.stats.evictions += 1

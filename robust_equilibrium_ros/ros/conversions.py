@@ -1,0 +1,109 @@
+"""Poses <-> contact frames, vectorized; and the example stances of the demo and tests.
+
+A contact pose carries the contact point (position) and the contact frame (orientation):
+its z axis is the normal n (pointing into the robot), its x axis the first tangent t1.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+_MIN_QUATERNION_NORM = 1e-6
+
+
+def quaternions_to_matrices(quaternions: np.ndarray) -> np.ndarray:
+    """(n, 4) quaternions ``[x, y, z, w]`` -> (n, 3, 3) rotation matrices.
+
+    Non-unit quaternions are normalized (a controller may send float32-rounded ones).
+
+    Raises:
+        ValueError naming the first pose whose quaternion is (nearly) zero or not finite.
+    """
+    q = np.asarray(quaternions, dtype=float).reshape(-1, 4)
+    norms = np.linalg.norm(q, axis=1)
+    bad = np.flatnonzero(~(norms > _MIN_QUATERNION_NORM))  # also catches NaN
+    if bad.size:
+        raise ValueError(f"orientation: pose {int(bad[0])} has a zero or non-finite "
+                         "quaternion")
+    x, y, z, w = (q / norms[:, None]).T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+    ], axis=1)
+
+
+def matrices_to_quaternions(rotations: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) rotation matrices -> (n, 4) unit quaternions ``[x, y, z, w]``."""
+    r = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
+    trace = np.trace(r, axis1=1, axis2=2)
+    # Shepperd's method: pick, per matrix, the largest of w, x, y, z for stability
+    candidates = np.stack([trace, r[:, 0, 0], r[:, 1, 1], r[:, 2, 2]], axis=1)
+    choice = np.argmax(candidates, axis=1)
+    q = np.empty((r.shape[0], 4))
+    for index, (i, j, k) in enumerate(((None, None, None), (0, 1, 2), (1, 2, 0), (2, 0, 1))):
+        rows = np.flatnonzero(choice == index)
+        if not rows.size:
+            continue
+        m = r[rows]
+        if index == 0:
+            s = 2 * np.sqrt(1 + trace[rows])
+            q[rows] = np.stack([(m[:, 2, 1] - m[:, 1, 2]) / s, (m[:, 0, 2] - m[:, 2, 0]) / s,
+                                (m[:, 1, 0] - m[:, 0, 1]) / s, s / 4], -1)
+            continue
+        s = 2 * np.sqrt(1 + m[:, i, i] - m[:, j, j] - m[:, k, k])
+        out = np.empty((rows.size, 4))
+        out[:, i] = s / 4
+        out[:, j] = (m[:, j, i] + m[:, i, j]) / s
+        out[:, k] = (m[:, k, i] + m[:, i, k]) / s
+        out[:, 3] = (m[:, k, j] - m[:, j, k]) / s
+        q[rows] = out
+    return q * np.where(q[:, 3:] < 0, -1.0, 1.0)  # w >= 0: one canonical sign
+
+
+def contact_frames(poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(k, 7) contact poses -> (points (k, 3) [m], normals (k, 3), tangents (k, 3)).
+
+    normal = the orientation's z axis, tangent t1 = its x axis.
+    """
+    poses = np.asarray(poses, dtype=float).reshape(-1, 7)
+    rotations = quaternions_to_matrices(poses[:, 3:])
+    return poses[:, :3].copy(), rotations[:, :, 2], rotations[:, :, 0]
+
+
+def contact_poses(points, normals, tangents=None) -> np.ndarray:
+    """(k, 3) points, normals and optional tangents -> (k, 7) contact poses.
+
+    Without tangents, t1 follows the core's rule (``contacts.default_tangents``) so the
+    node rebuilds exactly the stance a core user would.
+    """
+    from ..contacts import ContactSet  # the same normalization and tangent rule as the core
+    stance = ContactSet(points, normals, tangents=tangents)
+    rotations = np.stack([stance.tangents, stance.bitangents, stance.normals], axis=2)
+    return np.hstack([stance.points, matrices_to_quaternions(rotations)])
+
+
+def _foot_corners(centre, yaw: float, half_sizes=(0.1, 0.05)) -> np.ndarray:
+    """(4, 3) corners of a flat rectangular sole [m], counter-clockwise from above."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * half_sizes
+    return np.column_stack([np.asarray(centre[:2]) + local @ np.array([[c, s], [-s, c]]),
+                            np.full(4, centre[2])])
+
+
+def biped_stance(step_length: float = 0.0, stance_width: float = 0.2,
+                 single_support: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A humanoid's feet on flat ground (the demo's stance), world frame, z up.
+
+    Args:
+        step_length: how far [m] the left foot is ahead (x) of the right one.
+        stance_width: distance [m] between the feet centres along y.
+        single_support: only the right foot touches the ground.
+    Returns:
+        (points (k, 3), normals (k, 3), tangents (k, 3)), k = 4 or 8.
+    """
+    right = _foot_corners((0.0, -stance_width / 2, 0.0), 0.0)
+    left = _foot_corners((step_length, stance_width / 2, 0.0), 0.0)
+    points = right if single_support else np.vstack([right, left])
+    normals = np.tile([0.0, 0.0, 1.0], (len(points), 1))
+    tangents = np.tile([1.0, 0.0, 0.0], (len(points), 1))
+    return points, normals, tangents
