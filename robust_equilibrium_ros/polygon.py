@@ -143,8 +143,9 @@ def polygon_from_halfplanes(normals, offsets, scale: float = 1.0) -> SupportPoly
         return _empty_polygon()
     normals, offsets = normalized
     if normals.shape[0] == 0:
+        # the whole plane: unbounded in every direction
         z2, z1 = np.zeros((0, 2)), np.zeros(0)
-        return SupportPolygon(z2, z1, z2, False, False, z2, z2, z2, z1, z1)
+        return SupportPolygon(z2, z1, z2, False, False, _recession_rays(z2), z2, z2, z1, z1)
     scale = max(float(scale), 1e-3)
     centre = _chebyshev_center(normals, offsets, radius_cap=1e3 * scale)
     if centre is None:
@@ -195,7 +196,7 @@ def _assemble(normals, offsets, interior, scale) -> SupportPolygon:
     # keep only rows that touch the finite boundary (or are unbounded edges)
     active = _active_rows(normals, offsets, polygon, 1e-7 * max(scale, 1.0))
     normals, offsets = normals[active], offsets[active]
-    starts, units, t_low, t_high = _pieces(polygon, on_box, normals, offsets, bounded)
+    starts, units, t_low, t_high = _pieces(polygon, on_box, box, bounded)
     return SupportPolygon(normals, offsets, finite, False, bounded, directions,
                           starts, units, t_low, t_high)
 
@@ -258,9 +259,12 @@ def _recession_rays(normals: np.ndarray) -> np.ndarray:
     rays = candidates[feasible]
     if rays.shape[0] == 0:
         return np.zeros((0, 2))
-    angles = np.round(np.arctan2(rays[:, 1], rays[:, 0]), 9)
-    _, first = np.unique(angles, return_index=True)
-    return rays[np.sort(first)]
+    # drop duplicates by direction (not by arctan2 angle: -pi and pi are one direction)
+    kept = []
+    for ray in rays:
+        if all(float(ray @ other) < 1 - 1e-9 for other in kept):
+            kept.append(ray)
+    return np.array(kept)
 
 
 def _active_rows(normals, offsets, polygon, tolerance) -> np.ndarray:
@@ -273,11 +277,22 @@ def _active_rows(normals, offsets, polygon, tolerance) -> np.ndarray:
     return active
 
 
-def _pieces(polygon, on_box, normals, offsets, bounded):
-    """Boundary pieces for exterior distances: segments, plus rays/lines if unbounded."""
+def _pieces(polygon, on_box, box, bounded):
+    """Boundary pieces for exterior distances: segments, plus rays/lines if unbounded.
+
+    For an unbounded region the clipped polygon has sides on the clipping box; they are
+    not boundary. A side with both ends on the box is still a true edge (a whole line, as
+    for a half-plane, a strip or a line region) unless it runs along the box, which its
+    midpoint tells.
+    """
     n = polygon.shape[0]
     nxt = np.roll(np.arange(n), -1)
-    keep = ~(on_box & on_box[nxt]) if not bounded else np.ones(n, dtype=bool)
+    if bounded:
+        keep = np.ones(n, dtype=bool)
+    else:
+        middle = 0.5 * (polygon + polygon[nxt])
+        along_box = np.any(np.abs(np.abs(middle) - box) <= 1e-6 * box, axis=1)
+        keep = ~(on_box & on_box[nxt] & along_box)
     starts = polygon[keep]
     vectors = polygon[nxt][keep] - starts
     lengths = np.linalg.norm(vectors, axis=1)
@@ -294,21 +309,31 @@ def _pieces(polygon, on_box, normals, offsets, bounded):
     return starts, units, t_low, t_high
 
 
+def polygon_from_ccw_vertices(vertices: np.ndarray) -> SupportPolygon:
+    """A bounded convex polygon from its counter-clockwise vertices (>= 3, no checks)."""
+    vertices = np.asarray(vertices, dtype=float)
+    edges = np.roll(vertices, -1, axis=0) - vertices
+    lengths = np.linalg.norm(edges, axis=1)
+    keep = lengths > 1e-15
+    vertices, edges, lengths = vertices[keep], edges[keep], lengths[keep]
+    units = edges / lengths[:, None]
+    normals = np.column_stack([units[:, 1], -units[:, 0]])
+    offsets = np.einsum("ij,ij->i", normals, vertices)
+    return SupportPolygon(normals, offsets, vertices, False, True, np.zeros((0, 2)),
+                          vertices, units, np.zeros(lengths.shape[0]), lengths)
+
+
 def polygon_from_points(points_xy) -> SupportPolygon:
     """Convex hull of planar points (eq. 10), as a region; handles points and segments."""
     points_xy = np.asarray(points_xy, dtype=float).reshape(-1, 2)
     scale = max(float(np.ptp(points_xy, axis=0).max(initial=0.0)), 1e-3)
     try:
         hull = ConvexHull(points_xy)
-        vertices = points_xy[hull.vertices]
         if hull.volume <= 1e-12 * scale ** 2:
             raise QhullError("flat")
     except (QhullError, ValueError):
         return _degenerate_hull(points_xy, scale)
-    edges = np.roll(vertices, -1, axis=0) - vertices
-    normals = np.column_stack([edges[:, 1], -edges[:, 0]])
-    offsets = np.einsum("ij,ij->i", normals, vertices)
-    return polygon_from_halfplanes(normals, offsets, scale)
+    return polygon_from_ccw_vertices(points_xy[hull.vertices])
 
 
 def _degenerate_hull(points_xy, scale) -> SupportPolygon:
