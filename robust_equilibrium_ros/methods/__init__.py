@@ -4,11 +4,14 @@ from __future__ import annotations
 from ..cones import INNER
 from ..contacts import ContactSet
 from .base import CheckResult, EquilibriumError, EquilibriumModel
+from .ip import IPModel
+from .ipr import IPRModel
 from .lp import LPModel
 from .pp import PPModel
 from .qf import QFModel
 
-METHODS: dict[str, type[EquilibriumModel]] = {"lp": LPModel, "pp": PPModel, "qf": QFModel}
+METHODS: dict[str, type[EquilibriumModel]] = {
+    "lp": LPModel, "pp": PPModel, "ip": IPModel, "ipr": IPRModel, "qf": QFModel}
 
 
 def register(name: str, model_class: type[EquilibriumModel]) -> None:

@@ -10,50 +10,46 @@ from __future__ import annotations
 import numpy as np
 
 from ..solvers import LinearProgram, LPStatus
+from ..wrench import WrenchModel
 from .base import CheckResult, EquilibriumError, EquilibriumModel
 
 
+class FeasibilityLP:
+    """LP (5) for one stance, kept as a persistent HiGHS model; a CoM changes only the
+    right-hand side, so each solve warm-starts from the previous basis."""
+
+    def __init__(self, wrench: WrenchModel):
+        weight = wrench.weight
+        generators = wrench.wrench_generators / weight
+        self._D = wrench.D_xy / weight
+        self._d = wrench.d / weight
+        self._lp = LinearProgram(np.zeros(generators.shape[1]), generators, self._d, self._d)
+        self._rows = np.arange(6)
+
+    def feasible(self, com_xy: np.ndarray) -> bool:
+        """True iff (5) has a solution at ``com_xy`` (2,) [m]; EquilibriumError on failure."""
+        rhs = self._D @ com_xy + self._d
+        self._lp.set_row_bounds(self._rows, rhs, rhs)
+        solution = self._lp.solve()
+        if solution.status == LPStatus.OPTIMAL:
+            return True
+        if solution.status == LPStatus.INFEASIBLE:
+            return False
+        raise EquilibriumError(f"feasibility LP (5) failed ({solution.status.value}: "
+                               f"{solution.message})")
+
+
 class LPModel(EquilibriumModel):
-    """One persistent HiGHS model per stance; each CoM changes only the right-hand side."""
+    """Solves (5) for every CoM of every query; keeps no region (margin is NaN)."""
 
     name = "lp"
 
     def _build(self) -> None:
-        weight = self.wrench.weight
-        self._V = self.wrench.wrench_generators / weight
-        self._D = self.wrench.D_xy / weight
-        self._d = self.wrench.d / weight
-        self._lp = self._new_program()
-        self._rows = np.arange(6)
-
-    def _new_program(self) -> LinearProgram:
-        rhs = self._d
-        return LinearProgram(np.zeros(self._V.shape[1]), self._V, rhs, rhs)
-
-    def _solve(self, row):
-        self._lp.set_row_bounds(self._rows, row, row)
-        solution = self._lp.solve()
-        self.stats["lps"] += 1
-        if solution.status in (LPStatus.OPTIMAL, LPStatus.INFEASIBLE):
-            return solution
-        # A warm start from an earlier CoM's basis can leave HiGHS in an "Unknown" model
-        # status on an ordinary (infeasible) instance; a cold model answers it. Retry once.
-        self._lp = self._new_program()
-        self._lp.set_row_bounds(self._rows, row, row)
-        solution = self._lp.solve()
-        self.stats["lps"] += 1
-        return solution
+        self._lp = FeasibilityLP(self.wrench)
 
     def _check_xy(self, xy: np.ndarray) -> CheckResult:
-        rhs = xy @ self._D.T + self._d
-        verdict = np.zeros(xy.shape[0], dtype=bool)
-        for index, row in enumerate(rhs):
-            solution = self._solve(row)
-            if solution.status == LPStatus.OPTIMAL:
-                verdict[index] = True
-            elif solution.status != LPStatus.INFEASIBLE:
-                raise EquilibriumError(f"lp: solver failed ({solution.status.value}: "
-                                       f"{solution.message})")
+        verdict = np.fromiter((self._lp.feasible(c) for c in xy), dtype=bool, count=xy.shape[0])
+        self.stats["lps"] += xy.shape[0]
         return CheckResult(verdict, np.full(xy.shape[0], np.nan))
 
     def support_polygon(self):

@@ -52,6 +52,11 @@ class HighsModel:
     def solve(self) -> LPSolution:
         status = self._highs.run()
         model_status = self._highs.getModelStatus()
+        if _STATUS.get(model_status) is None or status == highspy.HighsStatus.kError:
+            # a warm start can end in "unknown" on degenerate problems: retry from scratch
+            self._highs.clearSolver()
+            status = self._highs.run()
+            model_status = self._highs.getModelStatus()
         if model_status == highspy.HighsModelStatus.kUnboundedOrInfeasible:
             return self._disambiguate()
         mapped = _STATUS.get(model_status)

@@ -1,0 +1,306 @@
+"""Shared machinery of the incremental methods IP (Section II-F) and IPR (Section III).
+
+Both keep an outer approximation Y_out (half-planes a . c <= b from LPs that bound the
+support region Y in a direction a) and an inner one Y_in, and refine them only where a
+query CoM is undecided: c in Y_in -> equilibrium, c outside Y_out -> not, else solve one
+more LP in a direction chosen to separate c. State persists across ``check()`` calls.
+
+Y_out is stored as a counter-clockwise polygon whose every edge carries the kind of the
+half-plane it lies on: ``REAL`` (a tight LP bound: Y touches that edge), ``TOUCHED`` (a
+virtual bound placed far out in a direction where Y is unbounded: Y still crosses it) and
+``BOX`` (the initial far-away box, not yet replaced by an LP bound). Zero-length edges are
+kept on purpose: they are the "coincident vertices" of Section III-B.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon, polygon_from_ccw_vertices
+from .base import CheckResult, EquilibriumModel
+from .lp import FeasibilityLP
+
+REAL, TOUCHED, BOX = 0, 1, 2
+#: LPs spent on one CoM before it is decided by the feasibility LP (5) directly.
+MAX_REFINEMENTS_PER_COM = 12
+#: How many CoMs settled by LP (5) are remembered, so a repeated query costs no LP.
+MAX_REMEMBERED_COMS = 4096
+
+
+class OuterApproximation:
+    """Y_out as a CCW polygon with labelled edges, clipped one half-plane at a time."""
+
+    def __init__(self, centre: np.ndarray, radius: float, tolerance: float):
+        corners = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+        self.vertices = centre + radius * corners
+        self.kinds = np.full(4, BOX)
+        self.tolerance = tolerance
+        self.real_normals = np.zeros((0, 2))
+        self.real_offsets = np.zeros(0)
+        self.version = 0
+
+    def add(self, normal: np.ndarray, offset: float, kind: int) -> None:
+        """Intersect with {c : normal . c <= offset}; ``normal`` is a unit vector."""
+        if kind == REAL:
+            self.real_normals = np.vstack([self.real_normals, normal])
+            self.real_offsets = np.append(self.real_offsets, offset)
+        self.version += 1
+        values = self.vertices @ normal - offset
+        outside = values > self.tolerance
+        if not np.any(outside):
+            self._touch(int(np.argmax(values)), kind)
+        elif np.all(outside):
+            # only numerical noise can do this: Y (non-empty) lies inside every bound
+            best = int(np.argmin(values))
+            self.vertices = self.vertices[[best, best, best]]
+            self.kinds = np.array([self.kinds[best], kind, self.kinds[best - 1]])
+        else:
+            self._cut(values, outside, kind)
+
+    def _touch(self, vertex: int, kind: int) -> None:
+        """The bound passes through a vertex: keep it as a zero-length edge."""
+        self.vertices = np.insert(self.vertices, vertex + 1, self.vertices[vertex], axis=0)
+        self.kinds = np.insert(self.kinds, vertex, kind)
+
+    def _cut(self, values: np.ndarray, outside: np.ndarray, kind: int) -> None:
+        n = self.vertices.shape[0]
+        previous_out = np.roll(outside, 1)
+        next_out = np.roll(outside, -1)
+        first = int(np.flatnonzero(outside & ~previous_out)[0])   # run of outside vertices
+        last = int(np.flatnonzero(outside & ~next_out)[0])
+        before, after = (first - 1) % n, (last + 1) % n
+        v = self.vertices
+        entry = v[before] + values[before] / (values[before] - values[first]) * (v[first] - v[before])
+        leave = v[last] + values[last] / (values[last] - values[after]) * (v[after] - v[last])
+        keep = (after + np.arange((before - after) % n + 1)) % n   # after .. before, cyclic
+        self.vertices = np.vstack([v[keep], entry, leave])
+        kinds = self.kinds
+        self.kinds = np.concatenate([kinds[keep[:-1]], [kinds[before], kind, kinds[last]]])
+
+    def untouched_edge_normal(self) -> np.ndarray | None:
+        """Outward normal of a remaining BOX edge, or None."""
+        box_edges = np.flatnonzero(self.kinds == BOX)
+        if box_edges.size == 0:
+            return None
+        i = int(box_edges[0])
+        edge = self.vertices[(i + 1) % self.vertices.shape[0]] - self.vertices[i]
+        normal = np.array([edge[1], -edge[0]])
+        norm = np.linalg.norm(normal)
+        if norm == 0.0:
+            centre = self.vertices.mean(axis=0)
+            normal, norm = self.vertices[i] - centre, np.linalg.norm(self.vertices[i] - centre)
+        return normal / norm
+
+    def outside_real(self, xy: np.ndarray) -> np.ndarray:
+        """(n,) bool: beyond some tight LP bound, hence certainly not in Y."""
+        if self.real_offsets.size == 0:
+            return np.zeros(xy.shape[0], dtype=bool)
+        return np.any(xy @ self.real_normals.T - self.real_offsets > BOUNDARY_TOLERANCE, axis=1)
+
+    def polygon(self) -> SupportPolygon:
+        return polygon_from_ccw_vertices(self.vertices)
+
+
+class IncrementalModel(EquilibriumModel):
+    """The decision loop of IP and IPR; subclasses give the LP and the inner region.
+
+    Subclasses implement:
+        ``_prepare_lp()``: per-stance LP set-up;
+        ``_bound(direction) -> (status, offset, point)``: status "bounded" (offset =
+        sup of direction . c over Y), "unbounded" (Y has no bound that way; offset may
+        give a far virtual one) or "empty" (Y is empty); ``point`` a maximizer when the
+        method knows one;
+        ``_inner_halfplanes() -> (normals, offsets)``: Y_in as half-planes (empty arrays
+        while Y_in is empty);
+        ``_inner_polygon_uncached()``: Y_in as a SupportPolygon, or None while empty.
+    """
+
+    initial_directions = 6
+
+    def _build(self) -> None:
+        points = self.stance.points[:, :2]
+        self._centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+        self._radius = 1e3 * self._scale
+        self.outer = OuterApproximation(self._centre, self._radius, 1e-12 * self._scale)
+        self.empty = False
+        self._inner_cache: tuple[int, SupportPolygon | None] = (-1, None)
+        self._feasibility: FeasibilityLP | None = None
+        self._decided_exactly: dict[bytes, bool] = {}   # CoMs settled by LP (5)
+        self._prepare_lp()
+
+    # --- to implement -------------------------------------------------------------
+    def _prepare_lp(self) -> None:
+        raise NotImplementedError
+
+    def _bound(self, direction: np.ndarray):
+        raise NotImplementedError
+
+    def _inner_halfplanes(self) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+    def _inner_polygon_uncached(self) -> SupportPolygon | None:
+        raise NotImplementedError
+
+    # --- the loop -----------------------------------------------------------------
+    def _solve_direction(self, direction: np.ndarray) -> None:
+        """One LP: shrink Y_out (and grow Y_in) in ``direction`` (unit)."""
+        status, offset, point = self._bound(direction)
+        self.stats["lps"] += 1
+        if status == "empty":
+            self.empty = True
+            return
+        if status == "unbounded":
+            if offset is None:
+                offset = float(direction @ self._centre) + 0.5 * self._radius
+            self.outer.add(direction, offset, TOUCHED)
+        else:
+            self.outer.add(direction, offset, REAL)
+        self._on_support_point(point)
+
+    def _on_support_point(self, point) -> None:
+        """IP keeps the maximizers; IPR has none."""
+
+    def _decide(self, c: np.ndarray) -> bool:
+        """Refine until c is decided; returns its verdict."""
+        xy = c[None, :]
+        start = self._centre if self.stats["lps"] == 0 else None
+        if start is not None:
+            toward = c - start
+            angle0 = np.arctan2(toward[1], toward[0]) if np.any(toward) else 0.0
+            for k in range(self.initial_directions):
+                angle = angle0 + 2 * np.pi * k / self.initial_directions
+                self._solve_direction(np.array([np.cos(angle), np.sin(angle)]))
+                verdict = self._classify(xy)[0]
+                if self.empty or verdict != 0:
+                    return verdict > 0
+        for _ in range(MAX_REFINEMENTS_PER_COM):
+            verdict = self._classify(xy)[0]
+            if self.empty or verdict != 0:
+                return verdict > 0
+            self._solve_direction(self._next_direction(c))
+        verdict = self._classify(xy)[0]
+        if self.empty or verdict != 0:
+            return verdict > 0
+        return self._feasible(c)
+
+    def _next_direction(self, c: np.ndarray) -> np.ndarray:
+        untouched = self.outer.untouched_edge_normal()
+        if untouched is not None:
+            return untouched
+        normals, offsets = self._inner_halfplanes()
+        if offsets.size == 0:
+            return self._fallback_direction(c)
+        violation = normals @ c - offsets
+        return normals[int(np.argmax(violation))]
+
+    def _fallback_direction(self, c: np.ndarray) -> np.ndarray:
+        """While Y_in is empty: cut the Y_out vertex farthest from c's side."""
+        vertices = self.outer.vertices
+        centre = vertices.mean(axis=0)
+        far = vertices[int(np.argmax(np.linalg.norm(vertices - centre, axis=1)))] - centre
+        norm = np.linalg.norm(far)
+        return far / norm if norm > 0 else np.array([1.0, 0.0])
+
+    def _classify(self, xy: np.ndarray) -> np.ndarray:
+        """(n,) int: +1 in Y_in, -1 outside a tight bound (or Y empty), 0 undecided."""
+        if self.empty:
+            return -np.ones(xy.shape[0], dtype=int)
+        verdict = np.zeros(xy.shape[0], dtype=int)
+        normals, offsets = self._inner_halfplanes()
+        if offsets.size:
+            inside = np.all(xy @ normals.T - offsets <= BOUNDARY_TOLERANCE, axis=1)
+            verdict[inside] = 1
+        verdict[self.outer.outside_real(xy)] = -1
+        return verdict
+
+    def _feasible(self, c: np.ndarray) -> bool:
+        """Decide c by the feasibility LP (5) (near the boundary, or beyond far bounds)."""
+        if self._feasibility is None:
+            self._feasibility = FeasibilityLP(self.wrench)
+        verdict = self._feasibility.feasible(c)
+        self.stats["lps"] += 1
+        if len(self._decided_exactly) >= MAX_REMEMBERED_COMS:
+            self._decided_exactly.pop(next(iter(self._decided_exactly)))
+        self._decided_exactly[c.tobytes()] = verdict
+        return verdict
+
+    def _check_xy(self, xy: np.ndarray) -> CheckResult:
+        verdict = self._classify(xy)
+        for index in np.flatnonzero(verdict == 0):
+            # earlier refinements may have decided this one already
+            current = self._classify(xy[index:index + 1])[0]
+            if current == 0:
+                known = self._decided_exactly.get(xy[index].tobytes())
+                decided = self._decide(xy[index]) if known is None else known
+                current = 1 if decided else -1
+            verdict[index] = current
+        equilibrium = verdict > 0
+        return CheckResult(equilibrium, self._margins(xy, equilibrium))
+
+    # --- margins and polygons -----------------------------------------------------
+    def inner_polygon(self) -> SupportPolygon | None:
+        """Y_in now (cached per refinement), None while empty."""
+        version, polygon = self._inner_cache
+        if version != self.outer.version:
+            polygon = None if self.empty else self._inner_polygon_uncached()
+            self._inner_cache = (self.outer.version, polygon)
+        return polygon
+
+    def _margins(self, xy: np.ndarray, equilibrium: np.ndarray) -> np.ndarray:
+        """Conservative signed distance: to Y_in (a subset of Y), clipped to the verdict.
+
+        Inside Y_in it is a lower bound of the true margin; outside Y_in,
+        -dist(c, Y_in) <= -dist(c, Y). A CoM in equilibrium but not (yet) in Y_in gets 0.
+        """
+        if self.empty:
+            return np.full(xy.shape[0], -np.inf)
+        inner = self.inner_polygon()
+        if inner is None:
+            margin = np.full(xy.shape[0], -np.inf)
+        else:
+            margin = inner.signed_distance(xy)
+        margin[equilibrium] = np.maximum(margin[equilibrium], 0.0)
+        margin[~equilibrium] = np.minimum(margin[~equilibrium], 0.0)
+        return margin
+
+    def converge(self, tolerance: float = 1e-4, max_lps: int = 500) -> bool:
+        """Refine until every Y_out vertex is within ``tolerance`` [m] of Y_in.
+
+        Then Y_in (what :meth:`support_polygon` returns) is within ``tolerance`` of the
+        exact (linearized) support region. Returns True when converged; an unbounded
+        region converges only inside the far virtual bounds.
+        """
+        if self.stats["lps"] == 0:
+            for k in range(self.initial_directions):
+                angle = 2 * np.pi * k / self.initial_directions
+                self._solve_direction(np.array([np.cos(angle), np.sin(angle)]))
+        for _ in range(max_lps):
+            if self.empty:
+                return True
+            untouched = self.outer.untouched_edge_normal()
+            if untouched is not None:
+                self._solve_direction(untouched)
+                continue
+            inner = self.inner_polygon()
+            vertices = self.outer.vertices
+            if inner is None:
+                self._solve_direction(self._fallback_direction(vertices.mean(axis=0)))
+                continue
+            gap = -inner.signed_distance(vertices)
+            worst = int(np.argmax(gap))
+            if gap[worst] <= tolerance:
+                return True
+            self._solve_direction(self._direction_to_cut(worst))
+        return False
+
+    def _direction_to_cut(self, vertex: int) -> np.ndarray:
+        """Normal of the inner half-plane most violated by Y_out vertex ``vertex``."""
+        normals, offsets = self._inner_halfplanes()
+        c = self.outer.vertices[vertex]
+        return normals[int(np.argmax(normals @ c - offsets))]
+
+    def support_polygon(self) -> SupportPolygon:
+        """Y_in: the part of the support region proven so far (see :meth:`converge`)."""
+        from ..polygon import _empty_polygon
+
+        inner = self.inner_polygon()
+        return _empty_polygon() if inner is None else inner

@@ -1,0 +1,134 @@
+"""IPR: incremental projection revisited (Section III), the paper's 4-variable LP.
+
+Outer approximation (Section III-A). LP (9): maximize d^T h over h in R^6 subject to
+V_w^T h <= 0 and D_xy^T h = a. With g = (0, 0, -|g|) and W = m|g|, D_xy has only two
+non-zero entries, D_xy[3, 1] = W and D_xy[4, 0] = -W, so D_xy^T h = a reads
+
+    h_3 = a_y / W,    h_4 = -a_x / W.
+
+Scaling h by W (the constraints are homogeneous) and keeping z = (h_0, h_1, h_2, h_5)
+free, (9) becomes the 4-variable LP
+
+    maximize   q . z + (d_3 a_y - d_4 a_x) / W,    q = (d_0, d_1, d_2, d_5) / W
+    subject to G z <= -(a_y V_3 - a_x V_4),         G = V_w[[0, 1, 2, 5]]^T  (k m x 4)
+
+where V_3, V_4 are rows 3 and 4 of V_w. Only the right-hand side moves with a, so one
+persistent model is re-solved with a warm start. Its optimum h* gives the Y_out
+half-plane a . c <= -d^T h* (per unit W). (9) unbounded means (7) infeasible: Y is empty;
+(9) infeasible means (7) unbounded: Y is unbounded in direction a. Robust equilibrium
+only changes d into d - A l (Section V-C).
+
+Inner approximation (Section III-B): with the Y_out vertices v_i in CCW order (zero-length
+edges kept, so coincident vertices count), Y_in is the intersection of the half-planes
+bounded by the chords v_i v_{i+2} on the side away from v_{i+1}. Every Y_out edge lies on a
+tight bound and so holds a point of Y; each chord then lies on the inner side of the
+segment joining the touch points of the two edges around v_{i+1}, hence
+Y_in is inside conv(touch points), inside Y. Y_in needs at least five vertices.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..polygon import SupportPolygon, polygon_from_ccw_vertices, polygon_from_halfplanes
+from ..solvers import LinearProgram, LPStatus
+from .base import EquilibriumError
+from .incremental import BOX, IncrementalModel
+
+_FREE = [0, 1, 2, 5]
+
+
+class IPRModel(IncrementalModel):
+    name = "ipr"
+    initial_directions = 6
+
+    def _prepare_lp(self) -> None:
+        weight = self.wrench.weight
+        V = self.wrench.wrench_generators
+        d = self.wrench.d / weight
+        self._torque_rows = V[[3, 4]]                      # V_3, V_4
+        self._d34 = d[[3, 4]]
+        G = V[_FREE].T
+        rows = G.shape[0]
+        self._rows = np.arange(rows, dtype=np.int32)
+        self._lp = LinearProgram(-d[_FREE], G, np.full(rows, -np.inf), np.zeros(rows),
+                                 np.full(4, -np.inf), np.full(4, np.inf))
+        self._chord_cache: tuple[int, tuple[np.ndarray, np.ndarray]] = (-1, None)
+
+    def _bound(self, direction: np.ndarray):
+        ax, ay = direction
+        rhs = -(ay * self._torque_rows[0] - ax * self._torque_rows[1])
+        self._lp.set_row_bounds(self._rows, np.full(rhs.shape, -np.inf), rhs)
+        solution = self._lp.solve()
+        if solution.status == LPStatus.UNBOUNDED:
+            return "empty", None, None
+        if solution.status == LPStatus.INFEASIBLE:
+            return "unbounded", None, None
+        if solution.status != LPStatus.OPTIMAL:
+            raise EquilibriumError(f"ipr: LP (9) failed ({solution.status.value})")
+        d_dot_h = -solution.objective + self._d34[0] * ay - self._d34[1] * ax
+        return "bounded", -float(d_dot_h), None
+
+    def _inner_halfplanes(self):
+        version, halfplanes = self._chord_cache
+        if version != self.outer.version:
+            halfplanes = self._chords()
+            self._chord_cache = (self.outer.version, halfplanes)
+        return halfplanes
+
+    def _chords(self):
+        """The chord rule of Section III-B on the current Y_out vertices."""
+        vertices, kinds = self.outer.vertices, self.outer.kinds
+        none = (np.zeros((0, 2)), np.zeros(0))
+        if vertices.shape[0] < 5 or np.any(kinds == BOX):
+            return none
+        vertices = _snap_coincident(vertices, 1e-7 * self._scale)
+        chord = np.roll(vertices, -2, axis=0) - vertices
+        length = np.linalg.norm(chord, axis=1)
+        keep = length > 0.0
+        if not np.any(keep):
+            return none
+        normals = np.column_stack([chord[keep, 1], -chord[keep, 0]]) / length[keep, None]
+        offsets = np.einsum("ij,ij->i", normals, vertices[keep])
+        return normals, offsets
+
+    def _inner_polygon_uncached(self) -> SupportPolygon | None:
+        normals, offsets = self._inner_halfplanes()
+        if offsets.size < 3:
+            return None
+        candidate = _consecutive_intersections(normals, offsets)
+        if candidate is not None:
+            slack = candidate @ normals.T - offsets
+            if np.all(slack <= 1e-9 * self._scale):
+                return polygon_from_ccw_vertices(candidate)
+        polygon = polygon_from_halfplanes(normals, offsets, self._scale)
+        if polygon.empty or polygon.vertices.shape[0] < 3:
+            return None
+        return polygon
+
+
+def _snap_coincident(vertices: np.ndarray, tolerance: float) -> np.ndarray:
+    """Make vertices closer than ``tolerance`` [m] to their predecessor exactly equal.
+
+    A chord between two nearly coincident vertices has a direction set by rounding
+    noise; snapped, it has zero length and is skipped (its corner is a point of Y).
+    """
+    step = np.linalg.norm(np.diff(vertices, axis=0), axis=1) > tolerance
+    group = np.concatenate([[0], np.cumsum(step)])
+    first = np.concatenate([[0], np.flatnonzero(step) + 1])
+    snapped = vertices[first[group]]
+    if np.linalg.norm(snapped[-1] - snapped[0]) <= tolerance:
+        snapped[group == group[-1]] = snapped[0]
+    return snapped
+
+
+def _consecutive_intersections(normals: np.ndarray, offsets: np.ndarray):
+    """Vertices of the chord star's inner polygon: line i meets line i + 1."""
+    following = np.roll(np.arange(offsets.size), -1)
+    a1, a2 = normals, normals[following]
+    det = a1[:, 0] * a2[:, 1] - a1[:, 1] * a2[:, 0]
+    if np.any(np.abs(det) < 1e-12):
+        return None
+    b1, b2 = offsets, offsets[following]
+    x = (b1 * a2[:, 1] - b2 * a1[:, 1]) / det
+    y = (a1[:, 0] * b2 - a2[:, 0] * b1) / det
+    return np.column_stack([x, y])
