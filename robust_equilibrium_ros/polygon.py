@@ -42,6 +42,9 @@ class SupportPolygon:
     _units: np.ndarray
     _t_low: np.ndarray
     _t_high: np.ndarray
+    # piece i lies on edge line i: the nearest boundary point of an exterior CoM is then
+    # on the piece of its most violated edge (see signed_distance)
+    _aligned: bool = False
 
     @property
     def area(self) -> float:
@@ -50,8 +53,7 @@ class SupportPolygon:
             return 0.0
         if not self.bounded:
             return float("inf")
-        x, y = self.vertices.T
-        return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+        return _area(self.vertices)
 
     def contains(self, points_xy: np.ndarray, tolerance: float = BOUNDARY_TOLERANCE) -> np.ndarray:
         """(n, 2) -> (n,) bool: inside or within ``tolerance`` [m] of the boundary."""
@@ -61,8 +63,13 @@ class SupportPolygon:
         """Exact signed Euclidean distance [m] to the boundary, positive inside.
 
         Inside, it is min_i (b_i - a_i . c) (the polygon is the intersection of its edge
-        half-planes); outside, the distance to the nearest boundary piece. An empty
-        region gives -inf everywhere, the whole plane +inf.
+        half-planes); outside, the distance to the nearest boundary piece, min over
+        edges of sqrt(perpendicular^2 + overshoot along the edge^2). An empty region
+        gives -inf everywhere, the whole plane +inf.
+
+        Arrays are laid out (edges, CoMs) so that every reduction runs across rows,
+        element-wise, which numpy vectorizes; per-row reductions over a few edges cost
+        several times more for large batches.
         """
         points_xy = np.asarray(points_xy, dtype=float).reshape(-1, 2)
         n = points_xy.shape[0]
@@ -70,12 +77,28 @@ class SupportPolygon:
             return np.full(n, -np.inf)
         if self.normals.shape[0] == 0:
             return np.full(n, np.inf)
-        slack = self.offsets - points_xy @ self.normals.T
-        distance = slack.min(axis=1)
+        coms = points_xy.T
+        violation = self.normals @ coms
+        violation -= self.offsets[:, None]
+        distance = -violation.max(axis=0)
         outside = np.flatnonzero(distance < 0)
         if outside.size:
-            distance[outside] = -self._exterior_distance(points_xy[outside])
+            if self._aligned:
+                distance[outside] = -self._edge_distance(coms[:, outside],
+                                                         violation[:, outside])
+            else:
+                distance[outside] = -self._exterior_distance(points_xy[outside])
         return distance
+
+    def _edge_distance(self, coms: np.ndarray, violation: np.ndarray) -> np.ndarray:
+        """(2, n) exterior CoMs and their (e, n) edge violations -> (n,) distances."""
+        along = self._units @ coms
+        along -= np.einsum("ej,ej->e", self._units, self._starts)[:, None]
+        overshoot = np.maximum(along - self._t_high[:, None], 0.0)
+        overshoot += np.maximum(self._t_low[:, None] - along, 0.0)
+        squared = violation * violation
+        squared += overshoot * overshoot
+        return np.sqrt(squared.min(axis=0))
 
     def _exterior_distance(self, points_xy: np.ndarray) -> np.ndarray:
         rel = points_xy[:, None, :] - self._starts[None, :, :]
@@ -197,8 +220,20 @@ def _assemble(normals, offsets, interior, scale) -> SupportPolygon:
     active = _active_rows(normals, offsets, polygon, 1e-7 * max(scale, 1.0))
     normals, offsets = normals[active], offsets[active]
     starts, units, t_low, t_high = _pieces(polygon, on_box, box, bounded)
+    lengths = t_high - t_low
+    proper = (starts.shape[0] >= 2 and np.all(lengths > 1e-9 * scale)
+              and _area(polygon) > 1e-12 * scale ** 2)
+    if proper:
+        # one edge line per piece, in boundary order: aligned for signed_distance
+        normals = np.column_stack([units[:, 1], -units[:, 0]])
+        offsets = np.einsum("ij,ij->i", normals, starts)
     return SupportPolygon(normals, offsets, finite, False, bounded, directions,
-                          starts, units, t_low, t_high)
+                          starts, units, t_low, t_high, proper)
+
+
+def _area(polygon: np.ndarray) -> float:
+    x, y = polygon.T
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
 def _clip_box(normals, offsets, box, tolerance) -> np.ndarray:
@@ -320,7 +355,7 @@ def polygon_from_ccw_vertices(vertices: np.ndarray) -> SupportPolygon:
     normals = np.column_stack([units[:, 1], -units[:, 0]])
     offsets = np.einsum("ij,ij->i", normals, vertices)
     return SupportPolygon(normals, offsets, vertices, False, True, np.zeros((0, 2)),
-                          vertices, units, np.zeros(lengths.shape[0]), lengths)
+                          vertices, units, np.zeros(lengths.shape[0]), lengths, True)
 
 
 def polygon_from_points(points_xy) -> SupportPolygon:
