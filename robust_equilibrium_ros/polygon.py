@@ -108,6 +108,12 @@ class SupportPolygon:
         return np.sqrt(np.einsum("nej,nej->ne", nearest, nearest).min(axis=1))
 
 
+def cyclic_shift(array: np.ndarray, shift: int) -> np.ndarray:
+    """array[(i + shift) % n] along axis 0 (np.roll(array, -shift), without its overhead)."""
+    shift %= max(array.shape[0], 1)
+    return np.concatenate([array[shift:], array[:shift]])
+
+
 def _empty_polygon() -> SupportPolygon:
     z2, z1 = np.zeros((0, 2)), np.zeros(0)
     return SupportPolygon(z2, z1, z2, True, True, z2, z2, z2, z1, z1)
@@ -225,15 +231,53 @@ def _assemble(normals, offsets, interior, scale) -> SupportPolygon:
               and _area(polygon) > 1e-12 * scale ** 2)
     if proper:
         # one edge line per piece, in boundary order: aligned for signed_distance
-        normals = np.column_stack([units[:, 1], -units[:, 0]])
-        offsets = np.einsum("ij,ij->i", normals, starts)
+        aligned = _rows_of_pieces(normals, offsets, starts, units, t_low, t_high, scale)
+        proper = aligned is not None
+        if proper:
+            normals, offsets, starts, units, t_low, t_high = aligned
     return SupportPolygon(normals, offsets, finite, False, bounded, directions,
                           starts, units, t_low, t_high, proper)
 
 
+def _rows_of_pieces(normals, offsets, starts, units, t_low, t_high, scale):
+    """The half-plane row each boundary piece lies on, in piece order; None if a piece
+    matches no row.
+
+    The rows (from the projection) are exact; a piece's own direction is not when it is
+    tiny: clipping nearly parallel rows can leave a piece of ~1e-9 m pointing backwards,
+    whose line would cut the whole region off. So each piece takes the row on which both
+    its ends lie and whose outward normal agrees with the piece's, or the fast aligned
+    path is not used. A tiny piece (<= 1e-6 scale) becomes a point on its row, with the
+    row's direction, so that its distance stays exact (to its length).
+    """
+    ends = starts + np.where(np.isfinite(t_high), t_high, 0.0)[:, None] * units
+    begins = starts + np.where(np.isfinite(t_low), t_low, 0.0)[:, None] * units
+    tolerance = 1e-7 * max(scale, 1.0)
+    on_row = ((np.abs(begins @ normals.T - offsets) <= tolerance)
+              & (np.abs(ends @ normals.T - offsets) <= tolerance))
+    piece_normals = np.column_stack([units[:, 1], -units[:, 0]])
+    agreement = np.where(on_row, piece_normals @ normals.T, -np.inf)
+    best = agreement.argmax(axis=1)
+    lengths = np.where(np.isfinite(t_high - t_low), t_high - t_low, np.inf)
+    good = agreement[np.arange(best.size), best]
+    # long pieces must point along their row; tiny ones only need to lie on one
+    tiny = lengths <= 1e-6 * scale
+    if np.any(~np.isfinite(good)) or np.any((good < 1 - 1e-6) & ~tiny):
+        return None
+    normals, offsets = normals[best], offsets[best]
+    if np.any(tiny):
+        units, starts = units.copy(), starts.copy()
+        t_low, t_high = t_low.copy(), t_high.copy()
+        units[tiny] = np.column_stack([-normals[tiny, 1], normals[tiny, 0]])
+        starts[tiny] = begins[tiny]
+        t_low[tiny] = 0.0
+        t_high[tiny] = 0.0
+    return normals, offsets, starts, units, t_low, t_high
+
+
 def _area(polygon: np.ndarray) -> float:
     x, y = polygon.T
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    return 0.5 * float(np.dot(x, cyclic_shift(y, 1)) - np.dot(y, cyclic_shift(x, 1)))
 
 
 def _clip_box(normals, offsets, box, tolerance) -> np.ndarray:
@@ -347,7 +391,7 @@ def _pieces(polygon, on_box, box, bounded):
 def polygon_from_ccw_vertices(vertices: np.ndarray) -> SupportPolygon:
     """A bounded convex polygon from its counter-clockwise vertices (>= 3, no checks)."""
     vertices = np.asarray(vertices, dtype=float)
-    edges = np.roll(vertices, -1, axis=0) - vertices
+    edges = cyclic_shift(vertices, 1) - vertices
     lengths = np.linalg.norm(edges, axis=1)
     keep = lengths > 1e-15
     vertices, edges, lengths = vertices[keep], edges[keep], lengths[keep]
