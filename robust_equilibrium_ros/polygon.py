@@ -402,6 +402,55 @@ def polygon_from_ccw_vertices(vertices: np.ndarray) -> SupportPolygon:
                           vertices, units, np.zeros(lengths.shape[0]), lengths, True)
 
 
+def intersect_sorted_halfplanes(normals: np.ndarray, offsets: np.ndarray,
+                                tolerance: float = 1e-12) -> np.ndarray | None:
+    """CCW vertices of a bounded intersection of half-planes given in cyclic angle order.
+
+    The classic deque sweep (each line enters once, leaves at most once), for the few tens
+    of lines of an IPR inner approximation. Returns None when the intersection is empty
+    or degenerate. ``normals`` (e, 2) must be unit vectors, ordered counter-clockwise.
+    """
+    angles = np.arctan2(normals[:, 1], normals[:, 0])
+    start = int(np.argmin(angles))
+    order = list(range(start, len(angles))) + list(range(start))
+    lines = [(float(normals[i, 0]), float(normals[i, 1]), float(offsets[i])) for i in order]
+
+    def meet(l1, l2):
+        det = l1[0] * l2[1] - l1[1] * l2[0]
+        if abs(det) < 1e-15:
+            return None
+        return ((l1[2] * l2[1] - l2[2] * l1[1]) / det, (l1[0] * l2[2] - l2[0] * l1[2]) / det)
+
+    def outside(line, point):
+        return point is None or line[0] * point[0] + line[1] * point[1] - line[2] > tolerance
+
+    kept: list = []
+    for line in lines:
+        if kept and abs(kept[-1][0] * line[1] - kept[-1][1] * line[0]) < 1e-15 \
+                and kept[-1][0] * line[0] + kept[-1][1] * line[1] > 0:
+            if line[2] >= kept[-1][2]:
+                continue          # parallel, same side, looser
+            kept.pop()
+        while len(kept) >= 2 and outside(line, meet(kept[-2], kept[-1])):
+            kept.pop()
+        while len(kept) >= 2 and outside(line, meet(kept[0], kept[1])):
+            kept.pop(0)
+        kept.append(line)
+    while len(kept) >= 3 and outside(kept[0], meet(kept[-2], kept[-1])):
+        kept.pop()
+    while len(kept) >= 3 and outside(kept[-1], meet(kept[0], kept[1])):
+        kept.pop(0)
+    if len(kept) < 3:
+        return None
+    vertices = [meet(kept[i], kept[(i + 1) % len(kept)]) for i in range(len(kept))]
+    if any(v is None for v in vertices):
+        return None
+    vertices = np.array(vertices)
+    if _area(vertices) <= 0.0:
+        return None
+    return vertices
+
+
 def polygon_from_points(points_xy) -> SupportPolygon:
     """Convex hull of planar points (eq. 10), as a region; handles points and segments."""
     points_xy = np.asarray(points_xy, dtype=float).reshape(-1, 2)

@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon, polygon_from_ccw_vertices
+from ..polygon import (BOUNDARY_TOLERANCE, SupportPolygon, cyclic_shift,
+                       polygon_from_ccw_vertices)
 from .base import CheckResult, EquilibriumModel
 from .lp import FeasibilityLP
 
@@ -63,8 +64,8 @@ class OuterApproximation:
 
     def _cut(self, values: np.ndarray, outside: np.ndarray, kind: int) -> None:
         n = self.vertices.shape[0]
-        previous_out = np.roll(outside, 1)
-        next_out = np.roll(outside, -1)
+        previous_out = cyclic_shift(outside, -1)
+        next_out = cyclic_shift(outside, 1)
         first = int(np.flatnonzero(outside & ~previous_out)[0])   # run of outside vertices
         last = int(np.flatnonzero(outside & ~next_out)[0])
         before, after = (first - 1) % n, (last + 1) % n
@@ -224,8 +225,18 @@ class IncrementalModel(EquilibriumModel):
         return verdict
 
     def _check_xy(self, xy: np.ndarray) -> CheckResult:
-        verdict = self._classify(xy)
-        for index in np.flatnonzero(verdict == 0):
+        if self.empty:
+            return CheckResult(np.zeros(xy.shape[0], dtype=bool), np.full(xy.shape[0], -np.inf))
+        inner = self.inner_polygon()
+        distance = inner.signed_distance(xy) if inner is not None else None
+        verdict = np.zeros(xy.shape[0], dtype=int)
+        if distance is not None:
+            verdict[distance >= -BOUNDARY_TOLERANCE] = 1
+        verdict[self.outer.outside_real(xy)] = -1
+        undecided = np.flatnonzero(verdict == 0)
+        if undecided.size == 0:
+            return CheckResult(verdict > 0, self._clip_margins(distance, verdict > 0))
+        for index in undecided:
             # earlier refinements may have decided this one already
             current = self._classify(xy[index:index + 1])[0]
             if current == 0:
@@ -235,6 +246,12 @@ class IncrementalModel(EquilibriumModel):
             verdict[index] = current
         equilibrium = verdict > 0
         return CheckResult(equilibrium, self._margins(xy, equilibrium))
+
+    def _clip_margins(self, distance, equilibrium: np.ndarray) -> np.ndarray:
+        margin = np.full(equilibrium.shape[0], -np.inf) if distance is None else distance
+        margin[equilibrium] = np.maximum(margin[equilibrium], 0.0)
+        margin[~equilibrium] = np.minimum(margin[~equilibrium], 0.0)
+        return margin
 
     # --- margins and polygons -----------------------------------------------------
     def inner_polygon(self) -> SupportPolygon | None:
@@ -254,13 +271,8 @@ class IncrementalModel(EquilibriumModel):
         if self.empty:
             return np.full(xy.shape[0], -np.inf)
         inner = self.inner_polygon()
-        if inner is None:
-            margin = np.full(xy.shape[0], -np.inf)
-        else:
-            margin = inner.signed_distance(xy)
-        margin[equilibrium] = np.maximum(margin[equilibrium], 0.0)
-        margin[~equilibrium] = np.minimum(margin[~equilibrium], 0.0)
-        return margin
+        return self._clip_margins(None if inner is None else inner.signed_distance(xy),
+                                  equilibrium)
 
     def converge(self, tolerance: float = 1e-4, max_lps: int = 500) -> bool:
         """Refine until every Y_out vertex is within ``tolerance`` [m] of Y_in.

@@ -12,8 +12,9 @@ free, (9) becomes the 4-variable LP
     maximize   q . z + (d_3 a_y - d_4 a_x) / W,    q = (d_0, d_1, d_2, d_5) / W
     subject to G z <= -(a_y V_3 - a_x V_4),         G = V_w[[0, 1, 2, 5]]^T  (k m x 4)
 
-where V_3, V_4 are rows 3 and 4 of V_w. Only the right-hand side moves with a, so one
-persistent model is re-solved with a warm start. Its optimum h* gives the Y_out
+where V_3, V_4 are rows 3 and 4 of V_w. Only the right-hand side moves with a, so the
+optimal basis of one direction is dual feasible for the next: a small dense dual simplex
+(solvers/dual_simplex4.py) re-solves from it, HiGHS seeds it and backs it up. Its optimum h* gives the Y_out
 half-plane a . c <= -d^T h* (per unit W). (9) unbounded means (7) infeasible: Y is empty;
 (9) infeasible means (7) unbounded: Y is unbounded in direction a. Robust equilibrium
 only changes d into d - A l (Section V-C).
@@ -29,8 +30,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..polygon import SupportPolygon, polygon_from_ccw_vertices, polygon_from_halfplanes
-from ..solvers import LinearProgram, LPStatus
+from ..polygon import (SupportPolygon, cyclic_shift, intersect_sorted_halfplanes,
+                       polygon_from_ccw_vertices)
+from ..solvers import LPStatus
+from ..solvers.dual_simplex4 import WarmDualSimplex
 from .base import EquilibriumError
 from .incremental import BOX, IncrementalModel
 
@@ -47,25 +50,20 @@ class IPRModel(IncrementalModel):
         d = self.wrench.d / weight
         self._torque_rows = V[[3, 4]]                      # V_3, V_4
         self._d34 = d[[3, 4]]
-        G = V[_FREE].T
-        rows = G.shape[0]
-        self._rows = np.arange(rows, dtype=np.int32)
-        self._lp = LinearProgram(-d[_FREE], G, np.full(rows, -np.inf), np.zeros(rows),
-                                 np.full(4, -np.inf), np.full(4, np.inf))
+        self._lp = WarmDualSimplex(V[_FREE].T, d[_FREE])
         self._chord_cache: tuple[int, tuple[np.ndarray, np.ndarray]] = (-1, None)
 
     def _bound(self, direction: np.ndarray):
         ax, ay = direction
-        rhs = -(ay * self._torque_rows[0] - ax * self._torque_rows[1])
-        self._lp.set_row_bounds(self._rows, np.full(rhs.shape, -np.inf), rhs)
-        solution = self._lp.solve()
+        rhs = ax * self._torque_rows[1] - ay * self._torque_rows[0]
+        solution = self._lp.solve(rhs, hint=direction)
         if solution.status == LPStatus.UNBOUNDED:
             return "empty", None, None
         if solution.status == LPStatus.INFEASIBLE:
             return "unbounded", None, None
         if solution.status != LPStatus.OPTIMAL:
             raise EquilibriumError(f"ipr: LP (9) failed ({solution.status.value})")
-        d_dot_h = -solution.objective + self._d34[0] * ay - self._d34[1] * ax
+        d_dot_h = solution.objective + self._d34[0] * ay - self._d34[1] * ax
         return "bounded", -float(d_dot_h), None
 
     def _inner_halfplanes(self):
@@ -82,7 +80,7 @@ class IPRModel(IncrementalModel):
         if vertices.shape[0] < 5 or np.any(kinds == BOX):
             return none
         vertices = _snap_coincident(vertices, 1e-7 * self._scale)
-        chord = np.roll(vertices, -2, axis=0) - vertices
+        chord = cyclic_shift(vertices, 2) - vertices
         length = np.linalg.norm(chord, axis=1)
         keep = length > 0.0
         if not np.any(keep):
@@ -100,10 +98,10 @@ class IPRModel(IncrementalModel):
             slack = candidate @ normals.T - offsets
             if np.all(slack <= 1e-9 * self._scale):
                 return polygon_from_ccw_vertices(candidate)
-        polygon = polygon_from_halfplanes(normals, offsets, self._scale)
-        if polygon.empty or polygon.vertices.shape[0] < 3:
+        vertices = intersect_sorted_halfplanes(normals, offsets)
+        if vertices is None or vertices.shape[0] < 3:
             return None
-        return polygon
+        return polygon_from_ccw_vertices(vertices)
 
 
 def _snap_coincident(vertices: np.ndarray, tolerance: float) -> np.ndarray:
@@ -123,12 +121,11 @@ def _snap_coincident(vertices: np.ndarray, tolerance: float) -> np.ndarray:
 
 def _consecutive_intersections(normals: np.ndarray, offsets: np.ndarray):
     """Vertices of the chord star's inner polygon: line i meets line i + 1."""
-    following = np.roll(np.arange(offsets.size), -1)
-    a1, a2 = normals, normals[following]
+    a1, a2 = normals, cyclic_shift(normals, 1)
     det = a1[:, 0] * a2[:, 1] - a1[:, 1] * a2[:, 0]
     if np.any(np.abs(det) < 1e-12):
         return None
-    b1, b2 = offsets, offsets[following]
+    b1, b2 = offsets, cyclic_shift(offsets, 1)
     x = (b1 * a2[:, 1] - b2 * a1[:, 1]) / det
     y = (a1[:, 0] * b2 - a2[:, 0] * b1) / det
     return np.column_stack([x, y])
