@@ -393,7 +393,7 @@ def polygon_from_ccw_vertices(vertices: np.ndarray) -> SupportPolygon:
     vertices = np.asarray(vertices, dtype=float)
     edges = cyclic_shift(vertices, 1) - vertices
     lengths = np.linalg.norm(edges, axis=1)
-    keep = lengths > 1e-15
+    keep = lengths > 1e-10   # [m]: rounding-level duplicates, e.g. two LP maximizers
     vertices, edges, lengths = vertices[keep], edges[keep], lengths[keep]
     units = edges / lengths[:, None]
     normals = np.column_stack([units[:, 1], -units[:, 0]])

@@ -1,6 +1,9 @@
 """HiGHS backend (highspy): a persistent model, dual simplex, warm starts, no presolve."""
 from __future__ import annotations
 
+import os
+import sys
+
 import numpy as np
 import highspy
 
@@ -12,6 +15,27 @@ _STATUS = {
     highspy.HighsModelStatus.kInfeasible: LPStatus.INFEASIBLE,
     highspy.HighsModelStatus.kUnbounded: LPStatus.UNBOUNDED,
 }
+
+
+def _silence_banner() -> None:
+    """HiGHS prints a copyright banner on stdout when the first instance is created; a
+    node's or a demo's output should not start with it."""
+    try:
+        sys.stdout.flush()
+        saved = os.dup(1)
+    except (OSError, ValueError):
+        highspy.Highs()
+        return
+    with open(os.devnull, "w") as devnull:
+        os.dup2(devnull.fileno(), 1)
+        try:
+            highspy.Highs()
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+
+
+_silence_banner()
 
 
 def _finite(values: np.ndarray) -> np.ndarray:

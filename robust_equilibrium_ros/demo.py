@@ -1,0 +1,88 @@
+"""Core demo (no ROS): a biped on flat ground and on slopes, every method side by side.
+
+Run with ``python -m robust_equilibrium_ros.demo`` (``make demo`` runs it before the node
+demo). Prints each method's support polygon and its verdicts and margins for a few CoMs.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import ContactSet, available_methods, build_model, rectangle_contacts
+
+FOOT_HALF_SIZES = (0.11, 0.06)   # [m], a humanoid sole
+MASS = 54.0                      # [kg]
+
+
+def rotation(roll: float, pitch: float) -> np.ndarray:
+    """R = R_y(pitch) R_x(roll) [rad]."""
+    cr, sr, cp, sp = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch)
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    return ry @ rx
+
+
+def biped(left_tilt=(0.0, 0.0), right_tilt=(0.0, 0.0), step=0.0, friction=0.5) -> ContactSet:
+    """Two feet 0.2 m apart; ``step`` [m] raises and advances the left one."""
+    feet = [rectangle_contacts([step, 0.1, step / 2], rotation(*left_tilt), FOOT_HALF_SIZES),
+            rectangle_contacts([0.0, -0.1, 0.0], rotation(*right_tilt), FOOT_HALF_SIZES)]
+    points, normals, tangents = (np.vstack(parts) for parts in zip(*feet))
+    return ContactSet(points, normals, friction=friction, mass=MASS, tangents=tangents)
+
+
+SCENES = {
+    "flat ground": biped(),
+    "both feet on a 20 deg slope (pitch)": biped((0.0, -0.35), (0.0, -0.35), friction=0.5),
+    "left foot on a 25 deg step edge, 0.15 m up": biped((0.44, 0.0), (0.0, 0.0), step=0.15),
+}
+COMS = np.array([[0.0, 0.0, 0.9], [0.05, 0.08, 0.9], [0.0, 0.17, 0.9], [0.15, 0.0, 0.9],
+                 [0.1, 0.1, 0.9]])
+
+
+def describe_polygon(model) -> str:
+    try:
+        polygon = model.support_polygon()
+    except NotImplementedError:
+        return "(no polygon: one LP per CoM)"
+    if polygon.empty:
+        return "empty: no CoM allows equilibrium"
+    text = " ".join(f"({x:+.3f},{y:+.3f})" for x, y in polygon.vertices)
+    return text if polygon.bounded else text + "  [unbounded]"
+
+
+def show_scene(title: str, stance: ContactSet, emax: float) -> None:
+    print(f"\n== {title}  (k = {stance.size} points, mu = {stance.friction[0]}, "
+          f"emax = {emax} N)")
+    header = "   method  " + "  ".join(f"({x:+.2f},{y:+.2f})" for x, y, _ in COMS)
+    rows = []
+    for method in available_methods():
+        try:
+            model = build_model(stance, method, generators=8, emax=emax)
+        except ValueError as error:
+            print(f"   {method:>6}  refused: {error}")
+            continue
+        if method in ("ip", "ipr"):
+            model.converge(1e-4)
+        result = model.check(COMS)
+        cells = "  ".join(f"{'yes' if ok else ' no'} {margin:+7.3f}" if not np.isnan(margin)
+                          else f"{'yes' if ok else ' no'}    n/a "
+                          for ok, margin in zip(result.equilibrium, result.margin))
+        rows.append(f"   {method:>6}  {cells}")
+        print(f"   {method:>6}  polygon: {describe_polygon(model)}")
+    print(header)
+    print("\n".join(rows))
+
+
+def main() -> None:
+    print("robust_equilibrium_ros core demo: verdict and signed margin [m] per CoM")
+    for title, stance in SCENES.items():
+        show_scene(title, stance, emax=0.0)
+    # emax is per contact point: 8 points x l_i must stay below the weight (530 N)
+    show_scene("flat ground, robust to 5 N force errors", SCENES["flat ground"], emax=5.0)
+    show_scene("left foot on the step edge, robust to 5 N force errors",
+               SCENES["left foot on a 25 deg step edge, 0.15 m up"], emax=5.0)
+    show_scene("flat ground, 20 N force errors: 8 x 77 N of margin exceed the weight",
+               SCENES["flat ground"], emax=20.0)
+
+
+if __name__ == "__main__":
+    main()
