@@ -1,0 +1,146 @@
+"""Shared helpers of the benchmark scripts: paths, timers, machine description, tables."""
+from __future__ import annotations
+
+import gc
+import json
+import os
+import platform
+import sys
+import time
+from datetime import datetime, timezone
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+RESULTS = os.path.join(HERE, "results")
+for _path in (HERE, ROOT):          # run from a clone without installing the package
+    if _path not in sys.path:
+        sys.path.insert(0, _path)
+
+import numpy as np  # noqa: E402
+
+
+class paused_gc:
+    """Context manager: no garbage collection inside a timed region."""
+
+    def __enter__(self):
+        self._was = gc.isenabled()
+        gc.disable()
+
+    def __exit__(self, *exc):
+        if self._was:
+            gc.enable()
+
+
+def time_call(function, loops: int = 1) -> float:
+    """Seconds per call of ``function()``, averaged over ``loops`` back-to-back calls."""
+    with paused_gc():
+        started = time.perf_counter()
+        for _ in range(loops):
+            function()
+        return (time.perf_counter() - started) / loops
+
+
+def median(values) -> float:
+    values = [v for v in values if v is not None and np.isfinite(v)]
+    return float(np.median(values)) if values else float("nan")
+
+
+def code_version() -> str:
+    """The measured code: BENCH_CODE_VERSION if set, else git HEAD (+ dirty core files)."""
+    if os.environ.get("BENCH_CODE_VERSION"):
+        return os.environ["BENCH_CODE_VERSION"]
+    import subprocess
+    try:
+        head = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "-C", ROOT, "status", "--porcelain", "--",
+                                "robust_equilibrium_ros"], capture_output=True, text=True,
+                               timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    if not head:
+        return "unknown"
+    return head + (" + uncommitted changes in robust_equilibrium_ros/" if dirty else "")
+
+
+def machine() -> dict:
+    """What the numbers were measured on."""
+    cpu = platform.processor() or "unknown"
+    try:
+        with open("/proc/cpuinfo") as info:
+            for line in info:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    versions = {}
+    for name in ("numpy", "scipy", "highspy", "pycddlib", "proxsuite", "hpp-centroidal-dynamics"):
+        try:
+            from importlib.metadata import version
+            versions[name] = version(name)
+        except Exception:           # noqa: BLE001 - only informative
+            versions[name] = "absent"
+    return {
+        "date_utc": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "load_average": os.getloadavg() if hasattr(os, "getloadavg") else None,
+        "python": platform.python_version(),
+        "versions": versions,
+        "OPENBLAS_CORETYPE": os.environ.get("OPENBLAS_CORETYPE", "unset"),
+        "code": code_version(),
+    }
+
+
+def machine_line(info: dict) -> str:
+    load = info.get("load_average")
+    load_text = ", load avg " + " ".join(f"{x:.2f}" for x in load) if load else ""
+    versions = ", ".join(f"{k} {v}" for k, v in info["versions"].items())
+    return (f"code {info.get('code', 'unknown')}; {info['date_utc']}; {info['cpu']}, {info['cores']} cores{load_text}; "
+            f"Python {info['python']}; {versions}; OPENBLAS_CORETYPE={info['OPENBLAS_CORETYPE']}")
+
+
+def markdown_table(header, rows) -> str:
+    lines = ["| " + " | ".join(header) + " |", "| " + " | ".join("---" for _ in header) + " |"]
+    for row in rows:
+        lines.append("| " + " | ".join(str(cell) for cell in row) + " |")
+    return "\n".join(lines)
+
+
+def fmt_time(seconds: float) -> str:
+    """Human units: ns / us / ms / s."""
+    if seconds is None or not np.isfinite(seconds):
+        return "n/a"
+    if seconds < 1e-6:
+        return f"{seconds * 1e9:.0f} ns"
+    if seconds < 1e-3:
+        return f"{seconds * 1e6:.1f} us"
+    if seconds < 1:
+        return f"{seconds * 1e3:.2f} ms"
+    return f"{seconds:.2f} s"
+
+
+def fmt_ratio(value: float) -> str:
+    return "n/a" if value is None or not np.isfinite(value) else f"{value:.2f}x"
+
+
+def write_results(name: str, data: dict, markdown: str) -> tuple[str, str]:
+    os.makedirs(RESULTS, exist_ok=True)
+    json_path = os.path.join(RESULTS, f"{name}.json")
+    md_path = os.path.join(RESULTS, f"{name}.md")
+    with open(json_path, "w") as handle:
+        json.dump(data, handle, indent=1, default=_json_default)
+    with open(md_path, "w") as handle:
+        handle.write(markdown.rstrip() + "\n")
+    return json_path, md_path
+
+
+def _json_default(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return str(value)
