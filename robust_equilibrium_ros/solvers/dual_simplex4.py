@@ -1,21 +1,25 @@
 """A tiny dense dual simplex for ``maximize q . z s.t. G z <= r`` with z free in R^n, n small.
 
-Written for IPR's 4-variable LP (Section III-A): G and q are fixed per stance and only r
-changes with the direction a. A basis B (n rows of G, G_B invertible) with multipliers
-lambda_B = G_B^-T q >= 0 is dual feasible for *every* r, so the optimal basis of the
-previous direction is a valid warm start: dual simplex pivots restore primal feasibility,
-usually in a handful of steps. The first basis comes from a HiGHS solve; any trouble
-(singular basis, iteration limit) falls back to HiGHS, so the answer never depends on this
-solver alone. Tested against HiGHS on random, infeasible, unbounded and degenerate LPs.
+Written for IPR's 4-variable LP (Section III-A), where G and q are fixed per stance and
+only r changes with the direction a. A basis B (n rows, G_B invertible) with multipliers
+lambda_B = G_B^-T q >= 0 is dual feasible for *every* r, so the optimal basis of an earlier
+direction is a valid warm start; dual simplex pivots then restore primal feasibility,
+usually in one or two steps.
+
+The very first basis needs no phase 1: the rows are extended with a far box
+|z_k| <= BOX, and the box rows sign(q_k) e_k form a dual feasible basis (lambda = |q|).
+At an optimum, a box row with a positive multiplier means that the true LP is unbounded
+(confirmed by HiGHS). HiGHS also takes over whenever the pivoting runs into trouble
+(iteration limit, a singular basis), so no answer rests on this solver alone.
 """
 from __future__ import annotations
 
 import numpy as np
-import highspy
 
 from .problem import LinearProgram, LPSolution, LPStatus
 
-MAX_PIVOTS = 60
+MAX_PIVOTS = 80
+BOX = 1e6
 
 
 class WarmDualSimplex:
@@ -26,18 +30,19 @@ class WarmDualSimplex:
     """
 
     def __init__(self, G: np.ndarray, q: np.ndarray):
-        self.G = np.ascontiguousarray(G, dtype=float)
+        G = np.asarray(G, dtype=float)
         self.q = np.asarray(q, dtype=float)
-        m, n = self.G.shape
-        self._n = n
-        self._fallback = LinearProgram(-self.q, self.G, np.full(m, -np.inf), np.zeros(m),
-                                       np.full(n, -np.inf), np.full(n, np.inf))
-        self._basis: np.ndarray | None = None
-        self._inverse: np.ndarray | None = None
-        # optimal bases seen so far, keyed by a caller's hint (IPR: the direction a)
-        self._hints = np.zeros((0, 0))
-        self._hinted: list[tuple[np.ndarray, np.ndarray]] = []
+        m, n = G.shape
+        self._m, self._n = m, n
+        self.G = np.vstack([G, np.eye(n), -np.eye(n)])          # real rows first
+        self._box_r = np.full(2 * n, BOX)
         self._row_scale = np.maximum(np.abs(self.G).max(axis=1), 1e-300)
+        start = np.where(self.q >= 0, m + np.arange(n), m + n + np.arange(n))
+        self._start = (start, np.linalg.inv(self.G[start]))
+        self._fallback: LinearProgram | None = None
+        # optimal bases seen so far, keyed by a caller's hint (IPR: the direction a)
+        self._hints: np.ndarray | None = None
+        self._hinted: list[tuple[np.ndarray, np.ndarray]] = []
         self.fallbacks = 0
         self.pivots = 0
 
@@ -45,52 +50,53 @@ class WarmDualSimplex:
         """maximize q . z s.t. G z <= r. Status OPTIMAL, INFEASIBLE, UNBOUNDED or ERROR.
 
         ``objective`` is the maximum q . z* (not its negative). ``hint``: a unit vector
-        that says which earlier problem this one resembles (largest dot product wins);
-        its optimal basis is the warm start, which saves pivots.
+        saying which earlier problem this one resembles (largest dot product wins); that
+        problem's optimal basis is the warm start.
         """
-        r = np.asarray(r, dtype=float)
+        r = np.concatenate([np.asarray(r, dtype=float), self._box_r])
+        basis, inverse = self._start
         if hint is not None and self._hinted:
-            self._basis, self._inverse = self._hinted[int(np.argmax(self._hints @ hint))]
-        if self._basis is not None:
-            solution = self._dual_simplex(r)
-            if solution is not None:
-                self._remember(hint, solution)
-                return solution
-        solution = self._solve_with_highs(r)
-        self._remember(hint, solution)
+            basis, inverse = self._hinted[int(np.argmax(self._hints @ hint))]
+        result = self._dual_simplex(r, basis, inverse)
+        if result is None:
+            return self._solve_with_highs(r[:self._m])
+        solution, basis, inverse, on_box = result
+        if on_box:
+            return self._solve_with_highs(r[:self._m])
+        if solution.status == LPStatus.OPTIMAL and hint is not None:
+            hint = np.asarray(hint, dtype=float)[None, :]
+            self._hints = hint if self._hints is None else np.vstack([self._hints, hint])
+            self._hinted.append((basis, inverse))
         return solution
 
-    def _remember(self, hint, solution: LPSolution) -> None:
-        if hint is None or solution.status != LPStatus.OPTIMAL or self._basis is None:
-            return
-        hint = np.asarray(hint, dtype=float)
-        self._hints = hint[None, :] if not self._hinted else np.vstack([self._hints, hint])
-        self._hinted.append((self._basis, self._inverse))
-
-    # --- the pivoting ---------------------------------------------------------------
-    def _dual_simplex(self, r: np.ndarray) -> LPSolution | None:
-        G, basis, inverse = self.G, self._basis.copy(), self._inverse.copy()
+    def _dual_simplex(self, r, basis, inverse):
+        """Pivot from a dual feasible basis; None when it gives up (use HiGHS)."""
+        G = self.G
+        basis = basis.copy()
         multipliers = inverse.T @ self.q
-        tolerance = 1e-9 * max(1.0, float(np.abs(r).max()))
+        tolerance = 1e-9 * max(1.0, float(np.abs(r[:self._m]).max(initial=0.0)))
         for _ in range(MAX_PIVOTS):
             z = inverse @ r[basis]
             slack = (r - G @ z) / self._row_scale
             entering = int(np.argmin(slack))
             if slack[entering] >= -tolerance:
-                self._basis, self._inverse = basis, inverse
-                return LPSolution(LPStatus.OPTIMAL, z, float(self.q @ z))
+                on_box = bool(np.any((basis >= self._m) & (multipliers > 1e-12)))
+                return (LPSolution(LPStatus.OPTIMAL, z, float(self.q @ z)), basis, inverse,
+                        on_box)
             alpha = inverse.T @ G[entering]
             candidates = np.flatnonzero(alpha > 1e-12)
             if candidates.size == 0:
-                self._basis, self._inverse = basis, inverse
-                return LPSolution(LPStatus.INFEASIBLE)
+                return LPSolution(LPStatus.INFEASIBLE), basis, inverse, False
             ratios = multipliers[candidates] / alpha[candidates]
             leaving = int(candidates[np.argmin(ratios)])
+            if abs(alpha[leaving]) < 1e-9 * np.abs(alpha).max():
+                return None                        # near-singular pivot
             step = float(ratios.min())
             multipliers = multipliers - step * alpha
             multipliers[leaving] = step
+            # row `leaving` of G_B becomes G[entering]: Sherman-Morrison update
             column = inverse[:, leaving] / alpha[leaving]
-            alpha[leaving] -= 1.0          # B' = B + e_i (g - B_i)^T, Sherman-Morrison
+            alpha[leaving] -= 1.0
             inverse = inverse - column[:, None] * alpha[None, :]
             basis[leaving] = entering
             self.pivots += 1
@@ -98,28 +104,13 @@ class WarmDualSimplex:
 
     def _solve_with_highs(self, r: np.ndarray) -> LPSolution:
         self.fallbacks += 1
-        m = r.shape[0]
-        lp = self._fallback
-        lp.set_row_bounds(np.arange(m), np.full(m, -np.inf), r)
-        solution = lp.solve()
+        m, n = self._m, self._n
+        if self._fallback is None:
+            self._fallback = LinearProgram(-self.q, self.G[:m], np.full(m, -np.inf),
+                                           np.zeros(m), np.full(n, -np.inf), np.full(n, np.inf))
+        self._fallback.set_row_bounds(np.arange(m), np.full(m, -np.inf), r)
+        solution = self._fallback.solve()
         if solution.status == LPStatus.OPTIMAL:
-            self._adopt_basis(lp)
             return LPSolution(LPStatus.OPTIMAL, solution.x, -solution.objective)
         return solution
 
-    def _adopt_basis(self, lp: LinearProgram) -> None:
-        """Take HiGHS's active rows as the warm-start basis when it is a proper one."""
-        basis = lp._impl._highs.getBasis()
-        at_bound = np.array([status != highspy.HighsBasisStatus.kBasic
-                             for status in basis.row_status])
-        rows = np.flatnonzero(at_bound)
-        columns_basic = all(status == highspy.HighsBasisStatus.kBasic
-                            for status in basis.col_status)
-        if rows.size != self._n or not columns_basic:
-            self._basis = None
-            return
-        G_B = self.G[rows]
-        if np.linalg.cond(G_B) > 1e10:
-            self._basis = None
-            return
-        self._basis, self._inverse = rows, np.linalg.inv(G_B)
