@@ -81,8 +81,8 @@ class SupportPolygon:
         violation = self.normals @ coms
         violation -= self.offsets[:, None]
         distance = -violation.max(axis=0)
-        outside = np.flatnonzero(distance < 0)
-        if outside.size:
+        outside = distance < 0
+        if outside.any():
             if self._aligned:
                 distance[outside] = -self._edge_distance(coms[:, outside],
                                                          violation[:, outside])

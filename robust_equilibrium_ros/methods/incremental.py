@@ -228,10 +228,14 @@ class IncrementalModel(EquilibriumModel):
         if self.empty:
             return CheckResult(np.zeros(xy.shape[0], dtype=bool), np.full(xy.shape[0], -np.inf))
         inner = self.inner_polygon()
-        distance = inner.signed_distance(xy) if inner is not None else None
-        verdict = np.zeros(xy.shape[0], dtype=int)
-        if distance is not None:
-            verdict[distance >= -BOUNDARY_TOLERANCE] = 1
+        if inner is not None:
+            distance = inner.signed_distance(xy)
+            inside = distance >= -BOUNDARY_TOLERANCE
+            if inside.all():                      # the common case once Y_in has grown
+                return CheckResult(inside, np.maximum(distance, 0.0))
+            verdict = inside.astype(int)
+        else:
+            distance, verdict = None, np.zeros(xy.shape[0], dtype=int)
         verdict[self.outer.outside_real(xy)] = -1
         undecided = np.flatnonzero(verdict == 0)
         if undecided.size == 0:
@@ -247,11 +251,12 @@ class IncrementalModel(EquilibriumModel):
         equilibrium = verdict > 0
         return CheckResult(equilibrium, self._margins(xy, equilibrium))
 
-    def _clip_margins(self, distance, equilibrium: np.ndarray) -> np.ndarray:
-        margin = np.full(equilibrium.shape[0], -np.inf) if distance is None else distance
-        margin[equilibrium] = np.maximum(margin[equilibrium], 0.0)
-        margin[~equilibrium] = np.minimum(margin[~equilibrium], 0.0)
-        return margin
+    @staticmethod
+    def _clip_margins(distance, equilibrium: np.ndarray) -> np.ndarray:
+        """Make the conservative margin agree in sign with the verdict."""
+        if distance is None:
+            return np.where(equilibrium, 0.0, -np.inf)
+        return np.where(equilibrium, np.maximum(distance, 0.0), np.minimum(distance, 0.0))
 
     # --- margins and polygons -----------------------------------------------------
     def inner_polygon(self) -> SupportPolygon | None:

@@ -42,7 +42,7 @@ _FREE = [0, 1, 2, 5]
 
 class IPRModel(IncrementalModel):
     name = "ipr"
-    initial_directions = 6
+    initial_directions = 5
 
     def _prepare_lp(self) -> None:
         weight = self.wrench.weight

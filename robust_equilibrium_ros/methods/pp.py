@@ -14,32 +14,53 @@ from ..polygon import polygon_from_halfplanes
 from .base import EquilibriumError, PolygonModel
 
 _PERTURBATIONS = (0.0, 1e-9, 1e-7, 1e-5)
+#: cdd row orders tried, unperturbed, when the default one fails (floating point).
+_ROW_ORDERS = ("LEX_MAX", "MAX_INDEX", "MIN_INDEX", "RANDOM_ROW", "MAX_CUTOFF", "MIX_CUTOFF",
+               "MIN_CUTOFF")
 
 
-def giw_face_matrix(wrench_generators: np.ndarray, seed: int = 0) -> np.ndarray:
-    """Face form H (r, 6) of the cone spanned by the columns of V_w: {H w <= 0}.
-
-    cdd in floating point can fail on degenerate input; like the authors' library we
-    retry with tiny random perturbations of the generators, then give up clearly.
-    """
+def _attempts(wrench_generators: np.ndarray, seed: int):
+    """(generators, row order) to try in turn: as given with cdd's default order, as
+    given with other row orders, then with growing random perturbations."""
+    yield wrench_generators, None
+    for name in _ROW_ORDERS:
+        order = getattr(cdd.RowOrderType, name, None)
+        if order is not None:
+            yield wrench_generators, order
     rng = np.random.default_rng(seed)
     scale = max(float(np.abs(wrench_generators).max()), 1.0)
+    for epsilon in _PERTURBATIONS[1:]:
+        yield wrench_generators + epsilon * scale * rng.standard_normal(
+            wrench_generators.shape), None
+
+
+def giw_face_matrix(wrench_generators: np.ndarray, seed: int = 0, accept=None) -> np.ndarray:
+    """Face form H (r, 6) of the cone spanned by the columns of V_w: {H w <= 0}.
+
+    cdd in floating point can fail on degenerate input ("numerical inconsistency"); we
+    then retry with other row orders and, like the authors' library, with tiny random
+    perturbations of the generators, then give up clearly. A retry can also *succeed*
+    with an incomplete face list (too few facets: a too large region), so every retry's
+    result must pass ``accept(H)`` when it is given.
+    """
     last_error = None
-    for epsilon in _PERTURBATIONS:
-        generators = wrench_generators
-        if epsilon:
-            generators = generators + epsilon * scale * rng.standard_normal(generators.shape)
+    for attempt, (generators, order) in enumerate(_attempts(wrench_generators, seed)):
         try:
-            return _face_matrix(generators)
+            H = _face_matrix(generators, order)
         except (RuntimeError, ValueError) as error:
             last_error = error
+            continue
+        if attempt == 0 or accept is None or accept(H):
+            return H
+        last_error = RuntimeError("a retry gave an incomplete face list")
     raise EquilibriumError(f"pp: cdd failed on this stance after perturbation ({last_error})")
 
 
-def _face_matrix(generators: np.ndarray) -> np.ndarray:
+def _face_matrix(generators: np.ndarray, row_order=None) -> np.ndarray:
     rays = np.hstack([np.zeros((generators.shape[1], 1)), generators.T])
     matrix = cdd.matrix_from_array(rays, rep_type=cdd.RepType.GENERATOR)
-    polyhedron = cdd.polyhedron_from_matrix(matrix)
+    polyhedron = (cdd.polyhedron_from_matrix(matrix) if row_order is None
+                  else cdd.polyhedron_from_matrix(matrix, row_order=row_order))
     inequalities = cdd.copy_inequalities(polyhedron)
     rows = np.array(inequalities.array, dtype=float).reshape(-1, 7)
     if rows.shape[0] and np.any(np.abs(rows[:, 0]) > 1e-6 * max(1.0, np.abs(rows).max())):
@@ -58,9 +79,33 @@ class PPModel(PolygonModel):
     name = "pp"
 
     def _build(self) -> None:
-        H = giw_face_matrix(self.wrench.wrench_generators)
+        H = giw_face_matrix(self.wrench.wrench_generators, accept=self._region_is_feasible)
         self.face_matrix = H
+        self._polygon = self._polygon_of(H)
+
+    def _polygon_of(self, H: np.ndarray):
         weight = self.wrench.weight
         normals = H @ self.wrench.D_xy / weight
         offsets = -H @ self.wrench.d / weight
-        self._polygon = polygon_from_halfplanes(normals, offsets, self._scale)
+        return polygon_from_halfplanes(normals, offsets, self._scale)
+
+    def _region_is_feasible(self, H: np.ndarray) -> bool:
+        """Check a retried face list: every H satisfies H V_w <= 0 (so its region holds
+        the true one); if also every vertex of its polygon (pulled 1e-6 m inwards) passes
+        the feasibility LP (5), the polygon is inside the true region: it is exact."""
+        from .lp import FeasibilityLP
+
+        scale = max(1.0, float(np.abs(self.wrench.wrench_generators).max()))
+        if np.any(H @ self.wrench.wrench_generators > 1e-6 * scale):
+            return False
+        polygon = self._polygon_of(H)
+        if polygon.empty or polygon.vertices.shape[0] == 0:
+            return True
+        vertices = polygon.vertices
+        centre = vertices.mean(axis=0)
+        towards = centre - vertices
+        length = np.linalg.norm(towards, axis=1, keepdims=True)
+        inside = vertices + np.where(length > 1e-6, 1e-6 * towards / np.maximum(length, 1e-300),
+                                     0.0)
+        lp = FeasibilityLP(self.wrench)
+        return all(lp.feasible(v) for v in inside)
