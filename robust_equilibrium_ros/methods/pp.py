@@ -14,15 +14,16 @@ from ..polygon import polygon_from_halfplanes
 from .base import EquilibriumError, PolygonModel
 
 _PERTURBATIONS = (0.0, 1e-9, 1e-7, 1e-5)
-#: cdd row orders tried, unperturbed, when the default one fails (floating point).
-_ROW_ORDERS = ("LEX_MAX", "MAX_INDEX", "MIN_INDEX", "RANDOM_ROW", "MAX_CUTOFF", "MIX_CUTOFF",
-               "MIN_CUTOFF")
+#: cdd row orders tried in turn, unperturbed. Random (fixed seed: deterministic) first:
+#: it ran 1.6x faster than cdd's default lexicographic order on 4-contact, 8-generator
+#: stances (median 54 vs 88 ms; benchmarks/README.md); the others when it fails.
+_ROW_ORDERS = ("RANDOM_ROW", "LEX_MIN", "LEX_MAX", "MAX_INDEX", "MIN_INDEX", "MAX_CUTOFF",
+               "MIX_CUTOFF", "MIN_CUTOFF")
 
 
 def _attempts(wrench_generators: np.ndarray, seed: int):
-    """(generators, row order) to try in turn: as given with cdd's default order, as
-    given with other row orders, then with growing random perturbations."""
-    yield wrench_generators, None
+    """(generators, row order) to try in turn: as given with each row order, then with
+    growing random perturbations (default order)."""
     for name in _ROW_ORDERS:
         order = getattr(cdd.RowOrderType, name, None)
         if order is not None:
@@ -87,7 +88,10 @@ class PPModel(PolygonModel):
         weight = self.wrench.weight
         normals = H @ self.wrench.D_xy / weight
         offsets = -H @ self.wrench.d / weight
-        return polygon_from_halfplanes(normals, offsets, self._scale)
+        points = self.stance.points[:, :2]
+        centre = points.mean(axis=0)
+        candidates = 0.5 * (np.vstack([centre, points]) + centre)   # likely inside Y
+        return polygon_from_halfplanes(normals, offsets, self._scale, candidates)
 
     def _region_is_feasible(self, H: np.ndarray) -> bool:
         """Check a retried face list: every H satisfies H V_w <= 0 (so its region holds
