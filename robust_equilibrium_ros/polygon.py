@@ -156,7 +156,8 @@ def _chebyshev_center(normals: np.ndarray, offsets: np.ndarray, radius_cap: floa
     return solution.x[:2], float(solution.x[2])
 
 
-def polygon_from_halfplanes(normals, offsets, scale: float = 1.0) -> SupportPolygon:
+def polygon_from_halfplanes(normals, offsets, scale: float = 1.0,
+                            interior_candidates=None) -> SupportPolygon:
     """The region {c in R^2 : normals @ c <= offsets}, with redundant rows removed.
 
     Args:
@@ -164,6 +165,8 @@ def polygon_from_halfplanes(normals, offsets, scale: float = 1.0) -> SupportPoly
         offsets: (e,) right-hand sides b_i.
         scale: a length [m] typical of the problem (e.g. the contacts' extent); sets the
             tolerances and the cap of the interior-point search.
+        interior_candidates: optional (p, 2) points likely to be strictly inside (e.g. the
+            contacts' centroid); the first one that is saves the Chebyshev-centre LP.
     """
     normals = np.asarray(normals, dtype=float).reshape(-1, 2)
     offsets = np.asarray(offsets, dtype=float).reshape(-1)
@@ -176,7 +179,9 @@ def polygon_from_halfplanes(normals, offsets, scale: float = 1.0) -> SupportPoly
         z2, z1 = np.zeros((0, 2)), np.zeros(0)
         return SupportPolygon(z2, z1, z2, False, False, _recession_rays(z2), z2, z2, z1, z1)
     scale = max(float(scale), 1e-3)
-    centre = _chebyshev_center(normals, offsets, radius_cap=1e3 * scale)
+    centre = _deepest_candidate(normals, offsets, interior_candidates, 1e-6 * scale)
+    if centre is None:
+        centre = _chebyshev_center(normals, offsets, radius_cap=1e3 * scale)
     if centre is None:
         return _empty_polygon()
     point, radius = centre
@@ -190,6 +195,16 @@ def polygon_from_halfplanes(normals, offsets, scale: float = 1.0) -> SupportPoly
     if radius < -1e-9 * scale:
         return _empty_polygon()
     return _assemble(normals[keep], offsets[keep], point, scale)
+
+
+def _deepest_candidate(normals, offsets, candidates, depth: float):
+    """(point, its depth) for the candidate deepest inside, if deeper than ``depth``."""
+    if candidates is None:
+        return None
+    candidates = np.asarray(candidates, dtype=float).reshape(-1, 2)
+    slack = (offsets[:, None] - normals @ candidates.T).min(axis=0)
+    best = int(np.argmax(slack))
+    return (candidates[best], float(slack[best])) if slack[best] > depth else None
 
 
 def _nonredundant_by_polarity(normals, offsets, interior) -> np.ndarray:
