@@ -11,6 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+#: Elements per (edges, CoMs) temporary in batch distance computations (256 KB).
+_CHUNK_ELEMENTS = 131072
 #: Points within this distance [m] of the boundary count as inside.
 BOUNDARY_TOLERANCE = 1e-9
 _PARALLEL = 1e-12
@@ -63,8 +65,11 @@ class SupportPolygon:
         """Exact signed Euclidean distance [m] to the boundary, positive inside.
 
         Inside, it is min_i (b_i - a_i . c) (the polygon is the intersection of its edge
-        half-planes); outside, the distance to the nearest boundary piece, min over
-        edges of sqrt(perpendicular^2 + overshoot along the edge^2). An empty region
+        half-planes); outside, the distance to the nearest boundary piece, which lies on
+        the edge e* that c violates most (or at one of its ends): if the nearest point is
+        inside edge e, a_e' . c - b_e' <= dist = a_e . c - b_e for every e'; if it is a
+        vertex v, c - v lies between the normals of v's two edges, the only candidates
+        for the largest a_e . (c - v). So one segment distance per CoM. An empty region
         gives -inf everywhere, the whole plane +inf.
 
         Arrays are laid out (edges, CoMs) so that every reduction runs across rows,
@@ -77,28 +82,39 @@ class SupportPolygon:
             return np.full(n, -np.inf)
         if self.normals.shape[0] == 0:
             return np.full(n, np.inf)
-        coms = points_xy.T
+        # chunks keep every (edges, CoMs) temporary in cache (and out of mmap'ed memory)
+        chunk = max(64, _CHUNK_ELEMENTS // self.normals.shape[0])
+        if n <= chunk:
+            return self._signed_distance_chunk(points_xy.T)
+        distance = np.empty(n)
+        for start in range(0, n, chunk):
+            distance[start:start + chunk] = self._signed_distance_chunk(
+                points_xy[start:start + chunk].T)
+        return distance
+
+    def _signed_distance_chunk(self, coms: np.ndarray) -> np.ndarray:
         violation = self.normals @ coms
         violation -= self.offsets[:, None]
         distance = -violation.max(axis=0)
         outside = distance < 0
         if outside.any():
             if self._aligned:
-                distance[outside] = -self._edge_distance(coms[:, outside],
-                                                         violation[:, outside])
+                # the most violated edge holds the nearest boundary point (see above)
+                nearest = violation[:, outside].argmax(axis=0)
+                distance[outside] = -self._segment_distance(coms[:, outside], nearest)
             else:
-                distance[outside] = -self._exterior_distance(points_xy[outside])
+                distance[outside] = -self._exterior_distance(coms.T[outside])
         return distance
 
-    def _edge_distance(self, coms: np.ndarray, violation: np.ndarray) -> np.ndarray:
-        """(2, n) exterior CoMs and their (e, n) edge violations -> (n,) distances."""
-        along = self._units @ coms
-        along -= np.einsum("ej,ej->e", self._units, self._starts)[:, None]
-        overshoot = np.maximum(along - self._t_high[:, None], 0.0)
-        overshoot += np.maximum(self._t_low[:, None] - along, 0.0)
-        squared = violation * violation
-        squared += overshoot * overshoot
-        return np.sqrt(squared.min(axis=0))
+    def _segment_distance(self, coms: np.ndarray, edges: np.ndarray) -> np.ndarray:
+        """(2, n) CoMs, (n,) edge indices -> (n,) distances to those boundary pieces."""
+        dx = coms[0] - self._starts[edges, 0]
+        dy = coms[1] - self._starts[edges, 1]
+        ux, uy = self._units[edges, 0], self._units[edges, 1]
+        t = np.clip(dx * ux + dy * uy, self._t_low[edges], self._t_high[edges])
+        dx -= t * ux
+        dy -= t * uy
+        return np.sqrt(dx * dx + dy * dy)
 
     def _exterior_distance(self, points_xy: np.ndarray) -> np.ndarray:
         rel = points_xy[:, None, :] - self._starts[None, :, :]
