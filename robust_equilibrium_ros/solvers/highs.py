@@ -47,8 +47,12 @@ class HighsModel:
 
     def __init__(self, cost, A, row_lower, row_upper, lower, upper):
         self._highs = highspy.Highs()
+        # tight tolerances: a maximizer of LP (7) is a vertex of IP's inner polygon and
+        # must not lie 1e-7 m outside the true region (the default tolerance)
         for option, value in (("output_flag", False), ("presolve", "off"),
-                              ("threads", 1), ("simplex_iteration_limit", 100000)):
+                              ("threads", 1), ("simplex_iteration_limit", 100000),
+                              ("primal_feasibility_tolerance", 1e-9),
+                              ("dual_feasibility_tolerance", 1e-9)):
             self._highs.setOptionValue(option, value)
         lp = highspy.HighsLp()
         lp.num_col_, lp.num_row_ = A.shape[1], A.shape[0]
