@@ -3,15 +3,27 @@
 w = A f with A = [I_3 ... I_3; p_1^ ... p_k^] (eq. 2); at static equilibrium the GIW is
 w0 = D c + d with D = [0; m g^], d = [-m g; 0] (eq. 3), which does not depend on c_z, so
 w0 = D_xy c_xy + d. A robust stance replaces d by d - A l (Section V-C).
+
+Moments are taken about a reference point ``origin`` near the contacts, not about the
+world origin: for contacts 1 km away the moment rows of V_w would be ~1e3 times its force
+rows, and both HiGHS (status Unknown) and cdd (wrong face lists) fail on that. Taking
+moments about o is the row operation T = [I 0; -o^ I] on w = A f = D_xy c + d, which keeps
+the solution set: T V_w are the generators' moments about o, T D_xy = D_xy (its force rows
+are zero), and T d = d_o - D_xy o, where d_o is d written with the points p_i - o. So every
+method still works in world coordinates c. ``origin`` is the points' mean rounded to a
+multiple of 8 m: zero (no change at all) for stances near the world origin, and p_i - o
+is computed exactly.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .cones import INNER, cone_generators, robust_force_offsets
 from .contacts import ContactSet
+
+_ORIGIN_GRID = 8.0  # [m], a power of two
 
 
 def cross_matrix(vectors: np.ndarray) -> np.ndarray:
@@ -44,6 +56,7 @@ class WrenchModel:
         D_xy: (6, 2) CoM-to-GIW map of eq. (3) restricted to c_xy.
         d: (6,) GIW offset, already robust: d - A l (Section V-C).
         force_offsets: (k, 3) the robust shifts l_i [N] (zero when emax = 0).
+        origin: (3,) the point [m] about which the moment rows are taken (see above).
     """
 
     stance: ContactSet
@@ -55,6 +68,7 @@ class WrenchModel:
     D_xy: np.ndarray
     d: np.ndarray
     force_offsets: np.ndarray
+    origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     @property
     def weight(self) -> float:
@@ -64,10 +78,13 @@ class WrenchModel:
 
 def build_wrench_model(stance: ContactSet, generators: int = 8, emax: float = 0.0,
                        linearization: str = INNER) -> WrenchModel:
-    """Assemble V_w, D_xy and the (robust) d for a stance. Units: N and N m."""
+    """Assemble V_w, D_xy and the (robust) d for a stance. Units: N and N m; moments
+    about ``origin`` (module docstring)."""
     force_generators = cone_generators(stance, generators, linearization)
     k, m, _ = force_generators.shape
-    moments = np.cross(np.repeat(stance.points, m, axis=0), force_generators.reshape(k * m, 3))
+    origin = _ORIGIN_GRID * np.round(stance.points.mean(axis=0) / _ORIGIN_GRID)
+    arms = stance.points - origin
+    moments = np.cross(np.repeat(arms, m, axis=0), force_generators.reshape(k * m, 3))
     wrench_generators = np.vstack([force_generators.reshape(k * m, 3).T, moments.T])
     weight = stance.mass * stance.gravity
     D_xy = np.zeros((6, 2))
@@ -76,8 +93,9 @@ def build_wrench_model(stance: ContactSet, generators: int = 8, emax: float = 0.
     offsets = robust_force_offsets(stance, emax)
     d = np.zeros(6)
     d[2] = weight
-    d = d - contact_wrench_matrix(stance.points) @ offsets.reshape(-1)
-    for array in (wrench_generators, D_xy, d, offsets):
+    d = d - contact_wrench_matrix(arms) @ offsets.reshape(-1)
+    d = d - D_xy @ origin[:2]
+    for array in (wrench_generators, D_xy, d, offsets, origin):
         array.setflags(write=False)
     return WrenchModel(stance, int(generators), float(emax), linearization, force_generators,
-                       wrench_generators, D_xy, d, offsets)
+                       wrench_generators, D_xy, d, offsets, origin)
