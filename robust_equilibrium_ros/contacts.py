@@ -11,6 +11,12 @@ import numpy as np
 
 STANDARD_GRAVITY = 9.81  # [m/s^2], the paper's value
 _MIN_NORM = 1e-9
+#: Largest accepted |coordinate| of a contact point [m]. Moments are taken about a point
+#: near the contacts (wrench.py), so a stance far from the world origin is fine, but the
+#: polygon tolerances (~1e-9 m) fall below float64 resolution past ~1e7 m, where pp was
+#: measured to return wrong regions. 1000 km leaves a wide margin; use a local frame
+#: beyond it.
+MAX_COORDINATE = 1e6
 
 
 def _as_float_array(value, name: str) -> np.ndarray:
@@ -67,7 +73,8 @@ class ContactSet:
 
     Raises:
         ValueError naming the field for NaN/inf, wrong shapes, zero normals, tangents
-        parallel to their normal, friction <= 0, mass <= 0, gravity <= 0 or k = 0.
+        parallel to their normal, friction <= 0, mass <= 0, gravity <= 0, k = 0 or a
+        point farther than MAX_COORDINATE from the origin.
     """
 
     points: np.ndarray
@@ -85,6 +92,9 @@ class ContactSet:
         k = points.shape[0]
         if k == 0:
             raise ValueError("points: a stance needs at least one contact point")
+        if np.any(np.abs(points) > MAX_COORDINATE):
+            raise ValueError(f"points: coordinates beyond {MAX_COORDINATE:g} m from the frame's "
+                             "origin; express the stance in a local frame")
         normals = _as_float_array(self.normals, "normals")
         if normals.shape != points.shape:
             raise ValueError(f"normals: expected shape {points.shape}, got {normals.shape}")
