@@ -84,37 +84,61 @@ class SupportPolygon:
             return np.full(n, np.inf)
         # chunks keep every (edges, CoMs) temporary in cache (and out of mmap'ed memory)
         chunk = max(64, _CHUNK_ELEMENTS // self.normals.shape[0])
+        # homogeneous coordinates (x, y, 1): one matrix product gives a . c - b
+        homogeneous = np.empty((3, n))
+        homogeneous[:2] = points_xy.T
+        homogeneous[2] = 1.0
+        rows = np.column_stack([self.normals, -self.offsets])
         if n <= chunk:
-            return self._signed_distance_chunk(points_xy.T)
+            return self._signed_distance_chunk(rows, homogeneous)
         distance = np.empty(n)
         for start in range(0, n, chunk):
             distance[start:start + chunk] = self._signed_distance_chunk(
-                points_xy[start:start + chunk].T)
+                rows, homogeneous[:, start:start + chunk])
         return distance
 
-    def _signed_distance_chunk(self, coms: np.ndarray) -> np.ndarray:
-        violation = self.normals @ coms
-        violation -= self.offsets[:, None]
+    def _signed_distance_chunk(self, rows: np.ndarray, homogeneous: np.ndarray) -> np.ndarray:
+        violation = rows @ homogeneous
+        coms = homogeneous[:2]
         distance = -violation.max(axis=0)
         outside = distance < 0
         if outside.any():
             if self._aligned:
                 # the most violated edge holds the nearest boundary point (see above)
+                # (and its neighbours: when adjacent edges are nearly parallel, float
+                # rounding of the violations can pick the wrong one of two near-equal ones)
                 nearest = violation[:, outside].argmax(axis=0)
-                distance[outside] = -self._segment_distance(coms[:, outside], nearest)
+                count = self.normals.shape[0]
+                exterior = coms[:, outside]
+                best = self._segment_distance(exterior, nearest)
+                for step in (-2, -1, 1, 2):
+                    if abs(step) < count:
+                        best = np.minimum(best, self._segment_distance(
+                            exterior, (nearest + step) % count))
+                distance[outside] = -best
             else:
                 distance[outside] = -self._exterior_distance(coms.T[outside])
         return distance
 
     def _segment_distance(self, coms: np.ndarray, edges: np.ndarray) -> np.ndarray:
         """(2, n) CoMs, (n,) edge indices -> (n,) distances to those boundary pieces."""
-        dx = coms[0] - self._starts[edges, 0]
-        dy = coms[1] - self._starts[edges, 1]
-        ux, uy = self._units[edges, 0], self._units[edges, 1]
-        t = np.clip(dx * ux + dy * uy, self._t_low[edges], self._t_high[edges])
+        sx, sy, ux, uy, t_low, t_high = np.take(self._piece_table, edges, axis=1)
+        dx = coms[0] - sx
+        dy = coms[1] - sy
+        t = dx * ux
+        t += dy * uy
+        np.clip(t, t_low, t_high, out=t)
         dx -= t * ux
         dy -= t * uy
-        return np.sqrt(dx * dx + dy * dy)
+        dx *= dx
+        dy *= dy
+        dx += dy
+        return np.sqrt(dx, out=dx)
+
+    def __post_init__(self) -> None:
+        table = np.vstack([self._starts.T, self._units.T, self._t_low, self._t_high]) \
+            if self._starts.shape[0] else np.zeros((6, 0))
+        object.__setattr__(self, "_piece_table", table)
 
     def _exterior_distance(self, points_xy: np.ndarray) -> np.ndarray:
         rel = points_xy[:, None, :] - self._starts[None, :, :]
@@ -378,11 +402,16 @@ def _recession_rays(normals: np.ndarray) -> np.ndarray:
 
 
 def _active_rows(normals, offsets, polygon, tolerance) -> np.ndarray:
-    """Rows on which at least two boundary vertices (an edge) lie."""
+    """Rows on which at least two boundary vertices (an edge) lie.
+
+    A segment region (collinear contacts) has two vertices: the rows that close its ends
+    touch one vertex each and must stay, or every CoM on the segment's line, however far
+    beyond its ends, would pass the half-plane test.
+    """
     touching = np.abs(polygon @ normals.T - offsets) <= tolerance
     count = touching.sum(axis=0)
     active = count >= 2
-    if not np.any(active):
+    if polygon.shape[0] <= 2 or not np.any(active):
         active = count >= 1
     return active
 
