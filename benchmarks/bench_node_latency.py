@@ -1,0 +1,335 @@
+#!/usr/bin/env python3
+"""Round-trip latency of the equilibrium node against a raw echo node, and the cost of the
+first query on a new stance per method.
+
+Round trip = client publishes a serialized CoM batch -> the server answers -> the client
+has the answer's bytes (matched by header stamp). Three processes: this client, and one
+server at a time, started like a user would:
+
+- ``echo``: a Python node with a raw subscription that publishes the query bytes back
+  (the transport floor: DDS + rclpy + one Python callback);
+- ``node``: ``equilibrium_node --ros-args --params-file config/params.yaml``.
+
+Usage:
+    python benchmarks/bench_node_latency.py            # 60 s per case, writes results
+    python benchmarks/bench_node_latency.py --short    # 3 s per case, quick sanity run
+    python benchmarks/bench_node_latency.py --first-query-only
+Results: benchmarks/results/node_latency.md (and .json).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+os.environ.setdefault("ROS_DOMAIN_ID", str(30 + os.getpid() % 60))
+
+import numpy as np  # noqa: E402
+import rclpy  # noqa: E402
+from geometry_msgs.msg import PoseArray  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from sensor_msgs.msg import PointCloud2  # noqa: E402
+
+from robust_equilibrium_ros import available_methods  # noqa: E402
+from robust_equilibrium_ros.ros import cdr  # noqa: E402
+from robust_equilibrium_ros.ros.conversions import biped_stance, contact_poses  # noqa: E402
+from robust_equilibrium_ros.ros.engine import EquilibriumEngine  # noqa: E402
+from robust_equilibrium_ros.ros.node import (latched_qos, make_executor, spin,  # noqa: E402
+                                             stream_qos)
+from robust_equilibrium_ros.ros.params import NodeConfig  # noqa: E402
+
+RESULTS = ROOT / "benchmarks" / "results"
+QOS_DEPTH = 1000
+BIN = Path(sys.executable).parent
+
+
+# --------------------------------------------------------------------------- echo server
+
+def serve_echo(executor_kind: str, ros_args: list[str]) -> None:
+    """The raw echo node: ~/query bytes back on ~/echo, nothing else."""
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    rclpy.init(args=ros_args)
+    node = Node("echo")
+    echo = node.create_publisher(PoseArray, "~/echo", stream_qos(QOS_DEPTH))
+    node.create_subscription(PoseArray, "~/query", echo.publish, stream_qos(QOS_DEPTH),
+                             raw=True)
+    executor = make_executor(executor_kind)
+    executor.add_node(node)
+    try:
+        spin(executor)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        rclpy.try_shutdown()
+
+
+# --------------------------------------------------------------------------- client
+
+ECHO_NAMESPACE = "/latency_echo"
+NODE_NAMESPACE = "/robust_equilibrium"
+
+
+class Target:
+    """One server as the client sees it: a query publisher and a result subscription."""
+
+    def __init__(self, client: Node, namespace: str, result_topic: str, result_type,
+                 callback):
+        self.queries = client.create_publisher(PoseArray, f"{namespace}/query",
+                                               stream_qos(QOS_DEPTH))
+        self.results = client.create_subscription(result_type, f"{namespace}/{result_topic}",
+                                                  callback, stream_qos(QOS_DEPTH),
+                                                  raw=True)
+
+    def matched(self) -> bool:
+        return (self.queries.get_subscription_count() > 0
+                and self.results.get_publisher_count() > 0)
+
+
+class LatencyClient(Node):
+    """Publishes paced batches to one target at a time; records each round trip by stamp."""
+
+    def __init__(self):
+        super().__init__("latency_client")
+        self.targets = {
+            "echo": Target(self, ECHO_NAMESPACE, "echo", PoseArray, self.on_result),
+            "node": Target(self, NODE_NAMESPACE, "result", PointCloud2, self.on_cloud)}
+        self.contacts = self.create_publisher(PoseArray, f"{NODE_NAMESPACE}/contacts",
+                                              latched_qos())
+        self.sent: dict[int, float] = {}
+        self.received: dict[int, float] = {}
+        self.statuses: set[int] = set()
+
+    def on_result(self, data: bytes) -> None:
+        now = time.perf_counter()
+        header, _, _ = cdr.decode_header(data)
+        self.received[header.stamp_ns] = now
+
+    def on_cloud(self, data: bytes) -> None:
+        self.on_result(data)
+        if len(self.received) % 97 == 1:  # sample: every answer should be status 0
+            self.statuses.update(cdr.decode_result_cloud(data).points["status"].tolist())
+
+    def wait_matched(self, timeout: float = 30.0) -> None:
+        deadline = time.monotonic() + timeout
+        while not all(target.matched() for target in self.targets.values()):
+            if time.monotonic() > deadline:
+                raise TimeoutError("a server did not show up")
+            time.sleep(0.05)
+
+    def run(self, target: str, coms: np.ndarray, rate: float, duration: float,
+            counter: list) -> dict:
+        """Publish ``rate`` batches per second for ``duration`` s to ``target``; collect."""
+        publisher = self.targets[target].queries
+        self.sent.clear()
+        self.received.clear()
+        period = 1.0 / rate
+        poses = np.hstack([coms, np.tile([0.0, 0, 0, 1], (len(coms), 1))])
+        start = time.perf_counter()
+        next_time = start
+        while next_time - start < duration:
+            delay = next_time - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+            counter[0] += 1
+            header = cdr.Header(counter[0] // 1_000_000_000, counter[0] % 1_000_000_000,
+                                "world")
+            data = cdr.encode_pose_array(header, poses)
+            self.sent[header.stamp_ns] = time.perf_counter()
+            publisher.publish(data)
+            next_time += period
+        achieved = len(self.sent) / (time.perf_counter() - start)
+        deadline = time.monotonic() + 3.0
+        while len(self.received) < len(self.sent) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        trips = np.array([self.received[k] - t for k, t in self.sent.items()
+                          if k in self.received]) * 1e3
+        return {"sent": len(self.sent), "lost": len(self.sent) - len(trips),
+                "rate_achieved": round(achieved, 1),
+                "p50_ms": float(np.percentile(trips, 50)) if trips.size else None,
+                "p99_ms": float(np.percentile(trips, 99)) if trips.size else None,
+                "max_ms": float(trips.max()) if trips.size else None}
+
+
+def start_servers(executor_kind: str, method: str | None) -> list[subprocess.Popen]:
+    """The echo node and equilibrium_node (started like a user would), both kept alive so
+    that each case measures them back to back under the same machine load."""
+    echo = [sys.executable, __file__, "--serve-echo", "--executor", executor_kind,
+            "--ros-args", "-r", f"__node:={ECHO_NAMESPACE[1:]}"]
+    node = [str(BIN / "equilibrium_node"), "--ros-args", "--params-file",
+            str(ROOT / "config" / "params.yaml"), "-p", f"executor:={executor_kind}",
+            "-p", f"qos_depth:={QOS_DEPTH}", "-p", "max_batch_size:=100000"]
+    if method:
+        node += ["-p", f"method:={method}"]
+    return [subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            for command in (echo, node)]
+
+
+def stop_server(process: subprocess.Popen) -> int:
+    process.send_signal(signal.SIGINT)
+    try:
+        return process.wait(10)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        return process.wait()
+
+
+def measure_latency(cases, duration: float, executor_kind: str, method: str | None):
+    servers = start_servers(executor_kind, method)
+    rows = []
+    rclpy.init()
+    try:
+        client = LatencyClient()
+        executor = make_executor(executor_kind)
+        executor.add_node(client)
+        spinner = threading.Thread(target=spin, args=(executor,), daemon=True)
+        spinner.start()
+        client.wait_matched()
+        points, normals, tangents = biped_stance(step_length=0.1)
+        client.contacts.publish(cdr.encode_pose_array(cdr.Header(1, 0, "world"),
+                                                      contact_poses(points, normals, tangents)))
+        rng = np.random.default_rng(0)
+        counter = [10_000_000_000]
+        for target in client.targets:  # warm-up
+            client.run(target, rng.uniform(-0.3, 0.3, (100, 3)), 200, 1.0, counter)
+        for batch, rate in cases:
+            coms = np.column_stack([rng.uniform(-0.3, 0.3, (batch, 2)), np.full(batch, 0.9)])
+            for target in client.targets:
+                row = {"target": target, "batch": batch, "rate_hz": rate,
+                       "load_avg_1min": round(os.getloadavg()[0], 2),
+                       **client.run(target, coms, rate, duration, counter)}
+                if target == "node" and client.statuses - {0}:
+                    row["non_zero_status"] = sorted(client.statuses - {0})
+                client.statuses.clear()
+                print(json.dumps(row), flush=True)
+                rows.append(row)
+    finally:
+        rclpy.try_shutdown()
+        exits = [stop_server(server) for server in servers]
+    print(f"server exit codes (echo, node): {exits}", flush=True)
+    return rows
+
+
+# --------------------------------------------------------------------------- first query
+
+def first_query_costs(stances: int = 30, batch: int = 100) -> list[dict]:
+    """What the node's single thread spends on a new stance: contacts callback (validate +
+    build the model) and the first query of ``batch`` CoMs, versus a repeated query."""
+    rng = np.random.default_rng(1)
+    rows = []
+    for method in available_methods():
+        engine = EquilibriumEngine(NodeConfig(method=method, cache_size=1000))
+        build, first, steady = [], [], []
+        for index in range(stances):
+            points, normals, tangents = biped_stance(step_length=rng.uniform(-0.3, 0.3),
+                                                     stance_width=rng.uniform(0.15, 0.35))
+            contacts = cdr.encode_pose_array(cdr.Header(index + 1, 0, "world"),
+                                             contact_poses(points, normals, tangents))
+            coms = np.column_stack([rng.uniform(-0.4, 0.4, (batch, 2)), np.full(batch, 0.9)])
+            query = cdr.encode_pose_array(cdr.Header(0, index, "world"), coms)
+            started = time.perf_counter()
+            engine.on_contacts(contacts)
+            built = time.perf_counter()
+            engine.on_query(query)
+            answered = time.perf_counter()
+            engine.on_query(query)
+            steady.append(time.perf_counter() - answered)
+            build.append(built - started)
+            first.append(answered - built)
+        build, first, steady = (np.array(v) * 1e3 for v in (build, first, steady))
+        rows.append({"method": method, "stances": stances, "batch": batch,
+                     "stance_ms_p50": float(np.median(build)), "stance_ms_max": float(build.max()),
+                     "first_query_ms_p50": float(np.median(first)),
+                     "first_query_ms_max": float(first.max()),
+                     "steady_query_ms_p50": float(np.median(steady))})
+        print(json.dumps(rows[-1]), flush=True)
+    return rows
+
+
+# --------------------------------------------------------------------------- report
+
+def _fmt(value) -> str:
+    return "-" if value is None else f"{value:.3f}"
+
+
+def write_report(latency: list[dict], first: list[dict], args, elapsed: float) -> None:
+    lines = ["# Node latency", "",
+             f"Command: `python benchmarks/bench_node_latency.py"
+             f"{' --short' if args.short else ''}` ({args.duration:g} s per case, "
+             f"executor `{args.executor}`, method `{args.method or 'from config/params.yaml'}`, "
+             f"{os.cpu_count()} CPUs, total {elapsed:.0f} s).", "",
+             "Round trip client publish -> result bytes received, in ms. `echo` is a raw "
+             "echo node (the transport floor); `node` is equilibrium_node. Both servers run "
+             "for the whole benchmark and each case measures them back to back, so they "
+             "share the machine's load (`load` = 1-min load average at the case's start, "
+             "on 2 shared cores). Lost = queries without a result 3 s after the last one "
+             "was sent.", "",
+             "| target | CoMs | rate [Hz] | achieved [Hz] | sent | lost | p50 | p99 | max | "
+             "p50 / echo | p99 / echo | load |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    echo = {(r["batch"], r["rate_hz"]): r for r in latency if r["target"] == "echo"}
+    for row in sorted(latency, key=lambda r: (r["rate_hz"], r["batch"], r["target"])):
+        base = echo.get((row["batch"], row["rate_hz"]))
+        ratio = lambda key: ("-" if row["target"] == "echo" or not base or base[key] is None
+                             or row[key] is None else f"{row[key] / base[key]:.2f}")
+        lines.append(f"| {row['target']} | {row['batch']} | {row['rate_hz']} | "
+                     f"{row['rate_achieved']} | {row['sent']} | {row['lost']} | "
+                     f"{_fmt(row['p50_ms'])} | {_fmt(row['p99_ms'])} | {_fmt(row['max_ms'])} "
+                     f"| {ratio('p50_ms')} | {ratio('p99_ms')} | {row['load_avg_1min']} |")
+    if first:
+        lines += ["", "## First query on a new stance (node thread, no DDS)", "",
+                  "What the node's single thread spends when a new stance arrives: the "
+                  "contacts callback (decode, validate, build the model: a cache miss) and "
+                  "the first query of 100 CoMs on it, versus the same query repeated. "
+                  "Queries arriving meanwhile wait in the reliable query history "
+                  "(`qos_depth`), none is lost.", "",
+                  "| method | stances | stance p50 [ms] | stance max [ms] | first query p50 "
+                  "[ms] | first query max [ms] | repeated query p50 [ms] |",
+                  "|---|---|---|---|---|---|---|"]
+        for row in first:
+            lines.append(f"| {row['method']} | {row['stances']} | {_fmt(row['stance_ms_p50'])}"
+                         f" | {_fmt(row['stance_ms_max'])} | {_fmt(row['first_query_ms_p50'])}"
+                         f" | {_fmt(row['first_query_ms_max'])} | "
+                         f"{_fmt(row['steady_query_ms_p50'])} |")
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    stem = "node_latency_short" if args.short else "node_latency"
+    (RESULTS / f"{stem}.md").write_text("\n".join(lines) + "\n")
+    (RESULTS / f"{stem}.json").write_text(json.dumps({"latency": latency, "first_query": first},
+                                                     indent=1))
+    print("\n".join(lines))
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--short", action="store_true", help="3 s per case")
+    parser.add_argument("--duration", type=float, default=None, help="[s] per case")
+    parser.add_argument("--executor", default="single_threaded",
+                        choices=("single_threaded", "events"))
+    parser.add_argument("--method", default=None, help="override config/params.yaml")
+    parser.add_argument("--first-query-only", action="store_true")
+    parser.add_argument("--serve-echo", action="store_true", help=argparse.SUPPRESS)
+    args, ros_args = parser.parse_known_args()
+    if args.serve_echo:
+        serve_echo(args.executor, ["echo"] + ros_args)
+        return 0
+    args.duration = args.duration or (3.0 if args.short else 60.0)
+    if args.method is None and "ipr" not in available_methods():
+        args.method = "pp"  # the default method is not registered in this checkout
+    started = time.monotonic()
+    cases = [(batch, rate) for rate in (100, 1000) for batch in (1, 100, 1000)]
+    latency = []
+    if not args.first_query_only:
+        latency = measure_latency(cases, args.duration, args.executor, args.method)
+    first = first_query_costs(10 if args.short else 50)
+    write_report(latency, first, args, time.monotonic() - started)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,39 @@
+# Parameters of the robust_equilibrium node (robust_equilibrium_ros/ros/params.py has the
+# same table, with ranges; a test keeps the two in sync). Load with
+#   equilibrium_node --ros-args --params-file config/params.yaml
+# Set at run time with `ros2 param set /robust_equilibrium <name> <value>`; a bad value is
+# refused with a reason and nothing changes. "read-only" ones are fixed at start-up.
+robust_equilibrium:
+  ros__parameters:
+    # Equilibrium test: ipr (incremental projection revisited, paper Sec. III), ip, pp
+    # (polytope projection, exact polygon), qf (quasi-flat contacts only), lp (one LP per CoM).
+    method: ipr
+    # Coulomb friction coefficient mu of every contact [-], > 0.
+    friction_coefficient: 0.3
+    # Generators of each linearized friction cone, 3..64 (8 = the paper's default).
+    generators_per_contact: 8
+    # Friction pyramid: inner (inscribed in the true cone, never optimistic) or outer.
+    cone_linearization: inner
+    # Robot mass m [kg], > 0.
+    mass: 54.0
+    # Force-tracking error bound emax [N] of the robust test (paper Sec. V); 0 = plain.
+    force_error_bound: 0.0
+    # Gravity magnitude [m/s^2]; gravity acts along -z of frame_id.
+    gravity: 9.81
+    # Gravity-aligned (z up) frame the contacts must be expressed in; "" accepts any frame.
+    # Queries must be in the frame of the active stance (else status 4).
+    frame_id: world
+    # Largest CoM batch computed; a larger query gets status 5 on every point.
+    max_batch_size: 10000
+    # Models kept in the cache (one per stance content and model settings), LRU evicted.
+    cache_size: 32
+    # read-only. History depth of ~/contacts, ~/query and ~/result (reliable). At 1 kHz a
+    # depth of 100 absorbs a 100 ms stall (e.g. a model build) without losing a query.
+    qos_depth: 100
+    # Minimum time [s] between republications of a support polygon that queries refined
+    # (ip/ipr learn it incrementally); 0 = publish only when the stance or model changes.
+    polygon_update_period: 0.1
+    # read-only. rclpy executor: single_threaded or events (rclpy.experimental).
+    executor: single_threaded
+    # read-only. Period [s] of the /diagnostics status.
+    diagnostics_period: 1.0

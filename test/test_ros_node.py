@@ -1,0 +1,282 @@
+"""The node in-process (executor on a thread) through real DDS on this machine.
+
+Answers are compared with the core's own ``build_model(...).check`` on the same stance;
+nothing here asserts on timing.
+"""
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.qos import QoSProfile
+
+from robust_equilibrium_ros import ContactSet, EquilibriumError, available_methods, build_model
+from robust_equilibrium_ros.ros.conversions import biped_stance, contact_poses
+from robust_equilibrium_ros.ros.engine import Status
+
+from ros_fixtures import DEFAULT_METHOD, Ros, domain_id, in_process_node, set_parameters
+
+RNG = np.random.default_rng(4)
+COMS = np.column_stack([RNG.uniform(-0.35, 0.45, (60, 2)), np.full(60, 0.9)])
+
+
+@pytest.fixture(scope="module")
+def ros():
+    ros = Ros(domain_id(__name__))
+    yield ros
+    ros.close()
+
+
+@pytest.fixture(scope="module")
+def node(ros):
+    return in_process_node(ros, cache_size=8, max_batch_size=500)
+
+
+@pytest.fixture(scope="module")
+def client(ros, node):
+    client = ros.client()
+    client.wait_for_server()
+    return client
+
+
+def core_answer(points, normals, tangents, coms, method=DEFAULT_METHOD, friction=0.3,
+                mass=54.0, generators=8, emax=0.0):
+    stance = ContactSet(points, normals, friction, mass, tangents)
+    return build_model(stance, method=method, generators=generators, emax=emax).check(coms)
+
+
+def publish_biped(client, **kwargs):
+    points, normals, tangents = biped_stance(**kwargs)
+    header = client.publish_stance(points, normals, tangents)
+    client.wait_polygon(header)
+    return header, (points, normals, tangents)
+
+
+def test_1_no_stance_yet_every_point_status_2_header_echoed(client):
+    header = client.send_query(COMS[:5])
+    result = client.wait_result(header)
+    assert result.header == header
+    assert (result.points["status"] == Status.NO_STANCE).all()
+    assert not result.points["equilibrium"].any()
+    np.testing.assert_array_equal(result.points["x"], COMS[:5, 0])
+    np.testing.assert_array_equal(result.points["z"], COMS[:5, 2])
+
+
+def test_answers_equal_the_core(client):
+    _, stance = publish_biped(client, step_length=0.1)
+    result = client.query(COMS)
+    expected = core_answer(*stance, COMS)
+    assert (result.points["status"] == Status.ANSWERED).all()
+    np.testing.assert_array_equal(result.points["equilibrium"].astype(bool),
+                                  expected.equilibrium)
+    np.testing.assert_allclose(result.points["margin"], expected.margin, atol=1e-12)
+    assert result.points["equilibrium"].any() and not result.points["equilibrium"].all()
+
+
+@pytest.mark.parametrize("method", [m for m in available_methods() if m != DEFAULT_METHOD])
+def test_every_method_is_selectable_and_equals_the_core(client, node, method):
+    _, stance = publish_biped(client, step_length=0.05)
+    assert all(r.successful for r in set_parameters(client, method=method))
+    try:
+        coms = COMS[:10] if method == "lp" else COMS
+        result = client.query(coms)
+        expected = core_answer(*stance, coms, method=method)
+        np.testing.assert_array_equal(result.points["equilibrium"].astype(bool),
+                                      expected.equilibrium)
+        np.testing.assert_allclose(result.points["margin"], expected.margin, atol=1e-12)
+    finally:
+        set_parameters(client, method=DEFAULT_METHOD)
+
+
+def test_support_polygon_stamped_with_the_stance(client, node):
+    points, normals, tangents = biped_stance(step_length=0.2)
+    header = client.publish_stance(points, normals, tangents)
+    polygon = client.wait_polygon(header)
+    assert polygon.header.frame_id == "world"
+    vertices = np.array([[p.x, p.y] for p in polygon.polygon.points])
+    expected = build_model(ContactSet(points, normals, tangents=tangents),
+                           method="pp").support_polygon()
+    if DEFAULT_METHOD == "pp":
+        np.testing.assert_allclose(vertices, expected.vertices, atol=1e-9)
+    else:  # ip/ipr: an inner approximation, conservative: inside the exact polygon
+        assert (expected.signed_distance(vertices) >= -1e-7).all()
+
+
+def test_results_in_order_one_per_query(client):
+    publish_biped(client)
+    headers = [client.send_query(COMS[i:i + 3]) for i in range(40)]
+    for index, header in enumerate(headers):
+        result = client.wait_result(header)
+        assert result.header == header
+        np.testing.assert_array_equal(result.points["x"], COMS[index:index + 3, 0])
+    assert list(client.arrival_order)[-40:] == [h.stamp_ns for h in headers]
+
+
+def test_invalid_com_only_that_point(client):
+    _, stance = publish_biped(client)
+    coms = COMS[:6].copy()
+    coms[2, 0] = np.nan
+    coms[4, 2] = np.inf
+    result = client.query(coms)
+    status = result.points["status"]
+    assert status.tolist() == [0, 0, Status.INVALID_COM, 0, Status.INVALID_COM, 0]
+    good = status == 0
+    expected = core_answer(*stance, coms[good])
+    np.testing.assert_array_equal(result.points["equilibrium"][good].astype(bool),
+                                  expected.equilibrium)
+
+
+def test_empty_query_gets_an_empty_result(client):
+    publish_biped(client)
+    result = client.query(np.zeros((0, 3)))
+    assert len(result.points) == 0
+
+
+def test_frame_mismatch_status_4(client):
+    publish_biped(client)
+    header = client.stamp()
+    header = type(header)(header.sec, header.nanosec, "odom")
+    result = client.wait_result(client.send_query(COMS[:4], header))
+    assert result.header.frame_id == "odom"
+    assert (result.points["status"] == Status.FRAME_MISMATCH).all()
+
+
+def test_invalid_stance_status_3_then_recovers(client, node):
+    points, normals, tangents = biped_stance()
+    poses = contact_poses(points, normals, tangents)
+    poses[1, 3:] = 0.0  # a zero quaternion: no contact frame
+    client.publish_stance_poses(poses)
+    result = wait_for_status(client, Status.STANCE_INVALID)
+    assert "quaternion" in node.engine.stance.reason
+    publish_biped(client)
+    assert (client.query(COMS[:3]).points["status"] == Status.ANSWERED).all()
+    assert result is not None
+
+
+def test_stance_in_the_wrong_frame_is_refused(client, node):
+    points, normals, tangents = biped_stance()
+    header = client.stamp()
+    client.publish_stance_poses(contact_poses(points, normals, tangents),
+                                type(header)(header.sec, header.nanosec, "odom"))
+    wait_for_status(client, Status.STANCE_INVALID)
+    assert "frame" in node.engine.stance.reason
+    publish_biped(client)
+
+
+def test_batch_over_max_batch_size_not_computed(client, node):
+    publish_biped(client)
+    checked = node.engine.stance.model.stats["coms_checked"]
+    result = client.query(np.zeros((501, 3)))
+    assert len(result.points) == 501
+    assert (result.points["status"] == Status.INTERNAL_ERROR).all()
+    assert node.engine.stance.model.stats["coms_checked"] == checked
+
+
+def test_numerical_failure_answers_status_5(client, node, monkeypatch):
+    publish_biped(client)
+
+    def failing(coms):
+        raise EquilibriumError("LP iteration limit")
+    monkeypatch.setattr(node.engine.stance.model, "check", failing)
+    result = client.query(COMS[:4])
+    assert (result.points["status"] == Status.INTERNAL_ERROR).all()
+    assert not result.points["equilibrium"].any()
+
+
+def test_empty_support_region_is_an_empty_polygon(client):
+    # one contact on a vertical wall: friction alone cannot carry the weight
+    header = client.publish_stance([[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
+    assert len(client.wait_polygon(header).polygon.points) == 0
+    result = client.query(COMS[:5])
+    assert (result.points["status"] == Status.ANSWERED).all()
+    assert not result.points["equilibrium"].any()
+
+
+def test_cache_reuses_models_across_stance_switches(client, node):
+    stats = node.engine.cache.stats
+    first, _ = publish_biped(client, step_length=0.31)
+    model_a = node.engine.stance.model
+    publish_biped(client, step_length=-0.31)
+    hits = stats.hits
+    publish_biped(client, step_length=0.31)  # A again, a new stamp
+    assert stats.hits == hits + 1
+    assert node.engine.stance.model is model_a
+
+
+def test_parameter_change_accepted_changes_answers_without_mixing(client, node):
+    _, stance = publish_biped(client, step_length=0.1)
+    before = client.query(COMS)
+    model_before = node.engine.stance.model
+    try:
+        assert all(r.successful for r in set_parameters(client, friction_coefficient=0.05,
+                                                        mass=80.0))
+        after = client.query(COMS)
+        expected = core_answer(*stance, COMS, friction=0.05, mass=80.0)
+        np.testing.assert_allclose(after.points["margin"], expected.margin, atol=1e-12)
+        assert node.engine.stance.model is not model_before
+    finally:
+        set_parameters(client, friction_coefficient=0.3, mass=54.0)
+    again = client.query(COMS)
+    np.testing.assert_array_equal(again.points["margin"], before.points["margin"])
+    assert node.engine.stance.model is model_before  # back from the cache, not rebuilt
+
+
+@pytest.mark.parametrize("values, words", [
+    ({"friction_coefficient": -0.1}, "friction_coefficient"),
+    ({"friction_coefficient": 0.0}, "friction_coefficient"),
+    ({"method": "magic"}, "method"),
+    ({"generators_per_contact": 2}, ""),
+    ({"cone_linearization": "sideways"}, "cone_linearization"),
+    ({"mass": 0.0}, "mass"),
+    ({"qos_depth": 5}, ""),  # read-only
+    ({"method": "pp", "gravity": -9.81}, "gravity"),  # all or nothing
+])
+def test_parameter_change_refused_changes_nothing(client, node, values, words):
+    config = node.engine.config
+    results = set_parameters(client, atomic=True, **values)
+    assert not all(r.successful for r in results)
+    assert words in " ".join(r.reason for r in results)
+    assert node.engine.config == config
+    for name in values:
+        assert node.get_parameter(name).value == getattr(config, name)
+
+
+def test_diagnostics_about_once_a_second(ros, client, node):
+    received = []
+    subscription = client.create_subscription(DiagnosticArray, "/diagnostics",
+                                              received.append, QoSProfile(depth=10))
+    try:
+        publish_biped(client)
+        client.query(COMS)
+        wait_until(lambda: any(s.name.startswith("robust_equilibrium")
+                               for m in received for s in m.status), timeout=5.0)
+    finally:
+        client.destroy_subscription(subscription)
+    status = [s for m in received for s in m.status][-1]
+    values = {v.key: v.value for v in status.values}
+    assert values["method"] == DEFAULT_METHOD
+    for key in ("cache_hits", "cache_misses", "queries_per_second", "latency_ms_p50",
+                "latency_ms_p99", "build_ms_max", "points_status_5_internal_error"):
+        assert key in values
+    assert int(values["queries"]) > 0
+
+
+# ---------------------------------------------------------------------- helpers
+
+def wait_for_status(client, status, timeout=5.0):
+    """Query until the node answers with ``status`` (a stance switch is asynchronous)."""
+    import time
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        result = client.query(COMS[:2])
+        if (result.points["status"] == status).all():
+            return result
+        time.sleep(0.02)
+    raise AssertionError(f"never got status {status}")
+
+
+def wait_until(predicate, timeout=5.0):
+    import time
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AssertionError("timed out")
+        time.sleep(0.02)
