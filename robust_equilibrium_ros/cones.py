@@ -14,6 +14,18 @@ def generator_angles(generators: int) -> np.ndarray:
     return np.pi / 4 + 2 * np.pi * np.arange(generators) / generators
 
 
+def _generator_count(generators) -> int:
+    """An integer >= 3, or ValueError naming ``generators`` (NaN, inf, strings, 2.5...)."""
+    try:
+        count = int(generators)
+        valid = count == generators and count >= 3
+    except (TypeError, ValueError, OverflowError):
+        valid = False
+    if not valid or isinstance(generators, bool):
+        raise ValueError(f"generators: need an integer >= 3, got {generators!r}")
+    return count
+
+
 def cone_generators(stance: ContactSet, generators: int = 8,
                     linearization: str = INNER) -> np.ndarray:
     """Unit generators of the linearized friction cones, V_f of Section II-E.
@@ -30,9 +42,7 @@ def cone_generators(stance: ContactSet, generators: int = 8,
     Returns:
         (k, m, 3) unit force directions, in the world frame.
     """
-    if int(generators) != generators or generators < 3:
-        raise ValueError(f"generators: need an integer >= 3, got {generators}")
-    generators = int(generators)
+    generators = _generator_count(generators)
     if linearization not in (INNER, OUTER):
         raise ValueError(f"linearization: expected 'inner' or 'outer', got {linearization!r}")
     mu = stance.friction
