@@ -92,10 +92,14 @@ def node_process(domain: int, *extra_args: str, params_file: Path | None = PARAM
     if method or "ipr" not in available_methods():
         command += ["-p", f"method:={method or DEFAULT_METHOD}"]
     command += list(extra_args)
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               PYTHONUNBUFFERED="1")
-    return subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True)
+    return subprocess.Popen(command, env=node_env(domain), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def node_env(domain: int) -> dict:
+    """This process's environment on ``domain``, discovery on localhost only."""
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+                PYTHONUNBUFFERED="1")
 
 
 def stop(process: subprocess.Popen, sig=signal.SIGINT, timeout: float = 10.0) -> tuple[int, str]:

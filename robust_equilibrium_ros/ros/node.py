@@ -23,6 +23,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point32, PolygonStamped, PoseArray
 from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -236,6 +237,9 @@ def main(args=None) -> int:
         spin(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except ParameterException as error:  # a bad --params-file value: say which, exit 2
+        print(f"{NODE_NAME}: refused parameter: {error}", file=sys.stderr)
+        return 2
     finally:
         if node is not None:
             node.destroy_node()
