@@ -37,10 +37,12 @@ class OuterApproximation:
         self.tolerance = tolerance
         self.real_normals = np.zeros((0, 2))
         self.real_offsets = np.zeros(0)
+        self._last_kind = BOX
         self.version = 0
 
     def add(self, normal: np.ndarray, offset: float, kind: int) -> None:
         """Intersect with {c : normal . c <= offset}; ``normal`` is a unit vector."""
+        self._last_kind = kind
         if kind == REAL:
             self.real_normals = np.vstack([self.real_normals, normal])
             self.real_offsets = np.append(self.real_offsets, offset)
@@ -90,6 +92,12 @@ class OuterApproximation:
             centre = self.vertices.mean(axis=0)
             normal, norm = self.vertices[i] - centre, np.linalg.norm(self.vertices[i] - centre)
         return normal / norm
+
+    def last_real_cuts(self, c: np.ndarray) -> bool:
+        """The most recent bound is a tight one and c lies beyond it."""
+        if self._last_kind != REAL:
+            return False
+        return float(self.real_normals[-1] @ c - self.real_offsets[-1]) > BOUNDARY_TOLERANCE
 
     def outside_real(self, xy: np.ndarray) -> np.ndarray:
         """(n,) bool: beyond some tight LP bound, hence certainly not in Y."""
@@ -161,37 +169,45 @@ class IncrementalModel(EquilibriumModel):
         """IP keeps the maximizers; IPR has none."""
 
     def _decide(self, c: np.ndarray) -> bool:
-        """Refine until c is decided; returns its verdict."""
-        xy = c[None, :]
-        start = self._centre if self.stats["lps"] == 0 else None
-        if start is not None:
-            toward = c - start
+        """Refine until c (undecided: in Y_out, not in Y_in) is decided; its verdict."""
+        if self.stats["lps"] == 0:
+            toward = c - self._centre
             angle0 = np.arctan2(toward[1], toward[0]) if np.any(toward) else 0.0
             for k in range(self.initial_directions):
                 angle = angle0 + 2 * np.pi * k / self.initial_directions
-                self._solve_direction(np.array([np.cos(angle), np.sin(angle)]))
-                verdict = self._classify(xy)[0]
-                if self.empty or verdict != 0:
+                direction = np.array([np.cos(angle), np.sin(angle)])
+                self._solve_direction(direction)
+                verdict, _ = self._after_cut(c, direction)
+                if verdict != 0:
                     return verdict > 0
+        direction = None
         for _ in range(MAX_REFINEMENTS_PER_COM):
-            verdict = self._classify(xy)[0]
-            if self.empty or verdict != 0:
+            verdict, direction = self._after_cut(c, direction)
+            if verdict != 0:
                 return verdict > 0
-            self._solve_direction(self._next_direction(c))
-        verdict = self._classify(xy)[0]
-        if self.empty or verdict != 0:
+            self._solve_direction(direction)
+        verdict, _ = self._after_cut(c, direction)
+        if verdict != 0:
             return verdict > 0
         return self._feasible(c)
 
-    def _next_direction(self, c: np.ndarray) -> np.ndarray:
+    def _after_cut(self, c: np.ndarray, direction):
+        """(verdict, next direction) for an undecided c after one more LP in ``direction``.
+
+        Only the newest bound can have cut c off (it was inside all earlier ones)."""
+        if self.empty:
+            return -1, None
+        if direction is not None and self.outer.last_real_cuts(c):
+            return -1, None
         untouched = self.outer.untouched_edge_normal()
-        if untouched is not None:
-            return untouched
         normals, offsets = self._inner_halfplanes()
         if offsets.size == 0:
-            return self._fallback_direction(c)
+            return 0, untouched if untouched is not None else self._fallback_direction(c)
         violation = normals @ c - offsets
-        return normals[int(np.argmax(violation))]
+        worst = int(np.argmax(violation))
+        if violation[worst] <= BOUNDARY_TOLERANCE:
+            return 1, None
+        return 0, untouched if untouched is not None else normals[worst]
 
     def _fallback_direction(self, c: np.ndarray) -> np.ndarray:
         """While Y_in is empty: cut the Y_out vertex farthest from c's side."""

@@ -23,7 +23,7 @@ class IPModel(IncrementalModel):
 
     def _prepare_lp(self) -> None:
         weight = self.wrench.weight
-        generators = self.wrench.wrench_generators / weight
+        generators = self.wrench.wrench_generators     # unknowns beta / weight (lp.py)
         d = self.wrench.d / weight
         A = np.hstack([-self.wrench.D_xy / weight, generators])
         n = A.shape[1]
@@ -66,10 +66,9 @@ class IPModel(IncrementalModel):
         return vertices
 
     def _inner_halfplanes(self):
-        vertices = self._hull()
-        if vertices is None:
+        polygon = self.inner_polygon()
+        if polygon is None:
             return np.zeros((0, 2)), np.zeros(0)
-        polygon = polygon_from_ccw_vertices(vertices)
         return polygon.normals, polygon.offsets
 
     def _inner_polygon_uncached(self) -> SupportPolygon | None:

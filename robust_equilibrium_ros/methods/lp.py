@@ -2,8 +2,10 @@
 
 Contact forces are written in span form f = V_f beta, beta >= 0 (Section II-E), so (5)
 becomes: find beta >= 0 with V_w beta = D_xy c_xy + d, where d already holds the robust
-shift d - A l (Section V-C). Rows are divided by the weight m|g| so that the solver's
-tolerances are relative to the load.
+shift d - A l (Section V-C). Rows are divided by the weight m|g| and the unknowns are
+beta / (m|g|), so that both the rows and the forces are O(1) and the solver's tolerances
+are relative to the load, whatever the mass (beta in newtons made HiGHS call a 1e7 kg
+robot on a flat square unbalanced).
 """
 from __future__ import annotations
 
@@ -20,7 +22,7 @@ class FeasibilityLP:
 
     def __init__(self, wrench: WrenchModel):
         weight = wrench.weight
-        generators = wrench.wrench_generators / weight
+        generators = wrench.wrench_generators            # unknowns beta / weight
         self._D = wrench.D_xy / weight
         self._d = wrench.d / weight
         self._lp = LinearProgram(np.zeros(generators.shape[1]), generators, self._d, self._d)
