@@ -202,15 +202,16 @@ class IncrementalModel(EquilibriumModel):
         untouched = self.outer.untouched_edge_normal()
         normals, offsets = self._inner_halfplanes()
         if offsets.size == 0:
-            return 0, untouched if untouched is not None else self._fallback_direction(c)
+            return 0, untouched if untouched is not None else self._fallback_direction()
         violation = normals @ c - offsets
         worst = int(np.argmax(violation))
         if violation[worst] <= BOUNDARY_TOLERANCE:
             return 1, None
         return 0, untouched if untouched is not None else normals[worst]
 
-    def _fallback_direction(self, c: np.ndarray) -> np.ndarray:
-        """While Y_in is empty: cut the Y_out vertex farthest from c's side."""
+    def _fallback_direction(self) -> np.ndarray:
+        """While Y_in is empty (too few Y_out vertices): cut the Y_out corner farthest
+        from the vertices' centroid, in its direction, which adds a vertex."""
         vertices = self.outer.vertices
         centre = vertices.mean(axis=0)
         far = vertices[int(np.argmax(np.linalg.norm(vertices - centre, axis=1)))] - centre
@@ -316,7 +317,7 @@ class IncrementalModel(EquilibriumModel):
             inner = self.inner_polygon()
             vertices = self.outer.vertices
             if inner is None:
-                self._solve_direction(self._fallback_direction(vertices.mean(axis=0)))
+                self._solve_direction(self._fallback_direction())
                 continue
             gap = -inner.signed_distance(vertices)
             worst = int(np.argmax(gap))
