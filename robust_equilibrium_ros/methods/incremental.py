@@ -13,9 +13,11 @@ kept on purpose: they are the "coincident vertices" of Section III-B.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
-from ..polygon import (BOUNDARY_TOLERANCE, SupportPolygon, cyclic_shift,
+from ..polygon import (BOUNDARY_TOLERANCE, SupportPolygon, _empty_polygon, cyclic_shift,
                        polygon_from_ccw_vertices)
 from .base import CheckResult, EquilibriumModel
 from .lp import FeasibilityLP
@@ -50,7 +52,14 @@ class OuterApproximation:
         values = self.vertices @ normal - offset
         outside = values > self.tolerance
         if not np.any(outside):
-            self._touch(int(np.argmax(values)), kind)
+            on_line = np.abs(values) <= self.tolerance
+            along = np.flatnonzero(on_line & cyclic_shift(on_line, 1))
+            if along.size:
+                # the bound runs along existing edges (IP's maximizer on the far box):
+                # they now carry the better-known kind
+                self.kinds[along] = np.minimum(self.kinds[along], kind)
+            else:
+                self._touch(int(np.argmax(values)), kind)
         elif np.all(outside):
             # only numerical noise can do this: Y (non-empty) lies inside every bound
             best = int(np.argmin(values))
@@ -78,6 +87,14 @@ class OuterApproximation:
         self.vertices = np.vstack([v[keep], entry, leave])
         kinds = self.kinds
         self.kinds = np.concatenate([kinds[keep[:-1]], [kinds[before], kind, kinds[last]]])
+
+    def edge_normals(self, kind: int) -> np.ndarray:
+        """(r, 2) outward unit normals of the edges of one kind (zero-length ones skipped)."""
+        edges = np.flatnonzero(self.kinds == kind)
+        vectors = cyclic_shift(self.vertices, 1)[edges] - self.vertices[edges]
+        length = np.linalg.norm(vectors, axis=1)
+        vectors, length = vectors[length > 0], length[length > 0]
+        return np.column_stack([vectors[:, 1], -vectors[:, 0]]) / length[:, None]
 
     def untouched_edge_normal(self) -> np.ndarray | None:
         """Outward normal of a remaining BOX edge, or None."""
@@ -333,8 +350,19 @@ class IncrementalModel(EquilibriumModel):
         return normals[int(np.argmax(normals @ c - offsets))]
 
     def support_polygon(self) -> SupportPolygon:
-        """Y_in: the part of the support region proven so far (see :meth:`converge`)."""
-        from ..polygon import _empty_polygon
+        """Y_in: the part of the support region proven so far (see :meth:`converge`).
 
+        A model that has not solved enough LPs for a non-empty Y_in solves them first.
+        Where Y is unbounded, Y_in reaches out to the far virtual bounds, and the polygon
+        says ``bounded=False`` with those directions. A region of zero area (a segment)
+        has no inner polygon and is reported empty; pp gives it exactly.
+        """
+        if not self.empty and self.inner_polygon() is None:
+            self.converge(tolerance=np.inf, max_lps=64)
         inner = self.inner_polygon()
-        return _empty_polygon() if inner is None else inner
+        if self.empty or inner is None:
+            return _empty_polygon()
+        touched = self.outer.edge_normals(TOUCHED)
+        if touched.shape[0]:
+            return replace(inner, bounded=False, unbounded_directions=touched)
+        return inner
