@@ -24,6 +24,10 @@ from .cones import INNER, cone_generators, robust_force_offsets
 from .contacts import ContactSet
 
 _ORIGIN_GRID = 8.0  # [m], a power of two
+#: emax beyond this many weights is refused: d - A l would cancel terms ~emax |p| down to
+#: ~W, losing every digit (emax = 1e300 N ended in HiGHS status "Empty" instead of an
+#: answer). Any emax above ~W already empties flat stances; 1e6 W is far past useful.
+_MAX_EMAX_PER_WEIGHT = 1e6
 
 
 def cross_matrix(vectors: np.ndarray) -> np.ndarray:
@@ -91,6 +95,10 @@ def build_wrench_model(stance: ContactSet, generators: int = 8, emax: float = 0.
     D_xy[3, 1] = weight     # m g^ c with g = (0, 0, -|g|): torque_x = m|g| c_y
     D_xy[4, 0] = -weight    # torque_y = -m|g| c_x
     offsets = robust_force_offsets(stance, emax)
+    if float(emax) > _MAX_EMAX_PER_WEIGHT * weight:
+        raise ValueError(f"emax: {float(emax):g} N is more than {_MAX_EMAX_PER_WEIGHT:g} times "
+                         f"the robot's weight ({weight:g} N); the robust shift d - A l "
+                         "cannot be computed in float64 that far out")
     d = np.zeros(6)
     d[2] = weight
     d = d - contact_wrench_matrix(arms) @ offsets.reshape(-1)
