@@ -96,14 +96,27 @@ class PPModel(PolygonModel):
     def _region_is_feasible(self, H: np.ndarray) -> bool:
         """Check a retried face list: every H satisfies H V_w <= 0 (so its region holds
         the true one); if also every vertex of its polygon (pulled 1e-6 m inwards) passes
-        the feasibility LP (5), the polygon is inside the true region: it is exact."""
+        the feasibility LP (5), the polygon is inside the true region: it is exact. An
+        unbounded polygon must also pass (5) 100 scales out along each of its rays."""
         from .lp import FeasibilityLP
 
         scale = max(1.0, float(np.abs(self.wrench.wrench_generators).max()))
         if np.any(H @ self.wrench.wrench_generators > 1e-6 * scale):
             return False
         polygon = self._polygon_of(H)
-        if polygon.empty or polygon.vertices.shape[0] == 0:
+        if polygon.empty:
+            return True
+        lp = FeasibilityLP(self.wrench)
+        if not polygon.bounded:
+            # an unbounded region (possibly without any vertex: everything balanced) must
+            # also hold far out along each of its rays, or faces are missing
+            base = (polygon.vertices.mean(axis=0) if polygon.vertices.shape[0]
+                    else polygon._starts.mean(axis=0) if polygon._starts.shape[0]
+                    else self.stance.points[:, :2].mean(axis=0))
+            far = base + 100.0 * self._scale * polygon.unbounded_directions
+            if not all(lp.feasible(c) for c in far):
+                return False
+        if polygon.vertices.shape[0] == 0:
             return True
         vertices = polygon.vertices
         centre = vertices.mean(axis=0)
@@ -111,5 +124,4 @@ class PPModel(PolygonModel):
         length = np.linalg.norm(towards, axis=1, keepdims=True)
         inside = vertices + np.where(length > 1e-6, 1e-6 * towards / np.maximum(length, 1e-300),
                                      0.0)
-        lp = FeasibilityLP(self.wrench)
         return all(lp.feasible(v) for v in inside)
