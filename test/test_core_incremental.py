@@ -15,7 +15,7 @@ import stances as S
 
 FAR = 1e-6                 # [m] CoMs closer than this to pp's boundary are not compared
 CONSERVATIVE = 1e-7        # [m] ip/ipr margin may exceed pp's exact one by this much
-PP_ACCURACY = 1e-6         # [m] how far cdd's float polygon may sit inside the true one
+PP_ACCURACY = 1e-7         # [m] how far an inner vertex may seem outside pp (float noise)
 GENERATORS = (4, 8)
 
 INCREMENTAL = [m for m in ("ip", "ipr") if m in available_methods()]
@@ -115,9 +115,9 @@ def test_converged_polygon_equals_pp(method, generators):
             continue
         assert not polygon.empty and polygon.bounded, label
         checked += 1
-        # inner approximation: inside the exact region ... up to pp's own accuracy: cdd's
-        # floating-point facets can sit a few 1e-7 m inside the true boundary (seen:
-        # 2.6e-7 m at an IP maximizer whose LP (5) infeasibility is exactly 0)
+        # inner approximation: inside the exact region (an ip maximizer at 2.6e-7 m
+        # 'outside' pp, random_suite(4)[3] with 8 generators, was an error of pp's
+        # exterior distance, not of cdd: the reference LP puts pp's edge within 1e-7 m)
         assert np.all(exact.signed_distance(polygon.vertices) >= -PP_ACCURACY), label
         # ... and within tol of it (Hausdorff distance of the boundaries)
         distance = S.polygon_hausdorff(polygon.vertices, exact.vertices)

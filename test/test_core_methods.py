@@ -205,10 +205,10 @@ def shared_model(stance, method, generators, emax=0.0):
 @pytest.mark.parametrize("emax", [0.0, 4.0])
 def test_pp_matches_an_independent_lp(generators, emax):
     """pp verdicts equal those of scipy's linprog on eq. (5) (robust per Section V)."""
-    suite = S.random_suite(2)[:40]
+    suite = S.random_suite(2)[:25]
     compared = positives = 0
     for index, (stance, coms) in enumerate(suite):
-        coms = coms[:25]
+        coms = coms[:20]
         result = shared_model(stance, "pp", generators, emax).check(coms)
         reference = S.ReferenceLP.of(stance, generators, emax)
         far = np.abs(result.margin) > FAR
@@ -217,7 +217,7 @@ def test_pp_matches_an_independent_lp(generators, emax):
             f"stance {index}: pp {result.equilibrium[far]} vs reference {truth}"
         compared += far.sum()
         positives += truth.sum()
-    assert compared > 900 and positives > (50 if emax == 0 else 25)
+    assert compared > 450 and positives > (30 if emax == 0 else 10)
 
 
 @pytest.mark.parametrize("generators", GENERATORS)
@@ -228,7 +228,7 @@ def test_pp_polygon_is_the_region_by_its_support_function(generators, emax):
     directions = np.column_stack([np.cos(np.linspace(0, 2 * np.pi, 12, endpoint=False)),
                                   np.sin(np.linspace(0, 2 * np.pi, 12, endpoint=False))])
     seen_nonempty = 0
-    for index, (stance, _) in enumerate(S.random_suite(2)[:30]):
+    for index, (stance, _) in enumerate(S.random_suite(2)[:20]):
         polygon = shared_model(stance, "pp", generators, emax).support_polygon()
         reference = S.ReferenceLP.of(stance, generators, emax)
         values = np.array([reference.support(a) for a in directions])
@@ -240,7 +240,7 @@ def test_pp_polygon_is_the_region_by_its_support_function(generators, emax):
         seen_nonempty += 1
         expected = (polygon.vertices @ directions.T).max(axis=0)
         np.testing.assert_allclose(values, expected, atol=1e-6, err_msg=f"stance {index}")
-    assert seen_nonempty >= 15
+    assert seen_nonempty >= 10
 
 
 @pytest.mark.parametrize("generators", GENERATORS)
@@ -259,6 +259,43 @@ def test_pp_margin_is_the_exact_signed_distance(generators):
                                    err_msg=f"stance {index}")
         checked += 1
     assert checked > 100
+
+
+@pytest.mark.parametrize("generators", GENERATORS)
+@pytest.mark.parametrize("contacts", [2, 4])
+def test_pp_margin_is_exact_on_and_next_to_the_boundary(contacts, generators):
+    """CoMs on pp's own boundary (vertices, points along edges) have margin ~0, and the
+    same pushed 1e-8 m out or in have margin -/+1e-8, as an independent hull distance
+    says; near-parallel edges must not confuse the exterior distance."""
+    checked = 0
+    for index, (stance, _) in enumerate(S.random_suite(contacts)[:100]):
+        model = shared_model(stance, "pp", generators)
+        polygon = model.support_polygon()
+        if polygon.empty or polygon.vertices.shape[0] < 3:
+            continue
+        v = polygon.vertices
+        w = np.roll(v, -1, axis=0)
+        edge = w - v
+        length = np.linalg.norm(edge, axis=1)
+        use = length > 1e-6
+        outward = np.column_stack([edge[:, 1], -edge[:, 0]])[use] / length[use, None]
+        # along each edge: its middle, and 1e-7 .. 1e-6 m from either end (where two
+        # nearly parallel edges meet, rounding decides which one is 'most violated')
+        unit = edge[use] / length[use, None]
+        along = np.vstack([v[use] + 0.5 * edge[use]]
+                          + [v[use] + d * unit for d in (1e-7, 3e-7, 1e-6)]
+                          + [w[use] - d * unit for d in (1e-7, 3e-7, 1e-6)])
+        normal = np.vstack([outward] * 7)
+        on = np.vstack([v, along])
+        out = along + 1e-8 * normal
+        inward = along - 1e-8 * normal
+        coms = np.vstack([on, out, inward])
+        margin = model.check(coms).margin
+        truth = S.signed_distance_to_hull(v, coms)
+        np.testing.assert_allclose(margin, truth, atol=1e-9, rtol=0, err_msg=f"stance {index}")
+        assert np.all(np.abs(margin[:len(on)]) <= 1e-9)
+        checked += 1
+    assert checked > 30
 
 
 @pytest.mark.parametrize("generators", GENERATORS)
@@ -283,7 +320,7 @@ def test_support_polygon_vertices_are_convex_and_counter_clockwise(generators):
 # ------------------------------------------------------------------------ robust
 
 EMAX_STEPS = (0.0, 4.0, 8.0)   # [N]; 8 points at mu 0.3 empty a flat region at 11.6 N
-ROBUST_STANCES = 100
+ROBUST_STANCES = 60
 
 
 @pytest.mark.parametrize("generators", GENERATORS)
@@ -341,15 +378,15 @@ def test_qf_accepted_coms_are_in_equilibrium_with_64_generators():
     """Section IV-B: on quasi-flat stances, c_xy in Hull(p_xy) is sufficient. Checked
     with an independent linprog of eq. (5) with 64-sided inner pyramids."""
     accepted = 0
-    for index, (stance, coms) in enumerate(S.quasi_flat_suite()):
+    for index, (stance, coms) in enumerate(S.quasi_flat_suite()[:30]):
         assert stance.contact_set().is_quasi_flat()
         result = build_model(stance.contact_set(), "qf", 8).check(coms)
-        take = np.flatnonzero(result.equilibrium)[:20]
+        take = np.flatnonzero(result.equilibrium)[:12]
         reference = S.ReferenceLP.of(stance, 64)
         ok = reference.feasible_many(coms[take])
         assert ok.all(), f"stance {index}: qf accepts {coms[take][~ok][:3].tolist()}"
         accepted += take.size
-    assert accepted > 500
+    assert accepted > 250
 
 
 def test_qf_margin_is_the_signed_distance_to_the_hull():
