@@ -533,3 +533,35 @@ def test_pp_cdd_retry_regression():
     truth = S.ReferenceLP.of(stance, 8).feasible_many(coms)
     far = np.abs(result.margin) > FAR
     assert np.array_equal(result.equilibrium[far], truth[far])
+
+
+# ------------------------------------------------------- outer pyramids, counters
+
+@pytest.mark.parametrize("generators", GENERATORS)
+def test_outer_linearization_contains_the_inner_one(generators):
+    """inner pyramid <= true cone <= outer pyramid, so the regions nest the same way;
+    lp and pp agree with the outer pyramids too."""
+    grew = 0
+    for index, (stance, coms) in enumerate(S.random_suite(2)[:30]):
+        inner = shared_model(stance, "pp", generators).check(coms)
+        outer_pp = build_model(stance.contact_set(), "pp", generators, linearization="outer")
+        outer = outer_pp.check(coms)
+        assert np.all(outer.margin >= inner.margin - 1e-9), f"stance {index}"
+        grew += int(np.any(outer.margin > inner.margin + 1e-6))
+        lp = build_model(stance.contact_set(), "lp", generators, linearization="outer")
+        far = np.abs(outer.margin) > FAR
+        assert np.array_equal(lp.check(coms[far]).equilibrium, outer.equilibrium[far])
+    assert grew > 10
+
+
+def test_lp_counts_one_lp_per_com_and_pp_none():
+    stance, coms = S.random_suite(2)[0]
+    lp = build_model(stance.contact_set(), "lp", 4)
+    before = lp.stats["lps"]
+    lp.check(coms[:7])
+    assert lp.stats["lps"] - before == 7
+    pp = build_model(stance.contact_set(), "pp", 4)
+    assert pp.stats["build_seconds"] > 0
+    before = pp.stats["lps"]
+    pp.check(coms)
+    assert pp.stats["lps"] == before
