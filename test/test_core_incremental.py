@@ -158,7 +158,9 @@ def test_second_check_of_the_same_coms_solves_no_lp(method, generators):
         assert model.stats["lps"] == lps, f"stance {index}: repeated queries solved LPs"
         for a, b in zip(first + [first_batch], again + [again_batch]):
             np.testing.assert_array_equal(a.equilibrium, b.equilibrium)
-            # margins may only tighten as the model learns, never loosen past pp
+            # margins only move towards pp's as Y_in grows (inside: up; outside: up to
+            # -dist(c, Y)); the single checks came before the model saw the batch
+            assert np.all(b.margin >= a.margin - 1e-12) or np.isnan(a.margin).any()
         # the whole batch once more, in one call
         model.check(coms)
         assert model.stats["lps"] == lps
