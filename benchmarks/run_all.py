@@ -40,18 +40,93 @@ def update_readme() -> None:
                              for line in text.splitlines())
             text = text.replace("](test2_", "](results/test2_")
             parts.append(text)
-    if not parts or not os.path.exists(readme):
-        return
-    with open(readme) as handle:
+    if parts and replace_block(readme, BEGIN, END, "\n\n".join(parts)):
+        print(f"run_all: results pasted into {readme}")
+    update_root_readme()
+
+
+def replace_block(path: str, begin: str, end: str, body: str) -> bool:
+    """Replace the text between the markers ``begin`` and ``end`` of a file; False if absent."""
+    if not os.path.exists(path):
+        return False
+    with open(path) as handle:
         content = handle.read()
-    if BEGIN not in content or END not in content:
-        return
-    head, rest = content.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    body = "\n\n".join(parts)
-    with open(readme, "w") as handle:
-        handle.write(f"{head}{BEGIN}\n{body}\n{END}{tail}")
-    print(f"run_all: results pasted into {readme}")
+    if begin not in content or end not in content:
+        return False
+    head, rest = content.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    with open(path, "w") as handle:
+        handle.write(f"{head}{begin}\n{body}\n{end}{tail}")
+    return True
+
+
+ROOT_BEGIN, ROOT_END = "<!-- bench:begin -->", "<!-- bench:end -->"
+
+
+def root_summary() -> str | None:
+    """The targets of issues 2 and 3, measured, for the top-level README."""
+    import json
+
+    from common import fmt_time as _time
+    try:
+        with open(os.path.join(HERE, "results", "core.json")) as handle:
+            core = json.load(handle)
+        with open(os.path.join(HERE, "results", "test2.json")) as handle:
+            test2 = json.load(handle)
+    except (OSError, ValueError):
+        return None
+    rows = []
+    for key, label in (("2x4", "biped, 4 gens"), ("2x8", "biped, 8 gens"),
+                       ("4x4", "4 contacts, 4 gens"), ("4x8", "4 contacts, 8 gens")):
+        c = core["summary"].get(key)
+        if not c:
+            continue
+        rows.append(f"| {label} | {_time(c['pp_build'])} / {_time(c['hpp_pp_build'])} = "
+                    f"{c['pp_build_ratio']:.2f}x | {_time(c['pp_check_10000'])} | "
+                    f"{_time(c['lp_per_com'])} / {_time(c['hpp_dlp_per_com'])} = "
+                    f"{c['lp_dlp_ratio']:.2f}x |")
+    lines = ["## Performance", "",
+             f"Measured by `make bench` (code {core['machine'].get('code', '?')}, "
+             f"{core['machine']['date_utc']}, {core['machine']['cpu']}, "
+             f"{core['machine']['cores']} cores, shared machine; medians). Details, protocol "
+             "and plots: [benchmarks/README.md](benchmarks/README.md).", "",
+             "| stance | pp build / hpp PP build (target <= 1.1x) | pp check per CoM, "
+             "batch of 10^4 (target <= 50 ns) | lp / hpp DLP per CoM |",
+             "| --- | --- | --- | --- |"] + rows
+    t = test2["summary"].get("4x8")
+    if t:
+        def at(name):
+            curve = t.get(f"{name}_mean_time")
+            return curve[-1] if curve else None
+        ip, ipr, dlp = at("ip"), at("ipr"), at("hpp_dlp")
+        lp_ip, lp_ipr = t.get("ip_mean_lps"), t.get("ipr_mean_lps")
+        lines += ["", f"Test 2 of the paper, 4 contacts x 8 generators, 100 tests per stance "
+                  f"({t['stances']} stances, mean total time):", "",
+                  "| quantity | measured | target | paper |", "| --- | --- | --- | --- |"]
+        if ip and ipr:
+            lines.append(f"| time(ipr) / time(ip) | {_time(ipr)} / {_time(ip)} = "
+                         f"{ipr / ip:.2f} | <= 0.5 | ~0.33 |")
+        if ipr and dlp:
+            lines.append(f"| time(ipr) / time(hpp DLP) | {_time(ipr)} / {_time(dlp)} = "
+                         f"{ipr / dlp:.2f} | <= 1.0 | |")
+        if lp_ip and lp_ipr:
+            lines.append(f"| LPs(ipr) / LPs(ip) | {lp_ipr[-1]:.1f} / {lp_ip[-1]:.1f} = "
+                         f"{lp_ipr[-1] / lp_ip[-1]:.2f} | 1.2-2.0 | 1.5-1.6 |")
+        for contacts, paper in (("2", "19 %"), ("4", "14 %")):
+            fn = test2["summary"].get(f"{contacts}xfn")
+            if fn:
+                lines.append(f"| false negatives 4 vs 8 generators, {contacts} contacts | "
+                             f"{100 * fn['fn4_vs_8_rate']:.1f} % pooled, "
+                             f"{100 * fn['fn4_vs_8_mean_per_stance']:.1f} % mean per stance "
+                             f"| | {paper} |")
+    return "\n".join(lines)
+
+
+def update_root_readme() -> None:
+    readme = os.path.join(os.path.dirname(HERE), "README.md")
+    body = root_summary()
+    if body is not None and replace_block(readme, ROOT_BEGIN, ROOT_END, body):
+        print(f"run_all: summary pasted into {readme}")
 
 
 def main(argv=None) -> int:
