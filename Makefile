@@ -37,8 +37,19 @@ $(BENCH_STAMP): $(STAMP) requirements-bench.txt
 test: $(STAMP)
 	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-61} $(PY) -m pytest -q test
 
+# The core demo (when present), then the ROS node: started in the background with
+# config/params.yaml, driven by the demo client, stopped with SIGINT (also on failure).
 demo: $(STAMP)
-	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-62} $(PY) -m robust_equilibrium_ros.demo
+	@export ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-62}; \
+	if [ -f robust_equilibrium_ros/demo.py ]; then $(PY) -m robust_equilibrium_ros.demo || exit $$?; fi; \
+	mkdir -p log; \
+	echo "== equilibrium_node --ros-args --params-file config/params.yaml (log: log/demo_node.log)"; \
+	$(VENV)/bin/equilibrium_node --ros-args --params-file config/params.yaml >log/demo_node.log 2>&1 & \
+	node=$$!; trap 'kill -INT $$node 2>/dev/null; wait $$node' EXIT; \
+	$(VENV)/bin/equilibrium_demo_client; status=$$?; \
+	kill -INT $$node; wait $$node; node_status=$$?; trap - EXIT; \
+	echo "== node stopped (exit $$node_status)"; \
+	if [ $$status -ne 0 ] || [ $$node_status -ne 0 ]; then tail -20 log/demo_node.log; exit 1; fi
 
 bench: $(BENCH_STAMP)
 	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-63} LD_LIBRARY_PATH=$(HPP_LIB):$$LD_LIBRARY_PATH \

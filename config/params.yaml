@@ -34,6 +34,6 @@ robust_equilibrium:
     # (ip/ipr learn it incrementally); 0 = publish only when the stance or model changes.
     polygon_update_period: 0.1
     # read-only. rclpy executor: single_threaded or events (rclpy.experimental).
-    executor: single_threaded
+    executor: events
     # read-only. Period [s] of the /diagnostics status.
     diagnostics_period: 1.0

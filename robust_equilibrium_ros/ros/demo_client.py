@@ -23,7 +23,7 @@ from sensor_msgs.msg import PointCloud2
 from . import cdr
 from .conversions import biped_stance, contact_poses
 from .engine import Status
-from .node import NODE_NAME, latched_qos, stream_qos
+from .node import NODE_NAME, latched_qos, spin, stream_qos
 
 
 class EquilibriumClient(Node):
@@ -167,6 +167,8 @@ def run_demo(client: EquilibriumClient, out=print) -> None:
         out(f"\n== stance: {title}")
         out(polygon_text(client.wait_polygon(stance)))
         out(result_table("  CoM sweep across the feet (x = 0):", client.query(sweep)))
+        time.sleep(0.3)  # ip/ipr: the node republishes the polygon the queries refined
+        out(polygon_text(client.wait_polygon(stance)) + "  <- after the queries")
 
 
 def main(args=None) -> int:
@@ -180,7 +182,7 @@ def main(args=None) -> int:
     client = EquilibriumClient(server=options.server, frame_id=options.frame_id)
     executor = SingleThreadedExecutor()
     executor.add_node(client)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner = threading.Thread(target=spin, args=(executor,), daemon=True)
     spinner.start()
     try:
         client.wait_for_server(options.timeout)

@@ -75,6 +75,10 @@ class EquilibriumNode(Node):
                 incompatible_qos=self._on_incompatible_contacts_qos))
         self._diagnostics_window = (time.monotonic(), 0)
         self.create_timer(config.diagnostics_period, self._publish_diagnostics)
+        # a polygon refined by the last queries of a burst is published even if no query
+        # follows (the query path only checks when a query arrives)
+        self.create_timer(0.1, lambda: self._publish_polygon(
+            self.engine.polygon_due(time.monotonic())))
         self.get_logger().info(
             f"ready: method {config.method}, frame {config.frame_id or '(any)'}, "
             f"{config.generators_per_contact} generators, mu {config.friction_coefficient}, "
@@ -226,8 +230,11 @@ def _raise_keyboard_interrupt(signum, frame):
 
 def main(args=None) -> int:
     """Console script ``equilibrium_node``: run until Ctrl-C or SIGTERM, exit 0."""
-    # SIGTERM (systemd, docker stop, a supervising process) exits like Ctrl-C does
+    # SIGTERM (systemd, docker stop, a supervisor) exits like Ctrl-C. SIGINT is set
+    # explicitly: a shell starts background jobs with SIGINT ignored, and Python then
+    # installs no handler of its own (`make demo` stops the node with SIGINT).
     signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
+    signal.signal(signal.SIGINT, _raise_keyboard_interrupt)
     rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = None
     try:

@@ -76,7 +76,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("polygon_update_period", 0.1, "Minimum time [s] between republications of a "
               "polygon that queries refined (ip/ipr); 0 = only on stance change",
               0.0, 3600.0),
-    ParamSpec("executor", "single_threaded", "rclpy executor of equilibrium_node: "
+    ParamSpec("executor", "events", "rclpy executor of equilibrium_node: "
               "single_threaded or events (rclpy.experimental EventsExecutor)",
               read_only=True),
     ParamSpec("diagnostics_period", 1.0, "Period [s] of /diagnostics", 0.01, 3600.0,
@@ -105,7 +105,7 @@ class NodeConfig:
     cache_size: int = 32
     qos_depth: int = 100
     polygon_update_period: float = 0.1
-    executor: str = "single_threaded"
+    executor: str = "events"
     diagnostics_period: float = 1.0
 
     @property
