@@ -369,26 +369,32 @@ def plot(all_methods, summary, args):
     contacts_list = list(args.contacts)
     names = []
     for figure_kind in ("time", "lps"):
-        fig, axes = plt.subplots(1, len(contacts_list), figsize=(6 * len(contacts_list), 4.5),
+        scales = ("linear", "log") if figure_kind == "time" else ("linear",)
+        fig, axes = plt.subplots(len(scales), len(contacts_list),
+                                 figsize=(6 * len(contacts_list), 4.5 * len(scales)),
                                  squeeze=False)
-        for ax, contacts in zip(axes[0], contacts_list):
-            for gens in args.generators:
-                entry = summary.get((contacts, gens))
-                if entry is None:
-                    continue
-                for method in all_methods:
-                    key = f"{method}_mean_time" if figure_kind == "time" else f"{method}_mean_lps"
-                    curve = entry.get(key)
-                    if curve is None:
+        for row, yscale in enumerate(scales):
+            for ax, contacts in zip(axes[row], contacts_list):
+                for gens in args.generators:
+                    entry = summary.get((contacts, gens))
+                    if entry is None:
                         continue
-                    scale = 1e3 if figure_kind == "time" else 1.0
-                    ax.plot(tests, curve * scale, styles.get(gens, ":"),
-                            color=colours.get(method), label=f"{method.upper()}{gens}")
-            ax.set_xlabel("Number of tests")
-            ax.set_ylabel("Computation time [ms]" if figure_kind == "time" else "Number of LPs")
-            ax.set_title(f"{contacts} contacts ({4 * contacts} contact points)")
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=8, ncol=2)
+                    for method in all_methods:
+                        key = (f"{method}_mean_time" if figure_kind == "time"
+                               else f"{method}_mean_lps")
+                        curve = entry.get(key)
+                        if curve is None:
+                            continue
+                        scale = 1e3 if figure_kind == "time" else 1.0
+                        ax.plot(tests, curve * scale, styles.get(gens, ":"),
+                                color=colours.get(method), label=f"{method.upper()}{gens}")
+                ax.set_yscale(yscale)
+                ax.set_xlabel("Number of tests")
+                ax.set_ylabel(("Computation time [ms]" if figure_kind == "time"
+                               else "Number of LPs") + (" (log)" if yscale == "log" else ""))
+                ax.set_title(f"{contacts} contacts ({4 * contacts} contact points)")
+                ax.grid(alpha=0.3, which="both")
+                ax.legend(fontsize=8, ncol=2)
         fig.suptitle("Mean total time to test 1-N CoMs (build included)" if figure_kind == "time"
                      else "Mean number of LPs solved to test 1-N CoMs")
         fig.tight_layout()
