@@ -19,7 +19,7 @@ all: test
 
 venv: $(STAMP)
 
-$(STAMP): requirements.txt setup.py package.xml
+$(STAMP): requirements.txt requirements-colcon.txt setup.py package.xml
 	@if ! dpkg -s libcdd-dev libgmp-dev python3-venv >/dev/null 2>&1; then \
 	  echo "== apt: libcdd-dev libgmp-dev (pycddlib builds against them)"; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
@@ -27,6 +27,7 @@ $(STAMP): requirements.txt setup.py package.xml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --upgrade pip setuptools wheel
 	$(PIP) install -q -r requirements.txt
+	$(PIP) install -q -r requirements-colcon.txt
 	$(PIP) install -q -e .
 	@touch $@
 
