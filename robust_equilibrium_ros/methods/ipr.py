@@ -35,7 +35,7 @@ from ..polygon import (SupportPolygon, cyclic_shift, intersect_sorted_halfplanes
 from ..solvers import LPStatus
 from ..solvers.dual_simplex4 import WarmDualSimplex
 from .base import EquilibriumError
-from .incremental import BOX, IncrementalModel
+from .incremental import BOX, TOUCHED, IncrementalModel
 
 _FREE = [0, 1, 2, 5]
 
@@ -78,6 +78,13 @@ class IPRModel(IncrementalModel):
         vertices, kinds = self.outer.vertices, self.outer.kinds
         none = (np.zeros((0, 2)), np.zeros(0))
         if vertices.shape[0] < 5 or np.any(kinds == BOX):
+            return none
+        # The rule needs a point of Y on every edge. A REAL edge has one. A TOUCHED
+        # (virtual) edge meets Y only if its neighbours are true bounds: Y crosses its
+        # line, inside REAL neighbours' half-planes, but two virtual edges in a row may
+        # cut that crossing off (a wedge-shaped Y then got a 100 m Y_in outside it).
+        touched = kinds == TOUCHED
+        if np.any(touched & cyclic_shift(touched, 1)):
             return none
         vertices = _snap_coincident(vertices, 1e-7 * self._scale)
         chord = cyclic_shift(vertices, 2) - vertices
