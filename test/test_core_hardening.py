@@ -263,16 +263,11 @@ def sloped_truth(stance, coms, generators=8, clearance=2e-4):
 
 @pytest.mark.parametrize("friction", [1e-6, 1e-3, 0.02, 5.0, 50.0])
 @pytest.mark.parametrize("method", GENERAL)
-def test_extreme_friction_on_sloped_stances_is_right_or_an_equilibrium_error(method, friction,
-                                                                            request):
+def test_extreme_friction_on_sloped_stances_is_right_or_an_equilibrium_error(method, friction):
     """Near-ray cones (mu 1e-6) make LP (5) degenerate; scipy's HiGHS itself returns
     status Unknown there. The model may raise EquilibriumError (the node answers status
-    5), but any verdict it gives must be the right one."""
-    if method == "ipr" and friction >= 5.0:
-        request.applymarker(pytest.mark.xfail(strict=False, reason=(
-            "reported (issue 5): ipr accepts CoMs outside unbounded high-friction regions, "
-            "e.g. random_rectangles_stance(default_rng(11), 2, friction=50): 9/30 false "
-            "positives with margin ~103 m")))
+    5), but any verdict it gives must be the right one. mu = 5 and 50 give unbounded
+    wedge regions (ipr once answered 9/30 of them wrongly, margin ~100 m)."""
     rng = np.random.default_rng(11)
     checked = 0
     for contacts in (2, 3, 4):

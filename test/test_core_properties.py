@@ -166,3 +166,21 @@ def test_the_polygon_moves_with_a_translated_and_yawed_stance(seed, contacts, ge
         got = build_model(moved, method, generators, emax).check(moved_coms)
         np.testing.assert_array_equal(got.equilibrium[far], ro.equilibrium[far],
                                       err_msg=method)
+
+
+@SETTINGS
+@given(seed=seeds, contacts=contact_counts, friction=st.sampled_from([2.0, 5.0, 50.0]))
+def test_incremental_methods_agree_on_unbounded_high_friction_regions(seed, contacts,
+                                                                     friction):
+    """High friction often gives unbounded (wedge, half-plane) regions, where Y_out has
+    virtual edges; ipr once built its inner polygon from them and accepted CoMs ~100 m
+    outside Y."""
+    stance, coms, _ = draw_stance(seed, contacts, friction)
+    cs = stance.contact_set()
+    pp = build_model(cs, "pp", 8).check(coms)
+    far = np.abs(pp.margin) > FAR
+    for method in ("ipr", "ip"):
+        got = build_model(cs, method, 8).check(coms)
+        np.testing.assert_array_equal(got.equilibrium[far], pp.equilibrium[far], err_msg=method)
+        inside = got.equilibrium & far
+        assert np.all(got.margin[inside] <= pp.margin[inside] + 1e-9), method
