@@ -307,10 +307,12 @@ def write_report(latency: list[dict], first: list[dict], args, elapsed: float) -
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--short", action="store_true", help="3 s per case")
+    parser.add_argument("--short", "--quick", action="store_true", dest="short",
+                        help="3 s per case (--quick: the name benchmarks/run_all.py uses)")
     parser.add_argument("--duration", type=float, default=None, help="[s] per case")
-    parser.add_argument("--executor", default="single_threaded",
-                        choices=("single_threaded", "events"))
+    parser.add_argument("--executor", default=NodeConfig().executor,
+                        choices=("single_threaded", "events"),
+                        help="of all three processes (default: the node's default)")
     parser.add_argument("--method", default=None, help="override config/params.yaml")
     parser.add_argument("--first-query-only", action="store_true")
     parser.add_argument("--serve-echo", action="store_true", help=argparse.SUPPRESS)

@@ -43,6 +43,22 @@ def core_answer(points, normals, tangents, coms, method=DEFAULT_METHOD, friction
     return build_model(stance, method=method, generators=generators, emax=emax).check(coms)
 
 
+def assert_matches_core(result, stance, coms, method=DEFAULT_METHOD, **kwargs):
+    """Verdicts equal a fresh core model's; margins exact for pp/qf, NaN for lp, and for
+    ip/ipr conservative (never more room than the exact pp polygon gives), since their
+    margin depends on what the model learnt from earlier queries."""
+    points = result.points
+    assert (points["status"] == Status.ANSWERED).all()
+    expected = core_answer(*stance, coms, method=method, **kwargs)
+    np.testing.assert_array_equal(points["equilibrium"].astype(bool), expected.equilibrium)
+    if method in ("ip", "ipr"):
+        exact = core_answer(*stance, coms, method="pp", **kwargs).margin
+        assert (points["margin"] <= exact + 1e-9).all()
+        assert ((points["margin"] >= -1e-9) == expected.equilibrium).all()
+    else:
+        np.testing.assert_allclose(points["margin"], expected.margin, atol=1e-12)
+
+
 def publish_biped(client, **kwargs):
     points, normals, tangents = biped_stance(**kwargs)
     header = client.publish_stance(points, normals, tangents)
@@ -63,11 +79,7 @@ def test_1_no_stance_yet_every_point_status_2_header_echoed(client):
 def test_answers_equal_the_core(client):
     _, stance = publish_biped(client, step_length=0.1)
     result = client.query(COMS)
-    expected = core_answer(*stance, COMS)
-    assert (result.points["status"] == Status.ANSWERED).all()
-    np.testing.assert_array_equal(result.points["equilibrium"].astype(bool),
-                                  expected.equilibrium)
-    np.testing.assert_allclose(result.points["margin"], expected.margin, atol=1e-12)
+    assert_matches_core(result, stance, COMS)
     assert result.points["equilibrium"].any() and not result.points["equilibrium"].all()
 
 
@@ -77,11 +89,7 @@ def test_every_method_is_selectable_and_equals_the_core(client, node, method):
     assert all(r.successful for r in set_parameters(client, method=method))
     try:
         coms = COMS[:10] if method == "lp" else COMS
-        result = client.query(coms)
-        expected = core_answer(*stance, coms, method=method)
-        np.testing.assert_array_equal(result.points["equilibrium"].astype(bool),
-                                      expected.equilibrium)
-        np.testing.assert_allclose(result.points["margin"], expected.margin, atol=1e-12)
+        assert_matches_core(client.query(coms), stance, coms, method)
     finally:
         set_parameters(client, method=DEFAULT_METHOD)
 
@@ -98,6 +106,17 @@ def test_support_polygon_stamped_with_the_stance(client, node):
         np.testing.assert_allclose(vertices, expected.vertices, atol=1e-9)
     else:  # ip/ipr: an inner approximation, conservative: inside the exact polygon
         assert (expected.signed_distance(vertices) >= -1e-7).all()
+
+
+def test_support_polygon_reaches_a_late_joiner(ros, client):
+    header, _ = publish_biped(client, step_length=0.15)
+    late = ros.client("late_joiner")
+    try:
+        polygon = late.wait_polygon(header)  # transient local: no new publication needed
+        assert len(polygon.polygon.points) >= 3
+    finally:
+        ros.executor.remove_node(late)
+        late.destroy_node()
 
 
 def test_results_in_order_one_per_query(client):
@@ -209,13 +228,12 @@ def test_parameter_change_accepted_changes_answers_without_mixing(client, node):
         assert all(r.successful for r in set_parameters(client, friction_coefficient=0.05,
                                                         mass=80.0))
         after = client.query(COMS)
-        expected = core_answer(*stance, COMS, friction=0.05, mass=80.0)
-        np.testing.assert_allclose(after.points["margin"], expected.margin, atol=1e-12)
+        assert_matches_core(after, stance, COMS, friction=0.05, mass=80.0)
         assert node.engine.stance.model is not model_before
     finally:
         set_parameters(client, friction_coefficient=0.3, mass=54.0)
     again = client.query(COMS)
-    np.testing.assert_array_equal(again.points["margin"], before.points["margin"])
+    np.testing.assert_array_equal(again.points["equilibrium"], before.points["equilibrium"])
     assert node.engine.stance.model is model_before  # back from the cache, not rebuilt
 
 

@@ -67,6 +67,20 @@ def test_params_file_loaded_and_answers(client):
         assert_clean_exit(*stop(process, signal.SIGINT))
 
 
+def test_a_restarted_node_picks_up_the_transient_local_stance(client):
+    points, normals, tangents = biped_stance(step_length=0.12)
+    stance = client.publish_stance(points, normals, tangents)  # before any node exists
+    for _ in range(2):  # start, then restart: the client does not publish the stance again
+        process = node_process(DOMAIN)
+        try:
+            client.wait_for_server(20.0)
+            client.wait_polygon(stance, 10.0)
+            assert (client.query(np.zeros((3, 3))).points["status"] == Status.ANSWERED).all()
+        finally:
+            assert_clean_exit(*stop(process, signal.SIGTERM))
+        client.forget_polygons()
+
+
 def test_sigterm_exits_cleanly_while_busy(client):
     process = node_process(DOMAIN)
     try:

@@ -108,6 +108,11 @@ class EquilibriumClient(Node):
                     raise TimeoutError(f"no support polygon for stance {stance}")
                 self._arrived.wait(remaining)
 
+    def forget_polygons(self) -> None:
+        """Drop the polygons received so far (e.g. before a node restart)."""
+        with self._arrived:
+            self._polygons.clear()
+
     def wait_for_server(self, timeout: float = 10.0) -> None:
         """Block until the node subscribes to our queries and publishes results to us."""
         deadline = time.monotonic() + timeout

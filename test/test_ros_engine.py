@@ -1,0 +1,121 @@
+"""The node's engine without DDS: bytes in, bytes out, never an exception.
+
+A bounded, seeded fuzz of both callbacks with mutated and random bytes; after it the
+engine still answers a valid query on the last valid stance exactly like the core.
+"""
+import numpy as np
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import PointCloud2
+
+from robust_equilibrium_ros import ContactSet, build_model
+from robust_equilibrium_ros.ros import cdr
+from robust_equilibrium_ros.ros.conversions import biped_stance, contact_poses
+from robust_equilibrium_ros.ros.engine import EquilibriumEngine, Status
+from robust_equilibrium_ros.ros.params import NodeConfig
+
+from ros_fixtures import DEFAULT_METHOD
+
+COMS = np.column_stack([np.linspace(-0.3, 0.3, 13), np.linspace(-0.2, 0.2, 13), np.ones(13)])
+
+
+def stance_bytes(stamp: int = 1, **kwargs) -> bytes:
+    points, normals, tangents = biped_stance(**kwargs)
+    return cdr.encode_pose_array(cdr.Header(stamp, 0, "world"),
+                                 contact_poses(points, normals, tangents))
+
+
+def query_bytes(coms=COMS, stamp: int = 7, frame: str = "world") -> bytes:
+    return cdr.encode_pose_array(cdr.Header(0, stamp, frame), coms)
+
+
+def engine(**config) -> EquilibriumEngine:
+    logged = []
+    result = EquilibriumEngine(NodeConfig(method=DEFAULT_METHOD, **config),
+                               lambda level, message: logged.append((level, message)))
+    result.logged = logged
+    return result
+
+
+def answer(e: EquilibriumEngine, data: bytes) -> cdr.ResultCloud:
+    result = e.on_query(data)
+    assert result is not None
+    cloud = deserialize_message(result, PointCloud2)  # valid for rclpy too
+    assert cloud.width == cdr.decode_result_cloud(result).points.shape[0]
+    return cdr.decode_result_cloud(result)
+
+
+def mutations(rng, base: bytes, count: int):
+    for _ in range(count):
+        data = bytearray(base)
+        choice = rng.integers(0, 4)
+        if choice == 0:
+            for index in rng.integers(0, len(data), rng.integers(1, 8)):
+                data[index] = int(rng.integers(0, 256))
+        elif choice == 1:
+            data = data[:rng.integers(0, len(data))]
+        elif choice == 2:
+            data = bytes(rng.integers(0, 256, rng.integers(0, 200), dtype=np.uint8))
+        else:  # plausible header, random body
+            data = data[:28] + bytes(rng.integers(0, 256, rng.integers(0, 300), dtype=np.uint8))
+        yield bytes(data)
+
+
+def test_fuzzed_callbacks_never_raise_and_the_engine_recovers():
+    rng = np.random.default_rng(2024)
+    e = engine()
+    good_stance, good_query = stance_bytes(step_length=0.1), query_bytes()
+    for data in mutations(rng, good_stance, 400):
+        e.on_contacts(data)
+        e.on_query(good_query)  # whatever the stance became, a query gets an answer
+    for data in mutations(rng, good_query, 400):
+        result = e.on_query(data)
+        assert result is None or cdr.decode_result_cloud(result) is not None
+    e.on_contacts(good_stance)
+    points, normals, tangents = biped_stance(step_length=0.1)
+    expected = build_model(ContactSet(points, normals, tangents=tangents),
+                           method=DEFAULT_METHOD).check(COMS)
+    cloud = answer(e, good_query)
+    assert (cloud.points["status"] == Status.ANSWERED).all()
+    np.testing.assert_array_equal(cloud.points["equilibrium"].astype(bool), expected.equilibrium)
+
+
+def test_statuses_before_and_after_a_stance():
+    e = engine(max_batch_size=20)
+    assert (answer(e, query_bytes()).points["status"] == Status.NO_STANCE).all()
+    e.on_contacts(stance_bytes())
+    assert (answer(e, query_bytes()).points["status"] == Status.ANSWERED).all()
+    assert (answer(e, query_bytes(frame="map")).points["status"] == Status.FRAME_MISMATCH).all()
+    big = answer(e, query_bytes(np.zeros((21, 3))))
+    assert (big.points["status"] == Status.INTERNAL_ERROR).all()
+    assert e.counters.statuses[Status.INTERNAL_ERROR] == 21
+
+
+def test_non_unit_quaternions_are_normalized():
+    points, normals, tangents = biped_stance()
+    poses = contact_poses(points, normals, tangents)
+    scaled = poses.copy()
+    scaled[:, 3:] *= 3.7
+    a, b = engine(), engine()
+    a.on_contacts(cdr.encode_pose_array(cdr.Header(1, 0, "world"), poses))
+    b.on_contacts(cdr.encode_pose_array(cdr.Header(1, 0, "world"), scaled))
+    np.testing.assert_allclose(answer(a, query_bytes()).points["margin"],
+                               answer(b, query_bytes()).points["margin"], atol=1e-12)
+
+
+def test_empty_frame_id_parameter_accepts_any_stance_frame():
+    e = engine(frame_id="")
+    points, normals, tangents = biped_stance()
+    e.on_contacts(cdr.encode_pose_array(cdr.Header(1, 0, "odom"),
+                                        contact_poses(points, normals, tangents)))
+    assert (answer(e, query_bytes(frame="odom")).points["status"] == Status.ANSWERED).all()
+
+
+def test_qf_on_a_tilted_stance_is_refused_with_status_3():
+    e = engine()
+    e.reconfigure(NodeConfig(method="qf"))
+    points, normals, _ = biped_stance()
+    tilt = np.array([np.sin(0.6), 0.0, np.cos(0.6)])  # 34 deg > atan(0.3)
+    e.on_contacts(cdr.encode_pose_array(cdr.Header(1, 0, "world"),
+                                        contact_poses(points, np.tile(tilt, (8, 1)))))
+    assert e.stance.status == Status.STANCE_INVALID and e.stance.reason
+    assert (answer(e, query_bytes()).points["status"] == Status.STANCE_INVALID).all()
