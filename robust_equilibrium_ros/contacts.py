@@ -21,12 +21,21 @@ MAX_COORDINATE = 1e6
 
 def _as_float_array(value, name: str) -> np.ndarray:
     try:
+        if np.iscomplexobj(value):
+            raise TypeError("complex values")
         array = np.array(value, dtype=float)
     except (TypeError, ValueError) as error:
         raise ValueError(f"{name}: not a numeric array ({error})") from None
     if not np.all(np.isfinite(array)):
         raise ValueError(f"{name}: contains NaN or inf")
     return array
+
+
+def _as_scalar(value, name: str) -> float:
+    array = _as_float_array(value, name)
+    if array.size != 1:
+        raise ValueError(f"{name}: expected a scalar, got shape {array.shape}")
+    return float(array.reshape(()))
 
 
 def _unit_rows(vectors: np.ndarray, name: str) -> np.ndarray:
@@ -106,10 +115,10 @@ class ContactSet:
             raise ValueError(f"friction: expected a scalar or shape ({k},), got {friction.shape}")
         if np.any(friction <= 0):
             raise ValueError("friction: coefficients must be > 0")
-        mass = float(_as_float_array(self.mass, "mass"))
+        mass = _as_scalar(self.mass, "mass")
         if mass <= 0:
             raise ValueError("mass: must be > 0 kg")
-        gravity = float(_as_float_array(self.gravity, "gravity"))
+        gravity = _as_scalar(self.gravity, "gravity")
         if gravity <= 0:
             raise ValueError("gravity: must be > 0 m/s^2")
         tangents = self._tangents(normals)
