@@ -66,7 +66,12 @@ def robust_force_offsets(stance: ContactSet, force_error_bound: float) -> np.nda
     Returns:
         (k, 3) offsets l_i [N].
     """
-    emax = float(force_error_bound)
+    try:
+        if np.iscomplexobj(force_error_bound):
+            raise TypeError("complex")
+        emax = float(force_error_bound)
+    except (TypeError, ValueError):
+        raise ValueError(f"emax: expected a number of newtons, got {force_error_bound!r}") from None
     if not np.isfinite(emax) or emax < 0:
         raise ValueError(f"emax: must be finite and >= 0 N, got {force_error_bound}")
     scale = emax * (np.sqrt(2.0) + stance.friction) / stance.friction
