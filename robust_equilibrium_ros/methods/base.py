@@ -36,6 +36,8 @@ class CheckResult:
 def com_xy(coms) -> np.ndarray:
     """(n, 3) or (n, 2) CoM positions [m] -> (n, 2) float xy; ValueError naming ``coms``."""
     try:
+        if np.iscomplexobj(coms):
+            raise TypeError("complex values")
         coms = np.asarray(coms, dtype=float)
     except (TypeError, ValueError) as error:
         raise ValueError(f"coms: not a numeric array ({error})") from None
