@@ -467,3 +467,49 @@ def test_incremental_polygon_of_a_degenerate_region_is_not_called_empty(method):
     assert model.check([[0.0, 0.0]]).equilibrium[0]
     model.converge()
     assert not model.support_polygon().empty
+
+
+# ------------------------------------------------- wrong types: ValueError, not TypeError
+
+@pytest.mark.parametrize("field, bad", [("mass", [54.0, 3.0]), ("gravity", [9.81, 1.0]),
+                                        ("mass", None), ("gravity", "heavy"),
+                                        ("mass", 54.0 + 1j), ("points", SQUARE + 0j),
+                                        ("friction", [0.3j] * 4)])
+def test_non_scalar_complex_or_non_numeric_stance_values_name_the_field(field, bad):
+    arrays = dict(points=SQUARE, normals=np.tile(UP, (4, 1)))
+    arrays[field] = bad
+    with raises_naming(field):
+        ContactSet(**arrays)
+
+
+def test_one_element_mass_and_gravity_arrays_are_scalars():
+    stance = flat_square(mass=np.array([54.0]), gravity=[9.81])
+    assert stance.mass == 54.0 and stance.gravity == 9.81
+
+
+@pytest.mark.parametrize("bad", [None, "lots", [1.0, 2.0], 1j])
+@pytest.mark.parametrize("method", GENERAL)
+def test_non_numeric_emax_names_emax(method, bad):
+    with raises_naming("emax"):
+        build_model(flat_square(), method, emax=bad)
+
+
+@pytest.mark.parametrize("method", ALL)
+@pytest.mark.parametrize("coms", [np.array([[0.01j, 0.0]]), [[0.0, 0.0], [1.0]], None, "0 0 1",
+                                  np.zeros((2, 4)), np.zeros((2, 2, 3)), 0.5, [[0.0]]])
+def test_malformed_coms_name_coms(method, coms):
+    model = build_model(flat_square(), method)
+    with raises_naming("coms"):
+        model.check(coms)
+
+
+@pytest.mark.parametrize("method", ALL)
+def test_benign_com_layouts_are_accepted(method):
+    """Empty batches, a single CoM as a flat vector, integer and float32 arrays."""
+    model = build_model(flat_square(), method)
+    assert len(model.check(np.zeros((0, 3)))) == 0 and len(model.check(np.zeros((0, 2)))) == 0
+    assert model.check([0.0, 0.0, 1.0]).equilibrium.tolist() == [True]
+    assert model.check([0.3, 0.0]).equilibrium.tolist() == [False]
+    assert model.check(np.array([[0, 0, 1]])).equilibrium.tolist() == [True]
+    np.testing.assert_array_equal(model.check(SQUARE_COMS.astype(np.float32)).equilibrium,
+                                  SQUARE_TRUTH)
