@@ -109,16 +109,23 @@ class EquilibriumEngine:
         Returns the new stance, or None when the bytes are not a PoseArray (the previous
         stance stays: there is no header to say which stance was meant).
         """
-        try:
-            view = cdr.decode_pose_array(data)
-        except cdr.CdrError as error:
-            self.counters.undecodable_contacts += 1
-            self._log("error", f"contacts: undecodable message ignored ({error})")
+        view = self._decode(data, "contacts")
+        if view is None:
             return None
         self.counters.stances += 1
         self.stance = Stance(view.header, view.poses)
         self._prepare(self.stance)
         return self.stance
+
+    def _decode(self, data: bytes, topic: str) -> cdr.PoseArrayView | None:
+        """The PoseArray in ``data``, or None (counted, logged) when it is not one."""
+        try:
+            return cdr.decode_pose_array(data)
+        except cdr.CdrError as error:
+            name = f"undecodable_{topic}"
+            setattr(self.counters, name, getattr(self.counters, name) + 1)
+            self._log("error", f"{topic}: undecodable message, no answer possible ({error})")
+            return None
 
     def reconfigure(self, config: NodeConfig) -> bool:
         """Apply new parameters. Returns True when the active stance got another model."""
@@ -170,11 +177,8 @@ class EquilibriumEngine:
         to); that is counted and logged.
         """
         started = time.perf_counter()
-        try:
-            view = cdr.decode_pose_array(data)
-        except cdr.CdrError as error:
-            self.counters.undecodable_queries += 1
-            self._log("error", f"query: undecodable message, no result possible ({error})")
+        view = self._decode(data, "queries")
+        if view is None:
             return None
         coms = view.positions
         equilibrium, margin, status = self.answer(view.header, coms)
