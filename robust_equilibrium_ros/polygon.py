@@ -182,7 +182,12 @@ def _line_intersections(a1, b1, a2, b2):
 
 
 def _chebyshev_center(normals: np.ndarray, offsets: np.ndarray, radius_cap: float):
-    """Deepest point of the region (capped): (centre, radius) or None if infeasible."""
+    """Deepest point of the region (capped): (centre, radius); radius < 0 when empty.
+
+    The LP (x free, r <= cap) is always feasible and bounded, so any other status is a
+    solver failure: EquilibriumError, never an "empty region" guessed from it.
+    """
+    from .methods.base import EquilibriumError
     from .solvers import solve_lp
 
     e = normals.shape[0]
@@ -192,7 +197,8 @@ def _chebyshev_center(normals: np.ndarray, offsets: np.ndarray, radius_cap: floa
                         lower=np.array([-np.inf, -np.inf, -np.inf]),
                         upper=np.array([np.inf, np.inf, radius_cap]))
     if solution.status != "optimal":
-        return None
+        raise EquilibriumError(f"polygon: Chebyshev-centre LP failed ({solution.status.value}: "
+                               f"{solution.message})")
     return solution.x[:2], float(solution.x[2])
 
 
