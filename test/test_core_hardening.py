@@ -513,3 +513,31 @@ def test_benign_com_layouts_are_accepted(method):
     assert model.check(np.array([[0, 0, 1]])).equilibrium.tolist() == [True]
     np.testing.assert_array_equal(model.check(SQUARE_COMS.astype(np.float32)).equilibrium,
                                   SQUARE_TRUTH)
+
+
+def test_a_failed_chebyshev_lp_is_an_equilibrium_error_not_an_empty_region(monkeypatch):
+    """pp finds an interior point of its polygon by an LP when no contact-based
+    candidate is inside; that LP failing once made pp report an empty region (every
+    CoM unbalanced) on 6 of the first 60 suite stances."""
+    import robust_equilibrium_ros.solvers as solvers
+
+    calls = []
+
+    def failing(*args, **kwargs):
+        calls.append(1)
+        return LPSolution(LPStatus.ERROR, message="injected")
+
+    monkeypatch.setattr(solvers, "solve_lp", failing)
+    used = 0
+    for stance, _ in S.random_suite(2)[:60]:
+        calls.clear()
+        try:
+            model = build_model(stance.contact_set(), "pp")
+        except EquilibriumError:
+            assert calls
+            used += 1
+            continue
+        assert not calls, "an LP failure was turned into an answer"
+        assert not model.support_polygon().empty or not S.ReferenceLP.of(
+            stance, 8).forces_only_feasible()
+    assert used > 0
