@@ -104,24 +104,22 @@ class SupportPolygon:
         outside = distance < 0
         if outside.any():
             if self._aligned:
-                # the most violated edge holds the nearest boundary point (see above)
-                # (and its neighbours: when adjacent edges are nearly parallel, float
-                # rounding of the violations can pick the wrong one of two near-equal ones)
+                # the most violated edge holds the nearest boundary point (see above);
+                # its two neighbours on each side are tried too: where nearly parallel
+                # edges meet, the clipped pieces' ends are off their exact lines by
+                # rounding and the argmax can land one or two edges away
                 nearest = violation[:, outside].argmax(axis=0)
                 count = self.normals.shape[0]
-                exterior = coms[:, outside]
-                best = self._segment_distance(exterior, nearest)
-                for step in (-2, -1, 1, 2):
-                    if abs(step) < count:
-                        best = np.minimum(best, self._segment_distance(
-                            exterior, (nearest + step) % count))
-                distance[outside] = -best
+                steps = np.arange(-min(2, (count - 1) // 2), min(2, count // 2) + 1)
+                candidates = (nearest[None, :] + steps[:, None]) % count
+                distance[outside] = -self._segment_distance(coms[:, outside],
+                                                            candidates).min(axis=0)
             else:
                 distance[outside] = -self._exterior_distance(coms.T[outside])
         return distance
 
     def _segment_distance(self, coms: np.ndarray, edges: np.ndarray) -> np.ndarray:
-        """(2, n) CoMs, (n,) edge indices -> (n,) distances to those boundary pieces."""
+        """(2, n) CoMs, (k, n) edge indices -> (k, n) distances to those boundary pieces."""
         sx, sy, ux, uy, t_low, t_high = np.take(self._piece_table, edges, axis=1)
         dx = coms[0] - sx
         dy = coms[1] - sy
