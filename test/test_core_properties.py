@@ -187,3 +187,45 @@ def test_incremental_methods_agree_on_unbounded_high_friction_regions(seed, cont
         np.testing.assert_array_equal(got.equilibrium[far], pp.equilibrium[far], err_msg=method)
         inside = got.equilibrium & far
         assert np.all(got.margin[inside] <= pp.margin[inside] + 1e-9), method
+
+
+@settings(derandomize=True, deadline=None, max_examples=25, database=None,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(seed=seeds, k=st.integers(1, 8), log_scale=st.floats(-3, 1), flat=st.booleans(),
+       upward=st.booleans(), per_point=st.booleans(), generators=st.sampled_from([3, 4, 6, 8]),
+       emax=st.sampled_from([0.0, 0.0, 0.5, 20.0, 300.0]))
+def test_arbitrary_point_stances_never_crash_and_agree_with_the_reference(
+        seed, k, log_scale, flat, upward, per_point, generators, emax):
+    """Unstructured stances (any normals, 1-8 points from 1 mm to 10 m apart, friction
+    1e-2..30, per point or not): every method answers or raises EquilibriumError, and
+    every answer away from pp's boundary equals scipy's LP."""
+    from robust_equilibrium_ros import EquilibriumError
+
+    rng = np.random.default_rng(seed)
+    scale = 10.0 ** log_scale
+    points = rng.normal(size=(k, 3)) * scale
+    if flat:
+        points[:, 2] = 0.0
+    normals = rng.normal(size=(k, 3))
+    if upward:
+        normals[:, 2] = np.abs(normals[:, 2]) + rng.uniform(0, 3)
+    tangents = rng.normal(size=(k, 3))
+    mu = 10 ** rng.uniform(-2, 1.5, size=k) if per_point else float(10 ** rng.uniform(-2, 1.5))
+    coms = rng.normal(size=(30, 2)) * 1.5 * scale + points[:, :2].mean(axis=0)
+    cs = ContactSet(points, normals, friction=mu, tangents=tangents)
+    answers = {}
+    for method in ("pp", "lp", "ip", "ipr"):
+        try:
+            answers[method] = build_model(cs, method, generators, emax).check(coms)
+        except EquilibriumError:
+            pass
+    if "pp" not in answers:
+        return
+    far = np.abs(answers["pp"].margin) > 1e-6 * max(1.0, scale)
+    try:
+        truth = S.ReferenceLP(points, normals, tangents, mu, generators,
+                              emax=emax).feasible_many(coms[far])
+    except RuntimeError:      # scipy's HiGHS gave up: no independent truth
+        return
+    for method, result in answers.items():
+        np.testing.assert_array_equal(result.equilibrium[far], truth, err_msg=method)
