@@ -162,3 +162,21 @@ def test_hand_made_garbage_raises_cdr_error(kind, data):
         assert isinstance(error, ValueError)
     else:
         check(result, data)
+
+
+@settings(derandomize=True, deadline=None, max_examples=300, database=None)
+@given(data=st.binary(max_size=700), prefix=st.sampled_from([b"", b"\x00\x01\x00\x00",
+                                                             b"\x00\x00\x00\x00"]))
+def test_hypothesis_bytes_give_cdr_error_or_a_consistent_message(data, prefix):
+    data = prefix + data
+    for decode, check in fuzz_decoders.DECODERS.values():
+        try:
+            result = decode(data)
+        except cdr.CdrError:
+            continue
+        check(result, data)
+    try:
+        header, offset, order = cdr.decode_header(data)
+    except cdr.CdrError:
+        return
+    assert isinstance(header.frame_id, str) and offset <= len(data) and order in "<>"
