@@ -31,13 +31,15 @@ PARAMS_FILE = ROOT / "config" / "params.yaml"
 NODE_EXECUTABLE = Path(sys.executable).parent / "equilibrium_node"
 #: one slot per test module that talks DDS (domain = base + slot)
 DOMAIN_SLOTS = {"test_ros_node": 0, "test_ros_process": 1, "test_ros_params": 2,
-                "test_ros_colcon": 3}
+                "test_ros_colcon": 3, "test_ros_hardening": 4, "test_ros_fuzz": 5,
+                "test_ros_faults": 6}
+_SLOT_STRIDE = 8  # > max slot: runs with other pids get other domains
 DEFAULT_METHOD = "ipr" if "ipr" in available_methods() else "pp"
 
 
 def domain_id(module: str) -> int:
     """A ROS_DOMAIN_ID in 1..100 for ``module``, distinct between the modules of a run."""
-    base = (os.getpid() % 25) * 4
+    base = (os.getpid() % (100 // _SLOT_STRIDE)) * _SLOT_STRIDE
     return 1 + base + DOMAIN_SLOTS[module.rsplit(".", 1)[-1]]
 
 
