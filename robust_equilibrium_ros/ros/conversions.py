@@ -19,8 +19,13 @@ def quaternions_to_matrices(quaternions: np.ndarray) -> np.ndarray:
         ValueError naming the first pose whose quaternion is (nearly) zero or not finite.
     """
     q = np.asarray(quaternions, dtype=float).reshape(-1, 4)
+    # scaled by the largest component first: the norm of a finite quaternion with
+    # components beyond ~1e154 would overflow to inf (and q / inf give the identity)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.abs(q).max(axis=1)
+        q = q / np.where(scale > 0, scale, 1.0)[:, None]  # inf/NaN -> NaN: refused below
     norms = np.linalg.norm(q, axis=1)
-    bad = np.flatnonzero(~(norms > _MIN_QUATERNION_NORM))  # also catches NaN
+    bad = np.flatnonzero(~(norms * scale > _MIN_QUATERNION_NORM))  # also catches NaN
     if bad.size:
         raise ValueError(f"orientation: pose {int(bad[0])} has a zero or non-finite "
                          "quaternion")
