@@ -13,6 +13,8 @@ from scipy.spatial import ConvexHull, QhullError
 
 #: Elements per (edges, CoMs) temporary in batch distance computations (256 KB).
 _CHUNK_ELEMENTS = 131072
+#: Up to this many (edge, exterior CoM) pairs, distances are taken to every edge.
+_SMALL_EXTERIOR = 2048
 #: Points within this distance [m] of the boundary count as inside.
 BOUNDARY_TOLERANCE = 1e-9
 _PARALLEL = 1e-12
@@ -88,7 +90,7 @@ class SupportPolygon:
         homogeneous = np.empty((3, n))
         homogeneous[:2] = points_xy.T
         homogeneous[2] = 1.0
-        rows = np.column_stack([self.normals, -self.offsets])
+        rows = self._rows
         if n <= chunk:
             return self._signed_distance_chunk(rows, homogeneous)
         distance = np.empty(n)
@@ -108,8 +110,12 @@ class SupportPolygon:
                 # its two neighbours on each side are tried too: where nearly parallel
                 # edges meet, the clipped pieces' ends are off their exact lines by
                 # rounding and the argmax can land one or two edges away
-                nearest = violation[:, outside].argmax(axis=0)
                 count = self.normals.shape[0]
+                if count * int(outside.sum()) <= _SMALL_EXTERIOR:
+                    distance[outside] = -self._all_edges_distance(coms[:, outside],
+                                                                  violation[:, outside])
+                    return distance
+                nearest = violation[:, outside].argmax(axis=0)
                 steps = np.arange(-min(2, (count - 1) // 2), min(2, count // 2) + 1)
                 candidates = (nearest[None, :] + steps[:, None]) % count
                 distance[outside] = -self._segment_distance(coms[:, outside],
@@ -117,6 +123,18 @@ class SupportPolygon:
             else:
                 distance[outside] = -self._exterior_distance(coms.T[outside])
         return distance
+
+    def _all_edges_distance(self, coms: np.ndarray, violation: np.ndarray) -> np.ndarray:
+        """(2, n) CoMs, their (e, n) violations -> (n,) distance to the nearest piece.
+
+        Per edge, sqrt(perpendicular^2 + overshoot beyond the piece's ends^2): fewer
+        numpy calls than the argmax path, which wins for a handful of CoMs."""
+        table = self._piece_table
+        along = table[2:4].T @ coms
+        along -= np.einsum("je,je->e", table[2:4], table[0:2])[:, None]
+        overshoot = np.maximum(along - table[5][:, None], table[4][:, None] - along)
+        np.maximum(overshoot, 0.0, out=overshoot)
+        return np.sqrt((violation * violation + overshoot * overshoot).min(axis=0))
 
     def _segment_distance(self, coms: np.ndarray, edges: np.ndarray) -> np.ndarray:
         """(2, n) CoMs, (k, n) edge indices -> (k, n) distances to those boundary pieces."""
@@ -137,6 +155,7 @@ class SupportPolygon:
         table = np.vstack([self._starts.T, self._units.T, self._t_low, self._t_high]) \
             if self._starts.shape[0] else np.zeros((6, 0))
         object.__setattr__(self, "_piece_table", table)
+        object.__setattr__(self, "_rows", np.column_stack([self.normals, -self.offsets]))
 
     def _exterior_distance(self, points_xy: np.ndarray) -> np.ndarray:
         rel = points_xy[:, None, :] - self._starts[None, :, :]
