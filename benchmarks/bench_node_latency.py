@@ -172,6 +172,12 @@ def start_servers(executor_kind: str, method: str | None) -> list[subprocess.Pop
             for command in (echo, node)]
 
 
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time [s] of a process so far (Linux /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def stop_server(process: subprocess.Popen) -> int:
     process.send_signal(signal.SIGINT)
     try:
@@ -201,10 +207,14 @@ def measure_latency(cases, duration: float, executor_kind: str, method: str | No
             client.run(target, rng.uniform(-0.3, 0.3, (100, 3)), 200, 1.0, counter)
         for batch, rate in cases:
             coms = np.column_stack([rng.uniform(-0.3, 0.3, (batch, 2)), np.full(batch, 0.9)])
-            for target in client.targets:
+            for target, server in zip(client.targets, servers):
+                load, cpu_before = os.getloadavg()[0], cpu_seconds(server.pid)
                 row = {"target": target, "batch": batch, "rate_hz": rate,
-                       "load_avg_1min": round(os.getloadavg()[0], 2),
+                       "load_avg_1min": round(load, 2),
                        **client.run(target, coms, rate, duration, counter)}
+                # CPU per query barely depends on what else loads the machine
+                row["server_cpu_us_per_query"] = round(
+                    (cpu_seconds(server.pid) - cpu_before) / row["sent"] * 1e6, 1)
                 if target == "node" and client.statuses - {0}:
                     row["non_zero_status"] = sorted(client.statuses - {0})
                 client.statuses.clear()
@@ -261,8 +271,7 @@ def _fmt(value) -> str:
 
 def write_report(latency: list[dict], first: list[dict], args, elapsed: float) -> None:
     lines = ["# Node latency", "",
-             f"Command: `python benchmarks/bench_node_latency.py"
-             f"{' --short' if args.short else ''}` ({args.duration:g} s per case, "
+             f"Command: `python {' '.join(sys.argv)}` ({args.duration:g} s per case, "
              f"executor `{args.executor}`, method `{args.method or 'from config/params.yaml'}`, "
              f"{os.cpu_count()} CPUs, total {elapsed:.0f} s).", "",
              "Round trip client publish -> result bytes received, in ms. `echo` is a raw "
@@ -270,9 +279,12 @@ def write_report(latency: list[dict], first: list[dict], args, elapsed: float) -
              "for the whole benchmark and each case measures them back to back, so they "
              "share the machine's load (`load` = 1-min load average at the case's start, "
              "on 2 shared cores). Lost = queries without a result 3 s after the last one "
-             "was sent.", "",
+             "was sent. Server CPU/query = the server process's user+system CPU time over "
+             "the case divided by the queries sent: what each message costs, whatever else "
+             "runs on the machine.", "",
              "| target | CoMs | rate [Hz] | achieved [Hz] | sent | lost | p50 | p99 | max | "
-             "p50 / echo | p99 / echo | load |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "p50 / echo | p99 / echo | server CPU/query [µs] | load |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     echo = {(r["batch"], r["rate_hz"]): r for r in latency if r["target"] == "echo"}
     for row in sorted(latency, key=lambda r: (r["rate_hz"], r["batch"], r["target"])):
         base = echo.get((row["batch"], row["rate_hz"]))
@@ -281,7 +293,8 @@ def write_report(latency: list[dict], first: list[dict], args, elapsed: float) -
         lines.append(f"| {row['target']} | {row['batch']} | {row['rate_hz']} | "
                      f"{row['rate_achieved']} | {row['sent']} | {row['lost']} | "
                      f"{_fmt(row['p50_ms'])} | {_fmt(row['p99_ms'])} | {_fmt(row['max_ms'])} "
-                     f"| {ratio('p50_ms')} | {ratio('p99_ms')} | {row['load_avg_1min']} |")
+                     f"| {ratio('p50_ms')} | {ratio('p99_ms')} | "
+                     f"{row.get('server_cpu_us_per_query', '-')} | {row['load_avg_1min']} |")
     if first:
         lines += ["", "## First query on a new stance (node thread, no DDS)", "",
                   "What the node's single thread spends when a new stance arrives: the "
@@ -298,7 +311,7 @@ def write_report(latency: list[dict], first: list[dict], args, elapsed: float) -
                          f" | {_fmt(row['first_query_ms_max'])} | "
                          f"{_fmt(row['steady_query_ms_p50'])} |")
     RESULTS.mkdir(parents=True, exist_ok=True)
-    stem = "node_latency_short" if args.short else "node_latency"
+    stem = args.output or ("node_latency_short" if args.short else "node_latency")
     (RESULTS / f"{stem}.md").write_text("\n".join(lines) + "\n")
     (RESULTS / f"{stem}.json").write_text(json.dumps({"latency": latency, "first_query": first},
                                                      indent=1))
@@ -314,7 +327,13 @@ def main() -> int:
                         choices=("single_threaded", "events"),
                         help="of all three processes (default: the node's default)")
     parser.add_argument("--method", default=None, help="override config/params.yaml")
+    parser.add_argument("--cases", default="1@100,100@100,1000@100,1@1000,100@1000,1000@1000",
+                        help="comma-separated BATCH@RATE_HZ")
+    parser.add_argument("--output", default=None,
+                        help="results file stem in benchmarks/results/ (default node_latency"
+                             "[_short])")
     parser.add_argument("--first-query-only", action="store_true")
+    parser.add_argument("--no-first-query", action="store_true")
     parser.add_argument("--serve-echo", action="store_true", help=argparse.SUPPRESS)
     args, ros_args = parser.parse_known_args()
     if args.serve_echo:
@@ -324,11 +343,11 @@ def main() -> int:
     if args.method is None and "ipr" not in available_methods():
         args.method = "pp"  # the default method is not registered in this checkout
     started = time.monotonic()
-    cases = [(batch, rate) for rate in (100, 1000) for batch in (1, 100, 1000)]
+    cases = [tuple(int(v) for v in case.split("@")) for case in args.cases.split(",")]
     latency = []
     if not args.first_query_only:
         latency = measure_latency(cases, args.duration, args.executor, args.method)
-    first = first_query_costs(10 if args.short else 50)
+    first = [] if args.no_first_query else first_query_costs(10 if args.short else 50)
     write_report(latency, first, args, time.monotonic() - started)
     return 0
 

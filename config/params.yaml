@@ -28,8 +28,10 @@ robust_equilibrium:
     # Models kept in the cache (one per stance content and model settings), LRU evicted.
     cache_size: 32
     # read-only. History depth of ~/contacts, ~/query and ~/result (reliable). At 1 kHz a
-    # depth of 100 absorbs a 100 ms stall (e.g. a model build) without losing a query.
-    qos_depth: 100
+    # depth of 1000 absorbs a 1 s stall without losing a query; a new stance's model build
+    # or first ip/ipr query measured up to ~0.25 s on a loaded machine (benchmarks/results/
+    # node_latency.md). The client's query publisher needs the same depth.
+    qos_depth: 1000
     # Minimum time [s] between republications of a support polygon that queries refined
     # (ip/ipr learn it incrementally); 0 = publish only when the stance or model changes.
     polygon_update_period: 0.1

@@ -30,13 +30,15 @@ class EquilibriumClient(Node):
     """Talks to the equilibrium node through its topics.
 
     Args:
-        node_namespace: where the server node lives, e.g. ``/robust_equilibrium``.
+        name: this client node's name.
+        server: the equilibrium node's fully qualified name, e.g. ``/robust_equilibrium``.
         frame_id: the gravity-aligned frame of stances and queries.
-        qos_depth: history depth of the query and result topics.
+        qos_depth: history depth of the query and result topics (cover the longest stall
+            of the node, e.g. a model build, at your query rate).
     """
 
     def __init__(self, name: str = "equilibrium_client", server: str = "/" + NODE_NAME,
-                 frame_id: str = "world", qos_depth: int = 100, **kwargs):
+                 frame_id: str = "world", qos_depth: int = 1000, **kwargs):
         super().__init__(name, **kwargs)
         self.frame_id = frame_id
         self._contacts = self.create_publisher(PoseArray, f"{server}/contacts", latched_qos())

@@ -70,7 +70,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("max_batch_size", 10000, "Largest CoM batch computed; larger queries get "
               "status 5 on every point", 1, 10_000_000),
     ParamSpec("cache_size", 32, "Models kept, least recently used evicted", 1, 100_000),
-    ParamSpec("qos_depth", 100, "History depth of the query/result/contacts topics "
+    ParamSpec("qos_depth", 1000, "History depth of the query/result/contacts topics "
               "(reliable); covers a stall of depth/rate seconds without loss", 1, 100_000,
               read_only=True),
     ParamSpec("polygon_update_period", 0.1, "Minimum time [s] between republications of a "
@@ -103,7 +103,7 @@ class NodeConfig:
     frame_id: str = "world"
     max_batch_size: int = 10000
     cache_size: int = 32
-    qos_depth: int = 100
+    qos_depth: int = 1000
     polygon_update_period: float = 0.1
     executor: str = "events"
     diagnostics_period: float = 1.0
