@@ -51,7 +51,9 @@ def giw_face_matrix(wrench_generators: np.ndarray, seed: int = 0, accept=None) -
         except (RuntimeError, ValueError) as error:
             last_error = error
             continue
-        if attempt == 0 or accept is None or accept(H):
+        # cdd in floating point can also *succeed* with facets missing (a too large,
+        # unsafe region: benchmarks/repro_pp_missing_facets.py), first attempt included
+        if accept is None or accept(H):
             return H
         last_error = RuntimeError("a retry gave an incomplete face list")
     raise EquilibriumError(f"pp: cdd failed on this stance after perturbation ({last_error})")

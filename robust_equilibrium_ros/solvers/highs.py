@@ -38,6 +38,11 @@ def _silence_banner() -> None:
 _silence_banner()
 
 
+#: Option sets tried in turn when a solve ends without a definite status
+#: (benchmarks/repro_highs_unknown.py: dual simplex "Unknown", primal simplex answers).
+_RETRIES = ({}, {"simplex_strategy": 4}, {"simplex_scale_strategy": 0})
+
+
 def _finite(values: np.ndarray) -> np.ndarray:
     return np.clip(values, -_INF, _INF)
 
@@ -80,11 +85,12 @@ class HighsModel:
     def solve(self) -> LPSolution:
         status = self._highs.run()
         model_status = self._highs.getModelStatus()
-        if _STATUS.get(model_status) is None or status == highspy.HighsStatus.kError:
-            # a warm start can end in "unknown" on degenerate problems: retry from scratch
-            self._highs.clearSolver()
-            status = self._highs.run()
-            model_status = self._highs.getModelStatus()
+        for strategy in _RETRIES:
+            if _STATUS.get(model_status) is not None and status != highspy.HighsStatus.kError:
+                break
+            # the dual simplex can end in "unknown" on degenerate problems (warm or cold):
+            # retry from scratch, then with the primal simplex, then without scaling
+            status, model_status = self._retry(strategy)
         if model_status == highspy.HighsModelStatus.kUnboundedOrInfeasible:
             return self._disambiguate()
         mapped = _STATUS.get(model_status)
@@ -95,6 +101,18 @@ class HighsModel:
             return LPSolution(mapped)
         x = np.array(self._highs.getSolution().col_value)
         return LPSolution(LPStatus.OPTIMAL, x, float(self._highs.getInfo().objective_function_value))
+
+    def _retry(self, options: dict):
+        self._highs.clearSolver()
+        saved = {option: self._highs.getOptionValue(option)[1] for option in options}
+        for option, value in options.items():
+            self._highs.setOptionValue(option, value)
+        try:
+            status = self._highs.run()
+            return status, self._highs.getModelStatus()
+        finally:
+            for option, value in saved.items():
+                self._highs.setOptionValue(option, value)
 
     def _disambiguate(self) -> LPSolution:
         """Feasible with a zero cost? Then the LP was unbounded, else infeasible."""
