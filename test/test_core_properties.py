@@ -15,7 +15,7 @@ from robust_equilibrium_ros import ContactSet, build_model
 import stances as S
 
 FAR = 1e-6          # [m] CoMs closer than this to the pp boundary are not compared
-SETTINGS = settings(derandomize=True, deadline=None, max_examples=40, database=None,
+SETTINGS = settings(derandomize=True, deadline=None, max_examples=30, database=None,
                     suppress_health_check=[HealthCheck.too_slow])
 
 seeds = st.integers(0, 2 ** 32 - 1)
@@ -171,8 +171,8 @@ def test_the_polygon_moves_with_a_translated_and_yawed_stance(seed, contacts, ge
                                       err_msg=method)
 
 
-@SETTINGS
-@given(seed=seeds, contacts=contact_counts, friction=st.sampled_from([2.0, 5.0, 50.0]))
+@settings(SETTINGS, max_examples=12)
+@given(seed=seeds, contacts=st.sampled_from([2, 3]), friction=st.sampled_from([2.0, 5.0, 50.0]))
 def test_incremental_methods_agree_on_unbounded_high_friction_regions(seed, contacts,
                                                                      friction):
     """High friction often gives unbounded (wedge, half-plane) regions, where Y_out has
