@@ -129,10 +129,10 @@ class SupportPolygon:
 
         Per edge, sqrt(perpendicular^2 + overshoot beyond the piece's ends^2): fewer
         numpy calls than the argmax path, which wins for a handful of CoMs."""
-        table = self._piece_table
-        along = table[2:4].T @ coms
-        along -= np.einsum("je,je->e", table[2:4], table[0:2])[:, None]
-        overshoot = np.maximum(along - table[5][:, None], table[4][:, None] - along)
+        units, along_offset, t_low, t_high = self._piece_columns
+        along = units @ coms
+        along -= along_offset
+        overshoot = np.maximum(along - t_high, t_low - along)
         np.maximum(overshoot, 0.0, out=overshoot)
         return np.sqrt((violation * violation + overshoot * overshoot).min(axis=0))
 
@@ -156,6 +156,10 @@ class SupportPolygon:
             if self._starts.shape[0] else np.zeros((6, 0))
         object.__setattr__(self, "_piece_table", table)
         object.__setattr__(self, "_rows", np.column_stack([self.normals, -self.offsets]))
+        # for _all_edges_distance: units, u . start, and the pieces' ends, as columns
+        object.__setattr__(self, "_piece_columns", (
+            self._units, np.einsum("ej,ej->e", self._units, self._starts)[:, None],
+            self._t_low[:, None], self._t_high[:, None]))
 
     def _exterior_distance(self, points_xy: np.ndarray) -> np.ndarray:
         rel = points_xy[:, None, :] - self._starts[None, :, :]
