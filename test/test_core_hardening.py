@@ -457,10 +457,8 @@ def test_an_incomplete_cdd_face_list_on_retry_is_not_accepted(monkeypatch):
     assert len(calls) > 2
 
 
-# --------------------------------------------------- known gaps (reported, issue 5)
+# ------------------------------------------------------------- zero-area regions
 
-@pytest.mark.xfail(reason="ip/ipr support_polygon() reports empty=True for a point or "
-                          "segment region while check() accepts CoMs on it", strict=False)
 @pytest.mark.parametrize("method", ["ip", "ipr"])
 def test_incremental_polygon_of_a_degenerate_region_is_not_called_empty(method):
     model = build_model(ContactSet([[0.0, 0.0, 0.0]], [UP]), method)

@@ -151,6 +151,7 @@ class IncrementalModel(EquilibriumModel):
         self._inner_cache: tuple[int, SupportPolygon | None] = (-1, None)
         self._feasibility: FeasibilityLP | None = None
         self._decided_exactly: dict[bytes, bool] = {}   # CoMs settled by LP (5)
+        self._exact_polygon: SupportPolygon | None = None  # zero-area regions only
         self._prepare_lp()
 
     # --- to implement -------------------------------------------------------------
@@ -354,15 +355,26 @@ class IncrementalModel(EquilibriumModel):
 
         A model that has not solved enough LPs for a non-empty Y_in solves them first.
         Where Y is unbounded, Y_in reaches out to the far virtual bounds, and the polygon
-        says ``bounded=False`` with those directions. A region of zero area (a segment)
-        has no inner polygon and is reported empty; pp gives it exactly.
+        says ``bounded=False`` with those directions. A non-empty region of zero area (a
+        point, a segment: one contact point, collinear contacts on flat ground) has no
+        inner polygon; it is then computed exactly by polytope projection, once.
         """
         if not self.empty and self.inner_polygon() is None:
             self.converge(tolerance=np.inf, max_lps=64)
         inner = self.inner_polygon()
-        if self.empty or inner is None:
+        if self.empty:
             return _empty_polygon()
+        if inner is None:
+            return self._degenerate_polygon()
         touched = self.outer.edge_normals(TOUCHED)
         if touched.shape[0]:
             return replace(inner, bounded=False, unbounded_directions=touched)
         return inner
+
+    def _degenerate_polygon(self) -> SupportPolygon:
+        if self._exact_polygon is None:
+            from .pp import PPModel
+
+            self._exact_polygon = PPModel(self.stance, self.generators, self.emax,
+                                          self.wrench.linearization).support_polygon()
+        return self._exact_polygon
