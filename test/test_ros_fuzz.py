@@ -1,0 +1,59 @@
+"""Fuzz of the node's callbacks (the engine's on_contacts / on_query / reconfigure) with
+random and mutated messages: fixed seeds, bounded counts (issue 5, item 3, node part).
+
+The generator and the oracle are benchmarks/fuzz_node.py's (which runs >= 1e5 messages
+for results/fuzz_node.md): no callback raises, a decodable query always gets exactly its
+result (header, one point per CoM, CoMs echoed), statuses follow the contract, stance
+refusals agree with the core, sampled verdicts equal a fresh core model's, and a canary
+stance + query gets the core's answer every 500 messages (cached models not corrupted).
+"""
+import os
+import sys
+
+import pytest
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "benchmarks"))
+import fuzz_node  # noqa: E402
+
+
+@pytest.mark.parametrize("seed, messages", [(1, 2500), (3, 1500)])
+def test_fuzzed_callbacks_keep_the_contract(seed, messages):
+    counts = fuzz_node.fuzz(messages, seed, verify_every=5)
+    assert counts["messages"] == messages
+    # the run exercised what it is meant to
+    assert counts.get("query answered", 0) > 100
+    assert counts.get("query undecodable", 0) > 50
+    assert counts.get("contacts undecodable", 0) > 0
+    assert counts.get("stance status 3", 0) > 0 and counts.get("stance status 0", 0) > 0
+    assert counts.get("verified against the core", 0) > 20
+    assert counts.get("canary", 0) + counts.get("canary refused like the core", 0) >= 2
+    assert counts.get("parameter change", 0) > 0
+
+
+def test_every_byte_mutation_of_real_messages_is_survived():
+    """Each byte-level mutation kind on a stance and on a query, 40 times each."""
+    import numpy as np
+
+    from robust_equilibrium_ros.ros import cdr
+    from robust_equilibrium_ros.ros.conversions import biped_stance, contact_poses
+    from reliability_helpers import PROBES, Engine, ask, assert_core_answer
+
+    rng = np.random.default_rng(17)
+    stance = biped_stance(step_length=0.1)
+    engine = Engine()
+    good_stance = cdr.encode_pose_array(cdr.Header(1, 0, "world"), contact_poses(*stance))
+    good_query = cdr.encode_pose_array(cdr.Header(0, 3, "world"), PROBES)
+    for how in fuzz_node.BYTE_MUTATIONS:
+        for _ in range(40):
+            engine.on_contacts(good_stance)
+            model = engine.stance.model
+            data = fuzz_node.mutate(rng, good_stance, how)
+            view = fuzz_node._decodes(data)
+            engine.on_contacts(data)
+            if view is None:
+                assert engine.stance.model is model
+            query = fuzz_node.mutate(rng, good_query, how)
+            result = engine.on_query(query)
+            assert (result is None) == (fuzz_node._decodes(query) is None)
+    engine.on_contacts(good_stance)
+    assert_core_answer(ask(engine, PROBES), stance, PROBES)
