@@ -53,8 +53,11 @@ BIN = Path(sys.executable).parent
 
 # --------------------------------------------------------------------------- echo server
 
-def serve_echo(executor_kind: str, ros_args: list[str]) -> None:
-    """The raw echo node: ~/query bytes back on ~/echo, nothing else."""
+def serve_echo(executor_kind: str, ros_args: list[str], spin_style: str = "spin_once") -> None:
+    """The raw echo node: ~/query bytes back on ~/echo, nothing else.
+
+    ``spin_style`` ``spin`` uses ``executor.spin()`` (for --executors), else the node's
+    ``spin_once`` loop."""
     signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     rclpy.init(args=ros_args)
     node = Node("echo")
@@ -64,8 +67,8 @@ def serve_echo(executor_kind: str, ros_args: list[str]) -> None:
     executor = make_executor(executor_kind)
     executor.add_node(node)
     try:
-        spin(executor)
-    except KeyboardInterrupt:
+        executor.spin() if spin_style == "spin" else spin(executor)
+    except (KeyboardInterrupt, Exception):  # noqa: BLE001 - shutdown races end the echo
         pass
     finally:
         rclpy.try_shutdown()
@@ -227,6 +230,45 @@ def measure_latency(cases, duration: float, executor_kind: str, method: str | No
     return rows
 
 
+# --------------------------------------------------------------------------- executors
+
+def compare_executors(seconds: float = 3.0) -> list[dict]:
+    """Echo servers with each executor and spin style: delivered share and CPU/message at
+    1 kHz x 100 CoMs (the EventsExecutor's spin() reportedly delivered nothing)."""
+    rows = []
+    for kind, style in (("single_threaded", "spin"), ("single_threaded", "spin_once"),
+                        ("events", "spin"), ("events", "spin_once")):
+        server = subprocess.Popen(
+            [sys.executable, __file__, "--serve-echo", "--executor", kind, "--spin-style",
+             style, "--ros-args", "-r", f"__node:={ECHO_NAMESPACE[1:]}"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        rclpy.init()
+        try:
+            client = LatencyClient()
+            executor = make_executor("single_threaded")
+            executor.add_node(client)
+            threading.Thread(target=spin, args=(executor,), daemon=True).start()
+            deadline = time.monotonic() + 20
+            while not client.targets["echo"].matched() and time.monotonic() < deadline:
+                time.sleep(0.05)
+            before = cpu_seconds(server.pid)
+            row = client.run("echo", np.zeros((100, 3)), 1000, seconds, [10_000_000_000])
+            rows.append({"executor": kind, "spin": style, "sent": row["sent"],
+                         "delivered": row["sent"] - row["lost"],
+                         "cpu_us_per_message": round(
+                             (cpu_seconds(server.pid) - before) / row["sent"] * 1e6, 1)})
+            print(json.dumps(rows[-1]), flush=True)
+        finally:
+            rclpy.try_shutdown()
+            server.send_signal(signal.SIGTERM)
+            try:
+                server.wait(5)
+            except subprocess.TimeoutExpired:  # executor.spin() ignores a Python handler
+                server.kill()
+                server.wait()
+    return rows
+
+
 # --------------------------------------------------------------------------- first query
 
 def first_query_costs(stances: int = 30, batch: int = 100) -> list[dict]:
@@ -271,7 +313,7 @@ def _fmt(value) -> str:
 
 def write_report(latency: list[dict], first: list[dict], args, elapsed: float) -> None:
     lines = ["# Node latency", "",
-             f"Command: `python {' '.join(sys.argv)}` ({args.duration:g} s per case, "
+             f"Command: `python {args.command}` ({args.duration:g} s per case, "
              f"executor `{args.executor}`, method `{args.method or 'from config/params.yaml'}`, "
              f"{os.cpu_count()} CPUs, total {elapsed:.0f} s).", "",
              "Round trip client publish -> result bytes received, in ms. `echo` is a raw "
@@ -310,11 +352,26 @@ def write_report(latency: list[dict], first: list[dict], args, elapsed: float) -
                          f" | {_fmt(row['stance_ms_max'])} | {_fmt(row['first_query_ms_p50'])}"
                          f" | {_fmt(row['first_query_ms_max'])} | "
                          f"{_fmt(row['steady_query_ms_p50'])} |")
+    lines += ["", "## Reading these numbers", "",
+              "- The machine is a 2-CPU VM shared with other jobs: a bare `time.sleep(1 ms)` "
+              "loop on it overshoots by up to ~120 ms a few times a minute, so p99 and max "
+              "of both echo and node mostly measure the machine, not the software; compare "
+              "p50 and the CPU per query.",
+              "- At 1000 CoMs x 1 kHz (10^6 CoMs/s) the node is over capacity: results queue "
+              "up and the oldest queries are overwritten in the reliable KEEP_LAST history "
+              "(`qos_depth`), which shows as lost. Keep batch x rate within what "
+              "/diagnostics `queries_per_second` and `latency_ms_p50` show the node sustains.",
+              "- The node's CPU per query = the echo's (DDS + rclpy + one Python callback) + "
+              "decode/encode (~15 us, `ros/cdr.py`) + the method's `check` (the first-query table's "
+              "repeated-query column).",
+              "- `lost` counts results missing 3 s after the last query; `non_zero_status` "
+              "(in the json) would list any status other than 0 seen in sampled results."]
     RESULTS.mkdir(parents=True, exist_ok=True)
     stem = args.output or ("node_latency_short" if args.short else "node_latency")
     (RESULTS / f"{stem}.md").write_text("\n".join(lines) + "\n")
-    (RESULTS / f"{stem}.json").write_text(json.dumps({"latency": latency, "first_query": first},
-                                                     indent=1))
+    (RESULTS / f"{stem}.json").write_text(json.dumps(
+        {"command": args.command, "seconds": elapsed, "latency": latency, "first_query": first},
+        indent=1))
     print("\n".join(lines))
 
 
@@ -334,12 +391,36 @@ def main() -> int:
                              "[_short])")
     parser.add_argument("--first-query-only", action="store_true")
     parser.add_argument("--no-first-query", action="store_true")
+    parser.add_argument("--report-only", action="store_true",
+                        help="rewrite the .md from the saved .json (no measurement)")
+    parser.add_argument("--executors", action="store_true",
+                        help="only compare executors and spin styles on the echo node")
     parser.add_argument("--serve-echo", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--spin-style", default="spin_once", help=argparse.SUPPRESS)
     args, ros_args = parser.parse_known_args()
     if args.serve_echo:
-        serve_echo(args.executor, ["echo"] + ros_args)
+        serve_echo(args.executor, ["echo"] + ros_args, args.spin_style)
         return 0
     args.duration = args.duration or (3.0 if args.short else 60.0)
+    if args.executors:
+        rows = compare_executors()
+        lines = ["# Executors on the raw echo node", "",
+                 "Command: `python benchmarks/bench_node_latency.py --executors` (1 kHz x 100 "
+                 "CoMs for 3 s; CPU = echo process user+system time per message).", "",
+                 "| executor | spin | sent | delivered | CPU/message [µs] |", "|---|---|---|---|---|"]
+        lines += [f"| {r['executor']} | {r['spin']} | {r['sent']} | {r['delivered']} | "
+                  f"{r['cpu_us_per_message']} |" for r in rows]
+        RESULTS.mkdir(parents=True, exist_ok=True)
+        (RESULTS / "node_executors.md").write_text("\n".join(lines) + "\n")
+        print("\n".join(lines))
+        return 0
+    if args.report_only:
+        stem = args.output or ("node_latency_short" if args.short else "node_latency")
+        saved = json.loads((RESULTS / f"{stem}.json").read_text())
+        args.command = saved.get("command", "")
+        write_report(saved["latency"], saved["first_query"], args, saved.get("seconds", 0))
+        return 0
+    args.command = " ".join(sys.argv)
     if args.method is None and "ipr" not in available_methods():
         args.method = "pp"  # the default method is not registered in this checkout
     started = time.monotonic()
