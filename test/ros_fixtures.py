@@ -60,6 +60,9 @@ class Ros:
                 self.executor.spin_once(timeout_sec=0.1)
         except ExternalShutdownException:
             pass
+        except Exception:  # RCLError "context is not valid": close() raced the wait set
+            if self.context.ok():
+                raise
 
     def add(self, node):
         self.executor.add_node(node)
