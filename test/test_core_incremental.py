@@ -250,3 +250,27 @@ def test_unbounded_line_region(method, generators):
     result = model.check(coms)
     assert not result.equilibrium.any()
     assert np.all(result.margin[~np.isnan(result.margin)] <= 0)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_whole_plane_region_is_decided_with_few_lps(method):
+    """Six contacts around a sphere, normals inwards (a grasp): squeezing gives any
+    moment, so every CoM is in equilibrium (the reference LP says so). The incremental
+    methods must learn that once: a bounded number of LPs, none on later queries, and an
+    unbounded support polygon with no edge."""
+    from robust_equilibrium_ros.contacts import default_tangents
+    points = 0.2 * np.vstack([np.eye(3), -np.eye(3)])
+    normals = -points / 0.2
+    stance = S.Stance(points, normals, default_tangents(normals), np.full(6, 0.3))
+    rng = np.random.default_rng(3)
+    coms = rng.uniform(-0.6, 0.6, (300, 2))
+    assert S.ReferenceLP.of(stance, 4).feasible_many(coms).all()
+    model = build_model(stance.contact_set(), method, 4)
+    for batch in np.split(coms, 3):
+        assert model.check(batch).equilibrium.all()
+    lps = model.stats["lps"]
+    assert lps <= 20
+    assert model.check(rng.uniform(-0.6, 0.6, (100, 2))).equilibrium.all()
+    assert model.stats["lps"] == lps
+    polygon = model.support_polygon()
+    assert not polygon.bounded and not polygon.empty

@@ -39,6 +39,9 @@ class OuterApproximation:
         self.tolerance = tolerance
         self.real_normals = np.zeros((0, 2))
         self.real_offsets = np.zeros(0)
+        # directions an LP proved Y unbounded in; their edge may have zero length (a
+        # boxed LP (7) maximizer in a corner of the far box)
+        self.unbounded_normals = np.zeros((0, 2))
         self._last_kind = BOX
         self.version = 0
 
@@ -48,6 +51,8 @@ class OuterApproximation:
         if kind == REAL:
             self.real_normals = np.vstack([self.real_normals, normal])
             self.real_offsets = np.append(self.real_offsets, offset)
+        elif kind == TOUCHED:
+            self.unbounded_normals = np.vstack([self.unbounded_normals, normal])
         self.version += 1
         values = self.vertices @ normal - offset
         outside = values > self.tolerance
@@ -87,14 +92,6 @@ class OuterApproximation:
         self.vertices = np.vstack([v[keep], entry, leave])
         kinds = self.kinds
         self.kinds = np.concatenate([kinds[keep[:-1]], [kinds[before], kind, kinds[last]]])
-
-    def edge_normals(self, kind: int) -> np.ndarray:
-        """(r, 2) outward unit normals of the edges of one kind (zero-length ones skipped)."""
-        edges = np.flatnonzero(self.kinds == kind)
-        vectors = cyclic_shift(self.vertices, 1)[edges] - self.vertices[edges]
-        length = np.linalg.norm(vectors, axis=1)
-        vectors, length = vectors[length > 0], length[length > 0]
-        return np.column_stack([vectors[:, 1], -vectors[:, 0]]) / length[:, None]
 
     def untouched_edge_normal(self) -> np.ndarray | None:
         """Outward normal of a remaining BOX edge, or None."""
@@ -148,10 +145,11 @@ class IncrementalModel(EquilibriumModel):
         self._radius = 1e3 * self._scale
         self.outer = OuterApproximation(self._centre, self._radius, 1e-12 * self._scale)
         self.empty = False
-        self._inner_cache: tuple[int, SupportPolygon | None] = (-1, None)
+        self._inner_cache: tuple = (None, None)
         self._feasibility: FeasibilityLP | None = None
         self._decided_exactly: dict[bytes, bool] = {}   # CoMs settled by LP (5)
         self._exact_polygon: SupportPolygon | None = None  # zero-area regions only
+        self.known_points: list[np.ndarray] = []   # points of Y found so far (maximizers...)
         self._prepare_lp()
 
     # --- to implement -------------------------------------------------------------
@@ -184,7 +182,9 @@ class IncrementalModel(EquilibriumModel):
         self._on_support_point(point)
 
     def _on_support_point(self, point) -> None:
-        """IP keeps the maximizers; IPR has none."""
+        """Keep a point known to be in Y (an LP (7) maximizer, a CoM that LP (5) accepted)."""
+        if point is not None:
+            self.known_points.append(np.array(point, dtype=float))
 
     def _decide(self, c: np.ndarray) -> bool:
         """Refine until c (undecided: in Y_out, not in Y_in) is decided; its verdict."""
@@ -254,6 +254,8 @@ class IncrementalModel(EquilibriumModel):
             self._feasibility = FeasibilityLP(self.wrench)
         verdict = self._feasibility.feasible(c)
         self.stats["lps"] += 1
+        if verdict:
+            self._on_support_point(c)
         if len(self._decided_exactly) >= MAX_REMEMBERED_COMS:
             self._decided_exactly.pop(next(iter(self._decided_exactly)))
         self._decided_exactly[c.tobytes()] = verdict
@@ -297,10 +299,14 @@ class IncrementalModel(EquilibriumModel):
     def inner_polygon(self) -> SupportPolygon | None:
         """Y_in now (cached per refinement), None while empty."""
         version, polygon = self._inner_cache
-        if version != self.outer.version:
+        if version != self._state_version():
             polygon = None if self.empty else self._inner_polygon_uncached()
-            self._inner_cache = (self.outer.version, polygon)
+            self._inner_cache = (self._state_version(), polygon)
         return polygon
+
+    def _state_version(self) -> tuple[int, int]:
+        """Changes whenever Y_out or the known points do."""
+        return self.outer.version, len(self.known_points)
 
     def _margins(self, xy: np.ndarray, equilibrium: np.ndarray) -> np.ndarray:
         """Conservative signed distance: to Y_in (a subset of Y), clipped to the verdict.
@@ -366,9 +372,9 @@ class IncrementalModel(EquilibriumModel):
             return _empty_polygon()
         if inner is None:
             return self._degenerate_polygon()
-        touched = self.outer.edge_normals(TOUCHED)
-        if touched.shape[0]:
-            return replace(inner, bounded=False, unbounded_directions=touched)
+        unbounded = self.outer.unbounded_normals
+        if unbounded.shape[0]:
+            return replace(inner, bounded=False, unbounded_directions=unbounded.copy())
         return inner
 
     def _degenerate_polygon(self) -> SupportPolygon:

@@ -17,53 +17,64 @@ from .base import EquilibriumError
 from .incremental import IncrementalModel
 
 
+class SupportPointLP:
+    """LP (7): the point of Y farthest in a direction, with c boxed to a far square.
+
+    Args:
+        wrench: the stance's GIW matrices; centre (2,), radius: the box [m].
+    """
+
+    def __init__(self, wrench, centre: np.ndarray, radius: float):
+        weight = wrench.weight
+        generators = wrench.wrench_generators      # unknowns beta / weight (lp.py)
+        d = wrench.d / weight
+        A = np.hstack([-wrench.D_xy / weight, generators])
+        n = A.shape[1]
+        lower = np.concatenate([centre - radius, np.zeros(n - 2)])
+        upper = np.concatenate([centre + radius, np.full(n - 2, np.inf)])
+        self._lp = LinearProgram(np.zeros(n), A, d, d, lower, upper)
+        self._centre, self._radius = centre, radius
+
+    def maximize(self, direction: np.ndarray):
+        """("empty", None) if Y is empty, else ("bounded" | "unbounded", maximizer (2,));
+        "unbounded" when the maximizer lies on the far box."""
+        self._lp.set_cost(np.arange(2), -direction)
+        solution = self._lp.solve()
+        if solution.status == LPStatus.INFEASIBLE:
+            return "empty", None
+        if solution.status != LPStatus.OPTIMAL:
+            raise EquilibriumError(f"LP (7) failed ({solution.status.value})")
+        point = solution.x[:2]
+        on_box = np.max(np.abs(point - self._centre)) >= self._radius * (1 - 1e-9)
+        return ("unbounded" if on_box else "bounded"), point
+
+
+def hull_polygon(points: list[np.ndarray], scale: float) -> SupportPolygon | None:
+    """conv(points) as a polygon, None while it has (almost) no area."""
+    if len(points) < 3:
+        return None
+    points = np.array(points)
+    try:
+        hull = ConvexHull(points)
+    except QhullError:
+        return None
+    if hull.volume <= 1e-14 * scale ** 2:
+        return None
+    return polygon_from_ccw_vertices(points[hull.vertices])
+
+
 class IPModel(IncrementalModel):
     name = "ip"
     initial_directions = 3
 
     def _prepare_lp(self) -> None:
-        weight = self.wrench.weight
-        generators = self.wrench.wrench_generators     # unknowns beta / weight (lp.py)
-        d = self.wrench.d / weight
-        A = np.hstack([-self.wrench.D_xy / weight, generators])
-        n = A.shape[1]
-        lower = np.concatenate([self._centre - self._radius, np.zeros(n - 2)])
-        upper = np.concatenate([self._centre + self._radius, np.full(n - 2, np.inf)])
-        self._lp = LinearProgram(np.zeros(n), A, d, d, lower, upper)
-        self._support_points: list[np.ndarray] = []
-        self._hull_cache: tuple[int, np.ndarray | None] = (-1, None)
+        self._support_lp = SupportPointLP(self.wrench, self._centre, self._radius)
 
     def _bound(self, direction: np.ndarray):
-        self._lp.set_cost(np.arange(2), -direction)
-        solution = self._lp.solve()
-        if solution.status == LPStatus.INFEASIBLE:
+        status, point = self._support_lp.maximize(direction)
+        if status == "empty":
             return "empty", None, None
-        if solution.status != LPStatus.OPTIMAL:
-            raise EquilibriumError(f"ip: LP (7) failed ({solution.status.value})")
-        point = solution.x[:2]
-        on_box = np.max(np.abs(point - self._centre)) >= self._radius * (1 - 1e-9)
-        return ("unbounded" if on_box else "bounded"), float(direction @ point), point
-
-    def _on_support_point(self, point) -> None:
-        if point is not None:
-            self._support_points.append(point)
-
-    def _hull(self) -> np.ndarray | None:
-        """CCW vertices of conv(support points), None while degenerate."""
-        version, vertices = self._hull_cache
-        if version == self.outer.version:
-            return vertices
-        vertices = None
-        if len(self._support_points) >= 3:
-            points = np.array(self._support_points)
-            try:
-                hull = ConvexHull(points)
-                if hull.volume > 1e-14 * self._scale ** 2:
-                    vertices = points[hull.vertices]
-            except QhullError:
-                vertices = None
-        self._hull_cache = (self.outer.version, vertices)
-        return vertices
+        return status, float(direction @ point), point
 
     def _inner_halfplanes(self):
         polygon = self.inner_polygon()
@@ -72,5 +83,4 @@ class IPModel(IncrementalModel):
         return polygon.normals, polygon.offsets
 
     def _inner_polygon_uncached(self) -> SupportPolygon | None:
-        vertices = self._hull()
-        return None if vertices is None else polygon_from_ccw_vertices(vertices)
+        return hull_polygon(self.known_points, self._scale)

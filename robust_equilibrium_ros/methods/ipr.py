@@ -36,6 +36,7 @@ from ..solvers import LPStatus
 from ..solvers.dual_simplex4 import WarmDualSimplex
 from .base import EquilibriumError
 from .incremental import BOX, TOUCHED, IncrementalModel
+from .ip import SupportPointLP, hull_polygon
 
 _FREE = [0, 1, 2, 5]
 
@@ -51,7 +52,8 @@ class IPRModel(IncrementalModel):
         self._torque_rows = V[[3, 4]]                      # V_3, V_4
         self._d34 = d[[3, 4]]
         self._lp = WarmDualSimplex(V[_FREE].T, d[_FREE])
-        self._chord_cache: tuple[int, tuple[np.ndarray, np.ndarray]] = (-1, None)
+        self._chord_cache: tuple = (None, None)
+        self._support_lp: SupportPointLP | None = None   # only for unbounded directions
 
     def _bound(self, direction: np.ndarray):
         ax, ay = direction
@@ -60,17 +62,33 @@ class IPRModel(IncrementalModel):
         if solution.status == LPStatus.UNBOUNDED:
             return "empty", None, None
         if solution.status == LPStatus.INFEASIBLE:
-            return "unbounded", None, None
+            return self._unbounded_direction(direction)
         if solution.status != LPStatus.OPTIMAL:
             raise EquilibriumError(f"ipr: LP (9) failed ({solution.status.value})")
         d_dot_h = solution.objective + self._d34[0] * ay - self._d34[1] * ax
         return "bounded", -float(d_dot_h), None
 
+    def _unbounded_direction(self, direction: np.ndarray):
+        """(9) infeasible: Y is unbounded along ``direction``. The chord rule needs a
+        point of Y on every edge, which a virtual far bound does not guarantee, so LP (7)
+        (boxed) gives a real point of Y far along it; Y_in falls back to the hull of such
+        known points wherever the chord rule cannot be used."""
+        if self._support_lp is None:
+            self._support_lp = SupportPointLP(self.wrench, self._centre, self._radius)
+        status, point = self._support_lp.maximize(direction)
+        if status == "empty":
+            return "empty", None, None
+        return status, float(direction @ point), point
+
     def _inner_halfplanes(self):
         version, halfplanes = self._chord_cache
-        if version != self.outer.version:
+        if version != self._state_version():
             halfplanes = self._chords()
-            self._chord_cache = (self.outer.version, halfplanes)
+            if halfplanes[1].size == 0:
+                polygon = hull_polygon(self.known_points, self._scale)
+                if polygon is not None:
+                    halfplanes = (polygon.normals, polygon.offsets)
+            self._chord_cache = (self._state_version(), halfplanes)
         return halfplanes
 
     def _chords(self):
@@ -97,6 +115,8 @@ class IPRModel(IncrementalModel):
         return normals, offsets
 
     def _inner_polygon_uncached(self) -> SupportPolygon | None:
+        if self._chords()[1].size == 0:
+            return hull_polygon(self.known_points, self._scale)
         normals, offsets = self._inner_halfplanes()
         if offsets.size < 3:
             return None
