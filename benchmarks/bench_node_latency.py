@@ -269,6 +269,51 @@ def compare_executors(seconds: float = 3.0) -> list[dict]:
     return rows
 
 
+# --------------------------------------------------------------------------- conversions
+
+def conversion_costs(repeats: int = 200) -> list[dict]:
+    """Why the node decodes raw bytes: rclpy message objects vs ros/cdr.py, per message."""
+    from rclpy.serialization import deserialize_message, serialize_message
+    from geometry_msgs.msg import Pose
+    from sensor_msgs.msg import PointField
+
+    def per_call(function) -> float:
+        function()
+        started = time.perf_counter()
+        for _ in range(repeats):
+            function()
+        return (time.perf_counter() - started) / repeats * 1e6
+
+    rows = []
+    for n in (1, 100, 1000):
+        message = PoseArray(poses=[Pose() for _ in range(n)])
+        message.header.frame_id = "world"
+        data = serialize_message(message)
+        coms, flags, margin = np.zeros((n, 3)), np.zeros(n, bool), np.zeros(n)
+        status = np.zeros(n, np.uint8)
+
+        def rclpy_decode():
+            poses = deserialize_message(data, PoseArray).poses
+            return np.array([[p.position.x, p.position.y, p.position.z] for p in poses])
+
+        def rclpy_encode():
+            cloud = PointCloud2(height=1, width=n, point_step=cdr.RESULT_POINT_STEP,
+                                fields=[PointField(name=f[0], offset=f[1], datatype=f[2],
+                                                   count=1) for f in cdr.RESULT_FIELDS])
+            points = np.zeros(n, dtype=cdr.RESULT_DTYPE)
+            points["x"], points["margin"] = coms[:, 0], margin
+            cloud.data = points.tobytes()
+            return serialize_message(cloud)
+
+        rows.append({"poses": n, "rclpy_decode_us": per_call(rclpy_decode),
+                     "cdr_decode_us": per_call(lambda: cdr.decode_pose_array(data).positions),
+                     "rclpy_encode_us": per_call(rclpy_encode),
+                     "cdr_encode_us": per_call(lambda: cdr.encode_result_cloud(
+                         cdr.Header(), coms, flags, margin, status))})
+        print(json.dumps(rows[-1]), flush=True)
+    return rows
+
+
 # --------------------------------------------------------------------------- first query
 
 def first_query_costs(stances: int = 30, batch: int = 100) -> list[dict]:
@@ -393,6 +438,8 @@ def main() -> int:
     parser.add_argument("--no-first-query", action="store_true")
     parser.add_argument("--report-only", action="store_true",
                         help="rewrite the .md from the saved .json (no measurement)")
+    parser.add_argument("--conversions", action="store_true",
+                        help="only time rclpy message objects against ros/cdr.py")
     parser.add_argument("--executors", action="store_true",
                         help="only compare executors and spin styles on the echo node")
     parser.add_argument("--serve-echo", action="store_true", help=argparse.SUPPRESS)
@@ -402,6 +449,20 @@ def main() -> int:
         serve_echo(args.executor, ["echo"] + ros_args, args.spin_style)
         return 0
     args.duration = args.duration or (3.0 if args.short else 60.0)
+    if args.conversions:
+        rows = conversion_costs()
+        lines = ["# Message conversion per message [µs]", "",
+                 "Command: `python benchmarks/bench_node_latency.py --conversions`. Decode: "
+                 "serialized PoseArray -> (n, 3) numpy CoMs; encode: verdicts -> serialized "
+                 "result PointCloud2.", "",
+                 "| poses | rclpy decode | cdr.py decode | rclpy encode | cdr.py encode |",
+                 "|---|---|---|---|---|"]
+        lines += [f"| {r['poses']} | {r['rclpy_decode_us']:.1f} | {r['cdr_decode_us']:.1f} | "
+                  f"{r['rclpy_encode_us']:.1f} | {r['cdr_encode_us']:.1f} |" for r in rows]
+        RESULTS.mkdir(parents=True, exist_ok=True)
+        (RESULTS / "node_conversions.md").write_text("\n".join(lines) + "\n")
+        print("\n".join(lines))
+        return 0
     if args.executors:
         rows = compare_executors()
         lines = ["# Executors on the raw echo node", "",

@@ -1,7 +1,7 @@
 """Hand-written CDR codec for the node's two hot messages, in numpy.
 
 Why: rclpy builds one Python object per pose; decoding a 100-CoM ``PoseArray`` that way
-costs ~0.6 ms and 1000 CoMs ~9 ms (benchmarks/results/node_latency.md), while the numbers
+costs ~0.6 ms and 1000 CoMs ~9 ms (benchmarks/results/node_conversions.md), while the numbers
 are a contiguous block of float64 in the serialized bytes. Subscriptions created with
 ``raw=True`` hand us those bytes; publishers accept bytes. This module reads and writes:
 
