@@ -123,18 +123,12 @@ def test_fuzz_decoders_fixed_seed():
     for kind in fuzz_decoders.DECODERS:
         assert counts[(kind, "valid", "CdrError")] == 0
         for how in ("random", "truncate", "empty_or_tiny"):
-            if (kind, how) == ("result_cloud", "truncate"):
-                continue  # the missing is_dense byte: see the xfail below (reported)
             assert counts[(kind, how, "decoded")] == 0, (kind, how)
 
 
 @pytest.mark.parametrize("kind", list(fuzz_decoders.DECODERS))
-def test_every_strict_prefix_of_a_message_is_rejected(kind, request):
+def test_every_strict_prefix_of_a_message_is_rejected(kind):
     """A message cut anywhere (even by its last byte) is not a message."""
-    if kind == "result_cloud":
-        request.applymarker(pytest.mark.xfail(strict=False, reason=(
-            "reported (issue 5): decode_result_cloud never reads the trailing is_dense "
-            "byte, so a cloud cut by its last byte decodes")))
     rng = np.random.default_rng(3)
     decode, _ = fuzz_decoders.DECODERS[kind]
     data = fuzz_decoders.valid_message(rng, kind)
@@ -180,3 +174,13 @@ def test_hypothesis_bytes_give_cdr_error_or_a_consistent_message(data, prefix):
     except cdr.CdrError:
         return
     assert isinstance(header.frame_id, str) and offset <= len(data) and order in "<>"
+
+
+@pytest.mark.parametrize("value", [None, "\x00\x01\x00\x00", 17, [0, 1, 0, 0], np.zeros(8)])
+@pytest.mark.parametrize("kind", list(fuzz_decoders.DECODERS))
+def test_non_bytes_input_raises_cdr_error(kind, value):
+    """A caller that hands over something other than serialized bytes gets the codec's
+    own error (the node logs it as a bad message), not a TypeError from deep inside."""
+    decode, _ = fuzz_decoders.DECODERS[kind]
+    with pytest.raises(cdr.CdrError):
+        decode(value)

@@ -93,6 +93,8 @@ def _align(offset: int, size: int) -> int:
 
 
 def _endianness(data: bytes) -> str:
+    if not isinstance(data, (bytes, bytearray, memoryview)):
+        raise CdrError(f"expected serialized bytes, got {type(data).__name__}")
     if len(data) < _PAYLOAD:
         raise CdrError(f"{len(data)} bytes: shorter than the encapsulation header")
     head = bytes(data[:2])
@@ -277,5 +279,7 @@ def decode_result_cloud(data: bytes) -> ResultCloud:
     n = height * width
     if point_step != RESULT_POINT_STEP or size != n * point_step or offset + size > len(data):
         raise CdrError(f"data of {size} bytes does not hold {n} points of {point_step}")
+    if offset + size + 1 > len(data):
+        raise CdrError("truncated: no is_dense byte after the data")
     points = np.frombuffer(data, dtype=RESULT_DTYPE, count=n, offset=offset).copy()
     return ResultCloud(header, points)
