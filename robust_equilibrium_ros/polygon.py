@@ -134,7 +134,7 @@ class SupportPolygon:
         along -= along_offset
         overshoot = np.maximum(along - t_high, t_low - along)
         np.maximum(overshoot, 0.0, out=overshoot)
-        return np.sqrt((violation * violation + overshoot * overshoot).min(axis=0))
+        return np.hypot(violation, overshoot).min(axis=0)   # hypot: no overflow at 1e200 m
 
     def _segment_distance(self, coms: np.ndarray, edges: np.ndarray) -> np.ndarray:
         """(2, n) CoMs, (k, n) edge indices -> (k, n) distances to those boundary pieces."""
