@@ -82,9 +82,13 @@ class PPModel(PolygonModel):
     name = "pp"
 
     def _build(self) -> None:
+        self._verified: tuple[np.ndarray, object] | None = None
         H = giw_face_matrix(self.wrench.wrench_generators, accept=self._region_is_feasible)
         self.face_matrix = H
-        self._polygon = self._polygon_of(H)
+        verified = self._verified
+        # the accepted face list's polygon was assembled for its check (~1 ms on a biped)
+        self._polygon = verified[1] if verified and verified[0] is H else self._polygon_of(H)
+        self._verified = None
 
     def _polygon_of(self, H: np.ndarray):
         weight = self.wrench.weight
@@ -106,6 +110,7 @@ class PPModel(PolygonModel):
         if np.any(H @ self.wrench.wrench_generators > 1e-6 * scale):
             return False
         polygon = self._polygon_of(H)
+        self._verified = (H, polygon)
         if polygon.empty:
             return True
         lp = FeasibilityLP(self.wrench)
