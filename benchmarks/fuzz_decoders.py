@@ -166,12 +166,12 @@ def report(counts: dict, messages: int, seed: int, command: str) -> str:
               "appended bytes after a complete message or a forged count that still fits "
               "give a well-formed message of the type; the checks are on types, shapes and "
               "sizes.", "",
-              "Findings reported to the codec's author (not failures of this run): "
-              f"{counts.get(('result_cloud', 'truncate', 'decoded'), 0)} result clouds cut by "
-              "their last byte decoded (decode_result_cloud never reads the trailing "
-              "`is_dense` byte); decode_pose_array accepts any trailing bytes after the "
-              "last pose (the `append` and some `insert` rows), so junk inserted inside the "
-              "pose block shifts the numbers without an error (CDR has no checksum)."]
+              f"Truncated result clouds decoded: "
+              f"{counts.get(('result_cloud', 'truncate', 'decoded'), 0)} (a cloud cut by its "
+              "last byte decoded until decode_result_cloud checked the trailing `is_dense` "
+              "byte). Accepted on purpose: trailing bytes after the last pose (the `append` "
+              "and some `insert` rows; writers may pad), so junk inserted inside the pose "
+              "block shifts the numbers without an error: CDR has no checksum."]
     return "\n".join(lines) + "\n"
 
 
