@@ -398,17 +398,18 @@ def write_report(latency: list[dict], first: list[dict], args, elapsed: float) -
                          f" | {_fmt(row['first_query_ms_max'])} | "
                          f"{_fmt(row['steady_query_ms_p50'])} |")
     lines += ["", "## Reading these numbers", "",
-              "- The machine is a 2-CPU VM shared with other jobs: a bare `time.sleep(1 ms)` "
-              "loop on it overshoots by up to ~120 ms a few times a minute, so p99 and max "
-              "of both echo and node mostly measure the machine, not the software; compare "
-              "p50 and the CPU per query.",
-              "- At 1000 CoMs x 1 kHz (10^6 CoMs/s) the node is over capacity: results queue "
-              "up and the oldest queries are overwritten in the reliable KEEP_LAST history "
-              "(`qos_depth`), which shows as lost. Keep batch x rate within what "
-              "/diagnostics `queries_per_second` and `latency_ms_p50` show the node sustains.",
+              "- The machine is a 2-CPU VM shared with other jobs (see the `load` column): "
+              "p99 and max of both echo and node depend on its scheduling (on a loaded run a "
+              "bare `time.sleep(1 ms)` loop overshot by up to ~120 ms a few times a minute); "
+              "p50 and the CPU per query are the stable figures.",
+              "- When batch x rate exceeds what the node sustains (/diagnostics "
+              "`queries_per_second`, `latency_ms_p50`), or it stalls for longer than "
+              "`qos_depth` / rate, results queue up and the oldest queries are overwritten "
+              "in the reliable KEEP_LAST history: they show as lost.",
               "- The node's CPU per query = the echo's (DDS + rclpy + one Python callback) + "
-              "decode/encode (~15 us, `ros/cdr.py`) + the method's `check` (the first-query table's "
-              "repeated-query column).",
+              "its engine (decode and encode with `ros/cdr.py`, ~15 us, and the method's "
+              "`check`: the first-query table's repeated-query column) + the publish of a "
+              "result cloud instead of the echoed bytes.",
               "- `lost` counts results missing 3 s after the last query; `non_zero_status` "
               "(in the json) would list any status other than 0 seen in sampled results."]
     RESULTS.mkdir(parents=True, exist_ok=True)
@@ -418,6 +419,14 @@ def write_report(latency: list[dict], first: list[dict], args, elapsed: float) -
         {"command": args.command, "seconds": elapsed, "latency": latency, "first_query": first},
         indent=1))
     print("\n".join(lines))
+
+
+def _write_table(name: str, lines: list[str]) -> int:
+    """Write a small markdown result to results/ and print it; the exit status."""
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / name).write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
 
 
 def main() -> int:
@@ -459,10 +468,7 @@ def main() -> int:
                  "|---|---|---|---|---|"]
         lines += [f"| {r['poses']} | {r['rclpy_decode_us']:.1f} | {r['cdr_decode_us']:.1f} | "
                   f"{r['rclpy_encode_us']:.1f} | {r['cdr_encode_us']:.1f} |" for r in rows]
-        RESULTS.mkdir(parents=True, exist_ok=True)
-        (RESULTS / "node_conversions.md").write_text("\n".join(lines) + "\n")
-        print("\n".join(lines))
-        return 0
+        return _write_table("node_conversions.md", lines)
     if args.executors:
         rows = compare_executors()
         lines = ["# Executors on the raw echo node", "",
@@ -471,17 +477,14 @@ def main() -> int:
                  "| executor | spin | sent | delivered | CPU/message [µs] |", "|---|---|---|---|---|"]
         lines += [f"| {r['executor']} | {r['spin']} | {r['sent']} | {r['delivered']} | "
                   f"{r['cpu_us_per_message']} |" for r in rows]
-        RESULTS.mkdir(parents=True, exist_ok=True)
-        (RESULTS / "node_executors.md").write_text("\n".join(lines) + "\n")
-        print("\n".join(lines))
-        return 0
+        return _write_table("node_executors.md", lines)
     if args.report_only:
         stem = args.output or ("node_latency_short" if args.short else "node_latency")
         saved = json.loads((RESULTS / f"{stem}.json").read_text())
         args.command = saved.get("command", "")
         write_report(saved["latency"], saved["first_query"], args, saved.get("seconds", 0))
         return 0
-    args.command = " ".join(sys.argv)
+    args.command = " ".join([os.path.relpath(sys.argv[0], ROOT)] + sys.argv[1:])
     if args.method is None and "ipr" not in available_methods():
         args.method = "pp"  # the default method is not registered in this checkout
     started = time.monotonic()
