@@ -525,3 +525,22 @@ def test_dds_errors_are_logged_rate_limited(node, client, monkeypatch):
     elapsed = time.monotonic() - started
     undecodable = [m for level, m in printed if level == "error" and "undecodable" in m]
     assert 1 <= len(undecodable) <= elapsed / 1.0 + 1
+
+
+def test_the_log_rate_limiter_forgets_old_lines(node, monkeypatch):
+    """Log lines carry stance stamps, so a node that runs for days meets ever new lines:
+    the rate limiter's memory stays bounded (lines older than LOG_INTERVAL are dropped)."""
+    import types
+
+    from robust_equilibrium_ros.ros import node as node_module
+
+    clock = iter(np.arange(0.0, 1e5, 0.5))     # a new stance every 0.5 s
+    # the node module's clock only (the executor thread keeps the real one)
+    monkeypatch.setattr(node_module, "time", types.SimpleNamespace(
+        monotonic=lambda: float(next(clock))))
+    monkeypatch.setattr(node, "get_logger", lambda: type("Quiet", (), {
+        "info": lambda *_: None, "warning": lambda *_: None, "error": lambda *_: None})())
+    monkeypatch.setattr(node, "_last_logged", {})
+    for index in range(5000):
+        node._log("info", f"stance {index}.000000000: 8 contacts, ipr model built")
+    assert len(node._last_logged) <= 256

@@ -171,6 +171,10 @@ class EquilibriumNode(Node):
         now = time.monotonic()
         if now - self._last_logged.get(key, -LOG_INTERVAL) < LOG_INTERVAL:
             return
+        if len(self._last_logged) >= 256:
+            # keys carry stance stamps: without pruning a long run grows this dict forever
+            self._last_logged = {k: t for k, t in self._last_logged.items()
+                                 if now - t < LOG_INTERVAL}
         self._last_logged[key] = now
         # one call per severity: rclpy refuses two severities from one call site
         logger = self.get_logger()
