@@ -254,8 +254,8 @@ class IncrementalModel(EquilibriumModel):
             self._feasibility = FeasibilityLP(self.wrench)
         verdict = self._feasibility.feasible(c)
         self.stats["lps"] += 1
-        if verdict:
-            self._on_support_point(c)
+        if verdict and len(self.known_points) < MAX_REMEMBERED_COMS:
+            self._on_support_point(c)    # bounded: a long run meets ever new CoMs
         if len(self._decided_exactly) >= MAX_REMEMBERED_COMS:
             self._decided_exactly.pop(next(iter(self._decided_exactly)))
         self._decided_exactly[c.tobytes()] = verdict
