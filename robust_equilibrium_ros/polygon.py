@@ -511,10 +511,13 @@ def intersect_sorted_halfplanes(normals: np.ndarray, offsets: np.ndarray,
     def outside(line, point):
         return point is None or line[0] * point[0] + line[1] * point[1] - line[2] > tolerance
 
+    def parallel(l1, l2):
+        # 1e-12: rows that should be equal differ by rounding (~1e-14 in a normal)
+        return abs(l1[0] * l2[1] - l1[1] * l2[0]) < 1e-12 and l1[0] * l2[0] + l1[1] * l2[1] > 0
+
     kept: list = []
     for line in lines:
-        if kept and abs(kept[-1][0] * line[1] - kept[-1][1] * line[0]) < 1e-15 \
-                and kept[-1][0] * line[0] + kept[-1][1] * line[1] > 0:
+        if kept and parallel(kept[-1], line):
             if line[2] >= kept[-1][2]:
                 continue          # parallel, same side, looser
             kept.pop()
@@ -523,6 +526,11 @@ def intersect_sorted_halfplanes(normals: np.ndarray, offsets: np.ndarray,
         while len(kept) >= 2 and outside(line, meet(kept[0], kept[1])):
             kept.pop(0)
         kept.append(line)
+    # a row whose angle is near -pi can also stand, by rounding, at the end of the order
+    while len(kept) >= 2 and parallel(kept[-1], kept[0]):
+        if kept[-1][2] < kept[0][2]:
+            kept[0] = kept[-1]
+        kept.pop()
     while len(kept) >= 3 and outside(kept[0], meet(kept[-2], kept[-1])):
         kept.pop()
     while len(kept) >= 3 and outside(kept[-1], meet(kept[0], kept[1])):

@@ -141,6 +141,26 @@ def test_converged_flat_polygon_is_the_hull(method):
     assert S.polygon_hausdorff(model.support_polygon().vertices, vertices) <= 1e-6 + 1e-9
 
 
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("tolerance", [1e-4, 1e-6])
+def test_converging_on_an_axis_aligned_rectangle_takes_few_lps(method, tolerance):
+    """Two flat feet side by side, edges along x and y: the region is a rectangle, found
+    exactly after a few LPs. Its Y_out then has coincident vertices whose chords repeat
+    the same edge lines (one across the angle -pi / +pi); ipr once failed to intersect
+    them and spent 500 LPs in converge(), with 0 / -inf margins. The margins after
+    convergence are the exact distances to the hull of the contact points."""
+    eye = np.eye(3)
+    stance = S.rectangles_stance([[0.0, 0.1, 0.0], [0.0, -0.1, 0.0]], [eye, eye], 0.5,
+                                 half_sizes=(0.11, 0.06))
+    model = build_model(stance.contact_set(), method, 8)
+    assert model.converge(tolerance)
+    assert model.stats["lps"] <= 40
+    hull = stance.points[ConvexHull(stance.points[:, :2]).vertices, :2]
+    coms = S.com_box(stance.points, 200, np.random.default_rng(4))
+    expected = S.signed_distance_to_hull(hull, coms[:, :2])
+    assert np.allclose(model.check(coms).margin, expected, atol=tolerance + 1e-9)
+
+
 # ------------------------------------------------------------------- state reuse
 
 @pytest.mark.parametrize("method", METHODS)
