@@ -101,7 +101,8 @@ def root_summary() -> str | None:
         ip, ipr, dlp = at("ip"), at("ipr"), at("hpp_dlp")
         lp_ip, lp_ipr = t.get("ip_mean_lps"), t.get("ipr_mean_lps")
         lines += ["", f"Test 2 of the paper, 4 contacts x 8 generators, 100 tests per stance "
-                  f"({t['stances']} stances, mean total time):", "",
+                  f"({t['stances']} stances, mean total time; code "
+                  f"{test2.get('machine', {}).get('code', '?')}):", "",
                   "| quantity | measured | target | paper |", "| --- | --- | --- | --- |"]
         if ip and ipr:
             lines.append(f"| time(ipr) / time(ip) | {_time(ipr)} / {_time(ip)} = "
