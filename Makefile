@@ -20,10 +20,10 @@ all: test
 venv: $(STAMP)
 
 $(STAMP): requirements.txt requirements-colcon.txt setup.py package.xml
-	@if ! dpkg -s libcdd-dev libgmp-dev python3-venv >/dev/null 2>&1; then \
-	  echo "== apt: libcdd-dev libgmp-dev (pycddlib builds against them)"; \
+	@if ! dpkg -s libcdd-dev libgmp-dev python3-venv python3-dev build-essential >/dev/null 2>&1; then \
+	  echo "== apt: libcdd-dev libgmp-dev python3-dev build-essential (pycddlib is built from source)"; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
-	    libcdd-dev libgmp-dev python3-venv build-essential >/dev/null; fi
+	    libcdd-dev libgmp-dev python3-venv python3-dev build-essential >/dev/null; fi
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --upgrade pip setuptools wheel
 	$(PIP) install -q -r requirements.txt
