@@ -299,9 +299,10 @@ class IncrementalModel(EquilibriumModel):
     def inner_polygon(self) -> SupportPolygon | None:
         """Y_in now (cached per refinement), None while empty."""
         version, polygon = self._inner_cache
-        if version != self._state_version():
+        current = self._state_version()
+        if version != current:
             polygon = None if self.empty else self._inner_polygon_uncached()
-            self._inner_cache = (self._state_version(), polygon)
+            self._inner_cache = (current, polygon)
         return polygon
 
     def _state_version(self) -> tuple[int, int]:

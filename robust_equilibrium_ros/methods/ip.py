@@ -48,6 +48,13 @@ class SupportPointLP:
         on_box = np.max(np.abs(point - self._centre)) >= self._radius * (1 - 1e-9)
         return ("unbounded" if on_box else "bounded"), point
 
+    def bound(self, direction: np.ndarray):
+        """The incremental methods' ``_bound``: (status, offset a . c*, maximizer c*)."""
+        status, point = self.maximize(direction)
+        if status == "empty":
+            return "empty", None, None
+        return status, float(direction @ point), point
+
 
 def hull_polygon(points: list[np.ndarray], scale: float) -> SupportPolygon | None:
     """conv(points) as a polygon, None while it has (almost) no area."""
@@ -71,10 +78,7 @@ class IPModel(IncrementalModel):
         self._support_lp = SupportPointLP(self.wrench, self._centre, self._radius)
 
     def _bound(self, direction: np.ndarray):
-        status, point = self._support_lp.maximize(direction)
-        if status == "empty":
-            return "empty", None, None
-        return status, float(direction @ point), point
+        return self._support_lp.bound(direction)
 
     def _inner_halfplanes(self):
         polygon = self.inner_polygon()

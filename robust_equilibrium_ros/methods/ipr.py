@@ -75,21 +75,25 @@ class IPRModel(IncrementalModel):
         known points wherever the chord rule cannot be used."""
         if self._support_lp is None:
             self._support_lp = SupportPointLP(self.wrench, self._centre, self._radius)
-        status, point = self._support_lp.maximize(direction)
-        if status == "empty":
-            return "empty", None, None
-        return status, float(direction @ point), point
+        return self._support_lp.bound(direction)
 
     def _inner_halfplanes(self):
-        version, halfplanes = self._chord_cache
-        if version != self._state_version():
-            halfplanes = self._chords()
+        return self._inner_source()[0]
+
+    def _inner_source(self):
+        """(Y_in half-planes, the hull polygon they come from or None), cached per state:
+        the chord rule, or where it cannot be used the hull of the known points of Y."""
+        version, source = self._chord_cache
+        current = self._state_version()
+        if version != current:
+            halfplanes, hull = self._chords(), None
             if halfplanes[1].size == 0:
-                polygon = hull_polygon(self.known_points, self._scale)
-                if polygon is not None:
-                    halfplanes = (polygon.normals, polygon.offsets)
-            self._chord_cache = (self._state_version(), halfplanes)
-        return halfplanes
+                hull = hull_polygon(self.known_points, self._scale)
+                if hull is not None:
+                    halfplanes = (hull.normals, hull.offsets)
+            source = (halfplanes, hull)
+            self._chord_cache = (current, source)
+        return source
 
     def _chords(self):
         """The chord rule of Section III-B on the current Y_out vertices."""
@@ -115,9 +119,9 @@ class IPRModel(IncrementalModel):
         return normals, offsets
 
     def _inner_polygon_uncached(self) -> SupportPolygon | None:
-        if self._chords()[1].size == 0:
-            return hull_polygon(self.known_points, self._scale)
-        normals, offsets = self._inner_halfplanes()
+        (normals, offsets), hull = self._inner_source()
+        if hull is not None:
+            return hull
         if offsets.size < 3:
             return None
         candidate = _consecutive_intersections(normals, offsets)

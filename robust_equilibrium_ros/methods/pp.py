@@ -82,13 +82,14 @@ class PPModel(PolygonModel):
     name = "pp"
 
     def _build(self) -> None:
-        self._verified: tuple[np.ndarray, object] | None = None
-        H = giw_face_matrix(self.wrench.wrench_generators, accept=self._region_is_feasible)
-        self.face_matrix = H
-        verified = self._verified
-        # the accepted face list's polygon was assembled for its check (~1 ms on a biped)
-        self._polygon = verified[1] if verified and verified[0] is H else self._polygon_of(H)
-        self._verified = None
+        tried = []   # polygons of the face lists tried; the returned one's is the last
+
+        def accept(H: np.ndarray) -> bool:
+            tried.append(self._verified_polygon(H))
+            return tried[-1] is not None
+
+        self.face_matrix = giw_face_matrix(self.wrench.wrench_generators, accept=accept)
+        self._polygon = tried[-1]
 
     def _polygon_of(self, H: np.ndarray):
         weight = self.wrench.weight
@@ -99,20 +100,21 @@ class PPModel(PolygonModel):
         candidates = 0.5 * (np.vstack([centre, points]) + centre)   # likely inside Y
         return polygon_from_halfplanes(normals, offsets, self._scale, candidates)
 
-    def _region_is_feasible(self, H: np.ndarray) -> bool:
-        """Check a retried face list: every H satisfies H V_w <= 0 (so its region holds
-        the true one); if also every vertex of its polygon (pulled 1e-6 m inwards) passes
-        the feasibility LP (5), the polygon is inside the true region: it is exact. An
-        unbounded polygon must also pass (5) 100 scales out along each of its rays."""
+    def _verified_polygon(self, H: np.ndarray):
+        """The polygon of a face list H if H is exact, else None.
+
+        Every H satisfies H V_w <= 0 (so its region holds the true one); if also every
+        vertex of its polygon (pulled 1e-6 m inwards) passes the feasibility LP (5), the
+        polygon is inside the true region: it is exact. An unbounded polygon must also
+        pass (5) 100 scales out along each of its rays."""
         from .lp import FeasibilityLP
 
         scale = max(1.0, float(np.abs(self.wrench.wrench_generators).max()))
         if np.any(H @ self.wrench.wrench_generators > 1e-6 * scale):
-            return False
+            return None
         polygon = self._polygon_of(H)
-        self._verified = (H, polygon)
         if polygon.empty:
-            return True
+            return polygon
         lp = FeasibilityLP(self.wrench)
         if not polygon.bounded:
             # an unbounded region (possibly without any vertex: everything balanced) must
@@ -122,13 +124,13 @@ class PPModel(PolygonModel):
                     else self.stance.points[:, :2].mean(axis=0))
             far = base + 100.0 * self._scale * polygon.unbounded_directions
             if not all(lp.feasible(c) for c in far):
-                return False
+                return None
         if polygon.vertices.shape[0] == 0:
-            return True
+            return polygon
         vertices = polygon.vertices
         centre = vertices.mean(axis=0)
         towards = centre - vertices
         length = np.linalg.norm(towards, axis=1, keepdims=True)
         inside = vertices + np.where(length > 1e-6, 1e-6 * towards / np.maximum(length, 1e-300),
                                      0.0)
-        return all(lp.feasible(v) for v in inside)
+        return polygon if all(lp.feasible(v) for v in inside) else None
