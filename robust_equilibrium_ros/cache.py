@@ -30,17 +30,21 @@ class ModelSettings:
         method: a name of :func:`available_methods`.
         generators: friction-cone generators per contact point (>= 3).
         force_error_bound: emax [N] of Section V (0 = plain equilibrium).
-        linearization: ``"inner"`` or ``"outer"`` friction pyramids.
+        linearization: ``"inner"``, ``"outer"`` friction pyramids or ``"certified"``.
+        projection: pp's algorithm, ``"trace"`` or ``"cdd"``.
+        tolerance: the bound [m] of a ``"certified"`` model.
     """
 
-    method: str = "ipr"
+    method: str = "pp"
     generators: int = 8
     force_error_bound: float = 0.0
     linearization: str = INNER
+    projection: str = "trace"
+    tolerance: float = 1e-3
 
     def key(self) -> tuple:
         return (self.method, int(self.generators), round(float(self.force_error_bound), 9),
-                self.linearization)
+                self.linearization, self.projection, float(self.tolerance))
 
 
 @dataclass
@@ -61,7 +65,8 @@ Builder = Callable[[ContactSet, ModelSettings], EquilibriumModel]
 def default_builder(stance: ContactSet, settings: ModelSettings) -> EquilibriumModel:
     """Build with the core registry."""
     return build_model(stance, method=settings.method, generators=settings.generators,
-                       emax=settings.force_error_bound, linearization=settings.linearization)
+                       emax=settings.force_error_bound, linearization=settings.linearization,
+                       projection=settings.projection, tolerance=settings.tolerance)
 
 
 class ModelCache:

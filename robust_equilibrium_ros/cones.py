@@ -7,6 +7,8 @@ from .contacts import ContactSet
 
 INNER = "inner"
 OUTER = "outer"
+#: pp only: refine inner and outer pyramids until they bracket the true cones (issue 9)
+CERTIFIED = "certified"
 
 
 def generator_angles(generators: int) -> np.ndarray:

@@ -80,6 +80,14 @@ class PPModel(PolygonModel):
     """Build once (cdd), then a batch check touches only the polygon's edges."""
 
     name = "pp"
+    accepts_projection = True
+
+    def __init__(self, stance, generators: int = 8, emax: float = 0.0,
+                 linearization: str = "inner", projection: str = "trace",
+                 tolerance: float = 1e-3):
+        self.projection = projection
+        self.tolerance = tolerance
+        super().__init__(stance, generators, emax, linearization)
 
     def _build(self) -> None:
         tried = []   # polygons of the face lists tried; the returned one's is the last
