@@ -11,6 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from .errors import EquilibriumError
+
 #: Elements per (edges, CoMs) temporary in batch distance computations (256 KB).
 _CHUNK_ELEMENTS = 131072
 #: Up to this many (edge, exterior CoM) pairs, distances are taken to every edge.
@@ -49,6 +51,21 @@ class SupportPolygon:
     # piece i lies on edge line i: the nearest boundary point of an exterior CoM is then
     # on the piece of its most violated edge (see signed_distance)
     _aligned: bool = False
+
+    @classmethod
+    def empty_region(cls) -> "SupportPolygon":
+        """No CoM position allows equilibrium."""
+        return _empty_polygon()
+
+    @classmethod
+    def whole_plane(cls) -> "SupportPolygon":
+        """Every CoM position allows equilibrium (e.g. a grasp-like stance)."""
+        return polygon_from_halfplanes(np.zeros((0, 2)), np.zeros(0))
+
+    @classmethod
+    def from_ccw_vertices(cls, vertices) -> "SupportPolygon":
+        """A bounded convex polygon from its (>= 3) counter-clockwise vertices [m]."""
+        return polygon_from_ccw_vertices(vertices)
 
     @property
     def area(self) -> float:
@@ -208,7 +225,6 @@ def _chebyshev_center(normals: np.ndarray, offsets: np.ndarray, radius_cap: floa
     The LP (x free, r <= cap) is always feasible and bounded, so any other status is a
     solver failure: EquilibriumError, never an "empty region" guessed from it.
     """
-    from .methods.base import EquilibriumError
     from .solvers import solve_lp
 
     e = normals.shape[0]

@@ -3,7 +3,8 @@ from __future__ import annotations
 
 from ..cones import INNER
 from ..contacts import ContactSet
-from .base import CheckResult, EquilibriumError, EquilibriumModel
+from ..errors import EquilibriumError
+from .base import CheckResult, EquilibriumModel
 from .ip import IPModel
 from .ipr import IPRModel
 from .lp import LPModel
@@ -62,5 +63,5 @@ def build_model(stance: ContactSet, method: str = "pp", generators: int = 8,
                        **options)
 
 
-__all__ = ["METHODS", "PROJECTIONS", "CheckResult", "EquilibriumError", "EquilibriumModel", "available_methods",
-           "build_model", "register"]
+__all__ = ["METHODS", "PROJECTIONS", "CheckResult", "EquilibriumError", "EquilibriumModel",
+           "available_methods", "build_model", "register"]

@@ -8,12 +8,12 @@ import numpy as np
 
 from ..cones import INNER
 from ..contacts import ContactSet
+from ..errors import EquilibriumError
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..wrench import WrenchModel, build_wrench_model
 
-
-class EquilibriumError(RuntimeError):
-    """A model cannot give a trustworthy answer (solver or cdd numerical failure)."""
+#: What ``CheckResult.margin`` means for a method (its ``margin_kind``).
+EXACT, CONSERVATIVE, NO_MARGIN = "exact", "conservative", "none"
 
 
 @dataclass(frozen=True)
@@ -62,6 +62,11 @@ class EquilibriumModel:
     """
 
     name = "base"
+    #: EXACT (signed distance to the exact region), CONSERVATIVE (never more room than
+    #: there is) or NO_MARGIN (NaN: the method keeps no region)
+    margin_kind = EXACT
+    #: False when the method keeps no region: support_polygon() then raises
+    has_region = True
 
     def __init__(self, stance: ContactSet, generators: int = 8, emax: float = 0.0,
                  linearization: str = INNER):
@@ -75,6 +80,12 @@ class EquilibriumModel:
         self._scale = max(float(np.ptp(stance.points[:, :2], axis=0).max()), 0.1)
         self._build()
         self.stats["build_seconds"] = time.perf_counter() - started
+
+    @property
+    def revision(self) -> int:
+        """Changes whenever the model's region (and so its polygon) changes; a fixed
+        model (pp, qf) keeps 0, an incremental one (ip, ipr) counts its refinements."""
+        return 0
 
     @property
     def generators(self) -> int:

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..polygon import (BOUNDARY_TOLERANCE, SupportPolygon, _empty_polygon, cyclic_shift,
                        polygon_from_ccw_vertices)
-from .base import CheckResult, EquilibriumModel
+from .base import CONSERVATIVE, CheckResult, EquilibriumModel
 from .lp import FeasibilityLP
 
 REAL, TOUCHED, BOX = 0, 1, 2
@@ -138,6 +138,12 @@ class IncrementalModel(EquilibriumModel):
     """
 
     initial_directions = 6
+    margin_kind = CONSERVATIVE
+
+    @property
+    def revision(self) -> int:
+        """Counts the LPs that refined Y_out or Y_in (the engine republishes on change)."""
+        return int(self.stats["lps"])
 
     def _build(self) -> None:
         points = self.stance.points[:, :2]

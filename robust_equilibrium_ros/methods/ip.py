@@ -13,7 +13,7 @@ from scipy.spatial import ConvexHull, QhullError
 
 from ..polygon import SupportPolygon, polygon_from_ccw_vertices
 from ..solvers import LinearProgram, LPStatus
-from .base import EquilibriumError
+from ..errors import EquilibriumError
 from .incremental import IncrementalModel
 
 

@@ -34,7 +34,7 @@ from ..polygon import (SupportPolygon, cyclic_shift, intersect_sorted_halfplanes
                        polygon_from_ccw_vertices)
 from ..solvers import LPStatus
 from ..solvers.dual_simplex4 import WarmDualSimplex
-from .base import EquilibriumError
+from ..errors import EquilibriumError
 from .incremental import BOX, TOUCHED, IncrementalModel
 from .ip import SupportPointLP, hull_polygon
 

@@ -13,7 +13,8 @@ import numpy as np
 
 from ..solvers import LinearProgram, LPStatus
 from ..wrench import WrenchModel
-from .base import CheckResult, EquilibriumError, EquilibriumModel
+from ..errors import EquilibriumError
+from .base import NO_MARGIN, CheckResult, EquilibriumModel
 
 
 class FeasibilityLP:
@@ -45,6 +46,8 @@ class LPModel(EquilibriumModel):
     """Solves (5) for every CoM of every query; keeps no region (margin is NaN)."""
 
     name = "lp"
+    margin_kind = NO_MARGIN
+    has_region = False
 
     def _build(self) -> None:
         self._lp = FeasibilityLP(self.wrench)

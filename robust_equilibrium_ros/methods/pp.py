@@ -11,7 +11,8 @@ import numpy as np
 import cdd
 
 from ..polygon import polygon_from_halfplanes
-from .base import EquilibriumError, PolygonModel
+from ..errors import EquilibriumError
+from .base import PolygonModel
 
 _PERTURBATIONS = (0.0, 1e-9, 1e-7, 1e-5)
 #: cdd row orders tried in turn, unperturbed. Random (fixed seed: deterministic) first:
