@@ -42,7 +42,7 @@ def update_readme() -> None:
             parts.append(text)
     if parts and replace_block(readme, BEGIN, END, "\n\n".join(parts)):
         print(f"run_all: results pasted into {readme}")
-    update_root_readme()
+    update_summary()
 
 
 def replace_block(path: str, begin: str, end: str, body: str) -> bool:
@@ -64,7 +64,7 @@ ROOT_BEGIN, ROOT_END = "<!-- bench:begin -->", "<!-- bench:end -->"
 
 
 def root_summary() -> str | None:
-    """The targets of issues 2 and 3, measured, for the top-level README."""
+    """The targets of issues 2 and 3, measured, for this directory's README (Summary)."""
     import json
 
     from common import fmt_time as _time
@@ -85,11 +85,9 @@ def root_summary() -> str | None:
                     f"{c['pp_build_ratio']:.2f}x | {_time(c['pp_check_10000'])} | "
                     f"{_time(c['lp_per_com'])} / {_time(c['hpp_dlp_per_com'])} = "
                     f"{c['lp_dlp_ratio']:.2f}x |")
-    lines = ["## Performance", "",
-             f"Measured by `make bench` (code {core['machine'].get('code', '?')}, "
+    lines = [f"Measured by `make bench` (code {core['machine'].get('code', '?')}, "
              f"{core['machine']['date_utc']}, {core['machine']['cpu']}, "
-             f"{core['machine']['cores']} cores, shared machine; medians). Details, protocol "
-             "and plots: [benchmarks/README.md](benchmarks/README.md).", "",
+             f"{core['machine']['cores']} cores, shared machine; medians).", "",
              "| stance | pp build / hpp PP build (target <= 1.1x) | pp check per CoM, "
              "batch of 10^4 (target <= 50 ns) | lp / hpp DLP per CoM |",
              "| --- | --- | --- | --- |"] + rows
@@ -123,8 +121,8 @@ def root_summary() -> str | None:
     return "\n".join(lines)
 
 
-def update_root_readme() -> None:
-    readme = os.path.join(os.path.dirname(HERE), "README.md")
+def update_summary() -> None:
+    readme = os.path.join(HERE, "README.md")
     body = root_summary()
     if body is not None and replace_block(readme, ROOT_BEGIN, ROOT_END, body):
         print(f"run_all: summary pasted into {readme}")
