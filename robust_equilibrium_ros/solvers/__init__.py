@@ -1,10 +1,16 @@
-"""LP solver wrappers: one problem object, one solution object, one file per backend.
+"""LP solver wrappers: the result types, one problem interface, one file per backend.
 
-The equilibrium methods talk to :class:`LinearProgram` only. HiGHS is the default backend
+    solution.py       LPStatus, LPSolution (a leaf)
+    problem.py        LinearProgram (persistent, warm-started) and solve_lp (one shot)
+    highs.py          the HiGHS backend (highspy)
+    dual_simplex4.py  a dense dual simplex for IPR's 4-variable LP (9), HiGHS as backup
+
+The equilibrium methods talk to :class:`LinearProgram` only. HiGHS is the only backend
 (see benchmarks/README.md, "LP backend": a persistent HiGHS model re-solved with a warm
-start after changing only bounds or costs is the fastest option measured here);
-proxsuite is kept as the alternative for feasibility problems.
+start after changing only bounds or costs is the fastest option measured here, and
+proxsuite's proxqp gave wrong verdicts on LP (5) at its default tolerances).
 """
-from .problem import LinearProgram, LPSolution, LPStatus, solve_lp
+from .problem import BACKENDS, LinearProgram, solve_lp
+from .solution import LPSolution, LPStatus
 
-__all__ = ["LinearProgram", "LPSolution", "LPStatus", "solve_lp"]
+__all__ = ["BACKENDS", "LinearProgram", "LPSolution", "LPStatus", "solve_lp"]

@@ -16,7 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .problem import LinearProgram, LPSolution, LPStatus
+from .problem import LinearProgram
+from .solution import LPSolution, LPStatus
 
 MAX_PIVOTS = 80
 BOX = 1e6

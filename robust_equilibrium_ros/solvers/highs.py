@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import highspy
 
-from .problem import LPSolution, LPStatus
+from .solution import LPSolution, LPStatus
 
 _INF = highspy.kHighsInf
 _STATUS = {

@@ -1,49 +1,46 @@
-"""The LP problem and solution objects shared by every backend."""
-from __future__ import annotations
+"""The LP interface the equilibrium methods use: a persistent :class:`LinearProgram` and
+the one-shot :func:`solve_lp`.
 
-from dataclasses import dataclass
-from enum import Enum
+Imports go one way: this module -> highs.py (the backend) -> solution.py (the result
+types, a leaf); no backend imports this module.
+"""
+from __future__ import annotations
 
 import numpy as np
 
+from .highs import HighsModel
+from .solution import LPSolution
 
-class LPStatus(str, Enum):
-    OPTIMAL = "optimal"
-    INFEASIBLE = "infeasible"
-    UNBOUNDED = "unbounded"
-    ERROR = "error"      # solver failure, iteration limit, numerical trouble
+#: The backends that can hold a model between solves. proxsuite (a dependency of the
+#: package) is not one: its dense proxqp with H = 0 gave 3-5 % wrong verdicts on LP (5)
+#: at its default tolerances and its warm start crashed after an infeasible solve
+#: (benchmarks/README.md, "LP backend").
+BACKENDS = ("highs",)
 
 
-@dataclass
-class LPSolution:
-    """Result of ``minimize cost @ x`` subject to the problem's constraints."""
-
-    status: LPStatus
-    x: np.ndarray | None = None
-    objective: float = float("nan")
-    message: str = ""
+def _check_backend(backend: str) -> None:
+    if backend not in BACKENDS:
+        raise ValueError(f"backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
 
 
 class LinearProgram:
     """minimize cost @ x  s.t.  row_lower <= A x <= row_upper, lower <= x <= upper.
 
     The model is kept between solves: change bounds or costs and re-solve, and the
-    backend warm-starts from the previous basis.
+    backend warm-starts from the previous basis. ``lower`` defaults to 0 and ``upper``
+    to +inf; infinite row or column bounds mean "no bound".
     """
 
     def __init__(self, cost, A, row_lower, row_upper, lower=None, upper=None,
                  backend: str = "highs"):
-        from . import highs
-
-        if backend != "highs":
-            raise ValueError(f"backend: only 'highs' supports persistent LPs, got {backend!r}")
+        _check_backend(backend)
         A = np.asarray(A, dtype=float)
         n = A.shape[1]
         lower = np.zeros(n) if lower is None else np.asarray(lower, dtype=float)
         upper = np.full(n, np.inf) if upper is None else np.asarray(upper, dtype=float)
-        self._impl = highs.HighsModel(np.asarray(cost, dtype=float), A,
-                                      np.asarray(row_lower, dtype=float),
-                                      np.asarray(row_upper, dtype=float), lower, upper)
+        self._impl = HighsModel(np.asarray(cost, dtype=float), A,
+                                np.asarray(row_lower, dtype=float),
+                                np.asarray(row_upper, dtype=float), lower, upper)
         self.solves = 0
 
     def set_row_bounds(self, rows, row_lower, row_upper) -> None:
@@ -59,7 +56,12 @@ class LinearProgram:
 
 def solve_lp(cost, A_ub=None, b_ub=None, A_eq=None, b_eq=None, lower=None, upper=None,
              backend: str = "highs") -> LPSolution:
-    """One-shot LP: minimize cost @ x s.t. A_ub x <= b_ub, A_eq x = b_eq, bounds."""
+    """One-shot LP: minimize cost @ x s.t. A_ub x <= b_ub, A_eq x = b_eq, bounds.
+
+    The rows are stacked into :class:`LinearProgram`'s two-sided form, inequalities
+    first: A_ub x in [-inf, b_ub], A_eq x in [b_eq, b_eq].
+    """
+    _check_backend(backend)
     cost = np.asarray(cost, dtype=float)
     n = cost.shape[0]
     blocks, lo, hi = [], [], []
@@ -71,10 +73,7 @@ def solve_lp(cost, A_ub=None, b_ub=None, A_eq=None, b_eq=None, lower=None, upper
         blocks.append(np.asarray(A_eq, dtype=float).reshape(-1, n))
         lo.append(np.asarray(b_eq, dtype=float))
         hi.append(lo[-1])
-    if backend == "proxsuite":
-        from . import proxsuite_backend
-        return proxsuite_backend.solve(cost, A_ub, b_ub, A_eq, b_eq, lower, upper)
     A = np.vstack(blocks) if blocks else np.zeros((0, n))
     row_lower = np.concatenate(lo) if lo else np.zeros(0)
     row_upper = np.concatenate(hi) if hi else np.zeros(0)
-    return LinearProgram(cost, A, row_lower, row_upper, lower, upper).solve()
+    return LinearProgram(cost, A, row_lower, row_upper, lower, upper, backend).solve()
