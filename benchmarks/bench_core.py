@@ -34,7 +34,7 @@ from common import (fmt_ratio, fmt_time, machine, machine_line, markdown_table, 
                     paused_gc, time_call, write_results)
 import hpp_reference
 from hpp_reference import HppEquilibrium, load_hpp, loaded_cdd_library
-from stances import random_coms, random_stance
+from robust_equilibrium_ros.examples import random_coms, random_stance
 
 from robust_equilibrium_ros import build_model
 from robust_equilibrium_ros.solvers import LinearProgram, LPStatus

@@ -40,7 +40,8 @@ from sensor_msgs.msg import PointCloud2  # noqa: E402
 
 from robust_equilibrium_ros import available_methods  # noqa: E402
 from robust_equilibrium_ros.ros import cdr  # noqa: E402
-from robust_equilibrium_ros.ros.conversions import biped_stance, contact_poses  # noqa: E402
+from robust_equilibrium_ros.examples import biped_stance  # noqa: E402
+from robust_equilibrium_ros.ros.conversions import contact_poses  # noqa: E402
 from robust_equilibrium_ros.ros.engine import EquilibriumEngine  # noqa: E402
 from robust_equilibrium_ros.ros.node import (latched_qos, make_executor, spin,  # noqa: E402
                                              stream_qos)

@@ -72,7 +72,8 @@ from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import PointCloud2  # noqa: E402
 
 from robust_equilibrium_ros.ros import cdr  # noqa: E402
-from robust_equilibrium_ros.ros.conversions import biped_stance, contact_poses  # noqa: E402
+from robust_equilibrium_ros.examples import biped_stance  # noqa: E402
+from robust_equilibrium_ros.ros.conversions import contact_poses  # noqa: E402
 from robust_equilibrium_ros.ros.params import NodeConfig  # noqa: E402
 from robust_equilibrium_ros.ros.node import (NODE_NAME, latched_qos, make_executor,  # noqa: E402
                                              spin, stream_qos)

@@ -35,7 +35,7 @@ from common import fmt_ratio, fmt_time, machine, machine_line, markdown_table, p
     write_results, RESULTS
 import hpp_reference
 from hpp_reference import HppEquilibrium, load_hpp, loaded_cdd_library
-from stances import MAX_TILT, random_coms, random_stance
+from robust_equilibrium_ros.examples import MAX_TILT, random_coms, random_stance
 
 from robust_equilibrium_ros import available_methods, build_model
 

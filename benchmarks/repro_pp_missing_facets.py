@@ -22,7 +22,7 @@ import numpy as np
 
 import common  # noqa: F401  (sys.path)
 from robust_equilibrium_ros import ContactSet, build_model
-from stances import random_coms
+from robust_equilibrium_ros.examples import random_coms
 
 BIPED_POINTS = np.array([[ 0.5297016107068094 ,  0.30839675130601496,  0.22269301872138084],
        [ 0.40083909890785635,  0.46134917672437165,  0.22260022051705644],

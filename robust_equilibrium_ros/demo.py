@@ -7,32 +7,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import ContactSet, available_methods, build_model, rectangle_contacts
-
-FOOT_HALF_SIZES = (0.11, 0.06)   # [m], a humanoid sole
-MASS = 54.0                      # [kg]
-
-
-def rotation(roll: float, pitch: float) -> np.ndarray:
-    """R = R_y(pitch) R_x(roll) [rad]."""
-    cr, sr, cp, sp = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch)
-    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
-    return ry @ rx
-
-
-def biped(left_tilt=(0.0, 0.0), right_tilt=(0.0, 0.0), step=0.0, friction=0.5) -> ContactSet:
-    """Two feet 0.2 m apart; ``step`` [m] raises and advances the left one."""
-    feet = [rectangle_contacts([step, 0.1, step / 2], rotation(*left_tilt), FOOT_HALF_SIZES),
-            rectangle_contacts([0.0, -0.1, 0.0], rotation(*right_tilt), FOOT_HALF_SIZES)]
-    points, normals, tangents = (np.vstack(parts) for parts in zip(*feet))
-    return ContactSet(points, normals, friction=friction, mass=MASS, tangents=tangents)
-
+from . import ContactSet, available_methods, build_model
+from .examples import sloped_biped
 
 SCENES = {
-    "flat ground": biped(),
-    "both feet on a 20 deg slope (pitch)": biped((0.0, -0.35), (0.0, -0.35), friction=0.5),
-    "left foot on a 25 deg step edge, 0.15 m up": biped((0.44, 0.0), (0.0, 0.0), step=0.15),
+    "flat ground": sloped_biped(),
+    "both feet on a 20 deg slope (pitch)": sloped_biped((0.0, -0.35), (0.0, -0.35), friction=0.5),
+    "left foot on a 25 deg step edge, 0.15 m up": sloped_biped((0.44, 0.0), (0.0, 0.0), step=0.15),
 }
 COMS = np.array([[0.0, 0.0, 0.9], [0.05, 0.08, 0.9], [0.0, 0.17, 0.9], [0.15, 0.0, 0.9],
                  [0.1, 0.1, 0.9]])

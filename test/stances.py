@@ -1,14 +1,18 @@
-"""Stance generators and independent reference computations for tests and benchmarks.
+"""Test stances and independent reference computations.
 
 Nothing here uses the package's cones, wrench matrices, solvers or polygons: the friction
 generators, the equilibrium LP (paper eq. 5, robust per Section V) and the polygon
-distances below are written from the paper and the contract (CONTRACT.md section 3) so
-that tests compare the package against a second, independent computation.
+distances below are written from the paper and the documented API (README, "Use: the
+library") so that tests compare the package against a second, independent computation.
+The rotations come from robust_equilibrium_ros.examples (geometry of the inputs only).
 
 Random stances follow the protocol of the paper's Section VI: rectangular contacts (4
 corner points each, half sizes 0.1 x 0.05 m) placed in a 1 x 1 x 0.5 m box with random
 orientations tilted up to ``max_tilt`` from the vertical, mu = 0.3 unless told otherwise,
-mass 54 kg; CoMs are drawn in a box slightly bigger than the contacts' xy hull.
+mass 54 kg; CoMs are drawn in a box slightly bigger than the contacts' xy hull. This is the
+tests' own draw (all centres first, explicit tangents, corners computed here, friction that
+may vary per rectangle); the benchmarks' draw is examples.random_stance. Both keep their
+seeds' numbers, which the tests' and the benchmarks' recorded figures depend on.
 """
 from __future__ import annotations
 
@@ -20,6 +24,7 @@ from scipy.optimize import linprog
 from scipy.spatial import ConvexHull
 
 from robust_equilibrium_ros import ContactSet
+from robust_equilibrium_ros.examples import random_tilted_rotation, rotation_about
 
 GRAVITY = 9.81
 MASS = 54.0
@@ -28,24 +33,6 @@ FEET_BOX = (1.0, 1.0, 0.5)
 
 
 # --------------------------------------------------------------------------- geometry
-
-def rotation_about(axis, angle) -> np.ndarray:
-    """Rodrigues' rotation matrix about a (not necessarily unit) axis."""
-    axis = np.asarray(axis, dtype=float)
-    axis = axis / np.linalg.norm(axis)
-    x, y, z = axis
-    skew = np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])
-    return np.eye(3) + np.sin(angle) * skew + (1 - np.cos(angle)) * skew @ skew
-
-
-def random_tilted_rotation(rng: np.random.Generator, max_tilt: float) -> np.ndarray:
-    """A random yaw followed by a tilt of up to ``max_tilt`` [rad] about a random
-    horizontal axis; the z column (the contact normal) is at most ``max_tilt`` from e_z."""
-    yaw = rotation_about([0, 0, 1], rng.uniform(-np.pi, np.pi))
-    heading = rng.uniform(-np.pi, np.pi)
-    tilt = rotation_about([np.cos(heading), np.sin(heading), 0.0], rng.uniform(0, max_tilt))
-    return tilt @ yaw
-
 
 def rectangle_corners(position, rotation, half_sizes=HALF_SIZES) -> np.ndarray:
     """(4, 3) corners of a rectangle in its frame's xy plane (independent of the package)."""

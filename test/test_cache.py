@@ -4,7 +4,7 @@ import pytest
 
 from robust_equilibrium_ros import ContactSet, available_methods, build_model
 from robust_equilibrium_ros.cache import ModelCache, ModelSettings
-from robust_equilibrium_ros.ros.conversions import biped_stance
+from robust_equilibrium_ros.examples import biped_stance
 
 FAST = "pp" if "pp" in available_methods() else available_methods()[0]
 

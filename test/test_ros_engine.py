@@ -9,7 +9,8 @@ from sensor_msgs.msg import PointCloud2
 
 from robust_equilibrium_ros import ContactSet, build_model
 from robust_equilibrium_ros.ros import cdr
-from robust_equilibrium_ros.ros.conversions import biped_stance, contact_poses
+from robust_equilibrium_ros.examples import biped_stance
+from robust_equilibrium_ros.ros.conversions import contact_poses
 from robust_equilibrium_ros.ros.engine import EquilibriumEngine, Status
 from robust_equilibrium_ros.ros.params import NodeConfig
 

@@ -199,7 +199,7 @@ import sys, time, threading
 import numpy as np, rclpy
 from rclpy.executors import SingleThreadedExecutor
 from robust_equilibrium_ros.ros.demo_client import EquilibriumClient
-from robust_equilibrium_ros.ros.conversions import biped_stance
+from robust_equilibrium_ros.examples import biped_stance
 rclpy.init()
 client = EquilibriumClient("vanishing_client")
 executor = SingleThreadedExecutor(); executor.add_node(client)

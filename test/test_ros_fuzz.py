@@ -35,7 +35,8 @@ def test_every_byte_mutation_of_real_messages_is_survived():
     import numpy as np
 
     from robust_equilibrium_ros.ros import cdr
-    from robust_equilibrium_ros.ros.conversions import biped_stance, contact_poses
+    from robust_equilibrium_ros.examples import biped_stance
+    from robust_equilibrium_ros.ros.conversions import contact_poses
     from reliability_helpers import PROBES, Engine, ask, assert_core_answer
 
     rng = np.random.default_rng(17)

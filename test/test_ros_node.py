@@ -9,7 +9,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile
 
 from robust_equilibrium_ros import ContactSet, EquilibriumError, available_methods, build_model
-from robust_equilibrium_ros.ros.conversions import biped_stance, contact_poses
+from robust_equilibrium_ros.examples import biped_stance
+from robust_equilibrium_ros.ros.conversions import contact_poses
 from robust_equilibrium_ros.ros.engine import Status
 
 from ros_fixtures import DEFAULT_METHOD, Ros, domain_id, in_process_node, set_parameters

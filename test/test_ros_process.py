@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from robust_equilibrium_ros import ContactSet, build_model
-from robust_equilibrium_ros.ros.conversions import biped_stance
+from robust_equilibrium_ros.examples import biped_stance
 from robust_equilibrium_ros.ros.engine import Status
 
 from ros_fixtures import (DEFAULT_METHOD, PARAMS_FILE, Ros, domain_id, get_parameters,

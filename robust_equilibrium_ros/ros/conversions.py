@@ -1,4 +1,4 @@
-"""Poses <-> contact frames, vectorized; and the example stances of the demo and tests.
+"""Poses <-> contact frames, vectorized (example stances: robust_equilibrium_ros.examples).
 
 A contact pose carries the contact point (position) and the contact frame (orientation):
 its z axis is the normal n (pointing into the robot), its x axis the first tangent t1.
@@ -85,30 +85,3 @@ def contact_poses(points, normals, tangents=None) -> np.ndarray:
     stance = ContactSet(points, normals, tangents=tangents)
     rotations = np.stack([stance.tangents, stance.bitangents, stance.normals], axis=2)
     return np.hstack([stance.points, matrices_to_quaternions(rotations)])
-
-
-def _foot_corners(centre, yaw: float, half_sizes=(0.1, 0.05)) -> np.ndarray:
-    """(4, 3) corners of a flat rectangular sole [m], counter-clockwise from above."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * half_sizes
-    return np.column_stack([np.asarray(centre[:2]) + local @ np.array([[c, s], [-s, c]]),
-                            np.full(4, centre[2])])
-
-
-def biped_stance(step_length: float = 0.0, stance_width: float = 0.2,
-                 single_support: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A humanoid's feet on flat ground (the demo's stance), world frame, z up.
-
-    Args:
-        step_length: how far [m] the left foot is ahead (x) of the right one.
-        stance_width: distance [m] between the feet centres along y.
-        single_support: only the right foot touches the ground.
-    Returns:
-        (points (k, 3), normals (k, 3), tangents (k, 3)), k = 4 or 8.
-    """
-    right = _foot_corners((0.0, -stance_width / 2, 0.0), 0.0)
-    left = _foot_corners((step_length, stance_width / 2, 0.0), 0.0)
-    points = right if single_support else np.vstack([right, left])
-    normals = np.tile([0.0, 0.0, 1.0], (len(points), 1))
-    tangents = np.tile([1.0, 0.0, 0.0], (len(points), 1))
-    return points, normals, tangents

@@ -21,7 +21,8 @@ from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
 
 from . import cdr
-from .conversions import biped_stance, contact_poses
+from ..examples import biped_stance
+from .conversions import contact_poses
 from .engine import Status
 from .node import NODE_NAME, latched_qos, spin, stream_qos
 
