@@ -9,7 +9,7 @@ Protocol: for 2 and 4 rectangular contacts, ``--stances`` random stances
 contacts' hull; for 4 and 8 generators, every method builds its model for the stance and
 then tests the CoMs one at a time (``model.check(one_com)``), and the cumulative time after
 1..100 tests (build included) is recorded, like the paper's Fig. 4; the number of LPs solved
-so far by ip and ipr (``model.stats["lps"]``) gives Fig. 5. The methods run in a random
+so far by ip and ipr (``model.stats.lps``) gives Fig. 5. The methods run in a random
 order per stance (the machine is shared: no method always runs first or last). ip and ipr
 are included whenever ``available_methods()`` lists them. hpp-centroidal-dynamics runs on
 the same stances and CoMs: DLP (``computeEquilibriumRobustness``, qpOASES, the library's
@@ -70,7 +70,7 @@ def run_our_method(method, stance, generators, coms):
             cumulative[i] = elapsed
             verdicts[i] = result.equilibrium[0]
             if counting:
-                lps[i] = model.stats["lps"]
+                lps[i] = model.stats.lps
     margins = model.check(coms).margin if method == "pp" else None
     return cumulative, lps, verdicts, margins
 

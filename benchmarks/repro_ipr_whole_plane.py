@@ -34,7 +34,7 @@ def main() -> int:
             started = time.perf_counter()
             result = model.check(coms)
             print(f"{method} check {index}: {(time.perf_counter() - started) * 1e3:7.1f} ms, "
-                  f"LPs so far {model.stats.get('lps')}, all in equilibrium "
+                  f"LPs so far {model.stats.lps}, all in equilibrium "
                   f"{bool(result.equilibrium.all())}")
     return 0
 

@@ -154,7 +154,7 @@ def test_converging_on_an_axis_aligned_rectangle_takes_few_lps(method, tolerance
                                  half_sizes=(0.11, 0.06))
     model = build_model(stance.contact_set(), method, 8)
     assert model.converge(tolerance)
-    assert model.stats["lps"] <= 40
+    assert model.stats.lps <= 40
     hull = stance.points[ConvexHull(stance.points[:, :2]).vertices, :2]
     coms = S.com_box(stance.points, 200, np.random.default_rng(4))
     expected = S.signed_distance_to_hull(hull, coms[:, :2])
@@ -171,11 +171,11 @@ def test_second_check_of_the_same_coms_solves_no_lp(method, generators):
         model = build_model(stance.contact_set(), method, generators)
         first = [model.check(c[None]) for c in coms[:20]]
         first_batch = model.check(coms[20:])
-        lps = model.stats["lps"]
+        lps = model.stats.lps
         solved += lps
         again = [model.check(c[None]) for c in coms[:20]]
         again_batch = model.check(coms[20:])
-        assert model.stats["lps"] == lps, f"stance {index}: repeated queries solved LPs"
+        assert model.stats.lps == lps, f"stance {index}: repeated queries solved LPs"
         for a, b in zip(first + [first_batch], again + [again_batch]):
             np.testing.assert_array_equal(a.equilibrium, b.equilibrium)
             # margins only move towards pp's as Y_in grows (inside: up; outside: up to
@@ -183,7 +183,7 @@ def test_second_check_of_the_same_coms_solves_no_lp(method, generators):
             assert np.all(b.margin >= a.margin - 1e-12) or np.isnan(a.margin).any()
         # the whole batch once more, in one call
         model.check(coms)
-        assert model.stats["lps"] == lps
+        assert model.stats.lps == lps
     assert solved > 0
 
 
@@ -195,8 +195,8 @@ def test_state_grows_monotonically_and_margins_stay_conservative(method):
     previous = -1
     for c in coms:
         model.check(c[None])
-        assert model.stats["lps"] >= previous
-        previous = model.stats["lps"]
+        assert model.stats.lps >= previous
+        previous = model.stats.lps
         margin = model.check(coms).margin
         known = ~np.isnan(margin)
         assert np.all(margin[known] <= pp_margin[known] + CONSERVATIVE)
@@ -218,9 +218,9 @@ def test_empty_region(method, generators, name):
     assert np.all(batch.margin < 0)
     assert model.converge(CONVERGE_TOL)
     assert model.support_polygon().empty
-    lps = model.stats["lps"]
+    lps = model.stats.lps
     model.check(coms)
-    assert model.stats["lps"] == lps
+    assert model.stats.lps == lps
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -254,9 +254,9 @@ def test_unbounded_region_of_two_facing_walls(method, generators):
     batch = model.check(far)
     assert singles.all() and batch.equilibrium.all()
     assert np.all(batch.margin[~np.isnan(batch.margin)] >= 0)
-    lps = model.stats["lps"]
+    lps = model.stats.lps
     model.check(far)
-    assert model.stats["lps"] == lps
+    assert model.stats.lps == lps
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -288,9 +288,9 @@ def test_whole_plane_region_is_decided_with_few_lps(method):
     model = build_model(stance.contact_set(), method, 4)
     for batch in np.split(coms, 3):
         assert model.check(batch).equilibrium.all()
-    lps = model.stats["lps"]
+    lps = model.stats.lps
     assert lps <= 20
     assert model.check(rng.uniform(-0.6, 0.6, (100, 2))).equilibrium.all()
-    assert model.stats["lps"] == lps
+    assert model.stats.lps == lps
     polygon = model.support_polygon()
     assert not polygon.bounded and not polygon.empty

@@ -557,11 +557,11 @@ def test_outer_linearization_contains_the_inner_one(generators):
 def test_lp_counts_one_lp_per_com_and_pp_none():
     stance, coms = S.random_suite(2)[0]
     lp = build_model(stance.contact_set(), "lp", 4)
-    before = lp.stats["lps"]
+    before = lp.stats.lps
     lp.check(coms[:7])
-    assert lp.stats["lps"] - before == 7
+    assert lp.stats.lps - before == 7
     pp = build_model(stance.contact_set(), "pp", 4)
-    assert pp.stats["build_seconds"] > 0
-    before = pp.stats["lps"]
+    assert pp.stats.build_seconds > 0
+    before = pp.stats.lps
     pp.check(coms)
-    assert pp.stats["lps"] == before
+    assert pp.stats.lps == before

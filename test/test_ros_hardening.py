@@ -208,12 +208,12 @@ def test_nan_in_query_orientations_is_ignored():
 
 def test_query_in_another_frame_is_status_4_and_nothing_computed():
     engine, stance = good_engine()
-    checked = engine.stance.model.stats.get("coms_checked")
+    checked = engine.stance.model.stats.coms_checked
     for frame in ("odom", "", "world ", "World", "w" * 300):
         result = ask(engine, PROBES[:5], frame=frame)
         assert statuses(result) == {Status.FRAME_MISMATCH}, frame
         assert not result["equilibrium"].any()
-    assert engine.stance.model.stats.get("coms_checked") == checked
+    assert engine.stance.model.stats.coms_checked == checked
     assert_core_answer(ask(engine, PROBES), stance, PROBES)
 
 
@@ -238,14 +238,14 @@ def test_any_frame_accepted_when_frame_id_is_empty_but_queries_must_match_it():
 @pytest.mark.parametrize("limit", [1, 64])
 def test_batches_over_max_batch_size_get_status_5_and_nothing_is_computed(limit):
     engine, stance = good_engine(max_batch_size=limit)
-    checked = engine.stance.model.stats.get("coms_checked")
+    checked = engine.stance.model.stats.coms_checked
     for n in (limit + 1, 3 * limit + 7, 5000):
         coms = np.tile(PROBES[:1], (n, 1))
         result = ask(engine, coms)
         assert statuses(result) == {Status.INTERNAL_ERROR}
         assert not result["equilibrium"].any() and np.isnan(result["margin"]).all()
         np.testing.assert_array_equal(result["x"], coms[:, 0])  # CoMs still echoed
-    assert engine.stance.model.stats.get("coms_checked") == checked
+    assert engine.stance.model.stats.coms_checked == checked
     assert any("max_batch_size" in message for _, message in engine.logged)
     coms = PROBES[:limit]  # exactly the limit: computed
     assert_core_answer(ask(engine, coms), stance, coms)

@@ -183,11 +183,11 @@ def test_stance_in_the_wrong_frame_is_refused(client, node):
 
 def test_batch_over_max_batch_size_not_computed(client, node):
     publish_biped(client)
-    checked = node.engine.stance.model.stats["coms_checked"]
+    checked = node.engine.stance.model.stats.coms_checked
     result = client.query(np.zeros((501, 3)))
     assert len(result.points) == 501
     assert (result.points["status"] == Status.INTERNAL_ERROR).all()
-    assert node.engine.stance.model.stats["coms_checked"] == checked
+    assert node.engine.stance.model.stats.coms_checked == checked
 
 
 def test_numerical_failure_answers_status_5(client, node, monkeypatch):

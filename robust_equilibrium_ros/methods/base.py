@@ -11,6 +11,7 @@ from ..contacts import ContactSet
 from ..errors import EquilibriumError
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..wrench import WrenchModel, build_wrench_model
+from .stats import ModelStats
 
 #: What ``CheckResult.margin`` means for a method (its ``margin_kind``).
 EXACT, CONSERVATIVE, NO_MARGIN = "exact", "conservative", "none"
@@ -67,6 +68,8 @@ class EquilibriumModel:
     margin_kind = EXACT
     #: False when the method keeps no region: support_polygon() then raises
     has_region = True
+    #: the type of ``self.stats`` (a method with counters of its own subclasses it)
+    stats_class: type[ModelStats] = ModelStats
 
     def __init__(self, stance: ContactSet, generators: int = 8, emax: float = 0.0,
                  linearization: str = INNER):
@@ -75,11 +78,10 @@ class EquilibriumModel:
         started = time.perf_counter()
         self.stance = stance
         self.wrench: WrenchModel = build_wrench_model(stance, generators, emax, linearization)
-        self.stats: dict[str, float] = {"lps": 0, "checks": 0, "coms_checked": 0,
-                                        "build_seconds": 0.0}
+        self.stats = self.stats_class()
         self._scale = max(float(np.ptp(stance.points[:, :2], axis=0).max()), 0.1)
         self._build()
-        self.stats["build_seconds"] = time.perf_counter() - started
+        self.stats.build_seconds = time.perf_counter() - started
 
     @property
     def revision(self) -> int:
@@ -106,8 +108,8 @@ class EquilibriumModel:
                 (equilibrium does not depend on c_z, eq. 3).
         """
         xy = com_xy(coms)
-        self.stats["checks"] += 1
-        self.stats["coms_checked"] += xy.shape[0]
+        self.stats.checks += 1
+        self.stats.coms_checked += xy.shape[0]
         if xy.shape[0] == 0:
             return CheckResult(np.zeros(0, dtype=bool), np.zeros(0))
         return self._check_xy(xy)

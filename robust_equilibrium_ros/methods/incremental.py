@@ -143,7 +143,7 @@ class IncrementalModel(EquilibriumModel):
     @property
     def revision(self) -> int:
         """Counts the LPs that refined Y_out or Y_in (the engine republishes on change)."""
-        return int(self.stats["lps"])
+        return int(self.stats.lps)
 
     def _build(self) -> None:
         points = self.stance.points[:, :2]
@@ -175,7 +175,7 @@ class IncrementalModel(EquilibriumModel):
     def _solve_direction(self, direction: np.ndarray) -> None:
         """One LP: shrink Y_out (and grow Y_in) in ``direction`` (unit)."""
         status, offset, point = self._bound(direction)
-        self.stats["lps"] += 1
+        self.stats.lps += 1
         if status == "empty":
             self.empty = True
             return
@@ -194,7 +194,7 @@ class IncrementalModel(EquilibriumModel):
 
     def _decide(self, c: np.ndarray) -> bool:
         """Refine until c (undecided: in Y_out, not in Y_in) is decided; its verdict."""
-        if self.stats["lps"] == 0:
+        if self.stats.lps == 0:
             toward = c - self._centre
             angle0 = np.arctan2(toward[1], toward[0]) if np.any(toward) else 0.0
             for k in range(self.initial_directions):
@@ -259,7 +259,7 @@ class IncrementalModel(EquilibriumModel):
         if self._feasibility is None:
             self._feasibility = FeasibilityLP(self.wrench)
         verdict = self._feasibility.feasible(c)
-        self.stats["lps"] += 1
+        self.stats.lps += 1
         if verdict and len(self.known_points) < MAX_REMEMBERED_COMS:
             self._on_support_point(c)    # bounded: a long run meets ever new CoMs
         if len(self._decided_exactly) >= MAX_REMEMBERED_COMS:
@@ -334,7 +334,7 @@ class IncrementalModel(EquilibriumModel):
         exact (linearized) support region. Returns True when converged; an unbounded
         region converges only inside the far virtual bounds.
         """
-        if self.stats["lps"] == 0:
+        if self.stats.lps == 0:
             for k in range(self.initial_directions):
                 angle = 2 * np.pi * k / self.initial_directions
                 self._solve_direction(np.array([np.cos(angle), np.sin(angle)]))

@@ -54,7 +54,7 @@ class LPModel(EquilibriumModel):
 
     def _check_xy(self, xy: np.ndarray) -> CheckResult:
         verdict = np.fromiter((self._lp.feasible(c) for c in xy), dtype=bool, count=xy.shape[0])
-        self.stats["lps"] += xy.shape[0]
+        self.stats.lps += xy.shape[0]
         return CheckResult(verdict, np.full(xy.shape[0], np.nan))
 
     def support_polygon(self):

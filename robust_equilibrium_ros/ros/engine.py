@@ -59,7 +59,7 @@ class Stance:
     model: EquilibriumModel | None = None
     status: Status = Status.ANSWERED
     reason: str = ""
-    published_lps: float = -1.0  # model.stats["lps"] when its polygon was last published
+    published_lps: float = -1.0  # model.stats.lps when its polygon was last published
     published_at: float = 0.0    # [s, monotonic]
 
 
@@ -240,15 +240,15 @@ class EquilibriumEngine:
         stance = self.stance
         if stance is None or stance.model is None:
             return None
-        lps = stance.model.stats.get("lps", 0)
+        lps = stance.model.stats.lps
         if not stance_changed:
             period = self.config.polygon_update_period
             if period <= 0 or lps == stance.published_lps or now - stance.published_at < period:
                 return None
+        if not stance.model.has_region:
+            return None  # lp keeps no region
         try:
             polygon = stance.model.support_polygon()
-        except NotImplementedError:
-            return None  # lp keeps no region
         except Exception as error:  # noqa: BLE001
             self._log("error", f"support polygon: {type(error).__name__}: {error}")
             return None
