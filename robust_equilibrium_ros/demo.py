@@ -9,6 +9,7 @@ import numpy as np
 
 from . import ContactSet, available_methods, build_model
 from .examples import sloped_biped
+from .methods.incremental import IncrementalModel
 
 SCENES = {
     "flat ground": sloped_biped(),
@@ -20,10 +21,9 @@ COMS = np.array([[0.0, 0.0, 0.9], [0.05, 0.08, 0.9], [0.0, 0.17, 0.9], [0.15, 0.
 
 
 def describe_polygon(model) -> str:
-    try:
-        polygon = model.support_polygon()
-    except NotImplementedError:
+    if not model.has_region:
         return "(no polygon: one LP per CoM)"
+    polygon = model.support_polygon()
     if polygon.empty:
         return "empty: no CoM allows equilibrium"
     text = " ".join(f"({x:+.3f},{y:+.3f})" for x, y in polygon.vertices)
@@ -41,8 +41,8 @@ def show_scene(title: str, stance: ContactSet, emax: float) -> None:
         except ValueError as error:
             print(f"   {method:>6}  refused: {error}")
             continue
-        if method in ("ip", "ipr"):
-            model.converge(1e-4)
+        if isinstance(model, IncrementalModel):
+            model.converge(1e-4)      # show the polygon it converges to, not its first guess
         result = model.check(COMS)
         cells = "  ".join(f"{'yes' if ok else ' no'} {margin:+7.3f}" if not np.isnan(margin)
                           else f"{'yes' if ok else ' no'}    n/a "

@@ -12,6 +12,8 @@ import numpy as np
 from robust_equilibrium_ros import ContactSet, build_model
 from robust_equilibrium_ros.ros import cdr
 from robust_equilibrium_ros.examples import biped_stance
+from robust_equilibrium_ros.methods import METHODS
+from robust_equilibrium_ros.methods.base import CONSERVATIVE
 from robust_equilibrium_ros.ros.conversions import contact_poses
 from robust_equilibrium_ros.ros.engine import EquilibriumEngine, Status
 from robust_equilibrium_ros.ros.params import NodeConfig
@@ -69,7 +71,7 @@ def assert_core_answer(points_out: np.ndarray, stance, coms, method="ipr", **kwa
     assert (points_out["status"] == Status.ANSWERED).all(), points_out["status"]
     expected = core(*stance, coms, method=method, **kwargs)
     np.testing.assert_array_equal(points_out["equilibrium"].astype(bool), expected.equilibrium)
-    if method in ("ip", "ipr"):
+    if METHODS[method].margin_kind == CONSERVATIVE:
         exact = core(*stance, coms, method="pp", **kwargs).margin
         assert (points_out["margin"] <= exact + 1e-7).all()
         assert ((points_out["margin"] >= -1e-9) == expected.equilibrium).all()

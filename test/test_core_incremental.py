@@ -10,6 +10,8 @@ import pytest
 from scipy.spatial import ConvexHull
 
 from robust_equilibrium_ros import available_methods, build_model
+from robust_equilibrium_ros.methods import METHODS as REGISTRY
+from robust_equilibrium_ros.methods.incremental import IncrementalModel
 
 import stances as S
 
@@ -18,9 +20,9 @@ CONSERVATIVE = 1e-7        # [m] ip/ipr margin may exceed pp's exact one by this
 PP_ACCURACY = 1e-7         # [m] how far an inner vertex may seem outside pp (float noise)
 GENERATORS = (4, 8)
 
-INCREMENTAL = [m for m in ("ip", "ipr") if m in available_methods()]
+INCREMENTAL = [m for m in available_methods() if issubclass(REGISTRY[m], IncrementalModel)]
 METHODS = INCREMENTAL or [pytest.param(None, marks=pytest.mark.skip(
-    reason="neither 'ip' nor 'ipr' is in available_methods() yet"))]
+    reason="no incremental method (ip, ipr) is in available_methods() yet"))]
 
 # robust bounds [N] per contact count: 16 points at mu 0.3 leave no flat region at 5.8 N
 ROBUST_EMAX = {2: 4.0, 4: 2.0}

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from enum import Enum
 
 import numpy as np
 
@@ -13,8 +14,17 @@ from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..wrench import WrenchModel, build_wrench_model
 from .stats import ModelStats
 
-#: What ``CheckResult.margin`` means for a method (its ``margin_kind``).
-EXACT, CONSERVATIVE, NO_MARGIN = "exact", "conservative", "none"
+
+class MarginKind(str, Enum):
+    """What ``CheckResult.margin`` means for a method (its ``margin_kind``)."""
+
+    EXACT = "exact"                  # signed distance to the exact region
+    CONSERVATIVE = "conservative"    # never more room than there is (ip, ipr)
+    NO_MARGIN = "none"               # NaN: the method keeps no region (lp)
+
+
+#: the short names the methods and their users compare with
+EXACT, CONSERVATIVE, NO_MARGIN = MarginKind.EXACT, MarginKind.CONSERVATIVE, MarginKind.NO_MARGIN
 
 
 @dataclass(frozen=True)
@@ -63,9 +73,8 @@ class EquilibriumModel:
     """
 
     name = "base"
-    #: EXACT (signed distance to the exact region), CONSERVATIVE (never more room than
-    #: there is) or NO_MARGIN (NaN: the method keeps no region)
-    margin_kind = EXACT
+    #: what the margins of ``check()`` mean
+    margin_kind: MarginKind = EXACT
     #: False when the method keeps no region: support_polygon() then raises
     has_region = True
     #: the type of ``self.stats`` (a method with counters of its own subclasses it)
