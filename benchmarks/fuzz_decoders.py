@@ -1,4 +1,4 @@
-"""Fuzz the CDR decoders of robust_equilibrium_ros/ros/cdr.py (issue 5, item 3).
+"""Fuzz the CDR decoders of robust_equilibrium_ros/ros/cdr.py (issue 5, item 3): long run.
 
 Every decoder gets random and mutated byte strings: valid messages (random headers,
 0..300 poses / result points), then truncated, bit-flipped, byte-overwritten, with
@@ -10,143 +10,21 @@ the bytes it was given.
 
     .venv/bin/python benchmarks/fuzz_decoders.py [--messages 100000] [--seed 5]
 
-writes benchmarks/results/fuzz_decoders.md. test/test_fuzz_decoders.py runs the same
-generator with a fixed seed and a bounded count in ``make test``.
+writes benchmarks/results/fuzz_decoders.md. The generator and the oracle are
+test/fuzzing.py's (imported from there: benchmarks may import test helpers, tests never
+import benchmarks); test/test_fuzz_decoders.py runs them with a fixed seed and a bounded
+count in ``make test``.
 """
 from __future__ import annotations
 
 import argparse
-import collections
 import os
 import platform
-import struct
 import sys
-import time
 
-import numpy as np
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "test"))
 
-from robust_equilibrium_ros.ros import cdr
-
-MUTATIONS = ("valid", "truncate", "bitflip", "overwrite", "insert", "append", "count",
-             "strlen", "random", "empty_or_tiny", "big_endian_header")
-
-
-def random_header(rng: np.random.Generator) -> cdr.Header:
-    length = int(rng.choice([0, 1, 5, 9, 31, 200]))
-    alphabet = "abcxyz_/019 é"
-    frame = "".join(rng.choice(list(alphabet), size=length))
-    return cdr.Header(int(rng.integers(-2 ** 31, 2 ** 31)), int(rng.integers(0, 2 ** 32)),
-                      frame)
-
-
-def valid_message(rng: np.random.Generator, kind: str) -> bytes:
-    header = random_header(rng)
-    n = int(rng.choice([0, 1, 2, 7, 100, 300]))
-    if kind == "pose_array":
-        poses = rng.standard_normal((n, 7))
-        if n and rng.random() < 0.2:
-            poses.flat[rng.integers(0, poses.size)] = rng.choice([np.nan, np.inf, -np.inf])
-        return cdr.encode_pose_array(header, poses)
-    coms = rng.standard_normal((n, 3))
-    return cdr.encode_result_cloud(header, coms, rng.integers(0, 2, n), rng.standard_normal(n),
-                                   rng.integers(0, 6, n))
-
-
-def mutate(rng: np.random.Generator, data: bytes, how: str) -> bytes:
-    buffer = bytearray(data)
-    if how == "valid":
-        return data
-    if how == "truncate":
-        return bytes(buffer[:int(rng.integers(0, len(buffer)))])
-    if how == "bitflip":
-        for _ in range(int(rng.integers(1, 9))):
-            position = int(rng.integers(0, len(buffer)))
-            buffer[position] ^= 1 << int(rng.integers(0, 8))
-        return bytes(buffer)
-    if how == "overwrite":
-        start = int(rng.integers(0, len(buffer)))
-        size = int(rng.integers(1, 17))
-        buffer[start:start + size] = rng.integers(0, 256, size, dtype=np.uint8).tobytes()
-        return bytes(buffer)
-    if how == "insert":
-        position = int(rng.integers(0, len(buffer) + 1))
-        junk = rng.integers(0, 256, int(rng.integers(1, 64)), dtype=np.uint8).tobytes()
-        return bytes(buffer[:position]) + junk + bytes(buffer[position:])
-    if how == "append":
-        return data + rng.integers(0, 256, int(rng.integers(1, 200)), dtype=np.uint8).tobytes()
-    if how in ("count", "strlen"):
-        # forge a uint32 field: the string length at byte 12, or any 4-aligned word
-        position = 12 if how == "strlen" else 4 + 4 * int(rng.integers(0, max(1, (len(buffer) - 4) // 4)))
-        if position + 4 <= len(buffer):
-            value = int(rng.choice([0, 1, 2 ** 31, 2 ** 32 - 1, int(rng.integers(0, 2 ** 32)),
-                                    len(buffer), len(buffer) // 56 + 1]))
-            struct.pack_into("<I", buffer, position, value)
-        return bytes(buffer)
-    if how == "random":
-        return rng.integers(0, 256, int(rng.integers(0, 2000)), dtype=np.uint8).tobytes()
-    if how == "empty_or_tiny":
-        return bytes(buffer[:int(rng.integers(0, 13))])
-    if how == "big_endian_header":
-        buffer[1] = 0  # claim big endian: every field now reads byte-swapped
-        return bytes(buffer)
-    raise ValueError(how)
-
-
-def check_pose_array(view, data: bytes) -> None:
-    assert isinstance(view, cdr.PoseArrayView)
-    assert isinstance(view.header, cdr.Header) and isinstance(view.header.frame_id, str)
-    assert view.poses.dtype == np.float64 and view.poses.ndim == 2
-    assert view.poses.shape[1] == 7
-    assert view.poses.shape[0] * 56 <= len(data)
-    assert isinstance(view.header_bytes, bytes)
-
-
-def check_result_cloud(cloud, data: bytes) -> None:
-    assert isinstance(cloud, cdr.ResultCloud)
-    assert isinstance(cloud.header.frame_id, str)
-    assert cloud.points.dtype == cdr.RESULT_DTYPE and cloud.points.ndim == 1
-    assert cloud.points.shape[0] * cdr.RESULT_POINT_STEP <= len(data)
-
-
-DECODERS = {
-    "pose_array": (cdr.decode_pose_array, check_pose_array),
-    "result_cloud": (cdr.decode_result_cloud, check_result_cloud),
-}
-
-
-def fuzz(messages: int, seed: int) -> dict:
-    """Run ``messages`` decodes; returns counters. Raises AssertionError on the first
-    failure (a non-CdrError exception or an inconsistent result), with a reproducer."""
-    rng = np.random.default_rng(seed)
-    counts = collections.Counter()
-    kinds = list(DECODERS)
-    started = time.perf_counter()
-    for index in range(messages):
-        kind = kinds[index % len(kinds)]
-        how = MUTATIONS[int(rng.integers(0, len(MUTATIONS)))]
-        data = mutate(rng, valid_message(rng, kind), how)
-        decode, check = DECODERS[kind]
-        for also in ("header",) if index % 7 == 0 else ():
-            try:
-                cdr.decode_header(data)
-            except cdr.CdrError:
-                pass
-        try:
-            result = decode(data)
-        except cdr.CdrError:
-            counts[(kind, how, "CdrError")] += 1
-            continue
-        except Exception as error:  # noqa: BLE001 - this is what the fuzz looks for
-            raise AssertionError(f"{kind} decoder raised {type(error).__name__}: {error} on "
-                                 f"{how} bytes {data.hex()}") from error
-        try:
-            check(result, data)
-        except AssertionError as error:
-            raise AssertionError(f"{kind} decoder returned an inconsistent result on {how} "
-                                 f"bytes {data.hex()}") from error
-        counts[(kind, how, "decoded")] += 1
-    counts["seconds"] = time.perf_counter() - started
-    return counts
+from fuzzing import DECODERS, MUTATIONS, fuzz_decoders  # noqa: E402  (test/fuzzing.py)
 
 
 def report(counts: dict, messages: int, seed: int, command: str) -> str:
@@ -182,7 +60,7 @@ def main() -> int:
     parser.add_argument("--output", default=os.path.join(os.path.dirname(__file__), "results",
                                                          "fuzz_decoders.md"))
     args = parser.parse_args()
-    counts = fuzz(args.messages, args.seed)
+    counts = fuzz_decoders(args.messages, args.seed)
     text = report(counts, args.messages, args.seed,
                   f".venv/bin/python benchmarks/fuzz_decoders.py --messages {args.messages} "
                   f"--seed {args.seed}")

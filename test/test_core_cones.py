@@ -1,4 +1,4 @@
-"""Friction-cone linearization (CONTRACT.md section 3, paper II-C) and robust offsets (V-B).
+"""Friction-cone linearization (README "Use: the library", paper II-C) and robust offsets (V-B).
 
 Generator j of point i is normalize(n + mu (cos phi_j t1 + sin phi_j t2)), phi_j = pi/4 +
 2 pi j / m, t2 = n x t1: inner pyramids have their generators on the true cone, outer

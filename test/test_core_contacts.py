@@ -1,4 +1,4 @@
-"""ContactSet validation and the rectangular-contact helpers (CONTRACT.md section 3).
+"""ContactSet validation and the rectangular-contact helpers (README, "Use: the library").
 
 Bad input raises ValueError naming the field; good input is normalized (unit normals,
 orthonormal right-handed contact frames, friction broadcast per point).

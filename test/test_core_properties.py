@@ -58,7 +58,7 @@ def test_methods_agree_away_from_the_boundary(seed, contacts, generators, fricti
         np.testing.assert_array_equal(other.equilibrium[far], pp.equilibrium[far],
                                       err_msg=method)
         if method != "lp":
-            # conservative margins (CONTRACT.md): never more room than pp's exact one
+            # conservative margins (README, "Use: the library"): never more room than pp's exact one
             assert np.all(other.margin <= pp.margin + 1e-9), method
     # and pp against an independent LP, on a few CoMs
     reference = S.ReferenceLP.of(stance, generators, emax)

@@ -6,11 +6,9 @@
 - rclpy's serializer -> our decoder -> rclpy's deserializer agree (independent side);
 - random, truncated, bit-flipped, overwritten, padded and forged byte strings make the
   decoders raise CdrError (a ValueError) or return a consistent message, never anything
-  else (benchmarks/fuzz_decoders.py; fixed seed, bounded count here, 1e5 in benchmarks/).
+  else (test/fuzzing.py; fixed seed, bounded count here; test_fuzz_long.py and
+  benchmarks/fuzz_decoders.py run 2e5).
 """
-import os
-import sys
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -19,8 +17,7 @@ from hypothesis.extra.numpy import arrays
 
 from robust_equilibrium_ros.ros import cdr
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "benchmarks"))
-import fuzz_decoders  # noqa: E402
+import fuzzing  # test/fuzzing.py: the generator and the oracle
 
 SETTINGS = settings(derandomize=True, deadline=None, max_examples=60, database=None)
 
@@ -115,25 +112,25 @@ def test_rclpy_and_our_codec_agree_both_ways(sec, nanosec, frame, n, data):
 def test_fuzz_decoders_fixed_seed():
     """20 000 random and mutated messages: CdrError or a consistent result, never another
     exception (fuzz() raises AssertionError with the offending bytes)."""
-    counts = fuzz_decoders.fuzz(20_000, seed=2026)
+    counts = fuzzing.fuzz_decoders(20_000, seed=2026)
     rejected = sum(v for k, v in counts.items() if isinstance(k, tuple) and k[2] == "CdrError")
     decoded = sum(v for k, v in counts.items() if isinstance(k, tuple) and k[2] == "decoded")
     assert rejected + decoded == 20_000
     # every valid message decodes; every pure-garbage / truncated one is rejected
-    for kind in fuzz_decoders.DECODERS:
+    for kind in fuzzing.DECODERS:
         assert counts[(kind, "valid", "CdrError")] == 0
         for how in ("random", "truncate", "empty_or_tiny"):
             assert counts[(kind, how, "decoded")] == 0, (kind, how)
 
 
-@pytest.mark.parametrize("kind", list(fuzz_decoders.DECODERS))
+@pytest.mark.parametrize("kind", list(fuzzing.DECODERS))
 def test_every_strict_prefix_of_a_message_is_rejected(kind):
     """A message cut anywhere (even by its last byte) is not a message."""
     rng = np.random.default_rng(3)
-    decode, _ = fuzz_decoders.DECODERS[kind]
-    data = fuzz_decoders.valid_message(rng, kind)
+    decode, _ = fuzzing.DECODERS[kind]
+    data = fuzzing.valid_message(rng, kind)
     while len(data) < 60:
-        data = fuzz_decoders.valid_message(rng, kind)
+        data = fuzzing.valid_message(rng, kind)
     accepted = []
     for cut in range(len(data)):
         try:
@@ -147,9 +144,9 @@ def test_every_strict_prefix_of_a_message_is_rejected(kind):
 @pytest.mark.parametrize("data", [b"", b"\x00", b"\x00\x01", b"\x00\x01\x00\x00",
                                   b"\x00\x01\x00\x00" + b"\xff" * 12, b"\x01\x01\x00\x00" * 8,
                                   b"\x00\x03\x00\x00" + bytes(40), bytes(1000)])
-@pytest.mark.parametrize("kind", list(fuzz_decoders.DECODERS))
+@pytest.mark.parametrize("kind", list(fuzzing.DECODERS))
 def test_hand_made_garbage_raises_cdr_error(kind, data):
-    decode, check = fuzz_decoders.DECODERS[kind]
+    decode, check = fuzzing.DECODERS[kind]
     try:
         result = decode(data)
     except cdr.CdrError as error:
@@ -163,7 +160,7 @@ def test_hand_made_garbage_raises_cdr_error(kind, data):
                                                              b"\x00\x00\x00\x00"]))
 def test_hypothesis_bytes_give_cdr_error_or_a_consistent_message(data, prefix):
     data = prefix + data
-    for decode, check in fuzz_decoders.DECODERS.values():
+    for decode, check in fuzzing.DECODERS.values():
         try:
             result = decode(data)
         except cdr.CdrError:
@@ -177,10 +174,10 @@ def test_hypothesis_bytes_give_cdr_error_or_a_consistent_message(data, prefix):
 
 
 @pytest.mark.parametrize("value", [None, "\x00\x01\x00\x00", 17, [0, 1, 0, 0], np.zeros(8)])
-@pytest.mark.parametrize("kind", list(fuzz_decoders.DECODERS))
+@pytest.mark.parametrize("kind", list(fuzzing.DECODERS))
 def test_non_bytes_input_raises_cdr_error(kind, value):
     """A caller that hands over something other than serialized bytes gets the codec's
     own error (the node logs it as a bad message), not a TypeError from deep inside."""
-    decode, _ = fuzz_decoders.DECODERS[kind]
+    decode, _ = fuzzing.DECODERS[kind]
     with pytest.raises(cdr.CdrError):
         decode(value)

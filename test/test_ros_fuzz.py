@@ -1,24 +1,20 @@
 """Fuzz of the node's callbacks (the engine's on_contacts / on_query / reconfigure) with
 random and mutated messages: fixed seeds, bounded counts (issue 5, item 3, node part).
 
-The generator and the oracle are benchmarks/fuzz_node.py's (which runs >= 1e5 messages
-for results/fuzz_node.md): no callback raises, a decodable query always gets exactly its
+The generator and the oracle are test/fuzzing.py's (benchmarks/fuzz_node.py runs >= 1e5
+messages for results/fuzz_node.md): no callback raises, a decodable query always gets exactly its
 result (header, one point per CoM, CoMs echoed), statuses follow the contract, stance
 refusals agree with the core, sampled verdicts equal a fresh core model's, and a canary
 stance + query gets the core's answer every 500 messages (cached models not corrupted).
 """
-import os
-import sys
-
 import pytest
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "benchmarks"))
-import fuzz_node  # noqa: E402
+import fuzzing
 
 
 @pytest.mark.parametrize("seed, messages", [(1, 2500), (3, 1500)])
 def test_fuzzed_callbacks_keep_the_contract(seed, messages):
-    counts = fuzz_node.fuzz(messages, seed, verify_every=5)
+    counts = fuzzing.fuzz_node(messages, seed, verify_every=5)
     assert counts["messages"] == messages
     # the run exercised what it is meant to
     assert counts.get("query answered", 0) > 100
@@ -44,17 +40,17 @@ def test_every_byte_mutation_of_real_messages_is_survived():
     engine = Engine()
     good_stance = cdr.encode_pose_array(cdr.Header(1, 0, "world"), contact_poses(*stance))
     good_query = cdr.encode_pose_array(cdr.Header(0, 3, "world"), PROBES)
-    for how in fuzz_node.BYTE_MUTATIONS:
+    for how in fuzzing.BYTE_MUTATIONS:
         for _ in range(40):
             engine.on_contacts(good_stance)
             model = engine.stance.model
-            data = fuzz_node.mutate(rng, good_stance, how)
-            view = fuzz_node._decodes(data)
+            data = fuzzing.mutate(rng, good_stance, how)
+            view = fuzzing._decodes(data)
             engine.on_contacts(data)
             if view is None:
                 assert engine.stance.model is model
-            query = fuzz_node.mutate(rng, good_query, how)
+            query = fuzzing.mutate(rng, good_query, how)
             result = engine.on_query(query)
-            assert (result is None) == (fuzz_node._decodes(query) is None)
+            assert (result is None) == (fuzzing._decodes(query) is None)
     engine.on_contacts(good_stance)
     assert_core_answer(ask(engine, PROBES), stance, PROBES)
