@@ -1,7 +1,7 @@
 """Install with pip (``pip install -e .``) or with colcon (``colcon build``)."""
 from glob import glob
 
-from setuptools import find_packages, setup
+from setuptools import Extension, find_packages, setup
 
 PACKAGE = "robust_equilibrium_ros"
 
@@ -15,9 +15,13 @@ setup(
         ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
         ("share/" + PACKAGE + "/msg_defs", glob("msg_defs/*.msg")),
     ],
+    # the exact polygon's C99 kernel (robust_equilibrium_ros/_kernel.c): no third-party
+    # library, only the compiler and Python headers that pycddlib's build needs anyway
+    ext_modules=[Extension(PACKAGE + "._kernel", ["robust_equilibrium_ros/_kernel.c"],
+                           extra_compile_args=["-std=c99", "-O2", "-Wall", "-Wextra"])],
     python_requires=">=3.10",
     install_requires=["numpy", "scipy", "pycddlib>=3", "proxsuite", "highspy"],
-    zip_safe=True,
+    zip_safe=False,
     maintainer="robust_equilibrium_ros developers",
     maintainer_email="dev@robust-equilibrium.invalid",
     description="Fast robust static-equilibrium tests for legged robots, as a ROS 2 node.",
