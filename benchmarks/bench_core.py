@@ -18,7 +18,8 @@ then reports the median over stances of those medians and of the per-stance rati
 LP backends for LP (5), per CoM: the persistent HiGHS model (solvers/highs.py, what lp uses),
 the same persistent HiGHS on the dual of (5) (hpp's DLP: 6 variables, the CoM in the cost),
 scipy.optimize.linprog(method="highs") (a fresh model per CoM) and proxsuite's dense proxqp
-with H = 0 (kept initialized, only b updated per CoM; its warm-start mode crashes, see README), with verdict agreement.
+with H = 0 (kept initialized, only b updated per CoM; its warm-start mode crashes, see README),
+with verdict agreement.
 Writes benchmarks/results/core.{json,md}.
 """
 from __future__ import annotations
@@ -112,7 +113,8 @@ def measure_stance(stance, generators, repeats, rng, hpp_available, equilibria):
                                    for _ in range(repeats))
     truth = model.check(coms_lp)
     far = np.abs(truth.margin) > 1e-6
-    out["lp_vs_pp_disagree"] = int(np.sum((lp.check(coms_lp).equilibrium != truth.equilibrium) & far))
+    disagree = lp.check(coms_lp).equilibrium != truth.equilibrium
+    out["lp_vs_pp_disagree"] = int(np.sum(disagree & far))
     if dlp is not None:
         out["dlp_vs_pp_disagree"] = int(np.sum((dlp.check(coms_lp) != truth.equilibrium) & far))
     out["lp_backends"] = lp_backends(lp, coms_lp, truth, far, repeats)
@@ -196,7 +198,8 @@ def lp_backends(lp_model, coms, truth, far, repeats):
     for name, runner in runners.items():
         verdict = runner()
         results[name] = {
-            "per_com": median(time_call(runner) / rhs.shape[0] for _ in range(max(1, repeats // 2))),
+            "per_com": median(time_call(runner) / rhs.shape[0]
+                              for _ in range(max(1, repeats // 2))),
             "disagree_with_pp": int(np.sum((verdict != truth.equilibrium) & far)),
             "checked": int(far.sum()),
         }
@@ -229,7 +232,7 @@ def summarize(per_stance):
 
 
 def render(info, args, summaries, hpp_note):
-    lines = [f"# Core benchmark (issue 2)", "",
+    lines = ["# Core benchmark (issue 2)", "",
              f"Command: `{' '.join(['benchmarks/bench_core.py'] + sys.argv[1:])}` "
              f"({args.stances} random stances per row, {args.repeats} interleaved repeats, "
              f"medians over repeats then over stances).", "",
@@ -296,7 +299,8 @@ def main(argv=None):
     if hpp:
         for algorithm in ("PP", "DLP"):
             for gens in GENERATORS:
-                equilibria[(algorithm, gens)] = hpp.Equilibrium(f"bench_{algorithm}{gens}", 54.0, gens)
+                equilibria[(algorithm, gens)] = hpp.Equilibrium(f"bench_{algorithm}{gens}", 54.0,
+                                                                gens)
     rng = np.random.default_rng(args.seed)
     summaries, raw = {}, {}
     started = time.perf_counter()

@@ -376,8 +376,9 @@ def write_report(latency: list[dict], first: list[dict], args, elapsed: float) -
     echo = {(r["batch"], r["rate_hz"]): r for r in latency if r["target"] == "echo"}
     for row in sorted(latency, key=lambda r: (r["rate_hz"], r["batch"], r["target"])):
         base = echo.get((row["batch"], row["rate_hz"]))
-        ratio = lambda key: ("-" if row["target"] == "echo" or not base or base[key] is None
-                             or row[key] is None else f"{row[key] / base[key]:.2f}")
+        def ratio(key, row=row, base=base):
+            return ("-" if row["target"] == "echo" or not base or base[key] is None
+                    or row[key] is None else f"{row[key] / base[key]:.2f}")
         lines.append(f"| {row['target']} | {row['batch']} | {row['rate_hz']} | "
                      f"{row['rate_achieved']} | {row['sent']} | {row['lost']} | "
                      f"{_fmt(row['p50_ms'])} | {_fmt(row['p99_ms'])} | {_fmt(row['max_ms'])} "
@@ -475,7 +476,8 @@ def main() -> int:
         lines = ["# Executors on the raw echo node", "",
                  "Command: `python benchmarks/bench_node_latency.py --executors` (1 kHz x 100 "
                  "CoMs for 3 s; CPU = echo process user+system time per message).", "",
-                 "| executor | spin | sent | delivered | CPU/message [µs] |", "|---|---|---|---|---|"]
+                 "| executor | spin | sent | delivered | CPU/message [µs] |",
+                 "|---|---|---|---|---|"]
         lines += [f"| {r['executor']} | {r['spin']} | {r['sent']} | {r['delivered']} | "
                   f"{r['cpu_us_per_message']} |" for r in rows]
         return _write_table("node_executors.md", lines)

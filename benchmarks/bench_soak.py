@@ -319,10 +319,11 @@ def write_report(row: dict, stem: str) -> None:
         "before the first query. The per-minute table shows where it grows: the first minute"
         " fills the model cache (`cache_size` models) and the DDS histories (`qos_depth` "
         "queries and results).", "",
-        "| sent | node saw | lost | duplicates | stances | achieved [Hz] | p50 | p99 | max | RSS boot "
-        "[MiB] | RSS start | RSS end | growth [MiB] | node exit |",
+        "| sent | node saw | lost | duplicates | stances | achieved [Hz] | p50 | p99 | max "
+        "| RSS boot [MiB] | RSS start | RSS end | growth [MiB] | node exit |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
-        f"| {row['sent']} | {row['node_queries']} | {row['lost']} | {row['duplicates']} | {row['stances']} | "
+        f"| {row['sent']} | {row['node_queries']} | {row['lost']} | {row['duplicates']} | "
+        f"{row['stances']} | "
         f"{row['rate_achieved']} | {_fmt(row['p50_ms'])} | {_fmt(row['p99_ms'])} | "
         f"{_fmt(row['max_ms'])} | {row['rss_boot_mib']} | {row['rss_start_mib']} | "
         f"{row['rss_end_mib']} | {row['rss_growth_mib']} | {row['node_exit_code']} |", "",

@@ -31,7 +31,7 @@ import traceback
 import numpy as np
 
 import common  # noqa: F401  (sets sys.path)
-from common import fmt_ratio, fmt_time, machine, machine_line, markdown_table, paused_gc, \
+from common import fmt_time, machine, machine_line, markdown_table, paused_gc, \
     write_results, RESULTS
 import hpp_reference
 from hpp_reference import HppEquilibrium, load_hpp, loaded_cdd_library
@@ -194,7 +194,8 @@ def analyse(methods, all_methods, data, args):
                 margin = np.array(per[gens]["margin"])[ok]
                 far = np.abs(margin) > NEAR_BOUNDARY
                 pp_verdict = np.array(per[gens]["pp"]["verdict"])[ok]
-                entry["pp_positive_fraction"] = float(pp_verdict.mean()) if pp_verdict.size else None
+                entry["pp_positive_fraction"] = (float(pp_verdict.mean()) if pp_verdict.size
+                                                 else None)
                 entry["far_coms"] = int(far.sum())
                 entry["near_coms"] = int((~far).sum())
                 for method in all_methods:
@@ -215,7 +216,8 @@ def analyse(methods, all_methods, data, args):
             per_stance = [(a & ~b).sum() / a.sum() for a, b in zip(v8, v4) if a.sum()]
             fn_entry = {"pp8_positives": int(positives), "fn4_vs_8": int(fn),
                         "fn4_vs_8_rate": float(fn / positives) if positives else float("nan"),
-                        "fn4_vs_8_mean_per_stance": float(np.mean(per_stance)) if per_stance else float("nan"),
+                        "fn4_vs_8_mean_per_stance": (float(np.mean(per_stance)) if per_stance
+                                                     else float("nan")),
                         "fp4_vs_8": int((~v8 & v4).sum())}
             if block["reference64"]:
                 ref_values = np.array(block["reference64"])[ok]
@@ -247,7 +249,8 @@ def render(info, args, methods, missing, all_methods, summary, hpp_note, errors,
              f"builds then tests the CoMs one at a time; times are means over stances of the "
              f"cumulative time (build included). Methods run in random order per stance.", ""]
     if missing:
-        lines += [f"Not measured (not in available_methods() at run time): {', '.join(missing)}.", ""]
+        lines += ["Not measured (not in available_methods() at run time): "
+                  f"{', '.join(missing)}.", ""]
     if hpp_note:
         lines += [f"**hpp skipped**: {hpp_note}", ""]
     checkpoints = [n for n in (1, 5, 10, 20, 50, 100) if n <= args.tests]
@@ -277,7 +280,8 @@ def render(info, args, methods, missing, all_methods, summary, hpp_note, errors,
             ratio = ipr_lps / np.where(ip_lps > 0, ip_lps, np.nan)
             rows.append([f"{contacts} x {gens}"]
                         + [f"{_at(ip_lps, n):.2f} / {_at(ipr_lps, n):.2f}" for n in checkpoints]
-                        + [f"{np.nanmean(ratio):.2f} ({np.nanmin(ratio):.2f}-{np.nanmax(ratio):.2f})"])
+                        + [f"{np.nanmean(ratio):.2f} "
+                           f"({np.nanmin(ratio):.2f}-{np.nanmax(ratio):.2f})"])
         lines += [markdown_table(["contacts x gens"] + [f"N={n} ip / ipr" for n in checkpoints]
                                  + ["LPs ipr/ip over N=1..100: mean (min-max)"], rows),
                   "", f"Paper: {PAPER['lps']}.", ""]

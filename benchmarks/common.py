@@ -97,7 +97,8 @@ def machine_line(info: dict) -> str:
     load = info.get("load_average")
     load_text = ", load avg " + " ".join(f"{x:.2f}" for x in load) if load else ""
     versions = ", ".join(f"{k} {v}" for k, v in info["versions"].items())
-    return (f"code {info.get('code', 'unknown')}; {info['date_utc']}; {info['cpu']}, {info['cores']} cores{load_text}; "
+    return (f"code {info.get('code', 'unknown')}; {info['date_utc']}; {info['cpu']}, "
+            f"{info['cores']} cores{load_text}; "
             f"Python {info['python']}; {versions}; OPENBLAS_CORETYPE={info['OPENBLAS_CORETYPE']}")
 
 

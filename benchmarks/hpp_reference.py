@@ -127,7 +127,8 @@ class HppEquilibrium:
             equilibrium = hpp.Equilibrium("bench", float(stance.mass), int(generators),
                                           solver_enum)
         self.equilibrium = equilibrium
-        algorithm_enum = getattr(hpp.EquilibriumAlgorithm, f"EQUILIBRIUM_ALGORITHM_{self.algorithm}")
+        algorithm_enum = getattr(hpp.EquilibriumAlgorithm,
+                                 f"EQUILIBRIUM_ALGORITHM_{self.algorithm}")
         points = np.ascontiguousarray(stance.points, dtype=float)
         normals = np.ascontiguousarray(stance.normals, dtype=float)
         started = time.perf_counter()

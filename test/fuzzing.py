@@ -112,7 +112,8 @@ def mutate(rng: np.random.Generator, data: bytes, how: str) -> bytes:
         return data + rng.integers(0, 256, int(rng.integers(1, 200)), dtype=np.uint8).tobytes()
     if how in ("count", "strlen"):
         # forge a uint32 field: the string length at byte 12, or any 4-aligned word
-        position = 12 if how == "strlen" else 4 + 4 * int(rng.integers(0, max(1, (len(buffer) - 4) // 4)))
+        words = max(1, (len(buffer) - 4) // 4)
+        position = 12 if how == "strlen" else 4 + 4 * int(rng.integers(0, words))
         if position + 4 <= len(buffer):
             value = int(rng.choice([0, 1, 2 ** 31, 2 ** 32 - 1, int(rng.integers(0, 2 ** 32)),
                                     len(buffer), len(buffer) // 56 + 1]))

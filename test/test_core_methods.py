@@ -394,7 +394,8 @@ def test_qf_margin_is_the_signed_distance_to_the_hull():
         result = build_model(stance.contact_set(), "qf", 4).check(coms)
         truth = S.signed_distance_to_hull(stance.points[:, :2], coms)
         np.testing.assert_allclose(result.margin, truth, atol=1e-9)
-        assert np.array_equal(result.equilibrium[np.abs(truth) > 1e-9], truth[np.abs(truth) > 1e-9] > 0)
+        clear = np.abs(truth) > 1e-9
+        assert np.array_equal(result.equilibrium[clear], truth[clear] > 0)
 
 
 def test_qf_refuses_non_quasi_flat_stances():
