@@ -1,12 +1,7 @@
 """Fuzz the CDR decoders of robust_equilibrium_ros/ros/cdr.py (issue 5, item 3): long run.
 
-Every decoder gets random and mutated byte strings: valid messages (random headers,
-0..300 poses / result points), then truncated, bit-flipped, byte-overwritten, with
-garbage inserted or appended, with a forged length or count field, and pure random
-bytes. A decoder may return a result or raise ``CdrError`` (a ValueError); anything
-else (another exception type, a crash, a hang) is a failure. A returned result must be
-consistent: the right types and shapes, and the pose/point count it reports fits in
-the bytes it was given.
+The messages and the oracle are described and implemented in test/fuzzing.py; this
+script runs them long and writes the report.
 
     .venv/bin/python benchmarks/fuzz_decoders.py [--messages 100000] [--seed 5]
 

@@ -1,29 +1,8 @@
 #!/usr/bin/env python3
 """Fuzz the node's callbacks: the engine's ``on_contacts`` / ``on_query`` / ``reconfigure``
-(robust_equilibrium_ros/ros/engine.py), i.e. everything the node does with a message
-after DDS hands it the bytes (issue 5, item 3, node part; the decoders alone are
-fuzz_decoders.py's).
 
-Messages are random stances and CoM batches that decode fine but carry odd content
-(0..20 contacts, duplicated, collinear or far points, random or degenerate quaternions of
-any scale, NaN/inf/1e300/denormals anywhere, other frames, batches around
-``max_batch_size``), the same messages mutated at the byte level (test/fuzzing.py's ``mutate``),
-and now and then a parameter change (method, friction, generators, emax, cache size,
-batch limit). The oracle, for every message:
-
-- no callback raises; a query gets a result iff its bytes decode, with the query's header,
-  one point per CoM in order, the CoMs echoed bit for bit;
-- statuses follow the contract: > max_batch_size -> all 5; no stance -> all 2; a refused
-  stance -> its status (3 or 5) for all; other frame -> all 4; else NaN/inf CoM -> 1 and
-  the others 0 (or 5 with a logged error); a point not answered has equilibrium 0 and
-  margin NaN;
-- the stance's status agrees with the core on the same content: ``ContactSet`` raising
-  ValueError <-> status 3; otherwise a model (status 0) or a reported failure (status 5);
-- every ``--verify-every``-th answered query: verdicts equal a fresh core model of the same
-  method on the same stance (``build_model(...).check``), away from the boundary
-  (|margin| > 1e-6 where the core gives one);
-- every 500 messages a canary (a good biped stance + probe CoMs) gets the core's answer:
-  nothing the fuzz did corrupted the cached models.
+The messages and the oracle are described and implemented in test/fuzzing.py; this
+script runs them long and writes the report.
 
     .venv/bin/python benchmarks/fuzz_node.py [--messages 100000] [--seed 9]
 
