@@ -1,11 +1,15 @@
-# ~/contacts  (geometry_msgs/PoseArray, subscribed RELIABLE + TRANSIENT_LOCAL)
+# ~/contacts  (geometry_msgs/PoseArray, subscribed RELIABLE, VOLATILE or TRANSIENT_LOCAL)
 #
 # The stance: one pose per contact point. The latest message wins; every query after it
-# is answered on it. Publish it with TRANSIENT_LOCAL durability (like /tf_static) so that
-# a restarted node gets the current stance again; a VOLATILE publisher does not match
-# (the node logs "QoS is incompatible").
+# is answered on it. Any reliable publisher is received. Publish it TRANSIENT_LOCAL (like
+# /tf_static) so that a restarted node gets the current stance again; a VOLATILE
+# publisher's stance is received while both run. (The node subscribes twice, volatile and
+# transient local, and drops the second copy of a transient-local sample.) A BEST_EFFORT
+# publisher does not match: the node logs that the reliability policy is incompatible.
 #
-# header.stamp     identifies the stance: the support polygon carries the same stamp.
+# header.stamp     identifies the stance: the support polygon and every result point
+#                  (stance_sec, stance_nanosec) carry the same stamp. Give each new stance
+#                  a new stamp.
 # header.frame_id  a gravity-aligned frame, z up, gravity along -z. Must equal the
 #                  parameter frame_id unless that is "" (else: stance invalid, status 3).
 # poses[i].position     contact point p_i [m].

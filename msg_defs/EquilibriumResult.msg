@@ -1,33 +1,52 @@
 # ~/result  (sensor_msgs/PointCloud2, published RELIABLE, VOLATILE, depth qos_depth)
 #
 # One result per ~/query; header copied from the query; height 1, width n = number of
-# CoMs, one point per CoM in query order; little endian; point_step 40 bytes:
+# CoMs, one point per CoM in query order; little endian; point_step 48 bytes:
 #
-#   field        offset  datatype         meaning
-#   x            0       FLOAT64 (8)      the CoM as queried [m]
-#   y            8       FLOAT64 (8)
-#   z            16      FLOAT64 (8)
-#   equilibrium  24      UINT8   (2)      1: the CoM is in (robust) static equilibrium
-#   margin       32      FLOAT64 (8)      signed distance [m] of the CoM's xy to the
-#                                         boundary of the (robust) support region, + inside;
-#                                         exact for pp/qf, conservative for ip/ipr,
-#                                         NaN for lp and for any status other than 0
-#   status       25      UINT8   (2)      one of the codes below
+#   field           offset  datatype         meaning
+#   x               0       FLOAT64 (8)      the CoM as queried [m]
+#   y               8       FLOAT64 (8)
+#   z               16      FLOAT64 (8)
+#   equilibrium     24      UINT8   (2)      1: the CoM is in (robust) static equilibrium
+#   margin          32      FLOAT64 (8)      signed distance [m] of the CoM's xy to the
+#                                            boundary of the (robust) support region,
+#                                            + inside; exact for pp/qf, conservative for
+#                                            ip/ipr, NaN for lp and for any status but 0
+#   status          25      UINT8   (2)      one of the codes below
+#   stance_sec      28      UINT32  (6)      header.stamp of the stance (~/contacts) that
+#   stance_nanosec  40      UINT32  (6)      was active when the query was handled:
+#                                            the stance that answered. 0 0: no stance yet.
 #
-# The fields are listed in the order x y z equilibrium margin status. Bytes 26..31 are
-# padding so that a C++ reader can overlay
-#   struct Point { double x, y, z; uint8_t equilibrium, status; uint8_t pad[6]; double margin; };
+# The fields are listed in the order x y z equilibrium margin status stance_sec
+# stance_nanosec. Every member sits at a multiple of its size, so a C++ reader can
+# overlay this plain struct (sizeof == 48, no packing pragma needed):
+#   struct Point {
+#     double x, y, z;                // 0, 8, 16
+#     uint8_t equilibrium, status;   // 24, 25
+#     uint8_t pad0[2];               // 26
+#     uint32_t stance_sec;           // 28
+#     double margin;                 // 32
+#     uint32_t stance_nanosec;       // 40
+#     uint8_t pad1[4];               // 44
+#   };
 # is_dense is true when every status is 0.
 #
+# Which stance answered: stances (~/contacts) and queries (~/query) travel on different
+# topics, so a query sent right after a new stance may be handled before the node got that
+# stance. Compare (stance_sec, stance_nanosec) with the header.stamp of the stance you
+# published (or of ~/support_polygon) and ask again if the result is from an older one.
+#
 # Status codes (equilibrium is 0 and margin NaN unless status is 0):
-uint8 STATUS_ANSWERED = 0        # computed on the active stance
-uint8 STATUS_INVALID_COM = 1     # this CoM has a NaN or inf coordinate
-uint8 STATUS_NO_STANCE = 2       # no stance received yet
-uint8 STATUS_STANCE_INVALID = 3  # the active stance was refused (reason logged): bad
-                                 # quaternion, NaN, wrong frame, qf on non-flat contacts...
-uint8 STATUS_FRAME_MISMATCH = 4  # query frame_id differs from the stance's frame_id
-uint8 STATUS_INTERNAL_ERROR = 5  # numerical failure (logged), or the query exceeds
-                                 # max_batch_size (nothing computed)
+uint8 STATUS_ANSWERED = 0         # computed on the active stance
+uint8 STATUS_INVALID_COM = 1      # this CoM has a NaN or inf coordinate
+uint8 STATUS_NO_STANCE = 2        # no stance received yet (logged, at most 1/s)
+uint8 STATUS_STANCE_INVALID = 3   # the active stance was refused (reason logged): bad
+                                  # quaternion, NaN, wrong frame, qf on non-flat contacts...
+uint8 STATUS_FRAME_MISMATCH = 4   # query frame_id differs from the stance's frame_id
+                                  # (logged with both frames, at most 1/s)
+uint8 STATUS_INTERNAL_ERROR = 5   # numerical failure inside the node (logged)
+uint8 STATUS_BATCH_TOO_LARGE = 6  # the query has more than max_batch_size CoMs: nothing
+                                  # computed, every point gets this status
 #
 # The message on the wire is a plain sensor_msgs/PointCloud2:
 std_msgs/Header header

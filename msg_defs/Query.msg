@@ -9,6 +9,6 @@
 # poses[i].position CoM c_i [m]; z is copied to the result but does not change the answer
 #                   (static equilibrium does not depend on the CoM height).
 # poses[i].orientation  ignored.
-# More than max_batch_size poses: every point gets status 5, nothing is computed.
+# More than max_batch_size poses: every point gets status 6, nothing is computed.
 std_msgs/Header header
 geometry_msgs/Pose[] poses

@@ -25,7 +25,7 @@ batch limit). The oracle, for every message:
 
 - no callback raises; a query gets a result iff its bytes decode, with the query's header,
   one point per CoM in order, the CoMs echoed bit for bit;
-- statuses follow the contract: > max_batch_size -> all 5; no stance -> all 2; a refused
+- statuses follow the contract: > max_batch_size -> all 6; no stance -> all 2; a refused
   stance -> its status (3 or 5) for all; other frame -> all 4; else NaN/inf CoM -> 1 and
   the others 0 (or 5 with a logged error); a point not answered has equilibrium 0 and
   margin NaN;
@@ -353,7 +353,7 @@ def check_query(engine, data: bytes, result, view, counts) -> np.ndarray | None:
     _expect(bool(np.isnan(points["margin"][undone]).all()), "unanswered point has a margin")
     stance, n = engine.stance, len(coms)
     if n > engine.config.max_batch_size:
-        expected = {Status.INTERNAL_ERROR}
+        expected = {Status.BATCH_TOO_LARGE}
         counts["query over max_batch_size"] += 1
     elif stance is None:
         expected = {Status.NO_STANCE}

@@ -22,9 +22,9 @@ from rcl_interfaces.srv import (GetParameters, SetParameters,  # noqa: E402
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
-from robust_equilibrium_ros import available_methods  # noqa: E402
 from robust_equilibrium_ros.ros.demo_client import EquilibriumClient  # noqa: E402
 from robust_equilibrium_ros.ros.node import EquilibriumNode  # noqa: E402
+from robust_equilibrium_ros.ros.params import NodeConfig  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS_FILE = ROOT / "config" / "params.yaml"
@@ -32,9 +32,9 @@ NODE_EXECUTABLE = Path(sys.executable).parent / "equilibrium_node"
 #: one slot per test module that talks DDS (domain = base + slot)
 DOMAIN_SLOTS = {"test_ros_node": 0, "test_ros_process": 1, "test_ros_params": 2,
                 "test_ros_colcon": 3, "test_ros_hardening": 4, "test_ros_fuzz": 5,
-                "test_ros_faults": 6}
-_SLOT_STRIDE = 8  # > max slot: runs with other pids get other domains
-DEFAULT_METHOD = "ipr" if "ipr" in available_methods() else "pp"
+                "test_ros_faults": 6, "test_ros_query_tool": 7, "test_ros_usability": 8}
+_SLOT_STRIDE = 10  # > max slot: runs with other pids get other domains
+DEFAULT_METHOD = NodeConfig().method  # the node's default (pp)
 
 
 def domain_id(module: str) -> int:
@@ -94,8 +94,8 @@ def node_process(domain: int, *extra_args: str, params_file: Path | None = PARAM
     command = [str(NODE_EXECUTABLE), "--ros-args"]
     if params_file is not None:
         command += ["--params-file", str(params_file)]
-    if method or "ipr" not in available_methods():
-        command += ["-p", f"method:={method or DEFAULT_METHOD}"]
+    if method:
+        command += ["-p", f"method:={method}"]
     command += list(extra_args)
     return subprocess.Popen(command, env=node_env(domain), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)

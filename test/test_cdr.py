@@ -5,6 +5,8 @@ same value at every data byte, and zeros at padding bytes. Which bytes are paddi
 worked out by a small independent walker over the message's rosidl field types.
 """
 import importlib
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -131,11 +133,12 @@ def random_result(rng, n: int):
     equilibrium = rng.integers(0, 2, n).astype(bool)
     margin = rng.standard_normal(n)
     margin[rng.random(n) < 0.2] = np.nan
-    status = rng.integers(0, 6, n).astype(np.uint8)
+    status = rng.integers(0, 7, n).astype(np.uint8)
     return coms, equilibrium, margin, status
 
 
-def rclpy_result_cloud(header: cdr.Header, coms, equilibrium, margin, status) -> PointCloud2:
+def rclpy_result_cloud(header: cdr.Header, coms, equilibrium, margin, status,
+                       stance=(0, 0)) -> PointCloud2:
     """The same cloud built the slow way, with rclpy message objects."""
     from sensor_msgs.msg import PointField
     cloud = PointCloud2()
@@ -151,7 +154,9 @@ def rclpy_result_cloud(header: cdr.Header, coms, equilibrium, margin, status) ->
                                          (1, 8, "<f8", coms[:, 1] if len(coms) else []),
                                          (2, 16, "<f8", coms[:, 2] if len(coms) else []),
                                          (3, 32, "<f8", margin), (4, 24, "u1", equilibrium),
-                                         (5, 25, "u1", status)):
+                                         (5, 25, "u1", status),
+                                         (6, 28, "<u4", np.full(len(coms), stance[0])),
+                                         (7, 40, "<u4", np.full(len(coms), stance[1]))):
         raw = np.asarray(value, dtype=dtype).reshape(-1, 1).view(np.uint8)
         data[:, offset:offset + raw.shape[1]] = raw
     cloud.data = data.tobytes()
@@ -166,8 +171,9 @@ def test_result_cloud_matches_rclpy(frame_length):
         header = cdr.Header(int(rng.integers(0, 2**31)), int(rng.integers(0, 10**9)),
                             "f" * frame_length)
         fields = random_result(rng, n)
-        ours = cdr.encode_result_cloud(header, *fields)
-        expected = rclpy_result_cloud(header, *fields)
+        stance = (int(rng.integers(0, 2**32)), int(rng.integers(0, 10**9)))
+        ours = cdr.encode_result_cloud(header, *fields, stance)
+        expected = rclpy_result_cloud(header, *fields, stance)
         assert_same_wire(ours, expected)
         decoded_by_rclpy = deserialize_message(ours, PointCloud2)
         assert decoded_by_rclpy.header == expected.header
@@ -177,6 +183,38 @@ def test_result_cloud_matches_rclpy(frame_length):
         np.testing.assert_array_equal(decoded.points["margin"], fields[2])
         np.testing.assert_array_equal(decoded.points["status"], fields[3])
         np.testing.assert_array_equal(decoded.points["x"], fields[0][:, 0] if n else [])
+        assert (decoded.points["stance_sec"] == stance[0]).all()
+        assert (decoded.points["stance_nanosec"] == stance[1]).all()
+
+
+def test_result_layout_is_the_documented_cpp_struct():
+    """point_step 48 and the offsets of msg_defs' struct: every member at a multiple of
+    its size (so the overlay needs no packing pragma), no two members overlapping."""
+    offsets = {name: (offset, np.dtype(dtype).itemsize)
+               for name, offset, _, dtype in cdr.RESULT_FIELDS}
+    assert offsets == {"x": (0, 8), "y": (8, 8), "z": (16, 8), "equilibrium": (24, 1),
+                       "status": (25, 1), "stance_sec": (28, 4), "margin": (32, 8),
+                       "stance_nanosec": (40, 4)}
+    assert cdr.RESULT_POINT_STEP == 48 == cdr.RESULT_DTYPE.itemsize
+    spans = sorted((o, o + size) for o, size in offsets.values())
+    assert all(end <= start for (_, end), (start, _) in zip(spans, spans[1:]))
+    assert all(o % size == 0 for o, size in offsets.values())
+    text = (Path(__file__).resolve().parents[1] / "msg_defs" / "EquilibriumResult.msg"
+            ).read_text()
+    for name, (offset, _) in offsets.items():
+        assert re.search(rf"^#\s+{name}\s+{offset}\s", text, re.M), name
+    assert "sizeof == 48" in text
+
+
+def test_stance_stamp_defaults_to_zero_and_wraps_like_a_uint32():
+    coms = np.zeros((2, 3))
+    args = (coms, [1, 0], [0.1, np.nan], [0, 1])
+    none = cdr.decode_result_cloud(cdr.encode_result_cloud(cdr.Header(5, 6, "w"), *args))
+    assert (none.points["stance_sec"] == 0).all() and (none.points["stance_nanosec"] == 0).all()
+    negative = cdr.decode_result_cloud(cdr.encode_result_cloud(cdr.Header(5, 6, "w"), *args,
+                                                               (-1, 999_999_999)))
+    assert (negative.points["stance_sec"] == 2**32 - 1).all()
+    assert (negative.points["stance_nanosec"] == 999_999_999).all()
 
 
 def test_result_header_copied_from_query_bytes():

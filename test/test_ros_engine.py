@@ -87,8 +87,9 @@ def test_statuses_before_and_after_a_stance():
     assert (answer(e, query_bytes()).points["status"] == Status.ANSWERED).all()
     assert (answer(e, query_bytes(frame="map")).points["status"] == Status.FRAME_MISMATCH).all()
     big = answer(e, query_bytes(np.zeros((21, 3))))
-    assert (big.points["status"] == Status.INTERNAL_ERROR).all()
-    assert e.counters.statuses[Status.INTERNAL_ERROR] == 21
+    assert (big.points["status"] == Status.BATCH_TOO_LARGE).all()
+    assert e.counters.statuses[Status.BATCH_TOO_LARGE] == 21
+    assert e.counters.statuses[Status.INTERNAL_ERROR] == 0
 
 
 def test_non_unit_quaternions_are_normalized():

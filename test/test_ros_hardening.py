@@ -236,13 +236,13 @@ def test_any_frame_accepted_when_frame_id_is_empty_but_queries_must_match_it():
 
 
 @pytest.mark.parametrize("limit", [1, 64])
-def test_batches_over_max_batch_size_get_status_5_and_nothing_is_computed(limit):
+def test_batches_over_max_batch_size_get_status_6_and_nothing_is_computed(limit):
     engine, stance = good_engine(max_batch_size=limit)
     checked = engine.stance.model.stats.coms_checked
     for n in (limit + 1, 3 * limit + 7, 5000):
         coms = np.tile(PROBES[:1], (n, 1))
         result = ask(engine, coms)
-        assert statuses(result) == {Status.INTERNAL_ERROR}
+        assert statuses(result) == {Status.BATCH_TOO_LARGE}
         assert not result["equilibrium"].any() and np.isnan(result["margin"]).all()
         np.testing.assert_array_equal(result["x"], coms[:, 0])  # CoMs still echoed
     assert engine.stance.model.stats.coms_checked == checked
@@ -495,7 +495,7 @@ def test_dds_query_statuses_in_one_stream(node, client):
     assert first["status"].tolist() == [0, 0, 0, Status.INVALID_COM, 0, 0, 0, 0]
     keep = np.arange(8) != 3
     assert_core_answer(first[keep], stance, coms[keep])
-    assert statuses(big) == {Status.INTERNAL_ERROR} and len(big) == 51
+    assert statuses(big) == {Status.BATCH_TOO_LARGE} and len(big) == 51
     assert statuses(mismatch) == {Status.FRAME_MISMATCH}
     assert len(empty) == 0
     assert node.engine.stance.header.stamp_ns == header.stamp_ns

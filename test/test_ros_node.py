@@ -186,7 +186,7 @@ def test_batch_over_max_batch_size_not_computed(client, node):
     checked = node.engine.stance.model.stats.coms_checked
     result = client.query(np.zeros((501, 3)))
     assert len(result.points) == 501
-    assert (result.points["status"] == Status.INTERNAL_ERROR).all()
+    assert (result.points["status"] == Status.BATCH_TOO_LARGE).all()
     assert node.engine.stance.model.stats.coms_checked == checked
 
 
@@ -273,7 +273,9 @@ def test_diagnostics_about_once_a_second(ros, client, node):
     values = {v.key: v.value for v in status.values}
     assert values["method"] == DEFAULT_METHOD
     for key in ("cache_hits", "cache_misses", "queries_per_second", "latency_ms_p50",
-                "latency_ms_p99", "build_ms_max", "points_status_5_internal_error"):
+                "latency_ms_p99", "build_ms_max", "points_status_5_internal_error",
+                "points_status_6_batch_too_large", "support_polygon", "model_lps",
+                "model_revision", "contacts_twins_dropped"):
         assert key in values
     assert int(values["queries"]) > 0
 

@@ -1,4 +1,5 @@
 """The parameter table, config/params.yaml and the msg_defs, kept in sync (no DDS)."""
+import dataclasses
 import re
 from pathlib import Path
 
@@ -7,6 +8,7 @@ import yaml
 from rclpy.parameter import Parameter
 
 from robust_equilibrium_ros import available_methods
+from robust_equilibrium_ros.cache import ModelSettings
 from robust_equilibrium_ros.ros import cdr, params
 from robust_equilibrium_ros.ros.engine import Status
 
@@ -15,7 +17,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def file_parameters() -> dict:
     return yaml.safe_load((ROOT / "config" / "params.yaml").read_text())[
-        "robust_equilibrium"]["ros__parameters"]
+        "/**"]["ros__parameters"]
+
+
+def test_params_file_is_keyed_for_any_node_name_and_namespace():
+    assert list(yaml.safe_load((ROOT / "config" / "params.yaml").read_text())) == ["/**"]
 
 
 def test_params_yaml_has_every_parameter_with_its_default_and_a_comment():
@@ -50,6 +56,24 @@ def test_descriptors_carry_ranges_and_read_only():
             ranges = descriptor.integer_range or descriptor.floating_point_range
             assert ranges and ranges[0].from_value == spec.low
     assert params.SPEC_BY_NAME["qos_depth"].descriptor().read_only
+    assert params.SPEC_BY_NAME["method"].descriptor().additional_constraints == \
+        "one of: " + ", ".join(available_methods())
+
+
+@pytest.mark.parametrize("name", ["friction_coefficient", "mass", "gravity",
+                                  "cone_tolerance"])
+def test_descriptor_ranges_say_what_is_accepted(name):
+    """A parameter that must be > 0 shows a positive lower bound, and both ends of the
+    range shown are accepted (describe used to show 0.0, which was refused)."""
+    descriptor = params.SPEC_BY_NAME[name].descriptor()
+    low = descriptor.floating_point_range[0].from_value
+    high = descriptor.floating_point_range[0].to_value
+    assert 0.0 < low <= 1e-6
+    for value in (low, high):
+        assert params.validate([Parameter(name, value=value)], params.NodeConfig()).successful
+    for value in (0.0, high * 1.01):
+        assert not params.validate([Parameter(name, value=value)],
+                                   params.NodeConfig()).successful
 
 
 @pytest.mark.parametrize("name, value", [
@@ -57,28 +81,85 @@ def test_descriptors_carry_ranges_and_read_only():
     ("mass", 0.0), ("gravity", 0.0), ("generators_per_contact", 2),
     ("generators_per_contact", 65), ("cone_linearization", "diagonal"),
     ("force_error_bound", -1.0), ("max_batch_size", 0), ("cache_size", 0),
-    ("executor", "threads"),
+    ("executor", "threads"), ("pp_projection", "qhull"), ("cone_tolerance", 0.0),
+    ("cone_tolerance", -1e-3),
 ])
 def test_bad_values_refused_with_a_reason(name, value):
-    result = params.validate([Parameter(name, value=value)])
+    result = params.validate([Parameter(name, value=value)], params.NodeConfig())
     assert not result.successful and name in result.reason
 
 
 @pytest.mark.parametrize("name, value", [("method", m) for m in available_methods()] + [
     ("friction_coefficient", 1e-3), ("force_error_bound", 0.0), ("frame_id", ""),
-    ("generators_per_contact", 3), ("cone_linearization", "outer"), ("use_sim_time", True)])
+    ("generators_per_contact", 3), ("cone_linearization", "outer"),
+    ("cone_linearization", "certified"), ("pp_projection", "cdd"), ("pp_projection", "trace"),
+    ("cone_tolerance", 1e-4), ("markers", True), ("use_sim_time", True)])
 def test_good_values_accepted(name, value):
-    assert params.validate([Parameter(name, value=value)]).successful
+    assert params.validate([Parameter(name, value=value)], params.NodeConfig()).successful
+
+
+def test_contract_defaults_method_pp_trace_inner_one_millimetre():
+    config = params.NodeConfig()
+    assert (config.method, config.pp_projection, config.cone_linearization,
+            config.cone_tolerance) == ("pp", "trace", "inner", 1e-3)
+
+
+@pytest.mark.parametrize("current, change, words", [
+    ({"force_error_bound": 5.0}, {"method": "qf"}, "qf"),
+    ({"method": "qf"}, {"force_error_bound": 5.0}, "qf"),
+    ({}, {"method": "qf", "force_error_bound": 0.5}, "qf"),
+    ({"method": "ipr"}, {"cone_linearization": "certified"}, "certified"),
+    ({"cone_linearization": "certified"}, {"method": "lp"}, "certified"),
+])
+def test_combinations_that_cannot_work_are_refused_in_either_order(current, change, words):
+    base = dataclasses.replace(params.NodeConfig(), **current)
+    result = params.validate([Parameter(n, value=v) for n, v in change.items()], base)
+    assert not result.successful and words in result.reason
+
+
+@pytest.mark.parametrize("current, change", [
+    ({"force_error_bound": 5.0}, {"method": "qf", "force_error_bound": 0.0}),
+    ({"method": "qf"}, {"method": "pp", "force_error_bound": 5.0}),
+    ({}, {"method": "pp", "cone_linearization": "certified"}),
+])
+def test_combinations_set_together_can_leave_a_refused_pair(current, change):
+    base = dataclasses.replace(params.NodeConfig(), **current)
+    assert params.validate([Parameter(n, value=v) for n, v in change.items()],
+                           base).successful
+
+
+def test_node_config_is_made_from_the_table():
+    assert [f.name for f in dataclasses.fields(params.NodeConfig)] == \
+        [spec.name for spec in params.SPECS]
+    assert not hasattr(params.NodeConfig, "replace")  # dataclasses.replace does it
+
+
+def test_model_settings_come_from_the_table_with_the_documented_mapping():
+    settings = {f.name for f in dataclasses.fields(ModelSettings)}
+    assert {spec.setting for spec in params.SPECS if spec.setting} == settings
+    config = dataclasses.replace(params.NodeConfig(), generators_per_contact=5,
+                                 force_error_bound=2.5, cone_linearization="outer",
+                                 pp_projection="cdd", cone_tolerance=0.02, method="ipr")
+    assert config.model_settings == ModelSettings("ipr", 5, 2.5, "outer", "cdd", 0.02)
+    mapping = {spec.name: spec.core for spec in params.SPECS if spec.core}
+    assert mapping["force_error_bound"] == "build_model(emax=)"
+    assert mapping["generators_per_contact"] == "build_model(generators=)"
+    for name, core in mapping.items():  # the module docstring's table says the same
+        assert re.search(rf"^{name}\s+\S.*{re.escape(core)}$", params.__doc__, re.M), name
 
 
 def test_model_parameters_are_all_in_the_cache_key():
     config = params.NodeConfig()
-    for name, changed in (("method", "pp"), ("generators_per_contact", 4),
-                          ("force_error_bound", 1.0), ("cone_linearization", "outer")):
-        assert config.replace({name: changed}).model_settings.key() != \
+    for name, changed in (("method", "ipr"), ("generators_per_contact", 4),
+                          ("force_error_bound", 1.0), ("cone_linearization", "outer"),
+                          ("pp_projection", "cdd"), ("cone_tolerance", 0.01)):
+        assert name in params.MODEL_PARAMETERS
+        assert dataclasses.replace(config, **{name: changed}).model_settings.key() != \
             config.model_settings.key(), name
-    # friction, mass and gravity enter through the stance (ContactSet.key)
-    assert {"friction_coefficient", "mass", "gravity"} <= params.MODEL_PARAMETERS
+    # friction, mass and gravity enter through the stance (ContactSet.key), frame_id
+    # decides whether the stance is accepted
+    assert {"friction_coefficient", "mass", "gravity", "frame_id"} <= params.MODEL_PARAMETERS
+    assert not {"cache_size", "max_batch_size", "markers"} & params.MODEL_PARAMETERS
 
 
 def test_msg_defs_document_every_status_code_and_field():

@@ -47,7 +47,7 @@ def test_params_file_loaded_and_answers(client):
         client.wait_for_server(20.0)
         values = get_parameters(client, "frame_id", "generators_per_contact", "qos_depth",
                                 "friction_coefficient", "mass", "method")
-        expected = yaml.safe_load(PARAMS_FILE.read_text())["robust_equilibrium"][
+        expected = yaml.safe_load(PARAMS_FILE.read_text())["/**"][
             "ros__parameters"]
         for name in ("frame_id", "generators_per_contact", "qos_depth",
                      "friction_coefficient"):
@@ -109,7 +109,7 @@ def test_python_dash_m_runs_the_node(client):
 
 def test_bad_params_file_refused_with_the_reason(tmp_path):
     bad = yaml.safe_load(PARAMS_FILE.read_text())
-    bad["robust_equilibrium"]["ros__parameters"]["friction_coefficient"] = -0.5
+    bad["/**"]["ros__parameters"]["friction_coefficient"] = -0.5
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump(bad))
     process = node_process(DOMAIN, params_file=path)

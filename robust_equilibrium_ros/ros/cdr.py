@@ -29,12 +29,16 @@ ENCAPSULATION_BE = b"\x00\x00\x00\x00"
 _PAYLOAD = 4  # alignment is counted from the end of the encapsulation header
 
 #: Result point layout: (name, offset [bytes], PointField datatype, numpy dtype).
-#: float64 members sit on 8-byte offsets, so a C++ reader can overlay a plain struct
-#: ``{double x, y, z; uint8_t equilibrium, status; uint8_t pad[6]; double margin;}``.
+#: Every member sits on an offset that is a multiple of its size, so a C++ reader can
+#: overlay the plain struct of msg_defs/EquilibriumResult.msg (48 bytes, no packing
+#: pragma): x y z equilibrium status, 2 padding bytes, stance_sec, margin, stance_nanosec,
+#: 4 padding bytes. The offsets of the first six fields are those of the 40-byte layout
+#: before the stance fields were added.
 RESULT_FIELDS = (("x", 0, 8, "<f8"), ("y", 8, 8, "<f8"), ("z", 16, 8, "<f8"),
                  ("equilibrium", 24, 2, "u1"), ("margin", 32, 8, "<f8"),
-                 ("status", 25, 2, "u1"))
-RESULT_POINT_STEP = 40  # [bytes]
+                 ("status", 25, 2, "u1"), ("stance_sec", 28, 6, "<u4"),
+                 ("stance_nanosec", 40, 6, "<u4"))
+RESULT_POINT_STEP = 48  # [bytes]
 RESULT_DTYPE = np.dtype({"names": [f[0] for f in RESULT_FIELDS],
                          "formats": [f[3] for f in RESULT_FIELDS],
                          "offsets": [f[1] for f in RESULT_FIELDS],
@@ -214,7 +218,8 @@ _RESULT_FIELDS_BYTES = _result_fields_bytes()
 
 
 def encode_result_cloud(header: Header | bytes, coms: np.ndarray, equilibrium: np.ndarray,
-                        margin: np.ndarray, status: np.ndarray) -> bytes:
+                        margin: np.ndarray, status: np.ndarray,
+                        stance: tuple[int, int] = (0, 0)) -> bytes:
     """Serialize the node's result ``PointCloud2`` (height 1, width n, one point per CoM).
 
     Args:
@@ -223,6 +228,8 @@ def encode_result_cloud(header: Header | bytes, coms: np.ndarray, equilibrium: n
         equilibrium: (n,) bool/uint8 verdicts.
         margin: (n,) float64 signed margins [m] (NaN when unknown).
         status: (n,) uint8 status codes (see msg_defs/EquilibriumResult.msg).
+        stance: (sec, nanosec) stamp of the stance that answered, (0, 0) for none; the
+            same for every point (sec is stored modulo 2^32 like a uint32).
     """
     head = encode_header(header) if isinstance(header, Header) else bytes(header)
     n = len(coms)
@@ -233,6 +240,8 @@ def encode_result_cloud(header: Header | bytes, coms: np.ndarray, equilibrium: n
         points["equilibrium"] = equilibrium
         points["margin"] = margin
         points["status"] = status
+        points["stance_sec"] = stance[0] & 0xFFFFFFFF
+        points["stance_nanosec"] = stance[1] & 0xFFFFFFFF
     is_dense = bool(n == 0 or not np.any(points["status"]))
     return b"".join((
         head, _pad(len(head), 4), struct.pack("<II", 1, n), _RESULT_FIELDS_BYTES,

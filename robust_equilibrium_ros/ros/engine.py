@@ -3,12 +3,13 @@
 The node (node.py) only moves bytes between DDS and this engine, so everything here can
 be tested and fuzzed by calling it directly. Single-threaded by design: the node calls it
 from one executor thread, so stance switches and queries are totally ordered and every
-result is computed on exactly one stance.
+result is computed on exactly one stance, whose stamp the result carries.
 """
 from __future__ import annotations
 
 import enum
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,12 +17,15 @@ import numpy as np
 from ..cache import ModelCache
 from ..contacts import ContactSet
 from ..methods import EquilibriumError, EquilibriumModel
+from ..methods.base import CONSERVATIVE
 from ..polygon import SupportPolygon
 from . import cdr
 from .conversions import contact_frames
 from .params import NodeConfig
 
 LATENCY_WINDOW = 4096  # queries kept for the latency percentiles
+TWIN_WINDOW = 2.0      # [s] how long a stance waits for its copy on the other subscription
+TWIN_CAPACITY = 64     # stance messages remembered for that
 
 
 class Status(enum.IntEnum):
@@ -33,6 +37,7 @@ class Status(enum.IntEnum):
     STANCE_INVALID = 3
     FRAME_MISMATCH = 4
     INTERNAL_ERROR = 5
+    BATCH_TOO_LARGE = 6
 
 
 # plain ints for the hot path (an IntEnum member lookup costs a microsecond)
@@ -59,8 +64,56 @@ class Stance:
     model: EquilibriumModel | None = None
     status: Status = Status.ANSWERED
     reason: str = ""
-    published_lps: float = -1.0  # model.stats.lps when its polygon was last published
-    published_at: float = 0.0    # [s, monotonic]
+    published_revision: int = -1  # model.revision when its polygon was last published
+    published_at: float = 0.0     # [s, monotonic]
+
+    @property
+    def stamp(self) -> tuple[int, int]:
+        """(sec, nanosec) of the contacts header: the stance's name in results."""
+        return self.header.sec, self.header.nanosec
+
+    @property
+    def name(self) -> str:
+        return f"{self.header.sec}.{self.header.nanosec:09d}"
+
+
+@dataclass(frozen=True)
+class Answer:
+    """The last query's answer, kept for the RViz markers (references, no copies)."""
+
+    header: cdr.Header
+    coms: np.ndarray         # (n, 3) [m]
+    equilibrium: np.ndarray  # (n,) bool
+    margin: np.ndarray       # (n,) [m]
+    status: np.ndarray       # (n,) uint8
+
+
+class TwinFilter:
+    """Recognises the second copy of a stance message that came through both contacts
+    subscriptions.
+
+    The node subscribes ``~/contacts`` twice (node.py says why): a sample of a transient-
+    local publisher reaches both subscriptions, one of a volatile publisher only one. A
+    message is a twin when the very same bytes came through the *other* subscription in
+    the last ``window`` seconds and have not been paired yet; the stance then is already
+    active (or was replaced by a newer one, which a late twin must not undo).
+    """
+
+    def __init__(self, window: float = TWIN_WINDOW, capacity: int = TWIN_CAPACITY):
+        self.window, self.capacity = window, capacity
+        self._seen: OrderedDict[bytes, tuple[str, float]] = OrderedDict()  # oldest first
+
+    def is_twin(self, data: bytes, source: str, now: float) -> bool:
+        """True when ``data`` (from subscription ``source``) is a copy already handled."""
+        while self._seen and (len(self._seen) >= self.capacity
+                              or now - next(iter(self._seen.values()))[1] > self.window):
+            self._seen.popitem(last=False)
+        key = bytes(data)
+        seen = self._seen.pop(key, None)
+        if seen is not None and seen[0] != source:
+            return True
+        self._seen[key] = (source, now)
+        return False
 
 
 @dataclass
@@ -72,6 +125,7 @@ class EngineCounters:
     stances: int = 0
     undecodable_queries: int = 0
     undecodable_contacts: int = 0
+    twin_contacts: int = 0  # stance copies dropped (they came through both subscriptions)
     statuses: np.ndarray = field(default_factory=lambda: np.zeros(len(Status), np.int64))
     latencies: np.ndarray = field(default_factory=lambda: np.full(LATENCY_WINDOW, np.nan))
 
@@ -92,7 +146,8 @@ class EquilibriumEngine:
 
     Args:
         config: the parameters.
-        log: ``log(level, message)`` with level ``"info"``, ``"warn"`` or ``"error"``.
+        log: ``log(level, message)`` with level ``"info"``, ``"warn"`` or ``"error"``;
+            the node rate-limits repeated messages (same first 32 characters).
     """
 
     def __init__(self, config: NodeConfig, log=lambda level, message: None):
@@ -100,15 +155,27 @@ class EquilibriumEngine:
         self.cache = ModelCache(config.cache_size)
         self.stance: Stance | None = None
         self.counters = EngineCounters()
+        self.last_answer: Answer | None = None
+        self._twins = TwinFilter()
         self._log = log
 
     # ------------------------------------------------------------------ stance
-    def on_contacts(self, data: bytes) -> Stance | None:
+    def on_contacts(self, data: bytes, source: str = "contacts",
+                    now: float | None = None) -> Stance | None:
         """Make the contacts in ``data`` (serialized PoseArray) the active stance.
 
-        Returns the new stance, or None when the bytes are not a PoseArray (the previous
-        stance stays: there is no header to say which stance was meant).
+        Args:
+            data: the serialized message.
+            source: which subscription it came through (see :class:`TwinFilter`).
+            now: [s, monotonic] arrival time (default: the clock).
+        Returns:
+            The new stance; None when the bytes are not a PoseArray (the previous stance
+            stays: there is no header to say which stance was meant) or are the twin of
+            a message already handled.
         """
+        if self._twins.is_twin(data, source, time.monotonic() if now is None else now):
+            self.counters.twin_contacts += 1
+            return None
         view = self._decode(data, "contacts")
         if view is None:
             return None
@@ -129,16 +196,14 @@ class EquilibriumEngine:
 
     def reconfigure(self, config: NodeConfig) -> bool:
         """Apply new parameters. Returns True when the active stance got another model."""
-        model_changed = config.model_settings != self.config.model_settings or (
-            (config.friction_coefficient, config.mass, config.gravity, config.frame_id)
-            != (self.config.friction_coefficient, self.config.mass, self.config.gravity,
-                self.config.frame_id))
+        model_changed = config.model_inputs != self.config.model_inputs
         self.config = config
         self.cache.capacity = config.cache_size
-        if model_changed and self.stance is not None:
-            self.stance = Stance(self.stance.header, self.stance.poses)
-            self._prepare(self.stance)
-        return model_changed and self.stance is not None
+        if not model_changed or self.stance is None:
+            return False
+        self.stance = Stance(self.stance.header, self.stance.poses)
+        self._prepare(self.stance)
+        return True
 
     def _prepare(self, stance: Stance) -> None:
         """Validate the stance and fetch (or build) its model; never raises."""
@@ -160,14 +225,17 @@ class EquilibriumEngine:
             self._refuse(stance, Status.INTERNAL_ERROR, f"model: {type(error).__name__}: "
                          f"{error}")
         else:
-            self._log("info", f"stance {stance.header.sec}.{stance.header.nanosec:09d}: "
-                      f"{len(points)} contacts, {self.config.method} model "
-                      f"{'reused' if hit else 'built'}")
+            self._log("info", f"stance {stance.name}: {len(points)} contacts, "
+                      f"{self.config.method} model {'reused' if hit else 'built'}")
+            if getattr(stance.model.stats, "tolerance_met", True) is False:
+                self._log("warn", f"certified model of stance {stance.name} did not reach "
+                          f"cone_tolerance {self.config.cone_tolerance} m (bound achieved: "
+                          f"{getattr(stance.model.stats, 'bound_achieved', float('nan'))} m)")
 
     def _refuse(self, stance: Stance, status: Status, reason: str) -> None:
         stance.status, stance.reason, stance.model = status, reason, None
         self._log("warn" if status == Status.STANCE_INVALID else "error",
-                  f"stance {stance.header.sec}.{stance.header.nanosec:09d} refused: {reason}")
+                  f"stance {stance.name} refused: {reason}")
 
     # ------------------------------------------------------------------ queries
     def on_query(self, data: bytes) -> bytes | None:
@@ -182,7 +250,10 @@ class EquilibriumEngine:
             return None
         coms = view.positions
         equilibrium, margin, status = self.answer(view.header, coms)
-        result = cdr.encode_result_cloud(view.header_bytes, coms, equilibrium, margin, status)
+        stamp = self.stance.stamp if self.stance is not None else (0, 0)
+        result = cdr.encode_result_cloud(view.header_bytes, coms, equilibrium, margin, status,
+                                         stamp)
+        self.last_answer = Answer(view.header, coms, equilibrium, margin, status)
         self.counters.count(status)
         self.counters.record_latency(time.perf_counter() - started)
         self.counters.queries += 1
@@ -207,8 +278,8 @@ class EquilibriumEngine:
             result = self.stance.model.check(coms if all_valid else coms[valid])
         except Exception as error:  # noqa: BLE001 - answer with status 5, never crash
             status[valid] = _INTERNAL_ERROR
-            self._log("error", f"query {header.sec}.{header.nanosec:09d}: {self.config.method}"
-                      f" check failed ({type(error).__name__}: {error})")
+            self._log("error", f"{self.config.method} check failed ({type(error).__name__}: "
+                      f"{error}), query {header.sec}.{header.nanosec:09d}: status 5")
             return np.zeros(n, dtype=bool), np.full(n, np.nan), status
         if all_valid:
             return result.equilibrium, result.margin, status
@@ -217,16 +288,27 @@ class EquilibriumEngine:
         return equilibrium, margin, status
 
     def _query_status(self, header: cdr.Header, n: int) -> Status:
-        """The status every point of a query shares, before looking at each CoM."""
+        """The status every point of a query shares, before looking at each CoM.
+
+        Every status but 0 is logged, rate-limited: a controller that keeps asking in the
+        wrong frame or before a stance shows up once a second, not once a query.
+        """
+        stance = self.stance
         if n > self.config.max_batch_size:
             self._log("warn", f"query of {n} CoMs exceeds max_batch_size "
-                      f"{self.config.max_batch_size}: not computed")
-            return Status.INTERNAL_ERROR
-        if self.stance is None:
+                      f"{self.config.max_batch_size}: status 6, not computed")
+            return Status.BATCH_TOO_LARGE
+        if stance is None:
+            self._log("warn", "query before any stance: status 2 (no stance); publish the "
+                      "stance on ~/contacts")
             return Status.NO_STANCE
-        if self.stance.status != Status.ANSWERED:
-            return self.stance.status
-        if header.frame_id != self.stance.header.frame_id:
+        if stance.status != Status.ANSWERED:
+            self._log("warn", f"query on a refused stance: status {int(stance.status)} "
+                      f"(stance {stance.name}: {stance.reason})")
+            return stance.status
+        if header.frame_id != stance.header.frame_id:
+            self._log("warn", f"query frame {header.frame_id!r} is not the stance's frame "
+                      f"{stance.header.frame_id!r}: status 4 (frame mismatch)")
             return Status.FRAME_MISMATCH
         return Status.ANSWERED
 
@@ -235,22 +317,49 @@ class EquilibriumEngine:
         """The active model's support polygon, when it should be (re)published.
 
         Published on every stance (or model) change, and again when queries have refined
-        it (ip/ipr solve LPs), at most once per ``polygon_update_period``.
+        it (ip/ipr), at most once per ``polygon_update_period``. A stance without a polygon
+        (refused, or a method that keeps none: lp) gets an empty one, so that the latched
+        polygon of the previous stance never outlives it; :meth:`polygon_note` says which.
         """
         stance = self.stance
-        if stance is None or stance.model is None:
+        if stance is None:
             return None
-        lps = stance.model.stats.lps
+        model = stance.model
+        if model is None or not model.has_region:
+            return SupportPolygon.empty_region() if stance_changed else None
+        revision = model.revision
         if not stance_changed:
             period = self.config.polygon_update_period
-            if period <= 0 or lps == stance.published_lps or now - stance.published_at < period:
+            if (period <= 0 or revision == stance.published_revision
+                    or now - stance.published_at < period):
                 return None
-        if not stance.model.has_region:
-            return None  # lp keeps no region
         try:
-            polygon = stance.model.support_polygon()
+            polygon = model.support_polygon()
         except Exception as error:  # noqa: BLE001
             self._log("error", f"support polygon: {type(error).__name__}: {error}")
-            return None
-        stance.published_lps, stance.published_at = lps, now
+            return SupportPolygon.empty_region() if stance_changed else None
+        stance.published_revision, stance.published_at = revision, now
         return polygon
+
+    def polygon_note(self) -> str:
+        """What ``~/support_polygon`` holds, in words (for /diagnostics and RViz)."""
+        stance = self.stance
+        if stance is None:
+            return "none: no stance yet"
+        if stance.model is None:
+            return f"empty: stance {stance.name} refused ({stance.reason})"
+        if not stance.model.has_region:
+            return f"empty: method {self.config.method} keeps no polygon"
+        if stance.model.margin_kind == CONSERVATIVE:
+            return "inner approximation, refined by queries"
+        return "exact"
+
+    def model_stats(self) -> dict[str, object]:
+        """The active model's counters by name ({} without a model)."""
+        model = self.stance.model if self.stance is not None else None
+        if model is None:
+            return {}
+        stats = model.stats
+        values = stats.as_dict() if hasattr(stats, "as_dict") else dict(vars(stats))
+        values["revision"] = model.revision
+        return values

@@ -2,10 +2,13 @@
 
 Topics (all relative to the node, remappable; wire contract in msg_defs/):
 
-- ``~/contacts``  geometry_msgs/PoseArray, in, reliable + transient local: the stance.
+- ``~/contacts``  geometry_msgs/PoseArray, in, reliable, volatile or transient local: the
+  stance.
 - ``~/query``     geometry_msgs/PoseArray, in: a CoM batch.
-- ``~/result``    sensor_msgs/PointCloud2, out: exactly one per query, header copied.
+- ``~/result``    sensor_msgs/PointCloud2, out: exactly one per query, header copied, the
+  answering stance's stamp in every point.
 - ``~/support_polygon`` geometry_msgs/PolygonStamped, out, transient local.
+- ``~/markers``   visualization_msgs/MarkerArray, out, only with ``markers: true``.
 - ``/diagnostics`` diagnostic_msgs/DiagnosticArray, out, every ``diagnostics_period``.
 
 The hot topics are subscribed raw and decoded with numpy (cdr.py): rclpy message objects
@@ -16,6 +19,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import threading
 import time
 
 import numpy as np
@@ -26,15 +30,18 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
+                       qos_policy_name_from_kind)
 from sensor_msgs.msg import PointCloud2
+from visualization_msgs.msg import MarkerArray
 
 from ..polygon import SupportPolygon
-from . import params
+from . import markers, params
 from .engine import EquilibriumEngine, Stance, Status
 
 NODE_NAME = "robust_equilibrium"
-LOG_INTERVAL = 1.0  # [s] a repeated log message is printed at most this often
+LOG_INTERVAL = 1.0     # [s] a repeated log message is printed at most this often
+MARKER_PERIOD = 0.1    # [s] ~/markers at most this often (Marker objects cost ~us per CoM)
 
 
 def stream_qos(depth: int) -> QoSProfile:
@@ -57,32 +64,50 @@ class EquilibriumNode(Node):
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         self._last_logged: dict[str, float] = {}
-        self.engine: EquilibriumEngine | None = None
-        self.add_on_set_parameters_callback(params.validate)
         config = params.declare(self)
         self.engine = EquilibriumEngine(config, self._log)
+        self.add_on_set_parameters_callback(
+            lambda parameters: params.validate(parameters, self.engine.config))
         self.add_post_set_parameters_callback(self._on_parameters_set)
         self._results = self.create_publisher(PointCloud2, "~/result",
                                               stream_qos(config.qos_depth))
         self._polygons = self.create_publisher(PolygonStamped, "~/support_polygon",
                                                latched_qos())
+        self._polygon: SupportPolygon | None = None  # the last one published
+        self._markers = None  # created when the markers parameter is first true
+        self._markers_due = False
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(PoseArray, "~/query", self._on_query,
                                  stream_qos(config.qos_depth), raw=True)
-        self.create_subscription(
-            PoseArray, "~/contacts", self._on_contacts, latched_qos(config.qos_depth),
-            raw=True, event_callbacks=SubscriptionEventCallbacks(
-                incompatible_qos=self._on_incompatible_contacts_qos))
+        self._subscribe_contacts(config.qos_depth)
         self._diagnostics_window = (time.monotonic(), 0)
         self.create_timer(config.diagnostics_period, self._publish_diagnostics)
         # a polygon refined by the last queries of a burst is published even if no query
-        # follows (the query path only checks when a query arrives)
-        self.create_timer(0.1, lambda: self._publish_polygon(
-            self.engine.polygon_due(time.monotonic())))
+        # follows (the query path only checks when a query arrives); markers are throttled
+        self.create_timer(MARKER_PERIOD, self._on_tick)
         self.get_logger().info(
             f"ready: method {config.method}, frame {config.frame_id or '(any)'}, "
             f"{config.generators_per_contact} generators, mu {config.friction_coefficient}, "
             f"mass {config.mass} kg, emax {config.force_error_bound} N")
+
+    def _subscribe_contacts(self, depth: int) -> None:
+        """Two subscriptions of ~/contacts, because DDS durability matching is one-way.
+
+        A volatile reliable subscription matches volatile and transient-local publishers,
+        but only a transient-local subscription is sent the sample a transient-local
+        publisher stored before the match (what a restarted node needs). So the node has
+        both; a sample of a transient-local publisher comes through both and the engine
+        drops the second copy (engine.TwinFilter). A volatile publisher is, as DDS says,
+        incompatible with the transient-local one: expected, so not logged.
+        """
+        self.create_subscription(
+            PoseArray, "~/contacts", lambda data: self._on_contacts(data, "live"),
+            stream_qos(depth), raw=True, event_callbacks=SubscriptionEventCallbacks(
+                incompatible_qos=self._on_incompatible_contacts_qos))
+        self.create_subscription(
+            PoseArray, "~/contacts", lambda data: self._on_contacts(data, "latched"),
+            latched_qos(depth), raw=True,
+            event_callbacks=SubscriptionEventCallbacks(incompatible_qos=lambda event: None))
 
     # ------------------------------------------------------------------ callbacks
     def _on_query(self, data: bytes) -> None:
@@ -90,29 +115,43 @@ class EquilibriumNode(Node):
             result = self.engine.on_query(data)
             if result is not None:
                 self._results.publish(result)
+                self._markers_due = True
             self._publish_polygon(self.engine.polygon_due(time.monotonic()))
         except Exception as error:  # noqa: BLE001 - an exception would stop the executor
             self._log("error", f"query callback: {type(error).__name__}: {error}")
 
-    def _on_contacts(self, data: bytes) -> None:
+    def _on_contacts(self, data: bytes, source: str) -> None:
         try:
-            if self.engine.on_contacts(data) is not None:
+            if self.engine.on_contacts(data, source) is not None:
                 self._publish_polygon(self.engine.polygon_due(time.monotonic(), True))
         except Exception as error:  # noqa: BLE001
             self._log("error", f"contacts callback: {type(error).__name__}: {error}")
 
+    def _on_tick(self) -> None:
+        self._publish_polygon(self.engine.polygon_due(time.monotonic()))
+        if self._markers_due and self.engine.config.markers:
+            self._publish_markers()
+
     def _on_parameters_set(self, parameters) -> None:
-        if self.engine is None:  # during declaration
-            return
         if self.engine.reconfigure(params.read(self)):
             self._publish_polygon(self.engine.polygon_due(time.monotonic(), True))
         changed = ", ".join(f"{p.name}={p.value}" for p in parameters)
         self.get_logger().info(f"parameters set: {changed}")
 
+    def set_parameters_atomically(self, parameter_list):
+        """rclpy's, plus a log line when the set is refused (range, read-only or our
+        checks): the caller sees the reason, the node's log should too."""
+        result = super().set_parameters_atomically(parameter_list)
+        if not result.successful:
+            values = ", ".join(f"{p.name}={p.value!r}" for p in parameter_list)
+            self.get_logger().warning(f"parameters refused: {values}: {result.reason}")
+        return result
+
     def _on_incompatible_contacts_qos(self, event) -> None:
-        self._log("warn", "contacts: a publisher's QoS is incompatible (policy "
-                  f"{event.last_policy_kind}); publish the stance RELIABLE and "
-                  "TRANSIENT_LOCAL so that a restarted node gets it again")
+        policy = qos_policy_name_from_kind(event.last_policy_kind).lower()
+        self._log("warn", f"contacts: a publisher's {policy} QoS policy is incompatible, "
+                  "its stances are not received; publish the stance RELIABLE (durability "
+                  "volatile or transient local; transient local survives a node restart)")
 
     # ------------------------------------------------------------------ outputs
     def _publish_polygon(self, polygon: SupportPolygon | None) -> None:
@@ -120,6 +159,19 @@ class EquilibriumNode(Node):
         if polygon is None or stance is None:
             return
         self._polygons.publish(polygon_message(polygon, stance))
+        self._polygon = polygon
+        self._markers_due = True
+
+    def _publish_markers(self) -> None:
+        if self._markers is None:
+            self._markers = self.create_publisher(MarkerArray, "~/markers", 1)
+        stance = self.engine.stance
+        frame = stance.header.frame_id if stance is not None else self.engine.config.frame_id
+        height = float(stance.poses[:, 2].min()) if stance is not None and len(
+            stance.poses) else 0.0
+        self._markers.publish(markers.markers(self._polygon, self.engine.last_answer,
+                                              self.engine.polygon_note(), frame, height))
+        self._markers_due = False
 
     def _publish_diagnostics(self) -> None:
         message = DiagnosticArray()
@@ -137,16 +189,23 @@ class EquilibriumNode(Node):
         p50, p99, worst = (np.percentile(latency, [50, 99]).tolist() + [latency.max()]
                            if latency.size else [float("nan")] * 3)
         stance = engine.stance
+        model_stats = engine.model_stats()
         level, summary = DiagnosticStatus.OK, "answering"
         if stance is None:
             level, summary = DiagnosticStatus.WARN, "no stance yet"
         elif stance.status != Status.ANSWERED:
             level, summary = DiagnosticStatus.WARN, f"stance refused: {stance.reason}"
+        elif model_stats.get("tolerance_met", True) is False:
+            level, summary = DiagnosticStatus.WARN, (
+                f"certified model did not reach cone_tolerance {engine.config.cone_tolerance}"
+                f" m (bound achieved: {model_stats.get('bound_achieved')} m)")
+        elif stance.model is not None and not stance.model.has_region:
+            summary = f"answering; method {engine.config.method} keeps no support polygon"
         values = {
             "method": engine.config.method,
-            "stance_stamp": "" if stance is None else
-                            f"{stance.header.sec}.{stance.header.nanosec:09d}",
+            "stance_stamp": "" if stance is None else stance.name,
             "stance_contacts": 0 if stance is None else len(stance.poses),
+            "support_polygon": engine.polygon_note(),
             "cache_entries": len(engine.cache), "cache_size": engine.cache.capacity,
             "cache_hits": cache.hits, "cache_misses": cache.misses,
             "cache_evictions": cache.evictions,
@@ -158,9 +217,11 @@ class EquilibriumNode(Node):
             "latency_ms_max": round(worst, 4),
             "undecodable_queries": counters.undecodable_queries,
             "undecodable_contacts": counters.undecodable_contacts,
+            "contacts_twins_dropped": counters.twin_contacts,
         }
         values.update({f"points_status_{s.value}_{s.name.lower()}": int(counters.statuses[s])
                        for s in Status})
+        values.update({f"model_{name}": value for name, value in model_stats.items()})
         return DiagnosticStatus(level=level, name=f"{self.get_name()}: equilibrium",
                                 message=summary, hardware_id=self.get_fully_qualified_name(),
                                 values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
@@ -213,39 +274,39 @@ def make_executor(kind: str, context=None):
     return SingleThreadedExecutor(context=context)
 
 
-def spin(executor, context=None) -> None:
-    """Run callbacks until the context shuts down.
+def spin(executor, context=None, stop=lambda: False) -> None:
+    """Run callbacks until the context shuts down or ``stop()`` is true.
 
     A ``spin_once`` loop rather than ``executor.spin()``: measured on Jazzy (rclpy 7.1),
-    ``EventsExecutor.spin()`` delivered no message at all, and the timeout lets a Python
-    SIGTERM handler run within 0.5 s.
+    ``EventsExecutor.spin()`` delivered no message at all, and the timeout bounds how long
+    a stop request waits (0.25 s).
     """
     context = context or rclpy.get_default_context()
     try:
-        while context.ok():
-            executor.spin_once(timeout_sec=0.5)
+        while context.ok() and not stop():
+            executor.spin_once(timeout_sec=0.25)
     except ExternalShutdownException:
         pass
 
 
-def _raise_keyboard_interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
 def main(args=None) -> int:
     """Console script ``equilibrium_node``: run until Ctrl-C or SIGTERM, exit 0."""
-    # SIGTERM (systemd, docker stop, a supervisor) exits like Ctrl-C. SIGINT is set
-    # explicitly: a shell starts background jobs with SIGINT ignored, and Python then
-    # installs no handler of its own (`make demo` stops the node with SIGINT).
-    signal.signal(signal.SIGTERM, _raise_keyboard_interrupt)
-    signal.signal(signal.SIGINT, _raise_keyboard_interrupt)
+    # SIGINT and SIGTERM (systemd, docker stop, a supervisor) only set a flag that the spin
+    # loop reads. Raising KeyboardInterrupt from the handler, as Python does by default,
+    # lands inside whichever callback runs, and the EventsExecutor logs that as FATAL with
+    # a stack. SIGINT is set explicitly: a shell starts background jobs with SIGINT
+    # ignored, and Python then installs no handler of its own (`make demo` uses SIGINT).
+    stop = threading.Event()
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, lambda signum, frame: stop.set())
     rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = None
     try:
         node = EquilibriumNode()
         executor = make_executor(node.engine.config.executor)
         executor.add_node(node)
-        spin(executor)
+        spin(executor, stop=stop.is_set)
+        node.get_logger().info("stopping")
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ParameterException as error:  # a bad --params-file value: say which, exit 2
@@ -254,8 +315,7 @@ def main(args=None) -> int:
     finally:
         if node is not None:
             node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+        rclpy.try_shutdown()
     return 0
 
 

@@ -1,0 +1,104 @@
+"""RViz markers of the node's state (``~/markers``, opt-in with the ``markers`` parameter).
+
+One ``visualization_msgs/MarkerArray`` with three markers, each replaced in place (fixed
+namespace and id):
+
+- ``support_polygon``: the polygon as a closed line strip at the lowest contact's height;
+- ``coms``: the last query's CoMs as spheres, coloured by verdict and margin: red = not in
+  equilibrium, yellow -> green = in equilibrium with 0 -> ``FULL_MARGIN`` m of room or more
+  (green also when the method gives no margin), grey = not answered (status != 0);
+- ``note``: a text saying what the polygon is (exact, an inner approximation, empty
+  because the stance was refused, none for lp).
+"""
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import Point
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
+
+from ..polygon import SupportPolygon
+from .engine import Answer
+
+FULL_MARGIN = 0.05   # [m] margin drawn fully green
+SPHERE = 0.04        # [m] CoM sphere diameter
+LINE_WIDTH = 0.01    # [m]
+RED = (1.0, 0.15, 0.1)
+YELLOW = (1.0, 0.8, 0.0)
+GREEN = (0.1, 0.8, 0.2)
+GREY = (0.5, 0.5, 0.5)
+BLUE = (0.2, 0.4, 1.0)
+
+
+def com_colours(answer: Answer) -> np.ndarray:
+    """(n, 3) RGB in [0, 1] per CoM: by verdict, margin and status (see module doc)."""
+    n = len(answer.status)
+    room = np.nan_to_num(np.asarray(answer.margin, float), nan=FULL_MARGIN)
+    t = np.clip(room / FULL_MARGIN, 0.0, 1.0)[:, None]
+    colours = (1 - t) * np.array(YELLOW) + t * np.array(GREEN)
+    colours[~np.asarray(answer.equilibrium, bool)] = RED
+    colours[np.asarray(answer.status) != 0] = GREY
+    return colours.reshape(n, 3)
+
+
+def _marker(namespace: str, kind: int, frame_id: str) -> Marker:
+    marker = Marker(ns=namespace, id=0, type=kind, action=Marker.ADD)
+    marker.header.frame_id = frame_id  # stamp 0: RViz uses the latest transform
+    marker.pose.orientation.w = 1.0
+    return marker
+
+
+def _rgba(rgb, alpha: float = 1.0) -> ColorRGBA:
+    return ColorRGBA(r=float(rgb[0]), g=float(rgb[1]), b=float(rgb[2]), a=alpha)
+
+
+def polygon_marker(polygon: SupportPolygon | None, frame_id: str, height: float) -> Marker:
+    """The polygon as a closed line strip; DELETE when there is none or it is empty."""
+    marker = _marker("support_polygon", Marker.LINE_STRIP, frame_id)
+    if polygon is None or polygon.empty or len(polygon.vertices) < 2:
+        marker.action = Marker.DELETE
+        return marker
+    vertices = np.vstack([polygon.vertices, polygon.vertices[:1]])
+    marker.points = [Point(x=float(x), y=float(y), z=height) for x, y in vertices]
+    marker.scale.x = LINE_WIDTH
+    marker.color = _rgba(BLUE)
+    return marker
+
+
+def coms_marker(answer: Answer | None, frame_id: str) -> Marker:
+    """The CoMs of ``answer`` as a sphere list; DELETE when there is none."""
+    marker = _marker("coms", Marker.SPHERE_LIST, answer.header.frame_id if answer else
+                     frame_id)
+    if answer is None or not len(answer.status):
+        marker.action = Marker.DELETE
+        return marker
+    finite = np.isfinite(answer.coms).all(axis=1)
+    colours = com_colours(answer)[finite]
+    marker.points = [Point(x=float(x), y=float(y), z=float(z))
+                     for x, y, z in answer.coms[finite]]
+    marker.colors = [_rgba(c) for c in colours]
+    marker.scale.x = marker.scale.y = marker.scale.z = SPHERE
+    marker.color = _rgba(GREY)
+    return marker
+
+
+def note_marker(text: str, frame_id: str, position) -> Marker:
+    """A text above ``position`` (x, y, z) [m]."""
+    marker = _marker("note", Marker.TEXT_VIEW_FACING, frame_id)
+    marker.pose.position.x, marker.pose.position.y, marker.pose.position.z = (
+        float(position[0]), float(position[1]), float(position[2]))
+    marker.scale.z = 0.05
+    marker.color = _rgba((1.0, 1.0, 1.0))
+    marker.text = text
+    return marker
+
+
+def markers(polygon: SupportPolygon | None, answer: Answer | None, note: str,
+            frame_id: str, height: float) -> MarkerArray:
+    """The whole array for the current state (see the module doc)."""
+    anchor = (0.0, 0.0)
+    if polygon is not None and not polygon.empty and len(polygon.vertices):
+        anchor = polygon.vertices.mean(axis=0)
+    return MarkerArray(markers=[
+        polygon_marker(polygon, frame_id, height), coms_marker(answer, frame_id),
+        note_marker(note, frame_id, (anchor[0], anchor[1], height + 0.3))])
