@@ -9,7 +9,6 @@ import numpy as np
 
 from ..cones import INNER
 from ..contacts import ContactSet
-from ..errors import EquilibriumError
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..wrench import WrenchModel, build_wrench_model
 from .stats import ModelStats

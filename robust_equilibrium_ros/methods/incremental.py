@@ -5,28 +5,171 @@ support region Y in a direction a) and an inner one Y_in, and refine them only w
 query CoM is undecided: c in Y_in -> equilibrium, c outside Y_out -> not, else solve one
 more LP in a direction chosen to separate c. State persists across ``check()`` calls.
 
-Y_out is stored as a counter-clockwise polygon whose every edge carries the kind of the
-half-plane it lies on: ``REAL`` (a tight LP bound: Y touches that edge), ``TOUCHED`` (a
-virtual bound placed far out in a direction where Y is unbounded: Y still crosses it) and
-``BOX`` (the initial far-away box, not yet replaced by an LP bound). Zero-length edges are
-kept on purpose: they are the "coincident vertices" of Section III-B.
+Y_out is stored as a counter-clockwise polygon whose every edge carries the
+:class:`EdgeKind` of the half-plane it lies on. Zero-length edges are kept on purpose:
+they are the "coincident vertices" of Section III-B.
+
+Also here, because IP and IPR both use them: LP (7) (:class:`SupportPointLP`; IPR needs
+it where Y is unbounded) and Y_in as the hull of known points of Y (:func:`hull_polygon`).
 """
 from __future__ import annotations
 
-from dataclasses import replace
+import enum
+from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError
 
-from ..polygon import (BOUNDARY_TOLERANCE, SupportPolygon, _empty_polygon, cyclic_shift,
-                       polygon_from_ccw_vertices)
+from ..errors import EquilibriumError
+from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon, cyclic_shift
+from ..solvers import LinearProgram, LPStatus
+from ..wrench import WrenchModel
 from .base import CONSERVATIVE, CheckResult, EquilibriumModel
 from .lp import FeasibilityLP
+from .pp import PPModel
 
-REAL, TOUCHED, BOX = 0, 1, 2
 #: LPs spent on one CoM before it is decided by the feasibility LP (5) directly.
 MAX_REFINEMENTS_PER_COM = 12
 #: How many CoMs settled by LP (5) are remembered, so a repeated query costs no LP.
 MAX_REMEMBERED_COMS = 4096
+
+
+class EdgeKind(enum.IntEnum):
+    """The half-plane a Y_out edge lies on; a smaller value is better known."""
+
+    REAL = 0       # a tight LP bound: Y touches that edge
+    TOUCHED = 1    # a virtual bound far out where Y is unbounded: Y still crosses it
+    BOX = 2        # the initial far box, not yet replaced by an LP bound
+
+
+class BoundStatus(enum.Enum):
+    """What an LP in direction a says about Y."""
+
+    BOUNDED = "bounded"        # sup of a . c over Y is finite
+    UNBOUNDED = "unbounded"    # Y has no bound in direction a
+    EMPTY = "empty"            # Y is empty: no CoM allows equilibrium
+
+
+class Bound(NamedTuple):
+    """One LP's answer in direction a (unit).
+
+    Attributes:
+        status: see :class:`BoundStatus`.
+        offset: BOUNDED: sup of a . c over Y [m]; UNBOUNDED: a far virtual bound or None
+            (the model then places one); EMPTY: None.
+        point: a maximizer c* (2,) [m] in Y when the LP gives one (LP (7)), else None.
+    """
+
+    status: BoundStatus
+    offset: float | None = None
+    point: np.ndarray | None = None
+
+
+class Verdict(enum.IntEnum):
+    """A CoM's standing against the approximations (numpy arrays hold these values)."""
+
+    OUT = -1          # beyond a tight bound of Y_out (or Y empty): not in equilibrium
+    UNDECIDED = 0     # in Y_out but not in Y_in
+    IN = 1            # in Y_in: in equilibrium
+
+
+@dataclass(frozen=True)
+class InnerRegion:
+    """Y_in, a subset of Y.
+
+    Attributes:
+        normals: (e, 2) unit outward normals; offsets: (e,) [m]. Y_in is
+            {c : normals @ c <= offsets}; e = 0 while Y_in is empty.
+        polygon: Y_in as a polygon, None while it has no area.
+    """
+
+    normals: np.ndarray
+    offsets: np.ndarray
+    polygon: SupportPolygon | None
+
+    @classmethod
+    def nothing(cls) -> InnerRegion:
+        """Y_in empty: nothing proven yet."""
+        return cls(np.zeros((0, 2)), np.zeros(0), None)
+
+    @classmethod
+    def of_polygon(cls, polygon: SupportPolygon | None) -> InnerRegion:
+        """Y_in given as a polygon (None: empty); its half-planes are the polygon's."""
+        if polygon is None:
+            return cls.nothing()
+        return cls(polygon.normals, polygon.offsets, polygon)
+
+    @property
+    def is_empty(self) -> bool:
+        return self.offsets.size == 0
+
+
+class SupportPointLP:
+    """LP (7): the point of Y farthest in a direction a, with c boxed to a far square.
+
+    In span form (f = V_f beta, Section II-E) and divided by the weight W = m|g| (the
+    unknowns are beta' = beta / W, as in LP (5)):
+
+        maximize over (c, beta')   a . c
+        subject to                 V_w beta' - (D_xy / W) c = d / W    (A f = D_xy c + d)
+                                   beta' >= 0                          (B f <= 0)
+                                   centre - radius <= c <= centre + radius
+
+    d is the robust d - A l of Section V-C when emax > 0. The box keeps the LP bounded; a
+    maximizer on it means Y is unbounded in direction a.
+
+    Args:
+        wrench: the stance's GIW matrices; centre (2,), radius: the box [m].
+    """
+
+    def __init__(self, wrench: WrenchModel, centre: np.ndarray, radius: float):
+        weight = wrench.weight
+        generators = wrench.wrench_generators      # columns of V_w, unknowns beta'
+        d = wrench.d / weight
+        A = np.hstack([-wrench.D_xy / weight, generators])     # unknowns (c, beta')
+        n = A.shape[1]
+        lower = np.concatenate([centre - radius, np.zeros(n - 2)])
+        upper = np.concatenate([centre + radius, np.full(n - 2, np.inf)])
+        self._lp = LinearProgram(np.zeros(n), A, d, d, lower, upper)
+        self._centre, self._radius = centre, radius
+
+    def maximize(self, direction: np.ndarray) -> tuple[BoundStatus, np.ndarray | None]:
+        """(EMPTY, None) if Y is empty, else (BOUNDED or UNBOUNDED, maximizer c* (2,) [m]);
+        UNBOUNDED when the maximizer lies on the far box."""
+        self._lp.set_cost(np.arange(2), -direction)      # the backend minimizes
+        solution = self._lp.solve()
+        if solution.status == LPStatus.INFEASIBLE:
+            return BoundStatus.EMPTY, None
+        if solution.status != LPStatus.OPTIMAL:
+            raise EquilibriumError(f"LP (7) failed ({solution.status.value})")
+        point = solution.x[:2]
+        on_box = np.max(np.abs(point - self._centre)) >= self._radius * (1 - 1e-9)
+        return (BoundStatus.UNBOUNDED if on_box else BoundStatus.BOUNDED), point
+
+    def bound(self, direction: np.ndarray) -> Bound:
+        """The incremental methods' ``_bound``: offset a . c* and the maximizer c*."""
+        status, point = self.maximize(direction)
+        if status is BoundStatus.EMPTY:
+            return Bound(BoundStatus.EMPTY)
+        return Bound(status, float(direction @ point), point)
+
+
+def hull_polygon(points: list[np.ndarray], scale: float) -> SupportPolygon | None:
+    """conv(points) as a polygon, None while it has (almost) no area.
+
+    ``scale`` [m] is the stance's size: areas below 1e-14 scale^2 count as none.
+    """
+    if len(points) < 3:
+        return None
+    points = np.array(points)
+    try:
+        hull = ConvexHull(points)
+    except QhullError:
+        return None
+    if hull.volume <= 1e-14 * scale ** 2:
+        return None
+    return SupportPolygon.from_ccw_vertices(points[hull.vertices])
 
 
 class OuterApproximation:
@@ -35,23 +178,23 @@ class OuterApproximation:
     def __init__(self, centre: np.ndarray, radius: float, tolerance: float):
         corners = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
         self.vertices = centre + radius * corners
-        self.kinds = np.full(4, BOX)
+        self.kinds = np.full(4, int(EdgeKind.BOX))     # kinds[i]: edge vertices[i] -> [i+1]
         self.tolerance = tolerance
         self.real_normals = np.zeros((0, 2))
         self.real_offsets = np.zeros(0)
         # directions an LP proved Y unbounded in; their edge may have zero length (a
         # boxed LP (7) maximizer in a corner of the far box)
         self.unbounded_normals = np.zeros((0, 2))
-        self._last_kind = BOX
+        self._last_kind = EdgeKind.BOX
         self.version = 0
 
-    def add(self, normal: np.ndarray, offset: float, kind: int) -> None:
+    def add(self, normal: np.ndarray, offset: float, kind: EdgeKind) -> None:
         """Intersect with {c : normal . c <= offset}; ``normal`` is a unit vector."""
         self._last_kind = kind
-        if kind == REAL:
+        if kind is EdgeKind.REAL:
             self.real_normals = np.vstack([self.real_normals, normal])
             self.real_offsets = np.append(self.real_offsets, offset)
-        elif kind == TOUCHED:
+        elif kind is EdgeKind.TOUCHED:
             self.unbounded_normals = np.vstack([self.unbounded_normals, normal])
         self.version += 1
         values = self.vertices @ normal - offset
@@ -73,12 +216,12 @@ class OuterApproximation:
         else:
             self._cut(values, outside, kind)
 
-    def _touch(self, vertex: int, kind: int) -> None:
+    def _touch(self, vertex: int, kind: EdgeKind) -> None:
         """The bound passes through a vertex: keep it as a zero-length edge."""
         self.vertices = np.insert(self.vertices, vertex + 1, self.vertices[vertex], axis=0)
         self.kinds = np.insert(self.kinds, vertex, kind)
 
-    def _cut(self, values: np.ndarray, outside: np.ndarray, kind: int) -> None:
+    def _cut(self, values: np.ndarray, outside: np.ndarray, kind: EdgeKind) -> None:
         n = self.vertices.shape[0]
         previous_out = cyclic_shift(outside, -1)
         next_out = cyclic_shift(outside, 1)
@@ -86,8 +229,11 @@ class OuterApproximation:
         last = int(np.flatnonzero(outside & ~next_out)[0])
         before, after = (first - 1) % n, (last + 1) % n
         v = self.vertices
-        entry = v[before] + values[before] / (values[before] - values[first]) * (v[first] - v[before])
-        leave = v[last] + values[last] / (values[last] - values[after]) * (v[after] - v[last])
+        # where the edges before..first and last..after cross the line (values = 0)
+        t_entry = values[before] / (values[before] - values[first])
+        t_leave = values[last] / (values[last] - values[after])
+        entry = v[before] + t_entry * (v[first] - v[before])
+        leave = v[last] + t_leave * (v[after] - v[last])
         keep = (after + np.arange((before - after) % n + 1)) % n   # after .. before, cyclic
         self.vertices = np.vstack([v[keep], entry, leave])
         kinds = self.kinds
@@ -95,7 +241,7 @@ class OuterApproximation:
 
     def untouched_edge_normal(self) -> np.ndarray | None:
         """Outward normal of a remaining BOX edge, or None."""
-        box_edges = np.flatnonzero(self.kinds == BOX)
+        box_edges = np.flatnonzero(self.kinds == EdgeKind.BOX)
         if box_edges.size == 0:
             return None
         i = int(box_edges[0])
@@ -109,7 +255,7 @@ class OuterApproximation:
 
     def last_real_cuts(self, c: np.ndarray) -> bool:
         """The most recent bound is a tight one and c lies beyond it."""
-        if self._last_kind != REAL:
+        if self._last_kind is not EdgeKind.REAL:
             return False
         return float(self.real_normals[-1] @ c - self.real_offsets[-1]) > BOUNDARY_TOLERANCE
 
@@ -119,22 +265,15 @@ class OuterApproximation:
             return np.zeros(xy.shape[0], dtype=bool)
         return np.any(xy @ self.real_normals.T - self.real_offsets > BOUNDARY_TOLERANCE, axis=1)
 
-    def polygon(self) -> SupportPolygon:
-        return polygon_from_ccw_vertices(self.vertices)
-
 
 class IncrementalModel(EquilibriumModel):
     """The decision loop of IP and IPR; subclasses give the LP and the inner region.
 
     Subclasses implement:
         ``_prepare_lp()``: per-stance LP set-up;
-        ``_bound(direction) -> (status, offset, point)``: status "bounded" (offset =
-        sup of direction . c over Y), "unbounded" (Y has no bound that way; offset may
-        give a far virtual one) or "empty" (Y is empty); ``point`` a maximizer when the
-        method knows one;
-        ``_inner_halfplanes() -> (normals, offsets)``: Y_in as half-planes (empty arrays
-        while Y_in is empty);
-        ``_inner_polygon_uncached()``: Y_in as a SupportPolygon, or None while empty.
+        ``_bound(direction) -> Bound``: what one LP says about Y in a unit direction;
+        ``_inner_region() -> InnerRegion``: Y_in from the current Y_out and
+        ``known_points`` (the base caches it per refinement).
     """
 
     initial_directions = 6
@@ -142,7 +281,8 @@ class IncrementalModel(EquilibriumModel):
 
     @property
     def revision(self) -> int:
-        """Counts the LPs that refined Y_out or Y_in (the engine republishes on change)."""
+        """Counts the LPs solved, every refinement of Y_out or Y_in among them (the engine
+        republishes the polygon when it changes)."""
         return int(self.stats.lps)
 
     def _build(self) -> None:
@@ -151,7 +291,7 @@ class IncrementalModel(EquilibriumModel):
         self._radius = 1e3 * self._scale
         self.outer = OuterApproximation(self._centre, self._radius, 1e-12 * self._scale)
         self.empty = False
-        self._inner_cache: tuple = (None, None)
+        self._inner_cache: tuple = (None, InnerRegion.nothing())
         self._feasibility: FeasibilityLP | None = None
         self._decided_exactly: dict[bytes, bool] = {}   # CoMs settled by LP (5)
         self._exact_polygon: SupportPolygon | None = None  # zero-area regions only
@@ -162,30 +302,28 @@ class IncrementalModel(EquilibriumModel):
     def _prepare_lp(self) -> None:
         raise NotImplementedError
 
-    def _bound(self, direction: np.ndarray):
+    def _bound(self, direction: np.ndarray) -> Bound:
         raise NotImplementedError
 
-    def _inner_halfplanes(self) -> tuple[np.ndarray, np.ndarray]:
-        raise NotImplementedError
-
-    def _inner_polygon_uncached(self) -> SupportPolygon | None:
+    def _inner_region(self) -> InnerRegion:
         raise NotImplementedError
 
     # --- the loop -----------------------------------------------------------------
     def _solve_direction(self, direction: np.ndarray) -> None:
         """One LP: shrink Y_out (and grow Y_in) in ``direction`` (unit)."""
-        status, offset, point = self._bound(direction)
+        bound = self._bound(direction)
         self.stats.lps += 1
-        if status == "empty":
+        if bound.status is BoundStatus.EMPTY:
             self.empty = True
             return
-        if status == "unbounded":
+        if bound.status is BoundStatus.UNBOUNDED:
+            offset = bound.offset
             if offset is None:
                 offset = float(direction @ self._centre) + 0.5 * self._radius
-            self.outer.add(direction, offset, TOUCHED)
+            self.outer.add(direction, offset, EdgeKind.TOUCHED)
         else:
-            self.outer.add(direction, offset, REAL)
-        self._on_support_point(point)
+            self.outer.add(direction, bound.offset, EdgeKind.REAL)
+        self._on_support_point(bound.point)
 
     def _on_support_point(self, point) -> None:
         """Keep a point known to be in Y (an LP (7) maximizer, a CoM that LP (5) accepted)."""
@@ -202,36 +340,37 @@ class IncrementalModel(EquilibriumModel):
                 direction = np.array([np.cos(angle), np.sin(angle)])
                 self._solve_direction(direction)
                 verdict, _ = self._after_cut(c, direction)
-                if verdict != 0:
-                    return verdict > 0
+                if verdict is not Verdict.UNDECIDED:
+                    return verdict is Verdict.IN
         direction = None
         for _ in range(MAX_REFINEMENTS_PER_COM):
             verdict, direction = self._after_cut(c, direction)
-            if verdict != 0:
-                return verdict > 0
+            if verdict is not Verdict.UNDECIDED:
+                return verdict is Verdict.IN
             self._solve_direction(direction)
         verdict, _ = self._after_cut(c, direction)
-        if verdict != 0:
-            return verdict > 0
+        if verdict is not Verdict.UNDECIDED:
+            return verdict is Verdict.IN
         return self._feasible(c)
 
-    def _after_cut(self, c: np.ndarray, direction):
+    def _after_cut(self, c: np.ndarray, direction) -> tuple[Verdict, np.ndarray | None]:
         """(verdict, next direction) for an undecided c after one more LP in ``direction``.
 
         Only the newest bound can have cut c off (it was inside all earlier ones)."""
         if self.empty:
-            return -1, None
+            return Verdict.OUT, None
         if direction is not None and self.outer.last_real_cuts(c):
-            return -1, None
+            return Verdict.OUT, None
         untouched = self.outer.untouched_edge_normal()
-        normals, offsets = self._inner_halfplanes()
-        if offsets.size == 0:
-            return 0, untouched if untouched is not None else self._fallback_direction()
-        violation = normals @ c - offsets
+        inner = self._inner()
+        if inner.is_empty:
+            return Verdict.UNDECIDED, (untouched if untouched is not None
+                                       else self._fallback_direction())
+        violation = inner.normals @ c - inner.offsets
         worst = int(np.argmax(violation))
         if violation[worst] <= BOUNDARY_TOLERANCE:
-            return 1, None
-        return 0, untouched if untouched is not None else normals[worst]
+            return Verdict.IN, None
+        return Verdict.UNDECIDED, untouched if untouched is not None else inner.normals[worst]
 
     def _fallback_direction(self) -> np.ndarray:
         """While Y_in is empty (too few Y_out vertices): cut the Y_out corner farthest
@@ -243,15 +382,15 @@ class IncrementalModel(EquilibriumModel):
         return far / norm if norm > 0 else np.array([1.0, 0.0])
 
     def _classify(self, xy: np.ndarray) -> np.ndarray:
-        """(n,) int: +1 in Y_in, -1 outside a tight bound (or Y empty), 0 undecided."""
+        """(n,) int :class:`Verdict` values against the current approximations."""
         if self.empty:
-            return -np.ones(xy.shape[0], dtype=int)
-        verdict = np.zeros(xy.shape[0], dtype=int)
-        normals, offsets = self._inner_halfplanes()
-        if offsets.size:
-            inside = np.all(xy @ normals.T - offsets <= BOUNDARY_TOLERANCE, axis=1)
-            verdict[inside] = 1
-        verdict[self.outer.outside_real(xy)] = -1
+            return np.full(xy.shape[0], int(Verdict.OUT))
+        verdict = np.full(xy.shape[0], int(Verdict.UNDECIDED))
+        inner = self._inner()
+        if not inner.is_empty:
+            inside = np.all(xy @ inner.normals.T - inner.offsets <= BOUNDARY_TOLERANCE, axis=1)
+            verdict[inside] = Verdict.IN
+        verdict[self.outer.outside_real(xy)] = Verdict.OUT
         return verdict
 
     def _feasible(self, c: np.ndarray) -> bool:
@@ -276,22 +415,23 @@ class IncrementalModel(EquilibriumModel):
             inside = distance >= -BOUNDARY_TOLERANCE
             if inside.all():                      # the common case once Y_in has grown
                 return CheckResult(inside, np.maximum(distance, 0.0))
-            verdict = inside.astype(int)
+            verdict = np.where(inside, int(Verdict.IN), int(Verdict.UNDECIDED))
         else:
-            distance, verdict = None, np.zeros(xy.shape[0], dtype=int)
-        verdict[self.outer.outside_real(xy)] = -1
-        undecided = np.flatnonzero(verdict == 0)
+            distance, verdict = None, np.full(xy.shape[0], int(Verdict.UNDECIDED))
+        verdict[self.outer.outside_real(xy)] = Verdict.OUT
+        undecided = np.flatnonzero(verdict == Verdict.UNDECIDED)
         if undecided.size == 0:
-            return CheckResult(verdict > 0, self._clip_margins(distance, verdict > 0))
+            equilibrium = verdict == Verdict.IN
+            return CheckResult(equilibrium, self._clip_margins(distance, equilibrium))
         for index in undecided:
             # earlier refinements may have decided this one already
             current = self._classify(xy[index:index + 1])[0]
-            if current == 0:
+            if current == Verdict.UNDECIDED:
                 known = self._decided_exactly.get(xy[index].tobytes())
                 decided = self._decide(xy[index]) if known is None else known
-                current = 1 if decided else -1
+                current = Verdict.IN if decided else Verdict.OUT
             verdict[index] = current
-        equilibrium = verdict > 0
+        equilibrium = verdict == Verdict.IN
         return CheckResult(equilibrium, self._margins(xy, equilibrium))
 
     @staticmethod
@@ -301,19 +441,27 @@ class IncrementalModel(EquilibriumModel):
             return np.where(equilibrium, 0.0, -np.inf)
         return np.where(equilibrium, np.maximum(distance, 0.0), np.minimum(distance, 0.0))
 
-    # --- margins and polygons -----------------------------------------------------
-    def inner_polygon(self) -> SupportPolygon | None:
-        """Y_in now (cached per refinement), None while empty."""
-        version, polygon = self._inner_cache
+    # --- the inner region, margins and polygons -----------------------------------
+    def _inner(self) -> InnerRegion:
+        """Y_in now: the subclass's ``_inner_region``, computed once per refinement."""
+        version, region = self._inner_cache
         current = self._state_version()
         if version != current:
-            polygon = None if self.empty else self._inner_polygon_uncached()
-            self._inner_cache = (current, polygon)
-        return polygon
+            region = InnerRegion.nothing() if self.empty else self._inner_region()
+            self._inner_cache = (current, region)
+        return region
 
-    def _state_version(self) -> tuple[int, int]:
-        """Changes whenever Y_out or the known points do."""
-        return self.outer.version, len(self.known_points)
+    def _hull_region(self) -> InnerRegion:
+        """Y_in as the hull of the points of Y found so far (IP's rule, IPR's fallback)."""
+        return InnerRegion.of_polygon(hull_polygon(self.known_points, self._scale))
+
+    def inner_polygon(self) -> SupportPolygon | None:
+        """Y_in now as a polygon (cached per refinement), None while it has no area."""
+        return self._inner().polygon
+
+    def _state_version(self) -> tuple[int, int, bool]:
+        """Changes whenever Y_out, the known points or emptiness do."""
+        return self.outer.version, len(self.known_points), self.empty
 
     def _margins(self, xy: np.ndarray, equilibrium: np.ndarray) -> np.ndarray:
         """Conservative signed distance: to Y_in (a subset of Y), clipped to the verdict.
@@ -359,9 +507,9 @@ class IncrementalModel(EquilibriumModel):
 
     def _direction_to_cut(self, vertex: int) -> np.ndarray:
         """Normal of the inner half-plane most violated by Y_out vertex ``vertex``."""
-        normals, offsets = self._inner_halfplanes()
+        inner = self._inner()
         c = self.outer.vertices[vertex]
-        return normals[int(np.argmax(normals @ c - offsets))]
+        return inner.normals[int(np.argmax(inner.normals @ c - inner.offsets))]
 
     def support_polygon(self) -> SupportPolygon:
         """Y_in: the part of the support region proven so far (see :meth:`converge`).
@@ -376,7 +524,7 @@ class IncrementalModel(EquilibriumModel):
             self.converge(tolerance=np.inf, max_lps=64)
         inner = self.inner_polygon()
         if self.empty:
-            return _empty_polygon()
+            return SupportPolygon.empty_region()
         if inner is None:
             return self._degenerate_polygon()
         unbounded = self.outer.unbounded_normals
@@ -386,8 +534,6 @@ class IncrementalModel(EquilibriumModel):
 
     def _degenerate_polygon(self) -> SupportPolygon:
         if self._exact_polygon is None:
-            from .pp import PPModel
-
             self._exact_polygon = PPModel(self.stance, self.generators, self.emax,
                                           self.wrench.linearization).support_polygon()
         return self._exact_polygon

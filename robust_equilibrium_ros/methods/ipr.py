@@ -1,23 +1,10 @@
 """IPR: incremental projection revisited (Section III), the paper's 4-variable LP.
 
-Outer approximation (Section III-A). LP (9): maximize d^T h over h in R^6 subject to
-V_w^T h <= 0 and D_xy^T h = a. With g = (0, 0, -|g|) and W = m|g|, D_xy has only two
-non-zero entries, D_xy[3, 1] = W and D_xy[4, 0] = -W, so D_xy^T h = a reads
-
-    h_3 = a_y / W,    h_4 = -a_x / W.
-
-Scaling h by W (the constraints are homogeneous) and keeping z = (h_0, h_1, h_2, h_5)
-free, (9) becomes the 4-variable LP
-
-    maximize   q . z + (d_3 a_y - d_4 a_x) / W,    q = (d_0, d_1, d_2, d_5) / W
-    subject to G z <= -(a_y V_3 - a_x V_4),         G = V_w[[0, 1, 2, 5]]^T  (k m x 4)
-
-where V_3, V_4 are rows 3 and 4 of V_w. Only the right-hand side moves with a, so the
-optimal basis of one direction is dual feasible for the next: a small dense dual simplex
-(solvers/dual_simplex4.py) re-solves from it, HiGHS seeds it and backs it up. Its optimum h* gives the Y_out
-half-plane a . c <= -d^T h* (per unit W). (9) unbounded means (7) infeasible: Y is empty;
-(9) infeasible means (7) unbounded: Y is unbounded in direction a. Robust equilibrium
-only changes d into d - A l (Section V-C).
+Outer approximation (Section III-A): LP (9) in direction a (written out in
+:meth:`IPRModel._prepare_lp`) gives the Y_out half-plane a . c <= -d^T h* without any
+contact force. (9) unbounded means (7) infeasible: Y is empty; (9) infeasible means (7)
+unbounded: Y is unbounded in direction a. Robust equilibrium only changes d into d - A l
+(Section V-C).
 
 Inner approximation (Section III-B): with the Y_out vertices v_i in CCW order (zero-length
 edges kept, so coincident vertices count), Y_in is the intersection of the half-planes
@@ -30,13 +17,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..polygon import (SupportPolygon, cyclic_shift, intersect_sorted_halfplanes,
-                       polygon_from_ccw_vertices)
+from ..errors import EquilibriumError
+from ..polygon import SupportPolygon, cyclic_shift, intersect_sorted_halfplanes
 from ..solvers import LPStatus
 from ..solvers.dual_simplex4 import WarmDualSimplex
-from ..errors import EquilibriumError
-from .incremental import BOX, TOUCHED, IncrementalModel
-from .ip import SupportPointLP, hull_polygon
+from .incremental import (Bound, BoundStatus, EdgeKind, IncrementalModel, InnerRegion,
+                          SupportPointLP)
 
 _FREE = [0, 1, 2, 5]
 
@@ -46,29 +32,53 @@ class IPRModel(IncrementalModel):
     initial_directions = 5
 
     def _prepare_lp(self) -> None:
+        """LP (9) for this stance, as a 4-variable LP whose right-hand side alone moves.
+
+        LP (9), in direction a (unit):
+
+            maximize over h in R^6   d^T h
+            subject to               V_w^T h <= 0,    D_xy^T h = a
+
+        With g = (0, 0, -|g|) and W = m|g|, D_xy has only two non-zero entries,
+        D_xy[3, 1] = W and D_xy[4, 0] = -W, so D_xy^T h = a reads
+
+            h_3 = a_y / W,    h_4 = -a_x / W.
+
+        Scaling h by W (the constraints are homogeneous) and keeping z = (h_0, h_1, h_2,
+        h_5) free, (9) becomes
+
+            maximize over z in R^4   q . z + (d_3 a_y - d_4 a_x) / W,
+                                     q = (d_0, d_1, d_2, d_5) / W
+            subject to               G z <= a_x V_4 - a_y V_3,
+                                     G = V_w[[0, 1, 2, 5]]^T  (k m x 4)
+
+        where V_3, V_4 are rows 3 and 4 of V_w. The optimal basis of one direction is dual
+        feasible for the next, so a small dense dual simplex (solvers/dual_simplex4.py)
+        re-solves from it; HiGHS backs it up. The optimum gives d^T h* per unit W.
+        """
         weight = self.wrench.weight
         V = self.wrench.wrench_generators
         d = self.wrench.d / weight
         self._torque_rows = V[[3, 4]]                      # V_3, V_4
         self._d34 = d[[3, 4]]
         self._lp = WarmDualSimplex(V[_FREE].T, d[_FREE])
-        self._chord_cache: tuple = (None, None)
         self._support_lp: SupportPointLP | None = None   # only for unbounded directions
 
-    def _bound(self, direction: np.ndarray):
+    def _bound(self, direction: np.ndarray) -> Bound:
+        """LP (9) in ``direction``: Y_out gains a . c <= -d^T h*."""
         ax, ay = direction
         rhs = ax * self._torque_rows[1] - ay * self._torque_rows[0]
         solution = self._lp.solve(rhs, hint=direction)
         if solution.status == LPStatus.UNBOUNDED:
-            return "empty", None, None
+            return Bound(BoundStatus.EMPTY)
         if solution.status == LPStatus.INFEASIBLE:
             return self._unbounded_direction(direction)
         if solution.status != LPStatus.OPTIMAL:
             raise EquilibriumError(f"ipr: LP (9) failed ({solution.status.value})")
         d_dot_h = solution.objective + self._d34[0] * ay - self._d34[1] * ax
-        return "bounded", -float(d_dot_h), None
+        return Bound(BoundStatus.BOUNDED, -float(d_dot_h))
 
-    def _unbounded_direction(self, direction: np.ndarray):
+    def _unbounded_direction(self, direction: np.ndarray) -> Bound:
         """(9) infeasible: Y is unbounded along ``direction``. The chord rule needs a
         point of Y on every edge, which a virtual far bound does not guarantee, so LP (7)
         (boxed) gives a real point of Y far along it; Y_in falls back to the hull of such
@@ -77,35 +87,24 @@ class IPRModel(IncrementalModel):
             self._support_lp = SupportPointLP(self.wrench, self._centre, self._radius)
         return self._support_lp.bound(direction)
 
-    def _inner_halfplanes(self):
-        return self._inner_source()[0]
-
-    def _inner_source(self):
-        """(Y_in half-planes, the hull polygon they come from or None), cached per state:
-        the chord rule, or where it cannot be used the hull of the known points of Y."""
-        version, source = self._chord_cache
-        current = self._state_version()
-        if version != current:
-            halfplanes, hull = self._chords(), None
-            if halfplanes[1].size == 0:
-                hull = hull_polygon(self.known_points, self._scale)
-                if hull is not None:
-                    halfplanes = (hull.normals, hull.offsets)
-            source = (halfplanes, hull)
-            self._chord_cache = (current, source)
-        return source
+    def _inner_region(self) -> InnerRegion:
+        """The chord rule, or where it cannot be used the hull of the known points of Y."""
+        normals, offsets = self._chords()
+        if offsets.size == 0:
+            return self._hull_region()
+        return InnerRegion(normals, offsets, self._chord_polygon(normals, offsets))
 
     def _chords(self):
         """The chord rule of Section III-B on the current Y_out vertices."""
         vertices, kinds = self.outer.vertices, self.outer.kinds
         none = (np.zeros((0, 2)), np.zeros(0))
-        if vertices.shape[0] < 5 or np.any(kinds == BOX):
+        if vertices.shape[0] < 5 or np.any(kinds == EdgeKind.BOX):
             return none
         # The rule needs a point of Y on every edge. A REAL edge has one. A TOUCHED
         # (virtual) edge meets Y only if its neighbours are true bounds: Y crosses its
         # line, inside REAL neighbours' half-planes, but two virtual edges in a row may
         # cut that crossing off (a wedge-shaped Y then got a 100 m Y_in outside it).
-        touched = kinds == TOUCHED
+        touched = kinds == EdgeKind.TOUCHED
         if np.any(touched & cyclic_shift(touched, 1)):
             return none
         vertices = _snap_coincident(vertices, 1e-7 * self._scale)
@@ -118,21 +117,19 @@ class IPRModel(IncrementalModel):
         offsets = np.einsum("ij,ij->i", normals, vertices[keep])
         return normals, offsets
 
-    def _inner_polygon_uncached(self) -> SupportPolygon | None:
-        (normals, offsets), hull = self._inner_source()
-        if hull is not None:
-            return hull
+    def _chord_polygon(self, normals: np.ndarray, offsets: np.ndarray) -> SupportPolygon | None:
+        """The intersection of the chord half-planes (in CCW order), None without area."""
         if offsets.size < 3:
             return None
         candidate = _consecutive_intersections(normals, offsets)
         if candidate is not None:
             slack = candidate @ normals.T - offsets
             if np.all(slack <= 1e-9 * self._scale):
-                return polygon_from_ccw_vertices(candidate)
+                return SupportPolygon.from_ccw_vertices(candidate)
         vertices = intersect_sorted_halfplanes(normals, offsets)
         if vertices is None or vertices.shape[0] < 3:
             return None
-        return polygon_from_ccw_vertices(vertices)
+        return SupportPolygon.from_ccw_vertices(vertices)
 
 
 def _snap_coincident(vertices: np.ndarray, tolerance: float) -> np.ndarray:

@@ -100,7 +100,8 @@ class HighsModel:
         if mapped is not LPStatus.OPTIMAL:
             return LPSolution(mapped)
         x = np.array(self._highs.getSolution().col_value)
-        return LPSolution(LPStatus.OPTIMAL, x, float(self._highs.getInfo().objective_function_value))
+        objective = float(self._highs.getInfo().objective_function_value)
+        return LPSolution(LPStatus.OPTIMAL, x, objective)
 
     def _retry(self, options: dict):
         self._highs.clearSolver()
