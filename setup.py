@@ -31,6 +31,7 @@ setup(
         "console_scripts": [
             "equilibrium_node = robust_equilibrium_ros.ros.node:main",
             "equilibrium_demo_client = robust_equilibrium_ros.ros.demo_client:main",
+            "equilibrium_query = robust_equilibrium_ros.ros.query_tool:main",
         ],
     },
 )

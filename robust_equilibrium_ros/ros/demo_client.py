@@ -111,6 +111,17 @@ class EquilibriumClient(Node):
                     raise TimeoutError(f"no support polygon for stance {stance}")
                 self._arrived.wait(remaining)
 
+    def latest_polygon(self, timeout: float = 0.0) -> PolygonStamped | None:
+        """The last support polygon received (waiting up to ``timeout`` [s]), or None."""
+        deadline = time.monotonic() + timeout
+        with self._arrived:
+            while not self._polygons:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    return None
+                self._arrived.wait(remaining)
+            return self._polygons[-1]
+
     def forget_polygons(self) -> None:
         """Drop the polygons received so far (e.g. before a node restart)."""
         with self._arrived:
@@ -142,7 +153,8 @@ class EquilibriumClient(Node):
 
 STATUS_TEXT = {Status.ANSWERED: "ok", Status.INVALID_COM: "invalid CoM",
                Status.NO_STANCE: "no stance", Status.STANCE_INVALID: "stance invalid",
-               Status.FRAME_MISMATCH: "frame mismatch", Status.INTERNAL_ERROR: "error"}
+               Status.FRAME_MISMATCH: "frame mismatch", Status.INTERNAL_ERROR: "internal error",
+               Status.BATCH_TOO_LARGE: "batch too large"}
 
 
 def result_table(title: str, cloud: cdr.ResultCloud) -> str:
