@@ -1,0 +1,201 @@
+"""``equilibrium_query`` run as a user runs it (the console script, a subprocess) against
+a node in this process, through real DDS on this machine; and its stance files (no DDS).
+
+Answers are compared with the core's ``build_model(...).check`` on the same stance.
+"""
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robust_equilibrium_ros import ContactSet, build_model
+from robust_equilibrium_ros.examples import biped_stance
+from robust_equilibrium_ros.ros.engine import Status
+from robust_equilibrium_ros.ros.node import EquilibriumNode
+from robust_equilibrium_ros.ros.stance_file import load_stance, parse_stance
+
+from ros_fixtures import ROOT, Ros, domain_id, in_process_node, node_env
+
+DOMAIN = domain_id(__name__)
+TOOL = Path(sys.executable).parent / "equilibrium_query"
+BIPED_FILE = ROOT / "config" / "biped_stance.yaml"
+
+
+@pytest.fixture(scope="module")
+def ros():
+    ros = Ros(DOMAIN)
+    yield ros
+    ros.close()
+
+
+@pytest.fixture(scope="module")
+def node(ros):
+    return in_process_node(ros)
+
+
+@pytest.fixture(scope="module")
+def client(ros, node):
+    client = ros.client("query_tool_test_client")
+    client.wait_for_server()
+    return client
+
+
+def tool(*args: str, timeout: float = 30.0, env=None) -> subprocess.CompletedProcess:
+    return subprocess.run([str(TOOL), *args], env=env or node_env(DOMAIN),
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def core_check(stance, coms):
+    points, normals, tangents = stance
+    return build_model(ContactSet(points, normals, tangents=tangents), "pp").check(coms)
+
+
+def same_points(a, b) -> bool:
+    return sorted(map(tuple, np.round(a, 12))) == sorted(map(tuple, np.round(b, 12)))
+
+
+# ---------------------------------------------------------------- stance files
+
+def test_the_shipped_biped_file_is_the_examples_biped():
+    stance = load_stance(BIPED_FILE)
+    points, normals, _ = biped_stance(step_length=0.1)
+    assert stance.frame_id == "world"
+    assert same_points(stance.points, points)
+    np.testing.assert_allclose(stance.normals, np.tile([0, 0, 1.0], (8, 1)))
+
+
+def test_points_with_normals_and_tilted_rectangles():
+    stance = parse_stance({"frame_id": "odom", "contacts": [
+        {"point": [0.5, 0.0, 1.0], "normal": [-2.0, 0.0, 0.0]},
+        {"point": [0.0, 0.0, 0.0], "tangent": [1.0, 0.0, 0.5]}],
+        "rectangles": [{"centre": [0.0, 0.0, 0.1], "size": [0.4, 0.2], "yaw": np.pi / 2,
+                        "normal": [0.0, np.sin(0.3), np.cos(0.3)]}]})
+    assert stance.frame_id == "odom" and stance.points.shape == (6, 3)
+    np.testing.assert_allclose(stance.normals[0], [-1, 0, 0])
+    np.testing.assert_allclose(stance.tangents[1], [1, 0, 0])  # made orthogonal to n
+    corners, normal = stance.points[2:], stance.normals[2]
+    np.testing.assert_allclose((corners - [0, 0, 0.1]) @ normal, 0, atol=1e-12)  # in plane
+    sides = np.linalg.norm(np.diff(np.vstack([corners, corners[:1]]), axis=0), axis=1)
+    np.testing.assert_allclose(sorted(sides), [0.2, 0.2, 0.4, 0.4])
+    # yaw pi/2: the 0.4 m side (t1) is along the tilted y axis
+    np.testing.assert_allclose(stance.tangents[2], [0, np.cos(0.3), -np.sin(0.3)],
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize("document, words", [
+    ({}, "no contacts"), ({"contacts": [{"normal": [0, 0, 1]}]}, "contacts[0]: 'point'"),
+    ({"rectangles": [{"centre": [0, 0, 0], "size": [0.2, -0.1]}]}, "rectangles[0]"),
+    ({"contacts": [{"point": [0, 0, 0], "normal": [0, 0, 0]}]}, "contacts[0]"),
+    ({"contact": []}, "unknown keys"), ([1, 2], "mapping")])
+def test_bad_stance_files_name_the_entry(document, words):
+    with pytest.raises(ValueError, match=words.replace("[", r"\[").replace("]", r"\]")):
+        parse_stance(document)
+
+
+# ---------------------------------------------------------------- against the node
+
+def test_table_and_json_answer_like_the_core(client):
+    stance = biped_stance(step_length=0.1)
+    header = client.publish_stance(*stance)
+    client.wait_polygon(header)
+    coms = np.array([[0.05, 0.0, 0.9], [-0.05, -0.1, 0.0], [0.4, 0.0, 0.0]])
+    args = ["0.05,0,0.9", "-0.05,-0.1", "0.4,0"]
+    table = tool(*args)
+    assert table.returncode == 0, table.stderr
+    lines = table.stdout.strip().splitlines()
+    assert f"answered on stance {header.sec}.{header.nanosec:09d}" in lines[0]
+    expected = core_check(stance, coms)
+    for line, verdict, margin in zip(lines[2:], expected.equilibrium, expected.margin):
+        words = line.split()
+        assert words[3] == ("yes" if verdict else "no") and words[-1] == "ok", line
+        assert float(words[4]) == pytest.approx(margin, abs=1e-4)
+    answers = json.loads(tool("--json", *args).stdout)
+    assert [a["equilibrium"] for a in answers] == expected.equilibrium.tolist()
+    np.testing.assert_allclose([a["margin"] for a in answers], expected.margin, atol=1e-12)
+    np.testing.assert_array_equal([[a["x"], a["y"], a["z"]] for a in answers], coms)
+    assert {(a["status"], a["stance_sec"], a["stance_nanosec"]) for a in answers} == {
+        (0, header.sec, header.nanosec)}
+
+
+def test_stance_file_published_queried_and_plotted(tmp_path, node):
+    picture = tmp_path / "stance.png"
+    run = tool("--stance", str(BIPED_FILE), "--json", "0.05,0", "0.5,0.5", "nan,0",
+               "--plot", str(picture))
+    assert run.returncode == 0, run.stderr
+    answers = json.loads(run.stdout)
+    assert [a["status"] for a in answers] == [Status.ANSWERED, Status.ANSWERED,
+                                              Status.INVALID_COM]
+    assert [a["equilibrium"] for a in answers] == [True, False, False]
+    assert answers[2]["margin"] is None  # NaN is not JSON
+    assert same_points(node.engine.stance.poses[:, :3], biped_stance(step_length=0.1)[0])
+    data = picture.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+
+
+def test_watch_prints_the_results_of_other_clients(client, node):
+    header = client.publish_stance(*biped_stance())
+    client.wait_polygon(header)
+    watcher = subprocess.Popen([str(TOOL), "--watch", "--json", "--count", "2"],
+                               env=node_env(DOMAIN), stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 20.0
+        while node._results.get_subscription_count() < 2:  # ours and the watcher's
+            assert time.monotonic() < deadline and watcher.poll() is None
+            time.sleep(0.05)
+        sent = [client.query(np.array([[0.0, 0.0, 0.9], [0.5, 0.0, 0.9]])),
+                client.query(np.zeros((1, 3)))]
+        output, errors = watcher.communicate(timeout=20.0)
+    finally:
+        watcher.kill()
+    assert watcher.returncode == 0, errors
+    printed = [json.loads(line) for line in output.splitlines()]
+    assert [p["stamp"] for p in printed] == [[c.header.sec, c.header.nanosec] for c in sent]
+    assert [[q["equilibrium"] for q in p["points"]] for p in printed] == [[True, False],
+                                                                           [True]]
+
+
+def test_a_namespaced_node_is_reached_with_node(ros):
+    other = ros.add(EquilibriumNode(context=ros.context, namespace="/robot1"))
+    try:
+        run = tool("--node", "/robot1/robust_equilibrium", "--stance", str(BIPED_FILE),
+                   "0,0")
+        assert run.returncode == 0, run.stderr
+        assert "yes" in run.stdout.splitlines()[-1]
+        assert other.engine.stance is not None and len(other.engine.stance.poses) == 8
+    finally:
+        ros.executor.remove_node(other)
+        other.destroy_node()
+
+
+def test_no_node_answers_exit_1_with_a_clear_message():
+    started = time.monotonic()
+    run = tool("--node", "/nobody/robust_equilibrium", "--timeout", "1", "0,0")
+    assert run.returncode == 1
+    assert "no node /nobody/robust_equilibrium answered within 1 s" in run.stderr
+    assert "--node" in run.stderr and "Traceback" not in run.stderr
+    assert time.monotonic() - started < 15.0
+
+
+def test_a_refused_stance_file_is_reported(tmp_path, node):
+    node_frame = node.engine.config.frame_id
+    path = tmp_path / "odom.yaml"
+    path.write_text("frame_id: odom\nrectangles:\n  - {centre: [0, 0, 0], size: [0.2, 0.1]}\n")
+    run = tool("--stance", str(path))
+    assert run.returncode == 1 and "refused" in run.stderr and node_frame == "world"
+
+
+def test_command_line_mistakes_exit_2_without_ros(tmp_path):
+    assert tool("1,2,3,4").returncode == 2
+    assert tool().returncode == 2  # nothing to do
+    hidden = tmp_path / "no_matplotlib" / "matplotlib"
+    hidden.mkdir(parents=True)
+    (hidden / "__init__.py").write_text("raise ImportError('hidden by the test')\n")
+    env = dict(node_env(DOMAIN), PYTHONPATH=str(hidden.parent))
+    run = tool("--plot", str(tmp_path / "x.png"), "0,0", env=env)
+    assert run.returncode == 2 and "--plot needs matplotlib" in run.stderr
+    assert not (tmp_path / "x.png").exists()
