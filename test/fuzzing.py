@@ -347,7 +347,7 @@ def check_query(engine, data: bytes, result, view, counts) -> np.ndarray | None:
     _expect(echoed.astype("<f8").tobytes() == np.ascontiguousarray(coms, "<f8").tobytes(),
             "CoMs not echoed bit for bit")
     status = points["status"]
-    _expect(bool(np.all(status <= 5)), "unknown status")
+    _expect(bool(np.all(status <= max(Status))), "unknown status")
     undone = status != Status.ANSWERED
     _expect(not points["equilibrium"][undone].any(), "unanswered point claims equilibrium")
     _expect(bool(np.isnan(points["margin"][undone]).all()), "unanswered point has a margin")

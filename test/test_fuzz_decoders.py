@@ -73,14 +73,17 @@ def test_result_cloud_round_trip(header, n, data):
     margin = data.draw(arrays(np.float64, (n,), elements=any_float))
     equilibrium = data.draw(arrays(np.uint8, (n,), elements=st.integers(0, 1)))
     status = data.draw(arrays(np.uint8, (n,), elements=st.integers(0, 255)))
+    stance = (data.draw(st.integers(0, 2 ** 32 - 1)), data.draw(st.integers(0, 10 ** 9 - 1)))
     cloud = cdr.decode_result_cloud(cdr.encode_result_cloud(header, coms, equilibrium, margin,
-                                                            status))
+                                                            status, stance))
     assert cloud.header == header and cloud.points.shape == (n,)
     assert same_bits(np.column_stack([cloud.points["x"], cloud.points["y"], cloud.points["z"]])
                      if n else np.zeros((0, 3)), coms)
     assert same_bits(cloud.points["margin"], margin)
     np.testing.assert_array_equal(cloud.points["equilibrium"], equilibrium)
     np.testing.assert_array_equal(cloud.points["status"], status)
+    assert (cloud.points["stance_sec"] == stance[0]).all()
+    assert (cloud.points["stance_nanosec"] == stance[1]).all()
 
 
 @settings(derandomize=True, deadline=None, max_examples=30, database=None)

@@ -22,7 +22,7 @@ from robust_equilibrium_ros.ros import cdr
 from robust_equilibrium_ros.ros.engine import Status
 from robust_equilibrium_ros.ros.node import latched_qos, stream_qos
 
-from reliability_helpers import (PROBES, Engine, ask, assert_core_answer, biped, core,
+from reliability_helpers import (PROBES, Engine, ask, assert_core_answer, biped,
                                  poses_of, query_bytes, stance_bytes, statuses)
 from ros_fixtures import DEFAULT_METHOD, Ros, domain_id, in_process_node
 

@@ -15,7 +15,7 @@ import yaml
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
 from rcl_interfaces.srv import DescribeParameters
-from rclpy.qos import QoSProfile
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from visualization_msgs.msg import Marker, MarkerArray
 
 from robust_equilibrium_ros import ContactSet, build_model
@@ -118,6 +118,22 @@ def test_the_same_stance_sent_again_by_a_volatile_publisher_is_taken_again(node,
             node.engine.stance.poses, biped_poses(step)))
     time.sleep(0.2)
     np.testing.assert_allclose(node.engine.stance.poses, biped_poses(0.0))
+
+
+def test_a_best_effort_publisher_is_named_in_a_readable_warning(node, client, monkeypatch):
+    logged = []
+    monkeypatch.setattr(node, "_last_logged", {})
+    monkeypatch.setattr(node, "_log", lambda level, message: logged.append((level, message)))
+    best_effort = client.create_publisher(PoseArray, "/robust_equilibrium/contacts",
+                                          QoSProfile(depth=1, reliability=ReliabilityPolicy
+                                                     .BEST_EFFORT))
+    try:
+        wait_until(lambda: logged)
+    finally:
+        client.destroy_publisher(best_effort)
+    level, message = logged[0]
+    assert level == "warn" and "reliability QoS policy is incompatible" in message
+    assert "RMW_" not in message and "rmw_" not in message
 
 
 # ---------------------------------------------------------------- the polygon is never stale
@@ -228,11 +244,14 @@ def test_markers_show_the_polygon_and_the_coms_coloured_by_verdict(node, client)
         header = client.publish_stance(*biped_stance(step_length=0.1))
         polygon = vertices(client.wait_polygon(header))
         client.query(COMS)
-        wait_until(lambda: any(len(m.markers) == 3 and m.markers[1].points
-                               for m in arrays))
+
+        def ours(array) -> bool:  # the markers of this query (earlier ones may be queued)
+            return len(array.markers) == 3 and [(p.x, p.y, p.z) for p in array.markers[
+                1].points] == [tuple(c) for c in COMS[:2]]
+        wait_until(lambda: any(ours(m) for m in arrays))
     finally:
         client.destroy_subscription(subscription)
-    outline, coms, note = next(m for m in arrays if m.markers[1].points).markers
+    outline, coms, note = next(m for m in arrays if ours(m)).markers
     assert (outline.type, coms.type, note.type) == (Marker.LINE_STRIP, Marker.SPHERE_LIST,
                                                     Marker.TEXT_VIEW_FACING)
     drawn = np.array([[p.x, p.y] for p in outline.points])
