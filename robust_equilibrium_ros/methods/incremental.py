@@ -15,8 +15,9 @@ it where Y is unbounded) and Y_in as the hull of known points of Y (:func:`hull_
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass, replace
-from typing import NamedTuple
+from dataclasses import replace
+from functools import cached_property
+from typing import Callable, NamedTuple
 
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
@@ -74,31 +75,42 @@ class Verdict(enum.IntEnum):
     IN = 1            # in Y_in: in equilibrium
 
 
-@dataclass(frozen=True)
-class InnerRegion:
-    """Y_in, a subset of Y.
+# Plain ints for numpy arrays: numpy compares an array with an IntEnum member through its
+# slow object path (~3 us against ~1 us for an int), and the decision loop does it per LP.
+_OUT, _UNDECIDED, _IN = int(Verdict.OUT), int(Verdict.UNDECIDED), int(Verdict.IN)
 
-    Attributes:
-        normals: (e, 2) unit outward normals; offsets: (e,) [m]. Y_in is
-            {c : normals @ c <= offsets}; e = 0 while Y_in is empty.
-        polygon: Y_in as a polygon, None while it has no area.
+
+class InnerRegion:
+    """Y_in, a subset of Y: {c : normals @ c <= offsets}.
+
+    Args:
+        normals: (e, 2) unit outward normals; offsets: (e,) [m]; e = 0 while Y_in is
+            empty.
+        polygon_of: builds Y_in as a polygon (None while it has no area). Called on first
+            use of :attr:`polygon` only: the decision loop tests the half-planes, and
+            building the polygon of every intermediate IPR state would cost time.
     """
 
-    normals: np.ndarray
-    offsets: np.ndarray
-    polygon: SupportPolygon | None
+    def __init__(self, normals: np.ndarray, offsets: np.ndarray,
+                 polygon_of: Callable[[], SupportPolygon | None]):
+        self.normals, self.offsets = normals, offsets
+        self._polygon_of = polygon_of
 
     @classmethod
     def nothing(cls) -> InnerRegion:
         """Y_in empty: nothing proven yet."""
-        return cls(np.zeros((0, 2)), np.zeros(0), None)
+        return cls(np.zeros((0, 2)), np.zeros(0), lambda: None)
 
     @classmethod
     def of_polygon(cls, polygon: SupportPolygon | None) -> InnerRegion:
         """Y_in given as a polygon (None: empty); its half-planes are the polygon's."""
         if polygon is None:
             return cls.nothing()
-        return cls(polygon.normals, polygon.offsets, polygon)
+        return cls(polygon.normals, polygon.offsets, lambda: polygon)
+
+    @cached_property
+    def polygon(self) -> SupportPolygon | None:
+        return self._polygon_of()
 
     @property
     def is_empty(self) -> bool:
@@ -178,7 +190,7 @@ class OuterApproximation:
     def __init__(self, centre: np.ndarray, radius: float, tolerance: float):
         corners = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
         self.vertices = centre + radius * corners
-        self.kinds = np.full(4, int(EdgeKind.BOX))     # kinds[i]: edge vertices[i] -> [i+1]
+        self.kinds = np.full(4, int(EdgeKind.BOX))    # kinds[i]: edge vertices[i] -> [i+1]
         self.tolerance = tolerance
         self.real_normals = np.zeros((0, 2))
         self.real_offsets = np.zeros(0)
@@ -191,10 +203,11 @@ class OuterApproximation:
     def add(self, normal: np.ndarray, offset: float, kind: EdgeKind) -> None:
         """Intersect with {c : normal . c <= offset}; ``normal`` is a unit vector."""
         self._last_kind = kind
-        if kind is EdgeKind.REAL:
+        kind = int(kind)                  # self.kinds holds plain ints (see _OUT)
+        if kind == EdgeKind.REAL:
             self.real_normals = np.vstack([self.real_normals, normal])
             self.real_offsets = np.append(self.real_offsets, offset)
-        elif kind is EdgeKind.TOUCHED:
+        elif kind == EdgeKind.TOUCHED:
             self.unbounded_normals = np.vstack([self.unbounded_normals, normal])
         self.version += 1
         values = self.vertices @ normal - offset
@@ -216,12 +229,12 @@ class OuterApproximation:
         else:
             self._cut(values, outside, kind)
 
-    def _touch(self, vertex: int, kind: EdgeKind) -> None:
+    def _touch(self, vertex: int, kind: int) -> None:
         """The bound passes through a vertex: keep it as a zero-length edge."""
         self.vertices = np.insert(self.vertices, vertex + 1, self.vertices[vertex], axis=0)
         self.kinds = np.insert(self.kinds, vertex, kind)
 
-    def _cut(self, values: np.ndarray, outside: np.ndarray, kind: EdgeKind) -> None:
+    def _cut(self, values: np.ndarray, outside: np.ndarray, kind: int) -> None:
         n = self.vertices.shape[0]
         previous_out = cyclic_shift(outside, -1)
         next_out = cyclic_shift(outside, 1)
@@ -239,9 +252,13 @@ class OuterApproximation:
         kinds = self.kinds
         self.kinds = np.concatenate([kinds[keep[:-1]], [kinds[before], kind, kinds[last]]])
 
+    def edges_of(self, kind: EdgeKind) -> np.ndarray:
+        """(e,) bool: which edges are of ``kind``."""
+        return self.kinds == int(kind)
+
     def untouched_edge_normal(self) -> np.ndarray | None:
         """Outward normal of a remaining BOX edge, or None."""
-        box_edges = np.flatnonzero(self.kinds == EdgeKind.BOX)
+        box_edges = np.flatnonzero(self.edges_of(EdgeKind.BOX))
         if box_edges.size == 0:
             return None
         i = int(box_edges[0])
@@ -384,13 +401,13 @@ class IncrementalModel(EquilibriumModel):
     def _classify(self, xy: np.ndarray) -> np.ndarray:
         """(n,) int :class:`Verdict` values against the current approximations."""
         if self.empty:
-            return np.full(xy.shape[0], int(Verdict.OUT))
-        verdict = np.full(xy.shape[0], int(Verdict.UNDECIDED))
+            return np.full(xy.shape[0], _OUT)
+        verdict = np.full(xy.shape[0], _UNDECIDED)
         inner = self._inner()
         if not inner.is_empty:
             inside = np.all(xy @ inner.normals.T - inner.offsets <= BOUNDARY_TOLERANCE, axis=1)
-            verdict[inside] = Verdict.IN
-        verdict[self.outer.outside_real(xy)] = Verdict.OUT
+            verdict[inside] = _IN
+        verdict[self.outer.outside_real(xy)] = _OUT
         return verdict
 
     def _feasible(self, c: np.ndarray) -> bool:
@@ -415,23 +432,23 @@ class IncrementalModel(EquilibriumModel):
             inside = distance >= -BOUNDARY_TOLERANCE
             if inside.all():                      # the common case once Y_in has grown
                 return CheckResult(inside, np.maximum(distance, 0.0))
-            verdict = np.where(inside, int(Verdict.IN), int(Verdict.UNDECIDED))
+            verdict = inside.astype(int)          # _IN (1) inside, else _UNDECIDED (0)
         else:
-            distance, verdict = None, np.full(xy.shape[0], int(Verdict.UNDECIDED))
-        verdict[self.outer.outside_real(xy)] = Verdict.OUT
-        undecided = np.flatnonzero(verdict == Verdict.UNDECIDED)
+            distance, verdict = None, np.full(xy.shape[0], _UNDECIDED)
+        verdict[self.outer.outside_real(xy)] = _OUT
+        undecided = np.flatnonzero(verdict == _UNDECIDED)
         if undecided.size == 0:
-            equilibrium = verdict == Verdict.IN
+            equilibrium = verdict == _IN
             return CheckResult(equilibrium, self._clip_margins(distance, equilibrium))
         for index in undecided:
             # earlier refinements may have decided this one already
-            current = self._classify(xy[index:index + 1])[0]
-            if current == Verdict.UNDECIDED:
+            current = int(self._classify(xy[index:index + 1])[0])
+            if current == _UNDECIDED:
                 known = self._decided_exactly.get(xy[index].tobytes())
                 decided = self._decide(xy[index]) if known is None else known
-                current = Verdict.IN if decided else Verdict.OUT
+                current = _IN if decided else _OUT
             verdict[index] = current
-        equilibrium = verdict == Verdict.IN
+        equilibrium = verdict == _IN
         return CheckResult(equilibrium, self._margins(xy, equilibrium))
 
     @staticmethod

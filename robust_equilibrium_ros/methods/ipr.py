@@ -92,19 +92,19 @@ class IPRModel(IncrementalModel):
         normals, offsets = self._chords()
         if offsets.size == 0:
             return self._hull_region()
-        return InnerRegion(normals, offsets, self._chord_polygon(normals, offsets))
+        return InnerRegion(normals, offsets, lambda: self._chord_polygon(normals, offsets))
 
     def _chords(self):
         """The chord rule of Section III-B on the current Y_out vertices."""
-        vertices, kinds = self.outer.vertices, self.outer.kinds
+        vertices = self.outer.vertices
         none = (np.zeros((0, 2)), np.zeros(0))
-        if vertices.shape[0] < 5 or np.any(kinds == EdgeKind.BOX):
+        if vertices.shape[0] < 5 or np.any(self.outer.edges_of(EdgeKind.BOX)):
             return none
         # The rule needs a point of Y on every edge. A REAL edge has one. A TOUCHED
         # (virtual) edge meets Y only if its neighbours are true bounds: Y crosses its
         # line, inside REAL neighbours' half-planes, but two virtual edges in a row may
         # cut that crossing off (a wedge-shaped Y then got a 100 m Y_in outside it).
-        touched = kinds == EdgeKind.TOUCHED
+        touched = self.outer.edges_of(EdgeKind.TOUCHED)
         if np.any(touched & cyclic_shift(touched, 1)):
             return none
         vertices = _snap_coincident(vertices, 1e-7 * self._scale)
