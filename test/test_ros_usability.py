@@ -321,14 +321,19 @@ def test_the_log_tells_the_user_throttled_and_the_exit_is_clean(ros):
     asker = ros.client("log_client", server=server)
     try:
         asker.wait_for_server(20.0)
-        for _ in range(20):  # within a second: 20 queries, one or two log lines
-            asker.send_query(COMS[:1])
+        early = [asker.send_query(COMS[:1]) for _ in range(20)]  # one or two log lines
+        for header in early:  # answered before the stance below exists
+            assert (asker.wait_result(header, 10.0).points["status"] == Status.NO_STANCE).all()
         stance = asker.publish_stance(*biped_stance())
         asker.wait_polygon(stance, 10.0)
+        foreign = []
         for _ in range(20):
             stamp = asker.stamp()
-            asker.send_query(COMS[:1], cdr.Header(stamp.sec, stamp.nanosec, "odom"))
-        asker.query(COMS[:1])
+            foreign.append(asker.send_query(COMS[:1], cdr.Header(stamp.sec, stamp.nanosec,
+                                                                 "odom")))
+        for header in foreign:
+            status = asker.wait_result(header, 10.0).points["status"]
+            assert (status == Status.FRAME_MISMATCH).all()
         refused = set_parameters(asker, server=server, method="magic")[0]
         assert not refused.successful
     finally:
