@@ -291,6 +291,16 @@ static void append_vertex(Chain *chain, double x, double y, double tolerance)
     chain->count += 1;
 }
 
+/* A closed chain ends where it began: drop the repeated first vertex. */
+static int close_chain(Chain *chain, double tolerance)
+{
+    Py_ssize_t last = chain->count - 1;
+    if (last >= 1 && fabs(chain->vertices[2 * last] - chain->vertices[0]) <= tolerance
+        && fabs(chain->vertices[2 * last + 1] - chain->vertices[1]) <= tolerance)
+        chain->count = last;
+    return TRACE_CLOSED;
+}
+
 /* Phase 2 and the sweep. */
 static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol)
 {
@@ -362,7 +372,9 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
             if (row < 0) {                             /* a ray of Y along w */
                 double px, py;
                 basic_point(t, &px, &py);
-                if (!started) {
+                if (!started && entering_gain[0] > 0.0) {
+                    /* improving at d itself: the support function is infinite at d
+                     * (a column improving only as d turns leaves d's optimum a vertex) */
                     chain->ray[0] = entering_w[0];
                     chain->ray[1] = entering_w[1];
                     chain->count = 0;
@@ -393,7 +405,7 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
         double step = atan2(dx * new_dy - dy * new_dx, dx * new_dx + dy * new_dy);
         if (step < 0.0) step += TWO_PI;
         append_vertex(chain, px, py, merge_tol);
-        if (turned + step >= TWO_PI) return TRACE_CLOSED;
+        if (turned + step >= TWO_PI) return close_chain(chain, merge_tol);
         turned += step;
         dx = new_dx;
         dy = new_dy;

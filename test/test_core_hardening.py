@@ -11,7 +11,7 @@ must surface as EquilibriumError, never as a guessed verdict.
 import numpy as np
 import pytest
 
-import robust_equilibrium_ros.methods.pp as pp_module
+import robust_equilibrium_ros.methods.pp_cdd as pp_module
 from robust_equilibrium_ros import ContactSet, EquilibriumError, build_model
 from robust_equilibrium_ros.solvers import LPSolution, LPStatus
 from robust_equilibrium_ros.solvers.problem import LinearProgram
@@ -436,7 +436,7 @@ def test_cdd_failure_raises_equilibrium_error(monkeypatch):
 
     monkeypatch.setattr(pp_module, "_face_matrix", failing)
     with pytest.raises(EquilibriumError):
-        build_model(flat_square(), "pp")
+        build_model(flat_square(), "pp", projection="cdd")
 
 
 def test_an_incomplete_cdd_face_list_on_retry_is_not_accepted(monkeypatch):
@@ -453,7 +453,7 @@ def test_an_incomplete_cdd_face_list_on_retry_is_not_accepted(monkeypatch):
 
     monkeypatch.setattr(pp_module, "_face_matrix", flaky)
     with pytest.raises(EquilibriumError):
-        build_model(flat_square(), "pp")
+        build_model(flat_square(), "pp", projection="cdd")
     assert len(calls) > 2
 
 
@@ -530,7 +530,7 @@ def test_a_failed_chebyshev_lp_is_an_equilibrium_error_not_an_empty_region(monke
     for stance, _ in S.random_suite(2)[:60]:
         calls.clear()
         try:
-            model = build_model(stance.contact_set(), "pp")
+            model = build_model(stance.contact_set(), "pp", projection="cdd")
         except EquilibriumError:
             assert calls
             used += 1

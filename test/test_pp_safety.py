@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from robust_equilibrium_ros import ContactSet, build_model
-from robust_equilibrium_ros.methods import pp as pp_module
+from robust_equilibrium_ros.methods import pp_cdd as pp_module
 
 with open(os.path.join(os.path.dirname(__file__), "data", "regression_stances.json")) as _f:
     _QUAD = json.load(_f)["pp_missing_facets_quad"]   # shared with test_regressions.py
@@ -20,12 +20,14 @@ QUAD_POINTS = np.array(_QUAD["points"])
 QUAD_NORMALS = np.array(_QUAD["normals"])
 
 
-@pytest.mark.parametrize("first_order", ["LEX_MIN", "RANDOM_ROW"])
-def test_pp_never_accepts_what_lp_rejects(monkeypatch, first_order):
-    orders = (first_order,) + tuple(o for o in pp_module._ROW_ORDERS if o != first_order)
-    monkeypatch.setattr(pp_module, "_ROW_ORDERS", orders)
+@pytest.mark.parametrize("projection, first_order",
+                         [("cdd", "LEX_MIN"), ("cdd", "RANDOM_ROW"), ("trace", None)])
+def test_pp_never_accepts_what_lp_rejects(monkeypatch, projection, first_order):
+    if first_order is not None:
+        orders = (first_order,) + tuple(o for o in pp_module._ROW_ORDERS if o != first_order)
+        monkeypatch.setattr(pp_module, "_ROW_ORDERS", orders)
     stance = ContactSet(QUAD_POINTS, QUAD_NORMALS, friction=0.3, mass=54.0)
-    pp = build_model(stance, "pp", 8)
+    pp = build_model(stance, "pp", 8, projection=projection)
     lp = build_model(stance, "lp", 8)
     points = stance.points[:, :2]
     low, high = points.min(axis=0), points.max(axis=0)

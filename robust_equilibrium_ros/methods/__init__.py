@@ -8,7 +8,7 @@ from .base import CheckResult, EquilibriumModel
 from .ip import IPModel
 from .ipr import IPRModel
 from .lp import LPModel
-from .pp import PPModel
+from .pp import PROJECTIONS, PPModel
 from .qf import QFModel
 
 METHODS: dict[str, type[EquilibriumModel]] = {
@@ -22,10 +22,6 @@ def register(name: str, model_class: type[EquilibriumModel]) -> None:
 
 def available_methods() -> tuple[str, ...]:
     return tuple(METHODS)
-
-
-#: How pp computes its exact polygon: boundary tracing (default) or cdd's double description.
-PROJECTIONS = ("trace", "cdd")
 
 
 def build_model(stance: ContactSet, method: str = "pp", generators: int = 8,

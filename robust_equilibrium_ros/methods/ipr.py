@@ -18,7 +18,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import EquilibriumError
-from ..polygon import SupportPolygon, cyclic_shift, intersect_sorted_halfplanes
+from ..halfplane_sweep import intersect_sorted_halfplanes
+from ..lines import line_intersection
+from ..polygon import SupportPolygon, cyclic_shift
 from ..solvers import LPStatus
 from ..solvers.dual_simplex4 import WarmDualSimplex
 from .incremental import (Bound, BoundStatus, EdgeKind, IncrementalModel, InnerRegion,
@@ -150,10 +152,9 @@ def _snap_coincident(vertices: np.ndarray, tolerance: float) -> np.ndarray:
 def _consecutive_intersections(normals: np.ndarray, offsets: np.ndarray):
     """Vertices of the chord star's inner polygon: line i meets line i + 1."""
     a1, a2 = normals, cyclic_shift(normals, 1)
-    det = a1[:, 0] * a2[:, 1] - a1[:, 1] * a2[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x, y, det = line_intersection(a1[:, 0], a1[:, 1], offsets, a2[:, 0], a2[:, 1],
+                                      cyclic_shift(offsets, 1))
     if np.any(np.abs(det) < 1e-12):
         return None
-    b1, b2 = offsets, cyclic_shift(offsets, 1)
-    x = (b1 * a2[:, 1] - b2 * a1[:, 1]) / det
-    y = (a1[:, 0] * b2 - a2[:, 0] * b1) / det
     return np.column_stack([x, y])

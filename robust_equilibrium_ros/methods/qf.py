@@ -8,7 +8,7 @@ so building a robust QF model is refused.
 """
 from __future__ import annotations
 
-from ..polygon import polygon_from_points
+from ..hull import polygon_from_points
 from .base import PolygonModel
 
 

@@ -1,0 +1,20 @@
+"""Where two lines a . c = b of the plane meet: the one helper for every intersection.
+
+Written with plain arithmetic so that it takes Python floats (the deque sweep of
+halfplane_sweep.py, one pair at a time) and numpy arrays (ipr's chord star, all
+consecutive pairs at once) alike.
+"""
+from __future__ import annotations
+
+
+def line_intersection(a1x, a1y, b1, a2x, a2y, b2):
+    """The point (x, y) [m] on both lines a1 . c = b1 and a2 . c = b2, by Cramer's rule.
+
+    Returns:
+        (x, y, det) with det = a1 x a2; the caller decides when |det| is too small (the
+        lines nearly parallel) for the point to mean anything.
+    """
+    det = a1x * a2y - a1y * a2x
+    if not hasattr(det, "shape") and det == 0.0:
+        return float("nan"), float("nan"), det
+    return (b1 * a2y - b2 * a1y) / det, (a1x * b2 - a2x * b1) / det, det

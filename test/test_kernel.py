@@ -1,0 +1,210 @@
+"""The C kernel refuses what it cannot use and agrees with its Python twins.
+
+Specs:
+- every bad input (shape, dtype, NaN, inf, non-contiguous, read-only output, wrong
+  lengths, objects that are no arrays) raises ValueError from the raw C functions as well
+  as from their wrappers, and never crashes or writes out of bounds;
+- random and hostile arrays (huge values, zero columns, all-equal columns) give a status
+  or an error, never a crash;
+- trace(): a hand-made system (a square) and a random one against scipy's LP;
+- signed_distance(): against a brute-force numpy distance on random convex polygons.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+from scipy.spatial import ConvexHull
+
+from robust_equilibrium_ros import _kernel, kernel
+from robust_equilibrium_ros.kernel import TraceStatus
+
+SQUARE_M = np.array([[1.0, 1.0, 1.0, 1.0]])           # convex combinations ...
+SQUARE_L = np.array([[1.0, -1.0, -1.0, 1.0], [1.0, 1.0, -1.0, -1.0]])   # ... of 4 corners
+SQUARE_B = np.array([1.0])
+
+
+def test_a_square_is_traced_counter_clockwise():
+    trace = kernel.trace(SQUARE_M, SQUARE_L, SQUARE_B, (1.0, 0.2))
+    assert trace.status == TraceStatus.CLOSED
+    np.testing.assert_allclose(trace.vertices, [[1, 1], [-1, 1], [-1, -1], [1, -1]])
+
+
+def test_no_solution_is_empty_and_a_free_column_is_a_ray():
+    assert kernel.trace(SQUARE_M, SQUARE_L, [-1.0]).status == TraceStatus.EMPTY
+    # a column with M = 0 can grow forever: a ray along its L column
+    M = np.array([[1.0, 1.0, 0.0]])
+    L = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
+    trace = kernel.trace(M, L, [1.0], (1.0, 0.0))
+    assert trace.status == TraceStatus.RAY_AT_START
+    np.testing.assert_allclose(trace.ray / np.hypot(*trace.ray), [1.0, 0.0])
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_traced_support_values_match_scipy(seed):
+    """Each traced vertex v and edge normal a: max a . L beta (scipy) equals a . v."""
+    rng = np.random.default_rng(seed)
+    p, n = 4, int(rng.integers(8, 40))
+    M = rng.standard_normal((p, n))
+    M[0] = np.abs(M[0]) + 0.1                     # a bounded polytope in beta
+    beta = rng.uniform(0.1, 1.0, n)
+    b = M @ beta
+    L = rng.standard_normal((2, n))
+    trace = kernel.trace(M, L, b, (1.0, 0.0))
+    assert trace.status == TraceStatus.CLOSED
+    vertices = trace.vertices
+    for angle in np.linspace(0, 2 * np.pi, 24, endpoint=False):
+        a = np.array([np.cos(angle), np.sin(angle)])
+        res = linprog(-(a @ L), A_eq=M, b_eq=b, bounds=(0, None), method="highs")
+        assert res.status == 0
+        assert abs(-res.fun - (vertices @ a).max()) <= 1e-9 * (1 + abs(res.fun))
+
+
+def _square_distance_inputs():
+    vertices = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+    edges = np.roll(vertices, -1, axis=0) - vertices
+    units = edges / np.hypot(*edges.T)[:, None]
+    normals = np.column_stack([units[:, 1], -units[:, 0]])
+    rows = np.column_stack([normals, -np.einsum("ij,ij->i", normals, vertices)])
+    pieces = np.column_stack([vertices, units, np.zeros(4), np.full(4, 2.0)])
+    return rows, pieces
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_distances_match_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    hull = ConvexHull(rng.standard_normal((12, 2)))
+    vertices = hull.points[hull.vertices]
+    edges = np.roll(vertices, -1, axis=0) - vertices
+    lengths = np.hypot(*edges.T)
+    units = edges / lengths[:, None]
+    normals = np.column_stack([units[:, 1], -units[:, 0]])
+    rows = np.column_stack([normals, -np.einsum("ij,ij->i", normals, vertices)])
+    pieces = np.column_stack([vertices, units, np.zeros(len(lengths)), lengths])
+    points = rng.uniform(-4, 4, (2000, 2))
+    got = kernel.signed_distance(rows, pieces, points, aligned=True)
+    # brute force: to every segment, sign from the half-planes
+    rel = points[:, None, :] - vertices[None]
+    t = np.clip(np.einsum("nej,ej->ne", rel, edges) / lengths ** 2, 0, 1)
+    nearest = np.hypot(*(rel - t[..., None] * edges[None]).transpose(2, 0, 1)).min(axis=1)
+    inside = np.all(points @ normals.T + rows[:, 2] <= 0, axis=1)
+    np.testing.assert_allclose(got, np.where(inside, nearest, -nearest), atol=1e-12)
+    np.testing.assert_allclose(kernel.signed_distance(rows, pieces, points, aligned=False),
+                               got, atol=1e-12)
+
+
+def test_huge_coordinates_do_not_overflow():
+    rows, pieces = _square_distance_inputs()
+    got = kernel.signed_distance(rows, pieces, np.array([[1e200, 1e200], [-1e300, 0.0]]), True)
+    assert np.all(np.isfinite(got)) and np.all(got < -1e199)
+
+
+# ------------------------------------------------------------------ hostile input
+
+BAD_ARRAYS = {
+    "nan": np.array([[np.nan, 1.0, 1.0, 1.0]]),
+    "inf": np.array([[np.inf, 1.0, 1.0, 1.0]]),
+    "int": np.array([[1, 1, 1, 1]], dtype=np.int64),
+    "float32": np.ones((1, 4), dtype=np.float32),
+    "complex": np.ones((1, 4), dtype=complex),
+    "3-d": np.ones((1, 1, 4)),
+    "1-d": np.ones(4),
+    "too many rows": np.ones((7, 4)),
+    "no columns": np.ones((1, 0)),
+    "text": "abcd",
+    "none": None,
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD_ARRAYS))
+def test_raw_trace_refuses_bad_matrices(name):
+    with pytest.raises((ValueError, TypeError)):
+        _kernel.trace(BAD_ARRAYS[name], SQUARE_L, SQUARE_B, 1.0, 0.0, 100)
+
+
+def test_raw_trace_refuses_mismatched_and_non_contiguous_arrays():
+    with pytest.raises(ValueError):
+        _kernel.trace(SQUARE_M, SQUARE_L[:, :3], SQUARE_B, 1.0, 0.0, 100)   # L too short
+    with pytest.raises(ValueError):
+        _kernel.trace(SQUARE_M, SQUARE_L, np.ones(2), 1.0, 0.0, 100)        # b too long
+    wide = np.ones((2, 8))
+    with pytest.raises(ValueError):
+        _kernel.trace(SQUARE_M, wide[:, ::2], SQUARE_B, 1.0, 0.0, 100)      # strided view
+    with pytest.raises(ValueError):
+        _kernel.trace(SQUARE_M, SQUARE_L, SQUARE_B, np.nan, 0.0, 100)
+    with pytest.raises(ValueError):
+        _kernel.trace(SQUARE_M, SQUARE_L, SQUARE_B, 0.0, 0.0, 100)
+    with pytest.raises(ValueError):
+        _kernel.trace(SQUARE_M, SQUARE_L, SQUARE_B, 1.0, 0.0, 0)
+    with pytest.raises(TypeError):
+        _kernel.trace(SQUARE_M, SQUARE_L)
+
+
+def test_wrapped_trace_names_the_bad_argument():
+    with pytest.raises(ValueError, match="^M:"):
+        kernel.trace(np.full((1, 4), np.nan), SQUARE_L, SQUARE_B)
+    with pytest.raises(ValueError, match="^L:"):
+        kernel.trace(SQUARE_M, np.ones((3, 4)), SQUARE_B)
+    with pytest.raises(ValueError, match="^b:"):
+        kernel.trace(SQUARE_M, SQUARE_L, [np.inf])
+    with pytest.raises(ValueError, match="^direction:"):
+        kernel.trace(SQUARE_M, SQUARE_L, SQUARE_B, (0.0, 0.0))
+    # non-contiguous and integer arrays are converted by the wrapper
+    trace = kernel.trace(np.ones((1, 8), dtype=int)[:, ::2], SQUARE_L, SQUARE_B, (1.0, 0.2))
+    assert trace.status == TraceStatus.CLOSED
+
+
+def test_raw_distance_refuses_bad_arrays():
+    rows, pieces = _square_distance_inputs()
+    points = np.zeros((3, 2))
+    out = np.empty(3)
+    _kernel.signed_distance(rows, pieces, points, True, out)
+    np.testing.assert_allclose(out, 1.0)
+    cases = [
+        (rows[:, :2].copy(), pieces, points, True, out),             # rows not (e, 3)
+        (rows, pieces[:, :5].copy(), points, True, out),             # pieces not (q, 6)
+        (rows, pieces[:3], points, True, out),                       # aligned, q != e
+        (rows, pieces, points, True, np.empty(2)),                   # out too short
+        (rows, pieces, points, True, np.empty(4)),                   # out too long
+        (rows, pieces, np.full((3, 2), np.nan), True, out),          # NaN points
+        (np.where(rows > 0, np.inf, rows), pieces, points, True, out),
+        (rows, pieces, points.astype(np.float32), True, out),
+        (rows, pieces, points, True, np.empty(3, dtype=np.float32)),
+        (rows[:0], pieces, points, True, out),                       # no rows
+        (rows, pieces, np.zeros((6, 2))[::2], True, out),            # strided points
+        (rows, pieces, points, True, "out"),
+    ]
+    for args in cases:
+        with pytest.raises(ValueError):
+            _kernel.signed_distance(*args)
+    frozen = np.empty(3)
+    frozen.setflags(write=False)
+    with pytest.raises(ValueError):
+        _kernel.signed_distance(rows, pieces, points, True, frozen)
+    reversed_piece = pieces.copy()
+    reversed_piece[0, 4:] = [1.0, 0.0]                               # t_low > t_high
+    with pytest.raises(ValueError):
+        _kernel.signed_distance(rows, reversed_piece, points, True, out)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_random_hostile_systems_never_crash(seed):
+    """Random shapes and magnitudes (1e-300 .. 1e300, zero and repeated columns): each
+    call returns a status or raises ValueError; finite vertices when it succeeds."""
+    rng = np.random.default_rng(seed)
+    for _ in range(20):
+        p, n = int(rng.integers(1, 7)), int(rng.integers(1, 30))
+        scale = 10.0 ** rng.integers(-300, 300)
+        M = rng.standard_normal((p, n)) * scale
+        if rng.random() < 0.3:
+            M[:, : n // 2] = 0.0
+        if rng.random() < 0.3:
+            M[:] = M[:, :1]
+        L = rng.standard_normal((2, n)) * 10.0 ** rng.integers(-10, 10)
+        b = rng.standard_normal(p) * scale
+        try:
+            trace = kernel.trace(M, L, b, rng.standard_normal(2), max_pivots=2000)
+        except ValueError:
+            continue
+        assert isinstance(trace.status, TraceStatus)
+        assert np.all(np.isfinite(trace.vertices))
