@@ -480,7 +480,7 @@ static PyObject *kernel_trace(PyObject *self, PyObject *args)
         return NULL;
     }
     if (max_pivots < 1 || max_pivots > 10000000L) {
-        PyErr_SetString(PyExc_ValueError, "max_pivots: must be in 1..10000000");
+        PyErr_SetString(PyExc_ValueError, "max_pivots: expected 1..10000000");
         return NULL;
     }
     Py_buffer m_view, l_view, b_view;
@@ -515,7 +515,9 @@ static PyObject *kernel_trace(PyObject *self, PyObject *args)
     const double *b = (const double *)b_view.buf;
     PyObject *result = NULL;
     if (!all_finite(M, p * n) || !all_finite(L, 2 * n) || !all_finite(b, p)) {
-        PyErr_SetString(PyExc_ValueError, "M, L, b: must be finite");
+        PyErr_SetString(PyExc_ValueError, !all_finite(M, p * n) ? "M: contains NaN or inf"
+                        : !all_finite(L, 2 * n) ? "L: contains NaN or inf"
+                        : "b: contains NaN or inf");
         goto release;
     }
     Tracer t;

@@ -1,6 +1,8 @@
 """Linearized friction cones (paper Section II-C) and their robust shift (Section V-B)."""
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from .contacts import ContactSet
@@ -16,7 +18,34 @@ def generator_angles(generators: int) -> np.ndarray:
     return np.pi / 4 + 2 * np.pi * np.arange(generators) / generators
 
 
-def _generator_count(generators) -> int:
+@lru_cache(maxsize=64)
+def _angle_cosines(generators: int) -> tuple[np.ndarray, np.ndarray]:
+    """(cos phi_j, sin phi_j), shaped (1, m, 1) to broadcast over points and axes."""
+    phi = generator_angles(generators)
+    cosines, sines = np.cos(phi)[None, :, None], np.sin(phi)[None, :, None]
+    cosines.setflags(write=False)
+    sines.setflags(write=False)
+    return cosines, sines
+
+
+def pyramid_generators(stance: ContactSet, friction: np.ndarray, generators: int,
+                       points=slice(None)) -> np.ndarray:
+    """(k', m, 3) unit generators normalize(n + mu' (cos phi_j t1 + sin phi_j t2)) of the
+    chosen ``points`` (an index or slice), with the pyramid's own coefficient mu' (k',).
+
+    n, t1, t2 are orthonormal (ContactSet), so |n + mu' (cos t1 + sin t2)| is exactly
+    sqrt(1 + mu'^2): no norm to compute.
+    """
+    cosines, sines = _angle_cosines(generators)
+    friction = np.asarray(friction, dtype=float)
+    tangential = (cosines * stance.tangents[points, None, :]
+                  + sines * stance.bitangents[points, None, :])
+    directions = stance.normals[points, None, :] + friction[:, None, None] * tangential
+    directions /= np.sqrt(1.0 + friction * friction)[:, None, None]
+    return directions
+
+
+def generator_count(generators) -> int:
     """An integer >= 3, or ValueError naming ``generators`` (NaN, inf, strings, 2.5...)."""
     try:
         count = int(generators)
@@ -44,37 +73,44 @@ def cone_generators(stance: ContactSet, generators: int = 8,
     Returns:
         (k, m, 3) unit force directions, in the world frame.
     """
-    generators = _generator_count(generators)
+    generators = generator_count(generators)
     if linearization not in (INNER, OUTER):
         raise ValueError(f"linearization: expected 'inner' or 'outer', got {linearization!r}")
     mu = stance.friction
     if linearization == OUTER:
-        mu = mu / np.cos(np.pi / generators)
-    phi = generator_angles(generators)
-    tangential = (np.cos(phi)[None, :, None] * stance.tangents[:, None, :]
-                  + np.sin(phi)[None, :, None] * stance.bitangents[:, None, :])
-    directions = stance.normals[:, None, :] + mu[:, None, None] * tangential
-    return directions / np.linalg.norm(directions, axis=2, keepdims=True)
+        mu = outer_friction(mu, generators)
+    return pyramid_generators(stance, mu, generators)
 
 
-def robust_force_offsets(stance: ContactSet, force_error_bound: float) -> np.ndarray:
+def outer_friction(friction, generators: int):
+    """mu / cos(pi / m): the coefficient whose m-sided pyramid circumscribes the true
+    cone of coefficient mu (its faces are tangent to it)."""
+    return friction / np.cos(np.pi / generators)
+
+
+def force_error_bound(value) -> float:
+    """emax [N] as a float >= 0, or ValueError naming ``emax``."""
+    try:
+        if np.iscomplexobj(value):
+            raise TypeError("complex")
+        emax = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"emax: expected a number of newtons, got {value!r}") from None
+    if not np.isfinite(emax) or emax < 0:
+        raise ValueError(f"emax: must be finite and >= 0 N, got {value}")
+    return emax
+
+
+def robust_force_offsets(stance: ContactSet, emax: float) -> np.ndarray:
     """The shift l_i = emax (sqrt(2) + mu_i) / mu_i n_i of the cone apexes (Section V-B).
 
     A force f_i is robust to every tracking error |R_i e_i| <= emax (componentwise in the
     contact frame) iff f_i - l_i lies in the (4-sided) linearized cone.
 
     Args:
-        force_error_bound: emax [N], >= 0.
+        emax: the force-tracking error bound [N], >= 0.
     Returns:
         (k, 3) offsets l_i [N].
     """
-    try:
-        if np.iscomplexobj(force_error_bound):
-            raise TypeError("complex")
-        emax = float(force_error_bound)
-    except (TypeError, ValueError):
-        raise ValueError(f"emax: expected a number of newtons, got {force_error_bound!r}") from None
-    if not np.isfinite(emax) or emax < 0:
-        raise ValueError(f"emax: must be finite and >= 0 N, got {force_error_bound}")
-    scale = emax * (np.sqrt(2.0) + stance.friction) / stance.friction
+    scale = force_error_bound(emax) * (np.sqrt(2.0) + stance.friction) / stance.friction
     return scale[:, None] * stance.normals

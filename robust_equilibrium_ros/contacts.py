@@ -9,6 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .vectors import cross, row_norms
+
 STANDARD_GRAVITY = 9.81  # [m/s^2], the paper's value
 _MIN_NORM = 1e-9
 #: Largest accepted |coordinate| of a contact point [m]. Moments are taken about a point
@@ -58,12 +60,12 @@ def default_tangents(normals: np.ndarray) -> np.ndarray:
     Returns:
         (k, 3) unit tangents orthogonal to the normals.
     """
-    t1 = np.cross(normals, np.array([0.0, 1.0, 0.0]))
-    norms = np.linalg.norm(t1, axis=1)
+    t1 = cross(normals, np.array([0.0, 1.0, 0.0]))
+    norms = row_norms(t1)
     near_y = norms < 1e-5
     if np.any(near_y):
-        t1[near_y] = np.cross(normals[near_y], np.array([1.0, 0.0, 0.0]))
-        norms[near_y] = np.linalg.norm(t1[near_y], axis=1)
+        t1[near_y] = cross(normals[near_y], np.array([1.0, 0.0, 0.0]))
+        norms[near_y] = row_norms(t1[near_y])
     return t1 / norms[:, None]
 
 
@@ -122,7 +124,7 @@ class ContactSet:
         if gravity <= 0:
             raise ValueError("gravity: must be > 0 m/s^2")
         tangents = self._tangents(normals)
-        bitangents = np.cross(normals, tangents)
+        bitangents = cross(normals, tangents)
         for name, value in (("points", points), ("normals", normals), ("friction", friction),
                             ("tangents", tangents), ("bitangents", bitangents)):
             value.setflags(write=False)

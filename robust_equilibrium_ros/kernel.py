@@ -57,15 +57,12 @@ class Trace:
     passes: int
 
 
-def _float_array(value, name: str, shape: tuple) -> np.ndarray:
+def _float64(value, name: str) -> np.ndarray:
+    """``value`` as a C-contiguous float64 array (no copy when it is one already)."""
     try:
-        array = np.ascontiguousarray(value, dtype=np.float64)
+        return np.ascontiguousarray(value, dtype=np.float64)
     except (TypeError, ValueError) as error:
         raise ValueError(f"{name}: not a numeric array ({error})") from None
-    if array.ndim != len(shape) or any(want is not None and got != want
-                                       for got, want in zip(array.shape, shape)):
-        raise ValueError(f"{name}: expected shape {shape}, got {array.shape}")
-    return array
 
 
 def trace(M, L, b, direction=(1.0, 0.0), max_pivots: int = 100_000) -> Trace:
@@ -79,24 +76,17 @@ def trace(M, L, b, direction=(1.0, 0.0), max_pivots: int = 100_000) -> Trace:
             along it.
         max_pivots: give up (status PIVOT_LIMIT) after this many simplex pivots.
     Raises:
-        ValueError naming the argument for a wrong shape, NaN or inf.
+        ValueError naming the argument for a wrong shape, NaN or inf, a zero direction
+        or max_pivots outside 1..10^7.
     """
-    M = _float_array(M, "M", (None, None))
-    p, n = M.shape
-    if not (1 <= p <= MAX_ROWS and 1 <= n <= MAX_COLUMNS):
-        raise ValueError(f"M: shape {M.shape} outside (1..{MAX_ROWS}, 1..{MAX_COLUMNS})")
-    L = _float_array(L, "L", (2, n))
-    b = _float_array(b, "b", (p,))
-    direction = _float_array(direction, "direction", (2,))
-    for name, array in (("M", M), ("L", L), ("b", b), ("direction", direction)):
-        if not np.all(np.isfinite(array)):
-            raise ValueError(f"{name}: contains NaN or inf")
-    if not np.any(direction):
-        raise ValueError("direction: must be non-zero")
-    if not 1 <= int(max_pivots) <= 10_000_000:
-        raise ValueError(f"max_pivots: expected 1..10000000, got {max_pivots}")
-    status, vertices, ray, pivots, passes = _kernel.trace(
-        M, L, b, float(direction[0]), float(direction[1]), int(max_pivots))
+    # the C function checks shapes, finiteness and bounds (naming the argument); here
+    # the arrays only become C-contiguous float64, the one layout it reads
+    M, L, b = _float64(M, "M"), _float64(L, "L"), _float64(b, "b")
+    direction = _float64(direction, "direction").reshape(-1)
+    if direction.shape != (2,):
+        raise ValueError(f"direction: expected 2 values, got {direction.shape[0]}")
+    dx, dy = float(direction[0]), float(direction[1])
+    status, vertices, ray, pivots, passes = _kernel.trace(M, L, b, dx, dy, int(max_pivots))
     return Trace(TraceStatus(status), np.frombuffer(vertices).reshape(-1, 2).copy(),
                  np.array(ray), int(pivots), int(passes))
 
@@ -116,13 +106,9 @@ def signed_distance(rows: np.ndarray, pieces: np.ndarray, points: np.ndarray,
     Returns:
         (n,) distances: min slack inside, minus the distance to the boundary outside.
     """
-    rows = _float_array(rows, "rows", (None, 3))
-    pieces = _float_array(pieces, "pieces", (None, 6))
-    points = _float_array(points, "points", (None, 2))
-    if rows.shape[0] == 0 or pieces.shape[0] == 0:
-        raise ValueError("rows, pieces: need at least one of each")
-    if aligned and pieces.shape[0] != rows.shape[0]:
-        raise ValueError("pieces: aligned needs one piece per row")
-    out = np.empty(points.shape[0])
+    rows, pieces = _float64(rows, "rows"), _float64(pieces, "pieces")
+    points = _float64(points, "points")
+    # the C function checks the shapes (naming the argument), finiteness and lengths
+    out = np.empty(points.shape[0] if points.ndim else 0)
     _kernel.signed_distance(rows, pieces, points, bool(aligned), out)
     return out

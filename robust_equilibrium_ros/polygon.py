@@ -56,10 +56,15 @@ class SupportPolygon:
     aligned: bool = False
 
     def __post_init__(self) -> None:
-        rows = np.ascontiguousarray(np.column_stack([self.normals, -self.offsets]))
+        rows = np.empty((self.normals.shape[0], 3))
+        rows[:, :2] = self.normals
+        rows[:, 2] = self.offsets
+        np.negative(rows[:, 2], out=rows[:, 2])
         object.__setattr__(self, "_rows", rows)
-        object.__setattr__(self, "pieces", np.ascontiguousarray(
-            np.asarray(self.pieces, dtype=float).reshape(-1, 6)))
+        if not (isinstance(self.pieces, np.ndarray) and self.pieces.dtype == np.float64
+                and self.pieces.ndim == 2 and self.pieces.flags.c_contiguous):
+            object.__setattr__(self, "pieces", np.ascontiguousarray(
+                np.asarray(self.pieces, dtype=float).reshape(-1, 6)))
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -91,13 +96,15 @@ class SupportPolygon:
                 {vertices[0] + t ray_in, t >= 0} and leaves along {vertices[-1] +
                 t ray_out}. Both None for a bounded region.
         """
-        vertices = _merge_duplicates(np.asarray(vertices, dtype=float).reshape(-1, 2),
-                                     closed=ray_in is None)
-        if ray_in is None:
-            if vertices.shape[0] >= 3 and signed_area(vertices) > MIN_EDGE_LENGTH ** 2:
-                return _closed_polygon(cls, vertices)
-            return _segment_or_point(cls, vertices)
-        return _open_polygon(cls, vertices, _unit(ray_in), _unit(ray_out))
+        vertices = np.asarray(vertices, dtype=float).reshape(-1, 2)
+        if ray_in is not None:
+            vertices = _merge_duplicates(vertices, closed=False)
+            return _open_polygon(cls, vertices, _unit(ray_in), _unit(ray_out))
+        if vertices.shape[0] >= 3:
+            polygon = _closed_polygon(cls, vertices)
+            if polygon is not None:
+                return polygon
+        return _segment_or_point(cls, _merge_duplicates(vertices, closed=True))
 
     @classmethod
     def from_strip(cls, normal, lower: float, upper: float) -> SupportPolygon:
@@ -203,8 +210,35 @@ def _edge_pieces(starts: np.ndarray, ends: np.ndarray):
     return normals, offsets, pieces
 
 
-def _closed_polygon(cls, vertices: np.ndarray) -> SupportPolygon:
-    normals, offsets, pieces = _edge_pieces(vertices, cyclic_shift(vertices, 1))
+def _closed_polygon(cls, vertices: np.ndarray) -> SupportPolygon | None:
+    """A polygon of positive area from ccw vertices, or None when it has none.
+
+    One pass of array operations (a new stance's polygon is on the node's path): edges,
+    their lengths, rounding-level duplicates merged, then rows and pieces in place."""
+    edges = np.empty_like(vertices)
+    np.subtract(vertices[1:], vertices[:-1], out=edges[:-1])
+    np.subtract(vertices[0], vertices[-1], out=edges[-1])
+    lengths = np.hypot(edges[:, 0], edges[:, 1])
+    if lengths.min() <= MIN_EDGE_LENGTH:
+        vertices = _merge_duplicates(vertices, closed=True)
+        if vertices.shape[0] < 3:
+            return None
+        edges = np.roll(vertices, -1, axis=0) - vertices
+        lengths = np.hypot(edges[:, 0], edges[:, 1])
+    # twice the area: sum of v_i x e_i (shoelace)
+    if float(vertices[:, 0] @ edges[:, 1] - vertices[:, 1] @ edges[:, 0]) <= \
+            2 * MIN_EDGE_LENGTH ** 2:
+        return None
+    count = vertices.shape[0]
+    pieces = np.empty((count, 6))
+    pieces[:, :2] = vertices
+    np.divide(edges, lengths[:, None], out=pieces[:, 2:4])
+    pieces[:, 4] = 0.0
+    pieces[:, 5] = lengths
+    normals = np.empty((count, 2))
+    normals[:, 0] = pieces[:, 3]
+    normals[:, 1] = -pieces[:, 2]
+    offsets = normals[:, 0] * vertices[:, 0] + normals[:, 1] * vertices[:, 1]
     return cls(normals, offsets, vertices, False, True, _NO_ROWS, pieces, True)
 
 

@@ -22,6 +22,7 @@ import numpy as np
 
 from .cones import INNER, cone_generators, robust_force_offsets
 from .contacts import ContactSet
+from .vectors import cross
 
 _ORIGIN_GRID = 8.0  # [m], a power of two
 #: emax beyond this many weights is refused: d - A l would cancel terms ~emax |p| down to
@@ -30,21 +31,38 @@ _ORIGIN_GRID = 8.0  # [m], a power of two
 _MAX_EMAX_PER_WEIGHT = 1e6
 
 
-def cross_matrix(vectors: np.ndarray) -> np.ndarray:
-    """(..., 3) -> (..., 3, 3) skew matrices v^ with v^ x = v x x."""
-    x, y, z = vectors[..., 0], vectors[..., 1], vectors[..., 2]
-    zero = np.zeros_like(x)
-    return np.stack([np.stack([zero, -z, y], -1),
-                     np.stack([z, zero, -x], -1),
-                     np.stack([-y, x, zero], -1)], -2)
+def moment_origin(points: np.ndarray) -> np.ndarray:
+    """The reference point o [m] of the moment rows: the points' mean rounded to a
+    multiple of 8 m (module docstring)."""
+    return _ORIGIN_GRID * np.round(points.mean(axis=0) / _ORIGIN_GRID)
 
 
-def contact_wrench_matrix(points: np.ndarray) -> np.ndarray:
-    """A of eq. (2): (6, 3k), maps stacked contact forces [N] to the GIW [N, N m]."""
-    k = points.shape[0]
-    top = np.tile(np.eye(3), (1, k))
-    bottom = np.concatenate(list(cross_matrix(points)), axis=1)
-    return np.vstack([top, bottom])
+def generator_wrenches(arms: np.ndarray, force_generators: np.ndarray) -> np.ndarray:
+    """V_w = A V_f (Section II-E): (6, k m), column i m + j = (g_ij, arm_i x g_ij), for
+    (k, m, 3) force generators at points with moment arms (k, 3) [m]."""
+    k, m, _ = force_generators.shape
+    columns = np.empty((6, k * m))
+    columns[:3] = force_generators.reshape(k * m, 3).T
+    columns[3:] = cross(arms[:, None, :], force_generators).reshape(k * m, 3).T
+    return columns
+
+
+def gravito_inertial_offset(arms: np.ndarray, offsets: np.ndarray, weight: float,
+                            origin: np.ndarray) -> np.ndarray:
+    """d of eq. (3), robust (d - A l, Section V-C) and about the origin o: (6,) [N, N m].
+
+    d = (0, 0, W, 0, 0, 0) - A l, then T d = d - D_xy o (module docstring)."""
+    d = -wrench_of_forces(arms, offsets) if offsets.any() else np.zeros(6)
+    d[2] += weight
+    d[3] -= weight * origin[1]      # D_xy o: torque_x += W o_y, torque_y -= W o_x
+    d[4] += weight * origin[0]
+    return d
+
+
+def wrench_of_forces(arms: np.ndarray, forces: np.ndarray) -> np.ndarray:
+    """w = A f of eq. (2) for forces f_i [N] at points with moment arms p_i - o [m]: the
+    (6,) stacked net force and net moment [N, N m]."""
+    return np.concatenate([forces.sum(axis=0), cross(arms, forces).sum(axis=0)])
 
 
 @dataclass(frozen=True)
@@ -86,23 +104,19 @@ def build_wrench_model(stance: ContactSet, generators: int = 8, emax: float = 0.
     about ``origin`` (module docstring)."""
     force_generators = cone_generators(stance, generators, linearization)
     k, m, _ = force_generators.shape
-    origin = _ORIGIN_GRID * np.round(stance.points.mean(axis=0) / _ORIGIN_GRID)
-    arms = stance.points - origin
-    moments = np.cross(np.repeat(arms, m, axis=0), force_generators.reshape(k * m, 3))
-    wrench_generators = np.vstack([force_generators.reshape(k * m, 3).T, moments.T])
     weight = stance.mass * stance.gravity
-    D_xy = np.zeros((6, 2))
-    D_xy[3, 1] = weight     # m g^ c with g = (0, 0, -|g|): torque_x = m|g| c_y
-    D_xy[4, 0] = -weight    # torque_y = -m|g| c_x
-    offsets = robust_force_offsets(stance, emax)
+    offsets = robust_force_offsets(stance, emax)      # validates emax
     if float(emax) > _MAX_EMAX_PER_WEIGHT * weight:
         raise ValueError(f"emax: {float(emax):g} N is more than {_MAX_EMAX_PER_WEIGHT:g} times "
                          f"the robot's weight ({weight:g} N); the robust shift d - A l "
                          "cannot be computed in float64 that far out")
-    d = np.zeros(6)
-    d[2] = weight
-    d = d - contact_wrench_matrix(arms) @ offsets.reshape(-1)
-    d = d - D_xy @ origin[:2]
+    origin = moment_origin(stance.points)
+    arms = stance.points - origin
+    wrench_generators = generator_wrenches(arms, force_generators)
+    D_xy = np.zeros((6, 2))
+    D_xy[3, 1] = weight     # m g^ c with g = (0, 0, -|g|): torque_x = m|g| c_y
+    D_xy[4, 0] = -weight    # torque_y = -m|g| c_x
+    d = gravito_inertial_offset(arms, offsets, weight, origin)
     for array in (wrench_generators, D_xy, d, offsets, origin):
         array.setflags(write=False)
     return WrenchModel(stance, int(generators), float(emax), linearization, force_generators,

@@ -309,3 +309,33 @@ def test_tracing_failure_raises_equilibrium_error(monkeypatch):
     monkeypatch.setattr(kernel_module._kernel, "trace", failing)
     with pytest.raises(EquilibriumError, match="tracing failed"):
         build_model(flat_biped().contact_set(), "pp", 8)
+
+
+# ------------------------------------------------------------------ qf's hull
+
+@pytest.mark.parametrize("seed", range(20))
+def test_the_hull_of_points_matches_scipy(seed):
+    """hull.convex_hull (Andrew's monotone chain) against scipy's Qhull, duplicates and
+    collinear points included."""
+    from scipy.spatial import ConvexHull
+
+    from robust_equilibrium_ros.hull import convex_hull
+
+    rng = np.random.default_rng(seed)
+    points = rng.uniform(-1, 1, (int(rng.integers(3, 40)), 2))
+    points = np.vstack([points, points[:3], 0.5 * (points[0] + points[1])])
+    expected = points[ConvexHull(points).vertices]
+    got = convex_hull(points)
+    assert got.shape == expected.shape
+    start = int(np.argmin(np.hypot(*(expected - got[0]).T)))
+    np.testing.assert_allclose(np.roll(expected, -start, axis=0), got, atol=0)
+
+
+def test_collinear_points_give_a_segment_and_one_point_a_point():
+    from robust_equilibrium_ros.hull import polygon_from_points
+
+    segment = polygon_from_points([[0, 0], [1, 1], [0.5, 0.5], [2, 2]])
+    np.testing.assert_allclose(np.sort(segment.vertices, axis=0), [[0, 0], [2, 2]])
+    assert segment.area == 0.0 and segment.bounded
+    point = polygon_from_points([[0.3, 0.4]] * 3)
+    np.testing.assert_allclose(point.vertices, [[0.3, 0.4]])

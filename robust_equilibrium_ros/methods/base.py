@@ -4,10 +4,11 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from enum import Enum
+from functools import cached_property
 
 import numpy as np
 
-from ..cones import INNER
+from ..cones import INNER, OUTER, force_error_bound, generator_count
 from ..contacts import ContactSet
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..wrench import WrenchModel, build_wrench_model
@@ -78,6 +79,8 @@ class EquilibriumModel:
     has_region = True
     #: the type of ``self.stats`` (a method with counters of its own subclasses it)
     stats_class: type[ModelStats] = ModelStats
+    #: the cone linearizations the method accepts
+    linearizations: tuple[str, ...] = (INNER, OUTER)
 
     def __init__(self, stance: ContactSet, generators: int = 8, emax: float = 0.0,
                  linearization: str = INNER):
@@ -85,7 +88,12 @@ class EquilibriumModel:
             raise ValueError("stance: expected a ContactSet")
         started = time.perf_counter()
         self.stance = stance
-        self.wrench: WrenchModel = build_wrench_model(stance, generators, emax, linearization)
+        self._generators = generator_count(generators)
+        self._emax = force_error_bound(emax)
+        if linearization not in self.linearizations:
+            raise ValueError(f"linearization: {self.name} takes one of "
+                             f"{', '.join(self.linearizations)}, got {linearization!r}")
+        self.linearization = linearization
         self.stats = self.stats_class()
         self._scale = max(float(np.ptp(stance.points[:, :2], axis=0).max()), 0.1)
         self._build()
@@ -97,13 +105,22 @@ class EquilibriumModel:
         model (pp, qf) keeps 0, an incremental one (ip, ipr) counts its refinements."""
         return 0
 
+    @cached_property
+    def wrench(self) -> WrenchModel:
+        """The GIW matrices of eqs. (2)-(3), built when a method first needs them (qf's
+        hull never does)."""
+        return build_wrench_model(self.stance, self._generators, self._emax,
+                                  self.linearization)
+
     @property
     def generators(self) -> int:
-        return self.wrench.generators
+        """m, generators per friction cone."""
+        return self._generators
 
     @property
     def emax(self) -> float:
-        return self.wrench.force_error_bound
+        """The force-tracking error bound [N] (Section V)."""
+        return self._emax
 
     def _build(self) -> None:
         """Per-stance preparation (override)."""
