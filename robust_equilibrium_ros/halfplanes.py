@@ -118,7 +118,7 @@ def _assemble(normals, offsets, interior, scale) -> SupportPolygon:
     box_normals = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
     clip_normals = np.vstack([normals, box_normals])
     clip_offsets = np.concatenate([offsets, np.full(4, box) + box_normals @ np.zeros(2)])
-    polygon = _clip_box(clip_normals, clip_offsets, box, tolerance=1e-9 * scale)
+    polygon = clip_square(clip_normals, clip_offsets, box, tolerance=1e-9 * scale)
     if polygon.shape[0] == 0:
         return SupportPolygon.empty_region()
     on_box = np.any(np.abs(np.abs(polygon) - box) <= 1e-6 * box, axis=1)
@@ -179,7 +179,7 @@ def _rows_of_pieces(normals, offsets, starts, units, t_low, t_high, scale):
     return normals, offsets, starts, units, t_low, t_high
 
 
-def _clip_box(normals, offsets, box, tolerance) -> np.ndarray:
+def clip_square(normals, offsets, box, tolerance) -> np.ndarray:
     """Sutherland-Hodgman: clip the square [-box, box]^2 by each half-plane, CCW out."""
     polygon = np.array([[box, box], [-box, box], [-box, -box], [box, -box]], dtype=float)
     for a, b in zip(normals, offsets):

@@ -61,8 +61,12 @@ class SupportSystem:
 
     @classmethod
     def of(cls, wrench: WrenchModel) -> SupportSystem:
-        V = wrench.wrench_generators
-        d = wrench.d / wrench.weight
+        return cls.of_wrenches(wrench.wrench_generators, wrench.d, wrench.weight)
+
+    @classmethod
+    def of_wrenches(cls, V: np.ndarray, d: np.ndarray, weight: float) -> SupportSystem:
+        """From V_w (6, n) and the (robust) d (6,) of eq. (3), W = m|g| [N]."""
+        d = d / weight
         return cls(np.ascontiguousarray(V[[0, 1, 2, 5]]),
                    np.ascontiguousarray(np.vstack([-V[4], V[3]])),
                    np.ascontiguousarray(d[[0, 1, 2, 5]]), np.array([d[4], -d[3]]))

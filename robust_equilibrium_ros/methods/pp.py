@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..certified import certify
+from ..cones import CERTIFIED, INNER, OUTER
 from ..tracing import trace_support_polygon
 from .base import PolygonModel
 from .pp_cdd import cdd_support_polygon
@@ -29,10 +31,20 @@ class PPStats(ModelStats):
         pivots: simplex pivots of boundary tracing (0 for cdd).
         traces: kernel traces (1 for a bounded region, 2 for an unbounded one, a few
             more when the region has no bounded direction from the start).
+        generators_used: generators per cone of the polygon answered from.
+        bound_achieved: [m] certified only: the Hausdorff distance between the inner and
+            outer polygons, the guaranteed bound on the answer's error (certified.py).
+        tolerance_met: certified only: False when the generator cap came first (then
+            the answers are still safe, but bound_achieved > tolerance).
+        certify_rounds: certified only: refinement rounds.
     """
 
     pivots: int = 0
     traces: int = 0
+    generators_used: int = 0
+    bound_achieved: float = 0.0
+    tolerance_met: bool = True
+    certify_rounds: int = 0
 
 
 class PPModel(PolygonModel):
@@ -46,6 +58,7 @@ class PPModel(PolygonModel):
     name = "pp"
     accepts_projection = True
     stats_class = PPStats
+    linearizations = (INNER, OUTER, CERTIFIED)
 
     def __init__(self, stance, generators: int = 8, emax: float = 0.0,
                  linearization: str = "inner", projection: str = "trace",
@@ -53,11 +66,19 @@ class PPModel(PolygonModel):
         if projection not in PROJECTIONS:
             raise ValueError(f"projection: expected one of {', '.join(PROJECTIONS)}, "
                              f"got {projection!r}")
+        if linearization == CERTIFIED and projection != "trace":
+            raise ValueError("projection: linearization 'certified' traces its polygons; "
+                             f"{projection!r} is not available for it")
         self.projection = projection
         self.tolerance = tolerance
+        self.certified = None
         super().__init__(stance, generators, emax, linearization)
 
     def _build(self) -> None:
+        self.stats.generators_used = self.generators
+        if self.linearization == CERTIFIED:
+            self._build_certified()
+            return
         if self.projection == "cdd":
             self._polygon = cdd_support_polygon(self.wrench, self._scale)
             return
@@ -65,3 +86,16 @@ class PPModel(PolygonModel):
         self._polygon = traced.polygon
         self.stats.pivots = traced.pivots
         self.stats.traces = traced.traces
+
+    def _build_certified(self) -> None:
+        """Inner and outer pyramids refined until they bracket the true cones to within
+        ``tolerance`` (certified.py); the answers come from the inner polygon."""
+        region = certify(self.stance, self.emax, self.tolerance, self.generators)
+        self.certified = region
+        self._polygon = region.polygon
+        self.stats.pivots = region.pivots
+        self.stats.traces = 2 * region.rounds
+        self.stats.generators_used = region.generators
+        self.stats.bound_achieved = region.bound
+        self.stats.tolerance_met = region.tolerance_met
+        self.stats.certify_rounds = region.rounds
