@@ -1,0 +1,242 @@
+#!/usr/bin/env python3
+"""The C kernel under AddressSanitizer (issue 8: "an AddressSanitizer run in a benchmark").
+
+    .venv/bin/python benchmarks/asan_kernel.py [--all-seeded] [--fuzz 2000] [--keep] [--json]
+    (bench_pp.py --asan runs it too)
+
+What it does, in a temporary directory (the tree's own _kernel*.so is never touched):
+1. builds robust_equilibrium_ros/_kernel.c with gcc ``-fsanitize=address
+   -fno-omit-frame-pointer -g -O1`` into a copy of the package (Python sources copied, no
+   .so of the tree);
+2. a canary: a 4-int heap buffer read at index 4, built and run the same way, must be
+   reported by ASan (so "0 errors" below means something);
+3. runs, with ``LD_PRELOAD=$(gcc -print-file-name=libasan.so)`` and
+   ``ASAN_OPTIONS=detect_leaks=0`` (CPython's own allocations are not leaks to chase here),
+   pytest on copies of test/test_kernel.py (the kernel's hostile inputs: shapes, dtypes,
+   NaN, inf, huge values, non-contiguous and read-only arrays, random hostile systems) and
+   test/test_tracing.py without its 500-stance cdd comparison (its first 2 chunks of 50
+   stances only; --all-seeded: all 10), a plugin asserting that the ASan build is the one
+   imported;
+4. a raw fuzz of the C entry points themselves (no Python wrapper in front): random shapes,
+   strides, dtypes, lengths and magnitudes to ``_kernel.trace`` and ``_kernel.signed_distance``,
+   and real stances of 1-6 contacts x 3-256 generators through build_model + check.
+ASan aborts the process at its first error and writes its report to ``asan.<pid>`` files;
+the summary counts those reports ("0 errors" when there are none).
+"""
+from __future__ import annotations
+
+import argparse
+import glob
+import json
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+PACKAGE = "robust_equilibrium_ros"
+FLAGS = ["-std=c99", "-O1", "-g", "-fsanitize=address", "-fno-omit-frame-pointer",
+         "-fPIC", "-shared", "-Wall", "-Wextra"]
+CANARY = r"""
+#include <stdlib.h>
+int oob(int i) { int *a = malloc(4 * sizeof(int)); int v; a[0] = 1; v = a[i]; free(a); return v; }
+"""
+PLUGIN = """
+import os
+def pytest_sessionstart(session):
+    from robust_equilibrium_ros import _kernel
+    assert _kernel.__file__.startswith(os.environ["ASAN_TREE"]), _kernel.__file__
+"""
+FUZZ = r"""
+import warnings
+import numpy as np
+warnings.simplefilter('ignore')
+from robust_equilibrium_ros import EquilibriumError, _kernel, build_model
+from robust_equilibrium_ros.examples import random_stance, random_coms
+
+rng = np.random.default_rng(802016)
+calls = refused = 0
+
+def array(shape, kind):
+    a = rng.standard_normal(shape) * 10.0 ** rng.integers(-300, 300)
+    if kind == 1: a = a.astype(np.float32)
+    if kind == 2: a = np.asfortranarray(a) if a.ndim == 2 else a
+    if kind == 3 and a.size: a.flat[rng.integers(a.size)] = rng.choice([np.nan, np.inf, -np.inf])
+    if kind == 4: a = np.repeat(a, 2, axis=-1)[..., ::2]          # a strided view
+    if kind == 5: a = a.astype(np.int64)
+    return a
+
+def shape(ndim_max=3):
+    return tuple(int(v) for v in rng.integers(0, 9, size=int(rng.integers(0, ndim_max + 1))))
+
+for _ in range(FUZZ_COUNT):
+    p, n = int(rng.integers(0, 9)), int(rng.integers(0, 40))
+    kinds = rng.choice(6, size=4, p=[0.6, 0.08, 0.08, 0.08, 0.08, 0.08])
+    M = array((p, n) if rng.random() < 0.8 else shape(), kinds[0])
+    L = array((2, n) if rng.random() < 0.8 else shape(), kinds[1])
+    b = array((p,) if rng.random() < 0.8 else shape(), kinds[2])
+    d = rng.standard_normal(2) * 10.0 ** rng.integers(-300, 300, size=2)
+    try:
+        _kernel.trace(M, L, b, float(d[0]), float(d[1]), int(rng.integers(-5, 3000)))
+    except (ValueError, TypeError, OverflowError):
+        refused += 1
+    calls += 1
+    e, q, m = int(rng.integers(0, 12)), int(rng.integers(0, 12)), int(rng.integers(0, 50))
+    rows = array((e, 3) if rng.random() < 0.8 else shape(), kinds[3])
+    pieces = np.column_stack([rng.standard_normal((q, 4)),
+                              np.sort(rng.standard_normal((q, 2)) * 1e3, axis=1)])
+    if rng.random() < 0.2:
+        pieces[:, 5] = np.inf
+    points = array((m, 2) if rng.random() < 0.8 else shape(), int(rng.choice(6)))
+    out = np.empty(max(0, m + int(rng.integers(-1, 2)) * (rng.random() < 0.2)))
+    try:
+        _kernel.signed_distance(rows, pieces, points, bool(rng.random() < 0.5), out)
+    except (ValueError, TypeError):
+        refused += 1
+    calls += 1
+
+stances, failures = 0, []
+for contacts in range(1, 7):
+    for gens in (3, 4, 8, 16, 64, 256):
+        stance = random_stance(rng, contacts, max_tilt=np.radians(60))
+        for emax in (0.0, 5.0):
+            stances += 1
+            try:
+                model = build_model(stance, "pp", gens, emax)
+            except EquilibriumError as error:     # a refusal, not a memory error
+                failures.append(f"{contacts} contacts x {gens}, emax {emax}: {error}")
+                continue
+            model.check(random_coms(rng, stance, 1000))
+print(f"FUZZ {calls} raw calls ({refused} refused), {stances} stance builds + checks"
+      + (f" ({len(failures)} EquilibriumError: {'; '.join(failures)})" if failures else ""))
+"""
+
+
+def compile_shared(source: str, output: str) -> None:
+    include = sysconfig.get_paths()["include"]
+    subprocess.run(["gcc", *FLAGS, f"-I{include}", source, "-o", output], check=True,
+                   capture_output=True, text=True)
+
+
+def asan_env(tree: str, logs: str) -> dict:
+    libasan = subprocess.run(["gcc", "-print-file-name=libasan.so"], capture_output=True,
+                             text=True, check=True).stdout.strip()
+    if not os.path.isabs(libasan) or not os.path.exists(libasan):
+        raise RuntimeError(f"gcc has no libasan.so ({libasan!r})")
+    env = dict(os.environ)
+    env.update({"LD_PRELOAD": libasan, "ASAN_TREE": tree,
+                "ASAN_OPTIONS": f"detect_leaks=0:log_path={logs}/asan:verify_asan_link_order=0",
+                "PYTHONPATH": os.pathsep.join([tree, env.get("PYTHONPATH", "")]).rstrip(os.pathsep),
+                "PYTHONDONTWRITEBYTECODE": "1"})
+    return env
+
+
+def reports(logs: str) -> list[str]:
+    found = []
+    for path in sorted(glob.glob(os.path.join(logs, "asan.*"))):
+        with open(path, errors="replace") as handle:
+            text = handle.read()
+        if "ERROR: AddressSanitizer" in text:
+            found.append(text)
+    return found
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--all-seeded", action="store_true",
+                        help="all 10 chunks of test_tracing's 500-stance comparison")
+    parser.add_argument("--fuzz", type=int, default=2000, help="raw fuzz iterations")
+    parser.add_argument("--keep", action="store_true", help="keep the temporary directory")
+    parser.add_argument("--json", action="store_true", help="last line: a JSON summary")
+    args = parser.parse_args(argv)
+    work = tempfile.mkdtemp(prefix="asan_kernel_")
+    tree, logs = os.path.join(work, "tree"), os.path.join(work, "logs")
+    os.makedirs(logs)
+    result = {"workdir": work}
+    try:
+        shutil.copytree(os.path.join(ROOT, PACKAGE), os.path.join(tree, PACKAGE),
+                        ignore=shutil.ignore_patterns("*.so", "__pycache__"))
+        shutil.copytree(os.path.join(ROOT, "test"), os.path.join(tree, "test"),
+                        ignore=shutil.ignore_patterns("__pycache__"))
+        suffix = sysconfig.get_config_var("EXT_SUFFIX")
+        compile_shared(os.path.join(ROOT, PACKAGE, "_kernel.c"),
+                       os.path.join(tree, PACKAGE, "_kernel" + suffix))
+        with open(os.path.join(work, "canary.c"), "w") as handle:
+            handle.write(CANARY)
+        compile_shared(os.path.join(work, "canary.c"), os.path.join(work, "canary.so"))
+        with open(os.path.join(tree, "asan_check.py"), "w") as handle:
+            handle.write(PLUGIN)
+        env = asan_env(tree, logs)
+        result["libasan"] = env["LD_PRELOAD"]
+        result["flags"] = " ".join(FLAGS)
+        # 2. the canary must be caught
+        canary_logs = os.path.join(work, "canary_logs")
+        os.makedirs(canary_logs)
+        library = os.path.join(work, "canary.so")
+        subprocess.run([sys.executable, "-c", f"import ctypes; ctypes.CDLL({library!r}).oob(4)"],
+                       env=asan_env(tree, canary_logs), capture_output=True, text=True)
+        result["canary_caught"] = any("heap-buffer-overflow" in r for r in reports(canary_logs))
+        # 3. the kernel's tests
+        chunks = range(10) if args.all_seeded else range(2)
+        select = [os.path.join("test", "test_tracing.py")
+                  + f"::test_trace_matches_cdd_on_seeded_stances[{c}]" for c in chunks]
+        command = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p",
+                   "asan_check", "-m", "not long", "--rootdir", tree,
+                   os.path.join("test", "test_kernel.py"),
+                   os.path.join("test", "test_tracing.py"), "-k",
+                   "not test_trace_matches_cdd_on_seeded_stances"]
+        pytest_run = subprocess.run(command, cwd=tree, env=env, capture_output=True, text=True)
+        seeded_run = subprocess.run(command[:-4] + select, cwd=tree, env=env,
+                                    capture_output=True, text=True)
+        result["pytest"] = _last_line(pytest_run)
+        result["pytest_seeded"] = _last_line(seeded_run)
+        result["pytest_exit"] = [pytest_run.returncode, seeded_run.returncode]
+        # 4. raw fuzz
+        fuzz = subprocess.run([sys.executable, "-c", FUZZ.replace("FUZZ_COUNT", str(args.fuzz))],
+                              cwd=tree, env=env, capture_output=True, text=True)
+        result["fuzz"] = _last_line(fuzz)
+        result["fuzz_exit"] = fuzz.returncode
+        found = reports(logs)
+        result["errors"] = len(found)
+        result["reports"] = [r[:4000] for r in found]
+        crashed = [code for code in result["pytest_exit"] + [fuzz.returncode] if code != 0]
+        result["summary"] = _summary(result, args, crashed, chunks)
+    except (subprocess.CalledProcessError, RuntimeError, OSError) as error:
+        detail = getattr(error, "stderr", "") or ""
+        result["errors"] = None
+        result["summary"] = f"could not run: {error} {detail.strip()[-500:]}"
+    finally:
+        if not args.keep:
+            shutil.rmtree(work, ignore_errors=True)
+    print(result["summary"])
+    for text in result.get("reports", []):
+        print(text)
+    if args.json:
+        print(json.dumps(result))
+    return 0 if result.get("errors") == 0 and "could not" not in result["summary"] else 1
+
+
+def _last_line(done) -> str:
+    lines = (done.stdout.strip() or done.stderr.strip() or "no output").splitlines()
+    return lines[-1]
+
+
+def _summary(result, args, crashed, chunks) -> str:
+    verdict = ("**0 errors**" if result["errors"] == 0 else f"**{result['errors']} ASan "
+               "report(s)** (below / in the JSON)")
+    return (f"Command: `benchmarks/asan_kernel.py{' --all-seeded' if args.all_seeded else ''}"
+            f" --fuzz {args.fuzz}`. _kernel.c built with gcc `{result['flags']}`, loaded with "
+            f"`LD_PRELOAD={result['libasan']}`, `ASAN_OPTIONS=detect_leaks=0`. Canary (a "
+            f"heap read one past a 4-int buffer) caught: {result['canary_caught']}. "
+            f"test_kernel.py + test_tracing.py without the seeded comparison: "
+            f"{result['pytest']}; test_tracing.py seeded chunks {list(chunks)} "
+            f"({50 * len(chunks)} stances vs cdd): {result['pytest_seeded']}; raw fuzz of the "
+            f"C entry points: {result['fuzz']}. Result: {verdict}"
+            + (f"; non-zero exits: {crashed}" if crashed else "") + ".")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
