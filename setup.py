@@ -18,7 +18,7 @@ setup(
     # the exact polygon's C99 kernel (robust_equilibrium_ros/_kernel.c): no third-party
     # library, only the compiler and Python headers that pycddlib's build needs anyway
     ext_modules=[Extension(PACKAGE + "._kernel", ["robust_equilibrium_ros/_kernel.c"],
-                           extra_compile_args=["-std=c99", "-O2", "-Wall", "-Wextra"])],
+                           extra_compile_args=["-std=c99", "-O3", "-Wall", "-Wextra"])],
     python_requires=">=3.10",
     install_requires=["numpy", "scipy", "pycddlib>=3", "proxsuite", "highspy"],
     zip_safe=False,

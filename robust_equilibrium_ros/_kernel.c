@@ -30,6 +30,7 @@
 #include <Python.h>
 
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -414,8 +415,9 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
 
 /* ------------------------------------------------------------------ argument checks */
 
-static int get_matrix(PyObject *object, const char *name, Py_buffer *view, int rows,
-                      Py_ssize_t columns, int writable)
+/* A C-contiguous float64 buffer: (rows, columns) when ndim is 2, (columns,) when 1. */
+static int get_matrix(PyObject *object, const char *name, Py_buffer *view, int ndim,
+                      Py_ssize_t rows, Py_ssize_t columns, int writable)
 {
     int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
     if (PyObject_GetBuffer(object, view, flags) != 0) {
@@ -432,8 +434,7 @@ static int get_matrix(PyObject *object, const char *name, Py_buffer *view, int r
         PyBuffer_Release(view);
         return 0;
     }
-    int ndim = rows > 0 ? 2 : 1;
-    Py_ssize_t expected_rows = rows > 0 ? rows : columns;
+    Py_ssize_t expected_rows = ndim == 2 ? rows : columns;
     if (view->ndim != ndim || view->shape == NULL || view->shape[0] != expected_rows
         || (ndim == 2 && view->shape[1] != columns)) {
         PyErr_Format(PyExc_ValueError, "%s: wrong shape", name);
@@ -501,12 +502,12 @@ static PyObject *kernel_trace(PyObject *self, PyObject *args)
                      MAX_ROWS, MAX_COLUMNS);
         return NULL;
     }
-    if (!get_matrix(m_object, "M", &m_view, (int)p, n, 0)) return NULL;
-    if (!get_matrix(l_object, "L", &l_view, 2, n, 0)) {
+    if (!get_matrix(m_object, "M", &m_view, 2, p, n, 0)) return NULL;
+    if (!get_matrix(l_object, "L", &l_view, 2, 2, n, 0)) {
         PyBuffer_Release(&m_view);
         return NULL;
     }
-    if (!get_matrix(b_object, "b", &b_view, 0, p, 0)) {
+    if (!get_matrix(b_object, "b", &b_view, 1, 0, p, 0)) {
         PyBuffer_Release(&m_view);
         PyBuffer_Release(&l_view);
         return NULL;
@@ -580,7 +581,104 @@ static double piece_distance(const double *piece, double cx, double cy)
     double t = dx * piece[2] + dy * piece[3];
     if (t < piece[4]) t = piece[4];
     if (t > piece[5]) t = piece[5];
-    return hypot(dx - t * piece[2], dy - t * piece[3]);
+    double px = dx - t * piece[2], py = dy - t * piece[3];
+    /* sqrt is several times cheaper than hypot; hypot only where squares overflow */
+    if (fabs(px) < 1e150 && fabs(py) < 1e150) return sqrt(px * px + py * py);
+    return hypot(px, py);
+}
+
+/* The region's rows in columns (a_x, a_y, -b), so that the per-point loop over them is a
+ * plain vectorizable reduction. */
+typedef struct {
+    double *ax, *ay, *nb;
+    Py_ssize_t e;
+} Rows;
+
+static int rows_in_columns(const double *rows, Py_ssize_t e, Rows *out)
+{
+    out->e = e;
+    out->ax = (double *)malloc((size_t)(3 * (e > 0 ? e : 1)) * sizeof(double));
+    if (out->ax == NULL) {
+        PyErr_NoMemory();
+        return 0;
+    }
+    out->ay = out->ax + e;
+    out->nb = out->ay + e;
+    for (Py_ssize_t i = 0; i < e; ++i) {
+        out->ax[i] = rows[3 * i];
+        out->ay[i] = rows[3 * i + 1];
+        out->nb[i] = rows[3 * i + 2];
+    }
+    return 1;
+}
+
+/* Signed distance of (cx, cy) to the region of e rows and q pieces (checked by the
+ * caller: e >= 1, q >= 1, q == e when aligned). */
+static double point_distance(const Rows *rows, const double *pieces, Py_ssize_t q,
+                             int aligned, double cx, double cy)
+{
+    const Py_ssize_t e = rows->e;
+    const double *ax = rows->ax, *ay = rows->ay, *nb = rows->nb;
+    double worst = -HUGE_VAL;
+    for (Py_ssize_t i = 0; i < e; ++i) {      /* the common case: inside, max only */
+        double violation = ax[i] * cx + ay[i] * cy + nb[i];
+        worst = violation > worst ? violation : worst;
+    }
+    if (worst <= 0.0) return -worst;
+    Py_ssize_t worst_row = 0;
+    for (Py_ssize_t i = 0; i < e; ++i)
+        if (ax[i] * cx + ay[i] * cy + nb[i] == worst) {
+            worst_row = i;
+            break;
+        }
+    double nearest = HUGE_VAL;
+    if (aligned && q > 5) {
+        /* the nearest boundary point lies on the most violated row's piece or at one of
+         * its ends. The distance to that piece is an upper bound and the violation a lower
+         * bound of the true distance: equal, it is exact (the foot of the perpendicular
+         * lies inside the piece). Otherwise the nearest point is a vertex, and the two
+         * neighbours on each side are measured too, for rounding where rows nearly agree */
+        nearest = piece_distance(pieces + 6 * worst_row, cx, cy);
+        if (nearest <= worst * (1.0 + 1e-12)) return -nearest;
+        for (Py_ssize_t s = -2; s <= 2; ++s) {
+            Py_ssize_t i = ((worst_row + s) % q + q) % q;
+            double distance = piece_distance(pieces + 6 * i, cx, cy);
+            if (distance < nearest) nearest = distance;
+        }
+    } else {
+        for (Py_ssize_t i = 0; i < q; ++i) {
+            double distance = piece_distance(pieces + 6 * i, cx, cy);
+            if (distance < nearest) nearest = distance;
+        }
+    }
+    return -nearest;
+}
+
+/* Check the region's arrays (rows (e, 3), pieces (q, 6)) once; 0 with an exception set. */
+static int check_region(const double *rows, Py_ssize_t e, const double *pieces, Py_ssize_t q,
+                        int aligned)
+{
+    if (e < 1 || q < 1) {
+        PyErr_SetString(PyExc_ValueError, "rows, pieces: need at least one of each");
+        return 0;
+    }
+    if (aligned && q != e) {
+        PyErr_SetString(PyExc_ValueError, "pieces: aligned needs one piece per row");
+        return 0;
+    }
+    if (!all_finite(rows, 3 * e)) {
+        PyErr_SetString(PyExc_ValueError, "rows: contains NaN or inf");
+        return 0;
+    }
+    for (Py_ssize_t i = 0; i < q; ++i) {
+        const double *piece = pieces + 6 * i;
+        if (!all_finite(piece, 4) || isnan(piece[4]) || isnan(piece[5]) || piece[4] > piece[5]) {
+            PyErr_SetString(PyExc_ValueError,
+                            "pieces: need finite starts and units, t_low <= t_high");
+            return 0;
+        }
+    }
+    return 1;
 }
 
 PyDoc_STRVAR(distance_doc,
@@ -621,9 +719,8 @@ static PyObject *kernel_signed_distance(PyObject *self, PyObject *args)
             PyErr_Format(PyExc_ValueError, "%s: wrong number of dimensions", names[got]);
             break;
         }
-        if (!get_matrix(objects[got], names[got], &views[got],
-                        widths[got] ? (int)lengths[got] : 0,
-                        widths[got] ? widths[got] : lengths[got], got == 3))
+        if (!get_matrix(objects[got], names[got], &views[got], widths[got] ? 2 : 1,
+                        lengths[got], widths[got] ? widths[got] : lengths[got], got == 3))
             break;
         if (widths[got] && lengths[got] > 0x7fffffff) {
             PyErr_Format(PyExc_ValueError, "%s: too many rows", names[got]);
@@ -639,63 +736,21 @@ static PyObject *kernel_signed_distance(PyObject *self, PyObject *args)
         const double *points = (const double *)views[2].buf;
         double *out = (double *)views[3].buf;
         Py_ssize_t e = lengths[0], q = lengths[1], n = lengths[2];
-        if (e < 1 || q < 1) {
-            PyErr_SetString(PyExc_ValueError, "rows, pieces: need at least one of each");
-            goto release;
-        }
         if (lengths[3] != n) {
             PyErr_SetString(PyExc_ValueError, "out: must have one entry per point");
             goto release;
         }
-        if (aligned && q != e) {
-            PyErr_SetString(PyExc_ValueError, "pieces: aligned needs one piece per row");
+        if (!check_region(rows, e, pieces, q, aligned)) goto release;
+        if (!all_finite(points, 2 * n)) {
+            PyErr_SetString(PyExc_ValueError, "points: contains NaN or inf");
             goto release;
         }
-        if (!all_finite(rows, 3 * e) || !all_finite(points, 2 * n)) {
-            PyErr_SetString(PyExc_ValueError, "rows, points: must be finite");
-            goto release;
-        }
-        for (Py_ssize_t i = 0; i < q; ++i) {
-            const double *piece = pieces + 6 * i;
-            if (!all_finite(piece, 4) || isnan(piece[4]) || isnan(piece[5])
-                || piece[4] > piece[5]) {
-                PyErr_SetString(PyExc_ValueError,
-                                "pieces: need finite starts and units, t_low <= t_high");
-                goto release;
-            }
-        }
-        for (Py_ssize_t k = 0; k < n; ++k) {
-            const double cx = points[2 * k], cy = points[2 * k + 1];
-            double worst = -HUGE_VAL;
-            Py_ssize_t worst_row = 0;
-            for (Py_ssize_t i = 0; i < e; ++i) {
-                double violation = rows[3 * i] * cx + rows[3 * i + 1] * cy + rows[3 * i + 2];
-                if (violation > worst) {
-                    worst = violation;
-                    worst_row = i;
-                }
-            }
-            if (worst <= 0.0) {
-                out[k] = -worst;
-                continue;
-            }
-            double nearest = HUGE_VAL;
-            if (aligned && q > 5) {
-                /* the nearest boundary point lies on the most violated row's piece or at
-                 * one of its ends; neighbours too, for rounding where rows nearly agree */
-                for (Py_ssize_t s = -2; s <= 2; ++s) {
-                    Py_ssize_t i = ((worst_row + s) % q + q) % q;
-                    double distance = piece_distance(pieces + 6 * i, cx, cy);
-                    if (distance < nearest) nearest = distance;
-                }
-            } else {
-                for (Py_ssize_t i = 0; i < q; ++i) {
-                    double distance = piece_distance(pieces + 6 * i, cx, cy);
-                    if (distance < nearest) nearest = distance;
-                }
-            }
-            out[k] = -nearest;
-        }
+        Rows columns;
+        if (!rows_in_columns(rows, e, &columns)) goto release;
+        for (Py_ssize_t k = 0; k < n; ++k)
+            out[k] = point_distance(&columns, pieces, q, aligned, points[2 * k],
+                                    points[2 * k + 1]);
+        free(columns.ax);
         Py_INCREF(Py_None);
         result = Py_None;
     }
@@ -704,9 +759,170 @@ release:
     return result;
 }
 
+
+/* ------------------------------------------------------------------ answer_query() */
+
+/* A (count, width) float64 table: probe its leading dimension, then check it all. */
+static int get_table(PyObject *object, const char *name, int width, Py_buffer *view,
+                     Py_ssize_t *count)
+{
+    Py_buffer probe;
+    if (PyObject_GetBuffer(object, &probe, PyBUF_ND) != 0) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_ValueError, "%s: expected a float64 array", name);
+        return 0;
+    }
+    int ok = probe.ndim == 2 && probe.shape != NULL;
+    *count = ok ? probe.shape[0] : -1;
+    PyBuffer_Release(&probe);
+    if (!ok) {
+        PyErr_Format(PyExc_ValueError, "%s: expected a 2-D array", name);
+        return 0;
+    }
+    return get_matrix(object, name, view, 2, *count, width, 0);
+}
+
+static void put_u32(unsigned char *out, uint32_t value)
+{
+    for (int i = 0; i < 4; ++i) out[i] = (unsigned char)(value >> (8 * i));
+}
+
+static void put_f64(unsigned char *out, double value)
+{
+    uint64_t bits;
+    memcpy(&bits, &value, 8);
+    for (int i = 0; i < 8; ++i) out[i] = (unsigned char)(bits >> (8 * i));
+}
+
+static double get_f64(const unsigned char *in, int big_endian)
+{
+    uint64_t bits = 0;
+    for (int i = 0; i < 8; ++i)
+        bits |= (uint64_t)in[big_endian ? 7 - i : i] << (8 * i);
+    double value;
+    memcpy(&value, &bits, 8);
+    return value;
+}
+
+#define POSE_BYTES 56
+#define POINT_STEP 48
+
+PyDoc_STRVAR(answer_doc,
+"answer_query(query, poses_offset, count, big_endian, head, fields, rows, pieces,\n"
+"             aligned, region, tolerance, stance_sec, stance_nanosec)\n"
+"    -> (result, invalid)\n\n"
+"The node's whole answer to a CoM query on a polygon model, in one call: read `count`\n"
+"poses (7 float64 each) at byte `poses_offset` of the serialized PoseArray `query`,\n"
+"measure each CoM's signed distance to the region, and write the serialized result\n"
+"PointCloud2: `head` (the query's header bytes, encapsulation included), padding, height\n"
+"1, width count, the constant `fields` bytes, then the 48-byte points (x y z float64,\n"
+"equilibrium uint8 @24, status uint8 @25, stance_sec uint32 @28, margin float64 @32,\n"
+"stance_nanosec uint32 @40) and is_dense. region: 0 the rows/pieces, 1 empty (margin\n"
+"-inf), 2 the whole plane (+inf). A CoM with a NaN or inf coordinate gets status 1,\n"
+"margin NaN. equilibrium = margin >= -tolerance. invalid: how many got status 1.");
+
+static PyObject *kernel_answer_query(PyObject *self, PyObject *args)
+{
+    PyObject *rows_object, *pieces_object;
+    Py_buffer query, head, fields, rows_view, pieces_view;
+    Py_ssize_t offset, count;
+    int big_endian, aligned, region;
+    double tolerance;
+    unsigned long stance_sec, stance_nanosec;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*nnpy*y*OOpidkk", &query, &offset, &count, &big_endian,
+                          &head, &fields, &rows_object, &pieces_object, &aligned, &region,
+                          &tolerance, &stance_sec, &stance_nanosec))
+        return NULL;
+    PyObject *result = NULL;
+    Py_ssize_t e = 0, q = 0;
+    int have_rows = 0, have_pieces = 0;
+    if (offset < 0 || count < 0 || offset > query.len
+        || count > (query.len - offset) / POSE_BYTES) {
+        PyErr_SetString(PyExc_ValueError, "query: the poses do not fit in the message");
+        goto release;
+    }
+    if (region < 0 || region > 2 || !(tolerance >= 0.0) || !isfinite(tolerance)) {
+        PyErr_SetString(PyExc_ValueError, "region, tolerance: out of range");
+        goto release;
+    }
+    if (head.len < 4 || fields.len % 4 != 0 || count > (PY_SSIZE_T_MAX - 4096) / POINT_STEP) {
+        PyErr_SetString(PyExc_ValueError, "head, fields: not a header and a field list");
+        goto release;
+    }
+    if (!(have_rows = get_table(rows_object, "rows", 3, &rows_view, &e))) goto release;
+    if (!(have_pieces = get_table(pieces_object, "pieces", 6, &pieces_view, &q))) goto release;
+    const double *rows = (const double *)rows_view.buf;
+    const double *pieces = (const double *)pieces_view.buf;
+    if (region == 0 && !check_region(rows, e, pieces, q, aligned)) goto release;
+    Rows columns = {NULL, NULL, NULL, 0};
+    if (!rows_in_columns(rows, e, &columns)) goto release;
+    {
+        /* layout: head | pad to 4 (from the payload start, byte 4) | height width | fields
+         * | is_bigendian pad3 point_step row_step data_length | points | is_dense */
+        Py_ssize_t pad = (4 - (head.len - 4) % 4) % 4;
+        Py_ssize_t size = head.len + pad + 8 + fields.len + 16 + POINT_STEP * count + 1;
+        result = PyBytes_FromStringAndSize(NULL, size);
+        if (result == NULL) {
+            free(columns.ax);
+            goto release;
+        }
+        unsigned char *out = (unsigned char *)PyBytes_AS_STRING(result);
+        memset(out, 0, (size_t)size);
+        memcpy(out, head.buf, (size_t)head.len);
+        unsigned char *cursor = out + head.len + pad;
+        put_u32(cursor, 1);
+        put_u32(cursor + 4, (uint32_t)count);
+        memcpy(cursor + 8, fields.buf, (size_t)fields.len);
+        cursor += 8 + fields.len;
+        put_u32(cursor + 4, POINT_STEP);
+        put_u32(cursor + 8, (uint32_t)(POINT_STEP * count));
+        put_u32(cursor + 12, (uint32_t)(POINT_STEP * count));
+        cursor += 16;
+        const unsigned char *poses = (const unsigned char *)query.buf + offset;
+        Py_ssize_t invalid = 0;
+        for (Py_ssize_t k = 0; k < count; ++k) {
+            const unsigned char *pose = poses + POSE_BYTES * k;
+            unsigned char *point = cursor + POINT_STEP * k;
+            double x = get_f64(pose, big_endian), y = get_f64(pose + 8, big_endian);
+            double z = get_f64(pose + 16, big_endian), margin;
+            put_f64(point, x);
+            put_f64(point + 8, y);
+            put_f64(point + 16, z);
+            if (!(isfinite(x) && isfinite(y) && isfinite(z))) {
+                point[25] = 1;
+                margin = NAN;
+                invalid += 1;
+            } else if (region == 1) {
+                margin = -HUGE_VAL;
+            } else if (region == 2) {
+                margin = HUGE_VAL;
+            } else {
+                margin = point_distance(&columns, pieces, q, aligned, x, y);
+            }
+            point[24] = margin >= -tolerance ? 1 : 0;
+            put_u32(point + 28, (uint32_t)stance_sec);
+            put_f64(point + 32, margin);
+            put_u32(point + 40, (uint32_t)stance_nanosec);
+        }
+        out[size - 1] = invalid == 0 ? 1 : 0;
+        free(columns.ax);
+        PyObject *pair = Py_BuildValue("(Nn)", result, invalid);
+        result = pair;
+    }
+release:
+    if (have_rows) PyBuffer_Release(&rows_view);
+    if (have_pieces) PyBuffer_Release(&pieces_view);
+    PyBuffer_Release(&query);
+    PyBuffer_Release(&head);
+    PyBuffer_Release(&fields);
+    return result;
+}
+
 static PyMethodDef kernel_methods[] = {
     {"trace", kernel_trace, METH_VARARGS, trace_doc},
     {"signed_distance", kernel_signed_distance, METH_VARARGS, distance_doc},
+    {"answer_query", kernel_answer_query, METH_VARARGS, answer_doc},
     {NULL, NULL, 0, NULL},
 };
 

@@ -135,6 +135,18 @@ class SupportPolygon:
                    np.array([along, -along]), np.array(pieces), True)
 
     # ------------------------------------------------------------------ queries
+    #: ``distance_tables()`` region codes of the C kernel
+    REGION, EMPTY, WHOLE_PLANE = 0, 1, 2
+
+    def distance_tables(self) -> tuple[np.ndarray, np.ndarray, bool, int]:
+        """What the C kernel measures distances with: (rows (e, 3) of (a_x, a_y, -b),
+        pieces (q, 6), aligned, region code: REGION, EMPTY or WHOLE_PLANE)."""
+        if self.empty:
+            return self._rows, self.pieces, False, self.EMPTY
+        if self.normals.shape[0] == 0:
+            return self._rows, self.pieces, False, self.WHOLE_PLANE
+        return self._rows, self.pieces, self.aligned, self.REGION
+
     @property
     def area(self) -> float:
         """Area [m^2] (inf when unbounded, 0 when empty or degenerate)."""

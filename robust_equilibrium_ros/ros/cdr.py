@@ -143,8 +143,25 @@ def decode_header(data: bytes) -> tuple[Header, int, str]:
     return Header(sec, nanosec, frame_id), offset, order
 
 
-def decode_pose_array(data: bytes) -> PoseArrayView:
-    """Decode serialized ``geometry_msgs/PoseArray`` bytes.
+@dataclass(frozen=True)
+class PoseArrayLayout:
+    """Where the poses of a serialized ``PoseArray`` are, without reading them.
+
+    Attributes:
+        header: the message header; header_bytes: as :attr:`PoseArrayView.header_bytes`.
+        offset: byte offset of the first pose (7 float64 each); count: poses.
+        big_endian: the message's byte order.
+    """
+
+    header: Header
+    header_bytes: bytes
+    offset: int
+    count: int
+    big_endian: bool
+
+
+def locate_poses(data: bytes) -> PoseArrayLayout:
+    """The header of serialized ``PoseArray`` bytes and where its poses lie.
 
     Raises:
         CdrError for truncated bytes, a pose count that does not match the size, or an
@@ -155,14 +172,28 @@ def decode_pose_array(data: bytes) -> PoseArrayView:
     # a reply copies these bytes, so they must be what encode_header would write
     header_bytes = bytes(data[:offset]) if little_endian else encode_header(header)
     count, offset = _read_u32(data, offset, order)
+    if count:
+        offset = _align(offset, 8)
+        size = count * _POSE_DOUBLES * 8
+        if offset + size > len(data):
+            raise CdrError(f"{count} poses need {offset + size} bytes, got {len(data)}")
+    return PoseArrayLayout(header, header_bytes, offset, count, order == ">")
+
+
+def decode_pose_array(data: bytes) -> PoseArrayView:
+    """Decode serialized ``geometry_msgs/PoseArray`` bytes.
+
+    Raises:
+        CdrError for truncated bytes, a pose count that does not match the size, or an
+        unknown encapsulation.
+    """
+    layout = locate_poses(data)
+    header, header_bytes, count = layout.header, layout.header_bytes, layout.count
     if count == 0:
         return PoseArrayView(header, np.zeros((0, _POSE_DOUBLES)), header_bytes)
-    offset = _align(offset, 8)
-    size = count * _POSE_DOUBLES * 8
-    if offset + size > len(data):
-        raise CdrError(f"{count} poses need {offset + size} bytes, got {len(data)}")
+    order = ">" if layout.big_endian else "<"
     poses = np.frombuffer(data, dtype=order + "f8", count=count * _POSE_DOUBLES,
-                          offset=offset).reshape(count, _POSE_DOUBLES)
+                          offset=layout.offset).reshape(count, _POSE_DOUBLES)
     # copy: native byte order, aligned, writable, and no reference to the DDS buffer
     return PoseArrayView(header, poses.astype(np.float64), header_bytes)
 
@@ -215,6 +246,8 @@ def _result_fields_bytes() -> bytes:
 
 
 _RESULT_FIELDS_BYTES = _result_fields_bytes()
+#: The constant ``fields`` block, for the C kernel that writes whole result clouds.
+RESULT_FIELDS_BYTES = _RESULT_FIELDS_BYTES
 
 
 def encode_result_cloud(header: Header | bytes, coms: np.ndarray, equilibrium: np.ndarray,

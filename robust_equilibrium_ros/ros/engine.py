@@ -17,8 +17,9 @@ import numpy as np
 from ..cache import ModelCache
 from ..contacts import ContactSet
 from ..methods import EquilibriumError, EquilibriumModel
-from ..methods.base import CONSERVATIVE
-from ..polygon import SupportPolygon
+from ..kernel import answer_query
+from ..methods.base import CONSERVATIVE, PolygonModel
+from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from . import cdr
 from .conversions import contact_frames
 from .params import NodeConfig
@@ -66,6 +67,8 @@ class Stance:
     reason: str = ""
     published_revision: int = -1  # model.revision when its polygon was last published
     published_at: float = 0.0     # [s, monotonic]
+    #: the fixed polygon of a pp/qf model, as the C kernel reads it (None otherwise)
+    region: tuple | None = None
 
     @property
     def stamp(self) -> tuple[int, int]:
@@ -155,7 +158,7 @@ class EquilibriumEngine:
         self.cache = ModelCache(config.cache_size)
         self.stance: Stance | None = None
         self.counters = EngineCounters()
-        self.last_answer: Answer | None = None
+        self._last_answer: Answer | tuple | None = None
         self._twins = TwinFilter()
         self._log = log
 
@@ -225,6 +228,8 @@ class EquilibriumEngine:
             self._refuse(stance, Status.INTERNAL_ERROR, f"model: {type(error).__name__}: "
                          f"{error}")
         else:
+            if isinstance(stance.model, PolygonModel):
+                stance.region = stance.model.support_polygon().distance_tables()
             self._log("info", f"stance {stance.name}: {len(points)} contacts, "
                       f"{self.config.method} model {'reused' if hit else 'built'}")
             if getattr(stance.model.stats, "tolerance_met", True) is False:
@@ -245,6 +250,11 @@ class EquilibriumEngine:
         to); that is counted and logged.
         """
         started = time.perf_counter()
+        result = self._answer_on_polygon(data)
+        if result is not None:
+            self.counters.record_latency(time.perf_counter() - started)
+            self.counters.queries += 1
+            return result
         view = self._decode(data, "queries")
         if view is None:
             return None
@@ -253,11 +263,50 @@ class EquilibriumEngine:
         stamp = self.stance.stamp if self.stance is not None else (0, 0)
         result = cdr.encode_result_cloud(view.header_bytes, coms, equilibrium, margin, status,
                                          stamp)
-        self.last_answer = Answer(view.header, coms, equilibrium, margin, status)
+        self._last_answer = Answer(view.header, coms, equilibrium, margin, status)
         self.counters.count(status)
         self.counters.record_latency(time.perf_counter() - started)
         self.counters.queries += 1
         return result
+
+    def _answer_on_polygon(self, data: bytes) -> bytes | None:
+        """The whole answer in one C call when the stance has a fixed polygon (pp, qf,
+        certified) and every point can be answered; None sends the query down the
+        general path (no stance, another frame, too many CoMs, undecodable bytes...),
+        which gives the very same bytes where both apply (test_ros_engine)."""
+        stance = self.stance
+        if stance is None or stance.region is None:
+            return None
+        try:
+            layout = cdr.locate_poses(data)
+        except cdr.CdrError:
+            return None
+        if (layout.count > self.config.max_batch_size
+                or layout.header.frame_id != stance.header.frame_id):
+            return None
+        result, invalid = answer_query(data, layout.offset, layout.count, layout.big_endian,
+                                       layout.header_bytes, cdr.RESULT_FIELDS_BYTES,
+                                       stance.region, BOUNDARY_TOLERANCE, stance.stamp)
+        stats = stance.model.stats
+        stats.checks += 1
+        stats.coms_checked += layout.count - invalid
+        self.counters.points += layout.count
+        self.counters.statuses[_ANSWERED] += layout.count - invalid
+        self.counters.statuses[_INVALID_COM] += invalid
+        self._last_answer = (layout.header, result)
+        return result
+
+    @property
+    def last_answer(self) -> Answer | None:
+        """The last query's answer (for the RViz markers); decoded from the result bytes
+        when the fast path answered it."""
+        if isinstance(self._last_answer, tuple):
+            header, result = self._last_answer
+            points = cdr.decode_result_cloud(result).points
+            coms = np.column_stack([points["x"], points["y"], points["z"]])
+            self._last_answer = Answer(header, coms, points["equilibrium"].astype(bool),
+                                       points["margin"], points["status"])
+        return self._last_answer
 
     def answer(self, header: cdr.Header, coms: np.ndarray):
         """Verdicts for (n, 3) CoMs [m] in ``header.frame_id``.

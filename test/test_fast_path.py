@@ -1,0 +1,126 @@
+"""The node's one-call answer on polygon models gives the very bytes of the general path.
+
+Specs:
+- for pp (traced), qf and certified models, on bounded, empty and whole-plane regions,
+  with NaN CoMs, big-endian queries, empty queries and large batches, the result that the
+  C kernel writes in one call equals, byte for byte, the one the general path encodes
+  from the core's ``model.check`` (cdr.encode_result_cloud);
+- the engine takes the one-call path for those models and counts what it answered;
+- the raw kernel refuses poses that do not fit in the message and bad arguments.
+"""
+from __future__ import annotations
+
+import struct
+
+import numpy as np
+import pytest
+
+from robust_equilibrium_ros import ContactSet, _kernel, build_model
+from robust_equilibrium_ros.examples import biped_stance
+from robust_equilibrium_ros.polygon import BOUNDARY_TOLERANCE
+from robust_equilibrium_ros.ros import cdr
+from robust_equilibrium_ros.ros.conversions import contact_poses
+from robust_equilibrium_ros.ros.engine import EquilibriumEngine
+from robust_equilibrium_ros.ros.params import NodeConfig
+
+from stances import facing_walls, sloped_stances_that_cannot_hold_gravity
+
+
+def general_path(model, data: bytes, stamp=(3, 4)) -> bytes:
+    """What the engine's general path sends: decode, check valid CoMs, encode."""
+    view = cdr.decode_pose_array(data)
+    coms = view.positions
+    valid = np.isfinite(coms).all(axis=1)
+    equilibrium, margin = np.zeros(len(coms), dtype=bool), np.full(len(coms), np.nan)
+    status = np.where(valid, 0, 1).astype(np.uint8)
+    if valid.any():
+        result = model.check(coms[valid])
+        equilibrium[valid], margin[valid] = result.equilibrium, result.margin
+    return cdr.encode_result_cloud(view.header_bytes, coms, equilibrium, margin, status, stamp)
+
+
+def one_call(model, data: bytes, stamp=(3, 4)) -> bytes:
+    layout = cdr.locate_poses(data)
+    result, _ = _kernel.answer_query(
+        data, layout.offset, layout.count, layout.big_endian, layout.header_bytes,
+        cdr.RESULT_FIELDS_BYTES, *model.support_polygon().distance_tables(),
+        BOUNDARY_TOLERANCE, *stamp)
+    return result
+
+
+def big_endian_query(coms: np.ndarray) -> bytes:
+    """A PoseArray serialized big endian (CDR_BE), as some DDS writers send."""
+    name = b"world\x00"
+    head = b"\x00\x00\x00\x00" + struct.pack(">iII", 5, 6, len(name)) + name
+    body = head + bytes((-(len(head) - 4)) % 4) + struct.pack(">I", len(coms))
+    body += bytes((-(len(body) - 4)) % 8)
+    poses = np.hstack([coms, np.tile([0.0, 0.0, 0.0, 1.0], (len(coms), 1))])
+    return body + poses.astype(">f8").tobytes()
+
+
+def models():
+    points, normals, tangents = biped_stance()
+    biped = ContactSet(points, normals, 0.4, tangents=tangents)
+    yield "pp", build_model(biped, "pp", 8)
+    yield "pp robust", build_model(biped, "pp", 8, 5.0)
+    yield "qf", build_model(biped, "qf")
+    yield "certified", build_model(biped, "pp", 8, linearization="certified")
+    yield "empty", build_model(sloped_stances_that_cannot_hold_gravity()["one_wall"]
+                               .contact_set(), "pp", 8)
+    yield "unbounded", build_model(facing_walls(1.0).contact_set(), "pp", 8)
+
+
+@pytest.mark.parametrize("name, model", list(models()), ids=[n for n, _ in models()])
+def test_one_call_answer_equals_the_general_path(name, model):
+    rng = np.random.default_rng(len(name))
+    for count in (0, 1, 7, 100, 3000):
+        coms = np.column_stack([rng.uniform(-0.5, 0.5, (count, 2)), np.full(count, 0.9)])
+        if count >= 7:
+            coms[3] = [np.nan, 0.0, 0.9]
+            coms[5] = [0.0, np.inf, 0.9]
+            coms[6] = [0.1, 0.0, -np.inf]
+        data = cdr.encode_pose_array(cdr.Header(1, 2, "world"), coms)
+        assert one_call(model, data) == general_path(model, data)
+        big = big_endian_query(coms)
+        assert one_call(model, big) == general_path(model, big)
+
+
+def test_the_engine_answers_polygon_models_in_one_call(monkeypatch):
+    points, normals, tangents = biped_stance()
+    engine = EquilibriumEngine(NodeConfig(method="pp"))
+    engine.on_contacts(cdr.encode_pose_array(cdr.Header(9, 8, "world"),
+                                             contact_poses(points, normals, tangents)))
+    calls = []
+    real = _kernel.answer_query
+    monkeypatch.setattr(_kernel, "answer_query", lambda *a: calls.append(1) or real(*a))
+    coms = np.array([[0.0, 0.0, 0.9], [np.nan, 0.0, 0.9], [2.0, 0.0, 0.9]])
+    data = cdr.encode_pose_array(cdr.Header(1, 2, "world"), coms)
+    result = engine.on_query(data)
+    assert calls == [1]
+    assert result == general_path(engine.stance.model, data, (9, 8))
+    assert engine.counters.statuses[0] == 2 and engine.counters.statuses[1] == 1
+    assert engine.counters.queries == 1 and engine.counters.points == 3
+    np.testing.assert_array_equal(engine.last_answer.status, [0, 1, 0])
+    # another frame is not for the one-call path: status 4 from the general path
+    other = engine.on_query(cdr.encode_pose_array(cdr.Header(1, 2, "map"), coms))
+    assert calls == [1]
+    assert set(cdr.decode_result_cloud(other).points["status"]) == {4}
+
+
+def test_the_raw_kernel_refuses_poses_outside_the_message():
+    model = build_model(ContactSet(*biped_stance()[:2]), "pp", 8)
+    data = cdr.encode_pose_array(cdr.Header(1, 2, "world"), np.zeros((4, 3)))
+    layout = cdr.locate_poses(data)
+    tables = model.support_polygon().distance_tables()
+    args = [data, layout.offset, layout.count, False, layout.header_bytes,
+            cdr.RESULT_FIELDS_BYTES, *tables, BOUNDARY_TOLERANCE, 0, 0]
+    for index, bad in ((1, len(data)), (1, -1), (2, 5), (2, -1), (2, 1 << 60),
+                       (4, b""), (5, b"abc"), (9, 7), (10, float("nan")), (10, -1.0),
+                       (6, np.zeros((3, 2))), (7, np.zeros((3, 6)))):
+        broken = list(args)
+        broken[index] = bad
+        with pytest.raises((ValueError, OverflowError)):
+            _kernel.answer_query(*broken)
+    with pytest.raises(TypeError):
+        _kernel.answer_query("not bytes", *args[1:])
+    assert _kernel.answer_query(*args)[1] == 0
