@@ -26,8 +26,11 @@ def describe_polygon(model) -> str:
     polygon = model.support_polygon()
     if polygon.empty:
         return "empty: no CoM allows equilibrium"
-    text = " ".join(f"({x:+.3f},{y:+.3f})" for x, y in polygon.vertices)
-    return text if polygon.bounded else text + "  [unbounded]"
+    # 4 decimals: a robust stance's polygon has vertices 0.1 mm apart, which 3 decimals
+    # would print as repeats
+    text = " ".join(f"({x:+.4f},{y:+.4f})" for x, y in polygon.vertices)
+    count = f"{len(polygon.vertices)} vertices: "
+    return count + (text if polygon.bounded else text + "  [unbounded]")
 
 
 def show_scene(title: str, stance: ContactSet, emax: float) -> None:
