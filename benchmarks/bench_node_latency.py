@@ -24,7 +24,6 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -43,9 +42,10 @@ from robust_equilibrium_ros.ros import cdr  # noqa: E402
 from robust_equilibrium_ros.examples import biped_stance  # noqa: E402
 from robust_equilibrium_ros.ros.conversions import contact_poses  # noqa: E402
 from robust_equilibrium_ros.ros.engine import EquilibriumEngine  # noqa: E402
-from robust_equilibrium_ros.ros.node import (latched_qos, make_executor, spin,  # noqa: E402
-                                             stream_qos)
+from robust_equilibrium_ros.ros.node import make_executor, spin, stream_qos  # noqa: E402
 from robust_equilibrium_ros.ros.params import NodeConfig  # noqa: E402
+
+from client import NODE_NAMESPACE, BenchClient, arrival, com_poses  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results"
 QOS_DEPTH = 1000
@@ -78,64 +78,36 @@ def serve_echo(executor_kind: str, ros_args: list[str], spin_style: str = "spin_
 # --------------------------------------------------------------------------- client
 
 ECHO_NAMESPACE = "/latency_echo"
-NODE_NAMESPACE = "/robust_equilibrium"
 
 
-class Target:
-    """One server as the client sees it: a query publisher and a result subscription."""
-
-    def __init__(self, client: Node, namespace: str, result_topic: str, result_type,
-                 callback):
-        self.queries = client.create_publisher(PoseArray, f"{namespace}/query",
-                                               stream_qos(QOS_DEPTH))
-        self.results = client.create_subscription(result_type, f"{namespace}/{result_topic}",
-                                                  callback, stream_qos(QOS_DEPTH),
-                                                  raw=True)
-
-    def matched(self) -> bool:
-        return (self.queries.get_subscription_count() > 0
-                and self.results.get_publisher_count() > 0)
-
-
-class LatencyClient(Node):
+class LatencyClient(BenchClient):
     """Publishes paced batches to one target at a time; records each round trip by stamp."""
 
     def __init__(self):
-        super().__init__("latency_client")
-        self.targets = {
-            "echo": Target(self, ECHO_NAMESPACE, "echo", PoseArray, self.on_result),
-            "node": Target(self, NODE_NAMESPACE, "result", PointCloud2, self.on_cloud)}
-        self.contacts = self.create_publisher(PoseArray, f"{NODE_NAMESPACE}/contacts",
-                                              latched_qos())
+        super().__init__("latency_client", NODE_NAMESPACE)
+        self.add_target("echo", ECHO_NAMESPACE, "echo", PoseArray, self.on_result, QOS_DEPTH)
+        self.add_target("node", NODE_NAMESPACE, "result", PointCloud2, self.on_cloud,
+                        QOS_DEPTH)
         self.sent: dict[int, float] = {}
         self.received: dict[int, float] = {}
         self.statuses: set[int] = set()
 
     def on_result(self, data: bytes) -> None:
-        now = time.perf_counter()
-        header, _, _ = cdr.decode_header(data)
-        self.received[header.stamp_ns] = now
+        now, stamp_ns = arrival(data)
+        self.received[stamp_ns] = now
 
     def on_cloud(self, data: bytes) -> None:
         self.on_result(data)
         if len(self.received) % 97 == 1:  # sample: every answer should be status 0
             self.statuses.update(cdr.decode_result_cloud(data).points["status"].tolist())
 
-    def wait_matched(self, timeout: float = 30.0) -> None:
-        deadline = time.monotonic() + timeout
-        while not all(target.matched() for target in self.targets.values()):
-            if time.monotonic() > deadline:
-                raise TimeoutError("a server did not show up")
-            time.sleep(0.05)
-
     def run(self, target: str, coms: np.ndarray, rate: float, duration: float,
             counter: list) -> dict:
         """Publish ``rate`` batches per second for ``duration`` s to ``target``; collect."""
-        publisher = self.targets[target].queries
         self.sent.clear()
         self.received.clear()
         period = 1.0 / rate
-        poses = np.hstack([coms, np.tile([0.0, 0, 0, 1], (len(coms), 1))])
+        poses = com_poses(coms)
         start = time.perf_counter()
         next_time = start
         while next_time - start < duration:
@@ -143,11 +115,7 @@ class LatencyClient(Node):
             if delay > 0:
                 time.sleep(delay)
             counter[0] += 1
-            header = cdr.Header(counter[0] // 1_000_000_000, counter[0] % 1_000_000_000,
-                                "world")
-            data = cdr.encode_pose_array(header, poses)
-            self.sent[header.stamp_ns] = time.perf_counter()
-            publisher.publish(data)
+            self.sent[counter[0]] = self.publish_query(target, counter[0], poses)
             next_time += period
         achieved = len(self.sent) / (time.perf_counter() - start)
         deadline = time.monotonic() + 3.0
@@ -197,14 +165,9 @@ def measure_latency(cases, duration: float, executor_kind: str, method: str | No
     rclpy.init()
     try:
         client = LatencyClient()
-        executor = make_executor(executor_kind)
-        executor.add_node(client)
-        spinner = threading.Thread(target=spin, args=(executor,), daemon=True)
-        spinner.start()
+        client.spin_in_background(executor_kind)
         client.wait_matched()
-        points, normals, tangents = biped_stance(step_length=0.1)
-        client.contacts.publish(cdr.encode_pose_array(cdr.Header(1, 0, "world"),
-                                                      contact_poses(points, normals, tangents)))
+        client.publish_stance(*biped_stance(step_length=0.1), stamp_ns=1_000_000_000)
         rng = np.random.default_rng(0)
         counter = [10_000_000_000]
         for target in client.targets:  # warm-up
@@ -246,9 +209,7 @@ def compare_executors(seconds: float = 3.0) -> list[dict]:
         rclpy.init()
         try:
             client = LatencyClient()
-            executor = make_executor("single_threaded")
-            executor.add_node(client)
-            threading.Thread(target=spin, args=(executor,), daemon=True).start()
+            client.spin_in_background("single_threaded")
             deadline = time.monotonic() + 20
             while not client.targets["echo"].matched() and time.monotonic() < deadline:
                 time.sleep(0.05)

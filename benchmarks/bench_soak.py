@@ -29,7 +29,6 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -67,18 +66,17 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 import numpy as np  # noqa: E402
 import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from geometry_msgs.msg import PolygonStamped, PoseArray  # noqa: E402
-from rclpy.node import Node  # noqa: E402
+from geometry_msgs.msg import PolygonStamped  # noqa: E402
 from sensor_msgs.msg import PointCloud2  # noqa: E402
 
 from robust_equilibrium_ros.ros import cdr  # noqa: E402
 from robust_equilibrium_ros.examples import biped_stance  # noqa: E402
-from robust_equilibrium_ros.ros.conversions import contact_poses  # noqa: E402
 from robust_equilibrium_ros.ros.params import NodeConfig  # noqa: E402
-from robust_equilibrium_ros.ros.node import (NODE_NAME, latched_qos, make_executor,  # noqa: E402
-                                             spin, stream_qos)
+from robust_equilibrium_ros.ros.node import NODE_NAME, latched_qos  # noqa: E402
 
-SERVER = "/" + NODE_NAME
+from client import NODE_NAMESPACE, BenchClient, arrival, com_poses  # noqa: E402
+
+SERVER = NODE_NAMESPACE
 STAMP_BASE = 1_700_000_000 * 1_000_000_000  # query i has stamp STAMP_BASE + i [ns]
 
 
@@ -101,17 +99,12 @@ def soak_stance(index: int):
                         single_support=index % 3 == 2)
 
 
-class SoakClient(Node):
+class SoakClient(BenchClient):
     """Paced queries, a stance per period, arrival times by sequence number."""
 
     def __init__(self, capacity: int, qos_depth: int):
-        super().__init__("soak_client")
-        self.queries = self.create_publisher(PoseArray, f"{SERVER}/query",
-                                             stream_qos(qos_depth))
-        self.contacts = self.create_publisher(PoseArray, f"{SERVER}/contacts", latched_qos())
-        self.results = self.create_subscription(PointCloud2, f"{SERVER}/result",
-                                                self.on_result, stream_qos(qos_depth),
-                                                raw=True)
+        super().__init__("soak_client", SERVER)
+        self.add_target("node", SERVER, "result", PointCloud2, self.on_result, qos_depth)
         self.create_subscription(DiagnosticArray, "/diagnostics", self.on_diagnostics, 10)
         self.polygon_stamps: set[int] = set()
         self.create_subscription(PolygonStamped, f"{SERVER}/support_polygon",
@@ -125,9 +118,8 @@ class SoakClient(Node):
         self.diagnostics: dict[str, str] = {}
 
     def on_result(self, data: bytes) -> None:
-        now = time.perf_counter()
-        header, _, _ = cdr.decode_header(data)
-        index = header.stamp_ns - STAMP_BASE
+        now, stamp_ns = arrival(data)
+        index = stamp_ns - STAMP_BASE
         if not 0 <= index < len(self.received):
             self.foreign += 1
             return
@@ -148,16 +140,8 @@ class SoakClient(Node):
         self.polygon_stamps.add(message.header.stamp.sec * 1_000_000_000
                                 + message.header.stamp.nanosec)
 
-    def matched(self) -> bool:
-        return (self.queries.get_subscription_count() > 0
-                and self.contacts.get_subscription_count() > 0
-                and self.results.get_publisher_count() > 0)
-
-    def publish_stance(self, index: int, stamp_ns: int) -> None:
-        points, normals, tangents = soak_stance(index)
-        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
-        self.contacts.publish(cdr.encode_pose_array(
-            cdr.Header(sec, nanosec, "world"), contact_poses(points, normals, tangents)))
+    def publish_soak_stance(self, index: int, stamp_ns: int) -> None:
+        self.publish_stance(*soak_stance(index), stamp_ns=stamp_ns)
 
 
 def start_node(extra: list[str]) -> subprocess.Popen:
@@ -184,19 +168,14 @@ def run(args) -> dict:
     # the client's query publisher and result subscription get the node's depth (README)
     qos_depth = args.qos_depth or NodeConfig().qos_depth
     client = SoakClient(total, qos_depth=qos_depth)
-    executor = make_executor("events")
-    executor.add_node(client)
-    spinner = threading.Thread(target=spin, args=(executor,), daemon=True)
-    spinner.start()
+    spinner = client.spin_in_background("events")
     try:
         deadline = time.monotonic() + 30.0
-        while not client.matched():
-            if time.monotonic() > deadline or node.poll() is not None:
-                raise RuntimeError("equilibrium_node did not show up")
-            time.sleep(0.05)
+        client.wait_matched(30.0, contacts=True, alive=lambda: node.poll() is None,
+                            what="equilibrium_node")
         rss_boot = rss_kib(node.pid)
         # stance 0 first, and its polygon back: the first queries must not race it
-        client.publish_stance(0, STAMP_BASE - 10**9)
+        client.publish_soak_stance(0, STAMP_BASE - 10**9)
         while STAMP_BASE - 10**9 not in client.polygon_stamps:
             if time.monotonic() > deadline + 30.0:
                 raise RuntimeError("no support polygon for the first stance")
@@ -207,7 +186,7 @@ def run(args) -> dict:
         window_queries = int(round(args.window * args.rate))
         com_sets = [np.column_stack([rng.uniform(-0.35, 0.35, (args.batch, 2)),
                                      np.full(args.batch, 0.9)]) for _ in range(16)]
-        poses = [np.hstack([c, np.tile([0.0, 0, 0, 1], (args.batch, 1))]) for c in com_sets]
+        poses = [com_poses(c) for c in com_sets]
         samples = []  # (query index, seconds since start, RSS KiB, load average)
         stance_index = 1
         start = time.perf_counter()
@@ -217,17 +196,13 @@ def run(args) -> dict:
             if delay > 0:
                 time.sleep(delay)
             if i % stance_every == 0 and i:
-                client.publish_stance(stance_index, STAMP_BASE - 10**9 + stance_index)
+                client.publish_soak_stance(stance_index, STAMP_BASE - 10**9 + stance_index)
                 stance_index += 1
             if i % window_queries == 0:
                 samples.append((i, time.perf_counter() - start, rss_kib(node.pid),
                                 os.getloadavg()[0]))
-            stamp = STAMP_BASE + i
-            data = cdr.encode_pose_array(
-                cdr.Header(stamp // 1_000_000_000, stamp % 1_000_000_000, "world"),
-                poses[(i // stance_every) % len(poses)])
-            client.sent[i] = time.perf_counter()
-            client.queries.publish(data)
+            client.sent[i] = client.publish_query("node", STAMP_BASE + i,
+                                                  poses[(i // stance_every) % len(poses)])
         sending = time.perf_counter() - start
         samples.append((total, sending, rss_kib(node.pid), os.getloadavg()[0]))
         wait_until = time.monotonic() + 5.0

@@ -1,0 +1,122 @@
+"""The benchmarks' ROS client: one node that sends stances and CoM batches to servers
+(equilibrium_node, the latency benchmark's echo node) and times the answers.
+
+Used by bench_node_latency.py and bench_soak.py; each keeps its own bookkeeping (what a
+round trip is matched by, what is recorded) in its subclass, and this module holds what they
+share, so that both measure the same thing the same way:
+
+- a query is a serialized PoseArray (``ros/cdr.py``) whose header stamp identifies it;
+  the client takes its send time *after* encoding, just before ``publish``
+  (:meth:`BenchClient.publish_query`), and a result's arrival time first thing in the raw
+  callback, before decoding its header (:func:`arrival`);
+- queries and results are reliable, volatile, ``qos_depth`` deep (``stream_qos``), results
+  are taken as raw bytes; the stance goes on the latched ``contacts`` topic;
+- the node spins in a daemon thread with the node's own ``spin`` loop
+  (:meth:`BenchClient.spin_in_background`).
+
+Set ROS_DOMAIN_ID / ROS_AUTOMATIC_DISCOVERY_RANGE before ``rclpy.init()`` (the scripts do).
+"""
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+
+import numpy as np
+from geometry_msgs.msg import PoseArray
+from rclpy.node import Node
+
+from robust_equilibrium_ros.ros import cdr
+from robust_equilibrium_ros.ros.conversions import contact_poses
+from robust_equilibrium_ros.ros.node import NODE_NAME, latched_qos, make_executor, spin, stream_qos
+
+NODE_NAMESPACE = "/" + NODE_NAME
+FRAME = "world"
+
+
+def stamp_header(stamp_ns: int, frame: str = FRAME) -> cdr.Header:
+    """A header whose stamp is ``stamp_ns`` [ns] (a query's identity)."""
+    sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+    return cdr.Header(sec, nanosec, frame)
+
+
+def com_poses(coms: np.ndarray) -> np.ndarray:
+    """(n, 3) CoMs -> (n, 7) poses (position, identity quaternion) of a query PoseArray."""
+    return np.hstack([coms, np.tile([0.0, 0, 0, 1], (len(coms), 1))])
+
+
+def arrival(data: bytes) -> tuple[float, int]:
+    """(perf_counter at arrival, header stamp [ns]) of a raw result or echo message; the
+    time is taken before decoding."""
+    now = time.perf_counter()
+    header, _, _ = cdr.decode_header(data)
+    return now, header.stamp_ns
+
+
+class Target:
+    """One server as the client sees it: a query publisher and a raw result subscription."""
+
+    def __init__(self, client: Node, namespace: str, result_topic: str, result_type,
+                 callback: Callable[[bytes], None], qos_depth: int):
+        self.queries = client.create_publisher(PoseArray, f"{namespace}/query",
+                                               stream_qos(qos_depth))
+        self.results = client.create_subscription(result_type, f"{namespace}/{result_topic}",
+                                                  callback, stream_qos(qos_depth), raw=True)
+
+    def matched(self) -> bool:
+        return (self.queries.get_subscription_count() > 0
+                and self.results.get_publisher_count() > 0)
+
+
+class BenchClient(Node):
+    """A client node with a latched stance publisher and named query targets.
+
+    Args:
+        name: the node's name.
+        server_namespace: where the equilibrium node's ``contacts`` topic lives.
+    """
+
+    def __init__(self, name: str, server_namespace: str = NODE_NAMESPACE):
+        super().__init__(name)
+        self.contacts = self.create_publisher(PoseArray, f"{server_namespace}/contacts",
+                                              latched_qos())
+        self.targets: dict[str, Target] = {}
+
+    def add_target(self, name: str, namespace: str, result_topic: str, result_type,
+                   callback: Callable[[bytes], None], qos_depth: int) -> Target:
+        self.targets[name] = Target(self, namespace, result_topic, result_type, callback,
+                                    qos_depth)
+        return self.targets[name]
+
+    def publish_stance(self, points, normals, tangents, stamp_ns: int) -> None:
+        """The stance on the latched contacts topic, stamped ``stamp_ns``."""
+        self.contacts.publish(cdr.encode_pose_array(stamp_header(stamp_ns),
+                                                    contact_poses(points, normals, tangents)))
+
+    def publish_query(self, target: str, stamp_ns: int, poses: np.ndarray) -> float:
+        """Encode and publish one query; returns its send time (after encoding)."""
+        data = cdr.encode_pose_array(stamp_header(stamp_ns), poses)
+        sent = time.perf_counter()
+        self.targets[target].queries.publish(data)
+        return sent
+
+    def matched(self, contacts: bool = False) -> bool:
+        """Every target matched both ways (and the contacts topic has a subscriber)."""
+        return (all(target.matched() for target in self.targets.values())
+                and (not contacts or self.contacts.get_subscription_count() > 0))
+
+    def wait_matched(self, timeout: float = 30.0, contacts: bool = False,
+                     alive: Callable[[], bool] = lambda: True, what: str = "a server") -> None:
+        deadline = time.monotonic() + timeout
+        while not self.matched(contacts):
+            if time.monotonic() > deadline or not alive():
+                raise TimeoutError(f"{what} did not show up")
+            time.sleep(0.05)
+
+    def spin_in_background(self, executor_kind: str) -> threading.Thread:
+        """Spin this node in a daemon thread (the node's ``spin`` loop)."""
+        executor = make_executor(executor_kind)
+        executor.add_node(self)
+        thread = threading.Thread(target=spin, args=(executor,), daemon=True)
+        thread.start()
+        return thread
