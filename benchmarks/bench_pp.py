@@ -61,6 +61,7 @@ CDD_GENERATORS = (4, 8)
 HPP_PP_GENERATORS = (4, 8)
 DLP_GENERATORS = GENERATORS
 CHECK_GENERATORS = (8, 64)
+WARM_GENERATORS = (4, 8, 64)
 BATCHES = (1, 100, 10_000)
 #: (key, contacts or None for the flat biped, label)
 KINDS = (("2", 2, "biped (2 contacts, 8 points)"), ("4", 4, "4 contacts (16 points)"),
@@ -105,10 +106,17 @@ class Hpp:
             return HppEquilibrium(stance, gens, "PP",
                                   equilibrium=self.objects[("PP", gens)]).build_seconds
 
-    def one_shot_dlp(self, arrays, gens, com):
-        """setNewContacts(DLP) + one computeEquilibriumRobustness: (seconds, robustness)."""
+    def one_shot_dlp(self, arrays, gens, com, decoy):
+        """setNewContacts(DLP) + one computeEquilibriumRobustness: (seconds, robustness).
+
+        ``decoy`` (points, normals, mu, com) is another stance, solved first (untimed) on the
+        same object: qpOASES warm-starts from the object's last LP, so repeating the very
+        same stance and CoM would be ~7x faster (9.6 vs 67 us, biped x 8) than the one-shot
+        on a new stance that this measures."""
         points, normals, mu = arrays
         equilibrium = self.objects[("DLP", gens)]
+        equilibrium.setNewContacts(decoy[0], decoy[1], decoy[2], self.dlp)
+        equilibrium.computeEquilibriumRobustness(decoy[3])
         with paused_gc():
             started = time.perf_counter()
             ok = equilibrium.setNewContacts(points, normals, mu, self.dlp)
@@ -117,6 +125,11 @@ class Hpp:
         if not ok:
             raise RuntimeError("hpp setNewContacts(DLP) failed")
         return elapsed, (robustness if status == self.optimal else float("nan"))
+
+
+def as_decoy(stance, com):
+    return (np.ascontiguousarray(stance.points), np.ascontiguousarray(stance.normals),
+            float(stance.friction[0]), com)
 
 
 def pp_build(stance, gens, projection="trace"):
@@ -128,7 +141,7 @@ def pp_build(stance, gens, projection="trace"):
     return elapsed, model
 
 
-def measure_builds(stance, args, order_rng, com, hpp):
+def measure_builds(stance, args, order_rng, com, hpp, decoy):
     """Interleaved build timings of one stance: {task: median seconds}, plus stats."""
     arrays = (np.ascontiguousarray(stance.points), np.ascontiguousarray(stance.normals),
               float(stance.friction[0]))
@@ -152,7 +165,8 @@ def measure_builds(stance, args, order_rng, com, hpp):
                 elif kind == "hpp_pp":
                     elapsed = hpp.pp_build(stance, m)
                 else:
-                    elapsed, dlp_robustness[m] = hpp.one_shot_dlp(arrays, m, com)
+                    elapsed, dlp_robustness[m] = hpp.one_shot_dlp(arrays, m, com,
+                                                                  decoy)
             except Exception as error:      # noqa: BLE001 - reported per stance
                 failed[task] = f"{type(error).__name__}: {error}"
                 continue
@@ -185,18 +199,46 @@ def measure_builds(stance, args, order_rng, com, hpp):
     return out
 
 
-def build_breakdown(stance, gens, loops=20):
-    """Where a trace build's time goes: the wrench model, and one raw C trace from (1, 0)."""
+def build_breakdown(stance, gens, repeats, order_rng, loops=10):
+    """Where a trace build's time goes, warm (``loops`` back-to-back calls per sample, the
+    parts interleaved in a random order per repeat, medians): the whole pp build, the wrench
+    model, tracing.py on it, and one raw C trace from (1, 0)."""
     wrench = build_wrench_model(stance, gens, 0.0, "inner")
     system = SupportSystem.of(wrench)
     max_pivots = PIVOTS_PER_COLUMN * (system.M.shape[1] + system.M.shape[0]) + 100
     raw = _kernel.trace(system.M, system.L, system.b, 1.0, 0.0, max_pivots)
-    return {"pp": time_call(lambda: build_model(stance, "pp", gens).support_polygon(), loops),
-            "wrench": time_call(lambda: build_wrench_model(stance, gens, 0.0, "inner"), loops),
-            "tracing": time_call(lambda: trace_system(SupportSystem.of(wrench)), loops),
-            "kernel": time_call(lambda: _kernel.trace(system.M, system.L, system.b, 1.0, 0.0,
-                                                      max_pivots), loops),
-            "kernel_pivots": int(raw[3]), "columns": int(system.M.shape[1])}
+    parts = {"pp": lambda: build_model(stance, "pp", gens).support_polygon(),
+             "wrench": lambda: build_wrench_model(stance, gens, 0.0, "inner"),
+             "tracing": lambda: trace_system(SupportSystem.of(wrench)),
+             "kernel": lambda: _kernel.trace(system.M, system.L, system.b, 1.0, 0.0,
+                                             max_pivots)}
+    samples = {name: [] for name in parts}
+    names = list(parts)
+    for _ in range(repeats):
+        for index in order_rng.permutation(len(names)):
+            samples[names[index]].append(time_call(parts[names[index]], loops))
+    out = {name: median(values) for name, values in samples.items()}
+    out.update(kernel_pivots=int(raw[3]), columns=int(system.M.shape[1]))
+    return out
+
+
+def measure_warm(stance, gens, repeats, order_rng, com, hpp, decoy, loops=10):
+    """pp build and hpp's one-shot DLP with their code warm: per sample, ``loops`` calls
+    back to back (pp: the same stance again; DLP: each after an untimed decoy solve, see
+    Hpp.one_shot_dlp), the two alternated in a random order, medians of the means."""
+    arrays = (np.ascontiguousarray(stance.points), np.ascontiguousarray(stance.normals),
+              float(stance.friction[0]))
+    parts = {"pp": lambda: time_call(lambda: build_model(stance, "pp", gens).support_polygon(),
+                                     loops)}
+    if hpp is not None:
+        parts["hpp_dlp"] = lambda: float(np.mean(
+            [hpp.one_shot_dlp(arrays, gens, com, decoy)[0] for _ in range(loops)]))
+    samples = {name: [] for name in parts}
+    names = list(parts)
+    for _ in range(repeats):
+        for index in order_rng.permutation(len(names)):
+            samples[names[index]].append(parts[names[index]]())
+    return {f"warm_{name}_{gens}": median(values) for name, values in samples.items()}
 
 
 def measure_checks(stance, gens, repeats, rng):
@@ -208,6 +250,8 @@ def measure_checks(stance, gens, repeats, rng):
         loops = {1: 2000, 100: 500, 10_000: 20}[n]
         out[f"check_{n}"] = median(time_call(lambda: model.check(batch), loops) / n
                                    for _ in range(repeats))
+        if n == BATCHES[-1]:
+            out["outside"] = float(np.mean(~model.check(batch).equilibrium))
     out["edges"] = int(model.support_polygon().normals.shape[0])
     return out
 
@@ -274,6 +318,9 @@ def summarize(per_stance):
         if m in CDD_GENERATORS:
             summary[f"pp_{m}_over_cdd"] = _ratios(per_stance, f"pp_{m}", f"cdd_{m}")
     summary["pp_64_over_hpp_pp_8"] = _ratios(per_stance, "pp_64", "hpp_pp_8")
+    for m in WARM_GENERATORS:
+        summary[f"warm_pp_{m}_over_dlp"] = _ratios(per_stance, f"warm_pp_{m}",
+                                                   f"warm_hpp_dlp_{m}")
     summary["cdd_skipped"] = sum(len(s["cdd_skipped"]) for s in per_stance)
     summary["failed"] = [f for s in per_stance for f in s["failed"].items()]
     summary["stances"] = len(per_stance)
@@ -303,6 +350,13 @@ def targets(results):
                      f"{fmt_time(k[f'pp_{m}'])} / {fmt_time(k.get(f'hpp_dlp_{m}'))}",
                      fmt_ratio(k.get(f"pp_{m}_over_dlp")),
                      verdict(k.get(f"pp_{m}_over_dlp"), DLP_TARGET)])
+    for key, m in TARGET_ROWS:
+        k = s[key]
+        rows.append([f"(warm) pp build <= {DLP_TARGET}x hpp one-shot DLP",
+                     f"{labels[key]}, m={m}",
+                     f"{fmt_time(k.get(f'warm_pp_{m}'))} / {fmt_time(k.get(f'warm_hpp_dlp_{m}'))}",
+                     fmt_ratio(k.get(f"warm_pp_{m}_over_dlp")),
+                     verdict(k.get(f"warm_pp_{m}_over_dlp"), DLP_TARGET)])
     for key, _, label in KINDS:
         k = s[key]
         rows.append([f"pp at 64 <= {PP64_TARGET}x hpp PP at 8", label,
@@ -337,7 +391,15 @@ def render(results, args):
     if results.get("hpp_note"):
         lines += [f"**hpp skipped**: {results['hpp_note']}", ""]
     lines += ["## Targets", "", "Ratio = measured / reference (or / target); median of the "
-              "per-stance ratios.", ""]
+              "per-stance ratios. Builds are cold unless marked warm: one call per method per "
+              "repeat, the methods interleaved, so each build finds the caches as the other "
+              "methods left them (a node receiving a new stance). Warm = 10 back-to-back "
+              "builds per sample (pp: the same stance; hpp DLP: each one-shot after an untimed "
+              "solve of another stance), pp and hpp's DLP alternated: code and data caches "
+              "hot, the best case of both. Every hpp DLP one-shot follows an untimed solve of "
+              "another stance on the same object (qpOASES warm-starts from the last LP: the "
+              "very same stance and CoM again would cost ~10 us instead of ~65 us, biped x 8)."
+              " qf is measured warm.", ""]
     lines += [markdown_table(["target", "stance", "measured", "ratio", "verdict"],
                              targets(results)), ""]
     lines += ["## Build per stance (ContactSet made before the clock)", "",
@@ -346,7 +408,7 @@ def render(results, args):
               " + one `computeEquilibriumRobustness`. Pivots: median [min-max] over stances, "
               "every trace of the stance (phase 1 included).", ""]
     header = ["stance", "m", "pp", "pivots", "traces", "vertices", "cdd", "pp / cdd",
-              "hpp PP", "pp / hpp PP", "hpp one-shot DLP", "pp / DLP"]
+              "hpp PP", "pp / hpp PP", "hpp one-shot DLP", "pp / DLP", "warm: pp / DLP"]
     rows = []
     for key, _, label in KINDS:
         k = s[key]
@@ -357,7 +419,8 @@ def render(results, args):
                          f"{k[f'vertices_{m}']:.0f}", fmt_time(k.get(f"cdd_{m}")),
                          fmt_ratio(k.get(f"pp_{m}_over_cdd")), _hpp_pp_cell(results, key, m),
                          fmt_ratio(k.get(f"pp_{m}_over_hpp_pp")),
-                         fmt_time(k.get(f"hpp_dlp_{m}")), fmt_ratio(k.get(f"pp_{m}_over_dlp"))])
+                         fmt_time(k.get(f"hpp_dlp_{m}")), fmt_ratio(k.get(f"pp_{m}_over_dlp")),
+                         _warm_cell(k, m)])
     lines += [markdown_table(header, rows), ""]
     notes = []
     for key, _, label in KINDS:
@@ -385,8 +448,9 @@ def render(results, args):
         notes.append("- hpp PP at m=64 (first stance of each kind, once, child process, not "
                      "interleaved): " + "; ".join(parts) + ".")
     lines += notes + [""]
-    lines += ["Where a trace build's time goes (first stance of each kind, back-to-back loops, "
-              "not interleaved): pp = the whole build as above; wrench model = "
+    lines += ["Where a trace build's time goes (first stance of each kind, warm: 10 "
+              "back-to-back calls per sample, the parts interleaved, medians): pp = the whole "
+              "build as above; wrench model = "
               "`build_wrench_model` alone; tracing.py = `trace_system(SupportSystem.of(wrench))`"
               " (the kernel's Python wrapper, every trace, the polygon's assembly); one C trace "
               "= the raw `_kernel.trace` from direction (1, 0); rest = pp - wrench model - "
@@ -410,10 +474,11 @@ def render(results, args):
     for key, _, label in KINDS:
         for m in CHECK_GENERATORS:
             c = results["checks"][key][str(m)]
-            rows.append([label, m, f"{c['edges']:.0f}", fmt_time(c["check_1"]),
-                         fmt_time(c["check_100"]), fmt_time(c["check_10000"])])
-    lines += [markdown_table(["stance", "m", "edges", "n=1 per call", "n=100 per CoM",
-                              "n=10^4 per CoM (<= 50 ns)"], rows), ""]
+            rows.append([label, m, f"{c['edges']:.0f}", f"{100 * c['outside']:.0f} %",
+                         fmt_time(c["check_1"]), fmt_time(c["check_100"]),
+                         fmt_time(c["check_10000"])])
+    lines += [markdown_table(["stance", "m", "edges", "CoMs outside", "n=1 per call",
+                              "n=100 per CoM", "n=10^4 per CoM (<= 50 ns)"], rows), ""]
     lines += ["## qf build", "", "`build_model(stance, \"qf\")` on quasi-flat stances (random "
               "stances with normals within 0.9 atan(mu) of the vertical, mu = 0.3, the tests' "
               "rule; and the flat biped).", ""]
@@ -424,6 +489,13 @@ def render(results, args):
     if asan:
         lines += ["## AddressSanitizer", "", asan["summary"], ""]
     return "\n".join(lines)
+
+
+def _warm_cell(k, m):
+    if f"warm_pp_{m}" not in k:
+        return "-"
+    return (f"{fmt_time(k[f'warm_pp_{m}'])} / {fmt_time(k.get(f'warm_hpp_dlp_{m}'))} = "
+            f"{fmt_ratio(k.get(f'warm_pp_{m}_over_dlp'))}")
 
 
 def _hpp_pp_cell(results, key, m):
@@ -472,17 +544,27 @@ def main(argv=None):
     summary, raw, checks, breakdown, hpp64 = {}, {}, {}, {}, {}
     for key, contacts, label in KINDS:
         stances = stances_of(key, contacts, args.stances, args.seed)
+        coms = [random_coms(com_rng, stance, 1)[0] for stance in stances]
+        if len(stances) > 1:        # the decoy of stance i: the next one of its kind
+            decoys = [as_decoy(stances[(i + 1) % len(stances)], coms[(i + 1) % len(stances)])
+                      for i in range(len(stances))]
+        else:                       # the flat biped's: a held-out random biped
+            other = random_stance(np.random.default_rng([args.seed, 97]), 2)
+            decoys = [as_decoy(other, random_coms(com_rng, other, 1)[0])]
         per_stance = []
-        for index, stance in enumerate(stances):
-            com = random_coms(com_rng, stance, 1)[0]
-            per_stance.append(measure_builds(stance, args, order_rng, com, hpp))
+        for index, (stance, com, decoy) in enumerate(zip(stances, coms, decoys)):
+            per_stance.append(measure_builds(stance, args, order_rng, com, hpp, decoy))
+            for m in WARM_GENERATORS:
+                per_stance[-1].update(measure_warm(stance, m, args.repeats, order_rng, com,
+                                                   hpp, decoy))
             print(f"{label} #{index}: " + ", ".join(
                 f"pp{m} {fmt_time(per_stance[-1].get(f'pp_{m}'))}" for m in GENERATORS)
                 + f", hpp PP8 {fmt_time(per_stance[-1].get('hpp_pp_8'))}, DLP8 "
                 f"{fmt_time(per_stance[-1].get('hpp_dlp_8'))}", flush=True)
         raw[key] = per_stance
         summary[key] = summarize(per_stance)
-        breakdown[key] = {str(m): build_breakdown(stances[0], m) for m in GENERATORS}
+        breakdown[key] = {str(m): build_breakdown(stances[0], m, args.repeats, order_rng)
+                          for m in GENERATORS}
         check_rows = {m: [measure_checks(st, m, args.repeats, com_rng) for st in stances]
                       for m in CHECK_GENERATORS}
         checks[key] = {str(m): {k: median([r[k] for r in rows]) for k in rows[0]}

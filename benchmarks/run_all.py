@@ -3,7 +3,8 @@
 
     .venv/bin/python benchmarks/run_all.py [--quick] [--stances N]
 
---quick makes smoke runs of each script; --stances is passed to bench_test2.py.
+--quick makes smoke runs of each script; --stances is passed to bench_test2.py; a full run
+also builds the C kernel with AddressSanitizer (bench_pp.py --asan).
 Each script runs in its own process (a crash in one, e.g. a native library, does not take
 the others with it); the exit status is non-zero if any failed. hpp-centroidal-dynamics
 needs LD_LIBRARY_PATH=<site-packages>/cmeel.prefix/lib, which ``make bench`` sets; without
@@ -27,10 +28,10 @@ BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
 
 
 def update_readme() -> None:
-    """Paste results/core.md and results/test2.md into benchmarks/README.md's results block."""
+    """Paste results/core.md, test2.md and pp.md into benchmarks/README.md's results block."""
     readme = os.path.join(HERE, "README.md")
     parts = []
-    for name in ("core", "test2"):
+    for name in ("core", "test2", "pp"):
         path = os.path.join(HERE, "results", f"{name}.md")
         if os.path.exists(path):
             with open(path) as handle:
@@ -136,7 +137,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     quick = ["--quick"] if args.quick else []
     jobs = [("bench_core.py", quick),
-            ("bench_test2.py", quick + (["--stances", str(args.stances)] if args.stances else []))]
+            ("bench_test2.py", quick + (["--stances", str(args.stances)] if args.stances else [])),
+            ("bench_pp.py", quick or ["--asan"])]
     for path in sorted(glob.glob(os.path.join(HERE, "bench_node_*.py"))):
         jobs.append((os.path.basename(path), quick))
     env = dict(os.environ)
