@@ -61,7 +61,7 @@ typedef struct {
     double x[MAX_ROWS];          /* basic values */
     long pivots, max_pivots, passes;   /* passes: reduced-cost sweeps over the columns */
     int bland;                   /* Bland's rule after a run of degenerate pivots */
-    double feasibility_tol, pivot_tol, angle_tol, flat_tol;
+    double feasibility_tol, pivot_tol, angle_tol, flat_tol, noise_tol;
 } Tracer;
 
 /* Column j of [M | I] (row-flipped) into out[p]. */
@@ -302,13 +302,25 @@ static int close_chain(Chain *chain, double tolerance)
     return TRACE_CLOSED;
 }
 
-/* Phase 2 and the sweep. */
+/* Phase 2 and the sweep.
+ *
+ * Each round optimizes one fixed direction d with the plain primal simplex (a column
+ * enters when its reduced cost w . d exceeds a rounding-level threshold; Dantzig's rule,
+ * Bland's after a run of degenerate pivots or of pivots within one round), records the
+ * optimal basic point as a vertex, then finds the next event: the first direction, turning
+ * counter-clockwise, orthogonal to some column's w. The next round's direction is that
+ * event turned a little further (EVENT_TURN, or more for a nearly flat column, so that the
+ * winner improves beyond rounding): a fixed objective per round, on which the simplex
+ * cannot cycle. Vertices whose two edges differ by less than that turn are cut off, which
+ * moves the boundary inwards by at most the edge length times the turn (~1e-9 m per m). */
+#define EVENT_TURN 1e-9
+
 static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol)
 {
     const int p = t->p;
     double cost_x[MAX_ROWS], cost_y[MAX_ROWS], yx[MAX_ROWS], yy[MAX_ROWS];
     double turned = 0.0;
-    int started = 0, status, degenerate_run = 0;
+    int started = 0, status, degenerate_run = 0, stalled = 0;
     for (;;) {
         if ((status = refresh(t)) != 0) return status;
         t->passes += 1;
@@ -323,7 +335,7 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
         const double nx = dx, ny = dy, sx = -dy, sy = dx;
         Py_ssize_t entering = -1, next = -1;
         double entering_w[2] = {0.0, 0.0}, next_w[2] = {0.0, 0.0}, next_key = HUGE_VAL;
-        double entering_gain[2] = {0.0, 0.0};
+        double entering_gain = 0.0;
         for (Py_ssize_t j = 0; j < t->n; ++j) {
             if (t->is_basic[j]) continue;
             const double *m = t->columns + j * p;
@@ -335,81 +347,70 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
             double size = fabs(wx) + fabs(wy);
             if (!(size > t->flat_tol)) continue;   /* this column never moves the point */
             double along = wx * nx + wy * ny;          /* reduced cost at d */
-            double turning = wx * sx + wy * sy;        /* its derivative as d turns */
-            double tie = t->angle_tol * size;
-            if (along > tie || (along >= -tie && turning > tie)) {
-                /* improving at d+ (lexicographic: at d, then as d turns). Dantzig's rule
-                 * (the largest improvement) takes fewer pivots; after a run of degenerate
-                 * pivots Bland's rule (the smallest index) takes over: it cannot cycle */
-                double gain = along > tie ? along : 0.0;
-                double gain_turning = along > tie ? 0.0 : turning;
-                int better = entering < 0
-                    || (!t->bland && (gain > entering_gain[0]
-                                      || (gain == entering_gain[0]
-                                          && gain_turning > entering_gain[1])));
-                if (better) {
+            if (along > t->angle_tol * size + t->noise_tol) {
+                if (entering < 0 || (!t->bland && along > entering_gain)) {
                     entering = j;
                     entering_w[0] = wx;
                     entering_w[1] = wy;
-                    entering_gain[0] = gain;
-                    entering_gain[1] = gain_turning;
+                    entering_gain = along;
                 }
                 continue;
             }
             /* the column becomes improving when d reaches (turning, -along) in the
              * (normal, tangent) frame, an angle in [0, pi]; pseudo-angle 1 - x/(|x|+|y|)
              * orders those angles without trigonometry */
+            double turning = wx * sx + wy * sy;
             double across = -along > 0.0 ? -along : 0.0;
             double key = 1.0 - turning / (fabs(turning) + across);
             if (key < next_key) {
                 next_key = key;
                 next = j;
-                next_w[0] = wx;
-                next_w[1] = wy;
+                next_w[0] = across;
+                next_w[1] = turning;
             }
         }
         if (entering >= 0) {
             int row = leaving_row(t, entering);
             if (row < 0) {                             /* a ray of Y along w */
-                double px, py;
-                basic_point(t, &px, &py);
-                if (!started && entering_gain[0] > 0.0) {
-                    /* improving at d itself: the support function is infinite at d
-                     * (a column improving only as d turns leaves d's optimum a vertex) */
-                    chain->ray[0] = entering_w[0];
-                    chain->ray[1] = entering_w[1];
-                    chain->count = 0;
-                    if (!(fabs(px) < HUGE_VAL)) return TRACE_SINGULAR;
-                    return TRACE_RAY_AT_START;
-                }
-                append_vertex(chain, px, py, merge_tol);
                 chain->ray[0] = entering_w[0];
                 chain->ray[1] = entering_w[1];
+                if (!started) {                        /* unbounded at the start direction */
+                    chain->count = 0;
+                    return TRACE_RAY_AT_START;
+                }
+                double px, py;
+                basic_point(t, &px, &py);
+                append_vertex(chain, px, py, merge_tol);
                 return TRACE_OPEN;
             }
             if (t->pivots >= t->max_pivots) return TRACE_PIVOT_LIMIT;
             degenerate_run = t->x[row] <= t->feasibility_tol ? degenerate_run + 1 : 0;
-            t->bland = degenerate_run > 2 * p;
+            stalled += 1;
+            t->bland = degenerate_run > 2 * p || stalled > 4 * p;
             pivot(t, row, entering);
             continue;
         }
-        /* optimal for d+: the basic point is a vertex (or the whole region) */
+        /* optimal at d: the basic point is a vertex (or the whole region) */
         double px, py;
         basic_point(t, &px, &py);
-        started = 1;
-        if (next < 0) {                                /* optimal in every direction */
-            append_vertex(chain, px, py, merge_tol);
-            return TRACE_CLOSED;
-        }
-        double norm = hypot(next_w[0], next_w[1]);
-        double new_dx = next_w[1] / norm, new_dy = -next_w[0] / norm;
-        double step = atan2(dx * new_dy - dy * new_dx, dx * new_dx + dy * new_dy);
-        if (step < 0.0) step += TWO_PI;
         append_vertex(chain, px, py, merge_tol);
-        if (turned + step >= TWO_PI) return close_chain(chain, merge_tol);
-        turned += step;
-        dx = new_dx;
-        dy = new_dy;
+        started = 1;
+        if (next < 0) return TRACE_CLOSED;             /* optimal in every direction */
+        /* the event: d turned by the winner's angle in [0, pi] (0 when rounding already
+         * put d on it or past it) */
+        double norm = hypot(next_w[0], next_w[1]);
+        double step = atan2(next_w[0], next_w[1]);
+        double ex = dx * cos(step) - dy * sin(step), ey = dx * sin(step) + dy * cos(step);
+        double turn = EVENT_TURN;
+        if (2.0 * t->noise_tol > turn * norm) turn = 2.0 * t->noise_tol / norm;
+        if (turn > 1e-3) turn = 1e-3;
+        if (turned + step + turn >= TWO_PI) return close_chain(chain, merge_tol);
+        turned += step + turn;
+        stalled = 0;
+        degenerate_run = 0;
+        t->bland = 0;
+        dx = ex * cos(turn) - ey * sin(turn);
+        dy = ex * sin(turn) + ey * cos(turn);
     }
 }
 
@@ -548,8 +549,9 @@ static PyObject *kernel_trace(PyObject *self, PyObject *args)
         if (fabs(L[j]) > l_scale) l_scale = fabs(L[j]);
     t.feasibility_tol = 1e-10 * (1.0 + b_scale);
     t.pivot_tol = 1e-9;
-    t.angle_tol = 1e-10;
+    t.angle_tol = 1e-11;     /* below EVENT_TURN: an event's winner is improving */
     t.flat_tol = 1e-10 * (1.0 + l_scale);
+    t.noise_tol = 1e-13 * (1.0 + l_scale);
     double norm = hypot(dx, dy);
     int status = phase_one(&t);
     if (status == 0)

@@ -18,6 +18,10 @@ from . import kernel
 BOUNDARY_TOLERANCE = 1e-9
 #: Edges shorter than this [m] are rounding-level duplicates (e.g. two LP maximizers).
 MIN_EDGE_LENGTH = 1e-10
+#: A vertex whose two edges turn by less than this [rad] is a point on one straight edge
+#: (the tracer can stop on one where two columns give nearly the same edge); dropping it
+#: moves the boundary by at most the edge's length times this angle.
+MIN_TURN = 1e-9
 _NO_ROWS = np.zeros((0, 2))
 
 
@@ -237,6 +241,17 @@ def _closed_polygon(cls, vertices: np.ndarray) -> SupportPolygon | None:
             return None
         edges = np.roll(vertices, -1, axis=0) - vertices
         lengths = np.hypot(edges[:, 0], edges[:, 1])
+    # vertex i + 1 sits between edges i and i + 1: drop it where they run straight on
+    following = np.roll(edges, -1, axis=0)
+    turns = (edges[:, 0] * following[:, 1] - edges[:, 1] * following[:, 0]) / (
+        lengths * np.roll(lengths, -1))
+    straight = (turns < MIN_TURN) & (np.einsum("ij,ij->i", edges, following) > 0.0)
+    if straight.any():
+        vertices = vertices[~np.roll(straight, 1)]
+        if vertices.shape[0] < 3:
+            return None
+        edges = np.roll(vertices, -1, axis=0) - vertices
+        lengths = np.hypot(edges[:, 0], edges[:, 1])
     # twice the area: sum of v_i x e_i (shoelace)
     if float(vertices[:, 0] @ edges[:, 1] - vertices[:, 1] @ edges[:, 0]) <= \
             2 * MIN_EDGE_LENGTH ** 2:
@@ -288,7 +303,7 @@ def _drop_points_on_rays(vertices: np.ndarray, ray_in: np.ndarray,
     ray (the last pivot moved along the ray's own line): such a point is no vertex."""
     def straight(edge: np.ndarray, ray: np.ndarray) -> bool:
         length = np.hypot(*edge)
-        return abs(edge[0] * ray[1] - edge[1] * ray[0]) <= 1e-12 * length and \
+        return abs(edge[0] * ray[1] - edge[1] * ray[0]) <= MIN_TURN * length and \
             float(edge @ ray) > 0.0
 
     while vertices.shape[0] >= 2 and straight(vertices[-1] - vertices[-2], ray_out):
@@ -302,6 +317,13 @@ def _open_polygon(cls, vertices: np.ndarray, ray_in: np.ndarray,
                   ray_out: np.ndarray) -> SupportPolygon:
     """An unbounded region with at least one vertex: ray, segments, ray."""
     vertices = _drop_points_on_rays(vertices, ray_in, ray_out)
+    if vertices.shape[0] >= 3:
+        edges = np.diff(vertices, axis=0)
+        lengths = np.hypot(edges[:, 0], edges[:, 1])
+        turns = (edges[:-1, 0] * edges[1:, 1] - edges[:-1, 1] * edges[1:, 0]) / (
+            lengths[:-1] * lengths[1:])
+        straight = (turns < MIN_TURN) & (np.einsum("ij,ij->i", edges[:-1], edges[1:]) > 0)
+        vertices = vertices[np.concatenate([[True], ~straight, [True]])]
     first, last = vertices[0], vertices[-1]
     normals, offsets, pieces = _edge_pieces(vertices[:-1], vertices[1:])
     incoming, outgoing = -ray_in, ray_out      # directions of travel, counter-clockwise

@@ -35,9 +35,12 @@ from .kernel import TraceStatus
 from .polygon import SupportPolygon
 from .wrench import WrenchModel
 
-#: Bound on the simplex pivots of one trace: generous (a trace takes about 1.2 pivots per
-#: column at most, measured on 3..256 generators), finite so that a numerical cycle ends.
-PIVOTS_PER_COLUMN = 20
+#: Bound on the simplex pivots of one trace: generous (a trace took at most ~0.2 pivots per
+#: column, measured on 3..256 generators), finite so that a numerical cycle ends.
+PIVOTS_PER_COLUMN = 4
+#: Start directions [rad] tried in turn when a trace fails numerically: every start traces
+#: the same boundary, and a cycle of pivots depends on where the sweep meets a tie.
+START_ANGLES = (0.0, 1.9, 3.7, 5.3)
 #: Directions tried when looking for one in which an unbounded region is bounded.
 MAX_DIRECTION_SEARCH = 32
 #: Rays closer than this [rad] to a half-turn apart count as a line of the region: a
@@ -96,7 +99,7 @@ class _Tracer:
 
     def __init__(self, system: SupportSystem):
         self.system = system
-        self.max_pivots = PIVOTS_PER_COLUMN * (system.M.shape[1] + system.M.shape[0]) + 100
+        self.max_pivots = PIVOTS_PER_COLUMN * (system.M.shape[1] + system.M.shape[0]) + 1000
         self.pivots = 0
         self.traces = 0
 
@@ -120,10 +123,23 @@ class _Tracer:
 
 
 def trace_system(system: SupportSystem) -> TracedPolygon:
-    """The region offset + {L beta : M beta = b, beta >= 0} (see :func:`trace_support_polygon`)."""
+    """The region offset + {L beta : M beta = b, beta >= 0} (see :func:`trace_support_polygon`).
+
+    A numerical failure is retried from the other START_ANGLES; the last one's error is
+    raised."""
     tracer = _Tracer(system)
+    for attempt, angle in enumerate(START_ANGLES):
+        try:
+            return _trace_from(tracer, np.array([np.cos(angle), np.sin(angle)]))
+        except EquilibriumError:
+            if attempt == len(START_ANGLES) - 1:
+                raise
+    raise AssertionError("unreachable")
+
+
+def _trace_from(tracer: _Tracer, direction: np.ndarray) -> TracedPolygon:
+    system = tracer.system
     rays: list[np.ndarray] = []
-    direction = np.array([1.0, 0.0])
     for _ in range(MAX_DIRECTION_SEARCH):
         trace = tracer.run(direction)
         if trace.status == TraceStatus.EMPTY:

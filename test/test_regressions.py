@@ -83,3 +83,30 @@ def test_pp_with_default_settings_never_accepts_what_lp_rejects(name):
     if not polygon.empty and len(polygon.vertices):
         centre = polygon.vertices.mean(axis=0)
         assert lp.check(centre + (polygon.vertices - centre) * (1 - 1e-6)).equilibrium.all()
+
+
+def test_the_tracer_does_not_cycle_at_256_generators():
+    """Every start direction traces the same 256-generator polygon, whose edges the
+    independent LP confirms (the tracer once cycled from half of them)."""
+    from robust_equilibrium_ros import kernel
+    from robust_equilibrium_ros.tracing import SupportSystem
+    from robust_equilibrium_ros.wrench import build_wrench_model
+
+    with open(DATA) as handle:
+        case = json.load(handle)["tracer_cycle_256_generators"]
+    stance = ContactSet(np.array(case["points"]), np.array(case["normals"]),
+                        friction=case["friction"], mass=case["mass"])
+    system = SupportSystem.of(build_wrench_model(stance, 256))
+    areas = []
+    for angle in np.linspace(0.0, 2 * np.pi, 12, endpoint=False):
+        trace = kernel.trace(system.M, system.L, system.b, (np.cos(angle), np.sin(angle)),
+                             20_000)
+        assert trace.status == kernel.TraceStatus.CLOSED
+        x, y = trace.vertices.T
+        areas.append(0.5 * (x @ np.roll(y, -1) - y @ np.roll(x, -1)))
+    assert np.ptp(areas) <= 1e-9 * max(areas)
+    polygon = build_model(stance, "pp", 256).support_polygon()
+    lp = reference(stance, 256)
+    for index in range(0, len(polygon.normals), len(polygon.normals) // 8):
+        normal, offset = polygon.normals[index], polygon.offsets[index]
+        assert abs(lp.support(normal) - offset) <= 1e-9

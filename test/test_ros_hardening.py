@@ -302,20 +302,33 @@ def test_a_failing_model_build_is_status_5_and_caches_nothing(error):
 
 @pytest.mark.parametrize("error", [EquilibriumError("LP: unknown status"),
                                    ZeroDivisionError(), ValueError("coms")])
-def test_a_failing_check_is_status_5_never_a_verdict(error):
+def test_a_failing_check_is_status_5_never_a_verdict(error, monkeypatch):
+    """On both paths: the core's model.check (general path) and the C kernel's one-call
+    answer of polygon models (engine._answer_on_polygon)."""
+    import robust_equilibrium_ros.ros.engine as engine_module
+
     engine, stance = good_engine()
     model = engine.stance.model
     check = model.check
+    region = engine.stance.region
 
-    def failing(coms):
+    def failing(*args):
         raise error
     model.check = failing
+    engine.stance.region = None          # the general path
     try:
         result = ask(engine, PROBES[:6])
     finally:
         model.check = check
+        engine.stance.region = region
     assert statuses(result) == {Status.INTERNAL_ERROR}
     assert not result["equilibrium"].any() and np.isnan(result["margin"]).all()
+    if region is not None:               # the one-call path of pp/qf models
+        with monkeypatch.context() as patch:
+            patch.setattr(engine_module, "answer_query", failing)
+            result = ask(engine, PROBES[:6])
+        assert statuses(result) == {Status.INTERNAL_ERROR}
+        assert not result["equilibrium"].any() and np.isnan(result["margin"]).all()
     assert_core_answer(ask(engine, PROBES), stance, PROBES)
 
 

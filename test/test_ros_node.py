@@ -193,9 +193,11 @@ def test_batch_over_max_batch_size_not_computed(client, node):
 def test_numerical_failure_answers_status_5(client, node, monkeypatch):
     publish_biped(client)
 
-    def failing(coms):
+    def failing(*args):
         raise EquilibriumError("LP iteration limit")
     monkeypatch.setattr(node.engine.stance.model, "check", failing)
+    # pp/qf answer in one C call (engine._answer_on_polygon); make that fail as well
+    monkeypatch.setattr("robust_equilibrium_ros.ros.engine.answer_query", failing)
     result = client.query(COMS[:4])
     assert (result.points["status"] == Status.INTERNAL_ERROR).all()
     assert not result.points["equilibrium"].any()

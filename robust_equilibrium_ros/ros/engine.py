@@ -284,9 +284,13 @@ class EquilibriumEngine:
         if (layout.count > self.config.max_batch_size
                 or layout.header.frame_id != stance.header.frame_id):
             return None
-        result, invalid = answer_query(data, layout.offset, layout.count, layout.big_endian,
-                                       layout.header_bytes, cdr.RESULT_FIELDS_BYTES,
-                                       stance.region, BOUNDARY_TOLERANCE, stance.stamp)
+        try:
+            result, invalid = answer_query(data, layout.offset, layout.count,
+                                           layout.big_endian, layout.header_bytes,
+                                           cdr.RESULT_FIELDS_BYTES, stance.region,
+                                           BOUNDARY_TOLERANCE, stance.stamp)
+        except Exception as error:  # noqa: BLE001 - answer with status 5, never crash
+            return self._failed_answer(data, layout, error)
         stats = stance.model.stats
         stats.checks += 1
         stats.coms_checked += layout.count - invalid
@@ -295,6 +299,20 @@ class EquilibriumEngine:
         self.counters.statuses[_INVALID_COM] += invalid
         self._last_answer = (layout.header, result)
         return result
+
+    def _failed_answer(self, data: bytes, layout: cdr.PoseArrayLayout, error) -> bytes:
+        """Status 5 on every valid CoM (1 on the others), as the general path answers a
+        failed check."""
+        coms = cdr.decode_pose_array(data).positions
+        status = np.where(np.isfinite(coms).all(axis=1), _INTERNAL_ERROR,
+                          _INVALID_COM).astype(np.uint8)
+        self._log("error", f"{self.config.method} check failed ({type(error).__name__}: "
+                  f"{error}), query {layout.header.sec}.{layout.header.nanosec:09d}: status 5")
+        equilibrium, margin = np.zeros(len(coms), dtype=bool), np.full(len(coms), np.nan)
+        self._last_answer = Answer(layout.header, coms, equilibrium, margin, status)
+        self.counters.count(status)
+        return cdr.encode_result_cloud(layout.header_bytes, coms, equilibrium, margin, status,
+                                       self.stance.stamp)
 
     @property
     def last_answer(self) -> Answer | None:
