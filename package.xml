@@ -26,6 +26,7 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-clarabel-pip</test_depend>
   <test_depend>python3-matplotlib</test_depend>
 
   <export>
