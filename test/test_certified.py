@@ -36,7 +36,7 @@ from stances import (ReferenceLP, com_box, facing_point_contacts, facing_walls, 
                      signed_distance_to_hull, sloped_stances_that_cannot_hold_gravity,
                      varied_friction)
 
-from robust_equilibrium_ros import ContactSet, EquilibriumError, build_model
+from robust_equilibrium_ros import ContactSet, build_model
 from robust_equilibrium_ros.certified import REACH, certify
 from robust_equilibrium_ros.examples import rotation_about
 
@@ -452,12 +452,13 @@ HANDS_AND_FOOT = (
     np.array([[1.0, 0.0, 0.3], [-1.0, 0.0, 0.3]] + [[0.0, 0.0, 1.0]] * 4))
 
 
-def test_unbounded_region_with_vertices_and_rays():
-    """Two hands on facing tilted walls and a foot: a region with vertices and two rays;
-    certified within the REACH square (10 mm here; 1 mm: see the next test)."""
+@pytest.mark.parametrize("tolerance", [1e-2, 1e-3])
+def test_unbounded_region_with_vertices_and_rays(tolerance):
+    """Two hands on facing tilted walls and a foot: a region with vertices and two rays,
+    certified within the REACH square. At 1 mm it takes the cap (1024 generators), whose
+    outer trace hit the kernel's pivot limit before 38fdf21."""
     points, normals = HANDS_AND_FOOT
     stance = ContactSet(points, normals, friction=0.5)
-    tolerance = 1e-2
     model = build_model(stance, "pp", 8, linearization="certified", tolerance=tolerance)
     region = model.support_polygon()
     assert not region.bounded and region.vertices.shape[0] >= 3
@@ -480,18 +481,6 @@ def test_unbounded_region_with_vertices_and_rays():
             compared += 1
             assert h_in >= truth.value - tolerance - SOLVER * max(1.0, abs(truth.value))
     assert compared >= 6
-
-
-@pytest.mark.xfail(raises=EquilibriumError, strict=False,
-                   reason="issue 9: at 97a75dd the outer 1024-generator trace of this unbounded "
-                          "stance hits the kernel's pivot limit (EquilibriumError); passes with "
-                          "the tracing retries in progress. Any other failure fails.")
-def test_unbounded_region_with_vertices_and_rays_at_one_millimetre():
-    points, normals = HANDS_AND_FOOT
-    model = build_model(ContactSet(points, normals, friction=0.5), "pp", 8,
-                        linearization="certified", tolerance=1e-3)
-    assert not model.support_polygon().bounded
-    assert model.stats.tolerance_met and model.stats.bound_achieved <= 1e-3
 
 
 @pytest.mark.parametrize("tolerance", [0, 0.0, -1, -1e-3, float("nan"), float("inf"), "x", None])
