@@ -5,6 +5,7 @@ whose z axis points up, against gravity ``g = (0, 0, -gravity)``.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -22,18 +23,25 @@ MAX_COORDINATE = 1e6
 
 
 def _as_float_array(value, name: str) -> np.ndarray:
+    """A float64 copy of ``value`` (the stance keeps it read-only), finite, or ValueError
+    naming the field."""
     try:
-        if np.iscomplexobj(value):
-            raise TypeError("complex values")
-        array = np.array(value, dtype=float)
+        if isinstance(value, np.ndarray) and value.dtype.kind in "fiu":
+            array = value.astype(np.float64)      # the common case, without inspection
+        else:
+            if np.iscomplexobj(value):
+                raise TypeError("complex values")
+            array = np.array(value, dtype=float)
     except (TypeError, ValueError) as error:
         raise ValueError(f"{name}: not a numeric array ({error})") from None
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise ValueError(f"{name}: contains NaN or inf")
     return array
 
 
 def _as_scalar(value, name: str) -> float:
+    if type(value) in (float, int) and math.isfinite(value):
+        return float(value)
     array = _as_float_array(value, name)
     if array.size != 1:
         raise ValueError(f"{name}: expected a scalar, got shape {array.shape}")
@@ -41,7 +49,7 @@ def _as_scalar(value, name: str) -> float:
 
 
 def _unit_rows(vectors: np.ndarray, name: str) -> np.ndarray:
-    norms = np.linalg.norm(vectors, axis=1)
+    norms = row_norms(vectors)
     bad = np.flatnonzero(norms < _MIN_NORM)
     if bad.size:
         raise ValueError(f"{name}: row {int(bad[0])} has zero length")
@@ -103,19 +111,22 @@ class ContactSet:
         k = points.shape[0]
         if k == 0:
             raise ValueError("points: a stance needs at least one contact point")
-        if np.any(np.abs(points) > MAX_COORDINATE):
+        if np.abs(points).max() > MAX_COORDINATE:
             raise ValueError(f"points: coordinates beyond {MAX_COORDINATE:g} m from the frame's "
                              "origin; express the stance in a local frame")
         normals = _as_float_array(self.normals, "normals")
         if normals.shape != points.shape:
             raise ValueError(f"normals: expected shape {points.shape}, got {normals.shape}")
         normals = _unit_rows(normals, "normals")
-        friction = _as_float_array(self.friction, "friction")
+        if type(self.friction) in (float, int) and math.isfinite(self.friction):
+            friction = np.full(k, float(self.friction))
+        else:
+            friction = _as_float_array(self.friction, "friction")
         if friction.ndim == 0:
             friction = np.full(k, float(friction))
         if friction.shape != (k,):
             raise ValueError(f"friction: expected a scalar or shape ({k},), got {friction.shape}")
-        if np.any(friction <= 0):
+        if friction.min() <= 0:
             raise ValueError("friction: coefficients must be > 0")
         mass = _as_scalar(self.mass, "mass")
         if mass <= 0:
@@ -138,8 +149,8 @@ class ContactSet:
         tangents = _as_float_array(self.tangents, "tangents")
         if tangents.shape != normals.shape:
             raise ValueError(f"tangents: expected shape {normals.shape}, got {tangents.shape}")
-        tangents = tangents - np.sum(tangents * normals, axis=1)[:, None] * normals
-        norms = np.linalg.norm(tangents, axis=1)
+        tangents -= np.einsum("ij,ij->i", tangents, normals)[:, None] * normals
+        norms = row_norms(tangents)
         bad = np.flatnonzero(norms < 1e-6)
         if bad.size:
             raise ValueError(f"tangents: row {int(bad[0])} is zero or parallel to its normal")

@@ -242,10 +242,12 @@ def _closed_polygon(cls, vertices: np.ndarray) -> SupportPolygon | None:
         edges = np.roll(vertices, -1, axis=0) - vertices
         lengths = np.hypot(edges[:, 0], edges[:, 1])
     # vertex i + 1 sits between edges i and i + 1: drop it where they run straight on
-    following = np.roll(edges, -1, axis=0)
+    following = np.concatenate([edges[1:], edges[:1]])
     turns = (edges[:, 0] * following[:, 1] - edges[:, 1] * following[:, 0]) / (
-        lengths * np.roll(lengths, -1))
-    straight = (turns < MIN_TURN) & (np.einsum("ij,ij->i", edges, following) > 0.0)
+        lengths * np.concatenate([lengths[1:], lengths[:1]]))
+    straight = turns < MIN_TURN
+    if straight.any():
+        straight &= np.einsum("ij,ij->i", edges, following) > 0.0
     if straight.any():
         vertices = vertices[~np.roll(straight, 1)]
         if vertices.shape[0] < 3:

@@ -10,10 +10,9 @@ import numpy as np
 _MIN_QUATERNION_NORM = 1e-6
 
 
-def quaternions_to_matrices(quaternions: np.ndarray) -> np.ndarray:
-    """(n, 4) quaternions ``[x, y, z, w]`` -> (n, 3, 3) rotation matrices.
-
-    Non-unit quaternions are normalized (a controller may send float32-rounded ones).
+def unit_quaternions(quaternions: np.ndarray) -> np.ndarray:
+    """(n, 4) quaternions ``[x, y, z, w]``, normalized (a controller may send float32-rounded
+    ones).
 
     Raises:
         ValueError naming the first pose whose quaternion is (nearly) zero or not finite.
@@ -24,12 +23,18 @@ def quaternions_to_matrices(quaternions: np.ndarray) -> np.ndarray:
     with np.errstate(invalid="ignore", divide="ignore"):
         scale = np.abs(q).max(axis=1)
         q = q / np.where(scale > 0, scale, 1.0)[:, None]  # inf/NaN -> NaN: refused below
-    norms = np.linalg.norm(q, axis=1)
+    norms = np.sqrt(np.einsum("ij,ij->i", q, q))
     bad = np.flatnonzero(~(norms * scale > _MIN_QUATERNION_NORM))  # also catches NaN
     if bad.size:
         raise ValueError(f"orientation: pose {int(bad[0])} has a zero or non-finite "
                          "quaternion")
-    x, y, z, w = (q / norms[:, None]).T
+    return q / norms[:, None]
+
+
+def quaternions_to_matrices(quaternions: np.ndarray) -> np.ndarray:
+    """(n, 4) quaternions ``[x, y, z, w]`` -> (n, 3, 3) rotation matrices (normalized as
+    :func:`unit_quaternions` does; ValueError naming a zero or non-finite one)."""
+    x, y, z, w = unit_quaternions(quaternions).T
     return np.stack([
         np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
         np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
@@ -71,8 +76,17 @@ def contact_frames(poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     normal = the orientation's z axis, tangent t1 = its x axis.
     """
     poses = np.asarray(poses, dtype=float).reshape(-1, 7)
-    rotations = quaternions_to_matrices(poses[:, 3:])
-    return poses[:, :3].copy(), rotations[:, :, 2], rotations[:, :, 0]
+    x, y, z, w = unit_quaternions(poses[:, 3:]).T
+    # only the z and x columns of the rotation (a new stance's set-up is on the node's path)
+    normals = np.empty((len(x), 3))
+    normals[:, 0] = 2 * (x * z + y * w)
+    normals[:, 1] = 2 * (y * z - x * w)
+    normals[:, 2] = 1 - 2 * (x * x + y * y)
+    tangents = np.empty((len(x), 3))
+    tangents[:, 0] = 1 - 2 * (y * y + z * z)
+    tangents[:, 1] = 2 * (x * y + z * w)
+    tangents[:, 2] = 2 * (x * z - y * w)
+    return poses[:, :3].copy(), normals, tangents
 
 
 def contact_poses(points, normals, tangents=None) -> np.ndarray:
