@@ -28,10 +28,11 @@ BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
 
 
 def update_readme() -> None:
-    """Paste results/core.md, test2.md and pp.md into benchmarks/README.md's results block."""
+    """Paste results/core.md, test2.md, pp.md and certified.md into benchmarks/README.md's
+    results block."""
     readme = os.path.join(HERE, "README.md")
     parts = []
-    for name in ("core", "test2", "pp"):
+    for name in ("core", "test2", "pp", "certified"):
         path = os.path.join(HERE, "results", f"{name}.md")
         if os.path.exists(path):
             with open(path) as handle:
@@ -138,7 +139,8 @@ def main(argv=None) -> int:
     quick = ["--quick"] if args.quick else []
     jobs = [("bench_core.py", quick),
             ("bench_test2.py", quick + (["--stances", str(args.stances)] if args.stances else [])),
-            ("bench_pp.py", quick or ["--asan"])]
+            ("bench_pp.py", quick or ["--asan"]),
+            ("bench_certified.py", quick)]
     for path in sorted(glob.glob(os.path.join(HERE, "bench_node_*.py"))):
         jobs.append((os.path.basename(path), quick))
     env = dict(os.environ)
