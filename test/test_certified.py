@@ -10,7 +10,9 @@ Claims tested (certified.py's docstring; H = the tolerance when ``tolerance_met`
   nearest point of the answer (inner) polygon to c, a = (c - q) / |c - q|; then
   c + (H + 1e-6) a is infeasible (were it feasible, it would be in the outer polygon
   farther than H from the inner one). For an empty answer with a non-empty outer polygon
-  (half-diameter <= H), a is the outer polygon's nearest edge normal;
+  (half-diameter <= H), a is the outer polygon's nearest edge normal. With a non-empty
+  answer the probe holds for any rejected CoM (if c is infeasible, so is every point
+  beyond it along a), so it is also run where the conic answer for c is unclear;
 - the answer's support function h_in(a) lies in [h_true(a) - H, h_true(a)] (+ 1e-7 for
   the solver), within the REACH square for unbounded regions.
 
@@ -150,16 +152,17 @@ def evaluate(contacts: int, index: int) -> dict:
         answer = ref.check(c).verdict
         if answer == UNCLEAR:
             record["unclear"].append(("com", c.tolist(), bool(accepted)))
-            continue
-        if accepted:
+            if accepted:
+                continue
+        elif accepted:
             record["accepted"] += 1
             if answer == INFEASIBLE:
                 record["accepted_infeasible"].append(
                     (c.tolist(), float(inner.signed_distance(c[None])[0])))
             continue
-        if answer != FEASIBLE:
+        if answer == INFEASIBLE or (answer == UNCLEAR and inner.empty):
             continue
-        record["rejected_feasible"] += 1
+        record["rejected_feasible"] += answer == FEASIBLE
         if outer.empty:
             record["probe_feasible"].append((c.tolist(), "outer polygon empty"))
             continue
@@ -174,10 +177,9 @@ def evaluate(contacts: int, index: int) -> dict:
         verdict = ref.check(probe).verdict
         if verdict == UNCLEAR:
             record["unclear"].append(("probe", probe.tolist(), False))
-        elif verdict == FEASIBLE or gap > claim + 1e-9:
+        elif verdict == FEASIBLE or (answer == FEASIBLE and gap > claim + 1e-9):
             record["probe_feasible"].append((c.tolist(), gap, probe.tolist(), verdict))
     centre = stance.points[:, :2].mean(axis=0)
-    widths = {}
     for theta in rng.uniform(0, 2 * np.pi) + 2 * np.pi * np.arange(DIRECTIONS) / DIRECTIONS:
         a = np.array([np.cos(theta), np.sin(theta)])
         truth = ref.support(a)
@@ -185,7 +187,6 @@ def evaluate(contacts: int, index: int) -> dict:
             record["unclear"].append(("support", a.tolist(), None))
             continue
         h_true = truth.value
-        widths[theta] = h_true
         h_in = polygon_support(inner, a, ref.origin)
         if truth.verdict == INFEASIBLE:
             if not inner.empty:
@@ -250,6 +251,7 @@ def test_unclear_conic_answers_are_rare_and_never_on_accepted_coms():
     unclear = [(r["case"], u) for r in suite_records() for u in r["unclear"]]
     answers = sum(r["coms"] + DIRECTIONS for r in suite_records())
     assert not [u for u in unclear if u[1][0] == "com" and u[1][2]], unclear
+    assert not [u for u in unclear if u[1][0] == "probe"], unclear
     assert len(unclear) <= 0.002 * answers, unclear
 
 
