@@ -15,9 +15,12 @@ setup(
         ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
         ("share/" + PACKAGE + "/msg_defs", glob("msg_defs/*.msg")),
     ],
-    # the exact polygon's C99 kernel (robust_equilibrium_ros/_kernel.c): no third-party
-    # library, only the compiler and Python headers that pycddlib's build needs anyway
-    ext_modules=[Extension(PACKAGE + "._kernel", ["robust_equilibrium_ros/_kernel.c"],
+    # the C99 kernel (robust_equilibrium_ros/_kernel.c: the exact polygon; _ipr_kernel.c:
+    # IPR's LP (9) and bookkeeping): no third-party library, only the compiler and Python
+    # headers that pycddlib's build needs anyway
+    ext_modules=[Extension(PACKAGE + "._kernel", ["robust_equilibrium_ros/_kernel.c",
+                                                  "robust_equilibrium_ros/_ipr_kernel.c"],
+                           depends=["robust_equilibrium_ros/_kernel.h"],
                            extra_compile_args=["-std=c99", "-O3", "-Wall", "-Wextra"])],
     python_requires=">=3.10",
     install_requires=["numpy", "scipy", "pycddlib>=3", "proxsuite", "highspy"],

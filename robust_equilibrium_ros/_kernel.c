@@ -29,6 +29,8 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 
+#include "_kernel.h"
+
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -925,6 +927,11 @@ static PyMethodDef kernel_methods[] = {
     {"trace", kernel_trace, METH_VARARGS, trace_doc},
     {"signed_distance", kernel_signed_distance, METH_VARARGS, distance_doc},
     {"answer_query", kernel_answer_query, METH_VARARGS, answer_doc},
+    /* IPR's LP (9) and bookkeeping: _ipr_kernel.c */
+    {"dual_simplex", ipr_dual_simplex, METH_VARARGS, ipr_dual_simplex_doc},
+    {"clip_outer", ipr_clip_outer, METH_VARARGS, ipr_clip_outer_doc},
+    {"chord_region", ipr_chord_region, METH_VARARGS, ipr_chord_region_doc},
+    {"beyond_bounds", ipr_beyond_bounds, METH_VARARGS, ipr_beyond_bounds_doc},
     {NULL, NULL, 0, NULL},
 };
 

@@ -134,3 +134,116 @@ def signed_distance(rows: np.ndarray, pieces: np.ndarray, points: np.ndarray,
     out = np.empty(points.shape[0] if points.ndim else 0)
     _kernel.signed_distance(rows, pieces, points, bool(aligned), out)
     return out
+
+
+# --------------------------------------------------------------------------- IPR (_ipr_kernel.c)
+# IPR's LP (9) and its bookkeeping (Section III of the paper). The numpy twins of these
+# functions are in test/ipr_twins.py; test/test_ipr_kernel.py holds them to each other.
+
+class SimplexStatus(enum.IntEnum):
+    """How ``dual_simplex`` ended."""
+
+    OPTIMAL = 0
+    INFEASIBLE = 1       # no dual step exists: G z <= r has no solution
+    GAVE_UP = 2          # near-singular pivot or pivot limit: ask another solver
+
+
+class ClipCase(enum.IntEnum):
+    """What ``clip_outer`` did to Y_out."""
+
+    ALONG = 0            # the line runs along existing edges: their kind improves
+    TOUCH = 1            # the line touches one vertex: a zero-length edge there
+    ALL_OUTSIDE = 2      # every vertex outside (rounding noise): one point is left
+    CUT = 3              # the usual case: a run of vertices replaced by two
+
+
+def _int64(value, name: str) -> np.ndarray:
+    try:
+        return np.ascontiguousarray(value, dtype=np.int64)
+    except (TypeError, ValueError, OverflowError) as error:
+        raise ValueError(f"{name}: not an integer array ({error})") from None
+
+
+def dual_simplex(G, q, r, row_scale, real_rows: int, basis, inverse, max_pivots: int):
+    """maximize q . z s.t. G z <= r (z free) by dual simplex pivots from a dual feasible
+    basis: the warm solver of IPR's LP (9) (solvers/dual_simplex4.py writes LP (9) out).
+
+    Args:
+        G: (M, n) rows, 1 <= n <= 16; rows real_rows..M-1 are a far box.
+        q: (n,) objective; r: (M,) right-hand side; row_scale: (M,) > 0, the slack of row
+            j is measured as (r_j - G_j z) / row_scale_j.
+        basis: (n,) row indices of a basis whose multipliers G_B^-T q are >= 0;
+            inverse: (n, n) G_B^-1. Neither is modified (copies are pivoted).
+        max_pivots: give up (GAVE_UP) after this many pivots.
+    Returns:
+        (status, z (n,), objective q . z, basis, inverse, pivots, on_box): the final basis
+        and its inverse; on_box: a box row carries a positive multiplier (the LP without
+        the box is unbounded).
+    Raises:
+        ValueError naming the argument (shape, dtype, NaN or inf, a row index out of
+        range, a non-positive row scale).
+    """
+    G, q, r = _float64(G, "G"), _float64(q, "q"), _float64(r, "r")
+    row_scale = _float64(row_scale, "row_scale")
+    basis = _int64(basis, "basis").copy()
+    inverse = _float64(inverse, "inverse").copy()
+    z = np.empty(G.shape[1] if G.ndim == 2 else 0)
+    status, objective, pivots, on_box = _kernel.dual_simplex(
+        G, q, r, row_scale, int(real_rows), basis, inverse, z, int(max_pivots))
+    return SimplexStatus(status), z, objective, basis, inverse, pivots, bool(on_box)
+
+
+def clip_outer(vertices, kinds, normal, offset: float, kind: int, tolerance: float):
+    """Y_out intersected with {c : normal . c <= offset} (methods/incremental.py).
+
+    Args:
+        vertices: (v, 2) counter-clockwise vertices [m], v >= 1; kinds: (v,) edge kinds
+            (0 REAL, 1 TOUCHED, 2 BOX), edge i from vertex i to vertex i + 1.
+        normal: (2,) unit; offset [m]; kind: the new edge's kind; tolerance [m]: a vertex
+            counts as outside when normal . v - offset > tolerance.
+    Returns:
+        (vertices (v', 2), kinds (v',), :class:`ClipCase`), new arrays.
+    """
+    vertices, kinds = _float64(vertices, "vertices"), _int64(kinds, "kinds")
+    normal = _float64(normal, "normal").reshape(-1)
+    if normal.shape != (2,):
+        raise ValueError(f"normal: expected 2 values, got {normal.shape[0]}")
+    capacity = (vertices.shape[0] if vertices.ndim else 0) + 2
+    out_vertices, out_kinds = np.empty((capacity, 2)), np.empty(capacity, dtype=np.int64)
+    count, case = _kernel.clip_outer(vertices, kinds, float(normal[0]), float(normal[1]),
+                                     float(offset), int(kind), float(tolerance),
+                                     out_vertices, out_kinds)
+    return out_vertices[:count], out_kinds[:count], ClipCase(case)
+
+
+def chord_region(vertices, kinds, snap: float, slack: float):
+    """The chord rule of Section III-B on Y_out and its polygon (methods/ipr.py).
+
+    Args:
+        vertices: (v, 2) Y_out's counter-clockwise vertices [m]; kinds: (v,) edge kinds.
+        snap [m]: vertices this close to their predecessor are made equal first.
+        slack [m]: how far a corner may lie beyond another chord's line.
+    Returns:
+        (normals (e, 2), offsets (e,), corners): the chord half-planes normals . c <=
+        offsets (e = 0: the rule does not apply), and their polygon's CCW corners (e, 2)
+        from consecutive intersections, or None: fewer than 3 chords, or those
+        intersections are not the polygon (then intersect the half-planes in general).
+    """
+    vertices, kinds = _float64(vertices, "vertices"), _int64(kinds, "kinds")
+    v = vertices.shape[0] if vertices.ndim else 0
+    normals, offsets, corners = np.empty((v, 2)), np.empty(v), np.empty((v, 2))
+    chords, count = _kernel.chord_region(vertices, kinds, float(snap), float(slack),
+                                         normals, offsets, corners)
+    return normals[:chords], offsets[:chords], corners[:count] if count > 0 else None
+
+
+def beyond_bounds(normals, offsets, points, tolerance: float) -> np.ndarray:
+    """(n,) bool: point i has normals[k] . points[i] - offsets[k] > tolerance for some k.
+
+    normals: (k, 2); offsets: (k,) [m]; points: (n, 2) [m]; tolerance [m].
+    """
+    normals, offsets = _float64(normals, "normals"), _float64(offsets, "offsets")
+    points = _float64(points, "points")
+    out = np.empty(points.shape[0] if points.ndim else 0, dtype=bool)
+    _kernel.beyond_bounds(normals, offsets, points, float(tolerance), out)
+    return out

@@ -22,8 +22,9 @@ from typing import Callable, NamedTuple
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from .. import _kernel
 from ..errors import EquilibriumError
-from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon, cyclic_shift
+from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..solvers import LinearProgram, LPStatus
 from ..wrench import WrenchModel
 from .base import CONSERVATIVE, CheckResult, EquilibriumModel
@@ -190,7 +191,7 @@ class OuterApproximation:
     def __init__(self, centre: np.ndarray, radius: float, tolerance: float):
         corners = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
         self.vertices = centre + radius * corners
-        self.kinds = np.full(4, int(EdgeKind.BOX))    # kinds[i]: edge vertices[i] -> [i+1]
+        self.kinds = np.full(4, int(EdgeKind.BOX), dtype=np.int64)  # edge vertices[i] -> [i+1]
         self.tolerance = tolerance
         self.real_normals = np.zeros((0, 2))
         self.real_offsets = np.zeros(0)
@@ -210,47 +211,18 @@ class OuterApproximation:
         elif kind == EdgeKind.TOUCHED:
             self.unbounded_normals = np.vstack([self.unbounded_normals, normal])
         self.version += 1
-        values = self.vertices @ normal - offset
-        outside = values > self.tolerance
-        if not np.any(outside):
-            on_line = np.abs(values) <= self.tolerance
-            along = np.flatnonzero(on_line & cyclic_shift(on_line, 1))
-            if along.size:
-                # the bound runs along existing edges (IP's maximizer on the far box):
-                # they now carry the better-known kind
-                self.kinds[along] = np.minimum(self.kinds[along], kind)
-            else:
-                self._touch(int(np.argmax(values)), kind)
-        elif np.all(outside):
-            # only numerical noise can do this: Y (non-empty) lies inside every bound
-            best = int(np.argmin(values))
-            self.vertices = self.vertices[[best, best, best]]
-            self.kinds = np.array([self.kinds[best], kind, self.kinds[best - 1]])
-        else:
-            self._cut(values, outside, kind)
-
-    def _touch(self, vertex: int, kind: int) -> None:
-        """The bound passes through a vertex: keep it as a zero-length edge."""
-        self.vertices = np.insert(self.vertices, vertex + 1, self.vertices[vertex], axis=0)
-        self.kinds = np.insert(self.kinds, vertex, kind)
-
-    def _cut(self, values: np.ndarray, outside: np.ndarray, kind: int) -> None:
-        n = self.vertices.shape[0]
-        previous_out = cyclic_shift(outside, -1)
-        next_out = cyclic_shift(outside, 1)
-        first = int(np.flatnonzero(outside & ~previous_out)[0])   # run of outside vertices
-        last = int(np.flatnonzero(outside & ~next_out)[0])
-        before, after = (first - 1) % n, (last + 1) % n
-        v = self.vertices
-        # where the edges before..first and last..after cross the line (values = 0)
-        t_entry = values[before] / (values[before] - values[first])
-        t_leave = values[last] / (values[last] - values[after])
-        entry = v[before] + t_entry * (v[first] - v[before])
-        leave = v[last] + t_leave * (v[after] - v[last])
-        keep = (after + np.arange((before - after) % n + 1)) % n   # after .. before, cyclic
-        self.vertices = np.vstack([v[keep], entry, leave])
-        kinds = self.kinds
-        self.kinds = np.concatenate([kinds[keep[:-1]], [kinds[before], kind, kinds[last]]])
+        vertices, kinds = self.vertices, self.kinds
+        capacity = vertices.shape[0] + 2
+        out_vertices, out_kinds = np.empty((capacity, 2)), np.empty(capacity, dtype=np.int64)
+        # _ipr_kernel.c's clip_outer (kernel.clip_outer documents it; numpy twin in
+        # test/ipr_twins.py): the bound runs along edges (their kind improves: IP's
+        # maximizer on the far box), passes through a vertex (kept as a zero-length
+        # edge), leaves every vertex outside (only rounding noise can do this: one point
+        # remains) or cuts a run of vertices off (the usual case)
+        count, _ = _kernel.clip_outer(vertices, kinds, float(normal[0]), float(normal[1]),
+                                      float(offset), kind, self.tolerance, out_vertices,
+                                      out_kinds)
+        self.vertices, self.kinds = out_vertices[:count], out_kinds[:count]
 
     def edges_of(self, kind: EdgeKind) -> np.ndarray:
         """(e,) bool: which edges are of ``kind``."""
@@ -278,9 +250,11 @@ class OuterApproximation:
 
     def outside_real(self, xy: np.ndarray) -> np.ndarray:
         """(n,) bool: beyond some tight LP bound, hence certainly not in Y."""
-        if self.real_offsets.size == 0:
-            return np.zeros(xy.shape[0], dtype=bool)
-        return np.any(xy @ self.real_normals.T - self.real_offsets > BOUNDARY_TOLERANCE, axis=1)
+        out = np.zeros(xy.shape[0], dtype=bool)
+        if self.real_offsets.size:
+            _kernel.beyond_bounds(self.real_normals, self.real_offsets, xy,
+                                  BOUNDARY_TOLERANCE, out)
+        return out
 
 
 class IncrementalModel(EquilibriumModel):

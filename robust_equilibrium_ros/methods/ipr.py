@@ -17,14 +17,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _kernel
 from ..errors import EquilibriumError
 from ..halfplane_sweep import intersect_sorted_halfplanes
-from ..lines import line_intersection
-from ..polygon import SupportPolygon, cyclic_shift
+from ..polygon import SupportPolygon
 from ..solvers import LPStatus
 from ..solvers.dual_simplex4 import WarmDualSimplex
-from .incremental import (Bound, BoundStatus, EdgeKind, IncrementalModel, InnerRegion,
-                          SupportPointLP)
+from .incremental import Bound, BoundStatus, IncrementalModel, InnerRegion, SupportPointLP
 
 _FREE = [0, 1, 2, 5]
 
@@ -91,70 +90,46 @@ class IPRModel(IncrementalModel):
 
     def _inner_region(self) -> InnerRegion:
         """The chord rule, or where it cannot be used the hull of the known points of Y."""
-        normals, offsets = self._chords()
+        normals, offsets, corners = self._chords()
         if offsets.size == 0:
             return self._hull_region()
-        return InnerRegion(normals, offsets, lambda: self._chord_polygon(normals, offsets))
+        return InnerRegion(normals, offsets,
+                           lambda: self._chord_polygon(normals, offsets, corners))
 
     def _chords(self):
-        """The chord rule of Section III-B on the current Y_out vertices."""
-        vertices = self.outer.vertices
-        none = (np.zeros((0, 2)), np.zeros(0))
-        if vertices.shape[0] < 5 or np.any(self.outer.edges_of(EdgeKind.BOX)):
-            return none
-        # The rule needs a point of Y on every edge. A REAL edge has one. A TOUCHED
-        # (virtual) edge meets Y only if its neighbours are true bounds: Y crosses its
-        # line, inside REAL neighbours' half-planes, but two virtual edges in a row may
-        # cut that crossing off (a wedge-shaped Y then got a 100 m Y_in outside it).
-        touched = self.outer.edges_of(EdgeKind.TOUCHED)
-        if np.any(touched & cyclic_shift(touched, 1)):
-            return none
-        vertices = _snap_coincident(vertices, 1e-7 * self._scale)
-        chord = cyclic_shift(vertices, 2) - vertices
-        length = np.linalg.norm(chord, axis=1)
-        keep = length > 0.0
-        if not np.any(keep):
-            return none
-        normals = np.column_stack([chord[keep, 1], -chord[keep, 0]]) / length[keep, None]
-        offsets = np.einsum("ij,ij->i", normals, vertices[keep])
-        return normals, offsets
+        """The chord rule of Section III-B on the current Y_out vertices v_0..v_{n-1}.
 
-    def _chord_polygon(self, normals: np.ndarray, offsets: np.ndarray) -> SupportPolygon | None:
-        """The intersection of the chord half-planes (in CCW order), None without area."""
+        Chord i joins v_i and v_{i+2}; Y_in = {c : a_i . c <= a_i . v_i} with a_i the unit
+        normal of the chord pointing away from v_{i+1}. The rule needs a point of Y on
+        every edge. A REAL edge has one. A TOUCHED (virtual) edge meets Y only if its
+        neighbours are true bounds: Y crosses its line, inside REAL neighbours'
+        half-planes, but two virtual edges in a row may cut that crossing off (a
+        wedge-shaped Y then got a 100 m Y_in outside it); a BOX edge has none. Vertices
+        within 1e-7 scale of their predecessor are snapped together first: a chord
+        between nearly coincident vertices has a direction set by rounding noise;
+        snapped, it has zero length and is skipped (its corner is a point of Y).
+
+        Returns (normals (e, 2), offsets (e,) [m], corners): e = 0 where the rule cannot
+        be used; corners: the chord polygon's CCW vertices from consecutive
+        intersections (each within 1e-9 scale of every chord), or None. In C
+        (``chord_region`` of _ipr_kernel.c; numpy twin in test/ipr_twins.py).
+        """
+        vertices, kinds = self.outer.vertices, self.outer.kinds
+        v = vertices.shape[0]
+        normals, offsets, corners = np.empty((v, 2)), np.empty(v), np.empty((v, 2))
+        chords, count = _kernel.chord_region(vertices, kinds, 1e-7 * self._scale,
+                                             1e-9 * self._scale, normals, offsets, corners)
+        return normals[:chords], offsets[:chords], corners[:count] if count > 0 else None
+
+    def _chord_polygon(self, normals: np.ndarray, offsets: np.ndarray,
+                       corners: np.ndarray | None) -> SupportPolygon | None:
+        """The intersection of the chord half-planes (in CCW order), None without area:
+        the consecutive intersections when they are its vertices, else the general sweep."""
         if offsets.size < 3:
             return None
-        candidate = _consecutive_intersections(normals, offsets)
-        if candidate is not None:
-            slack = candidate @ normals.T - offsets
-            if np.all(slack <= 1e-9 * self._scale):
-                return SupportPolygon.from_ccw_vertices(candidate)
+        if corners is not None:
+            return SupportPolygon.from_ccw_vertices(corners)
         vertices = intersect_sorted_halfplanes(normals, offsets)
         if vertices is None or vertices.shape[0] < 3:
             return None
         return SupportPolygon.from_ccw_vertices(vertices)
-
-
-def _snap_coincident(vertices: np.ndarray, tolerance: float) -> np.ndarray:
-    """Make vertices closer than ``tolerance`` [m] to their predecessor exactly equal.
-
-    A chord between two nearly coincident vertices has a direction set by rounding
-    noise; snapped, it has zero length and is skipped (its corner is a point of Y).
-    """
-    step = np.linalg.norm(np.diff(vertices, axis=0), axis=1) > tolerance
-    group = np.concatenate([[0], np.cumsum(step)])
-    first = np.concatenate([[0], np.flatnonzero(step) + 1])
-    snapped = vertices[first[group]]
-    if np.linalg.norm(snapped[-1] - snapped[0]) <= tolerance:
-        snapped[group == group[-1]] = snapped[0]
-    return snapped
-
-
-def _consecutive_intersections(normals: np.ndarray, offsets: np.ndarray):
-    """Vertices of the chord star's inner polygon: line i meets line i + 1."""
-    a1, a2 = normals, cyclic_shift(normals, 1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x, y, det = line_intersection(a1[:, 0], a1[:, 1], offsets, a2[:, 0], a2[:, 1],
-                                      cyclic_shift(offsets, 1))
-    if np.any(np.abs(det) < 1e-12):
-        return None
-    return np.column_stack([x, y])

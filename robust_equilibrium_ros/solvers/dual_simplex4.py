@@ -11,11 +11,16 @@ The very first basis needs no phase 1: the rows are extended with a far box
 At an optimum, a box row with a positive multiplier means that the true LP is unbounded
 (confirmed by HiGHS). HiGHS also takes over whenever the pivoting runs into trouble
 (iteration limit, a singular basis), so no answer rests on this solver alone.
+
+The pivots run in C (``dual_simplex`` of _ipr_kernel.c, ~2 us per solve against ~100 us in
+numpy); test/ipr_twins.py keeps the numpy pivots as its twin.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from .. import _kernel
+from ..kernel import SimplexStatus
 from .problem import LinearProgram
 from .solution import LPSolution, LPStatus
 
@@ -32,13 +37,13 @@ class WarmDualSimplex:
 
     def __init__(self, G: np.ndarray, q: np.ndarray):
         G = np.asarray(G, dtype=float)
-        self.q = np.asarray(q, dtype=float)
+        self.q = np.ascontiguousarray(q, dtype=float)
         m, n = G.shape
         self._m, self._n = m, n
-        self.G = np.vstack([G, np.eye(n), -np.eye(n)])          # real rows first
+        self.G = np.ascontiguousarray(np.vstack([G, np.eye(n), -np.eye(n)]))  # real rows first
         self._box_r = np.full(2 * n, BOX)
         self._row_scale = np.maximum(np.abs(self.G).max(axis=1), 1e-300)
-        start = np.where(self.q >= 0, m + np.arange(n), m + n + np.arange(n))
+        start = np.where(self.q >= 0, m + np.arange(n), m + n + np.arange(n)).astype(np.int64)
         self._start = (start, np.linalg.inv(self.G[start]))
         self._fallback: LinearProgram | None = None
         # optimal bases seen so far, keyed by a caller's hint (IPR: the direction a)
@@ -52,56 +57,34 @@ class WarmDualSimplex:
 
         ``objective`` is the maximum q . z* (not its negative). ``hint``: a unit vector
         saying which earlier problem this one resembles (largest dot product wins); that
-        problem's optimal basis is the warm start.
+        problem's optimal basis is the warm start. The pivots run in C
+        (``dual_simplex`` of _ipr_kernel.c; its numpy twin is test/ipr_twins.py).
         """
         r = np.concatenate([np.asarray(r, dtype=float), self._box_r])
         basis, inverse = self._start
         if hint is not None and self._hinted:
-            basis, inverse = self._hinted[int(np.argmax(self._hints @ hint))]
-        result = self._dual_simplex(r, basis, inverse)
-        if result is None:
+            basis, inverse = self._hinted[int(np.argmax(self._hints[:len(self._hinted)] @ hint))]
+        basis, inverse = basis.copy(), inverse.copy()         # pivoted in place
+        z = np.empty(self._n)
+        # the solver's own C-contiguous float64 / int64 arrays: the C function checks
+        # them again (shapes, finiteness, row indices), kernel.dual_simplex documents it
+        status, objective, pivots, on_box = _kernel.dual_simplex(
+            self.G, self.q, r, self._row_scale, self._m, basis, inverse, z, MAX_PIVOTS)
+        self.pivots += pivots
+        if status == SimplexStatus.GAVE_UP or (status == SimplexStatus.OPTIMAL and on_box):
             return self._solve_with_highs(r[:self._m])
-        solution, basis, inverse, on_box = result
-        if on_box:
-            return self._solve_with_highs(r[:self._m])
-        if solution.status == LPStatus.OPTIMAL and hint is not None:
-            hint = np.asarray(hint, dtype=float)[None, :]
-            self._hints = hint if self._hints is None else np.vstack([self._hints, hint])
+        if status == SimplexStatus.INFEASIBLE:
+            return LPSolution(LPStatus.INFEASIBLE)
+        if hint is not None:
+            count = len(self._hinted)
+            if self._hints is None or count == self._hints.shape[0]:
+                grown = np.empty((max(16, 2 * count), len(hint)))
+                if count:
+                    grown[:count] = self._hints[:count]
+                self._hints = grown
+            self._hints[count] = hint
             self._hinted.append((basis, inverse))
-        return solution
-
-    def _dual_simplex(self, r, basis, inverse):
-        """Pivot from a dual feasible basis; None when it gives up (use HiGHS)."""
-        G = self.G
-        basis = basis.copy()
-        multipliers = inverse.T @ self.q
-        tolerance = 1e-9 * max(1.0, float(np.abs(r[:self._m]).max(initial=0.0)))
-        for _ in range(MAX_PIVOTS):
-            z = inverse @ r[basis]
-            slack = (r - G @ z) / self._row_scale
-            entering = int(np.argmin(slack))
-            if slack[entering] >= -tolerance:
-                on_box = bool(np.any((basis >= self._m) & (multipliers > 1e-12)))
-                return (LPSolution(LPStatus.OPTIMAL, z, float(self.q @ z)), basis, inverse,
-                        on_box)
-            alpha = inverse.T @ G[entering]
-            candidates = np.flatnonzero(alpha > 1e-12)
-            if candidates.size == 0:
-                return LPSolution(LPStatus.INFEASIBLE), basis, inverse, False
-            ratios = multipliers[candidates] / alpha[candidates]
-            leaving = int(candidates[np.argmin(ratios)])
-            if abs(alpha[leaving]) < 1e-9 * np.abs(alpha).max():
-                return None                        # near-singular pivot
-            step = float(ratios.min())
-            multipliers = multipliers - step * alpha
-            multipliers[leaving] = step
-            # row `leaving` of G_B becomes G[entering]: Sherman-Morrison update
-            column = inverse[:, leaving] / alpha[leaving]
-            alpha[leaving] -= 1.0
-            inverse = inverse - column[:, None] * alpha[None, :]
-            basis[leaving] = entering
-            self.pivots += 1
-        return None
+        return LPSolution(LPStatus.OPTIMAL, z, objective)
 
     def _solve_with_highs(self, r: np.ndarray) -> LPSolution:
         self.fallbacks += 1

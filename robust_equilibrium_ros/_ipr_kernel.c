@@ -1,0 +1,630 @@
+/*
+ * _ipr_kernel: IPR's bookkeeping and its 4-variable LP (9) in C99, part of the _kernel
+ * extension module (method table in _kernel.c, declarations in _kernel.h).
+ *
+ *   dual_simplex(G, q, r, row_scale, real_rows, basis, inverse, z, max_pivots)
+ *       the warm dual simplex of LP (9) (solvers/dual_simplex4.py)
+ *   clip_outer(vertices, kinds, nx, ny, offset, kind, tolerance, out_vertices, out_kinds)
+ *       Y_out cut by one half-plane, edges labelled (methods/incremental.py)
+ *   chord_region(vertices, kinds, snap, slack, out_normals, out_offsets, out_corners)
+ *       the chord rule of Section III-B and its polygon (methods/ipr.py)
+ *   beyond_bounds(normals, offsets, points, tolerance, out)
+ *       CoMs beyond a tight bound of Y_out: certainly not in equilibrium
+ *
+ * Paper: Del Prete, Tonneau, Mansard, "Fast Algorithms to Test Robust Static Equilibrium
+ * for Legged Robots", ICRA 2016, Section III. Each function is the exact twin of a numpy
+ * one kept in the tests (test/ipr_twins.py), operation for operation, so that verdicts
+ * do not move. The Python wrapper (kernel.py) validates and documents the inputs; this
+ * file still checks every shape, dtype and value it reads, so no input can make it read
+ * or write out of bounds. No third-party library.
+ */
+#include "_kernel.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+/* LP (9) in the dense form has n = 4 free variables; a little room for other uses */
+#define IPR_MAX_VARIABLES 16
+#define IPR_MAX_ROWS 1000000
+
+enum { SIMPLEX_OPTIMAL = 0, SIMPLEX_INFEASIBLE = 1, SIMPLEX_GAVE_UP = 2 };
+enum { CLIP_ALONG = 0, CLIP_TOUCH = 1, CLIP_ALL_OUTSIDE = 2, CLIP_CUT = 3 };
+enum { EDGE_REAL = 0, EDGE_TOUCHED = 1, EDGE_BOX = 2 };
+
+/* ------------------------------------------------------------------ argument checks */
+
+/* What one buffer must be: item kind ('d' float64, 'q' int64, '?' bool) and shape;
+ * rows < 0 accepts any leading dimension (returned in *rows_out). */
+static int ipr_buffer(PyObject *object, const char *name, char kind, int ndim,
+                      Py_ssize_t rows, Py_ssize_t columns, int writable, Py_buffer *view,
+                      Py_ssize_t *rows_out)
+{
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(object, view, flags) != 0) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_ValueError, "%s: expected a C-contiguous%s array", name,
+                     writable ? " writable" : "");
+        return 0;
+    }
+    const char *format = view->format ? view->format : "B";
+    if (*format == '<' || *format == '=' || *format == '@') ++format;
+    int format_ok;
+    Py_ssize_t itemsize;
+    if (kind == 'd') {
+        format_ok = strcmp(format, "d") == 0;
+        itemsize = (Py_ssize_t)sizeof(double);
+    } else if (kind == 'q') {
+        format_ok = (strcmp(format, "q") == 0 || strcmp(format, "l") == 0);
+        itemsize = 8;
+    } else {
+        format_ok = strcmp(format, "?") == 0;
+        itemsize = 1;
+    }
+    if (!format_ok || view->itemsize != itemsize) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %s values", name,
+                     kind == 'd' ? "float64" : (kind == 'q' ? "int64" : "bool"));
+        PyBuffer_Release(view);
+        return 0;
+    }
+    if (view->ndim != ndim || view->shape == NULL
+        || (rows >= 0 && view->shape[0] != rows)
+        || (ndim == 2 && view->shape[1] != columns)) {
+        PyErr_Format(PyExc_ValueError, "%s: wrong shape", name);
+        PyBuffer_Release(view);
+        return 0;
+    }
+    Py_ssize_t count = view->shape[0];
+    if (count > IPR_MAX_ROWS) {
+        PyErr_Format(PyExc_ValueError, "%s: too many rows", name);
+        PyBuffer_Release(view);
+        return 0;
+    }
+    if (view->len != count * (ndim == 2 ? columns : 1) * itemsize) {
+        PyErr_Format(PyExc_ValueError, "%s: buffer size does not match its shape", name);
+        PyBuffer_Release(view);
+        return 0;
+    }
+    if (rows_out) *rows_out = count;
+    return 1;
+}
+
+static int ipr_finite(const double *values, Py_ssize_t count, const char *name)
+{
+    for (Py_ssize_t i = 0; i < count; ++i)
+        if (!isfinite(values[i])) {
+            PyErr_Format(PyExc_ValueError, "%s: contains NaN or inf", name);
+            return 0;
+        }
+    return 1;
+}
+
+static void release_all(Py_buffer *views, int count)
+{
+    for (int i = 0; i < count; ++i) PyBuffer_Release(&views[i]);
+}
+
+/* ------------------------------------------------------------------ dual_simplex() */
+
+const char ipr_dual_simplex_doc[] =
+"dual_simplex(G, q, r, row_scale, real_rows, basis, inverse, z, max_pivots)\n"
+"    -> (status, objective, pivots, on_box)\n\n"
+"maximize q . z  s.t.  G z <= r, z free, by dual simplex pivots from a dual feasible\n"
+"basis. G: (M, n) float64, 1 <= n <= 16, M >= n; q: (n,); r, row_scale: (M,), scale > 0;\n"
+"rows real_rows.. M - 1 are the far box. basis: (n,) int64 row indices and inverse:\n"
+"(n, n) = G_B^-1 are updated in place; z: (n,) receives the last basic point.\n"
+"status 0 optimal, 1 infeasible, 2 gave up (near-singular pivot or max_pivots).\n"
+"on_box: a box row is basic with a positive multiplier (the true LP is unbounded).";
+
+PyObject *ipr_dual_simplex(PyObject *self, PyObject *args)
+{
+    PyObject *objects[8];
+    Py_ssize_t real_rows, max_pivots;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOnOOOn", &objects[0], &objects[1], &objects[2],
+                          &objects[3], &real_rows, &objects[4], &objects[5], &objects[6],
+                          &max_pivots))
+        return NULL;
+    Py_buffer views[7];
+    int got = 0;
+    Py_ssize_t M = 0, n = 0;
+    PyObject *result = NULL;
+    {
+        /* the width is not known yet: probe it first */
+        Py_buffer probe;
+        if (PyObject_GetBuffer(objects[0], &probe, PyBUF_ND) != 0) {
+            PyErr_Clear();
+            PyErr_SetString(PyExc_ValueError, "G: expected a float64 array");
+            return NULL;
+        }
+        int ok = probe.ndim == 2 && probe.shape != NULL;
+        n = ok ? probe.shape[1] : 0;
+        PyBuffer_Release(&probe);
+        if (!ok) {
+            PyErr_SetString(PyExc_ValueError, "G: wrong number of dimensions");
+            return NULL;
+        }
+        if (n < 1 || n > IPR_MAX_VARIABLES) {
+            PyErr_SetString(PyExc_ValueError, "G: 1 to 16 columns");
+            return NULL;
+        }
+        if (!ipr_buffer(objects[0], "G", 'd', 2, -1, n, 0, &views[0], &M)) return NULL;
+    }
+    got = 1;
+    if (M < n) {
+        PyErr_SetString(PyExc_ValueError, "G: fewer rows than columns");
+        goto release;
+    }
+    if (real_rows < 0 || real_rows > M) {
+        PyErr_SetString(PyExc_ValueError, "real_rows: must be in 0..M");
+        goto release;
+    }
+    if (max_pivots < 0 || max_pivots > 1000000) {
+        PyErr_SetString(PyExc_ValueError, "max_pivots: must be in 0..10^6");
+        goto release;
+    }
+    if (!ipr_buffer(objects[1], "q", 'd', 1, n, 0, 0, &views[1], NULL)) goto release;
+    got = 2;
+    if (!ipr_buffer(objects[2], "r", 'd', 1, M, 0, 0, &views[2], NULL)) goto release;
+    got = 3;
+    if (!ipr_buffer(objects[3], "row_scale", 'd', 1, M, 0, 0, &views[3], NULL)) goto release;
+    got = 4;
+    if (!ipr_buffer(objects[4], "basis", 'q', 1, n, 0, 1, &views[4], NULL)) goto release;
+    got = 5;
+    if (!ipr_buffer(objects[5], "inverse", 'd', 2, n, n, 1, &views[5], NULL)) goto release;
+    got = 6;
+    if (!ipr_buffer(objects[6], "z", 'd', 1, n, 0, 1, &views[6], NULL)) goto release;
+    got = 7;
+    {
+        const double *G = (const double *)views[0].buf, *q = (const double *)views[1].buf;
+        const double *r = (const double *)views[2].buf;
+        const double *scale = (const double *)views[3].buf;
+        int64_t *basis = (int64_t *)views[4].buf;
+        double *inverse = (double *)views[5].buf, *z = (double *)views[6].buf;
+        if (!ipr_finite(G, M * n, "G") || !ipr_finite(q, n, "q") || !ipr_finite(r, M, "r")
+            || !ipr_finite(scale, M, "row_scale") || !ipr_finite(inverse, n * n, "inverse"))
+            goto release;
+        for (Py_ssize_t i = 0; i < M; ++i)
+            if (!(scale[i] > 0.0)) {
+                PyErr_SetString(PyExc_ValueError, "row_scale: must be positive");
+                goto release;
+            }
+        for (Py_ssize_t k = 0; k < n; ++k)
+            if (basis[k] < 0 || basis[k] >= M) {
+                PyErr_SetString(PyExc_ValueError, "basis: row index out of range");
+                goto release;
+            }
+        double multipliers[IPR_MAX_VARIABLES], alpha[IPR_MAX_VARIABLES];
+        double column[IPR_MAX_VARIABLES];
+        /* multipliers = G_B^-T q (dual feasible: >= 0 by the caller's choice of basis) */
+        for (Py_ssize_t k = 0; k < n; ++k) {
+            double sum = 0.0;
+            for (Py_ssize_t i = 0; i < n; ++i) sum += inverse[i * n + k] * q[i];
+            multipliers[k] = sum;
+        }
+        double largest = 0.0;
+        for (Py_ssize_t i = 0; i < real_rows; ++i)
+            if (fabs(r[i]) > largest) largest = fabs(r[i]);
+        double tolerance = 1e-9 * (largest > 1.0 ? largest : 1.0);
+        int status = SIMPLEX_GAVE_UP, on_box = 0;
+        long pivots = 0;
+        double objective = 0.0;
+        for (Py_ssize_t iteration = 0; iteration < max_pivots; ++iteration) {
+            /* z = G_B^-1 r_B: the basic point */
+            for (Py_ssize_t i = 0; i < n; ++i) {
+                double sum = 0.0;
+                for (Py_ssize_t k = 0; k < n; ++k) sum += inverse[i * n + k] * r[basis[k]];
+                z[i] = sum;
+            }
+            /* the most violated row (scaled slack), first one on ties */
+            Py_ssize_t entering = -1;
+            double worst = 0.0;
+            for (Py_ssize_t j = 0; j < M; ++j) {
+                double gz = 0.0;
+                for (Py_ssize_t i = 0; i < n; ++i) gz += G[j * n + i] * z[i];
+                double slack = (r[j] - gz) / scale[j];
+                if (entering < 0 || slack < worst) {
+                    entering = j;
+                    worst = slack;
+                }
+            }
+            if (worst >= -tolerance) {
+                for (Py_ssize_t k = 0; k < n; ++k)
+                    if (basis[k] >= real_rows && multipliers[k] > 1e-12) on_box = 1;
+                objective = 0.0;
+                for (Py_ssize_t i = 0; i < n; ++i) objective += q[i] * z[i];
+                status = SIMPLEX_OPTIMAL;
+                break;
+            }
+            /* alpha = G_B^-T g_entering */
+            double alpha_max = 0.0;
+            for (Py_ssize_t k = 0; k < n; ++k) {
+                double sum = 0.0;
+                for (Py_ssize_t i = 0; i < n; ++i) sum += inverse[i * n + k] * G[entering * n + i];
+                alpha[k] = sum;
+                if (fabs(sum) > alpha_max) alpha_max = fabs(sum);
+            }
+            Py_ssize_t leaving = -1;
+            double step = 0.0;
+            for (Py_ssize_t k = 0; k < n; ++k)
+                if (alpha[k] > 1e-12) {
+                    double ratio = multipliers[k] / alpha[k];
+                    if (leaving < 0 || ratio < step) {
+                        leaving = k;
+                        step = ratio;
+                    }
+                }
+            if (leaving < 0) {
+                status = SIMPLEX_INFEASIBLE;      /* no dual step: the rows admit no z */
+                break;
+            }
+            if (fabs(alpha[leaving]) < 1e-9 * alpha_max) break;    /* near-singular */
+            for (Py_ssize_t k = 0; k < n; ++k) multipliers[k] -= step * alpha[k];
+            multipliers[leaving] = step;
+            /* row `leaving` of G_B becomes g_entering: Sherman-Morrison update */
+            for (Py_ssize_t i = 0; i < n; ++i) column[i] = inverse[i * n + leaving] / alpha[leaving];
+            alpha[leaving] -= 1.0;
+            for (Py_ssize_t i = 0; i < n; ++i)
+                for (Py_ssize_t k = 0; k < n; ++k) inverse[i * n + k] -= column[i] * alpha[k];
+            basis[leaving] = entering;
+            ++pivots;
+        }
+        result = Py_BuildValue("(idli)", status, objective, pivots, on_box);
+    }
+release:
+    release_all(views, got);
+    return result;
+}
+
+/* ------------------------------------------------------------------ clip_outer() */
+
+const char ipr_clip_outer_doc[] =
+"clip_outer(vertices, kinds, nx, ny, offset, kind, tolerance, out_vertices, out_kinds)\n"
+"    -> (count, case)\n\n"
+"Y_out (CCW vertices (v, 2), v >= 1, kinds (v,) int64: edge i runs from vertex i to\n"
+"i + 1) intersected with { c : (nx, ny) . c <= offset }; the new polygon's count\n"
+"vertices and kinds go to out_vertices (cap, 2) / out_kinds (cap,), cap >= v + 2.\n"
+"case 0: the line runs along edges (their kind improves), 1: it touches a vertex\n"
+"(kept as a zero-length edge), 2: every vertex outside (rounding noise), 3: a cut.";
+
+PyObject *ipr_clip_outer(PyObject *self, PyObject *args)
+{
+    PyObject *vertices_object, *kinds_object, *out_vertices_object, *out_kinds_object;
+    double nx, ny, offset, tolerance;
+    long kind;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOdddldOO", &vertices_object, &kinds_object, &nx, &ny,
+                          &offset, &kind, &tolerance, &out_vertices_object, &out_kinds_object))
+        return NULL;
+    Py_buffer views[4];
+    int got = 0;
+    Py_ssize_t v = 0, capacity = 0;
+    PyObject *result = NULL;
+    if (!ipr_buffer(vertices_object, "vertices", 'd', 2, -1, 2, 0, &views[0], &v)) return NULL;
+    got = 1;
+    if (!ipr_buffer(kinds_object, "kinds", 'q', 1, v, 0, 0, &views[1], NULL)) goto release;
+    got = 2;
+    if (!ipr_buffer(out_vertices_object, "out_vertices", 'd', 2, -1, 2, 1, &views[2],
+                    &capacity))
+        goto release;
+    got = 3;
+    if (!ipr_buffer(out_kinds_object, "out_kinds", 'q', 1, capacity, 0, 1, &views[3], NULL))
+        goto release;
+    got = 4;
+    {
+        const double *vertex = (const double *)views[0].buf;
+        const int64_t *kinds = (const int64_t *)views[1].buf;
+        double *out = (double *)views[2].buf;
+        int64_t *out_kinds = (int64_t *)views[3].buf;
+        if (v < 1) {
+            PyErr_SetString(PyExc_ValueError, "vertices: at least one");
+            goto release;
+        }
+        if (capacity < v + 2) {
+            PyErr_SetString(PyExc_ValueError, "out_vertices: needs room for v + 2 vertices");
+            goto release;
+        }
+        if (!ipr_finite(vertex, 2 * v, "vertices")) goto release;
+        if (!isfinite(nx) || !isfinite(ny) || !isfinite(offset)) {
+            PyErr_SetString(PyExc_ValueError, "half-plane: contains NaN or inf");
+            goto release;
+        }
+        if (!(tolerance >= 0.0) || !isfinite(tolerance)) {
+            PyErr_SetString(PyExc_ValueError, "tolerance: must be finite and >= 0");
+            goto release;
+        }
+        if (kind < EDGE_REAL || kind > EDGE_BOX) {
+            PyErr_SetString(PyExc_ValueError, "kind: must be 0, 1 or 2");
+            goto release;
+        }
+        for (Py_ssize_t i = 0; i < v; ++i)
+            if (kinds[i] < EDGE_REAL || kinds[i] > EDGE_BOX) {
+                PyErr_SetString(PyExc_ValueError, "kinds: must be 0, 1 or 2");
+                goto release;
+            }
+        /* value_i = n . v_i - offset: > tolerance outside */
+        Py_ssize_t outside_count = 0, largest = 0, smallest = 0;
+        for (Py_ssize_t i = 0; i < v; ++i) {
+            double value = vertex[2 * i] * nx + vertex[2 * i + 1] * ny - offset;
+            if (value > tolerance) ++outside_count;
+            double best_large = vertex[2 * largest] * nx + vertex[2 * largest + 1] * ny - offset;
+            double best_small = vertex[2 * smallest] * nx + vertex[2 * smallest + 1] * ny - offset;
+            if (value > best_large) largest = i;
+            if (value < best_small) smallest = i;
+        }
+#define VALUE(i) (vertex[2 * (i)] * nx + vertex[2 * (i) + 1] * ny - offset)
+        Py_ssize_t count;
+        int clip_case;
+        if (outside_count == 0) {
+            int along = 0;
+            for (Py_ssize_t i = 0; i < v; ++i) {
+                Py_ssize_t next = (i + 1) % v;
+                if (fabs(VALUE(i)) <= tolerance && fabs(VALUE(next)) <= tolerance) along = 1;
+            }
+            if (along) {
+                /* the bound runs along edges: they carry the better-known kind */
+                for (Py_ssize_t i = 0; i < v; ++i) {
+                    Py_ssize_t next = (i + 1) % v;
+                    out[2 * i] = vertex[2 * i];
+                    out[2 * i + 1] = vertex[2 * i + 1];
+                    out_kinds[i] = kinds[i];
+                    if (fabs(VALUE(i)) <= tolerance && fabs(VALUE(next)) <= tolerance
+                        && kind < kinds[i])
+                        out_kinds[i] = kind;
+                }
+                count = v;
+                clip_case = CLIP_ALONG;
+            } else {
+                /* the bound passes through vertex `largest`: a zero-length edge there */
+                Py_ssize_t w = 0;
+                for (Py_ssize_t i = 0; i < v; ++i) {
+                    out[2 * w] = vertex[2 * i];
+                    out[2 * w + 1] = vertex[2 * i + 1];
+                    if (i == largest) {
+                        out_kinds[w] = kind;
+                        ++w;
+                        out[2 * w] = vertex[2 * i];
+                        out[2 * w + 1] = vertex[2 * i + 1];
+                    }
+                    out_kinds[w] = kinds[i];
+                    ++w;
+                }
+                count = v + 1;
+                clip_case = CLIP_TOUCH;
+            }
+        } else if (outside_count == v) {
+            /* only rounding noise does this: Y lies inside every bound */
+            for (int k = 0; k < 3; ++k) {
+                out[2 * k] = vertex[2 * smallest];
+                out[2 * k + 1] = vertex[2 * smallest + 1];
+            }
+            out_kinds[0] = kinds[smallest];
+            out_kinds[1] = kind;
+            out_kinds[2] = kinds[(smallest + v - 1) % v];
+            count = 3;
+            clip_case = CLIP_ALL_OUTSIDE;
+        } else {
+            /* the run of outside vertices first..last (cyclic) is replaced by the two
+             * points where the line crosses the edges before..first and last..after */
+            Py_ssize_t first = -1, last = -1;
+            for (Py_ssize_t i = 0; i < v && first < 0; ++i)
+                if (VALUE(i) > tolerance && !(VALUE((i + v - 1) % v) > tolerance)) first = i;
+            for (Py_ssize_t i = 0; i < v && last < 0; ++i)
+                if (VALUE(i) > tolerance && !(VALUE((i + 1) % v) > tolerance)) last = i;
+            Py_ssize_t before = (first + v - 1) % v, after = (last + 1) % v;
+            double value_before = VALUE(before), value_first = VALUE(first);
+            double value_last = VALUE(last), value_after = VALUE(after);
+            double t_entry = value_before / (value_before - value_first);
+            double t_leave = value_last / (value_last - value_after);
+            Py_ssize_t keep = ((before - after) % v + v) % v + 1;
+            for (Py_ssize_t k = 0; k < keep; ++k) {
+                Py_ssize_t i = (after + k) % v;
+                out[2 * k] = vertex[2 * i];
+                out[2 * k + 1] = vertex[2 * i + 1];
+                if (k < keep - 1) out_kinds[k] = kinds[i];
+            }
+            for (int axis = 0; axis < 2; ++axis) {
+                out[2 * keep + axis] = vertex[2 * before + axis]
+                    + t_entry * (vertex[2 * first + axis] - vertex[2 * before + axis]);
+                out[2 * (keep + 1) + axis] = vertex[2 * last + axis]
+                    + t_leave * (vertex[2 * after + axis] - vertex[2 * last + axis]);
+            }
+            out_kinds[keep - 1] = kinds[before];
+            out_kinds[keep] = kind;
+            out_kinds[keep + 1] = kinds[last];
+            count = keep + 2;
+            clip_case = CLIP_CUT;
+        }
+#undef VALUE
+        result = Py_BuildValue("(ni)", count, clip_case);
+    }
+release:
+    release_all(views, got);
+    return result;
+}
+
+/* ------------------------------------------------------------------ chord_region() */
+
+const char ipr_chord_region_doc[] =
+"chord_region(vertices, kinds, snap, slack, out_normals, out_offsets, out_corners)\n"
+"    -> (chords, corners)\n\n"
+"The chord rule of Section III-B on Y_out (CCW vertices (v, 2), kinds (v,) int64):\n"
+"vertices closer than snap [m] to their predecessor are made equal, then chord i joins\n"
+"v_i and v_{i+2}, its half-plane on the side away from v_{i+1}. chords: how many\n"
+"half-planes went to out_normals (v, 2) / out_offsets (v,) (0: the rule does not apply:\n"
+"fewer than 5 vertices, a BOX edge, two TOUCHED edges in a row, or no chord of positive\n"
+"length). corners: their polygon from consecutive intersections in out_corners (v, 2),\n"
+"0 when chords < 3, -1 when those intersections are not the polygon (nearly parallel\n"
+"chords, or a corner beyond another chord by more than slack [m]).";
+
+PyObject *ipr_chord_region(PyObject *self, PyObject *args)
+{
+    PyObject *objects[5];
+    double snap, slack_tolerance;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOddOOO", &objects[0], &objects[1], &snap, &slack_tolerance,
+                          &objects[2], &objects[3], &objects[4]))
+        return NULL;
+    Py_buffer views[5];
+    int got = 0;
+    Py_ssize_t v = 0;
+    PyObject *result = NULL;
+    if (!ipr_buffer(objects[0], "vertices", 'd', 2, -1, 2, 0, &views[0], &v)) return NULL;
+    got = 1;
+    if (!ipr_buffer(objects[1], "kinds", 'q', 1, v, 0, 0, &views[1], NULL)) goto release;
+    got = 2;
+    if (!ipr_buffer(objects[2], "out_normals", 'd', 2, v, 2, 1, &views[2], NULL)) goto release;
+    got = 3;
+    if (!ipr_buffer(objects[3], "out_offsets", 'd', 1, v, 0, 1, &views[3], NULL)) goto release;
+    got = 4;
+    if (!ipr_buffer(objects[4], "out_corners", 'd', 2, v, 2, 1, &views[4], NULL)) goto release;
+    got = 5;
+    {
+        const double *vertex = (const double *)views[0].buf;
+        const int64_t *kinds = (const int64_t *)views[1].buf;
+        double *normals = (double *)views[2].buf, *offsets = (double *)views[3].buf;
+        double *corners = (double *)views[4].buf;
+        if (!ipr_finite(vertex, 2 * v, "vertices")) goto release;
+        if (!(snap >= 0.0) || !isfinite(snap) || !(slack_tolerance >= 0.0)
+            || !isfinite(slack_tolerance)) {
+            PyErr_SetString(PyExc_ValueError, "snap, slack: must be finite and >= 0");
+            goto release;
+        }
+        for (Py_ssize_t i = 0; i < v; ++i)
+            if (kinds[i] < EDGE_REAL || kinds[i] > EDGE_BOX) {
+                PyErr_SetString(PyExc_ValueError, "kinds: must be 0, 1 or 2");
+                goto release;
+            }
+        Py_ssize_t chords = 0, corner_count = 0;
+        int usable = v >= 5;
+        for (Py_ssize_t i = 0; i < v && usable; ++i) {
+            /* every edge needs a point of Y: no far box left, no two virtual edges in a
+             * row (they may cut Y's crossing of their lines off) */
+            if (kinds[i] == EDGE_BOX) usable = 0;
+            if (kinds[i] == EDGE_TOUCHED && kinds[(i + 1) % v] == EDGE_TOUCHED) usable = 0;
+        }
+        if (usable) {
+            /* snap: a run of vertices each within snap of its predecessor becomes its
+             * first vertex; the last run joins the first if it ends that close to it */
+            double *snapped = corners;       /* scratch: corners are written after */
+            Py_ssize_t anchor = 0, last_start = 0;
+            snapped[0] = vertex[0];
+            snapped[1] = vertex[1];
+            for (Py_ssize_t i = 1; i < v; ++i) {
+                double dx = vertex[2 * i] - vertex[2 * (i - 1)];
+                double dy = vertex[2 * i + 1] - vertex[2 * (i - 1) + 1];
+                if (sqrt(dx * dx + dy * dy) > snap) {
+                    anchor = i;
+                    last_start = i;
+                }
+                snapped[2 * i] = vertex[2 * anchor];
+                snapped[2 * i + 1] = vertex[2 * anchor + 1];
+            }
+            double dx = snapped[2 * (v - 1)] - snapped[0];
+            double dy = snapped[2 * (v - 1) + 1] - snapped[1];
+            if (sqrt(dx * dx + dy * dy) <= snap)
+                for (Py_ssize_t i = last_start; i < v; ++i) {
+                    snapped[2 * i] = snapped[0];
+                    snapped[2 * i + 1] = snapped[1];
+                }
+            /* chord i: from v_i to v_{i+2}; outward normal (chord_y, -chord_x) / length */
+            for (Py_ssize_t i = 0; i < v; ++i) {
+                Py_ssize_t j = (i + 2) % v;
+                double cx = snapped[2 * j] - snapped[2 * i];
+                double cy = snapped[2 * j + 1] - snapped[2 * i + 1];
+                double length = sqrt(cx * cx + cy * cy);
+                if (!(length > 0.0)) continue;
+                double ax = cy / length, ay = -cx / length;
+                normals[2 * chords] = ax;
+                normals[2 * chords + 1] = ay;
+                offsets[chords] = ax * snapped[2 * i] + ay * snapped[2 * i + 1];
+                ++chords;
+            }
+        }
+        if (chords >= 3) {
+            /* corner i: chord line i meets line i + 1 (Cramer's rule, lines.py) */
+            corner_count = chords;
+            for (Py_ssize_t i = 0; i < chords && corner_count > 0; ++i) {
+                Py_ssize_t j = (i + 1) % chords;
+                double a1x = normals[2 * i], a1y = normals[2 * i + 1], b1 = offsets[i];
+                double a2x = normals[2 * j], a2y = normals[2 * j + 1], b2 = offsets[j];
+                double det = a1x * a2y - a1y * a2x;
+                if (fabs(det) < 1e-12) {
+                    corner_count = -1;
+                    break;
+                }
+                corners[2 * i] = (b1 * a2y - b2 * a1y) / det;
+                corners[2 * i + 1] = (a1x * b2 - a2x * b1) / det;
+            }
+            for (Py_ssize_t i = 0; i < chords && corner_count > 0; ++i)
+                for (Py_ssize_t k = 0; k < chords; ++k) {
+                    double slack = corners[2 * i] * normals[2 * k]
+                        + corners[2 * i + 1] * normals[2 * k + 1] - offsets[k];
+                    if (!(slack <= slack_tolerance)) {
+                        corner_count = -1;
+                        break;
+                    }
+                }
+        }
+        result = Py_BuildValue("(nn)", chords, corner_count);
+    }
+release:
+    release_all(views, got);
+    return result;
+}
+
+/* ------------------------------------------------------------------ beyond_bounds() */
+
+const char ipr_beyond_bounds_doc[] =
+"beyond_bounds(normals, offsets, points, tolerance, out) -> count\n\n"
+"out[i] = some bound k has normals[k] . points[i] - offsets[k] > tolerance (the point\n"
+"is beyond a tight bound of Y_out, so not in equilibrium). normals: (k, 2) float64,\n"
+"offsets: (k,), points: (n, 2), out: (n,) bool. count: how many are beyond.";
+
+PyObject *ipr_beyond_bounds(PyObject *self, PyObject *args)
+{
+    PyObject *objects[4];
+    double tolerance;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOdO", &objects[0], &objects[1], &objects[2], &tolerance,
+                          &objects[3]))
+        return NULL;
+    Py_buffer views[4];
+    int got = 0;
+    Py_ssize_t k = 0, n = 0;
+    PyObject *result = NULL;
+    if (!ipr_buffer(objects[0], "normals", 'd', 2, -1, 2, 0, &views[0], &k)) return NULL;
+    got = 1;
+    if (!ipr_buffer(objects[1], "offsets", 'd', 1, k, 0, 0, &views[1], NULL)) goto release;
+    got = 2;
+    if (!ipr_buffer(objects[2], "points", 'd', 2, -1, 2, 0, &views[2], &n)) goto release;
+    got = 3;
+    if (!ipr_buffer(objects[3], "out", '?', 1, n, 0, 1, &views[3], NULL)) goto release;
+    got = 4;
+    {
+        const double *normals = (const double *)views[0].buf;
+        const double *offsets = (const double *)views[1].buf;
+        const double *points = (const double *)views[2].buf;
+        unsigned char *out = (unsigned char *)views[3].buf;
+        if (!ipr_finite(normals, 2 * k, "normals") || !ipr_finite(offsets, k, "offsets")
+            || !ipr_finite(points, 2 * n, "points"))
+            goto release;
+        if (isnan(tolerance)) {
+            PyErr_SetString(PyExc_ValueError, "tolerance: NaN");
+            goto release;
+        }
+        Py_ssize_t beyond = 0;
+        for (Py_ssize_t i = 0; i < n; ++i) {
+            unsigned char flag = 0;
+            double x = points[2 * i], y = points[2 * i + 1];
+            for (Py_ssize_t j = 0; j < k && !flag; ++j)
+                if (x * normals[2 * j] + y * normals[2 * j + 1] - offsets[j] > tolerance) flag = 1;
+            out[i] = flag;
+            beyond += flag;
+        }
+        result = PyLong_FromSsize_t(beyond);
+    }
+release:
+    release_all(views, got);
+    return result;
+}

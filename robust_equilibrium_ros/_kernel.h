@@ -1,0 +1,25 @@
+/*
+ * _kernel.h: the functions of _ipr_kernel.c that the _kernel module's method table lists.
+ *
+ * IPR's hot pieces (Section III of Del Prete, Tonneau, Mansard, ICRA 2016): the warm dual
+ * simplex of LP (9), the clip of Y_out by one half-plane, the chord rule of Y_in and the
+ * test of CoMs against the tight bounds of Y_out. Documented in _ipr_kernel.c; validated
+ * inputs and twins in robust_equilibrium_ros/kernel.py.
+ */
+#ifndef ROBUST_EQUILIBRIUM_KERNEL_H
+#define ROBUST_EQUILIBRIUM_KERNEL_H
+
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+
+PyObject *ipr_dual_simplex(PyObject *self, PyObject *args);
+PyObject *ipr_clip_outer(PyObject *self, PyObject *args);
+PyObject *ipr_chord_region(PyObject *self, PyObject *args);
+PyObject *ipr_beyond_bounds(PyObject *self, PyObject *args);
+
+extern const char ipr_dual_simplex_doc[];
+extern const char ipr_clip_outer_doc[];
+extern const char ipr_chord_region_doc[];
+extern const char ipr_beyond_bounds_doc[];
+
+#endif
