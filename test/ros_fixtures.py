@@ -157,3 +157,12 @@ def get_parameters(node, *names: str, server: str = "/robust_equilibrium") -> di
     return {name: Parameter.from_parameter_msg(
         type("P", (), {"name": name, "value": value})()).value
         for name, value in zip(names, response.values)}
+
+
+def wait_until(predicate, timeout: float = 20.0, what: str = "condition") -> None:
+    """Poll ``predicate`` every 10 ms until it holds; AssertionError after ``timeout`` s."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.01)

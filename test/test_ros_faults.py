@@ -18,7 +18,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
@@ -27,7 +26,8 @@ from robust_equilibrium_ros.ros import cdr
 from robust_equilibrium_ros.ros.engine import Status
 
 from reliability_helpers import assert_core_answer, biped, core
-from ros_fixtures import (DEFAULT_METHOD, Ros, domain_id, in_process_node, node_env,
+from ros_fixtures import wait_until
+from ros_fixtures import (DEFAULT_METHOD, domain_id, in_process_node, node_env,
                           node_process, stop)
 
 DOMAIN = domain_id(__name__)
@@ -38,13 +38,6 @@ STANCE_A = biped(step_length=0.1)
 STANCE_B = biped(step_length=0.1, single_support=True)
 
 
-@pytest.fixture(scope="module")
-def ros():
-    ros = Ros(DOMAIN)
-    yield ros
-    ros.close()
-
-
 def new_client(ros, name):
     return ros.client(name)
 
@@ -52,14 +45,6 @@ def new_client(ros, name):
 def drop(ros, client):
     ros.executor.remove_node(client)
     client.destroy_node()
-
-
-def wait_until(predicate, timeout=20.0, what="condition"):
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out waiting for {what}")
-        time.sleep(0.01)
 
 
 def rss_kib(pid: int) -> int:

@@ -24,7 +24,8 @@ from robust_equilibrium_ros.ros.node import latched_qos, stream_qos
 
 from reliability_helpers import (PROBES, Engine, ask, assert_core_answer, biped,
                                  poses_of, query_bytes, stance_bytes, statuses)
-from ros_fixtures import DEFAULT_METHOD, Ros, domain_id, in_process_node
+from ros_fixtures import wait_until
+from ros_fixtures import DEFAULT_METHOD, in_process_node
 
 METHODS = available_methods()
 UP = [0.0, 0.0, 1.0]
@@ -408,13 +409,6 @@ def test_a_valid_message_with_trailing_bytes_is_still_answered():
 # ================================================================== through real DDS
 
 @pytest.fixture(scope="module")
-def ros():
-    ros = Ros(domain_id(__name__))
-    yield ros
-    ros.close()
-
-
-@pytest.fixture(scope="module")
 def node(ros):
     return in_process_node(ros, max_batch_size=50)
 
@@ -428,13 +422,6 @@ def client(ros, node):
     client.raw_contacts = client.create_publisher(PoseArray, "/robust_equilibrium/contacts",
                                                   latched_qos())
     return client
-
-
-def wait_until(predicate, timeout=10.0):
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        assert time.monotonic() < deadline, "timed out"
-        time.sleep(0.01)
 
 
 def publish_good(client, stance):

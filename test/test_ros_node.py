@@ -13,17 +13,11 @@ from robust_equilibrium_ros.examples import biped_stance
 from robust_equilibrium_ros.ros.conversions import contact_poses
 from robust_equilibrium_ros.ros.engine import Status
 
-from ros_fixtures import DEFAULT_METHOD, Ros, domain_id, in_process_node, set_parameters
+from ros_fixtures import wait_until
+from ros_fixtures import DEFAULT_METHOD, in_process_node, set_parameters
 
 RNG = np.random.default_rng(4)
 COMS = np.column_stack([RNG.uniform(-0.35, 0.45, (60, 2)), np.full(60, 0.9)])
-
-
-@pytest.fixture(scope="module")
-def ros():
-    ros = Ros(domain_id(__name__))
-    yield ros
-    ros.close()
 
 
 @pytest.fixture(scope="module")
@@ -296,10 +290,3 @@ def wait_for_status(client, status, timeout=5.0):
     raise AssertionError(f"never got status {status}")
 
 
-def wait_until(predicate, timeout=5.0):
-    import time
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError("timed out")
-        time.sleep(0.02)

@@ -15,17 +15,10 @@ from robust_equilibrium_ros import ContactSet, build_model
 from robust_equilibrium_ros.examples import biped_stance
 from robust_equilibrium_ros.ros.engine import Status
 
-from ros_fixtures import (DEFAULT_METHOD, PARAMS_FILE, Ros, domain_id, get_parameters,
+from ros_fixtures import (DEFAULT_METHOD, PARAMS_FILE, domain_id, get_parameters,
                           node_env, node_process, stop)
 
 DOMAIN = domain_id(__name__)
-
-
-@pytest.fixture(scope="module")
-def ros():
-    ros = Ros(DOMAIN)
-    yield ros
-    ros.close()
 
 
 @pytest.fixture

@@ -18,18 +18,11 @@ from robust_equilibrium_ros.ros.engine import Status
 from robust_equilibrium_ros.ros.node import EquilibriumNode
 from robust_equilibrium_ros.ros.stance_file import load_stance, parse_stance
 
-from ros_fixtures import ROOT, Ros, domain_id, in_process_node, node_env
+from ros_fixtures import ROOT, domain_id, in_process_node, node_env
 
 DOMAIN = domain_id(__name__)
 TOOL = Path(sys.executable).parent / "equilibrium_query"
 BIPED_FILE = ROOT / "config" / "biped_stance.yaml"
-
-
-@pytest.fixture(scope="module")
-def ros():
-    ros = Ros(DOMAIN)
-    yield ros
-    ros.close()
 
 
 @pytest.fixture(scope="module")

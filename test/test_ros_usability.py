@@ -25,19 +25,13 @@ from robust_equilibrium_ros.ros.conversions import contact_poses
 from robust_equilibrium_ros.ros.engine import Status
 from robust_equilibrium_ros.ros.node import EquilibriumNode, latched_qos, stream_qos
 
-from ros_fixtures import (PARAMS_FILE, Ros, call, domain_id, get_parameters, in_process_node,
+from ros_fixtures import wait_until
+from ros_fixtures import (PARAMS_FILE, call, domain_id, get_parameters, in_process_node,
                           node_process, set_parameters, stop)
 
 DOMAIN = domain_id(__name__)
 COMS = np.array([[0.05, 0.0, 0.9], [0.6, 0.0, 0.9], [np.nan, 0.0, 0.9]])
 FORBIDDEN_OUTPUT = ("FATAL", "Traceback", "Exception", "KeyboardInterrupt", "ERROR")
-
-
-@pytest.fixture(scope="module")
-def ros():
-    ros = Ros(DOMAIN)
-    yield ros
-    ros.close()
 
 
 @pytest.fixture(scope="module")
@@ -52,13 +46,6 @@ def client(ros, node):
     client.volatile_contacts = client.create_publisher(
         PoseArray, "/robust_equilibrium/contacts", stream_qos(10))
     return client
-
-
-def wait_until(predicate, timeout=10.0):
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        assert time.monotonic() < deadline, "timed out"
-        time.sleep(0.01)
 
 
 def biped_poses(step_length=0.1):
