@@ -10,6 +10,9 @@
  *       the chord rule of Section III-B and its polygon (methods/ipr.py)
  *   beyond_bounds(normals, offsets, points, tolerance, out)
  *       CoMs beyond a tight bound of Y_out: certainly not in equilibrium
+ *   settle(distance, normals, offsets, points, tolerance, equilibrium, margin, undecided)
+ *       the verdicts and margins of the CoMs that need no LP: in Y_in, or beyond a
+ *       tight bound of Y_out (the rest are undecided)
  *
  * Paper: Del Prete, Tonneau, Mansard, "Fast Algorithms to Test Robust Static Equilibrium
  * for Legged Robots", ICRA 2016, Section III. Each function is the exact twin of a numpy
@@ -623,6 +626,92 @@ PyObject *ipr_beyond_bounds(PyObject *self, PyObject *args)
             beyond += flag;
         }
         result = PyLong_FromSsize_t(beyond);
+    }
+release:
+    release_all(views, got);
+    return result;
+}
+
+/* ------------------------------------------------------------------ settle() */
+
+const char ipr_settle_doc[] =
+"settle(distance, normals, offsets, points, tolerance, equilibrium, margin, undecided)\n"
+"    -> count\n\n"
+"The decision of the incremental methods for CoMs that need no LP. distance: (n,)\n"
+"signed distance [m] of each point to Y_in (-inf while Y_in is empty, +inf for the\n"
+"whole plane; NaN refused);\n"
+"normals (k, 2), offsets (k,): the tight bounds of Y_out; points: (n, 2).\n"
+"distance >= -tolerance: in Y_in, equilibrium, margin max(distance, 0); else beyond a\n"
+"tight bound (by more than tolerance): not in equilibrium, margin min(distance, 0);\n"
+"else undecided (margin = distance). Writes equilibrium (n,) bool, margin (n,),\n"
+"undecided (n,) bool; count: how many are undecided.";
+
+PyObject *ipr_settle(PyObject *self, PyObject *args)
+{
+    PyObject *objects[7];
+    double tolerance;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOdOOO", &objects[0], &objects[1], &objects[2],
+                          &objects[3], &tolerance, &objects[4], &objects[5], &objects[6]))
+        return NULL;
+    Py_buffer views[7];
+    int got = 0;
+    Py_ssize_t n = 0, k = 0;
+    PyObject *result = NULL;
+    if (!ipr_buffer(objects[0], "distance", 'd', 1, -1, 0, 0, &views[0], &n)) return NULL;
+    got = 1;
+    if (!ipr_buffer(objects[1], "normals", 'd', 2, -1, 2, 0, &views[1], &k)) goto release;
+    got = 2;
+    if (!ipr_buffer(objects[2], "offsets", 'd', 1, k, 0, 0, &views[2], NULL)) goto release;
+    got = 3;
+    if (!ipr_buffer(objects[3], "points", 'd', 2, n, 2, 0, &views[3], NULL)) goto release;
+    got = 4;
+    if (!ipr_buffer(objects[4], "equilibrium", '?', 1, n, 0, 1, &views[4], NULL)) goto release;
+    got = 5;
+    if (!ipr_buffer(objects[5], "margin", 'd', 1, n, 0, 1, &views[5], NULL)) goto release;
+    got = 6;
+    if (!ipr_buffer(objects[6], "undecided", '?', 1, n, 0, 1, &views[6], NULL)) goto release;
+    got = 7;
+    {
+        const double *distance = (const double *)views[0].buf;
+        const double *normals = (const double *)views[1].buf;
+        const double *offsets = (const double *)views[2].buf;
+        const double *points = (const double *)views[3].buf;
+        unsigned char *equilibrium = (unsigned char *)views[4].buf;
+        double *margin = (double *)views[5].buf;
+        unsigned char *undecided = (unsigned char *)views[6].buf;
+        if (!ipr_finite(normals, 2 * k, "normals") || !ipr_finite(offsets, k, "offsets")
+            || !ipr_finite(points, 2 * n, "points"))
+            goto release;
+        for (Py_ssize_t i = 0; i < n; ++i)
+            if (isnan(distance[i])) {
+                PyErr_SetString(PyExc_ValueError, "distance: NaN");
+                goto release;
+            }
+        if (!(tolerance >= 0.0) || !isfinite(tolerance)) {
+            PyErr_SetString(PyExc_ValueError, "tolerance: must be finite and >= 0");
+            goto release;
+        }
+        Py_ssize_t open_count = 0;
+        for (Py_ssize_t i = 0; i < n; ++i) {
+            double d = distance[i];
+            if (d >= -tolerance) {              /* in Y_in, a subset of Y */
+                equilibrium[i] = 1;
+                margin[i] = d > 0.0 ? d : 0.0;
+                undecided[i] = 0;
+                continue;
+            }
+            int beyond = 0;
+            double x = points[2 * i], y = points[2 * i + 1];
+            for (Py_ssize_t j = 0; j < k && !beyond; ++j)
+                if (x * normals[2 * j] + y * normals[2 * j + 1] - offsets[j] > tolerance)
+                    beyond = 1;
+            equilibrium[i] = 0;
+            margin[i] = d < 0.0 ? d : 0.0;
+            undecided[i] = (unsigned char)!beyond;
+            open_count += !beyond;
+        }
+        result = PyLong_FromSsize_t(open_count);
     }
 release:
     release_all(views, got);

@@ -932,6 +932,7 @@ static PyMethodDef kernel_methods[] = {
     {"clip_outer", ipr_clip_outer, METH_VARARGS, ipr_clip_outer_doc},
     {"chord_region", ipr_chord_region, METH_VARARGS, ipr_chord_region_doc},
     {"beyond_bounds", ipr_beyond_bounds, METH_VARARGS, ipr_beyond_bounds_doc},
+    {"settle", ipr_settle, METH_VARARGS, ipr_settle_doc},
     {NULL, NULL, 0, NULL},
 };
 

@@ -16,10 +16,12 @@ PyObject *ipr_dual_simplex(PyObject *self, PyObject *args);
 PyObject *ipr_clip_outer(PyObject *self, PyObject *args);
 PyObject *ipr_chord_region(PyObject *self, PyObject *args);
 PyObject *ipr_beyond_bounds(PyObject *self, PyObject *args);
+PyObject *ipr_settle(PyObject *self, PyObject *args);
 
 extern const char ipr_dual_simplex_doc[];
 extern const char ipr_clip_outer_doc[];
 extern const char ipr_chord_region_doc[];
 extern const char ipr_beyond_bounds_doc[];
+extern const char ipr_settle_doc[];
 
 #endif

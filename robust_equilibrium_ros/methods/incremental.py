@@ -398,23 +398,27 @@ class IncrementalModel(EquilibriumModel):
         return verdict
 
     def _check_xy(self, xy: np.ndarray) -> CheckResult:
+        """Verdicts and conservative margins; LPs only for the undecided CoMs.
+
+        A CoM that needs no LP costs one signed distance to Y_in and one test against the
+        tight bounds of Y_out, both in C (``signed_distance`` of _kernel.c, ``settle`` of
+        _ipr_kernel.c): in Y_in (distance >= -BOUNDARY_TOLERANCE) it is in equilibrium
+        with margin max(distance, 0); beyond a tight bound it is not, with margin
+        min(distance, 0); the rest are refined one at a time (:meth:`_decide`).
+        """
+        n = xy.shape[0]
         if self.empty:
-            return CheckResult(np.zeros(xy.shape[0], dtype=bool), np.full(xy.shape[0], -np.inf))
-        inner = self.inner_polygon()
-        if inner is not None:
-            distance = inner.signed_distance(xy)
-            inside = distance >= -BOUNDARY_TOLERANCE
-            if inside.all():                      # the common case once Y_in has grown
-                return CheckResult(inside, np.maximum(distance, 0.0))
-            verdict = inside.astype(int)          # _IN (1) inside, else _UNDECIDED (0)
-        else:
-            distance, verdict = None, np.full(xy.shape[0], _UNDECIDED)
-        verdict[self.outer.outside_real(xy)] = _OUT
-        undecided = np.flatnonzero(verdict == _UNDECIDED)
-        if undecided.size == 0:
-            equilibrium = verdict == _IN
-            return CheckResult(equilibrium, self._clip_margins(distance, equilibrium))
-        for index in undecided:
+            return CheckResult(np.zeros(n, dtype=bool), np.full(n, -np.inf))
+        distance = self._inner_distance(xy)
+        equilibrium, margin = np.empty(n, dtype=bool), np.empty(n)
+        undecided = np.empty(n, dtype=bool)
+        # the arrays are this model's own C-contiguous float64 ones (xy from com_xy);
+        # the C function checks them again
+        if not _kernel.settle(distance, self.outer.real_normals, self.outer.real_offsets, xy,
+                              BOUNDARY_TOLERANCE, equilibrium, margin, undecided):
+            return CheckResult(equilibrium, margin)
+        verdict = np.where(equilibrium, _IN, _OUT)
+        for index in np.flatnonzero(undecided):
             # earlier refinements may have decided this one already
             current = int(self._classify(xy[index:index + 1])[0])
             if current == _UNDECIDED:
@@ -424,6 +428,18 @@ class IncrementalModel(EquilibriumModel):
             verdict[index] = current
         equilibrium = verdict == _IN
         return CheckResult(equilibrium, self._margins(xy, equilibrium))
+
+    def _inner_distance(self, xy: np.ndarray) -> np.ndarray:
+        """(n,) signed distance [m] to Y_in (-inf while it has no polygon)."""
+        inner = self.inner_polygon()
+        if inner is None:
+            return np.full(xy.shape[0], -np.inf)
+        rows, pieces, aligned, code = inner.distance_tables()
+        if code != SupportPolygon.REGION:
+            return inner.signed_distance(xy)
+        distance = np.empty(xy.shape[0])
+        _kernel.signed_distance(rows, pieces, xy, aligned, distance)
+        return distance
 
     @staticmethod
     def _clip_margins(distance, equilibrium: np.ndarray) -> np.ndarray:
