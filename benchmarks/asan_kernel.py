@@ -5,15 +5,16 @@
     (bench_pp.py --asan runs it too)
 
 What it does, in a temporary directory (the tree's own _kernel*.so is never touched):
-1. builds robust_equilibrium_ros/_kernel.c with gcc ``-fsanitize=address
+1. builds robust_equilibrium_ros/_kernel.c and _ipr_kernel.c with gcc ``-fsanitize=address
    -fno-omit-frame-pointer -g -O1`` into a copy of the package (Python sources copied, no
    .so of the tree);
 2. a canary: a 4-int heap buffer read at index 4, built and run the same way, must be
    reported by ASan (so "0 errors" below means something);
 3. runs, with ``LD_PRELOAD=$(gcc -print-file-name=libasan.so)`` and
    ``ASAN_OPTIONS=detect_leaks=0`` (CPython's own allocations are not leaks to chase here),
-   pytest on copies of test/test_kernel.py (the kernel's hostile inputs: shapes, dtypes,
-   NaN, inf, huge values, non-contiguous and read-only arrays, random hostile systems) and
+   pytest on copies of test/test_kernel.py and test/test_ipr_kernel.py (the kernel's
+   hostile inputs: shapes, dtypes, NaN, inf, huge values, non-contiguous and read-only
+   arrays, random hostile systems) and
    test/test_tracing.py without its 500-stance cdd comparison (its first 2 chunks of 50
    stances only; --all-seeded: all 10), a plugin asserting that the ASan build is the one
    imported;
@@ -115,9 +116,11 @@ print(f"FUZZ {calls} raw calls ({refused} refused), {stances} stance builds + ch
 """
 
 
-def compile_shared(source: str, output: str) -> None:
+def compile_shared(source, output: str) -> None:
+    """``source``: one C file or a list of them (the _kernel module: setup.py's sources)."""
     include = sysconfig.get_paths()["include"]
-    subprocess.run(["gcc", *FLAGS, f"-I{include}", source, "-o", output], check=True,
+    sources = [source] if isinstance(source, str) else list(source)
+    subprocess.run(["gcc", *FLAGS, f"-I{include}", *sources, "-o", output], check=True,
                    capture_output=True, text=True)
 
 
@@ -162,7 +165,8 @@ def main(argv=None) -> int:
         shutil.copytree(os.path.join(ROOT, "test"), os.path.join(tree, "test"),
                         ignore=shutil.ignore_patterns("__pycache__"))
         suffix = sysconfig.get_config_var("EXT_SUFFIX")
-        compile_shared(os.path.join(ROOT, PACKAGE, "_kernel.c"),
+        compile_shared([os.path.join(ROOT, PACKAGE, "_kernel.c"),
+                        os.path.join(ROOT, PACKAGE, "_ipr_kernel.c")],
                        os.path.join(tree, PACKAGE, "_kernel" + suffix))
         with open(os.path.join(work, "canary.c"), "w") as handle:
             handle.write(CANARY)
@@ -186,10 +190,11 @@ def main(argv=None) -> int:
         command = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p",
                    "asan_check", "-m", "not long", "--rootdir", tree,
                    os.path.join("test", "test_kernel.py"),
+                   os.path.join("test", "test_ipr_kernel.py"),
                    os.path.join("test", "test_tracing.py"), "-k",
                    "not test_trace_matches_cdd_on_seeded_stances"]
         pytest_run = subprocess.run(command, cwd=tree, env=env, capture_output=True, text=True)
-        seeded_run = subprocess.run(command[:-4] + select, cwd=tree, env=env,
+        seeded_run = subprocess.run(command[:-5] + select, cwd=tree, env=env,
                                     capture_output=True, text=True)
         result["pytest"] = _last_line(pytest_run)
         result["pytest_seeded"] = _last_line(seeded_run)

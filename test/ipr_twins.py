@@ -128,3 +128,12 @@ def beyond_bounds(normals, offsets, points, tolerance):
     if offsets.size == 0:
         return np.zeros(points.shape[0], dtype=bool)
     return np.any(points @ normals.T - offsets > tolerance, axis=1)
+
+
+def settle(distance, normals, offsets, points, tolerance):
+    """Twin of _kernel.settle: (equilibrium, margin, undecided), as incremental.py's
+    numpy decision loop did it (in Y_in, else beyond a tight bound, else undecided)."""
+    inside = distance >= -tolerance
+    beyond = ~inside & beyond_bounds(normals, offsets, points, tolerance)
+    margin = np.where(inside, np.maximum(distance, 0.0), np.minimum(distance, 0.0))
+    return inside, margin, ~inside & ~beyond
