@@ -35,12 +35,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cones import outer_friction, pyramid_generators, robust_force_offsets
+from .cones import outer_friction
 from .contacts import ContactSet
 from .halfplanes import clip_square
 from .polygon import SupportPolygon
 from .tracing import SupportSystem, trace_system
-from .wrench import generator_wrenches, gravito_inertial_offset, moment_origin
 
 #: Generators per cone at most; the pyramid is then within 1/cos(pi/1024) - 1 = 4.7e-6 of
 #: the true cone (5 um per metre of lever).
@@ -89,16 +88,11 @@ def certify(stance: ContactSet, emax: float, tolerance: float, generators: int =
         EquilibriumError when tracing fails numerically.
     """
     tolerance = _positive_metres(tolerance)
-    offsets = robust_force_offsets(stance, emax)
-    origin = moment_origin(stance.points)
-    arms = stance.points - origin
-    weight = stance.mass * stance.gravity
-    d = gravito_inertial_offset(arms, offsets, weight, origin)
     centre = stance.points[:, :2].mean(axis=0)
     m, rounds, pivots = int(generators), 0, 0
     while True:
         rounds += 1
-        inner, outer, cost = _bracket(stance, arms, d, weight, m)
+        inner, outer, cost = _bracket(stance, emax, m)
         pivots += cost
         if outer.empty:
             return CertifiedRegion(outer, outer, m, 0.0, True, rounds, pivots)
@@ -123,13 +117,11 @@ def _positive_metres(tolerance) -> float:
     return value
 
 
-def _bracket(stance, arms, d, weight, m: int):
+def _bracket(stance, emax: float, m: int):
     """(inner, outer, pivots): the two polygons with m-sided pyramids."""
     polygons, pivots = [], 0
     for friction in (stance.friction, outer_friction(stance.friction, m)):
-        generators = pyramid_generators(stance, friction, m)
-        traced = trace_system(SupportSystem.of_wrenches(generator_wrenches(arms, generators),
-                                                        d, weight))
+        traced = trace_system(SupportSystem.of_stance(stance, m, emax, friction))
         polygons.append(traced.polygon)
         pivots += traced.pivots
     return polygons[0], polygons[1], pivots

@@ -113,6 +113,30 @@ def answer_query(query: bytes, poses_offset: int, count: int, big_endian: bool,
                                 stance[1] & 0xFFFFFFFF)
 
 
+def support_system(stance, friction: np.ndarray, generators: int, offsets: np.ndarray,
+                   origin: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                np.ndarray]:
+    """pp's tracing system of a stance in one C call (tracing.py has the equations).
+
+    Args:
+        stance: a ContactSet (validated points and orthonormal contact frames).
+        friction: (k,) the pyramids' coefficients mu' (inner: mu, outer: mu / cos(pi/m)).
+        generators: m >= 3 per cone.
+        offsets: (k, 3) the robust apex shifts l_i [N] (Section V).
+        origin: (3,) the moments' reference point [m].
+    Returns:
+        (M (4, k m), L (2, k m), b (4,), offset (2,)).
+    """
+    k = stance.points.shape[0]
+    M, L = np.empty((4, k * generators)), np.empty((2, k * generators))
+    b, offset = np.empty(4), np.empty(2)
+    _kernel.support_system(stance.points, stance.normals, stance.tangents,
+                           stance.bitangents, _float64(friction, "friction"), int(generators),
+                           _float64(offsets, "offsets"), stance.mass * stance.gravity,
+                           _float64(origin, "origin"), M, L, b, offset)
+    return M, L, b, offset
+
+
 def signed_distance(rows: np.ndarray, pieces: np.ndarray, points: np.ndarray,
                     aligned: bool) -> np.ndarray:
     """Signed distance [m] of each point to a convex region, positive inside.

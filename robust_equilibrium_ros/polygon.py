@@ -226,34 +226,37 @@ def _edge_pieces(starts: np.ndarray, ends: np.ndarray):
     return normals, offsets, pieces
 
 
-def _closed_polygon(cls, vertices: np.ndarray) -> SupportPolygon | None:
-    """A polygon of positive area from ccw vertices, or None when it has none.
-
-    One pass of array operations (a new stance's polygon is on the node's path): edges,
-    their lengths, rounding-level duplicates merged, then rows and pieces in place."""
+def _ring_edges(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Edges v_{i+1} - v_i of a closed ring and their lengths."""
     edges = np.empty_like(vertices)
     np.subtract(vertices[1:], vertices[:-1], out=edges[:-1])
     np.subtract(vertices[0], vertices[-1], out=edges[-1])
-    lengths = np.hypot(edges[:, 0], edges[:, 1])
+    return edges, np.hypot(edges[:, 0], edges[:, 1])
+
+
+def _closed_polygon(cls, vertices: np.ndarray) -> SupportPolygon | None:
+    """A polygon of positive area from ccw vertices, or None when it has none.
+
+    Few array operations (a new stance's polygon is on the node's path): edges, their
+    lengths, rounding-level duplicates merged and points on straight edges dropped (the
+    tracer already drops both; other callers may not), then rows and pieces in place."""
+    edges, lengths = _ring_edges(vertices)
     if lengths.min() <= MIN_EDGE_LENGTH:
         vertices = _merge_duplicates(vertices, closed=True)
         if vertices.shape[0] < 3:
             return None
-        edges = np.roll(vertices, -1, axis=0) - vertices
-        lengths = np.hypot(edges[:, 0], edges[:, 1])
+        edges, lengths = _ring_edges(vertices)
     # vertex i + 1 sits between edges i and i + 1: drop it where they run straight on
     following = np.concatenate([edges[1:], edges[:1]])
-    turns = (edges[:, 0] * following[:, 1] - edges[:, 1] * following[:, 0]) / (
-        lengths * np.concatenate([lengths[1:], lengths[:1]]))
-    straight = turns < MIN_TURN
+    turns = edges[:, 0] * following[:, 1] - edges[:, 1] * following[:, 0]
+    straight = turns < MIN_TURN * lengths * np.concatenate([lengths[1:], lengths[:1]])
     if straight.any():
         straight &= np.einsum("ij,ij->i", edges, following) > 0.0
-    if straight.any():
-        vertices = vertices[~np.roll(straight, 1)]
-        if vertices.shape[0] < 3:
-            return None
-        edges = np.roll(vertices, -1, axis=0) - vertices
-        lengths = np.hypot(edges[:, 0], edges[:, 1])
+        if straight.any():
+            vertices = vertices[~np.concatenate([straight[-1:], straight[:-1]])]
+            if vertices.shape[0] < 3:
+                return None
+            edges, lengths = _ring_edges(vertices)
     # twice the area: sum of v_i x e_i (shoelace)
     if float(vertices[:, 0] @ edges[:, 1] - vertices[:, 1] @ edges[:, 0]) <= \
             2 * MIN_EDGE_LENGTH ** 2:

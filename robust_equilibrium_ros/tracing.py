@@ -32,8 +32,10 @@ import numpy as np
 from . import kernel
 from .errors import EquilibriumError
 from .kernel import TraceStatus
+from .cones import generator_count, robust_force_offsets
+from .contacts import ContactSet
 from .polygon import SupportPolygon
-from .wrench import WrenchModel
+from .wrench import WrenchModel, check_emax_against_weight, moment_origin
 
 #: Bound on the simplex pivots of one trace: generous (a trace took at most ~0.2 pivots per
 #: column, measured on 3..256 generators), finite so that a numerical cycle ends.
@@ -65,6 +67,22 @@ class SupportSystem:
     @classmethod
     def of(cls, wrench: WrenchModel) -> SupportSystem:
         return cls.of_wrenches(wrench.wrench_generators, wrench.d, wrench.weight)
+
+    @classmethod
+    def of_stance(cls, stance: ContactSet, generators: int, emax: float,
+                  friction=None) -> SupportSystem:
+        """Straight from the stance, in one C call (kernel.support_system; its twin is
+        :meth:`of` on the wrench model, test_tracing.py).
+
+        Args:
+            friction: (k,) the pyramids' coefficients (default the stance's own: the
+                inscribed pyramids; certified.py also passes mu / cos(pi/m)).
+        """
+        friction = stance.friction if friction is None else friction
+        offsets = robust_force_offsets(stance, emax)
+        check_emax_against_weight(emax, stance.mass * stance.gravity)
+        return cls(*kernel.support_system(stance, friction, generator_count(generators),
+                                          offsets, moment_origin(stance.points)))
 
     @classmethod
     def of_wrenches(cls, V: np.ndarray, d: np.ndarray, weight: float) -> SupportSystem:

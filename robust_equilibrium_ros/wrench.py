@@ -28,7 +28,15 @@ _ORIGIN_GRID = 8.0  # [m], a power of two
 #: emax beyond this many weights is refused: d - A l would cancel terms ~emax |p| down to
 #: ~W, losing every digit (emax = 1e300 N ended in HiGHS status "Empty" instead of an
 #: answer). Any emax above ~W already empties flat stances; 1e6 W is far past useful.
-_MAX_EMAX_PER_WEIGHT = 1e6
+MAX_EMAX_PER_WEIGHT = 1e6
+
+
+def check_emax_against_weight(emax: float, weight: float) -> None:
+    """ValueError when emax [N] exceeds MAX_EMAX_PER_WEIGHT times the weight [N]."""
+    if float(emax) > MAX_EMAX_PER_WEIGHT * weight:
+        raise ValueError(f"emax: {float(emax):g} N is more than {MAX_EMAX_PER_WEIGHT:g} times "
+                         f"the robot's weight ({weight:g} N); the robust shift d - A l "
+                         "cannot be computed in float64 that far out")
 
 
 def moment_origin(points: np.ndarray) -> np.ndarray:
@@ -106,10 +114,7 @@ def build_wrench_model(stance: ContactSet, generators: int = 8, emax: float = 0.
     k, m, _ = force_generators.shape
     weight = stance.mass * stance.gravity
     offsets = robust_force_offsets(stance, emax)      # validates emax
-    if float(emax) > _MAX_EMAX_PER_WEIGHT * weight:
-        raise ValueError(f"emax: {float(emax):g} N is more than {_MAX_EMAX_PER_WEIGHT:g} times "
-                         f"the robot's weight ({weight:g} N); the robust shift d - A l "
-                         "cannot be computed in float64 that far out")
+    check_emax_against_weight(emax, weight)
     origin = moment_origin(stance.points)
     arms = stance.points - origin
     wrench_generators = generator_wrenches(arms, force_generators)

@@ -208,3 +208,45 @@ def test_random_hostile_systems_never_crash(seed):
             continue
         assert isinstance(trace.status, TraceStatus)
         assert np.all(np.isfinite(trace.vertices))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_c_support_system_equals_the_wrench_models(seed):
+    """kernel.support_system (one C call) against its twin, the system read off the
+    numpy wrench model of eqs. (2)-(3), inner and outer pyramids, robust or not."""
+    from robust_equilibrium_ros.cones import OUTER, outer_friction
+    from robust_equilibrium_ros.examples import random_stance
+    from robust_equilibrium_ros.tracing import SupportSystem
+    from robust_equilibrium_ros.wrench import build_wrench_model
+
+    rng = np.random.default_rng(seed)
+    stance = random_stance(rng, contacts=int(rng.integers(1, 5)))
+    for generators, emax, outer in ((3, 0.0, False), (8, 2.0, False), (16, 5.0, True)):
+        friction = outer_friction(stance.friction, generators) if outer else stance.friction
+        fast = SupportSystem.of_stance(stance, generators, emax, friction)
+        slow = SupportSystem.of(build_wrench_model(stance, generators, emax,
+                                                   OUTER if outer else "inner"))
+        for got, expected in zip((fast.M, fast.L, fast.b, fast.offset),
+                                 (slow.M, slow.L, slow.b, slow.offset)):
+            np.testing.assert_allclose(got, expected, rtol=0, atol=1e-14)
+
+
+def test_the_c_support_system_refuses_bad_arrays():
+    from robust_equilibrium_ros import ContactSet
+
+    stance = ContactSet([[0.0, 0.0, 0.0], [0.2, 0.0, 0.0]], [[0, 0, 1.0]] * 2)
+    good = [stance.points, stance.normals, stance.tangents, stance.bitangents,
+            stance.friction, 4, np.zeros((2, 3)), 529.74, np.zeros(3),
+            np.empty((4, 8)), np.empty((2, 8)), np.empty(4), np.empty(2)]
+    _kernel.support_system(*good)
+    for index, bad in ((0, np.zeros((2, 2))), (1, np.zeros((3, 3))), (4, -stance.friction),
+                       (4, np.full(2, np.nan)), (5, 2), (7, -1.0), (9, np.empty((4, 7))),
+                       (10, np.empty((3, 8))), (11, np.empty(5)), (12, np.empty(2, np.float32))):
+        broken = list(good)
+        broken[index] = bad
+        with pytest.raises(ValueError):
+            _kernel.support_system(*broken)
+    frozen = np.empty((4, 8))
+    frozen.setflags(write=False)
+    with pytest.raises(ValueError):
+        _kernel.support_system(*good[:9], frozen, *good[10:])

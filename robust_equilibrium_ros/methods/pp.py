@@ -14,8 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..certified import certify
-from ..cones import CERTIFIED, INNER, OUTER
-from ..tracing import trace_support_polygon
+from ..cones import CERTIFIED, INNER, OUTER, outer_friction
+from ..tracing import SupportSystem, trace_system
 from .base import PolygonModel
 from .pp_cdd import cdd_support_polygon
 from .stats import ModelStats
@@ -82,7 +82,11 @@ class PPModel(PolygonModel):
         if self.projection == "cdd":
             self._polygon = cdd_support_polygon(self.wrench, self._scale)
             return
-        traced = trace_support_polygon(self.wrench)
+        friction = self.stance.friction
+        if self.linearization == OUTER:
+            friction = outer_friction(friction, self.generators)
+        traced = trace_system(SupportSystem.of_stance(self.stance, self.generators, self.emax,
+                                                      friction))
         self._polygon = traced.polygon
         self.stats.pivots = traced.pivots
         self.stats.traces = traced.traces
