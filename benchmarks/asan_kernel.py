@@ -5,19 +5,19 @@
     (bench_pp.py --asan runs it too)
 
 What it does, in a temporary directory (the tree's own _kernel*.so is never touched):
-1. builds robust_equilibrium_ros/_kernel.c and _ipr_kernel.c with gcc ``-fsanitize=address
-   -fno-omit-frame-pointer -g -O1`` into a copy of the package (Python sources copied, no
-   .so of the tree);
+1. builds the _kernel extension with setup.py's own build_ext (its sources and flags:
+   _kernel.c, _ipr_kernel.c, ... whatever setup.py lists) with ``CFLAGS="-fsanitize=address
+   -fno-omit-frame-pointer -g" LDFLAGS=-fsanitize=address``, into the temporary directory,
+   next to a copy of the package's Python sources;
 2. a canary: a 4-int heap buffer read at index 4, built and run the same way, must be
    reported by ASan (so "0 errors" below means something);
 3. runs, with ``LD_PRELOAD=$(gcc -print-file-name=libasan.so)`` and
    ``ASAN_OPTIONS=detect_leaks=0`` (CPython's own allocations are not leaks to chase here),
-   pytest on copies of test/test_kernel.py and test/test_ipr_kernel.py (the kernel's
-   hostile inputs: shapes, dtypes, NaN, inf, huge values, non-contiguous and read-only
-   arrays, random hostile systems) and
-   test/test_tracing.py without its 500-stance cdd comparison (its first 2 chunks of 50
-   stances only; --all-seeded: all 10), a plugin asserting that the ASan build is the one
-   imported;
+   pytest on copies of test/test_kernel.py, test_ipr_kernel.py and test_fast_path.py (the
+   module's hostile inputs: shapes, dtypes, NaN, inf, huge values, non-contiguous and
+   read-only arrays, random hostile systems; those files present) and test/test_tracing.py
+   without its 500-stance cdd comparison (its first 2 chunks of 50 stances only;
+   --all-seeded: all 10), a plugin asserting that the ASan build is the one imported;
 4. a raw fuzz of the C entry points themselves (no Python wrapper in front): random shapes,
    strides, dtypes, lengths and magnitudes to ``_kernel.trace`` and ``_kernel.signed_distance``,
    and real stances of 1-6 contacts x 3-256 generators through build_model + check.
@@ -39,12 +39,14 @@ import tempfile
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 PACKAGE = "robust_equilibrium_ros"
-FLAGS = ["-std=c99", "-O1", "-g", "-fsanitize=address", "-fno-omit-frame-pointer",
-         "-fPIC", "-shared", "-Wall", "-Wextra"]
+SANITIZE = ["-fsanitize=address", "-fno-omit-frame-pointer", "-g"]
+FLAGS = ["-std=c99", "-O1", *SANITIZE, "-fPIC", "-shared"]     # the canary
 CANARY = r"""
 #include <stdlib.h>
 int oob(int i) { int *a = malloc(4 * sizeof(int)); int v; a[0] = 1; v = a[i]; free(a); return v; }
 """
+#: the C module's tests (those present are run): hostile inputs, twins, the fast path
+TEST_FILES = ("test_kernel.py", "test_ipr_kernel.py", "test_fast_path.py", "test_tracing.py")
 PLUGIN = """
 import os
 def pytest_sessionstart(session):
@@ -124,6 +126,19 @@ def compile_shared(source, output: str) -> None:
                    capture_output=True, text=True)
 
 
+
+def build_kernel(work: str) -> str:
+    """setup.py's own extension (its sources and flags) with ASan added, built in ``work``;
+    the path of the built module."""
+    env = dict(os.environ, CFLAGS=" ".join(SANITIZE), LDFLAGS="-fsanitize=address")
+    subprocess.run([sys.executable, "setup.py", "-q", "build_ext", "--build-lib",
+                    os.path.join(work, "lib"), "--build-temp", os.path.join(work, "build"),
+                    "--force"], cwd=ROOT, env=env, check=True, capture_output=True, text=True)
+    built = glob.glob(os.path.join(work, "lib", PACKAGE, "_kernel*.so"))
+    if len(built) != 1:
+        raise RuntimeError(f"setup.py build_ext gave {built}")
+    return built[0]
+
 def asan_env(tree: str, logs: str) -> dict:
     libasan = subprocess.run(["gcc", "-print-file-name=libasan.so"], capture_output=True,
                              text=True, check=True).stdout.strip()
@@ -164,10 +179,10 @@ def main(argv=None) -> int:
                         ignore=shutil.ignore_patterns("*.so", "__pycache__"))
         shutil.copytree(os.path.join(ROOT, "test"), os.path.join(tree, "test"),
                         ignore=shutil.ignore_patterns("__pycache__"))
-        suffix = sysconfig.get_config_var("EXT_SUFFIX")
-        compile_shared([os.path.join(ROOT, PACKAGE, "_kernel.c"),
-                        os.path.join(ROOT, PACKAGE, "_ipr_kernel.c")],
-                       os.path.join(tree, PACKAGE, "_kernel" + suffix))
+        built = build_kernel(work)
+        shutil.copy(built, os.path.join(tree, PACKAGE, os.path.basename(built)))
+        result["nm_asan"] = "__asan_report_load8" in subprocess.run(
+            ["nm", "-D", built], capture_output=True, text=True).stdout
         with open(os.path.join(work, "canary.c"), "w") as handle:
             handle.write(CANARY)
         compile_shared(os.path.join(work, "canary.c"), os.path.join(work, "canary.so"))
@@ -175,7 +190,7 @@ def main(argv=None) -> int:
             handle.write(PLUGIN)
         env = asan_env(tree, logs)
         result["libasan"] = env["LD_PRELOAD"]
-        result["flags"] = " ".join(FLAGS)
+        result["flags"] = f"CFLAGS='{' '.join(SANITIZE)}' LDFLAGS=-fsanitize=address"
         # 2. the canary must be caught
         canary_logs = os.path.join(work, "canary_logs")
         os.makedirs(canary_logs)
@@ -187,14 +202,15 @@ def main(argv=None) -> int:
         chunks = range(10) if args.all_seeded else range(2)
         select = [os.path.join("test", "test_tracing.py")
                   + f"::test_trace_matches_cdd_on_seeded_stances[{c}]" for c in chunks]
-        command = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p",
-                   "asan_check", "-m", "not long", "--rootdir", tree,
-                   os.path.join("test", "test_kernel.py"),
-                   os.path.join("test", "test_ipr_kernel.py"),
-                   os.path.join("test", "test_tracing.py"), "-k",
-                   "not test_trace_matches_cdd_on_seeded_stances"]
-        pytest_run = subprocess.run(command, cwd=tree, env=env, capture_output=True, text=True)
-        seeded_run = subprocess.run(command[:-5] + select, cwd=tree, env=env,
+        files = [os.path.join("test", name) for name in TEST_FILES
+                 if os.path.exists(os.path.join(tree, "test", name))]
+        result["test_files"] = [os.path.basename(f) for f in files]
+        base = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p",
+                "asan_check", "-m", "not long", "--rootdir", tree]
+        pytest_run = subprocess.run(base + files + ["-k", "not test_trace_matches_cdd_on_"
+                                                    "seeded_stances"],
+                                    cwd=tree, env=env, capture_output=True, text=True)
+        seeded_run = subprocess.run(base + select, cwd=tree, env=env,
                                     capture_output=True, text=True)
         result["pytest"] = _last_line(pytest_run)
         result["pytest_seeded"] = _last_line(seeded_run)
@@ -233,10 +249,12 @@ def _summary(result, args, crashed, chunks) -> str:
     verdict = ("**0 errors**" if result["errors"] == 0 else f"**{result['errors']} ASan "
                "report(s)** (below / in the JSON)")
     return (f"Command: `benchmarks/asan_kernel.py{' --all-seeded' if args.all_seeded else ''}"
-            f" --fuzz {args.fuzz}`. _kernel.c built with gcc `{result['flags']}`, loaded with "
-            f"`LD_PRELOAD={result['libasan']}`, `ASAN_OPTIONS=detect_leaks=0`. Canary (a "
-            f"heap read one past a 4-int buffer) caught: {result['canary_caught']}. "
-            f"test_kernel.py + test_tracing.py without the seeded comparison: "
+            f" --fuzz {args.fuzz}`. The _kernel extension built by setup.py's build_ext (its "
+            f"sources and flags) with `{result['flags']}` (instrumented: "
+            f"{result['nm_asan']}), loaded with `LD_PRELOAD={result['libasan']}`, "
+            f"`ASAN_OPTIONS=detect_leaks=0`. Canary (a heap read one past a 4-int buffer) "
+            f"caught: {result['canary_caught']}. "
+            f"{' + '.join(result['test_files'])} without the seeded comparison: "
             f"{result['pytest']}; test_tracing.py seeded chunks {list(chunks)} "
             f"({50 * len(chunks)} stances vs cdd): {result['pytest_seeded']}; raw fuzz of the "
             f"C entry points: {result['fuzz']}. Result: {verdict}"
