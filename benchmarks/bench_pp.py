@@ -431,7 +431,9 @@ def render(results, args):
                      f"the one-shot CoM against pp's, away from the boundary: "
                      f"{sum(k[f'dlp_disagree_{m}_count'] for m in GENERATORS)} disagreements; "
                      f"cdd dropped (> {args.cdd_limit:g} s): {k['cdd_skipped']}"
-                     + (f"; failures: {k['failed']}" if k["failed"] else "") + ".")
+                     + (f"; failures: {k['failed']}" if k["failed"] else "")
+                     + f"; 1-min load average before / after its builds: "
+                     f"{results['loads'][key][0]:.2f} / {results['loads'][key][1]:.2f}.")
     h64 = results.get("hpp_pp_64", {})
     if h64:
         parts = []
@@ -541,8 +543,9 @@ def main(argv=None):
     started = time.perf_counter()
     order_rng = np.random.default_rng([args.seed, 99])
     com_rng = np.random.default_rng([args.seed, 98])
-    summary, raw, checks, breakdown, hpp64 = {}, {}, {}, {}, {}
+    summary, raw, checks, breakdown, hpp64, loads = {}, {}, {}, {}, {}, {}
     for key, contacts, label in KINDS:
+        loads[key] = [os.getloadavg()[0]]
         stances = stances_of(key, contacts, args.stances, args.seed)
         coms = [random_coms(com_rng, stance, 1)[0] for stance in stances]
         if len(stances) > 1:        # the decoy of stance i: the next one of its kind
@@ -563,6 +566,7 @@ def main(argv=None):
                 f"{fmt_time(per_stance[-1].get('hpp_dlp_8'))}", flush=True)
         raw[key] = per_stance
         summary[key] = summarize(per_stance)
+        loads[key].append(os.getloadavg()[0])
         breakdown[key] = {str(m): build_breakdown(stances[0], m, args.repeats, order_rng)
                           for m in GENERATORS}
         check_rows = {m: [measure_checks(st, m, args.repeats, com_rng) for st in stances]
@@ -587,7 +591,7 @@ def main(argv=None):
     results = {"command": command, "machine": info, "load_before": load_before,
                "args": vars(args), "hpp_note": hpp_note, "summary": summary,
                "checks": checks, "qf": qf, "qf_labels": qf_labels, "breakdown": breakdown,
-               "hpp_pp_64": hpp64, "per_stance": raw}
+               "hpp_pp_64": hpp64, "loads": loads, "per_stance": raw}
     if args.asan:
         results["asan"] = run_asan()
     results["targets"] = targets(results)
