@@ -19,8 +19,9 @@ the tolerance, the inner polygon is a certified answer:
 
 Refinement: the pyramid's error shrinks like 1/m^2 (1/cos(pi/m) - 1 ~ pi^2 / 2m^2), so
 after a round with gap H > tolerance the next m is m sqrt(H / tolerance) (at least 2m),
-capped at MAX_GENERATORS per cone. At the cap the model says so (``tolerance_met`` False,
-the bound it did reach) and never claims the tolerance.
+capped at MAX_GENERATORS per cone. At the cap, or when a finer round fails numerically
+(tracing.py refuses vertices beyond 10 km), the model answers from the last bracket and
+says so (``tolerance_met`` False, the bound it did reach); it never claims the tolerance.
 
 Unbounded regions: the inner and outer recession cones differ by the pyramid's angle, so
 their Hausdorff distance is infinite; it is measured inside a square of half-side REACH
@@ -36,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .cones import outer_friction
+from .errors import EquilibriumError
 from .contacts import ContactSet
 from .halfplanes import clip_square
 from .polygon import SupportPolygon
@@ -90,9 +92,21 @@ def certify(stance: ContactSet, emax: float, tolerance: float, generators: int =
     tolerance = _positive_metres(tolerance)
     centre = stance.points[:, :2].mean(axis=0)
     m, rounds, pivots = int(generators), 0, 0
+    last = None
     while True:
         rounds += 1
-        inner, outer, cost = _bracket(stance, emax, m)
+        try:
+            inner, outer, cost = _bracket(stance, emax, m)
+        except EquilibriumError:
+            if last is None:
+                raise
+            if m > 2 * last[2]:              # a smaller step may still trace
+                m = max(2 * last[2], int(np.sqrt(m * last[2])))
+                continue
+            # finer pyramids fail numerically (vertices too far out): the last bracket
+            # stands, and says that it did not reach the tolerance
+            inner, outer, m, bound = last
+            return CertifiedRegion(inner, outer, m, bound, False, rounds - 1, pivots)
         pivots += cost
         if outer.empty:
             return CertifiedRegion(outer, outer, m, 0.0, True, rounds, pivots)
@@ -104,6 +118,7 @@ def certify(stance: ContactSet, emax: float, tolerance: float, generators: int =
                                    rounds, pivots)
         if m >= max_generators:
             return CertifiedRegion(inner, outer, m, bound, False, rounds, pivots)
+        last = (inner, outer, m, bound)
         m = _next_generators(m, bound, tolerance, max_generators)
 
 

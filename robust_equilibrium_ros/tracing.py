@@ -45,6 +45,10 @@ PIVOTS_PER_COLUMN = 4
 START_ANGLES = (0.0, 1.9, 3.7, 5.3)
 #: Directions tried when looking for one in which an unbounded region is bounded.
 MAX_DIRECTION_SEARCH = 32
+#: [m] A traced vertex this far from the stance means a pivot too small to tell from a
+#: ray (grasp-like stances at ~1000 generators per cone put one at 1.3e5 m where the region
+#: is unbounded): such a trace is refused rather than answered.
+MAX_VERTEX_DISTANCE = 1e4
 #: Rays closer than this [rad] to a half-turn apart count as a line of the region: a
 #: wedge that open is a half-plane to 1e-6 m at 1 m from its apex.
 _LINE_TOLERANCE = 1e-6
@@ -160,6 +164,7 @@ def _trace_from(tracer: _Tracer, direction: np.ndarray) -> TracedPolygon:
     rays: list[np.ndarray] = []
     for _ in range(MAX_DIRECTION_SEARCH):
         trace = tracer.run(direction)
+        _check_reach(trace, system)
         if trace.status == TraceStatus.EMPTY:
             return tracer.result(SupportPolygon.empty_region())
         if trace.status == TraceStatus.CLOSED:
@@ -178,11 +183,20 @@ def _open_region(tracer: _Tracer, direction: np.ndarray, forward: kernel.Trace):
     """Y unbounded, bounded along ``direction``: the chain counter-clockwise from the
     start to one ray, and (mirrored) clockwise from the start to the other."""
     backward = tracer.run(direction, mirrored=True)
+    _check_reach(backward, tracer.system)
     if backward.status != TraceStatus.OPEN:
         raise EquilibriumError(f"pp: boundary traces disagree (forward open, backward "
                                f"{backward.status.name.lower()})")
     chain = np.vstack([backward.vertices[::-1], forward.vertices]) + tracer.system.offset
     return SupportPolygon.from_chain(chain, ray_in=backward.ray, ray_out=forward.ray)
+
+
+def _check_reach(trace: kernel.Trace, system: SupportSystem) -> None:
+    """EquilibriumError when a vertex lies beyond MAX_VERTEX_DISTANCE from the stance."""
+    if trace.vertices.shape[0] and np.abs(trace.vertices).max() > MAX_VERTEX_DISTANCE:
+        raise EquilibriumError(f"pp: a traced vertex lies {np.abs(trace.vertices).max():.3g} m "
+                               f"out (more than {MAX_VERTEX_DISTANCE:g} m): too far to tell an "
+                               "edge from a ray in float64; use fewer generators")
 
 
 def _direction_away_from(rays: list[np.ndarray]) -> np.ndarray | None:

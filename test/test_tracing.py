@@ -339,3 +339,30 @@ def test_collinear_points_give_a_segment_and_one_point_a_point():
     assert segment.area == 0.0 and segment.bounded
     point = polygon_from_points([[0.3, 0.4]] * 3)
     np.testing.assert_allclose(point.vertices, [[0.3, 0.4]])
+
+
+def test_vertices_too_far_to_trust_are_an_error_and_certified_says_so():
+    """Hands on two facing walls (normals tilted up 17 deg, mu 0.3): the region runs off
+    along +x, and its far vertex moves out with the generators (86 m at 64, ~5 km at 512).
+    At ~1000 generators a pivot can no longer be told from a ray: pp refuses to answer
+    rather than calling the region bounded (it did, with a vertex at 1.3e5 m), and the
+    certified model answers from its last good bracket without claiming the tolerance."""
+    points = np.array([(-0.5, 0, 1), (-0.5, 0.1, 1.1), (0.5, 0, 1.2), (0.5, 0.2, 1.0)])
+    normals = np.array([(1, 0, 0.3), (1, 0, 0.3), (-1, 0, 0.3), (-1, 0, 0.3)])
+    stance = ContactSet(points, normals, 0.3)
+    polygon = build_model(stance, "pp", 64).support_polygon()
+    assert not polygon.bounded and same_directions(polygon.unbounded_directions,
+                                                   np.array([[1.0, 0.0]]))
+    with pytest.raises(EquilibriumError, match="too far"):
+        build_model(stance, "pp", 1013)
+    certified = build_model(stance, "pp", linearization="certified", tolerance=1e-3)
+    assert not certified.stats.tolerance_met
+    assert certified.stats.bound_achieved > 1e-3
+    # its answers still come from an inner polygon: accepted CoMs hold for the true cones
+    from conic_reference import FEASIBLE, ConicEquilibrium
+
+    probes = np.array([[0.0, 0.05], [2.0, 0.05], [6.0, 0.1], [0.0, 0.5]])
+    accepted = probes[certified.check(probes).equilibrium]
+    assert accepted.shape[0] >= 1
+    assert all(verdict == FEASIBLE for verdict in
+               ConicEquilibrium.of(stance).verdicts(accepted))
