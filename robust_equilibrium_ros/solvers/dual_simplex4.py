@@ -64,18 +64,13 @@ class WarmDualSimplex:
         basis, inverse = self._start
         if hint is not None and self._hinted:
             basis, inverse = self._hinted[int(np.argmax(self._hints[:len(self._hinted)] @ hint))]
-        basis, inverse = basis.copy(), inverse.copy()         # pivoted in place
-        z = np.empty(self._n)
-        # the solver's own C-contiguous float64 / int64 arrays: the C function checks
-        # them again (shapes, finiteness, row indices), kernel.dual_simplex documents it
-        status, objective, pivots, on_box = _kernel.dual_simplex(
-            self.G, self.q, r, self._row_scale, self._m, basis, inverse, z, MAX_PIVOTS)
-        self.pivots += pivots
-        if status == SimplexStatus.GAVE_UP or (status == SimplexStatus.OPTIMAL and on_box):
+        result = self._dual_simplex(r, basis, inverse)
+        if result is None:
             return self._solve_with_highs(r[:self._m])
-        if status == SimplexStatus.INFEASIBLE:
-            return LPSolution(LPStatus.INFEASIBLE)
-        if hint is not None:
+        solution, basis, inverse, on_box = result
+        if on_box:
+            return self._solve_with_highs(r[:self._m])
+        if solution.status == LPStatus.OPTIMAL and hint is not None:
             count = len(self._hinted)
             if self._hints is None or count == self._hints.shape[0]:
                 grown = np.empty((max(16, 2 * count), len(hint)))
@@ -84,7 +79,26 @@ class WarmDualSimplex:
                 self._hints = grown
             self._hints[count] = hint
             self._hinted.append((basis, inverse))
-        return LPSolution(LPStatus.OPTIMAL, z, objective)
+        return solution
+
+    def _dual_simplex(self, r, basis, inverse):
+        """Pivot from a dual feasible basis (in C); None when it gives up (use HiGHS).
+
+        Returns (solution, final basis, its inverse, on_box): OPTIMAL or INFEASIBLE;
+        on_box: a far-box row carries a positive multiplier (the LP may be unbounded).
+        """
+        basis, inverse = basis.copy(), inverse.copy()         # pivoted in place
+        z = np.empty(self._n)
+        # the solver's own C-contiguous float64 / int64 arrays: the C function checks
+        # them again (shapes, finiteness, row indices), kernel.dual_simplex documents it
+        status, objective, pivots, on_box = _kernel.dual_simplex(
+            self.G, self.q, r, self._row_scale, self._m, basis, inverse, z, MAX_PIVOTS)
+        self.pivots += pivots
+        if status == SimplexStatus.GAVE_UP:
+            return None
+        if status == SimplexStatus.INFEASIBLE:
+            return LPSolution(LPStatus.INFEASIBLE), basis, inverse, False
+        return LPSolution(LPStatus.OPTIMAL, z, objective), basis, inverse, bool(on_box)
 
     def _solve_with_highs(self, r: np.ndarray) -> LPSolution:
         self.fallbacks += 1
