@@ -52,7 +52,6 @@ from robust_equilibrium_ros import ContactSet, _kernel, build_model
 from robust_equilibrium_ros.examples import (FRICTION, MASS, biped_stance, random_coms,
                                              random_stance)
 from robust_equilibrium_ros.tracing import PIVOTS_PER_COLUMN, SupportSystem, trace_system
-from robust_equilibrium_ros.wrench import build_wrench_model
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SEED = 160516                      # ICRA 2016, May 16; the tests use other seeds
@@ -201,15 +200,15 @@ def measure_builds(stance, args, order_rng, com, hpp, decoy):
 
 def build_breakdown(stance, gens, repeats, order_rng, loops=10):
     """Where a trace build's time goes, warm (``loops`` back-to-back calls per sample, the
-    parts interleaved in a random order per repeat, medians): the whole pp build, the wrench
-    model, tracing.py on it, and one raw C trace from (1, 0)."""
-    wrench = build_wrench_model(stance, gens, 0.0, "inner")
-    system = SupportSystem.of(wrench)
+    parts interleaved in a random order per repeat, medians): the whole pp build, its set-up
+    (``SupportSystem.of_stance``: generators, M, L, b), tracing.py on it, and one raw C trace
+    from (1, 0)."""
+    system = SupportSystem.of_stance(stance, gens, 0.0, stance.friction)
     max_pivots = PIVOTS_PER_COLUMN * (system.M.shape[1] + system.M.shape[0]) + 100
     raw = _kernel.trace(system.M, system.L, system.b, 1.0, 0.0, max_pivots)
     parts = {"pp": lambda: build_model(stance, "pp", gens).support_polygon(),
-             "wrench": lambda: build_wrench_model(stance, gens, 0.0, "inner"),
-             "tracing": lambda: trace_system(SupportSystem.of(wrench)),
+             "setup": lambda: SupportSystem.of_stance(stance, gens, 0.0, stance.friction),
+             "tracing": lambda: trace_system(system),
              "kernel": lambda: _kernel.trace(system.M, system.L, system.b, 1.0, 0.0,
                                              max_pivots)}
     samples = {name: [] for name in parts}
@@ -452,21 +451,22 @@ def render(results, args):
     lines += notes + [""]
     lines += ["Where a trace build's time goes (first stance of each kind, warm: 10 "
               "back-to-back calls per sample, the parts interleaved, medians): pp = the whole "
-              "build as above; wrench model = "
-              "`build_wrench_model` alone; tracing.py = `trace_system(SupportSystem.of(wrench))`"
-              " (the kernel's Python wrapper, every trace, the polygon's assembly); one C trace "
-              "= the raw `_kernel.trace` from direction (1, 0); rest = pp - wrench model - "
-              "tracing.py (build_model, ContactSet checks, the model object).", ""]
+              "build as above; set-up = `SupportSystem.of_stance` (generators, M, L, b: what "
+              "pp's build runs first); tracing.py = `trace_system(system)` (the kernel's Python"
+              " wrapper, every trace, the polygon's assembly); one C trace = the raw "
+              "`_kernel.trace` from direction (1, 0); rest = pp - set-up - tracing.py "
+              "(build_model, the model object).", ""]
     rows = []
     for key, _, label in KINDS:
         for m in GENERATORS:
             b = results["breakdown"][key][str(m)]
             per = b["kernel"] / max(b["kernel_pivots"] * b["columns"], 1)
-            rows.append([label, m, fmt_time(b["pp"]), fmt_time(b["wrench"]),
+            rest = b["pp"] - b["setup"] - b["tracing"]
+            rows.append([label, m, fmt_time(b["pp"]), fmt_time(b["setup"]),
                          fmt_time(b["tracing"]), fmt_time(b["kernel"]),
-                         fmt_time(b["pp"] - b["wrench"] - b["tracing"]),
+                         fmt_time(rest) if rest > 0 else "~0",
                          b["kernel_pivots"], b["columns"], f"{per * 1e9:.1f} ns"])
-    lines += [markdown_table(["stance", "m", "pp", "wrench model", "tracing.py",
+    lines += [markdown_table(["stance", "m", "pp", "set-up", "tracing.py",
                               "one C trace", "rest", "its pivots", "columns",
                               "C per column per pivot"], rows), ""]
     lines += ["## Check with exact margins", "",
