@@ -29,7 +29,7 @@ models in batches of 1, 100 and 10^4 CoMs (``random_coms``); and where a build's
 (the wrench model, one raw C trace) as a diagnostic.
 --asan runs benchmarks/asan_kernel.py afterwards (the kernel built with AddressSanitizer,
 its hostile-input tests run against it).
-Writes benchmarks/results/pp.{json,md}.
+Writes benchmarks/results/pp.{json,md} (--quick: pp_quick.{json,md}, not kept in git).
 """
 from __future__ import annotations
 
@@ -596,7 +596,8 @@ def main(argv=None):
         results["asan"] = run_asan()
     results["targets"] = targets(results)
     markdown = render(results, args)
-    json_path, md_path = write_results("pp", results, markdown)
+    # a smoke run never overwrites the full run's figures
+    json_path, md_path = write_results("pp_quick" if args.quick else "pp", results, markdown)
     print(markdown)
     print(f"bench_pp: wrote {md_path} and {json_path} in {info['seconds']:.0f} s")
     return results
