@@ -57,7 +57,8 @@ enum {
 typedef struct {
     int p;                       /* rows */
     Py_ssize_t n;                /* real columns; artificial column n + i is e_i */
-    double *columns;             /* n x p, column j at columns + j p, rows sign-flipped */
+    double *rows;                /* p x n, row i at rows + i n, sign-flipped so b >= 0 */
+    double *wx, *wy;             /* (n,) work: the reduced costs of a pass */
     const double *lx, *ly;       /* (n,) the two rows of L */
     double b[MAX_ROWS];          /* sign-flipped so that b >= 0 */
     Py_ssize_t basis[MAX_ROWS];
@@ -74,7 +75,7 @@ typedef struct {
 static void column_of(const Tracer *t, Py_ssize_t j, double *out)
 {
     if (j < t->n) {
-        memcpy(out, t->columns + j * t->p, (size_t)t->p * sizeof(double));
+        for (int i = 0; i < t->p; ++i) out[i] = t->rows[i * t->n + j];
     } else {
         memset(out, 0, (size_t)t->p * sizeof(double));
         out[j - t->n] = 1.0;
@@ -171,7 +172,7 @@ static int refresh(Tracer *t)
  * Ties go to the smallest basic column index (Bland). */
 static int leaving_row(const Tracer *t, Py_ssize_t j)
 {
-    double column[MAX_ROWS], alpha[MAX_ROWS], largest = 0.0, best_ratio = HUGE_VAL;
+    double column[MAX_ROWS] = {0.0}, alpha[MAX_ROWS], largest = 0.0, best_ratio = HUGE_VAL;
     int best = -1;
     column_of(t, j, column);
     solve(t, column, alpha);
@@ -200,6 +201,34 @@ static void pivot(Tracer *t, int row, Py_ssize_t entering)
     t->pivots += 1;
 }
 
+/* Reduced costs of every real column in one vectorizable pass over the rows:
+ * wx = lx - yx M, and wy = ly - yy M when lx is given (phase 1: wx = -yx M). */
+static void reduced_costs(Tracer *t, const double *yx, const double *lx, const double *yy,
+                          const double *ly)
+{
+    const Py_ssize_t n = t->n;
+    double *restrict wx = t->wx, *restrict wy = t->wy;
+    if (lx == NULL) {
+        for (Py_ssize_t j = 0; j < n; ++j) wx[j] = 0.0;
+        for (int i = 0; i < t->p; ++i) {
+            const double *restrict row = t->rows + i * n;
+            const double a = yx[i];
+            for (Py_ssize_t j = 0; j < n; ++j) wx[j] -= a * row[j];
+        }
+        return;
+    }
+    memcpy(wx, lx, (size_t)n * sizeof(double));
+    memcpy(wy, ly, (size_t)n * sizeof(double));
+    for (int i = 0; i < t->p; ++i) {
+        const double *restrict row = t->rows + i * n;
+        const double a = yx[i], c = yy[i];
+        for (Py_ssize_t j = 0; j < n; ++j) {
+            wx[j] -= a * row[j];
+            wy[j] -= c * row[j];
+        }
+    }
+}
+
 /* Phase 1: maximize -sum(artificials) from the all-artificial basis. Then drive the
  * artificials out where a real column can replace them; those left sit on redundant rows
  * (e.g. one contact point: the vertical moment is a combination of the forces). */
@@ -219,15 +248,12 @@ static int phase_one(Tracer *t)
         Py_ssize_t entering = -1;
         double y_norm = 0.0;
         for (int i = 0; i < p; ++i) y_norm += fabs(y[i]);
+        reduced_costs(t, y, NULL, NULL, NULL);
         for (Py_ssize_t j = 0; j < t->n && entering < 0; ++j) {
             if (t->is_basic[j]) continue;
-            const double *m = t->columns + j * p;
-            double reduced = 0.0, size = 0.0;
-            for (int i = 0; i < p; ++i) {
-                reduced -= y[i] * m[i];
-                size += fabs(m[i]);
-            }
-            if (reduced > 1e-11 * (1.0 + y_norm) * (1.0 + size)) entering = j;
+            double size = 0.0;
+            for (int i = 0; i < p; ++i) size += fabs(t->rows[i * t->n + j]);
+            if (t->wx[j] > 1e-11 * (1.0 + y_norm) * (1.0 + size)) entering = j;
         }
         if (entering < 0) break;
         int row = leaving_row(t, entering);
@@ -369,14 +395,10 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
         Py_ssize_t entering = -1, next = -1;
         double entering_w[2] = {0.0, 0.0}, next_w[2] = {0.0, 0.0}, next_key = HUGE_VAL;
         double entering_gain = 0.0;
+        reduced_costs(t, yx, t->lx, yy, t->ly);
         for (Py_ssize_t j = 0; j < t->n; ++j) {
             if (t->is_basic[j]) continue;
-            const double *m = t->columns + j * p;
-            double wx = t->lx[j], wy = t->ly[j];
-            for (int i = 0; i < p; ++i) {
-                wx -= yx[i] * m[i];
-                wy -= yy[i] * m[i];
-            }
+            const double wx = t->wx[j], wy = t->wy[j];
             double size = fabs(wx) + fabs(wy);
             if (!(size > t->flat_tol)) continue;   /* this column never moves the point */
             double along = wx * nx + wy * ny;          /* reduced cost at d */
@@ -564,10 +586,10 @@ static PyObject *kernel_trace(PyObject *self, PyObject *args)
     t.max_pivots = max_pivots;
     Chain chain = {NULL, 0, 0, {0.0, 0.0}};
     chain.capacity = (Py_ssize_t)max_pivots + 4;
-    t.columns = (double *)malloc((size_t)(n * p) * sizeof(double));
+    t.rows = (double *)malloc((size_t)((p + 2) * n) * sizeof(double));
     t.is_basic = (unsigned char *)calloc((size_t)(n + p), 1);
     chain.vertices = (double *)malloc((size_t)chain.capacity * 2 * sizeof(double));
-    if (!t.columns || !t.is_basic || !chain.vertices) {
+    if (!t.rows || !t.is_basic || !chain.vertices) {
         PyErr_NoMemory();
         goto free_all;
     }
@@ -576,8 +598,10 @@ static PyObject *kernel_trace(PyObject *self, PyObject *args)
         double sign = b[i] < 0.0 ? -1.0 : 1.0;
         t.b[i] = sign * b[i];
         if (t.b[i] > b_scale) b_scale = t.b[i];
-        for (Py_ssize_t j = 0; j < n; ++j) t.columns[j * p + i] = sign * M[i * n + j];
+        for (Py_ssize_t j = 0; j < n; ++j) t.rows[i * n + j] = sign * M[i * n + j];
     }
+    t.wx = t.rows + p * n;
+    t.wy = t.wx + n;
     for (Py_ssize_t j = 0; j < 2 * n; ++j)
         if (fabs(L[j]) > l_scale) l_scale = fabs(L[j]);
     t.feasibility_tol = 1e-10 * (1.0 + b_scale);
@@ -598,7 +622,7 @@ static PyObject *kernel_trace(PyObject *self, PyObject *args)
                                    chain.ray[1], t.pivots, t.passes);
     }
 free_all:
-    free(t.columns);
+    free(t.rows);
     free(t.is_basic);
     free(chain.vertices);
 release:
