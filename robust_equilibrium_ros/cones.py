@@ -90,6 +90,8 @@ def outer_friction(friction, generators: int):
 
 def force_error_bound(value) -> float:
     """emax [N] as a float >= 0, or ValueError naming ``emax``."""
+    if type(value) is float and 0.0 <= value < float("inf"):
+        return value                      # the common case, without inspection
     try:
         if np.iscomplexobj(value):
             raise TypeError("complex")

@@ -95,7 +95,6 @@ class EquilibriumModel:
                              f"{', '.join(self.linearizations)}, got {linearization!r}")
         self.linearization = linearization
         self.stats = self.stats_class()
-        self._scale = max(float(np.ptp(stance.points[:, :2], axis=0).max()), 0.1)
         self._build()
         self.stats.build_seconds = time.perf_counter() - started
 
@@ -104,6 +103,12 @@ class EquilibriumModel:
         """Changes whenever the model's region (and so its polygon) changes; a fixed
         model (pp, qf) keeps 0, an incremental one (ip, ipr) counts its refinements."""
         return 0
+
+    @cached_property
+    def _scale(self) -> float:
+        """A length [m] typical of the stance (its xy extent, at least 0.1 m) for the
+        tolerances of LP-based methods and of cdd's polygon."""
+        return max(float(np.ptp(self.stance.points[:, :2], axis=0).max()), 0.1)
 
     @cached_property
     def wrench(self) -> WrenchModel:
