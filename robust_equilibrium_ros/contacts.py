@@ -22,19 +22,20 @@ _MIN_NORM = 1e-9
 MAX_COORDINATE = 1e6
 
 
-def _as_float_array(value, name: str) -> np.ndarray:
-    """A float64 copy of ``value`` (the stance keeps it read-only), finite, or ValueError
-    naming the field."""
+def as_float_array(value, name: str, copy: bool = True, finite: bool = True) -> np.ndarray:
+    """``value`` as float64 (a copy when ``copy``: a stance keeps its arrays read-only),
+    finite when ``finite``, or ValueError naming the field (strings, complex values...)."""
     try:
         if isinstance(value, np.ndarray) and value.dtype.kind in "fiu":
-            array = value.astype(np.float64)      # the common case, without inspection
+            # the common case, without inspection
+            array = value.astype(np.float64, copy=copy)
         else:
             if np.iscomplexobj(value):
                 raise TypeError("complex values")
-            array = np.array(value, dtype=float)
+            array = np.array(value, dtype=float) if copy else np.asarray(value, dtype=float)
     except (TypeError, ValueError) as error:
         raise ValueError(f"{name}: not a numeric array ({error})") from None
-    if not np.isfinite(array).all():
+    if finite and not np.isfinite(array).all():
         raise ValueError(f"{name}: contains NaN or inf")
     return array
 
@@ -42,7 +43,7 @@ def _as_float_array(value, name: str) -> np.ndarray:
 def _as_scalar(value, name: str) -> float:
     if type(value) in (float, int) and math.isfinite(value):
         return float(value)
-    array = _as_float_array(value, name)
+    array = as_float_array(value, name)
     if array.size != 1:
         raise ValueError(f"{name}: expected a scalar, got shape {array.shape}")
     return float(array.reshape(()))
@@ -105,7 +106,7 @@ class ContactSet:
     bitangents: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        points = _as_float_array(self.points, "points")
+        points = as_float_array(self.points, "points")
         if points.ndim != 2 or points.shape[1] != 3:
             raise ValueError(f"points: expected shape (k, 3), got {points.shape}")
         k = points.shape[0]
@@ -114,14 +115,14 @@ class ContactSet:
         if np.abs(points).max() > MAX_COORDINATE:
             raise ValueError(f"points: coordinates beyond {MAX_COORDINATE:g} m from the frame's "
                              "origin; express the stance in a local frame")
-        normals = _as_float_array(self.normals, "normals")
+        normals = as_float_array(self.normals, "normals")
         if normals.shape != points.shape:
             raise ValueError(f"normals: expected shape {points.shape}, got {normals.shape}")
         normals = _unit_rows(normals, "normals")
         if type(self.friction) in (float, int) and math.isfinite(self.friction):
             friction = np.full(k, float(self.friction))
         else:
-            friction = _as_float_array(self.friction, "friction")
+            friction = as_float_array(self.friction, "friction")
         if friction.ndim == 0:
             friction = np.full(k, float(friction))
         if friction.shape != (k,):
@@ -146,7 +147,7 @@ class ContactSet:
     def _tangents(self, normals: np.ndarray) -> np.ndarray:
         if self.tangents is None:
             return default_tangents(normals)
-        tangents = _as_float_array(self.tangents, "tangents")
+        tangents = as_float_array(self.tangents, "tangents")
         if tangents.shape != normals.shape:
             raise ValueError(f"tangents: expected shape {normals.shape}, got {tangents.shape}")
         tangents -= np.einsum("ij,ij->i", tangents, normals)[:, None] * normals
@@ -187,13 +188,13 @@ def rectangle_contact_points(position, rotation, half_sizes) -> np.ndarray:
     Returns:
         (4, 3) corners, counter-clockwise seen from the normal.
     """
-    position = _as_float_array(position, "position").reshape(3)
-    rotation = _as_float_array(rotation, "rotation")
+    position = as_float_array(position, "position").reshape(3)
+    rotation = as_float_array(rotation, "rotation")
     if rotation.shape != (3, 3):
         raise ValueError(f"rotation: expected shape (3, 3), got {rotation.shape}")
     if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-6):
         raise ValueError("rotation: not orthonormal")
-    half = _as_float_array(half_sizes, "half_sizes").reshape(2)
+    half = as_float_array(half_sizes, "half_sizes").reshape(2)
     if np.any(half <= 0):
         raise ValueError("half_sizes: must be > 0")
     signs = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=float)

@@ -9,7 +9,7 @@ from functools import cached_property
 import numpy as np
 
 from ..cones import INNER, OUTER, force_error_bound, generator_count
-from ..contacts import ContactSet
+from ..contacts import ContactSet, as_float_array
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..wrench import WrenchModel, build_wrench_model
 from .stats import ModelStats
@@ -46,12 +46,7 @@ class CheckResult:
 
 def com_xy(coms) -> np.ndarray:
     """(n, 3) or (n, 2) CoM positions [m] -> (n, 2) float xy; ValueError naming ``coms``."""
-    try:
-        if np.iscomplexobj(coms):
-            raise TypeError("complex values")
-        coms = np.asarray(coms, dtype=float)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"coms: not a numeric array ({error})") from None
+    coms = as_float_array(coms, "coms", copy=False, finite=False)  # z may be anything
     if coms.ndim == 1 and coms.shape[0] in (2, 3):
         coms = coms[None, :]
     if coms.ndim != 2 or coms.shape[1] not in (2, 3):
