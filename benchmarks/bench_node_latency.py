@@ -3,17 +3,23 @@
 first query on a new stance per method.
 
 Round trip = client publishes a serialized CoM batch -> the server answers -> the client
-has the answer's bytes (matched by header stamp). Three processes: this client, and one
-server at a time, started like a user would:
+has the answer's bytes (matched by header stamp). Four processes: this client and three
+servers, all alive for the whole run and queried one at a time, back to back per case:
 
 - ``echo``: a Python node with a raw subscription that publishes the query bytes back
-  (the transport floor: DDS + rclpy + one Python callback);
-- ``node``: ``equilibrium_node --ros-args --params-file config/params.yaml``.
+  (the transport floor of a round trip: DDS + rclpy + one Python callback + a publish);
+- ``node``: ``equilibrium_node --ros-args --params-file config/params.yaml``;
+- ``sink``: a Python node that subscribes the same topic raw with the same QoS and does
+  nothing (the transport's receive floor; no round trip, only its CPU per message).
+
+Each server's CPU per message = user+system CPU time of its process over the case / the
+messages sent. ``--method pp,ipr`` measures each method in turn (new servers per method).
 
 Usage:
     python benchmarks/bench_node_latency.py            # 60 s per case, writes results
     python benchmarks/bench_node_latency.py --short    # 3 s per case, quick sanity run
     python benchmarks/bench_node_latency.py --first-query-only
+    python benchmarks/bench_node_latency.py --method pp,ipr --cases 100@1000,1000@1000,100@100
 Results: benchmarks/results/node_latency.md (and .json).
 """
 from __future__ import annotations
@@ -50,6 +56,7 @@ from client import NODE_NAMESPACE, BenchClient, arrival, com_poses  # noqa: E402
 RESULTS = ROOT / "benchmarks" / "results"
 QOS_DEPTH = 1000
 BIN = Path(sys.executable).parent
+NODE_LOG = os.environ.get("BENCH_NODE_LOG")  # a file for the node's stderr (default: none)
 
 
 # --------------------------------------------------------------------------- echo server
@@ -75,9 +82,34 @@ def serve_echo(executor_kind: str, ros_args: list[str], spin_style: str = "spin_
         rclpy.try_shutdown()
 
 
+def serve_sink(executor_kind: str, ros_args: list[str]) -> None:
+    """The raw sink node: subscribes ~/query like the echo and the node do, and does
+    nothing with the bytes (it counts them, printed at exit)."""
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    rclpy.init(args=ros_args)
+    node = Node("sink")
+    received = [0]
+
+    def sink(_data: bytes, received=received) -> None:
+        received[0] += 1
+
+    node.create_subscription(PoseArray, "~/query", sink, stream_qos(QOS_DEPTH), raw=True)
+    executor = make_executor(executor_kind)
+    executor.add_node(node)
+    try:
+        spin(executor)
+    except (KeyboardInterrupt, Exception):  # noqa: BLE001 - shutdown races end the sink
+        pass
+    finally:
+        rclpy.try_shutdown()
+        print(json.dumps({"sink_received": received[0]}), flush=True)
+
+
 # --------------------------------------------------------------------------- client
 
 ECHO_NAMESPACE = "/latency_echo"
+SINK_NAMESPACE = "/latency_sink"
+SERVERS = ("echo", "node", "sink")  # the order of the targets and the server processes
 
 
 class LatencyClient(BenchClient):
@@ -88,6 +120,7 @@ class LatencyClient(BenchClient):
         self.add_target("echo", ECHO_NAMESPACE, "echo", PoseArray, self.on_result, QOS_DEPTH)
         self.add_target("node", NODE_NAMESPACE, "result", PointCloud2, self.on_cloud,
                         QOS_DEPTH)
+        self.add_target("sink", SINK_NAMESPACE, None, None, None, QOS_DEPTH)
         self.sent: dict[int, float] = {}
         self.received: dict[int, float] = {}
         self.statuses: set[int] = set()
@@ -118,6 +151,10 @@ class LatencyClient(BenchClient):
             self.sent[counter[0]] = self.publish_query(target, counter[0], poses)
             next_time += period
         achieved = len(self.sent) / (time.perf_counter() - start)
+        if self.targets[target].results is None:  # the sink answers nothing
+            time.sleep(0.5)  # let it take the last queries before its CPU is read
+            return {"sent": len(self.sent), "lost": None, "rate_achieved": round(achieved, 1),
+                    "p50_ms": None, "p99_ms": None, "max_ms": None}
         deadline = time.monotonic() + 3.0
         while len(self.received) < len(self.sent) and time.monotonic() < deadline:
             time.sleep(0.05)
@@ -131,17 +168,22 @@ class LatencyClient(BenchClient):
 
 
 def start_servers(executor_kind: str, method: str | None) -> list[subprocess.Popen]:
-    """The echo node and equilibrium_node (started like a user would), both kept alive so
-    that each case measures them back to back under the same machine load."""
+    """The echo node, equilibrium_node (started like a user would) and the sink node, all
+    kept alive so that each case measures them back to back under the same machine load."""
     echo = [sys.executable, __file__, "--serve-echo", "--executor", executor_kind,
             "--ros-args", "-r", f"__node:={ECHO_NAMESPACE[1:]}"]
+    sink = [sys.executable, __file__, "--serve-sink", "--executor", executor_kind,
+            "--ros-args", "-r", f"__node:={SINK_NAMESPACE[1:]}"]
     node = [str(BIN / "equilibrium_node"), "--ros-args", "--params-file",
             str(ROOT / "config" / "params.yaml"), "-p", f"executor:={executor_kind}",
             "-p", f"qos_depth:={QOS_DEPTH}", "-p", "max_batch_size:=100000"]
     if method:
         node += ["-p", f"method:={method}"]
-    return [subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            for command in (echo, node)]
+    log = open(NODE_LOG, "a") if NODE_LOG else subprocess.DEVNULL  # noqa: SIM115
+    return [subprocess.Popen(command, stdout=subprocess.PIPE if name == "sink"
+                             else subprocess.DEVNULL,
+                             stderr=log if name == "node" else subprocess.DEVNULL, text=True)
+            for name, command in zip(SERVERS, (echo, node, sink))]
 
 
 def cpu_seconds(pid: int) -> float:
@@ -170,18 +212,28 @@ def measure_latency(cases, duration: float, executor_kind: str, method: str | No
         client.publish_stance(*biped_stance(step_length=0.1), stamp_ns=1_000_000_000)
         rng = np.random.default_rng(0)
         counter = [10_000_000_000]
-        for target in client.targets:  # warm-up
-            client.run(target, rng.uniform(-0.3, 0.3, (100, 3)), 200, 1.0, counter)
+        idle = {name: [0.0, 0.0] for name in SERVERS}  # [CPU s, wall s] while not queried
+        warm_up = {target: client.run(target, rng.uniform(-0.3, 0.3, (100, 3)), 200, 1.0,
+                                      counter)["sent"] for target in client.targets}
         for batch, rate in cases:
             coms = np.column_stack([rng.uniform(-0.3, 0.3, (batch, 2)), np.full(batch, 0.9)])
             for target, server in zip(client.targets, servers):
                 load, cpu_before = os.getloadavg()[0], cpu_seconds(server.pid)
-                row = {"target": target, "batch": batch, "rate_hz": rate,
+                others = {name: cpu_seconds(other.pid) for name, other
+                          in zip(SERVERS, servers) if other is not server}
+                case_started = time.monotonic()
+                row = {"target": target, "method": method or NodeConfig().method,
+                       "batch": batch, "rate_hz": rate,
                        "load_avg_1min": round(load, 2),
                        **client.run(target, coms, rate, duration, counter)}
                 # CPU per query barely depends on what else loads the machine
                 row["server_cpu_us_per_query"] = round(
                     (cpu_seconds(server.pid) - cpu_before) / row["sent"] * 1e6, 1)
+                case_seconds = time.monotonic() - case_started
+                for name, other in zip(SERVERS, servers):  # the others idle meanwhile
+                    if name in others:
+                        idle[name][0] += cpu_seconds(other.pid) - others[name]
+                        idle[name][1] += case_seconds
                 if target == "node" and client.statuses - {0}:
                     row["non_zero_status"] = sorted(client.statuses - {0})
                 client.statuses.clear()
@@ -190,7 +242,18 @@ def measure_latency(cases, duration: float, executor_kind: str, method: str | No
     finally:
         rclpy.try_shutdown()
         exits = [stop_server(server) for server in servers]
-    print(f"server exit codes (echo, node): {exits}", flush=True)
+    print(f"server exit codes {SERVERS}: {exits}", flush=True)
+    sent = sum(row["sent"] for row in rows if row["target"] == "sink") + warm_up["sink"]
+    output = servers[-1].stdout.read() if servers[-1].stdout else ""
+    received = [json.loads(line)["sink_received"] for line in output.splitlines()
+                if line.startswith("{")]
+    for row in rows:  # idle CPU [ms per s]: timers, parameter services, executor waits
+        row["server_idle_cpu_ms_per_s"] = round(
+            idle[row["target"]][0] / max(idle[row["target"]][1], 1e-9) * 1e3, 2)
+    for row in rows:  # the sink's counts include its warm-up
+        if row["target"] == "sink":
+            row["sink_received_total"] = received[0] if received else None
+            row["sink_sent_total"] = sent
     return rows
 
 
@@ -285,7 +348,8 @@ def first_query_costs(stances: int = 30, batch: int = 100) -> list[dict]:
     rows = []
     for method in available_methods():
         engine = EquilibriumEngine(NodeConfig(method=method, cache_size=1000))
-        build, first, steady = [], [], []
+        build, first, steady, revisit, revisit_first = [], [], [], [], []
+        seen = []
         for index in range(stances):
             points, normals, tangents = biped_stance(step_length=rng.uniform(-0.3, 0.3),
                                                      stance_width=rng.uniform(0.15, 0.35))
@@ -302,12 +366,70 @@ def first_query_costs(stances: int = 30, batch: int = 100) -> list[dict]:
             steady.append(time.perf_counter() - answered)
             build.append(built - started)
             first.append(answered - built)
-        build, first, steady = (np.array(v) * 1e3 for v in (build, first, steady))
+            seen.append((contacts, query))
+        for index, (contacts, query) in enumerate(seen):  # back to a stance: a cache hit
+            # same poses, new stamp: a new stance message whose model is in the cache
+            header = cdr.Header(stances + index + 1, 0, "world")
+            contacts = cdr.encode_pose_array(header, cdr.decode_pose_array(contacts).poses)
+            started = time.perf_counter()
+            engine.on_contacts(contacts)
+            built = time.perf_counter()
+            engine.on_query(query)
+            revisit.append(built - started)
+            revisit_first.append(time.perf_counter() - built)
+        build, first, steady, revisit, revisit_first = (
+            np.array(v) * 1e3 for v in (build, first, steady, revisit, revisit_first))
         rows.append({"method": method, "stances": stances, "batch": batch,
                      "stance_ms_p50": float(np.median(build)), "stance_ms_max": float(build.max()),
                      "first_query_ms_p50": float(np.median(first)),
                      "first_query_ms_max": float(first.max()),
-                     "steady_query_ms_p50": float(np.median(steady))})
+                     "steady_query_ms_p50": float(np.median(steady)),
+                     "revisit_stance_ms_p50": float(np.median(revisit)),
+                     "revisit_first_query_ms_p50": float(np.median(revisit_first)),
+                     "first_over_repeated": float(np.median(first / steady)),
+                     "stance_and_first_over_repeated": float(np.median((build + first)
+                                                                       / steady)),
+                     "revisit_and_first_over_repeated": float(np.median(
+                         (revisit + revisit_first) / steady))})
+        print(json.dumps(rows[-1]), flush=True)
+    return rows
+
+
+# --------------------------------------------------------------------------- engine share
+
+def engine_costs(method: str, cases, seconds: float = 2.0) -> list[dict]:
+    """``engine.on_query`` alone, in this process, on the latency run's stance and CoMs:
+    back to back (warm caches) and paced at each case's rate (cold caches between queries,
+    as in the node). The engine's share of the node's CPU per message."""
+    engine = EquilibriumEngine(NodeConfig(method=method, max_batch_size=100000))
+    points, normals, tangents = biped_stance(step_length=0.1)
+    engine.on_contacts(cdr.encode_pose_array(cdr.Header(1, 0, "world"),
+                                             contact_poses(points, normals, tangents)))
+    rng = np.random.default_rng(0)
+    rows = []
+    for batch, rate in cases:
+        coms = np.column_stack([rng.uniform(-0.3, 0.3, (batch, 2)), np.full(batch, 0.9)])
+        query = cdr.encode_pose_array(cdr.Header(0, 1, "world"), com_poses(coms))
+        for _ in range(200):  # ipr learns these CoMs, as in the node after the first queries
+            engine.on_query(query)
+        loop = []
+        for _ in range(2000):
+            started = time.perf_counter()
+            engine.on_query(query)
+            loop.append(time.perf_counter() - started)
+        paced, next_time = [], time.perf_counter()
+        while len(paced) < seconds * rate:
+            next_time += 1.0 / rate
+            delay = next_time - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+            started = time.perf_counter()
+            engine.on_query(query)
+            paced.append(time.perf_counter() - started)
+        rows.append({"method": method, "batch": batch, "rate_hz": rate,
+                     "on_query_us_loop_p50": round(float(np.median(loop)) * 1e6, 1),
+                     "on_query_us_paced_p50": round(float(np.median(paced)) * 1e6, 1),
+                     "on_query_us_paced_mean": round(float(np.mean(paced)) * 1e6, 1)})
         print(json.dumps(rows[-1]), flush=True)
     return rows
 
@@ -318,11 +440,69 @@ def _fmt(value) -> str:
     return "-" if value is None else f"{value:.3f}"
 
 
-def write_report(latency: list[dict], first: list[dict], args, elapsed: float) -> None:
+def _summary(latency: list[dict], engine: list[dict]) -> list[str]:
+    """One line per method and case: round trips and CPU per message of the three
+    servers side by side."""
+    by_case: dict[tuple, dict[str, dict]] = {}
+    for row in latency:
+        key = (row.get("method", "-"), row["rate_hz"], row["batch"])
+        by_case.setdefault(key, {})[row["target"]] = row
+    costs = {(r["method"], r["rate_hz"], r["batch"]): r for r in engine}
+    lines = ["## Side by side", "",
+             "Round trips [ms] of the node and the echo, and the CPU per message [µs] of the "
+             "three servers in the same case (`sink` = receive only, the floor). Idle CPU "
+             "= a server's CPU while the others were queried (timers, executor wakeups); it "
+             "is part of its CPU per message: 1 ms/s adds 1 µs per message at 1 kHz, 10 µs "
+             "at 100 Hz. "
+             "`engine` = `engine.on_query` alone in the benchmark process, paced at the "
+             "case's rate (p50; back to back in the json): the engine's share of the node's "
+             "CPU. `load` = 1-min load average at the start of the node's case.", "",
+             "| method | rate [Hz] | CoMs | echo p50 / p99 | node p50 / p99 | node/echo p50 "
+             "| node/echo p99 | lost (node, echo) | CPU node / echo / sink | CPU node/echo "
+             "| engine | idle CPU node / echo / sink [ms/s] | load |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for key in sorted(by_case, key=lambda k: (k[0], -k[1], k[2])):
+        rows = by_case[key]
+        echo, node, sink = (rows.get(name, {}) for name in SERVERS)
+        if not echo or not node:
+            continue
+
+        def cpu(row):
+            return row.get("server_cpu_us_per_query", "-") if row else "-"
+
+        def ratio(a, b):
+            return "-" if a is None or b in (None, 0) else f"{a / b:.2f}"
+
+        cost = costs.get(key)
+        lines.append(
+            f"| {key[0]} | {key[1]} | {key[2]} | {_fmt(echo['p50_ms'])} / "
+            f"{_fmt(echo['p99_ms'])} | {_fmt(node['p50_ms'])} / {_fmt(node['p99_ms'])} | "
+            f"{ratio(node['p50_ms'], echo['p50_ms'])} | "
+            f"{ratio(node['p99_ms'], echo['p99_ms'])} | {node['lost']}, {echo['lost']} of "
+            f"{node['sent']} | {cpu(node)} / {cpu(echo)} / {cpu(sink)} | "
+            f"{ratio(cpu(node), cpu(echo)) if cpu(echo) != '-' else '-'} | "
+            f"{cost['on_query_us_paced_p50'] if cost else '-'} | "
+            f"{node.get('server_idle_cpu_ms_per_s', '-')} / "
+            f"{echo.get('server_idle_cpu_ms_per_s', '-')} / "
+            f"{sink.get('server_idle_cpu_ms_per_s', '-') if sink else '-'} | "
+            f"{node['load_avg_1min']} |")
+    sinks = {row.get("method"): row for row in latency if row["target"] == "sink"}
+    for method, row in sinks.items():
+        if row.get("sink_received_total") is not None:
+            lines.append(f"\nSink ({method} run): received {row['sink_received_total']} of "
+                         f"the {row['sink_sent_total']} queries sent to it (with warm-up).")
+    return lines + [""]
+
+
+def write_report(latency: list[dict], first: list[dict], args, elapsed: float,
+                 engine: list[dict] | None = None) -> None:
+    engine = engine or []
     lines = ["# Node latency", "",
              f"Command: `python {args.command}` ({args.duration:g} s per case, "
              f"executor `{args.executor}`, method `{args.method or 'from config/params.yaml'}`, "
              f"{os.cpu_count()} CPUs, total {elapsed:.0f} s).", "",
+             *(_summary(latency, engine) if latency else []),
+             "## All rows", "",
              "Round trip client publish -> result bytes received, in ms. `echo` is a raw "
              "echo node (the transport floor); `node` is equilibrium_node. Both servers run "
              "for the whole benchmark and each case measures them back to back, so they "
@@ -331,17 +511,20 @@ def write_report(latency: list[dict], first: list[dict], args, elapsed: float) -
              "was sent. Server CPU/query = the server process's user+system CPU time over "
              "the case divided by the queries sent: what each message costs, whatever else "
              "runs on the machine.", "",
-             "| target | CoMs | rate [Hz] | achieved [Hz] | sent | lost | p50 | p99 | max | "
-             "p50 / echo | p99 / echo | server CPU/query [µs] | load |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    echo = {(r["batch"], r["rate_hz"]): r for r in latency if r["target"] == "echo"}
-    for row in sorted(latency, key=lambda r: (r["rate_hz"], r["batch"], r["target"])):
-        base = echo.get((row["batch"], row["rate_hz"]))
+             "| method | target | CoMs | rate [Hz] | achieved [Hz] | sent | lost | p50 | p99 "
+             "| max | p50 / echo | p99 / echo | server CPU/query [µs] | load |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    echo = {(r.get("method"), r["batch"], r["rate_hz"]): r for r in latency
+            if r["target"] == "echo"}
+    for row in sorted(latency, key=lambda r: (r.get("method", ""), r["rate_hz"], r["batch"],
+                                              r["target"])):
+        base = echo.get((row.get("method"), row["batch"], row["rate_hz"]))
         def ratio(key, row=row, base=base):
             return ("-" if row["target"] == "echo" or not base or base[key] is None
                     or row[key] is None else f"{row[key] / base[key]:.2f}")
-        lines.append(f"| {row['target']} | {row['batch']} | {row['rate_hz']} | "
-                     f"{row['rate_achieved']} | {row['sent']} | {row['lost']} | "
+        lost = "-" if row["lost"] is None else row["lost"]
+        lines.append(f"| {row.get('method', '-')} | {row['target']} | {row['batch']} | "
+                     f"{row['rate_hz']} | {row['rate_achieved']} | {row['sent']} | {lost} | "
                      f"{_fmt(row['p50_ms'])} | {_fmt(row['p99_ms'])} | {_fmt(row['max_ms'])} "
                      f"| {ratio('p50_ms')} | {ratio('p99_ms')} | "
                      f"{row.get('server_cpu_us_per_query', '-')} | {row['load_avg_1min']} |")
@@ -350,16 +533,28 @@ def write_report(latency: list[dict], first: list[dict], args, elapsed: float) -
                   "What the node's single thread spends when a new stance arrives: the "
                   "contacts callback (decode, validate, build the model: a cache miss) and "
                   "the first query of 100 CoMs on it, versus the same query repeated. "
+                  "`revisit` = the same stances again in new messages (model from the cache: "
+                  "decode, validate, cache key). Ratios are medians over the stances of "
+                  "(first query) / (repeated query), (stance + first query) / (repeated), "
+                  "and (revisit + its first query) / (repeated). "
                   "Queries arriving meanwhile wait in the reliable query history "
                   "(`qos_depth`), none is lost.", "",
                   "| method | stances | stance p50 [ms] | stance max [ms] | first query p50 "
-                  "[ms] | first query max [ms] | repeated query p50 [ms] |",
-                  "|---|---|---|---|---|---|---|"]
+                  "[ms] | first query max [ms] | repeated query p50 [ms] | revisit p50 [ms] "
+                  "| first / repeated | stance + first / repeated | revisit + first / "
+                  "repeated |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|"]
         for row in first:
+            def get(key, row=row):
+                return f"{row[key]:.2f}" if key in row else "-"
             lines.append(f"| {row['method']} | {row['stances']} | {_fmt(row['stance_ms_p50'])}"
                          f" | {_fmt(row['stance_ms_max'])} | {_fmt(row['first_query_ms_p50'])}"
                          f" | {_fmt(row['first_query_ms_max'])} | "
-                         f"{_fmt(row['steady_query_ms_p50'])} |")
+                         f"{_fmt(row['steady_query_ms_p50'])} | "
+                         f"{_fmt(row.get('revisit_stance_ms_p50'))} | "
+                         f"{get('first_over_repeated')} | "
+                         f"{get('stance_and_first_over_repeated')} | "
+                         f"{get('revisit_and_first_over_repeated')} |")
     lines += ["", "## Reading these numbers", "",
               "- The machine is a 2-CPU VM shared with other jobs (see the `load` column): "
               "p99 and max of both echo and node depend on its scheduling (on a loaded run a "
@@ -369,18 +564,22 @@ def write_report(latency: list[dict], first: list[dict], args, elapsed: float) -
               "`queries_per_second`, `latency_ms_p50`), or it stalls for longer than "
               "`qos_depth` / rate, results queue up and the oldest queries are overwritten "
               "in the reliable KEEP_LAST history: they show as lost.",
-              "- The node's CPU per query = the echo's (DDS + rclpy + one Python callback) + "
-              "its engine (decode and encode with `ros/cdr.py`, ~15 us, and the method's "
-              "`check`: the first-query table's repeated-query column) + the publish of a "
-              "result cloud instead of the echoed bytes.",
+              "- CPU per message, split: `sink` = DDS + rclpy receive + an empty Python "
+              "callback; `echo` - `sink` = publishing the bytes back; `node` - `echo` = "
+              "`engine.on_query` (the `engine` column: for pp/qf/certified one C call that "
+              "decodes, checks and encodes) + the node's callback around it (polygon-due "
+              "check, publishing a result cloud instead of the received bytes) + its idle "
+              "CPU (diagnostics and marker timers). The engine is timed paced at the case's "
+              "rate because back to back (json `on_query_us_loop_p50`) its caches stay warm, "
+              "which the node's are not after each executor wait.",
               "- `lost` counts results missing 3 s after the last query; `non_zero_status` "
               "(in the json) would list any status other than 0 seen in sampled results."]
     RESULTS.mkdir(parents=True, exist_ok=True)
     stem = args.output or ("node_latency_short" if args.short else "node_latency")
     (RESULTS / f"{stem}.md").write_text("\n".join(lines) + "\n")
     (RESULTS / f"{stem}.json").write_text(json.dumps(
-        {"command": args.command, "seconds": elapsed, "latency": latency, "first_query": first},
-        indent=1))
+        {"command": args.command, "seconds": elapsed, "latency": latency, "first_query": first,
+         "engine_on_query": engine}, indent=1))
     print("\n".join(lines))
 
 
@@ -400,7 +599,8 @@ def main() -> int:
     parser.add_argument("--executor", default=NodeConfig().executor,
                         choices=("single_threaded", "events"),
                         help="of all three processes (default: the node's default)")
-    parser.add_argument("--method", default=None, help="override config/params.yaml")
+    parser.add_argument("--method", default=None,
+                        help="override config/params.yaml; comma-separated: each in turn")
     parser.add_argument("--cases", default="1@100,100@100,1000@100,1@1000,100@1000,1000@1000",
                         help="comma-separated BATCH@RATE_HZ")
     parser.add_argument("--output", default=None,
@@ -415,10 +615,14 @@ def main() -> int:
     parser.add_argument("--executors", action="store_true",
                         help="only compare executors and spin styles on the echo node")
     parser.add_argument("--serve-echo", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--serve-sink", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--spin-style", default="spin_once", help=argparse.SUPPRESS)
     args, ros_args = parser.parse_known_args()
     if args.serve_echo:
         serve_echo(args.executor, ["echo"] + ros_args, args.spin_style)
+        return 0
+    if args.serve_sink:
+        serve_sink(args.executor, ["sink"] + ros_args)
         return 0
     args.duration = args.duration or (3.0 if args.short else 60.0)
     if args.conversions:
@@ -446,18 +650,24 @@ def main() -> int:
         stem = args.output or ("node_latency_short" if args.short else "node_latency")
         saved = json.loads((RESULTS / f"{stem}.json").read_text())
         args.command = saved.get("command", "")
-        write_report(saved["latency"], saved["first_query"], args, saved.get("seconds", 0))
+        methods = dict.fromkeys(row.get("method") for row in saved["latency"])
+        args.method = args.method or ",".join(m for m in methods if m) or None
+        write_report(saved["latency"], saved["first_query"], args, saved.get("seconds", 0),
+                     saved.get("engine_on_query"))
         return 0
     args.command = " ".join([os.path.relpath(sys.argv[0], ROOT)] + sys.argv[1:])
     if args.method is None and "ipr" not in available_methods():
         args.method = "pp"  # the default method is not registered in this checkout
     started = time.monotonic()
     cases = [tuple(int(v) for v in case.split("@")) for case in args.cases.split(",")]
-    latency = []
+    latency, engine = [], []
     if not args.first_query_only:
-        latency = measure_latency(cases, args.duration, args.executor, args.method)
+        for method in (args.method or "").split(",") if args.method else [None]:
+            latency += measure_latency(cases, args.duration, args.executor, method)
+            engine += engine_costs(method or NodeConfig().method, cases,
+                                   0.5 if args.short else 2.0)
     first = [] if args.no_first_query else first_query_costs(10 if args.short else 50)
-    write_report(latency, first, args, time.monotonic() - started)
+    write_report(latency, first, args, time.monotonic() - started, engine)
     return 0
 
 

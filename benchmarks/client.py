@@ -56,16 +56,18 @@ def arrival(data: bytes) -> tuple[float, int]:
 class Target:
     """One server as the client sees it: a query publisher and a raw result subscription."""
 
-    def __init__(self, client: Node, namespace: str, result_topic: str, result_type,
-                 callback: Callable[[bytes], None], qos_depth: int):
+    def __init__(self, client: Node, namespace: str, result_topic: str | None, result_type,
+                 callback: Callable[[bytes], None] | None, qos_depth: int):
         self.queries = client.create_publisher(PoseArray, f"{namespace}/query",
                                                stream_qos(qos_depth))
-        self.results = client.create_subscription(result_type, f"{namespace}/{result_topic}",
-                                                  callback, stream_qos(qos_depth), raw=True)
+        # result_topic None: a server that answers nothing (the latency benchmark's sink)
+        self.results = None if result_topic is None else client.create_subscription(
+            result_type, f"{namespace}/{result_topic}", callback, stream_qos(qos_depth),
+            raw=True)
 
     def matched(self) -> bool:
         return (self.queries.get_subscription_count() > 0
-                and self.results.get_publisher_count() > 0)
+                and (self.results is None or self.results.get_publisher_count() > 0))
 
 
 class BenchClient(Node):
@@ -82,8 +84,9 @@ class BenchClient(Node):
                                               latched_qos())
         self.targets: dict[str, Target] = {}
 
-    def add_target(self, name: str, namespace: str, result_topic: str, result_type,
-                   callback: Callable[[bytes], None], qos_depth: int) -> Target:
+    def add_target(self, name: str, namespace: str, result_topic: str | None, result_type,
+                   callback: Callable[[bytes], None] | None, qos_depth: int) -> Target:
+        """A server to query; ``result_topic`` None for one that never answers."""
         self.targets[name] = Target(self, namespace, result_topic, result_type, callback,
                                     qos_depth)
         return self.targets[name]
