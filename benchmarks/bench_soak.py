@@ -283,7 +283,7 @@ def write_report(row: dict, stem: str) -> None:
         "# Soak: 1 kHz x 100 CoMs, a new stance every second", "",
         f"Command: `{row['command']}` ({row['minutes']:g} min, {row['rate_hz']:g} Hz x "
         f"{row['batch']} CoMs, a new stance every {row['stance_period_s']:g} s, node = "
-        "`equilibrium_node --ros-args --params-file config/params.yaml` (its defaults: ipr, "
+        "`equilibrium_node --ros-args --params-file config/params.yaml` (its defaults: pp, "
         f"events executor, cache_size 32; qos_depth {row['qos_depth']} on both sides), "
         f"{row['cpus']} shared CPUs).", "",
         "Round trip = client publish -> result bytes received [ms]. Lost = queries without "
