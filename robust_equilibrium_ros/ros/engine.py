@@ -140,6 +140,12 @@ class EngineCounters:
         elif status.size:
             self.statuses += np.bincount(status, minlength=len(Status))[:len(Status)]
 
+    def count_answered(self, points: int, invalid: int) -> None:
+        """Count a result whose points are all answered (0) but ``invalid`` ones (1)."""
+        self.points += points
+        self.statuses[0] += points - invalid
+        self.statuses[1] += invalid
+
     def record_latency(self, seconds: float) -> None:
         self.latencies[self.queries % LATENCY_WINDOW] = seconds
 
@@ -258,22 +264,25 @@ class EquilibriumEngine:
         view = self._decode(data, "queries")
         if view is None:
             return None
-        coms = view.positions
-        equilibrium, margin, status = self.answer(view.header, coms)
-        stamp = self.stance.stamp if self.stance is not None else (0, 0)
-        result = cdr.encode_result_cloud(view.header_bytes, coms, equilibrium, margin, status,
-                                         stamp)
-        self._last_answer = Answer(view.header, coms, equilibrium, margin, status)
-        self.counters.count(status)
+        result = self._reply(view.header, view.header_bytes, view.positions,
+                             *self.answer(view.header, view.positions))
         self.counters.record_latency(time.perf_counter() - started)
         self.counters.queries += 1
         return result
+
+    def _reply(self, header: cdr.Header, header_bytes: bytes, coms: np.ndarray,
+               equilibrium: np.ndarray, margin: np.ndarray, status: np.ndarray) -> bytes:
+        """Encode, count and remember an answer computed in Python."""
+        stamp = self.stance.stamp if self.stance is not None else (0, 0)
+        self._last_answer = Answer(header, coms, equilibrium, margin, status)
+        self.counters.count(status)
+        return cdr.encode_result_cloud(header_bytes, coms, equilibrium, margin, status, stamp)
 
     def _answer_on_polygon(self, data: bytes) -> bytes | None:
         """The whole answer in one C call when the stance has a fixed polygon (pp, qf,
         certified) and every point can be answered; None sends the query down the
         general path (no stance, another frame, too many CoMs, undecodable bytes...),
-        which gives the very same bytes where both apply (test_ros_engine)."""
+        which gives the very same bytes where both apply (test_fast_path)."""
         stance = self.stance
         if stance is None or stance.region is None:
             return None
@@ -290,29 +299,25 @@ class EquilibriumEngine:
                                            cdr.RESULT_FIELDS_BYTES, stance.region,
                                            BOUNDARY_TOLERANCE, stance.stamp)
         except Exception as error:  # noqa: BLE001 - answer with status 5, never crash
-            return self._failed_answer(data, layout, error)
+            coms = cdr.decode_pose_array(data).positions
+            return self._reply(layout.header, layout.header_bytes, coms,
+                               *self._failed_check(layout.header, coms, error))
         stats = stance.model.stats
         stats.checks += 1
         stats.coms_checked += layout.count - invalid
-        self.counters.points += layout.count
-        self.counters.statuses[_ANSWERED] += layout.count - invalid
-        self.counters.statuses[_INVALID_COM] += invalid
+        self.counters.count_answered(layout.count, invalid)
         self._last_answer = (layout.header, result)
         return result
 
-    def _failed_answer(self, data: bytes, layout: cdr.PoseArrayLayout, error) -> bytes:
-        """Status 5 on every valid CoM (1 on the others), as the general path answers a
-        failed check."""
-        coms = cdr.decode_pose_array(data).positions
+    def _failed_check(self, header: cdr.Header, coms: np.ndarray, error: Exception):
+        """What a failed check answers (logged): status 5 on every valid CoM, 1 on the
+        others, no verdicts."""
+        self._log("error", f"{self.config.method} check failed ({type(error).__name__}: "
+                  f"{error}), query {header.sec}.{header.nanosec:09d}: status 5")
+        n = len(coms)
         status = np.where(np.isfinite(coms).all(axis=1), _INTERNAL_ERROR,
                           _INVALID_COM).astype(np.uint8)
-        self._log("error", f"{self.config.method} check failed ({type(error).__name__}: "
-                  f"{error}), query {layout.header.sec}.{layout.header.nanosec:09d}: status 5")
-        equilibrium, margin = np.zeros(len(coms), dtype=bool), np.full(len(coms), np.nan)
-        self._last_answer = Answer(layout.header, coms, equilibrium, margin, status)
-        self.counters.count(status)
-        return cdr.encode_result_cloud(layout.header_bytes, coms, equilibrium, margin, status,
-                                       self.stance.stamp)
+        return np.zeros(n, dtype=bool), np.full(n, np.nan), status
 
     @property
     def last_answer(self) -> Answer | None:
@@ -344,10 +349,7 @@ class EquilibriumEngine:
         try:
             result = self.stance.model.check(coms if all_valid else coms[valid])
         except Exception as error:  # noqa: BLE001 - answer with status 5, never crash
-            status[valid] = _INTERNAL_ERROR
-            self._log("error", f"{self.config.method} check failed ({type(error).__name__}: "
-                      f"{error}), query {header.sec}.{header.nanosec:09d}: status 5")
-            return np.zeros(n, dtype=bool), np.full(n, np.nan), status
+            return self._failed_check(header, coms, error)
         if all_valid:
             return result.equilibrium, result.margin, status
         equilibrium, margin = np.zeros(n, dtype=bool), np.full(n, np.nan)
