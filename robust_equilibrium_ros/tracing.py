@@ -70,13 +70,18 @@ class SupportSystem:
 
     @classmethod
     def of(cls, wrench: WrenchModel) -> SupportSystem:
-        return cls.of_wrenches(wrench.wrench_generators, wrench.d, wrench.weight)
+        """From a stance's numpy wrench model of eqs. (2)-(3): the twin of
+        :meth:`of_stance` in the tests."""
+        V, d = wrench.wrench_generators, wrench.d / wrench.weight
+        return cls(np.ascontiguousarray(V[[0, 1, 2, 5]]),
+                   np.ascontiguousarray(np.vstack([-V[4], V[3]])),
+                   np.ascontiguousarray(d[[0, 1, 2, 5]]), np.array([d[4], -d[3]]))
 
     @classmethod
     def of_stance(cls, stance: ContactSet, generators: int, emax: float,
                   friction=None) -> SupportSystem:
         """Straight from the stance, in one C call (kernel.support_system; its twin is
-        :meth:`of` on the wrench model, test_tracing.py).
+        :meth:`of` on the wrench model, test_kernel.py).
 
         Args:
             friction: (k,) the pyramids' coefficients (default the stance's own: the
@@ -88,14 +93,6 @@ class SupportSystem:
         return cls(*kernel.support_system(stance, friction, generator_count(generators),
                                           offsets, moment_origin(stance.points)))
 
-    @classmethod
-    def of_wrenches(cls, V: np.ndarray, d: np.ndarray, weight: float) -> SupportSystem:
-        """From V_w (6, n) and the (robust) d (6,) of eq. (3), W = m|g| [N]."""
-        d = d / weight
-        return cls(np.ascontiguousarray(V[[0, 1, 2, 5]]),
-                   np.ascontiguousarray(np.vstack([-V[4], V[3]])),
-                   np.ascontiguousarray(d[[0, 1, 2, 5]]), np.array([d[4], -d[3]]))
-
 
 @dataclass(frozen=True)
 class TracedPolygon:
@@ -104,16 +101,6 @@ class TracedPolygon:
     polygon: SupportPolygon
     pivots: int
     traces: int
-
-
-def trace_support_polygon(wrench: WrenchModel) -> TracedPolygon:
-    """The exact (robust) support polygon of a stance's linearized cones.
-
-    Raises:
-        EquilibriumError when the kernel reports numerical trouble (pivot limit, a
-        singular basis, lost feasibility) or the traces disagree.
-    """
-    return trace_system(SupportSystem.of(wrench))
 
 
 class _Tracer:
@@ -145,10 +132,12 @@ class _Tracer:
 
 
 def trace_system(system: SupportSystem) -> TracedPolygon:
-    """The region offset + {L beta : M beta = b, beta >= 0} (see :func:`trace_support_polygon`).
+    """The exact region offset + {L beta : M beta = b, beta >= 0} (module docstring).
 
-    A numerical failure is retried from the other START_ANGLES; the last one's error is
-    raised."""
+    Raises:
+        EquilibriumError when the kernel reports numerical trouble (pivot limit, a
+        singular basis, lost feasibility, a vertex beyond MAX_VERTEX_DISTANCE) from every
+        START_ANGLES in turn, or the traces disagree."""
     tracer = _Tracer(system)
     for attempt, angle in enumerate(START_ANGLES):
         try:

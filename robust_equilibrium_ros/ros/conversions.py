@@ -31,17 +31,6 @@ def unit_quaternions(quaternions: np.ndarray) -> np.ndarray:
     return q / norms[:, None]
 
 
-def quaternions_to_matrices(quaternions: np.ndarray) -> np.ndarray:
-    """(n, 4) quaternions ``[x, y, z, w]`` -> (n, 3, 3) rotation matrices (normalized as
-    :func:`unit_quaternions` does; ValueError naming a zero or non-finite one)."""
-    x, y, z, w = unit_quaternions(quaternions).T
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-    ], axis=1)
-
-
 def matrices_to_quaternions(rotations: np.ndarray) -> np.ndarray:
     """(n, 3, 3) rotation matrices -> (n, 4) unit quaternions ``[x, y, z, w]``."""
     r = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
