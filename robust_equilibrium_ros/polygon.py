@@ -246,17 +246,13 @@ def _closed_polygon(cls, vertices: np.ndarray) -> SupportPolygon | None:
         if vertices.shape[0] < 3:
             return None
         edges, lengths = _ring_edges(vertices)
-    # vertex i + 1 sits between edges i and i + 1: drop it where they run straight on
-    following = np.concatenate([edges[1:], edges[:1]])
-    turns = edges[:, 0] * following[:, 1] - edges[:, 1] * following[:, 0]
-    straight = turns < MIN_TURN * lengths * np.concatenate([lengths[1:], lengths[:1]])
+    # vertex i sits between edges i - 1 and i: drop it where they run straight on
+    straight = _straight_at(np.concatenate([edges[-1:], edges[:-1]]), edges)
     if straight.any():
-        straight &= np.einsum("ij,ij->i", edges, following) > 0.0
-        if straight.any():
-            vertices = vertices[~np.concatenate([straight[-1:], straight[:-1]])]
-            if vertices.shape[0] < 3:
-                return None
-            edges, lengths = _ring_edges(vertices)
+        vertices = vertices[~straight]
+        if vertices.shape[0] < 3:
+            return None
+        edges, lengths = _ring_edges(vertices)
     # twice the area: sum of v_i x e_i (shoelace)
     if float(vertices[:, 0] @ edges[:, 1] - vertices[:, 1] @ edges[:, 0]) <= \
             2 * MIN_EDGE_LENGTH ** 2:
@@ -302,33 +298,25 @@ def _segment_or_point(cls, vertices: np.ndarray) -> SupportPolygon:
     return cls(normals, offsets, np.array([first, second]), False, True, _NO_ROWS, pieces)
 
 
-def _drop_points_on_rays(vertices: np.ndarray, ray_in: np.ndarray,
-                         ray_out: np.ndarray) -> np.ndarray:
-    """A traced chain can end at a point where the boundary goes straight on along its
-    ray (the last pivot moved along the ray's own line): such a point is no vertex."""
-    def straight(edge: np.ndarray, ray: np.ndarray) -> bool:
-        length = np.hypot(*edge)
-        return abs(edge[0] * ray[1] - edge[1] * ray[0]) <= MIN_TURN * length and \
-            float(edge @ ray) > 0.0
-
-    while vertices.shape[0] >= 2 and straight(vertices[-1] - vertices[-2], ray_out):
-        vertices = vertices[:-1]
-    while vertices.shape[0] >= 2 and straight(vertices[0] - vertices[1], ray_in):
-        vertices = vertices[1:]
-    return vertices
+def _straight_at(incoming: np.ndarray, outgoing: np.ndarray) -> np.ndarray:
+    """(v,) bool: the boundary runs straight on at each vertex whose incoming and outgoing
+    edge directions (v, 2) turn by less than MIN_TURN: a point on an edge, no vertex."""
+    cross = incoming[:, 0] * outgoing[:, 1] - incoming[:, 1] * outgoing[:, 0]
+    lengths = np.hypot(incoming[:, 0], incoming[:, 1]) * np.hypot(outgoing[:, 0],
+                                                                  outgoing[:, 1])
+    return (cross < MIN_TURN * lengths) & (np.einsum("ij,ij->i", incoming, outgoing) > 0.0)
 
 
 def _open_polygon(cls, vertices: np.ndarray, ray_in: np.ndarray,
                   ray_out: np.ndarray) -> SupportPolygon:
     """An unbounded region with at least one vertex: ray, segments, ray."""
-    vertices = _drop_points_on_rays(vertices, ray_in, ray_out)
-    if vertices.shape[0] >= 3:
-        edges = np.diff(vertices, axis=0)
-        lengths = np.hypot(edges[:, 0], edges[:, 1])
-        turns = (edges[:-1, 0] * edges[1:, 1] - edges[:-1, 1] * edges[1:, 0]) / (
-            lengths[:-1] * lengths[1:])
-        straight = (turns < MIN_TURN) & (np.einsum("ij,ij->i", edges[:-1], edges[1:]) > 0)
-        vertices = vertices[np.concatenate([[True], ~straight, [True]])]
+    # the boundary arrives along -ray_in and leaves along ray_out; a traced chain can also
+    # end at a point where it goes straight on along its ray
+    edges = np.diff(vertices, axis=0)
+    straight = _straight_at(np.vstack([-ray_in, edges]), np.vstack([edges, ray_out]))
+    if straight.all():
+        straight[0] = False
+    vertices = vertices[~straight]
     first, last = vertices[0], vertices[-1]
     normals, offsets, pieces = _edge_pieces(vertices[:-1], vertices[1:])
     incoming, outgoing = -ray_in, ray_out      # directions of travel, counter-clockwise
