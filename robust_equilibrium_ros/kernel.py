@@ -14,12 +14,6 @@ import numpy as np
 
 from . import _kernel
 
-#: Rows the tracer accepts (4 for the support region: 3 forces and the vertical moment).
-MAX_ROWS = 6
-#: Columns the tracer accepts (k contacts x m generators).
-MAX_COLUMNS = 100_000
-
-
 class TraceStatus(enum.IntEnum):
     """How a trace ended (``trace`` in _kernel.c)."""
 
@@ -69,7 +63,7 @@ def trace(M, L, b, direction=(1.0, 0.0), max_pivots: int = 100_000) -> Trace:
     """Trace the boundary of Y = {L beta : M beta = b, beta >= 0} counter-clockwise.
 
     Args:
-        M: (p, n) equality rows, 1 <= p <= 6 (finite).
+        M: (p, n) equality rows, 1 <= p <= 6 and 1 <= n <= 100000 (finite).
         L: (2, n) the map from beta to the plane.
         b: (p,) right-hand side.
         direction: (2,) where to start: the chain begins at the point of Y farthest
