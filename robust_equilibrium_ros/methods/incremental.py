@@ -417,16 +417,14 @@ class IncrementalModel(EquilibriumModel):
         if not _kernel.settle(distance, self.outer.real_normals, self.outer.real_offsets, xy,
                               BOUNDARY_TOLERANCE, equilibrium, margin, undecided):
             return CheckResult(equilibrium, margin)
-        verdict = np.where(equilibrium, _IN, _OUT)
         for index in np.flatnonzero(undecided):
             # earlier refinements may have decided this one already
             current = int(self._classify(xy[index:index + 1])[0])
             if current == _UNDECIDED:
                 known = self._decided_exactly.get(xy[index].tobytes())
-                decided = self._decide(xy[index]) if known is None else known
-                current = _IN if decided else _OUT
-            verdict[index] = current
-        equilibrium = verdict == _IN
+                equilibrium[index] = self._decide(xy[index]) if known is None else known
+            else:
+                equilibrium[index] = current == _IN
         return CheckResult(equilibrium, self._margins(xy, equilibrium))
 
     def _inner_distance(self, xy: np.ndarray) -> np.ndarray:
