@@ -28,23 +28,6 @@ def _angle_cosines(generators: int) -> tuple[np.ndarray, np.ndarray]:
     return cosines, sines
 
 
-def pyramid_generators(stance: ContactSet, friction: np.ndarray, generators: int,
-                       points=slice(None)) -> np.ndarray:
-    """(k', m, 3) unit generators normalize(n + mu' (cos phi_j t1 + sin phi_j t2)) of the
-    chosen ``points`` (an index or slice), with the pyramid's own coefficient mu' (k',).
-
-    n, t1, t2 are orthonormal (ContactSet), so |n + mu' (cos t1 + sin t2)| is exactly
-    sqrt(1 + mu'^2): no norm to compute.
-    """
-    cosines, sines = _angle_cosines(generators)
-    friction = np.asarray(friction, dtype=float)
-    tangential = (cosines * stance.tangents[points, None, :]
-                  + sines * stance.bitangents[points, None, :])
-    directions = stance.normals[points, None, :] + friction[:, None, None] * tangential
-    directions /= np.sqrt(1.0 + friction * friction)[:, None, None]
-    return directions
-
-
 def generator_count(generators) -> int:
     """An integer >= 3, or ValueError naming ``generators`` (NaN, inf, strings, 2.5...)."""
     try:
@@ -79,7 +62,13 @@ def cone_generators(stance: ContactSet, generators: int = 8,
     mu = stance.friction
     if linearization == OUTER:
         mu = outer_friction(mu, generators)
-    return pyramid_generators(stance, mu, generators)
+    # n, t1, t2 are orthonormal (ContactSet), so |n + mu (cos t1 + sin t2)| is exactly
+    # sqrt(1 + mu^2): no norm to compute
+    cosines, sines = _angle_cosines(generators)
+    tangential = cosines * stance.tangents[:, None, :] + sines * stance.bitangents[:, None, :]
+    directions = stance.normals[:, None, :] + mu[:, None, None] * tangential
+    directions /= np.sqrt(1.0 + mu * mu)[:, None, None]
+    return directions
 
 
 def outer_friction(friction, generators: int):
