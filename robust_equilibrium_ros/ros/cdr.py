@@ -245,9 +245,8 @@ def _result_fields_bytes() -> bytes:
     return b"".join(parts)
 
 
-_RESULT_FIELDS_BYTES = _result_fields_bytes()
-#: The constant ``fields`` block, for the C kernel that writes whole result clouds.
-RESULT_FIELDS_BYTES = _RESULT_FIELDS_BYTES
+#: The constant ``fields`` block (also for the C kernel that writes whole result clouds).
+RESULT_FIELDS_BYTES = _result_fields_bytes()
 
 
 def encode_result_cloud(header: Header | bytes, coms: np.ndarray, equilibrium: np.ndarray,
@@ -277,7 +276,7 @@ def encode_result_cloud(header: Header | bytes, coms: np.ndarray, equilibrium: n
         points["stance_nanosec"] = stance[1] & 0xFFFFFFFF
     is_dense = bool(n == 0 or not np.any(points["status"]))
     return b"".join((
-        head, _pad(len(head), 4), struct.pack("<II", 1, n), _RESULT_FIELDS_BYTES,
+        head, _pad(len(head), 4), struct.pack("<II", 1, n), RESULT_FIELDS_BYTES,
         struct.pack("<?xxxIII", False, RESULT_POINT_STEP, RESULT_POINT_STEP * n,
                     RESULT_POINT_STEP * n),
         points.tobytes(), struct.pack("<?", is_dense)))
