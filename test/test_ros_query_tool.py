@@ -179,12 +179,15 @@ def test_a_refused_stance_file_is_reported(tmp_path, node):
     path = tmp_path / "odom.yaml"
     path.write_text("frame_id: odom\nrectangles:\n  - {centre: [0, 0, 0], size: [0.2, 0.1]}\n")
     run = tool("--stance", str(path))
-    assert run.returncode == 1 and "refused" in run.stderr and node_frame == "world"
+    assert run.returncode == 1 and node_frame == "world"
+    assert "refused this stance (status stance invalid)" in run.stderr, run.stderr
 
 
 def test_command_line_mistakes_exit_2_without_ros(tmp_path):
-    assert tool("1,2,3,4").returncode == 2
-    assert tool().returncode == 2  # nothing to do
+    bad_com = tool("1,2,3,4")
+    assert bad_com.returncode == 2 and "a CoM is X,Y or X,Y,Z" in bad_com.stderr
+    nothing = tool()  # nothing to do
+    assert nothing.returncode == 2 and "give CoMs" in nothing.stderr
     hidden = tmp_path / "no_matplotlib" / "matplotlib"
     hidden.mkdir(parents=True)
     (hidden / "__init__.py").write_text("raise ImportError('hidden by the test')\n")
