@@ -16,6 +16,7 @@ import ipr_twins as twin
 from robust_equilibrium_ros import _kernel, build_model, kernel
 from robust_equilibrium_ros.examples import random_coms, random_stance
 from robust_equilibrium_ros.methods.ipr import _FREE
+from robust_equilibrium_ros.solvers import LPStatus
 from robust_equilibrium_ros.solvers.dual_simplex4 import BOX, WarmDualSimplex
 
 
@@ -248,8 +249,12 @@ def test_dual_simplex_on_hostile_values_never_crashes(seed):
     result = kernel.dual_simplex(solver.G, solver.q, r, solver._row_scale, G.shape[0],
                                  *solver._start, 80)
     assert result[0] in tuple(kernel.SimplexStatus)
+    if result[0] == kernel.SimplexStatus.OPTIMAL:
+        assert np.isfinite(result[2]) and np.isfinite(result[1]).all()
     solution = solver.solve(r[:G.shape[0]])
-    assert solution.status is not None
+    assert isinstance(solution.status, LPStatus)
+    if solution.status is LPStatus.OPTIMAL:
+        assert np.isfinite(solution.objective) and np.isfinite(solution.x).all()
 
 
 def _clip_arguments():
