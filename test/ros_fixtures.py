@@ -1,11 +1,23 @@
 """Launch-free harness for the node tests: in-process and subprocess, real DDS, localhost.
 
-Every module gets its own ROS_DOMAIN_ID (derived from the pid and a per-module slot), and
-discovery stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST), so concurrent
-test runs and other machines never see each other.
+Domains: the run picks one block of ten ROS_DOMAIN_IDs (:func:`domain_base`) that holds
+neither the README's quick-start domain 42, nor the Makefile's demo/bench domains, nor the
+caller's own ``ROS_DOMAIN_ID``; each test module gets one domain of that block (its slot),
+and discovery stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
+
+Processes: every subprocess a test starts goes through :func:`spawn`: its own process
+group, registered with a watchdog process that kills the group when pytest dies (a crash
+included: the watchdog sees its stdin pipe close), and reaped by conftest when the test,
+the module or the session ends.
+
+Threads: :class:`Ros` spins its executor on a thread, and pauses it while the main thread
+changes what the executor waits on (adding, removing, destroying nodes and entities) or
+starts a subprocess: rclpy's wait set is not safe against entities destroyed under it
+(test_ros_fixtures has the regression test).
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -32,52 +44,278 @@ NODE_EXECUTABLE = Path(sys.executable).parent / "equilibrium_node"
 #: one slot per test module that talks DDS (domain = base + slot)
 DOMAIN_SLOTS = {"test_ros_node": 0, "test_ros_process": 1, "test_ros_params": 2,
                 "test_ros_colcon": 3, "test_ros_hardening": 4, "test_ros_fuzz": 5,
-                "test_ros_faults": 6, "test_ros_query_tool": 7, "test_ros_usability": 8}
-_SLOT_STRIDE = 10  # > max slot: runs with other pids get other domains
+                "test_ros_faults": 6, "test_ros_query_tool": 7, "test_ros_usability": 8,
+                "test_ros_fixtures": 9}
+BLOCK = 10  # domains per run: one per slot
+#: domains a test run never uses: the README's quick start, `make demo`, `make bench`
+RESERVED_DOMAINS = frozenset({42, 62, 63})
 DEFAULT_METHOD = NodeConfig().method  # the node's default (pp)
 
 
+def domain_base(pid: int | None = None, caller: str | None = None) -> int:
+    """The first ROS_DOMAIN_ID of this run's block of ``BLOCK`` domains (1..91).
+
+    Blocks are 1-10, 11-20, ..., 91-100 (all below 101, the last domain whose DDS ports
+    are valid on Linux); the block holding a reserved domain or the caller's
+    ``ROS_DOMAIN_ID`` is never chosen; among the others the pid picks one, so two runs
+    on one machine usually differ (their DDS traffic still cannot meet under
+    /work-style isolation, and the test domains never meet the user's).
+    """
+    pid = os.getpid() if pid is None else pid
+    caller = os.environ.get("ROS_DOMAIN_ID", "") if caller is None else caller
+    avoid = set(RESERVED_DOMAINS)
+    if caller.strip().isdigit():
+        avoid.add(int(caller))
+    bases = [base for base in range(1, 100, BLOCK)
+             if not avoid & set(range(base, base + BLOCK))]
+    return bases[pid % len(bases)]
+
+
+#: the run's block, chosen once at import (every module of the run uses the same one)
+DOMAIN_BASE = domain_base()
+
+
 def domain_id(module: str) -> int:
-    """A ROS_DOMAIN_ID in 1..100 for ``module``, distinct between the modules of a run."""
-    base = (os.getpid() % (100 // _SLOT_STRIDE)) * _SLOT_STRIDE
-    return 1 + base + DOMAIN_SLOTS[module.rsplit(".", 1)[-1]]
+    """The ROS_DOMAIN_ID of test ``module``: the run's base plus the module's slot."""
+    return DOMAIN_BASE + DOMAIN_SLOTS[module.rsplit(".", 1)[-1]]
 
 
 class Ros:
-    """An rclpy context on ``domain`` with an executor spinning on a thread."""
+    """An rclpy context on ``domain`` with an executor spinning on a thread.
+
+    Whatever changes the set of entities the executor waits on, and every subprocess
+    start, goes through :meth:`paused`, which holds the spinner between two
+    ``spin_once`` calls: rclpy builds its wait set from the entities' C handles, and a
+    subscription or client destroyed by another thread while ``spin_once`` waits on them
+    crashed the interpreter (issue 15). Use :meth:`add`, :meth:`remove` and
+:func:`entity` rather than the executor and node methods directly.
+    """
+
+    live: list["Ros"] = []  # the contexts of this process (spawn pauses them all)
 
     def __init__(self, domain: int):
         self.domain = domain
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain)
         self.executor = SingleThreadedExecutor(context=self.context)
+        self._state = threading.Condition()
+        self._pauses = 0        # how many callers hold the spinner
+        self._spinning = False  # inside spin_once
+        self.spins = 0          # spin_once calls so far (the regression test reads it)
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
+        Ros.live.append(self)
 
     def _spin(self) -> None:
         try:
             while self.context.ok():
-                self.executor.spin_once(timeout_sec=0.1)
+                with self._state:
+                    while self._pauses and self.context.ok():
+                        self._state.wait(0.1)
+                    self._spinning = True
+                try:
+                    self.executor.spin_once(timeout_sec=0.1)
+                finally:
+                    with self._state:
+                        self._spinning = False
+                        self.spins += 1
+                        self._state.notify_all()
         except ExternalShutdownException:
             pass
         except Exception:  # RCLError "context is not valid": close() raced the wait set
             if self.context.ok():
                 raise
 
+    @contextlib.contextmanager
+    def paused(self):
+        """Hold the spinner (no ``spin_once`` runs) for the body of the ``with``."""
+        with self._state:
+            self._pauses += 1
+        try:
+            if self._thread is not threading.current_thread():
+                self.executor.wake()  # spin_once returns now, not at its timeout
+                with self._state:
+                    while self._spinning:
+                        self._state.wait()
+            yield
+        finally:
+            with self._state:
+                self._pauses -= 1
+                self._state.notify_all()
+
     def add(self, node):
-        self.executor.add_node(node)
+        with self.paused():
+            self.executor.add_node(node)
         return node
 
-    def client(self, name: str = "test_client", **kwargs) -> EquilibriumClient:
-        return self.add(EquilibriumClient(name, context=self.context, **kwargs))
-
-    def close(self) -> None:
-        for node in self.executor.get_nodes():
+    def remove(self, node) -> None:
+        """Take ``node`` off the executor and destroy it."""
+        with self.paused():
             self.executor.remove_node(node)
             node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
+
+    def client(self, name: str = "test_client", **kwargs) -> EquilibriumClient:
+        with self.paused():
+            node = EquilibriumClient(name, context=self.context, **kwargs)
+        return self.add(node)
+
+    def close(self) -> None:
+        with self.paused():
+            for node in self.executor.get_nodes():
+                self.executor.remove_node(node)
+                node.destroy_node()
+            rclpy.try_shutdown(context=self.context)
         self._thread.join(5.0)
         self.executor.shutdown(timeout_sec=1.0)
+        if self in Ros.live:
+            Ros.live.remove(self)
+
+
+@contextlib.contextmanager
+def all_paused():
+    """Every live :class:`Ros` spinner held (for a subprocess start)."""
+    with contextlib.ExitStack() as stack:
+        for ros in list(Ros.live):
+            stack.enter_context(ros.paused())
+        yield
+
+
+def entity(make, *args, **kwargs):
+    """``make(*args, **kwargs)`` with every spinner held: for ``node.create_subscription``,
+    ``create_publisher``, ``destroy_subscription``... on a node an executor spins."""
+    with all_paused():
+        return make(*args, **kwargs)
+
+
+# ------------------------------------------------------------------ processes
+
+WATCHDOG = r"""
+import os, signal, sys, time
+signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C is pytest's to handle
+groups = set()
+for line in sys.stdin:                           # EOF: pytest ended, however it ended
+    sign, group = line[0], int(line[1:])
+    (groups.add if sign == "+" else groups.discard)(group)
+def alive(group):
+    try:
+        os.killpg(group, 0)
+        return True
+    except OSError:
+        return False
+for sig in (signal.SIGTERM, signal.SIGKILL):
+    for group in groups:
+        try:
+            os.killpg(group, sig)
+        except OSError:
+            pass
+    deadline = time.monotonic() + 3.0
+    while any(alive(g) for g in groups) and time.monotonic() < deadline:
+        time.sleep(0.05)
+"""
+
+
+class Watchdog:
+    """A process that kills every registered process group once this process is gone.
+
+    It reads ``+pgid`` / ``-pgid`` lines on its stdin; the kernel closes the pipe when
+    this process ends, normally or not (a segfault, SIGKILL), and the watchdog then sends
+    SIGTERM, and SIGKILL to what is left after 3 s.
+    """
+
+    _process: subprocess.Popen | None = None
+
+    @classmethod
+    def start(cls) -> None:
+        """Start the watchdog unless it runs."""
+        if cls._process is None or cls._process.poll() is not None:
+            with all_paused():
+                cls._process = subprocess.Popen(
+                    [sys.executable, "-c", WATCHDOG], stdin=subprocess.PIPE, text=True,
+                    start_new_session=True)  # a terminal's Ctrl-C or SIGHUP spares it
+
+    @classmethod
+    def tell(cls, line: str) -> None:
+        cls.start()
+        cls._process.stdin.write(line + "\n")
+        cls._process.stdin.flush()
+
+    @classmethod
+    def pid(cls) -> int | None:
+        return None if cls._process is None else cls._process.pid
+
+
+#: processes started by spawn() and not reaped yet, in start order
+SPAWNED: list[subprocess.Popen] = []
+_next_serial = [0]  # the ``serial`` attribute of the next process spawn() starts
+
+
+def spawned_so_far() -> int:
+    """The serial the next spawned process gets (for :func:`reap_all`)."""
+    return _next_serial[0]
+
+
+def spawn(command, **popen_kwargs) -> subprocess.Popen:
+    """``subprocess.Popen(command, ...)`` in a new process group, known to the watchdog
+    and reaped by conftest at the end of the test (module, session) that started it."""
+    with all_paused():
+        process = subprocess.Popen(command, process_group=0, **popen_kwargs)
+    Watchdog.tell(f"+{process.pid}")
+    process.serial = _next_serial[0]
+    _next_serial[0] += 1
+    SPAWNED.append(process)
+    return process
+
+
+def run(command, timeout: float = 30.0, **popen_kwargs) -> subprocess.CompletedProcess:
+    """``subprocess.run(command, capture_output=True, text=True)`` through :func:`spawn`."""
+    process = spawn(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                    **popen_kwargs)
+    try:
+        output, errors = process.communicate(timeout=timeout)
+    finally:
+        reap(process)
+    return subprocess.CompletedProcess(command, process.returncode, output, errors)
+
+
+def reap(process: subprocess.Popen) -> None:
+    """Kill ``process``'s group (whatever is left of it) and collect the exit status."""
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        try:
+            os.killpg(process.pid, sig)
+        except OSError:  # the group is gone
+            break
+        if sig == signal.SIGTERM:
+            try:
+                process.wait(3.0)
+            except subprocess.TimeoutExpired:
+                continue
+            try:  # the leader is gone; its children may not be
+                os.killpg(process.pid, signal.SIGKILL)
+            except OSError:
+                pass
+            break
+    try:
+        process.wait(5.0)
+    except subprocess.TimeoutExpired:
+        pass
+    for stream in (process.stdout, process.stderr, process.stdin):
+        if stream is not None:
+            stream.close()
+    if process in SPAWNED:
+        SPAWNED.remove(process)
+    if process.returncode is not None and Watchdog.pid() is not None:
+        Watchdog.tell(f"-{process.pid}")
+
+
+def reap_all(since: int = 0) -> list[list[str]]:
+    """Reap every process not reaped yet whose serial is ``since`` or later; returns the
+    commands of those that were still running."""
+    left = []
+    for process in [p for p in SPAWNED if p.serial >= since]:
+        if process.poll() is None:
+            left.append([str(a) for a in process.args])
+        reap(process)
+    return left
 
 
 def in_process_node(ros: Ros, **overrides) -> EquilibriumNode:
@@ -97,8 +335,8 @@ def node_process(domain: int, *extra_args: str, params_file: Path | None = PARAM
     if method:
         command += ["-p", f"method:={method}"]
     command += list(extra_args)
-    return subprocess.Popen(command, env=node_env(domain), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+    return spawn(command, env=node_env(domain), stdout=subprocess.PIPE,
+                 stderr=subprocess.STDOUT, text=True)
 
 
 def node_env(domain: int) -> dict:
@@ -116,13 +354,16 @@ def stop(process: subprocess.Popen, sig=signal.SIGINT, timeout: float = 10.0) ->
     except subprocess.TimeoutExpired:
         process.kill()
         output, _ = process.communicate()
+        reap(process)
         return -999, output
+    reap(process)
     return process.returncode, output
 
 
 def call(node, service_type, name: str, request, timeout: float = 5.0):
     """Call a service from a node spun elsewhere; returns the response."""
-    client = node.create_client(service_type, name)
+    with all_paused():
+        client = node.create_client(service_type, name)
     try:
         if not client.wait_for_service(timeout_sec=timeout):
             raise TimeoutError(f"service {name} not available")
@@ -134,7 +375,8 @@ def call(node, service_type, name: str, request, timeout: float = 5.0):
             time.sleep(0.005)
         return future.result()
     finally:
-        node.destroy_client(client)
+        with all_paused():
+            node.destroy_client(client)
 
 
 def set_parameters(node, server: str = "/robust_equilibrium", atomic: bool = False,

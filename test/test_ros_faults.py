@@ -26,9 +26,9 @@ from robust_equilibrium_ros.ros import cdr
 from robust_equilibrium_ros.ros.engine import Status
 
 from reliability_helpers import assert_core_answer, biped, core
-from ros_fixtures import wait_until
+from ros_fixtures import entity, wait_until
 from ros_fixtures import (DEFAULT_METHOD, domain_id, in_process_node, node_env,
-                          node_process, stop)
+                          node_process, reap, spawn, stop)
 
 DOMAIN = domain_id(__name__)
 # CoMs whose verdicts differ between double support (A) and right-foot support (B)
@@ -43,8 +43,7 @@ def new_client(ros, name):
 
 
 def drop(ros, client):
-    ros.executor.remove_node(client)
-    client.destroy_node()
+    ros.remove(client)
 
 
 def rss_kib(pid: int) -> int:
@@ -121,8 +120,7 @@ def test_stance_switches_racing_queries_never_mix(ros):
         assert checked > 0
     finally:
         drop(ros, client)
-        ros.executor.remove_node(node)
-        node.destroy_node()
+        ros.remove(node)
 
 
 def _poses(stance):
@@ -203,8 +201,8 @@ while True:
 def test_a_client_that_vanishes_mid_stream_does_not_disturb_another(ros):
     node = in_process_node(ros)
     survivor = new_client(ros, "surviving_client")
-    process = subprocess.Popen([sys.executable, "-c", VANISHING], env=node_env(DOMAIN),
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    process = spawn([sys.executable, "-c", VANISHING], env=node_env(DOMAIN),
+                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         survivor.wait_for_server()
         assert process.stdout.readline().strip() == "streaming", process.stdout.read()
@@ -220,28 +218,39 @@ def test_a_client_that_vanishes_mid_stream_does_not_disturb_another(ros):
             assert_core_answer(survivor.query(PROBES).points, stance, PROBES)
         assert node.engine.stance.header.frame_id == "world"
     finally:
-        if process.poll() is None:
-            process.kill()
-            process.wait(10)
-        process.stdout.close()
+        reap(process)
         drop(ros, survivor)
-        ros.executor.remove_node(node)
-        node.destroy_node()
+        ros.remove(node)
 
 
 # ------------------------------------------------------------------ stance storm
 
+#: [KiB] per stance: what the node may keep per distinct stance once its cache is full.
+#: A pp model of a biped holds ~4 KiB (tracemalloc, numpy data included), the stance
+#: message ~0.5 KiB; a leak of either per stance shows as a slope above this bound, while
+#: allocator noise (arena steps of ~100 KiB-1 MiB, now and then) spread over 300 stances
+#: stays well below it.
+LEAK_SLOPE_KIB = 4.0
+WARM_UP, CHECKPOINTS, STEP = 60, 7, 50
+
+
 def test_a_storm_of_distinct_stances_keeps_memory_flat(ros):
-    """cache_size 4 and 250 distinct stances (each waited for): the cache stays at 4
-    models and the node's RSS grows by < 10 MiB after the warm-up."""
+    """cache_size 4 and 360 distinct stances (each waited for): the cache stays at 4
+    models, and the node's RSS, sampled every 50 stances after a warm-up, does not grow
+    with the number of stances (least-squares slope below LEAK_SLOPE_KIB per stance).
+
+    Measured on the one node this test started: the test domain is its own (no other
+    node can answer), and the node must be the only subscriber of ~/query.
+    """
     process = node_process(DOMAIN, "-p", "cache_size:=4")
     client = new_client(ros, "storm_client")
     diagnostics = []
-    client.create_subscription(DiagnosticArray, "/diagnostics",
-                               lambda m: diagnostics.extend(m.status), 10)
+    entity(client.create_subscription, DiagnosticArray, "/diagnostics",
+           lambda m: diagnostics.extend(m.status), 10)
     rng = np.random.default_rng(8)
     try:
         client.wait_for_server(30.0)
+        assert client._queries.get_subscription_count() == 1, "another node is answering"
 
         def storm(count):
             for _ in range(count):
@@ -250,20 +259,26 @@ def test_a_storm_of_distinct_stances_keeps_memory_flat(ros):
                                single_support=rng.random() < 0.3)
                 client.wait_polygon(client.publish_stance(*stance), 20.0)
             return stance
-        storm(40)  # warm-up: imports, solver workspaces, allocator pools
-        warm = rss_kib(process.pid)
-        last = storm(250)
+        storm(WARM_UP)  # imports, solver workspaces, allocator pools, DDS history
+        counts, samples = [], []
+        for checkpoint in range(CHECKPOINTS):
+            if checkpoint:
+                last = storm(STEP)
+            counts.append(checkpoint * STEP)
+            samples.append(rss_kib(process.pid))
         assert_core_answer(client.query(PROBES).points, last, PROBES)
-        grown = (rss_kib(process.pid) - warm) / 1024
-        print(f"stance storm: RSS {warm / 1024:.1f} MiB after warm-up, +{grown:.2f} MiB "
-              "after 250 more distinct stances")
+        slope = np.polyfit(counts, samples, 1)[0]  # [KiB / stance]
+        print(f"stance storm: RSS {samples[0] / 1024:.1f} MiB after {WARM_UP} stances, "
+              f"then {[round((s - samples[0]) / 1024, 2) for s in samples]} MiB every "
+              f"{STEP}: slope {slope:.2f} KiB/stance")
         diagnostics.clear()
         wait_until(lambda: any(s.name.startswith("robust_equilibrium") for s in diagnostics),
                    what="diagnostics")
         values = {v.key: v.value for v in diagnostics[-1].values}
         assert int(values["cache_entries"]) == 4
-        assert int(values["cache_evictions"]) >= 280
-        assert grown < 10.0, f"RSS grew by {grown:.1f} MiB over 250 stances"
+        assert int(values["cache_evictions"]) >= WARM_UP + (CHECKPOINTS - 1) * STEP - 4 - 20
+        assert slope < LEAK_SLOPE_KIB, (
+            f"RSS grows by {slope:.1f} KiB per distinct stance: {samples} KiB")
     finally:
         code, output = stop(process, signal.SIGTERM)
         drop(ros, client)

@@ -24,7 +24,7 @@ from robust_equilibrium_ros.ros.node import latched_qos, stream_qos
 
 from reliability_helpers import (PROBES, Engine, ask, assert_core_answer, biped,
                                  poses_of, query_bytes, stance_bytes, statuses)
-from ros_fixtures import wait_until
+from ros_fixtures import entity, wait_until
 from ros_fixtures import DEFAULT_METHOD, in_process_node
 
 METHODS = available_methods()
@@ -417,9 +417,9 @@ def node(ros):
 def client(ros, node):
     client = ros.client("hardening_client")
     client.wait_for_server()
-    client.raw_queries = client.create_publisher(PoseArray, "/robust_equilibrium/query",
+    client.raw_queries = entity(client.create_publisher, PoseArray, "/robust_equilibrium/query",
                                                  stream_qos(100))
-    client.raw_contacts = client.create_publisher(PoseArray, "/robust_equilibrium/contacts",
+    client.raw_contacts = entity(client.create_publisher, PoseArray, "/robust_equilibrium/contacts",
                                                   latched_qos())
     return client
 

@@ -13,7 +13,7 @@ from robust_equilibrium_ros.examples import biped_stance
 from robust_equilibrium_ros.ros.conversions import contact_poses
 from robust_equilibrium_ros.ros.engine import Status
 
-from ros_fixtures import wait_until
+from ros_fixtures import entity, wait_until
 from ros_fixtures import DEFAULT_METHOD, in_process_node, set_parameters
 
 RNG = np.random.default_rng(4)
@@ -110,8 +110,7 @@ def test_support_polygon_reaches_a_late_joiner(ros, client):
         polygon = late.wait_polygon(header)  # transient local: no new publication needed
         assert len(polygon.polygon.points) >= 3
     finally:
-        ros.executor.remove_node(late)
-        late.destroy_node()
+        ros.remove(late)
 
 
 def test_results_in_order_one_per_query(client):
@@ -256,7 +255,7 @@ def test_parameter_change_refused_changes_nothing(client, node, values, words):
 
 def test_diagnostics_about_once_a_second(ros, client, node):
     received = []
-    subscription = client.create_subscription(DiagnosticArray, "/diagnostics",
+    subscription = entity(client.create_subscription, DiagnosticArray, "/diagnostics",
                                               received.append, QoSProfile(depth=10))
     try:
         publish_biped(client)
@@ -264,7 +263,7 @@ def test_diagnostics_about_once_a_second(ros, client, node):
         wait_until(lambda: any(s.name.startswith("robust_equilibrium")
                                for m in received for s in m.status), timeout=5.0)
     finally:
-        client.destroy_subscription(subscription)
+        entity(client.destroy_subscription, subscription)
     status = [s for m in received for s in m.status][-1]
     values = {v.key: v.value for v in status.values}
     assert values["method"] == DEFAULT_METHOD

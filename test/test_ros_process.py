@@ -16,7 +16,7 @@ from robust_equilibrium_ros.examples import biped_stance
 from robust_equilibrium_ros.ros.engine import Status
 
 from ros_fixtures import (DEFAULT_METHOD, PARAMS_FILE, domain_id, get_parameters,
-                          node_env, node_process, stop)
+                          node_env, node_process, spawn, stop)
 
 DOMAIN = domain_id(__name__)
 
@@ -25,8 +25,7 @@ DOMAIN = domain_id(__name__)
 def client(ros, request):
     client = ros.client(f"process_client_{abs(hash(request.node.name)) % 10**6}")
     yield client
-    ros.executor.remove_node(client)
-    client.destroy_node()
+    ros.remove(client)
 
 
 def assert_clean_exit(code: int, output: str) -> None:
@@ -87,7 +86,7 @@ def test_sigterm_exits_cleanly_while_busy(client):
 
 
 def test_python_dash_m_runs_the_node(client):
-    process = subprocess.Popen(
+    process = spawn(
         [sys.executable, "-m", "robust_equilibrium_ros", "--ros-args", "--params-file",
          str(PARAMS_FILE), "-p", f"method:={DEFAULT_METHOD}"],
         env=node_env(DOMAIN), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

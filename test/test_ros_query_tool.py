@@ -18,7 +18,8 @@ from robust_equilibrium_ros.ros.engine import Status
 from robust_equilibrium_ros.ros.node import EquilibriumNode
 from robust_equilibrium_ros.ros.stance_file import load_stance, parse_stance
 
-from ros_fixtures import ROOT, domain_id, in_process_node, node_env
+from ros_fixtures import ROOT, domain_id, in_process_node, node_env, reap, spawn
+from ros_fixtures import run as run_process
 
 DOMAIN = domain_id(__name__)
 TOOL = Path(sys.executable).parent / "equilibrium_query"
@@ -38,8 +39,7 @@ def client(ros, node):
 
 
 def tool(*args: str, timeout: float = 30.0, env=None) -> subprocess.CompletedProcess:
-    return subprocess.run([str(TOOL), *args], env=env or node_env(DOMAIN),
-                          capture_output=True, text=True, timeout=timeout)
+    return run_process([str(TOOL), *args], env=env or node_env(DOMAIN), timeout=timeout)
 
 
 def core_check(stance, coms):
@@ -132,9 +132,9 @@ def test_stance_file_published_queried_and_plotted(tmp_path, node):
 def test_watch_prints_the_results_of_other_clients(client, node):
     header = client.publish_stance(*biped_stance())
     client.wait_polygon(header)
-    watcher = subprocess.Popen([str(TOOL), "--watch", "--json", "--count", "2"],
-                               env=node_env(DOMAIN), stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True)
+    watcher = spawn([str(TOOL), "--watch", "--json", "--count", "2"],
+                    env=node_env(DOMAIN), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                    text=True)
     try:
         deadline = time.monotonic() + 20.0
         while node._results.get_subscription_count() < 2:  # ours and the watcher's
@@ -144,7 +144,7 @@ def test_watch_prints_the_results_of_other_clients(client, node):
                 client.query(np.zeros((1, 3)))]
         output, errors = watcher.communicate(timeout=20.0)
     finally:
-        watcher.kill()
+        reap(watcher)
     assert watcher.returncode == 0, errors
     printed = [json.loads(line) for line in output.splitlines()]
     assert [p["stamp"] for p in printed] == [[c.header.sec, c.header.nanosec] for c in sent]
@@ -161,8 +161,7 @@ def test_a_namespaced_node_is_reached_with_node(ros):
         assert "yes" in run.stdout.splitlines()[-1]
         assert other.engine.stance is not None and len(other.engine.stance.poses) == 8
     finally:
-        ros.executor.remove_node(other)
-        other.destroy_node()
+        ros.remove(other)
 
 
 def test_no_node_answers_exit_1_with_a_clear_message():

@@ -25,7 +25,7 @@ from robust_equilibrium_ros.ros.conversions import contact_poses
 from robust_equilibrium_ros.ros.engine import Status
 from robust_equilibrium_ros.ros.node import EquilibriumNode, latched_qos, stream_qos
 
-from ros_fixtures import wait_until
+from ros_fixtures import entity, wait_until
 from ros_fixtures import (PARAMS_FILE, call, domain_id, get_parameters, in_process_node,
                           node_process, set_parameters, stop)
 
@@ -43,8 +43,8 @@ def node(ros):
 def client(ros, node):
     client = ros.client("usability_client")
     client.wait_for_server()
-    client.volatile_contacts = client.create_publisher(
-        PoseArray, "/robust_equilibrium/contacts", stream_qos(10))
+    client.volatile_contacts = entity(
+        client.create_publisher, PoseArray, "/robust_equilibrium/contacts", stream_qos(10))
     return client
 
 
@@ -77,7 +77,8 @@ def test_a_transient_local_stance_is_taken_once_and_a_late_copy_never_undoes_a_n
         node, client):
     """A transient-local sample reaches both contacts subscriptions: each of 6 stances sent
     in a burst is taken exactly once, and the last one stays active."""
-    burst = client.create_publisher(PoseArray, "/robust_equilibrium/contacts", latched_qos(10))
+    burst = entity(client.create_publisher, PoseArray, "/robust_equilibrium/contacts",
+                   latched_qos(10))
     wait_until(lambda: burst.get_subscription_count() >= 2)  # the node's two subscriptions
     stances0, twins0 = node.engine.counters.stances, node.engine.counters.twin_contacts
     headers = [client.stamp() for _ in range(6)]
@@ -88,7 +89,7 @@ def test_a_transient_local_stance_is_taken_once_and_a_late_copy_never_undoes_a_n
     time.sleep(0.2)  # nothing late may follow
     assert node.engine.counters.stances - stances0 == 6
     assert node.engine.stance.header == headers[-1]
-    client.destroy_publisher(burst)
+    entity(client.destroy_publisher, burst)
     result = client.query(COMS[:1])
     assert (result.points["stance_sec"], result.points["stance_nanosec"]) == (
         headers[-1].sec, headers[-1].nanosec)
@@ -111,13 +112,13 @@ def test_a_best_effort_publisher_is_named_in_a_readable_warning(node, client, mo
     logged = []
     monkeypatch.setattr(node, "_last_logged", {})
     monkeypatch.setattr(node, "_log", lambda level, message: logged.append((level, message)))
-    best_effort = client.create_publisher(PoseArray, "/robust_equilibrium/contacts",
+    best_effort = entity(client.create_publisher, PoseArray, "/robust_equilibrium/contacts",
                                           QoSProfile(depth=1, reliability=ReliabilityPolicy
                                                      .BEST_EFFORT))
     try:
         wait_until(lambda: logged)
     finally:
-        client.destroy_publisher(best_effort)
+        entity(client.destroy_publisher, best_effort)
     level, message = logged[0]
     assert level == "warn" and "reliability QoS policy is incompatible" in message
     assert "RMW_" not in message and "rmw_" not in message
@@ -141,7 +142,7 @@ def test_lp_says_it_keeps_no_polygon_on_the_topic_and_in_diagnostics(ros, node, 
     stance = client.publish_stance(*biped_stance())
     assert len(client.wait_polygon(stance).polygon.points) >= 4
     received = []
-    subscription = client.create_subscription(DiagnosticArray, "/diagnostics",
+    subscription = entity(client.create_subscription, DiagnosticArray, "/diagnostics",
                                               received.append, QoSProfile(depth=10))
     client.forget_polygons()
     try:
@@ -152,7 +153,7 @@ def test_lp_says_it_keeps_no_polygon_on_the_topic_and_in_diagnostics(ros, node, 
         last = [s for m in received for s in m.status][-1]
         assert "keeps no support polygon" in last.message
     finally:
-        client.destroy_subscription(subscription)
+        entity(client.destroy_subscription, subscription)
         client.forget_polygons()
         set_parameters(client, method="pp")
     assert len(client.wait_polygon(stance).polygon.points) >= 4  # back, same stance stamp
@@ -225,7 +226,7 @@ def test_a_certified_model_short_of_its_tolerance_is_a_warning(node, client, mon
 
 def test_markers_show_the_polygon_and_the_coms_coloured_by_verdict(node, client):
     arrays = []
-    subscription = client.create_subscription(MarkerArray, "/robust_equilibrium/markers",
+    subscription = entity(client.create_subscription, MarkerArray, "/robust_equilibrium/markers",
                                               arrays.append, QoSProfile(depth=10))
     try:
         header = client.publish_stance(*biped_stance(step_length=0.1))
@@ -237,7 +238,7 @@ def test_markers_show_the_polygon_and_the_coms_coloured_by_verdict(node, client)
                 1].points] == [tuple(c) for c in COMS[:2]]
         wait_until(lambda: any(ours(m) for m in arrays))
     finally:
-        client.destroy_subscription(subscription)
+        entity(client.destroy_subscription, subscription)
     outline, coms, note = next(m for m in arrays if ours(m)).markers
     assert (outline.type, coms.type, note.type) == (Marker.LINE_STRIP, Marker.SPHERE_LIST,
                                                     Marker.TEXT_VIEW_FACING)
@@ -257,8 +258,7 @@ def quiet(ros):
     asker.wait_for_server()
     yield quiet, asker
     for node in (asker, quiet):
-        ros.executor.remove_node(node)
-        node.destroy_node()
+        ros.remove(node)
 
 
 def test_markers_are_opt_in(client, quiet):
@@ -324,8 +324,7 @@ def test_the_log_tells_the_user_throttled_and_the_exit_is_clean(ros):
         refused = set_parameters(asker, server=server, method="magic")[0]
         assert not refused.successful
     finally:
-        ros.executor.remove_node(asker)
-        asker.destroy_node()
+        ros.remove(asker)
         code, output = stop(process, signal.SIGINT)
     assert code == 0, output
     assert 1 <= output.count("status 2 (no stance)") <= 2, output
@@ -350,8 +349,7 @@ def test_shutdown_output_is_clean_under_every_executor(ros, executor, sig):
         for _ in range(30):  # queries and timers busy when the signal arrives
             asker.send_query(np.zeros((50, 3)))
     finally:
-        ros.executor.remove_node(asker)
-        asker.destroy_node()
+        ros.remove(asker)
         code, output = stop(process, sig)
     assert code == 0, output
     assert "stopping" in output, output
