@@ -3,9 +3,11 @@
 # The stance: one pose per contact point. The latest message wins; every query after it
 # is answered on it. Any reliable publisher is received. Publish it TRANSIENT_LOCAL (like
 # /tf_static) so that a restarted node gets the current stance again; a VOLATILE
-# publisher's stance is received while both run. (The node subscribes twice, volatile and
-# transient local, and drops the second copy of a transient-local sample.) A BEST_EFFORT
-# publisher does not match: the node logs that the reliability policy is incompatible.
+# publisher's stance is received while both run. (The node subscribes volatile, plus
+# transient local while a transient-local publisher is up, so that neither side sees an
+# incompatible QoS; it drops the second copy of a transient-local sample. The same
+# message repeated is logged at debug level only.) A BEST_EFFORT publisher does not
+# match: the node logs that the reliability policy is incompatible.
 #
 # header.stamp     identifies the stance: the support polygon and every result point
 #                  (stance_sec, stance_nanosec) carry the same stamp. Give each new stance

@@ -10,7 +10,8 @@
 #   queries, queries_per_second, points, latency_ms_p50, latency_ms_p99, latency_ms_max
 #   (time spent in the node per query over the last 4096 queries), undecodable_queries,
 #   undecodable_contacts, contacts_twins_dropped (second copies of transient-local
-#   stances), points_status_<code>_<name> (result points per status code), and the
+#   stances), contacts_repeats_dropped (the active stance's message again),
+#   points_status_<code>_<name> (result points per status code), and the
 #   active model's counters as model_<name>: model_lps, model_checks, model_coms_checked,
 #   model_build_seconds, model_revision, and those a method adds (pp: e.g. model_pivots,
 #   model_generators_used, model_bound_achieved, model_tolerance_met).

@@ -121,3 +121,27 @@ def test_qf_on_a_tilted_stance_is_refused_with_status_3():
                                         contact_poses(points, np.tile(tilt, (8, 1)))))
     assert e.stance.status == Status.STANCE_INVALID and e.stance.reason
     assert (answer(e, query_bytes()).points["status"] == Status.STANCE_INVALID).all()
+
+
+def test_a_repeated_stance_is_logged_at_debug_level_and_a_new_one_at_info():
+    """What `ros2 topic pub -r 1` does (the same message again and again) logs nothing
+    above debug; a new stance logs one info line; the same contacts under a new stamp are
+    a new stance (results name it) on the cached model, at debug level."""
+    logged = []
+    engine = EquilibriumEngine(NodeConfig(method=DEFAULT_METHOD),
+                               lambda level, message: logged.append((level, message)))
+    first = stance_bytes(stamp=5, step_length=0.1)
+    assert engine.on_contacts(first, "live") is not None
+    assert [level for level, _ in logged] == ["info"] and "5.000000000" in logged[0][1]
+    for _ in range(5):
+        assert engine.on_contacts(first, "live") is None
+    assert [level for level, _ in logged[1:]] == ["debug"] * 5
+    assert engine.counters.repeated_contacts == 5 and engine.counters.stances == 1
+    del logged[:]
+    assert engine.on_contacts(stance_bytes(stamp=6, step_length=0.1), "live") is not None
+    assert [level for level, _ in logged] == ["debug"] and engine.stance.stamp == (6, 0)
+    result = cdr.decode_result_cloud(engine.on_query(query_bytes())).points
+    assert set(result["stance_sec"].tolist()) == {6}
+    del logged[:]
+    assert engine.on_contacts(stance_bytes(stamp=7, step_length=0.2), "live") is not None
+    assert [level for level, _ in logged] == ["info"]

@@ -150,12 +150,17 @@ def test_node_restarted_while_a_client_keeps_publishing(ros):
         streamer.start()
         for run in range(2):
             client.wait_for_server(30.0)
-            # the node's side of ~/contacts: reliable, one subscription transient local
-            # (it gets the latched stance) and one volatile (volatile publishers match it)
-            infos = client.get_subscriptions_info_by_topic("/robust_equilibrium/contacts")
-            assert sorted(i.qos_profile.durability for i in infos) == sorted(
-                [DurabilityPolicy.TRANSIENT_LOCAL, DurabilityPolicy.VOLATILE])
-            assert all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
+            # the node's side of ~/contacts: reliable, one volatile subscription (every
+            # reliable publisher matches it) and, since our publisher is transient local,
+            # a transient-local one (it gets the latched stance)
+            def durabilities():
+                infos = client.get_subscriptions_info_by_topic("/robust_equilibrium/contacts")
+                assert all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE
+                           for i in infos)
+                return sorted(i.qos_profile.durability for i in infos)
+            wait_until(lambda: durabilities() == sorted(
+                [DurabilityPolicy.TRANSIENT_LOCAL, DurabilityPolicy.VOLATILE]),
+                what="the node's two contacts subscriptions")
             client.wait_polygon(stance_header, 20.0)  # the latched stance, not re-published
             back = time.monotonic()
             wait_until(lambda: sum(t > back for t, _ in sent) >= 20, what="queries")

@@ -9,14 +9,16 @@ import sys
 
 import numpy as np
 import pytest
+import rclpy
 import yaml
 
 from robust_equilibrium_ros import ContactSet, build_model
 from robust_equilibrium_ros.examples import biped_stance
 from robust_equilibrium_ros.ros.engine import Status
 
-from ros_fixtures import (DEFAULT_METHOD, PARAMS_FILE, domain_id, get_parameters,
+from ros_fixtures import (DEFAULT_METHOD, PARAMS_FILE, domain_id, entity, get_parameters,
                           node_env, node_process, spawn, stop)
+from ros_fixtures import run as run_process
 
 DOMAIN = domain_id(__name__)
 
@@ -108,3 +110,99 @@ def test_bad_params_file_refused_with_the_reason(tmp_path):
     output, _ = process.communicate(timeout=30.0)
     assert process.returncode == 2
     assert "friction_coefficient" in output and "Traceback" not in output
+
+
+# ---------------------------------------------------------------- stance QoS, both sides
+
+PUBLISHER = r"""
+import sys, time
+import rclpy
+from geometry_msgs.msg import PolygonStamped, PoseArray
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from robust_equilibrium_ros.examples import biped_stance
+from robust_equilibrium_ros.ros import cdr
+from robust_equilibrium_ros.ros.conversions import contact_poses
+durability, mode, step, sec = sys.argv[1], sys.argv[2], float(sys.argv[3]), int(sys.argv[4])
+rclpy.init()
+node = rclpy.create_node("stance_publisher")
+# as `ros2 topic pub` does: rclpy's default event callbacks (they print QoS warnings)
+publisher = node.create_publisher(PoseArray, "/robust_equilibrium/contacts", QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE,
+    durability=getattr(DurabilityPolicy, durability.upper())))
+polygons = []
+node.create_subscription(PolygonStamped, "/robust_equilibrium/support_polygon",
+                         polygons.append, QoSProfile(
+                             depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL))
+executor = SingleThreadedExecutor()
+executor.add_node(node)
+deadline = time.monotonic() + (2.0 if mode == "bare" else 20.0)  # bare: no node to wait for
+while publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
+    executor.spin_once(timeout_sec=0.05)       # as `ros2 topic pub` waits for a match
+data = cdr.encode_pose_array(cdr.Header(sec, 0, "world"),
+                             contact_poses(*biped_stance(step_length=step)))
+publisher.publish(data)
+repeats = 0
+while time.monotonic() < deadline:
+    executor.spin_once(timeout_sec=0.1)
+    if mode == "keep" and repeats < 8:          # as `ros2 topic pub -r 10`
+        publisher.publish(data)
+        repeats += 1
+    if any(p.header.stamp.sec == sec for p in polygons) and (mode == "once" or repeats >= 8):
+        print("answered", flush=True)
+        break
+for _ in range(5):                              # late discovery events still get printed
+    executor.spin_once(timeout_sec=0.1)
+"""
+
+
+def publish_stance_like_ros2_topic_pub(durability: str, mode: str, step: float, sec: int):
+    """(exit code, stdout, stderr) of a stance publisher process of that QoS."""
+    done = run_process([sys.executable, "-c", PUBLISHER, durability, mode, str(step),
+                        str(sec)], env=node_env(DOMAIN), timeout=60.0)
+    return done.returncode, done.stdout, done.stderr
+
+
+KINDS = [("transient_local", "keep"), ("volatile", "keep"), ("transient_local", "once"),
+         ("volatile", "once"), ("transient_local", "keep"), ("volatile", "once")]
+
+
+def test_no_qos_warning_on_either_side_for_any_reliable_stance_publisher(ros):
+    """Reliable stance publishers of both durabilities, kept up (repeating their stance)
+    or publishing once, one after another: no 'incompatible QoS' line from any publisher
+    or from the node, every stance answered; each new stance logs one INFO line, its
+    repetitions DEBUG lines only."""
+    process = node_process(DOMAIN, "--log-level", "robust_equilibrium:=debug")
+    try:
+        for index, (durability, mode) in enumerate(KINDS):
+            code, output, errors = publish_stance_like_ros2_topic_pub(
+                durability, mode, 0.02 * index, 1000 + index)
+            assert code == 0 and "answered" in output, (durability, mode, errors)
+            assert "incompatible QoS" not in errors, (durability, mode, errors)
+    finally:
+        code, log = stop(process, signal.SIGTERM)
+    assert code == 0, log
+    assert "incompatible" not in log and "[WARN]" not in log, log
+    for index, (durability, mode) in enumerate(KINDS):
+        name = f"stance {1000 + index}.000000000"
+        infos = [line for line in log.splitlines() if "[INFO]" in line and name in line]
+        assert len(infos) == 1 and "8 contacts" in infos[0], (name, log)
+        if mode == "keep":
+            assert f"{name}: the same message again" in log
+
+
+def test_the_qos_check_sees_a_warning_when_there_is_one(ros):
+    """Control: with a transient-local subscription on ~/contacts (what the node used
+    to keep all the time) a volatile publisher does print the warning that the test
+    above looks for."""
+    from geometry_msgs.msg import PoseArray
+    from robust_equilibrium_ros.ros.node import latched_qos
+    listener = ros.add(rclpy.create_node("latched_listener", context=ros.context))
+    entity(listener.create_subscription, PoseArray, "/robust_equilibrium/contacts",
+           lambda message: None, latched_qos())
+    try:
+        code, output, errors = publish_stance_like_ros2_topic_pub("volatile", "bare", 0.0, 7)
+    finally:
+        ros.remove(listener)
+    assert "incompatible QoS" in errors and "DURABILITY" in errors, errors

@@ -129,6 +129,7 @@ class EngineCounters:
     undecodable_queries: int = 0
     undecodable_contacts: int = 0
     twin_contacts: int = 0  # stance copies dropped (they came through both subscriptions)
+    repeated_contacts: int = 0  # the active stance's very message again (dropped)
     statuses: np.ndarray = field(default_factory=lambda: np.zeros(len(Status), np.int64))
     latencies: np.ndarray = field(default_factory=lambda: np.full(LATENCY_WINDOW, np.nan))
 
@@ -155,7 +156,8 @@ class EquilibriumEngine:
 
     Args:
         config: the parameters.
-        log: ``log(level, message)`` with level ``"info"``, ``"warn"`` or ``"error"``;
+        log: ``log(level, message)`` with level ``"debug"``, ``"info"``, ``"warn"`` or
+            ``"error"``;
             the node rate-limits repeated messages (same first 32 characters).
     """
 
@@ -179,8 +181,13 @@ class EquilibriumEngine:
             now: [s, monotonic] arrival time (default: the clock).
         Returns:
             The new stance; None when the bytes are not a PoseArray (the previous stance
-            stays: there is no header to say which stance was meant) or are the twin of
-            a message already handled.
+            stays: there is no header to say which stance was meant), are the twin of a
+            message already handled, or repeat the active stance's message (a publisher
+            that keeps sending it: logged at debug level only).
+
+        The same contacts under a new stamp make a new stance (results name it) on the
+        same cached model, logged at debug level too: only a change of contacts, frame
+        or model gets an info line.
         """
         if self._twins.is_twin(data, source, time.monotonic() if now is None else now):
             self.counters.twin_contacts += 1
@@ -188,9 +195,17 @@ class EquilibriumEngine:
         view = self._decode(data, "contacts")
         if view is None:
             return None
+        active = self.stance
+        same_contacts = (active is not None and active.header.frame_id
+                         == view.header.frame_id and np.array_equal(active.poses,
+                                                                    view.poses))
+        if same_contacts and active.header == view.header:
+            self.counters.repeated_contacts += 1
+            self._log("debug", f"stance {active.name}: the same message again, unchanged")
+            return None
         self.counters.stances += 1
         self.stance = Stance(view.header, view.poses)
-        self._prepare(self.stance)
+        self._prepare(self.stance, "debug" if same_contacts else "info")
         return self.stance
 
     def _decode(self, data: bytes, topic: str) -> cdr.PoseArrayView | None:
@@ -214,8 +229,9 @@ class EquilibriumEngine:
         self._prepare(self.stance)
         return True
 
-    def _prepare(self, stance: Stance) -> None:
-        """Validate the stance and fetch (or build) its model; never raises."""
+    def _prepare(self, stance: Stance, level: str = "info") -> None:
+        """Validate the stance and fetch (or build) its model, logging the outcome at
+        ``level`` (refusals at warn/error); never raises."""
         frame = self.config.frame_id
         if frame and stance.header.frame_id != frame:
             self._refuse(stance, Status.STANCE_INVALID, f"contacts are in frame "
@@ -236,7 +252,7 @@ class EquilibriumEngine:
         else:
             if isinstance(stance.model, PolygonModel):
                 stance.region = stance.model.support_polygon().distance_tables()
-            self._log("info", f"stance {stance.name}: {len(points)} contacts, "
+            self._log(level, f"stance {stance.name}: {len(points)} contacts, "
                       f"{self.config.method} model {'reused' if hit else 'built'}")
             if getattr(stance.model.stats, "tolerance_met", True) is False:
                 self._log("warn", f"certified model of stance {stance.name} did not reach "

@@ -3,7 +3,7 @@
 Topics (all relative to the node, remappable; wire contract in msg_defs/):
 
 - ``~/contacts``  geometry_msgs/PoseArray, in, reliable, volatile or transient local: the
-  stance.
+  stance (contacts_input.py: how both are matched without a QoS warning).
 - ``~/query``     geometry_msgs/PoseArray, in: a CoM batch.
 - ``~/result``    sensor_msgs/PointCloud2, out: exactly one per query, header copied, the
   answering stance's stamp in every point.
@@ -26,36 +26,22 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point32, PolygonStamped, PoseArray
-from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
-                       qos_policy_name_from_kind)
+from rclpy.qos import qos_policy_name_from_kind
 from sensor_msgs.msg import PointCloud2
 from visualization_msgs.msg import MarkerArray
 
 from ..polygon import SupportPolygon
 from . import markers, params
+from .contacts_input import ContactsInput
 from .engine import EquilibriumEngine, Stance, Status
+from .qos import latched_qos, stream_qos
 
 NODE_NAME = "robust_equilibrium"
 LOG_INTERVAL = 1.0     # [s] a repeated log message is printed at most this often
 MARKER_PERIOD = 0.1    # [s] ~/markers at most this often (Marker objects cost ~us per CoM)
-
-
-def stream_qos(depth: int) -> QoSProfile:
-    """Queries and results: reliable, volatile, ``depth`` deep."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
-
-
-def latched_qos(depth: int = 1) -> QoSProfile:
-    """The stance and its polygon: a late joiner (or a restarted node) gets the last one."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class EquilibriumNode(Node):
@@ -79,7 +65,8 @@ class EquilibriumNode(Node):
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(PoseArray, "~/query", self._on_query,
                                  stream_qos(config.qos_depth), raw=True)
-        self._subscribe_contacts(config.qos_depth)
+        self._contacts = ContactsInput(self, config.qos_depth, self._on_contacts,
+                                       self._on_incompatible_contacts_qos)
         self._diagnostics_window = (time.monotonic(), 0)
         self.create_timer(config.diagnostics_period, self._publish_diagnostics)
         # a polygon refined by the last queries of a burst is published even if no query
@@ -89,25 +76,6 @@ class EquilibriumNode(Node):
             f"ready: method {config.method}, frame {config.frame_id or '(any)'}, "
             f"{config.generators_per_contact} generators, mu {config.friction_coefficient}, "
             f"mass {config.mass} kg, emax {config.force_error_bound} N")
-
-    def _subscribe_contacts(self, depth: int) -> None:
-        """Two subscriptions of ~/contacts, because DDS durability matching is one-way.
-
-        A volatile reliable subscription matches volatile and transient-local publishers,
-        but only a transient-local subscription is sent the sample a transient-local
-        publisher stored before the match (what a restarted node needs). So the node has
-        both; a sample of a transient-local publisher comes through both and the engine
-        drops the second copy (engine.TwinFilter). A volatile publisher is, as DDS says,
-        incompatible with the transient-local one: expected, so not logged.
-        """
-        self.create_subscription(
-            PoseArray, "~/contacts", lambda data: self._on_contacts(data, "live"),
-            stream_qos(depth), raw=True, event_callbacks=SubscriptionEventCallbacks(
-                incompatible_qos=self._on_incompatible_contacts_qos))
-        self.create_subscription(
-            PoseArray, "~/contacts", lambda data: self._on_contacts(data, "latched"),
-            latched_qos(depth), raw=True,
-            event_callbacks=SubscriptionEventCallbacks(incompatible_qos=lambda event: None))
 
     # ------------------------------------------------------------------ callbacks
     def _on_query(self, data: bytes) -> None:
@@ -218,6 +186,7 @@ class EquilibriumNode(Node):
             "undecodable_queries": counters.undecodable_queries,
             "undecodable_contacts": counters.undecodable_contacts,
             "contacts_twins_dropped": counters.twin_contacts,
+            "contacts_repeats_dropped": counters.repeated_contacts,
         }
         values.update({f"points_status_{s.value}_{s.name.lower()}": int(counters.statuses[s])
                        for s in Status})
@@ -239,7 +208,9 @@ class EquilibriumNode(Node):
         self._last_logged[key] = now
         # one call per severity: rclpy refuses two severities from one call site
         logger = self.get_logger()
-        if level == "info":
+        if level == "debug":
+            logger.debug(message)
+        elif level == "info":
             logger.info(message)
         elif level == "warn":
             logger.warning(message)
