@@ -137,13 +137,19 @@ node.create_subscription(PolygonStamped, "/robust_equilibrium/support_polygon",
                              durability=DurabilityPolicy.TRANSIENT_LOCAL))
 executor = SingleThreadedExecutor()
 executor.add_node(node)
-deadline = time.monotonic() + (2.0 if mode == "bare" else 20.0)  # bare: no node to wait for
-while publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
-    executor.spin_once(timeout_sec=0.05)       # as `ros2 topic pub` waits for a match
+deadline = time.monotonic() + 20.0
+def waiting():  # as `ros2 topic pub` waits for a match (bare: for any subscription at all)
+    if mode == "bare":
+        return node.count_subscribers("/robust_equilibrium/contacts") == 0
+    return publisher.get_subscription_count() == 0
+while waiting() and time.monotonic() < deadline:
+    executor.spin_once(timeout_sec=0.05)
 data = cdr.encode_pose_array(cdr.Header(sec, 0, "world"),
                              contact_poses(*biped_stance(step_length=step)))
 publisher.publish(data)
 repeats = 0
+if mode == "bare":
+    deadline = time.monotonic() + 1.0          # the discovery event, then go
 while time.monotonic() < deadline:
     executor.spin_once(timeout_sec=0.1)
     if mode == "keep" and repeats < 8:          # as `ros2 topic pub -r 10`

@@ -4,6 +4,7 @@ a node in this process, through real DDS on this machine; and its stance files (
 Answers are compared with the core's ``build_model(...).check`` on the same stance.
 """
 import json
+import signal
 import subprocess
 import sys
 import time
@@ -11,14 +12,20 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rclpy
+from geometry_msgs.msg import PoseArray
+from sensor_msgs.msg import PointCloud2
 
 from robust_equilibrium_ros import ContactSet, build_model
 from robust_equilibrium_ros.examples import biped_stance
+from robust_equilibrium_ros.ros import cdr
+from robust_equilibrium_ros.ros.conversions import contact_poses
 from robust_equilibrium_ros.ros.engine import Status
-from robust_equilibrium_ros.ros.node import EquilibriumNode
+from robust_equilibrium_ros.ros.node import EquilibriumNode, latched_qos, stream_qos
 from robust_equilibrium_ros.ros.stance_file import load_stance, parse_stance
 
-from ros_fixtures import ROOT, domain_id, in_process_node, node_env, reap, spawn
+from ros_fixtures import (ROOT, domain_id, entity, in_process_node, node_env, reap, spawn,
+                          wait_until)
 from ros_fixtures import run as run_process
 
 DOMAIN = domain_id(__name__)
@@ -194,3 +201,149 @@ def test_command_line_mistakes_exit_2_without_ros(tmp_path):
     run = tool("--plot", str(tmp_path / "x.png"), "0,0", env=env)
     assert run.returncode == 2 and "--plot needs matplotlib" in run.stderr
     assert not (tmp_path / "x.png").exists()
+
+
+# ---------------------------------------------------------------- issue 15: signals, JSON,
+# ---------------------------------------------------------------- no stance, ~/stance, plot
+
+def strict_json(text: str):
+    """json.loads that refuses NaN, Infinity and -Infinity (not JSON)."""
+    def refuse(constant):
+        raise AssertionError(f"{constant} is not JSON")
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_json_is_strict_with_a_nan_and_an_infinite_com(client):
+    client.wait_polygon(client.publish_stance(*biped_stance()))
+    run = tool("--json", "nan,0", "0,inf,0.9", "0,0")
+    assert run.returncode == 0, run.stderr
+    answers = strict_json(run.stdout)
+    assert [a["status"] for a in answers] == [Status.INVALID_COM, Status.INVALID_COM,
+                                              Status.ANSWERED]
+    assert answers[0]["x"] is None and answers[0]["y"] == 0.0
+    assert answers[1]["y"] is None and answers[1]["z"] == 0.9
+    assert answers[0]["margin"] is None and answers[1]["margin"] is None
+    expected = core_check(biped_stance(), np.zeros((1, 3)))
+    assert answers[2]["margin"] == pytest.approx(expected.margin[0], abs=1e-12)
+
+
+def test_a_query_no_stance_answered_exits_3_saying_what_to_publish(ros):
+    fresh = ros.add(EquilibriumNode(context=ros.context, namespace="/fresh"))
+    try:
+        run = tool("--node", "/fresh/robust_equilibrium", "0,0")
+        assert run.returncode == 3, run.stderr
+        assert "no stance" in run.stdout  # the answer is still printed
+        assert "no stance yet" in run.stderr
+        assert "/fresh/robust_equilibrium/contacts" in run.stderr
+        assert "--stance config/biped_stance.yaml" in run.stderr
+        json_run = tool("--json", "--node", "/fresh/robust_equilibrium", "0,0")
+        assert json_run.returncode == 3
+        assert strict_json(json_run.stdout)[0]["status"] == Status.NO_STANCE
+    finally:
+        ros.remove(fresh)
+
+
+def test_stance_is_the_answering_stance_as_received_and_republished_on_change(ros, client,
+                                                                              node):
+    header = client.stamp()
+    sent = cdr.encode_pose_array(header, contact_poses(*biped_stance(step_length=0.13)))
+    client._contacts.publish(sent)
+    client.wait_polygon(header)
+    received = []
+    listener = ros.add(rclpy.create_node("stance_listener", context=ros.context))
+    entity(listener.create_subscription, PoseArray, "/robust_equilibrium/stance",
+           received.append, latched_qos(), raw=True)
+    try:
+        wait_until(lambda: received, what="the latched ~/stance")  # a late joiner gets it
+        assert bytes(received[-1]) == sent  # the very message, as received
+        other = client.stamp()
+        changed = cdr.encode_pose_array(other, contact_poses(*biped_stance(step_length=-0.1)))
+        client._contacts.publish(changed)
+        wait_until(lambda: bytes(received[-1]) == changed, what="the new stance")
+        count = len(received)
+        client._contacts.publish(changed)  # the same message again: nothing changes
+        client.query(np.zeros((1, 3)))  # it has been handled (one executor, in order)
+        assert len(received) == count
+        assert node.engine.stance.header == other
+    finally:
+        ros.remove(listener)
+
+
+def test_plot_draws_the_contacts_of_a_stance_another_tool_published(client, tmp_path):
+    stance = biped_stance(step_length=0.05)
+    header = client.publish_stance(*stance)
+    client.wait_polygon(header)
+    picture = tmp_path / "other.png"
+    run = tool("0.02,0", "--plot", str(picture))
+    assert run.returncode == 0, run.stderr
+    assert (f"support polygon of stance {header.sec}.{header.nanosec:09d}, 8 contacts "
+            "(the node's ~/stance), 1 CoM(s)") in run.stderr, run.stderr
+    assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+class Silent:
+    """A node that looks like the equilibrium node (its topics) but never answers."""
+
+    def __init__(self, ros):
+        self.queries = []
+        self.node = ros.add(rclpy.create_node("robust_equilibrium", namespace="/silent",
+                                              context=ros.context))
+        entity(self.node.create_subscription, PoseArray, "~/query", self.queries.append,
+               stream_qos(10), raw=True)
+        entity(self.node.create_subscription, PoseArray, "~/contacts", lambda m: None,
+               stream_qos(10), raw=True)
+        entity(self.node.create_publisher, PointCloud2, "~/result", stream_qos(10))
+
+
+def tool_process(*args):
+    return spawn([str(TOOL), *args], env=node_env(DOMAIN), stdout=subprocess.PIPE,
+                 stderr=subprocess.PIPE, text=True)
+
+
+def stop_and_time(process, sig):
+    """Send ``sig``; (exit code, stdout, stderr, seconds to exit)."""
+    sent = time.monotonic()
+    process.send_signal(sig)
+    output, errors = process.communicate(timeout=20.0)
+    return process.returncode, output, errors, time.monotonic() - sent
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signals_stop_every_mode(ros, node, client, sig):
+    """SIGINT and SIGTERM end --watch and --latch with 0, a query waiting for a node that
+    is not there or for an answer that does not come with 128 + the signal; all without
+    a traceback. (How long each took is printed: the target is < 1 s.)"""
+    silent = Silent(ros)
+    times = {}
+    try:
+        cases = {
+            "watch": (["--watch"], 0,
+                      lambda: node._results.get_subscription_count() >= 2),
+            "latch": (["--stance", str(BIPED_FILE), "--latch"], 0,
+                      lambda: "holding" in "".join(lines)),
+            "no node yet": (["--node", "/nobody/robust_equilibrium", "--timeout", "60",
+                             "0,0"], 128 + sig,
+                            lambda: any(n.startswith("equilibrium_query")
+                                        for n in client.get_node_names())),
+            "no answer yet": (["--node", "/silent/robust_equilibrium", "--timeout", "60",
+                               "0,0"], 128 + sig, lambda: silent.queries),
+        }
+        for name, (args, expected_code, ready) in cases.items():
+            silent.queries.clear()
+            lines = []
+            process = tool_process(*args)
+            try:
+                if name == "latch":
+                    lines.append(process.stdout.readline())
+                    lines.append(process.stdout.readline())
+                wait_until(ready, timeout=30.0, what=f"{name}: the tool to be waiting")
+                time.sleep(0.2)
+                code, output, errors, seconds = stop_and_time(process, sig)
+            finally:
+                reap(process)
+            times[name] = round(seconds, 3)
+            assert code == expected_code, (name, code, errors)
+            assert "Traceback" not in errors, (name, errors)
+        print(f"{signal.Signals(sig).name}: seconds to exit {times}")
+    finally:
+        ros.remove(silent.node)

@@ -11,6 +11,7 @@ import time
 
 import numpy as np
 import pytest
+from rclpy.parameter import Parameter
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
@@ -113,8 +114,7 @@ def test_a_best_effort_publisher_is_named_in_a_readable_warning(node, client, mo
     monkeypatch.setattr(node, "_last_logged", {})
     monkeypatch.setattr(node, "_log", lambda level, message: logged.append((level, message)))
     best_effort = entity(client.create_publisher, PoseArray, "/robust_equilibrium/contacts",
-                                          QoSProfile(depth=1, reliability=ReliabilityPolicy
-                                                     .BEST_EFFORT))
+                         QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
     try:
         wait_until(lambda: logged)
     finally:
@@ -224,10 +224,32 @@ def test_a_certified_model_short_of_its_tolerance_is_a_warning(node, client, mon
 
 # ---------------------------------------------------------------- RViz markers
 
+@pytest.mark.parametrize("enabled", [True, False])
+def test_markers_are_advertised_at_start_up_when_enabled(ros, client, enabled):
+    """`ros2 topic list` right after start-up shows ~/markers (no stance yet) when the
+    markers parameter is true, and not when it is false; setting it true at run time
+    advertises it then."""
+    namespace = f"/markers_{str(enabled).lower()}"
+    fresh = ros.add(EquilibriumNode(context=ros.context, namespace=namespace,
+                                    parameter_overrides=[Parameter("markers", value=enabled)]))
+    topic = f"{namespace}/robust_equilibrium/markers"
+    try:
+        assert fresh.engine.stance is None
+        publishers = fresh.get_publishers_info_by_topic(topic)  # this process: no discovery
+        assert [p.node_name for p in publishers] == (["robust_equilibrium"] if enabled
+                                                     else [])
+        if not enabled:
+            results = set_parameters(client, f"{namespace}/robust_equilibrium", markers=True)
+            assert results[0].successful
+            wait_until(lambda: fresh.get_publishers_info_by_topic(topic), what="~/markers")
+    finally:
+        ros.remove(fresh)
+
+
 def test_markers_show_the_polygon_and_the_coms_coloured_by_verdict(node, client):
     arrays = []
-    subscription = entity(client.create_subscription, MarkerArray, "/robust_equilibrium/markers",
-                                              arrays.append, QoSProfile(depth=10))
+    subscription = entity(client.create_subscription, MarkerArray,
+                          "/robust_equilibrium/markers", arrays.append, QoSProfile(depth=10))
     try:
         header = client.publish_stance(*biped_stance(step_length=0.1))
         polygon = vertices(client.wait_polygon(header))

@@ -8,7 +8,10 @@ Topics (all relative to the node, remappable; wire contract in msg_defs/):
 - ``~/result``    sensor_msgs/PointCloud2, out: exactly one per query, header copied, the
   answering stance's stamp in every point.
 - ``~/support_polygon`` geometry_msgs/PolygonStamped, out, transient local.
-- ``~/markers``   visualization_msgs/MarkerArray, out, only with ``markers: true``.
+- ``~/stance``    geometry_msgs/PoseArray, out, transient local: the stance the node answers
+  on, the very message received on ~/contacts, republished when it changes.
+- ``~/markers``   visualization_msgs/MarkerArray, out, only with ``markers: true`` (advertised
+  from start-up, or from when the parameter is set).
 - ``/diagnostics`` diagnostic_msgs/DiagnosticArray, out, every ``diagnostics_period``.
 
 The hot topics are subscribed raw and decoded with numpy (cdr.py): rclpy message objects
@@ -60,8 +63,10 @@ class EquilibriumNode(Node):
         self._polygons = self.create_publisher(PolygonStamped, "~/support_polygon",
                                                latched_qos())
         self._polygon: SupportPolygon | None = None  # the last one published
-        self._markers = None  # created when the markers parameter is first true
+        self._stances = self.create_publisher(PoseArray, "~/stance", latched_qos())
+        self._markers = None  # advertised while the markers parameter is true
         self._markers_due = False
+        self._advertise_markers()
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(PoseArray, "~/query", self._on_query,
                                  stream_qos(config.qos_depth), raw=True)
@@ -91,6 +96,8 @@ class EquilibriumNode(Node):
     def _on_contacts(self, data: bytes, source: str) -> None:
         try:
             if self.engine.on_contacts(data, source) is not None:
+                # before its polygon: a client that sees the polygon finds the stance
+                self._stances.publish(bytes(data))
                 self._publish_polygon(self.engine.polygon_due(time.monotonic(), True))
         except Exception as error:  # noqa: BLE001
             self._log("error", f"contacts callback: {type(error).__name__}: {error}")
@@ -103,6 +110,7 @@ class EquilibriumNode(Node):
     def _on_parameters_set(self, parameters) -> None:
         if self.engine.reconfigure(params.read(self)):
             self._publish_polygon(self.engine.polygon_due(time.monotonic(), True))
+        self._advertise_markers()
         changed = ", ".join(f"{p.name}={p.value}" for p in parameters)
         self.get_logger().info(f"parameters set: {changed}")
 
@@ -130,9 +138,14 @@ class EquilibriumNode(Node):
         self._polygon = polygon
         self._markers_due = True
 
-    def _publish_markers(self) -> None:
-        if self._markers is None:
+    def _advertise_markers(self) -> None:
+        """~/markers exists while the markers parameter is true (``ros2 topic list`` at
+        start-up shows it; RViz can subscribe before the first stance)."""
+        if self.engine.config.markers and self._markers is None:
             self._markers = self.create_publisher(MarkerArray, "~/markers", 1)
+            self._markers_due = True  # an empty array at once: RViz clears old markers
+
+    def _publish_markers(self) -> None:
         stance = self.engine.stance
         frame = stance.header.frame_id if stance is not None else self.engine.config.frame_id
         height = float(stance.poses[:, 2].min()) if stance is not None and len(

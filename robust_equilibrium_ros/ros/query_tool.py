@@ -3,14 +3,19 @@
     equilibrium_query 0,0 0.05,0.1,0.9 0.3,0      # one line per CoM: yes/no, margin, status
     equilibrium_query --json 0,0                  # a JSON list, for scripts
     equilibrium_query --stance config/biped_stance.yaml 0,0 --plot stance.png
+    equilibrium_query --stance config/biped_stance.yaml --latch   # hold it (latched)
     equilibrium_query --watch                     # every result on ~/result, whoever asked
     equilibrium_query --node /robot1/robust_equilibrium 0,0
 
 CoMs are ``X,Y`` or ``X,Y,Z`` [m] in the stance's frame (by default the frame of the node's
 latched support polygon, else ``world``; ``--frame`` sets it). ``--stance`` publishes a
-stance file (reliable, transient local, as the node expects) before asking. Exit codes:
-0 answered; 1 no node answered within ``--timeout`` or the node refused the stance;
-2 bad command line.
+stance file (reliable, transient local, as the node expects) before asking; ``--latch``
+keeps that publisher up, so that a node started or restarted later gets the stance.
+``--plot`` draws the contacts of the stance the node answers on (its ``~/stance``).
+Exit codes: 0 answered (``--watch``, ``--latch``: also when stopped by Ctrl-C or
+SIGTERM); 1 no node answered within ``--timeout`` or the node refused the stance;
+2 bad command line; 3 the node has no stance (publish one on ``~/contacts``);
+130 / 143 interrupted by SIGINT / SIGTERM before the answer.
 """
 from __future__ import annotations
 
@@ -19,6 +24,7 @@ import json
 import math
 import queue
 import re
+import signal
 import sys
 import threading
 import time
@@ -32,10 +38,30 @@ from . import cdr
 from .conversions import contact_poses
 from .demo_client import STATUS_TEXT, EquilibriumClient
 from .engine import Status
-from .node import NODE_NAME, latched_qos, spin
+from .node import NODE_NAME, spin
+from .qos import latched_qos
 from .stance_file import StanceSpec, load_stance
 
-EXIT_OK, EXIT_NO_ANSWER, EXIT_USAGE = 0, 1, 2
+EXIT_OK, EXIT_NO_ANSWER, EXIT_USAGE, EXIT_NO_STANCE = 0, 1, 2, 3
+EXIT_SIGNAL_BASE = 128  # interrupted: 128 + the signal number, as shells report it
+
+
+class Interrupted(Exception):
+    """SIGINT or SIGTERM arrived (raised in the main thread by the signal handler)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _interrupt(signum, frame):
+    raise Interrupted(signum)
+
+
+def _finite(value) -> float | None:
+    """A float for JSON: NaN and inf are not JSON, they become null."""
+    value = float(value)
+    return value if math.isfinite(value) else None
 
 
 def parse_com(text: str) -> tuple[float, float, float]:
@@ -75,10 +101,10 @@ def stance_name(sec: int, nanosec: int) -> str:
 
 
 def points_as_dicts(cloud: cdr.ResultCloud) -> list[dict]:
-    """The result points as JSON-ready objects (NaN margin -> null)."""
-    return [{"x": float(p["x"]), "y": float(p["y"]), "z": float(p["z"]),
+    """The result points as JSON-ready objects (NaN/inf coordinates and margins -> null)."""
+    return [{"x": _finite(p["x"]), "y": _finite(p["y"]), "z": _finite(p["z"]),
              "equilibrium": bool(p["equilibrium"]),
-             "margin": float(p["margin"]) if math.isfinite(p["margin"]) else None,
+             "margin": _finite(p["margin"]),
              "status": int(p["status"]), "status_name": status_name(p["status"]),
              "stance_sec": int(p["stance_sec"]), "stance_nanosec": int(p["stance_nanosec"])}
             for p in cloud.points]
@@ -103,15 +129,20 @@ def result_text(cloud: cdr.ResultCloud) -> str:
     return "\n".join(lines)
 
 
+def to_json(value) -> str:
+    """Strict JSON (``allow_nan=False``: a NaN that slipped through is a bug, not output)."""
+    return json.dumps(value, allow_nan=False)
+
+
 class QueryClient(EquilibriumClient):
-    """The demo's client, plus a queue of every result (``--watch``) and the latched
-    stance on ~/contacts (for ``--plot`` when no stance file is given)."""
+    """The demo's client, plus a queue of every result (``--watch``) and the stances the
+    node answers on, from its ``~/stance`` (for ``--plot``)."""
 
     def __init__(self, name: str, server: str, frame_id: str, watch: bool):
         super().__init__(name, server=server, frame_id=frame_id)
         self.watched: queue.Queue[cdr.ResultCloud] | None = queue.Queue() if watch else None
-        self.latched_contacts: cdr.PoseArrayView | None = None
-        self.create_subscription(PoseArray, f"{server}/contacts", self._on_contacts,
+        self._stances: list[cdr.PoseArrayView] = []
+        self.create_subscription(PoseArray, f"{server}/stance", self._on_stance,
                                  latched_qos(), raw=True)
 
     def _on_result(self, data: bytes) -> None:
@@ -123,36 +154,64 @@ class QueryClient(EquilibriumClient):
         except cdr.CdrError as error:  # another publisher's cloud on the topic
             print(f"(a result that is not the node's layout: {error})", file=sys.stderr)
 
-    def _on_contacts(self, data: bytes) -> None:
+    def _on_stance(self, data: bytes) -> None:
         try:
-            self.latched_contacts = cdr.decode_pose_array(data)
+            stance = cdr.decode_pose_array(data)
         except cdr.CdrError:
-            pass
+            return
+        with self._arrived:
+            self._stances.append(stance)
+            del self._stances[:-16]
+            self._arrived.notify_all()
+
+    def wait_stance(self, stamp: cdr.Header | None, timeout: float) -> cdr.PoseArrayView | None:
+        """The node's ~/stance with ``stamp``'s stamp (None: the latest one), waiting up
+        to ``timeout`` [s]; None if it did not come."""
+        deadline = time.monotonic() + timeout
+        with self._arrived:
+            while True:
+                matching = [s for s in self._stances if stamp is None or (
+                    s.header.sec, s.header.nanosec) == (stamp.sec, stamp.nanosec)]
+                if matching:
+                    return matching[-1]
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    return None
+                self._arrived.wait(remaining)
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The command line, one argument group per concern (a new mode gets its options in
+    the "what to do" group and its step in :func:`run`)."""
     parser = argparse.ArgumentParser(
         prog="equilibrium_query", formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Ask the robust_equilibrium node whether CoMs are in static "
                     "equilibrium on its current stance.", epilog=__doc__.split("\n\n")[1])
     parser.add_argument("coms", nargs="*", type=parse_com, metavar="X,Y[,Z]",
                         help="CoM positions [m] in the stance's frame")
-    parser.add_argument("--node", default="/" + NODE_NAME, type=node_path,
-                        help="the node's name with its namespace (default: %(default)s)")
-    parser.add_argument("--frame", default=None,
-                        help="frame of the CoMs (default: the stance's frame)")
-    parser.add_argument("--stance", metavar="FILE.yaml",
+    node = parser.add_argument_group("the node")
+    node.add_argument("--node", default="/" + NODE_NAME, type=node_path,
+                      help="the node's name with its namespace (default: %(default)s)")
+    node.add_argument("--timeout", type=float, default=5.0, metavar="SECONDS",
+                      help="how long to wait for the node (default: %(default)s)")
+    stance = parser.add_argument_group("the stance")
+    stance.add_argument("--stance", metavar="FILE.yaml",
                         help="publish this stance first (see config/biped_stance.yaml)")
-    parser.add_argument("--json", action="store_true",
-                        help="print a JSON list of {x, y, z, equilibrium, margin, status}")
-    parser.add_argument("--watch", action="store_true",
-                        help="print every result on ~/result until Ctrl-C")
-    parser.add_argument("--count", type=int, default=0, metavar="N",
-                        help="with --watch: stop after N results")
-    parser.add_argument("--plot", metavar="FILE.png",
-                        help="draw the support polygon, the contacts and the CoMs")
-    parser.add_argument("--timeout", type=float, default=5.0, metavar="SECONDS",
-                        help="how long to wait for the node (default: %(default)s)")
+    stance.add_argument("--latch", action="store_true",
+                        help="with --stance: keep publishing it (transient local) until "
+                             "Ctrl-C, so that a node (re)started later gets it")
+    stance.add_argument("--frame", default=None,
+                        help="frame of the CoMs (default: the stance's frame)")
+    todo = parser.add_argument_group("what to do")
+    todo.add_argument("--json", action="store_true",
+                      help="print strict JSON: a list of {x, y, z, equilibrium, margin, "
+                           "status, ...} (NaN and inf as null)")
+    todo.add_argument("--watch", action="store_true",
+                      help="print every result on ~/result until Ctrl-C")
+    todo.add_argument("--count", type=int, default=0, metavar="N",
+                      help="with --watch: stop after N results")
+    todo.add_argument("--plot", metavar="FILE.png",
+                      help="draw the support polygon, the contacts and the CoMs")
     return parser
 
 
@@ -164,6 +223,8 @@ def main(args=None) -> int:
     options = parser.parse_args(coms_last(argv[:len(argv) - len(ros_args)]))
     if not (options.coms or options.stance or options.watch):
         parser.error("give CoMs (X,Y[,Z]), --stance FILE.yaml or --watch")
+    if options.latch and not options.stance:
+        parser.error("--latch keeps a stance published: give --stance FILE.yaml")
     if options.plot and not _have_matplotlib():
         print("equilibrium_query: --plot needs matplotlib (pip install matplotlib)",
               file=sys.stderr)
@@ -173,30 +234,45 @@ def main(args=None) -> int:
     except ValueError as error:
         print(f"equilibrium_query: {error}", file=sys.stderr)
         return EXIT_USAGE
-    rclpy.init(args=["equilibrium_query"] + ros_args)
-    client = QueryClient(f"equilibrium_query_{time.time_ns() % 10**9}", options.node,
-                         options.frame or (stance.frame_id if stance else "world"),
-                         options.watch)
-    executor = SingleThreadedExecutor()
-    executor.add_node(client)
-    spinner = threading.Thread(target=spin, args=(executor,), daemon=True)
-    spinner.start()
+    # Ctrl-C and SIGTERM raise Interrupted wherever the main thread waits; rclpy's own
+    # handlers would only shut its context down and leave a wait hanging (--watch).
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, _interrupt)
+    client = spinner = executor = None
     try:
+        rclpy.init(args=["equilibrium_query"] + ros_args,
+                   signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        client = QueryClient(f"equilibrium_query_{time.time_ns() % 10**9}", options.node,
+                             options.frame or (stance.frame_id if stance else "world"),
+                             options.watch)
+        executor = SingleThreadedExecutor()
+        executor.add_node(client)
+        spinner = threading.Thread(target=spin, args=(executor,), daemon=True)
+        spinner.start()
         return run(client, options, stance)
-    except KeyboardInterrupt:
-        return EXIT_OK if options.watch else EXIT_NO_ANSWER
+    except Interrupted as interrupt:
+        if options.watch or options.latch:  # that is how those modes end
+            return EXIT_OK
+        print(f"equilibrium_query: interrupted ({interrupt})", file=sys.stderr)
+        return EXIT_SIGNAL_BASE + interrupt.signum
     except TimeoutError as error:
         print(f"equilibrium_query: {error}", file=sys.stderr)
         return EXIT_NO_ANSWER
     finally:
+        for number in (signal.SIGINT, signal.SIGTERM):  # the clean-up is not interrupted
+            signal.signal(number, signal.SIG_IGN)
         rclpy.try_shutdown()  # wakes the spinning executor
-        spinner.join(timeout=5.0)
-        executor.shutdown(timeout_sec=1.0)
-        client.destroy_node()
+        if spinner is not None:
+            spinner.join(timeout=2.0)
+        if executor is not None:
+            executor.shutdown(timeout_sec=0.5)
+        if client is not None:
+            client.destroy_node()
 
 
 def run(client: QueryClient, options, stance: StanceSpec | None) -> int:
-    """What the options ask for, in order: stance, query, plot, watch."""
+    """What the options ask for, in order: stance, query, plot, watch, latch. Each step
+    returns an exit code to stop with, or None to go on."""
     try:
         client.wait_for_server(options.timeout)
     except TimeoutError:
@@ -204,37 +280,61 @@ def run(client: QueryClient, options, stance: StanceSpec | None) -> int:
             f"no node {options.node} answered within {options.timeout:g} s. Is "
             "equilibrium_node running on this ROS_DOMAIN_ID? A renamed or namespaced "
             "node needs --node /namespace/name.") from None
-    stance_header = None
-    if stance is not None:
-        stamp = client.stamp()
-        stance_header = client.publish_stance_poses(
-            contact_poses(stance.points, stance.normals, stance.tangents),
-            cdr.Header(stamp.sec, stamp.nanosec, stance.frame_id))
-        client.wait_polygon(stance_header, options.timeout)
-        if not options.json:
-            print(f"stance {stance_name(stance_header.sec, stance_header.nanosec)}: "
-                  f"{len(stance.points)} contacts in frame {stance.frame_id!r} published")
-    elif options.frame is None:  # ask in the frame of the stance the node has
-        polygon = client.latest_polygon(timeout=min(0.5, options.timeout))
-        if polygon is not None and polygon.header.frame_id:
-            client.frame_id = polygon.header.frame_id
+    publish_stance(client, options, stance)
     cloud = None
     if options.coms or stance is not None:
-        coms = np.array(options.coms or [_probe(stance)], dtype=float)
-        cloud = client.query(coms, options.timeout)
-        if options.coms:
-            print(json.dumps(points_as_dicts(cloud)) if options.json else result_text(cloud))
-        refused = {Status.STANCE_INVALID, Status.INTERNAL_ERROR} & set(
-            cloud.points["status"].tolist())
-        if stance is not None and refused:
-            print("equilibrium_query: the node refused this stance (status "
-                  f"{status_name(min(refused))}); its log says why", file=sys.stderr)
-            return EXIT_NO_ANSWER
+        cloud, code = ask(client, options, stance)
+        if code is not None:
+            return code
     if options.plot:  # the stance probe is not drawn: only the CoMs asked about
         plot(options.plot, client, cloud if options.coms else None, stance, options.timeout)
     if options.watch:
         watch(client, options.json, options.count)
+    if options.latch:
+        latch(options, stance)
     return EXIT_OK
+
+
+def publish_stance(client: QueryClient, options, stance: StanceSpec | None) -> None:
+    """``--stance``: publish it and wait for its polygon; else take the node's frame."""
+    if stance is not None:
+        stamp = client.stamp()
+        header = client.publish_stance_poses(
+            contact_poses(stance.points, stance.normals, stance.tangents),
+            cdr.Header(stamp.sec, stamp.nanosec, stance.frame_id))
+        client.wait_polygon(header, options.timeout)
+        if not options.json:
+            print(f"stance {stance_name(header.sec, header.nanosec)}: "
+                  f"{len(stance.points)} contacts in frame {stance.frame_id!r} published",
+                  flush=True)
+    elif options.frame is None:  # ask in the frame of the stance the node has
+        polygon = client.latest_polygon(timeout=min(0.5, options.timeout))
+        if polygon is not None and polygon.header.frame_id:
+            client.frame_id = polygon.header.frame_id
+
+
+def ask(client: QueryClient, options, stance: StanceSpec | None):
+    """The CoMs (or, with only ``--stance``, one probe) asked and printed.
+
+    Returns (the result cloud, an exit code to stop with or None)."""
+    coms = np.array(options.coms or [_probe(stance)], dtype=float)
+    cloud = client.query(coms, options.timeout)
+    if options.coms:
+        print(to_json(points_as_dicts(cloud)) if options.json else result_text(cloud),
+              flush=True)
+    statuses = set(cloud.points["status"].tolist())
+    if statuses == {Status.NO_STANCE}:
+        print(f"equilibrium_query: the node has no stance yet (status 2). Publish one on "
+              f"{options.node}/contacts, e.g. equilibrium_query --stance "
+              "config/biped_stance.yaml, or from your controller (geometry_msgs/PoseArray, "
+              "reliable, transient local)", file=sys.stderr)
+        return cloud, EXIT_NO_STANCE
+    refused = {Status.STANCE_INVALID, Status.INTERNAL_ERROR} & statuses
+    if stance is not None and refused:
+        print("equilibrium_query: the node refused this stance (status "
+              f"{status_name(min(refused))}); its log says why", file=sys.stderr)
+        return cloud, EXIT_NO_ANSWER
+    return cloud, None
 
 
 def _probe(stance: StanceSpec) -> tuple[float, float, float]:
@@ -244,7 +344,7 @@ def _probe(stance: StanceSpec) -> tuple[float, float, float]:
 
 
 def watch(client: QueryClient, as_json: bool, count: int) -> None:
-    """Print results as they arrive (``count`` of them, or until Ctrl-C)."""
+    """Print results as they arrive (``count`` of them, or until Ctrl-C / SIGTERM)."""
     seen = 0
     while not count or seen < count:
         try:
@@ -253,11 +353,20 @@ def watch(client: QueryClient, as_json: bool, count: int) -> None:
             continue
         seen += 1
         if as_json:
-            print(json.dumps({"stamp": [cloud.header.sec, cloud.header.nanosec],
-                              "frame_id": cloud.header.frame_id,
-                              "points": points_as_dicts(cloud)}), flush=True)
+            print(to_json({"stamp": [cloud.header.sec, cloud.header.nanosec],
+                           "frame_id": cloud.header.frame_id,
+                           "points": points_as_dicts(cloud)}), flush=True)
         else:
             print(result_text(cloud) + "\n", flush=True)
+
+
+def latch(options, stance: StanceSpec) -> None:
+    """``--latch``: hold the stance publisher (its sample stays latched) until stopped."""
+    if not options.json:
+        print(f"holding the stance on {options.node}/contacts (transient local); Ctrl-C "
+              "to stop", flush=True)
+    while True:
+        time.sleep(0.2)
 
 
 def _have_matplotlib() -> bool:
@@ -286,10 +395,17 @@ def plot(path: str, client: QueryClient, cloud: cdr.ResultCloud | None,
             polygon = None
     else:
         polygon = client.latest_polygon(min(timeout, 1.0))
-    if stance is not None:
+    # the contacts of the stance that answered, as the node republishes it on ~/stance
+    answering_stamp = (cdr.Header(int(cloud.points["stance_sec"][0]),
+                                  int(cloud.points["stance_nanosec"][0]))
+                       if cloud is not None and len(cloud.points) else None)
+    if answering_stamp is None and polygon is not None:
+        answering_stamp = cdr.Header(polygon.header.stamp.sec, polygon.header.stamp.nanosec)
+    node_stance = client.wait_stance(answering_stamp, min(timeout, 2.0))
+    if node_stance is not None:
+        contacts = node_stance.positions
+    elif stance is not None:
         contacts = stance.points
-    elif client.latched_contacts is not None:
-        contacts = client.latched_contacts.positions
     else:
         contacts = np.zeros((0, 3))
     figure, axes = plt.subplots(figsize=(6, 6))
@@ -324,7 +440,12 @@ def plot(path: str, client: QueryClient, cloud: cdr.ResultCloud | None,
         axes.legend(loc="best", fontsize="small")
     figure.savefig(path, dpi=100, bbox_inches="tight")
     plt.close(figure)
-    print(f"plot: {path}", file=sys.stderr)
+    drawn = [f"support polygon of {title.split(' (')[0]}" if polygon is not None
+             else "no support polygon",
+             f"{len(contacts)} contacts" + (" (the node's ~/stance)" if node_stance is not None
+                                            else " (the stance file)" if len(contacts) else ""),
+             f"{len(cloud.points) if cloud is not None else 0} CoM(s)"]
+    print(f"plot: {path}: {', '.join(drawn)}", file=sys.stderr)
 
 
 if __name__ == "__main__":
