@@ -14,6 +14,7 @@ setup(
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
         ("share/" + PACKAGE + "/msg_defs", glob("msg_defs/*.msg")),
+        ("share/" + PACKAGE + "/launch", glob("launch/*.launch.py")),
     ],
     # the C99 kernel (robust_equilibrium_ros/_kernel.c: the exact polygon; _ipr_kernel.c:
     # IPR's LP (9) and bookkeeping): no third-party library, only the compiler and Python

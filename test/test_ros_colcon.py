@@ -44,6 +44,11 @@ def test_the_readme_colcon_commands_work_as_written(tmp_path):
     assert (share / "package.xml").exists() and (share / "config" / "params.yaml").exists()
     assert (share / "config" / "biped_stance.yaml").exists()
     assert (share / "msg_defs" / "EquilibriumResult.msg").exists()
+    assert (share / "msg_defs" / "Stance.msg").exists()
+    # `ros2 launch robust_equilibrium_ros equilibrium.launch.py` finds it here, and its
+    # default params_file is <share>/config/params.yaml
+    assert (share / "launch" / "equilibrium.launch.py").read_text() == (
+        ROOT / "launch" / "equilibrium.launch.py").read_text()
     executables = install / PACKAGE / "lib" / PACKAGE
     assert {"equilibrium_node", "equilibrium_demo_client", "equilibrium_query"} <= {
         p.name for p in executables.iterdir()}
