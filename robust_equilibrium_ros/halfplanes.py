@@ -117,7 +117,7 @@ def _assemble(normals, offsets, interior, scale) -> SupportPolygon:
     box = 1e6 * scale + float(np.max(np.abs(interior)))
     box_normals = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
     clip_normals = np.vstack([normals, box_normals])
-    clip_offsets = np.concatenate([offsets, np.full(4, box) + box_normals @ np.zeros(2)])
+    clip_offsets = np.concatenate([offsets, np.full(4, box)])
     polygon = clip_square(clip_normals, clip_offsets, box, tolerance=1e-9 * scale)
     if polygon.shape[0] == 0:
         return SupportPolygon.empty_region()

@@ -1,8 +1,7 @@
 """Where two lines a . c = b of the plane meet: the one helper for every intersection.
 
-Written with plain arithmetic so that it takes Python floats (the deque sweep of
-halfplane_sweep.py, one pair at a time) and numpy arrays (ipr's chord star, all
-consecutive pairs at once) alike.
+Written with plain float arithmetic: the deque sweep of halfplane_sweep.py meets one pair
+of lines at a time, where numpy's per-call overhead would dominate.
 """
 from __future__ import annotations
 
@@ -15,6 +14,6 @@ def line_intersection(a1x, a1y, b1, a2x, a2y, b2):
         lines nearly parallel) for the point to mean anything.
     """
     det = a1x * a2y - a1y * a2x
-    if not hasattr(det, "shape") and det == 0.0:
+    if det == 0.0:
         return float("nan"), float("nan"), det
     return (b1 * a2y - b2 * a1y) / det, (a1x * b2 - a2x * b1) / det, det

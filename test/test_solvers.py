@@ -41,8 +41,3 @@ def test_free_variables_and_equalities():
     solution = solve_lp([1.0, 0.0], A_eq=[[1.0, -1.0]], b_eq=[-2.0],
                         lower=[-np.inf, 0.0], upper=[np.inf, 1.0])
     assert solution.status == LPStatus.OPTIMAL and solution.x[0] == pytest.approx(-2.0)
-
-
-def test_an_unknown_backend_is_refused_by_name():
-    with pytest.raises(ValueError, match="backend"):
-        solve_lp([1.0], backend="proxsuite")

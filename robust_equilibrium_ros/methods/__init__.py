@@ -15,11 +15,6 @@ METHODS: dict[str, type[EquilibriumModel]] = {
     "lp": LPModel, "pp": PPModel, "ip": IPModel, "ipr": IPRModel, "qf": QFModel}
 
 
-def register(name: str, model_class: type[EquilibriumModel]) -> None:
-    """Add a method (its class takes stance, generators, emax, linearization)."""
-    METHODS[name] = model_class
-
-
 def available_methods() -> tuple[str, ...]:
     return tuple(METHODS)
 
@@ -60,4 +55,4 @@ def build_model(stance: ContactSet, method: str = "pp", generators: int = 8,
 
 
 __all__ = ["METHODS", "PROJECTIONS", "CheckResult", "EquilibriumError", "EquilibriumModel",
-           "available_methods", "build_model", "register"]
+           "available_methods", "build_model"]

@@ -10,7 +10,7 @@ The equilibrium methods talk to :class:`LinearProgram` only. HiGHS is the only b
 start after changing only bounds or costs is the fastest option measured here, and
 proxsuite's proxqp gave wrong verdicts on LP (5) at its default tolerances).
 """
-from .problem import BACKENDS, LinearProgram, solve_lp
+from .problem import LinearProgram, solve_lp
 from .solution import LPSolution, LPStatus
 
-__all__ = ["BACKENDS", "LinearProgram", "LPSolution", "LPStatus", "solve_lp"]
+__all__ = ["LinearProgram", "LPSolution", "LPStatus", "solve_lp"]

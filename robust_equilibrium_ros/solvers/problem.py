@@ -11,16 +11,9 @@ import numpy as np
 from .highs import HighsModel
 from .solution import LPSolution
 
-#: The backends that can hold a model between solves. proxsuite (a dependency of the
-#: package) is not one: its dense proxqp with H = 0 gave 3-5 % wrong verdicts on LP (5)
-#: at its default tolerances and its warm start crashed after an infeasible solve
-#: (benchmarks/README.md, "LP backend").
-BACKENDS = ("highs",)
-
-
-def _check_backend(backend: str) -> None:
-    if backend not in BACKENDS:
-        raise ValueError(f"backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
+# HiGHS is the one LP backend. proxsuite is no LP verdict solver: its dense proxqp with
+# H = 0 gave 3-5 % wrong verdicts on LP (5) at its default tolerances and its warm start
+# crashed after an infeasible solve (benchmarks/README.md, "LP backend").
 
 
 class LinearProgram:
@@ -31,9 +24,7 @@ class LinearProgram:
     to +inf; infinite row or column bounds mean "no bound".
     """
 
-    def __init__(self, cost, A, row_lower, row_upper, lower=None, upper=None,
-                 backend: str = "highs"):
-        _check_backend(backend)
+    def __init__(self, cost, A, row_lower, row_upper, lower=None, upper=None):
         A = np.asarray(A, dtype=float)
         n = A.shape[1]
         lower = np.zeros(n) if lower is None else np.asarray(lower, dtype=float)
@@ -54,14 +45,13 @@ class LinearProgram:
         return self._impl.solve()
 
 
-def solve_lp(cost, A_ub=None, b_ub=None, A_eq=None, b_eq=None, lower=None, upper=None,
-             backend: str = "highs") -> LPSolution:
+def solve_lp(cost, A_ub=None, b_ub=None, A_eq=None, b_eq=None, lower=None,
+             upper=None) -> LPSolution:
     """One-shot LP: minimize cost @ x s.t. A_ub x <= b_ub, A_eq x = b_eq, bounds.
 
     The rows are stacked into :class:`LinearProgram`'s two-sided form, inequalities
     first: A_ub x in [-inf, b_ub], A_eq x in [b_eq, b_eq].
     """
-    _check_backend(backend)
     cost = np.asarray(cost, dtype=float)
     n = cost.shape[0]
     blocks, lo, hi = [], [], []
@@ -76,4 +66,4 @@ def solve_lp(cost, A_ub=None, b_ub=None, A_eq=None, b_eq=None, lower=None, upper
     A = np.vstack(blocks) if blocks else np.zeros((0, n))
     row_lower = np.concatenate(lo) if lo else np.zeros(0)
     row_upper = np.concatenate(hi) if hi else np.zeros(0)
-    return LinearProgram(cost, A, row_lower, row_upper, lower, upper, backend).solve()
+    return LinearProgram(cost, A, row_lower, row_upper, lower, upper).solve()
