@@ -9,6 +9,8 @@
   else (test/fuzzing.py; fixed seed, bounded count here; test_fuzz_long.py and
   benchmarks/fuzz_decoders.py run 2e5).
 """
+import re
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -149,11 +151,14 @@ def test_every_strict_prefix_of_a_message_is_rejected(kind):
                                   b"\x00\x03\x00\x00" + bytes(40), bytes(1000)])
 @pytest.mark.parametrize("kind", list(fuzzing.DECODERS))
 def test_hand_made_garbage_raises_cdr_error(kind, data):
+    """Garbage gives a CdrError (nothing else escapes) that says what is wrong with the
+    bytes, or a message consistent with them."""
     decode, check = fuzzing.DECODERS[kind]
     try:
         result = decode(data)
     except cdr.CdrError as error:
-        assert isinstance(error, ValueError)
+        assert re.search(r"\d+ bytes|byte \d+|encapsulation|truncated|layout", str(error)), \
+            str(error)
     else:
         check(result, data)
 
