@@ -4,6 +4,7 @@ A bounded, seeded fuzz of both callbacks with mutated and random bytes; after it
 engine still answers a valid query on the last valid stance exactly like the core.
 """
 import numpy as np
+import pytest
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import PointCloud2
 
@@ -68,9 +69,18 @@ def test_fuzzed_callbacks_never_raise_and_the_engine_recovers():
     for data in mutations(rng, good_stance, 400):
         e.on_contacts(data)
         e.on_query(good_query)  # whatever the stance became, a query gets an answer
+    replies = 0
     for data in mutations(rng, good_query, 400):
         result = e.on_query(data)
-        assert result is None or cdr.decode_result_cloud(result) is not None
+        if result is None:      # no reply only to bytes that are no PoseArray
+            with pytest.raises(cdr.CdrError):
+                cdr.decode_pose_array(data)
+            continue
+        replies += 1
+        query, cloud = cdr.decode_pose_array(data), cdr.decode_result_cloud(result)
+        assert cloud.header == query.header
+        assert cloud.points.shape[0] == query.poses.shape[0]   # one point per CoM
+    assert replies > 0
     e.on_contacts(good_stance)
     points, normals, tangents = biped_stance(step_length=0.1)
     expected = build_model(ContactSet(points, normals, tangents=tangents),
