@@ -10,6 +10,7 @@ install (or this venv's colcon from requirements-colcon.txt) runs them.
 The test run inside colcon is limited to the fast codec tests (the full suite already runs
 outside colcon); the installed console scripts are started from the sourced workspace.
 """
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -60,3 +61,75 @@ def test_the_readme_colcon_commands_work_as_written(tmp_path):
     assert tested.returncode == 0, tested.stdout + tested.stderr
     result = run(tmp_path, "colcon test-result --verbose")
     assert result.returncode == 0 and " 0 failures" in result.stdout, result.stdout
+
+
+# ---------------------------------------------------------------- the README's recipes
+
+def readme_recipes() -> list[str]:
+    """The command lines of the first code block under '### Recipes' in README.md."""
+    text = (ROOT / "README.md").read_text()
+    section = text[text.index("### Recipes"):]
+    lines = section.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("    "))
+    block = []
+    for line in lines[start:]:
+        if not line.startswith("    "):
+            break
+        block.append(line[4:])
+    return block
+
+
+def verdicts(output: str) -> list[str]:
+    """The equilibrium column of the table rows in ``output`` (background jobs' lines
+    may be interleaved)."""
+    rows = []
+    for line in output.splitlines():
+        words = line.split()
+        try:
+            [float(w) for w in words[:3]]
+        except ValueError:
+            continue
+        if len(words) >= 6 and words[3] in ("yes", "no"):
+            rows.append(words[3])
+    return rows
+
+
+def test_the_readme_recipes_run_as_written(tmp_path):
+    """Every recipe line, unchanged, in one bash (stopping at the first failure), in a
+    directory with the clone's config/, with the venv's scripts first on PATH and this
+    module's own ROS domain: each does what its comment says."""
+    from ros_fixtures import domain_id, run as run_process
+
+    recipes = readme_recipes()
+    assert any("--latch" in line for line in recipes) and recipes[-1].startswith("kill")
+    (tmp_path / "config").symlink_to(ROOT / "config")
+    script = ["set -eo pipefail"]
+    for index, line in enumerate(recipes):
+        script += [f"echo '::: {index}'", line]
+    env = {"PATH": f"{Path(sys.executable).parent}:/usr/bin:/bin", "HOME": str(tmp_path),
+           "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+           "ROS_DOMAIN_ID": str(domain_id(__name__)),
+           "PYTHONPATH": str(ROOT), "PYTHONUNBUFFERED": "1"}
+    done = run_process(["bash", "-c", "\n".join(script)], timeout=240.0, cwd=tmp_path,
+                       env=env)
+    assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-4000:]
+    outputs = {}
+    for chunk in done.stdout.split("::: ")[1:]:
+        number, _, output = chunk.partition("\n")
+        outputs[recipes[int(number)].split("#")[0].strip()] = output
+    by_start = {command.split(" &")[0][:60]: output for command, output in outputs.items()}
+
+    def output_of(prefix: str) -> str:
+        return next(out for command, out in by_start.items() if command.startswith(prefix))
+    assert "8 contacts in frame 'world' published" in output_of(
+        "equilibrium_query --timeout 30 --stance")
+    assert verdicts(output_of("equilibrium_query 0,0 0.3,0")) == ["yes", "no"]
+    answers = json.loads(output_of("equilibrium_query --json"),
+                         parse_constant=lambda c: pytest.fail(f"{c} is not JSON"))
+    assert answers[1]["x"] is None and answers[1]["status"] == 1
+    assert answers[0]["equilibrium"] is True
+    assert (tmp_path / "stance.png").read_bytes()[:4] == b"\x89PNG"
+    assert "8 contacts (the node's ~/stance), 2 CoM(s)" in done.stderr
+    assert verdicts(output_of("equilibrium_query --timeout 30 --node /robot1")) == ["yes"]
+    assert "holding the stance" in done.stdout
+    assert "Traceback" not in done.stderr
