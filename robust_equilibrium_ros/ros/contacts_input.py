@@ -29,7 +29,10 @@ from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
 from .qos import latched_qos, stream_qos
 
-GRAPH_PERIOD = 0.1  # [s] how often the publishers of ~/contacts are looked at
+#: [s] how often the publishers of ~/contacts are looked at: one look costs ~40 us
+#: (median, p99 ~70 us, measured with this node and one client), 0.04 % of a core, and
+#: delays a query that arrives meanwhile by that much at most
+GRAPH_PERIOD = 0.1
 
 
 class ContactsInput:
