@@ -64,7 +64,7 @@ class EquilibriumNode(Node):
                                                latched_qos())
         self._polygon: SupportPolygon | None = None  # the last one published
         self._stances = self.create_publisher(PoseArray, "~/stance", latched_qos())
-        self._markers = None  # advertised while the markers parameter is true
+        self._markers = None  # advertised once the markers parameter is true (start-up on)
         self._markers_due = False
         self._advertise_markers()
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
@@ -139,7 +139,7 @@ class EquilibriumNode(Node):
         self._markers_due = True
 
     def _advertise_markers(self) -> None:
-        """~/markers exists while the markers parameter is true (``ros2 topic list`` at
+        """~/markers exists once the markers parameter is true (``ros2 topic list`` at
         start-up shows it; RViz can subscribe before the first stance)."""
         if self.engine.config.markers and self._markers is None:
             self._markers = self.create_publisher(MarkerArray, "~/markers", 1)
