@@ -122,8 +122,12 @@ def test_a_process_a_test_leaves_running_is_killed_and_reported(tmp_path):
 
 def test_no_spin_once_runs_while_a_process_starts_or_a_node_is_destroyed(ros, monkeypatch):
     """The segfault of issue 15 hit the spinner's wait set while the main thread was
-    starting a node process; the harness now holds the spinner for every process start
-    and every change of the executor's entities. Observed from inside those calls."""
+    starting a node process. Not reproduced as a segfault here; what a stress run of the
+    old harness did show (once in ~5000 rounds) is the same race made visible: the
+    executor thread adding a subscription's QoS event handler to its wait set after the
+    main thread had destroyed it (InvalidHandle, and the executor thread dead); in C, the
+    same race is a use after free. The harness now holds the spinner for every process
+    start and every change of the executor's entities. Observed from inside those calls."""
     seen = []
 
     def observing(original):
@@ -159,6 +163,7 @@ STRESS = textwrap.dedent("""
     sys.path.insert(0, {test_dir!r})
     import numpy as np
     import ros_fixtures
+    from diagnostic_msgs.msg import DiagnosticArray
     from rcl_interfaces.srv import GetParameters
     from robust_equilibrium_ros.examples import biped_stance
     ros = ros_fixtures.Ros({domain})
@@ -168,12 +173,21 @@ STRESS = textwrap.dedent("""
         client = ros.client(f"stress_{{i}}")
         service = ros_fixtures.entity(client.create_client, GetParameters,
                                       "/robust_equilibrium/get_parameters")
+        # subscriptions bring QoS event handlers: the waitables rclpy's wait set was
+        # found adding after another thread had destroyed them (InvalidHandle in
+        # event_handler.add_to_wait_set, the executor thread dead)
+        subscriptions = [ros_fixtures.entity(client.create_subscription, DiagnosticArray,
+                                             "/diagnostics", lambda m: None, 10)
+                         for _ in range(3)]
         client.publish_stance(*stance)
         client.send_query(np.zeros((5, 3)))
         ros_fixtures.spawn([sys.executable, "-c", "pass"]).wait()
         ros_fixtures.entity(client.destroy_client, service)
+        for subscription in subscriptions:
+            ros_fixtures.entity(client.destroy_subscription, subscription)
         ros.remove(client)
     ros_fixtures.reap_all()
+    assert ros._thread.is_alive(), "the executor thread died"
     ros.close()
     print("survived", {rounds}, flush=True)
 """)
