@@ -15,13 +15,16 @@ setup(
         ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
         ("share/" + PACKAGE + "/msg_defs", glob("msg_defs/*.msg")),
     ],
-    # the C99 kernel (robust_equilibrium_ros/_kernel.c: the exact polygon; _ipr_kernel.c:
-    # IPR's LP (9) and bookkeeping): no third-party library, only the compiler and Python
-    # headers that pycddlib's build needs anyway
+    # the C99 kernel (robust_equilibrium_ros/_tracer.c: the exact polygon's tracer;
+    # _kernel.c: distances, the node's answer, pp's system; _ipr_kernel.c: IPR's LP (9) and
+    # bookkeeping): no third-party library, only the compiler and Python headers that
+    # pycddlib's build needs anyway
     ext_modules=[Extension(PACKAGE + "._kernel", ["robust_equilibrium_ros/_kernel.c",
+                                                  "robust_equilibrium_ros/_tracer.c",
                                                   "robust_equilibrium_ros/_ipr_kernel.c"],
                            depends=["robust_equilibrium_ros/_kernel.h"],
-                           extra_compile_args=["-std=c99", "-O3", "-Wall", "-Wextra"])],
+                           extra_compile_args=["-std=c99", "-O3", "-fno-trapping-math", "-Wall",
+                                               "-Wextra"])],
     python_requires=">=3.10",
     install_requires=["numpy", "scipy", "pycddlib>=3", "proxsuite", "highspy"],
     zip_safe=False,

@@ -1,30 +1,14 @@
 /*
- * _kernel: the two hot loops of the exact support polygon, in C99.
+ * _kernel: the exact support polygon's C99 kernels, and the module's method table.
  *
- *   trace(M, L, b, d0, max_pivots)   boundary of Y = { L beta : M beta = b, beta >= 0 }
  *   signed_distance(rows, pieces, points, aligned, out)   exact signed distances
+ *   answer_query(...)      the node's whole answer to a CoM query on a polygon
+ *   support_system(...)    pp's tracing system of a stance (M, L, b, offset)
  *
+ * The tracer (trace) is _tracer.c, IPR's pieces _ipr_kernel.c (declared in _kernel.h).
  * The Python wrapper (robust_equilibrium_ros/kernel.py) validates and documents the
  * inputs; this file still checks every shape, dtype, stride and value it reads, so no
  * input can make it read or write out of bounds. No third-party library.
- *
- * Tracing (the "rotating objective" parametric simplex). For a unit direction d, the
- * support function of Y is the standard-form LP
- *
- *     h(d) = max (d_x L_x + d_y L_y) . beta   s.t.  M beta = b,  beta >= 0,
- *
- * (p <= 6 rows; for the support region, M = the 4 rows of V_w without the two horizontal
- * moments, L = the two moment rows read as CoM coordinates; paper eq. (3) and LP (9)).
- * With a basis B the reduced cost of column j is w_j . d, where
- * w_j = L_j - L_B B^-1 M_j is a fixed 2-vector per basis: the basis stays optimal while
- * w_j . d <= 0 for every column. Rotating d counter-clockwise, the next event is the
- * first d that becomes orthogonal to some w_j; there column j enters (a primal simplex
- * pivot), and the basic point moves along w_j: an edge of Y with outward normal d. So
- * one pivot per edge traces the boundary, and a column without a leaving row is a ray
- * of Y along w_j. Ties are broken lexicographically (optimal for d rotated by +eps) and by
- * Bland's rule (smallest index enters, smallest basic index leaves), which cannot cycle
- * at a fixed objective. Each iteration refactorizes the p x p basis (LU, partial
- * pivoting) and recomputes every reduced cost from the input, so no error accumulates.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -36,443 +20,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define MAX_ROWS 6
-#define MAX_COLUMNS 100000
-#define TWO_PI 6.283185307179586476925286766559
 #define M_PI_VALUE 3.141592653589793238462643383280
-/* [rad] a vertex whose edges turn by less is a point on one straight edge (polygon.py's
- * MIN_TURN) */
-#define STRAIGHT_TURN 1e-9
-
-enum {
-    TRACE_CLOSED = 0,        /* bounded: the chain is the whole boundary */
-    TRACE_OPEN = 1,          /* the chain ends in a ray */
-    TRACE_RAY_AT_START = 2,  /* unbounded in the start direction: only a ray */
-    TRACE_EMPTY = 3,         /* M beta = b, beta >= 0 has no solution */
-    TRACE_PIVOT_LIMIT = -1,
-    TRACE_SINGULAR = -2,
-    TRACE_LOST_FEASIBILITY = -3
-};
-
-typedef struct {
-    int p;                       /* rows */
-    Py_ssize_t n;                /* real columns; artificial column n + i is e_i */
-    double *rows;                /* p x n, row i at rows + i n, sign-flipped so b >= 0 */
-    double *wx, *wy;             /* (n,) work: the reduced costs of a pass */
-    const double *lx, *ly;       /* (n,) the two rows of L */
-    double b[MAX_ROWS];          /* sign-flipped so that b >= 0 */
-    Py_ssize_t basis[MAX_ROWS];
-    unsigned char *is_basic;     /* (n + p,) */
-    double lu[MAX_ROWS * MAX_ROWS];
-    int perm[MAX_ROWS];
-    double x[MAX_ROWS];          /* basic values */
-    long pivots, max_pivots, passes;   /* passes: reduced-cost sweeps over the columns */
-    int bland;                   /* Bland's rule after a run of degenerate pivots */
-    double feasibility_tol, pivot_tol, angle_tol, flat_tol, noise_tol;
-} Tracer;
-
-/* Column j of [M | I] (row-flipped) into out[p]. */
-static void column_of(const Tracer *t, Py_ssize_t j, double *out)
-{
-    if (j < t->n) {
-        for (int i = 0; i < t->p; ++i) out[i] = t->rows[i * t->n + j];
-    } else {
-        memset(out, 0, (size_t)t->p * sizeof(double));
-        out[j - t->n] = 1.0;
-    }
-}
-
-/* LU factorization with partial pivoting of the basis matrix; 0 when singular. */
-static int factorize(Tracer *t)
-{
-    const int p = t->p;
-    double *a = t->lu, scale = 0.0, column[MAX_ROWS];
-    for (int k = 0; k < p; ++k) {
-        column_of(t, t->basis[k], column);
-        for (int i = 0; i < p; ++i) {
-            a[i * p + k] = column[i];
-            if (fabs(column[i]) > scale) scale = fabs(column[i]);
-        }
-    }
-    for (int i = 0; i < p; ++i) t->perm[i] = i;
-    for (int k = 0; k < p; ++k) {
-        int best = k;
-        for (int i = k + 1; i < p; ++i)
-            if (fabs(a[i * p + k]) > fabs(a[best * p + k])) best = i;
-        if (!(fabs(a[best * p + k]) > 1e-12 * scale)) return 0;
-        if (best != k) {
-            for (int c = 0; c < p; ++c) {
-                double swap = a[k * p + c];
-                a[k * p + c] = a[best * p + c];
-                a[best * p + c] = swap;
-            }
-            int swap = t->perm[k];
-            t->perm[k] = t->perm[best];
-            t->perm[best] = swap;
-        }
-        for (int i = k + 1; i < p; ++i) {
-            double factor = a[i * p + k] / a[k * p + k];
-            a[i * p + k] = factor;
-            for (int c = k + 1; c < p; ++c) a[i * p + c] -= factor * a[k * p + c];
-        }
-    }
-    return 1;
-}
-
-/* Solve B out = rhs with the factorization (P B = L U). */
-static void solve(const Tracer *t, const double *rhs, double *out)
-{
-    const int p = t->p;
-    const double *a = t->lu;
-    double z[MAX_ROWS];
-    for (int i = 0; i < p; ++i) {
-        double s = rhs[t->perm[i]];
-        for (int c = 0; c < i; ++c) s -= a[i * p + c] * z[c];
-        z[i] = s;
-    }
-    for (int i = p - 1; i >= 0; --i) {
-        double s = z[i];
-        for (int c = i + 1; c < p; ++c) s -= a[i * p + c] * out[c];
-        out[i] = s / a[i * p + i];
-    }
-}
-
-/* Solve B^T y = rhs (B^T = U^T L^T P). */
-static void solve_transposed(const Tracer *t, const double *rhs, double *y)
-{
-    const int p = t->p;
-    const double *a = t->lu;
-    double z[MAX_ROWS], w[MAX_ROWS];
-    for (int i = 0; i < p; ++i) {
-        double s = rhs[i];
-        for (int c = 0; c < i; ++c) s -= a[c * p + i] * z[c];
-        z[i] = s / a[i * p + i];
-    }
-    for (int i = p - 1; i >= 0; --i) {
-        double s = z[i];
-        for (int c = i + 1; c < p; ++c) s -= a[c * p + i] * w[c];
-        w[i] = s;
-    }
-    for (int i = 0; i < p; ++i) y[t->perm[i]] = w[i];
-}
-
-/* Refactorize and recompute the basic values; a TRACE_* error or 0. */
-static int refresh(Tracer *t)
-{
-    if (!factorize(t)) return TRACE_SINGULAR;
-    solve(t, t->b, t->x);
-    for (int i = 0; i < t->p; ++i) {
-        if (!(t->x[i] >= -t->feasibility_tol)) return TRACE_LOST_FEASIBILITY;
-        if (t->x[i] < 0.0) t->x[i] = 0.0;
-    }
-    return 0;
-}
-
-/* Primal ratio test for entering column j: the leaving basis position, or -1 for a ray.
- * Ties go to the smallest basic column index (Bland). */
-static int leaving_row(const Tracer *t, Py_ssize_t j)
-{
-    double column[MAX_ROWS] = {0.0}, alpha[MAX_ROWS], largest = 0.0, best_ratio = HUGE_VAL;
-    int best = -1;
-    column_of(t, j, column);
-    solve(t, column, alpha);
-    for (int i = 0; i < t->p; ++i)
-        if (fabs(alpha[i]) > largest) largest = fabs(alpha[i]);
-    for (int i = 0; i < t->p; ++i) {
-        if (!(alpha[i] > t->pivot_tol * largest)) continue;
-        double ratio = t->x[i] / alpha[i];
-        if (best < 0 || ratio < best_ratio - 1e-12 * (1.0 + best_ratio)) {
-            best = i;
-            best_ratio = ratio;
-        } else if (ratio <= best_ratio + 1e-12 * (1.0 + best_ratio)
-                   && t->basis[i] < t->basis[best]) {
-            best = i;
-            if (ratio < best_ratio) best_ratio = ratio;
-        }
-    }
-    return best;
-}
-
-static void pivot(Tracer *t, int row, Py_ssize_t entering)
-{
-    t->is_basic[t->basis[row]] = 0;
-    t->basis[row] = entering;
-    t->is_basic[entering] = 1;
-    t->pivots += 1;
-}
-
-/* Reduced costs of every real column in one vectorizable pass over the rows:
- * wx = lx - yx M, and wy = ly - yy M when lx is given (phase 1: wx = -yx M). */
-static void reduced_costs(Tracer *t, const double *yx, const double *lx, const double *yy,
-                          const double *ly)
-{
-    const Py_ssize_t n = t->n;
-    double *restrict wx = t->wx, *restrict wy = t->wy;
-    if (lx == NULL) {
-        for (Py_ssize_t j = 0; j < n; ++j) wx[j] = 0.0;
-        for (int i = 0; i < t->p; ++i) {
-            const double *restrict row = t->rows + i * n;
-            const double a = yx[i];
-            for (Py_ssize_t j = 0; j < n; ++j) wx[j] -= a * row[j];
-        }
-        return;
-    }
-    memcpy(wx, lx, (size_t)n * sizeof(double));
-    memcpy(wy, ly, (size_t)n * sizeof(double));
-    for (int i = 0; i < t->p; ++i) {
-        const double *restrict row = t->rows + i * n;
-        const double a = yx[i], c = yy[i];
-        for (Py_ssize_t j = 0; j < n; ++j) {
-            wx[j] -= a * row[j];
-            wy[j] -= c * row[j];
-        }
-    }
-}
-
-/* Phase 1: maximize -sum(artificials) from the all-artificial basis. Then drive the
- * artificials out where a real column can replace them; those left sit on redundant rows
- * (e.g. one contact point: the vertical moment is a combination of the forces). */
-static int phase_one(Tracer *t)
-{
-    const int p = t->p;
-    double cost[MAX_ROWS], y[MAX_ROWS], column[MAX_ROWS], alpha[MAX_ROWS];
-    int status;
-    for (int i = 0; i < p; ++i) {
-        t->basis[i] = t->n + i;
-        t->is_basic[t->n + i] = 1;
-    }
-    for (;;) {
-        if ((status = refresh(t)) != 0) return status;
-        for (int i = 0; i < p; ++i) cost[i] = t->basis[i] >= t->n ? -1.0 : 0.0;
-        solve_transposed(t, cost, y);
-        Py_ssize_t entering = -1;
-        double y_norm = 0.0;
-        for (int i = 0; i < p; ++i) y_norm += fabs(y[i]);
-        reduced_costs(t, y, NULL, NULL, NULL);
-        for (Py_ssize_t j = 0; j < t->n && entering < 0; ++j) {
-            if (t->is_basic[j]) continue;
-            double size = 0.0;
-            for (int i = 0; i < p; ++i) size += fabs(t->rows[i * t->n + j]);
-            if (t->wx[j] > 1e-11 * (1.0 + y_norm) * (1.0 + size)) entering = j;
-        }
-        if (entering < 0) break;
-        int row = leaving_row(t, entering);
-        if (row < 0) return TRACE_SINGULAR;   /* phase 1 is bounded: numerical trouble */
-        if (t->pivots >= t->max_pivots) return TRACE_PIVOT_LIMIT;
-        pivot(t, row, entering);
-    }
-    double infeasibility = 0.0;
-    for (int i = 0; i < p; ++i)
-        if (t->basis[i] >= t->n) infeasibility += t->x[i];
-    if (infeasibility > t->feasibility_tol) return TRACE_EMPTY;
-    for (int i = 0; i < p; ++i) {
-        if (t->basis[i] < t->n) continue;
-        Py_ssize_t replacement = -1;
-        double best = 1e-9;
-        for (Py_ssize_t j = 0; j < t->n; ++j) {
-            if (t->is_basic[j]) continue;
-            column_of(t, j, column);
-            solve(t, column, alpha);
-            double largest = 0.0;
-            for (int r = 0; r < p; ++r)
-                if (fabs(alpha[r]) > largest) largest = fabs(alpha[r]);
-            if (fabs(alpha[i]) > best * (1.0 + largest)) {
-                best = fabs(alpha[i]) / (1.0 + largest);
-                replacement = j;
-            }
-        }
-        if (replacement >= 0) {
-            if (t->pivots >= t->max_pivots) return TRACE_PIVOT_LIMIT;
-            pivot(t, i, replacement);
-            if ((status = refresh(t)) != 0) return status;
-        }
-    }
-    return 0;
-}
-
-/* The basic point L_B x_B (artificial columns have L = 0). */
-static void basic_point(const Tracer *t, double *px, double *py)
-{
-    double x = 0.0, y = 0.0;
-    for (int i = 0; i < t->p; ++i) {
-        Py_ssize_t j = t->basis[i];
-        if (j < t->n) {
-            x += t->lx[j] * t->x[i];
-            y += t->ly[j] * t->x[i];
-        }
-    }
-    *px = x;
-    *py = y;
-}
-
-typedef struct {
-    double *vertices;   /* 2 * capacity */
-    Py_ssize_t count, capacity;
-    double ray[2];
-} Chain;
-
-/* The boundary runs straight on at b (from a to c): b is no vertex. */
-static int straight(const double *a, const double *b, double cx, double cy)
-{
-    double ex = b[0] - a[0], ey = b[1] - a[1], fx = cx - b[0], fy = cy - b[1];
-    double cross = ex * fy - ey * fx, dot = ex * fx + ey * fy;
-    return dot > 0.0 && cross < STRAIGHT_TURN * hypot(ex, ey) * hypot(fx, fy);
-}
-
-static void append_vertex(Chain *chain, double x, double y, double tolerance)
-{
-    if (chain->count > 0) {
-        double dx = x - chain->vertices[2 * chain->count - 2];
-        double dy = y - chain->vertices[2 * chain->count - 1];
-        if (fabs(dx) <= tolerance && fabs(dy) <= tolerance) return;
-    }
-    if (chain->count >= 2 && straight(chain->vertices + 2 * chain->count - 4,
-                                      chain->vertices + 2 * chain->count - 2, x, y)) {
-        chain->vertices[2 * chain->count - 2] = x;      /* the last point was on an edge */
-        chain->vertices[2 * chain->count - 1] = y;
-        return;
-    }
-    if (chain->count >= chain->capacity) return;   /* capacity > max_pivots + 2 */
-    chain->vertices[2 * chain->count] = x;
-    chain->vertices[2 * chain->count + 1] = y;
-    chain->count += 1;
-}
-
-/* A closed chain ends where it began: drop the repeated first vertex, and the points
- * where the boundary runs straight on across the seam. */
-static int close_chain(Chain *chain, double tolerance)
-{
-    double *v = chain->vertices;
-    Py_ssize_t last = chain->count - 1;
-    if (last >= 1 && fabs(v[2 * last] - v[0]) <= tolerance
-        && fabs(v[2 * last + 1] - v[1]) <= tolerance)
-        chain->count = last;
-    while (chain->count >= 4) {
-        Py_ssize_t n = chain->count;
-        if (straight(v + 2 * (n - 2), v + 2 * (n - 1), v[0], v[1])) {
-            chain->count = n - 1;                       /* the last point */
-        } else if (straight(v + 2 * (n - 1), v, v[2], v[3])) {
-            memmove(v, v + 2, (size_t)(2 * (n - 1)) * sizeof(double));   /* the first */
-            chain->count = n - 1;
-        } else {
-            break;
-        }
-    }
-    return TRACE_CLOSED;
-}
-
-/* Phase 2 and the sweep.
- *
- * Each round optimizes one fixed direction d with the plain primal simplex (a column
- * enters when its reduced cost w . d exceeds a rounding-level threshold; Dantzig's rule,
- * Bland's after a run of degenerate pivots or of pivots within one round), records the
- * optimal basic point as a vertex, then finds the next event: the first direction, turning
- * counter-clockwise, orthogonal to some column's w. The next round's direction is that
- * event turned a little further (EVENT_TURN, or more for a nearly flat column, so that the
- * winner improves beyond rounding): a fixed objective per round, on which the simplex
- * cannot cycle. Vertices whose two edges differ by less than that turn are cut off, which
- * moves the boundary inwards by at most the edge length times the turn (~1e-9 m per m). */
-#define EVENT_TURN 1e-9
-
-static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol)
-{
-    const int p = t->p;
-    double cost_x[MAX_ROWS], cost_y[MAX_ROWS], yx[MAX_ROWS], yy[MAX_ROWS];
-    double turned = 0.0;
-    int started = 0, status, degenerate_run = 0, stalled = 0;
-    for (;;) {
-        if ((status = refresh(t)) != 0) return status;
-        t->passes += 1;
-        for (int i = 0; i < p; ++i) {
-            Py_ssize_t j = t->basis[i];
-            cost_x[i] = j < t->n ? t->lx[j] : 0.0;
-            cost_y[i] = j < t->n ? t->ly[j] : 0.0;
-        }
-        solve_transposed(t, cost_x, yx);
-        solve_transposed(t, cost_y, yy);
-        /* (normal, tangent) = (d, d rotated by +90 degrees) */
-        const double nx = dx, ny = dy, sx = -dy, sy = dx;
-        Py_ssize_t entering = -1, next = -1;
-        double entering_w[2] = {0.0, 0.0}, next_w[2] = {0.0, 0.0}, next_key = HUGE_VAL;
-        double entering_gain = 0.0;
-        reduced_costs(t, yx, t->lx, yy, t->ly);
-        for (Py_ssize_t j = 0; j < t->n; ++j) {
-            if (t->is_basic[j]) continue;
-            const double wx = t->wx[j], wy = t->wy[j];
-            double size = fabs(wx) + fabs(wy);
-            if (!(size > t->flat_tol)) continue;   /* this column never moves the point */
-            double along = wx * nx + wy * ny;          /* reduced cost at d */
-            if (along > t->angle_tol * size + t->noise_tol) {
-                if (entering < 0 || (!t->bland && along > entering_gain)) {
-                    entering = j;
-                    entering_w[0] = wx;
-                    entering_w[1] = wy;
-                    entering_gain = along;
-                }
-                continue;
-            }
-            /* the column becomes improving when d reaches (turning, -along) in the
-             * (normal, tangent) frame, an angle in [0, pi]; pseudo-angle 1 - x/(|x|+|y|)
-             * orders those angles without trigonometry */
-            double turning = wx * sx + wy * sy;
-            double across = -along > 0.0 ? -along : 0.0;
-            double key = 1.0 - turning / (fabs(turning) + across);
-            if (key < next_key) {
-                next_key = key;
-                next = j;
-                next_w[0] = across;
-                next_w[1] = turning;
-            }
-        }
-        if (entering >= 0) {
-            int row = leaving_row(t, entering);
-            if (row < 0) {                             /* a ray of Y along w */
-                chain->ray[0] = entering_w[0];
-                chain->ray[1] = entering_w[1];
-                if (!started) {                        /* unbounded at the start direction */
-                    chain->count = 0;
-                    return TRACE_RAY_AT_START;
-                }
-                double px, py;
-                basic_point(t, &px, &py);
-                append_vertex(chain, px, py, merge_tol);
-                return TRACE_OPEN;
-            }
-            if (t->pivots >= t->max_pivots) return TRACE_PIVOT_LIMIT;
-            degenerate_run = t->x[row] <= t->feasibility_tol ? degenerate_run + 1 : 0;
-            stalled += 1;
-            t->bland = degenerate_run > 2 * p || stalled > 4 * p;
-            pivot(t, row, entering);
-            continue;
-        }
-        /* optimal at d: the basic point is a vertex (or the whole region) */
-        double px, py;
-        basic_point(t, &px, &py);
-        append_vertex(chain, px, py, merge_tol);
-        started = 1;
-        if (next < 0) return TRACE_CLOSED;             /* optimal in every direction */
-        /* the event: d turned by the winner's angle in [0, pi] (0 when rounding already
-         * put d on it or past it) */
-        double norm = hypot(next_w[0], next_w[1]);
-        double step = atan2(next_w[0], next_w[1]);
-        double ex = dx * cos(step) - dy * sin(step), ey = dx * sin(step) + dy * cos(step);
-        double turn = EVENT_TURN;
-        if (2.0 * t->noise_tol > turn * norm) turn = 2.0 * t->noise_tol / norm;
-        if (turn > 1e-3) turn = 1e-3;
-        if (turned + step + turn >= TWO_PI) return close_chain(chain, merge_tol);
-        turned += step + turn;
-        stalled = 0;
-        degenerate_run = 0;
-        t->bland = 0;
-        dx = ex * cos(turn) - ey * sin(turn);
-        dy = ex * sin(turn) + ey * cos(turn);
-    }
-}
 
 /* ------------------------------------------------------------------ argument checks */
 
 /* A C-contiguous float64 buffer: (rows, columns) when ndim is 2, (columns,) when 1. */
-static int get_matrix(PyObject *object, const char *name, Py_buffer *view, int ndim,
+int kernel_get_matrix(PyObject *object, const char *name, Py_buffer *view, int ndim,
                       Py_ssize_t rows, Py_ssize_t columns, int writable)
 {
     int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
@@ -505,131 +58,11 @@ static int get_matrix(PyObject *object, const char *name, Py_buffer *view, int n
     return 1;
 }
 
-static int all_finite(const double *values, Py_ssize_t count)
+int kernel_all_finite(const double *values, Py_ssize_t count)
 {
     for (Py_ssize_t i = 0; i < count; ++i)
         if (!isfinite(values[i])) return 0;
     return 1;
-}
-
-/* ------------------------------------------------------------------ trace() */
-
-PyDoc_STRVAR(trace_doc,
-"trace(M, L, b, dx, dy, max_pivots) -> (status, vertices, ray, pivots, passes)\n\n"
-"Boundary of { L beta : M beta = b, beta >= 0 }, traced counter-clockwise from the\n"
-"vertex that maximizes (dx, dy) . L beta. M: (p, n) float64, 1 <= p <= 6; L: (2, n);\n"
-"b: (p,). status: 0 closed, 1 open (ends in ray), 2 unbounded at the start direction\n"
-"(ray only), 3 empty, <0 numerical failure (-1 pivot limit, -2 singular basis, -3\n"
-"lost feasibility). vertices: bytes of (v, 2) float64; ray: (x, y); pivots: simplex\n"
-"pivots (phase 1 included); passes: reduced-cost passes over the columns.");
-
-static PyObject *kernel_trace(PyObject *self, PyObject *args)
-{
-    PyObject *m_object, *l_object, *b_object;
-    double dx, dy;
-    long max_pivots;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "OOOddl", &m_object, &l_object, &b_object, &dx, &dy,
-                          &max_pivots))
-        return NULL;
-    if (!(isfinite(dx) && isfinite(dy)) || hypot(dx, dy) < 1e-300) {
-        PyErr_SetString(PyExc_ValueError, "direction: must be finite and non-zero");
-        return NULL;
-    }
-    if (max_pivots < 1 || max_pivots > 10000000L) {
-        PyErr_SetString(PyExc_ValueError, "max_pivots: expected 1..10000000");
-        return NULL;
-    }
-    Py_buffer m_view, l_view, b_view;
-    if (PyObject_GetBuffer(m_object, &m_view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) {
-        PyErr_Clear();
-        PyErr_SetString(PyExc_ValueError, "M: expected a C-contiguous float64 array");
-        return NULL;
-    }
-    if (m_view.ndim != 2 || m_view.shape == NULL) {
-        PyBuffer_Release(&m_view);
-        PyErr_SetString(PyExc_ValueError, "M: expected a 2-D array");
-        return NULL;
-    }
-    Py_ssize_t p = m_view.shape[0], n = m_view.shape[1];
-    PyBuffer_Release(&m_view);
-    if (p < 1 || p > MAX_ROWS || n < 1 || n > MAX_COLUMNS) {
-        PyErr_Format(PyExc_ValueError, "M: shape (%zd, %zd) outside (1..%d, 1..%d)", p, n,
-                     MAX_ROWS, MAX_COLUMNS);
-        return NULL;
-    }
-    if (!get_matrix(m_object, "M", &m_view, 2, p, n, 0)) return NULL;
-    if (!get_matrix(l_object, "L", &l_view, 2, 2, n, 0)) {
-        PyBuffer_Release(&m_view);
-        return NULL;
-    }
-    if (!get_matrix(b_object, "b", &b_view, 1, 0, p, 0)) {
-        PyBuffer_Release(&m_view);
-        PyBuffer_Release(&l_view);
-        return NULL;
-    }
-    const double *M = (const double *)m_view.buf, *L = (const double *)l_view.buf;
-    const double *b = (const double *)b_view.buf;
-    PyObject *result = NULL;
-    if (!all_finite(M, p * n) || !all_finite(L, 2 * n) || !all_finite(b, p)) {
-        PyErr_SetString(PyExc_ValueError, !all_finite(M, p * n) ? "M: contains NaN or inf"
-                        : !all_finite(L, 2 * n) ? "L: contains NaN or inf"
-                        : "b: contains NaN or inf");
-        goto release;
-    }
-    Tracer t;
-    memset(&t, 0, sizeof t);
-    t.p = (int)p;
-    t.n = n;
-    t.lx = L;
-    t.ly = L + n;
-    t.max_pivots = max_pivots;
-    Chain chain = {NULL, 0, 0, {0.0, 0.0}};
-    chain.capacity = (Py_ssize_t)max_pivots + 4;
-    t.rows = (double *)malloc((size_t)((p + 2) * n) * sizeof(double));
-    t.is_basic = (unsigned char *)calloc((size_t)(n + p), 1);
-    chain.vertices = (double *)malloc((size_t)chain.capacity * 2 * sizeof(double));
-    if (!t.rows || !t.is_basic || !chain.vertices) {
-        PyErr_NoMemory();
-        goto free_all;
-    }
-    double b_scale = 0.0, l_scale = 0.0;
-    for (int i = 0; i < t.p; ++i) {
-        double sign = b[i] < 0.0 ? -1.0 : 1.0;
-        t.b[i] = sign * b[i];
-        if (t.b[i] > b_scale) b_scale = t.b[i];
-        for (Py_ssize_t j = 0; j < n; ++j) t.rows[i * n + j] = sign * M[i * n + j];
-    }
-    t.wx = t.rows + p * n;
-    t.wy = t.wx + n;
-    for (Py_ssize_t j = 0; j < 2 * n; ++j)
-        if (fabs(L[j]) > l_scale) l_scale = fabs(L[j]);
-    t.feasibility_tol = 1e-10 * (1.0 + b_scale);
-    t.pivot_tol = 1e-9;
-    t.angle_tol = 1e-11;     /* below EVENT_TURN: an event's winner is improving */
-    t.flat_tol = 1e-10 * (1.0 + l_scale);
-    t.noise_tol = 1e-13 * (1.0 + l_scale);
-    double norm = hypot(dx, dy);
-    int status = phase_one(&t);
-    if (status == 0)
-        status = sweep(&t, dx / norm, dy / norm, &chain, 1e-12 * (1.0 + l_scale));
-    {
-        Py_ssize_t count = status >= 0 && status != TRACE_EMPTY ? chain.count : 0;
-        PyObject *vertices = PyBytes_FromStringAndSize((const char *)chain.vertices,
-                                                       count * 2 * (Py_ssize_t)sizeof(double));
-        if (vertices != NULL)
-            result = Py_BuildValue("(iN(dd)ll)", status, vertices, chain.ray[0],
-                                   chain.ray[1], t.pivots, t.passes);
-    }
-free_all:
-    free(t.rows);
-    free(t.is_basic);
-    free(chain.vertices);
-release:
-    PyBuffer_Release(&m_view);
-    PyBuffer_Release(&l_view);
-    PyBuffer_Release(&b_view);
-    return result;
 }
 
 /* ------------------------------------------------------------------ signed_distance() */
@@ -725,13 +158,13 @@ static int check_region(const double *rows, Py_ssize_t e, const double *pieces, 
         PyErr_SetString(PyExc_ValueError, "pieces: aligned needs one piece per row");
         return 0;
     }
-    if (!all_finite(rows, 3 * e)) {
+    if (!kernel_all_finite(rows, 3 * e)) {
         PyErr_SetString(PyExc_ValueError, "rows: contains NaN or inf");
         return 0;
     }
     for (Py_ssize_t i = 0; i < q; ++i) {
         const double *piece = pieces + 6 * i;
-        if (!all_finite(piece, 4) || isnan(piece[4]) || isnan(piece[5]) || piece[4] > piece[5]) {
+        if (!kernel_all_finite(piece, 4) || isnan(piece[4]) || isnan(piece[5]) || piece[4] > piece[5]) {
             PyErr_SetString(PyExc_ValueError,
                             "pieces: need finite starts and units, t_low <= t_high");
             return 0;
@@ -778,7 +211,7 @@ static PyObject *kernel_signed_distance(PyObject *self, PyObject *args)
             PyErr_Format(PyExc_ValueError, "%s: wrong number of dimensions", names[got]);
             break;
         }
-        if (!get_matrix(objects[got], names[got], &views[got], widths[got] ? 2 : 1,
+        if (!kernel_get_matrix(objects[got], names[got], &views[got], widths[got] ? 2 : 1,
                         lengths[got], widths[got] ? widths[got] : lengths[got], got == 3))
             break;
         if (widths[got] && lengths[got] > 0x7fffffff) {
@@ -800,7 +233,7 @@ static PyObject *kernel_signed_distance(PyObject *self, PyObject *args)
             goto release;
         }
         if (!check_region(rows, e, pieces, q, aligned)) goto release;
-        if (!all_finite(points, 2 * n)) {
+        if (!kernel_all_finite(points, 2 * n)) {
             PyErr_SetString(PyExc_ValueError, "points: contains NaN or inf");
             goto release;
         }
@@ -838,7 +271,7 @@ static int get_table(PyObject *object, const char *name, int width, Py_buffer *v
         PyErr_Format(PyExc_ValueError, "%s: expected a 2-D array", name);
         return 0;
     }
-    return get_matrix(object, name, view, 2, *count, width, 0);
+    return kernel_get_matrix(object, name, view, 2, *count, width, 0);
 }
 
 static void put_u32(unsigned char *out, uint32_t value)
@@ -1030,16 +463,16 @@ static PyObject *kernel_support_system(PyObject *self, PyObject *args)
     const Py_ssize_t rows[11] = {k, k, k, k, 0, k, 0, 4, 2, 0, 0};
     const Py_ssize_t columns[11] = {3, 3, 3, 3, k, 3, 3, n, n, 4, 2};
     for (; got < 11; ++got)
-        if (!get_matrix(objects[got], names[got], &views[got], ndims[got], rows[got],
+        if (!kernel_get_matrix(objects[got], names[got], &views[got], ndims[got], rows[got],
                         columns[got], got >= 7))
             goto release;
     const double *points = views[0].buf, *normals = views[1].buf, *tangents = views[2].buf;
     const double *bitangents = views[3].buf, *friction = views[4].buf;
     const double *offsets = views[5].buf, *origin = views[6].buf;
     double *M = views[7].buf, *L = views[8].buf, *b = views[9].buf, *c0 = views[10].buf;
-    if (!all_finite(points, 3 * k) || !all_finite(normals, 3 * k) || !all_finite(tangents, 3 * k)
-        || !all_finite(bitangents, 3 * k) || !all_finite(friction, k)
-        || !all_finite(offsets, 3 * k) || !all_finite(origin, 3)) {
+    if (!kernel_all_finite(points, 3 * k) || !kernel_all_finite(normals, 3 * k) || !kernel_all_finite(tangents, 3 * k)
+        || !kernel_all_finite(bitangents, 3 * k) || !kernel_all_finite(friction, k)
+        || !kernel_all_finite(offsets, 3 * k) || !kernel_all_finite(origin, 3)) {
         PyErr_SetString(PyExc_ValueError, "stance arrays: must be finite");
         goto release;
     }
@@ -1097,7 +530,7 @@ release:
 }
 
 static PyMethodDef kernel_methods[] = {
-    {"trace", kernel_trace, METH_VARARGS, trace_doc},
+    {"trace", kernel_trace, METH_VARARGS, kernel_trace_doc},   /* _tracer.c */
     {"signed_distance", kernel_signed_distance, METH_VARARGS, distance_doc},
     {"answer_query", kernel_answer_query, METH_VARARGS, answer_doc},
     {"support_system", kernel_support_system, METH_VARARGS, system_doc},

@@ -1,5 +1,7 @@
 /*
- * _kernel.h: the functions of _ipr_kernel.c that the _kernel module's method table lists.
+ * _kernel.h: what the _kernel module's C files share: the tracer (_tracer.c), IPR's
+ * functions (_ipr_kernel.c) that the method table in _kernel.c lists, and _kernel.c's
+ * argument checks.
  *
  * IPR's hot pieces (Section III of Del Prete, Tonneau, Mansard, ICRA 2016): the warm dual
  * simplex of LP (9), the clip of Y_out by one half-plane, the chord rule of Y_in and the
@@ -11,6 +13,16 @@
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+
+/* _kernel.c: a C-contiguous float64 buffer of shape (rows, columns) when ndim is 2,
+ * (columns,) when 1, writable if asked; 0 with a ValueError naming it otherwise */
+int kernel_get_matrix(PyObject *object, const char *name, Py_buffer *view, int ndim,
+                      Py_ssize_t rows, Py_ssize_t columns, int writable);
+int kernel_all_finite(const double *values, Py_ssize_t count);
+
+/* _tracer.c: the boundary of { L beta : M beta = b, beta >= 0 } */
+PyObject *kernel_trace(PyObject *self, PyObject *args);
+extern const char kernel_trace_doc[];
 
 PyObject *ipr_dual_simplex(PyObject *self, PyObject *args);
 PyObject *ipr_clip_outer(PyObject *self, PyObject *args);

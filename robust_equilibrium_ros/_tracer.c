@@ -1,0 +1,777 @@
+/*
+ * _tracer: the boundary of Y = { L beta : M beta = b, beta >= 0 }, part of the _kernel
+ * extension module (method table in _kernel.c, declarations in _kernel.h).
+ *
+ *   trace(M, L, b, dx, dy, max_pivots)   boundary of Y, counter-clockwise
+ *
+ * The Python wrapper (robust_equilibrium_ros/kernel.py) validates and documents the
+ * inputs; this file still checks every shape, dtype, stride and value it reads, so no
+ * input can make it read or write out of bounds. No third-party library.
+ *
+ * Tracing (the "rotating objective" parametric simplex). For a unit direction d, the
+ * support function of Y is the standard-form LP
+ *
+ *     h(d) = max (d_x L_x + d_y L_y) . beta   s.t.  M beta = b,  beta >= 0,
+ *
+ * (p <= 6 rows; for the support region, M = the 4 rows of V_w without the two horizontal
+ * moments, L = the two moment rows read as CoM coordinates; paper eq. (3) and LP (9)).
+ * With a basis B the reduced cost of column j is w_j . d, where
+ * w_j = L_j - L_B B^-1 M_j is a fixed 2-vector per basis: the basis stays optimal while
+ * w_j . d <= 0 for every column. Rotating d counter-clockwise, the next event is the
+ * first d that becomes orthogonal to some w_j; there column j enters (a primal simplex
+ * pivot), and the basic point moves along w_j: an edge of Y with outward normal d. So
+ * one pivot per edge traces the boundary, and a column without a leaving row is a ray
+ * of Y along w_j. Ties are broken lexicographically (optimal for d rotated by +eps) and by
+ * Bland's rule (smallest index enters, smallest basic index leaves), which cannot cycle
+ * at a fixed objective.
+ *
+ * Cost per pivot (issue 17). The basis inverse B^-1 (p x p, row-major) and the reduced
+ * costs w_j are carried from pivot to pivot by the rank-one (product form) step: with q
+ * entering at basis position r and rho = row r of the new B^-1,
+ *
+ *     w_j <- w_j - w_q (rho . M_j),
+ *
+ * one pass of p + 2 multiply-adds per column over the row-major M, which the compiler
+ * vectorizes; the pricing pass (reduced cost along d, the event angle) is a second
+ * branch-free loop, and a scalar scan picks the winners. Every REFACTOR_EVERY pivots
+ * (and after a small pivot element) the basis is factorized afresh (LU with partial
+ * pivoting), B^-1, the basic values and every reduced cost recomputed from the input, so
+ * rounding does not accumulate. The event's winner enters at once (no pricing pass
+ * between the event and its pivot), and the direction turns without trigonometry.
+ */
+#include "_kernel.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MAX_ROWS 6
+#define MAX_COLUMNS 100000
+
+/* The column loops are compiled twice on x86-64 with GCC (AVX2, and the baseline SSE2),
+ * the CPU picking one at load time: same IEEE operations element by element (C99 does
+ * not contract a * b + c into an FMA), so the same answers, on twice as many columns per
+ * instruction. Other compilers and machines get the portable loop. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define COLUMN_LOOP __attribute__((target_clones("avx2", "default")))
+#else
+#define COLUMN_LOOP
+#endif
+/* pivots between two fresh factorizations of the basis */
+#define REFACTOR_EVERY 16
+/* [rad] a vertex whose edges turn by less is a point on one straight edge (polygon.py's
+ * MIN_TURN) */
+#define STRAIGHT_TURN 1e-9
+
+enum {
+    TRACE_CLOSED = 0,        /* bounded: the chain is the whole boundary */
+    TRACE_OPEN = 1,          /* the chain ends in a ray */
+    TRACE_RAY_AT_START = 2,  /* unbounded in the start direction: only a ray */
+    TRACE_EMPTY = 3,         /* M beta = b, beta >= 0 has no solution */
+    TRACE_PIVOT_LIMIT = -1,
+    TRACE_SINGULAR = -2,
+    TRACE_LOST_FEASIBILITY = -3
+};
+
+typedef struct {
+    int p;                       /* rows */
+    Py_ssize_t n;                /* real columns; artificial column n + i is e_i */
+    double *rows;                /* p x n, row i at rows + i n, sign-flipped so b >= 0 */
+    double *wx, *wy;             /* (n,) the reduced costs of the current basis */
+    double *key, *row;           /* (n,) pricing work: scores, a row of B^-1 M */
+    double *size;                /* (n,) sum_i |M_ij| (phase 1's threshold) */
+    const double *lx, *ly;       /* (n,) the two rows of L */
+    double b[MAX_ROWS];          /* sign-flipped so that b >= 0 */
+    Py_ssize_t basis[MAX_ROWS];
+    unsigned char *is_basic;     /* (n + p,) */
+    double lu[MAX_ROWS * MAX_ROWS];
+    int perm[MAX_ROWS];
+    double inverse[MAX_ROWS * MAX_ROWS];   /* B^-1, row-major */
+    double x[MAX_ROWS];          /* basic values */
+    int since_refactor;          /* pivots since the last fresh factorization */
+    long pivots, max_pivots, passes;   /* passes: pricing passes over the columns */
+    int bland;                   /* Bland's rule after a run of degenerate pivots */
+    double feasibility_tol, pivot_tol, angle_tol, flat_tol, noise_tol;
+} Tracer;
+
+/* ------------------------------------------------------------------ the basis */
+
+/* Column j of [M | I] (row-flipped) into out[p]. */
+static void column_of(const Tracer *t, Py_ssize_t j, double *out)
+{
+    if (j < t->n) {
+        for (int i = 0; i < t->p; ++i) out[i] = t->rows[i * t->n + j];
+    } else {
+        memset(out, 0, (size_t)t->p * sizeof(double));
+        out[j - t->n] = 1.0;
+    }
+}
+
+/* LU factorization with partial pivoting of the basis matrix; 0 when singular. */
+static int factorize(Tracer *t)
+{
+    const int p = t->p;
+    double *a = t->lu, scale = 0.0, column[MAX_ROWS];
+    for (int k = 0; k < p; ++k) {
+        column_of(t, t->basis[k], column);
+        for (int i = 0; i < p; ++i) {
+            a[i * p + k] = column[i];
+            if (fabs(column[i]) > scale) scale = fabs(column[i]);
+        }
+    }
+    for (int i = 0; i < p; ++i) t->perm[i] = i;
+    for (int k = 0; k < p; ++k) {
+        int best = k;
+        for (int i = k + 1; i < p; ++i)
+            if (fabs(a[i * p + k]) > fabs(a[best * p + k])) best = i;
+        if (!(fabs(a[best * p + k]) > 1e-12 * scale)) return 0;
+        if (best != k) {
+            for (int c = 0; c < p; ++c) {
+                double swap = a[k * p + c];
+                a[k * p + c] = a[best * p + c];
+                a[best * p + c] = swap;
+            }
+            int swap = t->perm[k];
+            t->perm[k] = t->perm[best];
+            t->perm[best] = swap;
+        }
+        for (int i = k + 1; i < p; ++i) {
+            double factor = a[i * p + k] / a[k * p + k];
+            a[i * p + k] = factor;
+            for (int c = k + 1; c < p; ++c) a[i * p + c] -= factor * a[k * p + c];
+        }
+    }
+    return 1;
+}
+
+/* Solve B out = rhs with the factorization (P B = L U). */
+static void solve(const Tracer *t, const double *rhs, double *out)
+{
+    const int p = t->p;
+    const double *a = t->lu;
+    double z[MAX_ROWS];
+    for (int i = 0; i < p; ++i) {
+        double s = rhs[t->perm[i]];
+        for (int c = 0; c < i; ++c) s -= a[i * p + c] * z[c];
+        z[i] = s;
+    }
+    for (int i = p - 1; i >= 0; --i) {
+        double s = z[i];
+        for (int c = i + 1; c < p; ++c) s -= a[i * p + c] * out[c];
+        out[i] = s / a[i * p + i];
+    }
+}
+
+/* A fresh factorization: B^-1 (column by column) and the basic values from the input;
+ * a TRACE_* error or 0. */
+static int refactor(Tracer *t)
+{
+    const int p = t->p;
+    double unit[MAX_ROWS], column[MAX_ROWS];
+    if (!factorize(t)) return TRACE_SINGULAR;
+    for (int k = 0; k < p; ++k) {
+        memset(unit, 0, sizeof unit);
+        unit[k] = 1.0;
+        solve(t, unit, column);
+        for (int i = 0; i < p; ++i) t->inverse[i * p + k] = column[i];
+    }
+    solve(t, t->b, t->x);
+    for (int i = 0; i < p; ++i) {
+        if (!(t->x[i] >= -t->feasibility_tol)) return TRACE_LOST_FEASIBILITY;
+        if (t->x[i] < 0.0) t->x[i] = 0.0;
+    }
+    t->since_refactor = 0;
+    return 0;
+}
+
+/* alpha = B^-1 (column j of [M | I]). */
+static void basis_solve(const Tracer *t, Py_ssize_t j, double *alpha)
+{
+    const int p = t->p;
+    double column[MAX_ROWS];
+    column_of(t, j, column);
+    for (int i = 0; i < p; ++i) {
+        double s = 0.0;
+        for (int k = 0; k < p; ++k) s += t->inverse[i * p + k] * column[k];
+        alpha[i] = s;
+    }
+}
+
+/* Primal ratio test for an entering column with B^-1 column alpha: the leaving basis
+ * position, or -1 for a ray. Ties go to the smallest basic column index (Bland). */
+static int leaving_row(const Tracer *t, const double *alpha)
+{
+    double largest = 0.0, best_ratio = HUGE_VAL;
+    int best = -1;
+    for (int i = 0; i < t->p; ++i)
+        if (fabs(alpha[i]) > largest) largest = fabs(alpha[i]);
+    for (int i = 0; i < t->p; ++i) {
+        if (!(alpha[i] > t->pivot_tol * largest)) continue;
+        double ratio = t->x[i] / alpha[i];
+        if (best < 0 || ratio < best_ratio - 1e-12 * (1.0 + best_ratio)) {
+            best = i;
+            best_ratio = ratio;
+        } else if (ratio <= best_ratio + 1e-12 * (1.0 + best_ratio)
+                   && t->basis[i] < t->basis[best]) {
+            best = i;
+            if (ratio < best_ratio) best_ratio = ratio;
+        }
+    }
+    return best;
+}
+
+/* Column `entering` replaces basis position `row` (alpha = B^-1 of its column): B^-1
+ * and the basic values by the rank-one step, or afresh every REFACTOR_EVERY pivots and
+ * after a small pivot element. *fresh says which; a TRACE_* error or 0. */
+static int pivot(Tracer *t, int row, Py_ssize_t entering, const double *alpha, int *fresh)
+{
+    const int p = t->p;
+    double largest = 0.0, *inv = t->inverse;
+    for (int i = 0; i < p; ++i)
+        if (fabs(alpha[i]) > largest) largest = fabs(alpha[i]);
+    t->is_basic[t->basis[row]] = 0;
+    t->basis[row] = entering;
+    t->is_basic[entering] = 1;
+    t->pivots += 1;
+    t->since_refactor += 1;
+    if (t->since_refactor >= REFACTOR_EVERY || fabs(alpha[row]) < 1e-3 * largest) {
+        *fresh = 1;
+        return refactor(t);
+    }
+    *fresh = 0;
+    const double scale = 1.0 / alpha[row];
+    for (int k = 0; k < p; ++k) inv[row * p + k] *= scale;
+    t->x[row] *= scale;
+    for (int i = 0; i < p; ++i) {
+        if (i == row || alpha[i] == 0.0) continue;
+        const double f = alpha[i];
+        for (int k = 0; k < p; ++k) inv[i * p + k] -= f * inv[row * p + k];
+        t->x[i] -= f * t->x[row];
+    }
+    for (int i = 0; i < p; ++i) {
+        if (!(t->x[i] >= -t->feasibility_tol)) {   /* confirm on a fresh factorization */
+            *fresh = 1;
+            return refactor(t);
+        }
+        if (t->x[i] < 0.0) t->x[i] = 0.0;
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------------ reduced costs */
+
+/* out = y M over the real columns, one vectorizable pass per row. */
+COLUMN_LOOP static void times_rows(const Tracer *t, const double *y, double *restrict out)
+{
+    const Py_ssize_t n = t->n;
+    memset(out, 0, (size_t)n * sizeof(double));
+    for (int i = 0; i < t->p; ++i) {
+        const double *restrict row = t->rows + i * n;
+        const double a = y[i];
+        if (a == 0.0) continue;
+        for (Py_ssize_t j = 0; j < n; ++j) out[j] += a * row[j];
+    }
+}
+
+/* Basic columns have w = 0 exactly (rounding would leave ~1e-17): never priced. */
+static void zero_basic(Tracer *t)
+{
+    for (int i = 0; i < t->p; ++i)
+        if (t->basis[i] < t->n) t->wx[t->basis[i]] = t->wy[t->basis[i]] = 0.0;
+}
+
+/* w = L - L_B B^-1 M from the input. */
+COLUMN_LOOP static void fresh_costs(Tracer *t)
+{
+    const int p = t->p;
+    const Py_ssize_t n = t->n;
+    double yx[MAX_ROWS], yy[MAX_ROWS];
+    for (int k = 0; k < p; ++k) {
+        double sx = 0.0, sy = 0.0;
+        for (int i = 0; i < p; ++i) {
+            Py_ssize_t j = t->basis[i];
+            if (j >= n) continue;
+            sx += t->lx[j] * t->inverse[i * p + k];
+            sy += t->ly[j] * t->inverse[i * p + k];
+        }
+        yx[k] = sx;
+        yy[k] = sy;
+    }
+    double *restrict wx = t->wx, *restrict wy = t->wy;
+    memcpy(wx, t->lx, (size_t)n * sizeof(double));
+    memcpy(wy, t->ly, (size_t)n * sizeof(double));
+    for (int i = 0; i < p; ++i) {
+        const double *restrict row = t->rows + i * n;
+        const double a = yx[i], c = yy[i];
+        for (Py_ssize_t j = 0; j < n; ++j) {
+            wx[j] -= a * row[j];
+            wy[j] -= c * row[j];
+        }
+    }
+    zero_basic(t);
+}
+
+/* After column q (reduced cost (qx, qy)) entered at basis position r: the rank-one step
+ * w_j -= w_q (rho . M_j), rho = row r of the new B^-1, in one pass (p = 4, pp's
+ * systems, unrolled) or one pass per row. */
+COLUMN_LOOP static void update_costs(Tracer *t, int r, double qx, double qy)
+{
+    const Py_ssize_t n = t->n;
+    const double *rho = t->inverse + r * t->p;
+    double *restrict wx = t->wx, *restrict wy = t->wy;
+    if (t->p == 4) {
+        const double *restrict m0 = t->rows, *restrict m1 = m0 + n, *restrict m2 = m1 + n;
+        const double *restrict m3 = m2 + n;
+        const double r0 = rho[0], r1 = rho[1], r2 = rho[2], r3 = rho[3];
+        for (Py_ssize_t j = 0; j < n; ++j) {
+            const double a = r0 * m0[j] + r1 * m1[j] + r2 * m2[j] + r3 * m3[j];
+            wx[j] -= qx * a;
+            wy[j] -= qy * a;
+        }
+    } else {
+        times_rows(t, rho, t->row);
+        const double *restrict a = t->row;
+        for (Py_ssize_t j = 0; j < n; ++j) {
+            wx[j] -= qx * a[j];
+            wy[j] -= qy * a[j];
+        }
+    }
+    zero_basic(t);
+}
+
+typedef struct {
+    Py_ssize_t entering, next;   /* -1: none */
+    double across, turning;      /* the event of `next` in the (normal, tangent) frame */
+} Pricing;
+
+/* One pricing pass at direction (nx, ny): an improving column to enter (Dantzig's largest
+ * reduced cost, or Bland's smallest index), else the next event: the first column whose
+ * reduced cost turns positive as d turns counter-clockwise. The event of column j is at
+ * the angle (turning, across) in the (normal, tangent) frame, in [0, pi]; the
+ * pseudo-angle 1 - x/(|x|+|y|) in [0, 2] orders those angles without trigonometry.
+ *
+ * One score per column, so that one scan finds both: -(reduced cost) < 0 for an
+ * improving column (the smallest is Dantzig's choice), the event's pseudo-angle for the
+ * others, +inf for a column that never moves the point (|w| <= flat_tol). */
+COLUMN_LOOP static Pricing price(Tracer *t, double nx, double ny)
+{
+    const Py_ssize_t n = t->n;
+    const double sx = -ny, sy = nx;
+    const double angle_tol = t->angle_tol, noise_tol = t->noise_tol, flat_tol = t->flat_tol;
+    const double *restrict wx = t->wx, *restrict wy = t->wy;
+    double *restrict score = t->key;
+    t->passes += 1;
+    for (Py_ssize_t j = 0; j < n; ++j) {      /* selects of doubles, no branch: vectorized */
+        const double size = fabs(wx[j]) + fabs(wy[j]);
+        const double along = wx[j] * nx + wy[j] * ny;
+        const double turning = wx[j] * sx + wy[j] * sy;
+        const double across = along < 0.0 ? -along : 0.0;
+        const double angle = 1.0 - turning / (fabs(turning) + across);
+        const double margin = along - (angle_tol * size + noise_tol);
+        const double value = margin > 0.0 ? -along : angle;
+        score[j] = size > flat_tol ? value : HUGE_VAL;
+    }
+    Pricing out = {-1, -1, 0.0, 0.0};
+    Py_ssize_t best = -1;
+    if (t->bland) {
+        for (Py_ssize_t j = 0; j < n; ++j)
+            if (score[j] < 0.0) {
+                out.entering = j;
+                return out;
+            }
+    }
+    /* two interleaved running minima (first index on ties), merged */
+    double low0 = HUGE_VAL, low1 = HUGE_VAL;
+    Py_ssize_t at0 = -1, at1 = -1, j = 0;
+    for (; j + 1 < n; j += 2) {
+        if (score[j] < low0) {
+            low0 = score[j];
+            at0 = j;
+        }
+        if (score[j + 1] < low1) {
+            low1 = score[j + 1];
+            at1 = j + 1;
+        }
+    }
+    if (j < n && score[j] < low0) {
+        low0 = score[j];
+        at0 = j;
+    }
+    best = (low1 < low0 || (low1 == low0 && at1 >= 0 && at1 < at0)) ? at1 : at0;
+    if (best < 0 || !(score[best] < HUGE_VAL)) return out;
+    if (score[best] < 0.0) {
+        out.entering = best;
+        return out;
+    }
+    const double along = wx[best] * nx + wy[best] * ny;
+    out.next = best;
+    out.across = along < 0.0 ? -along : 0.0;
+    out.turning = wx[best] * sx + wy[best] * sy;
+    return out;
+}
+
+/* ------------------------------------------------------------------ phase 1 */
+
+/* Phase 1: maximize -sum(artificials) from the all-artificial basis. Then drive the
+ * artificials out where a real column can replace them; those left sit on redundant rows
+ * (e.g. one contact point: the vertical moment is a combination of the forces). */
+static int phase_one(Tracer *t)
+{
+    const int p = t->p;
+    const Py_ssize_t n = t->n;
+    double y[MAX_ROWS], alpha[MAX_ROWS];
+    int status, fresh;
+    for (int i = 0; i < p; ++i) {
+        t->basis[i] = n + i;
+        t->is_basic[n + i] = 1;
+    }
+    if ((status = refactor(t)) != 0) return status;
+    for (;;) {
+        double y_norm = 0.0;
+        for (int k = 0; k < p; ++k) {     /* y = -(1 on artificial rows) B^-1 */
+            double s = 0.0;
+            for (int i = 0; i < p; ++i)
+                if (t->basis[i] >= n) s -= t->inverse[i * p + k];
+            y[k] = -s;            /* reduced costs -y_cost M = +(sum_art B^-1) M */
+            y_norm += fabs(s);
+        }
+        times_rows(t, y, t->row);
+        Py_ssize_t entering = -1;
+        const double threshold = 1e-11 * (1.0 + y_norm);
+        for (Py_ssize_t j = 0; j < n; ++j)
+            if (!t->is_basic[j] && t->row[j] > threshold * (1.0 + t->size[j])) {
+                entering = j;
+                break;
+            }
+        if (entering < 0) break;
+        basis_solve(t, entering, alpha);
+        int row = leaving_row(t, alpha);
+        if (row < 0) return TRACE_SINGULAR;   /* phase 1 is bounded: numerical trouble */
+        if (t->pivots >= t->max_pivots) return TRACE_PIVOT_LIMIT;
+        if ((status = pivot(t, row, entering, alpha, &fresh)) != 0) return status;
+    }
+    double infeasibility = 0.0;
+    for (int i = 0; i < p; ++i)
+        if (t->basis[i] >= n) infeasibility += t->x[i];
+    if (infeasibility > t->feasibility_tol) return TRACE_EMPTY;
+    for (int i = 0; i < p; ++i) {
+        if (t->basis[i] < n) continue;
+        Py_ssize_t replacement = -1;
+        double best = 1e-9;
+        for (Py_ssize_t j = 0; j < n; ++j) {
+            if (t->is_basic[j]) continue;
+            basis_solve(t, j, alpha);
+            double largest = 0.0;
+            for (int r = 0; r < p; ++r)
+                if (fabs(alpha[r]) > largest) largest = fabs(alpha[r]);
+            if (fabs(alpha[i]) > best * (1.0 + largest)) {
+                best = fabs(alpha[i]) / (1.0 + largest);
+                replacement = j;
+            }
+        }
+        if (replacement >= 0) {
+            if (t->pivots >= t->max_pivots) return TRACE_PIVOT_LIMIT;
+            basis_solve(t, replacement, alpha);
+            if ((status = pivot(t, i, replacement, alpha, &fresh)) != 0) return status;
+        }
+    }
+    return refactor(t);
+}
+
+/* ------------------------------------------------------------------ the chain */
+
+/* The basic point L_B x_B (artificial columns have L = 0). */
+static void basic_point(const Tracer *t, double *px, double *py)
+{
+    double x = 0.0, y = 0.0;
+    for (int i = 0; i < t->p; ++i) {
+        Py_ssize_t j = t->basis[i];
+        if (j < t->n) {
+            x += t->lx[j] * t->x[i];
+            y += t->ly[j] * t->x[i];
+        }
+    }
+    *px = x;
+    *py = y;
+}
+
+typedef struct {
+    double *vertices;   /* 2 * capacity */
+    Py_ssize_t count, capacity;
+    double ray[2];
+} Chain;
+
+/* The boundary runs straight on at b (from a to c): b is no vertex. */
+static int straight(const double *a, const double *b, double cx, double cy)
+{
+    double ex = b[0] - a[0], ey = b[1] - a[1], fx = cx - b[0], fy = cy - b[1];
+    double cross = ex * fy - ey * fx, dot = ex * fx + ey * fy;
+    /* |e| |f| as one square root (vertices lie within ~1e4 m: no overflow) */
+    return dot > 0.0 && cross < STRAIGHT_TURN * sqrt((ex * ex + ey * ey) * (fx * fx + fy * fy));
+}
+
+static void append_vertex(Chain *chain, double x, double y, double tolerance)
+{
+    if (chain->count > 0) {
+        double dx = x - chain->vertices[2 * chain->count - 2];
+        double dy = y - chain->vertices[2 * chain->count - 1];
+        if (fabs(dx) <= tolerance && fabs(dy) <= tolerance) return;
+    }
+    if (chain->count >= 2 && straight(chain->vertices + 2 * chain->count - 4,
+                                      chain->vertices + 2 * chain->count - 2, x, y)) {
+        chain->vertices[2 * chain->count - 2] = x;      /* the last point was on an edge */
+        chain->vertices[2 * chain->count - 1] = y;
+        return;
+    }
+    if (chain->count >= chain->capacity) return;   /* capacity > max_pivots + 2 */
+    chain->vertices[2 * chain->count] = x;
+    chain->vertices[2 * chain->count + 1] = y;
+    chain->count += 1;
+}
+
+/* A closed chain ends where it began: drop the repeated first vertex, and the points
+ * where the boundary runs straight on across the seam. */
+static int close_chain(Chain *chain, double tolerance)
+{
+    double *v = chain->vertices;
+    Py_ssize_t last = chain->count - 1;
+    if (last >= 1 && fabs(v[2 * last] - v[0]) <= tolerance
+        && fabs(v[2 * last + 1] - v[1]) <= tolerance)
+        chain->count = last;
+    while (chain->count >= 4) {
+        Py_ssize_t n = chain->count;
+        if (straight(v + 2 * (n - 2), v + 2 * (n - 1), v[0], v[1])) {
+            chain->count = n - 1;                       /* the last point */
+        } else if (straight(v + 2 * (n - 1), v, v[2], v[3])) {
+            memmove(v, v + 2, (size_t)(2 * (n - 1)) * sizeof(double));   /* the first */
+            chain->count = n - 1;
+        } else {
+            break;
+        }
+    }
+    return TRACE_CLOSED;
+}
+
+/* ------------------------------------------------------------------ the sweep */
+
+/* Counter-clockwise pseudo-angle in [0, 4) of (x, y) (a monotone stand-in for atan2). */
+static double pseudo_angle(double x, double y)
+{
+    double r = x / (fabs(x) + fabs(y));
+    return y >= 0.0 ? 1.0 - r : 3.0 + r;
+}
+
+/* Phase 2 and the sweep.
+ *
+ * Each round optimizes one fixed direction d with the plain primal simplex (a column
+ * enters when its reduced cost w . d exceeds a rounding-level threshold; Dantzig's rule,
+ * Bland's after a run of degenerate pivots or of pivots within one round), records the
+ * optimal basic point as a vertex, then finds the next event: the first direction, turning
+ * counter-clockwise, orthogonal to some column's w. The next round's direction is that
+ * event turned a little further (EVENT_TURN, or more for a nearly flat column, so that the
+ * winner improves beyond rounding): a fixed objective per round, on which the simplex
+ * cannot cycle. The event's winner, improving there, enters first. Vertices whose two
+ * edges differ by less than that turn are cut off, which moves the boundary inwards by at
+ * most the edge length times the turn (~1e-9 m per m). The sweep ends when d passes the
+ * start direction again (one full turn, followed by its pseudo-angle). */
+#define EVENT_TURN 1e-9
+
+static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol)
+{
+    const int p = t->p;
+    const double start_x = dx, start_y = dy;
+    double alpha[MAX_ROWS], turned = 0.0;
+    int started = 0, status, degenerate_run = 0, stalled = 0, fresh;
+    Py_ssize_t pending = -1;      /* the event's winner, to enter before any pricing */
+    fresh_costs(t);
+    for (;;) {
+        Pricing choice = {pending, -1, 0.0, 0.0};
+        if (pending < 0) choice = price(t, dx, dy);
+        pending = -1;
+        if (choice.entering >= 0) {
+            const Py_ssize_t q = choice.entering;
+            const double qx = t->wx[q], qy = t->wy[q];
+            basis_solve(t, q, alpha);
+            int row = leaving_row(t, alpha);
+            if (row < 0) {                             /* a ray of Y along w */
+                chain->ray[0] = qx;
+                chain->ray[1] = qy;
+                if (!started) {                        /* unbounded at the start direction */
+                    chain->count = 0;
+                    return TRACE_RAY_AT_START;
+                }
+                double px, py;
+                basic_point(t, &px, &py);
+                append_vertex(chain, px, py, merge_tol);
+                return TRACE_OPEN;
+            }
+            if (t->pivots >= t->max_pivots) return TRACE_PIVOT_LIMIT;
+            degenerate_run = t->x[row] <= t->feasibility_tol ? degenerate_run + 1 : 0;
+            stalled += 1;
+            t->bland = degenerate_run > 2 * p || stalled > 4 * p;
+            if ((status = pivot(t, row, q, alpha, &fresh)) != 0) return status;
+            if (fresh) fresh_costs(t);
+            else update_costs(t, row, qx, qy);
+            continue;
+        }
+        /* optimal at d: the basic point is a vertex (or the whole region) */
+        double px, py;
+        basic_point(t, &px, &py);
+        append_vertex(chain, px, py, merge_tol);
+        started = 1;
+        if (choice.next < 0) return TRACE_CLOSED;      /* optimal in every direction */
+        /* the event: d turned to (turning, across) in the (d, d rotated +90 degrees)
+         * frame, an angle in [0, pi] (0 when rounding already put d on it or past it) */
+        const double norm = choice.across < 1e150 && fabs(choice.turning) < 1e150
+            ? sqrt(choice.across * choice.across + choice.turning * choice.turning)
+            : hypot(choice.across, choice.turning);    /* hypot only where squares overflow */
+        const double c = choice.turning / norm, s = choice.across / norm;
+        const double ex = dx * c - dy * s, ey = dx * s + dy * c;
+        double turn = EVENT_TURN;
+        if (2.0 * t->noise_tol > turn * norm) turn = 2.0 * t->noise_tol / norm;
+        if (turn > 1e-3) turn = 1e-3;
+        /* turned by atan(turn) (turn <= 1e-3: the same angle to 3e-7 of itself) */
+        const double scale = 1.0 / sqrt(1.0 + turn * turn);
+        const double nx = (ex - turn * ey) * scale, ny = (ey + turn * ex) * scale;
+        const double angle = pseudo_angle(nx * start_x + ny * start_y,
+                                          ny * start_x - nx * start_y);
+        if (angle < turned - 1.0) return close_chain(chain, merge_tol);   /* a full turn */
+        turned = angle;
+        stalled = 0;
+        degenerate_run = 0;
+        t->bland = 0;
+        dx = nx;
+        dy = ny;
+        const double wx = t->wx[choice.next], wy = t->wy[choice.next];
+        if (wx * dx + wy * dy > t->angle_tol * (fabs(wx) + fabs(wy)) + t->noise_tol)
+            pending = choice.next;
+    }
+}
+
+/* ------------------------------------------------------------------ trace() */
+
+const char kernel_trace_doc[] =
+"trace(M, L, b, dx, dy, max_pivots) -> (status, vertices, ray, pivots, passes)\n\n"
+"Boundary of { L beta : M beta = b, beta >= 0 }, traced counter-clockwise from the\n"
+"vertex that maximizes (dx, dy) . L beta. M: (p, n) float64, 1 <= p <= 6; L: (2, n);\n"
+"b: (p,). status: 0 closed, 1 open (ends in ray), 2 unbounded at the start direction\n"
+"(ray only), 3 empty, <0 numerical failure (-1 pivot limit, -2 singular basis, -3\n"
+"lost feasibility). vertices: bytes of (v, 2) float64; ray: (x, y); pivots: simplex\n"
+"pivots (phase 1 included); passes: pricing passes over the columns.";
+
+PyObject *kernel_trace(PyObject *self, PyObject *args)
+{
+    PyObject *m_object, *l_object, *b_object;
+    double dx, dy;
+    long max_pivots;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOddl", &m_object, &l_object, &b_object, &dx, &dy,
+                          &max_pivots))
+        return NULL;
+    if (!(isfinite(dx) && isfinite(dy)) || hypot(dx, dy) < 1e-300) {
+        PyErr_SetString(PyExc_ValueError, "direction: must be finite and non-zero");
+        return NULL;
+    }
+    if (max_pivots < 1 || max_pivots > 10000000L) {
+        PyErr_SetString(PyExc_ValueError, "max_pivots: expected 1..10000000");
+        return NULL;
+    }
+    Py_buffer m_view, l_view, b_view;
+    if (PyObject_GetBuffer(m_object, &m_view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) {
+        PyErr_Clear();
+        PyErr_SetString(PyExc_ValueError, "M: expected a C-contiguous float64 array");
+        return NULL;
+    }
+    if (m_view.ndim != 2 || m_view.shape == NULL) {
+        PyBuffer_Release(&m_view);
+        PyErr_SetString(PyExc_ValueError, "M: expected a 2-D array");
+        return NULL;
+    }
+    Py_ssize_t p = m_view.shape[0], n = m_view.shape[1];
+    PyBuffer_Release(&m_view);
+    if (p < 1 || p > MAX_ROWS || n < 1 || n > MAX_COLUMNS) {
+        PyErr_Format(PyExc_ValueError, "M: shape (%zd, %zd) outside (1..%d, 1..%d)", p, n,
+                     MAX_ROWS, MAX_COLUMNS);
+        return NULL;
+    }
+    if (!kernel_get_matrix(m_object, "M", &m_view, 2, p, n, 0)) return NULL;
+    if (!kernel_get_matrix(l_object, "L", &l_view, 2, 2, n, 0)) {
+        PyBuffer_Release(&m_view);
+        return NULL;
+    }
+    if (!kernel_get_matrix(b_object, "b", &b_view, 1, 0, p, 0)) {
+        PyBuffer_Release(&m_view);
+        PyBuffer_Release(&l_view);
+        return NULL;
+    }
+    const double *M = (const double *)m_view.buf, *L = (const double *)l_view.buf;
+    const double *b = (const double *)b_view.buf;
+    PyObject *result = NULL;
+    if (!kernel_all_finite(M, p * n) || !kernel_all_finite(L, 2 * n)
+        || !kernel_all_finite(b, p)) {
+        PyErr_SetString(PyExc_ValueError, !kernel_all_finite(M, p * n) ? "M: contains NaN or inf"
+                        : !kernel_all_finite(L, 2 * n) ? "L: contains NaN or inf"
+                        : "b: contains NaN or inf");
+        goto release;
+    }
+    Tracer t;
+    memset(&t, 0, sizeof t);
+    t.p = (int)p;
+    t.n = n;
+    t.lx = L;
+    t.ly = L + n;
+    t.max_pivots = max_pivots;
+    Chain chain = {NULL, 0, 0, {0.0, 0.0}};
+    chain.capacity = (Py_ssize_t)max_pivots + 4;
+    t.rows = (double *)malloc((size_t)((p + 5) * n) * sizeof(double));
+    t.is_basic = (unsigned char *)calloc((size_t)(n + p), 1);
+    chain.vertices = (double *)malloc((size_t)chain.capacity * 2 * sizeof(double));
+    if (!t.rows || !t.is_basic || !chain.vertices) {
+        PyErr_NoMemory();
+        goto free_all;
+    }
+    t.wx = t.rows + p * n;
+    t.wy = t.wx + n;
+    t.key = t.wy + n;
+    t.row = t.key + n;
+    t.size = t.row + n;
+    double b_scale = 0.0, l_scale = 0.0;
+    memset(t.size, 0, (size_t)n * sizeof(double));
+    for (int i = 0; i < t.p; ++i) {
+        double sign = b[i] < 0.0 ? -1.0 : 1.0;
+        t.b[i] = sign * b[i];
+        if (t.b[i] > b_scale) b_scale = t.b[i];
+        for (Py_ssize_t j = 0; j < n; ++j) {
+            t.rows[i * n + j] = sign * M[i * n + j];
+            t.size[j] += fabs(M[i * n + j]);
+        }
+    }
+    for (Py_ssize_t j = 0; j < 2 * n; ++j)
+        if (fabs(L[j]) > l_scale) l_scale = fabs(L[j]);
+    t.feasibility_tol = 1e-10 * (1.0 + b_scale);
+    t.pivot_tol = 1e-9;
+    t.angle_tol = 1e-11;     /* below EVENT_TURN: an event's winner is improving */
+    t.flat_tol = 1e-10 * (1.0 + l_scale);
+    t.noise_tol = 1e-13 * (1.0 + l_scale);
+    double norm = hypot(dx, dy);
+    int status = phase_one(&t);
+    if (status == 0)
+        status = sweep(&t, dx / norm, dy / norm, &chain, 1e-12 * (1.0 + l_scale));
+    {
+        Py_ssize_t count = status >= 0 && status != TRACE_EMPTY ? chain.count : 0;
+        PyObject *vertices = PyBytes_FromStringAndSize((const char *)chain.vertices,
+                                                       count * 2 * (Py_ssize_t)sizeof(double));
+        if (vertices != NULL)
+            result = Py_BuildValue("(iN(dd)ll)", status, vertices, chain.ray[0],
+                                   chain.ray[1], t.pivots, t.passes);
+    }
+free_all:
+    free(t.rows);
+    free(t.is_basic);
+    free(chain.vertices);
+release:
+    PyBuffer_Release(&m_view);
+    PyBuffer_Release(&l_view);
+    PyBuffer_Release(&b_view);
+    return result;
+}
