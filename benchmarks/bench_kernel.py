@@ -13,7 +13,7 @@ around it) per CoM at 1, 100 and 10^4 CoMs, on polygons of 4..128 edges (regular
 with a random rotation, and the held-out stances' pp polygons), CoMs drawn in the box
 1.5 x the polygon's extent (about half outside).
 
-Results: benchmarks/results/kernel.{md,json} (kernel_quick.* with --quick).
+Results: benchmarks/results/kernel.{md,json} (kernel_<part>* for one part, *_quick with --quick).
 """
 from __future__ import annotations
 
@@ -171,7 +171,8 @@ def main(argv=None):
         print(table)
     data["load_after"] = os.getloadavg()
     lines.append(f"Load average after: {data['load_after'][0]:.2f}")
-    paths = write_results("kernel_quick" if args.quick else "kernel", data, "\n".join(lines))
+    name = "kernel" if set(parts) >= {"pricing", "check"} else "kernel_" + "_".join(parts)
+    paths = write_results(name + ("_quick" if args.quick else ""), data, "\n".join(lines))
     print("\n".join(paths))
 
 

@@ -67,13 +67,31 @@ int kernel_all_finite(const double *values, Py_ssize_t count)
 
 /* ------------------------------------------------------------------ signed_distance() */
 
-static double piece_distance(const double *piece, double cx, double cy)
+/* The offset (px, py) from the nearest point of a piece to (cx, cy). */
+static void piece_offset(const double *piece, double cx, double cy, double *px, double *py)
 {
     double dx = cx - piece[0], dy = cy - piece[1];
     double t = dx * piece[2] + dy * piece[3];
     if (t < piece[4]) t = piece[4];
     if (t > piece[5]) t = piece[5];
-    double px = dx - t * piece[2], py = dy - t * piece[3];
+    *px = dx - t * piece[2];
+    *py = dy - t * piece[3];
+}
+
+/* Squared distance to a piece, or -1 where the square could overflow (then the caller
+ * measures with hypot). */
+static double piece_square(const double *piece, double cx, double cy)
+{
+    double px, py;
+    piece_offset(piece, cx, cy, &px, &py);
+    if (fabs(px) < 1e150 && fabs(py) < 1e150) return px * px + py * py;
+    return -1.0;
+}
+
+static double piece_distance(const double *piece, double cx, double cy)
+{
+    double px, py;
+    piece_offset(piece, cx, cy, &px, &py);
     /* sqrt is several times cheaper than hypot; hypot only where squares overflow */
     if (fabs(px) < 1e150 && fabs(py) < 1e150) return sqrt(px * px + py * py);
     return hypot(px, py);
@@ -104,46 +122,115 @@ static int rows_in_columns(const double *rows, Py_ssize_t e, Rows *out)
     return 1;
 }
 
-/* Signed distance of (cx, cy) to the region of e rows and q pieces (checked by the
- * caller: e >= 1, q >= 1, q == e when aligned). */
-static double point_distance(const Rows *rows, const double *pieces, Py_ssize_t q,
-                             int aligned, double cx, double cy)
+/* The exterior distance of (cx, cy), which violates row worst_row by worst > 0 (the
+ * most, first such row): the distance to the nearest boundary piece. */
+static double exterior_distance(const double *pieces, Py_ssize_t q, int aligned, double cx,
+                                double cy, double worst, Py_ssize_t worst_row)
 {
-    const Py_ssize_t e = rows->e;
-    const double *ax = rows->ax, *ay = rows->ay, *nb = rows->nb;
-    double worst = -HUGE_VAL;
-    for (Py_ssize_t i = 0; i < e; ++i) {      /* the common case: inside, max only */
-        double violation = ax[i] * cx + ay[i] * cy + nb[i];
-        worst = violation > worst ? violation : worst;
-    }
-    if (worst <= 0.0) return -worst;
-    Py_ssize_t worst_row = 0;
-    for (Py_ssize_t i = 0; i < e; ++i)
-        if (ax[i] * cx + ay[i] * cy + nb[i] == worst) {
-            worst_row = i;
-            break;
-        }
     double nearest = HUGE_VAL;
     if (aligned && q > 5) {
         /* the nearest boundary point lies on the most violated row's piece or at one of
          * its ends. The distance to that piece is an upper bound and the violation a lower
          * bound of the true distance: equal, it is exact (the foot of the perpendicular
          * lies inside the piece). Otherwise the nearest point is a vertex, and the two
-         * neighbours on each side are measured too, for rounding where rows nearly agree */
-        nearest = piece_distance(pieces + 6 * worst_row, cx, cy);
-        if (nearest <= worst * (1.0 + 1e-12)) return -nearest;
+         * neighbours on each side are measured too, for rounding where rows nearly agree.
+         * Squared distances, one square root (the same minimum: sqrt is monotone and
+         * correctly rounded) */
+        const double bound = worst * (1.0 + 1e-12);
+        double square = piece_square(pieces + 6 * worst_row, cx, cy);
+        if (square >= 0.0 && bound < 1e150) {
+            if (square <= bound * bound) {
+                nearest = sqrt(square);
+                if (nearest <= bound) return nearest;
+            }
+            double least = square;
+            for (Py_ssize_t s = -2; s <= 2 && least >= 0.0; ++s) {
+                Py_ssize_t i = worst_row + s;
+                i = i < 0 ? i + q : i >= q ? i - q : i;
+                double candidate = piece_square(pieces + 6 * i, cx, cy);
+                least = candidate < 0.0 ? -1.0 : candidate < least ? candidate : least;
+            }
+            if (least >= 0.0) return sqrt(least);
+        }
+        nearest = piece_distance(pieces + 6 * worst_row, cx, cy);   /* huge: hypot */
+        if (nearest <= worst * (1.0 + 1e-12)) return nearest;
         for (Py_ssize_t s = -2; s <= 2; ++s) {
-            Py_ssize_t i = ((worst_row + s) % q + q) % q;
+            Py_ssize_t i = worst_row + s;
+            i = i < 0 ? i + q : i >= q ? i - q : i;
             double distance = piece_distance(pieces + 6 * i, cx, cy);
             if (distance < nearest) nearest = distance;
         }
     } else {
-        for (Py_ssize_t i = 0; i < q; ++i) {
+        double least = HUGE_VAL;           /* squared distances, one square root */
+        for (Py_ssize_t i = 0; i < q && least >= 0.0; ++i) {
+            double candidate = piece_square(pieces + 6 * i, cx, cy);
+            least = candidate < 0.0 ? -1.0 : candidate < least ? candidate : least;
+        }
+        if (least >= 0.0) return sqrt(least);
+        for (Py_ssize_t i = 0; i < q; ++i) {   /* squares would overflow: hypot */
             double distance = piece_distance(pieces + 6 * i, cx, cy);
             if (distance < nearest) nearest = distance;
         }
     }
-    return -nearest;
+    return nearest;
+}
+
+/* Points measured together: the loop over the rows runs once per block, each row's
+ * violation computed for the block's points side by side (independent lanes, selects of
+ * doubles: the compiler vectorizes it), instead of one max reduction per point. */
+#define DISTANCE_BLOCK 32
+
+/* out[l] = signed distance of (xs[l], ys[l]), l < count <= DISTANCE_BLOCK (the region
+ * checked by the caller: e >= 1, q >= 1, q == e when aligned). Inside it is the smallest
+ * slack -max_i (a_i . c - b_i); outside minus the exterior distance. The same operations
+ * as one point at a time: the largest violation, its first row. */
+KERNEL_COLUMN_LOOP static void block_distances(const Rows *rows, const double *pieces,
+                                               Py_ssize_t q, int aligned, const double *xs,
+                                               const double *ys, int count, double *out)
+{
+    const Py_ssize_t e = rows->e;
+    const double *ax = rows->ax, *ay = rows->ay, *nb = rows->nb;
+    double x[DISTANCE_BLOCK], y[DISTANCE_BLOCK], worst[DISTANCE_BLOCK], at[DISTANCE_BLOCK];
+    for (int l = 0; l < DISTANCE_BLOCK; ++l) {
+        x[l] = xs[l < count ? l : 0];
+        y[l] = ys[l < count ? l : 0];
+        worst[l] = -HUGE_VAL;
+        at[l] = 0.0;
+    }
+    for (Py_ssize_t i = 0; i < e; ++i) {
+        const double a = ax[i], c = ay[i], d = nb[i], index = (double)i;
+        /* kept a loop (not unrolled into scalar code) so that it is vectorized. The row
+         * index follows the strict increases as at (1 - up) + index up with up = 0 or 1
+         * (exact: small integers): arithmetic the compiler vectorizes, where a select of
+         * `at` becomes a masked store; with DISTANCE_BLOCK lanes its dependency chain
+         * overlaps the other lanes' work */
+#pragma GCC unroll 1
+        for (int l = 0; l < DISTANCE_BLOCK; ++l) {
+            const double violation = a * x[l] + c * y[l] + d, old = worst[l];
+            const double up = (double)(violation > old);
+            at[l] = at[l] * (1.0 - up) + index * up;
+            worst[l] = violation > old ? violation : old;
+        }
+    }
+    for (int l = 0; l < count; ++l)
+        out[l] = worst[l] <= 0.0 ? -worst[l]
+                 : -exterior_distance(pieces, q, aligned, x[l], y[l], worst[l],
+                                      (Py_ssize_t)at[l]);
+}
+
+/* Signed distances of n interleaved points (x, y) into out. */
+static void point_distances(const Rows *rows, const double *pieces, Py_ssize_t q,
+                            int aligned, const double *points, Py_ssize_t n, double *out)
+{
+    double xs[DISTANCE_BLOCK], ys[DISTANCE_BLOCK];
+    for (Py_ssize_t k = 0; k < n; k += DISTANCE_BLOCK) {
+        int count = n - k < DISTANCE_BLOCK ? (int)(n - k) : DISTANCE_BLOCK;
+        for (int l = 0; l < count; ++l) {
+            xs[l] = points[2 * (k + l)];
+            ys[l] = points[2 * (k + l) + 1];
+        }
+        block_distances(rows, pieces, q, aligned, xs, ys, count, out + k);
+    }
 }
 
 /* Check the region's arrays (rows (e, 3), pieces (q, 6)) once; 0 with an exception set. */
@@ -239,9 +326,7 @@ static PyObject *kernel_signed_distance(PyObject *self, PyObject *args)
         }
         Rows columns;
         if (!rows_in_columns(rows, e, &columns)) goto release;
-        for (Py_ssize_t k = 0; k < n; ++k)
-            out[k] = point_distance(&columns, pieces, q, aligned, points[2 * k],
-                                    points[2 * k + 1]);
+        point_distances(&columns, pieces, q, aligned, points, n, out);
         free(columns.ax);
         Py_INCREF(Py_None);
         result = Py_None;
@@ -373,29 +458,37 @@ static PyObject *kernel_answer_query(PyObject *self, PyObject *args)
         cursor += 16;
         const unsigned char *poses = (const unsigned char *)query.buf + offset;
         Py_ssize_t invalid = 0;
-        for (Py_ssize_t k = 0; k < count; ++k) {
-            const unsigned char *pose = poses + POSE_BYTES * k;
-            unsigned char *point = cursor + POINT_STEP * k;
-            double x = get_f64(pose, big_endian), y = get_f64(pose + 8, big_endian);
-            double z = get_f64(pose + 16, big_endian), margin;
-            put_f64(point, x);
-            put_f64(point + 8, y);
-            put_f64(point + 16, z);
-            if (!(isfinite(x) && isfinite(y) && isfinite(z))) {
-                point[25] = 1;
-                margin = NAN;
-                invalid += 1;
-            } else if (region == 1) {
-                margin = -HUGE_VAL;
-            } else if (region == 2) {
-                margin = HUGE_VAL;
-            } else {
-                margin = point_distance(&columns, pieces, q, aligned, x, y);
+        double xs[DISTANCE_BLOCK], ys[DISTANCE_BLOCK], margins[DISTANCE_BLOCK];
+        int bad[DISTANCE_BLOCK];
+        for (Py_ssize_t k = 0; k < count; k += DISTANCE_BLOCK) {
+            const int block = count - k < DISTANCE_BLOCK ? (int)(count - k) : DISTANCE_BLOCK;
+            for (int l = 0; l < block; ++l) {
+                const unsigned char *pose = poses + POSE_BYTES * (k + l);
+                unsigned char *point = cursor + POINT_STEP * (k + l);
+                double x = get_f64(pose, big_endian), y = get_f64(pose + 8, big_endian);
+                double z = get_f64(pose + 16, big_endian);
+                put_f64(point, x);
+                put_f64(point + 8, y);
+                put_f64(point + 16, z);
+                bad[l] = !(isfinite(x) && isfinite(y) && isfinite(z));
+                xs[l] = bad[l] ? 0.0 : x;    /* measured, then replaced by NaN */
+                ys[l] = bad[l] ? 0.0 : y;
             }
-            point[24] = margin >= -tolerance ? 1 : 0;
-            put_u32(point + 28, (uint32_t)stance_sec);
-            put_f64(point + 32, margin);
-            put_u32(point + 40, (uint32_t)stance_nanosec);
+            if (region == 0) block_distances(&columns, pieces, q, aligned, xs, ys, block,
+                                             margins);
+            for (int l = 0; l < block; ++l) {
+                unsigned char *point = cursor + POINT_STEP * (k + l);
+                double margin = region == 1 ? -HUGE_VAL : region == 2 ? HUGE_VAL : margins[l];
+                if (bad[l]) {
+                    point[25] = 1;
+                    margin = NAN;
+                    invalid += 1;
+                }
+                point[24] = margin >= -tolerance ? 1 : 0;
+                put_u32(point + 28, (uint32_t)stance_sec);
+                put_f64(point + 32, margin);
+                put_u32(point + 40, (uint32_t)stance_nanosec);
+            }
         }
         out[size - 1] = invalid == 0 ? 1 : 0;
         free(columns.ax);

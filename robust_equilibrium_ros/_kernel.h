@@ -14,6 +14,17 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 
+/* Column loops (the tracer's pricing, the distances' rows) compiled twice on x86-64 with
+ * GCC, for AVX2 and the baseline, the CPU picking one at load time: the same IEEE
+ * operations element by element (C99 does not contract a * b + c into an FMA), so the
+ * same answers, on twice as many values per instruction. Elsewhere the portable loop. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) \
+    && !defined(KERNEL_NO_CLONES)
+#define KERNEL_COLUMN_LOOP __attribute__((target_clones("avx2", "default")))
+#else
+#define KERNEL_COLUMN_LOOP
+#endif
+
 /* _kernel.c: a C-contiguous float64 buffer of shape (rows, columns) when ndim is 2,
  * (columns,) when 1, writable if asked; 0 with a ValueError naming it otherwise */
 int kernel_get_matrix(PyObject *object, const char *name, Py_buffer *view, int ndim,

@@ -48,15 +48,6 @@
 #define MAX_ROWS 6
 #define MAX_COLUMNS 100000
 
-/* The column loops are compiled twice on x86-64 with GCC (AVX2, and the baseline SSE2),
- * the CPU picking one at load time: same IEEE operations element by element (C99 does
- * not contract a * b + c into an FMA), so the same answers, on twice as many columns per
- * instruction. Other compilers and machines get the portable loop. */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
-#define COLUMN_LOOP __attribute__((target_clones("avx2", "default")))
-#else
-#define COLUMN_LOOP
-#endif
 /* pivots between two fresh factorizations of the basis */
 #define REFACTOR_EVERY 16
 /* [rad] a vertex whose edges turn by less is a point on one straight edge (polygon.py's
@@ -261,7 +252,7 @@ static int pivot(Tracer *t, int row, Py_ssize_t entering, const double *alpha, i
 /* ------------------------------------------------------------------ reduced costs */
 
 /* out = y M over the real columns, one vectorizable pass per row. */
-COLUMN_LOOP static void times_rows(const Tracer *t, const double *y, double *restrict out)
+KERNEL_COLUMN_LOOP static void times_rows(const Tracer *t, const double *y, double *restrict out)
 {
     const Py_ssize_t n = t->n;
     memset(out, 0, (size_t)n * sizeof(double));
@@ -281,7 +272,7 @@ static void zero_basic(Tracer *t)
 }
 
 /* w = L - L_B B^-1 M from the input. */
-COLUMN_LOOP static void fresh_costs(Tracer *t)
+KERNEL_COLUMN_LOOP static void fresh_costs(Tracer *t)
 {
     const int p = t->p;
     const Py_ssize_t n = t->n;
@@ -314,7 +305,7 @@ COLUMN_LOOP static void fresh_costs(Tracer *t)
 /* After column q (reduced cost (qx, qy)) entered at basis position r: the rank-one step
  * w_j -= w_q (rho . M_j), rho = row r of the new B^-1, in one pass (p = 4, pp's
  * systems, unrolled) or one pass per row. */
-COLUMN_LOOP static void update_costs(Tracer *t, int r, double qx, double qy)
+KERNEL_COLUMN_LOOP static void update_costs(Tracer *t, int r, double qx, double qy)
 {
     const Py_ssize_t n = t->n;
     const double *rho = t->inverse + r * t->p;
@@ -353,7 +344,7 @@ typedef struct {
  * One score per column, so that one scan finds both: -(reduced cost) < 0 for an
  * improving column (the smallest is Dantzig's choice), the event's pseudo-angle for the
  * others, +inf for a column that never moves the point (|w| <= flat_tol). */
-COLUMN_LOOP static Pricing price(Tracer *t, double nx, double ny)
+KERNEL_COLUMN_LOOP static Pricing price(Tracer *t, double nx, double ny)
 {
     const Py_ssize_t n = t->n;
     const double sx = -ny, sy = nx;

@@ -93,6 +93,45 @@ def test_distances_match_brute_force(seed):
                                got, atol=1e-12)
 
 
+def _brute_force_signed_distance(vertices, points):
+    """numpy twin of signed_distance for a convex polygon: distance to every edge segment,
+    sign from every edge's half-plane."""
+    edges = np.roll(vertices, -1, axis=0) - vertices
+    lengths = np.hypot(*edges.T)
+    normals = np.column_stack([edges[:, 1], -edges[:, 0]]) / lengths[:, None]
+    rel = points[:, None, :] - vertices[None]
+    t = np.clip(np.einsum("nej,ej->ne", rel, edges) / lengths ** 2, 0, 1)
+    nearest = np.hypot(*(rel - t[..., None] * edges[None]).transpose(2, 0, 1)).min(axis=1)
+    inside = np.all(np.einsum("nej,ej->ne", rel, normals) <= 0, axis=1)
+    return np.where(inside, nearest, -nearest)
+
+
+@pytest.mark.parametrize("edges", [3, 4, 5, 6, 8, 16, 34, 64, 128, 200])
+def test_blocked_distances_match_brute_force_at_every_size(edges):
+    """The check measures CoMs in blocks (32 side by side): every batch size (a partial
+    block, one block, several), points near vertices, on edges and far away, on polygons
+    of 3..200 edges (regular with jitter: nearly parallel neighbours), to 1e-12 m."""
+    from robust_equilibrium_ros.polygon import SupportPolygon
+    rng = np.random.default_rng(edges)
+    angles = np.sort(rng.uniform(0, 2 * np.pi / edges, edges) + 2 * np.pi * np.arange(edges)
+                     / edges)
+    vertices = rng.uniform(0.1, 0.4) * np.column_stack([np.cos(angles), np.sin(angles)])
+    polygon = SupportPolygon.from_ccw_vertices(vertices + rng.uniform(-1, 1, 2))
+    vertices = polygon.vertices
+    near = vertices[rng.integers(0, len(vertices), 300)] + rng.normal(0, 1e-3, (300, 2))
+    middle = 0.5 * (vertices + np.roll(vertices, -1, axis=0))
+    low, high = vertices.min(axis=0), vertices.max(axis=0)
+    spread = rng.uniform(low - (high - low), high + (high - low), (700, 2))
+    points = np.vstack([near, middle, vertices, spread, [[1e6, -1e6]]])
+    for count in (1, 31, 32, 33, 64, 100, len(points)):
+        got = polygon.signed_distance(points[:count])
+        np.testing.assert_allclose(got, _brute_force_signed_distance(vertices, points[:count]),
+                                   rtol=0, atol=1e-12 * max(1.0, np.abs(points[:count]).max()))
+    rows, pieces, _, _ = polygon.distance_tables()
+    np.testing.assert_allclose(kernel.signed_distance(rows, pieces, points, aligned=False),
+                               polygon.signed_distance(points), rtol=0, atol=1e-12)
+
+
 def test_huge_coordinates_do_not_overflow():
     rows, pieces = _square_distance_inputs()
     got = kernel.signed_distance(rows, pieces, np.array([[1e200, 1e200], [-1e300, 0.0]]), True)
