@@ -8,9 +8,11 @@ equilibrium (Section V).
 from .contacts import ContactSet, rectangle_contact_points, rectangle_contacts
 from .methods import (CheckResult, EquilibriumError, EquilibriumModel, available_methods,
                       build_model)
+from .methods.direct import build_from_arrays
 from .polygon import SupportPolygon
 
 __all__ = ["CheckResult", "ContactSet", "EquilibriumError", "EquilibriumModel",
-           "SupportPolygon", "available_methods", "build_model", "rectangle_contact_points",
+           "SupportPolygon", "available_methods", "build_from_arrays", "build_model",
+           "rectangle_contact_points",
            "rectangle_contacts"]
 __version__ = "0.1.0"

@@ -3,9 +3,9 @@
  *
  *   signed_distance(rows, pieces, points, aligned, out)   exact signed distances
  *   answer_query(...)      the node's whole answer to a CoM query on a polygon
- *   support_system(...)    pp's tracing system of a stance (M, L, b, offset)
  *
- * The tracer (trace) is _tracer.c, IPR's pieces _ipr_kernel.c (declared in _kernel.h).
+ * The tracer (trace) is _tracer.c, a stance's set-up (support_system, stance_polygon)
+ * _stance.c, IPR's pieces _ipr_kernel.c (declared in _kernel.h).
  * The Python wrapper (robust_equilibrium_ros/kernel.py) validates and documents the
  * inputs; this file still checks every shape, dtype, stride and value it reads, so no
  * input can make it read or write out of bounds. No third-party library.
@@ -20,7 +20,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define M_PI_VALUE 3.141592653589793238462643383280
 
 /* ------------------------------------------------------------------ argument checks */
 
@@ -504,129 +503,12 @@ release:
     return result;
 }
 
-/* ------------------------------------------------------------------ support_system() */
-
-PyDoc_STRVAR(system_doc,
-"support_system(points, normals, tangents, bitangents, friction, generators, offsets,\n"
-"               weight, origin, M, L, b, offset) -> None\n\n"
-"Fill pp's tracing system Y = offset + {L beta : M beta = b, beta >= 0} of a stance\n"
-"(tracing.py derives it from eqs. (2)-(3)): k contact points (k, 3) with orthonormal\n"
-"frames (normals, tangents, bitangents), pyramid coefficients friction (k,), m\n"
-"generators g_ij = (n + mu (cos phi_j t1 + sin phi_j t2)) / sqrt(1 + mu^2), phi_j =\n"
-"pi/4 + 2 pi j / m, robust apex shifts offsets (k, 3) [N], weight W = m|g| [N], moments\n"
-"about origin (3,) [m]. Outputs (C-contiguous float64, written): M (4, k m) = rows fx fy\n"
-"fz tz of the generators' wrenches, L (2, k m) = (-ty, tx), b (4,) and offset (2,) from\n"
-"d = (0, 0, W, 0, 0, 0) - A l - D_xy o, divided by W.");
-
-static PyObject *kernel_support_system(PyObject *self, PyObject *args)
-{
-    PyObject *objects[13];
-    int generators;
-    double weight;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "OOOOOiOdOOOOO", &objects[0], &objects[1], &objects[2],
-                          &objects[3], &objects[4], &generators, &objects[5], &weight,
-                          &objects[6], &objects[7], &objects[8], &objects[9], &objects[10]))
-        return NULL;
-    Py_buffer views[11];
-    int got = 0;
-    PyObject *result = NULL;
-    Py_ssize_t k = -1;
-    {
-        Py_buffer probe;
-        if (PyObject_GetBuffer(objects[0], &probe, PyBUF_ND) != 0) {
-            PyErr_Clear();
-            PyErr_SetString(PyExc_ValueError, "points: expected a float64 array");
-            return NULL;
-        }
-        k = probe.ndim == 2 && probe.shape != NULL ? probe.shape[0] : -1;
-        PyBuffer_Release(&probe);
-    }
-    if (k < 1 || k > 100000 || generators < 3 || generators > 100000
-        || k * (Py_ssize_t)generators > 10000000 || !(weight > 0.0) || !isfinite(weight)) {
-        PyErr_SetString(PyExc_ValueError,
-                        "points, generators, weight: need 1..1e5 points, 3..1e5 generators, "
-                        "weight > 0");
-        return NULL;
-    }
-    const Py_ssize_t n = k * generators;
-    const char *names[11] = {"points", "normals", "tangents", "bitangents", "friction",
-                             "offsets", "origin", "M", "L", "b", "offset"};
-    const int ndims[11] = {2, 2, 2, 2, 1, 2, 1, 2, 2, 1, 1};
-    const Py_ssize_t rows[11] = {k, k, k, k, 0, k, 0, 4, 2, 0, 0};
-    const Py_ssize_t columns[11] = {3, 3, 3, 3, k, 3, 3, n, n, 4, 2};
-    for (; got < 11; ++got)
-        if (!kernel_get_matrix(objects[got], names[got], &views[got], ndims[got], rows[got],
-                        columns[got], got >= 7))
-            goto release;
-    const double *points = views[0].buf, *normals = views[1].buf, *tangents = views[2].buf;
-    const double *bitangents = views[3].buf, *friction = views[4].buf;
-    const double *offsets = views[5].buf, *origin = views[6].buf;
-    double *M = views[7].buf, *L = views[8].buf, *b = views[9].buf, *c0 = views[10].buf;
-    if (!kernel_all_finite(points, 3 * k) || !kernel_all_finite(normals, 3 * k) || !kernel_all_finite(tangents, 3 * k)
-        || !kernel_all_finite(bitangents, 3 * k) || !kernel_all_finite(friction, k)
-        || !kernel_all_finite(offsets, 3 * k) || !kernel_all_finite(origin, 3)) {
-        PyErr_SetString(PyExc_ValueError, "stance arrays: must be finite");
-        goto release;
-    }
-    for (Py_ssize_t i = 0; i < k; ++i)
-        if (!(friction[i] > 0.0)) {
-            PyErr_SetString(PyExc_ValueError, "friction: coefficients must be > 0");
-            goto release;
-        }
-    {
-        double net[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-        for (Py_ssize_t i = 0; i < k; ++i) {
-            const double *nrm = normals + 3 * i, *t1 = tangents + 3 * i, *t2 = bitangents + 3 * i;
-            const double ax = points[3 * i] - origin[0], ay = points[3 * i + 1] - origin[1];
-            const double az = points[3 * i + 2] - origin[2];
-            const double mu = friction[i], scale = 1.0 / sqrt(1.0 + mu * mu);
-            for (int j = 0; j < generators; ++j) {
-                const double phi = 0.25 * M_PI_VALUE + 2.0 * M_PI_VALUE * j / generators;
-                const double c = cos(phi), s = sin(phi);
-                const double gx = (nrm[0] + mu * (c * t1[0] + s * t2[0])) * scale;
-                const double gy = (nrm[1] + mu * (c * t1[1] + s * t2[1])) * scale;
-                const double gz = (nrm[2] + mu * (c * t1[2] + s * t2[2])) * scale;
-                const Py_ssize_t col = i * generators + j;
-                M[col] = gx;
-                M[n + col] = gy;
-                M[2 * n + col] = gz;
-                M[3 * n + col] = ax * gy - ay * gx;             /* moment z */
-                L[col] = -(az * gx - ax * gz);                  /* -moment y */
-                L[n + col] = ay * gz - az * gy;                 /* moment x */
-            }
-            const double *l = offsets + 3 * i;
-            net[0] += l[0];
-            net[1] += l[1];
-            net[2] += l[2];
-            net[3] += ay * l[2] - az * l[1];
-            net[4] += az * l[0] - ax * l[2];
-            net[5] += ax * l[1] - ay * l[0];
-        }
-        double d[6];
-        for (int r = 0; r < 6; ++r) d[r] = -net[r];
-        d[2] += weight;
-        d[3] -= weight * origin[1];
-        d[4] += weight * origin[0];
-        b[0] = d[0] / weight;
-        b[1] = d[1] / weight;
-        b[2] = d[2] / weight;
-        b[3] = d[5] / weight;
-        c0[0] = d[4] / weight;
-        c0[1] = -d[3] / weight;
-    }
-    Py_INCREF(Py_None);
-    result = Py_None;
-release:
-    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
-    return result;
-}
-
 static PyMethodDef kernel_methods[] = {
     {"trace", kernel_trace, METH_VARARGS, kernel_trace_doc},   /* _tracer.c */
     {"signed_distance", kernel_signed_distance, METH_VARARGS, distance_doc},
     {"answer_query", kernel_answer_query, METH_VARARGS, answer_doc},
-    {"support_system", kernel_support_system, METH_VARARGS, system_doc},
+    {"support_system", kernel_support_system, METH_VARARGS, kernel_support_system_doc},
+    {"stance_polygon", kernel_stance_polygon, METH_VARARGS, kernel_stance_polygon_doc},
     /* IPR's LP (9) and bookkeeping: _ipr_kernel.c */
     {"dual_simplex", ipr_dual_simplex, METH_VARARGS, ipr_dual_simplex_doc},
     {"clip_outer", ipr_clip_outer, METH_VARARGS, ipr_clip_outer_doc},

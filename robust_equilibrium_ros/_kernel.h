@@ -32,8 +32,34 @@ int kernel_get_matrix(PyObject *object, const char *name, Py_buffer *view, int n
 int kernel_all_finite(const double *values, Py_ssize_t count);
 
 /* _tracer.c: the boundary of { L beta : M beta = b, beta >= 0 } */
+enum {
+    TRACE_CLOSED = 0,        /* bounded: the chain is the whole boundary */
+    TRACE_OPEN = 1,          /* the chain ends in a ray */
+    TRACE_RAY_AT_START = 2,  /* unbounded in the start direction: only a ray */
+    TRACE_EMPTY = 3,         /* M beta = b, beta >= 0 has no solution */
+    TRACE_PIVOT_LIMIT = -1,
+    TRACE_SINGULAR = -2,
+    TRACE_LOST_FEASIBILITY = -3
+};
+typedef struct {
+    int status;                  /* TRACE_* */
+    double *vertices;            /* (count, 2), malloc'ed: the caller frees it */
+    Py_ssize_t count;
+    double ray[2];
+    long pivots, passes;
+} TraceResult;
+/* Trace from direction (dx, dy) != 0; M (p, n) row-major, L (2, n), b (p,), all finite,
+ * 1 <= p <= 6 (checked by the caller). 0 with MemoryError set, else 1 and *out filled. */
+int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
+               double dx, double dy, long max_pivots, TraceResult *out);
 PyObject *kernel_trace(PyObject *self, PyObject *args);
 extern const char kernel_trace_doc[];
+
+/* _stance.c: a stance's set-up */
+PyObject *kernel_support_system(PyObject *self, PyObject *args);
+PyObject *kernel_stance_polygon(PyObject *self, PyObject *args);
+extern const char kernel_support_system_doc[];
+extern const char kernel_stance_polygon_doc[];
 
 PyObject *ipr_dual_simplex(PyObject *self, PyObject *args);
 PyObject *ipr_clip_outer(PyObject *self, PyObject *args);

@@ -54,15 +54,6 @@
  * MIN_TURN) */
 #define STRAIGHT_TURN 1e-9
 
-enum {
-    TRACE_CLOSED = 0,        /* bounded: the chain is the whole boundary */
-    TRACE_OPEN = 1,          /* the chain ends in a ray */
-    TRACE_RAY_AT_START = 2,  /* unbounded in the start direction: only a ray */
-    TRACE_EMPTY = 3,         /* M beta = b, beta >= 0 has no solution */
-    TRACE_PIVOT_LIMIT = -1,
-    TRACE_SINGULAR = -2,
-    TRACE_LOST_FEASIBILITY = -3
-};
 
 typedef struct {
     int p;                       /* rows */
@@ -639,6 +630,70 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
     }
 }
 
+/* ------------------------------------------------------------------ the C entry */
+
+int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
+               double dx, double dy, long max_pivots, TraceResult *out)
+{
+    Tracer t;
+    memset(&t, 0, sizeof t);
+    memset(out, 0, sizeof *out);
+    t.p = p;
+    t.n = n;
+    t.lx = L;
+    t.ly = L + n;
+    t.max_pivots = max_pivots;
+    Chain chain = {NULL, 0, 0, {0.0, 0.0}};
+    chain.capacity = (Py_ssize_t)max_pivots + 4;
+    t.rows = (double *)malloc((size_t)((p + 5) * n) * sizeof(double));
+    t.is_basic = (unsigned char *)calloc((size_t)(n + p), 1);
+    chain.vertices = (double *)malloc((size_t)chain.capacity * 2 * sizeof(double));
+    if (!t.rows || !t.is_basic || !chain.vertices) {
+        free(t.rows);
+        free(t.is_basic);
+        free(chain.vertices);
+        PyErr_NoMemory();
+        return 0;
+    }
+    t.wx = t.rows + p * n;
+    t.wy = t.wx + n;
+    t.key = t.wy + n;
+    t.row = t.key + n;
+    t.size = t.row + n;
+    double b_scale = 0.0, l_scale = 0.0;
+    memset(t.size, 0, (size_t)n * sizeof(double));
+    for (int i = 0; i < t.p; ++i) {
+        double sign = b[i] < 0.0 ? -1.0 : 1.0;
+        t.b[i] = sign * b[i];
+        if (t.b[i] > b_scale) b_scale = t.b[i];
+        for (Py_ssize_t j = 0; j < n; ++j) {
+            t.rows[i * n + j] = sign * M[i * n + j];
+            t.size[j] += fabs(M[i * n + j]);
+        }
+    }
+    for (Py_ssize_t j = 0; j < 2 * n; ++j)
+        if (fabs(L[j]) > l_scale) l_scale = fabs(L[j]);
+    t.feasibility_tol = 1e-10 * (1.0 + b_scale);
+    t.pivot_tol = 1e-9;
+    t.angle_tol = 1e-11;     /* below EVENT_TURN: an event's winner is improving */
+    t.flat_tol = 1e-10 * (1.0 + l_scale);
+    t.noise_tol = 1e-13 * (1.0 + l_scale);
+    double norm = hypot(dx, dy);
+    int status = phase_one(&t);
+    if (status == 0)
+        status = sweep(&t, dx / norm, dy / norm, &chain, 1e-12 * (1.0 + l_scale));
+    free(t.rows);
+    free(t.is_basic);
+    out->status = status;
+    out->vertices = chain.vertices;
+    out->count = status >= 0 && status != TRACE_EMPTY ? chain.count : 0;
+    out->ray[0] = chain.ray[0];
+    out->ray[1] = chain.ray[1];
+    out->pivots = t.pivots;
+    out->passes = t.passes;
+    return 1;
+}
+
 /* ------------------------------------------------------------------ trace() */
 
 const char kernel_trace_doc[] =
@@ -705,61 +760,17 @@ PyObject *kernel_trace(PyObject *self, PyObject *args)
                         : "b: contains NaN or inf");
         goto release;
     }
-    Tracer t;
-    memset(&t, 0, sizeof t);
-    t.p = (int)p;
-    t.n = n;
-    t.lx = L;
-    t.ly = L + n;
-    t.max_pivots = max_pivots;
-    Chain chain = {NULL, 0, 0, {0.0, 0.0}};
-    chain.capacity = (Py_ssize_t)max_pivots + 4;
-    t.rows = (double *)malloc((size_t)((p + 5) * n) * sizeof(double));
-    t.is_basic = (unsigned char *)calloc((size_t)(n + p), 1);
-    chain.vertices = (double *)malloc((size_t)chain.capacity * 2 * sizeof(double));
-    if (!t.rows || !t.is_basic || !chain.vertices) {
-        PyErr_NoMemory();
-        goto free_all;
-    }
-    t.wx = t.rows + p * n;
-    t.wy = t.wx + n;
-    t.key = t.wy + n;
-    t.row = t.key + n;
-    t.size = t.row + n;
-    double b_scale = 0.0, l_scale = 0.0;
-    memset(t.size, 0, (size_t)n * sizeof(double));
-    for (int i = 0; i < t.p; ++i) {
-        double sign = b[i] < 0.0 ? -1.0 : 1.0;
-        t.b[i] = sign * b[i];
-        if (t.b[i] > b_scale) b_scale = t.b[i];
-        for (Py_ssize_t j = 0; j < n; ++j) {
-            t.rows[i * n + j] = sign * M[i * n + j];
-            t.size[j] += fabs(M[i * n + j]);
-        }
-    }
-    for (Py_ssize_t j = 0; j < 2 * n; ++j)
-        if (fabs(L[j]) > l_scale) l_scale = fabs(L[j]);
-    t.feasibility_tol = 1e-10 * (1.0 + b_scale);
-    t.pivot_tol = 1e-9;
-    t.angle_tol = 1e-11;     /* below EVENT_TURN: an event's winner is improving */
-    t.flat_tol = 1e-10 * (1.0 + l_scale);
-    t.noise_tol = 1e-13 * (1.0 + l_scale);
-    double norm = hypot(dx, dy);
-    int status = phase_one(&t);
-    if (status == 0)
-        status = sweep(&t, dx / norm, dy / norm, &chain, 1e-12 * (1.0 + l_scale));
     {
-        Py_ssize_t count = status >= 0 && status != TRACE_EMPTY ? chain.count : 0;
-        PyObject *vertices = PyBytes_FromStringAndSize((const char *)chain.vertices,
+        TraceResult out;
+        if (!tracer_run(M, L, b, (int)p, n, dx, dy, max_pivots, &out)) goto release;
+        Py_ssize_t count = out.status >= 0 && out.status != TRACE_EMPTY ? out.count : 0;
+        PyObject *vertices = PyBytes_FromStringAndSize((const char *)out.vertices,
                                                        count * 2 * (Py_ssize_t)sizeof(double));
         if (vertices != NULL)
-            result = Py_BuildValue("(iN(dd)ll)", status, vertices, chain.ray[0],
-                                   chain.ray[1], t.pivots, t.passes);
+            result = Py_BuildValue("(iN(dd)ll)", out.status, vertices, out.ray[0], out.ray[1],
+                                   out.pivots, out.passes);
+        free(out.vertices);
     }
-free_all:
-    free(t.rows);
-    free(t.is_basic);
-    free(chain.vertices);
 release:
     PyBuffer_Release(&m_view);
     PyBuffer_Release(&l_view);

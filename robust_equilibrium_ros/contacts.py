@@ -33,15 +33,21 @@ def as_float_array(value, name: str, copy: bool = True, finite: bool = True) -> 
             if np.iscomplexobj(value):
                 raise TypeError("complex values")
             array = np.array(value, dtype=float) if copy else np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as error:
+    except (TypeError, ValueError, OverflowError) as error:
         raise ValueError(f"{name}: not a numeric array ({error})") from None
     if finite and not np.isfinite(array).all():
         raise ValueError(f"{name}: contains NaN or inf")
     return array
 
 
+def _finite_number(value) -> bool:
+    """A plain float or int with a finite float value (an int past 1e308 has none)."""
+    return (type(value) is float and math.isfinite(value)) or \
+        (type(value) is int and abs(value) < 1e308)
+
+
 def _as_scalar(value, name: str) -> float:
-    if type(value) in (float, int) and math.isfinite(value):
+    if _finite_number(value):
         return float(value)
     array = as_float_array(value, name)
     if array.size != 1:
@@ -119,7 +125,7 @@ class ContactSet:
         if normals.shape != points.shape:
             raise ValueError(f"normals: expected shape {points.shape}, got {normals.shape}")
         normals = _unit_rows(normals, "normals")
-        if type(self.friction) in (float, int) and math.isfinite(self.friction):
+        if _finite_number(self.friction):
             friction = np.full(k, float(self.friction))
         else:
             friction = as_float_array(self.friction, "friction")
@@ -143,6 +149,18 @@ class ContactSet:
             object.__setattr__(self, name, value)
         object.__setattr__(self, "mass", mass)
         object.__setattr__(self, "gravity", gravity)
+
+    @classmethod
+    def _checked(cls, points, normals, friction, mass, tangents, bitangents,
+                 gravity) -> ContactSet:
+        """A stance from arrays that the C kernel has already checked and completed
+        exactly as ``__post_init__`` would (methods/direct.py; read-only float64)."""
+        stance = object.__new__(cls)
+        for name, value in (("points", points), ("normals", normals), ("friction", friction),
+                            ("mass", mass), ("tangents", tangents),
+                            ("bitangents", bitangents), ("gravity", gravity)):
+            object.__setattr__(stance, name, value)
+        return stance
 
     def _tangents(self, normals: np.ndarray) -> np.ndarray:
         if self.tangents is None:

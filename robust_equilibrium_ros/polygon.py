@@ -72,6 +72,18 @@ class SupportPolygon:
 
     # ------------------------------------------------------------------ constructors
     @classmethod
+    def _closed(cls, normals, offsets, vertices, pieces, rows) -> SupportPolygon:
+        """A polygon of positive area whose tables the C kernel has computed exactly as
+        ``from_chain`` would (methods/direct.py): aligned, bounded, rows (a_x, a_y, -b)."""
+        polygon = object.__new__(cls)
+        for name, value in (("normals", normals), ("offsets", offsets), ("vertices", vertices),
+                            ("empty", False), ("bounded", True),
+                            ("unbounded_directions", _NO_ROWS), ("pieces", pieces),
+                            ("aligned", True), ("_rows", rows)):
+            object.__setattr__(polygon, name, value)
+        return polygon
+
+    @classmethod
     def empty_region(cls) -> SupportPolygon:
         """No CoM position allows equilibrium."""
         return cls(_NO_ROWS, np.zeros(0), _NO_ROWS, True, True, _NO_ROWS, np.zeros((0, 6)))

@@ -152,6 +152,24 @@ class PolygonModel(EquilibriumModel):
 
     _polygon: SupportPolygon
 
+    @classmethod
+    def _around(cls, stance: ContactSet, generators: int, emax: float, linearization: str,
+                polygon: SupportPolygon, started: float, **attributes) -> PolygonModel:
+        """The model whose ``_build`` would have made ``polygon`` (computed in one C call
+        by methods/direct.py), without running it; ``attributes`` are the method's own
+        (pp: projection, tolerance, certified)."""
+        model = object.__new__(cls)
+        model.stance = stance
+        model._generators = generators
+        model._emax = emax
+        model.linearization = linearization
+        model.stats = cls.stats_class()
+        model._polygon = polygon
+        for name, value in attributes.items():
+            setattr(model, name, value)
+        model.stats.build_seconds = time.perf_counter() - started
+        return model
+
     def _check_xy(self, xy: np.ndarray) -> CheckResult:
         margin = self._polygon.signed_distance(xy)
         return CheckResult(margin >= -BOUNDARY_TOLERANCE, margin)

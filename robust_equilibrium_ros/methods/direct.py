@@ -1,0 +1,109 @@
+"""From raw arrays to a pp or qf model in one C call (``stance_polygon`` of _stance.c).
+
+``build_model(ContactSet(points, normals, ...), "pp")`` checks the stance in numpy, builds
+pp's system (eqs. 2-3), traces it and assembles the polygon in Python: ~100 us, of which
+the trace is ~10 us (biped x 8). :func:`build_from_arrays` does the same in one C call
+(the stance's checks with ContactSet's messages, unit normals, tangents, bitangents, the
+robust shifts of Section V, M, L, b, phase 1, the trace from (1, 0), the polygon's tables)
+and builds the ContactSet and the model around the result. The answer is the same model
+(test/test_direct.py holds the two paths to each other).
+
+Whatever the C call does not take goes the general way, unchanged: other methods, cdd,
+certified cones, arrays that are not float64 and C-contiguous (lists, ints, strided
+views), numpy scalars, a qf stance with emax > 0, an unbounded region or a trace that
+needs another start direction (tracing.py traces the C call's system then).
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .. import _kernel
+from ..cones import INNER, OUTER, force_error_bound, generator_count
+from ..contacts import STANDARD_GRAVITY, ContactSet
+from ..polygon import SupportPolygon
+from ..tracing import SupportSystem, trace_system
+from . import build_model
+from .base import EquilibriumModel
+from .pp import PPModel
+from .qf import QFModel
+
+_POLYGON, _EMPTY, _CHAIN, _TRACE, _NOT_FLAT = range(5)
+_MODES = {("pp", INNER): 0, ("pp", OUTER): 1, ("qf", INNER): 2, ("qf", OUTER): 2}
+
+
+def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangents=None,
+                      gravity: float = STANDARD_GRAVITY, method: str = "pp",
+                      generators: int = 8, emax: float = 0.0,
+                      linearization: str = INNER) -> EquilibriumModel:
+    """``build_model(ContactSet(points, normals, friction, mass, tangents, gravity),
+    method, generators, emax, linearization)``, in one C call for pp and qf.
+
+    Args: those of :class:`ContactSet` and :func:`build_model` (units there).
+    Returns:
+        the model; ``model.stance`` is the ContactSet.
+    Raises:
+        ValueError naming the field, as ContactSet and build_model do.
+    """
+    started = time.perf_counter()
+    mode = _MODES.get((method, linearization))
+    fast = mode is not None and not (mode == 2 and emax != 0.0)
+    count = generators
+    if fast and not (type(generators) is int and generators >= 3 and type(emax) is float
+                     and 0.0 <= emax < float("inf")):
+        try:
+            count = generator_count(generators)
+            emax = force_error_bound(emax)
+        except ValueError:
+            fast = False                # the general path raises, in its own order
+    answer = _kernel.stance_polygon(points, normals, friction, mass, tangents, gravity,
+                                    count, emax, mode) if fast else None
+    if answer is None:
+        stance = ContactSet(points, normals, friction=friction, mass=mass, tangents=tangents,
+                            gravity=gravity)
+        return build_model(stance, method, generators, emax, linearization)
+    code, buffer, k, v, capacity, pivots = answer
+    values = np.frombuffer(buffer)
+    frames = values[:12 * k].reshape(4, k, 3)
+    stance = ContactSet._checked(frames[0], frames[1], values[12 * k:13 * k], float(mass),
+                                 frames[2], frames[3], float(gravity))
+    base = 13 * k + (0 if mode == 2 else 6 * k * count + 6)
+    if code == _NOT_FLAT:
+        return build_model(stance, "qf", count, emax)      # raises the qf error
+    if code == _TRACE:
+        n = k * count
+        system = values[13 * k:base]
+        traced = trace_system(SupportSystem(system[:4 * n].reshape(4, n),
+                                            system[4 * n:6 * n].reshape(2, n),
+                                            system[6 * n:6 * n + 4], system[6 * n + 4:]))
+        # the C call's trace counts too
+        polygon, pivots, traces = traced.polygon, pivots + traced.pivots, traced.traces + 1
+    else:
+        polygon, traces = _polygon(code, values, base, v, capacity), 1
+    if mode == 2:
+        return QFModel._around(stance, count, emax, linearization, polygon, started)
+    model = PPModel._around(stance, count, emax, linearization, polygon, started,
+                            projection="trace", tolerance=1e-3, certified=None)
+    model.stats.pivots = pivots
+    model.stats.traces = traces
+    model.stats.generators_used = count
+    return model
+
+
+def _polygon(code: int, values: np.ndarray, base: int, v: int, capacity: int):
+    if code == _EMPTY:
+        return SupportPolygon.empty_region()
+    chain = values[base:base + 2 * v].reshape(v, 2)
+    if code == _CHAIN:
+        return SupportPolygon.from_chain(chain)
+    start = base + 2 * capacity
+    vertices = values[start:start + 2 * v].reshape(v, 2)
+    normals = values[start + 2 * capacity:start + 2 * capacity + 2 * v].reshape(v, 2)
+    offsets = values[start + 4 * capacity:start + 4 * capacity + v]
+    pieces = values[start + 5 * capacity:start + 5 * capacity + 6 * v].reshape(v, 6)
+    rows = values[start + 11 * capacity:start + 11 * capacity + 3 * v].reshape(v, 3)
+    return SupportPolygon._closed(normals, offsets, vertices, pieces, rows)
+
+
+__all__ = ["build_from_arrays"]

@@ -1,0 +1,247 @@
+"""build_from_arrays (one C call from raw arrays to the polygon) is build_model(ContactSet).
+
+Specs:
+- the same stance (every array, mass, gravity) and the same polygon (vertices, edges,
+  pieces, emptiness, boundedness, rays) as ContactSet + build_model, on seeded stances
+  (1-6 points, tilted normals, per-point friction, given or default tangents) for pp inner
+  and outer with emax 0-5 N, and for qf;
+- bad input raises the same ValueError, with the same message naming the field, on both
+  paths: hostile shapes, NaN and inf in every field, zero normals, tangents along their
+  normal, friction/mass/gravity <= 0, coordinates beyond 1e6 m, huge values, other dtypes,
+  non-contiguous, Fortran-ordered and read-only arrays, numpy scalars, lists;
+- the model answers like the general one (check, margins, stats).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from robust_equilibrium_ros import ContactSet, EquilibriumError, build_model
+from robust_equilibrium_ros.methods.direct import build_from_arrays
+from stances import flat_biped as flat_biped_stance
+from test_tracing import random_point_stance, same_directions
+
+
+def general(points, normals, friction=0.3, mass=54.0, tangents=None, gravity=9.81,
+            method="pp", generators=8, emax=0.0, linearization="inner"):
+    stance = ContactSet(points, normals, friction=friction, mass=mass, tangents=tangents,
+                        gravity=gravity)
+    return build_model(stance, method, generators, emax, linearization)
+
+
+def outcome(build, *args, **kwargs):
+    """The model, or the error's type and message."""
+    try:
+        return build(*args, **kwargs)
+    except (ValueError, EquilibriumError) as error:
+        return (type(error), str(error))
+
+
+def assert_same_model(direct, reference):
+    for name in ("points", "normals", "tangents", "bitangents", "friction"):
+        got, want = getattr(direct.stance, name), getattr(reference.stance, name)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-15)
+        assert not got.flags.writeable
+    assert (direct.stance.mass, direct.stance.gravity) == (reference.stance.mass,
+                                                           reference.stance.gravity)
+    got, want = direct.support_polygon(), reference.support_polygon()
+    assert (got.empty, got.bounded, got.aligned) == (want.empty, want.bounded, want.aligned)
+    assert got.vertices.shape == want.vertices.shape
+    np.testing.assert_allclose(got.vertices, want.vertices, rtol=0, atol=1e-12)
+    assert got.normals.shape == want.normals.shape
+    # the margins a user reads (edge normals of 1e-9 m edges differ by rounding)
+    if not got.empty:
+        rng = np.random.default_rng(0)
+        low, high = direct.stance.points.min(axis=0), direct.stance.points.max(axis=0)
+        coms = rng.uniform(low - 0.5, high + 0.5, (300, 3))
+        np.testing.assert_allclose(direct.check(coms).margin, reference.check(coms).margin,
+                                   rtol=0, atol=1e-11)
+    assert same_directions(got.unbounded_directions, want.unbounded_directions, 1e-12)
+    assert type(direct) is type(reference)
+    assert (direct.generators, direct.emax, direct.linearization) == \
+        (reference.generators, reference.emax, reference.linearization)
+    if direct.name == "pp":        # pivots may differ: rounding-level ties in the system
+        # a bounded region: one trace; an unbounded one: the C call's, then tracing.py's
+        # (its direction search may take one more or less on a rounding-level tie)
+        if want.bounded:
+            assert direct.stats.traces == reference.stats.traces == 1
+        else:
+            assert direct.stats.traces >= 2
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_pp_from_arrays_is_pp_of_the_contact_set(seed):
+    rng = np.random.default_rng(1700 + seed)
+    for _ in range(40):
+        raw = random_point_stance(rng)
+        generators = int(rng.choice([3, 4, 6, 8, 16, 32]))
+        emax = float(rng.choice([0.0, 0.0, 0.5, 5.0]))
+        linearization = str(rng.choice(["inner", "outer"]))
+        tangents = raw.tangents if rng.random() < 0.5 else None
+        friction = raw.friction if rng.random() < 0.5 else float(raw.friction[0])
+        args = (raw.points, raw.normals, friction, 54.0, tangents, 9.81, "pp", generators,
+                emax, linearization)
+        direct, reference = outcome(build_from_arrays, *args), outcome(general, *args)
+        if isinstance(reference, tuple):
+            assert direct == reference
+            continue
+        assert_same_model(direct, reference)
+
+
+def test_qf_from_arrays_is_qf_of_the_contact_set():
+    rng = np.random.default_rng(17)
+    for _ in range(60):
+        k = int(rng.integers(1, 9))
+        points = rng.uniform(-0.5, 0.5, (k, 3))
+        if rng.random() < 0.3:
+            points[:, 1] = 0.25 * points[:, 0]          # collinear: a segment
+        normals = np.tile([0.0, 0.0, 1.0], (k, 1)) + rng.normal(0, 0.05, (k, 3))
+        args = (points, normals, 0.5, 60.0, None, 9.81, "qf")
+        direct, reference = outcome(build_from_arrays, *args), outcome(general, *args)
+        if isinstance(reference, tuple):
+            assert direct == reference
+            continue
+        assert_same_model(direct, reference)
+
+
+def test_flat_biped_answers_like_the_general_model():
+    stance = flat_biped_stance()
+    direct = build_from_arrays(np.array(stance.points), np.array(stance.normals), 0.3)
+    reference = general(stance.points, stance.normals)
+    assert_same_model(direct, reference)
+    coms = np.random.default_rng(3).uniform(-0.4, 0.4, (500, 3))
+    np.testing.assert_array_equal(direct.check(coms).margin, reference.check(coms).margin)
+    assert direct.stats.checks == 2 and direct.stats.build_seconds > 0    # 1 above
+
+
+K = 4
+GOOD = dict(points=np.random.default_rng(5).uniform(-0.3, 0.3, (K, 3)),
+            normals=np.tile([0.1, 0.0, 1.0], (K, 1)), friction=0.4, mass=50.0,
+            tangents=np.tile([1.0, 0.0, 0.0], (K, 1)), gravity=9.81)
+
+
+def _with(field, value):
+    values = dict(GOOD)
+    values[field] = value
+    return values
+
+
+def _strided(shape):
+    wide = np.ones((shape[0], 2 * shape[1]))
+    return wide[:, ::2]
+
+
+HOSTILE = {
+    "points NaN": _with("points", np.where(np.eye(K, 3) > 0, np.nan, GOOD["points"])),
+    "points inf": _with("points", np.full((K, 3), np.inf)),
+    "points 1-d": _with("points", np.ones(3)),
+    "points 0-d": _with("points", np.array(1.0)),
+    "points 3-d": _with("points", np.ones((1, K, 3))),
+    "points (k, 4)": _with("points", np.ones((K, 4))),
+    "points (k, 2)": _with("points", np.ones((K, 2))),
+    "points empty": _with("points", np.zeros((0, 3))),
+    "points far": _with("points", GOOD["points"] + [2e6, 0, 0]),
+    "points huge": _with("points", np.full((K, 3), 1e300)),
+    "points int": _with("points", np.ones((K, 3), dtype=np.int64)),
+    "points float32": _with("points", GOOD["points"].astype(np.float32)),
+    "points complex": _with("points", GOOD["points"].astype(complex)),
+    "points text": _with("points", "abc"),
+    "points list": _with("points", GOOD["points"].tolist()),
+    "points strided": _with("points", _strided((K, 3))),
+    "points fortran": _with("points", np.asfortranarray(GOOD["points"])),
+    "normals NaN": _with("normals", np.full((K, 3), np.nan)),
+    "normals inf": _with("normals", np.full((K, 3), -np.inf)),
+    "normals shape": _with("normals", np.ones((K + 1, 3))),
+    "normals 1-d": _with("normals", np.ones(3 * K)),
+    "normals zero row": _with("normals", np.vstack([GOOD["normals"][:-1], [0, 0, 0]])),
+    "normals tiny": _with("normals", np.full((K, 3), 1e-12)),
+    "normals huge": _with("normals", np.full((K, 3), 1e300)),
+    "normals strided": _with("normals", _strided((K, 3))),
+    "friction 0": _with("friction", 0.0),
+    "friction negative": _with("friction", -0.3),
+    "friction NaN": _with("friction", float("nan")),
+    "friction inf": _with("friction", float("inf")),
+    "friction array 0": _with("friction", np.array([0.3, 0.3, 0.0, 0.3])),
+    "friction array NaN": _with("friction", np.array([0.3, np.nan, 0.3, 0.3])),
+    "friction shape": _with("friction", np.full(K + 1, 0.3)),
+    "friction 2-d": _with("friction", np.full((K, 1), 0.3)),
+    "friction 0-d": _with("friction", np.array(0.3)),
+    "friction numpy scalar": _with("friction", np.float64(0.3)),
+    "friction int": _with("friction", 1),
+    "friction bool": _with("friction", True),
+    "friction huge int": _with("friction", 10 ** 400),
+    "friction text": _with("friction", "high"),
+    "mass 0": _with("mass", 0.0),
+    "mass negative": _with("mass", -5),
+    "mass NaN": _with("mass", float("nan")),
+    "mass inf": _with("mass", float("inf")),
+    "mass array": _with("mass", np.array([1.0, 2.0])),
+    "mass text": _with("mass", "heavy"),
+    "gravity 0": _with("gravity", 0.0),
+    "gravity NaN": _with("gravity", float("nan")),
+    "gravity negative": _with("gravity", -9.81),
+    "tangents NaN": _with("tangents", np.full((K, 3), np.nan)),
+    "tangents shape": _with("tangents", np.ones((K, 2))),
+    "tangents parallel": _with("tangents", GOOD["normals"] * 3.0),
+    "tangents zero": _with("tangents", np.zeros((K, 3))),
+    "tangents strided": _with("tangents", _strided((K, 3))),
+    "emax far": dict(GOOD, emax=1e12),
+}
+
+
+@pytest.mark.parametrize("name", sorted(HOSTILE))
+@pytest.mark.parametrize("method", ["pp", "qf"])
+def test_bad_input_is_refused_with_the_same_message(name, method):
+    values = dict(HOSTILE[name])
+    emax = values.pop("emax", 0.0)
+    if method == "qf" and emax:
+        return
+    args = dict(values, method=method, emax=emax)
+    direct, reference = outcome(build_from_arrays, **args), outcome(general, **args)
+    if isinstance(reference, tuple):
+        assert direct == reference
+    else:
+        assert not isinstance(direct, tuple), direct
+        assert_same_model(direct, reference)
+
+
+def test_read_only_arrays_are_read_and_never_written():
+    values = {name: (np.array(v) if isinstance(v, np.ndarray) else v)
+              for name, v in GOOD.items()}
+    for value in values.values():
+        if isinstance(value, np.ndarray):
+            value.setflags(write=False)
+    copies = {name: np.array(v) for name, v in values.items() if isinstance(v, np.ndarray)}
+    assert_same_model(build_from_arrays(**values), general(**values))
+    for name, copy in copies.items():
+        np.testing.assert_array_equal(values[name], copy)
+
+
+def test_the_raw_c_call_refuses_bad_scalars():
+    from robust_equilibrium_ros import _kernel
+    p, n = GOOD["points"], GOOD["normals"]
+    for generators, emax, mode in ((2, 0.0, 0), (8, -1.0, 0), (8, float("nan"), 0),
+                                   (8, 0.0, 3), (10 ** 6, 0.0, 0)):
+        with pytest.raises(ValueError, match="generators, emax, mode"):
+            _kernel.stance_polygon(p, n, 0.3, 54.0, None, 9.81, generators, emax, mode)
+    with pytest.raises(TypeError):
+        _kernel.stance_polygon(p, n)
+
+
+C_REFUSES = [name for name in HOSTILE if name.split()[-1] not in
+             ("int", "float32", "complex", "text", "list", "strided", "fortran", "bool",
+              "array", "scalar", "0-d", "huge", "far") or name in ("points far", "points huge",
+                                                                  "points 0-d")]
+
+
+@pytest.mark.parametrize("name", sorted(C_REFUSES))
+def test_the_c_call_itself_refuses_with_the_python_message(name):
+    """Float64 C-contiguous arrays and plain numbers are checked in C (no fallback)."""
+    from robust_equilibrium_ros import _kernel
+    v = dict(HOSTILE[name])
+    v.pop("emax", None)
+    _, message = outcome(general, **v)
+    with pytest.raises(ValueError) as raised:
+        _kernel.stance_polygon(v["points"], v["normals"], v["friction"], v["mass"],
+                               v["tangents"], v["gravity"], 8, 0.0, 0)
+    assert str(raised.value) == message
