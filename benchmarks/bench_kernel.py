@@ -1,6 +1,18 @@
-"""The C kernel at its limit (issue 17): the tracer's pricing, and the exact-margin check.
+"""The C kernel at its limit (issue 17): raw arrays -> polygon, the tracer's pricing, the
+exact-margin check.
 
-    PYTHONPATH=. python benchmarks/bench_kernel.py [--quick] [--part pricing,check]
+    LD_LIBRARY_PATH=<site-packages>/cmeel.prefix/lib PYTHONPATH=. \
+        python benchmarks/bench_kernel.py [--quick] [--part build,pricing,check]
+
+build: raw float64 arrays (points, normals, mu) -> model -> polygon, the ContactSet inside
+the clock: ``build_from_arrays`` (one C call) and the general ``ContactSet`` +
+``build_model``, against hpp's one-shot DLP (setNewContacts from the same raw arrays + one
+LP at a CoM, after an untimed decoy stance on the same object: see bench_pp.Hpp) and
+hpp's PP build, on held-out stances (bipeds, 4 contacts) with 4/8/16/32/64 generators.
+Cold: per repeat each task runs once, all tasks in a fresh random order (each build
+follows other work); warm: 10 back-to-back calls. qf in the paper's Table I protocol:
+one cold build per quasi-flat stance, interleaved with pp's. Medians per stance, then
+the median over stances of the per-stance ratios.
 
 pricing: one C trace (``_kernel.trace`` from (1, 0)) of pp's system on held-out stances
 (examples.random_stance, seed 170017: bipeds and 4 contacts, and the flat biped) with
@@ -20,16 +32,21 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 
 import numpy as np
 
 import common  # noqa: F401  (sets sys.path)
-from common import machine, machine_line, markdown_table, median, time_call, write_results
+from common import (machine, machine_line, markdown_table, median, paused_gc, time_call,
+                    write_results)
 from robust_equilibrium_ros import _kernel
 from robust_equilibrium_ros.examples import random_stance
 from robust_equilibrium_ros.polygon import SupportPolygon
 from robust_equilibrium_ros.tracing import PIVOTS_PER_COLUMN, SupportSystem, trace_system
-from bench_pp import flat_biped
+from bench_pp import Hpp, as_decoy, flat_biped
+from hpp_reference import load_hpp
+from robust_equilibrium_ros import ContactSet, build_from_arrays, build_model
+from robust_equilibrium_ros.examples import FRICTION, MASS, random_coms
 
 SEED = 170017
 GENERATORS = (4, 8, 16, 32, 64)
@@ -39,11 +56,121 @@ PRICING_TARGET = 3e-9
 CHECK_TARGETS = ((34, 30e-9), (128, 50e-9))
 
 
-def held_out(contacts, count):
+def held_out(contacts, count, max_tilt=None):
     if contacts is None:
         return [flat_biped()]
+    if max_tilt is not None:
+        rng = np.random.default_rng([SEED, contacts, 1])
+        return [random_stance(rng, contacts, max_tilt=max_tilt) for _ in range(count)]
     rng = np.random.default_rng([SEED, contacts])
     return [random_stance(rng, contacts) for _ in range(count)]
+
+
+def timed(function):
+    with paused_gc():
+        started = time.perf_counter()
+        function()
+        return time.perf_counter() - started
+
+
+BUILD_TARGET, PP64_TARGET, QF_TARGET = 0.25, 0.02, 50e-6
+
+
+def measure_build_stance(stance, hpp, rng, repeats, method="pp"):
+    """Cold and warm medians [s] of one stance's tasks (see the module docstring)."""
+    points = np.ascontiguousarray(stance.points)
+    normals = np.ascontiguousarray(stance.normals)
+    mu = float(stance.friction[0])
+    com = random_coms(rng, stance, 1)[0]
+    decoy = as_decoy(held_out(2, 1)[0], com)
+    gens = (8,) if method == "qf" else GENERATORS
+
+    def direct(m):
+        return lambda: build_from_arrays(points, normals, mu, MASS, None, 9.81, method,
+                                         m).support_polygon()
+
+    def general(m):
+        return lambda: build_model(ContactSet(points, normals, friction=mu, mass=MASS),
+                                   method, m).support_polygon()
+
+    tasks = {("direct", m): direct(m) for m in gens}
+    tasks.update({("general", m): general(m) for m in (8,)})
+    if method == "qf":
+        tasks[("direct_pp", 8)] = lambda: build_from_arrays(points, normals, mu, MASS, None,
+                                                            9.81, "pp", 8).support_polygon()
+    if hpp is not None and method == "pp":
+        arrays = (points, normals, mu)
+        for m in gens:
+            tasks[("hpp_dlp", m)] = (lambda m=m: hpp.one_shot_dlp(arrays, m, com, decoy)[0])
+        for m in (4, 8):
+            tasks[("hpp_pp", m)] = (lambda m=m: hpp.pp_build(stance, m))
+    cold = {task: [] for task in tasks}
+    names = list(tasks)
+    for _ in range(repeats):
+        for index in rng.permutation(len(names)):
+            task = names[index]
+            result = tasks[task]() if task[0] in ("hpp_dlp", "hpp_pp") else None
+            cold[task].append(result if result is not None else timed(tasks[task]))
+    out = {f"cold_{kind}_{m}": median(v) for (kind, m), v in cold.items()}
+    for (kind, m), function in tasks.items():
+        if kind in ("direct", "general"):
+            out[f"warm_{kind}_{m}"] = median(time_call(function, 10) for _ in range(repeats))
+    return out
+
+
+def measure_build(quick):
+    hpp_module = load_hpp()
+    hpp = Hpp(hpp_module) if hpp_module is not None else None
+    rng = np.random.default_rng(SEED + 1)
+    count, repeats = (3, 5) if quick else (8, 11)
+    data, rows = {}, []
+    for key, contacts, label in (("2", 2, "biped"), ("4", 4, "4 contacts"),
+                                 ("flat", None, "flat biped")):
+        per_stance = [measure_build_stance(st, hpp, rng, repeats)
+                      for st in held_out(contacts, count)]
+        entry = {name: median(r[name] for r in per_stance) for name in per_stance[0]}
+        for m in GENERATORS:
+            entry[f"ratio_dlp_{m}"] = median(r[f"cold_direct_{m}"] / r[f"cold_hpp_dlp_{m}"]
+                                             for r in per_stance) if hpp else float("nan")
+        entry["ratio_pp64_hpp_pp8"] = median(r["cold_direct_64"] / r["cold_hpp_pp_8"]
+                                             for r in per_stance) if hpp else float("nan")
+        data[key] = entry
+        for m in GENERATORS:
+            targeted = m == 8 or key in ("2", "flat")
+            ratio = entry[f"ratio_dlp_{m}"]
+            rows.append([label, m, fmt_us(entry[f"cold_direct_{m}"]),
+                         fmt_us(entry[f"warm_direct_{m}"]),
+                         fmt_us(entry.get(f"cold_general_{m}")),
+                         fmt_us(entry.get(f"cold_hpp_dlp_{m}")), f"{ratio:.2f}x",
+                         ("met" if ratio <= BUILD_TARGET else "missed") if targeted else "-"])
+    table = markdown_table(["stances", "m", "one C call, cold", "warm",
+                            "ContactSet + build_model, cold", "hpp one-shot DLP, cold",
+                            "ratio to DLP", "<= 0.25x"], rows)
+    rows64 = [[label, fmt_us(data[key]["cold_direct_64"]),
+               fmt_us(data[key].get("cold_hpp_pp_8")),
+               f"{data[key]['ratio_pp64_hpp_pp8']:.3f}x",
+               "met" if data[key]["ratio_pp64_hpp_pp8"] <= PP64_TARGET else "missed"]
+              for key, label in (("2", "biped"), ("4", "4 contacts"), ("flat", "flat biped"))]
+    table64 = markdown_table(["stances", "pp x 64, one C call", "hpp PP build x 8",
+                              "ratio", "<= 0.02x"], rows64)
+    qf_rows, qf = [], {}
+    for key, contacts, label in (("2", 2, "quasi-flat biped"), ("4", 4, "quasi-flat 4 contacts"),
+                                 ("flat", None, "flat biped")):
+        stances = held_out(contacts, count, max_tilt=0.9 * np.arctan(FRICTION))
+        per_stance = [measure_build_stance(st, None, rng, repeats, "qf") for st in stances]
+        qf[key] = {name: median(r[name] for r in per_stance) for name in per_stance[0]}
+        cold = qf[key]["cold_direct_8"]
+        qf_rows.append([label, fmt_us(cold), fmt_us(qf[key]["warm_direct_8"]),
+                        fmt_us(qf[key]["cold_general_8"]), "met" if cold <= QF_TARGET
+                        else "missed"])
+    data["qf"] = qf
+    qf_table = markdown_table(["stances", "qf one C call, cold (Table I)", "warm",
+                               "ContactSet + build_model, cold", "<= 50 us"], qf_rows)
+    return data, table, table64, qf_table
+
+
+def fmt_us(seconds):
+    return "n/a" if seconds is None or not np.isfinite(seconds) else f"{seconds * 1e6:.1f} us"
 
 
 def trace_cost(system, repeats, loops):
@@ -151,7 +278,7 @@ def measure_check(quick):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--part", default="pricing,check")
+    parser.add_argument("--part", default="build,pricing,check")
     args = parser.parse_args(argv)
     info = machine()
     data, lines = {"machine": info}, ["# C kernel: pricing and exact-margin check", "",
@@ -161,6 +288,14 @@ def main(argv=None):
                                                                *(argv or sys.argv[1:])]) + "`",
                                       ""]
     parts = args.part.split(",")
+    data["load_before"] = os.getloadavg()
+    if "build" in parts:
+        data["build"], table, table64, qf_table = measure_build(args.quick)
+        lines += ["## Raw arrays -> polygon, ContactSet inside the clock", "", table, "",
+                  "64 generators against hpp's PP build at 8:", "", table64, "",
+                  "## qf build (Table I protocol: one cold build per stance, interleaved "
+                  "with pp)", "", qf_table, ""]
+        print(table, table64, qf_table, sep="\n\n")
     if "pricing" in parts:
         data["pricing"], table = measure_pricing(args.quick)
         lines += ["## Tracer pricing", "", table, ""]
@@ -170,8 +305,10 @@ def main(argv=None):
         lines += ["## Exact-margin check (SupportPolygon.signed_distance)", "", table, ""]
         print(table)
     data["load_after"] = os.getloadavg()
-    lines.append(f"Load average after: {data['load_after'][0]:.2f}")
-    name = "kernel" if set(parts) >= {"pricing", "check"} else "kernel_" + "_".join(parts)
+    lines.append(f"Load average (1 min) before {data['load_before'][0]:.2f}, after "
+                 f"{data['load_after'][0]:.2f}")
+    name = "kernel" if set(parts) >= {"build", "pricing", "check"} else \
+        "kernel_" + "_".join(parts)
     paths = write_results(name + ("_quick" if args.quick else ""), data, "\n".join(lines))
     print("\n".join(paths))
 

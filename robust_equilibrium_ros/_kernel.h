@@ -52,8 +52,6 @@ typedef struct {
  * 1 <= p <= 6 (checked by the caller). 0 with MemoryError set, else 1 and *out filled. */
 int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
                double dx, double dy, long max_pivots, TraceResult *out);
-PyObject *kernel_trace(PyObject *self, PyObject *args);
-extern const char kernel_trace_doc[];
 
 /* _stance.c: a stance's set-up */
 PyObject *kernel_support_system(PyObject *self, PyObject *args);

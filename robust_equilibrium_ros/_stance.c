@@ -368,9 +368,9 @@ const char kernel_stance_polygon_doc[] =
 "(1, 0), and for qf (mode 2) the hull of the points' xy; then the polygon's tables.\n"
 "None: an argument is no float64 C-contiguous array or plain number (the Python path\n"
 "takes it). buffer (float64): points, normals, tangents, bitangents (k, 3), friction\n"
-"(k,), [pp: M (4, km), L (2, km), b (4,), offset (2,)], then with room for c vertices:\n"
-"the traced or hull chain (c, 2), vertices (c, 2), normals (c, 2), offsets (c,),\n"
-"pieces (c, 6), rows (c, 3) = (normal, -offset), the first v rows of each filled. code: 0 polygon (v vertices), 1 empty,\n"
+"(k,), [pp: M (4, km), L (2, km), b (4,), offset (2,)], then c = v rows (0 unless\n"
+"code 0 or 2) of: the traced or hull chain (c, 2), vertices (c, 2), normals (c, 2),\n"
+"offsets (c,), pieces (c, 6), rows (c, 3) = (normal, -offset). code: 0 polygon, 1 empty,\n"
 "2 chain only (v chain points), 3 trace in Python (M, L, b), 4 qf: not quasi-flat.";
 
 /* The stance's arrays, checked in ContactSet's order with its messages; 1, 0 with a
@@ -569,7 +569,7 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
     StanceInput in;
     memset(&in, 0, sizeof in);
     PyObject *result = NULL, *buffer = NULL;
-    double *work = NULL;
+    double *work = NULL, *out = NULL;
     int checked = check_stance(&in, points, normals, friction, mass, tangents, gravity);
     if (checked <= 0) {
         release_input(&in);
@@ -596,14 +596,16 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
      * traced, k + 1 hull vertices) and its tables */
     const Py_ssize_t frames = 13 * k, system = mode == 2 ? 0 : 6 * n + 6;
     const Py_ssize_t capacity = mode == 2 ? k + 1 : max_pivots + 4;
-    buffer = PyBytes_FromStringAndSize(NULL, (frames + system + 16 * capacity)
-                                             * (Py_ssize_t)sizeof(double));
-    work = (double *)malloc((size_t)(4 * capacity + 3 * k + 8) * sizeof(double));
-    if (buffer == NULL || work == NULL) {
-        if (buffer != NULL) PyErr_NoMemory();
+    /* scratch: the answer with room for `capacity` vertices, then work space; the
+     * answer is copied into a bytes object of its exact size at the end */
+    const Py_ssize_t answer = frames + system + 16 * capacity;
+    work = (double *)malloc((size_t)(answer + 4 * capacity + 3 * k + 8) * sizeof(double));
+    if (work == NULL) {
+        PyErr_NoMemory();
         goto done;
     }
-    double *out = (double *)PyBytes_AS_STRING(buffer);
+    out = work;
+    work += answer;
     if (!contact_frames(&in, out)) goto done;
     const double *pts = out, *nrm = out + 3 * k, *tan = out + 6 * k, *bit = out + 9 * k;
     const double *mu = out + 12 * k;
@@ -665,10 +667,25 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
             }
         }
     }
-    result = Py_BuildValue("(iOnnnl)", code, buffer, k, count, capacity, pivots);
+    {   /* the answer with stride count: frames, system, then the 8 vertex tables */
+        const Py_ssize_t width[8] = {2, 2, 2, 1, 6, 3, 0, 0};
+        const Py_ssize_t tables = code == STANCE_POLYGON || code == STANCE_CHAIN ? count : 0;
+        buffer = PyBytes_FromStringAndSize(NULL, (frames + system + 16 * tables)
+                                                 * (Py_ssize_t)sizeof(double));
+        if (buffer == NULL) goto done;
+        double *to = (double *)PyBytes_AS_STRING(buffer), *from = chain;
+        memcpy(to, out, (size_t)(frames + system) * sizeof(double));
+        to += frames + system;
+        for (int t = 0; t < 6; ++t) {       /* chain (2), vertices (2), normals (2), ... */
+            memcpy(to, from, (size_t)(width[t] * tables) * sizeof(double));
+            to += width[t] * tables;
+            from += width[t] * capacity;
+        }
+        result = Py_BuildValue("(iOnnnl)", code, buffer, k, count, tables, pivots);
+    }
 done:
     Py_XDECREF(buffer);
-    free(work);
+    free(out);
     release_input(&in);
     return result;
 }

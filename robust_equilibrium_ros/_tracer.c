@@ -2,11 +2,11 @@
  * _tracer: the boundary of Y = { L beta : M beta = b, beta >= 0 }, part of the _kernel
  * extension module (method table in _kernel.c, declarations in _kernel.h).
  *
- *   trace(M, L, b, dx, dy, max_pivots)   boundary of Y, counter-clockwise
+ *   tracer_run(M, L, b, p, n, dx, dy, max_pivots, out)   boundary of Y, counter-clockwise
  *
- * The Python wrapper (robust_equilibrium_ros/kernel.py) validates and documents the
- * inputs; this file still checks every shape, dtype, stride and value it reads, so no
- * input can make it read or write out of bounds. No third-party library.
+ * Its callers check the arrays: trace() in _kernel.c (the Python entry; the wrapper is
+ * robust_equilibrium_ros/kernel.py) and stance_polygon() in _stance.c, so no input can
+ * make it read or write out of bounds. No third-party library.
  *
  * Tracing (the "rotating objective" parametric simplex). For a unit direction d, the
  * support function of Y is the standard-form LP
@@ -46,7 +46,6 @@
 #include <string.h>
 
 #define MAX_ROWS 6
-#define MAX_COLUMNS 100000
 
 /* pivots between two fresh factorizations of the basis */
 #define REFACTOR_EVERY 16
@@ -692,88 +691,4 @@ int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssiz
     out->pivots = t.pivots;
     out->passes = t.passes;
     return 1;
-}
-
-/* ------------------------------------------------------------------ trace() */
-
-const char kernel_trace_doc[] =
-"trace(M, L, b, dx, dy, max_pivots) -> (status, vertices, ray, pivots, passes)\n\n"
-"Boundary of { L beta : M beta = b, beta >= 0 }, traced counter-clockwise from the\n"
-"vertex that maximizes (dx, dy) . L beta. M: (p, n) float64, 1 <= p <= 6; L: (2, n);\n"
-"b: (p,). status: 0 closed, 1 open (ends in ray), 2 unbounded at the start direction\n"
-"(ray only), 3 empty, <0 numerical failure (-1 pivot limit, -2 singular basis, -3\n"
-"lost feasibility). vertices: bytes of (v, 2) float64; ray: (x, y); pivots: simplex\n"
-"pivots (phase 1 included); passes: pricing passes over the columns.";
-
-PyObject *kernel_trace(PyObject *self, PyObject *args)
-{
-    PyObject *m_object, *l_object, *b_object;
-    double dx, dy;
-    long max_pivots;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "OOOddl", &m_object, &l_object, &b_object, &dx, &dy,
-                          &max_pivots))
-        return NULL;
-    if (!(isfinite(dx) && isfinite(dy)) || hypot(dx, dy) < 1e-300) {
-        PyErr_SetString(PyExc_ValueError, "direction: must be finite and non-zero");
-        return NULL;
-    }
-    if (max_pivots < 1 || max_pivots > 10000000L) {
-        PyErr_SetString(PyExc_ValueError, "max_pivots: expected 1..10000000");
-        return NULL;
-    }
-    Py_buffer m_view, l_view, b_view;
-    if (PyObject_GetBuffer(m_object, &m_view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) {
-        PyErr_Clear();
-        PyErr_SetString(PyExc_ValueError, "M: expected a C-contiguous float64 array");
-        return NULL;
-    }
-    if (m_view.ndim != 2 || m_view.shape == NULL) {
-        PyBuffer_Release(&m_view);
-        PyErr_SetString(PyExc_ValueError, "M: expected a 2-D array");
-        return NULL;
-    }
-    Py_ssize_t p = m_view.shape[0], n = m_view.shape[1];
-    PyBuffer_Release(&m_view);
-    if (p < 1 || p > MAX_ROWS || n < 1 || n > MAX_COLUMNS) {
-        PyErr_Format(PyExc_ValueError, "M: shape (%zd, %zd) outside (1..%d, 1..%d)", p, n,
-                     MAX_ROWS, MAX_COLUMNS);
-        return NULL;
-    }
-    if (!kernel_get_matrix(m_object, "M", &m_view, 2, p, n, 0)) return NULL;
-    if (!kernel_get_matrix(l_object, "L", &l_view, 2, 2, n, 0)) {
-        PyBuffer_Release(&m_view);
-        return NULL;
-    }
-    if (!kernel_get_matrix(b_object, "b", &b_view, 1, 0, p, 0)) {
-        PyBuffer_Release(&m_view);
-        PyBuffer_Release(&l_view);
-        return NULL;
-    }
-    const double *M = (const double *)m_view.buf, *L = (const double *)l_view.buf;
-    const double *b = (const double *)b_view.buf;
-    PyObject *result = NULL;
-    if (!kernel_all_finite(M, p * n) || !kernel_all_finite(L, 2 * n)
-        || !kernel_all_finite(b, p)) {
-        PyErr_SetString(PyExc_ValueError, !kernel_all_finite(M, p * n) ? "M: contains NaN or inf"
-                        : !kernel_all_finite(L, 2 * n) ? "L: contains NaN or inf"
-                        : "b: contains NaN or inf");
-        goto release;
-    }
-    {
-        TraceResult out;
-        if (!tracer_run(M, L, b, (int)p, n, dx, dy, max_pivots, &out)) goto release;
-        Py_ssize_t count = out.status >= 0 && out.status != TRACE_EMPTY ? out.count : 0;
-        PyObject *vertices = PyBytes_FromStringAndSize((const char *)out.vertices,
-                                                       count * 2 * (Py_ssize_t)sizeof(double));
-        if (vertices != NULL)
-            result = Py_BuildValue("(iN(dd)ll)", out.status, vertices, out.ray[0], out.ray[1],
-                                   out.pivots, out.passes);
-        free(out.vertices);
-    }
-release:
-    PyBuffer_Release(&m_view);
-    PyBuffer_Release(&l_view);
-    PyBuffer_Release(&b_view);
-    return result;
 }
