@@ -46,7 +46,8 @@ CANARY = r"""
 int oob(int i) { int *a = malloc(4 * sizeof(int)); int v; a[0] = 1; v = a[i]; free(a); return v; }
 """
 #: the C module's tests (those present are run): hostile inputs, twins, the fast path
-TEST_FILES = ("test_kernel.py", "test_ipr_kernel.py", "test_fast_path.py", "test_tracing.py")
+TEST_FILES = ("test_kernel.py", "test_ipr_kernel.py", "test_fast_path.py", "test_tracing.py",
+              "test_direct.py", "test_trace_reference.py")
 PLUGIN = """
 import os
 def pytest_sessionstart(session):
@@ -57,7 +58,7 @@ FUZZ = r"""
 import warnings
 import numpy as np
 warnings.simplefilter('ignore')
-from robust_equilibrium_ros import EquilibriumError, _kernel, build_model
+from robust_equilibrium_ros import EquilibriumError, _kernel, build_from_arrays, build_model
 from robust_equilibrium_ros.examples import random_stance, random_coms
 
 rng = np.random.default_rng(802016)
@@ -101,6 +102,22 @@ for _ in range(FUZZ_COUNT):
         refused += 1
     calls += 1
 
+    # stance_polygon (_stance.c): raw stance arrays of any shape, dtype and magnitude
+    k = int(rng.integers(0, 7))
+    fields = [array((k, 3) if rng.random() < 0.8 else shape(), int(rng.choice(6)))
+              for _ in range(3)]
+    friction = (float(rng.uniform(-0.5, 2.0)) if rng.random() < 0.6
+                else array((k,) if rng.random() < 0.7 else shape(), int(rng.choice(6))))
+    tangents = fields[2] if rng.random() < 0.5 else None
+    try:
+        _kernel.stance_polygon(fields[0] * 1e-300 if rng.random() < 0.5 else fields[0],
+                               fields[1], friction, float(rng.choice([54.0, 0.0, np.nan])),
+                               tangents, 9.81, int(rng.integers(3, 40)),
+                               float(rng.choice([0.0, 2.0])), int(rng.integers(0, 3)))
+    except (ValueError, TypeError):
+        refused += 1
+    calls += 1
+
 stances, failures = 0, []
 for contacts in range(1, 7):
     for gens in (3, 4, 8, 16, 64, 256):
@@ -113,6 +130,14 @@ for contacts in range(1, 7):
                 failures.append(f"{contacts} contacts x {gens}, emax {emax}: {error}")
                 continue
             model.check(random_coms(rng, stance, 1000))
+            for method in ("pp", "qf"):        # the one-call path on the same stance
+                try:
+                    build_from_arrays(np.array(stance.points), np.array(stance.normals),
+                                      0.3, 54.0, None, 9.81, method, gens,
+                                      emax if method == "pp" else 0.0)
+                except (EquilibriumError, ValueError) as error:
+                    if method == "pp":
+                        failures.append(f"direct {contacts} x {gens}: {error}")
 print(f"FUZZ {calls} raw calls ({refused} refused), {stances} stance builds + checks"
       + (f" ({len(failures)} EquilibriumError: {'; '.join(failures)})" if failures else ""))
 """
