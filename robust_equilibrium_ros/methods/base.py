@@ -8,10 +8,11 @@ from functools import cached_property
 
 import numpy as np
 
-from ..cones import INNER, OUTER, force_error_bound, generator_count
+from ..cones import CERTIFIED, INNER, OUTER, cone_generators, force_error_bound, generator_count
 from ..contacts import ContactSet, as_float_array
+from ..forces import ForceDistribution, as_acceleration, as_single_com
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
-from ..wrench import WrenchModel, build_wrench_model
+from ..wrench import WrenchModel, build_wrench_model, check_emax_against_weight
 from .stats import ModelStats
 
 
@@ -76,6 +77,9 @@ class EquilibriumModel:
     stats_class: type[ModelStats] = ModelStats
     #: the cone linearizations the method accepts
     linearizations: tuple[str, ...] = (INNER, OUTER)
+    #: True when ``check()`` decides exactly for the linearized cones; False for qf, whose
+    #: hull test is about the true cones (contact_forces then asks an exact LP)
+    exact_for_pyramids = True
 
     def __init__(self, stance: ContactSet, generators: int = 8, emax: float = 0.0,
                  linearization: str = INNER):
@@ -145,6 +149,102 @@ class EquilibriumModel:
     def support_polygon(self) -> SupportPolygon:
         """The (robust) support region as the model knows it now."""
         raise NotImplementedError
+
+    # ------------------------------------------------------- contact forces (forces.py)
+
+    @cached_property
+    def _forces(self) -> ForceDistribution:
+        """The force problems on the cones the model's verdicts are about: its
+        generators and linearization (certified: the inner pyramids it answered from)."""
+        if self.linearization == CERTIFIED:
+            generators = cone_generators(self.stance, self.stats.generators_used, INNER)
+        else:
+            generators = self.wrench.force_generators
+        return ForceDistribution(self.stance, generators)
+
+    def contact_forces(self, com, acceleration=None, emax=None) -> np.ndarray | None:
+        """The contact forces of minimum sum of squares that balance a CoM, or None.
+
+        Newton-Euler with zero angular-momentum rate (eq. 2), each force in its linearized
+        cone shifted by the robust apex l_i (Section V-B); the QP is written out in
+        forces.ContactForceQP. The verdict (None or forces) is the model's own ``check()``
+        when it can answer (static, the model's emax; not qf, whose hull test is about the
+        true cones), otherwise an exact LP (5) with the robust shift and the acceleration:
+        so ip, ipr and qf answer accelerations here too. The forces are re-checked before
+        they are returned (residuals <= 1e-6 N and N m, cone slack >= -1e-9 N).
+
+        Args:
+            com: (3,) CoM [m] ((2,) when static: c_z plays no role).
+            acceleration: (3,) CoM acceleration [m/s^2]; None = static.
+            emax: force-tracking error bound [N]; None = the model's.
+        Returns:
+            (k, 3) forces [N], world frame, in the stance's point order; None when no
+            forces balance the CoM.
+        """
+        acceleration = as_acceleration(acceleration)
+        if acceleration is not None and np.shape(com) not in ((3,), (1, 3)):
+            raise ValueError(f"com: with an acceleration, expected shape (3,), got "
+                             f"{np.shape(com)}")
+        com = as_single_com(com)
+        if acceleration is not None and not acceleration.any():
+            acceleration = None
+        emax = self.emax if emax is None else force_error_bound(emax)
+        check_emax_against_weight(emax, self.stance.mass * self.stance.gravity)
+        if not self._balanced(com, acceleration, emax):
+            return None
+        return self._forces.forces(com, acceleration, emax)
+
+    def _balanced(self, com, acceleration, emax: float) -> bool:
+        if acceleration is None and emax == self.emax and self.exact_for_pyramids:
+            return bool(self.check(com[None]).equilibrium[0])
+        tools = self._forces
+        wrench = tools.wrenches(com[None], None if acceleration is None
+                                else acceleration[None])[0]
+        self.stats.lps += 1
+        return tools.lp.feasible(wrench, emax)
+
+    def force_margin(self, coms, accelerations=None) -> np.ndarray:
+        """Per CoM, the largest emax [N] at which it is still in robust equilibrium.
+
+        One LP per point (forces.WrenchLP.margin): maximize e subject to Newton-Euler
+        (eq. 2, static or with the acceleration) with forces f_i = e l_i^1 + G_i beta_i,
+        beta >= 0, l_i^1 = (sqrt(2) + mu_i) / mu_i n_i, e free in sign. A negative value
+        means the point is not balanced even at emax = 0: -e [N] is the emax-equivalent
+        shift of every cone apex *against* its normal that would balance it. +inf: every
+        emax balances it (the shifts' wrench is cancelled by internal forces, as in a
+        grasp with opposing contacts); -inf: no shift does (its wrench is outside what the
+        contact points can produce, e.g. collinear points). ``margin >= model.emax`` is
+        the model's verdict.
+
+        Args:
+            coms: (n, 3) or (n, 2) CoMs [m] ((n, 3) with accelerations).
+            accelerations: (n, 3) [m/s^2]; None = static.
+        Returns:
+            (n,) float [N].
+        """
+        coms, accelerations = self._coms_and_accelerations(coms, accelerations)
+        tools = self._forces
+        wrenches = tools.wrenches(coms, accelerations)
+        self.stats.lps += coms.shape[0]
+        return np.fromiter((tools.lp.margin(w) for w in wrenches), dtype=float,
+                           count=coms.shape[0])
+
+    @staticmethod
+    def _coms_and_accelerations(coms, accelerations):
+        if accelerations is None:
+            return com_xy(coms), None
+        coms = as_float_array(coms, "coms")
+        if coms.ndim == 1 and coms.shape[0] == 3:
+            coms = coms[None, :]
+        if coms.ndim != 2 or coms.shape[1] != 3:
+            raise ValueError(f"coms: with accelerations, expected shape (n, 3), got {coms.shape}")
+        accelerations = as_float_array(accelerations, "accelerations")
+        if accelerations.ndim == 1 and accelerations.shape[0] == 3:
+            accelerations = accelerations[None, :]
+        if accelerations.shape != coms.shape:
+            raise ValueError(f"accelerations: expected shape {coms.shape}, got "
+                             f"{accelerations.shape}")
+        return coms, accelerations
 
 
 class PolygonModel(EquilibriumModel):

@@ -14,6 +14,8 @@ from .base import PolygonModel
 
 class QFModel(PolygonModel):
     name = "qf"
+    #: the hull test is about the true cones: contact_forces asks LP (5) on the pyramids
+    exact_for_pyramids = False
 
     def _build(self) -> None:
         if self.emax > 0:

@@ -1,0 +1,470 @@
+"""Contact forces that balance a CoM (a QP) and its force-error margin (an LP).
+
+Newton-Euler with zero angular-momentum rate (eq. 2 with L' = 0), moments about the
+stance's reference point o (wrench.py, ``moment_origin``):
+
+    sum_i f_i                = m (a - g)                      [N]
+    sum_i (p_i - o) x f_i    = (c - o) x m (a - g)            [N m]
+
+with g = (0, 0, -|g|); a = 0 is static equilibrium, where the right-hand side is
+w0 = D_xy c_xy + d of eq. (3). Each force lies in its linearized cone shifted by the robust
+apex l_i = emax (sqrt(2) + mu_i) / mu_i n_i (Section V-B): f_i - l_i in cone(G_i), G_i the
+(3, m) unit generators of point i (cones.py).
+
+Three problems, one object per model (:class:`ForceDistribution`):
+
+- the verdict LP, LP (5) with the robust shift and any acceleration (when the model's own
+  test cannot answer: a non-zero acceleration on ip/ipr/qf, an emax other than the
+  model's, or qf's hull test, which is about the true cones);
+- the minimum-norm QP (:class:`ContactForceQP`, proxsuite), only for CoMs that the exact
+  verdict says are balanced, each answer re-checked and polished to exactness;
+- the force-margin LP (:class:`ForceMarginLP`, HiGHS), the largest emax still balanced.
+
+The Newton-Euler wrench is written here (:func:`newton_euler_wrench`); it is the same
+equation the dynamic checks of the methods use.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import highspy
+import numpy as np
+import proxsuite
+
+from .contacts import ContactSet, as_float_array
+from .errors import EquilibriumError
+from .solvers import LinearProgram, LPStatus, solve_lp
+from .vectors import cross
+from .wrench import generator_wrenches, moment_origin
+
+#: acceptance bounds of every returned set of forces (in physical units)
+FORCE_RESIDUAL = 1e-6      # [N]   |sum f - m (a - g)|_inf
+MOMENT_RESIDUAL = 1e-6     # [N m] |sum (p - o) x f - (c - o) x m (a - g)|_inf
+CONE_SLACK = -1e-9         # [N]   min over faces of a_ij . (f_i - l_i), a_ij unit
+#: a polished solution may cost this much more (relative) than proxqp's own optimum
+OBJECTIVE_SLACK = 1e-8
+
+
+def robust_shift_per_newton(stance: ContactSet) -> np.ndarray:
+    """l_i / emax = (sqrt(2) + mu_i) / mu_i n_i (Section V-B): (k, 3), dimensionless."""
+    scale = (np.sqrt(2.0) + stance.friction) / stance.friction
+    return scale[:, None] * stance.normals
+
+
+def newton_euler_wrench(stance: ContactSet, origin: np.ndarray, coms: np.ndarray,
+                        accelerations: np.ndarray | None) -> np.ndarray:
+    """The wrench the contact forces must produce, (n, 6) [N, N m], moments about o.
+
+    w = (m (a - g), (c - o) x m (a - g)) (eq. 2, L' = 0) for (n, 3) CoMs [m] and (n, 3)
+    accelerations [m/s^2] (None: static, a = 0; then c_z plays no role, eq. 3).
+    """
+    n = coms.shape[0]
+    inertial = np.zeros((n, 3))
+    inertial[:, 2] = stance.gravity
+    if accelerations is not None:
+        inertial = inertial + accelerations
+    inertial *= stance.mass                                 # m (a - g)
+    arms = np.zeros((n, 3))
+    arms[:, :coms.shape[1]] = coms
+    arms -= origin
+    if accelerations is None:
+        arms[:, 2] = 0.0                                    # c_z is irrelevant when static
+    return np.hstack([inertial, cross(arms, inertial)])
+
+
+def face_normals(force_generators: np.ndarray) -> np.ndarray:
+    """Inward unit normals a_ij of the faces of each linearized cone, (k, m, 3).
+
+    The generators of a point go counter-clockwise about its normal (phi_j increases,
+    t2 = n x t1), so face j, spanned by g_j and g_{j+1}, has the inward normal
+    g_j x g_{j+1} (its component along n is mu'^2 sin(2 pi / m) > 0): f is in cone(G_i)
+    iff a_ij . f >= 0 for every j (m >= 3, so each generator is an extreme ray).
+    """
+    following = np.roll(force_generators, -1, axis=1)
+    normals = cross(force_generators, following)
+    return normals / np.linalg.norm(normals, axis=2, keepdims=True)
+
+
+@dataclass(frozen=True)
+class ForceCheck:
+    """How well a set of forces satisfies the problem, in physical units.
+
+    Attributes:
+        force_residual: |sum f - m (a - g)|_inf [N].
+        moment_residual: |sum (p - o) x f - (c - o) x m (a - g)|_inf [N m].
+        cone_slack: min_ij a_ij . (f_i - l_i) [N] (>= 0 inside every shifted cone).
+    """
+
+    force_residual: float
+    moment_residual: float
+    cone_slack: float
+
+    @property
+    def passes(self) -> bool:
+        return (self.force_residual <= FORCE_RESIDUAL and self.moment_residual <= MOMENT_RESIDUAL
+                and self.cone_slack >= CONE_SLACK)
+
+
+class ContactForceQP:
+    """The minimum-norm contact forces of one stance, one persistent proxsuite QP.
+
+    The problem (for a CoM c, acceleration a, bound emax, l_i = emax l_i^1):
+
+        minimize over beta       sum_i |f_i|^2,   f_i = l_i + G_i beta_i
+        subject to               beta_i >= 0                         (m weights per point)
+                                 sum_i f_i = m (a - g)
+                                 sum_i (p_i - o) x f_i = (c - o) x m (a - g)
+
+    It is solved in the equivalent face form, in the forces themselves:
+
+        minimize over f in R^3k  sum_i |f_i|^2
+        subject to               A f = w(c, a)                       (6 rows, eq. 2)
+                                 a_ij . f_i >= a_ij . l_i            (k m rows)
+
+    with a_ij the inward unit face normals of cone(G_i) (:func:`face_normals`). Both have
+    the same feasible forces, but the face form is strictly convex in 3k unknowns (the span
+    form's Hessian G^T G is singular for m > 3 and has k m unknowns: 1024 for 16 points x
+    64 generators), so its optimum is unique. Scaling: unknowns x = f / W, rows divided by
+    W, so the tolerances are relative to the weight W = m |g|.
+
+    How a call is answered, cheapest first:
+
+    1. the previous call's active set (warm start across calls): the minimum-norm x with
+       A x = b and the active rows as equalities (lstsq), accepted when it satisfies the
+       KKT conditions exactly (every row feasible, every active row's multiplier >= 0):
+       then it is the optimum, no solver call;
+    2. proxqp (dense, one object per model, warm-started from the previous result) on
+       all rows, then polished: the exact minimum-norm x of its active set, accepted when
+       it passes :class:`ForceCheck` with an objective no worse than proxqp's (to
+       OBJECTIVE_SLACK) or passes the KKT test;
+    3. HiGHS's QP solver (active set) on all rows, polished the same way.
+
+    Every answer passes :class:`ForceCheck` before it is returned; None when none does.
+    """
+
+    def __init__(self, stance: ContactSet, force_generators: np.ndarray, origin: np.ndarray):
+        k, m, _ = force_generators.shape
+        self.stance = stance
+        self.origin = origin
+        self._weight = stance.mass * stance.gravity
+        self._arms = stance.points - origin
+        self._faces = face_normals(force_generators)                  # (k, m, 3)
+        A = np.zeros((6, 3 * k))
+        for i in range(k):
+            A[:3, 3 * i:3 * i + 3] = np.eye(3)
+            px, py, pz = self._arms[i]
+            A[3:, 3 * i:3 * i + 3] = [[0, -pz, py], [pz, 0, -px], [-py, px, 0]]
+        self._A = A
+        C = np.zeros((k * m, 3 * k))
+        for i in range(k):
+            C[i * m:(i + 1) * m, 3 * i:3 * i + 3] = self._faces[i]
+        self._C = C
+        self._n, self._rows = 3 * k, k * m
+        self._active = np.zeros(0, dtype=np.intp)     # the previous optimum's active rows
+        self._qp = None
+        self.warm_hits = 0
+        self.proxqp_solves = 0
+        self.fallbacks = 0
+
+    def solve(self, wrench: np.ndarray, offsets: np.ndarray) -> np.ndarray | None:
+        """The minimum-norm forces (k, 3) [N] for the target wrench (6,) [N, N m] and
+        the apex shifts (k, 3) [N], or None when no solver gives forces that pass
+        :class:`ForceCheck` (the problem is then infeasible or nearly so)."""
+        b = wrench / self._weight
+        lower = np.einsum("ijc,ic->ij", self._faces, offsets).reshape(-1) / self._weight
+        x = self._kkt_point(b, lower, self._active)
+        if x is not None:
+            self.warm_hits += 1
+            return self._accept(x, lower)
+        x = self._solve_proxqp(b, lower)
+        if x is not None:
+            polished = self._polish(x, b, lower, wrench, offsets)
+            if polished is not None:
+                return self._accept(polished, lower)
+        self.fallbacks += 1
+        x = self._solve_highs(b, lower)
+        if x is not None:
+            polished = self._polish(x, b, lower, wrench, offsets, objective=None)
+            if polished is not None:
+                return self._accept(polished, lower)
+        self._active = np.zeros(0, dtype=np.intp)
+        return None
+
+    def _accept(self, x: np.ndarray, lower: np.ndarray) -> np.ndarray:
+        self._active = np.flatnonzero(self._C @ x - lower < 1e-12)
+        return x.reshape(-1, 3) * self._weight
+
+    # ------------------------------------------------------------------ the solvers
+
+    def _solve_proxqp(self, b, lower) -> np.ndarray | None:
+        self.proxqp_solves += 1
+        if self._qp is None:
+            qp = proxsuite.proxqp.dense.QP(self._n, 6, self._rows)
+            settings = qp.settings
+            settings.eps_abs = 1e-10
+            settings.eps_rel = 0.0
+            settings.verbose = False
+            settings.max_iter = 2000
+            settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            qp.init(np.eye(self._n), np.zeros(self._n), self._A, b, self._C, lower,
+                    np.full(self._rows, 1e20))
+            self._qp = qp
+        else:
+            self._qp.update(b=b, l=lower)
+        self._qp.solve()
+        if self._qp.results.info.status != proxsuite.proxqp.PROXQP_SOLVED:
+            # proxsuite 0.8.0's warm start is unsafe after a failed solve (a segfault
+            # after an infeasible one, benchmarks/README.md): start afresh next time
+            self._qp = None
+            return None
+        return np.array(self._qp.results.x)
+
+    def _solve_highs(self, b, lower) -> np.ndarray | None:
+        highs = highspy.Highs()
+        highs.setOptionValue("output_flag", False)
+        highs.setOptionValue("primal_feasibility_tolerance", 1e-10)
+        highs.setOptionValue("dual_feasibility_tolerance", 1e-10)
+        lp = highspy.HighsLp()
+        lp.num_col_, lp.num_row_ = self._n, 6 + self._rows
+        lp.col_cost_ = np.zeros(self._n)
+        lp.col_lower_ = np.full(self._n, -highspy.kHighsInf)
+        lp.col_upper_ = np.full(self._n, highspy.kHighsInf)
+        lp.row_lower_ = np.concatenate([b, lower])
+        lp.row_upper_ = np.concatenate([b, np.full(self._rows, highspy.kHighsInf)])
+        matrix = np.vstack([self._A, self._C])
+        nonzero = matrix != 0
+        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+        lp.a_matrix_.start_ = np.concatenate([[0], np.cumsum(nonzero.sum(axis=0))]).astype(np.int32)
+        lp.a_matrix_.index_ = np.nonzero(nonzero.T)[1].astype(np.int32)
+        lp.a_matrix_.value_ = matrix.T[nonzero.T]
+        model = highspy.HighsModel()
+        model.lp_ = lp
+        hessian = highspy.HighsHessian()
+        hessian.dim_ = self._n
+        hessian.format_ = highspy.HessianFormat.kTriangular
+        hessian.start_ = np.arange(self._n + 1, dtype=np.int32)
+        hessian.index_ = np.arange(self._n, dtype=np.int32)
+        hessian.value_ = np.ones(self._n)
+        model.hessian_ = hessian
+        highs.passModel(model)
+        highs.run()
+        if highs.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+            return None
+        return np.array(highs.getSolution().col_value)
+
+    # ------------------------------------------------------------- exactness, checked
+
+    def check(self, forces: np.ndarray, wrench: np.ndarray, offsets: np.ndarray) -> ForceCheck:
+        """The residuals and cone slack of forces (k, 3) [N], in physical units."""
+        produced = np.concatenate([forces.sum(axis=0), cross(self._arms, forces).sum(axis=0)])
+        error = np.abs(produced - wrench)
+        slack = np.einsum("ijc,ic->ij", self._faces, forces - offsets)
+        return ForceCheck(float(error[:3].max()), float(error[3:].max()), float(slack.min()))
+
+    def _passes(self, x, b, lower) -> bool:
+        """ForceCheck's bounds on a scaled x (cheaper than building the forces)."""
+        weight = self._weight
+        error = np.abs(self._A @ x - b) * weight
+        return (error[:3].max() <= FORCE_RESIDUAL and error[3:].max() <= MOMENT_RESIDUAL
+                and (self._C @ x - lower).min() * weight >= CONE_SLACK)
+
+    def _kkt_point(self, b, lower, active) -> np.ndarray | None:
+        """The minimum-norm x with A x = b and the ``active`` rows held as equalities,
+        when it is the QP's optimum (KKT: feasible, multipliers of the active rows >= 0);
+        else None. Stationarity x = A^T y + C_S^T nu holds by construction (x is the
+        minimum-norm solution, so it lies in the row space of [A; C_S])."""
+        rows = np.vstack([self._A, self._C[active]]) if active.size else self._A
+        rhs = np.concatenate([b, lower[active]]) if active.size else b
+        x = np.linalg.lstsq(rows, rhs, rcond=None)[0]
+        if not self._passes(x, b, lower):
+            return None
+        if active.size:
+            multipliers = np.linalg.lstsq(rows.T, x, rcond=None)[0][6:]
+            if multipliers.min() < -1e-9:
+                return None
+        return x
+
+    def _polish(self, x, b, lower, wrench, offsets, objective: float | None = -1.0):
+        """The exact optimum on x's active set (scaled), or None when it fails the checks.
+
+        The minimum-norm x with the equalities and the nearly active rows (three
+        thresholds tried) held as equalities is lstsq's answer; it is the QP's optimum
+        when it passes the KKT test, or when it is feasible and no worse than x (to
+        OBJECTIVE_SLACK), x being the solver's near-optimum (``objective=None``: HiGHS's
+        answer, the objective test is skipped, the KKT one must pass).
+        """
+        reference = float(x @ x)
+        slack = self._C @ x - lower
+        for tolerance in (1e-9, 1e-7, 1e-5):
+            active = np.flatnonzero(slack < tolerance)
+            kkt = self._kkt_point(b, lower, active)
+            if kkt is not None:
+                return kkt
+            if objective is None:
+                continue
+            rows = np.vstack([self._A, self._C[active]])
+            exact = np.linalg.lstsq(rows, np.concatenate([b, lower[active]]), rcond=None)[0]
+            if self._passes(exact, b, lower) and exact @ exact <= reference * (1 + OBJECTIVE_SLACK):
+                return exact
+        if self._passes(x, b, lower):
+            return x
+        return None
+
+
+class WrenchLP:
+    """LP (5) with the robust shift and a target wrench: is w(c, a) reachable by forces
+    f_i = l_i + G_i beta_i, beta >= 0? (the exact verdict when the model cannot answer)
+
+        find beta >= 0 with V_w beta = w(c, a) - A l            (rows and beta over W)
+
+    and the force-margin LP (the largest emax that keeps it reachable, Section V-B):
+
+        maximize over e, beta    e
+        subject to               e A l^1 + V_w beta = w(c, a),  beta >= 0,  e free
+
+    with l^1 = l / emax (:func:`robust_shift_per_newton`); rows and unknowns over W.
+    Each is a persistent HiGHS model: a CoM changes only the right-hand side, so each
+    solve warm-starts from the previous basis (as methods/lp.py does).
+    """
+
+    def __init__(self, stance: ContactSet, force_generators: np.ndarray, origin: np.ndarray):
+        self._weight = stance.mass * stance.gravity
+        arms = stance.points - origin
+        generators = generator_wrenches(arms, force_generators) / self._weight
+        unit_shift = robust_shift_per_newton(stance)
+        self._shift_wrench = np.concatenate([unit_shift.sum(axis=0),
+                                             cross(arms, unit_shift).sum(axis=0)])
+        self._rows = np.arange(6)
+        zeros = np.zeros(6)
+        self._feasibility = LinearProgram(np.zeros(generators.shape[1]), generators,
+                                          zeros, zeros)
+        columns = np.hstack([self._shift_wrench[:, None], generators])
+        cost = np.zeros(columns.shape[1])
+        cost[0] = -1.0                                       # maximize e / W
+        lower = np.zeros(columns.shape[1])
+        lower[0] = -np.inf
+        self._margin = LinearProgram(cost, columns, zeros, zeros, lower)
+        self.solves = 0
+
+    def feasible(self, wrench: np.ndarray, emax: float) -> bool:
+        """True iff forces in the cones shifted by emax produce ``wrench`` (6,)."""
+        rhs = (wrench - emax * self._shift_wrench) / self._weight
+        self._feasibility.set_row_bounds(self._rows, rhs, rhs)
+        self.solves += 1
+        solution = self._feasibility.solve()
+        if solution.status == LPStatus.OPTIMAL:
+            return True
+        if solution.status == LPStatus.INFEASIBLE:
+            return False
+        raise EquilibriumError(f"robust LP (5) failed ({solution.status.value}: "
+                               f"{solution.message})")
+
+    def margin(self, wrench: np.ndarray) -> float:
+        """The largest emax [N] at which ``wrench`` (6,) is reachable: +inf when every
+        emax is (the shift's wrench is balanced by internal forces, a grasp), -inf when no
+        emax is (the wrench is outside A's range, e.g. collinear contact points)."""
+        rhs = wrench / self._weight
+        self._margin.set_row_bounds(self._rows, rhs, rhs)
+        self.solves += 1
+        solution = self._margin.solve()
+        if solution.status == LPStatus.OPTIMAL:
+            return float(solution.x[0] * self._weight)
+        if solution.status == LPStatus.UNBOUNDED:
+            return float("inf")
+        if solution.status == LPStatus.INFEASIBLE:
+            return float("-inf")
+        raise EquilibriumError(f"force-margin LP failed ({solution.status.value}: "
+                               f"{solution.message})")
+
+
+class ForceDistribution:
+    """The force problems of one model: its stance, its linearized cones, its origin."""
+
+    def __init__(self, stance: ContactSet, force_generators: np.ndarray):
+        self.stance = stance
+        self.origin = moment_origin(stance.points)
+        self.force_generators = force_generators
+        self.unit_shift = robust_shift_per_newton(stance)
+        self._qp: ContactForceQP | None = None
+        self._lp: WrenchLP | None = None
+
+    @property
+    def qp(self) -> ContactForceQP:
+        if self._qp is None:
+            self._qp = ContactForceQP(self.stance, self.force_generators, self.origin)
+        return self._qp
+
+    @property
+    def lp(self) -> WrenchLP:
+        if self._lp is None:
+            self._lp = WrenchLP(self.stance, self.force_generators, self.origin)
+        return self._lp
+
+    def wrenches(self, coms: np.ndarray, accelerations: np.ndarray | None) -> np.ndarray:
+        return newton_euler_wrench(self.stance, self.origin, coms, accelerations)
+
+    def forces(self, com: np.ndarray, acceleration: np.ndarray | None,
+               emax: float) -> np.ndarray:
+        """Minimum-norm forces (k, 3) [N] for a CoM already known to be balanced;
+        EquilibriumError when no solver gives forces that pass the checks."""
+        wrench = self.wrenches(com[None], None if acceleration is None
+                               else acceleration[None])[0]
+        offsets = emax * self.unit_shift
+        forces = self.qp.solve(wrench, offsets)
+        if forces is None:
+            forces = self._nearest_reachable(wrench, offsets)
+        return forces
+
+    def _nearest_reachable(self, wrench, offsets) -> np.ndarray:
+        """A CoM the verdict accepts on its boundary tolerance may be 1e-9 m outside:
+        the forces are then those of the nearest reachable wrench (an LP: minimize
+        |A f - w|_inf over forces in the shifted cones), accepted when that wrench is
+        within the residual bounds."""
+        k, m, _ = self.force_generators.shape
+        weight = self.stance.mass * self.stance.gravity
+        arms = self.stance.points - self.origin
+        V = generator_wrenches(arms, self.force_generators) / weight
+        target = (wrench - np.concatenate([offsets.sum(axis=0),
+                                           cross(arms, offsets).sum(axis=0)])) / weight
+        # unknowns (beta / W, t): minimize t s.t. -t <= V beta - target <= t
+        columns = k * m + 1
+        ones = np.ones((6, 1))
+        A_ub = np.vstack([np.hstack([V, -ones]), np.hstack([-V, -ones])])
+        b_ub = np.concatenate([target, -target])
+        cost = np.zeros(columns)
+        cost[-1] = 1.0
+        solution = solve_lp(cost, A_ub, b_ub)
+        if solution.status != LPStatus.OPTIMAL:
+            raise EquilibriumError("contact forces: the verdict says balanced but no "
+                                   f"forces were found ({solution.status.value})")
+        beta = solution.x[:-1] * weight
+        reachable = wrench + (V @ solution.x[:-1] - target) * weight
+        forces = self.qp.solve(reachable, offsets)
+        if forces is None:
+            forces = offsets + np.einsum("ijc,ij->ic", self.force_generators,
+                                         beta.reshape(k, m))
+        check = self.qp.check(forces, wrench, offsets)
+        if not check.passes:
+            raise EquilibriumError(f"contact forces: the verdict says balanced but the best "
+                                   f"forces miss the equations by {check}")
+        return forces
+
+
+def as_acceleration(value, name: str = "acceleration") -> np.ndarray | None:
+    """None, or a finite (3,) acceleration [m/s^2]; ValueError naming the field."""
+    if value is None:
+        return None
+    acceleration = as_float_array(value, name)
+    if acceleration.shape != (3,):
+        raise ValueError(f"{name}: expected shape (3,), got {acceleration.shape}")
+    return acceleration
+
+
+def as_single_com(value) -> np.ndarray:
+    """A finite (3,) or (2,) CoM [m] as (3,) (z = 0 for (2,)); ValueError naming com."""
+    com = as_float_array(value, "com")
+    if com.shape == (1, 3) or com.shape == (1, 2):
+        com = com[0]
+    if com.shape not in ((2,), (3,)):
+        raise ValueError(f"com: expected shape (3,) or (2,), got {com.shape}")
+    return np.append(com, 0.0) if com.shape == (2,) else com
