@@ -344,6 +344,8 @@ class WrenchLP:
         lower = np.zeros(columns.shape[1])
         lower[0] = -np.inf
         self._margin = LinearProgram(cost, columns, zeros, zeros, lower)
+        self._margin.set_tolerances(1e-10)     # e to 1e-9 N needs e / W to ~1e-12
+        self._margin_columns = columns
         self.solves = 0
 
     def feasible(self, wrench: np.ndarray, emax: float) -> bool:
@@ -368,13 +370,25 @@ class WrenchLP:
         self.solves += 1
         solution = self._margin.solve()
         if solution.status == LPStatus.OPTIMAL:
-            return float(solution.x[0] * self._weight)
+            return self._exact_margin(solution.x, rhs)
         if solution.status == LPStatus.UNBOUNDED:
             return float("inf")
         if solution.status == LPStatus.INFEASIBLE:
             return float("-inf")
         raise EquilibriumError(f"force-margin LP failed ({solution.status.value}: "
                                f"{solution.message})")
+
+
+    def _exact_margin(self, x: np.ndarray, rhs: np.ndarray) -> float:
+        """e [N] recomputed from the optimal support: the columns of e and of the
+        positive beta solve the 6 rows exactly (lstsq, consistent), which removes the
+        ~1e-11 W the simplex's own arithmetic leaves (1e-9 N matters at W ~ 500 N)."""
+        support = np.flatnonzero(x > 1e-13)
+        support = np.union1d([0], support)
+        exact = np.linalg.lstsq(self._margin_columns[:, support], rhs, rcond=None)[0]
+        if support.size > 1 and exact[1:].min() < -1e-13:
+            return float(x[0] * self._weight)           # a degenerate support: keep HiGHS's
+        return float(exact[0] * self._weight)
 
 
 class ForceDistribution:

@@ -78,6 +78,10 @@ class HighsModel:
         self._highs.changeRowsBounds(rows.size, rows, _finite(np.asarray(row_lower, float)),
                                      _finite(np.asarray(row_upper, float)))
 
+    def set_tolerances(self, feasibility: float) -> None:
+        for option in ("primal_feasibility_tolerance", "dual_feasibility_tolerance"):
+            self._highs.setOptionValue(option, float(feasibility))
+
     def set_cost(self, columns, cost) -> None:
         columns = np.asarray(columns, dtype=np.int32)
         self._highs.changeColsCost(columns.size, columns, np.asarray(cost, float))

@@ -49,6 +49,10 @@ class LinearProgram:
     def set_cost(self, columns, cost) -> None:
         self._impl.set_cost(columns, cost)
 
+    def set_tolerances(self, feasibility: float) -> None:
+        """Primal and dual feasibility tolerances (default 1e-9, HiGHS's floor 1e-10)."""
+        self._impl.set_tolerances(feasibility)
+
     def solve(self) -> LPSolution:
         self.solves += 1
         return self._impl.solve()
