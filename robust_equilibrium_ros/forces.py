@@ -149,6 +149,9 @@ class ContactForceQP:
         self._weight = stance.mass * stance.gravity
         self._arms = stance.points - origin
         self._faces = face_normals(force_generators)                  # (k, m, 3)
+        self._generators = force_generators
+        self._m = m
+        self._offsets_scaled = np.zeros((k, 3))                        # l_i / W, per solve
         A = np.zeros((6, 3 * k))
         for i in range(k):
             A[:3, 3 * i:3 * i + 3] = np.eye(3)
@@ -172,6 +175,7 @@ class ContactForceQP:
         :class:`ForceCheck` (the problem is then infeasible or nearly so)."""
         b = wrench / self._weight
         lower = np.einsum("ijc,ic->ij", self._faces, offsets).reshape(-1) / self._weight
+        self._offsets_scaled = offsets / self._weight
         x = self._kkt_point(b, lower, self._active)
         if x is not None:
             self.warm_hits += 1
@@ -269,20 +273,49 @@ class ContactForceQP:
                 and (self._C @ x - lower).min() * weight >= CONE_SLACK)
 
     def _kkt_point(self, b, lower, active) -> np.ndarray | None:
-        """The minimum-norm x with A x = b and the ``active`` rows held as equalities,
-        when it is the QP's optimum (KKT: feasible, multipliers of the active rows >= 0);
-        else None. Stationarity x = A^T y + C_S^T nu holds by construction (x is the
-        minimum-norm solution, so it lies in the row space of [A; C_S])."""
-        rows = np.vstack([self._A, self._C[active]]) if active.size else self._A
-        rhs = np.concatenate([b, lower[active]]) if active.size else b
-        x = np.linalg.lstsq(rows, rhs, rcond=None)[0]
+        """The minimum-norm x with A x = b and the ``active`` face rows held as
+        equalities, when it is the QP's optimum; else None.
+
+        A point with three or more active faces sits at its apex: its rows are replaced
+        by x_i = l_i / W (3 rows), so the equality rows E stay independent and
+        x = E^T nu with (E E^T) nu = rhs (Cholesky of a (6 + r) matrix). Stationarity
+        holds by construction; x is the optimum (KKT) when every row is feasible and the
+        multipliers have the right sign: nu >= 0 on a face row, and at an apex the
+        multiplier vector lies in the dual cone (nu_i . g_ij >= 0 for every generator).
+        """
+        m = self._m
+        point_of = active // m
+        counts = np.bincount(point_of, minlength=self._n // 3)
+        apex_points = np.flatnonzero(counts >= 3)
+        face_rows = active[counts[point_of] < 3]
+        apex_rows = np.zeros((3 * apex_points.size, self._n))
+        for index, point in enumerate(apex_points):
+            apex_rows[3 * index:3 * index + 3, 3 * point:3 * point + 3] = np.eye(3)
+        apex_rhs = self._apex_of(lower, apex_points)
+        E = np.vstack([self._A, self._C[face_rows], apex_rows])
+        rhs = np.concatenate([b, lower[face_rows], apex_rhs])
+        try:
+            nu = np.linalg.solve(E @ E.T, rhs)
+        except np.linalg.LinAlgError:
+            return None
+        x = E.T @ nu
         if not self._passes(x, b, lower):
             return None
-        if active.size:
-            multipliers = np.linalg.lstsq(rows.T, x, rcond=None)[0][6:]
-            if multipliers.min() < -1e-9:
+        faces_end = 6 + face_rows.size
+        if face_rows.size and nu[6:faces_end].min() < -1e-9:
+            return None
+        if apex_points.size:
+            reactions = nu[faces_end:].reshape(-1, 3)
+            if np.einsum("ijc,ic->ij", self._generators[apex_points], reactions).min() < -1e-9:
                 return None
         return x
+
+    def _apex_of(self, lower, points) -> np.ndarray:
+        """x_i = l_i / W at the given points, from their face rows' bounds: l_i is the
+        point where all faces meet, so three faces' bounds fix it."""
+        if points.size == 0:
+            return np.zeros(0)
+        return (self._offsets_scaled[points]).reshape(-1)
 
     def _polish(self, x, b, lower, wrench, offsets, objective: float | None = -1.0):
         """The exact optimum on x's active set (scaled), or None when it fails the checks.
