@@ -16,10 +16,11 @@ setup(
         ("share/" + PACKAGE + "/msg_defs", glob("msg_defs/*.msg")),
     ],
     # the C99 kernel (robust_equilibrium_ros/_kernel.c: the exact polygon; _ipr_kernel.c:
-    # IPR's LP (9) and bookkeeping): no third-party library, only the compiler and Python
-    # headers that pycddlib's build needs anyway
+    # IPR's LP (9) and bookkeeping; _margin_kernel.c: the force-margin LP): no third-party
+    # library, only the compiler and Python headers that pycddlib's build needs anyway
     ext_modules=[Extension(PACKAGE + "._kernel", ["robust_equilibrium_ros/_kernel.c",
-                                                  "robust_equilibrium_ros/_ipr_kernel.c"],
+                                                  "robust_equilibrium_ros/_ipr_kernel.c",
+                                                  "robust_equilibrium_ros/_margin_kernel.c"],
                            depends=["robust_equilibrium_ros/_kernel.h"],
                            extra_compile_args=["-std=c99", "-O3", "-Wall", "-Wextra"])],
     python_requires=">=3.10",

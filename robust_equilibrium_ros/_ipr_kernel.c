@@ -39,7 +39,7 @@ enum { EDGE_REAL = 0, EDGE_TOUCHED = 1, EDGE_BOX = 2 };
 
 /* What one buffer must be: item kind ('d' float64, 'q' int64, '?' bool) and shape;
  * rows < 0 accepts any leading dimension (returned in *rows_out). */
-static int ipr_buffer(PyObject *object, const char *name, char kind, int ndim,
+int kernel_buffer(PyObject *object, const char *name, char kind, int ndim,
                       Py_ssize_t rows, Py_ssize_t columns, int writable, Py_buffer *view,
                       Py_ssize_t *rows_out)
 {
@@ -92,7 +92,7 @@ static int ipr_buffer(PyObject *object, const char *name, char kind, int ndim,
     return 1;
 }
 
-static int ipr_finite(const double *values, Py_ssize_t count, const char *name)
+int kernel_finite(const double *values, Py_ssize_t count, const char *name)
 {
     for (Py_ssize_t i = 0; i < count; ++i)
         if (!isfinite(values[i])) {
@@ -151,7 +151,7 @@ PyObject *ipr_dual_simplex(PyObject *self, PyObject *args)
             PyErr_SetString(PyExc_ValueError, "G: 1 to 16 columns");
             return NULL;
         }
-        if (!ipr_buffer(objects[0], "G", 'd', 2, -1, n, 0, &views[0], &M)) return NULL;
+        if (!kernel_buffer(objects[0], "G", 'd', 2, -1, n, 0, &views[0], &M)) return NULL;
     }
     got = 1;
     if (M < n) {
@@ -166,17 +166,17 @@ PyObject *ipr_dual_simplex(PyObject *self, PyObject *args)
         PyErr_SetString(PyExc_ValueError, "max_pivots: must be in 0..10^6");
         goto release;
     }
-    if (!ipr_buffer(objects[1], "q", 'd', 1, n, 0, 0, &views[1], NULL)) goto release;
+    if (!kernel_buffer(objects[1], "q", 'd', 1, n, 0, 0, &views[1], NULL)) goto release;
     got = 2;
-    if (!ipr_buffer(objects[2], "r", 'd', 1, M, 0, 0, &views[2], NULL)) goto release;
+    if (!kernel_buffer(objects[2], "r", 'd', 1, M, 0, 0, &views[2], NULL)) goto release;
     got = 3;
-    if (!ipr_buffer(objects[3], "row_scale", 'd', 1, M, 0, 0, &views[3], NULL)) goto release;
+    if (!kernel_buffer(objects[3], "row_scale", 'd', 1, M, 0, 0, &views[3], NULL)) goto release;
     got = 4;
-    if (!ipr_buffer(objects[4], "basis", 'q', 1, n, 0, 1, &views[4], NULL)) goto release;
+    if (!kernel_buffer(objects[4], "basis", 'q', 1, n, 0, 1, &views[4], NULL)) goto release;
     got = 5;
-    if (!ipr_buffer(objects[5], "inverse", 'd', 2, n, n, 1, &views[5], NULL)) goto release;
+    if (!kernel_buffer(objects[5], "inverse", 'd', 2, n, n, 1, &views[5], NULL)) goto release;
     got = 6;
-    if (!ipr_buffer(objects[6], "z", 'd', 1, n, 0, 1, &views[6], NULL)) goto release;
+    if (!kernel_buffer(objects[6], "z", 'd', 1, n, 0, 1, &views[6], NULL)) goto release;
     got = 7;
     {
         const double *G = (const double *)views[0].buf, *q = (const double *)views[1].buf;
@@ -184,8 +184,8 @@ PyObject *ipr_dual_simplex(PyObject *self, PyObject *args)
         const double *scale = (const double *)views[3].buf;
         int64_t *basis = (int64_t *)views[4].buf;
         double *inverse = (double *)views[5].buf, *z = (double *)views[6].buf;
-        if (!ipr_finite(G, M * n, "G") || !ipr_finite(q, n, "q") || !ipr_finite(r, M, "r")
-            || !ipr_finite(scale, M, "row_scale") || !ipr_finite(inverse, n * n, "inverse"))
+        if (!kernel_finite(G, M * n, "G") || !kernel_finite(q, n, "q") || !kernel_finite(r, M, "r")
+            || !kernel_finite(scale, M, "row_scale") || !kernel_finite(inverse, n * n, "inverse"))
             goto release;
         for (Py_ssize_t i = 0; i < M; ++i)
             if (!(scale[i] > 0.0)) {
@@ -303,15 +303,15 @@ PyObject *ipr_clip_outer(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t v = 0, capacity = 0;
     PyObject *result = NULL;
-    if (!ipr_buffer(vertices_object, "vertices", 'd', 2, -1, 2, 0, &views[0], &v)) return NULL;
+    if (!kernel_buffer(vertices_object, "vertices", 'd', 2, -1, 2, 0, &views[0], &v)) return NULL;
     got = 1;
-    if (!ipr_buffer(kinds_object, "kinds", 'q', 1, v, 0, 0, &views[1], NULL)) goto release;
+    if (!kernel_buffer(kinds_object, "kinds", 'q', 1, v, 0, 0, &views[1], NULL)) goto release;
     got = 2;
-    if (!ipr_buffer(out_vertices_object, "out_vertices", 'd', 2, -1, 2, 1, &views[2],
+    if (!kernel_buffer(out_vertices_object, "out_vertices", 'd', 2, -1, 2, 1, &views[2],
                     &capacity))
         goto release;
     got = 3;
-    if (!ipr_buffer(out_kinds_object, "out_kinds", 'q', 1, capacity, 0, 1, &views[3], NULL))
+    if (!kernel_buffer(out_kinds_object, "out_kinds", 'q', 1, capacity, 0, 1, &views[3], NULL))
         goto release;
     got = 4;
     {
@@ -327,7 +327,7 @@ PyObject *ipr_clip_outer(PyObject *self, PyObject *args)
             PyErr_SetString(PyExc_ValueError, "out_vertices: needs room for v + 2 vertices");
             goto release;
         }
-        if (!ipr_finite(vertex, 2 * v, "vertices")) goto release;
+        if (!kernel_finite(vertex, 2 * v, "vertices")) goto release;
         if (!isfinite(nx) || !isfinite(ny) || !isfinite(offset)) {
             PyErr_SetString(PyExc_ValueError, "half-plane: contains NaN or inf");
             goto release;
@@ -472,22 +472,22 @@ PyObject *ipr_chord_region(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t v = 0;
     PyObject *result = NULL;
-    if (!ipr_buffer(objects[0], "vertices", 'd', 2, -1, 2, 0, &views[0], &v)) return NULL;
+    if (!kernel_buffer(objects[0], "vertices", 'd', 2, -1, 2, 0, &views[0], &v)) return NULL;
     got = 1;
-    if (!ipr_buffer(objects[1], "kinds", 'q', 1, v, 0, 0, &views[1], NULL)) goto release;
+    if (!kernel_buffer(objects[1], "kinds", 'q', 1, v, 0, 0, &views[1], NULL)) goto release;
     got = 2;
-    if (!ipr_buffer(objects[2], "out_normals", 'd', 2, v, 2, 1, &views[2], NULL)) goto release;
+    if (!kernel_buffer(objects[2], "out_normals", 'd', 2, v, 2, 1, &views[2], NULL)) goto release;
     got = 3;
-    if (!ipr_buffer(objects[3], "out_offsets", 'd', 1, v, 0, 1, &views[3], NULL)) goto release;
+    if (!kernel_buffer(objects[3], "out_offsets", 'd', 1, v, 0, 1, &views[3], NULL)) goto release;
     got = 4;
-    if (!ipr_buffer(objects[4], "out_corners", 'd', 2, v, 2, 1, &views[4], NULL)) goto release;
+    if (!kernel_buffer(objects[4], "out_corners", 'd', 2, v, 2, 1, &views[4], NULL)) goto release;
     got = 5;
     {
         const double *vertex = (const double *)views[0].buf;
         const int64_t *kinds = (const int64_t *)views[1].buf;
         double *normals = (double *)views[2].buf, *offsets = (double *)views[3].buf;
         double *corners = (double *)views[4].buf;
-        if (!ipr_finite(vertex, 2 * v, "vertices")) goto release;
+        if (!kernel_finite(vertex, 2 * v, "vertices")) goto release;
         if (!(snap >= 0.0) || !isfinite(snap) || !(slack_tolerance >= 0.0)
             || !isfinite(slack_tolerance)) {
             PyErr_SetString(PyExc_ValueError, "snap, slack: must be finite and >= 0");
@@ -596,21 +596,21 @@ PyObject *ipr_beyond_bounds(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t k = 0, n = 0;
     PyObject *result = NULL;
-    if (!ipr_buffer(objects[0], "normals", 'd', 2, -1, 2, 0, &views[0], &k)) return NULL;
+    if (!kernel_buffer(objects[0], "normals", 'd', 2, -1, 2, 0, &views[0], &k)) return NULL;
     got = 1;
-    if (!ipr_buffer(objects[1], "offsets", 'd', 1, k, 0, 0, &views[1], NULL)) goto release;
+    if (!kernel_buffer(objects[1], "offsets", 'd', 1, k, 0, 0, &views[1], NULL)) goto release;
     got = 2;
-    if (!ipr_buffer(objects[2], "points", 'd', 2, -1, 2, 0, &views[2], &n)) goto release;
+    if (!kernel_buffer(objects[2], "points", 'd', 2, -1, 2, 0, &views[2], &n)) goto release;
     got = 3;
-    if (!ipr_buffer(objects[3], "out", '?', 1, n, 0, 1, &views[3], NULL)) goto release;
+    if (!kernel_buffer(objects[3], "out", '?', 1, n, 0, 1, &views[3], NULL)) goto release;
     got = 4;
     {
         const double *normals = (const double *)views[0].buf;
         const double *offsets = (const double *)views[1].buf;
         const double *points = (const double *)views[2].buf;
         unsigned char *out = (unsigned char *)views[3].buf;
-        if (!ipr_finite(normals, 2 * k, "normals") || !ipr_finite(offsets, k, "offsets")
-            || !ipr_finite(points, 2 * n, "points"))
+        if (!kernel_finite(normals, 2 * k, "normals") || !kernel_finite(offsets, k, "offsets")
+            || !kernel_finite(points, 2 * n, "points"))
             goto release;
         if (isnan(tolerance)) {
             PyErr_SetString(PyExc_ValueError, "tolerance: NaN");
@@ -658,19 +658,19 @@ PyObject *ipr_settle(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t n = 0, k = 0;
     PyObject *result = NULL;
-    if (!ipr_buffer(objects[0], "distance", 'd', 1, -1, 0, 0, &views[0], &n)) return NULL;
+    if (!kernel_buffer(objects[0], "distance", 'd', 1, -1, 0, 0, &views[0], &n)) return NULL;
     got = 1;
-    if (!ipr_buffer(objects[1], "normals", 'd', 2, -1, 2, 0, &views[1], &k)) goto release;
+    if (!kernel_buffer(objects[1], "normals", 'd', 2, -1, 2, 0, &views[1], &k)) goto release;
     got = 2;
-    if (!ipr_buffer(objects[2], "offsets", 'd', 1, k, 0, 0, &views[2], NULL)) goto release;
+    if (!kernel_buffer(objects[2], "offsets", 'd', 1, k, 0, 0, &views[2], NULL)) goto release;
     got = 3;
-    if (!ipr_buffer(objects[3], "points", 'd', 2, n, 2, 0, &views[3], NULL)) goto release;
+    if (!kernel_buffer(objects[3], "points", 'd', 2, n, 2, 0, &views[3], NULL)) goto release;
     got = 4;
-    if (!ipr_buffer(objects[4], "equilibrium", '?', 1, n, 0, 1, &views[4], NULL)) goto release;
+    if (!kernel_buffer(objects[4], "equilibrium", '?', 1, n, 0, 1, &views[4], NULL)) goto release;
     got = 5;
-    if (!ipr_buffer(objects[5], "margin", 'd', 1, n, 0, 1, &views[5], NULL)) goto release;
+    if (!kernel_buffer(objects[5], "margin", 'd', 1, n, 0, 1, &views[5], NULL)) goto release;
     got = 6;
-    if (!ipr_buffer(objects[6], "undecided", '?', 1, n, 0, 1, &views[6], NULL)) goto release;
+    if (!kernel_buffer(objects[6], "undecided", '?', 1, n, 0, 1, &views[6], NULL)) goto release;
     got = 7;
     {
         const double *distance = (const double *)views[0].buf;
@@ -680,8 +680,8 @@ PyObject *ipr_settle(PyObject *self, PyObject *args)
         unsigned char *equilibrium = (unsigned char *)views[4].buf;
         double *margin = (double *)views[5].buf;
         unsigned char *undecided = (unsigned char *)views[6].buf;
-        if (!ipr_finite(normals, 2 * k, "normals") || !ipr_finite(offsets, k, "offsets")
-            || !ipr_finite(points, 2 * n, "points"))
+        if (!kernel_finite(normals, 2 * k, "normals") || !kernel_finite(offsets, k, "offsets")
+            || !kernel_finite(points, 2 * n, "points"))
             goto release;
         for (Py_ssize_t i = 0; i < n; ++i)
             if (isnan(distance[i])) {

@@ -1107,6 +1107,7 @@ static PyMethodDef kernel_methods[] = {
     {"chord_region", ipr_chord_region, METH_VARARGS, ipr_chord_region_doc},
     {"beyond_bounds", ipr_beyond_bounds, METH_VARARGS, ipr_beyond_bounds_doc},
     {"settle", ipr_settle, METH_VARARGS, ipr_settle_doc},
+    {"margin_simplex", margin_simplex, METH_VARARGS, margin_simplex_doc},
     {NULL, NULL, 0, NULL},
 };
 

@@ -24,4 +24,14 @@ extern const char ipr_chord_region_doc[];
 extern const char ipr_beyond_bounds_doc[];
 extern const char ipr_settle_doc[];
 
+/* argument checks shared by the kernels (_ipr_kernel.c): item kind 'd' float64, 'q'
+ * int64, '?' bool; rows < 0: any; sets ValueError naming the field and returns 0 */
+int kernel_buffer(PyObject *object, const char *name, char kind, int ndim, Py_ssize_t rows,
+                  Py_ssize_t columns, int writable, Py_buffer *view, Py_ssize_t *rows_out);
+int kernel_finite(const double *values, Py_ssize_t count, const char *name);
+
+/* the force-margin LP of many CoMs, warm-started (_margin_kernel.c) */
+PyObject *margin_simplex(PyObject *self, PyObject *args);
+extern const char margin_simplex_doc[];
+
 #endif

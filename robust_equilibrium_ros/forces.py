@@ -31,6 +31,7 @@ import highspy
 import numpy as np
 import proxsuite
 
+from . import _kernel
 from .contacts import ContactSet, as_float_array
 from .errors import EquilibriumError
 from .solvers import LinearProgram, LPStatus, solve_lp
@@ -43,6 +44,8 @@ MOMENT_RESIDUAL = 1e-6     # [N m] |sum (p - o) x f - (c - o) x m (a - g)|_inf
 CONE_SLACK = -1e-9         # [N]   min over faces of a_ij . (f_i - l_i), a_ij unit
 #: a polished solution may cost this much more (relative) than proxqp's own optimum
 OBJECTIVE_SLACK = 1e-8
+#: pivots the margin kernel may spend on one CoM before HiGHS answers it
+MAX_MARGIN_PIVOTS = 200
 
 
 def robust_shift_per_newton(stance: ContactSet) -> np.ndarray:
@@ -379,7 +382,15 @@ class WrenchLP:
         self._margin = LinearProgram(cost, columns, zeros, zeros, lower)
         self._margin.set_tolerances(1e-10)     # e to 1e-9 N needs e / W to ~1e-12
         self._margin_columns = columns
+        # the C kernel's dual LP: rows g_j = V's columns (unit generators' wrenches), so
+        # its multipliers are (e, beta) / W
+        self._kernel_rows = np.ascontiguousarray(generator_wrenches(arms, force_generators).T)
+        self._kernel_shift = np.ascontiguousarray(self._shift_wrench)
+        self._basis: np.ndarray | None = None
+        self._inverse: np.ndarray | None = None
         self.solves = 0
+        self.kernel_pivots = 0
+        self.kernel_gave_up = 0
 
     def feasible(self, wrench: np.ndarray, emax: float) -> bool:
         """True iff forces in the cones shifted by emax produce ``wrench`` (6,)."""
@@ -394,6 +405,58 @@ class WrenchLP:
         raise EquilibriumError(f"robust LP (5) failed ({solution.status.value}: "
                                f"{solution.message})")
 
+    def margins(self, wrenches: np.ndarray) -> np.ndarray:
+        """:meth:`margin` of each wrench (n, 6), by the warm primal simplex of the dual
+        LP in C (_margin_kernel.c: from the previous CoM's optimal vertex, usually no
+        pivot at all) once a first HiGHS solve has given an optimal basis; HiGHS answers
+        the CoMs the kernel gives up on."""
+        n = wrenches.shape[0]
+        out = np.empty(n)
+        start = 0
+        while self._basis is None and start < n:
+            value = self.margin(wrenches[start])        # its optimal basis, once one is
+            if self._basis is None:
+                out[start] = value
+                start += 1      # taken, the kernel answers this CoM too (more exactly:
+                                # HiGHS leaves ~1e-11 W of its tolerances in e)
+        if start == n:
+            return out
+        # nearby wrenches one after the other (their optimal vertices are near):
+        # a serpentine order over a grid of the moment rows, which carry the CoM
+        order = _serpentine_order(wrenches[start:, 3:5])
+        rest = np.ascontiguousarray(wrenches[start:][order] / self._weight)
+        solved = np.empty(rest.shape[0])
+        status_sorted = np.empty(rest.shape[0], dtype=np.int64)
+        self.kernel_pivots += _kernel.margin_simplex(
+            self._kernel_rows, self._kernel_shift, rest, self._basis, self._inverse, solved,
+            status_sorted, MAX_MARGIN_PIVOTS)
+        self.solves += rest.shape[0]
+        values = np.empty_like(solved)
+        values[order] = solved * self._weight
+        status = np.empty_like(status_sorted)
+        status[order] = status_sorted
+        values[status == 1] = -np.inf
+        for index in np.flatnonzero(status == 2):
+            self.kernel_gave_up += 1
+            values[index] = self.margin(wrenches[start + index])
+        out[start:] = values
+        return out
+
+    def _take_basis(self) -> None:
+        """The kernel's warm start from HiGHS's optimal basis: e basic and five basic
+        beta columns (a degenerate basis with a basic row slack is not taken)."""
+        basic = self._margin.basic_columns()
+        if basic.size != 6 or basic[0] != 0:
+            return
+        basis = np.ascontiguousarray(basic[1:] - 1, dtype=np.int64)
+        inverse = np.empty((6, 6))
+        try:
+            _kernel.margin_simplex(self._kernel_rows, self._kernel_shift, np.zeros((0, 6)),
+                                   basis, inverse, np.zeros(0), np.zeros(0, dtype=np.int64), 0)
+        except ValueError:                       # singular basis: keep HiGHS
+            return
+        self._basis, self._inverse = basis, inverse
+
     def margin(self, wrench: np.ndarray) -> float:
         """The largest emax [N] at which ``wrench`` (6,) is reachable: +inf when every
         emax is (the shift's wrench is balanced by internal forces, a grasp), -inf when no
@@ -403,6 +466,8 @@ class WrenchLP:
         self.solves += 1
         solution = self._margin.solve()
         if solution.status == LPStatus.OPTIMAL:
+            if self._basis is None:
+                self._take_basis()
             return self._exact_margin(solution.x, rhs)
         if solution.status == LPStatus.UNBOUNDED:
             return float("inf")
@@ -422,6 +487,21 @@ class WrenchLP:
         if support.size > 1 and exact[1:].min() < -1e-13:
             return float(x[0] * self._weight)           # a degenerate support: keep HiGHS's
         return float(exact[0] * self._weight)
+
+
+def _serpentine_order(points: np.ndarray) -> np.ndarray:
+    """An order of (n, 2) points that visits a ~sqrt(n) x sqrt(n) grid row by row,
+    alternating direction, so that consecutive points are near each other."""
+    n = points.shape[0]
+    if n < 3:
+        return np.arange(n)
+    low, high = points.min(axis=0), points.max(axis=0)
+    span = np.where(high > low, high - low, 1.0)
+    cells = max(1, int(np.sqrt(n)))
+    row = np.minimum(((points[:, 1] - low[1]) / span[1] * cells).astype(int), cells - 1)
+    along = (points[:, 0] - low[0]) / span[0]
+    along = np.where(row % 2 == 1, -along, along)
+    return np.lexsort((along, row))
 
 
 class ForceDistribution:

@@ -335,3 +335,71 @@ def test_empty_batch_and_unbalanced_stance_are_answers():
     model = build_model(tilted, "pp", 8)
     assert model.contact_forces([0.03, 0.03, 1.0]) is None
     assert model.force_margin([[0.03, 0.03, 1.0]])[0] < 0
+
+
+# ------------------------------------------------------- the C kernel of force_margin
+
+def highs_margins(model, coms, accelerations=None):
+    """The twin: one persistent-HiGHS LP per CoM (forces.WrenchLP.margin, no kernel)."""
+    tools = model._forces
+    wrenches = tools.wrenches(np.asarray(coms, float), accelerations)
+    return np.array([tools.lp.margin(w) for w in wrenches])
+
+
+@pytest.mark.parametrize("contacts, m", [(2, 8), (4, 8), (2, 64), (4, 16)])
+def test_margin_kernel_matches_highs_on_large_batches(contacts, m):
+    """The kernel's batch (serpentine order, warm vertex) against HiGHS per CoM, on CoMs
+    inside and outside, static and with accelerations."""
+    from robust_equilibrium_ros.examples import random_coms, random_stance
+    rng = np.random.default_rng([contacts, m])
+    stance = random_stance(rng, contacts)
+    coms = random_coms(rng, stance, 400)
+    batch_model, twin_model = build_model(stance, "pp", m), build_model(stance, "lp", m)
+    margins = batch_model.force_margin(coms)
+    reference = highs_margins(twin_model, coms[:, :2])
+    finite = np.isfinite(reference)
+    assert np.array_equal(np.isfinite(margins), finite)
+    # HiGHS keeps ~1e-11 W of its 1e-10 tolerances in e: the twin agrees to 1e-8 N, the
+    # exact reference LP (its vertex recomputed) to 1e-9 N
+    assert np.allclose(margins[finite], reference[finite], rtol=0, atol=1e-8)
+    assert batch_model._forces.lp.kernel_pivots > 0         # the kernel answered them
+    accelerations = rng.uniform(-2, 2, size=coms.shape)
+    margins = batch_model.force_margin(coms, accelerations)
+    reference = highs_margins(twin_model, coms, accelerations)
+    assert np.allclose(margins, reference, rtol=0, atol=1e-8)
+    for index in range(0, 400, 20):
+        assert margins[index] == pytest.approx(
+            reference_margin(stance, m, coms[index], accelerations[index]), abs=1e-9)
+
+
+def margin_kernel_arguments():
+    rows = np.ascontiguousarray(np.random.default_rng(0).normal(size=(12, 6)))
+    return dict(rows=rows, shift=np.ones(6), wrenches=np.zeros((2, 6)),
+                basis=np.arange(5, dtype=np.int64), inverse=np.zeros((6, 6)),
+                margins=np.zeros(2), status=np.zeros(2, dtype=np.int64), max_pivots=10)
+
+
+@pytest.mark.parametrize("field, value", [
+    ("rows", np.zeros((12, 5))), ("rows", np.zeros((3, 6))), ("rows", "text"),
+    ("shift", np.zeros(5)), ("shift", np.full(6, np.nan)),
+    ("wrenches", np.zeros((2, 6), dtype=np.float32)), ("wrenches", np.full((2, 6), np.inf)),
+    ("basis", np.array([0, 1, 2, 3, 99], dtype=np.int64)),
+    ("basis", np.array([0, 1, 2, 3, 3], dtype=np.int64)),
+    ("basis", np.arange(5, dtype=np.int32)),
+    ("inverse", np.zeros((5, 6))), ("margins", np.zeros(3)),
+    ("status", np.zeros(2)), ("max_pivots", -1),
+])
+def test_margin_kernel_refuses_hostile_arguments(field, value):
+    from robust_equilibrium_ros import _kernel
+    arguments = margin_kernel_arguments()
+    arguments[field] = value
+    with pytest.raises(ValueError, match=field):
+        _kernel.margin_simplex(*arguments.values())
+
+
+def test_margin_kernel_refuses_a_singular_basis():
+    from robust_equilibrium_ros import _kernel
+    arguments = margin_kernel_arguments()
+    arguments["rows"] = np.ascontiguousarray(np.tile(np.ones(6), (12, 1)))
+    with pytest.raises(ValueError, match="basis"):
+        _kernel.margin_simplex(*arguments.values())

@@ -206,7 +206,8 @@ class EquilibriumModel:
     def force_margin(self, coms, accelerations=None) -> np.ndarray:
         """Per CoM, the largest emax [N] at which it is still in robust equilibrium.
 
-        One LP per point (forces.WrenchLP.margin): maximize e subject to Newton-Euler
+        One LP per point (forces.WrenchLP.margins, a warm simplex in C after a first
+        HiGHS solve): maximize e subject to Newton-Euler
         (eq. 2, static or with the acceleration) with forces f_i = e l_i^1 + G_i beta_i,
         beta >= 0, l_i^1 = (sqrt(2) + mu_i) / mu_i n_i, e free in sign. A negative value
         means the point is not balanced even at emax = 0: -e [N] is the emax-equivalent
@@ -226,8 +227,7 @@ class EquilibriumModel:
         tools = self._forces
         wrenches = tools.wrenches(coms, accelerations)
         self.stats.lps += coms.shape[0]
-        return np.fromiter((tools.lp.margin(w) for w in wrenches), dtype=float,
-                           count=coms.shape[0])
+        return tools.lp.margins(wrenches)
 
     @staticmethod
     def _coms_and_accelerations(coms, accelerations):

@@ -82,6 +82,14 @@ class HighsModel:
         for option in ("primal_feasibility_tolerance", "dual_feasibility_tolerance"):
             self._highs.setOptionValue(option, float(feasibility))
 
+    def basic_columns(self) -> np.ndarray:
+        """Indices of the columns basic in the last solve's basis (empty when none)."""
+        basis = self._highs.getBasis()
+        if not basis.valid:
+            return np.zeros(0, dtype=np.intp)
+        return np.flatnonzero([status == highspy.HighsBasisStatus.kBasic
+                               for status in basis.col_status])
+
     def set_cost(self, columns, cost) -> None:
         columns = np.asarray(columns, dtype=np.int32)
         self._highs.changeColsCost(columns.size, columns, np.asarray(cost, float))

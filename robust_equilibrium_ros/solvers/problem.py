@@ -49,6 +49,10 @@ class LinearProgram:
     def set_cost(self, columns, cost) -> None:
         self._impl.set_cost(columns, cost)
 
+    def basic_columns(self) -> np.ndarray:
+        """The columns of the last solve's optimal basis (a warm start for other solvers)."""
+        return self._impl.basic_columns()
+
     def set_tolerances(self, feasibility: float) -> None:
         """Primal and dual feasibility tolerances (default 1e-9, HiGHS's floor 1e-10)."""
         self._impl.set_tolerances(feasibility)

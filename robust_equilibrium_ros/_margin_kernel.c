@@ -1,0 +1,227 @@
+/*
+ * _margin_kernel.c: the force-margin LP of many CoMs on one stance, warm-started.
+ *
+ * The margin of a CoM (forces.py, WrenchLP) is the LP
+ *
+ *     maximize e  s.t.  e u + V beta = w,  beta >= 0,  e free          (6 rows)
+ *
+ * (u = A l^1 the apex shift's wrench per newton, V the generators' wrenches, w the
+ * Newton-Euler wrench of the CoM, all over the weight W). Its dual has a fixed feasible
+ * set and the CoM only in the objective:
+ *
+ *     minimize w . y  s.t.  g_j . y >= 0 (g_j the columns of V),  u . y = 1
+ *
+ * so the optimal vertex of one CoM is a feasible vertex for the next: primal simplex
+ * pivots on y from it. A basis is 5 rows j_1..j_5 with B = [u; g_j1; ...; g_j5]
+ * invertible; its vertex is y = B^-1 e_0 and its multipliers lambda = B^-T w, where
+ * lambda_0 = w . y is e and lambda_1..5 are the basic beta. lambda_1..5 >= -tol is
+ * optimality (then e* = lambda_0); otherwise the most negative one leaves along
+ * d = B^-1 e_k and the ratio test picks the entering row. No entering row: the dual is
+ * unbounded below, the margin LP infeasible (e* = -inf). B^-1 is recomputed from scratch
+ * (Gauss-Jordan, partial pivoting) after every pivot, so the answer carries no drift.
+ */
+#include "_kernel.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+enum { MARGIN_OPTIMAL = 0, MARGIN_UNBOUNDED_BELOW = 1, MARGIN_GAVE_UP = 2 };
+
+/* B = [u; rows[basis]] (6 x 6), inverted into inverse; 0 when (nearly) singular */
+static int margin_invert(const double *rows, const double *shift, const int64_t *basis,
+                         double *inverse)
+{
+    double a[6][12];
+    for (int i = 0; i < 6; ++i) {
+        const double *source = i == 0 ? shift : rows + 6 * basis[i - 1];
+        for (int c = 0; c < 6; ++c) {
+            a[i][c] = source[c];
+            a[i][6 + c] = (i == c) ? 1.0 : 0.0;
+        }
+    }
+    for (int c = 0; c < 6; ++c) {
+        int pivot = c;
+        for (int i = c + 1; i < 6; ++i)
+            if (fabs(a[i][c]) > fabs(a[pivot][c])) pivot = i;
+        if (!(fabs(a[pivot][c]) > 1e-12)) return 0;
+        if (pivot != c)
+            for (int k = 0; k < 12; ++k) {
+                double t = a[c][k];
+                a[c][k] = a[pivot][k];
+                a[pivot][k] = t;
+            }
+        double scale = 1.0 / a[c][c];
+        for (int k = 0; k < 12; ++k) a[c][k] *= scale;
+        for (int i = 0; i < 6; ++i)
+            if (i != c && a[i][c] != 0.0) {
+                double factor = a[i][c];
+                for (int k = 0; k < 12; ++k) a[i][k] -= factor * a[c][k];
+            }
+    }
+    for (int i = 0; i < 6; ++i)
+        for (int c = 0; c < 6; ++c) inverse[6 * i + c] = a[i][6 + c];
+    return 1;
+}
+
+/* one CoM: pivots from the current basis; returns the status, e in *margin */
+static int margin_one(const double *rows, Py_ssize_t M, const double *shift, const double *w,
+                      int64_t *basis, double *inverse, long max_pivots, long *pivots,
+                      double *margin)
+{
+    int degenerate = 0;                 /* consecutive pivots of zero step */
+    for (long iteration = 0; iteration <= max_pivots; ++iteration) {
+        double lambda[6], y[6], d[6];
+        /* after 8 degenerate pivots in a row, Bland's rule (lowest row index leaves and
+         * enters) until a step moves: it cannot cycle */
+        int bland = degenerate >= 8;
+        for (int k = 0; k < 6; ++k) {          /* lambda = B^-T w: column k of B^-1 . w */
+            double sum = 0.0;
+            for (int i = 0; i < 6; ++i) sum += inverse[6 * i + k] * w[i];
+            lambda[k] = sum;
+        }
+        int leaving = -1;
+        double worst = -1e-12;
+        for (int k = 1; k < 6; ++k)
+            if (bland ? (lambda[k] < -1e-12
+                         && (leaving < 0 || basis[k - 1] < basis[leaving - 1]))
+                      : lambda[k] < worst) {
+                worst = lambda[k];
+                leaving = k;
+            }
+        if (leaving < 0) {
+            *margin = lambda[0];
+            return MARGIN_OPTIMAL;
+        }
+        if (iteration == max_pivots) break;
+        for (int i = 0; i < 6; ++i) {
+            y[i] = inverse[6 * i];                       /* B^-1 e_0 */
+            d[i] = inverse[6 * i + leaving];             /* B^-1 e_k */
+        }
+        Py_ssize_t entering = -1;
+        double step = 0.0, slope_best = 0.0, d_norm = 0.0;
+        int tiny = 0;       /* a row with a slope too small to pivot on, but not >= 0 */
+        for (int i = 0; i < 6; ++i) d_norm += d[i] * d[i];
+        d_norm = sqrt(d_norm);
+        for (Py_ssize_t j = 0; j < M; ++j) {
+            const double *g = rows + 6 * j;
+            double slope = 0.0, slack = 0.0, g_norm = 0.0;
+            for (int i = 0; i < 6; ++i) {
+                slope += g[i] * d[i];
+                slack += g[i] * y[i];
+                g_norm += g[i] * g[i];
+            }
+            /* a pivot on a slope ~ rounding would make B singular */
+            double threshold = 1e-9 * sqrt(g_norm) * d_norm;
+            if (slope >= -threshold) {
+                if (slope < -1e-14 * sqrt(g_norm) * d_norm) tiny = 1;
+                continue;
+            }
+            int basic = 0;
+            for (int k = 0; k < 5; ++k)
+                if (basis[k] == j) basic = 1;
+            if (basic) continue;
+            double ratio = (slack > 0.0 ? slack : 0.0) / -slope;
+            if (entering < 0 || ratio < step - 1e-15
+                || (!bland && ratio <= step + 1e-15 && -slope > slope_best)) {
+                entering = j;
+                step = ratio;
+                slope_best = -slope;
+            }
+        }
+        if (entering < 0) return tiny ? MARGIN_GAVE_UP : MARGIN_UNBOUNDED_BELOW;
+        degenerate = step <= 1e-15 ? degenerate + 1 : 0;
+        int64_t previous = basis[leaving - 1];
+        basis[leaving - 1] = entering;
+        if (!margin_invert(rows, shift, basis, inverse)) {
+            basis[leaving - 1] = previous;
+            margin_invert(rows, shift, basis, inverse);
+            return MARGIN_GAVE_UP;
+        }
+        ++*pivots;
+    }
+    return MARGIN_GAVE_UP;
+}
+
+const char margin_simplex_doc[] =
+"margin_simplex(rows, shift, wrenches, basis, inverse, margins, status, max_pivots)\n"
+"    -> pivots\n\n"
+"The force-margin LP of each wrench (module comment of _margin_kernel.c). rows: (M, 6)\n"
+"float64, the generators' wrenches g_j; shift: (6,) u; wrenches: (n, 6). basis: (5,)\n"
+"int64 row indices and inverse: (6, 6) = [u; rows[basis]]^-1, updated in place (the warm\n"
+"start of the next call). margins: (n,) float64 receives e* (where status is 0);\n"
+"status: (n,) int64 receives 0 optimal, 1 unbounded below (e* = -inf), 2 gave up\n"
+"(max_pivots or a singular basis: solve that one elsewhere).";
+
+PyObject *margin_simplex(PyObject *self, PyObject *args)
+{
+    PyObject *objects[7];
+    Py_ssize_t max_pivots;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOOOOn", &objects[0], &objects[1], &objects[2],
+                          &objects[3], &objects[4], &objects[5], &objects[6], &max_pivots))
+        return NULL;
+    Py_buffer views[7];
+    int got = 0;
+    Py_ssize_t M = 0, n = 0;
+    PyObject *result = NULL;
+    if (max_pivots < 0 || max_pivots > 1000000) {
+        PyErr_SetString(PyExc_ValueError, "max_pivots: must be in 0..10^6");
+        return NULL;
+    }
+    if (!kernel_buffer(objects[0], "rows", 'd', 2, -1, 6, 0, &views[0], &M)) return NULL;
+    got = 1;
+    if (M < 5) {
+        PyErr_SetString(PyExc_ValueError, "rows: need at least 5 rows");
+        goto release;
+    }
+    if (!kernel_buffer(objects[1], "shift", 'd', 1, 6, 0, 0, &views[1], NULL)) goto release;
+    got = 2;
+    if (!kernel_buffer(objects[2], "wrenches", 'd', 2, -1, 6, 0, &views[2], &n)) goto release;
+    got = 3;
+    if (!kernel_buffer(objects[3], "basis", 'q', 1, 5, 0, 1, &views[3], NULL)) goto release;
+    got = 4;
+    if (!kernel_buffer(objects[4], "inverse", 'd', 2, 6, 6, 1, &views[4], NULL)) goto release;
+    got = 5;
+    if (!kernel_buffer(objects[5], "margins", 'd', 1, n, 0, 1, &views[5], NULL)) goto release;
+    got = 6;
+    if (!kernel_buffer(objects[6], "status", 'q', 1, n, 0, 1, &views[6], NULL)) goto release;
+    got = 7;
+    {
+        const double *rows = (const double *)views[0].buf;
+        const double *shift = (const double *)views[1].buf;
+        const double *wrenches = (const double *)views[2].buf;
+        int64_t *basis = (int64_t *)views[3].buf;
+        double *inverse = (double *)views[4].buf, *margins = (double *)views[5].buf;
+        int64_t *status = (int64_t *)views[6].buf;
+        if (!kernel_finite(rows, M * 6, "rows") || !kernel_finite(shift, 6, "shift")
+            || !kernel_finite(wrenches, n * 6, "wrenches"))
+            goto release;
+        for (int k = 0; k < 5; ++k) {
+            if (basis[k] < 0 || basis[k] >= M) {
+                PyErr_SetString(PyExc_ValueError, "basis: row index out of range");
+                goto release;
+            }
+            for (int other = 0; other < k; ++other)
+                if (basis[other] == basis[k]) {
+                    PyErr_SetString(PyExc_ValueError, "basis: repeated row");
+                    goto release;
+                }
+        }
+        /* the caller's inverse is not trusted: recomputed from the basis */
+        if (!margin_invert(rows, shift, basis, inverse)) {
+            PyErr_SetString(PyExc_ValueError, "basis: [shift; rows[basis]] is singular");
+            goto release;
+        }
+        long pivots = 0;
+        for (Py_ssize_t c = 0; c < n; ++c) {
+            margins[c] = 0.0;
+            status[c] = margin_one(rows, M, shift, wrenches + 6 * c, basis, inverse,
+                                   (long)max_pivots, &pivots, &margins[c]);
+        }
+        result = PyLong_FromLong(pivots);
+    }
+release:
+    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
+    return result;
+}
