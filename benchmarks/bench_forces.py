@@ -20,8 +20,10 @@ Per stance, GC paused in the timed regions, each call timed alone (perf_counter)
   20 CoMs 1 mm apart on a line from a balanced one (a controller's sequence);
 - hpp DLP: one ``computeEquilibriumRobustness`` per CoM, in the same CoM order, on an
   Equilibrium whose setNewContacts(DLP) ran before (qpOASES warm-starts from the last LP);
-- force_margin per CoM: ``model.force_margin(coms[:n]) / n`` for n = 1, 100, 10^4
-  (10^4: the first stance of each kind only, it takes seconds).
+- force_margin per CoM: n = 1: one call per CoM on 40 successive CoMs (after an untimed
+  first call: HiGHS's solve that gives the kernel its basis; that first call is reported
+  apart, model build included); n = 100, 10^4: ``model.force_margin(coms[:n]) / n`` after
+  an untimed one-CoM call (10^4: the first stance of each kind only).
 Ratios = ours / hpp's DLP per call, median over stances of the per-stance ratios.
 Targets (issue 19): contact_forces <= 1.0x hpp's DLP per call; force_margin <= 0.2x.
 Writes benchmarks/results/forces.{json,md} (--quick: forces_quick.*, not kept in git).
@@ -99,7 +101,13 @@ def measure_stance(stance, m: int, coms_count: int, rng, hpp_ok: bool, big_batch
         row["dlp_all"] = median([timed(lambda c=c: reference.robustness(c))[0]
                                  for c in coms[:100]])
     margins = {}
-    for n in BATCHES:
+    single = build_model(stance, "pp", m)
+    single.force_margin(coms[:1])              # HiGHS's first solve (the basis) untimed
+    margins[1] = median([timed(lambda c=c: single.force_margin(c[None]))[0]
+                         for c in coms[1:41]])
+    row["margin_first_call"], _ = timed(lambda: build_model(stance, "pp", m)
+                                        .force_margin(coms[:1]))
+    for n in BATCHES[1:]:
         if n > 100 and not big_batch:
             continue
         batch = coms[:n] if n <= coms.shape[0] else random_coms(rng, stance, n)
@@ -139,6 +147,7 @@ def summarize(label, m, rows):
             "repeat_vs_dlp": med_ratio("forces_repeat", "dlp_on_balanced"),
             "path_vs_dlp": med_ratio("forces_path", "dlp_on_balanced"),
             "margin": {n: med("margin_per_com", n) for n in BATCHES},
+            "margin_first_call": med("margin_first_call"),
             "margin_vs_dlp": {n: med_ratio("margin_per_com", "dlp_all", n) for n in BATCHES},
             "qp_paths": {path: int(sum(r.get("qp_paths", {}).get(path, 0) for r in rows))
                          for path in ("warm_active_set", "proxqp", "highs_fallback")}}
@@ -169,12 +178,13 @@ def report(summaries, info, hpp_message, args) -> str:
                      fmt_ratio(s["cold_vs_dlp"]), fmt_ratio(s["path_vs_dlp"]),
                      f"{paths['warm_active_set']} / {paths['proxqp']} / {paths['highs_fallback']}"])
     lines += ["## contact_forces", "", markdown_table(header, rows), ""]
-    header = ["stance", "m", "n=1 /CoM", "n=100 /CoM", "n=10^4 /CoM", "hpp DLP /call",
-              "n=1 / DLP", "n=100 / DLP (<= 0.2)", "n=10^4 / DLP"]
+    header = ["stance", "m", "first call (new model)", "n=1 /CoM", "n=100 /CoM",
+              "n=10^4 /CoM", "hpp DLP /call", "n=1 / DLP", "n=100 / DLP", "n=10^4 / DLP"]
     rows = []
     for s in summaries:
         margin, ratios = s["margin"], s["margin_vs_dlp"]
-        rows.append([s["kind"], s["m"]] + [fmt_time(margin[n]) for n in BATCHES]
+        rows.append([s["kind"], s["m"], fmt_time(s["margin_first_call"])]
+                    + [fmt_time(margin[n]) for n in BATCHES]
                     + [fmt_time(s["dlp_all"])] + [fmt_ratio(ratios[n]) for n in BATCHES])
     lines += ["## force_margin", "", markdown_table(header, rows), ""]
     header = ["target", "stance", "m", "ratio", "verdict"]

@@ -62,6 +62,13 @@ def newton_euler_wrench(stance: ContactSet, origin: np.ndarray, coms: np.ndarray
     accelerations [m/s^2] (None: static, a = 0; then c_z plays no role, eq. 3).
     """
     n = coms.shape[0]
+    if accelerations is None:       # (0, 0, W, W (c_y - o_y), -W (c_x - o_x), 0), eq. (3)
+        weight = stance.mass * stance.gravity
+        wrench = np.zeros((n, 6))
+        wrench[:, 2] = weight
+        wrench[:, 3] = weight * (coms[:, 1] - origin[1])
+        wrench[:, 4] = -weight * (coms[:, 0] - origin[0])
+        return wrench
     inertial = np.zeros((n, 3))
     inertial[:, 2] = stance.gravity
     if accelerations is not None:
@@ -433,22 +440,30 @@ class WrenchLP:
         self.solves += rest.shape[0]
         values = np.empty_like(solved)
         values[order] = solved * self._weight
-        status = np.empty_like(status_sorted)
-        status[order] = status_sorted
-        values[status == 1] = -np.inf
-        for index in np.flatnonzero(status == 2):
-            self.kernel_gave_up += 1
-            values[index] = self.margin(wrenches[start + index])
+        if status_sorted.any():
+            status = np.empty_like(status_sorted)
+            status[order] = status_sorted
+            values[status == 1] = -np.inf
+            for index in np.flatnonzero(status == 2):
+                self.kernel_gave_up += 1
+                values[index] = self.margin(wrenches[start + index])
         out[start:] = values
         return out
 
     def _take_basis(self) -> None:
-        """The kernel's warm start from HiGHS's optimal basis: e basic and five basic
-        beta columns (a degenerate basis with a basic row slack is not taken)."""
+        """The kernel's warm start from HiGHS's optimum: its basis when that is e and
+        five beta columns; otherwise (a degenerate basis with basic row slacks) five rows
+        tight at the dual vertex y = -lambda (HiGHS's row duals: u . y = 1, g_j . y >= 0),
+        chosen greedily so that [u; g_j1..5] is invertible. The kernel then pivots from
+        that vertex if it is not quite optimal."""
         basic = self._margin.basic_columns()
-        if basic.size != 6 or basic[0] != 0:
-            return
-        basis = np.ascontiguousarray(basic[1:] - 1, dtype=np.int64)
+        if basic.size == 6 and basic[0] == 0:
+            basis = basic[1:] - 1
+        else:
+            basis = self._tight_rows(-self._margin.row_duals())
+            if basis is None:
+                return
+        basis = np.ascontiguousarray(basis, dtype=np.int64)
         inverse = np.empty((6, 6))
         try:
             _kernel.margin_simplex(self._kernel_rows, self._kernel_shift, np.zeros((0, 6)),
@@ -456,6 +471,22 @@ class WrenchLP:
         except ValueError:                       # singular basis: keep HiGHS
             return
         self._basis, self._inverse = basis, inverse
+
+    def _tight_rows(self, y: np.ndarray) -> np.ndarray | None:
+        rows = self._kernel_rows
+        slack = rows @ y / np.linalg.norm(rows, axis=1)
+        chosen = [self._kernel_shift / np.linalg.norm(self._kernel_shift)]
+        picked = []
+        for j in np.argsort(slack):
+            if slack[j] > 1e-7:
+                break
+            candidate = rows[j] / np.linalg.norm(rows[j])
+            if np.linalg.matrix_rank(np.vstack(chosen + [candidate]), tol=1e-8) == len(chosen) + 1:
+                chosen.append(candidate)
+                picked.append(j)
+                if len(picked) == 5:
+                    return np.array(picked)
+        return None
 
     def margin(self, wrench: np.ndarray) -> float:
         """The largest emax [N] at which ``wrench`` (6,) is reachable: +inf when every

@@ -90,6 +90,10 @@ class HighsModel:
         return np.flatnonzero([status == highspy.HighsBasisStatus.kBasic
                                for status in basis.col_status])
 
+    def row_duals(self) -> np.ndarray:
+        """The last solve's row duals lambda (cost - A^T lambda = the reduced costs)."""
+        return np.array(self._highs.getSolution().row_dual)
+
     def set_cost(self, columns, cost) -> None:
         columns = np.asarray(columns, dtype=np.int32)
         self._highs.changeColsCost(columns.size, columns, np.asarray(cost, float))

@@ -44,6 +44,10 @@ class LinearProgram:
         """The columns of the last solve's optimal basis (a warm start for other solvers)."""
         return self._impl.basic_columns()
 
+    def row_duals(self) -> np.ndarray:
+        """The last solve's row duals lambda: cost - A^T lambda are the reduced costs."""
+        return self._impl.row_duals()
+
     def set_tolerances(self, feasibility: float) -> None:
         """Primal and dual feasibility tolerances (default 1e-9, HiGHS's floor 1e-10)."""
         self._impl.set_tolerances(feasibility)
