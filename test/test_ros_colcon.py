@@ -124,8 +124,10 @@ def test_the_readme_recipes_run_as_written(tmp_path):
     assert "8 contacts in frame 'world' published" in output_of(
         "equilibrium_query --timeout 30 --stance")
     assert verdicts(output_of("equilibrium_query 0,0 0.3,0")) == ["yes", "no"]
-    answers = json.loads(output_of("equilibrium_query --json"),
-                         parse_constant=lambda c: pytest.fail(f"{c} is not JSON"))
+    # the line of the JSON answer (the background --latch may print into this chunk)
+    (line,) = [line for line in output_of("equilibrium_query --json").splitlines()
+               if line.startswith("[")]
+    answers = json.loads(line, parse_constant=lambda c: pytest.fail(f"{c} is not JSON"))
     assert answers[1]["x"] is None and answers[1]["status"] == 1
     assert answers[0]["equilibrium"] is True
     assert (tmp_path / "stance.png").read_bytes()[:4] == b"\x89PNG"
