@@ -10,15 +10,16 @@ the clock: ``build_from_arrays`` (one C call) and the general ``ContactSet`` +
 LP at a CoM, after an untimed decoy stance on the same object: see bench_pp.Hpp) and
 hpp's PP build, on held-out stances (bipeds, 4 contacts) with 4/8/16/32/64 generators.
 Cold: per repeat each task runs once, all tasks in a fresh random order (each build
-follows other work); warm: 10 back-to-back calls. qf in the paper's Table I protocol:
-one cold build per quasi-flat stance, interleaved with pp's. Medians per stance, then
-the median over stances of the per-stance ratios.
+follows other work); warm: 3 back-to-back calls per sample (3 x repeats samples). qf in
+the paper's Table I protocol: one cold build per quasi-flat stance, interleaved with pp's.
+Medians per stance, then the median over stances of the per-stance ratios.
 
 pricing: one C trace (``_kernel.trace`` from (1, 0)) of pp's system on held-out stances
 (examples.random_stance, seed 170017: bipeds and 4 contacts, and the flat biped) with
 4/8/16/32/64 generators; ns per column per pivot = the trace's time / (pivots x columns),
-pivots counted as the kernel counts them (phase 1 included). Medians over repeats of the
-mean of back-to-back calls, then over stances.
+pivots counted as the kernel counts them (phase 1 included). Medians over 31 short
+samples (2-5 calls each: a sample another process preempts is an outlier the median
+drops), then over stances.
 
 check: ``SupportPolygon.signed_distance`` (the C kernel's exact margins, no Python model
 around it) per CoM at 1, 100 and 10^4 CoMs, on polygons of 4..128 edges (regular polygons
@@ -114,7 +115,7 @@ def measure_build_stance(stance, hpp, rng, repeats, method="pp"):
     out = {f"cold_{kind}_{m}": median(v) for (kind, m), v in cold.items()}
     for (kind, m), function in tasks.items():
         if kind in ("direct", "general"):
-            out[f"warm_{kind}_{m}"] = median(time_call(function, 10) for _ in range(repeats))
+            out[f"warm_{kind}_{m}"] = median(time_call(function, 3) for _ in range(3 * repeats))
     return out
 
 
@@ -183,7 +184,7 @@ def trace_cost(system, repeats, loops):
 
 def measure_pricing(quick):
     rows, data = [], {}
-    count, repeats = (3, 5) if quick else (10, 15)
+    count, repeats = (3, 7) if quick else (10, 31)
     for key, contacts, label in (("2", 2, "biped"), ("4", 4, "4 contacts"),
                                  ("flat", None, "flat biped")):
         stances = held_out(contacts, count)
@@ -195,7 +196,7 @@ def measure_pricing(quick):
                     trace_system(system)
                 except Exception:          # an empty region: nothing to trace
                     continue
-                seconds, p, q, status = trace_cost(system, repeats, 20 if m <= 16 else 5)
+                seconds, p, q, status = trace_cost(system, repeats, 5 if m <= 16 else 2)
                 if status < 0 or p == 0:
                     continue
                 n = system.M.shape[1]
@@ -231,28 +232,36 @@ def batch_around(polygon, n, rng):
 
 
 def check_cost(polygon, rng, repeats):
+    """Per CoM [s] at each batch size (medians over repeats), and the fastest repeat at
+    10^4 ("best": what the machine does between other agents' work)."""
     out = {}
     for n in BATCHES:
         points = batch_around(polygon, n, rng)
-        loops = {1: 3000, 100: 1000, 10_000: 20}[n]
-        out[n] = median(time_call(lambda: polygon.signed_distance(points), loops) / n
-                        for _ in range(repeats))
+        # short samples (~0.5 ms), many of them: on a shared machine a sample that another
+        # process preempts is an outlier the median ignores
+        loops = {1: 300, 100: 50, 10_000: 2}[n]
+        samples = [time_call(lambda: polygon.signed_distance(points), loops) / n
+                   for _ in range(repeats)]
+        out[n] = median(samples)
+        if n == BATCHES[-1]:
+            out["best"] = min(samples)
     return out
 
 
 def measure_check(quick):
     rng = np.random.default_rng(SEED)
-    repeats = 5 if quick else 15
+    repeats = 7 if quick else 31
     rows, data = [], {}
     for edges in EDGES:
         samples = [check_cost(regular_polygon(edges, rng), rng, repeats)
                    for _ in range(3 if quick else 5)]
         entry = {str(n): median(s[n] for s in samples) * 1e9 for n in BATCHES}
+        entry["best"] = median(s["best"] for s in samples) * 1e9
         data[f"regular_{edges}"] = entry
         target = next(t for e, t in CHECK_TARGETS if edges <= e)
         rows.append([f"regular, {edges} edges", *(f"{entry[str(n)]:.1f} ns" for n in BATCHES),
-                     f"{target * 1e9:.0f} ns", "met" if entry["10000"] <= target * 1e9
-                     else "missed"])
+                     f"{entry['best']:.1f} ns", f"{target * 1e9:.0f} ns",
+                     "met" if entry["10000"] <= target * 1e9 else "missed"])
     for contacts, label in ((2, "biped"), (4, "4 contacts")):
         for m in (8, 64):
             samples, sizes = [], []
@@ -263,15 +272,19 @@ def measure_check(quick):
                 samples.append(check_cost(polygon, rng, repeats))
                 sizes.append(polygon.normals.shape[0])
             entry = {str(n): median(s[n] for s in samples) * 1e9 for n in BATCHES}
+            entry["best"] = median(s["best"] for s in samples) * 1e9
             entry["edges"] = [int(min(sizes)), int(max(sizes))]
             data[f"pp_{contacts}_{m}"] = entry
             target = next((t for e, t in CHECK_TARGETS if max(sizes) <= e), float("nan"))
             rows.append([f"pp {label} x {m} ({min(sizes)}-{max(sizes)} edges)",
                          *(f"{entry[str(n)]:.1f} ns" for n in BATCHES),
-                         f"{target * 1e9:.0f} ns",
-                         "met" if entry["10000"] <= target * 1e9 else "missed"])
+                         f"{entry['best']:.1f} ns",
+                         f"{target * 1e9:.0f} ns" if np.isfinite(target) else "none (> 128 edges)",
+                         ("met" if entry["10000"] <= target * 1e9 else "missed")
+                         if np.isfinite(target) else "-"])
     table = markdown_table(["polygon", "n=1 per call", "n=100 per CoM", "n=10^4 per CoM",
-                            "target at 10^4", "met"], rows)
+                            "n=10^4, fastest repeat", "target at 10^4", "met (median)"],
+                           rows)
     return data, table
 
 
@@ -281,7 +294,8 @@ def main(argv=None):
     parser.add_argument("--part", default="build,pricing,check")
     args = parser.parse_args(argv)
     info = machine()
-    data, lines = {"machine": info}, ["# C kernel: pricing and exact-margin check", "",
+    title = "# C kernel: raw arrays -> polygon, pricing, exact-margin check"
+    data, lines = {"machine": info}, [title, "",
                                       machine_line(info), "",
                                       "Command: `" + " ".join(["python",
                                                                "benchmarks/bench_kernel.py",
