@@ -1,4 +1,5 @@
-"""Validated entry points of the C kernel (``_kernel.c``): boundary tracing and distances.
+"""Validated entry points of the C kernel (``_kernel.c``; the tracer is ``_tracer.c``, a
+stance's set-up ``_stance.c``): boundary tracing, distances, pp's system.
 
 The C functions check every shape, dtype and value again, but this is where inputs are
 converted, documented and refused with a ``ValueError`` that names the argument. A

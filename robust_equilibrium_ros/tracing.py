@@ -16,7 +16,7 @@ function is the 4-row standard-form LP
     h(a) = a . c0 + max (a_x L_x + a_y L_y) . beta'   s.t.  M beta' = b,  beta' >= 0,
 
 the primal of the paper's 4-variable LP (9). Rotating a through 2 pi, the optimal basis
-changes only at the vertices of Y: the kernel (_kernel.c) traces the whole boundary with
+changes only at the vertices of Y: the kernel (_tracer.c) traces the whole boundary with
 one simplex pivot per vertex, plus degenerate ones. Where Y is unbounded the trace ends
 in a ray; it is then traced the other way (the mirror image, y -> -y) from the same start
 to find the other ray. A region without any bounded direction from the start is searched
