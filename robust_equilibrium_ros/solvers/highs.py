@@ -78,6 +78,22 @@ class HighsModel:
         self._highs.changeRowsBounds(rows.size, rows, _finite(np.asarray(row_lower, float)),
                                      _finite(np.asarray(row_upper, float)))
 
+    def set_tolerances(self, feasibility: float) -> None:
+        for option in ("primal_feasibility_tolerance", "dual_feasibility_tolerance"):
+            self._highs.setOptionValue(option, float(feasibility))
+
+    def basic_columns(self) -> np.ndarray:
+        """Indices of the columns basic in the last solve's basis (empty when none)."""
+        basis = self._highs.getBasis()
+        if not basis.valid:
+            return np.zeros(0, dtype=np.intp)
+        return np.flatnonzero([status == highspy.HighsBasisStatus.kBasic
+                               for status in basis.col_status])
+
+    def row_duals(self) -> np.ndarray:
+        """The last solve's row duals lambda (cost - A^T lambda = the reduced costs)."""
+        return np.array(self._highs.getSolution().row_dual)
+
     def set_cost(self, columns, cost) -> None:
         columns = np.asarray(columns, dtype=np.int32)
         self._highs.changeColsCost(columns.size, columns, np.asarray(cost, float))
