@@ -300,7 +300,8 @@ static Py_ssize_t closed_polygon(const double *chain, Py_ssize_t count, double *
 }
 
 /* hull.py's convex_hull (Andrew's monotone chain, strict left turns) of k points' xy
- * (stride 3) into out (at most k + 1 vertices, counter-clockwise); its vertex count. */
+ * (stride 3) into out (room for 2 k points while the chains are built; at most k hull
+ * vertices, counter-clockwise); its vertex count. */
 static Py_ssize_t convex_hull(const double *points, Py_ssize_t k, Py_ssize_t *order,
                               double *out)
 {
@@ -595,7 +596,8 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
     /* the frames, the system, then room for the polygon (at most max_pivots + 4 vertices
      * traced, k + 1 hull vertices) and its tables */
     const Py_ssize_t frames = 13 * k, system = mode == 2 ? 0 : 6 * n + 6;
-    const Py_ssize_t capacity = mode == 2 ? k + 1 : max_pivots + 4;
+    /* the hull's two monotone chains may hold 2 k points while they are built */
+    const Py_ssize_t capacity = mode == 2 ? 2 * k + 2 : max_pivots + 4;
     /* scratch: the answer with room for `capacity` vertices, then work space; the
      * answer is copied into a bytes object of its exact size at the end */
     const Py_ssize_t answer = frames + system + 16 * capacity;

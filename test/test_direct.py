@@ -90,8 +90,8 @@ def test_pp_from_arrays_is_pp_of_the_contact_set(seed):
 
 def test_qf_from_arrays_is_qf_of_the_contact_set():
     rng = np.random.default_rng(17)
-    for _ in range(60):
-        k = int(rng.integers(1, 9))
+    for _ in range(80):
+        k = int(rng.integers(1, 9)) if rng.random() < 0.7 else int(rng.integers(9, 80))
         points = rng.uniform(-0.5, 0.5, (k, 3))
         if rng.random() < 0.3:
             points[:, 1] = 0.25 * points[:, 0]          # collinear: a segment

@@ -30,6 +30,8 @@ from .pp import PPModel
 from .qf import QFModel
 
 _POLYGON, _EMPTY, _CHAIN, _TRACE, _NOT_FLAT = range(5)
+#: the C call's bound on generators per cone (more goes the general way)
+MAX_GENERATORS = 100_000
 _MODES = {("pp", INNER): 0, ("pp", OUTER): 1, ("qf", INNER): 2, ("qf", OUTER): 2}
 
 
@@ -50,13 +52,14 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
     mode = _MODES.get((method, linearization))
     fast = mode is not None and not (mode == 2 and emax != 0.0)
     count = generators
-    if fast and not (type(generators) is int and generators >= 3 and type(emax) is float
-                     and 0.0 <= emax < float("inf")):
+    if fast and not (type(generators) is int and 3 <= generators <= MAX_GENERATORS
+                     and type(emax) is float and 0.0 <= emax < float("inf")):
         try:
             count = generator_count(generators)
             emax = force_error_bound(emax)
         except ValueError:
             fast = False                # the general path raises, in its own order
+        fast = fast and count <= MAX_GENERATORS
     answer = _kernel.stance_polygon(points, normals, friction, mass, tangents, gravity,
                                     count, emax, mode) if fast else None
     if answer is None:
