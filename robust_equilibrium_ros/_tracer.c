@@ -46,6 +46,8 @@
 #include <string.h>
 
 #define MAX_ROWS 6
+/* lanes of the pricing's minimum search */
+#define SCAN_LANES 8
 
 /* pivots between two fresh factorizations of the basis */
 #define REFACTOR_EVERY 16
@@ -361,25 +363,24 @@ KERNEL_COLUMN_LOOP static Pricing price(Tracer *t, double nx, double ny)
                 return out;
             }
     }
-    /* two interleaved running minima (first index on ties), merged */
-    double low0 = HUGE_VAL, low1 = HUGE_VAL;
-    Py_ssize_t at0 = -1, at1 = -1, j = 0;
-    for (; j + 1 < n; j += 2) {
-        if (score[j] < low0) {
-            low0 = score[j];
-            at0 = j;
-        }
-        if (score[j + 1] < low1) {
-            low1 = score[j + 1];
-            at1 = j + 1;
+    /* the smallest score: lane-wise minima (vectorized: independent lanes), merged, then
+     * its first index (ties: the smallest index, as one scalar scan would pick) */
+    double lanes[SCAN_LANES], low = HUGE_VAL;
+    Py_ssize_t j = 0;
+    for (int l = 0; l < SCAN_LANES; ++l) lanes[l] = HUGE_VAL;
+    for (; j + SCAN_LANES <= n; j += SCAN_LANES) {
+#pragma GCC unroll 1
+        for (int l = 0; l < SCAN_LANES; ++l) {
+            const double value = score[j + l], old = lanes[l];
+            lanes[l] = value < old ? value : old;
         }
     }
-    if (j < n && score[j] < low0) {
-        low0 = score[j];
-        at0 = j;
+    for (int l = 0; l < SCAN_LANES; ++l) low = lanes[l] < low ? lanes[l] : low;
+    for (; j < n; ++j) low = score[j] < low ? score[j] : low;
+    if (!(low < HUGE_VAL)) return out;
+    for (best = 0; best < n && score[best] != low; ++best) {
     }
-    best = (low1 < low0 || (low1 == low0 && at1 >= 0 && at1 < at0)) ? at1 : at0;
-    if (best < 0 || !(score[best] < HUGE_VAL)) return out;
+    if (best >= n) return out;                 /* unreachable: low is one of the scores */
     if (score[best] < 0.0) {
         out.entering = best;
         return out;
