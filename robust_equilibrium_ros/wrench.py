@@ -126,3 +126,35 @@ def build_wrench_model(stance: ContactSet, generators: int = 8, emax: float = 0.
         array.setflags(write=False)
     return WrenchModel(stance, int(generators), float(emax), linearization, force_generators,
                        wrench_generators, D_xy, d, offsets, origin)
+
+
+def newton_euler_wrench(coms, accelerations, mass: float, gravity: float,
+                        origin=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """The contact wrench that moves the CoM with a given acceleration: eqs. (2)-(3)
+    generalized to dynamics (Newton-Euler, zero angular-momentum rate about the CoM).
+
+    With g = (0, 0, -gravity) the contact forces must satisfy
+
+        sum_i f_i             = F = m (a - g)                      [N]
+        sum_i (p_i - o) x f_i = (c - o) x F                        [N m]
+
+    so the wrench returned is w = (F, (c - o) x F), the one A f of eq. (2) must equal
+    (before the robust shift - A l of Section V-C). With a = 0 it is eq. (3)'s
+    w0 = D c + d, about o. Shared by the dynamic-equilibrium queries and the contact
+    forces of a (CoM, acceleration) pair.
+
+    Args:
+        coms: (n, 3) or (3,) CoM positions c [m], world frame, z up.
+        accelerations: (n, 3) or (3,) CoM accelerations a [m/s^2], same frame.
+        mass: m [kg]; gravity: |g| [m/s^2].
+        origin: (3,) the point o [m] the moments are taken about (wrench.moment_origin).
+    Returns:
+        (n, 6) or (6,) wrenches: net force [N], net moment about o [N m].
+    """
+    coms = np.asarray(coms, dtype=float)
+    accelerations = np.asarray(accelerations, dtype=float)
+    force = mass * accelerations
+    force = force + np.array([0.0, 0.0, mass * gravity])
+    arms = coms - np.asarray(origin, dtype=float)
+    force, arms = np.broadcast_arrays(force, arms)
+    return np.concatenate([force, cross(arms, force)], axis=-1)
