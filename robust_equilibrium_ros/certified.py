@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cones import outer_friction
+from .cones import INNER, OUTER, outer_friction
 from .errors import EquilibriumError
 from .contacts import ContactSet
 from .halfplanes import clip_square
@@ -76,7 +76,8 @@ class CertifiedRegion:
 
 
 def certify(stance: ContactSet, emax: float, tolerance: float, generators: int = 8,
-            max_generators: int = MAX_GENERATORS) -> CertifiedRegion:
+            max_generators: int = MAX_GENERATORS, systems=None,
+            centre=None) -> CertifiedRegion:
     """Refine inner and outer pyramids until their polygons are within ``tolerance``.
 
     Args:
@@ -85,18 +86,29 @@ def certify(stance: ContactSet, emax: float, tolerance: float, generators: int =
         tolerance: the bound [m] to reach, > 0.
         generators: generators per cone of the first round (>= 3).
         max_generators: the cap on generators per cone.
+        systems: optional ``systems(m, linearization) -> SupportSystem`` for another
+            planar projection of the same cones (``"inner"`` or ``"outer"`` pyramids of
+            m generators), e.g. a dynamic region (dynamic.py); default the stance's
+            static support region.
+        centre: (2,) the centre of the REACH square of unbounded regions (default the
+            contacts' mean xy).
     Raises:
         ValueError for a tolerance that is not a positive number of metres.
         EquilibriumError when tracing fails numerically.
     """
     tolerance = _positive_metres(tolerance)
-    centre = stance.points[:, :2].mean(axis=0)
+    centre = stance.points[:, :2].mean(axis=0) if centre is None else np.asarray(centre)
+    if systems is None:
+        def systems(m: int, linearization: str) -> SupportSystem:
+            friction = stance.friction if linearization == INNER else \
+                outer_friction(stance.friction, m)
+            return SupportSystem.of_stance(stance, m, emax, friction)
     m, rounds, pivots = int(generators), 0, 0
     last = None
     while True:
         rounds += 1
         try:
-            inner, outer, cost = _bracket(stance, emax, m)
+            inner, outer, cost = _bracket(systems, m)
         except EquilibriumError:
             if last is None:
                 raise
@@ -132,11 +144,11 @@ def _positive_metres(tolerance) -> float:
     return value
 
 
-def _bracket(stance, emax: float, m: int):
+def _bracket(systems, m: int):
     """(inner, outer, pivots): the two polygons with m-sided pyramids."""
     polygons, pivots = [], 0
-    for friction in (stance.friction, outer_friction(stance.friction, m)):
-        traced = trace_system(SupportSystem.of_stance(stance, m, emax, friction))
+    for linearization in (INNER, OUTER):
+        traced = trace_system(systems(m, linearization))
         polygons.append(traced.polygon)
         pivots += traced.pivots
     return polygons[0], polygons[1], pivots

@@ -10,6 +10,8 @@ import numpy as np
 
 from ..cones import INNER, OUTER, force_error_bound, generator_count
 from ..contacts import ContactSet, as_float_array
+from ..dynamic import (DynamicWrench, accelerations_array, acceleration_vector, com_vector,
+                       finite_scalar, region_keys)
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..wrench import WrenchModel, build_wrench_model
 from .stats import ModelStats
@@ -125,13 +127,27 @@ class EquilibriumModel:
     def _build(self) -> None:
         """Per-stance preparation (override)."""
 
-    def check(self, coms) -> CheckResult:
-        """Test a batch of CoM positions.
+    #: True when the method answers non-zero CoM accelerations (dynamic.py)
+    answers_accelerations = False
+
+    def check(self, coms, accelerations=None) -> CheckResult:
+        """Test a batch of CoM positions, static or with CoM accelerations.
 
         Args:
             coms: (n, 3) or (n, 2) CoM positions [m] in the stance's frame; z is ignored
-                (equilibrium does not depend on c_z, eq. 3).
+                statically (equilibrium does not depend on c_z, eq. 3) and needed with a
+                horizontal acceleration.
+            accelerations: None (static), or (n, 3) CoM accelerations [m/s^2], one per
+                CoM (dynamic.py); rows that are exactly zero get the static answer, bit
+                for bit, and with accelerations the margin is the signed distance, at
+                the CoM's height, to the CoMs at that height that balance the row's
+                acceleration.
+        Raises:
+            ValueError naming ``coms`` or ``accelerations`` for bad input, and naming the
+            method when it cannot answer a non-zero acceleration (ip, ipr, qf).
         """
+        if accelerations is not None:
+            return self._check_with_accelerations(coms, accelerations)
         xy = com_xy(coms)
         self.stats.checks += 1
         self.stats.coms_checked += xy.shape[0]
@@ -146,6 +162,103 @@ class EquilibriumModel:
         """The (robust) support region as the model knows it now."""
         raise NotImplementedError
 
+    # ------------------------------------------------------------------ dynamics
+    def _check_with_accelerations(self, coms, accelerations) -> CheckResult:
+        """Static rows (a = 0) through ``check``, the others through ``_check_dynamic``."""
+        xy = com_xy(coms)
+        accelerations = accelerations_array(accelerations, xy.shape[0])
+        moving = accelerations.any(axis=1)
+        if not moving.any():
+            return self.check(coms)
+        self._require_dynamics("accelerations")
+        positions = as_float_array(coms, "coms", copy=False, finite=False)
+        positions = positions.reshape(xy.shape[0], -1)
+        keys = region_keys(positions[moving], accelerations[moving])
+        self.stats.checks += 1
+        self.stats.coms_checked += xy.shape[0]
+        if moving.all():
+            return self._check_dynamic(xy, keys)
+        equilibrium = np.empty(xy.shape[0], dtype=bool)
+        margin = np.empty(xy.shape[0])
+        still = self._check_xy(xy[~moving])
+        equilibrium[~moving], margin[~moving] = still.equilibrium, still.margin
+        moved = self._check_dynamic(xy[moving], keys)
+        equilibrium[moving], margin[moving] = moved.equilibrium, moved.margin
+        return CheckResult(equilibrium, margin)
+
+    def _check_dynamic(self, xy: np.ndarray, keys: np.ndarray) -> CheckResult:
+        """Verdicts for CoMs xy (n, 2) with region keys (n, 4) = (a_x, a_y, a_z, z) of
+        dynamic.region_keys (override in methods that answer accelerations)."""
+        raise NotImplementedError
+
+    def _require_dynamics(self, field: str) -> None:
+        if not self.answers_accelerations:
+            raise ValueError(f"{field}: method {self.name!r} answers static equilibrium only "
+                             "(a = 0); use method 'pp' or 'lp' for CoM accelerations")
+
+    def _dynamic_support_polygon(self, acceleration, height) -> SupportPolygon | None:
+        """None for a = 0 (the caller's static polygon), else the dynamic region."""
+        if acceleration is None:
+            return None
+        acceleration = acceleration_vector(acceleration)
+        if not acceleration.any():
+            return None
+        self._require_dynamics("acceleration")
+        if acceleration[0] != 0.0 or acceleration[1] != 0.0:
+            if height is None:
+                raise ValueError("height: a horizontal acceleration needs the CoM height [m]")
+            height = finite_scalar(height, "height")
+        else:
+            height = 0.0
+        return self._dynamic_region(np.array([*acceleration, height]))
+
+    def _dynamic_region(self, key: np.ndarray) -> SupportPolygon:
+        raise NotImplementedError
+
+    @cached_property
+    def dynamic_wrench(self) -> DynamicWrench:
+        """V_w, the robust shift and the moments' origin for the dynamic systems."""
+        return DynamicWrench.of(self.wrench)
+
+    def acceleration_polygon(self, com, vertical_acceleration: float = 0.0) -> SupportPolygon:
+        """The exact (robust) polygon of feasible horizontal CoM accelerations (a_x, a_y)
+        [m/s^2] at ``com`` (3,) [m] for the vertical one a_z [m/s^2] (dynamic.py).
+
+        Raises:
+            ValueError naming ``com`` or ``vertical_acceleration``, or the method when it
+            answers static equilibrium only.
+        """
+        self._require_dynamics("acceleration_polygon")
+        com = com_vector(com)
+        vertical = finite_scalar(vertical_acceleration, "vertical_acceleration")
+        acceleration_vector([0.0, 0.0, vertical], "vertical_acceleration")
+        return self._acceleration_polygon(com, vertical)
+
+    def _acceleration_polygon(self, com: np.ndarray, vertical: float) -> SupportPolygon:
+        return self.dynamic_wrench.acceleration_polygon(com, vertical)
+
+    def max_acceleration(self, com, direction) -> float:
+        """The largest alpha >= 0 with alpha * direction a feasible CoM acceleration
+        [m/s^2 per unit of direction] at ``com`` (3,) [m]; ``inf`` when unbounded, -1.0
+        when even a = 0 is infeasible (the static verdict at ``com``).
+
+        Raises:
+            ValueError naming ``com`` or ``direction`` (NaN, inf, zero, wrong shape), or
+            the method when it answers static equilibrium only.
+        """
+        self._require_dynamics("max_acceleration")
+        com = com_vector(com)
+        direction = acceleration_vector(direction, "direction")
+        if not direction.any():
+            raise ValueError("direction: must not be zero")
+        if not self.check(com[None, :]).equilibrium[0]:
+            return -1.0
+        self.stats.lps += 1
+        return self._max_acceleration(com, direction)
+
+    def _max_acceleration(self, com: np.ndarray, direction: np.ndarray) -> float:
+        return self.dynamic_wrench.max_acceleration(com, direction)
+
 
 class PolygonModel(EquilibriumModel):
     """A model whose region is an explicit polygon once built (pp, qf)."""
@@ -156,5 +269,8 @@ class PolygonModel(EquilibriumModel):
         margin = self._polygon.signed_distance(xy)
         return CheckResult(margin >= -BOUNDARY_TOLERANCE, margin)
 
-    def support_polygon(self) -> SupportPolygon:
-        return self._polygon
+    def support_polygon(self, acceleration=None, height=None) -> SupportPolygon:
+        """The (robust) support region; with a non-zero ``acceleration`` (3,) [m/s^2],
+        the CoMs at ``height`` [m] that balance it (pp; others refuse it)."""
+        dynamic = self._dynamic_support_polygon(acceleration, height)
+        return self._polygon if dynamic is None else dynamic

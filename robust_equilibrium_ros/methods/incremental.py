@@ -516,7 +516,7 @@ class IncrementalModel(EquilibriumModel):
         c = self.outer.vertices[vertex]
         return inner.normals[int(np.argmax(inner.normals @ c - inner.offsets))]
 
-    def support_polygon(self) -> SupportPolygon:
+    def support_polygon(self, acceleration=None, height=None) -> SupportPolygon:
         """Y_in: the part of the support region proven so far (see :meth:`converge`).
 
         A model that has not solved enough LPs for a non-empty Y_in solves them first.
@@ -524,7 +524,9 @@ class IncrementalModel(EquilibriumModel):
         says ``bounded=False`` with those directions. A non-empty region of zero area (a
         point, a segment: one contact point, collinear contacts on flat ground) has no
         inner polygon; it is then computed exactly by polytope projection, once.
+        A non-zero ``acceleration`` is refused (ip and ipr are static).
         """
+        self._dynamic_support_polygon(acceleration, height)
         if not self.empty and self.inner_polygon() is None:
             self.converge(tolerance=np.inf, max_lps=64)
         inner = self.inner_polygon()

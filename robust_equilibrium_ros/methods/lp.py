@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..solvers import LinearProgram, LPStatus
-from ..wrench import WrenchModel
+from ..wrench import WrenchModel, newton_euler_wrench
 from ..errors import EquilibriumError
 from .base import NO_MARGIN, CheckResult, EquilibriumModel
 
@@ -31,7 +31,12 @@ class FeasibilityLP:
 
     def feasible(self, com_xy: np.ndarray) -> bool:
         """True iff (5) has a solution at ``com_xy`` (2,) [m]; EquilibriumError on failure."""
-        rhs = self._D @ com_xy + self._d
+        return self.feasible_wrench(self._D @ com_xy + self._d)
+
+    def feasible_wrench(self, rhs: np.ndarray) -> bool:
+        """True iff V_w beta' = rhs (6,) [per unit weight] has a solution beta' >= 0:
+        (5) for any right-hand side, e.g. the Newton-Euler wrench of a CoM acceleration
+        (dynamic.py) divided by m|g|."""
         self._lp.set_row_bounds(self._rows, rhs, rhs)
         solution = self._lp.solve()
         if solution.status == LPStatus.OPTIMAL:
@@ -48,6 +53,7 @@ class LPModel(EquilibriumModel):
     name = "lp"
     margin_kind = NO_MARGIN
     has_region = False
+    answers_accelerations = True
 
     def _build(self) -> None:
         self._lp = FeasibilityLP(self.wrench)
@@ -57,5 +63,17 @@ class LPModel(EquilibriumModel):
         self.stats.lps += xy.shape[0]
         return CheckResult(verdict, np.full(xy.shape[0], np.nan))
 
-    def support_polygon(self):
+    def _check_dynamic(self, xy, keys) -> CheckResult:
+        """LP (5) with the Newton-Euler wrench of each pair (dynamic.py):
+        V_w beta' = ((F, (c - o) x F) - A l) / (m|g|), beta' >= 0, F = m (a - g)."""
+        wrench = self.dynamic_wrench
+        coms = np.column_stack([xy, keys[:, 3]])
+        rhs = newton_euler_wrench(coms, keys[:, :3], wrench.mass, wrench.gravity, wrench.origin)
+        rhs = (rhs + wrench.robust) / wrench.weight
+        verdict = np.fromiter((self._lp.feasible_wrench(row) for row in rhs), dtype=bool,
+                              count=xy.shape[0])
+        self.stats.lps += xy.shape[0]
+        return CheckResult(verdict, np.full(xy.shape[0], np.nan))
+
+    def support_polygon(self, acceleration=None, height=None):
         raise NotImplementedError("lp keeps no region; use pp, ipr or qf for a polygon")

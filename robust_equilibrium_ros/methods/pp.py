@@ -8,15 +8,25 @@ Two projections give the same polygon:
   (pp_cdd.py): milliseconds to seconds, kept as the cross-check.
 
 A check is then a batch signed distance to the polygon (C kernel): exact margins.
+
+With CoM accelerations (dynamic.py) the region of each distinct (acceleration, height) is
+traced the same way and cached (``RegionCache``), so a batch at one acceleration costs one
+trace; certified cones certify each such region, and cdd models trace them too.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
 
 from ..certified import certify
 from ..cones import CERTIFIED, INNER, OUTER, outer_friction
+from ..dynamic import DynamicWrench, PairMargins, RegionCache, grouped
+from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..tracing import SupportSystem, trace_system
-from .base import PolygonModel
+from ..wrench import build_wrench_model
+from .base import CheckResult, PolygonModel
 from .pp_cdd import cdd_support_polygon
 from .stats import ModelStats
 
@@ -41,6 +51,8 @@ class PPStats(ModelStats):
 
     pivots: int = 0
     traces: int = 0
+    dynamic_regions: int = 0
+    dynamic_cache_hits: int = 0
     generators_used: int = 0
     bound_achieved: float = 0.0
     tolerance_met: bool = True
@@ -57,6 +69,7 @@ class PPModel(PolygonModel):
 
     name = "pp"
     accepts_projection = True
+    answers_accelerations = True
     stats_class = PPStats
     linearizations = (INNER, OUTER, CERTIFIED)
 
@@ -103,3 +116,80 @@ class PPModel(PolygonModel):
         self.stats.bound_achieved = region.bound
         self.stats.tolerance_met = region.tolerance_met
         self.stats.certify_rounds = region.rounds
+
+    # ------------------------------------------------------------------ dynamics
+    @cached_property
+    def _regions(self) -> RegionCache:
+        return RegionCache()
+
+    @cached_property
+    def _pair_margins(self) -> PairMargins:
+        return PairMargins(self.dynamic_wrench)
+
+    def _check_dynamic(self, xy, keys) -> CheckResult:
+        """Each pair's signed distance to the region of its (acceleration, height).
+
+        A region shared by several CoMs of the batch (or already cached) is traced once
+        into a SupportPolygon and cached; a region of one pair alone (a trajectory's
+        points) is traced and measured straight on its vertex chain (dynamic.PairMargins),
+        which costs less than building its polygon."""
+        margin = np.empty(xy.shape[0])
+        cache = self._regions
+        alone = []
+        for key, rows in grouped(keys):
+            if rows.shape[0] == 1 and self.linearization != CERTIFIED and key not in cache:
+                alone.append(rows[0])
+                continue
+            region = cache.get(key, self._dynamic_region)
+            margin[rows] = region.signed_distance(xy[rows])
+        if alone:
+            alone = np.array(alone)
+            margin[alone] = self._pair_margins.margins(xy[alone], keys[alone],
+                                                       self._dynamic_region)
+        self.stats.dynamic_regions = cache.misses
+        self.stats.dynamic_cache_hits = cache.hits
+        return CheckResult(margin >= -BOUNDARY_TOLERANCE, margin)
+
+    def _dynamic_region(self, key) -> SupportPolygon:
+        """The CoMs at height key[3] that balance acceleration key[:3] (dynamic.py)."""
+        acceleration, height = np.array(key[:3]), float(key[3])
+        if self.linearization != CERTIFIED:
+            return self.dynamic_wrench.region(acceleration, height)
+        if self._certified_wrench(self.generators_used, INNER).region_system(
+                acceleration, height) is None:
+            # free fall: a strip of the inner pyramids (not refined further)
+            return self._certified_wrench(self.generators_used, INNER).free_fall_region(
+                acceleration, height)
+        region = certify(self.stance, self.emax, self.tolerance, self.generators_used,
+                         systems=lambda m, lin: self._certified_wrench(m, lin).region_system(
+                             acceleration, height))
+        return region.polygon
+
+    @property
+    def generators_used(self) -> int:
+        return self.stats.generators_used
+
+    @cached_property
+    def dynamic_wrench(self) -> DynamicWrench:
+        if self.linearization == CERTIFIED:
+            return self._certified_wrench(self.generators_used, INNER)
+        return DynamicWrench.of(self.wrench)
+
+    def _certified_wrench(self, m: int, linearization: str) -> DynamicWrench:
+        """The inner or outer pyramids of m generators, cached (certified only)."""
+        cache = self.__dict__.setdefault("_pyramids", {})
+        key = (m, linearization)
+        if key not in cache:
+            cache[key] = DynamicWrench.of(build_wrench_model(self.stance, m, self.emax,
+                                                             linearization))
+        return cache[key]
+
+    def _acceleration_polygon(self, com, vertical) -> SupportPolygon:
+        """Certified: the bracket of the acceleration polygon refined like the CoM
+        region's (certified.py), within ``tolerance`` [m/s^2]; else traced once."""
+        if self.linearization != CERTIFIED:
+            return self.dynamic_wrench.acceleration_polygon(com, vertical)
+        region = certify(self.stance, self.emax, self.tolerance, self.generators_used,
+                         systems=lambda m, lin: self._certified_wrench(m, lin)
+                         .acceleration_system(com, vertical), centre=np.zeros(2))
+        return region.polygon

@@ -1,0 +1,409 @@
+"""Dynamic equilibrium: CoM accelerations, zero angular-momentum rate (the paper's future
+work, Section VII), as the same affine planar projection that pp traces (tracing.py).
+
+Newton-Euler with zero angular-momentum rate generalizes eqs. (2)-(3): with
+F = m (a - g) [N] the contact forces f = V_f beta (beta >= 0, Section II-E) must give
+
+    V_w beta = (F, (c - o) x F) - A l                                      (N-E)
+
+(moments about the stance's reference point o, wrench.py; -A l the robust shift of
+Section V-C, r_l below). Write c' = c - o and r = (F, w_0) + r_l.
+
+Dynamic region (CoM xy at height z for a fixed acceleration). (c' x F) is affine in
+(c'_x, c'_y): (c' x F) = w_0(z) + J c'_xy with w_0 = (-c'_z F_y, c'_z F_x, 0) and
+J = [[0, F_z], [-F_z, 0], [F_y, -F_x]]. For F_z != 0 the two rows with J invertible
+(moments x and y) give c'_xy from beta, and the z-moment row becomes a constraint:
+
+    c'_y = (V_3 beta - r_3) / F_z,    c'_x = -(V_4 beta - r_4) / F_z,
+    (V_5 + (F_y V_4 + F_x V_3) / F_z) beta = r_5 + (F_y r_4 + F_x r_3) / F_z.
+
+With beta = s beta', s = |F_z| (forces per unit vertical load, O(1) rows):
+
+    M = [V_0; V_1; V_2; V_5 + (F_y V_4 + F_x V_3) / F_z],
+    b = [r_0, r_1, r_2, r_5 + (F_y r_4 + F_x r_3) / F_z] / s,
+    L = (s / F_z) [-V_4; V_3],   offset = o_xy + (r_4, -r_3) / F_z,
+
+the static system of tracing.py when F = (0, 0, m|g|). F_z = 0 (a_z = -|g|: free fall)
+leaves c only in the z-moment row, F_y c'_x - F_x c'_y = V_5 beta - r_5: the region is
+the strip {lower <= n . c <= upper} (n = (F_y, -F_x) / |F_xy|) whose bounds are two LPs
+over the other five rows, or, with F = 0, the whole plane or nothing.
+
+Acceleration polygon (feasible (a_x, a_y) at a fixed CoM c and vertical acceleration a_z).
+With F_z = m (a_z + |g|) fixed and u = (F_x, F_y) = m (a_x, a_y), (N-E) reads
+V_w beta = w_0 + K u + r_l, w_0 = (0, 0, F_z, c'_y F_z, -c'_x F_z, 0),
+K = [e_x e_y; c' x e_x  c' x e_y]: the force rows 0, 1 give u = V_01 beta - r_01 and
+
+    M_i = V_i - K_i0 V_0 - K_i1 V_1,   b_i = (r_i - K_i0 r_0 - K_i1 r_1) / W  (i = 2..5),
+    L = |g| V_01,   offset = -r_01 / m                                   [m/s^2]
+
+with beta = W beta', W = m|g|. Both are traced exactly by ``trace_system``.
+
+Maximum acceleration along a direction d: with a = alpha d, F = W e_z + alpha m d, so
+(N-E) is linear in (beta, alpha):
+
+    maximize alpha  s.t.  V_w beta' - alpha (d, c' x d) / |g| = r_static(c) / W,
+                          beta' >= 0, alpha >= 0,
+
+one LP (HiGHS); -1 when a = 0 is already infeasible, inf when unbounded.
+"""
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _kernel
+from .contacts import as_float_array
+from .errors import EquilibriumError
+from .kernel import TraceStatus
+from .polygon import MIN_EDGE_LENGTH, SupportPolygon
+from .solvers import LPStatus, solve_lp
+from .tracing import MAX_VERTEX_DISTANCE, PIVOTS_PER_COLUMN, SupportSystem, trace_system
+from .wrench import WrenchModel, wrench_of_forces
+
+#: |F_z| at most this many weights counts as F_z = 0 (free fall): the region is then a
+#: strip (module docstring). A tracer on F_z ~ 1e-12 W would put vertices 1e12 m out.
+FREE_FALL_TOLERANCE = 1e-9
+#: Dynamic regions kept per model, one per distinct (acceleration, height).
+REGION_CACHE_SIZE = 1024
+#: [m/s^2] accelerations beyond this are refused (1e3 g: no legged robot; the rows of the
+#: projection lose their digits far beyond it).
+MAX_ACCELERATION = 1e4
+
+
+def accelerations_array(accelerations, count: int) -> np.ndarray:
+    """(n, 3) finite float accelerations [m/s^2] for ``count`` CoMs, or ValueError
+    naming ``accelerations`` (NaN, inf, wrong shape, beyond MAX_ACCELERATION)."""
+    array = as_float_array(accelerations, "accelerations", copy=False)
+    if array.ndim == 1 and array.shape == (3,) and count == 1:
+        array = array[None, :]
+    if array.ndim != 2 or array.shape[1] != 3 or array.shape[0] != count:
+        raise ValueError(f"accelerations: expected shape ({count}, 3), one per CoM, got "
+                         f"{array.shape}")
+    if array.size and np.abs(array).max() > MAX_ACCELERATION:
+        raise ValueError(f"accelerations: more than {MAX_ACCELERATION:g} m/s^2")
+    return np.ascontiguousarray(array)
+
+
+def acceleration_vector(acceleration, name: str = "acceleration") -> np.ndarray:
+    """One (3,) finite acceleration [m/s^2], or ValueError naming ``name``."""
+    array = as_float_array(acceleration, name, copy=False).reshape(-1)
+    if array.shape != (3,):
+        raise ValueError(f"{name}: expected 3 values (ax, ay, az) [m/s^2], got {array.shape}")
+    if np.abs(array).max() > MAX_ACCELERATION:
+        raise ValueError(f"{name}: more than {MAX_ACCELERATION:g} m/s^2")
+    return array.astype(float)
+
+
+def finite_scalar(value, name: str) -> float:
+    """A finite float, or ValueError naming ``name``."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected a number, got {value!r}") from None
+    if not np.isfinite(number):
+        raise ValueError(f"{name}: must be finite, got {value!r}")
+    return number
+
+
+def com_vector(com) -> np.ndarray:
+    """One (3,) finite CoM position [m], or ValueError naming ``com``."""
+    array = as_float_array(com, "com", copy=False).reshape(-1)
+    if array.shape != (3,):
+        raise ValueError(f"com: expected 3 values (x, y, z) [m], got {array.shape}")
+    return array.astype(float)
+
+
+def region_keys(coms: np.ndarray, accelerations: np.ndarray) -> np.ndarray:
+    """(n, 4) rows (a_x, a_y, a_z, z) that identify each pair's dynamic region: the height
+    z matters only with a horizontal acceleration (w_0 = (-c'_z F_y, c'_z F_x, 0)), so it
+    is 0 without one. ValueError naming ``coms`` when a needed height is missing."""
+    keys = np.zeros((accelerations.shape[0], 4))
+    keys[:, :3] = accelerations
+    horizontal = (accelerations[:, 0] != 0.0) | (accelerations[:, 1] != 0.0)
+    if horizontal.any():
+        if coms.shape[1] != 3:
+            raise ValueError("coms: horizontal accelerations need the CoM height: expected "
+                             "shape (n, 3)")
+        heights = coms[horizontal, 2]
+        if not np.isfinite(heights).all():
+            raise ValueError("coms: a CoM height is NaN or inf")
+        keys[horizontal, 3] = heights
+    return keys
+
+
+@dataclass(frozen=True)
+class DynamicWrench:
+    """What the dynamic systems need of one stance and linearization.
+
+    Attributes:
+        V: (6, k m) V_w, moments about ``origin`` [N, N m per N of generator].
+        robust: (6,) r_l = -A l, the robust shift of Section V-C [N, N m].
+        origin: (3,) o [m]; mass [kg]; gravity |g| [m/s^2].
+    """
+
+    V: np.ndarray
+    robust: np.ndarray
+    origin: np.ndarray
+    mass: float
+    gravity: float
+
+    @classmethod
+    def of(cls, wrench: WrenchModel) -> DynamicWrench:
+        arms = wrench.stance.points - wrench.origin
+        robust = -wrench_of_forces(arms, wrench.force_offsets)
+        return cls(np.asarray(wrench.wrench_generators), robust, np.asarray(wrench.origin),
+                   wrench.stance.mass, wrench.stance.gravity)
+
+    @property
+    def weight(self) -> float:
+        return self.mass * self.gravity
+
+    # ------------------------------------------------------------------ CoM region
+    def net_force(self, acceleration: np.ndarray) -> np.ndarray:
+        """F = m (a - g) [N]."""
+        force = self.mass * acceleration
+        force[2] += self.weight
+        return force
+
+    def region_system(self, acceleration: np.ndarray, height: float) -> SupportSystem | None:
+        """The CoMs at ``height`` [m] that balance ``acceleration``: the SupportSystem of
+        the module docstring, None when F_z is 0 (free fall: :meth:`free_fall_region`)."""
+        F = self.net_force(acceleration)
+        if abs(F[2]) <= FREE_FALL_TOLERANCE * self.weight:
+            return None
+        V, Fz = self.V, F[2]
+        arm_z = height - self.origin[2]
+        r = self.robust.copy()
+        r[:3] += F
+        r[3] += -arm_z * F[1]
+        r[4] += arm_z * F[0]
+        scale = abs(Fz)
+        M = np.empty((4, V.shape[1]))
+        M[:3] = V[:3]
+        M[3] = V[5] + (F[1] * V[4] + F[0] * V[3]) / Fz
+        b = np.array([r[0], r[1], r[2], r[5] + (F[1] * r[4] + F[0] * r[3]) / Fz]) / scale
+        L = np.empty((2, V.shape[1]))
+        sign = scale / Fz
+        np.multiply(V[4], -sign, out=L[0])
+        np.multiply(V[3], sign, out=L[1])
+        offset = self.origin[:2] + np.array([r[4], -r[3]]) / Fz
+        return SupportSystem(M, L, b, offset)
+
+    def region(self, acceleration: np.ndarray, height: float) -> SupportPolygon:
+        """The exact dynamic region (traced, or the free-fall strip)."""
+        system = self.region_system(acceleration, height)
+        if system is None:
+            return self.free_fall_region(acceleration, height)
+        return trace_system(system).polygon
+
+    def free_fall_region(self, acceleration: np.ndarray, height: float) -> SupportPolygon:
+        """F_z = 0: two LPs over rows 0-4 bound F_y c'_x - F_x c'_y = V_5 beta - r_5
+        (module docstring); with F = 0 too, one feasibility LP decides plane or nothing.
+
+            extremize (V_5 beta' - r_5 / W)   s.t.  V_i beta' = r_i / W (i = 0..4),
+                                                    beta' >= 0   (beta' = beta / W)
+        """
+        F = self.net_force(acceleration)
+        F[2] = 0.0
+        arm_z = height - self.origin[2]
+        r = self.robust.copy()
+        r[:3] += F
+        r[3] += -arm_z * F[1]
+        r[4] += arm_z * F[0]
+        W = self.weight
+        horizontal = float(np.hypot(F[0], F[1]))
+        if horizontal <= FREE_FALL_TOLERANCE * W:
+            solution = solve_lp(np.zeros(self.V.shape[1]), A_eq=self.V, b_eq=r / W)
+            if solution.status == LPStatus.OPTIMAL:
+                return SupportPolygon.whole_plane()
+            if solution.status == LPStatus.INFEASIBLE:
+                return SupportPolygon.empty_region()
+            raise EquilibriumError(f"dynamic: free-fall LP failed ({solution.status.value})")
+        bounds = []
+        for sense in (1.0, -1.0):            # max then min of V_5 beta'
+            solution = solve_lp(-sense * self.V[5], A_eq=self.V[:5], b_eq=r[:5] / W)
+            if solution.status == LPStatus.INFEASIBLE:
+                return SupportPolygon.empty_region()
+            if solution.status == LPStatus.UNBOUNDED:
+                bounds.append(sense * np.inf)
+                continue
+            if solution.status != LPStatus.OPTIMAL:
+                raise EquilibriumError(f"dynamic: free-fall LP failed ({solution.status.value})")
+            bounds.append(-solution.objective)
+        upper_moment, lower_moment = bounds[0], -bounds[1]
+        # n . c' = (V_5 beta - r_5) / |F_xy|, n = (F_y, -F_x) / |F_xy|
+        normal = np.array([F[1], -F[0]]) / horizontal
+        shift = float(normal @ self.origin[:2])
+        to_metres = W / horizontal
+        lower = (lower_moment - r[5] / W) * to_metres + shift
+        upper = (upper_moment - r[5] / W) * to_metres + shift
+        return SupportPolygon.from_strip(normal, lower, upper)
+
+    # ------------------------------------------------------------------ accelerations
+    def acceleration_system(self, com: np.ndarray, vertical_acceleration: float) -> SupportSystem:
+        """The feasible (a_x, a_y) [m/s^2] at ``com`` for a_z (module docstring)."""
+        V, W = self.V, self.weight
+        arm = com - self.origin
+        Fz = self.mass * (vertical_acceleration + self.gravity)
+        r = self.robust.copy()
+        r[2] += Fz
+        r[3] += arm[1] * Fz
+        r[4] += -arm[0] * Fz
+        # K's columns: (e_x, c' x e_x), (e_y, c' x e_y) on rows 2..5
+        Kx = np.array([0.0, 0.0, arm[2], -arm[1]])
+        Ky = np.array([0.0, -arm[2], 0.0, arm[0]])
+        M = V[2:] - np.outer(Kx, V[0]) - np.outer(Ky, V[1])
+        b = (r[2:] - Kx * r[0] - Ky * r[1]) / W
+        L = V[:2] * self.gravity
+        offset = -r[:2] / self.mass
+        return SupportSystem(np.ascontiguousarray(M), np.ascontiguousarray(L), b, offset)
+
+    def acceleration_polygon(self, com: np.ndarray, vertical_acceleration: float) -> SupportPolygon:
+        return trace_system(self.acceleration_system(com, vertical_acceleration)).polygon
+
+    def max_acceleration(self, com: np.ndarray, direction: np.ndarray) -> float:
+        """The LP of the module docstring; call only where a = 0 is feasible. Returns
+        alpha* >= 0, inf when unbounded, -1.0 when no alpha >= 0 is feasible."""
+        V, W = self.V, self.weight
+        arm = com - self.origin
+        static = self.robust.copy()
+        static[2] += W
+        static[3] += arm[1] * W
+        static[4] += -arm[0] * W
+        column = np.concatenate([direction, np.cross(arm, direction)]) / self.gravity
+        A = np.hstack([V, -column[:, None]])
+        cost = np.zeros(A.shape[1])
+        cost[-1] = -1.0
+        solution = solve_lp(cost, A_eq=A, b_eq=static / W)
+        if solution.status == LPStatus.UNBOUNDED:
+            return float("inf")
+        if solution.status == LPStatus.INFEASIBLE:
+            return -1.0
+        if solution.status != LPStatus.OPTIMAL:
+            raise EquilibriumError(f"max_acceleration: LP failed ({solution.status.value})")
+        return max(float(solution.x[-1]), 0.0)
+
+
+class RegionCache:
+    """Dynamic regions by (a_x, a_y, a_z, z) key (:func:`region_keys`), least recently
+    used dropped beyond ``size``."""
+
+    def __init__(self, size: int = REGION_CACHE_SIZE):
+        self._regions: OrderedDict[bytes, SupportPolygon] = OrderedDict()
+        self._size = size
+        self.hits = 0
+        self.misses = 0
+
+    def __contains__(self, key: np.ndarray) -> bool:
+        return key.tobytes() in self._regions
+
+    def get(self, key: np.ndarray, build) -> SupportPolygon:
+        tag = key.tobytes()
+        region = self._regions.get(tag)
+        if region is not None:
+            self._regions.move_to_end(tag)
+            self.hits += 1
+            return region
+        self.misses += 1
+        region = build(key)
+        self._regions[tag] = region
+        if len(self._regions) > self._size:
+            self._regions.popitem(last=False)
+        return region
+
+
+def grouped(keys: np.ndarray):
+    """Yield (key, row indices) for each distinct row of ``keys`` (n, 4)."""
+    if keys.shape[0] == 1:
+        yield keys[0], np.zeros(1, dtype=np.intp)
+        return
+    unique, inverse = np.unique(keys, axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    order = np.argsort(inverse, kind="stable")
+    ends = np.cumsum(np.bincount(inverse, minlength=unique.shape[0]))
+    start = 0
+    for index, end in enumerate(ends):
+        yield unique[index], order[start:end]
+        start = end
+
+
+class PairMargins:
+    """Exact signed margins of (CoM, acceleration) pairs that each have a region of their
+    own (a trajectory's points): one kernel trace per pair, the margin measured straight
+    on the traced vertex chain, without building a SupportPolygon.
+
+    The rows of the region system that do not depend on the acceleration (V_0..V_2, and
+    L up to the sign of F_z) are kept; a pair writes only the z-moment row and b. A pair
+    whose trace is not a closed polygon of positive area (empty, unbounded, degenerate,
+    failed, free fall) goes through :meth:`DynamicWrench.region` instead.
+    """
+
+    def __init__(self, wrench: DynamicWrench):
+        V = wrench.V
+        self.wrench = wrench
+        self._template = np.ascontiguousarray(np.vstack([V[:3], V[5:6]]))
+        self._V3, self._V4, self._V5 = V[3].copy(), V[4].copy(), V[5].copy()
+        self._L = {1.0: np.ascontiguousarray(np.vstack([-V[4], V[3]])),
+                   -1.0: np.ascontiguousarray(np.vstack([V[4], -V[3]]))}
+        self._max_pivots = PIVOTS_PER_COLUMN * (V.shape[1] + 4) + 1000
+        self.fallbacks = 0
+
+    def margins(self, xy: np.ndarray, keys: np.ndarray, region) -> np.ndarray:
+        """(n,) signed distances [m] of xy (n, 2) to the regions of keys (n, 4);
+        ``region(key)`` gives a SupportPolygon where the fast path does not apply."""
+        out = np.empty(xy.shape[0])
+        for i in range(xy.shape[0]):
+            value = self._margin(xy[i], keys[i])
+            if value is None:
+                self.fallbacks += 1
+                value = float(region(keys[i]).signed_distance(xy[i:i + 1])[0])
+            out[i] = value
+        return out
+
+    def _margin(self, c: np.ndarray, key: np.ndarray) -> float | None:
+        w = self.wrench
+        ax, ay, az, height = (float(value) for value in key)
+        fx, fy, fz = w.mass * ax, w.mass * ay, w.mass * az + w.weight
+        if abs(fz) <= FREE_FALL_TOLERANCE * w.weight:
+            return None
+        arm_z = height - w.origin[2]
+        r0, r1, r2, r3, r4, r5 = w.robust
+        r0, r1, r2 = r0 + fx, r1 + fy, r2 + fz
+        r3, r4 = r3 - arm_z * fy, r4 + arm_z * fx
+        scale = abs(fz)
+        M = self._template.copy()
+        M[3] += (fy / fz) * self._V4 + (fx / fz) * self._V3
+        b = np.array([r0 / scale, r1 / scale, r2 / scale,
+                      (r5 + (fy * r4 + fx * r3) / fz) / scale])
+        status, chain, _, _, _ = _kernel.trace(M, self._L[scale / fz], b, 1.0, 0.0,
+                                               self._max_pivots)
+        if status != TraceStatus.CLOSED:
+            return None
+        vertices = np.frombuffer(chain).reshape(-1, 2)
+        if vertices.shape[0] < 3 or np.abs(vertices).max() > MAX_VERTEX_DISTANCE:
+            return None
+        point = c - w.origin[:2] - np.array([r4 / fz, -r3 / fz])
+        return _chain_distance(vertices, point)
+
+
+def _chain_distance(vertices: np.ndarray, point: np.ndarray) -> float | None:
+    """Signed distance [m] of ``point`` to the closed counter-clockwise polygon
+    ``vertices`` (v >= 3), + inside: min over edges of (b_i - a_i . c) inside, the
+    distance to the nearest edge segment outside. None when an edge has no length or
+    the polygon no area (the caller then builds the SupportPolygon)."""
+    edges = np.concatenate([vertices[1:], vertices[:1]]) - vertices
+    lengths = np.hypot(edges[:, 0], edges[:, 1])
+    if lengths.min() <= MIN_EDGE_LENGTH:
+        return None
+    units = edges / lengths[:, None]
+    relative = point - vertices
+    # outward normal of a ccw edge (u_x, u_y) is (u_y, -u_x)
+    violation = relative[:, 0] * units[:, 1] - relative[:, 1] * units[:, 0]
+    worst = violation.max()
+    if worst <= 0.0:
+        return float(-worst)
+    along = np.clip(relative[:, 0] * units[:, 0] + relative[:, 1] * units[:, 1], 0.0, lengths)
+    gaps = relative - along[:, None] * units
+    return float(-np.sqrt((gaps * gaps).sum(axis=1).min()))
