@@ -119,17 +119,21 @@ def region_keys(coms: np.ndarray, accelerations: np.ndarray) -> np.ndarray:
     """(n, 4) rows (a_x, a_y, a_z, z) that identify each pair's dynamic region: the height
     z matters only with a horizontal acceleration (w_0 = (-c'_z F_y, c'_z F_x, 0)), so it
     is 0 without one. ValueError naming ``coms`` when a needed height is missing."""
-    keys = np.zeros((accelerations.shape[0], 4))
+    keys = np.empty((accelerations.shape[0], 4))
     keys[:, :3] = accelerations
-    horizontal = (accelerations[:, 0] != 0.0) | (accelerations[:, 1] != 0.0)
-    if horizontal.any():
-        if coms.shape[1] != 3:
-            raise ValueError("coms: horizontal accelerations need the CoM height: expected "
-                             "shape (n, 3)")
-        heights = coms[horizontal, 2]
-        if not np.isfinite(heights).all():
-            raise ValueError("coms: a CoM height is NaN or inf")
-        keys[horizontal, 3] = heights
+    horizontal = accelerations[:, :2].any(axis=1)
+    if not horizontal.any():
+        keys[:, 3] = 0.0
+        return keys
+    if coms.shape[1] != 3:
+        raise ValueError("coms: horizontal accelerations need the CoM height: expected "
+                         "shape (n, 3)")
+    if horizontal.all():
+        keys[:, 3] = coms[:, 2]
+    else:
+        keys[:, 3] = np.where(horizontal, coms[:, 2], 0.0)
+    if not np.isfinite(keys[:, 3]).all():
+        raise ValueError("coms: a CoM height is NaN or inf")
     return keys
 
 
@@ -316,8 +320,8 @@ class RegionCache:
 
 def grouped(keys: np.ndarray):
     """Yield (key, row indices) for each distinct row of ``keys`` (n, 4)."""
-    if keys.shape[0] == 1:
-        yield keys[0], np.zeros(1, dtype=np.intp)
+    if keys.shape[0] == 1 or (keys == keys[0]).all():    # one acceleration: no sort
+        yield keys[0], np.arange(keys.shape[0])
         return
     unique, inverse = np.unique(keys, axis=0, return_inverse=True)
     inverse = inverse.reshape(-1)
@@ -332,21 +336,25 @@ def grouped(keys: np.ndarray):
 class PairMargins:
     """Exact signed margins of (CoM, acceleration) pairs that each have a region of their
     own (a trajectory's points): one kernel trace per pair, the margin measured straight
-    on the traced vertex chain, without building a SupportPolygon.
+    on the traced vertex chains, all pairs at once, without building SupportPolygons.
 
-    The rows of the region system that do not depend on the acceleration (V_0..V_2, and
-    L up to the sign of F_z) are kept; a pair writes only the z-moment row and b. A pair
-    whose trace is not a closed polygon of positive area (empty, unbounded, degenerate,
-    failed, free fall) goes through :meth:`DynamicWrench.region` instead.
+    The region systems of all pairs are written in a few array operations (only the
+    z-moment row, b and the offset depend on the acceleration; L only through the sign
+    of F_z), then traced one after the other, then measured together on the chains
+    padded to one length. A pair whose trace is not a closed polygon of positive area
+    (empty, unbounded, degenerate, failed, free fall) goes through the caller's
+    ``region(key)`` (a SupportPolygon) instead.
     """
+
+    #: pairs per block of region systems (bounds the memory: block x 4 x k m floats)
+    BLOCK = 128
 
     def __init__(self, wrench: DynamicWrench):
         V = wrench.V
         self.wrench = wrench
-        self._template = np.ascontiguousarray(np.vstack([V[:3], V[5:6]]))
-        self._V3, self._V4, self._V5 = V[3].copy(), V[4].copy(), V[5].copy()
-        self._L = {1.0: np.ascontiguousarray(np.vstack([-V[4], V[3]])),
-                   -1.0: np.ascontiguousarray(np.vstack([V[4], -V[3]]))}
+        self._V = V
+        self._L = {True: np.ascontiguousarray(np.vstack([-V[4], V[3]])),
+                   False: np.ascontiguousarray(np.vstack([V[4], -V[3]]))}
         self._max_pivots = PIVOTS_PER_COLUMN * (V.shape[1] + 4) + 1000
         self.fallbacks = 0
 
@@ -354,56 +362,90 @@ class PairMargins:
         """(n,) signed distances [m] of xy (n, 2) to the regions of keys (n, 4);
         ``region(key)`` gives a SupportPolygon where the fast path does not apply."""
         out = np.empty(xy.shape[0])
-        for i in range(xy.shape[0]):
-            value = self._margin(xy[i], keys[i])
-            if value is None:
-                self.fallbacks += 1
-                value = float(region(keys[i]).signed_distance(xy[i:i + 1])[0])
-            out[i] = value
+        for start in range(0, xy.shape[0], self.BLOCK):
+            block = slice(start, start + self.BLOCK)
+            out[block] = self._block(xy[block], keys[block], region)
         return out
 
-    def _margin(self, c: np.ndarray, key: np.ndarray) -> float | None:
-        w = self.wrench
-        ax, ay, az, height = (float(value) for value in key)
-        fx, fy, fz = w.mass * ax, w.mass * ay, w.mass * az + w.weight
-        if abs(fz) <= FREE_FALL_TOLERANCE * w.weight:
-            return None
-        arm_z = height - w.origin[2]
-        r0, r1, r2, r3, r4, r5 = w.robust
-        r0, r1, r2 = r0 + fx, r1 + fy, r2 + fz
-        r3, r4 = r3 - arm_z * fy, r4 + arm_z * fx
-        scale = abs(fz)
-        M = self._template.copy()
-        M[3] += (fy / fz) * self._V4 + (fx / fz) * self._V3
-        b = np.array([r0 / scale, r1 / scale, r2 / scale,
-                      (r5 + (fy * r4 + fx * r3) / fz) / scale])
-        status, chain, _, _, _ = _kernel.trace(M, self._L[scale / fz], b, 1.0, 0.0,
-                                               self._max_pivots)
-        if status != TraceStatus.CLOSED:
-            return None
-        vertices = np.frombuffer(chain).reshape(-1, 2)
-        if vertices.shape[0] < 3 or np.abs(vertices).max() > MAX_VERTEX_DISTANCE:
-            return None
-        point = c - w.origin[:2] - np.array([r4 / fz, -r3 / fz])
-        return _chain_distance(vertices, point)
+    def _block(self, xy: np.ndarray, keys: np.ndarray, region) -> np.ndarray:
+        w, V = self.wrench, self._V
+        n = xy.shape[0]
+        F = w.mass * keys[:, :3]
+        F[:, 2] += w.weight
+        fz = F[:, 2]
+        usable = np.abs(fz) > FREE_FALL_TOLERANCE * w.weight
+        fz = np.where(usable, fz, 1.0)
+        arm_z = keys[:, 3] - w.origin[2]
+        r = np.tile(w.robust, (n, 1))
+        r[:, :3] += F
+        r[:, 3] -= arm_z * F[:, 1]
+        r[:, 4] += arm_z * F[:, 0]
+        scale = np.abs(fz)
+        systems = np.empty((n, 4, V.shape[1]))
+        systems[:, :3] = V[:3]
+        systems[:, 3] = V[5] + (F[:, 1] / fz)[:, None] * V[4] + (F[:, 0] / fz)[:, None] * V[3]
+        b = np.empty((n, 4))
+        b[:, :3] = r[:, :3]
+        b[:, 3] = r[:, 5] + (F[:, 1] * r[:, 4] + F[:, 0] * r[:, 3]) / fz
+        b /= scale[:, None]
+        # the CoM relative to the region's offset o_xy + (r_4, -r_3) / F_z
+        points = xy - w.origin[:2]
+        points[:, 0] -= r[:, 4] / fz
+        points[:, 1] += r[:, 3] / fz
+        chains, fallback = [], np.zeros(n, dtype=bool)
+        positive = fz > 0
+        for i in range(n):
+            chain = None
+            if usable[i]:
+                status, raw, _, _, _ = _kernel.trace(systems[i], self._L[bool(positive[i])],
+                                                     b[i], 1.0, 0.0, self._max_pivots)
+                if status == TraceStatus.CLOSED:
+                    chain = np.frombuffer(raw).reshape(-1, 2)
+                    if chain.shape[0] < 3 or np.abs(chain).max() > MAX_VERTEX_DISTANCE:
+                        chain = None
+            if chain is None:
+                fallback[i] = True
+                chain = np.zeros((3, 2))
+            chains.append(chain)
+        out, degenerate = chain_distances(chains, points)
+        fallback |= degenerate
+        for i in np.flatnonzero(fallback):
+            self.fallbacks += 1
+            out[i] = region(keys[i]).signed_distance(xy[i:i + 1])[0]
+        return out
 
 
-def _chain_distance(vertices: np.ndarray, point: np.ndarray) -> float | None:
-    """Signed distance [m] of ``point`` to the closed counter-clockwise polygon
-    ``vertices`` (v >= 3), + inside: min over edges of (b_i - a_i . c) inside, the
-    distance to the nearest edge segment outside. None when an edge has no length or
-    the polygon no area (the caller then builds the SupportPolygon)."""
-    edges = np.concatenate([vertices[1:], vertices[:1]]) - vertices
-    lengths = np.hypot(edges[:, 0], edges[:, 1])
-    if lengths.min() <= MIN_EDGE_LENGTH:
-        return None
-    units = edges / lengths[:, None]
-    relative = point - vertices
-    # outward normal of a ccw edge (u_x, u_y) is (u_y, -u_x)
-    violation = relative[:, 0] * units[:, 1] - relative[:, 1] * units[:, 0]
-    worst = violation.max()
-    if worst <= 0.0:
-        return float(-worst)
-    along = np.clip(relative[:, 0] * units[:, 0] + relative[:, 1] * units[:, 1], 0.0, lengths)
-    gaps = relative - along[:, None] * units
-    return float(-np.sqrt((gaps * gaps).sum(axis=1).min()))
+def chain_distances(chains: list[np.ndarray], points: np.ndarray):
+    """Signed distances [m] of points (n, 2) to closed counter-clockwise polygons chains[i]
+    (v_i >= 3 vertices), + inside: inside, min over edges of (b_e - a_e . c); outside, the
+    distance to the nearest edge segment. The chains are padded to one length so that
+    every pair is measured in the same few array operations.
+
+    Returns (distances (n,), degenerate (n,) bool): degenerate where an edge has no
+    length (the caller measures those pairs on a SupportPolygon instead)."""
+    n = len(chains)
+    counts = np.array([chain.shape[0] for chain in chains])
+    width = int(counts.max())
+    vertices = np.zeros((n, width, 2))
+    for i, chain in enumerate(chains):
+        vertices[i, :counts[i]] = chain
+    index = np.arange(width)
+    valid = index[None, :] < counts[:, None]
+    following = np.where(index[None, :] + 1 < counts[:, None], index[None, :] + 1, 0)
+    ends = np.take_along_axis(vertices, following[:, :, None], axis=1)
+    edges = ends - vertices
+    lengths = np.hypot(edges[..., 0], edges[..., 1])
+    degenerate = ((lengths <= MIN_EDGE_LENGTH) & valid).any(axis=1)
+    lengths = np.where(valid & (lengths > MIN_EDGE_LENGTH), lengths, 1.0)
+    units = edges / lengths[..., None]
+    relative = points[:, None, :] - vertices
+    # outward normal of a counter-clockwise edge (u_x, u_y) is (u_y, -u_x)
+    violation = relative[..., 0] * units[..., 1] - relative[..., 1] * units[..., 0]
+    violation = np.where(valid, violation, -np.inf)
+    worst = violation.max(axis=1)
+    along = np.clip(relative[..., 0] * units[..., 0] + relative[..., 1] * units[..., 1],
+                    0.0, lengths)
+    gaps = relative - along[..., None] * units
+    squared = np.where(valid, (gaps * gaps).sum(axis=2), np.inf)
+    outside = np.sqrt(squared.min(axis=1))
+    return np.where(worst <= 0.0, -worst, -outside), degenerate

@@ -173,11 +173,11 @@ class EquilibriumModel:
         self._require_dynamics("accelerations")
         positions = as_float_array(coms, "coms", copy=False, finite=False)
         positions = positions.reshape(xy.shape[0], -1)
-        keys = region_keys(positions[moving], accelerations[moving])
         self.stats.checks += 1
         self.stats.coms_checked += xy.shape[0]
         if moving.all():
-            return self._check_dynamic(xy, keys)
+            return self._check_dynamic(xy, region_keys(positions, accelerations))
+        keys = region_keys(positions[moving], accelerations[moving])
         equilibrium = np.empty(xy.shape[0], dtype=bool)
         margin = np.empty(xy.shape[0])
         still = self._check_xy(xy[~moving])
