@@ -121,7 +121,7 @@ def region_keys(coms: np.ndarray, accelerations: np.ndarray) -> np.ndarray:
     is 0 without one. ValueError naming ``coms`` when a needed height is missing."""
     keys = np.empty((accelerations.shape[0], 4))
     keys[:, :3] = accelerations
-    horizontal = accelerations[:, :2].any(axis=1)
+    horizontal = (accelerations[:, 0] != 0.0) | (accelerations[:, 1] != 0.0)
     if not horizontal.any():
         keys[:, 3] = 0.0
         return keys

@@ -167,6 +167,8 @@ class EquilibriumModel:
         """Static rows (a = 0) through ``check``, the others through ``_check_dynamic``."""
         xy = com_xy(coms)
         accelerations = accelerations_array(accelerations, xy.shape[0])
+        if xy.shape[0] and (accelerations == accelerations[0]).all():
+            return self._check_one_acceleration(coms, xy, accelerations[0])
         moving = accelerations.any(axis=1)
         if not moving.any():
             return self.check(coms)
@@ -185,6 +187,23 @@ class EquilibriumModel:
         moved = self._check_dynamic(xy[moving], keys)
         equilibrium[moving], margin[moving] = moved.equilibrium, moved.margin
         return CheckResult(equilibrium, margin)
+
+    def _check_one_acceleration(self, coms, xy: np.ndarray, acceleration) -> CheckResult:
+        """A batch at one acceleration (the common case): no per-row classification."""
+        if not acceleration.any():
+            return self.check(coms)
+        self._require_dynamics("accelerations")
+        keys = np.empty((xy.shape[0], 4))
+        keys[:, :3] = acceleration
+        if acceleration[0] == 0.0 and acceleration[1] == 0.0:
+            keys[:, 3] = 0.0
+        else:
+            positions = as_float_array(coms, "coms", copy=False, finite=False)
+            positions = positions.reshape(xy.shape[0], -1)
+            keys = region_keys(positions, keys[:, :3])
+        self.stats.checks += 1
+        self.stats.coms_checked += xy.shape[0]
+        return self._check_dynamic(xy, keys)
 
     def _check_dynamic(self, xy: np.ndarray, keys: np.ndarray) -> CheckResult:
         """Verdicts for CoMs xy (n, 2) with region keys (n, 4) = (a_x, a_y, a_z, z) of

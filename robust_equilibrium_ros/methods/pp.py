@@ -133,8 +133,12 @@ class PPModel(PolygonModel):
         into a SupportPolygon and cached; a region of one pair alone (a trajectory's
         points) is traced and measured straight on its vertex chain (dynamic.PairMargins),
         which costs less than building its polygon."""
-        margin = np.empty(xy.shape[0])
         cache = self._regions
+        if xy.shape[0] > 1 and (keys == keys[0]).all():     # one region for the batch
+            margin = cache.get(keys[0], self._dynamic_region).signed_distance(xy)
+            self.stats.dynamic_regions, self.stats.dynamic_cache_hits = cache.misses, cache.hits
+            return CheckResult(margin >= -BOUNDARY_TOLERANCE, margin)
+        margin = np.empty(xy.shape[0])
         alone = []
         for key, rows in grouped(keys):
             if rows.shape[0] == 1 and self.linearization != CERTIFIED and key not in cache:
