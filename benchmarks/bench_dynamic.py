@@ -17,6 +17,10 @@ box grown 10 %, 0.9 m above the highest contact), accelerations uniform in the d
 Per stance and generator count, repeated ``--repeats`` times with ours and hpp's
 interleaved (GC paused), medians over repeats, then over stances, of:
 
+Per-stance preparation is left out of every timing, as hpp's ``setNewContacts`` is: each
+timed model was built and answered one other acceleration before its clock starts (so it
+holds its wrench matrices, and no region of a timed acceleration).
+
 - pair: ``model.check(coms, accelerations=accs)`` on a batch of distinct pairs (verdicts
   and exact margins; a fresh pp model per repeat, so no region comes from the cache),
   per pair; and one call per pair (``check(com[None], accelerations=acc[None])``);
@@ -82,6 +86,12 @@ def timed(function) -> float:
         return time.perf_counter() - started
 
 
+def warmed(model, com):
+    """The model after one untimed check at an acceleration the timed calls never use."""
+    model.check(com[None], accelerations=[[0.0, 0.0, 0.123]])
+    return model
+
+
 def hpp_calls(equilibrium, coms, accs):
     out = [equilibrium.computeEquilibriumRobustness(c, a) for c, a in zip(coms, accs)]
     return out
@@ -102,9 +112,12 @@ def measure(stance, m, args, rng, hpp_ok):
                                  "max_acc", "lp_pair", "hpp_pair", "hpp_batch")}
     agreement = [0, 0]
     for _ in range(args.repeats):
-        models = [build_model(stance, "pp", m) for _ in range(3)]
-        lp = build_model(stance, "lp", m)
-        lone = [build_model(stance, "pp", m) for _ in range(1)]
+        # per-stance preparation is not timed (as hpp's setNewContacts is not): each model
+        # has answered one other acceleration before, so the timed calls pay for their
+        # accelerations only (every region a cache miss)
+        models = [warmed(build_model(stance, "pp", m), coms[0]) for _ in range(3)]
+        lp = warmed(build_model(stance, "lp", m), coms[0])
+        lone = [warmed(build_model(stance, "pp", m), coms[0])]
         tasks = ["pair_batch", "pair_call", "batch", "acc_polygon", "max_acc", "lp_pair"]
         if hpp is not None:
             tasks += ["hpp_pair", "hpp_batch"]
