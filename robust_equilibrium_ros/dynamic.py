@@ -393,12 +393,17 @@ class PairMargins:
         points[:, 0] -= r[:, 4] / fz
         points[:, 1] += r[:, 3] / fz
         chains, fallback = [], np.zeros(n, dtype=bool)
+        empty = np.zeros(n, dtype=bool)
         positive = fz > 0
         for i in range(n):
             chain = None
             if usable[i]:
                 status, raw, _, _, _ = _kernel.trace(systems[i], self._L[bool(positive[i])],
                                                      b[i], 1.0, 0.0, self._max_pivots)
+                if status == TraceStatus.EMPTY:        # no CoM balances it: -inf
+                    empty[i] = True
+                    chains.append(np.zeros((3, 2)))
+                    continue
                 if status == TraceStatus.CLOSED:
                     chain = np.frombuffer(raw).reshape(-1, 2)
                     if chain.shape[0] < 3 or np.abs(chain).max() > MAX_VERTEX_DISTANCE:
@@ -408,7 +413,8 @@ class PairMargins:
                 chain = np.zeros((3, 2))
             chains.append(chain)
         out, degenerate = chain_distances(chains, points)
-        fallback |= degenerate
+        out[empty] = -np.inf
+        fallback |= degenerate & ~empty
         for i in np.flatnonzero(fallback):
             self.fallbacks += 1
             out[i] = region(keys[i]).signed_distance(xy[i:i + 1])[0]

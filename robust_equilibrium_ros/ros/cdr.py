@@ -324,3 +324,139 @@ def decode_result_cloud(data: bytes) -> ResultCloud:
         raise CdrError("truncated: no is_dense byte after the data")
     points = np.frombuffer(data, dtype=RESULT_DTYPE, count=n, offset=offset).copy()
     return ResultCloud(header, points)
+
+
+# ---------------------------------------------------------------- CoM trajectories
+
+_TRANSFORM_DOUBLES = 7   # translation x y z, rotation x y z w
+_TWIST_DOUBLES = 6       # linear x y z, angular x y z
+#: the least a MultiDOFJointTrajectoryPoint takes on the wire: three sequence lengths and
+#: a Duration (bounds the point count before any point is read)
+_MIN_POINT_BYTES = 3 * 4 + 8
+
+
+@dataclass(frozen=True)
+class TrajectoryView:
+    """A decoded ``trajectory_msgs/MultiDOFJointTrajectory`` read as a CoM trajectory.
+
+    Attributes:
+        header: the message header; header_bytes: as :attr:`PoseArrayView.header_bytes`.
+        coms: (n, 3) float64, ``points[i].transforms[0].translation`` [m]; NaN where a
+            point has no transform.
+        accelerations: (n, 3) float64, ``points[i].accelerations[0].linear`` [m/s^2];
+            zero where a point has no acceleration.
+        joint_names: the message's joint names (not used by the node).
+    """
+
+    header: Header
+    header_bytes: bytes
+    coms: np.ndarray
+    accelerations: np.ndarray
+    joint_names: tuple[str, ...] = ()
+
+
+def _sequence_start(data: bytes, offset: int, order: str, element_bytes: int,
+                    what: str) -> tuple[int, int]:
+    """(count, offset of the first element) of a sequence of 8-aligned elements of
+    ``element_bytes``; CdrError when the bytes cannot hold them."""
+    count, offset = _read_u32(data, offset, order)
+    if count:
+        offset = _align(offset, 8)
+        if offset + count * element_bytes > len(data):
+            raise CdrError(f"{count} {what} need {offset + count * element_bytes} bytes, "
+                           f"got {len(data)}")
+    return count, offset
+
+
+def decode_multidof_trajectory(data: bytes) -> TrajectoryView:
+    """Decode serialized ``trajectory_msgs/MultiDOFJointTrajectory`` bytes.
+
+    Layout (plain CDR): Header; string[] joint_names; MultiDOFJointTrajectoryPoint[]
+    points, each: Transform[] transforms (7 float64), Twist[] velocities (6 float64),
+    Twist[] accelerations (6 float64), builtin_interfaces/Duration time_from_start
+    (int32 sec, uint32 nanosec).
+
+    Raises:
+        CdrError for truncated bytes, lengths that do not fit the message, or an unknown
+        encapsulation.
+    """
+    header, offset, order = decode_header(data)
+    little_endian = order == "<" and struct.unpack_from("<I", data, _PAYLOAD + 8)[0] > 0
+    header_bytes = bytes(data[:offset]) if little_endian else encode_header(header)
+    names_count, offset = _read_u32(data, offset, order)
+    if names_count * 4 > len(data) - offset:
+        raise CdrError(f"{names_count} joint names cannot fit in {len(data)} bytes")
+    names = []
+    for _ in range(names_count):
+        name, offset = _read_string(data, offset, order)
+        names.append(name)
+    count, offset = _read_u32(data, offset, order)
+    if count * _MIN_POINT_BYTES > len(data) - offset:
+        raise CdrError(f"{count} trajectory points cannot fit in {len(data)} bytes")
+    coms = np.full((count, 3), np.nan)
+    accelerations = np.zeros((count, 3))
+    double3 = order + "3d"
+    for i in range(count):
+        transforms, offset = _sequence_start(data, offset, order, 8 * _TRANSFORM_DOUBLES,
+                                             "transforms")
+        if transforms:
+            coms[i] = struct.unpack_from(double3, data, offset)
+            offset += transforms * 8 * _TRANSFORM_DOUBLES
+        velocities, offset = _sequence_start(data, offset, order, 8 * _TWIST_DOUBLES,
+                                             "velocities")
+        offset += velocities * 8 * _TWIST_DOUBLES
+        moving, offset = _sequence_start(data, offset, order, 8 * _TWIST_DOUBLES,
+                                         "accelerations")
+        if moving:
+            accelerations[i] = struct.unpack_from(double3, data, offset)
+            offset += moving * 8 * _TWIST_DOUBLES
+        offset = _align(offset, 4)
+        if offset + 8 > len(data):
+            raise CdrError(f"truncated at byte {offset} (point {i}'s time_from_start)")
+        offset += 8
+    return TrajectoryView(header, header_bytes, coms, accelerations, tuple(names))
+
+
+def encode_multidof_trajectory(header: Header | bytes, coms: np.ndarray,
+                               accelerations: np.ndarray | None = None,
+                               times: np.ndarray | None = None,
+                               joint_name: str = "com") -> bytes:
+    """Serialize a CoM trajectory as ``MultiDOFJointTrajectory`` (one joint, one
+    transform per point with identity rotation, no velocities, one acceleration per
+    point when ``accelerations`` is given), as rclpy would (zero padding).
+
+    Args:
+        header: a :class:`Header`, or little-endian header bytes.
+        coms: (n, 3) CoM positions [m]; accelerations: (n, 3) [m/s^2] or None.
+        times: (n,) time_from_start [s] (default 0.01 s apart).
+    """
+    head = encode_header(header) if isinstance(header, Header) else bytes(header)
+    coms = np.asarray(coms, dtype=float).reshape(-1, 3)
+    n = coms.shape[0]
+    times = np.arange(n) * 0.01 if times is None else np.asarray(times, dtype=float)
+    name = joint_name.encode("utf-8") + b"\x00"
+    parts = [head]
+    length = len(head)
+
+    def put(block: bytes, alignment: int) -> None:
+        nonlocal length
+        pad = _pad(length, alignment)
+        parts.extend((pad, block))
+        length += len(pad) + len(block)
+
+    put(struct.pack("<II", 1, len(name)) + name, 4)
+    put(struct.pack("<I", n), 4)
+    for i in range(n):
+        put(struct.pack("<I", 1), 4)
+        put(struct.pack("<7d", *coms[i], 0.0, 0.0, 0.0, 1.0), 8)
+        put(struct.pack("<I", 0), 4)
+        if accelerations is None:
+            put(struct.pack("<I", 0), 4)
+        else:
+            put(struct.pack("<I", 1), 4)
+            put(struct.pack("<6d", *np.asarray(accelerations[i], dtype=float), 0.0, 0.0, 0.0),
+                8)
+        seconds = int(np.floor(times[i]))
+        put(struct.pack("<iI", seconds, int(round((times[i] - seconds) * 1e9)) % 1_000_000_000),
+            4)
+    return b"".join(parts)
