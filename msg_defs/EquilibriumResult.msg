@@ -1,6 +1,7 @@
 # ~/result  (sensor_msgs/PointCloud2, published RELIABLE, VOLATILE, depth qos_depth)
 #
-# One result per ~/query; header copied from the query; height 1, width n = number of
+# One result per ~/query (and per ~/query_trajectory, one point per trajectory point);
+# header copied from the query; height 1, width n = number of
 # CoMs, one point per CoM in query order; little endian; point_step 48 bytes:
 #
 #   field           offset  datatype         meaning
@@ -38,7 +39,8 @@
 #
 # Status codes (equilibrium is 0 and margin NaN unless status is 0):
 uint8 STATUS_ANSWERED = 0         # computed on the active stance
-uint8 STATUS_INVALID_COM = 1      # this CoM has a NaN or inf coordinate
+uint8 STATUS_INVALID_COM = 1      # this CoM (or, in a trajectory, its acceleration) has a
+                                  # NaN or inf coordinate
 uint8 STATUS_NO_STANCE = 2        # no stance received yet (logged, at most 1/s)
 uint8 STATUS_STANCE_INVALID = 3   # the active stance was refused (reason logged): bad
                                   # quaternion, NaN, wrong frame, qf on non-flat contacts...
@@ -47,6 +49,10 @@ uint8 STATUS_FRAME_MISMATCH = 4   # query frame_id differs from the stance's fra
 uint8 STATUS_INTERNAL_ERROR = 5   # numerical failure inside the node (logged)
 uint8 STATUS_BATCH_TOO_LARGE = 6  # the query has more than max_batch_size CoMs: nothing
                                   # computed, every point gets this status
+uint8 STATUS_ACCELERATION_UNSUPPORTED = 7  # ~/query_trajectory only: this point has a
+                                  # non-zero acceleration and the method (ip, ipr, qf)
+                                  # answers static equilibrium only; use pp or lp (logged,
+                                  # at most 1/s)
 #
 # The message on the wire is a plain sensor_msgs/PointCloud2:
 std_msgs/Header header

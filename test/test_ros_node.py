@@ -289,3 +289,69 @@ def wait_for_status(client, status, timeout=5.0):
     raise AssertionError(f"never got status {status}")
 
 
+
+
+# ---------------------------------------------------------------- ~/query_trajectory
+
+TRAJECTORY_ACCELERATIONS = np.column_stack([RNG.uniform(-2, 2, (60, 2)),
+                                            RNG.uniform(-3, 3, 60)])
+
+
+def dynamic_core(stance, coms, accelerations):
+    return build_model(ContactSet(*stance[:2], 0.3, 54.0, stance[2]), "pp", 8).check(
+        coms, accelerations=accelerations)
+
+
+def trajectory_client(client):
+    wait_until(lambda: client._trajectories.get_subscription_count() > 0,
+               what="the node's ~/query_trajectory subscription")
+    return client
+
+
+def test_trajectories_across_a_stance_change(client):
+    """CoM trajectories with accelerations answered on ~/result like queries (header
+    copied, one point per trajectory point, the CoM as x y z), each on the stance active
+    when it arrived, with exact dynamic margins."""
+    client = trajectory_client(client)
+    first_stance, stance = publish_biped(client, step_length=0.0)
+    header = client.send_trajectory(COMS, TRAJECTORY_ACCELERATIONS)
+    first = client.wait_result(header)
+    assert first.header == header
+    assert (first.points["status"] == Status.ANSWERED).all()
+    assert (first.points["stance_sec"] == first_stance.sec).all()
+    expected = dynamic_core(stance, COMS, TRAJECTORY_ACCELERATIONS)
+    np.testing.assert_array_equal(first.points["equilibrium"].astype(bool),
+                                  expected.equilibrium)
+    np.testing.assert_array_equal(first.points["margin"], expected.margin)
+    np.testing.assert_array_equal(first.points["x"], COMS[:, 0])
+    assert expected.equilibrium.any() and not expected.equilibrium.all()
+    second_stance, stance = publish_biped(client, step_length=0.3)
+    second = client.wait_result(client.send_trajectory(COMS, TRAJECTORY_ACCELERATIONS))
+    assert (second.points["stance_nanosec"] == second_stance.nanosec).all()
+    np.testing.assert_array_equal(second.points["margin"],
+                                  dynamic_core(stance, COMS, TRAJECTORY_ACCELERATIONS).margin)
+
+
+def test_trajectory_statuses_over_dds(client, node):
+    client = trajectory_client(client)
+    publish_biped(client, step_length=0.1)
+    coms, accelerations = COMS[:4].copy(), TRAJECTORY_ACCELERATIONS[:4].copy()
+    coms[1, 2] = np.nan
+    accelerations[2, 0] = np.inf
+    points = client.wait_result(client.send_trajectory(coms, accelerations)).points
+    assert points["status"].tolist() == [0, 1, 1, 0]
+    too_many = client.wait_result(client.send_trajectory(np.zeros((501, 3))))
+    assert (too_many.points["status"] == Status.BATCH_TOO_LARGE).all()
+    stamp = client.stamp()
+    foreign = type(stamp)(stamp.sec, stamp.nanosec, "odom")
+    points = client.wait_result(client.send_trajectory(
+        COMS[:3], TRAJECTORY_ACCELERATIONS[:3], header=foreign)).points
+    assert (points["status"] == Status.FRAME_MISMATCH).all()
+    assert all(r.successful for r in set_parameters(client, method="ipr"))
+    try:
+        accelerations = TRAJECTORY_ACCELERATIONS[:5].copy()
+        accelerations[0] = 0.0
+        points = client.wait_result(client.send_trajectory(COMS[:5], accelerations)).points
+        assert points["status"].tolist() == [0, 7, 7, 7, 7]
+    finally:
+        set_parameters(client, method=DEFAULT_METHOD)

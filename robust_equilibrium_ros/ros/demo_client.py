@@ -19,6 +19,7 @@ from geometry_msgs.msg import PolygonStamped, PoseArray
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import PointCloud2
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from . import cdr
 from ..examples import biped_stance
@@ -45,6 +46,9 @@ class EquilibriumClient(Node):
         self._contacts = self.create_publisher(PoseArray, f"{server}/contacts", latched_qos())
         self._queries = self.create_publisher(PoseArray, f"{server}/query",
                                               stream_qos(qos_depth))
+        self._trajectories = self.create_publisher(MultiDOFJointTrajectory,
+                                                   f"{server}/query_trajectory",
+                                                   stream_qos(qos_depth))
         self._results: dict[int, cdr.ResultCloud] = {}
         #: stamps [ns] of the last results in the order they arrived
         self.arrival_order: collections.deque[int] = collections.deque(maxlen=1000)
@@ -79,6 +83,15 @@ class EquilibriumClient(Node):
         """Send a batch of (n, 3) CoMs [m]; returns the header that identifies it."""
         header = header or self.stamp()
         self._queries.publish(cdr.encode_pose_array(header, np.asarray(coms, dtype=float)))
+        return header
+
+    def send_trajectory(self, coms, accelerations=None,
+                        header: cdr.Header | None = None) -> cdr.Header:
+        """Send a CoM trajectory: (n, 3) CoMs [m] and (n, 3) accelerations [m/s^2] (None:
+        no accelerations, i.e. static) on ~/query_trajectory; returns its header."""
+        header = header or self.stamp()
+        self._trajectories.publish(cdr.encode_multidof_trajectory(
+            header, np.asarray(coms, dtype=float), accelerations))
         return header
 
     def wait_result(self, header: cdr.Header, timeout: float = 5.0) -> cdr.ResultCloud:
@@ -154,7 +167,8 @@ class EquilibriumClient(Node):
 STATUS_TEXT = {Status.ANSWERED: "ok", Status.INVALID_COM: "invalid CoM",
                Status.NO_STANCE: "no stance", Status.STANCE_INVALID: "stance invalid",
                Status.FRAME_MISMATCH: "frame mismatch", Status.INTERNAL_ERROR: "internal error",
-               Status.BATCH_TOO_LARGE: "batch too large"}
+               Status.BATCH_TOO_LARGE: "batch too large",
+               Status.ACCELERATION_UNSUPPORTED: "acceleration: use pp or lp"}
 
 
 def result_table(title: str, cloud: cdr.ResultCloud) -> str:

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..cache import ModelCache
 from ..contacts import ContactSet
+from ..dynamic import MAX_ACCELERATION
 from ..methods import EquilibriumError, EquilibriumModel
 from ..kernel import answer_query
 from ..methods.base import CONSERVATIVE, PolygonModel
@@ -39,11 +40,14 @@ class Status(enum.IntEnum):
     FRAME_MISMATCH = 4
     INTERNAL_ERROR = 5
     BATCH_TOO_LARGE = 6
+    ACCELERATION_UNSUPPORTED = 7   # a trajectory point's non-zero acceleration, on a
+    #                                static-only method (ip, ipr, qf): use pp or lp
 
 
 # plain ints for the hot path (an IntEnum member lookup costs a microsecond)
 _ANSWERED, _INVALID_COM, _INTERNAL_ERROR = (int(Status.ANSWERED), int(Status.INVALID_COM),
                                             int(Status.INTERNAL_ERROR))
+_ACCELERATION_UNSUPPORTED = int(Status.ACCELERATION_UNSUPPORTED)
 
 
 @dataclass
@@ -128,6 +132,7 @@ class EngineCounters:
     stances: int = 0
     undecodable_queries: int = 0
     undecodable_contacts: int = 0
+    undecodable_trajectories: int = 0
     twin_contacts: int = 0  # stance copies dropped (they came through both subscriptions)
     statuses: np.ndarray = field(default_factory=lambda: np.zeros(len(Status), np.int64))
     latencies: np.ndarray = field(default_factory=lambda: np.full(LATENCY_WINDOW, np.nan))
@@ -269,6 +274,81 @@ class EquilibriumEngine:
         self.counters.record_latency(time.perf_counter() - started)
         self.counters.queries += 1
         return result
+
+    def on_trajectory(self, data: bytes) -> bytes | None:
+        """Answer one serialized MultiDOFJointTrajectory (a CoM trajectory: per point,
+        transforms[0].translation = CoM, accelerations[0].linear = its acceleration, none
+        = 0) with one result cloud, one point per trajectory point, in order.
+
+        Returns None only when the bytes are not such a message (counted and logged).
+        """
+        started = time.perf_counter()
+        try:
+            view = cdr.decode_multidof_trajectory(data)
+        except cdr.CdrError as error:
+            self.counters.undecodable_trajectories += 1
+            self._log("error", f"query_trajectory: undecodable message, no answer possible "
+                      f"({error})")
+            return None
+        result = self._reply(view.header, view.header_bytes, view.coms,
+                             *self.answer_trajectory(view.header, view.coms,
+                                                     view.accelerations))
+        self.counters.record_latency(time.perf_counter() - started)
+        self.counters.queries += 1
+        return result
+
+    def answer_trajectory(self, header: cdr.Header, coms: np.ndarray,
+                          accelerations: np.ndarray):
+        """Verdicts for (n, 3) CoMs [m] with (n, 3) accelerations [m/s^2] in
+        ``header.frame_id`` (dynamic equilibrium, dynamic.py).
+
+        Per point: status 1 for a NaN/inf CoM or acceleration (or one beyond 10^4 m/s^2),
+        7 for a non-zero acceleration on a method that answers static equilibrium only;
+        the others are answered. Returns (equilibrium, margin, status) like :meth:`answer`.
+        """
+        n = len(coms)
+        shared = self._query_status(header, n)
+        status = np.full(n, shared, dtype=np.uint8)
+        equilibrium, margin = np.zeros(n, dtype=bool), np.full(n, np.nan)
+        if n == 0 or shared != _ANSWERED:
+            return equilibrium, margin, status
+        valid = np.isfinite(coms).all(axis=1) & np.isfinite(accelerations).all(axis=1)
+        valid &= np.abs(np.where(np.isfinite(accelerations), accelerations, 0.0)).max(
+            axis=1) <= MAX_ACCELERATION
+        status[~valid] = _INVALID_COM
+        model = self.stance.model
+        moving = valid & accelerations.any(axis=1)
+        if moving.any() and not model.answers_accelerations:
+            status[moving] = _ACCELERATION_UNSUPPORTED
+            valid &= ~moving
+            self._log("warn", f"trajectory with non-zero accelerations: method "
+                      f"{self.config.method!r} answers static equilibrium only, those points "
+                      f"get status 7; set the parameter method to 'pp' (or 'lp') to check "
+                      f"dynamic equilibrium")
+        if not valid.any():
+            return equilibrium, margin, status
+        try:
+            result = model.check(coms[valid], accelerations=accelerations[valid])
+            equilibrium[valid], margin[valid] = result.equilibrium, result.margin
+        except Exception as error:  # noqa: BLE001 - answer with status 5, never crash
+            self._answer_points_alone(header, coms, accelerations, valid, error,
+                                      equilibrium, margin, status)
+        return equilibrium, margin, status
+
+    def _answer_points_alone(self, header, coms, accelerations, valid, error, equilibrium,
+                             margin, status) -> None:
+        """A batch that failed: each point again on its own, status 5 for those that fail
+        alone too (logged once), so one bad point does not cost the others their answer."""
+        self._log("error", f"{self.config.method} trajectory check failed "
+                  f"({type(error).__name__}: {error}), query {header.sec}."
+                  f"{header.nanosec:09d}: its points answered one by one")
+        model = self.stance.model
+        for i in np.flatnonzero(valid):
+            try:
+                result = model.check(coms[i:i + 1], accelerations=accelerations[i:i + 1])
+                equilibrium[i], margin[i] = result.equilibrium[0], result.margin[0]
+            except Exception:  # noqa: BLE001
+                status[i] = _INTERNAL_ERROR
 
     def _reply(self, header: cdr.Header, header_bytes: bytes, coms: np.ndarray,
                equilibrium: np.ndarray, margin: np.ndarray, status: np.ndarray) -> bytes:

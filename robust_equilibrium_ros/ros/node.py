@@ -5,6 +5,8 @@ Topics (all relative to the node, remappable; wire contract in msg_defs/):
 - ``~/contacts``  geometry_msgs/PoseArray, in, reliable, volatile or transient local: the
   stance.
 - ``~/query``     geometry_msgs/PoseArray, in: a CoM batch.
+- ``~/query_trajectory`` trajectory_msgs/MultiDOFJointTrajectory, in: a CoM trajectory
+  with accelerations (dynamic equilibrium), answered on ``~/result`` like a query.
 - ``~/result``    sensor_msgs/PointCloud2, out: exactly one per query, header copied, the
   answering stance's stamp in every point.
 - ``~/support_polygon`` geometry_msgs/PolygonStamped, out, transient local.
@@ -33,6 +35,7 @@ from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
                        qos_policy_name_from_kind)
 from sensor_msgs.msg import PointCloud2
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from ..polygon import SupportPolygon
@@ -79,6 +82,8 @@ class EquilibriumNode(Node):
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(PoseArray, "~/query", self._on_query,
                                  stream_qos(config.qos_depth), raw=True)
+        self.create_subscription(MultiDOFJointTrajectory, "~/query_trajectory",
+                                 self._on_trajectory, stream_qos(config.qos_depth), raw=True)
         self._subscribe_contacts(config.qos_depth)
         self._diagnostics_window = (time.monotonic(), 0)
         self.create_timer(config.diagnostics_period, self._publish_diagnostics)
@@ -119,6 +124,15 @@ class EquilibriumNode(Node):
             self._publish_polygon(self.engine.polygon_due(time.monotonic()))
         except Exception as error:  # noqa: BLE001 - an exception would stop the executor
             self._log("error", f"query callback: {type(error).__name__}: {error}")
+
+    def _on_trajectory(self, data: bytes) -> None:
+        try:
+            result = self.engine.on_trajectory(data)
+            if result is not None:
+                self._results.publish(result)
+                self._markers_due = True
+        except Exception as error:  # noqa: BLE001 - an exception would stop the executor
+            self._log("error", f"trajectory callback: {type(error).__name__}: {error}")
 
     def _on_contacts(self, data: bytes, source: str) -> None:
         try:
@@ -216,6 +230,7 @@ class EquilibriumNode(Node):
             "latency_ms_p50": round(p50, 4), "latency_ms_p99": round(p99, 4),
             "latency_ms_max": round(worst, 4),
             "undecodable_queries": counters.undecodable_queries,
+            "undecodable_trajectories": counters.undecodable_trajectories,
             "undecodable_contacts": counters.undecodable_contacts,
             "contacts_twins_dropped": counters.twin_contacts,
         }
