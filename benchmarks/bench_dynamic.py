@@ -45,7 +45,7 @@ import time
 import numpy as np
 
 import common  # noqa: F401  (sets sys.path)
-from common import (fmt_ratio, fmt_time, machine, machine_line, markdown_table, median,
+from common import (fmt_time, machine, machine_line, markdown_table, median,
                     paused_gc, write_results)
 from hpp_reference import HPP_IMPORT_ERROR, HppEquilibrium, load_hpp
 from robust_equilibrium_ros import ContactSet, build_model
@@ -58,6 +58,11 @@ KINDS = (("flat", None, "flat biped (examples.biped_stance)"),
          ("2", 2, "biped (2 contacts, 8 points)"), ("4", 4, "4 contacts (16 points)"))
 PAIR_TARGET, BATCH_TARGET = 0.25, 0.005
 BATCH = 1000
+
+
+def fmt_ratio(value: float) -> str:
+    """Three significant digits: the targets (0.25x, 0.005x) need more than two decimals."""
+    return "n/a" if value is None or not np.isfinite(value) else f"{value:.3g}x"
 
 
 def flat_biped() -> ContactSet:

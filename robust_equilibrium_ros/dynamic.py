@@ -361,11 +361,49 @@ class PairMargins:
     def margins(self, xy: np.ndarray, keys: np.ndarray, region) -> np.ndarray:
         """(n,) signed distances [m] of xy (n, 2) to the regions of keys (n, 4);
         ``region(key)`` gives a SupportPolygon where the fast path does not apply."""
+        if xy.shape[0] == 1:         # one pair (a controller's call): fewer array operations
+            value = self._one(xy[0], keys[0])
+            if value is None:
+                self.fallbacks += 1
+                value = float(region(keys[0]).signed_distance(xy)[0])
+            return np.array([value])
         out = np.empty(xy.shape[0])
         for start in range(0, xy.shape[0], self.BLOCK):
             block = slice(start, start + self.BLOCK)
             out[block] = self._block(xy[block], keys[block], region)
         return out
+
+    def _one(self, c: np.ndarray, key: np.ndarray) -> float | None:
+        """:meth:`_block` for one pair, in scalars (None: use the SupportPolygon)."""
+        w, V = self.wrench, self._V
+        ax, ay, az, height = key.tolist()
+        fx, fy, fz = w.mass * ax, w.mass * ay, w.mass * az + w.weight
+        if abs(fz) <= FREE_FALL_TOLERANCE * w.weight:
+            return None
+        arm_z = height - w.origin[2]
+        r0, r1, r2, r3, r4, r5 = w.robust.tolist()
+        r0, r1, r2 = r0 + fx, r1 + fy, r2 + fz
+        r3, r4 = r3 - arm_z * fy, r4 + arm_z * fx
+        scale = abs(fz)
+        system = np.empty((4, V.shape[1]))
+        system[:3] = V[:3]
+        np.multiply(V[4], fy / fz, out=system[3])
+        system[3] += V[5]
+        system[3] += (fx / fz) * V[3]
+        b = np.array([r0 / scale, r1 / scale, r2 / scale,
+                      (r5 + (fy * r4 + fx * r3) / fz) / scale])
+        status, raw, _, _, _ = _kernel.trace(system, self._L[fz > 0], b, 1.0, 0.0,
+                                             self._max_pivots)
+        if status == TraceStatus.EMPTY:
+            return -np.inf
+        if status != TraceStatus.CLOSED:
+            return None
+        chain = np.frombuffer(raw).reshape(-1, 2)
+        if chain.shape[0] < 3 or np.abs(chain).max() > MAX_VERTEX_DISTANCE:
+            return None
+        origin = w.origin
+        point = np.array([c[0] - origin[0] - r4 / fz, c[1] - origin[1] + r3 / fz])
+        return chain_distance(chain, point)
 
     def _block(self, xy: np.ndarray, keys: np.ndarray, region) -> np.ndarray:
         w, V = self.wrench, self._V
@@ -455,3 +493,21 @@ def chain_distances(chains: list[np.ndarray], points: np.ndarray):
     squared = np.where(valid, (gaps * gaps).sum(axis=2), np.inf)
     outside = np.sqrt(squared.min(axis=1))
     return np.where(worst <= 0.0, -worst, -outside), degenerate
+
+
+def chain_distance(vertices: np.ndarray, point: np.ndarray) -> float | None:
+    """:func:`chain_distances` for one polygon (v >= 3 vertices) and one point; None
+    where an edge has no length."""
+    edges = np.concatenate([vertices[1:], vertices[:1]]) - vertices
+    lengths = np.hypot(edges[:, 0], edges[:, 1])
+    if lengths.min() <= MIN_EDGE_LENGTH:
+        return None
+    units = edges / lengths[:, None]
+    relative = point - vertices
+    violation = relative[:, 0] * units[:, 1] - relative[:, 1] * units[:, 0]
+    worst = float(violation.max())
+    if worst <= 0.0:
+        return -worst
+    along = np.clip(relative[:, 0] * units[:, 0] + relative[:, 1] * units[:, 1], 0.0, lengths)
+    gaps = relative - along[:, None] * units
+    return -float(np.sqrt((gaps * gaps).sum(axis=1).min()))

@@ -476,3 +476,20 @@ def test_support_polygon_of_an_acceleration_agrees_with_check():
     result = model.check(coms, accelerations=np.tile(acceleration, (100, 1)))
     assert np.array_equal(result.margin, polygon.signed_distance(coms[:, :2]))
     assert MASS == stance.mass
+
+
+def test_one_pair_per_call_equals_the_batch_and_cdd_models_answer_accelerations():
+    """A controller's one-pair calls (the scalar path) give the batch's margins; a pp model
+    built by cdd answers accelerations with the traced regions (the same answers)."""
+    rng = np.random.default_rng(29)
+    stance = random_rectangles_stance(rng, 2, friction=0.6)
+    coms, accelerations = random_pairs(rng, stance, 40)
+    accelerations[:2] = [[0.5, 0.2, 0.1], [0.0, 0.0, 2.0]]
+    batch = build_model(stance.contact_set(), "pp", 8).check(coms, accelerations=accelerations)
+    model = build_model(stance.contact_set(), "pp", 8)
+    alone = np.array([model.check(c[None], accelerations=a[None]).margin[0]
+                      for c, a in zip(coms, accelerations)])
+    np.testing.assert_allclose(alone, batch.margin, atol=1e-12, rtol=0)
+    cdd = build_model(stance.contact_set(), "pp", 8, projection="cdd").check(
+        coms, accelerations=accelerations)
+    np.testing.assert_allclose(cdd.margin, batch.margin, atol=1e-12, rtol=0)

@@ -167,6 +167,8 @@ class EquilibriumModel:
         """Static rows (a = 0) through ``check``, the others through ``_check_dynamic``."""
         xy = com_xy(coms)
         accelerations = accelerations_array(accelerations, xy.shape[0])
+        if xy.shape[0] == 1:
+            return self._check_one_acceleration(coms, xy, accelerations[0])
         if xy.shape[0] and (accelerations == accelerations[0]).all():
             return self._check_one_acceleration(coms, xy, accelerations[0])
         moving = accelerations.any(axis=1)
@@ -197,6 +199,8 @@ class EquilibriumModel:
         keys[:, :3] = acceleration
         if acceleration[0] == 0.0 and acceleration[1] == 0.0:
             keys[:, 3] = 0.0
+        elif xy.shape[0] == 1:
+            keys[0, 3] = self._one_height(coms)
         else:
             positions = as_float_array(coms, "coms", copy=False, finite=False)
             positions = positions.reshape(xy.shape[0], -1)
@@ -204,6 +208,17 @@ class EquilibriumModel:
         self.stats.checks += 1
         self.stats.coms_checked += xy.shape[0]
         return self._check_dynamic(xy, keys)
+
+    @staticmethod
+    def _one_height(coms) -> float:
+        """The height [m] of a batch of one CoM, checked like dynamic.region_keys does."""
+        positions = as_float_array(coms, "coms", copy=False, finite=False).reshape(-1)
+        if positions.shape[0] != 3:
+            raise ValueError("coms: horizontal accelerations need the CoM height: expected "
+                             "shape (n, 3)")
+        if not np.isfinite(positions[2]):
+            raise ValueError("coms: a CoM height is NaN or inf")
+        return float(positions[2])
 
     def _check_dynamic(self, xy: np.ndarray, keys: np.ndarray) -> CheckResult:
         """Verdicts for CoMs xy (n, 2) with region keys (n, 4) = (a_x, a_y, a_z, z) of

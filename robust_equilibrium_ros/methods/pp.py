@@ -134,6 +134,9 @@ class PPModel(PolygonModel):
         points) is traced and measured straight on its vertex chain (dynamic.PairMargins),
         which costs less than building its polygon."""
         cache = self._regions
+        if xy.shape[0] == 1 and self.linearization != CERTIFIED and keys[0] not in cache:
+            margin = self._pair_margins.margins(xy, keys, self._dynamic_region)
+            return CheckResult(margin >= -BOUNDARY_TOLERANCE, margin)
         if xy.shape[0] > 1 and (keys == keys[0]).all():     # one region for the batch
             margin = cache.get(keys[0], self._dynamic_region).signed_distance(xy)
             self.stats.dynamic_regions, self.stats.dynamic_cache_hits = cache.misses, cache.hits
