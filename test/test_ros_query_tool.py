@@ -4,6 +4,7 @@ a node in this process, through real DDS on this machine; and its stance files (
 Answers are compared with the core's ``build_model(...).check`` on the same stance.
 """
 import json
+import re
 import subprocess
 import sys
 import time
@@ -17,6 +18,7 @@ from robust_equilibrium_ros.examples import biped_stance
 from robust_equilibrium_ros.ros.engine import Status
 from robust_equilibrium_ros.ros.node import EquilibriumNode
 from robust_equilibrium_ros.ros.stance_file import load_stance, parse_stance
+from robust_equilibrium_ros.ros.trajectory_file import load_trajectory, parse_trajectory
 
 from ros_fixtures import ROOT, domain_id, in_process_node, node_env, reap, spawn
 from ros_fixtures import run as run_process
@@ -194,3 +196,68 @@ def test_command_line_mistakes_exit_2_without_ros(tmp_path):
     run = tool("--plot", str(tmp_path / "x.png"), "0,0", env=env)
     assert run.returncode == 2 and "--plot needs matplotlib" in run.stderr
     assert not (tmp_path / "x.png").exists()
+
+
+# ---------------------------------------------------------------- dynamic equilibrium
+
+TRAJECTORY_FILE = ROOT / "config" / "com_trajectory.yaml"
+
+
+def core_dynamic(stance, coms, accelerations):
+    points, normals, tangents = stance
+    return build_model(ContactSet(points, normals, tangents=tangents), "pp").check(
+        coms, accelerations=accelerations)
+
+
+def test_the_shipped_trajectory_file_parses():
+    spec = load_trajectory(TRAJECTORY_FILE)
+    assert spec.frame_id == "world" and spec.coms.shape == spec.accelerations.shape == (4, 3)
+    assert not spec.accelerations[0].any() and spec.accelerations[3, 0] == 4.0
+
+
+@pytest.mark.parametrize("document, words", [
+    ({"points": []}, "'points' is empty"), ({"points": [{"acc": [0, 0, 0]}]}, "points[0]"),
+    ({"points": [{"com": [0, 0]}]}, "points[0].com"),
+    ({"points": [{"com": [0, 0, 1], "acc": [0, "x", 0]}]}, "points[0].acc"),
+    ({"points": [{"com": [0, 0, float("nan")]}]}, "finite"), ([], "mapping")])
+def test_bad_trajectory_files_name_the_entry(document, words):
+    with pytest.raises(ValueError, match=re.escape(words)):
+        parse_trajectory(document)
+
+
+def test_accel_and_trajectory_answer_like_the_cores_dynamic_check(tmp_path, client):
+    stance = biped_stance(step_length=0.1)
+    header = client.publish_stance(*stance)
+    client.wait_polygon(header)
+    coms = np.array([[0.05, 0.0, 0.9], [0.15, 0.0, 0.9], [0.0, 0.05, 1.2]])
+    picture = tmp_path / "accel.png"
+    run = tool("--json", "--accel", "1.5,0,0.5", "0.05,0,0.9", "0.15,0,0.9", "0,0.05,1.2",
+               "--plot", str(picture))
+    assert run.returncode == 0, run.stderr
+    answers = json.loads(run.stdout)
+    expected = core_dynamic(stance, coms, np.tile([1.5, 0.0, 0.5], (3, 1)))
+    assert [a["equilibrium"] for a in answers] == expected.equilibrium.tolist()
+    np.testing.assert_allclose([a["margin"] for a in answers], expected.margin, atol=1e-12)
+    data = picture.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+    assert "no dynamic region" not in run.stderr, run.stderr
+    spec = load_trajectory(TRAJECTORY_FILE)
+    run = tool("--json", "--trajectory", str(TRAJECTORY_FILE))
+    assert run.returncode == 0, run.stderr
+    answers = json.loads(run.stdout)
+    expected = core_dynamic(stance, spec.coms, spec.accelerations)
+    assert [a["equilibrium"] for a in answers] == expected.equilibrium.tolist()
+    assert expected.equilibrium.tolist() == [True, True, True, False]
+    table = tool("--trajectory", str(TRAJECTORY_FILE))
+    assert table.returncode == 0 and len(table.stdout.strip().splitlines()) == 2 + 4
+
+
+def test_dynamic_command_line_mistakes_exit_2(tmp_path):
+    bad = tool("--accel", "1,2", "0,0,0.9")
+    assert bad.returncode == 2 and "an acceleration is AX,AY,AZ" in bad.stderr
+    lonely = tool("--accel", "1,0,0")
+    assert lonely.returncode == 2 and "--accel needs CoMs" in lonely.stderr
+    path = tmp_path / "bad.yaml"
+    path.write_text("points:\n  - {com: [0, 0]}\n")
+    broken = tool("--trajectory", str(path))
+    assert broken.returncode == 2 and "points[0].com" in broken.stderr

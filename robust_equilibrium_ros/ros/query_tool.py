@@ -5,10 +5,17 @@
     equilibrium_query --stance config/biped_stance.yaml 0,0 --plot stance.png
     equilibrium_query --watch                     # every result on ~/result, whoever asked
     equilibrium_query --node /robot1/robust_equilibrium 0,0
+    equilibrium_query --accel 1.0,0,0 0.05,0,0.9 0.1,0,0.9 --plot a.png   # dynamic
+    equilibrium_query --trajectory config/com_trajectory.yaml             # CoMs with accelerations
 
 CoMs are ``X,Y`` or ``X,Y,Z`` [m] in the stance's frame (by default the frame of the node's
 latched support polygon, else ``world``; ``--frame`` sets it). ``--stance`` publishes a
-stance file (reliable, transient local, as the node expects) before asking. Exit codes:
+stance file (reliable, transient local, as the node expects) before asking. With
+``--accel AX,AY,AZ`` [m/s^2] (one acceleration for every CoM) or ``--trajectory FILE.yaml``
+(points with ``com`` and ``acc``, see trajectory_file.py) the CoMs go to
+``~/query_trajectory`` (dynamic equilibrium; the height matters there); ``--plot`` then
+draws the region of CoMs at the first CoM's height that balance the ``--accel``
+acceleration, computed here with the node's parameters. Exit codes:
 0 answered; 1 no node answered within ``--timeout`` or the node refused the stance;
 2 bad command line.
 """
@@ -34,6 +41,7 @@ from .demo_client import STATUS_TEXT, EquilibriumClient
 from .engine import Status
 from .node import NODE_NAME, latched_qos, spin
 from .stance_file import StanceSpec, load_stance
+from .trajectory_file import TrajectorySpec, load_trajectory
 
 EXIT_OK, EXIT_NO_ANSWER, EXIT_USAGE = 0, 1, 2
 
@@ -49,6 +57,17 @@ def parse_com(text: str) -> tuple[float, float, float]:
     return (values[0], values[1], values[2] if len(values) == 3 else 0.0)
 
 
+def parse_acceleration(text: str) -> tuple[float, float, float]:
+    """``"AX,AY,AZ"`` [m/s^2] -> (ax, ay, az), finite."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r}: an acceleration is AX,AY,AZ in m/s^2")
+    return values[0], values[1], values[2]
+
+
 _COM_TOKEN = re.compile(r"^[-+]?(\d|\.\d|nan|inf)[^,]*(,[^,]+){1,2}$", re.IGNORECASE)
 
 
@@ -57,8 +76,11 @@ def coms_last(argv: list[str]) -> list[str]:
     ``-0.1,0`` for an option."""
     if "--" in argv:
         return argv
-    coms = [a for a in argv if _COM_TOKEN.match(a)]
-    return [a for a in argv if not _COM_TOKEN.match(a)] + (["--"] + coms if coms else [])
+    # the value of --accel looks like a CoM: it stays behind its option
+    is_com = [bool(_COM_TOKEN.match(a)) and (i == 0 or argv[i - 1] != "--accel")
+              for i, a in enumerate(argv)]
+    coms = [a for a, com in zip(argv, is_com) if com]
+    return [a for a, com in zip(argv, is_com) if not com] + (["--"] + coms if coms else [])
 
 
 def node_path(name: str) -> str:
@@ -151,6 +173,12 @@ def build_parser() -> argparse.ArgumentParser:
                         help="with --watch: stop after N results")
     parser.add_argument("--plot", metavar="FILE.png",
                         help="draw the support polygon, the contacts and the CoMs")
+    parser.add_argument("--accel", type=parse_acceleration, metavar="AX,AY,AZ",
+                        help="one CoM acceleration [m/s^2] for every CoM: dynamic "
+                             "equilibrium on ~/query_trajectory")
+    parser.add_argument("--trajectory", metavar="FILE.yaml",
+                        help="CoMs with accelerations from a file (points: com, acc) on "
+                             "~/query_trajectory")
     parser.add_argument("--timeout", type=float, default=5.0, metavar="SECONDS",
                         help="how long to wait for the node (default: %(default)s)")
     return parser
@@ -162,20 +190,28 @@ def main(args=None) -> int:
     argv = sys.argv[1:] if args is None else list(args)
     ros_args = argv[argv.index("--ros-args"):] if "--ros-args" in argv else []
     options = parser.parse_args(coms_last(argv[:len(argv) - len(ros_args)]))
-    if not (options.coms or options.stance or options.watch):
-        parser.error("give CoMs (X,Y[,Z]), --stance FILE.yaml or --watch")
+    if options.accel is not None and not options.coms:
+        parser.error("--accel needs CoMs (X,Y,Z) to apply to")
+    if not (options.coms or options.stance or options.watch or options.trajectory):
+        parser.error("give CoMs (X,Y[,Z]), --trajectory FILE.yaml, --stance FILE.yaml or "
+                     "--watch")
+    if options.trajectory and options.coms:
+        parser.error("give CoMs or --trajectory FILE.yaml, not both")
     if options.plot and not _have_matplotlib():
         print("equilibrium_query: --plot needs matplotlib (pip install matplotlib)",
               file=sys.stderr)
         return EXIT_USAGE
     try:
         stance = load_stance(options.stance) if options.stance else None
+        options.trajectory_spec = (load_trajectory(options.trajectory)
+                                   if options.trajectory else None)
     except ValueError as error:
         print(f"equilibrium_query: {error}", file=sys.stderr)
         return EXIT_USAGE
     rclpy.init(args=["equilibrium_query"] + ros_args)
     client = QueryClient(f"equilibrium_query_{time.time_ns() % 10**9}", options.node,
-                         options.frame or (stance.frame_id if stance else "world"),
+                         options.frame or (stance.frame_id if stance else None)
+                         or _trajectory_frame(options) or "world",
                          options.watch)
     executor = SingleThreadedExecutor()
     executor.add_node(client)
@@ -219,9 +255,18 @@ def run(client: QueryClient, options, stance: StanceSpec | None) -> int:
         if polygon is not None and polygon.header.frame_id:
             client.frame_id = polygon.header.frame_id
     cloud = None
-    if options.coms or stance is not None:
+    spec: TrajectorySpec | None = getattr(options, "trajectory_spec", None)
+    if spec is not None:
+        cloud = client.wait_result(client.send_trajectory(spec.coms, spec.accelerations),
+                                   options.timeout)
+        print(json.dumps(points_as_dicts(cloud)) if options.json else result_text(cloud))
+    elif options.coms or stance is not None:
         coms = np.array(options.coms or [_probe(stance)], dtype=float)
-        cloud = client.query(coms, options.timeout)
+        if options.coms and options.accel is not None:
+            cloud = client.wait_result(client.send_trajectory(
+                coms, np.tile(options.accel, (len(coms), 1))), options.timeout)
+        else:
+            cloud = client.query(coms, options.timeout)
         if options.coms:
             print(json.dumps(points_as_dicts(cloud)) if options.json else result_text(cloud))
         refused = {Status.STANCE_INVALID, Status.INTERNAL_ERROR} & set(
@@ -231,10 +276,60 @@ def run(client: QueryClient, options, stance: StanceSpec | None) -> int:
                   f"{status_name(min(refused))}); its log says why", file=sys.stderr)
             return EXIT_NO_ANSWER
     if options.plot:  # the stance probe is not drawn: only the CoMs asked about
-        plot(options.plot, client, cloud if options.coms else None, stance, options.timeout)
+        shown = cloud if (options.coms or spec is not None) else None
+        plot(options.plot, client, shown, stance, options.timeout,
+             getattr(options, "accel", None), options.node)
     if options.watch:
         watch(client, options.json, options.count)
     return EXIT_OK
+
+
+def _trajectory_frame(options) -> str | None:
+    spec = getattr(options, "trajectory_spec", None)
+    return spec.frame_id if spec is not None else None
+
+
+def dynamic_region(client: QueryClient, server: str, contacts_poses: np.ndarray,
+                   acceleration, height: float, timeout: float):
+    """The CoMs at ``height`` [m] that balance ``acceleration`` [m/s^2] on the answering
+    stance, computed here with the node's own parameters (its GetParameters service) and
+    the core; pp when the node's method answers static equilibrium only. None when the
+    node's parameters or the stance cannot be had."""
+    from dataclasses import replace
+
+    from rcl_interfaces.srv import GetParameters
+    from rclpy.parameter import parameter_value_to_python
+
+    from ..cache import default_builder
+    from ..contacts import ContactSet
+    from ..methods import METHODS
+    from .conversions import contact_frames
+    from .params import MODEL_PARAMETERS, NodeConfig
+
+    service = client.create_client(GetParameters, f"{server}/get_parameters")
+    try:
+        if not service.wait_for_service(timeout_sec=timeout):
+            return None
+        names = sorted(MODEL_PARAMETERS)
+        future = service.call_async(GetParameters.Request(names=names))
+        deadline = time.monotonic() + timeout
+        while not future.done() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        if not future.done() or future.result() is None:
+            return None
+        values = {name: parameter_value_to_python(value)
+                  for name, value in zip(names, future.result().values)}
+    finally:
+        client.destroy_client(service)
+    config = NodeConfig(**values)
+    settings = config.model_settings
+    if not getattr(METHODS.get(settings.method), "answers_accelerations", False):
+        settings = replace(settings, method="pp")
+    points, normals, tangents = contact_frames(contacts_poses)
+    stance = ContactSet(points, normals, config.friction_coefficient, config.mass, tangents,
+                        config.gravity)
+    return default_builder(stance, settings).support_polygon(acceleration=acceleration,
+                                                             height=height)
 
 
 def _probe(stance: StanceSpec) -> tuple[float, float, float]:
@@ -269,9 +364,11 @@ def _have_matplotlib() -> bool:
 
 
 def plot(path: str, client: QueryClient, cloud: cdr.ResultCloud | None,
-         stance: StanceSpec | None, timeout: float) -> None:
+         stance: StanceSpec | None, timeout: float, acceleration=None,
+         server: str = "/" + NODE_NAME) -> None:
     """Draw the support polygon of the answering stance, its contacts and the CoMs
-    coloured by verdict, top view, to ``path`` (PNG)."""
+    coloured by verdict, top view, to ``path`` (PNG); with an ``acceleration``, also the
+    region of CoMs at the first CoM's height that balance it."""
     import matplotlib
     matplotlib.use("Agg")  # files only: no display needed
     import matplotlib.pyplot as plt
@@ -293,10 +390,34 @@ def plot(path: str, client: QueryClient, cloud: cdr.ResultCloud | None,
     else:
         contacts = np.zeros((0, 3))
     figure, axes = plt.subplots(figsize=(6, 6))
+    region_note = ""
+    if acceleration is not None and any(acceleration) and cloud is not None and len(
+            cloud.points):
+        poses = (contact_poses(stance.points, stance.normals, stance.tangents)
+                 if stance is not None else client.latched_contacts.poses
+                 if client.latched_contacts is not None else None)
+        height = float(cloud.points["z"][0])
+        region = None
+        if poses is not None and math.isfinite(height):
+            try:
+                region = dynamic_region(client, server, poses, acceleration, height,
+                                        min(timeout, 2.0))
+            except Exception as error:  # noqa: BLE001 - a plot must still be written
+                print(f"(no dynamic region: {type(error).__name__}: {error})",
+                      file=sys.stderr)
+        region_note = (f"; a = ({', '.join(f'{v:g}' for v in acceleration)}) m/s², "
+                       f"z = {height:g} m")
+        if region is not None and region.empty:
+            region_note += ": no CoM balances it"
+        elif region is not None and region.vertices.shape[0]:
+            xy = region.vertices
+            axes.fill(xy[:, 0], xy[:, 1], color="tab:orange", alpha=0.25,
+                      label="region for the acceleration")
+            axes.plot(*np.vstack([xy, xy[:1]]).T, color="tab:orange")
     if polygon is not None and polygon.polygon.points:
         xy = np.array([[p.x, p.y] for p in polygon.polygon.points])
         axes.fill(xy[:, 0], xy[:, 1], color="tab:blue", alpha=0.2,
-                  label="support polygon")
+                  label="support polygon (static)" if region_note else "support polygon")
         axes.plot(*np.vstack([xy, xy[:1]]).T, color="tab:blue")
     if len(contacts):
         axes.plot(contacts[:, 0], contacts[:, 1], "kx", label="contacts")
@@ -315,7 +436,7 @@ def plot(path: str, client: QueryClient, cloud: cdr.ResultCloud | None,
     if polygon is not None:
         title = (f"stance {stance_name(polygon.header.stamp.sec, polygon.header.stamp.nanosec)}"
                  f" ({polygon.header.frame_id})")
-    axes.set_title(title)
+    axes.set_title(title + region_note, fontsize="small" if region_note else None)
     axes.set_xlabel("x [m]")
     axes.set_ylabel("y [m]")
     axes.set_aspect("equal", adjustable="datalim")
