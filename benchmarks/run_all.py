@@ -140,7 +140,8 @@ def main(argv=None) -> int:
     jobs = [("bench_core.py", quick),
             ("bench_test2.py", quick + (["--stances", str(args.stances)] if args.stances else [])),
             ("bench_pp.py", quick or ["--asan"]),
-            ("bench_certified.py", quick)]
+            ("bench_certified.py", quick),
+            ("bench_dynamic.py", quick)]
     for path in sorted(glob.glob(os.path.join(HERE, "bench_node_*.py"))):
         jobs.append((os.path.basename(path), quick))
     env = dict(os.environ)

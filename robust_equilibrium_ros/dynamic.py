@@ -490,7 +490,8 @@ def chain_distances(chains: list[np.ndarray], points: np.ndarray):
     along = np.clip(relative[..., 0] * units[..., 0] + relative[..., 1] * units[..., 1],
                     0.0, lengths)
     gaps = relative - along[..., None] * units
-    squared = np.where(valid, (gaps * gaps).sum(axis=2), np.inf)
+    with np.errstate(over="ignore"):       # a CoM ~1e200 m out: -inf, as it should be
+        squared = np.where(valid, (gaps * gaps).sum(axis=2), np.inf)
     outside = np.sqrt(squared.min(axis=1))
     return np.where(worst <= 0.0, -worst, -outside), degenerate
 
@@ -510,4 +511,5 @@ def chain_distance(vertices: np.ndarray, point: np.ndarray) -> float | None:
         return -worst
     along = np.clip(relative[:, 0] * units[:, 0] + relative[:, 1] * units[:, 1], 0.0, lengths)
     gaps = relative - along[:, None] * units
-    return -float(np.sqrt((gaps * gaps).sum(axis=1).min()))
+    with np.errstate(over="ignore"):
+        return -float(np.sqrt((gaps * gaps).sum(axis=1).min()))

@@ -1,0 +1,215 @@
+#!/usr/bin/env python3
+"""The node with CoM trajectories (~/query_trajectory, dynamic equilibrium) against a raw
+echo node: round trips, CPU per message, messages lost.
+
+Two servers, alive for the whole run and queried one at a time, back to back per case:
+
+- ``echo``: a Python node with a raw ~/query_trajectory subscription that publishes the
+  bytes back on ~/echo (the transport floor of a round trip);
+- ``node``: ``equilibrium_node --ros-args --params-file config/params.yaml`` (pp).
+
+The client publishes 100-point trajectories (serialized MultiDOFJointTrajectory, every
+point its own acceleration: |a_xy| <= 2 m/s^2, a_z in [-2, 2], the worst case for the
+node, which traces one region per point) at each rate for ``--seconds`` s and matches the
+answers by header stamp. Round trip = publish -> answer's bytes received [ms]; CPU per
+message = the server's user+system time over the case / messages sent [us]; lost =
+messages without an answer 3 s after the last one was sent. Stance: examples.biped_stance
+(step 0.1 m), CoMs over the feet at 0.9 m.
+
+    python benchmarks/bench_node_trajectory.py [--seconds 20] [--cases 100@100,100@1000]
+
+Results: benchmarks/results/node_trajectory.{md,json}.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+os.environ.setdefault("ROS_DOMAIN_ID", str(30 + os.getpid() % 60))
+
+import numpy as np  # noqa: E402
+import rclpy  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from sensor_msgs.msg import PointCloud2  # noqa: E402
+from trajectory_msgs.msg import MultiDOFJointTrajectory  # noqa: E402
+
+import common  # noqa: E402,F401  (sets sys.path)
+from bench_node_latency import BIN, ROOT, cpu_seconds, stop_server  # noqa: E402
+from client import BenchClient, arrival, stamp_header  # noqa: E402
+from common import machine, machine_line, markdown_table, write_results  # noqa: E402
+from robust_equilibrium_ros.examples import biped_stance  # noqa: E402
+from robust_equilibrium_ros.ros import cdr  # noqa: E402
+from robust_equilibrium_ros.ros.node import make_executor, spin, stream_qos  # noqa: E402
+
+QOS_DEPTH = 1000
+ECHO_NAMESPACE = "/trajectory_echo"
+NODE_NAMESPACE = "/robust_equilibrium"
+
+
+def serve_echo(ros_args: list[str]) -> None:
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    rclpy.init(args=ros_args)
+    node = Node("echo")
+    echo = node.create_publisher(MultiDOFJointTrajectory, "~/echo", stream_qos(QOS_DEPTH))
+    node.create_subscription(MultiDOFJointTrajectory, "~/query_trajectory", echo.publish,
+                             stream_qos(QOS_DEPTH), raw=True)
+    executor = make_executor("events")
+    executor.add_node(node)
+    try:
+        spin(executor)
+    except (KeyboardInterrupt, Exception):  # noqa: BLE001 - shutdown races end the echo
+        pass
+    finally:
+        rclpy.try_shutdown()
+
+
+class TrajectoryClient(BenchClient):
+    def __init__(self):
+        super().__init__("trajectory_client")
+        self.publishers_ = {
+            name: self.create_publisher(MultiDOFJointTrajectory, f"{space}/query_trajectory",
+                                        stream_qos(QOS_DEPTH))
+            for name, space in (("echo", ECHO_NAMESPACE), ("node", NODE_NAMESPACE))}
+        self.results_ = {
+            "echo": self.create_subscription(MultiDOFJointTrajectory, f"{ECHO_NAMESPACE}/echo",
+                                             self.on_answer, stream_qos(QOS_DEPTH), raw=True),
+            "node": self.create_subscription(PointCloud2, f"{NODE_NAMESPACE}/result",
+                                             self.on_answer, stream_qos(QOS_DEPTH), raw=True)}
+        self.sent: dict[int, float] = {}
+        self.received: dict[int, float] = {}
+        self.statuses: set[int] = set()
+
+    def ready(self) -> bool:
+        return all(p.get_subscription_count() > 0 for p in self.publishers_.values()) and \
+            all(s.get_publisher_count() > 0 for s in self.results_.values()) and \
+            self.contacts.get_subscription_count() > 0
+
+    def on_answer(self, data: bytes) -> None:
+        now, stamp = arrival(data)
+        self.received[stamp] = now
+        if len(self.received) % 53 == 1 and data[:2] == cdr.ENCAPSULATION_LE[:2]:
+            try:
+                self.statuses.update(cdr.decode_result_cloud(data).points["status"].tolist())
+            except cdr.CdrError:
+                pass          # the echo's bytes: a trajectory, not a result
+
+    def run(self, target, coms, accelerations, rate, seconds, counter) -> dict:
+        self.sent.clear()
+        self.received.clear()
+        period, start = 1.0 / rate, time.perf_counter()
+        next_time = start
+        while next_time - start < seconds:
+            delay = next_time - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+            counter[0] += 1
+            shift = np.sin(counter[0] * 0.01)           # every message its own accelerations
+            data = cdr.encode_multidof_trajectory(stamp_header(counter[0]), coms,
+                                                  accelerations + 0.01 * shift)
+            self.sent[counter[0]] = time.perf_counter()
+            self.publishers_[target].publish(data)
+            next_time += period
+        achieved = len(self.sent) / (time.perf_counter() - start)
+        deadline = time.monotonic() + 3.0
+        while len(self.received) < len(self.sent) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        trips = np.array([self.received[k] - t for k, t in self.sent.items()
+                          if k in self.received]) * 1e3
+        return {"sent": len(self.sent), "lost": len(self.sent) - len(trips),
+                "rate_achieved": round(achieved, 1),
+                "p50_ms": float(np.percentile(trips, 50)) if trips.size else None,
+                "p99_ms": float(np.percentile(trips, 99)) if trips.size else None}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--cases", default="100@100,100@1000")
+    parser.add_argument("--serve-echo", action="store_true", help=argparse.SUPPRESS)
+    args, ros_args = parser.parse_known_args(argv)
+    if args.serve_echo:
+        serve_echo(ros_args)
+        return 0
+    cases = [tuple(int(v) for v in case.split("@")) for case in args.cases.split(",")]
+    info, load_before = machine(), os.getloadavg()
+    servers = {
+        "echo": subprocess.Popen([sys.executable, __file__, "--serve-echo", "--ros-args",
+                                  "-r", f"__node:={ECHO_NAMESPACE[1:]}"],
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL),
+        "node": subprocess.Popen([str(BIN / "equilibrium_node"), "--ros-args",
+                                  "--params-file", str(ROOT / "config" / "params.yaml"),
+                                  "-p", f"qos_depth:={QOS_DEPTH}"],
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)}
+    rows = []
+    rclpy.init()
+    try:
+        client = TrajectoryClient()
+        client.spin_in_background("events")
+        deadline = time.monotonic() + 30
+        while not client.ready():
+            if time.monotonic() > deadline:
+                raise TimeoutError("the servers did not show up")
+            time.sleep(0.05)
+        client.publish_stance(*biped_stance(step_length=0.1), stamp_ns=1_000_000_000)
+        time.sleep(1.0)
+        rng = np.random.default_rng(0)
+        counter = [10_000_000_000]
+        for batch, rate in cases:
+            coms = np.column_stack([rng.uniform(-0.1, 0.2, (batch, 2)), np.full(batch, 0.9)])
+            accelerations = np.column_stack([rng.uniform(-2, 2, (batch, 2)),
+                                             rng.uniform(-2, 2, batch)])
+            client.run("node", coms, accelerations, 50, 1.0, counter)      # warm-up
+            for target in ("echo", "node"):
+                before = cpu_seconds(servers[target].pid)
+                row = {"target": target, "points": batch, "rate_hz": rate,
+                       "load_avg_1min": round(os.getloadavg()[0], 2),
+                       **client.run(target, coms, accelerations, rate, args.seconds,
+                                    counter)}
+                row["cpu_us_per_message"] = round(
+                    (cpu_seconds(servers[target].pid) - before) / row["sent"] * 1e6, 1)
+                if target == "node":
+                    row["statuses_seen"] = sorted(client.statuses)
+                client.statuses.clear()
+                print(json.dumps(row), flush=True)
+                rows.append(row)
+    finally:
+        rclpy.try_shutdown()
+        for server in servers.values():
+            stop_server(server)
+    lines = ["# The node with CoM trajectories (issue 18)", "",
+             f"Command: `benchmarks/bench_node_trajectory.py --seconds {args.seconds:g} "
+             f"--cases {args.cases}`; every point of every message its own acceleration.",
+             "", f"Machine: {machine_line(info)}. Load average before / after: "
+             f"{' '.join(f'{x:.2f}' for x in load_before)} / "
+             f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}.", ""]
+    table = []
+    for batch, rate in cases:
+        echo = next(r for r in rows if r["target"] == "echo" and r["rate_hz"] == rate
+                    and r["points"] == batch)
+        node = next(r for r in rows if r["target"] == "node" and r["rate_hz"] == rate
+                    and r["points"] == batch)
+
+        def fmt(value):
+            return "n/a" if value is None else f"{value:.3f}"
+
+        table.append([f"{batch} points @ {rate} Hz", f"{fmt(echo['p50_ms'])} / "
+                      f"{fmt(echo['p99_ms'])}", f"{fmt(node['p50_ms'])} / {fmt(node['p99_ms'])}",
+                      f"{node['lost']} of {node['sent']} ({node['rate_achieved']} Hz sent)",
+                      f"{node['cpu_us_per_message']:.0f} / {echo['cpu_us_per_message']:.0f}",
+                      ", ".join(map(str, node["statuses_seen"]))])
+    lines += [markdown_table(["case", "echo p50 / p99 [ms]", "node p50 / p99 [ms]",
+                              "node lost", "CPU node / echo [us per message]",
+                              "statuses seen"], table)]
+    write_results("node_trajectory", {"machine": info, "rows": rows}, "\n".join(lines))
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
