@@ -490,9 +490,8 @@ def chain_distances(chains: list[np.ndarray], points: np.ndarray):
     along = np.clip(relative[..., 0] * units[..., 0] + relative[..., 1] * units[..., 1],
                     0.0, lengths)
     gaps = relative - along[..., None] * units
-    with np.errstate(over="ignore"):       # a CoM ~1e200 m out: -inf, as it should be
-        squared = np.where(valid, (gaps * gaps).sum(axis=2), np.inf)
-    outside = np.sqrt(squared.min(axis=1))
+    # hypot, not a sum of squares: a CoM 1e200 m out is that far, not inf
+    outside = np.where(valid, np.hypot(gaps[..., 0], gaps[..., 1]), np.inf).min(axis=1)
     return np.where(worst <= 0.0, -worst, -outside), degenerate
 
 
@@ -511,5 +510,4 @@ def chain_distance(vertices: np.ndarray, point: np.ndarray) -> float | None:
         return -worst
     along = np.clip(relative[:, 0] * units[:, 0] + relative[:, 1] * units[:, 1], 0.0, lengths)
     gaps = relative - along[:, None] * units
-    with np.errstate(over="ignore"):
-        return -float(np.sqrt((gaps * gaps).sum(axis=1).min()))
+    return -float(np.hypot(gaps[:, 0], gaps[:, 1]).min())

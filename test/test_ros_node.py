@@ -355,3 +355,70 @@ def test_trajectory_statuses_over_dds(client, node):
         assert points["status"].tolist() == [0, 7, 7, 7, 7]
     finally:
         set_parameters(client, method=DEFAULT_METHOD)
+
+
+def test_hostile_trajectories_over_dds_each_get_their_result(client, node):
+    """200 trajectories with NaN, inf and huge CoMs and accelerations, points without
+    transforms or accelerations, lengths 0-120, and undecodable bytes in between: every
+    decodable one gets exactly its result (one point per trajectory point, status 1 where
+    the CoM or acceleration is not finite or beyond 10^4 m/s^2), the node keeps answering
+    like the core."""
+    from rclpy.serialization import serialize_message
+    from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+    from geometry_msgs.msg import Transform, Twist
+
+    from robust_equilibrium_ros.ros import cdr
+
+    client = trajectory_client(client)
+    _, stance = publish_biped(client, step_length=0.05)
+    rng = np.random.default_rng(99)
+    hostile = np.array([np.nan, np.inf, -np.inf, 1e300, -1e12, 2e4, 0.0])
+    sent = []
+    for index in range(200):
+        n = int(rng.integers(0, 121))
+        coms = np.column_stack([rng.uniform(-0.3, 0.3, (n, 2)), np.full(n, 0.9)])
+        accelerations = rng.uniform(-3, 3, (n, 3))
+        for array in (coms, accelerations):
+            mask = rng.random(array.shape) < 0.05
+            array[mask] = rng.choice(hostile, mask.sum())
+        header = client.stamp()
+        if index % 10 == 0:                       # bytes that are no trajectory at all
+            client._trajectories.publish(bytes(rng.integers(0, 256, 40, dtype=np.uint8)))
+        if index % 3 == 0:                        # some points without transforms / accs
+            message = MultiDOFJointTrajectory()
+            message.header.stamp.sec, message.header.stamp.nanosec = header.sec, header.nanosec
+            message.header.frame_id = "world"
+            for i in range(n):
+                point = MultiDOFJointTrajectoryPoint()
+                if rng.random() < 0.8:
+                    transform = Transform()
+                    (transform.translation.x, transform.translation.y,
+                     transform.translation.z) = (float(v) for v in coms[i])
+                    point.transforms = [transform]
+                else:
+                    coms[i] = np.nan
+                if rng.random() < 0.7:
+                    twist = Twist()
+                    twist.linear.x, twist.linear.y, twist.linear.z = (
+                        float(v) for v in accelerations[i])
+                    point.accelerations = [twist]
+                else:
+                    accelerations[i] = 0.0
+                message.points.append(point)
+            client._trajectories.publish(serialize_message(message))
+        else:
+            client._trajectories.publish(cdr.encode_multidof_trajectory(header, coms,
+                                                                        accelerations))
+        bad = ~np.isfinite(coms).all(axis=1) | ~np.isfinite(accelerations).all(axis=1)
+        bad |= np.abs(np.nan_to_num(accelerations, posinf=0, neginf=0)).max(
+            axis=1, initial=0) > 1e4
+        sent.append((header, n, bad))
+    for header, n, bad in sent:
+        points = client.wait_result(header).points
+        assert len(points) == n
+        assert (points["status"][bad] == Status.INVALID_COM).all()
+        assert (points["status"][~bad] == Status.ANSWERED).all()
+    good = client.wait_result(client.send_trajectory(COMS, TRAJECTORY_ACCELERATIONS))
+    np.testing.assert_array_equal(good.points["margin"],
+                                  dynamic_core(stance, COMS, TRAJECTORY_ACCELERATIONS).margin)
+    assert node.engine.counters.undecodable_trajectories >= 20
