@@ -50,6 +50,7 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -58,7 +59,7 @@ from .contacts import as_float_array
 from .errors import EquilibriumError
 from .kernel import TraceStatus
 from .polygon import MIN_EDGE_LENGTH, SupportPolygon
-from .solvers import LPStatus, solve_lp
+from .solvers import LinearProgram, LPStatus, solve_lp
 from .tracing import MAX_VERTEX_DISTANCE, PIVOTS_PER_COLUMN, SupportSystem, trace_system
 from .wrench import WrenchModel, wrench_of_forces
 
@@ -163,6 +164,10 @@ class DynamicWrench:
     @property
     def weight(self) -> float:
         return self.mass * self.gravity
+
+    @cached_property
+    def _alpha_lp(self) -> LinearProgram:
+        return _alpha_program(self.V)
 
     # ------------------------------------------------------------------ CoM region
     def net_force(self, acceleration: np.ndarray) -> np.ndarray:
@@ -270,17 +275,18 @@ class DynamicWrench:
     def max_acceleration(self, com: np.ndarray, direction: np.ndarray) -> float:
         """The LP of the module docstring; call only where a = 0 is feasible. Returns
         alpha* >= 0, inf when unbounded, -1.0 when no alpha >= 0 is feasible."""
-        V, W = self.V, self.weight
+        W = self.weight
         arm = com - self.origin
         static = self.robust.copy()
         static[2] += W
         static[3] += arm[1] * W
         static[4] += -arm[0] * W
         column = np.concatenate([direction, np.cross(arm, direction)]) / self.gravity
-        A = np.hstack([V, -column[:, None]])
-        cost = np.zeros(A.shape[1])
-        cost[-1] = -1.0
-        solution = solve_lp(cost, A_eq=A, b_eq=static / W)
+        lp = self._alpha_lp
+        rows = np.arange(6)
+        lp.set_coefficients(rows, self.V.shape[1], -column)
+        lp.set_row_bounds(rows, static / W, static / W)
+        solution = lp.solve()
         if solution.status == LPStatus.UNBOUNDED:
             return float("inf")
         if solution.status == LPStatus.INFEASIBLE:
@@ -288,6 +294,15 @@ class DynamicWrench:
         if solution.status != LPStatus.OPTIMAL:
             raise EquilibriumError(f"max_acceleration: LP failed ({solution.status.value})")
         return max(float(solution.x[-1]), 0.0)
+
+
+def _alpha_program(V: np.ndarray) -> LinearProgram:
+    """The persistent LP of max_acceleration: columns beta' (k m) and alpha, cost -alpha;
+    each call writes alpha's column and the right-hand side, and re-solves warm."""
+    A = np.hstack([V, np.ones((6, 1))])          # alpha's column is set per call
+    cost = np.zeros(A.shape[1])
+    cost[-1] = -1.0
+    return LinearProgram(cost, A, np.zeros(6), np.zeros(6))
 
 
 class RegionCache:

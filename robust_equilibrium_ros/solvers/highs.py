@@ -78,6 +78,11 @@ class HighsModel:
         self._highs.changeRowsBounds(rows.size, rows, _finite(np.asarray(row_lower, float)),
                                      _finite(np.asarray(row_upper, float)))
 
+    def set_coefficients(self, rows, column: int, values) -> None:
+        """A[rows, column] = values (the rest of the column unchanged)."""
+        for row, value in zip(rows, values):
+            self._highs.changeCoeff(int(row), int(column), float(value))
+
     def set_cost(self, columns, cost) -> None:
         columns = np.asarray(columns, dtype=np.int32)
         self._highs.changeColsCost(columns.size, columns, np.asarray(cost, float))

@@ -40,6 +40,10 @@ class LinearProgram:
     def set_cost(self, columns, cost) -> None:
         self._impl.set_cost(columns, cost)
 
+    def set_coefficients(self, rows, column: int, values) -> None:
+        """Change A[rows, column]; the model stays warm for the next solve."""
+        self._impl.set_coefficients(rows, column, values)
+
     def solve(self) -> LPSolution:
         self.solves += 1
         return self._impl.solve()
