@@ -78,6 +78,11 @@ class HighsModel:
         self._highs.changeRowsBounds(rows.size, rows, _finite(np.asarray(row_lower, float)),
                                      _finite(np.asarray(row_upper, float)))
 
+    def set_coefficients(self, rows, column: int, values) -> None:
+        """A[rows, column] = values (the rest of the column unchanged)."""
+        for row, value in zip(rows, values):
+            self._highs.changeCoeff(int(row), int(column), float(value))
+
     def set_tolerances(self, feasibility: float) -> None:
         for option in ("primal_feasibility_tolerance", "dual_feasibility_tolerance"):
             self._highs.setOptionValue(option, float(feasibility))
