@@ -403,3 +403,42 @@ def test_margin_kernel_refuses_a_singular_basis():
     arguments["rows"] = np.ascontiguousarray(np.tile(np.ones(6), (12, 1)))
     with pytest.raises(ValueError, match="basis"):
         _kernel.margin_simplex(*arguments.values())
+
+
+def test_another_emax_than_the_models_is_decided_by_the_lp_and_matches_the_reference():
+    rng = np.random.default_rng(77)
+    stance = random_rectangles_stance(rng, contacts=2, friction=0.5).contact_set()
+    model = build_model(stance, "pp", 8, emax=0.0)
+    xy = stance.points[:, :2]
+    coms = np.column_stack([rng.uniform(xy.min(axis=0), xy.max(axis=0), (30, 2)),
+                            np.full(30, 1.0)])
+    emax = 3.0
+    for com in coms:
+        margin = reference_margin(stance, 8, com, None)
+        forces = model.contact_forces(com, emax=emax)
+        if abs(margin - emax) > 1e-7:
+            assert (forces is not None) == (margin > emax)
+        if forces is not None:
+            assert residuals(stance, forces, com, None, emax, 8)[2] >= SLACK
+            assert np.sum(forces ** 2) == pytest.approx(
+                reference_qp(stance, 8, com, None, emax)[1], rel=1e-6)
+
+
+def test_outer_and_certified_models_give_forces_in_their_own_pyramids():
+    """outer: the pyramid circumscribing the true cone (mu / cos(pi / m)); certified: the
+    inner pyramid with the generators it answered from (stats.generators_used)."""
+    stance = flat_biped(friction=0.4).contact_set()
+    com = np.array([0.08, 0.0, 0.9])
+    outer = build_model(stance, "pp", 4, linearization="outer")
+    widened = ContactSet(stance.points, stance.normals, friction=0.4 / np.cos(np.pi / 4),
+                         tangents=stance.tangents)
+    forces = outer.contact_forces(com)
+    assert residuals(widened, forces, com, None, 0.0, 4)[2] >= SLACK
+    assert np.sum(forces ** 2) == pytest.approx(reference_qp(widened, 4, com, None, 0.0)[1],
+                                                rel=1e-6)
+    certified = build_model(stance, "pp", 8, linearization="certified", tolerance=1e-3)
+    m = certified.stats.generators_used
+    forces = certified.contact_forces(com)
+    assert residuals(stance, forces, com, None, 0.0, m)[2] >= SLACK
+    assert np.sum(forces ** 2) == pytest.approx(reference_qp(stance, m, com, None, 0.0)[1],
+                                                rel=1e-6)
