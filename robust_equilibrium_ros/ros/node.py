@@ -3,12 +3,15 @@
 Topics (all relative to the node, remappable; wire contract in msg_defs/):
 
 - ``~/contacts``  geometry_msgs/PoseArray, in, reliable, volatile or transient local: the
-  stance.
+  stance (contacts_input.py: how both are matched without a QoS warning).
 - ``~/query``     geometry_msgs/PoseArray, in: a CoM batch.
 - ``~/result``    sensor_msgs/PointCloud2, out: exactly one per query, header copied, the
   answering stance's stamp in every point.
 - ``~/support_polygon`` geometry_msgs/PolygonStamped, out, transient local.
-- ``~/markers``   visualization_msgs/MarkerArray, out, only with ``markers: true``.
+- ``~/stance``    geometry_msgs/PoseArray, out, transient local: the stance the node answers
+  on, the very message received on ~/contacts, republished when it changes.
+- ``~/markers``   visualization_msgs/MarkerArray, out, only with ``markers: true`` (advertised
+  from start-up, or from when the parameter is set).
 - ``/diagnostics`` diagnostic_msgs/DiagnosticArray, out, every ``diagnostics_period``.
 
 The hot topics are subscribed raw and decoded with numpy (cdr.py): rclpy message objects
@@ -26,36 +29,22 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point32, PolygonStamped, PoseArray
-from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
-                       qos_policy_name_from_kind)
+from rclpy.qos import qos_policy_name_from_kind
 from sensor_msgs.msg import PointCloud2
 from visualization_msgs.msg import MarkerArray
 
 from ..polygon import SupportPolygon
 from . import markers, params
+from .contacts_input import ContactsInput
 from .engine import EquilibriumEngine, Stance, Status
+from .qos import latched_qos, stream_qos
 
 NODE_NAME = "robust_equilibrium"
 LOG_INTERVAL = 1.0     # [s] a repeated log message is printed at most this often
 MARKER_PERIOD = 0.1    # [s] ~/markers at most this often (Marker objects cost ~us per CoM)
-
-
-def stream_qos(depth: int) -> QoSProfile:
-    """Queries and results: reliable, volatile, ``depth`` deep."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
-
-
-def latched_qos(depth: int = 1) -> QoSProfile:
-    """The stance and its polygon: a late joiner (or a restarted node) gets the last one."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class EquilibriumNode(Node):
@@ -74,12 +63,15 @@ class EquilibriumNode(Node):
         self._polygons = self.create_publisher(PolygonStamped, "~/support_polygon",
                                                latched_qos())
         self._polygon: SupportPolygon | None = None  # the last one published
-        self._markers = None  # created when the markers parameter is first true
+        self._stances = self.create_publisher(PoseArray, "~/stance", latched_qos())
+        self._markers = None  # advertised once the markers parameter is true (start-up on)
         self._markers_due = False
+        self._advertise_markers()
         self._diagnostics = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_subscription(PoseArray, "~/query", self._on_query,
                                  stream_qos(config.qos_depth), raw=True)
-        self._subscribe_contacts(config.qos_depth)
+        self._contacts = ContactsInput(self, config.qos_depth, self._on_contacts,
+                                       self._on_incompatible_contacts_qos)
         self._diagnostics_window = (time.monotonic(), 0)
         self.create_timer(config.diagnostics_period, self._publish_diagnostics)
         # a polygon refined by the last queries of a burst is published even if no query
@@ -89,25 +81,6 @@ class EquilibriumNode(Node):
             f"ready: method {config.method}, frame {config.frame_id or '(any)'}, "
             f"{config.generators_per_contact} generators, mu {config.friction_coefficient}, "
             f"mass {config.mass} kg, emax {config.force_error_bound} N")
-
-    def _subscribe_contacts(self, depth: int) -> None:
-        """Two subscriptions of ~/contacts, because DDS durability matching is one-way.
-
-        A volatile reliable subscription matches volatile and transient-local publishers,
-        but only a transient-local subscription is sent the sample a transient-local
-        publisher stored before the match (what a restarted node needs). So the node has
-        both; a sample of a transient-local publisher comes through both and the engine
-        drops the second copy (engine.TwinFilter). A volatile publisher is, as DDS says,
-        incompatible with the transient-local one: expected, so not logged.
-        """
-        self.create_subscription(
-            PoseArray, "~/contacts", lambda data: self._on_contacts(data, "live"),
-            stream_qos(depth), raw=True, event_callbacks=SubscriptionEventCallbacks(
-                incompatible_qos=self._on_incompatible_contacts_qos))
-        self.create_subscription(
-            PoseArray, "~/contacts", lambda data: self._on_contacts(data, "latched"),
-            latched_qos(depth), raw=True,
-            event_callbacks=SubscriptionEventCallbacks(incompatible_qos=lambda event: None))
 
     # ------------------------------------------------------------------ callbacks
     def _on_query(self, data: bytes) -> None:
@@ -123,6 +96,8 @@ class EquilibriumNode(Node):
     def _on_contacts(self, data: bytes, source: str) -> None:
         try:
             if self.engine.on_contacts(data, source) is not None:
+                # before its polygon: a client that sees the polygon finds the stance
+                self._stances.publish(bytes(data))
                 self._publish_polygon(self.engine.polygon_due(time.monotonic(), True))
         except Exception as error:  # noqa: BLE001
             self._log("error", f"contacts callback: {type(error).__name__}: {error}")
@@ -135,6 +110,7 @@ class EquilibriumNode(Node):
     def _on_parameters_set(self, parameters) -> None:
         if self.engine.reconfigure(params.read(self)):
             self._publish_polygon(self.engine.polygon_due(time.monotonic(), True))
+        self._advertise_markers()
         changed = ", ".join(f"{p.name}={p.value}" for p in parameters)
         self.get_logger().info(f"parameters set: {changed}")
 
@@ -162,9 +138,14 @@ class EquilibriumNode(Node):
         self._polygon = polygon
         self._markers_due = True
 
-    def _publish_markers(self) -> None:
-        if self._markers is None:
+    def _advertise_markers(self) -> None:
+        """~/markers exists once the markers parameter is true (``ros2 topic list`` at
+        start-up shows it; RViz can subscribe before the first stance)."""
+        if self.engine.config.markers and self._markers is None:
             self._markers = self.create_publisher(MarkerArray, "~/markers", 1)
+            self._markers_due = True  # an empty array at once: RViz clears old markers
+
+    def _publish_markers(self) -> None:
         stance = self.engine.stance
         frame = stance.header.frame_id if stance is not None else self.engine.config.frame_id
         height = float(stance.poses[:, 2].min()) if stance is not None and len(
@@ -218,6 +199,7 @@ class EquilibriumNode(Node):
             "undecodable_queries": counters.undecodable_queries,
             "undecodable_contacts": counters.undecodable_contacts,
             "contacts_twins_dropped": counters.twin_contacts,
+            "contacts_repeats_dropped": counters.repeated_contacts,
         }
         values.update({f"points_status_{s.value}_{s.name.lower()}": int(counters.statuses[s])
                        for s in Status})
@@ -239,7 +221,9 @@ class EquilibriumNode(Node):
         self._last_logged[key] = now
         # one call per severity: rclpy refuses two severities from one call site
         logger = self.get_logger()
-        if level == "info":
+        if level == "debug":
+            logger.debug(message)
+        elif level == "info":
             logger.info(message)
         elif level == "warn":
             logger.warning(message)
