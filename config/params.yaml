@@ -45,6 +45,10 @@
     # Minimum time [s] between republications of a support polygon that queries refined
     # (ip/ipr learn it incrementally); 0 = publish only when the stance or model changes.
     polygon_update_period: 0.1
+    # Add a force_margin float64 field [N] to every result point: the largest emax at which
+    # that CoM is still balanced (negative: not even at emax 0; NaN: the point has no
+    # answer). The other fields keep their offsets. Costs ~1-10 us per CoM (one small LP).
+    report_force_margin: false
     # Publish ~/markers (visualization_msgs/MarkerArray) for RViz: the polygon and the last
     # query's CoMs coloured by verdict and margin, at most 10 Hz.
     markers: false

@@ -31,6 +31,17 @@
 #   };
 # is_dense is true when every status is 0.
 #
+# With the parameter report_force_margin (default false) every point has one more field,
+# the others keeping their offsets; point_step 56 (struct Point above, then double
+# force_margin at 48):
+#   force_margin    48      FLOAT64 (8)      the largest emax [N] (Section V's force-
+#                                            tracking error bound) at which the CoM is
+#                                            still balanced; < 0: not balanced even at
+#                                            emax 0 (-value = the apex shift against the
+#                                            normals it would take); +inf: every emax;
+#                                            -inf: none; NaN for any status but 0.
+#                                            Balanced at the node's emax iff >= emax.
+#
 # Which stance answered: stances (~/contacts) and queries (~/query) travel on different
 # topics, so a query sent right after a new stance may be handled before the node got that
 # stance. Compare (stance_sec, stance_nanosec) with the header.stamp of the stance you

@@ -262,3 +262,31 @@ def test_big_endian_pose_array_decodes():
     assert view.header == cdr.Header(3, 4, "odom")
     np.testing.assert_array_equal(view.poses, poses)
     assert view.header_bytes == little[:len(view.header_bytes)]
+
+
+def test_result_cloud_with_force_margin_reads_in_rclpy_and_keeps_the_old_offsets():
+    """The report_force_margin layout: rclpy reads it (fields, step, data: its own
+    serializer leaves padding bytes uninitialized, so bytes are compared field by field);
+    the old fields keep their offsets."""
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import PointCloud2
+
+    coms = np.array([[0.1, 0.2, 0.9], [0.3, -0.1, 0.8]])
+    equilibrium, margin = np.array([1, 0], dtype=np.uint8), np.array([0.05, -0.02])
+    status, force = np.array([0, 0], dtype=np.uint8), np.array([12.5, -3.25])
+    ours = cdr.encode_result_cloud(cdr.Header(3, 4, "world"), coms, equilibrium, margin,
+                                   status, (5, 6), force)
+    cloud = deserialize_message(ours, PointCloud2)
+    assert cloud.header.frame_id == "world" and cloud.is_dense
+    assert [(f.name, f.offset, f.datatype, f.count) for f in cloud.fields] == \
+        [(name, offset, datatype, 1)
+         for name, offset, datatype, _ in cdr.RESULT_FIELDS_WITH_FORCE_MARGIN]
+    assert (cloud.point_step, cloud.row_step, cloud.width) == (56, 112, 2)
+    raw = np.frombuffer(bytes(cloud.data), dtype=np.uint8).reshape(2, 56)
+    assert np.array_equal(raw[:, 48:56].copy().view("<f8").ravel(), force)
+    assert np.array_equal(raw[:, 32:40].copy().view("<f8").ravel(), margin)
+    assert np.array_equal(raw[:, 0:8].copy().view("<f8").ravel(), coms[:, 0])
+    decoded = cdr.decode_result_cloud(ours).points
+    assert np.array_equal(decoded["force_margin"], force)
+    assert [f[:2] for f in cdr.RESULT_FIELDS_WITH_FORCE_MARGIN[:-1]] == \
+        [f[:2] for f in cdr.RESULT_FIELDS]

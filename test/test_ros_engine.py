@@ -155,3 +155,36 @@ def test_a_repeated_stance_is_logged_at_debug_level_and_a_new_one_at_info():
     del logged[:]
     assert engine.on_contacts(stance_bytes(stamp=7, step_length=0.2), "live") is not None
     assert [level for level, _ in logged] == ["info"]
+
+
+def test_report_force_margin_adds_the_field_and_keeps_every_other_byte():
+    """report_force_margin: the points gain force_margin [N] at byte 48 (= the core's
+    force_margin on that stance, NaN for an invalid CoM); every other field keeps its
+    offset and value, so a reader by offset or by name of the old layout still works."""
+    coms = np.vstack([COMS, [[np.nan, 0.0, 1.0]]])
+    plain, with_margin = engine(), engine(report_force_margin=True)
+    for e in (plain, with_margin):
+        e.on_contacts(stance_bytes())
+    old = answer(plain, query_bytes(coms)).points
+    new_bytes = with_margin.on_query(query_bytes(coms))
+    cloud = deserialize_message(new_bytes, PointCloud2)     # valid for rclpy too
+    assert cloud.point_step == 56
+    offsets = {field.name: field.offset for field in cloud.fields}
+    assert offsets["force_margin"] == 48
+    assert all(offsets[name] == offset for name, offset, _, _ in cdr.RESULT_FIELDS)
+    new = cdr.decode_result_cloud(new_bytes).points
+    for name, _, _, _ in cdr.RESULT_FIELDS:
+        assert np.array_equal(new[name], old[name], equal_nan=True), name
+    points, normals, tangents = biped_stance()
+    model = build_model(ContactSet(points, normals, tangents=tangents), DEFAULT_METHOD, 8)
+    expected = model.force_margin(COMS)
+    assert np.allclose(new["force_margin"][:-1], expected, rtol=0, atol=1e-9)
+    assert np.isnan(new["force_margin"][-1]) and new["status"][-1] == Status.INVALID_COM
+    assert ((new["force_margin"][:-1] >= 0) == new["equilibrium"][:-1].astype(bool)).all()
+
+
+def test_report_force_margin_before_any_stance_is_nan():
+    e = engine(report_force_margin=True)
+    points = cdr.decode_result_cloud(e.on_query(query_bytes())).points
+    assert np.isnan(points["force_margin"]).all()
+    assert (points["status"] == Status.NO_STANCE).all()

@@ -43,6 +43,16 @@ RESULT_DTYPE = np.dtype({"names": [f[0] for f in RESULT_FIELDS],
                          "formats": [f[3] for f in RESULT_FIELDS],
                          "offsets": [f[1] for f in RESULT_FIELDS],
                          "itemsize": RESULT_POINT_STEP})
+#: ``report_force_margin``: the same points plus force_margin float64 [N] at byte 48
+#: (every other field keeps its offset; a reader by name finds the new one)
+FORCE_MARGIN_FIELD = ("force_margin", 48, 8, "<f8")
+RESULT_FIELDS_WITH_FORCE_MARGIN = RESULT_FIELDS + (FORCE_MARGIN_FIELD,)
+RESULT_POINT_STEP_WITH_FORCE_MARGIN = 56  # [bytes]
+RESULT_DTYPE_WITH_FORCE_MARGIN = np.dtype({
+    "names": [f[0] for f in RESULT_FIELDS_WITH_FORCE_MARGIN],
+    "formats": [f[3] for f in RESULT_FIELDS_WITH_FORCE_MARGIN],
+    "offsets": [f[1] for f in RESULT_FIELDS_WITH_FORCE_MARGIN],
+    "itemsize": RESULT_POINT_STEP_WITH_FORCE_MARGIN})
 _POSE_DOUBLES = 7  # position x y z, orientation x y z w
 _MAX_FRAME_ID = 1 << 16  # longer frame ids mean garbage bytes, not a frame name
 
@@ -231,11 +241,11 @@ def encode_pose_array(header: Header | bytes, poses: np.ndarray) -> bytes:
     return b"".join(parts)
 
 
-def _result_fields_bytes() -> bytes:
+def _result_fields_bytes(fields=RESULT_FIELDS) -> bytes:
     """The constant ``fields`` sequence of the result cloud (starts 4-aligned)."""
-    parts = [struct.pack("<I", len(RESULT_FIELDS))]
+    parts = [struct.pack("<I", len(fields))]
     length = _PAYLOAD + 4  # any 4-aligned start gives the same bytes
-    for name, offset, datatype, _ in RESULT_FIELDS:
+    for name, offset, datatype, _ in fields:
         raw = name.encode() + b"\x00"
         block = struct.pack("<I", len(raw)) + raw
         block += _pad(length + len(block), 4) + struct.pack("<IB", offset, datatype)
@@ -247,11 +257,13 @@ def _result_fields_bytes() -> bytes:
 
 #: The constant ``fields`` block (also for the C kernel that writes whole result clouds).
 RESULT_FIELDS_BYTES = _result_fields_bytes()
+RESULT_FIELDS_BYTES_WITH_FORCE_MARGIN = _result_fields_bytes(RESULT_FIELDS_WITH_FORCE_MARGIN)
 
 
 def encode_result_cloud(header: Header | bytes, coms: np.ndarray, equilibrium: np.ndarray,
                         margin: np.ndarray, status: np.ndarray,
-                        stance: tuple[int, int] = (0, 0)) -> bytes:
+                        stance: tuple[int, int] = (0, 0),
+                        force_margin: np.ndarray | None = None) -> bytes:
     """Serialize the node's result ``PointCloud2`` (height 1, width n, one point per CoM).
 
     Args:
@@ -262,10 +274,16 @@ def encode_result_cloud(header: Header | bytes, coms: np.ndarray, equilibrium: n
         status: (n,) uint8 status codes (see msg_defs/EquilibriumResult.msg).
         stance: (sec, nanosec) stamp of the stance that answered, (0, 0) for none; the
             same for every point (sec is stored modulo 2^32 like a uint32).
+        force_margin: None, or (n,) float64 [N] (``report_force_margin``): the points
+            gain the field ``force_margin`` at byte 48 (RESULT_FIELDS_WITH_FORCE_MARGIN).
     """
     head = encode_header(header) if isinstance(header, Header) else bytes(header)
     n = len(coms)
-    points = np.zeros(n, dtype=RESULT_DTYPE)
+    extended = force_margin is not None
+    dtype = RESULT_DTYPE_WITH_FORCE_MARGIN if extended else RESULT_DTYPE
+    step = RESULT_POINT_STEP_WITH_FORCE_MARGIN if extended else RESULT_POINT_STEP
+    fields = RESULT_FIELDS_BYTES_WITH_FORCE_MARGIN if extended else RESULT_FIELDS_BYTES
+    points = np.zeros(n, dtype=dtype)
     if n:
         coms = np.asarray(coms, dtype=float).reshape(n, 3)
         points["x"], points["y"], points["z"] = coms[:, 0], coms[:, 1], coms[:, 2]
@@ -274,17 +292,19 @@ def encode_result_cloud(header: Header | bytes, coms: np.ndarray, equilibrium: n
         points["status"] = status
         points["stance_sec"] = stance[0] & 0xFFFFFFFF
         points["stance_nanosec"] = stance[1] & 0xFFFFFFFF
+        if extended:
+            points["force_margin"] = force_margin
     is_dense = bool(n == 0 or not np.any(points["status"]))
     return b"".join((
-        head, _pad(len(head), 4), struct.pack("<II", 1, n), RESULT_FIELDS_BYTES,
-        struct.pack("<?xxxIII", False, RESULT_POINT_STEP, RESULT_POINT_STEP * n,
-                    RESULT_POINT_STEP * n),
+        head, _pad(len(head), 4), struct.pack("<II", 1, n), fields,
+        struct.pack("<?xxxIII", False, step, step * n, step * n),
         points.tobytes(), struct.pack("<?", is_dense)))
 
 
 @dataclass(frozen=True)
 class ResultCloud:
-    """A decoded result cloud: header and an (n,) structured array of RESULT_DTYPE."""
+    """A decoded result cloud: header and an (n,) structured array of RESULT_DTYPE (or
+    RESULT_DTYPE_WITH_FORCE_MARGIN when the node reports force margins)."""
 
     header: Header
     points: np.ndarray
@@ -309,7 +329,11 @@ def decode_result_cloud(data: bytes) -> ResultCloud:
         datatype = data[offset]
         field_count, offset = _read_u32(data, offset + 1, order)
         fields.append((name, field_offset, datatype))
-    if fields != [f[:3] for f in RESULT_FIELDS] or order != "<":
+    if fields == [f[:3] for f in RESULT_FIELDS] and order == "<":
+        dtype, step = RESULT_DTYPE, RESULT_POINT_STEP
+    elif fields == [f[:3] for f in RESULT_FIELDS_WITH_FORCE_MARGIN] and order == "<":
+        dtype, step = RESULT_DTYPE_WITH_FORCE_MARGIN, RESULT_POINT_STEP_WITH_FORCE_MARGIN
+    else:
         raise CdrError(f"not an equilibrium result layout: {fields}")
     if offset + 1 > len(data):
         raise CdrError("truncated after fields")
@@ -318,9 +342,9 @@ def decode_result_cloud(data: bytes) -> ResultCloud:
     _row_step, offset = _read_u32(data, offset, order)
     size, offset = _read_u32(data, offset, order)
     n = height * width
-    if point_step != RESULT_POINT_STEP or size != n * point_step or offset + size > len(data):
+    if point_step != step or size != n * point_step or offset + size > len(data):
         raise CdrError(f"data of {size} bytes does not hold {n} points of {point_step}")
     if offset + size + 1 > len(data):
         raise CdrError("truncated: no is_dense byte after the data")
-    points = np.frombuffer(data, dtype=RESULT_DTYPE, count=n, offset=offset).copy()
+    points = np.frombuffer(data, dtype=dtype, count=n, offset=offset).copy()
     return ResultCloud(header, points)

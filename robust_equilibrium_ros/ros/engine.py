@@ -272,7 +272,9 @@ class EquilibriumEngine:
         to); that is counted and logged.
         """
         started = time.perf_counter()
-        result = self._answer_on_polygon(data)
+        # the C one-call answer writes the 48-byte layout; force margins take the
+        # Python path (the same bytes plus the field, test_ros_engine)
+        result = None if self.config.report_force_margin else self._answer_on_polygon(data)
         if result is not None:
             self.counters.record_latency(time.perf_counter() - started)
             self.counters.queries += 1
@@ -292,7 +294,25 @@ class EquilibriumEngine:
         stamp = self.stance.stamp if self.stance is not None else (0, 0)
         self._last_answer = Answer(header, coms, equilibrium, margin, status)
         self.counters.count(status)
-        return cdr.encode_result_cloud(header_bytes, coms, equilibrium, margin, status, stamp)
+        force_margin = (self._force_margins(header, coms, status)
+                        if self.config.report_force_margin else None)
+        return cdr.encode_result_cloud(header_bytes, coms, equilibrium, margin, status, stamp,
+                                       force_margin)
+
+    def _force_margins(self, header: cdr.Header, coms: np.ndarray,
+                       status: np.ndarray) -> np.ndarray:
+        """``report_force_margin``: model.force_margin [N] of every answered point (status
+        0), NaN elsewhere; a failure is logged and leaves NaN (the verdicts stand)."""
+        values = np.full(len(coms), np.nan)
+        answered = status == _ANSWERED
+        if self.stance is None or not answered.any():
+            return values
+        try:
+            values[answered] = self.stance.model.force_margin(coms[answered])
+        except Exception as error:  # noqa: BLE001 - the verdicts are answered already
+            self._log("error", f"force_margin failed ({type(error).__name__}: {error}), "
+                      f"query {header.sec}.{header.nanosec:09d}: NaN")
+        return values
 
     def _answer_on_polygon(self, data: bytes) -> bytes | None:
         """The whole answer in one C call when the stance has a fixed polygon (pp, qf,

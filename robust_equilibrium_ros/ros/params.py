@@ -147,6 +147,10 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("polygon_update_period", 0.1, "Minimum time [s] between republications of a "
               "polygon that queries refined (ip/ipr); 0 = only on stance change",
               0.0, 3600.0),
+    ParamSpec("report_force_margin", False, "Add a force_margin float64 field [N] to every "
+              "result point: the largest emax at which that CoM is still balanced "
+              "(negative: not balanced even at emax 0; NaN where the point has no answer); "
+              "the other fields keep their offsets"),
     ParamSpec("markers", False, "Publish ~/markers (visualization_msgs/MarkerArray) for "
               "RViz: the polygon and the last query's CoMs, at most 10 Hz"),
     ParamSpec("executor", "events", "rclpy executor of equilibrium_node: "
