@@ -20,6 +20,8 @@ Usage:
     python benchmarks/bench_node_latency.py --short    # 3 s per case, quick sanity run
     python benchmarks/bench_node_latency.py --first-query-only
     python benchmarks/bench_node_latency.py --method pp,ipr --cases 100@1000,1000@1000,100@100
+    python benchmarks/bench_node_latency.py --method pp,pp+report_force_margin:=true \
+        --cases 100@1000 --no-first-query --output node_latency_force_margin
 Results: benchmarks/results/node_latency.md (and .json).
 """
 from __future__ import annotations
@@ -167,6 +169,27 @@ class LatencyClient(BenchClient):
                 "max_ms": float(trips.max()) if trips.size else None}
 
 
+def split_variant(method: str | None) -> tuple[str | None, list[str]]:
+    """``--method`` entries may carry node parameters after '+':
+    ``pp+report_force_margin:=true`` -> ("pp", ["report_force_margin:=true"])."""
+    if not method:
+        return method, []
+    name, *extras = method.split("+")
+    return name or None, extras
+
+
+def variant_config(method: str | None, **fixed) -> NodeConfig:
+    """The NodeConfig of a ``--method`` entry (its '+' parameters parsed as YAML would)."""
+    name, extras = split_variant(method)
+    values = dict(fixed, method=name or NodeConfig().method)
+    for extra in extras:
+        key, value = extra.split(":=", 1)
+        default = getattr(NodeConfig(), key)
+        values[key] = (value.lower() == "true") if isinstance(default, bool) \
+            else type(default)(value)
+    return NodeConfig(**values)
+
+
 def start_servers(executor_kind: str, method: str | None) -> list[subprocess.Popen]:
     """The echo node, equilibrium_node (started like a user would) and the sink node, all
     kept alive so that each case measures them back to back under the same machine load."""
@@ -177,8 +200,11 @@ def start_servers(executor_kind: str, method: str | None) -> list[subprocess.Pop
     node = [str(BIN / "equilibrium_node"), "--ros-args", "--params-file",
             str(ROOT / "config" / "params.yaml"), "-p", f"executor:={executor_kind}",
             "-p", f"qos_depth:={QOS_DEPTH}", "-p", "max_batch_size:=100000"]
+    method, extras = split_variant(method)
     if method:
         node += ["-p", f"method:={method}"]
+    for extra in extras:
+        node += ["-p", extra]
     log = open(NODE_LOG, "a") if NODE_LOG else subprocess.DEVNULL  # noqa: SIM115
     return [subprocess.Popen(command, stdout=subprocess.PIPE if name == "sink"
                              else subprocess.DEVNULL,
@@ -401,7 +427,7 @@ def engine_costs(method: str, cases, seconds: float = 2.0) -> list[dict]:
     """``engine.on_query`` alone, in this process, on the latency run's stance and CoMs:
     back to back (warm caches) and paced at each case's rate (cold caches between queries,
     as in the node). The engine's share of the node's CPU per message."""
-    engine = EquilibriumEngine(NodeConfig(method=method, max_batch_size=100000))
+    engine = EquilibriumEngine(variant_config(method, max_batch_size=100000))
     points, normals, tangents = biped_stance(step_length=0.1)
     engine.on_contacts(cdr.encode_pose_array(cdr.Header(1, 0, "world"),
                                              contact_poses(points, normals, tangents)))
@@ -600,7 +626,8 @@ def main() -> int:
                         choices=("single_threaded", "events"),
                         help="of all three processes (default: the node's default)")
     parser.add_argument("--method", default=None,
-                        help="override config/params.yaml; comma-separated: each in turn")
+                        help="override config/params.yaml; comma-separated: each in turn; "
+                             "'+name:=value' adds node parameters (pp+report_force_margin:=true)")
     parser.add_argument("--cases", default="1@100,100@100,1000@100,1@1000,100@1000,1000@1000",
                         help="comma-separated BATCH@RATE_HZ")
     parser.add_argument("--output", default=None,

@@ -143,25 +143,55 @@ static int margin_one(const double *rows, Py_ssize_t M, const double *shift, con
     return MARGIN_GAVE_UP;
 }
 
+/* the cached optimal basis whose vertex gives w the lowest w . y: the best start (the
+ * optimum is the lowest w . y over all vertices, so the cached argmin is usually it) */
+static void margin_best_start(const double *w, const int64_t *cache_bases,
+                              const double *cache_inverses, Py_ssize_t count,
+                              int64_t *basis, double *inverse)
+{
+    /* the current basis (the previous wrench's optimum) unless a cached one is lower */
+    Py_ssize_t best = -1;
+    double lowest = 0.0;
+    for (int i = 0; i < 6; ++i) lowest += w[i] * inverse[6 * i];
+    for (Py_ssize_t v = 0; v < count; ++v) {
+        const double *inv = cache_inverses + 36 * v;
+        double value = 0.0;
+        for (int i = 0; i < 6; ++i) value += w[i] * inv[6 * i];       /* w . B^-1 e_0 */
+        if (value < lowest - 1e-12 * (fabs(lowest) + 1.0)) {
+            best = v;
+            lowest = value;
+        }
+    }
+    if (best < 0) return;
+    memcpy(basis, cache_bases + 5 * best, 5 * sizeof(int64_t));
+    memcpy(inverse, cache_inverses + 36 * best, 36 * sizeof(double));
+}
+
 const char margin_simplex_doc[] =
-"margin_simplex(rows, shift, wrenches, basis, inverse, margins, status, max_pivots)\n"
-"    -> pivots\n\n"
+"margin_simplex(rows, shift, wrenches, basis, inverse, margins, status, max_pivots,\n"
+"               cache_bases, cache_inverses, cache_count) -> pivots\n\n"
 "The force-margin LP of each wrench (module comment of _margin_kernel.c). rows: (M, 6)\n"
 "float64, the generators' wrenches g_j; shift: (6,) u; wrenches: (n, 6). basis: (5,)\n"
 "int64 row indices and inverse: (6, 6) = [u; rows[basis]]^-1, updated in place (the warm\n"
 "start of the next call). margins: (n,) float64 receives e* (where status is 0);\n"
 "status: (n,) int64 receives 0 optimal, 1 unbounded below (e* = -inf), 2 gave up\n"
-"(max_pivots or a singular basis: solve that one elsewhere).";
+"(max_pivots or a singular basis: solve that one elsewhere).\n"
+"cache_bases: (C, 5) int64, cache_inverses: (C, 36) float64, cache_count: (1,) int64:\n"
+"optimal bases seen so far (the first cache_count rows); each wrench starts from the\n"
+"cached basis whose vertex gives it the lowest objective, and an optimum reached by\n"
+"pivots is appended while there is room (updated in place).";
 
 PyObject *margin_simplex(PyObject *self, PyObject *args)
 {
-    PyObject *objects[7];
+    PyObject *objects[10];
     Py_ssize_t max_pivots;
     (void)self;
-    if (!PyArg_ParseTuple(args, "OOOOOOOn", &objects[0], &objects[1], &objects[2],
-                          &objects[3], &objects[4], &objects[5], &objects[6], &max_pivots))
+    if (!PyArg_ParseTuple(args, "OOOOOOOnOOO", &objects[0], &objects[1], &objects[2],
+                          &objects[3], &objects[4], &objects[5], &objects[6], &max_pivots,
+                          &objects[7], &objects[8], &objects[9]))
         return NULL;
-    Py_buffer views[7];
+    Py_buffer views[10];
+    Py_ssize_t capacity = 0;
     int got = 0;
     Py_ssize_t M = 0, n = 0;
     PyObject *result = NULL;
@@ -187,6 +217,15 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
     got = 6;
     if (!kernel_buffer(objects[6], "status", 'q', 1, n, 0, 1, &views[6], NULL)) goto release;
     got = 7;
+    if (!kernel_buffer(objects[7], "cache_bases", 'q', 2, -1, 5, 1, &views[7], &capacity))
+        goto release;
+    got = 8;
+    if (!kernel_buffer(objects[8], "cache_inverses", 'd', 2, capacity, 36, 1, &views[8], NULL))
+        goto release;
+    got = 9;
+    if (!kernel_buffer(objects[9], "cache_count", 'q', 1, 1, 0, 1, &views[9], NULL))
+        goto release;
+    got = 10;
     {
         const double *rows = (const double *)views[0].buf;
         const double *shift = (const double *)views[1].buf;
@@ -213,11 +252,42 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
             PyErr_SetString(PyExc_ValueError, "basis: [shift; rows[basis]] is singular");
             goto release;
         }
+        int64_t *cache_bases = (int64_t *)views[7].buf;
+        double *cache_inverses = (double *)views[8].buf;
+        int64_t *cache_count = (int64_t *)views[9].buf;
+        if (cache_count[0] < 0 || cache_count[0] > capacity) {
+            PyErr_SetString(PyExc_ValueError, "cache_count: must be in 0..len(cache_bases)");
+            goto release;
+        }
+        /* the cached bases are not trusted either: each one must index rows and invert
+         * to its stored inverse's basis; a bad one empties the cache */
+        for (Py_ssize_t v = 0; v < cache_count[0]; ++v) {
+            double check[36];
+            int ok = 1;
+            for (int k = 0; k < 5; ++k)
+                if (cache_bases[5 * v + k] < 0 || cache_bases[5 * v + k] >= M) ok = 0;
+            if (ok && margin_invert(rows, shift, cache_bases + 5 * v, check))
+                memcpy(cache_inverses + 36 * v, check, sizeof check);
+            else {
+                cache_count[0] = 0;
+                break;
+            }
+        }
         long pivots = 0;
         for (Py_ssize_t c = 0; c < n; ++c) {
+            const double *w = wrenches + 6 * c;
+            margin_best_start(w, cache_bases, cache_inverses, (Py_ssize_t)cache_count[0],
+                              basis, inverse);
+            long before = pivots;
             margins[c] = 0.0;
-            status[c] = margin_one(rows, M, shift, wrenches + 6 * c, basis, inverse,
-                                   (long)max_pivots, &pivots, &margins[c]);
+            status[c] = margin_one(rows, M, shift, w, basis, inverse, (long)max_pivots,
+                                   &pivots, &margins[c]);
+            if (status[c] == MARGIN_OPTIMAL && (pivots > before || cache_count[0] == 0)
+                && cache_count[0] < capacity) {
+                memcpy(cache_bases + 5 * cache_count[0], basis, 5 * sizeof(int64_t));
+                memcpy(cache_inverses + 36 * cache_count[0], inverse, 36 * sizeof(double));
+                ++cache_count[0];
+            }
         }
         result = PyLong_FromLong(pivots);
     }

@@ -46,6 +46,8 @@ CONE_SLACK = -1e-9         # [N]   min over faces of a_ij . (f_i - l_i), a_ij un
 OBJECTIVE_SLACK = 1e-8
 #: pivots the margin kernel may spend on one CoM before HiGHS answers it
 MAX_MARGIN_PIVOTS = 200
+#: optimal bases the margin kernel remembers per stance
+MARGIN_BASIS_CACHE = 256
 
 
 def robust_shift_per_newton(stance: ContactSet) -> np.ndarray:
@@ -395,6 +397,11 @@ class WrenchLP:
         self._kernel_shift = np.ascontiguousarray(self._shift_wrench)
         self._basis: np.ndarray | None = None
         self._inverse: np.ndarray | None = None
+        # optimal bases seen so far: each CoM starts from the one whose vertex is lowest
+        # for it (a stance's margin function has a few dozen linear pieces)
+        self._cache_bases = np.zeros((MARGIN_BASIS_CACHE, 5), dtype=np.int64)
+        self._cache_inverses = np.zeros((MARGIN_BASIS_CACHE, 36))
+        self._cache_count = np.zeros(1, dtype=np.int64)
         self.solves = 0
         self.kernel_pivots = 0
         self.kernel_gave_up = 0
@@ -436,7 +443,8 @@ class WrenchLP:
         status_sorted = np.empty(rest.shape[0], dtype=np.int64)
         self.kernel_pivots += _kernel.margin_simplex(
             self._kernel_rows, self._kernel_shift, rest, self._basis, self._inverse, solved,
-            status_sorted, MAX_MARGIN_PIVOTS)
+            status_sorted, MAX_MARGIN_PIVOTS, self._cache_bases, self._cache_inverses,
+            self._cache_count)
         self.solves += rest.shape[0]
         values = np.empty_like(solved)
         values[order] = solved * self._weight
@@ -467,7 +475,8 @@ class WrenchLP:
         inverse = np.empty((6, 6))
         try:
             _kernel.margin_simplex(self._kernel_rows, self._kernel_shift, np.zeros((0, 6)),
-                                   basis, inverse, np.zeros(0), np.zeros(0, dtype=np.int64), 0)
+                                   basis, inverse, np.zeros(0), np.zeros(0, dtype=np.int64), 0,
+                                   self._cache_bases, self._cache_inverses, self._cache_count)
         except ValueError:                       # singular basis: keep HiGHS
             return
         self._basis, self._inverse = basis, inverse

@@ -376,7 +376,9 @@ def margin_kernel_arguments():
     rows = np.ascontiguousarray(np.random.default_rng(0).normal(size=(12, 6)))
     return dict(rows=rows, shift=np.ones(6), wrenches=np.zeros((2, 6)),
                 basis=np.arange(5, dtype=np.int64), inverse=np.zeros((6, 6)),
-                margins=np.zeros(2), status=np.zeros(2, dtype=np.int64), max_pivots=10)
+                margins=np.zeros(2), status=np.zeros(2, dtype=np.int64), max_pivots=10,
+                cache_bases=np.zeros((4, 5), dtype=np.int64), cache_inverses=np.zeros((4, 36)),
+                cache_count=np.zeros(1, dtype=np.int64))
 
 
 @pytest.mark.parametrize("field, value", [
@@ -388,6 +390,8 @@ def margin_kernel_arguments():
     ("basis", np.arange(5, dtype=np.int32)),
     ("inverse", np.zeros((5, 6))), ("margins", np.zeros(3)),
     ("status", np.zeros(2)), ("max_pivots", -1),
+    ("cache_bases", np.zeros((4, 4), dtype=np.int64)), ("cache_inverses", np.zeros((3, 36))),
+    ("cache_count", np.array([5], dtype=np.int64)), ("cache_count", np.zeros(2, np.int64)),
 ])
 def test_margin_kernel_refuses_hostile_arguments(field, value):
     from robust_equilibrium_ros import _kernel
