@@ -276,12 +276,18 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
         long pivots = 0;
         for (Py_ssize_t c = 0; c < n; ++c) {
             const double *w = wrenches + 6 * c;
-            margin_best_start(w, cache_bases, cache_inverses, (Py_ssize_t)cache_count[0],
-                              basis, inverse);
             long before = pivots;
             margins[c] = 0.0;
-            status[c] = margin_one(rows, M, shift, w, basis, inverse, (long)max_pivots,
-                                   &pivots, &margins[c]);
+            /* the previous optimum first (0 pivots: optimal as it stands), then the
+             * lowest cached vertex, then pivots */
+            status[c] = margin_one(rows, M, shift, w, basis, inverse, 0, &pivots,
+                                   &margins[c]);
+            if (status[c] != MARGIN_OPTIMAL) {
+                margin_best_start(w, cache_bases, cache_inverses,
+                                  (Py_ssize_t)cache_count[0], basis, inverse);
+                status[c] = margin_one(rows, M, shift, w, basis, inverse, (long)max_pivots,
+                                       &pivots, &margins[c]);
+            }
             if (status[c] == MARGIN_OPTIMAL && (pivots > before || cache_count[0] == 0)
                 && cache_count[0] < capacity) {
                 memcpy(cache_bases + 5 * cache_count[0], basis, 5 * sizeof(int64_t));

@@ -531,17 +531,18 @@ class WrenchLP:
 
 def _serpentine_order(points: np.ndarray) -> np.ndarray:
     """An order of (n, 2) points that visits a ~sqrt(n) x sqrt(n) grid row by row,
-    alternating direction, so that consecutive points are near each other."""
+    alternating direction, so that consecutive points are near each other (one argsort
+    of row + position along it)."""
     n = points.shape[0]
     if n < 3:
         return np.arange(n)
-    low, high = points.min(axis=0), points.max(axis=0)
-    span = np.where(high > low, high - low, 1.0)
+    low = points.min(axis=0)
+    span = np.maximum(points.max(axis=0) - low, 1e-300)
     cells = max(1, int(np.sqrt(n)))
-    row = np.minimum(((points[:, 1] - low[1]) / span[1] * cells).astype(int), cells - 1)
-    along = (points[:, 0] - low[0]) / span[0]
-    along = np.where(row % 2 == 1, -along, along)
-    return np.lexsort((along, row))
+    scaled = (points - low) / span                       # in [0, 1]
+    row = np.minimum(np.floor(scaled[:, 1] * cells), cells - 1)
+    along = np.where(row % 2 == 1, 1.0 - scaled[:, 0], scaled[:, 0])
+    return np.argsort(row + 0.5 * along, kind="stable")
 
 
 class ForceDistribution:
