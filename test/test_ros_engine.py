@@ -188,3 +188,15 @@ def test_report_force_margin_before_any_stance_is_nan():
     points = cdr.decode_result_cloud(e.on_query(query_bytes())).points
     assert np.isnan(points["force_margin"]).all()
     assert (points["status"] == Status.NO_STANCE).all()
+
+
+def test_force_arrows_follow_the_forces_and_delete_without_them():
+    from visualization_msgs.msg import Marker
+    from robust_equilibrium_ros.ros import markers
+    points = np.array([[0.0, 0.0, 0.0], [0.2, 0.0, 0.0]])
+    forces = np.array([[0.0, 0.0, 100.0], [10.0, 0.0, 200.0]])
+    arrows = markers.force_markers(points, forces, "world")
+    ends = [(a.points[1].x, a.points[1].y, a.points[1].z) for a in arrows]
+    np.testing.assert_allclose(ends, points + markers.FORCE_SCALE * forces)
+    assert [a.id for a in arrows] == [0, 1]
+    assert all(a.action == Marker.DELETE for a in markers.force_markers(points, None, "w"))

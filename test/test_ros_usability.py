@@ -256,12 +256,22 @@ def test_markers_show_the_polygon_and_the_coms_coloured_by_verdict(node, client)
         client.query(COMS)
 
         def ours(array) -> bool:  # the markers of this query (earlier ones may be queued)
-            return len(array.markers) == 3 and [(p.x, p.y, p.z) for p in array.markers[
+            return len(array.markers) == 3 + 8 and [(p.x, p.y, p.z) for p in array.markers[
                 1].points] == [tuple(c) for c in COMS[:2]]
         wait_until(lambda: any(ours(m) for m in arrays))
     finally:
         entity(client.destroy_subscription, subscription)
-    outline, coms, note = next(m for m in arrays if ours(m)).markers
+    outline, coms, note, *arrows = next(m for m in arrays if ours(m)).markers
+    # the contact forces of the first CoM in equilibrium (COMS[0]), one arrow per point,
+    # 1 mm per newton: the core's minimum-norm forces on the same stance
+    points, normals, tangents = biped_stance(step_length=0.1)
+    expected = build_model(ContactSet(points, normals, tangents=tangents), "pp",
+                           8).contact_forces(COMS[0])
+    assert [a.type for a in arrows] == [Marker.ARROW] * 8
+    for arrow, point, force in zip(arrows, points, expected):
+        start, end = (np.array([p.x, p.y, p.z]) for p in arrow.points)
+        np.testing.assert_allclose(start, point, atol=1e-9)
+        np.testing.assert_allclose((end - start) * 1e3, force, atol=1e-6)
     assert (outline.type, coms.type, note.type) == (Marker.LINE_STRIP, Marker.SPHERE_LIST,
                                                     Marker.TEXT_VIEW_FACING)
     drawn = np.array([[p.x, p.y] for p in outline.points])

@@ -8,7 +8,11 @@ namespace and id):
   equilibrium, yellow -> green = in equilibrium with 0 -> ``FULL_MARGIN`` m of room or more
   (green also when the method gives no margin), grey = not answered (status != 0);
 - ``note``: a text saying what the polygon is (exact, an inner approximation, empty
-  because the stance was refused, none for lp).
+  because the stance was refused, none for lp);
+- ``contact_forces``: one arrow per contact point (ids 0..k-1), from the point along the
+  minimum-norm contact force (``model.contact_forces``) of the first answered CoM of the
+  last query that is in equilibrium, ``FORCE_SCALE`` m per newton; DELETE when there is
+  none.
 """
 from __future__ import annotations
 
@@ -28,6 +32,8 @@ YELLOW = (1.0, 0.8, 0.0)
 GREEN = (0.1, 0.8, 0.2)
 GREY = (0.5, 0.5, 0.5)
 BLUE = (0.2, 0.4, 1.0)
+ORANGE = (1.0, 0.5, 0.0)
+FORCE_SCALE = 1e-3   # [m/N]: a 54 kg robot's weight (530 N) is drawn 0.53 m long
 
 
 def com_colours(answer: Answer) -> np.ndarray:
@@ -82,6 +88,35 @@ def coms_marker(answer: Answer | None, frame_id: str) -> Marker:
     return marker
 
 
+def force_markers(points: np.ndarray, forces: np.ndarray | None, frame_id: str,
+                  count: int | None = None) -> list[Marker]:
+    """Arrows from each contact point (k, 3) [m] along its force (k, 3) [N]; ``forces``
+    None gives DELETE for ids 0..count-1 (default k)."""
+    arrows = []
+    for index in range(len(points) if count is None else count):
+        marker = _marker("contact_forces", Marker.ARROW, frame_id)
+        marker.id = index
+        if forces is None or index >= len(points):
+            marker.action = Marker.DELETE
+        else:
+            start, end = points[index], points[index] + FORCE_SCALE * forces[index]
+            marker.points = [Point(x=float(start[0]), y=float(start[1]), z=float(start[2])),
+                             Point(x=float(end[0]), y=float(end[1]), z=float(end[2]))]
+            marker.scale.x, marker.scale.y, marker.scale.z = 0.008, 0.016, 0.02
+            marker.color = _rgba(ORANGE)
+        arrows.append(marker)
+    return arrows
+
+
+def first_balanced_com(answer: Answer | None) -> np.ndarray | None:
+    """The first CoM of ``answer`` answered (status 0) and in equilibrium, or None."""
+    if answer is None:
+        return None
+    chosen = np.flatnonzero((np.asarray(answer.status) == 0)
+                            & np.asarray(answer.equilibrium, bool))
+    return None if chosen.size == 0 else np.asarray(answer.coms[chosen[0]], float)
+
+
 def note_marker(text: str, frame_id: str, position) -> Marker:
     """A text above ``position`` (x, y, z) [m]."""
     marker = _marker("note", Marker.TEXT_VIEW_FACING, frame_id)
@@ -94,11 +129,14 @@ def note_marker(text: str, frame_id: str, position) -> Marker:
 
 
 def markers(polygon: SupportPolygon | None, answer: Answer | None, note: str,
-            frame_id: str, height: float) -> MarkerArray:
-    """The whole array for the current state (see the module doc)."""
+            frame_id: str, height: float, contact_points: np.ndarray | None = None,
+            forces: np.ndarray | None = None) -> MarkerArray:
+    """The whole array for the current state (see the module doc); ``contact_points``
+    (k, 3) and ``forces`` (k, 3) or None for the contact-force arrows."""
     anchor = (0.0, 0.0)
     if polygon is not None and not polygon.empty and len(polygon.vertices):
         anchor = polygon.vertices.mean(axis=0)
+    arrows = [] if contact_points is None else force_markers(contact_points, forces, frame_id)
     return MarkerArray(markers=[
         polygon_marker(polygon, frame_id, height), coms_marker(answer, frame_id),
-        note_marker(note, frame_id, (anchor[0], anchor[1], height + 0.3))])
+        note_marker(note, frame_id, (anchor[0], anchor[1], height + 0.3))] + arrows)

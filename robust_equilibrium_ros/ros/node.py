@@ -150,9 +150,27 @@ class EquilibriumNode(Node):
         frame = stance.header.frame_id if stance is not None else self.engine.config.frame_id
         height = float(stance.poses[:, 2].min()) if stance is not None and len(
             stance.poses) else 0.0
-        self._markers.publish(markers.markers(self._polygon, self.engine.last_answer,
-                                              self.engine.polygon_note(), frame, height))
+        answer = self.engine.last_answer
+        points, forces = self._contact_forces(stance, answer)
+        self._markers.publish(markers.markers(self._polygon, answer,
+                                              self.engine.polygon_note(), frame, height,
+                                              points, forces))
         self._markers_due = False
+
+    def _contact_forces(self, stance, answer):
+        """(contact points, forces) of the first balanced CoM of the last query for the
+        arrows (at most at the markers' rate); forces None when there is none."""
+        if stance is None or stance.model is None:
+            return None, None
+        points = stance.model.stance.points
+        com = markers.first_balanced_com(answer)
+        if com is None:
+            return points, None
+        try:
+            return points, stance.model.contact_forces(com)
+        except Exception as error:  # noqa: BLE001 - markers never stop the node
+            self.get_logger().warn(f"contact forces for ~/markers failed: {error}")
+            return points, None
 
     def _publish_diagnostics(self) -> None:
         message = DiagnosticArray()
