@@ -48,6 +48,9 @@ OBJECTIVE_SLACK = 1e-8
 MAX_MARGIN_PIVOTS = 200
 #: optimal bases the margin kernel remembers per stance
 MARGIN_BASIS_CACHE = 256
+#: batches larger than this are visited in a serpentine order (smaller ones: the vertex
+#: cache alone; ordering them cost more than the pivots it saves)
+SERPENTINE_FROM = 256
 
 
 def robust_shift_per_newton(stance: ContactSet) -> np.ndarray:
@@ -534,7 +537,7 @@ def _serpentine_order(points: np.ndarray) -> np.ndarray:
     alternating direction, so that consecutive points are near each other (one argsort
     of row + position along it)."""
     n = points.shape[0]
-    if n < 3:
+    if n <= SERPENTINE_FROM:
         return np.arange(n)
     low = points.min(axis=0)
     span = np.maximum(points.max(axis=0) - low, 1e-300)
