@@ -180,7 +180,8 @@ def test_report_force_margin_adds_the_field_and_keeps_every_other_byte():
     expected = model.force_margin(COMS)
     assert np.allclose(new["force_margin"][:-1], expected, rtol=0, atol=1e-9)
     assert np.isnan(new["force_margin"][-1]) and new["status"][-1] == Status.INVALID_COM
-    assert ((new["force_margin"][:-1] >= 0) == new["equilibrium"][:-1].astype(bool)).all()
+    clear = np.abs(new["force_margin"][:-1]) > 1e-9       # off the boundary (rounding)
+    assert ((new["force_margin"][:-1] >= 0) == new["equilibrium"][:-1].astype(bool))[clear].all()
 
 
 def test_report_force_margin_before_any_stance_is_nan():

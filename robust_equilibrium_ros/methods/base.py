@@ -215,7 +215,8 @@ class EquilibriumModel:
         emax balances it (the shifts' wrench is cancelled by internal forces, as in a
         grasp with opposing contacts); -inf: no shift does (its wrench is outside what the
         contact points can produce, e.g. collinear points). ``margin >= model.emax`` is
-        the model's verdict.
+        the model's verdict, up to rounding on the boundary itself (a CoM the verdict
+        accepts within its 1e-9 m tolerance may have a margin of emax - 1e-12 N).
 
         Args:
             coms: (n, 3) or (n, 2) CoMs [m] ((n, 3) with accelerations).
