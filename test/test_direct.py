@@ -245,3 +245,27 @@ def test_the_c_call_itself_refuses_with_the_python_message(name):
         _kernel.stance_polygon(v["points"], v["normals"], v["friction"], v["mass"],
                                v["tangents"], v["gravity"], 8, 0.0, 0)
     assert str(raised.value) == message
+
+
+def test_the_direct_model_answers_dynamics_and_forces_like_the_general_one():
+    """The model around the C call's result is a full pp model: accelerations, the
+    dynamic polygon, contact forces and force margins equal the general model's."""
+    stance = flat_biped_stance()
+    points, normals = np.array(stance.points), np.array(stance.normals)
+    direct, reference = build_from_arrays(points, normals, 0.5), general(points, normals, 0.5)
+    rng = np.random.default_rng(11)
+    centre = direct.support_polygon().vertices.mean(axis=0)
+    coms = np.column_stack([centre + rng.uniform(-0.15, 0.15, (50, 2)), np.full(50, 0.9)])
+    accelerations = rng.uniform(-1.0, 1.0, (50, 3))
+    np.testing.assert_allclose(direct.check(coms, accelerations=accelerations).margin,
+                               reference.check(coms, accelerations=accelerations).margin,
+                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        direct.support_polygon(acceleration=(0.5, -0.2, 0.0), height=0.9).vertices,
+        reference.support_polygon(acceleration=(0.5, -0.2, 0.0), height=0.9).vertices,
+        rtol=0, atol=1e-9)
+    np.testing.assert_allclose(direct.force_margin(coms[:10]), reference.force_margin(coms[:10]),
+                               rtol=1e-6, atol=1e-6)
+    forces = direct.contact_forces(coms[0])
+    assert forces is not None
+    np.testing.assert_allclose(forces, reference.contact_forces(coms[0]), rtol=1e-6, atol=1e-6)
