@@ -46,6 +46,11 @@ CONE_SLACK = -1e-9         # [N]   min over faces of a_ij . (f_i - l_i), a_ij un
 OBJECTIVE_SLACK = 1e-8
 #: pivots the margin kernel may spend on one CoM before HiGHS answers it
 MAX_MARGIN_PIVOTS = 200
+#: optimal bases the margin kernel remembers per stance
+MARGIN_BASIS_CACHE = 256
+#: batches larger than this are visited in a serpentine order (smaller ones: the vertex
+#: cache alone; ordering them cost more than the pivots it saves)
+SERPENTINE_FROM = 256
 
 
 def robust_shift_per_newton(stance: ContactSet) -> np.ndarray:
@@ -395,6 +400,11 @@ class WrenchLP:
         self._kernel_shift = np.ascontiguousarray(self._shift_wrench)
         self._basis: np.ndarray | None = None
         self._inverse: np.ndarray | None = None
+        # optimal bases seen so far: each CoM starts from the one whose vertex is lowest
+        # for it (a stance's margin function has a few dozen linear pieces)
+        self._cache_bases = np.zeros((MARGIN_BASIS_CACHE, 5), dtype=np.int64)
+        self._cache_inverses = np.zeros((MARGIN_BASIS_CACHE, 36))
+        self._cache_count = np.zeros(1, dtype=np.int64)
         self.solves = 0
         self.kernel_pivots = 0
         self.kernel_gave_up = 0
@@ -436,7 +446,8 @@ class WrenchLP:
         status_sorted = np.empty(rest.shape[0], dtype=np.int64)
         self.kernel_pivots += _kernel.margin_simplex(
             self._kernel_rows, self._kernel_shift, rest, self._basis, self._inverse, solved,
-            status_sorted, MAX_MARGIN_PIVOTS)
+            status_sorted, MAX_MARGIN_PIVOTS, self._cache_bases, self._cache_inverses,
+            self._cache_count)
         self.solves += rest.shape[0]
         values = np.empty_like(solved)
         values[order] = solved * self._weight
@@ -467,7 +478,8 @@ class WrenchLP:
         inverse = np.empty((6, 6))
         try:
             _kernel.margin_simplex(self._kernel_rows, self._kernel_shift, np.zeros((0, 6)),
-                                   basis, inverse, np.zeros(0), np.zeros(0, dtype=np.int64), 0)
+                                   basis, inverse, np.zeros(0), np.zeros(0, dtype=np.int64), 0,
+                                   self._cache_bases, self._cache_inverses, self._cache_count)
         except ValueError:                       # singular basis: keep HiGHS
             return
         self._basis, self._inverse = basis, inverse
@@ -522,17 +534,18 @@ class WrenchLP:
 
 def _serpentine_order(points: np.ndarray) -> np.ndarray:
     """An order of (n, 2) points that visits a ~sqrt(n) x sqrt(n) grid row by row,
-    alternating direction, so that consecutive points are near each other."""
+    alternating direction, so that consecutive points are near each other (one argsort
+    of row + position along it)."""
     n = points.shape[0]
-    if n < 3:
+    if n <= SERPENTINE_FROM:
         return np.arange(n)
-    low, high = points.min(axis=0), points.max(axis=0)
-    span = np.where(high > low, high - low, 1.0)
+    low = points.min(axis=0)
+    span = np.maximum(points.max(axis=0) - low, 1e-300)
     cells = max(1, int(np.sqrt(n)))
-    row = np.minimum(((points[:, 1] - low[1]) / span[1] * cells).astype(int), cells - 1)
-    along = (points[:, 0] - low[0]) / span[0]
-    along = np.where(row % 2 == 1, -along, along)
-    return np.lexsort((along, row))
+    scaled = (points - low) / span                       # in [0, 1]
+    row = np.minimum(np.floor(scaled[:, 1] * cells), cells - 1)
+    along = np.where(row % 2 == 1, 1.0 - scaled[:, 0], scaled[:, 0])
+    return np.argsort(row + 0.5 * along, kind="stable")
 
 
 class ForceDistribution:
