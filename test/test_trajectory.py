@@ -280,3 +280,16 @@ def test_fuzzed_trajectories_never_raise_and_every_decodable_one_is_answered():
     cloud = answer(e, good)
     expected = core_model().check(coms, accelerations=accelerations)
     np.testing.assert_array_equal(cloud.points["margin"], expected.margin)
+
+
+def test_report_force_margin_of_a_trajectory_uses_its_accelerations():
+    """report_force_margin on ~/query_trajectory: each point's force margin is the core's
+    force_margin at that point's acceleration, not the static one."""
+    coms, accelerations, data = trajectory(12, seed=8)
+    e = engine("pp", report_force_margin=True)
+    e.on_contacts(stance_bytes())
+    result = e.on_trajectory(data)
+    points = cdr.decode_result_cloud(result).points
+    expected = core_model().force_margin(coms, accelerations=accelerations)
+    np.testing.assert_allclose(points["force_margin"], expected, rtol=1e-9, atol=1e-9)
+    assert not np.allclose(expected, core_model().force_margin(coms), equal_nan=True)

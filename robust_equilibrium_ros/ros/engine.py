@@ -310,7 +310,8 @@ class EquilibriumEngine:
             return None
         result = self._reply(view.header, view.header_bytes, view.coms,
                              *self.answer_trajectory(view.header, view.coms,
-                                                     view.accelerations))
+                                                     view.accelerations),
+                             accelerations=view.accelerations)
         self.counters.record_latency(time.perf_counter() - started)
         self.counters.queries += 1
         return result
@@ -369,18 +370,20 @@ class EquilibriumEngine:
                 status[i] = _INTERNAL_ERROR
 
     def _reply(self, header: cdr.Header, header_bytes: bytes, coms: np.ndarray,
-               equilibrium: np.ndarray, margin: np.ndarray, status: np.ndarray) -> bytes:
-        """Encode, count and remember an answer computed in Python."""
+               equilibrium: np.ndarray, margin: np.ndarray, status: np.ndarray,
+               accelerations: np.ndarray | None = None) -> bytes:
+        """Encode, count and remember an answer computed in Python (``accelerations``: a
+        trajectory's, for its force margins)."""
         stamp = self.stance.stamp if self.stance is not None else (0, 0)
         self._last_answer = Answer(header, coms, equilibrium, margin, status)
         self.counters.count(status)
-        force_margin = (self._force_margins(header, coms, status)
+        force_margin = (self._force_margins(header, coms, status, accelerations)
                         if self.config.report_force_margin else None)
         return cdr.encode_result_cloud(header_bytes, coms, equilibrium, margin, status, stamp,
                                        force_margin)
 
-    def _force_margins(self, header: cdr.Header, coms: np.ndarray,
-                       status: np.ndarray) -> np.ndarray:
+    def _force_margins(self, header: cdr.Header, coms: np.ndarray, status: np.ndarray,
+                       accelerations: np.ndarray | None = None) -> np.ndarray:
         """``report_force_margin``: model.force_margin [N] of every answered point (status
         0), NaN elsewhere; a failure is logged and leaves NaN (the verdicts stand)."""
         values = np.full(len(coms), np.nan)
@@ -388,7 +391,8 @@ class EquilibriumEngine:
         if self.stance is None or not answered.any():
             return values
         try:
-            values[answered] = self.stance.model.force_margin(coms[answered])
+            values[answered] = self.stance.model.force_margin(
+                coms[answered], None if accelerations is None else accelerations[answered])
         except Exception as error:  # noqa: BLE001 - the verdicts are answered already
             self._log("error", f"force_margin failed ({type(error).__name__}: {error}), "
                       f"query {header.sec}.{header.nanosec:09d}: NaN")
