@@ -37,12 +37,11 @@ import numpy as np
 
 import common  # noqa: F401  (sets sys.path)
 from common import (fmt_time, machine, machine_line, markdown_table, median, paused_gc,
-                    write_results)
+                    stances_of, write_results)
 import hpp_reference
 from hpp_reference import HppEquilibrium, load_hpp
-from robust_equilibrium_ros import ContactSet, build_model
-from robust_equilibrium_ros.examples import (FRICTION, MASS, biped_stance, com_box,
-                                             random_stance)
+from robust_equilibrium_ros import build_model
+from robust_equilibrium_ros.examples import MASS, com_box, random_stance
 
 sys.path.insert(0, os.path.join(common.ROOT, "test"))
 from conic_reference import FEASIBLE, INFEASIBLE, ConicEquilibrium  # noqa: E402
@@ -65,18 +64,6 @@ def uptime() -> str:
                               timeout=5).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return "n/a"
-
-
-def flat_biped() -> ContactSet:
-    points, normals, _ = biped_stance()
-    return ContactSet(points, normals, friction=FRICTION, mass=MASS)
-
-
-def stances_of(contacts, count, seed):
-    if contacts is None:
-        return [flat_biped()]
-    rng = np.random.default_rng([seed, contacts])
-    return [random_stance(rng, contacts) for _ in range(count)]
 
 
 # ----------------------------------------------------------------------- build times

@@ -45,12 +45,11 @@ import time
 import numpy as np
 
 import common  # noqa: F401  (sets sys.path)
-from common import (fmt_time, machine, machine_line, markdown_table, median,
-                    paused_gc, write_results)
+from common import (fmt_time, machine, machine_line, markdown_table, median, paused_gc,
+                    stances_of, write_results)
 from hpp_reference import HPP_IMPORT_ERROR, HppEquilibrium, load_hpp
-from robust_equilibrium_ros import ContactSet, build_model
-from robust_equilibrium_ros.examples import (FRICTION, MASS, biped_stance, random_coms,
-                                             random_stance)
+from robust_equilibrium_ros import build_model
+from robust_equilibrium_ros.examples import random_coms
 
 SEED = 180518
 GENERATORS = (8, 64)
@@ -63,18 +62,6 @@ BATCH = 1000
 def fmt_ratio(value: float) -> str:
     """Three significant digits: the targets (0.25x, 0.005x) need more than two decimals."""
     return "n/a" if value is None or not np.isfinite(value) else f"{value:.3g}x"
-
-
-def flat_biped() -> ContactSet:
-    points, normals, _ = biped_stance()
-    return ContactSet(points, normals, friction=FRICTION, mass=MASS)
-
-
-def stances_of(contacts, count, seed):
-    if contacts is None:
-        return [flat_biped()]
-    rng = np.random.default_rng([seed, contacts])
-    return [random_stance(rng, contacts) for _ in range(count)]
 
 
 def accelerations(rng, count):

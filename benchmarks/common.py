@@ -18,6 +18,24 @@ for _path in (HERE, ROOT):          # run from a clone without installing the pa
 
 import numpy as np  # noqa: E402
 
+from robust_equilibrium_ros import ContactSet  # noqa: E402
+from robust_equilibrium_ros.examples import FRICTION, MASS, biped_stance, random_stance  # noqa: E402
+
+
+def flat_biped() -> ContactSet:
+    """The flat biped of examples.biped_stance at the benchmark protocol's mu and mass."""
+    points, normals, _ = biped_stance()
+    return ContactSet(points, normals, friction=FRICTION, mass=MASS)
+
+
+def stances_of(contacts: int | None, count: int, seed: int) -> list[ContactSet]:
+    """``count`` held-out random stances of ``contacts`` rectangles (examples.random_stance,
+    rng = default_rng([seed, contacts])); the flat biped alone for ``contacts`` None."""
+    if contacts is None:
+        return [flat_biped()]
+    rng = np.random.default_rng([seed, contacts])
+    return [random_stance(rng, contacts) for _ in range(count)]
+
 
 class paused_gc:
     """Context manager: no garbage collection inside a timed region."""
