@@ -347,3 +347,24 @@ def test_signals_stop_every_mode(ros, node, client, sig):
         print(f"{signal.Signals(sig).name}: seconds to exit {times}")
     finally:
         ros.remove(silent.node)
+
+
+def test_forces_prints_the_cores_contact_forces_of_each_balanced_com(client):
+    """--forces: per CoM in equilibrium one line per contact, and 'forces' in --json: the
+    core's contact_forces on the same stance; null for a CoM that is not balanced."""
+    stance = biped_stance(step_length=0.1)
+    header = client.publish_stance(*stance)
+    client.wait_polygon(header)
+    points, normals, tangents = stance
+    model = build_model(ContactSet(points, normals, tangents=tangents), "pp")
+    expected = model.contact_forces([0.05, 0.0, 0.9])
+    answers = json.loads(tool("--json", "--forces", "0.05,0,0.9", "0.4,0").stdout)
+    np.testing.assert_allclose(answers[0]["forces"], expected, atol=1e-9)
+    assert answers[1]["forces"] is None and not answers[1]["equilibrium"]
+    table = tool("--forces", "0.05,0,0.9", "0.4,0")
+    assert table.returncode == 0, table.stderr
+    lines = table.stdout.strip().splitlines()
+    contact_lines = [line for line in lines if line.strip().startswith("contact ")]
+    assert len(contact_lines) == len(points)
+    for line, force in zip(contact_lines, expected):
+        assert [float(v) for v in line.split()[3:6]] == pytest.approx(force, abs=1e-3)

@@ -34,10 +34,14 @@ import rclpy
 from geometry_msgs.msg import PoseArray
 from rclpy.executors import SingleThreadedExecutor
 
+from rcl_interfaces.srv import GetParameters
+from rclpy.parameter import parameter_value_to_python
+
 from . import cdr
 from .conversions import contact_poses
 from .demo_client import STATUS_TEXT, EquilibriumClient
-from .engine import Status
+from .engine import EquilibriumEngine, Status
+from .params import SPECS, NodeConfig
 from .node import NODE_NAME, spin
 from .qos import latched_qos
 from .stance_file import StanceSpec, load_stance
@@ -100,19 +104,25 @@ def stance_name(sec: int, nanosec: int) -> str:
     return "none" if (sec, nanosec) == (0, 0) else f"{sec}.{nanosec:09d}"
 
 
-def points_as_dicts(cloud: cdr.ResultCloud) -> list[dict]:
-    """The result points as JSON-ready objects (NaN/inf coordinates and margins -> null)."""
-    return [{"x": _finite(p["x"]), "y": _finite(p["y"]), "z": _finite(p["z"]),
+def points_as_dicts(cloud: cdr.ResultCloud, forces: list | None = None) -> list[dict]:
+    """The result points as JSON-ready objects (NaN/inf coordinates and margins -> null);
+    with ``forces`` (one (k, 3) array [N] or None per point) each has ``forces``: a list
+    of [fx, fy, fz] per contact, or null when the CoM is not in equilibrium."""
+    rows = [{"x": _finite(p["x"]), "y": _finite(p["y"]), "z": _finite(p["z"]),
              "equilibrium": bool(p["equilibrium"]),
              "margin": _finite(p["margin"]),
              "status": int(p["status"]), "status_name": status_name(p["status"]),
              "stance_sec": int(p["stance_sec"]), "stance_nanosec": int(p["stance_nanosec"])}
             for p in cloud.points]
+    if forces is not None:
+        for row, force in zip(rows, forces):
+            row["forces"] = None if force is None else [[float(v) for v in f] for f in force]
+    return rows
 
 
-def result_text(cloud: cdr.ResultCloud) -> str:
+def result_text(cloud: cdr.ResultCloud, forces: list | None = None) -> str:
     """A readable table: a title line (query stamp, frame, answering stance), one line
-    per CoM."""
+    per CoM; with ``forces``, one line per contact [N] under each CoM in equilibrium."""
     points = cloud.points
     stance = (stance_name(int(points["stance_sec"][0]), int(points["stance_nanosec"][0]))
               if len(points) else "-")
@@ -121,12 +131,56 @@ def result_text(cloud: cdr.ResultCloud) -> str:
              f"{len(points)} CoM(s), answered on stance {stance}",
              f"  {'x [m]':>8} {'y [m]':>8} {'z [m]':>8}  {'equilibrium':<11}  "
              f"{'margin [m]':>10}  status"]
-    for p in points:
+    for index, p in enumerate(points):
         margin = f"{p['margin']:+.4f}" if math.isfinite(p["margin"]) else "-"
         lines.append(f"  {p['x']:8.3f} {p['y']:8.3f} {p['z']:8.3f}  "
                      f"{'yes' if p['equilibrium'] else 'no':<11}  {margin:>10}  "
                      f"{status_name(p['status'])}")
+        if forces is not None and forces[index] is not None:
+            for contact, (fx, fy, fz) in enumerate(forces[index]):
+                lines.append(f"      contact {contact}: force {fx:9.3f} {fy:9.3f} {fz:9.3f} N")
     return "\n".join(lines)
+
+
+def node_config(client, timeout: float) -> NodeConfig:
+    """The node's parameters (its get_parameters service) as a NodeConfig."""
+    names = [spec.name for spec in SPECS]
+    service = client.create_client(GetParameters, f"{client.server}/get_parameters")
+    try:
+        if not service.wait_for_service(timeout_sec=timeout):
+            raise TimeoutError(f"{client.server}/get_parameters not available")
+        future = service.call_async(GetParameters.Request(names=names))
+        deadline = time.monotonic() + timeout
+        while not future.done():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"{client.server}/get_parameters did not answer")
+            time.sleep(0.005)
+        values = {name: parameter_value_to_python(value)
+                  for name, value in zip(names, future.result().values)}
+    finally:
+        client.destroy_client(service)
+    return NodeConfig(**{name: value for name, value in values.items() if value is not None})
+
+
+def contact_forces(client, cloud: cdr.ResultCloud, timeout: float) -> list | None:
+    """``--forces``: per result point, the (k, 3) contact forces [N] of a CoM in
+    equilibrium (None otherwise), from the core with the node's parameters on the stance
+    that answered (its ~/stance); None when that stance or the parameters are unknown."""
+    points = cloud.points
+    if not len(points) or not points["equilibrium"].any():
+        return [None] * len(points)
+    stamp = cdr.Header(int(points["stance_sec"][0]), int(points["stance_nanosec"][0]), "")
+    stance = client.wait_stance(stamp, timeout)
+    if stance is None:
+        return None
+    engine = EquilibriumEngine(node_config(client, timeout))
+    engine.on_contacts(cdr.encode_pose_array(stance.header, stance.poses))
+    if engine.stance is None or engine.stance.model is None:
+        return None
+    model = engine.stance.model
+    return [model.contact_forces(np.array([p["x"], p["y"], p["z"]]))
+            if p["equilibrium"] and p["status"] == Status.ANSWERED else None
+            for p in points]
 
 
 def to_json(value) -> str:
@@ -140,6 +194,7 @@ class QueryClient(EquilibriumClient):
 
     def __init__(self, name: str, server: str, frame_id: str, watch: bool):
         super().__init__(name, server=server, frame_id=frame_id)
+        self.server = server
         self.watched: queue.Queue[cdr.ResultCloud] | None = queue.Queue() if watch else None
         self._stances: list[cdr.PoseArrayView] = []
         self.create_subscription(PoseArray, f"{server}/stance", self._on_stance,
@@ -203,6 +258,10 @@ def build_parser() -> argparse.ArgumentParser:
     stance.add_argument("--frame", default=None,
                         help="frame of the CoMs (default: the stance's frame)")
     todo = parser.add_argument_group("what to do")
+    todo.add_argument("--forces", action="store_true",
+                      help="also print the contact forces [N] of each CoM in equilibrium "
+                           "(minimum sum of squares, computed here with the node's "
+                           "parameters on the stance that answered; in --json: 'forces')")
     todo.add_argument("--json", action="store_true",
                       help="print strict JSON: a list of {x, y, z, equilibrium, margin, "
                            "status, ...} (NaN and inf as null)")
@@ -320,8 +379,12 @@ def ask(client: QueryClient, options, stance: StanceSpec | None):
     coms = np.array(options.coms or [_probe(stance)], dtype=float)
     cloud = client.query(coms, options.timeout)
     if options.coms:
-        print(to_json(points_as_dicts(cloud)) if options.json else result_text(cloud),
-              flush=True)
+        forces = contact_forces(client, cloud, options.timeout) if options.forces else None
+        if options.forces and forces is None:
+            print("equilibrium_query: --forces: the answering stance or the node's "
+                  "parameters did not arrive; no forces", file=sys.stderr)
+        print(to_json(points_as_dicts(cloud, forces)) if options.json
+              else result_text(cloud, forces), flush=True)
     statuses = set(cloud.points["status"].tolist())
     if statuses == {Status.NO_STANCE}:
         print(f"equilibrium_query: the node has no stance yet (status 2). Publish one on "
