@@ -201,3 +201,18 @@ def test_force_arrows_follow_the_forces_and_delete_without_them():
     np.testing.assert_allclose(ends, points + markers.FORCE_SCALE * forces)
     assert [a.id for a in arrows] == [0, 1]
     assert all(a.action == Marker.DELETE for a in markers.force_markers(points, None, "w"))
+
+
+def test_report_force_margin_on_a_trajectory_uses_each_points_acceleration():
+    e = engine(report_force_margin=True)
+    e.on_contacts(stance_bytes())
+    coms = np.array([[0.0, 0.0, 0.9], [0.05, 0.0, 0.9], [0.0, 0.0, 0.9]])
+    accelerations = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 2.0, 0.0]])
+    data = cdr.encode_multidof_trajectory(cdr.Header(0, 9, "world"), coms, accelerations)
+    points = cdr.decode_result_cloud(e.on_trajectory(data)).points
+    stance_points, normals, tangents = biped_stance()
+    model = build_model(ContactSet(stance_points, normals, tangents=tangents),
+                        DEFAULT_METHOD, 8)
+    np.testing.assert_allclose(points["force_margin"],
+                               model.force_margin(coms, accelerations), rtol=0, atol=1e-9)
+    assert points["force_margin"][2] < points["force_margin"][0]   # accelerating costs

@@ -289,3 +289,136 @@ def wait_for_status(client, status, timeout=5.0):
     raise AssertionError(f"never got status {status}")
 
 
+
+
+# ---------------------------------------------------------------- ~/query_trajectory
+
+TRAJECTORY_ACCELERATIONS = np.column_stack([RNG.uniform(-2, 2, (60, 2)),
+                                            RNG.uniform(-3, 3, 60)])
+
+
+def dynamic_core(stance, coms, accelerations):
+    return build_model(ContactSet(*stance[:2], 0.3, 54.0, stance[2]), "pp", 8).check(
+        coms, accelerations=accelerations)
+
+
+def trajectory_client(client):
+    wait_until(lambda: client._trajectories.get_subscription_count() > 0,
+               what="the node's ~/query_trajectory subscription")
+    return client
+
+
+def test_trajectories_across_a_stance_change(client):
+    """CoM trajectories with accelerations answered on ~/result like queries (header
+    copied, one point per trajectory point, the CoM as x y z), each on the stance active
+    when it arrived, with exact dynamic margins."""
+    client = trajectory_client(client)
+    first_stance, stance = publish_biped(client, step_length=0.0)
+    header = client.send_trajectory(COMS, TRAJECTORY_ACCELERATIONS)
+    first = client.wait_result(header)
+    assert first.header == header
+    assert (first.points["status"] == Status.ANSWERED).all()
+    assert (first.points["stance_sec"] == first_stance.sec).all()
+    expected = dynamic_core(stance, COMS, TRAJECTORY_ACCELERATIONS)
+    np.testing.assert_array_equal(first.points["equilibrium"].astype(bool),
+                                  expected.equilibrium)
+    np.testing.assert_array_equal(first.points["margin"], expected.margin)
+    np.testing.assert_array_equal(first.points["x"], COMS[:, 0])
+    assert expected.equilibrium.any() and not expected.equilibrium.all()
+    second_stance, stance = publish_biped(client, step_length=0.3)
+    second = client.wait_result(client.send_trajectory(COMS, TRAJECTORY_ACCELERATIONS))
+    assert (second.points["stance_nanosec"] == second_stance.nanosec).all()
+    np.testing.assert_array_equal(second.points["margin"],
+                                  dynamic_core(stance, COMS, TRAJECTORY_ACCELERATIONS).margin)
+
+
+def test_trajectory_statuses_over_dds(client, node):
+    client = trajectory_client(client)
+    publish_biped(client, step_length=0.1)
+    coms, accelerations = COMS[:4].copy(), TRAJECTORY_ACCELERATIONS[:4].copy()
+    coms[1, 2] = np.nan
+    accelerations[2, 0] = np.inf
+    points = client.wait_result(client.send_trajectory(coms, accelerations)).points
+    assert points["status"].tolist() == [0, 1, 1, 0]
+    too_many = client.wait_result(client.send_trajectory(np.zeros((501, 3))))
+    assert (too_many.points["status"] == Status.BATCH_TOO_LARGE).all()
+    stamp = client.stamp()
+    foreign = type(stamp)(stamp.sec, stamp.nanosec, "odom")
+    points = client.wait_result(client.send_trajectory(
+        COMS[:3], TRAJECTORY_ACCELERATIONS[:3], header=foreign)).points
+    assert (points["status"] == Status.FRAME_MISMATCH).all()
+    assert all(r.successful for r in set_parameters(client, method="ipr"))
+    try:
+        accelerations = TRAJECTORY_ACCELERATIONS[:5].copy()
+        accelerations[0] = 0.0
+        points = client.wait_result(client.send_trajectory(COMS[:5], accelerations)).points
+        assert points["status"].tolist() == [0, 7, 7, 7, 7]
+    finally:
+        set_parameters(client, method=DEFAULT_METHOD)
+
+
+def test_hostile_trajectories_over_dds_each_get_their_result(client, node):
+    """200 trajectories with NaN, inf and huge CoMs and accelerations, points without
+    transforms or accelerations, lengths 0-120, and undecodable bytes in between: every
+    decodable one gets exactly its result (one point per trajectory point, status 1 where
+    the CoM or acceleration is not finite or beyond 10^4 m/s^2), the node keeps answering
+    like the core."""
+    from rclpy.serialization import serialize_message
+    from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+    from geometry_msgs.msg import Transform, Twist
+
+    from robust_equilibrium_ros.ros import cdr
+
+    client = trajectory_client(client)
+    _, stance = publish_biped(client, step_length=0.05)
+    rng = np.random.default_rng(99)
+    hostile = np.array([np.nan, np.inf, -np.inf, 1e300, -1e12, 2e4, 0.0])
+    sent = []
+    for index in range(200):
+        n = int(rng.integers(0, 121))
+        coms = np.column_stack([rng.uniform(-0.3, 0.3, (n, 2)), np.full(n, 0.9)])
+        accelerations = rng.uniform(-3, 3, (n, 3))
+        for array in (coms, accelerations):
+            mask = rng.random(array.shape) < 0.05
+            array[mask] = rng.choice(hostile, mask.sum())
+        header = client.stamp()
+        if index % 10 == 0:                       # bytes that are no trajectory at all
+            client._trajectories.publish(bytes(rng.integers(0, 256, 40, dtype=np.uint8)))
+        if index % 3 == 0:                        # some points without transforms / accs
+            message = MultiDOFJointTrajectory()
+            message.header.stamp.sec, message.header.stamp.nanosec = header.sec, header.nanosec
+            message.header.frame_id = "world"
+            for i in range(n):
+                point = MultiDOFJointTrajectoryPoint()
+                if rng.random() < 0.8:
+                    transform = Transform()
+                    (transform.translation.x, transform.translation.y,
+                     transform.translation.z) = (float(v) for v in coms[i])
+                    point.transforms = [transform]
+                else:
+                    coms[i] = np.nan
+                if rng.random() < 0.7:
+                    twist = Twist()
+                    twist.linear.x, twist.linear.y, twist.linear.z = (
+                        float(v) for v in accelerations[i])
+                    point.accelerations = [twist]
+                else:
+                    accelerations[i] = 0.0
+                message.points.append(point)
+            client._trajectories.publish(serialize_message(message))
+        else:
+            client._trajectories.publish(cdr.encode_multidof_trajectory(header, coms,
+                                                                        accelerations))
+        bad = ~np.isfinite(coms).all(axis=1) | ~np.isfinite(accelerations).all(axis=1)
+        bad |= np.abs(np.nan_to_num(accelerations, posinf=0, neginf=0)).max(
+            axis=1, initial=0) > 1e4
+        sent.append((header, n, bad))
+    for header, n, bad in sent:
+        points = client.wait_result(header).points
+        assert len(points) == n
+        assert (points["status"][bad] == Status.INVALID_COM).all()
+        assert (points["status"][~bad] == Status.ANSWERED).all()
+    good = client.wait_result(client.send_trajectory(COMS, TRAJECTORY_ACCELERATIONS))
+    np.testing.assert_array_equal(good.points["margin"],
+                                  dynamic_core(stance, COMS, TRAJECTORY_ACCELERATIONS).margin)
+    assert node.engine.counters.undecodable_trajectories >= 20

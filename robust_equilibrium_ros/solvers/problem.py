@@ -40,6 +40,10 @@ class LinearProgram:
     def set_cost(self, columns, cost) -> None:
         self._impl.set_cost(columns, cost)
 
+    def set_coefficients(self, rows, column: int, values) -> None:
+        """Change A[rows, column]; the model stays warm for the next solve."""
+        self._impl.set_coefficients(rows, column, values)
+
     def basic_columns(self) -> np.ndarray:
         """The columns of the last solve's optimal basis (a warm start for other solvers)."""
         return self._impl.basic_columns()
