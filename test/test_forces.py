@@ -175,8 +175,7 @@ def run_suite(stances, coms_per_stance, seed):
     for stance, m, emax, coms, accelerations in suite_cases(stances, coms_per_stance, seed):
         model = build_model(stance, "pp", m, emax)
         margins = model.force_margin(coms, accelerations)
-        if accelerations is None:
-            verdicts = model.check(coms).equilibrium
+        verdicts = model.check(coms, accelerations=accelerations).equilibrium
         for index, com in enumerate(coms):
             acceleration = None if accelerations is None else accelerations[index]
             margin_ref = reference_margin(stance, m, com, acceleration)
@@ -186,9 +185,8 @@ def run_suite(stances, coms_per_stance, seed):
                 assert margins[index] == margin_ref
             forces = model.contact_forces(com, acceleration)
             counted += 1
-            if accelerations is None:
-                assert (forces is not None) == verdicts[index], (index, margins[index], emax)
-            elif abs(margin_ref - emax) > 1e-7:
+            assert (forces is not None) == verdicts[index], (index, margins[index], emax)
+            if abs(margin_ref - emax) > 1e-7:
                 assert (forces is not None) == (margin_ref > emax), (index, margin_ref, emax)
             if forces is None:
                 continue

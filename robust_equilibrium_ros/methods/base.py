@@ -315,9 +315,10 @@ class EquilibriumModel:
         Newton-Euler with zero angular-momentum rate (eq. 2), each force in its linearized
         cone shifted by the robust apex l_i (Section V-B); the QP is written out in
         forces.ContactForceQP. The verdict (None or forces) is the model's own ``check()``
-        when it can answer (static, the model's emax; not qf, whose hull test is about the
-        true cones), otherwise an exact LP (5) with the robust shift and the acceleration:
-        so ip, ipr and qf answer accelerations here too. The forces are re-checked before
+        when it can answer (the model's emax; accelerations only where the method answers
+        them, pp and lp; not qf, whose hull test is about the true cones), otherwise an
+        exact LP (5) with the robust shift and the acceleration: so ip, ipr and qf answer
+        accelerations here too. The forces are re-checked before
         they are returned (residuals <= 1e-6 N and N m, cone slack >= -1e-9 N).
 
         Args:
@@ -342,8 +343,15 @@ class EquilibriumModel:
         return self._forces.forces(com, acceleration, emax)
 
     def _balanced(self, com, acceleration, emax: float) -> bool:
-        if acceleration is None and emax == self.emax and self.exact_for_pyramids:
-            return bool(self.check(com[None]).equilibrium[0])
+        if emax == self.emax and self.exact_for_pyramids:
+            if acceleration is None:
+                return bool(self.check(com[None]).equilibrium[0])
+            if self.answers_accelerations:
+                try:
+                    return bool(self.check(com[None], accelerations=acceleration[None])
+                                .equilibrium[0])
+                except ValueError:      # a variant that refuses them (pp with cdd)
+                    pass
         tools = self._forces
         wrench = tools.wrenches(com[None], None if acceleration is None
                                 else acceleration[None])[0]
