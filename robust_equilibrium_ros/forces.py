@@ -20,8 +20,8 @@ Three problems, one object per model (:class:`ForceDistribution`):
   verdict says are balanced, each answer re-checked and polished to exactness;
 - the force-margin LP (:class:`ForceMarginLP`, HiGHS), the largest emax still balanced.
 
-The Newton-Euler wrench is written here (:func:`newton_euler_wrench`); it is the same
-equation the dynamic checks of the methods use.
+The Newton-Euler wrench is wrench.newton_euler_wrench, the one the dynamic checks of the
+methods use (:func:`target_wrench` adds a static shortcut).
 """
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ from .contacts import ContactSet, as_float_array
 from .errors import EquilibriumError
 from .solvers import LinearProgram, LPStatus, solve_lp
 from .vectors import cross
-from .wrench import generator_wrenches, moment_origin
+from .wrench import generator_wrenches, moment_origin, newton_euler_wrench
 
 #: acceptance bounds of every returned set of forces (in physical units)
 FORCE_RESIDUAL = 1e-6      # [N]   |sum f - m (a - g)|_inf
@@ -59,32 +59,20 @@ def robust_shift_per_newton(stance: ContactSet) -> np.ndarray:
     return scale[:, None] * stance.normals
 
 
-def newton_euler_wrench(stance: ContactSet, origin: np.ndarray, coms: np.ndarray,
-                        accelerations: np.ndarray | None) -> np.ndarray:
-    """The wrench the contact forces must produce, (n, 6) [N, N m], moments about o.
-
-    w = (m (a - g), (c - o) x m (a - g)) (eq. 2, L' = 0) for (n, 3) CoMs [m] and (n, 3)
-    accelerations [m/s^2] (None: static, a = 0; then c_z plays no role, eq. 3).
-    """
-    n = coms.shape[0]
-    if accelerations is None:       # (0, 0, W, W (c_y - o_y), -W (c_x - o_x), 0), eq. (3)
-        weight = stance.mass * stance.gravity
-        wrench = np.zeros((n, 6))
-        wrench[:, 2] = weight
-        wrench[:, 3] = weight * (coms[:, 1] - origin[1])
-        wrench[:, 4] = -weight * (coms[:, 0] - origin[0])
-        return wrench
-    inertial = np.zeros((n, 3))
-    inertial[:, 2] = stance.gravity
+def target_wrench(stance: ContactSet, origin: np.ndarray, coms: np.ndarray,
+                  accelerations: np.ndarray | None) -> np.ndarray:
+    """The wrench the contact forces must produce, (n, 6) [N, N m], moments about o:
+    wrench.newton_euler_wrench (eq. 2, L' = 0) for (n, 3) CoMs and accelerations; None:
+    static, eq. (3)'s (0, 0, W, W (c_y - o_y), -W (c_x - o_x), 0) for (n, 2) or (n, 3)
+    CoMs (c_z plays no role), without the cross products."""
     if accelerations is not None:
-        inertial = inertial + accelerations
-    inertial *= stance.mass                                 # m (a - g)
-    arms = np.zeros((n, 3))
-    arms[:, :coms.shape[1]] = coms
-    arms -= origin
-    if accelerations is None:
-        arms[:, 2] = 0.0                                    # c_z is irrelevant when static
-    return np.hstack([inertial, cross(arms, inertial)])
+        return newton_euler_wrench(coms, accelerations, stance.mass, stance.gravity, origin)
+    weight = stance.mass * stance.gravity
+    wrench = np.zeros((coms.shape[0], 6))
+    wrench[:, 2] = weight
+    wrench[:, 3] = weight * (coms[:, 1] - origin[1])
+    wrench[:, 4] = -weight * (coms[:, 0] - origin[0])
+    return wrench
 
 
 def face_normals(force_generators: np.ndarray) -> np.ndarray:
@@ -572,7 +560,7 @@ class ForceDistribution:
         return self._lp
 
     def wrenches(self, coms: np.ndarray, accelerations: np.ndarray | None) -> np.ndarray:
-        return newton_euler_wrench(self.stance, self.origin, coms, accelerations)
+        return target_wrench(self.stance, self.origin, coms, accelerations)
 
     def forces(self, com: np.ndarray, acceleration: np.ndarray | None,
                emax: float) -> np.ndarray:
