@@ -372,8 +372,8 @@ class EquilibriumEngine:
     def _reply(self, header: cdr.Header, header_bytes: bytes, coms: np.ndarray,
                equilibrium: np.ndarray, margin: np.ndarray, status: np.ndarray,
                accelerations: np.ndarray | None = None) -> bytes:
-        """Encode, count and remember an answer computed in Python (``accelerations``: a
-        trajectory's, for its force margins)."""
+        """Encode, count and remember an answer computed in Python (``accelerations``:
+        a trajectory's, for its force margins)."""
         stamp = self.stance.stamp if self.stance is not None else (0, 0)
         self._last_answer = Answer(header, coms, equilibrium, margin, status)
         self.counters.count(status)
@@ -385,10 +385,11 @@ class EquilibriumEngine:
     def _force_margins(self, header: cdr.Header, coms: np.ndarray, status: np.ndarray,
                        accelerations: np.ndarray | None = None) -> np.ndarray:
         """``report_force_margin``: model.force_margin [N] of every answered point (status
-        0), NaN elsewhere; a failure is logged and leaves NaN (the verdicts stand)."""
+        0, with its acceleration for a trajectory), NaN elsewhere; a failure is logged and
+        leaves NaN (the verdicts stand)."""
         values = np.full(len(coms), np.nan)
         answered = status == _ANSWERED
-        if self.stance is None or not answered.any():
+        if self.stance is None or self.stance.model is None or not answered.any():
             return values
         try:
             values[answered] = self.stance.model.force_margin(
