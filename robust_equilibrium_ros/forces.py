@@ -609,16 +609,6 @@ class ForceDistribution:
         return forces
 
 
-def as_acceleration(value, name: str = "acceleration") -> np.ndarray | None:
-    """None, or a finite (3,) acceleration [m/s^2]; ValueError naming the field."""
-    if value is None:
-        return None
-    acceleration = as_float_array(value, name)
-    if acceleration.shape != (3,):
-        raise ValueError(f"{name}: expected shape (3,), got {acceleration.shape}")
-    return acceleration
-
-
 def as_single_com(value) -> np.ndarray:
     """A finite (3,) or (2,) CoM [m] as (3,) (z = 0 for (2,)); ValueError naming com."""
     com = as_float_array(value, "com")

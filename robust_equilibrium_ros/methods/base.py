@@ -12,7 +12,7 @@ from ..cones import CERTIFIED, INNER, OUTER, cone_generators, force_error_bound,
 from ..contacts import ContactSet, as_float_array
 from ..dynamic import (DynamicWrench, accelerations_array, acceleration_vector, com_vector,
                        finite_scalar, region_keys)
-from ..forces import ForceDistribution, as_acceleration, as_single_com
+from ..forces import ForceDistribution, as_single_com
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..wrench import WrenchModel, build_wrench_model, check_emax_against_weight
 from .stats import ModelStats
@@ -329,7 +329,8 @@ class EquilibriumModel:
             (k, 3) forces [N], world frame, in the stance's point order; None when no
             forces balance the CoM.
         """
-        acceleration = as_acceleration(acceleration)
+        if acceleration is not None:    # the checks of check(accelerations=) and the rest
+            acceleration = acceleration_vector(acceleration)
         if acceleration is not None and np.shape(com) not in ((3,), (1, 3)):
             raise ValueError(f"com: with an acceleration, expected shape (3,), got "
                              f"{np.shape(com)}")
