@@ -53,7 +53,7 @@ from robust_equilibrium_ros.ros.engine import EquilibriumEngine  # noqa: E402
 from robust_equilibrium_ros.ros.node import make_executor, spin, stream_qos  # noqa: E402
 from robust_equilibrium_ros.ros.params import NodeConfig  # noqa: E402
 
-from client import NODE_NAMESPACE, BenchClient, arrival, com_poses  # noqa: E402
+from client import NODE_NAMESPACE, BenchClient, arrival, com_poses, wait_round_trips  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results"
 QOS_DEPTH = 1000
@@ -157,16 +157,7 @@ class LatencyClient(BenchClient):
             time.sleep(0.5)  # let it take the last queries before its CPU is read
             return {"sent": len(self.sent), "lost": None, "rate_achieved": round(achieved, 1),
                     "p50_ms": None, "p99_ms": None, "max_ms": None}
-        deadline = time.monotonic() + 3.0
-        while len(self.received) < len(self.sent) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        trips = np.array([self.received[k] - t for k, t in self.sent.items()
-                          if k in self.received]) * 1e3
-        return {"sent": len(self.sent), "lost": len(self.sent) - len(trips),
-                "rate_achieved": round(achieved, 1),
-                "p50_ms": float(np.percentile(trips, 50)) if trips.size else None,
-                "p99_ms": float(np.percentile(trips, 99)) if trips.size else None,
-                "max_ms": float(trips.max()) if trips.size else None}
+        return wait_round_trips(self.sent, self.received, achieved)
 
 
 def split_variant(method: str | None) -> tuple[str | None, list[str]]:

@@ -41,7 +41,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory  # noqa: E402
 
 import common  # noqa: E402,F401  (sets sys.path)
 from bench_node_latency import BIN, ROOT, cpu_seconds, stop_server  # noqa: E402
-from client import BenchClient, arrival, stamp_header  # noqa: E402
+from client import BenchClient, arrival, stamp_header, wait_round_trips  # noqa: E402
 from common import machine, machine_line, markdown_table, write_results  # noqa: E402
 from robust_equilibrium_ros.examples import biped_stance  # noqa: E402
 from robust_equilibrium_ros.ros import cdr  # noqa: E402
@@ -116,15 +116,7 @@ class TrajectoryClient(BenchClient):
             self.publishers_[target].publish(data)
             next_time += period
         achieved = len(self.sent) / (time.perf_counter() - start)
-        deadline = time.monotonic() + 3.0
-        while len(self.received) < len(self.sent) and time.monotonic() < deadline:
-            time.sleep(0.05)
-        trips = np.array([self.received[k] - t for k, t in self.sent.items()
-                          if k in self.received]) * 1e3
-        return {"sent": len(self.sent), "lost": len(self.sent) - len(trips),
-                "rate_achieved": round(achieved, 1),
-                "p50_ms": float(np.percentile(trips, 50)) if trips.size else None,
-                "p99_ms": float(np.percentile(trips, 99)) if trips.size else None}
+        return wait_round_trips(self.sent, self.received, achieved)
 
 
 def main(argv=None) -> int:

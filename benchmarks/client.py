@@ -123,3 +123,19 @@ class BenchClient(Node):
         thread = threading.Thread(target=spin, args=(executor,), daemon=True)
         thread.start()
         return thread
+
+
+def wait_round_trips(sent: dict, received: dict, achieved: float,
+                     timeout: float = 3.0) -> dict:
+    """Wait up to ``timeout`` [s] for the results still out, then the run's summary: sent,
+    lost, achieved rate [1/s] and round-trip p50/p99/max [ms] (``sent``/``received``: send
+    and arrival times [s] by stamp)."""
+    deadline = time.monotonic() + timeout
+    while len(received) < len(sent) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    trips = np.array([received[k] - t for k, t in sent.items() if k in received]) * 1e3
+    return {"sent": len(sent), "lost": len(sent) - len(trips),
+            "rate_achieved": round(achieved, 1),
+            "p50_ms": float(np.percentile(trips, 50)) if trips.size else None,
+            "p99_ms": float(np.percentile(trips, 99)) if trips.size else None,
+            "max_ms": float(trips.max()) if trips.size else None}
