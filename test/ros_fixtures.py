@@ -35,6 +35,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  #
 from rclpy.parameter import Parameter  # noqa: E402
 
 from robust_equilibrium_ros.ros.demo_client import EquilibriumClient  # noqa: E402
+from robust_equilibrium_ros.ros.engine import EquilibriumEngine  # noqa: E402
 from robust_equilibrium_ros.ros.node import EquilibriumNode  # noqa: E402
 from robust_equilibrium_ros.ros.params import NodeConfig  # noqa: E402
 
@@ -316,6 +317,16 @@ def reap_all(since: int = 0) -> list[list[str]]:
             left.append([str(a) for a in process.args])
         reap(process)
     return left
+
+
+def recording_engine(method: str = DEFAULT_METHOD, **config) -> EquilibriumEngine:
+    """The node's engine without DDS, on ``NodeConfig(method=method, **config)``; what it
+    logs is kept in its ``logged`` list of (level, message)."""
+    logged = []
+    engine = EquilibriumEngine(NodeConfig(method=method, **config),
+                               lambda level, message: logged.append((level, message)))
+    engine.logged = logged
+    return engine
 
 
 def in_process_node(ros: Ros, **overrides) -> EquilibriumNode:

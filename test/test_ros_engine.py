@@ -16,6 +16,7 @@ from robust_equilibrium_ros.ros.engine import EquilibriumEngine, Status
 from robust_equilibrium_ros.ros.params import NodeConfig
 
 from ros_fixtures import DEFAULT_METHOD
+from ros_fixtures import recording_engine as engine
 
 COMS = np.column_stack([np.linspace(-0.3, 0.3, 13), np.linspace(-0.2, 0.2, 13), np.ones(13)])
 
@@ -28,14 +29,6 @@ def stance_bytes(stamp: int = 1, **kwargs) -> bytes:
 
 def query_bytes(coms=COMS, stamp: int = 7, frame: str = "world") -> bytes:
     return cdr.encode_pose_array(cdr.Header(0, stamp, frame), coms)
-
-
-def engine(**config) -> EquilibriumEngine:
-    logged = []
-    result = EquilibriumEngine(NodeConfig(method=DEFAULT_METHOD, **config),
-                               lambda level, message: logged.append((level, message)))
-    result.logged = logged
-    return result
 
 
 def answer(e: EquilibriumEngine, data: bytes) -> cdr.ResultCloud:

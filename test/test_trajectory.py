@@ -17,6 +17,8 @@ from robust_equilibrium_ros.ros.conversions import contact_poses
 from robust_equilibrium_ros.ros.engine import EquilibriumEngine, Status
 from robust_equilibrium_ros.ros.params import NodeConfig
 
+from ros_fixtures import recording_engine as engine
+
 
 def trajectory_message(coms, accelerations=None, frame="world", stamp=(3, 4),
                        transforms=1, velocities=0, names=("com",)):
@@ -150,14 +152,6 @@ def core_model(method="pp", step_length=0.0):
     return build_model(ContactSet(points, normals, config.friction_coefficient, config.mass,
                                   tangents, config.gravity), method,
                        config.generators_per_contact, config.force_error_bound)
-
-
-def engine(method="pp", **config) -> EquilibriumEngine:
-    logged = []
-    result = EquilibriumEngine(NodeConfig(method=method, **config),
-                               lambda level, message: logged.append((level, message)))
-    result.logged = logged
-    return result
 
 
 def answer(e: EquilibriumEngine, data: bytes) -> cdr.ResultCloud:
