@@ -13,11 +13,11 @@ What it does, in a temporary directory (the tree's own _kernel*.so is never touc
    reported by ASan (so "0 errors" below means something);
 3. runs, with ``LD_PRELOAD=$(gcc -print-file-name=libasan.so)`` and
    ``ASAN_OPTIONS=detect_leaks=0`` (CPython's own allocations are not leaks to chase here),
-   pytest on copies of test/test_kernel.py, test_ipr_kernel.py and test_fast_path.py (the
-   module's hostile inputs: shapes, dtypes, NaN, inf, huge values, non-contiguous and
-   read-only arrays, random hostile systems; those files present) and test/test_tracing.py
-   without its 500-stance cdd comparison (its first 2 chunks of 50 stances only;
-   --all-seeded: all 10), a plugin asserting that the ASan build is the one imported;
+   pytest on copies of test/test_kernel_trace_distance.py, test_kernel_ipr.py and
+   test_ros_fast_path.py (the module's hostile inputs: shapes, dtypes, NaN, inf, huge values,
+   non-contiguous and read-only arrays, random hostile systems; those files present) and
+   test/test_core_tracing.py without its 500-stance cdd comparison (its first 2 chunks of 50
+   stances only; --all-seeded: all 10), a plugin asserting that the ASan build is the one imported;
 4. a raw fuzz of the C entry points themselves (no Python wrapper in front): random shapes,
    strides, dtypes, lengths and magnitudes to ``_kernel.trace`` and ``_kernel.signed_distance``,
    and real stances of 1-6 contacts x 3-256 generators through build_model + check.
@@ -46,8 +46,8 @@ CANARY = r"""
 int oob(int i) { int *a = malloc(4 * sizeof(int)); int v; a[0] = 1; v = a[i]; free(a); return v; }
 """
 #: the C module's tests (those present are run): hostile inputs, twins, the fast path
-TEST_FILES = ("test_kernel.py", "test_ipr_kernel.py", "test_fast_path.py", "test_tracing.py",
-              "test_direct.py", "test_trace_reference.py")
+TEST_FILES = ("test_kernel_trace_distance.py", "test_kernel_ipr.py", "test_ros_fast_path.py",
+              "test_core_tracing.py", "test_core_direct.py", "test_core_trace_reference.py")
 PLUGIN = """
 import os
 def pytest_sessionstart(session):
@@ -190,7 +190,7 @@ def reports(logs: str) -> list[str]:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--all-seeded", action="store_true",
-                        help="all 10 chunks of test_tracing's 500-stance comparison")
+                        help="all 10 chunks of test_core_tracing's 500-stance comparison")
     parser.add_argument("--fuzz", type=int, default=2000, help="raw fuzz iterations")
     parser.add_argument("--keep", action="store_true", help="keep the temporary directory")
     parser.add_argument("--json", action="store_true", help="last line: a JSON summary")
@@ -225,7 +225,7 @@ def main(argv=None) -> int:
         result["canary_caught"] = any("heap-buffer-overflow" in r for r in reports(canary_logs))
         # 3. the kernel's tests
         chunks = range(10) if args.all_seeded else range(2)
-        select = [os.path.join("test", "test_tracing.py")
+        select = [os.path.join("test", "test_core_tracing.py")
                   + f"::test_trace_matches_cdd_on_seeded_stances[{c}]" for c in chunks]
         files = [os.path.join("test", name) for name in TEST_FILES
                  if os.path.exists(os.path.join(tree, "test", name))]
@@ -280,7 +280,7 @@ def _summary(result, args, crashed, chunks) -> str:
             f"`ASAN_OPTIONS=detect_leaks=0`. Canary (a heap read one past a 4-int buffer) "
             f"caught: {result['canary_caught']}. "
             f"{' + '.join(result['test_files'])} without the seeded comparison: "
-            f"{result['pytest']}; test_tracing.py seeded chunks {list(chunks)} "
+            f"{result['pytest']}; test_core_tracing.py seeded chunks {list(chunks)} "
             f"({50 * len(chunks)} stances vs cdd): {result['pytest_seeded']}; raw fuzz of the "
             f"C entry points: {result['fuzz']}. Result: {verdict}"
             + (f"; non-zero exits: {crashed}" if crashed else "") + ".")

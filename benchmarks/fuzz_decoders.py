@@ -7,7 +7,7 @@ script runs them long and writes the report.
 
 writes benchmarks/results/fuzz_decoders.md. The generator and the oracle are
 test/fuzzing.py's (imported from there: benchmarks may import test helpers, tests never
-import benchmarks); test/test_fuzz_decoders.py runs them with a fixed seed and a bounded
+import benchmarks); test/test_ros_fuzz_decoders.py runs them with a fixed seed and a bounded
 count in ``make test``.
 """
 from __future__ import annotations

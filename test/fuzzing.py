@@ -37,8 +37,8 @@ batch limit). The oracle, for every message:
 - every 500 messages a canary (a good biped stance + probe CoMs) gets the core's answer:
   nothing the fuzz did corrupted the cached models.
 
-test/test_fuzz_decoders.py and test/test_ros_fuzz.py run both with fixed seeds and bounded
-counts in ``make test``; test/test_fuzz_long.py (``pytest -m long``) runs the long ones.
+test/test_ros_fuzz_decoders.py and test/test_ros_fuzz.py run both with fixed seeds and bounded
+counts in ``make test``; test/test_ros_fuzz_long.py (``pytest -m long``) runs the long ones.
 benchmarks/fuzz_decoders.py and benchmarks/fuzz_node.py are command-line wrappers that import
 this module (benchmarks may import test helpers; tests never import benchmarks) and write
 benchmarks/results/fuzz_*.md.

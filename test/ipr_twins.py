@@ -2,7 +2,7 @@
 
 These are the numpy implementations that methods/incremental.py, methods/ipr.py and
 solvers/dual_simplex4.py used before their hot pieces moved to C, kept operation for
-operation so that test/test_ipr_kernel.py can hold the C functions to them.
+operation so that test/test_kernel_ipr.py can hold the C functions to them.
 """
 from __future__ import annotations
 

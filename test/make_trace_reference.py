@@ -1,10 +1,10 @@
-"""Record the tracer's polygons on test_tracing.py's 500 seeded stances (test/data).
+"""Record the tracer's polygons on test_core_tracing.py's 500 seeded stances (test/data).
 
-test_tracing.py holds the tracer to cdd on these stances; this file keeps one run of the
+test_core_tracing.py holds the tracer to cdd on these stances; this file keeps one run of the
 tracer itself (the code before the rank-one pricing of issue 17, commit 0e6a3e3) so that a
-later tracer can be held to it to 1e-9 m: test_trace_reference.py. Run from the repository
+later tracer can be held to it to 1e-9 m: test_core_trace_reference.py. Run from the repository
 root (PYTHONPATH=. python test/make_trace_reference.py) only when the reference is meant to
-change; it draws the stances exactly as test_tracing.py does (same seeds, same order).
+change; it draws the stances exactly as test_core_tracing.py does (same seeds, same order).
 """
 from __future__ import annotations
 
@@ -17,13 +17,13 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 from robust_equilibrium_ros import build_model  # noqa: E402
 from robust_equilibrium_ros.errors import EquilibriumError  # noqa: E402
-from test_tracing import CHUNK, GENERATOR_CHOICES, STANCES, random_point_stance  # noqa: E402
+from test_core_tracing import CHUNK, GENERATOR_CHOICES, STANCES, random_point_stance  # noqa: E402
 
 OUTPUT = Path(__file__).parent / "data" / "trace_reference.npz"
 
 
 def seeded_cases():
-    """(raw stance, generators, emax) in test_tracing.py's order and draw."""
+    """(raw stance, generators, emax) in test_core_tracing.py's order and draw."""
     for chunk in range(STANCES // CHUNK):
         rng = np.random.default_rng(8000 + chunk)
         for _ in range(CHUNK):

@@ -19,7 +19,7 @@ import pytest
 from robust_equilibrium_ros import ContactSet, EquilibriumError, build_model
 from robust_equilibrium_ros.methods.direct import build_from_arrays
 from stances import flat_biped as flat_biped_stance
-from test_tracing import random_point_stance, same_directions
+from test_core_tracing import random_point_stance, same_directions
 
 
 def general(points, normals, friction=0.3, mass=54.0, tangents=None, gravity=9.81,

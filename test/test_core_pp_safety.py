@@ -15,7 +15,7 @@ from robust_equilibrium_ros import ContactSet, build_model
 from robust_equilibrium_ros.methods import pp_cdd as pp_module
 
 with open(os.path.join(os.path.dirname(__file__), "data", "regression_stances.json")) as _f:
-    _QUAD = json.load(_f)["pp_missing_facets_quad"]   # shared with test_regressions.py
+    _QUAD = json.load(_f)["pp_missing_facets_quad"]   # shared with test_core_regressions.py
 QUAD_POINTS = np.array(_QUAD["points"])
 QUAD_NORMALS = np.array(_QUAD["normals"])
 

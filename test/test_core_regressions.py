@@ -1,6 +1,6 @@
 """Regression tests of past bugs (they were benchmarks/repro_*.py scripts).
 
-The stances live in test/data/regression_stances.json (shared with test_pp_safety.py).
+The stances live in test/data/regression_stances.json (shared with test_core_pp_safety.py).
 Each test states the behaviour the bug broke and checks it against an independent
 computation (scipy's LP of test/stances.py) or the same linearization's LP (5).
 """

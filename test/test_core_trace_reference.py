@@ -1,8 +1,8 @@
 """The tracer's answers do not move when its pricing changes (issue 17).
 
 test/data/trace_reference.npz holds the polygons that the tracer with a fresh LU per pivot
-(commit 0e6a3e3) gave on test_tracing.py's 500 seeded stances (1-6 points, 3-64
-generators, emax 0-5 N, normals tilted up to 120 degrees); test_tracing.py holds that
+(commit 0e6a3e3) gave on test_core_tracing.py's 500 seeded stances (1-6 points, 3-64
+generators, emax 0-5 N, normals tilted up to 120 degrees); test_core_tracing.py holds that
 tracer to cdd and to an independent LP. Today's tracer must give the same regions: the
 same emptiness, boundedness, vertex count and rays, and vertices within 1e-9 m
 (Hausdorff distance).
@@ -17,7 +17,7 @@ import pytest
 
 from robust_equilibrium_ros import build_model
 from make_trace_reference import seeded_cases
-from test_tracing import same_directions, vertex_hausdorff
+from test_core_tracing import same_directions, vertex_hausdorff
 
 REFERENCE = Path(__file__).parent / "data" / "trace_reference.npz"
 

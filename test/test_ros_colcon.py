@@ -57,7 +57,7 @@ def test_the_readme_colcon_commands_work_as_written(tmp_path):
                   f"install/{PACKAGE}/lib/{PACKAGE}/equilibrium_query --help")
     assert started.returncode == 0 and "--stance" in started.stdout, started.stderr
     tested = run(tmp_path, f"colcon test --packages-select {PACKAGE} --python-testing pytest "
-                 "--pytest-args -q -p no:cacheprovider test/test_cdr.py")
+                 "--pytest-args -q -p no:cacheprovider test/test_ros_cdr.py")
     assert tested.returncode == 0, tested.stdout + tested.stderr
     result = run(tmp_path, "colcon test-result --verbose")
     assert result.returncode == 0 and " 0 failures" in result.stdout, result.stdout

@@ -1,12 +1,12 @@
 """Round trips of every CDR encoder/decoder (hypothesis) and a bounded fuzz of the decoders
-(issue 5, items 2 and 3). The byte-for-byte comparison with rclpy is test_cdr.py's; here:
+(issue 5, items 2 and 3). The byte-for-byte comparison with rclpy is test_ros_cdr.py's; here:
 
 - encode -> decode gives back the header and every number bit for bit (NaN payloads,
   infinities, -0.0 included), for any frame id, stamp and batch size;
 - rclpy's serializer -> our decoder -> rclpy's deserializer agree (independent side);
 - random, truncated, bit-flipped, overwritten, padded and forged byte strings make the
   decoders raise CdrError (a ValueError) or return a consistent message, never anything
-  else (test/fuzzing.py; fixed seed, bounded count here; test_fuzz_long.py and
+  else (test/fuzzing.py; fixed seed, bounded count here; test_ros_fuzz_long.py and
   benchmarks/fuzz_decoders.py run 2e5).
 """
 import re

@@ -1,6 +1,6 @@
 """The long fuzz runs (``pytest -m long``; deselected by default so ``make test`` stays fast).
 
-The same generators and oracles as test_fuzz_decoders.py and test_ros_fuzz.py
+The same generators and oracles as test_ros_fuzz_decoders.py and test_ros_fuzz.py
 (test/fuzzing.py), with the counts and seeds of the recorded runs in
 benchmarks/results/fuzz_decoders.md and fuzz_node.md: each run raises on the first
 violation, so finishing is the assertion, plus the counters below.
