@@ -157,7 +157,7 @@ def signed_distance(rows: np.ndarray, pieces: np.ndarray, points: np.ndarray,
 
 # --------------------------------------------------------------------------- IPR (_ipr_kernel.c)
 # IPR's LP (9) and its bookkeeping (Section III of the paper). The numpy twins of these
-# functions are in test/ipr_twins.py; test/test_ipr_kernel.py holds them to each other.
+# functions are in test/ipr_twins.py; test/test_kernel_ipr.py holds them to each other.
 
 class SimplexStatus(enum.IntEnum):
     """How ``dual_simplex`` ended."""

@@ -81,7 +81,7 @@ class SupportSystem:
     def of_stance(cls, stance: ContactSet, generators: int, emax: float,
                   friction=None) -> SupportSystem:
         """Straight from the stance, in one C call (kernel.support_system; its twin is
-        :meth:`of` on the wrench model, test_kernel.py).
+        :meth:`of` on the wrench model, test_kernel_trace_distance.py).
 
         Args:
             friction: (k,) the pyramids' coefficients (default the stance's own: the

@@ -6,7 +6,7 @@ the trace is ~10 us (biped x 8). :func:`build_from_arrays` does the same in one 
 (the stance's checks with ContactSet's messages, unit normals, tangents, bitangents, the
 robust shifts of Section V, M, L, b, phase 1, the trace from (1, 0), the polygon's tables)
 and builds the ContactSet and the model around the result. The answer is the same model
-(test/test_direct.py holds the two paths to each other).
+(test/test_core_direct.py holds the two paths to each other).
 
 Whatever the C call does not take goes the general way, unchanged: other methods, cdd,
 certified cones, arrays that are not float64 and C-contiguous (lists, ints, strided

@@ -57,7 +57,7 @@ def giw_face_matrix(wrench_generators: np.ndarray, seed: int = 0, accept=None) -
             last_error = error
             continue
         # cdd in floating point can also *succeed* with facets missing (a too large,
-        # unsafe region: test/test_regressions.py), first attempt included
+        # unsafe region: test/test_core_regressions.py), first attempt included
         if accept is None or accept(H):
             return H
         last_error = RuntimeError("a retry gave an incomplete face list")

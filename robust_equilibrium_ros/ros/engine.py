@@ -403,7 +403,7 @@ class EquilibriumEngine:
         """The whole answer in one C call when the stance has a fixed polygon (pp, qf,
         certified) and every point can be answered; None sends the query down the
         general path (no stance, another frame, too many CoMs, undecodable bytes...),
-        which gives the very same bytes where both apply (test_fast_path)."""
+        which gives the very same bytes where both apply (test_ros_fast_path)."""
         stance = self.stance
         if stance is None or stance.region is None:
             return None

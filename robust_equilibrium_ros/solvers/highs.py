@@ -39,7 +39,7 @@ _silence_banner()
 
 
 #: Option sets tried in turn when a solve ends without a definite status
-#: (test/test_regressions.py: dual simplex "Unknown", primal simplex answers).
+#: (test/test_core_regressions.py: dual simplex "Unknown", primal simplex answers).
 _RETRIES = ({}, {"simplex_strategy": 4}, {"simplex_scale_strategy": 0})
 
 
