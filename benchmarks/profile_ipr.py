@@ -25,7 +25,7 @@ from robust_equilibrium_ros.examples import random_coms, random_stance
 #: (label, (file name, function) whose cumulative time it is)
 PIECES = (
     ("LP solves (_bound)", ("ipr.py", "_bound"), ("ip.py", "_bound")),
-    ("Y_out clip (OuterApproximation.add)", ("incremental.py", "add")),
+    ("Y_out clip (OuterApproximation.add)", ("approximations.py", "add")),
     ("Y_in half-planes (chord rule / hull)", ("ipr.py", "_inner_region"),
      ("ip.py", "_inner_region")),
     ("inner polygon builds (SupportPolygon)", ("polygon.py", "from_chain")),

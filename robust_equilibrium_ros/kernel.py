@@ -213,7 +213,7 @@ def dual_simplex(G, q, r, row_scale, real_rows: int, basis, inverse, max_pivots:
 
 
 def clip_outer(vertices, kinds, normal, offset: float, kind: int, tolerance: float):
-    """Y_out intersected with {c : normal . c <= offset} (methods/incremental.py).
+    """Y_out intersected with {c : normal . c <= offset} (methods/approximations.py).
 
     Args:
         vertices: (v, 2) counter-clockwise vertices [m], v >= 1; kinds: (v,) edge kinds

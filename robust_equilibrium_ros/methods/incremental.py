@@ -1,32 +1,23 @@
-"""Shared machinery of the incremental methods IP (Section II-F) and IPR (Section III).
+"""The decision loop of the incremental methods IP (Section II-F) and IPR (Section III).
 
 Both keep an outer approximation Y_out (half-planes a . c <= b from LPs that bound the
-support region Y in a direction a) and an inner one Y_in, and refine them only where a
-query CoM is undecided: c in Y_in -> equilibrium, c outside Y_out -> not, else solve one
-more LP in a direction chosen to separate c. State persists across ``check()`` calls.
-
-Y_out is stored as a counter-clockwise polygon whose every edge carries the
-:class:`EdgeKind` of the half-plane it lies on. Zero-length edges are kept on purpose:
-they are the "coincident vertices" of Section III-B.
-
-Also here, because IP and IPR both use them: LP (7) (:class:`SupportPointLP`; IPR needs
-it where Y is unbounded) and Y_in as the hull of known points of Y (:func:`hull_polygon`).
+support region Y in a direction a) and an inner one Y_in (approximations.py), and refine
+them only where a query CoM is undecided: c in Y_in -> equilibrium, c outside Y_out -> not,
+else solve one more LP in a direction chosen to separate c. State persists across
+``check()`` calls. The LPs are the subclasses': LP (7) for IP (support_point_lp.py),
+LP (9) for IPR.
 """
 from __future__ import annotations
 
 import enum
 from dataclasses import replace
-from functools import cached_property
-from typing import Callable, NamedTuple
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from .. import _kernel
-from ..errors import EquilibriumError
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
-from ..solvers import LinearProgram, LPStatus
-from ..wrench import WrenchModel
+from .approximations import (Bound, BoundStatus, EdgeKind, InnerRegion, OuterApproximation,
+                             hull_polygon)
 from .base import CONSERVATIVE, CheckResult, EquilibriumModel
 from .lp import FeasibilityLP
 from .pp import PPModel
@@ -35,37 +26,6 @@ from .pp import PPModel
 MAX_REFINEMENTS_PER_COM = 12
 #: How many CoMs settled by LP (5) are remembered, so a repeated query costs no LP.
 MAX_REMEMBERED_COMS = 4096
-
-
-class EdgeKind(enum.IntEnum):
-    """The half-plane a Y_out edge lies on; a smaller value is better known."""
-
-    REAL = 0       # a tight LP bound: Y touches that edge
-    TOUCHED = 1    # a virtual bound far out where Y is unbounded: Y still crosses it
-    BOX = 2        # the initial far box, not yet replaced by an LP bound
-
-
-class BoundStatus(enum.Enum):
-    """What an LP in direction a says about Y."""
-
-    BOUNDED = "bounded"        # sup of a . c over Y is finite
-    UNBOUNDED = "unbounded"    # Y has no bound in direction a
-    EMPTY = "empty"            # Y is empty: no CoM allows equilibrium
-
-
-class Bound(NamedTuple):
-    """One LP's answer in direction a (unit).
-
-    Attributes:
-        status: see :class:`BoundStatus`.
-        offset: BOUNDED: sup of a . c over Y [m]; UNBOUNDED: a far virtual bound or None
-            (the model then places one); EMPTY: None.
-        point: a maximizer c* (2,) [m] in Y when the LP gives one (LP (7)), else None.
-    """
-
-    status: BoundStatus
-    offset: float | None = None
-    point: np.ndarray | None = None
 
 
 class Verdict(enum.IntEnum):
@@ -79,182 +39,6 @@ class Verdict(enum.IntEnum):
 # Plain ints for numpy arrays: numpy compares an array with an IntEnum member through its
 # slow object path (~3 us against ~1 us for an int), and the decision loop does it per LP.
 _OUT, _UNDECIDED, _IN = int(Verdict.OUT), int(Verdict.UNDECIDED), int(Verdict.IN)
-
-
-class InnerRegion:
-    """Y_in, a subset of Y: {c : normals @ c <= offsets}.
-
-    Args:
-        normals: (e, 2) unit outward normals; offsets: (e,) [m]; e = 0 while Y_in is
-            empty.
-        polygon_of: builds Y_in as a polygon (None while it has no area). Called on first
-            use of :attr:`polygon` only: the decision loop tests the half-planes, and
-            building the polygon of every intermediate IPR state would cost time.
-    """
-
-    def __init__(self, normals: np.ndarray, offsets: np.ndarray,
-                 polygon_of: Callable[[], SupportPolygon | None]):
-        self.normals, self.offsets = normals, offsets
-        self._polygon_of = polygon_of
-
-    @classmethod
-    def nothing(cls) -> InnerRegion:
-        """Y_in empty: nothing proven yet."""
-        return cls(np.zeros((0, 2)), np.zeros(0), lambda: None)
-
-    @classmethod
-    def of_polygon(cls, polygon: SupportPolygon | None) -> InnerRegion:
-        """Y_in given as a polygon (None: empty); its half-planes are the polygon's."""
-        if polygon is None:
-            return cls.nothing()
-        return cls(polygon.normals, polygon.offsets, lambda: polygon)
-
-    @cached_property
-    def polygon(self) -> SupportPolygon | None:
-        return self._polygon_of()
-
-    @property
-    def is_empty(self) -> bool:
-        return self.offsets.size == 0
-
-
-class SupportPointLP:
-    """LP (7): the point of Y farthest in a direction a, with c boxed to a far square.
-
-    In span form (f = V_f beta, Section II-E) and divided by the weight W = m|g| (the
-    unknowns are beta' = beta / W, as in LP (5)):
-
-        maximize over (c, beta')   a . c
-        subject to                 V_w beta' - (D_xy / W) c = d / W    (A f = D_xy c + d)
-                                   beta' >= 0                          (B f <= 0)
-                                   centre - radius <= c <= centre + radius
-
-    d is the robust d - A l of Section V-C when emax > 0. The box keeps the LP bounded; a
-    maximizer on it means Y is unbounded in direction a.
-
-    Args:
-        wrench: the stance's GIW matrices; centre (2,), radius: the box [m].
-    """
-
-    def __init__(self, wrench: WrenchModel, centre: np.ndarray, radius: float):
-        weight = wrench.weight
-        generators = wrench.wrench_generators      # columns of V_w, unknowns beta'
-        d = wrench.d / weight
-        A = np.hstack([-wrench.D_xy / weight, generators])     # unknowns (c, beta')
-        n = A.shape[1]
-        lower = np.concatenate([centre - radius, np.zeros(n - 2)])
-        upper = np.concatenate([centre + radius, np.full(n - 2, np.inf)])
-        self._lp = LinearProgram(np.zeros(n), A, d, d, lower, upper)
-        self._centre, self._radius = centre, radius
-
-    def maximize(self, direction: np.ndarray) -> tuple[BoundStatus, np.ndarray | None]:
-        """(EMPTY, None) if Y is empty, else (BOUNDED or UNBOUNDED, maximizer c* (2,) [m]);
-        UNBOUNDED when the maximizer lies on the far box."""
-        self._lp.set_cost(np.arange(2), -direction)      # the backend minimizes
-        solution = self._lp.solve()
-        if solution.status == LPStatus.INFEASIBLE:
-            return BoundStatus.EMPTY, None
-        if solution.status != LPStatus.OPTIMAL:
-            raise EquilibriumError(f"LP (7) failed ({solution.status.value})")
-        point = solution.x[:2]
-        on_box = np.max(np.abs(point - self._centre)) >= self._radius * (1 - 1e-9)
-        return (BoundStatus.UNBOUNDED if on_box else BoundStatus.BOUNDED), point
-
-    def bound(self, direction: np.ndarray) -> Bound:
-        """The incremental methods' ``_bound``: offset a . c* and the maximizer c*."""
-        status, point = self.maximize(direction)
-        if status is BoundStatus.EMPTY:
-            return Bound(BoundStatus.EMPTY)
-        return Bound(status, float(direction @ point), point)
-
-
-def hull_polygon(points: list[np.ndarray], scale: float) -> SupportPolygon | None:
-    """conv(points) as a polygon, None while it has (almost) no area.
-
-    ``scale`` [m] is the stance's size: areas below 1e-14 scale^2 count as none.
-    """
-    if len(points) < 3:
-        return None
-    points = np.array(points)
-    try:
-        hull = ConvexHull(points)
-    except QhullError:
-        return None
-    if hull.volume <= 1e-14 * scale ** 2:
-        return None
-    return SupportPolygon.from_ccw_vertices(points[hull.vertices])
-
-
-class OuterApproximation:
-    """Y_out as a CCW polygon with labelled edges, clipped one half-plane at a time."""
-
-    def __init__(self, centre: np.ndarray, radius: float, tolerance: float):
-        corners = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
-        self.vertices = centre + radius * corners
-        self.kinds = np.full(4, int(EdgeKind.BOX), dtype=np.int64)  # edge vertices[i] -> [i+1]
-        self.tolerance = tolerance
-        self.real_normals = np.zeros((0, 2))
-        self.real_offsets = np.zeros(0)
-        # directions an LP proved Y unbounded in; their edge may have zero length (a
-        # boxed LP (7) maximizer in a corner of the far box)
-        self.unbounded_normals = np.zeros((0, 2))
-        self._last_kind = EdgeKind.BOX
-        self.version = 0
-
-    def add(self, normal: np.ndarray, offset: float, kind: EdgeKind) -> None:
-        """Intersect with {c : normal . c <= offset}; ``normal`` is a unit vector."""
-        self._last_kind = kind
-        kind = int(kind)                  # self.kinds holds plain ints (see _OUT)
-        if kind == EdgeKind.REAL:
-            self.real_normals = np.vstack([self.real_normals, normal])
-            self.real_offsets = np.append(self.real_offsets, offset)
-        elif kind == EdgeKind.TOUCHED:
-            self.unbounded_normals = np.vstack([self.unbounded_normals, normal])
-        self.version += 1
-        vertices, kinds = self.vertices, self.kinds
-        capacity = vertices.shape[0] + 2
-        out_vertices, out_kinds = np.empty((capacity, 2)), np.empty(capacity, dtype=np.int64)
-        # _ipr_kernel.c's clip_outer (kernel.clip_outer documents it; numpy twin in
-        # test/ipr_twins.py): the bound runs along edges (their kind improves: IP's
-        # maximizer on the far box), passes through a vertex (kept as a zero-length
-        # edge), leaves every vertex outside (only rounding noise can do this: one point
-        # remains) or cuts a run of vertices off (the usual case)
-        count, _ = _kernel.clip_outer(vertices, kinds, float(normal[0]), float(normal[1]),
-                                      float(offset), kind, self.tolerance, out_vertices,
-                                      out_kinds)
-        self.vertices, self.kinds = out_vertices[:count], out_kinds[:count]
-
-    def edges_of(self, kind: EdgeKind) -> np.ndarray:
-        """(e,) bool: which edges are of ``kind``."""
-        return self.kinds == int(kind)
-
-    def untouched_edge_normal(self) -> np.ndarray | None:
-        """Outward normal of a remaining BOX edge, or None."""
-        box_edges = np.flatnonzero(self.edges_of(EdgeKind.BOX))
-        if box_edges.size == 0:
-            return None
-        i = int(box_edges[0])
-        edge = self.vertices[(i + 1) % self.vertices.shape[0]] - self.vertices[i]
-        normal = np.array([edge[1], -edge[0]])
-        norm = np.linalg.norm(normal)
-        if norm == 0.0:
-            centre = self.vertices.mean(axis=0)
-            normal, norm = self.vertices[i] - centre, np.linalg.norm(self.vertices[i] - centre)
-        return normal / norm
-
-    def last_real_cuts(self, c: np.ndarray) -> bool:
-        """The most recent bound is a tight one and c lies beyond it."""
-        if self._last_kind is not EdgeKind.REAL:
-            return False
-        return float(self.real_normals[-1] @ c - self.real_offsets[-1]) > BOUNDARY_TOLERANCE
-
-    def outside_real(self, xy: np.ndarray) -> np.ndarray:
-        """(n,) bool: beyond some tight LP bound, hence certainly not in Y."""
-        out = np.zeros(xy.shape[0], dtype=bool)
-        if self.real_offsets.size:
-            _kernel.beyond_bounds(self.real_normals, self.real_offsets, xy,
-                                  BOUNDARY_TOLERANCE, out)
-        return out
 
 
 class IncrementalModel(EquilibriumModel):

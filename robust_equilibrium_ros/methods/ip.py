@@ -1,6 +1,6 @@
 """IP: incremental projection of Bretl and Lall (Section II-F), LP (7).
 
-Each LP (7) (:class:`~.incremental.SupportPointLP`) in a direction a gives a maximizer c*,
+Each LP (7) (:class:`~.support_point_lp.SupportPointLP`) in a direction a gives a maximizer c*,
 a point of Y on its boundary: Y_out gains a . c <= a . c*, and Y_in, the convex hull of
 the maximizers found so far (a vertex list, as in the paper), gains c*. The far box on c
 keeps LP (7) bounded; a maximizer on it marks a direction in which Y is unbounded.
@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .incremental import Bound, IncrementalModel, InnerRegion, SupportPointLP
+from .approximations import Bound, InnerRegion
+from .incremental import IncrementalModel
+from .support_point_lp import SupportPointLP
 
 
 class IPModel(IncrementalModel):

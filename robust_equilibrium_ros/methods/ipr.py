@@ -23,7 +23,9 @@ from ..halfplane_sweep import intersect_sorted_halfplanes
 from ..polygon import SupportPolygon
 from ..solvers import LPStatus
 from ..solvers.dual_simplex4 import WarmDualSimplex
-from .incremental import Bound, BoundStatus, IncrementalModel, InnerRegion, SupportPointLP
+from .approximations import Bound, BoundStatus, InnerRegion
+from .incremental import IncrementalModel
+from .support_point_lp import SupportPointLP
 
 _FREE = [0, 1, 2, 5]
 
