@@ -32,7 +32,7 @@ import numpy as np
 from . import kernel
 from .errors import EquilibriumError
 from .kernel import TraceStatus
-from .cones import generator_count, robust_force_offsets
+from .cones import INNER, OUTER, generator_count, outer_friction, robust_force_offsets
 from .contacts import ContactSet
 from .polygon import SupportPolygon
 from .wrench import WrenchModel, check_emax_against_weight, moment_origin
@@ -146,6 +146,20 @@ def trace_system(system: SupportSystem) -> TracedPolygon:
             if attempt == len(START_ANGLES) - 1:
                 raise
     raise AssertionError("unreachable")
+
+
+def trace_stance(stance: ContactSet, generators: int, emax: float,
+                 linearization: str = INNER) -> TracedPolygon:
+    """The exact support region of ``stance`` with its cones linearized by ``generators``
+    generators (inner or outer pyramids, Section II-C), robust to ``emax`` [N] (Section
+    V): eqs. (2)-(3) traced as in the module docstring.
+
+    pp answers from it; ip and ipr fall back to it for a region of zero area (their inner
+    approximation has none to grow). Raises EquilibriumError as :func:`trace_system`."""
+    friction = stance.friction
+    if linearization == OUTER:
+        friction = outer_friction(friction, generators)
+    return trace_system(SupportSystem.of_stance(stance, generators, emax, friction))
 
 
 def _trace_from(tracer: _Tracer, direction: np.ndarray) -> TracedPolygon:

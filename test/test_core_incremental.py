@@ -5,11 +5,14 @@ check() calls (a repeated query solves no LP), give margins that never claim mor
 than pp's exact ones, and converge to pp's polygon. Parametrized over whichever of ip and
 ipr are registered; skipped with a reason when neither is.
 """
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
 
-from robust_equilibrium_ros import available_methods, build_model
+import robust_equilibrium_ros
+from robust_equilibrium_ros import ContactSet, available_methods, build_model
 from robust_equilibrium_ros.methods import METHODS as REGISTRY
 from robust_equilibrium_ros.methods.incremental import IncrementalModel
 
@@ -296,3 +299,62 @@ def test_whole_plane_region_is_decided_with_few_lps(method):
     assert model.stats.lps == lps
     polygon = model.support_polygon()
     assert not polygon.bounded and not polygon.empty
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("points", [[[0.1, 0.2, 0.0]], [[0.0, 0.0, 0.0], [0.3, 0.1, 0.0]]],
+                         ids=["one point", "two points"])
+def test_a_zero_area_region_is_the_contacts_point_or_segment(method, points):
+    """Point contacts on flat ground hold the weight only above their hull (by hand: the
+    forces are upward, the moment about the CoM must vanish), here a point or a segment.
+    The polygon is never empty, always inside that hull (it is Y_in), and the exact hull
+    where Y_in has no area to grow (one point; ip's maximizers on a segment): then it is
+    computed exactly, once. ipr's chord rule on a segment gives a sub-segment."""
+    stance = ContactSet(points, [[0.0, 0.0, 1.0]] * len(points))
+    polygon = build_model(stance, method).support_polygon()
+    ends = np.array(points)[:, :2]
+    assert not polygon.empty and polygon.bounded
+    along = ends[-1] - ends[0]
+    for vertex in polygon.vertices:                  # inside the hull (point or segment)
+        t = 0.0 if not along.any() else np.clip((vertex - ends[0]) @ along / (along @ along),
+                                                0.0, 1.0)
+        assert np.linalg.norm(vertex - (ends[0] + t * along)) < 1e-9
+    if method == "ip" or len(points) == 1:           # the exact hull, vertex for vertex
+        assert polygon.vertices.shape == ends.shape
+        for end in ends:
+            assert np.min(np.linalg.norm(polygon.vertices - end, axis=1)) < 1e-9
+
+
+def _sibling_imports(path):
+    """The package modules that ``path`` imports (relative imports), package __init__
+    facades left out: those import every method to register it."""
+    import ast
+    package = Path(robust_equilibrium_ros.__file__).parent
+    here = path.relative_to(package).parent.parts
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if not (isinstance(node, ast.ImportFrom) and node.level):
+            continue
+        base = list(here[:len(here) - node.level + 1])
+        target = base + (node.module.split(".") if node.module else [])
+        for parts in [target] + [target + [alias.name] for alias in node.names]:
+            module = package.joinpath(*parts).with_suffix(".py")
+            if module.exists():
+                found.add(module)
+    return found
+
+
+@pytest.mark.parametrize("method", ["ip", "ipr"])
+def test_ip_and_ipr_do_not_depend_on_pp(method):
+    """ip and ipr share the incremental machinery, not pp's module: nothing they import,
+    directly or through another module, is methods/pp.py or methods/pp_cdd.py."""
+    package = Path(robust_equilibrium_ros.__file__).parent
+    seen, todo = set(), [package / "methods" / f"{method}.py"]
+    while todo:
+        module = todo.pop()
+        if module not in seen:
+            seen.add(module)
+            todo.extend(_sibling_imports(module))
+    names = {str(module.relative_to(package)) for module in seen}
+    assert "methods/incremental.py" in names          # the walk does follow the imports
+    assert not names & {"methods/pp.py", "methods/pp_cdd.py"}, sorted(names)

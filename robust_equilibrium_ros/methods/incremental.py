@@ -16,11 +16,11 @@ import numpy as np
 
 from .. import _kernel
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
+from ..tracing import trace_stance
 from .approximations import (Bound, BoundStatus, EdgeKind, InnerRegion, OuterApproximation,
                              hull_polygon)
 from .base import CONSERVATIVE, CheckResult, EquilibriumModel
 from .lp import FeasibilityLP
-from .pp import PPModel
 
 #: LPs spent on one CoM before it is decided by the feasibility LP (5) directly.
 MAX_REFINEMENTS_PER_COM = 12
@@ -325,6 +325,6 @@ class IncrementalModel(EquilibriumModel):
 
     def _degenerate_polygon(self) -> SupportPolygon:
         if self._exact_polygon is None:
-            self._exact_polygon = PPModel(self.stance, self.generators, self.emax,
-                                          self.wrench.linearization).support_polygon()
+            self._exact_polygon = trace_stance(self.stance, self.generators, self.emax,
+                                               self.wrench.linearization).polygon
         return self._exact_polygon

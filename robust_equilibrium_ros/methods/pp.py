@@ -21,10 +21,10 @@ from functools import cached_property
 import numpy as np
 
 from ..certified import certify
-from ..cones import CERTIFIED, INNER, OUTER, outer_friction
+from ..cones import CERTIFIED, INNER, OUTER
 from ..dynamic import DynamicWrench, PairMargins, RegionCache, grouped
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
-from ..tracing import SupportSystem, trace_system
+from ..tracing import trace_stance
 from ..wrench import build_wrench_model
 from .base import CheckResult, PolygonModel
 from .pp_cdd import cdd_support_polygon
@@ -95,11 +95,7 @@ class PPModel(PolygonModel):
         if self.projection == "cdd":
             self._polygon = cdd_support_polygon(self.wrench, self._scale)
             return
-        friction = self.stance.friction
-        if self.linearization == OUTER:
-            friction = outer_friction(friction, self.generators)
-        traced = trace_system(SupportSystem.of_stance(self.stance, self.generators, self.emax,
-                                                      friction))
+        traced = trace_stance(self.stance, self.generators, self.emax, self.linearization)
         self._polygon = traced.polygon
         self.stats.pivots = traced.pivots
         self.stats.traces = traced.traces
