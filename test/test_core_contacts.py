@@ -82,29 +82,37 @@ def test_quasi_flat_flag():
 
 # ---------------------------------------------------------------- invalid input
 
-@pytest.mark.parametrize("field", ["points", "normals", "tangents"])
+@pytest.mark.parametrize("field, tangents_given", [("points", False), ("points", True),
+                                                   ("normals", False), ("normals", True),
+                                                   ("tangents", True)])
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
-def test_non_finite_arrays_name_the_field(field, bad):
-    value = (POINTS if field == "points" else UP).copy()
-    if field == "tangents":
-        value = np.tile([1.0, 0.0, 0.0], (4, 1))
-    value[2, 1] = bad
+def test_non_finite_arrays_name_the_field(field, tangents_given, bad):
+    arrays = dict(points=POINTS.copy(), normals=UP.copy(),
+                  tangents=np.tile([1.0, 0.0, 0.0], (4, 1)) if tangents_given else None)
+    arrays[field][2, 1] = bad
     with raises_naming(field):
-        stance(**{field: value})
+        stance(**arrays)
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf])
-def test_non_finite_friction_names_friction(bad):
-    with raises_naming("friction"):
-        stance(friction=bad)
+@pytest.mark.parametrize("field", ["friction", "mass", "gravity"])
+def test_non_finite_scalars_name_the_field(field, bad):
+    with raises_naming(field):
+        stance(**{field: bad})
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_non_finite_friction_in_a_per_point_array_names_friction(bad):
     with raises_naming("friction"):
         stance(friction=[0.3, 0.3, bad, 0.3])
 
 
-@pytest.mark.parametrize("bad", [np.nan, np.inf])
-def test_non_finite_mass_names_mass(bad):
-    with raises_naming("mass"):
-        stance(mass=bad)
+@pytest.mark.parametrize("offset", [1e7, 1e9, -1e12])
+def test_points_beyond_a_thousand_kilometres_are_refused_naming_points(offset):
+    with raises_naming("points"):
+        ContactSet(POINTS + [offset, 0.0, 0.0], UP)
+    with raises_naming("points"):
+        ContactSet(POINTS + [0.0, 0.0, offset], UP)
 
 
 @pytest.mark.parametrize("row", [0, 3])
@@ -127,16 +135,18 @@ def test_no_contact_points_names_points():
         ContactSet(np.zeros((0, 3)), np.zeros((0, 3)))
 
 
-@pytest.mark.parametrize("friction", [0.0, -0.3, [0.3, 0.3, 0.0, 0.3], [0.3, -1e-3, 0.3, 0.3]])
+@pytest.mark.parametrize("friction", [0.0, -1e-9, -0.3, [0.3, 0.3, 0.0, 0.3],
+                                      [0.3, -1e-3, 0.3, 0.3]])
 def test_non_positive_friction_names_friction(friction):
     with raises_naming("friction"):
         stance(friction=friction)
 
 
-@pytest.mark.parametrize("mass", [0.0, -54.0])
-def test_non_positive_mass_names_mass(mass):
-    with raises_naming("mass"):
-        stance(mass=mass)
+@pytest.mark.parametrize("field, bad", [("mass", 0.0), ("mass", -1.0), ("mass", -54.0),
+                                        ("gravity", 0.0), ("gravity", -9.81)])
+def test_non_positive_mass_or_gravity_names_the_field(field, bad):
+    with raises_naming(field):
+        stance(**{field: bad})
 
 
 @pytest.mark.parametrize("points", [POINTS[:, :2], POINTS.reshape(-1), POINTS[None]])
@@ -174,6 +184,23 @@ def test_non_numeric_input_names_the_field():
         ContactSet([["a", "b", "c"]], [[0, 0, 1]])
     with raises_naming("friction"):
         ContactSet([[0, 0, 0]], [[0, 0, 1]], friction="high")
+
+
+@pytest.mark.parametrize("field, bad", [("mass", [54.0, 3.0]), ("gravity", [9.81, 1.0]),
+                                        ("mass", None), ("gravity", "heavy"),
+                                        ("mass", 54.0 + 1j), ("points", POINTS + 0j),
+                                        ("friction", [0.3j] * 4)])
+def test_non_scalar_complex_or_non_numeric_stance_values_name_the_field(field, bad):
+    """A ValueError naming the field, not a TypeError from deep inside numpy."""
+    arrays = dict(points=POINTS, normals=UP)
+    arrays[field] = bad
+    with raises_naming(field):
+        ContactSet(**arrays)
+
+
+def test_one_element_mass_and_gravity_arrays_are_scalars():
+    s = stance(mass=np.array([54.0]), gravity=[9.81])
+    assert s.mass == 54.0 and s.gravity == 9.81
 
 
 # ---------------------------------------------------------- rectangle helpers

@@ -1,5 +1,6 @@
 """Odd stance and CoM inputs to the core: each gets a ValueError naming the field or a
 correct answer, never a crash, a hang or a wrong verdict (issue 5, item 1, core part).
+The ContactSet's own refusals (every stance field named) are test_core_contacts.py's.
 
 Expected values are hand-derived (flat contacts: the region is the contacts' hull,
 whatever the mass, gravity and friction; a single vertical-normal point holds the weight
@@ -45,27 +46,6 @@ def raises_naming(field):
 
 
 # ------------------------------------------------------------- NaN / inf anywhere
-
-@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
-@pytest.mark.parametrize("field", ["points", "normals", "tangents"])
-def test_non_finite_stance_arrays_name_the_field(field, bad):
-    arrays = dict(points=SQUARE.copy(), normals=np.tile(UP, (4, 1)), tangents=np.tile(EX, (4, 1)))
-    arrays[field][2, 1] = bad
-    with raises_naming(field):
-        ContactSet(**arrays)
-
-
-@pytest.mark.parametrize("bad", [np.nan, np.inf])
-@pytest.mark.parametrize("field", ["friction", "mass", "gravity"])
-def test_non_finite_stance_scalars_name_the_field(field, bad):
-    with raises_naming(field):
-        flat_square(**{field: bad})
-
-
-def test_non_finite_friction_in_a_per_point_array_names_friction():
-    with raises_naming("friction"):
-        flat_square(friction=[0.3, 0.3, np.nan, 0.3])
-
 
 @pytest.mark.parametrize("method", ALL)
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
@@ -212,14 +192,6 @@ def test_a_far_stance_answers_like_the_same_stance_at_the_origin(method, offset)
         np.testing.assert_array_equal(verdicts(far, method, coms + shift).equilibrium, truth)
 
 
-@pytest.mark.parametrize("offset", [1e7, 1e9, -1e12])
-def test_points_beyond_a_thousand_kilometres_are_refused_naming_points(offset):
-    with raises_naming("points"):
-        ContactSet(SQUARE + [offset, 0.0, 0.0], np.tile(UP, (4, 1)))
-    with raises_naming("points"):
-        ContactSet(SQUARE + [0.0, 0.0, offset], np.tile(UP, (4, 1)))
-
-
 @pytest.mark.parametrize("method", ALL)
 def test_far_coms_are_out_with_a_negative_margin(method):
     model = build_model(flat_square(), method)
@@ -285,12 +257,6 @@ def test_extreme_friction_on_sloped_stances_is_right_or_an_equilibrium_error(met
         assert checked > 30
 
 
-def test_non_positive_friction_names_friction():
-    for bad in (0.0, -1e-9, -0.3):
-        with raises_naming("friction"):
-            flat_square(friction=bad)
-
-
 # ------------------------------------------------------ mass and gravity extremes
 
 @pytest.mark.parametrize("mass, gravity", [(1e-6, 9.81), (1e9, 9.81), (54.0, 1e-6),
@@ -313,13 +279,6 @@ def test_extreme_mass_on_a_sloped_stance_answers_like_the_standard_mass(method, 
     coms, truth = sloped_truth(stance, S.com_box(stance.points, 40, rng))
     heavy = stance.contact_set(mass=mass)
     np.testing.assert_array_equal(verdicts(heavy, method, coms).equilibrium, truth)
-
-
-@pytest.mark.parametrize("field, bad", [("mass", 0.0), ("mass", -1.0), ("gravity", 0.0),
-                                        ("gravity", -9.81)])
-def test_non_positive_mass_or_gravity_names_the_field(field, bad):
-    with raises_naming(field):
-        flat_square(**{field: bad})
 
 
 # -------------------------------------------------------------------- emax
@@ -468,22 +427,6 @@ def test_incremental_polygon_of_a_degenerate_region_is_not_called_empty(method):
 
 
 # ------------------------------------------------- wrong types: ValueError, not TypeError
-
-@pytest.mark.parametrize("field, bad", [("mass", [54.0, 3.0]), ("gravity", [9.81, 1.0]),
-                                        ("mass", None), ("gravity", "heavy"),
-                                        ("mass", 54.0 + 1j), ("points", SQUARE + 0j),
-                                        ("friction", [0.3j] * 4)])
-def test_non_scalar_complex_or_non_numeric_stance_values_name_the_field(field, bad):
-    arrays = dict(points=SQUARE, normals=np.tile(UP, (4, 1)))
-    arrays[field] = bad
-    with raises_naming(field):
-        ContactSet(**arrays)
-
-
-def test_one_element_mass_and_gravity_arrays_are_scalars():
-    stance = flat_square(mass=np.array([54.0]), gravity=[9.81])
-    assert stance.mass == 54.0 and stance.gravity == 9.81
-
 
 @pytest.mark.parametrize("bad", [None, "lots", [1.0, 2.0], 1j])
 @pytest.mark.parametrize("method", GENERAL)
