@@ -95,26 +95,6 @@ def test_statuses_before_and_after_a_stance():
     assert e.counters.statuses[Status.INTERNAL_ERROR] == 0
 
 
-def test_non_unit_quaternions_are_normalized():
-    points, normals, tangents = biped_stance()
-    poses = contact_poses(points, normals, tangents)
-    scaled = poses.copy()
-    scaled[:, 3:] *= 3.7
-    a, b = engine(), engine()
-    a.on_contacts(cdr.encode_pose_array(cdr.Header(1, 0, "world"), poses))
-    b.on_contacts(cdr.encode_pose_array(cdr.Header(1, 0, "world"), scaled))
-    np.testing.assert_allclose(answer(a, query_bytes()).points["margin"],
-                               answer(b, query_bytes()).points["margin"], atol=1e-12)
-
-
-def test_empty_frame_id_parameter_accepts_any_stance_frame():
-    e = engine(frame_id="")
-    points, normals, tangents = biped_stance()
-    e.on_contacts(cdr.encode_pose_array(cdr.Header(1, 0, "odom"),
-                                        contact_poses(points, normals, tangents)))
-    assert (answer(e, query_bytes(frame="odom")).points["status"] == Status.ANSWERED).all()
-
-
 def test_qf_on_a_tilted_stance_is_refused_with_status_3():
     e = engine()
     e.reconfigure(NodeConfig(method="qf"))
@@ -194,18 +174,3 @@ def test_force_arrows_follow_the_forces_and_delete_without_them():
     np.testing.assert_allclose(ends, points + markers.FORCE_SCALE * forces)
     assert [a.id for a in arrows] == [0, 1]
     assert all(a.action == Marker.DELETE for a in markers.force_markers(points, None, "w"))
-
-
-def test_report_force_margin_on_a_trajectory_uses_each_points_acceleration():
-    e = engine(report_force_margin=True)
-    e.on_contacts(stance_bytes())
-    coms = np.array([[0.0, 0.0, 0.9], [0.05, 0.0, 0.9], [0.0, 0.0, 0.9]])
-    accelerations = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 2.0, 0.0]])
-    data = cdr.encode_multidof_trajectory(cdr.Header(0, 9, "world"), coms, accelerations)
-    points = cdr.decode_result_cloud(e.on_trajectory(data)).points
-    stance_points, normals, tangents = biped_stance()
-    model = build_model(ContactSet(stance_points, normals, tangents=tangents),
-                        DEFAULT_METHOD, 8)
-    np.testing.assert_allclose(points["force_margin"],
-                               model.force_margin(coms, accelerations), rtol=0, atol=1e-9)
-    assert points["force_margin"][2] < points["force_margin"][0]   # accelerating costs

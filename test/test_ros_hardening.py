@@ -108,8 +108,9 @@ def test_zero_or_non_finite_quaternion_is_stance_invalid(bad):
     assert_recovers(engine, stance)
 
 
+@pytest.mark.parametrize("method", ["ipr", DEFAULT_METHOD])
 @pytest.mark.parametrize("scale", [1e-5, 0.5, 3.7, 1e6, 1e200, -2.0])
-def test_non_unit_quaternions_are_normalized(scale):
+def test_non_unit_quaternions_are_normalized(scale, method):
     """Same answers as unit quaternions, on a stance whose normals are tilted (a scale
     that overflowed the norm once gave the identity rotation: a wrong normal)."""
     points, _, _ = biped()
@@ -117,15 +118,17 @@ def test_non_unit_quaternions_are_normalized(scale):
     poses = poses_of(points, normals)
     scaled = poses.copy()
     scaled[:, 3:] *= scale
-    unit, other = Engine(), Engine()
+    unit, other = Engine(method=method), Engine(method=method)
     unit.on_contacts(stance_bytes(poses))
     with np.errstate(over="ignore"):
         other.on_contacts(stance_bytes(scaled))
     assert other.stance.status == Status.ANSWERED, other.stance.reason
     np.testing.assert_allclose(other.stance.contact_set.normals,
                                unit.stance.contact_set.normals, atol=1e-12)
-    assert_core_answer(ask(other, PROBES), (points, normals, unit.stance.contact_set.tangents),
-                       PROBES)
+    answered = ask(other, PROBES)
+    np.testing.assert_allclose(answered["margin"], ask(unit, PROBES)["margin"], atol=1e-12)
+    assert_core_answer(answered, (points, normals, unit.stance.contact_set.tangents), PROBES,
+                       method)
 
 
 def test_float32_rounded_quaternions_are_accepted():

@@ -287,3 +287,12 @@ def test_report_force_margin_of_a_trajectory_uses_its_accelerations():
     expected = core_model().force_margin(coms, accelerations=accelerations)
     np.testing.assert_allclose(points["force_margin"], expected, rtol=1e-9, atol=1e-9)
     assert not np.allclose(expected, core_model().force_margin(coms), equal_nan=True)
+    # the same CoM at rest and accelerating sideways (by hand): accelerating costs margin
+    coms = np.array([[0.0, 0.0, 0.9], [0.05, 0.0, 0.9], [0.0, 0.0, 0.9]])
+    accelerations = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 2.0, 0.0]])
+    data = cdr.encode_multidof_trajectory(cdr.Header(0, 9, "world"), coms, accelerations)
+    points = cdr.decode_result_cloud(e.on_trajectory(data)).points
+    np.testing.assert_allclose(points["force_margin"],
+                               core_model().force_margin(coms, accelerations=accelerations),
+                               rtol=0, atol=1e-9)
+    assert points["force_margin"][2] < points["force_margin"][0]
