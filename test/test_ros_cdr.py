@@ -228,27 +228,6 @@ def test_result_header_copied_from_query_bytes():
         assert cloud.header == query.header
 
 
-@pytest.mark.parametrize("cut", [0, 3, 4, 10, 15, 20, 30, 60])
-def test_truncated_bytes_raise_cdr_error(cut):
-    data = serialize_message(random_pose_array(np.random.default_rng(1), 5, 3))
-    if cut < len(data):
-        with pytest.raises(cdr.CdrError):
-            cdr.decode_pose_array(data[:cut])
-
-
-def test_garbage_raises_only_cdr_error():
-    rng = np.random.default_rng(2)
-    base = bytearray(serialize_message(random_pose_array(rng, 5, 4)))
-    for _ in range(2000):
-        data = bytearray(base)
-        for index in rng.integers(0, len(data), rng.integers(1, 6)):
-            data[index] = int(rng.integers(0, 256))
-        try:
-            cdr.decode_pose_array(bytes(data))
-        except cdr.CdrError:
-            pass
-
-
 def test_big_endian_pose_array_decodes():
     poses = np.arange(14, dtype=float).reshape(2, 7)
     little = cdr.encode_pose_array(cdr.Header(3, 4, "odom"), poses)

@@ -128,12 +128,32 @@ def test_fuzz_decoders_fixed_seed():
             assert counts[(kind, how, "decoded")] == 0, (kind, how)
 
 
-@pytest.mark.parametrize("kind", list(fuzzing.DECODERS))
-def test_every_strict_prefix_of_a_message_is_rejected(kind):
-    """A message cut anywhere (even by its last byte) is not a message."""
+def rclpy_pose_array_bytes(rng, frame_length: int, count: int) -> bytes:
+    """A PoseArray with random stamp, frame id and poses, serialized by rclpy."""
+    from geometry_msgs.msg import Pose, PoseArray
+    from rclpy.serialization import serialize_message
+
+    message = PoseArray()
+    message.header.stamp.sec = int(rng.integers(-2**31, 2**31))
+    message.header.stamp.nanosec = int(rng.integers(0, 10**9))
+    message.header.frame_id = "".join(rng.choice(list("abcxyz_/0129"), frame_length))
+    for row in rng.standard_normal((count, 7)):
+        pose = Pose()
+        (pose.position.x, pose.position.y, pose.position.z, pose.orientation.x,
+         pose.orientation.y, pose.orientation.z, pose.orientation.w) = map(float, row)
+        message.poses.append(pose)
+    return serialize_message(message)
+
+
+@pytest.mark.parametrize("kind, writer", [(kind, "ours") for kind in fuzzing.DECODERS]
+                         + [("pose_array", "rclpy")])
+def test_every_strict_prefix_of_a_message_is_rejected(kind, writer):
+    """A message cut anywhere (even by its last byte) is not a message, whether our
+    encoder or rclpy's serializer wrote it."""
     rng = np.random.default_rng(3)
     decode, _ = fuzzing.DECODERS[kind]
-    data = fuzzing.valid_message(rng, kind)
+    data = (fuzzing.valid_message(rng, kind) if writer == "ours"
+            else rclpy_pose_array_bytes(rng, 5, 3))
     while len(data) < 60:
         data = fuzzing.valid_message(rng, kind)
     accepted = []
