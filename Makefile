@@ -54,7 +54,7 @@ demo: $(STAMP)
 
 bench: $(BENCH_STAMP)
 	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-63} LD_LIBRARY_PATH=$(HPP_LIB):$$LD_LIBRARY_PATH \
-	  $(PY) benchmarks/run_all.py
+	  $(PY) -m benchmarks.run_all
 
 clean:
 	rm -rf $(VENV) build install log *.egg-info .pytest_cache

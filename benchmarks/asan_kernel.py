@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The C kernel under AddressSanitizer (issue 8: "an AddressSanitizer run in a benchmark").
 
-    .venv/bin/python benchmarks/asan_kernel.py [--all-seeded] [--fuzz 2000] [--keep] [--json]
+    .venv/bin/python -m benchmarks.asan_kernel [--all-seeded] [--fuzz 2000] [--keep] [--json]
     (bench_pp.py --asan runs it too)
 
 What it does, in a temporary directory (the tree's own _kernel*.so is never touched):
@@ -273,9 +273,10 @@ def _last_line(done) -> str:
 def _summary(result, args, crashed, chunks) -> str:
     verdict = ("**0 errors**" if result["errors"] == 0 else f"**{result['errors']} ASan "
                "report(s)** (below / in the JSON)")
-    return (f"Command: `benchmarks/asan_kernel.py{' --all-seeded' if args.all_seeded else ''}"
-            f" --fuzz {args.fuzz}`. The _kernel extension built by setup.py's build_ext (its "
-            f"sources and flags) with `{result['flags']}` (instrumented: "
+    seeded = " --all-seeded" if args.all_seeded else ""
+    return (f"Command: `python -m benchmarks.asan_kernel{seeded} --fuzz {args.fuzz}`. The "
+            f"_kernel extension built by setup.py's build_ext (its sources and flags) with "
+            f"`{result['flags']}` (instrumented: "
             f"{result['nm_asan']}), loaded with `LD_PRELOAD={result['libasan']}`, "
             f"`ASAN_OPTIONS=detect_leaks=0`. Canary (a heap read one past a 4-int buffer) "
             f"caught: {result['canary_caught']}. "

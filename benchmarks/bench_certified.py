@@ -2,7 +2,7 @@
 """Issue 9's measurements: certified answers for the true Coulomb cones, in one run.
 
     LD_LIBRARY_PATH=.venv/lib/python3.11/site-packages/cmeel.prefix/lib \\
-        .venv/bin/python benchmarks/bench_certified.py [--stances 20] [--repeats 7]
+        .venv/bin/python -m benchmarks.bench_certified [--stances 20] [--repeats 7]
         [--fn-stances 100] [--quick]
 
 1. Build time per stance, interleaved (every repeat runs every task once in a fresh random
@@ -28,23 +28,22 @@ Writes benchmarks/results/certified.{json,md}.
 from __future__ import annotations
 
 import argparse
-import os
 import subprocess
 import sys
 import time
 
 import numpy as np
 
-import common  # noqa: F401  (sets sys.path)
-from common import (fmt_time, machine, machine_line, markdown_table, median, paused_gc,
-                    stances_of, write_results)
-import hpp_reference
-from hpp_reference import HppEquilibrium, load_hpp
+from benchmarks import hpp_reference
+from benchmarks.common import (fmt_time, load_test_helper, machine, machine_line, markdown_table,
+                               median, paused_gc, stances_of, write_results)
+from benchmarks.hpp_reference import HppEquilibrium, load_hpp
 from robust_equilibrium_ros import build_model
 from robust_equilibrium_ros.examples import MASS, com_box, random_stance
 
-sys.path.insert(0, os.path.join(common.ROOT, "test"))
-from conic_reference import FEASIBLE, INFEASIBLE, ConicEquilibrium  # noqa: E402
+conic_reference = load_test_helper("conic_reference")   # the tests' true-cone reference
+FEASIBLE, INFEASIBLE = conic_reference.FEASIBLE, conic_reference.INFEASIBLE
+ConicEquilibrium = conic_reference.ConicEquilibrium
 
 SEED = 90316                       # held out: the tests use other seeds
 TOLERANCES = (1e-3, 1e-4)
@@ -229,7 +228,7 @@ def pct(part, whole) -> str:
 
 def markdown(info, timing, fns, args, loads, elapsed) -> str:
     lines = ["# Certified cones (issue 9): build time and false negatives for the true cones",
-             "", "Command: `benchmarks/bench_certified.py"
+             "", "Command: `python -m benchmarks.bench_certified"
              + (" --quick" if args.quick else "") + f" --stances {args.stances} --repeats "
              f"{args.repeats} --fn-stances {args.fn_stances}` (make bench sets LD_LIBRARY_PATH "
              "for hpp).", "", f"Machine: {machine_line(info)}; run took {elapsed:.0f} s.",

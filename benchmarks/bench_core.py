@@ -2,7 +2,7 @@
 """Issue 2's measurements: pp build, pp batch check, lp per CoM, next to hpp's PP and DLP,
 and the LP backend choice for LP (5).
 
-    .venv/bin/python benchmarks/bench_core.py [--stances 8] [--repeats 7] [--quick]
+    .venv/bin/python -m benchmarks.bench_core [--stances 8] [--repeats 7] [--quick]
     (make bench runs it with LD_LIBRARY_PATH set for hpp-centroidal-dynamics)
 
 For each stance kind (biped: 2 rectangular contacts = 8 points; 4 contacts = 16 points)
@@ -30,11 +30,10 @@ import time
 
 import numpy as np
 
-import common  # noqa: F401  (sets sys.path)
-from common import (fmt_ratio, fmt_time, machine, machine_line, markdown_table, median,
-                    paused_gc, time_call, write_results)
-import hpp_reference
-from hpp_reference import HppEquilibrium, load_hpp, loaded_cdd_library
+from benchmarks.common import (fmt_ratio, fmt_time, machine, machine_line, markdown_table, median,
+                               paused_gc, time_call, write_results)
+from benchmarks import hpp_reference
+from benchmarks.hpp_reference import HppEquilibrium, load_hpp, loaded_cdd_library
 from robust_equilibrium_ros.examples import random_coms, random_stance
 
 from robust_equilibrium_ros import build_model
@@ -233,7 +232,7 @@ def summarize(per_stance):
 
 def render(info, args, summaries, hpp_note):
     lines = ["# Core benchmark (issue 2)", "",
-             f"Command: `{' '.join(['benchmarks/bench_core.py'] + sys.argv[1:])}` "
+             f"Command: `{' '.join(['python -m benchmarks.bench_core'] + sys.argv[1:])}` "
              f"({args.stances} random stances per row, {args.repeats} interleaved repeats, "
              f"medians over repeats then over stances).", "",
              f"Machine: {machine_line(info)}.", f"libcdd in this process: {info['libcdd']}.", ""]

@@ -2,7 +2,7 @@
 """Issue 18's measurements: dynamic equilibrium (CoM accelerations), side by side with
 hpp-centroidal-dynamics' ``computeEquilibriumRobustness(com, acc)`` (DLP), in one run.
 
-    .venv/bin/python benchmarks/bench_dynamic.py [--stances 3] [--repeats 7] [--quick]
+    .venv/bin/python -m benchmarks.bench_dynamic [--stances 3] [--repeats 7] [--quick]
     (make bench runs it with LD_LIBRARY_PATH set for hpp-centroidal-dynamics)
 
 Stances: the flat biped of ``examples.biped_stance`` (default tangents, so that hpp's
@@ -44,10 +44,9 @@ import time
 
 import numpy as np
 
-import common  # noqa: F401  (sets sys.path)
-from common import (fmt_time, machine, machine_line, markdown_table, median, paused_gc,
-                    stances_of, write_results)
-from hpp_reference import HPP_IMPORT_ERROR, HppEquilibrium, load_hpp
+from benchmarks.common import (fmt_time, machine, machine_line, markdown_table, median, paused_gc,
+                               stances_of, write_results)
+from benchmarks.hpp_reference import HPP_IMPORT_ERROR, HppEquilibrium, load_hpp
 from robust_equilibrium_ros import build_model
 from robust_equilibrium_ros.examples import random_coms
 
@@ -181,7 +180,7 @@ def summarize(rows):
 
 def markdown(results, args, info, started, finished) -> str:
     lines = ["# Dynamic equilibrium: CoM accelerations (issue 18)", "",
-             f"Command: `benchmarks/bench_dynamic.py --stances {args.stances} --repeats "
+             f"Command: `python -m benchmarks.bench_dynamic --stances {args.stances} --repeats "
              f"{args.repeats} --pairs {args.pairs}` ({args.stances} held-out random stances "
              f"per kind, seed {SEED}, plus the flat biped; ours and hpp interleaved in a "
              "random order per repeat; medians over repeats, then over stances; ratios "

@@ -2,7 +2,7 @@
 """Issue 19's measurements: contact_forces and force_margin, side by side with hpp's DLP
 (``computeEquilibriumRobustness``) on the same CoMs, in one run.
 
-    .venv/bin/python benchmarks/bench_forces.py [--stances 5] [--coms 40] [--quick]
+    .venv/bin/python -m benchmarks.bench_forces [--stances 5] [--coms 40] [--quick]
     (make bench runs it with LD_LIBRARY_PATH set for hpp-centroidal-dynamics)
 
 Kinds: the flat biped of ``examples.biped_stance`` (default tangents, so hpp's generators
@@ -36,11 +36,10 @@ import time
 
 import numpy as np
 
-import common  # noqa: F401  (sets sys.path)
-from common import fmt_ratio, fmt_time, machine, machine_line, markdown_table, median, paused_gc
-from common import write_results
-from hpp_reference import HppEquilibrium, load_hpp
-import hpp_reference
+from benchmarks.common import (fmt_ratio, fmt_time, machine, machine_line, markdown_table, median,
+                               paused_gc, write_results)
+from benchmarks.hpp_reference import HppEquilibrium, load_hpp
+from benchmarks import hpp_reference
 from robust_equilibrium_ros import ContactSet, build_model
 from robust_equilibrium_ros.examples import biped_stance, random_coms, random_stance
 
@@ -161,8 +160,9 @@ def verdict(value, target):
 
 def report(summaries, info, hpp_message, args) -> str:
     lines = ["# Contact forces and force margins (issue 19)", "",
-             f"Command: `benchmarks/bench_forces.py --stances {args.stances} --coms {args.coms}"
-             f"{' --quick' if args.quick else ''}`", "", f"Machine: {machine_line(info)}.", ""]
+             f"Command: `python -m benchmarks.bench_forces --stances {args.stances} "
+             f"--coms {args.coms}{' --quick' if args.quick else ''}`", "",
+             f"Machine: {machine_line(info)}.", ""]
     if hpp_message:
         lines += [f"hpp: {hpp_message}", ""]
     header = ["stance", "m", "stances", "balanced CoMs", "forces cold", "forces warm",

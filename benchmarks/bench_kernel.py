@@ -2,7 +2,7 @@
 exact-margin check.
 
     LD_LIBRARY_PATH=<site-packages>/cmeel.prefix/lib PYTHONPATH=. \
-        python benchmarks/bench_kernel.py [--quick] [--part build,pricing,check]
+        python -m benchmarks.bench_kernel [--quick] [--part build,pricing,check]
 
 build: raw float64 arrays (points, normals, mu) -> model -> polygon, the ContactSet inside
 the clock: ``build_from_arrays`` (one C call) and the general ``ContactSet`` +
@@ -37,15 +37,14 @@ import time
 
 import numpy as np
 
-import common  # noqa: F401  (sets sys.path)
-from common import (machine, machine_line, markdown_table, median, paused_gc, time_call,
-                    write_results)
+from benchmarks.common import (machine, machine_line, markdown_table, median, paused_gc, time_call,
+                               write_results)
 from robust_equilibrium_ros import _kernel
 from robust_equilibrium_ros.examples import random_stance
 from robust_equilibrium_ros.polygon import SupportPolygon
 from robust_equilibrium_ros.tracing import PIVOTS_PER_COLUMN, SupportSystem, trace_system
-from bench_pp import Hpp, as_decoy, flat_biped
-from hpp_reference import load_hpp
+from benchmarks.bench_pp import Hpp, as_decoy, flat_biped
+from benchmarks.hpp_reference import load_hpp
 from robust_equilibrium_ros import ContactSet, build_from_arrays, build_model
 from robust_equilibrium_ros.examples import FRICTION, MASS, random_coms
 
@@ -297,8 +296,7 @@ def main(argv=None):
     title = "# C kernel: raw arrays -> polygon, pricing, exact-margin check"
     data, lines = {"machine": info}, [title, "",
                                       machine_line(info), "",
-                                      "Command: `" + " ".join(["python",
-                                                               "benchmarks/bench_kernel.py",
+                                      "Command: `" + " ".join(["python -m benchmarks.bench_kernel",
                                                                *(argv or sys.argv[1:])]) + "`",
                                       ""]
     parts = args.part.split(",")

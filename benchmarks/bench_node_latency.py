@@ -16,11 +16,11 @@ Each server's CPU per message = user+system CPU time of its process over the cas
 messages sent. ``--method pp,ipr`` measures each method in turn (new servers per method).
 
 Usage:
-    python benchmarks/bench_node_latency.py            # 60 s per case, writes results
-    python benchmarks/bench_node_latency.py --short    # 3 s per case, quick sanity run
-    python benchmarks/bench_node_latency.py --first-query-only
-    python benchmarks/bench_node_latency.py --method pp,ipr --cases 100@1000,1000@1000,100@100
-    python benchmarks/bench_node_latency.py --method pp,pp+report_force_margin:=true \
+    python -m benchmarks.bench_node_latency            # 60 s per case, writes results
+    python -m benchmarks.bench_node_latency --short    # 3 s per case, quick sanity run
+    python -m benchmarks.bench_node_latency --first-query-only
+    python -m benchmarks.bench_node_latency --method pp,ipr --cases 100@1000,1000@1000,100@100
+    python -m benchmarks.bench_node_latency --method pp,pp+report_force_margin:=true \
         --cases 100@1000 --no-first-query --output node_latency_force_margin
 Results: benchmarks/results/node_latency.md (and .json).
 """
@@ -53,7 +53,9 @@ from robust_equilibrium_ros.ros.engine import EquilibriumEngine  # noqa: E402
 from robust_equilibrium_ros.ros.node import make_executor, spin, stream_qos  # noqa: E402
 from robust_equilibrium_ros.ros.params import NodeConfig  # noqa: E402
 
-from client import NODE_NAMESPACE, BenchClient, arrival, com_poses, wait_round_trips  # noqa: E402
+from benchmarks.client import (NODE_NAMESPACE, BenchClient, arrival, com_poses,  # noqa: E402
+                               wait_round_trips)
+from benchmarks.common import module_command  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results"
 QOS_DEPTH = 1000
@@ -184,10 +186,10 @@ def variant_config(method: str | None, **fixed) -> NodeConfig:
 def start_servers(executor_kind: str, method: str | None) -> list[subprocess.Popen]:
     """The echo node, equilibrium_node (started like a user would) and the sink node, all
     kept alive so that each case measures them back to back under the same machine load."""
-    echo = [sys.executable, __file__, "--serve-echo", "--executor", executor_kind,
-            "--ros-args", "-r", f"__node:={ECHO_NAMESPACE[1:]}"]
-    sink = [sys.executable, __file__, "--serve-sink", "--executor", executor_kind,
-            "--ros-args", "-r", f"__node:={SINK_NAMESPACE[1:]}"]
+    echo = module_command(__file__, "--serve-echo", "--executor", executor_kind,
+                          "--ros-args", "-r", f"__node:={ECHO_NAMESPACE[1:]}")
+    sink = module_command(__file__, "--serve-sink", "--executor", executor_kind,
+                          "--ros-args", "-r", f"__node:={SINK_NAMESPACE[1:]}")
     node = [str(BIN / "equilibrium_node"), "--ros-args", "--params-file",
             str(ROOT / "config" / "params.yaml"), "-p", f"executor:={executor_kind}",
             "-p", f"qos_depth:={QOS_DEPTH}", "-p", "max_batch_size:=100000"]
@@ -199,7 +201,8 @@ def start_servers(executor_kind: str, method: str | None) -> list[subprocess.Pop
     log = open(NODE_LOG, "a") if NODE_LOG else subprocess.DEVNULL  # noqa: SIM115
     return [subprocess.Popen(command, stdout=subprocess.PIPE if name == "sink"
                              else subprocess.DEVNULL,
-                             stderr=log if name == "node" else subprocess.DEVNULL, text=True)
+                             stderr=log if name == "node" else subprocess.DEVNULL, text=True,
+                             cwd=ROOT)
             for name, command in zip(SERVERS, (echo, node, sink))]
 
 
@@ -283,9 +286,9 @@ def compare_executors(seconds: float = 3.0) -> list[dict]:
     for kind, style in (("single_threaded", "spin"), ("single_threaded", "spin_once"),
                         ("events", "spin"), ("events", "spin_once")):
         server = subprocess.Popen(
-            [sys.executable, __file__, "--serve-echo", "--executor", kind, "--spin-style",
-             style, "--ros-args", "-r", f"__node:={ECHO_NAMESPACE[1:]}"],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            module_command(__file__, "--serve-echo", "--executor", kind, "--spin-style",
+                           style, "--ros-args", "-r", f"__node:={ECHO_NAMESPACE[1:]}"),
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
         rclpy.init()
         try:
             client = LatencyClient()
@@ -646,7 +649,7 @@ def main() -> int:
     if args.conversions:
         rows = conversion_costs()
         lines = ["# Message conversion per message [µs]", "",
-                 "Command: `python benchmarks/bench_node_latency.py --conversions`. Decode: "
+                 "Command: `python -m benchmarks.bench_node_latency --conversions`. Decode: "
                  "serialized PoseArray -> (n, 3) numpy CoMs; encode: verdicts -> serialized "
                  "result PointCloud2.", "",
                  "| poses | rclpy decode | cdr.py decode | rclpy encode | cdr.py encode |",
@@ -657,7 +660,7 @@ def main() -> int:
     if args.executors:
         rows = compare_executors()
         lines = ["# Executors on the raw echo node", "",
-                 "Command: `python benchmarks/bench_node_latency.py --executors` (1 kHz x 100 "
+                 "Command: `python -m benchmarks.bench_node_latency --executors` (1 kHz x 100 "
                  "CoMs for 3 s; CPU = echo process user+system time per message).", "",
                  "| executor | spin | sent | delivered | CPU/message [µs] |",
                  "|---|---|---|---|---|"]
@@ -673,7 +676,7 @@ def main() -> int:
         write_report(saved["latency"], saved["first_query"], args, saved.get("seconds", 0),
                      saved.get("engine_on_query"))
         return 0
-    args.command = " ".join([os.path.relpath(sys.argv[0], ROOT)] + sys.argv[1:])
+    args.command = " ".join(["-m", "benchmarks.bench_node_latency"] + sys.argv[1:])
     if args.method is None and "ipr" not in available_methods():
         args.method = "pp"  # the default method is not registered in this checkout
     started = time.monotonic()

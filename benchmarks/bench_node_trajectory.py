@@ -16,7 +16,7 @@ message = the server's user+system time over the case / messages sent [us]; lost
 messages without an answer 3 s after the last one was sent. Stance: examples.biped_stance
 (step 0.1 m), CoMs over the feet at 0.9 m.
 
-    python benchmarks/bench_node_trajectory.py [--seconds 20] [--cases 100@100,100@1000]
+    python -m benchmarks.bench_node_trajectory [--seconds 20] [--cases 100@100,100@1000]
 
 Results: benchmarks/results/node_trajectory.{md,json}.
 """
@@ -39,10 +39,10 @@ from rclpy.node import Node  # noqa: E402
 from sensor_msgs.msg import PointCloud2  # noqa: E402
 from trajectory_msgs.msg import MultiDOFJointTrajectory  # noqa: E402
 
-import common  # noqa: E402,F401  (sets sys.path)
-from bench_node_latency import BIN, ROOT, cpu_seconds, stop_server  # noqa: E402
-from client import BenchClient, arrival, stamp_header, wait_round_trips  # noqa: E402
-from common import machine, machine_line, markdown_table, write_results  # noqa: E402
+from benchmarks.bench_node_latency import BIN, ROOT, cpu_seconds, stop_server  # noqa: E402
+from benchmarks.client import BenchClient, arrival, stamp_header, wait_round_trips  # noqa: E402
+from benchmarks.common import (machine, machine_line, markdown_table,  # noqa: E402
+                               module_command, write_results)
 from robust_equilibrium_ros.examples import biped_stance  # noqa: E402
 from robust_equilibrium_ros.ros import cdr  # noqa: E402
 from robust_equilibrium_ros.ros.node import make_executor, spin, stream_qos  # noqa: E402
@@ -131,9 +131,10 @@ def main(argv=None) -> int:
     cases = [tuple(int(v) for v in case.split("@")) for case in args.cases.split(",")]
     info, load_before = machine(), os.getloadavg()
     servers = {
-        "echo": subprocess.Popen([sys.executable, __file__, "--serve-echo", "--ros-args",
-                                  "-r", f"__node:={ECHO_NAMESPACE[1:]}"],
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL),
+        "echo": subprocess.Popen(module_command(__file__, "--serve-echo", "--ros-args",
+                                                "-r", f"__node:={ECHO_NAMESPACE[1:]}"),
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                 cwd=ROOT),
         "node": subprocess.Popen([str(BIN / "equilibrium_node"), "--ros-args",
                                   "--params-file", str(ROOT / "config" / "params.yaml"),
                                   "-p", f"qos_depth:={QOS_DEPTH}"],
@@ -175,7 +176,7 @@ def main(argv=None) -> int:
         for server in servers.values():
             stop_server(server)
     lines = ["# The node with CoM trajectories (issue 18)", "",
-             f"Command: `benchmarks/bench_node_trajectory.py --seconds {args.seconds:g} "
+             f"Command: `python -m benchmarks.bench_node_trajectory --seconds {args.seconds:g} "
              f"--cases {args.cases}`; every point of every message its own acceleration.",
              "", f"Machine: {machine_line(info)}. Load average before / after: "
              f"{' '.join(f'{x:.2f}' for x in load_before)} / "

@@ -2,7 +2,7 @@
 """Issue 8's measurements: pp's exact polygon by boundary tracing (C kernel), side by side
 with cdd's double description and hpp-centroidal-dynamics, in one run.
 
-    .venv/bin/python benchmarks/bench_pp.py [--stances 8] [--repeats 9] [--quick] [--asan]
+    .venv/bin/python -m benchmarks.bench_pp [--stances 8] [--repeats 9] [--quick] [--asan]
     (make bench runs it with LD_LIBRARY_PATH set for hpp-centroidal-dynamics)
 
 Stances: ``--stances`` held-out random stances per kind (robust_equilibrium_ros/examples.py's
@@ -43,11 +43,10 @@ import time
 
 import numpy as np
 
-import common  # noqa: F401  (sets sys.path)
-from common import (fmt_ratio, fmt_time, machine, machine_line, markdown_table, median,
-                    paused_gc, time_call, write_results)
-import hpp_reference
-from hpp_reference import HppEquilibrium, load_hpp
+from benchmarks.common import (ROOT, fmt_ratio, fmt_time, machine, machine_line, markdown_table,
+                               median, module_command, paused_gc, time_call, write_results)
+from benchmarks import hpp_reference
+from benchmarks.hpp_reference import HppEquilibrium, load_hpp
 from robust_equilibrium_ros import ContactSet, _kernel, build_model
 from robust_equilibrium_ros.examples import (FRICTION, MASS, biped_stance, random_coms,
                                              random_stance)
@@ -272,8 +271,8 @@ def hpp_pp_child(stance, gens, timeout):
                    "gens": gens}, handle)
         path = handle.name
     try:
-        done = subprocess.run([sys.executable, os.path.abspath(__file__), "--hpp-pp-child",
-                               path], capture_output=True, text=True, timeout=timeout)
+        done = subprocess.run(module_command(__file__, "--hpp-pp-child", path), cwd=ROOT,
+                              capture_output=True, text=True, timeout=timeout)
         if done.returncode != 0:
             return {"error": (done.stderr.strip().splitlines() or ["exit"])[-1]}
         return {"seconds": float(done.stdout.strip().splitlines()[-1])}
@@ -587,7 +586,7 @@ def main(argv=None):
                    "refused": [r["error"] for r in rows if "error" in r]}
     info = machine()
     info["seconds"] = time.perf_counter() - started
-    command = " ".join(["benchmarks/bench_pp.py"] + (sys.argv[1:] if argv is None else argv))
+    command = " ".join(["python -m benchmarks.bench_pp"] + (sys.argv[1:] if argv is None else argv))
     results = {"command": command, "machine": info, "load_before": load_before,
                "args": vars(args), "hpp_note": hpp_note, "summary": summary,
                "checks": checks, "qf": qf, "qf_labels": qf_labels, "breakdown": breakdown,
@@ -604,7 +603,7 @@ def main(argv=None):
 
 
 def run_asan() -> dict:
-    done = subprocess.run([sys.executable, os.path.join(HERE, "asan_kernel.py"), "--json"],
+    done = subprocess.run(module_command("asan_kernel", "--json"), cwd=ROOT,
                           capture_output=True, text=True)
     try:
         return json.loads(done.stdout.strip().splitlines()[-1])

@@ -17,9 +17,9 @@ one in three is single support), so the cache (``cache_size`` models) is also ev
 the time. Discovery stays on this machine, on its own ROS_DOMAIN_ID.
 
 Usage:
-    python benchmarks/bench_soak.py                    # 10 min, writes results/soak.*
-    python benchmarks/bench_soak.py --minutes 0.5 --output soak_short
-    python benchmarks/bench_soak.py --rate 1000 --batch 100 --stance-period 1.0 --domain 101
+    python -m benchmarks.bench_soak                    # 10 min, writes results/soak.*
+    python -m benchmarks.bench_soak --minutes 0.5 --output soak_short
+    python -m benchmarks.bench_soak --rate 1000 --batch 100 --stance-period 1.0 --domain 101
 """
 from __future__ import annotations
 
@@ -74,7 +74,7 @@ from robust_equilibrium_ros.examples import biped_stance  # noqa: E402
 from robust_equilibrium_ros.ros.params import NodeConfig  # noqa: E402
 from robust_equilibrium_ros.ros.node import NODE_NAME, latched_qos  # noqa: E402
 
-from client import NODE_NAMESPACE, BenchClient, arrival, com_poses  # noqa: E402
+from benchmarks.client import NODE_NAMESPACE, BenchClient, arrival, com_poses  # noqa: E402
 
 SERVER = NODE_NAMESPACE
 STAMP_BASE = 1_700_000_000 * 1_000_000_000  # query i has stamp STAMP_BASE + i [ns]
@@ -240,7 +240,7 @@ def run(args) -> dict:
     rss_start = samples[0][2]
     statuses = {str(code): int(count) for code, count in enumerate(client.statuses) if count}
     return {
-        "command": "python " + " ".join([os.path.relpath(sys.argv[0], ROOT)] + sys.argv[1:]),
+        "command": "python " + " ".join(["-m", "benchmarks.bench_soak"] + sys.argv[1:]),
         "minutes": args.minutes, "rate_hz": args.rate, "batch": args.batch,
         "stance_period_s": args.stance_period, "stances": stance_index,
         "sent": total, "lost": int(np.isnan(trips).sum()),

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The paper's Test 2 (Section VI-B, Figs. 4 and 5): LP, PP, IP, IPR and hpp's DLP and PP.
 
-    .venv/bin/python benchmarks/bench_test2.py [--stances 250] [--quick] [--seed 2016]
+    .venv/bin/python -m benchmarks.bench_test2 [--stances 250] [--quick] [--seed 2016]
     (make bench runs it with LD_LIBRARY_PATH set for hpp-centroidal-dynamics)
 
 Protocol: for 2 and 4 rectangular contacts, ``--stances`` random stances
@@ -30,11 +30,10 @@ import traceback
 
 import numpy as np
 
-import common  # noqa: F401  (sets sys.path)
-from common import fmt_time, machine, machine_line, markdown_table, paused_gc, \
-    write_results, RESULTS
-import hpp_reference
-from hpp_reference import HppEquilibrium, load_hpp, loaded_cdd_library
+from benchmarks.common import (RESULTS, fmt_time, machine, machine_line, markdown_table,
+                               paused_gc, write_results)
+from benchmarks import hpp_reference
+from benchmarks.hpp_reference import HppEquilibrium, load_hpp, loaded_cdd_library
 from robust_equilibrium_ros.examples import MAX_TILT, random_coms, random_stance
 
 from robust_equilibrium_ros import available_methods, build_model
@@ -239,7 +238,7 @@ def _at(curve, tests):
 
 def render(info, args, methods, missing, all_methods, summary, hpp_note, errors, plots):
     lines = ["# Test 2 of the paper (Section VI-B): LP, PP, IP, IPR vs hpp-centroidal-dynamics",
-             "", f"Command: `{' '.join(['benchmarks/bench_test2.py'] + sys.argv[1:])}`",
+             "", f"Command: `{' '.join(['python -m benchmarks.bench_test2'] + sys.argv[1:])}`",
              "", f"Machine: {machine_line(info)}; run took {info['seconds']:.0f} s.",
              f"libcdd in this process: {info['libcdd']}.", "",
              f"Protocol: {args.stances} random stances per contact count (seed {args.seed}), "

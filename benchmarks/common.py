@@ -1,25 +1,51 @@
-"""Shared helpers of the benchmark scripts: paths, timers, machine description, tables."""
+"""Shared helpers of the benchmark scripts: paths, timers, machine description, tables.
+
+The scripts are modules of the ``benchmarks`` package, run from the repository root as
+``python -m benchmarks.<script>``: the root is then on the import path, so they import
+this package (``from benchmarks.common import ...``) and the library of the clone
+without touching ``sys.path``. A script that starts another one as a child process uses
+:func:`module_command` with ``cwd=ROOT``.
+"""
 from __future__ import annotations
 
 import gc
+import importlib.util
 import json
 import os
 import platform
 import sys
 import time
 from datetime import datetime, timezone
+from types import ModuleType
+
+import numpy as np
+
+from robust_equilibrium_ros import ContactSet
+from robust_equilibrium_ros.examples import FRICTION, MASS, biped_stance, random_stance
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 RESULTS = os.path.join(HERE, "results")
-for _path in (HERE, ROOT):          # run from a clone without installing the package
-    if _path not in sys.path:
-        sys.path.insert(0, _path)
 
-import numpy as np  # noqa: E402
 
-from robust_equilibrium_ros import ContactSet  # noqa: E402
-from robust_equilibrium_ros.examples import FRICTION, MASS, biped_stance, random_stance  # noqa: E402
+def module_command(script: str, *arguments: str) -> list[str]:
+    """``python -m benchmarks.<script> arguments...`` with this interpreter (start it with
+    ``cwd=ROOT``); ``script`` is the file name with or without ``.py``."""
+    name = os.path.splitext(os.path.basename(script))[0]
+    return [sys.executable, "-m", f"benchmarks.{name}", *arguments]
+
+
+def load_test_helper(name: str) -> ModuleType:
+    """test/<name>.py (a reference or generator the tests own and a benchmark reuses),
+    loaded from its file: test/ is pytest's folder, not a package (and ``test`` is the
+    standard library's name), so it cannot be imported by name. Loaded once."""
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, os.path.join(ROOT, "test", f"{name}.py"))
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module          # before running it: dataclasses look it up there
+    spec.loader.exec_module(module)
+    return module
 
 
 def flat_biped() -> ContactSet:

@@ -1,7 +1,7 @@
 """A fingerprint of the package's answers, to prove that a refactor changed no behaviour.
 
-    python benchmarks/fingerprint.py [--out FILE]            # record (default: stdout summary)
-    python benchmarks/fingerprint.py --compare FILE          # record now, compare with FILE
+    python -m benchmarks.fingerprint [--out FILE]            # record (default: stdout summary)
+    python -m benchmarks.fingerprint --compare FILE          # record now, compare with FILE
 
 It runs a fixed, seeded set of stances through every method and records the answers
 exactly (floats as ``float.hex``, so "identical" means bit for bit), then drives the
@@ -60,15 +60,11 @@ import time
 
 import numpy as np
 
+from robust_equilibrium_ros import ContactSet, available_methods, build_from_arrays, build_model
+from robust_equilibrium_ros.examples import biped_stance, random_coms, random_stance, rotation_about
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-if ROOT not in sys.path:    # run from a clone without installing the package
-    sys.path.insert(0, ROOT)
-
-from robust_equilibrium_ros import (ContactSet, available_methods, build_from_arrays,  # noqa: E402
-                                    build_model)
-from robust_equilibrium_ros.examples import (biped_stance, random_coms, random_stance,  # noqa: E402
-                                             rotation_about)
 
 FORMAT = 1
 SEED = 16

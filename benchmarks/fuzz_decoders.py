@@ -3,12 +3,12 @@
 The messages and the oracle are described and implemented in test/fuzzing.py; this
 script runs them long and writes the report.
 
-    .venv/bin/python benchmarks/fuzz_decoders.py [--messages 100000] [--seed 5]
+    .venv/bin/python -m benchmarks.fuzz_decoders [--messages 100000] [--seed 5]
 
 writes benchmarks/results/fuzz_decoders.md. The generator and the oracle are
-test/fuzzing.py's (imported from there: benchmarks may import test helpers, tests never
-import benchmarks); test/test_ros_fuzz_decoders.py runs them with a fixed seed and a bounded
-count in ``make test``.
+test/fuzzing.py's (loaded from there by common.load_test_helper: benchmarks may use test
+helpers, tests never import benchmarks); test/test_ros_fuzz_decoders.py runs them with a
+fixed seed and a bounded count in ``make test``.
 """
 from __future__ import annotations
 
@@ -17,9 +17,10 @@ import os
 import platform
 import sys
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "test"))
+from benchmarks.common import load_test_helper
 
-from fuzzing import DECODERS, MUTATIONS, fuzz_decoders  # noqa: E402  (test/fuzzing.py)
+fuzzing = load_test_helper("fuzzing")       # test/fuzzing.py
+DECODERS, MUTATIONS, fuzz_decoders = fuzzing.DECODERS, fuzzing.MUTATIONS, fuzzing.fuzz_decoders
 
 
 def report(counts: dict, messages: int, seed: int, command: str) -> str:
@@ -57,7 +58,7 @@ def main() -> int:
     args = parser.parse_args()
     counts = fuzz_decoders(args.messages, args.seed)
     text = report(counts, args.messages, args.seed,
-                  f".venv/bin/python benchmarks/fuzz_decoders.py --messages {args.messages} "
+                  f".venv/bin/python -m benchmarks.fuzz_decoders --messages {args.messages} "
                   f"--seed {args.seed}")
     os.makedirs(os.path.dirname(args.output), exist_ok=True)
     with open(args.output, "w") as handle:

@@ -4,10 +4,11 @@
 The messages and the oracle are described and implemented in test/fuzzing.py; this
 script runs them long and writes the report.
 
-    .venv/bin/python benchmarks/fuzz_node.py [--messages 100000] [--seed 9]
+    .venv/bin/python -m benchmarks.fuzz_node [--messages 100000] [--seed 9]
 
 writes benchmarks/results/fuzz_node.md. The generator and the oracle are test/fuzzing.py's
-(imported from there: benchmarks may import test helpers, tests never import benchmarks);
+(loaded from there by common.load_test_helper: benchmarks may use test helpers, tests never
+import benchmarks);
 test/test_ros_fuzz.py runs them with a fixed seed and a bounded count in ``make test``.
 """
 from __future__ import annotations
@@ -17,10 +18,10 @@ import os
 import platform
 import sys
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, "..", "test"))
+from benchmarks.common import load_test_helper
 
-from fuzzing import fuzz_node  # noqa: E402  (test/fuzzing.py)
+HERE = os.path.dirname(os.path.abspath(__file__))
+fuzz_node = load_test_helper("fuzzing").fuzz_node       # test/fuzzing.py
 
 
 def report(counts: dict, messages: int, seed: int, command: str) -> str:
@@ -56,7 +57,7 @@ def main() -> int:
     def progress(step, seconds, counts):
         print(f"{step} messages, {seconds:.0f} s, 0 failures", flush=True)
     counts = fuzz_node(args.messages, args.seed, args.verify_every, progress)
-    command = (f".venv/bin/python benchmarks/fuzz_node.py --messages {args.messages} "
+    command = (f".venv/bin/python -m benchmarks.fuzz_node --messages {args.messages} "
                f"--seed {args.seed} --verify-every {args.verify_every}")
     text = report(counts, args.messages, args.seed, command)
     os.makedirs(os.path.dirname(args.output), exist_ok=True)

@@ -1,6 +1,6 @@
 """Adapter to hpp-centroidal-dynamics (the paper authors' C++ library), the reference.
 
-    from hpp_reference import load_hpp, HppEquilibrium
+    from benchmarks.hpp_reference import load_hpp, HppEquilibrium
     hpp = load_hpp()            # the module, or None (see ``HPP_IMPORT_ERROR``)
     ref = HppEquilibrium(stance, generators=8, algorithm="PP")   # or "DLP", "LP", "LP2"
     ref.check(coms)             # (n,) bool verdicts, one library call per CoM

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Where ip's and ipr's time goes on the Test 2 protocol (4 contacts x 8 generators).
 
-    .venv/bin/python benchmarks/profile_ipr.py [--stances 40] [--seed 2016] [--method ipr]
+    .venv/bin/python -m benchmarks.profile_ipr [--stances 40] [--seed 2016] [--method ipr]
 
 Same protocol as bench_test2.py (random stances, 100 random CoMs each, one
 ``model.check(one_com)`` at a time, build included): first the wall time per stance and
@@ -18,7 +18,6 @@ import time
 
 import numpy as np
 
-import common  # noqa: F401  (sets sys.path)
 from robust_equilibrium_ros import build_model
 from robust_equilibrium_ros.examples import random_coms, random_stance
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Run every benchmark of this folder (``make bench``); results land in benchmarks/results/.
 
-    .venv/bin/python benchmarks/run_all.py [--quick] [--stances N]
+    .venv/bin/python -m benchmarks.run_all [--quick] [--stances N]
 
 --quick makes smoke runs of each script; --stances is passed to bench_test2.py; a full run
 also builds the C kernel with AddressSanitizer (bench_pp.py --asan).
@@ -22,6 +22,7 @@ import sys
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
 
 
 BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
@@ -69,7 +70,7 @@ def root_summary() -> str | None:
     """The targets of issues 2 and 3, measured, for this directory's README (Summary)."""
     import json
 
-    from common import fmt_time as _time
+    from benchmarks.common import fmt_time as _time
     try:
         with open(os.path.join(HERE, "results", "core.json")) as handle:
             core = json.load(handle)
@@ -152,10 +153,10 @@ def main(argv=None) -> int:
     for index, (script, extra) in enumerate(jobs):
         job_env = dict(env)
         job_env.setdefault("ROS_DOMAIN_ID", str(63 + index % 50))
-        command = [sys.executable, os.path.join(HERE, script)] + extra
+        command = [sys.executable, "-m", f"benchmarks.{script[:-3]}"] + extra
         print(f"== {' '.join(command[1:])}", flush=True)
         started = time.perf_counter()
-        code = subprocess.call(command, env=job_env)
+        code = subprocess.call(command, env=job_env, cwd=ROOT)
         print(f"== {script}: exit {code} in {time.perf_counter() - started:.0f} s", flush=True)
         if code != 0:
             failures.append(script)
