@@ -416,16 +416,6 @@ def test_an_incomplete_cdd_face_list_on_retry_is_not_accepted(monkeypatch):
     assert len(calls) > 2
 
 
-# ------------------------------------------------------------- zero-area regions
-
-@pytest.mark.parametrize("method", ["ip", "ipr"])
-def test_incremental_polygon_of_a_degenerate_region_is_not_called_empty(method):
-    model = build_model(ContactSet([[0.0, 0.0, 0.0]], [UP]), method)
-    assert model.check([[0.0, 0.0]]).equilibrium[0]
-    model.converge()
-    assert not model.support_polygon().empty
-
-
 # ------------------------------------------------- wrong types: ValueError, not TypeError
 
 @pytest.mark.parametrize("bad", [None, "lots", [1.0, 2.0], 1j])

@@ -304,15 +304,21 @@ def test_whole_plane_region_is_decided_with_few_lps(method):
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("points", [[[0.1, 0.2, 0.0]], [[0.0, 0.0, 0.0], [0.3, 0.1, 0.0]]],
                          ids=["one point", "two points"])
-def test_a_zero_area_region_is_the_contacts_point_or_segment(method, points):
+@pytest.mark.parametrize("queried", [False, True], ids=["fresh", "after check and converge"])
+def test_a_zero_area_region_is_the_contacts_point_or_segment(method, points, queried):
     """Point contacts on flat ground hold the weight only above their hull (by hand: the
     forces are upward, the moment about the CoM must vanish), here a point or a segment.
-    The polygon is never empty, always inside that hull (it is Y_in), and the exact hull
+    The polygon is never empty (fresh, or after a check of the first contact, which is in
+    equilibrium, and converge()), always inside that hull (it is Y_in), and the exact hull
     where Y_in has no area to grow (one point; ip's maximizers on a segment): then it is
     computed exactly, once. ipr's chord rule on a segment gives a sub-segment."""
     stance = ContactSet(points, [[0.0, 0.0, 1.0]] * len(points))
-    polygon = build_model(stance, method).support_polygon()
+    model = build_model(stance, method)
     ends = np.array(points)[:, :2]
+    if queried:
+        assert model.check(ends[:1]).equilibrium[0]
+        model.converge()
+    polygon = model.support_polygon()
     assert not polygon.empty and polygon.bounded
     along = ends[-1] - ends[0]
     for vertex in polygon.vertices:                  # inside the hull (point or segment)
