@@ -20,6 +20,7 @@ from scipy.spatial import ConvexHull, QhullError
 from .. import _kernel
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 
+
 class EdgeKind(enum.IntEnum):
     """The half-plane a Y_out edge lies on; a smaller value is better known."""
 
