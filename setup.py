@@ -4,6 +4,16 @@ from glob import glob
 from setuptools import Extension, find_packages, setup
 
 PACKAGE = "robust_equilibrium_ros"
+#: the _kernel module's C files (each one's job in _kernel.c's header comment)
+KERNEL_SOURCES = ("_kernel.c", "_arrays.c", "_distances.c", "_tracer.c", "_stance.c",
+                  "_ipr_kernel.c", "_margin_kernel.c")
+HEADERS = ("_kernel.h", "_arrays.h", "_distances.h")
+C_FLAGS = ["-std=c99", "-O3", "-fno-trapping-math", "-Wall", "-Wextra"]
+
+
+def _c(name: str) -> str:
+    return PACKAGE + "/" + name
+
 
 setup(
     name=PACKAGE,
@@ -16,19 +26,15 @@ setup(
         ("share/" + PACKAGE + "/msg_defs", glob("msg_defs/*.msg")),
         ("share/" + PACKAGE + "/launch", glob("launch/*.launch.py")),
     ],
-    # the C99 kernel (robust_equilibrium_ros/_tracer.c: the exact polygon's tracer;
-    # _kernel.c: distances, the node's answer; _stance.c: a stance's set-up;
-    # _ipr_kernel.c: IPR's LP (9) and bookkeeping; _margin_kernel.c: the force-margin LP):
-    # no third-party library, only the compiler and Python headers that pycddlib's build
-    # needs anyway
-    ext_modules=[Extension(PACKAGE + "._kernel", ["robust_equilibrium_ros/_kernel.c",
-                                                  "robust_equilibrium_ros/_tracer.c",
-                                                  "robust_equilibrium_ros/_stance.c",
-                                                  "robust_equilibrium_ros/_ipr_kernel.c",
-                                                  "robust_equilibrium_ros/_margin_kernel.c"],
-                           depends=["robust_equilibrium_ros/_kernel.h"],
-                           extra_compile_args=["-std=c99", "-O3", "-fno-trapping-math", "-Wall",
-                                               "-Wextra"])],
+    # the C99 kernel, one file per job (the list in _kernel.c's header comment), and the
+    # ros layer's result writer (ros/_result_writer.c: the node's answer, the only C that
+    # knows the ROS wire format; it measures with the core's _distances.c): no third-party
+    # library, only the compiler and Python headers that pycddlib's build needs anyway
+    ext_modules=[Extension(PACKAGE + "._kernel", [_c(name) for name in KERNEL_SOURCES],
+                           depends=[_c(name) for name in HEADERS], extra_compile_args=C_FLAGS),
+                 Extension(PACKAGE + ".ros._result_writer",
+                           [_c("ros/_result_writer.c"), _c("_distances.c"), _c("_arrays.c")],
+                           depends=[_c(name) for name in HEADERS], extra_compile_args=C_FLAGS)],
     python_requires=">=3.10",
     install_requires=["numpy", "scipy", "pycddlib>=3", "proxsuite", "highspy"],
     zip_safe=False,

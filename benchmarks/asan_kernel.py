@@ -152,17 +152,22 @@ def compile_shared(source, output: str) -> None:
 
 
 
-def build_kernel(work: str) -> str:
-    """setup.py's own extension (its sources and flags) with ASan added, built in ``work``;
-    the path of the built module."""
+def build_kernel(work: str) -> list[str]:
+    """setup.py's own extensions (their sources and flags: the _kernel module and the ros
+    layer's result writer) with ASan added, built in ``work``; the paths of the built
+    modules, relative to the build's lib directory, _kernel's first."""
     env = dict(os.environ, CFLAGS=" ".join(SANITIZE), LDFLAGS="-fsanitize=address")
     subprocess.run([sys.executable, "setup.py", "-q", "build_ext", "--build-lib",
                     os.path.join(work, "lib"), "--build-temp", os.path.join(work, "build"),
                     "--force"], cwd=ROOT, env=env, check=True, capture_output=True, text=True)
-    built = glob.glob(os.path.join(work, "lib", PACKAGE, "_kernel*.so"))
-    if len(built) != 1:
+    lib = os.path.join(work, "lib")
+    built = sorted(os.path.relpath(path, lib) for path in
+                   glob.glob(os.path.join(lib, PACKAGE, "**", "*.so"), recursive=True))
+    kernel = [path for path in built if os.path.basename(path).startswith("_kernel")]
+    if len(kernel) != 1 or len(built) < 2:
         raise RuntimeError(f"setup.py build_ext gave {built}")
-    return built[0]
+    return kernel + [path for path in built if path not in kernel]
+
 
 def asan_env(tree: str, logs: str) -> dict:
     libasan = subprocess.run(["gcc", "-print-file-name=libasan.so"], capture_output=True,
@@ -204,8 +209,10 @@ def main(argv=None) -> int:
                         ignore=shutil.ignore_patterns("*.so", "__pycache__"))
         shutil.copytree(os.path.join(ROOT, "test"), os.path.join(tree, "test"),
                         ignore=shutil.ignore_patterns("__pycache__"))
-        built = build_kernel(work)
-        shutil.copy(built, os.path.join(tree, PACKAGE, os.path.basename(built)))
+        modules = build_kernel(work)
+        for module in modules:
+            shutil.copy(os.path.join(work, "lib", module), os.path.join(tree, module))
+        built = os.path.join(work, "lib", modules[0])
         result["nm_asan"] = "__asan_report_load8" in subprocess.run(
             ["nm", "-D", built], capture_output=True, text=True).stdout
         with open(os.path.join(work, "canary.c"), "w") as handle:

@@ -25,11 +25,7 @@
 #define KERNEL_COLUMN_LOOP
 #endif
 
-/* _kernel.c: a C-contiguous float64 buffer of shape (rows, columns) when ndim is 2,
- * (columns,) when 1, writable if asked; 0 with a ValueError naming it otherwise */
-int kernel_get_matrix(PyObject *object, const char *name, Py_buffer *view, int ndim,
-                      Py_ssize_t rows, Py_ssize_t columns, int writable);
-int kernel_all_finite(const double *values, Py_ssize_t count);
+#include "_arrays.h"
 
 /* _tracer.c: the boundary of { L beta : M beta = b, beta >= 0 } */
 enum {
@@ -53,6 +49,10 @@ typedef struct {
 int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
                double dx, double dy, long max_pivots, TraceResult *out);
 
+/* _distances.c: signed distances to a polygon */
+PyObject *kernel_signed_distance(PyObject *self, PyObject *args);
+extern const char kernel_signed_distance_doc[];
+
 /* _stance.c: a stance's set-up */
 PyObject *kernel_support_system(PyObject *self, PyObject *args);
 PyObject *kernel_stance_polygon(PyObject *self, PyObject *args);
@@ -70,12 +70,6 @@ extern const char ipr_clip_outer_doc[];
 extern const char ipr_chord_region_doc[];
 extern const char ipr_beyond_bounds_doc[];
 extern const char ipr_settle_doc[];
-
-/* argument checks shared by the kernels (_ipr_kernel.c): item kind 'd' float64, 'q'
- * int64, '?' bool; rows < 0: any; sets ValueError naming the field and returns 0 */
-int kernel_buffer(PyObject *object, const char *name, char kind, int ndim, Py_ssize_t rows,
-                  Py_ssize_t columns, int writable, Py_buffer *view, Py_ssize_t *rows_out);
-int kernel_finite(const double *values, Py_ssize_t count, const char *name);
 
 /* the force-margin LP of many CoMs, warm-started (_margin_kernel.c) */
 PyObject *margin_simplex(PyObject *self, PyObject *args);

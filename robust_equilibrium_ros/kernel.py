@@ -86,28 +86,6 @@ def trace(M, L, b, direction=(1.0, 0.0), max_pivots: int = 100_000) -> Trace:
                  np.array(ray), int(pivots), int(passes))
 
 
-def answer_query(query: bytes, poses_offset: int, count: int, big_endian: bool,
-                 head: bytes, fields: bytes, region: tuple, tolerance: float,
-                 stance: tuple[int, int]) -> tuple[bytes, int]:
-    """The serialized result cloud for a serialized CoM query, in one C call.
-
-    Args:
-        query: the serialized PoseArray; poses_offset, count, big_endian: where its poses
-            are (cdr.locate_poses).
-        head: the query's header bytes (copied into the result); fields: the result's
-            constant PointField block (cdr.RESULT_FIELDS_BYTES).
-        region: SupportPolygon.distance_tables(): (rows, pieces, aligned, region code).
-        tolerance: [m] a CoM this close outside still counts as in equilibrium.
-        stance: (sec, nanosec) of the stance that answers.
-    Returns:
-        (result bytes, how many CoMs had a NaN or inf coordinate: status 1).
-    """
-    rows, pieces, aligned, code = region
-    return _kernel.answer_query(query, poses_offset, count, big_endian, head, fields, rows,
-                                pieces, aligned, code, tolerance, stance[0] & 0xFFFFFFFF,
-                                stance[1] & 0xFFFFFFFF)
-
-
 def support_system(stance, friction: np.ndarray, generators: int, offsets: np.ndarray,
                    origin: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                 np.ndarray]:

@@ -3,10 +3,11 @@
 Specs:
 - for pp (traced), qf and certified models, on bounded, empty and whole-plane regions,
   with NaN CoMs, big-endian queries, empty queries and large batches, the result that the
-  C kernel writes in one call equals, byte for byte, the one the general path encodes
+  C writer writes in one call equals, byte for byte, the one the general path encodes
   from the core's ``model.check`` (cdr.encode_result_cloud);
 - the engine takes the one-call path for those models and counts what it answered;
-- the raw kernel refuses poses that do not fit in the message and bad arguments.
+- the raw C writer (ros/_result_writer.c) refuses poses that do not fit in the message
+  and bad arguments.
 """
 from __future__ import annotations
 
@@ -15,10 +16,10 @@ import struct
 import numpy as np
 import pytest
 
-from robust_equilibrium_ros import ContactSet, _kernel, build_model
+from robust_equilibrium_ros import ContactSet, build_model
 from robust_equilibrium_ros.examples import biped_stance
 from robust_equilibrium_ros.polygon import BOUNDARY_TOLERANCE
-from robust_equilibrium_ros.ros import cdr
+from robust_equilibrium_ros.ros import _result_writer, cdr
 from robust_equilibrium_ros.ros.conversions import contact_poses
 from robust_equilibrium_ros.ros.engine import EquilibriumEngine
 from robust_equilibrium_ros.ros.params import NodeConfig
@@ -41,7 +42,7 @@ def general_path(model, data: bytes, stamp=(3, 4)) -> bytes:
 
 def one_call(model, data: bytes, stamp=(3, 4)) -> bytes:
     layout = cdr.locate_poses(data)
-    result, _ = _kernel.answer_query(
+    result, _ = _result_writer.answer_query(
         data, layout.offset, layout.count, layout.big_endian, layout.header_bytes,
         cdr.RESULT_FIELDS_BYTES, *model.support_polygon().distance_tables(),
         BOUNDARY_TOLERANCE, *stamp)
@@ -91,8 +92,8 @@ def test_the_engine_answers_polygon_models_in_one_call(monkeypatch):
     engine.on_contacts(cdr.encode_pose_array(cdr.Header(9, 8, "world"),
                                              contact_poses(points, normals, tangents)))
     calls = []
-    real = _kernel.answer_query
-    monkeypatch.setattr(_kernel, "answer_query", lambda *a: calls.append(1) or real(*a))
+    real = _result_writer.answer_query
+    monkeypatch.setattr(_result_writer, "answer_query", lambda *a: calls.append(1) or real(*a))
     coms = np.array([[0.0, 0.0, 0.9], [np.nan, 0.0, 0.9], [2.0, 0.0, 0.9]])
     data = cdr.encode_pose_array(cdr.Header(1, 2, "world"), coms)
     result = engine.on_query(data)
@@ -107,7 +108,7 @@ def test_the_engine_answers_polygon_models_in_one_call(monkeypatch):
     assert set(cdr.decode_result_cloud(other).points["status"]) == {4}
 
 
-def test_the_raw_kernel_refuses_poses_outside_the_message():
+def test_the_raw_writer_refuses_poses_outside_the_message():
     model = build_model(ContactSet(*biped_stance()[:2]), "pp", 8)
     data = cdr.encode_pose_array(cdr.Header(1, 2, "world"), np.zeros((4, 3)))
     layout = cdr.locate_poses(data)
@@ -120,7 +121,7 @@ def test_the_raw_kernel_refuses_poses_outside_the_message():
         broken = list(args)
         broken[index] = bad
         with pytest.raises((ValueError, OverflowError)):
-            _kernel.answer_query(*broken)
+            _result_writer.answer_query(*broken)
     with pytest.raises(TypeError):
-        _kernel.answer_query("not bytes", *args[1:])
-    assert _kernel.answer_query(*args)[1] == 0
+        _result_writer.answer_query("not bytes", *args[1:])
+    assert _result_writer.answer_query(*args)[1] == 0

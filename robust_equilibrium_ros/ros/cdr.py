@@ -24,36 +24,39 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .result_writer import FIELD_OFFSETS, POINT_STEP, POSE_BYTES
+
 ENCAPSULATION_LE = b"\x00\x01\x00\x00"
 ENCAPSULATION_BE = b"\x00\x00\x00\x00"
 _PAYLOAD = 4  # alignment is counted from the end of the encapsulation header
 
-#: Result point layout: (name, offset [bytes], PointField datatype, numpy dtype).
+#: Result point layout: (name, offset [bytes], PointField datatype, numpy dtype), the
+#: offsets and the step those of the C writer (_result_writer.c, which exports them).
 #: Every member sits on an offset that is a multiple of its size, so a C++ reader can
 #: overlay the plain struct of msg_defs/EquilibriumResult.msg (48 bytes, no packing
 #: pragma): x y z equilibrium status, 2 padding bytes, stance_sec, margin, stance_nanosec,
 #: 4 padding bytes. The offsets of the first six fields are those of the 40-byte layout
 #: before the stance fields were added.
-RESULT_FIELDS = (("x", 0, 8, "<f8"), ("y", 8, 8, "<f8"), ("z", 16, 8, "<f8"),
-                 ("equilibrium", 24, 2, "u1"), ("margin", 32, 8, "<f8"),
-                 ("status", 25, 2, "u1"), ("stance_sec", 28, 6, "<u4"),
-                 ("stance_nanosec", 40, 6, "<u4"))
-RESULT_POINT_STEP = 48  # [bytes]
+RESULT_FIELDS = tuple((name, FIELD_OFFSETS[name], datatype, dtype) for name, datatype, dtype in (
+    ("x", 8, "<f8"), ("y", 8, "<f8"), ("z", 8, "<f8"), ("equilibrium", 2, "u1"),
+    ("margin", 8, "<f8"), ("status", 2, "u1"), ("stance_sec", 6, "<u4"),
+    ("stance_nanosec", 6, "<u4")))
+RESULT_POINT_STEP = POINT_STEP  # [bytes], 48
 RESULT_DTYPE = np.dtype({"names": [f[0] for f in RESULT_FIELDS],
                          "formats": [f[3] for f in RESULT_FIELDS],
                          "offsets": [f[1] for f in RESULT_FIELDS],
                          "itemsize": RESULT_POINT_STEP})
 #: ``report_force_margin``: the same points plus force_margin float64 [N] at byte 48
 #: (every other field keeps its offset; a reader by name finds the new one)
-FORCE_MARGIN_FIELD = ("force_margin", 48, 8, "<f8")
+FORCE_MARGIN_FIELD = ("force_margin", RESULT_POINT_STEP, 8, "<f8")
 RESULT_FIELDS_WITH_FORCE_MARGIN = RESULT_FIELDS + (FORCE_MARGIN_FIELD,)
-RESULT_POINT_STEP_WITH_FORCE_MARGIN = 56  # [bytes]
+RESULT_POINT_STEP_WITH_FORCE_MARGIN = RESULT_POINT_STEP + 8  # [bytes], 56
 RESULT_DTYPE_WITH_FORCE_MARGIN = np.dtype({
     "names": [f[0] for f in RESULT_FIELDS_WITH_FORCE_MARGIN],
     "formats": [f[3] for f in RESULT_FIELDS_WITH_FORCE_MARGIN],
     "offsets": [f[1] for f in RESULT_FIELDS_WITH_FORCE_MARGIN],
     "itemsize": RESULT_POINT_STEP_WITH_FORCE_MARGIN})
-_POSE_DOUBLES = 7  # position x y z, orientation x y z w
+_POSE_DOUBLES = POSE_BYTES // 8  # position x y z, orientation x y z w
 _MAX_FRAME_ID = 1 << 16  # longer frame ids mean garbage bytes, not a frame name
 
 

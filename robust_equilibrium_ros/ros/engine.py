@@ -18,12 +18,12 @@ from ..cache import ModelCache
 from ..contacts import ContactSet
 from ..dynamic import MAX_ACCELERATION
 from ..methods import EquilibriumError, EquilibriumModel
-from ..kernel import answer_query
 from ..methods.base import CONSERVATIVE, PolygonModel
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from . import cdr
 from .conversions import contact_frames
 from .params import NodeConfig
+from .result_writer import answer_query
 
 LATENCY_WINDOW = 4096  # queries kept for the latency percentiles
 TWIN_WINDOW = 2.0      # [s] how long a stance waits for its copy on the other subscription

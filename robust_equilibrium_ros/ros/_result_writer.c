@@ -1,0 +1,275 @@
+/*
+ * _result_writer: the node's whole answer to a CoM query on a polygon model, in C99: the
+ * ros layer's own extension module (robust_equilibrium_ros.ros._result_writer; its
+ * Python face is ros/result_writer.py). It owns the ROS wire format of the result (the
+ * PointCloud2 of msg_defs/EquilibriumResult.msg); the core's C files measure distances
+ * (_distances.h) and know nothing of it.
+ *
+ *   answer_query(query, poses_offset, count, big_endian, head, fields, rows, pieces,
+ *                aligned, region, tolerance, stance_sec, stance_nanosec)
+ *
+ * The module exports the layout it writes (POINT_STEP, POSE_BYTES, FIELD_OFFSETS,
+ * STATUS_INVALID_COM), so that cdr.py's field table is built from these very numbers.
+ * Every length, offset and value it reads is checked here again, so no input can make it
+ * read or write out of bounds. No third-party library.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+
+#include "../_arrays.h"
+#include "../_distances.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* a geometry_msgs/Pose of the query: position x y z, orientation x y z w (float64) */
+#define POSE_BYTES 56
+/* one result point (msg_defs/EquilibriumResult.msg): every member on an offset that is a
+ * multiple of its size, so that a C++ reader can overlay the plain struct */
+#define POINT_STEP 48
+#define X_OFFSET 0                 /* float64 [m] */
+#define Y_OFFSET 8                 /* float64 [m] */
+#define Z_OFFSET 16                /* float64 [m] */
+#define EQUILIBRIUM_OFFSET 24      /* uint8: 1 in robust equilibrium */
+#define STATUS_OFFSET 25           /* uint8: the point's Status (0 answered) */
+#define STANCE_SEC_OFFSET 28       /* uint32: the answering stance's stamp */
+#define MARGIN_OFFSET 32           /* float64 [m]: signed distance to the region */
+#define STANCE_NANOSEC_OFFSET 40   /* uint32 */
+/* the point's status when a CoM coordinate is NaN or inf (engine.Status.INVALID_COM) */
+#define STATUS_INVALID_COM 1
+
+/* A (count, width) float64 table: probe its leading dimension, then check it all. */
+static int get_table(PyObject *object, const char *name, int width, Py_buffer *view,
+                     Py_ssize_t *count)
+{
+    Py_buffer probe;
+    if (PyObject_GetBuffer(object, &probe, PyBUF_ND) != 0) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_ValueError, "%s: expected a float64 array", name);
+        return 0;
+    }
+    int ok = probe.ndim == 2 && probe.shape != NULL;
+    *count = ok ? probe.shape[0] : -1;
+    PyBuffer_Release(&probe);
+    if (!ok) {
+        PyErr_Format(PyExc_ValueError, "%s: expected a 2-D array", name);
+        return 0;
+    }
+    return kernel_get_matrix(object, name, view, 2, *count, width, 0);
+}
+
+static void put_u32(unsigned char *out, uint32_t value)
+{
+    for (int i = 0; i < 4; ++i) out[i] = (unsigned char)(value >> (8 * i));
+}
+
+static void put_f64(unsigned char *out, double value)
+{
+    uint64_t bits;
+    memcpy(&bits, &value, 8);
+    for (int i = 0; i < 8; ++i) out[i] = (unsigned char)(bits >> (8 * i));
+}
+
+static double get_f64(const unsigned char *in, int big_endian)
+{
+    uint64_t bits = 0;
+    for (int i = 0; i < 8; ++i)
+        bits |= (uint64_t)in[big_endian ? 7 - i : i] << (8 * i);
+    double value;
+    memcpy(&value, &bits, 8);
+    return value;
+}
+
+/* The count points at `cursor`: each pose's position (at `poses`, POSE_BYTES apart),
+ * its signed distance to the region (rows/pieces when region is REGION_POLYGON), the
+ * verdict and the stance's stamp; a CoM with a NaN or inf coordinate gets
+ * STATUS_INVALID_COM and margin NaN. Touches no Python object. Returns how many did. */
+static Py_ssize_t write_points(const unsigned char *poses, int big_endian, Py_ssize_t count,
+                               int region, const Rows *columns, const double *pieces,
+                               Py_ssize_t q, int aligned, double tolerance,
+                               uint32_t stance_sec, uint32_t stance_nanosec,
+                               unsigned char *cursor)
+{
+    Py_ssize_t invalid = 0;
+    double xs[DISTANCE_BLOCK], ys[DISTANCE_BLOCK], margins[DISTANCE_BLOCK];
+    int bad[DISTANCE_BLOCK];
+    for (Py_ssize_t k = 0; k < count; k += DISTANCE_BLOCK) {
+        const int block = count - k < DISTANCE_BLOCK ? (int)(count - k) : DISTANCE_BLOCK;
+        for (int l = 0; l < block; ++l) {
+            const unsigned char *pose = poses + POSE_BYTES * (k + l);
+            unsigned char *point = cursor + POINT_STEP * (k + l);
+            double x = get_f64(pose, big_endian), y = get_f64(pose + 8, big_endian);
+            double z = get_f64(pose + 16, big_endian);
+            put_f64(point + X_OFFSET, x);
+            put_f64(point + Y_OFFSET, y);
+            put_f64(point + Z_OFFSET, z);
+            bad[l] = !(isfinite(x) && isfinite(y) && isfinite(z));
+            xs[l] = bad[l] ? 0.0 : x;    /* measured, then replaced by NaN */
+            ys[l] = bad[l] ? 0.0 : y;
+        }
+        if (region == REGION_POLYGON)
+            block_distances(columns, pieces, q, aligned, xs, ys, block, margins);
+        for (int l = 0; l < block; ++l) {
+            unsigned char *point = cursor + POINT_STEP * (k + l);
+            double margin = region == REGION_EMPTY ? -HUGE_VAL
+                            : region == REGION_WHOLE_PLANE ? HUGE_VAL : margins[l];
+            if (bad[l]) {
+                point[STATUS_OFFSET] = STATUS_INVALID_COM;
+                margin = NAN;
+                invalid += 1;
+            }
+            point[EQUILIBRIUM_OFFSET] = margin >= -tolerance ? 1 : 0;
+            put_u32(point + STANCE_SEC_OFFSET, stance_sec);
+            put_f64(point + MARGIN_OFFSET, margin);
+            put_u32(point + STANCE_NANOSEC_OFFSET, stance_nanosec);
+        }
+    }
+    return invalid;
+}
+
+static const char answer_doc[] =
+"answer_query(query, poses_offset, count, big_endian, head, fields, rows, pieces,\n"
+"             aligned, region, tolerance, stance_sec, stance_nanosec)\n"
+"    -> (result, invalid)\n\n"
+"The node's whole answer to a CoM query on a polygon model, in one call: read `count`\n"
+"poses (7 float64 each) at byte `poses_offset` of the serialized PoseArray `query`,\n"
+"measure each CoM's signed distance to the region, and write the serialized result\n"
+"PointCloud2: `head` (the query's header bytes, encapsulation included), padding, height\n"
+"1, width count, the constant `fields` bytes, then the 48-byte points (x y z float64,\n"
+"equilibrium uint8 @24, status uint8 @25, stance_sec uint32 @28, margin float64 @32,\n"
+"stance_nanosec uint32 @40) and is_dense. region: 0 the rows/pieces, 1 empty (margin\n"
+"-inf), 2 the whole plane (+inf). A CoM with a NaN or inf coordinate gets status 1,\n"
+"margin NaN. equilibrium = margin >= -tolerance. invalid: how many got status 1.";
+
+static PyObject *answer_query(PyObject *self, PyObject *args)
+{
+    PyObject *rows_object, *pieces_object;
+    Py_buffer query, head, fields, rows_view, pieces_view;
+    Py_ssize_t offset, count;
+    int big_endian, aligned, region;
+    double tolerance;
+    unsigned long stance_sec, stance_nanosec;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "y*nnpy*y*OOpidkk", &query, &offset, &count, &big_endian,
+                          &head, &fields, &rows_object, &pieces_object, &aligned, &region,
+                          &tolerance, &stance_sec, &stance_nanosec))
+        return NULL;
+    PyObject *result = NULL;
+    Py_ssize_t e = 0, q = 0;
+    int have_rows = 0, have_pieces = 0;
+    if (offset < 0 || count < 0 || offset > query.len
+        || count > (query.len - offset) / POSE_BYTES) {
+        PyErr_SetString(PyExc_ValueError, "query: the poses do not fit in the message");
+        goto release;
+    }
+    if (region < REGION_POLYGON || region > REGION_WHOLE_PLANE || !(tolerance >= 0.0)
+        || !isfinite(tolerance)) {
+        PyErr_SetString(PyExc_ValueError, "region, tolerance: out of range");
+        goto release;
+    }
+    if (head.len < 4 || fields.len % 4 != 0 || count > (PY_SSIZE_T_MAX - 4096) / POINT_STEP) {
+        PyErr_SetString(PyExc_ValueError, "head, fields: not a header and a field list");
+        goto release;
+    }
+    if (!(have_rows = get_table(rows_object, "rows", 3, &rows_view, &e))) goto release;
+    if (!(have_pieces = get_table(pieces_object, "pieces", 6, &pieces_view, &q))) goto release;
+    const double *rows = (const double *)rows_view.buf;
+    const double *pieces = (const double *)pieces_view.buf;
+    if (region == REGION_POLYGON && !check_region(rows, e, pieces, q, aligned)) goto release;
+    Rows columns = {NULL, NULL, NULL, 0};
+    if (!rows_in_columns(rows, e, &columns)) goto release;
+    {
+        /* layout: head | pad to 4 (from the payload start, byte 4) | height width | fields
+         * | is_bigendian pad3 point_step row_step data_length | points | is_dense */
+        Py_ssize_t pad = (4 - (head.len - 4) % 4) % 4;
+        Py_ssize_t size = head.len + pad + 8 + fields.len + 16 + POINT_STEP * count + 1;
+        result = PyBytes_FromStringAndSize(NULL, size);
+        if (result == NULL) {
+            free(columns.ax);
+            goto release;
+        }
+        unsigned char *out = (unsigned char *)PyBytes_AS_STRING(result);
+        memset(out, 0, (size_t)size);
+        memcpy(out, head.buf, (size_t)head.len);
+        unsigned char *cursor = out + head.len + pad;
+        put_u32(cursor, 1);
+        put_u32(cursor + 4, (uint32_t)count);
+        memcpy(cursor + 8, fields.buf, (size_t)fields.len);
+        cursor += 8 + fields.len;
+        put_u32(cursor + 4, POINT_STEP);
+        put_u32(cursor + 8, (uint32_t)(POINT_STEP * count));
+        put_u32(cursor + 12, (uint32_t)(POINT_STEP * count));
+        cursor += 16;
+        const unsigned char *poses = (const unsigned char *)query.buf + offset;
+        Py_ssize_t invalid;
+        /* the views stay held and the bytes object is not yet shared: no Python object
+         * is touched while the points are written */
+        Py_BEGIN_ALLOW_THREADS
+        invalid = write_points(poses, big_endian, count, region, &columns, pieces, q, aligned,
+                               tolerance, (uint32_t)stance_sec, (uint32_t)stance_nanosec,
+                               cursor);
+        Py_END_ALLOW_THREADS
+        out[size - 1] = invalid == 0 ? 1 : 0;
+        free(columns.ax);
+        PyObject *pair = Py_BuildValue("(Nn)", result, invalid);
+        result = pair;
+    }
+release:
+    if (have_rows) PyBuffer_Release(&rows_view);
+    if (have_pieces) PyBuffer_Release(&pieces_view);
+    PyBuffer_Release(&query);
+    PyBuffer_Release(&head);
+    PyBuffer_Release(&fields);
+    return result;
+}
+
+static PyMethodDef writer_methods[] = {
+    {"answer_query", answer_query, METH_VARARGS, answer_doc},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef writer_module = {
+    PyModuleDef_HEAD_INIT, "_result_writer",
+    "The node's result cloud for a CoM query in one C call (see ros/result_writer.py).", -1,
+    writer_methods, NULL, NULL, NULL, NULL,
+};
+
+/* the layout above as module constants: cdr.py's field table is built from them */
+static int add_layout(PyObject *module)
+{
+    static const struct { const char *name; int offset; } fields[] = {
+        {"x", X_OFFSET}, {"y", Y_OFFSET}, {"z", Z_OFFSET},
+        {"equilibrium", EQUILIBRIUM_OFFSET}, {"status", STATUS_OFFSET},
+        {"stance_sec", STANCE_SEC_OFFSET}, {"margin", MARGIN_OFFSET},
+        {"stance_nanosec", STANCE_NANOSEC_OFFSET},
+    };
+    if (PyModule_AddIntConstant(module, "POINT_STEP", POINT_STEP) < 0
+        || PyModule_AddIntConstant(module, "POSE_BYTES", POSE_BYTES) < 0
+        || PyModule_AddIntConstant(module, "STATUS_INVALID_COM", STATUS_INVALID_COM) < 0)
+        return 0;
+    PyObject *offsets = PyDict_New();
+    if (offsets == NULL) return 0;
+    for (size_t i = 0; i < sizeof fields / sizeof fields[0]; ++i) {
+        PyObject *value = PyLong_FromLong(fields[i].offset);
+        if (value == NULL || PyDict_SetItemString(offsets, fields[i].name, value) < 0) {
+            Py_XDECREF(value);
+            Py_DECREF(offsets);
+            return 0;
+        }
+        Py_DECREF(value);
+    }
+    if (PyModule_AddObject(module, "FIELD_OFFSETS", offsets) < 0) {
+        Py_DECREF(offsets);
+        return 0;
+    }
+    return 1;
+}
+
+PyMODINIT_FUNC PyInit__result_writer(void)
+{
+    PyObject *module = PyModule_Create(&writer_module);
+    if (module != NULL && !add_layout(module)) Py_CLEAR(module);
+    return module;
+}
