@@ -7,7 +7,7 @@ PACKAGE = "robust_equilibrium_ros"
 #: the _kernel module's C files (each one's job in _kernel.c's header comment)
 KERNEL_SOURCES = ("_kernel.c", "_arrays.c", "_distances.c", "_tracer.c", "_stance.c",
                   "_ipr_kernel.c", "_margin_kernel.c")
-HEADERS = ("_kernel.h", "_arrays.h", "_distances.h")
+HEADERS = ("_kernel.h", "_arrays.h", "_distances.h", "_gil.h")
 C_FLAGS = ["-std=c99", "-O3", "-fno-trapping-math", "-Wall", "-Wextra"]
 
 

@@ -1,117 +1,111 @@
 /*
- * _arrays: the argument checks that every C file of the _kernel module (and the ros
- * layer's result writer) runs on the buffers it is handed, declared in _arrays.h.
+ * _arrays: the argument checks of every C entry point (declared in _arrays.h).
+ *
+ * A buffer is refused, with a ValueError that names it, when it cannot be had
+ * C-contiguous (and writable, for an output), holds other items than the kind asked for,
+ * has another shape, more rows than allowed, or a length that does not match its shape
+ * (a buffer exporter that lies). What passes can be read (and written) at every index its
+ * shape says, so no input can make a C loop read or write out of bounds.
  */
 #include "_arrays.h"
 
 #include <math.h>
 #include <string.h>
 
-/* leading dimensions beyond this are refused (IPR's tables, the margin LP's rows) */
-#define ARRAY_MAX_ROWS 1000000
-
-/* A C-contiguous float64 buffer: (rows, columns) when ndim is 2, (columns,) when 1. */
-int kernel_get_matrix(PyObject *object, const char *name, Py_buffer *view, int ndim,
-                      Py_ssize_t rows, Py_ssize_t columns, int writable)
+static const char *kind_name(char kind)
 {
-    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
-    if (PyObject_GetBuffer(object, view, flags) != 0) {
-        PyErr_Clear();
-        PyErr_Format(PyExc_ValueError, "%s: expected a C-contiguous%s float64 array", name,
-                     writable ? " writable" : "");
-        return 0;
-    }
+    return kind == ARRAY_FLOAT64 ? "float64" : kind == ARRAY_INT64 ? "int64" : "bool";
+}
+
+/* the struct-module format of the view against the kind: native or little-endian
+ * ('<', '=', '@' prefixes; the package is built for little-endian machines) */
+static int format_matches(const Py_buffer *view, char kind)
+{
     const char *format = view->format ? view->format : "B";
-    if (view->itemsize != (Py_ssize_t)sizeof(double)
-        || !(strcmp(format, "d") == 0 || strcmp(format, "<d") == 0
-             || strcmp(format, "=d") == 0)) {
-        PyErr_Format(PyExc_ValueError, "%s: expected float64 values", name);
+    if (*format == '<' || *format == '=' || *format == '@') ++format;
+    if (kind == ARRAY_FLOAT64)
+        return strcmp(format, "d") == 0 && view->itemsize == (Py_ssize_t)sizeof(double);
+    if (kind == ARRAY_INT64)
+        return (strcmp(format, "q") == 0 || strcmp(format, "l") == 0) && view->itemsize == 8;
+    return strcmp(format, "?") == 0 && view->itemsize == 1;
+}
+
+static int refuse(Py_buffer *view, const char *name, const char *what)
+{
+    PyErr_Format(PyExc_ValueError, "%s: %s", name, what);
+    PyBuffer_Release(view);
+    return 0;
+}
+
+int array_view(PyObject *object, const char *name, char kind, int ndim, Py_ssize_t rows,
+               Py_ssize_t columns, int flags, Py_buffer *view, Py_ssize_t *rows_out,
+               Py_ssize_t *columns_out)
+{
+    const int writable = (flags & ARRAY_WRITABLE) != 0;
+    int request = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(object, view, request) != 0) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_ValueError, "%s: expected a C-contiguous%s %s array", name,
+                     writable ? " writable" : "", kind_name(kind));
+        return 0;
+    }
+    if (!format_matches(view, kind)) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %s values", name, kind_name(kind));
         PyBuffer_Release(view);
         return 0;
     }
-    Py_ssize_t expected_rows = ndim == 2 ? rows : columns;
-    if (view->ndim != ndim || view->shape == NULL || view->shape[0] != expected_rows
-        || (ndim == 2 && view->shape[1] != columns)) {
-        PyErr_Format(PyExc_ValueError, "%s: wrong shape", name);
-        PyBuffer_Release(view);
+    if (view->ndim != ndim || view->shape == NULL) return refuse(view, name, "wrong shape");
+    const Py_ssize_t found_rows = view->shape[0];
+    const Py_ssize_t found_columns = ndim == 2 ? view->shape[1] : 1;
+    if ((rows != ARRAY_ANY && found_rows != rows)
+        || (ndim == 2 && columns != ARRAY_ANY && found_columns != columns)
+        || found_rows < 0 || found_columns < 0)
+        return refuse(view, name, "wrong shape");
+    if ((flags & ARRAY_LIMITED) && found_rows > ARRAY_MAX_ROWS)
+        return refuse(view, name, "too many rows");
+    /* the length the shape says, without overflow: a lying exporter is refused */
+    if (found_columns > 0 && found_rows > PY_SSIZE_T_MAX / found_columns / view->itemsize)
+        return refuse(view, name, "buffer size does not match its shape");
+    if (view->len != found_rows * found_columns * view->itemsize)
+        return refuse(view, name, "buffer size does not match its shape");
+    if (rows_out) *rows_out = found_rows;
+    if (columns_out) *columns_out = found_columns;
+    return 1;
+}
+
+int array_float64_or_fallback(PyObject *object, Py_buffer *view)
+{
+    if (PyObject_GetBuffer(object, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) {
+        PyErr_Clear();
         return 0;
     }
-    if (view->len != expected_rows * (ndim == 2 ? columns : 1) * (Py_ssize_t)sizeof(double)) {
-        PyErr_Format(PyExc_ValueError, "%s: buffer size does not match its shape", name);
+    int ok = format_matches(view, ARRAY_FLOAT64) && view->ndim <= 8
+             && (view->ndim == 0 || view->shape != NULL);
+    Py_ssize_t count = 1;       /* the shape's element count must be the buffer's */
+    for (int i = 0; ok && i < view->ndim; ++i) {
+        if (view->shape[i] < 0 || (view->shape[i] > 0 && count > PY_SSIZE_T_MAX / 8
+                                   / view->shape[i]))
+            ok = 0;
+        else
+            count *= view->shape[i];
+    }
+    if (!ok || view->len != count * 8) {
         PyBuffer_Release(view);
         return 0;
     }
     return 1;
 }
 
-int kernel_all_finite(const double *values, Py_ssize_t count)
+int array_all_finite(const double *values, Py_ssize_t count)
 {
     for (Py_ssize_t i = 0; i < count; ++i)
         if (!isfinite(values[i])) return 0;
     return 1;
 }
 
-/* What one buffer must be: item kind ('d' float64, 'q' int64, '?' bool) and shape;
- * rows < 0 accepts any leading dimension (returned in *rows_out). */
-int kernel_buffer(PyObject *object, const char *name, char kind, int ndim,
-                      Py_ssize_t rows, Py_ssize_t columns, int writable, Py_buffer *view,
-                      Py_ssize_t *rows_out)
+int array_finite(const double *values, Py_ssize_t count, const char *name)
 {
-    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
-    if (PyObject_GetBuffer(object, view, flags) != 0) {
-        PyErr_Clear();
-        PyErr_Format(PyExc_ValueError, "%s: expected a C-contiguous%s array", name,
-                     writable ? " writable" : "");
-        return 0;
-    }
-    const char *format = view->format ? view->format : "B";
-    if (*format == '<' || *format == '=' || *format == '@') ++format;
-    int format_ok;
-    Py_ssize_t itemsize;
-    if (kind == 'd') {
-        format_ok = strcmp(format, "d") == 0;
-        itemsize = (Py_ssize_t)sizeof(double);
-    } else if (kind == 'q') {
-        format_ok = (strcmp(format, "q") == 0 || strcmp(format, "l") == 0);
-        itemsize = 8;
-    } else {
-        format_ok = strcmp(format, "?") == 0;
-        itemsize = 1;
-    }
-    if (!format_ok || view->itemsize != itemsize) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %s values", name,
-                     kind == 'd' ? "float64" : (kind == 'q' ? "int64" : "bool"));
-        PyBuffer_Release(view);
-        return 0;
-    }
-    if (view->ndim != ndim || view->shape == NULL
-        || (rows >= 0 && view->shape[0] != rows)
-        || (ndim == 2 && view->shape[1] != columns)) {
-        PyErr_Format(PyExc_ValueError, "%s: wrong shape", name);
-        PyBuffer_Release(view);
-        return 0;
-    }
-    Py_ssize_t count = view->shape[0];
-    if (count > ARRAY_MAX_ROWS) {
-        PyErr_Format(PyExc_ValueError, "%s: too many rows", name);
-        PyBuffer_Release(view);
-        return 0;
-    }
-    if (view->len != count * (ndim == 2 ? columns : 1) * itemsize) {
-        PyErr_Format(PyExc_ValueError, "%s: buffer size does not match its shape", name);
-        PyBuffer_Release(view);
-        return 0;
-    }
-    if (rows_out) *rows_out = count;
-    return 1;
-}
-
-int kernel_finite(const double *values, Py_ssize_t count, const char *name)
-{
-    for (Py_ssize_t i = 0; i < count; ++i)
-        if (!isfinite(values[i])) {
-            PyErr_Format(PyExc_ValueError, "%s: contains NaN or inf", name);
-            return 0;
-        }
-    return 1;
+    if (array_all_finite(values, count)) return 1;
+    PyErr_Format(PyExc_ValueError, "%s: contains NaN or inf", name);
+    return 0;
 }

@@ -11,6 +11,7 @@
  */
 #include "_kernel.h"
 #include "_distances.h"
+#include "_gil.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -187,13 +188,11 @@ int check_region(const double *rows, Py_ssize_t e, const double *pieces, Py_ssiz
         PyErr_SetString(PyExc_ValueError, "pieces: aligned needs one piece per row");
         return 0;
     }
-    if (!kernel_all_finite(rows, 3 * e)) {
-        PyErr_SetString(PyExc_ValueError, "rows: contains NaN or inf");
-        return 0;
-    }
+    if (!array_finite(rows, 3 * e, "rows")) return 0;
     for (Py_ssize_t i = 0; i < q; ++i) {
         const double *piece = pieces + 6 * i;
-        if (!kernel_all_finite(piece, 4) || isnan(piece[4]) || isnan(piece[5]) || piece[4] > piece[5]) {
+        if (!array_all_finite(piece, 4) || isnan(piece[4]) || isnan(piece[5])
+            || piece[4] > piece[5]) {
             PyErr_SetString(PyExc_ValueError,
                             "pieces: need finite starts and units, t_low <= t_high");
             return 0;
@@ -226,22 +225,9 @@ PyObject *kernel_signed_distance(PyObject *self, PyObject *args)
     Py_ssize_t lengths[4];
     int got = 0;
     for (; got < 4; ++got) {
-        /* first read the leading dimension, then check the full shape */
-        Py_buffer probe;
-        if (PyObject_GetBuffer(objects[got], &probe, PyBUF_ND) != 0) {
-            PyErr_Clear();
-            PyErr_Format(PyExc_ValueError, "%s: expected a float64 array", names[got]);
-            break;
-        }
-        int ndim_ok = probe.ndim == (widths[got] ? 2 : 1) && probe.shape != NULL;
-        lengths[got] = ndim_ok ? probe.shape[0] : -1;
-        PyBuffer_Release(&probe);
-        if (!ndim_ok) {
-            PyErr_Format(PyExc_ValueError, "%s: wrong number of dimensions", names[got]);
-            break;
-        }
-        if (!kernel_get_matrix(objects[got], names[got], &views[got], widths[got] ? 2 : 1,
-                        lengths[got], widths[got] ? widths[got] : lengths[got], got == 3))
+        if (!array_view(objects[got], names[got], ARRAY_FLOAT64, widths[got] ? 2 : 1,
+                        ARRAY_ANY, widths[got], got == 3 ? ARRAY_WRITABLE : 0, &views[got],
+                        &lengths[got], NULL))
             break;
         if (widths[got] && lengths[got] > 0x7fffffff) {
             PyErr_Format(PyExc_ValueError, "%s: too many rows", names[got]);
@@ -262,13 +248,12 @@ PyObject *kernel_signed_distance(PyObject *self, PyObject *args)
             goto release;
         }
         if (!check_region(rows, e, pieces, q, aligned)) goto release;
-        if (!kernel_all_finite(points, 2 * n)) {
-            PyErr_SetString(PyExc_ValueError, "points: contains NaN or inf");
-            goto release;
-        }
+        if (!array_finite(points, 2 * n, "points")) goto release;
         Rows columns;
         if (!rows_in_columns(rows, e, &columns)) goto release;
+        PyThreadState *released = gil_release((double)n * (double)e);
         point_distances(&columns, pieces, q, aligned, points, n, out);
+        gil_take(released);
         free(columns.ax);
         Py_INCREF(Py_None);
         result = Py_None;

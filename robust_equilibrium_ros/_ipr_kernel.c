@@ -22,6 +22,7 @@
  * or write out of bounds. No third-party library.
  */
 #include "_kernel.h"
+#include "_gil.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -67,28 +68,14 @@ PyObject *ipr_dual_simplex(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t M = 0, n = 0;
     PyObject *result = NULL;
-    {
-        /* the width is not known yet: probe it first */
-        Py_buffer probe;
-        if (PyObject_GetBuffer(objects[0], &probe, PyBUF_ND) != 0) {
-            PyErr_Clear();
-            PyErr_SetString(PyExc_ValueError, "G: expected a float64 array");
-            return NULL;
-        }
-        int ok = probe.ndim == 2 && probe.shape != NULL;
-        n = ok ? probe.shape[1] : 0;
-        PyBuffer_Release(&probe);
-        if (!ok) {
-            PyErr_SetString(PyExc_ValueError, "G: wrong number of dimensions");
-            return NULL;
-        }
-        if (n < 1 || n > IPR_MAX_VARIABLES) {
-            PyErr_SetString(PyExc_ValueError, "G: 1 to 16 columns");
-            return NULL;
-        }
-        if (!kernel_buffer(objects[0], "G", 'd', 2, -1, n, 0, &views[0], &M)) return NULL;
-    }
+    if (!array_view(objects[0], "G", ARRAY_FLOAT64, 2, ARRAY_ANY, ARRAY_ANY, ARRAY_LIMITED,
+                    &views[0], &M, &n))
+        return NULL;
     got = 1;
+    if (n < 1 || n > IPR_MAX_VARIABLES) {
+        PyErr_SetString(PyExc_ValueError, "G: 1 to 16 columns");
+        goto release;
+    }
     if (M < n) {
         PyErr_SetString(PyExc_ValueError, "G: fewer rows than columns");
         goto release;
@@ -101,17 +88,23 @@ PyObject *ipr_dual_simplex(PyObject *self, PyObject *args)
         PyErr_SetString(PyExc_ValueError, "max_pivots: must be in 0..10^6");
         goto release;
     }
-    if (!kernel_buffer(objects[1], "q", 'd', 1, n, 0, 0, &views[1], NULL)) goto release;
+    if (!array_view(objects[1], "q", ARRAY_FLOAT64, 1, n, 0, ARRAY_LIMITED, &views[1], NULL,
+                    NULL)) goto release;
     got = 2;
-    if (!kernel_buffer(objects[2], "r", 'd', 1, M, 0, 0, &views[2], NULL)) goto release;
+    if (!array_view(objects[2], "r", ARRAY_FLOAT64, 1, M, 0, ARRAY_LIMITED, &views[2], NULL,
+                    NULL)) goto release;
     got = 3;
-    if (!kernel_buffer(objects[3], "row_scale", 'd', 1, M, 0, 0, &views[3], NULL)) goto release;
+    if (!array_view(objects[3], "row_scale", ARRAY_FLOAT64, 1, M, 0, ARRAY_LIMITED, &views[3],
+                    NULL, NULL)) goto release;
     got = 4;
-    if (!kernel_buffer(objects[4], "basis", 'q', 1, n, 0, 1, &views[4], NULL)) goto release;
+    if (!array_view(objects[4], "basis", ARRAY_INT64, 1, n, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[4], NULL, NULL)) goto release;
     got = 5;
-    if (!kernel_buffer(objects[5], "inverse", 'd', 2, n, n, 1, &views[5], NULL)) goto release;
+    if (!array_view(objects[5], "inverse", ARRAY_FLOAT64, 2, n, n, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[5], NULL, NULL)) goto release;
     got = 6;
-    if (!kernel_buffer(objects[6], "z", 'd', 1, n, 0, 1, &views[6], NULL)) goto release;
+    if (!array_view(objects[6], "z", ARRAY_FLOAT64, 1, n, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[6], NULL, NULL)) goto release;
     got = 7;
     {
         const double *G = (const double *)views[0].buf, *q = (const double *)views[1].buf;
@@ -119,8 +112,8 @@ PyObject *ipr_dual_simplex(PyObject *self, PyObject *args)
         const double *scale = (const double *)views[3].buf;
         int64_t *basis = (int64_t *)views[4].buf;
         double *inverse = (double *)views[5].buf, *z = (double *)views[6].buf;
-        if (!kernel_finite(G, M * n, "G") || !kernel_finite(q, n, "q") || !kernel_finite(r, M, "r")
-            || !kernel_finite(scale, M, "row_scale") || !kernel_finite(inverse, n * n, "inverse"))
+        if (!array_finite(G, M * n, "G") || !array_finite(q, n, "q") || !array_finite(r, M, "r")
+            || !array_finite(scale, M, "row_scale") || !array_finite(inverse, n * n, "inverse"))
             goto release;
         for (Py_ssize_t i = 0; i < M; ++i)
             if (!(scale[i] > 0.0)) {
@@ -238,15 +231,18 @@ PyObject *ipr_clip_outer(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t v = 0, capacity = 0;
     PyObject *result = NULL;
-    if (!kernel_buffer(vertices_object, "vertices", 'd', 2, -1, 2, 0, &views[0], &v)) return NULL;
+    if (!array_view(vertices_object, "vertices", ARRAY_FLOAT64, 2, ARRAY_ANY, 2, ARRAY_LIMITED,
+                    &views[0], &v, NULL)) return NULL;
     got = 1;
-    if (!kernel_buffer(kinds_object, "kinds", 'q', 1, v, 0, 0, &views[1], NULL)) goto release;
+    if (!array_view(kinds_object, "kinds", ARRAY_INT64, 1, v, 0, ARRAY_LIMITED, &views[1], NULL,
+                    NULL)) goto release;
     got = 2;
-    if (!kernel_buffer(out_vertices_object, "out_vertices", 'd', 2, -1, 2, 1, &views[2],
-                    &capacity))
+    if (!array_view(out_vertices_object, "out_vertices", ARRAY_FLOAT64, 2, ARRAY_ANY, 2,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[2], &capacity, NULL))
         goto release;
     got = 3;
-    if (!kernel_buffer(out_kinds_object, "out_kinds", 'q', 1, capacity, 0, 1, &views[3], NULL))
+    if (!array_view(out_kinds_object, "out_kinds", ARRAY_INT64, 1, capacity, 0,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[3], NULL, NULL))
         goto release;
     got = 4;
     {
@@ -262,7 +258,7 @@ PyObject *ipr_clip_outer(PyObject *self, PyObject *args)
             PyErr_SetString(PyExc_ValueError, "out_vertices: needs room for v + 2 vertices");
             goto release;
         }
-        if (!kernel_finite(vertex, 2 * v, "vertices")) goto release;
+        if (!array_finite(vertex, 2 * v, "vertices")) goto release;
         if (!isfinite(nx) || !isfinite(ny) || !isfinite(offset)) {
             PyErr_SetString(PyExc_ValueError, "half-plane: contains NaN or inf");
             goto release;
@@ -407,22 +403,27 @@ PyObject *ipr_chord_region(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t v = 0;
     PyObject *result = NULL;
-    if (!kernel_buffer(objects[0], "vertices", 'd', 2, -1, 2, 0, &views[0], &v)) return NULL;
+    if (!array_view(objects[0], "vertices", ARRAY_FLOAT64, 2, ARRAY_ANY, 2, ARRAY_LIMITED,
+                    &views[0], &v, NULL)) return NULL;
     got = 1;
-    if (!kernel_buffer(objects[1], "kinds", 'q', 1, v, 0, 0, &views[1], NULL)) goto release;
+    if (!array_view(objects[1], "kinds", ARRAY_INT64, 1, v, 0, ARRAY_LIMITED, &views[1], NULL,
+                    NULL)) goto release;
     got = 2;
-    if (!kernel_buffer(objects[2], "out_normals", 'd', 2, v, 2, 1, &views[2], NULL)) goto release;
+    if (!array_view(objects[2], "out_normals", ARRAY_FLOAT64, 2, v, 2,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[2], NULL, NULL)) goto release;
     got = 3;
-    if (!kernel_buffer(objects[3], "out_offsets", 'd', 1, v, 0, 1, &views[3], NULL)) goto release;
+    if (!array_view(objects[3], "out_offsets", ARRAY_FLOAT64, 1, v, 0,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[3], NULL, NULL)) goto release;
     got = 4;
-    if (!kernel_buffer(objects[4], "out_corners", 'd', 2, v, 2, 1, &views[4], NULL)) goto release;
+    if (!array_view(objects[4], "out_corners", ARRAY_FLOAT64, 2, v, 2,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[4], NULL, NULL)) goto release;
     got = 5;
     {
         const double *vertex = (const double *)views[0].buf;
         const int64_t *kinds = (const int64_t *)views[1].buf;
         double *normals = (double *)views[2].buf, *offsets = (double *)views[3].buf;
         double *corners = (double *)views[4].buf;
-        if (!kernel_finite(vertex, 2 * v, "vertices")) goto release;
+        if (!array_finite(vertex, 2 * v, "vertices")) goto release;
         if (!(snap >= 0.0) || !isfinite(snap) || !(slack_tolerance >= 0.0)
             || !isfinite(slack_tolerance)) {
             PyErr_SetString(PyExc_ValueError, "snap, slack: must be finite and >= 0");
@@ -531,27 +532,32 @@ PyObject *ipr_beyond_bounds(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t k = 0, n = 0;
     PyObject *result = NULL;
-    if (!kernel_buffer(objects[0], "normals", 'd', 2, -1, 2, 0, &views[0], &k)) return NULL;
+    if (!array_view(objects[0], "normals", ARRAY_FLOAT64, 2, ARRAY_ANY, 2, ARRAY_LIMITED,
+                    &views[0], &k, NULL)) return NULL;
     got = 1;
-    if (!kernel_buffer(objects[1], "offsets", 'd', 1, k, 0, 0, &views[1], NULL)) goto release;
+    if (!array_view(objects[1], "offsets", ARRAY_FLOAT64, 1, k, 0, ARRAY_LIMITED, &views[1], NULL,
+                    NULL)) goto release;
     got = 2;
-    if (!kernel_buffer(objects[2], "points", 'd', 2, -1, 2, 0, &views[2], &n)) goto release;
+    if (!array_view(objects[2], "points", ARRAY_FLOAT64, 2, ARRAY_ANY, 2, ARRAY_LIMITED, &views[2],
+                    &n, NULL)) goto release;
     got = 3;
-    if (!kernel_buffer(objects[3], "out", '?', 1, n, 0, 1, &views[3], NULL)) goto release;
+    if (!array_view(objects[3], "out", ARRAY_BOOL, 1, n, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[3], NULL, NULL)) goto release;
     got = 4;
     {
         const double *normals = (const double *)views[0].buf;
         const double *offsets = (const double *)views[1].buf;
         const double *points = (const double *)views[2].buf;
         unsigned char *out = (unsigned char *)views[3].buf;
-        if (!kernel_finite(normals, 2 * k, "normals") || !kernel_finite(offsets, k, "offsets")
-            || !kernel_finite(points, 2 * n, "points"))
+        if (!array_finite(normals, 2 * k, "normals") || !array_finite(offsets, k, "offsets")
+            || !array_finite(points, 2 * n, "points"))
             goto release;
         if (isnan(tolerance)) {
             PyErr_SetString(PyExc_ValueError, "tolerance: NaN");
             goto release;
         }
         Py_ssize_t beyond = 0;
+        PyThreadState *released = gil_release((double)n * (double)k);
         for (Py_ssize_t i = 0; i < n; ++i) {
             unsigned char flag = 0;
             double x = points[2 * i], y = points[2 * i + 1];
@@ -560,6 +566,7 @@ PyObject *ipr_beyond_bounds(PyObject *self, PyObject *args)
             out[i] = flag;
             beyond += flag;
         }
+        gil_take(released);
         result = PyLong_FromSsize_t(beyond);
     }
 release:
@@ -593,19 +600,26 @@ PyObject *ipr_settle(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t n = 0, k = 0;
     PyObject *result = NULL;
-    if (!kernel_buffer(objects[0], "distance", 'd', 1, -1, 0, 0, &views[0], &n)) return NULL;
+    if (!array_view(objects[0], "distance", ARRAY_FLOAT64, 1, ARRAY_ANY, 0, ARRAY_LIMITED,
+                    &views[0], &n, NULL)) return NULL;
     got = 1;
-    if (!kernel_buffer(objects[1], "normals", 'd', 2, -1, 2, 0, &views[1], &k)) goto release;
+    if (!array_view(objects[1], "normals", ARRAY_FLOAT64, 2, ARRAY_ANY, 2, ARRAY_LIMITED,
+                    &views[1], &k, NULL)) goto release;
     got = 2;
-    if (!kernel_buffer(objects[2], "offsets", 'd', 1, k, 0, 0, &views[2], NULL)) goto release;
+    if (!array_view(objects[2], "offsets", ARRAY_FLOAT64, 1, k, 0, ARRAY_LIMITED, &views[2], NULL,
+                    NULL)) goto release;
     got = 3;
-    if (!kernel_buffer(objects[3], "points", 'd', 2, n, 2, 0, &views[3], NULL)) goto release;
+    if (!array_view(objects[3], "points", ARRAY_FLOAT64, 2, n, 2, ARRAY_LIMITED, &views[3], NULL,
+                    NULL)) goto release;
     got = 4;
-    if (!kernel_buffer(objects[4], "equilibrium", '?', 1, n, 0, 1, &views[4], NULL)) goto release;
+    if (!array_view(objects[4], "equilibrium", ARRAY_BOOL, 1, n, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[4], NULL, NULL)) goto release;
     got = 5;
-    if (!kernel_buffer(objects[5], "margin", 'd', 1, n, 0, 1, &views[5], NULL)) goto release;
+    if (!array_view(objects[5], "margin", ARRAY_FLOAT64, 1, n, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[5], NULL, NULL)) goto release;
     got = 6;
-    if (!kernel_buffer(objects[6], "undecided", '?', 1, n, 0, 1, &views[6], NULL)) goto release;
+    if (!array_view(objects[6], "undecided", ARRAY_BOOL, 1, n, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[6], NULL, NULL)) goto release;
     got = 7;
     {
         const double *distance = (const double *)views[0].buf;
@@ -615,8 +629,8 @@ PyObject *ipr_settle(PyObject *self, PyObject *args)
         unsigned char *equilibrium = (unsigned char *)views[4].buf;
         double *margin = (double *)views[5].buf;
         unsigned char *undecided = (unsigned char *)views[6].buf;
-        if (!kernel_finite(normals, 2 * k, "normals") || !kernel_finite(offsets, k, "offsets")
-            || !kernel_finite(points, 2 * n, "points"))
+        if (!array_finite(normals, 2 * k, "normals") || !array_finite(offsets, k, "offsets")
+            || !array_finite(points, 2 * n, "points"))
             goto release;
         for (Py_ssize_t i = 0; i < n; ++i)
             if (isnan(distance[i])) {
@@ -628,6 +642,7 @@ PyObject *ipr_settle(PyObject *self, PyObject *args)
             goto release;
         }
         Py_ssize_t open_count = 0;
+        PyThreadState *released = gil_release((double)n * (double)k);
         for (Py_ssize_t i = 0; i < n; ++i) {
             double d = distance[i];
             if (d >= -tolerance) {              /* in Y_in, a subset of Y */
@@ -646,6 +661,7 @@ PyObject *ipr_settle(PyObject *self, PyObject *args)
             undecided[i] = (unsigned char)!beyond;
             open_count += !beyond;
         }
+        gil_take(released);
         result = PyLong_FromSsize_t(open_count);
     }
 release:

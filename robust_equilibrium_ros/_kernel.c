@@ -19,9 +19,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-
-/* ------------------------------------------------------------------ argument checks */
-
+/* the tracer's bounds on M's shape */
 #define MAX_ROWS 6
 #define MAX_COLUMNS 100000
 
@@ -54,29 +52,20 @@ static PyObject *kernel_trace(PyObject *self, PyObject *args)
         return NULL;
     }
     Py_buffer m_view, l_view, b_view;
-    if (PyObject_GetBuffer(m_object, &m_view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) {
-        PyErr_Clear();
-        PyErr_SetString(PyExc_ValueError, "M: expected a C-contiguous float64 array");
+    Py_ssize_t p = 0, n = 0;
+    if (!array_view(m_object, "M", ARRAY_FLOAT64, 2, ARRAY_ANY, ARRAY_ANY, 0, &m_view, &p, &n))
         return NULL;
-    }
-    if (m_view.ndim != 2 || m_view.shape == NULL) {
-        PyBuffer_Release(&m_view);
-        PyErr_SetString(PyExc_ValueError, "M: expected a 2-D array");
-        return NULL;
-    }
-    Py_ssize_t p = m_view.shape[0], n = m_view.shape[1];
-    PyBuffer_Release(&m_view);
     if (p < 1 || p > MAX_ROWS || n < 1 || n > MAX_COLUMNS) {
+        PyBuffer_Release(&m_view);
         PyErr_Format(PyExc_ValueError, "M: shape (%zd, %zd) outside (1..%d, 1..%d)", p, n,
                      MAX_ROWS, MAX_COLUMNS);
         return NULL;
     }
-    if (!kernel_get_matrix(m_object, "M", &m_view, 2, p, n, 0)) return NULL;
-    if (!kernel_get_matrix(l_object, "L", &l_view, 2, 2, n, 0)) {
+    if (!array_view(l_object, "L", ARRAY_FLOAT64, 2, 2, n, 0, &l_view, NULL, NULL)) {
         PyBuffer_Release(&m_view);
         return NULL;
     }
-    if (!kernel_get_matrix(b_object, "b", &b_view, 1, 0, p, 0)) {
+    if (!array_view(b_object, "b", ARRAY_FLOAT64, 1, p, 0, 0, &b_view, NULL, NULL)) {
         PyBuffer_Release(&m_view);
         PyBuffer_Release(&l_view);
         return NULL;
@@ -84,16 +73,19 @@ static PyObject *kernel_trace(PyObject *self, PyObject *args)
     const double *M = (const double *)m_view.buf, *L = (const double *)l_view.buf;
     const double *b = (const double *)b_view.buf;
     PyObject *result = NULL;
-    if (!kernel_all_finite(M, p * n) || !kernel_all_finite(L, 2 * n)
-        || !kernel_all_finite(b, p)) {
-        PyErr_SetString(PyExc_ValueError, !kernel_all_finite(M, p * n) ? "M: contains NaN or inf"
-                        : !kernel_all_finite(L, 2 * n) ? "L: contains NaN or inf"
-                        : "b: contains NaN or inf");
+    if (!array_finite(M, p * n, "M") || !array_finite(L, 2 * n, "L")
+        || !array_finite(b, p, "b"))
         goto release;
-    }
     {
         TraceResult out;
-        if (!tracer_run(M, L, b, (int)p, n, dx, dy, max_pivots, &out)) goto release;
+        int ran;
+        Py_BEGIN_ALLOW_THREADS          /* the views stay held (_gil.h) */
+        ran = tracer_run(M, L, b, (int)p, n, dx, dy, max_pivots, &out);
+        Py_END_ALLOW_THREADS
+        if (!ran) {
+            PyErr_NoMemory();
+            goto release;
+        }
         Py_ssize_t count = out.status >= 0 && out.status != TRACE_EMPTY ? out.count : 0;
         PyObject *vertices = PyBytes_FromStringAndSize((const char *)out.vertices,
                                                        count * 2 * (Py_ssize_t)sizeof(double));

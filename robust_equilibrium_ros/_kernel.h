@@ -45,7 +45,9 @@ typedef struct {
     long pivots, passes;
 } TraceResult;
 /* Trace from direction (dx, dy) != 0; M (p, n) row-major, L (2, n), b (p,), all finite,
- * 1 <= p <= 6 (checked by the caller). 0 with MemoryError set, else 1 and *out filled. */
+ * 1 <= p <= 6 (checked by the caller). 0 when out of memory (no exception set: it runs
+ * without the GIL, the caller raises MemoryError), else 1 and *out filled. M and b are
+ * copied first, L is read in place. */
 int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
                double dx, double dy, long max_pivots, TraceResult *out);
 

@@ -21,6 +21,7 @@
  * (Gauss-Jordan, partial pivoting) after every pivot, so the answer carries no drift.
  */
 #include "_kernel.h"
+#include "_gil.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -199,31 +200,41 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
         PyErr_SetString(PyExc_ValueError, "max_pivots: must be in 0..10^6");
         return NULL;
     }
-    if (!kernel_buffer(objects[0], "rows", 'd', 2, -1, 6, 0, &views[0], &M)) return NULL;
+    if (!array_view(objects[0], "rows", ARRAY_FLOAT64, 2, ARRAY_ANY, 6, ARRAY_LIMITED, &views[0],
+                    &M, NULL)) return NULL;
     got = 1;
     if (M < 5) {
         PyErr_SetString(PyExc_ValueError, "rows: need at least 5 rows");
         goto release;
     }
-    if (!kernel_buffer(objects[1], "shift", 'd', 1, 6, 0, 0, &views[1], NULL)) goto release;
+    if (!array_view(objects[1], "shift", ARRAY_FLOAT64, 1, 6, 0, ARRAY_LIMITED, &views[1], NULL,
+                    NULL)) goto release;
     got = 2;
-    if (!kernel_buffer(objects[2], "wrenches", 'd', 2, -1, 6, 0, &views[2], &n)) goto release;
+    if (!array_view(objects[2], "wrenches", ARRAY_FLOAT64, 2, ARRAY_ANY, 6, ARRAY_LIMITED,
+                    &views[2], &n, NULL)) goto release;
     got = 3;
-    if (!kernel_buffer(objects[3], "basis", 'q', 1, 5, 0, 1, &views[3], NULL)) goto release;
+    if (!array_view(objects[3], "basis", ARRAY_INT64, 1, 5, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[3], NULL, NULL)) goto release;
     got = 4;
-    if (!kernel_buffer(objects[4], "inverse", 'd', 2, 6, 6, 1, &views[4], NULL)) goto release;
+    if (!array_view(objects[4], "inverse", ARRAY_FLOAT64, 2, 6, 6, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[4], NULL, NULL)) goto release;
     got = 5;
-    if (!kernel_buffer(objects[5], "margins", 'd', 1, n, 0, 1, &views[5], NULL)) goto release;
+    if (!array_view(objects[5], "margins", ARRAY_FLOAT64, 1, n, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[5], NULL, NULL)) goto release;
     got = 6;
-    if (!kernel_buffer(objects[6], "status", 'q', 1, n, 0, 1, &views[6], NULL)) goto release;
+    if (!array_view(objects[6], "status", ARRAY_INT64, 1, n, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[6], NULL, NULL)) goto release;
     got = 7;
-    if (!kernel_buffer(objects[7], "cache_bases", 'q', 2, -1, 5, 1, &views[7], &capacity))
+    if (!array_view(objects[7], "cache_bases", ARRAY_INT64, 2, ARRAY_ANY, 5,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[7], &capacity, NULL))
         goto release;
     got = 8;
-    if (!kernel_buffer(objects[8], "cache_inverses", 'd', 2, capacity, 36, 1, &views[8], NULL))
+    if (!array_view(objects[8], "cache_inverses", ARRAY_FLOAT64, 2, capacity, 36,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[8], NULL, NULL))
         goto release;
     got = 9;
-    if (!kernel_buffer(objects[9], "cache_count", 'q', 1, 1, 0, 1, &views[9], NULL))
+    if (!array_view(objects[9], "cache_count", ARRAY_INT64, 1, 1, 0,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[9], NULL, NULL))
         goto release;
     got = 10;
     {
@@ -233,8 +244,8 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
         int64_t *basis = (int64_t *)views[3].buf;
         double *inverse = (double *)views[4].buf, *margins = (double *)views[5].buf;
         int64_t *status = (int64_t *)views[6].buf;
-        if (!kernel_finite(rows, M * 6, "rows") || !kernel_finite(shift, 6, "shift")
-            || !kernel_finite(wrenches, n * 6, "wrenches"))
+        if (!array_finite(rows, M * 6, "rows") || !array_finite(shift, 6, "shift")
+            || !array_finite(wrenches, n * 6, "wrenches"))
             goto release;
         for (int k = 0; k < 5; ++k) {
             if (basis[k] < 0 || basis[k] >= M) {
@@ -274,6 +285,7 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
             }
         }
         long pivots = 0;
+        PyThreadState *released = gil_release(36.0 * (double)n);   /* lambda per CoM */
         for (Py_ssize_t c = 0; c < n; ++c) {
             const double *w = wrenches + 6 * c;
             long before = pivots;
@@ -295,6 +307,7 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
                 ++cache_count[0];
             }
         }
+        gil_take(released);
         result = PyLong_FromLong(pivots);
     }
 release:

@@ -106,40 +106,35 @@ PyObject *kernel_support_system(PyObject *self, PyObject *args)
     int got = 0;
     PyObject *result = NULL;
     Py_ssize_t k = -1;
-    {
-        Py_buffer probe;
-        if (PyObject_GetBuffer(objects[0], &probe, PyBUF_ND) != 0) {
-            PyErr_Clear();
-            PyErr_SetString(PyExc_ValueError, "points: expected a float64 array");
-            return NULL;
-        }
-        k = probe.ndim == 2 && probe.shape != NULL ? probe.shape[0] : -1;
-        PyBuffer_Release(&probe);
-    }
+    if (!array_view(objects[0], "points", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, 0, &views[0], &k,
+                    NULL))
+        return NULL;
+    got = 1;
     if (k < 1 || k > 100000 || generators < 3 || generators > 100000
         || k * (Py_ssize_t)generators > 10000000 || !(weight > 0.0) || !isfinite(weight)) {
         PyErr_SetString(PyExc_ValueError,
                         "points, generators, weight: need 1..1e5 points, 3..1e5 generators, "
                         "weight > 0");
-        return NULL;
+        goto release;
     }
     const Py_ssize_t n = k * generators;
+    /* (rows, columns) of each array; a 1-D one has `rows` entries */
     const char *names[11] = {"points", "normals", "tangents", "bitangents", "friction",
                              "offsets", "origin", "M", "L", "b", "offset"};
     const int ndims[11] = {2, 2, 2, 2, 1, 2, 1, 2, 2, 1, 1};
-    const Py_ssize_t rows[11] = {k, k, k, k, 0, k, 0, 4, 2, 0, 0};
-    const Py_ssize_t columns[11] = {3, 3, 3, 3, k, 3, 3, n, n, 4, 2};
+    const Py_ssize_t rows[11] = {k, k, k, k, k, k, 3, 4, 2, 4, 2};
+    const Py_ssize_t columns[11] = {3, 3, 3, 3, 0, 3, 0, n, n, 0, 0};
     for (; got < 11; ++got)
-        if (!kernel_get_matrix(objects[got], names[got], &views[got], ndims[got], rows[got],
-                        columns[got], got >= 7))
+        if (!array_view(objects[got], names[got], ARRAY_FLOAT64, ndims[got], rows[got],
+                        columns[got], got >= 7 ? ARRAY_WRITABLE : 0, &views[got], NULL, NULL))
             goto release;
     const double *points = views[0].buf, *normals = views[1].buf, *tangents = views[2].buf;
     const double *bitangents = views[3].buf, *friction = views[4].buf;
     const double *offsets = views[5].buf, *origin = views[6].buf;
     double *M = views[7].buf, *L = views[8].buf, *b = views[9].buf, *c0 = views[10].buf;
-    if (!kernel_all_finite(points, 3 * k) || !kernel_all_finite(normals, 3 * k) || !kernel_all_finite(tangents, 3 * k)
-        || !kernel_all_finite(bitangents, 3 * k) || !kernel_all_finite(friction, k)
-        || !kernel_all_finite(offsets, 3 * k) || !kernel_all_finite(origin, 3)) {
+    if (!array_all_finite(points, 3 * k) || !array_all_finite(normals, 3 * k)
+        || !array_all_finite(tangents, 3 * k) || !array_all_finite(bitangents, 3 * k) || !array_all_finite(friction, k)
+        || !array_all_finite(offsets, 3 * k) || !array_all_finite(origin, 3)) {
         PyErr_SetString(PyExc_ValueError, "stance arrays: must be finite");
         goto release;
     }
@@ -159,24 +154,6 @@ release:
 
 
 /* ------------------------------------------------------------------ stance_polygon() */
-
-/* A float64 C-contiguous buffer of any shape, or 0 (no error set: the caller falls back
- * to the Python path, which converts and names what is wrong). */
-static int float_buffer(PyObject *object, Py_buffer *view)
-{
-    if (PyObject_GetBuffer(object, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) {
-        PyErr_Clear();
-        return 0;
-    }
-    const char *format = view->format ? view->format : "B";
-    if (view->itemsize != 8 || !(strcmp(format, "d") == 0 || strcmp(format, "<d") == 0
-                                 || strcmp(format, "=d") == 0)
-        || view->ndim > 8 || (view->ndim > 0 && view->shape == NULL)) {
-        PyBuffer_Release(view);
-        return 0;
-    }
-    return 1;
-}
 
 /* numpy's repr of a shape: (), (4,), (2, 3), ... */
 static void shape_text(const Py_buffer *view, char *out, size_t size)
@@ -395,14 +372,14 @@ static int check_stance(StanceInput *in, PyObject *points, PyObject *normals,
 {
     char got[200], want[200];
     Py_buffer *p = &in->views[0], *nv = &in->views[1], *f = &in->views[2], *t = &in->views[3];
-    if (!(in->held[0] = float_buffer(points, p))) return -1;
-    if (!(in->held[1] = float_buffer(normals, nv))) return -1;
+    if (!(in->held[0] = array_float64_or_fallback(points, p))) return -1;
+    if (!(in->held[1] = array_float64_or_fallback(normals, nv))) return -1;
     if (!plain_number(friction, &in->friction_value)
-        && !(in->held[2] = float_buffer(friction, f))) return -1;
+        && !(in->held[2] = array_float64_or_fallback(friction, f))) return -1;
     if (!plain_number(mass, &in->mass) || !plain_number(gravity, &in->gravity)) return -1;
-    if (tangents != Py_None && !(in->held[3] = float_buffer(tangents, t))) return -1;
+    if (tangents != Py_None && !(in->held[3] = array_float64_or_fallback(tangents, t))) return -1;
     const double *pts = p->buf;
-    if (!kernel_all_finite(pts, element_count(p))) {
+    if (!array_all_finite(pts, element_count(p))) {
         PyErr_SetString(PyExc_ValueError, "points: contains NaN or inf");
         return 0;
     }
@@ -422,7 +399,7 @@ static int check_stance(StanceInput *in, PyObject *points, PyObject *normals,
                             "frame's origin; express the stance in a local frame");
             return 0;
         }
-    if (!kernel_all_finite(nv->buf, element_count(nv))) {
+    if (!array_all_finite(nv->buf, element_count(nv))) {
         PyErr_SetString(PyExc_ValueError, "normals: contains NaN or inf");
         return 0;
     }
@@ -440,7 +417,7 @@ static int check_stance(StanceInput *in, PyObject *points, PyObject *normals,
         }
     }
     if (in->held[2]) {
-        if (!kernel_all_finite(f->buf, element_count(f))) {
+        if (!array_all_finite(f->buf, element_count(f))) {
             PyErr_SetString(PyExc_ValueError, "friction: contains NaN or inf");
             return 0;
         }
@@ -481,7 +458,7 @@ static int check_stance(StanceInput *in, PyObject *points, PyObject *normals,
         }
     }
     if (in->held[3]) {
-        if (!kernel_all_finite(t->buf, element_count(t))) {
+        if (!array_all_finite(t->buf, element_count(t))) {
             PyErr_SetString(PyExc_ValueError, "tangents: contains NaN or inf");
             return 0;
         }
@@ -639,7 +616,14 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
         fill_support_system(pts, nrm, tan, bit, pyramid, k, generators, shifts, weight,
                             origin, M, L, b, offset);
         TraceResult trace;
-        if (!tracer_run(M, L, b, 4, n, 1.0, 0.0, max_pivots, &trace)) goto done;
+        int ran;
+        Py_BEGIN_ALLOW_THREADS          /* on this call's own arrays (malloc'ed above) */
+        ran = tracer_run(M, L, b, 4, n, 1.0, 0.0, max_pivots, &trace);
+        Py_END_ALLOW_THREADS
+        if (!ran) {
+            PyErr_NoMemory();
+            goto done;
+        }
         pivots = trace.pivots;
         if (trace.status == TRACE_EMPTY) {
             code = STANCE_EMPTY;

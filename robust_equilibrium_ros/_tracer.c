@@ -6,7 +6,8 @@
  *
  * Its callers check the arrays: trace() in _kernel.c (the Python entry; the wrapper is
  * robust_equilibrium_ros/kernel.py) and stance_polygon() in _stance.c, so no input can
- * make it read or write out of bounds. No third-party library.
+ * make it read or write out of bounds. It touches no Python object (its callers run it
+ * without the GIL, _gil.h). No third-party library.
  *
  * Tracing (the "rotating objective" parametric simplex). For a unit direction d, the
  * support function of Y is the standard-form LP
@@ -652,8 +653,7 @@ int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssiz
         free(t.rows);
         free(t.is_basic);
         free(chain.vertices);
-        PyErr_NoMemory();
-        return 0;
+        return 0;                  /* no exception here: the caller may not hold the GIL */
     }
     t.wx = t.rows + p * n;
     t.wy = t.wx + n;

@@ -18,6 +18,7 @@
 
 #include "../_arrays.h"
 #include "../_distances.h"
+#include "../_gil.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -39,26 +40,6 @@
 #define STANCE_NANOSEC_OFFSET 40   /* uint32 */
 /* the point's status when a CoM coordinate is NaN or inf (engine.Status.INVALID_COM) */
 #define STATUS_INVALID_COM 1
-
-/* A (count, width) float64 table: probe its leading dimension, then check it all. */
-static int get_table(PyObject *object, const char *name, int width, Py_buffer *view,
-                     Py_ssize_t *count)
-{
-    Py_buffer probe;
-    if (PyObject_GetBuffer(object, &probe, PyBUF_ND) != 0) {
-        PyErr_Clear();
-        PyErr_Format(PyExc_ValueError, "%s: expected a float64 array", name);
-        return 0;
-    }
-    int ok = probe.ndim == 2 && probe.shape != NULL;
-    *count = ok ? probe.shape[0] : -1;
-    PyBuffer_Release(&probe);
-    if (!ok) {
-        PyErr_Format(PyExc_ValueError, "%s: expected a 2-D array", name);
-        return 0;
-    }
-    return kernel_get_matrix(object, name, view, 2, *count, width, 0);
-}
 
 static void put_u32(unsigned char *out, uint32_t value)
 {
@@ -173,8 +154,12 @@ static PyObject *answer_query(PyObject *self, PyObject *args)
         PyErr_SetString(PyExc_ValueError, "head, fields: not a header and a field list");
         goto release;
     }
-    if (!(have_rows = get_table(rows_object, "rows", 3, &rows_view, &e))) goto release;
-    if (!(have_pieces = get_table(pieces_object, "pieces", 6, &pieces_view, &q))) goto release;
+    have_rows = array_view(rows_object, "rows", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, 0, &rows_view, &e,
+                           NULL);
+    if (!have_rows) goto release;
+    have_pieces = array_view(pieces_object, "pieces", ARRAY_FLOAT64, 2, ARRAY_ANY, 6, 0,
+                             &pieces_view, &q, NULL);
+    if (!have_pieces) goto release;
     const double *rows = (const double *)rows_view.buf;
     const double *pieces = (const double *)pieces_view.buf;
     if (region == REGION_POLYGON && !check_region(rows, e, pieces, q, aligned)) goto release;
@@ -203,14 +188,12 @@ static PyObject *answer_query(PyObject *self, PyObject *args)
         put_u32(cursor + 12, (uint32_t)(POINT_STEP * count));
         cursor += 16;
         const unsigned char *poses = (const unsigned char *)query.buf + offset;
-        Py_ssize_t invalid;
-        /* the views stay held and the bytes object is not yet shared: no Python object
-         * is touched while the points are written */
-        Py_BEGIN_ALLOW_THREADS
-        invalid = write_points(poses, big_endian, count, region, &columns, pieces, q, aligned,
-                               tolerance, (uint32_t)stance_sec, (uint32_t)stance_nanosec,
-                               cursor);
-        Py_END_ALLOW_THREADS
+        /* the bytes object is not shared yet and the views stay held (_gil.h) */
+        PyThreadState *released = gil_release((double)count * (double)(e > 0 ? e : 1));
+        Py_ssize_t invalid = write_points(poses, big_endian, count, region, &columns, pieces,
+                                          q, aligned, tolerance, (uint32_t)stance_sec,
+                                          (uint32_t)stance_nanosec, cursor);
+        gil_take(released);
         out[size - 1] = invalid == 0 ? 1 : 0;
         free(columns.ax);
         PyObject *pair = Py_BuildValue("(Nn)", result, invalid);
