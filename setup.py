@@ -4,10 +4,10 @@ from glob import glob
 from setuptools import Extension, find_packages, setup
 
 PACKAGE = "robust_equilibrium_ros"
-#: the _kernel module's C files (each one's job in _kernel.c's header comment)
-KERNEL_SOURCES = ("_kernel.c", "_arrays.c", "_distances.c", "_tracer.c", "_stance.c",
-                  "_ipr_kernel.c", "_margin_kernel.c")
-HEADERS = ("_kernel.h", "_arrays.h", "_distances.h", "_gil.h")
+#: the _kernel module's C files (each one's job in _kernel.h's header comment)
+KERNEL_SOURCES = ("_kernel.c", "_arrays.c", "_tracer.c", "_distances.c", "_stance.c",
+                  "_dual_simplex.c", "_ipr_kernel.c", "_margin_kernel.c")
+HEADERS = ("_kernel.h", "_arrays.h", "_distances.h", "_gil.h", "_tolerances.h")
 C_FLAGS = ["-std=c99", "-O3", "-fno-trapping-math", "-Wall", "-Wextra"]
 
 
@@ -26,7 +26,7 @@ setup(
         ("share/" + PACKAGE + "/msg_defs", glob("msg_defs/*.msg")),
         ("share/" + PACKAGE + "/launch", glob("launch/*.launch.py")),
     ],
-    # the C99 kernel, one file per job (the list in _kernel.c's header comment), and the
+    # the C99 kernel, one file per job (the list in _kernel.h's header comment), and the
     # ros layer's result writer (ros/_result_writer.c: the node's answer, the only C that
     # knows the ROS wire format; it measures with the core's _distances.c): no third-party
     # library, only the compiler and Python headers that pycddlib's build needs anyway

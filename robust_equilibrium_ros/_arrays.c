@@ -109,3 +109,8 @@ int array_finite(const double *values, Py_ssize_t count, const char *name)
     PyErr_Format(PyExc_ValueError, "%s: contains NaN or inf", name);
     return 0;
 }
+
+void array_release(Py_buffer *views, int count)
+{
+    for (int i = 0; i < count; ++i) PyBuffer_Release(&views[i]);
+}

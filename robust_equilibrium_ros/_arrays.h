@@ -34,6 +34,9 @@ int array_view(PyObject *object, const char *name, char kind, int ndim, Py_ssize
  * converts the value and names what is wrong). */
 int array_float64_or_fallback(PyObject *object, Py_buffer *view);
 
+/* PyBuffer_Release of views[0..count-1] */
+void array_release(Py_buffer *views, int count);
+
 /* 1 when every value is finite; array_finite also sets "<name>: contains NaN or inf" */
 int array_all_finite(const double *values, Py_ssize_t count);
 int array_finite(const double *values, Py_ssize_t count, const char *name);

@@ -10,6 +10,7 @@
  * input can make it read or write out of bounds. No third-party library.
  */
 #include "_kernel.h"
+#include "_tolerances.h"
 #include "_distances.h"
 #include "_gil.h"
 
@@ -35,7 +36,7 @@ static double piece_square(const double *piece, double cx, double cy)
 {
     double px, py;
     piece_offset(piece, cx, cy, &px, &py);
-    if (fabs(px) < 1e150 && fabs(py) < 1e150) return px * px + py * py;
+    if (fabs(px) < SQUARE_SAFE && fabs(py) < SQUARE_SAFE) return px * px + py * py;
     return -1.0;
 }
 
@@ -44,7 +45,7 @@ static double piece_distance(const double *piece, double cx, double cy)
     double px, py;
     piece_offset(piece, cx, cy, &px, &py);
     /* sqrt is several times cheaper than hypot; hypot only where squares overflow */
-    if (fabs(px) < 1e150 && fabs(py) < 1e150) return sqrt(px * px + py * py);
+    if (fabs(px) < SQUARE_SAFE && fabs(py) < SQUARE_SAFE) return sqrt(px * px + py * py);
     return hypot(px, py);
 }
 
@@ -80,9 +81,9 @@ static double exterior_distance(const double *pieces, Py_ssize_t q, int aligned,
          * neighbours on each side are measured too, for rounding where rows nearly agree.
          * Squared distances, one square root (the same minimum: sqrt is monotone and
          * correctly rounded) */
-        const double bound = worst * (1.0 + 1e-12);
+        const double bound = worst * (1.0 + DISTANCE_BOUND_SLACK);
         double square = piece_square(pieces + 6 * worst_row, cx, cy);
-        if (square >= 0.0 && bound < 1e150) {
+        if (square >= 0.0 && bound < SQUARE_SAFE) {
             if (square <= bound * bound) {
                 nearest = sqrt(square);
                 if (nearest <= bound) return nearest;
@@ -97,7 +98,7 @@ static double exterior_distance(const double *pieces, Py_ssize_t q, int aligned,
             if (least >= 0.0) return sqrt(least);
         }
         nearest = piece_distance(pieces + 6 * worst_row, cx, cy);   /* huge: hypot */
-        if (nearest <= worst * (1.0 + 1e-12)) return nearest;
+        if (nearest <= worst * (1.0 + DISTANCE_BOUND_SLACK)) return nearest;
         for (Py_ssize_t s = -2; s <= 2; ++s) {
             Py_ssize_t i = worst_row + s;
             i = i < 0 ? i + q : i >= q ? i - q : i;

@@ -3,8 +3,8 @@
  *
  *   trace(M, L, b, dx, dy, max_pivots)   the tracer's entry (the tracer is _tracer.c)
  *
- * Distances (signed_distance) are _distances.c, a stance's set-up (support_system,
- * stance_polygon) _stance.c, IPR's pieces _ipr_kernel.c (declared in _kernel.h).
+ * and the module's constants (the enums, limits and shared tolerances). The other entry
+ * points live in the file of their job (the list in _kernel.h).
  * The Python wrapper (robust_equilibrium_ros/kernel.py) validates and documents the
  * inputs; this file still checks every shape, dtype, stride and value it reads, so no
  * input can make it read or write out of bounds. No third-party library.
@@ -13,15 +13,13 @@
 #include <Python.h>
 
 #include "_kernel.h"
+#include "_tolerances.h"
+#include "_distances.h"
 
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
-
-/* the tracer's bounds on M's shape */
-#define MAX_ROWS 6
-#define MAX_COLUMNS 100000
 
 /* ------------------------------------------------------------------ trace() */
 
@@ -43,11 +41,11 @@ static PyObject *kernel_trace(PyObject *self, PyObject *args)
     if (!PyArg_ParseTuple(args, "OOOddl", &m_object, &l_object, &b_object, &dx, &dy,
                           &max_pivots))
         return NULL;
-    if (!(isfinite(dx) && isfinite(dy)) || hypot(dx, dy) < 1e-300) {
+    if (!(isfinite(dx) && isfinite(dy)) || hypot(dx, dy) < MIN_DIRECTION_NORM) {
         PyErr_SetString(PyExc_ValueError, "direction: must be finite and non-zero");
         return NULL;
     }
-    if (max_pivots < 1 || max_pivots > 10000000L) {
+    if (max_pivots < 1 || max_pivots > TRACE_MAX_PIVOTS) {
         PyErr_SetString(PyExc_ValueError, "max_pivots: expected 1..10000000");
         return NULL;
     }
@@ -55,10 +53,10 @@ static PyObject *kernel_trace(PyObject *self, PyObject *args)
     Py_ssize_t p = 0, n = 0;
     if (!array_view(m_object, "M", ARRAY_FLOAT64, 2, ARRAY_ANY, ARRAY_ANY, 0, &m_view, &p, &n))
         return NULL;
-    if (p < 1 || p > MAX_ROWS || n < 1 || n > MAX_COLUMNS) {
+    if (p < 1 || p > TRACE_MAX_ROWS || n < 1 || n > TRACE_MAX_COLUMNS) {
         PyBuffer_Release(&m_view);
         PyErr_Format(PyExc_ValueError, "M: shape (%zd, %zd) outside (1..%d, 1..%d)", p, n,
-                     MAX_ROWS, MAX_COLUMNS);
+                     TRACE_MAX_ROWS, TRACE_MAX_COLUMNS);
         return NULL;
     }
     if (!array_view(l_object, "L", ARRAY_FLOAT64, 2, 2, n, 0, &l_view, NULL, NULL)) {
@@ -104,10 +102,11 @@ release:
 static PyMethodDef kernel_methods[] = {
     {"trace", kernel_trace, METH_VARARGS, kernel_trace_doc},   /* _tracer.c */
     {"signed_distance", kernel_signed_distance, METH_VARARGS, kernel_signed_distance_doc},
+    /* a stance's set-up: _stance.c */
     {"support_system", kernel_support_system, METH_VARARGS, kernel_support_system_doc},
     {"stance_polygon", kernel_stance_polygon, METH_VARARGS, kernel_stance_polygon_doc},
-    /* IPR's LP (9) and bookkeeping: _ipr_kernel.c */
-    {"dual_simplex", ipr_dual_simplex, METH_VARARGS, ipr_dual_simplex_doc},
+    {"dual_simplex", ipr_dual_simplex, METH_VARARGS, ipr_dual_simplex_doc},  /* LP (9) */
+    /* IPR's bookkeeping: _ipr_kernel.c */
     {"clip_outer", ipr_clip_outer, METH_VARARGS, ipr_clip_outer_doc},
     {"chord_region", ipr_chord_region, METH_VARARGS, ipr_chord_region_doc},
     {"beyond_bounds", ipr_beyond_bounds, METH_VARARGS, ipr_beyond_bounds_doc},
@@ -122,7 +121,59 @@ static struct PyModuleDef kernel_module = {
     kernel_methods, NULL, NULL, NULL, NULL,
 };
 
+/* The enums, limits and tolerances that Python shares, as module constants: kernel.py
+ * builds its enums from them and the Python checks read their bounds there, so no number
+ * is written down twice. */
+#define INT_CONSTANT(name) {#name, name}
+static const struct { const char *name; long value; } int_constants[] = {
+    INT_CONSTANT(TRACE_CLOSED), INT_CONSTANT(TRACE_OPEN), INT_CONSTANT(TRACE_RAY_AT_START),
+    INT_CONSTANT(TRACE_EMPTY), INT_CONSTANT(TRACE_PIVOT_LIMIT), INT_CONSTANT(TRACE_SINGULAR),
+    INT_CONSTANT(TRACE_LOST_FEASIBILITY), INT_CONSTANT(TRACE_MAX_ROWS),
+    INT_CONSTANT(TRACE_MAX_COLUMNS), INT_CONSTANT(TRACE_MAX_PIVOTS),
+    INT_CONSTANT(REGION_POLYGON), INT_CONSTANT(REGION_EMPTY), INT_CONSTANT(REGION_WHOLE_PLANE),
+    INT_CONSTANT(STANCE_POLYGON), INT_CONSTANT(STANCE_EMPTY), INT_CONSTANT(STANCE_CHAIN),
+    INT_CONSTANT(STANCE_TRACE), INT_CONSTANT(STANCE_NOT_FLAT), INT_CONSTANT(STANCE_PP_INNER),
+    INT_CONSTANT(STANCE_PP_OUTER), INT_CONSTANT(STANCE_QF), INT_CONSTANT(STANCE_MAX_POINTS),
+    INT_CONSTANT(STANCE_MAX_GENERATORS), INT_CONSTANT(STANCE_MAX_COLUMNS),
+    INT_CONSTANT(PIVOTS_PER_COLUMN),
+    INT_CONSTANT(SIMPLEX_OPTIMAL), INT_CONSTANT(SIMPLEX_INFEASIBLE),
+    INT_CONSTANT(SIMPLEX_GAVE_UP), INT_CONSTANT(SIMPLEX_MAX_VARIABLES),
+    INT_CONSTANT(SIMPLEX_MAX_PIVOTS),
+    INT_CONSTANT(CLIP_ALONG), INT_CONSTANT(CLIP_TOUCH), INT_CONSTANT(CLIP_ALL_OUTSIDE),
+    INT_CONSTANT(CLIP_CUT), INT_CONSTANT(EDGE_REAL), INT_CONSTANT(EDGE_TOUCHED),
+    INT_CONSTANT(EDGE_BOX),
+    INT_CONSTANT(MARGIN_OPTIMAL), INT_CONSTANT(MARGIN_UNBOUNDED_BELOW),
+    INT_CONSTANT(MARGIN_GAVE_UP), INT_CONSTANT(MARGIN_MAX_PIVOTS),
+    INT_CONSTANT(ARRAY_MAX_ROWS),
+};
+#define FLOAT_CONSTANT(name) {#name, (double)(name)}
+static const struct { const char *name; double value; } float_constants[] = {
+    FLOAT_CONSTANT(GENERATOR_PHASE), FLOAT_CONSTANT(MAX_COORDINATE),
+    FLOAT_CONSTANT(MAX_EMAX_PER_WEIGHT), FLOAT_CONSTANT(ORIGIN_GRID),
+    FLOAT_CONSTANT(MAX_VERTEX_DISTANCE), FLOAT_CONSTANT(MIN_EDGE_LENGTH),
+    FLOAT_CONSTANT(MIN_TURN), FLOAT_CONSTANT(STRAIGHT_TURN), FLOAT_CONSTANT(MIN_NORMAL_NORM),
+    FLOAT_CONSTANT(MIN_TANGENT_NORM), FLOAT_CONSTANT(TANGENT_RULE_SWITCH),
+    FLOAT_CONSTANT(QUASI_FLAT_SLACK),
+};
+
+static int add_constants(PyObject *module)
+{
+    for (size_t i = 0; i < sizeof int_constants / sizeof int_constants[0]; ++i)
+        if (PyModule_AddIntConstant(module, int_constants[i].name, int_constants[i].value) < 0)
+            return 0;
+    for (size_t i = 0; i < sizeof float_constants / sizeof float_constants[0]; ++i) {
+        PyObject *value = PyFloat_FromDouble(float_constants[i].value);
+        if (value == NULL || PyModule_AddObject(module, float_constants[i].name, value) < 0) {
+            Py_XDECREF(value);
+            return 0;
+        }
+    }
+    return 1;
+}
+
 PyMODINIT_FUNC PyInit__kernel(void)
 {
-    return PyModule_Create(&kernel_module);
+    PyObject *module = PyModule_Create(&kernel_module);
+    if (module != NULL && !add_constants(module)) Py_CLEAR(module);
+    return module;
 }

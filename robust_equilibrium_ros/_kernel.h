@@ -1,18 +1,26 @@
 /*
- * _kernel.h: what the _kernel module's C files share: the tracer (_tracer.c), IPR's
- * functions (_ipr_kernel.c) that the method table in _kernel.c lists, and _kernel.c's
- * argument checks.
+ * _kernel.h: what the _kernel module's C files share: their enums and limits (exported as
+ * module constants by _kernel.c, which kernel.py builds its enums from), the tracer's C
+ * entry (_tracer.c) and the Python entry points that the method table in _kernel.c lists.
  *
- * IPR's hot pieces (Section III of Del Prete, Tonneau, Mansard, ICRA 2016): the warm dual
- * simplex of LP (9), the clip of Y_out by one half-plane, the chord rule of Y_in and the
- * test of CoMs against the tight bounds of Y_out. Documented in _ipr_kernel.c; validated
- * inputs and twins in robust_equilibrium_ros/kernel.py.
+ * One file per job (Del Prete, Tonneau, Mansard, ICRA 2016):
+ *   _kernel.c         the module: method table, constants, trace() (the tracer's entry)
+ *   _arrays.c         the argument checks of every entry (_arrays.h)
+ *   _tracer.c         the boundary of { L beta : M beta = b, beta >= 0 } (pp, eq. 3)
+ *   _distances.c      exact signed distances to a polygon (_distances.h)
+ *   _stance.c         a stance's set-up: pp's system, raw arrays -> polygon
+ *   _dual_simplex.c   IPR's LP (9), the warm dual simplex (Section III-A)
+ *   _ipr_kernel.c     IPR's bookkeeping: Y_out's clip, the chord rule, the CoM tests
+ *   _margin_kernel.c  the force-margin LP of many CoMs (forces.py)
+ * Validated inputs and the Python twins: robust_equilibrium_ros/kernel.py, the tests.
  */
 #ifndef ROBUST_EQUILIBRIUM_KERNEL_H
 #define ROBUST_EQUILIBRIUM_KERNEL_H
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+
+#include "_arrays.h"
 
 /* Column loops (the tracer's pricing, the distances' rows) compiled twice on x86-64 with
  * GCC, for AVX2 and the baseline, the CPU picking one at load time: the same IEEE
@@ -25,9 +33,11 @@
 #define KERNEL_COLUMN_LOOP
 #endif
 
-#include "_arrays.h"
+#define M_PI_VALUE 3.141592653589793238462643383280
+/* [rad] the first generator's angle: phi_j = GENERATOR_PHASE + 2 pi j / m (cones.py) */
+#define GENERATOR_PHASE (0.25 * M_PI_VALUE)
 
-/* _tracer.c: the boundary of { L beta : M beta = b, beta >= 0 } */
+/* ------------------------------------------------------------------ _tracer.c */
 enum {
     TRACE_CLOSED = 0,        /* bounded: the chain is the whole boundary */
     TRACE_OPEN = 1,          /* the chain ends in a ray */
@@ -37,6 +47,10 @@ enum {
     TRACE_SINGULAR = -2,
     TRACE_LOST_FEASIBILITY = -3
 };
+/* trace()'s bounds on M (p, n) and on max_pivots */
+#define TRACE_MAX_ROWS 6
+#define TRACE_MAX_COLUMNS 100000
+#define TRACE_MAX_PIVOTS 10000000L
 typedef struct {
     int status;                  /* TRACE_* */
     double *vertices;            /* (count, 2), malloc'ed: the caller frees it */
@@ -51,29 +65,65 @@ typedef struct {
 int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
                double dx, double dy, long max_pivots, TraceResult *out);
 
-/* _distances.c: signed distances to a polygon */
+/* ------------------------------------------------------------------ _distances.c */
 PyObject *kernel_signed_distance(PyObject *self, PyObject *args);
 extern const char kernel_signed_distance_doc[];
 
-/* _stance.c: a stance's set-up */
+/* ------------------------------------------------------------------ _stance.c */
+/* stance_polygon's answer codes */
+enum {
+    STANCE_POLYGON = 0,    /* the polygon's tables are in the buffer */
+    STANCE_EMPTY = 1,      /* no CoM allows equilibrium */
+    STANCE_CHAIN = 2,      /* a chain without area (segment, point): polygon.py builds it */
+    STANCE_TRACE = 3,      /* unbounded or numerical trouble: tracing.py traces M, L, b */
+    STANCE_NOT_FLAT = 4    /* qf refuses the stance */
+};
+/* stance_polygon's modes */
+enum { STANCE_PP_INNER = 0, STANCE_PP_OUTER = 1, STANCE_QF = 2 };
+/* the bounds of a stance's set-up in C (more goes the general, Python way) */
+#define STANCE_MAX_POINTS 100000
+#define STANCE_MAX_GENERATORS 100000
+#define STANCE_MAX_COLUMNS 10000000
+/* [m] contact coordinates beyond this are refused (contacts.py) */
+#define MAX_COORDINATE 1e6
+/* emax beyond this many weights is refused (wrench.py) */
+#define MAX_EMAX_PER_WEIGHT 1e6
+/* [m] the moments' origin: the points' mean rounded to a multiple of this (wrench.py) */
+#define ORIGIN_GRID 8.0
+/* [m] a traced vertex farther out means an unbounded region traced as bounded
+ * (tracing.py) */
+#define MAX_VERTEX_DISTANCE 1e4
+/* a trace gives up after this many pivots per column (plus 1000) (tracing.py) */
+#define PIVOTS_PER_COLUMN 4
 PyObject *kernel_support_system(PyObject *self, PyObject *args);
 PyObject *kernel_stance_polygon(PyObject *self, PyObject *args);
 extern const char kernel_support_system_doc[];
 extern const char kernel_stance_polygon_doc[];
 
+/* ------------------------------------------------------------------ _dual_simplex.c */
+enum { SIMPLEX_OPTIMAL = 0, SIMPLEX_INFEASIBLE = 1, SIMPLEX_GAVE_UP = 2 };
+/* LP (9) in the dense form has n = 4 free variables; a little room for other uses */
+#define SIMPLEX_MAX_VARIABLES 16
+#define SIMPLEX_MAX_PIVOTS 1000000
 PyObject *ipr_dual_simplex(PyObject *self, PyObject *args);
+extern const char ipr_dual_simplex_doc[];
+
+/* ------------------------------------------------------------------ _ipr_kernel.c */
+enum { CLIP_ALONG = 0, CLIP_TOUCH = 1, CLIP_ALL_OUTSIDE = 2, CLIP_CUT = 3 };
+/* the half-plane a Y_out edge lies on; a smaller value is better known */
+enum { EDGE_REAL = 0, EDGE_TOUCHED = 1, EDGE_BOX = 2 };
 PyObject *ipr_clip_outer(PyObject *self, PyObject *args);
 PyObject *ipr_chord_region(PyObject *self, PyObject *args);
 PyObject *ipr_beyond_bounds(PyObject *self, PyObject *args);
 PyObject *ipr_settle(PyObject *self, PyObject *args);
-
-extern const char ipr_dual_simplex_doc[];
 extern const char ipr_clip_outer_doc[];
 extern const char ipr_chord_region_doc[];
 extern const char ipr_beyond_bounds_doc[];
 extern const char ipr_settle_doc[];
 
-/* the force-margin LP of many CoMs, warm-started (_margin_kernel.c) */
+/* ------------------------------------------------------------------ _margin_kernel.c */
+enum { MARGIN_OPTIMAL = 0, MARGIN_UNBOUNDED_BELOW = 1, MARGIN_GAVE_UP = 2 };
+#define MARGIN_MAX_PIVOTS 1000000
 PyObject *margin_simplex(PyObject *self, PyObject *args);
 extern const char margin_simplex_doc[];
 

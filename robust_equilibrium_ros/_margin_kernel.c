@@ -21,13 +21,12 @@
  * (Gauss-Jordan, partial pivoting) after every pivot, so the answer carries no drift.
  */
 #include "_kernel.h"
+#include "_tolerances.h"
 #include "_gil.h"
 
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
-
-enum { MARGIN_OPTIMAL = 0, MARGIN_UNBOUNDED_BELOW = 1, MARGIN_GAVE_UP = 2 };
 
 /* B = [u; rows[basis]] (6 x 6), inverted into inverse; 0 when (nearly) singular */
 static int margin_invert(const double *rows, const double *shift, const int64_t *basis,
@@ -45,7 +44,7 @@ static int margin_invert(const double *rows, const double *shift, const int64_t 
         int pivot = c;
         for (int i = c + 1; i < 6; ++i)
             if (fabs(a[i][c]) > fabs(a[pivot][c])) pivot = i;
-        if (!(fabs(a[pivot][c]) > 1e-12)) return 0;
+        if (!(fabs(a[pivot][c]) > MARGIN_SINGULAR_TOL)) return 0;
         if (pivot != c)
             for (int k = 0; k < 12; ++k) {
                 double t = a[c][k];
@@ -82,9 +81,9 @@ static int margin_one(const double *rows, Py_ssize_t M, const double *shift, con
             lambda[k] = sum;
         }
         int leaving = -1;
-        double worst = -1e-12;
+        double worst = -MARGIN_OPTIMALITY_TOL;
         for (int k = 1; k < 6; ++k)
-            if (bland ? (lambda[k] < -1e-12
+            if (bland ? (lambda[k] < -MARGIN_OPTIMALITY_TOL
                          && (leaving < 0 || basis[k - 1] < basis[leaving - 1]))
                       : lambda[k] < worst) {
                 worst = lambda[k];
@@ -113,9 +112,9 @@ static int margin_one(const double *rows, Py_ssize_t M, const double *shift, con
                 g_norm += g[i] * g[i];
             }
             /* a pivot on a slope ~ rounding would make B singular */
-            double threshold = 1e-9 * sqrt(g_norm) * d_norm;
+            double threshold = MARGIN_SLOPE_TOL * sqrt(g_norm) * d_norm;
             if (slope >= -threshold) {
-                if (slope < -1e-14 * sqrt(g_norm) * d_norm) tiny = 1;
+                if (slope < -MARGIN_TINY_SLOPE * sqrt(g_norm) * d_norm) tiny = 1;
                 continue;
             }
             int basic = 0;
@@ -123,15 +122,15 @@ static int margin_one(const double *rows, Py_ssize_t M, const double *shift, con
                 if (basis[k] == j) basic = 1;
             if (basic) continue;
             double ratio = (slack > 0.0 ? slack : 0.0) / -slope;
-            if (entering < 0 || ratio < step - 1e-15
-                || (!bland && ratio <= step + 1e-15 && -slope > slope_best)) {
+            if (entering < 0 || ratio < step - MARGIN_STEP_TIE
+                || (!bland && ratio <= step + MARGIN_STEP_TIE && -slope > slope_best)) {
                 entering = j;
                 step = ratio;
                 slope_best = -slope;
             }
         }
         if (entering < 0) return tiny ? MARGIN_GAVE_UP : MARGIN_UNBOUNDED_BELOW;
-        degenerate = step <= 1e-15 ? degenerate + 1 : 0;
+        degenerate = step <= MARGIN_STEP_TIE ? degenerate + 1 : 0;
         int64_t previous = basis[leaving - 1];
         basis[leaving - 1] = entering;
         if (!margin_invert(rows, shift, basis, inverse)) {
@@ -158,7 +157,7 @@ static void margin_best_start(const double *w, const int64_t *cache_bases,
         const double *inv = cache_inverses + 36 * v;
         double value = 0.0;
         for (int i = 0; i < 6; ++i) value += w[i] * inv[6 * i];       /* w . B^-1 e_0 */
-        if (value < lowest - 1e-12 * (fabs(lowest) + 1.0)) {
+        if (value < lowest - MARGIN_START_TIE * (fabs(lowest) + 1.0)) {
             best = v;
             lowest = value;
         }
@@ -196,7 +195,7 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t M = 0, n = 0;
     PyObject *result = NULL;
-    if (max_pivots < 0 || max_pivots > 1000000) {
+    if (max_pivots < 0 || max_pivots > MARGIN_MAX_PIVOTS) {
         PyErr_SetString(PyExc_ValueError, "max_pivots: must be in 0..10^6");
         return NULL;
     }
@@ -311,6 +310,6 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
         result = PyLong_FromLong(pivots);
     }
 release:
-    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
+    array_release(views, got);
     return result;
 }

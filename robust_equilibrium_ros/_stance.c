@@ -13,13 +13,12 @@
  * write out of bounds. No third-party library.
  */
 #include "_kernel.h"
+#include "_tolerances.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-
-#define M_PI_VALUE 3.141592653589793238462643383280
 
 /* pp's tracing system of a validated stance (the docstring of support_system below):
  * M (4, n), L (2, n), b (4,), offset (2,) with n = k generators. */
@@ -34,7 +33,7 @@ static void fill_support_system(const double *points, const double *normals,
     /* cos and sin of phi_j once per generator (up to 256; beyond, per column) */
     double cosines[256], sines[256];
     for (int j = 0; j < generators && j < 256; ++j) {
-        const double phi = 0.25 * M_PI_VALUE + 2.0 * M_PI_VALUE * j / generators;
+        const double phi = GENERATOR_PHASE + 2.0 * M_PI_VALUE * j / generators;
         cosines[j] = cos(phi);
         sines[j] = sin(phi);
     }
@@ -44,7 +43,7 @@ static void fill_support_system(const double *points, const double *normals,
         const double az = points[3 * i + 2] - origin[2];
         const double mu = friction[i], scale = 1.0 / sqrt(1.0 + mu * mu);
         for (int j = 0; j < generators; ++j) {
-            const double phi = 0.25 * M_PI_VALUE + 2.0 * M_PI_VALUE * j / generators;
+            const double phi = GENERATOR_PHASE + 2.0 * M_PI_VALUE * j / generators;
             const double c = j < 256 ? cosines[j] : cos(phi), s = j < 256 ? sines[j] : sin(phi);
             const double gx = (nrm[0] + mu * (c * t1[0] + s * t2[0])) * scale;
             const double gy = (nrm[1] + mu * (c * t1[1] + s * t2[1])) * scale;
@@ -110,8 +109,8 @@ PyObject *kernel_support_system(PyObject *self, PyObject *args)
                     NULL))
         return NULL;
     got = 1;
-    if (k < 1 || k > 100000 || generators < 3 || generators > 100000
-        || k * (Py_ssize_t)generators > 10000000 || !(weight > 0.0) || !isfinite(weight)) {
+    if (k < 1 || k > STANCE_MAX_POINTS || generators < 3 || generators > STANCE_MAX_GENERATORS
+        || k * (Py_ssize_t)generators > STANCE_MAX_COLUMNS || !(weight > 0.0) || !isfinite(weight)) {
         PyErr_SetString(PyExc_ValueError,
                         "points, generators, weight: need 1..1e5 points, 3..1e5 generators, "
                         "weight > 0");
@@ -189,9 +188,6 @@ static int plain_number(PyObject *object, double *value)
     return 0;
 }
 
-/* twice the signed area at or below which a closed chain has no area (polygon.py) */
-#define MIN_EDGE_LENGTH 1e-10
-#define MIN_TURN 1e-9
 
 /* The ring's edges v_{i+1} - v_i and their lengths; the shortest length. */
 static double ring_edges(const double *v, Py_ssize_t count, double *edges, double *lengths)
@@ -322,20 +318,6 @@ static Py_ssize_t convex_hull(const double *points, Py_ssize_t k, Py_ssize_t *or
     return count;
 }
 
-enum {
-    STANCE_POLYGON = 0,    /* the polygon's tables are in the buffer */
-    STANCE_EMPTY = 1,      /* no CoM allows equilibrium */
-    STANCE_CHAIN = 2,      /* a chain without area (segment, point): polygon.py builds it */
-    STANCE_TRACE = 3,      /* unbounded or numerical trouble: tracing.py traces M, L, b */
-    STANCE_NOT_FLAT = 4    /* qf refuses the stance */
-};
-
-#define MAX_COORDINATE 1e6
-#define MAX_EMAX_PER_WEIGHT 1e6
-#define ORIGIN_GRID 8.0
-#define MAX_VERTEX_DISTANCE 1e4
-#define PIVOTS_PER_COLUMN 4
-
 const char kernel_stance_polygon_doc[] =
 "stance_polygon(points, normals, friction, mass, tangents, gravity, generators, emax,\n"
 "               mode) -> None or (code, buffer, k, v, c, pivots)\n\n"
@@ -411,7 +393,7 @@ static int check_stance(StanceInput *in, PyObject *points, PyObject *normals,
     }
     for (Py_ssize_t i = 0; i < k; ++i) {
         const double *n = (const double *)nv->buf + 3 * i;
-        if (sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) < 1e-9) {
+        if (sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) < MIN_NORMAL_NORM) {
             PyErr_Format(PyExc_ValueError, "normals: row %zd has zero length", i);
             return 0;
         }
@@ -496,7 +478,7 @@ static int contact_frames(const StanceInput *in, double *out)
             t[1] = g[1] - along * n[1];
             t[2] = g[2] - along * n[2];
             const double size = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
-            if (size < 1e-6) {
+            if (size < MIN_TANGENT_NORM) {
                 PyErr_Format(PyExc_ValueError,
                              "tangents: row %zd is zero or parallel to its normal", i);
                 return 0;
@@ -510,7 +492,7 @@ static int contact_frames(const StanceInput *in, double *out)
             t[1] = n[2] * 0.0 - n[0] * 0.0;
             t[2] = n[0] * 1.0 - n[1] * 0.0;
             double size = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
-            if (size < 1e-5) {
+            if (size < TANGENT_RULE_SWITCH) {
                 t[0] = n[1] * 0.0 - n[2] * 0.0;
                 t[1] = n[2] * 1.0 - n[0] * 0.0;
                 t[2] = n[0] * 0.0 - n[1] * 1.0;
@@ -538,7 +520,8 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
     if (!PyArg_ParseTuple(args, "OOOOOOidi", &points, &normals, &friction, &mass, &tangents,
                           &gravity, &generators, &emax, &mode))
         return NULL;
-    if (generators < 3 || generators > 100000 || mode < 0 || mode > 2 || !isfinite(emax)
+    if (generators < 3 || generators > STANCE_MAX_GENERATORS || mode < STANCE_PP_INNER
+        || mode > STANCE_QF || !isfinite(emax)
         || emax < 0.0) {
         PyErr_SetString(PyExc_ValueError, "generators, emax, mode: need 3..1e5 generators, "
                         "a finite emax >= 0 and mode 0, 1 or 2");
@@ -554,13 +537,13 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
         if (checked < 0) Py_RETURN_NONE;
         return NULL;
     }
-    const Py_ssize_t k = in.k, n = mode == 2 ? 0 : k * (Py_ssize_t)generators;
-    if (n > 10000000) {
+    const Py_ssize_t k = in.k, n = mode == STANCE_QF ? 0 : k * (Py_ssize_t)generators;
+    if (n > STANCE_MAX_COLUMNS) {
         release_input(&in);
         Py_RETURN_NONE;
     }
     const double weight = in.mass * in.gravity;
-    if (mode != 2 && emax > MAX_EMAX_PER_WEIGHT * weight) {
+    if (mode != STANCE_QF && emax > MAX_EMAX_PER_WEIGHT * weight) {
         char message[300];             /* PyErr_Format has no %g */
         snprintf(message, sizeof message, "emax: %g N is more than %g times the robot's "
                  "weight (%g N); the robust shift d - A l cannot be computed in float64 "
@@ -572,9 +555,9 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
     const long max_pivots = PIVOTS_PER_COLUMN * (n + 4) + 1000;
     /* the frames, the system, then room for the polygon (at most max_pivots + 4 vertices
      * traced, k + 1 hull vertices) and its tables */
-    const Py_ssize_t frames = 13 * k, system = mode == 2 ? 0 : 6 * n + 6;
+    const Py_ssize_t frames = 13 * k, system = mode == STANCE_QF ? 0 : 6 * n + 6;
     /* the hull's two monotone chains may hold 2 k points while they are built */
-    const Py_ssize_t capacity = mode == 2 ? 2 * k + 2 : max_pivots + 4;
+    const Py_ssize_t capacity = mode == STANCE_QF ? 2 * k + 2 : max_pivots + 4;
     /* scratch: the answer with room for `capacity` vertices, then work space; the
      * answer is copied into a bytes object of its exact size at the end */
     const Py_ssize_t answer = frames + system + 16 * capacity;
@@ -592,9 +575,10 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
     int code = STANCE_POLYGON;
     Py_ssize_t count = 0;
     long pivots = 0;
-    if (mode == 2) {
+    if (mode == STANCE_QF) {
         for (Py_ssize_t i = 0; i < k; ++i)
-            if (!(nrm[3 * i + 2] >= 1.0 / sqrt(1.0 + mu[i] * mu[i]) - 1e-12)) code = STANCE_NOT_FLAT;
+            if (!(nrm[3 * i + 2] >= 1.0 / sqrt(1.0 + mu[i] * mu[i]) - QUASI_FLAT_SLACK))
+                code = STANCE_NOT_FLAT;
         if (code == STANCE_POLYGON) {
             count = convex_hull(pts, k, (Py_ssize_t *)(work + 4 * capacity), chain);
         }
@@ -609,7 +593,7 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
                 shifts[3 * i + c] = scale * nrm[3 * i + c];
                 origin[c] += pts[3 * i + c];
             }
-            pyramid[i] = mode == 1 ? mu[i] / cos(M_PI_VALUE / generators) : mu[i];
+            pyramid[i] = mode == STANCE_PP_OUTER ? mu[i] / cos(M_PI_VALUE / generators) : mu[i];
         }
         for (int c = 0; c < 3; ++c) origin[c] = ORIGIN_GRID * nearbyint(origin[c] / k / ORIGIN_GRID);
         double *M = out + frames, *L = M + 4 * n, *b = L + 2 * n, *offset = b + 4;

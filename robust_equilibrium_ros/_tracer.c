@@ -41,20 +41,18 @@
  * between the event and its pivot), and the direction turns without trigonometry.
  */
 #include "_kernel.h"
+#include "_tolerances.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#define MAX_ROWS 6
+#define MAX_ROWS TRACE_MAX_ROWS
 /* lanes of the pricing's minimum search */
 #define SCAN_LANES 8
 
 /* pivots between two fresh factorizations of the basis */
 #define REFACTOR_EVERY 16
-/* [rad] a vertex whose edges turn by less is a point on one straight edge (polygon.py's
- * MIN_TURN) */
-#define STRAIGHT_TURN 1e-9
 
 
 typedef struct {
@@ -108,7 +106,7 @@ static int factorize(Tracer *t)
         int best = k;
         for (int i = k + 1; i < p; ++i)
             if (fabs(a[i * p + k]) > fabs(a[best * p + k])) best = i;
-        if (!(fabs(a[best * p + k]) > 1e-12 * scale)) return 0;
+        if (!(fabs(a[best * p + k]) > TRACE_SINGULAR_TOL * scale)) return 0;
         if (best != k) {
             for (int c = 0; c < p; ++c) {
                 double swap = a[k * p + c];
@@ -192,10 +190,10 @@ static int leaving_row(const Tracer *t, const double *alpha)
     for (int i = 0; i < t->p; ++i) {
         if (!(alpha[i] > t->pivot_tol * largest)) continue;
         double ratio = t->x[i] / alpha[i];
-        if (best < 0 || ratio < best_ratio - 1e-12 * (1.0 + best_ratio)) {
+        if (best < 0 || ratio < best_ratio - TRACE_RATIO_TIE * (1.0 + best_ratio)) {
             best = i;
             best_ratio = ratio;
-        } else if (ratio <= best_ratio + 1e-12 * (1.0 + best_ratio)
+        } else if (ratio <= best_ratio + TRACE_RATIO_TIE * (1.0 + best_ratio)
                    && t->basis[i] < t->basis[best]) {
             best = i;
             if (ratio < best_ratio) best_ratio = ratio;
@@ -218,7 +216,7 @@ static int pivot(Tracer *t, int row, Py_ssize_t entering, const double *alpha, i
     t->is_basic[entering] = 1;
     t->pivots += 1;
     t->since_refactor += 1;
-    if (t->since_refactor >= REFACTOR_EVERY || fabs(alpha[row]) < 1e-3 * largest) {
+    if (t->since_refactor >= REFACTOR_EVERY || fabs(alpha[row]) < TRACE_SMALL_PIVOT * largest) {
         *fresh = 1;
         return refactor(t);
     }
@@ -420,7 +418,7 @@ static int phase_one(Tracer *t)
         }
         times_rows(t, y, t->row);
         Py_ssize_t entering = -1;
-        const double threshold = 1e-11 * (1.0 + y_norm);
+        const double threshold = TRACE_PHASE_ONE_PRICE * (1.0 + y_norm);
         for (Py_ssize_t j = 0; j < n; ++j)
             if (!t->is_basic[j] && t->row[j] > threshold * (1.0 + t->size[j])) {
                 entering = j;
@@ -440,7 +438,7 @@ static int phase_one(Tracer *t)
     for (int i = 0; i < p; ++i) {
         if (t->basis[i] < n) continue;
         Py_ssize_t replacement = -1;
-        double best = 1e-9;
+        double best = TRACE_ARTIFICIAL_OUT;
         for (Py_ssize_t j = 0; j < n; ++j) {
             if (t->is_basic[j]) continue;
             basis_solve(t, j, alpha);
@@ -557,7 +555,6 @@ static double pseudo_angle(double x, double y)
  * edges differ by less than that turn are cut off, which moves the boundary inwards by at
  * most the edge length times the turn (~1e-9 m per m). The sweep ends when d passes the
  * start direction again (one full turn, followed by its pseudo-angle). */
-#define EVENT_TURN 1e-9
 
 static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol)
 {
@@ -605,14 +602,14 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
         if (choice.next < 0) return TRACE_CLOSED;      /* optimal in every direction */
         /* the event: d turned to (turning, across) in the (d, d rotated +90 degrees)
          * frame, an angle in [0, pi] (0 when rounding already put d on it or past it) */
-        const double norm = choice.across < 1e150 && fabs(choice.turning) < 1e150
+        const double norm = choice.across < SQUARE_SAFE && fabs(choice.turning) < SQUARE_SAFE
             ? sqrt(choice.across * choice.across + choice.turning * choice.turning)
             : hypot(choice.across, choice.turning);    /* hypot only where squares overflow */
         const double c = choice.turning / norm, s = choice.across / norm;
         const double ex = dx * c - dy * s, ey = dx * s + dy * c;
         double turn = EVENT_TURN;
         if (2.0 * t->noise_tol > turn * norm) turn = 2.0 * t->noise_tol / norm;
-        if (turn > 1e-3) turn = 1e-3;
+        if (turn > MAX_EVENT_TURN) turn = MAX_EVENT_TURN;
         /* turned by atan(turn) (turn <= 1e-3: the same angle to 3e-7 of itself) */
         const double scale = 1.0 / sqrt(1.0 + turn * turn);
         const double nx = (ex - turn * ey) * scale, ny = (ey + turn * ex) * scale;
@@ -673,15 +670,15 @@ int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssiz
     }
     for (Py_ssize_t j = 0; j < 2 * n; ++j)
         if (fabs(L[j]) > l_scale) l_scale = fabs(L[j]);
-    t.feasibility_tol = 1e-10 * (1.0 + b_scale);
-    t.pivot_tol = 1e-9;
-    t.angle_tol = 1e-11;     /* below EVENT_TURN: an event's winner is improving */
-    t.flat_tol = 1e-10 * (1.0 + l_scale);
-    t.noise_tol = 1e-13 * (1.0 + l_scale);
+    t.feasibility_tol = TRACE_FEASIBILITY_TOL * (1.0 + b_scale);
+    t.pivot_tol = TRACE_PIVOT_TOL;
+    t.angle_tol = TRACE_ANGLE_TOL;
+    t.flat_tol = TRACE_FLAT_TOL * (1.0 + l_scale);
+    t.noise_tol = TRACE_NOISE_TOL * (1.0 + l_scale);
     double norm = hypot(dx, dy);
     int status = phase_one(&t);
     if (status == 0)
-        status = sweep(&t, dx / norm, dy / norm, &chain, 1e-12 * (1.0 + l_scale));
+        status = sweep(&t, dx / norm, dy / norm, &chain, TRACE_MERGE_TOL * (1.0 + l_scale));
     free(t.rows);
     free(t.is_basic);
     out->status = status;
