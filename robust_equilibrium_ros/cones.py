@@ -5,6 +5,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from . import kernel
 from .contacts import ContactSet
 
 INNER = "inner"
@@ -14,8 +15,9 @@ CERTIFIED = "certified"
 
 
 def generator_angles(generators: int) -> np.ndarray:
-    """phi_j = pi/4 + 2 pi j / m, j = 0..m-1 (the authors' reference convention)."""
-    return np.pi / 4 + 2 * np.pi * np.arange(generators) / generators
+    """phi_j = pi/4 + 2 pi j / m, j = 0..m-1 (the authors' reference convention; the
+    phase pi/4 is the C set-up's GENERATOR_PHASE, read from the kernel)."""
+    return kernel.GENERATOR_PHASE + 2 * np.pi * np.arange(generators) / generators
 
 
 @lru_cache(maxsize=64)

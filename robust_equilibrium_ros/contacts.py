@@ -10,16 +10,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import kernel
 from .vectors import cross, row_norms
 
 STANDARD_GRAVITY = 9.81  # [m/s^2], the paper's value
-_MIN_NORM = 1e-9
+_MIN_NORM = kernel.MIN_NORMAL_NORM  # a shorter normal is zero (the C checks' too)
 #: Largest accepted |coordinate| of a contact point [m]. Moments are taken about a point
 #: near the contacts (wrench.py), so a stance far from the world origin is fine, but the
 #: polygon tolerances (~1e-9 m) fall below float64 resolution past ~1e7 m, where pp was
 #: measured to return wrong regions. 1000 km leaves a wide margin; use a local frame
-#: beyond it.
-MAX_COORDINATE = 1e6
+#: beyond it. (The C stance set-up's bound, read from the kernel.)
+MAX_COORDINATE = kernel.MAX_COORDINATE
 
 
 def as_float_array(value, name: str, copy: bool = True, finite: bool = True) -> np.ndarray:
@@ -77,7 +78,7 @@ def default_tangents(normals: np.ndarray) -> np.ndarray:
     """
     t1 = cross(normals, np.array([0.0, 1.0, 0.0]))
     norms = row_norms(t1)
-    near_y = norms < 1e-5
+    near_y = norms < kernel.TANGENT_RULE_SWITCH
     if np.any(near_y):
         t1[near_y] = cross(normals[near_y], np.array([1.0, 0.0, 0.0]))
         norms[near_y] = row_norms(t1[near_y])
@@ -170,7 +171,7 @@ class ContactSet:
             raise ValueError(f"tangents: expected shape {normals.shape}, got {tangents.shape}")
         tangents -= np.einsum("ij,ij->i", tangents, normals)[:, None] * normals
         norms = row_norms(tangents)
-        bad = np.flatnonzero(norms < 1e-6)
+        bad = np.flatnonzero(norms < kernel.MIN_TANGENT_NORM)
         if bad.size:
             raise ValueError(f"tangents: row {int(bad[0])} is zero or parallel to its normal")
         return tangents / norms[:, None]
@@ -193,7 +194,8 @@ class ContactSet:
         Section IV-B: the angle between n_i and e_z must not exceed atan(mu_i).
         """
         cos_angle = self.normals[:, 2]
-        return bool(np.all(cos_angle >= 1.0 / np.sqrt(1.0 + self.friction ** 2) - 1e-12))
+        return bool(np.all(cos_angle >= 1.0 / np.sqrt(1.0 + self.friction ** 2)
+                           - kernel.QUASI_FLAT_SLACK))
 
 
 def rectangle_contact_points(position, rotation, half_sizes) -> np.ndarray:

@@ -54,10 +54,9 @@ from functools import cached_property
 
 import numpy as np
 
-from . import _kernel
 from .contacts import as_float_array
 from .errors import EquilibriumError
-from .kernel import TraceStatus
+from .kernel import TraceStatus, trace_chain
 from .polygon import MIN_EDGE_LENGTH, SupportPolygon
 from .solvers import LinearProgram, LPStatus, solve_lp
 from .tracing import MAX_VERTEX_DISTANCE, PIVOTS_PER_COLUMN, SupportSystem, trace_system
@@ -407,13 +406,11 @@ class PairMargins:
         system[3] += (fx / fz) * V[3]
         b = np.array([r0 / scale, r1 / scale, r2 / scale,
                       (r5 + (fy * r4 + fx * r3) / fz) / scale])
-        status, raw, _, _, _ = _kernel.trace(system, self._L[fz > 0], b, 1.0, 0.0,
-                                             self._max_pivots)
+        status, chain = trace_chain(system, self._L[fz > 0], b, self._max_pivots)
         if status == TraceStatus.EMPTY:
             return -np.inf
         if status != TraceStatus.CLOSED:
             return None
-        chain = np.frombuffer(raw).reshape(-1, 2)
         if chain.shape[0] < 3 or np.abs(chain).max() > MAX_VERTEX_DISTANCE:
             return None
         origin = w.origin
@@ -451,14 +448,14 @@ class PairMargins:
         for i in range(n):
             chain = None
             if usable[i]:
-                status, raw, _, _, _ = _kernel.trace(systems[i], self._L[bool(positive[i])],
-                                                     b[i], 1.0, 0.0, self._max_pivots)
+                status, traced = trace_chain(systems[i], self._L[bool(positive[i])], b[i],
+                                             self._max_pivots)
                 if status == TraceStatus.EMPTY:        # no CoM balances it: -inf
                     empty[i] = True
                     chains.append(np.zeros((3, 2)))
                     continue
                 if status == TraceStatus.CLOSED:
-                    chain = np.frombuffer(raw).reshape(-1, 2)
+                    chain = traced
                     if chain.shape[0] < 3 or np.abs(chain).max() > MAX_VERTEX_DISTANCE:
                         chain = None
             if chain is None:

@@ -31,9 +31,9 @@ import highspy
 import numpy as np
 import proxsuite
 
-from . import _kernel
 from .contacts import ContactSet, as_float_array
 from .errors import EquilibriumError
+from .kernel import MarginStatus, margin_simplex
 from .solvers import LinearProgram, LPStatus, solve_lp
 from .vectors import cross
 from .wrench import generator_wrenches, moment_origin, newton_euler_wrench
@@ -432,7 +432,7 @@ class WrenchLP:
         rest = np.ascontiguousarray(wrenches[start:][order] / self._weight)
         solved = np.empty(rest.shape[0])
         status_sorted = np.empty(rest.shape[0], dtype=np.int64)
-        self.kernel_pivots += _kernel.margin_simplex(
+        self.kernel_pivots += margin_simplex(
             self._kernel_rows, self._kernel_shift, rest, self._basis, self._inverse, solved,
             status_sorted, MAX_MARGIN_PIVOTS, self._cache_bases, self._cache_inverses,
             self._cache_count)
@@ -442,8 +442,8 @@ class WrenchLP:
         if status_sorted.any():
             status = np.empty_like(status_sorted)
             status[order] = status_sorted
-            values[status == 1] = -np.inf
-            for index in np.flatnonzero(status == 2):
+            values[status == MarginStatus.UNBOUNDED_BELOW] = -np.inf
+            for index in np.flatnonzero(status == MarginStatus.GAVE_UP):
                 self.kernel_gave_up += 1
                 values[index] = self.margin(wrenches[start + index])
         out[start:] = values
@@ -465,9 +465,9 @@ class WrenchLP:
         basis = np.ascontiguousarray(basis, dtype=np.int64)
         inverse = np.empty((6, 6))
         try:
-            _kernel.margin_simplex(self._kernel_rows, self._kernel_shift, np.zeros((0, 6)),
-                                   basis, inverse, np.zeros(0), np.zeros(0, dtype=np.int64), 0,
-                                   self._cache_bases, self._cache_inverses, self._cache_count)
+            margin_simplex(self._kernel_rows, self._kernel_shift, np.zeros((0, 6)), basis,
+                           inverse, np.zeros(0), np.zeros(0, dtype=np.int64), 0,
+                           self._cache_bases, self._cache_inverses, self._cache_count)
         except ValueError:                       # singular basis: keep HiGHS
             return
         self._basis, self._inverse = basis, inverse

@@ -1,10 +1,23 @@
-"""Validated entry points of the C kernel (``_kernel.c``; the tracer is ``_tracer.c``, a
-stance's set-up ``_stance.c``): boundary tracing, distances, pp's system.
+"""The one way into the C kernel (the ``_kernel`` extension; its files by job are listed
+in ``_kernel.h``): boundary tracing, distances, a stance's set-up, IPR's LP (9) and
+bookkeeping, the force-margin LP.
 
-The C functions check every shape, dtype and value again, but this is where inputs are
-converted, documented and refused with a ``ValueError`` that names the argument. A
-numerical failure of the tracer is a status here, and an ``EquilibriumError`` for the
-caller (tracing.py): never a guessed polygon.
+Every C entry point the package uses has its wrapper here, and no other package module
+imports ``_kernel``. The C functions check every shape, dtype and value again, but this is
+where inputs are documented, converted and refused with a ``ValueError`` that names the
+argument. Two kinds of wrapper:
+
+- the plain ones (``trace``, ``signed_distance``, ``dual_simplex``, ``clip_outer``, ...)
+  take any array-like, convert it to the one layout C reads and allocate their outputs;
+- the ``*_into`` ones (and ``margin_simplex``, ``stance_polygon``, ``trace_chain``) are
+  for the hot paths that already hold C-contiguous arrays of the right dtype and their
+  own output buffers: no copy, no conversion; the C call refuses anything else with a
+  ``ValueError`` naming it.
+
+The enums, codes, limits and shared tolerances below are read from the C module (it
+exports them at import), so no number is mirrored by hand. A numerical failure of the
+tracer is a status here, and an ``EquilibriumError`` for the caller (tracing.py): never
+a guessed polygon.
 """
 from __future__ import annotations
 
@@ -15,20 +28,117 @@ import numpy as np
 
 from . import _kernel
 
+# --------------------------------------------------------------------------- constants
+#: [m] vertices closer than this are one (polygon.py; _tolerances.h)
+MIN_EDGE_LENGTH: float = _kernel.MIN_EDGE_LENGTH
+#: [rad] a vertex whose edges turn by less is a point on one straight edge (polygon.py,
+#: the tracer's chain)
+MIN_TURN: float = _kernel.MIN_TURN
+#: [m] contact coordinates beyond this are refused (contacts.py)
+MAX_COORDINATE: float = _kernel.MAX_COORDINATE
+#: a normal shorter than this is zero; a given tangent with less than this left off its
+#: normal is parallel to it; the default tangent rule switches from n x e_y to n x e_x
+#: below this |n x e_y| (contacts.py)
+MIN_NORMAL_NORM: float = _kernel.MIN_NORMAL_NORM
+MIN_TANGENT_NORM: float = _kernel.MIN_TANGENT_NORM
+TANGENT_RULE_SWITCH: float = _kernel.TANGENT_RULE_SWITCH
+#: quasi-flat: n_z >= 1 / sqrt(1 + mu^2) - this (contacts.ContactSet.is_quasi_flat)
+QUASI_FLAT_SLACK: float = _kernel.QUASI_FLAT_SLACK
+#: emax beyond this many weights is refused (wrench.py)
+MAX_EMAX_PER_WEIGHT: float = _kernel.MAX_EMAX_PER_WEIGHT
+#: [m] the moments' origin is the contact points' mean rounded to a multiple of this
+#: (a power of two: wrench.moment_origin)
+ORIGIN_GRID: float = _kernel.ORIGIN_GRID
+#: [m] a traced vertex farther out means trouble (tracing.py)
+MAX_VERTEX_DISTANCE: float = _kernel.MAX_VERTEX_DISTANCE
+#: a trace gives up after this many pivots per column (plus 1000) (tracing.py)
+PIVOTS_PER_COLUMN: int = _kernel.PIVOTS_PER_COLUMN
+#: [rad] the first friction-cone generator's angle: phi_j = GENERATOR_PHASE + 2 pi j / m
+#: (cones.generator_angles, _stance.c)
+GENERATOR_PHASE: float = _kernel.GENERATOR_PHASE
+#: stance_polygon's bound on the generators per cone (more goes the general way)
+STANCE_MAX_GENERATORS: int = _kernel.STANCE_MAX_GENERATORS
+#: the region codes of SupportPolygon.distance_tables() (what signed distances and the
+#: node's result writer read): the rows and pieces, no point (-inf), every point (+inf)
+REGION_POLYGON: int = _kernel.REGION_POLYGON
+REGION_EMPTY: int = _kernel.REGION_EMPTY
+REGION_WHOLE_PLANE: int = _kernel.REGION_WHOLE_PLANE
+
+
+# --------------------------------------------------------------------------- enums
 class TraceStatus(enum.IntEnum):
     """How a trace ended (``trace`` in _kernel.c)."""
 
-    CLOSED = 0            # bounded region: the vertices are its whole boundary
-    OPEN = 1              # the boundary chain ends in a ray
-    RAY_AT_START = 2      # unbounded in the start direction: only a ray is known
-    EMPTY = 3             # no beta >= 0 solves M beta = b
-    PIVOT_LIMIT = -1      # more pivots than allowed
-    SINGULAR = -2         # a (near-)singular basis
-    LOST_FEASIBILITY = -3  # a basic value went negative beyond the tolerance
+    CLOSED = _kernel.TRACE_CLOSED              # bounded: the vertices are its whole boundary
+    OPEN = _kernel.TRACE_OPEN                  # the boundary chain ends in a ray
+    RAY_AT_START = _kernel.TRACE_RAY_AT_START  # unbounded in the start direction: only a ray
+    EMPTY = _kernel.TRACE_EMPTY                # no beta >= 0 solves M beta = b
+    PIVOT_LIMIT = _kernel.TRACE_PIVOT_LIMIT    # more pivots than allowed
+    SINGULAR = _kernel.TRACE_SINGULAR          # a (near-)singular basis
+    LOST_FEASIBILITY = _kernel.TRACE_LOST_FEASIBILITY  # a basic value went negative
 
     @property
     def failed(self) -> bool:
         return self.value < 0
+
+
+class SimplexStatus(enum.IntEnum):
+    """How ``dual_simplex`` ended."""
+
+    OPTIMAL = _kernel.SIMPLEX_OPTIMAL
+    INFEASIBLE = _kernel.SIMPLEX_INFEASIBLE    # no dual step exists: G z <= r has no solution
+    GAVE_UP = _kernel.SIMPLEX_GAVE_UP          # near-singular pivot or pivot limit: ask HiGHS
+
+
+class ClipCase(enum.IntEnum):
+    """What ``clip_outer`` did to Y_out."""
+
+    ALONG = _kernel.CLIP_ALONG                 # the line runs along edges: their kind improves
+    TOUCH = _kernel.CLIP_TOUCH                 # the line touches a vertex: a zero-length edge
+    ALL_OUTSIDE = _kernel.CLIP_ALL_OUTSIDE     # every vertex outside (rounding noise): one point
+    CUT = _kernel.CLIP_CUT                     # the usual case: a run of vertices replaced by two
+
+
+class EdgeKind(enum.IntEnum):
+    """The half-plane a Y_out edge lies on (methods/incremental.py); a smaller value is
+    better known."""
+
+    REAL = _kernel.EDGE_REAL         # a tight LP bound: Y touches that edge
+    TOUCHED = _kernel.EDGE_TOUCHED   # a virtual bound far out where Y is unbounded: Y crosses it
+    BOX = _kernel.EDGE_BOX           # the initial far box, not yet replaced by an LP bound
+
+
+class MarginStatus(enum.IntEnum):
+    """How ``margin_simplex`` ended for one wrench."""
+
+    OPTIMAL = _kernel.MARGIN_OPTIMAL
+    UNBOUNDED_BELOW = _kernel.MARGIN_UNBOUNDED_BELOW   # the dual is unbounded: e* = -inf
+    GAVE_UP = _kernel.MARGIN_GAVE_UP                   # pivot limit or a singular basis: HiGHS
+
+
+class StanceCode(enum.IntEnum):
+    """What ``stance_polygon`` answered."""
+
+    POLYGON = _kernel.STANCE_POLYGON   # the polygon's tables are in the buffer
+    EMPTY = _kernel.STANCE_EMPTY       # no CoM allows equilibrium
+    CHAIN = _kernel.STANCE_CHAIN       # a chain without area (segment, point)
+    TRACE = _kernel.STANCE_TRACE       # unbounded or numerical trouble: trace M, L, b in Python
+    NOT_FLAT = _kernel.STANCE_NOT_FLAT  # qf refuses the stance
+
+
+class StanceMode(enum.IntEnum):
+    """What ``stance_polygon`` builds."""
+
+    PP_INNER = _kernel.STANCE_PP_INNER   # pp, inner pyramids
+    PP_OUTER = _kernel.STANCE_PP_OUTER   # pp, outer pyramids (mu / cos(pi / m))
+    QF = _kernel.STANCE_QF               # qf: the hull of the contact points' xy
+
+
+# the members by value: a dict lookup on the hot paths (an Enum call costs ~0.4 us)
+_TRACE_STATUS = {int(member): member for member in TraceStatus}
+_SIMPLEX_STATUS = {int(member): member for member in SimplexStatus}
+_CLIP_CASE = {int(member): member for member in ClipCase}
+_STANCE_CODE = {int(member): member for member in StanceCode}
 
 
 @dataclass(frozen=True)
@@ -86,6 +196,23 @@ def trace(M, L, b, direction=(1.0, 0.0), max_pivots: int = 100_000) -> Trace:
                  np.array(ray), int(pivots), int(passes))
 
 
+def trace_chain(M: np.ndarray, L: np.ndarray, b: np.ndarray,
+                max_pivots: int) -> tuple[TraceStatus, np.ndarray]:
+    """:func:`trace` from the direction (1, 0) on the caller's own arrays, for the hot
+    loops (dynamic.py traces one system per acceleration): no conversion, no copy.
+
+    Args:
+        M (p, n), L (2, n), b (p,): C-contiguous float64 (anything else is refused with a
+            ValueError naming it), as in :func:`trace`.
+        max_pivots: 1..TRACE_MAX_PIVOTS.
+    Returns:
+        (status, vertices (v, 2)): a read-only view of the chain (empty unless CLOSED or
+        OPEN).
+    """
+    status, vertices, _, _, _ = _kernel.trace(M, L, b, 1.0, 0.0, max_pivots)
+    return _TRACE_STATUS[status], np.frombuffer(vertices).reshape(-1, 2)
+
+
 def support_system(stance, friction: np.ndarray, generators: int, offsets: np.ndarray,
                    origin: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                 np.ndarray]:
@@ -133,26 +260,43 @@ def signed_distance(rows: np.ndarray, pieces: np.ndarray, points: np.ndarray,
     return out
 
 
-# --------------------------------------------------------------------------- IPR (_ipr_kernel.c)
-# IPR's LP (9) and its bookkeeping (Section III of the paper). The numpy twins of these
-# functions are in test/ipr_twins.py; test/test_ipr_kernel.py holds them to each other.
-
-class SimplexStatus(enum.IntEnum):
-    """How ``dual_simplex`` ended."""
-
-    OPTIMAL = 0
-    INFEASIBLE = 1       # no dual step exists: G z <= r has no solution
-    GAVE_UP = 2          # near-singular pivot or pivot limit: ask another solver
+def signed_distance_into(rows: np.ndarray, pieces: np.ndarray, points: np.ndarray,
+                         aligned: bool, out: np.ndarray) -> None:
+    """:func:`signed_distance` into ``out`` (n,) on the caller's C-contiguous float64
+    arrays (no conversion: anything else is refused with a ValueError naming it)."""
+    _kernel.signed_distance(rows, pieces, points, aligned, out)
 
 
-class ClipCase(enum.IntEnum):
-    """What ``clip_outer`` did to Y_out."""
+def stance_polygon(points, normals, friction, mass, tangents, gravity, generators: int,
+                   emax: float, mode: StanceMode):
+    """From raw arrays to the exact support polygon in one C call (methods/direct.py
+    reads the answer): ContactSet's checks and messages, the contact frames, pp's system
+    (eqs. 2-3, robust shifts of Section V) and its trace from (1, 0), or qf's hull.
 
-    ALONG = 0            # the line runs along existing edges: their kind improves
-    TOUCH = 1            # the line touches one vertex: a zero-length edge there
-    ALL_OUTSIDE = 2      # every vertex outside (rounding noise): one point is left
-    CUT = 3              # the usual case: a run of vertices replaced by two
+    Args:
+        points, normals (k, 3), friction (scalar or (k,)), tangents ((k, 3) or None):
+            float64 C-contiguous arrays; mass [kg], gravity [m/s^2]: Python floats or
+            ints. Anything else makes the call answer None (the Python path converts).
+        generators: 3..STANCE_MAX_GENERATORS per cone; emax [N] >= 0; mode: StanceMode.
+    Returns:
+        None (take the Python path), or (StanceCode, buffer, k, v, c, pivots): the float64
+        buffer holds the frames, pp's system and the polygon's tables (_stance.c's
+        docstring gives the layout).
+    Raises:
+        ValueError naming the field, with ContactSet's messages.
+    """
+    answer = _kernel.stance_polygon(points, normals, friction, mass, tangents, gravity,
+                                    generators, emax, int(mode))
+    if answer is None:
+        return None
+    code, buffer, k, v, capacity, pivots = answer
+    return _STANCE_CODE[code], buffer, k, v, capacity, pivots
 
+
+# --------------------------------------------------------------------------- IPR
+# IPR's LP (9) (_dual_simplex.c) and its bookkeeping (_ipr_kernel.c), Section III of the
+# paper. The numpy twins of these functions are in test/ipr_twins.py;
+# test/test_ipr_kernel.py holds them to each other.
 
 def _int64(value, name: str) -> np.ndarray:
     try:
@@ -190,6 +334,21 @@ def dual_simplex(G, q, r, row_scale, real_rows: int, basis, inverse, max_pivots:
     return SimplexStatus(status), z, objective, basis, inverse, pivots, bool(on_box)
 
 
+def dual_simplex_into(G: np.ndarray, q: np.ndarray, r: np.ndarray, row_scale: np.ndarray,
+                      real_rows: int, basis: np.ndarray, inverse: np.ndarray, z: np.ndarray,
+                      max_pivots: int) -> tuple[SimplexStatus, float, int, bool]:
+    """:func:`dual_simplex` on the caller's own arrays (solvers/dual_simplex4.py): basis
+    (n,) int64 and inverse (n, n) are pivoted in place, z (n,) receives the last basic
+    point; all C-contiguous (no conversion: anything else is refused by name).
+
+    Returns:
+        (status, objective, pivots, on_box).
+    """
+    status, objective, pivots, on_box = _kernel.dual_simplex(
+        G, q, r, row_scale, real_rows, basis, inverse, z, max_pivots)
+    return _SIMPLEX_STATUS[status], objective, pivots, bool(on_box)
+
+
 def clip_outer(vertices, kinds, normal, offset: float, kind: int, tolerance: float):
     """Y_out intersected with {c : normal . c <= offset} (methods/incremental.py).
 
@@ -213,6 +372,17 @@ def clip_outer(vertices, kinds, normal, offset: float, kind: int, tolerance: flo
     return out_vertices[:count], out_kinds[:count], ClipCase(case)
 
 
+def clip_outer_into(vertices: np.ndarray, kinds: np.ndarray, nx: float, ny: float,
+                    offset: float, kind: int, tolerance: float, out_vertices: np.ndarray,
+                    out_kinds: np.ndarray) -> tuple[int, ClipCase]:
+    """:func:`clip_outer` into the caller's out_vertices (cap, 2) / out_kinds (cap,) int64,
+    cap >= v + 2 (no conversion: C-contiguous arrays of the right dtype, else refused by
+    name). Returns (the new vertex count, the case)."""
+    count, case = _kernel.clip_outer(vertices, kinds, nx, ny, offset, kind, tolerance,
+                                     out_vertices, out_kinds)
+    return count, _CLIP_CASE[case]
+
+
 def chord_region(vertices, kinds, snap: float, slack: float):
     """The chord rule of Section III-B on Y_out and its polygon (methods/ipr.py).
 
@@ -234,6 +404,15 @@ def chord_region(vertices, kinds, snap: float, slack: float):
     return normals[:chords], offsets[:chords], corners[:count] if count > 0 else None
 
 
+def chord_region_into(vertices: np.ndarray, kinds: np.ndarray, snap: float, slack: float,
+                      normals: np.ndarray, offsets: np.ndarray,
+                      corners: np.ndarray) -> tuple[int, int]:
+    """:func:`chord_region` into the caller's normals (v, 2), offsets (v,), corners (v, 2)
+    (no conversion). Returns (chords, corner count: 0 below 3 chords, -1 when the
+    consecutive intersections are not the polygon)."""
+    return _kernel.chord_region(vertices, kinds, snap, slack, normals, offsets, corners)
+
+
 def beyond_bounds(normals, offsets, points, tolerance: float) -> np.ndarray:
     """(n,) bool: point i has normals[k] . points[i] - offsets[k] > tolerance for some k.
 
@@ -244,3 +423,74 @@ def beyond_bounds(normals, offsets, points, tolerance: float) -> np.ndarray:
     out = np.empty(points.shape[0] if points.ndim else 0, dtype=bool)
     _kernel.beyond_bounds(normals, offsets, points, float(tolerance), out)
     return out
+
+
+def beyond_bounds_into(normals: np.ndarray, offsets: np.ndarray, points: np.ndarray,
+                       tolerance: float, out: np.ndarray) -> int:
+    """:func:`beyond_bounds` into the caller's out (n,) bool (no conversion). Returns how
+    many points are beyond."""
+    return _kernel.beyond_bounds(normals, offsets, points, tolerance, out)
+
+
+def settle(distance, normals, offsets, points,
+           tolerance: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The verdicts of the CoMs that need no LP in the incremental methods (IP, IPR).
+
+    Args:
+        distance: (n,) signed distance [m] of each point to Y_in (-inf while Y_in is
+            empty, +inf for the whole plane; NaN refused).
+        normals (k, 2), offsets (k,) [m]: the tight bounds of Y_out; points (n, 2) [m].
+        tolerance [m] >= 0.
+    Returns:
+        (equilibrium (n,) bool, margin (n,) [m], undecided (n,) bool): distance >=
+        -tolerance: in Y_in, equilibrium, margin max(distance, 0); else beyond a tight
+        bound by more than tolerance: not in equilibrium, margin min(distance, 0); else
+        undecided, margin = distance.
+    """
+    distance, points = _float64(distance, "distance"), _float64(points, "points")
+    normals, offsets = _float64(normals, "normals"), _float64(offsets, "offsets")
+    n = distance.shape[0] if distance.ndim else 0
+    equilibrium, margin = np.empty(n, dtype=bool), np.empty(n)
+    undecided = np.empty(n, dtype=bool)
+    _kernel.settle(distance, normals, offsets, points, float(tolerance), equilibrium, margin,
+                   undecided)
+    return equilibrium, margin, undecided
+
+
+def settle_into(distance: np.ndarray, normals: np.ndarray, offsets: np.ndarray,
+                points: np.ndarray, tolerance: float, equilibrium: np.ndarray,
+                margin: np.ndarray, undecided: np.ndarray) -> int:
+    """:func:`settle` into the caller's equilibrium (n,) bool, margin (n,), undecided (n,)
+    bool (no conversion: C-contiguous arrays, else refused by name). Returns how many are
+    undecided."""
+    return _kernel.settle(distance, normals, offsets, points, tolerance, equilibrium, margin,
+                          undecided)
+
+
+# --------------------------------------------------------------------------- force margin
+def margin_simplex(rows: np.ndarray, shift: np.ndarray, wrenches: np.ndarray,
+                   basis: np.ndarray, inverse: np.ndarray, margins: np.ndarray,
+                   status: np.ndarray, max_pivots: int, cache_bases: np.ndarray,
+                   cache_inverses: np.ndarray, cache_count: np.ndarray) -> int:
+    """The force-margin LP of each wrench by warm primal simplex pivots on its dual
+    (_margin_kernel.c writes the LP out; forces.ForceMarginLP holds the arrays).
+
+    Args:
+        rows: (M, 6) the generators' wrenches g_j / W; shift: (6,) u = A l^1 / W;
+        wrenches: (n, 6) the Newton-Euler wrenches / W.
+        basis: (5,) int64 row indices, inverse: (6, 6) = [u; rows[basis]]^-1, updated in
+            place (the next call's warm start).
+        margins: (n,) receives e* where status is MarginStatus.OPTIMAL; status: (n,) int64
+            receives a MarginStatus per wrench.
+        max_pivots: 0..MARGIN_MAX_PIVOTS per wrench.
+        cache_bases (C, 5) int64, cache_inverses (C, 36), cache_count (1,) int64: optimal
+            bases seen so far (updated in place).
+        All C-contiguous of those dtypes (no conversion: anything else is refused by name).
+    Returns:
+        the pivots spent.
+    Raises:
+        ValueError naming the argument, also for a basis out of range, repeated or
+        singular.
+    """
+    return _kernel.margin_simplex(rows, shift, wrenches, basis, inverse, margins, status,
+                                  max_pivots, cache_bases, cache_inverses, cache_count)

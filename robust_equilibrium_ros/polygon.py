@@ -17,11 +17,12 @@ from . import kernel
 #: Points within this distance [m] of the boundary count as inside.
 BOUNDARY_TOLERANCE = 1e-9
 #: Edges shorter than this [m] are rounding-level duplicates (e.g. two LP maximizers).
-MIN_EDGE_LENGTH = 1e-10
+#: (The C polygon assembly's value, read from the kernel, as MIN_TURN.)
+MIN_EDGE_LENGTH = kernel.MIN_EDGE_LENGTH
 #: A vertex whose two edges turn by less than this [rad] is a point on one straight edge
 #: (the tracer can stop on one where two columns give nearly the same edge); dropping it
 #: moves the boundary by at most the edge's length times this angle.
-MIN_TURN = 1e-9
+MIN_TURN = kernel.MIN_TURN
 _NO_ROWS = np.zeros((0, 2))
 
 
@@ -152,7 +153,8 @@ class SupportPolygon:
 
     # ------------------------------------------------------------------ queries
     #: ``distance_tables()`` region codes of the C kernel
-    REGION, EMPTY, WHOLE_PLANE = 0, 1, 2
+    REGION, EMPTY = kernel.REGION_POLYGON, kernel.REGION_EMPTY
+    WHOLE_PLANE = kernel.REGION_WHOLE_PLANE
 
     def distance_tables(self) -> tuple[np.ndarray, np.ndarray, bool, int]:
         """What the C kernel measures distances with: (rows (e, 3) of (a_x, a_y, -b),

@@ -38,8 +38,9 @@ from .polygon import SupportPolygon
 from .wrench import WrenchModel, check_emax_against_weight, moment_origin
 
 #: Bound on the simplex pivots of one trace: generous (a trace took at most ~0.2 pivots per
-#: column, measured on 3..256 generators), finite so that a numerical cycle ends.
-PIVOTS_PER_COLUMN = 4
+#: column, measured on 3..256 generators), finite so that a numerical cycle ends. (The C
+#: set-up's bound, read from the kernel, as MAX_VERTEX_DISTANCE.)
+PIVOTS_PER_COLUMN = kernel.PIVOTS_PER_COLUMN
 #: Start directions [rad] tried in turn when a trace fails numerically: every start traces
 #: the same boundary, and a cycle of pivots depends on where the sweep meets a tie.
 START_ANGLES = (0.0, 1.9, 3.7, 5.3)
@@ -48,7 +49,7 @@ MAX_DIRECTION_SEARCH = 32
 #: [m] A traced vertex this far from the stance means a pivot too small to tell from a
 #: ray (grasp-like stances at ~1000 generators per cone put one at 1.3e5 m where the region
 #: is unbounded): such a trace is refused rather than answered.
-MAX_VERTEX_DISTANCE = 1e4
+MAX_VERTEX_DISTANCE = kernel.MAX_VERTEX_DISTANCE
 #: Rays closer than this [rad] to a half-turn apart count as a line of the region: a
 #: wedge that open is a half-plane to 1e-6 m at 1 m from its apex.
 _LINE_TOLERANCE = 1e-6

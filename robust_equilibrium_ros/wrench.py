@@ -20,15 +20,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import kernel
 from .cones import INNER, cone_generators, robust_force_offsets
 from .contacts import ContactSet
 from .vectors import cross
 
-_ORIGIN_GRID = 8.0  # [m], a power of two
+_ORIGIN_GRID = kernel.ORIGIN_GRID  # [m], a power of two (8; the C set-up's too)
 #: emax beyond this many weights is refused: d - A l would cancel terms ~emax |p| down to
 #: ~W, losing every digit (emax = 1e300 N ended in HiGHS status "Empty" instead of an
 #: answer). Any emax above ~W already empties flat stances; 1e6 W is far past useful.
-MAX_EMAX_PER_WEIGHT = 1e6
+#: (The C set-up's bound, read from the kernel.)
+MAX_EMAX_PER_WEIGHT = kernel.MAX_EMAX_PER_WEIGHT
 
 
 def check_emax_against_weight(emax: float, weight: float) -> None:

@@ -1,4 +1,4 @@
-"""From raw arrays to a pp or qf model in one C call (``stance_polygon`` of _stance.c).
+"""From raw arrays to a pp or qf model in one C call (``kernel.stance_polygon``, _stance.c).
 
 ``build_model(ContactSet(points, normals, ...), "pp")`` checks the stance in numpy, builds
 pp's system (eqs. 2-3), traces it and assembles the polygon in Python: ~100 us, of which
@@ -19,9 +19,9 @@ import time
 
 import numpy as np
 
-from .. import _kernel
 from ..cones import INNER, OUTER, force_error_bound, generator_count
 from ..contacts import STANDARD_GRAVITY, ContactSet
+from ..kernel import STANCE_MAX_GENERATORS, StanceCode, StanceMode, stance_polygon
 from ..polygon import SupportPolygon
 from ..tracing import SupportSystem, trace_system
 from . import build_model
@@ -29,10 +29,10 @@ from .base import EquilibriumModel
 from .pp import PPModel
 from .qf import QFModel
 
-_POLYGON, _EMPTY, _CHAIN, _TRACE, _NOT_FLAT = range(5)
 #: the C call's bound on generators per cone (more goes the general way)
-MAX_GENERATORS = 100_000
-_MODES = {("pp", INNER): 0, ("pp", OUTER): 1, ("qf", INNER): 2, ("qf", OUTER): 2}
+MAX_GENERATORS = STANCE_MAX_GENERATORS
+_MODES = {("pp", INNER): StanceMode.PP_INNER, ("pp", OUTER): StanceMode.PP_OUTER,
+          ("qf", INNER): StanceMode.QF, ("qf", OUTER): StanceMode.QF}
 
 
 def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangents=None,
@@ -50,7 +50,7 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
     """
     started = time.perf_counter()
     mode = _MODES.get((method, linearization))
-    fast = mode is not None and not (mode == 2 and emax != 0.0)
+    fast = mode is not None and not (mode == StanceMode.QF and emax != 0.0)
     count = generators
     if fast and not (type(generators) is int and 3 <= generators <= MAX_GENERATORS
                      and type(emax) is float and 0.0 <= emax < float("inf")):
@@ -60,8 +60,8 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
         except ValueError:
             fast = False                # the general path raises, in its own order
         fast = fast and count <= MAX_GENERATORS
-    answer = _kernel.stance_polygon(points, normals, friction, mass, tangents, gravity,
-                                    count, emax, mode) if fast else None
+    answer = stance_polygon(points, normals, friction, mass, tangents, gravity, count, emax,
+                            mode) if fast else None
     if answer is None:
         stance = ContactSet(points, normals, friction=friction, mass=mass, tangents=tangents,
                             gravity=gravity)
@@ -71,10 +71,10 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
     frames = values[:12 * k].reshape(4, k, 3)
     stance = ContactSet._checked(frames[0], frames[1], values[12 * k:13 * k], float(mass),
                                  frames[2], frames[3], float(gravity))
-    base = 13 * k + (0 if mode == 2 else 6 * k * count + 6)
-    if code == _NOT_FLAT:
+    base = 13 * k + (0 if mode == StanceMode.QF else 6 * k * count + 6)
+    if code == StanceCode.NOT_FLAT:
         return build_model(stance, "qf", count, emax)      # raises the qf error
-    if code == _TRACE:
+    if code == StanceCode.TRACE:
         n = k * count
         system = values[13 * k:base]
         traced = trace_system(SupportSystem(system[:4 * n].reshape(4, n),
@@ -84,7 +84,7 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
         polygon, pivots, traces = traced.polygon, pivots + traced.pivots, traced.traces + 1
     else:
         polygon, traces = _polygon(code, values, base, v, capacity), 1
-    if mode == 2:
+    if mode == StanceMode.QF:
         return QFModel._around(stance, count, emax, linearization, polygon, started)
     model = PPModel._around(stance, count, emax, linearization, polygon, started,
                             projection="trace", tolerance=1e-3, certified=None)
@@ -95,10 +95,10 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
 
 
 def _polygon(code: int, values: np.ndarray, base: int, v: int, capacity: int):
-    if code == _EMPTY:
+    if code == StanceCode.EMPTY:
         return SupportPolygon.empty_region()
     chain = values[base:base + 2 * v].reshape(v, 2)
-    if code == _CHAIN:
+    if code == StanceCode.CHAIN:
         return SupportPolygon.from_chain(chain)
     start = base + 2 * capacity
     vertices = values[start:start + 2 * v].reshape(v, 2)

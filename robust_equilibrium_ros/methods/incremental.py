@@ -22,8 +22,9 @@ from typing import Callable, NamedTuple
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from .. import _kernel
 from ..errors import EquilibriumError
+from ..kernel import (EdgeKind, beyond_bounds_into, clip_outer_into, settle_into,
+                      signed_distance_into)
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..solvers import LinearProgram, LPStatus
 from ..wrench import WrenchModel
@@ -35,14 +36,6 @@ from .pp import PPModel
 MAX_REFINEMENTS_PER_COM = 12
 #: How many CoMs settled by LP (5) are remembered, so a repeated query costs no LP.
 MAX_REMEMBERED_COMS = 4096
-
-
-class EdgeKind(enum.IntEnum):
-    """The half-plane a Y_out edge lies on; a smaller value is better known."""
-
-    REAL = 0       # a tight LP bound: Y touches that edge
-    TOUCHED = 1    # a virtual bound far out where Y is unbounded: Y still crosses it
-    BOX = 2        # the initial far box, not yet replaced by an LP bound
 
 
 class BoundStatus(enum.Enum):
@@ -219,9 +212,9 @@ class OuterApproximation:
         # maximizer on the far box), passes through a vertex (kept as a zero-length
         # edge), leaves every vertex outside (only rounding noise can do this: one point
         # remains) or cuts a run of vertices off (the usual case)
-        count, _ = _kernel.clip_outer(vertices, kinds, float(normal[0]), float(normal[1]),
-                                      float(offset), kind, self.tolerance, out_vertices,
-                                      out_kinds)
+        count, _ = clip_outer_into(vertices, kinds, float(normal[0]), float(normal[1]),
+                                   float(offset), kind, self.tolerance, out_vertices,
+                                   out_kinds)
         self.vertices, self.kinds = out_vertices[:count], out_kinds[:count]
 
     def edges_of(self, kind: EdgeKind) -> np.ndarray:
@@ -252,8 +245,8 @@ class OuterApproximation:
         """(n,) bool: beyond some tight LP bound, hence certainly not in Y."""
         out = np.zeros(xy.shape[0], dtype=bool)
         if self.real_offsets.size:
-            _kernel.beyond_bounds(self.real_normals, self.real_offsets, xy,
-                                  BOUNDARY_TOLERANCE, out)
+            beyond_bounds_into(self.real_normals, self.real_offsets, xy, BOUNDARY_TOLERANCE,
+                               out)
         return out
 
 
@@ -414,8 +407,8 @@ class IncrementalModel(EquilibriumModel):
         undecided = np.empty(n, dtype=bool)
         # the arrays are this model's own C-contiguous float64 ones (xy from com_xy);
         # the C function checks them again
-        if not _kernel.settle(distance, self.outer.real_normals, self.outer.real_offsets, xy,
-                              BOUNDARY_TOLERANCE, equilibrium, margin, undecided):
+        if not settle_into(distance, self.outer.real_normals, self.outer.real_offsets, xy,
+                           BOUNDARY_TOLERANCE, equilibrium, margin, undecided):
             return CheckResult(equilibrium, margin)
         for index in np.flatnonzero(undecided):
             # earlier refinements may have decided this one already
@@ -436,7 +429,7 @@ class IncrementalModel(EquilibriumModel):
         if code != SupportPolygon.REGION:
             return inner.signed_distance(xy)
         distance = np.empty(xy.shape[0])
-        _kernel.signed_distance(rows, pieces, xy, aligned, distance)
+        signed_distance_into(rows, pieces, xy, aligned, distance)
         return distance
 
     @staticmethod

@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import _kernel
 from ..errors import EquilibriumError
 from ..halfplane_sweep import intersect_sorted_halfplanes
+from ..kernel import chord_region_into
 from ..polygon import SupportPolygon
 from ..solvers import LPStatus
 from ..solvers.dual_simplex4 import WarmDualSimplex
@@ -117,8 +117,8 @@ class IPRModel(IncrementalModel):
         vertices, kinds = self.outer.vertices, self.outer.kinds
         v = vertices.shape[0]
         normals, offsets, corners = np.empty((v, 2)), np.empty(v), np.empty((v, 2))
-        chords, count = _kernel.chord_region(vertices, kinds, 1e-7 * self._scale,
-                                             1e-9 * self._scale, normals, offsets, corners)
+        chords, count = chord_region_into(vertices, kinds, 1e-7 * self._scale,
+                                          1e-9 * self._scale, normals, offsets, corners)
         return normals[:chords], offsets[:chords], corners[:count] if count > 0 else None
 
     def _chord_polygon(self, normals: np.ndarray, offsets: np.ndarray,

@@ -12,15 +12,14 @@ At an optimum, a box row with a positive multiplier means that the true LP is un
 (confirmed by HiGHS). HiGHS also takes over whenever the pivoting runs into trouble
 (iteration limit, a singular basis), so no answer rests on this solver alone.
 
-The pivots run in C (``dual_simplex`` of _ipr_kernel.c, ~2 us per solve against ~100 us in
+The pivots run in C (``dual_simplex`` of _dual_simplex.c, ~2 us per solve against ~100 us in
 numpy); test/ipr_twins.py keeps the numpy pivots as its twin.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .. import _kernel
-from ..kernel import SimplexStatus
+from ..kernel import SimplexStatus, dual_simplex_into
 from .problem import LinearProgram
 from .solution import LPSolution, LPStatus
 
@@ -58,7 +57,7 @@ class WarmDualSimplex:
         ``objective`` is the maximum q . z* (not its negative). ``hint``: a unit vector
         saying which earlier problem this one resembles (largest dot product wins); that
         problem's optimal basis is the warm start. The pivots run in C
-        (``dual_simplex`` of _ipr_kernel.c; its numpy twin is test/ipr_twins.py).
+        (``dual_simplex`` of _dual_simplex.c; its numpy twin is test/ipr_twins.py).
         """
         r = np.concatenate([np.asarray(r, dtype=float), self._box_r])
         basis, inverse = self._start
@@ -90,15 +89,15 @@ class WarmDualSimplex:
         basis, inverse = basis.copy(), inverse.copy()         # pivoted in place
         z = np.empty(self._n)
         # the solver's own C-contiguous float64 / int64 arrays: the C function checks
-        # them again (shapes, finiteness, row indices), kernel.dual_simplex documents it
-        status, objective, pivots, on_box = _kernel.dual_simplex(
+        # them again (shapes, finiteness, row indices)
+        status, objective, pivots, on_box = dual_simplex_into(
             self.G, self.q, r, self._row_scale, self._m, basis, inverse, z, MAX_PIVOTS)
         self.pivots += pivots
         if status == SimplexStatus.GAVE_UP:
             return None
         if status == SimplexStatus.INFEASIBLE:
             return LPSolution(LPStatus.INFEASIBLE), basis, inverse, False
-        return LPSolution(LPStatus.OPTIMAL, z, objective), basis, inverse, bool(on_box)
+        return LPSolution(LPStatus.OPTIMAL, z, objective), basis, inverse, on_box
 
     def _solve_with_highs(self, r: np.ndarray) -> LPSolution:
         self.fallbacks += 1
