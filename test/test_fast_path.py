@@ -7,7 +7,9 @@ Specs:
   from the core's ``model.check`` (cdr.encode_result_cloud);
 - the engine takes the one-call path for those models and counts what it answered;
 - the raw C writer (ros/_result_writer.c) refuses poses that do not fit in the message
-  and bad arguments.
+  and bad arguments;
+- the layout the writer exports is the one cdr.py decodes (field offsets, point step) and
+  its invalid-CoM status is the engine's.
 """
 from __future__ import annotations
 
@@ -125,3 +127,21 @@ def test_the_raw_writer_refuses_poses_outside_the_message():
     with pytest.raises(TypeError):
         _result_writer.answer_query("not bytes", *args[1:])
     assert _result_writer.answer_query(*args)[1] == 0
+
+
+def test_the_writer_layout_is_the_one_the_codec_and_the_engine_use():
+    from robust_equilibrium_ros.ros.engine import Status
+
+    assert _result_writer.STATUS_INVALID_COM == Status.INVALID_COM
+    assert cdr.RESULT_DTYPE.itemsize == _result_writer.POINT_STEP == 48
+    for name, offset in _result_writer.FIELD_OFFSETS.items():
+        assert cdr.RESULT_DTYPE.fields[name][1] == offset
+    # a written point read back by name through the codec's dtype
+    model = build_model(ContactSet(*biped_stance()[:2]), "pp", 8)
+    coms = np.array([[0.0, 0.0, 0.9], [np.nan, 0.0, 0.9]])
+    points = cdr.decode_result_cloud(one_call(model, cdr.encode_pose_array(
+        cdr.Header(1, 2, "world"), coms), (7, 9))).points
+    assert list(points["status"]) == [0, Status.INVALID_COM]
+    assert list(points["stance_sec"]) == [7, 7] and list(points["stance_nanosec"]) == [9, 9]
+    assert points["equilibrium"][0] == 1 and np.isnan(points["margin"][1])
+    np.testing.assert_array_equal(points["x"][:1], [0.0])

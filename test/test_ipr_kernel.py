@@ -251,10 +251,24 @@ def test_dual_simplex_on_hostile_values_never_crashes(seed):
     assert result[0] in tuple(kernel.SimplexStatus)
     if result[0] == kernel.SimplexStatus.OPTIMAL:
         assert np.isfinite(result[2]) and np.isfinite(result[1]).all()
-    solution = solver.solve(r[:G.shape[0]])
-    assert isinstance(solution.status, LPStatus)
+    # the solver takes the kernel's answer where it decided (the same start, the same
+    # pivots), and HiGHS's where it gave up or a box row is tight (HiGHS may then answer
+    # ERROR: it refuses coefficients beyond 1e20)
+    m = G.shape[0]
+    solution = solver.solve(r[:m])
+    status, z, _, _, _, _, on_box = result
+    if status == kernel.SimplexStatus.INFEASIBLE:
+        assert solution.status is LPStatus.INFEASIBLE
+    elif status == kernel.SimplexStatus.OPTIMAL and not on_box:
+        assert solution.status is LPStatus.OPTIMAL
+        np.testing.assert_array_equal(solution.x, z)
     if solution.status is LPStatus.OPTIMAL:
+        # an optimum is a point of G x <= r (to the kernel's scaled feasibility
+        # tolerance) whose objective is q . x
         assert np.isfinite(solution.objective) and np.isfinite(solution.x).all()
+        slack = (r[:m] - G @ solution.x) / solver._row_scale[:m]
+        assert slack.min() >= -1e-8 * max(1.0, np.abs(r[:m]).max())
+        assert solution.objective == pytest.approx(float(q @ solution.x), rel=1e-9)
 
 
 def _clip_arguments():

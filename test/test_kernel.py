@@ -7,9 +7,16 @@ Specs:
 - random and hostile arrays (huge values, zero columns, all-equal columns) give a status
   or an error, never a crash;
 - trace(): a hand-made system (a square) and a random one against scipy's LP;
-- signed_distance(): against a brute-force numpy distance on random convex polygons.
+- signed_distance(): against a brute-force numpy distance on random convex polygons;
+- kernel.py is the package's one way into C: no other package module imports _kernel;
+- the kernel's calls run in parallel threads (the GIL let go around the tracer and the
+  distance loop) and answer exactly as one after the other.
 """
 from __future__ import annotations
+
+import ast
+import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -228,8 +235,11 @@ def test_raw_distance_refuses_bad_arrays():
 
 @pytest.mark.parametrize("seed", range(20))
 def test_random_hostile_systems_never_crash(seed):
-    """Random shapes and magnitudes (1e-300 .. 1e300, zero and repeated columns): each
-    call returns a status or raises ValueError; finite vertices when it succeeds."""
+    """Random shapes and magnitudes (1e-300 .. 1e300, zero and repeated columns), every
+    argument valid: the raw call returns (never raises) one of the statuses the C module
+    exports, finite vertices only for a chain (none for EMPTY or a failure), at most
+    max_pivots pivots; the wrapper returns the same trace."""
+    known = {int(status) for status in TraceStatus}
     rng = np.random.default_rng(seed)
     for _ in range(20):
         p, n = int(rng.integers(1, 7)), int(rng.integers(1, 30))
@@ -241,12 +251,18 @@ def test_random_hostile_systems_never_crash(seed):
             M[:] = M[:, :1]
         L = rng.standard_normal((2, n)) * 10.0 ** rng.integers(-10, 10)
         b = rng.standard_normal(p) * scale
-        try:
-            trace = kernel.trace(M, L, b, rng.standard_normal(2), max_pivots=2000)
-        except ValueError:
-            continue
-        assert isinstance(trace.status, TraceStatus)
-        assert np.all(np.isfinite(trace.vertices))
+        direction = rng.standard_normal(2)
+        status, raw, ray, pivots, _ = _kernel.trace(M, L, b, float(direction[0]),
+                                                    float(direction[1]), 2000)
+        assert status in known
+        vertices = np.frombuffer(raw).reshape(-1, 2)
+        assert np.all(np.isfinite(vertices)) and np.all(np.isfinite(ray))
+        if status == TraceStatus.EMPTY or status < 0:
+            assert vertices.shape[0] == 0
+        assert 0 <= pivots <= 2000
+        wrapped = kernel.trace(M, L, b, direction, max_pivots=2000)
+        assert wrapped.status == status
+        np.testing.assert_array_equal(wrapped.vertices, vertices)
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -289,3 +305,54 @@ def test_the_c_support_system_refuses_bad_arrays():
     frozen.setflags(write=False)
     with pytest.raises(ValueError):
         _kernel.support_system(*good[:9], frozen, *good[10:])
+
+
+def test_kernel_py_is_the_only_module_that_imports_the_c_extension():
+    package = Path(kernel.__file__).parent
+    importers = []
+    for path in sorted(package.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            names = []
+            if isinstance(node, ast.ImportFrom):
+                names = [node.module or ""] + [alias.name for alias in node.names]
+            elif isinstance(node, ast.Import):
+                names = [alias.name for alias in node.names]
+            if any(name.split(".")[-1] == "_kernel" for name in names):
+                importers.append(str(path.relative_to(package)))
+    assert importers == ["kernel.py"]
+
+
+def test_parallel_threads_get_the_answers_of_one_call_after_the_other():
+    rng = np.random.default_rng(42)
+    hull = ConvexHull(rng.standard_normal((40, 2)))
+    vertices = hull.points[hull.vertices]
+    edges = np.roll(vertices, -1, axis=0) - vertices
+    lengths = np.hypot(edges[:, 0], edges[:, 1])
+    units = edges / lengths[:, None]
+    normals = np.column_stack([units[:, 1], -units[:, 0]])
+    rows = np.column_stack([normals, -np.einsum("ij,ij->i", normals, vertices)])
+    pieces = np.column_stack([vertices, units, np.zeros(len(lengths)), lengths])
+    points = rng.uniform(-3.0, 3.0, (20_000, 2))      # enough work to let the GIL go
+    systems = [(rng.uniform(0.1, 1.0, (4, 64)), rng.standard_normal((2, 64)),
+                rng.uniform(0.5, 1.0, 4)) for _ in range(8)]
+
+    def work():
+        distances = kernel.signed_distance(rows, pieces, points, True)
+        traces = [kernel.trace(M, L, b) for M, L, b in systems]
+        return distances, [(t.status, t.vertices.tobytes(), t.pivots) for t in traces]
+
+    alone = work()
+    answers = [None] * 4
+
+    def run(index):
+        answers[index] = [work() for _ in range(3)]
+
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    for runs in answers:
+        for distances, traces in runs:
+            np.testing.assert_array_equal(distances, alone[0])
+            assert traces == alone[1]
