@@ -17,16 +17,8 @@ from typing import Callable, NamedTuple
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from .. import _kernel
+from ..kernel import EdgeKind, beyond_bounds_into, clip_outer_into
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
-
-
-class EdgeKind(enum.IntEnum):
-    """The half-plane a Y_out edge lies on; a smaller value is better known."""
-
-    REAL = 0       # a tight LP bound: Y touches that edge
-    TOUCHED = 1    # a virtual bound far out where Y is unbounded: Y still crosses it
-    BOX = 2        # the initial far box, not yet replaced by an LP bound
 
 
 class BoundStatus(enum.Enum):
@@ -140,9 +132,9 @@ class OuterApproximation:
         # maximizer on the far box), passes through a vertex (kept as a zero-length
         # edge), leaves every vertex outside (only rounding noise can do this: one point
         # remains) or cuts a run of vertices off (the usual case)
-        count, _ = _kernel.clip_outer(vertices, kinds, float(normal[0]), float(normal[1]),
-                                      float(offset), kind, self.tolerance, out_vertices,
-                                      out_kinds)
+        count, _ = clip_outer_into(vertices, kinds, float(normal[0]), float(normal[1]),
+                                   float(offset), kind, self.tolerance, out_vertices,
+                                   out_kinds)
         self.vertices, self.kinds = out_vertices[:count], out_kinds[:count]
 
     def edges_of(self, kind: EdgeKind) -> np.ndarray:
@@ -173,6 +165,6 @@ class OuterApproximation:
         """(n,) bool: beyond some tight LP bound, hence certainly not in Y."""
         out = np.zeros(xy.shape[0], dtype=bool)
         if self.real_offsets.size:
-            _kernel.beyond_bounds(self.real_normals, self.real_offsets, xy,
-                                  BOUNDARY_TOLERANCE, out)
+            beyond_bounds_into(self.real_normals, self.real_offsets, xy, BOUNDARY_TOLERANCE,
+                               out)
         return out

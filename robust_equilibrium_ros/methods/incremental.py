@@ -14,11 +14,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from .. import _kernel
+from ..kernel import EdgeKind, settle_into, signed_distance_into
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..tracing import trace_stance
-from .approximations import (Bound, BoundStatus, EdgeKind, InnerRegion, OuterApproximation,
-                             hull_polygon)
+from .approximations import Bound, BoundStatus, InnerRegion, OuterApproximation, hull_polygon
 from .base import CONSERVATIVE, CheckResult, EquilibriumModel
 from .lp import FeasibilityLP
 
@@ -198,8 +197,8 @@ class IncrementalModel(EquilibriumModel):
         undecided = np.empty(n, dtype=bool)
         # the arrays are this model's own C-contiguous float64 ones (xy from com_xy);
         # the C function checks them again
-        if not _kernel.settle(distance, self.outer.real_normals, self.outer.real_offsets, xy,
-                              BOUNDARY_TOLERANCE, equilibrium, margin, undecided):
+        if not settle_into(distance, self.outer.real_normals, self.outer.real_offsets, xy,
+                           BOUNDARY_TOLERANCE, equilibrium, margin, undecided):
             return CheckResult(equilibrium, margin)
         for index in np.flatnonzero(undecided):
             # earlier refinements may have decided this one already
@@ -220,7 +219,7 @@ class IncrementalModel(EquilibriumModel):
         if code != SupportPolygon.REGION:
             return inner.signed_distance(xy)
         distance = np.empty(xy.shape[0])
-        _kernel.signed_distance(rows, pieces, xy, aligned, distance)
+        signed_distance_into(rows, pieces, xy, aligned, distance)
         return distance
 
     @staticmethod
