@@ -1,10 +1,10 @@
-"""The node's engine without DDS: bytes in, bytes out, never an exception.
+"""The node's engine without DDS: bytes in, bytes out, against the core.
 
-A bounded, seeded fuzz of both callbacks with mutated and random bytes; after it the
-engine still answers a valid query on the last valid stance exactly like the core.
+Statuses before and after a stance, a refused qf stance, what the log says, the
+report_force_margin field and the force arrows. The fuzz of both callbacks (mutated and
+random bytes, the engine answering like the core afterwards) is test_ros_fuzz.py's.
 """
 import numpy as np
-import pytest
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import PointCloud2
 
@@ -37,50 +37,6 @@ def answer(e: EquilibriumEngine, data: bytes) -> cdr.ResultCloud:
     cloud = deserialize_message(result, PointCloud2)  # valid for rclpy too
     assert cloud.width == cdr.decode_result_cloud(result).points.shape[0]
     return cdr.decode_result_cloud(result)
-
-
-def mutations(rng, base: bytes, count: int):
-    for _ in range(count):
-        data = bytearray(base)
-        choice = rng.integers(0, 4)
-        if choice == 0:
-            for index in rng.integers(0, len(data), rng.integers(1, 8)):
-                data[index] = int(rng.integers(0, 256))
-        elif choice == 1:
-            data = data[:rng.integers(0, len(data))]
-        elif choice == 2:
-            data = bytes(rng.integers(0, 256, rng.integers(0, 200), dtype=np.uint8))
-        else:  # plausible header, random body
-            data = data[:28] + bytes(rng.integers(0, 256, rng.integers(0, 300), dtype=np.uint8))
-        yield bytes(data)
-
-
-def test_fuzzed_callbacks_never_raise_and_the_engine_recovers():
-    rng = np.random.default_rng(2024)
-    e = engine()
-    good_stance, good_query = stance_bytes(step_length=0.1), query_bytes()
-    for data in mutations(rng, good_stance, 400):
-        e.on_contacts(data)
-        e.on_query(good_query)  # whatever the stance became, a query gets an answer
-    replies = 0
-    for data in mutations(rng, good_query, 400):
-        result = e.on_query(data)
-        if result is None:      # no reply only to bytes that are no PoseArray
-            with pytest.raises(cdr.CdrError):
-                cdr.decode_pose_array(data)
-            continue
-        replies += 1
-        query, cloud = cdr.decode_pose_array(data), cdr.decode_result_cloud(result)
-        assert cloud.header == query.header
-        assert cloud.points.shape[0] == query.poses.shape[0]   # one point per CoM
-    assert replies > 0
-    e.on_contacts(good_stance)
-    points, normals, tangents = biped_stance(step_length=0.1)
-    expected = build_model(ContactSet(points, normals, tangents=tangents),
-                           method=DEFAULT_METHOD).check(COMS)
-    cloud = answer(e, good_query)
-    assert (cloud.points["status"] == Status.ANSWERED).all()
-    np.testing.assert_array_equal(cloud.points["equilibrium"].astype(bool), expected.equilibrium)
 
 
 def test_statuses_before_and_after_a_stance():

@@ -10,6 +10,7 @@ stance + query gets the core's answer every 500 messages (cached models not corr
 import pytest
 
 import fuzzing
+from ros_fixtures import DEFAULT_METHOD
 
 
 @pytest.mark.parametrize("seed, messages", [(1, 2500), (3, 1500)])
@@ -26,8 +27,12 @@ def test_fuzzed_callbacks_keep_the_contract(seed, messages):
     assert counts.get("parameter change", 0) > 0
 
 
-def test_every_byte_mutation_of_real_messages_is_survived():
-    """Each byte-level mutation kind on a stance and on a query, 40 times each."""
+@pytest.mark.parametrize("method", ["ipr", DEFAULT_METHOD])
+def test_every_byte_mutation_of_real_messages_is_survived(method):
+    """Each byte-level mutation kind on a stance and on a query, 40 times each: an
+    undecodable stance leaves the model as it was, a good query is answered whatever the
+    stance became, a query gets a result exactly when it decodes (its header, one point
+    per CoM), and the good stance then gets the core's answer."""
     import numpy as np
 
     from robust_equilibrium_ros.ros import cdr
@@ -37,7 +42,7 @@ def test_every_byte_mutation_of_real_messages_is_survived():
 
     rng = np.random.default_rng(17)
     stance = biped_stance(step_length=0.1)
-    engine = Engine()
+    engine = Engine(method=method)
     good_stance = cdr.encode_pose_array(cdr.Header(1, 0, "world"), contact_poses(*stance))
     good_query = cdr.encode_pose_array(cdr.Header(0, 3, "world"), PROBES)
     for how in fuzzing.BYTE_MUTATIONS:
@@ -49,8 +54,13 @@ def test_every_byte_mutation_of_real_messages_is_survived():
             engine.on_contacts(data)
             if view is None:
                 assert engine.stance.model is model
+            assert engine.on_query(good_query) is not None
             query = fuzzing.mutate(rng, good_query, how)
-            result = engine.on_query(query)
-            assert (result is None) == (fuzzing._decodes(query) is None)
+            result, decoded = engine.on_query(query), fuzzing._decodes(query)
+            assert (result is None) == (decoded is None)
+            if result is not None:
+                cloud = cdr.decode_result_cloud(result)
+                assert cloud.header == decoded.header
+                assert cloud.points.shape[0] == decoded.poses.shape[0]
     engine.on_contacts(good_stance)
-    assert_core_answer(ask(engine, PROBES), stance, PROBES)
+    assert_core_answer(ask(engine, PROBES), stance, PROBES, method)
