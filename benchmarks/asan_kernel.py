@@ -5,8 +5,9 @@
     (bench_pp.py --asan runs it too)
 
 What it does, in a temporary directory (the tree's own _kernel*.so is never touched):
-1. builds the _kernel extension with setup.py's own build_ext (its sources and flags:
-   _kernel.c, _ipr_kernel.c, ... whatever setup.py lists) with ``CFLAGS="-fsanitize=address
+1. builds the _kernel extension and the ros layer's result writer with setup.py's own
+   build_ext (their sources and flags: _kernel.c, _tracer.c, ..., ros/_result_writer.c,
+   whatever setup.py lists) with ``CFLAGS="-fsanitize=address
    -fno-omit-frame-pointer -g" LDFLAGS=-fsanitize=address``, into the temporary directory,
    next to a copy of the package's Python sources;
 2. a canary: a 4-int heap buffer read at index 4, built and run the same way, must be
@@ -17,9 +18,13 @@ What it does, in a temporary directory (the tree's own _kernel*.so is never touc
    module's hostile inputs: shapes, dtypes, NaN, inf, huge values, non-contiguous and
    read-only arrays, random hostile systems; those files present) and test/test_tracing.py
    without its 500-stance cdd comparison (its first 2 chunks of 50 stances only;
-   --all-seeded: all 10), a plugin asserting that the ASan build is the one imported;
+   --all-seeded: all 10), and the force-margin kernel's tests of test_forces.py (those
+   named *margin_kernel*: against HiGHS, hostile arguments, a singular basis), a plugin
+   asserting that the ASan builds are the ones imported;
 4. a raw fuzz of the C entry points themselves (no Python wrapper in front): random shapes,
-   strides, dtypes, lengths and magnitudes to ``_kernel.trace`` and ``_kernel.signed_distance``,
+   strides, dtypes, lengths and magnitudes to ``_kernel.trace``, ``_kernel.signed_distance``,
+   ``_kernel.stance_polygon``, ``_kernel.margin_simplex`` and the ros layer's
+   ``_result_writer.answer_query`` (random bytes, offsets and counts),
    and real stances of 1-6 contacts x 3-256 generators through build_model + check.
 ASan aborts the process at its first error and writes its report to ``asan.<pid>`` files;
 the summary counts those reports ("0 errors" when there are none).
@@ -48,17 +53,24 @@ int oob(int i) { int *a = malloc(4 * sizeof(int)); int v; a[0] = 1; v = a[i]; fr
 #: the C module's tests (those present are run): hostile inputs, twins, the fast path
 TEST_FILES = ("test_kernel.py", "test_ipr_kernel.py", "test_fast_path.py", "test_tracing.py",
               "test_direct.py", "test_trace_reference.py")
+#: the force-margin kernel's tests (_margin_kernel.c against HiGHS, hostile arguments, a
+#: singular basis): the first of these files present, its tests named *margin_kernel*
+MARGIN_TEST_FILES = ("test_core_forces.py", "test_forces.py")
+MARGIN_TESTS = "margin_kernel"
 PLUGIN = """
 import os
 def pytest_sessionstart(session):
     from robust_equilibrium_ros import _kernel
-    assert _kernel.__file__.startswith(os.environ["ASAN_TREE"]), _kernel.__file__
+    from robust_equilibrium_ros.ros import _result_writer
+    for module in (_kernel, _result_writer):
+        assert module.__file__.startswith(os.environ["ASAN_TREE"]), module.__file__
 """
 FUZZ = r"""
 import warnings
 import numpy as np
 warnings.simplefilter('ignore')
 from robust_equilibrium_ros import EquilibriumError, _kernel, build_from_arrays, build_model
+from robust_equilibrium_ros.ros import _result_writer
 from robust_equilibrium_ros.examples import random_stance, random_coms
 
 rng = np.random.default_rng(802016)
@@ -115,6 +127,33 @@ for _ in range(FUZZ_COUNT):
                                tangents, 9.81, int(rng.integers(3, 40)),
                                float(rng.choice([0.0, 2.0])), int(rng.integers(0, 3)))
     except (ValueError, TypeError):
+        refused += 1
+    calls += 1
+
+    # answer_query (ros/_result_writer.c): offsets, counts and regions around the message
+    query = rng.bytes(int(rng.integers(0, 400)))
+    tables = (array((e, 3) if rng.random() < 0.8 else shape(), kinds[3]), pieces)
+    try:
+        _result_writer.answer_query(query, int(rng.integers(-8, 400)), int(rng.integers(-2, 10)),
+                                    bool(rng.random() < 0.5), rng.bytes(int(rng.integers(0, 40))),
+                                    rng.bytes(4 * int(rng.integers(0, 10))), *tables,
+                                    bool(rng.random() < 0.5), int(rng.integers(-1, 4)),
+                                    float(rng.choice([1e-9, -1.0, np.nan])), 1, 2)
+    except (ValueError, TypeError, OverflowError):
+        refused += 1
+    calls += 1
+
+    # margin_simplex (_margin_kernel.c): shapes, dtypes, bases in and out of range
+    rows_m = array((int(rng.integers(0, 12)), 6) if rng.random() < 0.8 else shape(), kinds[0])
+    basis = rng.integers(-2, 14, size=5 if rng.random() < 0.8 else int(rng.integers(0, 8)))
+    count = np.array([int(rng.integers(-1, 4))], dtype=np.int64)
+    w = int(rng.integers(0, 6))
+    try:
+        _kernel.margin_simplex(rows_m, array((6,), kinds[1]), array((w, 6), kinds[2]), basis,
+                               np.empty((6, 6)), np.empty(w), np.empty(w, dtype=np.int64),
+                               int(rng.integers(-1, 50)), rng.integers(-2, 14, size=(3, 5)),
+                               np.empty((3, 36)), count)
+    except (ValueError, TypeError, OverflowError):
         refused += 1
     calls += 1
 
@@ -244,9 +283,18 @@ def main(argv=None) -> int:
                                     cwd=tree, env=env, capture_output=True, text=True)
         seeded_run = subprocess.run(base + select, cwd=tree, env=env,
                                     capture_output=True, text=True)
+        margin_files = [os.path.join("test", name) for name in MARGIN_TEST_FILES
+                        if os.path.exists(os.path.join(tree, "test", name))][:1]
+        if not margin_files:
+            raise RuntimeError(f"none of {MARGIN_TEST_FILES} in test/")
+        margin_run = subprocess.run(base + margin_files + ["-k", MARGIN_TESTS], cwd=tree,
+                                    env=env, capture_output=True, text=True)
+        result["margin_test_file"] = os.path.basename(margin_files[0])
         result["pytest"] = _last_line(pytest_run)
         result["pytest_seeded"] = _last_line(seeded_run)
-        result["pytest_exit"] = [pytest_run.returncode, seeded_run.returncode]
+        result["pytest_margin"] = _last_line(margin_run)
+        result["pytest_exit"] = [pytest_run.returncode, seeded_run.returncode,
+                                 margin_run.returncode]
         # 4. raw fuzz
         fuzz = subprocess.run([sys.executable, "-c", FUZZ.replace("FUZZ_COUNT", str(args.fuzz))],
                               cwd=tree, env=env, capture_output=True, text=True)
@@ -281,14 +329,17 @@ def _summary(result, args, crashed, chunks) -> str:
     verdict = ("**0 errors**" if result["errors"] == 0 else f"**{result['errors']} ASan "
                "report(s)** (below / in the JSON)")
     return (f"Command: `benchmarks/asan_kernel.py{' --all-seeded' if args.all_seeded else ''}"
-            f" --fuzz {args.fuzz}`. The _kernel extension built by setup.py's build_ext (its "
+            f" --fuzz {args.fuzz}`. The _kernel extension and the ros layer's result writer "
+            f"built by setup.py's build_ext (their "
             f"sources and flags) with `{result['flags']}` (instrumented: "
             f"{result['nm_asan']}), loaded with `LD_PRELOAD={result['libasan']}`, "
             f"`ASAN_OPTIONS=detect_leaks=0`. Canary (a heap read one past a 4-int buffer) "
             f"caught: {result['canary_caught']}. "
             f"{' + '.join(result['test_files'])} without the seeded comparison: "
             f"{result['pytest']}; test_tracing.py seeded chunks {list(chunks)} "
-            f"({50 * len(chunks)} stances vs cdd): {result['pytest_seeded']}; raw fuzz of the "
+            f"({50 * len(chunks)} stances vs cdd): {result['pytest_seeded']}; "
+            f"{result['margin_test_file']} -k {MARGIN_TESTS} (the force-margin kernel): "
+            f"{result['pytest_margin']}; raw fuzz of the "
             f"C entry points: {result['fuzz']}. Result: {verdict}"
             + (f"; non-zero exits: {crashed}" if crashed else "") + ".")
 
