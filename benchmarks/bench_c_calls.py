@@ -11,7 +11,8 @@ built in place): with ``--against``, the two trees run one after the other in fr
 interpreters, alternating, ``--rounds`` times, and the ratio of the medians is this tree's
 time over DIR's (< 1: faster here).
 
-Tasks (median seconds per call over repeats of a few back-to-back calls):
+Tasks (median CPU seconds of the calling thread per call, over repeats of a few
+back-to-back calls):
     ipr check 1 / 1000 CoMs   a converged ipr model's check (signed_distance, settle)
     ipr build + converge      LP (9)'s warm dual simplex, Y_out's clip, the chord rule
     ip check 200 fresh CoMs   new ip models: LPs, clips, beyond_bounds
@@ -40,13 +41,16 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def _seconds(function, loops: int, repeats: int) -> float:
+    """Median CPU seconds of this thread per call (time.thread_time: the time another
+    process takes the core away is not counted, which wall clock on a shared machine
+    would add at random)."""
     samples = []
     for _ in range(repeats):
         gc.disable()
-        started = time.perf_counter()
+        started = time.thread_time()
         for _ in range(loops):
             function()
-        samples.append((time.perf_counter() - started) / loops)
+        samples.append((time.thread_time() - started) / loops)
         gc.enable()
     return float(np.median(samples))
 

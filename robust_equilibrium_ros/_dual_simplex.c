@@ -167,7 +167,8 @@ PyObject *ipr_dual_simplex(PyObject *self, PyObject *args)
             for (Py_ssize_t k = 0; k < n; ++k) multipliers[k] -= step * alpha[k];
             multipliers[leaving] = step;
             /* row `leaving` of G_B becomes g_entering: Sherman-Morrison update */
-            for (Py_ssize_t i = 0; i < n; ++i) column[i] = inverse[i * n + leaving] / alpha[leaving];
+            for (Py_ssize_t i = 0; i < n; ++i)
+                column[i] = inverse[i * n + leaving] / alpha[leaving];
             alpha[leaving] -= 1.0;
             for (Py_ssize_t i = 0; i < n; ++i)
                 for (Py_ssize_t k = 0; k < n; ++k) inverse[i * n + k] -= column[i] * alpha[k];

@@ -110,7 +110,8 @@ PyObject *kernel_support_system(PyObject *self, PyObject *args)
         return NULL;
     got = 1;
     if (k < 1 || k > STANCE_MAX_POINTS || generators < 3 || generators > STANCE_MAX_GENERATORS
-        || k * (Py_ssize_t)generators > STANCE_MAX_COLUMNS || !(weight > 0.0) || !isfinite(weight)) {
+        || k * (Py_ssize_t)generators > STANCE_MAX_COLUMNS || !(weight > 0.0)
+        || !isfinite(weight)) {
         PyErr_SetString(PyExc_ValueError,
                         "points, generators, weight: need 1..1e5 points, 3..1e5 generators, "
                         "weight > 0");
@@ -132,8 +133,9 @@ PyObject *kernel_support_system(PyObject *self, PyObject *args)
     const double *offsets = views[5].buf, *origin = views[6].buf;
     double *M = views[7].buf, *L = views[8].buf, *b = views[9].buf, *c0 = views[10].buf;
     if (!array_all_finite(points, 3 * k) || !array_all_finite(normals, 3 * k)
-        || !array_all_finite(tangents, 3 * k) || !array_all_finite(bitangents, 3 * k) || !array_all_finite(friction, k)
-        || !array_all_finite(offsets, 3 * k) || !array_all_finite(origin, 3)) {
+        || !array_all_finite(tangents, 3 * k) || !array_all_finite(bitangents, 3 * k)
+        || !array_all_finite(friction, k) || !array_all_finite(offsets, 3 * k)
+        || !array_all_finite(origin, 3)) {
         PyErr_SetString(PyExc_ValueError, "stance arrays: must be finite");
         goto release;
     }
@@ -593,7 +595,8 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
                 shifts[3 * i + c] = scale * nrm[3 * i + c];
                 origin[c] += pts[3 * i + c];
             }
-            pyramid[i] = mode == STANCE_PP_OUTER ? mu[i] / cos(M_PI_VALUE / generators) : mu[i];
+            pyramid[i] = mode == STANCE_PP_OUTER ? mu[i] / cos(M_PI_VALUE / generators)
+                                                 : mu[i];
         }
         for (int c = 0; c < 3; ++c) origin[c] = ORIGIN_GRID * nearbyint(origin[c] / k / ORIGIN_GRID);
         double *M = out + frames, *L = M + 4 * n, *b = L + 2 * n, *offset = b + 4;

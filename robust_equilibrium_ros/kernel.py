@@ -134,7 +134,7 @@ class StanceMode(enum.IntEnum):
     QF = _kernel.STANCE_QF               # qf: the hull of the contact points' xy
 
 
-# the members by value: a dict lookup on the hot paths (an Enum call costs ~0.4 us)
+# the members by value: a dict lookup on the hot paths (an Enum call costs ~10 times more)
 _TRACE_STATUS = {int(member): member for member in TraceStatus}
 _SIMPLEX_STATUS = {int(member): member for member in SimplexStatus}
 _CLIP_CASE = {int(member): member for member in ClipCase}
