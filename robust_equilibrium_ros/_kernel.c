@@ -15,6 +15,7 @@
 #include "_kernel.h"
 #include "_tolerances.h"
 #include "_distances.h"
+#include "_gil.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -76,10 +77,10 @@ static PyObject *kernel_trace(PyObject *self, PyObject *args)
         goto release;
     {
         TraceResult out;
-        int ran;
-        Py_BEGIN_ALLOW_THREADS          /* the views stay held (_gil.h) */
-        ran = tracer_run(M, L, b, (int)p, n, dx, dy, max_pivots, &out);
-        Py_END_ALLOW_THREADS
+        /* the views stay held (_gil.h); about a pivot per column, p + 2 per column each */
+        PyThreadState *released = gil_release((double)(p + 2) * (double)n * (double)n);
+        int ran = tracer_run(M, L, b, (int)p, n, dx, dy, max_pivots, &out);
+        gil_take(released);
         if (!ran) {
             PyErr_NoMemory();
             goto release;

@@ -284,7 +284,8 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
             }
         }
         long pivots = 0;
-        PyThreadState *released = gil_release(36.0 * (double)n);   /* lambda per CoM */
+        /* a CoM's ratio test runs over the rows (6 each) when it pivots */
+        PyThreadState *released = gil_release(6.0 * (double)n * (double)M);
         for (Py_ssize_t c = 0; c < n; ++c) {
             const double *w = wrenches + 6 * c;
             long before = pivots;

@@ -14,6 +14,7 @@
  */
 #include "_kernel.h"
 #include "_tolerances.h"
+#include "_gil.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -603,10 +604,10 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
         fill_support_system(pts, nrm, tan, bit, pyramid, k, generators, shifts, weight,
                             origin, M, L, b, offset);
         TraceResult trace;
-        int ran;
-        Py_BEGIN_ALLOW_THREADS          /* on this call's own arrays (malloc'ed above) */
-        ran = tracer_run(M, L, b, 4, n, 1.0, 0.0, max_pivots, &trace);
-        Py_END_ALLOW_THREADS
+        /* on this call's own arrays (malloc'ed above); the work as in trace() */
+        PyThreadState *released = gil_release(6.0 * (double)n * (double)n);
+        int ran = tracer_run(M, L, b, 4, n, 1.0, 0.0, max_pivots, &trace);
+        gil_take(released);
         if (!ran) {
             PyErr_NoMemory();
             goto done;

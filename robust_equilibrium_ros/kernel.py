@@ -138,7 +138,6 @@ class StanceMode(enum.IntEnum):
 _TRACE_STATUS = {int(member): member for member in TraceStatus}
 _SIMPLEX_STATUS = {int(member): member for member in SimplexStatus}
 _CLIP_CASE = {int(member): member for member in ClipCase}
-_STANCE_CODE = {int(member): member for member in StanceCode}
 
 
 @dataclass(frozen=True)
@@ -268,7 +267,7 @@ def signed_distance_into(rows: np.ndarray, pieces: np.ndarray, points: np.ndarra
 
 
 def stance_polygon(points, normals, friction, mass, tangents, gravity, generators: int,
-                   emax: float, mode: StanceMode):
+                   emax: float, mode: int):
     """From raw arrays to the exact support polygon in one C call (methods/direct.py
     reads the answer): ContactSet's checks and messages, the contact frames, pp's system
     (eqs. 2-3, robust shifts of Section V) and its trace from (1, 0), or qf's hull.
@@ -277,20 +276,18 @@ def stance_polygon(points, normals, friction, mass, tangents, gravity, generator
         points, normals (k, 3), friction (scalar or (k,)), tangents ((k, 3) or None):
             float64 C-contiguous arrays; mass [kg], gravity [m/s^2]: Python floats or
             ints. Anything else makes the call answer None (the Python path converts).
-        generators: 3..STANCE_MAX_GENERATORS per cone; emax [N] >= 0; mode: StanceMode.
+        generators: 3..STANCE_MAX_GENERATORS per cone; emax [N] >= 0; mode: a StanceMode
+            value.
     Returns:
-        None (take the Python path), or (StanceCode, buffer, k, v, c, pivots): the float64
+        None (take the Python path), or (code, buffer, k, v, c, pivots), code a StanceCode
+        value (a plain int, as mode may be: the hot path compares ints): the float64
         buffer holds the frames, pp's system and the polygon's tables (_stance.c's
         docstring gives the layout).
     Raises:
         ValueError naming the field, with ContactSet's messages.
     """
-    answer = _kernel.stance_polygon(points, normals, friction, mass, tangents, gravity,
-                                    generators, emax, int(mode))
-    if answer is None:
-        return None
-    code, buffer, k, v, capacity, pivots = answer
-    return _STANCE_CODE[code], buffer, k, v, capacity, pivots
+    return _kernel.stance_polygon(points, normals, friction, mass, tangents, gravity,
+                                  generators, emax, mode)
 
 
 # --------------------------------------------------------------------------- IPR

@@ -333,8 +333,8 @@ def test_parallel_threads_get_the_answers_of_one_call_after_the_other():
     rows = np.column_stack([normals, -np.einsum("ij,ij->i", normals, vertices)])
     pieces = np.column_stack([vertices, units, np.zeros(len(lengths)), lengths])
     points = rng.uniform(-3.0, 3.0, (20_000, 2))      # enough work to let the GIL go
-    systems = [(rng.uniform(0.1, 1.0, (4, 64)), rng.standard_normal((2, 64)),
-                rng.uniform(0.5, 1.0, 4)) for _ in range(8)]
+    systems = [(rng.uniform(0.1, 1.0, (4, 200)), rng.standard_normal((2, 200)),
+                rng.uniform(0.5, 1.0, 4)) for _ in range(8)]   # big enough to let it go
 
     def work():
         distances = kernel.signed_distance(rows, pieces, points, True)

@@ -31,8 +31,13 @@ from .qf import QFModel
 
 #: the C call's bound on generators per cone (more goes the general way)
 MAX_GENERATORS = STANCE_MAX_GENERATORS
-_MODES = {("pp", INNER): StanceMode.PP_INNER, ("pp", OUTER): StanceMode.PP_OUTER,
-          ("qf", INNER): StanceMode.QF, ("qf", OUTER): StanceMode.QF}
+# the C call's modes and codes as plain ints: a comparison with an Enum member costs
+# several times more (~1 us over a 20 us build)
+_QF = int(StanceMode.QF)
+_EMPTY, _CHAIN = int(StanceCode.EMPTY), int(StanceCode.CHAIN)
+_TRACE, _NOT_FLAT = int(StanceCode.TRACE), int(StanceCode.NOT_FLAT)
+_MODES = {("pp", INNER): int(StanceMode.PP_INNER), ("pp", OUTER): int(StanceMode.PP_OUTER),
+          ("qf", INNER): _QF, ("qf", OUTER): _QF}
 
 
 def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangents=None,
@@ -50,7 +55,7 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
     """
     started = time.perf_counter()
     mode = _MODES.get((method, linearization))
-    fast = mode is not None and not (mode == StanceMode.QF and emax != 0.0)
+    fast = mode is not None and not (mode == _QF and emax != 0.0)
     count = generators
     if fast and not (type(generators) is int and 3 <= generators <= MAX_GENERATORS
                      and type(emax) is float and 0.0 <= emax < float("inf")):
@@ -71,10 +76,10 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
     frames = values[:12 * k].reshape(4, k, 3)
     stance = ContactSet._checked(frames[0], frames[1], values[12 * k:13 * k], float(mass),
                                  frames[2], frames[3], float(gravity))
-    base = 13 * k + (0 if mode == StanceMode.QF else 6 * k * count + 6)
-    if code == StanceCode.NOT_FLAT:
+    base = 13 * k + (0 if mode == _QF else 6 * k * count + 6)
+    if code == _NOT_FLAT:
         return build_model(stance, "qf", count, emax)      # raises the qf error
-    if code == StanceCode.TRACE:
+    if code == _TRACE:
         n = k * count
         system = values[13 * k:base]
         traced = trace_system(SupportSystem(system[:4 * n].reshape(4, n),
@@ -84,7 +89,7 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
         polygon, pivots, traces = traced.polygon, pivots + traced.pivots, traced.traces + 1
     else:
         polygon, traces = _polygon(code, values, base, v, capacity), 1
-    if mode == StanceMode.QF:
+    if mode == _QF:
         return QFModel._around(stance, count, emax, linearization, polygon, started)
     model = PPModel._around(stance, count, emax, linearization, polygon, started,
                             projection="trace", tolerance=1e-3, certified=None)
@@ -95,10 +100,10 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
 
 
 def _polygon(code: int, values: np.ndarray, base: int, v: int, capacity: int):
-    if code == StanceCode.EMPTY:
+    if code == _EMPTY:
         return SupportPolygon.empty_region()
     chain = values[base:base + 2 * v].reshape(v, 2)
-    if code == StanceCode.CHAIN:
+    if code == _CHAIN:
         return SupportPolygon.from_chain(chain)
     start = base + 2 * capacity
     vertices = values[start:start + 2 * v].reshape(v, 2)
