@@ -203,7 +203,7 @@ def trace_chain(M: np.ndarray, L: np.ndarray, b: np.ndarray,
     Args:
         M (p, n), L (2, n), b (p,): C-contiguous float64 (anything else is refused with a
             ValueError naming it), as in :func:`trace`.
-        max_pivots: 1..TRACE_MAX_PIVOTS.
+        max_pivots: 1..10^7.
     Returns:
         (status, vertices (v, 2)): a read-only view of the chain (empty unless CLOSED or
         OPEN).

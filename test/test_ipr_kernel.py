@@ -201,6 +201,15 @@ def test_beyond_bounds_and_settle_match_their_twins(seed):
     np.testing.assert_array_equal(margin, want[1])
     np.testing.assert_array_equal(undecided, want[2])
     assert count == int(want[2].sum())
+    # the converting wrapper (lists in, new arrays out) and the in-place one agree
+    wrapped = kernel.settle(distance.tolist(), normals.tolist(), offsets.tolist(),
+                            points.tolist(), 1e-9)
+    for got, expected in zip(wrapped, want):
+        np.testing.assert_array_equal(got, expected)
+    again = np.empty(n, dtype=bool), np.empty(n), np.empty(n, dtype=bool)
+    assert kernel.settle_into(distance, normals, offsets, points, 1e-9, *again) == count
+    for got, expected in zip(again, want):
+        np.testing.assert_array_equal(got, expected)
 
 
 # ---------------------------------------------------------------- hostile inputs
@@ -326,6 +335,15 @@ def test_settle_refuses_bad_arguments(index, bad):
     arguments[index] = bad
     with pytest.raises((ValueError, TypeError)):
         _kernel.settle(*arguments)
+
+
+def test_wrapped_settle_names_the_bad_argument():
+    with pytest.raises(ValueError, match="^distance:"):
+        kernel.settle([np.nan], [[1.0, 0.0]], [0.5], [[0.0, 0.0]], 1e-9)
+    with pytest.raises(ValueError, match="^points:"):
+        kernel.settle([0.0], [[1.0, 0.0]], [0.5], [[0.0, 0.0], [1.0, 1.0]], 1e-9)
+    with pytest.raises(ValueError, match="^tolerance:"):
+        kernel.settle([0.0], [[1.0, 0.0]], [0.5], [[0.0, 0.0]], -1.0)
 
 
 def test_beyond_bounds_refuses_bad_arguments():
