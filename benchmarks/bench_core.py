@@ -7,7 +7,7 @@ and the LP backend choice for LP (5).
 
 For each stance kind (biped: 2 rectangular contacts = 8 points; 4 contacts = 16 points)
 and each linearization (4, 8 generators) it draws ``--stances`` random stances
-(benchmarks/stances.py) and measures, interleaved (ours, hpp, ours, hpp, ... in alternating
+(`common.stances_of`: examples.random_stance) and measures, interleaved (ours, hpp, ours, hpp, ... in alternating
 order) and repeated ``--repeats`` times, the median per stance of:
 - pp build (build_model(stance, "pp")) vs hpp setNewContacts(PP) on a reused Equilibrium;
 - pp check per CoM for batches of 1, 100 and 10^4 CoMs (one model.check(batch) call) vs hpp

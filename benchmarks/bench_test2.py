@@ -5,7 +5,7 @@
     (make bench runs it with LD_LIBRARY_PATH set for hpp-centroidal-dynamics)
 
 Protocol: for 2 and 4 rectangular contacts, ``--stances`` random stances
-(benchmarks/stances.py); per stance 100 random CoMs in a box slightly bigger than the
+(`common.stances_of`: examples.random_stance); per stance 100 random CoMs in a box slightly bigger than the
 contacts' hull; for 4 and 8 generators, every method builds its model for the stance and
 then tests the CoMs one at a time (``model.check(one_com)``), and the cumulative time after
 1..100 tests (build included) is recorded, like the paper's Fig. 4; the number of LPs solved
