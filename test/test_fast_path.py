@@ -100,7 +100,7 @@ def test_the_engine_answers_polygon_models_in_one_call(monkeypatch):
     assert result == general_path(engine.stance.model, data, (9, 8))
     assert engine.counters.statuses[0] == 2 and engine.counters.statuses[1] == 1
     assert engine.counters.queries == 1 and engine.counters.points == 3
-    np.testing.assert_array_equal(engine.last_answer.status, [0, 1, 0])
+    np.testing.assert_array_equal(engine.last_answer.answer.status, [0, 1, 0])
     # another frame is not for the one-call path: status 4 from the general path
     other = engine.on_query(cdr.encode_pose_array(cdr.Header(1, 2, "map"), coms))
     assert calls == [1]

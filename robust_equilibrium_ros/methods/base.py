@@ -10,10 +10,11 @@ import numpy as np
 
 from ..cones import CERTIFIED, INNER, OUTER, cone_generators, force_error_bound, generator_count
 from ..contacts import ContactSet, as_float_array
-from ..dynamic import (DynamicWrench, accelerations_array, acceleration_vector, com_vector,
-                       finite_scalar, region_keys)
+from ..dynamic import (MAX_ACCELERATION, DynamicWrench, accelerations_array,
+                       acceleration_vector, com_vector, finite_scalar, region_keys)
 from ..forces import ForceDistribution, as_single_com
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
+from ..query import Answer, Query, Status
 from ..wrench import WrenchModel, build_wrench_model, check_emax_against_weight
 from .stats import ModelStats
 
@@ -161,6 +162,86 @@ class EquilibriumModel:
 
     def _check_xy(self, xy: np.ndarray) -> CheckResult:
         raise NotImplementedError
+
+    # ------------------------------------------------------------------ queries
+    def answer(self, query: Query, stance: tuple[int, int] = (0, 0)) -> Answer:
+        """The per-point answer to ``query`` (query.py), never an exception.
+
+        Per point: status INVALID_COM for a NaN/inf CoM coordinate, and with
+        accelerations for a NaN/inf one or one beyond MAX_ACCELERATION [m/s^2];
+        ACCELERATION_UNSUPPORTED for a non-zero acceleration on a method that answers
+        static equilibrium only; the others through :meth:`check`. When the check fails
+        (an EquilibriumError, or anything else), a static batch gives INTERNAL_ERROR on
+        every valid point (its points share one region: each alone would fail again); a
+        batch with accelerations is checked again point by point (each has its own
+        region), INTERNAL_ERROR for those that fail alone too. ``failure`` says why.
+
+        Args:
+            query: the CoMs (n, 3) [m] and None or their accelerations (n, 3) [m/s^2].
+            stance: the stance's stamp, copied into the answer.
+        """
+        coms, accelerations = query.coms, query.accelerations
+        n = coms.shape[0]
+        status = np.zeros(n, dtype=np.uint8)
+        valid = np.isfinite(coms).all(axis=1)
+        if accelerations is not None:
+            valid &= np.isfinite(accelerations).all(axis=1)
+            valid &= np.abs(np.where(np.isfinite(accelerations), accelerations, 0.0)).max(
+                axis=1) <= MAX_ACCELERATION
+        all_valid = bool(valid.all())
+        if not all_valid:  # per point: the others still get their answer
+            status[~valid] = Status.INVALID_COM
+        if accelerations is not None and not self.answers_accelerations:
+            moving = valid & accelerations.any(axis=1)
+            if moving.any():
+                status[moving] = Status.ACCELERATION_UNSUPPORTED
+                valid &= ~moving
+                all_valid = False
+        if not valid.any():
+            return Answer(np.zeros(n, dtype=bool), np.full(n, np.nan), status, stance)
+        chosen = slice(None) if all_valid else valid
+        try:
+            result = self.check(coms[chosen], None if accelerations is None
+                                else accelerations[chosen])
+        except Exception as error:  # noqa: BLE001 - an answer with status 5, never a crash
+            failure = f"{type(error).__name__}: {error}"
+            if accelerations is None:
+                status[valid] = Status.INTERNAL_ERROR
+                return Answer(np.zeros(n, dtype=bool), np.full(n, np.nan), status, stance,
+                              failure=failure)
+            return self._answer_points_alone(coms, accelerations, valid, status, stance,
+                                             failure)
+        if all_valid:
+            return Answer(result.equilibrium, result.margin, status, stance)
+        equilibrium, margin = np.zeros(n, dtype=bool), np.full(n, np.nan)
+        equilibrium[valid], margin[valid] = result.equilibrium, result.margin
+        return Answer(equilibrium, margin, status, stance)
+
+    def _answer_points_alone(self, coms, accelerations, valid, status, stance,
+                             failure: str) -> Answer:
+        """A batch with accelerations that failed: each valid point on its own."""
+        n = coms.shape[0]
+        equilibrium, margin = np.zeros(n, dtype=bool), np.full(n, np.nan)
+        for i in np.flatnonzero(valid):
+            try:
+                result = self.check(coms[i:i + 1], accelerations=accelerations[i:i + 1])
+                equilibrium[i], margin[i] = result.equilibrium[0], result.margin[0]
+            except Exception:  # noqa: BLE001
+                status[i] = Status.INTERNAL_ERROR
+        return Answer(equilibrium, margin, status, stance, failure=failure)
+
+    def region_tables(self) -> tuple | None:
+        """The region as the C kernel reads it (SupportPolygon.distance_tables) when it
+        is fixed once built, so that whole static queries can be answered from it in one
+        C call (the node's one-call path); None when the model refines its region as it
+        answers (ip, ipr) or keeps none (lp)."""
+        return None
+
+    def record_checks(self, coms: int) -> None:
+        """Count one batch of ``coms`` CoMs answered from :meth:`region_tables` outside
+        :meth:`check` (what check would have counted)."""
+        self.stats.checks += 1
+        self.stats.coms_checked += coms
 
     def support_polygon(self) -> SupportPolygon:
         """The (robust) support region as the model knows it now."""
@@ -426,6 +507,9 @@ class PolygonModel(EquilibriumModel):
             setattr(model, name, value)
         model.stats.build_seconds = time.perf_counter() - started
         return model
+
+    def region_tables(self) -> tuple:
+        return self._polygon.distance_tables()
 
     def _check_xy(self, xy: np.ndarray) -> CheckResult:
         margin = self._polygon.signed_distance(xy)

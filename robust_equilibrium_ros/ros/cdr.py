@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..query import Answer, Query
+
 ENCAPSULATION_LE = b"\x00\x01\x00\x00"
 ENCAPSULATION_BE = b"\x00\x00\x00\x00"
 _PAYLOAD = 4  # alignment is counted from the end of the encapsulation header
@@ -99,6 +101,11 @@ class PoseArrayView:
     def orientations(self) -> np.ndarray:
         """(n, 4) quaternions ``[x, y, z, w]`` (not normalized)."""
         return self.poses[:, 3:]
+
+    @property
+    def query(self) -> Query:
+        """The poses read as a static CoM query (``~/query``): positions only."""
+        return Query(self.positions)
 
 
 def _align(offset: int, size: int) -> int:
@@ -301,6 +308,12 @@ def encode_result_cloud(header: Header | bytes, coms: np.ndarray, equilibrium: n
         points.tobytes(), struct.pack("<?", is_dense)))
 
 
+def encode_answer(header: Header | bytes, query: Query, answer: Answer) -> bytes:
+    """The result cloud of ``answer`` to ``query`` (:func:`encode_result_cloud`)."""
+    return encode_result_cloud(header, query.coms, answer.equilibrium, answer.margin,
+                               answer.status, answer.stance, answer.force_margin)
+
+
 @dataclass(frozen=True)
 class ResultCloud:
     """A decoded result cloud: header and an (n,) structured array of RESULT_DTYPE (or
@@ -377,6 +390,11 @@ class TrajectoryView:
     coms: np.ndarray
     accelerations: np.ndarray
     joint_names: tuple[str, ...] = ()
+
+    @property
+    def query(self) -> Query:
+        """The trajectory read as a CoM query with one acceleration per point."""
+        return Query(self.coms, self.accelerations)
 
 
 def _sequence_start(data: bytes, offset: int, order: str, element_bytes: int,

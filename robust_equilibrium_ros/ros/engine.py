@@ -7,7 +7,6 @@ result is computed on exactly one stance, whose stamp the result carries.
 """
 from __future__ import annotations
 
-import enum
 import time
 from collections import OrderedDict
 from dataclasses import dataclass, field
@@ -16,11 +15,11 @@ import numpy as np
 
 from ..cache import ModelCache
 from ..contacts import ContactSet
-from ..dynamic import MAX_ACCELERATION
 from ..methods import EquilibriumError, EquilibriumModel
 from ..kernel import answer_query
-from ..methods.base import CONSERVATIVE, PolygonModel
+from ..methods.base import CONSERVATIVE
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
+from ..query import Answer, Query, Status
 from . import cdr
 from .conversions import contact_frames
 from .params import NodeConfig
@@ -30,23 +29,8 @@ TWIN_WINDOW = 2.0      # [s] how long a stance waits for its copy on the other s
 TWIN_CAPACITY = 64     # stance messages remembered for that
 
 
-class Status(enum.IntEnum):
-    """Per-point ``status`` of a result (msg_defs/EquilibriumResult.msg)."""
-
-    ANSWERED = 0
-    INVALID_COM = 1
-    NO_STANCE = 2
-    STANCE_INVALID = 3
-    FRAME_MISMATCH = 4
-    INTERNAL_ERROR = 5
-    BATCH_TOO_LARGE = 6
-    ACCELERATION_UNSUPPORTED = 7   # a trajectory point's non-zero acceleration, on a
-    #                                static-only method (ip, ipr, qf): use pp or lp
-
-
 # plain ints for the hot path (an IntEnum member lookup costs a microsecond)
-_ANSWERED, _INVALID_COM, _INTERNAL_ERROR = (int(Status.ANSWERED), int(Status.INVALID_COM),
-                                            int(Status.INTERNAL_ERROR))
+_ANSWERED = int(Status.ANSWERED)
 _ACCELERATION_UNSUPPORTED = int(Status.ACCELERATION_UNSUPPORTED)
 
 
@@ -85,14 +69,12 @@ class Stance:
 
 
 @dataclass(frozen=True)
-class Answer:
-    """The last query's answer, kept for the RViz markers (references, no copies)."""
+class Reply:
+    """The last query and its answer, kept for the RViz markers (references, no copies)."""
 
     header: cdr.Header
-    coms: np.ndarray         # (n, 3) [m]
-    equilibrium: np.ndarray  # (n,) bool
-    margin: np.ndarray       # (n,) [m]
-    status: np.ndarray       # (n,) uint8
+    query: Query
+    answer: Answer
 
 
 class TwinFilter:
@@ -255,8 +237,7 @@ class EquilibriumEngine:
             self._refuse(stance, Status.INTERNAL_ERROR, f"model: {type(error).__name__}: "
                          f"{error}")
         else:
-            if isinstance(stance.model, PolygonModel):
-                stance.region = stance.model.support_polygon().distance_tables()
+            stance.region = stance.model.region_tables()
             self._log(level, f"stance {stance.name}: {len(points)} contacts, "
                       f"{self.config.method} model {'reused' if hit else 'built'}")
             if getattr(stance.model.stats, "tolerance_met", True) is False:
@@ -276,22 +257,7 @@ class EquilibriumEngine:
         Returns None only when the bytes are not a PoseArray at all (no header to answer
         to); that is counted and logged.
         """
-        started = time.perf_counter()
-        # the C one-call answer writes the 48-byte layout; force margins take the
-        # Python path (the same bytes plus the field, test_ros_engine)
-        result = None if self.config.report_force_margin else self._answer_on_polygon(data)
-        if result is not None:
-            self.counters.record_latency(time.perf_counter() - started)
-            self.counters.queries += 1
-            return result
-        view = self._decode(data, "queries")
-        if view is None:
-            return None
-        result = self._reply(view.header, view.header_bytes, view.positions,
-                             *self.answer(view.header, view.positions))
-        self.counters.record_latency(time.perf_counter() - started)
-        self.counters.queries += 1
-        return result
+        return self._on_message(data, "queries")
 
     def on_trajectory(self, data: bytes) -> bytes | None:
         """Answer one serialized MultiDOFJointTrajectory (a CoM trajectory: per point,
@@ -300,110 +266,106 @@ class EquilibriumEngine:
 
         Returns None only when the bytes are not such a message (counted and logged).
         """
+        return self._on_message(data, "trajectories")
+
+    def _on_message(self, data: bytes, topic: str) -> bytes | None:
+        """Both query topics' one path: the one-call answer where it applies, else
+        decode into a Query, :meth:`answer` it, encode the Answer."""
         started = time.perf_counter()
+        # the C one-call answer writes the 48-byte layout; force margins take the
+        # Python path (the same bytes plus the field, test_ros_engine)
+        result = None
+        if topic == "queries" and not self.config.report_force_margin:
+            result = self._answer_in_one_call(data)
+        if result is None:
+            view = self._decode_query(data, topic)
+            if view is None:
+                return None
+            query = view.query
+            result = self._reply(view.header, view.header_bytes, query,
+                                 self.answer(view.header, query))
+        self.counters.record_latency(time.perf_counter() - started)
+        self.counters.queries += 1
+        return result
+
+    def _decode_query(self, data: bytes, topic: str):
+        """The decoded message of ``topic`` (a view with header, header_bytes and query),
+        or None (counted, logged) when the bytes are not one."""
+        if topic == "queries":
+            return self._decode(data, "queries")
         try:
-            view = cdr.decode_multidof_trajectory(data)
+            return cdr.decode_multidof_trajectory(data)
         except cdr.CdrError as error:
             self.counters.undecodable_trajectories += 1
             self._log("error", f"query_trajectory: undecodable message, no answer possible "
                       f"({error})")
             return None
-        result = self._reply(view.header, view.header_bytes, view.coms,
-                             *self.answer_trajectory(view.header, view.coms,
-                                                     view.accelerations),
-                             accelerations=view.accelerations)
-        self.counters.record_latency(time.perf_counter() - started)
-        self.counters.queries += 1
-        return result
 
-    def answer_trajectory(self, header: cdr.Header, coms: np.ndarray,
-                          accelerations: np.ndarray):
-        """Verdicts for (n, 3) CoMs [m] with (n, 3) accelerations [m/s^2] in
-        ``header.frame_id`` (dynamic equilibrium, dynamic.py).
+    def answer(self, header: cdr.Header, query: Query) -> Answer:
+        """The answer to ``query`` (CoMs (n, 3) [m], None or accelerations (n, 3)
+        [m/s^2]) in ``header.frame_id``, on the active stance.
 
-        Per point: status 1 for a NaN/inf CoM or acceleration (or one beyond 10^4 m/s^2),
-        7 for a non-zero acceleration on a method that answers static equilibrium only;
-        the others are answered. Returns (equilibrium, margin, status) like :meth:`answer`.
+        Every point shares a status first (batch too large, no stance, refused stance,
+        foreign frame); then the model answers point by point (EquilibriumModel.answer:
+        status 1 for a NaN/inf CoM or acceleration, 7 for a non-zero acceleration on a
+        static-only method, 5 where the check failed, logged here).
         """
-        n = len(coms)
+        n = len(query)
         shared = self._query_status(header, n)
-        status = np.full(n, shared, dtype=np.uint8)
-        equilibrium, margin = np.zeros(n, dtype=bool), np.full(n, np.nan)
+        stance = self.stance
+        stamp = stance.stamp if stance is not None else (0, 0)
         if n == 0 or shared != _ANSWERED:
-            return equilibrium, margin, status
-        valid = np.isfinite(coms).all(axis=1) & np.isfinite(accelerations).all(axis=1)
-        valid &= np.abs(np.where(np.isfinite(accelerations), accelerations, 0.0)).max(
-            axis=1) <= MAX_ACCELERATION
-        status[~valid] = _INVALID_COM
-        model = self.stance.model
-        moving = valid & accelerations.any(axis=1)
-        if moving.any() and not model.answers_accelerations:
-            status[moving] = _ACCELERATION_UNSUPPORTED
-            valid &= ~moving
+            return Answer.unanswered(n, shared, stamp)
+        answer = stance.model.answer(query, stamp)
+        if answer.failure:
+            self._log_failure(header, query, answer)
+        if query.accelerations is not None and (answer.status == _ACCELERATION_UNSUPPORTED).any():
             self._log("warn", f"trajectory with non-zero accelerations: method "
                       f"{self.config.method!r} answers static equilibrium only, those points "
                       f"get status 7; set the parameter method to 'pp' (or 'lp') to check "
                       f"dynamic equilibrium")
-        if not valid.any():
-            return equilibrium, margin, status
-        try:
-            result = model.check(coms[valid], accelerations=accelerations[valid])
-            equilibrium[valid], margin[valid] = result.equilibrium, result.margin
-        except Exception as error:  # noqa: BLE001 - answer with status 5, never crash
-            self._answer_points_alone(header, coms, accelerations, valid, error,
-                                      equilibrium, margin, status)
-        return equilibrium, margin, status
+        return answer
 
-    def _answer_points_alone(self, header, coms, accelerations, valid, error, equilibrium,
-                             margin, status) -> None:
-        """A batch that failed: each point again on its own, status 5 for those that fail
-        alone too (logged once), so one bad point does not cost the others their answer."""
-        self._log("error", f"{self.config.method} trajectory check failed "
-                  f"({type(error).__name__}: {error}), query {header.sec}."
-                  f"{header.nanosec:09d}: its points answered one by one")
-        model = self.stance.model
-        for i in np.flatnonzero(valid):
-            try:
-                result = model.check(coms[i:i + 1], accelerations=accelerations[i:i + 1])
-                equilibrium[i], margin[i] = result.equilibrium[0], result.margin[0]
-            except Exception:  # noqa: BLE001
-                status[i] = _INTERNAL_ERROR
+    def _log_failure(self, header: cdr.Header, query: Query, answer: Answer) -> None:
+        static = query.accelerations is None
+        what = "check failed" if static else "trajectory check failed"
+        then = "status 5" if static else "its points answered one by one"
+        self._log("error", f"{self.config.method} {what} ({answer.failure}), query "
+                  f"{header.sec}.{header.nanosec:09d}: {then}")
 
-    def _reply(self, header: cdr.Header, header_bytes: bytes, coms: np.ndarray,
-               equilibrium: np.ndarray, margin: np.ndarray, status: np.ndarray,
-               accelerations: np.ndarray | None = None) -> bytes:
-        """Encode, count and remember an answer computed in Python (``accelerations``:
-        a trajectory's, for its force margins)."""
-        stamp = self.stance.stamp if self.stance is not None else (0, 0)
-        self._last_answer = Answer(header, coms, equilibrium, margin, status)
-        self.counters.count(status)
-        force_margin = (self._force_margins(header, coms, status, accelerations)
-                        if self.config.report_force_margin else None)
-        return cdr.encode_result_cloud(header_bytes, coms, equilibrium, margin, status, stamp,
-                                       force_margin)
+    def _reply(self, header: cdr.Header, header_bytes: bytes, query: Query,
+               answer: Answer) -> bytes:
+        """Encode, count and remember an answer computed in Python (with its force
+        margins under ``report_force_margin``)."""
+        if self.config.report_force_margin:
+            answer = answer.with_force_margin(self._force_margins(header, query, answer))
+        self._last_answer = Reply(header, query, answer)
+        self.counters.count(answer.status)
+        return cdr.encode_answer(header_bytes, query, answer)
 
-    def _force_margins(self, header: cdr.Header, coms: np.ndarray, status: np.ndarray,
-                       accelerations: np.ndarray | None = None) -> np.ndarray:
+    def _force_margins(self, header: cdr.Header, query: Query, answer: Answer) -> np.ndarray:
         """``report_force_margin``: model.force_margin [N] of every answered point (status
         0, with its acceleration for a trajectory), NaN elsewhere; a failure is logged and
         leaves NaN (the verdicts stand)."""
-        values = np.full(len(coms), np.nan)
-        answered = status == _ANSWERED
+        values = np.full(len(query), np.nan)
+        answered = answer.status == _ANSWERED
         if self.stance is None or self.stance.model is None or not answered.any():
             return values
+        accelerations = query.accelerations
         try:
             values[answered] = self.stance.model.force_margin(
-                coms[answered], None if accelerations is None else accelerations[answered])
+                query.coms[answered], None if accelerations is None else accelerations[answered])
         except Exception as error:  # noqa: BLE001 - the verdicts are answered already
             self._log("error", f"force_margin failed ({type(error).__name__}: {error}), "
                       f"query {header.sec}.{header.nanosec:09d}: NaN")
         return values
 
-    def _answer_on_polygon(self, data: bytes) -> bytes | None:
-        """The whole answer in one C call when the stance has a fixed polygon (pp, qf,
-        certified) and every point can be answered; None sends the query down the
-        general path (no stance, another frame, too many CoMs, undecodable bytes...),
-        which gives the very same bytes where both apply (test_fast_path)."""
+    def _answer_in_one_call(self, data: bytes) -> bytes | None:
+        """The whole answer to a serialized PoseArray in one C call when the stance's
+        model has a fixed region (its trait ``region_tables``: pp, qf, certified) and
+        every point can be answered; None sends the query down the general path (no
+        stance, another frame, too many CoMs, undecodable bytes...), which
+        gives the very same bytes where both apply (test_fast_path)."""
         stance = self.stance
         if stance is None or stance.region is None:
             return None
@@ -420,63 +382,31 @@ class EquilibriumEngine:
                                            cdr.RESULT_FIELDS_BYTES, stance.region,
                                            BOUNDARY_TOLERANCE, stance.stamp)
         except Exception as error:  # noqa: BLE001 - answer with status 5, never crash
-            coms = cdr.decode_pose_array(data).positions
-            return self._reply(layout.header, layout.header_bytes, coms,
-                               *self._failed_check(layout.header, coms, error))
-        stats = stance.model.stats
-        stats.checks += 1
-        stats.coms_checked += layout.count - invalid
+            query = cdr.decode_pose_array(data).query
+            status = np.where(np.isfinite(query.coms).all(axis=1), Status.INTERNAL_ERROR,
+                              Status.INVALID_COM).astype(np.uint8)
+            answer = Answer(np.zeros(len(query), dtype=bool), np.full(len(query), np.nan),
+                            status, stance.stamp, failure=f"{type(error).__name__}: {error}")
+            self._log_failure(layout.header, query, answer)
+            return self._reply(layout.header, layout.header_bytes, query, answer)
+        stance.model.record_checks(layout.count - invalid)
         self.counters.count_answered(layout.count, invalid)
         self._last_answer = (layout.header, result)
         return result
 
-    def _failed_check(self, header: cdr.Header, coms: np.ndarray, error: Exception):
-        """What a failed check answers (logged): status 5 on every valid CoM, 1 on the
-        others, no verdicts."""
-        self._log("error", f"{self.config.method} check failed ({type(error).__name__}: "
-                  f"{error}), query {header.sec}.{header.nanosec:09d}: status 5")
-        n = len(coms)
-        status = np.where(np.isfinite(coms).all(axis=1), _INTERNAL_ERROR,
-                          _INVALID_COM).astype(np.uint8)
-        return np.zeros(n, dtype=bool), np.full(n, np.nan), status
-
     @property
-    def last_answer(self) -> Answer | None:
+    def last_answer(self) -> Reply | None:
         """The last query's answer (for the RViz markers); decoded from the result bytes
-        when the fast path answered it."""
+        when the one-call path answered it."""
         if isinstance(self._last_answer, tuple):
             header, result = self._last_answer
             points = cdr.decode_result_cloud(result).points
             coms = np.column_stack([points["x"], points["y"], points["z"]])
-            self._last_answer = Answer(header, coms, points["equilibrium"].astype(bool),
-                                       points["margin"], points["status"])
+            self._last_answer = Reply(header, Query(coms), Answer(
+                points["equilibrium"].astype(bool), points["margin"], points["status"],
+                (int(points["stance_sec"][0]), int(points["stance_nanosec"][0]))
+                if len(points) else (0, 0)))
         return self._last_answer
-
-    def answer(self, header: cdr.Header, coms: np.ndarray):
-        """Verdicts for (n, 3) CoMs [m] in ``header.frame_id``.
-
-        Returns:
-            (equilibrium (n,) bool, margin (n,) float [m], status (n,) uint8).
-        """
-        n = len(coms)
-        shared = self._query_status(header, n)
-        status = np.full(n, shared, dtype=np.uint8)
-        if n == 0 or shared != _ANSWERED:
-            return np.zeros(n, dtype=bool), np.full(n, np.nan), status
-        valid = np.isfinite(coms).all(axis=1)
-        all_valid = bool(valid.all())
-        if not all_valid:  # per point: the others still get their answer
-            status[~valid] = _INVALID_COM
-        try:
-            result = self.stance.model.check(coms if all_valid else coms[valid])
-        except Exception as error:  # noqa: BLE001 - answer with status 5, never crash
-            return self._failed_check(header, coms, error)
-        if all_valid:
-            return result.equilibrium, result.margin, status
-        equilibrium, margin = np.zeros(n, dtype=bool), np.full(n, np.nan)
-        equilibrium[valid], margin[valid] = result.equilibrium, result.margin
-        return equilibrium, margin, status
-
     def _query_status(self, header: cdr.Header, n: int) -> Status:
         """The status every point of a query shares, before looking at each CoM.
 

@@ -22,7 +22,7 @@ from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..polygon import SupportPolygon
-from .engine import Answer
+from .engine import Reply
 
 FULL_MARGIN = 0.05   # [m] margin drawn fully green
 SPHERE = 0.04        # [m] CoM sphere diameter
@@ -36,8 +36,9 @@ ORANGE = (1.0, 0.5, 0.0)
 FORCE_SCALE = 1e-3   # [m/N]: a 54 kg robot's weight (530 N) is drawn 0.53 m long
 
 
-def com_colours(answer: Answer) -> np.ndarray:
+def com_colours(reply: Reply) -> np.ndarray:
     """(n, 3) RGB in [0, 1] per CoM: by verdict, margin and status (see module doc)."""
+    answer = reply.answer
     n = len(answer.status)
     room = np.nan_to_num(np.asarray(answer.margin, float), nan=FULL_MARGIN)
     t = np.clip(room / FULL_MARGIN, 0.0, 1.0)[:, None]
@@ -71,17 +72,18 @@ def polygon_marker(polygon: SupportPolygon | None, frame_id: str, height: float)
     return marker
 
 
-def coms_marker(answer: Answer | None, frame_id: str) -> Marker:
-    """The CoMs of ``answer`` as a sphere list; DELETE when there is none."""
-    marker = _marker("coms", Marker.SPHERE_LIST, answer.header.frame_id if answer else
+def coms_marker(reply: Reply | None, frame_id: str) -> Marker:
+    """The CoMs of the last query as a sphere list; DELETE when there is none."""
+    marker = _marker("coms", Marker.SPHERE_LIST, reply.header.frame_id if reply else
                      frame_id)
-    if answer is None or not len(answer.status):
+    if reply is None or not len(reply.answer):
         marker.action = Marker.DELETE
         return marker
-    finite = np.isfinite(answer.coms).all(axis=1)
-    colours = com_colours(answer)[finite]
+    coms = reply.query.coms
+    finite = np.isfinite(coms).all(axis=1)
+    colours = com_colours(reply)[finite]
     marker.points = [Point(x=float(x), y=float(y), z=float(z))
-                     for x, y, z in answer.coms[finite]]
+                     for x, y, z in coms[finite]]
     marker.colors = [_rgba(c) for c in colours]
     marker.scale.x = marker.scale.y = marker.scale.z = SPHERE
     marker.color = _rgba(GREY)
@@ -108,13 +110,14 @@ def force_markers(points: np.ndarray, forces: np.ndarray | None, frame_id: str,
     return arrows
 
 
-def first_balanced_com(answer: Answer | None) -> np.ndarray | None:
-    """The first CoM of ``answer`` answered (status 0) and in equilibrium, or None."""
-    if answer is None:
+def first_balanced_com(reply: Reply | None) -> np.ndarray | None:
+    """The first CoM of the last query answered (status 0) and in equilibrium, or None."""
+    if reply is None:
         return None
+    answer = reply.answer
     chosen = np.flatnonzero((np.asarray(answer.status) == 0)
                             & np.asarray(answer.equilibrium, bool))
-    return None if chosen.size == 0 else np.asarray(answer.coms[chosen[0]], float)
+    return None if chosen.size == 0 else np.asarray(reply.query.coms[chosen[0]], float)
 
 
 def note_marker(text: str, frame_id: str, position) -> Marker:
@@ -128,7 +131,7 @@ def note_marker(text: str, frame_id: str, position) -> Marker:
     return marker
 
 
-def markers(polygon: SupportPolygon | None, answer: Answer | None, note: str,
+def markers(polygon: SupportPolygon | None, reply: Reply | None, note: str,
             frame_id: str, height: float, contact_points: np.ndarray | None = None,
             forces: np.ndarray | None = None) -> MarkerArray:
     """The whole array for the current state (see the module doc); ``contact_points``
@@ -138,5 +141,5 @@ def markers(polygon: SupportPolygon | None, answer: Answer | None, note: str,
         anchor = polygon.vertices.mean(axis=0)
     arrows = [] if contact_points is None else force_markers(contact_points, forces, frame_id)
     return MarkerArray(markers=[
-        polygon_marker(polygon, frame_id, height), coms_marker(answer, frame_id),
+        polygon_marker(polygon, frame_id, height), coms_marker(reply, frame_id),
         note_marker(note, frame_id, (anchor[0], anchor[1], height + 0.3))] + arrows)
