@@ -81,4 +81,8 @@ int kernel_finite(const double *values, Py_ssize_t count, const char *name);
 PyObject *margin_simplex(PyObject *self, PyObject *args);
 extern const char margin_simplex_doc[];
 
+/* the exact margins of (CoM, acceleration) pairs, one dynamic region each (_dynamic.c) */
+PyObject *dynamic_pair_margins(PyObject *self, PyObject *args);
+extern const char dynamic_pair_margins_doc[];
+
 #endif

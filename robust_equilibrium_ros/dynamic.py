@@ -54,10 +54,9 @@ from functools import cached_property
 
 import numpy as np
 
-from . import _kernel
 from .contacts import as_float_array
 from .errors import EquilibriumError
-from .kernel import TraceStatus
+from .kernel import pair_margins
 from .polygon import MIN_EDGE_LENGTH, SupportPolygon
 from .solvers import LinearProgram, LPStatus, solve_lp
 from .tracing import MAX_VERTEX_DISTANCE, PIVOTS_PER_COLUMN, SupportSystem, trace_system
@@ -318,6 +317,16 @@ class RegionCache:
     def __contains__(self, key: np.ndarray) -> bool:
         return key.tobytes() in self._regions
 
+    def all_new_and_distinct(self, keys: np.ndarray) -> bool:
+        """True when the rows of ``keys`` (n, 4) differ from each other (as ``grouped``
+        compares them) and none is cached: then each is a region of one pair alone."""
+        if keys.shape[0] > 1:
+            ordered = keys[np.lexsort(keys.T[::-1])]
+            if (ordered[1:] == ordered[:-1]).all(axis=1).any():
+                return False
+        regions = self._regions
+        return not regions or not any(row.tobytes() in regions for row in keys)
+
     def get(self, key: np.ndarray, build) -> SupportPolygon:
         tag = key.tobytes()
         region = self._regions.get(tag)
@@ -350,179 +359,30 @@ def grouped(keys: np.ndarray):
 
 class PairMargins:
     """Exact signed margins of (CoM, acceleration) pairs that each have a region of their
-    own (a trajectory's points): one kernel trace per pair, the margin measured straight
-    on the traced vertex chains, all pairs at once, without building SupportPolygons.
+    own (a trajectory's points): one kernel trace per pair and the margin measured
+    straight on the traced vertex chain, all pairs in one C call (kernel.pair_margins,
+    _dynamic.c), without building SupportPolygons.
 
-    The region systems of all pairs are written in a few array operations (only the
-    z-moment row, b and the offset depend on the acceleration; L only through the sign
-    of F_z), then traced one after the other, then measured together on the chains
-    padded to one length. A pair whose trace is not a closed polygon of positive area
-    (empty, unbounded, degenerate, failed, free fall) goes through the caller's
-    ``region(key)`` (a SupportPolygon) instead.
+    Only the z-moment row, b and the offset of a pair's region system depend on its
+    acceleration, L only through the sign of F_z (module docstring). A pair whose trace is
+    not a closed polygon of positive area (unbounded, degenerate, failed, free fall) goes
+    through the caller's ``region(key)`` (a SupportPolygon) instead; an empty region is
+    -inf.
     """
 
-    #: pairs per block of region systems (bounds the memory: block x 4 x k m floats)
-    BLOCK = 128
-
     def __init__(self, wrench: DynamicWrench):
-        V = wrench.V
         self.wrench = wrench
-        self._V = V
-        self._L = {True: np.ascontiguousarray(np.vstack([-V[4], V[3]])),
-                   False: np.ascontiguousarray(np.vstack([V[4], -V[3]]))}
-        self._max_pivots = PIVOTS_PER_COLUMN * (V.shape[1] + 4) + 1000
+        self._max_pivots = PIVOTS_PER_COLUMN * (wrench.V.shape[1] + 4) + 1000
         self.fallbacks = 0
 
     def margins(self, xy: np.ndarray, keys: np.ndarray, region) -> np.ndarray:
         """(n,) signed distances [m] of xy (n, 2) to the regions of keys (n, 4);
-        ``region(key)`` gives a SupportPolygon where the fast path does not apply."""
-        if xy.shape[0] == 1:         # one pair (a controller's call): fewer array operations
-            value = self._one(xy[0], keys[0])
-            if value is None:
-                self.fallbacks += 1
-                value = float(region(keys[0]).signed_distance(xy)[0])
-            return np.array([value])
-        out = np.empty(xy.shape[0])
-        for start in range(0, xy.shape[0], self.BLOCK):
-            block = slice(start, start + self.BLOCK)
-            out[block] = self._block(xy[block], keys[block], region)
-        return out
-
-    def _one(self, c: np.ndarray, key: np.ndarray) -> float | None:
-        """:meth:`_block` for one pair, in scalars (None: use the SupportPolygon)."""
-        w, V = self.wrench, self._V
-        ax, ay, az, height = key.tolist()
-        fx, fy, fz = w.mass * ax, w.mass * ay, w.mass * az + w.weight
-        if abs(fz) <= FREE_FALL_TOLERANCE * w.weight:
-            return None
-        arm_z = height - w.origin[2]
-        r0, r1, r2, r3, r4, r5 = w.robust.tolist()
-        r0, r1, r2 = r0 + fx, r1 + fy, r2 + fz
-        r3, r4 = r3 - arm_z * fy, r4 + arm_z * fx
-        scale = abs(fz)
-        system = np.empty((4, V.shape[1]))
-        system[:3] = V[:3]
-        np.multiply(V[4], fy / fz, out=system[3])
-        system[3] += V[5]
-        system[3] += (fx / fz) * V[3]
-        b = np.array([r0 / scale, r1 / scale, r2 / scale,
-                      (r5 + (fy * r4 + fx * r3) / fz) / scale])
-        status, raw, _, _, _ = _kernel.trace(system, self._L[fz > 0], b, 1.0, 0.0,
-                                             self._max_pivots)
-        if status == TraceStatus.EMPTY:
-            return -np.inf
-        if status != TraceStatus.CLOSED:
-            return None
-        chain = np.frombuffer(raw).reshape(-1, 2)
-        if chain.shape[0] < 3 or np.abs(chain).max() > MAX_VERTEX_DISTANCE:
-            return None
-        origin = w.origin
-        point = np.array([c[0] - origin[0] - r4 / fz, c[1] - origin[1] + r3 / fz])
-        return chain_distance(chain, point)
-
-    def _block(self, xy: np.ndarray, keys: np.ndarray, region) -> np.ndarray:
-        w, V = self.wrench, self._V
-        n = xy.shape[0]
-        F = w.mass * keys[:, :3]
-        F[:, 2] += w.weight
-        fz = F[:, 2]
-        usable = np.abs(fz) > FREE_FALL_TOLERANCE * w.weight
-        fz = np.where(usable, fz, 1.0)
-        arm_z = keys[:, 3] - w.origin[2]
-        r = np.tile(w.robust, (n, 1))
-        r[:, :3] += F
-        r[:, 3] -= arm_z * F[:, 1]
-        r[:, 4] += arm_z * F[:, 0]
-        scale = np.abs(fz)
-        systems = np.empty((n, 4, V.shape[1]))
-        systems[:, :3] = V[:3]
-        systems[:, 3] = V[5] + (F[:, 1] / fz)[:, None] * V[4] + (F[:, 0] / fz)[:, None] * V[3]
-        b = np.empty((n, 4))
-        b[:, :3] = r[:, :3]
-        b[:, 3] = r[:, 5] + (F[:, 1] * r[:, 4] + F[:, 0] * r[:, 3]) / fz
-        b /= scale[:, None]
-        # the CoM relative to the region's offset o_xy + (r_4, -r_3) / F_z
-        points = xy - w.origin[:2]
-        points[:, 0] -= r[:, 4] / fz
-        points[:, 1] += r[:, 3] / fz
-        chains, fallback = [], np.zeros(n, dtype=bool)
-        empty = np.zeros(n, dtype=bool)
-        positive = fz > 0
-        for i in range(n):
-            chain = None
-            if usable[i]:
-                status, raw, _, _, _ = _kernel.trace(systems[i], self._L[bool(positive[i])],
-                                                     b[i], 1.0, 0.0, self._max_pivots)
-                if status == TraceStatus.EMPTY:        # no CoM balances it: -inf
-                    empty[i] = True
-                    chains.append(np.zeros((3, 2)))
-                    continue
-                if status == TraceStatus.CLOSED:
-                    chain = np.frombuffer(raw).reshape(-1, 2)
-                    if chain.shape[0] < 3 or np.abs(chain).max() > MAX_VERTEX_DISTANCE:
-                        chain = None
-            if chain is None:
-                fallback[i] = True
-                chain = np.zeros((3, 2))
-            chains.append(chain)
-        out, degenerate = chain_distances(chains, points)
-        out[empty] = -np.inf
-        fallback |= degenerate & ~empty
+        ``region(key)`` gives a SupportPolygon where the chain does not apply."""
+        w = self.wrench
+        out, fallback = pair_margins(w.V, w.robust, w.origin, w.mass, w.weight, xy, keys,
+                                     self._max_pivots, FREE_FALL_TOLERANCE,
+                                     MAX_VERTEX_DISTANCE, MIN_EDGE_LENGTH)
         for i in np.flatnonzero(fallback):
             self.fallbacks += 1
             out[i] = region(keys[i]).signed_distance(xy[i:i + 1])[0]
         return out
-
-
-def chain_distances(chains: list[np.ndarray], points: np.ndarray):
-    """Signed distances [m] of points (n, 2) to closed counter-clockwise polygons chains[i]
-    (v_i >= 3 vertices), + inside: inside, min over edges of (b_e - a_e . c); outside, the
-    distance to the nearest edge segment. The chains are padded to one length so that
-    every pair is measured in the same few array operations.
-
-    Returns (distances (n,), degenerate (n,) bool): degenerate where an edge has no
-    length (the caller measures those pairs on a SupportPolygon instead)."""
-    n = len(chains)
-    counts = np.array([chain.shape[0] for chain in chains])
-    width = int(counts.max())
-    vertices = np.zeros((n, width, 2))
-    for i, chain in enumerate(chains):
-        vertices[i, :counts[i]] = chain
-    index = np.arange(width)
-    valid = index[None, :] < counts[:, None]
-    following = np.where(index[None, :] + 1 < counts[:, None], index[None, :] + 1, 0)
-    ends = np.take_along_axis(vertices, following[:, :, None], axis=1)
-    edges = ends - vertices
-    lengths = np.hypot(edges[..., 0], edges[..., 1])
-    degenerate = ((lengths <= MIN_EDGE_LENGTH) & valid).any(axis=1)
-    lengths = np.where(valid & (lengths > MIN_EDGE_LENGTH), lengths, 1.0)
-    units = edges / lengths[..., None]
-    relative = points[:, None, :] - vertices
-    # outward normal of a counter-clockwise edge (u_x, u_y) is (u_y, -u_x)
-    violation = relative[..., 0] * units[..., 1] - relative[..., 1] * units[..., 0]
-    violation = np.where(valid, violation, -np.inf)
-    worst = violation.max(axis=1)
-    along = np.clip(relative[..., 0] * units[..., 0] + relative[..., 1] * units[..., 1],
-                    0.0, lengths)
-    gaps = relative - along[..., None] * units
-    # hypot, not a sum of squares: a CoM 1e200 m out is that far, not inf
-    outside = np.where(valid, np.hypot(gaps[..., 0], gaps[..., 1]), np.inf).min(axis=1)
-    return np.where(worst <= 0.0, -worst, -outside), degenerate
-
-
-def chain_distance(vertices: np.ndarray, point: np.ndarray) -> float | None:
-    """:func:`chain_distances` for one polygon (v >= 3 vertices) and one point; None
-    where an edge has no length."""
-    edges = np.concatenate([vertices[1:], vertices[:1]]) - vertices
-    lengths = np.hypot(edges[:, 0], edges[:, 1])
-    if lengths.min() <= MIN_EDGE_LENGTH:
-        return None
-    units = edges / lengths[:, None]
-    relative = point - vertices
-    violation = relative[:, 0] * units[:, 1] - relative[:, 1] * units[:, 0]
-    worst = float(violation.max())
-    if worst <= 0.0:
-        return -worst
-    along = np.clip(relative[:, 0] * units[:, 0] + relative[:, 1] * units[:, 1], 0.0, lengths)
-    gaps = relative - along[:, None] * units
-    return -float(np.hypot(gaps[:, 0], gaps[:, 1]).min())

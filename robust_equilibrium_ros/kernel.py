@@ -108,6 +108,32 @@ def answer_query(query: bytes, poses_offset: int, count: int, big_endian: bool,
                                 stance[1] & 0xFFFFFFFF)
 
 
+def pair_margins(V, robust, origin, mass: float, weight: float, xy, keys, max_pivots: int,
+                 free_fall: float, max_vertex: float, min_edge: float):
+    """Exact signed margins [m] of (CoM, acceleration) pairs, one dynamic region each,
+    in one C call (_dynamic.c; dynamic.PairMargins is the caller, its module docstring
+    derives the region system).
+
+    Args:
+        V: (6, n) the wrench generators; robust: (6,) the robust shift; origin: (3,) the
+            moments' origin [m]; mass [kg]; weight [N].
+        xy: (N, 2) CoMs [m]; keys: (N, 4) (a_x, a_y, a_z [m/s^2], height [m]).
+        max_pivots: per trace; free_fall: |F_z| <= free_fall * weight is free fall;
+        max_vertex [m], min_edge [m]: chains the margin is not measured on.
+    Returns:
+        (margins (N,), fallback (N,) bool): where fallback is set, the caller measures
+        the pair on its SupportPolygon (free fall, unbounded, degenerate, failed trace).
+    """
+    xy, keys = _float64(xy, "xy"), _float64(keys, "keys")
+    count = xy.shape[0] if xy.ndim == 2 else 0
+    out, fallback = np.empty(count), np.zeros(count, dtype=bool)
+    _kernel.pair_margins(_float64(V, "V"), _float64(robust, "robust"),
+                         _float64(origin, "origin"), float(mass), float(weight), xy, keys,
+                         int(max_pivots), float(free_fall), float(max_vertex),
+                         float(min_edge), out, fallback)
+    return out, fallback
+
+
 def support_system(stance, friction: np.ndarray, generators: int, offsets: np.ndarray,
                    origin: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                 np.ndarray]:

@@ -141,6 +141,10 @@ class PPModel(PolygonModel):
             margin = cache.get(keys[0], self._dynamic_region).signed_distance(xy)
             self.stats.dynamic_regions, self.stats.dynamic_cache_hits = cache.misses, cache.hits
             return CheckResult(margin >= -BOUNDARY_TOLERANCE, margin)
+        if self.linearization != CERTIFIED and cache.all_new_and_distinct(keys):
+            # every pair its own region, none cached (a trajectory): one C call
+            margin = self._pair_margins.margins(xy, keys, self._dynamic_region)
+            return CheckResult(margin >= -BOUNDARY_TOLERANCE, margin)
         margin = np.empty(xy.shape[0])
         alone = []
         for key, rows in grouped(keys):

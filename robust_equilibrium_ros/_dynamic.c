@@ -1,0 +1,197 @@
+/*
+ * _dynamic: exact margins of (CoM, acceleration) pairs that each have a dynamic region of
+ * their own (a trajectory's points), part of the _kernel extension module (method table
+ * in _kernel.c). Its Python face and numpy twin: dynamic.PairMargins
+ * (robust_equilibrium_ros/dynamic.py, whose module docstring derives the system).
+ *
+ * Per pair (key = (a_x, a_y, a_z, z), CoM xy), with F = m a + (0, 0, m |g|), q = F / F_z,
+ * the robust right-hand side r (r_0..2 += F, r_3 -= z' F_y, r_4 += z' F_x, z' = z - o_z):
+ *
+ *     M = [V_0; V_1; V_2; V_5 + q_y V_4 + q_x V_3],   b = (r_0, r_1, r_2,
+ *         r_5 + (F_y r_4 + F_x r_3) / F_z) / |F_z|,   L = sign(F_z) [-V_4; V_3],
+ *
+ * traced once (tracer_run, _tracer.c), and the pair's signed distance measured on the
+ * traced vertex chain: inside, min over edges of the slack; outside, the distance to the
+ * nearest edge segment. The same IEEE operations in the same order as the numpy twin
+ * (C99 does not contract into FMAs), so the same bits. A pair whose trace is not a closed
+ * chain of >= 3 vertices within max_vertex [m], with edges longer than min_edge [m], or
+ * with |F_z| <= free_fall |g| m (free fall), is flagged for the caller, which measures it
+ * on a SupportPolygon instead; an empty region is -inf.
+ */
+#include "_kernel.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* The signed distance of (px, py) to the closed counter-clockwise chain v (count >= 3);
+ * 0 (and *distance untouched) where an edge is not longer than min_edge. */
+static int chain_distance(const double *v, Py_ssize_t count, double px, double py,
+                          double min_edge, double *distance)
+{
+    double worst = -HUGE_VAL, outside = HUGE_VAL;
+    for (Py_ssize_t i = 0; i < count; ++i) {
+        const double *a = v + 2 * i, *b = v + 2 * (i + 1 < count ? i + 1 : 0);
+        const double ex = b[0] - a[0], ey = b[1] - a[1];
+        const double length = hypot(ex, ey);
+        if (!(length > min_edge)) return 0;
+        const double ux = ex / length, uy = ey / length;
+        const double rx = px - a[0], ry = py - a[1];
+        /* outward normal of a counter-clockwise edge (u_x, u_y) is (u_y, -u_x) */
+        const double violation = rx * uy - ry * ux;
+        if (violation > worst) worst = violation;
+        double along = rx * ux + ry * uy;
+        along = along > 0.0 ? along : 0.0;
+        along = along < length ? along : length;
+        /* hypot, not a sum of squares: a CoM 1e200 m out is that far, not inf */
+        const double gap = hypot(rx - along * ux, ry - along * uy);
+        if (gap < outside) outside = gap;
+    }
+    *distance = worst <= 0.0 ? -worst : -outside;
+    return 1;
+}
+
+const char dynamic_pair_margins_doc[] =
+"pair_margins(V, robust, origin, mass, weight, xy, keys, max_pivots, free_fall,\n"
+"             max_vertex, min_edge, out, fallback) -> None\n\n"
+"out[i] = the signed distance [m] of xy[i] to the CoMs at height keys[i, 3] that balance\n"
+"the acceleration keys[i, :3] (dynamic.PairMargins). V: (6, n) float64 the wrench\n"
+"generators; robust: (6,) the robust shift; origin: (3,) the moments' origin; mass [kg],\n"
+"weight [N] > 0; xy: (N, 2); keys: (N, 4); out: (N,) float64; fallback: (N,) bool, set\n"
+"where the caller must measure the pair itself (out[i] is then meaningless).";
+
+PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
+{
+    PyObject *objects[7];
+    double mass, weight, free_fall, max_vertex, min_edge;
+    long max_pivots;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOddOOldddOO", &objects[0], &objects[1], &objects[2],
+                          &mass, &weight, &objects[3], &objects[4], &max_pivots, &free_fall,
+                          &max_vertex, &min_edge, &objects[5], &objects[6]))
+        return NULL;
+    if (!(mass > 0.0) || !isfinite(mass) || !(weight > 0.0) || !isfinite(weight)
+        || !(free_fall >= 0.0) || !(max_vertex > 0.0) || !(min_edge >= 0.0)
+        || max_pivots < 1 || max_pivots > 10000000L) {
+        PyErr_SetString(PyExc_ValueError,
+                        "mass, weight, max_pivots, free_fall, max_vertex, min_edge: out of range");
+        return NULL;
+    }
+    Py_buffer views[7];
+    Py_ssize_t rows[7];
+    const char *names[7] = {"V", "robust", "origin", "xy", "keys", "out", "fallback"};
+    int got = 0;
+    PyObject *result = NULL;
+    /* V first: its column count sizes nothing else */
+    Py_buffer probe;
+    if (PyObject_GetBuffer(objects[0], &probe, PyBUF_ND) != 0) {
+        PyErr_Clear();
+        PyErr_SetString(PyExc_ValueError, "V: expected a float64 array");
+        return NULL;
+    }
+    Py_ssize_t n = probe.ndim == 2 && probe.shape != NULL ? probe.shape[1] : -1;
+    PyBuffer_Release(&probe);
+    if (n < 1 || n > 100000) {
+        PyErr_SetString(PyExc_ValueError, "V: expected shape (6, n), 1 <= n <= 100000");
+        return NULL;
+    }
+    if (!kernel_buffer(objects[0], "V", 'd', 2, 6, n, 0, &views[0], &rows[0])) return NULL;
+    got = 1;
+    if (!kernel_buffer(objects[1], "robust", 'd', 1, 6, 0, 0, &views[1], &rows[1])) goto release;
+    got = 2;
+    if (!kernel_buffer(objects[2], "origin", 'd', 1, 3, 0, 0, &views[2], &rows[2])) goto release;
+    got = 3;
+    if (!kernel_buffer(objects[3], "xy", 'd', 2, -1, 2, 0, &views[3], &rows[3])) goto release;
+    got = 4;
+    const Py_ssize_t count = rows[3];
+    if (!kernel_buffer(objects[4], "keys", 'd', 2, count, 4, 0, &views[4], &rows[4])) goto release;
+    got = 5;
+    if (!kernel_buffer(objects[5], "out", 'd', 1, count, 0, 1, &views[5], &rows[5])) goto release;
+    got = 6;
+    if (!kernel_buffer(objects[6], "fallback", '?', 1, count, 0, 1, &views[6], &rows[6]))
+        goto release;
+    got = 7;
+    const double *V = (const double *)views[0].buf, *robust = (const double *)views[1].buf;
+    const double *origin = (const double *)views[2].buf, *xy = (const double *)views[3].buf;
+    const double *keys = (const double *)views[4].buf;
+    double *out = (double *)views[5].buf;
+    unsigned char *fallback = (unsigned char *)views[6].buf;
+    for (int i = 0; i < 5; ++i) {     /* the inputs */
+        const Py_ssize_t size = views[i].len / (Py_ssize_t)sizeof(double);
+        if (!kernel_all_finite((const double *)views[i].buf, size)) {
+            PyErr_Format(PyExc_ValueError, "%s: contains NaN or inf", names[i]);
+            goto release;
+        }
+    }
+    {
+        /* the system (4, n) and both signs of L (2, n): rows 0-2 and L are shared */
+        double *system = (double *)malloc((size_t)(8 * n) * sizeof(double));
+        if (system == NULL) {
+            PyErr_NoMemory();
+            goto release;
+        }
+        double *positive = system + 4 * n, *negative = positive + 2 * n;
+        const double *V3 = V + 3 * n, *V4 = V + 4 * n, *V5 = V + 5 * n;
+        memcpy(system, V, (size_t)(3 * n) * sizeof(double));
+        for (Py_ssize_t j = 0; j < n; ++j) {
+            positive[j] = -V4[j];
+            positive[n + j] = V3[j];
+            negative[j] = V4[j];
+            negative[n + j] = -V3[j];
+        }
+        for (Py_ssize_t k = 0; k < count; ++k) {
+            const double *key = keys + 4 * k;
+            out[k] = 0.0;
+            fallback[k] = 0;
+            const double fx = mass * key[0], fy = mass * key[1];
+            const double fz0 = mass * key[2] + weight;
+            if (!(fabs(fz0) > free_fall * weight)) {      /* free fall: a strip */
+                fallback[k] = 1;
+                continue;
+            }
+            const double fz = fz0, arm_z = key[3] - origin[2];
+            const double r0 = robust[0] + fx, r1 = robust[1] + fy, r2 = robust[2] + fz0;
+            const double r3 = robust[3] - arm_z * fy, r4 = robust[4] + arm_z * fx;
+            const double r5 = robust[5], scale = fabs(fz);
+            const double qy = fy / fz, qx = fx / fz;
+            double *row = system + 3 * n;
+            for (Py_ssize_t j = 0; j < n; ++j) row[j] = V5[j] + qy * V4[j] + qx * V3[j];
+            const double b[4] = {r0 / scale, r1 / scale, r2 / scale,
+                                 (r5 + (fy * r4 + fx * r3) / fz) / scale};
+            if (!kernel_all_finite(row, n) || !kernel_all_finite(b, 4)) {
+                fallback[k] = 1;
+                continue;
+            }
+            TraceResult trace;
+            if (!tracer_run(system, fz > 0.0 ? positive : negative, b, 4, n, 1.0, 0.0,
+                            max_pivots, &trace)) {
+                free(system);
+                goto release;
+            }
+            if (trace.status == TRACE_EMPTY) {               /* no CoM balances it */
+                out[k] = -HUGE_VAL;
+            } else {
+                int measured = 0;
+                if (trace.status == TRACE_CLOSED && trace.count >= 3) {
+                    double largest = 0.0;
+                    for (Py_ssize_t i = 0; i < 2 * trace.count; ++i)
+                        if (fabs(trace.vertices[i]) > largest) largest = fabs(trace.vertices[i]);
+                    /* the CoM relative to the region's offset o_xy + (r_4, -r_3) / F_z */
+                    const double px = (xy[2 * k] - origin[0]) - r4 / fz;
+                    const double py = (xy[2 * k + 1] - origin[1]) + r3 / fz;
+                    if (!(largest > max_vertex))
+                        measured = chain_distance(trace.vertices, trace.count, px, py,
+                                                  min_edge, &out[k]);
+                }
+                fallback[k] = !measured;
+            }
+            free(trace.vertices);
+        }
+        free(system);
+        Py_INCREF(Py_None);
+        result = Py_None;
+    }
+release:
+    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
+    return result;
+}
