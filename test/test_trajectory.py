@@ -107,6 +107,24 @@ def test_decoder_reads_what_rclpy_wrote(transforms, velocities, with_acceleratio
     assert view.header_bytes == cdr.encode_header(view.header)
 
 
+@pytest.mark.parametrize("odd", [None, 1, 2, 7, 39])
+def test_decoder_reads_points_whose_layouts_differ(odd):
+    """The decoder reads repeated point layouts in a few array operations: a point with
+    another layout (more transforms, velocities, no acceleration) anywhere is read too."""
+    rng = np.random.default_rng(40 + (odd or 0))
+    coms, accelerations = rng.normal(size=(40, 3)), rng.normal(size=(40, 3))
+    message = trajectory_message(coms, accelerations)
+    if odd is not None:
+        point = message.points[odd]
+        point.transforms = list(point.transforms) * 3
+        point.velocities = [Twist()]
+        point.accelerations = []
+        accelerations[odd] = 0.0
+    view = cdr.decode_multidof_trajectory(serialize_message(message))
+    np.testing.assert_array_equal(view.coms, coms)
+    np.testing.assert_array_equal(view.accelerations, accelerations)
+
+
 def test_decoder_refuses_malformed_bytes_with_cdr_errors_only():
     """Truncations at every length, flipped bytes, lengths that disagree with the size:
     a CdrError or a view, never another exception; counts beyond the bytes are refused

@@ -437,26 +437,74 @@ def decode_multidof_trajectory(data: bytes) -> TrajectoryView:
         raise CdrError(f"{count} trajectory points cannot fit in {len(data)} bytes")
     coms = np.full((count, 3), np.nan)
     accelerations = np.zeros((count, 3))
-    double3 = order + "3d"
-    for i in range(count):
-        transforms, offset = _sequence_start(data, offset, order, 8 * _TRANSFORM_DOUBLES,
-                                             "transforms")
-        if transforms:
-            coms[i] = struct.unpack_from(double3, data, offset)
-            offset += transforms * 8 * _TRANSFORM_DOUBLES
-        velocities, offset = _sequence_start(data, offset, order, 8 * _TWIST_DOUBLES,
-                                             "velocities")
-        offset += velocities * 8 * _TWIST_DOUBLES
-        moving, offset = _sequence_start(data, offset, order, 8 * _TWIST_DOUBLES,
-                                         "accelerations")
-        if moving:
-            accelerations[i] = struct.unpack_from(double3, data, offset)
-            offset += moving * 8 * _TWIST_DOUBLES
-        offset = _align(offset, 4)
-        if offset + 8 > len(data):
-            raise CdrError(f"truncated at byte {offset} (point {i}'s time_from_start)")
-        offset += 8
+    i = 0
+    while i < count:
+        start = offset
+        offset, layout = _read_point(data, offset, order, i, coms, accelerations)
+        i += 1
+        if i == 2 and count > 2:     # the points after the first usually repeat a layout
+            rest = _repeated_points(data, start, offset - start, layout, count - 1, order)
+            if rest is not None:
+                coms[1:], accelerations[1:] = rest
+                break
     return TrajectoryView(header, header_bytes, coms, accelerations, tuple(names))
+
+
+def _read_point(data: bytes, offset: int, order: str, i: int, coms: np.ndarray,
+                accelerations: np.ndarray) -> tuple[int, tuple[int, ...]]:
+    """Read trajectory point i at ``offset`` into coms[i] and accelerations[i]. Returns
+    the offset after it and its layout: the three sequence lengths and where the
+    translation and the linear acceleration sit, relative to ``offset``."""
+    start, double3 = offset, order + "3d"
+    at_com = at_acceleration = -1
+    transforms, offset = _sequence_start(data, offset, order, 8 * _TRANSFORM_DOUBLES,
+                                         "transforms")
+    if transforms:
+        coms[i] = struct.unpack_from(double3, data, offset)
+        at_com = offset - start
+        offset += transforms * 8 * _TRANSFORM_DOUBLES
+    velocities_at = _align(offset, 4) - start
+    velocities, offset = _sequence_start(data, offset, order, 8 * _TWIST_DOUBLES,
+                                         "velocities")
+    offset += velocities * 8 * _TWIST_DOUBLES
+    moving_at = _align(offset, 4) - start
+    moving, offset = _sequence_start(data, offset, order, 8 * _TWIST_DOUBLES,
+                                     "accelerations")
+    if moving:
+        accelerations[i] = struct.unpack_from(double3, data, offset)
+        at_acceleration = offset - start
+        offset += moving * 8 * _TWIST_DOUBLES
+    offset = _align(offset, 4)
+    if offset + 8 > len(data):
+        raise CdrError(f"truncated at byte {offset} (point {i}'s time_from_start)")
+    return offset + 8, (transforms, velocities, moving, _align(start, 4) - start,
+                        velocities_at, moving_at, at_com, at_acceleration)
+
+
+def _repeated_points(data: bytes, start: int, stride: int, layout: tuple[int, ...],
+                     count: int, order: str):
+    """The CoMs and accelerations (count, 3) of ``count`` points from ``start`` when each
+    repeats the layout of the first of them (same sequence lengths, ``stride`` bytes
+    apart, a multiple of 8 so that the padding repeats too), read in a few array
+    operations; None when they do not (then they are read one by one)."""
+    transforms, velocities, moving, *where, at_com, at_acceleration = layout
+    if stride % 8 or start + count * stride > len(data):
+        return None
+    lengths = {where[0]: transforms, where[1]: velocities, where[2]: moving}
+    for at, length in lengths.items():
+        found = np.ndarray((count,), order + "u4", buffer=data, offset=start + at,
+                           strides=(stride,))
+        if (found != length).any():
+            return None
+    coms = np.full((count, 3), np.nan)
+    accelerations = np.zeros((count, 3))
+    if at_com >= 0:
+        coms[:] = np.ndarray((count, 3), order + "f8", buffer=data, offset=start + at_com,
+                             strides=(stride, 8))
+    if at_acceleration >= 0:
+        accelerations[:] = np.ndarray((count, 3), order + "f8", buffer=data,
+                                      offset=start + at_acceleration, strides=(stride, 8))
+    return coms, accelerations
 
 
 def encode_multidof_trajectory(header: Header | bytes, coms: np.ndarray,
