@@ -8,15 +8,19 @@ Two servers, alive for the whole run and queried one at a time, back to back per
   bytes back on ~/echo (the transport floor of a round trip);
 - ``node``: ``equilibrium_node --ros-args --params-file config/params.yaml`` (pp).
 
-The client publishes 100-point trajectories (serialized MultiDOFJointTrajectory, every
-point its own acceleration: |a_xy| <= 2 m/s^2, a_z in [-2, 2], the worst case for the
-node, which traces one region per point) at each rate for ``--seconds`` s and matches the
-answers by header stamp. Round trip = publish -> answer's bytes received [ms]; CPU per
-message = the server's user+system time over the case / messages sent [us]; lost =
+The client publishes 100-point trajectories (serialized MultiDOFJointTrajectory) at each
+rate for ``--seconds`` s and matches the answers by header stamp. ``--kinds`` says what the
+accelerations are: ``distinct`` (default), every point its own (|a_xy| <= 2 m/s^2, a_z in
+[-2, 2], the worst case for the node, which traces one region per point); ``shared``, one
+acceleration per message for all its points (a controller's batch: one trace per
+message); ``static``, none (every point a = 0: the cached static polygon). Round trip =
+publish -> answer's bytes received [ms]; CPU per message = the server's user+system time
+over the case / messages sent [us]; lost =
 messages without an answer 3 s after the last one was sent. Stance: examples.biped_stance
 (step 0.1 m), CoMs over the feet at 0.9 m.
 
     python benchmarks/bench_node_trajectory.py [--seconds 20] [--cases 100@100,100@1000]
+                                               [--kinds distinct,shared,static]
 
 Results: benchmarks/results/node_trajectory.{md,json}.
 """
@@ -110,8 +114,9 @@ class TrajectoryClient(BenchClient):
                 time.sleep(delay)
             counter[0] += 1
             shift = np.sin(counter[0] * 0.01)           # every message its own accelerations
-            data = cdr.encode_multidof_trajectory(stamp_header(counter[0]), coms,
-                                                  accelerations + 0.01 * shift)
+            data = cdr.encode_multidof_trajectory(
+                stamp_header(counter[0]), coms,
+                None if accelerations is None else accelerations + 0.01 * shift)
             self.sent[counter[0]] = time.perf_counter()
             self.publishers_[target].publish(data)
             next_time += period
@@ -123,12 +128,14 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--seconds", type=float, default=20.0)
     parser.add_argument("--cases", default="100@100,100@1000")
+    parser.add_argument("--kinds", default="distinct")
     parser.add_argument("--serve-echo", action="store_true", help=argparse.SUPPRESS)
     args, ros_args = parser.parse_known_args(argv)
     if args.serve_echo:
         serve_echo(ros_args)
         return 0
-    cases = [tuple(int(v) for v in case.split("@")) for case in args.cases.split(",")]
+    cases = [(*(int(v) for v in case.split("@")), kind) for kind in args.kinds.split(",")
+             for case in args.cases.split(",")]
     info, load_before = machine(), os.getloadavg()
     servers = {
         "echo": subprocess.Popen([sys.executable, __file__, "--serve-echo", "--ros-args",
@@ -152,14 +159,19 @@ def main(argv=None) -> int:
         time.sleep(1.0)
         rng = np.random.default_rng(0)
         counter = [10_000_000_000]
-        for batch, rate in cases:
+        for batch, rate, kind in cases:
             coms = np.column_stack([rng.uniform(-0.1, 0.2, (batch, 2)), np.full(batch, 0.9)])
             accelerations = np.column_stack([rng.uniform(-2, 2, (batch, 2)),
                                              rng.uniform(-2, 2, batch)])
+            if kind == "shared":
+                accelerations[:] = accelerations[0]
+            elif kind == "static":
+                accelerations = None
             client.run("node", coms, accelerations, 50, 1.0, counter)      # warm-up
             for target in ("echo", "node"):
                 before = cpu_seconds(servers[target].pid)
                 row = {"target": target, "points": batch, "rate_hz": rate,
+                       "accelerations": kind,
                        "load_avg_1min": round(os.getloadavg()[0], 2),
                        **client.run(target, coms, accelerations, rate, args.seconds,
                                     counter)}
@@ -176,21 +188,21 @@ def main(argv=None) -> int:
             stop_server(server)
     lines = ["# The node with CoM trajectories (issue 18)", "",
              f"Command: `benchmarks/bench_node_trajectory.py --seconds {args.seconds:g} "
-             f"--cases {args.cases}`; every point of every message its own acceleration.",
+             f"--cases {args.cases} --kinds {args.kinds}`; accelerations: distinct = every "
+             "point of every message its own, shared = one per message, static = none.",
              "", f"Machine: {machine_line(info)}. Load average before / after: "
              f"{' '.join(f'{x:.2f}' for x in load_before)} / "
              f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}.", ""]
     table = []
-    for batch, rate in cases:
-        echo = next(r for r in rows if r["target"] == "echo" and r["rate_hz"] == rate
-                    and r["points"] == batch)
-        node = next(r for r in rows if r["target"] == "node" and r["rate_hz"] == rate
-                    and r["points"] == batch)
+    for batch, rate, kind in cases:
+        echo, node = (next(r for r in rows if r["target"] == target and r["rate_hz"] == rate
+                           and r["points"] == batch and r["accelerations"] == kind)
+                      for target in ("echo", "node"))
 
         def fmt(value):
             return "n/a" if value is None else f"{value:.3f}"
 
-        table.append([f"{batch} points @ {rate} Hz", f"{fmt(echo['p50_ms'])} / "
+        table.append([f"{batch} points @ {rate} Hz, {kind}", f"{fmt(echo['p50_ms'])} / "
                       f"{fmt(echo['p99_ms'])}", f"{fmt(node['p50_ms'])} / {fmt(node['p99_ms'])}",
                       f"{node['lost']} of {node['sent']} ({node['rate_achieved']} Hz sent)",
                       f"{node['cpu_us_per_message']:.0f} / {echo['cpu_us_per_message']:.0f}",
