@@ -205,10 +205,11 @@ def main(argv=None) -> int:
         table.append([f"{batch} points @ {rate} Hz, {kind}", f"{fmt(echo['p50_ms'])} / "
                       f"{fmt(echo['p99_ms'])}", f"{fmt(node['p50_ms'])} / {fmt(node['p99_ms'])}",
                       f"{node['lost']} of {node['sent']} ({node['rate_achieved']} Hz sent)",
+                      f"{echo['lost']} of {echo['sent']} ({echo['rate_achieved']} Hz sent)",
                       f"{node['cpu_us_per_message']:.0f} / {echo['cpu_us_per_message']:.0f}",
                       ", ".join(map(str, node["statuses_seen"]))])
     lines += [markdown_table(["case", "echo p50 / p99 [ms]", "node p50 / p99 [ms]",
-                              "node lost", "CPU node / echo [us per message]",
+                              "node lost", "echo lost", "CPU node / echo [us per message]",
                               "statuses seen"], table)]
     write_results("node_trajectory", {"machine": info, "rows": rows}, "\n".join(lines))
     print("\n".join(lines))
