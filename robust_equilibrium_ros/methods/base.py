@@ -197,7 +197,8 @@ class EquilibriumModel:
                 status[moving] = Status.ACCELERATION_UNSUPPORTED
                 valid &= ~moving
                 all_valid = False
-        if not valid.any():
+        if accelerations is not None and not valid.any():
+            # (a static batch is checked even then: check() counts it, as it always did)
             return Answer(np.zeros(n, dtype=bool), np.full(n, np.nan), status, stance)
         chosen = slice(None) if all_valid else valid
         try:
