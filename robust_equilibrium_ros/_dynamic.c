@@ -19,6 +19,7 @@
  * on a SupportPolygon instead; an empty region is -inf.
  */
 #include "_kernel.h"
+#include "_gil.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -60,6 +61,71 @@ const char dynamic_pair_margins_doc[] =
 "weight [N] > 0; xy: (N, 2); keys: (N, 4); out: (N,) float64; fallback: (N,) bool, set\n"
 "where the caller must measure the pair itself (out[i] is then meaningless).";
 
+/* The pairs' loop, without Python objects (it may run without the GIL): 1, or 0 when out
+ * of memory. `system` holds (4, n) and both signs of L (2, n) each. */
+static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const double *origin,
+                     double mass, double weight, const double *xy, const double *keys,
+                     Py_ssize_t count, long max_pivots, double free_fall, double max_vertex,
+                     double min_edge, double *system, double *out, unsigned char *fallback)
+{
+    double *positive = system + 4 * n, *negative = positive + 2 * n;
+    const double *V3 = V + 3 * n, *V4 = V + 4 * n, *V5 = V + 5 * n;
+    memcpy(system, V, (size_t)(3 * n) * sizeof(double));
+    for (Py_ssize_t j = 0; j < n; ++j) {
+        positive[j] = -V4[j];
+        positive[n + j] = V3[j];
+        negative[j] = V4[j];
+        negative[n + j] = -V3[j];
+    }
+    for (Py_ssize_t k = 0; k < count; ++k) {
+        const double *key = keys + 4 * k;
+        out[k] = 0.0;
+        fallback[k] = 0;
+        const double fx = mass * key[0], fy = mass * key[1];
+        const double fz = mass * key[2] + weight;
+        if (!(fabs(fz) > free_fall * weight)) {      /* free fall: a strip */
+            fallback[k] = 1;
+            continue;
+        }
+        const double arm_z = key[3] - origin[2];
+        const double r0 = robust[0] + fx, r1 = robust[1] + fy, r2 = robust[2] + fz;
+        const double r3 = robust[3] - arm_z * fy, r4 = robust[4] + arm_z * fx;
+        const double r5 = robust[5], scale = fabs(fz);
+        const double qy = fy / fz, qx = fx / fz;
+        double *row = system + 3 * n;
+        for (Py_ssize_t j = 0; j < n; ++j) row[j] = V5[j] + qy * V4[j] + qx * V3[j];
+        const double b[4] = {r0 / scale, r1 / scale, r2 / scale,
+                             (r5 + (fy * r4 + fx * r3) / fz) / scale};
+        if (!array_all_finite(row, n) || !array_all_finite(b, 4)) {
+            fallback[k] = 1;
+            continue;
+        }
+        TraceResult trace;
+        if (!tracer_run(system, fz > 0.0 ? positive : negative, b, 4, n, 1.0, 0.0, max_pivots,
+                        &trace))
+            return 0;
+        if (trace.status == TRACE_EMPTY) {               /* no CoM balances it */
+            out[k] = -HUGE_VAL;
+        } else {
+            int measured = 0;
+            if (trace.status == TRACE_CLOSED && trace.count >= 3) {
+                double largest = 0.0;
+                for (Py_ssize_t i = 0; i < 2 * trace.count; ++i)
+                    if (fabs(trace.vertices[i]) > largest) largest = fabs(trace.vertices[i]);
+                /* the CoM relative to the region's offset o_xy + (r_4, -r_3) / F_z */
+                const double px = (xy[2 * k] - origin[0]) - r4 / fz;
+                const double py = (xy[2 * k + 1] - origin[1]) + r3 / fz;
+                if (!(largest > max_vertex))
+                    measured = chain_distance(trace.vertices, trace.count, px, py, min_edge,
+                                              &out[k]);
+            }
+            fallback[k] = !measured;
+        }
+        free(trace.vertices);
+    }
+    return 1;
+}
+
 PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
 {
     PyObject *objects[7];
@@ -72,57 +138,48 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
         return NULL;
     if (!(mass > 0.0) || !isfinite(mass) || !(weight > 0.0) || !isfinite(weight)
         || !(free_fall >= 0.0) || !(max_vertex > 0.0) || !(min_edge >= 0.0)
-        || max_pivots < 1 || max_pivots > 10000000L) {
+        || max_pivots < 1 || max_pivots > TRACE_MAX_PIVOTS) {
         PyErr_SetString(PyExc_ValueError,
                         "mass, weight, max_pivots, free_fall, max_vertex, min_edge: out of range");
         return NULL;
     }
     Py_buffer views[7];
-    Py_ssize_t rows[7];
-    const char *names[7] = {"V", "robust", "origin", "xy", "keys", "out", "fallback"};
+    Py_ssize_t n = 0, count = 0;
     int got = 0;
     PyObject *result = NULL;
-    /* V first: its column count sizes nothing else */
-    Py_buffer probe;
-    if (PyObject_GetBuffer(objects[0], &probe, PyBUF_ND) != 0) {
-        PyErr_Clear();
-        PyErr_SetString(PyExc_ValueError, "V: expected a float64 array");
+    if (!array_view(objects[0], "V", ARRAY_FLOAT64, 2, 6, ARRAY_ANY, 0, &views[0], NULL, &n))
         return NULL;
-    }
-    Py_ssize_t n = probe.ndim == 2 && probe.shape != NULL ? probe.shape[1] : -1;
-    PyBuffer_Release(&probe);
-    if (n < 1 || n > 100000) {
-        PyErr_SetString(PyExc_ValueError, "V: expected shape (6, n), 1 <= n <= 100000");
-        return NULL;
-    }
-    if (!kernel_buffer(objects[0], "V", 'd', 2, 6, n, 0, &views[0], &rows[0])) return NULL;
     got = 1;
-    if (!kernel_buffer(objects[1], "robust", 'd', 1, 6, 0, 0, &views[1], &rows[1])) goto release;
+    if (n < 1 || n > TRACE_MAX_COLUMNS) {
+        PyErr_SetString(PyExc_ValueError, "V: expected shape (6, n), 1 <= n <= 100000");
+        goto release;
+    }
+    if (!array_view(objects[1], "robust", ARRAY_FLOAT64, 1, 6, 0, 0, &views[1], NULL, NULL))
+        goto release;
     got = 2;
-    if (!kernel_buffer(objects[2], "origin", 'd', 1, 3, 0, 0, &views[2], &rows[2])) goto release;
+    if (!array_view(objects[2], "origin", ARRAY_FLOAT64, 1, 3, 0, 0, &views[2], NULL, NULL))
+        goto release;
     got = 3;
-    if (!kernel_buffer(objects[3], "xy", 'd', 2, -1, 2, 0, &views[3], &rows[3])) goto release;
+    if (!array_view(objects[3], "xy", ARRAY_FLOAT64, 2, ARRAY_ANY, 2, 0, &views[3], &count,
+                    NULL))
+        goto release;
     got = 4;
-    const Py_ssize_t count = rows[3];
-    if (!kernel_buffer(objects[4], "keys", 'd', 2, count, 4, 0, &views[4], &rows[4])) goto release;
+    if (!array_view(objects[4], "keys", ARRAY_FLOAT64, 2, count, 4, 0, &views[4], NULL, NULL))
+        goto release;
     got = 5;
-    if (!kernel_buffer(objects[5], "out", 'd', 1, count, 0, 1, &views[5], &rows[5])) goto release;
+    if (!array_view(objects[5], "out", ARRAY_FLOAT64, 1, count, 0, ARRAY_WRITABLE, &views[5],
+                    NULL, NULL))
+        goto release;
     got = 6;
-    if (!kernel_buffer(objects[6], "fallback", '?', 1, count, 0, 1, &views[6], &rows[6]))
+    if (!array_view(objects[6], "fallback", ARRAY_BOOL, 1, count, 0, ARRAY_WRITABLE,
+                    &views[6], NULL, NULL))
         goto release;
     got = 7;
-    const double *V = (const double *)views[0].buf, *robust = (const double *)views[1].buf;
-    const double *origin = (const double *)views[2].buf, *xy = (const double *)views[3].buf;
-    const double *keys = (const double *)views[4].buf;
-    double *out = (double *)views[5].buf;
-    unsigned char *fallback = (unsigned char *)views[6].buf;
-    for (int i = 0; i < 5; ++i) {     /* the inputs */
-        const Py_ssize_t size = views[i].len / (Py_ssize_t)sizeof(double);
-        if (!kernel_all_finite((const double *)views[i].buf, size)) {
-            PyErr_Format(PyExc_ValueError, "%s: contains NaN or inf", names[i]);
+    static const char *const inputs[5] = {"V", "robust", "origin", "xy", "keys"};
+    for (int i = 0; i < 5; ++i)
+        if (!array_finite((const double *)views[i].buf,
+                          views[i].len / (Py_ssize_t)sizeof(double), inputs[i]))
             goto release;
-        }
-    }
     {
         /* the system (4, n) and both signs of L (2, n): rows 0-2 and L are shared */
         double *system = (double *)malloc((size_t)(8 * n) * sizeof(double));
@@ -130,68 +187,23 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
             PyErr_NoMemory();
             goto release;
         }
-        double *positive = system + 4 * n, *negative = positive + 2 * n;
-        const double *V3 = V + 3 * n, *V4 = V + 4 * n, *V5 = V + 5 * n;
-        memcpy(system, V, (size_t)(3 * n) * sizeof(double));
-        for (Py_ssize_t j = 0; j < n; ++j) {
-            positive[j] = -V4[j];
-            positive[n + j] = V3[j];
-            negative[j] = V4[j];
-            negative[n + j] = -V3[j];
-        }
-        for (Py_ssize_t k = 0; k < count; ++k) {
-            const double *key = keys + 4 * k;
-            out[k] = 0.0;
-            fallback[k] = 0;
-            const double fx = mass * key[0], fy = mass * key[1];
-            const double fz0 = mass * key[2] + weight;
-            if (!(fabs(fz0) > free_fall * weight)) {      /* free fall: a strip */
-                fallback[k] = 1;
-                continue;
-            }
-            const double fz = fz0, arm_z = key[3] - origin[2];
-            const double r0 = robust[0] + fx, r1 = robust[1] + fy, r2 = robust[2] + fz0;
-            const double r3 = robust[3] - arm_z * fy, r4 = robust[4] + arm_z * fx;
-            const double r5 = robust[5], scale = fabs(fz);
-            const double qy = fy / fz, qx = fx / fz;
-            double *row = system + 3 * n;
-            for (Py_ssize_t j = 0; j < n; ++j) row[j] = V5[j] + qy * V4[j] + qx * V3[j];
-            const double b[4] = {r0 / scale, r1 / scale, r2 / scale,
-                                 (r5 + (fy * r4 + fx * r3) / fz) / scale};
-            if (!kernel_all_finite(row, n) || !kernel_all_finite(b, 4)) {
-                fallback[k] = 1;
-                continue;
-            }
-            TraceResult trace;
-            if (!tracer_run(system, fz > 0.0 ? positive : negative, b, 4, n, 1.0, 0.0,
-                            max_pivots, &trace)) {
-                free(system);
-                goto release;
-            }
-            if (trace.status == TRACE_EMPTY) {               /* no CoM balances it */
-                out[k] = -HUGE_VAL;
-            } else {
-                int measured = 0;
-                if (trace.status == TRACE_CLOSED && trace.count >= 3) {
-                    double largest = 0.0;
-                    for (Py_ssize_t i = 0; i < 2 * trace.count; ++i)
-                        if (fabs(trace.vertices[i]) > largest) largest = fabs(trace.vertices[i]);
-                    /* the CoM relative to the region's offset o_xy + (r_4, -r_3) / F_z */
-                    const double px = (xy[2 * k] - origin[0]) - r4 / fz;
-                    const double py = (xy[2 * k + 1] - origin[1]) + r3 / fz;
-                    if (!(largest > max_vertex))
-                        measured = chain_distance(trace.vertices, trace.count, px, py,
-                                                  min_edge, &out[k]);
-                }
-                fallback[k] = !measured;
-            }
-            free(trace.vertices);
-        }
+        /* every view stays held; the loop touches no Python object (_gil.h) */
+        PyThreadState *released = gil_release((double)count * (double)n * 64.0);
+        int done = pair_loop((const double *)views[0].buf, n, (const double *)views[1].buf,
+                             (const double *)views[2].buf, mass, weight,
+                             (const double *)views[3].buf, (const double *)views[4].buf, count,
+                             max_pivots, free_fall, max_vertex, min_edge, system,
+                             (double *)views[5].buf, (unsigned char *)views[6].buf);
+        gil_take(released);
         free(system);
+        if (!done) {
+            PyErr_NoMemory();
+            goto release;
+        }
         Py_INCREF(Py_None);
         result = Py_None;
     }
 release:
-    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
+    array_release(views, got);
     return result;
 }

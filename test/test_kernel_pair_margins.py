@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robust_equilibrium_ros import _kernel, build_model
+from robust_equilibrium_ros import build_model
 from robust_equilibrium_ros.dynamic import FREE_FALL_TOLERANCE
-from robust_equilibrium_ros.kernel import TraceStatus, pair_margins
+from robust_equilibrium_ros.kernel import TraceStatus, pair_margins, trace_chain
 from robust_equilibrium_ros.polygon import MIN_EDGE_LENGTH
 from robust_equilibrium_ros.tracing import MAX_VERTEX_DISTANCE, PIVOTS_PER_COLUMN
 
@@ -49,12 +49,10 @@ def numpy_twin(w, xy, keys):
         if not usable[i]:
             fallback[i] = True
             continue
-        status, raw, _, _, _ = _kernel.trace(systems[i], L[bool(fz[i] > 0)], b[i], 1.0, 0.0,
-                                             max_pivots)
+        status, chain = trace_chain(systems[i], L[bool(fz[i] > 0)], b[i], max_pivots)
         if status == TraceStatus.EMPTY:
             out[i] = -np.inf
             continue
-        chain = np.frombuffer(raw).reshape(-1, 2)
         if (status != TraceStatus.CLOSED or chain.shape[0] < 3
                 or np.abs(chain).max() > MAX_VERTEX_DISTANCE):
             fallback[i] = True
