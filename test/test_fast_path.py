@@ -25,6 +25,7 @@ from robust_equilibrium_ros.ros import _result_writer, cdr
 from robust_equilibrium_ros.ros.conversions import contact_poses
 from robust_equilibrium_ros.ros.engine import EquilibriumEngine
 from robust_equilibrium_ros.ros.params import NodeConfig
+from robust_equilibrium_ros.ros.result_writer import answer_coms
 
 from stances import facing_walls, sloped_stances_that_cannot_hold_gravity
 
@@ -86,6 +87,53 @@ def test_one_call_answer_equals_the_general_path(name, model):
         assert one_call(model, data) == general_path(model, data)
         big = big_endian_query(coms)
         assert one_call(model, big) == general_path(model, big)
+
+
+@pytest.mark.parametrize("name, model", list(models())[:3], ids=[n for n, _ in models()][:3])
+def test_the_writer_reads_a_querys_com_array_like_the_message(name, model):
+    """The writer reads CoMs at any stride: a Query's (n, 3) array gives the bytes it
+    writes from the PoseArray's poses."""
+    rng = np.random.default_rng(11)
+    coms = np.column_stack([rng.uniform(-0.5, 0.5, (50, 2)), np.full(50, 0.9)])
+    coms[4] = [np.nan, 0.0, 0.9]
+    data = cdr.encode_pose_array(cdr.Header(1, 2, "world"), coms)
+    head = cdr.locate_poses(data).header_bytes
+    tables = model.support_polygon().distance_tables()
+    from_array, invalid = answer_coms(coms, head, cdr.RESULT_FIELDS_BYTES, tables,
+                                      BOUNDARY_TOLERANCE, (3, 4))
+    assert invalid == 1 and from_array == one_call(model, data) == general_path(model, data)
+    with pytest.raises(ValueError):          # CoMs closer than 24 bytes: not three float64
+        _result_writer.answer_query(coms, 0, 50, False, head, cdr.RESULT_FIELDS_BYTES,
+                                    *tables, BOUNDARY_TOLERANCE, 3, 4, 16)
+    with pytest.raises(ValueError):          # the last CoM beyond the array
+        _result_writer.answer_query(coms, 24, 50, False, head, cdr.RESULT_FIELDS_BYTES,
+                                    *tables, BOUNDARY_TOLERANCE, 3, 4, 24)
+
+
+def test_static_trajectories_take_the_one_call_path_and_moving_ones_do_not(monkeypatch):
+    points, normals, tangents = biped_stance()
+    engine = EquilibriumEngine(NodeConfig(method="pp"))
+    engine.on_contacts(cdr.encode_pose_array(cdr.Header(9, 8, "world"),
+                                             contact_poses(points, normals, tangents)))
+    calls = []
+    real = _result_writer.answer_query
+    monkeypatch.setattr(_result_writer, "answer_query", lambda *a: calls.append(1) or real(*a))
+    coms = np.array([[0.0, 0.0, 0.9], [np.nan, 0.0, 0.9], [2.0, 0.0, 0.9], [0.05, 0.0, 0.8]])
+    as_poses = general_path(engine.stance.model, cdr.encode_pose_array(
+        cdr.Header(1, 2, "world"), coms), (9, 8))
+    checks = engine.stance.model.stats.checks
+    for accelerations in (None, np.zeros((4, 3))):
+        data = cdr.encode_multidof_trajectory(cdr.Header(1, 2, "world"), coms, accelerations)
+        assert engine.on_trajectory(data) == as_poses      # the query's very bytes
+    assert len(calls) == 2 and engine.stance.model.stats.checks == checks + 2
+    assert engine.counters.statuses[0] == 6 and engine.counters.statuses[1] == 2
+    moving = np.zeros((4, 3))
+    moving[0] = [0.5, 0.0, 0.0]
+    data = cdr.encode_multidof_trajectory(cdr.Header(1, 2, "world"), coms, moving)
+    points_out = cdr.decode_result_cloud(engine.on_trajectory(data)).points
+    assert len(calls) == 2                                 # the general path
+    expected = engine.stance.model.check(coms[[0, 2, 3]], accelerations=moving[[0, 2, 3]])
+    np.testing.assert_array_equal(points_out["margin"][[0, 2, 3]], expected.margin)
 
 
 def test_the_engine_answers_polygon_models_in_one_call(monkeypatch):

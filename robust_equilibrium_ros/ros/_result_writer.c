@@ -6,7 +6,7 @@
  * (_distances.h) and know nothing of it.
  *
  *   answer_query(query, poses_offset, count, big_endian, head, fields, rows, pieces,
- *                aligned, region, tolerance, stance_sec, stance_nanosec)
+ *                aligned, region, tolerance, stance_sec, stance_nanosec[, stride])
  *
  * The module exports the layout it writes (POINT_STEP, POSE_BYTES, FIELD_OFFSETS,
  * STATUS_INVALID_COM), so that cdr.py's field table is built from these very numbers.
@@ -27,6 +27,10 @@
 
 /* a geometry_msgs/Pose of the query: position x y z, orientation x y z w (float64) */
 #define POSE_BYTES 56
+/* one CoM x y z (float64): the least stride between two; strides beyond STRIDE_LIMIT are
+ * refused (no message spaces its CoMs a megabyte apart) */
+#define COM_BYTES 24
+#define STRIDE_LIMIT (1 << 20)
 /* one result point (msg_defs/EquilibriumResult.msg): every member on an offset that is a
  * multiple of its size, so that a C++ reader can overlay the plain struct */
 #define POINT_STEP 48
@@ -63,12 +67,12 @@ static double get_f64(const unsigned char *in, int big_endian)
     return value;
 }
 
-/* The count points at `cursor`: each pose's position (at `poses`, POSE_BYTES apart),
+/* The count points at `cursor`: each CoM (x, y, z at `poses`, `stride` bytes apart),
  * its signed distance to the region (rows/pieces when region is REGION_POLYGON), the
  * verdict and the stance's stamp; a CoM with a NaN or inf coordinate gets
  * STATUS_INVALID_COM and margin NaN. Touches no Python object. Returns how many did. */
-static Py_ssize_t write_points(const unsigned char *poses, int big_endian, Py_ssize_t count,
-                               int region, const Rows *columns, const double *pieces,
+static Py_ssize_t write_points(const unsigned char *poses, Py_ssize_t stride, int big_endian,
+                               Py_ssize_t count, int region, const Rows *columns, const double *pieces,
                                Py_ssize_t q, int aligned, double tolerance,
                                uint32_t stance_sec, uint32_t stance_nanosec,
                                unsigned char *cursor)
@@ -79,7 +83,7 @@ static Py_ssize_t write_points(const unsigned char *poses, int big_endian, Py_ss
     for (Py_ssize_t k = 0; k < count; k += DISTANCE_BLOCK) {
         const int block = count - k < DISTANCE_BLOCK ? (int)(count - k) : DISTANCE_BLOCK;
         for (int l = 0; l < block; ++l) {
-            const unsigned char *pose = poses + POSE_BYTES * (k + l);
+            const unsigned char *pose = poses + stride * (k + l);
             unsigned char *point = cursor + POINT_STEP * (k + l);
             double x = get_f64(pose, big_endian), y = get_f64(pose + 8, big_endian);
             double z = get_f64(pose + 16, big_endian);
@@ -112,10 +116,11 @@ static Py_ssize_t write_points(const unsigned char *poses, int big_endian, Py_ss
 
 static const char answer_doc[] =
 "answer_query(query, poses_offset, count, big_endian, head, fields, rows, pieces,\n"
-"             aligned, region, tolerance, stance_sec, stance_nanosec)\n"
+"             aligned, region, tolerance, stance_sec, stance_nanosec, stride=56)\n"
 "    -> (result, invalid)\n\n"
 "The node's whole answer to a CoM query on a polygon model, in one call: read `count`\n"
-"poses (7 float64 each) at byte `poses_offset` of the serialized PoseArray `query`,\n"
+"CoMs (x y z float64) from byte `poses_offset` of the buffer `query`, `stride` >= 24\n"
+"bytes apart (the poses of a serialized PoseArray: POSE_BYTES; a Query's (n, 3) array: 24),\n"
 "measure each CoM's signed distance to the region, and write the serialized result\n"
 "PointCloud2: `head` (the query's header bytes, encapsulation included), padding, height\n"
 "1, width count, the constant `fields` bytes, then the 48-byte points (x y z float64,\n"
@@ -132,16 +137,18 @@ static PyObject *answer_query(PyObject *self, PyObject *args)
     int big_endian, aligned, region;
     double tolerance;
     unsigned long stance_sec, stance_nanosec;
+    Py_ssize_t stride = POSE_BYTES;
     (void)self;
-    if (!PyArg_ParseTuple(args, "y*nnpy*y*OOpidkk", &query, &offset, &count, &big_endian,
+    if (!PyArg_ParseTuple(args, "y*nnpy*y*OOpidkk|n", &query, &offset, &count, &big_endian,
                           &head, &fields, &rows_object, &pieces_object, &aligned, &region,
-                          &tolerance, &stance_sec, &stance_nanosec))
+                          &tolerance, &stance_sec, &stance_nanosec, &stride))
         return NULL;
     PyObject *result = NULL;
     Py_ssize_t e = 0, q = 0;
     int have_rows = 0, have_pieces = 0;
-    if (offset < 0 || count < 0 || offset > query.len
-        || count > (query.len - offset) / POSE_BYTES) {
+    /* count records of `stride` bytes, each starting with its CoM, inside the buffer */
+    if (offset < 0 || count < 0 || stride < COM_BYTES || stride > STRIDE_LIMIT
+        || offset > query.len || count > (query.len - offset) / stride) {
         PyErr_SetString(PyExc_ValueError, "query: the poses do not fit in the message");
         goto release;
     }
@@ -190,8 +197,8 @@ static PyObject *answer_query(PyObject *self, PyObject *args)
         const unsigned char *poses = (const unsigned char *)query.buf + offset;
         /* the bytes object is not shared yet and the views stay held (_gil.h) */
         PyThreadState *released = gil_release((double)count * (double)(e > 0 ? e : 1));
-        Py_ssize_t invalid = write_points(poses, big_endian, count, region, &columns, pieces,
-                                          q, aligned, tolerance, (uint32_t)stance_sec,
+        Py_ssize_t invalid = write_points(poses, stride, big_endian, count, region, &columns,
+                                          pieces, q, aligned, tolerance, (uint32_t)stance_sec,
                                           (uint32_t)stance_nanosec, cursor);
         gil_take(released);
         out[size - 1] = invalid == 0 ? 1 : 0;
@@ -230,6 +237,7 @@ static int add_layout(PyObject *module)
     };
     if (PyModule_AddIntConstant(module, "POINT_STEP", POINT_STEP) < 0
         || PyModule_AddIntConstant(module, "POSE_BYTES", POSE_BYTES) < 0
+        || PyModule_AddIntConstant(module, "COM_BYTES", COM_BYTES) < 0
         || PyModule_AddIntConstant(module, "STATUS_INVALID_COM", STATUS_INVALID_COM) < 0)
         return 0;
     PyObject *offsets = PyDict_New();

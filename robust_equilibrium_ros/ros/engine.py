@@ -22,7 +22,7 @@ from ..query import Answer, Query, Status
 from . import cdr
 from .conversions import contact_frames
 from .params import NodeConfig
-from .result_writer import answer_query
+from .result_writer import answer_coms, answer_query
 
 LATENCY_WINDOW = 4096  # queries kept for the latency percentiles
 TWIN_WINDOW = 2.0      # [s] how long a stance waits for its copy on the other subscription
@@ -272,18 +272,19 @@ class EquilibriumEngine:
         """Both query topics' one path: the one-call answer where it applies, else
         decode into a Query, :meth:`answer` it, encode the Answer."""
         started = time.perf_counter()
-        # the C one-call answer writes the 48-byte layout; force margins take the
-        # Python path (the same bytes plus the field, test_ros_engine)
         result = None
-        if topic == "queries" and not self.config.report_force_margin:
-            result = self._answer_in_one_call(data)
+        if topic == "queries" and self._one_call_applies():
+            result = self._answer_in_one_call(data)      # straight from the message bytes
         if result is None:
             view = self._decode_query(data, topic)
             if view is None:
                 return None
             query = view.query
-            result = self._reply(view.header, view.header_bytes, query,
-                                 self.answer(view.header, query))
+            if topic == "trajectories" and self._one_call_applies(view.header, query):
+                result = self._answer_coms_in_one_call(view.header, view.header_bytes, query)
+            if result is None:
+                result = self._reply(view.header, view.header_bytes, query,
+                                     self.answer(view.header, query))
         self.counters.record_latency(time.perf_counter() - started)
         self.counters.queries += 1
         return result
@@ -317,8 +318,8 @@ class EquilibriumEngine:
         if n == 0 or shared != _ANSWERED:
             return Answer.unanswered(n, shared, stamp)
         answer = stance.model.answer(query, stamp)
-        if answer.failure:
-            self._log_failure(header, query, answer)
+        if answer.failure:   # a batch with accelerations was retried point by point
+            self._log_failure(header, answer, query.accelerations is not None)
         if query.accelerations is not None and (answer.status == _ACCELERATION_UNSUPPORTED).any():
             self._log("warn", f"trajectory with non-zero accelerations: method "
                       f"{self.config.method!r} answers static equilibrium only, those points "
@@ -326,10 +327,9 @@ class EquilibriumEngine:
                       f"dynamic equilibrium")
         return answer
 
-    def _log_failure(self, header: cdr.Header, query: Query, answer: Answer) -> None:
-        static = query.accelerations is None
-        what = "check failed" if static else "trajectory check failed"
-        then = "status 5" if static else "its points answered one by one"
+    def _log_failure(self, header: cdr.Header, answer: Answer, one_by_one: bool) -> None:
+        what = "trajectory check failed" if one_by_one else "check failed"
+        then = "its points answered one by one" if one_by_one else "status 5"
         self._log("error", f"{self.config.method} {what} ({answer.failure}), query "
                   f"{header.sec}.{header.nanosec:09d}: {then}")
 
@@ -360,15 +360,29 @@ class EquilibriumEngine:
                       f"query {header.sec}.{header.nanosec:09d}: NaN")
         return values
 
-    def _answer_in_one_call(self, data: bytes) -> bytes | None:
-        """The whole answer to a serialized PoseArray in one C call when the stance's
-        model has a fixed region (its trait ``region_tables``: pp, qf, certified) and
-        every point can be answered; None sends the query down the general path (no
-        stance, another frame, too many CoMs, undecodable bytes...), which
-        gives the very same bytes where both apply (test_fast_path)."""
+    # ------------------------------------------------------------ the one-call path
+    def _one_call_applies(self, header: cdr.Header | None = None,
+                          query: Query | None = None) -> bool:
+        """Whether the C writer can answer (ros/result_writer.py, the same bytes as the
+        general path, test_fast_path): the stance's model has a fixed region (its trait
+        ``region_tables``: pp, qf, certified), no force margins are asked (they take the
+        general path: the same bytes plus the field), and, for a decoded ``query``, it is
+        static (no acceleration, or all exactly zero), in the stance's frame and within
+        max_batch_size (the other cases are statuses the general path gives)."""
         stance = self.stance
-        if stance is None or stance.region is None:
-            return None
+        if stance is None or stance.region is None or self.config.report_force_margin:
+            return False
+        if query is None:
+            return True
+        return (len(query) <= self.config.max_batch_size
+                and header.frame_id == stance.header.frame_id
+                and (query.accelerations is None or not query.accelerations.any()))
+
+    def _answer_in_one_call(self, data: bytes) -> bytes | None:
+        """The whole answer to a serialized PoseArray in one C call, its CoMs read in
+        place; None sends the query down the general path (another frame, too many CoMs,
+        undecodable bytes)."""
+        stance = self.stance
         try:
             layout = cdr.locate_poses(data)
         except cdr.CdrError:
@@ -382,17 +396,43 @@ class EquilibriumEngine:
                                            cdr.RESULT_FIELDS_BYTES, stance.region,
                                            BOUNDARY_TOLERANCE, stance.stamp)
         except Exception as error:  # noqa: BLE001 - answer with status 5, never crash
-            query = cdr.decode_pose_array(data).query
-            status = np.where(np.isfinite(query.coms).all(axis=1), Status.INTERNAL_ERROR,
-                              Status.INVALID_COM).astype(np.uint8)
-            answer = Answer(np.zeros(len(query), dtype=bool), np.full(len(query), np.nan),
-                            status, stance.stamp, failure=f"{type(error).__name__}: {error}")
-            self._log_failure(layout.header, query, answer)
-            return self._reply(layout.header, layout.header_bytes, query, answer)
-        stance.model.record_checks(layout.count - invalid)
-        self.counters.count_answered(layout.count, invalid)
-        self._last_answer = (layout.header, result)
+            return self._failed_one_call(layout.header, layout.header_bytes,
+                                         cdr.decode_pose_array(data).query, error)
+        return self._answered_in_one_call(layout.header, result, layout.count, invalid,
+                                          count_empty=True)
+
+    def _answer_coms_in_one_call(self, header: cdr.Header, header_bytes: bytes,
+                                 query: Query) -> bytes:
+        """A decoded static query (a trajectory without accelerations) in one C call on
+        its CoMs array."""
+        try:
+            result, invalid = answer_coms(query.coms, header_bytes, cdr.RESULT_FIELDS_BYTES,
+                                          self.stance.region, BOUNDARY_TOLERANCE,
+                                          self.stance.stamp)
+        except Exception as error:  # noqa: BLE001 - answer with status 5, never crash
+            return self._failed_one_call(header, header_bytes, query, error)
+        # a trajectory none of whose points is valid is not checked (EquilibriumModel.answer)
+        return self._answered_in_one_call(header, result, len(query), invalid,
+                                          count_empty=False)
+
+    def _answered_in_one_call(self, header: cdr.Header, result: bytes, count: int,
+                              invalid: int, count_empty: bool) -> bytes:
+        """Count and remember what the writer answered (the model counts its checks)."""
+        if count_empty or count > invalid:
+            self.stance.model.record_checks(count - invalid)
+        self.counters.count_answered(count, invalid)
+        self._last_answer = (header, result)
         return result
+
+    def _failed_one_call(self, header: cdr.Header, header_bytes: bytes, query: Query,
+                         error: Exception) -> bytes:
+        """Status 5 on every valid CoM (1 on the others), logged, as a failed check."""
+        status = np.where(np.isfinite(query.coms).all(axis=1), Status.INTERNAL_ERROR,
+                          Status.INVALID_COM).astype(np.uint8)
+        answer = Answer(np.zeros(len(query), dtype=bool), np.full(len(query), np.nan),
+                        status, self.stance.stamp, failure=f"{type(error).__name__}: {error}")
+        self._log_failure(header, answer, one_by_one=False)
+        return self._reply(header, header_bytes, query, answer)
 
     @property
     def last_answer(self) -> Reply | None:

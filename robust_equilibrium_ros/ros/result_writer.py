@@ -8,6 +8,10 @@ layout is written down once.
 """
 from __future__ import annotations
 
+import sys
+
+import numpy as np
+
 from . import _result_writer
 
 #: [bytes] one result point (msg_defs/EquilibriumResult.msg)
@@ -16,18 +20,22 @@ POINT_STEP: int = _result_writer.POINT_STEP
 FIELD_OFFSETS: dict[str, int] = dict(_result_writer.FIELD_OFFSETS)
 #: [bytes] one geometry_msgs/Pose of the query (7 float64)
 POSE_BYTES: int = _result_writer.POSE_BYTES
+#: [bytes] one CoM (x, y, z float64): the stride of a Query's (n, 3) array
+COM_BYTES: int = _result_writer.COM_BYTES
 #: the point status the writer gives a CoM with a NaN or inf coordinate
 STATUS_INVALID_COM: int = _result_writer.STATUS_INVALID_COM
 
 
 def answer_query(query: bytes, poses_offset: int, count: int, big_endian: bool,
                  head: bytes, fields: bytes, region: tuple, tolerance: float,
-                 stance: tuple[int, int]) -> tuple[bytes, int]:
+                 stance: tuple[int, int], stride: int = POSE_BYTES) -> tuple[bytes, int]:
     """The serialized result cloud for a serialized CoM query, in one C call.
 
     Args:
-        query: the serialized PoseArray; poses_offset, count, big_endian: where its poses
-            are (cdr.locate_poses).
+        query: the buffer that holds the CoMs: a serialized PoseArray, or a Query's (n, 3)
+            float64 array (:func:`answer_coms`); poses_offset, count, big_endian: where its
+            CoMs are (cdr.locate_poses); stride: [bytes] from one CoM to the next (a
+            PoseArray's poses: POSE_BYTES).
         head: the query's header bytes (copied into the result); fields: the result's
             constant PointField block (cdr.RESULT_FIELDS_BYTES).
         region: SupportPolygon.distance_tables(): (rows, pieces, aligned, region code).
@@ -40,4 +48,16 @@ def answer_query(query: bytes, poses_offset: int, count: int, big_endian: bool,
     rows, pieces, aligned, code = region
     return _result_writer.answer_query(query, poses_offset, count, big_endian, head, fields,
                                        rows, pieces, aligned, code, tolerance,
-                                       stance[0] & 0xFFFFFFFF, stance[1] & 0xFFFFFFFF)
+                                       stance[0] & 0xFFFFFFFF, stance[1] & 0xFFFFFFFF,
+                                       int(stride))
+
+
+def answer_coms(coms: np.ndarray, head: bytes, fields: bytes, region: tuple,
+                tolerance: float, stance: tuple[int, int]) -> tuple[bytes, int]:
+    """:func:`answer_query` for CoMs already decoded: a Query's (n, 3) float64 array [m]
+    (a trajectory's), read in place when it is C-contiguous and native."""
+    coms = np.ascontiguousarray(coms, dtype=np.float64)
+    if coms.ndim != 2 or coms.shape[1] != 3:
+        raise ValueError(f"coms: expected shape (n, 3), got {coms.shape}")
+    return answer_query(coms, 0, coms.shape[0], sys.byteorder == "big", head, fields, region,
+                        tolerance, stance, stride=COM_BYTES)
