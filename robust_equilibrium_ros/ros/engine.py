@@ -549,7 +549,6 @@ class EquilibriumEngine:
         model = self.stance.model if self.stance is not None else None
         if model is None:
             return {}
-        stats = model.stats
-        values = stats.as_dict() if hasattr(stats, "as_dict") else dict(vars(stats))
+        values = model.stats.as_dict()  # every model's stats is a ModelStats
         values["revision"] = model.revision
         return values
