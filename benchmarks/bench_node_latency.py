@@ -50,7 +50,7 @@ from robust_equilibrium_ros.ros import cdr  # noqa: E402
 from robust_equilibrium_ros.examples import biped_stance  # noqa: E402
 from robust_equilibrium_ros.ros.conversions import contact_poses  # noqa: E402
 from robust_equilibrium_ros.ros.engine import EquilibriumEngine  # noqa: E402
-from robust_equilibrium_ros.ros.node import make_executor, spin, stream_qos  # noqa: E402
+from robust_equilibrium_ros.ros.client import make_executor, spin, stream_qos  # noqa: E402
 from robust_equilibrium_ros.ros.params import NodeConfig  # noqa: E402
 
 from client import NODE_NAMESPACE, BenchClient, arrival, com_poses, wait_round_trips  # noqa: E402

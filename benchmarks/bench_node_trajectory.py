@@ -45,11 +45,11 @@ from client import BenchClient, arrival, stamp_header, wait_round_trips  # noqa:
 from common import machine, machine_line, markdown_table, write_results  # noqa: E402
 from robust_equilibrium_ros.examples import biped_stance  # noqa: E402
 from robust_equilibrium_ros.ros import cdr  # noqa: E402
-from robust_equilibrium_ros.ros.node import make_executor, spin, stream_qos  # noqa: E402
+from robust_equilibrium_ros.ros.client import NODE_NAME, make_executor, spin, stream_qos  # noqa: E402
 
 QOS_DEPTH = 1000
 ECHO_NAMESPACE = "/trajectory_echo"
-NODE_NAMESPACE = "/robust_equilibrium"
+NODE_NAMESPACE = "/" + NODE_NAME
 
 
 def serve_echo(ros_args: list[str]) -> None:

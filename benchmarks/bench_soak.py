@@ -72,7 +72,7 @@ from sensor_msgs.msg import PointCloud2  # noqa: E402
 from robust_equilibrium_ros.ros import cdr  # noqa: E402
 from robust_equilibrium_ros.examples import biped_stance  # noqa: E402
 from robust_equilibrium_ros.ros.params import NodeConfig  # noqa: E402
-from robust_equilibrium_ros.ros.node import NODE_NAME, latched_qos  # noqa: E402
+from robust_equilibrium_ros.ros.client import NODE_NAME, latched_qos  # noqa: E402
 
 from client import NODE_NAMESPACE, BenchClient, arrival, com_poses  # noqa: E402
 

@@ -14,6 +14,11 @@ share, so that both measure the same thing the same way:
 - the node spins in a daemon thread with the node's own ``spin`` loop
   (:meth:`BenchClient.spin_in_background`).
 
+The QoS profiles, the node's name and the spin loop come from the package's client module
+(``robust_equilibrium_ros/ros/client.py``), the ones every client of the node uses. The
+benchmark client does not subclass its ``EquilibriumClient``: that one decodes every
+result it receives, which would add its cost to the round trips measured here.
+
 Set ROS_DOMAIN_ID / ROS_AUTOMATIC_DISCOVERY_RANGE before ``rclpy.init()`` (the scripts do).
 """
 from __future__ import annotations
@@ -28,7 +33,7 @@ from rclpy.node import Node
 
 from robust_equilibrium_ros.ros import cdr
 from robust_equilibrium_ros.ros.conversions import contact_poses
-from robust_equilibrium_ros.ros.node import NODE_NAME, latched_qos, make_executor, spin, stream_qos
+from robust_equilibrium_ros.ros.client import NODE_NAME, latched_qos, spin_in_background, stream_qos
 
 NODE_NAMESPACE = "/" + NODE_NAME
 FRAME = "world"
@@ -118,11 +123,7 @@ class BenchClient(Node):
 
     def spin_in_background(self, executor_kind: str) -> threading.Thread:
         """Spin this node in a daemon thread (the node's ``spin`` loop)."""
-        executor = make_executor(executor_kind)
-        executor.add_node(self)
-        thread = threading.Thread(target=spin, args=(executor,), daemon=True)
-        thread.start()
-        return thread
+        return spin_in_background(self, executor_kind)[1]
 
 
 def wait_round_trips(sent: dict, received: dict, achieved: float,

@@ -34,7 +34,7 @@ from rcl_interfaces.srv import (GetParameters, SetParameters,  # noqa: E402
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
-from robust_equilibrium_ros.ros.demo_client import EquilibriumClient  # noqa: E402
+from robust_equilibrium_ros.ros.client import EquilibriumClient  # noqa: E402
 from robust_equilibrium_ros.ros.engine import EquilibriumEngine  # noqa: E402
 from robust_equilibrium_ros.ros.node import EquilibriumNode  # noqa: E402
 from robust_equilibrium_ros.ros.params import NodeConfig  # noqa: E402

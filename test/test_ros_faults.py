@@ -187,7 +187,7 @@ VANISHING = r"""
 import sys, time, threading
 import numpy as np, rclpy
 from rclpy.executors import SingleThreadedExecutor
-from robust_equilibrium_ros.ros.demo_client import EquilibriumClient
+from robust_equilibrium_ros.ros.client import EquilibriumClient
 from robust_equilibrium_ros.examples import biped_stance
 rclpy.init()
 client = EquilibriumClient("vanishing_client")

@@ -10,6 +10,7 @@ from rclpy.parameter import Parameter
 from robust_equilibrium_ros import available_methods
 from robust_equilibrium_ros.cache import ModelSettings
 from robust_equilibrium_ros.ros import cdr, params
+from robust_equilibrium_ros.ros.param_descriptors import descriptor, validate
 from robust_equilibrium_ros.ros.engine import Status
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,13 +51,13 @@ def test_contract_parameters_exist():
 
 def test_descriptors_carry_ranges_and_read_only():
     for spec in params.SPECS:
-        descriptor = spec.descriptor()
-        assert descriptor.description
+        shown = descriptor(spec)
+        assert shown.description
         if spec.low is not None:
-            ranges = descriptor.integer_range or descriptor.floating_point_range
+            ranges = shown.integer_range or shown.floating_point_range
             assert ranges and ranges[0].from_value == spec.low
-    assert params.SPEC_BY_NAME["qos_depth"].descriptor().read_only
-    assert params.SPEC_BY_NAME["method"].descriptor().additional_constraints == \
+    assert descriptor(params.SPEC_BY_NAME["qos_depth"]).read_only
+    assert descriptor(params.SPEC_BY_NAME["method"]).additional_constraints == \
         "one of: " + ", ".join(available_methods())
 
 
@@ -65,14 +66,14 @@ def test_descriptors_carry_ranges_and_read_only():
 def test_descriptor_ranges_say_what_is_accepted(name):
     """A parameter that must be > 0 shows a positive lower bound, and both ends of the
     range shown are accepted (describe used to show 0.0, which was refused)."""
-    descriptor = params.SPEC_BY_NAME[name].descriptor()
-    low = descriptor.floating_point_range[0].from_value
-    high = descriptor.floating_point_range[0].to_value
+    shown = descriptor(params.SPEC_BY_NAME[name])
+    low = shown.floating_point_range[0].from_value
+    high = shown.floating_point_range[0].to_value
     assert 0.0 < low <= 1e-6
     for value in (low, high):
-        assert params.validate([Parameter(name, value=value)], params.NodeConfig()).successful
+        assert validate([Parameter(name, value=value)], params.NodeConfig()).successful
     for value in (0.0, high * 1.01):
-        assert not params.validate([Parameter(name, value=value)],
+        assert not validate([Parameter(name, value=value)],
                                    params.NodeConfig()).successful
 
 
@@ -85,7 +86,7 @@ def test_descriptor_ranges_say_what_is_accepted(name):
     ("cone_tolerance", -1e-3),
 ])
 def test_bad_values_refused_with_a_reason(name, value):
-    result = params.validate([Parameter(name, value=value)], params.NodeConfig())
+    result = validate([Parameter(name, value=value)], params.NodeConfig())
     assert not result.successful and name in result.reason
 
 
@@ -95,7 +96,7 @@ def test_bad_values_refused_with_a_reason(name, value):
     ("cone_linearization", "certified"), ("pp_projection", "cdd"), ("pp_projection", "trace"),
     ("cone_tolerance", 1e-4), ("markers", True), ("use_sim_time", True)])
 def test_good_values_accepted(name, value):
-    assert params.validate([Parameter(name, value=value)], params.NodeConfig()).successful
+    assert validate([Parameter(name, value=value)], params.NodeConfig()).successful
 
 
 def test_contract_defaults_method_pp_trace_inner_one_millimetre():
@@ -113,7 +114,7 @@ def test_contract_defaults_method_pp_trace_inner_one_millimetre():
 ])
 def test_combinations_that_cannot_work_are_refused_in_either_order(current, change, words):
     base = dataclasses.replace(params.NodeConfig(), **current)
-    result = params.validate([Parameter(n, value=v) for n, v in change.items()], base)
+    result = validate([Parameter(n, value=v) for n, v in change.items()], base)
     assert not result.successful and words in result.reason
 
 
@@ -124,7 +125,7 @@ def test_combinations_that_cannot_work_are_refused_in_either_order(current, chan
 ])
 def test_combinations_set_together_can_leave_a_refused_pair(current, change):
     base = dataclasses.replace(params.NodeConfig(), **current)
-    assert params.validate([Parameter(n, value=v) for n, v in change.items()],
+    assert validate([Parameter(n, value=v) for n, v in change.items()],
                            base).successful
 
 

@@ -32,7 +32,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point32, PolygonStamped, PoseArray
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_policy_name_from_kind
 from sensor_msgs.msg import PointCloud2
@@ -40,12 +40,12 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from ..polygon import SupportPolygon
-from . import markers, params
+from . import NODE_NAME, markers, param_descriptors
 from .contacts_input import ContactsInput
 from .engine import EquilibriumEngine, Stance, Status
+from .executors import make_executor, spin
 from .qos import latched_qos, stream_qos
 
-NODE_NAME = "robust_equilibrium"
 LOG_INTERVAL = 1.0     # [s] a repeated log message is printed at most this often
 MARKER_PERIOD = 0.1    # [s] ~/markers at most this often (Marker objects cost ~us per CoM)
 
@@ -56,10 +56,10 @@ class EquilibriumNode(Node):
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         self._last_logged: dict[str, float] = {}
-        config = params.declare(self)
+        config = param_descriptors.declare(self)
         self.engine = EquilibriumEngine(config, self._log)
         self.add_on_set_parameters_callback(
-            lambda parameters: params.validate(parameters, self.engine.config))
+            lambda parameters: param_descriptors.validate(parameters, self.engine.config))
         self.add_post_set_parameters_callback(self._on_parameters_set)
         self._results = self.create_publisher(PointCloud2, "~/result",
                                               stream_qos(config.qos_depth))
@@ -122,7 +122,7 @@ class EquilibriumNode(Node):
             self._publish_markers()
 
     def _on_parameters_set(self, parameters) -> None:
-        if self.engine.reconfigure(params.read(self)):
+        if self.engine.reconfigure(param_descriptors.read(self)):
             self._publish_polygon(self.engine.polygon_due(time.monotonic(), True))
         self._advertise_markers()
         changed = ", ".join(f"{p.name}={p.value}" for p in parameters)
@@ -281,29 +281,6 @@ def polygon_message(polygon: SupportPolygon, stance: Stance) -> PolygonStamped:
     message.polygon.points = [Point32(x=float(x), y=float(y), z=height)
                               for x, y in polygon.vertices]
     return message
-
-
-def make_executor(kind: str, context=None):
-    """``single_threaded`` (rclpy's default) or ``events`` (EventsExecutor, Jazzy)."""
-    if kind == "events":
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor(context=context)
-    return SingleThreadedExecutor(context=context)
-
-
-def spin(executor, context=None, stop=lambda: False) -> None:
-    """Run callbacks until the context shuts down or ``stop()`` is true.
-
-    A ``spin_once`` loop rather than ``executor.spin()``: measured on Jazzy (rclpy 7.1),
-    ``EventsExecutor.spin()`` delivered no message at all, and the timeout bounds how long
-    a stop request waits (0.25 s).
-    """
-    context = context or rclpy.get_default_context()
-    try:
-        while context.ok() and not stop():
-            executor.spin_once(timeout_sec=0.25)
-    except ExternalShutdownException:
-        pass
 
 
 def main(args=None) -> int:

@@ -9,8 +9,10 @@ accepted (a range or a list of choices), whether it is read-only, and what it fe
   (the model cache key); ``core``: the argument of the ROS-free core that receives it.
 
 From the table come :class:`NodeConfig` (a frozen dataclass, one field per parameter),
-``NodeConfig.model_settings``, :data:`MODEL_PARAMETERS`, the descriptors the node declares,
-and config/params.yaml's content (a test keeps the file in sync).
+``NodeConfig.model_settings``, :data:`MODEL_PARAMETERS`, the descriptors the node declares
+(param_descriptors.py, the only part that needs rclpy), and config/params.yaml's content
+(a test keeps the file in sync). This module is plain data: the engine imports it without
+rclpy.
 
 The node's names are those a ROS user reads in ``ros2 param list``; the core keeps the
 paper's shorter ones. The mapping, which is the ``setting`` / ``core`` columns below:
@@ -29,20 +31,16 @@ mass                     (the stance)        ContactSet(mass=)
 gravity                  (the stance)        ContactSet(gravity=)
 =======================  ==================  ==============================
 
-Ranges go into the ``ParameterDescriptor`` so that ``ros2 param describe`` shows what is
-accepted and rclpy refuses values outside it; :func:`validate` adds what a range cannot
-say (a method must be registered, two values that cannot work together). A refused value
-changes nothing and returns the reason.
+Ranges go into the ``ParameterDescriptor`` (param_descriptors.py) so that ``ros2 param
+describe`` shows what is accepted and rclpy refuses values outside it; :func:`refusals`
+adds what a range cannot say (a method must be registered, two values that cannot work
+together). A refused value changes nothing and returns the reason.
 """
 from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
-
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType, SetParametersResult)
-from rclpy.exceptions import InvalidParameterValueException
 
 from ..cache import ModelSettings
 from ..cones import CERTIFIED, INNER, OUTER
@@ -84,28 +82,8 @@ class ParamSpec:
     setting: str | None = None
     core: str | None = None
 
-    @property
-    def type(self) -> int:
-        return {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
-                float: ParameterType.PARAMETER_DOUBLE,
-                str: ParameterType.PARAMETER_STRING}[type(self.default)]
-
     def allowed(self) -> tuple[str, ...] | None:
         return self.choices() if callable(self.choices) else self.choices
-
-    def descriptor(self) -> ParameterDescriptor:
-        descriptor = ParameterDescriptor(name=self.name, type=self.type,
-                                         description=self.description,
-                                         read_only=self.read_only)
-        if self.low is not None and isinstance(self.default, int):
-            descriptor.integer_range = [IntegerRange(from_value=int(self.low),
-                                                     to_value=int(self.high), step=1)]
-        elif self.low is not None:
-            descriptor.floating_point_range = [FloatingPointRange(
-                from_value=float(self.low), to_value=float(self.high), step=0.0)]
-        if self.allowed():
-            descriptor.additional_constraints = "one of: " + ", ".join(self.allowed())
-        return descriptor
 
 
 SPECS: tuple[ParamSpec, ...] = (
@@ -218,41 +196,15 @@ def check_config(config) -> str | None:
     return None
 
 
-def validate(parameters, current) -> SetParametersResult:
-    """``on_set_parameters`` body: all of ``parameters`` accepted on top of the ``current``
-    :class:`NodeConfig`, or none of them and the reasons."""
-    reasons = [reason for parameter in parameters
-               if (reason := check_value(parameter.name, parameter.value)) is not None]
+def refusals(changes, current) -> list[str]:
+    """Why the ``changes`` ((name, value) pairs, in the order they were set) cannot be
+    applied together on top of the ``current`` :class:`NodeConfig`: [] when they can
+    (then all of them are), else the reasons (and none of them is)."""
+    changes = list(changes)
+    reasons = [reason for name, value in changes
+               if (reason := check_value(name, value)) is not None]
     if not reasons:
         reason = check_config(dataclasses.replace(current, **{
-            p.name: p.value for p in parameters if p.name in SPEC_BY_NAME}))
+            name: value for name, value in changes if name in SPEC_BY_NAME}))
         reasons += [reason] if reason else []
-    return SetParametersResult(successful=not reasons, reason="; ".join(reasons))
-
-
-def declare(node):
-    """Declare every parameter on ``node``; returns the :class:`NodeConfig`.
-
-    Overrides (--params-file, -p) are range-checked by rclpy while declaring, then checked
-    here like a run-time set.
-
-    Raises:
-        InvalidParameterValueException with the reason for a refused start-up value.
-    """
-    node.declare_parameters("", [(spec.name, spec.default, spec.descriptor())
-                                 for spec in SPECS])
-    config = read(node)
-    for spec in SPECS:
-        reason = check_value(spec.name, getattr(config, spec.name))
-        if reason:
-            raise InvalidParameterValueException(spec.name, getattr(config, spec.name),
-                                                 reason)
-    reason = check_config(config)
-    if reason:
-        raise InvalidParameterValueException("method", config.method, reason)
-    return config
-
-
-def read(node):
-    """The current parameter values as a :class:`NodeConfig`."""
-    return NodeConfig(**{spec.name: node.get_parameter(spec.name).value for spec in SPECS})
+    return reasons

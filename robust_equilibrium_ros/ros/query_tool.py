@@ -33,24 +33,21 @@ import queue
 import re
 import signal
 import sys
-import threading
 import time
 
 import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseArray
-from rclpy.executors import SingleThreadedExecutor
 
 from rcl_interfaces.srv import GetParameters
 from rclpy.parameter import parameter_value_to_python
 
 from . import cdr
+from .client import (NODE_NAME, EquilibriumClient, latched_qos, result_text,
+                     spin_in_background, stance_name, status_name)
 from .conversions import contact_poses
-from .demo_client import STATUS_TEXT, EquilibriumClient
 from .engine import EquilibriumEngine, Status
 from .params import SPECS, NodeConfig
-from .node import NODE_NAME, spin
-from .qos import latched_qos
 from .stance_file import StanceSpec, load_stance
 from .trajectory_file import TrajectorySpec, load_trajectory
 
@@ -118,14 +115,6 @@ def node_path(name: str) -> str:
     return name if name.startswith("/") else "/" + name
 
 
-def status_name(code: int) -> str:
-    return STATUS_TEXT.get(int(code), f"status {int(code)}")
-
-
-def stance_name(sec: int, nanosec: int) -> str:
-    return "none" if (sec, nanosec) == (0, 0) else f"{sec}.{nanosec:09d}"
-
-
 def points_as_dicts(cloud: cdr.ResultCloud, forces: list | None = None) -> list[dict]:
     """The result points as JSON-ready objects (NaN/inf coordinates and margins -> null);
     with ``forces`` (one (k, 3) array [N] or None per point) each has ``forces``: a list
@@ -140,28 +129,6 @@ def points_as_dicts(cloud: cdr.ResultCloud, forces: list | None = None) -> list[
         for row, force in zip(rows, forces):
             row["forces"] = None if force is None else [[float(v) for v in f] for f in force]
     return rows
-
-
-def result_text(cloud: cdr.ResultCloud, forces: list | None = None) -> str:
-    """A readable table: a title line (query stamp, frame, answering stance), one line
-    per CoM; with ``forces``, one line per contact [N] under each CoM in equilibrium."""
-    points = cloud.points
-    stance = (stance_name(int(points["stance_sec"][0]), int(points["stance_nanosec"][0]))
-              if len(points) else "-")
-    header = cloud.header
-    lines = [f"query {header.sec}.{header.nanosec:09d} in frame {header.frame_id!r}, "
-             f"{len(points)} CoM(s), answered on stance {stance}",
-             f"  {'x [m]':>8} {'y [m]':>8} {'z [m]':>8}  {'equilibrium':<11}  "
-             f"{'margin [m]':>10}  status"]
-    for index, p in enumerate(points):
-        margin = f"{p['margin']:+.4f}" if math.isfinite(p["margin"]) else "-"
-        lines.append(f"  {p['x']:8.3f} {p['y']:8.3f} {p['z']:8.3f}  "
-                     f"{'yes' if p['equilibrium'] else 'no':<11}  {margin:>10}  "
-                     f"{status_name(p['status'])}")
-        if forces is not None and forces[index] is not None:
-            for contact, (fx, fy, fz) in enumerate(forces[index]):
-                lines.append(f"      contact {contact}: force {fx:9.3f} {fy:9.3f} {fz:9.3f} N")
-    return "\n".join(lines)
 
 
 def node_config(client, timeout: float) -> NodeConfig:
@@ -343,10 +310,7 @@ def main(args=None) -> int:
                              options.frame or (stance.frame_id if stance else None)
                              or _trajectory_frame(options) or "world",
                              options.watch)
-        executor = SingleThreadedExecutor()
-        executor.add_node(client)
-        spinner = threading.Thread(target=spin, args=(executor,), daemon=True)
-        spinner.start()
+        executor, spinner = spin_in_background(client)
         return run(client, options, stance)
     except Interrupted as interrupt:
         if options.watch or options.latch:  # that is how those modes end
