@@ -6,9 +6,11 @@ LPs for ipr) while a check on a built model costs microseconds, and an ipr model
 refining its polygon with every query, so reusing the very same object matters.
 
 The key is everything that changes an answer: the stance's points, normals, tangents,
-friction, mass and gravity (:meth:`ContactSet.key`), plus method, generators per
-contact, the force error bound and the cone linearization. Two entries can never be
-mixed up by a parameter change because the parameter is part of the key. ROS-free.
+friction, mass and gravity (:meth:`ContactSet.key`), plus the model settings' key
+(method, generators per contact, the force error bound, the cone linearization, ...:
+every argument of build_model). Two entries can never be mixed up by a parameter change
+because the parameter is part of the key. ROS-free: the settings are any object with
+``key()`` and ``build_arguments()`` (:class:`Settings`).
 """
 from __future__ import annotations
 
@@ -16,35 +18,21 @@ import time
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
-from .cones import INNER
 from .contacts import ContactSet
 from .methods import EquilibriumModel, build_model
 
 
-@dataclass(frozen=True)
-class ModelSettings:
-    """The model parameters besides the stance.
-
-    Attributes:
-        method: a name of :func:`available_methods`.
-        generators: friction-cone generators per contact point (>= 3).
-        force_error_bound: emax [N] of Section V (0 = plain equilibrium).
-        linearization: ``"inner"``, ``"outer"`` friction pyramids or ``"certified"``.
-        projection: pp's algorithm, ``"trace"`` or ``"cdd"``.
-        tolerance: the bound [m] of a ``"certified"`` model.
-    """
-
-    method: str = "pp"
-    generators: int = 8
-    force_error_bound: float = 0.0
-    linearization: str = INNER
-    projection: str = "trace"
-    tolerance: float = 1e-3
+class Settings(Protocol):
+    """What the cache needs of the model settings besides the stance (the node's
+    ``ModelSettings``, derived from its parameter table in ros/params.py, is one)."""
 
     def key(self) -> tuple:
-        return (self.method, int(self.generators), round(float(self.force_error_bound), 9),
-                self.linearization, self.projection, float(self.tolerance))
+        """Everything in the settings that can change an answer, hashable."""
+
+    def build_arguments(self) -> dict:
+        """The keywords of :func:`build_model` (method, generators, emax, ...)."""
 
 
 @dataclass
@@ -59,14 +47,12 @@ class CacheStats:
     max_build_seconds: float = 0.0
 
 
-Builder = Callable[[ContactSet, ModelSettings], EquilibriumModel]
+Builder = Callable[[ContactSet, Settings], EquilibriumModel]
 
 
-def default_builder(stance: ContactSet, settings: ModelSettings) -> EquilibriumModel:
-    """Build with the core registry."""
-    return build_model(stance, method=settings.method, generators=settings.generators,
-                       emax=settings.force_error_bound, linearization=settings.linearization,
-                       projection=settings.projection, tolerance=settings.tolerance)
+def default_builder(stance: ContactSet, settings: Settings) -> EquilibriumModel:
+    """Build with the core registry: ``build_model(stance, settings)``."""
+    return build_model(stance, settings)
 
 
 class ModelCache:
@@ -98,11 +84,11 @@ class ModelCache:
         return len(self._models)
 
     @staticmethod
-    def key(stance: ContactSet, settings: ModelSettings) -> tuple:
+    def key(stance: ContactSet, settings: Settings) -> tuple:
         """The cache key: stance content + model settings."""
         return (stance.key(),) + settings.key()
 
-    def get(self, stance: ContactSet, settings: ModelSettings) -> tuple[EquilibriumModel, bool]:
+    def get(self, stance: ContactSet, settings: Settings) -> tuple[EquilibriumModel, bool]:
         """The model for ``stance`` under ``settings``, built on a miss.
 
         Returns:

@@ -3,8 +3,9 @@ import numpy as np
 import pytest
 
 from robust_equilibrium_ros import ContactSet, available_methods, build_model
-from robust_equilibrium_ros.cache import ModelCache, ModelSettings
+from robust_equilibrium_ros.cache import ModelCache
 from robust_equilibrium_ros.examples import biped_stance
+from robust_equilibrium_ros.ros.params import ModelSettings  # plain data, no rclpy
 
 FAST = "pp" if "pp" in available_methods() else available_methods()[0]
 

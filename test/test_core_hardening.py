@@ -105,6 +105,15 @@ def test_bad_generator_counts_name_generators(method, bad):
         build_model(flat_square(), method, generators=bad)
 
 
+@pytest.mark.parametrize("bad", ["qhull", "", None, 1])
+@pytest.mark.parametrize("method", ALL)
+def test_bad_projections_name_projection_whatever_the_method(method, bad):
+    """build_model checks projection once, for every method (pp takes it, the others
+    ignore a good one)."""
+    with raises_naming("projection"):
+        build_model(flat_square(), method, projection=bad)
+
+
 # ------------------------------------------------------------------ one point
 
 @pytest.mark.parametrize("method", ALL)

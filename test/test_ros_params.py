@@ -1,14 +1,18 @@
 """The parameter table, config/params.yaml and the msg_defs, kept in sync (no DDS)."""
 import dataclasses
+import inspect
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from rclpy.parameter import Parameter
 
-from robust_equilibrium_ros import available_methods
-from robust_equilibrium_ros.cache import ModelSettings
+from robust_equilibrium_ros import ContactSet, available_methods, build_model
+from robust_equilibrium_ros.examples import biped_stance
+from robust_equilibrium_ros.methods import METHODS
+from robust_equilibrium_ros.ros.params import ModelSettings
 from robust_equilibrium_ros.ros import cdr, params
 from robust_equilibrium_ros.ros.param_descriptors import descriptor, validate
 from robust_equilibrium_ros.ros.engine import Status
@@ -141,26 +145,101 @@ def test_model_settings_come_from_the_table_with_the_documented_mapping():
     config = dataclasses.replace(params.NodeConfig(), generators_per_contact=5,
                                  force_error_bound=2.5, cone_linearization="outer",
                                  pp_projection="cdd", cone_tolerance=0.02, method="ipr")
-    assert config.model_settings == ModelSettings("ipr", 5, 2.5, "outer", "cdd", 0.02)
-    mapping = {spec.name: spec.core for spec in params.SPECS if spec.core}
-    assert mapping["force_error_bound"] == "build_model(emax=)"
-    assert mapping["generators_per_contact"] == "build_model(generators=)"
-    for name, core in mapping.items():  # the module docstring's table says the same
-        assert re.search(rf"^{name}\s+\S.*{re.escape(core)}$", params.__doc__, re.M), name
+    assert config.model_settings == ModelSettings(
+        method="ipr", generators=5, force_error_bound=2.5, linearization="outer",
+        projection="cdd", tolerance=0.02)
+    # the node's names -> the core's keywords, as build_model spells them
+    assert config.model_settings.build_arguments() == {
+        "method": "ipr", "generators": 5, "emax": 2.5, "linearization": "outer",
+        "projection": "cdd", "tolerance": 0.02}
+    keywords = set(inspect.signature(build_model).parameters) - {"stance"}
+    assert set(params.BUILD_KEYWORDS.values()) == keywords
+    for spec in params.SPECS:  # the module docstring's table is made from the table
+        if spec.core:
+            assert re.search(rf"^{spec.name}\s+\S.*{re.escape(spec.core)}$", params.__doc__,
+                             re.M), spec.name
 
 
-def test_model_parameters_are_all_in_the_cache_key():
+def changed_value(spec):
+    """Another accepted value of ``spec``: the next choice, or the other end of its range."""
+    allowed = spec.allowed()
+    if allowed:
+        return allowed[(allowed.index(spec.default) + 1) % len(allowed)]
+    other = spec.high if spec.default != spec.high else spec.low
+    return type(spec.default)(other)
+
+
+@pytest.mark.parametrize("spec", params.MODEL_SPECS, ids=lambda spec: spec.name)
+def test_every_model_setting_is_in_the_cache_key(spec):
     config = params.NodeConfig()
-    for name, changed in (("method", "ipr"), ("generators_per_contact", 4),
-                          ("force_error_bound", 1.0), ("cone_linearization", "outer"),
-                          ("pp_projection", "cdd"), ("cone_tolerance", 0.01)):
-        assert name in params.MODEL_PARAMETERS
-        assert dataclasses.replace(config, **{name: changed}).model_settings.key() != \
-            config.model_settings.key(), name
+    assert spec.name in params.MODEL_PARAMETERS
+    changed = dataclasses.replace(config, **{spec.name: changed_value(spec)})
+    assert changed.model_settings.key() != config.model_settings.key()
+
+
+def test_model_parameters_are_the_settings_and_the_stance():
+    settings = {spec.name for spec in params.SPECS if spec.setting}
+    stance = {spec.name for spec in params.SPECS if (spec.core or "").startswith("ContactSet(")}
+    assert settings and stance
     # friction, mass and gravity enter through the stance (ContactSet.key), frame_id
     # decides whether the stance is accepted
-    assert {"friction_coefficient", "mass", "gravity", "frame_id"} <= params.MODEL_PARAMETERS
-    assert not {"cache_size", "max_batch_size", "markers"} & params.MODEL_PARAMETERS
+    assert params.MODEL_PARAMETERS == settings | stance | {"frame_id"}
+    assert {"friction_coefficient", "mass", "gravity"} == stance
+
+
+def test_build_model_takes_the_settings_like_its_keywords():
+    """build_model(stance, settings) builds what the keywords build (the cache's builder)."""
+    points, normals, tangents = biped_stance(step_length=0.1)
+    stance = ContactSet(points, normals, tangents=tangents)
+    for settings in (ModelSettings(), ModelSettings(method="ipr", generators=5,
+                                                    force_error_bound=20.0),
+                     ModelSettings(projection="cdd", linearization="outer", generators=6),
+                     ModelSettings(linearization="certified", tolerance=0.01)):
+        model = build_model(stance, settings)
+        twin = build_model(stance, settings.method, settings.generators,
+                           settings.force_error_bound, settings.linearization,
+                           projection=settings.projection, tolerance=settings.tolerance)
+        assert (model.name, model.generators, model.emax, model.linearization) == (
+            twin.name, twin.generators, twin.emax, twin.linearization)
+        coms = np.random.default_rng(1).uniform(-0.3, 0.3, (40, 2))
+        np.testing.assert_array_equal(model.check(coms).margin, twin.check(coms).margin)
+
+
+def test_combinations_are_read_from_the_model_traits(monkeypatch):
+    """check_config asks the model class (robust, linearizations), not a list of names:
+    a method registered without a robust variant is refused with emax > 0."""
+    class StaticOnly(METHODS["pp"]):
+        name = "static_only"
+        robust = False
+        linearizations = ("inner",)
+    monkeypatch.setitem(METHODS, "static_only", StaticOnly)
+    base = dataclasses.replace(params.NodeConfig(), method="static_only")
+    assert params.check_config(base) is None
+    refused = params.check_config(dataclasses.replace(base, force_error_bound=1.0))
+    assert refused and "static_only" in refused and "robust" in refused
+    refused = params.check_config(dataclasses.replace(base, cone_linearization="outer"))
+    assert refused and "outer" in refused and "static_only" in refused
+
+
+def readme_parameter_table() -> dict[str, str]:
+    """name -> default cell of the README's table under '### Parameters'."""
+    text = (ROOT / "README.md").read_text()
+    section = text.split("\n### Parameters\n", 1)[1].split("\n### ", 1)[0]
+    return {match[1]: match[2].strip() for match in
+            re.finditer(r"^\| `(\w+)` \| ([^|]*) \|", section, re.M)}
+
+
+def test_readme_parameter_table_has_every_parameter_with_its_default():
+    table = readme_parameter_table()
+    assert list(table) == [spec.name for spec in params.SPECS]
+    for spec in params.SPECS:
+        cell = table[spec.name]
+        if isinstance(spec.default, bool):
+            assert cell == str(spec.default).lower(), spec.name
+        elif isinstance(spec.default, str):
+            assert cell == f"`{spec.default}`", spec.name
+        else:
+            assert float(cell) == spec.default, spec.name
 
 
 def test_msg_defs_document_every_status_code_and_field():

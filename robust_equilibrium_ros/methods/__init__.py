@@ -26,32 +26,44 @@ def build_model(stance: ContactSet, method: str = "pp", generators: int = 8,
 
     Args:
         stance: the contacts (:class:`ContactSet`).
-        method: one of :func:`available_methods` (``lp``, ``pp``, ``ip``, ``ipr``, ``qf``).
+        method: one of :func:`available_methods` (``lp``, ``pp``, ``ip``, ``ipr``, ``qf``);
+            or a settings object whose ``build_arguments()`` gives every argument below by
+            keyword (the node's ``ModelSettings``, ros/params.py): ``build_model(stance,
+            settings)``; the other arguments are then not used.
         generators: m >= 3 generators per friction cone.
         emax: force-tracking error bound [N] of Section V, >= 0.
         linearization: ``"inner"`` (pyramid inscribed in the true cone), ``"outer"``, or
             ``"certified"`` (pp only: answers for the true circular cones, see pp.py).
         projection: pp only, ``"trace"`` (boundary tracing, default) or ``"cdd"`` (the
-            paper's double description).
+            paper's double description); checked here whatever the method.
         tolerance: ``"certified"`` only, the guaranteed bound [m] (> 0) between the
             certified polygon and the true-cone region.
     Raises:
         ValueError for an unknown method or bad arguments; EquilibriumError when the model
         cannot be built reliably (cdd failure).
     """
+    if not isinstance(method, str) and hasattr(method, "build_arguments"):
+        return _build(stance, **method.build_arguments())
+    return _build(stance, method, generators, emax, linearization, projection=projection,
+                  tolerance=tolerance)
+
+
+def _build(stance: ContactSet, method: str = "pp", generators: int = 8, emax: float = 0.0,
+           linearization: str = INNER, **options) -> EquilibriumModel:
+    """The model of ``method``; of ``options`` it gets those its class names in
+    ``options`` (a method's own keywords, e.g. pp's projection and tolerance)."""
     try:
         model_class = METHODS[method]
     except (KeyError, TypeError):
         raise ValueError(f"method: unknown {method!r}; expected one of "
                          f"{', '.join(METHODS)}") from None
-    if projection not in PROJECTIONS:
+    projection = options.get("projection", "trace")
+    if projection not in PROJECTIONS:  # the one check (pp's model trusts it)
         raise ValueError(f"projection: expected one of {', '.join(PROJECTIONS)}, "
                          f"got {projection!r}")
-    options = {}
-    if getattr(model_class, "accepts_projection", False):
-        options = {"projection": projection, "tolerance": tolerance}
+    own = {name: value for name, value in options.items() if name in model_class.options}
     return model_class(stance, generators=generators, emax=emax, linearization=linearization,
-                       **options)
+                       **own)
 
 
 __all__ = ["METHODS", "PROJECTIONS", "CheckResult", "EquilibriumError", "EquilibriumModel",

@@ -82,6 +82,11 @@ class EquilibriumModel:
     #: True when ``check()`` decides exactly for the linearized cones; False for qf, whose
     #: hull test is about the true cones (contact_forces then asks an exact LP)
     exact_for_pyramids = True
+    #: True when the method has a robust variant (emax > 0, Section V); False for qf
+    robust = True
+    #: the build_model keywords the method takes besides generators, emax and
+    #: linearization (pp: projection, tolerance); build_model passes it those only
+    options: tuple[str, ...] = ()
 
     def __init__(self, stance: ContactSet, generators: int = 8, emax: float = 0.0,
                  linearization: str = INNER):

@@ -63,12 +63,12 @@ class PPModel(PolygonModel):
     """The exact polygon, by boundary tracing or by cdd; checks touch only its edges.
 
     Args (besides the base model's):
-        projection: ``"trace"`` or ``"cdd"``.
+        projection: ``"trace"`` or ``"cdd"`` (checked by build_model).
         tolerance: [m], for ``linearization="certified"`` (certified.py).
     """
 
     name = "pp"
-    accepts_projection = True
+    options = ("projection", "tolerance")
     answers_accelerations = True
     stats_class = PPStats
     linearizations = (INNER, OUTER, CERTIFIED)
@@ -76,9 +76,7 @@ class PPModel(PolygonModel):
     def __init__(self, stance, generators: int = 8, emax: float = 0.0,
                  linearization: str = "inner", projection: str = "trace",
                  tolerance: float = 1e-3):
-        if projection not in PROJECTIONS:
-            raise ValueError(f"projection: expected one of {', '.join(PROJECTIONS)}, "
-                             f"got {projection!r}")
+        # projection is one of PROJECTIONS: build_model checks it, once
         if linearization == CERTIFIED and projection != "trace":
             raise ValueError("projection: linearization 'certified' traces its polygons; "
                              f"{projection!r} is not available for it")

@@ -14,6 +14,8 @@ from .base import PolygonModel
 
 class QFModel(PolygonModel):
     name = "qf"
+    #: no robust variant (the module docstring says why): emax > 0 is refused
+    robust = False
     #: the hull test is about the true cones: contact_forces asks LP (5) on the pyramids
     exact_for_pyramids = False
 

@@ -5,31 +5,22 @@ accepted (a range or a list of choices), whether it is read-only, and what it fe
 
 - ``affects_model``: a change can change an answer, so the active stance is prepared
   again (and its cache key differs: a change never mixes models);
-- ``setting``: the field of :class:`~robust_equilibrium_ros.cache.ModelSettings` it fills
-  (the model cache key); ``core``: the argument of the ROS-free core that receives it.
+- ``setting``: the field of :class:`ModelSettings` it fills (the model cache key);
+  ``core``: the argument of the ROS-free core that receives it (``build_model(x=)`` for
+  every setting: that is how the settings reach the core).
 
 From the table come :class:`NodeConfig` (a frozen dataclass, one field per parameter),
-``NodeConfig.model_settings``, :data:`MODEL_PARAMETERS`, the descriptors the node declares
-(param_descriptors.py, the only part that needs rclpy), and config/params.yaml's content
-(a test keeps the file in sync). This module is plain data: the engine imports it without
-rclpy.
+:class:`ModelSettings` (one field per ``setting``, with its key and build_model's
+keywords), ``NodeConfig.model_settings``, :data:`MODEL_PARAMETERS`, the descriptors the
+node declares (param_descriptors.py, the only part that needs rclpy), and
+config/params.yaml's and the README's parameter tables (tests keep them in sync). What a
+method accepts is read from its model class (``robust``, ``linearizations``), so a new
+model parameter is its entry here, the model, params.yaml and the README. This module is
+plain data: the engine imports it without rclpy.
 
 The node's names are those a ROS user reads in ``ros2 param list``; the core keeps the
-paper's shorter ones. The mapping, which is the ``setting`` / ``core`` columns below:
-
-=======================  ==================  ==============================
-node parameter           ModelSettings       core argument
-=======================  ==================  ==============================
-method                   method              build_model(method=)
-generators_per_contact   generators          build_model(generators=)
-force_error_bound        force_error_bound   build_model(emax=)
-cone_linearization       linearization       build_model(linearization=)
-pp_projection            projection          build_model(projection=)
-cone_tolerance           tolerance           build_model(tolerance=)
-friction_coefficient     (the stance)        ContactSet(friction=)
-mass                     (the stance)        ContactSet(mass=)
-gravity                  (the stance)        ContactSet(gravity=)
-=======================  ==================  ==============================
+paper's shorter ones. The mapping (the ``setting`` / ``core`` columns) is appended at
+the end of this docstring, made from the table.
 
 Ranges go into the ``ParameterDescriptor`` (param_descriptors.py) so that ``ros2 param
 describe`` shows what is accepted and rclpy refuses values outside it; :func:`refusals`
@@ -39,17 +30,15 @@ together). A refused value changes nothing and returns the reason.
 from __future__ import annotations
 
 import dataclasses
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from ..cache import ModelSettings
 from ..cones import CERTIFIED, INNER, OUTER
-from ..methods import PROJECTIONS, available_methods
+from ..methods import METHODS, PROJECTIONS, available_methods
 
 LINEARIZATIONS = (INNER, OUTER, CERTIFIED)
 EXECUTORS = ("single_threaded", "events")
-#: Methods the core certifies for the true circular cones (``cone_linearization certified``).
-CERTIFIED_METHODS = ("pp",)
 #: The smallest value of a parameter that must be > 0: descriptor ranges are inclusive,
 #: so ``describe`` shows this instead of a 0 that would be refused.
 TINY = 1e-9
@@ -144,10 +133,48 @@ SPEC_BY_NAME = {spec.name: spec for spec in SPECS}
 MODEL_PARAMETERS = frozenset(spec.name for spec in SPECS if spec.affects_model)
 
 
+#: The rows that are model settings (build_model arguments), in table order.
+MODEL_SPECS = tuple(spec for spec in SPECS if spec.setting)
+
+
+def build_keyword(spec: ParamSpec) -> str:
+    """The build_model keyword a setting feeds (its ``core`` column, ``build_model(x=)``)."""
+    match = re.fullmatch(r"build_model\((\w+)=\)", spec.core or "")
+    if match is None:
+        raise ValueError(f"{spec.name}: a setting needs core='build_model(<keyword>=)'")
+    return match.group(1)
+
+
+def _settings_key(settings) -> tuple:
+    """Every setting in table order, as its parameter's type (generators 8, not 8.0): the
+    model part of the cache key."""
+    return tuple(type(spec.default)(getattr(settings, spec.setting)) for spec in MODEL_SPECS)
+
+
+#: setting -> build_model keyword (made at import: a setting without one fails there)
+BUILD_KEYWORDS = {spec.setting: build_keyword(spec) for spec in MODEL_SPECS}
+
+
+def _build_arguments(settings) -> dict:
+    """The settings as build_model's keywords (``force_error_bound`` -> ``emax``...)."""
+    return {keyword: getattr(settings, setting) for setting, keyword in BUILD_KEYWORDS.items()}
+
+
+ModelSettings = dataclasses.make_dataclass(
+    "ModelSettings", [(spec.setting, type(spec.default), dataclasses.field(
+        default=spec.default)) for spec in MODEL_SPECS],
+    frozen=True, namespace={
+        "__doc__": "The model parameters besides the stance, one field per ``setting`` of "
+                   "params.SPECS (meanings, units and defaults there); ``key()`` is their "
+                   "part of the cache key, ``build_arguments()`` build_model's keywords "
+                   "(``build_model(stance, settings)``).",
+        "key": _settings_key, "build_arguments": _build_arguments})
+ModelSettings.__module__ = __name__
+
+
 def _model_settings(config) -> ModelSettings:
     """The model settings (cache key part) of a :class:`NodeConfig`."""
-    return ModelSettings(**{spec.setting: getattr(config, spec.name)
-                            for spec in SPECS if spec.setting})
+    return ModelSettings(**{spec.setting: getattr(config, spec.name) for spec in MODEL_SPECS})
 
 
 def _model_inputs(config) -> tuple:
@@ -183,16 +210,24 @@ def check_value(name: str, value) -> str | None:
 def check_config(config) -> str | None:
     """Why a combination of values cannot work together, or None.
 
-    Checked on the whole configuration, so the order in which values are set does not
-    matter: ``method qf`` is refused while ``force_error_bound`` > 0, and the other way
-    round.
+    What a method takes is read from its model class: ``robust`` (emax > 0 allowed) and
+    ``linearizations``. Checked on the whole configuration, so the order in which values
+    are set does not matter: ``method qf`` is refused while ``force_error_bound`` > 0, and
+    the other way round.
     """
-    if config.method == "qf" and config.force_error_bound > 0:
-        return (f"method qf cannot use force_error_bound {config.force_error_bound} N "
-                "(qf has no robust variant): set force_error_bound to 0 or use pp/ipr")
-    if config.cone_linearization == CERTIFIED and config.method not in CERTIFIED_METHODS:
-        return (f"cone_linearization certified is implemented for method "
-                f"{', '.join(CERTIFIED_METHODS)} only, not {config.method}")
+    model = METHODS.get(config.method)
+    if model is None:
+        return None  # check_value refuses it
+    if config.force_error_bound > 0 and not model.robust:
+        robust = "/".join(name for name, other in METHODS.items() if other.robust)
+        return (f"method {config.method} cannot use force_error_bound "
+                f"{config.force_error_bound} N ({config.method} has no robust variant): "
+                f"set force_error_bound to 0 or use {robust}")
+    if config.cone_linearization not in model.linearizations:
+        takers = ", ".join(name for name, other in METHODS.items()
+                           if config.cone_linearization in other.linearizations)
+        return (f"cone_linearization {config.cone_linearization} is implemented for "
+                f"method {takers} only, not {config.method}")
     return None
 
 
@@ -208,3 +243,21 @@ def refusals(changes, current) -> list[str]:
             name: value for name, value in changes if name in SPEC_BY_NAME}))
         reasons += [reason] if reason else []
     return reasons
+
+
+def _mapping_table() -> str:
+    """The node-name -> ModelSettings -> core-argument table, for this docstring."""
+    rows = [(spec.name, spec.setting or "(the stance)", spec.core)
+            for spec in SPECS if spec.core]
+    widths = [max(len(row[i]) for row in rows + [("node parameter", "ModelSettings",
+                                                   "core argument")]) for i in range(3)]
+    rule = "  ".join("=" * width for width in widths)
+    lines = [rule, "  ".join(f"{title:<{w}}" for title, w in zip(
+        ("node parameter", "ModelSettings", "core argument"), widths)).rstrip(), rule]
+    lines += ["  ".join(f"{cell:<{w}}" for cell, w in zip(row, widths)).rstrip()
+              for row in rows]
+    return "\n".join(lines + [rule])
+
+
+if __doc__:  # python -OO strips docstrings
+    __doc__ += "\n" + _mapping_table() + "\n"

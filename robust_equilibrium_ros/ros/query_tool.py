@@ -436,9 +436,8 @@ def dynamic_region(client: QueryClient, server: str, contacts_poses: np.ndarray,
     from rcl_interfaces.srv import GetParameters
     from rclpy.parameter import parameter_value_to_python
 
-    from ..cache import default_builder
     from ..contacts import ContactSet
-    from ..methods import METHODS
+    from ..methods import METHODS, build_model
     from .conversions import contact_frames
     from .params import MODEL_PARAMETERS, NodeConfig
 
@@ -464,8 +463,8 @@ def dynamic_region(client: QueryClient, server: str, contacts_poses: np.ndarray,
     points, normals, tangents = contact_frames(contacts_poses)
     stance = ContactSet(points, normals, config.friction_coefficient, config.mass, tangents,
                         config.gravity)
-    return default_builder(stance, settings).support_polygon(acceleration=acceleration,
-                                                             height=height)
+    return build_model(stance, settings).support_polygon(acceleration=acceleration,
+                                                         height=height)
 
 
 def _probe(stance: StanceSpec) -> tuple[float, float, float]:
