@@ -222,7 +222,7 @@ def regular_polygon(edges, rng):
     angles = rng.uniform(0, 2 * np.pi) + 2 * np.pi * np.arange(edges) / edges
     radius = rng.uniform(0.1, 0.4)
     vertices = radius * np.column_stack([np.cos(angles), np.sin(angles)])
-    return SupportPolygon.from_ccw_vertices(vertices + rng.uniform(-0.2, 0.2, 2))
+    return SupportPolygon.from_chain(vertices + rng.uniform(-0.2, 0.2, 2))
 
 
 def batch_around(polygon, n, rng):

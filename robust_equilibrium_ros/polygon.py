@@ -30,8 +30,7 @@ class SupportPolygon:
     """A convex planar region, as half-planes and as its boundary.
 
     Build one with the named constructors (``empty_region``, ``whole_plane``,
-    ``from_ccw_vertices``, ``from_chain``, ``from_strip``) or the functions of
-    halfplanes.py and hull.py.
+    ``from_chain``, ``from_strip``) or the functions of halfplanes.py and hull.py.
 
     Attributes:
         normals: (e, 2) unit outward normals a_i of the edges (non-redundant).
@@ -95,18 +94,13 @@ class SupportPolygon:
         return cls(_NO_ROWS, np.zeros(0), _NO_ROWS, False, False, axes, np.zeros((0, 6)))
 
     @classmethod
-    def from_ccw_vertices(cls, vertices) -> SupportPolygon:
-        """A bounded convex region from its counter-clockwise vertices [m]: a polygon
-        (>= 3 vertices after merging rounding-level duplicates), a segment or a point."""
-        return cls.from_chain(vertices)
-
-    @classmethod
     def from_chain(cls, vertices, ray_in=None, ray_out=None) -> SupportPolygon:
         """A region from its boundary traced counter-clockwise (tracing.py).
 
         Args:
             vertices: (v, 2) the boundary's vertices [m] in counter-clockwise order
-                (v >= 1); rounding-level duplicates are merged.
+                (v >= 1); rounding-level duplicates are merged. Without rays: a bounded
+                region, a polygon (>= 3 vertices after merging), a segment or a point.
             ray_in, ray_out: for an unbounded region, the directions of the two rays
                 that end the chain: the boundary comes in from infinity along the ray
                 {vertices[0] + t ray_in, t >= 0} and leaves along {vertices[-1] +

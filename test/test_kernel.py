@@ -116,7 +116,7 @@ def test_blocked_distances_match_brute_force_at_every_size(edges):
     angles = np.sort(rng.uniform(0, 2 * np.pi / edges, edges) + 2 * np.pi * np.arange(edges)
                      / edges)
     vertices = rng.uniform(0.1, 0.4) * np.column_stack([np.cos(angles), np.sin(angles)])
-    polygon = SupportPolygon.from_ccw_vertices(vertices + rng.uniform(-1, 1, 2))
+    polygon = SupportPolygon.from_chain(vertices + rng.uniform(-1, 1, 2))
     vertices = polygon.vertices
     near = vertices[rng.integers(0, len(vertices), 300)] + rng.normal(0, 1e-3, (300, 2))
     middle = 0.5 * (vertices + np.roll(vertices, -1, axis=0))

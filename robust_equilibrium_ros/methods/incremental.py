@@ -182,7 +182,7 @@ def hull_polygon(points: list[np.ndarray], scale: float) -> SupportPolygon | Non
         return None
     if hull.volume <= 1e-14 * scale ** 2:
         return None
-    return SupportPolygon.from_ccw_vertices(points[hull.vertices])
+    return SupportPolygon.from_chain(points[hull.vertices])
 
 
 class OuterApproximation:

@@ -128,8 +128,8 @@ class IPRModel(IncrementalModel):
         if offsets.size < 3:
             return None
         if corners is not None:
-            return SupportPolygon.from_ccw_vertices(corners)
+            return SupportPolygon.from_chain(corners)
         vertices = intersect_sorted_halfplanes(normals, offsets)
         if vertices is None or vertices.shape[0] < 3:
             return None
-        return SupportPolygon.from_ccw_vertices(vertices)
+        return SupportPolygon.from_chain(vertices)
