@@ -103,17 +103,36 @@ class ModelCache:
             return model, True
         started = time.perf_counter()
         model = self._builder(stance, settings)
-        elapsed = time.perf_counter() - started
-        self.stats.misses += 1
-        self.stats.build_seconds += elapsed
-        self.stats.last_build_seconds = elapsed
-        self.stats.max_build_seconds = max(self.stats.max_build_seconds, elapsed)
+        self._count_build(time.perf_counter() - started)
+        self._models[key] = model
+        self._evict()
+        return model, False
+
+    def adopt(self, model: EquilibriumModel, settings: Settings) -> tuple[EquilibriumModel, bool]:
+        """The cached model for ``model.stance`` under ``settings`` when there is one (a
+        hit: ``model`` is dropped), else ``model`` itself, cached (a miss, its
+        ``stats.build_seconds`` counted as the build): for a caller that builds before it
+        can have the key (methods/direct.py builds the ContactSet and the model in one C
+        call). Returns (model, hit)."""
+        key = self.key(model.stance, settings)
+        cached = self._models.get(key)
+        if cached is not None:
+            self._models.move_to_end(key)
+            self.stats.hits += 1
+            return cached, True
+        self._count_build(model.stats.build_seconds)
         self._models[key] = model
         self._evict()
         return model, False
 
     def clear(self) -> None:
         self._models.clear()
+
+    def _count_build(self, seconds: float) -> None:
+        self.stats.misses += 1
+        self.stats.build_seconds += seconds
+        self.stats.last_build_seconds = seconds
+        self.stats.max_build_seconds = max(self.stats.max_build_seconds, seconds)
 
     def _evict(self) -> None:
         while len(self._models) > self._capacity:

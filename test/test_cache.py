@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from robust_equilibrium_ros import ContactSet, available_methods, build_model
+from robust_equilibrium_ros import ContactSet, available_methods, build_from_arrays, build_model
 from robust_equilibrium_ros.cache import ModelCache
 from robust_equilibrium_ros.examples import biped_stance
 from robust_equilibrium_ros.ros.params import ModelSettings  # plain data, no rclpy
@@ -95,3 +95,20 @@ def test_cached_model_answers_like_a_fresh_one():
     cached, _ = cache.get(stance(), ModelSettings(FAST))
     fresh = build_model(stance(), method=FAST)
     np.testing.assert_array_equal(cached.check(coms).equilibrium, fresh.check(coms).equilibrium)
+
+
+def test_a_model_built_before_the_lookup_is_adopted_once():
+    """adopt(): the model a caller built from raw arrays (build_from_arrays) is cached on a
+    miss; on a hit the cached one answers and the new one is dropped, like get()."""
+    cache = ModelCache(4)
+    settings = ModelSettings(FAST)
+    points, normals, tangents = biped_stance(step_length=0.0)
+    first = build_from_arrays(points, normals, tangents=tangents)
+    adopted, hit = cache.adopt(first, settings)
+    assert (adopted, hit) == (first, False) and cache.stats.misses == 1
+    again, hit = cache.adopt(build_from_arrays(points, normals, tangents=tangents), settings)
+    assert again is first and hit
+    assert cache.get(stance(), settings) == (first, True)  # the same key as get()'s
+    other, hit = cache.adopt(build_from_arrays(points, normals, tangents=tangents,
+                                               generators=4), ModelSettings(FAST, generators=4))
+    assert other is not first and not hit and len(cache) == 2

@@ -284,18 +284,24 @@ def test_friction_at_its_limits_answers_like_the_core(method, friction):
 @pytest.mark.parametrize("error", [EquilibriumError("cdd: numerical inconsistency"),
                                    RuntimeError("HiGHS: iteration limit"),
                                    FloatingPointError("overflow"), MemoryError()])
-def test_a_failing_model_build_is_status_5_and_caches_nothing(error):
+def test_a_failing_model_build_is_status_5_and_caches_nothing(error, monkeypatch):
+    """Whichever way the model is built: the cache's builder (a ContactSet first) or the
+    one C call from the stance's arrays (pp, qf: engine._model)."""
+    import robust_equilibrium_ros.ros.engine as engine_module
+
     engine, stance = good_engine()
     other = biped(step_length=-0.2)
 
-    def failing(contact_set, settings):
+    def failing(*args, **kwargs):
         raise error
     builder, engine.cache._builder = engine.cache._builder, failing
+    monkeypatch.setattr(engine_module, "build_from_arrays", failing)
     engine.on_contacts(stance_bytes(poses_of(*other), stamp=2))
     assert engine.stance.status == Status.INTERNAL_ERROR and engine.stance.reason
     assert statuses(ask(engine, PROBES[:3])) == {Status.INTERNAL_ERROR}
     assert any(level == "error" for level, _ in engine.logged)
     engine.cache._builder = builder
+    monkeypatch.undo()
     assert_recovers(engine, stance)  # the good stance's model: from the cache
     assert engine.cache.stats.hits >= 1
     assert_recovers(engine, other, stamp=100)  # built now: the failure cached nothing

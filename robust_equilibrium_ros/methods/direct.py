@@ -35,6 +35,15 @@ MAX_GENERATORS = 100_000
 _MODES = {("pp", INNER): 0, ("pp", OUTER): 1, ("qf", INNER): 2, ("qf", OUTER): 2}
 
 
+def builds_in_one_call(method: str = "pp", linearization: str = INNER, emax: float = 0.0,
+                       projection: str = "trace", **_) -> bool:
+    """True when :func:`build_from_arrays` builds this model (build_model's keywords) in
+    its C call: pp traced with inner or outer pyramids, qf without emax. The others (cdd,
+    certified, ip, ipr, lp) are better built from a ContactSet (``build_model``)."""
+    mode = _MODES.get((method, linearization))
+    return mode is not None and projection == "trace" and not (mode == 2 and emax != 0.0)
+
+
 def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangents=None,
                       gravity: float = STANDARD_GRAVITY, method: str = "pp",
                       generators: int = 8, emax: float = 0.0,
@@ -109,4 +118,4 @@ def _polygon(code: int, values: np.ndarray, base: int, v: int, capacity: int):
     return SupportPolygon._closed(normals, offsets, vertices, pieces, rows)
 
 
-__all__ = ["build_from_arrays"]
+__all__ = ["build_from_arrays", "builds_in_one_call"]

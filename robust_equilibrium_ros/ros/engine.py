@@ -20,6 +20,7 @@ from ..dynamic import MAX_ACCELERATION
 from ..methods import EquilibriumError, EquilibriumModel
 from ..kernel import answer_query
 from ..methods.base import CONSERVATIVE, PolygonModel
+from ..methods.direct import build_from_arrays, builds_in_one_call
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from . import cdr
 from .conversions import contact_frames
@@ -244,9 +245,8 @@ class EquilibriumEngine:
             return
         try:
             points, normals, tangents = contact_frames(stance.poses)
-            stance.contact_set = ContactSet(points, normals, self.config.friction_coefficient,
-                                            self.config.mass, tangents, self.config.gravity)
-            stance.model, hit = self.cache.get(stance.contact_set, self.config.model_settings)
+            stance.model, hit = self._model(points, normals, tangents)
+            stance.contact_set = stance.model.stance
         except ValueError as error:
             self._refuse(stance, Status.STANCE_INVALID, str(error))
         except EquilibriumError as error:
@@ -263,6 +263,24 @@ class EquilibriumEngine:
                 self._log("warn", f"certified model of stance {stance.name} did not reach "
                           f"cone_tolerance {self.config.cone_tolerance} m (bound achieved: "
                           f"{getattr(stance.model.stats, 'bound_achieved', float('nan'))} m)")
+
+    def _model(self, points: np.ndarray, normals: np.ndarray, tangents: np.ndarray):
+        """(model, cache hit) of a stance's frames under the current parameters.
+
+        pp (traced) and qf go from the arrays to the model in one C call
+        (methods/direct.py), cheaper than the ContactSet alone, and the cache then keeps
+        the model it already has for that stance, if any; the other methods validate the
+        ContactSet first and build only on a cache miss."""
+        config, settings = self.config, self.config.model_settings
+        arguments = settings.build_arguments()
+        if builds_in_one_call(**arguments):
+            return self.cache.adopt(build_from_arrays(
+                points, normals, config.friction_coefficient, config.mass, tangents,
+                config.gravity, arguments["method"], arguments["generators"],
+                arguments["emax"], arguments["linearization"]), settings)
+        contact_set = ContactSet(points, normals, config.friction_coefficient, config.mass,
+                                 tangents, config.gravity)
+        return self.cache.get(contact_set, settings)
 
     def _refuse(self, stance: Stance, status: Status, reason: str) -> None:
         stance.status, stance.reason, stance.model = status, reason, None
