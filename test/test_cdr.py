@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from geometry_msgs.msg import Pose, PoseArray
+from geometry_msgs.msg import Point32, PolygonStamped, Pose, PoseArray
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import PointCloud2
 
@@ -117,6 +117,28 @@ def test_pose_array_round_trips_against_rclpy(frame_length):
         assert deserialize_message(ours, PoseArray) == message
         # the header bytes kept for replies are a valid serialized header prefix
         assert ours.startswith(decoded.header_bytes)
+
+
+@pytest.mark.parametrize("frame_length", FRAME_ID_LENGTHS)
+def test_polygon_stamped_matches_rclpy(frame_length):
+    """The node's ~/support_polygon bytes are what rclpy makes of Point32 objects built
+    from the same float64 vertices (float32 rounding included)."""
+    rng = np.random.default_rng(100 + frame_length)
+    for count in (0, 1, 3, 8, 40):
+        header = cdr.Header(int(rng.integers(-2**31, 2**31)), int(rng.integers(0, 10**9)),
+                            "".join(rng.choice(list("abcxyz_/0129"), frame_length)))
+        vertices = rng.standard_normal((count, 2)) * 10.0 ** rng.integers(-3, 4, (count, 2))
+        height = float(rng.standard_normal()) / 3.0
+        message = PolygonStamped()
+        message.header.stamp.sec, message.header.stamp.nanosec = header.sec, header.nanosec
+        message.header.frame_id = header.frame_id
+        message.polygon.points = [Point32(x=float(x), y=float(y), z=height)
+                                  for x, y in vertices]
+        ours = cdr.encode_polygon_stamped(header, vertices, height)
+        assert_same_wire(ours, message)
+        # a Point32 object holds the float64 until it is serialized as float32
+        assert deserialize_message(ours, PolygonStamped) == deserialize_message(
+            serialize_message(message), PolygonStamped)
 
 
 def test_pose_array_accepts_positions_only():

@@ -128,6 +128,39 @@ def test_non_unit_quaternions_are_normalized(scale):
                        PROBES)
 
 
+def plain_frames(poses):
+    """The contact frames of (k, 7) poses, one rotation column term at a time: the
+    straightforward formula (quaternion scaled by its largest component, normalized, then
+    n = R e_z, t1 = R e_x)."""
+    q = poses[:, 3:].copy()
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.abs(q).max(axis=1)
+        q = q / np.where(scale > 0, scale, 1.0)[:, None]
+    q = q / np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
+    x, y, z, w = q.T
+    normals = np.column_stack([2 * (x * z + y * w), 2 * (y * z - x * w),
+                               1 - 2 * (x * x + y * y)])
+    tangents = np.column_stack([1 - 2 * (y * y + z * z), 2 * (x * y + z * w),
+                                2 * (x * z - y * w)])
+    return poses[:, :3], normals, tangents
+
+
+@pytest.mark.parametrize("contacts", [1, 2, 4, 8, 33])
+def test_contact_frames_are_the_plain_formula_bit_for_bit(contacts):
+    """conversions.contact_frames computes all six terms at once; every bit is the plain
+    formula's (the answers the node gives depend on them), in C-contiguous arrays (what the
+    one-call model build takes)."""
+    from robust_equilibrium_ros.ros.conversions import contact_frames
+
+    rng = np.random.default_rng(contacts)
+    for _ in range(50):
+        poses = rng.standard_normal((contacts, 7)) * rng.choice(
+            [1e-5, 1.0, 1e100, 1e200], size=(contacts, 1))
+        for mine, plain in zip(contact_frames(poses), plain_frames(poses)):
+            assert mine.tobytes() == np.ascontiguousarray(plain).tobytes()
+            assert mine.flags.c_contiguous and mine.dtype == np.float64
+
+
 def test_float32_rounded_quaternions_are_accepted():
     points, normals, tangents = biped()
     normals = np.tile([np.sin(0.2), 0.1, 1.0], (8, 1))

@@ -207,8 +207,12 @@ def test_a_certified_model_short_of_its_tolerance_is_a_warning(node, client, mon
         model.stats = CertifiedStats(pivots=42, bound_achieved=0.004, tolerance_met=False)
         return model
 
+    import robust_equilibrium_ros.ros.engine as engine_module
+
     logged = []
     monkeypatch.setattr(node.engine.cache, "_builder", short_of_tolerance)
+    # the fake stands for a certified build: the cache's builder, not pp's one C call
+    monkeypatch.setattr(engine_module, "builds_in_one_call", lambda **_: False)
     monkeypatch.setattr(node.engine, "_log", lambda level, message: logged.append(
         (level, message)))
     node.engine.cache.clear()

@@ -6,7 +6,8 @@ are a contiguous block of float64 in the serialized bytes. Subscriptions created
 ``raw=True`` hand us those bytes; publishers accept bytes. This module reads and writes:
 
 - ``geometry_msgs/PoseArray`` (decode and encode), the stance and the CoM queries;
-- ``sensor_msgs/PointCloud2`` with the node's fixed result layout (encode and decode).
+- ``sensor_msgs/PointCloud2`` with the node's fixed result layout (encode and decode);
+- ``geometry_msgs/PolygonStamped`` (encode), the support polygon of each new stance.
 
 Wire format: the ROS 2 default, plain CDR (XCDR1) behind a 4-byte encapsulation header
 (``00 01`` little endian, ``00 00`` big endian). Every primitive is aligned to its size,
@@ -239,6 +240,19 @@ def encode_pose_array(header: Header | bytes, poses: np.ndarray) -> bytes:
     if poses.shape[0]:
         parts += [_pad(length, 8), np.ascontiguousarray(poses).tobytes()]
     return b"".join(parts)
+
+
+def encode_polygon_stamped(header: Header, vertices: np.ndarray, height: float) -> bytes:
+    """Serialize a ``geometry_msgs/PolygonStamped``: the (v, 2) ``vertices`` [m] at
+    ``height`` [m], as its float32 ``Point32`` points (rounded to nearest, as rclpy's
+    serializer does)."""
+    head = encode_header(header)
+    vertices = np.asarray(vertices, dtype=float).reshape(-1, 2)
+    points = np.empty((vertices.shape[0], 3), dtype="<f4")
+    points[:, :2] = vertices
+    points[:, 2] = height
+    return b"".join((head, _pad(len(head), 4), struct.pack("<I", vertices.shape[0]),
+                     points.tobytes()))
 
 
 def _result_fields_bytes(fields=RESULT_FIELDS) -> bytes:

@@ -8,6 +8,12 @@ from __future__ import annotations
 import numpy as np
 
 _MIN_QUATERNION_NORM = 1e-6
+# contact_frames' six rotation terms a + sign b, a and b products q_a q_b of the quaternion
+# (x, y, z, w) = indices 0..3, flattened as 4 a + b: n_x, n_y, n_z, t1_x, t1_y, t1_z
+_FIRST = np.array([0 * 4 + 2, 1 * 4 + 2, 0 * 4 + 0, 1 * 4 + 1, 0 * 4 + 1, 0 * 4 + 2])
+_SECOND = np.array([1 * 4 + 3, 0 * 4 + 3, 1 * 4 + 1, 2 * 4 + 2, 2 * 4 + 3, 1 * 4 + 3])
+_SIGNS = np.array([1.0, -1.0, 1.0, 1.0, 1.0, -1.0])
+_DIAGONAL = np.array([False, False, True, True, False, False])  # 1 - 2 (...) terms
 
 
 def unit_quaternions(quaternions: np.ndarray) -> np.ndarray:
@@ -20,6 +26,15 @@ def unit_quaternions(quaternions: np.ndarray) -> np.ndarray:
     q = np.asarray(quaternions, dtype=float).reshape(-1, 4)
     # scaled by the largest component first: the norm of a finite quaternion with
     # components beyond ~1e154 would overflow to inf (and q / inf give the identity)
+    scale = np.abs(q).max(axis=1) if len(q) else None
+    if scale is not None and 0.0 < scale.min() and scale.max() < np.inf:
+        # every quaternion finite and non-zero (the usual stance): the same operations
+        # without the guards, which cost more than the arithmetic for a few contacts
+        q = q / scale[:, None]
+        norms = np.sqrt(np.einsum("ij,ij->i", q, q))
+        if (norms * scale > _MIN_QUATERNION_NORM).all():
+            return q / norms[:, None]
+        q = np.asarray(quaternions, dtype=float).reshape(-1, 4)
     with np.errstate(invalid="ignore", divide="ignore"):
         scale = np.abs(q).max(axis=1)
         q = q / np.where(scale > 0, scale, 1.0)[:, None]  # inf/NaN -> NaN: refused below
@@ -65,17 +80,16 @@ def contact_frames(poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     normal = the orientation's z axis, tangent t1 = its x axis.
     """
     poses = np.asarray(poses, dtype=float).reshape(-1, 7)
-    x, y, z, w = unit_quaternions(poses[:, 3:]).T
-    # only the z and x columns of the rotation (a new stance's set-up is on the node's path)
-    normals = np.empty((len(x), 3))
-    normals[:, 0] = 2 * (x * z + y * w)
-    normals[:, 1] = 2 * (y * z - x * w)
-    normals[:, 2] = 1 - 2 * (x * x + y * y)
-    tangents = np.empty((len(x), 3))
-    tangents[:, 0] = 1 - 2 * (y * y + z * z)
-    tangents[:, 1] = 2 * (x * y + z * w)
-    tangents[:, 2] = 2 * (x * z - y * w)
-    return poses[:, :3].copy(), normals, tangents
+    q = unit_quaternions(poses[:, 3:])
+    # only the z and x columns of the rotation (a new stance's set-up is on the node's
+    # path): n = (2(xz + yw), 2(yz - xw), 1 - 2(xx + yy)), t1 = (1 - 2(yy + zz),
+    # 2(xy + zw), 2(xz - yw)), all six at once from the products q_a q_b
+    products = (q[:, :, None] * q[:, None, :]).reshape(-1, 16)
+    terms = products[:, _FIRST] + products[:, _SECOND] * _SIGNS
+    terms *= 2.0
+    terms[:, _DIAGONAL] = 1.0 - terms[:, _DIAGONAL]
+    frames = np.ascontiguousarray(terms.reshape(-1, 2, 3).transpose(1, 0, 2))
+    return poses[:, :3].copy(), frames[0], frames[1]
 
 
 def contact_poses(points, normals, tangents=None) -> np.ndarray:

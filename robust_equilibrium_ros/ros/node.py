@@ -22,6 +22,7 @@ switch is atomic with respect to queries.
 """
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
@@ -30,8 +31,9 @@ import time
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point32, PolygonStamped, PoseArray
+from geometry_msgs.msg import PolygonStamped, PoseArray
 from rclpy.exceptions import ParameterException
+from rclpy.logging import LoggingSeverity
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_policy_name_from_kind
@@ -40,12 +42,21 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from ..polygon import SupportPolygon
-from . import NODE_NAME, markers, param_descriptors
+from . import NODE_NAME, cdr, markers, param_descriptors
 from .contacts_input import ContactsInput
 from .engine import EquilibriumEngine, Stance, Status
 from .executors import make_executor, spin
 from .qos import latched_qos, stream_qos
 
+try:
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+    from rclpy.impl.rcutils_logger import RcutilsLogger
+    _RCUTILS_LOG = _rclpy.rclpy_logging_rcutils_log
+except (ImportError, AttributeError):  # another rclpy: its logger's public methods
+    _RCUTILS_LOG = RcutilsLogger = None
+_SEVERITIES = {"debug": LoggingSeverity.DEBUG, "info": LoggingSeverity.INFO,
+               "warn": LoggingSeverity.WARN, "error": LoggingSeverity.ERROR}
+_THIS_FILE = os.path.abspath(__file__)
 LOG_INTERVAL = 1.0     # [s] a repeated log message is printed at most this often
 MARKER_PERIOD = 0.1    # [s] ~/markers at most this often (Marker objects cost ~us per CoM)
 
@@ -148,7 +159,7 @@ class EquilibriumNode(Node):
         stance = self.engine.stance
         if polygon is None or stance is None:
             return
-        self._polygons.publish(polygon_message(polygon, stance))
+        self._polygons.publish(polygon_bytes(polygon, stance))
         self._polygon = polygon
         self._markers_due = True
 
@@ -252,8 +263,18 @@ class EquilibriumNode(Node):
             self._last_logged = {k: t for k, t in self._last_logged.items()
                                  if now - t < LOG_INTERVAL}
         self._last_logged[key] = now
-        # one call per severity: rclpy refuses two severities from one call site
         logger = self.get_logger()
+        if _RCUTILS_LOG is not None and isinstance(logger, RcutilsLogger):
+            severity = _SEVERITIES[level]
+            if logger.is_enabled_for(severity):
+                # rclpy's own last step, with this frame as the caller: RcutilsLogger.log
+                # looks its caller up with inspect (source file reads, realpath), measured
+                # at ~0.5 ms per message, more than a new stance's whole set-up
+                frame = sys._getframe()
+                _RCUTILS_LOG(severity, logger.name, message, frame.f_code.co_name, _THIS_FILE,
+                             frame.f_lineno)
+            return
+        # one call per severity: rclpy refuses two severities from one call site
         if level == "debug":
             logger.debug(message)
         elif level == "info":
@@ -264,23 +285,17 @@ class EquilibriumNode(Node):
             logger.error(message)
 
 
-def polygon_message(polygon: SupportPolygon, stance: Stance) -> PolygonStamped:
-    """The support polygon in the stance's frame, stamped with the stance's stamp.
+def polygon_bytes(polygon: SupportPolygon, stance: Stance) -> bytes:
+    """The support polygon in the stance's frame, stamped with the stance's stamp, as a
+    serialized PolygonStamped (cdr.py: ~20x cheaper than rclpy's Point32 objects).
 
     Vertices are counter-clockwise at the height of the lowest contact point (the region
     is a set of CoM xy positions; the height only helps RViz draw it near the feet). An
     empty region gives an empty polygon; an unbounded one its finite vertices.
     """
-    message = PolygonStamped()
-    message.header.stamp.sec = stance.header.sec
-    message.header.stamp.nanosec = stance.header.nanosec
-    message.header.frame_id = stance.header.frame_id
-    if polygon.empty:
-        return message
-    height = float(stance.poses[:, 2].min())
-    message.polygon.points = [Point32(x=float(x), y=float(y), z=height)
-                              for x, y in polygon.vertices]
-    return message
+    vertices = polygon.vertices if not polygon.empty else np.zeros((0, 2))
+    height = float(stance.poses[:, 2].min()) if len(vertices) else 0.0
+    return cdr.encode_polygon_stamped(stance.header, vertices, height)
 
 
 def main(args=None) -> int:
