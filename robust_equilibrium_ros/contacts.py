@@ -182,10 +182,11 @@ class ContactSet:
 
     def key(self, decimals: int = 9) -> bytes:
         """A hashable digest of the stance's content (rounded to ``decimals``)."""
-        parts = [np.round(a, decimals).tobytes() for a in
-                 (self.points, self.normals, self.tangents, self.friction)]
-        parts.append(np.round([self.mass, self.gravity], decimals).tobytes())
-        return b"".join(parts)
+        # one array, rounded once (10 k + 2 numbers: k is implied by the length)
+        values = np.concatenate((self.points.ravel(), self.normals.ravel(),
+                                 self.tangents.ravel(), self.friction,
+                                 (self.mass, self.gravity)))
+        return np.round(values, decimals).tobytes()
 
     def is_quasi_flat(self) -> bool:
         """True when -g (straight up) lies inside every true (circular) friction cone.

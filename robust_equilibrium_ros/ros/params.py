@@ -30,6 +30,7 @@ together). A refused value changes nothing and returns the reason.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -188,8 +189,10 @@ NodeConfig = dataclasses.make_dataclass(
     frozen=True, namespace={
         "__doc__": "A consistent snapshot of the node's parameters, one field per entry "
                    "of params.SPECS (see there for meanings and units).",
-        "model_settings": property(_model_settings),
-        "model_inputs": property(_model_inputs)})
+        # computed once per snapshot (a frozen dataclass keeps them in its __dict__): the
+        # engine reads them for every new stance
+        "model_settings": functools.cached_property(_model_settings),
+        "model_inputs": functools.cached_property(_model_inputs)})
 NodeConfig.__module__ = __name__
 
 
