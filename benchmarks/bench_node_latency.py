@@ -22,7 +22,8 @@ Usage:
     python benchmarks/bench_node_latency.py --method pp,ipr --cases 100@1000,1000@1000,100@100
     python benchmarks/bench_node_latency.py --method pp,pp+report_force_margin:=true \
         --cases 100@1000 --no-first-query --output node_latency_force_margin
-Results: benchmarks/results/node_latency.md (and .json).
+    python benchmarks/bench_node_latency.py --stance [--tree /tmp/older_checkout]
+Results: benchmarks/results/node_latency.md (and .json); --stance: node_stance.md (.json).
 """
 from __future__ import annotations
 
@@ -412,6 +413,159 @@ def first_query_costs(stances: int = 30, batch: int = 100) -> list[dict]:
     return rows
 
 
+# --------------------------------------------------------------------------- stance path
+
+def random_stances(count: int, seed: int = 7) -> list[tuple]:
+    """``count`` distinct biped stances (points, normals, tangents): steps and widths."""
+    rng = np.random.default_rng(seed)
+    return [biped_stance(step_length=rng.uniform(-0.3, 0.3),
+                         stance_width=rng.uniform(0.15, 0.35)) for _ in range(count)]
+
+
+class SwitchClient(BenchClient):
+    """Queries the node only; records each round trip and the stance that answered it."""
+
+    def __init__(self):
+        super().__init__("stance_switch_client", NODE_NAMESPACE)
+        self.add_target("node", NODE_NAMESPACE, "result", PointCloud2, self.on_cloud,
+                        QOS_DEPTH)
+        self.received: dict[int, float] = {}
+        self.answered_on: dict[int, int] = {}
+
+    def on_cloud(self, data: bytes) -> None:
+        now, stamp_ns = arrival(data)
+        self.received[stamp_ns] = now
+        points = cdr.decode_result_cloud(data).points
+        if len(points):
+            self.answered_on[stamp_ns] = (int(points["stance_sec"][0]) * 1_000_000_000
+                                          + int(points["stance_nanosec"][0]))
+
+
+def stance_switch(queries: int = 1000, rate: float = 100.0, batch: int = 100,
+                  executor_kind: str = "events", tree: str = str(ROOT)) -> dict:
+    """A real client at ``rate`` Hz: every other query is sent right after a new stance
+    (a distinct one: a cache miss), the others on the unchanged stance; round trips [ms]
+    of both kinds, and how many of the first kind the new stance answered. The node runs
+    the package of ``tree``."""
+    node = subprocess.Popen(
+        [str(BIN / "equilibrium_node"), "--ros-args", "--params-file",
+         str(ROOT / "config" / "params.yaml"), "-p", f"executor:={executor_kind}",
+         "-p", f"qos_depth:={QOS_DEPTH}"], env=dict(os.environ, PYTHONPATH=tree),
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rclpy.init()
+    try:
+        client = SwitchClient()
+        client.spin_in_background(executor_kind)
+        client.wait_matched(contacts=True, alive=lambda: node.poll() is None,
+                            what="equilibrium_node")
+        stances = random_stances(queries // 2 + 1, seed=11)
+        client.publish_stance(*stances[0], stamp_ns=1_000_000_000)
+        time.sleep(1.0)  # the first stance's polygon, the interpreter warm
+        rng = np.random.default_rng(3)
+        coms = com_poses(np.column_stack([rng.uniform(-0.2, 0.2, (batch, 2)),
+                                          np.full(batch, 0.9)]))
+        sent, after_stance, stance_of = {}, set(), {}
+        next_time, stamp = time.perf_counter(), 10_000_000_000
+        for index in range(queries):
+            next_time += 1.0 / rate
+            delay = next_time - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+            stamp += 1
+            if index % 2:
+                stance_stamp = 2_000_000_000 + index
+                client.publish_stance(*stances[index // 2 + 1], stamp_ns=stance_stamp)
+                after_stance.add(stamp)
+                stance_of[stamp] = stance_stamp
+            sent[stamp] = client.publish_query("node", stamp, coms)
+        load = os.getloadavg()[0]
+        summary = wait_round_trips(sent, client.received, rate)
+        trips = {key: (client.received[key] - t) * 1e3 for key, t in sent.items()
+                 if key in client.received}
+        new = np.array([v for k, v in trips.items() if k in after_stance])
+        same = np.array([v for k, v in trips.items() if k not in after_stance])
+        on_new = sum(client.answered_on.get(k) == stance_of[k] for k in after_stance)
+    finally:
+        rclpy.try_shutdown()
+        code = stop_server(node)
+    return {"queries": queries, "rate_hz": rate, "batch": batch, "lost": summary["lost"],
+            "load_avg_1min": round(load, 2), "node_exit": code,
+            "after_new_stance_p50_ms": round(float(np.median(new)), 3),
+            "unchanged_stance_p50_ms": round(float(np.median(same)), 3),
+            "after_new_stance_p90_ms": round(float(np.percentile(new, 90)), 3),
+            "unchanged_stance_p90_ms": round(float(np.percentile(same, 90)), 3),
+            "ratio_p50": round(float(np.median(new) / np.median(same)), 3),
+            "answered_on_the_new_stance": f"{on_new} of {len(after_stance)}"}
+
+
+def stance_report(cpu_rows: list[dict], switch_rows: list[dict], command: str) -> int:
+    lines = ["# The node's stance path", "",
+             f"Command: `python {command}` ({os.cpu_count()} CPUs shared with other jobs; "
+             "`load` = 1-min load average).", "",
+             "## CPU of the stance callback (in-process node, no client)", "",
+             "`EquilibriumNode._on_contacts` (benchmarks/node_stance_cpu.py) on distinct "
+             "biped stances (8 contacts, 8 generators, every one a cache miss) 5 ms apart "
+             "(paced: CPU caches as the other processes leave them, as in the node), then "
+             "back to back (warm): this thread's CPU time per callback [µs]. `engine` = "
+             "`engine.on_contacts` inside it (twin filter, decode, contact frames, model "
+             "build: one C call for pp/qf, cache, log line); `outside` = publishing the "
+             "stance and its polygon (and markers when on).", "",
+             "| tree | method | stances | paced callback p50 / p90 | paced engine p50 "
+             "| paced outside p50 | back-to-back callback p50 | back-to-back engine p50 "
+             "| load |", "|---|---|---|---|---|---|---|---|---|"]
+    lines += [f"| {r.get('tree', 'this')} | {r['method']} | {r['stances']} | "
+              f"{r['callback_cpu_us_p50']} / {r['callback_cpu_us_p90']} | "
+              f"{r['engine_cpu_us_p50']} | {r['outside_engine_cpu_us_p50']} | "
+              f"{r.get('back_to_back_callback_cpu_us_p50', '-')} | "
+              f"{r.get('back_to_back_engine_cpu_us_p50', '-')} | "
+              f"{r['load_avg_1min']} |" for r in cpu_rows]
+    lines += ["", "## A query right after a new stance (real client)", "",
+              "The client sends 100 CoMs at 100 Hz to `equilibrium_node` (config/params.yaml"
+              ", pp); before every other query it publishes a new, distinct stance on "
+              "`~/contacts`. Round trip [ms] of the queries sent right after a stance "
+              "against those on an unchanged stance, in the same run.", "",
+              "| tree | queries | lost | after new stance p50 / p90 | unchanged p50 / p90 "
+              "| ratio p50 | answered on the new stance | load |",
+              "|---|---|---|---|---|---|---|---|"]
+    lines += [f"| {r.get('tree', 'this')} | {r['queries']} | {r['lost']} | "
+              f"{r['after_new_stance_p50_ms']} / {r['after_new_stance_p90_ms']} | "
+              f"{r['unchanged_stance_p50_ms']} / {r['unchanged_stance_p90_ms']} | "
+              f"{r['ratio_p50']} | {r['answered_on_the_new_stance']} | "
+              f"{r['load_avg_1min']} |" for r in switch_rows]
+    (RESULTS / "node_stance.json").write_text(json.dumps(
+        {"command": command, "stance_cpu": cpu_rows, "stance_switch": switch_rows},
+        indent=1))
+    return _write_table("node_stance.md", lines)
+
+
+def stance_benchmarks(args) -> int:
+    """``--stance``: the stance callback's CPU (benchmarks/node_stance_cpu.py, a process
+    per method) and the new-stance round trip, for this checkout and for each ``--tree``
+    (another checkout of the package, e.g. an older commit, with its C extension built),
+    interleaved round by round."""
+    trees = [("this", str(ROOT))] + [(Path(t).name, t) for t in args.tree]
+    cpu_rows, switch_rows = [], []
+    for _ in range(args.rounds):
+        for label, tree in trees:
+            for method in args.stance_methods.split(","):
+                row = _stance_cpu_in(tree, method)
+                cpu_rows.append(dict(row, tree=label))
+                print(json.dumps(cpu_rows[-1]), flush=True)
+            row = stance_switch(args.switch_queries, executor_kind=args.executor, tree=tree)
+            switch_rows.append(dict(row, tree=label))
+            print(json.dumps(switch_rows[-1]), flush=True)
+    return stance_report(cpu_rows, switch_rows, args.command)
+
+
+def _stance_cpu_in(tree: str, method: str) -> dict:
+    """node_stance_cpu.py with the package of ``tree``; its line of JSON."""
+    output = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "node_stance_cpu.py"), method],
+        env=dict(os.environ, PYTHONPATH=tree), capture_output=True, text=True, check=True,
+        timeout=600).stdout
+    return json.loads(output.strip().splitlines()[-1])
+
+
 # --------------------------------------------------------------------------- engine share
 
 def engine_costs(method: str, cases, seconds: float = 2.0) -> list[dict]:
@@ -632,6 +786,16 @@ def main() -> int:
                         help="only time rclpy message objects against ros/cdr.py")
     parser.add_argument("--executors", action="store_true",
                         help="only compare executors and spin styles on the echo node")
+    parser.add_argument("--stance", action="store_true",
+                        help="only the stance path: the stance callback's CPU and the round "
+                             "trip of a query right after a new stance "
+                             "(results/node_stance.md)")
+    parser.add_argument("--tree", action="append", default=[],
+                        help="with --stance: also measure the package of this checkout "
+                             "(PYTHONPATH), side by side")
+    parser.add_argument("--rounds", type=int, default=2, help="with --stance")
+    parser.add_argument("--stance-methods", default="pp,qf,ipr", help="with --stance")
+    parser.add_argument("--switch-queries", type=int, default=1000, help="with --stance")
     parser.add_argument("--serve-echo", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--serve-sink", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--spin-style", default="spin_once", help=argparse.SUPPRESS)
@@ -642,6 +806,9 @@ def main() -> int:
     if args.serve_sink:
         serve_sink(args.executor, ["sink"] + ros_args)
         return 0
+    if args.stance:
+        args.command = " ".join([os.path.relpath(sys.argv[0], ROOT)] + sys.argv[1:])
+        return stance_benchmarks(args)
     args.duration = args.duration or (3.0 if args.short else 60.0)
     if args.conversions:
         rows = conversion_costs()

@@ -71,12 +71,16 @@ TOOLS = [ROOT / "robust_equilibrium_ros" / "ros" / "query_tool.py",
 @pytest.mark.parametrize("path", TOOLS, ids=lambda path: path.name)
 def test_tools_are_clients_not_the_server(path):
     """equilibrium_query, the demo client and the benchmarks take the client side from
-    ros/client.py (QoS, spin, the client class, status names); none imports the node's
-    module (a benchmark starts the node as a process)."""
+    ros/client.py (QoS, spin, the client class, status names); none borrows anything from
+    the node's module (a benchmark that measures the node in-process imports the node
+    class itself, EquilibriumNode, and nothing else from there)."""
     imported = imported_modules(path)
-    assert not {name for name in imported
-                if name == "robust_equilibrium_ros.ros.node"
-                or name.startswith("robust_equilibrium_ros.ros.node.")}, path.name
+    borrowed = {name for name in imported
+                if name.startswith("robust_equilibrium_ros.ros.node.")
+                and name != "robust_equilibrium_ros.ros.node.EquilibriumNode"}
+    assert not borrowed, f"{path.name} imports {sorted(borrowed)} from the server module"
+    if path.parent.name == "ros":  # the package's tools do not even load it
+        assert "robust_equilibrium_ros.ros.node" not in imported, path.name
 
 
 def test_the_import_scan_sees_the_server_module():
