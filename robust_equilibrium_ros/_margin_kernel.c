@@ -21,12 +21,12 @@
  * (Gauss-Jordan, partial pivoting) after every pivot, so the answer carries no drift.
  */
 #include "_kernel.h"
+#include "_tolerances.h"
+#include "_gil.h"
 
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
-
-enum { MARGIN_OPTIMAL = 0, MARGIN_UNBOUNDED_BELOW = 1, MARGIN_GAVE_UP = 2 };
 
 /* B = [u; rows[basis]] (6 x 6), inverted into inverse; 0 when (nearly) singular */
 static int margin_invert(const double *rows, const double *shift, const int64_t *basis,
@@ -44,7 +44,7 @@ static int margin_invert(const double *rows, const double *shift, const int64_t 
         int pivot = c;
         for (int i = c + 1; i < 6; ++i)
             if (fabs(a[i][c]) > fabs(a[pivot][c])) pivot = i;
-        if (!(fabs(a[pivot][c]) > 1e-12)) return 0;
+        if (!(fabs(a[pivot][c]) > MARGIN_SINGULAR_TOL)) return 0;
         if (pivot != c)
             for (int k = 0; k < 12; ++k) {
                 double t = a[c][k];
@@ -81,9 +81,9 @@ static int margin_one(const double *rows, Py_ssize_t M, const double *shift, con
             lambda[k] = sum;
         }
         int leaving = -1;
-        double worst = -1e-12;
+        double worst = -MARGIN_OPTIMALITY_TOL;
         for (int k = 1; k < 6; ++k)
-            if (bland ? (lambda[k] < -1e-12
+            if (bland ? (lambda[k] < -MARGIN_OPTIMALITY_TOL
                          && (leaving < 0 || basis[k - 1] < basis[leaving - 1]))
                       : lambda[k] < worst) {
                 worst = lambda[k];
@@ -112,9 +112,9 @@ static int margin_one(const double *rows, Py_ssize_t M, const double *shift, con
                 g_norm += g[i] * g[i];
             }
             /* a pivot on a slope ~ rounding would make B singular */
-            double threshold = 1e-9 * sqrt(g_norm) * d_norm;
+            double threshold = MARGIN_SLOPE_TOL * sqrt(g_norm) * d_norm;
             if (slope >= -threshold) {
-                if (slope < -1e-14 * sqrt(g_norm) * d_norm) tiny = 1;
+                if (slope < -MARGIN_TINY_SLOPE * sqrt(g_norm) * d_norm) tiny = 1;
                 continue;
             }
             int basic = 0;
@@ -122,15 +122,15 @@ static int margin_one(const double *rows, Py_ssize_t M, const double *shift, con
                 if (basis[k] == j) basic = 1;
             if (basic) continue;
             double ratio = (slack > 0.0 ? slack : 0.0) / -slope;
-            if (entering < 0 || ratio < step - 1e-15
-                || (!bland && ratio <= step + 1e-15 && -slope > slope_best)) {
+            if (entering < 0 || ratio < step - MARGIN_STEP_TIE
+                || (!bland && ratio <= step + MARGIN_STEP_TIE && -slope > slope_best)) {
                 entering = j;
                 step = ratio;
                 slope_best = -slope;
             }
         }
         if (entering < 0) return tiny ? MARGIN_GAVE_UP : MARGIN_UNBOUNDED_BELOW;
-        degenerate = step <= 1e-15 ? degenerate + 1 : 0;
+        degenerate = step <= MARGIN_STEP_TIE ? degenerate + 1 : 0;
         int64_t previous = basis[leaving - 1];
         basis[leaving - 1] = entering;
         if (!margin_invert(rows, shift, basis, inverse)) {
@@ -157,7 +157,7 @@ static void margin_best_start(const double *w, const int64_t *cache_bases,
         const double *inv = cache_inverses + 36 * v;
         double value = 0.0;
         for (int i = 0; i < 6; ++i) value += w[i] * inv[6 * i];       /* w . B^-1 e_0 */
-        if (value < lowest - 1e-12 * (fabs(lowest) + 1.0)) {
+        if (value < lowest - MARGIN_START_TIE * (fabs(lowest) + 1.0)) {
             best = v;
             lowest = value;
         }
@@ -195,35 +195,45 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t M = 0, n = 0;
     PyObject *result = NULL;
-    if (max_pivots < 0 || max_pivots > 1000000) {
+    if (max_pivots < 0 || max_pivots > MARGIN_MAX_PIVOTS) {
         PyErr_SetString(PyExc_ValueError, "max_pivots: must be in 0..10^6");
         return NULL;
     }
-    if (!kernel_buffer(objects[0], "rows", 'd', 2, -1, 6, 0, &views[0], &M)) return NULL;
+    if (!array_view(objects[0], "rows", ARRAY_FLOAT64, 2, ARRAY_ANY, 6, ARRAY_LIMITED, &views[0],
+                    &M, NULL)) return NULL;
     got = 1;
     if (M < 5) {
         PyErr_SetString(PyExc_ValueError, "rows: need at least 5 rows");
         goto release;
     }
-    if (!kernel_buffer(objects[1], "shift", 'd', 1, 6, 0, 0, &views[1], NULL)) goto release;
+    if (!array_view(objects[1], "shift", ARRAY_FLOAT64, 1, 6, 0, ARRAY_LIMITED, &views[1], NULL,
+                    NULL)) goto release;
     got = 2;
-    if (!kernel_buffer(objects[2], "wrenches", 'd', 2, -1, 6, 0, &views[2], &n)) goto release;
+    if (!array_view(objects[2], "wrenches", ARRAY_FLOAT64, 2, ARRAY_ANY, 6, ARRAY_LIMITED,
+                    &views[2], &n, NULL)) goto release;
     got = 3;
-    if (!kernel_buffer(objects[3], "basis", 'q', 1, 5, 0, 1, &views[3], NULL)) goto release;
+    if (!array_view(objects[3], "basis", ARRAY_INT64, 1, 5, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[3], NULL, NULL)) goto release;
     got = 4;
-    if (!kernel_buffer(objects[4], "inverse", 'd', 2, 6, 6, 1, &views[4], NULL)) goto release;
+    if (!array_view(objects[4], "inverse", ARRAY_FLOAT64, 2, 6, 6, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[4], NULL, NULL)) goto release;
     got = 5;
-    if (!kernel_buffer(objects[5], "margins", 'd', 1, n, 0, 1, &views[5], NULL)) goto release;
+    if (!array_view(objects[5], "margins", ARRAY_FLOAT64, 1, n, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[5], NULL, NULL)) goto release;
     got = 6;
-    if (!kernel_buffer(objects[6], "status", 'q', 1, n, 0, 1, &views[6], NULL)) goto release;
+    if (!array_view(objects[6], "status", ARRAY_INT64, 1, n, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[6], NULL, NULL)) goto release;
     got = 7;
-    if (!kernel_buffer(objects[7], "cache_bases", 'q', 2, -1, 5, 1, &views[7], &capacity))
+    if (!array_view(objects[7], "cache_bases", ARRAY_INT64, 2, ARRAY_ANY, 5,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[7], &capacity, NULL))
         goto release;
     got = 8;
-    if (!kernel_buffer(objects[8], "cache_inverses", 'd', 2, capacity, 36, 1, &views[8], NULL))
+    if (!array_view(objects[8], "cache_inverses", ARRAY_FLOAT64, 2, capacity, 36,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[8], NULL, NULL))
         goto release;
     got = 9;
-    if (!kernel_buffer(objects[9], "cache_count", 'q', 1, 1, 0, 1, &views[9], NULL))
+    if (!array_view(objects[9], "cache_count", ARRAY_INT64, 1, 1, 0,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[9], NULL, NULL))
         goto release;
     got = 10;
     {
@@ -233,8 +243,8 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
         int64_t *basis = (int64_t *)views[3].buf;
         double *inverse = (double *)views[4].buf, *margins = (double *)views[5].buf;
         int64_t *status = (int64_t *)views[6].buf;
-        if (!kernel_finite(rows, M * 6, "rows") || !kernel_finite(shift, 6, "shift")
-            || !kernel_finite(wrenches, n * 6, "wrenches"))
+        if (!array_finite(rows, M * 6, "rows") || !array_finite(shift, 6, "shift")
+            || !array_finite(wrenches, n * 6, "wrenches"))
             goto release;
         for (int k = 0; k < 5; ++k) {
             if (basis[k] < 0 || basis[k] >= M) {
@@ -274,6 +284,7 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
             }
         }
         long pivots = 0;
+        PyThreadState *released = gil_release(36.0 * (double)n);   /* lambda per CoM */
         for (Py_ssize_t c = 0; c < n; ++c) {
             const double *w = wrenches + 6 * c;
             long before = pivots;
@@ -295,9 +306,10 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
                 ++cache_count[0];
             }
         }
+        gil_take(released);
         result = PyLong_FromLong(pivots);
     }
 release:
-    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
+    array_release(views, got);
     return result;
 }
