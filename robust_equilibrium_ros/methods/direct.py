@@ -41,7 +41,8 @@ def builds_in_one_call(method: str = "pp", linearization: str = INNER, emax: flo
     its C call: pp traced with inner or outer pyramids, qf without emax. The others (cdd,
     certified, ip, ipr, lp) are better built from a ContactSet (``build_model``)."""
     mode = _MODES.get((method, linearization))
-    return mode is not None and projection == "trace" and not (mode == 2 and emax != 0.0)
+    return (mode is not None and projection == "trace"
+            and not (mode == StanceMode.QF and emax != 0.0))
 
 
 def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangents=None,
