@@ -17,6 +17,7 @@ from ..cache import ModelCache
 from ..contacts import ContactSet
 from ..methods import EquilibriumError, EquilibriumModel
 from ..methods.base import CONSERVATIVE
+from ..methods.direct import build_from_arrays, builds_in_one_call
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..query import Answer, Query, Status
 from . import cdr
@@ -226,9 +227,8 @@ class EquilibriumEngine:
             return
         try:
             points, normals, tangents = contact_frames(stance.poses)
-            stance.contact_set = ContactSet(points, normals, self.config.friction_coefficient,
-                                            self.config.mass, tangents, self.config.gravity)
-            stance.model, hit = self.cache.get(stance.contact_set, self.config.model_settings)
+            stance.model, hit = self._model(points, normals, tangents)
+            stance.contact_set = stance.model.stance
         except ValueError as error:
             self._refuse(stance, Status.STANCE_INVALID, str(error))
         except EquilibriumError as error:
@@ -244,6 +244,24 @@ class EquilibriumEngine:
                 self._log("warn", f"certified model of stance {stance.name} did not reach "
                           f"cone_tolerance {self.config.cone_tolerance} m (bound achieved: "
                           f"{getattr(stance.model.stats, 'bound_achieved', float('nan'))} m)")
+
+    def _model(self, points: np.ndarray, normals: np.ndarray, tangents: np.ndarray):
+        """(model, cache hit) of a stance's frames under the current parameters.
+
+        pp (traced) and qf go from the arrays to the model in one C call
+        (methods/direct.py), cheaper than the ContactSet alone, and the cache then keeps
+        the model it already has for that stance, if any; the other methods validate the
+        ContactSet first and build only on a cache miss."""
+        config, settings = self.config, self.config.model_settings
+        arguments = settings.build_arguments()
+        if builds_in_one_call(**arguments):
+            return self.cache.adopt(build_from_arrays(
+                points, normals, config.friction_coefficient, config.mass, tangents,
+                config.gravity, arguments["method"], arguments["generators"],
+                arguments["emax"], arguments["linearization"]), settings)
+        contact_set = ContactSet(points, normals, config.friction_coefficient, config.mass,
+                                 tangents, config.gravity)
+        return self.cache.get(contact_set, settings)
 
     def _refuse(self, stance: Stance, status: Status, reason: str) -> None:
         stance.status, stance.reason, stance.model = status, reason, None
@@ -519,7 +537,6 @@ class EquilibriumEngine:
         model = self.stance.model if self.stance is not None else None
         if model is None:
             return {}
-        stats = model.stats
-        values = stats.as_dict() if hasattr(stats, "as_dict") else dict(vars(stats))
+        values = model.stats.as_dict()  # every model's stats is a ModelStats
         values["revision"] = model.revision
         return values

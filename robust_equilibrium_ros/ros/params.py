@@ -5,53 +5,41 @@ accepted (a range or a list of choices), whether it is read-only, and what it fe
 
 - ``affects_model``: a change can change an answer, so the active stance is prepared
   again (and its cache key differs: a change never mixes models);
-- ``setting``: the field of :class:`~robust_equilibrium_ros.cache.ModelSettings` it fills
-  (the model cache key); ``core``: the argument of the ROS-free core that receives it.
+- ``setting``: the field of :class:`ModelSettings` it fills (the model cache key);
+  ``core``: the argument of the ROS-free core that receives it (``build_model(x=)`` for
+  every setting: that is how the settings reach the core).
 
 From the table come :class:`NodeConfig` (a frozen dataclass, one field per parameter),
-``NodeConfig.model_settings``, :data:`MODEL_PARAMETERS`, the descriptors the node declares,
-and config/params.yaml's content (a test keeps the file in sync).
+:class:`ModelSettings` (one field per ``setting``, with its key and build_model's
+keywords), ``NodeConfig.model_settings``, :data:`MODEL_PARAMETERS`, the descriptors the
+node declares (param_descriptors.py, the only part that needs rclpy), and
+config/params.yaml's and the README's parameter tables (tests keep them in sync). What a
+method accepts is read from its model class (``robust``, ``linearizations``), so a new
+model parameter is its entry here, the model, params.yaml and the README. This module is
+plain data: the engine imports it without rclpy.
 
 The node's names are those a ROS user reads in ``ros2 param list``; the core keeps the
-paper's shorter ones. The mapping, which is the ``setting`` / ``core`` columns below:
+paper's shorter ones. The mapping (the ``setting`` / ``core`` columns) is appended at
+the end of this docstring, made from the table.
 
-=======================  ==================  ==============================
-node parameter           ModelSettings       core argument
-=======================  ==================  ==============================
-method                   method              build_model(method=)
-generators_per_contact   generators          build_model(generators=)
-force_error_bound        force_error_bound   build_model(emax=)
-cone_linearization       linearization       build_model(linearization=)
-pp_projection            projection          build_model(projection=)
-cone_tolerance           tolerance           build_model(tolerance=)
-friction_coefficient     (the stance)        ContactSet(friction=)
-mass                     (the stance)        ContactSet(mass=)
-gravity                  (the stance)        ContactSet(gravity=)
-=======================  ==================  ==============================
-
-Ranges go into the ``ParameterDescriptor`` so that ``ros2 param describe`` shows what is
-accepted and rclpy refuses values outside it; :func:`validate` adds what a range cannot
-say (a method must be registered, two values that cannot work together). A refused value
-changes nothing and returns the reason.
+Ranges go into the ``ParameterDescriptor`` (param_descriptors.py) so that ``ros2 param
+describe`` shows what is accepted and rclpy refuses values outside it; :func:`refusals`
+adds what a range cannot say (a method must be registered, two values that cannot work
+together). A refused value changes nothing and returns the reason.
 """
 from __future__ import annotations
 
 import dataclasses
+import functools
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                ParameterType, SetParametersResult)
-from rclpy.exceptions import InvalidParameterValueException
-
-from ..cache import ModelSettings
 from ..cones import CERTIFIED, INNER, OUTER
-from ..methods import PROJECTIONS, available_methods
+from ..methods import METHODS, PROJECTIONS, available_methods
 
 LINEARIZATIONS = (INNER, OUTER, CERTIFIED)
 EXECUTORS = ("single_threaded", "events")
-#: Methods the core certifies for the true circular cones (``cone_linearization certified``).
-CERTIFIED_METHODS = ("pp",)
 #: The smallest value of a parameter that must be > 0: descriptor ranges are inclusive,
 #: so ``describe`` shows this instead of a 0 that would be refused.
 TINY = 1e-9
@@ -84,28 +72,8 @@ class ParamSpec:
     setting: str | None = None
     core: str | None = None
 
-    @property
-    def type(self) -> int:
-        return {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
-                float: ParameterType.PARAMETER_DOUBLE,
-                str: ParameterType.PARAMETER_STRING}[type(self.default)]
-
     def allowed(self) -> tuple[str, ...] | None:
         return self.choices() if callable(self.choices) else self.choices
-
-    def descriptor(self) -> ParameterDescriptor:
-        descriptor = ParameterDescriptor(name=self.name, type=self.type,
-                                         description=self.description,
-                                         read_only=self.read_only)
-        if self.low is not None and isinstance(self.default, int):
-            descriptor.integer_range = [IntegerRange(from_value=int(self.low),
-                                                     to_value=int(self.high), step=1)]
-        elif self.low is not None:
-            descriptor.floating_point_range = [FloatingPointRange(
-                from_value=float(self.low), to_value=float(self.high), step=0.0)]
-        if self.allowed():
-            descriptor.additional_constraints = "one of: " + ", ".join(self.allowed())
-        return descriptor
 
 
 SPECS: tuple[ParamSpec, ...] = (
@@ -166,10 +134,48 @@ SPEC_BY_NAME = {spec.name: spec for spec in SPECS}
 MODEL_PARAMETERS = frozenset(spec.name for spec in SPECS if spec.affects_model)
 
 
+#: The rows that are model settings (build_model arguments), in table order.
+MODEL_SPECS = tuple(spec for spec in SPECS if spec.setting)
+
+
+def build_keyword(spec: ParamSpec) -> str:
+    """The build_model keyword a setting feeds (its ``core`` column, ``build_model(x=)``)."""
+    match = re.fullmatch(r"build_model\((\w+)=\)", spec.core or "")
+    if match is None:
+        raise ValueError(f"{spec.name}: a setting needs core='build_model(<keyword>=)'")
+    return match.group(1)
+
+
+def _settings_key(settings) -> tuple:
+    """Every setting in table order, as its parameter's type (generators 8, not 8.0): the
+    model part of the cache key."""
+    return tuple(type(spec.default)(getattr(settings, spec.setting)) for spec in MODEL_SPECS)
+
+
+#: setting -> build_model keyword (made at import: a setting without one fails there)
+BUILD_KEYWORDS = {spec.setting: build_keyword(spec) for spec in MODEL_SPECS}
+
+
+def _build_arguments(settings) -> dict:
+    """The settings as build_model's keywords (``force_error_bound`` -> ``emax``...)."""
+    return {keyword: getattr(settings, setting) for setting, keyword in BUILD_KEYWORDS.items()}
+
+
+ModelSettings = dataclasses.make_dataclass(
+    "ModelSettings", [(spec.setting, type(spec.default), dataclasses.field(
+        default=spec.default)) for spec in MODEL_SPECS],
+    frozen=True, namespace={
+        "__doc__": "The model parameters besides the stance, one field per ``setting`` of "
+                   "params.SPECS (meanings, units and defaults there); ``key()`` is their "
+                   "part of the cache key, ``build_arguments()`` build_model's keywords "
+                   "(``build_model(stance, settings)``).",
+        "key": _settings_key, "build_arguments": _build_arguments})
+ModelSettings.__module__ = __name__
+
+
 def _model_settings(config) -> ModelSettings:
     """The model settings (cache key part) of a :class:`NodeConfig`."""
-    return ModelSettings(**{spec.setting: getattr(config, spec.name)
-                            for spec in SPECS if spec.setting})
+    return ModelSettings(**{spec.setting: getattr(config, spec.name) for spec in MODEL_SPECS})
 
 
 def _model_inputs(config) -> tuple:
@@ -183,8 +189,10 @@ NodeConfig = dataclasses.make_dataclass(
     frozen=True, namespace={
         "__doc__": "A consistent snapshot of the node's parameters, one field per entry "
                    "of params.SPECS (see there for meanings and units).",
-        "model_settings": property(_model_settings),
-        "model_inputs": property(_model_inputs)})
+        # computed once per snapshot (a frozen dataclass keeps them in its __dict__): the
+        # engine reads them for every new stance
+        "model_settings": functools.cached_property(_model_settings),
+        "model_inputs": functools.cached_property(_model_inputs)})
 NodeConfig.__module__ = __name__
 
 
@@ -205,54 +213,54 @@ def check_value(name: str, value) -> str | None:
 def check_config(config) -> str | None:
     """Why a combination of values cannot work together, or None.
 
-    Checked on the whole configuration, so the order in which values are set does not
-    matter: ``method qf`` is refused while ``force_error_bound`` > 0, and the other way
-    round.
+    What a method takes is read from its model class: ``robust`` (emax > 0 allowed) and
+    ``linearizations``. Checked on the whole configuration, so the order in which values
+    are set does not matter: ``method qf`` is refused while ``force_error_bound`` > 0, and
+    the other way round.
     """
-    if config.method == "qf" and config.force_error_bound > 0:
-        return (f"method qf cannot use force_error_bound {config.force_error_bound} N "
-                "(qf has no robust variant): set force_error_bound to 0 or use pp/ipr")
-    if config.cone_linearization == CERTIFIED and config.method not in CERTIFIED_METHODS:
-        return (f"cone_linearization certified is implemented for method "
-                f"{', '.join(CERTIFIED_METHODS)} only, not {config.method}")
+    model = METHODS.get(config.method)
+    if model is None:
+        return None  # check_value refuses it
+    if config.force_error_bound > 0 and not model.robust:
+        robust = "/".join(name for name, other in METHODS.items() if other.robust)
+        return (f"method {config.method} cannot use force_error_bound "
+                f"{config.force_error_bound} N ({config.method} has no robust variant): "
+                f"set force_error_bound to 0 or use {robust}")
+    if config.cone_linearization not in model.linearizations:
+        takers = ", ".join(name for name, other in METHODS.items()
+                           if config.cone_linearization in other.linearizations)
+        return (f"cone_linearization {config.cone_linearization} is implemented for "
+                f"method {takers} only, not {config.method}")
     return None
 
 
-def validate(parameters, current) -> SetParametersResult:
-    """``on_set_parameters`` body: all of ``parameters`` accepted on top of the ``current``
-    :class:`NodeConfig`, or none of them and the reasons."""
-    reasons = [reason for parameter in parameters
-               if (reason := check_value(parameter.name, parameter.value)) is not None]
+def refusals(changes, current) -> list[str]:
+    """Why the ``changes`` ((name, value) pairs, in the order they were set) cannot be
+    applied together on top of the ``current`` :class:`NodeConfig`: [] when they can
+    (then all of them are), else the reasons (and none of them is)."""
+    changes = list(changes)
+    reasons = [reason for name, value in changes
+               if (reason := check_value(name, value)) is not None]
     if not reasons:
         reason = check_config(dataclasses.replace(current, **{
-            p.name: p.value for p in parameters if p.name in SPEC_BY_NAME}))
+            name: value for name, value in changes if name in SPEC_BY_NAME}))
         reasons += [reason] if reason else []
-    return SetParametersResult(successful=not reasons, reason="; ".join(reasons))
+    return reasons
 
 
-def declare(node):
-    """Declare every parameter on ``node``; returns the :class:`NodeConfig`.
-
-    Overrides (--params-file, -p) are range-checked by rclpy while declaring, then checked
-    here like a run-time set.
-
-    Raises:
-        InvalidParameterValueException with the reason for a refused start-up value.
-    """
-    node.declare_parameters("", [(spec.name, spec.default, spec.descriptor())
-                                 for spec in SPECS])
-    config = read(node)
-    for spec in SPECS:
-        reason = check_value(spec.name, getattr(config, spec.name))
-        if reason:
-            raise InvalidParameterValueException(spec.name, getattr(config, spec.name),
-                                                 reason)
-    reason = check_config(config)
-    if reason:
-        raise InvalidParameterValueException("method", config.method, reason)
-    return config
+def _mapping_table() -> str:
+    """The node-name -> ModelSettings -> core-argument table, for this docstring."""
+    rows = [(spec.name, spec.setting or "(the stance)", spec.core)
+            for spec in SPECS if spec.core]
+    widths = [max(len(row[i]) for row in rows + [("node parameter", "ModelSettings",
+                                                   "core argument")]) for i in range(3)]
+    rule = "  ".join("=" * width for width in widths)
+    lines = [rule, "  ".join(f"{title:<{w}}" for title, w in zip(
+        ("node parameter", "ModelSettings", "core argument"), widths)).rstrip(), rule]
+    lines += ["  ".join(f"{cell:<{w}}" for cell, w in zip(row, widths)).rstrip()
+              for row in rows]
+    return "\n".join(lines + [rule])
 
 
-def read(node):
-    """The current parameter values as a :class:`NodeConfig`."""
-    return NodeConfig(**{spec.name: node.get_parameter(spec.name).value for spec in SPECS})
+if __doc__:  # python -OO strips docstrings
+    __doc__ += "\n" + _mapping_table() + "\n"
