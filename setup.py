@@ -18,14 +18,16 @@ setup(
     ],
     # the C99 kernel (robust_equilibrium_ros/_tracer.c: the exact polygon's tracer;
     # _kernel.c: distances, the node's answer; _stance.c: a stance's set-up;
-    # _ipr_kernel.c: IPR's LP (9) and bookkeeping; _margin_kernel.c: the force-margin LP):
+    # _ipr_kernel.c: IPR's LP (9) and bookkeeping; _margin_kernel.c: the force-margin LP;
+    # _force_qp.c: the minimum-norm contact forces' QP):
     # no third-party library, only the compiler and Python headers that pycddlib's build
     # needs anyway
     ext_modules=[Extension(PACKAGE + "._kernel", ["robust_equilibrium_ros/_kernel.c",
                                                   "robust_equilibrium_ros/_tracer.c",
                                                   "robust_equilibrium_ros/_stance.c",
                                                   "robust_equilibrium_ros/_ipr_kernel.c",
-                                                  "robust_equilibrium_ros/_margin_kernel.c"],
+                                                  "robust_equilibrium_ros/_margin_kernel.c",
+                                                  "robust_equilibrium_ros/_force_qp.c"],
                            depends=["robust_equilibrium_ros/_kernel.h"],
                            extra_compile_args=["-std=c99", "-O3", "-fno-trapping-math", "-Wall",
                                                "-Wextra"])],

@@ -603,6 +603,7 @@ static PyMethodDef kernel_methods[] = {
     {"beyond_bounds", ipr_beyond_bounds, METH_VARARGS, ipr_beyond_bounds_doc},
     {"settle", ipr_settle, METH_VARARGS, ipr_settle_doc},
     {"margin_simplex", margin_simplex, METH_VARARGS, margin_simplex_doc},
+    {"force_qp", force_qp, METH_VARARGS, force_qp_doc},          /* _force_qp.c */
     {NULL, NULL, 0, NULL},
 };
 

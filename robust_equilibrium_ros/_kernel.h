@@ -81,4 +81,8 @@ int kernel_finite(const double *values, Py_ssize_t count, const char *name);
 PyObject *margin_simplex(PyObject *self, PyObject *args);
 extern const char margin_simplex_doc[];
 
+/* the minimum-norm contact forces of one CoM, a dense active-set QP (_force_qp.c) */
+PyObject *force_qp(PyObject *self, PyObject *args);
+extern const char force_qp_doc[];
+
 #endif

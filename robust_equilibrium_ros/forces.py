@@ -31,7 +31,7 @@ import highspy
 import numpy as np
 import proxsuite
 
-from . import _kernel
+from . import _kernel, kernel
 from .contacts import ContactSet, as_float_array
 from .errors import EquilibriumError
 from .solvers import LinearProgram, LPStatus, solve_lp
@@ -88,6 +88,18 @@ def face_normals(force_generators: np.ndarray) -> np.ndarray:
     return normals / np.linalg.norm(normals, axis=2, keepdims=True)
 
 
+def wrench_matrix(arms: np.ndarray) -> np.ndarray:
+    """A of eq. (2): the (6, 3k) map from the forces (f_1, ..., f_k) [N] to their wrench
+    (sum f_i, sum a_i x f_i) [N, N m], a_i = p_i - o the (k, 3) moment arms [m]."""
+    k = arms.shape[0]
+    A = np.zeros((6, 3 * k))
+    for i in range(k):
+        A[:3, 3 * i:3 * i + 3] = np.eye(3)
+        px, py, pz = arms[i]
+        A[3:, 3 * i:3 * i + 3] = [[0, -pz, py], [pz, 0, -px], [-py, px, 0]]
+    return A
+
+
 @dataclass(frozen=True)
 class ForceCheck:
     """How well a set of forces satisfies the problem, in physical units.
@@ -109,7 +121,8 @@ class ForceCheck:
 
 
 class ContactForceQP:
-    """The minimum-norm contact forces of one stance, one persistent proxsuite QP.
+    """The minimum-norm contact forces of one stance: a C active-set QP, proxqp and HiGHS
+    behind it.
 
     The problem (for a CoM c, acceleration a, bound emax, l_i = emax l_i^1):
 
@@ -125,21 +138,22 @@ class ContactForceQP:
                                  a_ij . f_i >= a_ij . l_i            (k m rows)
 
     with a_ij the inward unit face normals of cone(G_i) (:func:`face_normals`). Both have
-    the same feasible forces, but the face form is strictly convex in 3k unknowns (the span
-    form's Hessian G^T G is singular for m > 3 and has k m unknowns: 1024 for 16 points x
-    64 generators), so its optimum is unique. Scaling: unknowns x = f / W, rows divided by
-    W, so the tolerances are relative to the weight W = m |g|.
+    the same feasible forces, but the face form is the smaller QP and strictly convex:
+    3k unknowns and k m rows, where the span form has k m unknowns (1024 for 16 points x
+    64 generators) and a singular Hessian G^T G for m > 3; so its optimum is unique.
+    Scaling: unknowns x = f / W, rows divided by W, so the tolerances are relative to the
+    weight W = m |g|.
 
-    How a call is answered, cheapest first:
+    How a call is answered:
 
-    1. the previous call's active set (warm start across calls): the minimum-norm x with
-       A x = b and the active rows as equalities (lstsq), accepted when it satisfies the
-       KKT conditions exactly (every row feasible, every active row's multiplier >= 0):
-       then it is the optimum, no solver call;
-    2. proxqp (dense, one object per model, warm-started from the previous result) on
-       all rows, then polished: the exact minimum-norm x of its active set, accepted when
-       it passes :class:`ForceCheck` with an objective no worse than proxqp's (to
-       OBJECTIVE_SLACK) or passes the KKT test;
+    1. the C solver (kernel.ForceQP, _force_qp.c: Goldfarb-Idnani's dual active-set
+       method), warm-started from the previous call's active faces on this stance;
+       accepted when its forces pass :class:`ForceCheck`;
+    2. when it fails (gives up, says infeasible while the verdict says balanced, or its
+       forces fail the check): proxqp (dense, one object per model, warm-started from
+       its previous result) on all rows, then polished: the exact minimum-norm x of its
+       active set, accepted when it passes :class:`ForceCheck` with an objective no worse
+       than proxqp's (to OBJECTIVE_SLACK) or passes the KKT test;
     3. HiGHS's QP solver (active set) on all rows, polished the same way.
 
     Every answer passes :class:`ForceCheck` before it is returned; None when none does.
@@ -154,51 +168,60 @@ class ContactForceQP:
         self._faces = face_normals(force_generators)                  # (k, m, 3)
         self._generators = force_generators
         self._m = m
-        self._offsets_scaled = np.zeros((k, 3))                        # l_i / W, per solve
-        A = np.zeros((6, 3 * k))
-        for i in range(k):
-            A[:3, 3 * i:3 * i + 3] = np.eye(3)
-            px, py, pz = self._arms[i]
-            A[3:, 3 * i:3 * i + 3] = [[0, -pz, py], [pz, 0, -px], [-py, px, 0]]
-        self._A = A
-        C = np.zeros((k * m, 3 * k))
-        for i in range(k):
-            C[i * m:(i + 1) * m, 3 * i:3 * i + 3] = self._faces[i]
-        self._C = C
         self._n, self._rows = 3 * k, k * m
-        self._active = np.zeros(0, dtype=np.intp)     # the previous optimum's active rows
+        self._solver = kernel.ForceQP(self._arms, self._faces)
+        # the check's matrices: A of eq. (2) and the faces in one (k m, 3) block
+        self._wrench_rows = wrench_matrix(self._arms)
+        self._offsets_scaled = np.zeros((k, 3))                        # l_i / W, per solve
+        self._face_matrix: np.ndarray | None = None
         self._qp = None
-        self.warm_hits = 0
+        self.c_solves = 0          # answered by the C solver
+        self.c_failures = 0        # the C solver failed or its answer failed the check
         self.proxqp_solves = 0
-        self.fallbacks = 0
+        self.fallbacks = 0         # HiGHS's QP
+
+    @property
+    def _A(self) -> np.ndarray:
+        return self._wrench_rows
+
+    @property
+    def _C(self) -> np.ndarray:
+        """The face rows as a dense (k m, 3k) block-diagonal matrix (the fallbacks')."""
+        if self._face_matrix is None:
+            k, m = self._n // 3, self._m
+            C = np.zeros((k * m, 3 * k))
+            for i in range(k):
+                C[i * m:(i + 1) * m, 3 * i:3 * i + 3] = self._faces[i]
+            self._face_matrix = C
+        return self._face_matrix
 
     def solve(self, wrench: np.ndarray, offsets: np.ndarray) -> np.ndarray | None:
         """The minimum-norm forces (k, 3) [N] for the target wrench (6,) [N, N m] and
         the apex shifts (k, 3) [N], or None when no solver gives forces that pass
         :class:`ForceCheck` (the problem is then infeasible or nearly so)."""
+        status, forces = self._solver.solve(wrench, offsets, self._weight)
+        if status == kernel.ForceQPStatus.OPTIMAL and self.check(forces, wrench,
+                                                                 offsets).passes:
+            self.c_solves += 1
+            return forces
+        self.c_failures += 1
         b = wrench / self._weight
         lower = np.einsum("ijc,ic->ij", self._faces, offsets).reshape(-1) / self._weight
         self._offsets_scaled = offsets / self._weight
-        x = self._kkt_point(b, lower, self._active)
-        if x is not None:
-            self.warm_hits += 1
-            return self._accept(x, lower)
         x = self._solve_proxqp(b, lower)
         if x is not None:
             polished = self._polish(x, b, lower, wrench, offsets)
             if polished is not None:
-                return self._accept(polished, lower)
+                return self._accept(polished)
         self.fallbacks += 1
         x = self._solve_highs(b, lower)
         if x is not None:
             polished = self._polish(x, b, lower, wrench, offsets, objective=None)
             if polished is not None:
-                return self._accept(polished, lower)
-        self._active = np.zeros(0, dtype=np.intp)
+                return self._accept(polished)
         return None
 
-    def _accept(self, x: np.ndarray, lower: np.ndarray) -> np.ndarray:
-        self._active = np.flatnonzero(self._C @ x - lower < 1e-12)
+    def _accept(self, x: np.ndarray) -> np.ndarray:
         return x.reshape(-1, 3) * self._weight
 
     # ------------------------------------------------------------------ the solvers
@@ -263,8 +286,7 @@ class ContactForceQP:
 
     def check(self, forces: np.ndarray, wrench: np.ndarray, offsets: np.ndarray) -> ForceCheck:
         """The residuals and cone slack of forces (k, 3) [N], in physical units."""
-        produced = np.concatenate([forces.sum(axis=0), cross(self._arms, forces).sum(axis=0)])
-        error = np.abs(produced - wrench)
+        error = np.abs(self._wrench_rows @ forces.reshape(-1) - wrench)
         slack = np.einsum("ijc,ic->ij", self._faces, forces - offsets)
         return ForceCheck(float(error[:3].max()), float(error[3:].max()), float(slack.min()))
 

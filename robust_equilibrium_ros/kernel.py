@@ -266,3 +266,84 @@ def beyond_bounds(normals, offsets, points, tolerance: float) -> np.ndarray:
     out = np.empty(points.shape[0] if points.ndim else 0, dtype=bool)
     _kernel.beyond_bounds(normals, offsets, points, float(tolerance), out)
     return out
+
+
+# ------------------------------------------------------------ contact forces (_force_qp.c)
+
+class ForceQPStatus(enum.IntEnum):
+    """How ``ForceQP.solve`` ended."""
+
+    OPTIMAL = 0
+    INFEASIBLE = 1       # a violated face row no step reaches: no forces
+    GAVE_UP = 2          # iteration limit or a non-finite value: ask another solver
+
+
+class ForceQP:
+    """The minimum-norm contact forces of one stance in C (_force_qp.c: Goldfarb and
+    Idnani's dual active-set method on the face form of forces.ContactForceQP's QP),
+    warm-started from the previous optimum's active faces.
+
+        minimize over f in R^3k   sum_i |f_i|^2
+        subject to                sum_i f_i = w_F,  sum_i a_i x f_i = w_M
+                                  n_ij . (f_i - l_i) >= 0
+
+    The C function checks every shape, dtype and value again; here the arrays are
+    converted once per stance and refused with a ValueError naming the argument.
+    """
+
+    #: steps (adds and drops of rows) before the C solver gives up on one CoM
+    MAX_ITERATIONS = 100_000
+
+    def __init__(self, arms, faces):
+        """arms: (k, 3) p_i - o [m]; faces: (k, m, 3) inward unit face normals, m >= 3."""
+        arms, faces = _float64(arms, "arms"), _float64(faces, "faces")
+        if arms.ndim != 2 or arms.shape[1] != 3 or not 1 <= arms.shape[0] <= 256:
+            raise ValueError(f"arms: expected shape (k, 3), 1 <= k <= 256, got {arms.shape}")
+        k = arms.shape[0]
+        if faces.ndim != 3 or faces.shape[0] != k or faces.shape[2] != 3 or faces.shape[1] < 3:
+            raise ValueError(f"faces: expected shape ({k}, m, 3) with m >= 3, got "
+                             f"{faces.shape}")
+        if not (np.isfinite(arms).all() and np.isfinite(faces).all()):
+            raise ValueError("arms, faces: must be finite")
+        self.points, self.faces_per_point = k, faces.shape[1]
+        self._arms = arms
+        self._faces = np.ascontiguousarray(faces.reshape(-1, 3))
+        self._active = np.zeros(3 * k, dtype=np.int64)
+        self._active_count = np.zeros(1, dtype=np.int64)
+        self.iterations = 0
+
+    @property
+    def active_faces(self) -> np.ndarray:
+        """The face rows (i m + j) active at the last optimum: the next call's start."""
+        return self._active[:self._active_count[0]].copy()
+
+    def forget(self) -> None:
+        """Start the next solve cold (from the equalities alone)."""
+        self._active_count[0] = 0
+
+    def solve(self, wrench, offsets, scale: float) -> tuple[ForceQPStatus, np.ndarray]:
+        """The minimum-norm forces for one CoM.
+
+        Args:
+            wrench: (6,) the forces' target (sum f [N], moment about o [N m]).
+            offsets: (k, 3) the shifted apexes l_i [N].
+            scale: W > 0 [N], the unit of the C solver's unknowns and tolerances.
+        Returns:
+            (status, forces (k, 3) [N]; meaningful only when OPTIMAL). The active faces
+            are kept for the next call when OPTIMAL.
+        Raises:
+            ValueError naming the argument (shape, NaN or inf, scale <= 0).
+        """
+        wrench = _float64(wrench, "wrench")
+        offsets = _float64(offsets, "offsets")
+        if wrench.shape != (6,):
+            raise ValueError(f"wrench: expected shape (6,), got {wrench.shape}")
+        if offsets.shape != (self.points, 3):
+            raise ValueError(f"offsets: expected shape ({self.points}, 3), got "
+                             f"{offsets.shape}")
+        forces = np.empty((self.points, 3))
+        status, iterations = _kernel.force_qp(self._arms, self._faces, wrench, offsets,
+                                              float(scale), self._active, self._active_count,
+                                              forces, self.MAX_ITERATIONS)
+        self.iterations += iterations
+        return ForceQPStatus(status), forces
