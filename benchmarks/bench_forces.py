@@ -89,7 +89,7 @@ def measure_stance(stance, m: int, coms_count: int, rng, hpp_ok: bool, big_batch
             path_times.append(seconds)
         row["forces_path"] = median(path_times[1:]) if len(path_times) > 2 else None
         qp = fresh._forces.qp
-        row["qp_paths"] = {"warm_active_set": qp.warm_hits, "proxqp": qp.proxqp_solves,
+        row["qp_paths"] = {"c_qp": qp.c_solves, "proxqp": qp.proxqp_solves,
                            "highs_fallback": qp.fallbacks}
     if hpp_ok:
         reference = HppEquilibrium(stance, m, "DLP")
@@ -150,7 +150,7 @@ def summarize(label, m, rows):
             "margin_first_call": med("margin_first_call"),
             "margin_vs_dlp": {n: med_ratio("margin_per_com", "dlp_all", n) for n in BATCHES},
             "qp_paths": {path: int(sum(r.get("qp_paths", {}).get(path, 0) for r in rows))
-                         for path in ("warm_active_set", "proxqp", "highs_fallback")}}
+                         for path in ("c_qp", "proxqp", "highs_fallback")}}
 
 
 def verdict(value, target):
@@ -167,7 +167,7 @@ def report(summaries, info, hpp_message, args) -> str:
         lines += [f"hpp: {hpp_message}", ""]
     header = ["stance", "m", "stances", "balanced CoMs", "forces cold", "forces warm",
               "forces on a 1 mm path", "forces repeat", "hpp DLP /call", "warm / DLP (<= 1.0)",
-              "cold / DLP", "path / DLP", "QP paths (warm set / proxqp / HiGHS)"]
+              "cold / DLP", "path / DLP", "QP paths (C QP / proxqp / HiGHS)"]
     rows = []
     for s in summaries:
         paths = s["qp_paths"]
@@ -176,7 +176,7 @@ def report(summaries, info, hpp_message, args) -> str:
                      fmt_time(s["forces_path"]), fmt_time(s["forces_repeat"]),
                      fmt_time(s["dlp_on_balanced"]), fmt_ratio(s["warm_vs_dlp"]),
                      fmt_ratio(s["cold_vs_dlp"]), fmt_ratio(s["path_vs_dlp"]),
-                     f"{paths['warm_active_set']} / {paths['proxqp']} / {paths['highs_fallback']}"])
+                     f"{paths['c_qp']} / {paths['proxqp']} / {paths['highs_fallback']}"])
     lines += ["## contact_forces", "", markdown_table(header, rows), ""]
     header = ["stance", "m", "first call (new model)", "n=1 /CoM", "n=100 /CoM",
               "n=10^4 /CoM", "hpp DLP /call", "n=1 / DLP", "n=100 / DLP", "n=10^4 / DLP"]

@@ -51,212 +51,233 @@ enum { FORCE_QP_OPTIMAL = 0, FORCE_QP_INFEASIBLE = 1, FORCE_QP_GAVE_UP = 2 };
 /* a dependent equality is consistent when its residual is this small (scaled) */
 #define FORCE_QP_EQUALITY 1e-12
 #define FORCE_QP_REFINES 3
+/* a direction z this short (relative to its row) is refined once before it is used */
+#define FORCE_QP_REFINE_BELOW 1e-3
+/* a warm row enters when its Cholesky pivot^2 exceeds this fraction of |row|^2 */
+#define FORCE_QP_WARM_PIVOT 1e-12
 
 typedef struct {
     int k, m, n;              /* points, faces per point, unknowns n = 3k */
     Py_ssize_t rows;          /* face rows k m */
     const double *arms;       /* (k, 3) [m] */
     const double *faces;      /* (k m, 3) inward normals */
-    double b[6];              /* the wrench over the scale */
+    double *E;                /* (6, n) the equality rows, each of unit norm */
+    double eb[6];             /* their right-hand sides (the wrench over the scale) */
+    double enorm[6];          /* the norms the rows were divided by */
     double *lower;            /* (k m) n_ij . l_i over the scale */
-    double *J;                /* (n, n) orthogonal, column-major: column c at J + c n */
-    double *R;                /* (n, n) row-major, upper triangular in its q x q corner */
-    double *x, *u, *d, *z, *r, *dense, *w;
+    double *L;                /* (n, n) row-major: N^T N = L L^T in its q x q corner */
+    double *x, *u, *v, *y, *r, *z, *e;
+    double *inverse_diagonal; /* (n) 1 / L_ii */
     int *active;              /* (n) row ids: 0..5 equality, 6 + face row */
     unsigned char *is_active; /* (k m) */
     int q;                    /* active rows */
+    double z_norm;            /* |z| of the last qp_directions */
     double violation;         /* scaled slack below which a face row is violated */
+    double inverse_m;         /* 1 / m */
 } ForceQP;
 
 /* ------------------------------------------------------------------ rows */
 
-/* row id c as a dense vector (n) */
-static void qp_row(const ForceQP *qp, int c, double *out)
+/* the point of face row c: (c - 6) / m by a multiplication by 1 / m, corrected to the
+ * exact quotient (an integer division costs ~40 cycles, and this is on every dot) */
+static int qp_point(const ForceQP *qp, int c)
 {
-    memset(out, 0, (size_t)qp->n * sizeof(double));
+    int face = c - 6, point = (int)(face * qp->inverse_m);
+    if (point * qp->m > face) --point;
+    else if ((point + 1) * qp->m <= face) ++point;
+    return point;
+}
+
+static double qp_rhs(const ForceQP *qp, int c)
+{
+    return c >= 6 ? qp->lower[c - 6] : qp->eb[c];
+}
+
+/* row c . v (n) */
+static double qp_dot(const ForceQP *qp, int c, const double *v)
+{
     if (c >= 6) {
-        Py_ssize_t face = c - 6;
-        int point = (int)(face / qp->m);
-        for (int a = 0; a < 3; ++a) out[3 * point + a] = qp->faces[3 * face + a];
+        const double *normal = qp->faces + 3 * (Py_ssize_t)(c - 6), *f = v + 3 * qp_point(qp, c);
+        return normal[0] * f[0] + normal[1] * f[1] + normal[2] * f[2];
+    }
+    const double *row = qp->E + (size_t)c * qp->n;
+    double sum = 0.0;
+    for (int i = 0; i < qp->n; ++i) sum += row[i] * v[i];
+    return sum;
+}
+
+/* row a . row b: faces of different points are orthogonal, a face meets an equality
+ * row in its point's three entries */
+static double qp_dot_rows(const ForceQP *qp, int a, int b)
+{
+    if (a < 6 && b < 6) return qp_dot(qp, a, qp->E + (size_t)b * qp->n);
+    if (a < 6) {
+        int t = a;
+        a = b;
+        b = t;
+    }
+    const double *normal = qp->faces + 3 * (Py_ssize_t)(a - 6);
+    if (b >= 6) {
+        if (qp_point(qp, a) != qp_point(qp, b)) return 0.0;
+        const double *other = qp->faces + 3 * (Py_ssize_t)(b - 6);
+        return normal[0] * other[0] + normal[1] * other[1] + normal[2] * other[2];
+    }
+    const double *row = qp->E + (size_t)b * qp->n + 3 * qp_point(qp, a);
+    return normal[0] * row[0] + normal[1] * row[1] + normal[2] * row[2];
+}
+
+/* v += alpha row c */
+static void qp_axpy(const ForceQP *qp, int c, double alpha, double *v)
+{
+    if (c >= 6) {
+        const double *normal = qp->faces + 3 * (Py_ssize_t)(c - 6);
+        double *f = v + 3 * qp_point(qp, c);
+        f[0] += alpha * normal[0];
+        f[1] += alpha * normal[1];
+        f[2] += alpha * normal[2];
         return;
     }
-    for (int i = 0; i < qp->k; ++i) {
-        const double *arm = qp->arms + 3 * i;
-        double *f = out + 3 * i;
-        switch (c) {
-        case 0: f[0] = 1.0; break;
-        case 1: f[1] = 1.0; break;
-        case 2: f[2] = 1.0; break;
-        /* (a x f)_x = a_y f_z - a_z f_y, and so on */
-        case 3: f[1] = -arm[2]; f[2] = arm[1]; break;
-        case 4: f[0] = arm[2]; f[2] = -arm[0]; break;
-        default: f[0] = -arm[1]; f[1] = arm[0]; break;
-        }
-    }
+    const double *row = qp->E + (size_t)c * qp->n;
+    for (int i = 0; i < qp->n; ++i) v[i] += alpha * row[i];
 }
 
-/* row c . v minus its right-hand side */
 static double qp_slack(const ForceQP *qp, int c, const double *v)
 {
-    if (c >= 6) {
-        Py_ssize_t face = c - 6;
-        int point = (int)(face / qp->m);
-        const double *normal = qp->faces + 3 * face, *f = v + 3 * point;
-        return normal[0] * f[0] + normal[1] * f[1] + normal[2] * f[2] - qp->lower[face];
-    }
-    double sum = 0.0;
-    for (int i = 0; i < qp->k; ++i) {
-        const double *arm = qp->arms + 3 * i, *f = v + 3 * i;
-        switch (c) {
-        case 0: sum += f[0]; break;
-        case 1: sum += f[1]; break;
-        case 2: sum += f[2]; break;
-        case 3: sum += arm[1] * f[2] - arm[2] * f[1]; break;
-        case 4: sum += arm[2] * f[0] - arm[0] * f[2]; break;
-        default: sum += arm[0] * f[1] - arm[1] * f[0]; break;
-        }
-    }
-    return sum - qp->b[c];
-}
-
-static double qp_rhs(const ForceQP *qp, int position)
-{
-    int c = qp->active[position];
-    return c >= 6 ? qp->lower[c - 6] : qp->b[c];
+    return qp_dot(qp, c, v) - qp_rhs(qp, c);
 }
 
 /* ------------------------------------------------------------------ factorization */
 
-/* d = J^T (row c), |row| in *norm; a face row has 3 non-zeros */
-static void qp_project(const ForceQP *qp, int c, double *norm)
+/* a . b over count entries, four partial sums (a single chain of adds is latency-bound) */
+static double qp_dot_n(const double *a, const double *b, int count)
 {
-    int n = qp->n;
-    if (c >= 6) {
-        Py_ssize_t face = c - 6;
-        int point = (int)(face / qp->m);
-        const double *normal = qp->faces + 3 * face;
-        for (int col = 0; col < n; ++col) {
-            const double *Jc = qp->J + (size_t)col * n + 3 * point;
-            qp->d[col] = Jc[0] * normal[0] + Jc[1] * normal[1] + Jc[2] * normal[2];
-        }
-        *norm = sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
-        return;
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i = 0;
+    for (; i + 4 <= count; i += 4) {
+        s0 += a[i] * b[i];
+        s1 += a[i + 1] * b[i + 1];
+        s2 += a[i + 2] * b[i + 2];
+        s3 += a[i + 3] * b[i + 3];
     }
-    qp_row(qp, c, qp->dense);
-    double sum = 0.0;
-    for (int row = 0; row < n; ++row) sum += qp->dense[row] * qp->dense[row];
-    for (int col = 0; col < n; ++col) {
-        const double *Jc = qp->J + (size_t)col * n;
-        double dot = 0.0;
-        for (int row = 0; row < n; ++row) dot += Jc[row] * qp->dense[row];
-        qp->d[col] = dot;
-    }
-    *norm = sqrt(sum);
+    for (; i < count; ++i) s0 += a[i] * b[i];
+    return (s0 + s1) + (s2 + s3);
 }
 
-/* from d = J^T n_p: z = J2 d2 (n_p's part outside the active span), r = R^-1 d1;
- * returns |d2| */
-static double qp_directions(ForceQP *qp)
+/* L out = in over the first q rows (in and out may alias) */
+static void qp_forward(const ForceQP *qp, const double *in, double *out, int q)
+{
+    for (int i = 0; i < q; ++i) {
+        const double *row = qp->L + (size_t)i * qp->n;
+        out[i] = (in[i] - qp_dot_n(row, out, i)) * qp->inverse_diagonal[i];
+    }
+}
+
+/* L^T out = t in place, column by column (rows of L are contiguous) */
+static void qp_backward(const ForceQP *qp, double *t)
+{
+    for (int i = qp->q - 1; i >= 0; --i) {
+        const double *row = qp->L + (size_t)i * qp->n;
+        double value = t[i] * qp->inverse_diagonal[i];
+        t[i] = value;
+        for (int j = 0; j < i; ++j) t[j] -= row[j] * value;
+    }
+}
+
+/* out = G^-1 in with G = L L^T the active rows' Gram matrix (in and out may alias) */
+static void qp_gram_solve(const ForceQP *qp, const double *in, double *out)
+{
+    qp_forward(qp, in, out, qp->q);
+    qp_backward(qp, out);
+}
+
+/* for row c: v = N^T n_c, y = L^-1 v, r = G^-1 v (n_c's coefficients on the active
+ * rows), z = n_c - N r (its part outside their span, once refined); returns |z| and
+ * stores |n_c| in *norm */
+static double qp_directions(ForceQP *qp, int c, double *norm)
 {
     int n = qp->n, q = qp->q;
-    double outside = 0.0;
-    for (int col = q; col < n; ++col) outside += qp->d[col] * qp->d[col];
+    for (int j = 0; j < q; ++j) qp->v[j] = qp_dot_rows(qp, qp->active[j], c);
+    qp_forward(qp, qp->v, qp->y, q);
+    memcpy(qp->r, qp->y, (size_t)q * sizeof(double));
+    qp_backward(qp, qp->r);
     memset(qp->z, 0, (size_t)n * sizeof(double));
-    for (int col = q; col < n; ++col) {
-        const double *Jc = qp->J + (size_t)col * n;
-        double dc = qp->d[col];
-        for (int row = 0; row < n; ++row) qp->z[row] += Jc[row] * dc;
+    qp_axpy(qp, c, 1.0, qp->z);
+    *norm = sqrt(qp_dot(qp, c, qp->z));
+    for (int j = 0; j < q; ++j) qp_axpy(qp, qp->active[j], -qp->r[j], qp->z);
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) sum += qp->z[i] * qp->z[i];
+    /* near the span, one refinement (the Gram matrix squares N's condition, and the
+     * dependence test is on |z|): N^T z should be 0 */
+    if (q > 0 && !(sqrt(sum) > FORCE_QP_REFINE_BELOW * *norm)) {
+        for (int j = 0; j < q; ++j) qp->e[j] = qp_dot(qp, qp->active[j], qp->z);
+        qp_gram_solve(qp, qp->e, qp->e);
+        for (int j = 0; j < q; ++j) {
+            qp->r[j] += qp->e[j];
+            qp_axpy(qp, qp->active[j], -qp->e[j], qp->z);
+        }
+        sum = 0.0;
+        for (int i = 0; i < n; ++i) sum += qp->z[i] * qp->z[i];
     }
-    for (int i = q - 1; i >= 0; --i) {
-        double sum = qp->d[i];
-        for (int j = i + 1; j < q; ++j) sum -= qp->R[(size_t)i * n + j] * qp->r[j];
-        qp->r[i] = sum / qp->R[(size_t)i * n + i];
-    }
-    return sqrt(outside);
+    qp->z_norm = sqrt(sum);
+    return qp->z_norm;
 }
 
-/* sqrt(a^2 + b^2): hypot's care for overflow only on huge values (it costs ~10x) */
-static double qp_norm2(double a, double b)
-{
-    double h = sqrt(a * a + b * b);
-    return (isfinite(h) && h > 1e-150) ? h : hypot(a, b);
-}
-
-/* rotate columns a, b of J by (c, s) */
-static void qp_rotate_J(ForceQP *qp, int a, int b, double c, double s)
-{
-    int n = qp->n;
-    double *Ja = qp->J + (size_t)a * n, *Jb = qp->J + (size_t)b * n;
-    for (int row = 0; row < n; ++row) {
-        double ja = Ja[row], jb = Jb[row];
-        Ja[row] = c * ja + s * jb;
-        Jb[row] = -s * ja + c * jb;
-    }
-}
-
-/* append row c (d = J^T n_c already computed) with multiplier u */
+/* append row c with multiplier u: L's new row is (y, |z|) of qp_directions(c) */
 static void qp_add(ForceQP *qp, int c, double u)
 {
     int n = qp->n, q = qp->q;
-    for (int j = n - 1; j > q; --j) {           /* zero d[q+1..n-1], bottom up */
-        double a = qp->d[j - 1], b = qp->d[j];
-        if (b == 0.0) continue;
-        double h = qp_norm2(a, b), cs = a / h, sn = b / h;
-        qp->d[j - 1] = h;
-        qp->d[j] = 0.0;
-        qp_rotate_J(qp, j - 1, j, cs, sn);
-    }
-    for (int i = 0; i <= q; ++i) qp->R[(size_t)i * n + q] = qp->d[i];
+    double *row = qp->L + (size_t)q * n;
+    for (int j = 0; j < q; ++j) row[j] = qp->y[j];
+    row[q] = qp->z_norm;
+    qp->inverse_diagonal[q] = 1.0 / qp->z_norm;
     qp->active[q] = c;
     qp->u[q] = u;
     if (c >= 6) qp->is_active[c - 6] = 1;
     qp->q = q + 1;
 }
 
-/* remove the active row at position l, re-triangularize R by rotations */
+/* remove the active row at position l: L without its row l, made lower triangular
+ * again by rotations of columns (i, i + 1) */
 static void qp_drop(ForceQP *qp, int l)
 {
     int n = qp->n, q = qp->q;
     if (qp->active[l] >= 6) qp->is_active[qp->active[l] - 6] = 0;
-    for (int j = l; j < q - 1; ++j) {
-        for (int i = 0; i < q; ++i) qp->R[(size_t)i * n + j] = qp->R[(size_t)i * n + j + 1];
-        qp->active[j] = qp->active[j + 1];
-        qp->u[j] = qp->u[j + 1];
+    for (int i = l; i < q - 1; ++i) {
+        memcpy(qp->L + (size_t)i * n, qp->L + (size_t)(i + 1) * n, (size_t)q * sizeof(double));
+        qp->active[i] = qp->active[i + 1];
+        qp->u[i] = qp->u[i + 1];
     }
-    for (int j = l; j < q - 1; ++j) {           /* R[j+1][j] is the sub-diagonal left */
-        double a = qp->R[(size_t)j * n + j], b = qp->R[(size_t)(j + 1) * n + j];
-        if (b == 0.0) continue;
-        double h = qp_norm2(a, b), cs = a / h, sn = b / h;
-        for (int col = j; col < q - 1; ++col) {
-            double ra = qp->R[(size_t)j * n + col], rb = qp->R[(size_t)(j + 1) * n + col];
-            qp->R[(size_t)j * n + col] = cs * ra + sn * rb;
-            qp->R[(size_t)(j + 1) * n + col] = -sn * ra + cs * rb;
+    for (int i = l; i < q - 1; ++i) {
+        double a = qp->L[(size_t)i * n + i], b = qp->L[(size_t)i * n + i + 1];
+        double h = sqrt(a * a + b * b);
+        if (!(h > 0.0 && isfinite(h))) h = hypot(a, b);
+        if (b == 0.0 || !(h > 0.0)) continue;
+        double cs = a / h, sn = b / h;
+        for (int t = i; t < q - 1; ++t) {
+            double *row = qp->L + (size_t)t * n;
+            double la = row[i], lb = row[i + 1];
+            row[i] = cs * la + sn * lb;
+            row[i + 1] = -sn * la + cs * lb;
         }
-        qp_rotate_J(qp, j, j + 1, cs, sn);
     }
-    for (int i = 0; i < q; ++i) qp->R[(size_t)i * n + q - 1] = 0.0;
+    for (int t = 0; t < q; ++t) qp->L[(size_t)t * n + q - 1] = 0.0;
+    for (int i = l; i < q - 1; ++i) qp->inverse_diagonal[i] = 1.0 / qp->L[(size_t)i * n + i];
     qp->q = q - 1;
 }
 
-/* x and u of the active rows held as equalities: x = J1 R^-T rhs, u = R^-1 R^-T rhs */
+/* x and u of the active rows held as equalities: u = G^-1 rhs, x = N u, refined once */
 static void qp_solve_active(ForceQP *qp)
 {
     int n = qp->n, q = qp->q;
-    for (int i = 0; i < q; ++i) {                 /* w = R^-T rhs (forward) */
-        double sum = qp_rhs(qp, i);
-        for (int j = 0; j < i; ++j) sum -= qp->R[(size_t)j * n + i] * qp->w[j];
-        qp->w[i] = sum / qp->R[(size_t)i * n + i];
-    }
+    for (int j = 0; j < q; ++j) qp->e[j] = qp_rhs(qp, qp->active[j]);
+    qp_gram_solve(qp, qp->e, qp->u);
     memset(qp->x, 0, (size_t)n * sizeof(double));
-    for (int i = 0; i < q; ++i) {
-        const double *Jc = qp->J + (size_t)i * n;
-        double wi = qp->w[i];
-        for (int row = 0; row < n; ++row) qp->x[row] += Jc[row] * wi;
-    }
-    for (int i = q - 1; i >= 0; --i) {
-        double sum = qp->w[i];
-        for (int j = i + 1; j < q; ++j) sum -= qp->R[(size_t)i * n + j] * qp->u[j];
-        qp->u[i] = sum / qp->R[(size_t)i * n + i];
+    for (int j = 0; j < q; ++j) qp_axpy(qp, qp->active[j], qp->u[j], qp->x);
+    for (int j = 0; j < q; ++j) qp->e[j] = -qp_slack(qp, qp->active[j], qp->x);
+    qp_gram_solve(qp, qp->e, qp->e);
+    for (int j = 0; j < q; ++j) {
+        qp->u[j] += qp->e[j];
+        qp_axpy(qp, qp->active[j], qp->e[j], qp->x);
     }
 }
 
@@ -291,8 +312,7 @@ static int qp_add_violated(ForceQP *qp, int p, double s, long *iterations, long 
     for (;;) {
         if (++*iterations > limit) return FORCE_QP_GAVE_UP;
         double norm;
-        qp_project(qp, p, &norm);
-        double outside = qp_directions(qp);
+        double outside = qp_directions(qp, p, &norm);
         int q = qp->q, leaving = -1;
         double t1 = INFINITY, t2 = INFINITY;
         for (int j = 0; j < q; ++j)
@@ -303,11 +323,8 @@ static int qp_add_violated(ForceQP *qp, int p, double s, long *iterations, long 
                     leaving = j;
                 }
             }
-        double zn = 0.0;
         if (outside > FORCE_QP_DEPENDENT * norm) {
-            int point = (int)((p - 6) / qp->m);
-            const double *normal = qp->faces + 3 * (p - 6);
-            for (int a = 0; a < 3; ++a) zn += qp->z[3 * point + a] * normal[a];
+            double zn = qp_dot(qp, p, qp->z);          /* = |z|^2 > 0 */
             if (zn > 0.0) t2 = -s / zn;
         }
         double t = t1 < t2 ? t1 : t2;
@@ -331,41 +348,40 @@ static int qp_add_violated(ForceQP *qp, int p, double s, long *iterations, long 
 /* the equalities, then the warm rows (dual feasible: negative multipliers dropped) */
 static int qp_start(ForceQP *qp, const int64_t *warm, Py_ssize_t warm_count)
 {
-    /* equalities are never dropped and their multipliers have no sign, so they enter
-     * as they are, x solved once at the end */
+    /* equalities are never dropped and their multipliers have no sign */
     for (int c = 0; c < 6; ++c) {
         double norm;
-        qp_project(qp, c, &norm);
-        if (!(qp_directions(qp) > FORCE_QP_DEPENDENT * norm)) {  /* on earlier rows */
-            qp_solve_active(qp);
-            if (fabs(qp_slack(qp, c, qp->x)) <= FORCE_QP_EQUALITY) continue;
-            return FORCE_QP_INFEASIBLE;                  /* inconsistent: no forces */
+        if (qp->enorm[c] > 0.0 && qp_directions(qp, c, &norm) > FORCE_QP_DEPENDENT * norm) {
+            qp_add(qp, c, 0.0);
+            continue;
         }
+        qp_solve_active(qp);                 /* dependent on earlier rows (or zero) */
+        if (fabs(qp_slack(qp, c, qp->x)) > FORCE_QP_EQUALITY)
+            return FORCE_QP_INFEASIBLE;      /* inconsistent: no forces */
+    }
+    /* the warm rows by Cholesky rows alone (no direction z: a cheap start); one whose
+     * new pivot is small is left out (dependent, or nearly: it comes back if violated) */
+    for (Py_ssize_t i = 0; i < warm_count && qp->q < qp->n; ++i) {
+        int c = (int)(6 + warm[i]), q = qp->q;
+        double norm2 = qp_dot_rows(qp, c, c);
+        for (int j = 0; j < q; ++j) qp->v[j] = qp_dot_rows(qp, qp->active[j], c);
+        qp_forward(qp, qp->v, qp->y, q);
+        double pivot2 = norm2 - qp_dot_n(qp->y, qp->y, q);
+        if (!(pivot2 > FORCE_QP_WARM_PIVOT * norm2)) continue;
+        qp->z_norm = sqrt(pivot2);
         qp_add(qp, c, 0.0);
     }
-    qp_solve_active(qp);
-    int added = 0;
-    for (Py_ssize_t i = 0; i < warm_count && qp->q < qp->n; ++i) {
-        int c = (int)(6 + warm[i]);
-        double norm;
-        qp_project(qp, c, &norm);
-        if (qp_directions(qp) > FORCE_QP_DEPENDENT * norm) {
-            qp_add(qp, c, 0.0);
-            added = 1;
-        }
-    }
-    if (!added) return -1;
+    /* every warm row with a negative multiplier leaves at once (last first, so that
+     * the positions stay valid), until none is left: any dual feasible set will do */
     for (;;) {
         qp_solve_active(qp);
-        int worst = -1;
-        double lowest = 0.0;
-        for (int j = 0; j < qp->q; ++j)
-            if (qp->active[j] >= 6 && qp->u[j] < lowest) {
-                lowest = qp->u[j];
-                worst = j;
+        int dropped = 0;
+        for (int j = qp->q - 1; j >= 0; --j)
+            if (qp->active[j] >= 6 && qp->u[j] < 0.0) {
+                qp_drop(qp, j);
+                dropped = 1;
             }
-        if (worst < 0) return -1;
-        qp_drop(qp, worst);
+        if (!dropped) return -1;
     }
 }
 
@@ -520,7 +536,7 @@ PyObject *force_qp(PyObject *self, PyObject *args)
             goto release;
         }
         int n = (int)(3 * k);
-        size_t doubles = (size_t)2 * n * n + 7 * (size_t)n + (size_t)rows;
+        size_t doubles = (size_t)n * n + 14 * (size_t)n + (size_t)rows;
         size_t bytes = doubles * sizeof(double) + (size_t)n * sizeof(int) + (size_t)rows;
         memory = calloc(1, bytes);
         if (!memory) {
@@ -530,27 +546,50 @@ PyObject *force_qp(PyObject *self, PyObject *args)
         ForceQP qp;
         qp.k = (int)k;
         qp.m = (int)(rows / k);
+        qp.inverse_m = 1.0 / qp.m;
         qp.n = n;
         qp.rows = rows;
         qp.arms = arms;
         qp.faces = faces;
         double *cursor = memory;
-        qp.J = cursor; cursor += (size_t)n * n;
-        qp.R = cursor; cursor += (size_t)n * n;
+        qp.L = cursor; cursor += (size_t)n * n;
+        qp.E = cursor; cursor += 6 * (size_t)n;
         qp.x = cursor; cursor += n;
         qp.u = cursor; cursor += n;
-        qp.d = cursor; cursor += n;
-        qp.z = cursor; cursor += n;
+        qp.v = cursor; cursor += n;
+        qp.y = cursor; cursor += n;
         qp.r = cursor; cursor += n;
-        qp.dense = cursor; cursor += n;
-        qp.w = cursor; cursor += n;
+        qp.z = cursor; cursor += n;
+        qp.e = cursor; cursor += n;
+        qp.inverse_diagonal = cursor; cursor += n;
         qp.lower = cursor; cursor += rows;
         qp.active = (int *)cursor;
         qp.is_active = (unsigned char *)(qp.active + n);
         qp.q = 0;
+        qp.z_norm = 0.0;
         qp.violation = FORCE_QP_VIOLATION_N / scale;
         if (qp.violation < FORCE_QP_VIOLATION_FLOOR) qp.violation = FORCE_QP_VIOLATION_FLOOR;
-        for (int i = 0; i < 6; ++i) qp.b[i] = wrench[i] / scale;
+        /* A of eq. (2), each row divided by its norm (and its right-hand side with it):
+         * (a x f)_x = a_y f_z - a_z f_y, and so on */
+        for (Py_ssize_t i = 0; i < k; ++i) {
+            const double *a = arms + 3 * i;
+            double *column = qp.E + 3 * i;
+            column[0] = column[n + 1] = column[2 * n + 2] = 1.0;
+            column[3 * n + 1] = -a[2];
+            column[3 * n + 2] = a[1];
+            column[4 * n + 0] = a[2];
+            column[4 * n + 2] = -a[0];
+            column[5 * n + 0] = -a[1];
+            column[5 * n + 1] = a[0];
+        }
+        for (int c = 0; c < 6; ++c) {
+            double *row = qp.E + (size_t)c * n, sum = 0.0;
+            for (int i = 0; i < n; ++i) sum += row[i] * row[i];
+            qp.enorm[c] = sqrt(sum);
+            double divisor = qp.enorm[c] > 0.0 ? qp.enorm[c] : 1.0;
+            for (int i = 0; i < n; ++i) row[i] /= divisor;
+            qp.eb[c] = wrench[c] / scale / divisor;
+        }
         for (Py_ssize_t face = 0, point = 0; point < k; ++point) {
             const double *l = offsets + 3 * point;
             for (int j = 0; j < qp.m; ++j, ++face) {
@@ -559,7 +598,6 @@ PyObject *force_qp(PyObject *self, PyObject *args)
                                  / scale;
             }
         }
-        for (int i = 0; i < n; ++i) qp.J[(size_t)i * n + i] = 1.0;
         /* the warm rows are not trusted: in range and not repeated, else refused */
         for (Py_ssize_t i = 0; i < warm_count; ++i) {
             if (active[i] < 0 || active[i] >= rows) {
@@ -589,6 +627,81 @@ PyObject *force_qp(PyObject *self, PyObject *args)
     }
 release:
     free(memory);
+    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
+    return result;
+}
+
+/* ------------------------------------------------------------------ the re-check */
+
+const char force_check_doc[] =
+"force_check(arms, faces, wrench, offsets, forces) -> (force_residual, moment_residual,\n"
+"                                                     cone_slack)\n\n"
+"How well forces (k, 3) [N] satisfy the problem of force_qp, in physical units and\n"
+"independently of the solver: |sum f - w_F|_inf [N], |sum a_i x f_i - w_M|_inf [N m],\n"
+"min_ij n_ij . (f_i - l_i) [N]. Arguments as in force_qp; a NaN in forces gives NaN\n"
+"residuals (a check that fails), not an error.";
+
+PyObject *force_check(PyObject *self, PyObject *args)
+{
+    PyObject *objects[5];
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOO", &objects[0], &objects[1], &objects[2], &objects[3],
+                          &objects[4]))
+        return NULL;
+    Py_buffer views[5];
+    int got = 0;
+    Py_ssize_t k = 0, rows = 0;
+    PyObject *result = NULL;
+    if (!qp_buffer(objects[0], "arms", 'd', 2, -1, 3, 0, &views[0], &k)) return NULL;
+    got = 1;
+    if (k < 1 || k > FORCE_QP_MAX_POINTS) {
+        PyErr_SetString(PyExc_ValueError, "arms: need 1..256 points");
+        goto release;
+    }
+    if (!qp_buffer(objects[1], "faces", 'd', 2, -1, 3, 0, &views[1], &rows)) goto release;
+    got = 2;
+    if (rows < 3 * k || rows % k != 0) {
+        PyErr_SetString(PyExc_ValueError, "faces: need k m rows, m >= 3");
+        goto release;
+    }
+    if (!qp_buffer(objects[2], "wrench", 'd', 1, 6, 0, 0, &views[2], NULL)) goto release;
+    got = 3;
+    if (!qp_buffer(objects[3], "offsets", 'd', 2, k, 3, 0, &views[3], NULL)) goto release;
+    got = 4;
+    if (!qp_buffer(objects[4], "forces", 'd', 2, k, 3, 0, &views[4], NULL)) goto release;
+    got = 5;
+    {
+        const double *arms = views[0].buf, *faces = views[1].buf, *wrench = views[2].buf;
+        const double *offsets = views[3].buf, *forces = views[4].buf;
+        if (!qp_finite(arms, 3 * k, "arms") || !qp_finite(faces, 3 * rows, "faces")
+            || !qp_finite(wrench, 6, "wrench") || !qp_finite(offsets, 3 * k, "offsets"))
+            goto release;
+        Py_ssize_t m = rows / k;
+        double produced[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+        double slack = INFINITY;
+        for (Py_ssize_t i = 0; i < k; ++i) {
+            const double *a = arms + 3 * i, *f = forces + 3 * i, *l = offsets + 3 * i;
+            produced[0] += f[0];
+            produced[1] += f[1];
+            produced[2] += f[2];
+            produced[3] += a[1] * f[2] - a[2] * f[1];
+            produced[4] += a[2] * f[0] - a[0] * f[2];
+            produced[5] += a[0] * f[1] - a[1] * f[0];
+            double e[3] = {f[0] - l[0], f[1] - l[1], f[2] - l[2]};
+            for (Py_ssize_t j = 0; j < m; ++j) {
+                const double *normal = faces + 3 * (i * m + j);
+                double s = normal[0] * e[0] + normal[1] * e[1] + normal[2] * e[2];
+                if (!(s >= slack)) slack = s;          /* a NaN wins */
+            }
+        }
+        double residual[2] = {0.0, 0.0};
+        for (int c = 0; c < 6; ++c) {
+            double error = fabs(produced[c] - wrench[c]);
+            if (!(error <= residual[c / 3])) residual[c / 3] = error;
+        }
+        result = Py_BuildValue("ddd", residual[0], residual[1], slack);
+    }
+release:
     for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
     return result;
 }

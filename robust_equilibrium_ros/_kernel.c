@@ -604,6 +604,7 @@ static PyMethodDef kernel_methods[] = {
     {"settle", ipr_settle, METH_VARARGS, ipr_settle_doc},
     {"margin_simplex", margin_simplex, METH_VARARGS, margin_simplex_doc},
     {"force_qp", force_qp, METH_VARARGS, force_qp_doc},          /* _force_qp.c */
+    {"force_check", force_check, METH_VARARGS, force_check_doc},
     {NULL, NULL, 0, NULL},
 };
 

@@ -116,8 +116,13 @@ class ForceCheck:
 
     @property
     def passes(self) -> bool:
-        return (self.force_residual <= FORCE_RESIDUAL and self.moment_residual <= MOMENT_RESIDUAL
-                and self.cone_slack >= CONE_SLACK)
+        return _within_bounds(self.force_residual, self.moment_residual, self.cone_slack)
+
+
+def _within_bounds(force_residual: float, moment_residual: float, cone_slack: float) -> bool:
+    """The acceptance bounds (False on NaN)."""
+    return (force_residual <= FORCE_RESIDUAL and moment_residual <= MOMENT_RESIDUAL
+            and cone_slack >= CONE_SLACK)
 
 
 class ContactForceQP:
@@ -170,8 +175,7 @@ class ContactForceQP:
         self._m = m
         self._n, self._rows = 3 * k, k * m
         self._solver = kernel.ForceQP(self._arms, self._faces)
-        # the check's matrices: A of eq. (2) and the faces in one (k m, 3) block
-        self._wrench_rows = wrench_matrix(self._arms)
+        self._wrench_rows: np.ndarray | None = None          # the fallbacks' A and C
         self._offsets_scaled = np.zeros((k, 3))                        # l_i / W, per solve
         self._face_matrix: np.ndarray | None = None
         self._qp = None
@@ -182,6 +186,9 @@ class ContactForceQP:
 
     @property
     def _A(self) -> np.ndarray:
+        """A of eq. (2), (6, 3k) (the fallbacks')."""
+        if self._wrench_rows is None:
+            self._wrench_rows = wrench_matrix(self._arms)
         return self._wrench_rows
 
     @property
@@ -200,8 +207,8 @@ class ContactForceQP:
         the apex shifts (k, 3) [N], or None when no solver gives forces that pass
         :class:`ForceCheck` (the problem is then infeasible or nearly so)."""
         status, forces = self._solver.solve(wrench, offsets, self._weight)
-        if status == kernel.ForceQPStatus.OPTIMAL and self.check(forces, wrench,
-                                                                 offsets).passes:
+        if status == kernel.ForceQPStatus.OPTIMAL and _within_bounds(
+                *self._solver.check(wrench, offsets, forces)):
             self.c_solves += 1
             return forces
         self.c_failures += 1
@@ -285,10 +292,10 @@ class ContactForceQP:
     # ------------------------------------------------------------- exactness, checked
 
     def check(self, forces: np.ndarray, wrench: np.ndarray, offsets: np.ndarray) -> ForceCheck:
-        """The residuals and cone slack of forces (k, 3) [N], in physical units."""
-        error = np.abs(self._wrench_rows @ forces.reshape(-1) - wrench)
-        slack = np.einsum("ijc,ic->ij", self._faces, forces - offsets)
-        return ForceCheck(float(error[:3].max()), float(error[3:].max()), float(slack.min()))
+        """The residuals and cone slack of forces (k, 3) [N], in physical units, from
+        the forces and the problem's data alone (kernel.ForceQP.check, in C; its numpy
+        twin is in the tests)."""
+        return ForceCheck(*self._solver.check(wrench, offsets, forces))
 
     def _passes(self, x, b, lower) -> bool:
         """ForceCheck's bounds on a scaled x (cheaper than building the forces)."""
@@ -566,6 +573,9 @@ class ForceDistribution:
         self.origin = moment_origin(stance.points)
         self.force_generators = force_generators
         self.unit_shift = robust_shift_per_newton(stance)
+        self._weight = stance.mass * stance.gravity
+        self._origin_xy = (float(self.origin[0]), float(self.origin[1]))
+        self._offsets, self._offsets_emax = np.zeros_like(self.unit_shift), 0.0
         self._qp: ContactForceQP | None = None
         self._lp: WrenchLP | None = None
 
@@ -584,13 +594,24 @@ class ForceDistribution:
     def wrenches(self, coms: np.ndarray, accelerations: np.ndarray | None) -> np.ndarray:
         return target_wrench(self.stance, self.origin, coms, accelerations)
 
+    def _static_wrench(self, com: np.ndarray) -> np.ndarray:
+        """:func:`target_wrench` of one static CoM (3,), the same operations on floats
+        (a single CoM's arrays cost more than its arithmetic)."""
+        weight, origin = self._weight, self._origin_xy
+        return np.array([0.0, 0.0, weight, weight * (float(com[1]) - origin[1]),
+                         -weight * (float(com[0]) - origin[0]), 0.0])
+
     def forces(self, com: np.ndarray, acceleration: np.ndarray | None,
                emax: float) -> np.ndarray:
         """Minimum-norm forces (k, 3) [N] for a CoM already known to be balanced;
         EquilibriumError when no solver gives forces that pass the checks."""
-        wrench = self.wrenches(com[None], None if acceleration is None
-                               else acceleration[None])[0]
-        offsets = emax * self.unit_shift
+        if acceleration is None:
+            wrench = self._static_wrench(com)
+        else:
+            wrench = self.wrenches(com[None], acceleration[None])[0]
+        if emax != self._offsets_emax:
+            self._offsets, self._offsets_emax = emax * self.unit_shift, emax
+        offsets = self._offsets
         forces = self.qp.solve(wrench, offsets)
         if forces is None:
             forces = self._nearest_reachable(wrench, offsets)

@@ -347,3 +347,11 @@ class ForceQP:
                                               forces, self.MAX_ITERATIONS)
         self.iterations += iterations
         return ForceQPStatus(status), forces
+
+    def check(self, wrench, offsets, forces) -> tuple[float, float, float]:
+        """How well forces (k, 3) [N] satisfy the problem, computed from them and the
+        problem's data alone (not from the solver's state): (|sum f - w_F|_inf [N],
+        |sum a_i x f_i - w_M|_inf [N m], min_ij n_ij . (f_i - l_i) [N]). A NaN in the
+        forces gives NaN values (a failed check), other bad input a ValueError."""
+        return _kernel.force_check(self._arms, self._faces, _float64(wrench, "wrench"),
+                                   _float64(offsets, "offsets"), _float64(forces, "forces"))

@@ -305,8 +305,10 @@ class EquilibriumModel:
         generators and linearization (certified: the inner pyramids it answered from)."""
         if self.linearization == CERTIFIED:
             generators = cone_generators(self.stance, self.stats.generators_used, INNER)
-        else:
+        elif "wrench" in self.__dict__:                      # built already
             generators = self.wrench.force_generators
+        else:       # the wrench model's own generators, without its other matrices
+            generators = cone_generators(self.stance, self._generators, self.linearization)
         return ForceDistribution(self.stance, generators)
 
     def contact_forces(self, com, acceleration=None, emax=None) -> np.ndarray | None:
@@ -345,8 +347,10 @@ class EquilibriumModel:
 
     def _balanced(self, com, acceleration, emax: float) -> bool:
         if emax == self.emax and self.exact_for_pyramids:
-            if acceleration is None:
-                return bool(self.check(com[None]).equilibrium[0])
+            if acceleration is None:       # check(com[None]) without validating com again
+                self.stats.checks += 1
+                self.stats.coms_checked += 1
+                return bool(self._check_xy(com[None, :2]).equilibrium[0])
             if self.answers_accelerations:
                 try:
                     return bool(self.check(com[None], accelerations=acceleration[None])
