@@ -705,3 +705,140 @@ release:
     for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
     return result;
 }
+
+/* ------------------------------------------------------------------ the pyramids' faces */
+
+const char force_faces_doc[] =
+"force_faces(generators, m, faces)\n\n"
+"The inward unit face normals of each linearized cone (forces.face_normals, its numpy\n"
+"twin): generators (k m, 3) float64, point i's m unit generators counter-clockwise about\n"
+"its normal in rows i m .. i m + m - 1; faces (k m, 3) float64 receives\n"
+"g_j x g_{j+1} / |g_j x g_{j+1}| (j + 1 modulo m). A face of zero length (two equal\n"
+"generators) is a ValueError.";
+
+PyObject *force_faces(PyObject *self, PyObject *args)
+{
+    PyObject *objects[2];
+    Py_ssize_t m;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OnO", &objects[0], &m, &objects[1])) return NULL;
+    Py_buffer views[2];
+    Py_ssize_t rows = 0;
+    PyObject *result = NULL;
+    int got = 0;
+    if (!qp_buffer(objects[0], "generators", 'd', 2, -1, 3, 0, &views[0], &rows)) return NULL;
+    got = 1;
+    if (m < 3 || rows < m || rows % m != 0) {
+        PyErr_SetString(PyExc_ValueError, "m: need m >= 3 dividing len(generators)");
+        goto release;
+    }
+    if (!qp_buffer(objects[1], "faces", 'd', 2, rows, 3, 1, &views[1], NULL)) goto release;
+    got = 2;
+    {
+        const double *g = views[0].buf;
+        double *faces = views[1].buf;
+        if (!qp_finite(g, 3 * rows, "generators")) goto release;
+        for (Py_ssize_t row = 0; row < rows; ++row) {
+            Py_ssize_t next = (row + 1) % m == 0 ? row + 1 - m : row + 1;
+            const double *a = g + 3 * row, *b = g + 3 * next;
+            double c[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                           a[0] * b[1] - a[1] * b[0]};
+            double norm = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+            if (!(norm > 0.0)) {
+                PyErr_SetString(PyExc_ValueError, "generators: two consecutive generators "
+                                "are parallel (a face of zero length)");
+                goto release;
+            }
+            for (int t = 0; t < 3; ++t) faces[3 * row + t] = c[t] / norm;
+        }
+        Py_INCREF(Py_None);
+        result = Py_None;
+    }
+release:
+    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
+    return result;
+}
+
+const char cone_faces_doc[] =
+"cone_faces(normals, tangents, bitangents, friction, m, faces)\n\n"
+"The same face normals as force_faces, from the contact frames instead of the\n"
+"generators: (k, 3) float64 n_i, t1_i, t2_i (orthonormal), friction (k,) mu'_i > 0\n"
+"(the pyramid's coefficient). Generator j is n + mu' (cos phi_j t1 + sin phi_j t2) over\n"
+"its norm, phi_j = pi/4 + 2 pi j / m (cones.cone_generators), so the face between\n"
+"generators j and j + 1 has the inward unit normal\n"
+"    (mu' cos(pi/m) n - (cos phi t1 + sin phi t2)) / sqrt(1 + mu'^2 cos^2(pi/m)),\n"
+"phi = phi_j + pi / m. faces: (k m, 3) float64 receives them.";
+
+PyObject *cone_faces(PyObject *self, PyObject *args)
+{
+    PyObject *objects[5];
+    Py_ssize_t m;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOnO", &objects[0], &objects[1], &objects[2], &objects[3],
+                          &m, &objects[4]))
+        return NULL;
+    Py_buffer views[5];
+    Py_ssize_t k = 0;
+    PyObject *result = NULL;
+    int got = 0;
+    double *angles = NULL;
+    if (m < 3 || m > FORCE_QP_MAX_ROWS) {
+        PyErr_SetString(PyExc_ValueError, "m: need 3 <= m <= 10^6");
+        return NULL;
+    }
+    if (!qp_buffer(objects[0], "normals", 'd', 2, -1, 3, 0, &views[0], &k)) return NULL;
+    got = 1;
+    if (k < 1 || k * m > FORCE_QP_MAX_ROWS) {
+        PyErr_SetString(PyExc_ValueError, "normals: need 1 <= k and k m <= 10^6");
+        goto release;
+    }
+    if (!qp_buffer(objects[1], "tangents", 'd', 2, k, 3, 0, &views[1], NULL)) goto release;
+    got = 2;
+    if (!qp_buffer(objects[2], "bitangents", 'd', 2, k, 3, 0, &views[2], NULL)) goto release;
+    got = 3;
+    if (!qp_buffer(objects[3], "friction", 'd', 1, k, 0, 0, &views[3], NULL)) goto release;
+    got = 4;
+    if (!qp_buffer(objects[4], "faces", 'd', 2, k * m, 3, 1, &views[4], NULL)) goto release;
+    got = 5;
+    {
+        const double *n = views[0].buf, *t1 = views[1].buf, *t2 = views[2].buf;
+        const double *mu = views[3].buf;
+        double *faces = views[4].buf;
+        if (!qp_finite(n, 3 * k, "normals") || !qp_finite(t1, 3 * k, "tangents")
+            || !qp_finite(t2, 3 * k, "bitangents") || !qp_finite(mu, k, "friction"))
+            goto release;
+        for (Py_ssize_t i = 0; i < k; ++i)
+            if (!(mu[i] > 0.0)) {
+                PyErr_SetString(PyExc_ValueError, "friction: must be > 0");
+                goto release;
+            }
+        angles = malloc(2 * (size_t)m * sizeof(double));
+        if (!angles) {
+            PyErr_NoMemory();
+            goto release;
+        }
+        const double pi = 3.14159265358979323846;
+        for (Py_ssize_t j = 0; j < m; ++j) {
+            double phi = pi / 4 + 2 * pi * (double)j / (double)m + pi / (double)m;
+            angles[2 * j] = cos(phi);
+            angles[2 * j + 1] = sin(phi);
+        }
+        double half = cos(pi / (double)m);
+        for (Py_ssize_t i = 0; i < k; ++i) {
+            double axial = mu[i] * half, scale = 1.0 / sqrt(1.0 + axial * axial);
+            const double *ni = n + 3 * i, *a = t1 + 3 * i, *b = t2 + 3 * i;
+            for (Py_ssize_t j = 0; j < m; ++j) {
+                double c = angles[2 * j], s = angles[2 * j + 1];
+                double *face = faces + 3 * (i * m + j);
+                for (int t = 0; t < 3; ++t)
+                    face[t] = (axial * ni[t] - (c * a[t] + s * b[t])) * scale;
+            }
+        }
+        Py_INCREF(Py_None);
+        result = Py_None;
+    }
+release:
+    free(angles);
+    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
+    return result;
+}

@@ -605,6 +605,8 @@ static PyMethodDef kernel_methods[] = {
     {"margin_simplex", margin_simplex, METH_VARARGS, margin_simplex_doc},
     {"force_qp", force_qp, METH_VARARGS, force_qp_doc},          /* _force_qp.c */
     {"force_check", force_check, METH_VARARGS, force_check_doc},
+    {"force_faces", force_faces, METH_VARARGS, force_faces_doc},
+    {"cone_faces", cone_faces, METH_VARARGS, cone_faces_doc},
     {NULL, NULL, 0, NULL},
 };
 

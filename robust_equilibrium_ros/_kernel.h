@@ -84,6 +84,10 @@ extern const char margin_simplex_doc[];
 /* the minimum-norm contact forces of one CoM, a dense active-set QP (_force_qp.c) */
 PyObject *force_qp(PyObject *self, PyObject *args);
 PyObject *force_check(PyObject *self, PyObject *args);
+PyObject *force_faces(PyObject *self, PyObject *args);
+PyObject *cone_faces(PyObject *self, PyObject *args);
+extern const char force_faces_doc[];
+extern const char cone_faces_doc[];
 extern const char force_qp_doc[];
 extern const char force_check_doc[];
 

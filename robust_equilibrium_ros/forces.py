@@ -25,6 +25,7 @@ methods use (:func:`target_wrench` adds a static shortcut).
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import highspy
@@ -83,9 +84,7 @@ def face_normals(force_generators: np.ndarray) -> np.ndarray:
     g_j x g_{j+1} (its component along n is mu'^2 sin(2 pi / m) > 0): f is in cone(G_i)
     iff a_ij . f >= 0 for every j (m >= 3, so each generator is an extreme ray).
     """
-    following = np.roll(force_generators, -1, axis=1)
-    normals = cross(force_generators, following)
-    return normals / np.linalg.norm(normals, axis=2, keepdims=True)
+    return kernel.face_normals(force_generators)      # one C loop (a numpy twin: tests)
 
 
 def wrench_matrix(arms: np.ndarray) -> np.ndarray:
@@ -164,14 +163,18 @@ class ContactForceQP:
     Every answer passes :class:`ForceCheck` before it is returned; None when none does.
     """
 
-    def __init__(self, stance: ContactSet, force_generators: np.ndarray, origin: np.ndarray):
-        k, m, _ = force_generators.shape
+    def __init__(self, stance: ContactSet, faces: np.ndarray, origin: np.ndarray,
+                 force_generators: Callable[[], np.ndarray]):
+        """faces: (k, m, 3) the inward unit face normals of the pyramids
+        (:func:`face_normals`); force_generators: their (k, m, 3) generators, asked for
+        only by the fallbacks' KKT test."""
+        k, m, _ = faces.shape
         self.stance = stance
         self.origin = origin
         self._weight = stance.mass * stance.gravity
         self._arms = stance.points - origin
-        self._faces = face_normals(force_generators)                  # (k, m, 3)
-        self._generators = force_generators
+        self._faces = faces
+        self._force_generators = force_generators
         self._m = m
         self._n, self._rows = 3 * k, k * m
         self._solver = kernel.ForceQP(self._arms, self._faces)
@@ -338,7 +341,8 @@ class ContactForceQP:
             return None
         if apex_points.size:
             reactions = nu[faces_end:].reshape(-1, 3)
-            if np.einsum("ijc,ic->ij", self._generators[apex_points], reactions).min() < -1e-9:
+            generators = self._force_generators()[apex_points]
+            if np.einsum("ijc,ic->ij", generators, reactions).min() < -1e-9:
                 return None
         return x
 
@@ -568,10 +572,16 @@ def _serpentine_order(points: np.ndarray) -> np.ndarray:
 class ForceDistribution:
     """The force problems of one model: its stance, its linearized cones, its origin."""
 
-    def __init__(self, stance: ContactSet, force_generators: np.ndarray):
+    def __init__(self, stance: ContactSet, generators: int, friction: np.ndarray,
+                 force_generators: Callable[[], np.ndarray]):
+        """The pyramids: m = ``generators`` faces per point with coefficients ``friction``
+        (k,) mu' (kernel.cone_faces); ``force_generators`` gives their (k, m, 3)
+        generators (cones.cone_generators) when an LP or a fallback first needs them."""
         self.stance = stance
         self.origin = moment_origin(stance.points)
-        self.force_generators = force_generators
+        self.faces = kernel.cone_faces(stance, friction, generators)
+        self._make_generators = force_generators
+        self._generators: np.ndarray | None = None
         self.unit_shift = robust_shift_per_newton(stance)
         self._weight = stance.mass * stance.gravity
         self._origin_xy = (float(self.origin[0]), float(self.origin[1]))
@@ -580,9 +590,17 @@ class ForceDistribution:
         self._lp: WrenchLP | None = None
 
     @property
+    def force_generators(self) -> np.ndarray:
+        """(k, m, 3) the pyramids' unit generators."""
+        if self._generators is None:
+            self._generators = self._make_generators()
+        return self._generators
+
+    @property
     def qp(self) -> ContactForceQP:
         if self._qp is None:
-            self._qp = ContactForceQP(self.stance, self.force_generators, self.origin)
+            self._qp = ContactForceQP(self.stance, self.faces, self.origin,
+                                      lambda: self.force_generators)
         return self._qp
 
     @property

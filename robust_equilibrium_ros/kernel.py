@@ -278,6 +278,45 @@ class ForceQPStatus(enum.IntEnum):
     GAVE_UP = 2          # iteration limit or a non-finite value: ask another solver
 
 
+def face_normals(generators) -> np.ndarray:
+    """The inward unit face normals (k, m, 3) of each linearized cone, from its (k, m, 3)
+    unit generators counter-clockwise about the normal: face j of point i is
+    g_ij x g_i,j+1 / |g_ij x g_i,j+1| (one C loop, _force_qp.c; forces.face_normals says
+    why they point inward).
+
+    Raises:
+        ValueError naming ``generators`` (shape, m < 3, NaN or inf, two consecutive
+        generators parallel).
+    """
+    generators = _float64(generators, "generators")
+    if generators.ndim != 3 or generators.shape[2] != 3 or generators.shape[1] < 3 \
+            or generators.shape[0] < 1:
+        raise ValueError(f"generators: expected shape (k, m, 3) with m >= 3, got "
+                         f"{generators.shape}")
+    faces = np.empty(generators.shape)
+    _kernel.force_faces(generators.reshape(-1, 3), generators.shape[1], faces.reshape(-1, 3))
+    return faces
+
+
+def cone_faces(stance, friction, generators: int) -> np.ndarray:
+    """The inward unit face normals (k, m, 3) of the m-sided pyramids of a stance with
+    coefficients ``friction`` (k,) mu' > 0, from its contact frames (one C loop; the
+    pyramid of cones.cone_generators, whose generators :func:`face_normals` turns into
+    the same faces up to rounding).
+
+    Raises:
+        ValueError naming the argument (shapes, NaN or inf, mu' <= 0, m < 3).
+    """
+    friction = _float64(friction, "friction").reshape(-1)
+    k = stance.normals.shape[0]
+    if friction.shape != (k,):
+        raise ValueError(f"friction: expected {k} values, got {friction.shape[0]}")
+    faces = np.empty((k, int(generators), 3))
+    _kernel.cone_faces(stance.normals, stance.tangents, stance.bitangents, friction,
+                       int(generators), faces.reshape(-1, 3))
+    return faces
+
+
 class ForceQP:
     """The minimum-norm contact forces of one stance in C (_force_qp.c: Goldfarb and
     Idnani's dual active-set method on the face form of forces.ContactForceQP's QP),

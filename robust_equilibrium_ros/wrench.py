@@ -42,7 +42,9 @@ def check_emax_against_weight(emax: float, weight: float) -> None:
 def moment_origin(points: np.ndarray) -> np.ndarray:
     """The reference point o [m] of the moment rows: the points' mean rounded to a
     multiple of 8 m (module docstring)."""
-    return _ORIGIN_GRID * np.round(points.mean(axis=0) / _ORIGIN_GRID)
+    # np.mean's own sum and division (bit for bit) without its ~10 us of dispatch
+    mean = np.add.reduce(points, axis=0) / points.shape[0]
+    return _ORIGIN_GRID * np.round(mean / _ORIGIN_GRID)
 
 
 def generator_wrenches(arms: np.ndarray, force_generators: np.ndarray) -> np.ndarray:

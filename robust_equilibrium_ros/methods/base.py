@@ -8,7 +8,8 @@ from functools import cached_property
 
 import numpy as np
 
-from ..cones import CERTIFIED, INNER, OUTER, cone_generators, force_error_bound, generator_count
+from ..cones import (CERTIFIED, INNER, OUTER, cone_generators, force_error_bound, generator_count,
+                     outer_friction)
 from ..contacts import ContactSet, as_float_array
 from ..dynamic import (DynamicWrench, accelerations_array, acceleration_vector, com_vector,
                        finite_scalar, region_keys)
@@ -303,13 +304,15 @@ class EquilibriumModel:
     def _forces(self) -> ForceDistribution:
         """The force problems on the cones the model's verdicts are about: its
         generators and linearization (certified: the inner pyramids it answered from)."""
+        stance = self.stance
         if self.linearization == CERTIFIED:
-            generators = cone_generators(self.stance, self.stats.generators_used, INNER)
-        elif "wrench" in self.__dict__:                      # built already
-            generators = self.wrench.force_generators
-        else:       # the wrench model's own generators, without its other matrices
-            generators = cone_generators(self.stance, self._generators, self.linearization)
-        return ForceDistribution(self.stance, generators)
+            m, linearization = self.stats.generators_used, INNER
+        else:               # the wrench model's generators, without its other matrices
+            m, linearization = self._generators, self.linearization
+        friction = stance.friction if linearization == INNER else \
+            outer_friction(stance.friction, m)
+        return ForceDistribution(stance, m, friction,
+                                 lambda: cone_generators(stance, m, linearization))
 
     def contact_forces(self, com, acceleration=None, emax=None) -> np.ndarray | None:
         """The contact forces of minimum sum of squares that balance a CoM, or None.
