@@ -144,16 +144,19 @@ static int margin_one(const double *rows, Py_ssize_t M, const double *shift, con
 }
 
 /* the cached optimal basis whose vertex gives w the lowest w . y: the best start (the
- * optimum is the lowest w . y over all vertices, so the cached argmin is usually it) */
-static void margin_best_start(const double *w, const int64_t *cache_bases,
-                              const double *cache_inverses, Py_ssize_t count,
-                              int64_t *basis, double *inverse)
+ * optimum is the lowest w . y over all vertices, so the cached argmin is usually it).
+ * The cached inverses only rank the candidates (they are not trusted: a NaN is never
+ * chosen); the chosen one's inverse is recomputed from its basis, and stored back. A
+ * singular one empties the cache and the current basis stays. */
+static void margin_best_start(const double *rows, const double *shift, const double *w,
+                              int64_t *cache_bases, double *cache_inverses,
+                              int64_t *cache_count, int64_t *basis, double *inverse)
 {
     /* the current basis (the previous wrench's optimum) unless a cached one is lower */
     Py_ssize_t best = -1;
     double lowest = 0.0;
     for (int i = 0; i < 6; ++i) lowest += w[i] * inverse[6 * i];
-    for (Py_ssize_t v = 0; v < count; ++v) {
+    for (Py_ssize_t v = 0; v < (Py_ssize_t)cache_count[0]; ++v) {
         const double *inv = cache_inverses + 36 * v;
         double value = 0.0;
         for (int i = 0; i < 6; ++i) value += w[i] * inv[6 * i];       /* w . B^-1 e_0 */
@@ -163,8 +166,14 @@ static void margin_best_start(const double *w, const int64_t *cache_bases,
         }
     }
     if (best < 0) return;
+    double exact[36];
+    if (!margin_invert(rows, shift, cache_bases + 5 * best, exact)) {
+        cache_count[0] = 0;
+        return;
+    }
+    memcpy(cache_inverses + 36 * best, exact, sizeof exact);
     memcpy(basis, cache_bases + 5 * best, 5 * sizeof(int64_t));
-    memcpy(inverse, cache_inverses + 36 * best, 36 * sizeof(double));
+    memcpy(inverse, exact, sizeof exact);
 }
 
 const char margin_simplex_doc[] =
@@ -259,16 +268,14 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
             PyErr_SetString(PyExc_ValueError, "cache_count: must be in 0..len(cache_bases)");
             goto release;
         }
-        /* the cached bases are not trusted either: each one must index rows and invert
-         * to its stored inverse's basis; a bad one empties the cache */
+        /* the cached bases are not trusted either: each one must index rows (a bad one
+         * empties the cache); margin_best_start recomputes the inverse of the one it
+         * takes (inverting them all here cost ~0.7 us each on every call) */
         for (Py_ssize_t v = 0; v < cache_count[0]; ++v) {
-            double check[36];
             int ok = 1;
             for (int k = 0; k < 5; ++k)
                 if (cache_bases[5 * v + k] < 0 || cache_bases[5 * v + k] >= M) ok = 0;
-            if (ok && margin_invert(rows, shift, cache_bases + 5 * v, check))
-                memcpy(cache_inverses + 36 * v, check, sizeof check);
-            else {
+            if (!ok) {
                 cache_count[0] = 0;
                 break;
             }
@@ -283,8 +290,8 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
             status[c] = margin_one(rows, M, shift, w, basis, inverse, 0, &pivots,
                                    &margins[c]);
             if (status[c] != MARGIN_OPTIMAL) {
-                margin_best_start(w, cache_bases, cache_inverses,
-                                  (Py_ssize_t)cache_count[0], basis, inverse);
+                margin_best_start(rows, shift, w, cache_bases, cache_inverses, cache_count,
+                                  basis, inverse);
                 status[c] = margin_one(rows, M, shift, w, basis, inverse, (long)max_pivots,
                                        &pivots, &margins[c]);
             }

@@ -426,6 +426,8 @@ class WrenchLP:
         self._cache_bases = np.zeros((MARGIN_BASIS_CACHE, 5), dtype=np.int64)
         self._cache_inverses = np.zeros((MARGIN_BASIS_CACHE, 36))
         self._cache_count = np.zeros(1, dtype=np.int64)
+        # one CoM's margin (1,) and status (1,), for _kernel_margin
+        self._one = (np.empty(1), np.empty(1, dtype=np.int64))
         self.solves = 0
         self.kernel_pivots = 0
         self.kernel_gave_up = 0
@@ -449,6 +451,8 @@ class WrenchLP:
         pivot at all) once a first HiGHS solve has given an optimal basis; HiGHS answers
         the CoMs the kernel gives up on."""
         n = wrenches.shape[0]
+        if n == 1 and self._basis is not None:
+            return np.array([self.margin_of_one(wrenches[0])])
         out = np.empty(n)
         start = 0
         while self._basis is None and start < n:
@@ -481,6 +485,43 @@ class WrenchLP:
                 values[index] = self.margin(wrenches[start + index])
         out[start:] = values
         return out
+
+    def _kernel_margin(self, scaled: np.ndarray) -> float | None:
+        """The kernel's margin [N] of one wrench / W, (1, 6), on arrays kept for it (a
+        single CoM's allocations and reordering cost more than its pivots); None when
+        it gives up (HiGHS answers then)."""
+        margin, status = self._one
+        self.kernel_pivots += _kernel.margin_simplex(
+            self._kernel_rows, self._kernel_shift, scaled, self._basis, self._inverse,
+            margin, status, MAX_MARGIN_PIVOTS, self._cache_bases, self._cache_inverses,
+            self._cache_count)
+        self.solves += 1
+        code = int(status[0])
+        if code == 0:
+            return float(margin[0]) * self._weight
+        if code == 1:
+            return float("-inf")
+        self.kernel_gave_up += 1
+        return None
+
+    def margin_of_one(self, wrench: np.ndarray) -> float:
+        """:meth:`margins` of one wrench (6,) once the kernel has a basis."""
+        value = self._kernel_margin((wrench / self._weight)[None])
+        return self.margin(wrench) if value is None else value
+
+    def static_margin(self, com_x: float, com_y: float, origin_xy) -> float | None:
+        """:meth:`margins` of one static CoM [m], or None before a first HiGHS solve has
+        given the kernel a basis. The wrench and its scaling are :func:`target_wrench`'s
+        (the same float operations), without its arrays."""
+        if self._basis is None:
+            return None
+        weight = self._weight
+        moment_x, moment_y = weight * (com_y - origin_xy[1]), -weight * (com_x - origin_xy[0])
+        value = self._kernel_margin(np.array([[0.0, 0.0, weight / weight, moment_x / weight,
+                                               moment_y / weight, 0.0]]))
+        if value is None:
+            value = self.margin(np.array([0.0, 0.0, weight, moment_x, moment_y, 0.0]))
+        return value
 
     def _take_basis(self) -> None:
         """The kernel's warm start from HiGHS's optimum: its basis when that is e and
@@ -611,6 +652,13 @@ class ForceDistribution:
 
     def wrenches(self, coms: np.ndarray, accelerations: np.ndarray | None) -> np.ndarray:
         return target_wrench(self.stance, self.origin, coms, accelerations)
+
+    def static_margin(self, xy: np.ndarray) -> np.ndarray:
+        """WrenchLP.margins of one static CoM, xy (1, 2) [m] (its single-call path)."""
+        value = self.lp.static_margin(float(xy[0, 0]), float(xy[0, 1]), self._origin_xy)
+        if value is None:
+            return self.lp.margins(self.wrenches(xy, None))
+        return np.array([value])
 
     def _static_wrench(self, com: np.ndarray) -> np.ndarray:
         """:func:`target_wrench` of one static CoM (3,), the same operations on floats

@@ -56,7 +56,7 @@ def com_xy(coms) -> np.ndarray:
     if coms.ndim != 2 or coms.shape[1] not in (2, 3):
         raise ValueError(f"coms: expected shape (n, 3) or (n, 2), got {coms.shape}")
     xy = coms[:, :2]
-    if not np.all(np.isfinite(xy)):
+    if not np.isfinite(xy).all():
         raise ValueError("coms: contains NaN or inf")
     return np.ascontiguousarray(xy)
 
@@ -389,9 +389,10 @@ class EquilibriumModel:
         """
         coms, accelerations = self._coms_and_accelerations(coms, accelerations)
         tools = self._forces
-        wrenches = tools.wrenches(coms, accelerations)
         self.stats.lps += coms.shape[0]
-        return tools.lp.margins(wrenches)
+        if accelerations is None and coms.shape[0] == 1:      # one static CoM
+            return tools.static_margin(coms)
+        return tools.lp.margins(tools.wrenches(coms, accelerations))
 
     @staticmethod
     def _coms_and_accelerations(coms, accelerations):
