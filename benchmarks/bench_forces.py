@@ -15,8 +15,8 @@ CoMs: ``random_coms``; contact_forces and hpp's DLP are timed on the CoMs that p
 Per stance, GC paused in the timed regions, each call timed alone (perf_counter), medians:
 - contact_forces cold: the first call on a freshly built pp model (model build untimed:
   the call includes the pp verdict, the QP objects' set-up and the solve);
-- contact_forces warm: the following calls, each on the next CoM (the QP state of the
-  previous CoM: its active set, the proxqp object); "repeat": the same CoM again; "path":
+- contact_forces warm: the following calls, each on the next CoM (the C QP warm-started
+  from the previous CoM's active faces); "repeat": the same CoM again; "path":
   20 CoMs 1 mm apart on a line from a balanced one (a controller's sequence);
 - hpp DLP: one ``computeEquilibriumRobustness`` per CoM, in the same CoM order, on an
   Equilibrium whose setNewContacts(DLP) ran before (qpOASES warm-starts from the last LP);
@@ -201,11 +201,14 @@ def report(summaries, info, hpp_message, args) -> str:
     lines += ["## Targets", "", markdown_table(header, rows), ""]
     lines += ["Each call is timed alone; medians per stance, then over stances (ratios: median "
               "of the per-stance ratios). contact_forces includes pp's verdict. "
-              "'repeat' = the same CoM again (the previous active set is the answer, "
-              "certified by the KKT test, no solver call); '1 mm path' = 20 CoMs 1 mm apart "
-              "on a line from a balanced one (a controller's sequence; median of the calls "
-              "after the first). QP paths: how all calls were answered, summed over "
-              "stances (forces.ContactForceQP)."]
+              "'warm' = the next random CoM, the C QP starting from the previous CoM's "
+              "active faces; 'repeat' = the same CoM again (its own active faces: no "
+              "step); '1 mm path' = 20 CoMs 1 mm apart on a line from a balanced one (a "
+              "controller's sequence; median of the calls after the first); 'cold' = the "
+              "first call on a new model (the faces' set-up, pp's first verdict, a QP "
+              "from the equalities alone). QP paths: how all calls were answered, summed "
+              "over stances (forces.ContactForceQP: the C QP, or its fallbacks proxqp "
+              "and HiGHS)."]
     return "\n".join(lines)
 
 
