@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import highspy
 import numpy as np
@@ -623,12 +624,16 @@ class ForceDistribution:
         self.faces = kernel.cone_faces(stance, friction, generators)
         self._make_generators = force_generators
         self._generators: np.ndarray | None = None
-        self.unit_shift = robust_shift_per_newton(stance)
         self._weight = stance.mass * stance.gravity
         self._origin_xy = (float(self.origin[0]), float(self.origin[1]))
-        self._offsets, self._offsets_emax = np.zeros_like(self.unit_shift), 0.0
+        self._offsets, self._offsets_emax = np.zeros((stance.points.shape[0], 3)), 0.0
         self._qp: ContactForceQP | None = None
         self._lp: WrenchLP | None = None
+
+    @cached_property
+    def unit_shift(self) -> np.ndarray:
+        """l_i / emax, (k, 3) (:func:`robust_shift_per_newton`; emax = 0 needs none)."""
+        return robust_shift_per_newton(self.stance)
 
     @property
     def force_generators(self) -> np.ndarray:

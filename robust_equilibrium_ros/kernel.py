@@ -342,8 +342,7 @@ class ForceQP:
         if faces.ndim != 3 or faces.shape[0] != k or faces.shape[2] != 3 or faces.shape[1] < 3:
             raise ValueError(f"faces: expected shape ({k}, m, 3) with m >= 3, got "
                              f"{faces.shape}")
-        if not (np.isfinite(arms).all() and np.isfinite(faces).all()):
-            raise ValueError("arms, faces: must be finite")
+        # finiteness: the C functions check it on every call (naming the argument)
         self.points, self.faces_per_point = k, faces.shape[1]
         self._arms = arms
         self._faces = np.ascontiguousarray(faces.reshape(-1, 3))

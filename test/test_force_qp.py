@@ -272,7 +272,10 @@ def test_force_qp_nan_in_non_finite_faces_and_check_arguments_are_refused():
 @pytest.mark.parametrize("call, field", [
     (lambda: kernel.ForceQP(np.zeros((2, 2)), np.zeros((2, 4, 3))), "arms"),
     (lambda: kernel.ForceQP(np.zeros((2, 3)), np.zeros((2, 2, 3))), "faces"),
-    (lambda: kernel.ForceQP(np.zeros((2, 3)), np.full((2, 4, 3), np.nan)), "faces"),
+    (lambda: kernel.ForceQP(np.zeros((2, 3)), np.full((2, 4, 3), np.nan)).solve(
+        np.zeros(6), np.zeros((2, 3)), 1.0), "faces"),
+    (lambda: kernel.ForceQP(np.full((2, 3), np.inf), np.ones((2, 4, 3))).check(
+        np.zeros(6), np.zeros((2, 3)), np.zeros((2, 3))), "arms"),
     (lambda: kernel.ForceQP(np.zeros((2, 3)), np.ones((2, 4, 3))).solve(np.zeros(5),
                                                                          np.zeros((2, 3)), 1.0),
      "wrench"),
