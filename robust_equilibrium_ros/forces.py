@@ -16,8 +16,9 @@ Three problems, one object per model (:class:`ForceDistribution`):
 - the verdict LP, LP (5) with the robust shift and any acceleration (when the model's own
   test cannot answer: a non-zero acceleration on ip/ipr/qf, an emax other than the
   model's, or qf's hull test, which is about the true cones);
-- the minimum-norm QP (:class:`ContactForceQP`, proxsuite), only for CoMs that the exact
-  verdict says are balanced, each answer re-checked and polished to exactness;
+- the minimum-norm QP (:class:`ContactForceQP`: a C active-set solver, proxsuite and
+  HiGHS behind it), only for CoMs that the exact verdict says are balanced, each answer
+  re-checked (the fallbacks' answers polished to exactness first);
 - the force-margin LP (:class:`ForceMarginLP`, HiGHS), the largest emax still balanced.
 
 The Newton-Euler wrench is wrench.newton_euler_wrench, the one the dynamic checks of the
