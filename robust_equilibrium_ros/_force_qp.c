@@ -30,31 +30,13 @@
  * No third-party library.
  */
 #include "_kernel.h"
+#include "_tolerances.h"
+#include "_gil.h"
 
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
-
-enum { FORCE_QP_OPTIMAL = 0, FORCE_QP_INFEASIBLE = 1, FORCE_QP_GAVE_UP = 2 };
-
-#define FORCE_QP_MAX_POINTS 256            /* J is (3k)^2 doubles: 4.7 MB at the limit */
-#define FORCE_QP_MAX_ROWS 1000000
-#define FORCE_QP_MAX_ITERATIONS 10000000L
-/* a face row counts as violated below this slack [N] (a tenth of the caller's -1e-9 N
- * acceptance), and never below 1e-15 in scaled units (rounding) */
-#define FORCE_QP_VIOLATION_N 1e-10
-#define FORCE_QP_VIOLATION_FLOOR 1e-15
-/* a row whose normal's part outside the active rows' span is this small (relative to its
- * norm) is linearly dependent on them */
-#define FORCE_QP_DEPENDENT 1e-10
-/* a dependent equality is consistent when its residual is this small (scaled) */
-#define FORCE_QP_EQUALITY 1e-12
-#define FORCE_QP_REFINES 3
-/* a direction z this short (relative to its row) is refined once before it is used */
-#define FORCE_QP_REFINE_BELOW 1e-3
-/* a warm row enters when its Cholesky pivot^2 exceeds this fraction of |row|^2 */
-#define FORCE_QP_WARM_PIVOT 1e-12
 
 typedef struct {
     int k, m, n;              /* points, faces per point, unknowns n = 3k */
@@ -316,7 +298,7 @@ static int qp_add_violated(ForceQP *qp, int p, double s, long *iterations, long 
         int q = qp->q, leaving = -1;
         double t1 = INFINITY, t2 = INFINITY;
         for (int j = 0; j < q; ++j)
-            if (qp->active[j] >= 6 && qp->r[j] > 1e-14) {
+            if (qp->active[j] >= 6 && qp->r[j] > FORCE_QP_RATIO_TOL) {
                 double ratio = qp->u[j] / qp->r[j];
                 if (ratio < t1) {
                     t1 = ratio;
@@ -413,56 +395,6 @@ static int qp_run(ForceQP *qp, const int64_t *warm, Py_ssize_t warm_count, long 
 
 /* ------------------------------------------------------------------ Python entry */
 
-/* a C-contiguous buffer of item kind 'd' (float64) or 'q' (int64), ndim 1 or 2;
- * rows < 0: any leading dimension; 0 with a ValueError naming it otherwise */
-static int qp_buffer(PyObject *object, const char *name, char kind, int ndim, Py_ssize_t rows,
-                     Py_ssize_t columns, int writable, Py_buffer *view, Py_ssize_t *rows_out)
-{
-    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
-    if (PyObject_GetBuffer(object, view, flags) != 0) {
-        PyErr_Clear();
-        PyErr_Format(PyExc_ValueError, "%s: expected a C-contiguous%s array", name,
-                     writable ? " writable" : "");
-        return 0;
-    }
-    const char *format = view->format ? view->format : "B";
-    if (*format == '<' || *format == '=' || *format == '@') ++format;
-    int format_ok = kind == 'd' ? strcmp(format, "d") == 0
-                                : (strcmp(format, "q") == 0 || strcmp(format, "l") == 0);
-    if (!format_ok || view->itemsize != 8) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %s values", name,
-                     kind == 'd' ? "float64" : "int64");
-        PyBuffer_Release(view);
-        return 0;
-    }
-    if (view->ndim != ndim || view->shape == NULL || (rows >= 0 && view->shape[0] != rows)
-        || (ndim == 2 && view->shape[1] != columns)) {
-        PyErr_Format(PyExc_ValueError, "%s: wrong shape", name);
-        PyBuffer_Release(view);
-        return 0;
-    }
-    Py_ssize_t count = view->shape[0];
-    if (count > FORCE_QP_MAX_ROWS
-        || view->len != count * (ndim == 2 ? columns : 1) * 8) {
-        PyErr_Format(PyExc_ValueError, "%s: too many rows or a size that does not match "
-                     "its shape", name);
-        PyBuffer_Release(view);
-        return 0;
-    }
-    if (rows_out) *rows_out = count;
-    return 1;
-}
-
-static int qp_finite(const double *values, Py_ssize_t count, const char *name)
-{
-    for (Py_ssize_t i = 0; i < count; ++i)
-        if (!isfinite(values[i])) {
-            PyErr_Format(PyExc_ValueError, "%s: contains NaN or inf", name);
-            return 0;
-        }
-    return 1;
-}
-
 const char force_qp_doc[] =
 "force_qp(arms, faces, wrench, offsets, scale, active, active_count, forces,\n"
 "         max_iterations) -> (status, iterations)\n\n"
@@ -498,37 +430,44 @@ PyObject *force_qp(PyObject *self, PyObject *args)
         PyErr_SetString(PyExc_ValueError, "max_iterations: must be in 1..10^7");
         return NULL;
     }
-    if (!qp_buffer(objects[0], "arms", 'd', 2, -1, 3, 0, &views[0], &k)) return NULL;
+    if (!array_view(objects[0], "arms", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
+                    &views[0], &k, NULL)) return NULL;
     got = 1;
     if (k < 1 || k > FORCE_QP_MAX_POINTS) {
         PyErr_SetString(PyExc_ValueError, "arms: need 1..256 points");
         goto release;
     }
-    if (!qp_buffer(objects[1], "faces", 'd', 2, -1, 3, 0, &views[1], &rows)) goto release;
+    if (!array_view(objects[1], "faces", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
+                    &views[1], &rows, NULL)) goto release;
     got = 2;
     if (rows < 3 * k || rows % k != 0) {
         PyErr_SetString(PyExc_ValueError, "faces: need k m rows, m >= 3");
         goto release;
     }
-    if (!qp_buffer(objects[2], "wrench", 'd', 1, 6, 0, 0, &views[2], NULL)) goto release;
+    if (!array_view(objects[2], "wrench", ARRAY_FLOAT64, 1, 6, 0, ARRAY_LIMITED,
+                    &views[2], NULL, NULL)) goto release;
     got = 3;
-    if (!qp_buffer(objects[3], "offsets", 'd', 2, k, 3, 0, &views[3], NULL)) goto release;
+    if (!array_view(objects[3], "offsets", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
+                    &views[3], NULL, NULL)) goto release;
     got = 4;
-    if (!qp_buffer(objects[4], "active", 'q', 1, 3 * k, 0, 1, &views[4], &capacity))
+    if (!array_view(objects[4], "active", ARRAY_INT64, 1, 3 * k, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[4], &capacity, NULL))
         goto release;
     got = 5;
-    if (!qp_buffer(objects[5], "active_count", 'q', 1, 1, 0, 1, &views[5], NULL))
+    if (!array_view(objects[5], "active_count", ARRAY_INT64, 1, 1, 0,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[5], NULL, NULL))
         goto release;
     got = 6;
-    if (!qp_buffer(objects[6], "forces", 'd', 2, k, 3, 1, &views[6], NULL)) goto release;
+    if (!array_view(objects[6], "forces", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[6], NULL, NULL)) goto release;
     got = 7;
     {
         const double *arms = views[0].buf, *faces = views[1].buf;
         const double *wrench = views[2].buf, *offsets = views[3].buf;
         int64_t *active = views[4].buf, *active_count = views[5].buf;
         double *forces = views[6].buf;
-        if (!qp_finite(arms, 3 * k, "arms") || !qp_finite(faces, 3 * rows, "faces")
-            || !qp_finite(wrench, 6, "wrench") || !qp_finite(offsets, 3 * k, "offsets"))
+        if (!array_finite(arms, 3 * k, "arms") || !array_finite(faces, 3 * rows, "faces")
+            || !array_finite(wrench, 6, "wrench") || !array_finite(offsets, 3 * k, "offsets"))
             goto release;
         Py_ssize_t warm_count = active_count[0];
         if (warm_count < 0 || warm_count > capacity) {
@@ -613,9 +552,10 @@ PyObject *force_qp(PyObject *self, PyObject *args)
         memset(qp.is_active, 0, (size_t)rows);
         long iterations = 0;
         int status;
-        Py_BEGIN_ALLOW_THREADS
+        /* a step's work: the q^2 of the Gram factor (q <= n) and a scan of the faces */
+        PyThreadState *released = gil_release((double)n * n + 3.0 * (double)rows);
         status = qp_run(&qp, active, warm_count, max_iterations, &iterations);
-        Py_END_ALLOW_THREADS
+        gil_take(released);
         if (status == FORCE_QP_OPTIMAL) {
             for (int i = 0; i < n; ++i) forces[i] = qp.x[i] * scale;
             Py_ssize_t count = 0;
@@ -652,29 +592,34 @@ PyObject *force_check(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t k = 0, rows = 0;
     PyObject *result = NULL;
-    if (!qp_buffer(objects[0], "arms", 'd', 2, -1, 3, 0, &views[0], &k)) return NULL;
+    if (!array_view(objects[0], "arms", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
+                    &views[0], &k, NULL)) return NULL;
     got = 1;
     if (k < 1 || k > FORCE_QP_MAX_POINTS) {
         PyErr_SetString(PyExc_ValueError, "arms: need 1..256 points");
         goto release;
     }
-    if (!qp_buffer(objects[1], "faces", 'd', 2, -1, 3, 0, &views[1], &rows)) goto release;
+    if (!array_view(objects[1], "faces", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
+                    &views[1], &rows, NULL)) goto release;
     got = 2;
     if (rows < 3 * k || rows % k != 0) {
         PyErr_SetString(PyExc_ValueError, "faces: need k m rows, m >= 3");
         goto release;
     }
-    if (!qp_buffer(objects[2], "wrench", 'd', 1, 6, 0, 0, &views[2], NULL)) goto release;
+    if (!array_view(objects[2], "wrench", ARRAY_FLOAT64, 1, 6, 0, ARRAY_LIMITED,
+                    &views[2], NULL, NULL)) goto release;
     got = 3;
-    if (!qp_buffer(objects[3], "offsets", 'd', 2, k, 3, 0, &views[3], NULL)) goto release;
+    if (!array_view(objects[3], "offsets", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
+                    &views[3], NULL, NULL)) goto release;
     got = 4;
-    if (!qp_buffer(objects[4], "forces", 'd', 2, k, 3, 0, &views[4], NULL)) goto release;
+    if (!array_view(objects[4], "forces", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
+                    &views[4], NULL, NULL)) goto release;
     got = 5;
     {
         const double *arms = views[0].buf, *faces = views[1].buf, *wrench = views[2].buf;
         const double *offsets = views[3].buf, *forces = views[4].buf;
-        if (!qp_finite(arms, 3 * k, "arms") || !qp_finite(faces, 3 * rows, "faces")
-            || !qp_finite(wrench, 6, "wrench") || !qp_finite(offsets, 3 * k, "offsets"))
+        if (!array_finite(arms, 3 * k, "arms") || !array_finite(faces, 3 * rows, "faces")
+            || !array_finite(wrench, 6, "wrench") || !array_finite(offsets, 3 * k, "offsets"))
             goto release;
         Py_ssize_t m = rows / k;
         double produced[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
@@ -726,18 +671,20 @@ PyObject *force_faces(PyObject *self, PyObject *args)
     Py_ssize_t rows = 0;
     PyObject *result = NULL;
     int got = 0;
-    if (!qp_buffer(objects[0], "generators", 'd', 2, -1, 3, 0, &views[0], &rows)) return NULL;
+    if (!array_view(objects[0], "generators", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
+                    &views[0], &rows, NULL)) return NULL;
     got = 1;
     if (m < 3 || rows < m || rows % m != 0) {
         PyErr_SetString(PyExc_ValueError, "m: need m >= 3 dividing len(generators)");
         goto release;
     }
-    if (!qp_buffer(objects[1], "faces", 'd', 2, rows, 3, 1, &views[1], NULL)) goto release;
+    if (!array_view(objects[1], "faces", ARRAY_FLOAT64, 2, rows, 3, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[1], NULL, NULL)) goto release;
     got = 2;
     {
         const double *g = views[0].buf;
         double *faces = views[1].buf;
-        if (!qp_finite(g, 3 * rows, "generators")) goto release;
+        if (!array_finite(g, 3 * rows, "generators")) goto release;
         for (Py_ssize_t row = 0; row < rows; ++row) {
             Py_ssize_t next = (row + 1) % m == 0 ? row + 1 - m : row + 1;
             const double *a = g + 3 * row, *b = g + 3 * next;
@@ -782,30 +729,35 @@ PyObject *cone_faces(PyObject *self, PyObject *args)
     PyObject *result = NULL;
     int got = 0;
     double *angles = NULL;
-    if (m < 3 || m > FORCE_QP_MAX_ROWS) {
+    if (m < 3 || m > ARRAY_MAX_ROWS) {
         PyErr_SetString(PyExc_ValueError, "m: need 3 <= m <= 10^6");
         return NULL;
     }
-    if (!qp_buffer(objects[0], "normals", 'd', 2, -1, 3, 0, &views[0], &k)) return NULL;
+    if (!array_view(objects[0], "normals", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
+                    &views[0], &k, NULL)) return NULL;
     got = 1;
-    if (k < 1 || k * m > FORCE_QP_MAX_ROWS) {
+    if (k < 1 || k * m > ARRAY_MAX_ROWS) {
         PyErr_SetString(PyExc_ValueError, "normals: need 1 <= k and k m <= 10^6");
         goto release;
     }
-    if (!qp_buffer(objects[1], "tangents", 'd', 2, k, 3, 0, &views[1], NULL)) goto release;
+    if (!array_view(objects[1], "tangents", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
+                    &views[1], NULL, NULL)) goto release;
     got = 2;
-    if (!qp_buffer(objects[2], "bitangents", 'd', 2, k, 3, 0, &views[2], NULL)) goto release;
+    if (!array_view(objects[2], "bitangents", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
+                    &views[2], NULL, NULL)) goto release;
     got = 3;
-    if (!qp_buffer(objects[3], "friction", 'd', 1, k, 0, 0, &views[3], NULL)) goto release;
+    if (!array_view(objects[3], "friction", ARRAY_FLOAT64, 1, k, 0, ARRAY_LIMITED,
+                    &views[3], NULL, NULL)) goto release;
     got = 4;
-    if (!qp_buffer(objects[4], "faces", 'd', 2, k * m, 3, 1, &views[4], NULL)) goto release;
+    if (!array_view(objects[4], "faces", ARRAY_FLOAT64, 2, k * m, 3, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[4], NULL, NULL)) goto release;
     got = 5;
     {
         const double *n = views[0].buf, *t1 = views[1].buf, *t2 = views[2].buf;
         const double *mu = views[3].buf;
         double *faces = views[4].buf;
-        if (!qp_finite(n, 3 * k, "normals") || !qp_finite(t1, 3 * k, "tangents")
-            || !qp_finite(t2, 3 * k, "bitangents") || !qp_finite(mu, k, "friction"))
+        if (!array_finite(n, 3 * k, "normals") || !array_finite(t1, 3 * k, "tangents")
+            || !array_finite(t2, 3 * k, "bitangents") || !array_finite(mu, k, "friction"))
             goto release;
         for (Py_ssize_t i = 0; i < k; ++i)
             if (!(mu[i] > 0.0)) {
@@ -817,9 +769,9 @@ PyObject *cone_faces(PyObject *self, PyObject *args)
             PyErr_NoMemory();
             goto release;
         }
-        const double pi = 3.14159265358979323846;
+        const double pi = M_PI_VALUE;
         for (Py_ssize_t j = 0; j < m; ++j) {
-            double phi = pi / 4 + 2 * pi * (double)j / (double)m + pi / (double)m;
+            double phi = GENERATOR_PHASE + 2 * pi * (double)j / (double)m + pi / (double)m;
             angles[2 * j] = cos(phi);
             angles[2 * j + 1] = sin(phi);
         }
