@@ -47,7 +47,7 @@ int oob(int i) { int *a = malloc(4 * sizeof(int)); int v; a[0] = 1; v = a[i]; fr
 """
 #: the C module's tests (those present are run): hostile inputs, twins, the fast path
 TEST_FILES = ("test_kernel.py", "test_ipr_kernel.py", "test_fast_path.py", "test_tracing.py",
-              "test_direct.py", "test_trace_reference.py")
+              "test_direct.py", "test_trace_reference.py", "test_force_qp.py")
 PLUGIN = """
 import os
 def pytest_sessionstart(session):

@@ -1,6 +1,7 @@
 """The one way into the C kernel (the ``_kernel`` extension; its files by job are listed
 in ``_kernel.h``): boundary tracing, distances, a stance's set-up, IPR's LP (9) and
-bookkeeping, the force-margin LP.
+bookkeeping, the force-margin LP, the contact forces' QP (``ForceQP``: its solve and its
+re-check) and the pyramids' faces.
 
 Every C entry point the package uses has its wrapper here, and no other package module
 imports ``_kernel``. The C functions check every shape, dtype and value again, but this is
