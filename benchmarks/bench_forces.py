@@ -14,7 +14,8 @@ CoMs: ``random_coms``; contact_forces and hpp's DLP are timed on the CoMs that p
 
 Per stance, GC paused in the timed regions, each call timed alone (perf_counter), medians:
 - contact_forces cold: the first call on a freshly built pp model (model build untimed:
-  the call includes the pp verdict, the QP objects' set-up and the solve);
+  the call includes the pp verdict, the QP objects' set-up and the solve), the median
+  over COLD_MODELS = 5 new models per stance;
 - contact_forces warm: the following calls, each on the next CoM (the C QP warm-started
   from the previous CoM's active faces); "repeat": the same CoM again; "path":
   20 CoMs 1 mm apart on a line from a balanced one (a controller's sequence);
@@ -47,6 +48,7 @@ from robust_equilibrium_ros.examples import biped_stance, random_coms, random_st
 SEED = 190019
 GENERATORS = (8, 64)
 BATCHES = (1, 100, 10_000)
+COLD_MODELS = 5
 
 
 def kinds(stances: int):
@@ -70,8 +72,15 @@ def measure_stance(stance, m: int, coms_count: int, rng, hpp_ok: bool, big_batch
     inside = coms[model.check(coms).equilibrium][:coms_count]
     row = {"balanced_coms": int(inside.shape[0])}
     if inside.shape[0]:
+        # cold: the first call on each of COLD_MODELS new models (built untimed), median
+        # (one sample per stance was at the mercy of the shared machine's preemptions)
+        cold = []
+        for _ in range(COLD_MODELS):
+            new = build_model(stance, "pp", m)
+            cold.append(timed(lambda: new.contact_forces(inside[0]))[0])
+        row["forces_cold"] = median(cold)
         fresh = build_model(stance, "pp", m)
-        row["forces_cold"], _ = timed(lambda: fresh.contact_forces(inside[0]))
+        fresh.contact_forces(inside[0])
         warm = [timed(lambda c=c: fresh.contact_forces(c))[0] for c in inside[1:]]
         row["forces_warm"] = median(warm)
         row["forces_repeat"] = median([timed(lambda: fresh.contact_forces(inside[-1]))[0]
@@ -205,8 +214,8 @@ def report(summaries, info, hpp_message, args) -> str:
               "active faces; 'repeat' = the same CoM again (its own active faces: no "
               "step); '1 mm path' = 20 CoMs 1 mm apart on a line from a balanced one (a "
               "controller's sequence; median of the calls after the first); 'cold' = the "
-              "first call on a new model (the faces' set-up, pp's first verdict, a QP "
-              "from the equalities alone). QP paths: how all calls were answered, summed "
+              "first call on a new model, median over 5 new models per stance (the faces' "
+              "set-up, pp's first verdict, a QP from the equalities alone). QP paths: how all calls were answered, summed "
               "over stances (forces.ContactForceQP: the C QP, or its fallbacks proxqp "
               "and HiGHS)."]
     return "\n".join(lines)
