@@ -215,9 +215,9 @@ def report(summaries, info, hpp_message, args) -> str:
               "step); '1 mm path' = 20 CoMs 1 mm apart on a line from a balanced one (a "
               "controller's sequence; median of the calls after the first); 'cold' = the "
               "first call on a new model, median over 5 new models per stance (the faces' "
-              "set-up, pp's first verdict, a QP from the equalities alone). QP paths: how all calls were answered, summed "
-              "over stances (forces.ContactForceQP: the C QP, or its fallbacks proxqp "
-              "and HiGHS)."]
+              "set-up, pp's first verdict, a QP from the equalities alone). QP paths: how "
+              "all calls were answered, summed over stances (forces.ContactForceQP: the C "
+              "QP, or its fallbacks proxqp and HiGHS)."]
     return "\n".join(lines)
 
 
