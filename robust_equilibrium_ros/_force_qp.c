@@ -552,8 +552,9 @@ PyObject *force_qp(PyObject *self, PyObject *args)
         memset(qp.is_active, 0, (size_t)rows);
         long iterations = 0;
         int status;
-        /* a step's work: the q^2 of the Gram factor (q <= n) and a scan of the faces */
-        PyThreadState *released = gil_release((double)n * n + 3.0 * (double)rows);
+        /* a solve is about n steps, each the q^2 of the Gram factor (q <= n) and a scan of
+         * the faces */
+        PyThreadState *released = gil_release((double)n * ((double)n * n + 3.0 * rows));
         status = qp_run(&qp, active, warm_count, max_iterations, &iterations);
         gil_take(released);
         if (status == FORCE_QP_OPTIMAL) {
