@@ -89,4 +89,22 @@
 /* relative to 1 + |lowest|: a cached vertex must beat the current one by this */
 #define MARGIN_START_TIE 1e-12
 
+/* ------------------------------------------------- the force QP (_force_qp.c) */
+/* [N] a face row counts as violated below this slack (a tenth of forces.py's -1e-9 N
+ * acceptance), and never below FORCE_QP_VIOLATION_FLOOR in units of the weight */
+#define FORCE_QP_VIOLATION_N 1e-10
+#define FORCE_QP_VIOLATION_FLOOR 1e-15
+/* relative to its norm: a row whose part outside the active rows' span is this small is
+ * linearly dependent on them */
+#define FORCE_QP_DEPENDENT 1e-10
+/* in units of the weight: a dependent equality is consistent when its residual is this
+ * small */
+#define FORCE_QP_EQUALITY 1e-12
+/* relative to its row: a direction z this short is refined once before it is used */
+#define FORCE_QP_REFINE_BELOW 1e-3
+/* a warm row enters when its Cholesky pivot^2 exceeds this fraction of |row|^2 */
+#define FORCE_QP_WARM_PIVOT 1e-12
+/* the multipliers' ratio test: a coefficient r_j above this can leave */
+#define FORCE_QP_RATIO_TOL 1e-14
+
 #endif

@@ -16,8 +16,9 @@ Three problems, one object per model (:class:`ForceDistribution`):
 - the verdict LP, LP (5) with the robust shift and any acceleration (when the model's own
   test cannot answer: a non-zero acceleration on ip/ipr/qf, an emax other than the
   model's, or qf's hull test, which is about the true cones);
-- the minimum-norm QP (:class:`ContactForceQP`, proxsuite), only for CoMs that the exact
-  verdict says are balanced, each answer re-checked and polished to exactness;
+- the minimum-norm QP (:class:`ContactForceQP`: a C active-set solver, proxsuite and
+  HiGHS behind it), only for CoMs that the exact verdict says are balanced, each answer
+  re-checked (the fallbacks' answers polished to exactness first);
 - the force-margin LP (:class:`ForceMarginLP`, HiGHS), the largest emax still balanced.
 
 The Newton-Euler wrench is wrench.newton_euler_wrench, the one the dynamic checks of the
@@ -25,12 +26,15 @@ methods use (:func:`target_wrench` adds a static shortcut).
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import highspy
 import numpy as np
 import proxsuite
 
+from . import kernel
 from .contacts import ContactSet, as_float_array
 from .errors import EquilibriumError
 from .kernel import MarginStatus, margin_simplex
@@ -83,9 +87,19 @@ def face_normals(force_generators: np.ndarray) -> np.ndarray:
     g_j x g_{j+1} (its component along n is mu'^2 sin(2 pi / m) > 0): f is in cone(G_i)
     iff a_ij . f >= 0 for every j (m >= 3, so each generator is an extreme ray).
     """
-    following = np.roll(force_generators, -1, axis=1)
-    normals = cross(force_generators, following)
-    return normals / np.linalg.norm(normals, axis=2, keepdims=True)
+    return kernel.face_normals(force_generators)      # one C loop (a numpy twin: tests)
+
+
+def wrench_matrix(arms: np.ndarray) -> np.ndarray:
+    """A of eq. (2): the (6, 3k) map from the forces (f_1, ..., f_k) [N] to their wrench
+    (sum f_i, sum a_i x f_i) [N, N m], a_i = p_i - o the (k, 3) moment arms [m]."""
+    k = arms.shape[0]
+    A = np.zeros((6, 3 * k))
+    for i in range(k):
+        A[:3, 3 * i:3 * i + 3] = np.eye(3)
+        px, py, pz = arms[i]
+        A[3:, 3 * i:3 * i + 3] = [[0, -pz, py], [pz, 0, -px], [-py, px, 0]]
+    return A
 
 
 @dataclass(frozen=True)
@@ -104,12 +118,18 @@ class ForceCheck:
 
     @property
     def passes(self) -> bool:
-        return (self.force_residual <= FORCE_RESIDUAL and self.moment_residual <= MOMENT_RESIDUAL
-                and self.cone_slack >= CONE_SLACK)
+        return _within_bounds(self.force_residual, self.moment_residual, self.cone_slack)
+
+
+def _within_bounds(force_residual: float, moment_residual: float, cone_slack: float) -> bool:
+    """The acceptance bounds (False on NaN)."""
+    return (force_residual <= FORCE_RESIDUAL and moment_residual <= MOMENT_RESIDUAL
+            and cone_slack >= CONE_SLACK)
 
 
 class ContactForceQP:
-    """The minimum-norm contact forces of one stance, one persistent proxsuite QP.
+    """The minimum-norm contact forces of one stance: a C active-set QP, proxqp and HiGHS
+    behind it.
 
     The problem (for a CoM c, acceleration a, bound emax, l_i = emax l_i^1):
 
@@ -125,80 +145,96 @@ class ContactForceQP:
                                  a_ij . f_i >= a_ij . l_i            (k m rows)
 
     with a_ij the inward unit face normals of cone(G_i) (:func:`face_normals`). Both have
-    the same feasible forces, but the face form is strictly convex in 3k unknowns (the span
-    form's Hessian G^T G is singular for m > 3 and has k m unknowns: 1024 for 16 points x
-    64 generators), so its optimum is unique. Scaling: unknowns x = f / W, rows divided by
-    W, so the tolerances are relative to the weight W = m |g|.
+    the same feasible forces, but the face form is the smaller QP and strictly convex:
+    3k unknowns and k m rows, where the span form has k m unknowns (1024 for 16 points x
+    64 generators) and a singular Hessian G^T G for m > 3; so its optimum is unique.
+    Scaling: unknowns x = f / W, rows divided by W, so the tolerances are relative to the
+    weight W = m |g|.
 
-    How a call is answered, cheapest first:
+    How a call is answered:
 
-    1. the previous call's active set (warm start across calls): the minimum-norm x with
-       A x = b and the active rows as equalities (lstsq), accepted when it satisfies the
-       KKT conditions exactly (every row feasible, every active row's multiplier >= 0):
-       then it is the optimum, no solver call;
-    2. proxqp (dense, one object per model, warm-started from the previous result) on
-       all rows, then polished: the exact minimum-norm x of its active set, accepted when
-       it passes :class:`ForceCheck` with an objective no worse than proxqp's (to
-       OBJECTIVE_SLACK) or passes the KKT test;
+    1. the C solver (kernel.ForceQP, _force_qp.c: Goldfarb-Idnani's dual active-set
+       method), warm-started from the previous call's active faces on this stance;
+       accepted when its forces pass :class:`ForceCheck`;
+    2. when it fails (gives up, says infeasible while the verdict says balanced, or its
+       forces fail the check): proxqp (dense, one object per model, warm-started from
+       its previous result) on all rows, then polished: the exact minimum-norm x of its
+       active set, accepted when it passes :class:`ForceCheck` with an objective no worse
+       than proxqp's (to OBJECTIVE_SLACK) or passes the KKT test;
     3. HiGHS's QP solver (active set) on all rows, polished the same way.
 
     Every answer passes :class:`ForceCheck` before it is returned; None when none does.
     """
 
-    def __init__(self, stance: ContactSet, force_generators: np.ndarray, origin: np.ndarray):
-        k, m, _ = force_generators.shape
+    def __init__(self, stance: ContactSet, faces: np.ndarray, origin: np.ndarray,
+                 force_generators: Callable[[], np.ndarray]):
+        """faces: (k, m, 3) the inward unit face normals of the pyramids
+        (:func:`face_normals`); force_generators: their (k, m, 3) generators, asked for
+        only by the fallbacks' KKT test."""
+        k, m, _ = faces.shape
         self.stance = stance
         self.origin = origin
         self._weight = stance.mass * stance.gravity
         self._arms = stance.points - origin
-        self._faces = face_normals(force_generators)                  # (k, m, 3)
-        self._generators = force_generators
+        self._faces = faces
+        self._force_generators = force_generators
         self._m = m
-        self._offsets_scaled = np.zeros((k, 3))                        # l_i / W, per solve
-        A = np.zeros((6, 3 * k))
-        for i in range(k):
-            A[:3, 3 * i:3 * i + 3] = np.eye(3)
-            px, py, pz = self._arms[i]
-            A[3:, 3 * i:3 * i + 3] = [[0, -pz, py], [pz, 0, -px], [-py, px, 0]]
-        self._A = A
-        C = np.zeros((k * m, 3 * k))
-        for i in range(k):
-            C[i * m:(i + 1) * m, 3 * i:3 * i + 3] = self._faces[i]
-        self._C = C
         self._n, self._rows = 3 * k, k * m
-        self._active = np.zeros(0, dtype=np.intp)     # the previous optimum's active rows
+        self._solver = kernel.ForceQP(self._arms, self._faces)
+        self._wrench_rows: np.ndarray | None = None          # the fallbacks' A and C
+        self._offsets_scaled = np.zeros((k, 3))                        # l_i / W, per solve
+        self._face_matrix: np.ndarray | None = None
         self._qp = None
-        self.warm_hits = 0
+        self.c_solves = 0          # answered by the C solver
+        self.c_failures = 0        # the C solver failed or its answer failed the check
         self.proxqp_solves = 0
-        self.fallbacks = 0
+        self.fallbacks = 0         # HiGHS's QP
+
+    @property
+    def _A(self) -> np.ndarray:
+        """A of eq. (2), (6, 3k) (the fallbacks')."""
+        if self._wrench_rows is None:
+            self._wrench_rows = wrench_matrix(self._arms)
+        return self._wrench_rows
+
+    @property
+    def _C(self) -> np.ndarray:
+        """The face rows as a dense (k m, 3k) block-diagonal matrix (the fallbacks')."""
+        if self._face_matrix is None:
+            k, m = self._n // 3, self._m
+            C = np.zeros((k * m, 3 * k))
+            for i in range(k):
+                C[i * m:(i + 1) * m, 3 * i:3 * i + 3] = self._faces[i]
+            self._face_matrix = C
+        return self._face_matrix
 
     def solve(self, wrench: np.ndarray, offsets: np.ndarray) -> np.ndarray | None:
         """The minimum-norm forces (k, 3) [N] for the target wrench (6,) [N, N m] and
         the apex shifts (k, 3) [N], or None when no solver gives forces that pass
         :class:`ForceCheck` (the problem is then infeasible or nearly so)."""
+        status, forces = self._solver.solve(wrench, offsets, self._weight)
+        if status == kernel.ForceQPStatus.OPTIMAL and _within_bounds(
+                *self._solver.check(wrench, offsets, forces)):
+            self.c_solves += 1
+            return forces
+        self.c_failures += 1
         b = wrench / self._weight
         lower = np.einsum("ijc,ic->ij", self._faces, offsets).reshape(-1) / self._weight
         self._offsets_scaled = offsets / self._weight
-        x = self._kkt_point(b, lower, self._active)
-        if x is not None:
-            self.warm_hits += 1
-            return self._accept(x, lower)
         x = self._solve_proxqp(b, lower)
         if x is not None:
             polished = self._polish(x, b, lower, wrench, offsets)
             if polished is not None:
-                return self._accept(polished, lower)
+                return self._accept(polished)
         self.fallbacks += 1
         x = self._solve_highs(b, lower)
         if x is not None:
             polished = self._polish(x, b, lower, wrench, offsets, objective=None)
             if polished is not None:
-                return self._accept(polished, lower)
-        self._active = np.zeros(0, dtype=np.intp)
+                return self._accept(polished)
         return None
 
-    def _accept(self, x: np.ndarray, lower: np.ndarray) -> np.ndarray:
-        self._active = np.flatnonzero(self._C @ x - lower < 1e-12)
+    def _accept(self, x: np.ndarray) -> np.ndarray:
         return x.reshape(-1, 3) * self._weight
 
     # ------------------------------------------------------------------ the solvers
@@ -262,11 +298,10 @@ class ContactForceQP:
     # ------------------------------------------------------------- exactness, checked
 
     def check(self, forces: np.ndarray, wrench: np.ndarray, offsets: np.ndarray) -> ForceCheck:
-        """The residuals and cone slack of forces (k, 3) [N], in physical units."""
-        produced = np.concatenate([forces.sum(axis=0), cross(self._arms, forces).sum(axis=0)])
-        error = np.abs(produced - wrench)
-        slack = np.einsum("ijc,ic->ij", self._faces, forces - offsets)
-        return ForceCheck(float(error[:3].max()), float(error[3:].max()), float(slack.min()))
+        """The residuals and cone slack of forces (k, 3) [N], in physical units, from
+        the forces and the problem's data alone (kernel.ForceQP.check, in C; its numpy
+        twin is in the tests)."""
+        return ForceCheck(*self._solver.check(wrench, offsets, forces))
 
     def _passes(self, x, b, lower) -> bool:
         """ForceCheck's bounds on a scaled x (cheaper than building the forces)."""
@@ -309,7 +344,8 @@ class ContactForceQP:
             return None
         if apex_points.size:
             reactions = nu[faces_end:].reshape(-1, 3)
-            if np.einsum("ijc,ic->ij", self._generators[apex_points], reactions).min() < -1e-9:
+            generators = self._force_generators()[apex_points]
+            if np.einsum("ijc,ic->ij", generators, reactions).min() < -1e-9:
                 return None
         return x
 
@@ -393,6 +429,8 @@ class WrenchLP:
         self._cache_bases = np.zeros((MARGIN_BASIS_CACHE, 5), dtype=np.int64)
         self._cache_inverses = np.zeros((MARGIN_BASIS_CACHE, 36))
         self._cache_count = np.zeros(1, dtype=np.int64)
+        # one CoM's margin (1,) and status (1,), for _kernel_margin
+        self._one = (np.empty(1), np.empty(1, dtype=np.int64))
         self.solves = 0
         self.kernel_pivots = 0
         self.kernel_gave_up = 0
@@ -416,6 +454,8 @@ class WrenchLP:
         pivot at all) once a first HiGHS solve has given an optimal basis; HiGHS answers
         the CoMs the kernel gives up on."""
         n = wrenches.shape[0]
+        if n == 1 and self._basis is not None:
+            return np.array([self.margin_of_one(wrenches[0])])
         out = np.empty(n)
         start = 0
         while self._basis is None and start < n:
@@ -448,6 +488,43 @@ class WrenchLP:
                 values[index] = self.margin(wrenches[start + index])
         out[start:] = values
         return out
+
+    def _kernel_margin(self, scaled: np.ndarray) -> float | None:
+        """The kernel's margin [N] of one wrench / W, (1, 6), on arrays kept for it (a
+        single CoM's allocations and reordering cost more than its pivots); None when
+        it gives up (HiGHS answers then)."""
+        margin, status = self._one
+        self.kernel_pivots += margin_simplex(
+            self._kernel_rows, self._kernel_shift, scaled, self._basis, self._inverse,
+            margin, status, MAX_MARGIN_PIVOTS, self._cache_bases, self._cache_inverses,
+            self._cache_count)
+        self.solves += 1
+        code = int(status[0])
+        if code == MarginStatus.OPTIMAL:
+            return float(margin[0]) * self._weight
+        if code == MarginStatus.UNBOUNDED_BELOW:
+            return float("-inf")
+        self.kernel_gave_up += 1
+        return None
+
+    def margin_of_one(self, wrench: np.ndarray) -> float:
+        """:meth:`margins` of one wrench (6,) once the kernel has a basis."""
+        value = self._kernel_margin((wrench / self._weight)[None])
+        return self.margin(wrench) if value is None else value
+
+    def static_margin(self, com_x: float, com_y: float, origin_xy) -> float | None:
+        """:meth:`margins` of one static CoM [m], or None before a first HiGHS solve has
+        given the kernel a basis. The wrench and its scaling are :func:`target_wrench`'s
+        (the same float operations), without its arrays."""
+        if self._basis is None:
+            return None
+        weight = self._weight
+        moment_x, moment_y = weight * (com_y - origin_xy[1]), -weight * (com_x - origin_xy[0])
+        value = self._kernel_margin(np.array([[0.0, 0.0, weight / weight, moment_x / weight,
+                                               moment_y / weight, 0.0]]))
+        if value is None:
+            value = self.margin(np.array([0.0, 0.0, weight, moment_x, moment_y, 0.0]))
+        return value
 
     def _take_basis(self) -> None:
         """The kernel's warm start from HiGHS's optimum: its basis when that is e and
@@ -539,18 +616,39 @@ def _serpentine_order(points: np.ndarray) -> np.ndarray:
 class ForceDistribution:
     """The force problems of one model: its stance, its linearized cones, its origin."""
 
-    def __init__(self, stance: ContactSet, force_generators: np.ndarray):
+    def __init__(self, stance: ContactSet, generators: int, friction: np.ndarray,
+                 force_generators: Callable[[], np.ndarray]):
+        """The pyramids: m = ``generators`` faces per point with coefficients ``friction``
+        (k,) mu' (kernel.cone_faces); ``force_generators`` gives their (k, m, 3)
+        generators (cones.cone_generators) when an LP or a fallback first needs them."""
         self.stance = stance
         self.origin = moment_origin(stance.points)
-        self.force_generators = force_generators
-        self.unit_shift = robust_shift_per_newton(stance)
+        self.faces = kernel.cone_faces(stance, friction, generators)
+        self._make_generators = force_generators
+        self._generators: np.ndarray | None = None
+        self._weight = stance.mass * stance.gravity
+        self._origin_xy = (float(self.origin[0]), float(self.origin[1]))
+        self._offsets, self._offsets_emax = np.zeros((stance.points.shape[0], 3)), 0.0
         self._qp: ContactForceQP | None = None
         self._lp: WrenchLP | None = None
+
+    @cached_property
+    def unit_shift(self) -> np.ndarray:
+        """l_i / emax, (k, 3) (:func:`robust_shift_per_newton`; emax = 0 needs none)."""
+        return robust_shift_per_newton(self.stance)
+
+    @property
+    def force_generators(self) -> np.ndarray:
+        """(k, m, 3) the pyramids' unit generators."""
+        if self._generators is None:
+            self._generators = self._make_generators()
+        return self._generators
 
     @property
     def qp(self) -> ContactForceQP:
         if self._qp is None:
-            self._qp = ContactForceQP(self.stance, self.force_generators, self.origin)
+            self._qp = ContactForceQP(self.stance, self.faces, self.origin,
+                                      lambda: self.force_generators)
         return self._qp
 
     @property
@@ -562,13 +660,31 @@ class ForceDistribution:
     def wrenches(self, coms: np.ndarray, accelerations: np.ndarray | None) -> np.ndarray:
         return target_wrench(self.stance, self.origin, coms, accelerations)
 
+    def static_margin(self, xy: np.ndarray) -> np.ndarray:
+        """WrenchLP.margins of one static CoM, xy (1, 2) [m] (its single-call path)."""
+        value = self.lp.static_margin(float(xy[0, 0]), float(xy[0, 1]), self._origin_xy)
+        if value is None:
+            return self.lp.margins(self.wrenches(xy, None))
+        return np.array([value])
+
+    def _static_wrench(self, com: np.ndarray) -> np.ndarray:
+        """:func:`target_wrench` of one static CoM (3,), the same operations on floats
+        (a single CoM's arrays cost more than its arithmetic)."""
+        weight, origin = self._weight, self._origin_xy
+        return np.array([0.0, 0.0, weight, weight * (float(com[1]) - origin[1]),
+                         -weight * (float(com[0]) - origin[0]), 0.0])
+
     def forces(self, com: np.ndarray, acceleration: np.ndarray | None,
                emax: float) -> np.ndarray:
         """Minimum-norm forces (k, 3) [N] for a CoM already known to be balanced;
         EquilibriumError when no solver gives forces that pass the checks."""
-        wrench = self.wrenches(com[None], None if acceleration is None
-                               else acceleration[None])[0]
-        offsets = emax * self.unit_shift
+        if acceleration is None:
+            wrench = self._static_wrench(com)
+        else:
+            wrench = self.wrenches(com[None], acceleration[None])[0]
+        if emax != self._offsets_emax:
+            self._offsets, self._offsets_emax = emax * self.unit_shift, emax
+        offsets = self._offsets
         forces = self.qp.solve(wrench, offsets)
         if forces is None:
             forces = self._nearest_reachable(wrench, offsets)
