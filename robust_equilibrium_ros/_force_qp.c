@@ -395,6 +395,48 @@ static int qp_run(ForceQP *qp, const int64_t *warm, Py_ssize_t warm_count, long 
 
 /* ------------------------------------------------------------------ Python entry */
 
+/* The four arrays of the force problem that force_qp and force_check share, objects[0..3]:
+ * arms (k, 3), faces (k m, 3), wrench (6,), offsets (k, 3), viewed and shape-checked in
+ * that order into views[0..3]. *got counts the views taken: the caller releases
+ * views[0 .. *got - 1], on failure too. 1 on success, else 0 with a ValueError naming the
+ * field. */
+static int force_problem_views(PyObject *const objects[], Py_buffer views[], int *got,
+                               Py_ssize_t *k, Py_ssize_t *rows)
+{
+    if (!array_view(objects[0], "arms", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
+                    &views[0], k, NULL)) return 0;
+    *got = 1;
+    if (*k < 1 || *k > FORCE_QP_MAX_POINTS) {
+        PyErr_SetString(PyExc_ValueError, "arms: need 1..256 points");
+        return 0;
+    }
+    if (!array_view(objects[1], "faces", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
+                    &views[1], rows, NULL)) return 0;
+    *got = 2;
+    if (*rows < 3 * *k || *rows % *k != 0) {
+        PyErr_SetString(PyExc_ValueError, "faces: need k m rows, m >= 3");
+        return 0;
+    }
+    if (!array_view(objects[2], "wrench", ARRAY_FLOAT64, 1, 6, 0, ARRAY_LIMITED,
+                    &views[2], NULL, NULL)) return 0;
+    *got = 3;
+    if (!array_view(objects[3], "offsets", ARRAY_FLOAT64, 2, *k, 3, ARRAY_LIMITED,
+                    &views[3], NULL, NULL)) return 0;
+    *got = 4;
+    return 1;
+}
+
+/* 1 when the four arrays of force_problem_views hold only finite values, else 0 with
+ * "<name>: contains NaN or inf". The callers check it after all their views are taken,
+ * so that a wrong shape anywhere is reported ahead of a NaN. */
+static int force_problem_finite(const Py_buffer views[], Py_ssize_t k, Py_ssize_t rows)
+{
+    return array_finite(views[0].buf, 3 * k, "arms")
+           && array_finite(views[1].buf, 3 * rows, "faces")
+           && array_finite(views[2].buf, 6, "wrench")
+           && array_finite(views[3].buf, 3 * k, "offsets");
+}
+
 const char force_qp_doc[] =
 "force_qp(arms, faces, wrench, offsets, scale, active, active_count, forces,\n"
 "         max_iterations) -> (status, iterations)\n\n"
@@ -430,26 +472,7 @@ PyObject *force_qp(PyObject *self, PyObject *args)
         PyErr_SetString(PyExc_ValueError, "max_iterations: must be in 1..10^7");
         return NULL;
     }
-    if (!array_view(objects[0], "arms", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
-                    &views[0], &k, NULL)) return NULL;
-    got = 1;
-    if (k < 1 || k > FORCE_QP_MAX_POINTS) {
-        PyErr_SetString(PyExc_ValueError, "arms: need 1..256 points");
-        goto release;
-    }
-    if (!array_view(objects[1], "faces", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
-                    &views[1], &rows, NULL)) goto release;
-    got = 2;
-    if (rows < 3 * k || rows % k != 0) {
-        PyErr_SetString(PyExc_ValueError, "faces: need k m rows, m >= 3");
-        goto release;
-    }
-    if (!array_view(objects[2], "wrench", ARRAY_FLOAT64, 1, 6, 0, ARRAY_LIMITED,
-                    &views[2], NULL, NULL)) goto release;
-    got = 3;
-    if (!array_view(objects[3], "offsets", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
-                    &views[3], NULL, NULL)) goto release;
-    got = 4;
+    if (!force_problem_views(objects, views, &got, &k, &rows)) goto release;
     if (!array_view(objects[4], "active", ARRAY_INT64, 1, 3 * k, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
                     &views[4], &capacity, NULL))
         goto release;
@@ -466,9 +489,7 @@ PyObject *force_qp(PyObject *self, PyObject *args)
         const double *wrench = views[2].buf, *offsets = views[3].buf;
         int64_t *active = views[4].buf, *active_count = views[5].buf;
         double *forces = views[6].buf;
-        if (!array_finite(arms, 3 * k, "arms") || !array_finite(faces, 3 * rows, "faces")
-            || !array_finite(wrench, 6, "wrench") || !array_finite(offsets, 3 * k, "offsets"))
-            goto release;
+        if (!force_problem_finite(views, k, rows)) goto release;
         Py_ssize_t warm_count = active_count[0];
         if (warm_count < 0 || warm_count > capacity) {
             PyErr_SetString(PyExc_ValueError, "active_count: must be in 0..3k");
@@ -593,35 +614,14 @@ PyObject *force_check(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t k = 0, rows = 0;
     PyObject *result = NULL;
-    if (!array_view(objects[0], "arms", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
-                    &views[0], &k, NULL)) return NULL;
-    got = 1;
-    if (k < 1 || k > FORCE_QP_MAX_POINTS) {
-        PyErr_SetString(PyExc_ValueError, "arms: need 1..256 points");
-        goto release;
-    }
-    if (!array_view(objects[1], "faces", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
-                    &views[1], &rows, NULL)) goto release;
-    got = 2;
-    if (rows < 3 * k || rows % k != 0) {
-        PyErr_SetString(PyExc_ValueError, "faces: need k m rows, m >= 3");
-        goto release;
-    }
-    if (!array_view(objects[2], "wrench", ARRAY_FLOAT64, 1, 6, 0, ARRAY_LIMITED,
-                    &views[2], NULL, NULL)) goto release;
-    got = 3;
-    if (!array_view(objects[3], "offsets", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
-                    &views[3], NULL, NULL)) goto release;
-    got = 4;
+    if (!force_problem_views(objects, views, &got, &k, &rows)) goto release;
     if (!array_view(objects[4], "forces", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
                     &views[4], NULL, NULL)) goto release;
     got = 5;
     {
         const double *arms = views[0].buf, *faces = views[1].buf, *wrench = views[2].buf;
         const double *offsets = views[3].buf, *forces = views[4].buf;
-        if (!array_finite(arms, 3 * k, "arms") || !array_finite(faces, 3 * rows, "faces")
-            || !array_finite(wrench, 6, "wrench") || !array_finite(offsets, 3 * k, "offsets"))
-            goto release;
+        if (!force_problem_finite(views, k, rows)) goto release;
         Py_ssize_t m = rows / k;
         double produced[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
         double slack = INFINITY;
