@@ -110,7 +110,9 @@ def test_the_writer_reads_a_querys_com_array_like_the_message(name, model):
                                     *tables, BOUNDARY_TOLERANCE, 3, 4, 24)
 
 
-def test_static_trajectories_take_the_one_call_path_and_moving_ones_do_not(monkeypatch):
+def pp_engine_counting_one_calls(monkeypatch) -> tuple[EquilibriumEngine, list]:
+    """A pp engine on the biped stance (stamp (9, 8), frame "world") and the list that
+    gets one entry per call of the C writer's answer_query (the one-call path)."""
     points, normals, tangents = biped_stance()
     engine = EquilibriumEngine(NodeConfig(method="pp"))
     engine.on_contacts(cdr.encode_pose_array(cdr.Header(9, 8, "world"),
@@ -118,6 +120,11 @@ def test_static_trajectories_take_the_one_call_path_and_moving_ones_do_not(monke
     calls = []
     real = _result_writer.answer_query
     monkeypatch.setattr(_result_writer, "answer_query", lambda *a: calls.append(1) or real(*a))
+    return engine, calls
+
+
+def test_static_trajectories_take_the_one_call_path_and_moving_ones_do_not(monkeypatch):
+    engine, calls = pp_engine_counting_one_calls(monkeypatch)
     coms = np.array([[0.0, 0.0, 0.9], [np.nan, 0.0, 0.9], [2.0, 0.0, 0.9], [0.05, 0.0, 0.8]])
     as_poses = general_path(engine.stance.model, cdr.encode_pose_array(
         cdr.Header(1, 2, "world"), coms), (9, 8))
@@ -137,13 +144,7 @@ def test_static_trajectories_take_the_one_call_path_and_moving_ones_do_not(monke
 
 
 def test_the_engine_answers_polygon_models_in_one_call(monkeypatch):
-    points, normals, tangents = biped_stance()
-    engine = EquilibriumEngine(NodeConfig(method="pp"))
-    engine.on_contacts(cdr.encode_pose_array(cdr.Header(9, 8, "world"),
-                                             contact_poses(points, normals, tangents)))
-    calls = []
-    real = _result_writer.answer_query
-    monkeypatch.setattr(_result_writer, "answer_query", lambda *a: calls.append(1) or real(*a))
+    engine, calls = pp_engine_counting_one_calls(monkeypatch)
     coms = np.array([[0.0, 0.0, 0.9], [np.nan, 0.0, 0.9], [2.0, 0.0, 0.9]])
     data = cdr.encode_pose_array(cdr.Header(1, 2, "world"), coms)
     result = engine.on_query(data)
