@@ -471,30 +471,35 @@ def _read_point(data: bytes, offset: int, order: str, i: int, coms: np.ndarray,
     """Read trajectory point i at ``offset`` into coms[i] and accelerations[i]. Returns
     the offset after it and its layout: the three sequence lengths and where the
     translation and the linear acceleration sit, relative to ``offset``."""
-    start, double3 = offset, order + "3d"
-    at_com = at_acceleration = -1
-    transforms, offset = _sequence_start(data, offset, order, 8 * _TRANSFORM_DOUBLES,
-                                         "transforms")
-    if transforms:
-        coms[i] = struct.unpack_from(double3, data, offset)
-        at_com = offset - start
-        offset += transforms * 8 * _TRANSFORM_DOUBLES
+    start = offset
+    transforms, at_com, offset = _point_sequence(data, offset, order, _TRANSFORM_DOUBLES,
+                                                 "transforms", start, coms, i)
     velocities_at = _align(offset, 4) - start
-    velocities, offset = _sequence_start(data, offset, order, 8 * _TWIST_DOUBLES,
-                                         "velocities")
-    offset += velocities * 8 * _TWIST_DOUBLES
+    velocities, _, offset = _point_sequence(data, offset, order, _TWIST_DOUBLES,
+                                            "velocities", start, None, i)
     moving_at = _align(offset, 4) - start
-    moving, offset = _sequence_start(data, offset, order, 8 * _TWIST_DOUBLES,
-                                     "accelerations")
-    if moving:
-        accelerations[i] = struct.unpack_from(double3, data, offset)
-        at_acceleration = offset - start
-        offset += moving * 8 * _TWIST_DOUBLES
+    moving, at_acceleration, offset = _point_sequence(data, offset, order, _TWIST_DOUBLES,
+                                                      "accelerations", start, accelerations, i)
     offset = _align(offset, 4)
     if offset + 8 > len(data):
         raise CdrError(f"truncated at byte {offset} (point {i}'s time_from_start)")
     return offset + 8, (transforms, velocities, moving, _align(start, 4) - start,
                         velocities_at, moving_at, at_com, at_acceleration)
+
+
+def _point_sequence(data: bytes, offset: int, order: str, element_doubles: int, what: str,
+                    start: int, out: np.ndarray | None, i: int) -> tuple[int, int, int]:
+    """Read one sequence of a trajectory point (transforms, velocities or accelerations,
+    elements of ``element_doubles`` float64) at ``offset``. When ``out`` is given and the
+    sequence is not empty, its first element's first three float64 (the translation, or
+    the linear part of the twist) go to out[i]. Returns (length, where those three sit
+    relative to ``start``, or -1 when not read, the offset after the sequence)."""
+    length, offset = _sequence_start(data, offset, order, 8 * element_doubles, what)
+    at = -1
+    if length and out is not None:
+        out[i] = struct.unpack_from(order + "3d", data, offset)
+        at = offset - start
+    return length, at, offset + length * 8 * element_doubles
 
 
 def _repeated_points(data: bytes, start: int, stride: int, layout: tuple[int, ...],
