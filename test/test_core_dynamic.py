@@ -202,19 +202,30 @@ def test_margin_is_measured_at_the_coms_height():
 
 # ---------------------------------------------------------------- acceleration polygons
 
+def _random_stances_and_coms(rng, count: int, max_tilt_degrees: float, emax_high: float,
+                             spread: float):
+    """``count`` times (stance, m, emax, com): 2, 3, 4 random rectangles (tilted up to
+    ``max_tilt_degrees``, varied friction), m = 4, 8, 16 in turn, emax uniform in
+    [0, emax_high] [N m], the CoM 0.9 m above the contacts' mean, shifted up to
+    ``spread`` [m] in x and y. Drawn from ``rng`` lazily, so a caller's own draws
+    between two cases keep their place in the sequence."""
+    for index in range(count):
+        stance = random_rectangles_stance(rng, 2 + index % 3,
+                                          max_tilt=np.radians(max_tilt_degrees),
+                                          friction=varied_friction)
+        m, emax = (4, 8, 16)[index % 3], float(rng.uniform(0, emax_high))
+        centre = stance.points.mean(axis=0)
+        yield stance, m, emax, centre + [*rng.uniform(-spread, spread, 2), 0.9]
+
+
 def test_acceleration_polygons_match_the_reference_support_lps():
     """At 10 CoMs of random stances, the acceleration polygon's support value equals the
     reference LP's in 48 directions (and both agree on empty)."""
     rng = np.random.default_rng(5)
     checked = 0
-    for index in range(10):
-        stance = random_rectangles_stance(rng, 2 + index % 3, max_tilt=np.radians(20),
-                                          friction=varied_friction)
-        m, emax = (4, 8, 16)[index % 3], float(rng.uniform(0, 5))
+    for stance, m, emax, com in _random_stances_and_coms(rng, 10, 20, 5, 0.1):
         model = build_model(stance.contact_set(), "pp", m, emax)
         reference = DynamicReference(stance, m, emax)
-        centre = stance.points.mean(axis=0)
-        com = centre + [*rng.uniform(-0.1, 0.1, 2), 0.9]
         vertical = float(rng.uniform(-3, 3))
         polygon = model.acceleration_polygon(com, vertical_acceleration=vertical)
         for t in np.linspace(0, 2 * np.pi, 48, endpoint=False):
@@ -249,12 +260,7 @@ def test_acceleration_polygon_by_hand_on_flat_feet():
 def test_max_acceleration_matches_the_reference_lp():
     rng = np.random.default_rng(9)
     answered = 0
-    for index in range(30):
-        stance = random_rectangles_stance(rng, 2 + index % 3, max_tilt=np.radians(25),
-                                          friction=varied_friction)
-        m, emax = (4, 8, 16)[index % 3], float(rng.uniform(0, 3))
-        centre = stance.points.mean(axis=0)
-        com = centre + [*rng.uniform(-0.15, 0.15, 2), 0.9]
+    for stance, m, emax, com in _random_stances_and_coms(rng, 30, 25, 3, 0.15):
         direction = rng.normal(size=3)
         for method in ("pp", "lp"):
             model = build_model(stance.contact_set(), method, m, emax)
