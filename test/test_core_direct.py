@@ -69,6 +69,18 @@ def assert_same_model(direct, reference):
             assert direct.stats.traces >= 2
 
 
+def assert_builds_alike(*args, **kwargs):
+    """build_from_arrays and the general path, given the same arguments, refuse them
+    with the same error type and message or build the same model."""
+    direct = outcome(build_from_arrays, *args, **kwargs)
+    reference = outcome(general, *args, **kwargs)
+    if isinstance(reference, tuple):
+        assert direct == reference
+    else:
+        assert not isinstance(direct, tuple), direct
+        assert_same_model(direct, reference)
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_pp_from_arrays_is_pp_of_the_contact_set(seed):
     rng = np.random.default_rng(1700 + seed)
@@ -81,11 +93,7 @@ def test_pp_from_arrays_is_pp_of_the_contact_set(seed):
         friction = raw.friction if rng.random() < 0.5 else float(raw.friction[0])
         args = (raw.points, raw.normals, friction, 54.0, tangents, 9.81, "pp", generators,
                 emax, linearization)
-        direct, reference = outcome(build_from_arrays, *args), outcome(general, *args)
-        if isinstance(reference, tuple):
-            assert direct == reference
-            continue
-        assert_same_model(direct, reference)
+        assert_builds_alike(*args)
 
 
 def test_qf_from_arrays_is_qf_of_the_contact_set():
@@ -97,11 +105,7 @@ def test_qf_from_arrays_is_qf_of_the_contact_set():
             points[:, 1] = 0.25 * points[:, 0]          # collinear: a segment
         normals = np.tile([0.0, 0.0, 1.0], (k, 1)) + rng.normal(0, 0.05, (k, 3))
         args = (points, normals, 0.5, 60.0, None, 9.81, "qf")
-        direct, reference = outcome(build_from_arrays, *args), outcome(general, *args)
-        if isinstance(reference, tuple):
-            assert direct == reference
-            continue
-        assert_same_model(direct, reference)
+        assert_builds_alike(*args)
 
 
 def test_flat_biped_answers_like_the_general_model():
@@ -197,12 +201,7 @@ def test_bad_input_is_refused_with_the_same_message(name, method):
     if method == "qf" and emax:
         return
     args = dict(values, method=method, emax=emax)
-    direct, reference = outcome(build_from_arrays, **args), outcome(general, **args)
-    if isinstance(reference, tuple):
-        assert direct == reference
-    else:
-        assert not isinstance(direct, tuple), direct
-        assert_same_model(direct, reference)
+    assert_builds_alike(**args)
 
 
 def test_read_only_arrays_are_read_and_never_written():
