@@ -49,6 +49,17 @@
 /* lanes of the pricing's minimum search */
 #define SCAN_LANES 8
 
+/* The basis helpers run over the p rows; pp's systems all have p = 4, so each helper's
+ * body is an always-inlined function of p, instantiated for p = 4 (its loops unrolled at
+ * compile time) and for any p: the same operations in the same order, so the same
+ * answers. */
+#if defined(__GNUC__)
+#define ROWS_BODY static inline __attribute__((always_inline))
+#else
+#define ROWS_BODY static inline
+#endif
+#define FOR_ROWS(t, call, ...) ((t)->p == 4 ? call(4, __VA_ARGS__) : call((t)->p, __VA_ARGS__))
+
 /* pivots between two fresh factorizations of the basis */
 #define REFACTOR_EVERY 16
 /* [rad] a vertex whose edges turn by less is a point on one straight edge (polygon.py's
@@ -80,23 +91,22 @@ typedef struct {
 /* ------------------------------------------------------------------ the basis */
 
 /* Column j of [M | I] (row-flipped) into out[p]. */
-static void column_of(const Tracer *t, Py_ssize_t j, double *out)
+ROWS_BODY void column_of(int p, const Tracer *t, Py_ssize_t j, double *out)
 {
     if (j < t->n) {
-        for (int i = 0; i < t->p; ++i) out[i] = t->rows[i * t->n + j];
+        for (int i = 0; i < p; ++i) out[i] = t->rows[i * t->n + j];
     } else {
-        memset(out, 0, (size_t)t->p * sizeof(double));
+        for (int i = 0; i < p; ++i) out[i] = 0.0;
         out[j - t->n] = 1.0;
     }
 }
 
 /* LU factorization with partial pivoting of the basis matrix; 0 when singular. */
-static int factorize(Tracer *t)
+ROWS_BODY int factorize(int p, Tracer *t)
 {
-    const int p = t->p;
     double *a = t->lu, scale = 0.0, column[MAX_ROWS];
     for (int k = 0; k < p; ++k) {
-        column_of(t, t->basis[k], column);
+        column_of(p, t, t->basis[k], column);
         for (int i = 0; i < p; ++i) {
             a[i * p + k] = column[i];
             if (fabs(column[i]) > scale) scale = fabs(column[i]);
@@ -128,9 +138,8 @@ static int factorize(Tracer *t)
 }
 
 /* Solve B out = rhs with the factorization (P B = L U). */
-static void solve(const Tracer *t, const double *rhs, double *out)
+ROWS_BODY void solve(int p, const Tracer *t, const double *rhs, double *out)
 {
-    const int p = t->p;
     const double *a = t->lu;
     double z[MAX_ROWS];
     for (int i = 0; i < p; ++i) {
@@ -147,18 +156,17 @@ static void solve(const Tracer *t, const double *rhs, double *out)
 
 /* A fresh factorization: B^-1 (column by column) and the basic values from the input;
  * a TRACE_* error or 0. */
-static int refactor(Tracer *t)
+ROWS_BODY int refactor_rows(int p, Tracer *t)
 {
-    const int p = t->p;
     double unit[MAX_ROWS], column[MAX_ROWS];
-    if (!factorize(t)) return TRACE_SINGULAR;
+    if (!factorize(p, t)) return TRACE_SINGULAR;
     for (int k = 0; k < p; ++k) {
         memset(unit, 0, sizeof unit);
         unit[k] = 1.0;
-        solve(t, unit, column);
+        solve(p, t, unit, column);
         for (int i = 0; i < p; ++i) t->inverse[i * p + k] = column[i];
     }
-    solve(t, t->b, t->x);
+    solve(p, t, t->b, t->x);
     for (int i = 0; i < p; ++i) {
         if (!(t->x[i] >= -t->feasibility_tol)) return TRACE_LOST_FEASIBILITY;
         if (t->x[i] < 0.0) t->x[i] = 0.0;
@@ -167,12 +175,16 @@ static int refactor(Tracer *t)
     return 0;
 }
 
-/* alpha = B^-1 (column j of [M | I]). */
-static void basis_solve(const Tracer *t, Py_ssize_t j, double *alpha)
+static int refactor(Tracer *t)
 {
-    const int p = t->p;
+    return FOR_ROWS(t, refactor_rows, t);
+}
+
+/* alpha = B^-1 (column j of [M | I]). */
+ROWS_BODY void basis_solve_rows(int p, const Tracer *t, Py_ssize_t j, double *alpha)
+{
     double column[MAX_ROWS];
-    column_of(t, j, column);
+    column_of(p, t, j, column);
     for (int i = 0; i < p; ++i) {
         double s = 0.0;
         for (int k = 0; k < p; ++k) s += t->inverse[i * p + k] * column[k];
@@ -180,15 +192,20 @@ static void basis_solve(const Tracer *t, Py_ssize_t j, double *alpha)
     }
 }
 
+static void basis_solve(const Tracer *t, Py_ssize_t j, double *alpha)
+{
+    FOR_ROWS(t, basis_solve_rows, t, j, alpha);
+}
+
 /* Primal ratio test for an entering column with B^-1 column alpha: the leaving basis
  * position, or -1 for a ray. Ties go to the smallest basic column index (Bland). */
-static int leaving_row(const Tracer *t, const double *alpha)
+ROWS_BODY int leaving_row_rows(int p, const Tracer *t, const double *alpha)
 {
     double largest = 0.0, best_ratio = HUGE_VAL;
     int best = -1;
-    for (int i = 0; i < t->p; ++i)
+    for (int i = 0; i < p; ++i)
         if (fabs(alpha[i]) > largest) largest = fabs(alpha[i]);
-    for (int i = 0; i < t->p; ++i) {
+    for (int i = 0; i < p; ++i) {
         if (!(alpha[i] > t->pivot_tol * largest)) continue;
         double ratio = t->x[i] / alpha[i];
         if (best < 0 || ratio < best_ratio - 1e-12 * (1.0 + best_ratio)) {
@@ -203,12 +220,17 @@ static int leaving_row(const Tracer *t, const double *alpha)
     return best;
 }
 
+static int leaving_row(const Tracer *t, const double *alpha)
+{
+    return FOR_ROWS(t, leaving_row_rows, t, alpha);
+}
+
 /* Column `entering` replaces basis position `row` (alpha = B^-1 of its column): B^-1
  * and the basic values by the rank-one step, or afresh every REFACTOR_EVERY pivots and
  * after a small pivot element. *fresh says which; a TRACE_* error or 0. */
-static int pivot(Tracer *t, int row, Py_ssize_t entering, const double *alpha, int *fresh)
+ROWS_BODY int pivot_rows(int p, Tracer *t, int row, Py_ssize_t entering,
+                         const double *alpha, int *fresh)
 {
-    const int p = t->p;
     double largest = 0.0, *inv = t->inverse;
     for (int i = 0; i < p; ++i)
         if (fabs(alpha[i]) > largest) largest = fabs(alpha[i]);
@@ -219,7 +241,7 @@ static int pivot(Tracer *t, int row, Py_ssize_t entering, const double *alpha, i
     t->since_refactor += 1;
     if (t->since_refactor >= REFACTOR_EVERY || fabs(alpha[row]) < 1e-3 * largest) {
         *fresh = 1;
-        return refactor(t);
+        return refactor_rows(p, t);
     }
     *fresh = 0;
     const double scale = 1.0 / alpha[row];
@@ -234,11 +256,16 @@ static int pivot(Tracer *t, int row, Py_ssize_t entering, const double *alpha, i
     for (int i = 0; i < p; ++i) {
         if (!(t->x[i] >= -t->feasibility_tol)) {   /* confirm on a fresh factorization */
             *fresh = 1;
-            return refactor(t);
+            return refactor_rows(p, t);
         }
         if (t->x[i] < 0.0) t->x[i] = 0.0;
     }
     return 0;
+}
+
+static int pivot(Tracer *t, int row, Py_ssize_t entering, const double *alpha, int *fresh)
+{
+    return FOR_ROWS(t, pivot_rows, t, row, entering, alpha, fresh);
 }
 
 /* ------------------------------------------------------------------ reduced costs */
