@@ -1,9 +1,7 @@
 /*
- * _ipr_kernel: IPR's bookkeeping and its 4-variable LP (9) in C99, part of the _kernel
- * extension module (method table in _kernel.c, declarations in _kernel.h).
+ * _ipr_kernel: IPR's bookkeeping in C99, part of the _kernel extension module (method
+ * table in _kernel.c, declarations in _kernel.h; its LP (9) is _dual_simplex.c).
  *
- *   dual_simplex(G, q, r, row_scale, real_rows, basis, inverse, z, max_pivots)
- *       the warm dual simplex of LP (9) (solvers/dual_simplex4.py)
  *   clip_outer(vertices, kinds, nx, ny, offset, kind, tolerance, out_vertices, out_kinds)
  *       Y_out cut by one half-plane, edges labelled (methods/incremental.py)
  *   chord_region(vertices, kinds, snap, slack, out_normals, out_offsets, out_corners)
@@ -22,262 +20,12 @@
  * or write out of bounds. No third-party library.
  */
 #include "_kernel.h"
+#include "_tolerances.h"
+#include "_gil.h"
 
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
-
-/* LP (9) in the dense form has n = 4 free variables; a little room for other uses */
-#define IPR_MAX_VARIABLES 16
-#define IPR_MAX_ROWS 1000000
-
-enum { SIMPLEX_OPTIMAL = 0, SIMPLEX_INFEASIBLE = 1, SIMPLEX_GAVE_UP = 2 };
-enum { CLIP_ALONG = 0, CLIP_TOUCH = 1, CLIP_ALL_OUTSIDE = 2, CLIP_CUT = 3 };
-enum { EDGE_REAL = 0, EDGE_TOUCHED = 1, EDGE_BOX = 2 };
-
-/* ------------------------------------------------------------------ argument checks */
-
-/* What one buffer must be: item kind ('d' float64, 'q' int64, '?' bool) and shape;
- * rows < 0 accepts any leading dimension (returned in *rows_out). */
-int kernel_buffer(PyObject *object, const char *name, char kind, int ndim,
-                      Py_ssize_t rows, Py_ssize_t columns, int writable, Py_buffer *view,
-                      Py_ssize_t *rows_out)
-{
-    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
-    if (PyObject_GetBuffer(object, view, flags) != 0) {
-        PyErr_Clear();
-        PyErr_Format(PyExc_ValueError, "%s: expected a C-contiguous%s array", name,
-                     writable ? " writable" : "");
-        return 0;
-    }
-    const char *format = view->format ? view->format : "B";
-    if (*format == '<' || *format == '=' || *format == '@') ++format;
-    int format_ok;
-    Py_ssize_t itemsize;
-    if (kind == 'd') {
-        format_ok = strcmp(format, "d") == 0;
-        itemsize = (Py_ssize_t)sizeof(double);
-    } else if (kind == 'q') {
-        format_ok = (strcmp(format, "q") == 0 || strcmp(format, "l") == 0);
-        itemsize = 8;
-    } else {
-        format_ok = strcmp(format, "?") == 0;
-        itemsize = 1;
-    }
-    if (!format_ok || view->itemsize != itemsize) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %s values", name,
-                     kind == 'd' ? "float64" : (kind == 'q' ? "int64" : "bool"));
-        PyBuffer_Release(view);
-        return 0;
-    }
-    if (view->ndim != ndim || view->shape == NULL
-        || (rows >= 0 && view->shape[0] != rows)
-        || (ndim == 2 && view->shape[1] != columns)) {
-        PyErr_Format(PyExc_ValueError, "%s: wrong shape", name);
-        PyBuffer_Release(view);
-        return 0;
-    }
-    Py_ssize_t count = view->shape[0];
-    if (count > IPR_MAX_ROWS) {
-        PyErr_Format(PyExc_ValueError, "%s: too many rows", name);
-        PyBuffer_Release(view);
-        return 0;
-    }
-    if (view->len != count * (ndim == 2 ? columns : 1) * itemsize) {
-        PyErr_Format(PyExc_ValueError, "%s: buffer size does not match its shape", name);
-        PyBuffer_Release(view);
-        return 0;
-    }
-    if (rows_out) *rows_out = count;
-    return 1;
-}
-
-int kernel_finite(const double *values, Py_ssize_t count, const char *name)
-{
-    for (Py_ssize_t i = 0; i < count; ++i)
-        if (!isfinite(values[i])) {
-            PyErr_Format(PyExc_ValueError, "%s: contains NaN or inf", name);
-            return 0;
-        }
-    return 1;
-}
-
-static void release_all(Py_buffer *views, int count)
-{
-    for (int i = 0; i < count; ++i) PyBuffer_Release(&views[i]);
-}
-
-/* ------------------------------------------------------------------ dual_simplex() */
-
-const char ipr_dual_simplex_doc[] =
-"dual_simplex(G, q, r, row_scale, real_rows, basis, inverse, z, max_pivots)\n"
-"    -> (status, objective, pivots, on_box)\n\n"
-"maximize q . z  s.t.  G z <= r, z free, by dual simplex pivots from a dual feasible\n"
-"basis. G: (M, n) float64, 1 <= n <= 16, M >= n; q: (n,); r, row_scale: (M,), scale > 0;\n"
-"rows real_rows.. M - 1 are the far box. basis: (n,) int64 row indices and inverse:\n"
-"(n, n) = G_B^-1 are updated in place; z: (n,) receives the last basic point.\n"
-"status 0 optimal, 1 infeasible, 2 gave up (near-singular pivot or max_pivots).\n"
-"on_box: a box row is basic with a positive multiplier (the true LP is unbounded).";
-
-PyObject *ipr_dual_simplex(PyObject *self, PyObject *args)
-{
-    PyObject *objects[8];
-    Py_ssize_t real_rows, max_pivots;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "OOOOnOOOn", &objects[0], &objects[1], &objects[2],
-                          &objects[3], &real_rows, &objects[4], &objects[5], &objects[6],
-                          &max_pivots))
-        return NULL;
-    Py_buffer views[7];
-    int got = 0;
-    Py_ssize_t M = 0, n = 0;
-    PyObject *result = NULL;
-    {
-        /* the width is not known yet: probe it first */
-        Py_buffer probe;
-        if (PyObject_GetBuffer(objects[0], &probe, PyBUF_ND) != 0) {
-            PyErr_Clear();
-            PyErr_SetString(PyExc_ValueError, "G: expected a float64 array");
-            return NULL;
-        }
-        int ok = probe.ndim == 2 && probe.shape != NULL;
-        n = ok ? probe.shape[1] : 0;
-        PyBuffer_Release(&probe);
-        if (!ok) {
-            PyErr_SetString(PyExc_ValueError, "G: wrong number of dimensions");
-            return NULL;
-        }
-        if (n < 1 || n > IPR_MAX_VARIABLES) {
-            PyErr_SetString(PyExc_ValueError, "G: 1 to 16 columns");
-            return NULL;
-        }
-        if (!kernel_buffer(objects[0], "G", 'd', 2, -1, n, 0, &views[0], &M)) return NULL;
-    }
-    got = 1;
-    if (M < n) {
-        PyErr_SetString(PyExc_ValueError, "G: fewer rows than columns");
-        goto release;
-    }
-    if (real_rows < 0 || real_rows > M) {
-        PyErr_SetString(PyExc_ValueError, "real_rows: must be in 0..M");
-        goto release;
-    }
-    if (max_pivots < 0 || max_pivots > 1000000) {
-        PyErr_SetString(PyExc_ValueError, "max_pivots: must be in 0..10^6");
-        goto release;
-    }
-    if (!kernel_buffer(objects[1], "q", 'd', 1, n, 0, 0, &views[1], NULL)) goto release;
-    got = 2;
-    if (!kernel_buffer(objects[2], "r", 'd', 1, M, 0, 0, &views[2], NULL)) goto release;
-    got = 3;
-    if (!kernel_buffer(objects[3], "row_scale", 'd', 1, M, 0, 0, &views[3], NULL)) goto release;
-    got = 4;
-    if (!kernel_buffer(objects[4], "basis", 'q', 1, n, 0, 1, &views[4], NULL)) goto release;
-    got = 5;
-    if (!kernel_buffer(objects[5], "inverse", 'd', 2, n, n, 1, &views[5], NULL)) goto release;
-    got = 6;
-    if (!kernel_buffer(objects[6], "z", 'd', 1, n, 0, 1, &views[6], NULL)) goto release;
-    got = 7;
-    {
-        const double *G = (const double *)views[0].buf, *q = (const double *)views[1].buf;
-        const double *r = (const double *)views[2].buf;
-        const double *scale = (const double *)views[3].buf;
-        int64_t *basis = (int64_t *)views[4].buf;
-        double *inverse = (double *)views[5].buf, *z = (double *)views[6].buf;
-        if (!kernel_finite(G, M * n, "G") || !kernel_finite(q, n, "q") || !kernel_finite(r, M, "r")
-            || !kernel_finite(scale, M, "row_scale") || !kernel_finite(inverse, n * n, "inverse"))
-            goto release;
-        for (Py_ssize_t i = 0; i < M; ++i)
-            if (!(scale[i] > 0.0)) {
-                PyErr_SetString(PyExc_ValueError, "row_scale: must be positive");
-                goto release;
-            }
-        for (Py_ssize_t k = 0; k < n; ++k)
-            if (basis[k] < 0 || basis[k] >= M) {
-                PyErr_SetString(PyExc_ValueError, "basis: row index out of range");
-                goto release;
-            }
-        double multipliers[IPR_MAX_VARIABLES], alpha[IPR_MAX_VARIABLES];
-        double column[IPR_MAX_VARIABLES];
-        /* multipliers = G_B^-T q (dual feasible: >= 0 by the caller's choice of basis) */
-        for (Py_ssize_t k = 0; k < n; ++k) {
-            double sum = 0.0;
-            for (Py_ssize_t i = 0; i < n; ++i) sum += inverse[i * n + k] * q[i];
-            multipliers[k] = sum;
-        }
-        double largest = 0.0;
-        for (Py_ssize_t i = 0; i < real_rows; ++i)
-            if (fabs(r[i]) > largest) largest = fabs(r[i]);
-        double tolerance = 1e-9 * (largest > 1.0 ? largest : 1.0);
-        int status = SIMPLEX_GAVE_UP, on_box = 0;
-        long pivots = 0;
-        double objective = 0.0;
-        for (Py_ssize_t iteration = 0; iteration < max_pivots; ++iteration) {
-            /* z = G_B^-1 r_B: the basic point */
-            for (Py_ssize_t i = 0; i < n; ++i) {
-                double sum = 0.0;
-                for (Py_ssize_t k = 0; k < n; ++k) sum += inverse[i * n + k] * r[basis[k]];
-                z[i] = sum;
-            }
-            /* the most violated row (scaled slack), first one on ties */
-            Py_ssize_t entering = -1;
-            double worst = 0.0;
-            for (Py_ssize_t j = 0; j < M; ++j) {
-                double gz = 0.0;
-                for (Py_ssize_t i = 0; i < n; ++i) gz += G[j * n + i] * z[i];
-                double slack = (r[j] - gz) / scale[j];
-                if (entering < 0 || slack < worst) {
-                    entering = j;
-                    worst = slack;
-                }
-            }
-            if (worst >= -tolerance) {
-                for (Py_ssize_t k = 0; k < n; ++k)
-                    if (basis[k] >= real_rows && multipliers[k] > 1e-12) on_box = 1;
-                objective = 0.0;
-                for (Py_ssize_t i = 0; i < n; ++i) objective += q[i] * z[i];
-                status = SIMPLEX_OPTIMAL;
-                break;
-            }
-            /* alpha = G_B^-T g_entering */
-            double alpha_max = 0.0;
-            for (Py_ssize_t k = 0; k < n; ++k) {
-                double sum = 0.0;
-                for (Py_ssize_t i = 0; i < n; ++i) sum += inverse[i * n + k] * G[entering * n + i];
-                alpha[k] = sum;
-                if (fabs(sum) > alpha_max) alpha_max = fabs(sum);
-            }
-            Py_ssize_t leaving = -1;
-            double step = 0.0;
-            for (Py_ssize_t k = 0; k < n; ++k)
-                if (alpha[k] > 1e-12) {
-                    double ratio = multipliers[k] / alpha[k];
-                    if (leaving < 0 || ratio < step) {
-                        leaving = k;
-                        step = ratio;
-                    }
-                }
-            if (leaving < 0) {
-                status = SIMPLEX_INFEASIBLE;      /* no dual step: the rows admit no z */
-                break;
-            }
-            if (fabs(alpha[leaving]) < 1e-9 * alpha_max) break;    /* near-singular */
-            for (Py_ssize_t k = 0; k < n; ++k) multipliers[k] -= step * alpha[k];
-            multipliers[leaving] = step;
-            /* row `leaving` of G_B becomes g_entering: Sherman-Morrison update */
-            for (Py_ssize_t i = 0; i < n; ++i) column[i] = inverse[i * n + leaving] / alpha[leaving];
-            alpha[leaving] -= 1.0;
-            for (Py_ssize_t i = 0; i < n; ++i)
-                for (Py_ssize_t k = 0; k < n; ++k) inverse[i * n + k] -= column[i] * alpha[k];
-            basis[leaving] = entering;
-            ++pivots;
-        }
-        result = Py_BuildValue("(idli)", status, objective, pivots, on_box);
-    }
-release:
-    release_all(views, got);
-    return result;
-}
 
 /* ------------------------------------------------------------------ clip_outer() */
 
@@ -303,15 +51,18 @@ PyObject *ipr_clip_outer(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t v = 0, capacity = 0;
     PyObject *result = NULL;
-    if (!kernel_buffer(vertices_object, "vertices", 'd', 2, -1, 2, 0, &views[0], &v)) return NULL;
+    if (!array_view(vertices_object, "vertices", ARRAY_FLOAT64, 2, ARRAY_ANY, 2, ARRAY_LIMITED,
+                    &views[0], &v, NULL)) return NULL;
     got = 1;
-    if (!kernel_buffer(kinds_object, "kinds", 'q', 1, v, 0, 0, &views[1], NULL)) goto release;
+    if (!array_view(kinds_object, "kinds", ARRAY_INT64, 1, v, 0, ARRAY_LIMITED, &views[1], NULL,
+                    NULL)) goto release;
     got = 2;
-    if (!kernel_buffer(out_vertices_object, "out_vertices", 'd', 2, -1, 2, 1, &views[2],
-                    &capacity))
+    if (!array_view(out_vertices_object, "out_vertices", ARRAY_FLOAT64, 2, ARRAY_ANY, 2,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[2], &capacity, NULL))
         goto release;
     got = 3;
-    if (!kernel_buffer(out_kinds_object, "out_kinds", 'q', 1, capacity, 0, 1, &views[3], NULL))
+    if (!array_view(out_kinds_object, "out_kinds", ARRAY_INT64, 1, capacity, 0,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[3], NULL, NULL))
         goto release;
     got = 4;
     {
@@ -327,7 +78,7 @@ PyObject *ipr_clip_outer(PyObject *self, PyObject *args)
             PyErr_SetString(PyExc_ValueError, "out_vertices: needs room for v + 2 vertices");
             goto release;
         }
-        if (!kernel_finite(vertex, 2 * v, "vertices")) goto release;
+        if (!array_finite(vertex, 2 * v, "vertices")) goto release;
         if (!isfinite(nx) || !isfinite(ny) || !isfinite(offset)) {
             PyErr_SetString(PyExc_ValueError, "half-plane: contains NaN or inf");
             goto release;
@@ -442,7 +193,7 @@ PyObject *ipr_clip_outer(PyObject *self, PyObject *args)
         result = Py_BuildValue("(ni)", count, clip_case);
     }
 release:
-    release_all(views, got);
+    array_release(views, got);
     return result;
 }
 
@@ -472,22 +223,27 @@ PyObject *ipr_chord_region(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t v = 0;
     PyObject *result = NULL;
-    if (!kernel_buffer(objects[0], "vertices", 'd', 2, -1, 2, 0, &views[0], &v)) return NULL;
+    if (!array_view(objects[0], "vertices", ARRAY_FLOAT64, 2, ARRAY_ANY, 2, ARRAY_LIMITED,
+                    &views[0], &v, NULL)) return NULL;
     got = 1;
-    if (!kernel_buffer(objects[1], "kinds", 'q', 1, v, 0, 0, &views[1], NULL)) goto release;
+    if (!array_view(objects[1], "kinds", ARRAY_INT64, 1, v, 0, ARRAY_LIMITED, &views[1], NULL,
+                    NULL)) goto release;
     got = 2;
-    if (!kernel_buffer(objects[2], "out_normals", 'd', 2, v, 2, 1, &views[2], NULL)) goto release;
+    if (!array_view(objects[2], "out_normals", ARRAY_FLOAT64, 2, v, 2,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[2], NULL, NULL)) goto release;
     got = 3;
-    if (!kernel_buffer(objects[3], "out_offsets", 'd', 1, v, 0, 1, &views[3], NULL)) goto release;
+    if (!array_view(objects[3], "out_offsets", ARRAY_FLOAT64, 1, v, 0,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[3], NULL, NULL)) goto release;
     got = 4;
-    if (!kernel_buffer(objects[4], "out_corners", 'd', 2, v, 2, 1, &views[4], NULL)) goto release;
+    if (!array_view(objects[4], "out_corners", ARRAY_FLOAT64, 2, v, 2,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[4], NULL, NULL)) goto release;
     got = 5;
     {
         const double *vertex = (const double *)views[0].buf;
         const int64_t *kinds = (const int64_t *)views[1].buf;
         double *normals = (double *)views[2].buf, *offsets = (double *)views[3].buf;
         double *corners = (double *)views[4].buf;
-        if (!kernel_finite(vertex, 2 * v, "vertices")) goto release;
+        if (!array_finite(vertex, 2 * v, "vertices")) goto release;
         if (!(snap >= 0.0) || !isfinite(snap) || !(slack_tolerance >= 0.0)
             || !isfinite(slack_tolerance)) {
             PyErr_SetString(PyExc_ValueError, "snap, slack: must be finite and >= 0");
@@ -552,7 +308,7 @@ PyObject *ipr_chord_region(PyObject *self, PyObject *args)
                 double a1x = normals[2 * i], a1y = normals[2 * i + 1], b1 = offsets[i];
                 double a2x = normals[2 * j], a2y = normals[2 * j + 1], b2 = offsets[j];
                 double det = a1x * a2y - a1y * a2x;
-                if (fabs(det) < 1e-12) {
+                if (fabs(det) < CHORD_PARALLEL_TOL) {
                     corner_count = -1;
                     break;
                 }
@@ -572,7 +328,7 @@ PyObject *ipr_chord_region(PyObject *self, PyObject *args)
         result = Py_BuildValue("(nn)", chords, corner_count);
     }
 release:
-    release_all(views, got);
+    array_release(views, got);
     return result;
 }
 
@@ -596,27 +352,32 @@ PyObject *ipr_beyond_bounds(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t k = 0, n = 0;
     PyObject *result = NULL;
-    if (!kernel_buffer(objects[0], "normals", 'd', 2, -1, 2, 0, &views[0], &k)) return NULL;
+    if (!array_view(objects[0], "normals", ARRAY_FLOAT64, 2, ARRAY_ANY, 2, ARRAY_LIMITED,
+                    &views[0], &k, NULL)) return NULL;
     got = 1;
-    if (!kernel_buffer(objects[1], "offsets", 'd', 1, k, 0, 0, &views[1], NULL)) goto release;
+    if (!array_view(objects[1], "offsets", ARRAY_FLOAT64, 1, k, 0, ARRAY_LIMITED, &views[1], NULL,
+                    NULL)) goto release;
     got = 2;
-    if (!kernel_buffer(objects[2], "points", 'd', 2, -1, 2, 0, &views[2], &n)) goto release;
+    if (!array_view(objects[2], "points", ARRAY_FLOAT64, 2, ARRAY_ANY, 2, ARRAY_LIMITED, &views[2],
+                    &n, NULL)) goto release;
     got = 3;
-    if (!kernel_buffer(objects[3], "out", '?', 1, n, 0, 1, &views[3], NULL)) goto release;
+    if (!array_view(objects[3], "out", ARRAY_BOOL, 1, n, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[3], NULL, NULL)) goto release;
     got = 4;
     {
         const double *normals = (const double *)views[0].buf;
         const double *offsets = (const double *)views[1].buf;
         const double *points = (const double *)views[2].buf;
         unsigned char *out = (unsigned char *)views[3].buf;
-        if (!kernel_finite(normals, 2 * k, "normals") || !kernel_finite(offsets, k, "offsets")
-            || !kernel_finite(points, 2 * n, "points"))
+        if (!array_finite(normals, 2 * k, "normals") || !array_finite(offsets, k, "offsets")
+            || !array_finite(points, 2 * n, "points"))
             goto release;
         if (isnan(tolerance)) {
             PyErr_SetString(PyExc_ValueError, "tolerance: NaN");
             goto release;
         }
         Py_ssize_t beyond = 0;
+        PyThreadState *released = gil_release((double)n * (double)k);
         for (Py_ssize_t i = 0; i < n; ++i) {
             unsigned char flag = 0;
             double x = points[2 * i], y = points[2 * i + 1];
@@ -625,10 +386,11 @@ PyObject *ipr_beyond_bounds(PyObject *self, PyObject *args)
             out[i] = flag;
             beyond += flag;
         }
+        gil_take(released);
         result = PyLong_FromSsize_t(beyond);
     }
 release:
-    release_all(views, got);
+    array_release(views, got);
     return result;
 }
 
@@ -658,19 +420,26 @@ PyObject *ipr_settle(PyObject *self, PyObject *args)
     int got = 0;
     Py_ssize_t n = 0, k = 0;
     PyObject *result = NULL;
-    if (!kernel_buffer(objects[0], "distance", 'd', 1, -1, 0, 0, &views[0], &n)) return NULL;
+    if (!array_view(objects[0], "distance", ARRAY_FLOAT64, 1, ARRAY_ANY, 0, ARRAY_LIMITED,
+                    &views[0], &n, NULL)) return NULL;
     got = 1;
-    if (!kernel_buffer(objects[1], "normals", 'd', 2, -1, 2, 0, &views[1], &k)) goto release;
+    if (!array_view(objects[1], "normals", ARRAY_FLOAT64, 2, ARRAY_ANY, 2, ARRAY_LIMITED,
+                    &views[1], &k, NULL)) goto release;
     got = 2;
-    if (!kernel_buffer(objects[2], "offsets", 'd', 1, k, 0, 0, &views[2], NULL)) goto release;
+    if (!array_view(objects[2], "offsets", ARRAY_FLOAT64, 1, k, 0, ARRAY_LIMITED, &views[2], NULL,
+                    NULL)) goto release;
     got = 3;
-    if (!kernel_buffer(objects[3], "points", 'd', 2, n, 2, 0, &views[3], NULL)) goto release;
+    if (!array_view(objects[3], "points", ARRAY_FLOAT64, 2, n, 2, ARRAY_LIMITED, &views[3], NULL,
+                    NULL)) goto release;
     got = 4;
-    if (!kernel_buffer(objects[4], "equilibrium", '?', 1, n, 0, 1, &views[4], NULL)) goto release;
+    if (!array_view(objects[4], "equilibrium", ARRAY_BOOL, 1, n, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[4], NULL, NULL)) goto release;
     got = 5;
-    if (!kernel_buffer(objects[5], "margin", 'd', 1, n, 0, 1, &views[5], NULL)) goto release;
+    if (!array_view(objects[5], "margin", ARRAY_FLOAT64, 1, n, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[5], NULL, NULL)) goto release;
     got = 6;
-    if (!kernel_buffer(objects[6], "undecided", '?', 1, n, 0, 1, &views[6], NULL)) goto release;
+    if (!array_view(objects[6], "undecided", ARRAY_BOOL, 1, n, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[6], NULL, NULL)) goto release;
     got = 7;
     {
         const double *distance = (const double *)views[0].buf;
@@ -680,8 +449,8 @@ PyObject *ipr_settle(PyObject *self, PyObject *args)
         unsigned char *equilibrium = (unsigned char *)views[4].buf;
         double *margin = (double *)views[5].buf;
         unsigned char *undecided = (unsigned char *)views[6].buf;
-        if (!kernel_finite(normals, 2 * k, "normals") || !kernel_finite(offsets, k, "offsets")
-            || !kernel_finite(points, 2 * n, "points"))
+        if (!array_finite(normals, 2 * k, "normals") || !array_finite(offsets, k, "offsets")
+            || !array_finite(points, 2 * n, "points"))
             goto release;
         for (Py_ssize_t i = 0; i < n; ++i)
             if (isnan(distance[i])) {
@@ -693,6 +462,7 @@ PyObject *ipr_settle(PyObject *self, PyObject *args)
             goto release;
         }
         Py_ssize_t open_count = 0;
+        PyThreadState *released = gil_release((double)n * (double)k);
         for (Py_ssize_t i = 0; i < n; ++i) {
             double d = distance[i];
             if (d >= -tolerance) {              /* in Y_in, a subset of Y */
@@ -711,9 +481,10 @@ PyObject *ipr_settle(PyObject *self, PyObject *args)
             undecided[i] = (unsigned char)!beyond;
             open_count += !beyond;
         }
+        gil_take(released);
         result = PyLong_FromSsize_t(open_count);
     }
 release:
-    release_all(views, got);
+    array_release(views, got);
     return result;
 }
