@@ -59,10 +59,12 @@ int rows_in_columns(const double *rows, Py_ssize_t e, Rows *out)
     }
     out->ay = out->ax + e;
     out->nb = out->ay + e;
+    out->unit_normals = 1;
     for (Py_ssize_t i = 0; i < e; ++i) {
         out->ax[i] = rows[3 * i];
         out->ay[i] = rows[3 * i + 1];
         out->nb[i] = rows[3 * i + 2];
+        if (!(fabs(out->ax[i]) <= 1.0 && fabs(out->ay[i]) <= 1.0)) out->unit_normals = 0;
     }
     return 1;
 }
@@ -141,7 +143,32 @@ KERNEL_COLUMN_LOOP void block_distances(const Rows *rows, const double *pieces, 
         worst[l] = -HUGE_VAL;
         at[l] = 0.0;
     }
-    for (Py_ssize_t i = 0; i < e; ++i) {
+    /* Four rows at a time where no violation can be NaN (|a| <= 1 and a finite point:
+     * a_x x + a_y y is finite or infinite, never inf - inf, and b is finite): their
+     * largest violation and its first row (a later row wins only when strictly larger),
+     * then one update of the running maximum. The same maximum and first row as four
+     * row-by-row updates, with a third fewer vector operations per row. */
+    Py_ssize_t i = 0;
+    for (; rows->unit_normals && i + 4 <= e; i += 4) {
+        const double a0 = ax[i], c0 = ay[i], d0 = nb[i];
+        const double a1 = ax[i + 1], c1 = ay[i + 1], d1 = nb[i + 1];
+        const double a2 = ax[i + 2], c2 = ay[i + 2], d2 = nb[i + 2];
+        const double a3 = ax[i + 3], c3 = ay[i + 3], d3 = nb[i + 3];
+        const double index = (double)i;
+#pragma GCC unroll 1
+        for (int l = 0; l < DISTANCE_BLOCK; ++l) {
+            const double v0 = a0 * x[l] + c0 * y[l] + d0, v1 = a1 * x[l] + c1 * y[l] + d1;
+            const double v2 = a2 * x[l] + c2 * y[l] + d2, v3 = a3 * x[l] + c3 * y[l] + d3;
+            const double r01 = v1 > v0 ? 1.0 : 0.0, m01 = v1 > v0 ? v1 : v0;
+            const double r23 = v3 > v2 ? 3.0 : 2.0, m23 = v3 > v2 ? v3 : v2;
+            const double m = m23 > m01 ? m23 : m01, row = m23 > m01 ? r23 : r01;
+            const double old = worst[l];
+            const double up = (double)(m > old);
+            at[l] = at[l] * (1.0 - up) + (index + row) * up;
+            worst[l] = m > old ? m : old;
+        }
+    }
+    for (; i < e; ++i) {
         const double a = ax[i], c = ay[i], d = nb[i], index = (double)i;
         /* kept a loop (not unrolled into scalar code) so that it is vectorized. The row
          * index follows the strict increases as at (1 - up) + index up with up = 0 or 1

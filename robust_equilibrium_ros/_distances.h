@@ -27,6 +27,7 @@ enum {
 typedef struct {
     double *ax, *ay, *nb;
     Py_ssize_t e;
+    int unit_normals;     /* every |a_x|, |a_y| <= 1: no violation of a finite point is NaN */
 } Rows;
 
 /* 0 with MemoryError set */

@@ -139,6 +139,26 @@ def test_blocked_distances_match_brute_force_at_every_size(edges):
                                polygon.signed_distance(points), rtol=0, atol=1e-12)
 
 
+@pytest.mark.parametrize("edges", [4, 5, 6, 7, 9, 12])
+def test_inside_margin_is_the_smallest_slack_of_any_rows(edges):
+    """Inside, the margin is the smallest slack -max_i (a_i . c + r_i) over the rows, in
+    rows of unit normals (measured four rows at a time) and of longer ones (row by row),
+    including a point whose largest violations tie; a numpy max over the rows is the
+    twin."""
+    from robust_equilibrium_ros.polygon import SupportPolygon
+    angles = 2 * np.pi * np.arange(edges) / edges
+    polygon = SupportPolygon.from_ccw_vertices(np.column_stack([np.cos(angles),
+                                                                np.sin(angles)]))
+    rows, pieces, _, _ = polygon.distance_tables()
+    rng = np.random.default_rng(edges)
+    points = np.vstack([rng.uniform(-0.3, 0.3, (40, 2)), [[0.0, 0.0], [0.1, 0.0]]])
+    for scale in (1.0, 3.0):
+        scaled = np.ascontiguousarray(rows * scale)
+        twin = -np.max(points @ scaled[:, :2].T + scaled[:, 2], axis=1)
+        np.testing.assert_allclose(kernel.signed_distance(scaled, pieces, points, True), twin,
+                                   rtol=0, atol=1e-15)
+
+
 def test_huge_coordinates_do_not_overflow():
     rows, pieces = _square_distance_inputs()
     got = kernel.signed_distance(rows, pieces, np.array([[1e200, 1e200], [-1e300, 0.0]]), True)

@@ -163,7 +163,7 @@ static PyObject *answer_query(PyObject *self, PyObject *args)
     const double *rows = (const double *)rows_view.buf;
     const double *pieces = (const double *)pieces_view.buf;
     if (region == REGION_POLYGON && !check_region(rows, e, pieces, q, aligned)) goto release;
-    Rows columns = {NULL, NULL, NULL, 0};
+    Rows columns = {NULL, NULL, NULL, 0, 0};
     if (!rows_in_columns(rows, e, &columns)) goto release;
     {
         /* layout: head | pad to 4 (from the payload start, byte 4) | height width | fields
