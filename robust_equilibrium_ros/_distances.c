@@ -143,25 +143,30 @@ KERNEL_COLUMN_LOOP void block_distances(const Rows *rows, const double *pieces, 
         worst[l] = -HUGE_VAL;
         at[l] = 0.0;
     }
-    /* Four rows at a time where no violation can be NaN (|a| <= 1 and a finite point:
+    /* Eight rows at a time where no violation can be NaN (|a| <= 1 and a finite point:
      * a_x x + a_y y is finite or infinite, never inf - inf, and b is finite): their
-     * largest violation and its first row (a later row wins only when strictly larger),
-     * then one update of the running maximum. The same maximum and first row as four
-     * row-by-row updates, with a third fewer vector operations per row. */
+     * largest violation and its first row by a tree of strict selects (a later row wins
+     * only when strictly larger), then one update of the running maximum. The same
+     * maximum and first row as eight row-by-row updates, with about a third fewer
+     * vector operations per row. */
     Py_ssize_t i = 0;
-    for (; rows->unit_normals && i + 4 <= e; i += 4) {
-        const double a0 = ax[i], c0 = ay[i], d0 = nb[i];
-        const double a1 = ax[i + 1], c1 = ay[i + 1], d1 = nb[i + 1];
-        const double a2 = ax[i + 2], c2 = ay[i + 2], d2 = nb[i + 2];
-        const double a3 = ax[i + 3], c3 = ay[i + 3], d3 = nb[i + 3];
+    for (; rows->unit_normals && i + 8 <= e; i += 8) {
+        const double *ra = ax + i, *rc = ay + i, *rd = nb + i;
         const double index = (double)i;
 #pragma GCC unroll 1
         for (int l = 0; l < DISTANCE_BLOCK; ++l) {
-            const double v0 = a0 * x[l] + c0 * y[l] + d0, v1 = a1 * x[l] + c1 * y[l] + d1;
-            const double v2 = a2 * x[l] + c2 * y[l] + d2, v3 = a3 * x[l] + c3 * y[l] + d3;
+            const double px = x[l], py = y[l];
+            const double v0 = ra[0] * px + rc[0] * py + rd[0], v1 = ra[1] * px + rc[1] * py + rd[1];
+            const double v2 = ra[2] * px + rc[2] * py + rd[2], v3 = ra[3] * px + rc[3] * py + rd[3];
+            const double v4 = ra[4] * px + rc[4] * py + rd[4], v5 = ra[5] * px + rc[5] * py + rd[5];
+            const double v6 = ra[6] * px + rc[6] * py + rd[6], v7 = ra[7] * px + rc[7] * py + rd[7];
             const double r01 = v1 > v0 ? 1.0 : 0.0, m01 = v1 > v0 ? v1 : v0;
             const double r23 = v3 > v2 ? 3.0 : 2.0, m23 = v3 > v2 ? v3 : v2;
-            const double m = m23 > m01 ? m23 : m01, row = m23 > m01 ? r23 : r01;
+            const double r45 = v5 > v4 ? 5.0 : 4.0, m45 = v5 > v4 ? v5 : v4;
+            const double r67 = v7 > v6 ? 7.0 : 6.0, m67 = v7 > v6 ? v7 : v6;
+            const double m03 = m23 > m01 ? m23 : m01, r03 = m23 > m01 ? r23 : r01;
+            const double m47 = m67 > m45 ? m67 : m45, r47 = m67 > m45 ? r67 : r45;
+            const double m = m47 > m03 ? m47 : m03, row = m47 > m03 ? r47 : r03;
             const double old = worst[l];
             const double up = (double)(m > old);
             at[l] = at[l] * (1.0 - up) + (index + row) * up;

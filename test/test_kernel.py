@@ -139,10 +139,10 @@ def test_blocked_distances_match_brute_force_at_every_size(edges):
                                polygon.signed_distance(points), rtol=0, atol=1e-12)
 
 
-@pytest.mark.parametrize("edges", [4, 5, 6, 7, 9, 12])
+@pytest.mark.parametrize("edges", [4, 7, 8, 9, 12, 16, 17])
 def test_inside_margin_is_the_smallest_slack_of_any_rows(edges):
     """Inside, the margin is the smallest slack -max_i (a_i . c + r_i) over the rows, in
-    rows of unit normals (measured four rows at a time) and of longer ones (row by row),
+    rows of unit normals (measured eight rows at a time) and of longer ones (row by row),
     including a point whose largest violations tie; a numpy max over the rows is the
     twin."""
     from robust_equilibrium_ros.polygon import SupportPolygon
