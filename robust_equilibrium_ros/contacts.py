@@ -157,10 +157,10 @@ class ContactSet:
         """A stance from arrays that the C kernel has already checked and completed
         exactly as ``__post_init__`` would (methods/direct.py; read-only float64)."""
         stance = object.__new__(cls)
-        # the fields are plain instance attributes (a frozen dataclass without slots): one
-        # dict update sets them, a third of the time of one object.__setattr__ per field
-        stance.__dict__.update(points=points, normals=normals, friction=friction, mass=mass,
-                               tangents=tangents, bitangents=bitangents, gravity=gravity)
+        for name, value in (("points", points), ("normals", normals), ("friction", friction),
+                            ("mass", mass), ("tangents", tangents),
+                            ("bitangents", bitangents), ("gravity", gravity)):
+            object.__setattr__(stance, name, value)
         return stance
 
     def _tangents(self, normals: np.ndarray) -> np.ndarray:

@@ -77,10 +77,11 @@ class SupportPolygon:
         """A polygon of positive area whose tables the C kernel has computed exactly as
         ``from_chain`` would (methods/direct.py): aligned, bounded, rows (a_x, a_y, -b)."""
         polygon = object.__new__(cls)
-        # plain instance attributes (a frozen dataclass without slots): one dict update
-        polygon.__dict__.update(normals=normals, offsets=offsets, vertices=vertices,
-                                empty=False, bounded=True, unbounded_directions=_NO_ROWS,
-                                pieces=pieces, aligned=True, _rows=rows)
+        for name, value in (("normals", normals), ("offsets", offsets), ("vertices", vertices),
+                            ("empty", False), ("bounded", True),
+                            ("unbounded_directions", _NO_ROWS), ("pieces", pieces),
+                            ("aligned", True), ("_rows", rows)):
+            object.__setattr__(polygon, name, value)
         return polygon
 
     @classmethod

@@ -416,10 +416,14 @@ class PolygonModel(EquilibriumModel):
         by methods/direct.py), without running it; ``attributes`` are the method's own
         (pp: projection, tolerance, certified)."""
         model = object.__new__(cls)
-        # plain instance attributes (no properties of these names): one dict update
-        model.__dict__.update(stance=stance, _generators=generators, _emax=emax,
-                              linearization=linearization, stats=cls.stats_class(),
-                              _polygon=polygon, **attributes)
+        model.stance = stance
+        model._generators = generators
+        model._emax = emax
+        model.linearization = linearization
+        model.stats = cls.stats_class()
+        model._polygon = polygon
+        for name, value in attributes.items():
+            setattr(model, name, value)
         model.stats.build_seconds = time.perf_counter() - started
         return model
 
