@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Where ip's and ipr's time goes on the Test 2 protocol (4 contacts x 8 generators).
 
-    .venv/bin/python benchmarks/profile_ipr.py [--stances 40] [--seed 2016] [--method ipr]
+    .venv/bin/python -m benchmarks.profile_ipr [--stances 40] [--seed 2016] [--method ipr]
 
 Same protocol as bench_test2.py (random stances, 100 random CoMs each, one
 ``model.check(one_com)`` at a time, build included): first the wall time per stance and
@@ -18,14 +18,13 @@ import time
 
 import numpy as np
 
-import common  # noqa: F401  (sets sys.path)
 from robust_equilibrium_ros import build_model
 from robust_equilibrium_ros.examples import random_coms, random_stance
 
 #: (label, (file name, function) whose cumulative time it is)
 PIECES = (
     ("LP solves (_bound)", ("ipr.py", "_bound"), ("ip.py", "_bound")),
-    ("Y_out clip (OuterApproximation.add)", ("incremental.py", "add")),
+    ("Y_out clip (OuterApproximation.add)", ("approximations.py", "add")),
     ("Y_in half-planes (chord rule / hull)", ("ipr.py", "_inner_region"),
      ("ip.py", "_inner_region")),
     ("inner polygon builds (SupportPolygon)", ("polygon.py", "from_chain")),

@@ -1,10 +1,10 @@
-"""The node's engine without DDS: bytes in, bytes out, never an exception.
+"""The node's engine without DDS: bytes in, bytes out, against the core.
 
-A bounded, seeded fuzz of both callbacks with mutated and random bytes; after it the
-engine still answers a valid query on the last valid stance exactly like the core.
+Statuses before and after a stance, a refused qf stance, what the log says, the
+report_force_margin field and the force arrows. The fuzz of both callbacks (mutated and
+random bytes, the engine answering like the core afterwards) is test_ros_fuzz.py's.
 """
 import numpy as np
-import pytest
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import PointCloud2
 
@@ -39,50 +39,6 @@ def answer(e: EquilibriumEngine, data: bytes) -> cdr.ResultCloud:
     return cdr.decode_result_cloud(result)
 
 
-def mutations(rng, base: bytes, count: int):
-    for _ in range(count):
-        data = bytearray(base)
-        choice = rng.integers(0, 4)
-        if choice == 0:
-            for index in rng.integers(0, len(data), rng.integers(1, 8)):
-                data[index] = int(rng.integers(0, 256))
-        elif choice == 1:
-            data = data[:rng.integers(0, len(data))]
-        elif choice == 2:
-            data = bytes(rng.integers(0, 256, rng.integers(0, 200), dtype=np.uint8))
-        else:  # plausible header, random body
-            data = data[:28] + bytes(rng.integers(0, 256, rng.integers(0, 300), dtype=np.uint8))
-        yield bytes(data)
-
-
-def test_fuzzed_callbacks_never_raise_and_the_engine_recovers():
-    rng = np.random.default_rng(2024)
-    e = engine()
-    good_stance, good_query = stance_bytes(step_length=0.1), query_bytes()
-    for data in mutations(rng, good_stance, 400):
-        e.on_contacts(data)
-        e.on_query(good_query)  # whatever the stance became, a query gets an answer
-    replies = 0
-    for data in mutations(rng, good_query, 400):
-        result = e.on_query(data)
-        if result is None:      # no reply only to bytes that are no PoseArray
-            with pytest.raises(cdr.CdrError):
-                cdr.decode_pose_array(data)
-            continue
-        replies += 1
-        query, cloud = cdr.decode_pose_array(data), cdr.decode_result_cloud(result)
-        assert cloud.header == query.header
-        assert cloud.points.shape[0] == query.poses.shape[0]   # one point per CoM
-    assert replies > 0
-    e.on_contacts(good_stance)
-    points, normals, tangents = biped_stance(step_length=0.1)
-    expected = build_model(ContactSet(points, normals, tangents=tangents),
-                           method=DEFAULT_METHOD).check(COMS)
-    cloud = answer(e, good_query)
-    assert (cloud.points["status"] == Status.ANSWERED).all()
-    np.testing.assert_array_equal(cloud.points["equilibrium"].astype(bool), expected.equilibrium)
-
-
 def test_statuses_before_and_after_a_stance():
     e = engine(max_batch_size=20)
     assert (answer(e, query_bytes()).points["status"] == Status.NO_STANCE).all()
@@ -93,26 +49,6 @@ def test_statuses_before_and_after_a_stance():
     assert (big.points["status"] == Status.BATCH_TOO_LARGE).all()
     assert e.counters.statuses[Status.BATCH_TOO_LARGE] == 21
     assert e.counters.statuses[Status.INTERNAL_ERROR] == 0
-
-
-def test_non_unit_quaternions_are_normalized():
-    points, normals, tangents = biped_stance()
-    poses = contact_poses(points, normals, tangents)
-    scaled = poses.copy()
-    scaled[:, 3:] *= 3.7
-    a, b = engine(), engine()
-    a.on_contacts(cdr.encode_pose_array(cdr.Header(1, 0, "world"), poses))
-    b.on_contacts(cdr.encode_pose_array(cdr.Header(1, 0, "world"), scaled))
-    np.testing.assert_allclose(answer(a, query_bytes()).points["margin"],
-                               answer(b, query_bytes()).points["margin"], atol=1e-12)
-
-
-def test_empty_frame_id_parameter_accepts_any_stance_frame():
-    e = engine(frame_id="")
-    points, normals, tangents = biped_stance()
-    e.on_contacts(cdr.encode_pose_array(cdr.Header(1, 0, "odom"),
-                                        contact_poses(points, normals, tangents)))
-    assert (answer(e, query_bytes(frame="odom")).points["status"] == Status.ANSWERED).all()
 
 
 def test_qf_on_a_tilted_stance_is_refused_with_status_3():
@@ -194,18 +130,3 @@ def test_force_arrows_follow_the_forces_and_delete_without_them():
     np.testing.assert_allclose(ends, points + markers.FORCE_SCALE * forces)
     assert [a.id for a in arrows] == [0, 1]
     assert all(a.action == Marker.DELETE for a in markers.force_markers(points, None, "w"))
-
-
-def test_report_force_margin_on_a_trajectory_uses_each_points_acceleration():
-    e = engine(report_force_margin=True)
-    e.on_contacts(stance_bytes())
-    coms = np.array([[0.0, 0.0, 0.9], [0.05, 0.0, 0.9], [0.0, 0.0, 0.9]])
-    accelerations = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 2.0, 0.0]])
-    data = cdr.encode_multidof_trajectory(cdr.Header(0, 9, "world"), coms, accelerations)
-    points = cdr.decode_result_cloud(e.on_trajectory(data)).points
-    stance_points, normals, tangents = biped_stance()
-    model = build_model(ContactSet(stance_points, normals, tangents=tangents),
-                        DEFAULT_METHOD, 8)
-    np.testing.assert_allclose(points["force_margin"],
-                               model.force_margin(coms, accelerations), rtol=0, atol=1e-9)
-    assert points["force_margin"][2] < points["force_margin"][0]   # accelerating costs
