@@ -12,6 +12,7 @@
  *   _dual_simplex.c   IPR's LP (9), the warm dual simplex (Section III-A)
  *   _ipr_kernel.c     IPR's bookkeeping: Y_out's clip, the chord rule, the CoM tests
  *   _margin_kernel.c  the force-margin LP of many CoMs (forces.py)
+ *   _dynamic.c        the margins of (CoM, acceleration) pairs, one region each (dynamic.py)
  * Validated inputs and the Python twins: robust_equilibrium_ros/kernel.py, the tests.
  */
 #ifndef ROBUST_EQUILIBRIUM_KERNEL_H
@@ -126,5 +127,10 @@ enum { MARGIN_OPTIMAL = 0, MARGIN_UNBOUNDED_BELOW = 1, MARGIN_GAVE_UP = 2 };
 #define MARGIN_MAX_PIVOTS 1000000
 PyObject *margin_simplex(PyObject *self, PyObject *args);
 extern const char margin_simplex_doc[];
+
+/* ------------------------------------------------------------------ _dynamic.c */
+/* the exact margins of (CoM, acceleration) pairs, one dynamic region each */
+PyObject *dynamic_pair_margins(PyObject *self, PyObject *args);
+extern const char dynamic_pair_margins_doc[];
 
 #endif

@@ -4,6 +4,7 @@ a node in this process, through real DDS on this machine; and its stance files (
 Answers are compared with the core's ``build_model(...).check`` on the same stance.
 """
 import json
+import os
 import re
 import signal
 import subprocess
@@ -199,7 +200,10 @@ def test_command_line_mistakes_exit_2_without_ros(tmp_path):
     hidden = tmp_path / "no_matplotlib" / "matplotlib"
     hidden.mkdir(parents=True)
     (hidden / "__init__.py").write_text("raise ImportError('hidden by the test')\n")
-    env = dict(node_env(DOMAIN), PYTHONPATH=str(hidden.parent))
+    env = node_env(DOMAIN)
+    # prepend, not replace: the tool must still import the package of the tree under test
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(hidden.parent), env.get("PYTHONPATH"))
+                                        if p)
     run = tool("--plot", str(tmp_path / "x.png"), "0,0", env=env)
     assert run.returncode == 2 and "--plot needs matplotlib" in run.stderr
     assert not (tmp_path / "x.png").exists()
