@@ -14,9 +14,10 @@ CoMs: ``random_coms``; contact_forces and hpp's DLP are timed on the CoMs that p
 
 Per stance, GC paused in the timed regions, each call timed alone (perf_counter), medians:
 - contact_forces cold: the first call on a freshly built pp model (model build untimed:
-  the call includes the pp verdict, the QP objects' set-up and the solve);
-- contact_forces warm: the following calls, each on the next CoM (the QP state of the
-  previous CoM: its active set, the proxqp object); "repeat": the same CoM again; "path":
+  the call includes the pp verdict, the QP objects' set-up and the solve), the median
+  over COLD_MODELS = 5 new models per stance;
+- contact_forces warm: the following calls, each on the next CoM (the C QP warm-started
+  from the previous CoM's active faces); "repeat": the same CoM again; "path":
   20 CoMs 1 mm apart on a line from a balanced one (a controller's sequence);
 - hpp DLP: one ``computeEquilibriumRobustness`` per CoM, in the same CoM order, on an
   Equilibrium whose setNewContacts(DLP) ran before (qpOASES warm-starts from the last LP);
@@ -46,6 +47,7 @@ from robust_equilibrium_ros.examples import biped_stance, random_coms, random_st
 SEED = 190019
 GENERATORS = (8, 64)
 BATCHES = (1, 100, 10_000)
+COLD_MODELS = 5
 
 
 def kinds(stances: int):
@@ -69,8 +71,15 @@ def measure_stance(stance, m: int, coms_count: int, rng, hpp_ok: bool, big_batch
     inside = coms[model.check(coms).equilibrium][:coms_count]
     row = {"balanced_coms": int(inside.shape[0])}
     if inside.shape[0]:
+        # cold: the first call on each of COLD_MODELS new models (built untimed), median
+        # (one sample per stance was at the mercy of the shared machine's preemptions)
+        cold = []
+        for _ in range(COLD_MODELS):
+            new = build_model(stance, "pp", m)
+            cold.append(timed(lambda: new.contact_forces(inside[0]))[0])
+        row["forces_cold"] = median(cold)
         fresh = build_model(stance, "pp", m)
-        row["forces_cold"], _ = timed(lambda: fresh.contact_forces(inside[0]))
+        fresh.contact_forces(inside[0])
         warm = [timed(lambda c=c: fresh.contact_forces(c))[0] for c in inside[1:]]
         row["forces_warm"] = median(warm)
         row["forces_repeat"] = median([timed(lambda: fresh.contact_forces(inside[-1]))[0]
@@ -88,7 +97,7 @@ def measure_stance(stance, m: int, coms_count: int, rng, hpp_ok: bool, big_batch
             path_times.append(seconds)
         row["forces_path"] = median(path_times[1:]) if len(path_times) > 2 else None
         qp = fresh._forces.qp
-        row["qp_paths"] = {"warm_active_set": qp.warm_hits, "proxqp": qp.proxqp_solves,
+        row["qp_paths"] = {"c_qp": qp.c_solves, "proxqp": qp.proxqp_solves,
                            "highs_fallback": qp.fallbacks}
     if hpp_ok:
         reference = HppEquilibrium(stance, m, "DLP")
@@ -149,7 +158,7 @@ def summarize(label, m, rows):
             "margin_first_call": med("margin_first_call"),
             "margin_vs_dlp": {n: med_ratio("margin_per_com", "dlp_all", n) for n in BATCHES},
             "qp_paths": {path: int(sum(r.get("qp_paths", {}).get(path, 0) for r in rows))
-                         for path in ("warm_active_set", "proxqp", "highs_fallback")}}
+                         for path in ("c_qp", "proxqp", "highs_fallback")}}
 
 
 def verdict(value, target):
@@ -167,7 +176,7 @@ def report(summaries, info, hpp_message, args) -> str:
         lines += [f"hpp: {hpp_message}", ""]
     header = ["stance", "m", "stances", "balanced CoMs", "forces cold", "forces warm",
               "forces on a 1 mm path", "forces repeat", "hpp DLP /call", "warm / DLP (<= 1.0)",
-              "cold / DLP", "path / DLP", "QP paths (warm set / proxqp / HiGHS)"]
+              "cold / DLP", "path / DLP", "QP paths (C QP / proxqp / HiGHS)"]
     rows = []
     for s in summaries:
         paths = s["qp_paths"]
@@ -176,7 +185,7 @@ def report(summaries, info, hpp_message, args) -> str:
                      fmt_time(s["forces_path"]), fmt_time(s["forces_repeat"]),
                      fmt_time(s["dlp_on_balanced"]), fmt_ratio(s["warm_vs_dlp"]),
                      fmt_ratio(s["cold_vs_dlp"]), fmt_ratio(s["path_vs_dlp"]),
-                     f"{paths['warm_active_set']} / {paths['proxqp']} / {paths['highs_fallback']}"])
+                     f"{paths['c_qp']} / {paths['proxqp']} / {paths['highs_fallback']}"])
     lines += ["## contact_forces", "", markdown_table(header, rows), ""]
     header = ["stance", "m", "first call (new model)", "n=1 /CoM", "n=100 /CoM",
               "n=10^4 /CoM", "hpp DLP /call", "n=1 / DLP", "n=100 / DLP", "n=10^4 / DLP"]
@@ -201,11 +210,14 @@ def report(summaries, info, hpp_message, args) -> str:
     lines += ["## Targets", "", markdown_table(header, rows), ""]
     lines += ["Each call is timed alone; medians per stance, then over stances (ratios: median "
               "of the per-stance ratios). contact_forces includes pp's verdict. "
-              "'repeat' = the same CoM again (the previous active set is the answer, "
-              "certified by the KKT test, no solver call); '1 mm path' = 20 CoMs 1 mm apart "
-              "on a line from a balanced one (a controller's sequence; median of the calls "
-              "after the first). QP paths: how all calls were answered, summed over "
-              "stances (forces.ContactForceQP)."]
+              "'warm' = the next random CoM, the C QP starting from the previous CoM's "
+              "active faces; 'repeat' = the same CoM again (its own active faces: no "
+              "step); '1 mm path' = 20 CoMs 1 mm apart on a line from a balanced one (a "
+              "controller's sequence; median of the calls after the first); 'cold' = the "
+              "first call on a new model, median over 5 new models per stance (the faces' "
+              "set-up, pp's first verdict, a QP from the equalities alone). QP paths: how "
+              "all calls were answered, summed over stances (forces.ContactForceQP: the C "
+              "QP, or its fallbacks proxqp and HiGHS)."]
     return "\n".join(lines)
 
 

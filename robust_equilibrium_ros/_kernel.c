@@ -114,6 +114,10 @@ static PyMethodDef kernel_methods[] = {
     {"settle", ipr_settle, METH_VARARGS, ipr_settle_doc},
     {"margin_simplex", margin_simplex, METH_VARARGS, margin_simplex_doc},
     {"pair_margins", dynamic_pair_margins, METH_VARARGS, dynamic_pair_margins_doc},
+    {"force_qp", force_qp, METH_VARARGS, force_qp_doc},          /* _force_qp.c */
+    {"force_check", force_check, METH_VARARGS, force_check_doc},
+    {"force_faces", force_faces, METH_VARARGS, force_faces_doc},
+    {"cone_faces", cone_faces, METH_VARARGS, cone_faces_doc},
     {NULL, NULL, 0, NULL},
 };
 
@@ -146,6 +150,9 @@ static const struct { const char *name; long value; } int_constants[] = {
     INT_CONSTANT(EDGE_BOX),
     INT_CONSTANT(MARGIN_OPTIMAL), INT_CONSTANT(MARGIN_UNBOUNDED_BELOW),
     INT_CONSTANT(MARGIN_GAVE_UP), INT_CONSTANT(MARGIN_MAX_PIVOTS),
+    INT_CONSTANT(FORCE_QP_OPTIMAL), INT_CONSTANT(FORCE_QP_INFEASIBLE),
+    INT_CONSTANT(FORCE_QP_GAVE_UP), INT_CONSTANT(FORCE_QP_MAX_POINTS),
+    INT_CONSTANT(FORCE_QP_MAX_ITERATIONS),
     INT_CONSTANT(ARRAY_MAX_ROWS),
 };
 #define FLOAT_CONSTANT(name) {#name, (double)(name)}

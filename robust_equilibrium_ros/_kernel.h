@@ -13,6 +13,8 @@
  *   _ipr_kernel.c     IPR's bookkeeping: Y_out's clip, the chord rule, the CoM tests
  *   _margin_kernel.c  the force-margin LP of many CoMs (forces.py)
  *   _dynamic.c        the margins of (CoM, acceleration) pairs, one region each (dynamic.py)
+ *   _force_qp.c       contact_forces' QP (dense active set), its re-check, the pyramids'
+ *                     faces (forces.py)
  * Validated inputs and the Python twins: robust_equilibrium_ros/kernel.py, the tests.
  */
 #ifndef ROBUST_EQUILIBRIUM_KERNEL_H
@@ -132,5 +134,19 @@ extern const char margin_simplex_doc[];
 /* the exact margins of (CoM, acceleration) pairs, one dynamic region each */
 PyObject *dynamic_pair_margins(PyObject *self, PyObject *args);
 extern const char dynamic_pair_margins_doc[];
+/* ------------------------------------------------------------------ _force_qp.c */
+/* the minimum-norm contact forces of one CoM, a dense active-set QP; the pyramids' faces */
+enum { FORCE_QP_OPTIMAL = 0, FORCE_QP_INFEASIBLE = 1, FORCE_QP_GAVE_UP = 2 };
+#define FORCE_QP_MAX_POINTS 256     /* the Gram factor is (3k)^2 doubles: 4.7 MB at most */
+#define FORCE_QP_MAX_ITERATIONS 10000000L
+#define FORCE_QP_REFINES 3          /* recomputations of x from its active rows, at most */
+PyObject *force_qp(PyObject *self, PyObject *args);
+PyObject *force_check(PyObject *self, PyObject *args);
+PyObject *force_faces(PyObject *self, PyObject *args);
+PyObject *cone_faces(PyObject *self, PyObject *args);
+extern const char force_faces_doc[];
+extern const char cone_faces_doc[];
+extern const char force_qp_doc[];
+extern const char force_check_doc[];
 
 #endif

@@ -1,6 +1,7 @@
 """The one way into the C kernel (the ``_kernel`` extension; its files by job are listed
 in ``_kernel.h``): boundary tracing, distances, a stance's set-up, IPR's LP (9) and
-bookkeeping, the force-margin LP.
+bookkeeping, the force-margin LP, the contact forces' QP (``ForceQP``: its solve and its
+re-check) and the pyramids' faces.
 
 Every C entry point the package uses has its wrapper here, and no other package module
 imports ``_kernel``. The C functions check every shape, dtype and value again, but this is
@@ -517,3 +518,132 @@ def margin_simplex(rows: np.ndarray, shift: np.ndarray, wrenches: np.ndarray,
     """
     return _kernel.margin_simplex(rows, shift, wrenches, basis, inverse, margins, status,
                                   max_pivots, cache_bases, cache_inverses, cache_count)
+
+
+# ------------------------------------------------------------ contact forces (_force_qp.c)
+
+class ForceQPStatus(enum.IntEnum):
+    """How ``ForceQP.solve`` ended."""
+
+    OPTIMAL = _kernel.FORCE_QP_OPTIMAL
+    INFEASIBLE = _kernel.FORCE_QP_INFEASIBLE   # a violated face no step reaches: no forces
+    GAVE_UP = _kernel.FORCE_QP_GAVE_UP         # step limit or a non-finite value: elsewhere
+
+
+def face_normals(generators) -> np.ndarray:
+    """The inward unit face normals (k, m, 3) of each linearized cone, from its (k, m, 3)
+    unit generators counter-clockwise about the normal: face j of point i is
+    g_ij x g_i,j+1 / |g_ij x g_i,j+1| (one C loop, _force_qp.c; forces.face_normals says
+    why they point inward).
+
+    Raises:
+        ValueError naming ``generators`` (shape, m < 3, NaN or inf, two consecutive
+        generators parallel).
+    """
+    generators = _float64(generators, "generators")
+    if generators.ndim != 3 or generators.shape[2] != 3 or generators.shape[1] < 3 \
+            or generators.shape[0] < 1:
+        raise ValueError(f"generators: expected shape (k, m, 3) with m >= 3, got "
+                         f"{generators.shape}")
+    faces = np.empty(generators.shape)
+    _kernel.force_faces(generators.reshape(-1, 3), generators.shape[1], faces.reshape(-1, 3))
+    return faces
+
+
+def cone_faces(stance, friction, generators: int) -> np.ndarray:
+    """The inward unit face normals (k, m, 3) of the m-sided pyramids of a stance with
+    coefficients ``friction`` (k,) mu' > 0, from its contact frames (one C loop; the
+    pyramid of cones.cone_generators, whose generators :func:`face_normals` turns into
+    the same faces up to rounding).
+
+    Raises:
+        ValueError naming the argument (shapes, NaN or inf, mu' <= 0, m < 3).
+    """
+    friction = _float64(friction, "friction").reshape(-1)
+    k = stance.normals.shape[0]
+    if friction.shape != (k,):
+        raise ValueError(f"friction: expected {k} values, got {friction.shape[0]}")
+    faces = np.empty((k, int(generators), 3))
+    _kernel.cone_faces(stance.normals, stance.tangents, stance.bitangents, friction,
+                       int(generators), faces.reshape(-1, 3))
+    return faces
+
+
+class ForceQP:
+    """The minimum-norm contact forces of one stance in C (_force_qp.c: Goldfarb and
+    Idnani's dual active-set method on the face form of forces.ContactForceQP's QP),
+    warm-started from the previous optimum's active faces.
+
+        minimize over f in R^3k   sum_i |f_i|^2
+        subject to                sum_i f_i = w_F,  sum_i a_i x f_i = w_M
+                                  n_ij . (f_i - l_i) >= 0
+
+    The C function checks every shape, dtype and value again; here the arrays are
+    converted once per stance and refused with a ValueError naming the argument.
+    """
+
+    #: steps (adds and drops of rows) before the C solver gives up on one CoM
+    MAX_ITERATIONS = 100_000
+
+    def __init__(self, arms, faces):
+        """arms: (k, 3) p_i - o [m]; faces: (k, m, 3) inward unit face normals, m >= 3."""
+        arms, faces = _float64(arms, "arms"), _float64(faces, "faces")
+        if arms.ndim != 2 or arms.shape[1] != 3 or \
+                not 1 <= arms.shape[0] <= _kernel.FORCE_QP_MAX_POINTS:
+            raise ValueError(f"arms: expected shape (k, 3), 1 <= k <= "
+                             f"{_kernel.FORCE_QP_MAX_POINTS}, got {arms.shape}")
+        k = arms.shape[0]
+        if faces.ndim != 3 or faces.shape[0] != k or faces.shape[2] != 3 or faces.shape[1] < 3:
+            raise ValueError(f"faces: expected shape ({k}, m, 3) with m >= 3, got "
+                             f"{faces.shape}")
+        # finiteness: the C functions check it on every call (naming the argument)
+        self.points, self.faces_per_point = k, faces.shape[1]
+        self._arms = arms
+        self._faces = np.ascontiguousarray(faces.reshape(-1, 3))
+        self._active = np.zeros(3 * k, dtype=np.int64)
+        self._active_count = np.zeros(1, dtype=np.int64)
+        self.iterations = 0
+
+    @property
+    def active_faces(self) -> np.ndarray:
+        """The face rows (i m + j) active at the last optimum: the next call's start."""
+        return self._active[:self._active_count[0]].copy()
+
+    def forget(self) -> None:
+        """Start the next solve cold (from the equalities alone)."""
+        self._active_count[0] = 0
+
+    def solve(self, wrench, offsets, scale: float) -> tuple[ForceQPStatus, np.ndarray]:
+        """The minimum-norm forces for one CoM.
+
+        Args:
+            wrench: (6,) the forces' target (sum f [N], moment about o [N m]).
+            offsets: (k, 3) the shifted apexes l_i [N].
+            scale: W > 0 [N], the unit of the C solver's unknowns and tolerances.
+        Returns:
+            (status, forces (k, 3) [N]; meaningful only when OPTIMAL). The active faces
+            are kept for the next call when OPTIMAL.
+        Raises:
+            ValueError naming the argument (shape, NaN or inf, scale <= 0).
+        """
+        wrench = _float64(wrench, "wrench")
+        offsets = _float64(offsets, "offsets")
+        if wrench.shape != (6,):
+            raise ValueError(f"wrench: expected shape (6,), got {wrench.shape}")
+        if offsets.shape != (self.points, 3):
+            raise ValueError(f"offsets: expected shape ({self.points}, 3), got "
+                             f"{offsets.shape}")
+        forces = np.empty((self.points, 3))
+        status, iterations = _kernel.force_qp(self._arms, self._faces, wrench, offsets,
+                                              float(scale), self._active, self._active_count,
+                                              forces, self.MAX_ITERATIONS)
+        self.iterations += iterations
+        return ForceQPStatus(status), forces
+
+    def check(self, wrench, offsets, forces) -> tuple[float, float, float]:
+        """How well forces (k, 3) [N] satisfy the problem, computed from them and the
+        problem's data alone (not from the solver's state): (|sum f - w_F|_inf [N],
+        |sum a_i x f_i - w_M|_inf [N m], min_ij n_ij . (f_i - l_i) [N]). A NaN in the
+        forces gives NaN values (a failed check), other bad input a ValueError."""
+        return _kernel.force_check(self._arms, self._faces, _float64(wrench, "wrench"),
+                                   _float64(offsets, "offsets"), _float64(forces, "forces"))

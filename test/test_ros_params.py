@@ -1,15 +1,20 @@
 """The parameter table, config/params.yaml and the msg_defs, kept in sync (no DDS)."""
 import dataclasses
+import inspect
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from rclpy.parameter import Parameter
 
-from robust_equilibrium_ros import available_methods
-from robust_equilibrium_ros.cache import ModelSettings
+from robust_equilibrium_ros import ContactSet, available_methods, build_model
+from robust_equilibrium_ros.examples import biped_stance
+from robust_equilibrium_ros.methods import METHODS
+from robust_equilibrium_ros.ros.params import ModelSettings
 from robust_equilibrium_ros.ros import cdr, params
+from robust_equilibrium_ros.ros.param_descriptors import descriptor, validate
 from robust_equilibrium_ros.ros.engine import Status
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,13 +55,13 @@ def test_contract_parameters_exist():
 
 def test_descriptors_carry_ranges_and_read_only():
     for spec in params.SPECS:
-        descriptor = spec.descriptor()
-        assert descriptor.description
+        shown = descriptor(spec)
+        assert shown.description
         if spec.low is not None:
-            ranges = descriptor.integer_range or descriptor.floating_point_range
+            ranges = shown.integer_range or shown.floating_point_range
             assert ranges and ranges[0].from_value == spec.low
-    assert params.SPEC_BY_NAME["qos_depth"].descriptor().read_only
-    assert params.SPEC_BY_NAME["method"].descriptor().additional_constraints == \
+    assert descriptor(params.SPEC_BY_NAME["qos_depth"]).read_only
+    assert descriptor(params.SPEC_BY_NAME["method"]).additional_constraints == \
         "one of: " + ", ".join(available_methods())
 
 
@@ -65,14 +70,14 @@ def test_descriptors_carry_ranges_and_read_only():
 def test_descriptor_ranges_say_what_is_accepted(name):
     """A parameter that must be > 0 shows a positive lower bound, and both ends of the
     range shown are accepted (describe used to show 0.0, which was refused)."""
-    descriptor = params.SPEC_BY_NAME[name].descriptor()
-    low = descriptor.floating_point_range[0].from_value
-    high = descriptor.floating_point_range[0].to_value
+    shown = descriptor(params.SPEC_BY_NAME[name])
+    low = shown.floating_point_range[0].from_value
+    high = shown.floating_point_range[0].to_value
     assert 0.0 < low <= 1e-6
     for value in (low, high):
-        assert params.validate([Parameter(name, value=value)], params.NodeConfig()).successful
+        assert validate([Parameter(name, value=value)], params.NodeConfig()).successful
     for value in (0.0, high * 1.01):
-        assert not params.validate([Parameter(name, value=value)],
+        assert not validate([Parameter(name, value=value)],
                                    params.NodeConfig()).successful
 
 
@@ -85,7 +90,7 @@ def test_descriptor_ranges_say_what_is_accepted(name):
     ("cone_tolerance", -1e-3),
 ])
 def test_bad_values_refused_with_a_reason(name, value):
-    result = params.validate([Parameter(name, value=value)], params.NodeConfig())
+    result = validate([Parameter(name, value=value)], params.NodeConfig())
     assert not result.successful and name in result.reason
 
 
@@ -95,7 +100,7 @@ def test_bad_values_refused_with_a_reason(name, value):
     ("cone_linearization", "certified"), ("pp_projection", "cdd"), ("pp_projection", "trace"),
     ("cone_tolerance", 1e-4), ("markers", True), ("use_sim_time", True)])
 def test_good_values_accepted(name, value):
-    assert params.validate([Parameter(name, value=value)], params.NodeConfig()).successful
+    assert validate([Parameter(name, value=value)], params.NodeConfig()).successful
 
 
 def test_contract_defaults_method_pp_trace_inner_one_millimetre():
@@ -113,7 +118,7 @@ def test_contract_defaults_method_pp_trace_inner_one_millimetre():
 ])
 def test_combinations_that_cannot_work_are_refused_in_either_order(current, change, words):
     base = dataclasses.replace(params.NodeConfig(), **current)
-    result = params.validate([Parameter(n, value=v) for n, v in change.items()], base)
+    result = validate([Parameter(n, value=v) for n, v in change.items()], base)
     assert not result.successful and words in result.reason
 
 
@@ -124,7 +129,7 @@ def test_combinations_that_cannot_work_are_refused_in_either_order(current, chan
 ])
 def test_combinations_set_together_can_leave_a_refused_pair(current, change):
     base = dataclasses.replace(params.NodeConfig(), **current)
-    assert params.validate([Parameter(n, value=v) for n, v in change.items()],
+    assert validate([Parameter(n, value=v) for n, v in change.items()],
                            base).successful
 
 
@@ -140,26 +145,101 @@ def test_model_settings_come_from_the_table_with_the_documented_mapping():
     config = dataclasses.replace(params.NodeConfig(), generators_per_contact=5,
                                  force_error_bound=2.5, cone_linearization="outer",
                                  pp_projection="cdd", cone_tolerance=0.02, method="ipr")
-    assert config.model_settings == ModelSettings("ipr", 5, 2.5, "outer", "cdd", 0.02)
-    mapping = {spec.name: spec.core for spec in params.SPECS if spec.core}
-    assert mapping["force_error_bound"] == "build_model(emax=)"
-    assert mapping["generators_per_contact"] == "build_model(generators=)"
-    for name, core in mapping.items():  # the module docstring's table says the same
-        assert re.search(rf"^{name}\s+\S.*{re.escape(core)}$", params.__doc__, re.M), name
+    assert config.model_settings == ModelSettings(
+        method="ipr", generators=5, force_error_bound=2.5, linearization="outer",
+        projection="cdd", tolerance=0.02)
+    # the node's names -> the core's keywords, as build_model spells them
+    assert config.model_settings.build_arguments() == {
+        "method": "ipr", "generators": 5, "emax": 2.5, "linearization": "outer",
+        "projection": "cdd", "tolerance": 0.02}
+    keywords = set(inspect.signature(build_model).parameters) - {"stance"}
+    assert set(params.BUILD_KEYWORDS.values()) == keywords
+    for spec in params.SPECS:  # the module docstring's table is made from the table
+        if spec.core:
+            assert re.search(rf"^{spec.name}\s+\S.*{re.escape(spec.core)}$", params.__doc__,
+                             re.M), spec.name
 
 
-def test_model_parameters_are_all_in_the_cache_key():
+def changed_value(spec):
+    """Another accepted value of ``spec``: the next choice, or the other end of its range."""
+    allowed = spec.allowed()
+    if allowed:
+        return allowed[(allowed.index(spec.default) + 1) % len(allowed)]
+    other = spec.high if spec.default != spec.high else spec.low
+    return type(spec.default)(other)
+
+
+@pytest.mark.parametrize("spec", params.MODEL_SPECS, ids=lambda spec: spec.name)
+def test_every_model_setting_is_in_the_cache_key(spec):
     config = params.NodeConfig()
-    for name, changed in (("method", "ipr"), ("generators_per_contact", 4),
-                          ("force_error_bound", 1.0), ("cone_linearization", "outer"),
-                          ("pp_projection", "cdd"), ("cone_tolerance", 0.01)):
-        assert name in params.MODEL_PARAMETERS
-        assert dataclasses.replace(config, **{name: changed}).model_settings.key() != \
-            config.model_settings.key(), name
+    assert spec.name in params.MODEL_PARAMETERS
+    changed = dataclasses.replace(config, **{spec.name: changed_value(spec)})
+    assert changed.model_settings.key() != config.model_settings.key()
+
+
+def test_model_parameters_are_the_settings_and_the_stance():
+    settings = {spec.name for spec in params.SPECS if spec.setting}
+    stance = {spec.name for spec in params.SPECS if (spec.core or "").startswith("ContactSet(")}
+    assert settings and stance
     # friction, mass and gravity enter through the stance (ContactSet.key), frame_id
     # decides whether the stance is accepted
-    assert {"friction_coefficient", "mass", "gravity", "frame_id"} <= params.MODEL_PARAMETERS
-    assert not {"cache_size", "max_batch_size", "markers"} & params.MODEL_PARAMETERS
+    assert params.MODEL_PARAMETERS == settings | stance | {"frame_id"}
+    assert {"friction_coefficient", "mass", "gravity"} == stance
+
+
+def test_build_model_takes_the_settings_like_its_keywords():
+    """build_model(stance, settings) builds what the keywords build (the cache's builder)."""
+    points, normals, tangents = biped_stance(step_length=0.1)
+    stance = ContactSet(points, normals, tangents=tangents)
+    for settings in (ModelSettings(), ModelSettings(method="ipr", generators=5,
+                                                    force_error_bound=20.0),
+                     ModelSettings(projection="cdd", linearization="outer", generators=6),
+                     ModelSettings(linearization="certified", tolerance=0.01)):
+        model = build_model(stance, settings)
+        twin = build_model(stance, settings.method, settings.generators,
+                           settings.force_error_bound, settings.linearization,
+                           projection=settings.projection, tolerance=settings.tolerance)
+        assert (model.name, model.generators, model.emax, model.linearization) == (
+            twin.name, twin.generators, twin.emax, twin.linearization)
+        coms = np.random.default_rng(1).uniform(-0.3, 0.3, (40, 2))
+        np.testing.assert_array_equal(model.check(coms).margin, twin.check(coms).margin)
+
+
+def test_combinations_are_read_from_the_model_traits(monkeypatch):
+    """check_config asks the model class (robust, linearizations), not a list of names:
+    a method registered without a robust variant is refused with emax > 0."""
+    class StaticOnly(METHODS["pp"]):
+        name = "static_only"
+        robust = False
+        linearizations = ("inner",)
+    monkeypatch.setitem(METHODS, "static_only", StaticOnly)
+    base = dataclasses.replace(params.NodeConfig(), method="static_only")
+    assert params.check_config(base) is None
+    refused = params.check_config(dataclasses.replace(base, force_error_bound=1.0))
+    assert refused and "static_only" in refused and "robust" in refused
+    refused = params.check_config(dataclasses.replace(base, cone_linearization="outer"))
+    assert refused and "outer" in refused and "static_only" in refused
+
+
+def readme_parameter_table() -> dict[str, str]:
+    """name -> default cell of the README's table under '### Parameters'."""
+    text = (ROOT / "README.md").read_text()
+    section = text.split("\n### Parameters\n", 1)[1].split("\n### ", 1)[0]
+    return {match[1]: match[2].strip() for match in
+            re.finditer(r"^\| `(\w+)` \| ([^|]*) \|", section, re.M)}
+
+
+def test_readme_parameter_table_has_every_parameter_with_its_default():
+    table = readme_parameter_table()
+    assert list(table) == [spec.name for spec in params.SPECS]
+    for spec in params.SPECS:
+        cell = table[spec.name]
+        if isinstance(spec.default, bool):
+            assert cell == str(spec.default).lower(), spec.name
+        elif isinstance(spec.default, str):
+            assert cell == f"`{spec.default}`", spec.name
+        else:
+            assert float(cell) == spec.default, spec.name
 
 
 def test_msg_defs_document_every_status_code_and_field():

@@ -8,7 +8,8 @@ from functools import cached_property
 
 import numpy as np
 
-from ..cones import CERTIFIED, INNER, OUTER, cone_generators, force_error_bound, generator_count
+from ..cones import (CERTIFIED, INNER, OUTER, cone_generators, force_error_bound, generator_count,
+                     outer_friction)
 from ..contacts import ContactSet, as_float_array
 from ..dynamic import (MAX_ACCELERATION, DynamicWrench, accelerations_array,
                        acceleration_vector, com_vector, finite_scalar, region_keys)
@@ -56,7 +57,7 @@ def com_xy(coms) -> np.ndarray:
     if coms.ndim != 2 or coms.shape[1] not in (2, 3):
         raise ValueError(f"coms: expected shape (n, 3) or (n, 2), got {coms.shape}")
     xy = coms[:, :2]
-    if not np.all(np.isfinite(xy)):
+    if not np.isfinite(xy).all():
         raise ValueError("coms: contains NaN or inf")
     return np.ascontiguousarray(xy)
 
@@ -83,6 +84,11 @@ class EquilibriumModel:
     #: True when ``check()`` decides exactly for the linearized cones; False for qf, whose
     #: hull test is about the true cones (contact_forces then asks an exact LP)
     exact_for_pyramids = True
+    #: True when the method has a robust variant (emax > 0, Section V); False for qf
+    robust = True
+    #: the build_model keywords the method takes besides generators, emax and
+    #: linearization (pp: projection, tolerance); build_model passes it those only
+    options: tuple[str, ...] = ()
 
     def __init__(self, stance: ContactSet, generators: int = 8, emax: float = 0.0,
                  linearization: str = INNER):
@@ -385,11 +391,15 @@ class EquilibriumModel:
     def _forces(self) -> ForceDistribution:
         """The force problems on the cones the model's verdicts are about: its
         generators and linearization (certified: the inner pyramids it answered from)."""
+        stance = self.stance
         if self.linearization == CERTIFIED:
-            generators = cone_generators(self.stance, self.stats.generators_used, INNER)
-        else:
-            generators = self.wrench.force_generators
-        return ForceDistribution(self.stance, generators)
+            m, linearization = self.stats.generators_used, INNER
+        else:               # the wrench model's generators, without its other matrices
+            m, linearization = self._generators, self.linearization
+        friction = stance.friction if linearization == INNER else \
+            outer_friction(stance.friction, m)
+        return ForceDistribution(stance, m, friction,
+                                 lambda: cone_generators(stance, m, linearization))
 
     def contact_forces(self, com, acceleration=None, emax=None) -> np.ndarray | None:
         """The contact forces of minimum sum of squares that balance a CoM, or None.
@@ -427,8 +437,10 @@ class EquilibriumModel:
 
     def _balanced(self, com, acceleration, emax: float) -> bool:
         if emax == self.emax and self.exact_for_pyramids:
-            if acceleration is None:
-                return bool(self.check(com[None]).equilibrium[0])
+            if acceleration is None:       # check(com[None]) without validating com again
+                self.stats.checks += 1
+                self.stats.coms_checked += 1
+                return bool(self._check_xy(com[None, :2]).equilibrium[0])
             if self.answers_accelerations:
                 try:
                     return bool(self.check(com[None], accelerations=acceleration[None])
@@ -464,9 +476,10 @@ class EquilibriumModel:
         """
         coms, accelerations = self._coms_and_accelerations(coms, accelerations)
         tools = self._forces
-        wrenches = tools.wrenches(coms, accelerations)
         self.stats.lps += coms.shape[0]
-        return tools.lp.margins(wrenches)
+        if accelerations is None and coms.shape[0] == 1:      # one static CoM
+            return tools.static_margin(coms)
+        return tools.lp.margins(tools.wrenches(coms, accelerations))
 
     @staticmethod
     def _coms_and_accelerations(coms, accelerations):

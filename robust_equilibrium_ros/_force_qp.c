@@ -1,0 +1,797 @@
+/*
+ * _force_qp.c: the minimum-norm contact forces of one CoM, a small dense QP in C99
+ * (part of the _kernel extension; method table in _kernel.c, wrapper kernel.ForceQP).
+ *
+ * The problem (forces.py, ContactForceQP, face form; Del Prete, Tonneau, Mansard, ICRA
+ * 2016, eq. 2 with zero angular-momentum rate and Section V-B's apex shift l_i):
+ *
+ *     minimize over f in R^3k   sum_i |f_i|^2
+ *     subject to                sum_i f_i = w_F,  sum_i a_i x f_i = w_M     (6 rows)
+ *                               n_ij . f_i >= n_ij . l_i                    (k m rows)
+ *
+ * a_i the moment arms p_i - o, n_ij the inward face normals of point i's pyramid, l_i its
+ * apex. Unknowns and rows are divided by a scale W (the weight): x = f / W, so the
+ * tolerances below are relative to W.
+ *
+ * Method: Goldfarb and Idnani's dual active-set method (Math. Programming 27, 1983) with
+ * the Hessian the identity, so its J = L^-T Q is the Q of the QR factorization
+ * N = J [R; 0] of the active rows' normals. It starts from an unconstrained minimum
+ * (x = 0), adds the six equalities (a dependent one, from collinear points, is skipped
+ * when consistent), then the caller's warm rows (the previous CoM's active faces; those
+ * whose multiplier is negative on the new right-hand side are dropped first), and then
+ * adds the most violated face row at a time, dropping rows whose multiplier would turn
+ * negative, until no row is violated (the optimum) or a violated row can be reached by
+ * no step (the QP is infeasible). J and R are updated by Givens rotations; once no row is
+ * violated, x is recomputed from the active rows directly (no drift from the steps) and
+ * the rows are scanned again.
+ *
+ * The caller re-checks every answer in physical units (forces.py); this file only
+ * promises not to read or write out of bounds and to report its status honestly.
+ * No third-party library.
+ */
+#include "_kernel.h"
+#include "_tolerances.h"
+#include "_gil.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct {
+    int k, m, n;              /* points, faces per point, unknowns n = 3k */
+    Py_ssize_t rows;          /* face rows k m */
+    const double *arms;       /* (k, 3) [m] */
+    const double *faces;      /* (k m, 3) inward normals */
+    double *E;                /* (6, n) the equality rows, each of unit norm */
+    double eb[6];             /* their right-hand sides (the wrench over the scale) */
+    double enorm[6];          /* the norms the rows were divided by */
+    double *lower;            /* (k m) n_ij . l_i over the scale */
+    double *L;                /* (n, n) row-major: N^T N = L L^T in its q x q corner */
+    double *x, *u, *v, *y, *r, *z, *e;
+    double *inverse_diagonal; /* (n) 1 / L_ii */
+    int *active;              /* (n) row ids: 0..5 equality, 6 + face row */
+    unsigned char *is_active; /* (k m) */
+    int q;                    /* active rows */
+    double z_norm;            /* |z| of the last qp_directions */
+    double violation;         /* scaled slack below which a face row is violated */
+    double inverse_m;         /* 1 / m */
+} ForceQP;
+
+/* ------------------------------------------------------------------ rows */
+
+/* the point of face row c: (c - 6) / m by a multiplication by 1 / m, corrected to the
+ * exact quotient (an integer division costs ~40 cycles, and this is on every dot) */
+static int qp_point(const ForceQP *qp, int c)
+{
+    int face = c - 6, point = (int)(face * qp->inverse_m);
+    if (point * qp->m > face) --point;
+    else if ((point + 1) * qp->m <= face) ++point;
+    return point;
+}
+
+static double qp_rhs(const ForceQP *qp, int c)
+{
+    return c >= 6 ? qp->lower[c - 6] : qp->eb[c];
+}
+
+/* row c . v (n) */
+static double qp_dot(const ForceQP *qp, int c, const double *v)
+{
+    if (c >= 6) {
+        const double *normal = qp->faces + 3 * (Py_ssize_t)(c - 6), *f = v + 3 * qp_point(qp, c);
+        return normal[0] * f[0] + normal[1] * f[1] + normal[2] * f[2];
+    }
+    const double *row = qp->E + (size_t)c * qp->n;
+    double sum = 0.0;
+    for (int i = 0; i < qp->n; ++i) sum += row[i] * v[i];
+    return sum;
+}
+
+/* row a . row b: faces of different points are orthogonal, a face meets an equality
+ * row in its point's three entries */
+static double qp_dot_rows(const ForceQP *qp, int a, int b)
+{
+    if (a < 6 && b < 6) return qp_dot(qp, a, qp->E + (size_t)b * qp->n);
+    if (a < 6) {
+        int t = a;
+        a = b;
+        b = t;
+    }
+    const double *normal = qp->faces + 3 * (Py_ssize_t)(a - 6);
+    if (b >= 6) {
+        if (qp_point(qp, a) != qp_point(qp, b)) return 0.0;
+        const double *other = qp->faces + 3 * (Py_ssize_t)(b - 6);
+        return normal[0] * other[0] + normal[1] * other[1] + normal[2] * other[2];
+    }
+    const double *row = qp->E + (size_t)b * qp->n + 3 * qp_point(qp, a);
+    return normal[0] * row[0] + normal[1] * row[1] + normal[2] * row[2];
+}
+
+/* v += alpha row c */
+static void qp_axpy(const ForceQP *qp, int c, double alpha, double *v)
+{
+    if (c >= 6) {
+        const double *normal = qp->faces + 3 * (Py_ssize_t)(c - 6);
+        double *f = v + 3 * qp_point(qp, c);
+        f[0] += alpha * normal[0];
+        f[1] += alpha * normal[1];
+        f[2] += alpha * normal[2];
+        return;
+    }
+    const double *row = qp->E + (size_t)c * qp->n;
+    for (int i = 0; i < qp->n; ++i) v[i] += alpha * row[i];
+}
+
+static double qp_slack(const ForceQP *qp, int c, const double *v)
+{
+    return qp_dot(qp, c, v) - qp_rhs(qp, c);
+}
+
+/* ------------------------------------------------------------------ factorization */
+
+/* a . b over count entries, four partial sums (a single chain of adds is latency-bound) */
+static double qp_dot_n(const double *a, const double *b, int count)
+{
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i = 0;
+    for (; i + 4 <= count; i += 4) {
+        s0 += a[i] * b[i];
+        s1 += a[i + 1] * b[i + 1];
+        s2 += a[i + 2] * b[i + 2];
+        s3 += a[i + 3] * b[i + 3];
+    }
+    for (; i < count; ++i) s0 += a[i] * b[i];
+    return (s0 + s1) + (s2 + s3);
+}
+
+/* L out = in over the first q rows (in and out may alias) */
+static void qp_forward(const ForceQP *qp, const double *in, double *out, int q)
+{
+    for (int i = 0; i < q; ++i) {
+        const double *row = qp->L + (size_t)i * qp->n;
+        out[i] = (in[i] - qp_dot_n(row, out, i)) * qp->inverse_diagonal[i];
+    }
+}
+
+/* L^T out = t in place, column by column (rows of L are contiguous) */
+static void qp_backward(const ForceQP *qp, double *t)
+{
+    for (int i = qp->q - 1; i >= 0; --i) {
+        const double *row = qp->L + (size_t)i * qp->n;
+        double value = t[i] * qp->inverse_diagonal[i];
+        t[i] = value;
+        for (int j = 0; j < i; ++j) t[j] -= row[j] * value;
+    }
+}
+
+/* out = G^-1 in with G = L L^T the active rows' Gram matrix (in and out may alias) */
+static void qp_gram_solve(const ForceQP *qp, const double *in, double *out)
+{
+    qp_forward(qp, in, out, qp->q);
+    qp_backward(qp, out);
+}
+
+/* for row c: v = N^T n_c, y = L^-1 v, r = G^-1 v (n_c's coefficients on the active
+ * rows), z = n_c - N r (its part outside their span, once refined); returns |z| and
+ * stores |n_c| in *norm */
+static double qp_directions(ForceQP *qp, int c, double *norm)
+{
+    int n = qp->n, q = qp->q;
+    for (int j = 0; j < q; ++j) qp->v[j] = qp_dot_rows(qp, qp->active[j], c);
+    qp_forward(qp, qp->v, qp->y, q);
+    memcpy(qp->r, qp->y, (size_t)q * sizeof(double));
+    qp_backward(qp, qp->r);
+    memset(qp->z, 0, (size_t)n * sizeof(double));
+    qp_axpy(qp, c, 1.0, qp->z);
+    *norm = sqrt(qp_dot(qp, c, qp->z));
+    for (int j = 0; j < q; ++j) qp_axpy(qp, qp->active[j], -qp->r[j], qp->z);
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) sum += qp->z[i] * qp->z[i];
+    /* near the span, one refinement (the Gram matrix squares N's condition, and the
+     * dependence test is on |z|): N^T z should be 0 */
+    if (q > 0 && !(sqrt(sum) > FORCE_QP_REFINE_BELOW * *norm)) {
+        for (int j = 0; j < q; ++j) qp->e[j] = qp_dot(qp, qp->active[j], qp->z);
+        qp_gram_solve(qp, qp->e, qp->e);
+        for (int j = 0; j < q; ++j) {
+            qp->r[j] += qp->e[j];
+            qp_axpy(qp, qp->active[j], -qp->e[j], qp->z);
+        }
+        sum = 0.0;
+        for (int i = 0; i < n; ++i) sum += qp->z[i] * qp->z[i];
+    }
+    qp->z_norm = sqrt(sum);
+    return qp->z_norm;
+}
+
+/* append row c with multiplier u: L's new row is (y, |z|) of qp_directions(c) */
+static void qp_add(ForceQP *qp, int c, double u)
+{
+    int n = qp->n, q = qp->q;
+    double *row = qp->L + (size_t)q * n;
+    for (int j = 0; j < q; ++j) row[j] = qp->y[j];
+    row[q] = qp->z_norm;
+    qp->inverse_diagonal[q] = 1.0 / qp->z_norm;
+    qp->active[q] = c;
+    qp->u[q] = u;
+    if (c >= 6) qp->is_active[c - 6] = 1;
+    qp->q = q + 1;
+}
+
+/* remove the active row at position l: L without its row l, made lower triangular
+ * again by rotations of columns (i, i + 1) */
+static void qp_drop(ForceQP *qp, int l)
+{
+    int n = qp->n, q = qp->q;
+    if (qp->active[l] >= 6) qp->is_active[qp->active[l] - 6] = 0;
+    for (int i = l; i < q - 1; ++i) {
+        memcpy(qp->L + (size_t)i * n, qp->L + (size_t)(i + 1) * n, (size_t)q * sizeof(double));
+        qp->active[i] = qp->active[i + 1];
+        qp->u[i] = qp->u[i + 1];
+    }
+    for (int i = l; i < q - 1; ++i) {
+        double a = qp->L[(size_t)i * n + i], b = qp->L[(size_t)i * n + i + 1];
+        double h = sqrt(a * a + b * b);
+        if (!(h > 0.0 && isfinite(h))) h = hypot(a, b);
+        if (b == 0.0 || !(h > 0.0)) continue;
+        double cs = a / h, sn = b / h;
+        for (int t = i; t < q - 1; ++t) {
+            double *row = qp->L + (size_t)t * n;
+            double la = row[i], lb = row[i + 1];
+            row[i] = cs * la + sn * lb;
+            row[i + 1] = -sn * la + cs * lb;
+        }
+    }
+    for (int t = 0; t < q; ++t) qp->L[(size_t)t * n + q - 1] = 0.0;
+    for (int i = l; i < q - 1; ++i) qp->inverse_diagonal[i] = 1.0 / qp->L[(size_t)i * n + i];
+    qp->q = q - 1;
+}
+
+/* x and u of the active rows held as equalities: u = G^-1 rhs, x = N u, refined once */
+static void qp_solve_active(ForceQP *qp)
+{
+    int n = qp->n, q = qp->q;
+    for (int j = 0; j < q; ++j) qp->e[j] = qp_rhs(qp, qp->active[j]);
+    qp_gram_solve(qp, qp->e, qp->u);
+    memset(qp->x, 0, (size_t)n * sizeof(double));
+    for (int j = 0; j < q; ++j) qp_axpy(qp, qp->active[j], qp->u[j], qp->x);
+    for (int j = 0; j < q; ++j) qp->e[j] = -qp_slack(qp, qp->active[j], qp->x);
+    qp_gram_solve(qp, qp->e, qp->e);
+    for (int j = 0; j < q; ++j) {
+        qp->u[j] += qp->e[j];
+        qp_axpy(qp, qp->active[j], qp->e[j], qp->x);
+    }
+}
+
+/* ------------------------------------------------------------------ the method */
+
+/* the most violated face row (-1: none) and its slack */
+static Py_ssize_t qp_most_violated(const ForceQP *qp, double *slack)
+{
+    Py_ssize_t worst = -1;
+    double lowest = -qp->violation;
+    for (int point = 0; point < qp->k; ++point) {
+        const double *f = qp->x + 3 * point;
+        Py_ssize_t first = (Py_ssize_t)point * qp->m;
+        for (Py_ssize_t face = first; face < first + qp->m; ++face) {
+            const double *normal = qp->faces + 3 * face;
+            double s = normal[0] * f[0] + normal[1] * f[1] + normal[2] * f[2]
+                       - qp->lower[face];
+            if (s < lowest && !qp->is_active[face]) {
+                lowest = s;
+                worst = face;
+            }
+        }
+    }
+    *slack = lowest;
+    return worst;
+}
+
+/* add violated row p (slack s < 0): Goldfarb-Idnani's step 2; returns a status or -1 */
+static int qp_add_violated(ForceQP *qp, int p, double s, long *iterations, long limit)
+{
+    double u_p = 0.0;
+    for (;;) {
+        if (++*iterations > limit) return FORCE_QP_GAVE_UP;
+        double norm;
+        double outside = qp_directions(qp, p, &norm);
+        int q = qp->q, leaving = -1;
+        double t1 = INFINITY, t2 = INFINITY;
+        for (int j = 0; j < q; ++j)
+            if (qp->active[j] >= 6 && qp->r[j] > FORCE_QP_RATIO_TOL) {
+                double ratio = qp->u[j] / qp->r[j];
+                if (ratio < t1) {
+                    t1 = ratio;
+                    leaving = j;
+                }
+            }
+        if (outside > FORCE_QP_DEPENDENT * norm) {
+            double zn = qp_dot(qp, p, qp->z);          /* = |z|^2 > 0 */
+            if (zn > 0.0) t2 = -s / zn;
+        }
+        double t = t1 < t2 ? t1 : t2;
+        if (!isfinite(t)) return FORCE_QP_INFEASIBLE;      /* no step reaches row p */
+        if (t < 0.0) t = 0.0;
+        for (int j = 0; j < q; ++j) qp->u[j] -= t * qp->r[j];
+        u_p += t;
+        if (isfinite(t2)) {
+            for (int i = 0; i < qp->n; ++i) qp->x[i] += t * qp->z[i];
+            if (t2 <= t1) {                         /* full step: p becomes active */
+                qp_add(qp, p, u_p);
+                return -1;
+            }
+        }
+        if (leaving >= 0) qp->u[leaving] = 0.0;
+        qp_drop(qp, leaving);                       /* partial step: p still to add */
+        s = qp_slack(qp, p, qp->x);
+    }
+}
+
+/* the equalities, then the warm rows (dual feasible: negative multipliers dropped) */
+static int qp_start(ForceQP *qp, const int64_t *warm, Py_ssize_t warm_count)
+{
+    /* equalities are never dropped and their multipliers have no sign */
+    for (int c = 0; c < 6; ++c) {
+        double norm;
+        if (qp->enorm[c] > 0.0 && qp_directions(qp, c, &norm) > FORCE_QP_DEPENDENT * norm) {
+            qp_add(qp, c, 0.0);
+            continue;
+        }
+        qp_solve_active(qp);                 /* dependent on earlier rows (or zero) */
+        if (fabs(qp_slack(qp, c, qp->x)) > FORCE_QP_EQUALITY)
+            return FORCE_QP_INFEASIBLE;      /* inconsistent: no forces */
+    }
+    /* the warm rows by Cholesky rows alone (no direction z: a cheap start); one whose
+     * new pivot is small is left out (dependent, or nearly: it comes back if violated) */
+    for (Py_ssize_t i = 0; i < warm_count && qp->q < qp->n; ++i) {
+        int c = (int)(6 + warm[i]), q = qp->q;
+        double norm2 = qp_dot_rows(qp, c, c);
+        for (int j = 0; j < q; ++j) qp->v[j] = qp_dot_rows(qp, qp->active[j], c);
+        qp_forward(qp, qp->v, qp->y, q);
+        double pivot2 = norm2 - qp_dot_n(qp->y, qp->y, q);
+        if (!(pivot2 > FORCE_QP_WARM_PIVOT * norm2)) continue;
+        qp->z_norm = sqrt(pivot2);
+        qp_add(qp, c, 0.0);
+    }
+    /* every warm row with a negative multiplier leaves at once (last first, so that
+     * the positions stay valid), until none is left: any dual feasible set will do */
+    for (;;) {
+        qp_solve_active(qp);
+        int dropped = 0;
+        for (int j = qp->q - 1; j >= 0; --j)
+            if (qp->active[j] >= 6 && qp->u[j] < 0.0) {
+                qp_drop(qp, j);
+                dropped = 1;
+            }
+        if (!dropped) return -1;
+    }
+}
+
+static int qp_run(ForceQP *qp, const int64_t *warm, Py_ssize_t warm_count, long limit,
+                  long *iterations)
+{
+    int status = qp_start(qp, warm, warm_count);
+    if (status >= 0) return status;
+    int refines = 0;
+    for (;;) {
+        double s;
+        Py_ssize_t p = qp_most_violated(qp, &s);
+        if (p < 0) {
+            if (refines == FORCE_QP_REFINES) break;
+            ++refines;
+            qp_solve_active(qp);             /* x from the active rows: no drift */
+            for (int j = 0; j < qp->q; ++j)
+                if (qp->active[j] >= 6 && qp->u[j] < 0.0) qp->u[j] = 0.0;
+            if (qp_most_violated(qp, &s) < 0) break;
+            continue;
+        }
+        status = qp_add_violated(qp, (int)(6 + p), s, iterations, limit);
+        if (status >= 0) return status;
+    }
+    for (int i = 0; i < qp->n; ++i)
+        if (!isfinite(qp->x[i])) return FORCE_QP_GAVE_UP;
+    return FORCE_QP_OPTIMAL;
+}
+
+/* ------------------------------------------------------------------ Python entry */
+
+const char force_qp_doc[] =
+"force_qp(arms, faces, wrench, offsets, scale, active, active_count, forces,\n"
+"         max_iterations) -> (status, iterations)\n\n"
+"The minimum-norm contact forces (module comment of _force_qp.c). arms: (k, 3) float64\n"
+"p_i - o [m]; faces: (k m, 3) float64, point i's inward face normals in rows i m ..\n"
+"i m + m - 1; wrench: (6,) the target (force [N], moment about o [N m]); offsets: (k, 3)\n"
+"the apexes l_i [N]; scale: W > 0 [N]. active: (3k,) int64 face rows (0..k m - 1) and\n"
+"active_count: (1,) int64: in, the warm start (the previous optimum's active faces);\n"
+"out, this optimum's (untouched unless status is 0). forces: (k, 3) float64 receives\n"
+"the forces [N]. status: 0 optimal, 1 infeasible, 2 gave up (max_iterations, or a\n"
+"non-finite value): solve it elsewhere.";
+
+PyObject *force_qp(PyObject *self, PyObject *args)
+{
+    PyObject *objects[7];
+    double scale;
+    long max_iterations;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOdOOOl", &objects[0], &objects[1], &objects[2],
+                          &objects[3], &scale, &objects[4], &objects[5], &objects[6],
+                          &max_iterations))
+        return NULL;
+    Py_buffer views[7];
+    int got = 0;
+    Py_ssize_t k = 0, rows = 0, capacity = 0;
+    PyObject *result = NULL;
+    void *memory = NULL;
+    if (!(isfinite(scale) && scale > 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "scale: must be finite and > 0");
+        return NULL;
+    }
+    if (max_iterations < 1 || max_iterations > FORCE_QP_MAX_ITERATIONS) {
+        PyErr_SetString(PyExc_ValueError, "max_iterations: must be in 1..10^7");
+        return NULL;
+    }
+    if (!array_view(objects[0], "arms", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
+                    &views[0], &k, NULL)) return NULL;
+    got = 1;
+    if (k < 1 || k > FORCE_QP_MAX_POINTS) {
+        PyErr_SetString(PyExc_ValueError, "arms: need 1..256 points");
+        goto release;
+    }
+    if (!array_view(objects[1], "faces", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
+                    &views[1], &rows, NULL)) goto release;
+    got = 2;
+    if (rows < 3 * k || rows % k != 0) {
+        PyErr_SetString(PyExc_ValueError, "faces: need k m rows, m >= 3");
+        goto release;
+    }
+    if (!array_view(objects[2], "wrench", ARRAY_FLOAT64, 1, 6, 0, ARRAY_LIMITED,
+                    &views[2], NULL, NULL)) goto release;
+    got = 3;
+    if (!array_view(objects[3], "offsets", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
+                    &views[3], NULL, NULL)) goto release;
+    got = 4;
+    if (!array_view(objects[4], "active", ARRAY_INT64, 1, 3 * k, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[4], &capacity, NULL))
+        goto release;
+    got = 5;
+    if (!array_view(objects[5], "active_count", ARRAY_INT64, 1, 1, 0,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[5], NULL, NULL))
+        goto release;
+    got = 6;
+    if (!array_view(objects[6], "forces", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[6], NULL, NULL)) goto release;
+    got = 7;
+    {
+        const double *arms = views[0].buf, *faces = views[1].buf;
+        const double *wrench = views[2].buf, *offsets = views[3].buf;
+        int64_t *active = views[4].buf, *active_count = views[5].buf;
+        double *forces = views[6].buf;
+        if (!array_finite(arms, 3 * k, "arms") || !array_finite(faces, 3 * rows, "faces")
+            || !array_finite(wrench, 6, "wrench") || !array_finite(offsets, 3 * k, "offsets"))
+            goto release;
+        Py_ssize_t warm_count = active_count[0];
+        if (warm_count < 0 || warm_count > capacity) {
+            PyErr_SetString(PyExc_ValueError, "active_count: must be in 0..3k");
+            goto release;
+        }
+        int n = (int)(3 * k);
+        size_t doubles = (size_t)n * n + 14 * (size_t)n + (size_t)rows;
+        size_t bytes = doubles * sizeof(double) + (size_t)n * sizeof(int) + (size_t)rows;
+        memory = calloc(1, bytes);
+        if (!memory) {
+            PyErr_NoMemory();
+            goto release;
+        }
+        ForceQP qp;
+        qp.k = (int)k;
+        qp.m = (int)(rows / k);
+        qp.inverse_m = 1.0 / qp.m;
+        qp.n = n;
+        qp.rows = rows;
+        qp.arms = arms;
+        qp.faces = faces;
+        double *cursor = memory;
+        qp.L = cursor; cursor += (size_t)n * n;
+        qp.E = cursor; cursor += 6 * (size_t)n;
+        qp.x = cursor; cursor += n;
+        qp.u = cursor; cursor += n;
+        qp.v = cursor; cursor += n;
+        qp.y = cursor; cursor += n;
+        qp.r = cursor; cursor += n;
+        qp.z = cursor; cursor += n;
+        qp.e = cursor; cursor += n;
+        qp.inverse_diagonal = cursor; cursor += n;
+        qp.lower = cursor; cursor += rows;
+        qp.active = (int *)cursor;
+        qp.is_active = (unsigned char *)(qp.active + n);
+        qp.q = 0;
+        qp.z_norm = 0.0;
+        qp.violation = FORCE_QP_VIOLATION_N / scale;
+        if (qp.violation < FORCE_QP_VIOLATION_FLOOR) qp.violation = FORCE_QP_VIOLATION_FLOOR;
+        /* A of eq. (2), each row divided by its norm (and its right-hand side with it):
+         * (a x f)_x = a_y f_z - a_z f_y, and so on */
+        for (Py_ssize_t i = 0; i < k; ++i) {
+            const double *a = arms + 3 * i;
+            double *column = qp.E + 3 * i;
+            column[0] = column[n + 1] = column[2 * n + 2] = 1.0;
+            column[3 * n + 1] = -a[2];
+            column[3 * n + 2] = a[1];
+            column[4 * n + 0] = a[2];
+            column[4 * n + 2] = -a[0];
+            column[5 * n + 0] = -a[1];
+            column[5 * n + 1] = a[0];
+        }
+        for (int c = 0; c < 6; ++c) {
+            double *row = qp.E + (size_t)c * n, sum = 0.0;
+            for (int i = 0; i < n; ++i) sum += row[i] * row[i];
+            qp.enorm[c] = sqrt(sum);
+            double divisor = qp.enorm[c] > 0.0 ? qp.enorm[c] : 1.0;
+            for (int i = 0; i < n; ++i) row[i] /= divisor;
+            qp.eb[c] = wrench[c] / scale / divisor;
+        }
+        for (Py_ssize_t face = 0, point = 0; point < k; ++point) {
+            const double *l = offsets + 3 * point;
+            for (int j = 0; j < qp.m; ++j, ++face) {
+                const double *normal = faces + 3 * face;
+                qp.lower[face] = (normal[0] * l[0] + normal[1] * l[1] + normal[2] * l[2])
+                                 / scale;
+            }
+        }
+        /* the warm rows are not trusted: in range and not repeated, else refused */
+        for (Py_ssize_t i = 0; i < warm_count; ++i) {
+            if (active[i] < 0 || active[i] >= rows) {
+                PyErr_SetString(PyExc_ValueError, "active: face row out of range");
+                goto release;
+            }
+            if (qp.is_active[active[i]]) {
+                PyErr_SetString(PyExc_ValueError, "active: repeated face row");
+                goto release;
+            }
+            qp.is_active[active[i]] = 1;
+        }
+        memset(qp.is_active, 0, (size_t)rows);
+        long iterations = 0;
+        int status;
+        /* a solve is about n steps, each the q^2 of the Gram factor (q <= n) and a scan of
+         * the faces */
+        PyThreadState *released = gil_release((double)n * ((double)n * n + 3.0 * rows));
+        status = qp_run(&qp, active, warm_count, max_iterations, &iterations);
+        gil_take(released);
+        if (status == FORCE_QP_OPTIMAL) {
+            for (int i = 0; i < n; ++i) forces[i] = qp.x[i] * scale;
+            Py_ssize_t count = 0;
+            for (int j = 0; j < qp.q; ++j)
+                if (qp.active[j] >= 6) active[count++] = qp.active[j] - 6;
+            active_count[0] = count;
+        }
+        result = Py_BuildValue("il", status, iterations);
+    }
+release:
+    free(memory);
+    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
+    return result;
+}
+
+/* ------------------------------------------------------------------ the re-check */
+
+const char force_check_doc[] =
+"force_check(arms, faces, wrench, offsets, forces) -> (force_residual, moment_residual,\n"
+"                                                     cone_slack)\n\n"
+"How well forces (k, 3) [N] satisfy the problem of force_qp, in physical units and\n"
+"independently of the solver: |sum f - w_F|_inf [N], |sum a_i x f_i - w_M|_inf [N m],\n"
+"min_ij n_ij . (f_i - l_i) [N]. Arguments as in force_qp; a NaN in forces gives NaN\n"
+"residuals (a check that fails), not an error.";
+
+PyObject *force_check(PyObject *self, PyObject *args)
+{
+    PyObject *objects[5];
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOO", &objects[0], &objects[1], &objects[2], &objects[3],
+                          &objects[4]))
+        return NULL;
+    Py_buffer views[5];
+    int got = 0;
+    Py_ssize_t k = 0, rows = 0;
+    PyObject *result = NULL;
+    if (!array_view(objects[0], "arms", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
+                    &views[0], &k, NULL)) return NULL;
+    got = 1;
+    if (k < 1 || k > FORCE_QP_MAX_POINTS) {
+        PyErr_SetString(PyExc_ValueError, "arms: need 1..256 points");
+        goto release;
+    }
+    if (!array_view(objects[1], "faces", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
+                    &views[1], &rows, NULL)) goto release;
+    got = 2;
+    if (rows < 3 * k || rows % k != 0) {
+        PyErr_SetString(PyExc_ValueError, "faces: need k m rows, m >= 3");
+        goto release;
+    }
+    if (!array_view(objects[2], "wrench", ARRAY_FLOAT64, 1, 6, 0, ARRAY_LIMITED,
+                    &views[2], NULL, NULL)) goto release;
+    got = 3;
+    if (!array_view(objects[3], "offsets", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
+                    &views[3], NULL, NULL)) goto release;
+    got = 4;
+    if (!array_view(objects[4], "forces", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
+                    &views[4], NULL, NULL)) goto release;
+    got = 5;
+    {
+        const double *arms = views[0].buf, *faces = views[1].buf, *wrench = views[2].buf;
+        const double *offsets = views[3].buf, *forces = views[4].buf;
+        if (!array_finite(arms, 3 * k, "arms") || !array_finite(faces, 3 * rows, "faces")
+            || !array_finite(wrench, 6, "wrench") || !array_finite(offsets, 3 * k, "offsets"))
+            goto release;
+        Py_ssize_t m = rows / k;
+        double produced[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+        double slack = INFINITY;
+        for (Py_ssize_t i = 0; i < k; ++i) {
+            const double *a = arms + 3 * i, *f = forces + 3 * i, *l = offsets + 3 * i;
+            produced[0] += f[0];
+            produced[1] += f[1];
+            produced[2] += f[2];
+            produced[3] += a[1] * f[2] - a[2] * f[1];
+            produced[4] += a[2] * f[0] - a[0] * f[2];
+            produced[5] += a[0] * f[1] - a[1] * f[0];
+            double e[3] = {f[0] - l[0], f[1] - l[1], f[2] - l[2]};
+            for (Py_ssize_t j = 0; j < m; ++j) {
+                const double *normal = faces + 3 * (i * m + j);
+                double s = normal[0] * e[0] + normal[1] * e[1] + normal[2] * e[2];
+                if (!(s >= slack)) slack = s;          /* a NaN wins */
+            }
+        }
+        double residual[2] = {0.0, 0.0};
+        for (int c = 0; c < 6; ++c) {
+            double error = fabs(produced[c] - wrench[c]);
+            if (!(error <= residual[c / 3])) residual[c / 3] = error;
+        }
+        result = Py_BuildValue("ddd", residual[0], residual[1], slack);
+    }
+release:
+    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
+    return result;
+}
+
+/* ------------------------------------------------------------------ the pyramids' faces */
+
+const char force_faces_doc[] =
+"force_faces(generators, m, faces)\n\n"
+"The inward unit face normals of each linearized cone (forces.face_normals, its numpy\n"
+"twin): generators (k m, 3) float64, point i's m unit generators counter-clockwise about\n"
+"its normal in rows i m .. i m + m - 1; faces (k m, 3) float64 receives\n"
+"g_j x g_{j+1} / |g_j x g_{j+1}| (j + 1 modulo m). A face of zero length (two equal\n"
+"generators) is a ValueError.";
+
+PyObject *force_faces(PyObject *self, PyObject *args)
+{
+    PyObject *objects[2];
+    Py_ssize_t m;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OnO", &objects[0], &m, &objects[1])) return NULL;
+    Py_buffer views[2];
+    Py_ssize_t rows = 0;
+    PyObject *result = NULL;
+    int got = 0;
+    if (!array_view(objects[0], "generators", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
+                    &views[0], &rows, NULL)) return NULL;
+    got = 1;
+    if (m < 3 || rows < m || rows % m != 0) {
+        PyErr_SetString(PyExc_ValueError, "m: need m >= 3 dividing len(generators)");
+        goto release;
+    }
+    if (!array_view(objects[1], "faces", ARRAY_FLOAT64, 2, rows, 3, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[1], NULL, NULL)) goto release;
+    got = 2;
+    {
+        const double *g = views[0].buf;
+        double *faces = views[1].buf;
+        if (!array_finite(g, 3 * rows, "generators")) goto release;
+        for (Py_ssize_t row = 0; row < rows; ++row) {
+            Py_ssize_t next = (row + 1) % m == 0 ? row + 1 - m : row + 1;
+            const double *a = g + 3 * row, *b = g + 3 * next;
+            double c[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                           a[0] * b[1] - a[1] * b[0]};
+            double norm = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+            if (!(norm > 0.0)) {
+                PyErr_SetString(PyExc_ValueError, "generators: two consecutive generators "
+                                "are parallel (a face of zero length)");
+                goto release;
+            }
+            for (int t = 0; t < 3; ++t) faces[3 * row + t] = c[t] / norm;
+        }
+        Py_INCREF(Py_None);
+        result = Py_None;
+    }
+release:
+    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
+    return result;
+}
+
+const char cone_faces_doc[] =
+"cone_faces(normals, tangents, bitangents, friction, m, faces)\n\n"
+"The same face normals as force_faces, from the contact frames instead of the\n"
+"generators: (k, 3) float64 n_i, t1_i, t2_i (orthonormal), friction (k,) mu'_i > 0\n"
+"(the pyramid's coefficient). Generator j is n + mu' (cos phi_j t1 + sin phi_j t2) over\n"
+"its norm, phi_j = pi/4 + 2 pi j / m (cones.cone_generators), so the face between\n"
+"generators j and j + 1 has the inward unit normal\n"
+"    (mu' cos(pi/m) n - (cos phi t1 + sin phi t2)) / sqrt(1 + mu'^2 cos^2(pi/m)),\n"
+"phi = phi_j + pi / m. faces: (k m, 3) float64 receives them.";
+
+PyObject *cone_faces(PyObject *self, PyObject *args)
+{
+    PyObject *objects[5];
+    Py_ssize_t m;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOnO", &objects[0], &objects[1], &objects[2], &objects[3],
+                          &m, &objects[4]))
+        return NULL;
+    Py_buffer views[5];
+    Py_ssize_t k = 0;
+    PyObject *result = NULL;
+    int got = 0;
+    double *angles = NULL;
+    if (m < 3 || m > ARRAY_MAX_ROWS) {
+        PyErr_SetString(PyExc_ValueError, "m: need 3 <= m <= 10^6");
+        return NULL;
+    }
+    if (!array_view(objects[0], "normals", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
+                    &views[0], &k, NULL)) return NULL;
+    got = 1;
+    if (k < 1 || k * m > ARRAY_MAX_ROWS) {
+        PyErr_SetString(PyExc_ValueError, "normals: need 1 <= k and k m <= 10^6");
+        goto release;
+    }
+    if (!array_view(objects[1], "tangents", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
+                    &views[1], NULL, NULL)) goto release;
+    got = 2;
+    if (!array_view(objects[2], "bitangents", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
+                    &views[2], NULL, NULL)) goto release;
+    got = 3;
+    if (!array_view(objects[3], "friction", ARRAY_FLOAT64, 1, k, 0, ARRAY_LIMITED,
+                    &views[3], NULL, NULL)) goto release;
+    got = 4;
+    if (!array_view(objects[4], "faces", ARRAY_FLOAT64, 2, k * m, 3, ARRAY_LIMITED | ARRAY_WRITABLE,
+                    &views[4], NULL, NULL)) goto release;
+    got = 5;
+    {
+        const double *n = views[0].buf, *t1 = views[1].buf, *t2 = views[2].buf;
+        const double *mu = views[3].buf;
+        double *faces = views[4].buf;
+        if (!array_finite(n, 3 * k, "normals") || !array_finite(t1, 3 * k, "tangents")
+            || !array_finite(t2, 3 * k, "bitangents") || !array_finite(mu, k, "friction"))
+            goto release;
+        for (Py_ssize_t i = 0; i < k; ++i)
+            if (!(mu[i] > 0.0)) {
+                PyErr_SetString(PyExc_ValueError, "friction: must be > 0");
+                goto release;
+            }
+        angles = malloc(2 * (size_t)m * sizeof(double));
+        if (!angles) {
+            PyErr_NoMemory();
+            goto release;
+        }
+        const double pi = M_PI_VALUE;
+        for (Py_ssize_t j = 0; j < m; ++j) {
+            double phi = GENERATOR_PHASE + 2 * pi * (double)j / (double)m + pi / (double)m;
+            angles[2 * j] = cos(phi);
+            angles[2 * j + 1] = sin(phi);
+        }
+        double half = cos(pi / (double)m);
+        for (Py_ssize_t i = 0; i < k; ++i) {
+            double axial = mu[i] * half, scale = 1.0 / sqrt(1.0 + axial * axial);
+            const double *ni = n + 3 * i, *a = t1 + 3 * i, *b = t2 + 3 * i;
+            for (Py_ssize_t j = 0; j < m; ++j) {
+                double c = angles[2 * j], s = angles[2 * j + 1];
+                double *face = faces + 3 * (i * m + j);
+                for (int t = 0; t < 3; ++t)
+                    face[t] = (axial * ni[t] - (c * a[t] + s * b[t])) * scale;
+            }
+        }
+        Py_INCREF(Py_None);
+        result = Py_None;
+    }
+release:
+    free(angles);
+    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
+    return result;
+}
