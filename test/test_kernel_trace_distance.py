@@ -147,8 +147,7 @@ def test_inside_margin_is_the_smallest_slack_of_any_rows(edges):
     twin."""
     from robust_equilibrium_ros.polygon import SupportPolygon
     angles = 2 * np.pi * np.arange(edges) / edges
-    polygon = SupportPolygon.from_ccw_vertices(np.column_stack([np.cos(angles),
-                                                                np.sin(angles)]))
+    polygon = SupportPolygon.from_chain(np.column_stack([np.cos(angles), np.sin(angles)]))
     rows, pieces, _, _ = polygon.distance_tables()
     rng = np.random.default_rng(edges)
     points = np.vstack([rng.uniform(-0.3, 0.3, (40, 2)), [[0.0, 0.0], [0.1, 0.0]]])
