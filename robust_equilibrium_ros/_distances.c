@@ -59,10 +59,12 @@ int rows_in_columns(const double *rows, Py_ssize_t e, Rows *out)
     }
     out->ay = out->ax + e;
     out->nb = out->ay + e;
+    out->unit_normals = 1;
     for (Py_ssize_t i = 0; i < e; ++i) {
         out->ax[i] = rows[3 * i];
         out->ay[i] = rows[3 * i + 1];
         out->nb[i] = rows[3 * i + 2];
+        if (!(fabs(out->ax[i]) <= 1.0 && fabs(out->ay[i]) <= 1.0)) out->unit_normals = 0;
     }
     return 1;
 }
@@ -141,7 +143,37 @@ KERNEL_COLUMN_LOOP void block_distances(const Rows *rows, const double *pieces, 
         worst[l] = -HUGE_VAL;
         at[l] = 0.0;
     }
-    for (Py_ssize_t i = 0; i < e; ++i) {
+    /* Eight rows at a time where no violation can be NaN (|a| <= 1 and a finite point:
+     * a_x x + a_y y is finite or infinite, never inf - inf, and b is finite): their
+     * largest violation and its first row by a tree of strict selects (a later row wins
+     * only when strictly larger), then one update of the running maximum. The same
+     * maximum and first row as eight row-by-row updates, with about a third fewer
+     * vector operations per row. */
+    Py_ssize_t i = 0;
+    for (; rows->unit_normals && i + 8 <= e; i += 8) {
+        const double *ra = ax + i, *rc = ay + i, *rd = nb + i;
+        const double index = (double)i;
+#pragma GCC unroll 1
+        for (int l = 0; l < DISTANCE_BLOCK; ++l) {
+            const double px = x[l], py = y[l];
+            const double v0 = ra[0] * px + rc[0] * py + rd[0], v1 = ra[1] * px + rc[1] * py + rd[1];
+            const double v2 = ra[2] * px + rc[2] * py + rd[2], v3 = ra[3] * px + rc[3] * py + rd[3];
+            const double v4 = ra[4] * px + rc[4] * py + rd[4], v5 = ra[5] * px + rc[5] * py + rd[5];
+            const double v6 = ra[6] * px + rc[6] * py + rd[6], v7 = ra[7] * px + rc[7] * py + rd[7];
+            const double r01 = v1 > v0 ? 1.0 : 0.0, m01 = v1 > v0 ? v1 : v0;
+            const double r23 = v3 > v2 ? 3.0 : 2.0, m23 = v3 > v2 ? v3 : v2;
+            const double r45 = v5 > v4 ? 5.0 : 4.0, m45 = v5 > v4 ? v5 : v4;
+            const double r67 = v7 > v6 ? 7.0 : 6.0, m67 = v7 > v6 ? v7 : v6;
+            const double m03 = m23 > m01 ? m23 : m01, r03 = m23 > m01 ? r23 : r01;
+            const double m47 = m67 > m45 ? m67 : m45, r47 = m67 > m45 ? r67 : r45;
+            const double m = m47 > m03 ? m47 : m03, row = m47 > m03 ? r47 : r03;
+            const double old = worst[l];
+            const double up = (double)(m > old);
+            at[l] = at[l] * (1.0 - up) + (index + row) * up;
+            worst[l] = m > old ? m : old;
+        }
+    }
+    for (; i < e; ++i) {
         const double a = ax[i], c = ay[i], d = nb[i], index = (double)i;
         /* kept a loop (not unrolled into scalar code) so that it is vectorized. The row
          * index follows the strict increases as at (1 - up) + index up with up = 0 or 1
