@@ -75,8 +75,7 @@ def tasks(tree: str) -> dict:
     polygon = pp.support_polygon()
     many = np.ascontiguousarray(random_coms(rng, biped, 10_000)[:, :2])
     angles = np.linspace(0.0, 2.0 * np.pi, 128, endpoint=False) + 0.3
-    regular = SupportPolygon.from_ccw_vertices(np.column_stack([np.cos(angles),
-                                                                np.sin(angles)]))
+    regular = SupportPolygon.from_chain(np.column_stack([np.cos(angles), np.sin(angles)]))
     wide = np.ascontiguousarray(rng.uniform(-1.5, 1.5, (10_000, 2)))
     system = SupportSystem.of_stance(four, 64, 0.0)
     out = {
