@@ -1,6 +1,7 @@
 /*
  * _force_qp.c: the minimum-norm contact forces of one CoM, a small dense QP in C99
- * (part of the _kernel extension; method table in _kernel.c, wrapper kernel.ForceQP).
+ * (part of the _kernel extension; method table in _kernel.c, wrapper kernel.ForceQP; the
+ * re-check and the pyramids' faces are _force_check.c).
  *
  * The problem (forces.py, ContactForceQP, face form; Del Prete, Tonneau, Mansard, ICRA
  * 2016, eq. 2 with zero angular-momentum rate and Section V-B's apex shift l_i):
@@ -14,15 +15,16 @@
  * tolerances below are relative to W.
  *
  * Method: Goldfarb and Idnani's dual active-set method (Math. Programming 27, 1983) with
- * the Hessian the identity, so its J = L^-T Q is the Q of the QR factorization
- * N = J [R; 0] of the active rows' normals. It starts from an unconstrained minimum
+ * the Hessian the identity, in range-space form: the active rows' normals N are held
+ * through the Cholesky factor L of their Gram matrix G = N^T N = L L^T (O(q^2) per step,
+ * no full Q). It starts from an unconstrained minimum
  * (x = 0), adds the six equalities (a dependent one, from collinear points, is skipped
  * when consistent), then the caller's warm rows (the previous CoM's active faces; those
  * whose multiplier is negative on the new right-hand side are dropped first), and then
  * adds the most violated face row at a time, dropping rows whose multiplier would turn
  * negative, until no row is violated (the optimum) or a violated row can be reached by
- * no step (the QP is infeasible). J and R are updated by Givens rotations; once no row is
- * violated, x is recomputed from the active rows directly (no drift from the steps) and
+ * no step (the QP is infeasible). A row that enters appends one row to L; a row that
+ * leaves is removed from L by plane rotations of its columns; once no row is violated, x is recomputed from the active rows directly (no drift from the steps) and
  * the rows are scanned again.
  *
  * The caller re-checks every answer in physical units (forces.py); this file only
@@ -400,8 +402,8 @@ static int qp_run(ForceQP *qp, const int64_t *warm, Py_ssize_t warm_count, long 
  * that order into views[0..3]. *got counts the views taken: the caller releases
  * views[0 .. *got - 1], on failure too. 1 on success, else 0 with a ValueError naming the
  * field. */
-static int force_problem_views(PyObject *const objects[], Py_buffer views[], int *got,
-                               Py_ssize_t *k, Py_ssize_t *rows)
+int force_problem_views(PyObject *const objects[], Py_buffer views[], int *got,
+                        Py_ssize_t *k, Py_ssize_t *rows)
 {
     if (!array_view(objects[0], "arms", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
                     &views[0], k, NULL)) return 0;
@@ -429,7 +431,7 @@ static int force_problem_views(PyObject *const objects[], Py_buffer views[], int
 /* 1 when the four arrays of force_problem_views hold only finite values, else 0 with
  * "<name>: contains NaN or inf". The callers check it after all their views are taken,
  * so that a wrong shape anywhere is reported ahead of a NaN. */
-static int force_problem_finite(const Py_buffer views[], Py_ssize_t k, Py_ssize_t rows)
+int force_problem_finite(const Py_buffer views[], Py_ssize_t k, Py_ssize_t rows)
 {
     return array_finite(views[0].buf, 3 * k, "arms")
            && array_finite(views[1].buf, 3 * rows, "faces")
@@ -589,209 +591,6 @@ PyObject *force_qp(PyObject *self, PyObject *args)
     }
 release:
     free(memory);
-    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
-    return result;
-}
-
-/* ------------------------------------------------------------------ the re-check */
-
-const char force_check_doc[] =
-"force_check(arms, faces, wrench, offsets, forces) -> (force_residual, moment_residual,\n"
-"                                                     cone_slack)\n\n"
-"How well forces (k, 3) [N] satisfy the problem of force_qp, in physical units and\n"
-"independently of the solver: |sum f - w_F|_inf [N], |sum a_i x f_i - w_M|_inf [N m],\n"
-"min_ij n_ij . (f_i - l_i) [N]. Arguments as in force_qp; a NaN in forces gives NaN\n"
-"residuals (a check that fails), not an error.";
-
-PyObject *force_check(PyObject *self, PyObject *args)
-{
-    PyObject *objects[5];
-    (void)self;
-    if (!PyArg_ParseTuple(args, "OOOOO", &objects[0], &objects[1], &objects[2], &objects[3],
-                          &objects[4]))
-        return NULL;
-    Py_buffer views[5];
-    int got = 0;
-    Py_ssize_t k = 0, rows = 0;
-    PyObject *result = NULL;
-    if (!force_problem_views(objects, views, &got, &k, &rows)) goto release;
-    if (!array_view(objects[4], "forces", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
-                    &views[4], NULL, NULL)) goto release;
-    got = 5;
-    {
-        const double *arms = views[0].buf, *faces = views[1].buf, *wrench = views[2].buf;
-        const double *offsets = views[3].buf, *forces = views[4].buf;
-        if (!force_problem_finite(views, k, rows)) goto release;
-        Py_ssize_t m = rows / k;
-        double produced[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-        double slack = INFINITY;
-        for (Py_ssize_t i = 0; i < k; ++i) {
-            const double *a = arms + 3 * i, *f = forces + 3 * i, *l = offsets + 3 * i;
-            produced[0] += f[0];
-            produced[1] += f[1];
-            produced[2] += f[2];
-            produced[3] += a[1] * f[2] - a[2] * f[1];
-            produced[4] += a[2] * f[0] - a[0] * f[2];
-            produced[5] += a[0] * f[1] - a[1] * f[0];
-            double e[3] = {f[0] - l[0], f[1] - l[1], f[2] - l[2]};
-            for (Py_ssize_t j = 0; j < m; ++j) {
-                const double *normal = faces + 3 * (i * m + j);
-                double s = normal[0] * e[0] + normal[1] * e[1] + normal[2] * e[2];
-                if (!(s >= slack)) slack = s;          /* a NaN wins */
-            }
-        }
-        double residual[2] = {0.0, 0.0};
-        for (int c = 0; c < 6; ++c) {
-            double error = fabs(produced[c] - wrench[c]);
-            if (!(error <= residual[c / 3])) residual[c / 3] = error;
-        }
-        result = Py_BuildValue("ddd", residual[0], residual[1], slack);
-    }
-release:
-    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
-    return result;
-}
-
-/* ------------------------------------------------------------------ the pyramids' faces */
-
-const char force_faces_doc[] =
-"force_faces(generators, m, faces)\n\n"
-"The inward unit face normals of each linearized cone (forces.face_normals, its numpy\n"
-"twin): generators (k m, 3) float64, point i's m unit generators counter-clockwise about\n"
-"its normal in rows i m .. i m + m - 1; faces (k m, 3) float64 receives\n"
-"g_j x g_{j+1} / |g_j x g_{j+1}| (j + 1 modulo m). A face of zero length (two equal\n"
-"generators) is a ValueError.";
-
-PyObject *force_faces(PyObject *self, PyObject *args)
-{
-    PyObject *objects[2];
-    Py_ssize_t m;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "OnO", &objects[0], &m, &objects[1])) return NULL;
-    Py_buffer views[2];
-    Py_ssize_t rows = 0;
-    PyObject *result = NULL;
-    int got = 0;
-    if (!array_view(objects[0], "generators", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
-                    &views[0], &rows, NULL)) return NULL;
-    got = 1;
-    if (m < 3 || rows < m || rows % m != 0) {
-        PyErr_SetString(PyExc_ValueError, "m: need m >= 3 dividing len(generators)");
-        goto release;
-    }
-    if (!array_view(objects[1], "faces", ARRAY_FLOAT64, 2, rows, 3, ARRAY_LIMITED | ARRAY_WRITABLE,
-                    &views[1], NULL, NULL)) goto release;
-    got = 2;
-    {
-        const double *g = views[0].buf;
-        double *faces = views[1].buf;
-        if (!array_finite(g, 3 * rows, "generators")) goto release;
-        for (Py_ssize_t row = 0; row < rows; ++row) {
-            Py_ssize_t next = (row + 1) % m == 0 ? row + 1 - m : row + 1;
-            const double *a = g + 3 * row, *b = g + 3 * next;
-            double c[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                           a[0] * b[1] - a[1] * b[0]};
-            double norm = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
-            if (!(norm > 0.0)) {
-                PyErr_SetString(PyExc_ValueError, "generators: two consecutive generators "
-                                "are parallel (a face of zero length)");
-                goto release;
-            }
-            for (int t = 0; t < 3; ++t) faces[3 * row + t] = c[t] / norm;
-        }
-        Py_INCREF(Py_None);
-        result = Py_None;
-    }
-release:
-    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
-    return result;
-}
-
-const char cone_faces_doc[] =
-"cone_faces(normals, tangents, bitangents, friction, m, faces)\n\n"
-"The same face normals as force_faces, from the contact frames instead of the\n"
-"generators: (k, 3) float64 n_i, t1_i, t2_i (orthonormal), friction (k,) mu'_i > 0\n"
-"(the pyramid's coefficient). Generator j is n + mu' (cos phi_j t1 + sin phi_j t2) over\n"
-"its norm, phi_j = pi/4 + 2 pi j / m (cones.cone_generators), so the face between\n"
-"generators j and j + 1 has the inward unit normal\n"
-"    (mu' cos(pi/m) n - (cos phi t1 + sin phi t2)) / sqrt(1 + mu'^2 cos^2(pi/m)),\n"
-"phi = phi_j + pi / m. faces: (k m, 3) float64 receives them.";
-
-PyObject *cone_faces(PyObject *self, PyObject *args)
-{
-    PyObject *objects[5];
-    Py_ssize_t m;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "OOOOnO", &objects[0], &objects[1], &objects[2], &objects[3],
-                          &m, &objects[4]))
-        return NULL;
-    Py_buffer views[5];
-    Py_ssize_t k = 0;
-    PyObject *result = NULL;
-    int got = 0;
-    double *angles = NULL;
-    if (m < 3 || m > ARRAY_MAX_ROWS) {
-        PyErr_SetString(PyExc_ValueError, "m: need 3 <= m <= 10^6");
-        return NULL;
-    }
-    if (!array_view(objects[0], "normals", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
-                    &views[0], &k, NULL)) return NULL;
-    got = 1;
-    if (k < 1 || k * m > ARRAY_MAX_ROWS) {
-        PyErr_SetString(PyExc_ValueError, "normals: need 1 <= k and k m <= 10^6");
-        goto release;
-    }
-    if (!array_view(objects[1], "tangents", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
-                    &views[1], NULL, NULL)) goto release;
-    got = 2;
-    if (!array_view(objects[2], "bitangents", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
-                    &views[2], NULL, NULL)) goto release;
-    got = 3;
-    if (!array_view(objects[3], "friction", ARRAY_FLOAT64, 1, k, 0, ARRAY_LIMITED,
-                    &views[3], NULL, NULL)) goto release;
-    got = 4;
-    if (!array_view(objects[4], "faces", ARRAY_FLOAT64, 2, k * m, 3, ARRAY_LIMITED | ARRAY_WRITABLE,
-                    &views[4], NULL, NULL)) goto release;
-    got = 5;
-    {
-        const double *n = views[0].buf, *t1 = views[1].buf, *t2 = views[2].buf;
-        const double *mu = views[3].buf;
-        double *faces = views[4].buf;
-        if (!array_finite(n, 3 * k, "normals") || !array_finite(t1, 3 * k, "tangents")
-            || !array_finite(t2, 3 * k, "bitangents") || !array_finite(mu, k, "friction"))
-            goto release;
-        for (Py_ssize_t i = 0; i < k; ++i)
-            if (!(mu[i] > 0.0)) {
-                PyErr_SetString(PyExc_ValueError, "friction: must be > 0");
-                goto release;
-            }
-        angles = malloc(2 * (size_t)m * sizeof(double));
-        if (!angles) {
-            PyErr_NoMemory();
-            goto release;
-        }
-        const double pi = M_PI_VALUE;
-        for (Py_ssize_t j = 0; j < m; ++j) {
-            double phi = GENERATOR_PHASE + 2 * pi * (double)j / (double)m + pi / (double)m;
-            angles[2 * j] = cos(phi);
-            angles[2 * j + 1] = sin(phi);
-        }
-        double half = cos(pi / (double)m);
-        for (Py_ssize_t i = 0; i < k; ++i) {
-            double axial = mu[i] * half, scale = 1.0 / sqrt(1.0 + axial * axial);
-            const double *ni = n + 3 * i, *a = t1 + 3 * i, *b = t2 + 3 * i;
-            for (Py_ssize_t j = 0; j < m; ++j) {
-                double c = angles[2 * j], s = angles[2 * j + 1];
-                double *face = faces + 3 * (i * m + j);
-                for (int t = 0; t < 3; ++t)
-                    face[t] = (axial * ni[t] - (c * a[t] + s * b[t])) * scale;
-            }
-        }
-        Py_INCREF(Py_None);
-        result = Py_None;
-    }
-release:
-    free(angles);
     for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
     return result;
 }

@@ -6,15 +6,16 @@
  * One file per job (Del Prete, Tonneau, Mansard, ICRA 2016):
  *   _kernel.c         the module: method table, constants, trace() (the tracer's entry)
  *   _arrays.c         the argument checks of every entry (_arrays.h)
- *   _tracer.c         the boundary of { L beta : M beta = b, beta >= 0 } (pp, eq. 3)
+ *   _tracer.c         the boundary of { L beta : M beta = b, beta >= 0 } (pp, eq. 3);
+ *                     its state and basis in _tracer_basis.h
  *   _distances.c      exact signed distances to a polygon (_distances.h)
  *   _stance.c         a stance's set-up: pp's system, raw arrays -> polygon
  *   _dual_simplex.c   IPR's LP (9), the warm dual simplex (Section III-A)
  *   _ipr_kernel.c     IPR's bookkeeping: Y_out's clip, the chord rule, the CoM tests
  *   _margin_kernel.c  the force-margin LP of many CoMs (forces.py)
  *   _dynamic.c        the margins of (CoM, acceleration) pairs, one region each (dynamic.py)
- *   _force_qp.c       contact_forces' QP (dense active set), its re-check, the pyramids'
- *                     faces (forces.py)
+ *   _force_qp.c       contact_forces' QP (dense active set) (forces.py)
+ *   _force_check.c    its re-check and the pyramids' faces (forces.py)
  * Validated inputs and the Python twins: robust_equilibrium_ros/kernel.py, the tests.
  */
 #ifndef ROBUST_EQUILIBRIUM_KERNEL_H
@@ -140,6 +141,11 @@ enum { FORCE_QP_OPTIMAL = 0, FORCE_QP_INFEASIBLE = 1, FORCE_QP_GAVE_UP = 2 };
 #define FORCE_QP_MAX_POINTS 256     /* the Gram factor is (3k)^2 doubles: 4.7 MB at most */
 #define FORCE_QP_MAX_ITERATIONS 10000000L
 #define FORCE_QP_REFINES 3          /* recomputations of x from its active rows, at most */
+/* the force problem's four arrays (arms, faces, wrench, offsets) viewed and shape-checked,
+ * and their finiteness: shared by force_qp and force_check (_force_qp.c) */
+int force_problem_views(PyObject *const objects[], Py_buffer views[], int *got,
+                        Py_ssize_t *k, Py_ssize_t *rows);
+int force_problem_finite(const Py_buffer views[], Py_ssize_t k, Py_ssize_t rows);
 PyObject *force_qp(PyObject *self, PyObject *args);
 PyObject *force_check(PyObject *self, PyObject *args);
 PyObject *force_faces(PyObject *self, PyObject *args);
