@@ -194,3 +194,112 @@ def test_the_writer_layout_is_the_one_the_codec_and_the_engine_use():
     assert list(points["stance_sec"]) == [7, 7] and list(points["stance_nanosec"]) == [9, 9]
     assert points["equilibrium"][0] == 1 and np.isnan(points["margin"][1])
     np.testing.assert_array_equal(points["x"][:1], [0.0])
+
+
+# ------------------------------------------------------------ report_force_margin
+def force_margin_engines():
+    """(name, engine) with report_force_margin on, each on its stance (stamp (9, 8),
+    frame "world"): pp at emax 0 and 5 N, qf, certified, an empty and an unbounded
+    region."""
+    walls = facing_walls(1.0)
+    wall = sloped_stances_that_cannot_hold_gravity()["one_wall"]
+    biped = biped_stance()
+    for name, settings, (points, normals, tangents) in (
+            ("pp", {"method": "pp"}, biped),
+            ("pp robust", {"method": "pp", "force_error_bound": 5.0}, biped),
+            ("qf", {"method": "qf"}, biped),
+            ("certified", {"method": "pp", "cone_linearization": "certified"}, biped),
+            ("empty", {"method": "pp", "friction_coefficient": 0.9},
+             (wall.points, wall.normals, wall.tangents)),
+            ("unbounded", {"method": "pp", "friction_coefficient": 1.0},
+             (walls.points, walls.normals, walls.tangents))):
+        engine = EquilibriumEngine(NodeConfig(report_force_margin=True, **settings))
+        engine.on_contacts(cdr.encode_pose_array(cdr.Header(9, 8, "world"),
+                                                 contact_poses(points, normals, tangents)))
+        assert engine.stance is not None and engine.stance.region is not None, name
+        yield name, engine
+
+
+def force_margin_reference(model, data: bytes, stamp=(9, 8)) -> bytes:
+    """The general path's bytes with the field, from the core alone: model.check and
+    model.force_margin on the valid CoMs, NaN elsewhere (cdr.encode_result_cloud)."""
+    view = cdr.decode_pose_array(data)
+    coms = view.positions
+    valid = np.isfinite(coms).all(axis=1)
+    equilibrium, margin = np.zeros(len(coms), dtype=bool), np.full(len(coms), np.nan)
+    force_margin = np.full(len(coms), np.nan)
+    if valid.any():
+        result = model.check(coms[valid])
+        equilibrium[valid], margin[valid] = result.equilibrium, result.margin
+        force_margin[valid] = model.force_margin(coms[valid])
+    return cdr.encode_result_cloud(view.header_bytes, coms, equilibrium, margin,
+                                   np.where(valid, 0, 1).astype(np.uint8), stamp,
+                                   force_margin)
+
+
+@pytest.mark.parametrize("name, engine", list(force_margin_engines()),
+                         ids=[n for n, _ in force_margin_engines()])
+def test_force_margins_in_one_call_give_the_general_paths_bytes(name, engine, monkeypatch):
+    """report_force_margin on: the one-call path (its margins from one batch call of
+    model.force_margin, written by the C writer) sends the general path's very bytes,
+    for PoseArrays (little and big endian) and static trajectories, NaN CoMs included."""
+    calls = []
+    real = _result_writer.answer_query
+    monkeypatch.setattr(_result_writer, "answer_query", lambda *a: calls.append(1) or real(*a))
+    rng = np.random.default_rng(len(name) + 19)
+    for count in (0, 1, 7, 100):
+        coms = np.column_stack([rng.uniform(-0.5, 0.5, (count, 2)), np.full(count, 0.9)])
+        if count >= 7:
+            coms[3] = [np.nan, 0.0, 0.9]
+            coms[5] = [0.0, np.inf, 0.9]
+        messages = [cdr.encode_pose_array(cdr.Header(1, 2, "world"), coms),
+                    big_endian_query(coms)]
+        for data in messages:
+            before, checks = len(calls), engine.stance.model.stats.checks
+            fast = engine.on_query(data)
+            counted = engine.stance.model.stats.checks - checks
+            # the one-call path (an empty PoseArray: the general path, which counts no check)
+            assert len(calls) == before + (count > 0)
+            with monkeypatch.context() as general:
+                general.setattr(engine, "_one_call_applies", lambda *a: False)
+                slow = engine.on_query(data)
+            assert len(calls) == before + (count > 0)           # the general path
+            # both paths count the same checks
+            assert engine.stance.model.stats.checks - checks == 2 * counted
+            assert fast == slow == force_margin_reference(engine.stance.model, data)
+        trajectory = cdr.encode_multidof_trajectory(cdr.Header(1, 2, "world"), coms,
+                                                    np.zeros((count, 3)))
+        fast = engine.on_trajectory(trajectory)
+        with monkeypatch.context() as general:
+            general.setattr(engine, "_one_call_applies", lambda *a: False)
+            assert fast == engine.on_trajectory(trajectory)
+    points = cdr.decode_result_cloud(fast).points
+    assert np.isnan(points["force_margin"][[3, 5]]).all()
+    if name == "empty":     # nothing balances: every valid point's margin is negative
+        assert (points["force_margin"][points["status"] == 0] < 0).all()
+    np.testing.assert_array_equal(engine.last_answer.answer.force_margin,
+                                  points["force_margin"])
+
+
+def test_the_writer_refuses_force_margins_of_the_wrong_length_or_type():
+    """Nothing in C trusts its input: the margins must be (count,) C-contiguous float64."""
+    model = build_model(ContactSet(*biped_stance()[:2]), "pp", 8)
+    coms = np.array([[0.0, 0.0, 0.9], [np.nan, 0.0, 0.9], [0.1, 0.0, 0.9]])
+    data = cdr.encode_pose_array(cdr.Header(1, 2, "world"), coms)
+    layout = cdr.locate_poses(data)
+    args = [data, layout.offset, layout.count, False, layout.header_bytes,
+            cdr.RESULT_FIELDS_BYTES_WITH_FORCE_MARGIN,
+            *model.support_polygon().distance_tables(), BOUNDARY_TOLERANCE, 9, 8, 56]
+    for bad in (np.zeros(2), np.zeros(4), np.zeros((3, 1)), np.zeros(3, dtype=np.float32),
+                np.zeros(3, dtype=np.int64), np.zeros(6)[::2], b"\x00" * 24, [0.0, 0.0, 0.0]):
+        with pytest.raises((ValueError, TypeError)) as error:
+            _result_writer.answer_query(*args, bad)
+        if isinstance(error.value, ValueError):
+            assert "force_margins" in str(error.value)
+    margins = np.array([1.5, 2.0, -0.25])
+    result, invalid = _result_writer.answer_query(*args, margins)
+    points = cdr.decode_result_cloud(result).points
+    assert invalid == 1 and _result_writer.POINT_STEP_WITH_FORCE_MARGIN == 56
+    assert cdr.RESULT_DTYPE_WITH_FORCE_MARGIN.fields["force_margin"][1] == 48
+    # status 1 gets NaN whatever the array says; the others their value
+    np.testing.assert_array_equal(points["force_margin"], [1.5, np.nan, -0.25])

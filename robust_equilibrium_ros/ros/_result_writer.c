@@ -42,6 +42,9 @@
 #define STANCE_SEC_OFFSET 28       /* uint32: the answering stance's stamp */
 #define MARGIN_OFFSET 32           /* float64 [m]: signed distance to the region */
 #define STANCE_NANOSEC_OFFSET 40   /* uint32 */
+/* report_force_margin: the same point plus force_margin float64 [N] at byte 48 */
+#define FORCE_MARGIN_OFFSET 48
+#define POINT_STEP_WITH_FORCE_MARGIN 56
 /* the point's status when a CoM coordinate is NaN or inf (engine.Status.INVALID_COM) */
 #define STATUS_INVALID_COM 1
 
@@ -70,21 +73,25 @@ static double get_f64(const unsigned char *in, int big_endian)
 /* The count points at `cursor`: each CoM (x, y, z at `poses`, `stride` bytes apart),
  * its signed distance to the region (rows/pieces when region is REGION_POLYGON), the
  * verdict and the stance's stamp; a CoM with a NaN or inf coordinate gets
- * STATUS_INVALID_COM and margin NaN. Touches no Python object. Returns how many did. */
+ * STATUS_INVALID_COM and margin NaN. With force_margins (count float64 [N], else NULL) the
+ * points are POINT_STEP_WITH_FORCE_MARGIN bytes and carry force_margins[k] at
+ * FORCE_MARGIN_OFFSET, NaN where the status is not 0 (the general path's rule). Touches no
+ * Python object. Returns how many got STATUS_INVALID_COM. */
 static Py_ssize_t write_points(const unsigned char *poses, Py_ssize_t stride, int big_endian,
                                Py_ssize_t count, int region, const Rows *columns, const double *pieces,
                                Py_ssize_t q, int aligned, double tolerance,
                                uint32_t stance_sec, uint32_t stance_nanosec,
-                               unsigned char *cursor)
+                               const double *force_margins, unsigned char *cursor)
 {
     Py_ssize_t invalid = 0;
+    const Py_ssize_t step = force_margins != NULL ? POINT_STEP_WITH_FORCE_MARGIN : POINT_STEP;
     double xs[DISTANCE_BLOCK], ys[DISTANCE_BLOCK], margins[DISTANCE_BLOCK];
     int bad[DISTANCE_BLOCK];
     for (Py_ssize_t k = 0; k < count; k += DISTANCE_BLOCK) {
         const int block = count - k < DISTANCE_BLOCK ? (int)(count - k) : DISTANCE_BLOCK;
         for (int l = 0; l < block; ++l) {
             const unsigned char *pose = poses + stride * (k + l);
-            unsigned char *point = cursor + POINT_STEP * (k + l);
+            unsigned char *point = cursor + step * (k + l);
             double x = get_f64(pose, big_endian), y = get_f64(pose + 8, big_endian);
             double z = get_f64(pose + 16, big_endian);
             put_f64(point + X_OFFSET, x);
@@ -97,7 +104,7 @@ static Py_ssize_t write_points(const unsigned char *poses, Py_ssize_t stride, in
         if (region == REGION_POLYGON)
             block_distances(columns, pieces, q, aligned, xs, ys, block, margins);
         for (int l = 0; l < block; ++l) {
-            unsigned char *point = cursor + POINT_STEP * (k + l);
+            unsigned char *point = cursor + step * (k + l);
             double margin = region == REGION_EMPTY ? -HUGE_VAL
                             : region == REGION_WHOLE_PLANE ? HUGE_VAL : margins[l];
             if (bad[l]) {
@@ -109,6 +116,8 @@ static Py_ssize_t write_points(const unsigned char *poses, Py_ssize_t stride, in
             put_u32(point + STANCE_SEC_OFFSET, stance_sec);
             put_f64(point + MARGIN_OFFSET, margin);
             put_u32(point + STANCE_NANOSEC_OFFSET, stance_nanosec);
+            if (force_margins != NULL)
+                put_f64(point + FORCE_MARGIN_OFFSET, bad[l] ? NAN : force_margins[k + l]);
         }
     }
     return invalid;
@@ -116,7 +125,8 @@ static Py_ssize_t write_points(const unsigned char *poses, Py_ssize_t stride, in
 
 static const char answer_doc[] =
 "answer_query(query, poses_offset, count, big_endian, head, fields, rows, pieces,\n"
-"             aligned, region, tolerance, stance_sec, stance_nanosec, stride=56)\n"
+"             aligned, region, tolerance, stance_sec, stance_nanosec, stride=56,\n"
+"             force_margins=None)\n"
 "    -> (result, invalid)\n\n"
 "The node's whole answer to a CoM query on a polygon model, in one call: read `count`\n"
 "CoMs (x y z float64) from byte `poses_offset` of the buffer `query`, `stride` >= 24\n"
@@ -127,7 +137,10 @@ static const char answer_doc[] =
 "equilibrium uint8 @24, status uint8 @25, stance_sec uint32 @28, margin float64 @32,\n"
 "stance_nanosec uint32 @40) and is_dense. region: 0 the rows/pieces, 1 empty (margin\n"
 "-inf), 2 the whole plane (+inf). A CoM with a NaN or inf coordinate gets status 1,\n"
-"margin NaN. equilibrium = margin >= -tolerance. invalid: how many got status 1.";
+"margin NaN. equilibrium = margin >= -tolerance. invalid: how many got status 1.\n"
+"force_margins: None, or a C-contiguous (count,) float64 array [N] (report_force_margin):\n"
+"the points are then 56 bytes, force_margin float64 @48 = force_margins[k], NaN where the\n"
+"status is not 0; `fields` must then list that field too.";
 
 static PyObject *answer_query(PyObject *self, PyObject *args)
 {
@@ -138,14 +151,18 @@ static PyObject *answer_query(PyObject *self, PyObject *args)
     double tolerance;
     unsigned long stance_sec, stance_nanosec;
     Py_ssize_t stride = POSE_BYTES;
+    PyObject *force_object = Py_None;
+    Py_buffer force_view;
     (void)self;
-    if (!PyArg_ParseTuple(args, "y*nnpy*y*OOpidkk|n", &query, &offset, &count, &big_endian,
+    if (!PyArg_ParseTuple(args, "y*nnpy*y*OOpidkk|nO", &query, &offset, &count, &big_endian,
                           &head, &fields, &rows_object, &pieces_object, &aligned, &region,
-                          &tolerance, &stance_sec, &stance_nanosec, &stride))
+                          &tolerance, &stance_sec, &stance_nanosec, &stride, &force_object))
         return NULL;
     PyObject *result = NULL;
     Py_ssize_t e = 0, q = 0;
-    int have_rows = 0, have_pieces = 0;
+    int have_rows = 0, have_pieces = 0, have_force = 0;
+    const double *force_margins = NULL;
+    Py_ssize_t step = POINT_STEP;
     /* count records of `stride` bytes, each starting with its CoM, inside the buffer */
     if (offset < 0 || count < 0 || stride < COM_BYTES || stride > STRIDE_LIMIT
         || offset > query.len || count > (query.len - offset) / stride) {
@@ -157,7 +174,8 @@ static PyObject *answer_query(PyObject *self, PyObject *args)
         PyErr_SetString(PyExc_ValueError, "region, tolerance: out of range");
         goto release;
     }
-    if (head.len < 4 || fields.len % 4 != 0 || count > (PY_SSIZE_T_MAX - 4096) / POINT_STEP) {
+    if (head.len < 4 || fields.len % 4 != 0
+        || count > (PY_SSIZE_T_MAX - 4096) / POINT_STEP_WITH_FORCE_MARGIN) {
         PyErr_SetString(PyExc_ValueError, "head, fields: not a header and a field list");
         goto release;
     }
@@ -167,6 +185,14 @@ static PyObject *answer_query(PyObject *self, PyObject *args)
     have_pieces = array_view(pieces_object, "pieces", ARRAY_FLOAT64, 2, ARRAY_ANY, 6, 0,
                              &pieces_view, &q, NULL);
     if (!have_pieces) goto release;
+    if (force_object != Py_None) {
+        /* one margin per CoM, float64, contiguous: anything else is refused here */
+        have_force = array_view(force_object, "force_margins", ARRAY_FLOAT64, 1, count, 0, 0,
+                                &force_view, NULL, NULL);
+        if (!have_force) goto release;
+        force_margins = (const double *)force_view.buf;
+        step = POINT_STEP_WITH_FORCE_MARGIN;
+    }
     const double *rows = (const double *)rows_view.buf;
     const double *pieces = (const double *)pieces_view.buf;
     if (region == REGION_POLYGON && !check_region(rows, e, pieces, q, aligned)) goto release;
@@ -176,7 +202,7 @@ static PyObject *answer_query(PyObject *self, PyObject *args)
         /* layout: head | pad to 4 (from the payload start, byte 4) | height width | fields
          * | is_bigendian pad3 point_step row_step data_length | points | is_dense */
         Py_ssize_t pad = (4 - (head.len - 4) % 4) % 4;
-        Py_ssize_t size = head.len + pad + 8 + fields.len + 16 + POINT_STEP * count + 1;
+        Py_ssize_t size = head.len + pad + 8 + fields.len + 16 + step * count + 1;
         result = PyBytes_FromStringAndSize(NULL, size);
         if (result == NULL) {
             free(columns.ax);
@@ -190,16 +216,16 @@ static PyObject *answer_query(PyObject *self, PyObject *args)
         put_u32(cursor + 4, (uint32_t)count);
         memcpy(cursor + 8, fields.buf, (size_t)fields.len);
         cursor += 8 + fields.len;
-        put_u32(cursor + 4, POINT_STEP);
-        put_u32(cursor + 8, (uint32_t)(POINT_STEP * count));
-        put_u32(cursor + 12, (uint32_t)(POINT_STEP * count));
+        put_u32(cursor + 4, (uint32_t)step);
+        put_u32(cursor + 8, (uint32_t)(step * count));
+        put_u32(cursor + 12, (uint32_t)(step * count));
         cursor += 16;
         const unsigned char *poses = (const unsigned char *)query.buf + offset;
         /* the bytes object is not shared yet and the views stay held (_gil.h) */
         PyThreadState *released = gil_release((double)count * (double)(e > 0 ? e : 1));
         Py_ssize_t invalid = write_points(poses, stride, big_endian, count, region, &columns,
                                           pieces, q, aligned, tolerance, (uint32_t)stance_sec,
-                                          (uint32_t)stance_nanosec, cursor);
+                                          (uint32_t)stance_nanosec, force_margins, cursor);
         gil_take(released);
         out[size - 1] = invalid == 0 ? 1 : 0;
         free(columns.ax);
@@ -209,6 +235,7 @@ static PyObject *answer_query(PyObject *self, PyObject *args)
 release:
     if (have_rows) PyBuffer_Release(&rows_view);
     if (have_pieces) PyBuffer_Release(&pieces_view);
+    if (have_force) PyBuffer_Release(&force_view);
     PyBuffer_Release(&query);
     PyBuffer_Release(&head);
     PyBuffer_Release(&fields);
@@ -238,7 +265,10 @@ static int add_layout(PyObject *module)
     if (PyModule_AddIntConstant(module, "POINT_STEP", POINT_STEP) < 0
         || PyModule_AddIntConstant(module, "POSE_BYTES", POSE_BYTES) < 0
         || PyModule_AddIntConstant(module, "COM_BYTES", COM_BYTES) < 0
-        || PyModule_AddIntConstant(module, "STATUS_INVALID_COM", STATUS_INVALID_COM) < 0)
+        || PyModule_AddIntConstant(module, "STATUS_INVALID_COM", STATUS_INVALID_COM) < 0
+        || PyModule_AddIntConstant(module, "FORCE_MARGIN_OFFSET", FORCE_MARGIN_OFFSET) < 0
+        || PyModule_AddIntConstant(module, "POINT_STEP_WITH_FORCE_MARGIN",
+                                   POINT_STEP_WITH_FORCE_MARGIN) < 0)
         return 0;
     PyObject *offsets = PyDict_New();
     if (offsets == NULL) return 0;

@@ -26,7 +26,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..query import Answer, Query
-from .result_writer import FIELD_OFFSETS, POINT_STEP, POSE_BYTES
+from .result_writer import (
+    FIELD_OFFSETS,
+    FORCE_MARGIN_OFFSET,
+    POINT_STEP,
+    POINT_STEP_WITH_FORCE_MARGIN,
+    POSE_BYTES,
+)
 
 ENCAPSULATION_LE = b"\x00\x01\x00\x00"
 ENCAPSULATION_BE = b"\x00\x00\x00\x00"
@@ -50,9 +56,9 @@ RESULT_DTYPE = np.dtype({"names": [f[0] for f in RESULT_FIELDS],
                          "itemsize": RESULT_POINT_STEP})
 #: ``report_force_margin``: the same points plus force_margin float64 [N] at byte 48
 #: (every other field keeps its offset; a reader by name finds the new one)
-FORCE_MARGIN_FIELD = ("force_margin", RESULT_POINT_STEP, 8, "<f8")
+FORCE_MARGIN_FIELD = ("force_margin", FORCE_MARGIN_OFFSET, 8, "<f8")
 RESULT_FIELDS_WITH_FORCE_MARGIN = RESULT_FIELDS + (FORCE_MARGIN_FIELD,)
-RESULT_POINT_STEP_WITH_FORCE_MARGIN = RESULT_POINT_STEP + 8  # [bytes], 56
+RESULT_POINT_STEP_WITH_FORCE_MARGIN = POINT_STEP_WITH_FORCE_MARGIN  # [bytes], 56
 RESULT_DTYPE_WITH_FORCE_MARGIN = np.dtype({
     "names": [f[0] for f in RESULT_FIELDS_WITH_FORCE_MARGIN],
     "formats": [f[3] for f in RESULT_FIELDS_WITH_FORCE_MARGIN],
@@ -198,6 +204,16 @@ def locate_poses(data: bytes) -> PoseArrayLayout:
         if offset + size > len(data):
             raise CdrError(f"{count} poses need {offset + size} bytes, got {len(data)}")
     return PoseArrayLayout(header, header_bytes, offset, count, order == ">")
+
+
+def positions_in_place(data: bytes, layout: PoseArrayLayout) -> np.ndarray:
+    """The (n, 3) positions [m] of serialized PoseArray bytes located by
+    :func:`locate_poses`, a read-only view on ``data`` (no copy; the values of
+    decode_pose_array(data).positions)."""
+    order = ">" if layout.big_endian else "<"
+    poses = np.frombuffer(data, dtype=order + "f8", count=layout.count * _POSE_DOUBLES,
+                          offset=layout.offset if layout.count else 0)
+    return poses.reshape(layout.count, _POSE_DOUBLES)[:, :3]
 
 
 def decode_pose_array(data: bytes) -> PoseArrayView:

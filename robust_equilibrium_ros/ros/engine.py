@@ -365,14 +365,21 @@ class EquilibriumEngine:
         """``report_force_margin``: model.force_margin [N] of every answered point (status
         0, with its acceleration for a trajectory), NaN elsewhere; a failure is logged and
         leaves NaN (the verdicts stand)."""
-        values = np.full(len(query), np.nan)
-        answered = answer.status == _ANSWERED
+        return self._force_margins_of(header, query.coms, query.accelerations,
+                                      answer.status == _ANSWERED)
+
+    def _force_margins_of(self, header: cdr.Header, coms: np.ndarray,
+                          accelerations: np.ndarray | None,
+                          answered: np.ndarray) -> np.ndarray:
+        """:meth:`_force_margins` of the points ``answered`` ((n,) bool) of ``coms`` (n, 3)
+        [m] (and ``accelerations``), one batch call of model.force_margin: the general
+        path's and the one-call path's one computation, so both write the same values."""
+        values = np.full(len(coms), np.nan)
         if self.stance is None or self.stance.model is None or not answered.any():
             return values
-        accelerations = query.accelerations
         try:
             values[answered] = self.stance.model.force_margin(
-                query.coms[answered], None if accelerations is None else accelerations[answered])
+                coms[answered], None if accelerations is None else accelerations[answered])
         except Exception as error:  # noqa: BLE001 - the verdicts are answered already
             self._log("error", f"force_margin failed ({type(error).__name__}: {error}), "
                       f"query {header.sec}.{header.nanosec:09d}: NaN")
@@ -383,12 +390,13 @@ class EquilibriumEngine:
                           query: Query | None = None) -> bool:
         """Whether the C writer can answer (ros/result_writer.py, the same bytes as the
         general path, test_ros_fast_path): the stance's model has a fixed region (its trait
-        ``region_tables``: pp, qf, certified), no force margins are asked (they take the
-        general path: the same bytes plus the field), and, for a decoded ``query``, it is
+        ``region_tables``: pp, qf, certified; under ``report_force_margin`` the margins
+        come from one batch call of model.force_margin and the writer adds the field), and,
+        for a decoded ``query``, it is
         static (no acceleration, or all exactly zero), in the stance's frame and within
         max_batch_size (the other cases are statuses the general path gives)."""
         stance = self.stance
-        if stance is None or stance.region is None or self.config.report_force_margin:
+        if stance is None or stance.region is None:
             return False
         if query is None:
             return True
@@ -408,11 +416,20 @@ class EquilibriumEngine:
         if (layout.count > self.config.max_batch_size
                 or layout.header.frame_id != stance.header.frame_id):
             return None
+        if layout.count == 0 and self.config.report_force_margin:
+            # the general path's empty answer counts no check (engine.answer); without
+            # force margins the one-call path has always counted one (kept: recorded)
+            return None
         try:
+            fields, margins = cdr.RESULT_FIELDS_BYTES, None
+            if self.config.report_force_margin:
+                fields = cdr.RESULT_FIELDS_BYTES_WITH_FORCE_MARGIN
+                margins = self._one_call_force_margins(layout.header,
+                                                       cdr.positions_in_place(data, layout), None)
             result, invalid = answer_query(data, layout.offset, layout.count,
                                            layout.big_endian, layout.header_bytes,
-                                           cdr.RESULT_FIELDS_BYTES, stance.region,
-                                           BOUNDARY_TOLERANCE, stance.stamp)
+                                           fields, stance.region, BOUNDARY_TOLERANCE,
+                                           stance.stamp, force_margins=margins)
         except Exception as error:  # noqa: BLE001 - answer with status 5, never crash
             return self._failed_one_call(layout.header, layout.header_bytes,
                                          cdr.decode_pose_array(data).query, error)
@@ -424,14 +441,27 @@ class EquilibriumEngine:
         """A decoded static query (a trajectory without accelerations) in one C call on
         its CoMs array."""
         try:
-            result, invalid = answer_coms(query.coms, header_bytes, cdr.RESULT_FIELDS_BYTES,
-                                          self.stance.region, BOUNDARY_TOLERANCE,
-                                          self.stance.stamp)
+            fields, margins = cdr.RESULT_FIELDS_BYTES, None
+            if self.config.report_force_margin:
+                fields = cdr.RESULT_FIELDS_BYTES_WITH_FORCE_MARGIN
+                margins = self._one_call_force_margins(header, query.coms, query.accelerations)
+            result, invalid = answer_coms(query.coms, header_bytes, fields, self.stance.region,
+                                          BOUNDARY_TOLERANCE, self.stance.stamp,
+                                          force_margins=margins)
         except Exception as error:  # noqa: BLE001 - answer with status 5, never crash
             return self._failed_one_call(header, header_bytes, query, error)
         # a trajectory none of whose points is valid is not checked (EquilibriumModel.answer)
         return self._answered_in_one_call(header, result, len(query), invalid,
                                           count_empty=False)
+
+    def _one_call_force_margins(self, header: cdr.Header, coms: np.ndarray,
+                                accelerations: np.ndarray | None) -> np.ndarray:
+        """``report_force_margin`` on the one-call path: the margins [N] of the points the
+        writer answers (status 0: every finite CoM, the one-call path's queries being in
+        the stance's frame, static and within max_batch_size), NaN elsewhere."""
+        coms = np.asarray(coms, dtype=np.float64)     # a big-endian message's, native
+        return self._force_margins_of(header, coms, accelerations,
+                                      np.isfinite(coms).all(axis=1))
 
     def _answered_in_one_call(self, header: cdr.Header, result: bytes, count: int,
                               invalid: int, count_empty: bool) -> bytes:
@@ -460,10 +490,12 @@ class EquilibriumEngine:
             header, result = self._last_answer
             points = cdr.decode_result_cloud(result).points
             coms = np.column_stack([points["x"], points["y"], points["z"]])
+            force_margin = (points["force_margin"] if "force_margin" in points.dtype.names
+                            else None)
             self._last_answer = Reply(header, Query(coms), Answer(
                 points["equilibrium"].astype(bool), points["margin"], points["status"],
                 (int(points["stance_sec"][0]), int(points["stance_nanosec"][0]))
-                if len(points) else (0, 0)))
+                if len(points) else (0, 0), force_margin))
         return self._last_answer
     def _query_status(self, header: cdr.Header, n: int) -> Status:
         """The status every point of a query shares, before looking at each CoM.

@@ -3,7 +3,8 @@ the ros layer's own C extension: the core's C measures distances and knows nothi
 ROS wire format).
 
 The C module also exports the point layout it writes (``POINT_STEP``, ``FIELD_OFFSETS``,
-``POSE_BYTES``, ``STATUS_INVALID_COM``); cdr.py builds its field table from these, so the
+``POSE_BYTES``, ``STATUS_INVALID_COM``, ``FORCE_MARGIN_OFFSET``,
+``POINT_STEP_WITH_FORCE_MARGIN``); cdr.py builds its field table from these, so the
 layout is written down once.
 """
 from __future__ import annotations
@@ -24,11 +25,15 @@ POSE_BYTES: int = _result_writer.POSE_BYTES
 COM_BYTES: int = _result_writer.COM_BYTES
 #: the point status the writer gives a CoM with a NaN or inf coordinate
 STATUS_INVALID_COM: int = _result_writer.STATUS_INVALID_COM
+#: [bytes] ``report_force_margin``: force_margin float64 [N] in a point of this step
+FORCE_MARGIN_OFFSET: int = _result_writer.FORCE_MARGIN_OFFSET
+POINT_STEP_WITH_FORCE_MARGIN: int = _result_writer.POINT_STEP_WITH_FORCE_MARGIN
 
 
 def answer_query(query: bytes, poses_offset: int, count: int, big_endian: bool,
                  head: bytes, fields: bytes, region: tuple, tolerance: float,
-                 stance: tuple[int, int], stride: int = POSE_BYTES) -> tuple[bytes, int]:
+                 stance: tuple[int, int], stride: int = POSE_BYTES,
+                 force_margins: np.ndarray | None = None) -> tuple[bytes, int]:
     """The serialized result cloud for a serialized CoM query, in one C call.
 
     Args:
@@ -41,6 +46,11 @@ def answer_query(query: bytes, poses_offset: int, count: int, big_endian: bool,
         region: SupportPolygon.distance_tables(): (rows, pieces, aligned, region code).
         tolerance: [m] a CoM this close outside still counts as in equilibrium.
         stance: (sec, nanosec) of the stance that answers.
+        force_margins: None, or ``report_force_margin``'s (count,) float64 [N] (NaN where
+            not answered): the points are then POINT_STEP_WITH_FORCE_MARGIN bytes with
+            force_margin at FORCE_MARGIN_OFFSET (NaN for an invalid CoM), and ``fields``
+            must be cdr.RESULT_FIELDS_BYTES_WITH_FORCE_MARGIN. The C writer refuses any
+            other length or dtype (ValueError naming force_margins).
     Returns:
         (result bytes, how many CoMs had a NaN or inf coordinate: status
         STATUS_INVALID_COM).
@@ -49,15 +59,16 @@ def answer_query(query: bytes, poses_offset: int, count: int, big_endian: bool,
     return _result_writer.answer_query(query, poses_offset, count, big_endian, head, fields,
                                        rows, pieces, aligned, code, tolerance,
                                        stance[0] & 0xFFFFFFFF, stance[1] & 0xFFFFFFFF,
-                                       int(stride))
+                                       int(stride), force_margins)
 
 
 def answer_coms(coms: np.ndarray, head: bytes, fields: bytes, region: tuple,
-                tolerance: float, stance: tuple[int, int]) -> tuple[bytes, int]:
+                tolerance: float, stance: tuple[int, int],
+                force_margins: np.ndarray | None = None) -> tuple[bytes, int]:
     """:func:`answer_query` for CoMs already decoded: a Query's (n, 3) float64 array [m]
     (a trajectory's), read in place when it is C-contiguous and native."""
     coms = np.ascontiguousarray(coms, dtype=np.float64)
     if coms.ndim != 2 or coms.shape[1] != 3:
         raise ValueError(f"coms: expected shape (n, 3), got {coms.shape}")
     return answer_query(coms, 0, coms.shape[0], sys.byteorder == "big", head, fields, region,
-                        tolerance, stance, stride=COM_BYTES)
+                        tolerance, stance, stride=COM_BYTES, force_margins=force_margins)
