@@ -6,6 +6,12 @@ Specs:
   C writer writes in one call equals, byte for byte, the one the general path encodes
   from the core's ``model.check`` (cdr.encode_result_cloud);
 - the engine takes the one-call path for those models and counts what it answered;
+- with report_force_margin on, the engine still answers those models in one C call and
+  sends the general path's very bytes (56-byte points, force_margin = model.force_margin,
+  NaN where status is not 0), on emax 0 and > 0, empty and unbounded regions, NaN CoMs,
+  big-endian queries and static trajectories, counting the same checks;
+- the writer refuses a force-margin array of the wrong length, dtype, shape or layout
+  (ValueError naming force_margins) and writes NaN for an invalid CoM whatever it holds;
 - the raw C writer (ros/_result_writer.c) refuses poses that do not fit in the message
   and bad arguments;
 - the layout the writer exports is the one cdr.py decodes (field offsets, point step) and
