@@ -51,11 +51,11 @@ from robust_equilibrium_ros.ros import cdr  # noqa: E402
 from robust_equilibrium_ros.examples import biped_stance  # noqa: E402
 from robust_equilibrium_ros.ros.conversions import contact_poses  # noqa: E402
 from robust_equilibrium_ros.ros.engine import EquilibriumEngine  # noqa: E402
-from robust_equilibrium_ros.ros.client import make_executor, spin, stream_qos  # noqa: E402
+from robust_equilibrium_ros.ros.client import stream_qos  # noqa: E402
 from robust_equilibrium_ros.ros.params import NodeConfig  # noqa: E402
 
 from benchmarks.client import (NODE_NAMESPACE, BenchClient, arrival, com_poses,  # noqa: E402
-                               wait_round_trips)
+                               serve_until_shutdown, wait_round_trips)
 from benchmarks.common import module_command  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results"
@@ -77,14 +77,7 @@ def serve_echo(executor_kind: str, ros_args: list[str], spin_style: str = "spin_
     echo = node.create_publisher(PoseArray, "~/echo", stream_qos(QOS_DEPTH))
     node.create_subscription(PoseArray, "~/query", echo.publish, stream_qos(QOS_DEPTH),
                              raw=True)
-    executor = make_executor(executor_kind)
-    executor.add_node(node)
-    try:
-        executor.spin() if spin_style == "spin" else spin(executor)
-    except (KeyboardInterrupt, Exception):  # noqa: BLE001 - shutdown races end the echo
-        pass
-    finally:
-        rclpy.try_shutdown()
+    serve_until_shutdown(node, executor_kind, spin_style)
 
 
 def serve_sink(executor_kind: str, ros_args: list[str]) -> None:
@@ -99,15 +92,8 @@ def serve_sink(executor_kind: str, ros_args: list[str]) -> None:
         received[0] += 1
 
     node.create_subscription(PoseArray, "~/query", sink, stream_qos(QOS_DEPTH), raw=True)
-    executor = make_executor(executor_kind)
-    executor.add_node(node)
-    try:
-        spin(executor)
-    except (KeyboardInterrupt, Exception):  # noqa: BLE001 - shutdown races end the sink
-        pass
-    finally:
-        rclpy.try_shutdown()
-        print(json.dumps({"sink_received": received[0]}), flush=True)
+    serve_until_shutdown(node, executor_kind)
+    print(json.dumps({"sink_received": received[0]}), flush=True)
 
 
 # --------------------------------------------------------------------------- client

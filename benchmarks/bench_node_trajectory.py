@@ -44,12 +44,13 @@ from sensor_msgs.msg import PointCloud2  # noqa: E402
 from trajectory_msgs.msg import MultiDOFJointTrajectory  # noqa: E402
 
 from benchmarks.bench_node_latency import BIN, ROOT, cpu_seconds, stop_server  # noqa: E402
-from benchmarks.client import BenchClient, arrival, stamp_header, wait_round_trips  # noqa: E402
+from benchmarks.client import (BenchClient, arrival, serve_until_shutdown,  # noqa: E402
+                               stamp_header, wait_round_trips)
 from benchmarks.common import (machine, machine_line, markdown_table,  # noqa: E402
                                module_command, write_results)
 from robust_equilibrium_ros.examples import biped_stance  # noqa: E402
 from robust_equilibrium_ros.ros import cdr  # noqa: E402
-from robust_equilibrium_ros.ros.client import NODE_NAME, make_executor, spin, stream_qos  # noqa: E402
+from robust_equilibrium_ros.ros.client import NODE_NAME, stream_qos  # noqa: E402
 
 QOS_DEPTH = 1000
 ECHO_NAMESPACE = "/trajectory_echo"
@@ -63,14 +64,7 @@ def serve_echo(ros_args: list[str]) -> None:
     echo = node.create_publisher(MultiDOFJointTrajectory, "~/echo", stream_qos(QOS_DEPTH))
     node.create_subscription(MultiDOFJointTrajectory, "~/query_trajectory", echo.publish,
                              stream_qos(QOS_DEPTH), raw=True)
-    executor = make_executor("events")
-    executor.add_node(node)
-    try:
-        spin(executor)
-    except (KeyboardInterrupt, Exception):  # noqa: BLE001 - shutdown races end the echo
-        pass
-    finally:
-        rclpy.try_shutdown()
+    serve_until_shutdown(node)
 
 
 class TrajectoryClient(BenchClient):

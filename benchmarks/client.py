@@ -28,15 +28,33 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+import rclpy
 from geometry_msgs.msg import PoseArray
 from rclpy.node import Node
 
 from robust_equilibrium_ros.ros import cdr
 from robust_equilibrium_ros.ros.conversions import contact_poses
-from robust_equilibrium_ros.ros.client import NODE_NAME, latched_qos, spin_in_background, stream_qos
+from robust_equilibrium_ros.ros.client import (NODE_NAME, latched_qos, make_executor, spin,
+                                               spin_in_background, stream_qos)
 
 NODE_NAMESPACE = "/" + NODE_NAME
 FRAME = "world"
+
+
+def serve_until_shutdown(node: Node, executor_kind: str = "events",
+                         spin_style: str = "spin_once") -> None:
+    """Spin a benchmark's reference server (an echo, a sink) until rclpy shuts down.
+
+    ``spin_style`` ``spin`` uses ``executor.spin()``, else the node's own spin loop; a
+    shutdown race (SIGTERM while spinning) ends it quietly, as it does the node."""
+    executor = make_executor(executor_kind)
+    executor.add_node(node)
+    try:
+        executor.spin() if spin_style == "spin" else spin(executor)
+    except (KeyboardInterrupt, Exception):  # noqa: BLE001 - shutdown races end the server
+        pass
+    finally:
+        rclpy.try_shutdown()
 
 
 def stamp_header(stamp_ns: int, frame: str = FRAME) -> cdr.Header:
