@@ -10,6 +10,7 @@
 #include "_arrays.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 static const char *kind_name(char kind)
@@ -96,10 +97,25 @@ int array_float64_or_fallback(PyObject *object, Py_buffer *view)
     return 1;
 }
 
+/* A double is NaN or inf exactly when its exponent bits are all ones: tested on the bits
+ * with integer operations, a block at a time without a branch per value (the loop
+ * vectorizes; isfinite's branch per value cost ~1 ns each, 6 n of them per trace). */
+#define FINITE_BLOCK 64
 int array_all_finite(const double *values, Py_ssize_t count)
 {
-    for (Py_ssize_t i = 0; i < count; ++i)
-        if (!isfinite(values[i])) return 0;
+    const uint64_t exponent = UINT64_C(0x7ff0000000000000);
+    for (Py_ssize_t start = 0; start < count; start += FINITE_BLOCK) {
+        const Py_ssize_t end = start + FINITE_BLOCK < count ? start + FINITE_BLOCK : count;
+        uint64_t bad = 0;
+        for (Py_ssize_t i = start; i < end; ++i) {
+            uint64_t bits;
+            memcpy(&bits, values + i, sizeof bits);
+            /* x = the exponent bits xor all ones: 0 for NaN and inf, else within bits
+             * 52..62, so x - 1 has bit 63 set exactly when x = 0 */
+            bad |= ((bits & exponent) ^ exponent) - 1;
+        }
+        if (bad >> 63) return 0;
+    }
     return 1;
 }
 

@@ -205,6 +205,31 @@ KERNEL_COLUMN_LOOP static Pricing price(Tracer *t, double nx, double ny)
 
 /* ------------------------------------------------------------------ phase 1 */
 
+/* Phase 1's entering column: the first non-basic column j whose reduced cost (y M)_j
+ * exceeds threshold (1 + |M_j|_1), or -1. (y M)_j is summed as times_rows sums it (rows
+ * with y_i = 0 skipped), a block of columns at a time, up to the block holding the
+ * first such column. */
+#define PHASE_ONE_BLOCK 16
+KERNEL_COLUMN_LOOP static Py_ssize_t phase_one_entering(Tracer *t, const double *y,
+                                                        double threshold)
+{
+    const Py_ssize_t n = t->n;
+    double *restrict cost = t->row;
+    for (Py_ssize_t start = 0; start < n; start += PHASE_ONE_BLOCK) {
+        const Py_ssize_t end = start + PHASE_ONE_BLOCK < n ? start + PHASE_ONE_BLOCK : n;
+        for (Py_ssize_t j = start; j < end; ++j) cost[j] = 0.0;
+        for (int i = 0; i < t->p; ++i) {
+            const double *restrict row = t->rows + i * n;
+            const double a = y[i];
+            if (a == 0.0) continue;
+            for (Py_ssize_t j = start; j < end; ++j) cost[j] += a * row[j];
+        }
+        for (Py_ssize_t j = start; j < end; ++j)
+            if (!t->is_basic[j] && cost[j] > threshold * (1.0 + t->size[j])) return j;
+    }
+    return -1;
+}
+
 /* Phase 1: maximize -sum(artificials) from the all-artificial basis. Then drive the
  * artificials out where a real column can replace them; those left sit on redundant rows
  * (e.g. one contact point: the vertical moment is a combination of the forces). */
@@ -228,14 +253,8 @@ static int phase_one(Tracer *t)
             y[k] = -s;            /* reduced costs -y_cost M = +(sum_art B^-1) M */
             y_norm += fabs(s);
         }
-        times_rows(t, y, t->row);
-        Py_ssize_t entering = -1;
-        const double threshold = TRACE_PHASE_ONE_PRICE * (1.0 + y_norm);
-        for (Py_ssize_t j = 0; j < n; ++j)
-            if (!t->is_basic[j] && t->row[j] > threshold * (1.0 + t->size[j])) {
-                entering = j;
-                break;
-            }
+        const Py_ssize_t entering = phase_one_entering(t, y,
+                                                       TRACE_PHASE_ONE_PRICE * (1.0 + y_norm));
         if (entering < 0) break;
         basis_solve(t, entering, alpha);
         int row = leaving_row(t, alpha);
@@ -289,8 +308,9 @@ static void basic_point(const Tracer *t, double *px, double *py)
 }
 
 typedef struct {
-    double *vertices;   /* 2 * capacity */
-    Py_ssize_t count, capacity;
+    double *vertices;   /* 2 * capacity, malloc'ed */
+    Py_ssize_t count, capacity, limit;   /* limit: the most vertices a trace can append */
+    int out_of_memory;
     double ray[2];
 } Chain;
 
@@ -301,6 +321,24 @@ static int straight(const double *a, const double *b, double cx, double cy)
     double cross = ex * fy - ey * fx, dot = ex * fx + ey * fy;
     /* |e| |f| as one square root (vertices lie within ~1e4 m: no overflow) */
     return dot > 0.0 && cross < STRAIGHT_TURN * sqrt((ex * ex + ey * ey) * (fx * fx + fy * fy));
+}
+
+/* Room for one more vertex: the chain starts small (a polygon has about one vertex per
+ * column) and doubles, up to its limit (max_pivots + 4 > the vertices a trace appends). */
+static int chain_room(Chain *chain)
+{
+    if (chain->count < chain->capacity) return 1;
+    if (chain->capacity >= chain->limit) return 0;
+    Py_ssize_t capacity = 2 * chain->capacity;
+    if (capacity > chain->limit) capacity = chain->limit;
+    double *grown = (double *)realloc(chain->vertices, (size_t)capacity * 2 * sizeof(double));
+    if (grown == NULL) {
+        chain->out_of_memory = 1;
+        return 0;
+    }
+    chain->vertices = grown;
+    chain->capacity = capacity;
+    return 1;
 }
 
 static void append_vertex(Chain *chain, double x, double y, double tolerance)
@@ -316,7 +354,7 @@ static void append_vertex(Chain *chain, double x, double y, double tolerance)
         chain->vertices[2 * chain->count - 1] = y;
         return;
     }
-    if (chain->count >= chain->capacity) return;   /* capacity > max_pivots + 2 */
+    if (!chain_room(chain)) return;
     chain->vertices[2 * chain->count] = x;
     chain->vertices[2 * chain->count + 1] = y;
     chain->count += 1;
@@ -446,21 +484,25 @@ int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssiz
                double dx, double dy, long max_pivots, TraceResult *out)
 {
     Tracer t;
-    memset(&t, 0, sizeof t);
-    memset(out, 0, sizeof *out);
+    /* every field the trace reads before writing it (the basis, its factorization and
+     * B^-1 are written by phase 1's first refactorization) */
     t.p = p;
     t.n = n;
     t.lx = L;
     t.ly = L + n;
     t.max_pivots = max_pivots;
-    Chain chain = {NULL, 0, 0, {0.0, 0.0}};
-    chain.capacity = (Py_ssize_t)max_pivots + 4;
-    t.rows = (double *)malloc((size_t)((p + 5) * n) * sizeof(double));
-    t.is_basic = (unsigned char *)calloc((size_t)(n + p), 1);
+    t.pivots = t.passes = 0;
+    t.since_refactor = 0;
+    t.bland = 0;
+    memset(out, 0, sizeof *out);
+    Chain chain = {NULL, 0, 0, (Py_ssize_t)max_pivots + 4, 0, {0.0, 0.0}};
+    chain.capacity = 2 * n + 16 < chain.limit ? 2 * n + 16 : chain.limit;
+    /* one block: rows (p x n), wx, wy, key, row, size (n each), then is_basic (n + p) */
+    const size_t doubles = (size_t)(p + 5) * (size_t)n;
+    t.rows = (double *)malloc(doubles * sizeof(double) + (size_t)(n + p));
     chain.vertices = (double *)malloc((size_t)chain.capacity * 2 * sizeof(double));
-    if (!t.rows || !t.is_basic || !chain.vertices) {
+    if (!t.rows || !chain.vertices) {
         free(t.rows);
-        free(t.is_basic);
         free(chain.vertices);
         return 0;                  /* no exception here: the caller may not hold the GIL */
     }
@@ -469,6 +511,8 @@ int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssiz
     t.key = t.wy + n;
     t.row = t.key + n;
     t.size = t.row + n;
+    t.is_basic = (unsigned char *)(t.rows + doubles);
+    memset(t.is_basic, 0, (size_t)(n + p));
     double b_scale = 0.0, l_scale = 0.0;
     memset(t.size, 0, (size_t)n * sizeof(double));
     for (int i = 0; i < t.p; ++i) {
@@ -492,7 +536,10 @@ int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssiz
     if (status == 0)
         status = sweep(&t, dx / norm, dy / norm, &chain, TRACE_MERGE_TOL * (1.0 + l_scale));
     free(t.rows);
-    free(t.is_basic);
+    if (chain.out_of_memory) {
+        free(chain.vertices);
+        return 0;
+    }
     out->status = status;
     out->vertices = chain.vertices;
     out->count = status >= 0 && status != TRACE_EMPTY ? chain.count : 0;
