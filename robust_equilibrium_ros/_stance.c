@@ -206,13 +206,12 @@ static double ring_edges(const double *v, Py_ssize_t count, double *edges, doubl
     return shortest;
 }
 
-/* polygon.py's _closed_polygon on the chain (count, 2): rounding-level duplicates
- * merged, points on straight edges dropped (into v), then the tables: normals (e, 2),
- * offsets (e,), pieces (e, 6). The vertex count e, or 0 where the chain has no area
- * (then polygon.py makes the segment or point). work: 3 count doubles. */
-static Py_ssize_t closed_polygon(const double *chain, Py_ssize_t count, double *v,
-                                 double *work, double *normals, double *offsets,
-                                 double *pieces)
+/* polygon.py's _closed_polygon on the chain (count, 2), first half: rounding-level
+ * duplicates merged, points on straight edges dropped, into v (room for count points),
+ * the edges and lengths of the compacted ring left in work (3 count doubles: edges from
+ * work, lengths from work + 2 count, for the chain's count). The vertex count
+ * e, or 0 where the chain has no area (then polygon.py makes the segment or point). */
+static Py_ssize_t compact_ring(const double *chain, Py_ssize_t count, double *v, double *work)
 {
     double *edges = work, *lengths = work + 2 * count;
     if (count < 3) return 0;
@@ -252,14 +251,28 @@ static Py_ssize_t closed_polygon(const double *chain, Py_ssize_t count, double *
                 v[2 * kept + 1] = v[2 * i + 1];
                 kept += 1;
             }
-        count = kept;
-        if (count < 3) return 0;
+        if (kept < count) {
+            count = kept;
+            if (count < 3) return 0;
+        }
         ring_edges(v, count, edges, lengths);
     }
     double area = 0.0;
     for (Py_ssize_t i = 0; i < count; ++i)
         area += v[2 * i] * edges[2 * i + 1] - v[2 * i + 1] * edges[2 * i];
     if (area <= 2 * MIN_EDGE_LENGTH * MIN_EDGE_LENGTH) return 0;
+    return count;
+}
+
+/* The second half: the tables of the compacted ring v (count, 2) with the edges and
+ * lengths compact_ring left, into out (14 count doubles): vertices (count, 2), normals
+ * (count, 2), offsets (count,), pieces (count, 6), rows (count, 3) = (normal, -offset). */
+static void ring_tables(const double *v, Py_ssize_t count, const double *edges,
+                        const double *lengths, double *out)
+{
+    double *vertices = out, *normals = out + 2 * count, *offsets = out + 4 * count;
+    double *pieces = out + 5 * count, *rows = out + 11 * count;
+    memcpy(vertices, v, (size_t)(2 * count) * sizeof(double));
     for (Py_ssize_t i = 0; i < count; ++i) {
         double *piece = pieces + 6 * i;
         piece[0] = v[2 * i];
@@ -271,8 +284,10 @@ static Py_ssize_t closed_polygon(const double *chain, Py_ssize_t count, double *
         normals[2 * i] = piece[3];
         normals[2 * i + 1] = -piece[2];
         offsets[i] = normals[2 * i] * v[2 * i] + normals[2 * i + 1] * v[2 * i + 1];
+        rows[3 * i] = normals[2 * i];
+        rows[3 * i + 1] = normals[2 * i + 1];
+        rows[3 * i + 2] = -offsets[i];
     }
-    return count;
 }
 
 /* hull.py's convex_hull (Andrew's monotone chain, strict left turns) of k points' xy
@@ -330,11 +345,12 @@ const char kernel_stance_polygon_doc[] =
 "robust apex shifts, pp's system M, L, b (support_system), phase 1 and the trace from\n"
 "(1, 0), and for qf (mode 2) the hull of the points' xy; then the polygon's tables.\n"
 "None: an argument is no float64 C-contiguous array or plain number (the Python path\n"
-"takes it). buffer (float64): points, normals, tangents, bitangents (k, 3), friction\n"
-"(k,), [pp: M (4, km), L (2, km), b (4,), offset (2,)], then c = v rows (0 unless\n"
-"code 0 or 2) of: the traced or hull chain (c, 2), vertices (c, 2), normals (c, 2),\n"
-"offsets (c,), pieces (c, 6), rows (c, 3) = (normal, -offset). code: 0 polygon, 1 empty,\n"
-"2 chain only (v chain points), 3 trace in Python (M, L, b), 4 qf: not quasi-flat.";
+"takes it). buffer (float64, exactly this long): points, normals, tangents, bitangents\n"
+"(k, 3), friction (k,), then by code: 0 the polygon's c = v rows of vertices (c, 2),\n"
+"normals (c, 2), offsets (c,), pieces (c, 6), rows (c, 3) = (normal, -offset); 2 the\n"
+"traced or hull chain (v, 2) (c = v); 3 pp's system M (4, km), L (2, km), b (4,),\n"
+"offset (2,). code: 0 polygon, 1 empty, 2 chain only (no area), 3 trace in Python\n"
+"(unbounded, or numerical trouble), 4 qf: not quasi-flat.";
 
 /* The stance's arrays, checked in ContactSet's order with its messages; 1, 0 with a
  * ValueError set, -1 to fall back. */
@@ -514,6 +530,9 @@ static int contact_frames(const StanceInput *in, double *out)
     return 1;
 }
 
+/* Up to this many chain vertices the polygon's work space is on the stack. */
+#define STACK_VERTICES 128
+
 PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
 {
     PyObject *points, *normals, *friction, *mass, *tangents, *gravity;
@@ -533,7 +552,7 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
     StanceInput in;
     memset(&in, 0, sizeof in);
     PyObject *result = NULL, *buffer = NULL;
-    double *work = NULL, *out = NULL;
+    double *out = NULL, *heap_ring = NULL, *traced = NULL;
     int checked = check_stance(&in, points, normals, friction, mass, tangents, gravity);
     if (checked <= 0) {
         release_input(&in);
@@ -556,25 +575,21 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
         return NULL;
     }
     const long max_pivots = PIVOTS_PER_COLUMN * (n + 4) + 1000;
-    /* the frames, the system, then room for the polygon (at most max_pivots + 4 vertices
-     * traced, k + 1 hull vertices) and its tables */
+    /* scratch, compact (a new stance's work touches few cache lines): the frames, pp's
+     * system, then the shifts and pyramids (4 k) or the hull's chains (2 k + 2 points)
+     * and its sort order (k) */
     const Py_ssize_t frames = 13 * k, system = mode == STANCE_QF ? 0 : 6 * n + 6;
-    /* the hull's two monotone chains may hold 2 k points while they are built */
-    const Py_ssize_t capacity = mode == STANCE_QF ? 2 * k + 2 : max_pivots + 4;
-    /* scratch: the answer with room for `capacity` vertices, then work space; the
-     * answer is copied into a bytes object of its exact size at the end */
-    const Py_ssize_t answer = frames + system + 16 * capacity;
-    work = (double *)malloc((size_t)(answer + 4 * capacity + 3 * k + 8) * sizeof(double));
-    if (work == NULL) {
+    const Py_ssize_t extra = mode == STANCE_QF ? 2 * (2 * k + 2) + k : 4 * k;
+    out = (double *)malloc((size_t)(frames + system + extra) * sizeof(double));
+    if (out == NULL) {
         PyErr_NoMemory();
         goto done;
     }
-    out = work;
-    work += answer;
     if (!contact_frames(&in, out)) goto done;
     const double *pts = out, *nrm = out + 3 * k, *tan = out + 6 * k, *bit = out + 9 * k;
     const double *mu = out + 12 * k;
-    double *chain = out + frames + system, *vertex = chain + 2 * capacity;
+    double *work = out + frames + system;
+    const double *chain = NULL;
     int code = STANCE_POLYGON;
     Py_ssize_t count = 0;
     long pivots = 0;
@@ -583,7 +598,8 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
             if (!(nrm[3 * i + 2] >= 1.0 / sqrt(1.0 + mu[i] * mu[i]) - QUASI_FLAT_SLACK))
                 code = STANCE_NOT_FLAT;
         if (code == STANCE_POLYGON) {
-            count = convex_hull(pts, k, (Py_ssize_t *)(work + 4 * capacity), chain);
+            count = convex_hull(pts, k, (Py_ssize_t *)(work + 2 * (2 * k + 2)), work);
+            chain = work;
         }
     } else {
         /* robust apex shifts l_i = emax (sqrt 2 + mu_i) / mu_i n_i (Section V-B, inner
@@ -612,54 +628,61 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
             PyErr_NoMemory();
             goto done;
         }
+        traced = trace.vertices;
         pivots = trace.pivots;
         if (trace.status == TRACE_EMPTY) {
             code = STANCE_EMPTY;
-        } else if (trace.status != TRACE_CLOSED || trace.count > capacity) {
+        } else if (trace.status != TRACE_CLOSED) {
             code = STANCE_TRACE;
         } else {
             count = trace.count;
             for (Py_ssize_t i = 0; i < 2 * count; ++i) {
-                if (fabs(trace.vertices[i]) > MAX_VERTEX_DISTANCE) code = STANCE_TRACE;
-                chain[i] = trace.vertices[i] + offset[i % 2];
+                if (fabs(traced[i]) > MAX_VERTEX_DISTANCE) code = STANCE_TRACE;
+                traced[i] += offset[i % 2];
             }
+            chain = traced;
         }
-        free(trace.vertices);
     }
+    /* the polygon: its ring compacted into ring (count points) with its edges and lengths
+     * (3 count), on the stack for small chains */
+    double stack_ring[5 * STACK_VERTICES], *ring = stack_ring;
+    Py_ssize_t vertices = 0;
     if (code == STANCE_POLYGON) {
-        Py_ssize_t vertices = closed_polygon(chain, count, vertex, work, vertex + 2 * capacity,
-                                             vertex + 4 * capacity, vertex + 5 * capacity);
-        if (vertices == 0) {
-            code = STANCE_CHAIN;
-        } else {
-            count = vertices;
-            double *rows = vertex + 11 * capacity;   /* (a_x, a_y, -b): SupportPolygon's */
-            for (Py_ssize_t i = 0; i < count; ++i) {
-                rows[3 * i] = vertex[2 * capacity + 2 * i];
-                rows[3 * i + 1] = vertex[2 * capacity + 2 * i + 1];
-                rows[3 * i + 2] = -vertex[4 * capacity + i];
+        if (count > STACK_VERTICES) {
+            ring = heap_ring = (double *)malloc((size_t)(5 * count) * sizeof(double));
+            if (ring == NULL) {
+                PyErr_NoMemory();
+                goto done;
             }
         }
+        vertices = compact_ring(chain, count, ring, ring + 2 * count);
+        if (vertices == 0) code = STANCE_CHAIN;
     }
-    {   /* the answer with stride count: frames, system, then the 8 vertex tables */
-        const Py_ssize_t width[8] = {2, 2, 2, 1, 6, 3, 0, 0};
-        const Py_ssize_t tables = code == STANCE_POLYGON || code == STANCE_CHAIN ? count : 0;
-        buffer = PyBytes_FromStringAndSize(NULL, (frames + system + 16 * tables)
-                                                 * (Py_ssize_t)sizeof(double));
+    {   /* the answer, exactly as long as its code needs: frames, then the code's part */
+        const Py_ssize_t tail = code == STANCE_POLYGON ? 14 * vertices
+                                : code == STANCE_CHAIN ? 2 * count
+                                : code == STANCE_TRACE ? system : 0;
+        buffer = PyBytes_FromStringAndSize(NULL, (frames + tail) * (Py_ssize_t)sizeof(double));
         if (buffer == NULL) goto done;
-        double *to = (double *)PyBytes_AS_STRING(buffer), *from = chain;
-        memcpy(to, out, (size_t)(frames + system) * sizeof(double));
-        to += frames + system;
-        for (int t = 0; t < 6; ++t) {       /* chain (2), vertices (2), normals (2), ... */
-            memcpy(to, from, (size_t)(width[t] * tables) * sizeof(double));
-            to += width[t] * tables;
-            from += width[t] * capacity;
+        double *to = (double *)PyBytes_AS_STRING(buffer);
+        memcpy(to, out, (size_t)frames * sizeof(double));
+        to += frames;
+        if (code == STANCE_POLYGON) {
+            ring_tables(ring, vertices, ring + 2 * count, ring + 4 * count, to);
+            count = vertices;
+        } else if (code == STANCE_CHAIN) {
+            memcpy(to, chain, (size_t)(2 * count) * sizeof(double));
+        } else if (code == STANCE_TRACE) {
+            memcpy(to, out + frames, (size_t)system * sizeof(double));
         }
-        result = Py_BuildValue("(iOnnnl)", code, buffer, k, count, tables, pivots);
+        if (code != STANCE_POLYGON && code != STANCE_CHAIN) count = 0;
+        result = Py_BuildValue("(iOnnnl)", code, buffer, k, count, count, pivots);
     }
 done:
     Py_XDECREF(buffer);
     free(out);
+    free(heap_ring);
+    free(traced);
     release_input(&in);
     return result;
 }

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import kernel
+from .lazy import lazy
 from .vectors import cross, row_norms
 
 STANDARD_GRAVITY = 9.81  # [m/s^2], the paper's value
@@ -152,15 +153,13 @@ class ContactSet:
         object.__setattr__(self, "gravity", gravity)
 
     @classmethod
-    def _checked(cls, points, normals, friction, mass, tangents, bitangents,
-                 gravity) -> ContactSet:
-        """A stance from arrays that the C kernel has already checked and completed
-        exactly as ``__post_init__`` would (methods/direct.py; read-only float64)."""
-        stance = object.__new__(cls)
-        for name, value in (("points", points), ("normals", normals), ("friction", friction),
-                            ("mass", mass), ("tangents", tangents),
-                            ("bitangents", bitangents), ("gravity", gravity)):
-            object.__setattr__(stance, name, value)
+    def _checked(cls, frames: bytes, k: int, mass: float, gravity: float) -> ContactSet:
+        """A stance whose arrays the C kernel has already checked and completed exactly
+        as ``__post_init__`` would (methods/direct.py): ``frames`` holds points, normals,
+        tangents, bitangents (k, 3) and friction (k,) as float64 from its start (and
+        anything after). The arrays are read-only views of it, made when first read."""
+        stance = object.__new__(_FramedContactSet)
+        stance.__dict__.update(_frames=frames, _k=k, mass=mass, gravity=gravity)
         return stance
 
     def _tangents(self, normals: np.ndarray) -> np.ndarray:
@@ -197,6 +196,48 @@ class ContactSet:
         cos_angle = self.normals[:, 2]
         return bool(np.all(cos_angle >= 1.0 / np.sqrt(1.0 + self.friction ** 2)
                            - kernel.QUASI_FLAT_SLACK))
+
+
+def _frame_rows(stance: _FramedContactSet, block: int) -> np.ndarray:
+    k = stance._k
+    return np.frombuffer(stance._frames, count=3 * k, offset=24 * k * block).reshape(k, 3)
+
+
+class _FramedContactSet(ContactSet):
+    """ContactSet._checked's stance: the same attributes, read from the C kernel's
+    buffer on first access (a model built from raw arrays often never reads them)."""
+
+    @lazy
+    def points(self) -> np.ndarray:
+        return _frame_rows(self, 0)
+
+    @lazy
+    def normals(self) -> np.ndarray:
+        return _frame_rows(self, 1)
+
+    @lazy
+    def tangents(self) -> np.ndarray:
+        return _frame_rows(self, 2)
+
+    @lazy
+    def bitangents(self) -> np.ndarray:
+        return _frame_rows(self, 3)
+
+    @lazy
+    def friction(self) -> np.ndarray:
+        return np.frombuffer(self._frames, count=self._k, offset=96 * self._k)
+
+    @property
+    def size(self) -> int:
+        return self._k
+
+    def key(self, decimals: int = 9) -> bytes:
+        # ContactSet.key's values in its order (points, normals, tangents are the
+        # buffer's first 9 k values, friction follows the bitangents), from one view
+        k = self._k
+        frames = np.frombuffer(self._frames, count=13 * k)
+        values = np.concatenate((frames[:9 * k], frames[12 * k:], (self.mass, self.gravity)))
+        return np.round(values, decimals).tobytes()
 
 
 def rectangle_contact_points(position, rotation, half_sizes) -> np.ndarray:

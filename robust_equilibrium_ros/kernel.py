@@ -308,8 +308,9 @@ def stance_polygon(points, normals, friction, mass, tangents, gravity, generator
     Returns:
         None (take the Python path), or (code, buffer, k, v, c, pivots), code a StanceCode
         value (a plain int, as mode may be: the hot path compares ints): the float64
-        buffer holds the frames, pp's system and the polygon's tables (_stance.c's
-        docstring gives the layout).
+        buffer (bytes, exactly as long as the code needs) holds the frames, then the
+        polygon's tables (POLYGON: v rows each), the chain (CHAIN) or pp's system (TRACE)
+        (_stance.c's docstring gives the layout); c = v.
     Raises:
         ValueError naming the field, with ContactSet's messages.
     """

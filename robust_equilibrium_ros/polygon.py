@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernel
+from .lazy import lazy
 
 #: Points within this distance [m] of the boundary count as inside.
 BOUNDARY_TOLERANCE = 1e-9
@@ -72,15 +73,15 @@ class SupportPolygon:
 
     # ------------------------------------------------------------------ constructors
     @classmethod
-    def _closed(cls, normals, offsets, vertices, pieces, rows) -> SupportPolygon:
+    def _tabled(cls, tables: bytes, start: int, count: int) -> SupportPolygon:
         """A polygon of positive area whose tables the C kernel has computed exactly as
-        ``from_chain`` would (methods/direct.py): aligned, bounded, rows (a_x, a_y, -b)."""
-        polygon = object.__new__(cls)
-        for name, value in (("normals", normals), ("offsets", offsets), ("vertices", vertices),
-                            ("empty", False), ("bounded", True),
-                            ("unbounded_directions", _NO_ROWS), ("pieces", pieces),
-                            ("aligned", True), ("_rows", rows)):
-            object.__setattr__(polygon, name, value)
+        ``from_chain`` would (methods/direct.py): aligned, bounded; ``tables`` holds, as
+        float64 from value ``start`` on, its count rows of vertices (2), normals (2),
+        offsets (1), pieces (6) and rows (a_x, a_y, -b) (3), one table after the other.
+        The arrays are read-only views of it, made when first read."""
+        polygon = object.__new__(_TabledPolygon)
+        polygon.__dict__.update(empty=False, bounded=True, unbounded_directions=_NO_ROWS,
+                                aligned=True, _tables=tables, _start=start, _count=count)
         return polygon
 
     @classmethod
@@ -191,6 +192,39 @@ class SupportPolygon:
         if self.normals.shape[0] == 0:
             return np.full(n, np.inf)
         return kernel.signed_distance(self._rows, self.pieces, points_xy, self.aligned)
+
+
+def _table(polygon: _TabledPolygon, first: int, width: int) -> np.ndarray:
+    """Table rows (count, width) from value start + first * count of the polygon's
+    buffer (first: the widths of the tables before it)."""
+    count = polygon._count
+    return np.frombuffer(polygon._tables, count=count * width,
+                         offset=8 * (polygon._start + first * count)).reshape(count, width)
+
+
+class _TabledPolygon(SupportPolygon):
+    """SupportPolygon._tabled's polygon: the same attributes, read from the C kernel's
+    buffer on first access (a new stance's polygon is often only measured against)."""
+
+    @lazy
+    def vertices(self) -> np.ndarray:
+        return _table(self, 0, 2)
+
+    @lazy
+    def normals(self) -> np.ndarray:
+        return _table(self, 2, 2)
+
+    @lazy
+    def offsets(self) -> np.ndarray:
+        return _table(self, 4, 1).reshape(-1)
+
+    @lazy
+    def pieces(self) -> np.ndarray:
+        return _table(self, 5, 6)
+
+    @lazy
+    def _rows(self) -> np.ndarray:
+        return _table(self, 11, 3)
 
 
 def cyclic_shift(array: np.ndarray, shift: int) -> np.ndarray:

@@ -14,6 +14,7 @@ from ..contacts import ContactSet, as_float_array
 from ..dynamic import (MAX_ACCELERATION, DynamicWrench, accelerations_array,
                        acceleration_vector, com_vector, finite_scalar, region_keys)
 from ..forces import ForceDistribution, as_single_com
+from ..lazy import lazy
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..query import Answer, Query, Status
 from ..wrench import WrenchModel, build_wrench_model, check_emax_against_weight
@@ -506,21 +507,29 @@ class PolygonModel(EquilibriumModel):
 
     @classmethod
     def _around(cls, stance: ContactSet, generators: int, emax: float, linearization: str,
-                polygon: SupportPolygon, started: float, **attributes) -> PolygonModel:
+                polygon: SupportPolygon, started: float, counters: dict | None = None,
+                **attributes) -> PolygonModel:
         """The model whose ``_build`` would have made ``polygon`` (computed in one C call
-        by methods/direct.py), without running it; ``attributes`` are the method's own
-        (pp: projection, tolerance, certified)."""
+        by methods/direct.py), without running it; ``counters`` are the build's own stats
+        (pp: pivots, traces, generators_used), ``attributes`` the method's own (pp:
+        projection, tolerance, certified). Its ``stats`` object is made when first read."""
         model = object.__new__(cls)
-        model.stance = stance
-        model._generators = generators
-        model._emax = emax
-        model.linearization = linearization
-        model.stats = cls.stats_class()
-        model._polygon = polygon
-        for name, value in attributes.items():
-            setattr(model, name, value)
-        model.stats.build_seconds = time.perf_counter() - started
+        # plain attributes all (none is a property): one dict update
+        model.__dict__.update(stance=stance, _generators=generators, _emax=emax,
+                              linearization=linearization, _polygon=polygon,
+                              _counters=counters, **attributes)
+        model._build_seconds = time.perf_counter() - started
         return model
+
+    @lazy
+    def stats(self) -> ModelStats:
+        """An _around model's counters, made on first access (``__init__`` sets them on
+        every other model, which hides this)."""
+        stats = self.stats_class()
+        stats.build_seconds = self.__dict__.pop("_build_seconds", 0.0)
+        for name, value in (self.__dict__.pop("_counters", None) or {}).items():
+            setattr(stats, name, value)
+        return stats
 
     def region_tables(self) -> tuple:
         return self._polygon.distance_tables()

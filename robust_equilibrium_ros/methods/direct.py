@@ -34,7 +34,7 @@ MAX_GENERATORS = STANCE_MAX_GENERATORS
 # the C call's modes and codes as plain ints: a comparison with an Enum member costs
 # several times more (~1 us over a 20 us build)
 _QF = int(StanceMode.QF)
-_EMPTY, _CHAIN = int(StanceCode.EMPTY), int(StanceCode.CHAIN)
+_POLYGON, _CHAIN = int(StanceCode.POLYGON), int(StanceCode.CHAIN)
 _TRACE, _NOT_FLAT = int(StanceCode.TRACE), int(StanceCode.NOT_FLAT)
 _MODES = {("pp", INNER): int(StanceMode.PP_INNER), ("pp", OUTER): int(StanceMode.PP_OUTER),
           ("qf", INNER): _QF, ("qf", OUTER): _QF}
@@ -81,47 +81,36 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
         stance = ContactSet(points, normals, friction=friction, mass=mass, tangents=tangents,
                             gravity=gravity)
         return build_model(stance, method, generators, emax, linearization)
-    code, buffer, k, v, capacity, pivots = answer
-    values = np.frombuffer(buffer)
-    frames = values[:12 * k].reshape(4, k, 3)
-    stance = ContactSet._checked(frames[0], frames[1], values[12 * k:13 * k], float(mass),
-                                 frames[2], frames[3], float(gravity))
-    base = 13 * k + (0 if mode == _QF else 6 * k * count + 6)
+    code, buffer, k, v, _, pivots = answer
+    # the stance and the polygon read their arrays from the buffer when first asked
+    stance = ContactSet._checked(buffer, k, float(mass), float(gravity))
     if code == _NOT_FLAT:
         return build_model(stance, "qf", count, emax)      # raises the qf error
-    if code == _TRACE:
-        n = k * count
-        system = values[13 * k:base]
-        traced = trace_system(SupportSystem(system[:4 * n].reshape(4, n),
-                                            system[4 * n:6 * n].reshape(2, n),
-                                            system[6 * n:6 * n + 4], system[6 * n + 4:]))
-        # the C call's trace counts too
-        polygon, pivots, traces = traced.polygon, pivots + traced.pivots, traced.traces + 1
+    if code == _POLYGON:
+        polygon, traces = SupportPolygon._tabled(buffer, 13 * k, v), 1
+    elif code == _TRACE:
+        polygon, pivots, traces = _traced(buffer, k, count, pivots)
+    elif code == _CHAIN:
+        chain = np.frombuffer(buffer, count=2 * v, offset=104 * k).reshape(v, 2)
+        polygon, traces = SupportPolygon.from_chain(chain), 1
     else:
-        polygon, traces = _polygon(code, values, base, v, capacity), 1
+        polygon, traces = SupportPolygon.empty_region(), 1
     if mode == _QF:
         return QFModel._around(stance, count, emax, linearization, polygon, started)
-    model = PPModel._around(stance, count, emax, linearization, polygon, started,
-                            projection="trace", tolerance=1e-3, certified=None)
-    model.stats.pivots = pivots
-    model.stats.traces = traces
-    model.stats.generators_used = count
-    return model
+    return PPModel._around(stance, count, emax, linearization, polygon, started,
+                           {"pivots": pivots, "traces": traces, "generators_used": count},
+                           projection="trace", tolerance=1e-3, certified=None)
 
 
-def _polygon(code: int, values: np.ndarray, base: int, v: int, capacity: int):
-    if code == _EMPTY:
-        return SupportPolygon.empty_region()
-    chain = values[base:base + 2 * v].reshape(v, 2)
-    if code == _CHAIN:
-        return SupportPolygon.from_chain(chain)
-    start = base + 2 * capacity
-    vertices = values[start:start + 2 * v].reshape(v, 2)
-    normals = values[start + 2 * capacity:start + 2 * capacity + 2 * v].reshape(v, 2)
-    offsets = values[start + 4 * capacity:start + 4 * capacity + v]
-    pieces = values[start + 5 * capacity:start + 5 * capacity + 6 * v].reshape(v, 6)
-    rows = values[start + 11 * capacity:start + 11 * capacity + 3 * v].reshape(v, 3)
-    return SupportPolygon._closed(normals, offsets, vertices, pieces, rows)
+def _traced(buffer: bytes, k: int, generators: int, pivots: int):
+    """(polygon, pivots, traces) of the system the C call left for tracing.py (an
+    unbounded region or numerical trouble): its trace counts too."""
+    n = k * generators
+    system = np.frombuffer(buffer, count=6 * n + 6, offset=104 * k)
+    traced = trace_system(SupportSystem(system[:4 * n].reshape(4, n),
+                                        system[4 * n:6 * n].reshape(2, n),
+                                        system[6 * n:6 * n + 4], system[6 * n + 4:]))
+    return traced.polygon, pivots + traced.pivots, traced.traces + 1
 
 
 __all__ = ["build_from_arrays", "builds_in_one_call"]
