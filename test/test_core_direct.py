@@ -9,7 +9,10 @@ Specs:
   paths: hostile shapes, NaN and inf in every field, zero normals, tangents along their
   normal, friction/mass/gravity <= 0, coordinates beyond 1e6 m, huge values, other dtypes,
   non-contiguous, Fortran-ordered and read-only arrays, numpy scalars, lists;
-- the model answers like the general one (check, margins, stats).
+- the model answers like the general one (check, margins, stats);
+- the stance and polygon built around the C call's buffer (their arrays made on first
+  access) are plain ones: ContactSet.key's bytes, SupportPolygon.from_chain's tables of
+  the same vertices, read-only arrays, a pickle round trip, stats counted once.
 """
 from __future__ import annotations
 
@@ -268,3 +271,31 @@ def test_the_direct_model_answers_dynamics_and_forces_like_the_general_one():
     forces = direct.contact_forces(coms[0])
     assert forces is not None
     np.testing.assert_allclose(forces, reference.contact_forces(coms[0]), rtol=1e-6, atol=1e-6)
+
+
+def test_the_objects_around_the_buffer_are_plain_ones():
+    import pickle
+
+    from robust_equilibrium_ros.polygon import SupportPolygon
+    stance = flat_biped_stance()
+    points, normals = np.array(stance.points), np.array(stance.normals)
+    model = build_from_arrays(points, normals, 0.5, generators=8, emax=2.0)
+    lazy, polygon = model.stance, model.support_polygon()
+    # the override reads the buffer in one view: ContactSet.key's bytes from the arrays
+    assert lazy.key() == ContactSet.key(lazy) and lazy.key(6) == ContactSet.key(lazy, 6)
+    assert lazy.key() != lazy.key(6)
+    assert lazy.size == points.shape[0]
+    plain = SupportPolygon.from_chain(np.array(polygon.vertices))
+    for name in ("vertices", "normals", "offsets", "pieces", "_rows"):
+        got, want = getattr(polygon, name), getattr(plain, name)
+        assert got.shape == want.shape and not got.flags.writeable
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-15)
+    for name in ("points", "normals", "tangents", "bitangents", "friction"):
+        assert getattr(lazy, name) is getattr(lazy, name)      # made once, then kept
+    again = pickle.loads(pickle.dumps(model))
+    np.testing.assert_array_equal(again.support_polygon().vertices, polygon.vertices)
+    np.testing.assert_array_equal(again.stance.normals, lazy.normals)
+    coms = np.column_stack([polygon.vertices.mean(axis=0)[None, :], [[0.9]]])
+    assert model.check(coms).equilibrium[0] and again.check(coms).equilibrium[0]
+    assert model.stats.checks == 1 and model.stats.traces == 1 and model.stats.pivots > 0
+    assert model.stats.build_seconds > 0.0 and model.stats.generators_used == 8
