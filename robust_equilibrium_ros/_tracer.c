@@ -49,6 +49,11 @@
 
 /* lanes of the pricing's minimum search */
 #define SCAN_LANES 8
+#if defined(__GNUC__)
+#define PRICE_INLINE __attribute__((always_inline))
+#else
+#define PRICE_INLINE
+#endif
 
 #include "_tracer_basis.h"
 
@@ -138,6 +143,65 @@ typedef struct {
     double across, turning;      /* the event of `next` in the (normal, tangent) frame */
 } Pricing;
 
+/* The first index of the smallest score (ties: the smallest index, as one scalar scan
+ * would pick), or -1 when every score is +inf or NaN. Lane-wise minima with the first
+ * index of each (strict <: NaN never wins, a tie keeps the earlier index), merged. With
+ * GCC's vector extensions one pass of 8 lanes (two 4-double vectors: AVX2 registers in
+ * the AVX2 clone, pairs of SSE2 ones otherwise), selects as bit masks; elsewhere the
+ * lane-wise minima, then a scan for the first index holding the smallest. */
+static inline PRICE_INLINE Py_ssize_t first_lowest(const double *restrict score, Py_ssize_t n)
+{
+    double low = HUGE_VAL;
+    Py_ssize_t j = 0, best = -1;
+#if defined(__GNUC__)
+    typedef double doubles4 __attribute__((vector_size(32)));
+    typedef long long longs4 __attribute__((vector_size(32)));
+    doubles4 low0 = {HUGE_VAL, HUGE_VAL, HUGE_VAL, HUGE_VAL}, low1 = low0;
+    longs4 at0 = {-1, -1, -1, -1}, at1 = at0, index0 = {0, 1, 2, 3}, index1 = {4, 5, 6, 7};
+    const longs4 step = {8, 8, 8, 8};
+    for (; j + 8 <= n; j += 8) {
+        doubles4 a, b;
+        memcpy(&a, score + j, sizeof a);
+        memcpy(&b, score + j + 4, sizeof b);
+        const longs4 lower0 = a < low0, lower1 = b < low1;    /* all ones where lower */
+        low0 = (doubles4)(((longs4)a & lower0) | ((longs4)low0 & ~lower0));
+        low1 = (doubles4)(((longs4)b & lower1) | ((longs4)low1 & ~lower1));
+        at0 = (index0 & lower0) | (at0 & ~lower0);
+        at1 = (index1 & lower1) | (at1 & ~lower1);
+        index0 += step;
+        index1 += step;
+    }
+    for (int l = 0; l < 8; ++l) {
+        const double value = l < 4 ? low0[l] : low1[l - 4];
+        const Py_ssize_t at = (Py_ssize_t)(l < 4 ? at0[l] : at1[l - 4]);
+        if (at >= 0 && (value < low || (value == low && at < best))) {
+            low = value;
+            best = at;
+        }
+    }
+    for (; j < n; ++j)             /* the tail: later indices, so only a smaller one wins */
+        if (score[j] < low) {
+            low = score[j];
+            best = j;
+        }
+    return best;
+#else
+    double lanes[SCAN_LANES];
+    for (int l = 0; l < SCAN_LANES; ++l) lanes[l] = HUGE_VAL;
+    for (; j + SCAN_LANES <= n; j += SCAN_LANES)
+        for (int l = 0; l < SCAN_LANES; ++l) {
+            const double value = score[j + l], old = lanes[l];
+            lanes[l] = value < old ? value : old;
+        }
+    for (int l = 0; l < SCAN_LANES; ++l) low = lanes[l] < low ? lanes[l] : low;
+    for (; j < n; ++j) low = score[j] < low ? score[j] : low;
+    if (!(low < HUGE_VAL)) return -1;
+    for (best = 0; best < n && score[best] != low; ++best) {
+    }
+    return best < n ? best : -1;               /* best < n: low is one of the scores */
+#endif
+}
+
 /* One pricing pass at direction (nx, ny): an improving column to enter (Dantzig's largest
  * reduced cost, or Bland's smallest index), else the next event: the first column whose
  * reduced cost turns positive as d turns counter-clockwise. The event of column j is at
@@ -174,24 +238,8 @@ KERNEL_COLUMN_LOOP static Pricing price(Tracer *t, double nx, double ny)
                 return out;
             }
     }
-    /* the smallest score: lane-wise minima (vectorized: independent lanes), merged, then
-     * its first index (ties: the smallest index, as one scalar scan would pick) */
-    double lanes[SCAN_LANES], low = HUGE_VAL;
-    Py_ssize_t j = 0;
-    for (int l = 0; l < SCAN_LANES; ++l) lanes[l] = HUGE_VAL;
-    for (; j + SCAN_LANES <= n; j += SCAN_LANES) {
-#pragma GCC unroll 1
-        for (int l = 0; l < SCAN_LANES; ++l) {
-            const double value = score[j + l], old = lanes[l];
-            lanes[l] = value < old ? value : old;
-        }
-    }
-    for (int l = 0; l < SCAN_LANES; ++l) low = lanes[l] < low ? lanes[l] : low;
-    for (; j < n; ++j) low = score[j] < low ? score[j] : low;
-    if (!(low < HUGE_VAL)) return out;
-    for (best = 0; best < n && score[best] != low; ++best) {
-    }
-    if (best >= n) return out;                 /* unreachable: low is one of the scores */
+    best = first_lowest(score, n);
+    if (best < 0) return out;
     if (score[best] < 0.0) {
         out.entering = best;
         return out;
@@ -204,31 +252,6 @@ KERNEL_COLUMN_LOOP static Pricing price(Tracer *t, double nx, double ny)
 }
 
 /* ------------------------------------------------------------------ phase 1 */
-
-/* Phase 1's entering column: the first non-basic column j whose reduced cost (y M)_j
- * exceeds threshold (1 + |M_j|_1), or -1. (y M)_j is summed as times_rows sums it (rows
- * with y_i = 0 skipped), a block of columns at a time, up to the block holding the
- * first such column. */
-#define PHASE_ONE_BLOCK 16
-KERNEL_COLUMN_LOOP static Py_ssize_t phase_one_entering(Tracer *t, const double *y,
-                                                        double threshold)
-{
-    const Py_ssize_t n = t->n;
-    double *restrict cost = t->row;
-    for (Py_ssize_t start = 0; start < n; start += PHASE_ONE_BLOCK) {
-        const Py_ssize_t end = start + PHASE_ONE_BLOCK < n ? start + PHASE_ONE_BLOCK : n;
-        for (Py_ssize_t j = start; j < end; ++j) cost[j] = 0.0;
-        for (int i = 0; i < t->p; ++i) {
-            const double *restrict row = t->rows + i * n;
-            const double a = y[i];
-            if (a == 0.0) continue;
-            for (Py_ssize_t j = start; j < end; ++j) cost[j] += a * row[j];
-        }
-        for (Py_ssize_t j = start; j < end; ++j)
-            if (!t->is_basic[j] && cost[j] > threshold * (1.0 + t->size[j])) return j;
-    }
-    return -1;
-}
 
 /* Phase 1: maximize -sum(artificials) from the all-artificial basis. Then drive the
  * artificials out where a real column can replace them; those left sit on redundant rows
@@ -253,8 +276,14 @@ static int phase_one(Tracer *t)
             y[k] = -s;            /* reduced costs -y_cost M = +(sum_art B^-1) M */
             y_norm += fabs(s);
         }
-        const Py_ssize_t entering = phase_one_entering(t, y,
-                                                       TRACE_PHASE_ONE_PRICE * (1.0 + y_norm));
+        times_rows(t, y, t->row);
+        Py_ssize_t entering = -1;
+        const double threshold = TRACE_PHASE_ONE_PRICE * (1.0 + y_norm);
+        for (Py_ssize_t j = 0; j < n; ++j)
+            if (!t->is_basic[j] && t->row[j] > threshold * (1.0 + t->size[j])) {
+                entering = j;
+                break;
+            }
         if (entering < 0) break;
         basis_solve(t, entering, alpha);
         int row = leaving_row(t, alpha);

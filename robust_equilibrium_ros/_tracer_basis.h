@@ -138,6 +138,11 @@ ROWS_BODY int refactor_rows(int p, Tracer *t)
     return 0;
 }
 
+/* (not inlined: a fresh factorization is rare next to the pivots, and its unrolled body is
+ * large; one copy keeps a new stance's trace on fewer cache lines) */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
 static int refactor(Tracer *t)
 {
     return FOR_ROWS(t, refactor_rows, t);
@@ -204,7 +209,7 @@ ROWS_BODY int pivot_rows(int p, Tracer *t, int row, Py_ssize_t entering,
     t->since_refactor += 1;
     if (t->since_refactor >= REFACTOR_EVERY || fabs(alpha[row]) < TRACE_SMALL_PIVOT * largest) {
         *fresh = 1;
-        return refactor_rows(p, t);
+        return refactor(t);
     }
     *fresh = 0;
     const double scale = 1.0 / alpha[row];
@@ -219,7 +224,7 @@ ROWS_BODY int pivot_rows(int p, Tracer *t, int row, Py_ssize_t entering,
     for (int i = 0; i < p; ++i) {
         if (!(t->x[i] >= -t->feasibility_tol)) {   /* confirm on a fresh factorization */
             *fresh = 1;
-            return refactor_rows(p, t);
+            return refactor(t);
         }
         if (t->x[i] < 0.0) t->x[i] = 0.0;
     }
