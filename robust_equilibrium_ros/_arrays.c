@@ -9,8 +9,10 @@
  */
 #include "_arrays.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <string.h>
 
 static const char *kind_name(char kind)
@@ -129,4 +131,48 @@ int array_finite(const double *values, Py_ssize_t count, const char *name)
 void array_release(Py_buffer *views, int count)
 {
     for (int i = 0; i < count; ++i) PyBuffer_Release(&views[i]);
+}
+
+/* numpy's repr of a shape: (), (4,), (2, 3), ... */
+void array_shape_text(const Py_buffer *view, char *out, size_t size)
+{
+    size_t used = (size_t)snprintf(out, size, "(");
+    for (int i = 0; i < view->ndim && used < size; ++i)
+        used += (size_t)snprintf(out + used, size - used, i ? ", %zd" : "%zd", view->shape[i]);
+    if (view->ndim == 1 && used < size) used += (size_t)snprintf(out + used, size - used, ",");
+    if (used < size) snprintf(out + used, size - used, ")");
+}
+
+/* A Python float or int as a double: 1, or 0 to fall back (numpy scalars, bools, huge
+ * ints...); the value may be NaN or inf (the caller refuses it by name). */
+int array_plain_number(PyObject *object, double *value)
+{
+    if (PyFloat_Check(object)) {
+        *value = PyFloat_AsDouble(object);
+        return 1;
+    }
+    if (PyLong_CheckExact(object)) {
+        *value = PyLong_AsDouble(object);
+        if (*value == -1.0 && PyErr_Occurred()) {
+            PyErr_Clear();
+            return 0;
+        }
+        return 1;
+    }
+    return 0;
+}
+
+/* An int argument as PyArg_ParseTuple's "i" converts it; 0 with an exception set. */
+int array_int_argument(PyObject *object, int *value)
+{
+    const long wide = PyLong_AsLong(object);
+    if (wide == -1 && PyErr_Occurred()) return 0;
+    if (wide > INT_MAX || wide < INT_MIN) {
+        PyErr_SetString(PyExc_OverflowError, wide > INT_MAX
+                        ? "signed integer is greater than maximum"
+                        : "signed integer is less than minimum");
+        return 0;
+    }
+    *value = (int)wide;
+    return 1;
 }

@@ -41,4 +41,14 @@ void array_release(Py_buffer *views, int count);
 int array_all_finite(const double *values, Py_ssize_t count);
 int array_finite(const double *values, Py_ssize_t count, const char *name);
 
+/* numpy's repr of a buffer's shape ((), (4,), (2, 3), ...) into out */
+void array_shape_text(const Py_buffer *view, char *out, size_t size);
+
+/* A Python float or int as a double: 1, or 0 for anything else (numpy scalars, bools, ints
+ * beyond a double; the caller falls back to Python); the value may be NaN or inf. */
+int array_plain_number(PyObject *object, double *value);
+
+/* An int argument as PyArg_ParseTuple's "i" converts it: 1, or 0 with an exception set. */
+int array_int_argument(PyObject *object, int *value);
+
 #endif

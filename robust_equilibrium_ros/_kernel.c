@@ -33,15 +33,51 @@ static const char kernel_trace_doc[] =
 "lost feasibility). vertices: bytes of (v, 2) float64; ray: (x, y); pivots: simplex\n"
 "pivots (phase 1 included); passes: pricing passes over the columns.";
 
-static PyObject *kernel_trace(PyObject *self, PyObject *args)
+/* (status, vertices bytes, (ray x, ray y), pivots, passes), or NULL */
+static PyObject *trace_answer(const TraceResult *out, Py_ssize_t count)
 {
-    PyObject *m_object, *l_object, *b_object;
-    double dx, dy;
-    long max_pivots;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "OOOddl", &m_object, &l_object, &b_object, &dx, &dy,
-                          &max_pivots))
+    PyObject *items[5] = {PyLong_FromLong(out->status), NULL, NULL, PyLong_FromLong(out->pivots),
+                          PyLong_FromLong(out->passes)};
+    items[1] = PyBytes_FromStringAndSize((const char *)out->vertices,
+                                         count * 2 * (Py_ssize_t)sizeof(double));
+    items[2] = PyTuple_New(2);
+    if (items[2] != NULL) {
+        PyObject *x = PyFloat_FromDouble(out->ray[0]), *y = PyFloat_FromDouble(out->ray[1]);
+        if (x == NULL || y == NULL) {
+            Py_XDECREF(x);
+            Py_XDECREF(y);
+            Py_CLEAR(items[2]);
+        } else {
+            PyTuple_SET_ITEM(items[2], 0, x);
+            PyTuple_SET_ITEM(items[2], 1, y);
+        }
+    }
+    PyObject *answer = NULL;
+    if (items[0] && items[1] && items[2] && items[3] && items[4]) answer = PyTuple_New(5);
+    if (answer == NULL) {
+        for (int i = 0; i < 5; ++i) Py_XDECREF(items[i]);
         return NULL;
+    }
+    for (int i = 0; i < 5; ++i) PyTuple_SET_ITEM(answer, i, items[i]);
+    return answer;
+}
+
+/* METH_FASTCALL with the conversions PyArg_ParseTuple's "OOOddl" makes (the per-call
+ * cost counts on a trace of a few microseconds) */
+static PyObject *kernel_trace(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 6) {
+        PyErr_Format(PyExc_TypeError, "trace() takes exactly 6 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    PyObject *m_object = args[0], *l_object = args[1], *b_object = args[2];
+    const double dx = PyFloat_AsDouble(args[3]);
+    if (dx == -1.0 && PyErr_Occurred()) return NULL;
+    const double dy = PyFloat_AsDouble(args[4]);
+    if (dy == -1.0 && PyErr_Occurred()) return NULL;
+    const long max_pivots = PyLong_AsLong(args[5]);
+    if (max_pivots == -1 && PyErr_Occurred()) return NULL;
     if (!(isfinite(dx) && isfinite(dy)) || hypot(dx, dy) < MIN_DIRECTION_NORM) {
         PyErr_SetString(PyExc_ValueError, "direction: must be finite and non-zero");
         return NULL;
@@ -86,11 +122,7 @@ static PyObject *kernel_trace(PyObject *self, PyObject *args)
             goto release;
         }
         Py_ssize_t count = out.status >= 0 && out.status != TRACE_EMPTY ? out.count : 0;
-        PyObject *vertices = PyBytes_FromStringAndSize((const char *)out.vertices,
-                                                       count * 2 * (Py_ssize_t)sizeof(double));
-        if (vertices != NULL)
-            result = Py_BuildValue("(iN(dd)ll)", out.status, vertices, out.ray[0], out.ray[1],
-                                   out.pivots, out.passes);
+        result = trace_answer(&out, count);
         free(out.vertices);
     }
 release:
@@ -101,11 +133,13 @@ release:
 }
 
 static PyMethodDef kernel_methods[] = {
-    {"trace", kernel_trace, METH_VARARGS, kernel_trace_doc},   /* _tracer.c */
+    {"trace", (PyCFunction)(void (*)(void))kernel_trace, METH_FASTCALL,
+     kernel_trace_doc},   /* _tracer.c */
     {"signed_distance", kernel_signed_distance, METH_VARARGS, kernel_signed_distance_doc},
     /* a stance's set-up: _stance.c */
     {"support_system", kernel_support_system, METH_VARARGS, kernel_support_system_doc},
-    {"stance_polygon", kernel_stance_polygon, METH_VARARGS, kernel_stance_polygon_doc},
+    {"stance_polygon", (PyCFunction)(void (*)(void))kernel_stance_polygon, METH_FASTCALL,
+     kernel_stance_polygon_doc},
     {"dual_simplex", ipr_dual_simplex, METH_VARARGS, ipr_dual_simplex_doc},  /* LP (9) */
     /* IPR's bookkeeping: _ipr_kernel.c */
     {"clip_outer", ipr_clip_outer, METH_VARARGS, ipr_clip_outer_doc},

@@ -100,7 +100,7 @@ enum { STANCE_PP_INNER = 0, STANCE_PP_OUTER = 1, STANCE_QF = 2 };
 /* a trace gives up after this many pivots per column (plus 1000) (tracing.py) */
 #define PIVOTS_PER_COLUMN 4
 PyObject *kernel_support_system(PyObject *self, PyObject *args);
-PyObject *kernel_stance_polygon(PyObject *self, PyObject *args);
+PyObject *kernel_stance_polygon(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 extern const char kernel_support_system_doc[];
 extern const char kernel_stance_polygon_doc[];
 

@@ -16,6 +16,7 @@
 #include "_tolerances.h"
 #include "_gil.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -157,38 +158,9 @@ release:
 
 /* ------------------------------------------------------------------ stance_polygon() */
 
-/* numpy's repr of a shape: (), (4,), (2, 3), ... */
-static void shape_text(const Py_buffer *view, char *out, size_t size)
-{
-    size_t used = (size_t)snprintf(out, size, "(");
-    for (int i = 0; i < view->ndim && used < size; ++i)
-        used += (size_t)snprintf(out + used, size - used, i ? ", %zd" : "%zd", view->shape[i]);
-    if (view->ndim == 1 && used < size) used += (size_t)snprintf(out + used, size - used, ",");
-    if (used < size) snprintf(out + used, size - used, ")");
-}
-
 static Py_ssize_t element_count(const Py_buffer *view)
 {
     return view->len / 8;
-}
-
-/* A Python float or int as a double: 1, or 0 to fall back (numpy scalars, bools, huge
- * ints...); the value may be NaN or inf (the caller refuses it by name). */
-static int plain_number(PyObject *object, double *value)
-{
-    if (PyFloat_Check(object)) {
-        *value = PyFloat_AsDouble(object);
-        return 1;
-    }
-    if (PyLong_CheckExact(object)) {
-        *value = PyLong_AsDouble(object);
-        if (*value == -1.0 && PyErr_Occurred()) {
-            PyErr_Clear();
-            return 0;
-        }
-        return 1;
-    }
-    return 0;
 }
 
 
@@ -375,9 +347,9 @@ static int check_stance(StanceInput *in, PyObject *points, PyObject *normals,
     Py_buffer *p = &in->views[0], *nv = &in->views[1], *f = &in->views[2], *t = &in->views[3];
     if (!(in->held[0] = array_float64_or_fallback(points, p))) return -1;
     if (!(in->held[1] = array_float64_or_fallback(normals, nv))) return -1;
-    if (!plain_number(friction, &in->friction_value)
+    if (!array_plain_number(friction, &in->friction_value)
         && !(in->held[2] = array_float64_or_fallback(friction, f))) return -1;
-    if (!plain_number(mass, &in->mass) || !plain_number(gravity, &in->gravity)) return -1;
+    if (!array_plain_number(mass, &in->mass) || !array_plain_number(gravity, &in->gravity)) return -1;
     if (tangents != Py_None && !(in->held[3] = array_float64_or_fallback(tangents, t))) return -1;
     const double *pts = p->buf;
     if (!array_all_finite(pts, element_count(p))) {
@@ -385,7 +357,7 @@ static int check_stance(StanceInput *in, PyObject *points, PyObject *normals,
         return 0;
     }
     if (p->ndim != 2 || p->shape[1] != 3) {
-        shape_text(p, got, sizeof got);
+        array_shape_text(p, got, sizeof got);
         PyErr_Format(PyExc_ValueError, "points: expected shape (k, 3), got %s", got);
         return 0;
     }
@@ -405,8 +377,8 @@ static int check_stance(StanceInput *in, PyObject *points, PyObject *normals,
         return 0;
     }
     if (nv->ndim != 2 || nv->shape[0] != k || nv->shape[1] != 3) {
-        shape_text(p, want, sizeof want);
-        shape_text(nv, got, sizeof got);
+        array_shape_text(p, want, sizeof want);
+        array_shape_text(nv, got, sizeof got);
         PyErr_Format(PyExc_ValueError, "normals: expected shape %s, got %s", want, got);
         return 0;
     }
@@ -425,7 +397,7 @@ static int check_stance(StanceInput *in, PyObject *points, PyObject *normals,
         if (f->ndim == 0) {
             in->friction_value = *(const double *)f->buf;
         } else if (f->ndim != 1 || f->shape[0] != k) {
-            shape_text(f, got, sizeof got);
+            array_shape_text(f, got, sizeof got);
             PyErr_Format(PyExc_ValueError, "friction: expected a scalar or shape (%zd,), got %s",
                          k, got);
             return 0;
@@ -464,8 +436,8 @@ static int check_stance(StanceInput *in, PyObject *points, PyObject *normals,
             return 0;
         }
         if (t->ndim != 2 || t->shape[0] != k || t->shape[1] != 3) {
-            shape_text(nv, want, sizeof want);
-            shape_text(t, got, sizeof got);
+            array_shape_text(nv, want, sizeof want);
+            array_shape_text(t, got, sizeof got);
             PyErr_Format(PyExc_ValueError, "tangents: expected shape %s, got %s", want, got);
             return 0;
         }
@@ -533,15 +505,41 @@ static int contact_frames(const StanceInput *in, double *out)
 /* Up to this many chain vertices the polygon's work space is on the stack. */
 #define STACK_VERTICES 128
 
-PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
+/* (code, buffer, k, v, c, pivots), or NULL */
+static PyObject *stance_answer(int code, PyObject *buffer, Py_ssize_t k, Py_ssize_t count,
+                               long pivots)
 {
-    PyObject *points, *normals, *friction, *mass, *tangents, *gravity;
-    int generators, mode;
-    double emax;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "OOOOOOidi", &points, &normals, &friction, &mass, &tangents,
-                          &gravity, &generators, &emax, &mode))
+    PyObject *items[6] = {PyLong_FromLong(code), buffer, PyLong_FromSsize_t(k),
+                          PyLong_FromSsize_t(count), PyLong_FromSsize_t(count),
+                          PyLong_FromLong(pivots)};
+    Py_INCREF(buffer);
+    PyObject *answer = NULL;
+    if (items[0] && items[2] && items[3] && items[4] && items[5]) answer = PyTuple_New(6);
+    if (answer == NULL) {
+        for (int i = 0; i < 6; ++i) Py_XDECREF(items[i]);
         return NULL;
+    }
+    for (int i = 0; i < 6; ++i) PyTuple_SET_ITEM(answer, i, items[i]);
+    return answer;
+}
+
+/* METH_FASTCALL with PyArg_ParseTuple's "OOOOOOidi" conversions (its per-call cost
+ * counts on a build of ~10 us) */
+PyObject *kernel_stance_polygon(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 9) {
+        PyErr_Format(PyExc_TypeError, "stance_polygon() takes exactly 9 arguments (%zd given)",
+                     nargs);
+        return NULL;
+    }
+    PyObject *points = args[0], *normals = args[1], *friction = args[2], *mass = args[3];
+    PyObject *tangents = args[4], *gravity = args[5];
+    int generators, mode;
+    if (!array_int_argument(args[6], &generators)) return NULL;
+    const double emax = PyFloat_AsDouble(args[7]);
+    if (emax == -1.0 && PyErr_Occurred()) return NULL;
+    if (!array_int_argument(args[8], &mode)) return NULL;
     if (generators < 3 || generators > STANCE_MAX_GENERATORS || mode < STANCE_PP_INNER
         || mode > STANCE_QF || !isfinite(emax)
         || emax < 0.0) {
@@ -676,7 +674,7 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *args)
             memcpy(to, out + frames, (size_t)system * sizeof(double));
         }
         if (code != STANCE_POLYGON && code != STANCE_CHAIN) count = 0;
-        result = Py_BuildValue("(iOnnnl)", code, buffer, k, count, count, pivots);
+        result = stance_answer(code, buffer, k, count, pivots);
     }
 done:
     Py_XDECREF(buffer);
