@@ -10,7 +10,11 @@ the clock: ``build_from_arrays`` (one C call) and the general ``ContactSet`` +
 LP at a CoM, after an untimed decoy stance on the same object: see bench_pp.Hpp) and
 hpp's PP build, on held-out stances (bipeds, 4 contacts) with 4/8/16/32/64 generators.
 Cold: per repeat each task runs once, all tasks in a fresh random order (each build
-follows other work); warm: 3 back-to-back calls per sample (3 x repeats samples). qf in
+follows other work); warm: 3 back-to-back calls per sample (3 x repeats samples).
+"After a decoy": ours in hpp's DLP protocol, the timed build right after an untimed one
+of the decoy stance (hpp's one-shot DLP is timed right after its decoy's setNewContacts +
+LP, which leaves its code and data in cache; a cold build of ours follows whatever task
+came before, e.g. hpp's PP build, after which the same call costs ~2-4x more). qf in
 the paper's Table I protocol: one cold build per quasi-flat stance, interleaved with pp's.
 Medians per stance, then the median over stances of the per-stance ratios.
 
@@ -93,7 +97,18 @@ def measure_build_stance(stance, hpp, rng, repeats, method="pp"):
         return lambda: build_model(ContactSet(points, normals, friction=mu, mass=MASS),
                                    method, m).support_polygon()
 
+    def after_decoy(m):
+        # hpp's DLP protocol for ours: the untimed decoy stance first, through the same
+        # call, then the timed build (what that protocol keeps warm, it keeps warm here)
+        def run():
+            build_from_arrays(decoy[0], decoy[1], decoy[2], MASS, None, 9.81, method,
+                              m).support_polygon()
+            return timed(direct(m))
+        return run
+
     tasks = {("direct", m): direct(m) for m in gens}
+    if method == "pp":
+        tasks.update({("decoy", m): after_decoy(m) for m in gens})
     tasks.update({("general", m): general(m) for m in (8,)})
     if method == "qf":
         tasks[("direct_pp", 8)] = lambda: build_from_arrays(points, normals, mu, MASS, None,
@@ -109,7 +124,7 @@ def measure_build_stance(stance, hpp, rng, repeats, method="pp"):
     for _ in range(repeats):
         for index in rng.permutation(len(names)):
             task = names[index]
-            result = tasks[task]() if task[0] in ("hpp_dlp", "hpp_pp") else None
+            result = tasks[task]() if task[0] in ("hpp_dlp", "hpp_pp", "decoy") else None
             cold[task].append(result if result is not None else timed(tasks[task]))
     out = {f"cold_{kind}_{m}": median(v) for (kind, m), v in cold.items()}
     for (kind, m), function in tasks.items():
@@ -132,6 +147,9 @@ def measure_build(quick):
         for m in GENERATORS:
             entry[f"ratio_dlp_{m}"] = median(r[f"cold_direct_{m}"] / r[f"cold_hpp_dlp_{m}"]
                                              for r in per_stance) if hpp else float("nan")
+            entry[f"ratio_decoy_dlp_{m}"] = median(
+                r[f"cold_decoy_{m}"] / r[f"cold_hpp_dlp_{m}"]
+                for r in per_stance) if hpp else float("nan")
         entry["ratio_pp64_hpp_pp8"] = median(r["cold_direct_64"] / r["cold_hpp_pp_8"]
                                              for r in per_stance) if hpp else float("nan")
         data[key] = entry
@@ -139,13 +157,15 @@ def measure_build(quick):
             targeted = m == 8 or key in ("2", "flat")
             ratio = entry[f"ratio_dlp_{m}"]
             rows.append([label, m, fmt_us(entry[f"cold_direct_{m}"]),
+                         fmt_us(entry[f"cold_decoy_{m}"]),
                          fmt_us(entry[f"warm_direct_{m}"]),
                          fmt_us(entry.get(f"cold_general_{m}")),
                          fmt_us(entry.get(f"cold_hpp_dlp_{m}")), f"{ratio:.2f}x",
-                         ("met" if ratio <= BUILD_TARGET else "missed") if targeted else "-"])
-    table = markdown_table(["stances", "m", "one C call, cold", "warm",
+                         ("met" if ratio <= BUILD_TARGET else "missed") if targeted else "-",
+                         f"{entry[f'ratio_decoy_dlp_{m}']:.2f}x"])
+    table = markdown_table(["stances", "m", "one C call, cold", "after a decoy", "warm",
                             "ContactSet + build_model, cold", "hpp one-shot DLP, cold",
-                            "ratio to DLP", "<= 0.25x"], rows)
+                            "ratio to DLP", "<= 0.25x", "after a decoy / DLP"], rows)
     rows64 = [[label, fmt_us(data[key]["cold_direct_64"]),
                fmt_us(data[key].get("cold_hpp_pp_8")),
                f"{data[key]['ratio_pp64_hpp_pp8']:.3f}x",
