@@ -25,6 +25,8 @@ process takes the core away is not counted; min and median over the rounds):
     signed_distance 10^4      the exact distances of a pp polygon (16 edges), of a regular
                               128-gon (CoMs in 1.5 x its extent)
     kernel.trace              the tracer on 4 contacts x 64 generators (1024 columns)
+    _kernel.trace biped x 4/8 the C tracer's entry on a held-out biped (32/64 columns)
+    build_from_arrays + polygon   flat biped x 8 (default tangents), 4 contacts x 8
     engine query 100 CoMs     the node's one-call answer (the result writer)
 
 Results: benchmarks/results/c_calls.{md,json} (c_calls_quick with --quick).
@@ -78,6 +80,11 @@ def tasks(tree: str) -> dict:
     regular = SupportPolygon.from_chain(np.column_stack([np.cos(angles), np.sin(angles)]))
     wide = np.ascontiguousarray(rng.uniform(-1.5, 1.5, (10_000, 2)))
     system = SupportSystem.of_stance(four, 64, 0.0)
+    from robust_equilibrium_ros import _kernel
+    held = random_stance(np.random.default_rng([170017, 2]), 2)    # bench_kernel's first
+    small, medium = ((s.M, s.L, s.b) for s in (SupportSystem.of_stance(held, m, 0.0)
+                                               for m in (4, 8)))
+    raw_four = (np.ascontiguousarray(four.points), np.ascontiguousarray(four.normals))
     out = {
         "ipr check 1 CoM": (lambda: ipr.check(coms[:1]), 200),
         "ipr check 1000 CoMs": (lambda: ipr.check(coms), 10),
@@ -92,6 +99,12 @@ def tasks(tree: str) -> dict:
         "signed_distance 10^4, 128 edges": (lambda: regular.signed_distance(wide), 5),
         "kernel.trace 4 contacts x 64": (lambda: kernel.trace(system.M, system.L, system.b,
                                                               (1.0, 0.0), 100_000), 2),
+        "_kernel.trace biped x 4": (lambda: _kernel.trace(*small, 1.0, 0.0, 2000), 50),
+        "_kernel.trace biped x 8": (lambda: _kernel.trace(*medium, 1.0, 0.0, 2000), 30),
+        "build_from_arrays + polygon, flat biped x 8":
+            (lambda: build_from_arrays(*raw, 0.5).support_polygon(), 100),
+        "build_from_arrays + polygon, 4 contacts x 8":
+            (lambda: build_from_arrays(*raw_four, 0.3).support_polygon(), 50),
         "engine query 100 CoMs": (_engine_query(biped, coms[:100]), 200),
     }
     for function, _ in out.values():
