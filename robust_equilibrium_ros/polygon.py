@@ -73,6 +73,16 @@ class SupportPolygon:
 
     # ------------------------------------------------------------------ constructors
     @classmethod
+    def _closed(cls, normals, offsets, vertices, pieces, rows) -> SupportPolygon:
+        """A polygon of positive area whose tables a C kernel has computed exactly as
+        ``from_chain`` would (dynamic.py): aligned, bounded, rows (a_x, a_y, -b)."""
+        polygon = object.__new__(cls)
+        polygon.__dict__.update(normals=normals, offsets=offsets, vertices=vertices,
+                                empty=False, bounded=True, unbounded_directions=_NO_ROWS,
+                                pieces=pieces, aligned=True, _rows=rows)
+        return polygon
+
+    @classmethod
     def _tabled(cls, tables: bytes, start: int, count: int) -> SupportPolygon:
         """A polygon of positive area whose tables the C kernel has computed exactly as
         ``from_chain`` would (methods/direct.py): aligned, bounded; ``tables`` holds, as
