@@ -114,6 +114,10 @@ static PyMethodDef kernel_methods[] = {
     {"settle", ipr_settle, METH_VARARGS, ipr_settle_doc},
     {"margin_simplex", margin_simplex, METH_VARARGS, margin_simplex_doc},
     {"pair_margins", dynamic_pair_margins, METH_VARARGS, dynamic_pair_margins_doc},
+    /* one acceleration's region, a batch's one acceleration: _dynamic_region.c */
+    {"dynamic_region", dynamic_region, METH_VARARGS, dynamic_region_doc},
+    {"batch_acceleration", dynamic_batch_acceleration, METH_VARARGS,
+     dynamic_batch_acceleration_doc},
     {"force_qp", force_qp, METH_VARARGS, force_qp_doc},          /* _force_qp.c */
     {"force_check", force_check, METH_VARARGS, force_check_doc},
     {"force_faces", force_faces, METH_VARARGS, force_faces_doc},

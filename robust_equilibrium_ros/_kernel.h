@@ -14,6 +14,8 @@
  *   _ipr_kernel.c     IPR's bookkeeping: Y_out's clip, the chord rule, the CoM tests
  *   _margin_kernel.c  the force-margin LP of many CoMs (forces.py)
  *   _dynamic.c        the margins of (CoM, acceleration) pairs, one region each (dynamic.py)
+ *   _dynamic_region.c the region of one acceleration as polygon tables; a batch's one
+ *                     acceleration (dynamic.py)
  *   _force_qp.c       contact_forces' QP (dense active set) (forces.py)
  *   _force_check.c    its re-check and the pyramids' faces (forces.py)
  * Validated inputs and the Python twins: robust_equilibrium_ros/kernel.py, the tests.
@@ -135,6 +137,12 @@ extern const char margin_simplex_doc[];
 /* the exact margins of (CoM, acceleration) pairs, one dynamic region each */
 PyObject *dynamic_pair_margins(PyObject *self, PyObject *args);
 extern const char dynamic_pair_margins_doc[];
+/* ------------------------------------------------------------------ _dynamic_region.c */
+/* the region of one acceleration as a polygon's tables; a batch's one acceleration */
+PyObject *dynamic_region(PyObject *self, PyObject *args);
+PyObject *dynamic_batch_acceleration(PyObject *self, PyObject *args);
+extern const char dynamic_region_doc[];
+extern const char dynamic_batch_acceleration_doc[];
 /* ------------------------------------------------------------------ _force_qp.c */
 /* the minimum-norm contact forces of one CoM, a dense active-set QP; the pyramids' faces */
 enum { FORCE_QP_OPTIMAL = 0, FORCE_QP_INFEASIBLE = 1, FORCE_QP_GAVE_UP = 2 };

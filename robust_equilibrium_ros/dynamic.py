@@ -56,7 +56,8 @@ import numpy as np
 
 from .contacts import as_float_array
 from .errors import EquilibriumError
-from .kernel import pair_margins
+from .kernel import (REGION_EMPTY, REGION_POLYGON, REGION_TABLE_WIDTH, dynamic_region,
+                     pair_margins, signed_distance_into)
 from .polygon import MIN_EDGE_LENGTH, SupportPolygon
 from .solvers import LinearProgram, LPStatus, solve_lp
 from .tracing import MAX_VERTEX_DISTANCE, PIVOTS_PER_COLUMN, SupportSystem, trace_system
@@ -157,8 +158,11 @@ class DynamicWrench:
     def of(cls, wrench: WrenchModel) -> DynamicWrench:
         arms = wrench.stance.points - wrench.origin
         robust = -wrench_of_forces(arms, wrench.force_offsets)
-        return cls(np.asarray(wrench.wrench_generators), robust, np.asarray(wrench.origin),
-                   wrench.stance.mass, wrench.stance.gravity)
+        # C-contiguous float64: what the C calls of region() and PairMargins read
+        return cls(np.ascontiguousarray(wrench.wrench_generators, dtype=float),
+                   np.ascontiguousarray(robust, dtype=float),
+                   np.ascontiguousarray(wrench.origin, dtype=float),
+                   float(wrench.stance.mass), float(wrench.stance.gravity))
 
     @property
     def weight(self) -> float:
@@ -200,7 +204,26 @@ class DynamicWrench:
         return SupportSystem(M, L, b, offset)
 
     def region(self, acceleration: np.ndarray, height: float) -> SupportPolygon:
-        """The exact dynamic region (traced, or the free-fall strip)."""
+        """The exact dynamic region: in one C call where its trace from (1, 0) closes
+        (kernel.dynamic_region: the tables ``traced_region`` builds, the same bits),
+        else ``traced_region``."""
+        return self.region_of(float(acceleration[0]), float(acceleration[1]),
+                              float(acceleration[2]), float(height))
+
+    def region_of(self, ax: float, ay: float, az: float, height: float) -> SupportPolygon:
+        """:meth:`region` of the acceleration (ax, ay, az) [m/s^2] at ``height`` [m]."""
+        answer = dynamic_region(self.V, self.robust, self.origin, self.mass, self.weight,
+                                ax, ay, az, height, FREE_FALL_TOLERANCE, MAX_VERTEX_DISTANCE)
+        if answer is None:
+            return self.traced_region(np.array([ax, ay, az]), height)
+        code, tables, count = answer
+        if code == REGION_EMPTY:
+            return SupportPolygon.empty_region()
+        return polygon_of_tables(tables, count)
+
+    def traced_region(self, acceleration: np.ndarray, height: float) -> SupportPolygon:
+        """The exact dynamic region in numpy (:meth:`region`'s twin): the system of
+        :meth:`region_system` traced by tracing.trace_system, or the free-fall strip."""
         system = self.region_system(acceleration, height)
         if system is None:
             return self.free_fall_region(acceleration, height)
@@ -295,6 +318,21 @@ class DynamicWrench:
         return max(float(solution.x[-1]), 0.0)
 
 
+def polygon_of_tables(tables: bytes, count: int) -> SupportPolygon:
+    """The SupportPolygon of kernel.dynamic_region's tables (``count`` vertices): views
+    of the bytes, no copy."""
+    values = np.frombuffer(tables)
+    if values.shape[0] != REGION_TABLE_WIDTH * count:
+        raise ValueError(f"tables: expected {REGION_TABLE_WIDTH * count} values, got "
+                         f"{values.shape[0]}")
+    vertices = values[:2 * count].reshape(count, 2)
+    normals = values[2 * count:4 * count].reshape(count, 2)
+    offsets = values[4 * count:5 * count]
+    pieces = values[5 * count:11 * count].reshape(count, 6)
+    rows = values[11 * count:].reshape(count, 3)
+    return SupportPolygon._closed(normals, offsets, vertices, pieces, rows)
+
+
 def _alpha_program(V: np.ndarray) -> LinearProgram:
     """The persistent LP of max_acceleration: columns beta' (k m) and alpha, cost -alpha;
     each call writes alpha's column and the right-hand side, and re-solves warm."""
@@ -328,18 +366,33 @@ class RegionCache:
         return not regions or not any(row.tobytes() in regions for row in keys)
 
     def get(self, key: np.ndarray, build) -> SupportPolygon:
-        tag = key.tobytes()
+        return self.get_tagged(key.tobytes(), build, key)
+
+    def get_tagged(self, tag: bytes, build, *args) -> SupportPolygon:
+        """The region of ``tag`` (a key's bytes, :meth:`get`), else ``build(*args)``
+        cached under it."""
         region = self._regions.get(tag)
         if region is not None:
             self._regions.move_to_end(tag)
             self.hits += 1
             return region
         self.misses += 1
-        region = build(key)
+        region = build(*args)
         self._regions[tag] = region
         if len(self._regions) > self._size:
             self._regions.popitem(last=False)
         return region
+
+
+def region_margins(region: SupportPolygon, xy: np.ndarray) -> np.ndarray:
+    """``region.signed_distance(xy)`` [m] for xy (n, 2) C-contiguous float64, without
+    its conversions (the same C kernel on the same tables)."""
+    rows, pieces, aligned, code = region.distance_tables()
+    if code == REGION_POLYGON:
+        out = np.empty(xy.shape[0])
+        signed_distance_into(rows, pieces, xy, aligned, out)
+        return out
+    return np.full(xy.shape[0], -np.inf if code == REGION_EMPTY else np.inf)
 
 
 def grouped(keys: np.ndarray):

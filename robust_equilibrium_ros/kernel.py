@@ -239,6 +239,52 @@ def pair_margins(V, robust, origin, mass: float, weight: float, xy, keys, max_pi
     return out, fallback
 
 
+#: the doubles per vertex of :func:`dynamic_region`'s tables
+REGION_TABLE_WIDTH = 14
+
+
+def dynamic_region(V: np.ndarray, robust: np.ndarray, origin: np.ndarray, mass: float,
+                   weight: float, ax: float, ay: float, az: float, height: float,
+                   free_fall: float, max_vertex: float):
+    """The dynamic region of one acceleration in one C call (_dynamic_region.c: the system
+    of dynamic.DynamicWrench.region_system, its trace from (1, 0), the tables that
+    polygon.py's from_chain builds of a closed chain), the same bits as that Python path.
+
+    Args:
+        V: (6, n) the wrench generators; robust: (6,) the robust shift; origin: (3,) the
+            moments' origin [m] (C-contiguous float64: anything else is refused by name);
+            mass [kg], weight [N]; (ax, ay, az) [m/s^2] and height [m]: the region's key;
+        free_fall: |F_z| <= free_fall * weight is free fall; max_vertex [m]: a farther
+            traced vertex means trouble.
+    Returns:
+        None where the Python path must decide (free fall, unbounded, a failed trace, a
+        chain from_chain repairs); (REGION_EMPTY, None, 0); or (REGION_POLYGON, tables,
+        e): the bytes of the e vertices (e, 2), normals (e, 2), offsets (e,), pieces
+        (e, 6) and rows (e, 3), one after the other.
+    """
+    return _kernel.dynamic_region(V, robust, origin, float(mass), float(weight), ax, ay, az,
+                                  height, float(free_fall), float(max_vertex))
+
+
+def batch_acceleration(coms, accelerations, max_acceleration: float, xy: np.ndarray):
+    """Is this (coms, accelerations) batch one acceleration's? One pass in C
+    (_dynamic_region.c), for model.check's common case.
+
+    Args:
+        coms: (n, 2 or 3), accelerations: (n, 3); anything that is not C-contiguous
+            float64 of those shapes with n >= 2 is simply not the case.
+        max_acceleration: [m/s^2] a larger |a| is not the case (the general path refuses it).
+        xy: (n, 2) float64, receives the CoMs' xy when it is the case.
+    Returns:
+        None, or (key, ax, ay, az, height): every xy and acceleration finite and every
+        acceleration row equal to the first, not zero, and with a horizontal one every
+        height finite and equal to the first; key is the bytes of the float64s
+        (ax, ay, az, height), height 0.0 without a horizontal acceleration
+        (dynamic.region_keys' row).
+    """
+    return _kernel.batch_acceleration(coms, accelerations, max_acceleration, xy)
+
+
 def support_system(stance, friction: np.ndarray, generators: int, offsets: np.ndarray,
                    origin: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                 np.ndarray]:

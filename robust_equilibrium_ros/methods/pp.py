@@ -22,7 +22,9 @@ import numpy as np
 
 from ..certified import certify
 from ..cones import CERTIFIED, INNER, OUTER
-from ..dynamic import DynamicWrench, PairMargins, RegionCache, grouped
+from ..dynamic import (MAX_ACCELERATION, DynamicWrench, PairMargins, RegionCache, grouped,
+                       region_margins)
+from ..kernel import batch_acceleration
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..tracing import trace_stance
 from ..wrench import build_wrench_model
@@ -119,6 +121,31 @@ class PPModel(PolygonModel):
     @cached_property
     def _pair_margins(self) -> PairMargins:
         return PairMargins(self.dynamic_wrench)
+
+    def _check_with_accelerations(self, coms, accelerations) -> CheckResult:
+        """A batch at one acceleration (the common case: kernel.batch_acceleration finds
+        it, validates it and takes its xy in one C pass) is measured on that
+        acceleration's cached region; anything else (and every input to refuse) goes the
+        general way, which gives such a batch the same answer."""
+        if self.linearization != CERTIFIED and type(coms) is np.ndarray and coms.ndim == 2:
+            xy = np.empty((coms.shape[0], 2))
+            found = batch_acceleration(coms, accelerations, MAX_ACCELERATION, xy)
+            if found is not None:
+                return self._check_one_region(xy, *found)
+        return super()._check_with_accelerations(coms, accelerations)
+
+    def _check_one_region(self, xy: np.ndarray, tag: bytes, ax: float, ay: float, az: float,
+                          height: float) -> CheckResult:
+        """CoMs xy (n, 2), n >= 2, against the region of (ax, ay, az) [m/s^2] at
+        ``height`` [m], whose key's bytes are ``tag``: built in one C call where it can
+        be (DynamicWrench.region_of) and cached."""
+        self.stats.checks += 1
+        self.stats.coms_checked += xy.shape[0]
+        cache = self._regions
+        region = cache.get_tagged(tag, self.dynamic_wrench.region_of, ax, ay, az, height)
+        margin = region_margins(region, xy)
+        self.stats.dynamic_regions, self.stats.dynamic_cache_hits = cache.misses, cache.hits
+        return CheckResult(margin >= -BOUNDARY_TOLERANCE, margin)
 
     def _check_dynamic(self, xy, keys) -> CheckResult:
         """Each pair's signed distance to the region of its (acceleration, height).
