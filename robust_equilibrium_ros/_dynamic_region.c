@@ -7,7 +7,7 @@
  * tracing.trace_system, and the general path of model.check.
  *
  *   dynamic_region(V, robust, origin, mass, weight, ax, ay, az, height, free_fall,
- *                  max_vertex)          -> None | (REGION_EMPTY, None, 0)
+ *                  max_vertex, xy, out) -> None | (REGION_EMPTY, None, 0)
  *                                          | (REGION_POLYGON, tables, e)
  *   batch_acceleration(coms, accelerations, max_acceleration, xy)
  *                                       -> None | (key, ax, ay, az, height)
@@ -27,7 +27,9 @@
  * from_chain would have to repair (a short edge, a vertex on a straight edge, an area too
  * small to be sure of the Python test's verdict), and every other outcome (free fall,
  * unbounded, a failed trace, a vertex beyond max_vertex, a value that is not finite) is
- * None: the caller then takes the Python path, which answers (or raises) as before.
+ * None: the caller then takes the Python path, which answers (or raises) as before. Given
+ * CoMs, it measures their signed distances to the polygon as well, with signed_distance's
+ * loop (_distances.c) on those tables: a batch's answer without a SupportPolygon.
  *
  * batch_acceleration is model.check's test for "one acceleration for the whole batch":
  * coms (n, 2 or 3) and accelerations (n, 3) C-contiguous float64, n >= 2, every xy and
@@ -143,7 +145,7 @@ static int closed_tables(const double *v, Py_ssize_t count, double *work, double
 
 const char dynamic_region_doc[] =
 "dynamic_region(V, robust, origin, mass, weight, ax, ay, az, height, free_fall,\n"
-"               max_vertex) -> None | (code, tables, e)\n\n"
+"               max_vertex, xy, out) -> None | (code, tables, e)\n\n"
 "The CoMs at `height` [m] that balance the acceleration (ax, ay, az) [m/s^2]\n"
 "(dynamic.DynamicWrench.region): V (6, n) float64 the wrench generators, robust (6,)\n"
 "the robust shift, origin (3,) the moments' origin, mass [kg], weight [N]. code\n"
@@ -151,15 +153,51 @@ const char dynamic_region_doc[] =
 "vertices (e, 2), normals (e, 2), offsets (e,), pieces (e, 6), rows (e, 3) one after\n"
 "the other, as polygon.py's from_chain builds them. None: the Python path decides (free\n"
 "fall below free_fall weights, unbounded, a failed trace, a vertex beyond max_vertex\n"
-"[m], a chain from_chain repairs, a value that is not finite).";
+"[m], a chain from_chain repairs, a value that is not finite). xy (N, 2) and out (N,)\n"
+"float64, or both None: with a polygon, out receives the signed distances [m] of the\n"
+"finite points xy to it, as signed_distance measures them (untouched otherwise).";
+
+/* out[i] = the signed distance of xy[i] (i < count) to the polygon of the tables (e
+ * vertices): signed_distance()'s loop (_distances.c) on the same rows and pieces. 0 when
+ * out of memory (no exception set: the GIL may be released). */
+static int table_distances(const double *tables, Py_ssize_t e, const double *xy,
+                           Py_ssize_t count, double *out)
+{
+    Rows columns;
+    columns.e = e;
+    columns.ax = (double *)malloc((size_t)(3 * e) * sizeof(double));
+    if (columns.ax == NULL) return 0;
+    columns.ay = columns.ax + e;
+    columns.nb = columns.ay + e;
+    columns.unit_normals = 1;
+    const double *rows = tables + 11 * e, *pieces = tables + 5 * e;
+    for (Py_ssize_t i = 0; i < e; ++i) {
+        columns.ax[i] = rows[3 * i];
+        columns.ay[i] = rows[3 * i + 1];
+        columns.nb[i] = rows[3 * i + 2];
+        if (!(fabs(columns.ax[i]) <= 1.0 && fabs(columns.ay[i]) <= 1.0)) columns.unit_normals = 0;
+    }
+    double xs[DISTANCE_BLOCK], ys[DISTANCE_BLOCK];
+    for (Py_ssize_t k = 0; k < count; k += DISTANCE_BLOCK) {
+        const int block = count - k < DISTANCE_BLOCK ? (int)(count - k) : DISTANCE_BLOCK;
+        for (int l = 0; l < block; ++l) {
+            xs[l] = xy[2 * (k + l)];
+            ys[l] = xy[2 * (k + l) + 1];
+        }
+        block_distances(&columns, pieces, e, 1, xs, ys, block, out + k);
+    }
+    free(columns.ax);
+    return 1;
+}
 
 PyObject *dynamic_region(PyObject *self, PyObject *args)
 {
-    PyObject *objects[3];
+    PyObject *objects[5];
     double mass, weight, ax, ay, az, height, free_fall, max_vertex;
     (void)self;
-    if (!PyArg_ParseTuple(args, "OOOdddddddd", &objects[0], &objects[1], &objects[2], &mass,
-                          &weight, &ax, &ay, &az, &height, &free_fall, &max_vertex))
+    if (!PyArg_ParseTuple(args, "OOOddddddddOO", &objects[0], &objects[1], &objects[2], &mass,
+                          &weight, &ax, &ay, &az, &height, &free_fall, &max_vertex,
+                          &objects[3], &objects[4]))
         return NULL;
     if (!(mass > 0.0) || !isfinite(mass) || !(weight > 0.0) || !isfinite(weight)
         || !(free_fall >= 0.0) || !(max_vertex > 0.0)) {
@@ -167,8 +205,8 @@ PyObject *dynamic_region(PyObject *self, PyObject *args)
                         "mass, weight, free_fall, max_vertex: out of range");
         return NULL;
     }
-    Py_buffer views[3];
-    Py_ssize_t n = 0;
+    Py_buffer views[5];
+    Py_ssize_t n = 0, points = 0;
     int got = 0;
     PyObject *result = NULL;
     double *system = NULL;
@@ -185,8 +223,19 @@ PyObject *dynamic_region(PyObject *self, PyObject *args)
     if (!array_view(objects[2], "origin", ARRAY_FLOAT64, 1, 3, 0, 0, &views[2], NULL, NULL))
         goto release;
     got = 3;
-    static const char *const inputs[3] = {"V", "robust", "origin"};
-    for (int i = 0; i < 3; ++i)
+    const int measure = objects[3] != Py_None || objects[4] != Py_None;
+    if (measure) {
+        if (!array_view(objects[3], "xy", ARRAY_FLOAT64, 2, ARRAY_ANY, 2, 0, &views[3], &points,
+                        NULL))
+            goto release;
+        got = 4;
+        if (!array_view(objects[4], "out", ARRAY_FLOAT64, 1, points, 0, ARRAY_WRITABLE,
+                        &views[4], NULL, NULL))
+            goto release;
+        got = 5;
+    }
+    static const char *const inputs[4] = {"V", "robust", "origin", "xy"};
+    for (int i = 0; i < got && i < 4; ++i)
         if (!array_finite((const double *)views[i].buf,
                           views[i].len / (Py_ssize_t)sizeof(double), inputs[i]))
             goto release;
@@ -242,11 +291,22 @@ PyObject *dynamic_region(PyObject *self, PyObject *args)
             double *chain = work + 3 * count, *out = chain + 2 * count;
             for (Py_ssize_t i = 0; i < 2 * count; ++i)
                 chain[i] = trace.vertices[i] + offset[i % 2];
-            if (array_all_finite(chain, 2 * count) && closed_tables(chain, count, work, out))
+            closed = array_all_finite(chain, 2 * count) && closed_tables(chain, count, work, out);
+            if (closed && measure) {
+                PyThreadState *free_gil = gil_release((double)points * (double)count);
+                int measured = table_distances(out, count, (const double *)views[3].buf, points,
+                                               (double *)views[4].buf);
+                gil_take(free_gil);
+                if (!measured) {
+                    free(work);
+                    free(trace.vertices);
+                    PyErr_NoMemory();
+                    goto release;
+                }
+            }
+            if (closed)
                 tables = PyBytes_FromStringAndSize((const char *)out, REGION_TABLE_WIDTH * count
                                                    * (Py_ssize_t)sizeof(double));
-            else
-                closed = 0;
         }
         free(work);
         free(trace.vertices);
@@ -280,12 +340,14 @@ static int one_acceleration(const double *coms, Py_ssize_t width, const double *
                             Py_ssize_t n, double max_acceleration, double *xy, double key[4])
 {
     const double *first = accelerations;
-    for (Py_ssize_t i = 0; i < n; ++i) {
-        const double *a = accelerations + 3 * i;
-        for (int c = 0; c < 3; ++c)
-            if (!(fabs(a[c]) <= max_acceleration) || a[c] != first[c]) return 0;
-    }
+    for (int c = 0; c < 3; ++c)
+        if (!(fabs(first[c]) <= max_acceleration)) return 0;     /* NaN, inf, too large */
     if (first[0] == 0.0 && first[1] == 0.0 && first[2] == 0.0) return 0;   /* static */
+    /* a row equal to the finite first one is finite and within the bound as well */
+    for (Py_ssize_t i = 1; i < n; ++i) {
+        const double *a = accelerations + 3 * i;
+        if (a[0] != first[0] || a[1] != first[1] || a[2] != first[2]) return 0;
+    }
     const int horizontal = first[0] != 0.0 || first[1] != 0.0;
     if (horizontal && width != 3) return 0;
     const double height = horizontal ? coms[2] : 0.0;

@@ -221,6 +221,25 @@ class DynamicWrench:
             return SupportPolygon.empty_region()
         return polygon_of_tables(tables, count)
 
+    def measured_region(self, ax: float, ay: float, az: float, height: float,
+                        xy: np.ndarray):
+        """The signed distances [m] of CoMs xy (n, 2) (C-contiguous float64, finite) to
+        :meth:`region_of`, and that region for RegionCache.store: measured in the C call
+        that traces it where it can be (kernel.dynamic_region, then the region is its
+        (tables, count)), else on the SupportPolygon of :meth:`traced_region`."""
+        out = np.empty(xy.shape[0])
+        answer = dynamic_region(self.V, self.robust, self.origin, self.mass, self.weight,
+                                ax, ay, az, height, FREE_FALL_TOLERANCE, MAX_VERTEX_DISTANCE,
+                                xy, out)
+        if answer is None:
+            region = self.traced_region(np.array([ax, ay, az]), height)
+            return region_margins(region, xy), region
+        code, tables, count = answer
+        if code == REGION_EMPTY:
+            out.fill(-np.inf)
+            return out, SupportPolygon.empty_region()
+        return out, (tables, count)
+
     def traced_region(self, acceleration: np.ndarray, height: float) -> SupportPolygon:
         """The exact dynamic region in numpy (:meth:`region`'s twin): the system of
         :meth:`region_system` traced by tracing.trace_system, or the free-fall strip."""
@@ -366,22 +385,34 @@ class RegionCache:
         return not regions or not any(row.tobytes() in regions for row in keys)
 
     def get(self, key: np.ndarray, build) -> SupportPolygon:
-        return self.get_tagged(key.tobytes(), build, key)
+        """The region of ``key``, else ``build(key)`` cached under it."""
+        tag = key.tobytes()
+        region = self.lookup(tag)
+        if region is None:
+            self.misses += 1
+            region = build(key)
+            self.store(tag, region)
+        return region
 
-    def get_tagged(self, tag: bytes, build, *args) -> SupportPolygon:
-        """The region of ``tag`` (a key's bytes, :meth:`get`), else ``build(*args)``
-        cached under it."""
+    def lookup(self, tag: bytes) -> SupportPolygon | None:
+        """The cached region of ``tag`` (a key's bytes) as a polygon (a hit), or None."""
         region = self._regions.get(tag)
-        if region is not None:
-            self._regions.move_to_end(tag)
-            self.hits += 1
-            return region
-        self.misses += 1
-        region = build(*args)
+        if region is None:
+            return None
+        self._regions.move_to_end(tag)
+        self.hits += 1
+        if type(region) is tuple:           # tables stored by a batch: a polygon now
+            region = polygon_of_tables(*region)
+            self._regions[tag] = region
+        return region
+
+    def store(self, tag: bytes, region) -> None:
+        """Cache ``region`` under ``tag``: a SupportPolygon, or kernel.dynamic_region's
+        (tables, count), made a polygon when it is first looked up (a batch that
+        measured its CoMs on the tables in C needs none)."""
         self._regions[tag] = region
         if len(self._regions) > self._size:
             self._regions.popitem(last=False)
-        return region
 
 
 def region_margins(region: SupportPolygon, xy: np.ndarray) -> np.ndarray:

@@ -245,7 +245,8 @@ REGION_TABLE_WIDTH = 14
 
 def dynamic_region(V: np.ndarray, robust: np.ndarray, origin: np.ndarray, mass: float,
                    weight: float, ax: float, ay: float, az: float, height: float,
-                   free_fall: float, max_vertex: float):
+                   free_fall: float, max_vertex: float, xy: np.ndarray | None = None,
+                   out: np.ndarray | None = None):
     """The dynamic region of one acceleration in one C call (_dynamic_region.c: the system
     of dynamic.DynamicWrench.region_system, its trace from (1, 0), the tables that
     polygon.py's from_chain builds of a closed chain), the same bits as that Python path.
@@ -256,6 +257,9 @@ def dynamic_region(V: np.ndarray, robust: np.ndarray, origin: np.ndarray, mass: 
             mass [kg], weight [N]; (ax, ay, az) [m/s^2] and height [m]: the region's key;
         free_fall: |F_z| <= free_fall * weight is free fall; max_vertex [m]: a farther
             traced vertex means trouble.
+        xy: None, or (N, 2) CoMs [m] (finite) to measure, and out (N,) for their signed
+            distances (both C-contiguous float64): written only when the answer is a
+            polygon, with the values signed_distance gives on its tables.
     Returns:
         None where the Python path must decide (free fall, unbounded, a failed trace, a
         chain from_chain repairs); (REGION_EMPTY, None, 0); or (REGION_POLYGON, tables,
@@ -263,7 +267,7 @@ def dynamic_region(V: np.ndarray, robust: np.ndarray, origin: np.ndarray, mass: 
         (e, 6) and rows (e, 3), one after the other.
     """
     return _kernel.dynamic_region(V, robust, origin, float(mass), float(weight), ax, ay, az,
-                                  height, float(free_fall), float(max_vertex))
+                                  height, float(free_fall), float(max_vertex), xy, out)
 
 
 def batch_acceleration(coms, accelerations, max_acceleration: float, xy: np.ndarray):

@@ -137,13 +137,19 @@ class PPModel(PolygonModel):
     def _check_one_region(self, xy: np.ndarray, tag: bytes, ax: float, ay: float, az: float,
                           height: float) -> CheckResult:
         """CoMs xy (n, 2), n >= 2, against the region of (ax, ay, az) [m/s^2] at
-        ``height`` [m], whose key's bytes are ``tag``: built in one C call where it can
-        be (DynamicWrench.region_of) and cached."""
+        ``height`` [m], whose key's bytes are ``tag``: the cached one, or traced and
+        measured in one C call where it can be (DynamicWrench.measured_region), and
+        cached."""
         self.stats.checks += 1
         self.stats.coms_checked += xy.shape[0]
         cache = self._regions
-        region = cache.get_tagged(tag, self.dynamic_wrench.region_of, ax, ay, az, height)
-        margin = region_margins(region, xy)
+        region = cache.lookup(tag)
+        if region is not None:
+            margin = region_margins(region, xy)
+        else:
+            cache.misses += 1
+            margin, region = self.dynamic_wrench.measured_region(ax, ay, az, height, xy)
+            cache.store(tag, region)
         self.stats.dynamic_regions, self.stats.dynamic_cache_hits = cache.misses, cache.hits
         return CheckResult(margin >= -BOUNDARY_TOLERANCE, margin)
 
