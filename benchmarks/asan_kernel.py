@@ -54,7 +54,8 @@ int oob(int i) { int *a = malloc(4 * sizeof(int)); int v; a[0] = 1; v = a[i]; fr
 #: the C module's tests (those present are run): hostile inputs, twins, the fast path
 TEST_FILES = ("test_kernel_trace_distance.py", "test_kernel_ipr.py", "test_ros_fast_path.py",
               "test_core_tracing.py", "test_core_direct.py", "test_core_trace_reference.py",
-              "test_kernel_pair_margins.py", "test_kernel_force_qp.py")
+              "test_kernel_pair_margins.py", "test_kernel_dynamic_region.py",
+              "test_kernel_force_qp.py")
 #: the force-margin kernel's tests (_margin_kernel.c against HiGHS, hostile arguments, a
 #: singular basis): the file, its tests named *margin_kernel*
 MARGIN_TEST_FILES = ("test_core_forces.py",)
