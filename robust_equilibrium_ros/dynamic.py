@@ -362,11 +362,12 @@ def _alpha_program(V: np.ndarray) -> LinearProgram:
 
 
 class RegionCache:
-    """Dynamic regions by (a_x, a_y, a_z, z) key (:func:`region_keys`), least recently
-    used dropped beyond ``size``."""
+    """Dynamic regions by (a_x, a_y, a_z, z) key (:func:`region_keys`; the key's bytes
+    tag it), least recently used dropped beyond ``size``. A region is kept as a
+    SupportPolygon, or as kernel.dynamic_region's (tables, count) until it is looked up."""
 
     def __init__(self, size: int = REGION_CACHE_SIZE):
-        self._regions: OrderedDict[bytes, SupportPolygon] = OrderedDict()
+        self._regions: OrderedDict[bytes, SupportPolygon | tuple[bytes, int]] = OrderedDict()
         self._size = size
         self.hits = 0
         self.misses = 0

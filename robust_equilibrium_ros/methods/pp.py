@@ -11,7 +11,9 @@ A check is then a batch signed distance to the polygon (C kernel): exact margins
 
 With CoM accelerations (dynamic.py) the region of each distinct (acceleration, height) is
 traced the same way and cached (``RegionCache``), so a batch at one acceleration costs one
-trace; certified cones certify each such region, and cdd models trace them too.
+trace (and two C calls: kernel.batch_acceleration finds the batch's one acceleration,
+kernel.dynamic_region traces its region and measures the CoMs on its tables); certified
+cones certify each such region, and cdd models trace them too.
 """
 from __future__ import annotations
 
