@@ -10,10 +10,20 @@
  *     M = [V_0; V_1; V_2; V_5 + q_y V_4 + q_x V_3],   b = (r_0, r_1, r_2,
  *         r_5 + (F_y r_4 + F_x r_3) / F_z) / |F_z|,   L = sign(F_z) [-V_4; V_3],
  *
- * traced once (tracer_run, _tracer.c), and the pair's signed distance measured on the
- * traced vertex chain: inside, min over edges of the slack; outside, the distance to the
- * nearest edge segment. The same IEEE operations in the same order as the numpy twin
- * (C99 does not contract into FMAs), so the same bits. A pair whose trace is not a closed
+ * and the pair's signed distance measured on its vertex chain: inside, min over edges of
+ * the slack; outside, the distance to the nearest edge segment.
+ *
+ * The chain (issue 18: a trajectory's consecutive points have close accelerations, and
+ * so regions whose vertices have the same bases). Each pair first tries the chain of
+ * bases of the nearest (in key) of the last WARM_SLOTS regions of the call with the same
+ * sign of F_z: _pair_chain.c checks by LP duality that those bases are exactly this
+ * pair's region (one pass over the columns per vertex, ~10x less than a trace). Where the
+ * check fails, the region is traced (tracer_run_bases, _tracer.c) and its chain of bases
+ * kept for the next pairs. Either way each vertex is computed afresh from its basis alone
+ * (pair_chain_vertices), so the margin depends on the bases and not on the path that
+ * found them: where every vertex has one optimal basis, warm and traced give the same
+ * bits, in any order of the pairs (degenerate vertices, several bases at one point, may
+ * differ in the last bits). A pair whose trace is not a closed
  * chain of >= 3 vertices within max_vertex [m], with edges longer than min_edge [m], or
  * with |F_z| <= free_fall |g| m (free fall), is flagged for the caller, which measures it
  * on a SupportPolygon instead; an empty region is -inf.
@@ -54,19 +64,110 @@ static int chain_distance(const double *v, Py_ssize_t count, double px, double p
 
 const char dynamic_pair_margins_doc[] =
 "pair_margins(V, robust, origin, mass, weight, xy, keys, max_pivots, free_fall,\n"
-"             max_vertex, min_edge, out, fallback) -> None\n\n"
+"             max_vertex, min_edge, out, fallback, warm) -> (checked, traced)\n\n"
 "out[i] = the signed distance [m] of xy[i] to the CoMs at height keys[i, 3] that balance\n"
 "the acceleration keys[i, :3] (dynamic.PairMargins). V: (6, n) float64 the wrench\n"
 "generators; robust: (6,) the robust shift; origin: (3,) the moments' origin; mass [kg],\n"
 "weight [N] > 0; xy: (N, 2); keys: (N, 4); out: (N,) float64; fallback: (N,) bool, set\n"
-"where the caller must measure the pair itself (out[i] is then meaningless).";
+"where the caller must measure the pair itself (out[i] is then meaningless).\n"
+"warm: 0 traces every region; else a region may be a checked warm chain. checked,\n"
+"traced: how many regions were each.";
+
+/* the warm chains of one call: the last WARM_SLOTS regions (least recently used
+ * replaced), those with at most WARM_MAX_VERTICES vertices */
+#define WARM_SLOTS 16
+#define WARM_TRIES 3
+#define WARM_MAX_VERTICES 256
+
+typedef struct {
+    double key[4];
+    int positive;                /* F_z > 0 (L's sign) */
+    Py_ssize_t count;            /* vertices; 0: an empty slot */
+    unsigned long used;          /* the pair that used it last */
+    Py_ssize_t bases[4 * WARM_MAX_VERTICES];
+} WarmChain;
+
+/* The slot whose key is nearest to `key` among those of the same sign not yet tried
+ * (tried: WARM_TRIES bits, one per slot), or NULL. */
+static WarmChain *nearest_chain(WarmChain *slots, const double *key, int positive,
+                                unsigned int tried)
+{
+    WarmChain *best = NULL;
+    double closest = HUGE_VAL;
+    for (int i = 0; i < WARM_SLOTS; ++i) {
+        if (slots[i].count == 0 || slots[i].positive != positive || (tried >> i) & 1u)
+            continue;
+        double distance = 0.0;
+        for (int c = 0; c < 4; ++c)
+            distance += (slots[i].key[c] - key[c]) * (slots[i].key[c] - key[c]);
+        if (distance < closest) {
+            closest = distance;
+            best = &slots[i];
+        }
+    }
+    return best;
+}
+
+/* Keep a traced chain (count <= WARM_MAX_VERTICES) in the least recently used slot. */
+static void keep_chain(WarmChain *slots, const double *key, int positive,
+                       const Py_ssize_t *bases, Py_ssize_t count, unsigned long now)
+{
+    WarmChain *slot = &slots[0];
+    for (int i = 1; i < WARM_SLOTS && slot->count != 0; ++i)
+        if (slots[i].count == 0 || slots[i].used < slot->used) slot = &slots[i];
+    memcpy(slot->key, key, sizeof slot->key);
+    slot->positive = positive;
+    slot->count = count;
+    slot->used = now;
+    memcpy(slot->bases, bases, (size_t)(4 * count) * sizeof(Py_ssize_t));
+}
+
+/* The pair's chain: a warm one that passes the check (*checked = 1), else traced. 0
+ * when out of memory; else 1 with *status a TRACE_* and, when CLOSED, *vertices (count
+ * of them) valid until the next call. */
+static int pair_chain(const PairSystem *s, const double *key, int positive, long max_pivots,
+                      WarmChain *slots, unsigned long now, double *work,
+                      PairFactor *factors, int *status,
+                      const double **vertices, Py_ssize_t *count, TraceResult *trace,
+                      int *checked)
+{
+    *checked = 0;
+    unsigned int tried = 0;
+    for (int attempt = 0; slots != NULL && attempt < WARM_TRIES; ++attempt) {
+        WarmChain *warm = nearest_chain(slots, key, positive, tried);
+        if (warm == NULL) break;
+        tried |= 1u << (warm - slots);
+        if (!pair_chain_check(s, warm->bases, warm->count, work, factors)) continue;
+        memcpy(warm->key, key, sizeof warm->key);     /* it follows the trajectory */
+        warm->used = now;
+        *checked = 1;
+        *status = TRACE_CLOSED;
+        *vertices = work;
+        *count = warm->count;
+        return 1;
+    }
+    if (!tracer_run_bases(s->M, s->L, s->b, 4, s->n, 1.0, 0.0, max_pivots, 1, trace))
+        return 0;
+    *status = trace->status;
+    *vertices = trace->vertices;
+    *count = trace->count;
+    if (trace->status == TRACE_CLOSED && trace->count >= 3 && trace->bases != NULL
+        && pair_chain_vertices(s, trace->bases, trace->count, trace->vertices)) {
+        /* (the vertices now from their bases; should one fail, the tracer's own stay) */
+        if (slots != NULL && trace->count <= WARM_MAX_VERTICES)
+            keep_chain(slots, key, positive, trace->bases, trace->count, now);
+    }
+    return 1;
+}
 
 /* The pairs' loop, without Python objects (it may run without the GIL): 1, or 0 when out
  * of memory. `system` holds (4, n) and both signs of L (2, n) each. */
 static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const double *origin,
                      double mass, double weight, const double *xy, const double *keys,
                      Py_ssize_t count, long max_pivots, double free_fall, double max_vertex,
-                     double min_edge, double *system, double *out, unsigned char *fallback)
+                     double min_edge, double *system, WarmChain *slots, double *work,
+                     PairFactor *factors,
+                     double *out, unsigned char *fallback, Py_ssize_t *counts)
 {
     double *positive = system + 4 * n, *negative = positive + 2 * n;
     const double *V3 = V + 3 * n, *V4 = V + 4 * n, *V5 = V + 5 * n;
@@ -100,28 +201,36 @@ static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const 
             fallback[k] = 1;
             continue;
         }
+        PairSystem s;
+        pair_system_init(&s, system, fz > 0.0 ? positive : negative, b, n);
         TraceResult trace;
-        if (!tracer_run(system, fz > 0.0 ? positive : negative, b, 4, n, 1.0, 0.0, max_pivots,
-                        &trace))
+        memset(&trace, 0, sizeof trace);
+        const double *vertices = NULL;
+        Py_ssize_t vertex_count = 0;
+        int status, checked;
+        if (!pair_chain(&s, key, fz > 0.0, max_pivots, slots, (unsigned long)k + 1, work,
+                        factors, &status, &vertices, &vertex_count, &trace, &checked))
             return 0;
-        if (trace.status == TRACE_EMPTY) {               /* no CoM balances it */
+        counts[checked ? 0 : 1] += 1;
+        if (status == TRACE_EMPTY) {                     /* no CoM balances it */
             out[k] = -HUGE_VAL;
         } else {
             int measured = 0;
-            if (trace.status == TRACE_CLOSED && trace.count >= 3) {
+            if (status == TRACE_CLOSED && vertex_count >= 3) {
                 double largest = 0.0;
-                for (Py_ssize_t i = 0; i < 2 * trace.count; ++i)
-                    if (fabs(trace.vertices[i]) > largest) largest = fabs(trace.vertices[i]);
+                for (Py_ssize_t i = 0; i < 2 * vertex_count; ++i)
+                    if (fabs(vertices[i]) > largest) largest = fabs(vertices[i]);
                 /* the CoM relative to the region's offset o_xy + (r_4, -r_3) / F_z */
                 const double px = (xy[2 * k] - origin[0]) - r4 / fz;
                 const double py = (xy[2 * k + 1] - origin[1]) + r3 / fz;
                 if (!(largest > max_vertex))
-                    measured = chain_distance(trace.vertices, trace.count, px, py, min_edge,
+                    measured = chain_distance(vertices, vertex_count, px, py, min_edge,
                                               &out[k]);
             }
             fallback[k] = !measured;
         }
         free(trace.vertices);
+        free(trace.bases);
     }
     return 1;
 }
@@ -131,10 +240,11 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
     PyObject *objects[7];
     double mass, weight, free_fall, max_vertex, min_edge;
     long max_pivots;
+    int warm;
     (void)self;
-    if (!PyArg_ParseTuple(args, "OOOddOOldddOO", &objects[0], &objects[1], &objects[2],
+    if (!PyArg_ParseTuple(args, "OOOddOOldddOOp", &objects[0], &objects[1], &objects[2],
                           &mass, &weight, &objects[3], &objects[4], &max_pivots, &free_fall,
-                          &max_vertex, &min_edge, &objects[5], &objects[6]))
+                          &max_vertex, &min_edge, &objects[5], &objects[6], &warm))
         return NULL;
     if (!(mass > 0.0) || !isfinite(mass) || !(weight > 0.0) || !isfinite(weight)
         || !(free_fall >= 0.0) || !(max_vertex > 0.0) || !(min_edge >= 0.0)
@@ -183,25 +293,39 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
     {
         /* the system (4, n) and both signs of L (2, n): rows 0-2 and L are shared */
         double *system = (double *)malloc((size_t)(8 * n) * sizeof(double));
-        if (system == NULL) {
+        /* the warm chains and the vertices of a checked one (only for more than one pair) */
+        int warm_start = warm && count > 1;
+        WarmChain *slots = warm_start ? (WarmChain *)calloc(WARM_SLOTS, sizeof(WarmChain))
+                                      : NULL;
+        double *work = (double *)malloc(2 * WARM_MAX_VERTICES * sizeof(double));
+        PairFactor *factors = (PairFactor *)malloc(WARM_MAX_VERTICES * sizeof(PairFactor));
+        if (system == NULL || work == NULL || factors == NULL || (warm_start && slots == NULL)) {
+            free(system);
+            free(slots);
+            free(work);
+            free(factors);
             PyErr_NoMemory();
             goto release;
         }
+        Py_ssize_t counts[2] = {0, 0};     /* regions checked warm, traced */
         /* every view stays held; the loop touches no Python object (_gil.h) */
         PyThreadState *released = gil_release((double)count * (double)n * 64.0);
         int done = pair_loop((const double *)views[0].buf, n, (const double *)views[1].buf,
                              (const double *)views[2].buf, mass, weight,
                              (const double *)views[3].buf, (const double *)views[4].buf, count,
-                             max_pivots, free_fall, max_vertex, min_edge, system,
-                             (double *)views[5].buf, (unsigned char *)views[6].buf);
+                             max_pivots, free_fall, max_vertex, min_edge, system, slots, work,
+                             factors,
+                             (double *)views[5].buf, (unsigned char *)views[6].buf, counts);
         gil_take(released);
         free(system);
+        free(slots);
+        free(work);
+        free(factors);
         if (!done) {
             PyErr_NoMemory();
             goto release;
         }
-        Py_INCREF(Py_None);
-        result = Py_None;
+        result = Py_BuildValue("(nn)", counts[0], counts[1]);
     }
 release:
     array_release(views, got);

@@ -14,6 +14,7 @@
  *   _ipr_kernel.c     IPR's bookkeeping: Y_out's clip, the chord rule, the CoM tests
  *   _margin_kernel.c  the force-margin LP of many CoMs (forces.py)
  *   _dynamic.c        the margins of (CoM, acceleration) pairs, one region each (dynamic.py)
+ *   _pair_chain.c     a pair's vertex chain from its bases; the check of a warm chain
  *   _force_qp.c       contact_forces' QP (dense active set) (forces.py)
  *   _force_check.c    its re-check and the pyramids' faces (forces.py)
  * Validated inputs and the Python twins: robust_equilibrium_ros/kernel.py, the tests.
@@ -61,6 +62,7 @@ typedef struct {
     Py_ssize_t count;
     double ray[2];
     long pivots, passes;
+    Py_ssize_t *bases;           /* NULL, or (count, p) malloc'ed (tracer_run_bases) */
 } TraceResult;
 /* Trace from direction (dx, dy) != 0; M (p, n) row-major, L (2, n), b (p,), all finite,
  * 1 <= p <= 6 (checked by the caller). 0 when out of memory (no exception set: it runs
@@ -68,6 +70,13 @@ typedef struct {
  * copied first, L is read in place. */
 int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
                double dx, double dy, long max_pivots, TraceResult *out);
+/* tracer_run, and with with_bases != 0 also out->bases: per chain vertex the basis (p
+ * column indices; n + i is row i's artificial, +-e_i with the sign that makes b_i >= 0)
+ * of the vertex's latest record, which is optimal at the normal of the edge leaving it
+ * (the warm start of _pair_chain.c). The caller frees it (when not NULL). */
+int tracer_run_bases(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
+                     double dx, double dy, long max_pivots, int with_bases,
+                     TraceResult *out);
 
 /* ------------------------------------------------------------------ _distances.c */
 PyObject *kernel_signed_distance(PyObject *self, PyObject *args);
@@ -135,6 +144,32 @@ extern const char margin_simplex_doc[];
 /* the exact margins of (CoM, acceleration) pairs, one dynamic region each */
 PyObject *dynamic_pair_margins(PyObject *self, PyObject *args);
 extern const char dynamic_pair_margins_doc[];
+/* ------------------------------------------------------------------ _pair_chain.c */
+/* one pair's region system { L beta : M beta = b, beta >= 0 }, M (4, n), L (2, n), and
+ * the tracer's tolerances for it */
+typedef struct {
+    const double *M, *L, *b;
+    Py_ssize_t n;
+    double feasibility_tol, noise_tol;
+} PairSystem;
+void pair_system_init(PairSystem *s, const double *M, const double *L, const double *b,
+                      Py_ssize_t n);
+/* vertices (count, 2) from the bases (count, 4) (tracer_run_bases' numbering), each from
+ * a fresh factorization of its sorted basis; 0 when one is invalid, singular or
+ * infeasible */
+int pair_chain_vertices(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
+                        double *vertices);
+/* a sorted basis' factorization: P B = L U (L unit lower, below the diagonal), row i of
+ * P B is row perm[i] of B */
+typedef struct {
+    Py_ssize_t column[4];
+    double lu[16];
+    int perm[4];
+} PairFactor;
+/* 1 when the chain of bases (count, 4) is exactly this system's region, its vertices
+ * written (count, 2); 0 otherwise (vertices then meaningless). factors: (count,) work */
+int pair_chain_check(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
+                     double *vertices, PairFactor *factors);
 /* ------------------------------------------------------------------ _force_qp.c */
 /* the minimum-norm contact forces of one CoM, a dense active-set QP; the pyramids' faces */
 enum { FORCE_QP_OPTIMAL = 0, FORCE_QP_INFEASIBLE = 1, FORCE_QP_GAVE_UP = 2 };

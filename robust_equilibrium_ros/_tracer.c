@@ -292,7 +292,16 @@ typedef struct {
     double *vertices;   /* 2 * capacity */
     Py_ssize_t count, capacity;
     double ray[2];
+    Py_ssize_t *bases;  /* NULL, or p * capacity: each vertex's basis (tracer_run_bases) */
 } Chain;
+
+/* The basis of the tracer into vertex slot `slot`: the latest record of a point wins, the
+ * one optimal at the normal of the edge that leaves it (tracer_run_bases). */
+static void keep_basis(Chain *chain, const Tracer *t, Py_ssize_t slot)
+{
+    if (chain->bases != NULL)
+        memcpy(chain->bases + slot * t->p, t->basis, (size_t)t->p * sizeof(Py_ssize_t));
+}
 
 /* The boundary runs straight on at b (from a to c): b is no vertex. */
 static int straight(const double *a, const double *b, double cx, double cy)
@@ -303,28 +312,34 @@ static int straight(const double *a, const double *b, double cx, double cy)
     return dot > 0.0 && cross < STRAIGHT_TURN * sqrt((ex * ex + ey * ey) * (fx * fx + fy * fy));
 }
 
-static void append_vertex(Chain *chain, double x, double y, double tolerance)
+static void append_vertex(Chain *chain, const Tracer *t, double x, double y,
+                          double tolerance)
 {
     if (chain->count > 0) {
         double dx = x - chain->vertices[2 * chain->count - 2];
         double dy = y - chain->vertices[2 * chain->count - 1];
-        if (fabs(dx) <= tolerance && fabs(dy) <= tolerance) return;
+        if (fabs(dx) <= tolerance && fabs(dy) <= tolerance) {
+            keep_basis(chain, t, chain->count - 1);
+            return;
+        }
     }
     if (chain->count >= 2 && straight(chain->vertices + 2 * chain->count - 4,
                                       chain->vertices + 2 * chain->count - 2, x, y)) {
         chain->vertices[2 * chain->count - 2] = x;      /* the last point was on an edge */
         chain->vertices[2 * chain->count - 1] = y;
+        keep_basis(chain, t, chain->count - 1);
         return;
     }
     if (chain->count >= chain->capacity) return;   /* capacity > max_pivots + 2 */
     chain->vertices[2 * chain->count] = x;
     chain->vertices[2 * chain->count + 1] = y;
+    keep_basis(chain, t, chain->count);
     chain->count += 1;
 }
 
 /* A closed chain ends where it began: drop the repeated first vertex, and the points
  * where the boundary runs straight on across the seam. */
-static int close_chain(Chain *chain, double tolerance)
+static int close_chain(Chain *chain, int p, double tolerance)
 {
     double *v = chain->vertices;
     Py_ssize_t last = chain->count - 1;
@@ -337,6 +352,9 @@ static int close_chain(Chain *chain, double tolerance)
             chain->count = n - 1;                       /* the last point */
         } else if (straight(v + 2 * (n - 1), v, v[2], v[3])) {
             memmove(v, v + 2, (size_t)(2 * (n - 1)) * sizeof(double));   /* the first */
+            if (chain->bases != NULL)
+                memmove(chain->bases, chain->bases + p,
+                        (size_t)(p * (n - 1)) * sizeof(Py_ssize_t));
             chain->count = n - 1;
         } else {
             break;
@@ -394,7 +412,7 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
                 }
                 double px, py;
                 basic_point(t, &px, &py);
-                append_vertex(chain, px, py, merge_tol);
+                append_vertex(chain, t, px, py, merge_tol);
                 return TRACE_OPEN;
             }
             if (t->pivots >= t->max_pivots) return TRACE_PIVOT_LIMIT;
@@ -409,7 +427,7 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
         /* optimal at d: the basic point is a vertex (or the whole region) */
         double px, py;
         basic_point(t, &px, &py);
-        append_vertex(chain, px, py, merge_tol);
+        append_vertex(chain, t, px, py, merge_tol);
         started = 1;
         if (choice.next < 0) return TRACE_CLOSED;      /* optimal in every direction */
         /* the event: d turned to (turning, across) in the (d, d rotated +90 degrees)
@@ -427,7 +445,7 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
         const double nx = (ex - turn * ey) * scale, ny = (ey + turn * ex) * scale;
         const double angle = pseudo_angle(nx * start_x + ny * start_y,
                                           ny * start_x - nx * start_y);
-        if (angle < turned - 1.0) return close_chain(chain, merge_tol);   /* a full turn */
+        if (angle < turned - 1.0) return close_chain(chain, p, merge_tol);   /* a full turn */
         turned = angle;
         stalled = 0;
         degenerate_run = 0;
@@ -445,6 +463,12 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
 int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
                double dx, double dy, long max_pivots, TraceResult *out)
 {
+    return tracer_run_bases(M, L, b, p, n, dx, dy, max_pivots, 0, out);
+}
+
+int tracer_run_bases(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
+                     double dx, double dy, long max_pivots, int with_bases, TraceResult *out)
+{
     Tracer t;
     memset(&t, 0, sizeof t);
     memset(out, 0, sizeof *out);
@@ -453,15 +477,18 @@ int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssiz
     t.lx = L;
     t.ly = L + n;
     t.max_pivots = max_pivots;
-    Chain chain = {NULL, 0, 0, {0.0, 0.0}};
+    Chain chain = {NULL, 0, 0, {0.0, 0.0}, NULL};
     chain.capacity = (Py_ssize_t)max_pivots + 4;
     t.rows = (double *)malloc((size_t)((p + 5) * n) * sizeof(double));
     t.is_basic = (unsigned char *)calloc((size_t)(n + p), 1);
     chain.vertices = (double *)malloc((size_t)chain.capacity * 2 * sizeof(double));
-    if (!t.rows || !t.is_basic || !chain.vertices) {
+    if (with_bases)
+        chain.bases = (Py_ssize_t *)malloc((size_t)(chain.capacity * p) * sizeof(Py_ssize_t));
+    if (!t.rows || !t.is_basic || !chain.vertices || (with_bases && !chain.bases)) {
         free(t.rows);
         free(t.is_basic);
         free(chain.vertices);
+        free(chain.bases);
         return 0;                  /* no exception here: the caller may not hold the GIL */
     }
     t.wx = t.rows + p * n;
@@ -495,6 +522,7 @@ int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssiz
     free(t.is_basic);
     out->status = status;
     out->vertices = chain.vertices;
+    out->bases = chain.bases;
     out->count = status >= 0 && status != TRACE_EMPTY ? chain.count : 0;
     out->ray[0] = chain.ray[0];
     out->ray[1] = chain.ray[1];

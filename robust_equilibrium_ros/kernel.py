@@ -214,7 +214,7 @@ def trace_chain(M: np.ndarray, L: np.ndarray, b: np.ndarray,
 
 
 def pair_margins(V, robust, origin, mass: float, weight: float, xy, keys, max_pivots: int,
-                 free_fall: float, max_vertex: float, min_edge: float):
+                 free_fall: float, max_vertex: float, min_edge: float, warm: bool = True):
     """Exact signed margins [m] of (CoM, acceleration) pairs, one dynamic region each,
     in one C call (_dynamic.c; dynamic.PairMargins is the caller, its module docstring
     derives the region system).
@@ -225,18 +225,21 @@ def pair_margins(V, robust, origin, mass: float, weight: float, xy, keys, max_pi
         xy: (N, 2) CoMs [m]; keys: (N, 4) (a_x, a_y, a_z [m/s^2], height [m]).
         max_pivots: per trace; free_fall: |F_z| <= free_fall * weight is free fall;
         max_vertex [m], min_edge [m]: chains the margin is not measured on.
+        warm: let a pair's region be the chain of bases of a nearby pair's region of the
+            same call once LP duality confirms it (_pair_chain.c); False traces each.
     Returns:
-        (margins (N,), fallback (N,) bool): where fallback is set, the caller measures
-        the pair on its SupportPolygon (free fall, unbounded, degenerate, failed trace).
+        (margins (N,), fallback (N,) bool, (checked, traced)): where fallback is set, the
+        caller measures the pair on its SupportPolygon (free fall, unbounded, degenerate,
+        failed trace); checked and traced count the regions found each way.
     """
     xy, keys = _float64(xy, "xy"), _float64(keys, "keys")
     count = xy.shape[0] if xy.ndim == 2 else 0
     out, fallback = np.empty(count), np.zeros(count, dtype=bool)
-    _kernel.pair_margins(_float64(V, "V"), _float64(robust, "robust"),
-                         _float64(origin, "origin"), float(mass), float(weight), xy, keys,
-                         int(max_pivots), float(free_fall), float(max_vertex),
-                         float(min_edge), out, fallback)
-    return out, fallback
+    counts = _kernel.pair_margins(_float64(V, "V"), _float64(robust, "robust"),
+                                  _float64(origin, "origin"), float(mass), float(weight), xy,
+                                  keys, int(max_pivots), float(free_fall), float(max_vertex),
+                                  float(min_edge), out, fallback, bool(warm))
+    return out, fallback, counts
 
 
 def support_system(stance, friction: np.ndarray, generators: int, offsets: np.ndarray,

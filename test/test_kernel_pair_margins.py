@@ -1,18 +1,25 @@
-"""The C pair margins (_dynamic.c, kernel.pair_margins: one trace per (CoM, acceleration)
-pair, the margin measured on the traced chain) against their numpy twin below, the
-former Python implementation of dynamic.PairMargins, bit for bit: the same IEEE
-operations in the same order. And the fallback flags where the chain cannot be used."""
+"""The C pair margins (_dynamic.c, kernel.pair_margins: one region per (CoM, acceleration)
+pair, the margin measured on its vertex chain) against their numpy twin below, the former
+Python implementation of dynamic.PairMargins (the same IEEE operations; the C path now
+computes each vertex afresh from its basis, so to rounding), and the fallback flags where
+the chain cannot be used. The warm chains (_pair_chain.c: a nearby pair's chain of bases
+confirmed by LP duality instead of a trace) against the cold path (every region traced) in
+any order of the pairs, and against HiGHS on the equations (test/dynamic_reference.py)."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from robust_equilibrium_ros import build_model
+from types import SimpleNamespace
+
+from robust_equilibrium_ros import ContactSet, build_model
 from robust_equilibrium_ros.dynamic import FREE_FALL_TOLERANCE
+from robust_equilibrium_ros.examples import biped_stance
 from robust_equilibrium_ros.kernel import TraceStatus, pair_margins, trace_chain
-from robust_equilibrium_ros.polygon import MIN_EDGE_LENGTH
+from robust_equilibrium_ros.polygon import BOUNDARY_TOLERANCE, MIN_EDGE_LENGTH
 from robust_equilibrium_ros.tracing import MAX_VERTEX_DISTANCE, PIVOTS_PER_COLUMN
 
+from dynamic_reference import DynamicReference
 from stances import random_rectangles_stance
 
 
@@ -79,14 +86,17 @@ def chain_distance(vertices, point):
     return -float(np.hypot(gaps[:, 0], gaps[:, 1]).min())
 
 
-def c_margins(w, xy, keys):
-    return pair_margins(w.V, w.robust, w.origin, w.mass, w.weight, xy, keys,
-                        PIVOTS_PER_COLUMN * (w.V.shape[1] + 4) + 1000, FREE_FALL_TOLERANCE,
-                        MAX_VERTEX_DISTANCE, MIN_EDGE_LENGTH)
+def c_margins(w, xy, keys, warm=False):
+    """(margins, fallback) of the C call; (checked, traced) kept in c_margins.counts."""
+    out, fallback, c_margins.counts = pair_margins(
+        w.V, w.robust, w.origin, w.mass, w.weight, xy, keys,
+        PIVOTS_PER_COLUMN * (w.V.shape[1] + 4) + 1000, FREE_FALL_TOLERANCE,
+        MAX_VERTEX_DISTANCE, MIN_EDGE_LENGTH, warm)
+    return out, fallback
 
 
 @pytest.mark.parametrize("seed", range(12))
-def test_c_pair_margins_equal_the_numpy_twin_bit_for_bit(seed):
+def test_c_pair_margins_equal_the_numpy_twin(seed):
     rng = np.random.default_rng(1600 + seed)
     contacts = 2 + seed % 5
     stance = random_rectangles_stance(rng, contacts)
@@ -104,8 +114,13 @@ def test_c_pair_margins_equal_the_numpy_twin_bit_for_bit(seed):
     out, fallback = c_margins(w, xy, keys)
     np.testing.assert_array_equal(fallback, twin_fallback)
     assert fallback[:3].all()
-    np.testing.assert_array_equal(out[~fallback], twin[~fallback])   # bits, infs included
-    assert np.isfinite(out[~fallback]).sum() > count // 4     # finite margins compared
+    kept = ~fallback
+    np.testing.assert_array_equal(np.isinf(out[kept]), np.isinf(twin[kept]))   # empty
+    finite = kept & np.isfinite(out)
+    # the vertices from a fresh factorization of their bases, the twin's from the
+    # tracer's updated basis inverse: the same points to rounding
+    np.testing.assert_allclose(out[finite], twin[finite], atol=1e-12, rtol=0)
+    assert finite.sum() > count // 4                          # finite margins compared
 
 
 def test_pair_margins_refuse_bad_arrays_naming_them():
@@ -122,3 +137,116 @@ def test_pair_margins_refuse_bad_arrays_naming_them():
                      1e4, 1e-10)
     with pytest.raises(ValueError, match="mass"):
         pair_margins(w.V, w.robust, w.origin, -1.0, w.weight, xy, keys, 100, 1e-9, 1e4, 1e-10)
+
+
+def trajectory_pairs(rng, stance, count: int, smooth: bool):
+    """A CoM trajectory's (xy, keys): smooth (a planner's knots, consecutive accelerations
+    close, |a_xy| <= ~3, a_z in [-2, 2] m/s^2) or every point drawn on its own."""
+    centre = stance.points[:, :2].mean(axis=0)
+    height = stance.points[:, 2].max() + 0.9
+    if smooth:
+        t = np.linspace(0.0, 1.0, count)
+        phase = rng.uniform(0, 2 * np.pi, 3)
+        accelerations = np.column_stack([2.0 * np.sin(2 * np.pi * t + phase[0]),
+                                         2.0 * np.cos(2 * np.pi * t + phase[1]),
+                                         2.0 * np.sin(4 * np.pi * t + phase[2])])
+        xy = centre + 0.15 * np.column_stack([np.sin(2 * np.pi * t), np.cos(2 * np.pi * t)])
+        z = height + 0.05 * np.sin(2 * np.pi * t)
+    else:
+        accelerations = np.column_stack([rng.uniform(-2, 2, (count, 2)),
+                                         rng.uniform(-2, 2, count)])
+        xy = centre + rng.normal(0, 0.15, (count, 2))
+        z = np.full(count, height)
+    return xy, np.column_stack([accelerations, z])
+
+
+def warm_case(seed: int):
+    rng = np.random.default_rng(1800 + seed)
+    stance = random_rectangles_stance(rng, 2 + seed % 5, friction=0.4 + 0.1 * (seed % 3))
+    emax = float(rng.uniform(0, 5)) if seed % 2 else 0.0
+    model = build_model(stance.contact_set(), "pp", (4, 8, 16)[seed % 3], emax)
+    return rng, stance, model, emax
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_warm_chains_give_the_cold_margins_in_any_order(seed):
+    """Verdicts exact and margins to 1e-9 of every region traced, for smooth and random
+    trajectories, in order, reversed and shuffled; the flat biped (degenerate vertices:
+    several bases at one point) included."""
+    rng, stance, model, _ = warm_case(seed)
+    w = model.dynamic_wrench
+    for smooth in (True, False):
+        xy, keys = trajectory_pairs(rng, stance, 120, smooth)
+        cold, cold_fallback = c_margins(w, xy, keys)
+        assert c_margins.counts == (0, 120)
+        orders = {"forward": np.arange(120), "reversed": np.arange(120)[::-1],
+                  "shuffled": rng.permutation(120)}
+        for name, order in orders.items():
+            out, fallback = c_margins(w, xy[order], keys[order], warm=True)
+            checked, traced = c_margins.counts
+            assert checked + traced == 120
+            if smooth and name == "forward":
+                assert checked > 0, c_margins.counts             # some chains confirmed
+            np.testing.assert_array_equal(fallback, cold_fallback[order])
+            kept = ~fallback
+            np.testing.assert_array_equal(out[kept] >= -BOUNDARY_TOLERANCE,
+                                          cold[order][kept] >= -BOUNDARY_TOLERANCE)
+            np.testing.assert_allclose(out[kept], cold[order][kept], atol=1e-9, rtol=0)
+
+
+def test_warm_chains_on_the_flat_biped_keep_the_cold_margins():
+    """The node's demo stance: most regions of a smooth trajectory are confirmed warm
+    chains (and some of a random one), with the cold margins to rounding."""
+    points, normals, tangents = biped_stance(step_length=0.1)
+    model = build_model(ContactSet(points, normals, tangents=tangents), "pp", 8)
+    w = model.dynamic_wrench
+    rng = np.random.default_rng(7)
+    flat = SimpleNamespace(points=points)
+    for smooth in (True, False):
+        xy, keys = trajectory_pairs(rng, flat, 100, smooth)
+        cold, cold_fallback = c_margins(w, xy, keys)
+        out, fallback = c_margins(w, xy, keys, warm=True)
+        assert c_margins.counts[0] > (60 if smooth else 10)
+        np.testing.assert_array_equal(fallback, cold_fallback)
+        np.testing.assert_array_equal(out >= -BOUNDARY_TOLERANCE, cold >= -BOUNDARY_TOLERANCE)
+        np.testing.assert_allclose(out, cold, atol=1e-12, rtol=0)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_warm_chains_agree_with_highs(seed):
+    """Per pair, HiGHS on the equations: the verdict (away from the boundary), and for a
+    CoM inside, the disc of its margin: points at margin - 1e-7 in 8 directions balance,
+    the point at margin + 1e-7 towards the nearest edge does not."""
+    rng, stance, model, emax = warm_case(seed)
+    w = model.dynamic_wrench
+    m = (4, 8, 16)[seed % 3]
+    reference = DynamicReference(stance.contact_set(), m, emax)
+    xy, keys = trajectory_pairs(rng, stance, 80, smooth=True)
+    # half the CoMs where flat feet would balance them (the centroid shifted by
+    # z a_xy / (g + a_z)), so that both verdicts are common
+    arm = keys[:, 3] - stance.points[:, 2].mean()
+    shifted = stance.points[:, :2].mean(axis=0) + (arm / (reference.gravity + keys[:, 2]))[
+        :, None] * keys[:, :2]
+    xy[::2] = shifted[::2] + 0.3 * (xy[::2] - stance.points[:, :2].mean(axis=0))
+    out, fallback = c_margins(w, xy, keys, warm=True)
+    insiders = 0
+    for i in np.flatnonzero(~fallback):
+        com = np.array([*xy[i], keys[i, 3]])
+        acceleration = keys[i, :3]
+        if abs(out[i]) > 1e-6:
+            assert reference.feasible(com, acceleration) == (out[i] > 0), i
+        if out[i] > 1e-4 and insiders < 12:
+            insiders += 1
+            polygon = model.support_polygon(acceleration=acceleration, height=keys[i, 3])
+            for angle in np.linspace(0, 2 * np.pi, 8, endpoint=False):
+                u = np.array([np.cos(angle), np.sin(angle), 0.0])
+                assert reference.feasible(com + (out[i] - 1e-7) * u, acceleration)
+            vertices = polygon.vertices
+            edges = np.roll(vertices, -1, axis=0) - vertices
+            normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+            normals /= np.linalg.norm(normals, axis=1)[:, None]
+            slack = np.einsum("ij,ij->i", vertices - xy[i], normals)
+            nearest = normals[np.argmin(slack)]
+            beyond = com + (out[i] + 1e-7) * np.array([*nearest, 0.0])
+            assert not reference.feasible(beyond, acceleration)
+    assert insiders > 0

@@ -1,0 +1,238 @@
+/*
+ * _pair_chain: a dynamic region's vertex chain from its vertices' bases, and the check that
+ * another pair's chain of bases is this pair's region too (the warm start of
+ * pair_margins, _dynamic.c). Part of the _kernel extension module; it touches no Python
+ * object (its caller runs it without the GIL).
+ *
+ * The system is a pair's Y = { L beta : M beta = b, beta >= 0 } (M 4 x n, L 2 x n:
+ * dynamic.py's module docstring). A basis B is 4 column indices of [M | S] (S = diag of
+ * the signs that make b >= 0: the tracer's artificial columns, index n + i).
+ *
+ * One answer per basis. The vertex of B is computed afresh from the input: the indices
+ * sorted, B factorized (LU, partial pivoting), x = B^-1 b, v = L_B x. So a vertex
+ * depends only on its basis, not on the pivots that found it: where every vertex has one
+ * optimal basis, the traced chain and a chain checked here give the same bits.
+ *
+ * The check (LP duality). A counter-clockwise chain v_0..v_{k-1} (k >= 3, every turn to
+ * the left, one turn around) with bases B_i is exactly Y when
+ *   (a) every B_i is primal feasible: x_i >= 0 (and no artificial above zero), so v_i is
+ *       in Y and conv(v) is inside Y;
+ *   (b) every B_i is optimal at the outward normal d_i of the edge v_i -> v_{i+1}: no
+ *       column improves d_i . L beta, i.e. the reduced costs along d_i,
+ *       d_i . L_j - u_i . M_j with u_i = B_i^-T (d_i . L_B), are <= the tracer's rounding
+ *       level (TRACE_NOISE_TOL (1 + max |L|); the tracer itself lets a column improve
+ *       only beyond that plus TRACE_ANGLE_TOL |w|_1, so nothing the tracer would see
+ *       passes), so max over Y of d_i . y = d_i . v_i and Y lies inside every edge's
+ *       half-plane, whose intersection is conv(v).
+ * (b) costs one pass over the columns per edge (p + 2 multiply-adds per column), against
+ * the tracer's ~38 pivots of two passes each per region (phase 1, phase 2, the sweep's
+ * degenerate pivots). A check that fails costs at most that and the caller traces.
+ */
+#include "_kernel.h"
+#include "_tolerances.h"
+
+#include <math.h>
+#include <string.h>
+
+#define ROWS 4
+
+/* The pair's tolerances, scaled as the tracer scales them (_tracer.c's tracer_run). */
+void pair_system_init(PairSystem *s, const double *M, const double *L, const double *b,
+                      Py_ssize_t n)
+{
+    double b_scale = 0.0, l_scale = 0.0;
+    s->M = M;
+    s->L = L;
+    s->b = b;
+    s->n = n;
+    for (int i = 0; i < ROWS; ++i)
+        if (fabs(b[i]) > b_scale) b_scale = fabs(b[i]);
+    for (Py_ssize_t j = 0; j < 2 * n; ++j)
+        if (fabs(L[j]) > l_scale) l_scale = fabs(L[j]);
+    s->feasibility_tol = TRACE_FEASIBILITY_TOL * (1.0 + b_scale);
+    s->noise_tol = TRACE_NOISE_TOL * (1.0 + l_scale);
+}
+
+typedef PairFactor Factor;
+
+/* Sort the basis, check its indices and factorize it; 0 when invalid or singular. */
+static int factor_basis(const PairSystem *s, const Py_ssize_t *basis, Factor *f)
+{
+    const Py_ssize_t n = s->n;
+    for (int k = 0; k < ROWS; ++k) {
+        Py_ssize_t j = basis[k];
+        if (j < 0 || j >= n + ROWS) return 0;       /* a basis from elsewhere: not trusted */
+        int at = k;
+        while (at > 0 && f->column[at - 1] > j) {
+            f->column[at] = f->column[at - 1];
+            --at;
+        }
+        f->column[at] = j;
+    }
+    double *a = f->lu, scale = 0.0;
+    for (int k = 0; k < ROWS; ++k) {
+        Py_ssize_t j = f->column[k];
+        if (k > 0 && j == f->column[k - 1]) return 0;   /* a column twice */
+        for (int i = 0; i < ROWS; ++i) {
+            double value = j < n ? s->M[i * n + j]
+                                 : (j - n == i ? (s->b[i] < 0.0 ? -1.0 : 1.0) : 0.0);
+            a[i * ROWS + k] = value;
+            if (fabs(value) > scale) scale = fabs(value);
+        }
+    }
+    for (int i = 0; i < ROWS; ++i) f->perm[i] = i;
+    for (int k = 0; k < ROWS; ++k) {
+        int best = k;
+        for (int i = k + 1; i < ROWS; ++i)
+            if (fabs(a[i * ROWS + k]) > fabs(a[best * ROWS + k])) best = i;
+        if (!(fabs(a[best * ROWS + k]) > TRACE_SINGULAR_TOL * scale)) return 0;
+        if (best != k) {
+            for (int c = 0; c < ROWS; ++c) {
+                double swap = a[k * ROWS + c];
+                a[k * ROWS + c] = a[best * ROWS + c];
+                a[best * ROWS + c] = swap;
+            }
+            int swap = f->perm[k];
+            f->perm[k] = f->perm[best];
+            f->perm[best] = swap;
+        }
+        for (int i = k + 1; i < ROWS; ++i) {
+            double factor = a[i * ROWS + k] / a[k * ROWS + k];
+            a[i * ROWS + k] = factor;
+            for (int c = k + 1; c < ROWS; ++c) a[i * ROWS + c] -= factor * a[k * ROWS + c];
+        }
+    }
+    return 1;
+}
+
+/* x = B^-1 b. */
+static void solve_basis(const Factor *f, const double *rhs, double *x)
+{
+    const double *a = f->lu;
+    double z[ROWS];
+    for (int i = 0; i < ROWS; ++i) {
+        double sum = rhs[f->perm[i]];
+        for (int c = 0; c < i; ++c) sum -= a[i * ROWS + c] * z[c];
+        z[i] = sum;
+    }
+    for (int i = ROWS - 1; i >= 0; --i) {
+        double sum = z[i];
+        for (int c = i + 1; c < ROWS; ++c) sum -= a[i * ROWS + c] * x[c];
+        x[i] = sum / a[i * ROWS + i];
+    }
+}
+
+/* y = B^-T c (B^T = U^T L^T P). */
+static void solve_transposed(const Factor *f, const double *c, double *y)
+{
+    const double *a = f->lu;
+    double z[ROWS], u[ROWS];
+    for (int i = 0; i < ROWS; ++i) {              /* U^T z = c */
+        double sum = c[i];
+        for (int r = 0; r < i; ++r) sum -= a[r * ROWS + i] * z[r];
+        z[i] = sum / a[i * ROWS + i];
+    }
+    for (int i = ROWS - 1; i >= 0; --i) {         /* L^T u = z */
+        double sum = z[i];
+        for (int r = i + 1; r < ROWS; ++r) sum -= a[r * ROWS + i] * u[r];
+        u[i] = sum;
+    }
+    for (int i = 0; i < ROWS; ++i) y[f->perm[i]] = u[i];
+}
+
+/* The vertex L_B x of a primal feasible basis (negative rounding clamped to 0, as the
+ * tracer does); 0 when the basis is invalid, singular or infeasible. */
+static int basis_vertex(const PairSystem *s, const Factor *f, double *v)
+{
+    double x[ROWS], vx = 0.0, vy = 0.0;
+    solve_basis(f, s->b, x);
+    for (int k = 0; k < ROWS; ++k) {
+        Py_ssize_t j = f->column[k];
+        if (!(x[k] >= -s->feasibility_tol)) return 0;
+        if (x[k] < 0.0) x[k] = 0.0;
+        if (j >= s->n) {
+            if (x[k] > s->feasibility_tol) return 0;   /* an artificial carries load */
+            continue;
+        }
+        vx += s->L[j] * x[k];
+        vy += s->L[s->n + j] * x[k];
+    }
+    v[0] = vx;
+    v[1] = vy;
+    return 1;
+}
+
+int pair_chain_vertices(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
+                        double *vertices)
+{
+    Factor f;
+    for (Py_ssize_t i = 0; i < count; ++i)
+        if (!factor_basis(s, bases + ROWS * i, &f) || !basis_vertex(s, &f, vertices + 2 * i))
+            return 0;
+    return 1;
+}
+
+/* Counter-clockwise pseudo-angle in [0, 4) of (x, y). */
+static double pseudo_angle(double x, double y)
+{
+    double r = x / (fabs(x) + fabs(y));
+    return y >= 0.0 ? 1.0 - r : 3.0 + r;
+}
+
+/* A strictly convex counter-clockwise chain that goes once around. */
+static int convex_chain(const double *v, Py_ssize_t count)
+{
+    Py_ssize_t wraps = 0;
+    for (Py_ssize_t i = 0; i < count; ++i) {
+        const double *a = v + 2 * i, *b = v + 2 * ((i + 1) % count);
+        const double *c = v + 2 * ((i + 2) % count);
+        const double ex = b[0] - a[0], ey = b[1] - a[1], fx = c[0] - b[0], fy = c[1] - b[1];
+        const double e = hypot(ex, ey), f = hypot(fx, fy);
+        if (!(e > MIN_EDGE_LENGTH) || !(f > MIN_EDGE_LENGTH)) return 0;
+        /* a left turn by more than the tracer's straight-on bound */
+        if (!(ex * fy - ey * fx > STRAIGHT_TURN * e * f)) return 0;
+        if (pseudo_angle(fx, fy) < pseudo_angle(ex, ey)) ++wraps;
+    }
+    return wraps == 1;
+}
+
+/* (b) of the header: B (factorized) optimal at direction (dx, dy). */
+KERNEL_COLUMN_LOOP static int optimal_at(const PairSystem *s, const Factor *f, double dx,
+                                         double dy)
+{
+    const Py_ssize_t n = s->n;
+    const double *restrict lx = s->L, *restrict ly = s->L + n;
+    double c[ROWS], u[ROWS];
+    for (int k = 0; k < ROWS; ++k) {
+        Py_ssize_t j = f->column[k];
+        c[k] = j < n ? dx * lx[j] + dy * ly[j] : 0.0;
+    }
+    solve_transposed(f, c, u);
+    const double *restrict m0 = s->M, *restrict m1 = m0 + n, *restrict m2 = m1 + n;
+    const double *restrict m3 = m2 + n;
+    const double noise_tol = s->noise_tol;
+    int improving = 0;
+    for (Py_ssize_t j = 0; j < n; ++j) {         /* branch-free: vectorized */
+        const double along = (dx * lx[j] + dy * ly[j])
+                             - (u[0] * m0[j] + u[1] * m1[j] + u[2] * m2[j] + u[3] * m3[j]);
+        improving |= along > noise_tol;
+    }
+    return !improving;
+}
+
+int pair_chain_check(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
+                     double *vertices, PairFactor *factors)
+{
+    if (count < 3) return 0;
+    for (Py_ssize_t i = 0; i < count; ++i)
+        if (!factor_basis(s, bases + ROWS * i, &factors[i])
+            || !basis_vertex(s, &factors[i], vertices + 2 * i))
+            return 0;
+    if (!convex_chain(vertices, count)) return 0;
+    for (Py_ssize_t i = 0; i < count; ++i) {
+        const double *a = vertices + 2 * i, *b = vertices + 2 * ((i + 1) % count);
+        const double ex = b[0] - a[0], ey = b[1] - a[1], length = hypot(ex, ey);
+        if (!optimal_at(s, &factors[i], ey / length, -ex / length)) return 0;
+    }
+    return 1;
+}
