@@ -10,8 +10,12 @@ Two servers, alive for the whole run and queried one at a time, back to back per
 
 The client publishes 100-point trajectories (serialized MultiDOFJointTrajectory) at each
 rate for ``--seconds`` s and matches the answers by header stamp. ``--kinds`` says what the
-accelerations are: ``distinct`` (default), every point its own (|a_xy| <= 2 m/s^2, a_z in
-[-2, 2], the worst case for the node, which traces one region per point); ``shared``, one
+accelerations are: ``distinct`` (default), every point its own, drawn independently
+(|a_xy| <= 2 m/s^2, a_z in [-2, 2], the worst case for the node: one region per point, and
+consecutive points far apart, so that a point's region is seldom the previous one's chain
+of bases); ``smooth``, every point its own along a planner's trajectory (a CoM ellipse
+over the feet, a(t) = (2 sin 2 pi t, 1.5 cos 2 pi t, sin 4 pi t) m/s^2 over the 100
+knots: consecutive points close, the case the warm chains of pair_margins serve); ``shared``, one
 acceleration per message for all its points (a controller's batch: one trace per
 message); ``static``, none (every point a = 0: the cached static polygon). Round trip =
 publish -> answer's bytes received [ms]; CPU per message = the server's user+system time
@@ -158,6 +162,14 @@ def main(argv=None) -> int:
             coms = np.column_stack([rng.uniform(-0.1, 0.2, (batch, 2)), np.full(batch, 0.9)])
             accelerations = np.column_stack([rng.uniform(-2, 2, (batch, 2)),
                                              rng.uniform(-2, 2, batch)])
+            if kind == "smooth":
+                t = np.linspace(0.0, 1.0, batch)
+                coms = np.column_stack([0.05 + 0.1 * np.sin(2 * np.pi * t),
+                                        0.1 * np.cos(2 * np.pi * t),
+                                        0.9 + 0.02 * np.sin(2 * np.pi * t)])
+                accelerations = np.column_stack([2.0 * np.sin(2 * np.pi * t),
+                                                 1.5 * np.cos(2 * np.pi * t),
+                                                 np.sin(4 * np.pi * t)])
             if kind == "shared":
                 accelerations[:] = accelerations[0]
             elif kind == "static":
@@ -184,7 +196,9 @@ def main(argv=None) -> int:
     lines = ["# The node with CoM trajectories (issue 18)", "",
              f"Command: `python -m benchmarks.bench_node_trajectory --seconds {args.seconds:g} "
              f"--cases {args.cases} --kinds {args.kinds}`; accelerations: distinct = every "
-             "point of every message its own, shared = one per message, static = none.",
+             "point of every message its own, drawn independently; smooth = every point its "
+             "own along a smooth trajectory (consecutive knots close); shared = one per "
+             "message; static = none.",
              "", f"Machine: {machine_line(info)}. Load average before / after: "
              f"{' '.join(f'{x:.2f}' for x in load_before)} / "
              f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}.", ""]
