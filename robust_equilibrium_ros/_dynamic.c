@@ -64,14 +64,14 @@ static int chain_distance(const double *v, Py_ssize_t count, double px, double p
 
 const char dynamic_pair_margins_doc[] =
 "pair_margins(V, robust, origin, mass, weight, xy, keys, max_pivots, free_fall,\n"
-"             max_vertex, min_edge, out, fallback, warm) -> (checked, traced)\n\n"
+"             max_vertex, min_edge, out, fallback, warm) -> (checked, traced, pivots)\n\n"
 "out[i] = the signed distance [m] of xy[i] to the CoMs at height keys[i, 3] that balance\n"
 "the acceleration keys[i, :3] (dynamic.PairMargins). V: (6, n) float64 the wrench\n"
 "generators; robust: (6,) the robust shift; origin: (3,) the moments' origin; mass [kg],\n"
 "weight [N] > 0; xy: (N, 2); keys: (N, 4); out: (N,) float64; fallback: (N,) bool, set\n"
 "where the caller must measure the pair itself (out[i] is then meaningless).\n"
 "warm: 0 traces every region; else a region may be a checked warm chain. checked,\n"
-"traced: how many regions were each.";
+"traced: how many regions were each; pivots: the traces' simplex pivots.";
 
 /* the warm chains of one call: the last WARM_SLOTS regions (least recently used
  * replaced), those with at most WARM_MAX_VERTICES vertices */
@@ -133,11 +133,15 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
 {
     *checked = 0;
     unsigned int tried = 0;
+    PairStart start = {0, {0, 0, 0, 0}, 1.0, 0.0}, found;
     for (int attempt = 0; slots != NULL && attempt < WARM_TRIES; ++attempt) {
         WarmChain *warm = nearest_chain(slots, key, positive, tried);
         if (warm == NULL) break;
         tried |= 1u << (warm - slots);
-        if (!pair_chain_check(s, warm->bases, warm->count, work, factors)) continue;
+        if (!pair_chain_check(s, warm->bases, warm->count, work, factors, &found)) {
+            if (found.found && !start.found) start = found;     /* the nearest's start */
+            continue;
+        }
         memcpy(warm->key, key, sizeof warm->key);     /* it follows the trajectory */
         warm->used = now;
         *checked = 1;
@@ -146,7 +150,9 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
         *count = warm->count;
         return 1;
     }
-    if (!tracer_run_bases(s->M, s->L, s->b, 4, s->n, 1.0, 0.0, max_pivots, 1, trace))
+    /* traced: from a basis of a checked chain optimal at some direction, else cold */
+    if (!tracer_run_bases(s->M, s->L, s->b, 4, s->n, start.dx, start.dy, max_pivots, 1,
+                          start.found ? start.basis : NULL, trace))
         return 0;
     *status = trace->status;
     *vertices = trace->vertices;
@@ -212,6 +218,7 @@ static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const 
                         factors, &status, &vertices, &vertex_count, &trace, &checked))
             return 0;
         counts[checked ? 0 : 1] += 1;
+        counts[2] += trace.pivots;
         if (status == TRACE_EMPTY) {                     /* no CoM balances it */
             out[k] = -HUGE_VAL;
         } else {
@@ -307,7 +314,7 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
             PyErr_NoMemory();
             goto release;
         }
-        Py_ssize_t counts[2] = {0, 0};     /* regions checked warm, traced */
+        Py_ssize_t counts[3] = {0, 0, 0};     /* regions checked warm, traced; pivots */
         /* every view stays held; the loop touches no Python object (_gil.h) */
         PyThreadState *released = gil_release((double)count * (double)n * 64.0);
         int done = pair_loop((const double *)views[0].buf, n, (const double *)views[1].buf,
@@ -325,7 +332,7 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
             PyErr_NoMemory();
             goto release;
         }
-        result = Py_BuildValue("(nn)", counts[0], counts[1]);
+        result = Py_BuildValue("(nnn)", counts[0], counts[1], counts[2]);
     }
 release:
     array_release(views, got);

@@ -73,10 +73,12 @@ int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssiz
 /* tracer_run, and with with_bases != 0 also out->bases: per chain vertex the basis (p
  * column indices; n + i is row i's artificial, +-e_i with the sign that makes b_i >= 0)
  * of the vertex's latest record, which is optimal at the normal of the edge leaving it
- * (the warm start of _pair_chain.c). The caller frees it (when not NULL). */
+ * (the warm start of _pair_chain.c). The caller frees it (when not NULL). warm_basis:
+ * NULL, or a basis to start from instead of phase 1 where it is primal feasible (best
+ * one optimal at the start direction: then the sweep starts at once). */
 int tracer_run_bases(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
                      double dx, double dy, long max_pivots, int with_bases,
-                     TraceResult *out);
+                     const Py_ssize_t *warm_basis, TraceResult *out);
 
 /* ------------------------------------------------------------------ _distances.c */
 PyObject *kernel_signed_distance(PyObject *self, PyObject *args);
@@ -165,11 +167,20 @@ typedef struct {
     Py_ssize_t column[4];
     double lu[16];
     int perm[4];
+    int feasible;        /* factorized, and its vertex primal feasible */
 } PairFactor;
+/* where a chain that failed the check lets the tracer start (tracer_run_bases' warm
+ * basis): a basis optimal at (dx, dy), when found */
+typedef struct {
+    int found;
+    Py_ssize_t basis[4];
+    double dx, dy;
+} PairStart;
 /* 1 when the chain of bases (count, 4) is exactly this system's region, its vertices
- * written (count, 2); 0 otherwise (vertices then meaningless). factors: (count,) work */
+ * written (count, 2); 0 otherwise (vertices then meaningless), with *start where one of
+ * its bases lets the tracer skip phase 1 and 2. factors: (count,) work */
 int pair_chain_check(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
-                     double *vertices, PairFactor *factors);
+                     double *vertices, PairFactor *factors, PairStart *start);
 /* ------------------------------------------------------------------ _force_qp.c */
 /* the minimum-norm contact forces of one CoM, a dense active-set QP; the pyramids' faces */
 enum { FORCE_QP_OPTIMAL = 0, FORCE_QP_INFEASIBLE = 1, FORCE_QP_GAVE_UP = 2 };

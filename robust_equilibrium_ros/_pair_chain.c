@@ -220,19 +220,57 @@ KERNEL_COLUMN_LOOP static int optimal_at(const PairSystem *s, const Factor *f, d
     return !improving;
 }
 
-int pair_chain_check(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
-                     double *vertices, PairFactor *factors)
+/* A start for the tracer in a chain that failed the check: a feasible basis optimal at
+ * the normal of its edge to the next feasible vertex (at most START_TRIES tried). */
+#define START_TRIES 2
+
+static void chain_start(const PairSystem *s, const PairFactor *factors, const double *vertices,
+                        Py_ssize_t count, PairStart *start)
 {
-    if (count < 3) return 0;
-    for (Py_ssize_t i = 0; i < count; ++i)
-        if (!factor_basis(s, bases + ROWS * i, &factors[i])
-            || !basis_vertex(s, &factors[i], vertices + 2 * i))
-            return 0;
-    if (!convex_chain(vertices, count)) return 0;
-    for (Py_ssize_t i = 0; i < count; ++i) {
-        const double *a = vertices + 2 * i, *b = vertices + 2 * ((i + 1) % count);
+    for (Py_ssize_t i = 0, tries = 0; i < count && tries < START_TRIES; ++i) {
+        const Py_ssize_t next = (i + 1) % count;
+        if (!factors[i].feasible || !factors[next].feasible) continue;
+        const double *a = vertices + 2 * i, *b = vertices + 2 * next;
         const double ex = b[0] - a[0], ey = b[1] - a[1], length = hypot(ex, ey);
-        if (!optimal_at(s, &factors[i], ey / length, -ex / length)) return 0;
+        if (!(length > MIN_EDGE_LENGTH)) continue;
+        ++tries;
+        if (optimal_at(s, &factors[i], ey / length, -ex / length)) {
+            memcpy(start->basis, factors[i].column, sizeof start->basis);
+            start->dx = ey / length;
+            start->dy = -ex / length;
+            start->found = 1;
+            return;
+        }
     }
-    return 1;
+}
+
+int pair_chain_check(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
+                     double *vertices, PairFactor *factors, PairStart *start)
+{
+    start->found = 0;
+    if (count < 3) return 0;
+    int feasible = 1;
+    for (Py_ssize_t i = 0; i < count; ++i) {
+        factors[i].feasible = factor_basis(s, bases + ROWS * i, &factors[i])
+                              && basis_vertex(s, &factors[i], vertices + 2 * i);
+        feasible &= factors[i].feasible;
+    }
+    if (feasible && convex_chain(vertices, count)) {
+        Py_ssize_t i = 0;
+        for (; i < count; ++i) {
+            const double *a = vertices + 2 * i, *b = vertices + 2 * ((i + 1) % count);
+            const double ex = b[0] - a[0], ey = b[1] - a[1], length = hypot(ex, ey);
+            if (!optimal_at(s, &factors[i], ey / length, -ex / length)) break;
+            if (i == 0) {                 /* the tracer's start, should a later one fail */
+                memcpy(start->basis, factors[0].column, sizeof start->basis);
+                start->dx = ey / length;
+                start->dy = -ex / length;
+                start->found = 1;
+            }
+        }
+        if (i == count) return 1;
+        if (start->found) return 0;
+    }
+    chain_start(s, factors, vertices, count, start);
+    return 0;
 }

@@ -463,11 +463,35 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
 int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
                double dx, double dy, long max_pivots, TraceResult *out)
 {
-    return tracer_run_bases(M, L, b, p, n, dx, dy, max_pivots, 0, out);
+    return tracer_run_bases(M, L, b, p, n, dx, dy, max_pivots, 0, NULL, out);
+}
+
+/* A warm start instead of phase 1: `basis` (p distinct indices of [M | I]) primal feasible
+ * with no artificial above zero; 0 when taken, else the tracer as it was. */
+static int warm_start(Tracer *t, const Py_ssize_t *basis)
+{
+    const Py_ssize_t n = t->n;
+    int status = TRACE_SINGULAR;
+    for (int i = 0; i < t->p; ++i) {
+        if (basis[i] < 0 || basis[i] >= n + t->p || t->is_basic[basis[i]]) goto undo;
+        t->basis[i] = basis[i];
+        t->is_basic[basis[i]] = 1;
+    }
+    if ((status = refactor(t)) != 0) goto undo;
+    for (int i = 0; i < t->p; ++i)
+        if (t->basis[i] >= n && t->x[i] > t->feasibility_tol) {
+            status = TRACE_LOST_FEASIBILITY;
+            goto undo;
+        }
+    return 0;
+undo:
+    memset(t->is_basic, 0, (size_t)(n + t->p));
+    return status;
 }
 
 int tracer_run_bases(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
-                     double dx, double dy, long max_pivots, int with_bases, TraceResult *out)
+                     double dx, double dy, long max_pivots, int with_bases,
+                     const Py_ssize_t *warm_basis, TraceResult *out)
 {
     Tracer t;
     memset(&t, 0, sizeof t);
@@ -515,7 +539,8 @@ int tracer_run_bases(const double *M, const double *L, const double *b, int p, P
     t.flat_tol = TRACE_FLAT_TOL * (1.0 + l_scale);
     t.noise_tol = TRACE_NOISE_TOL * (1.0 + l_scale);
     double norm = hypot(dx, dy);
-    int status = phase_one(&t);
+    int status = warm_basis != NULL ? warm_start(&t, warm_basis) : -1;
+    if (status != 0) status = phase_one(&t);
     if (status == 0)
         status = sweep(&t, dx / norm, dy / norm, &chain, TRACE_MERGE_TOL * (1.0 + l_scale));
     free(t.rows);

@@ -376,19 +376,22 @@ class PairMargins:
         self.fallbacks = 0
         #: False: trace every region (the cold path the warm chains are tested against)
         self.warm = True
-        #: regions confirmed from a nearby pair's chain of bases / traced
+        #: regions confirmed from a nearby pair's chain of bases / traced, and the
+        #: traces' simplex pivots
         self.checked = 0
         self.traced = 0
+        self.pivots = 0
 
     def margins(self, xy: np.ndarray, keys: np.ndarray, region) -> np.ndarray:
         """(n,) signed distances [m] of xy (n, 2) to the regions of keys (n, 4);
         ``region(key)`` gives a SupportPolygon where the chain does not apply."""
         w = self.wrench
-        out, fallback, (checked, traced) = pair_margins(
+        out, fallback, (checked, traced, pivots) = pair_margins(
             w.V, w.robust, w.origin, w.mass, w.weight, xy, keys, self._max_pivots,
             FREE_FALL_TOLERANCE, MAX_VERTEX_DISTANCE, MIN_EDGE_LENGTH, self.warm)
         self.checked += checked
         self.traced += traced
+        self.pivots += pivots
         for i in np.flatnonzero(fallback):
             self.fallbacks += 1
             out[i] = region(keys[i]).signed_distance(xy[i:i + 1])[0]

@@ -228,9 +228,10 @@ def pair_margins(V, robust, origin, mass: float, weight: float, xy, keys, max_pi
         warm: let a pair's region be the chain of bases of a nearby pair's region of the
             same call once LP duality confirms it (_pair_chain.c); False traces each.
     Returns:
-        (margins (N,), fallback (N,) bool, (checked, traced)): where fallback is set, the
+        (margins (N,), fallback (N,) bool, (checked, traced, pivots)): where fallback is set, the
         caller measures the pair on its SupportPolygon (free fall, unbounded, degenerate,
-        failed trace); checked and traced count the regions found each way.
+        failed trace); checked and traced count the regions found each way, pivots the
+        traces' simplex pivots (phase 1 included).
     """
     xy, keys = _float64(xy, "xy"), _float64(keys, "keys")
     count = xy.shape[0] if xy.ndim == 2 else 0

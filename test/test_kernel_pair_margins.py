@@ -88,10 +88,11 @@ def chain_distance(vertices, point):
 
 def c_margins(w, xy, keys, warm=False):
     """(margins, fallback) of the C call; (checked, traced) kept in c_margins.counts."""
-    out, fallback, c_margins.counts = pair_margins(
+    out, fallback, (*c_margins.counts, c_margins.pivots) = pair_margins(
         w.V, w.robust, w.origin, w.mass, w.weight, xy, keys,
         PIVOTS_PER_COLUMN * (w.V.shape[1] + 4) + 1000, FREE_FALL_TOLERANCE,
         MAX_VERTEX_DISTANCE, MIN_EDGE_LENGTH, warm)
+    c_margins.counts = tuple(c_margins.counts)
     return out, fallback
 
 
