@@ -64,14 +64,16 @@ static int chain_distance(const double *v, Py_ssize_t count, double px, double p
 
 const char dynamic_pair_margins_doc[] =
 "pair_margins(V, robust, origin, mass, weight, xy, keys, max_pivots, free_fall,\n"
-"             max_vertex, min_edge, out, fallback, warm) -> (checked, traced, pivots)\n\n"
+"             max_vertex, min_edge, out, fallback, warm)\n"
+"    -> (checked, repaired, traced, pivots)\n\n"
 "out[i] = the signed distance [m] of xy[i] to the CoMs at height keys[i, 3] that balance\n"
 "the acceleration keys[i, :3] (dynamic.PairMargins). V: (6, n) float64 the wrench\n"
 "generators; robust: (6,) the robust shift; origin: (3,) the moments' origin; mass [kg],\n"
 "weight [N] > 0; xy: (N, 2); keys: (N, 4); out: (N,) float64; fallback: (N,) bool, set\n"
 "where the caller must measure the pair itself (out[i] is then meaningless).\n"
-"warm: 0 traces every region; else a region may be a checked warm chain. checked,\n"
-"traced: how many regions were each; pivots: the traces' simplex pivots.";
+"warm: 0 traces every region; else a region may be a checked warm chain, or one\n"
+"repaired by a partial trace. checked, repaired, traced: how many regions were each;\n"
+"pivots: the traces' simplex pivots.";
 
 /* the warm chains of one call: the last WARM_SLOTS regions (least recently used
  * replaced), those with at most WARM_MAX_VERTICES vertices */
@@ -122,38 +124,125 @@ static void keep_chain(WarmChain *slots, const double *key, int positive,
     memcpy(slot->bases, bases, (size_t)(4 * count) * sizeof(Py_ssize_t));
 }
 
-/* The pair's chain: a warm one that passes the check (*checked = 1), else traced. 0
- * when out of memory; else 1 with *status a TRACE_* and, when CLOSED, *vertices (count
- * of them) valid until the next call. */
+/* A call's work buffers for the chains (WARM_MAX_VERTICES each). */
+typedef struct {
+    double vertices[2 * WARM_MAX_VERTICES];
+    PairFactor factors[WARM_MAX_VERTICES];
+    Py_ssize_t spliced[4 * WARM_MAX_VERTICES];
+    Py_ssize_t stop[4 * WARM_MAX_VERTICES], stop_index[WARM_MAX_VERTICES];
+} PairWork;
+
+/* The repair of a warm chain broken at one vertex (start->broken, start->at two vertices
+ * before it): trace from vertex `at` only until the sweep records a basis of the chain
+ * past the break (the stop set), splice the traced piece and the rest of the chain, and
+ * check the whole (pair_chain_check: the same certificate as a warm chain). 1 when the
+ * spliced chain is this region (its vertices in work->vertices, count in *count); 0
+ * when the piece went all the way round (it is the whole trace: *trace, the caller's to
+ * free); -1 when the splice is not this region; -2 when out of memory. The pivots go to
+ * *pivots. */
+static int repair_chain(const PairSystem *s, const WarmChain *warm, const PairStart *start,
+                        long max_pivots, PairWork *work, Py_ssize_t *count, long *pivots,
+                        TraceResult *trace)
+{
+    const Py_ssize_t k = warm->count, at = start->at, broken = start->broken;
+    Py_ssize_t stops = 0;
+    for (Py_ssize_t i = (broken + 1) % k; i != at; i = (i + 1) % k) {
+        Py_ssize_t *sorted = work->stop + 4 * stops;
+        for (int c = 0; c < 4; ++c) {
+            const Py_ssize_t j = warm->bases[4 * i + c];
+            int place = c;
+            while (place > 0 && sorted[place - 1] > j) {
+                sorted[place] = sorted[place - 1];
+                --place;
+            }
+            sorted[place] = j;
+        }
+        work->stop_index[stops++] = i;
+    }
+    if (stops < 1) return -1;
+    TraceResult piece;
+    if (!tracer_run_bases(s->M, s->L, s->b, 4, s->n, start->dx, start->dy, max_pivots, 1,
+                          start->basis, work->stop, stops, &piece))
+        return -2;
+    *pivots += piece.pivots;
+    if (piece.status != TRACE_JOINED) {
+        *trace = piece;
+        return 0;
+    }
+    int ok = -1;
+    if (piece.bases != NULL) {
+        const Py_ssize_t joined = work->stop_index[piece.joined];
+        Py_ssize_t total = piece.count;
+        for (Py_ssize_t i = (joined + 1) % k; i != at; i = (i + 1) % k) ++total;
+        if (total <= WARM_MAX_VERTICES) {
+            memcpy(work->spliced, piece.bases, (size_t)(4 * piece.count) * sizeof(Py_ssize_t));
+            Py_ssize_t next = piece.count;
+            for (Py_ssize_t i = (joined + 1) % k; i != at; i = (i + 1) % k, ++next)
+                memcpy(work->spliced + 4 * next, warm->bases + 4 * i, 4 * sizeof(Py_ssize_t));
+            PairStart ignored;
+            ok = pair_chain_check(s, work->spliced, total, work->vertices, work->factors,
+                                  &ignored) ? 1 : -1;
+            *count = total;
+        }
+    }
+    free(piece.vertices);
+    free(piece.bases);
+    return ok;
+}
+
+/* The pair's chain: a warm one that passes the check (*checked = 1), or one repaired at
+ * its break (*checked = 2), else traced (from a warm basis where one is optimal). 0 when
+ * out of memory; else 1 with *status a TRACE_* and, when CLOSED, *vertices (count of
+ * them) valid until the next call; the traces' pivots added to *pivots. */
 static int pair_chain(const PairSystem *s, const double *key, int positive, long max_pivots,
-                      WarmChain *slots, unsigned long now, double *work,
-                      PairFactor *factors, int *status,
+                      WarmChain *slots, unsigned long now, PairWork *work, int *status,
                       const double **vertices, Py_ssize_t *count, TraceResult *trace,
-                      int *checked)
+                      int *checked, long *pivots)
 {
     *checked = 0;
     unsigned int tried = 0;
-    PairStart start = {0, {0, 0, 0, 0}, 1.0, 0.0}, found;
+    PairStart start = {0, {0, 0, 0, 0}, 1.0, 0.0, -1, -1}, found;
+    WarmChain *broken = NULL;
     for (int attempt = 0; slots != NULL && attempt < WARM_TRIES; ++attempt) {
         WarmChain *warm = nearest_chain(slots, key, positive, tried);
         if (warm == NULL) break;
         tried |= 1u << (warm - slots);
-        if (!pair_chain_check(s, warm->bases, warm->count, work, factors, &found)) {
-            if (found.found && !start.found) start = found;     /* the nearest's start */
+        if (!pair_chain_check(s, warm->bases, warm->count, work->vertices, work->factors,
+                              &found)) {
+            if (found.found && !start.found) {       /* the nearest's start */
+                start = found;
+                broken = warm;
+            }
             continue;
         }
         memcpy(warm->key, key, sizeof warm->key);     /* it follows the trajectory */
         warm->used = now;
         *checked = 1;
         *status = TRACE_CLOSED;
-        *vertices = work;
+        *vertices = work->vertices;
         *count = warm->count;
         return 1;
     }
+    int repaired = -1;
+    if (broken != NULL && start.broken >= 0 && start.at == (start.broken + broken->count - 2)
+        % broken->count) {
+        repaired = repair_chain(s, broken, &start, max_pivots, work, count, pivots, trace);
+        if (repaired == -2) return 0;
+        if (repaired == 1) {
+            keep_chain(slots, key, positive, work->spliced, *count, now);
+            *checked = 2;
+            *status = TRACE_CLOSED;
+            *vertices = work->vertices;
+            return 1;
+        }
+    }
     /* traced: from a basis of a checked chain optimal at some direction, else cold */
-    if (!tracer_run_bases(s->M, s->L, s->b, 4, s->n, start.dx, start.dy, max_pivots, 1,
-                          start.found ? start.basis : NULL, trace))
-        return 0;
+    if (repaired != 0) {
+        if (!tracer_run_bases(s->M, s->L, s->b, 4, s->n, start.dx, start.dy, max_pivots, 1,
+                              start.found ? start.basis : NULL, NULL, 0, trace))
+            return 0;
+        *pivots += trace->pivots;
+    }
     *status = trace->status;
     *vertices = trace->vertices;
     *count = trace->count;
@@ -171,8 +260,7 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
 static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const double *origin,
                      double mass, double weight, const double *xy, const double *keys,
                      Py_ssize_t count, long max_pivots, double free_fall, double max_vertex,
-                     double min_edge, double *system, WarmChain *slots, double *work,
-                     PairFactor *factors,
+                     double min_edge, double *system, WarmChain *slots, PairWork *work,
                      double *out, unsigned char *fallback, Py_ssize_t *counts)
 {
     double *positive = system + 4 * n, *negative = positive + 2 * n;
@@ -214,11 +302,12 @@ static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const 
         const double *vertices = NULL;
         Py_ssize_t vertex_count = 0;
         int status, checked;
+        long pivots = 0;
         if (!pair_chain(&s, key, fz > 0.0, max_pivots, slots, (unsigned long)k + 1, work,
-                        factors, &status, &vertices, &vertex_count, &trace, &checked))
+                        &status, &vertices, &vertex_count, &trace, &checked, &pivots))
             return 0;
-        counts[checked ? 0 : 1] += 1;
-        counts[2] += trace.pivots;
+        counts[checked] += 1;
+        counts[3] += pivots;
         if (status == TRACE_EMPTY) {                     /* no CoM balances it */
             out[k] = -HUGE_VAL;
         } else {
@@ -304,35 +393,32 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
         int warm_start = warm && count > 1;
         WarmChain *slots = warm_start ? (WarmChain *)calloc(WARM_SLOTS, sizeof(WarmChain))
                                       : NULL;
-        double *work = (double *)malloc(2 * WARM_MAX_VERTICES * sizeof(double));
-        PairFactor *factors = (PairFactor *)malloc(WARM_MAX_VERTICES * sizeof(PairFactor));
-        if (system == NULL || work == NULL || factors == NULL || (warm_start && slots == NULL)) {
+        PairWork *work = (PairWork *)malloc(sizeof(PairWork));
+        if (system == NULL || work == NULL || (warm_start && slots == NULL)) {
             free(system);
             free(slots);
             free(work);
-            free(factors);
             PyErr_NoMemory();
             goto release;
         }
-        Py_ssize_t counts[3] = {0, 0, 0};     /* regions checked warm, traced; pivots */
+        /* regions traced, checked warm, repaired; pivots */
+        Py_ssize_t counts[4] = {0, 0, 0, 0};
         /* every view stays held; the loop touches no Python object (_gil.h) */
         PyThreadState *released = gil_release((double)count * (double)n * 64.0);
         int done = pair_loop((const double *)views[0].buf, n, (const double *)views[1].buf,
                              (const double *)views[2].buf, mass, weight,
                              (const double *)views[3].buf, (const double *)views[4].buf, count,
                              max_pivots, free_fall, max_vertex, min_edge, system, slots, work,
-                             factors,
                              (double *)views[5].buf, (unsigned char *)views[6].buf, counts);
         gil_take(released);
         free(system);
         free(slots);
         free(work);
-        free(factors);
         if (!done) {
             PyErr_NoMemory();
             goto release;
         }
-        result = Py_BuildValue("(nnn)", counts[0], counts[1], counts[2]);
+        result = Py_BuildValue("(nnnn)", counts[1], counts[2], counts[0], counts[3]);
     }
 release:
     array_release(views, got);

@@ -48,6 +48,7 @@ enum {
     TRACE_OPEN = 1,          /* the chain ends in a ray */
     TRACE_RAY_AT_START = 2,  /* unbounded in the start direction: only a ray */
     TRACE_EMPTY = 3,         /* M beta = b, beta >= 0 has no solution */
+    TRACE_JOINED = 4,        /* tracer_run_bases: the sweep met a basis of its stop set */
     TRACE_PIVOT_LIMIT = -1,
     TRACE_SINGULAR = -2,
     TRACE_LOST_FEASIBILITY = -3
@@ -63,6 +64,7 @@ typedef struct {
     double ray[2];
     long pivots, passes;
     Py_ssize_t *bases;           /* NULL, or (count, p) malloc'ed (tracer_run_bases) */
+    Py_ssize_t joined;           /* TRACE_JOINED: which stop basis the chain ends on */
 } TraceResult;
 /* Trace from direction (dx, dy) != 0; M (p, n) row-major, L (2, n), b (p,), all finite,
  * 1 <= p <= 6 (checked by the caller). 0 when out of memory (no exception set: it runs
@@ -75,10 +77,13 @@ int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssiz
  * of the vertex's latest record, which is optimal at the normal of the edge leaving it
  * (the warm start of _pair_chain.c). The caller frees it (when not NULL). warm_basis:
  * NULL, or a basis to start from instead of phase 1 where it is primal feasible (best
- * one optimal at the start direction: then the sweep starts at once). */
+ * one optimal at the start direction: then the sweep starts at once). stop: NULL, or
+ * stop_count bases (p sorted indices each): the sweep ends (TRACE_JOINED, out->joined)
+ * when a vertex after the first is recorded with one of them (with_bases only). */
 int tracer_run_bases(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
                      double dx, double dy, long max_pivots, int with_bases,
-                     const Py_ssize_t *warm_basis, TraceResult *out);
+                     const Py_ssize_t *warm_basis, const Py_ssize_t *stop,
+                     Py_ssize_t stop_count, TraceResult *out);
 
 /* ------------------------------------------------------------------ _distances.c */
 PyObject *kernel_signed_distance(PyObject *self, PyObject *args);
@@ -170,11 +175,13 @@ typedef struct {
     int feasible;        /* factorized, and its vertex primal feasible */
 } PairFactor;
 /* where a chain that failed the check lets the tracer start (tracer_run_bases' warm
- * basis): a basis optimal at (dx, dy), when found */
+ * basis): when found, the basis of its vertex `at`, optimal at (dx, dy); broken: the
+ * first vertex whose basis fails (-1: none, or the chain is not convex) */
 typedef struct {
     int found;
     Py_ssize_t basis[4];
     double dx, dy;
+    Py_ssize_t at, broken;
 } PairStart;
 /* 1 when the chain of bases (count, 4) is exactly this system's region, its vertices
  * written (count, 2); 0 otherwise (vertices then meaningless), with *start where one of

@@ -220,57 +220,58 @@ KERNEL_COLUMN_LOOP static int optimal_at(const PairSystem *s, const Factor *f, d
     return !improving;
 }
 
-/* A start for the tracer in a chain that failed the check: a feasible basis optimal at
- * the normal of its edge to the next feasible vertex (at most START_TRIES tried). */
-#define START_TRIES 2
-
-static void chain_start(const PairSystem *s, const PairFactor *factors, const double *vertices,
-                        Py_ssize_t count, PairStart *start)
+/* Where a chain that failed the check lets the tracer start: at vertex `at` when its
+ * basis is feasible, its next vertex too, and it is optimal at their edge's normal. */
+static int start_at(const PairSystem *s, const PairFactor *factors, const double *vertices,
+                    Py_ssize_t count, Py_ssize_t at, int checked, PairStart *start)
 {
-    for (Py_ssize_t i = 0, tries = 0; i < count && tries < START_TRIES; ++i) {
-        const Py_ssize_t next = (i + 1) % count;
-        if (!factors[i].feasible || !factors[next].feasible) continue;
-        const double *a = vertices + 2 * i, *b = vertices + 2 * next;
-        const double ex = b[0] - a[0], ey = b[1] - a[1], length = hypot(ex, ey);
-        if (!(length > MIN_EDGE_LENGTH)) continue;
-        ++tries;
-        if (optimal_at(s, &factors[i], ey / length, -ex / length)) {
-            memcpy(start->basis, factors[i].column, sizeof start->basis);
-            start->dx = ey / length;
-            start->dy = -ex / length;
-            start->found = 1;
-            return;
-        }
-    }
+    const Py_ssize_t next = (at + 1) % count;
+    if (!factors[at].feasible || !factors[next].feasible) return 0;
+    const double *a = vertices + 2 * at, *b = vertices + 2 * next;
+    const double ex = b[0] - a[0], ey = b[1] - a[1], length = hypot(ex, ey);
+    if (!(length > MIN_EDGE_LENGTH)) return 0;
+    if (!checked && !optimal_at(s, &factors[at], ey / length, -ex / length)) return 0;
+    memcpy(start->basis, factors[at].column, sizeof start->basis);
+    start->dx = ey / length;
+    start->dy = -ex / length;
+    start->at = at;
+    start->found = 1;
+    return 1;
 }
+
+/* at most this many vertices tried as a start when the one before the break fails */
+#define START_TRIES 2
 
 int pair_chain_check(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
                      double *vertices, PairFactor *factors, PairStart *start)
 {
     start->found = 0;
+    start->broken = -1;
     if (count < 3) return 0;
-    int feasible = 1;
     for (Py_ssize_t i = 0; i < count; ++i) {
         factors[i].feasible = factor_basis(s, bases + ROWS * i, &factors[i])
                               && basis_vertex(s, &factors[i], vertices + 2 * i);
-        feasible &= factors[i].feasible;
+        if (!factors[i].feasible && start->broken < 0) start->broken = i;
     }
-    if (feasible && convex_chain(vertices, count)) {
-        Py_ssize_t i = 0;
-        for (; i < count; ++i) {
-            const double *a = vertices + 2 * i, *b = vertices + 2 * ((i + 1) % count);
+    Py_ssize_t passed = 0;          /* vertices 0..passed-1 passed (b) */
+    if (start->broken < 0) {
+        if (!convex_chain(vertices, count)) goto no_break;
+        for (; passed < count; ++passed) {
+            const double *a = vertices + 2 * passed, *b = vertices + 2 * ((passed + 1) % count);
             const double ex = b[0] - a[0], ey = b[1] - a[1], length = hypot(ex, ey);
-            if (!optimal_at(s, &factors[i], ey / length, -ex / length)) break;
-            if (i == 0) {                 /* the tracer's start, should a later one fail */
-                memcpy(start->basis, factors[0].column, sizeof start->basis);
-                start->dx = ey / length;
-                start->dy = -ex / length;
-                start->found = 1;
-            }
+            if (!optimal_at(s, &factors[passed], ey / length, -ex / length)) break;
         }
-        if (i == count) return 1;
-        if (start->found) return 0;
+        if (passed == count) return 1;
+        start->broken = passed;
     }
-    chain_start(s, factors, vertices, count, start);
+    /* the repair's start: two vertices before the break (_dynamic.c's partial trace) */
+    const Py_ssize_t at = (start->broken + count - 2) % count;
+    if (start_at(s, factors, vertices, count, at, at < passed, start)) return 0;
+no_break:
+    for (Py_ssize_t i = 0, tries = 0; i < count && tries < START_TRIES; ++i) {
+        if (!factors[i].feasible || !factors[(i + 1) % count].feasible) continue;
+        ++tries;
+        if (start_at(s, factors, vertices, count, i, i < passed, start)) return 0;
+    }
     return 0;
 }

@@ -293,14 +293,33 @@ typedef struct {
     Py_ssize_t count, capacity;
     double ray[2];
     Py_ssize_t *bases;  /* NULL, or p * capacity: each vertex's basis (tracer_run_bases) */
+    const Py_ssize_t *stop;   /* NULL, or stop_count sorted bases that end the sweep */
+    Py_ssize_t stop_count, joined;   /* joined: the stop basis recorded, or -1 */
 } Chain;
 
 /* The basis of the tracer into vertex slot `slot`: the latest record of a point wins, the
- * one optimal at the normal of the edge that leaves it (tracer_run_bases). */
+ * one optimal at the normal of the edge that leaves it (tracer_run_bases); past the first
+ * vertex, a basis of the stop set ends the sweep (chain->joined). */
 static void keep_basis(Chain *chain, const Tracer *t, Py_ssize_t slot)
 {
-    if (chain->bases != NULL)
-        memcpy(chain->bases + slot * t->p, t->basis, (size_t)t->p * sizeof(Py_ssize_t));
+    const int p = t->p;
+    if (chain->bases == NULL) return;
+    memcpy(chain->bases + slot * p, t->basis, (size_t)p * sizeof(Py_ssize_t));
+    if (chain->stop == NULL || slot == 0) return;
+    Py_ssize_t sorted[MAX_ROWS];
+    for (int k = 0; k < p; ++k) {            /* insertion sort of p <= 6 indices */
+        int at = k;
+        while (at > 0 && sorted[at - 1] > t->basis[k]) {
+            sorted[at] = sorted[at - 1];
+            --at;
+        }
+        sorted[at] = t->basis[k];
+    }
+    for (Py_ssize_t i = 0; i < chain->stop_count; ++i)
+        if (memcmp(chain->stop + i * p, sorted, (size_t)p * sizeof(Py_ssize_t)) == 0) {
+            chain->joined = i;
+            return;
+        }
 }
 
 /* The boundary runs straight on at b (from a to c): b is no vertex. */
@@ -428,6 +447,7 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
         double px, py;
         basic_point(t, &px, &py);
         append_vertex(chain, t, px, py, merge_tol);
+        if (chain->joined >= 0) return TRACE_JOINED;
         started = 1;
         if (choice.next < 0) return TRACE_CLOSED;      /* optimal in every direction */
         /* the event: d turned to (turning, across) in the (d, d rotated +90 degrees)
@@ -463,7 +483,7 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
 int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
                double dx, double dy, long max_pivots, TraceResult *out)
 {
-    return tracer_run_bases(M, L, b, p, n, dx, dy, max_pivots, 0, NULL, out);
+    return tracer_run_bases(M, L, b, p, n, dx, dy, max_pivots, 0, NULL, NULL, 0, out);
 }
 
 /* A warm start instead of phase 1: `basis` (p distinct indices of [M | I]) primal feasible
@@ -491,7 +511,8 @@ undo:
 
 int tracer_run_bases(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
                      double dx, double dy, long max_pivots, int with_bases,
-                     const Py_ssize_t *warm_basis, TraceResult *out)
+                     const Py_ssize_t *warm_basis, const Py_ssize_t *stop,
+                     Py_ssize_t stop_count, TraceResult *out)
 {
     Tracer t;
     memset(&t, 0, sizeof t);
@@ -501,7 +522,7 @@ int tracer_run_bases(const double *M, const double *L, const double *b, int p, P
     t.lx = L;
     t.ly = L + n;
     t.max_pivots = max_pivots;
-    Chain chain = {NULL, 0, 0, {0.0, 0.0}, NULL};
+    Chain chain = {NULL, 0, 0, {0.0, 0.0}, NULL, with_bases ? stop : NULL, stop_count, -1};
     chain.capacity = (Py_ssize_t)max_pivots + 4;
     t.rows = (double *)malloc((size_t)((p + 5) * n) * sizeof(double));
     t.is_basic = (unsigned char *)calloc((size_t)(n + p), 1);
@@ -548,6 +569,7 @@ int tracer_run_bases(const double *M, const double *L, const double *b, int p, P
     out->status = status;
     out->vertices = chain.vertices;
     out->bases = chain.bases;
+    out->joined = chain.joined;
     out->count = status >= 0 && status != TRACE_EMPTY ? chain.count : 0;
     out->ray[0] = chain.ray[0];
     out->ray[1] = chain.ray[1];

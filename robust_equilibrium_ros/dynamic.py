@@ -376,9 +376,10 @@ class PairMargins:
         self.fallbacks = 0
         #: False: trace every region (the cold path the warm chains are tested against)
         self.warm = True
-        #: regions confirmed from a nearby pair's chain of bases / traced, and the
-        #: traces' simplex pivots
+        #: regions confirmed from a nearby pair's chain of bases / that chain repaired
+        #: by a partial trace / traced, and the traces' simplex pivots
         self.checked = 0
+        self.repaired = 0
         self.traced = 0
         self.pivots = 0
 
@@ -386,10 +387,11 @@ class PairMargins:
         """(n,) signed distances [m] of xy (n, 2) to the regions of keys (n, 4);
         ``region(key)`` gives a SupportPolygon where the chain does not apply."""
         w = self.wrench
-        out, fallback, (checked, traced, pivots) = pair_margins(
+        out, fallback, (checked, repaired, traced, pivots) = pair_margins(
             w.V, w.robust, w.origin, w.mass, w.weight, xy, keys, self._max_pivots,
             FREE_FALL_TOLERANCE, MAX_VERTEX_DISTANCE, MIN_EDGE_LENGTH, self.warm)
         self.checked += checked
+        self.repaired += repaired
         self.traced += traced
         self.pivots += pivots
         for i in np.flatnonzero(fallback):

@@ -226,12 +226,13 @@ def pair_margins(V, robust, origin, mass: float, weight: float, xy, keys, max_pi
         max_pivots: per trace; free_fall: |F_z| <= free_fall * weight is free fall;
         max_vertex [m], min_edge [m]: chains the margin is not measured on.
         warm: let a pair's region be the chain of bases of a nearby pair's region of the
-            same call once LP duality confirms it (_pair_chain.c); False traces each.
+            same call once LP duality confirms it (_pair_chain.c), or that chain repaired
+            by a partial trace where it breaks at one vertex; False traces each.
     Returns:
-        (margins (N,), fallback (N,) bool, (checked, traced, pivots)): where fallback is set, the
-        caller measures the pair on its SupportPolygon (free fall, unbounded, degenerate,
-        failed trace); checked and traced count the regions found each way, pivots the
-        traces' simplex pivots (phase 1 included).
+        (margins (N,), fallback (N,) bool, (checked, repaired, traced, pivots)): where
+        fallback is set, the caller measures the pair on its SupportPolygon (free fall,
+        unbounded, degenerate, failed trace); checked, repaired and traced count the
+        regions found each way, pivots the traces' simplex pivots (phase 1 included).
     """
     xy, keys = _float64(xy, "xy"), _float64(keys, "keys")
     count = xy.shape[0] if xy.ndim == 2 else 0

@@ -87,7 +87,8 @@ def chain_distance(vertices, point):
 
 
 def c_margins(w, xy, keys, warm=False):
-    """(margins, fallback) of the C call; (checked, traced) kept in c_margins.counts."""
+    """(margins, fallback) of the C call; (checked, repaired, traced) kept in
+    c_margins.counts, the traces' pivots in c_margins.pivots."""
     out, fallback, (*c_margins.counts, c_margins.pivots) = pair_margins(
         w.V, w.robust, w.origin, w.mass, w.weight, xy, keys,
         PIVOTS_PER_COLUMN * (w.V.shape[1] + 4) + 1000, FREE_FALL_TOLERANCE,
@@ -179,15 +180,15 @@ def test_warm_chains_give_the_cold_margins_in_any_order(seed):
     for smooth in (True, False):
         xy, keys = trajectory_pairs(rng, stance, 120, smooth)
         cold, cold_fallback = c_margins(w, xy, keys)
-        assert c_margins.counts == (0, 120)
+        assert c_margins.counts == (0, 0, 120)
         orders = {"forward": np.arange(120), "reversed": np.arange(120)[::-1],
                   "shuffled": rng.permutation(120)}
         for name, order in orders.items():
             out, fallback = c_margins(w, xy[order], keys[order], warm=True)
-            checked, traced = c_margins.counts
-            assert checked + traced == 120
+            checked, repaired, traced = c_margins.counts
+            assert checked + repaired + traced == 120
             if smooth and name == "forward":
-                assert checked > 0, c_margins.counts             # some chains confirmed
+                assert checked + repaired > 0, c_margins.counts  # some chains confirmed
             np.testing.assert_array_equal(fallback, cold_fallback[order])
             kept = ~fallback
             np.testing.assert_array_equal(out[kept] >= -BOUNDARY_TOLERANCE,
@@ -207,7 +208,7 @@ def test_warm_chains_on_the_flat_biped_keep_the_cold_margins():
         xy, keys = trajectory_pairs(rng, flat, 100, smooth)
         cold, cold_fallback = c_margins(w, xy, keys)
         out, fallback = c_margins(w, xy, keys, warm=True)
-        assert c_margins.counts[0] > (60 if smooth else 10)
+        assert c_margins.counts[0] + c_margins.counts[1] > (60 if smooth else 10)
         np.testing.assert_array_equal(fallback, cold_fallback)
         np.testing.assert_array_equal(out >= -BOUNDARY_TOLERANCE, cold >= -BOUNDARY_TOLERANCE)
         np.testing.assert_allclose(out, cold, atol=1e-12, rtol=0)
