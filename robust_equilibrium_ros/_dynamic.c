@@ -79,7 +79,7 @@ const char dynamic_pair_margins_doc[] =
  * replaced), those with at most WARM_MAX_VERTICES vertices */
 #define WARM_SLOTS 16
 #define WARM_TRIES 3
-#define WARM_MAX_VERTICES 256
+#define WARM_MAX_VERTICES PAIR_CHAIN_MAX
 
 typedef struct {
     double key[4];
@@ -124,78 +124,13 @@ static void keep_chain(WarmChain *slots, const double *key, int positive,
     memcpy(slot->bases, bases, (size_t)(4 * count) * sizeof(Py_ssize_t));
 }
 
-/* A call's work buffers for the chains (WARM_MAX_VERTICES each). */
-typedef struct {
-    double vertices[2 * WARM_MAX_VERTICES];
-    PairFactor factors[WARM_MAX_VERTICES];
-    Py_ssize_t spliced[4 * WARM_MAX_VERTICES];
-    Py_ssize_t stop[4 * WARM_MAX_VERTICES], stop_index[WARM_MAX_VERTICES];
-} PairWork;
-
-/* The repair of a warm chain broken at one vertex (start->broken, start->at two vertices
- * before it): trace from vertex `at` only until the sweep records a basis of the chain
- * past the break (the stop set), splice the traced piece and the rest of the chain, and
- * check the whole (pair_chain_check: the same certificate as a warm chain). 1 when the
- * spliced chain is this region (its vertices in work->vertices, count in *count); 0
- * when the piece went all the way round (it is the whole trace: *trace, the caller's to
- * free); -1 when the splice is not this region; -2 when out of memory. The pivots go to
- * *pivots. */
-static int repair_chain(const PairSystem *s, const WarmChain *warm, const PairStart *start,
-                        long max_pivots, PairWork *work, Py_ssize_t *count, long *pivots,
-                        TraceResult *trace)
-{
-    const Py_ssize_t k = warm->count, at = start->at, broken = start->broken;
-    Py_ssize_t stops = 0;
-    for (Py_ssize_t i = (broken + 1) % k; i != at; i = (i + 1) % k) {
-        Py_ssize_t *sorted = work->stop + 4 * stops;
-        for (int c = 0; c < 4; ++c) {
-            const Py_ssize_t j = warm->bases[4 * i + c];
-            int place = c;
-            while (place > 0 && sorted[place - 1] > j) {
-                sorted[place] = sorted[place - 1];
-                --place;
-            }
-            sorted[place] = j;
-        }
-        work->stop_index[stops++] = i;
-    }
-    if (stops < 1) return -1;
-    TraceResult piece;
-    if (!tracer_run_bases(s->M, s->L, s->b, 4, s->n, start->dx, start->dy, max_pivots, 1,
-                          start->basis, work->stop, stops, &piece))
-        return -2;
-    *pivots += piece.pivots;
-    if (piece.status != TRACE_JOINED) {
-        *trace = piece;
-        return 0;
-    }
-    int ok = -1;
-    if (piece.bases != NULL) {
-        const Py_ssize_t joined = work->stop_index[piece.joined];
-        Py_ssize_t total = piece.count;
-        for (Py_ssize_t i = (joined + 1) % k; i != at; i = (i + 1) % k) ++total;
-        if (total <= WARM_MAX_VERTICES) {
-            memcpy(work->spliced, piece.bases, (size_t)(4 * piece.count) * sizeof(Py_ssize_t));
-            Py_ssize_t next = piece.count;
-            for (Py_ssize_t i = (joined + 1) % k; i != at; i = (i + 1) % k, ++next)
-                memcpy(work->spliced + 4 * next, warm->bases + 4 * i, 4 * sizeof(Py_ssize_t));
-            PairStart ignored;
-            ok = pair_chain_check(s, work->spliced, total, work->vertices, work->factors,
-                                  &ignored) ? 1 : -1;
-            *count = total;
-        }
-    }
-    free(piece.vertices);
-    free(piece.bases);
-    return ok;
-}
-
-/* The pair's chain: a warm one that passes the check (*checked = 1), or one repaired at
- * its break (*checked = 2), else traced (from a warm basis where one is optimal). 0 when
- * out of memory; else 1 with *status a TRACE_* and, when CLOSED, *vertices (count of
- * them) valid until the next call; the traces' pivots added to *pivots. */
+/* The pair's chain: a warm one that passes the check (*checked = 1), or the nearest
+ * broken one walked round with trace pieces across its breaks (*checked = 2), else
+ * traced (from a warm basis where one is optimal). 0 when out of memory; else 1 with
+ * *status a TRACE_* and, when CLOSED, *vertices (count of them) valid until the next
+ * call; the traces' pivots added to *pivots. */
 static int pair_chain(const PairSystem *s, const double *key, int positive, long max_pivots,
-                      WarmChain *slots, unsigned long now, PairWork *work, int *status,
+                      WarmChain *slots, unsigned long now, PairWalk *work, int *status,
                       const double **vertices, Py_ssize_t *count, TraceResult *trace,
                       int *checked, long *pivots)
 {
@@ -207,8 +142,7 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
         WarmChain *warm = nearest_chain(slots, key, positive, tried);
         if (warm == NULL) break;
         tried |= 1u << (warm - slots);
-        if (!pair_chain_check(s, warm->bases, warm->count, work->vertices, work->factors,
-                              &found)) {
+        if (!pair_chain_check(s, warm->bases, warm->count, work, &found)) {
             if (found.found && !start.found) {       /* the nearest's start */
                 start = found;
                 broken = warm;
@@ -223,21 +157,23 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
         *count = warm->count;
         return 1;
     }
-    int repaired = -1;
-    if (broken != NULL && start.broken >= 0 && start.at == (start.broken + broken->count - 2)
-        % broken->count) {
-        repaired = repair_chain(s, broken, &start, max_pivots, work, count, pivots, trace);
-        if (repaired == -2) return 0;
-        if (repaired == 1) {
-            keep_chain(slots, key, positive, work->spliced, *count, now);
+    int walked = -1;
+    if (broken != NULL) {
+        memset(work->known, 0, sizeof work->known);   /* (the last check's were another's) */
+        walked = pair_chain_walk(s, broken->bases, broken->count, start.at, max_pivots, work,
+                                 count, pivots, trace);
+        if (walked == -2) return 0;
+        if (walked == 1) {
+            keep_chain(slots, key, positive, work->out, *count, now);
             *checked = 2;
             *status = TRACE_CLOSED;
-            *vertices = work->vertices;
+            *vertices = work->out_vertices;
             return 1;
         }
     }
-    /* traced: from a basis of a checked chain optimal at some direction, else cold */
-    if (repaired != 0) {
+    /* traced: from a basis of a checked chain optimal at some direction, else cold (or
+     * the walk's piece that went all the way round) */
+    if (walked != 0) {
         if (!tracer_run_bases(s->M, s->L, s->b, 4, s->n, start.dx, start.dy, max_pivots, 1,
                               start.found ? start.basis : NULL, NULL, 0, trace))
             return 0;
@@ -255,12 +191,42 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
     return 1;
 }
 
+/* Whether the warm chains pay in this call: their cost per pair that tried them (its
+ * pivots, and a pass over the columns as a quarter of a pivot's two) against the pivots
+ * of a whole trace; once they cost more (after GATE_PAIRS tries), the call's remaining
+ * pairs are traced. A function of the batch alone, as the answers are. */
+#define GATE_PAIRS 8
+#define PASSES_PER_PIVOT 4.0
+
+typedef struct {
+    int on;
+    double warm_cost;       /* pivots of the pairs that tried */
+    long tries;
+    double trace_pivots;    /* of their whole traces */
+    long traces;
+} WarmGate;
+
+static void gate_record(WarmGate *gate, long pivots, long passes, long trace_pivots,
+                        int traced)
+{
+    gate->warm_cost += (double)pivots + (double)passes / PASSES_PER_PIVOT;
+    gate->tries += 1;
+    if (traced) {
+        gate->trace_pivots += (double)trace_pivots;
+        gate->traces += 1;
+    }
+    if (gate->tries >= GATE_PAIRS && gate->traces > 0
+        && gate->warm_cost / (double)gate->tries
+           > gate->trace_pivots / (double)gate->traces)
+        gate->on = 0;
+}
+
 /* The pairs' loop, without Python objects (it may run without the GIL): 1, or 0 when out
  * of memory. `system` holds (4, n) and both signs of L (2, n) each. */
 static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const double *origin,
                      double mass, double weight, const double *xy, const double *keys,
                      Py_ssize_t count, long max_pivots, double free_fall, double max_vertex,
-                     double min_edge, double *system, WarmChain *slots, PairWork *work,
+                     double min_edge, double *system, WarmChain *slots, PairWalk *work,
                      double *out, unsigned char *fallback, Py_ssize_t *counts)
 {
     double *positive = system + 4 * n, *negative = positive + 2 * n;
@@ -272,6 +238,7 @@ static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const 
         negative[j] = V4[j];
         negative[n + j] = -V3[j];
     }
+    WarmGate gate = {1, 0.0, 0, 0.0, 0};
     for (Py_ssize_t k = 0; k < count; ++k) {
         const double *key = keys + 4 * k;
         out[k] = 0.0;
@@ -296,18 +263,21 @@ static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const 
             continue;
         }
         PairSystem s;
-        pair_system_init(&s, system, fz > 0.0 ? positive : negative, b, n);
+        long passes = 0, pivots = 0;
+        pair_system_init(&s, system, fz > 0.0 ? positive : negative, b, n, &passes);
         TraceResult trace;
         memset(&trace, 0, sizeof trace);
         const double *vertices = NULL;
         Py_ssize_t vertex_count = 0;
         int status, checked;
-        long pivots = 0;
-        if (!pair_chain(&s, key, fz > 0.0, max_pivots, slots, (unsigned long)k + 1, work,
-                        &status, &vertices, &vertex_count, &trace, &checked, &pivots))
+        const int tried = gate.on && slots != NULL;
+        if (!pair_chain(&s, key, fz > 0.0, max_pivots, tried ? slots : NULL,
+                        (unsigned long)k + 1, work, &status, &vertices, &vertex_count, &trace,
+                        &checked, &pivots))
             return 0;
         counts[checked] += 1;
         counts[3] += pivots;
+        if (tried) gate_record(&gate, pivots, passes, trace.pivots, checked == 0);
         if (status == TRACE_EMPTY) {                     /* no CoM balances it */
             out[k] = -HUGE_VAL;
         } else {
@@ -393,7 +363,7 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
         int warm_start = warm && count > 1;
         WarmChain *slots = warm_start ? (WarmChain *)calloc(WARM_SLOTS, sizeof(WarmChain))
                                       : NULL;
-        PairWork *work = (PairWork *)malloc(sizeof(PairWork));
+        PairWalk *work = (PairWalk *)malloc(sizeof(PairWalk));
         if (system == NULL || work == NULL || (warm_start && slots == NULL)) {
             free(system);
             free(slots);

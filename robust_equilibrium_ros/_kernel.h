@@ -158,9 +158,10 @@ typedef struct {
     const double *M, *L, *b;
     Py_ssize_t n;
     double feasibility_tol, noise_tol;
+    long *passes;        /* += the check's passes over the columns (its cost) */
 } PairSystem;
 void pair_system_init(PairSystem *s, const double *M, const double *L, const double *b,
-                      Py_ssize_t n);
+                      Py_ssize_t n, long *passes);
 /* vertices (count, 2) from the bases (count, 4) (tracer_run_bases' numbering), each from
  * a fresh factorization of its sorted basis; 0 when one is invalid, singular or
  * infeasible */
@@ -183,11 +184,35 @@ typedef struct {
     double dx, dy;
     Py_ssize_t at, broken;
 } PairStart;
-/* 1 when the chain of bases (count, 4) is exactly this system's region, its vertices
- * written (count, 2); 0 otherwise (vertices then meaningless), with *start where one of
- * its bases lets the tracer skip phase 1 and 2. factors: (count,) work */
+/* the longest chain pair_chain_check takes */
+#define PAIR_CHAIN_MAX 256
+/* the check's and the walk's work: the candidate chain's factorizations and vertices
+ * (known: computed), the walked chain, a trace piece's stop set */
+typedef struct {
+    PairFactor factors[PAIR_CHAIN_MAX];
+    double vertices[2 * PAIR_CHAIN_MAX];
+    unsigned char known[PAIR_CHAIN_MAX];
+    Py_ssize_t out[4 * PAIR_CHAIN_MAX];
+    double out_vertices[2 * PAIR_CHAIN_MAX];
+    Py_ssize_t stop[4 * PAIR_CHAIN_MAX], stop_index[PAIR_CHAIN_MAX];
+} PairWalk;
+/* 1 when the chain of bases (count, 4) is exactly this system's region, its vertices in
+ * w->vertices (count, 2); 0 otherwise, with start->broken the first vertex that fails
+ * and, where found, the basis two vertices before it as the tracer's start (it skips
+ * phase 1 and 2). count <= PAIR_CHAIN_MAX. */
 int pair_chain_check(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
-                     double *vertices, PairFactor *factors, PairStart *start);
+                     PairWalk *w, PairStart *start);
+/* The candidate chain walked from vertex `first` (feasible, optimal at the normal of its
+ * edge to the next): each vertex whose basis is feasible and optimal at its edge's normal
+ * is kept; across a break the region is traced from the vertex before (tracer_run_bases
+ * with the rest of the chain as its stop set) until the sweep records a basis of the
+ * chain again. 1: the walked chain (*length bases in w->out, vertices from their bases
+ * in w->out_vertices) is this region; 0: a piece went all the way round, *trace is the
+ * whole region (the caller frees it); -1: no chain (trace it); -2: out of memory.
+ * w->known must be that of this candidate (pair_chain_check, or zeroed). */
+int pair_chain_walk(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
+                    Py_ssize_t first, long max_pivots, PairWalk *w, Py_ssize_t *length,
+                    long *pivots, TraceResult *trace);
 /* ------------------------------------------------------------------ _force_qp.c */
 /* the minimum-norm contact forces of one CoM, a dense active-set QP; the pyramids' faces */
 enum { FORCE_QP_OPTIMAL = 0, FORCE_QP_INFEASIBLE = 1, FORCE_QP_GAVE_UP = 2 };

@@ -38,8 +38,9 @@
 
 /* The pair's tolerances, scaled as the tracer scales them (_tracer.c's tracer_run). */
 void pair_system_init(PairSystem *s, const double *M, const double *L, const double *b,
-                      Py_ssize_t n)
+                      Py_ssize_t n, long *passes)
 {
+    s->passes = passes;
     double b_scale = 0.0, l_scale = 0.0;
     s->M = M;
     s->L = L;
@@ -212,6 +213,7 @@ KERNEL_COLUMN_LOOP static int optimal_at(const PairSystem *s, const Factor *f, d
     const double *restrict m3 = m2 + n;
     const double noise_tol = s->noise_tol;
     int improving = 0;
+    *s->passes += 1;
     for (Py_ssize_t j = 0; j < n; ++j) {         /* branch-free: vectorized */
         const double along = (dx * lx[j] + dy * ly[j])
                              - (u[0] * m0[j] + u[1] * m1[j] + u[2] * m2[j] + u[3] * m3[j]);
@@ -239,23 +241,34 @@ static int start_at(const PairSystem *s, const PairFactor *factors, const double
     return 1;
 }
 
-/* at most this many vertices tried as a start when the one before the break fails */
-#define START_TRIES 2
-
-int pair_chain_check(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
-                     double *vertices, PairFactor *factors, PairStart *start)
+/* vertex i's factorization and feasibility, once */
+static int vertex_feasible(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t i,
+                           double *vertices, PairFactor *factors, unsigned char *known)
 {
-    start->found = 0;
-    start->broken = -1;
-    if (count < 3) return 0;
-    for (Py_ssize_t i = 0; i < count; ++i) {
+    if (!known[i]) {
         factors[i].feasible = factor_basis(s, bases + ROWS * i, &factors[i])
                               && basis_vertex(s, &factors[i], vertices + 2 * i);
-        if (!factors[i].feasible && start->broken < 0) start->broken = i;
+        known[i] = 1;
     }
+    return factors[i].feasible;
+}
+
+int pair_chain_check(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
+                     PairWalk *w, PairStart *start)
+{
+    double *vertices = w->vertices;
+    PairFactor *factors = w->factors;
+    unsigned char *known = w->known;
+    start->found = 0;
+    start->broken = -1;
+    if (count < 3 || count > PAIR_CHAIN_MAX) return 0;
+    memset(known, 0, (size_t)count);
+    /* (a) up to the first infeasible vertex: a chain that breaks costs that much */
+    for (Py_ssize_t i = 0; i < count && start->broken < 0; ++i)
+        if (!vertex_feasible(s, bases, i, vertices, factors, known)) start->broken = i;
     Py_ssize_t passed = 0;          /* vertices 0..passed-1 passed (b) */
     if (start->broken < 0) {
-        if (!convex_chain(vertices, count)) goto no_break;
+        if (!convex_chain(vertices, count)) return 0;
         for (; passed < count; ++passed) {
             const double *a = vertices + 2 * passed, *b = vertices + 2 * ((passed + 1) % count);
             const double ex = b[0] - a[0], ey = b[1] - a[1], length = hypot(ex, ey);
@@ -264,14 +277,128 @@ int pair_chain_check(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t co
         if (passed == count) return 1;
         start->broken = passed;
     }
-    /* the repair's start: two vertices before the break (_dynamic.c's partial trace) */
-    const Py_ssize_t at = (start->broken + count - 2) % count;
-    if (start_at(s, factors, vertices, count, at, at < passed, start)) return 0;
-no_break:
-    for (Py_ssize_t i = 0, tries = 0; i < count && tries < START_TRIES; ++i) {
-        if (!factors[i].feasible || !factors[(i + 1) % count].feasible) continue;
-        ++tries;
-        if (start_at(s, factors, vertices, count, i, i < passed, start)) return 0;
-    }
+    /* the tracer's start: two vertices before the break (_dynamic.c's partial trace) */
+    const Py_ssize_t at = (start->broken + count - 2) % count, next = (at + 1) % count;
+    if (vertex_feasible(s, bases, at, vertices, factors, known)
+        && vertex_feasible(s, bases, next, vertices, factors, known))
+        start_at(s, factors, vertices, count, at, at < passed, start);
     return 0;
+}
+
+/* ------------------------------------------------------------------ the walk */
+
+/* a trace piece's set-up (the tracer's copy of M, its first reduced costs), in passes */
+#define PIECE_PASSES 4
+
+static int same_basis(const Py_ssize_t *a, const Py_ssize_t *b)
+{
+    Py_ssize_t x[ROWS], y[ROWS];
+    for (int k = 0; k < ROWS; ++k) {            /* both sorted (insertion, 4 values) */
+        int i = k, j = k;
+        while (i > 0 && x[i - 1] > a[k]) { x[i] = x[i - 1]; --i; }
+        x[i] = a[k];
+        while (j > 0 && y[j - 1] > b[k]) { y[j] = y[j - 1]; --j; }
+        y[j] = b[k];
+    }
+    return memcmp(x, y, sizeof x) == 0;
+}
+
+/* Append a basis (and its vertex) to the walked chain; 0 when full. */
+static int walk_append(PairWalk *w, Py_ssize_t *length, const Py_ssize_t *basis,
+                       const double *vertex)
+{
+    if (*length >= PAIR_CHAIN_MAX) return 0;
+    memcpy(w->out + ROWS * *length, basis, ROWS * sizeof(Py_ssize_t));
+    w->out_vertices[2 * *length] = vertex[0];
+    w->out_vertices[2 * *length + 1] = vertex[1];
+    *length += 1;
+    return 1;
+}
+
+/* The candidate's indices from `from` to `to` (cyclic, both included) as the sorted stop
+ * set of a trace piece; their count. */
+static Py_ssize_t stop_set(PairWalk *w, const Py_ssize_t *bases, Py_ssize_t count,
+                           Py_ssize_t from, Py_ssize_t to)
+{
+    Py_ssize_t stops = 0;
+    for (Py_ssize_t i = from;; i = (i + 1) % count) {
+        Py_ssize_t *sorted = w->stop + ROWS * stops;
+        for (int c = 0; c < ROWS; ++c) {
+            const Py_ssize_t j = bases[ROWS * i + c];
+            int place = c;
+            while (place > 0 && sorted[place - 1] > j) {
+                sorted[place] = sorted[place - 1];
+                --place;
+            }
+            sorted[place] = j;
+        }
+        w->stop_index[stops++] = i;
+        if (i == to) return stops;
+    }
+}
+
+int pair_chain_walk(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
+                    Py_ssize_t first, long max_pivots, PairWalk *w, Py_ssize_t *length,
+                    long *pivots, TraceResult *trace)
+{
+    Py_ssize_t cur = first;
+    *length = 0;
+    if (count < 3 || count > PAIR_CHAIN_MAX || first < 0 || first >= count
+        || !vertex_feasible(s, bases, first, w->vertices, w->factors, w->known)
+        || !walk_append(w, length, bases + ROWS * first, w->vertices + 2 * first))
+        return -1;
+    for (;;) {
+        const Py_ssize_t next = (cur + 1) % count;
+        /* the edge cur -> next holds: next feasible, cur's basis optimal at its normal */
+        if (vertex_feasible(s, bases, next, w->vertices, w->factors, w->known)
+            && vertex_feasible(s, bases, cur, w->vertices, w->factors, w->known)) {
+            const double *a = w->vertices + 2 * cur, *b = w->vertices + 2 * next;
+            const double ex = b[0] - a[0], ey = b[1] - a[1], edge = hypot(ex, ey);
+            if (edge > MIN_EDGE_LENGTH && optimal_at(s, &w->factors[cur], ey / edge,
+                                                     -ex / edge)) {
+                if (next == first) break;                          /* closed */
+                if (!walk_append(w, length, bases + ROWS * next, b)) return -1;
+                cur = next;
+                continue;
+            }
+        }
+        /* a break after cur: trace from the vertex before it, whose basis is optimal at
+         * the normal of their edge, until the sweep meets the chain again */
+        if (*length < 2) return -1;
+        const Py_ssize_t *before = w->out + ROWS * (*length - 2);
+        const double *p = w->out_vertices + 2 * (*length - 2), *q = p + 2;
+        const double ex = q[0] - p[0], ey = q[1] - p[1], edge = hypot(ex, ey);
+        if (!(edge > MIN_EDGE_LENGTH)) return -1;
+        const Py_ssize_t stops = stop_set(w, bases, count, next, first);
+        TraceResult piece;
+        *s->passes += PIECE_PASSES;
+        if (!tracer_run_bases(s->M, s->L, s->b, ROWS, s->n, ey / edge, -ex / edge, max_pivots,
+                              1, before, w->stop, stops, &piece))
+            return -2;
+        *pivots += piece.pivots;
+        if (piece.status == TRACE_CLOSED) {          /* all the way round: a whole trace */
+            *trace = piece;
+            return 0;
+        }
+        int ok = piece.status == TRACE_JOINED && piece.bases != NULL && piece.count >= 2
+                 && same_basis(piece.bases, before);
+        Py_ssize_t joined = ok ? w->stop_index[piece.joined] : -1;
+        *length -= 2;
+        for (Py_ssize_t i = 0; ok && i < piece.count; ++i) {
+            /* (its vertices afresh from their bases below; the tracer's meanwhile) */
+            if (joined == first && i == piece.count - 1) break;   /* the start again */
+            ok = walk_append(w, length, piece.bases + ROWS * i, piece.vertices + 2 * i);
+        }
+        free(piece.vertices);
+        free(piece.bases);
+        if (!ok) return -1;
+        if (joined == first) break;
+        cur = joined;
+        if (!vertex_feasible(s, bases, cur, w->vertices, w->factors, w->known)) return -1;
+    }
+    /* the whole chain, its vertices from their bases alone, convex once around */
+    if (*length < 3 || !pair_chain_vertices(s, w->out, *length, w->out_vertices)
+        || !convex_chain(w->out_vertices, *length))
+        return -1;
+    return 1;
 }
