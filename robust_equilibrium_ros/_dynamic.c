@@ -14,16 +14,20 @@
  * the slack; outside, the distance to the nearest edge segment.
  *
  * The chain (issue 18: a trajectory's consecutive points have close accelerations, and
- * so regions whose vertices have the same bases). Each pair first tries the chain of
- * bases of the nearest (in key) of the last WARM_SLOTS regions of the call with the same
- * sign of F_z: _pair_chain.c checks by LP duality that those bases are exactly this
- * pair's region (one pass over the columns per vertex, ~10x less than a trace). Where the
- * check fails, the region is traced (tracer_run_bases, _tracer.c) and its chain of bases
- * kept for the next pairs. Either way each vertex is computed afresh from its basis alone
- * (pair_chain_vertices), so the margin depends on the bases and not on the path that
- * found them: where every vertex has one optimal basis, warm and traced give the same
- * bits, in any order of the pairs (degenerate vertices, several bases at one point, may
- * differ in the last bits). A pair whose trace is not a closed
+ * so regions whose vertices have the same bases). Each pair first tries the chains of
+ * bases of the WARM_TRIES nearest (in key) of the last WARM_SLOTS regions of the call with
+ * the same sign of F_z: _pair_chain.c checks by LP duality that those bases are exactly
+ * this pair's region (one pass over the columns per vertex, against a trace's ~38 pivots
+ * of two passes). Where none holds, the nearest that broke is walked round, traced only
+ * across its breaks (pair_chain_walk); else the region is traced (tracer_run_bases,
+ * _tracer.c), from a basis of that chain where one is optimal, and its chain of bases
+ * kept for the next pairs. A gate (WarmGate) turns the warm attempts off for the rest of
+ * a call once they cost more than whole traces (random accelerations on big regions).
+ * Either way each vertex is computed afresh from its basis alone (pair_chain_vertices),
+ * so the margin depends on the bases and not on the path that found them: where every
+ * vertex has one optimal basis, warm and traced give the same bits in any order of the
+ * pairs (a degenerate vertex, several bases at one point, may differ in the last bits).
+ * A pair whose trace is not a closed
  * chain of >= 3 vertices within max_vertex [m], with edges longer than min_edge [m], or
  * with |F_z| <= free_fall |g| m (free fall), is flagged for the caller, which measures it
  * on a SupportPolygon instead; an empty region is -inf.

@@ -26,7 +26,15 @@
  *       half-plane, whose intersection is conv(v).
  * (b) costs one pass over the columns per edge (p + 2 multiply-adds per column), against
  * the tracer's ~38 pivots of two passes each per region (phase 1, phase 2, the sweep's
- * degenerate pivots). A check that fails costs at most that and the caller traces.
+ * degenerate pivots). The check stops at the first vertex that fails.
+ *
+ * The walk (a chain that breaks). Going round the chain from a vertex that holds, each
+ * next vertex is kept while (a) and (b) hold for its edge; across a break the tracer
+ * runs from the vertex before (its basis optimal at that edge's normal: no phase 1 or 2)
+ * with the rest of the chain as its stop set, and the piece it traces (exact by the
+ * tracer's own rule) is spliced in where its sweep records one of those bases again. So
+ * every edge of the walked chain is either checked by (b) or traced, and it is convex
+ * once around: the region. Each break costs the pivots across it, not a whole trace.
  */
 #include "_kernel.h"
 #include "_tolerances.h"

@@ -359,9 +359,14 @@ def grouped(keys: np.ndarray):
 
 class PairMargins:
     """Exact signed margins of (CoM, acceleration) pairs that each have a region of their
-    own (a trajectory's points): one kernel trace per pair and the margin measured
-    straight on the traced vertex chain, all pairs in one C call (kernel.pair_margins,
-    _dynamic.c), without building SupportPolygons.
+    own (a trajectory's points): each region's vertex chain and the margin measured
+    straight on it, all pairs in one C call (kernel.pair_margins, _dynamic.c), without
+    building SupportPolygons. A trajectory's consecutive points have close accelerations,
+    so a region is first sought as the chain of vertex bases of a nearby region of the
+    same call, confirmed exactly by LP duality (or walked round, traced only across the
+    vertices where it breaks: _pair_chain.c), and traced where that does not pay; each
+    vertex is computed from its basis alone, so the margins do not depend on which way
+    found them, except in the last bits where a vertex has several optimal bases.
 
     Only the z-moment row, b and the offset of a pair's region system depend on its
     acceleration, L only through the sign of F_z (module docstring). A pair whose trace is
