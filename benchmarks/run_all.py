@@ -144,6 +144,7 @@ def main(argv=None) -> int:
             ("bench_certified.py", quick),
             ("bench_kernel.py", quick),
             ("bench_dynamic.py", quick),
+            ("bench_pair_chains.py", quick),
             ("bench_forces.py", quick)]
     for path in sorted(glob.glob(os.path.join(HERE, "bench_node_*.py"))):
         jobs.append((os.path.basename(path), quick))

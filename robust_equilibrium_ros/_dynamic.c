@@ -134,15 +134,19 @@ static void keep_chain(WarmChain *slots, const double *key, int positive,
  * *status a TRACE_* and, when CLOSED, *vertices (count of them) valid until the next
  * call; the traces' pivots added to *pivots. */
 static int pair_chain(const PairSystem *s, const double *key, int positive, long max_pivots,
-                      WarmChain *slots, unsigned long now, PairWalk *work, int *status,
-                      const double **vertices, Py_ssize_t *count, TraceResult *trace,
-                      int *checked, long *pivots)
+                      WarmChain *slots, int checks, unsigned long now, PairWalk *work,
+                      int *status, const double **vertices, Py_ssize_t *count,
+                      TraceResult *trace, int *checked, long *pivots)
 {
     *checked = 0;
     unsigned int tried = 0;
     PairStart start = {0, {0, 0, 0, 0}, 1.0, 0.0, -1, -1}, found;
     WarmChain *broken = NULL;
-    for (int attempt = 0; slots != NULL && attempt < WARM_TRIES; ++attempt) {
+    if (slots != NULL && !checks) {       /* the gate is shut: only a start for the trace */
+        WarmChain *near = nearest_chain(slots, key, positive, 0);
+        if (near != NULL) pair_chain_start(s, near->bases, near->count, work, &start);
+    }
+    for (int attempt = 0; slots != NULL && checks && attempt < WARM_TRIES; ++attempt) {
         WarmChain *warm = nearest_chain(slots, key, positive, tried);
         if (warm == NULL) break;
         tried |= 1u << (warm - slots);
@@ -275,9 +279,8 @@ static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const 
         Py_ssize_t vertex_count = 0;
         int status, checked;
         const int tried = gate.on && slots != NULL;
-        if (!pair_chain(&s, key, fz > 0.0, max_pivots, tried ? slots : NULL,
-                        (unsigned long)k + 1, work, &status, &vertices, &vertex_count, &trace,
-                        &checked, &pivots))
+        if (!pair_chain(&s, key, fz > 0.0, max_pivots, slots, gate.on, (unsigned long)k + 1,
+                        work, &status, &vertices, &vertex_count, &trace, &checked, &pivots))
             return 0;
         counts[checked] += 1;
         counts[3] += pivots;

@@ -202,6 +202,10 @@ typedef struct {
  * phase 1 and 2). count <= PAIR_CHAIN_MAX. */
 int pair_chain_check(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
                      PairWalk *w, PairStart *start);
+/* Only a start for the tracer from the chain (its first vertices, pair_chain_check's
+ * rule): 1 when found. */
+int pair_chain_start(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
+                     PairWalk *w, PairStart *start);
 /* The candidate chain walked from vertex `first` (feasible, optimal at the normal of its
  * edge to the next): each vertex whose basis is feasible and optimal at its edge's normal
  * is kept; across a break the region is traced from the vertex before (tracer_run_bases

@@ -249,6 +249,9 @@ static int start_at(const PairSystem *s, const PairFactor *factors, const double
     return 1;
 }
 
+/* vertices tried as a start by pair_chain_start */
+#define START_TRIES 3
+
 /* vertex i's factorization and feasibility, once */
 static int vertex_feasible(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t i,
                            double *vertices, PairFactor *factors, unsigned char *known)
@@ -293,10 +296,25 @@ int pair_chain_check(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t co
     return 0;
 }
 
+int pair_chain_start(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
+                     PairWalk *w, PairStart *start)
+{
+    start->found = 0;
+    start->broken = -1;
+    if (count < 3 || count > PAIR_CHAIN_MAX) return 0;
+    memset(w->known, 0, (size_t)count);
+    for (Py_ssize_t i = 0; i < count && i < START_TRIES; ++i)
+        if (vertex_feasible(s, bases, i, w->vertices, w->factors, w->known)
+            && vertex_feasible(s, bases, (i + 1) % count, w->vertices, w->factors, w->known)
+            && start_at(s, w->factors, w->vertices, count, i, 0, start))
+            return 1;
+    return 0;
+}
+
 /* ------------------------------------------------------------------ the walk */
 
 /* a trace piece's set-up (the tracer's copy of M, its first reduced costs), in passes */
-#define PIECE_PASSES 4
+#define PIECE_PASSES 12
 
 static int same_basis(const Py_ssize_t *a, const Py_ssize_t *b)
 {
