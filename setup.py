@@ -36,7 +36,11 @@ setup(
                            depends=[_c(name) for name in HEADERS], extra_compile_args=C_FLAGS),
                  Extension(PACKAGE + ".ros._result_writer",
                            [_c("ros/_result_writer.c"), _c("_distances.c"), _c("_arrays.c")],
-                           depends=[_c(name) for name in HEADERS], extra_compile_args=C_FLAGS)],
+                           depends=[_c(name) for name in HEADERS], extra_compile_args=C_FLAGS),
+                 # the stance message in, its polygon out (ros/_stance_reader.c)
+                 Extension(PACKAGE + ".ros._stance_reader",
+                           [_c("ros/_stance_reader.c"), _c("_arrays.c")],
+                           depends=[_c("_arrays.h")], extra_compile_args=C_FLAGS)],
     python_requires=">=3.10",
     install_requires=["numpy", "scipy", "pycddlib>=3", "proxsuite", "highspy"],
     zip_safe=False,

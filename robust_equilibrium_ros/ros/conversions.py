@@ -16,6 +16,15 @@ _SIGNS = np.array([1.0, -1.0, 1.0, 1.0, 1.0, -1.0])
 _DIAGONAL = np.array([False, False, True, True, False, False])  # 1 - 2 (...) terms
 
 
+def _norms(q: np.ndarray) -> np.ndarray:
+    """The (n,) norms of (n, 4) quaternions, summed as (x^2 + z^2) + (y^2 + w^2): the
+    order numpy's einsum used here before (two SIMD lanes), written out so that the
+    answer does not depend on the CPU's vector width and the node's C reader
+    (_stance_reader.c) can compute the very same bits."""
+    return np.sqrt((q[:, 0] * q[:, 0] + q[:, 2] * q[:, 2])
+                   + (q[:, 1] * q[:, 1] + q[:, 3] * q[:, 3]))
+
+
 def unit_quaternions(quaternions: np.ndarray) -> np.ndarray:
     """(n, 4) quaternions ``[x, y, z, w]``, normalized (a controller may send float32-rounded
     ones).
@@ -31,14 +40,14 @@ def unit_quaternions(quaternions: np.ndarray) -> np.ndarray:
         # every quaternion finite and non-zero (the usual stance): the same operations
         # without the guards, which cost more than the arithmetic for a few contacts
         q = q / scale[:, None]
-        norms = np.sqrt(np.einsum("ij,ij->i", q, q))
+        norms = _norms(q)
         if (norms * scale > _MIN_QUATERNION_NORM).all():
             return q / norms[:, None]
         q = np.asarray(quaternions, dtype=float).reshape(-1, 4)
     with np.errstate(invalid="ignore", divide="ignore"):
         scale = np.abs(q).max(axis=1)
         q = q / np.where(scale > 0, scale, 1.0)[:, None]  # inf/NaN -> NaN: refused below
-    norms = np.sqrt(np.einsum("ij,ij->i", q, q))
+    norms = _norms(q)
     bad = np.flatnonzero(~(norms * scale > _MIN_QUATERNION_NORM))  # also catches NaN
     if bad.size:
         raise ValueError(f"orientation: pose {int(bad[0])} has a zero or non-finite "

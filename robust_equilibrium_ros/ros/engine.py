@@ -24,6 +24,7 @@ from . import cdr
 from .conversions import contact_frames
 from .params import NodeConfig
 from .result_writer import answer_coms, answer_query
+from .stance_reader import read_contacts
 
 LATENCY_WINDOW = 4096  # queries kept for the latency percentiles
 TWIN_WINDOW = 2.0      # [s] how long a stance waits for its copy on the other subscription
@@ -58,6 +59,8 @@ class Stance:
     published_at: float = 0.0     # [s, monotonic]
     #: the fixed polygon of a pp/qf model, as the C kernel reads it (None otherwise)
     region: tuple | None = None
+    #: the header as cdr.encode_header serializes it, when the stance reader had it
+    header_bytes: bytes | None = None
 
     @property
     def stamp(self) -> tuple[int, int]:
@@ -180,20 +183,31 @@ class EquilibriumEngine:
         if self._twins.is_twin(data, source, time.monotonic() if now is None else now):
             self.counters.twin_contacts += 1
             return None
-        view = self._decode(data, "contacts")
-        if view is None:
-            return None
         active = self.stance
-        same_contacts = (active is not None and active.header.frame_id
-                         == view.header.frame_id and np.array_equal(active.poses,
-                                                                    view.poses))
-        if same_contacts and active.header == view.header:
+        # the message and its contact frames in one C call (stance_reader.py), or None:
+        # cdr.py and conversions.py then decode it and say what is wrong
+        message = read_contacts(data, None if active is None else active.poses)
+        if message is not None:
+            header, frames = message.header, message[3:6]
+            same_contacts = (message.same_poses
+                             and active.header.frame_id == header.frame_id)
+        else:
+            view = self._decode(data, "contacts")
+            if view is None:
+                return None
+            header, frames = view.header, None
+            same_contacts = (active is not None and active.header.frame_id
+                             == header.frame_id and np.array_equal(active.poses, view.poses))
+        if same_contacts and active.header == header:
             self.counters.repeated_contacts += 1
             self._log("debug", f"stance {active.name}: the same message again, unchanged")
             return None
         self.counters.stances += 1
-        self.stance = Stance(view.header, view.poses)
-        self._prepare(self.stance, "debug" if same_contacts else "info")
+        if message is not None:
+            self.stance = Stance(header, message.poses, header_bytes=message.header_bytes)
+        else:
+            self.stance = Stance(header, view.poses)
+        self._prepare(self.stance, "debug" if same_contacts else "info", frames)
         return self.stance
 
     def _decode(self, data: bytes, topic: str) -> cdr.PoseArrayView | None:
@@ -213,20 +227,24 @@ class EquilibriumEngine:
         self.cache.capacity = config.cache_size
         if not model_changed or self.stance is None:
             return False
-        self.stance = Stance(self.stance.header, self.stance.poses)
+        self.stance = Stance(self.stance.header, self.stance.poses,
+                             header_bytes=self.stance.header_bytes)
         self._prepare(self.stance)
         return True
 
-    def _prepare(self, stance: Stance, level: str = "info") -> None:
+    def _prepare(self, stance: Stance, level: str = "info", frames: tuple | None = None) -> None:
         """Validate the stance and fetch (or build) its model, logging the outcome at
-        ``level`` (refusals at warn/error); never raises."""
+        ``level`` (refusals at warn/error); never raises. ``frames``: the stance's
+        (points, normals, tangents) when the stance reader computed them (else
+        conversions.contact_frames of its poses: the same values)."""
         frame = self.config.frame_id
         if frame and stance.header.frame_id != frame:
             self._refuse(stance, Status.STANCE_INVALID, f"contacts are in frame "
                          f"{stance.header.frame_id!r}, expected {frame!r}")
             return
         try:
-            points, normals, tangents = contact_frames(stance.poses)
+            points, normals, tangents = (contact_frames(stance.poses) if frames is None
+                                         else frames)
             stance.model, hit = self._model(points, normals, tangents)
             stance.contact_set = stance.model.stance
         except ValueError as error:

@@ -47,6 +47,7 @@ from .contacts_input import ContactsInput
 from .engine import EquilibriumEngine, Stance, Status
 from .executors import make_executor, spin
 from .qos import latched_qos, stream_qos
+from .stance_reader import polygon_stamped
 
 try:
     from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -287,7 +288,7 @@ class EquilibriumNode(Node):
 
 def polygon_bytes(polygon: SupportPolygon, stance: Stance) -> bytes:
     """The support polygon in the stance's frame, stamped with the stance's stamp, as a
-    serialized PolygonStamped (cdr.py: ~20x cheaper than rclpy's Point32 objects).
+    serialized PolygonStamped (~20x cheaper than rclpy's Point32 objects).
 
     Vertices are counter-clockwise at the height of the lowest contact point (the region
     is a set of CoM xy positions; the height only helps RViz draw it near the feet). An
@@ -295,7 +296,9 @@ def polygon_bytes(polygon: SupportPolygon, stance: Stance) -> bytes:
     """
     vertices = polygon.vertices if not polygon.empty else np.zeros((0, 2))
     height = float(stance.poses[:, 2].min()) if len(vertices) else 0.0
-    return cdr.encode_polygon_stamped(stance.header, vertices, height)
+    # one C call (stance_reader.py), the bytes of cdr.encode_polygon_stamped
+    head = stance.header_bytes or cdr.encode_header(stance.header)
+    return polygon_stamped(head, vertices, height)
 
 
 def main(args=None) -> int:

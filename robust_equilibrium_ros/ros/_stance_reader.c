@@ -1,0 +1,272 @@
+/*
+ * _stance_reader: the node's stance message in and its support polygon out, in C99: the
+ * ros layer's second extension module (robust_equilibrium_ros.ros._stance_reader; its
+ * Python face is ros/stance_reader.py). Like _result_writer.c it knows the ROS wire
+ * format (plain CDR behind the 4-byte encapsulation header, cdr.py's docstring); the core
+ * knows nothing of it.
+ *
+ *   read_contacts(data, previous)
+ *       a serialized geometry_msgs/PoseArray (the stance on ~/contacts) -> its header,
+ *       its poses and the contact frames the core's one-call build takes (points,
+ *       normals = each orientation's z axis, tangents = its x axis), and whether the poses
+ *       equal `previous` (the active stance's), or None: anything this fast path does not
+ *       take (big endian, a frame_id that is not ASCII or whose length says 0, no pose,
+ *       a NaN or inf, a (nearly) zero quaternion, truncated bytes) goes to cdr.py and
+ *       conversions.py, which raise the errors the node logs. Where it answers, it
+ *       answers what they answer, bit for bit (test_ros_stance_reader.py: the same
+ *       floating-point operations in the same order).
+ *   polygon_stamped(head, vertices, height)
+ *       a serialized geometry_msgs/PolygonStamped: `head` (a serialized header, as
+ *       cdr.encode_header writes it), the (v, 2) float64 vertices [m] at `height` [m] as
+ *       float32 Point32s (round to nearest, as rclpy and cdr.encode_polygon_stamped).
+ *
+ * Nothing here trusts its input: every length and offset is checked against the buffer.
+ * No third-party library.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+
+#include "../_arrays.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#define PAYLOAD 4           /* CDR alignment counts from the end of the encapsulation */
+#define POSE_DOUBLES 7      /* position x y z, orientation x y z w */
+#define MAX_FRAME_ID 65536  /* cdr.py's bound: a longer string means garbage bytes */
+#define MAX_CONTACTS 4096   /* more goes the Python way (no stance has that many) */
+#define MIN_QUATERNION_NORM 1e-6  /* conversions.py's _MIN_QUATERNION_NORM */
+
+static uint32_t get_u32(const unsigned char *in)
+{
+    return (uint32_t)in[0] | (uint32_t)in[1] << 8 | (uint32_t)in[2] << 16
+           | (uint32_t)in[3] << 24;
+}
+
+static double get_f64(const unsigned char *in)
+{
+    uint64_t bits = 0;
+    double value;
+    for (int i = 0; i < 8; ++i) bits |= (uint64_t)in[i] << (8 * i);
+    memcpy(&value, &bits, 8);
+    return value;
+}
+
+static void put_u32(unsigned char *out, uint32_t value)
+{
+    for (int i = 0; i < 4; ++i) out[i] = (unsigned char)(value >> (8 * i));
+}
+
+/* cdr._align: the next offset >= `offset` aligned to `size` from the payload start */
+static Py_ssize_t align(Py_ssize_t offset, Py_ssize_t size)
+{
+    Py_ssize_t over = (offset - PAYLOAD) % size;
+    return over ? offset + size - over : offset;
+}
+
+/* conversions.unit_quaternions' usual branch and contact_frames, for one pose: q scaled
+ * by its largest |component|, divided by its norm, then the z and x columns of its
+ * rotation, n = (2(xz + yw), 2(yz - xw), 1 - 2(xx + yy)), t1 = (1 - 2(yy + zz),
+ * 2(xy + zw), 2(xz - yw)), each operation numpy's in numpy's order. 0 when the
+ * quaternion is (nearly) zero (the Python path raises then). */
+static int contact_frame(const double *pose, double *normal, double *tangent)
+{
+    double q[4], scale = 0.0;
+    for (int i = 0; i < 4; ++i) {
+        double a = fabs(pose[3 + i]);
+        if (a > scale) scale = a;
+    }
+    if (!(scale > 0.0)) return 0;
+    for (int i = 0; i < 4; ++i) q[i] = pose[3 + i] / scale;
+    /* conversions._norms' order of the sum */
+    double norm = sqrt((q[0] * q[0] + q[2] * q[2]) + (q[1] * q[1] + q[3] * q[3]));
+    if (!(norm * scale > MIN_QUATERNION_NORM)) return 0;
+    for (int i = 0; i < 4; ++i) q[i] = q[i] / norm;
+    double x = q[0], y = q[1], z = q[2], w = q[3];
+    normal[0] = 2.0 * (x * z + y * w);
+    normal[1] = 2.0 * (y * z - x * w);
+    normal[2] = 1.0 - 2.0 * (x * x + y * y);
+    tangent[0] = 1.0 - 2.0 * (y * y + z * z);
+    tangent[1] = 2.0 * (x * y + z * w);
+    tangent[2] = 2.0 * (x * z - y * w);
+    return 1;
+}
+
+/* ------------------------------------------------------------------ read_contacts() */
+static const char read_contacts_doc[] =
+"read_contacts(data, previous) -> None or (sec, nanosec, frame_id, header_end, same,\n"
+"    values)\n\n"
+"A little-endian serialized PoseArray: its stamp, frame_id, the end of its header,\n"
+"whether its poses equal `previous` (None, or a C-contiguous float64 buffer of poses),\n"
+"and a bytearray of float64: poses (k, 7) | points (k, 3) | normals (k, 3) |\n"
+"tangents (k, 3). None for anything cdr.py and conversions.py should see.";
+
+/* 1 when the k poses equal the float64 buffer `previous` (== per value, numpy's
+ * array_equal), 0 when not, -1 with a ValueError when `previous` is no such buffer */
+static int same_poses(PyObject *previous, const double *poses, Py_ssize_t k)
+{
+    Py_buffer view;
+    if (previous == Py_None) return 0;
+    if (!array_view(previous, "previous", ARRAY_FLOAT64, 2, ARRAY_ANY, POSE_DOUBLES, 0,
+                    &view, NULL, NULL))
+        return -1;
+    int same = view.len == (Py_ssize_t)(k * POSE_DOUBLES * sizeof(double));
+    const double *old = (const double *)view.buf;
+    for (Py_ssize_t i = 0; same && i < k * POSE_DOUBLES; ++i) same = old[i] == poses[i];
+    PyBuffer_Release(&view);
+    return same;
+}
+
+/* the pose count's offset and the frame_id's length, or 0 when the header is not one this
+ * path reads (cdr.py decides what it is) */
+static int read_header(const unsigned char *in, Py_ssize_t size, Py_ssize_t *count_at,
+                       uint32_t *length)
+{
+    if (size < PAYLOAD + 12 || in[0] != 0x00 || in[1] != 0x01) return 0;
+    *length = get_u32(in + PAYLOAD + 8);
+    /* 0 (some writers' empty string) is re-encoded by cdr.py; the string's bytes must be
+     * what cdr.encode_header writes back (ASCII, a NUL at the end) */
+    if (*length == 0 || *length > MAX_FRAME_ID
+        || (Py_ssize_t)*length > size - (PAYLOAD + 12))
+        return 0;
+    const unsigned char *name = in + PAYLOAD + 12;
+    for (uint32_t i = 0; i + 1 < *length; ++i)
+        if (name[i] > 0x7f) return 0;
+    if (name[*length - 1] != 0) return 0;
+    *count_at = align(PAYLOAD + 12 + (Py_ssize_t)*length, 4);
+    return 1;
+}
+
+/* the k poses at `in` into values (poses | points | normals | tangents); 0 when a value is
+ * NaN or inf or a quaternion (nearly) zero */
+static int read_poses(const unsigned char *in, Py_ssize_t k, double *values)
+{
+    double *points = values + POSE_DOUBLES * k, *normals = points + 3 * k;
+    double *tangents = normals + 3 * k;
+    for (Py_ssize_t i = 0; i < POSE_DOUBLES * k; ++i) {
+        values[i] = get_f64(in + 8 * i);
+        if (!isfinite(values[i])) return 0;
+    }
+    for (Py_ssize_t i = 0; i < k; ++i) {
+        const double *pose = values + POSE_DOUBLES * i;
+        memcpy(points + 3 * i, pose, 3 * sizeof(double));
+        if (!contact_frame(pose, normals + 3 * i, tangents + 3 * i)) return 0;
+    }
+    return 1;
+}
+
+static PyObject *read_contacts(PyObject *self, PyObject *args)
+{
+    PyObject *data, *previous, *values = NULL, *answer = NULL;
+    Py_buffer view;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OO:read_contacts", &data, &previous)) return NULL;
+    if (PyObject_GetBuffer(data, &view, PyBUF_SIMPLE) < 0) {
+        PyErr_Clear();      /* not bytes: cdr.py says so */
+        Py_RETURN_NONE;
+    }
+    const unsigned char *in = (const unsigned char *)view.buf;
+    Py_ssize_t size = view.len, count_at, poses_at;
+    uint32_t length;
+    if (!read_header(in, size, &count_at, &length) || count_at + 4 > size) goto fallback;
+    uint32_t count = get_u32(in + count_at);
+    poses_at = align(count_at + 4, 8);
+    if (count == 0 || count > MAX_CONTACTS
+        || poses_at + (Py_ssize_t)count * POSE_DOUBLES * 8 > size)
+        goto fallback;
+    Py_ssize_t k = (Py_ssize_t)count;
+    values = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)(16 * k * sizeof(double)));
+    if (values == NULL) goto done;
+    double *out = (double *)PyByteArray_AS_STRING(values);
+    if (!read_poses(in + poses_at, k, out)) goto fallback;
+    int same = same_poses(previous, out, k);
+    if (same < 0) goto done;
+    answer = Py_BuildValue("(lkNnNO)", (long)(int32_t)get_u32(in + PAYLOAD),
+                           (unsigned long)get_u32(in + PAYLOAD + 4),
+                           PyUnicode_DecodeASCII((const char *)in + PAYLOAD + 12,
+                                                 (Py_ssize_t)length - 1, "strict"),
+                           (Py_ssize_t)(PAYLOAD + 12 + length), PyBool_FromLong(same),
+                           values);
+    goto done;
+fallback:
+    answer = Py_None;
+    Py_INCREF(answer);
+done:
+    Py_XDECREF(values);
+    PyBuffer_Release(&view);
+    return answer;
+}
+
+/* ------------------------------------------------------------------ polygon_stamped() */
+static const char polygon_stamped_doc[] =
+"polygon_stamped(head, vertices, height) -> bytes\n\n"
+"A serialized PolygonStamped: the serialized header `head`, then the (v, 2) float64\n"
+"C-contiguous `vertices` [m] at `height` [m] as float32 Point32s.";
+
+static PyObject *polygon_stamped(PyObject *self, PyObject *args)
+{
+    PyObject *head, *vertices, *answer = NULL;
+    double height;
+    Py_buffer header, corners;
+    Py_ssize_t v;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "SOd:polygon_stamped", &head, &vertices, &height))
+        return NULL;
+    if (!array_view(vertices, "vertices", ARRAY_FLOAT64, 2, ARRAY_ANY, 2, 0, &corners, &v,
+                    NULL))
+        return NULL;
+    if (v > (Py_ssize_t)UINT32_MAX / 12) {
+        PyErr_SetString(PyExc_ValueError, "vertices: too many for one message");
+        PyBuffer_Release(&corners);
+        return NULL;
+    }
+    if (PyObject_GetBuffer(head, &header, PyBUF_SIMPLE) < 0) {
+        PyBuffer_Release(&corners);
+        return NULL;
+    }
+    if (header.len < PAYLOAD) {
+        PyErr_SetString(PyExc_ValueError, "head: shorter than the encapsulation header");
+        goto done;
+    }
+    Py_ssize_t count_at = align(header.len, 4);
+    answer = PyBytes_FromStringAndSize(NULL, count_at + 4 + 12 * v);
+    if (answer == NULL) goto done;
+    unsigned char *out = (unsigned char *)PyBytes_AS_STRING(answer);
+    memcpy(out, header.buf, (size_t)header.len);
+    memset(out + header.len, 0, (size_t)(count_at - header.len));
+    put_u32(out + count_at, (uint32_t)v);
+    const double *xy = (const double *)corners.buf;
+    float z = (float)height;
+    for (Py_ssize_t i = 0; i < v; ++i) {
+        float point[3] = {(float)xy[2 * i], (float)xy[2 * i + 1], z};
+        uint32_t bits[3];
+        memcpy(bits, point, sizeof(bits));
+        for (int j = 0; j < 3; ++j) put_u32(out + count_at + 4 + 12 * i + 4 * j, bits[j]);
+    }
+done:
+    PyBuffer_Release(&header);
+    PyBuffer_Release(&corners);
+    return answer;
+}
+
+static PyMethodDef reader_methods[] = {
+    {"read_contacts", read_contacts, METH_VARARGS, read_contacts_doc},
+    {"polygon_stamped", polygon_stamped, METH_VARARGS, polygon_stamped_doc},
+    {NULL, NULL, 0, NULL}};
+
+static struct PyModuleDef reader_module = {
+    PyModuleDef_HEAD_INIT, "_stance_reader",
+    "The node's stance message in and its support polygon out (ros/stance_reader.py).",
+    -1, reader_methods, NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC PyInit__stance_reader(void)
+{
+    PyObject *module = PyModule_Create(&reader_module);
+    if (module == NULL) return NULL;
+    if (PyModule_AddIntConstant(module, "MAX_CONTACTS", MAX_CONTACTS) < 0) {
+        Py_DECREF(module);
+        return NULL;
+    }
+    return module;
+}

@@ -1,0 +1,72 @@
+"""The stance message in and its support polygon out, in C (``_stance_reader.c``).
+
+A new stance is on the node's single thread between two queries, so its cost is a
+query's delay. Decoding the PoseArray (cdr.py) and turning its quaternions into contact
+frames (conversions.py) in numpy cost ~150 us of CPU paced (benchmarks/results/
+node_stance.md); :func:`read_contacts` does both in one C call that reads the message's
+bytes, and :func:`polygon_stamped` writes the polygon's message. Both answer exactly what
+the numpy code answers (test/test_ros_stance_reader.py holds them to it, on hostile bytes
+too); :func:`read_contacts` answers None for whatever it leaves to that code (big-endian
+or malformed bytes, NaN or inf, zero quaternions, no pose), which raises the errors the
+node logs.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from . import _stance_reader, cdr
+
+#: more contacts than this go the numpy way
+MAX_CONTACTS: int = _stance_reader.MAX_CONTACTS
+
+
+class ContactsMessage(NamedTuple):
+    """A stance message read by :func:`read_contacts`.
+
+    Attributes:
+        header: its header; header_bytes: the header serialized (encapsulation included),
+            the very bytes ``cdr.encode_header(header)`` writes.
+        poses: (k, 7) ``[px, py, pz, qx, qy, qz, qw]`` as received (cdr.decode_pose_array).
+        points (k, 3) [m], normals (k, 3), tangents (k, 3): conversions.contact_frames(poses)
+            (normal = the orientation's z axis, tangent t1 = its x axis, in the message's
+            frame).
+        same_poses: the poses equal ``previous`` value for value (np.array_equal).
+    """
+
+    header: cdr.Header
+    header_bytes: bytes
+    poses: np.ndarray
+    points: np.ndarray
+    normals: np.ndarray
+    tangents: np.ndarray
+    same_poses: bool
+
+
+def read_contacts(data: bytes, previous: np.ndarray | None = None) -> ContactsMessage | None:
+    """The serialized PoseArray ``data`` and its contact frames, or None for the numpy path
+    (cdr.decode_pose_array and conversions.contact_frames, which raise what is wrong).
+
+    Args:
+        data: the serialized message.
+        previous: None, or the (n, 7) float64 C-contiguous poses to compare with (the
+            active stance's).
+    """
+    read = _stance_reader.read_contacts(data, previous)
+    if read is None:
+        return None
+    sec, nanosec, frame_id, header_end, same, values = read
+    flat = np.frombuffer(values)          # a bytearray: writable, owned by the arrays
+    k = len(flat) // 16
+    frames = flat[7 * k:].reshape(3, k, 3)
+    return ContactsMessage(cdr.Header(sec, nanosec, frame_id), bytes(data[:header_end]),
+                           flat[:7 * k].reshape(k, 7), frames[0], frames[1], frames[2], same)
+
+
+def polygon_stamped(header_bytes: bytes, vertices: np.ndarray, height: float) -> bytes:
+    """``cdr.encode_polygon_stamped(header, vertices, height)`` from the serialized header
+    (``cdr.encode_header(header)``): the (v, 2) vertices [m] at ``height`` [m] as float32
+    Point32s, in one C call."""
+    vertices = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 2)
+    return _stance_reader.polygon_stamped(header_bytes, vertices, float(height))
