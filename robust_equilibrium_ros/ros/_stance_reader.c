@@ -123,7 +123,8 @@ static int same_poses(PyObject *previous, const double *poses, Py_ssize_t k)
 static int read_header(const unsigned char *in, Py_ssize_t size, Py_ssize_t *count_at,
                        uint32_t *length)
 {
-    if (size < PAYLOAD + 12 || in[0] != 0x00 || in[1] != 0x01) return 0;
+    /* little endian, no encapsulation options: the bytes cdr.encode_header writes */
+    if (size < PAYLOAD + 12 || in[0] != 0x00 || in[1] != 0x01 || in[2] || in[3]) return 0;
     *length = get_u32(in + PAYLOAD + 8);
     /* 0 (some writers' empty string) is re-encoded by cdr.py; the string's bytes must be
      * what cdr.encode_header writes back (ASCII, a NUL at the end) */
