@@ -2,7 +2,8 @@
 """The CPU of the node's stance callback, in-process: ``python node_stance_cpu.py METHOD``.
 
 ``EquilibriumNode._on_contacts`` (twin filter, decode, validate, build, cache, publish the
-stance and its polygon, the log line) on 200 distinct biped stances 5 ms apart (a
+stance and its polygon, the log line; since those outputs wait for the queries already
+due, ``_on_contacts`` + ``_flush_stance``) on 200 distinct biped stances 5 ms apart (a
 controller's new steps; every one a cache miss; the caches of the CPU as other processes
 leave them), then on 200 more back to back (warm caches): this thread's CPU time per
 callback [us], and the engine's part (``engine.on_contacts``). Prints one line of JSON.
@@ -42,6 +43,9 @@ def stance_cpu(method: str, stances: int = 200, pause: float = 0.005) -> dict:
         finally:
             engine_cpu.append(time.thread_time_ns() - started)
     node.engine.on_contacts = timed
+    # since the stance's outputs wait for the queries already due: its whole cost is
+    # _on_contacts + _flush_stance (older checkouts publish inside _on_contacts)
+    flush = getattr(node, "_flush_stance", None)
     rng = np.random.default_rng(7)
     total = []
     try:
@@ -53,6 +57,8 @@ def stance_cpu(method: str, stances: int = 200, pause: float = 0.005) -> dict:
             time.sleep(pause)
             started = time.thread_time_ns()
             node._on_contacts(data, "contacts")
+            if flush is not None:  # the outputs the executor runs next (a guard condition)
+                flush()
             total.append(time.thread_time_ns() - started)
         assert node.engine.stance.model is not None, node.engine.stance.reason
     finally:

@@ -10,6 +10,7 @@ from rclpy.qos import QoSProfile
 
 from robust_equilibrium_ros import ContactSet, EquilibriumError, available_methods, build_model
 from robust_equilibrium_ros.examples import biped_stance
+from robust_equilibrium_ros.ros import cdr
 from robust_equilibrium_ros.ros.conversions import contact_poses
 from robust_equilibrium_ros.ros.engine import Status
 
@@ -422,3 +423,79 @@ def test_hostile_trajectories_over_dds_each_get_their_result(client, node):
     np.testing.assert_array_equal(good.points["margin"],
                                   dynamic_core(stance, COMS, TRAJECTORY_ACCELERATIONS).margin)
     assert node.engine.counters.undecodable_trajectories >= 20
+
+
+# ---------------------------------------------------------------- a new stance's outputs
+# (they wait for the queries already due: node._on_contacts, node._flush_stance)
+
+def recording_node(ros, monkeypatch):
+    """An EquilibriumNode on no executor (its callbacks called here), its outputs
+    recorded in order: ("result", bytes), ("stance", bytes), ("polygon", bytes),
+    ("log", level, message)."""
+    from rclpy.parameter import Parameter
+
+    from robust_equilibrium_ros.ros.node import EquilibriumNode
+
+    node = EquilibriumNode(context=ros.context,
+                           parameter_overrides=[Parameter("method", value="pp")])
+    outputs = []
+    for attribute, name in (("_results", "result"), ("_stances", "stance"),
+                            ("_polygons", "polygon")):
+        monkeypatch.setattr(getattr(node, attribute), "publish",
+                            lambda data, name=name: outputs.append((name, bytes(data))))
+    monkeypatch.setattr(node, "_emit", lambda level, message, line: outputs.append(
+        ("log", level, message)))
+    return node, outputs
+
+
+def stance_message(rng, stamp: int) -> bytes:
+    points, normals, tangents = biped_stance(step_length=rng.uniform(-0.3, 0.3),
+                                             stance_width=rng.uniform(0.15, 0.35))
+    return cdr.encode_pose_array(cdr.Header(stamp, 7, "world"), contact_poses(
+        points, normals, tangents))
+
+
+def query_bytes(stamp: int) -> bytes:
+    return cdr.encode_pose_array(cdr.Header(stamp, 0, "world"), np.array(
+        [[0.0, 0.0, 0.9], [5.0, 0.0, 0.9]]))
+
+
+def test_a_query_right_after_a_stance_is_answered_before_the_stances_outputs(ros, monkeypatch):
+    node, outputs = recording_node(ros, monkeypatch)
+    try:
+        stance = stance_message(np.random.default_rng(12), 41)
+        node._on_contacts(stance, "live")
+        assert outputs == []            # built; its outputs wait for the queries due
+        node._on_query(query_bytes(42))
+        kinds = [entry[0] for entry in outputs]
+        assert kinds == ["result", "log", "stance", "polygon"]
+        points = cdr.decode_result_cloud(outputs[0][1]).points
+        assert list(points["status"]) == [0, 0] and list(points["equilibrium"]) == [1, 0]
+        assert (int(points["stance_sec"][0]), int(points["stance_nanosec"][0])) == (41, 7)
+        assert outputs[1][1:] == ("info", "stance 41.000000007: 8 contacts, pp model built")
+        assert outputs[2][1] == stance               # the very message, as received
+        polygon = outputs[3][1]
+        assert polygon[:len(cdr.encode_header(cdr.Header(41, 7, "world")))] == \
+            cdr.encode_header(cdr.Header(41, 7, "world"))
+    finally:
+        node.destroy_node()
+
+
+def test_every_stance_gets_its_outputs_in_order_and_its_log_lines_keep_theirs(ros, monkeypatch):
+    node, outputs = recording_node(ros, monkeypatch)
+    try:
+        rng = np.random.default_rng(13)
+        first, second = stance_message(rng, 1), stance_message(rng, 2)
+        node._on_contacts(first, "live")
+        node._on_contacts(second, "live")           # before the first one's timer
+        node._on_contacts(b"\x00\x01\x00\x00junk", "live")   # undecodable, logged at once
+        node._flush_stance()                         # what the timer runs
+        assert [entry[0] for entry in outputs] == ["log", "stance", "polygon", "log", "stance",
+                                                   "polygon", "log"]
+        assert "stance 1.000000007" in outputs[0][2] and outputs[1][1] == first
+        assert "stance 2.000000007" in outputs[3][2] and outputs[4][1] == second
+        assert outputs[6][1] == "error" and "undecodable" in outputs[6][2]
+        node._flush_stance()                         # nothing pending: nothing more
+        assert len(outputs) == 7
+    finally:
+        node.destroy_node()

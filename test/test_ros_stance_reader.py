@@ -261,3 +261,4 @@ def test_engine_answers_the_same_with_and_without_the_reader(monkeypatch):
     assert with_reader[1] == without[1]
     assert with_reader[2] == without[2]           # counters
     assert sum(s is not None and s[2] == 0 for s in with_reader[1]) > 40
+

@@ -60,6 +60,10 @@ _SEVERITIES = {"debug": LoggingSeverity.DEBUG, "info": LoggingSeverity.INFO,
 _THIS_FILE = os.path.abspath(__file__)
 LOG_INTERVAL = 1.0     # [s] a repeated log message is printed at most this often
 MARKER_PERIOD = 0.1    # [s] ~/markers at most this often (Marker objects cost ~us per CoM)
+#: [s] a new stance's outputs (~/stance, ~/support_polygon, its log line: ~0.1 ms of CPU)
+#: follow this long after it, so that a query sent with the stance is answered first
+#: (measured: the timer runs ~0.2 ms after the stance when no query comes)
+STANCE_OUTPUTS_DELAY = 1e-4
 
 
 class EquilibriumNode(Node):
@@ -68,6 +72,13 @@ class EquilibriumNode(Node):
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         self._last_logged: dict[str, float] = {}
+        # a new stance's outputs (its echo on ~/stance, its polygon, the log lines from
+        # then on) wait for the queries already received: _on_contacts, _flush_stance
+        self._held_logs: list[tuple] | None = None
+        self._pending_stance: bytes | None = None
+        # a one-shot timer (reset per stance): the EventsExecutor has no guard conditions
+        self._stance_outputs = self.create_timer(STANCE_OUTPUTS_DELAY, self._flush_stance)
+        self._stance_outputs.cancel()
         config = param_descriptors.declare(self)
         self.engine = EquilibriumEngine(config, self._log)
         self.add_on_set_parameters_callback(
@@ -106,7 +117,10 @@ class EquilibriumNode(Node):
             if result is not None:
                 self._results.publish(result)
                 self._markers_due = True
-            self._publish_polygon(self.engine.polygon_due(time.monotonic()))
+            if self._pending_stance is not None:  # answered: now the stance's outputs
+                self._flush_stance()
+            else:
+                self._publish_polygon(self.engine.polygon_due(time.monotonic()))
         except Exception as error:  # noqa: BLE001 - an exception would stop the executor
             self._log("error", f"query callback: {type(error).__name__}: {error}")
 
@@ -120,20 +134,51 @@ class EquilibriumNode(Node):
             self._log("error", f"trajectory callback: {type(error).__name__}: {error}")
 
     def _on_contacts(self, data: bytes, source: str) -> None:
+        """Make the message the active stance; its outputs follow in :meth:`_flush_stance`,
+        once the executor has run the callbacks already due (a query sent right after the
+        stance is answered on it without waiting for them)."""
+        self._flush_stance()  # the previous stance's, if still pending: every stance's
         try:
+            self._held_logs = []
             if self.engine.on_contacts(data, source) is not None:
-                # before its polygon: a client that sees the polygon finds the stance
-                self._stances.publish(bytes(data))
-                self._publish_polygon(self.engine.polygon_due(time.monotonic(), True))
+                self._pending_stance = data
+                self._stance_outputs.reset()
+                return
+        except Exception as error:  # noqa: BLE001
+            self._log("error", f"contacts callback: {type(error).__name__}: {error}")
+        self._emit_held_logs()
+
+    def _flush_stance(self) -> None:
+        """The pending stance's outputs: its log lines (and any held since, in order),
+        its echo on ~/stance, then its polygon (a client that sees the polygon finds the
+        stance). Run by the timer that _on_contacts starts (STANCE_OUTPUTS_DELAY: the
+        callbacks already due run first), or earlier by whichever callback comes first
+        and must not overtake them (a query's polygon check, the tick, a parameter
+        change, the next stance)."""
+        data, self._pending_stance = self._pending_stance, None
+        if data is None:
+            return
+        self._stance_outputs.cancel()
+        self._emit_held_logs()
+        try:
+            self._stances.publish(bytes(data))
+            self._publish_polygon(self.engine.polygon_due(time.monotonic(), True))
         except Exception as error:  # noqa: BLE001
             self._log("error", f"contacts callback: {type(error).__name__}: {error}")
 
+    def _emit_held_logs(self) -> None:
+        held, self._held_logs = self._held_logs, None
+        for line in held or ():
+            self._emit(*line)
+
     def _on_tick(self) -> None:
+        self._flush_stance()
         self._publish_polygon(self.engine.polygon_due(time.monotonic()))
         if self._markers_due and self.engine.config.markers:
             self._publish_markers()
 
     def _on_parameters_set(self, parameters) -> None:
+        self._flush_stance()
         if self.engine.reconfigure(param_descriptors.read(self)):
             self._publish_polygon(self.engine.polygon_due(time.monotonic(), True))
         self._advertise_markers()
@@ -156,6 +201,13 @@ class EquilibriumNode(Node):
                   "volatile or transient local; transient local survives a node restart)")
 
     # ------------------------------------------------------------------ outputs
+    def destroy_node(self) -> None:
+        try:
+            self._flush_stance()  # a stance received last still gets its outputs
+        except Exception:  # noqa: BLE001 - the node goes anyway
+            pass
+        super().destroy_node()
+
     def _publish_polygon(self, polygon: SupportPolygon | None) -> None:
         stance = self.engine.stance
         if polygon is None or stance is None:
@@ -264,16 +316,22 @@ class EquilibriumNode(Node):
             self._last_logged = {k: t for k, t in self._last_logged.items()
                                  if now - t < LOG_INTERVAL}
         self._last_logged[key] = now
+        line = (level, message, sys._getframe().f_lineno)
+        if self._held_logs is not None:  # a new stance's outputs are pending
+            self._held_logs.append(line)
+        else:
+            self._emit(*line)
+
+    def _emit(self, level: str, message: str, line: int) -> None:
+        """Write one log line that :meth:`_log` let through, ``line`` its call site."""
         logger = self.get_logger()
         if _RCUTILS_LOG is not None and isinstance(logger, RcutilsLogger):
             severity = _SEVERITIES[level]
             if logger.is_enabled_for(severity):
-                # rclpy's own last step, with this frame as the caller: RcutilsLogger.log
+                # rclpy's own last step, with _log as the caller: RcutilsLogger.log
                 # looks its caller up with inspect (source file reads, realpath), measured
                 # at ~0.5 ms per message, more than a new stance's whole set-up
-                frame = sys._getframe()
-                _RCUTILS_LOG(severity, logger.name, message, frame.f_code.co_name, _THIS_FILE,
-                             frame.f_lineno)
+                _RCUTILS_LOG(severity, logger.name, message, "_log", _THIS_FILE, line)
             return
         # one call per severity: rclpy refuses two severities from one call site
         if level == "debug":
