@@ -10,6 +10,7 @@ twins, cdr.decode_pose_array + conversions.contact_frames and cdr.encode_polygon
 - the engine gives the same stances, statuses, log lines and polygon bytes with the reader
   as with the numpy path alone.
 """
+import re
 import struct
 
 import numpy as np
@@ -262,3 +263,49 @@ def test_engine_answers_the_same_with_and_without_the_reader(monkeypatch):
     assert with_reader[2] == without[2]           # counters
     assert sum(s is not None and s[2] == 0 for s in with_reader[1]) > 40
 
+
+
+# ------------------------------------------------------------------ a query's header
+
+def assert_located_alike(data):
+    """stance_reader.locate_poses(data) is cdr.locate_poses(data), error included; True
+    when the C call answered."""
+    from robust_equilibrium_ros.ros import _stance_reader
+    try:
+        twin = cdr.locate_poses(data)
+    except cdr.CdrError as error:
+        with pytest.raises(cdr.CdrError, match=re.escape(str(error))):
+            stance_reader.locate_poses(data)
+        assert _stance_reader.locate_poses(data) is None
+        return False
+    assert stance_reader.locate_poses(data) == twin
+    return _stance_reader.locate_poses(data) is not None
+
+
+def test_query_headers_are_located_as_cdr_locates_them():
+    rng = np.random.default_rng(14)
+    answered = 0
+    for index in range(400):
+        n = int(rng.choice([0, 1, 2, 100, 1000]))
+        coms = rng.standard_normal((n, 7))
+        if n and rng.random() < 0.3:
+            coms.flat[int(rng.integers(0, coms.size))] = rng.choice(HOSTILE_VALUES)
+        header = cdr.Header(index, 3, str(rng.choice(["world", "", "odom", "é"])))
+        answered += assert_located_alike(cdr.encode_pose_array(header, coms))
+    assert answered > 250   # the usual query never goes the Python way
+
+
+def test_hostile_query_bytes_are_located_as_cdr_locates_them():
+    rng = np.random.default_rng(15)
+    for _ in range(3000):
+        data = fuzzing.mutate(rng, fuzzing.valid_message(rng, "pose_array"),
+                              str(rng.choice(fuzzing.MUTATIONS)))
+        assert_located_alike(data)
+    data = cdr.encode_pose_array(cdr.Header(1, 2, "world"), np.zeros((3, 7)))
+    for position in range(4, len(data) - 3, 4):
+        for value in (0, 1, 2, 3, 4, 2 ** 31, 2 ** 32 - 1):
+            forged = bytearray(data)
+            struct.pack_into("<I", forged, position, value)
+            assert_located_alike(bytes(forged))
+    for end in range(len(data) + 1):
+        assert_located_alike(data[:end])

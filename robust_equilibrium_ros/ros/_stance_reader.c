@@ -1,7 +1,7 @@
 /*
- * _stance_reader: the node's stance message in and its support polygon out, in C99: the
- * ros layer's second extension module (robust_equilibrium_ros.ros._stance_reader; its
- * Python face is ros/stance_reader.py). Like _result_writer.c it knows the ROS wire
+ * _stance_reader: the node's stance message in (and a query's header), its support
+ * polygon out, in C99: the ros layer's second extension module
+ * (robust_equilibrium_ros.ros._stance_reader; its Python face is ros/stance_reader.py). Like _result_writer.c it knows the ROS wire
  * format (plain CDR behind the 4-byte encapsulation header, cdr.py's docstring); the core
  * knows nothing of it.
  *
@@ -15,6 +15,9 @@
  *       conversions.py, which raise the errors the node logs. Where it answers, it
  *       answers what they answer, bit for bit (test_ros_stance_reader.py: the same
  *       floating-point operations in the same order).
+ *   locate_poses(data)
+ *       cdr.locate_poses of a CoM query (a PoseArray too): its header and where its
+ *       poses lie, or None for what that leaves to cdr.py (the same header rules).
  *   polygon_stamped(head, vertices, height)
  *       a serialized geometry_msgs/PolygonStamped: `head` (a serialized header, as
  *       cdr.encode_header writes it), the (v, 2) float64 vertices [m] at `height` [m] as
@@ -199,6 +202,48 @@ done:
     return answer;
 }
 
+/* ------------------------------------------------------------------ locate_poses() */
+static const char locate_poses_doc[] =
+"locate_poses(data) -> None or (sec, nanosec, frame_id, header_end, offset, count)\n\n"
+"cdr.locate_poses for a little-endian serialized PoseArray (a CoM query): its stamp,\n"
+"frame_id, the end of its header, the byte offset of its first pose and the pose count\n"
+"(offset and count checked against the size). None for anything cdr.py should see.";
+
+static PyObject *locate_poses(PyObject *self, PyObject *args)
+{
+    PyObject *data, *answer = NULL;
+    Py_buffer view;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O:locate_poses", &data)) return NULL;
+    if (PyObject_GetBuffer(data, &view, PyBUF_SIMPLE) < 0) {
+        PyErr_Clear();
+        Py_RETURN_NONE;
+    }
+    const unsigned char *in = (const unsigned char *)view.buf;
+    Py_ssize_t size = view.len, count_at, offset;
+    uint32_t length, count = 0;
+    int ok = read_header(in, size, &count_at, &length) && count_at + 4 <= size;
+    if (ok) {
+        count = get_u32(in + count_at);
+        /* cdr.locate_poses: the poses 8-aligned after the count, when there are any */
+        offset = count ? align(count_at + 4, 8) : count_at + 4;
+        ok = offset + (Py_ssize_t)count * POSE_DOUBLES * 8 <= size;
+    }
+    if (ok)
+        answer = Py_BuildValue("(lkNnnk)", (long)(int32_t)get_u32(in + PAYLOAD),
+                               (unsigned long)get_u32(in + PAYLOAD + 4),
+                               PyUnicode_DecodeASCII((const char *)in + PAYLOAD + 12,
+                                                     (Py_ssize_t)length - 1, "strict"),
+                               (Py_ssize_t)(PAYLOAD + 12 + length), offset,
+                               (unsigned long)count);
+    else {
+        answer = Py_None;
+        Py_INCREF(answer);
+    }
+    PyBuffer_Release(&view);
+    return answer;
+}
+
 /* ------------------------------------------------------------------ polygon_stamped() */
 static const char polygon_stamped_doc[] =
 "polygon_stamped(head, vertices, height) -> bytes\n\n"
@@ -253,6 +298,7 @@ done:
 
 static PyMethodDef reader_methods[] = {
     {"read_contacts", read_contacts, METH_VARARGS, read_contacts_doc},
+    {"locate_poses", locate_poses, METH_VARARGS, locate_poses_doc},
     {"polygon_stamped", polygon_stamped, METH_VARARGS, polygon_stamped_doc},
     {NULL, NULL, 0, NULL}};
 

@@ -24,7 +24,7 @@ from . import cdr
 from .conversions import contact_frames
 from .params import NodeConfig
 from .result_writer import answer_coms, answer_query
-from .stance_reader import read_contacts
+from .stance_reader import locate_poses, read_contacts
 
 LATENCY_WINDOW = 4096  # queries kept for the latency percentiles
 TWIN_WINDOW = 2.0      # [s] how long a stance waits for its copy on the other subscription
@@ -428,7 +428,7 @@ class EquilibriumEngine:
         undecodable bytes)."""
         stance = self.stance
         try:
-            layout = cdr.locate_poses(data)
+            layout = locate_poses(data)     # cdr.locate_poses, in C (stance_reader.py)
         except cdr.CdrError:
             return None
         if (layout.count > self.config.max_batch_size

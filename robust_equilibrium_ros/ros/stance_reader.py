@@ -1,4 +1,5 @@
-"""The stance message in and its support polygon out, in C (``_stance_reader.c``).
+"""The stance message in (and a query's header), its support polygon out, in C
+(``_stance_reader.c``).
 
 A new stance is on the node's single thread between two queries, so its cost is a
 query's delay. Decoding the PoseArray (cdr.py) and turning its quaternions into contact
@@ -8,7 +9,8 @@ bytes, and :func:`polygon_stamped` writes the polygon's message. Both answer exa
 the numpy code answers (test/test_ros_stance_reader.py holds them to it, on hostile bytes
 too); :func:`read_contacts` answers None for whatever it leaves to that code (big-endian
 or malformed bytes, NaN or inf, zero quaternions, no pose), which raises the errors the
-node logs.
+node logs. :func:`locate_poses` finds a CoM query's header and poses (cdr.locate_poses:
+~13 us of Python per query) the same way.
 """
 from __future__ import annotations
 
@@ -62,6 +64,21 @@ def read_contacts(data: bytes, previous: np.ndarray | None = None) -> ContactsMe
     frames = flat[7 * k:].reshape(3, k, 3)
     return ContactsMessage(cdr.Header(sec, nanosec, frame_id), bytes(data[:header_end]),
                            flat[:7 * k].reshape(k, 7), frames[0], frames[1], frames[2], same)
+
+
+def locate_poses(data: bytes) -> cdr.PoseArrayLayout:
+    """``cdr.locate_poses(data)`` (a CoM query's header and where its poses lie), its
+    usual case (little endian, an ASCII frame_id) read in C.
+
+    Raises:
+        cdr.CdrError as cdr.locate_poses does (it reads whatever the C call leaves).
+    """
+    located = _stance_reader.locate_poses(data)
+    if located is None:
+        return cdr.locate_poses(data)
+    sec, nanosec, frame_id, header_end, offset, count = located
+    return cdr.PoseArrayLayout(cdr.Header(sec, nanosec, frame_id), bytes(data[:header_end]),
+                               offset, count, False)
 
 
 def polygon_stamped(header_bytes: bytes, vertices: np.ndarray, height: float) -> bytes:
