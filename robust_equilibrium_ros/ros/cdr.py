@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import struct
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -72,9 +73,9 @@ class CdrError(ValueError):
     """Serialized bytes that are not a valid message of the expected type."""
 
 
-@dataclass(frozen=True)
-class Header:
-    """``std_msgs/Header``: stamp (sec, nanosec) and frame_id."""
+class Header(NamedTuple):
+    """``std_msgs/Header``: stamp (sec, nanosec) and frame_id. A named tuple, not a
+    frozen dataclass: every query makes one, and a dataclass costs ~3x more to make."""
 
     sec: int = 0
     nanosec: int = 0
@@ -169,9 +170,9 @@ def decode_header(data: bytes) -> tuple[Header, int, str]:
     return Header(sec, nanosec, frame_id), offset, order
 
 
-@dataclass(frozen=True)
-class PoseArrayLayout:
-    """Where the poses of a serialized ``PoseArray`` are, without reading them.
+class PoseArrayLayout(NamedTuple):
+    """Where the poses of a serialized ``PoseArray`` are, without reading them (a named
+    tuple: one per query).
 
     Attributes:
         header: the message header; header_bytes: as :attr:`PoseArrayView.header_bytes`.
