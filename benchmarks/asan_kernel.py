@@ -15,7 +15,7 @@ What it does, in a temporary directory (the tree's own _kernel*.so is never touc
 3. runs, with ``LD_PRELOAD=$(gcc -print-file-name=libasan.so)`` and
    ``ASAN_OPTIONS=detect_leaks=0`` (CPython's own allocations are not leaks to chase here),
    pytest on copies of test/test_kernel_trace_distance.py, test_kernel_ipr.py and
-   test_ros_fast_path.py (the module's hostile inputs: shapes, dtypes, NaN, inf, huge values,
+   test_ros_fast_path.py, test_ros_stance_reader.py (the modules' hostile inputs: shapes, dtypes, NaN, inf, huge values,
    non-contiguous and read-only arrays, random hostile systems; those files present) and
    test/test_core_tracing.py without its 500-stance cdd comparison (its first 2 chunks of 50
    stances only; --all-seeded: all 10), and the force-margin kernel's tests of
@@ -54,7 +54,8 @@ int oob(int i) { int *a = malloc(4 * sizeof(int)); int v; a[0] = 1; v = a[i]; fr
 #: the C module's tests (those present are run): hostile inputs, twins, the fast path
 TEST_FILES = ("test_kernel_trace_distance.py", "test_kernel_ipr.py", "test_ros_fast_path.py",
               "test_core_tracing.py", "test_core_direct.py", "test_core_trace_reference.py",
-              "test_kernel_pair_margins.py", "test_kernel_force_qp.py")
+              "test_kernel_pair_margins.py", "test_kernel_force_qp.py",
+              "test_ros_stance_reader.py")
 #: the force-margin kernel's tests (_margin_kernel.c against HiGHS, hostile arguments, a
 #: singular basis): the file, its tests named *margin_kernel*
 MARGIN_TEST_FILES = ("test_core_forces.py",)
@@ -63,8 +64,8 @@ PLUGIN = """
 import os
 def pytest_sessionstart(session):
     from robust_equilibrium_ros import _kernel
-    from robust_equilibrium_ros.ros import _result_writer
-    for module in (_kernel, _result_writer):
+    from robust_equilibrium_ros.ros import _result_writer, _stance_reader
+    for module in (_kernel, _result_writer, _stance_reader):
         assert module.__file__.startswith(os.environ["ASAN_TREE"]), module.__file__
 """
 FUZZ = r"""
