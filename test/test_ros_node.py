@@ -481,6 +481,25 @@ def test_a_query_right_after_a_stance_is_answered_before_the_stances_outputs(ros
         node.destroy_node()
 
 
+def polygon_stamp(polygon: bytes) -> tuple[int, int]:
+    header, _, _ = cdr.decode_header(polygon)
+    return header.sec, header.nanosec
+
+
+def test_a_stances_copy_through_the_latched_subscription_does_not_release_its_outputs(
+        ros, monkeypatch):
+    node, outputs = recording_node(ros, monkeypatch)
+    try:
+        stance = stance_message(np.random.default_rng(14), 51)
+        node._on_contacts(stance, "live")
+        node._on_contacts(stance, "latched")      # the twin: dropped, nothing published
+        assert outputs == [] and node.engine.counters.twin_contacts == 1
+        node._on_query(query_bytes(52))
+        assert [entry[0] for entry in outputs] == ["result", "log", "stance", "polygon"]
+    finally:
+        node.destroy_node()
+
+
 def test_every_stance_gets_its_outputs_in_order_and_its_log_lines_keep_theirs(ros, monkeypatch):
     node, outputs = recording_node(ros, monkeypatch)
     try:
@@ -488,14 +507,18 @@ def test_every_stance_gets_its_outputs_in_order_and_its_log_lines_keep_theirs(ro
         first, second = stance_message(rng, 1), stance_message(rng, 2)
         node._on_contacts(first, "live")
         node._on_contacts(second, "live")           # before the first one's timer
-        node._on_contacts(b"\x00\x01\x00\x00junk", "live")   # undecodable, logged at once
+        node._on_contacts(b"\x00\x01\x00\x00junk", "live")   # undecodable
         node._flush_stance()                         # what the timer runs
-        assert [entry[0] for entry in outputs] == ["log", "stance", "polygon", "log", "stance",
-                                                   "polygon", "log"]
-        assert "stance 1.000000007" in outputs[0][2] and outputs[1][1] == first
-        assert "stance 2.000000007" in outputs[3][2] and outputs[4][1] == second
-        assert outputs[6][1] == "error" and "undecodable" in outputs[6][2]
+        assert [entry[0] for entry in outputs] == ["log", "log", "stance", "polygon", "log",
+                                                   "stance", "polygon"]
+        assert "stance 1.000000007" in outputs[0][2] and "stance 2.000000007" in outputs[1][2]
+        assert outputs[2][1] == first and polygon_stamp(outputs[3][1]) == (1, 7)
+        assert outputs[4][1] == "error" and "undecodable" in outputs[4][2]
+        assert outputs[5][1] == second and polygon_stamp(outputs[6][1]) == (2, 7)
         node._flush_stance()                         # nothing pending: nothing more
         assert len(outputs) == 7
+        node._on_contacts(second, "live")   # the same message again: logged at once
+        assert outputs[7:] == [("log", "debug", "stance 2.000000007: the same message "
+                                "again, unchanged")]
     finally:
         node.destroy_node()

@@ -541,15 +541,18 @@ class EquilibriumEngine:
         return Status.ANSWERED
 
     # ------------------------------------------------------------------ polygon
-    def polygon_due(self, now: float, stance_changed: bool = False) -> SupportPolygon | None:
+    def polygon_due(self, now: float, stance_changed: bool = False,
+                    stance: Stance | None = None) -> SupportPolygon | None:
         """The active model's support polygon, when it should be (re)published.
 
         Published on every stance (or model) change, and again when queries have refined
         it (ip/ipr), at most once per ``polygon_update_period``. A stance without a polygon
         (refused, or a method that keeps none: lp) gets an empty one, so that the latched
         polygon of the previous stance never outlives it; :meth:`polygon_note` says which.
+        ``stance``: another stance than the active one (the node publishes a stance's
+        outputs after it, when a newer one may be active already).
         """
-        stance = self.stance
+        stance = self.stance if stance is None else stance
         if stance is None:
             return None
         model = stance.model

@@ -75,7 +75,7 @@ class EquilibriumNode(Node):
         # a new stance's outputs (its echo on ~/stance, its polygon, the log lines from
         # then on) wait for the queries already received: _on_contacts, _flush_stance
         self._held_logs: list[tuple] | None = None
-        self._pending_stance: bytes | None = None
+        self._pending_stance: tuple[bytes, Stance] | None = None  # (message, stance)
         # a one-shot timer (reset per stance): the EventsExecutor has no guard conditions
         self._stance_outputs = self.create_timer(STANCE_OUTPUTS_DELAY, self._flush_stance)
         self._stance_outputs.cancel()
@@ -136,17 +136,23 @@ class EquilibriumNode(Node):
     def _on_contacts(self, data: bytes, source: str) -> None:
         """Make the message the active stance; its outputs follow in :meth:`_flush_stance`,
         once the executor has run the callbacks already due (a query sent right after the
-        stance is answered on it without waiting for them)."""
-        self._flush_stance()  # the previous stance's, if still pending: every stance's
+        stance is answered on it without waiting for them). Its copy through the other
+        subscription (engine.TwinFilter), which the executor runs before such a query,
+        flushes nothing."""
         try:
-            self._held_logs = []
-            if self.engine.on_contacts(data, source) is not None:
-                self._pending_stance = data
+            if self._held_logs is None:
+                self._held_logs = []
+            stance = self.engine.on_contacts(data, source)
+            if stance is not None:
+                self._flush_stance()  # the previous stance's, if still pending
+                if self._held_logs is None:  # flushed with the new stance's lines
+                    self._held_logs = []
+                self._pending_stance = (data, stance)
                 self._stance_outputs.reset()
-                return
         except Exception as error:  # noqa: BLE001
             self._log("error", f"contacts callback: {type(error).__name__}: {error}")
-        self._emit_held_logs()
+        if self._pending_stance is None:
+            self._emit_held_logs()
 
     def _flush_stance(self) -> None:
         """The pending stance's outputs: its log lines (and any held since, in order),
@@ -155,14 +161,16 @@ class EquilibriumNode(Node):
         callbacks already due run first), or earlier by whichever callback comes first
         and must not overtake them (a query's polygon check, the tick, a parameter
         change, the next stance)."""
-        data, self._pending_stance = self._pending_stance, None
-        if data is None:
+        pending, self._pending_stance = self._pending_stance, None
+        if pending is None:
             return
+        data, stance = pending
         self._stance_outputs.cancel()
         self._emit_held_logs()
         try:
             self._stances.publish(bytes(data))
-            self._publish_polygon(self.engine.polygon_due(time.monotonic(), True))
+            self._publish_polygon(self.engine.polygon_due(time.monotonic(), True, stance),
+                                  stance)
         except Exception as error:  # noqa: BLE001
             self._log("error", f"contacts callback: {type(error).__name__}: {error}")
 
@@ -208,8 +216,10 @@ class EquilibriumNode(Node):
             pass
         super().destroy_node()
 
-    def _publish_polygon(self, polygon: SupportPolygon | None) -> None:
-        stance = self.engine.stance
+    def _publish_polygon(self, polygon: SupportPolygon | None,
+                         stance: Stance | None = None) -> None:
+        """Publish ``polygon`` of ``stance`` (default: the active one), if any."""
+        stance = self.engine.stance if stance is None else stance
         if polygon is None or stance is None:
             return
         self._polygons.publish(polygon_bytes(polygon, stance))
