@@ -17,9 +17,9 @@ What it does, in a temporary directory (the tree's own _kernel*.so is never touc
    pytest on copies of test/test_kernel_trace_distance.py, test_kernel_ipr.py,
    test_ros_fast_path.py and test_ros_stance_reader.py (the modules' hostile inputs:
    shapes, dtypes, NaN, inf, huge values, non-contiguous and read-only arrays, random
-   hostile systems and bytes; those files present) and test/test_core_tracing.py without its 500-stance cdd comparison (its first 2 chunks of 50
-   stances only; --all-seeded: all 10), and the force-margin kernel's tests of
-   test_core_forces.py (those
+   hostile systems and bytes; those files present) and test/test_core_tracing.py
+   without its 500-stance cdd comparison (its first 2 chunks of 50 stances only;
+   --all-seeded: all 10), and the force-margin kernel's tests of test_core_forces.py (those
    named *margin_kernel*: against HiGHS, hostile arguments, a singular basis), a plugin
    asserting that the ASan builds are the ones imported;
 4. a raw fuzz of the C entry points themselves (no Python wrapper in front): random shapes,
