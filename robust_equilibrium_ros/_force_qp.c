@@ -3,7 +3,7 @@
  * (part of the _kernel extension; method table in _kernel.c, wrapper kernel.ForceQP; the
  * re-check and the pyramids' faces are _force_check.c).
  *
- * The problem (forces.py, ContactForceQP, face form; Del Prete, Tonneau, Mansard, ICRA
+ * The problem (force_qp.py, ContactForceQP, face form; Del Prete, Tonneau, Mansard, ICRA
  * 2016, eq. 2 with zero angular-momentum rate and Section V-B's apex shift l_i):
  *
  *     minimize over f in R^3k   sum_i |f_i|^2
@@ -27,7 +27,7 @@
  * leaves is removed from L by plane rotations of its columns; once no row is violated, x is recomputed from the active rows directly (no drift from the steps) and
  * the rows are scanned again.
  *
- * The caller re-checks every answer in physical units (forces.py); this file only
+ * The caller re-checks every answer in physical units (force_qp.py); this file only
  * promises not to read or write out of bounds and to report its status honestly.
  * No third-party library.
  */

@@ -12,10 +12,10 @@
  *   _stance.c         a stance's set-up: pp's system, raw arrays -> polygon
  *   _dual_simplex.c   IPR's LP (9), the warm dual simplex (Section III-A)
  *   _ipr_kernel.c     IPR's bookkeeping: Y_out's clip, the chord rule, the CoM tests
- *   _margin_kernel.c  the force-margin LP of many CoMs (forces.py)
+ *   _margin_kernel.c  the force-margin LP of many CoMs (force_margin.py)
  *   _dynamic.c        the margins of (CoM, acceleration) pairs, one region each (dynamic.py)
- *   _force_qp.c       contact_forces' QP (dense active set) (forces.py)
- *   _force_check.c    its re-check and the pyramids' faces (forces.py)
+ *   _force_qp.c       contact_forces' QP (dense active set) (force_qp.py)
+ *   _force_check.c    its re-check and the pyramids' faces (force_qp.py)
  * Validated inputs and the Python twins: robust_equilibrium_ros/kernel.py, the tests.
  */
 #ifndef ROBUST_EQUILIBRIUM_KERNEL_H

@@ -1,7 +1,7 @@
 /*
  * _margin_kernel.c: the force-margin LP of many CoMs on one stance, warm-started.
  *
- * The margin of a CoM (forces.py, WrenchLP) is the LP
+ * The margin of a CoM (force_margin.py, WrenchLP) is the LP
  *
  *     maximize e  s.t.  e u + V beta = w,  beta >= 0,  e free          (6 rows)
  *

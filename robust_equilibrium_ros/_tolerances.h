@@ -90,7 +90,7 @@
 #define MARGIN_START_TIE 1e-12
 
 /* ------------------------------------------------- the force QP (_force_qp.c) */
-/* [N] a face row counts as violated below this slack (a tenth of forces.py's -1e-9 N
+/* [N] a face row counts as violated below this slack (a tenth of force_qp.py's -1e-9 N
  * acceptance), and never below FORCE_QP_VIOLATION_FLOOR in units of the weight */
 #define FORCE_QP_VIOLATION_N 1e-10
 #define FORCE_QP_VIOLATION_FLOOR 1e-15
