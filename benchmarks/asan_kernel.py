@@ -24,7 +24,7 @@ What it does, in a temporary directory (the tree's own _kernel*.so is never touc
    asserting that the ASan builds are the ones imported;
 4. a raw fuzz of the C entry points themselves (no Python wrapper in front): random shapes,
    strides, dtypes, lengths and magnitudes to ``_kernel.trace``, ``_kernel.signed_distance``,
-   ``_kernel.stance_polygon``, ``_kernel.margin_simplex`` and the ros layer's
+   ``_kernel.stance_polygon``, ``_kernel.margin_state*`` and the ros layer's
    ``_result_writer.answer_query`` (random bytes, offsets and counts),
    and real stances of 1-6 contacts x 3-256 generators through build_model + check.
 ASan aborts the process at its first error and writes its report to ``asan.<pid>`` files;
@@ -145,16 +145,20 @@ for _ in range(FUZZ_COUNT):
         refused += 1
     calls += 1
 
-    # margin_simplex (_margin_kernel.c): shapes, dtypes, bases in and out of range
+    # margin_state (_margin_kernel.c): shapes, dtypes, bases in and out of range, CoMs
+    # and wrenches with NaN, capsules of another kind
     rows_m = array((int(rng.integers(0, 12)), 6) if rng.random() < 0.8 else shape(), kinds[0])
     basis = rng.integers(-2, 14, size=5 if rng.random() < 0.8 else int(rng.integers(0, 8)))
-    count = np.array([int(rng.integers(-1, 4))], dtype=np.int64)
     w = int(rng.integers(0, 6))
     try:
-        _kernel.margin_simplex(rows_m, array((6,), kinds[1]), array((w, 6), kinds[2]), basis,
-                               np.empty((6, 6)), np.empty(w), np.empty(w, dtype=np.int64),
-                               int(rng.integers(-1, 50)), rng.integers(-2, 14, size=(3, 5)),
-                               np.empty((3, 36)), count)
+        state = _kernel.margin_state(rows_m, array((6,), kinds[1]), float(rng.choice([1.0, -1.0])),
+                                     array((3,), kinds[0]), int(rng.integers(-1, 4)))
+        if rng.random() < 0.8:
+            _kernel.margin_state_basis(state, basis)
+        call = _kernel.margin_state_coms if rng.random() < 0.5 else _kernel.margin_state_wrenches
+        call(state if rng.random() < 0.9 else rows_m,
+             array((w, int(rng.integers(0, 8))), kinds[2]), np.empty(w),
+             np.empty(w, dtype=np.int64), int(rng.integers(-1, 50)))
     except (ValueError, TypeError, OverflowError):
         refused += 1
     calls += 1

@@ -112,7 +112,11 @@ static PyMethodDef kernel_methods[] = {
     {"chord_region", ipr_chord_region, METH_VARARGS, ipr_chord_region_doc},
     {"beyond_bounds", ipr_beyond_bounds, METH_VARARGS, ipr_beyond_bounds_doc},
     {"settle", ipr_settle, METH_VARARGS, ipr_settle_doc},
-    {"margin_simplex", margin_simplex, METH_VARARGS, margin_simplex_doc},
+    /* force_margin's LP: _margin_kernel.c */
+    {"margin_state", margin_state, METH_VARARGS, margin_state_doc},
+    {"margin_state_basis", margin_state_basis, METH_VARARGS, margin_state_basis_doc},
+    {"margin_state_wrenches", margin_state_wrenches, METH_VARARGS, margin_state_wrenches_doc},
+    {"margin_state_coms", margin_state_coms, METH_VARARGS, margin_state_coms_doc},
     {"pair_margins", dynamic_pair_margins, METH_VARARGS, dynamic_pair_margins_doc},
     {"force_qp", force_qp, METH_VARARGS, force_qp_doc},          /* _force_qp.c */
     {"force_check", force_check, METH_VARARGS, force_check_doc},
@@ -149,7 +153,8 @@ static const struct { const char *name; long value; } int_constants[] = {
     INT_CONSTANT(CLIP_CUT), INT_CONSTANT(EDGE_REAL), INT_CONSTANT(EDGE_TOUCHED),
     INT_CONSTANT(EDGE_BOX),
     INT_CONSTANT(MARGIN_OPTIMAL), INT_CONSTANT(MARGIN_UNBOUNDED_BELOW),
-    INT_CONSTANT(MARGIN_GAVE_UP), INT_CONSTANT(MARGIN_MAX_PIVOTS),
+    INT_CONSTANT(MARGIN_GAVE_UP), INT_CONSTANT(MARGIN_NOT_FINITE),
+    INT_CONSTANT(MARGIN_MAX_PIVOTS),
     INT_CONSTANT(FORCE_QP_OPTIMAL), INT_CONSTANT(FORCE_QP_INFEASIBLE),
     INT_CONSTANT(FORCE_QP_GAVE_UP), INT_CONSTANT(FORCE_QP_MAX_POINTS),
     INT_CONSTANT(FORCE_QP_MAX_ITERATIONS),

@@ -126,10 +126,15 @@ extern const char ipr_beyond_bounds_doc[];
 extern const char ipr_settle_doc[];
 
 /* ------------------------------------------------------------------ _margin_kernel.c */
-enum { MARGIN_OPTIMAL = 0, MARGIN_UNBOUNDED_BELOW = 1, MARGIN_GAVE_UP = 2 };
+enum { MARGIN_OPTIMAL = 0, MARGIN_UNBOUNDED_BELOW = 1, MARGIN_GAVE_UP = 2,
+       MARGIN_NOT_FINITE = 3 };
 #define MARGIN_MAX_PIVOTS 1000000
-PyObject *margin_simplex(PyObject *self, PyObject *args);
-extern const char margin_simplex_doc[];
+PyObject *margin_state(PyObject *self, PyObject *args);
+PyObject *margin_state_basis(PyObject *self, PyObject *args);
+PyObject *margin_state_wrenches(PyObject *self, PyObject *args);
+PyObject *margin_state_coms(PyObject *self, PyObject *args);
+extern const char margin_state_doc[], margin_state_basis_doc[], margin_state_wrenches_doc[],
+    margin_state_coms_doc[];
 
 /* ------------------------------------------------------------------ _dynamic.c */
 /* the exact margins of (CoM, acceleration) pairs, one dynamic region each */

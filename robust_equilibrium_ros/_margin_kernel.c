@@ -19,6 +19,13 @@
  * d = B^-1 e_k and the ratio test picks the entering row. No entering row: the dual is
  * unbounded below, the margin LP infeasible (e* = -inf). B^-1 is recomputed from scratch
  * (Gauss-Jordan, partial pivoting) after every pivot, so the answer carries no drift.
+ *
+ * The state of one stance (the rows, the current basis and the optimal bases seen so far,
+ * with their inverses) is owned by C, in a capsule made by margin_state: the inverses it
+ * holds are the ones it computed, so a CoM that starts from a cached basis copies its
+ * inverse instead of inverting it again, and nothing a caller hands in later can make
+ * them wrong. A stance's margin function has a few dozen linear pieces: the cache holds
+ * each optimal basis once.
  */
 #include "_kernel.h"
 #include "_tolerances.h"
@@ -26,7 +33,27 @@
 
 #include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
+
+/* the capsule's name (MARGIN_NOT_FINITE, _kernel.h: the status of a CoM that is not
+ * finite in margin_state_coms, which gets NaN and changes nothing) */
+#define MARGIN_CAPSULE "robust_equilibrium_ros.margin_state"
+
+typedef struct {
+    Py_ssize_t M;             /* rows */
+    double *rows;             /* (M, 6) the generators' wrenches g_j (a copy) */
+    double shift[6];          /* u */
+    double weight;            /* W [N]: wrenches are divided by it, margins multiplied */
+    double origin[2];         /* o_x, o_y [m]: the static wrench's moment arms */
+    int has_basis;
+    int busy;                 /* a call is running (the GIL may be released meanwhile) */
+    int64_t basis[5];
+    double inverse[36];       /* [u; rows[basis]]^-1 */
+    Py_ssize_t capacity, count;
+    int64_t *cache_bases;     /* (capacity, 5) */
+    double *cache_inverses;   /* (capacity, 36) */
+} MarginState;
 
 /* B = [u; rows[basis]] (6 x 6), inverted into inverse; 0 when (nearly) singular */
 static int margin_invert(const double *rows, const double *shift, const int64_t *basis,
@@ -145,19 +172,14 @@ static int margin_one(const double *rows, Py_ssize_t M, const double *shift, con
 
 /* the cached optimal basis whose vertex gives w the lowest w . y: the best start (the
  * optimum is the lowest w . y over all vertices, so the cached argmin is usually it).
- * The cached inverses only rank the candidates (they are not trusted: a NaN is never
- * chosen); the chosen one's inverse is recomputed from its basis, and stored back. A
- * singular one empties the cache and the current basis stays. */
-static void margin_best_start(const double *rows, const double *shift, const double *w,
-                              int64_t *cache_bases, double *cache_inverses,
-                              int64_t *cache_count, int64_t *basis, double *inverse)
+ * The current basis (the previous wrench's optimum) stays unless a cached one is lower. */
+static void margin_best_start(MarginState *state, const double *w)
 {
-    /* the current basis (the previous wrench's optimum) unless a cached one is lower */
     Py_ssize_t best = -1;
     double lowest = 0.0;
-    for (int i = 0; i < 6; ++i) lowest += w[i] * inverse[6 * i];
-    for (Py_ssize_t v = 0; v < (Py_ssize_t)cache_count[0]; ++v) {
-        const double *inv = cache_inverses + 36 * v;
+    for (int i = 0; i < 6; ++i) lowest += w[i] * state->inverse[6 * i];
+    for (Py_ssize_t v = 0; v < state->count; ++v) {
+        const double *inv = state->cache_inverses + 36 * v;
         double value = 0.0;
         for (int i = 0; i < 6; ++i) value += w[i] * inv[6 * i];       /* w . B^-1 e_0 */
         if (value < lowest - MARGIN_START_TIE * (fabs(lowest) + 1.0)) {
@@ -166,48 +188,112 @@ static void margin_best_start(const double *rows, const double *shift, const dou
         }
     }
     if (best < 0) return;
-    double exact[36];
-    if (!margin_invert(rows, shift, cache_bases + 5 * best, exact)) {
-        cache_count[0] = 0;
-        return;
-    }
-    memcpy(cache_inverses + 36 * best, exact, sizeof exact);
-    memcpy(basis, cache_bases + 5 * best, 5 * sizeof(int64_t));
-    memcpy(inverse, exact, sizeof exact);
+    memcpy(state->basis, state->cache_bases + 5 * best, 5 * sizeof(int64_t));
+    memcpy(state->inverse, state->cache_inverses + 36 * best, 36 * sizeof(double));
 }
 
-const char margin_simplex_doc[] =
-"margin_simplex(rows, shift, wrenches, basis, inverse, margins, status, max_pivots,\n"
-"               cache_bases, cache_inverses, cache_count) -> pivots\n\n"
-"The force-margin LP of each wrench (module comment of _margin_kernel.c). rows: (M, 6)\n"
-"float64, the generators' wrenches g_j; shift: (6,) u; wrenches: (n, 6). basis: (5,)\n"
-"int64 row indices and inverse: (6, 6) = [u; rows[basis]]^-1, updated in place (the warm\n"
-"start of the next call). margins: (n,) float64 receives e* (where status is 0);\n"
-"status: (n,) int64 receives 0 optimal, 1 unbounded below (e* = -inf), 2 gave up\n"
-"(max_pivots or a singular basis: solve that one elsewhere).\n"
-"cache_bases: (C, 5) int64, cache_inverses: (C, 36) float64, cache_count: (1,) int64:\n"
-"optimal bases seen so far (the first cache_count rows); each wrench starts from the\n"
-"cached basis whose vertex gives it the lowest objective, and an optimum reached by\n"
-"pivots is appended while there is room (updated in place).";
-
-PyObject *margin_simplex(PyObject *self, PyObject *args)
+/* 1 when the cache holds basis (as a set of rows: the same vertex) */
+static int margin_cached(const MarginState *state, const int64_t *basis)
 {
-    PyObject *objects[10];
-    Py_ssize_t max_pivots;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "OOOOOOOnOOO", &objects[0], &objects[1], &objects[2],
-                          &objects[3], &objects[4], &objects[5], &objects[6], &max_pivots,
-                          &objects[7], &objects[8], &objects[9]))
-        return NULL;
-    Py_buffer views[10];
-    Py_ssize_t capacity = 0;
-    int got = 0;
-    Py_ssize_t M = 0, n = 0;
-    PyObject *result = NULL;
-    if (max_pivots < 0 || max_pivots > MARGIN_MAX_PIVOTS) {
-        PyErr_SetString(PyExc_ValueError, "max_pivots: must be in 0..10^6");
+    for (Py_ssize_t v = 0; v < state->count; ++v) {
+        const int64_t *other = state->cache_bases + 5 * v;
+        int same = 1;
+        for (int k = 0; k < 5 && same; ++k) {
+            int found = 0;
+            for (int t = 0; t < 5; ++t) found |= other[t] == basis[k];
+            same = found;
+        }
+        if (same) return 1;
+    }
+    return 0;
+}
+
+/* one scaled wrench w (6,): its status, e* [N] in *margin (-inf: unbounded below, NaN:
+ * gave up); the basis it ends on is the next one's start */
+static int margin_solve(MarginState *state, const double *w, long max_pivots, long *pivots,
+                        double *margin)
+{
+    long before = *pivots;
+    double e = 0.0;
+    /* the previous optimum first (0 pivots: optimal as it stands), then the lowest
+     * cached vertex, then pivots */
+    int status = margin_one(state->rows, state->M, state->shift, w, state->basis,
+                            state->inverse, 0, pivots, &e);
+    if (status != MARGIN_OPTIMAL) {
+        margin_best_start(state, w);
+        status = margin_one(state->rows, state->M, state->shift, w, state->basis,
+                            state->inverse, max_pivots, pivots, &e);
+    }
+    if (status == MARGIN_OPTIMAL && (*pivots > before || state->count == 0)
+        && state->count < state->capacity && !margin_cached(state, state->basis)) {
+        memcpy(state->cache_bases + 5 * state->count, state->basis, 5 * sizeof(int64_t));
+        memcpy(state->cache_inverses + 36 * state->count, state->inverse, 36 * sizeof(double));
+        ++state->count;
+    }
+    if (status == MARGIN_OPTIMAL) *margin = e * state->weight;
+    else *margin = status == MARGIN_UNBOUNDED_BELOW ? -INFINITY : NAN;
+    return status;
+}
+
+/* ------------------------------------------------------------------ Python entries */
+
+static void margin_state_free(PyObject *capsule)
+{
+    MarginState *state = PyCapsule_GetPointer(capsule, MARGIN_CAPSULE);
+    if (state == NULL) {
+        PyErr_Clear();
+        return;
+    }
+    free(state->rows);
+    free(state->cache_bases);
+    free(state->cache_inverses);
+    free(state);
+}
+
+/* the state of a capsule argument, marked busy; NULL with a ValueError naming it */
+static MarginState *margin_state_of(PyObject *capsule)
+{
+    if (!PyCapsule_IsValid(capsule, MARGIN_CAPSULE)) {
+        PyErr_SetString(PyExc_ValueError, "state: not a margin_state capsule");
         return NULL;
     }
+    MarginState *state = PyCapsule_GetPointer(capsule, MARGIN_CAPSULE);
+    if (state->busy) {
+        PyErr_SetString(PyExc_ValueError, "state: in use by another thread");
+        return NULL;
+    }
+    return state;
+}
+
+const char margin_state_doc[] =
+"margin_state(rows, shift, weight, origin, capacity) -> state\n\n"
+"The force-margin LP of one stance (module comment of _margin_kernel.c), owned by C.\n"
+"rows: (M, 6) float64, M >= 5, the unit generators' wrenches g_j (copied); shift: (6,) u;\n"
+"weight: W > 0 [N]; origin: (3,) o [m] (its x and y place the static wrench); capacity:\n"
+"1..10^6 optimal bases to remember. No basis yet: margin_state_basis gives the first.";
+
+PyObject *margin_state(PyObject *self, PyObject *args)
+{
+    PyObject *objects[3];
+    double weight;
+    Py_ssize_t capacity;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOdOn", &objects[0], &objects[1], &weight, &objects[2],
+                          &capacity))
+        return NULL;
+    if (!(isfinite(weight) && weight > 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "weight: must be finite and > 0");
+        return NULL;
+    }
+    if (capacity < 1 || capacity > ARRAY_MAX_ROWS) {
+        PyErr_SetString(PyExc_ValueError, "capacity: must be in 1..10^6");
+        return NULL;
+    }
+    Py_buffer views[3];
+    int got = 0;
+    Py_ssize_t M = 0;
+    PyObject *result = NULL;
+    MarginState *state = NULL;
     if (!array_view(objects[0], "rows", ARRAY_FLOAT64, 2, ARRAY_ANY, 6, ARRAY_LIMITED, &views[0],
                     &M, NULL)) return NULL;
     got = 1;
@@ -218,105 +304,218 @@ PyObject *margin_simplex(PyObject *self, PyObject *args)
     if (!array_view(objects[1], "shift", ARRAY_FLOAT64, 1, 6, 0, ARRAY_LIMITED, &views[1], NULL,
                     NULL)) goto release;
     got = 2;
-    if (!array_view(objects[2], "wrenches", ARRAY_FLOAT64, 2, ARRAY_ANY, 6, ARRAY_LIMITED,
-                    &views[2], &n, NULL)) goto release;
+    if (!array_view(objects[2], "origin", ARRAY_FLOAT64, 1, 3, 0, ARRAY_LIMITED, &views[2], NULL,
+                    NULL)) goto release;
     got = 3;
-    if (!array_view(objects[3], "basis", ARRAY_INT64, 1, 5, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
-                    &views[3], NULL, NULL)) goto release;
-    got = 4;
-    if (!array_view(objects[4], "inverse", ARRAY_FLOAT64, 2, 6, 6, ARRAY_LIMITED | ARRAY_WRITABLE,
-                    &views[4], NULL, NULL)) goto release;
-    got = 5;
-    if (!array_view(objects[5], "margins", ARRAY_FLOAT64, 1, n, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
-                    &views[5], NULL, NULL)) goto release;
-    got = 6;
-    if (!array_view(objects[6], "status", ARRAY_INT64, 1, n, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
-                    &views[6], NULL, NULL)) goto release;
-    got = 7;
-    if (!array_view(objects[7], "cache_bases", ARRAY_INT64, 2, ARRAY_ANY, 5,
-                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[7], &capacity, NULL))
+    if (!array_finite(views[0].buf, 6 * M, "rows") || !array_finite(views[1].buf, 6, "shift")
+        || !array_finite(views[2].buf, 3, "origin"))
         goto release;
-    got = 8;
-    if (!array_view(objects[8], "cache_inverses", ARRAY_FLOAT64, 2, capacity, 36,
-                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[8], NULL, NULL))
-        goto release;
-    got = 9;
-    if (!array_view(objects[9], "cache_count", ARRAY_INT64, 1, 1, 0,
-                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[9], NULL, NULL))
-        goto release;
-    got = 10;
-    {
-        const double *rows = (const double *)views[0].buf;
-        const double *shift = (const double *)views[1].buf;
-        const double *wrenches = (const double *)views[2].buf;
-        int64_t *basis = (int64_t *)views[3].buf;
-        double *inverse = (double *)views[4].buf, *margins = (double *)views[5].buf;
-        int64_t *status = (int64_t *)views[6].buf;
-        if (!array_finite(rows, M * 6, "rows") || !array_finite(shift, 6, "shift")
-            || !array_finite(wrenches, n * 6, "wrenches"))
-            goto release;
-        for (int k = 0; k < 5; ++k) {
-            if (basis[k] < 0 || basis[k] >= M) {
-                PyErr_SetString(PyExc_ValueError, "basis: row index out of range");
-                goto release;
-            }
-            for (int other = 0; other < k; ++other)
-                if (basis[other] == basis[k]) {
-                    PyErr_SetString(PyExc_ValueError, "basis: repeated row");
-                    goto release;
-                }
-        }
-        /* the caller's inverse is not trusted: recomputed from the basis */
-        if (!margin_invert(rows, shift, basis, inverse)) {
-            PyErr_SetString(PyExc_ValueError, "basis: [shift; rows[basis]] is singular");
-            goto release;
-        }
-        int64_t *cache_bases = (int64_t *)views[7].buf;
-        double *cache_inverses = (double *)views[8].buf;
-        int64_t *cache_count = (int64_t *)views[9].buf;
-        if (cache_count[0] < 0 || cache_count[0] > capacity) {
-            PyErr_SetString(PyExc_ValueError, "cache_count: must be in 0..len(cache_bases)");
-            goto release;
-        }
-        /* the cached bases are not trusted either: each one must index rows (a bad one
-         * empties the cache); margin_best_start recomputes the inverse of the one it
-         * takes (inverting them all here cost ~0.7 us each on every call) */
-        for (Py_ssize_t v = 0; v < cache_count[0]; ++v) {
-            int ok = 1;
-            for (int k = 0; k < 5; ++k)
-                if (cache_bases[5 * v + k] < 0 || cache_bases[5 * v + k] >= M) ok = 0;
-            if (!ok) {
-                cache_count[0] = 0;
-                break;
-            }
-        }
-        long pivots = 0;
-        /* a CoM's ratio test runs over the rows (6 each) when it pivots */
-        PyThreadState *released = gil_release(6.0 * (double)n * (double)M);
-        for (Py_ssize_t c = 0; c < n; ++c) {
-            const double *w = wrenches + 6 * c;
-            long before = pivots;
-            margins[c] = 0.0;
-            /* the previous optimum first (0 pivots: optimal as it stands), then the
-             * lowest cached vertex, then pivots */
-            status[c] = margin_one(rows, M, shift, w, basis, inverse, 0, &pivots,
-                                   &margins[c]);
-            if (status[c] != MARGIN_OPTIMAL) {
-                margin_best_start(rows, shift, w, cache_bases, cache_inverses, cache_count,
-                                  basis, inverse);
-                status[c] = margin_one(rows, M, shift, w, basis, inverse, (long)max_pivots,
-                                       &pivots, &margins[c]);
-            }
-            if (status[c] == MARGIN_OPTIMAL && (pivots > before || cache_count[0] == 0)
-                && cache_count[0] < capacity) {
-                memcpy(cache_bases + 5 * cache_count[0], basis, 5 * sizeof(int64_t));
-                memcpy(cache_inverses + 36 * cache_count[0], inverse, 36 * sizeof(double));
-                ++cache_count[0];
-            }
-        }
-        gil_take(released);
-        result = PyLong_FromLong(pivots);
+    state = calloc(1, sizeof *state);
+    if (state != NULL) {
+        state->rows = malloc((size_t)M * 6 * sizeof(double));
+        state->cache_bases = malloc((size_t)capacity * 5 * sizeof(int64_t));
+        state->cache_inverses = malloc((size_t)capacity * 36 * sizeof(double));
     }
+    if (state == NULL || !state->rows || !state->cache_bases || !state->cache_inverses) {
+        if (state) {
+            free(state->rows);
+            free(state->cache_bases);
+            free(state->cache_inverses);
+            free(state);
+        }
+        PyErr_NoMemory();
+        goto release;
+    }
+    state->M = M;
+    memcpy(state->rows, views[0].buf, (size_t)M * 6 * sizeof(double));
+    memcpy(state->shift, views[1].buf, 6 * sizeof(double));
+    state->weight = weight;
+    state->origin[0] = ((const double *)views[2].buf)[0];
+    state->origin[1] = ((const double *)views[2].buf)[1];
+    state->capacity = capacity;
+    result = PyCapsule_New(state, MARGIN_CAPSULE, margin_state_free);
+    if (result == NULL) {
+        free(state->rows);
+        free(state->cache_bases);
+        free(state->cache_inverses);
+        free(state);
+    }
+release:
+    array_release(views, got);
+    return result;
+}
+
+const char margin_state_basis_doc[] =
+"margin_state_basis(state, basis)\n\n"
+"Start from basis: (5,) int64 distinct row indices with [u; rows[basis]] invertible (an\n"
+"optimal basis of a first LP solve elsewhere); ValueError naming basis otherwise.";
+
+PyObject *margin_state_basis(PyObject *self, PyObject *args)
+{
+    PyObject *capsule, *object;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OO", &capsule, &object)) return NULL;
+    MarginState *state = margin_state_of(capsule);
+    if (state == NULL) return NULL;
+    Py_buffer view;
+    if (!array_view(object, "basis", ARRAY_INT64, 1, 5, 0, ARRAY_LIMITED, &view, NULL, NULL))
+        return NULL;
+    int64_t basis[5];
+    memcpy(basis, view.buf, sizeof basis);
+    PyBuffer_Release(&view);
+    for (int k = 0; k < 5; ++k) {
+        if (basis[k] < 0 || basis[k] >= state->M) {
+            PyErr_SetString(PyExc_ValueError, "basis: row index out of range");
+            return NULL;
+        }
+        for (int other = 0; other < k; ++other)
+            if (basis[other] == basis[k]) {
+                PyErr_SetString(PyExc_ValueError, "basis: repeated row");
+                return NULL;
+            }
+    }
+    double inverse[36];
+    if (!margin_invert(state->rows, state->shift, basis, inverse)) {
+        PyErr_SetString(PyExc_ValueError, "basis: [shift; rows[basis]] is singular");
+        return NULL;
+    }
+    memcpy(state->basis, basis, sizeof basis);
+    memcpy(state->inverse, inverse, sizeof inverse);
+    state->has_basis = 1;
+    Py_RETURN_NONE;
+}
+
+/* the common part of margin_state_wrenches and margin_state_coms: the state (with a
+ * basis), the points (n, columns >= min_columns), the outputs (n,) and max_pivots */
+static MarginState *margin_batch_views(PyObject *const objects[], Py_ssize_t max_pivots,
+                                       Py_ssize_t columns, Py_buffer views[], int *got,
+                                       Py_ssize_t *n, Py_ssize_t *width)
+{
+    MarginState *state = margin_state_of(objects[0]);
+    if (state == NULL) return NULL;
+    if (!state->has_basis) {
+        PyErr_SetString(PyExc_ValueError, "state: no basis yet (margin_state_basis)");
+        return NULL;
+    }
+    if (max_pivots < 0 || max_pivots > MARGIN_MAX_PIVOTS) {
+        PyErr_SetString(PyExc_ValueError, "max_pivots: must be in 0..10^6");
+        return NULL;
+    }
+    const char *name = columns == 6 ? "wrenches" : "coms";
+    if (!array_view(objects[1], name, ARRAY_FLOAT64, 2, ARRAY_ANY, columns == 6 ? 6 : ARRAY_ANY,
+                    ARRAY_LIMITED, &views[0], n, width))
+        return NULL;
+    *got = 1;
+    if (*width < columns) {
+        PyErr_SetString(PyExc_ValueError, "coms: need at least 2 columns (x, y)");
+        return NULL;
+    }
+    if (!array_view(objects[2], "margins", ARRAY_FLOAT64, 1, *n, 0,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[1], NULL, NULL))
+        return NULL;
+    *got = 2;
+    if (!array_view(objects[3], "status", ARRAY_INT64, 1, *n, 0,
+                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[2], NULL, NULL))
+        return NULL;
+    *got = 3;
+    return state;
+}
+
+const char margin_state_wrenches_doc[] =
+"margin_state_wrenches(state, wrenches, margins, status, max_pivots)\n"
+"    -> (pivots, gave_up, skipped)\n\n"
+"The force margin of each wrench: wrenches (n, 6) float64 (force [N], moment about o\n"
+"[N m]), all finite; margins (n,) float64 receives e* [N] (-inf when no emax balances it,\n"
+"NaN when the kernel gave up); status (n,) int64 receives 0 optimal, 1 unbounded below,\n"
+"2 gave up (max_pivots per wrench, or a singular basis: solve that one elsewhere);\n"
+"returns the pivots spent, how many gave up, and 0 (margin_state_coms' skipped).";
+
+PyObject *margin_state_wrenches(PyObject *self, PyObject *args)
+{
+    PyObject *objects[4];
+    Py_ssize_t max_pivots;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOn", &objects[0], &objects[1], &objects[2], &objects[3],
+                          &max_pivots))
+        return NULL;
+    Py_buffer views[3];
+    int got = 0;
+    Py_ssize_t n = 0, width = 6;
+    PyObject *result = NULL;
+    MarginState *state = margin_batch_views(objects, max_pivots, 6, views, &got, &n, &width);
+    if (state == NULL) goto release;
+    const double *wrenches = views[0].buf;
+    double *margins = views[1].buf;
+    int64_t *status = views[2].buf;
+    if (!array_finite(wrenches, 6 * n, "wrenches")) goto release;
+    long pivots = 0;
+    Py_ssize_t gave_up = 0;
+    state->busy = 1;
+    /* a CoM's ratio test runs over the rows (6 each) when it pivots */
+    PyThreadState *released = gil_release(6.0 * (double)n * (double)state->M);
+    for (Py_ssize_t c = 0; c < n; ++c) {
+        double w[6];
+        for (int i = 0; i < 6; ++i) w[i] = wrenches[6 * c + i] / state->weight;
+        status[c] = margin_solve(state, w, (long)max_pivots, &pivots, &margins[c]);
+        gave_up += status[c] == MARGIN_GAVE_UP;
+    }
+    gil_take(released);
+    state->busy = 0;
+    result = Py_BuildValue("lnn", pivots, gave_up, (Py_ssize_t)0);
+release:
+    array_release(views, got);
+    return result;
+}
+
+const char margin_state_coms_doc[] =
+"margin_state_coms(state, coms, margins, status, max_pivots)\n"
+"    -> (pivots, gave_up, skipped)\n\n"
+"margin_state_wrenches of static CoMs: coms (n, c) float64, c >= 2, x and y [m] in its\n"
+"first two columns (c_z plays no role); the wrench of a CoM is (0, 0, W, W (c_y - o_y),\n"
+"-W (c_x - o_x), 0) (forces.target_wrench, the same float operations). A CoM with a\n"
+"value that is not finite (in any of its c columns) gets NaN and status 3 and changes\n"
+"nothing; skipped counts them.";
+
+PyObject *margin_state_coms(PyObject *self, PyObject *args)
+{
+    PyObject *objects[4];
+    Py_ssize_t max_pivots;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOOOn", &objects[0], &objects[1], &objects[2], &objects[3],
+                          &max_pivots))
+        return NULL;
+    Py_buffer views[3];
+    int got = 0;
+    Py_ssize_t n = 0, width = 0;
+    PyObject *result = NULL;
+    MarginState *state = margin_batch_views(objects, max_pivots, 2, views, &got, &n, &width);
+    if (state == NULL) goto release;
+    const double *coms = views[0].buf;
+    double *margins = views[1].buf;
+    int64_t *status = views[2].buf;
+    long pivots = 0;
+    Py_ssize_t gave_up = 0, skipped = 0;
+    const double weight = state->weight;
+    state->busy = 1;
+    PyThreadState *released = gil_release(6.0 * (double)n * (double)state->M);
+    for (Py_ssize_t c = 0; c < n; ++c) {
+        const double *com = coms + width * c;
+        if (!array_all_finite(com, width)) {
+            margins[c] = NAN;
+            status[c] = MARGIN_NOT_FINITE;
+            ++skipped;
+            continue;
+        }
+        /* target_wrench's operations: W (c_y - o_y) and (-W) (c_x - o_x), then over W */
+        double w[6] = {0.0 / weight, 0.0 / weight, weight / weight,
+                       (weight * (com[1] - state->origin[1])) / weight,
+                       (-weight * (com[0] - state->origin[0])) / weight, 0.0 / weight};
+        status[c] = margin_solve(state, w, (long)max_pivots, &pivots, &margins[c]);
+        gave_up += status[c] == MARGIN_GAVE_UP;
+    }
+    gil_take(released);
+    state->busy = 0;
+    result = Py_BuildValue("lnn", pivots, gave_up, skipped);
 release:
     array_release(views, got);
     return result;

@@ -8,7 +8,7 @@ import numpy as np
 
 from .contacts import ContactSet
 from .errors import EquilibriumError
-from .kernel import MarginStatus, margin_simplex
+from .kernel import MarginKernel, MarginStatus
 from .solvers import LinearProgram, LPStatus
 from .vectors import cross
 from .wrench import generator_wrenches
@@ -68,13 +68,11 @@ class WrenchLP:
         # its multipliers are (e, beta) / W
         self._kernel_rows = np.ascontiguousarray(generator_wrenches(arms, force_generators).T)
         self._kernel_shift = np.ascontiguousarray(self._shift_wrench)
-        self._basis: np.ndarray | None = None
-        self._inverse: np.ndarray | None = None
-        # optimal bases seen so far: each CoM starts from the one whose vertex is lowest
-        # for it (a stance's margin function has a few dozen linear pieces)
-        self._cache_bases = np.zeros((MARGIN_BASIS_CACHE, 5), dtype=np.int64)
-        self._cache_inverses = np.zeros((MARGIN_BASIS_CACHE, 36))
-        self._cache_count = np.zeros(1, dtype=np.int64)
+        # its state in C: the current basis and the optimal bases seen so far (each CoM
+        # starts from the one whose vertex is lowest for it: a stance's margin function
+        # has a few dozen linear pieces)
+        self._kernel = MarginKernel(self._kernel_rows, self._kernel_shift, self._weight,
+                                    origin, MARGIN_BASIS_CACHE)
         # one CoM's margin (1,) and status (1,), for _kernel_margin
         self._one = (np.empty(1), np.empty(1, dtype=np.int64))
         self.solves = 0
@@ -94,19 +92,24 @@ class WrenchLP:
         raise EquilibriumError(f"robust LP (5) failed ({solution.status.value}: "
                                f"{solution.message})")
 
+    @property
+    def has_basis(self) -> bool:
+        """Whether a first HiGHS solve has given the C kernel its warm start."""
+        return self._kernel.has_basis
+
     def margins(self, wrenches: np.ndarray) -> np.ndarray:
-        """:meth:`margin` of each wrench (n, 6), by the warm primal simplex of the dual
-        LP in C (_margin_kernel.c: from the previous CoM's optimal vertex, usually no
-        pivot at all) once a first HiGHS solve has given an optimal basis; HiGHS answers
-        the CoMs the kernel gives up on."""
+        """:meth:`margin` of each wrench (n, 6) [N, N m], by the warm primal simplex of
+        the dual LP in C (_margin_kernel.c: from the previous CoM's optimal vertex or the
+        lowest cached one, usually no pivot at all) once a first HiGHS solve has given an
+        optimal basis; HiGHS answers the CoMs the kernel gives up on."""
         n = wrenches.shape[0]
-        if n == 1 and self._basis is not None:
+        if n == 1 and self._kernel.has_basis:
             return np.array([self.margin_of_one(wrenches[0])])
         out = np.empty(n)
         start = 0
-        while self._basis is None and start < n:
+        while not self._kernel.has_basis and start < n:
             value = self.margin(wrenches[start])        # its optimal basis, once one is
-            if self._basis is None:
+            if not self._kernel.has_basis:
                 out[start] = value
                 start += 1      # taken, the kernel answers this CoM too (more exactly:
                                 # HiGHS leaves ~1e-11 W of its tolerances in e)
@@ -115,61 +118,79 @@ class WrenchLP:
         # nearby wrenches one after the other (their optimal vertices are near):
         # a serpentine order over a grid of the moment rows, which carry the CoM
         order = _serpentine_order(wrenches[start:, 3:5])
-        rest = np.ascontiguousarray(wrenches[start:][order] / self._weight)
+        rest = wrenches[start:] if order is None else wrenches[start:][order]
+        rest = np.ascontiguousarray(rest, dtype=np.float64)
         solved = np.empty(rest.shape[0])
-        status_sorted = np.empty(rest.shape[0], dtype=np.int64)
-        self.kernel_pivots += margin_simplex(
-            self._kernel_rows, self._kernel_shift, rest, self._basis, self._inverse, solved,
-            status_sorted, MAX_MARGIN_PIVOTS, self._cache_bases, self._cache_inverses,
-            self._cache_count)
+        status = np.empty(rest.shape[0], dtype=np.int64)
+        pivots, gave_up, _ = self._kernel.wrenches(rest, solved, status, MAX_MARGIN_PIVOTS)
+        self.kernel_pivots += pivots
         self.solves += rest.shape[0]
-        values = np.empty_like(solved)
-        values[order] = solved * self._weight
-        if status_sorted.any():
-            status = np.empty_like(status_sorted)
-            status[order] = status_sorted
-            values[status == MarginStatus.UNBOUNDED_BELOW] = -np.inf
+        if order is not None:
+            solved[order], status[order] = solved.copy(), status.copy()
+        if gave_up:
             for index in np.flatnonzero(status == MarginStatus.GAVE_UP):
                 self.kernel_gave_up += 1
-                values[index] = self.margin(wrenches[start + index])
-        out[start:] = values
+                solved[index] = self.margin(wrenches[start + index])
+        out[start:] = solved
         return out
 
-    def _kernel_margin(self, scaled: np.ndarray) -> float | None:
-        """The kernel's margin [N] of one wrench / W, (1, 6), on arrays kept for it (a
-        single CoM's allocations and reordering cost more than its pivots); None when
-        it gives up (HiGHS answers then)."""
+    def static_margins(self, coms: np.ndarray, origin_xy) -> tuple[np.ndarray, int] | None:
+        """:meth:`margins` of static CoMs (n, c >= 2) [m], C-contiguous float64, in one C
+        call that also makes their wrenches (forces.target_wrench's float operations),
+        and how many were computed: a CoM with a NaN or inf gets NaN and is not
+        counted. None (nothing done) before a
+        first HiGHS solve has given the kernel a basis, or for a batch that
+        :meth:`margins` would visit in its serpentine order."""
+        n = coms.shape[0]
+        if not self._kernel.has_basis or n > SERPENTINE_FROM:
+            return None
+        out = np.empty(n)
+        status = np.empty(n, dtype=np.int64)
+        pivots, gave_up, skipped = self._kernel.static_coms(coms, out, status,
+                                                            MAX_MARGIN_PIVOTS)
+        self.kernel_pivots += pivots
+        self.solves += n - skipped
+        if gave_up:
+            weight = self._weight
+            for index in np.flatnonzero(status == MarginStatus.GAVE_UP):
+                self.kernel_gave_up += 1
+                x, y = float(coms[index, 0]), float(coms[index, 1])
+                out[index] = self.margin(np.array([0.0, 0.0, weight,
+                                                   weight * (y - origin_xy[1]),
+                                                   -weight * (x - origin_xy[0]), 0.0]))
+        return out, n - skipped
+
+    def _kernel_margin(self, com_or_wrench: np.ndarray, static: bool) -> float | None:
+        """The kernel's margin [N] of one static CoM (1, 2) [m] or one wrench (1, 6)
+        [N, N m], on arrays kept for it (a single CoM's allocations cost more than its
+        pivots); None when it gives up (HiGHS answers then)."""
         margin, status = self._one
-        self.kernel_pivots += margin_simplex(
-            self._kernel_rows, self._kernel_shift, scaled, self._basis, self._inverse,
-            margin, status, MAX_MARGIN_PIVOTS, self._cache_bases, self._cache_inverses,
-            self._cache_count)
+        call = self._kernel.static_coms if static else self._kernel.wrenches
+        pivots, gave_up, _ = call(com_or_wrench, margin, status, MAX_MARGIN_PIVOTS)
+        self.kernel_pivots += pivots
         self.solves += 1
-        code = int(status[0])
-        if code == MarginStatus.OPTIMAL:
-            return float(margin[0]) * self._weight
-        if code == MarginStatus.UNBOUNDED_BELOW:
-            return float("-inf")
-        self.kernel_gave_up += 1
-        return None
+        if gave_up:
+            self.kernel_gave_up += 1
+            return None
+        return float(margin[0])
 
     def margin_of_one(self, wrench: np.ndarray) -> float:
         """:meth:`margins` of one wrench (6,) once the kernel has a basis."""
-        value = self._kernel_margin((wrench / self._weight)[None])
+        value = self._kernel_margin(np.ascontiguousarray(wrench, dtype=np.float64)[None],
+                                    static=False)
         return self.margin(wrench) if value is None else value
 
     def static_margin(self, com_x: float, com_y: float, origin_xy) -> float | None:
         """:meth:`margins` of one static CoM [m], or None before a first HiGHS solve has
-        given the kernel a basis. The wrench and its scaling are forces.target_wrench's
-        (the same float operations), without its arrays."""
-        if self._basis is None:
+        given the kernel a basis (the wrench is made in C, as forces.target_wrench makes
+        it: the same float operations)."""
+        if not self._kernel.has_basis:
             return None
-        weight = self._weight
-        moment_x, moment_y = weight * (com_y - origin_xy[1]), -weight * (com_x - origin_xy[0])
-        value = self._kernel_margin(np.array([[0.0, 0.0, weight / weight, moment_x / weight,
-                                               moment_y / weight, 0.0]]))
+        value = self._kernel_margin(np.array([[com_x, com_y]]), static=True)
         if value is None:
-            value = self.margin(np.array([0.0, 0.0, weight, moment_x, moment_y, 0.0]))
+            weight = self._weight
+            value = self.margin(np.array([0.0, 0.0, weight, weight * (com_y - origin_xy[1]),
+                                          -weight * (com_x - origin_xy[0]), 0.0]))
         return value
 
     def _take_basis(self) -> None:
@@ -185,15 +206,10 @@ class WrenchLP:
             basis = self._tight_rows(-self._margin.row_duals())
             if basis is None:
                 return
-        basis = np.ascontiguousarray(basis, dtype=np.int64)
-        inverse = np.empty((6, 6))
         try:
-            margin_simplex(self._kernel_rows, self._kernel_shift, np.zeros((0, 6)), basis,
-                           inverse, np.zeros(0), np.zeros(0, dtype=np.int64), 0,
-                           self._cache_bases, self._cache_inverses, self._cache_count)
+            self._kernel.start_from(basis)
         except ValueError:                       # singular basis: keep HiGHS
             return
-        self._basis, self._inverse = basis, inverse
 
     def _tight_rows(self, y: np.ndarray) -> np.ndarray | None:
         rows = self._kernel_rows
@@ -220,7 +236,7 @@ class WrenchLP:
         self.solves += 1
         solution = self._margin.solve()
         if solution.status == LPStatus.OPTIMAL:
-            if self._basis is None:
+            if not self._kernel.has_basis:
                 self._take_basis()
             return self._exact_margin(solution.x, rhs)
         if solution.status == LPStatus.UNBOUNDED:
@@ -243,13 +259,13 @@ class WrenchLP:
         return float(exact[0] * self._weight)
 
 
-def _serpentine_order(points: np.ndarray) -> np.ndarray:
+def _serpentine_order(points: np.ndarray) -> np.ndarray | None:
     """An order of (n, 2) points that visits a ~sqrt(n) x sqrt(n) grid row by row,
     alternating direction, so that consecutive points are near each other (one argsort
     of row + position along it)."""
     n = points.shape[0]
     if n <= SERPENTINE_FROM:
-        return np.arange(n)
+        return None                 # the given order
     low = points.min(axis=0)
     span = np.maximum(points.max(axis=0) - low, 1e-300)
     cells = max(1, int(np.sqrt(n)))

@@ -128,6 +128,21 @@ class ForceDistribution:
             return self.lp.margins(self.wrenches(xy, None))
         return np.array([value])
 
+    def static_margins(self, coms: np.ndarray) -> tuple[np.ndarray, int]:
+        """WrenchLP.margins of static CoMs (n, c >= 2) [m], C-contiguous float64, and how
+        many were computed: a CoM with a NaN or inf in any column gets NaN and is not
+        counted (the node's one-call path hands its CoMs as they came). One C call once
+        the kernel has its basis; before that, and for batches that WrenchLP visits in
+        its serpentine order, the wrenches of the finite CoMs through WrenchLP.margins."""
+        answer = self.lp.static_margins(coms, self._origin_xy)
+        if answer is not None:
+            return answer
+        finite = np.isfinite(coms).all(axis=1)
+        values = np.full(coms.shape[0], np.nan)
+        if finite.any():
+            values[finite] = self.lp.margins(self.wrenches(coms[finite, :2], None))
+        return values, int(np.count_nonzero(finite))
+
     def _static_wrench(self, com: np.ndarray) -> np.ndarray:
         """:func:`target_wrench` of one static CoM (3,), the same operations on floats
         (a single CoM's arrays cost more than its arithmetic)."""

@@ -10,7 +10,7 @@ argument. Two kinds of wrapper:
 
 - the plain ones (``trace``, ``signed_distance``, ``dual_simplex``, ``clip_outer``, ...)
   take any array-like, convert it to the one layout C reads and allocate their outputs;
-- the ``*_into`` ones (and ``margin_simplex``, ``stance_polygon``, ``trace_chain``) are
+- the ``*_into`` ones (and ``MarginKernel``, ``stance_polygon``, ``trace_chain``) are
   for the hot paths that already hold C-contiguous arrays of the right dtype and their
   own output buffers: no copy, no conversion; the C call refuses anything else with a
   ``ValueError`` naming it.
@@ -110,11 +110,12 @@ class EdgeKind(enum.IntEnum):
 
 
 class MarginStatus(enum.IntEnum):
-    """How ``margin_simplex`` ended for one wrench."""
+    """How ``MarginKernel`` ended for one wrench or CoM."""
 
     OPTIMAL = _kernel.MARGIN_OPTIMAL
     UNBOUNDED_BELOW = _kernel.MARGIN_UNBOUNDED_BELOW   # the dual is unbounded: e* = -inf
     GAVE_UP = _kernel.MARGIN_GAVE_UP                   # pivot limit or a singular basis: HiGHS
+    NOT_FINITE = _kernel.MARGIN_NOT_FINITE             # a CoM with NaN or inf: NaN, skipped
 
 
 class StanceCode(enum.IntEnum):
@@ -492,32 +493,43 @@ def settle_into(distance: np.ndarray, normals: np.ndarray, offsets: np.ndarray,
 
 
 # --------------------------------------------------------------------------- force margin
-def margin_simplex(rows: np.ndarray, shift: np.ndarray, wrenches: np.ndarray,
-                   basis: np.ndarray, inverse: np.ndarray, margins: np.ndarray,
-                   status: np.ndarray, max_pivots: int, cache_bases: np.ndarray,
-                   cache_inverses: np.ndarray, cache_count: np.ndarray) -> int:
-    """The force-margin LP of each wrench by warm primal simplex pivots on its dual
-    (_margin_kernel.c writes the LP out; forces.ForceMarginLP holds the arrays).
+class MarginKernel:
+    """The force-margin LP of one stance by warm primal simplex pivots on its dual, its
+    state owned by C (_margin_kernel.c writes the LP out; force_margin.WrenchLP uses it):
+    the rows, the current basis and the optimal bases seen so far with their inverses.
 
-    Args:
-        rows: (M, 6) the generators' wrenches g_j / W; shift: (6,) u = A l^1 / W;
-        wrenches: (n, 6) the Newton-Euler wrenches / W.
-        basis: (5,) int64 row indices, inverse: (6, 6) = [u; rows[basis]]^-1, updated in
-            place (the next call's warm start).
-        margins: (n,) receives e* where status is MarginStatus.OPTIMAL; status: (n,) int64
-            receives a MarginStatus per wrench.
-        max_pivots: 0..MARGIN_MAX_PIVOTS per wrench.
-        cache_bases (C, 5) int64, cache_inverses (C, 36), cache_count (1,) int64: optimal
-            bases seen so far (updated in place).
-        All C-contiguous of those dtypes (no conversion: anything else is refused by name).
-    Returns:
-        the pivots spent.
-    Raises:
-        ValueError naming the argument, also for a basis out of range, repeated or
-        singular.
+    The C functions check every argument; the batch methods take C-contiguous arrays of
+    the right dtype and their own outputs (no conversion: anything else is refused by
+    name).
     """
-    return _kernel.margin_simplex(rows, shift, wrenches, basis, inverse, margins, status,
-                                  max_pivots, cache_bases, cache_inverses, cache_count)
+
+    def __init__(self, rows, shift, weight: float, origin, capacity: int):
+        """rows: (M, 6) the unit generators' wrenches g_j (copied); shift: (6,) u = A l^1;
+        weight: W [N]; origin: (3,) o [m]; capacity: optimal bases to remember."""
+        self._state = _kernel.margin_state(_float64(rows, "rows"), _float64(shift, "shift"),
+                                           float(weight), _float64(origin, "origin"),
+                                           int(capacity))
+        self.has_basis = False
+
+    def start_from(self, basis) -> None:
+        """Warm-start from an optimal basis of a first solve: (5,) row indices with
+        [u; rows[basis]] invertible (ValueError naming basis otherwise)."""
+        _kernel.margin_state_basis(self._state, np.ascontiguousarray(basis, dtype=np.int64))
+        self.has_basis = True
+
+    def wrenches(self, wrenches: np.ndarray, margins: np.ndarray, status: np.ndarray,
+                 max_pivots: int) -> tuple[int, int, int]:
+        """e* [N] of each wrench (n, 6) [N, N m] into margins (n,) float64 (-inf: no emax
+        balances it; NaN: gave up), a MarginStatus each into status (n,) int64; returns
+        (pivots spent, how many gave up, 0)."""
+        return _kernel.margin_state_wrenches(self._state, wrenches, margins, status, max_pivots)
+
+    def static_coms(self, coms: np.ndarray, margins: np.ndarray, status: np.ndarray,
+                    max_pivots: int) -> tuple[int, int, int]:
+        """:meth:`wrenches` of static CoMs (n, c >= 2) [m] (x, y in the first two columns;
+        one with a NaN or inf in any column gets NaN and MarginStatus.NOT_FINITE);
+        returns (pivots, gave up, skipped: those not finite)."""
+        return _kernel.margin_state_coms(self._state, coms, margins, status, max_pivots)
 
 
 # ------------------------------------------------------------ contact forces (_force_qp.c)

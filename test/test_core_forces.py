@@ -370,41 +370,100 @@ def test_margin_kernel_matches_highs_on_large_batches(contacts, m):
             reference_margin(stance, m, coms[index], accelerations[index]), abs=1e-9)
 
 
-def margin_kernel_arguments():
+def margin_state_arguments():
     rows = np.ascontiguousarray(np.random.default_rng(0).normal(size=(12, 6)))
-    return dict(rows=rows, shift=np.ones(6), wrenches=np.zeros((2, 6)),
-                basis=np.arange(5, dtype=np.int64), inverse=np.zeros((6, 6)),
-                margins=np.zeros(2), status=np.zeros(2, dtype=np.int64), max_pivots=10,
-                cache_bases=np.zeros((4, 5), dtype=np.int64), cache_inverses=np.zeros((4, 36)),
-                cache_count=np.zeros(1, dtype=np.int64))
+    return dict(rows=rows, shift=np.ones(6), weight=500.0, origin=np.zeros(3), capacity=4)
+
+
+def margin_batch_arguments(state):
+    return dict(state=state, wrenches=np.zeros((2, 6)), margins=np.zeros(2),
+                status=np.zeros(2, dtype=np.int64), max_pivots=10)
+
+
+def warm_margin_state():
+    from robust_equilibrium_ros import _kernel
+    state = _kernel.margin_state(*margin_state_arguments().values())
+    _kernel.margin_state_basis(state, np.arange(5, dtype=np.int64))
+    return state
 
 
 @pytest.mark.parametrize("field, value", [
     ("rows", np.zeros((12, 5))), ("rows", np.zeros((3, 6))), ("rows", "text"),
-    ("shift", np.zeros(5)), ("shift", np.full(6, np.nan)),
-    ("wrenches", np.zeros((2, 6), dtype=np.float32)), ("wrenches", np.full((2, 6), np.inf)),
-    ("basis", np.array([0, 1, 2, 3, 99], dtype=np.int64)),
-    ("basis", np.array([0, 1, 2, 3, 3], dtype=np.int64)),
-    ("basis", np.arange(5, dtype=np.int32)),
-    ("inverse", np.zeros((5, 6))), ("margins", np.zeros(3)),
-    ("status", np.zeros(2)), ("max_pivots", -1),
-    ("cache_bases", np.zeros((4, 4), dtype=np.int64)), ("cache_inverses", np.zeros((3, 36))),
-    ("cache_count", np.array([5], dtype=np.int64)), ("cache_count", np.zeros(2, np.int64)),
+    ("rows", np.full((12, 6), np.nan)), ("shift", np.zeros(5)), ("shift", np.full(6, np.nan)),
+    ("weight", 0.0), ("weight", np.nan), ("origin", np.zeros(2)), ("origin", np.full(3, np.inf)),
+    ("capacity", 0),
 ])
-def test_margin_kernel_refuses_hostile_arguments(field, value):
+def test_margin_kernel_state_refuses_hostile_arguments(field, value):
     from robust_equilibrium_ros import _kernel
-    arguments = margin_kernel_arguments()
+    arguments = margin_state_arguments()
     arguments[field] = value
     with pytest.raises(ValueError, match=field):
-        _kernel.margin_simplex(*arguments.values())
+        _kernel.margin_state(*arguments.values())
 
 
-def test_margin_kernel_refuses_a_singular_basis():
+@pytest.mark.parametrize("basis", [np.array([0, 1, 2, 3, 99], dtype=np.int64),
+                                   np.array([0, 1, 2, 3, 3], dtype=np.int64),
+                                   np.array([0, 1, 2, 3, -1], dtype=np.int64),
+                                   np.arange(5, dtype=np.int32), np.arange(4, dtype=np.int64)])
+def test_margin_kernel_refuses_a_hostile_basis(basis):
     from robust_equilibrium_ros import _kernel
-    arguments = margin_kernel_arguments()
-    arguments["rows"] = np.ascontiguousarray(np.tile(np.ones(6), (12, 1)))
+    state = _kernel.margin_state(*margin_state_arguments().values())
     with pytest.raises(ValueError, match="basis"):
-        _kernel.margin_simplex(*arguments.values())
+        _kernel.margin_state_basis(state, basis)
+
+
+@pytest.mark.parametrize("field, value", [
+    ("state", np.zeros(3)), ("wrenches", np.zeros((2, 6), dtype=np.float32)),
+    ("wrenches", np.full((2, 6), np.inf)), ("wrenches", np.zeros((2, 5))),
+    ("margins", np.zeros(3)), ("status", np.zeros(2)), ("max_pivots", -1),
+])
+def test_margin_kernel_batch_refuses_hostile_arguments(field, value):
+    from robust_equilibrium_ros import _kernel
+    arguments = margin_batch_arguments(warm_margin_state())
+    arguments[field] = value
+    with pytest.raises(ValueError, match=field):
+        _kernel.margin_state_wrenches(*arguments.values())
+
+
+def test_margin_kernel_refuses_a_singular_basis_and_a_batch_before_any_basis():
+    from robust_equilibrium_ros import _kernel
+    arguments = margin_state_arguments()
+    arguments["rows"] = np.ascontiguousarray(np.tile(np.ones(6), (12, 1)))
+    state = _kernel.margin_state(*arguments.values())
+    with pytest.raises(ValueError, match="basis"):
+        _kernel.margin_state_basis(state, np.arange(5, dtype=np.int64))
+    with pytest.raises(ValueError, match="no basis"):
+        _kernel.margin_state_wrenches(*margin_batch_arguments(state).values())
+    batch = margin_batch_arguments(warm_margin_state())
+    batch["coms"] = np.zeros((2, 1))                         # x without y
+    del batch["wrenches"]
+    with pytest.raises(ValueError, match="coms"):
+        _kernel.margin_state_coms(batch["state"], batch["coms"], batch["margins"],
+                                  batch["status"], batch["max_pivots"])
+
+
+def test_static_force_margins_give_nan_for_nan_coms_and_the_others_force_margin():
+    """The node's call (model.static_force_margins, no validation): a CoM with a NaN or
+    inf anywhere gets NaN and is not counted; the others get what force_margin gives on
+    a fresh model of the same stance (the same kernel on the same CoMs in order), which
+    the independent LP confirms."""
+    from robust_equilibrium_ros.examples import random_coms, random_stance
+    rng = np.random.default_rng(1919)
+    stance = random_stance(rng, 2)
+    coms = random_coms(rng, stance, 60)
+    coms[[3, 17, 40], [0, 2, 1]] = [np.nan, np.inf, -np.inf]
+    finite = np.isfinite(coms).all(axis=1)
+    node_model, api_model = build_model(stance, "pp", 8), build_model(stance, "pp", 8)
+    for batch in (coms[:1], coms):              # the first one gives the kernel its basis
+        before = node_model.stats.lps
+        values = node_model.static_force_margins(np.ascontiguousarray(batch))
+        assert node_model.stats.lps - before == np.isfinite(batch).all(axis=1).sum()
+        expected = api_model.force_margin(batch[np.isfinite(batch).all(axis=1)])
+        assert np.isnan(values[~np.isfinite(batch).all(axis=1)]).all()
+        assert np.array_equal(values[np.isfinite(batch).all(axis=1)], expected)
+    for index in np.flatnonzero(finite)[::10]:
+        assert values[index] == pytest.approx(reference_margin(stance, 8, coms[index], None),
+                                              abs=1e-9)
 
 
 def test_another_emax_than_the_models_is_decided_by_the_lp_and_matches_the_reference():

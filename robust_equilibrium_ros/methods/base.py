@@ -477,9 +477,20 @@ class EquilibriumModel:
         coms, accelerations = self._coms_and_accelerations(coms, accelerations)
         tools = self._forces
         self.stats.lps += coms.shape[0]
-        if accelerations is None and coms.shape[0] == 1:      # one static CoM
-            return tools.static_margin(coms)
+        if accelerations is None:
+            if coms.shape[0] == 1:                              # one static CoM
+                return tools.static_margin(coms)
+            return tools.static_margins(coms)[0]               # xy (n, 2), all finite
         return tools.lp.margins(tools.wrenches(coms, accelerations))
+
+    def static_force_margins(self, coms: np.ndarray) -> np.ndarray:
+        """:meth:`force_margin` of static CoMs (n, c >= 2) [m] as a node hands them:
+        C-contiguous float64, not validated, NaN for a CoM with a NaN or inf in any of
+        its c columns (counted as no LP). One C call on a model whose margin kernel is
+        warm (forces.ForceDistribution.static_margins)."""
+        values, counted = self._forces.static_margins(coms)
+        self.stats.lps += counted
+        return values
 
     @staticmethod
     def _coms_and_accelerations(coms, accelerations):

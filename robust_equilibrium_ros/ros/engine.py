@@ -459,9 +459,19 @@ class EquilibriumEngine:
         """``report_force_margin`` on the one-call path: the margins [N] of the points the
         writer answers (status 0: every finite CoM, the one-call path's queries being in
         the stance's frame, static and within max_batch_size), NaN elsewhere."""
-        coms = np.asarray(coms, dtype=np.float64)     # a big-endian message's, native
-        return self._force_margins_of(header, coms, accelerations,
-                                      np.isfinite(coms).all(axis=1))
+        if accelerations is not None or self.stance is None or self.stance.model is None:
+            coms = np.asarray(coms, dtype=np.float64)
+            return self._force_margins_of(header, coms, accelerations,
+                                          np.isfinite(coms).all(axis=1))
+        # one C call: NaN for the CoMs that are not finite, the others' margins (the
+        # values _force_margins_of would give: the same kernel on the same CoMs in order)
+        coms = np.ascontiguousarray(coms, dtype=np.float64)  # a big-endian message's, native
+        try:
+            return self.stance.model.static_force_margins(coms)
+        except Exception as error:  # noqa: BLE001 - the verdicts are answered already
+            self._log("error", f"force_margin failed ({type(error).__name__}: {error}), "
+                      f"query {header.sec}.{header.nanosec:09d}: NaN")
+            return np.full(len(coms), np.nan)
 
     def _answered_in_one_call(self, header: cdr.Header, result: bytes, count: int,
                               invalid: int, count_empty: bool) -> bytes:
