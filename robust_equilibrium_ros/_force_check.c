@@ -15,6 +15,39 @@
 
 /* ------------------------------------------------------------------ the re-check */
 
+/* |sum f - w_F|_inf, |sum a_i x f_i - w_M|_inf, min_ij n_ij . (f_i - l_i) into out[0..2]
+ * (a NaN anywhere wins: a failed check) */
+void force_residuals(const double *arms, const double *faces, Py_ssize_t k, Py_ssize_t m,
+                     const double *wrench, const double *offsets, const double *forces,
+                     double out[3])
+{
+    double produced[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    double slack = INFINITY;
+    for (Py_ssize_t i = 0; i < k; ++i) {
+        const double *a = arms + 3 * i, *f = forces + 3 * i, *l = offsets + 3 * i;
+        produced[0] += f[0];
+        produced[1] += f[1];
+        produced[2] += f[2];
+        produced[3] += a[1] * f[2] - a[2] * f[1];
+        produced[4] += a[2] * f[0] - a[0] * f[2];
+        produced[5] += a[0] * f[1] - a[1] * f[0];
+        double e[3] = {f[0] - l[0], f[1] - l[1], f[2] - l[2]};
+        for (Py_ssize_t j = 0; j < m; ++j) {
+            const double *normal = faces + 3 * (i * m + j);
+            double s = normal[0] * e[0] + normal[1] * e[1] + normal[2] * e[2];
+            if (!(s >= slack)) slack = s;          /* a NaN wins */
+        }
+    }
+    double residual[2] = {0.0, 0.0};
+    for (int c = 0; c < 6; ++c) {
+        double error = fabs(produced[c] - wrench[c]);
+        if (!(error <= residual[c / 3])) residual[c / 3] = error;
+    }
+    out[0] = residual[0];
+    out[1] = residual[1];
+    out[2] = slack;
+}
+
 const char force_check_doc[] =
 "force_check(arms, faces, wrench, offsets, forces) -> (force_residual, moment_residual,\n"
 "                                                     cone_slack)\n\n"
@@ -42,30 +75,9 @@ PyObject *force_check(PyObject *self, PyObject *args)
         const double *arms = views[0].buf, *faces = views[1].buf, *wrench = views[2].buf;
         const double *offsets = views[3].buf, *forces = views[4].buf;
         if (!force_problem_finite(views, k, rows)) goto release;
-        Py_ssize_t m = rows / k;
-        double produced[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-        double slack = INFINITY;
-        for (Py_ssize_t i = 0; i < k; ++i) {
-            const double *a = arms + 3 * i, *f = forces + 3 * i, *l = offsets + 3 * i;
-            produced[0] += f[0];
-            produced[1] += f[1];
-            produced[2] += f[2];
-            produced[3] += a[1] * f[2] - a[2] * f[1];
-            produced[4] += a[2] * f[0] - a[0] * f[2];
-            produced[5] += a[0] * f[1] - a[1] * f[0];
-            double e[3] = {f[0] - l[0], f[1] - l[1], f[2] - l[2]};
-            for (Py_ssize_t j = 0; j < m; ++j) {
-                const double *normal = faces + 3 * (i * m + j);
-                double s = normal[0] * e[0] + normal[1] * e[1] + normal[2] * e[2];
-                if (!(s >= slack)) slack = s;          /* a NaN wins */
-            }
-        }
-        double residual[2] = {0.0, 0.0};
-        for (int c = 0; c < 6; ++c) {
-            double error = fabs(produced[c] - wrench[c]);
-            if (!(error <= residual[c / 3])) residual[c / 3] = error;
-        }
-        result = Py_BuildValue("ddd", residual[0], residual[1], slack);
+        double out[3];
+        force_residuals(arms, faces, k, rows / k, wrench, offsets, forces, out);
+        result = Py_BuildValue("ddd", out[0], out[1], out[2]);
     }
 release:
     for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
@@ -73,6 +85,34 @@ release:
 }
 
 /* ------------------------------------------------------------------ the pyramids' faces */
+
+/* cone_faces' faces (its doc) from the frames n, t1, t2 (k, 3) and mu' (k,) > 0 into
+ * faces (k m, 3); 0 when out of memory */
+int pyramid_faces(const double *n, const double *t1, const double *t2, const double *mu,
+                  Py_ssize_t k, Py_ssize_t m, double *faces)
+{
+    double *angles = malloc(2 * (size_t)m * sizeof(double));
+    if (!angles) return 0;
+    const double pi = M_PI_VALUE;
+    for (Py_ssize_t j = 0; j < m; ++j) {
+        double phi = GENERATOR_PHASE + 2 * pi * (double)j / (double)m + pi / (double)m;
+        angles[2 * j] = cos(phi);
+        angles[2 * j + 1] = sin(phi);
+    }
+    double half = cos(pi / (double)m);
+    for (Py_ssize_t i = 0; i < k; ++i) {
+        double axial = mu[i] * half, scale = 1.0 / sqrt(1.0 + axial * axial);
+        const double *ni = n + 3 * i, *a = t1 + 3 * i, *b = t2 + 3 * i;
+        for (Py_ssize_t j = 0; j < m; ++j) {
+            double c = angles[2 * j], s = angles[2 * j + 1];
+            double *face = faces + 3 * (i * m + j);
+            for (int t = 0; t < 3; ++t)
+                face[t] = (axial * ni[t] - (c * a[t] + s * b[t])) * scale;
+        }
+    }
+    free(angles);
+    return 1;
+}
 
 const char force_faces_doc[] =
 "force_faces(generators, m, faces)\n\n"
@@ -149,7 +189,6 @@ PyObject *cone_faces(PyObject *self, PyObject *args)
     Py_ssize_t k = 0;
     PyObject *result = NULL;
     int got = 0;
-    double *angles = NULL;
     if (m < 3 || m > ARRAY_MAX_ROWS) {
         PyErr_SetString(PyExc_ValueError, "m: need 3 <= m <= 10^6");
         return NULL;
@@ -185,33 +224,14 @@ PyObject *cone_faces(PyObject *self, PyObject *args)
                 PyErr_SetString(PyExc_ValueError, "friction: must be > 0");
                 goto release;
             }
-        angles = malloc(2 * (size_t)m * sizeof(double));
-        if (!angles) {
+        if (!pyramid_faces(n, t1, t2, mu, k, m, faces)) {
             PyErr_NoMemory();
             goto release;
-        }
-        const double pi = M_PI_VALUE;
-        for (Py_ssize_t j = 0; j < m; ++j) {
-            double phi = GENERATOR_PHASE + 2 * pi * (double)j / (double)m + pi / (double)m;
-            angles[2 * j] = cos(phi);
-            angles[2 * j + 1] = sin(phi);
-        }
-        double half = cos(pi / (double)m);
-        for (Py_ssize_t i = 0; i < k; ++i) {
-            double axial = mu[i] * half, scale = 1.0 / sqrt(1.0 + axial * axial);
-            const double *ni = n + 3 * i, *a = t1 + 3 * i, *b = t2 + 3 * i;
-            for (Py_ssize_t j = 0; j < m; ++j) {
-                double c = angles[2 * j], s = angles[2 * j + 1];
-                double *face = faces + 3 * (i * m + j);
-                for (int t = 0; t < 3; ++t)
-                    face[t] = (axial * ni[t] - (c * a[t] + s * b[t])) * scale;
-            }
         }
         Py_INCREF(Py_None);
         result = Py_None;
     }
 release:
-    free(angles);
     for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
     return result;
 }

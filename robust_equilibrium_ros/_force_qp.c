@@ -1,7 +1,8 @@
 /*
  * _force_qp.c: the minimum-norm contact forces of one CoM, a small dense QP in C99
- * (part of the _kernel extension; method table in _kernel.c, wrapper kernel.ForceQP; the
- * re-check and the pyramids' faces are _force_check.c).
+ * (part of the _kernel extension; method table in _kernel.c; the problem's C-owned state
+ * and its Python entries are _force_problem.c, wrapper kernel.ForceQP; the re-check and
+ * the pyramids' faces are _force_check.c).
  *
  * The problem (force_qp.py, ContactForceQP, face form; Del Prete, Tonneau, Mansard, ICRA
  * 2016, eq. 2 with zero angular-momentum rate and Section V-B's apex shift l_i):
@@ -31,34 +32,15 @@
  * promises not to read or write out of bounds and to report its status honestly.
  * No third-party library.
  */
+#include "_force_qp.h"
 #include "_kernel.h"
 #include "_tolerances.h"
-#include "_gil.h"
 
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
-typedef struct {
-    int k, m, n;              /* points, faces per point, unknowns n = 3k */
-    Py_ssize_t rows;          /* face rows k m */
-    const double *arms;       /* (k, 3) [m] */
-    const double *faces;      /* (k m, 3) inward normals */
-    double *E;                /* (6, n) the equality rows, each of unit norm */
-    double eb[6];             /* their right-hand sides (the wrench over the scale) */
-    double enorm[6];          /* the norms the rows were divided by */
-    double *lower;            /* (k m) n_ij . l_i over the scale */
-    double *L;                /* (n, n) row-major: N^T N = L L^T in its q x q corner */
-    double *x, *u, *v, *y, *r, *z, *e;
-    double *inverse_diagonal; /* (n) 1 / L_ii */
-    int *active;              /* (n) row ids: 0..5 equality, 6 + face row */
-    unsigned char *is_active; /* (k m) */
-    int q;                    /* active rows */
-    double z_norm;            /* |z| of the last qp_directions */
-    double violation;         /* scaled slack below which a face row is violated */
-    double inverse_m;         /* 1 / m */
-} ForceQP;
 
 /* ------------------------------------------------------------------ rows */
 
@@ -369,7 +351,7 @@ static int qp_start(ForceQP *qp, const int64_t *warm, Py_ssize_t warm_count)
     }
 }
 
-static int qp_run(ForceQP *qp, const int64_t *warm, Py_ssize_t warm_count, long limit,
+int qp_run(ForceQP *qp, const int64_t *warm, Py_ssize_t warm_count, long limit,
                   long *iterations)
 {
     int status = qp_start(qp, warm, warm_count);
@@ -393,204 +375,4 @@ static int qp_run(ForceQP *qp, const int64_t *warm, Py_ssize_t warm_count, long 
     for (int i = 0; i < qp->n; ++i)
         if (!isfinite(qp->x[i])) return FORCE_QP_GAVE_UP;
     return FORCE_QP_OPTIMAL;
-}
-
-/* ------------------------------------------------------------------ Python entry */
-
-/* The four arrays of the force problem that force_qp and force_check share, objects[0..3]:
- * arms (k, 3), faces (k m, 3), wrench (6,), offsets (k, 3), viewed and shape-checked in
- * that order into views[0..3]. *got counts the views taken: the caller releases
- * views[0 .. *got - 1], on failure too. 1 on success, else 0 with a ValueError naming the
- * field. */
-int force_problem_views(PyObject *const objects[], Py_buffer views[], int *got,
-                        Py_ssize_t *k, Py_ssize_t *rows)
-{
-    if (!array_view(objects[0], "arms", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
-                    &views[0], k, NULL)) return 0;
-    *got = 1;
-    if (*k < 1 || *k > FORCE_QP_MAX_POINTS) {
-        PyErr_SetString(PyExc_ValueError, "arms: need 1..256 points");
-        return 0;
-    }
-    if (!array_view(objects[1], "faces", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
-                    &views[1], rows, NULL)) return 0;
-    *got = 2;
-    if (*rows < 3 * *k || *rows % *k != 0) {
-        PyErr_SetString(PyExc_ValueError, "faces: need k m rows, m >= 3");
-        return 0;
-    }
-    if (!array_view(objects[2], "wrench", ARRAY_FLOAT64, 1, 6, 0, ARRAY_LIMITED,
-                    &views[2], NULL, NULL)) return 0;
-    *got = 3;
-    if (!array_view(objects[3], "offsets", ARRAY_FLOAT64, 2, *k, 3, ARRAY_LIMITED,
-                    &views[3], NULL, NULL)) return 0;
-    *got = 4;
-    return 1;
-}
-
-/* 1 when the four arrays of force_problem_views hold only finite values, else 0 with
- * "<name>: contains NaN or inf". The callers check it after all their views are taken,
- * so that a wrong shape anywhere is reported ahead of a NaN. */
-int force_problem_finite(const Py_buffer views[], Py_ssize_t k, Py_ssize_t rows)
-{
-    return array_finite(views[0].buf, 3 * k, "arms")
-           && array_finite(views[1].buf, 3 * rows, "faces")
-           && array_finite(views[2].buf, 6, "wrench")
-           && array_finite(views[3].buf, 3 * k, "offsets");
-}
-
-const char force_qp_doc[] =
-"force_qp(arms, faces, wrench, offsets, scale, active, active_count, forces,\n"
-"         max_iterations) -> (status, iterations)\n\n"
-"The minimum-norm contact forces (module comment of _force_qp.c). arms: (k, 3) float64\n"
-"p_i - o [m]; faces: (k m, 3) float64, point i's inward face normals in rows i m ..\n"
-"i m + m - 1; wrench: (6,) the target (force [N], moment about o [N m]); offsets: (k, 3)\n"
-"the apexes l_i [N]; scale: W > 0 [N]. active: (3k,) int64 face rows (0..k m - 1) and\n"
-"active_count: (1,) int64: in, the warm start (the previous optimum's active faces);\n"
-"out, this optimum's (untouched unless status is 0). forces: (k, 3) float64 receives\n"
-"the forces [N]. status: 0 optimal, 1 infeasible, 2 gave up (max_iterations, or a\n"
-"non-finite value): solve it elsewhere.";
-
-PyObject *force_qp(PyObject *self, PyObject *args)
-{
-    PyObject *objects[7];
-    double scale;
-    long max_iterations;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "OOOOdOOOl", &objects[0], &objects[1], &objects[2],
-                          &objects[3], &scale, &objects[4], &objects[5], &objects[6],
-                          &max_iterations))
-        return NULL;
-    Py_buffer views[7];
-    int got = 0;
-    Py_ssize_t k = 0, rows = 0, capacity = 0;
-    PyObject *result = NULL;
-    void *memory = NULL;
-    if (!(isfinite(scale) && scale > 0.0)) {
-        PyErr_SetString(PyExc_ValueError, "scale: must be finite and > 0");
-        return NULL;
-    }
-    if (max_iterations < 1 || max_iterations > FORCE_QP_MAX_ITERATIONS) {
-        PyErr_SetString(PyExc_ValueError, "max_iterations: must be in 1..10^7");
-        return NULL;
-    }
-    if (!force_problem_views(objects, views, &got, &k, &rows)) goto release;
-    if (!array_view(objects[4], "active", ARRAY_INT64, 1, 3 * k, 0, ARRAY_LIMITED | ARRAY_WRITABLE,
-                    &views[4], &capacity, NULL))
-        goto release;
-    got = 5;
-    if (!array_view(objects[5], "active_count", ARRAY_INT64, 1, 1, 0,
-                    ARRAY_LIMITED | ARRAY_WRITABLE, &views[5], NULL, NULL))
-        goto release;
-    got = 6;
-    if (!array_view(objects[6], "forces", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED | ARRAY_WRITABLE,
-                    &views[6], NULL, NULL)) goto release;
-    got = 7;
-    {
-        const double *arms = views[0].buf, *faces = views[1].buf;
-        const double *wrench = views[2].buf, *offsets = views[3].buf;
-        int64_t *active = views[4].buf, *active_count = views[5].buf;
-        double *forces = views[6].buf;
-        if (!force_problem_finite(views, k, rows)) goto release;
-        Py_ssize_t warm_count = active_count[0];
-        if (warm_count < 0 || warm_count > capacity) {
-            PyErr_SetString(PyExc_ValueError, "active_count: must be in 0..3k");
-            goto release;
-        }
-        int n = (int)(3 * k);
-        size_t doubles = (size_t)n * n + 14 * (size_t)n + (size_t)rows;
-        size_t bytes = doubles * sizeof(double) + (size_t)n * sizeof(int) + (size_t)rows;
-        memory = calloc(1, bytes);
-        if (!memory) {
-            PyErr_NoMemory();
-            goto release;
-        }
-        ForceQP qp;
-        qp.k = (int)k;
-        qp.m = (int)(rows / k);
-        qp.inverse_m = 1.0 / qp.m;
-        qp.n = n;
-        qp.rows = rows;
-        qp.arms = arms;
-        qp.faces = faces;
-        double *cursor = memory;
-        qp.L = cursor; cursor += (size_t)n * n;
-        qp.E = cursor; cursor += 6 * (size_t)n;
-        qp.x = cursor; cursor += n;
-        qp.u = cursor; cursor += n;
-        qp.v = cursor; cursor += n;
-        qp.y = cursor; cursor += n;
-        qp.r = cursor; cursor += n;
-        qp.z = cursor; cursor += n;
-        qp.e = cursor; cursor += n;
-        qp.inverse_diagonal = cursor; cursor += n;
-        qp.lower = cursor; cursor += rows;
-        qp.active = (int *)cursor;
-        qp.is_active = (unsigned char *)(qp.active + n);
-        qp.q = 0;
-        qp.z_norm = 0.0;
-        qp.violation = FORCE_QP_VIOLATION_N / scale;
-        if (qp.violation < FORCE_QP_VIOLATION_FLOOR) qp.violation = FORCE_QP_VIOLATION_FLOOR;
-        /* A of eq. (2), each row divided by its norm (and its right-hand side with it):
-         * (a x f)_x = a_y f_z - a_z f_y, and so on */
-        for (Py_ssize_t i = 0; i < k; ++i) {
-            const double *a = arms + 3 * i;
-            double *column = qp.E + 3 * i;
-            column[0] = column[n + 1] = column[2 * n + 2] = 1.0;
-            column[3 * n + 1] = -a[2];
-            column[3 * n + 2] = a[1];
-            column[4 * n + 0] = a[2];
-            column[4 * n + 2] = -a[0];
-            column[5 * n + 0] = -a[1];
-            column[5 * n + 1] = a[0];
-        }
-        for (int c = 0; c < 6; ++c) {
-            double *row = qp.E + (size_t)c * n, sum = 0.0;
-            for (int i = 0; i < n; ++i) sum += row[i] * row[i];
-            qp.enorm[c] = sqrt(sum);
-            double divisor = qp.enorm[c] > 0.0 ? qp.enorm[c] : 1.0;
-            for (int i = 0; i < n; ++i) row[i] /= divisor;
-            qp.eb[c] = wrench[c] / scale / divisor;
-        }
-        for (Py_ssize_t face = 0, point = 0; point < k; ++point) {
-            const double *l = offsets + 3 * point;
-            for (int j = 0; j < qp.m; ++j, ++face) {
-                const double *normal = faces + 3 * face;
-                qp.lower[face] = (normal[0] * l[0] + normal[1] * l[1] + normal[2] * l[2])
-                                 / scale;
-            }
-        }
-        /* the warm rows are not trusted: in range and not repeated, else refused */
-        for (Py_ssize_t i = 0; i < warm_count; ++i) {
-            if (active[i] < 0 || active[i] >= rows) {
-                PyErr_SetString(PyExc_ValueError, "active: face row out of range");
-                goto release;
-            }
-            if (qp.is_active[active[i]]) {
-                PyErr_SetString(PyExc_ValueError, "active: repeated face row");
-                goto release;
-            }
-            qp.is_active[active[i]] = 1;
-        }
-        memset(qp.is_active, 0, (size_t)rows);
-        long iterations = 0;
-        int status;
-        /* a solve is about n steps, each the q^2 of the Gram factor (q <= n) and a scan of
-         * the faces */
-        PyThreadState *released = gil_release((double)n * ((double)n * n + 3.0 * rows));
-        status = qp_run(&qp, active, warm_count, max_iterations, &iterations);
-        gil_take(released);
-        if (status == FORCE_QP_OPTIMAL) {
-            for (int i = 0; i < n; ++i) forces[i] = qp.x[i] * scale;
-            Py_ssize_t count = 0;
-            for (int j = 0; j < qp.q; ++j)
-                if (qp.active[j] >= 6) active[count++] = qp.active[j] - 6;
-            active_count[0] = count;
-        }
-        result = Py_BuildValue("il", status, iterations);
-    }
-release:
-    free(memory);
-    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
-    return result;
 }

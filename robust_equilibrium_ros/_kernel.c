@@ -118,7 +118,13 @@ static PyMethodDef kernel_methods[] = {
     {"margin_state_wrenches", margin_state_wrenches, METH_VARARGS, margin_state_wrenches_doc},
     {"margin_state_coms", margin_state_coms, METH_VARARGS, margin_state_coms_doc},
     {"pair_margins", dynamic_pair_margins, METH_VARARGS, dynamic_pair_margins_doc},
-    {"force_qp", force_qp, METH_VARARGS, force_qp_doc},          /* _force_qp.c */
+    /* contact_forces' QP, owned by C: _force_qp.c */
+    {"force_problem", force_problem, METH_VARARGS, force_problem_doc},
+    {"force_problem_frames", force_problem_frames, METH_VARARGS, force_problem_frames_doc},
+    {"force_problem_arrays", force_problem_arrays, METH_VARARGS, force_problem_arrays_doc},
+    {"force_problem_solve", force_problem_solve, METH_VARARGS, force_problem_solve_doc},
+    {"force_problem_static", force_problem_static, METH_VARARGS, force_problem_static_doc},
+    {"force_problem_warm", force_problem_warm, METH_VARARGS, force_problem_warm_doc},
     {"force_check", force_check, METH_VARARGS, force_check_doc},
     {"force_faces", force_faces, METH_VARARGS, force_faces_doc},
     {"cone_faces", cone_faces, METH_VARARGS, cone_faces_doc},

@@ -16,6 +16,7 @@
  *   _dynamic.c        the margins of (CoM, acceleration) pairs, one region each (dynamic.py)
  *   _force_qp.c       contact_forces' QP (dense active set) (force_qp.py)
  *   _force_check.c    its re-check and the pyramids' faces (force_qp.py)
+ *   _force_problem.c  the QP of one stance as a C-owned object (kernel.ForceQP)
  * Validated inputs and the Python twins: robust_equilibrium_ros/kernel.py, the tests.
  */
 #ifndef ROBUST_EQUILIBRIUM_KERNEL_H
@@ -147,17 +148,30 @@ enum { FORCE_QP_OPTIMAL = 0, FORCE_QP_INFEASIBLE = 1, FORCE_QP_GAVE_UP = 2 };
 #define FORCE_QP_MAX_ITERATIONS 10000000L
 #define FORCE_QP_REFINES 3          /* recomputations of x from its active rows, at most */
 /* the force problem's four arrays (arms, faces, wrench, offsets) viewed and shape-checked,
- * and their finiteness: shared by force_qp and force_check (_force_qp.c) */
+ * and their finiteness: force_check's (_force_qp.c) */
 int force_problem_views(PyObject *const objects[], Py_buffer views[], int *got,
                         Py_ssize_t *k, Py_ssize_t *rows);
 int force_problem_finite(const Py_buffer views[], Py_ssize_t k, Py_ssize_t rows);
-PyObject *force_qp(PyObject *self, PyObject *args);
+/* the re-check's three numbers and the pyramids' faces from the frames (_force_check.c),
+ * shared with the C-owned problem of _force_qp.c */
+void force_residuals(const double *arms, const double *faces, Py_ssize_t k, Py_ssize_t m,
+                     const double *wrench, const double *offsets, const double *forces,
+                     double out[3]);
+int pyramid_faces(const double *n, const double *t1, const double *t2, const double *mu,
+                  Py_ssize_t k, Py_ssize_t m, double *faces);
+PyObject *force_problem(PyObject *self, PyObject *args);
+PyObject *force_problem_frames(PyObject *self, PyObject *args);
+PyObject *force_problem_arrays(PyObject *self, PyObject *args);
+PyObject *force_problem_solve(PyObject *self, PyObject *args);
+PyObject *force_problem_static(PyObject *self, PyObject *args);
+PyObject *force_problem_warm(PyObject *self, PyObject *args);
 PyObject *force_check(PyObject *self, PyObject *args);
 PyObject *force_faces(PyObject *self, PyObject *args);
 PyObject *cone_faces(PyObject *self, PyObject *args);
 extern const char force_faces_doc[];
 extern const char cone_faces_doc[];
-extern const char force_qp_doc[];
+extern const char force_problem_doc[], force_problem_frames_doc[], force_problem_arrays_doc[],
+    force_problem_solve_doc[], force_problem_static_doc[], force_problem_warm_doc[];
 extern const char force_check_doc[];
 
 #endif

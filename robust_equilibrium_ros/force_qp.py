@@ -91,8 +91,10 @@ class ContactForceQP:
     How a call is answered:
 
     1. the C solver (kernel.ForceQP, _force_qp.c: Goldfarb-Idnani's dual active-set
-       method), warm-started from the previous call's active faces on this stance;
-       accepted when its forces pass :class:`ForceCheck`;
+       method; its rows and scratch a C-owned object set up in one call from the
+       stance's frames, _force_problem.c), warm-started from the previous call's active
+       faces on this stance; accepted when its forces pass :class:`ForceCheck` (the C
+       call returns the check with the forces);
     2. when it fails (gives up, says infeasible while the verdict says balanced, or its
        forces fail the check): proxqp (dense, one object per model, warm-started from
        its previous result) on all rows, then polished: the exact minimum-norm x of its
@@ -103,21 +105,19 @@ class ContactForceQP:
     Every answer passes :class:`ForceCheck` before it is returned; None when none does.
     """
 
-    def __init__(self, stance: ContactSet, faces: np.ndarray, origin: np.ndarray,
+    def __init__(self, stance: ContactSet, solver: kernel.ForceQP,
                  force_generators: Callable[[], np.ndarray]):
-        """faces: (k, m, 3) the inward unit face normals of the pyramids
-        (forces.face_normals); force_generators: their (k, m, 3) generators, asked for
-        only by the fallbacks' KKT test."""
-        k, m, _ = faces.shape
+        """solver: the stance's C problem (kernel.ForceQP.from_frames: its origin, arms
+        and inward unit face normals, forces.face_normals); force_generators: the
+        pyramids' (k, m, 3) generators, asked for only by the fallbacks' KKT test."""
+        k, m = solver.points, solver.faces_per_point
         self.stance = stance
-        self.origin = origin
         self._weight = stance.mass * stance.gravity
-        self._arms = stance.points - origin
-        self._faces = faces
         self._force_generators = force_generators
         self._m = m
         self._n, self._rows = 3 * k, k * m
-        self._solver = kernel.ForceQP(self._arms, self._faces)
+        self._solver = solver
+        self._origin_xy: tuple[float, float] | None = None
         self._wrench_rows: np.ndarray | None = None          # the fallbacks' A and C
         self._offsets_scaled = np.zeros((k, 3))                        # l_i / W, per solve
         self._face_matrix: np.ndarray | None = None
@@ -126,6 +126,19 @@ class ContactForceQP:
         self.c_failures = 0        # the C solver failed or its answer failed the check
         self.proxqp_solves = 0
         self.fallbacks = 0         # HiGHS's QP
+
+    @property
+    def origin(self) -> np.ndarray:
+        """o (3,) [m], the moments' reference point (wrench.moment_origin)."""
+        return self._solver.origin
+
+    @property
+    def _arms(self) -> np.ndarray:
+        return self._solver.arms
+
+    @property
+    def _faces(self) -> np.ndarray:
+        return self._solver.faces
 
     @property
     def _A(self) -> np.ndarray:
@@ -149,11 +162,33 @@ class ContactForceQP:
         """The minimum-norm forces (k, 3) [N] for the target wrench (6,) [N, N m] and
         the apex shifts (k, 3) [N], or None when no solver gives forces that pass
         :class:`ForceCheck` (the problem is then infeasible or nearly so)."""
-        status, forces = self._solver.solve(wrench, offsets, self._weight)
-        if status == kernel.ForceQPStatus.OPTIMAL and _within_bounds(
-                *self._solver.check(wrench, offsets, forces)):
+        status, forces, check = self._solver.solve_checked(wrench, offsets, self._weight)
+        if status == kernel.ForceQPStatus.OPTIMAL and _within_bounds(*check):
             self.c_solves += 1
             return forces
+        return self._fallbacks(wrench, offsets)
+
+    def solve_static(self, com_x: float, com_y: float, offsets: np.ndarray) -> np.ndarray | None:
+        """:meth:`solve` for a static CoM [m] (c_z plays no role): the C solver makes the
+        wrench (0, 0, W, W (c_y - o_y), -W (c_x - o_x), 0), eq. (3), itself; offsets
+        (k, 3) float64 C-contiguous."""
+        status, forces, check = self._solver.solve_static(com_x, com_y, offsets, self._weight)
+        if status == kernel.ForceQPStatus.OPTIMAL and _within_bounds(*check):
+            self.c_solves += 1
+            return forces
+        return self._fallbacks(self.static_wrench(com_x, com_y), offsets)
+
+    def static_wrench(self, com_x: float, com_y: float) -> np.ndarray:
+        """The static wrench (6,) [N, N m] of a CoM [m]: forces.target_wrench's float
+        operations (and the C solver's), without its arrays."""
+        if self._origin_xy is None:
+            self._origin_xy = (float(self.origin[0]), float(self.origin[1]))
+        weight, (origin_x, origin_y) = self._weight, self._origin_xy
+        return np.array([0.0, 0.0, weight, weight * (com_y - origin_y),
+                         -weight * (com_x - origin_x), 0.0])
+
+    def _fallbacks(self, wrench: np.ndarray, offsets: np.ndarray) -> np.ndarray | None:
+        """Steps 2 and 3: proxqp, then HiGHS, each answer polished and checked."""
         self.c_failures += 1
         b = wrench / self._weight
         lower = np.einsum("ijc,ic->ij", self._faces, offsets).reshape(-1) / self._weight

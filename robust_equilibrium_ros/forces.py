@@ -42,7 +42,7 @@ from .force_margin import WrenchLP, robust_shift_per_newton
 from .force_qp import ContactForceQP
 from .solvers import LPStatus, solve_lp
 from .vectors import cross
-from .wrench import generator_wrenches, moment_origin, newton_euler_wrench
+from .wrench import generator_wrenches, newton_euler_wrench
 
 
 def target_wrench(stance: ContactSet, origin: np.ndarray, coms: np.ndarray,
@@ -80,18 +80,34 @@ class ForceDistribution:
     def __init__(self, stance: ContactSet, generators: int, friction: np.ndarray,
                  force_generators: Callable[[], np.ndarray]):
         """The pyramids: m = ``generators`` faces per point with coefficients ``friction``
-        (k,) mu' (kernel.cone_faces); ``force_generators`` gives their (k, m, 3)
-        generators (cones.cone_generators) when an LP or a fallback first needs them."""
+        (k,) mu'; ``force_generators`` gives their (k, m, 3) generators
+        (cones.cone_generators) when an LP or a fallback first needs them. The QP's C
+        problem (origin, arms, faces, its rows) is set up here in one call
+        (kernel.ForceQP.from_frames): a first contact_forces on a new stance does no
+        matrix assembly in Python."""
         self.stance = stance
-        self.origin = moment_origin(stance.points)
-        self.faces = kernel.cone_faces(stance, friction, generators)
+        self._solver = kernel.ForceQP.from_frames(stance, friction, generators)
         self._make_generators = force_generators
         self._generators: np.ndarray | None = None
         self._weight = stance.mass * stance.gravity
-        self._origin_xy = (float(self.origin[0]), float(self.origin[1]))
         self._offsets, self._offsets_emax = np.zeros((stance.points.shape[0], 3)), 0.0
         self._qp: ContactForceQP | None = None
         self._lp: WrenchLP | None = None
+
+    @cached_property
+    def origin(self) -> np.ndarray:
+        """o (3,) [m]: wrench.moment_origin of the points (computed in C, the same
+        float operations)."""
+        return self._solver.origin
+
+    @cached_property
+    def faces(self) -> np.ndarray:
+        """(k, m, 3) the pyramids' inward unit face normals (kernel.cone_faces')."""
+        return self._solver.faces
+
+    @cached_property
+    def _origin_xy(self) -> tuple[float, float]:
+        return float(self.origin[0]), float(self.origin[1])
 
     @cached_property
     def unit_shift(self) -> np.ndarray:
@@ -108,7 +124,7 @@ class ForceDistribution:
     @property
     def qp(self) -> ContactForceQP:
         if self._qp is None:
-            self._qp = ContactForceQP(self.stance, self.faces, self.origin,
+            self._qp = ContactForceQP(self.stance, self._solver,
                                       lambda: self.force_generators)
         return self._qp
 
@@ -143,24 +159,20 @@ class ForceDistribution:
             values[finite] = self.lp.margins(self.wrenches(coms[finite, :2], None))
         return values, int(np.count_nonzero(finite))
 
-    def _static_wrench(self, com: np.ndarray) -> np.ndarray:
-        """:func:`target_wrench` of one static CoM (3,), the same operations on floats
-        (a single CoM's arrays cost more than its arithmetic)."""
-        weight, origin = self._weight, self._origin_xy
-        return np.array([0.0, 0.0, weight, weight * (float(com[1]) - origin[1]),
-                         -weight * (float(com[0]) - origin[0]), 0.0])
-
     def forces(self, com: np.ndarray, acceleration: np.ndarray | None,
                emax: float) -> np.ndarray:
         """Minimum-norm forces (k, 3) [N] for a CoM already known to be balanced;
         EquilibriumError when no solver gives forces that pass the checks."""
-        if acceleration is None:
-            wrench = self._static_wrench(com)
-        else:
-            wrench = self.wrenches(com[None], acceleration[None])[0]
         if emax != self._offsets_emax:
             self._offsets, self._offsets_emax = emax * self.unit_shift, emax
         offsets = self._offsets
+        if acceleration is None:
+            com_x, com_y = float(com[0]), float(com[1])
+            forces = self.qp.solve_static(com_x, com_y, offsets)
+            if forces is None:
+                forces = self._nearest_reachable(self.qp.static_wrench(com_x, com_y), offsets)
+            return forces
+        wrench = self.wrenches(com[None], acceleration[None])[0]
         forces = self.qp.solve(wrench, offsets)
         if forces is None:
             forces = self._nearest_reachable(wrench, offsets)

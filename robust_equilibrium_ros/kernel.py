@@ -583,15 +583,19 @@ def cone_faces(stance, friction, generators: int) -> np.ndarray:
 
 class ForceQP:
     """The minimum-norm contact forces of one stance in C (_force_qp.c: Goldfarb and
-    Idnani's dual active-set method on the face form of forces.ContactForceQP's QP),
+    Idnani's dual active-set method on the face form of force_qp.ContactForceQP's QP),
     warm-started from the previous optimum's active faces.
 
         minimize over f in R^3k   sum_i |f_i|^2
         subject to                sum_i f_i = w_F,  sum_i a_i x f_i = w_M
                                   n_ij . (f_i - l_i) >= 0
 
-    The C function checks every shape, dtype and value again; here the arrays are
-    converted once per stance and refused with a ValueError naming the argument.
+    The problem is a C-owned object (_force_problem.c): its rows and a solve's scratch
+    are set up once, in one call, from the arms and faces (``ForceQP(arms, faces)``) or
+    from a stance's contact frames (:meth:`from_frames`); a solve hands in only the
+    wrench (or a static CoM), the apexes and the scale. The C functions check every
+    shape, dtype and value again; here the arrays are refused with a ValueError naming
+    the argument.
     """
 
     #: steps (adds and drops of rows) before the C solver gives up on one CoM
@@ -608,33 +612,73 @@ class ForceQP:
         if faces.ndim != 3 or faces.shape[0] != k or faces.shape[2] != 3 or faces.shape[1] < 3:
             raise ValueError(f"faces: expected shape ({k}, m, 3) with m >= 3, got "
                              f"{faces.shape}")
-        # finiteness: the C functions check it on every call (naming the argument)
-        self.points, self.faces_per_point = k, faces.shape[1]
-        self._arms = arms
-        self._faces = np.ascontiguousarray(faces.reshape(-1, 3))
-        self._active = np.zeros(3 * k, dtype=np.int64)
-        self._active_count = np.zeros(1, dtype=np.int64)
+        self._set_up(_kernel.force_problem(arms, faces.reshape(-1, 3)), k, faces.shape[1])
+
+    @classmethod
+    def from_frames(cls, stance, friction, generators: int) -> ForceQP:
+        """The problem of a stance in one C call: the moment origin o (wrench.moment_origin,
+        the same float operations), the arms p_i - o and the faces of its m-sided
+        pyramids with coefficients ``friction`` (k,) mu' (:func:`cone_faces`'s)."""
+        friction = _float64(friction, "friction").reshape(-1)
+        solver = object.__new__(cls)
+        solver._set_up(_kernel.force_problem_frames(
+            stance.points, stance.normals, stance.tangents, stance.bitangents, friction,
+            int(generators)), stance.points.shape[0], int(generators))
+        return solver
+
+    def _set_up(self, problem, k: int, m: int) -> None:
+        self._problem = problem
+        self.points, self.faces_per_point = k, m
+        self._arrays = None
         self.iterations = 0
+
+    def _copies(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if self._arrays is None:
+            origin, arms, faces, k, m = _kernel.force_problem_arrays(self._problem)
+            self._arrays = (np.frombuffer(origin).copy(), np.frombuffer(arms).reshape(k, 3),
+                            np.frombuffer(faces).reshape(k, m, 3))
+        return self._arrays
+
+    @property
+    def origin(self) -> np.ndarray:
+        """o (3,) [m] (from_frames; zeros otherwise)."""
+        return self._copies()[0]
+
+    @property
+    def arms(self) -> np.ndarray:
+        """(k, 3) p_i - o [m], read-only."""
+        return self._copies()[1]
+
+    @property
+    def faces(self) -> np.ndarray:
+        """(k, m, 3) the inward unit face normals, read-only."""
+        return self._copies()[2]
 
     @property
     def active_faces(self) -> np.ndarray:
         """The face rows (i m + j) active at the last optimum: the next call's start."""
-        return self._active[:self._active_count[0]].copy()
+        return np.array(_kernel.force_problem_warm(self._problem, None), dtype=np.int64)
 
     def forget(self) -> None:
         """Start the next solve cold (from the equalities alone)."""
-        self._active_count[0] = 0
+        _kernel.force_problem_warm(self._problem, ())
 
     def solve(self, wrench, offsets, scale: float) -> tuple[ForceQPStatus, np.ndarray]:
-        """The minimum-norm forces for one CoM.
+        """The minimum-norm forces for one CoM (:meth:`solve_checked` without the check)."""
+        status, forces, _ = self.solve_checked(wrench, offsets, scale)
+        return status, forces
+
+    def solve_checked(self, wrench, offsets, scale: float):
+        """The minimum-norm forces for one CoM, and their re-check.
 
         Args:
             wrench: (6,) the forces' target (sum f [N], moment about o [N m]).
             offsets: (k, 3) the shifted apexes l_i [N].
             scale: W > 0 [N], the unit of the C solver's unknowns and tolerances.
         Returns:
-            (status, forces (k, 3) [N]; meaningful only when OPTIMAL). The active faces
-            are kept for the next call when OPTIMAL.
+            (status, forces (k, 3) [N], (force residual [N], moment residual [N m], cone
+            slack [N]) as :meth:`check` gives them); forces and check meaningful only when
+            OPTIMAL, when the active faces are kept for the next call.
         Raises:
             ValueError naming the argument (shape, NaN or inf, scale <= 0).
         """
@@ -646,16 +690,26 @@ class ForceQP:
             raise ValueError(f"offsets: expected shape ({self.points}, 3), got "
                              f"{offsets.shape}")
         forces = np.empty((self.points, 3))
-        status, iterations = _kernel.force_qp(self._arms, self._faces, wrench, offsets,
-                                              float(scale), self._active, self._active_count,
-                                              forces, self.MAX_ITERATIONS)
+        status, iterations, *check = _kernel.force_problem_solve(
+            self._problem, wrench, offsets, float(scale), forces, self.MAX_ITERATIONS)
         self.iterations += iterations
-        return ForceQPStatus(status), forces
+        return ForceQPStatus(status), forces, check
+
+    def solve_static(self, com_x: float, com_y: float, offsets: np.ndarray, scale: float):
+        """:meth:`solve_checked` for a static CoM [m] on a problem made by
+        :meth:`from_frames`: the wrench (0, 0, W, W (c_y - o_y), -W (c_x - o_x), 0) with
+        W = scale, made in C. offsets: (k, 3) float64 C-contiguous (refused otherwise)."""
+        forces = np.empty((self.points, 3))
+        status, iterations, *check = _kernel.force_problem_static(
+            self._problem, com_x, com_y, offsets, scale, forces, self.MAX_ITERATIONS)
+        self.iterations += iterations
+        return status, forces, check
 
     def check(self, wrench, offsets, forces) -> tuple[float, float, float]:
         """How well forces (k, 3) [N] satisfy the problem, computed from them and the
         problem's data alone (not from the solver's state): (|sum f - w_F|_inf [N],
         |sum a_i x f_i - w_M|_inf [N m], min_ij n_ij . (f_i - l_i) [N]). A NaN in the
         forces gives NaN values (a failed check), other bad input a ValueError."""
-        return _kernel.force_check(self._arms, self._faces, _float64(wrench, "wrench"),
-                                   _float64(offsets, "offsets"), _float64(forces, "forces"))
+        return _kernel.force_check(self.arms, self.faces.reshape(-1, 3),
+                                   _float64(wrench, "wrench"), _float64(offsets, "offsets"),
+                                   _float64(forces, "forces"))

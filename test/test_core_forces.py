@@ -338,7 +338,7 @@ def test_empty_batch_and_unbalanced_stance_are_answers():
 # ------------------------------------------------------- the C kernel of force_margin
 
 def highs_margins(model, coms, accelerations=None):
-    """The twin: one persistent-HiGHS LP per CoM (forces.WrenchLP.margin, no kernel)."""
+    """The twin: one persistent-HiGHS LP per CoM (force_margin.WrenchLP.margin, no kernel)."""
     tools = model._forces
     wrenches = tools.wrenches(np.asarray(coms, float), accelerations)
     return np.array([tools.lp.margin(w) for w in wrenches])

@@ -210,63 +210,115 @@ def test_contact_forces_fall_back_to_proxqp_when_the_c_solver_gives_up():
 
 # ---------------------------------------------------------------- hostile arguments
 
-def force_qp_arguments():
+def force_problem_arguments():
     rng = np.random.default_rng(0)
     arms, generators, faces, offsets, weight, wrench, _ = random_problem(rng)
     k = arms.shape[0]
-    return dict(arms=arms, faces=np.ascontiguousarray(faces.reshape(-1, 3)), wrench=wrench,
-                offsets=offsets, scale=weight, active=np.zeros(3 * k, dtype=np.int64),
-                active_count=np.zeros(1, dtype=np.int64), forces=np.zeros((k, 3)),
-                max_iterations=1000)
+    problem = _kernel.force_problem(arms, np.ascontiguousarray(faces.reshape(-1, 3)))
+    return dict(problem=problem, wrench=wrench, offsets=offsets, scale=weight,
+                forces=np.zeros((k, 3)), max_iterations=1000)
 
 
 @pytest.mark.parametrize("field, value", [
     ("arms", np.zeros((0, 3))), ("arms", np.zeros((3, 2))), ("arms", "text"),
-    ("arms", np.zeros((300, 3))),
+    ("arms", np.zeros((300, 3))), ("arms", np.full((4, 3), np.nan)),
     ("faces", np.zeros((5, 3))), ("faces", np.zeros((7, 2))),
-    ("faces", np.zeros((12, 3), dtype=np.float32)),
+    ("faces", np.zeros((12, 3), dtype=np.float32)), ("faces", np.full((12, 3), np.inf)),
+])
+def test_force_problem_refuses_hostile_arrays(field, value):
+    arguments = {"arms": np.zeros((4, 3)), "faces": np.ones((16, 3))}
+    arguments[field] = value
+    with pytest.raises(ValueError, match=field):
+        _kernel.force_problem(*arguments.values())
+
+
+@pytest.mark.parametrize("field, value", [
+    ("problem", np.zeros(3)), ("problem", None),
     ("wrench", np.zeros(5)), ("wrench", np.full(6, np.nan)),
     ("wrench", np.zeros(12)[::2]),                                  # not contiguous
     ("offsets", np.zeros((2, 3))), ("offsets", np.full((1, 3), np.inf)),
     ("scale", 0.0), ("scale", float("nan")), ("scale", -1.0),
-    ("active", np.zeros(2, dtype=np.int64)), ("active", np.zeros(3)),
-    ("active_count", np.array([-1], dtype=np.int64)),
-    ("active_count", np.array([10 ** 6], dtype=np.int64)),
     ("forces", np.zeros((3, 3))[:, :1]), ("max_iterations", 0),
 ])
-def test_force_qp_refuses_hostile_arguments(field, value):
-    arguments = force_qp_arguments()
+def test_force_problem_solve_refuses_hostile_arguments(field, value):
+    arguments = force_problem_arguments()
     arguments[field] = value
     with pytest.raises(ValueError, match=field):
-        _kernel.force_qp(*arguments.values())
+        _kernel.force_problem_solve(*arguments.values())
 
 
-def test_force_qp_refuses_warm_rows_out_of_range_or_repeated():
-    arguments = force_qp_arguments()
-    rows = arguments["faces"].shape[0]
-    arguments["active"][:2] = [rows, 0]
-    arguments["active_count"][0] = 1
+def frames_arguments():
+    stance = ContactSet(np.array([[0.1, 0.1, 0], [-0.1, 0.1, 0], [-0.1, -0.1, 0.0]]),
+                        np.tile([0, 0, 1.0], (3, 1)))
+    return dict(points=stance.points, normals=stance.normals, tangents=stance.tangents,
+                bitangents=stance.bitangents, friction=stance.friction, m=8)
+
+
+@pytest.mark.parametrize("field, value", [
+    ("points", np.zeros((0, 3))), ("points", np.zeros((300, 3))),
+    ("points", np.full((3, 3), np.nan)), ("normals", np.zeros((2, 3))),
+    ("tangents", np.zeros((3, 2))), ("bitangents", np.full((3, 3), np.inf)),
+    ("friction", np.zeros(3)), ("friction", np.ones(2)), ("friction", np.full(3, np.nan)),
+    ("m", 2),
+])
+def test_force_problem_frames_refuses_hostile_arrays(field, value):
+    arguments = frames_arguments()
+    arguments[field] = value
+    with pytest.raises(ValueError, match=field):
+        _kernel.force_problem_frames(*arguments.values())
+
+
+def test_force_problem_static_and_warm_refuse_hostile_arguments():
+    problem = _kernel.force_problem_frames(*frames_arguments().values())
+    offsets, forces = np.zeros((3, 3)), np.zeros((3, 3))
+    with pytest.raises(ValueError, match="com"):
+        _kernel.force_problem_static(problem, np.nan, 0.0, offsets, 500.0, forces, 100)
+    with pytest.raises(ValueError, match="offsets"):
+        _kernel.force_problem_static(problem, 0.0, 0.0, np.zeros((2, 3)), 500.0, forces, 100)
+    with pytest.raises(ValueError, match="problem"):
+        _kernel.force_problem_static(object(), 0.0, 0.0, offsets, 500.0, forces, 100)
     with pytest.raises(ValueError, match="active"):
-        _kernel.force_qp(*arguments.values())
-    arguments["active"][:2] = [1, 1]
-    arguments["active_count"][0] = 2
-    with pytest.raises(ValueError, match="active"):
-        _kernel.force_qp(*arguments.values())
+        _kernel.force_problem_warm(problem, [1, 2])
 
 
-def test_force_qp_nan_in_non_finite_faces_and_check_arguments_are_refused():
-    arguments = force_qp_arguments()
-    arguments["faces"] = arguments["faces"].copy()
-    arguments["faces"][0, 0] = np.nan
-    with pytest.raises(ValueError, match="faces"):
-        _kernel.force_qp(*arguments.values())
-    arguments = force_qp_arguments()
-    with pytest.raises(ValueError, match="forces"):
-        _kernel.force_check(arguments["arms"], arguments["faces"], arguments["wrench"],
-                            arguments["offsets"], np.zeros((1, 3)))
-    with pytest.raises(ValueError, match="wrench"):
-        _kernel.force_check(arguments["arms"], arguments["faces"], np.zeros(6)[::-1],
-                            arguments["offsets"], arguments["forces"])
+def test_force_problem_from_frames_holds_the_origin_arms_and_faces_of_the_python_set_up():
+    """kernel.ForceQP.from_frames, one C call, against its Python twins: the origin bit
+    for bit wrench.moment_origin (the static wrench and the margins depend on it), the
+    arms p - o, and the faces of kernel.cone_faces (the same C loop) and, to rounding,
+    numpy's cross products of the generators; its static solve equals a solve on the
+    wrench forces.target_wrench makes."""
+    from robust_equilibrium_ros.forces import target_wrench
+    from robust_equilibrium_ros.wrench import moment_origin
+    rng = np.random.default_rng(1990)
+    optimal = 0
+    for _ in range(200):
+        k = int(rng.integers(1, 40))
+        centre = rng.choice([0.0, 4.0, -4.0, 12.0, 1e3]) + rng.normal(0, 3, 3)
+        points = centre + rng.uniform(-0.5, 0.5, size=(k, 3))
+        normals = np.array([random_tilted_rotation(rng, np.radians(40))[:, 2] for _ in range(k)])
+        stance = ContactSet(points, normals, friction=rng.uniform(0.2, 1.2, size=k))
+        m = int(rng.choice([3, 4, 8, 16]))
+        solver = kernel.ForceQP.from_frames(stance, stance.friction, m)
+        origin = moment_origin(stance.points)
+        assert np.array_equal(solver.origin, origin)
+        assert np.array_equal(solver.arms, stance.points - origin)
+        assert np.array_equal(solver.faces, kernel.cone_faces(stance, stance.friction, m))
+        generators = reference_generators(stance.normals, stance.tangents, stance.friction, m)
+        assert np.allclose(solver.faces, numpy_faces(generators), rtol=0, atol=1e-12)
+        com = np.append(stance.points[:, :2].mean(axis=0) + rng.normal(0, 0.05, 2), 1.0)
+        weight = stance.mass * stance.gravity
+        offsets = np.zeros((k, 3))
+        twin = kernel.ForceQP(stance.points - origin, kernel.cone_faces(stance, stance.friction, m))
+        status, forces, check = solver.solve_static(float(com[0]), float(com[1]), offsets, weight)
+        wrench = target_wrench(stance, origin, com[None, :2], None)[0]
+        status_twin, forces_twin, check_twin = twin.solve_checked(wrench, offsets, weight)
+        assert status == status_twin
+        if status == kernel.ForceQPStatus.OPTIMAL:
+            optimal += 1
+            assert np.array_equal(forces, forces_twin) and check == check_twin
+            assert tuple(check) == pytest.approx(twin.check(wrench, offsets, forces), abs=0)
+            assert np.array_equal(solver.active_faces, twin.active_faces)
+    assert optimal > 50
 
 
 @pytest.mark.parametrize("call, field", [

@@ -406,7 +406,7 @@ class EquilibriumModel:
 
         Newton-Euler with zero angular-momentum rate (eq. 2), each force in its linearized
         cone shifted by the robust apex l_i (Section V-B); the QP is written out in
-        forces.ContactForceQP. The verdict (None or forces) is the model's own ``check()``
+        force_qp.ContactForceQP. The verdict (None or forces) is the model's own ``check()``
         when it can answer (the model's emax; accelerations only where the method answers
         them, pp and lp; not qf, whose hull test is about the true cones), otherwise an
         exact LP (5) with the robust shift and the acceleration: so ip, ipr and qf answer
@@ -456,7 +456,7 @@ class EquilibriumModel:
     def force_margin(self, coms, accelerations=None) -> np.ndarray:
         """Per CoM, the largest emax [N] at which it is still in robust equilibrium.
 
-        One LP per point (forces.WrenchLP.margins, a warm simplex in C after a first
+        One LP per point (force_margin.WrenchLP.margins, a warm simplex in C after a first
         HiGHS solve): maximize e subject to Newton-Euler
         (eq. 2, static or with the acceleration) with forces f_i = e l_i^1 + G_i beta_i,
         beta >= 0, l_i^1 = (sqrt(2) + mu_i) / mu_i n_i, e free in sign. A negative value
