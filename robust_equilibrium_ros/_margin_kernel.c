@@ -43,6 +43,7 @@
 typedef struct {
     Py_ssize_t M;             /* rows */
     double *rows;             /* (M, 6) the generators' wrenches g_j (a copy) */
+    double *row_norms;        /* (M) |g_j| (the ratio test's scale, computed once) */
     double shift[6];          /* u */
     double weight;            /* W [N]: wrenches are divided by it, margins multiplied */
     double origin[2];         /* o_x, o_y [m]: the static wrench's moment arms */
@@ -92,9 +93,9 @@ static int margin_invert(const double *rows, const double *shift, const int64_t 
 }
 
 /* one CoM: pivots from the current basis; returns the status, e in *margin */
-static int margin_one(const double *rows, Py_ssize_t M, const double *shift, const double *w,
-                      int64_t *basis, double *inverse, long max_pivots, long *pivots,
-                      double *margin)
+static int margin_one(const double *rows, const double *row_norms, Py_ssize_t M,
+                      const double *shift, const double *w, int64_t *basis, double *inverse,
+                      long max_pivots, long *pivots, double *margin)
 {
     int degenerate = 0;                 /* consecutive pivots of zero step */
     for (long iteration = 0; iteration <= max_pivots; ++iteration) {
@@ -132,16 +133,15 @@ static int margin_one(const double *rows, Py_ssize_t M, const double *shift, con
         d_norm = sqrt(d_norm);
         for (Py_ssize_t j = 0; j < M; ++j) {
             const double *g = rows + 6 * j;
-            double slope = 0.0, slack = 0.0, g_norm = 0.0;
+            double slope = 0.0, slack = 0.0;
             for (int i = 0; i < 6; ++i) {
                 slope += g[i] * d[i];
                 slack += g[i] * y[i];
-                g_norm += g[i] * g[i];
             }
             /* a pivot on a slope ~ rounding would make B singular */
-            double threshold = MARGIN_SLOPE_TOL * sqrt(g_norm) * d_norm;
+            double threshold = MARGIN_SLOPE_TOL * row_norms[j] * d_norm;
             if (slope >= -threshold) {
-                if (slope < -MARGIN_TINY_SLOPE * sqrt(g_norm) * d_norm) tiny = 1;
+                if (slope < -MARGIN_TINY_SLOPE * row_norms[j] * d_norm) tiny = 1;
                 continue;
             }
             int basic = 0;
@@ -170,6 +170,18 @@ static int margin_one(const double *rows, Py_ssize_t M, const double *shift, con
     return MARGIN_GAVE_UP;
 }
 
+/* lambda_1..5 = (B^-T w)_1..5 >= -tol: the basis of inverse is optimal for w (margin_one's
+ * test, the same arithmetic) */
+static int margin_is_optimal(const double *inverse, const double *w)
+{
+    for (int k = 1; k < 6; ++k) {
+        double sum = 0.0;
+        for (int i = 0; i < 6; ++i) sum += inverse[6 * i + k] * w[i];
+        if (sum < -MARGIN_OPTIMALITY_TOL) return 0;
+    }
+    return 1;
+}
+
 /* the cached optimal basis whose vertex gives w the lowest w . y: the best start (the
  * optimum is the lowest w . y over all vertices, so the cached argmin is usually it).
  * The current basis (the previous wrench's optimum) stays unless a cached one is lower. */
@@ -188,6 +200,21 @@ static void margin_best_start(MarginState *state, const double *w)
         }
     }
     if (best < 0) return;
+    /* a vertex where several bases meet (degenerate) may be optimal in one of them and
+     * not in another: among the cached bases of the lowest vertex (to the same tie), one
+     * that is optimal for w as it stands saves the degenerate pivots to it */
+    if (!margin_is_optimal(state->cache_inverses + 36 * best, w)) {
+        double tie = MARGIN_START_TIE * (fabs(lowest) + 1.0);
+        for (Py_ssize_t v = 0; v < state->count; ++v) {
+            const double *inv = state->cache_inverses + 36 * v;
+            double value = 0.0;
+            for (int i = 0; i < 6; ++i) value += w[i] * inv[6 * i];
+            if (v != best && value <= lowest + tie && margin_is_optimal(inv, w)) {
+                best = v;
+                break;
+            }
+        }
+    }
     memcpy(state->basis, state->cache_bases + 5 * best, 5 * sizeof(int64_t));
     memcpy(state->inverse, state->cache_inverses + 36 * best, 36 * sizeof(double));
 }
@@ -217,12 +244,12 @@ static int margin_solve(MarginState *state, const double *w, long max_pivots, lo
     double e = 0.0;
     /* the previous optimum first (0 pivots: optimal as it stands), then the lowest
      * cached vertex, then pivots */
-    int status = margin_one(state->rows, state->M, state->shift, w, state->basis,
-                            state->inverse, 0, pivots, &e);
+    int status = margin_one(state->rows, state->row_norms, state->M, state->shift, w,
+                            state->basis, state->inverse, 0, pivots, &e);
     if (status != MARGIN_OPTIMAL) {
         margin_best_start(state, w);
-        status = margin_one(state->rows, state->M, state->shift, w, state->basis,
-                            state->inverse, max_pivots, pivots, &e);
+        status = margin_one(state->rows, state->row_norms, state->M, state->shift, w,
+                            state->basis, state->inverse, max_pivots, pivots, &e);
     }
     if (status == MARGIN_OPTIMAL && (*pivots > before || state->count == 0)
         && state->count < state->capacity && !margin_cached(state, state->basis)) {
@@ -245,6 +272,7 @@ static void margin_state_free(PyObject *capsule)
         return;
     }
     free(state->rows);
+    free(state->row_norms);
     free(state->cache_bases);
     free(state->cache_inverses);
     free(state);
@@ -313,12 +341,15 @@ PyObject *margin_state(PyObject *self, PyObject *args)
     state = calloc(1, sizeof *state);
     if (state != NULL) {
         state->rows = malloc((size_t)M * 6 * sizeof(double));
+        state->row_norms = malloc((size_t)M * sizeof(double));
         state->cache_bases = malloc((size_t)capacity * 5 * sizeof(int64_t));
         state->cache_inverses = malloc((size_t)capacity * 36 * sizeof(double));
     }
-    if (state == NULL || !state->rows || !state->cache_bases || !state->cache_inverses) {
+    if (state == NULL || !state->rows || !state->row_norms || !state->cache_bases
+        || !state->cache_inverses) {
         if (state) {
             free(state->rows);
+            free(state->row_norms);
             free(state->cache_bases);
             free(state->cache_inverses);
             free(state);
@@ -328,6 +359,12 @@ PyObject *margin_state(PyObject *self, PyObject *args)
     }
     state->M = M;
     memcpy(state->rows, views[0].buf, (size_t)M * 6 * sizeof(double));
+    for (Py_ssize_t j = 0; j < M; ++j) {
+        const double *g = state->rows + 6 * j;
+        double g_norm = 0.0;
+        for (int i = 0; i < 6; ++i) g_norm += g[i] * g[i];
+        state->row_norms[j] = sqrt(g_norm);
+    }
     memcpy(state->shift, views[1].buf, 6 * sizeof(double));
     state->weight = weight;
     state->origin[0] = ((const double *)views[2].buf)[0];
@@ -336,6 +373,7 @@ PyObject *margin_state(PyObject *self, PyObject *args)
     result = PyCapsule_New(state, MARGIN_CAPSULE, margin_state_free);
     if (result == NULL) {
         free(state->rows);
+        free(state->row_norms);
         free(state->cache_bases);
         free(state->cache_inverses);
         free(state);

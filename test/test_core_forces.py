@@ -370,6 +370,28 @@ def test_margin_kernel_matches_highs_on_large_batches(contacts, m):
             reference_margin(stance, m, coms[index], accelerations[index]), abs=1e-9)
 
 
+def test_margin_kernel_answers_a_repeated_batch_as_it_did_the_first_time():
+    """The node's use: the same 100 CoMs again and again on one stance. Once the kernel
+    has cached the optimal bases it starts each CoM from one that is optimal as it stands
+    (no pivots), and the margins stay those of the first pass and of the reference LP."""
+    from robust_equilibrium_ros.examples import biped_stance
+    points, normals, tangents = biped_stance(step_length=0.1)
+    stance = ContactSet(points, normals, tangents=tangents)
+    rng = np.random.default_rng(0)
+    coms = np.column_stack([rng.uniform(-0.3, 0.3, (100, 2)), np.full(100, 0.9)])
+    model = build_model(stance, "pp", 8)
+    first = model.force_margin(coms)
+    for _ in range(5):
+        again = model.force_margin(coms)
+    lp = model._forces.lp
+    pivots = lp.kernel_pivots
+    assert np.array_equal(model.force_margin(coms), first) and np.array_equal(again, first)
+    assert lp.kernel_pivots - pivots <= 5        # a start optimal as it stands, nearly always
+    for index in range(0, 100, 9):
+        assert first[index] == pytest.approx(reference_margin(stance, 8, coms[index], None),
+                                             abs=1e-9)
+
+
 def margin_state_arguments():
     rows = np.ascontiguousarray(np.random.default_rng(0).normal(size=(12, 6)))
     return dict(rows=rows, shift=np.ones(6), weight=500.0, origin=np.zeros(3), capacity=4)
