@@ -73,11 +73,18 @@ typedef struct {
     double origin[3];         /* o [m] (force_problem_frames; zeros otherwise) */
     int64_t *warm;            /* (3k) the previous optimum's active faces */
     Py_ssize_t warm_count;
-    void *scratch;            /* what force_qp allocated per call, zeroed per solve */
-    size_t scratch_bytes;
+    size_t scratch_bytes;     /* what one solve needs (force_problem_layout) */
     int busy;                 /* a solve is running (the GIL may be released meanwhile) */
     double storage[];         /* arms (3k), faces (3 k m), E (6 n) */
 } ForceProblem;
+
+/* One solve's scratch (the Gram factor, the vectors, the face bounds, the active rows),
+ * shared by every problem while the solve holds the GIL (a small solve: no other thread
+ * can run meanwhile): a first contact_forces on a new stance touches no fresh memory for
+ * it (a page fault costs more than the solve). A solve that releases the GIL has its
+ * own. Grown as needed, kept for the process. */
+static void *shared_scratch = NULL;
+static size_t shared_scratch_bytes = 0;
 
 static void force_problem_free(PyObject *capsule)
 {
@@ -86,9 +93,28 @@ static void force_problem_free(PyObject *capsule)
         PyErr_Clear();
         return;
     }
-    free(problem->scratch);
     free(problem->warm);
     free(problem);
+}
+
+/* qp's scratch pointers into scratch (problem->scratch_bytes, zeroed by the caller) */
+static void force_problem_layout(ForceProblem *problem, void *scratch)
+{
+    ForceQP *qp = &problem->qp;
+    int n = qp->n;
+    double *cursor = scratch;
+    qp->L = cursor; cursor += (size_t)n * n;
+    qp->x = cursor; cursor += n;
+    qp->u = cursor; cursor += n;
+    qp->v = cursor; cursor += n;
+    qp->y = cursor; cursor += n;
+    qp->r = cursor; cursor += n;
+    qp->z = cursor; cursor += n;
+    qp->e = cursor; cursor += n;
+    qp->inverse_diagonal = cursor; cursor += n;
+    qp->lower = cursor; cursor += qp->rows;
+    qp->active = (int *)cursor;
+    qp->is_active = (unsigned char *)(qp->active + n);
 }
 
 /* a problem for k points with m faces each, its arms and faces left to the caller; then
@@ -103,11 +129,8 @@ static ForceProblem *force_problem_alloc(Py_ssize_t k, Py_ssize_t m)
     if (problem == NULL) return (ForceProblem *)PyErr_NoMemory();
     problem->scratch_bytes = ((size_t)n * n + 8 * (size_t)n + (size_t)rows) * sizeof(double)
                              + (size_t)n * sizeof(int) + (size_t)rows;
-    problem->scratch = malloc(problem->scratch_bytes);
     problem->warm = malloc(3 * (size_t)k * sizeof(int64_t));
-    if (!problem->scratch || !problem->warm) {
-        free(problem->scratch);
-        free(problem->warm);
+    if (!problem->warm) {
         free(problem);
         return (ForceProblem *)PyErr_NoMemory();
     }
@@ -120,19 +143,6 @@ static ForceProblem *force_problem_alloc(Py_ssize_t k, Py_ssize_t m)
     qp->arms = problem->storage;
     qp->faces = problem->storage + 3 * k;
     qp->E = problem->storage + 3 * k + 3 * rows;
-    double *cursor = problem->scratch;
-    qp->L = cursor; cursor += (size_t)n * n;
-    qp->x = cursor; cursor += n;
-    qp->u = cursor; cursor += n;
-    qp->v = cursor; cursor += n;
-    qp->y = cursor; cursor += n;
-    qp->r = cursor; cursor += n;
-    qp->z = cursor; cursor += n;
-    qp->e = cursor; cursor += n;
-    qp->inverse_diagonal = cursor; cursor += n;
-    qp->lower = cursor; cursor += rows;
-    qp->active = (int *)cursor;
-    qp->is_active = (unsigned char *)(qp->active + n);
     return problem;
 }
 
@@ -162,7 +172,6 @@ static PyObject *force_problem_finish(ForceProblem *problem)
     }
     PyObject *capsule = PyCapsule_New(problem, FORCE_CAPSULE, force_problem_free);
     if (capsule == NULL) {
-        free(problem->scratch);
         free(problem->warm);
         free(problem);
     }
@@ -264,7 +273,6 @@ PyObject *force_problem_frames(PyObject *self, PyObject *args)
         if (problem == NULL) goto release;
         if (!pyramid_faces(views[1].buf, views[2].buf, views[3].buf, mu, k, m,
                            (double *)problem->qp.faces)) {
-            free(problem->scratch);
             free(problem->warm);
             free(problem);
             PyErr_NoMemory();
@@ -329,14 +337,38 @@ PyObject *force_problem_arrays(PyObject *self, PyObject *args)
 
 /* one solve on the problem: the wrench (6,) [N, N m], the apexes (k, 3) [N], the scale
  * W; forces (k, 3) [N] and the warm start written when optimal; residuals out[0..2] of
- * the forces (force_residuals) when optimal */
+ * the forces (force_residuals) when optimal. -1 with MemoryError when no scratch. */
 static int force_problem_run(ForceProblem *problem, const double *wrench,
                              const double *offsets, double scale, double *forces,
                              long max_iterations, long *iterations, double residuals[3])
 {
     ForceQP *qp = &problem->qp;
     int n = qp->n;
-    memset(problem->scratch, 0, problem->scratch_bytes);   /* force_qp's calloc */
+    /* a solve is about n steps, each the q^2 of the Gram factor (q <= n) and a scan of
+     * the faces */
+    double work = (double)n * ((double)n * n + 3.0 * qp->rows);
+    int own = work >= GIL_FREE_WORK;         /* the GIL is released: a scratch of its own */
+    void *scratch = NULL;
+    if (own) {
+        scratch = calloc(1, problem->scratch_bytes);
+    } else {
+        if (shared_scratch_bytes < problem->scratch_bytes) {
+            void *grown = realloc(shared_scratch, problem->scratch_bytes);
+            if (grown != NULL) {
+                shared_scratch = grown;
+                shared_scratch_bytes = problem->scratch_bytes;
+            }
+        }
+        if (shared_scratch_bytes >= problem->scratch_bytes) {
+            scratch = shared_scratch;
+            memset(scratch, 0, problem->scratch_bytes);   /* force_qp's calloc */
+        }
+    }
+    if (scratch == NULL) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    force_problem_layout(problem, scratch);
     qp->q = 0;
     qp->z_norm = 0.0;
     qp->violation = FORCE_QP_VIOLATION_N / scale;
@@ -353,9 +385,7 @@ static int force_problem_run(ForceProblem *problem, const double *wrench,
         }
     }
     problem->busy = 1;
-    /* a solve is about n steps, each the q^2 of the Gram factor (q <= n) and a scan of
-     * the faces */
-    PyThreadState *released = gil_release((double)n * ((double)n * n + 3.0 * qp->rows));
+    PyThreadState *released = gil_release(work);
     int status = qp_run(qp, problem->warm, problem->warm_count, max_iterations, iterations);
     if (status == FORCE_QP_OPTIMAL) {
         for (int i = 0; i < n; ++i) forces[i] = qp->x[i] * scale;
@@ -367,6 +397,7 @@ static int force_problem_run(ForceProblem *problem, const double *wrench,
     }
     gil_take(released);
     problem->busy = 0;
+    if (own) free(scratch);
     return status;
 }
 
@@ -438,7 +469,7 @@ PyObject *force_problem_solve(PyObject *self, PyObject *args)
         double residuals[3] = {NAN, NAN, NAN};
         int status = force_problem_run(problem, views[0].buf, views[1].buf, scale, views[2].buf,
                                        max_iterations, &iterations, residuals);
-        result = force_problem_answer(status, iterations, residuals);
+        if (status >= 0) result = force_problem_answer(status, iterations, residuals);
     }
 release:
     array_release(views, got);
@@ -479,7 +510,7 @@ PyObject *force_problem_static(PyObject *self, PyObject *args)
         double residuals[3] = {NAN, NAN, NAN};
         int status = force_problem_run(problem, wrench, views[0].buf, scale, views[1].buf,
                                        max_iterations, &iterations, residuals);
-        result = force_problem_answer(status, iterations, residuals);
+        if (status >= 0) result = force_problem_answer(status, iterations, residuals);
     }
 release:
     array_release(views, got);
