@@ -54,6 +54,8 @@ typedef struct {
     Py_ssize_t capacity, count;
     int64_t *cache_bases;     /* (capacity, 5) */
     double *cache_inverses;   /* (capacity, 36) */
+    double *cache_vertices;   /* (capacity, 6) column 0 of each inverse, y = B^-1 e_0 (the
+                               * start's scan reads these alone: 48 bytes a basis) */
 } MarginState;
 
 /* B = [u; rows[basis]] (6 x 6), inverted into inverse; 0 when (nearly) singular */
@@ -191,9 +193,9 @@ static void margin_best_start(MarginState *state, const double *w)
     double lowest = 0.0;
     for (int i = 0; i < 6; ++i) lowest += w[i] * state->inverse[6 * i];
     for (Py_ssize_t v = 0; v < state->count; ++v) {
-        const double *inv = state->cache_inverses + 36 * v;
+        const double *y = state->cache_vertices + 6 * v;
         double value = 0.0;
-        for (int i = 0; i < 6; ++i) value += w[i] * inv[6 * i];       /* w . B^-1 e_0 */
+        for (int i = 0; i < 6; ++i) value += w[i] * y[i];             /* w . B^-1 e_0 */
         if (value < lowest - MARGIN_START_TIE * (fabs(lowest) + 1.0)) {
             best = v;
             lowest = value;
@@ -206,10 +208,11 @@ static void margin_best_start(MarginState *state, const double *w)
     if (!margin_is_optimal(state->cache_inverses + 36 * best, w)) {
         double tie = MARGIN_START_TIE * (fabs(lowest) + 1.0);
         for (Py_ssize_t v = 0; v < state->count; ++v) {
-            const double *inv = state->cache_inverses + 36 * v;
+            const double *y = state->cache_vertices + 6 * v;
             double value = 0.0;
-            for (int i = 0; i < 6; ++i) value += w[i] * inv[6 * i];
-            if (v != best && value <= lowest + tie && margin_is_optimal(inv, w)) {
+            for (int i = 0; i < 6; ++i) value += w[i] * y[i];
+            if (v != best && value <= lowest + tie
+                && margin_is_optimal(state->cache_inverses + 36 * v, w)) {
                 best = v;
                 break;
             }
@@ -255,6 +258,8 @@ static int margin_solve(MarginState *state, const double *w, long max_pivots, lo
         && state->count < state->capacity && !margin_cached(state, state->basis)) {
         memcpy(state->cache_bases + 5 * state->count, state->basis, 5 * sizeof(int64_t));
         memcpy(state->cache_inverses + 36 * state->count, state->inverse, 36 * sizeof(double));
+        for (int i = 0; i < 6; ++i)
+            state->cache_vertices[6 * state->count + i] = state->inverse[6 * i];
         ++state->count;
     }
     if (status == MARGIN_OPTIMAL) *margin = e * state->weight;
@@ -275,6 +280,7 @@ static void margin_state_free(PyObject *capsule)
     free(state->row_norms);
     free(state->cache_bases);
     free(state->cache_inverses);
+    free(state->cache_vertices);
     free(state);
 }
 
@@ -344,14 +350,16 @@ PyObject *margin_state(PyObject *self, PyObject *args)
         state->row_norms = malloc((size_t)M * sizeof(double));
         state->cache_bases = malloc((size_t)capacity * 5 * sizeof(int64_t));
         state->cache_inverses = malloc((size_t)capacity * 36 * sizeof(double));
+        state->cache_vertices = malloc((size_t)capacity * 6 * sizeof(double));
     }
     if (state == NULL || !state->rows || !state->row_norms || !state->cache_bases
-        || !state->cache_inverses) {
+        || !state->cache_inverses || !state->cache_vertices) {
         if (state) {
             free(state->rows);
             free(state->row_norms);
             free(state->cache_bases);
             free(state->cache_inverses);
+            free(state->cache_vertices);
             free(state);
         }
         PyErr_NoMemory();
@@ -376,6 +384,7 @@ PyObject *margin_state(PyObject *self, PyObject *args)
         free(state->row_norms);
         free(state->cache_bases);
         free(state->cache_inverses);
+        free(state->cache_vertices);
         free(state);
     }
 release:
