@@ -49,8 +49,9 @@ typedef struct {
     double origin[2];         /* o_x, o_y [m]: the static wrench's moment arms */
     int has_basis;
     int busy;                 /* a call is running (the GIL may be released meanwhile) */
-    int64_t basis[5];
+    int64_t basis[5];         /* the own basis (pivots run here) */
     double inverse[36];       /* [u; rows[basis]]^-1 */
+    Py_ssize_t current;       /* the current basis: -1 the own one, else a cached one */
     Py_ssize_t capacity, count;
     int64_t *cache_bases;     /* (capacity, 5) */
     double *cache_inverses;   /* (capacity, 36) */
@@ -176,32 +177,52 @@ static int margin_one(const double *rows, const double *row_norms, Py_ssize_t M,
  * test, the same arithmetic) */
 static int margin_is_optimal(const double *inverse, const double *w)
 {
-    for (int k = 1; k < 6; ++k) {
-        double sum = 0.0;
-        for (int i = 0; i < 6; ++i) sum += inverse[6 * i + k] * w[i];
-        if (sum < -MARGIN_OPTIMALITY_TOL) return 0;
-    }
+    /* the five sums side by side (independent chains), each in margin_one's order */
+    double lambda[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
+    for (int i = 0; i < 6; ++i)
+        for (int k = 1; k < 6; ++k) lambda[k - 1] += inverse[6 * i + k] * w[i];
+    for (int k = 0; k < 5; ++k)
+        if (lambda[k] < -MARGIN_OPTIMALITY_TOL) return 0;
     return 1;
 }
 
+/* the current basis's inverse: the state's own (after pivots) or a cached one's */
+static const double *margin_current(const MarginState *state)
+{
+    return state->current < 0 ? state->inverse : state->cache_inverses + 36 * state->current;
+}
+
 /* the cached optimal basis whose vertex gives w the lowest w . y: the best start (the
- * optimum is the lowest w . y over all vertices, so the cached argmin is usually it).
- * The current basis (the previous wrench's optimum) stays unless a cached one is lower. */
-static void margin_best_start(MarginState *state, const double *w)
+ * optimum is the lowest w . y over all vertices, so the cached argmin is usually it),
+ * its index and its w . y in *value (= margin_one's lambda_0 there: the same products in
+ * the same order); -1 when the current basis (the previous wrench's optimum) stays, no
+ * cached one being lower. */
+static Py_ssize_t margin_best_start(const MarginState *state, const double *w, double *value)
 {
     Py_ssize_t best = -1;
+    const double *current = margin_current(state);
     double lowest = 0.0;
-    for (int i = 0; i < 6; ++i) lowest += w[i] * state->inverse[6 * i];
-    for (Py_ssize_t v = 0; v < state->count; ++v) {
-        const double *y = state->cache_vertices + 6 * v;
-        double value = 0.0;
-        for (int i = 0; i < 6; ++i) value += w[i] * y[i];             /* w . B^-1 e_0 */
-        if (value < lowest - MARGIN_START_TIE * (fabs(lowest) + 1.0)) {
-            best = v;
-            lowest = value;
+    for (int i = 0; i < 6; ++i) lowest += w[i] * current[6 * i];
+    /* w . B^-1 e_0 of a block of cached vertices at a time (independent sums, each in
+     * the order margin_one's lambda_0 takes), then the running choice over them */
+    enum { BLOCK = 16 };
+    double candidates[BLOCK];
+    for (Py_ssize_t first = 0; first < state->count; first += BLOCK) {
+        Py_ssize_t size = state->count - first < BLOCK ? state->count - first : BLOCK;
+        const double *y = state->cache_vertices + 6 * first;
+        for (Py_ssize_t v = 0; v < size; ++v) {
+            double candidate = 0.0;
+            for (int i = 0; i < 6; ++i) candidate += w[i] * y[6 * v + i];
+            candidates[v] = candidate;
         }
+        for (Py_ssize_t v = 0; v < size; ++v)
+            if (candidates[v] < lowest - MARGIN_START_TIE * (fabs(lowest) + 1.0)) {
+                best = first + v;
+                lowest = candidates[v];
+            }
     }
-    if (best < 0) return;
+    *value = lowest;
+    if (best < 0) return -1;
     /* a vertex where several bases meet (degenerate) may be optimal in one of them and
      * not in another: among the cached bases of the lowest vertex (to the same tie), one
      * that is optimal for w as it stands saves the degenerate pivots to it */
@@ -209,17 +230,28 @@ static void margin_best_start(MarginState *state, const double *w)
         double tie = MARGIN_START_TIE * (fabs(lowest) + 1.0);
         for (Py_ssize_t v = 0; v < state->count; ++v) {
             const double *y = state->cache_vertices + 6 * v;
-            double value = 0.0;
-            for (int i = 0; i < 6; ++i) value += w[i] * y[i];
-            if (v != best && value <= lowest + tie
+            double candidate = 0.0;
+            for (int i = 0; i < 6; ++i) candidate += w[i] * y[i];
+            if (v != best && candidate <= lowest + tie
                 && margin_is_optimal(state->cache_inverses + 36 * v, w)) {
-                best = v;
-                break;
+                *value = candidate;
+                return v;
             }
         }
     }
-    memcpy(state->basis, state->cache_bases + 5 * best, 5 * sizeof(int64_t));
-    memcpy(state->inverse, state->cache_inverses + 36 * best, 36 * sizeof(double));
+    return best;
+}
+
+/* the basis to pivot from into the state's own buffers: cached entry v, or (v < 0) the
+ * current one */
+static void margin_take(MarginState *state, Py_ssize_t v)
+{
+    if (v < 0) v = state->current;
+    if (v >= 0) {
+        memcpy(state->basis, state->cache_bases + 5 * v, 5 * sizeof(int64_t));
+        memcpy(state->inverse, state->cache_inverses + 36 * v, 36 * sizeof(double));
+    }
+    state->current = -1;
 }
 
 /* 1 when the cache holds basis (as a set of rows: the same vertex) */
@@ -245,14 +277,25 @@ static int margin_solve(MarginState *state, const double *w, long max_pivots, lo
 {
     long before = *pivots;
     double e = 0.0;
-    /* the previous optimum first (0 pivots: optimal as it stands), then the lowest
-     * cached vertex, then pivots */
-    int status = margin_one(state->rows, state->row_norms, state->M, state->shift, w,
-                            state->basis, state->inverse, 0, pivots, &e);
-    if (status != MARGIN_OPTIMAL) {
-        margin_best_start(state, w);
-        status = margin_one(state->rows, state->row_norms, state->M, state->shift, w,
-                            state->basis, state->inverse, max_pivots, pivots, &e);
+    int status;
+    /* the previous optimum first (optimal as it stands: no pivot, no copy), then the
+     * lowest cached vertex (the same), then pivots from there in the own buffers */
+    const double *current = margin_current(state);
+    if (margin_is_optimal(current, w)) {
+        for (int i = 0; i < 6; ++i) e += current[6 * i] * w[i];     /* margin_one's lambda_0 */
+        status = MARGIN_OPTIMAL;
+    } else {
+        double value;
+        Py_ssize_t start = margin_best_start(state, w, &value);
+        if (start >= 0 && margin_is_optimal(state->cache_inverses + 36 * start, w)) {
+            state->current = start;
+            e = value;
+            status = MARGIN_OPTIMAL;
+        } else {
+            margin_take(state, start);
+            status = margin_one(state->rows, state->row_norms, state->M, state->shift, w,
+                                state->basis, state->inverse, max_pivots, pivots, &e);
+        }
     }
     if (status == MARGIN_OPTIMAL && (*pivots > before || state->count == 0)
         && state->count < state->capacity && !margin_cached(state, state->basis)) {
@@ -378,6 +421,7 @@ PyObject *margin_state(PyObject *self, PyObject *args)
     state->origin[0] = ((const double *)views[2].buf)[0];
     state->origin[1] = ((const double *)views[2].buf)[1];
     state->capacity = capacity;
+    state->current = -1;
     result = PyCapsule_New(state, MARGIN_CAPSULE, margin_state_free);
     if (result == NULL) {
         free(state->rows);
@@ -428,6 +472,7 @@ PyObject *margin_state_basis(PyObject *self, PyObject *args)
     }
     memcpy(state->basis, basis, sizeof basis);
     memcpy(state->inverse, inverse, sizeof inverse);
+    state->current = -1;
     state->has_basis = 1;
     Py_RETURN_NONE;
 }
