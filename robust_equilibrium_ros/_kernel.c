@@ -118,7 +118,11 @@ static PyMethodDef kernel_methods[] = {
     {"margin_state_wrenches", margin_state_wrenches, METH_VARARGS, margin_state_wrenches_doc},
     {"margin_state_coms", margin_state_coms, METH_VARARGS, margin_state_coms_doc},
     {"pair_margins", dynamic_pair_margins, METH_VARARGS, dynamic_pair_margins_doc},
-    /* contact_forces' QP, owned by C: _force_qp.c */
+    /* one acceleration's region, a batch's one acceleration: _dynamic_region.c */
+    {"dynamic_region", dynamic_region, METH_VARARGS, dynamic_region_doc},
+    {"batch_acceleration", dynamic_batch_acceleration, METH_VARARGS,
+     dynamic_batch_acceleration_doc},
+    /* contact_forces' QP, owned by C: _force_problem.c */
     {"force_problem", force_problem, METH_VARARGS, force_problem_doc},
     {"force_problem_frames", force_problem_frames, METH_VARARGS, force_problem_frames_doc},
     {"force_problem_arrays", force_problem_arrays, METH_VARARGS, force_problem_arrays_doc},

@@ -14,6 +14,8 @@
  *   _ipr_kernel.c     IPR's bookkeeping: Y_out's clip, the chord rule, the CoM tests
  *   _margin_kernel.c  the force-margin LP of many CoMs (force_margin.py)
  *   _dynamic.c        the margins of (CoM, acceleration) pairs, one region each (dynamic.py)
+ *   _dynamic_region.c the region of one acceleration as polygon tables; a batch's one
+ *                     acceleration (dynamic.py)
  *   _force_qp.c       contact_forces' QP (dense active set) (force_qp.py)
  *   _force_check.c    its re-check and the pyramids' faces (force_qp.py)
  *   _force_problem.c  the QP of one stance as a C-owned object (kernel.ForceQP)
@@ -141,6 +143,12 @@ extern const char margin_state_doc[], margin_state_basis_doc[], margin_state_wre
 /* the exact margins of (CoM, acceleration) pairs, one dynamic region each */
 PyObject *dynamic_pair_margins(PyObject *self, PyObject *args);
 extern const char dynamic_pair_margins_doc[];
+/* ------------------------------------------------------------------ _dynamic_region.c */
+/* the region of one acceleration as a polygon's tables; a batch's one acceleration */
+PyObject *dynamic_region(PyObject *self, PyObject *args);
+PyObject *dynamic_batch_acceleration(PyObject *self, PyObject *args);
+extern const char dynamic_region_doc[];
+extern const char dynamic_batch_acceleration_doc[];
 /* ------------------------------------------------------------------ _force_qp.c */
 /* the minimum-norm contact forces of one CoM, a dense active-set QP; the pyramids' faces */
 enum { FORCE_QP_OPTIMAL = 0, FORCE_QP_INFEASIBLE = 1, FORCE_QP_GAVE_UP = 2 };
@@ -148,12 +156,12 @@ enum { FORCE_QP_OPTIMAL = 0, FORCE_QP_INFEASIBLE = 1, FORCE_QP_GAVE_UP = 2 };
 #define FORCE_QP_MAX_ITERATIONS 10000000L
 #define FORCE_QP_REFINES 3          /* recomputations of x from its active rows, at most */
 /* the force problem's four arrays (arms, faces, wrench, offsets) viewed and shape-checked,
- * and their finiteness: force_check's (_force_qp.c) */
+ * and their finiteness: force_check's (_force_problem.c) */
 int force_problem_views(PyObject *const objects[], Py_buffer views[], int *got,
                         Py_ssize_t *k, Py_ssize_t *rows);
 int force_problem_finite(const Py_buffer views[], Py_ssize_t k, Py_ssize_t rows);
 /* the re-check's three numbers and the pyramids' faces from the frames (_force_check.c),
- * shared with the C-owned problem of _force_qp.c */
+ * shared with the C-owned problem of _force_problem.c */
 void force_residuals(const double *arms, const double *faces, Py_ssize_t k, Py_ssize_t m,
                      const double *wrench, const double *offsets, const double *forces,
                      double out[3]);
