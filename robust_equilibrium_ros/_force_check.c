@@ -1,7 +1,8 @@
 /*
  * _force_check.c: contact_forces' re-check and the pyramids' faces (part of the _kernel
- * extension; method table in _kernel.c, wrappers kernel.ForceQP.check, kernel.face_normals
- * and kernel.cone_faces). The QP itself is _force_qp.c; both read the force problem's
+ * extension; method table in _kernel.c, wrappers kernel.ForceQP.check and
+ * kernel.face_normals; force_residuals and pyramid_faces are also the C-owned problem's,
+ * _force_problem.c). The QP itself is _force_qp.c; force_check reads the force problem's
  * arrays through force_problem_views (_kernel.h).
  */
 #include "_kernel.h"
@@ -86,8 +87,13 @@ release:
 
 /* ------------------------------------------------------------------ the pyramids' faces */
 
-/* cone_faces' faces (its doc) from the frames n, t1, t2 (k, 3) and mu' (k,) > 0 into
- * faces (k m, 3); 0 when out of memory */
+/* The inward unit face normals of the m-sided pyramids from the contact frames n, t1, t2
+ * (k, 3) (orthonormal) and mu' (k,) > 0, into faces (k m, 3); 0 when out of memory.
+ * Generator j is n + mu' (cos phi_j t1 + sin phi_j t2) over its norm, phi_j = pi/4 +
+ * 2 pi j / m (cones.cone_generators), so the face between generators j and j + 1 has the
+ * inward unit normal
+ *     (mu' cos(pi/m) n - (cos phi t1 + sin phi t2)) / sqrt(1 + mu'^2 cos^2(pi/m)),
+ * phi = phi_j + pi / m (force_faces' faces of those generators, to rounding). */
 int pyramid_faces(const double *n, const double *t1, const double *t2, const double *mu,
                   Py_ssize_t k, Py_ssize_t m, double *faces)
 {
@@ -158,75 +164,6 @@ PyObject *force_faces(PyObject *self, PyObject *args)
                 goto release;
             }
             for (int t = 0; t < 3; ++t) faces[3 * row + t] = c[t] / norm;
-        }
-        Py_INCREF(Py_None);
-        result = Py_None;
-    }
-release:
-    for (int i = 0; i < got; ++i) PyBuffer_Release(&views[i]);
-    return result;
-}
-
-const char cone_faces_doc[] =
-"cone_faces(normals, tangents, bitangents, friction, m, faces)\n\n"
-"The same face normals as force_faces, from the contact frames instead of the\n"
-"generators: (k, 3) float64 n_i, t1_i, t2_i (orthonormal), friction (k,) mu'_i > 0\n"
-"(the pyramid's coefficient). Generator j is n + mu' (cos phi_j t1 + sin phi_j t2) over\n"
-"its norm, phi_j = pi/4 + 2 pi j / m (cones.cone_generators), so the face between\n"
-"generators j and j + 1 has the inward unit normal\n"
-"    (mu' cos(pi/m) n - (cos phi t1 + sin phi t2)) / sqrt(1 + mu'^2 cos^2(pi/m)),\n"
-"phi = phi_j + pi / m. faces: (k m, 3) float64 receives them.";
-
-PyObject *cone_faces(PyObject *self, PyObject *args)
-{
-    PyObject *objects[5];
-    Py_ssize_t m;
-    (void)self;
-    if (!PyArg_ParseTuple(args, "OOOOnO", &objects[0], &objects[1], &objects[2], &objects[3],
-                          &m, &objects[4]))
-        return NULL;
-    Py_buffer views[5];
-    Py_ssize_t k = 0;
-    PyObject *result = NULL;
-    int got = 0;
-    if (m < 3 || m > ARRAY_MAX_ROWS) {
-        PyErr_SetString(PyExc_ValueError, "m: need 3 <= m <= 10^6");
-        return NULL;
-    }
-    if (!array_view(objects[0], "normals", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, ARRAY_LIMITED,
-                    &views[0], &k, NULL)) return NULL;
-    got = 1;
-    if (k < 1 || k * m > ARRAY_MAX_ROWS) {
-        PyErr_SetString(PyExc_ValueError, "normals: need 1 <= k and k m <= 10^6");
-        goto release;
-    }
-    if (!array_view(objects[1], "tangents", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
-                    &views[1], NULL, NULL)) goto release;
-    got = 2;
-    if (!array_view(objects[2], "bitangents", ARRAY_FLOAT64, 2, k, 3, ARRAY_LIMITED,
-                    &views[2], NULL, NULL)) goto release;
-    got = 3;
-    if (!array_view(objects[3], "friction", ARRAY_FLOAT64, 1, k, 0, ARRAY_LIMITED,
-                    &views[3], NULL, NULL)) goto release;
-    got = 4;
-    if (!array_view(objects[4], "faces", ARRAY_FLOAT64, 2, k * m, 3, ARRAY_LIMITED | ARRAY_WRITABLE,
-                    &views[4], NULL, NULL)) goto release;
-    got = 5;
-    {
-        const double *n = views[0].buf, *t1 = views[1].buf, *t2 = views[2].buf;
-        const double *mu = views[3].buf;
-        double *faces = views[4].buf;
-        if (!array_finite(n, 3 * k, "normals") || !array_finite(t1, 3 * k, "tangents")
-            || !array_finite(t2, 3 * k, "bitangents") || !array_finite(mu, k, "friction"))
-            goto release;
-        for (Py_ssize_t i = 0; i < k; ++i)
-            if (!(mu[i] > 0.0)) {
-                PyErr_SetString(PyExc_ValueError, "friction: must be > 0");
-                goto release;
-            }
-        if (!pyramid_faces(n, t1, t2, mu, k, m, faces)) {
-            PyErr_NoMemory();
-            goto release;
         }
         Py_INCREF(Py_None);
         result = Py_None;

@@ -229,7 +229,7 @@ const char force_problem_frames_doc[] =
 "pyramids' mu' > 0, m >= 3 faces per point. The moment origin o is the points' mean\n"
 "rounded to a multiple of ORIGIN_GRID (wrench.moment_origin, the same float operations:\n"
 "a sum over the points in order, a division by k, rint), the arms p_i - o, the faces\n"
-"cone_faces'. force_problem_arrays gives them back.";
+"of the pyramids (pyramid_faces, _force_check.c). force_problem_arrays gives them back.";
 
 PyObject *force_problem_frames(PyObject *self, PyObject *args)
 {

@@ -131,7 +131,6 @@ static PyMethodDef kernel_methods[] = {
     {"force_problem_warm", force_problem_warm, METH_VARARGS, force_problem_warm_doc},
     {"force_check", force_check, METH_VARARGS, force_check_doc},
     {"force_faces", force_faces, METH_VARARGS, force_faces_doc},
-    {"cone_faces", cone_faces, METH_VARARGS, cone_faces_doc},
     {NULL, NULL, 0, NULL},
 };
 

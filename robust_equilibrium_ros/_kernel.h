@@ -175,9 +175,7 @@ PyObject *force_problem_static(PyObject *self, PyObject *args);
 PyObject *force_problem_warm(PyObject *self, PyObject *args);
 PyObject *force_check(PyObject *self, PyObject *args);
 PyObject *force_faces(PyObject *self, PyObject *args);
-PyObject *cone_faces(PyObject *self, PyObject *args);
 extern const char force_faces_doc[];
-extern const char cone_faces_doc[];
 extern const char force_problem_doc[], force_problem_frames_doc[], force_problem_arrays_doc[],
     force_problem_solve_doc[], force_problem_static_doc[], force_problem_warm_doc[];
 extern const char force_check_doc[];

@@ -73,7 +73,6 @@ def face_normals(force_generators: np.ndarray) -> np.ndarray:
     return kernel.face_normals(force_generators)      # one C loop (a numpy twin: tests)
 
 
-
 class ForceDistribution:
     """The force problems of one model: its stance, its linearized cones, its origin."""
 
@@ -102,7 +101,8 @@ class ForceDistribution:
 
     @cached_property
     def faces(self) -> np.ndarray:
-        """(k, m, 3) the pyramids' inward unit face normals (kernel.cone_faces')."""
+        """(k, m, 3) the pyramids' inward unit face normals (made in C from the contact
+        frames: :func:`face_normals` of the generators, to rounding)."""
         return self._solver.faces
 
     @cached_property

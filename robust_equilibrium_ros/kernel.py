@@ -1,7 +1,7 @@
 """The one way into the C kernel (the ``_kernel`` extension; its files by job are listed
 in ``_kernel.h``): boundary tracing, distances, a stance's set-up, IPR's LP (9) and
 bookkeeping, the force-margin LP, the contact forces' QP (``ForceQP``: its solve and its
-re-check) and the pyramids' faces.
+re-check, from the contact frames) and the pyramids' faces.
 
 Every C entry point the package uses has its wrapper here, and no other package module
 imports ``_kernel``. The C functions check every shape, dtype and value again, but this is
@@ -545,63 +545,47 @@ def settle_into(distance: np.ndarray, normals: np.ndarray, offsets: np.ndarray,
 # --------------------------------------------------------------------------- force margin
 class MarginKernel:
     """The force-margin LP of one stance by warm primal simplex pivots on its dual, its
-    state owned by C (_margin_kernel.c writes the LP out; force_margin.WrenchLP uses it):
-    the rows, the current basis and the optimal bases seen so far with their inverses.
-
-    The C functions check every argument; the batch methods take C-contiguous arrays of
-    the right dtype and their own outputs (no conversion: anything else is refused by
-    name).
-    """
+    state (the rows, the current basis, the optimal bases seen with their inverses) owned
+    by C (_margin_kernel.c writes the LP out). The batch methods take C-contiguous arrays
+    of the right dtype and their own outputs (anything else is refused by name)."""
 
     def __init__(self, rows, shift, weight: float, origin, capacity: int):
-        """rows: (M, 6) the unit generators' wrenches g_j (copied); shift: (6,) u = A l^1;
-        weight: W [N]; origin: (3,) o [m]; capacity: optimal bases to remember."""
+        """rows (M, 6) the unit generators' wrenches g_j (copied), shift (6,) u = A l^1,
+        weight W [N], origin (3,) o [m], capacity: optimal bases to remember."""
         self._state = _kernel.margin_state(_float64(rows, "rows"), _float64(shift, "shift"),
                                            float(weight), _float64(origin, "origin"),
                                            int(capacity))
         self.has_basis = False
 
     def start_from(self, basis) -> None:
-        """Warm-start from an optimal basis of a first solve: (5,) row indices with
-        [u; rows[basis]] invertible (ValueError naming basis otherwise)."""
+        """Start from a first solve's optimal basis (5,) ([u; rows[basis]] invertible)."""
         _kernel.margin_state_basis(self._state, np.ascontiguousarray(basis, dtype=np.int64))
         self.has_basis = True
 
-    def wrenches(self, wrenches: np.ndarray, margins: np.ndarray, status: np.ndarray,
-                 max_pivots: int) -> tuple[int, int, int]:
-        """e* [N] of each wrench (n, 6) [N, N m] into margins (n,) float64 (-inf: no emax
-        balances it; NaN: gave up), a MarginStatus each into status (n,) int64; returns
-        (pivots spent, how many gave up, 0)."""
+    def wrenches(self, wrenches, margins, status, max_pivots: int) -> tuple[int, int, int]:
+        """e* [N] of each wrench (n, 6) [N, N m] into margins (n,) (-inf: no emax balances
+        it; NaN: gave up), a MarginStatus into status (n,) int64: (pivots, gave up, 0)."""
         return _kernel.margin_state_wrenches(self._state, wrenches, margins, status, max_pivots)
 
-    def static_coms(self, coms: np.ndarray, margins: np.ndarray, status: np.ndarray,
-                    max_pivots: int) -> tuple[int, int, int]:
-        """:meth:`wrenches` of static CoMs (n, c >= 2) [m] (x, y in the first two columns;
-        one with a NaN or inf in any column gets NaN and MarginStatus.NOT_FINITE);
-        returns (pivots, gave up, skipped: those not finite)."""
+    def static_coms(self, coms, margins, status, max_pivots: int) -> tuple[int, int, int]:
+        """:meth:`wrenches` of static CoMs (n, c >= 2) [m] (x, y first; one with a NaN or
+        inf gets NaN and NOT_FINITE): (pivots, gave up, skipped)."""
         return _kernel.margin_state_coms(self._state, coms, margins, status, max_pivots)
 
 
 # ------------------------------------------------------------ contact forces (_force_qp.c)
-
 class ForceQPStatus(enum.IntEnum):
     """How ``ForceQP.solve`` ended."""
-
     OPTIMAL = _kernel.FORCE_QP_OPTIMAL
     INFEASIBLE = _kernel.FORCE_QP_INFEASIBLE   # a violated face no step reaches: no forces
     GAVE_UP = _kernel.FORCE_QP_GAVE_UP         # step limit or a non-finite value: elsewhere
 
 
 def face_normals(generators) -> np.ndarray:
-    """The inward unit face normals (k, m, 3) of each linearized cone, from its (k, m, 3)
-    unit generators counter-clockwise about the normal: face j of point i is
-    g_ij x g_i,j+1 / |g_ij x g_i,j+1| (one C loop, _force_qp.c; forces.face_normals says
-    why they point inward).
-
-    Raises:
-        ValueError naming ``generators`` (shape, m < 3, NaN or inf, two consecutive
-        generators parallel).
-    """
+    """The inward unit face normals (k, m, 3) of each linearized cone from its (k, m, 3)
+    unit generators counter-clockwise about the normal: g_ij x g_i,j+1 / |g_ij x g_i,j+1|
+    (one C loop, _force_check.c; forces.face_normals says why they point inward);
+    ValueError naming ``generators`` (shape, m < 3, NaN, inf, two parallel in a row)."""
     generators = _float64(generators, "generators")
     if generators.ndim != 3 or generators.shape[2] != 3 or generators.shape[1] < 3 \
             or generators.shape[0] < 1:
@@ -612,41 +596,14 @@ def face_normals(generators) -> np.ndarray:
     return faces
 
 
-def cone_faces(stance, friction, generators: int) -> np.ndarray:
-    """The inward unit face normals (k, m, 3) of the m-sided pyramids of a stance with
-    coefficients ``friction`` (k,) mu' > 0, from its contact frames (one C loop; the
-    pyramid of cones.cone_generators, whose generators :func:`face_normals` turns into
-    the same faces up to rounding).
-
-    Raises:
-        ValueError naming the argument (shapes, NaN or inf, mu' <= 0, m < 3).
-    """
-    friction = _float64(friction, "friction").reshape(-1)
-    k = stance.normals.shape[0]
-    if friction.shape != (k,):
-        raise ValueError(f"friction: expected {k} values, got {friction.shape[0]}")
-    faces = np.empty((k, int(generators), 3))
-    _kernel.cone_faces(stance.normals, stance.tangents, stance.bitangents, friction,
-                       int(generators), faces.reshape(-1, 3))
-    return faces
-
-
 class ForceQP:
     """The minimum-norm contact forces of one stance in C (_force_qp.c: Goldfarb and
-    Idnani's dual active-set method on the face form of force_qp.ContactForceQP's QP),
-    warm-started from the previous optimum's active faces.
-
-        minimize over f in R^3k   sum_i |f_i|^2
-        subject to                sum_i f_i = w_F,  sum_i a_i x f_i = w_M
-                                  n_ij . (f_i - l_i) >= 0
-
-    The problem is a C-owned object (_force_problem.c): its rows and a solve's scratch
-    are set up once, in one call, from the arms and faces (``ForceQP(arms, faces)``) or
-    from a stance's contact frames (:meth:`from_frames`); a solve hands in only the
-    wrench (or a static CoM), the apexes and the scale. The C functions check every
-    shape, dtype and value again; here the arrays are refused with a ValueError naming
-    the argument.
-    """
+    Idnani's dual active-set method on the face form of force_qp.ContactForceQP's QP:
+    min sum_i |f_i|^2 s.t. sum_i f_i = w_F, sum_i a_i x f_i = w_M, n_ij . (f_i - l_i)
+    >= 0), warm-started from the previous optimum's active faces. The problem is a
+    C-owned object (_force_problem.c) set up in one call from the arms and faces or from
+    a stance's contact frames (:meth:`from_frames`); a solve hands in only the wrench (or
+    a static CoM), the apexes and the scale."""
 
     #: steps (adds and drops of rows) before the C solver gives up on one CoM
     MAX_ITERATIONS = 100_000
@@ -667,8 +624,9 @@ class ForceQP:
     @classmethod
     def from_frames(cls, stance, friction, generators: int) -> ForceQP:
         """The problem of a stance in one C call: the moment origin o (wrench.moment_origin,
-        the same float operations), the arms p_i - o and the faces of its m-sided
-        pyramids with coefficients ``friction`` (k,) mu' (:func:`cone_faces`'s)."""
+        the same float operations), the arms p_i - o and the inward unit faces of its
+        m-sided pyramids with coefficients ``friction`` (k,) mu' > 0 (those of
+        cones.cone_generators' generators, to rounding: :func:`face_normals`)."""
         friction = _float64(friction, "friction").reshape(-1)
         solver = object.__new__(cls)
         solver._set_up(_kernel.force_problem_frames(
@@ -677,10 +635,8 @@ class ForceQP:
         return solver
 
     def _set_up(self, problem, k: int, m: int) -> None:
-        self._problem = problem
+        self._problem, self._arrays, self.iterations = problem, None, 0
         self.points, self.faces_per_point = k, m
-        self._arrays = None
-        self.iterations = 0
 
     def _copies(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if self._arrays is None:
@@ -689,20 +645,9 @@ class ForceQP:
                             np.frombuffer(faces).reshape(k, m, 3))
         return self._arrays
 
-    @property
-    def origin(self) -> np.ndarray:
-        """o (3,) [m] (from_frames; zeros otherwise)."""
-        return self._copies()[0]
-
-    @property
-    def arms(self) -> np.ndarray:
-        """(k, 3) p_i - o [m], read-only."""
-        return self._copies()[1]
-
-    @property
-    def faces(self) -> np.ndarray:
-        """(k, m, 3) the inward unit face normals, read-only."""
-        return self._copies()[2]
+    origin = property(lambda self: self._copies()[0], doc="o (3,) [m] (from_frames; else 0)")
+    arms = property(lambda self: self._copies()[1], doc="(k, 3) p_i - o [m], read-only")
+    faces = property(lambda self: self._copies()[2], doc="(k, m, 3) inward unit faces")
 
     @property
     def active_faces(self) -> np.ndarray:
@@ -714,24 +659,14 @@ class ForceQP:
         _kernel.force_problem_warm(self._problem, ())
 
     def solve(self, wrench, offsets, scale: float) -> tuple[ForceQPStatus, np.ndarray]:
-        """The minimum-norm forces for one CoM (:meth:`solve_checked` without the check)."""
-        status, forces, _ = self.solve_checked(wrench, offsets, scale)
-        return status, forces
+        """:meth:`solve_checked` without the check."""
+        return self.solve_checked(wrench, offsets, scale)[:2]
 
     def solve_checked(self, wrench, offsets, scale: float):
-        """The minimum-norm forces for one CoM, and their re-check.
-
-        Args:
-            wrench: (6,) the forces' target (sum f [N], moment about o [N m]).
-            offsets: (k, 3) the shifted apexes l_i [N].
-            scale: W > 0 [N], the unit of the C solver's unknowns and tolerances.
-        Returns:
-            (status, forces (k, 3) [N], (force residual [N], moment residual [N m], cone
-            slack [N]) as :meth:`check` gives them); forces and check meaningful only when
-            OPTIMAL, when the active faces are kept for the next call.
-        Raises:
-            ValueError naming the argument (shape, NaN or inf, scale <= 0).
-        """
+        """The minimum-norm forces for the wrench (6,) (sum f [N], moment about o [N m]),
+        apexes l_i (k, 3) [N] and scale W > 0 [N] (the unit of the solver's tolerances):
+        (status, forces (k, 3) [N], their :meth:`check`), meaningful when OPTIMAL (the
+        active faces are then kept for the next call); ValueError naming the argument."""
         wrench = _float64(wrench, "wrench")
         offsets = _float64(offsets, "offsets")
         if wrench.shape != (6,):
@@ -746,9 +681,8 @@ class ForceQP:
         return ForceQPStatus(status), forces, check
 
     def solve_static(self, com_x: float, com_y: float, offsets: np.ndarray, scale: float):
-        """:meth:`solve_checked` for a static CoM [m] on a problem made by
-        :meth:`from_frames`: the wrench (0, 0, W, W (c_y - o_y), -W (c_x - o_x), 0) with
-        W = scale, made in C. offsets: (k, 3) float64 C-contiguous (refused otherwise)."""
+        """:meth:`solve_checked` of a static CoM [m] (from_frames): the wrench (0, 0, W,
+        W (c_y - o_y), -W (c_x - o_x), 0), W = scale, made in C; offsets C-contiguous."""
         forces = np.empty((self.points, 3))
         status, iterations, *check = _kernel.force_problem_static(
             self._problem, com_x, com_y, offsets, scale, forces, self.MAX_ITERATIONS)
@@ -756,10 +690,9 @@ class ForceQP:
         return status, forces, check
 
     def check(self, wrench, offsets, forces) -> tuple[float, float, float]:
-        """How well forces (k, 3) [N] satisfy the problem, computed from them and the
-        problem's data alone (not from the solver's state): (|sum f - w_F|_inf [N],
-        |sum a_i x f_i - w_M|_inf [N m], min_ij n_ij . (f_i - l_i) [N]). A NaN in the
-        forces gives NaN values (a failed check), other bad input a ValueError."""
+        """How well forces (k, 3) [N] satisfy the problem, from them and its data alone:
+        (|sum f - w_F|_inf [N], |sum a_i x f_i - w_M|_inf [N m], min n_ij . (f_i - l_i)
+        [N]); a NaN in the forces gives NaN (a failed check), bad input a ValueError."""
         return _kernel.force_check(self.arms, self.faces.reshape(-1, 3),
                                    _float64(wrench, "wrench"), _float64(offsets, "offsets"),
                                    _float64(forces, "forces"))

@@ -171,8 +171,9 @@ def test_c_check_matches_numpy_residuals():
 
 
 def test_face_normals_match_numpy_and_the_contact_frames():
-    """kernel.face_normals (from generators) against numpy's cross products, and
-    kernel.cone_faces (from the frames) against both, inner and outer pyramids."""
+    """kernel.face_normals (from generators) against numpy's cross products, and the
+    faces ForceQP.from_frames makes from the frames against both, inner and outer
+    pyramids."""
     rng = np.random.default_rng(5)
     for _ in range(20):
         arms, generators, faces, *_ = random_problem(rng)
@@ -184,10 +185,10 @@ def test_face_normals_match_numpy_and_the_contact_frames():
             friction = stance.friction if linearization == "inner" else \
                 outer_friction(stance.friction, m)
             generators = cone_generators(stance, m, linearization)
-            assert np.allclose(kernel.cone_faces(stance, friction, m), numpy_faces(generators),
-                               rtol=0, atol=1e-14)
+            faces = kernel.ForceQP.from_frames(stance, friction, m).faces
+            assert np.allclose(faces, numpy_faces(generators), rtol=0, atol=1e-14)
+            assert np.allclose(faces, kernel.face_normals(generators), rtol=0, atol=1e-14)
             # every generator lies on its two faces: the pyramid is the one of the generators
-            faces = kernel.cone_faces(stance, friction, m)
             assert np.abs(np.einsum("ijc,ijc->ij", faces, generators)).max() < 1e-14
             assert np.abs(np.einsum("ijc,ijc->ij", np.roll(faces, 1, axis=1),
                                     generators)).max() < 1e-14
@@ -284,8 +285,8 @@ def test_force_problem_static_and_warm_refuse_hostile_arguments():
 def test_force_problem_from_frames_holds_the_origin_arms_and_faces_of_the_python_set_up():
     """kernel.ForceQP.from_frames, one C call, against its Python twins: the origin bit
     for bit wrench.moment_origin (the static wrench and the margins depend on it), the
-    arms p - o, and the faces of kernel.cone_faces (the same C loop) and, to rounding,
-    numpy's cross products of the generators; its static solve equals a solve on the
+    arms p - o, and, to rounding, the faces of numpy's cross products of the generators;
+    its static solve equals, bit for bit, a solve of kernel.ForceQP(arms, faces) on the
     wrench forces.target_wrench makes."""
     from robust_equilibrium_ros.forces import target_wrench
     from robust_equilibrium_ros.wrench import moment_origin
@@ -302,13 +303,12 @@ def test_force_problem_from_frames_holds_the_origin_arms_and_faces_of_the_python
         origin = moment_origin(stance.points)
         assert np.array_equal(solver.origin, origin)
         assert np.array_equal(solver.arms, stance.points - origin)
-        assert np.array_equal(solver.faces, kernel.cone_faces(stance, stance.friction, m))
         generators = reference_generators(stance.normals, stance.tangents, stance.friction, m)
         assert np.allclose(solver.faces, numpy_faces(generators), rtol=0, atol=1e-12)
         com = np.append(stance.points[:, :2].mean(axis=0) + rng.normal(0, 0.05, 2), 1.0)
         weight = stance.mass * stance.gravity
         offsets = np.zeros((k, 3))
-        twin = kernel.ForceQP(stance.points - origin, kernel.cone_faces(stance, stance.friction, m))
+        twin = kernel.ForceQP(stance.points - origin, solver.faces)
         status, forces, check = solver.solve_static(float(com[0]), float(com[1]), offsets, weight)
         wrench = target_wrench(stance, origin, com[None, :2], None)[0]
         status_twin, forces_twin, check_twin = twin.solve_checked(wrench, offsets, weight)
@@ -346,19 +346,3 @@ def test_force_problem_from_frames_holds_the_origin_arms_and_faces_of_the_python
 def test_force_wrappers_refuse_hostile_arguments(call, field):
     with pytest.raises(ValueError, match=field):
         call()
-
-
-def test_cone_faces_refuses_hostile_arguments():
-    stance = ContactSet(np.zeros((1, 3)), [[0, 0, 1.0]], friction=0.5)
-    with pytest.raises(ValueError, match="friction"):
-        kernel.cone_faces(stance, [0.0], 8)
-    with pytest.raises(ValueError, match="friction"):
-        kernel.cone_faces(stance, [0.5, 0.5], 8)
-    with pytest.raises(ValueError, match="m"):
-        kernel.cone_faces(stance, [0.5], 2)
-    with pytest.raises(ValueError, match="normals"):
-        _kernel.cone_faces(np.full((1, 3), np.nan), stance.tangents, stance.bitangents,
-                           np.array([0.5]), 8, np.zeros((8, 3)))
-    with pytest.raises(ValueError, match="faces"):
-        _kernel.cone_faces(stance.normals, stance.tangents, stance.bitangents,
-                           np.array([0.5]), 8, np.zeros((7, 3)))
