@@ -9,7 +9,10 @@
  */
 #include "_arrays.h"
 
+#include <limits.h>
 #include <math.h>
+#include <stdint.h>
+#include <stdio.h>
 #include <string.h>
 
 static const char *kind_name(char kind)
@@ -96,10 +99,25 @@ int array_float64_or_fallback(PyObject *object, Py_buffer *view)
     return 1;
 }
 
+/* A double is NaN or inf exactly when its exponent bits are all ones: tested on the bits
+ * with integer operations, a block at a time without a branch per value (the loop
+ * vectorizes; isfinite's branch per value cost ~1 ns each, 6 n of them per trace). */
+#define FINITE_BLOCK 64
 int array_all_finite(const double *values, Py_ssize_t count)
 {
-    for (Py_ssize_t i = 0; i < count; ++i)
-        if (!isfinite(values[i])) return 0;
+    const uint64_t exponent = UINT64_C(0x7ff0000000000000);
+    for (Py_ssize_t start = 0; start < count; start += FINITE_BLOCK) {
+        const Py_ssize_t end = start + FINITE_BLOCK < count ? start + FINITE_BLOCK : count;
+        uint64_t bad = 0;
+        for (Py_ssize_t i = start; i < end; ++i) {
+            uint64_t bits;
+            memcpy(&bits, values + i, sizeof bits);
+            /* x = the exponent bits xor all ones: 0 for NaN and inf, else within bits
+             * 52..62, so x - 1 has bit 63 set exactly when x = 0 */
+            bad |= ((bits & exponent) ^ exponent) - 1;
+        }
+        if (bad >> 63) return 0;
+    }
     return 1;
 }
 
@@ -113,4 +131,48 @@ int array_finite(const double *values, Py_ssize_t count, const char *name)
 void array_release(Py_buffer *views, int count)
 {
     for (int i = 0; i < count; ++i) PyBuffer_Release(&views[i]);
+}
+
+/* numpy's repr of a shape: (), (4,), (2, 3), ... */
+void array_shape_text(const Py_buffer *view, char *out, size_t size)
+{
+    size_t used = (size_t)snprintf(out, size, "(");
+    for (int i = 0; i < view->ndim && used < size; ++i)
+        used += (size_t)snprintf(out + used, size - used, i ? ", %zd" : "%zd", view->shape[i]);
+    if (view->ndim == 1 && used < size) used += (size_t)snprintf(out + used, size - used, ",");
+    if (used < size) snprintf(out + used, size - used, ")");
+}
+
+/* A Python float or int as a double: 1, or 0 to fall back (numpy scalars, bools, huge
+ * ints...); the value may be NaN or inf (the caller refuses it by name). */
+int array_plain_number(PyObject *object, double *value)
+{
+    if (PyFloat_Check(object)) {
+        *value = PyFloat_AsDouble(object);
+        return 1;
+    }
+    if (PyLong_CheckExact(object)) {
+        *value = PyLong_AsDouble(object);
+        if (*value == -1.0 && PyErr_Occurred()) {
+            PyErr_Clear();
+            return 0;
+        }
+        return 1;
+    }
+    return 0;
+}
+
+/* An int argument as PyArg_ParseTuple's "i" converts it; 0 with an exception set. */
+int array_int_argument(PyObject *object, int *value)
+{
+    const long wide = PyLong_AsLong(object);
+    if (wide == -1 && PyErr_Occurred()) return 0;
+    if (wide > INT_MAX || wide < INT_MIN) {
+        PyErr_SetString(PyExc_OverflowError, wide > INT_MAX
+                        ? "signed integer is greater than maximum"
+                        : "signed integer is less than minimum");
+        return 0;
+    }
+    *value = (int)wide;
+    return 1;
 }
