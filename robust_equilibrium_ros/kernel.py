@@ -1,7 +1,7 @@
 """The one way into the C kernel (the ``_kernel`` extension; its files by job are listed
 in ``_kernel.h``): boundary tracing, distances, a stance's set-up, IPR's LP (9) and
 bookkeeping, the force-margin LP, the contact forces' QP (``ForceQP``: its solve and its
-re-check) and the pyramids' faces.
+re-check, from the contact frames) and the pyramids' faces.
 
 Every C entry point the package uses has its wrapper here, and no other package module
 imports ``_kernel``. The C functions check every shape, dtype and value again, but this is
@@ -10,7 +10,7 @@ argument. Two kinds of wrapper:
 
 - the plain ones (``trace``, ``signed_distance``, ``dual_simplex``, ``clip_outer``, ...)
   take any array-like, convert it to the one layout C reads and allocate their outputs;
-- the ``*_into`` ones (and ``margin_simplex``, ``stance_polygon``, ``trace_chain``) are
+- the ``*_into`` ones (and ``MarginKernel``, ``stance_polygon``, ``trace_chain``) are
   for the hot paths that already hold C-contiguous arrays of the right dtype and their
   own output buffers: no copy, no conversion; the C call refuses anything else with a
   ``ValueError`` naming it.
@@ -110,11 +110,12 @@ class EdgeKind(enum.IntEnum):
 
 
 class MarginStatus(enum.IntEnum):
-    """How ``margin_simplex`` ended for one wrench."""
+    """How ``MarginKernel`` ended for one wrench or CoM."""
 
     OPTIMAL = _kernel.MARGIN_OPTIMAL
     UNBOUNDED_BELOW = _kernel.MARGIN_UNBOUNDED_BELOW   # the dual is unbounded: e* = -inf
     GAVE_UP = _kernel.MARGIN_GAVE_UP                   # pivot limit or a singular basis: HiGHS
+    NOT_FINITE = _kernel.MARGIN_NOT_FINITE             # a CoM with NaN or inf: NaN, skipped
 
 
 class StanceCode(enum.IntEnum):
@@ -548,54 +549,49 @@ def settle_into(distance: np.ndarray, normals: np.ndarray, offsets: np.ndarray,
 
 
 # --------------------------------------------------------------------------- force margin
-def margin_simplex(rows: np.ndarray, shift: np.ndarray, wrenches: np.ndarray,
-                   basis: np.ndarray, inverse: np.ndarray, margins: np.ndarray,
-                   status: np.ndarray, max_pivots: int, cache_bases: np.ndarray,
-                   cache_inverses: np.ndarray, cache_count: np.ndarray) -> int:
-    """The force-margin LP of each wrench by warm primal simplex pivots on its dual
-    (_margin_kernel.c writes the LP out; forces.ForceMarginLP holds the arrays).
+class MarginKernel:
+    """The force-margin LP of one stance by warm primal simplex pivots on its dual, its
+    state (the rows, the current basis, the optimal bases seen with their inverses) owned
+    by C (_margin_kernel.c writes the LP out). The batch methods take C-contiguous arrays
+    of the right dtype and their own outputs (anything else is refused by name)."""
 
-    Args:
-        rows: (M, 6) the generators' wrenches g_j / W; shift: (6,) u = A l^1 / W;
-        wrenches: (n, 6) the Newton-Euler wrenches / W.
-        basis: (5,) int64 row indices, inverse: (6, 6) = [u; rows[basis]]^-1, updated in
-            place (the next call's warm start).
-        margins: (n,) receives e* where status is MarginStatus.OPTIMAL; status: (n,) int64
-            receives a MarginStatus per wrench.
-        max_pivots: 0..MARGIN_MAX_PIVOTS per wrench.
-        cache_bases (C, 5) int64, cache_inverses (C, 36), cache_count (1,) int64: optimal
-            bases seen so far (updated in place).
-        All C-contiguous of those dtypes (no conversion: anything else is refused by name).
-    Returns:
-        the pivots spent.
-    Raises:
-        ValueError naming the argument, also for a basis out of range, repeated or
-        singular.
-    """
-    return _kernel.margin_simplex(rows, shift, wrenches, basis, inverse, margins, status,
-                                  max_pivots, cache_bases, cache_inverses, cache_count)
+    def __init__(self, rows, shift, weight: float, origin, capacity: int):
+        """rows (M, 6) the unit generators' wrenches g_j (copied), shift (6,) u = A l^1,
+        weight W [N], origin (3,) o [m], capacity: optimal bases to remember."""
+        self._state = _kernel.margin_state(_float64(rows, "rows"), _float64(shift, "shift"),
+                                           float(weight), _float64(origin, "origin"),
+                                           int(capacity))
+        self.has_basis = False
+
+    def start_from(self, basis) -> None:
+        """Start from a first solve's optimal basis (5,) ([u; rows[basis]] invertible)."""
+        _kernel.margin_state_basis(self._state, np.ascontiguousarray(basis, dtype=np.int64))
+        self.has_basis = True
+
+    def wrenches(self, wrenches, margins, status, max_pivots: int) -> tuple[int, int, int]:
+        """e* [N] of each wrench (n, 6) [N, N m] into margins (n,) (-inf: no emax balances
+        it; NaN: gave up), a MarginStatus into status (n,) int64: (pivots, gave up, 0)."""
+        return _kernel.margin_state_wrenches(self._state, wrenches, margins, status, max_pivots)
+
+    def static_coms(self, coms, margins, status, max_pivots: int) -> tuple[int, int, int]:
+        """:meth:`wrenches` of static CoMs (n, c >= 2) [m] (x, y first; one with a NaN or
+        inf gets NaN and NOT_FINITE): (pivots, gave up, skipped)."""
+        return _kernel.margin_state_coms(self._state, coms, margins, status, max_pivots)
 
 
 # ------------------------------------------------------------ contact forces (_force_qp.c)
-
 class ForceQPStatus(enum.IntEnum):
     """How ``ForceQP.solve`` ended."""
-
     OPTIMAL = _kernel.FORCE_QP_OPTIMAL
     INFEASIBLE = _kernel.FORCE_QP_INFEASIBLE   # a violated face no step reaches: no forces
     GAVE_UP = _kernel.FORCE_QP_GAVE_UP         # step limit or a non-finite value: elsewhere
 
 
 def face_normals(generators) -> np.ndarray:
-    """The inward unit face normals (k, m, 3) of each linearized cone, from its (k, m, 3)
-    unit generators counter-clockwise about the normal: face j of point i is
-    g_ij x g_i,j+1 / |g_ij x g_i,j+1| (one C loop, _force_qp.c; forces.face_normals says
-    why they point inward).
-
-    Raises:
-        ValueError naming ``generators`` (shape, m < 3, NaN or inf, two consecutive
-        generators parallel).
-    """
+    """The inward unit face normals (k, m, 3) of each linearized cone from its (k, m, 3)
+    unit generators counter-clockwise about the normal: g_ij x g_i,j+1 / |g_ij x g_i,j+1|
+    (one C loop, _force_check.c; forces.face_normals says why they point inward);
+    ValueError naming ``generators`` (shape, m < 3, NaN, inf, two parallel in a row)."""
     generators = _float64(generators, "generators")
     if generators.ndim != 3 or generators.shape[2] != 3 or generators.shape[1] < 3 \
             or generators.shape[0] < 1:
@@ -606,37 +602,14 @@ def face_normals(generators) -> np.ndarray:
     return faces
 
 
-def cone_faces(stance, friction, generators: int) -> np.ndarray:
-    """The inward unit face normals (k, m, 3) of the m-sided pyramids of a stance with
-    coefficients ``friction`` (k,) mu' > 0, from its contact frames (one C loop; the
-    pyramid of cones.cone_generators, whose generators :func:`face_normals` turns into
-    the same faces up to rounding).
-
-    Raises:
-        ValueError naming the argument (shapes, NaN or inf, mu' <= 0, m < 3).
-    """
-    friction = _float64(friction, "friction").reshape(-1)
-    k = stance.normals.shape[0]
-    if friction.shape != (k,):
-        raise ValueError(f"friction: expected {k} values, got {friction.shape[0]}")
-    faces = np.empty((k, int(generators), 3))
-    _kernel.cone_faces(stance.normals, stance.tangents, stance.bitangents, friction,
-                       int(generators), faces.reshape(-1, 3))
-    return faces
-
-
 class ForceQP:
     """The minimum-norm contact forces of one stance in C (_force_qp.c: Goldfarb and
-    Idnani's dual active-set method on the face form of forces.ContactForceQP's QP),
-    warm-started from the previous optimum's active faces.
-
-        minimize over f in R^3k   sum_i |f_i|^2
-        subject to                sum_i f_i = w_F,  sum_i a_i x f_i = w_M
-                                  n_ij . (f_i - l_i) >= 0
-
-    The C function checks every shape, dtype and value again; here the arrays are
-    converted once per stance and refused with a ValueError naming the argument.
-    """
+    Idnani's dual active-set method on the face form of force_qp.ContactForceQP's QP:
+    min sum_i |f_i|^2 s.t. sum_i f_i = w_F, sum_i a_i x f_i = w_M, n_ij . (f_i - l_i)
+    >= 0), warm-started from the previous optimum's active faces. The problem is a
+    C-owned object (_force_problem.c) set up in one call from the arms and faces or from
+    a stance's contact frames (:meth:`from_frames`); a solve hands in only the wrench (or
+    a static CoM), the apexes and the scale."""
 
     #: steps (adds and drops of rows) before the C solver gives up on one CoM
     MAX_ITERATIONS = 100_000
@@ -652,36 +625,54 @@ class ForceQP:
         if faces.ndim != 3 or faces.shape[0] != k or faces.shape[2] != 3 or faces.shape[1] < 3:
             raise ValueError(f"faces: expected shape ({k}, m, 3) with m >= 3, got "
                              f"{faces.shape}")
-        # finiteness: the C functions check it on every call (naming the argument)
-        self.points, self.faces_per_point = k, faces.shape[1]
-        self._arms = arms
-        self._faces = np.ascontiguousarray(faces.reshape(-1, 3))
-        self._active = np.zeros(3 * k, dtype=np.int64)
-        self._active_count = np.zeros(1, dtype=np.int64)
-        self.iterations = 0
+        self._set_up(_kernel.force_problem(arms, faces.reshape(-1, 3)), k, faces.shape[1])
+
+    @classmethod
+    def from_frames(cls, stance, friction, generators: int) -> ForceQP:
+        """The problem of a stance in one C call: the moment origin o (wrench.moment_origin,
+        the same float operations), the arms p_i - o and the inward unit faces of its
+        m-sided pyramids with coefficients ``friction`` (k,) mu' > 0 (those of
+        cones.cone_generators' generators, to rounding: :func:`face_normals`)."""
+        friction = _float64(friction, "friction").reshape(-1)
+        solver = object.__new__(cls)
+        solver._set_up(_kernel.force_problem_frames(
+            stance.points, stance.normals, stance.tangents, stance.bitangents, friction,
+            int(generators)), stance.points.shape[0], int(generators))
+        return solver
+
+    def _set_up(self, problem, k: int, m: int) -> None:
+        self._problem, self._arrays, self.iterations = problem, None, 0
+        self.points, self.faces_per_point = k, m
+
+    def _copies(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if self._arrays is None:
+            origin, arms, faces, k, m = _kernel.force_problem_arrays(self._problem)
+            self._arrays = (np.frombuffer(origin).copy(), np.frombuffer(arms).reshape(k, 3),
+                            np.frombuffer(faces).reshape(k, m, 3))
+        return self._arrays
+
+    origin = property(lambda self: self._copies()[0], doc="o (3,) [m] (from_frames; else 0)")
+    arms = property(lambda self: self._copies()[1], doc="(k, 3) p_i - o [m], read-only")
+    faces = property(lambda self: self._copies()[2], doc="(k, m, 3) inward unit faces")
 
     @property
     def active_faces(self) -> np.ndarray:
         """The face rows (i m + j) active at the last optimum: the next call's start."""
-        return self._active[:self._active_count[0]].copy()
+        return np.array(_kernel.force_problem_warm(self._problem, None), dtype=np.int64)
 
     def forget(self) -> None:
         """Start the next solve cold (from the equalities alone)."""
-        self._active_count[0] = 0
+        _kernel.force_problem_warm(self._problem, ())
 
     def solve(self, wrench, offsets, scale: float) -> tuple[ForceQPStatus, np.ndarray]:
-        """The minimum-norm forces for one CoM.
+        """:meth:`solve_checked` without the check."""
+        return self.solve_checked(wrench, offsets, scale)[:2]
 
-        Args:
-            wrench: (6,) the forces' target (sum f [N], moment about o [N m]).
-            offsets: (k, 3) the shifted apexes l_i [N].
-            scale: W > 0 [N], the unit of the C solver's unknowns and tolerances.
-        Returns:
-            (status, forces (k, 3) [N]; meaningful only when OPTIMAL). The active faces
-            are kept for the next call when OPTIMAL.
-        Raises:
-            ValueError naming the argument (shape, NaN or inf, scale <= 0).
-        """
+    def solve_checked(self, wrench, offsets, scale: float):
+        """The minimum-norm forces for the wrench (6,) (sum f [N], moment about o [N m]),
+        apexes l_i (k, 3) [N] and scale W > 0 [N] (the unit of the solver's tolerances):
+        (status, forces (k, 3) [N], their :meth:`check`), meaningful when OPTIMAL (the
+        active faces are then kept for the next call); ValueError naming the argument."""
         wrench = _float64(wrench, "wrench")
         offsets = _float64(offsets, "offsets")
         if wrench.shape != (6,):
@@ -690,16 +681,24 @@ class ForceQP:
             raise ValueError(f"offsets: expected shape ({self.points}, 3), got "
                              f"{offsets.shape}")
         forces = np.empty((self.points, 3))
-        status, iterations = _kernel.force_qp(self._arms, self._faces, wrench, offsets,
-                                              float(scale), self._active, self._active_count,
-                                              forces, self.MAX_ITERATIONS)
+        status, iterations, *check = _kernel.force_problem_solve(
+            self._problem, wrench, offsets, float(scale), forces, self.MAX_ITERATIONS)
         self.iterations += iterations
-        return ForceQPStatus(status), forces
+        return ForceQPStatus(status), forces, check
+
+    def solve_static(self, com_x: float, com_y: float, offsets: np.ndarray, scale: float):
+        """:meth:`solve_checked` of a static CoM [m] (from_frames): the wrench (0, 0, W,
+        W (c_y - o_y), -W (c_x - o_x), 0), W = scale, made in C; offsets C-contiguous."""
+        forces = np.empty((self.points, 3))
+        status, iterations, *check = _kernel.force_problem_static(
+            self._problem, com_x, com_y, offsets, scale, forces, self.MAX_ITERATIONS)
+        self.iterations += iterations
+        return status, forces, check
 
     def check(self, wrench, offsets, forces) -> tuple[float, float, float]:
-        """How well forces (k, 3) [N] satisfy the problem, computed from them and the
-        problem's data alone (not from the solver's state): (|sum f - w_F|_inf [N],
-        |sum a_i x f_i - w_M|_inf [N m], min_ij n_ij . (f_i - l_i) [N]). A NaN in the
-        forces gives NaN values (a failed check), other bad input a ValueError."""
-        return _kernel.force_check(self._arms, self._faces, _float64(wrench, "wrench"),
-                                   _float64(offsets, "offsets"), _float64(forces, "forces"))
+        """How well forces (k, 3) [N] satisfy the problem, from them and its data alone:
+        (|sum f - w_F|_inf [N], |sum a_i x f_i - w_M|_inf [N m], min n_ij . (f_i - l_i)
+        [N]); a NaN in the forces gives NaN (a failed check), bad input a ValueError."""
+        return _kernel.force_check(self.arms, self.faces.reshape(-1, 3),
+                                   _float64(wrench, "wrench"), _float64(offsets, "offsets"),
+                                   _float64(forces, "forces"))
