@@ -6,6 +6,7 @@ Specs:
   C writer writes in one call equals, byte for byte, the one the general path encodes
   from the core's ``model.check`` (cdr.encode_result_cloud);
 - the engine takes the one-call path for those models and counts what it answered;
+- an empty PoseArray is no check on either path (an all-NaN one is one check on both);
 - with report_force_margin on, the engine still answers those models in one C call and
   sends the general path's very bytes (56-byte points, force_margin = model.force_margin,
   NaN where status is not 0), on emax 0 and > 0, empty and unbounded regions, NaN CoMs,
@@ -163,6 +164,37 @@ def test_the_engine_answers_polygon_models_in_one_call(monkeypatch):
     other = engine.on_query(cdr.encode_pose_array(cdr.Header(1, 2, "map"), coms))
     assert calls == [1]
     assert set(cdr.decode_result_cloud(other).points["status"]) == {4}
+
+
+@pytest.mark.parametrize("report_force_margin", [False, True])
+def test_both_paths_count_no_check_for_an_empty_pose_array(report_force_margin, monkeypatch):
+    """A PoseArray with no pose is no check (model.stats.checks and coms_checked stay),
+    on the one-call path as on the general path, with or without force margins; a
+    PoseArray whose poses are all NaN is one check of 0 CoMs on both (model.check counts
+    a static batch, as it always did). Both paths send the same bytes and count one
+    query. Expected counts from the rule, not from either path."""
+    points, normals, tangents = biped_stance()
+    for general in (False, True):
+        engine = EquilibriumEngine(NodeConfig(method="pp",
+                                              report_force_margin=report_force_margin))
+        engine.on_contacts(cdr.encode_pose_array(cdr.Header(9, 8, "world"),
+                                                 contact_poses(points, normals, tangents)))
+        if general:
+            monkeypatch.setattr(engine, "_one_call_applies", lambda *a: False)
+        stats = engine.stance.model.stats
+        checks, coms_checked = stats.checks, stats.coms_checked
+        empty = engine.on_query(cdr.encode_pose_array(cdr.Header(1, 2, "world"),
+                                                       np.zeros((0, 3))))
+        assert (stats.checks, stats.coms_checked) == (checks, coms_checked), general
+        assert engine.counters.queries == 1 and engine.counters.points == 0
+        assert len(cdr.decode_result_cloud(empty).points) == 0
+        nan = engine.on_query(cdr.encode_pose_array(cdr.Header(1, 2, "world"),
+                                                     np.full((2, 3), np.nan)))
+        assert (stats.checks, stats.coms_checked) == (checks + 1, coms_checked), general
+        assert engine.counters.statuses[1] == 2
+        if general:
+            assert (empty, nan) == answers, "the two paths' bytes differ"
+        answers = (empty, nan)
 
 
 def test_the_raw_writer_refuses_poses_outside_the_message():

@@ -407,7 +407,7 @@ class EquilibriumEngine:
     def _answer_in_one_call(self, data: bytes) -> bytes | None:
         """The whole answer to a serialized PoseArray in one C call, its CoMs read in
         place; None sends the query down the general path (another frame, too many CoMs,
-        undecodable bytes)."""
+        no CoM, undecodable bytes)."""
         stance = self.stance
         try:
             layout = cdr.locate_poses(data)
@@ -416,9 +416,8 @@ class EquilibriumEngine:
         if (layout.count > self.config.max_batch_size
                 or layout.header.frame_id != stance.header.frame_id):
             return None
-        if layout.count == 0 and self.config.report_force_margin:
-            # the general path's empty answer counts no check (engine.answer); without
-            # force margins the one-call path has always counted one (kept: recorded)
+        if layout.count == 0:
+            # an empty PoseArray is no check: the general path's empty answer (engine.answer)
             return None
         try:
             fields, margins = cdr.RESULT_FIELDS_BYTES, None
