@@ -39,6 +39,8 @@ from robust_equilibrium_ros.ros.engine import EquilibriumEngine  # noqa: E402
 from robust_equilibrium_ros.ros.node import EquilibriumNode  # noqa: E402
 from robust_equilibrium_ros.ros.params import NodeConfig  # noqa: E402
 
+import leftovers  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS_FILE = ROOT / "config" / "params.yaml"
 NODE_EXECUTABLE = Path(sys.executable).parent / "equilibrium_node"
@@ -51,6 +53,10 @@ BLOCK = 10  # domains per run: one per slot
 #: domains a test run never uses: the README's quick start, `make demo`, `make bench`
 RESERVED_DOMAINS = frozenset({42, 62, 63})
 DEFAULT_METHOD = NodeConfig().method  # the node's default (pp)
+#: the deadline [s] of every wait for something DDS delivers (a result, a polygon, a
+#: service, a node coming up): each wait ends as soon as it arrives, so this only bounds
+#: a failure; generous, because a loaded 2-core machine stalls a process for seconds
+PATIENCE = 30.0
 
 
 def domain_base(pid: int | None = None, caller: str | None = None) -> int:
@@ -79,6 +85,23 @@ DOMAIN_BASE = domain_base()
 def domain_id(module: str) -> int:
     """The ROS_DOMAIN_ID of test ``module``: the run's base plus the module's slot."""
     return DOMAIN_BASE + DOMAIN_SLOTS[module.rsplit(".", 1)[-1]]
+
+
+class PatientClient(EquilibriumClient):
+    """The package's client with the harness's deadlines (``PATIENCE``) where the client
+    has its own short defaults; an explicit ``timeout`` still wins."""
+
+    def wait_result(self, header, timeout: float = PATIENCE):
+        return super().wait_result(header, timeout)
+
+    def query(self, coms, timeout: float = PATIENCE):
+        return super().query(coms, timeout)
+
+    def wait_polygon(self, stance, timeout: float = PATIENCE):
+        return super().wait_polygon(stance, timeout)
+
+    def wait_for_server(self, timeout: float = PATIENCE) -> None:
+        super().wait_for_server(timeout)
 
 
 class Ros:
@@ -155,9 +178,9 @@ class Ros:
             self.executor.remove_node(node)
             node.destroy_node()
 
-    def client(self, name: str = "test_client", **kwargs) -> EquilibriumClient:
+    def client(self, name: str = "test_client", **kwargs) -> PatientClient:
         with self.paused():
-            node = EquilibriumClient(name, context=self.context, **kwargs)
+            node = PatientClient(name, context=self.context, **kwargs)
         return self.add(node)
 
     def close(self) -> None:
@@ -278,27 +301,45 @@ def run(command, timeout: float = 30.0, **popen_kwargs) -> subprocess.CompletedP
     return subprocess.CompletedProcess(command, process.returncode, output, errors)
 
 
+def kill_group(group: int) -> set[Path]:
+    """SIGKILL process group ``group``; returns the Fast DDS segments its members held,
+    which they no longer can remove (leftovers.remove_segments once they are gone)."""
+    segments = leftovers.participant_segments(leftovers.group_members(group))
+    try:
+        os.killpg(group, signal.SIGKILL)
+    except OSError:  # the group is gone
+        pass
+    return segments
+
+
+def kill_abruptly(process: subprocess.Popen, timeout: float = 10.0) -> None:
+    """SIGKILL ``process``'s group, no goodbye on DDS (its readers stay "alive" for the
+    others), and wait for the leader; its shared memory is removed (not left in
+    /dev/shm as a real crash leaves it)."""
+    segments = kill_group(process.pid)
+    process.wait(timeout)
+    leftovers.remove_segments(segments)
+
+
 def reap(process: subprocess.Popen) -> None:
-    """Kill ``process``'s group (whatever is left of it) and collect the exit status."""
-    for sig in (signal.SIGTERM, signal.SIGKILL):
+    """Kill ``process``'s group (whatever is left of it) and collect the exit status;
+    what it leaves in /dev/shm after a SIGKILL is removed."""
+    segments = set()
+    try:
+        os.killpg(process.pid, signal.SIGTERM)
         try:
-            os.killpg(process.pid, sig)
-        except OSError:  # the group is gone
-            break
-        if sig == signal.SIGTERM:
-            try:
-                process.wait(3.0)
-            except subprocess.TimeoutExpired:
-                continue
-            try:  # the leader is gone; its children may not be
-                os.killpg(process.pid, signal.SIGKILL)
-            except OSError:
-                pass
-            break
+            process.wait(3.0)
+        except subprocess.TimeoutExpired:
+            pass
+        os.killpg(process.pid, 0)  # the leader or its children are still there
+        segments = kill_group(process.pid)
+    except OSError:  # the group is gone
+        pass
     try:
         process.wait(5.0)
     except subprocess.TimeoutExpired:
         pass
+    leftovers.remove_segments(segments)
     for stream in (process.stdout, process.stderr, process.stdin):
         if stream is not None:
             stream.close()
@@ -363,16 +404,19 @@ def stop(process: subprocess.Popen, sig=signal.SIGINT, timeout: float = 10.0) ->
     try:
         output, _ = process.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
-        process.kill()
+        segments = kill_group(process.pid)
         output, _ = process.communicate()
+        leftovers.remove_segments(segments)
         reap(process)
         return -999, output
     reap(process)
     return process.returncode, output
 
 
-def call(node, service_type, name: str, request, timeout: float = 5.0):
-    """Call a service from a node spun elsewhere; returns the response."""
+def call(node, service_type, name: str, request, timeout: float = PATIENCE):
+    """Call a service from a node spun elsewhere; returns the response. ``timeout`` [s]
+    bounds the wait for the service (a node process just started may still be importing)
+    and then the wait for the answer."""
     with all_paused():
         client = node.create_client(service_type, name)
     try:
@@ -412,7 +456,7 @@ def get_parameters(node, *names: str, server: str = "/robust_equilibrium") -> di
         for name, value in zip(names, response.values)}
 
 
-def wait_until(predicate, timeout: float = 20.0, what: str = "condition") -> None:
+def wait_until(predicate, timeout: float = PATIENCE, what: str = "condition") -> None:
     """Poll ``predicate`` every 10 ms until it holds; AssertionError after ``timeout`` s."""
     deadline = time.monotonic() + timeout
     while not predicate():

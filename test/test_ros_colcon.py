@@ -11,11 +11,14 @@ The test run inside colcon is limited to the fast codec tests (the full suite al
 outside colcon); the installed console scripts are started from the sourced workspace.
 """
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from leftovers import RUN_MARKER
 
 ROOT = Path(__file__).resolve().parents[1]
 COLCON = Path(sys.executable).parent / "colcon"
@@ -31,7 +34,8 @@ def run(workspace: Path, command: str, timeout: float = 300) -> subprocess.Compl
     return subprocess.run(["bash", "-c", command], cwd=workspace, capture_output=True,
                           text=True, timeout=timeout, env={"PATH": path, "HOME": str(workspace),
                                                            "ROS_AUTOMATIC_DISCOVERY_RANGE":
-                                                           "LOCALHOST"})
+                                                           "LOCALHOST",
+                                                           RUN_MARKER: os.environ[RUN_MARKER]})
 
 
 def test_the_readme_colcon_commands_work_as_written(tmp_path):
@@ -109,7 +113,8 @@ def test_the_readme_recipes_run_as_written(tmp_path):
     env = {"PATH": f"{Path(sys.executable).parent}:/usr/bin:/bin", "HOME": str(tmp_path),
            "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
            "ROS_DOMAIN_ID": str(domain_id(__name__)),
-           "PYTHONPATH": str(ROOT), "PYTHONUNBUFFERED": "1"}
+           "PYTHONPATH": str(ROOT), "PYTHONUNBUFFERED": "1",
+           RUN_MARKER: os.environ[RUN_MARKER]}   # what it leaves running is found
     done = run_process(["bash", "-c", "\n".join(script)], timeout=240.0, cwd=tmp_path,
                        env=env)
     assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-4000:]

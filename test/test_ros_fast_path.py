@@ -174,6 +174,7 @@ def test_both_paths_count_no_check_for_an_empty_pose_array(report_force_margin, 
     a static batch, as it always did). Both paths send the same bytes and count one
     query. Expected counts from the rule, not from either path."""
     points, normals, tangents = biped_stance()
+    answers = {}
     for general in (False, True):
         engine = EquilibriumEngine(NodeConfig(method="pp",
                                               report_force_margin=report_force_margin))
@@ -192,9 +193,8 @@ def test_both_paths_count_no_check_for_an_empty_pose_array(report_force_margin, 
                                                      np.full((2, 3), np.nan)))
         assert (stats.checks, stats.coms_checked) == (checks + 1, coms_checked), general
         assert engine.counters.statuses[1] == 2
-        if general:
-            assert (empty, nan) == answers, "the two paths' bytes differ"
-        answers = (empty, nan)
+        answers[general] = (empty, nan)
+    assert answers[False] == answers[True]
 
 
 def test_the_raw_writer_refuses_poses_outside_the_message():

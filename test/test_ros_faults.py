@@ -27,8 +27,8 @@ from robust_equilibrium_ros.ros.engine import Status
 
 from reliability_helpers import assert_core_answer, biped, core
 from ros_fixtures import entity, wait_until
-from ros_fixtures import (DEFAULT_METHOD, domain_id, in_process_node, node_env,
-                          node_process, reap, spawn, stop)
+from ros_fixtures import (DEFAULT_METHOD, domain_id, in_process_node, kill_abruptly,
+                          node_env, node_process, reap, spawn, stop)
 
 DOMAIN = domain_id(__name__)
 # CoMs whose verdicts differ between double support (A) and right-foot support (B)
@@ -91,7 +91,7 @@ def test_stance_switches_racing_queries_never_mix(ros):
             switcher.join(5.0)
         seen = {"A": 0, "B": 0}
         for header in headers:
-            points = client.wait_result(header, timeout=20.0).points
+            points = client.wait_result(header).points
             assert (points["status"] == Status.ANSWERED).all()
             verdict = points["equilibrium"].astype(bool)
             matches = [name for name in "AB"
@@ -161,12 +161,12 @@ def test_node_restarted_while_a_client_keeps_publishing(ros):
             wait_until(lambda: durabilities() == sorted(
                 [DurabilityPolicy.TRANSIENT_LOCAL, DurabilityPolicy.VOLATILE]),
                 what="the node's two contacts subscriptions")
-            client.wait_polygon(stance_header, 20.0)  # the latched stance, not re-published
+            client.wait_polygon(stance_header)  # the latched stance, not re-published
             back = time.monotonic()
             wait_until(lambda: sum(t > back for t, _ in sent) >= 20, what="queries")
             after = [h for t, h in sent if t > back][:20]
             for header in after:
-                assert_core_answer(client.wait_result(header, 20.0).points, stance, PROBES)
+                assert_core_answer(client.wait_result(header).points, stance, PROBES)
             code, output = stop(process, signal.SIGTERM)
             assert code == 0 and "Traceback" not in output, output
             client.forget_polygons()
@@ -216,8 +216,7 @@ def test_a_client_that_vanishes_mid_stream_does_not_disturb_another(ros):
         before = node.engine.counters.queries
         for _ in range(10):
             assert_core_answer(survivor.query(PROBES).points, stance, PROBES)
-        process.send_signal(signal.SIGKILL)  # no goodbye: its DDS reader stays "alive"
-        process.wait(10)
+        kill_abruptly(process)  # no goodbye: its DDS reader stays "alive"
         assert node.engine.counters.queries > before  # it was streaming meanwhile
         for _ in range(40):  # results keep coming to the survivor, on the same stance
             assert_core_answer(survivor.query(PROBES).points, stance, PROBES)

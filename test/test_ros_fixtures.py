@@ -106,7 +106,8 @@ LEAKY_TEST = textwrap.dedent("""
 def test_a_process_a_test_leaves_running_is_killed_and_reported(tmp_path):
     """A test that starts a process and forgets it: conftest kills it when the test ends
     and reports the test as erroneous, naming the command."""
-    (tmp_path / "conftest.py").write_text((TEST_DIR / "conftest.py").read_text())
+    for name in ("conftest.py", "leftovers.py"):
+        (tmp_path / name).write_text((TEST_DIR / name).read_text())
     pid_file = tmp_path / "pid"
     (tmp_path / "test_leaky.py").write_text(LEAKY_TEST.format(
         test_dir=str(TEST_DIR), pid_file=str(pid_file)))
@@ -116,6 +117,67 @@ def test_a_process_a_test_leaves_running_is_killed_and_reported(tmp_path):
     assert "1 passed, 1 error" in inner.stdout, inner.stdout + inner.stderr
     assert "left processes running" in inner.stdout and "sleep" in inner.stdout
     assert _gone(int(pid_file.read_text()))
+
+
+ESCAPING_TEST = textwrap.dedent("""
+    import subprocess
+
+    def test_starts_a_process_of_its_own():
+        subprocess.Popen(["bash", "-c", "sleep 120 & echo $$ $! > {pid_file}; wait"],
+                         start_new_session=True)
+        while not open({pid_file!r}, "a+").tell():
+            pass
+
+    def test_another():
+        pass
+""")
+
+
+def test_a_process_started_outside_spawn_and_left_fails_the_run_and_is_killed(tmp_path):
+    """A process the fixtures do not know (plain Popen, a session of its own, a child of
+    its own): when its module ends it is found by the run's marker, reported as an error
+    naming it, and killed, its child too; the run exits non-zero."""
+    for name in ("conftest.py", "leftovers.py"):
+        (tmp_path / name).write_text((TEST_DIR / name).read_text())
+    pid_file = tmp_path / "pids"
+    (tmp_path / "test_escaping.py").write_text(ESCAPING_TEST.format(pid_file=str(pid_file)))
+    inner = ros_fixtures.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                              str(tmp_path / "test_escaping.py")], timeout=120.0,
+                             cwd=tmp_path, env=node_env(DOMAIN))
+    assert inner.returncode != 0 and "2 passed, 1 error" in inner.stdout, inner.stdout
+    assert "test_escaping left processes running" in inner.stdout, inner.stdout
+    assert "sleep 120" in inner.stdout, inner.stdout
+    for pid in map(int, pid_file.read_text().split()):   # the shell and its sleep
+        wait_until(lambda: _gone(pid), timeout=20.0, what=f"process {pid} to be killed")
+
+
+def _mapped_dds_segments(pid: int) -> set[Path]:
+    """The Fast DDS participant segments ``pid`` maps (from /proc/<pid>/maps)."""
+    paths = set()
+    for line in Path(f"/proc/{pid}/maps").read_text().splitlines():
+        path = line.split()[-1]
+        if path.startswith("/dev/shm/fastrtps_") and "_port" not in path:
+            paths.add(Path(path))
+    return paths
+
+
+def test_a_node_killed_without_goodbye_leaves_nothing_in_dev_shm_nor_in_home():
+    """SIGKILL leaves a Fast DDS participant's segment in /dev/shm (no exit handler runs);
+    kill_abruptly removes it with its lock file. The node's ROS log went to the run's
+    own directory (removed at the end), not to ~/.ros/log."""
+    process = spawn([str(NODE_EXECUTABLE)], env=node_env(DOMAIN), stdout=subprocess.PIPE,
+                    stderr=subprocess.STDOUT, text=True)
+    while "ready" not in process.stdout.readline():
+        assert process.poll() is None, "the node ended before it was ready"
+    segments = _mapped_dds_segments(process.pid)
+    assert segments and all(path.exists() for path in segments)
+    log_dir = Path(os.environ["ROS_LOG_DIR"])
+    assert any(str(process.pid) in log.name for log in log_dir.iterdir()), list(log_dir.iterdir())
+    assert not list(Path("~/.ros/log").expanduser().glob(f"*_{process.pid}_*"))
+    ros_fixtures.kill_abruptly(process)
+    assert process.returncode == -signal.SIGKILL
+    for path in segments:
+        assert not path.exists() and not path.with_name(path.name + "_el").exists(), path
 
 
 # ------------------------------------------------------------------ the executor thread

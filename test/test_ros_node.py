@@ -14,7 +14,7 @@ from robust_equilibrium_ros.ros.conversions import contact_poses
 from robust_equilibrium_ros.ros.engine import Status
 
 from ros_fixtures import entity, wait_until
-from ros_fixtures import DEFAULT_METHOD, in_process_node, set_parameters
+from ros_fixtures import DEFAULT_METHOD, PATIENCE, in_process_node, set_parameters
 
 RNG = np.random.default_rng(4)
 COMS = np.column_stack([RNG.uniform(-0.35, 0.45, (60, 2)), np.full(60, 0.9)])
@@ -261,7 +261,7 @@ def test_diagnostics_about_once_a_second(ros, client, node):
         publish_biped(client)
         client.query(COMS)
         wait_until(lambda: any(s.name.startswith("robust_equilibrium")
-                               for m in received for s in m.status), timeout=5.0)
+                               for m in received for s in m.status))
     finally:
         entity(client.destroy_subscription, subscription)
     status = [s for m in received for s in m.status][-1]
@@ -277,7 +277,7 @@ def test_diagnostics_about_once_a_second(ros, client, node):
 
 # ---------------------------------------------------------------------- helpers
 
-def wait_for_status(client, status, timeout=5.0):
+def wait_for_status(client, status, timeout=PATIENCE):
     """Query until the node answers with ``status`` (a stance switch is asynchronous)."""
     import time
     deadline = time.monotonic() + timeout

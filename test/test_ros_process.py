@@ -38,7 +38,7 @@ def assert_clean_exit(code: int, output: str) -> None:
 def test_params_file_loaded_and_answers(client):
     process = node_process(DOMAIN, "-p", "mass:=61.5")
     try:
-        client.wait_for_server(20.0)
+        client.wait_for_server()
         values = get_parameters(client, "frame_id", "generators_per_contact", "qos_depth",
                                 "friction_coefficient", "mass", "method")
         expected = yaml.safe_load(PARAMS_FILE.read_text())["/**"][
@@ -67,8 +67,8 @@ def test_a_restarted_node_picks_up_the_transient_local_stance(client):
     for _ in range(2):  # start, then restart: the client does not publish the stance again
         process = node_process(DOMAIN)
         try:
-            client.wait_for_server(20.0)
-            client.wait_polygon(stance, 10.0)
+            client.wait_for_server()
+            client.wait_polygon(stance)
             assert (client.query(np.zeros((3, 3))).points["status"] == Status.ANSWERED).all()
         finally:
             assert_clean_exit(*stop(process, signal.SIGTERM))
@@ -78,7 +78,7 @@ def test_a_restarted_node_picks_up_the_transient_local_stance(client):
 def test_sigterm_exits_cleanly_while_busy(client):
     process = node_process(DOMAIN)
     try:
-        client.wait_for_server(20.0)
+        client.wait_for_server()
         points, normals, tangents = biped_stance()
         client.wait_polygon(client.publish_stance(points, normals, tangents), 10.0)
         for _ in range(50):  # queries in flight when the signal arrives
@@ -93,7 +93,7 @@ def test_python_dash_m_runs_the_node(client):
          str(PARAMS_FILE), "-p", f"method:={DEFAULT_METHOD}"],
         env=node_env(DOMAIN), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        client.wait_for_server(20.0)
+        client.wait_for_server()
         points, normals, tangents = biped_stance()
         client.wait_polygon(client.publish_stance(points, normals, tangents), 10.0)
         assert (client.query(np.zeros((2, 3))).points["status"] == Status.ANSWERED).all()

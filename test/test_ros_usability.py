@@ -343,19 +343,19 @@ def test_the_log_tells_the_user_throttled_and_the_exit_is_clean(ros):
     server = "/talk/robust_equilibrium"
     asker = ros.client("log_client", server=server)
     try:
-        asker.wait_for_server(20.0)
+        asker.wait_for_server()
         early = [asker.send_query(COMS[:1]) for _ in range(20)]  # one or two log lines
         for header in early:  # answered before the stance below exists
-            assert (asker.wait_result(header, 10.0).points["status"] == Status.NO_STANCE).all()
+            assert (asker.wait_result(header).points["status"] == Status.NO_STANCE).all()
         stance = asker.publish_stance(*biped_stance())
-        asker.wait_polygon(stance, 10.0)
+        asker.wait_polygon(stance)
         foreign = []
         for _ in range(20):
             stamp = asker.stamp()
             foreign.append(asker.send_query(COMS[:1], cdr.Header(stamp.sec, stamp.nanosec,
                                                                  "odom")))
         for header in foreign:
-            status = asker.wait_result(header, 10.0).points["status"]
+            status = asker.wait_result(header).points["status"]
             assert (status == Status.FRAME_MISMATCH).all()
         refused = set_parameters(asker, server=server, method="magic")[0]
         assert not refused.successful
@@ -380,7 +380,7 @@ def test_shutdown_output_is_clean_under_every_executor(ros, executor, sig):
                            f"executor:={executor}", "-p", "diagnostics_period:=0.05")
     asker = ros.client("stop_client", server=f"/{executor}/robust_equilibrium")
     try:
-        asker.wait_for_server(20.0)
+        asker.wait_for_server()
         asker.wait_polygon(asker.publish_stance(*biped_stance()), 10.0)
         for _ in range(30):  # queries and timers busy when the signal arrives
             asker.send_query(np.zeros((50, 3)))
