@@ -120,13 +120,14 @@ def test_a_process_a_test_leaves_running_is_killed_and_reported(tmp_path):
 
 
 ESCAPING_TEST = textwrap.dedent("""
-    import subprocess
+    import pathlib, subprocess, time
 
     def test_starts_a_process_of_its_own():
         subprocess.Popen(["bash", "-c", "sleep 120 & echo $$ $! > {pid_file}; wait"],
                          start_new_session=True)
-        while not open({pid_file!r}, "a+").tell():
-            pass
+        pids = pathlib.Path({pid_file!r})
+        while not (pids.exists() and pids.read_text().endswith("\\n")):
+            time.sleep(0.01)
 
     def test_another():
         pass
