@@ -6,6 +6,7 @@ parameter combinations refused in either order, descriptors that say what is acc
 the params file under any namespace, the opt-in RViz markers, and a clean exit (no FATAL,
 no stack) under both executors.
 """
+import re
 import signal
 import time
 
@@ -363,12 +364,29 @@ def test_the_log_tells_the_user_throttled_and_the_exit_is_clean(ros):
         ros.remove(asker)
         code, output = stop(process, signal.SIGINT)
     assert code == 0, output
-    assert 1 <= output.count("status 2 (no stance)") <= 2, output
+    # 20 queries each (a burst): logged, and at most once per second however long the
+    # node took to answer them (the lines' own stamps: a loaded machine may spread them)
+    for text in ("status 2 (no stance)", "status 4"):
+        stamps = logged_at(output, text)
+        assert stamps, output
+        assert all(later - earlier >= 0.95 for earlier, later in zip(stamps, stamps[1:])), \
+            (text, stamps, output)
     frame_lines = [line for line in output.splitlines() if "status 4" in line]
-    assert 1 <= len(frame_lines) <= 2, output
     assert "'odom'" in frame_lines[0] and "'world'" in frame_lines[0], output
     assert "parameters refused: method='magic'" in output, output
     assert not any(word in output for word in FORBIDDEN_OUTPUT), output
+
+
+def logged_at(output: str, text: str) -> list[float]:
+    """The stamps [s] of the node's log lines holding ``text`` (rcutils' default format
+    "[SEVERITY] [sec.nanosec] [name]: message")."""
+    stamps = []
+    for line in output.splitlines():
+        if text in line:
+            found = re.match(r"\[\w+\] \[(\d+\.\d+)\]", line)
+            assert found, f"a log line without its stamp: {line!r}"
+            stamps.append(float(found.group(1)))
+    return stamps
 
 
 @pytest.mark.parametrize("executor, sig", [("events", signal.SIGINT),
