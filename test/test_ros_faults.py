@@ -261,7 +261,7 @@ def test_a_storm_of_distinct_stances_keeps_memory_flat(ros):
                 stance = biped(step_length=rng.uniform(-0.3, 0.3),
                                stance_width=rng.uniform(0.1, 0.4),
                                single_support=rng.random() < 0.3)
-                client.wait_polygon(client.publish_stance(*stance), 20.0)
+                client.wait_polygon(client.publish_stance(*stance))
             return stance
         storm(WARM_UP)  # imports, solver workspaces, allocator pools, DDS history
         counts, samples = [], []

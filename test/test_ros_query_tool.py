@@ -27,8 +27,8 @@ from robust_equilibrium_ros.ros.node import EquilibriumNode, latched_qos, stream
 from robust_equilibrium_ros.ros.stance_file import load_stance, parse_stance
 from robust_equilibrium_ros.ros.trajectory_file import load_trajectory, parse_trajectory
 
-from ros_fixtures import (ROOT, domain_id, entity, in_process_node, node_env, reap, spawn,
-                          wait_until)
+from ros_fixtures import (PATIENCE, ROOT, domain_id, entity, in_process_node, node_env, reap,
+                          spawn, wait_until)
 from ros_fixtures import run as run_process
 
 DOMAIN = domain_id(__name__)
@@ -146,13 +146,12 @@ def test_watch_prints_the_results_of_other_clients(client, node):
                     env=node_env(DOMAIN), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                     text=True)
     try:
-        deadline = time.monotonic() + 20.0
-        while node._results.get_subscription_count() < 2:  # ours and the watcher's
-            assert time.monotonic() < deadline and watcher.poll() is None
-            time.sleep(0.05)
+        wait_until(lambda: node._results.get_subscription_count() >= 2  # ours, the watcher's
+                   or watcher.poll() is not None, what="the watcher to subscribe")
+        assert watcher.poll() is None, watcher.stderr.read()
         sent = [client.query(np.array([[0.0, 0.0, 0.9], [0.5, 0.0, 0.9]])),
                 client.query(np.zeros((1, 3)))]
-        output, errors = watcher.communicate(timeout=20.0)
+        output, errors = watcher.communicate(timeout=PATIENCE)
     finally:
         reap(watcher)
     assert watcher.returncode == 0, errors
@@ -175,12 +174,12 @@ def test_a_namespaced_node_is_reached_with_node(ros):
 
 
 def test_no_node_answers_exit_1_with_a_clear_message():
-    started = time.monotonic()
+    """The tool gives up by itself after its --timeout (a hang fails tool()'s deadline;
+    no wall-clock bound here: a loaded machine stretches the interpreter's start-up)."""
     run = tool("--node", "/nobody/robust_equilibrium", "--timeout", "1", "0,0")
     assert run.returncode == 1
     assert "no node /nobody/robust_equilibrium answered within 1 s" in run.stderr
     assert "--node" in run.stderr and "Traceback" not in run.stderr
-    assert time.monotonic() - started < 15.0
 
 
 def test_a_refused_stance_file_is_reported(tmp_path, node):
