@@ -1,9 +1,10 @@
 """Launch-free harness for the node tests: in-process and subprocess, real DDS, localhost.
 
-Domains: the run picks one block of ten ROS_DOMAIN_IDs (:func:`domain_base`) that holds
-neither the README's quick-start domain 42, nor the Makefile's demo/bench domains, nor the
-caller's own ``ROS_DOMAIN_ID``; each test module gets one domain of that block (its slot),
-and discovery stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
+Domains: the run picks one block of ten ROS_DOMAIN_IDs (:func:`claim_domain_base`) that
+holds neither the README's quick-start domain 42, nor the Makefile's demo/bench domains,
+nor the caller's own ``ROS_DOMAIN_ID``, nor another live run's block on this machine; each
+test module gets one domain of that block (its slot), and discovery stays on this machine
+(ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
 
 Processes: every subprocess a test starts goes through :func:`spawn`: its own process
 group, registered with a watchdog process that kills the group when pytest dies (a crash
@@ -20,6 +21,7 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -59,27 +61,52 @@ DEFAULT_METHOD = NodeConfig().method  # the node's default (pp)
 PATIENCE = 30.0
 
 
-def domain_base(pid: int | None = None, caller: str | None = None) -> int:
-    """The first ROS_DOMAIN_ID of this run's block of ``BLOCK`` domains (1..91).
+def domain_bases(caller: str | None = None) -> list[int]:
+    """The first ROS_DOMAIN_IDs of the blocks of ``BLOCK`` domains a run may use.
 
     Blocks are 1-10, 11-20, ..., 91-100 (all below 101, the last domain whose DDS ports
     are valid on Linux); the block holding a reserved domain or the caller's
-    ``ROS_DOMAIN_ID`` is never chosen; among the others the pid picks one, so two runs
-    on one machine usually differ (their DDS traffic still cannot meet under
-    /work-style isolation, and the test domains never meet the user's).
+    ``ROS_DOMAIN_ID`` is never one of them.
     """
-    pid = os.getpid() if pid is None else pid
     caller = os.environ.get("ROS_DOMAIN_ID", "") if caller is None else caller
     avoid = set(RESERVED_DOMAINS)
     if caller.strip().isdigit():
         avoid.add(int(caller))
-    bases = [base for base in range(1, 100, BLOCK)
-             if not avoid & set(range(base, base + BLOCK))]
-    return bases[pid % len(bases)]
+    return [base for base in range(1, 100, BLOCK)
+            if not avoid & set(range(base, base + BLOCK))]
+
+
+def domain_base(pid: int | None = None, caller: str | None = None) -> int:
+    """The block (:func:`domain_bases`) the pid picks: where :func:`claim_domain_base`
+    starts looking."""
+    bases = domain_bases(caller)
+    return bases[(os.getpid() if pid is None else pid) % len(bases)]
+
+
+_claimed: list[socket.socket] = []  # the claim lives as long as this process
+
+
+def claim_domain_base() -> int:
+    """A block no other live run on this machine (network namespace) holds: the first
+    one from :func:`domain_base` on whose name this process can bind an abstract unix
+    socket (the kernel drops the name when the process ends, however it ends: no file
+    to clean). With all blocks held, the pid's block (runs then may share domains)."""
+    bases = domain_bases()
+    start = bases.index(domain_base())
+    for base in bases[start:] + bases[:start]:
+        claim = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        try:
+            claim.bind(f"\0robust_equilibrium_ros test domains {base}-{base + BLOCK - 1}")
+        except OSError:  # another run holds it
+            claim.close()
+            continue
+        _claimed.append(claim)
+        return base
+    return domain_base()
 
 
 #: the run's block, chosen once at import (every module of the run uses the same one)
-DOMAIN_BASE = domain_base()
+DOMAIN_BASE = claim_domain_base()
 
 
 def domain_id(module: str) -> int:

@@ -45,6 +45,21 @@ def test_this_runs_domains_avoid_the_environment():
         assert int(caller) not in used
 
 
+def test_a_second_run_at_the_same_time_takes_another_block():
+    """Two runs on one machine at once (without network isolation) never share domains:
+    a second interpreter importing the harness, with this run's environment and pid (so
+    its first choice is this run's block), while this run holds its block, takes another."""
+    assert ros_fixtures.DOMAIN_BASE == domain_base()  # this run got its first choice
+    code = (f"import os, sys; os.getpid = lambda: {os.getpid()}; "
+            f"sys.path.insert(0, {str(TEST_DIR)!r}); import ros_fixtures; "
+            f"print(ros_fixtures.DOMAIN_BASE)")
+    other = ros_fixtures.run([sys.executable, "-c", code], env=dict(os.environ),
+                             timeout=120.0)
+    assert other.returncode == 0, other.stderr
+    base = int(other.stdout.split()[-1])
+    assert base != ros_fixtures.DOMAIN_BASE and base in ros_fixtures.domain_bases()
+
+
 # ------------------------------------------------------------------ processes
 
 def _gone(pid: int) -> bool:
