@@ -318,11 +318,23 @@ def spawn(command, **popen_kwargs) -> subprocess.Popen:
 
 
 def run(command, timeout: float = 30.0, **popen_kwargs) -> subprocess.CompletedProcess:
-    """``subprocess.run(command, capture_output=True, text=True)`` through :func:`spawn`."""
+    """``subprocess.run(command, capture_output=True, text=True)`` through :func:`spawn`;
+    past ``timeout`` [s] its group is killed and the AssertionError shows what it printed
+    (where it was stuck)."""
     process = spawn(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                     **popen_kwargs)
     try:
         output, errors = process.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        segments = kill_group(process.pid)
+        try:  # a process outside the group may still hold the pipes
+            output, errors = process.communicate(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            output, errors = "", ""
+        leftovers.remove_segments(segments)
+        raise AssertionError(f"{command!r} still running after {timeout} s; its output "
+                             f"(tail):\n{output[-3000:]}\nerrors (tail):\n{errors[-3000:]}"
+                             ) from None
     finally:
         reap(process)
     return subprocess.CompletedProcess(command, process.returncode, output, errors)
