@@ -107,7 +107,10 @@ def test_the_readme_recipes_run_as_written(tmp_path):
     recipes = readme_recipes()
     assert any("--latch" in line for line in recipes) and recipes[-1].startswith("kill")
     (tmp_path / "config").symlink_to(ROOT / "config")
-    script = ["set -eo pipefail"]
+    # a failing line ends the script: its background jobs (nodes, latch) go with it
+    # instead of holding the output pipes open until the deadline
+    script = ["set -eo pipefail",
+              "trap 'status=$?; kill $(jobs -p) 2>/dev/null || true; exit $status' EXIT"]
     for index, line in enumerate(recipes):
         script += [f"echo '::: {index}'", line]
     env = {"PATH": f"{Path(sys.executable).parent}:/usr/bin:/bin", "HOME": str(tmp_path),
