@@ -7,7 +7,7 @@ PACKAGE = "robust_equilibrium_ros"
 #: the _kernel module's C files (each one's job in _kernel.h's header comment)
 KERNEL_SOURCES = ("_kernel.c", "_arrays.c", "_tracer.c", "_distances.c", "_stance.c",
                   "_dual_simplex.c", "_ipr_kernel.c", "_margin_kernel.c", "_dynamic.c",
-                  "_dynamic_region.c", "_force_qp.c", "_force_check.c")
+                  "_pair_chain.c", "_dynamic_region.c", "_force_qp.c", "_force_check.c")
 HEADERS = ("_kernel.h", "_arrays.h", "_distances.h", "_gil.h", "_tolerances.h",
            "_tracer_basis.h")
 C_FLAGS = ["-std=c99", "-O3", "-fno-trapping-math", "-Wall", "-Wextra"]
@@ -36,7 +36,11 @@ setup(
                            depends=[_c(name) for name in HEADERS], extra_compile_args=C_FLAGS),
                  Extension(PACKAGE + ".ros._result_writer",
                            [_c("ros/_result_writer.c"), _c("_distances.c"), _c("_arrays.c")],
-                           depends=[_c(name) for name in HEADERS], extra_compile_args=C_FLAGS)],
+                           depends=[_c(name) for name in HEADERS], extra_compile_args=C_FLAGS),
+                 # the stance message in, its polygon out (ros/_stance_reader.c)
+                 Extension(PACKAGE + ".ros._stance_reader",
+                           [_c("ros/_stance_reader.c"), _c("_arrays.c")],
+                           depends=[_c("_arrays.h")], extra_compile_args=C_FLAGS)],
     python_requires=">=3.10",
     install_requires=["numpy", "scipy", "pycddlib>=3", "proxsuite", "highspy"],
     zip_safe=False,

@@ -14,6 +14,7 @@
  *   _ipr_kernel.c     IPR's bookkeeping: Y_out's clip, the chord rule, the CoM tests
  *   _margin_kernel.c  the force-margin LP of many CoMs (forces.py)
  *   _dynamic.c        the margins of (CoM, acceleration) pairs, one region each (dynamic.py)
+ *   _pair_chain.c     a pair's vertex chain from its bases; the check of a warm chain
  *   _dynamic_region.c the region of one acceleration as polygon tables; a batch's one
  *                     acceleration (dynamic.py)
  *   _force_qp.c       contact_forces' QP (dense active set) (forces.py)
@@ -49,6 +50,7 @@ enum {
     TRACE_OPEN = 1,          /* the chain ends in a ray */
     TRACE_RAY_AT_START = 2,  /* unbounded in the start direction: only a ray */
     TRACE_EMPTY = 3,         /* M beta = b, beta >= 0 has no solution */
+    TRACE_JOINED = 4,        /* tracer_run_bases: the sweep met a basis of its stop set */
     TRACE_PIVOT_LIMIT = -1,
     TRACE_SINGULAR = -2,
     TRACE_LOST_FEASIBILITY = -3
@@ -63,6 +65,8 @@ typedef struct {
     Py_ssize_t count;
     double ray[2];
     long pivots, passes;
+    Py_ssize_t *bases;           /* NULL, or (count, p) malloc'ed (tracer_run_bases) */
+    Py_ssize_t joined;           /* TRACE_JOINED: which stop basis the chain ends on */
 } TraceResult;
 /* Trace from direction (dx, dy) != 0; M (p, n) row-major, L (2, n), b (p,), all finite,
  * 1 <= p <= 6 (checked by the caller). 0 when out of memory (no exception set: it runs
@@ -70,6 +74,18 @@ typedef struct {
  * copied first, L is read in place. */
 int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
                double dx, double dy, long max_pivots, TraceResult *out);
+/* tracer_run, and with with_bases != 0 also out->bases: per chain vertex the basis (p
+ * column indices; n + i is row i's artificial, +-e_i with the sign that makes b_i >= 0)
+ * of the vertex's latest record, which is optimal at the normal of the edge leaving it
+ * (the warm start of _pair_chain.c). The caller frees it (when not NULL). warm_basis:
+ * NULL, or a basis to start from instead of phase 1 where it is primal feasible (best
+ * one optimal at the start direction: then the sweep starts at once). stop: NULL, or
+ * stop_count bases (p sorted indices each): the sweep ends (TRACE_JOINED, out->joined)
+ * when a vertex after the first is recorded with one of them (with_bases only). */
+int tracer_run_bases(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
+                     double dx, double dy, long max_pivots, int with_bases,
+                     const Py_ssize_t *warm_basis, const Py_ssize_t *stop,
+                     Py_ssize_t stop_count, TraceResult *out);
 
 /* ------------------------------------------------------------------ _distances.c */
 PyObject *kernel_signed_distance(PyObject *self, PyObject *args);
@@ -102,7 +118,7 @@ enum { STANCE_PP_INNER = 0, STANCE_PP_OUTER = 1, STANCE_QF = 2 };
 /* a trace gives up after this many pivots per column (plus 1000) (tracing.py) */
 #define PIVOTS_PER_COLUMN 4
 PyObject *kernel_support_system(PyObject *self, PyObject *args);
-PyObject *kernel_stance_polygon(PyObject *self, PyObject *args);
+PyObject *kernel_stance_polygon(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 extern const char kernel_support_system_doc[];
 extern const char kernel_stance_polygon_doc[];
 
@@ -137,6 +153,72 @@ extern const char margin_simplex_doc[];
 /* the exact margins of (CoM, acceleration) pairs, one dynamic region each */
 PyObject *dynamic_pair_margins(PyObject *self, PyObject *args);
 extern const char dynamic_pair_margins_doc[];
+/* ------------------------------------------------------------------ _pair_chain.c */
+/* one pair's region system { L beta : M beta = b, beta >= 0 }, M (4, n), L (2, n), and
+ * the tracer's tolerances for it */
+typedef struct {
+    const double *M, *L, *b;
+    Py_ssize_t n;
+    double feasibility_tol, noise_tol;
+    long *passes;        /* += the check's passes over the columns (its cost) */
+} PairSystem;
+void pair_system_init(PairSystem *s, const double *M, const double *L, const double *b,
+                      Py_ssize_t n, long *passes);
+/* vertices (count, 2) from the bases (count, 4) (tracer_run_bases' numbering), each from
+ * a fresh factorization of its sorted basis; 0 when one is invalid, singular or
+ * infeasible */
+int pair_chain_vertices(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
+                        double *vertices);
+/* a sorted basis' factorization: P B = L U (L unit lower, below the diagonal), row i of
+ * P B is row perm[i] of B */
+typedef struct {
+    Py_ssize_t column[4];
+    double lu[16];
+    int perm[4];
+    int feasible;        /* factorized, and its vertex primal feasible */
+} PairFactor;
+/* where a chain that failed the check lets the tracer start (tracer_run_bases' warm
+ * basis): when found, the basis of its vertex `at`, optimal at (dx, dy); broken: the
+ * first vertex whose basis fails (-1: none, or the chain is not convex) */
+typedef struct {
+    int found;
+    Py_ssize_t basis[4];
+    double dx, dy;
+    Py_ssize_t at, broken;
+} PairStart;
+/* the longest chain pair_chain_check takes */
+#define PAIR_CHAIN_MAX 256
+/* the check's and the walk's work: the candidate chain's factorizations and vertices
+ * (known: computed), the walked chain, a trace piece's stop set */
+typedef struct {
+    PairFactor factors[PAIR_CHAIN_MAX];
+    double vertices[2 * PAIR_CHAIN_MAX];
+    unsigned char known[PAIR_CHAIN_MAX];
+    Py_ssize_t out[4 * PAIR_CHAIN_MAX];
+    double out_vertices[2 * PAIR_CHAIN_MAX];
+    Py_ssize_t stop[4 * PAIR_CHAIN_MAX], stop_index[PAIR_CHAIN_MAX];
+} PairWalk;
+/* 1 when the chain of bases (count, 4) is exactly this system's region, its vertices in
+ * w->vertices (count, 2); 0 otherwise, with start->broken the first vertex that fails
+ * and, where found, the basis two vertices before it as the tracer's start (it skips
+ * phase 1 and 2). count <= PAIR_CHAIN_MAX. */
+int pair_chain_check(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
+                     PairWalk *w, PairStart *start);
+/* Only a start for the tracer from the chain (its first vertices, pair_chain_check's
+ * rule): 1 when found. */
+int pair_chain_start(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
+                     PairWalk *w, PairStart *start);
+/* The candidate chain walked from vertex `first` (feasible, optimal at the normal of its
+ * edge to the next): each vertex whose basis is feasible and optimal at its edge's normal
+ * is kept; across a break the region is traced from the vertex before (tracer_run_bases
+ * with the rest of the chain as its stop set) until the sweep records a basis of the
+ * chain again. 1: the walked chain (*length bases in w->out, vertices from their bases
+ * in w->out_vertices) is this region; 0: a piece went all the way round, *trace is the
+ * whole region (the caller frees it); -1: no chain (trace it); -2: out of memory.
+ * w->known must be that of this candidate (pair_chain_check, or zeroed). */
+int pair_chain_walk(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
+                    Py_ssize_t first, long max_pivots, PairWalk *w, Py_ssize_t *length,
+                    long *pivots, TraceResult *trace);
 /* ------------------------------------------------------------------ _dynamic_region.c */
 /* the region of one acceleration as a polygon's tables; a batch's one acceleration */
 PyObject *dynamic_region(PyObject *self, PyObject *args);

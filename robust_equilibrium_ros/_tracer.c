@@ -49,6 +49,11 @@
 
 /* lanes of the pricing's minimum search */
 #define SCAN_LANES 8
+#if defined(__GNUC__)
+#define PRICE_INLINE __attribute__((always_inline))
+#else
+#define PRICE_INLINE
+#endif
 
 #include "_tracer_basis.h"
 
@@ -138,6 +143,65 @@ typedef struct {
     double across, turning;      /* the event of `next` in the (normal, tangent) frame */
 } Pricing;
 
+/* The first index of the smallest score (ties: the smallest index, as one scalar scan
+ * would pick), or -1 when every score is +inf or NaN. Lane-wise minima with the first
+ * index of each (strict <: NaN never wins, a tie keeps the earlier index), merged. With
+ * GCC's vector extensions one pass of 8 lanes (two 4-double vectors: AVX2 registers in
+ * the AVX2 clone, pairs of SSE2 ones otherwise), selects as bit masks; elsewhere the
+ * lane-wise minima, then a scan for the first index holding the smallest. */
+static inline PRICE_INLINE Py_ssize_t first_lowest(const double *restrict score, Py_ssize_t n)
+{
+    double low = HUGE_VAL;
+    Py_ssize_t j = 0, best = -1;
+#if defined(__GNUC__)
+    typedef double doubles4 __attribute__((vector_size(32)));
+    typedef long long longs4 __attribute__((vector_size(32)));
+    doubles4 low0 = {HUGE_VAL, HUGE_VAL, HUGE_VAL, HUGE_VAL}, low1 = low0;
+    longs4 at0 = {-1, -1, -1, -1}, at1 = at0, index0 = {0, 1, 2, 3}, index1 = {4, 5, 6, 7};
+    const longs4 step = {8, 8, 8, 8};
+    for (; j + 8 <= n; j += 8) {
+        doubles4 a, b;
+        memcpy(&a, score + j, sizeof a);
+        memcpy(&b, score + j + 4, sizeof b);
+        const longs4 lower0 = a < low0, lower1 = b < low1;    /* all ones where lower */
+        low0 = (doubles4)(((longs4)a & lower0) | ((longs4)low0 & ~lower0));
+        low1 = (doubles4)(((longs4)b & lower1) | ((longs4)low1 & ~lower1));
+        at0 = (index0 & lower0) | (at0 & ~lower0);
+        at1 = (index1 & lower1) | (at1 & ~lower1);
+        index0 += step;
+        index1 += step;
+    }
+    for (int l = 0; l < 8; ++l) {
+        const double value = l < 4 ? low0[l] : low1[l - 4];
+        const Py_ssize_t at = (Py_ssize_t)(l < 4 ? at0[l] : at1[l - 4]);
+        if (at >= 0 && (value < low || (value == low && at < best))) {
+            low = value;
+            best = at;
+        }
+    }
+    for (; j < n; ++j)             /* the tail: later indices, so only a smaller one wins */
+        if (score[j] < low) {
+            low = score[j];
+            best = j;
+        }
+    return best;
+#else
+    double lanes[SCAN_LANES];
+    for (int l = 0; l < SCAN_LANES; ++l) lanes[l] = HUGE_VAL;
+    for (; j + SCAN_LANES <= n; j += SCAN_LANES)
+        for (int l = 0; l < SCAN_LANES; ++l) {
+            const double value = score[j + l], old = lanes[l];
+            lanes[l] = value < old ? value : old;
+        }
+    for (int l = 0; l < SCAN_LANES; ++l) low = lanes[l] < low ? lanes[l] : low;
+    for (; j < n; ++j) low = score[j] < low ? score[j] : low;
+    if (!(low < HUGE_VAL)) return -1;
+    for (best = 0; best < n && score[best] != low; ++best) {
+    }
+    return best < n ? best : -1;               /* best < n: low is one of the scores */
+#endif
+}
+
 /* One pricing pass at direction (nx, ny): an improving column to enter (Dantzig's largest
  * reduced cost, or Bland's smallest index), else the next event: the first column whose
  * reduced cost turns positive as d turns counter-clockwise. The event of column j is at
@@ -174,24 +238,8 @@ KERNEL_COLUMN_LOOP static Pricing price(Tracer *t, double nx, double ny)
                 return out;
             }
     }
-    /* the smallest score: lane-wise minima (vectorized: independent lanes), merged, then
-     * its first index (ties: the smallest index, as one scalar scan would pick) */
-    double lanes[SCAN_LANES], low = HUGE_VAL;
-    Py_ssize_t j = 0;
-    for (int l = 0; l < SCAN_LANES; ++l) lanes[l] = HUGE_VAL;
-    for (; j + SCAN_LANES <= n; j += SCAN_LANES) {
-#pragma GCC unroll 1
-        for (int l = 0; l < SCAN_LANES; ++l) {
-            const double value = score[j + l], old = lanes[l];
-            lanes[l] = value < old ? value : old;
-        }
-    }
-    for (int l = 0; l < SCAN_LANES; ++l) low = lanes[l] < low ? lanes[l] : low;
-    for (; j < n; ++j) low = score[j] < low ? score[j] : low;
-    if (!(low < HUGE_VAL)) return out;
-    for (best = 0; best < n && score[best] != low; ++best) {
-    }
-    if (best >= n) return out;                 /* unreachable: low is one of the scores */
+    best = first_lowest(score, n);
+    if (best < 0) return out;
     if (score[best] < 0.0) {
         out.entering = best;
         return out;
@@ -289,10 +337,39 @@ static void basic_point(const Tracer *t, double *px, double *py)
 }
 
 typedef struct {
-    double *vertices;   /* 2 * capacity */
-    Py_ssize_t count, capacity;
+    double *vertices;   /* 2 * capacity, malloc'ed */
+    Py_ssize_t count, capacity, limit;   /* limit: the most vertices a trace can append */
+    int out_of_memory;
     double ray[2];
+    Py_ssize_t *bases;  /* NULL, or p * capacity: each vertex's basis (tracer_run_bases) */
+    const Py_ssize_t *stop;   /* NULL, or stop_count sorted bases that end the sweep */
+    Py_ssize_t stop_count, joined;   /* joined: the stop basis recorded, or -1 */
 } Chain;
+
+/* The basis of the tracer into vertex slot `slot`: the latest record of a point wins, the
+ * one optimal at the normal of the edge that leaves it (tracer_run_bases); past the first
+ * vertex, a basis of the stop set ends the sweep (chain->joined). */
+static void keep_basis(Chain *chain, const Tracer *t, Py_ssize_t slot)
+{
+    const int p = t->p;
+    if (chain->bases == NULL) return;
+    memcpy(chain->bases + slot * p, t->basis, (size_t)p * sizeof(Py_ssize_t));
+    if (chain->stop == NULL || slot == 0) return;
+    Py_ssize_t sorted[MAX_ROWS];
+    for (int k = 0; k < p; ++k) {            /* insertion sort of p <= 6 indices */
+        int at = k;
+        while (at > 0 && sorted[at - 1] > t->basis[k]) {
+            sorted[at] = sorted[at - 1];
+            --at;
+        }
+        sorted[at] = t->basis[k];
+    }
+    for (Py_ssize_t i = 0; i < chain->stop_count; ++i)
+        if (memcmp(chain->stop + i * p, sorted, (size_t)p * sizeof(Py_ssize_t)) == 0) {
+            chain->joined = i;
+            return;
+        }
+}
 
 /* The boundary runs straight on at b (from a to c): b is no vertex. */
 static int straight(const double *a, const double *b, double cx, double cy)
@@ -303,28 +380,62 @@ static int straight(const double *a, const double *b, double cx, double cy)
     return dot > 0.0 && cross < STRAIGHT_TURN * sqrt((ex * ex + ey * ey) * (fx * fx + fy * fy));
 }
 
-static void append_vertex(Chain *chain, double x, double y, double tolerance)
+/* Room for one more vertex: the chain starts small (a polygon has about one vertex per
+ * column) and doubles, up to its limit (max_pivots + 4 > the vertices a trace appends);
+ * the vertices' bases (tracer_run_bases, p per vertex) grow with it. */
+static int chain_room(Chain *chain, int p)
+{
+    if (chain->count < chain->capacity) return 1;
+    if (chain->capacity >= chain->limit) return 0;
+    Py_ssize_t capacity = 2 * chain->capacity;
+    if (capacity > chain->limit) capacity = chain->limit;
+    double *grown = (double *)realloc(chain->vertices, (size_t)capacity * 2 * sizeof(double));
+    if (grown == NULL) {
+        chain->out_of_memory = 1;
+        return 0;
+    }
+    chain->vertices = grown;
+    if (chain->bases != NULL) {
+        Py_ssize_t *bases = (Py_ssize_t *)realloc(
+            chain->bases, (size_t)(capacity * p) * sizeof(Py_ssize_t));
+        if (bases == NULL) {
+            chain->out_of_memory = 1;
+            return 0;
+        }
+        chain->bases = bases;
+    }
+    chain->capacity = capacity;
+    return 1;
+}
+
+static void append_vertex(Chain *chain, const Tracer *t, double x, double y,
+                          double tolerance)
 {
     if (chain->count > 0) {
         double dx = x - chain->vertices[2 * chain->count - 2];
         double dy = y - chain->vertices[2 * chain->count - 1];
-        if (fabs(dx) <= tolerance && fabs(dy) <= tolerance) return;
+        if (fabs(dx) <= tolerance && fabs(dy) <= tolerance) {
+            keep_basis(chain, t, chain->count - 1);
+            return;
+        }
     }
     if (chain->count >= 2 && straight(chain->vertices + 2 * chain->count - 4,
                                       chain->vertices + 2 * chain->count - 2, x, y)) {
         chain->vertices[2 * chain->count - 2] = x;      /* the last point was on an edge */
         chain->vertices[2 * chain->count - 1] = y;
+        keep_basis(chain, t, chain->count - 1);
         return;
     }
-    if (chain->count >= chain->capacity) return;   /* capacity > max_pivots + 2 */
+    if (!chain_room(chain, t->p)) return;
     chain->vertices[2 * chain->count] = x;
     chain->vertices[2 * chain->count + 1] = y;
+    keep_basis(chain, t, chain->count);
     chain->count += 1;
 }
 
 /* A closed chain ends where it began: drop the repeated first vertex, and the points
  * where the boundary runs straight on across the seam. */
-static int close_chain(Chain *chain, double tolerance)
+static int close_chain(Chain *chain, int p, double tolerance)
 {
     double *v = chain->vertices;
     Py_ssize_t last = chain->count - 1;
@@ -337,6 +448,9 @@ static int close_chain(Chain *chain, double tolerance)
             chain->count = n - 1;                       /* the last point */
         } else if (straight(v + 2 * (n - 1), v, v[2], v[3])) {
             memmove(v, v + 2, (size_t)(2 * (n - 1)) * sizeof(double));   /* the first */
+            if (chain->bases != NULL)
+                memmove(chain->bases, chain->bases + p,
+                        (size_t)(p * (n - 1)) * sizeof(Py_ssize_t));
             chain->count = n - 1;
         } else {
             break;
@@ -394,7 +508,7 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
                 }
                 double px, py;
                 basic_point(t, &px, &py);
-                append_vertex(chain, px, py, merge_tol);
+                append_vertex(chain, t, px, py, merge_tol);
                 return TRACE_OPEN;
             }
             if (t->pivots >= t->max_pivots) return TRACE_PIVOT_LIMIT;
@@ -409,7 +523,8 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
         /* optimal at d: the basic point is a vertex (or the whole region) */
         double px, py;
         basic_point(t, &px, &py);
-        append_vertex(chain, px, py, merge_tol);
+        append_vertex(chain, t, px, py, merge_tol);
+        if (chain->joined >= 0) return TRACE_JOINED;
         started = 1;
         if (choice.next < 0) return TRACE_CLOSED;      /* optimal in every direction */
         /* the event: d turned to (turning, across) in the (d, d rotated +90 degrees)
@@ -427,7 +542,7 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
         const double nx = (ex - turn * ey) * scale, ny = (ey + turn * ex) * scale;
         const double angle = pseudo_angle(nx * start_x + ny * start_y,
                                           ny * start_x - nx * start_y);
-        if (angle < turned - 1.0) return close_chain(chain, merge_tol);   /* a full turn */
+        if (angle < turned - 1.0) return close_chain(chain, p, merge_tol);   /* a full turn */
         turned = angle;
         stalled = 0;
         degenerate_run = 0;
@@ -445,23 +560,62 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
 int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
                double dx, double dy, long max_pivots, TraceResult *out)
 {
+    return tracer_run_bases(M, L, b, p, n, dx, dy, max_pivots, 0, NULL, NULL, 0, out);
+}
+
+/* A warm start instead of phase 1: `basis` (p distinct indices of [M | I]) primal feasible
+ * with no artificial above zero; 0 when taken, else the tracer as it was. */
+static int warm_start(Tracer *t, const Py_ssize_t *basis)
+{
+    const Py_ssize_t n = t->n;
+    int status = TRACE_SINGULAR;
+    for (int i = 0; i < t->p; ++i) {
+        if (basis[i] < 0 || basis[i] >= n + t->p || t->is_basic[basis[i]]) goto undo;
+        t->basis[i] = basis[i];
+        t->is_basic[basis[i]] = 1;
+    }
+    if ((status = refactor(t)) != 0) goto undo;
+    for (int i = 0; i < t->p; ++i)
+        if (t->basis[i] >= n && t->x[i] > t->feasibility_tol) {
+            status = TRACE_LOST_FEASIBILITY;
+            goto undo;
+        }
+    return 0;
+undo:
+    memset(t->is_basic, 0, (size_t)(n + t->p));
+    return status;
+}
+
+int tracer_run_bases(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
+                     double dx, double dy, long max_pivots, int with_bases,
+                     const Py_ssize_t *warm_basis, const Py_ssize_t *stop,
+                     Py_ssize_t stop_count, TraceResult *out)
+{
     Tracer t;
-    memset(&t, 0, sizeof t);
-    memset(out, 0, sizeof *out);
+    /* every field the trace reads before writing it (the basis, its factorization and
+     * B^-1 are written by phase 1's first refactorization) */
     t.p = p;
     t.n = n;
     t.lx = L;
     t.ly = L + n;
     t.max_pivots = max_pivots;
-    Chain chain = {NULL, 0, 0, {0.0, 0.0}};
-    chain.capacity = (Py_ssize_t)max_pivots + 4;
-    t.rows = (double *)malloc((size_t)((p + 5) * n) * sizeof(double));
-    t.is_basic = (unsigned char *)calloc((size_t)(n + p), 1);
+    t.pivots = t.passes = 0;
+    t.since_refactor = 0;
+    t.bland = 0;
+    memset(out, 0, sizeof *out);
+    Chain chain = {NULL, 0, 0, (Py_ssize_t)max_pivots + 4, 0, {0.0, 0.0},
+                   NULL, with_bases ? stop : NULL, stop_count, -1};
+    chain.capacity = 2 * n + 16 < chain.limit ? 2 * n + 16 : chain.limit;
+    /* one block: rows (p x n), wx, wy, key, row, size (n each), then is_basic (n + p) */
+    const size_t doubles = (size_t)(p + 5) * (size_t)n;
+    t.rows = (double *)malloc(doubles * sizeof(double) + (size_t)(n + p));
     chain.vertices = (double *)malloc((size_t)chain.capacity * 2 * sizeof(double));
-    if (!t.rows || !t.is_basic || !chain.vertices) {
+    if (with_bases)
+        chain.bases = (Py_ssize_t *)malloc((size_t)(chain.capacity * p) * sizeof(Py_ssize_t));
+    if (!t.rows || !chain.vertices || (with_bases && !chain.bases)) {
         free(t.rows);
-        free(t.is_basic);
         free(chain.vertices);
+        free(chain.bases);
         return 0;                  /* no exception here: the caller may not hold the GIL */
     }
     t.wx = t.rows + p * n;
@@ -469,6 +623,8 @@ int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssiz
     t.key = t.wy + n;
     t.row = t.key + n;
     t.size = t.row + n;
+    t.is_basic = (unsigned char *)(t.rows + doubles);
+    memset(t.is_basic, 0, (size_t)(n + p));
     double b_scale = 0.0, l_scale = 0.0;
     memset(t.size, 0, (size_t)n * sizeof(double));
     for (int i = 0; i < t.p; ++i) {
@@ -488,13 +644,20 @@ int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssiz
     t.flat_tol = TRACE_FLAT_TOL * (1.0 + l_scale);
     t.noise_tol = TRACE_NOISE_TOL * (1.0 + l_scale);
     double norm = hypot(dx, dy);
-    int status = phase_one(&t);
+    int status = warm_basis != NULL ? warm_start(&t, warm_basis) : -1;
+    if (status != 0) status = phase_one(&t);
     if (status == 0)
         status = sweep(&t, dx / norm, dy / norm, &chain, TRACE_MERGE_TOL * (1.0 + l_scale));
     free(t.rows);
-    free(t.is_basic);
+    if (chain.out_of_memory) {
+        free(chain.vertices);
+        free(chain.bases);
+        return 0;
+    }
     out->status = status;
     out->vertices = chain.vertices;
+    out->bases = chain.bases;
+    out->joined = chain.joined;
     out->count = status >= 0 && status != TRACE_EMPTY ? chain.count : 0;
     out->ray[0] = chain.ray[0];
     out->ray[1] = chain.ray[1];

@@ -444,9 +444,14 @@ def grouped(keys: np.ndarray):
 
 class PairMargins:
     """Exact signed margins of (CoM, acceleration) pairs that each have a region of their
-    own (a trajectory's points): one kernel trace per pair and the margin measured
-    straight on the traced vertex chain, all pairs in one C call (kernel.pair_margins,
-    _dynamic.c), without building SupportPolygons.
+    own (a trajectory's points): each region's vertex chain and the margin measured
+    straight on it, all pairs in one C call (kernel.pair_margins, _dynamic.c), without
+    building SupportPolygons. A trajectory's consecutive points have close accelerations,
+    so a region is first sought as the chain of vertex bases of a nearby region of the
+    same call, confirmed exactly by LP duality (or walked round, traced only across the
+    vertices where it breaks: _pair_chain.c), and traced where that does not pay; each
+    vertex is computed from its basis alone, so the margins do not depend on which way
+    found them, except in the last bits where a vertex has several optimal bases.
 
     Only the z-moment row, b and the offset of a pair's region system depend on its
     acceleration, L only through the sign of F_z (module docstring). A pair whose trace is
@@ -459,14 +464,26 @@ class PairMargins:
         self.wrench = wrench
         self._max_pivots = PIVOTS_PER_COLUMN * (wrench.V.shape[1] + 4) + 1000
         self.fallbacks = 0
+        #: False: trace every region (the cold path the warm chains are tested against)
+        self.warm = True
+        #: regions confirmed from a nearby pair's chain of bases / that chain repaired
+        #: by a partial trace / traced, and the traces' simplex pivots
+        self.checked = 0
+        self.repaired = 0
+        self.traced = 0
+        self.pivots = 0
 
     def margins(self, xy: np.ndarray, keys: np.ndarray, region) -> np.ndarray:
         """(n,) signed distances [m] of xy (n, 2) to the regions of keys (n, 4);
         ``region(key)`` gives a SupportPolygon where the chain does not apply."""
         w = self.wrench
-        out, fallback = pair_margins(w.V, w.robust, w.origin, w.mass, w.weight, xy, keys,
-                                     self._max_pivots, FREE_FALL_TOLERANCE,
-                                     MAX_VERTEX_DISTANCE, MIN_EDGE_LENGTH)
+        out, fallback, (checked, repaired, traced, pivots) = pair_margins(
+            w.V, w.robust, w.origin, w.mass, w.weight, xy, keys, self._max_pivots,
+            FREE_FALL_TOLERANCE, MAX_VERTEX_DISTANCE, MIN_EDGE_LENGTH, self.warm)
+        self.checked += checked
+        self.repaired += repaired
+        self.traced += traced
+        self.pivots += pivots
         for i in np.flatnonzero(fallback):
             self.fallbacks += 1
             out[i] = region(keys[i]).signed_distance(xy[i:i + 1])[0]
