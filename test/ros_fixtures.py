@@ -1,9 +1,10 @@
 """Launch-free harness for the node tests: in-process and subprocess, real DDS, localhost.
 
-Domains: the run picks one block of ten ROS_DOMAIN_IDs (:func:`domain_base`) that holds
-neither the README's quick-start domain 42, nor the Makefile's demo/bench domains, nor the
-caller's own ``ROS_DOMAIN_ID``; each test module gets one domain of that block (its slot),
-and discovery stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
+Domains: the run picks one block of ten ROS_DOMAIN_IDs (:func:`claim_domain_base`) that
+holds neither the README's quick-start domain 42, nor the Makefile's demo/bench domains,
+nor the caller's own ``ROS_DOMAIN_ID``, nor another live run's block on this machine; each
+test module gets one domain of that block (its slot), and discovery stays on this machine
+(ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
 
 Processes: every subprocess a test starts goes through :func:`spawn`: its own process
 group, registered with a watchdog process that kills the group when pytest dies (a crash
@@ -20,6 +21,7 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -39,6 +41,8 @@ from robust_equilibrium_ros.ros.engine import EquilibriumEngine  # noqa: E402
 from robust_equilibrium_ros.ros.node import EquilibriumNode  # noqa: E402
 from robust_equilibrium_ros.ros.params import NodeConfig  # noqa: E402
 
+import leftovers  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS_FILE = ROOT / "config" / "params.yaml"
 NODE_EXECUTABLE = Path(sys.executable).parent / "equilibrium_node"
@@ -51,34 +55,80 @@ BLOCK = 10  # domains per run: one per slot
 #: domains a test run never uses: the README's quick start, `make demo`, `make bench`
 RESERVED_DOMAINS = frozenset({42, 62, 63})
 DEFAULT_METHOD = NodeConfig().method  # the node's default (pp)
+#: the deadline [s] of every wait for something DDS delivers (a result, a polygon, a
+#: service, a node coming up): each wait ends as soon as it arrives, so this only bounds
+#: a failure; generous, because a loaded 2-core machine stalls a process for seconds
+PATIENCE = 30.0
 
 
-def domain_base(pid: int | None = None, caller: str | None = None) -> int:
-    """The first ROS_DOMAIN_ID of this run's block of ``BLOCK`` domains (1..91).
+def domain_bases(caller: str | None = None) -> list[int]:
+    """The first ROS_DOMAIN_IDs of the blocks of ``BLOCK`` domains a run may use.
 
     Blocks are 1-10, 11-20, ..., 91-100 (all below 101, the last domain whose DDS ports
     are valid on Linux); the block holding a reserved domain or the caller's
-    ``ROS_DOMAIN_ID`` is never chosen; among the others the pid picks one, so two runs
-    on one machine usually differ (their DDS traffic still cannot meet under
-    /work-style isolation, and the test domains never meet the user's).
+    ``ROS_DOMAIN_ID`` is never one of them.
     """
-    pid = os.getpid() if pid is None else pid
     caller = os.environ.get("ROS_DOMAIN_ID", "") if caller is None else caller
     avoid = set(RESERVED_DOMAINS)
     if caller.strip().isdigit():
         avoid.add(int(caller))
-    bases = [base for base in range(1, 100, BLOCK)
-             if not avoid & set(range(base, base + BLOCK))]
-    return bases[pid % len(bases)]
+    return [base for base in range(1, 100, BLOCK)
+            if not avoid & set(range(base, base + BLOCK))]
+
+
+def domain_base(pid: int | None = None, caller: str | None = None) -> int:
+    """The block (:func:`domain_bases`) the pid picks: where :func:`claim_domain_base`
+    starts looking."""
+    bases = domain_bases(caller)
+    return bases[(os.getpid() if pid is None else pid) % len(bases)]
+
+
+_claimed: list[socket.socket] = []  # the claim lives as long as this process
+
+
+def claim_domain_base() -> int:
+    """A block no other live run on this machine (network namespace) holds: the first
+    one from :func:`domain_base` on whose name this process can bind an abstract unix
+    socket (the kernel drops the name when the process ends, however it ends: no file
+    to clean). With all blocks held, the pid's block (runs then may share domains)."""
+    bases = domain_bases()
+    start = bases.index(domain_base())
+    for base in bases[start:] + bases[:start]:
+        claim = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        try:
+            claim.bind(f"\0robust_equilibrium_ros test domains {base}-{base + BLOCK - 1}")
+        except OSError:  # another run holds it
+            claim.close()
+            continue
+        _claimed.append(claim)
+        return base
+    return domain_base()
 
 
 #: the run's block, chosen once at import (every module of the run uses the same one)
-DOMAIN_BASE = domain_base()
+DOMAIN_BASE = claim_domain_base()
 
 
 def domain_id(module: str) -> int:
     """The ROS_DOMAIN_ID of test ``module``: the run's base plus the module's slot."""
     return DOMAIN_BASE + DOMAIN_SLOTS[module.rsplit(".", 1)[-1]]
+
+
+class PatientClient(EquilibriumClient):
+    """The package's client with the harness's deadlines (``PATIENCE``) where the client
+    has its own short defaults; an explicit ``timeout`` still wins."""
+
+    def wait_result(self, header, timeout: float = PATIENCE):
+        return super().wait_result(header, timeout)
+
+    def query(self, coms, timeout: float = PATIENCE):
+        return super().query(coms, timeout)
+
+    def wait_polygon(self, stance, timeout: float = PATIENCE):
+        return super().wait_polygon(stance, timeout)
+
+    def wait_for_server(self, timeout: float = PATIENCE) -> None:
+        super().wait_for_server(timeout)
 
 
 class Ros:
@@ -155,9 +205,9 @@ class Ros:
             self.executor.remove_node(node)
             node.destroy_node()
 
-    def client(self, name: str = "test_client", **kwargs) -> EquilibriumClient:
+    def client(self, name: str = "test_client", **kwargs) -> PatientClient:
         with self.paused():
-            node = EquilibriumClient(name, context=self.context, **kwargs)
+            node = PatientClient(name, context=self.context, **kwargs)
         return self.add(node)
 
     def close(self) -> None:
@@ -268,37 +318,67 @@ def spawn(command, **popen_kwargs) -> subprocess.Popen:
 
 
 def run(command, timeout: float = 30.0, **popen_kwargs) -> subprocess.CompletedProcess:
-    """``subprocess.run(command, capture_output=True, text=True)`` through :func:`spawn`."""
+    """``subprocess.run(command, capture_output=True, text=True)`` through :func:`spawn`;
+    past ``timeout`` [s] its group is killed and the AssertionError shows what it printed
+    (where it was stuck)."""
     process = spawn(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                     **popen_kwargs)
     try:
         output, errors = process.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        segments = kill_group(process.pid)
+        try:  # a process outside the group may still hold the pipes
+            output, errors = process.communicate(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            output, errors = "", ""
+        leftovers.remove_segments(segments)
+        raise AssertionError(f"{command!r} still running after {timeout} s; its output "
+                             f"(tail):\n{output[-3000:]}\nerrors (tail):\n{errors[-3000:]}"
+                             ) from None
     finally:
         reap(process)
     return subprocess.CompletedProcess(command, process.returncode, output, errors)
 
 
+def kill_group(group: int) -> set[Path]:
+    """SIGKILL process group ``group``; returns the Fast DDS segments its members held,
+    which they no longer can remove (leftovers.remove_segments once they are gone)."""
+    segments = leftovers.participant_segments(leftovers.group_members(group))
+    try:
+        os.killpg(group, signal.SIGKILL)
+    except OSError:  # the group is gone
+        pass
+    return segments
+
+
+def kill_abruptly(process: subprocess.Popen, timeout: float = 10.0) -> None:
+    """SIGKILL ``process``'s group, no goodbye on DDS (its readers stay "alive" for the
+    others), and wait for the leader; its shared memory is removed (not left in
+    /dev/shm as a real crash leaves it)."""
+    segments = kill_group(process.pid)
+    process.wait(timeout)
+    leftovers.remove_segments(segments)
+
+
 def reap(process: subprocess.Popen) -> None:
-    """Kill ``process``'s group (whatever is left of it) and collect the exit status."""
-    for sig in (signal.SIGTERM, signal.SIGKILL):
+    """Kill ``process``'s group (whatever is left of it) and collect the exit status;
+    what it leaves in /dev/shm after a SIGKILL is removed."""
+    segments = set()
+    try:
+        os.killpg(process.pid, signal.SIGTERM)
         try:
-            os.killpg(process.pid, sig)
-        except OSError:  # the group is gone
-            break
-        if sig == signal.SIGTERM:
-            try:
-                process.wait(3.0)
-            except subprocess.TimeoutExpired:
-                continue
-            try:  # the leader is gone; its children may not be
-                os.killpg(process.pid, signal.SIGKILL)
-            except OSError:
-                pass
-            break
+            process.wait(3.0)
+        except subprocess.TimeoutExpired:
+            pass
+        os.killpg(process.pid, 0)  # the leader or its children are still there
+        segments = kill_group(process.pid)
+    except OSError:  # the group is gone
+        pass
     try:
         process.wait(5.0)
     except subprocess.TimeoutExpired:
         pass
+    leftovers.remove_segments(segments)
     for stream in (process.stdout, process.stderr, process.stdin):
         if stream is not None:
             stream.close()
@@ -363,16 +443,19 @@ def stop(process: subprocess.Popen, sig=signal.SIGINT, timeout: float = 10.0) ->
     try:
         output, _ = process.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
-        process.kill()
+        segments = kill_group(process.pid)
         output, _ = process.communicate()
+        leftovers.remove_segments(segments)
         reap(process)
         return -999, output
     reap(process)
     return process.returncode, output
 
 
-def call(node, service_type, name: str, request, timeout: float = 5.0):
-    """Call a service from a node spun elsewhere; returns the response."""
+def call(node, service_type, name: str, request, timeout: float = PATIENCE):
+    """Call a service from a node spun elsewhere; returns the response. ``timeout`` [s]
+    bounds the wait for the service (a node process just started may still be importing)
+    and then the wait for the answer."""
     with all_paused():
         client = node.create_client(service_type, name)
     try:
@@ -412,7 +495,7 @@ def get_parameters(node, *names: str, server: str = "/robust_equilibrium") -> di
         for name, value in zip(names, response.values)}
 
 
-def wait_until(predicate, timeout: float = 20.0, what: str = "condition") -> None:
+def wait_until(predicate, timeout: float = PATIENCE, what: str = "condition") -> None:
     """Poll ``predicate`` every 10 ms until it holds; AssertionError after ``timeout`` s."""
     deadline = time.monotonic() + timeout
     while not predicate():

@@ -6,6 +6,7 @@ parameter combinations refused in either order, descriptors that say what is acc
 the params file under any namespace, the opt-in RViz markers, and a clean exit (no FATAL,
 no stack) under both executors.
 """
+import re
 import signal
 import time
 
@@ -343,19 +344,19 @@ def test_the_log_tells_the_user_throttled_and_the_exit_is_clean(ros):
     server = "/talk/robust_equilibrium"
     asker = ros.client("log_client", server=server)
     try:
-        asker.wait_for_server(20.0)
+        asker.wait_for_server()
         early = [asker.send_query(COMS[:1]) for _ in range(20)]  # one or two log lines
         for header in early:  # answered before the stance below exists
-            assert (asker.wait_result(header, 10.0).points["status"] == Status.NO_STANCE).all()
+            assert (asker.wait_result(header).points["status"] == Status.NO_STANCE).all()
         stance = asker.publish_stance(*biped_stance())
-        asker.wait_polygon(stance, 10.0)
+        asker.wait_polygon(stance)
         foreign = []
         for _ in range(20):
             stamp = asker.stamp()
             foreign.append(asker.send_query(COMS[:1], cdr.Header(stamp.sec, stamp.nanosec,
                                                                  "odom")))
         for header in foreign:
-            status = asker.wait_result(header, 10.0).points["status"]
+            status = asker.wait_result(header).points["status"]
             assert (status == Status.FRAME_MISMATCH).all()
         refused = set_parameters(asker, server=server, method="magic")[0]
         assert not refused.successful
@@ -363,12 +364,29 @@ def test_the_log_tells_the_user_throttled_and_the_exit_is_clean(ros):
         ros.remove(asker)
         code, output = stop(process, signal.SIGINT)
     assert code == 0, output
-    assert 1 <= output.count("status 2 (no stance)") <= 2, output
+    # 20 queries each (a burst): logged, and at most once per second however long the
+    # node took to answer them (the lines' own stamps: a loaded machine may spread them)
+    for text in ("status 2 (no stance)", "status 4"):
+        stamps = logged_at(output, text)
+        assert stamps, output
+        assert all(later - earlier >= 0.95 for earlier, later in zip(stamps, stamps[1:])), \
+            (text, stamps, output)
     frame_lines = [line for line in output.splitlines() if "status 4" in line]
-    assert 1 <= len(frame_lines) <= 2, output
     assert "'odom'" in frame_lines[0] and "'world'" in frame_lines[0], output
     assert "parameters refused: method='magic'" in output, output
     assert not any(word in output for word in FORBIDDEN_OUTPUT), output
+
+
+def logged_at(output: str, text: str) -> list[float]:
+    """The stamps [s] of the node's log lines holding ``text`` (rcutils' default format
+    "[SEVERITY] [sec.nanosec] [name]: message")."""
+    stamps = []
+    for line in output.splitlines():
+        if text in line:
+            found = re.match(r"\[\w+\] \[(\d+\.\d+)\]", line)
+            assert found, f"a log line without its stamp: {line!r}"
+            stamps.append(float(found.group(1)))
+    return stamps
 
 
 @pytest.mark.parametrize("executor, sig", [("events", signal.SIGINT),
@@ -380,7 +398,7 @@ def test_shutdown_output_is_clean_under_every_executor(ros, executor, sig):
                            f"executor:={executor}", "-p", "diagnostics_period:=0.05")
     asker = ros.client("stop_client", server=f"/{executor}/robust_equilibrium")
     try:
-        asker.wait_for_server(20.0)
+        asker.wait_for_server()
         asker.wait_polygon(asker.publish_stance(*biped_stance()), 10.0)
         for _ in range(30):  # queries and timers busy when the signal arrives
             asker.send_query(np.zeros((50, 3)))
