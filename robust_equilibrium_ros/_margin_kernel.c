@@ -312,6 +312,18 @@ static int margin_solve(MarginState *state, const double *w, long max_pivots, lo
 
 /* ------------------------------------------------------------------ Python entries */
 
+/* a state and its buffers (any of them may be NULL: a calloc'd state half made) */
+static void margin_state_release(MarginState *state)
+{
+    if (state == NULL) return;
+    free(state->rows);
+    free(state->row_norms);
+    free(state->cache_bases);
+    free(state->cache_inverses);
+    free(state->cache_vertices);
+    free(state);
+}
+
 static void margin_state_free(PyObject *capsule)
 {
     MarginState *state = PyCapsule_GetPointer(capsule, MARGIN_CAPSULE);
@@ -319,12 +331,7 @@ static void margin_state_free(PyObject *capsule)
         PyErr_Clear();
         return;
     }
-    free(state->rows);
-    free(state->row_norms);
-    free(state->cache_bases);
-    free(state->cache_inverses);
-    free(state->cache_vertices);
-    free(state);
+    margin_state_release(state);
 }
 
 /* the state of a capsule argument, marked busy; NULL with a ValueError naming it */
@@ -397,14 +404,7 @@ PyObject *margin_state(PyObject *self, PyObject *args)
     }
     if (state == NULL || !state->rows || !state->row_norms || !state->cache_bases
         || !state->cache_inverses || !state->cache_vertices) {
-        if (state) {
-            free(state->rows);
-            free(state->row_norms);
-            free(state->cache_bases);
-            free(state->cache_inverses);
-            free(state->cache_vertices);
-            free(state);
-        }
+        margin_state_release(state);
         PyErr_NoMemory();
         goto release;
     }
@@ -423,14 +423,7 @@ PyObject *margin_state(PyObject *self, PyObject *args)
     state->capacity = capacity;
     state->current = -1;
     result = PyCapsule_New(state, MARGIN_CAPSULE, margin_state_free);
-    if (result == NULL) {
-        free(state->rows);
-        free(state->row_norms);
-        free(state->cache_bases);
-        free(state->cache_inverses);
-        free(state->cache_vertices);
-        free(state);
-    }
+    if (result == NULL) margin_state_release(state);
 release:
     array_release(views, got);
     return result;
@@ -522,41 +515,67 @@ const char margin_state_wrenches_doc[] =
 "2 gave up (max_pivots per wrench, or a singular basis: solve that one elsewhere);\n"
 "returns the pivots spent, how many gave up, and 0 (margin_state_coms' skipped).";
 
-PyObject *margin_state_wrenches(PyObject *self, PyObject *args)
+/* margin_state_wrenches (static_coms 0) and margin_state_coms (1): one loop, the scaled
+ * wrench of point c made by the entry's own rule */
+static PyObject *margin_batch(PyObject *args, int static_coms)
 {
     PyObject *objects[4];
     Py_ssize_t max_pivots;
-    (void)self;
     if (!PyArg_ParseTuple(args, "OOOOn", &objects[0], &objects[1], &objects[2], &objects[3],
                           &max_pivots))
         return NULL;
     Py_buffer views[3];
     int got = 0;
-    Py_ssize_t n = 0, width = 6;
+    Py_ssize_t n = 0, width = static_coms ? 0 : 6;
     PyObject *result = NULL;
-    MarginState *state = margin_batch_views(objects, max_pivots, 6, views, &got, &n, &width);
+    MarginState *state = margin_batch_views(objects, max_pivots, static_coms ? 2 : 6, views,
+                                            &got, &n, &width);
     if (state == NULL) goto release;
-    const double *wrenches = views[0].buf;
+    const double *points = views[0].buf;
     double *margins = views[1].buf;
     int64_t *status = views[2].buf;
-    if (!array_finite(wrenches, 6 * n, "wrenches")) goto release;
+    /* a wrench that is not finite is an error; a CoM that is not finite is skipped */
+    if (!static_coms && !array_finite(points, 6 * n, "wrenches")) goto release;
     long pivots = 0;
-    Py_ssize_t gave_up = 0;
+    Py_ssize_t gave_up = 0, skipped = 0;
+    const double weight = state->weight;
     state->busy = 1;
-    /* a CoM's ratio test runs over the rows (6 each) when it pivots */
+    /* a point's ratio test runs over the rows (6 each) when it pivots */
     PyThreadState *released = gil_release(6.0 * (double)n * (double)state->M);
     for (Py_ssize_t c = 0; c < n; ++c) {
+        const double *point = points + width * c;
         double w[6];
-        for (int i = 0; i < 6; ++i) w[i] = wrenches[6 * c + i] / state->weight;
+        if (!static_coms) {
+            for (int i = 0; i < 6; ++i) w[i] = point[i] / weight;
+        } else if (!array_all_finite(point, width)) {
+            margins[c] = NAN;
+            status[c] = MARGIN_NOT_FINITE;
+            ++skipped;
+            continue;
+        } else {
+            /* target_wrench's operations: W (c_y - o_y) and (-W) (c_x - o_x), then over W */
+            w[0] = 0.0 / weight;
+            w[1] = 0.0 / weight;
+            w[2] = weight / weight;
+            w[3] = (weight * (point[1] - state->origin[1])) / weight;
+            w[4] = (-weight * (point[0] - state->origin[0])) / weight;
+            w[5] = 0.0 / weight;
+        }
         status[c] = margin_solve(state, w, (long)max_pivots, &pivots, &margins[c]);
         gave_up += status[c] == MARGIN_GAVE_UP;
     }
     gil_take(released);
     state->busy = 0;
-    result = Py_BuildValue("lnn", pivots, gave_up, (Py_ssize_t)0);
+    result = Py_BuildValue("lnn", pivots, gave_up, skipped);
 release:
     array_release(views, got);
     return result;
+}
+
+PyObject *margin_state_wrenches(PyObject *self, PyObject *args)
+{
+    (void)self;
+    return margin_batch(args, 0);
 }
 
 const char margin_state_coms_doc[] =
@@ -570,45 +589,6 @@ const char margin_state_coms_doc[] =
 
 PyObject *margin_state_coms(PyObject *self, PyObject *args)
 {
-    PyObject *objects[4];
-    Py_ssize_t max_pivots;
     (void)self;
-    if (!PyArg_ParseTuple(args, "OOOOn", &objects[0], &objects[1], &objects[2], &objects[3],
-                          &max_pivots))
-        return NULL;
-    Py_buffer views[3];
-    int got = 0;
-    Py_ssize_t n = 0, width = 0;
-    PyObject *result = NULL;
-    MarginState *state = margin_batch_views(objects, max_pivots, 2, views, &got, &n, &width);
-    if (state == NULL) goto release;
-    const double *coms = views[0].buf;
-    double *margins = views[1].buf;
-    int64_t *status = views[2].buf;
-    long pivots = 0;
-    Py_ssize_t gave_up = 0, skipped = 0;
-    const double weight = state->weight;
-    state->busy = 1;
-    PyThreadState *released = gil_release(6.0 * (double)n * (double)state->M);
-    for (Py_ssize_t c = 0; c < n; ++c) {
-        const double *com = coms + width * c;
-        if (!array_all_finite(com, width)) {
-            margins[c] = NAN;
-            status[c] = MARGIN_NOT_FINITE;
-            ++skipped;
-            continue;
-        }
-        /* target_wrench's operations: W (c_y - o_y) and (-W) (c_x - o_x), then over W */
-        double w[6] = {0.0 / weight, 0.0 / weight, weight / weight,
-                       (weight * (com[1] - state->origin[1])) / weight,
-                       (-weight * (com[0] - state->origin[0])) / weight, 0.0 / weight};
-        status[c] = margin_solve(state, w, (long)max_pivots, &pivots, &margins[c]);
-        gave_up += status[c] == MARGIN_GAVE_UP;
-    }
-    gil_take(released);
-    state->busy = 0;
-    result = Py_BuildValue("lnn", pivots, gave_up, skipped);
-release:
-    array_release(views, got);
-    return result;
+    return margin_batch(args, 1);
 }
