@@ -122,24 +122,7 @@ static int closed_tables(const double *v, Py_ssize_t count, double *work, double
     const double doubt = 4.0 * ((double)count + 2.0) * DBL_EPSILON * size
                          + 4.0 * DBL_EPSILON * fabs(area);
     if (!(area - doubt > 2.0 * MIN_EDGE_LENGTH * MIN_EDGE_LENGTH)) return 0;
-    double *vertices = tables, *normals = tables + 2 * count, *offsets = tables + 4 * count;
-    double *pieces = tables + 5 * count, *rows = tables + 11 * count;
-    memcpy(vertices, v, (size_t)(2 * count) * sizeof(double));
-    for (Py_ssize_t i = 0; i < count; ++i) {
-        double *piece = pieces + 6 * i;
-        piece[0] = v[2 * i];
-        piece[1] = v[2 * i + 1];
-        piece[2] = edges[2 * i] / lengths[i];
-        piece[3] = edges[2 * i + 1] / lengths[i];
-        piece[4] = 0.0;
-        piece[5] = lengths[i];
-        normals[2 * i] = piece[3];
-        normals[2 * i + 1] = -piece[2];
-        offsets[i] = normals[2 * i] * v[2 * i] + normals[2 * i + 1] * v[2 * i + 1];
-        rows[3 * i] = normals[2 * i];
-        rows[3 * i + 1] = normals[2 * i + 1];
-        rows[3 * i + 2] = -offsets[i];
-    }
+    ring_tables(v, count, edges, lengths, tables);
     return 1;
 }
 

@@ -118,6 +118,13 @@ enum { STANCE_PP_INNER = 0, STANCE_PP_OUTER = 1, STANCE_QF = 2 };
 #define MAX_VERTEX_DISTANCE 1e4
 /* a trace gives up after this many pivots per column (plus 1000) (tracing.py) */
 #define PIVOTS_PER_COLUMN 4
+/* polygon.py's tables of a closed ring v (count, 2) whose edges (count, 2) and lengths
+ * (count,) are known, into out (14 count doubles, one table after the other): vertices
+ * (count, 2), unit outward normals (count, 2), offsets (count,), boundary pieces
+ * (count, 6), rows (count, 3) = (normal, -offset); shared by stance_polygon and
+ * dynamic_region so that both build them with the same operations */
+void ring_tables(const double *v, Py_ssize_t count, const double *edges,
+                 const double *lengths, double *out);
 PyObject *kernel_support_system(PyObject *self, PyObject *args);
 PyObject *kernel_stance_polygon(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 extern const char kernel_support_system_doc[];

@@ -236,10 +236,9 @@ static Py_ssize_t compact_ring(const double *chain, Py_ssize_t count, double *v,
     return count;
 }
 
-/* The second half: the tables of the compacted ring v (count, 2) with the edges and
- * lengths compact_ring left, into out (14 count doubles): vertices (count, 2), normals
- * (count, 2), offsets (count,), pieces (count, 6), rows (count, 3) = (normal, -offset). */
-static void ring_tables(const double *v, Py_ssize_t count, const double *edges,
+/* The second half (_kernel.h): the tables of the compacted ring v (count, 2) with the
+ * edges and lengths compact_ring left, into out (14 count doubles). */
+void ring_tables(const double *v, Py_ssize_t count, const double *edges,
                         const double *lengths, double *out)
 {
     double *vertices = out, *normals = out + 2 * count, *offsets = out + 4 * count;
