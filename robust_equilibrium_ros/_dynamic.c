@@ -308,6 +308,28 @@ static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const 
     return 1;
 }
 
+/* the three arrays that give a stance's wrenches, shape-checked: V (6, n) the generators,
+ * 1 <= n <= TRACE_MAX_COLUMNS, robust (6,) the robust shift, origin (3,) the moments'
+ * origin; 1, or 0 with a ValueError naming the array. *got: the views held (release
+ * them either way). */
+int wrench_views(PyObject *const objects[], Py_buffer views[], int *got, Py_ssize_t *n)
+{
+    if (!array_view(objects[0], "V", ARRAY_FLOAT64, 2, 6, ARRAY_ANY, 0, &views[0], NULL, n))
+        return 0;
+    *got = 1;
+    if (*n < 1 || *n > TRACE_MAX_COLUMNS) {
+        PyErr_SetString(PyExc_ValueError, "V: expected shape (6, n), 1 <= n <= 100000");
+        return 0;
+    }
+    if (!array_view(objects[1], "robust", ARRAY_FLOAT64, 1, 6, 0, 0, &views[1], NULL, NULL))
+        return 0;
+    *got = 2;
+    if (!array_view(objects[2], "origin", ARRAY_FLOAT64, 1, 3, 0, 0, &views[2], NULL, NULL))
+        return 0;
+    *got = 3;
+    return 1;
+}
+
 PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
 {
     PyObject *objects[7];
@@ -330,19 +352,7 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
     Py_ssize_t n = 0, count = 0;
     int got = 0;
     PyObject *result = NULL;
-    if (!array_view(objects[0], "V", ARRAY_FLOAT64, 2, 6, ARRAY_ANY, 0, &views[0], NULL, &n))
-        return NULL;
-    got = 1;
-    if (n < 1 || n > TRACE_MAX_COLUMNS) {
-        PyErr_SetString(PyExc_ValueError, "V: expected shape (6, n), 1 <= n <= 100000");
-        goto release;
-    }
-    if (!array_view(objects[1], "robust", ARRAY_FLOAT64, 1, 6, 0, 0, &views[1], NULL, NULL))
-        goto release;
-    got = 2;
-    if (!array_view(objects[2], "origin", ARRAY_FLOAT64, 1, 3, 0, 0, &views[2], NULL, NULL))
-        goto release;
-    got = 3;
+    if (!wrench_views(objects, views, &got, &n)) goto release;
     if (!array_view(objects[3], "xy", ARRAY_FLOAT64, 2, ARRAY_ANY, 2, 0, &views[3], &count,
                     NULL))
         goto release;

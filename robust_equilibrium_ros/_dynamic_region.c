@@ -193,19 +193,7 @@ PyObject *dynamic_region(PyObject *self, PyObject *args)
     int got = 0;
     PyObject *result = NULL;
     double *system = NULL;
-    if (!array_view(objects[0], "V", ARRAY_FLOAT64, 2, 6, ARRAY_ANY, 0, &views[0], NULL, &n))
-        return NULL;
-    got = 1;
-    if (n < 1 || n > TRACE_MAX_COLUMNS) {
-        PyErr_SetString(PyExc_ValueError, "V: expected shape (6, n), 1 <= n <= 100000");
-        goto release;
-    }
-    if (!array_view(objects[1], "robust", ARRAY_FLOAT64, 1, 6, 0, 0, &views[1], NULL, NULL))
-        goto release;
-    got = 2;
-    if (!array_view(objects[2], "origin", ARRAY_FLOAT64, 1, 3, 0, 0, &views[2], NULL, NULL))
-        goto release;
-    got = 3;
+    if (!wrench_views(objects, views, &got, &n)) goto release;
     const int measure = objects[3] != Py_None || objects[4] != Py_None;
     if (measure) {
         if (!array_view(objects[3], "xy", ARRAY_FLOAT64, 2, ARRAY_ANY, 2, 0, &views[3], &points,

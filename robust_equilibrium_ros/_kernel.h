@@ -165,6 +165,9 @@ extern const char margin_state_doc[], margin_state_basis_doc[], margin_state_wre
 /* ------------------------------------------------------------------ _dynamic.c */
 /* the exact margins of (CoM, acceleration) pairs, one dynamic region each */
 PyObject *dynamic_pair_margins(PyObject *self, PyObject *args);
+/* views of V (6, n), robust (6,), origin (3,), shape-checked (dynamic_pair_margins and
+ * dynamic_region take them alike): 1, or 0 with a ValueError; *got views held */
+int wrench_views(PyObject *const objects[], Py_buffer views[], int *got, Py_ssize_t *n);
 extern const char dynamic_pair_margins_doc[];
 /* ------------------------------------------------------------------ _pair_chain.c */
 /* one pair's region system { L beta : M beta = b, beta >= 0 }, M (4, n), L (2, n), and
