@@ -435,8 +435,17 @@ const char force_problem_solve_doc[] =
 "solve it elsewhere. When optimal, the forces' re-check in physical units (force_check's\n"
 "three numbers) and the warm start of the next call; otherwise NaN and unchanged.";
 
-static PyObject *force_problem_answer(int status, long iterations, const double r[3])
+/* the solve of one wrench with the views force_solve_views made (offsets, forces) and
+ * its answer tuple; NULL with the error set when force_problem_run failed (status < 0) */
+static PyObject *force_problem_reply(ForceProblem *problem, const double *wrench,
+                                     const Py_buffer views[], double scale,
+                                     long max_iterations)
 {
+    long iterations = 0;
+    double r[3] = {NAN, NAN, NAN};
+    int status = force_problem_run(problem, wrench, views[0].buf, scale, views[1].buf,
+                                   max_iterations, &iterations, r);
+    if (status < 0) return NULL;
     return Py_BuildValue("ilddd", status, iterations, r[0], r[1], r[2]);
 }
 
@@ -464,13 +473,7 @@ PyObject *force_problem_solve(PyObject *self, PyObject *args)
         goto release;
     }
     got += more;
-    {
-        long iterations = 0;
-        double residuals[3] = {NAN, NAN, NAN};
-        int status = force_problem_run(problem, views[0].buf, views[1].buf, scale, views[2].buf,
-                                       max_iterations, &iterations, residuals);
-        if (status >= 0) result = force_problem_answer(status, iterations, residuals);
-    }
+    result = force_problem_reply(problem, views[0].buf, views + 1, scale, max_iterations);
 release:
     array_release(views, got);
     return result;
@@ -506,11 +509,7 @@ PyObject *force_problem_static(PyObject *self, PyObject *args)
     {
         double wrench[6] = {0.0, 0.0, scale, scale * (com_y - problem->origin[1]),
                             -scale * (com_x - problem->origin[0]), 0.0};
-        long iterations = 0;
-        double residuals[3] = {NAN, NAN, NAN};
-        int status = force_problem_run(problem, wrench, views[0].buf, scale, views[1].buf,
-                                       max_iterations, &iterations, residuals);
-        if (status >= 0) result = force_problem_answer(status, iterations, residuals);
+        result = force_problem_reply(problem, wrench, views, scale, max_iterations);
     }
 release:
     array_release(views, got);
