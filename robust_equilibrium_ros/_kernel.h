@@ -9,7 +9,9 @@
  *   _tracer.c         the boundary of { L beta : M beta = b, beta >= 0 } (pp, eq. 3);
  *                     its state and basis in _tracer_basis.h
  *   _distances.c      exact signed distances to a polygon (_distances.h)
- *   _stance.c         a stance's set-up: pp's system, raw arrays -> polygon
+ *   _stance.c         a stance's set-up: pp's system, raw arrays (or a ContactSet's
+ *                     frames) -> polygon
+ *   _stance_tables.c  a traced chain -> the polygon's ring and tables; qf's hull
  *   _dual_simplex.c   IPR's LP (9), the warm dual simplex (Section III-A)
  *   _ipr_kernel.c     IPR's bookkeeping: Y_out's clip, the chord rule, the CoM tests
  *   _margin_kernel.c  the force-margin LP of many CoMs (force_margin.py)
@@ -125,10 +127,19 @@ enum { STANCE_PP_INNER = 0, STANCE_PP_OUTER = 1, STANCE_QF = 2 };
  * dynamic_region so that both build them with the same operations */
 void ring_tables(const double *v, Py_ssize_t count, const double *edges,
                  const double *lengths, double *out);
+/* _stance_tables.c: polygon.py's _closed_polygon on a chain (count, 2), first half, into
+ * v (count points) with the ring's edges and lengths in work (3 count); its vertex count,
+ * 0 for a chain without area. hull.py's convex_hull of k points' xy (stride 3) into out
+ * (2 k points), order (k) its scratch; its vertex count. */
+Py_ssize_t compact_ring(const double *chain, Py_ssize_t count, double *v, double *work);
+Py_ssize_t convex_hull(const double *points, Py_ssize_t k, Py_ssize_t *order, double *out);
 PyObject *kernel_support_system(PyObject *self, PyObject *args);
 PyObject *kernel_stance_polygon(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 extern const char kernel_support_system_doc[];
 extern const char kernel_stance_polygon_doc[];
+PyObject *kernel_stance_polygon_framed(PyObject *self, PyObject *const *args,
+                                       Py_ssize_t nargs);
+extern const char kernel_stance_polygon_framed_doc[];
 
 /* ------------------------------------------------------------------ _dual_simplex.c */
 enum { SIMPLEX_OPTIMAL = 0, SIMPLEX_INFEASIBLE = 1, SIMPLEX_GAVE_UP = 2 };

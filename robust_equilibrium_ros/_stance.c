@@ -6,6 +6,8 @@
  *                  weight, origin, M, L, b, offset)      pp's system of a ContactSet
  *   stance_polygon(points, normals, friction, mass, tangents, gravity, generators, emax,
  *                  mode)      raw arrays -> checks -> frames -> system -> trace -> tables
+ *   stance_polygon_framed(frames, weight, generators, emax, mode)
+ *                             a ContactSet's frames -> system -> trace -> tables
  *
  * The Python wrappers (kernel.py, methods/direct.py) document the inputs; this file
  * checks every shape, dtype, stride and value it reads, with the messages of the
@@ -163,149 +165,6 @@ static Py_ssize_t element_count(const Py_buffer *view)
     return view->len / 8;
 }
 
-
-/* The ring's edges v_{i+1} - v_i and their lengths; the shortest length. */
-static double ring_edges(const double *v, Py_ssize_t count, double *edges, double *lengths)
-{
-    double shortest = HUGE_VAL;
-    for (Py_ssize_t i = 0; i < count; ++i) {
-        const Py_ssize_t j = i + 1 < count ? i + 1 : 0;
-        edges[2 * i] = v[2 * j] - v[2 * i];
-        edges[2 * i + 1] = v[2 * j + 1] - v[2 * i + 1];
-        lengths[i] = hypot(edges[2 * i], edges[2 * i + 1]);
-        if (lengths[i] < shortest) shortest = lengths[i];
-    }
-    return shortest;
-}
-
-/* polygon.py's _closed_polygon on the chain (count, 2), first half: rounding-level
- * duplicates merged, points on straight edges dropped, into v (room for count points),
- * the edges and lengths of the compacted ring left in work (3 count doubles: edges from
- * work, lengths from work + 2 count, for the chain's count). The vertex count
- * e, or 0 where the chain has no area (then polygon.py makes the segment or point). */
-static Py_ssize_t compact_ring(const double *chain, Py_ssize_t count, double *v, double *work)
-{
-    double *edges = work, *lengths = work + 2 * count;
-    if (count < 3) return 0;
-    memcpy(v, chain, (size_t)(2 * count) * sizeof(double));
-    if (ring_edges(v, count, edges, lengths) <= MIN_EDGE_LENGTH) {
-        Py_ssize_t kept = 1;             /* each vertex against its original predecessor */
-        double previous[2] = {v[0], v[1]};
-        for (Py_ssize_t i = 1; i < count; ++i) {
-            const double x = v[2 * i], y = v[2 * i + 1];
-            if (hypot(x - previous[0], y - previous[1]) > MIN_EDGE_LENGTH) {
-                v[2 * kept] = x;
-                v[2 * kept + 1] = y;
-                kept += 1;
-            }
-            previous[0] = x;
-            previous[1] = y;
-        }
-        if (kept > 1 && hypot(v[2 * kept - 2] - v[0], v[2 * kept - 1] - v[1]) <= MIN_EDGE_LENGTH)
-            kept -= 1;
-        count = kept;
-        if (count < 3) return 0;
-        ring_edges(v, count, edges, lengths);
-    }
-    {   /* vertex i sits between edges i - 1 and i: drop it where they run straight on */
-        Py_ssize_t kept = 0;
-        double first_in[2] = {edges[2 * count - 2], edges[2 * count - 1]};
-        for (Py_ssize_t i = 0; i < count; ++i) {
-            const double *in = i ? edges + 2 * (i - 1) : first_in, *out = edges + 2 * i;
-            const double cross = in[0] * out[1] - in[1] * out[0];
-            const double size = hypot(in[0], in[1]) * hypot(out[0], out[1]);
-            const int on_edge = cross < MIN_TURN * size && in[0] * out[0] + in[1] * out[1] > 0.0;
-            lengths[i] = on_edge;          /* reused as the mask until the edges are redone */
-        }
-        for (Py_ssize_t i = 0; i < count; ++i)
-            if (lengths[i] == 0.0) {
-                v[2 * kept] = v[2 * i];
-                v[2 * kept + 1] = v[2 * i + 1];
-                kept += 1;
-            }
-        if (kept < count) {
-            count = kept;
-            if (count < 3) return 0;
-        }
-        ring_edges(v, count, edges, lengths);
-    }
-    double area = 0.0;
-    for (Py_ssize_t i = 0; i < count; ++i)
-        area += v[2 * i] * edges[2 * i + 1] - v[2 * i + 1] * edges[2 * i];
-    if (area <= 2 * MIN_EDGE_LENGTH * MIN_EDGE_LENGTH) return 0;
-    return count;
-}
-
-/* The second half (_kernel.h): the tables of the compacted ring v (count, 2) with the
- * edges and lengths compact_ring left, into out (14 count doubles). */
-void ring_tables(const double *v, Py_ssize_t count, const double *edges,
-                        const double *lengths, double *out)
-{
-    double *vertices = out, *normals = out + 2 * count, *offsets = out + 4 * count;
-    double *pieces = out + 5 * count, *rows = out + 11 * count;
-    memcpy(vertices, v, (size_t)(2 * count) * sizeof(double));
-    for (Py_ssize_t i = 0; i < count; ++i) {
-        double *piece = pieces + 6 * i;
-        piece[0] = v[2 * i];
-        piece[1] = v[2 * i + 1];
-        piece[2] = edges[2 * i] / lengths[i];
-        piece[3] = edges[2 * i + 1] / lengths[i];
-        piece[4] = 0.0;
-        piece[5] = lengths[i];
-        normals[2 * i] = piece[3];
-        normals[2 * i + 1] = -piece[2];
-        offsets[i] = normals[2 * i] * v[2 * i] + normals[2 * i + 1] * v[2 * i + 1];
-        rows[3 * i] = normals[2 * i];
-        rows[3 * i + 1] = normals[2 * i + 1];
-        rows[3 * i + 2] = -offsets[i];
-    }
-}
-
-/* hull.py's convex_hull (Andrew's monotone chain, strict left turns) of k points' xy
- * (stride 3) into out (room for 2 k points while the chains are built; at most k hull
- * vertices, counter-clockwise); its vertex count. */
-static Py_ssize_t convex_hull(const double *points, Py_ssize_t k, Py_ssize_t *order,
-                              double *out)
-{
-    for (Py_ssize_t i = 0; i < k; ++i) order[i] = i;
-    for (Py_ssize_t i = 1; i < k; ++i) {     /* stable insertion sort by (x, y): k is small */
-        Py_ssize_t moving = order[i], j = i;
-        const double x = points[3 * moving], y = points[3 * moving + 1];
-        while (j > 0) {
-            const double px = points[3 * order[j - 1]], py = points[3 * order[j - 1] + 1];
-            if (!(px > x || (px == x && py > y))) break;
-            order[j] = order[j - 1];
-            j -= 1;
-        }
-        order[j] = moving;
-    }
-    if (k <= 2) {
-        for (Py_ssize_t i = 0; i < k; ++i) {
-            out[2 * i] = points[3 * order[i]];
-            out[2 * i + 1] = points[3 * order[i] + 1];
-        }
-        return k;
-    }
-    Py_ssize_t count = 0;
-    for (int pass = 0; pass < 2; ++pass) {    /* lower chain, then upper */
-        const Py_ssize_t start = count;
-        for (Py_ssize_t s = 0; s < k; ++s) {
-            const Py_ssize_t i = order[pass == 0 ? s : k - 1 - s];
-            const double x = points[3 * i], y = points[3 * i + 1];
-            while (count - start >= 2) {
-                const double ax = out[2 * count - 4], ay = out[2 * count - 3];
-                const double bx = out[2 * count - 2], by = out[2 * count - 1];
-                if ((bx - ax) * (y - ay) - (by - ay) * (x - ax) > 0.0) break;
-                count -= 1;
-            }
-            out[2 * count] = x;
-            out[2 * count + 1] = y;
-            count += 1;
-        }
-        count -= 1;                            /* each chain's last point starts the next */
-    }
-    return count;
-}
 
 const char kernel_stance_polygon_doc[] =
 "stance_polygon(points, normals, friction, mass, tangents, gravity, generators, emax,\n"
@@ -522,6 +381,21 @@ static PyObject *stance_answer(int code, PyObject *buffer, Py_ssize_t k, Py_ssiz
     return answer;
 }
 
+/* scratch for polygon_of_frames, compact (a new stance's work touches few cache lines):
+ * the frames (13 k), pp's system (6 n + 6), then the shifts and pyramids (4 k) or the
+ * hull's chains (2 k + 2 points) and its sort order (k); NULL with MemoryError */
+static double *stance_scratch(Py_ssize_t k, Py_ssize_t n, int mode)
+{
+    const Py_ssize_t system = mode == STANCE_QF ? 0 : 6 * n + 6;
+    const Py_ssize_t extra = mode == STANCE_QF ? 2 * (2 * k + 2) + k : 4 * k;
+    double *out = (double *)malloc((size_t)(13 * k + system + extra) * sizeof(double));
+    if (out == NULL) PyErr_NoMemory();
+    return out;
+}
+
+static PyObject *polygon_of_frames(double *out, Py_ssize_t k, double weight, int generators,
+                                   double emax, int mode);
+
 /* METH_FASTCALL with PyArg_ParseTuple's "OOOOOOidi" conversions (its per-call cost
  * counts on a build of ~10 us) */
 PyObject *kernel_stance_polygon(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -548,8 +422,7 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *const *args, Py_ssize_
     }
     StanceInput in;
     memset(&in, 0, sizeof in);
-    PyObject *result = NULL, *buffer = NULL;
-    double *out = NULL, *heap_ring = NULL, *traced = NULL;
+    double *out = NULL;
     int checked = check_stance(&in, points, normals, friction, mass, tangents, gravity);
     if (checked <= 0) {
         release_input(&in);
@@ -571,18 +444,30 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *const *args, Py_ssize_
         release_input(&in);
         return NULL;
     }
-    const long max_pivots = PIVOTS_PER_COLUMN * (n + 4) + 1000;
-    /* scratch, compact (a new stance's work touches few cache lines): the frames, pp's
-     * system, then the shifts and pyramids (4 k) or the hull's chains (2 k + 2 points)
-     * and its sort order (k) */
-    const Py_ssize_t frames = 13 * k, system = mode == STANCE_QF ? 0 : 6 * n + 6;
-    const Py_ssize_t extra = mode == STANCE_QF ? 2 * (2 * k + 2) + k : 4 * k;
-    out = (double *)malloc((size_t)(frames + system + extra) * sizeof(double));
+    out = stance_scratch(k, n, mode);
     if (out == NULL) {
-        PyErr_NoMemory();
-        goto done;
+        release_input(&in);
+        return NULL;
     }
-    if (!contact_frames(&in, out)) goto done;
+    if (!contact_frames(&in, out)) {
+        free(out);
+        release_input(&in);
+        return NULL;
+    }
+    release_input(&in);
+    return polygon_of_frames(out, k, weight, generators, emax, mode);
+}
+
+/* The rest of stance_polygon from the frames in out[0:13 k] (see stance_scratch): the
+ * system, the trace (or qf's hull) and the answer; frees out. */
+static PyObject *polygon_of_frames(double *out, Py_ssize_t k, double weight, int generators,
+                                   double emax, int mode)
+{
+    const Py_ssize_t n = mode == STANCE_QF ? 0 : k * (Py_ssize_t)generators;
+    PyObject *result = NULL, *buffer = NULL;
+    double *heap_ring = NULL, *traced = NULL;
+    const long max_pivots = PIVOTS_PER_COLUMN * (n + 4) + 1000;
+    const Py_ssize_t frames = 13 * k, system = mode == STANCE_QF ? 0 : 6 * n + 6;
     const double *pts = out, *nrm = out + 3 * k, *tan = out + 6 * k, *bit = out + 9 * k;
     const double *mu = out + 12 * k;
     double *work = out + frames + system;
@@ -680,6 +565,69 @@ done:
     free(out);
     free(heap_ring);
     free(traced);
-    release_input(&in);
     return result;
+}
+
+const char kernel_stance_polygon_framed_doc[] =
+"stance_polygon_framed(frames, weight, generators, emax, mode)\n"
+"    -> None or (code, buffer, k, v, c, pivots)\n\n"
+"stance_polygon's answer for a stance whose frames are already made (a ContactSet's:\n"
+"build_model of pp traced): frames float64 C-contiguous (13 k,) = points, normals,\n"
+"tangents, bitangents (k, 3), friction (k,), used as they are (no normalization, so the\n"
+"system is the one kernel.support_system builds from the same arrays); weight = m g [N].\n"
+"None: frames is no such array, or k is out of range (the Python path takes it).";
+
+/* METH_FASTCALL (frames, weight, generators, emax, mode) */
+PyObject *kernel_stance_polygon_framed(PyObject *self, PyObject *const *args,
+                                       Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 5) {
+        PyErr_Format(PyExc_TypeError,
+                     "stance_polygon_framed() takes exactly 5 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    int generators, mode;
+    const double weight = PyFloat_AsDouble(args[1]);
+    if (weight == -1.0 && PyErr_Occurred()) return NULL;
+    if (!array_int_argument(args[2], &generators)) return NULL;
+    const double emax = PyFloat_AsDouble(args[3]);
+    if (emax == -1.0 && PyErr_Occurred()) return NULL;
+    if (!array_int_argument(args[4], &mode)) return NULL;
+    if (generators < 3 || generators > STANCE_MAX_GENERATORS || mode < STANCE_PP_INNER
+        || mode > STANCE_QF || !isfinite(emax) || emax < 0.0 || !isfinite(weight)
+        || !(weight > 0.0) || emax > MAX_EMAX_PER_WEIGHT * weight) {
+        PyErr_SetString(PyExc_ValueError, "weight, generators, emax, mode: need a finite "
+                        "weight > 0, 3..1e5 generators, a finite emax in [0, 1e6 weight] "
+                        "and mode 0, 1 or 2");
+        return NULL;
+    }
+    Py_buffer view;
+    if (PyObject_GetBuffer(args[0], &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        PyErr_Clear();
+        Py_RETURN_NONE;
+    }
+    const int float64 = view.itemsize == 8 && view.format != NULL
+                        && (strcmp(view.format, "d") == 0 || strcmp(view.format, "<d") == 0
+                            || strcmp(view.format, "=d") == 0);
+    const Py_ssize_t values = float64 ? view.len / 8 : 0, k = values / 13;
+    const Py_ssize_t n = mode == STANCE_QF ? 0 : k * (Py_ssize_t)generators;
+    if (!float64 || k < 1 || values != 13 * k || k > STANCE_MAX_POINTS
+        || n > STANCE_MAX_COLUMNS) {
+        PyBuffer_Release(&view);
+        Py_RETURN_NONE;
+    }
+    const double *frames = (const double *)view.buf;
+    for (Py_ssize_t i = 0; i < values; ++i) {
+        if (!isfinite(frames[i]) || (i >= 12 * k && !(frames[i] > 0.0))) {
+            PyBuffer_Release(&view);
+            PyErr_SetString(PyExc_ValueError, "frames: need finite values and friction > 0");
+            return NULL;
+        }
+    }
+    double *out = stance_scratch(k, n, mode);
+    if (out != NULL) memcpy(out, frames, (size_t)values * sizeof(double));
+    PyBuffer_Release(&view);
+    if (out == NULL) return NULL;
+    return polygon_of_frames(out, k, weight, generators, emax, mode);
 }

@@ -374,6 +374,25 @@ def stance_polygon(points, normals, friction, mass, tangents, gravity, generator
                                   generators, emax, mode)
 
 
+def stance_polygon_framed(frames: np.ndarray, weight: float, generators: int, emax: float,
+                          mode: int):
+    """:func:`stance_polygon`'s answer for a stance whose frames are made (build_model's
+    pp of a ContactSet, methods/pp.py): pp's system (eqs. 2-3, robust shifts of Section V)
+    from the frames as they are, the trace from (1, 0) and the polygon's tables, in one C
+    call; the same bits as kernel.support_system + trace + polygon.py on those arrays.
+
+    Args:
+        frames: float64 C-contiguous (13 k,): points, normals, tangents, bitangents (k, 3)
+            and friction (k,), a ContactSet's (the call checks finiteness and friction > 0
+            only); weight: m g [N]; generators: 3..STANCE_MAX_GENERATORS per cone; emax [N]
+            in [0, MAX_EMAX_PER_WEIGHT weight]; mode: StanceMode.PP_INNER or PP_OUTER.
+    Returns:
+        None (take the Python path: k or k m out of the call's bounds), or
+        :func:`stance_polygon`'s (code, buffer, k, v, c, pivots).
+    """
+    return _kernel.stance_polygon_framed(frames, weight, generators, emax, mode)
+
+
 # --------------------------------------------------------------------------- IPR
 # IPR's LP (9) (_dual_simplex.c) and its bookkeeping (_ipr_kernel.c), Section III of the
 # paper. The numpy twins of these functions are in test/ipr_twins.py;

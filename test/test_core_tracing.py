@@ -18,6 +18,7 @@ import pytest
 
 from robust_equilibrium_ros import ContactSet, EquilibriumError, build_model
 import robust_equilibrium_ros.kernel as kernel_module
+import robust_equilibrium_ros.methods.pp as pp_module
 from stances import (ReferenceLP, Stance, facing_point_contacts, flat_biped,
                      polygon_hausdorff, signed_distance_to_hull,
                      sloped_stances_that_cannot_hold_gravity)
@@ -307,6 +308,9 @@ def test_tracing_failure_raises_equilibrium_error(monkeypatch):
         return -2, vertices, ray, pivots, passes
 
     monkeypatch.setattr(kernel_module._kernel, "trace", failing)
+    # the one C call (methods/pp.py) answers "trace in Python" on numerical trouble
+    monkeypatch.setattr(pp_module, "stance_polygon_framed",
+                        lambda *args: (int(kernel_module.StanceCode.TRACE), b"", 0, 0, 0, 0))
     with pytest.raises(EquilibriumError, match="tracing failed"):
         build_model(flat_biped().contact_set(), "pp", 8)
 

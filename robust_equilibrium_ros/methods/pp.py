@@ -26,15 +26,32 @@ from ..certified import certify
 from ..cones import CERTIFIED, INNER, OUTER
 from ..dynamic import (MAX_ACCELERATION, DynamicWrench, PairMargins, RegionCache, grouped,
                        region_margins)
-from ..kernel import batch_acceleration
+from ..kernel import STANCE_MAX_GENERATORS, StanceCode, StanceMode, batch_acceleration, \
+    stance_polygon_framed
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..tracing import trace_stance
-from ..wrench import build_wrench_model
+from ..wrench import build_wrench_model, check_emax_against_weight
 from .base import CheckResult, PolygonModel
 from .pp_cdd import cdd_support_polygon
 from .stats import ModelStats
 
 PROJECTIONS = ("trace", "cdd")
+
+
+# the C call's modes and codes as plain ints (an Enum comparison costs ~1 us a build)
+_MODES = {INNER: int(StanceMode.PP_INNER), OUTER: int(StanceMode.PP_OUTER)}
+_POLYGON, _EMPTY = int(StanceCode.POLYGON), int(StanceCode.EMPTY)
+
+
+def _frames(stance) -> np.ndarray:
+    """The stance's points, normals, tangents, bitangents (k, 3) and friction (k,) in
+    one float64 array (a stance built from raw arrays in C already holds it)."""
+    frames = stance.__dict__.get("_frames")
+    if frames is not None:
+        return np.frombuffer(frames, count=13 * stance._k)
+    return np.concatenate((stance.points.ravel(), stance.normals.ravel(),
+                           stance.tangents.ravel(), stance.bitangents.ravel(),
+                           stance.friction))
 
 
 @dataclass
@@ -97,10 +114,33 @@ class PPModel(PolygonModel):
         if self.projection == "cdd":
             self._polygon = cdd_support_polygon(self.wrench, self._scale)
             return
+        if self._build_in_one_call():
+            return
         traced = trace_stance(self.stance, self.generators, self.emax, self.linearization)
         self._polygon = traced.polygon
         self.stats.pivots = traced.pivots
         self.stats.traces = traced.traces
+
+    def _build_in_one_call(self) -> bool:
+        """trace_stance's polygon and counters in one C call (kernel.stance_polygon_framed:
+        the same system from the same frames, the same trace from (1, 0), the polygon's
+        tables with polygon.py's operations), when that trace closes or finds the region
+        empty; False (nothing set) otherwise: an unbounded region, numerical trouble, a
+        segment or point, or sizes beyond the call's, which trace_stance handles."""
+        stance, generators = self.stance, self.generators
+        if generators > STANCE_MAX_GENERATORS:
+            return False
+        check_emax_against_weight(self.emax, stance.mass * stance.gravity)   # its message
+        answer = stance_polygon_framed(_frames(stance), stance.mass * stance.gravity,
+                                       generators, self.emax, _MODES[self.linearization])
+        if answer is None or answer[0] not in (_POLYGON, _EMPTY):
+            return False
+        code, buffer, k, v, _, pivots = answer
+        self._polygon = (SupportPolygon._tabled(buffer, 13 * k, v) if code == _POLYGON
+                         else SupportPolygon.empty_region())
+        self.stats.pivots = pivots
+        self.stats.traces = 1
+        return True
 
     def _build_certified(self) -> None:
         """Inner and outer pyramids refined until they bracket the true cones to within
