@@ -12,7 +12,15 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a x b along the last axis (shapes broadcast), the same values as np.cross."""
     ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
     bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=-1)
+    # the components' own products and differences, written in place (np.stack costs
+    # ~9 us on a handful of rows)
+    shape = a.shape if a.shape == b.shape or b.ndim == 1 else np.broadcast_shapes(a.shape,
+                                                                                  b.shape)
+    out = np.empty(shape, dtype=np.result_type(a, b))
+    np.subtract(ay * bz, az * by, out=out[..., 0])
+    np.subtract(az * bx, ax * bz, out=out[..., 1])
+    np.subtract(ax * by, ay * bx, out=out[..., 2])
+    return out
 
 
 def row_norms(vectors: np.ndarray) -> np.ndarray:

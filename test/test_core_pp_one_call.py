@@ -100,3 +100,22 @@ def test_the_framed_c_call_refuses_bad_frames():
                                            (500.0, 8, 1e10, 0), (500.0, 8, 0.0, 3)):
         with pytest.raises(ValueError):
             stance_polygon_framed(frames, weight, generators, emax, mode)
+
+
+def test_the_cross_product_helper_is_numpys_bit_for_bit():
+    """vectors.cross (a stance's tangents and bitangents) against np.cross: the same
+    bytes, signed zeros included, for (k, 3) x (k, 3), (k, 3) x (3,), broadcast shapes."""
+    from robust_equilibrium_ros.vectors import cross
+    rng = np.random.default_rng(4400)
+    axes = (np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0]))
+    for _ in range(300):
+        k = int(rng.integers(1, 20))
+        a = rng.standard_normal((k, 3)) * 10.0 ** rng.integers(-6, 6)
+        b = rng.standard_normal((k, 3))
+        for other in (b, *axes):
+            assert cross(a, other).tobytes() == np.cross(a, other).tobytes()
+        wide = rng.standard_normal((k, 4, 3))
+        assert cross(a[:, None, :], wide).tobytes() == np.cross(a[:, None, :], wide).tobytes()
+    zeros = np.array([[0.0, -0.0, 1.0], [-0.0, 0.0, -1.0], [0.0, 1.0, -0.0]])
+    for other in axes:
+        assert cross(zeros, other).tobytes() == np.cross(zeros, other).tobytes()
