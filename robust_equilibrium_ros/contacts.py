@@ -59,8 +59,8 @@ def _as_scalar(value, name: str) -> float:
 
 def _unit_rows(vectors: np.ndarray, name: str) -> np.ndarray:
     norms = row_norms(vectors)
-    bad = np.flatnonzero(norms < _MIN_NORM)
-    if bad.size:
+    if norms.min() < _MIN_NORM:      # one reduction; the row is looked for only then
+        bad = np.flatnonzero(norms < _MIN_NORM)
         raise ValueError(f"{name}: row {int(bad[0])} has zero length")
     return vectors / norms[:, None]
 
@@ -79,8 +79,8 @@ def default_tangents(normals: np.ndarray) -> np.ndarray:
     """
     t1 = cross(normals, np.array([0.0, 1.0, 0.0]))
     norms = row_norms(t1)
-    near_y = norms < kernel.TANGENT_RULE_SWITCH
-    if np.any(near_y):
+    if norms.min() < kernel.TANGENT_RULE_SWITCH:
+        near_y = norms < kernel.TANGENT_RULE_SWITCH
         t1[near_y] = cross(normals[near_y], np.array([1.0, 0.0, 0.0]))
         norms[near_y] = row_norms(t1[near_y])
     return t1 / norms[:, None]
@@ -170,8 +170,8 @@ class ContactSet:
             raise ValueError(f"tangents: expected shape {normals.shape}, got {tangents.shape}")
         tangents -= np.einsum("ij,ij->i", tangents, normals)[:, None] * normals
         norms = row_norms(tangents)
-        bad = np.flatnonzero(norms < kernel.MIN_TANGENT_NORM)
-        if bad.size:
+        if norms.min() < kernel.MIN_TANGENT_NORM:
+            bad = np.flatnonzero(norms < kernel.MIN_TANGENT_NORM)
             raise ValueError(f"tangents: row {int(bad[0])} is zero or parallel to its normal")
         return tangents / norms[:, None]
 
