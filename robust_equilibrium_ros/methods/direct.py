@@ -1,9 +1,10 @@
 """From raw arrays to a pp or qf model in one C call (``kernel.stance_polygon``, _stance.c).
 
-``build_model(ContactSet(points, normals, ...), "pp")`` checks the stance in numpy, builds
-pp's system (eqs. 2-3), traces it and assembles the polygon in Python: ~100 us, of which
-the trace is ~10 us (biped x 8). :func:`build_from_arrays` does the same in one C call
-(the stance's checks with ContactSet's messages, unit normals, tangents, bitangents, the
+``build_model(ContactSet(points, normals, ...), "pp")`` checks the stance in numpy
+(~55 us on a biped x 8), then builds pp's system (eqs. 2-3), traces it and tables the
+polygon in one C call from the ContactSet's frames (methods/pp.py,
+``kernel.stance_polygon_framed``, ~20 us). :func:`build_from_arrays` does all of it in
+one C call (the stance's checks with ContactSet's messages, unit normals, tangents, bitangents, the
 robust shifts of Section V, M, L, b, phase 1, the trace from (1, 0), the polygon's tables)
 and builds the ContactSet and the model around the result. The answer is the same model
 (test/test_core_direct.py holds the two paths to each other).
