@@ -234,9 +234,7 @@ PyObject *dynamic_region(PyObject *self, PyObject *args)
          * rule (the system is this call's own memory) */
         const long max_pivots = PIVOTS_PER_COLUMN * (long)(n + 4) + 1000;
         TraceResult trace;
-        PyThreadState *released = gil_release(6.0 * (double)n * (double)n);
-        int ran = tracer_run(M, L, b, 4, n, 1.0, 0.0, max_pivots, &trace);
-        gil_take(released);
+        int ran = tracer_run_released(M, L, b, 4, n, 1.0, 0.0, max_pivots, &trace);
         if (!ran) {
             PyErr_NoMemory();
             goto release;

@@ -15,7 +15,6 @@
 #include "_kernel.h"
 #include "_tolerances.h"
 #include "_distances.h"
-#include "_gil.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -113,10 +112,8 @@ static PyObject *kernel_trace(PyObject *self, PyObject *const *args, Py_ssize_t 
         goto release;
     {
         TraceResult out;
-        /* the views stay held (_gil.h); about a pivot per column, p + 2 per column each */
-        PyThreadState *released = gil_release((double)(p + 2) * (double)n * (double)n);
-        int ran = tracer_run(M, L, b, (int)p, n, dx, dy, max_pivots, &out);
-        gil_take(released);
+        /* the views stay held while the GIL is released */
+        int ran = tracer_run_released(M, L, b, (int)p, n, dx, dy, max_pivots, &out);
         if (!ran) {
             PyErr_NoMemory();
             goto release;

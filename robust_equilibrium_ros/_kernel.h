@@ -77,6 +77,10 @@ typedef struct {
  * copied first, L is read in place. */
 int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssize_t n,
                double dx, double dy, long max_pivots, TraceResult *out);
+/* tracer_run with the GIL released around it when the work is worth it; the caller holds
+ * the GIL and keeps M, L and b alive */
+int tracer_run_released(const double *M, const double *L, const double *b, int p,
+                        Py_ssize_t n, double dx, double dy, long max_pivots, TraceResult *out);
 /* tracer_run, and with with_bases != 0 also out->bases: per chain vertex the basis (p
  * column indices; n + i is row i's artificial, +-e_i with the sign that makes b_i >= 0)
  * of the vertex's latest record, which is optimal at the normal of the edge leaving it

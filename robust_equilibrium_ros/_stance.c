@@ -16,7 +16,6 @@
  */
 #include "_kernel.h"
 #include "_tolerances.h"
-#include "_gil.h"
 
 #include <limits.h>
 #include <math.h>
@@ -502,10 +501,8 @@ static PyObject *polygon_of_frames(double *out, Py_ssize_t k, double weight, int
         fill_support_system(pts, nrm, tan, bit, pyramid, k, generators, shifts, weight,
                             origin, M, L, b, offset);
         TraceResult trace;
-        /* on this call's own arrays (malloc'ed above); the work as in trace() */
-        PyThreadState *released = gil_release(6.0 * (double)n * (double)n);
-        int ran = tracer_run(M, L, b, 4, n, 1.0, 0.0, max_pivots, &trace);
-        gil_take(released);
+        /* on this call's own arrays (malloc'ed above), as trace() does */
+        int ran = tracer_run_released(M, L, b, 4, n, 1.0, 0.0, max_pivots, &trace);
         if (!ran) {
             PyErr_NoMemory();
             goto done;

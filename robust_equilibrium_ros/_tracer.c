@@ -3,6 +3,7 @@
  * extension module (method table in _kernel.c, declarations in _kernel.h).
  *
  *   tracer_run(M, L, b, p, n, dx, dy, max_pivots, out)   boundary of Y, counter-clockwise
+ *   tracer_run_released(same)                           the same, the GIL released around it
  *
  * Its callers check the arrays: trace() in _kernel.c (the Python entry; the wrapper is
  * robust_equilibrium_ros/kernel.py) and stance_polygon() in _stance.c, so no input can
@@ -42,6 +43,7 @@
  */
 #include "_kernel.h"
 #include "_tolerances.h"
+#include "_gil.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -561,6 +563,18 @@ int tracer_run(const double *M, const double *L, const double *b, int p, Py_ssiz
                double dx, double dy, long max_pivots, TraceResult *out)
 {
     return tracer_run_bases(M, L, b, p, n, dx, dy, max_pivots, 0, NULL, NULL, 0, out);
+}
+
+/* tracer_run without the GIL when the work is worth a release (about a pivot per column,
+ * p + 2 per column each: _gil.h's rule). The caller keeps M, L and b alive and unchanged
+ * meanwhile: its own memory, or buffer views it holds. */
+int tracer_run_released(const double *M, const double *L, const double *b, int p,
+                        Py_ssize_t n, double dx, double dy, long max_pivots, TraceResult *out)
+{
+    PyThreadState *released = gil_release((double)(p + 2) * (double)n * (double)n);
+    int ran = tracer_run(M, L, b, p, n, dx, dy, max_pivots, out);
+    gil_take(released);
+    return ran;
 }
 
 /* A warm start instead of phase 1: `basis` (p distinct indices of [M | I]) primal feasible
