@@ -38,6 +38,7 @@
  */
 #include "_kernel.h"
 #include "_tolerances.h"
+#include "_lu.h"
 
 #include <math.h>
 #include <string.h>
@@ -89,29 +90,7 @@ static int factor_basis(const PairSystem *s, const Py_ssize_t *basis, Factor *f)
             if (fabs(value) > scale) scale = fabs(value);
         }
     }
-    for (int i = 0; i < ROWS; ++i) f->perm[i] = i;
-    for (int k = 0; k < ROWS; ++k) {
-        int best = k;
-        for (int i = k + 1; i < ROWS; ++i)
-            if (fabs(a[i * ROWS + k]) > fabs(a[best * ROWS + k])) best = i;
-        if (!(fabs(a[best * ROWS + k]) > TRACE_SINGULAR_TOL * scale)) return 0;
-        if (best != k) {
-            for (int c = 0; c < ROWS; ++c) {
-                double swap = a[k * ROWS + c];
-                a[k * ROWS + c] = a[best * ROWS + c];
-                a[best * ROWS + c] = swap;
-            }
-            int swap = f->perm[k];
-            f->perm[k] = f->perm[best];
-            f->perm[best] = swap;
-        }
-        for (int i = k + 1; i < ROWS; ++i) {
-            double factor = a[i * ROWS + k] / a[k * ROWS + k];
-            a[i * ROWS + k] = factor;
-            for (int c = k + 1; c < ROWS; ++c) a[i * ROWS + c] -= factor * a[k * ROWS + c];
-        }
-    }
-    return 1;
+    return lu_factor_in_place(a, f->perm, ROWS, scale);
 }
 
 /* x = B^-1 b. */

@@ -9,6 +9,7 @@
 
 #include "_kernel.h"
 #include "_tolerances.h"
+#include "_lu.h"
 
 #include <math.h>
 #include <string.h>
@@ -75,29 +76,7 @@ ROWS_BODY int factorize(int p, Tracer *t)
             if (fabs(column[i]) > scale) scale = fabs(column[i]);
         }
     }
-    for (int i = 0; i < p; ++i) t->perm[i] = i;
-    for (int k = 0; k < p; ++k) {
-        int best = k;
-        for (int i = k + 1; i < p; ++i)
-            if (fabs(a[i * p + k]) > fabs(a[best * p + k])) best = i;
-        if (!(fabs(a[best * p + k]) > TRACE_SINGULAR_TOL * scale)) return 0;
-        if (best != k) {
-            for (int c = 0; c < p; ++c) {
-                double swap = a[k * p + c];
-                a[k * p + c] = a[best * p + c];
-                a[best * p + c] = swap;
-            }
-            int swap = t->perm[k];
-            t->perm[k] = t->perm[best];
-            t->perm[best] = swap;
-        }
-        for (int i = k + 1; i < p; ++i) {
-            double factor = a[i * p + k] / a[k * p + k];
-            a[i * p + k] = factor;
-            for (int c = k + 1; c < p; ++c) a[i * p + c] -= factor * a[k * p + c];
-        }
-    }
-    return 1;
+    return lu_factor_in_place(a, t->perm, p, scale);
 }
 
 /* Solve B out = rhs with the factorization (P B = L U). */
