@@ -181,6 +181,9 @@ def test_a_node_killed_without_goodbye_leaves_nothing_in_dev_shm_nor_in_home():
     """SIGKILL leaves a Fast DDS participant's segment in /dev/shm (no exit handler runs);
     kill_abruptly removes it with its lock file. The node's ROS log went to the run's
     own directory (removed at the end), not to ~/.ros/log."""
+    home_logs = Path("~/.ros/log").expanduser()
+    # files of earlier runs may carry a pid that this node reuses: only new ones count
+    before = set(home_logs.glob("*")) if home_logs.is_dir() else set()
     process = spawn([str(NODE_EXECUTABLE)], env=node_env(DOMAIN), stdout=subprocess.PIPE,
                     stderr=subprocess.STDOUT, text=True)
     while "ready" not in process.stdout.readline():
@@ -189,7 +192,7 @@ def test_a_node_killed_without_goodbye_leaves_nothing_in_dev_shm_nor_in_home():
     assert segments and all(path.exists() for path in segments)
     log_dir = Path(os.environ["ROS_LOG_DIR"])
     assert any(str(process.pid) in log.name for log in log_dir.iterdir()), list(log_dir.iterdir())
-    assert not list(Path("~/.ros/log").expanduser().glob(f"*_{process.pid}_*"))
+    assert not set(home_logs.glob(f"*_{process.pid}_*")) - before
     ros_fixtures.kill_abruptly(process)
     assert process.returncode == -signal.SIGKILL
     for path in segments:
