@@ -51,10 +51,12 @@ setup(
     license="BSD-3-Clause",
     tests_require=["pytest"],
     entry_points={
+        # light entry points: the signal handling is in place before numpy and rclpy
+        # load (ros/entry_points.py), then the real main (ros/node.py, query_tool.py, ...)
         "console_scripts": [
-            "equilibrium_node = robust_equilibrium_ros.ros.node:main",
-            "equilibrium_demo_client = robust_equilibrium_ros.ros.demo_client:main",
-            "equilibrium_query = robust_equilibrium_ros.ros.query_tool:main",
+            "equilibrium_node = robust_equilibrium_ros.ros.entry_points:node",
+            "equilibrium_demo_client = robust_equilibrium_ros.ros.entry_points:demo_client",
+            "equilibrium_query = robust_equilibrium_ros.ros.entry_points:query",
         ],
     },
 )

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -46,6 +47,7 @@ import leftovers  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS_FILE = ROOT / "config" / "params.yaml"
 NODE_EXECUTABLE = Path(sys.executable).parent / "equilibrium_node"
+SETUP_PY = ROOT / "setup.py"
 #: one slot per test module that talks DDS (domain = base + slot)
 DOMAIN_SLOTS = {"test_ros_node": 0, "test_ros_process": 1, "test_ros_params": 2,
                 "test_ros_colcon": 3, "test_ros_hardening": 4, "test_ros_fuzz": 5,
@@ -450,6 +452,31 @@ def stop(process: subprocess.Popen, sig=signal.SIGINT, timeout: float = 10.0) ->
         return -999, output
     reap(process)
     return process.returncode, output
+
+
+def console_script(name: str, *args: str) -> list[str]:
+    """The command of console script ``name`` as pip and colcon install it from this
+    checkout's setup.py (``import sys; from MODULE import FUNCTION; sys.exit(FUNCTION())``),
+    with this interpreter: an installed script may predate the checkout's entry points."""
+    match = re.search(rf'"{re.escape(name)} = ([\w.]+):(\w+)"', SETUP_PY.read_text())
+    assert match, f"setup.py declares no console script {name}"
+    module, function = match.groups()
+    return [sys.executable, "-c",
+            f"import sys; from {module} import {function}; sys.exit({function}())", *args]
+
+
+def handles_signal(pid: int, sig: int) -> bool:
+    """Whether process ``pid`` has a handler for ``sig`` (its SigCgt mask in /proc; True
+    once it is gone, so that a wait for it ends). Python installs none for SIGTERM: a
+    caught SIGTERM says that the script's own code runs."""
+    try:
+        with open(f"/proc/{pid}/status") as status:
+            for line in status:
+                if line.startswith("SigCgt:"):
+                    return bool(int(line.split()[1], 16) >> (sig - 1) & 1)
+    except OSError:
+        pass
+    return True
 
 
 def call(node, service_type, name: str, request, timeout: float = PATIENCE):

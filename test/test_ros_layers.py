@@ -86,6 +86,6 @@ def test_tools_are_clients_not_the_server(path):
 def test_the_import_scan_sees_the_server_module():
     """Control: the scan finds ros.node where it is imported (relative and absolute)."""
     assert "robust_equilibrium_ros.ros.node" in imported_modules(
-        ROOT / "robust_equilibrium_ros" / "__main__.py")
+        ROOT / "robust_equilibrium_ros" / "ros" / "entry_points.py")
     assert "robust_equilibrium_ros.ros.node.EquilibriumNode" in imported_modules(
         ROOT / "test" / "ros_fixtures.py")

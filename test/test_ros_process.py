@@ -6,6 +6,7 @@ clean exit (code 0, no traceback) on SIGINT and on SIGTERM.
 import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -16,8 +17,9 @@ from robust_equilibrium_ros import ContactSet, build_model
 from robust_equilibrium_ros.examples import biped_stance
 from robust_equilibrium_ros.ros.engine import Status
 
-from ros_fixtures import (DEFAULT_METHOD, PARAMS_FILE, domain_id, entity, get_parameters,
-                          node_env, node_process, spawn, stop)
+from ros_fixtures import (DEFAULT_METHOD, PARAMS_FILE, PATIENCE, console_script, domain_id,
+                          entity, get_parameters, handles_signal, node_env, node_process,
+                          reap, spawn, stop, wait_until)
 from ros_fixtures import run as run_process
 
 DOMAIN = domain_id(__name__)
@@ -99,6 +101,52 @@ def test_python_dash_m_runs_the_node(client):
         assert (client.query(np.zeros((2, 3))).points["status"] == Status.ANSWERED).all()
     finally:
         assert_clean_exit(*stop(process, signal.SIGINT))
+
+
+#: moments [s] after the script's own signal handlers are in place (its first lines ran)
+#: at which a start-up is interrupted: the imports of numpy, scipy, rclpy, the core, then
+#: rclpy.init and the node's set-up (~1 s on a quiet machine, more under load)
+START_UP_MOMENTS = (0.0, 0.05, 0.2, 0.5)
+
+
+def interrupt_start_up(command: list[str], sig: int, moment, client=None):
+    """Start ``command`` (the node), send ``sig`` ``moment`` seconds after its handlers
+    are installed (``"ready"``: once it answers ``client``); (exit code, output)."""
+    process = spawn(command, env=node_env(DOMAIN), stdout=subprocess.PIPE,
+                    stderr=subprocess.STDOUT, text=True)
+    try:
+        wait_until(lambda: handles_signal(process.pid, signal.SIGTERM),
+                   what="the script's signal handlers")
+        if moment == "ready":
+            client.wait_for_server()
+        else:
+            time.sleep(moment)
+        process.send_signal(sig)
+        output, _ = process.communicate(timeout=PATIENCE)
+    finally:
+        reap(process)
+    return process.returncode, output
+
+
+NODE_COMMANDS = {
+    "equilibrium_node": console_script("equilibrium_node", "--ros-args", "--params-file",
+                                       str(PARAMS_FILE)),
+    "python -m": [sys.executable, "-m", "robust_equilibrium_ros", "--ros-args",
+                  "--params-file", str(PARAMS_FILE)],
+}
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize("program", NODE_COMMANDS)
+def test_a_signal_at_any_moment_of_start_up_exits_0_without_a_traceback(client, program, sig):
+    """Ctrl-C or SIGTERM while the node imports, initializes or once it answers: exit 0
+    (what the node does when stopped), no traceback, no KeyboardInterrupt, nothing left
+    running (conftest checks the run's processes)."""
+    for moment in (*START_UP_MOMENTS, "ready"):
+        code, output = interrupt_start_up(NODE_COMMANDS[program], sig, moment, client)
+        assert code == 0, (moment, output)
+        assert "Traceback" not in output and "KeyboardInterrupt" not in output, (moment,
+                                                                                  output)
 
 
 def test_bad_params_file_refused_with_the_reason(tmp_path):

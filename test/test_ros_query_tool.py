@@ -27,8 +27,11 @@ from robust_equilibrium_ros.ros.node import EquilibriumNode, latched_qos, stream
 from robust_equilibrium_ros.ros.stance_file import load_stance, parse_stance
 from robust_equilibrium_ros.ros.trajectory_file import load_trajectory, parse_trajectory
 
-from ros_fixtures import (PATIENCE, ROOT, domain_id, entity, in_process_node, node_env, reap,
-                          spawn, wait_until)
+from robust_equilibrium_ros.ros.entry_points import ends_by_signal
+from robust_equilibrium_ros.ros.query_tool import build_parser, coms_last
+
+from ros_fixtures import (PATIENCE, ROOT, console_script, domain_id, entity, handles_signal,
+                          in_process_node, node_env, reap, spawn, wait_until)
 from ros_fixtures import run as run_process
 
 DOMAIN = domain_id(__name__)
@@ -417,6 +420,51 @@ def test_signals_stop_every_mode(ros, node, client, sig):
         print(f"{signal.Signals(sig).name}: seconds to exit {times}")
     finally:
         ros.remove(silent.node)
+
+
+@pytest.mark.parametrize("argv", [
+    ["--watch"], ["--wat"], ["--w", "--count", "3"], ["--stance", "s.yaml", "--latch"],
+    ["--la", "--stance", "s.yaml"], ["0,0"], ["--timeout", "3", "0,0", "--json"],
+    ["--stance", "s.yaml", "0.1,-0.2"], ["--forces", "0,0"], ["--accel", "1,0,0", "0,0,1"]])
+def test_the_start_up_exit_code_rule_reads_the_modes_as_the_parser_does(argv):
+    """The light entry point decides, without the parser (argparse's abbreviations
+    included), whether a signal during start-up ends a --watch / --latch run (exit 0)."""
+    options = build_parser().parse_args(coms_last(argv))
+    assert ends_by_signal(argv) == (options.watch or options.latch)
+
+
+#: moments [s] after the script's own signal handlers are in place (its first lines ran)
+START_UP_MOMENTS = (0.0, 0.05, 0.2, 0.5)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_during_start_up_exits_like_a_signal_once_running(client, sig):
+    """Ctrl-C or SIGTERM while the tool imports numpy, rclpy and the core, initializes,
+    or waits for a node: 128 + the signal for a query, 0 for --watch; never a traceback,
+    nothing left running. The tool is the console script as setup.py declares it."""
+    cases = {"query": (["--node", "/nobody/robust_equilibrium", "--timeout", "60", "0,0"],
+                       128 + sig),
+             "watch": (["--watch"], 0)}
+    for name, (args, expected_code) in cases.items():
+        for moment in (*START_UP_MOMENTS, "ready"):
+            process = spawn(console_script("equilibrium_query", *args), env=node_env(DOMAIN),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            try:
+                wait_until(lambda: handles_signal(process.pid, signal.SIGTERM),
+                           what="the script's signal handlers")
+                if moment == "ready":  # its node in the graph: it waits (for a node, results)
+                    wait_until(lambda: any(n.startswith("equilibrium_query")
+                                           for n in client.get_node_names()),
+                               what="the tool's node")
+                else:
+                    time.sleep(moment)
+                process.send_signal(sig)
+                output, errors = process.communicate(timeout=PATIENCE)
+            finally:
+                reap(process)
+            assert process.returncode == expected_code, (name, moment, errors)
+            assert "Traceback" not in errors and "KeyboardInterrupt" not in errors, (
+                name, moment, errors)
 
 
 def test_forces_prints_the_cores_contact_forces_of_each_balanced_com(client):
