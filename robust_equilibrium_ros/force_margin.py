@@ -9,7 +9,7 @@ import numpy as np
 from .contacts import ContactSet
 from .errors import EquilibriumError
 from .kernel import MarginKernel, MarginStatus
-from .solvers import LinearProgram, LPStatus
+from .solvers import LinearProgram, LPStatus, feasible
 from .vectors import cross
 from .wrench import generator_wrenches
 
@@ -84,13 +84,7 @@ class WrenchLP:
         rhs = (wrench - emax * self._shift_wrench) / self._weight
         self._feasibility.set_row_bounds(self._rows, rhs, rhs)
         self.solves += 1
-        solution = self._feasibility.solve()
-        if solution.status == LPStatus.OPTIMAL:
-            return True
-        if solution.status == LPStatus.INFEASIBLE:
-            return False
-        raise EquilibriumError(f"robust LP (5) failed ({solution.status.value}: "
-                               f"{solution.message})")
+        return feasible(self._feasibility.solve(), "robust LP (5)")
 
     @property
     def has_basis(self) -> bool:

@@ -6,7 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robust_equilibrium_ros.solvers import LPStatus, solve_lp
+from robust_equilibrium_ros import EquilibriumError
+from robust_equilibrium_ros.solvers import LPSolution, LPStatus, feasible, solve_lp
 
 SOLVERS = Path(__file__).resolve().parents[1] / "robust_equilibrium_ros" / "solvers"
 
@@ -41,3 +42,14 @@ def test_free_variables_and_equalities():
     solution = solve_lp([1.0, 0.0], A_eq=[[1.0, -1.0]], b_eq=[-2.0],
                         lower=[-np.inf, 0.0], upper=[np.inf, 1.0])
     assert solution.status == LPStatus.OPTIMAL and solution.x[0] == pytest.approx(-2.0)
+
+
+def test_a_feasibility_lp_verdict_is_its_status_and_a_failure_is_never_a_verdict():
+    """feasible(): x + y = 1, x, y >= 0 has solutions (True); x + y = -1 has none (False);
+    an ERROR (or an UNBOUNDED, impossible at zero cost) raises EquilibriumError naming
+    the LP and carrying the backend's words."""
+    assert feasible(solve_lp([0.0, 0.0], A_eq=[[1.0, 1.0]], b_eq=[1.0]), "LP (5)") is True
+    assert feasible(solve_lp([0.0, 0.0], A_eq=[[1.0, 1.0]], b_eq=[-1.0]), "LP (5)") is False
+    for status in (LPStatus.ERROR, LPStatus.UNBOUNDED):
+        with pytest.raises(EquilibriumError, match=r"robust LP \(5\) failed .*iteration"):
+            feasible(LPSolution(status, message="iteration limit"), "robust LP (5)")

@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..solvers import LinearProgram, LPStatus
+from ..solvers import LinearProgram, feasible
 from ..wrench import WrenchModel, newton_euler_wrench
-from ..errors import EquilibriumError
 from .base import NO_MARGIN, CheckResult, EquilibriumModel
 
 
@@ -38,13 +37,7 @@ class FeasibilityLP:
         (5) for any right-hand side, e.g. the Newton-Euler wrench of a CoM acceleration
         (dynamic.py) divided by m|g|."""
         self._lp.set_row_bounds(self._rows, rhs, rhs)
-        solution = self._lp.solve()
-        if solution.status == LPStatus.OPTIMAL:
-            return True
-        if solution.status == LPStatus.INFEASIBLE:
-            return False
-        raise EquilibriumError(f"feasibility LP (5) failed ({solution.status.value}: "
-                               f"{solution.message})")
+        return feasible(self._lp.solve(), "feasibility LP (5)")
 
 
 class LPModel(EquilibriumModel):

@@ -1,6 +1,7 @@
 """LP solver wrappers: the result types, one problem interface, one file per backend.
 
     solution.py       LPStatus, LPSolution (a leaf)
+    verdict.py        feasible: a feasibility LP's status -> True / False / EquilibriumError
     problem.py        LinearProgram (persistent, warm-started) and solve_lp (one shot)
     highs.py          the HiGHS backend (highspy)
     dual_simplex4.py  a dense dual simplex for IPR's 4-variable LP (9), HiGHS as backup
@@ -12,5 +13,6 @@ proxsuite's proxqp gave wrong verdicts on LP (5) at its default tolerances).
 """
 from .problem import LinearProgram, solve_lp
 from .solution import LPSolution, LPStatus
+from .verdict import feasible
 
-__all__ = ["LinearProgram", "LPSolution", "LPStatus", "solve_lp"]
+__all__ = ["LinearProgram", "LPSolution", "LPStatus", "feasible", "solve_lp"]
