@@ -20,7 +20,7 @@ import numpy as np
 from scipy.optimize import linprog
 
 from conic_reference import ConicEquilibrium
-from stances import GRAVITY, frame_of, reference_generators
+from stances import GRAVITY, frame_of, linprog_feasible, reference_generators
 
 #: box [m or m/s^2] on the planar unknowns of support LPs: a value on it = unbounded
 CAP = 1e3
@@ -75,9 +75,7 @@ class DynamicReference:
                              bounds=(0, None), method=method)
             if result.status in (0, 2):
                 break
-        if result.status not in (0, 2):
-            raise RuntimeError(f"reference LP failed: {result.message}")
-        return result.status == 0
+        return linprog_feasible(result)
 
     def _model(self):
         if self._highs is None:

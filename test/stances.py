@@ -107,6 +107,14 @@ def frame_of(normals, tangents):
     return n, t1, np.cross(n, t1)
 
 
+def linprog_feasible(result, what: str = "reference LP") -> bool:
+    """The verdict of a feasibility LP (zero cost) that scipy's linprog solved: status 0
+    (optimal) True, 2 (infeasible) False; anything else is a failure, never a verdict."""
+    if result.status not in (0, 2):
+        raise RuntimeError(f"{what} failed: {result.message}")
+    return result.status == 0
+
+
 def reference_generators(normals, tangents, friction, m: int) -> np.ndarray:
     """(k, m, 3) contract generators normalize(n + mu (cos phi_j t1 + sin phi_j t2)),
     phi_j = pi/4 + 2 pi j / m, computed with a plain loop."""
@@ -155,20 +163,17 @@ class ReferenceLP:
         return (np.array([0, 0, W, W * xy[1], -W * xy[0], 0.0]) - self.shift) / W
 
     def feasible(self, xy) -> bool:
-        res = linprog(np.zeros(self.V.shape[1]), A_eq=self.V / self.weight, b_eq=self.rhs(xy),
-                      bounds=(0, None), method="highs")
-        if res.status not in (0, 2):
-            raise RuntimeError(f"reference LP failed: {res.message}")
-        return res.status == 0
+        return linprog_feasible(linprog(np.zeros(self.V.shape[1]), A_eq=self.V / self.weight,
+                                        b_eq=self.rhs(xy), bounds=(0, None), method="highs"))
 
     def feasible_many(self, xys) -> np.ndarray:
         return np.array([self.feasible(xy) for xy in np.asarray(xys)[:, :2]])
 
     def forces_only_feasible(self) -> bool:
         """Can the force rows alone be satisfied (any CoM)? False => region empty."""
-        res = linprog(np.zeros(self.V.shape[1]), A_eq=self.V[:3] / self.weight,
-                      b_eq=self.rhs((0.0, 0.0))[:3], bounds=(0, None), method="highs")
-        return res.status == 0
+        return linprog_feasible(linprog(np.zeros(self.V.shape[1]), A_eq=self.V[:3] / self.weight,
+                                        b_eq=self.rhs((0.0, 0.0))[:3], bounds=(0, None),
+                                        method="highs"), "reference force-rows LP")
 
     def support(self, direction, cap: float = 1e3):
         """max direction . c over the region (LP in beta and c_xy), with |c| <= cap.
