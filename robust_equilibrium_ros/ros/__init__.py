@@ -9,8 +9,9 @@ stance subscriptions), ``qos`` and ``executors`` (QoS profiles, executor and spi
 shared by the node and its clients), ``markers`` (RViz markers), ``client`` (the client
 side: the client class, status names, the result table; what tools import instead of
 ``node``), ``demo_client`` (an example client), ``query_tool`` (``equilibrium_query``),
-``stance_file`` and ``trajectory_file`` (its YAML inputs). The core never imports this
-package.
+``stance_file`` and ``trajectory_file`` (its YAML inputs), ``entry_points`` (the console
+scripts' light entry points: signal handling before the heavy imports). The core never
+imports this package.
 """
 
 #: the node's default name (its topics are ``/robust_equilibrium/...``)
