@@ -14,7 +14,7 @@
     # How pp computes its exact polygon: trace (boundary tracing) or cdd (the paper's
     # double description).
     pp_projection: trace
-    # Coulomb friction coefficient mu of every contact [-], > 0.
+    # Coulomb friction coefficient mu of every contact [-], > 0 and <= 10.
     friction_coefficient: 0.3
     # Generators of each linearized friction cone, 3..64 (8 = the paper's default).
     generators_per_contact: 8
@@ -22,28 +22,32 @@
     # (circumscribed), or certified (pp only: answers for the true circular cones, a
     # rejected CoM that is in equilibrium lies within cone_tolerance of the boundary).
     cone_linearization: inner
-    # certified only: the guaranteed distance [m] to the true-cone region, > 0.
+    # certified only: the guaranteed distance [m] to the true-cone region, > 0 and <= 1.
     cone_tolerance: 0.001
-    # Robot mass m [kg], > 0.
+    # Robot mass m [kg], > 0 and <= 1e5.
     mass: 54.0
-    # Force-tracking error bound emax [N] of the robust test (paper Sec. V); 0 = plain.
+    # Force-tracking error bound emax [N] of the robust test (paper Sec. V), 0..1e6;
+    # 0 = plain equilibrium.
     force_error_bound: 0.0
-    # Gravity magnitude [m/s^2], > 0; gravity acts along -z of frame_id.
+    # Gravity magnitude [m/s^2], > 0 and <= 100; gravity acts along -z of frame_id.
     gravity: 9.81
     # Gravity-aligned (z up) frame the contacts must be expressed in; "" accepts any frame.
     # Queries must be in the frame of the active stance (else status 4).
     frame_id: world
-    # Largest CoM batch computed; a larger query gets status 6 on every point.
+    # Largest CoM batch computed, 1..1e7; a larger query gets status 6 on every point.
     max_batch_size: 10000
-    # Models kept in the cache (one per stance content and model settings), LRU evicted.
+    # Models kept in the cache (one per stance content and model settings), LRU evicted;
+    # 1..1e5.
     cache_size: 32
-    # read-only. History depth of ~/contacts, ~/query and ~/result (reliable). At 1 kHz a
-    # depth of 1000 absorbs a 1 s stall without losing a query; a new stance's model build
-    # or first ip/ipr query measured up to ~0.25 s on a loaded machine (benchmarks/results/
-    # node_latency.md). The client's query publisher needs the same depth.
+    # read-only. History depth of ~/contacts, ~/query, ~/query_trajectory and ~/result
+    # (reliable), 1..1e5. At 1 kHz a depth of 1000 absorbs a 1 s stall without losing a query; a
+    # new stance's model build or first ip/ipr query measured up to ~0.25 s on a loaded
+    # machine (benchmarks/results/node_latency.md). The client's query publisher needs the
+    # same depth.
     qos_depth: 1000
     # Minimum time [s] between republications of a support polygon that queries refined
-    # (ip/ipr learn it incrementally); 0 = publish only when the stance or model changes.
+    # (ip/ipr learn it incrementally), 0..3600; 0 = publish only when the stance or model
+    # changes.
     polygon_update_period: 0.1
     # Add a force_margin float64 field [N] to every result point: the largest emax at which
     # that CoM is still balanced (negative: not even at emax 0; NaN: the point has no
@@ -54,5 +58,5 @@
     markers: false
     # read-only. rclpy executor: single_threaded or events (rclpy.experimental).
     executor: events
-    # read-only. Period [s] of the /diagnostics status.
+    # read-only. Period [s] of the /diagnostics status, 0.01..3600.
     diagnostics_period: 1.0

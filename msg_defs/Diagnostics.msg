@@ -9,7 +9,8 @@
 #   cache_size, cache_hits, cache_misses, cache_evictions, build_ms_last, build_ms_max,
 #   queries, queries_per_second, points, latency_ms_p50, latency_ms_p99, latency_ms_max
 #   (time spent in the node per query over the last 4096 queries), undecodable_queries,
-#   undecodable_contacts, contacts_twins_dropped (second copies of transient-local
+#   undecodable_trajectories, undecodable_contacts (messages on ~/query,
+#   ~/query_trajectory, ~/contacts that could not be read), contacts_twins_dropped (second copies of transient-local
 #   stances), contacts_repeats_dropped (the active stance's message again),
 #   points_status_<code>_<name> (result points per status code), and the
 #   active model's counters as model_<name>: model_lps, model_checks, model_coms_checked,
