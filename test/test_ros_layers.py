@@ -27,13 +27,35 @@ def modules_loaded_by(module: str) -> list[str]:
 
 
 @pytest.mark.parametrize("module", [
-    "robust_equilibrium_ros",                        # the core
+    "robust_equilibrium_ros.methods",                # the core: every method (registry)
+    "robust_equilibrium_ros.forces",
+    "robust_equilibrium_ros.dynamic",
     "robust_equilibrium_ros.cache",
     "robust_equilibrium_ros.ros.engine",             # what the node computes
     "robust_equilibrium_ros.ros.params",             # the parameter table and its checks
 ])
 def test_imports_without_rclpy(module):
     assert modules_loaded_by(module) == []
+
+
+def test_the_console_scripts_entry_points_import_nothing_heavy():
+    """ros/entry_points.py (what the console scripts import first, to install their signal
+    handlers) loads neither numpy, scipy nor any ROS module, nor the core: the package's
+    public names are imported on first use."""
+    code = ("import json, sys, robust_equilibrium_ros.ros.entry_points\n"
+            "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('numpy', 'scipy', 'highspy', 'rclpy', 'rcl_interfaces') or "
+            "m.startswith('robust_equilibrium_ros.') and m != 'robust_equilibrium_ros.ros'"
+            " and m != 'robust_equilibrium_ros.ros.entry_points')))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                         text=True, check=True, timeout=120).stdout
+    assert json.loads(out.strip().splitlines()[-1]) == []
+    # control: the public names still arrive, with the core
+    code = ("import sys; from robust_equilibrium_ros import ContactSet, build_model; "
+            "print('numpy' in sys.modules, ContactSet.__module__, build_model.__module__)")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                         text=True, check=True, timeout=120).stdout.split()
+    assert out == ["True", "robust_equilibrium_ros.contacts", "robust_equilibrium_ros.methods"]
 
 
 def test_the_check_sees_rclpy_where_it_is_imported():
