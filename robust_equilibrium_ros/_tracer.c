@@ -255,6 +255,31 @@ KERNEL_COLUMN_LOOP static Pricing price(Tracer *t, double nx, double ny)
 
 /* ------------------------------------------------------------------ phase 1 */
 
+/* Phase 1's entering column: the first non-basic j whose reduced cost (y M)_j exceeds
+ * threshold (1 + size_j), or -1. Each column's cost is summed only until the first such
+ * column (the first improving one usually comes early, and phase 1's pricing is the first
+ * index, not the largest cost), over the rows with y_i != 0 in row order: the sums of
+ * times_rows, the same bits. */
+static Py_ssize_t phase_one_entering(const Tracer *t, const double *y, double threshold)
+{
+    const Py_ssize_t n = t->n;
+    const double *rows[MAX_ROWS];
+    double factors[MAX_ROWS];
+    int live = 0;
+    for (int i = 0; i < t->p; ++i)
+        if (y[i] != 0.0) {
+            rows[live] = t->rows + i * n;
+            factors[live++] = y[i];
+        }
+    for (Py_ssize_t j = 0; j < n; ++j) {
+        if (t->is_basic[j]) continue;
+        double cost = 0.0;
+        for (int k = 0; k < live; ++k) cost += factors[k] * rows[k][j];
+        if (cost > threshold * (1.0 + t->size[j])) return j;
+    }
+    return -1;
+}
+
 /* Phase 1: maximize -sum(artificials) from the all-artificial basis. Then drive the
  * artificials out where a real column can replace them; those left sit on redundant rows
  * (e.g. one contact point: the vertical moment is a combination of the forces). */
@@ -278,14 +303,8 @@ static int phase_one(Tracer *t)
             y[k] = -s;            /* reduced costs -y_cost M = +(sum_art B^-1) M */
             y_norm += fabs(s);
         }
-        times_rows(t, y, t->row);
-        Py_ssize_t entering = -1;
-        const double threshold = TRACE_PHASE_ONE_PRICE * (1.0 + y_norm);
-        for (Py_ssize_t j = 0; j < n; ++j)
-            if (!t->is_basic[j] && t->row[j] > threshold * (1.0 + t->size[j])) {
-                entering = j;
-                break;
-            }
+        const Py_ssize_t entering = phase_one_entering(
+            t, y, TRACE_PHASE_ONE_PRICE * (1.0 + y_norm));
         if (entering < 0) break;
         basis_solve(t, entering, alpha);
         int row = leaving_row(t, alpha);
