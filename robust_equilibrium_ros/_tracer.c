@@ -204,53 +204,146 @@ static inline PRICE_INLINE Py_ssize_t first_lowest(const double *restrict score,
 #endif
 }
 
-/* One pricing pass at direction (nx, ny): an improving column to enter (Dantzig's largest
- * reduced cost, or Bland's smallest index), else the next event: the first column whose
- * reduced cost turns positive as d turns counter-clockwise. The event of column j is at
- * the angle (turning, across) in the (normal, tangent) frame, in [0, pi]; the
- * pseudo-angle 1 - x/(|x|+|y|) in [0, 2] orders those angles without trigonometry.
- *
- * One score per column, so that one scan finds both: -(reduced cost) < 0 for an
- * improving column (the smallest is Dantzig's choice), the event's pseudo-angle for the
- * others, +inf for a column that never moves the point (|w| <= flat_tol). */
-KERNEL_COLUMN_LOOP static Pricing price(Tracer *t, double nx, double ny)
+/* The pricing score of a column with reduced cost (wx, wy) at direction (nx, ny), tangent
+ * (sx, sy) = (nx, ny) turned +90 degrees: -(reduced cost) < 0 for an improving column (the
+ * smallest is Dantzig's choice), the event's pseudo-angle for the others, +inf for a column
+ * that never moves the point (|w| <= flat_tol). The event of column j is at the angle
+ * (turning, across) in the (normal, tangent) frame, in [0, pi]; the pseudo-angle
+ * 1 - x/(|x|+|y|) in [0, 2] orders those angles without trigonometry. Selects of doubles,
+ * no branch: the loop that calls it vectorizes. */
+static inline PRICE_INLINE double column_score(double wx, double wy, double nx, double ny,
+                                               double angle_tol, double noise_tol,
+                                               double flat_tol)
+{
+    const double sx = -ny, sy = nx;
+    const double size = fabs(wx) + fabs(wy);
+    const double along = wx * nx + wy * ny;
+    const double turning = wx * sx + wy * sy;
+    const double across = along < 0.0 ? -along : 0.0;
+    const double angle = 1.0 - turning / (fabs(turning) + across);
+    const double margin = along - (angle_tol * size + noise_tol);
+    const double value = margin > 0.0 ? -along : angle;
+    return size > flat_tol ? value : HUGE_VAL;
+}
+
+/* Every column's score into t->key. */
+static inline PRICE_INLINE void score_columns(Tracer *t, double nx, double ny)
 {
     const Py_ssize_t n = t->n;
-    const double sx = -ny, sy = nx;
     const double angle_tol = t->angle_tol, noise_tol = t->noise_tol, flat_tol = t->flat_tol;
     const double *restrict wx = t->wx, *restrict wy = t->wy;
     double *restrict score = t->key;
-    t->passes += 1;
-    for (Py_ssize_t j = 0; j < n; ++j) {      /* selects of doubles, no branch: vectorized */
-        const double size = fabs(wx[j]) + fabs(wy[j]);
-        const double along = wx[j] * nx + wy[j] * ny;
-        const double turning = wx[j] * sx + wy[j] * sy;
-        const double across = along < 0.0 ? -along : 0.0;
-        const double angle = 1.0 - turning / (fabs(turning) + across);
-        const double margin = along - (angle_tol * size + noise_tol);
-        const double value = margin > 0.0 ? -along : angle;
-        score[j] = size > flat_tol ? value : HUGE_VAL;
+    for (Py_ssize_t j = 0; j < n; ++j)
+        score[j] = column_score(wx[j], wy[j], nx, ny, angle_tol, noise_tol, flat_tol);
+}
+
+/* The first index of the smallest score (first_lowest of the scores, the same index), or
+ * -1; *lowest its score. With GCC's vector extensions the scores of 4 columns at a time,
+ * column_score's operations element by element (the same IEEE operations: the same bits),
+ * and their lane-wise minima in registers: no pass to store the scores and none to scan
+ * them. */
+static inline PRICE_INLINE Py_ssize_t lowest_score(Tracer *t, double nx, double ny,
+                                                   double *lowest)
+{
+    const Py_ssize_t n = t->n;
+    const double angle_tol = t->angle_tol, noise_tol = t->noise_tol, flat_tol = t->flat_tol;
+    const double *restrict wx = t->wx, *restrict wy = t->wy;
+#if defined(__GNUC__)
+    typedef double doubles4 __attribute__((vector_size(32)));
+    typedef long long longs4 __attribute__((vector_size(32)));
+    const double sx = -ny, sy = nx;
+    const long long magnitude_bits = 0x7fffffffffffffffLL;
+    const longs4 magnitude = {magnitude_bits, magnitude_bits, magnitude_bits, magnitude_bits};
+    const doubles4 never = {HUGE_VAL, HUGE_VAL, HUGE_VAL, HUGE_VAL};
+    doubles4 low = never;
+    longs4 at = {-1, -1, -1, -1}, index = {0, 1, 2, 3};
+    const longs4 step = {4, 4, 4, 4};
+    Py_ssize_t j = 0;
+    for (; j + 4 <= n; j += 4) {
+        doubles4 x, y;
+        memcpy(&x, wx + j, sizeof x);
+        memcpy(&y, wy + j, sizeof y);
+        const doubles4 size = (doubles4)((longs4)x & magnitude)
+                              + (doubles4)((longs4)y & magnitude);
+        const doubles4 along = x * nx + y * ny;
+        const doubles4 turning = x * sx + y * sy;
+        const doubles4 across = (doubles4)((longs4)(-along) & (along < 0.0));
+        const doubles4 angle = 1.0 - turning / ((doubles4)((longs4)turning & magnitude) + across);
+        const doubles4 margin = along - (angle_tol * size + noise_tol);
+        const longs4 improving = margin > 0.0, moving = size > flat_tol;
+        const longs4 value = ((longs4)(-along) & improving) | ((longs4)angle & ~improving);
+        const doubles4 score = (doubles4)((value & moving) | ((longs4)never & ~moving));
+        const longs4 lower = score < low;              /* strict: NaN never wins */
+        low = (doubles4)(((longs4)score & lower) | ((longs4)low & ~lower));
+        at = (index & lower) | (at & ~lower);
+        index += step;
     }
-    Pricing out = {-1, -1, 0.0, 0.0};
+    double best_score = HUGE_VAL;
     Py_ssize_t best = -1;
-    if (t->bland) {
-        for (Py_ssize_t j = 0; j < n; ++j)
-            if (score[j] < 0.0) {
-                out.entering = j;
-                return out;
-            }
+    for (int l = 0; l < 4; ++l)
+        if (at[l] >= 0 && (low[l] < best_score || (low[l] == best_score && at[l] < best))) {
+            best_score = low[l];
+            best = (Py_ssize_t)at[l];
+        }
+    for (; j < n; ++j) {           /* the tail: later indices, so only a smaller one wins */
+        const double score = column_score(wx[j], wy[j], nx, ny, angle_tol, noise_tol,
+                                          flat_tol);
+        if (score < best_score) {
+            best_score = score;
+            best = j;
+        }
     }
-    best = first_lowest(score, n);
+    *lowest = best_score;
+    return best;
+#else
+    score_columns(t, nx, ny);
+    const Py_ssize_t best = first_lowest(t->key, n);
+    *lowest = best >= 0 ? t->key[best] : HUGE_VAL;
+    return best;
+#endif
+}
+
+/* The pricing's answer from the column with the lowest score (best, -1 for none). */
+static inline PRICE_INLINE Pricing pricing_of(const Tracer *t, Py_ssize_t best, double lowest,
+                                              double nx, double ny)
+{
+    Pricing out = {-1, -1, 0.0, 0.0};
     if (best < 0) return out;
-    if (score[best] < 0.0) {
+    if (lowest < 0.0) {
         out.entering = best;
         return out;
     }
-    const double along = wx[best] * nx + wy[best] * ny;
+    const double wx = t->wx[best], wy = t->wy[best];
+    const double along = wx * nx + wy * ny;
     out.next = best;
     out.across = along < 0.0 ? -along : 0.0;
-    out.turning = wx[best] * sx + wy[best] * sy;
+    out.turning = wx * -ny + wy * nx;
     return out;
+}
+
+/* One pricing pass at direction (nx, ny): an improving column to enter (Dantzig's largest
+ * reduced cost, or Bland's smallest index), else the next event: the first column whose
+ * reduced cost turns positive as d turns counter-clockwise. One score per column
+ * (column_score), so that one scan finds both. */
+KERNEL_COLUMN_LOOP static Pricing price(Tracer *t, double nx, double ny)
+{
+    Pricing out = {-1, -1, 0.0, 0.0};
+    Py_ssize_t best = -1;
+    double lowest = HUGE_VAL;
+    t->passes += 1;
+    if (t->bland) {
+        score_columns(t, nx, ny);
+        for (Py_ssize_t j = 0; j < t->n; ++j)
+            if (t->key[j] < 0.0) {
+                out.entering = j;
+                return out;
+            }
+        best = first_lowest(t->key, t->n);
+        if (best >= 0) lowest = t->key[best];
+    } else {
+        best = lowest_score(t, nx, ny, &lowest);
+    }
+    return pricing_of(t, best, lowest, nx, ny);
 }
 
 /* ------------------------------------------------------------------ phase 1 */
@@ -293,7 +386,7 @@ static int phase_one(Tracer *t)
         t->basis[i] = n + i;
         t->is_basic[n + i] = 1;
     }
-    if ((status = refactor(t)) != 0) return status;
+    if ((status = refactor_identity(t)) != 0) return status;
     for (;;) {
         double y_norm = 0.0;
         for (int k = 0; k < p; ++k) {     /* y = -(1 on artificial rows) B^-1 */

@@ -117,6 +117,30 @@ ROWS_BODY int refactor_rows(int p, Tracer *t)
     return 0;
 }
 
+/* refactor_rows for the all-artificial basis B = I: its LU (identity, no row exchange) and
+ * B^-1 = I are what refactor_rows computes, exactly (every multiplier 0, every pivot 1);
+ * only the basic values x = solve(b) are computed as it does (the same bits, signed
+ * zeros included); a TRACE_* error or 0. */
+ROWS_BODY int refactor_identity_rows(int p, Tracer *t)
+{
+    for (int i = 0; i < p; ++i) {
+        t->perm[i] = i;
+        for (int k = 0; k < p; ++k) t->lu[i * p + k] = t->inverse[i * p + k] = i == k;
+    }
+    solve(p, t, t->b, t->x);
+    for (int i = 0; i < p; ++i) {
+        if (!(t->x[i] >= -t->feasibility_tol)) return TRACE_LOST_FEASIBILITY;
+        if (t->x[i] < 0.0) t->x[i] = 0.0;
+    }
+    t->since_refactor = 0;
+    return 0;
+}
+
+static int refactor_identity(Tracer *t)
+{
+    return FOR_ROWS(t, refactor_identity_rows, t);
+}
+
 /* (not inlined: a fresh factorization is rare next to the pivots, and its unrolled body is
  * large; one copy keeps a new stance's trace on fewer cache lines) */
 #if defined(__GNUC__)
