@@ -112,6 +112,23 @@ KERNEL_COLUMN_LOOP static void fresh_costs(Tracer *t)
     zero_basic(t);
 }
 
+/* The p = 4 pass of update_costs; restrict parameters, so that GCC vectorizes it without
+ * run-time alias checks (a trace's few columns make those a visible part of the pass). */
+static inline PRICE_INLINE void rank_one_4(Py_ssize_t n, const double *restrict m0,
+                                           const double *restrict m1,
+                                           const double *restrict m2,
+                                           const double *restrict m3, const double *rho,
+                                           double qx, double qy, double *restrict wx,
+                                           double *restrict wy)
+{
+    const double r0 = rho[0], r1 = rho[1], r2 = rho[2], r3 = rho[3];
+    for (Py_ssize_t j = 0; j < n; ++j) {
+        const double a = r0 * m0[j] + r1 * m1[j] + r2 * m2[j] + r3 * m3[j];
+        wx[j] -= qx * a;
+        wy[j] -= qy * a;
+    }
+}
+
 /* After column q (reduced cost (qx, qy)) entered at basis position r: the rank-one step
  * w_j -= w_q (rho . M_j), rho = row r of the new B^-1, in one pass (p = 4, pp's
  * systems, unrolled) or one pass per row. */
@@ -119,17 +136,11 @@ KERNEL_COLUMN_LOOP static void update_costs(Tracer *t, int r, double qx, double 
 {
     const Py_ssize_t n = t->n;
     const double *rho = t->inverse + r * t->p;
-    double *restrict wx = t->wx, *restrict wy = t->wy;
     if (t->p == 4) {
-        const double *restrict m0 = t->rows, *restrict m1 = m0 + n, *restrict m2 = m1 + n;
-        const double *restrict m3 = m2 + n;
-        const double r0 = rho[0], r1 = rho[1], r2 = rho[2], r3 = rho[3];
-        for (Py_ssize_t j = 0; j < n; ++j) {
-            const double a = r0 * m0[j] + r1 * m1[j] + r2 * m2[j] + r3 * m3[j];
-            wx[j] -= qx * a;
-            wy[j] -= qy * a;
-        }
+        const double *m = t->rows;
+        rank_one_4(n, m, m + n, m + 2 * n, m + 3 * n, rho, qx, qy, t->wx, t->wy);
     } else {
+        double *restrict wx = t->wx, *restrict wy = t->wy;
         times_rows(t, rho, t->row);
         const double *restrict a = t->row;
         for (Py_ssize_t j = 0; j < n; ++j) {
@@ -732,34 +743,44 @@ int tracer_run_bases(const double *M, const double *L, const double *b, int p, P
     Chain chain = {NULL, 0, 0, (Py_ssize_t)max_pivots + 4, 0, {0.0, 0.0},
                    NULL, with_bases ? stop : NULL, stop_count, -1};
     chain.capacity = 2 * n + 16 < chain.limit ? 2 * n + 16 : chain.limit;
-    /* one block: rows (p x n), wx, wy, key, row, size (n each), then is_basic (n + p) */
-    const size_t doubles = (size_t)(p + 5) * (size_t)n;
-    t.rows = (double *)malloc(doubles * sizeof(double) + (size_t)(n + p));
+    /* the rows of M flipped where b < 0 (so that b >= 0); M itself when none is (pp's
+     * systems: b = (0, 0, m g, 0)), which spares a copy per trace */
+    int flipped = 0;
+    for (int i = 0; i < p; ++i) flipped |= b[i] < 0.0;
+    /* one block: the flipped rows (p x n, if any), wx, wy, key, row, size (n each), then
+     * is_basic (n + p) */
+    const size_t copied = flipped ? (size_t)p * (size_t)n : 0;
+    const size_t doubles = copied + 5 * (size_t)n;
+    double *block = (double *)malloc(doubles * sizeof(double) + (size_t)(n + p));
     chain.vertices = (double *)malloc((size_t)chain.capacity * 2 * sizeof(double));
     if (with_bases)
         chain.bases = (Py_ssize_t *)malloc((size_t)(chain.capacity * p) * sizeof(Py_ssize_t));
-    if (!t.rows || !chain.vertices || (with_bases && !chain.bases)) {
-        free(t.rows);
+    if (!block || !chain.vertices || (with_bases && !chain.bases)) {
+        free(block);
         free(chain.vertices);
         free(chain.bases);
         return 0;                  /* no exception here: the caller may not hold the GIL */
     }
-    t.wx = t.rows + p * n;
+    t.rows = flipped ? block : M;
+    t.wx = block + copied;
     t.wy = t.wx + n;
     t.key = t.wy + n;
     t.row = t.key + n;
     t.size = t.row + n;
-    t.is_basic = (unsigned char *)(t.rows + doubles);
+    t.is_basic = (unsigned char *)(block + doubles);
     memset(t.is_basic, 0, (size_t)(n + p));
     double b_scale = 0.0, l_scale = 0.0;
     memset(t.size, 0, (size_t)n * sizeof(double));
     for (int i = 0; i < t.p; ++i) {
-        double sign = b[i] < 0.0 ? -1.0 : 1.0;
+        const double sign = b[i] < 0.0 ? -1.0 : 1.0;
         t.b[i] = sign * b[i];
         if (t.b[i] > b_scale) b_scale = t.b[i];
-        for (Py_ssize_t j = 0; j < n; ++j) {
-            t.rows[i * n + j] = sign * M[i * n + j];
-            t.size[j] += fabs(M[i * n + j]);
+        const double *restrict m = M + i * n;
+        double *restrict size = t.size;
+        for (Py_ssize_t j = 0; j < n; ++j) size[j] += fabs(m[j]);
+        if (flipped) {
+            double *restrict row = block + i * n;
+            for (Py_ssize_t j = 0; j < n; ++j) row[j] = sign * m[j];
         }
     }
     for (Py_ssize_t j = 0; j < 2 * n; ++j)
@@ -774,7 +795,7 @@ int tracer_run_bases(const double *M, const double *L, const double *b, int p, P
     if (status != 0) status = phase_one(&t);
     if (status == 0)
         status = sweep(&t, dx / norm, dy / norm, &chain, TRACE_MERGE_TOL * (1.0 + l_scale));
-    free(t.rows);
+    free(block);
     if (chain.out_of_memory) {
         free(chain.vertices);
         free(chain.bases);
