@@ -81,6 +81,25 @@ static void zero_basic(Tracer *t)
         if (t->basis[i] < t->n) t->wx[t->basis[i]] = t->wy[t->basis[i]] = 0.0;
 }
 
+/* fresh_costs' p = 4 pass: w = L - y M with the rows subtracted in row order, as the
+ * pass-per-row loop does (the same bits), in one pass without copying L first. */
+static inline PRICE_INLINE void fresh_costs_4(Py_ssize_t n, const double *restrict m0,
+                                              const double *restrict m1,
+                                              const double *restrict m2,
+                                              const double *restrict m3,
+                                              const double *restrict lx,
+                                              const double *restrict ly, const double *yx,
+                                              const double *yy, double *restrict wx,
+                                              double *restrict wy)
+{
+    const double a0 = yx[0], a1 = yx[1], a2 = yx[2], a3 = yx[3];
+    const double c0 = yy[0], c1 = yy[1], c2 = yy[2], c3 = yy[3];
+    for (Py_ssize_t j = 0; j < n; ++j) {
+        wx[j] = lx[j] - a0 * m0[j] - a1 * m1[j] - a2 * m2[j] - a3 * m3[j];
+        wy[j] = ly[j] - c0 * m0[j] - c1 * m1[j] - c2 * m2[j] - c3 * m3[j];
+    }
+}
+
 /* w = L - L_B B^-1 M from the input. */
 KERNEL_COLUMN_LOOP static void fresh_costs(Tracer *t)
 {
@@ -98,15 +117,20 @@ KERNEL_COLUMN_LOOP static void fresh_costs(Tracer *t)
         yx[k] = sx;
         yy[k] = sy;
     }
-    double *restrict wx = t->wx, *restrict wy = t->wy;
-    memcpy(wx, t->lx, (size_t)n * sizeof(double));
-    memcpy(wy, t->ly, (size_t)n * sizeof(double));
-    for (int i = 0; i < p; ++i) {
-        const double *restrict row = t->rows + i * n;
-        const double a = yx[i], c = yy[i];
-        for (Py_ssize_t j = 0; j < n; ++j) {
-            wx[j] -= a * row[j];
-            wy[j] -= c * row[j];
+    if (p == 4) {
+        const double *m = t->rows;
+        fresh_costs_4(n, m, m + n, m + 2 * n, m + 3 * n, t->lx, t->ly, yx, yy, t->wx, t->wy);
+    } else {
+        double *restrict wx = t->wx, *restrict wy = t->wy;
+        memcpy(wx, t->lx, (size_t)n * sizeof(double));
+        memcpy(wy, t->ly, (size_t)n * sizeof(double));
+        for (int i = 0; i < p; ++i) {
+            const double *restrict row = t->rows + i * n;
+            const double a = yx[i], c = yy[i];
+            for (Py_ssize_t j = 0; j < n; ++j) {
+                wx[j] -= a * row[j];
+                wy[j] -= c * row[j];
+            }
         }
     }
     zero_basic(t);
