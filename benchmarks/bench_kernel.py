@@ -2,7 +2,7 @@
 exact-margin check.
 
     LD_LIBRARY_PATH=<site-packages>/cmeel.prefix/lib PYTHONPATH=. \
-        python -m benchmarks.bench_kernel [--quick] [--part build,pricing,check]
+        python -m benchmarks.bench_kernel [--quick] [--part build,pricing,check] [--baseline SO]
 
 build: raw float64 arrays (points, normals, mu) -> model -> polygon, the ContactSet inside
 the clock: ``build_from_arrays`` (one C call) and the general ``ContactSet`` +
@@ -23,7 +23,13 @@ pricing: one C trace (``_kernel.trace`` from (1, 0)) of pp's system on held-out 
 4/8/16/32/64 generators; ns per column per pivot = the trace's time / (pivots x columns),
 pivots counted as the kernel counts them (phase 1 included). Medians over 31 short
 samples (2-5 calls each: a sample another process preempts is an outlier the median
-drops), then over stances.
+drops), then over stances. The time is the whole call, so the figure also spreads over
+the columns what does not grow with them: the call itself (a 1 x 1 trace, ~0.7 us) and
+each pivot's fixed work (ratio test, basis update, vertex, refactorization, phase 1); a
+least-squares split of the times into per call + per pivot + per column-pivot is printed
+under the table. ``--baseline FILE`` (another build's ``_kernel`` extension, e.g. main's)
+times that build alternately with ours on every system in the same run, after checking
+that both trace it bit for bit alike.
 
 check: ``SupportPolygon.signed_distance`` (the C kernel's exact margins, no Python model
 around it) per CoM at 1, 100 and 10^4 CoMs, on polygons of 4..128 edges (regular polygons
@@ -193,29 +199,83 @@ def fmt_us(seconds):
     return "n/a" if seconds is None or not np.isfinite(seconds) else f"{seconds * 1e6:.1f} us"
 
 
-def trace_cost(system, repeats, loops):
+def load_baseline_kernel(path):
+    """Another build's ``_kernel`` extension (e.g. main's), as a second module in this
+    process: a copy of the file under another name, so that the dynamic loader maps it apart
+    from ours (its init function is the same ``PyInit__kernel``)."""
+    import importlib.machinery
+    import importlib.util
+    import shutil
+    import tempfile
+    copy = os.path.join(tempfile.mkdtemp(prefix="baseline_kernel_"), os.path.basename(path))
+    shutil.copy(path, copy)
+    loader = importlib.machinery.ExtensionFileLoader("baseline._kernel", copy)
+    spec = importlib.util.spec_from_file_location("baseline._kernel", copy, loader=loader)
+    module = importlib.util.module_from_spec(spec)
+    loader.exec_module(module)
+    return module
+
+
+def trace_cost(system, repeats, loops, baseline=None):
+    """Median seconds of one ``_kernel.trace`` of the system, pivots, passes, status; with a
+    baseline kernel, its median too, timed alternately with ours (same samples, same load),
+    after checking that both give the same answer, bit for bit."""
     max_pivots = PIVOTS_PER_COLUMN * (system.M.shape[1] + system.M.shape[0]) + 100
     args = (system.M, system.L, system.b, 1.0, 0.0, max_pivots)
-    status, _, _, pivots, passes = _kernel.trace(*args)
-    seconds = median(time_call(lambda: _kernel.trace(*args), loops) for _ in range(repeats))
-    return seconds, pivots, passes, status
+    answer = _kernel.trace(*args)
+    status, _, _, pivots, passes = answer
+    ours, theirs = [], []
+    if baseline is not None and baseline.trace(*args) != answer:
+        raise AssertionError("the baseline kernel traces this system differently")
+    for _ in range(repeats):
+        ours.append(time_call(lambda: _kernel.trace(*args), loops))
+        if baseline is not None:
+            theirs.append(time_call(lambda: baseline.trace(*args), loops))
+    return median(ours), pivots, passes, status, (median(theirs) if theirs else None)
 
 
-def measure_pricing(quick):
-    rows, data = [], {}
+def entry_cost(kernel, repeats):
+    """Median seconds of ``_kernel.trace`` on a 1 x 1 system (one phase-1 pivot, a point):
+    what a call costs whatever the system, the Python entry (argument checks, buffer views,
+    the answer's objects) and the trace's set-up."""
+    args = (np.ones((1, 1)), np.zeros((2, 1)), np.ones(1), 1.0, 0.0, 100)
+    return median(time_call(lambda: kernel.trace(*args), 20) for _ in range(repeats))
+
+
+def cost_split(samples, entry):
+    """Least-squares split of the trace times [s] less the entry cost (a 1 x 1 trace,
+    entry_cost) into per pivot x pivots + per column-pivot x pivots x columns, weighted by
+    1 / time, over samples of (seconds, pivots, columns): the fixed costs of a pivot that the
+    ns per column per pivot spreads over the columns (ratio test, basis update, vertex,
+    event, refactorization, phase 1) and the part that grows with the columns (the pricing
+    pass and the rank-one update of the reduced costs)."""
+    t = np.array([x[0] for x in samples])
+    pivots = np.array([x[1] for x in samples], float)
+    columns = np.array([x[2] for x in samples], float)
+    design = np.stack([pivots, pivots * columns], 1) / t[:, None]
+    coefficients, *_ = np.linalg.lstsq(design, (t - entry) / t, rcond=None)
+    residual = design @ coefficients - (t - entry) / t
+    return {"entry_us": entry * 1e6, "per_pivot_ns": coefficients[0] * 1e9,
+            "per_column_pivot_ns": coefficients[1] * 1e9,
+            "rms_relative_residual": float(np.sqrt(np.mean(residual ** 2)))}
+
+
+def measure_pricing(quick, baseline=None):
+    rows, data, samples, base_samples = [], {}, [], []
     count, repeats = (3, 7) if quick else (10, 31)
     for key, contacts, label in (("2", 2, "biped"), ("4", 4, "4 contacts"),
                                  ("flat", None, "flat biped")):
         stances = held_out(contacts, count)
         for m in GENERATORS:
-            per, secs, pivots, columns, passes = [], [], [], [], []
+            per, secs, pivots, columns, passes, base_per = [], [], [], [], [], []
             for stance in stances:
                 try:
                     system = SupportSystem.of_stance(stance, m, 0.0)
                     trace_system(system)
                 except Exception:          # an empty region: nothing to trace
                     continue
-                seconds, p, q, status = trace_cost(system, repeats, 5 if m <= 16 else 2)
+                seconds, p, q, status, base = trace_cost(system, repeats,
+                                                         5 if m <= 16 else 2, baseline)
                 if status < 0 or p == 0:
                     continue
                 n = system.M.shape[1]
@@ -224,17 +284,46 @@ def measure_pricing(quick):
                 pivots.append(p)
                 passes.append(q)
                 columns.append(n)
+                samples.append((seconds, p, n))
+                if base is not None:
+                    base_per.append(base / (p * n))
+                    base_samples.append((base, p, n))
             entry = {"ns_per_column_pivot": median(per) * 1e9, "trace_us": median(secs) * 1e6,
                      "pivots": median(pivots), "passes": median(passes),
                      "columns": median(columns), "stances": len(per)}
+            row = [label, m, f"{entry['columns']:.0f}", f"{entry['pivots']:.0f}",
+                   f"{entry['passes']:.0f}", f"{entry['trace_us']:.1f} us",
+                   f"{entry['ns_per_column_pivot']:.2f} ns",
+                   "met" if median(per) <= PRICING_TARGET else "missed"]
+            if baseline is not None:
+                entry["baseline_ns_per_column_pivot"] = median(base_per) * 1e9
+                entry["ratio_to_baseline"] = median(a / b for a, b in zip(per, base_per))
+                row += [f"{entry['baseline_ns_per_column_pivot']:.2f} ns",
+                        f"{entry['ratio_to_baseline']:.3f}x"]
             data[f"{key}_{m}"] = entry
-            rows.append([label, m, f"{entry['columns']:.0f}", f"{entry['pivots']:.0f}",
-                         f"{entry['passes']:.0f}", f"{entry['trace_us']:.1f} us",
-                         f"{entry['ns_per_column_pivot']:.2f} ns",
-                         "met" if median(per) <= PRICING_TARGET else "missed"])
-    table = markdown_table(["stances", "m", "columns", "pivots", "passes", "C trace",
-                            "ns / column / pivot", "<= 3 ns"], rows)
-    return data, table
+            rows.append(row)
+    header = ["stances", "m", "columns", "pivots", "passes", "C trace",
+              "ns / column / pivot", "<= 3 ns"]
+    if baseline is not None:
+        header += ["baseline, same run", "ratio"]
+    table = markdown_table(header, rows)
+    data["split"] = cost_split(samples, entry_cost(_kernel, repeats))
+    lines = [table, "", split_line("This build", data["split"])]
+    if baseline is not None:
+        data["baseline_split"] = cost_split(base_samples, entry_cost(baseline, repeats))
+        lines += ["", split_line("Baseline", data["baseline_split"])]
+    return data, "\n".join(lines)
+
+
+def split_line(name, split):
+    """The cost split in words, with what the fixed part per pivot alone amounts to in ns
+    per column per pivot at 32 columns (a biped x 4) and at 64."""
+    return (f"{name}: trace time ~ {split['entry_us']:.2f} us per call (a 1 x 1 trace: the "
+            f"Python entry and set-up) + {split['per_pivot_ns']:.1f} ns per pivot + "
+            f"{split['per_column_pivot_ns']:.2f} ns per column per pivot (least squares over "
+            f"every stance and m, rms relative residual {split['rms_relative_residual']:.2f}); "
+            f"the fixed part per pivot alone is {split['per_pivot_ns'] / 32:.2f} ns per column "
+            f"per pivot at 32 columns (biped x 4), {split['per_pivot_ns'] / 64:.2f} at 64.")
 
 
 def regular_polygon(edges, rng):
@@ -311,6 +400,9 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--part", default="build,pricing,check")
+    parser.add_argument("--baseline", default=None,
+                        help="another build's _kernel extension file (e.g. main's): the "
+                             "pricing part times it alternately with ours in this run")
     args = parser.parse_args(argv)
     info = machine()
     title = "# C kernel: raw arrays -> polygon, pricing, exact-margin check"
@@ -329,7 +421,8 @@ def main(argv=None):
                   "with pp)", "", qf_table, ""]
         print(table, table64, qf_table, sep="\n\n")
     if "pricing" in parts:
-        data["pricing"], table = measure_pricing(args.quick)
+        baseline = load_baseline_kernel(args.baseline) if args.baseline else None
+        data["pricing"], table = measure_pricing(args.quick, baseline)
         lines += ["## Tracer pricing", "", table, ""]
         print(table)
     if "check" in parts:
