@@ -10,7 +10,7 @@ KERNEL_SOURCES = ("_kernel.c", "_arrays.c", "_tracer.c", "_distances.c", "_stanc
                   "_dynamic.c", "_pair_chain.c", "_dynamic_region.c", "_force_qp.c",
                   "_force_check.c", "_force_problem.c")
 HEADERS = ("_kernel.h", "_arrays.h", "_distances.h", "_gil.h", "_tolerances.h",
-           "_tracer_basis.h", "_force_qp.h", "_lu.h")
+           "_tracer_basis.h", "_tracer_pricing.h", "_force_qp.h", "_lu.h")
 C_FLAGS = ["-std=c99", "-O3", "-fno-trapping-math", "-Wall", "-Wextra"]
 
 

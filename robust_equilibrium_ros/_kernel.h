@@ -7,7 +7,8 @@
  *   _kernel.c         the module: method table, constants, trace() (the tracer's entry)
  *   _arrays.c         the argument checks of every entry (_arrays.h)
  *   _tracer.c         the boundary of { L beta : M beta = b, beta >= 0 } (pp, eq. 3);
- *                     its state and basis in _tracer_basis.h (its LU step in _lu.h)
+ *                     its state and basis in _tracer_basis.h (its LU step in _lu.h),
+ *                     its reduced costs and pricing in _tracer_pricing.h
  *   _distances.c      exact signed distances to a polygon (_distances.h)
  *   _stance.c         a stance's set-up: pp's system, raw arrays (or a ContactSet's
  *                     frames) -> polygon
