@@ -19,7 +19,9 @@
 /* The basis helpers run over the p rows; pp's systems all have p = 4, so each helper's
  * body is an always-inlined function of p, instantiated for p = 4 (its loops unrolled at
  * compile time) and for any p: the same operations in the same order, so the same
- * answers. */
+ * answers. The dispatching wrappers (basis_solve, leaving_row, pivot) are inlined too: a
+ * pivot's few dozen operations of basis work then cost no calls (~5 % of a 4-8 generator
+ * trace). */
 #if defined(__GNUC__)
 #define ROWS_BODY static inline __attribute__((always_inline))
 #else
@@ -163,7 +165,7 @@ ROWS_BODY void basis_solve_rows(int p, const Tracer *t, Py_ssize_t j, double *al
     }
 }
 
-static void basis_solve(const Tracer *t, Py_ssize_t j, double *alpha)
+ROWS_BODY void basis_solve(const Tracer *t, Py_ssize_t j, double *alpha)
 {
     FOR_ROWS(t, basis_solve_rows, t, j, alpha);
 }
@@ -191,7 +193,7 @@ ROWS_BODY int leaving_row_rows(int p, const Tracer *t, const double *alpha)
     return best;
 }
 
-static int leaving_row(const Tracer *t, const double *alpha)
+ROWS_BODY int leaving_row(const Tracer *t, const double *alpha)
 {
     return FOR_ROWS(t, leaving_row_rows, t, alpha);
 }
@@ -234,7 +236,8 @@ ROWS_BODY int pivot_rows(int p, Tracer *t, int row, Py_ssize_t entering,
     return 0;
 }
 
-static int pivot(Tracer *t, int row, Py_ssize_t entering, const double *alpha, int *fresh)
+ROWS_BODY int pivot(Tracer *t, int row, Py_ssize_t entering, const double *alpha,
+                    int *fresh)
 {
     return FOR_ROWS(t, pivot_rows, t, row, entering, alpha, fresh);
 }
