@@ -27,19 +27,24 @@
  * Bland's rule (smallest index enters, smallest basic index leaves), which cannot cycle
  * at a fixed objective.
  *
- * Cost per pivot (issue 17). The basis inverse B^-1 (p x p, row-major) and the reduced
- * costs w_j are carried from pivot to pivot by the rank-one (product form) step: with q
- * entering at basis position r and rho = row r of the new B^-1,
+ * Cost per pivot (issue 17; the pricing in _tracer_pricing.h). The basis inverse B^-1
+ * (p x p, row-major) and the reduced costs w_j are carried from pivot to pivot by the
+ * rank-one (product form) step: with q entering at basis position r and rho = row r of
+ * the new B^-1,
  *
  *     w_j <- w_j - w_q (rho . M_j),
  *
  * one pass of p + 2 multiply-adds per column over the row-major M, which the compiler
  * vectorizes; the pricing pass (reduced cost along d, the event angle) is a second
- * branch-free loop, and a scalar scan picks the winners. Every REFACTOR_EVERY pivots
- * (and after a small pivot element) the basis is factorized afresh (LU with partial
- * pivoting), B^-1, the basic values and every reduced cost recomputed from the input, so
- * rounding does not accumulate. The event's winner enters at once (no pricing pass
- * between the event and its pivot), and the direction turns without trigonometry.
+ * branch-free loop that keeps the lowest score's lane-wise minima in registers. Every
+ * REFACTOR_EVERY pivots (and after a small pivot element) the basis is factorized afresh
+ * (LU with partial pivoting), B^-1, the basic values and every reduced cost recomputed
+ * from the input (one pass), so rounding does not accumulate. The event's winner enters at
+ * once (no pricing pass between the event and its pivot), and the direction turns without
+ * trigonometry. What a pivot costs besides its columns (the ratio test, the basis update,
+ * the vertex and the event, the refactorizations and phase 1 spread over the pivots) is
+ * ~0.1 us, as much as ~90 columns' pricing and update: at 4 generators (32 columns) it is
+ * most of a trace (benchmarks/bench_kernel.py prints the split).
  */
 #include "_kernel.h"
 #include "_tolerances.h"
@@ -49,211 +54,35 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* lanes of the pricing's minimum search */
-#define SCAN_LANES 8
-#if defined(__GNUC__)
-#define PRICE_INLINE __attribute__((always_inline))
-#else
-#define PRICE_INLINE
-#endif
-
 #include "_tracer_basis.h"
-
-/* ------------------------------------------------------------------ reduced costs */
-
-/* out = y M over the real columns, one vectorizable pass per row. */
-KERNEL_COLUMN_LOOP static void times_rows(const Tracer *t, const double *y, double *restrict out)
-{
-    const Py_ssize_t n = t->n;
-    memset(out, 0, (size_t)n * sizeof(double));
-    for (int i = 0; i < t->p; ++i) {
-        const double *restrict row = t->rows + i * n;
-        const double a = y[i];
-        if (a == 0.0) continue;
-        for (Py_ssize_t j = 0; j < n; ++j) out[j] += a * row[j];
-    }
-}
-
-/* Basic columns have w = 0 exactly (rounding would leave ~1e-17): never priced. */
-static void zero_basic(Tracer *t)
-{
-    for (int i = 0; i < t->p; ++i)
-        if (t->basis[i] < t->n) t->wx[t->basis[i]] = t->wy[t->basis[i]] = 0.0;
-}
-
-/* w = L - L_B B^-1 M from the input. */
-KERNEL_COLUMN_LOOP static void fresh_costs(Tracer *t)
-{
-    const int p = t->p;
-    const Py_ssize_t n = t->n;
-    double yx[MAX_ROWS], yy[MAX_ROWS];
-    for (int k = 0; k < p; ++k) {
-        double sx = 0.0, sy = 0.0;
-        for (int i = 0; i < p; ++i) {
-            Py_ssize_t j = t->basis[i];
-            if (j >= n) continue;
-            sx += t->lx[j] * t->inverse[i * p + k];
-            sy += t->ly[j] * t->inverse[i * p + k];
-        }
-        yx[k] = sx;
-        yy[k] = sy;
-    }
-    double *restrict wx = t->wx, *restrict wy = t->wy;
-    memcpy(wx, t->lx, (size_t)n * sizeof(double));
-    memcpy(wy, t->ly, (size_t)n * sizeof(double));
-    for (int i = 0; i < p; ++i) {
-        const double *restrict row = t->rows + i * n;
-        const double a = yx[i], c = yy[i];
-        for (Py_ssize_t j = 0; j < n; ++j) {
-            wx[j] -= a * row[j];
-            wy[j] -= c * row[j];
-        }
-    }
-    zero_basic(t);
-}
-
-/* After column q (reduced cost (qx, qy)) entered at basis position r: the rank-one step
- * w_j -= w_q (rho . M_j), rho = row r of the new B^-1, in one pass (p = 4, pp's
- * systems, unrolled) or one pass per row. */
-KERNEL_COLUMN_LOOP static void update_costs(Tracer *t, int r, double qx, double qy)
-{
-    const Py_ssize_t n = t->n;
-    const double *rho = t->inverse + r * t->p;
-    double *restrict wx = t->wx, *restrict wy = t->wy;
-    if (t->p == 4) {
-        const double *restrict m0 = t->rows, *restrict m1 = m0 + n, *restrict m2 = m1 + n;
-        const double *restrict m3 = m2 + n;
-        const double r0 = rho[0], r1 = rho[1], r2 = rho[2], r3 = rho[3];
-        for (Py_ssize_t j = 0; j < n; ++j) {
-            const double a = r0 * m0[j] + r1 * m1[j] + r2 * m2[j] + r3 * m3[j];
-            wx[j] -= qx * a;
-            wy[j] -= qy * a;
-        }
-    } else {
-        times_rows(t, rho, t->row);
-        const double *restrict a = t->row;
-        for (Py_ssize_t j = 0; j < n; ++j) {
-            wx[j] -= qx * a[j];
-            wy[j] -= qy * a[j];
-        }
-    }
-    zero_basic(t);
-}
-
-typedef struct {
-    Py_ssize_t entering, next;   /* -1: none */
-    double across, turning;      /* the event of `next` in the (normal, tangent) frame */
-} Pricing;
-
-/* The first index of the smallest score (ties: the smallest index, as one scalar scan
- * would pick), or -1 when every score is +inf or NaN. Lane-wise minima with the first
- * index of each (strict <: NaN never wins, a tie keeps the earlier index), merged. With
- * GCC's vector extensions one pass of 8 lanes (two 4-double vectors: AVX2 registers in
- * the AVX2 clone, pairs of SSE2 ones otherwise), selects as bit masks; elsewhere the
- * lane-wise minima, then a scan for the first index holding the smallest. */
-static inline PRICE_INLINE Py_ssize_t first_lowest(const double *restrict score, Py_ssize_t n)
-{
-    double low = HUGE_VAL;
-    Py_ssize_t j = 0, best = -1;
-#if defined(__GNUC__)
-    typedef double doubles4 __attribute__((vector_size(32)));
-    typedef long long longs4 __attribute__((vector_size(32)));
-    doubles4 low0 = {HUGE_VAL, HUGE_VAL, HUGE_VAL, HUGE_VAL}, low1 = low0;
-    longs4 at0 = {-1, -1, -1, -1}, at1 = at0, index0 = {0, 1, 2, 3}, index1 = {4, 5, 6, 7};
-    const longs4 step = {8, 8, 8, 8};
-    for (; j + 8 <= n; j += 8) {
-        doubles4 a, b;
-        memcpy(&a, score + j, sizeof a);
-        memcpy(&b, score + j + 4, sizeof b);
-        const longs4 lower0 = a < low0, lower1 = b < low1;    /* all ones where lower */
-        low0 = (doubles4)(((longs4)a & lower0) | ((longs4)low0 & ~lower0));
-        low1 = (doubles4)(((longs4)b & lower1) | ((longs4)low1 & ~lower1));
-        at0 = (index0 & lower0) | (at0 & ~lower0);
-        at1 = (index1 & lower1) | (at1 & ~lower1);
-        index0 += step;
-        index1 += step;
-    }
-    for (int l = 0; l < 8; ++l) {
-        const double value = l < 4 ? low0[l] : low1[l - 4];
-        const Py_ssize_t at = (Py_ssize_t)(l < 4 ? at0[l] : at1[l - 4]);
-        if (at >= 0 && (value < low || (value == low && at < best))) {
-            low = value;
-            best = at;
-        }
-    }
-    for (; j < n; ++j)             /* the tail: later indices, so only a smaller one wins */
-        if (score[j] < low) {
-            low = score[j];
-            best = j;
-        }
-    return best;
-#else
-    double lanes[SCAN_LANES];
-    for (int l = 0; l < SCAN_LANES; ++l) lanes[l] = HUGE_VAL;
-    for (; j + SCAN_LANES <= n; j += SCAN_LANES)
-        for (int l = 0; l < SCAN_LANES; ++l) {
-            const double value = score[j + l], old = lanes[l];
-            lanes[l] = value < old ? value : old;
-        }
-    for (int l = 0; l < SCAN_LANES; ++l) low = lanes[l] < low ? lanes[l] : low;
-    for (; j < n; ++j) low = score[j] < low ? score[j] : low;
-    if (!(low < HUGE_VAL)) return -1;
-    for (best = 0; best < n && score[best] != low; ++best) {
-    }
-    return best < n ? best : -1;               /* best < n: low is one of the scores */
-#endif
-}
-
-/* One pricing pass at direction (nx, ny): an improving column to enter (Dantzig's largest
- * reduced cost, or Bland's smallest index), else the next event: the first column whose
- * reduced cost turns positive as d turns counter-clockwise. The event of column j is at
- * the angle (turning, across) in the (normal, tangent) frame, in [0, pi]; the
- * pseudo-angle 1 - x/(|x|+|y|) in [0, 2] orders those angles without trigonometry.
- *
- * One score per column, so that one scan finds both: -(reduced cost) < 0 for an
- * improving column (the smallest is Dantzig's choice), the event's pseudo-angle for the
- * others, +inf for a column that never moves the point (|w| <= flat_tol). */
-KERNEL_COLUMN_LOOP static Pricing price(Tracer *t, double nx, double ny)
-{
-    const Py_ssize_t n = t->n;
-    const double sx = -ny, sy = nx;
-    const double angle_tol = t->angle_tol, noise_tol = t->noise_tol, flat_tol = t->flat_tol;
-    const double *restrict wx = t->wx, *restrict wy = t->wy;
-    double *restrict score = t->key;
-    t->passes += 1;
-    for (Py_ssize_t j = 0; j < n; ++j) {      /* selects of doubles, no branch: vectorized */
-        const double size = fabs(wx[j]) + fabs(wy[j]);
-        const double along = wx[j] * nx + wy[j] * ny;
-        const double turning = wx[j] * sx + wy[j] * sy;
-        const double across = along < 0.0 ? -along : 0.0;
-        const double angle = 1.0 - turning / (fabs(turning) + across);
-        const double margin = along - (angle_tol * size + noise_tol);
-        const double value = margin > 0.0 ? -along : angle;
-        score[j] = size > flat_tol ? value : HUGE_VAL;
-    }
-    Pricing out = {-1, -1, 0.0, 0.0};
-    Py_ssize_t best = -1;
-    if (t->bland) {
-        for (Py_ssize_t j = 0; j < n; ++j)
-            if (score[j] < 0.0) {
-                out.entering = j;
-                return out;
-            }
-    }
-    best = first_lowest(score, n);
-    if (best < 0) return out;
-    if (score[best] < 0.0) {
-        out.entering = best;
-        return out;
-    }
-    const double along = wx[best] * nx + wy[best] * ny;
-    out.next = best;
-    out.across = along < 0.0 ? -along : 0.0;
-    out.turning = wx[best] * sx + wy[best] * sy;
-    return out;
-}
+#include "_tracer_pricing.h"
 
 /* ------------------------------------------------------------------ phase 1 */
+
+/* Phase 1's entering column: the first non-basic j whose reduced cost (y M)_j exceeds
+ * threshold (1 + size_j), or -1. Each column's cost is summed only until the first such
+ * column (the first improving one usually comes early, and phase 1's pricing is the first
+ * index, not the largest cost), over the rows with y_i != 0 in row order: the sums of
+ * times_rows, the same bits. */
+static Py_ssize_t phase_one_entering(const Tracer *t, const double *y, double threshold)
+{
+    const Py_ssize_t n = t->n;
+    const double *rows[MAX_ROWS];
+    double factors[MAX_ROWS];
+    int live = 0;
+    for (int i = 0; i < t->p; ++i)
+        if (y[i] != 0.0) {
+            rows[live] = t->rows + i * n;
+            factors[live++] = y[i];
+        }
+    for (Py_ssize_t j = 0; j < n; ++j) {
+        if (t->is_basic[j]) continue;
+        double cost = 0.0;
+        for (int k = 0; k < live; ++k) cost += factors[k] * rows[k][j];
+        if (cost > threshold * (1.0 + t->size[j])) return j;
+    }
+    return -1;
+}
 
 /* Phase 1: maximize -sum(artificials) from the all-artificial basis. Then drive the
  * artificials out where a real column can replace them; those left sit on redundant rows
@@ -268,7 +97,7 @@ static int phase_one(Tracer *t)
         t->basis[i] = n + i;
         t->is_basic[n + i] = 1;
     }
-    if ((status = refactor(t)) != 0) return status;
+    if ((status = refactor_identity(t)) != 0) return status;
     for (;;) {
         double y_norm = 0.0;
         for (int k = 0; k < p; ++k) {     /* y = -(1 on artificial rows) B^-1 */
@@ -278,14 +107,8 @@ static int phase_one(Tracer *t)
             y[k] = -s;            /* reduced costs -y_cost M = +(sum_art B^-1) M */
             y_norm += fabs(s);
         }
-        times_rows(t, y, t->row);
-        Py_ssize_t entering = -1;
-        const double threshold = TRACE_PHASE_ONE_PRICE * (1.0 + y_norm);
-        for (Py_ssize_t j = 0; j < n; ++j)
-            if (!t->is_basic[j] && t->row[j] > threshold * (1.0 + t->size[j])) {
-                entering = j;
-                break;
-            }
+        const Py_ssize_t entering = phase_one_entering(
+            t, y, TRACE_PHASE_ONE_PRICE * (1.0 + y_norm));
         if (entering < 0) break;
         basis_solve(t, entering, alpha);
         int row = leaving_row(t, alpha);
@@ -620,34 +443,44 @@ int tracer_run_bases(const double *M, const double *L, const double *b, int p, P
     Chain chain = {NULL, 0, 0, (Py_ssize_t)max_pivots + 4, 0, {0.0, 0.0},
                    NULL, with_bases ? stop : NULL, stop_count, -1};
     chain.capacity = 2 * n + 16 < chain.limit ? 2 * n + 16 : chain.limit;
-    /* one block: rows (p x n), wx, wy, key, row, size (n each), then is_basic (n + p) */
-    const size_t doubles = (size_t)(p + 5) * (size_t)n;
-    t.rows = (double *)malloc(doubles * sizeof(double) + (size_t)(n + p));
+    /* the rows of M flipped where b < 0 (so that b >= 0); M itself when none is (pp's
+     * systems: b = (0, 0, m g, 0)), which spares a copy per trace */
+    int flipped = 0;
+    for (int i = 0; i < p; ++i) flipped |= b[i] < 0.0;
+    /* one block: the flipped rows (p x n, if any), wx, wy, key, row, size (n each), then
+     * is_basic (n + p) */
+    const size_t copied = flipped ? (size_t)p * (size_t)n : 0;
+    const size_t doubles = copied + 5 * (size_t)n;
+    double *block = (double *)malloc(doubles * sizeof(double) + (size_t)(n + p));
     chain.vertices = (double *)malloc((size_t)chain.capacity * 2 * sizeof(double));
     if (with_bases)
         chain.bases = (Py_ssize_t *)malloc((size_t)(chain.capacity * p) * sizeof(Py_ssize_t));
-    if (!t.rows || !chain.vertices || (with_bases && !chain.bases)) {
-        free(t.rows);
+    if (!block || !chain.vertices || (with_bases && !chain.bases)) {
+        free(block);
         free(chain.vertices);
         free(chain.bases);
         return 0;                  /* no exception here: the caller may not hold the GIL */
     }
-    t.wx = t.rows + p * n;
+    t.rows = flipped ? block : M;
+    t.wx = block + copied;
     t.wy = t.wx + n;
     t.key = t.wy + n;
     t.row = t.key + n;
     t.size = t.row + n;
-    t.is_basic = (unsigned char *)(t.rows + doubles);
+    t.is_basic = (unsigned char *)(block + doubles);
     memset(t.is_basic, 0, (size_t)(n + p));
     double b_scale = 0.0, l_scale = 0.0;
     memset(t.size, 0, (size_t)n * sizeof(double));
     for (int i = 0; i < t.p; ++i) {
-        double sign = b[i] < 0.0 ? -1.0 : 1.0;
+        const double sign = b[i] < 0.0 ? -1.0 : 1.0;
         t.b[i] = sign * b[i];
         if (t.b[i] > b_scale) b_scale = t.b[i];
-        for (Py_ssize_t j = 0; j < n; ++j) {
-            t.rows[i * n + j] = sign * M[i * n + j];
-            t.size[j] += fabs(M[i * n + j]);
+        const double *restrict m = M + i * n;
+        double *restrict size = t.size;
+        for (Py_ssize_t j = 0; j < n; ++j) size[j] += fabs(m[j]);
+        if (flipped) {
+            double *restrict row = block + i * n;
+            for (Py_ssize_t j = 0; j < n; ++j) row[j] = sign * m[j];
         }
     }
     for (Py_ssize_t j = 0; j < 2 * n; ++j)
@@ -662,7 +495,7 @@ int tracer_run_bases(const double *M, const double *L, const double *b, int p, P
     if (status != 0) status = phase_one(&t);
     if (status == 0)
         status = sweep(&t, dx / norm, dy / norm, &chain, TRACE_MERGE_TOL * (1.0 + l_scale));
-    free(t.rows);
+    free(block);
     if (chain.out_of_memory) {
         free(chain.vertices);
         free(chain.bases);
