@@ -139,6 +139,8 @@ static PyMethodDef kernel_methods[] = {
      kernel_stance_polygon_doc},
     {"stance_polygon_framed", (PyCFunction)(void (*)(void))kernel_stance_polygon_framed,
      METH_FASTCALL, kernel_stance_polygon_framed_doc},
+    {"contact_set", (PyCFunction)(void (*)(void))kernel_contact_set, METH_FASTCALL,
+     kernel_contact_set_doc},
     {"dual_simplex", ipr_dual_simplex, METH_VARARGS, ipr_dual_simplex_doc},  /* LP (9) */
     /* IPR's bookkeeping: _ipr_kernel.c */
     {"clip_outer", ipr_clip_outer, METH_VARARGS, ipr_clip_outer_doc},

@@ -11,6 +11,7 @@
  *   _distances.c      exact signed distances to a polygon (_distances.h)
  *   _stance.c         a stance's set-up: pp's system, raw arrays (or a ContactSet's
  *                     frames) -> polygon
+ *   _stance_frames.c  a stance's checks and contact frames (ContactSet's, in one call)
  *   _stance_tables.c  a traced chain -> the polygon's ring and tables; qf's hull
  *   _dual_simplex.c   IPR's LP (9), the warm dual simplex (Section III-A)
  *   _ipr_kernel.c     IPR's bookkeeping: Y_out's clip, the chord rule, the CoM tests
@@ -144,6 +145,25 @@ extern const char kernel_stance_polygon_doc[];
 PyObject *kernel_stance_polygon_framed(PyObject *self, PyObject *const *args,
                                        Py_ssize_t nargs);
 extern const char kernel_stance_polygon_framed_doc[];
+/* ------------------------------------------------------------------ _stance_frames.c */
+/* a stance's raw arrays as stance_check holds them (release with stance_release) */
+typedef struct {
+    Py_buffer views[4];          /* points, normals, friction (if an array), tangents */
+    int held[4];
+    Py_ssize_t k;
+    double friction_value, mass, gravity;
+} StanceInput;
+/* ContactSet's checks of the raw arguments, in its order with its messages: 1, 0 with a
+ * ValueError set, -1 when an argument is no float64 C-contiguous array or plain number
+ * (the Python path converts it) */
+int stance_check(StanceInput *in, PyObject *points, PyObject *normals, PyObject *friction,
+                 PyObject *mass, PyObject *tangents, PyObject *gravity);
+/* the checked stance's frames into out (13 k doubles: points, unit normals, tangents,
+ * bitangents (k, 3), friction (k,)); 0 with a ValueError (a tangent along its normal) */
+int stance_frames(const StanceInput *in, double *out);
+void stance_release(StanceInput *in);
+PyObject *kernel_contact_set(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
+extern const char kernel_contact_set_doc[];
 
 /* ------------------------------------------------------------------ _dual_simplex.c */
 enum { SIMPLEX_OPTIMAL = 0, SIMPLEX_INFEASIBLE = 1, SIMPLEX_GAVE_UP = 2 };

@@ -10,9 +10,9 @@
  *                             a ContactSet's frames -> system -> trace -> tables
  *
  * The Python wrappers (kernel.py, methods/direct.py) document the inputs; this file
- * checks every shape, dtype, stride and value it reads, with the messages of the
- * Python checks it stands in for (contacts.ContactSet), so no input can make it read or
- * write out of bounds. No third-party library.
+ * checks every shape, dtype, stride and value it reads (the stance's arrays with
+ * _stance_frames.c's stance_check, ContactSet's checks and messages), so no input can make
+ * it read or write out of bounds. No third-party library.
  */
 #include "_kernel.h"
 #include "_tolerances.h"
@@ -159,10 +159,6 @@ release:
 
 /* ------------------------------------------------------------------ stance_polygon() */
 
-static Py_ssize_t element_count(const Py_buffer *view)
-{
-    return view->len / 8;
-}
 
 
 const char kernel_stance_polygon_doc[] =
@@ -180,184 +176,6 @@ const char kernel_stance_polygon_doc[] =
 "traced or hull chain (v, 2) (c = v); 3 pp's system M (4, km), L (2, km), b (4,),\n"
 "offset (2,). code: 0 polygon, 1 empty, 2 chain only (no area), 3 trace in Python\n"
 "(unbounded, or numerical trouble), 4 qf: not quasi-flat.";
-
-/* The stance's arrays, checked in ContactSet's order with its messages; 1, 0 with a
- * ValueError set, -1 to fall back. */
-typedef struct {
-    Py_buffer views[4];          /* points, normals, friction (if an array), tangents */
-    int held[4];
-    Py_ssize_t k;
-    double friction_value, mass, gravity;
-} StanceInput;
-
-static void release_input(StanceInput *in)
-{
-    for (int i = 0; i < 4; ++i)
-        if (in->held[i]) PyBuffer_Release(&in->views[i]);
-}
-
-static int check_stance(StanceInput *in, PyObject *points, PyObject *normals,
-                        PyObject *friction, PyObject *mass, PyObject *tangents,
-                        PyObject *gravity)
-{
-    char got[200], want[200];
-    Py_buffer *p = &in->views[0], *nv = &in->views[1], *f = &in->views[2], *t = &in->views[3];
-    if (!(in->held[0] = array_float64_or_fallback(points, p))) return -1;
-    if (!(in->held[1] = array_float64_or_fallback(normals, nv))) return -1;
-    if (!array_plain_number(friction, &in->friction_value)
-        && !(in->held[2] = array_float64_or_fallback(friction, f))) return -1;
-    if (!array_plain_number(mass, &in->mass) || !array_plain_number(gravity, &in->gravity)) return -1;
-    if (tangents != Py_None && !(in->held[3] = array_float64_or_fallback(tangents, t))) return -1;
-    const double *pts = p->buf;
-    if (!array_all_finite(pts, element_count(p))) {
-        PyErr_SetString(PyExc_ValueError, "points: contains NaN or inf");
-        return 0;
-    }
-    if (p->ndim != 2 || p->shape[1] != 3) {
-        array_shape_text(p, got, sizeof got);
-        PyErr_Format(PyExc_ValueError, "points: expected shape (k, 3), got %s", got);
-        return 0;
-    }
-    const Py_ssize_t k = in->k = p->shape[0];
-    if (k == 0) {
-        PyErr_SetString(PyExc_ValueError, "points: a stance needs at least one contact point");
-        return 0;
-    }
-    for (Py_ssize_t i = 0; i < 3 * k; ++i)
-        if (fabs(pts[i]) > MAX_COORDINATE) {
-            PyErr_SetString(PyExc_ValueError, "points: coordinates beyond 1e+06 m from the "
-                            "frame's origin; express the stance in a local frame");
-            return 0;
-        }
-    if (!array_all_finite(nv->buf, element_count(nv))) {
-        PyErr_SetString(PyExc_ValueError, "normals: contains NaN or inf");
-        return 0;
-    }
-    if (nv->ndim != 2 || nv->shape[0] != k || nv->shape[1] != 3) {
-        array_shape_text(p, want, sizeof want);
-        array_shape_text(nv, got, sizeof got);
-        PyErr_Format(PyExc_ValueError, "normals: expected shape %s, got %s", want, got);
-        return 0;
-    }
-    for (Py_ssize_t i = 0; i < k; ++i) {
-        const double *n = (const double *)nv->buf + 3 * i;
-        if (sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) < MIN_NORMAL_NORM) {
-            PyErr_Format(PyExc_ValueError, "normals: row %zd has zero length", i);
-            return 0;
-        }
-    }
-    if (in->held[2]) {
-        if (!array_all_finite(f->buf, element_count(f))) {
-            PyErr_SetString(PyExc_ValueError, "friction: contains NaN or inf");
-            return 0;
-        }
-        if (f->ndim == 0) {
-            in->friction_value = *(const double *)f->buf;
-        } else if (f->ndim != 1 || f->shape[0] != k) {
-            array_shape_text(f, got, sizeof got);
-            PyErr_Format(PyExc_ValueError, "friction: expected a scalar or shape (%zd,), got %s",
-                         k, got);
-            return 0;
-        }
-    } else if (!isfinite(in->friction_value)) {
-        PyErr_SetString(PyExc_ValueError, "friction: contains NaN or inf");
-        return 0;
-    }
-    int positive = 1;
-    if (in->held[2] && f->ndim == 1) {
-        for (Py_ssize_t i = 0; i < k; ++i)
-            if (!(((const double *)f->buf)[i] > 0.0)) positive = 0;
-    } else {
-        positive = in->friction_value > 0.0;
-    }
-    if (!positive) {
-        PyErr_SetString(PyExc_ValueError, "friction: coefficients must be > 0");
-        return 0;
-    }
-    const char *scalar_names[2] = {"mass", "gravity"};
-    const double scalars[2] = {in->mass, in->gravity};
-    for (int s = 0; s < 2; ++s) {
-        if (!isfinite(scalars[s])) {
-            PyErr_Format(PyExc_ValueError, "%s: contains NaN or inf", scalar_names[s]);
-            return 0;
-        }
-        if (!(scalars[s] > 0.0)) {
-            PyErr_SetString(PyExc_ValueError, s == 0 ? "mass: must be > 0 kg"
-                            : "gravity: must be > 0 m/s^2");
-            return 0;
-        }
-    }
-    if (in->held[3]) {
-        if (!array_all_finite(t->buf, element_count(t))) {
-            PyErr_SetString(PyExc_ValueError, "tangents: contains NaN or inf");
-            return 0;
-        }
-        if (t->ndim != 2 || t->shape[0] != k || t->shape[1] != 3) {
-            array_shape_text(nv, want, sizeof want);
-            array_shape_text(t, got, sizeof got);
-            PyErr_Format(PyExc_ValueError, "tangents: expected shape %s, got %s", want, got);
-            return 0;
-        }
-    }
-    return 1;
-}
-
-/* Unit normals, tangents (given: projected on the normal's plane; else the default rule
- * of contacts.default_tangents), bitangents n x t and friction into the buffer's first
- * 13 k values; 0 with a ValueError (a tangent along its normal). */
-static int contact_frames(const StanceInput *in, double *out)
-{
-    const Py_ssize_t k = in->k;
-    const double *pts = in->views[0].buf, *raw = in->views[1].buf;
-    double *points = out, *normals = out + 3 * k, *tangents = out + 6 * k;
-    double *bitangents = out + 9 * k, *friction = out + 12 * k;
-    memcpy(points, pts, (size_t)(3 * k) * sizeof(double));
-    for (Py_ssize_t i = 0; i < k; ++i) {
-        const double *r = raw + 3 * i;
-        double *n = normals + 3 * i, *t = tangents + 3 * i, *b = bitangents + 3 * i;
-        const double norm = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-        n[0] = r[0] / norm;
-        n[1] = r[1] / norm;
-        n[2] = r[2] / norm;
-        if (in->held[3]) {
-            const double *g = (const double *)in->views[3].buf + 3 * i;
-            const double along = g[0] * n[0] + g[1] * n[1] + g[2] * n[2];
-            t[0] = g[0] - along * n[0];
-            t[1] = g[1] - along * n[1];
-            t[2] = g[2] - along * n[2];
-            const double size = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
-            if (size < MIN_TANGENT_NORM) {
-                PyErr_Format(PyExc_ValueError,
-                             "tangents: row %zd is zero or parallel to its normal", i);
-                return 0;
-            }
-            t[0] /= size;
-            t[1] /= size;
-            t[2] /= size;
-        } else {
-            /* t1 = normalize(n x e_y), or normalize(n x e_x) when n is nearly along e_y */
-            t[0] = n[1] * 0.0 - n[2] * 1.0;
-            t[1] = n[2] * 0.0 - n[0] * 0.0;
-            t[2] = n[0] * 1.0 - n[1] * 0.0;
-            double size = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
-            if (size < TANGENT_RULE_SWITCH) {
-                t[0] = n[1] * 0.0 - n[2] * 0.0;
-                t[1] = n[2] * 1.0 - n[0] * 0.0;
-                t[2] = n[0] * 0.0 - n[1] * 1.0;
-                size = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
-            }
-            t[0] /= size;
-            t[1] /= size;
-            t[2] /= size;
-        }
-        b[0] = n[1] * t[2] - n[2] * t[1];
-        b[1] = n[2] * t[0] - n[0] * t[2];
-        b[2] = n[0] * t[1] - n[1] * t[0];
-        friction[i] = in->held[2] && in->views[2].ndim == 1
-                      ? ((const double *)in->views[2].buf)[i] : in->friction_value;
-    }
-    return 1;
-}
 
 /* Up to this many chain vertices the polygon's work space is on the stack. */
 #define STACK_VERTICES 128
@@ -422,15 +240,15 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *const *args, Py_ssize_
     StanceInput in;
     memset(&in, 0, sizeof in);
     double *out = NULL;
-    int checked = check_stance(&in, points, normals, friction, mass, tangents, gravity);
+    int checked = stance_check(&in, points, normals, friction, mass, tangents, gravity);
     if (checked <= 0) {
-        release_input(&in);
+        stance_release(&in);
         if (checked < 0) Py_RETURN_NONE;
         return NULL;
     }
     const Py_ssize_t k = in.k, n = mode == STANCE_QF ? 0 : k * (Py_ssize_t)generators;
     if (n > STANCE_MAX_COLUMNS) {
-        release_input(&in);
+        stance_release(&in);
         Py_RETURN_NONE;
     }
     const double weight = in.mass * in.gravity;
@@ -440,20 +258,20 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *const *args, Py_ssize_
                  "weight (%g N); the robust shift d - A l cannot be computed in float64 "
                  "that far out", emax, MAX_EMAX_PER_WEIGHT, weight);
         PyErr_SetString(PyExc_ValueError, message);
-        release_input(&in);
+        stance_release(&in);
         return NULL;
     }
     out = stance_scratch(k, n, mode);
     if (out == NULL) {
-        release_input(&in);
+        stance_release(&in);
         return NULL;
     }
-    if (!contact_frames(&in, out)) {
+    if (!stance_frames(&in, out)) {
         free(out);
-        release_input(&in);
+        stance_release(&in);
         return NULL;
     }
-    release_input(&in);
+    stance_release(&in);
     return polygon_of_frames(out, k, weight, generators, emax, mode);
 }
 

@@ -6,13 +6,13 @@ whose z axis points up, against gravity ``g = (0, 0, -gravity)``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from . import kernel
 from .lazy import lazy
-from .vectors import cross, row_norms
+from .vectors import cross
 
 STANDARD_GRAVITY = 9.81  # [m/s^2], the paper's value
 _MIN_NORM = kernel.MIN_NORMAL_NORM  # a shorter normal is zero (the C checks' too)
@@ -57,12 +57,34 @@ def _as_scalar(value, name: str) -> float:
     return float(array.reshape(()))
 
 
+def _row_dots(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a_i . b_i of (k, 3) rows summed as (x + z) + y: the order numpy's einsum used here
+    before (two SIMD lanes), written out so that the bits do not depend on the CPU's
+    vector width and the C kernel (_stance.c's row_dot) computes the very same ones."""
+    return (a[:, 0] * b[:, 0] + a[:, 2] * b[:, 2]) + a[:, 1] * b[:, 1]
+
+
+def _row_norms(vectors: np.ndarray) -> np.ndarray:
+    return np.sqrt(_row_dots(vectors, vectors))
+
+
+def _row_scales(vectors: np.ndarray) -> np.ndarray:
+    """The (k, 1) largest |component| of each row (the rows whose squared norm overflows
+    are divided by it first: dividing by an infinite norm would give zero)."""
+    return np.abs(vectors).max(axis=1)[:, None]
+
+
 def _unit_rows(vectors: np.ndarray, name: str) -> np.ndarray:
-    norms = row_norms(vectors)
+    norms = _row_norms(vectors)
     if norms.min() < _MIN_NORM:      # one reduction; the row is looked for only then
         bad = np.flatnonzero(norms < _MIN_NORM)
         raise ValueError(f"{name}: row {int(bad[0])} has zero length")
-    return vectors / norms[:, None]
+    units = vectors / norms[:, None]
+    huge = norms == np.inf
+    if huge.any():
+        scaled = vectors[huge] / _row_scales(vectors[huge])
+        units[huge] = scaled / _row_norms(scaled)[:, None]
+    return units
 
 
 def default_tangents(normals: np.ndarray) -> np.ndarray:
@@ -78,15 +100,127 @@ def default_tangents(normals: np.ndarray) -> np.ndarray:
         (k, 3) unit tangents orthogonal to the normals.
     """
     t1 = cross(normals, np.array([0.0, 1.0, 0.0]))
-    norms = row_norms(t1)
+    norms = _row_norms(t1)
     if norms.min() < kernel.TANGENT_RULE_SWITCH:
         near_y = norms < kernel.TANGENT_RULE_SWITCH
         t1[near_y] = cross(normals[near_y], np.array([1.0, 0.0, 0.0]))
-        norms[near_y] = row_norms(t1[near_y])
+        norms[near_y] = _row_norms(t1[near_y])
     return t1 / norms[:, None]
 
 
-@dataclass(frozen=True, eq=False)
+def _off_normals(tangents: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """t - (t . n) n of given tangents and unit normals, and their norms; rows where that
+    overflows are made from t / max |t_c| (the same direction)."""
+    off = tangents - _row_dots(tangents, normals)[:, None] * normals
+    norms = _row_norms(off)
+    huge = ~np.isfinite(norms)
+    if huge.any():
+        scaled = tangents[huge] / _row_scales(tangents[huge])
+        off[huge] = scaled - _row_dots(scaled, normals[huge])[:, None] * normals[huge]
+        norms[huge] = _row_norms(off[huge])
+    return off, norms
+
+
+def _python_frames(points, normals, friction, mass, tangents,
+                   gravity) -> tuple[bytes, int, float, float]:
+    """ContactSet's checks and frames in numpy: the twin of the C kernel's
+    (kernel.contact_set), with the same messages in the same order and the same bits,
+    and the way for what the C call does not take. Returns (frames, k, mass, gravity):
+    frames = the float64 bytes of points, unit normals, tangents, bitangents (k, 3) and
+    friction (k,)."""
+    points = as_float_array(points, "points")
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise ValueError(f"points: expected shape (k, 3), got {points.shape}")
+    k = points.shape[0]
+    if k == 0:
+        raise ValueError("points: a stance needs at least one contact point")
+    if np.abs(points).max() > MAX_COORDINATE:
+        raise ValueError(f"points: coordinates beyond {MAX_COORDINATE:g} m from the frame's "
+                         "origin; express the stance in a local frame")
+    normals = as_float_array(normals, "normals")
+    if normals.shape != points.shape:
+        raise ValueError(f"normals: expected shape {points.shape}, got {normals.shape}")
+    with np.errstate(over="ignore"):        # huge rows: _unit_rows rescales them
+        normals = _unit_rows(normals, "normals")
+    if _finite_number(friction):
+        friction = np.full(k, float(friction))
+    else:
+        friction = as_float_array(friction, "friction")
+    if friction.ndim == 0:
+        friction = np.full(k, float(friction))
+    if friction.shape != (k,):
+        raise ValueError(f"friction: expected a scalar or shape ({k},), got {friction.shape}")
+    if friction.min() <= 0:
+        raise ValueError("friction: coefficients must be > 0")
+    mass = _as_scalar(mass, "mass")
+    if mass <= 0:
+        raise ValueError("mass: must be > 0 kg")
+    gravity = _as_scalar(gravity, "gravity")
+    if gravity <= 0:
+        raise ValueError("gravity: must be > 0 m/s^2")
+    if tangents is None:
+        tangents = default_tangents(normals)
+    else:
+        tangents = as_float_array(tangents, "tangents")
+        if tangents.shape != normals.shape:
+            raise ValueError(f"tangents: expected shape {normals.shape}, got {tangents.shape}")
+        with np.errstate(over="ignore", invalid="ignore"):   # huge rows: rescaled
+            tangents, norms = _off_normals(tangents, normals)
+        if norms.min() < kernel.MIN_TANGENT_NORM:
+            bad = np.flatnonzero(norms < kernel.MIN_TANGENT_NORM)
+            raise ValueError(f"tangents: row {int(bad[0])} is zero or parallel to its normal")
+        tangents = tangents / norms[:, None]
+    frames = np.concatenate((points.ravel(), normals.ravel(), tangents.ravel(),
+                             cross(normals, tangents).ravel(), friction))
+    return frames.tobytes(), k, mass, gravity
+
+
+def _converted(points, normals, friction, mass, tangents, gravity) -> tuple:
+    """The arguments as the C call takes them (C-contiguous float64 arrays, floats), or
+    ValueError where one cannot be (then _python_frames says which, in its order)."""
+    def array(value, name):
+        return np.ascontiguousarray(as_float_array(value, name, copy=False, finite=False))
+    if not _finite_number(friction) and type(friction) is not float:
+        friction = array(friction, "friction")
+    return (array(points, "points"), array(normals, "normals"), friction,
+            mass if _finite_number(mass) else _as_scalar(mass, "mass"),
+            None if tangents is None else array(tangents, "tangents"),
+            gravity if _finite_number(gravity) else _as_scalar(gravity, "gravity"))
+
+
+def _checked_frames(points, normals, friction, mass, tangents,
+                    gravity) -> tuple[bytes, int, float, float]:
+    """(frames, k, mass, gravity) of _python_frames, in one C call where it can be."""
+    checked = kernel.contact_set(points, normals, friction, mass, tangents, gravity)
+    if checked is not None:
+        return checked
+    try:
+        converted = _converted(points, normals, friction, mass, tangents, gravity)
+    except ValueError:
+        converted = None
+    if converted is not None:
+        checked = kernel.contact_set(*converted)
+    if checked is None:
+        checked = _python_frames(points, normals, friction, mass, tangents, gravity)
+    return checked
+
+
+def _frame_rows(block: int, doc: str) -> lazy:
+    """A lazy (k, 3) read-only view of the stance's frames, rows ``block`` (0 points,
+    1 normals, 2 tangents, 3 bitangents)."""
+    def rows(stance: ContactSet) -> np.ndarray:
+        k = stance._k
+        return np.frombuffer(stance._frames, count=3 * k, offset=24 * k * block).reshape(k, 3)
+    rows.__doc__ = doc
+    return lazy(rows)
+
+
+def _frame_friction(stance: ContactSet) -> np.ndarray:
+    """(k,) Coulomb coefficient mu_i of each point."""
+    return np.frombuffer(stance._frames, count=stance._k, offset=96 * stance._k)
+
+
+@dataclass(frozen=True, eq=False, init=False)
 class ContactSet:
     """A stance: k contact points with their friction cones, and the robot's mass.
 
@@ -103,89 +237,52 @@ class ContactSet:
         ValueError naming the field for NaN/inf, wrong shapes, zero normals, tangents
         parallel to their normal, friction <= 0, mass <= 0, gravity <= 0, k = 0 or a
         point farther than MAX_COORDINATE from the origin.
+
+    The checks and the frames are one C call (kernel.contact_set; _python_frames is its
+    numpy twin, and the way for inputs it does not take: lists, other dtypes, strided
+    arrays). The stance keeps their float64 buffer; points, normals, tangents,
+    bitangents (t2 = n x t1) and friction (k,) are read-only views of it, made when
+    first read (a model built from a new stance often never reads them).
     """
 
-    points: np.ndarray
-    normals: np.ndarray
-    friction: np.ndarray | float = 0.3
+    points: np.ndarray = _frame_rows(0, "(k, 3) contact points p_i [m].")
+    normals: np.ndarray = _frame_rows(1, "(k, 3) unit contact normals n_i.")
+    friction: np.ndarray = lazy(_frame_friction)
     mass: float = 54.0
-    tangents: np.ndarray | None = None
+    tangents: np.ndarray = _frame_rows(2, "(k, 3) unit first tangents t1, orthogonal to n.")
     gravity: float = STANDARD_GRAVITY
-    bitangents: np.ndarray = field(init=False, repr=False)
 
-    def __post_init__(self) -> None:
-        points = as_float_array(self.points, "points")
-        if points.ndim != 2 or points.shape[1] != 3:
-            raise ValueError(f"points: expected shape (k, 3), got {points.shape}")
-        k = points.shape[0]
-        if k == 0:
-            raise ValueError("points: a stance needs at least one contact point")
-        if np.abs(points).max() > MAX_COORDINATE:
-            raise ValueError(f"points: coordinates beyond {MAX_COORDINATE:g} m from the frame's "
-                             "origin; express the stance in a local frame")
-        normals = as_float_array(self.normals, "normals")
-        if normals.shape != points.shape:
-            raise ValueError(f"normals: expected shape {points.shape}, got {normals.shape}")
-        normals = _unit_rows(normals, "normals")
-        if _finite_number(self.friction):
-            friction = np.full(k, float(self.friction))
-        else:
-            friction = as_float_array(self.friction, "friction")
-        if friction.ndim == 0:
-            friction = np.full(k, float(friction))
-        if friction.shape != (k,):
-            raise ValueError(f"friction: expected a scalar or shape ({k},), got {friction.shape}")
-        if friction.min() <= 0:
-            raise ValueError("friction: coefficients must be > 0")
-        mass = _as_scalar(self.mass, "mass")
-        if mass <= 0:
-            raise ValueError("mass: must be > 0 kg")
-        gravity = _as_scalar(self.gravity, "gravity")
-        if gravity <= 0:
-            raise ValueError("gravity: must be > 0 m/s^2")
-        tangents = self._tangents(normals)
-        bitangents = cross(normals, tangents)
-        for name, value in (("points", points), ("normals", normals), ("friction", friction),
-                            ("tangents", tangents), ("bitangents", bitangents)):
-            value.setflags(write=False)
-            object.__setattr__(self, name, value)
-        object.__setattr__(self, "mass", mass)
-        object.__setattr__(self, "gravity", gravity)
+    def __init__(self, points, normals, friction=0.3, mass: float = 54.0, tangents=None,
+                 gravity: float = STANDARD_GRAVITY) -> None:
+        frames, k, mass, gravity = _checked_frames(points, normals, friction, mass,
+                                                   tangents, gravity)
+        self.__dict__.update(_frames=frames, _k=k, mass=mass, gravity=gravity)
+
+    bitangents = _frame_rows(3, "(k, 3) unit second tangents t2 = n x t1.")
 
     @classmethod
     def _checked(cls, frames: bytes, k: int, mass: float, gravity: float) -> ContactSet:
         """A stance whose arrays the C kernel has already checked and completed exactly
-        as ``__post_init__`` would (methods/direct.py): ``frames`` holds points, normals,
+        as ``__init__`` would (methods/direct.py): ``frames`` holds points, normals,
         tangents, bitangents (k, 3) and friction (k,) as float64 from its start (and
-        anything after). The arrays are read-only views of it, made when first read."""
-        stance = object.__new__(_FramedContactSet)
+        anything after)."""
+        stance = object.__new__(cls)
         stance.__dict__.update(_frames=frames, _k=k, mass=mass, gravity=gravity)
         return stance
-
-    def _tangents(self, normals: np.ndarray) -> np.ndarray:
-        if self.tangents is None:
-            return default_tangents(normals)
-        tangents = as_float_array(self.tangents, "tangents")
-        if tangents.shape != normals.shape:
-            raise ValueError(f"tangents: expected shape {normals.shape}, got {tangents.shape}")
-        tangents -= np.einsum("ij,ij->i", tangents, normals)[:, None] * normals
-        norms = row_norms(tangents)
-        if norms.min() < kernel.MIN_TANGENT_NORM:
-            bad = np.flatnonzero(norms < kernel.MIN_TANGENT_NORM)
-            raise ValueError(f"tangents: row {int(bad[0])} is zero or parallel to its normal")
-        return tangents / norms[:, None]
 
     @property
     def size(self) -> int:
         """Number of contact points k."""
-        return self.points.shape[0]
+        return self._k
 
     def key(self, decimals: int = 9) -> bytes:
         """A hashable digest of the stance's content (rounded to ``decimals``)."""
-        # one array, rounded once (10 k + 2 numbers: k is implied by the length)
-        values = np.concatenate((self.points.ravel(), self.normals.ravel(),
-                                 self.tangents.ravel(), self.friction,
-                                 (self.mass, self.gravity)))
+        # points, normals, tangents, friction, mass, gravity in one array, rounded once
+        # (10 k + 2 numbers: k is implied by the length): the frames' first 9 k values,
+        # then friction (after the bitangents)
+        k = self._k
+        frames = np.frombuffer(self._frames, count=13 * k)
+        values = np.concatenate((frames[:9 * k], frames[12 * k:], (self.mass, self.gravity)))
         return np.round(values, decimals).tobytes()
 
     def is_quasi_flat(self) -> bool:
@@ -196,48 +293,6 @@ class ContactSet:
         cos_angle = self.normals[:, 2]
         return bool(np.all(cos_angle >= 1.0 / np.sqrt(1.0 + self.friction ** 2)
                            - kernel.QUASI_FLAT_SLACK))
-
-
-def _frame_rows(stance: _FramedContactSet, block: int) -> np.ndarray:
-    k = stance._k
-    return np.frombuffer(stance._frames, count=3 * k, offset=24 * k * block).reshape(k, 3)
-
-
-class _FramedContactSet(ContactSet):
-    """ContactSet._checked's stance: the same attributes, read from the C kernel's
-    buffer on first access (a model built from raw arrays often never reads them)."""
-
-    @lazy
-    def points(self) -> np.ndarray:
-        return _frame_rows(self, 0)
-
-    @lazy
-    def normals(self) -> np.ndarray:
-        return _frame_rows(self, 1)
-
-    @lazy
-    def tangents(self) -> np.ndarray:
-        return _frame_rows(self, 2)
-
-    @lazy
-    def bitangents(self) -> np.ndarray:
-        return _frame_rows(self, 3)
-
-    @lazy
-    def friction(self) -> np.ndarray:
-        return np.frombuffer(self._frames, count=self._k, offset=96 * self._k)
-
-    @property
-    def size(self) -> int:
-        return self._k
-
-    def key(self, decimals: int = 9) -> bytes:
-        # ContactSet.key's values in its order (points, normals, tangents are the
-        # buffer's first 9 k values, friction follows the bitangents), from one view
-        k = self._k
-        frames = np.frombuffer(self._frames, count=13 * k)
-        values = np.concatenate((frames[:9 * k], frames[12 * k:], (self.mass, self.gravity)))
-        return np.round(values, decimals).tobytes()
 
 
 def rectangle_contact_points(position, rotation, half_sizes) -> np.ndarray:

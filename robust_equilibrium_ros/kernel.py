@@ -349,6 +349,17 @@ def signed_distance_into(rows: np.ndarray, pieces: np.ndarray, points: np.ndarra
     _kernel.signed_distance(rows, pieces, points, aligned, out)
 
 
+#: contact_set(points, normals, friction, mass, tangents, gravity) -> None or (frames, k,
+#: mass, gravity): ContactSet's checks and normalization in one C call (contacts.py),
+#: with its messages naming the field. Takes points, normals (k, 3), friction ((k,) or
+#: 0-d), tangents ((k, 3) or None) as float64 C-contiguous arrays and friction, mass,
+#: gravity as Python floats or ints; None for anything else (the caller converts). frames:
+#: the bytes of 13 k float64 = points, unit normals, tangents, bitangents (k, 3) and
+#: friction (k,). The C function itself (no Python frame around it: a new stance's set-up
+#: costs ~1 us); its docstring has the rest.
+contact_set = _kernel.contact_set
+
+
 def stance_polygon(points, normals, friction, mass, tangents, gravity, generators: int,
                    emax: float, mode: int):
     """From raw arrays to the exact support polygon in one C call (methods/direct.py
