@@ -179,7 +179,7 @@ def _converted(points, normals, friction, mass, tangents, gravity) -> tuple:
     """The arguments as the C call takes them (C-contiguous float64 arrays, floats), or
     ValueError where one cannot be (then _python_frames says which, in its order)."""
     def array(value, name):
-        return np.ascontiguousarray(as_float_array(value, name, copy=False, finite=False))
+        return np.asarray(as_float_array(value, name, copy=False, finite=False), order="C")
     if not _finite_number(friction) and type(friction) is not float:
         friction = array(friction, "friction")
     return (array(points, "points"), array(normals, "normals"), friction,

@@ -1,7 +1,7 @@
 """build_from_arrays (one C call from raw arrays to the polygon) is build_model(ContactSet).
 
 Specs:
-- the same stance (every array, mass, gravity) and the same polygon (vertices, edges,
+- the same stance (every array bit for bit, mass, gravity) and the same polygon (vertices, edges,
   pieces, emptiness, boundedness, rays) as ContactSet + build_model, on seeded stances
   (1-6 points, tilted normals, per-point friction, given or default tangents) for pp inner
   and outer with emax 0-5 N, and for qf;
@@ -43,7 +43,7 @@ def outcome(build, *args, **kwargs):
 def assert_same_model(direct, reference):
     for name in ("points", "normals", "tangents", "bitangents", "friction"):
         got, want = getattr(direct.stance, name), getattr(reference.stance, name)
-        np.testing.assert_allclose(got, want, rtol=0, atol=1e-15)
+        assert got.tobytes() == want.tobytes()          # the same C checks and frames
         assert not got.flags.writeable
     assert (direct.stance.mass, direct.stance.gravity) == (reference.stance.mass,
                                                            reference.stance.gravity)
