@@ -384,31 +384,34 @@ done:
 }
 
 const char kernel_stance_polygon_framed_doc[] =
-"stance_polygon_framed(frames, weight, generators, emax, mode)\n"
+"stance_polygon_framed(frames, k, weight, generators, emax, mode)\n"
 "    -> None or (code, buffer, k, v, c, pivots)\n\n"
 "stance_polygon's answer for a stance whose frames are already made (a ContactSet's:\n"
-"build_model of pp traced): frames float64 C-contiguous (13 k,) = points, normals,\n"
-"tangents, bitangents (k, 3), friction (k,), used as they are (no normalization, so the\n"
-"system is the one kernel.support_system builds from the same arrays); weight = m g [N].\n"
-"None: frames is no such array, or k is out of range (the Python path takes it).";
+"build_model of pp traced, or of qf): frames = a C-contiguous float64 array or bytes\n"
+"whose first 13 k float64 are points, normals, tangents, bitangents (k, 3), friction\n"
+"(k,) (a ContactSet's _frames), used as they are (no normalization, so the system is the\n"
+"one kernel.support_system builds from the same arrays); weight = m g [N].\n"
+"None: frames is no such buffer, or k is out of range (the Python path takes it).";
 
-/* METH_FASTCALL (frames, weight, generators, emax, mode) */
+/* METH_FASTCALL (frames, k, weight, generators, emax, mode) */
 PyObject *kernel_stance_polygon_framed(PyObject *self, PyObject *const *args,
                                        Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 5) {
+    if (nargs != 6) {
         PyErr_Format(PyExc_TypeError,
-                     "stance_polygon_framed() takes exactly 5 arguments (%zd given)", nargs);
+                     "stance_polygon_framed() takes exactly 6 arguments (%zd given)", nargs);
         return NULL;
     }
     int generators, mode;
-    const double weight = PyFloat_AsDouble(args[1]);
+    const Py_ssize_t k = PyLong_AsSsize_t(args[1]);
+    if (k == -1 && PyErr_Occurred()) return NULL;
+    const double weight = PyFloat_AsDouble(args[2]);
     if (weight == -1.0 && PyErr_Occurred()) return NULL;
-    if (!array_int_argument(args[2], &generators)) return NULL;
-    const double emax = PyFloat_AsDouble(args[3]);
+    if (!array_int_argument(args[3], &generators)) return NULL;
+    const double emax = PyFloat_AsDouble(args[4]);
     if (emax == -1.0 && PyErr_Occurred()) return NULL;
-    if (!array_int_argument(args[4], &mode)) return NULL;
+    if (!array_int_argument(args[5], &mode)) return NULL;
     if (generators < 3 || generators > STANCE_MAX_GENERATORS || mode < STANCE_PP_INNER
         || mode > STANCE_QF || !isfinite(emax) || emax < 0.0 || !isfinite(weight)
         || !(weight > 0.0) || emax > MAX_EMAX_PER_WEIGHT * weight) {
@@ -417,32 +420,33 @@ PyObject *kernel_stance_polygon_framed(PyObject *self, PyObject *const *args,
                         "and mode 0, 1 or 2");
         return NULL;
     }
+    const Py_ssize_t n = mode == STANCE_QF ? 0 : k * (Py_ssize_t)generators;
+    if (k < 1 || k > STANCE_MAX_POINTS || n > STANCE_MAX_COLUMNS) Py_RETURN_NONE;
     Py_buffer view;
     if (PyObject_GetBuffer(args[0], &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
         PyErr_Clear();
         Py_RETURN_NONE;
     }
-    const int float64 = view.itemsize == 8 && view.format != NULL
-                        && (strcmp(view.format, "d") == 0 || strcmp(view.format, "<d") == 0
-                            || strcmp(view.format, "=d") == 0);
-    const Py_ssize_t values = float64 ? view.len / 8 : 0, k = values / 13;
-    const Py_ssize_t n = mode == STANCE_QF ? 0 : k * (Py_ssize_t)generators;
-    if (!float64 || k < 1 || values != 13 * k || k > STANCE_MAX_POINTS
-        || n > STANCE_MAX_COLUMNS) {
+    const char *format = view.format == NULL ? "B" : view.format;
+    const int float64 = view.itemsize == 8 && (strcmp(format, "d") == 0
+                                               || strcmp(format, "<d") == 0
+                                               || strcmp(format, "=d") == 0);
+    const int raw = view.itemsize == 1 && strcmp(format, "B") == 0;     /* bytes */
+    const Py_ssize_t values = 13 * k;
+    if (!(float64 || raw) || view.len < values * (Py_ssize_t)sizeof(double)) {
         PyBuffer_Release(&view);
         Py_RETURN_NONE;
     }
-    const double *frames = (const double *)view.buf;
+    double *out = stance_scratch(k, n, mode);
+    if (out != NULL) memcpy(out, view.buf, (size_t)values * sizeof(double));   /* any alignment */
+    PyBuffer_Release(&view);
+    if (out == NULL) return NULL;
     for (Py_ssize_t i = 0; i < values; ++i) {
-        if (!isfinite(frames[i]) || (i >= 12 * k && !(frames[i] > 0.0))) {
-            PyBuffer_Release(&view);
+        if (!isfinite(out[i]) || (i >= 12 * k && !(out[i] > 0.0))) {
+            free(out);
             PyErr_SetString(PyExc_ValueError, "frames: need finite values and friction > 0");
             return NULL;
         }
     }
-    double *out = stance_scratch(k, n, mode);
-    if (out != NULL) memcpy(out, frames, (size_t)values * sizeof(double));
-    PyBuffer_Release(&view);
-    if (out == NULL) return NULL;
     return polygon_of_frames(out, k, weight, generators, emax, mode);
 }

@@ -360,48 +360,34 @@ def signed_distance_into(rows: np.ndarray, pieces: np.ndarray, points: np.ndarra
 contact_set = _kernel.contact_set
 
 
-def stance_polygon(points, normals, friction, mass, tangents, gravity, generators: int,
-                   emax: float, mode: int):
-    """From raw arrays to the exact support polygon in one C call (methods/direct.py
-    reads the answer): ContactSet's checks and messages, the contact frames, pp's system
-    (eqs. 2-3, robust shifts of Section V) and its trace from (1, 0), or qf's hull.
+#: stance_polygon(points, normals, friction, mass, tangents, gravity, generators, emax,
+#: mode) -> None or (code, buffer, k, v, c, pivots): from raw arrays to the exact support
+#: polygon in one C call (methods/direct.py reads the answer): ContactSet's checks and
+#: messages and its frames (contact_set's), pp's system (eqs. 2-3, robust shifts of
+#: Section V) and its trace from (1, 0), or qf's hull.
+#:
+#: points, normals (k, 3), friction (scalar or (k,)), tangents ((k, 3) or None) are
+#: float64 C-contiguous arrays, mass [kg] and gravity [m/s^2] Python floats or ints:
+#: anything else makes the call answer None (the Python path converts). generators:
+#: 3..STANCE_MAX_GENERATORS per cone; emax [N] >= 0; mode: a StanceMode value. code is a
+#: StanceCode value (plain ints, as mode may be: the hot path compares ints); the float64
+#: buffer (bytes, exactly as long as the code needs) holds the frames, then the polygon's
+#: tables (POLYGON: v rows each), the chain (CHAIN) or pp's system (TRACE) (the C
+#: docstring gives the layout); c = v. ValueError naming the field, with ContactSet's
+#: messages. The C function itself, no Python frame around it (~0.2 us of a ~10 us build).
+stance_polygon = _kernel.stance_polygon
 
-    Args:
-        points, normals (k, 3), friction (scalar or (k,)), tangents ((k, 3) or None):
-            float64 C-contiguous arrays; mass [kg], gravity [m/s^2]: Python floats or
-            ints. Anything else makes the call answer None (the Python path converts).
-        generators: 3..STANCE_MAX_GENERATORS per cone; emax [N] >= 0; mode: a StanceMode
-            value.
-    Returns:
-        None (take the Python path), or (code, buffer, k, v, c, pivots), code a StanceCode
-        value (a plain int, as mode may be: the hot path compares ints): the float64
-        buffer (bytes, exactly as long as the code needs) holds the frames, then the
-        polygon's tables (POLYGON: v rows each), the chain (CHAIN) or pp's system (TRACE)
-        (_stance.c's docstring gives the layout); c = v.
-    Raises:
-        ValueError naming the field, with ContactSet's messages.
-    """
-    return _kernel.stance_polygon(points, normals, friction, mass, tangents, gravity,
-                                  generators, emax, mode)
-
-
-def stance_polygon_framed(frames: np.ndarray, weight: float, generators: int, emax: float,
-                          mode: int):
-    """:func:`stance_polygon`'s answer for a stance whose frames are made (build_model's
-    pp of a ContactSet, methods/pp.py): pp's system (eqs. 2-3, robust shifts of Section V)
-    from the frames as they are, the trace from (1, 0) and the polygon's tables, in one C
-    call; the same bits as kernel.support_system + trace + polygon.py on those arrays.
-
-    Args:
-        frames: float64 C-contiguous (13 k,): points, normals, tangents, bitangents (k, 3)
-            and friction (k,), a ContactSet's (the call checks finiteness and friction > 0
-            only); weight: m g [N]; generators: 3..STANCE_MAX_GENERATORS per cone; emax [N]
-            in [0, MAX_EMAX_PER_WEIGHT weight]; mode: StanceMode.PP_INNER or PP_OUTER.
-    Returns:
-        None (take the Python path: k or k m out of the call's bounds), or
-        :func:`stance_polygon`'s (code, buffer, k, v, c, pivots).
-    """
-    return _kernel.stance_polygon_framed(frames, weight, generators, emax, mode)
+#: stance_polygon_framed(frames, k, weight, generators, emax, mode) -> None or
+#: stance_polygon's (code, buffer, k, v, c, pivots), for a stance whose frames are made
+#: (build_model's pp or qf of a ContactSet, methods/direct.py): pp's system (eqs. 2-3,
+#: robust shifts of Section V) from the frames as they are, the trace from (1, 0) and the
+#: polygon's tables (or qf's hull), in one C call; the same bits as kernel.support_system
+#: + trace + polygon.py on those arrays. frames: a C-contiguous float64 array or bytes
+#: whose first 13 k float64 are points, normals, tangents, bitangents (k, 3) and friction
+#: (k,) (a ContactSet's ``_frames``; the call checks finiteness and friction > 0 only);
+#: weight: m g [N]; emax [N] in [0, MAX_EMAX_PER_WEIGHT weight]. None: k or k m out of
+#: the call's bounds, or frames too short or of another type (the Python path takes it).
+stance_polygon_framed = _kernel.stance_polygon_framed
 
 
 # --------------------------------------------------------------------------- IPR

@@ -90,8 +90,10 @@ class SupportPolygon:
         offsets (1), pieces (6) and rows (a_x, a_y, -b) (3), one table after the other.
         The arrays are read-only views of it, made when first read."""
         polygon = object.__new__(_TabledPolygon)
-        polygon.__dict__.update(empty=False, bounded=True, unbounded_directions=_NO_ROWS,
-                                aligned=True, _tables=tables, _start=start, _count=count)
+        state = polygon.__dict__      # item stores: the cheapest way in (~0.1 us each)
+        state["_tables"] = tables
+        state["_start"] = start
+        state["_count"] = count
         return polygon
 
     @classmethod
@@ -215,6 +217,12 @@ def _table(polygon: _TabledPolygon, first: int, width: int) -> np.ndarray:
 class _TabledPolygon(SupportPolygon):
     """SupportPolygon._tabled's polygon: the same attributes, read from the C kernel's
     buffer on first access (a new stance's polygon is often only measured against)."""
+
+    # every tabled polygon is a closed ring of positive area: its flags are the class's
+    empty = False
+    bounded = True
+    unbounded_directions = _NO_ROWS
+    aligned = True
 
     @lazy
     def vertices(self) -> np.ndarray:

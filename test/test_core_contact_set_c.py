@@ -240,7 +240,8 @@ def test_c_call_declines_exactly_what_it_does_not_read():
     for index, value in ((0, GOOD["points"].tolist()), (1, _strided(GOOD["normals"])),
                          (4, GOOD["tangents"].astype(np.float32)), (2, np.float32(0.3)),
                          (3, np.int64(50)), (5, True), (2, [0.3] * K),
-                         (0, np.asfortranarray(GOOD["points"])), (1, GOOD["normals"].astype(">f8"))):
+                         (0, np.asfortranarray(GOOD["points"])),
+                         (1, GOOD["normals"].astype(">f8"))):
         changed = list(args)
         changed[index] = value
         assert kernel.contact_set(*changed) is None, (index, value)

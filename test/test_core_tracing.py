@@ -19,6 +19,7 @@ import pytest
 from robust_equilibrium_ros import ContactSet, EquilibriumError, build_model
 import robust_equilibrium_ros.kernel as kernel_module
 import robust_equilibrium_ros.methods.pp as pp_module
+import robust_equilibrium_ros.methods.direct as direct_module
 from stances import (ReferenceLP, Stance, facing_point_contacts, flat_biped,
                      polygon_hausdorff, signed_distance_to_hull,
                      sloped_stances_that_cannot_hold_gravity)
@@ -308,11 +309,16 @@ def test_tracing_failure_raises_equilibrium_error(monkeypatch):
         return -2, vertices, ray, pivots, passes
 
     monkeypatch.setattr(kernel_module._kernel, "trace", failing)
-    # the one C call (methods/pp.py) answers "trace in Python" on numerical trouble
-    monkeypatch.setattr(pp_module, "stance_polygon_framed",
-                        lambda *args: (int(kernel_module.StanceCode.TRACE), b"", 0, 0, 0, 0))
+    # the one C call (build_model's, methods/direct.py, and PPModel's own, methods/pp.py)
+    # answers "trace in Python" on numerical trouble
+    def trouble(*args):
+        return int(kernel_module.StanceCode.TRACE), b"", 0, 0, 0, 0
+    monkeypatch.setattr(pp_module, "stance_polygon_framed", trouble)
+    monkeypatch.setattr(direct_module, "stance_polygon_framed", trouble)
     with pytest.raises(EquilibriumError, match="tracing failed"):
         build_model(flat_biped().contact_set(), "pp", 8)
+    with pytest.raises(EquilibriumError, match="tracing failed"):
+        pp_module.PPModel(flat_biped().contact_set(), 8)
 
 
 # ------------------------------------------------------------------ qf's hull

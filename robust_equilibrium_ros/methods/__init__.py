@@ -5,6 +5,7 @@ from ..cones import INNER
 from ..contacts import ContactSet
 from ..errors import EquilibriumError
 from .base import CheckResult, EquilibriumModel
+from .direct import model_of_stance
 from .ip import IPModel
 from .ipr import IPRModel
 from .lp import LPModel
@@ -51,7 +52,14 @@ def build_model(stance: ContactSet, method: str = "pp", generators: int = 8,
 def _build(stance: ContactSet, method: str = "pp", generators: int = 8, emax: float = 0.0,
            linearization: str = INNER, **options) -> EquilibriumModel:
     """The model of ``method``; of ``options`` it gets those its class names in
-    ``options`` (a method's own keywords, e.g. pp's projection and tolerance)."""
+    ``options`` (a method's own keywords, e.g. pp's projection and tolerance). pp traced
+    (inner, outer) and qf are built in one C call on the stance's frames where the
+    arguments are the plain ones it takes (methods/direct.py: the same model)."""
+    model = model_of_stance(stance, method, generators, emax, linearization,
+                            options.get("projection", "trace"),
+                            options.get("tolerance", 1e-3))
+    if model is not None:
+        return model
     try:
         model_class = METHODS[method]
     except (KeyError, TypeError):

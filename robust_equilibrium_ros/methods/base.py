@@ -515,6 +515,8 @@ class PolygonModel(EquilibriumModel):
     """A model whose region is an explicit polygon once built (pp, qf)."""
 
     _polygon: SupportPolygon
+    #: an _around model's build counters until its stats are made (none: the class's)
+    _counters: dict | None = None
 
     @classmethod
     def _around(cls, stance: ContactSet, generators: int, emax: float, linearization: str,
@@ -525,11 +527,18 @@ class PolygonModel(EquilibriumModel):
         (pp: pivots, traces, generators_used), ``attributes`` the method's own (pp:
         projection, tolerance, certified). Its ``stats`` object is made when first read."""
         model = object.__new__(cls)
-        # plain attributes all (none is a property): one dict update
-        model.__dict__.update(stance=stance, _generators=generators, _emax=emax,
-                              linearization=linearization, _polygon=polygon,
-                              _counters=counters, **attributes)
-        model._build_seconds = time.perf_counter() - started
+        # plain attributes all (none is a property), stored as items (the cheapest way)
+        state = model.__dict__
+        state["stance"] = stance
+        state["_generators"] = generators
+        state["_emax"] = emax
+        state["linearization"] = linearization
+        state["_polygon"] = polygon
+        if counters is not None:
+            state["_counters"] = counters
+        if attributes:
+            state.update(attributes)
+        state["_build_seconds"] = time.perf_counter() - started
         return model
 
     @lazy

@@ -1,31 +1,33 @@
-"""From raw arrays to a pp or qf model in one C call (``kernel.stance_polygon``, _stance.c).
+"""From raw arrays, or a ContactSet, to a pp or qf model in one C call (_stance.c).
 
-``build_model(ContactSet(points, normals, ...), "pp")`` checks the stance in numpy
-(~55 us on a biped x 8), then builds pp's system (eqs. 2-3), traces it and tables the
-polygon in one C call from the ContactSet's frames (methods/pp.py,
-``kernel.stance_polygon_framed``, ~20 us). :func:`build_from_arrays` does all of it in
-one C call (the stance's checks with ContactSet's messages, unit normals, tangents, bitangents, the
-robust shifts of Section V, M, L, b, phase 1, the trace from (1, 0), the polygon's tables)
-and builds the ContactSet and the model around the result. The answer is the same model
-(test/test_core_direct.py holds the two paths to each other).
+:func:`build_from_arrays` does all of it in one C call (``kernel.stance_polygon``: the
+stance's checks with ContactSet's messages, unit normals, tangents, bitangents, the robust
+shifts of Section V, M, L, b, phase 1, the trace from (1, 0), the polygon's tables) and
+builds the ContactSet and the model around the result. ``build_model(ContactSet(points,
+normals, ...), "pp")`` is two C calls: ContactSet's checks and frames
+(``kernel.contact_set``), then :func:`model_of_stance` (``kernel.stance_polygon_framed``:
+the rest, from those frames). Both answer the same model, bit for bit
+(test/test_core_direct.py holds the two paths to each other, test/test_core_pp_one_call.py
+the C calls to the numpy path).
 
-Whatever the C call does not take goes the general way, unchanged: other methods, cdd,
+Whatever the C calls do not take goes the general way, unchanged: other methods, cdd,
 certified cones, arrays that are not float64 and C-contiguous (lists, ints, strided
 views), numpy scalars, a qf stance with emax > 0, an unbounded region or a trace that
 needs another start direction (tracing.py traces the C call's system then).
 """
 from __future__ import annotations
 
-import time
+from time import perf_counter
 
 import numpy as np
 
 from ..cones import INNER, OUTER, force_error_bound, generator_count
 from ..contacts import STANDARD_GRAVITY, ContactSet
-from ..kernel import STANCE_MAX_GENERATORS, StanceCode, StanceMode, stance_polygon
+from ..kernel import (STANCE_MAX_GENERATORS, StanceCode, StanceMode, stance_polygon,
+                      stance_polygon_framed)
 from ..polygon import SupportPolygon
 from ..tracing import SupportSystem, trace_system
-from . import build_model
+from ..wrench import check_emax_against_weight
 from .base import EquilibriumModel
 from .pp import PPModel
 from .qf import QFModel
@@ -35,10 +37,12 @@ MAX_GENERATORS = STANCE_MAX_GENERATORS
 # the C call's modes and codes as plain ints: a comparison with an Enum member costs
 # several times more (~1 us over a 20 us build)
 _QF = int(StanceMode.QF)
-_POLYGON, _CHAIN = int(StanceCode.POLYGON), int(StanceCode.CHAIN)
+_POLYGON, _CHAIN, _EMPTY = int(StanceCode.POLYGON), int(StanceCode.CHAIN), int(StanceCode.EMPTY)
 _TRACE, _NOT_FLAT = int(StanceCode.TRACE), int(StanceCode.NOT_FLAT)
 _MODES = {("pp", INNER): int(StanceMode.PP_INNER), ("pp", OUTER): int(StanceMode.PP_OUTER),
           ("qf", INNER): _QF, ("qf", OUTER): _QF}
+_INF = float("inf")
+_new = object.__new__
 
 
 def builds_in_one_call(method: str = "pp", linearization: str = INNER, emax: float = 0.0,
@@ -49,6 +53,19 @@ def builds_in_one_call(method: str = "pp", linearization: str = INNER, emax: flo
     mode = _MODES.get((method, linearization))
     return (mode is not None and projection == "trace"
             and not (mode == _QF and emax != 0.0))
+
+
+def _plain_mode(method, generators, emax, linearization):
+    """The C call's mode for these build_model arguments when they are the plain ones it
+    takes as they are (int generators in range, a float emax >= 0, 0 for qf), else None."""
+    if type(method) is not str or type(linearization) is not str:
+        return None
+    mode = _MODES.get((method, linearization))
+    if (mode is None or type(generators) is not int or not 3 <= generators <= MAX_GENERATORS
+            or type(emax) is not float or not 0.0 <= emax < _INF
+            or (mode == _QF and emax != 0.0)):
+        return None
+    return mode
 
 
 def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangents=None,
@@ -64,43 +81,79 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
     Raises:
         ValueError naming the field, as ContactSet and build_model do.
     """
-    started = time.perf_counter()
-    mode = _MODES.get((method, linearization))
-    fast = mode is not None and not (mode == _QF and emax != 0.0)
+    started = perf_counter()
+    mode = _plain_mode(method, generators, emax, linearization)
     count = generators
-    if fast and not (type(generators) is int and 3 <= generators <= MAX_GENERATORS
-                     and type(emax) is float and 0.0 <= emax < float("inf")):
-        try:
-            count = generator_count(generators)
-            emax = force_error_bound(emax)
-        except ValueError:
-            fast = False                # the general path raises, in its own order
-        fast = fast and count <= MAX_GENERATORS
-    answer = stance_polygon(points, normals, friction, mass, tangents, gravity, count, emax,
-                            mode) if fast else None
+    if mode is None:                   # generators or emax to convert (or refuse)
+        mode = _MODES.get((method, linearization)) if type(method) is str else None
+        fast = mode is not None and not (mode == _QF and emax != 0.0)
+        if fast:
+            try:
+                count = generator_count(generators)
+                emax = force_error_bound(emax)
+            except ValueError:
+                fast = False            # the general path raises, in its own order
+            fast = fast and count <= MAX_GENERATORS
+        if not fast:
+            mode = None
+    answer = None if mode is None else stance_polygon(points, normals, friction, mass,
+                                                      tangents, gravity, count, emax, mode)
     if answer is None:
+        from . import build_model      # (methods/__init__.py imports this module)
         stance = ContactSet(points, normals, friction=friction, mass=mass, tangents=tangents,
                             gravity=gravity)
         return build_model(stance, method, generators, emax, linearization)
-    code, buffer, k, v, _, pivots = answer
     # the stance and the polygon read their arrays from the buffer when first asked
-    stance = ContactSet._checked(buffer, k, float(mass), float(gravity))
-    if code == _NOT_FLAT:
-        return build_model(stance, "qf", count, emax)      # raises the qf error
+    stance = _new(ContactSet)
+    stance.__dict__.update(_frames=answer[1], _k=answer[2], mass=float(mass),
+                           gravity=float(gravity))
+    return _model(stance, answer, count, emax, linearization, mode, started)
+
+
+def model_of_stance(stance: ContactSet, method, generators, emax, linearization,
+                    projection, tolerance=1e-3) -> EquilibriumModel | None:
+    """build_model's pp (traced, inner or outer) or qf model of a ContactSet in one C call
+    on its frames (kernel.stance_polygon_framed), built around the answer; None when the
+    arguments are not the plain ones that call takes (build_model then builds it the
+    general way, which refuses what is wrong), or when its answer needs the general path
+    (an unbounded region, numerical trouble, a segment or a point; qf: not quasi-flat).
+    ``tolerance``: pp's (kept on the model, used by certified cones only)."""
+    started = perf_counter()
+    mode = _plain_mode(method, generators, emax, linearization)
+    if mode is None or projection != "trace" or type(stance) is not ContactSet:
+        return None
+    weight = stance.mass * stance.gravity
+    if emax != 0.0:
+        check_emax_against_weight(emax, weight)             # its message
+    answer = stance_polygon_framed(stance._frames, stance._k, weight, generators, emax, mode)
+    if answer is None or answer[0] not in (_POLYGON, _EMPTY):
+        return None
+    return _model(stance, answer, generators, emax, linearization, mode, started, tolerance)
+
+
+def _model(stance: ContactSet, answer: tuple, generators: int, emax: float,
+           linearization: str, mode: int, started: float,
+           tolerance: float = 1e-3) -> EquilibriumModel:
+    """The model around a C call's answer (code, buffer, k, v, c, pivots), the codes
+    that need Python included (a chain without area, a trace in Python, qf's refusal)."""
+    code, buffer, k, v, _, pivots = answer
+    traces = 1
     if code == _POLYGON:
-        polygon, traces = SupportPolygon._tabled(buffer, 13 * k, v), 1
+        polygon = SupportPolygon._tabled(buffer, 13 * k, v)
+    elif code == _EMPTY:
+        polygon = SupportPolygon.empty_region()
+    elif code == _NOT_FLAT:
+        from . import build_model      # (methods/__init__.py imports this module)
+        return build_model(stance, "qf", generators, emax)      # raises the qf error
     elif code == _TRACE:
-        polygon, pivots, traces = _traced(buffer, k, count, pivots)
-    elif code == _CHAIN:
-        chain = np.frombuffer(buffer, count=2 * v, offset=104 * k).reshape(v, 2)
-        polygon, traces = SupportPolygon.from_chain(chain), 1
+        polygon, pivots, traces = _traced(buffer, k, generators, pivots)
     else:
-        polygon, traces = SupportPolygon.empty_region(), 1
+        chain = np.frombuffer(buffer, count=2 * v, offset=104 * k).reshape(v, 2)
+        polygon = SupportPolygon.from_chain(chain)
     if mode == _QF:
-        return QFModel._around(stance, count, emax, linearization, polygon, started)
-    return PPModel._around(stance, count, emax, linearization, polygon, started,
-                           {"pivots": pivots, "traces": traces, "generators_used": count},
-                           projection="trace", tolerance=1e-3, certified=None)
+        return QFModel._around(stance, generators, emax, linearization, polygon, started)
+    return PPModel._traced_around(stance, generators, emax, linearization, polygon, started,
+                                  pivots, traces, tolerance)
 
 
 def _traced(buffer: bytes, k: int, generators: int, pivots: int):
@@ -114,4 +167,4 @@ def _traced(buffer: bytes, k: int, generators: int, pivots: int):
     return traced.polygon, pivots + traced.pivots, traced.traces + 1
 
 
-__all__ = ["build_from_arrays", "builds_in_one_call"]
+__all__ = ["build_from_arrays", "builds_in_one_call", "model_of_stance"]

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from time import perf_counter
 
 import numpy as np
 
@@ -41,17 +42,6 @@ PROJECTIONS = ("trace", "cdd")
 # the C call's modes and codes as plain ints (an Enum comparison costs ~1 us a build)
 _MODES = {INNER: int(StanceMode.PP_INNER), OUTER: int(StanceMode.PP_OUTER)}
 _POLYGON, _EMPTY = int(StanceCode.POLYGON), int(StanceCode.EMPTY)
-
-
-def _frames(stance) -> np.ndarray:
-    """The stance's points, normals, tangents, bitangents (k, 3) and friction (k,) in
-    one float64 array (a stance built from raw arrays in C already holds it)."""
-    frames = stance.__dict__.get("_frames")
-    if frames is not None:
-        return np.frombuffer(frames, count=13 * stance._k)
-    return np.concatenate((stance.points.ravel(), stance.normals.ravel(),
-                           stance.tangents.ravel(), stance.bitangents.ravel(),
-                           stance.friction))
 
 
 @dataclass
@@ -93,6 +83,10 @@ class PPModel(PolygonModel):
     answers_accelerations = True
     stats_class = PPStats
     linearizations = (INNER, OUTER, CERTIFIED)
+    # the traced model's options, which __init__ sets on every other model
+    projection = "trace"
+    tolerance = 1e-3
+    certified = None
 
     def __init__(self, stance, generators: int = 8, emax: float = 0.0,
                  linearization: str = "inner", projection: str = "trace",
@@ -126,13 +120,16 @@ class PPModel(PolygonModel):
         the same system from the same frames, the same trace from (1, 0), the polygon's
         tables with polygon.py's operations), when that trace closes or finds the region
         empty; False (nothing set) otherwise: an unbounded region, numerical trouble, a
-        segment or point, or sizes beyond the call's, which trace_stance handles."""
+        segment or point, or sizes beyond the call's, which trace_stance handles.
+        (build_model of a ContactSet takes methods/direct.py's model_of_stance, the same
+        call without this model's own set-up; this is the way of PPModel(...).)"""
         stance, generators = self.stance, self.generators
         if generators > STANCE_MAX_GENERATORS:
             return False
-        check_emax_against_weight(self.emax, stance.mass * stance.gravity)   # its message
-        answer = stance_polygon_framed(_frames(stance), stance.mass * stance.gravity,
-                                       generators, self.emax, _MODES[self.linearization])
+        weight = stance.mass * stance.gravity
+        check_emax_against_weight(self.emax, weight)   # its message
+        answer = stance_polygon_framed(stance._frames, stance._k, weight, generators,
+                                       self.emax, _MODES[self.linearization])
         if answer is None or answer[0] not in (_POLYGON, _EMPTY):
             return False
         code, buffer, k, v, _, pivots = answer
@@ -141,6 +138,27 @@ class PPModel(PolygonModel):
         self.stats.pivots = pivots
         self.stats.traces = 1
         return True
+
+    @classmethod
+    def _traced_around(cls, stance, generators: int, emax: float, linearization: str,
+                       polygon: SupportPolygon, started: float, pivots: int,
+                       traces: int, tolerance: float = 1e-3) -> PPModel:
+        """The traced (inner or outer) model whose build would have made ``polygon`` with
+        these counters (methods/direct.py's C calls): PolygonModel._around with pp's own
+        attributes, in one dict."""
+        model = object.__new__(cls)
+        state = model.__dict__        # item stores: the cheapest way in (~0.1 us each)
+        state["stance"] = stance
+        state["_generators"] = generators
+        state["_emax"] = emax
+        state["linearization"] = linearization
+        state["_polygon"] = polygon
+        state["_counters"] = {"pivots": pivots, "traces": traces,
+                              "generators_used": generators}
+        if tolerance != 1e-3:         # else the class's (projection, certified: too)
+            state["tolerance"] = tolerance
+        state["_build_seconds"] = perf_counter() - started
+        return model
 
     def _build_certified(self) -> None:
         """Inner and outer pyramids refined until they bracket the true cones to within
