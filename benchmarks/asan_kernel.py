@@ -24,7 +24,8 @@ What it does, in a temporary directory (the tree's own _kernel*.so is never touc
    asserting that the ASan builds are the ones imported;
 4. a raw fuzz of the C entry points themselves (no Python wrapper in front): random shapes,
    strides, dtypes, lengths and magnitudes to ``_kernel.trace``, ``_kernel.signed_distance``,
-   ``_kernel.stance_polygon``, ``_kernel.margin_state*`` and the ros layer's
+   ``_kernel.stance_polygon``, ``_kernel.contact_set`` and ``stance_polygon_framed`` (on
+   its frames' bytes, cut or padded), ``_kernel.margin_state*`` and the ros layer's
    ``_result_writer.answer_query`` (random bytes, offsets and counts),
    and real stances of 1-6 contacts x 3-256 generators through build_model + check.
 ASan aborts the process at its first error and writes its report to ``asan.<pid>`` files;
@@ -55,7 +56,8 @@ int oob(int i) { int *a = malloc(4 * sizeof(int)); int v; a[0] = 1; v = a[i]; fr
 TEST_FILES = ("test_kernel_trace_distance.py", "test_kernel_ipr.py", "test_ros_fast_path.py",
               "test_core_tracing.py", "test_core_direct.py", "test_core_trace_reference.py",
               "test_kernel_pair_margins.py", "test_kernel_dynamic_region.py",
-              "test_kernel_force_qp.py", "test_ros_stance_reader.py")
+              "test_kernel_force_qp.py", "test_ros_stance_reader.py",
+              "test_core_contact_set_c.py", "test_core_pp_one_call.py")
 #: the force-margin kernel's tests (_margin_kernel.c against HiGHS, hostile arguments, a
 #: singular basis): the file, its tests named *margin_kernel*
 MARGIN_TEST_FILES = ("test_core_forces.py",)
@@ -132,6 +134,31 @@ for _ in range(FUZZ_COUNT):
     except (ValueError, TypeError):
         refused += 1
     calls += 1
+
+    # contact_set (_stance_frames.c): the same raw stance arrays; then
+    # stance_polygon_framed (_stance.c) on the frames' bytes, cut, padded or with a k
+    # that does not fit them
+    try:
+        answer = _kernel.contact_set(fields[0], fields[1], friction,
+                                     float(rng.choice([54.0, 0.0, np.nan])), tangents,
+                                     float(rng.choice([9.81, 0.0])))
+    except (ValueError, TypeError):
+        refused += 1
+        answer = None
+    calls += 1
+    if answer is not None:
+        frames = answer[0]
+        cut = int(rng.integers(-16, 16))
+        frames = frames[:len(frames) + cut] if cut < 0 else frames + rng.bytes(cut)
+        try:
+            _kernel.stance_polygon_framed(frames, answer[1] + int(rng.integers(-1, 2)),
+                                          float(rng.choice([500.0, 1e-300])),
+                                          int(rng.integers(3, 40)),
+                                          float(rng.choice([0.0, 2.0])),
+                                          int(rng.integers(0, 3)))
+        except (ValueError, TypeError):
+            refused += 1
+        calls += 1
 
     # answer_query (ros/_result_writer.c): offsets, counts and regions around the message
     query = rng.bytes(int(rng.integers(0, 400)))

@@ -57,7 +57,8 @@ def builds_in_one_call(method: str = "pp", linearization: str = INNER, emax: flo
 
 def _plain_mode(method, generators, emax, linearization):
     """The C call's mode for these build_model arguments when they are the plain ones it
-    takes as they are (int generators in range, a float emax >= 0, 0 for qf), else None."""
+    takes as they are (int generators in range, a float emax >= 0, 0 for qf), else None
+    (build_from_arrays spells the same test out)."""
     if type(method) is not str or type(linearization) is not str:
         return None
     mode = _MODES.get((method, linearization))
@@ -82,20 +83,23 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
         ValueError naming the field, as ContactSet and build_model do.
     """
     started = perf_counter()
-    mode = _plain_mode(method, generators, emax, linearization)
     count = generators
-    if mode is None:                   # generators or emax to convert (or refuse)
-        mode = _MODES.get((method, linearization)) if type(method) is str else None
-        fast = mode is not None and not (mode == _QF and emax != 0.0)
-        if fast:
-            try:
-                count = generator_count(generators)
-                emax = force_error_bound(emax)
-            except ValueError:
-                fast = False            # the general path raises, in its own order
-            fast = fast and count <= MAX_GENERATORS
-        if not fast:
+    mode = (_MODES.get((method, linearization))
+            if type(method) is str and type(linearization) is str else None)
+    if mode is not None and not (type(generators) is int
+                                 and 3 <= generators <= MAX_GENERATORS
+                                 and type(emax) is float and 0.0 <= emax < _INF):
+        # generators or emax to convert first (the general path refuses what is wrong,
+        # in its own order)
+        try:
+            count = generator_count(generators)
+            emax = force_error_bound(emax)
+        except ValueError:
             mode = None
+        if count > MAX_GENERATORS:
+            mode = None
+    if mode == _QF and emax != 0.0:
+        mode = None                    # qf's refusal of emax: the general path's
     answer = None if mode is None else stance_polygon(points, normals, friction, mass,
                                                       tangents, gravity, count, emax, mode)
     if answer is None:
@@ -105,8 +109,11 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
         return build_model(stance, method, generators, emax, linearization)
     # the stance and the polygon read their arrays from the buffer when first asked
     stance = _new(ContactSet)
-    stance.__dict__.update(_frames=answer[1], _k=answer[2], mass=float(mass),
-                           gravity=float(gravity))
+    state = stance.__dict__           # ContactSet._checked's, by item stores (cheapest)
+    state["_frames"] = answer[1]
+    state["_k"] = answer[2]
+    state["mass"] = float(mass)
+    state["gravity"] = float(gravity)
     return _model(stance, answer, count, emax, linearization, mode, started)
 
 
