@@ -141,6 +141,9 @@ static PyMethodDef kernel_methods[] = {
      METH_FASTCALL, kernel_stance_polygon_framed_doc},
     {"contact_set", (PyCFunction)(void (*)(void))kernel_contact_set, METH_FASTCALL,
      kernel_contact_set_doc},
+    {"stance_objects", kernel_stance_objects, METH_VARARGS, kernel_stance_objects_doc},
+    {"stance_model", (PyCFunction)(void (*)(void))kernel_stance_model, METH_FASTCALL,
+     kernel_stance_model_doc},
     {"dual_simplex", ipr_dual_simplex, METH_VARARGS, ipr_dual_simplex_doc},  /* LP (9) */
     /* IPR's bookkeeping: _ipr_kernel.c */
     {"clip_outer", ipr_clip_outer, METH_VARARGS, ipr_clip_outer_doc},

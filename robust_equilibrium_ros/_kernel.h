@@ -145,6 +145,10 @@ extern const char kernel_stance_polygon_doc[];
 PyObject *kernel_stance_polygon_framed(PyObject *self, PyObject *const *args,
                                        Py_ssize_t nargs);
 extern const char kernel_stance_polygon_framed_doc[];
+PyObject *kernel_stance_objects(PyObject *self, PyObject *args);
+extern const char kernel_stance_objects_doc[];
+PyObject *kernel_stance_model(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
+extern const char kernel_stance_model_doc[];
 /* ------------------------------------------------------------------ _stance_frames.c */
 /* a stance's raw arrays as stance_check holds them (release with stance_release) */
 typedef struct {

@@ -377,6 +377,15 @@ contact_set = _kernel.contact_set
 #: messages. The C function itself, no Python frame around it (~0.2 us of a ~10 us build).
 stance_polygon = _kernel.stance_polygon
 
+#: stance_model(points, normals, friction, mass, tangents, gravity, generators, emax, mode,
+#: linearization, started) -> the model, or stance_polygon's answer: stance_polygon, and
+#: where it answers a polygon, build_from_arrays' stance, polygon and model made in C
+#: around it (the objects methods/direct.py's Python makes, of the classes it hands to
+#: stance_objects(ContactSet, TabledPolygon, PPModel, QFModel, perf_counter) once);
+#: linearization: the model's str, started: perf_counter() at the build's start [s].
+stance_model = _kernel.stance_model
+stance_objects = _kernel.stance_objects
+
 #: stance_polygon_framed(frames, k, weight, generators, emax, mode) -> None or
 #: stance_polygon's (code, buffer, k, v, c, pivots), for a stance whose frames are made
 #: (build_model's pp or qf of a ContactSet, methods/direct.py): pp's system (eqs. 2-3,

@@ -245,6 +245,11 @@ class _TabledPolygon(SupportPolygon):
         return _table(self, 11, 3)
 
 
+#: the class of SupportPolygon._tabled's polygons (the C kernel makes them too:
+#: kernel.stance_objects)
+TABLED_POLYGON_CLASS = _TabledPolygon
+
+
 def cyclic_shift(array: np.ndarray, shift: int) -> np.ndarray:
     """array[(i + shift) % n] along axis 0 (np.roll(array, -shift), without its overhead)."""
     shift %= max(array.shape[0], 1)

@@ -299,3 +299,86 @@ def test_the_objects_around_the_buffer_are_plain_ones():
     assert model.check(coms).equilibrium[0] and again.check(coms).equilibrium[0]
     assert model.stats.checks == 1 and model.stats.traces == 1 and model.stats.pivots > 0
     assert model.stats.build_seconds > 0.0 and model.stats.generators_used == 8
+
+
+def _python_model(points, normals, friction, mass, tangents, gravity, generators, emax,
+                  mode, linearization):
+    """build_from_arrays' objects as its Python makes them around the C answer (the
+    twin of kernel.stance_model's)."""
+    from robust_equilibrium_ros import kernel
+    from robust_equilibrium_ros.methods import direct
+    answer = kernel.stance_polygon(points, normals, friction, mass, tangents, gravity,
+                                   generators, emax, mode)
+    stance = ContactSet._checked(answer[1], answer[2], float(mass), float(gravity))
+    return direct._model(stance, answer, generators, emax, linearization, mode, 0.0)
+
+
+def _state(model) -> dict:
+    """The model's own attributes (its stance and polygon are compared apart)."""
+    state = dict(model.__dict__)
+    assert state.pop("_build_seconds") >= 0.0
+    assert {type(state.pop("stance")).__name__, type(state.pop("_polygon")).__name__} == \
+        {"ContactSet", "_TabledPolygon"}
+    return state
+
+
+@pytest.mark.parametrize("method,linearization", [("pp", "inner"), ("pp", "outer"),
+                                                  ("qf", "inner")])
+def test_the_objects_made_in_c_are_the_pythons(method, linearization):
+    """kernel.stance_model's stance, polygon and model (build_from_arrays' answer for a
+    polygon) are those its Python twin makes: the same classes and the same attributes."""
+    from robust_equilibrium_ros.methods.direct import _MODES
+    mode = _MODES[(method, linearization)]
+    rng = np.random.default_rng(808)
+    made = 0
+    for _ in range(100):
+        raw = random_point_stance(rng)
+        normals = np.tile([0.0, 0.0, 1.0], (raw.points.shape[0], 1)) if method == "qf" \
+            else raw.normals
+        friction = float(raw.friction[0]) if rng.random() < 0.5 else raw.friction
+        mass = 54 if rng.random() < 0.3 else 54.0      # an int becomes a float
+        args = (raw.points, normals, friction, mass, None, 9.81)
+        generators = int(rng.choice([3, 4, 8, 16]))
+        got = build_from_arrays(*args, method=method, generators=generators,
+                                linearization=linearization)
+        want = _python_model(*args, generators, 0.0, mode, linearization)
+        polygon, reference = got.support_polygon(), want.support_polygon()
+        if type(polygon).__name__ != "_TabledPolygon":
+            continue                               # another code: the Python made both
+        made += 1
+        for a, b in ((got, want), (got.stance, want.stance), (polygon, reference)):
+            assert type(a) is type(b)
+        assert _state(got) == _state(want)
+        assert got.stance.__dict__ == want.stance.__dict__
+        assert type(got.stance.mass) is float
+        assert polygon.__dict__ == reference.__dict__
+        assert got.stats.as_dict().keys() == want.stats.as_dict().keys()
+    assert made >= 10
+
+
+def test_the_c_made_model_keeps_no_reference():
+    """Repeated builds leave the arguments' reference counts and the traced memory flat
+    (the C constructor steals and releases exactly what it makes)."""
+    import sys
+    import tracemalloc
+    points, normals = GOOD["points"].copy(), GOOD["normals"].copy()
+    emax, linearization = float(np.float64(0.0)), "".join(["in", "ner"])
+    watched = (points, normals, emax, linearization)
+    before = [sys.getrefcount(value) for value in watched]
+    for _ in range(200):
+        build_from_arrays(points, normals, 0.4, 50.0, None, 9.81, "pp", 8, emax,
+                          linearization).support_polygon().vertices
+    assert [sys.getrefcount(value) for value in watched] == before
+    tracemalloc.start()
+    try:
+        for _ in range(300):
+            build_from_arrays(points, normals, 0.4, 50.0, None, 9.81, "pp", 8, emax,
+                              linearization)
+        first = tracemalloc.get_traced_memory()[0]
+        for _ in range(3000):
+            build_from_arrays(points, normals, 0.4, 50.0, None, 9.81, "pp", 8, emax,
+                              linearization)
+        grown = tracemalloc.get_traced_memory()[0] - first
+    finally:
+        tracemalloc.stop()
+    assert grown < 64_000, grown           # < ~20 bytes per build: nothing kept

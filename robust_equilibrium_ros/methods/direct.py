@@ -23,9 +23,9 @@ import numpy as np
 
 from ..cones import INNER, OUTER, force_error_bound, generator_count
 from ..contacts import STANDARD_GRAVITY, ContactSet
-from ..kernel import (STANCE_MAX_GENERATORS, StanceCode, StanceMode, stance_polygon,
-                      stance_polygon_framed)
-from ..polygon import SupportPolygon
+from ..kernel import (STANCE_MAX_GENERATORS, StanceCode, StanceMode, stance_model,
+                      stance_objects, stance_polygon_framed)
+from ..polygon import TABLED_POLYGON_CLASS, SupportPolygon
 from ..tracing import SupportSystem, trace_system
 from ..wrench import check_emax_against_weight
 from .base import EquilibriumModel
@@ -43,6 +43,10 @@ _MODES = {("pp", INNER): int(StanceMode.PP_INNER), ("pp", OUTER): int(StanceMode
           ("qf", INNER): _QF, ("qf", OUTER): _QF}
 _INF = float("inf")
 _new = object.__new__
+# the classes kernel.stance_model makes build_from_arrays' objects of (a polygon's answer:
+# ContactSet._checked's stance, SupportPolygon._tabled's polygon, PPModel._traced_around's
+# or QFModel._around's model, the very attributes _model below stores)
+stance_objects(ContactSet, TABLED_POLYGON_CLASS, PPModel, QFModel, perf_counter)
 
 
 def builds_in_one_call(method: str = "pp", linearization: str = INNER, emax: float = 0.0,
@@ -100,14 +104,18 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
             mode = None
     if mode == _QF and emax != 0.0:
         mode = None                    # qf's refusal of emax: the general path's
-    answer = None if mode is None else stance_polygon(points, normals, friction, mass,
-                                                      tangents, gravity, count, emax, mode)
+    answer = None if mode is None else stance_model(points, normals, friction, mass,
+                                                    tangents, gravity, count, emax, mode,
+                                                    linearization, started)
+    if type(answer) is not tuple and answer is not None:
+        return answer                  # a polygon: the model, made in C around it
     if answer is None:
         from . import build_model      # (methods/__init__.py imports this module)
         stance = ContactSet(points, normals, friction=friction, mass=mass, tangents=tangents,
                             gravity=gravity)
         return build_model(stance, method, generators, emax, linearization)
-    # the stance and the polygon read their arrays from the buffer when first asked
+    # another code; the stance and the polygon read their arrays from the buffer when
+    # first asked
     stance = _new(ContactSet)
     state = stance.__dict__           # ContactSet._checked's, by item stores (cheapest)
     state["_frames"] = answer[1]
