@@ -144,6 +144,8 @@ static PyMethodDef kernel_methods[] = {
     {"stance_objects", kernel_stance_objects, METH_VARARGS, kernel_stance_objects_doc},
     {"stance_model", (PyCFunction)(void (*)(void))kernel_stance_model, METH_FASTCALL,
      kernel_stance_model_doc},
+    {"stance_model_framed", (PyCFunction)(void (*)(void))kernel_stance_model_framed,
+     METH_FASTCALL, kernel_stance_model_framed_doc},
     {"dual_simplex", ipr_dual_simplex, METH_VARARGS, ipr_dual_simplex_doc},  /* LP (9) */
     /* IPR's bookkeeping: _ipr_kernel.c */
     {"clip_outer", ipr_clip_outer, METH_VARARGS, ipr_clip_outer_doc},

@@ -149,6 +149,9 @@ PyObject *kernel_stance_objects(PyObject *self, PyObject *args);
 extern const char kernel_stance_objects_doc[];
 PyObject *kernel_stance_model(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 extern const char kernel_stance_model_doc[];
+PyObject *kernel_stance_model_framed(PyObject *self, PyObject *const *args,
+                                     Py_ssize_t nargs);
+extern const char kernel_stance_model_framed_doc[];
 /* ------------------------------------------------------------------ _stance_frames.c */
 /* a stance's raw arrays as stance_check holds them (release with stance_release) */
 typedef struct {

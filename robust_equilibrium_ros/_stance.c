@@ -532,6 +532,72 @@ static PyObject *new_reference(PyObject *value)
     return value;
 }
 
+/* The polygon and the model around stance_polygon's polygon answer (its tuple), for
+ * stance (a new reference, stolen; NULL with an error set: nothing is made) with the
+ * model's generators, emax, linearization (borrowed), qf or pp; a new reference or NULL */
+static PyObject *model_around(PyObject *answer, PyObject *stance, PyObject *generators,
+                              PyObject *emax, PyObject *linearization, int qf,
+                              double started)
+{
+    PyObject *buffer = PyTuple_GET_ITEM(answer, 1), *k = PyTuple_GET_ITEM(answer, 2);
+    PyObject *v = PyTuple_GET_ITEM(answer, 3), *pivots = PyTuple_GET_ITEM(answer, 5);
+    static const int polygon_names[3] = {NAME_TABLES, NAME_START, NAME_COUNT};
+    PyObject *polygon_values[3] = {new_reference(buffer),
+                                   PyLong_FromSsize_t(13 * PyLong_AsSsize_t(k)),
+                                   new_reference(v)};
+    PyObject *polygon = made_object(model_types[1], 3, polygon_names, polygon_values);
+    PyObject *counters = qf ? NULL : PyDict_New(), *one = PyLong_FromLong(1);
+    int ok = stance != NULL && polygon != NULL && one != NULL && (qf || counters != NULL);
+    if (ok && !qf)
+        ok = PyDict_SetItem(counters, model_names[NAME_PIVOTS], pivots) == 0
+             && PyDict_SetItem(counters, model_names[NAME_TRACES], one) == 0
+             && PyDict_SetItem(counters, model_names[NAME_USED], generators) == 0;
+    Py_XDECREF(one);
+    PyObject *model = NULL;
+    if (ok) {
+        PyObject *now = PyObject_CallNoArgs(model_clock);
+        PyObject *seconds = NULL;
+        if (now != NULL) {
+            const double at = PyFloat_AsDouble(now);
+            if (!(at == -1.0 && PyErr_Occurred())) seconds = PyFloat_FromDouble(at - started);
+            Py_DECREF(now);
+        }
+        static const int names[7] = {NAME_STANCE, NAME_GENERATORS, NAME_EMAX,
+                                     NAME_LINEARIZATION, NAME_POLYGON, NAME_SECONDS,
+                                     NAME_COUNTERS};
+        PyObject *values[7] = {new_reference(stance), new_reference(generators),
+                               new_reference(emax), new_reference(linearization),
+                               new_reference(polygon), seconds, counters};
+        counters = NULL;                         /* stolen (or not made: qf) */
+        model = made_object(model_types[qf ? 3 : 2], qf ? 6 : 7, names, values);
+    }
+    Py_XDECREF(counters);
+    Py_XDECREF(stance);
+    Py_XDECREF(polygon);
+    return model;
+}
+
+/* the common checks of stance_model's extra arguments: 1, or 0 with an error */
+static int model_arguments(PyObject *linearization, PyObject *started, double *at)
+{
+    if (model_types[0] == NULL) {
+        PyErr_SetString(PyExc_RuntimeError, "stance_model: stance_objects() was not called");
+        return 0;
+    }
+    if (!PyUnicode_Check(linearization)) {
+        PyErr_SetString(PyExc_TypeError, "linearization: expected a str");
+        return 0;
+    }
+    *at = PyFloat_AsDouble(started);
+    return !(*at == -1.0 && PyErr_Occurred());
+}
+
+static int is_polygon(PyObject *answer)
+{
+    return answer != NULL && PyTuple_Check(answer)
+           && PyLong_AsLong(PyTuple_GET_ITEM(answer, 0)) == STANCE_POLYGON;
+}
+
 const char kernel_stance_model_doc[] =
 "stance_model(points, normals, friction, mass, tangents, gravity, generators, emax,\n"
 "             mode, linearization, started) -> model, or stance_polygon's answer\n\n"
@@ -544,66 +610,53 @@ const char kernel_stance_model_doc[] =
 /* METH_FASTCALL: stance_polygon's 9 arguments, linearization, started */
 PyObject *kernel_stance_model(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
+    double started;
     if (nargs != 11) {
         PyErr_Format(PyExc_TypeError, "stance_model() takes exactly 11 arguments (%zd given)",
                      nargs);
         return NULL;
     }
-    if (model_types[0] == NULL) {
-        PyErr_SetString(PyExc_RuntimeError, "stance_model: stance_objects() was not called");
-        return NULL;
-    }
-    if (!PyUnicode_Check(args[9])) {
-        PyErr_SetString(PyExc_TypeError, "linearization: expected a str");
-        return NULL;
-    }
-    const double started = PyFloat_AsDouble(args[10]);
-    if (started == -1.0 && PyErr_Occurred()) return NULL;
+    if (!model_arguments(args[9], args[10], &started)) return NULL;
     PyObject *answer = kernel_stance_polygon(self, args, 9);
-    if (answer == NULL || !PyTuple_Check(answer)
-        || PyLong_AsLong(PyTuple_GET_ITEM(answer, 0)) != STANCE_POLYGON)
-        return answer;
-    const int qf = PyLong_AsLong(args[8]) == STANCE_QF;
-    PyObject *buffer = PyTuple_GET_ITEM(answer, 1), *k = PyTuple_GET_ITEM(answer, 2);
-    PyObject *v = PyTuple_GET_ITEM(answer, 3), *pivots = PyTuple_GET_ITEM(answer, 5);
+    if (!is_polygon(answer)) return answer;
     static const int stance_names[4] = {NAME_FRAMES, NAME_K, NAME_MASS, NAME_GRAVITY};
-    PyObject *stance_values[4] = {new_reference(buffer), new_reference(k),
+    PyObject *stance_values[4] = {new_reference(PyTuple_GET_ITEM(answer, 1)),
+                                  new_reference(PyTuple_GET_ITEM(answer, 2)),
                                   exact_float(args[3]), exact_float(args[5])};
     PyObject *stance = made_object(model_types[0], 4, stance_names, stance_values);
-    static const int polygon_names[3] = {NAME_TABLES, NAME_START, NAME_COUNT};
-    PyObject *polygon_values[3] = {new_reference(buffer),
-                                   PyLong_FromSsize_t(13 * PyLong_AsSsize_t(k)),
-                                   new_reference(v)};
-    PyObject *polygon = made_object(model_types[1], 3, polygon_names, polygon_values);
-    PyObject *counters = qf ? NULL : PyDict_New(), *one = PyLong_FromLong(1);
-    int ok = stance != NULL && polygon != NULL && one != NULL && (qf || counters != NULL);
-    if (ok && !qf)
-        ok = PyDict_SetItem(counters, model_names[NAME_PIVOTS], pivots) == 0
-             && PyDict_SetItem(counters, model_names[NAME_TRACES], one) == 0
-             && PyDict_SetItem(counters, model_names[NAME_USED], args[6]) == 0;
-    Py_XDECREF(one);
-    PyObject *model = NULL;
-    if (ok) {
-        PyObject *now = PyObject_CallNoArgs(model_clock);
-        PyObject *seconds = NULL;
-        if (now != NULL) {
-            const double at = PyFloat_AsDouble(now);
-            if (!(at == -1.0 && PyErr_Occurred())) seconds = PyFloat_FromDouble(at - started);
-            Py_DECREF(now);
-        }
-        static const int model_names_pp[7] = {NAME_STANCE, NAME_GENERATORS, NAME_EMAX,
-                                              NAME_LINEARIZATION, NAME_POLYGON,
-                                              NAME_SECONDS, NAME_COUNTERS};
-        PyObject *model_values[7] = {new_reference(stance), new_reference(args[6]),
-                                     new_reference(args[7]), new_reference(args[9]),
-                                     new_reference(polygon), seconds, counters};
-        counters = NULL;                         /* stolen (or not made: qf) */
-        model = made_object(model_types[qf ? 3 : 2], qf ? 6 : 7, model_names_pp,
-                            model_values);
+    PyObject *model = model_around(answer, stance, args[6], args[7], args[9],
+                                   PyLong_AsLong(args[8]) == STANCE_QF, started);
+    Py_DECREF(answer);
+    return model;
+}
+
+const char kernel_stance_model_framed_doc[] =
+"stance_model_framed(stance, frames, k, weight, generators, emax, mode, linearization,\n"
+"                    started) -> model, or stance_polygon_framed's answer\n\n"
+"stance_polygon_framed(frames, k, weight, generators, emax, mode), and where it answers a\n"
+"polygon, the model of stance (a ContactSet: its frames) around it, made here\n"
+"(methods/direct.py's model_of_stance, build_model's way); any other answer is returned\n"
+"as it is.";
+
+/* METH_FASTCALL: stance, stance_polygon_framed's 6 arguments, linearization, started */
+PyObject *kernel_stance_model_framed(PyObject *self, PyObject *const *args,
+                                     Py_ssize_t nargs)
+{
+    double started;
+    if (nargs != 9) {
+        PyErr_Format(PyExc_TypeError,
+                     "stance_model_framed() takes exactly 9 arguments (%zd given)", nargs);
+        return NULL;
     }
-    Py_XDECREF(counters);
-    Py_XDECREF(stance);
-    Py_XDECREF(polygon);
+    if (!model_arguments(args[7], args[8], &started)) return NULL;
+    if (!PyObject_TypeCheck(args[0], (PyTypeObject *)model_types[0])) {
+        PyErr_SetString(PyExc_TypeError, "stance: expected a ContactSet");
+        return NULL;
+    }
+    PyObject *answer = kernel_stance_polygon_framed(self, args + 1, 6);
+    if (!is_polygon(answer)) return answer;
+    PyObject *model = model_around(answer, new_reference(args[0]), args[4], args[5], args[7],
+                                   PyLong_AsLong(args[6]) == STANCE_QF, started);
     Py_DECREF(answer);
     return model;
 }

@@ -385,6 +385,10 @@ stance_polygon = _kernel.stance_polygon
 #: linearization: the model's str, started: perf_counter() at the build's start [s].
 stance_model = _kernel.stance_model
 stance_objects = _kernel.stance_objects
+#: stance_model_framed(stance, frames, k, weight, generators, emax, mode, linearization,
+#: started): the same for a ContactSet's frames (stance_polygon_framed's arguments after
+#: the stance; build_model's way, methods/direct.py's model_of_stance)
+stance_model_framed = _kernel.stance_model_framed
 
 #: stance_polygon_framed(frames, k, weight, generators, emax, mode) -> None or
 #: stance_polygon's (code, buffer, k, v, c, pivots), for a stance whose frames are made

@@ -327,8 +327,9 @@ def _state(model) -> dict:
 def test_the_objects_made_in_c_are_the_pythons(method, linearization):
     """kernel.stance_model's stance, polygon and model (build_from_arrays' answer for a
     polygon) are those its Python twin makes: the same classes and the same attributes."""
-    from robust_equilibrium_ros.methods.direct import _MODES
-    mode = _MODES[(method, linearization)]
+    from robust_equilibrium_ros import kernel
+    from robust_equilibrium_ros.methods import direct
+    mode = direct._MODES[(method, linearization)]
     rng = np.random.default_rng(808)
     made = 0
     for _ in range(100):
@@ -353,6 +354,17 @@ def test_the_objects_made_in_c_are_the_pythons(method, linearization):
         assert type(got.stance.mass) is float
         assert polygon.__dict__ == reference.__dict__
         assert got.stats.as_dict().keys() == want.stats.as_dict().keys()
+        # build_model's way from the stance's frames (kernel.stance_model_framed)
+        stance = want.stance
+        framed = build_model(stance, method, generators, linearization=linearization)
+        answer = kernel.stance_polygon_framed(stance._frames, stance._k,
+                                              stance.mass * stance.gravity, generators, 0.0,
+                                              mode)
+        twin = direct._model(stance, answer, generators, 0.0, linearization, mode, 0.0)
+        assert type(framed) is type(twin) and framed.stance is stance
+        assert type(framed.support_polygon()) is type(twin.support_polygon())
+        assert _state(framed) == _state(twin)
+        assert framed.support_polygon().__dict__ == twin.support_polygon().__dict__
     assert made >= 10
 
 
@@ -368,6 +380,12 @@ def test_the_c_made_model_keeps_no_reference():
     for _ in range(200):
         build_from_arrays(points, normals, 0.4, 50.0, None, 9.81, "pp", 8, emax,
                           linearization).support_polygon().vertices
+    assert [sys.getrefcount(value) for value in watched] == before
+    stance = ContactSet(points, normals, friction=0.4, mass=50.0)
+    watched = (stance, stance._frames, emax, linearization)
+    before = [sys.getrefcount(value) for value in watched]
+    for _ in range(200):
+        build_model(stance, "pp", 8, emax, linearization).support_polygon().vertices
     assert [sys.getrefcount(value) for value in watched] == before
     tracemalloc.start()
     try:

@@ -315,6 +315,7 @@ def test_tracing_failure_raises_equilibrium_error(monkeypatch):
         return int(kernel_module.StanceCode.TRACE), b"", 0, 0, 0, 0
     monkeypatch.setattr(pp_module, "stance_polygon_framed", trouble)
     monkeypatch.setattr(direct_module, "stance_polygon_framed", trouble)
+    monkeypatch.setattr(direct_module, "stance_model_framed", trouble)
     with pytest.raises(EquilibriumError, match="tracing failed"):
         build_model(flat_biped().contact_set(), "pp", 8)
     with pytest.raises(EquilibriumError, match="tracing failed"):

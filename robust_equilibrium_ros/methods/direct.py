@@ -24,7 +24,7 @@ import numpy as np
 from ..cones import INNER, OUTER, force_error_bound, generator_count
 from ..contacts import STANDARD_GRAVITY, ContactSet
 from ..kernel import (STANCE_MAX_GENERATORS, StanceCode, StanceMode, stance_model,
-                      stance_objects, stance_polygon_framed)
+                      stance_model_framed, stance_objects, stance_polygon_framed)
 from ..polygon import TABLED_POLYGON_CLASS, SupportPolygon
 from ..tracing import SupportSystem, trace_system
 from ..wrench import check_emax_against_weight
@@ -140,7 +140,14 @@ def model_of_stance(stance: ContactSet, method, generators, emax, linearization,
     weight = stance.mass * stance.gravity
     if emax != 0.0:
         check_emax_against_weight(emax, weight)             # its message
-    answer = stance_polygon_framed(stance._frames, stance._k, weight, generators, emax, mode)
+    if tolerance == 1e-3:              # the model's constructor in C (else its twin below)
+        answer = stance_model_framed(stance, stance._frames, stance._k, weight, generators,
+                                     emax, mode, linearization, started)
+        if type(answer) is not tuple:
+            return answer              # the model around a polygon, or None
+    else:
+        answer = stance_polygon_framed(stance._frames, stance._k, weight, generators, emax,
+                                       mode)
     if answer is None or answer[0] not in (_POLYGON, _EMPTY):
         return None
     return _model(stance, answer, generators, emax, linearization, mode, started, tolerance)
