@@ -25,7 +25,8 @@ What it does, in a temporary directory (the tree's own _kernel*.so is never touc
 4. a raw fuzz of the C entry points themselves (no Python wrapper in front): random shapes,
    strides, dtypes, lengths and magnitudes to ``_kernel.trace``, ``_kernel.signed_distance``,
    ``_kernel.stance_polygon``, ``_kernel.contact_set`` and ``stance_polygon_framed`` (on
-   its frames' bytes, cut or padded), ``_kernel.margin_state*`` and the ros layer's
+   its frames' bytes, cut or padded), ``stance_model(_framed)`` (the objects made in C),
+   ``_kernel.margin_state*`` and the ros layer's
    ``_result_writer.answer_query`` (random bytes, offsets and counts),
    and real stances of 1-6 contacts x 3-256 generators through build_model + check.
 ASan aborts the process at its first error and writes its report to ``asan.<pid>`` files;
@@ -159,6 +160,20 @@ for _ in range(FUZZ_COUNT):
         except (ValueError, TypeError):
             refused += 1
         calls += 1
+    # stance_model and stance_model_framed (_stance.c): the objects made around an answer
+    try:
+        model = _kernel.stance_model(fields[0], fields[1], friction, 54.0, tangents, 9.81,
+                                     int(rng.integers(3, 40)), 0.0, int(rng.integers(0, 3)),
+                                     "inner", 0.0)
+        if not isinstance(model, (tuple, type(None))):
+            model.check(rng.standard_normal((5, 3)))
+            stance = model.stance
+            _kernel.stance_model_framed(stance, stance._frames, stance._k, 500.0,
+                                        int(rng.integers(3, 40)), 0.0,
+                                        int(rng.integers(0, 3)), "outer", 0.0)
+    except (ValueError, TypeError):
+        refused += 1
+    calls += 1
 
     # answer_query (ros/_result_writer.c): offsets, counts and regions around the message
     query = rng.bytes(int(rng.integers(0, 400)))

@@ -1,14 +1,16 @@
 """From raw arrays, or a ContactSet, to a pp or qf model in one C call (_stance.c).
 
-:func:`build_from_arrays` does all of it in one C call (``kernel.stance_polygon``: the
+:func:`build_from_arrays` does all of it in one C call (``kernel.stance_model``: the
 stance's checks with ContactSet's messages, unit normals, tangents, bitangents, the robust
-shifts of Section V, M, L, b, phase 1, the trace from (1, 0), the polygon's tables) and
-builds the ContactSet and the model around the result. ``build_model(ContactSet(points,
+shifts of Section V, M, L, b, phase 1, the trace from (1, 0), the polygon's tables, and
+for a polygon the ContactSet, SupportPolygon and model objects around the result, of the
+classes handed to ``kernel.stance_objects`` below). ``build_model(ContactSet(points,
 normals, ...), "pp")`` is two C calls: ContactSet's checks and frames
-(``kernel.contact_set``), then :func:`model_of_stance` (``kernel.stance_polygon_framed``:
-the rest, from those frames). Both answer the same model, bit for bit
-(test/test_core_direct.py holds the two paths to each other, test/test_core_pp_one_call.py
-the C calls to the numpy path).
+(``kernel.contact_set``), then :func:`model_of_stance` (``kernel.stance_model_framed``:
+the rest, from those frames). Both answer the same model, bit for bit; :func:`_model` is
+the Python twin of the objects made in C, and the way for the other answers
+(test/test_core_direct.py holds the two paths and the twins to each other,
+test/test_core_pp_one_call.py the C calls to the numpy path).
 
 Whatever the C calls do not take goes the general way, unchanged: other methods, cdd,
 certified cones, arrays that are not float64 and C-contiguous (lists, ints, strided
@@ -128,7 +130,7 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
 def model_of_stance(stance: ContactSet, method, generators, emax, linearization,
                     projection, tolerance=1e-3) -> EquilibriumModel | None:
     """build_model's pp (traced, inner or outer) or qf model of a ContactSet in one C call
-    on its frames (kernel.stance_polygon_framed), built around the answer; None when the
+    on its frames (kernel.stance_model_framed), built around the answer; None when the
     arguments are not the plain ones that call takes (build_model then builds it the
     general way, which refuses what is wrong), or when its answer needs the general path
     (an unbounded region, numerical trouble, a segment or a point; qf: not quasi-flat).
