@@ -141,14 +141,14 @@ def compare(trees: dict, repeats: int, rounds: int) -> tuple[dict, list]:
 def markdown(merged: dict, trees: dict, loads: list, repeats: int, rounds: int) -> str:
     names = list(trees)
     lines = ["# build_model(ContactSet(...), \"pp\", 8).support_polygon() and its parts", "",
-             f"Trees: {', '.join(f'{n} = {trees[n]} at {commit(trees[n])}' for n in names)}; "
+             f"Trees: {', '.join(f'{n} at {commit(trees[n])}' for n in names)}; "
              f"{rounds} alternating rounds x {repeats} repeats per stance; load average (1 min) "
              f"{min(loads):.2f}-{max(loads):.2f}. Medians per stance (the flat biped; 5 "
              "held-out bipeds and 5 held-out 4-contact stances, seed 170017), then over "
-             "stances, then over rounds; 8 generators, inner. Answers bit-identical "
-             "(benchmarks.fingerprint; test/test_core_pp_one_call.py, test_core_direct.py).",
+             "stances, then over rounds; 8 generators, inner.",
              "", "Command: `python -m benchmarks.bench_build_model --repeats "
-             f"{repeats} --rounds {rounds}" + (f" --compare {trees[names[0]]}`"
+             f"{repeats} --rounds {rounds}" + (f" --compare <{names[0]} checkout> "
+                                                f"--compare-name {names[0]}`"
                                                 if len(names) > 1 else "`"), ""]
     header = ["stance", "task"]
     for kind in ("cold", "warm"):
