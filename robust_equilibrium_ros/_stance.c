@@ -6,8 +6,11 @@
  *                  weight, origin, M, L, b, offset)      pp's system of a ContactSet
  *   stance_polygon(points, normals, friction, mass, tangents, gravity, generators, emax,
  *                  mode)      raw arrays -> checks -> frames -> system -> trace -> tables
- *   stance_polygon_framed(frames, weight, generators, emax, mode)
+ *   stance_polygon_framed(frames, k, weight, generators, emax, mode)
  *                             a ContactSet's frames -> system -> trace -> tables
+ *   stance_model(..., linearization, started), stance_model_framed(stance, ...)
+ *                             the same, then the stance, polygon and model objects
+ *                             around a polygon's answer (classes from stance_objects)
  *
  * The Python wrappers (kernel.py, methods/direct.py) document the inputs; this file
  * checks every shape, dtype, stride and value it reads (the stance's arrays with
