@@ -11,6 +11,12 @@ friction, mass and gravity (:meth:`ContactSet.key`), plus the model settings' ke
 every argument of build_model). Two entries can never be mixed up by a parameter change
 because the parameter is part of the key. ROS-free: the settings are any object with
 ``key()`` and ``build_arguments()`` (:class:`Settings`).
+
+A caller that has the stance as raw contact frames (the node: its stance reader writes
+them in C) keys it before anything is built, :meth:`frames_key` (the frames' float64
+bytes, exactly, then friction, mass, gravity and the settings' key) with :meth:`fetch`:
+a hit costs a dictionary lookup, no ContactSet and no build. Such keys are never equal
+to :meth:`key`'s (another length), so the two kinds of entries never mix either.
 """
 from __future__ import annotations
 
@@ -87,6 +93,46 @@ class ModelCache:
     def key(stance: ContactSet, settings: Settings) -> tuple:
         """The cache key: stance content + model settings."""
         return (stance.key(),) + settings.key()
+
+    @staticmethod
+    def stance_parameters(friction: float, mass: float, gravity: float,
+                          settings: Settings) -> tuple:
+        """The part of a :meth:`frames_key` besides the frames: scalar friction
+        coefficient, mass [kg], gravity [m/s^2] and ``settings.key()`` (a caller whose
+        parameters change rarely computes it once per change)."""
+        return (float(friction), float(mass), float(gravity)) + tuple(settings.key())
+
+    @staticmethod
+    def frames_key(frames: bytes, parameters: tuple) -> tuple:
+        """The key of a stance given by its contact frames: ``frames`` the native float64
+        bytes of its points, normals and tangents (k, 3), one table after the other
+        (ros/stance_reader.frames_key), ``parameters`` :meth:`stance_parameters`.
+
+        Exact bytes, not rounded values: two stances a rounding error apart get two
+        entries (one build too many), never one model for two different stances. The
+        frames and the parameters are everything ``build_model(ContactSet(points,
+        normals, friction, mass, tangents, gravity), settings)`` reads."""
+        return (frames,) + parameters
+
+    def fetch(self, key: tuple, build: Callable[[], EquilibriumModel]
+              ) -> tuple[EquilibriumModel, bool]:
+        """The model cached under ``key`` (:meth:`frames_key`), else ``build()``'s, cached.
+
+        Returns:
+            (model, hit). A failed build (ValueError, EquilibriumError) propagates and
+            caches nothing.
+        """
+        model = self._models.get(key)
+        if model is not None:
+            self._models.move_to_end(key)
+            self.stats.hits += 1
+            return model, True
+        started = time.perf_counter()
+        model = build()
+        self._count_build(time.perf_counter() - started)
+        self._models[key] = model
+        self._evict()
+        return model, False
 
     def get(self, stance: ContactSet, settings: Settings) -> tuple[EquilibriumModel, bool]:
         """The model for ``stance`` under ``settings``, built on a miss.

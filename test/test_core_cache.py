@@ -112,3 +112,43 @@ def test_a_model_built_before_the_lookup_is_adopted_once():
     other, hit = cache.adopt(build_from_arrays(points, normals, tangents=tangents,
                                                generators=4), ModelSettings(FAST, generators=4))
     assert other is not first and not hit and len(cache) == 2
+
+
+def test_frames_keys_hold_every_parameter_and_never_meet_contact_set_keys():
+    """frames_key (the node's key, from raw contact frames): each parameter that changes
+    the answer, and each bit of the frames, changes it; it is never a ContactSet key."""
+    points, normals, tangents = biped_stance(step_length=0.1)
+    frames = np.concatenate((points, normals, tangents)).tobytes()
+
+    def key(frames=frames, friction=0.3, mass=54.0, gravity=9.81, **settings):
+        return ModelCache.frames_key(frames, ModelCache.stance_parameters(
+            friction, mass, gravity, ModelSettings(FAST, **settings)))
+    moved = bytearray(frames)
+    moved[0] ^= 1                           # the lowest bit of the first point's x
+    keys = [key(), key(friction=0.5), key(mass=60.0), key(gravity=9.0),
+            key(generators=4), key(force_error_bound=5.0), key(linearization="outer"),
+            key(frames=bytes(moved)), ModelCache.key(stance(0.1), ModelSettings(FAST))]
+    assert len(set(keys)) == len(keys)
+    assert key() == key(frames=bytes(frames))        # equal content, equal key
+
+
+def test_fetch_builds_on_a_miss_only_and_caches_no_failure():
+    cache = ModelCache(2)
+    points, normals, tangents = biped_stance(step_length=0.0)
+    built = []
+
+    def build():
+        built.append(1)
+        return build_from_arrays(points, normals, tangents=tangents)
+    key = ModelCache.frames_key(np.concatenate((points, normals, tangents)).tobytes(),
+                                ModelCache.stance_parameters(0.3, 54.0, 9.81,
+                                                             ModelSettings(FAST)))
+    first, hit = cache.fetch(key, build)
+    assert not hit and cache.fetch(key, build) == (first, True) and len(built) == 1
+    assert (cache.stats.hits, cache.stats.misses) == (1, 1)
+
+    def failing():
+        raise ValueError("normals: nope")
+    with pytest.raises(ValueError):
+        cache.fetch(key[:1] + (0.9,) + key[2:], failing)
+    assert len(cache) == 1

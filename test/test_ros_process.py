@@ -177,7 +177,8 @@ KINDS = [("transient_local", "keep"), ("volatile", "keep"), ("transient_local", 
 def test_no_qos_warning_on_either_side_for_any_reliable_stance_publisher(ros):
     """Reliable stance publishers of both durabilities, kept up (repeating their stance)
     or publishing once, one after another: no 'incompatible QoS' line from any publisher
-    or from the node, every stance answered; each new stance logs one INFO line, its
+    or from the node, every stance answered; each new stance logs one line (INFO, or
+    DEBUG within a second of the last INFO one: engine.STANCE_INFO_INTERVAL), its
     repetitions DEBUG lines only."""
     process = node_process(DOMAIN, "--log-level", "robust_equilibrium:=debug")
     try:
@@ -192,8 +193,9 @@ def test_no_qos_warning_on_either_side_for_any_reliable_stance_publisher(ros):
     assert "incompatible" not in log and "[WARN]" not in log, log
     for index, (durability, mode) in enumerate(KINDS):
         name = f"stance {1000 + index}.000000000"
-        infos = [line for line in log.splitlines() if "[INFO]" in line and name in line]
-        assert len(infos) == 1 and "8 contacts" in infos[0], (name, log)
+        lines = [line for line in log.splitlines() if f"{name}: 8 contacts" in line]
+        assert len(lines) == 1, (name, log)
+        assert "[INFO]" in lines[0] or (index and "[DEBUG]" in lines[0]), (name, log)
         if mode == "keep":
             assert f"{name}: the same message again" in log
 

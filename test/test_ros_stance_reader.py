@@ -62,6 +62,11 @@ def assert_twins(data, previous=None):
         assert mine.shape == theirs.shape and bits(mine) == bits(theirs)
     assert read.same_poses == same
     assert read.poses.flags.writeable and read.points.dtype == np.float64
+    # the cache key: every frame value's 8 bytes, points, then normals, then tangents
+    assert read.frames_key == b"".join(struct.pack("=d", value) for table in frames
+                                       for value in np.asarray(table).ravel())
+    assert read.frames_key == stance_reader.frames_key(*frames)
+    assert read.lowest_z == min(pose[2] for pose in view.poses.tolist())
     return read
 
 

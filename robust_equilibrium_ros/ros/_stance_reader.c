@@ -9,7 +9,8 @@
  *       a serialized geometry_msgs/PoseArray (the stance on ~/contacts) -> its header,
  *       its poses and the contact frames the core's one-call build takes (points,
  *       normals = each orientation's z axis, tangents = its x axis), and whether the poses
- *       equal `previous` (the active stance's), or None: anything this fast path does not
+ *       equal `previous` (the active stance's), the frames' bytes (the model cache's key of
+ *       the stance) and the lowest point's height, or None: anything this fast path does not
  *       take (big endian, a frame_id that is not ASCII or whose length says 0, no pose,
  *       a NaN or inf, a (nearly) zero quaternion, truncated bytes) goes to cdr.py and
  *       conversions.py, which raise the errors the node logs. Where it answers, it
@@ -98,12 +99,14 @@ static int contact_frame(const double *pose, double *normal, double *tangent)
 
 /* ------------------------------------------------------------------ read_contacts() */
 static const char read_contacts_doc[] =
-"read_contacts(data, previous) -> None or (sec, nanosec, frame_id, header_end, same,\n"
-"    values)\n\n"
-"A little-endian serialized PoseArray: its stamp, frame_id, the end of its header,\n"
-"whether its poses equal `previous` (None, or a C-contiguous float64 buffer of poses),\n"
-"and a bytearray of float64: poses (k, 7) | points (k, 3) | normals (k, 3) |\n"
-"tangents (k, 3). None for anything cdr.py and conversions.py should see.";
+"read_contacts(data, previous) -> None or (sec, nanosec, frame_id, header, same,\n"
+"    values, frames, lowest)\n\n"
+"A little-endian serialized PoseArray: its stamp, frame_id, its header's bytes\n"
+"(encapsulation included), whether its poses equal `previous` (None, or a\n"
+"C-contiguous float64 buffer of poses), a bytearray of float64: poses (k, 7) |\n"
+"points (k, 3) | normals (k, 3) | tangents (k, 3), the bytes of its last three\n"
+"tables (the model cache's stance key) and the lowest point's z [m]. None for\n"
+"anything cdr.py and conversions.py should see.";
 
 /* 1 when the k poses equal the float64 buffer `previous` (== per value, numpy's
  * array_equal), 0 when not, -1 with a ValueError when `previous` is no such buffer */
@@ -186,12 +189,19 @@ static PyObject *read_contacts(PyObject *self, PyObject *args)
     if (!read_poses(in + poses_at, k, out)) goto fallback;
     int same = same_poses(previous, out, k);
     if (same < 0) goto done;
-    answer = Py_BuildValue("(lkNnNO)", (long)(int32_t)get_u32(in + PAYLOAD),
+    /* numpy's min of the points' z (a NaN cannot be there: read_poses refused it) */
+    const double *points = out + POSE_DOUBLES * k;
+    double lowest = points[2];
+    for (Py_ssize_t i = 1; i < k; ++i)
+        if (points[3 * i + 2] < lowest) lowest = points[3 * i + 2];
+    answer = Py_BuildValue("(lkNy#NOy#d)", (long)(int32_t)get_u32(in + PAYLOAD),
                            (unsigned long)get_u32(in + PAYLOAD + 4),
                            PyUnicode_DecodeASCII((const char *)in + PAYLOAD + 12,
                                                  (Py_ssize_t)length - 1, "strict"),
-                           (Py_ssize_t)(PAYLOAD + 12 + length), PyBool_FromLong(same),
-                           values);
+                           (const char *)in, (Py_ssize_t)(PAYLOAD + 12 + length),
+                           PyBool_FromLong(same), values,
+                           (const char *)points, (Py_ssize_t)(9 * k * sizeof(double)),
+                           lowest);
     goto done;
 fallback:
     answer = Py_None;

@@ -14,8 +14,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..cache import ModelCache
+from ..cones import CERTIFIED
 from ..contacts import ContactSet
-from ..methods import EquilibriumError, EquilibriumModel
+from ..methods import EquilibriumError, EquilibriumModel, build_model
 from ..methods.base import CONSERVATIVE
 from ..methods.direct import build_from_arrays, builds_in_one_call
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
@@ -24,11 +25,15 @@ from . import cdr
 from .conversions import contact_frames
 from .params import NodeConfig
 from .result_writer import answer_coms, answer_query
-from .stance_reader import locate_poses, read_contacts
+from .stance_reader import ContactsMessage, frames_key, locate_poses, read_contacts
 
 LATENCY_WINDOW = 4096  # queries kept for the latency percentiles
 TWIN_WINDOW = 2.0      # [s] how long a stance waits for its copy on the other subscription
 TWIN_CAPACITY = 64     # stance messages remembered for that
+#: [s] a new stance's info line at most this often: a controller that changes stance at
+#: 10-100 Hz gets one info line a second (the stance in between at debug level, counted
+#: in the next info line), a stance now and then one line each as before
+STANCE_INFO_INTERVAL = 1.0
 
 
 # plain ints for the hot path (an IntEnum member lookup costs a microsecond)
@@ -61,6 +66,8 @@ class Stance:
     region: tuple | None = None
     #: the header as cdr.encode_header serializes it, when the stance reader had it
     header_bytes: bytes | None = None
+    #: [m] the lowest contact point's z (the polygon is drawn at that height); 0 for none
+    lowest_z: float = 0.0
 
     @property
     def stamp(self) -> tuple[int, int]:
@@ -70,6 +77,11 @@ class Stance:
     @property
     def name(self) -> str:
         return f"{self.header.sec}.{self.header.nanosec:09d}"
+
+
+def _lowest_z(poses: np.ndarray) -> float:
+    """[m] the lowest of the (k, 7) poses' z (0 without any)."""
+    return float(poses[:, 2].min()) if len(poses) else 0.0
 
 
 @dataclass(frozen=True)
@@ -160,6 +172,10 @@ class EquilibriumEngine:
         self._last_answer: Answer | tuple | None = None
         self._twins = TwinFilter()
         self._log = log
+        self._stance_info_at = -float("inf")   # [s] the last new stance's info line
+        self._quiet_stances = self._quiet_builds = 0  # logged at debug since then
+        self._recipe_of: NodeConfig | None = None  # the config _recipe_value is of
+        self._recipe_value: tuple = ()
 
     # ------------------------------------------------------------------ stance
     def on_contacts(self, data: bytes, source: str = "contacts",
@@ -178,9 +194,12 @@ class EquilibriumEngine:
 
         The same contacts under a new stamp make a new stance (results name it) on the
         same cached model, logged at debug level too: only a change of contacts, frame
-        or model gets an info line.
+        or model gets an info line, at most one per STANCE_INFO_INTERVAL (the stances in
+        between at debug level, counted in the next info line).
         """
-        if self._twins.is_twin(data, source, time.monotonic() if now is None else now):
+        if now is None:
+            now = time.monotonic()
+        if self._twins.is_twin(data, source, now):
             self.counters.twin_contacts += 1
             return None
         active = self.stance
@@ -188,14 +207,14 @@ class EquilibriumEngine:
         # cdr.py and conversions.py then decode it and say what is wrong
         message = read_contacts(data, None if active is None else active.poses)
         if message is not None:
-            header, frames = message.header, message[3:6]
+            header = message.header
             same_contacts = (message.same_poses
                              and active.header.frame_id == header.frame_id)
         else:
             view = self._decode(data, "contacts")
             if view is None:
                 return None
-            header, frames = view.header, None
+            header = view.header
             same_contacts = (active is not None and active.header.frame_id
                              == header.frame_id and np.array_equal(active.poses, view.poses))
         if same_contacts and active.header == header:
@@ -204,11 +223,13 @@ class EquilibriumEngine:
             return None
         self.counters.stances += 1
         if message is not None:
-            self.stance = Stance(header, message.poses, header_bytes=message.header_bytes)
+            stance = Stance(header, message.poses, header_bytes=message.header_bytes,
+                            lowest_z=message.lowest_z)
         else:
-            self.stance = Stance(header, view.poses)
-        self._prepare(self.stance, "debug" if same_contacts else "info", frames)
-        return self.stance
+            stance = Stance(header, view.poses, lowest_z=_lowest_z(view.poses))
+        self.stance = stance
+        self._prepare(stance, "debug" if same_contacts else "info", message, now)
+        return stance
 
     def _decode(self, data: bytes, topic: str) -> cdr.PoseArrayView | None:
         """The PoseArray in ``data``, or None (counted, logged) when it is not one."""
@@ -228,25 +249,32 @@ class EquilibriumEngine:
         if not model_changed or self.stance is None:
             return False
         self.stance = Stance(self.stance.header, self.stance.poses,
-                             header_bytes=self.stance.header_bytes)
+                             header_bytes=self.stance.header_bytes,
+                             lowest_z=self.stance.lowest_z)
         self._prepare(self.stance)
         return True
 
-    def _prepare(self, stance: Stance, level: str = "info", frames: tuple | None = None) -> None:
+    def _prepare(self, stance: Stance, level: str = "info",
+                 message: ContactsMessage | None = None, now: float | None = None) -> None:
         """Validate the stance and fetch (or build) its model, logging the outcome at
-        ``level`` (refusals at warn/error); never raises. ``frames``: the stance's
-        (points, normals, tangents) when the stance reader computed them (else
-        conversions.contact_frames of its poses: the same values)."""
+        ``level`` (refusals at warn/error; a new stance's info line throttled when ``now``,
+        its arrival [s, monotonic], is given); never raises. ``message``: the stance
+        reader's, whose contact frames and cache key it computed (else
+        conversions.contact_frames of the poses and stance_reader.frames_key: the same
+        values)."""
         frame = self.config.frame_id
         if frame and stance.header.frame_id != frame:
             self._refuse(stance, Status.STANCE_INVALID, f"contacts are in frame "
                          f"{stance.header.frame_id!r}, expected {frame!r}")
             return
         try:
-            points, normals, tangents = (contact_frames(stance.poses) if frames is None
-                                         else frames)
-            stance.model, hit = self._model(points, normals, tangents)
-            stance.contact_set = stance.model.stance
+            if message is not None:
+                points, normals, tangents = message.points, message.normals, message.tangents
+                key = message.frames_key
+            else:
+                points, normals, tangents = contact_frames(stance.poses)
+                key = frames_key(points, normals, tangents)
+            model, hit = self._model(points, normals, tangents, key)
         except ValueError as error:
             self._refuse(stance, Status.STANCE_INVALID, str(error))
         except EquilibriumError as error:
@@ -255,31 +283,70 @@ class EquilibriumEngine:
             self._refuse(stance, Status.INTERNAL_ERROR, f"model: {type(error).__name__}: "
                          f"{error}")
         else:
-            stance.region = stance.model.region_tables()
-            self._log(level, f"stance {stance.name}: {len(points)} contacts, "
-                      f"{self.config.method} model {'reused' if hit else 'built'}")
-            if getattr(stance.model.stats, "tolerance_met", True) is False:
+            stance.model, stance.contact_set = model, model.stance
+            stance.region = model.region_tables()
+            line = (f"stance {stance.name}: {len(points)} contacts, "
+                    f"{self.config.method} model {'reused' if hit else 'built'}")
+            if level == "info" and now is not None:
+                level, line = self._throttled_stance_line(line, hit, now)
+            self._log(level, line)
+            # only a certified model can miss its tolerance (its stats say so; reading
+            # another model's stats would make them)
+            if (self.config.cone_linearization == CERTIFIED
+                    and getattr(model.stats, "tolerance_met", True) is False):
                 self._log("warn", f"certified model of stance {stance.name} did not reach "
                           f"cone_tolerance {self.config.cone_tolerance} m (bound achieved: "
-                          f"{getattr(stance.model.stats, 'bound_achieved', float('nan'))} m)")
+                          f"{getattr(model.stats, 'bound_achieved', float('nan'))} m)")
 
-    def _model(self, points: np.ndarray, normals: np.ndarray, tangents: np.ndarray):
-        """(model, cache hit) of a stance's frames under the current parameters.
+    def _throttled_stance_line(self, line: str, hit: bool, now: float) -> tuple[str, str]:
+        """(level, line) of a new stance's info line: info at most once per
+        STANCE_INFO_INTERVAL, with how many stances were logged at debug level since the
+        last one; debug (counted) in between."""
+        since = now - self._stance_info_at
+        if since < STANCE_INFO_INTERVAL:
+            self._quiet_stances += 1
+            self._quiet_builds += not hit
+            return "debug", line
+        quiet, built = self._quiet_stances, self._quiet_builds
+        self._stance_info_at, self._quiet_stances, self._quiet_builds = now, 0, 0
+        if quiet:
+            line += (f"; {quiet} more new stance{'s' if quiet > 1 else ''} in the last "
+                     f"{since:.1f} s at debug level ({built} built, {quiet - built} reused)")
+        return "info", line
+
+    def _model(self, points: np.ndarray, normals: np.ndarray, tangents: np.ndarray,
+               frames: bytes):
+        """(model, cache hit) of a stance's frames under the current parameters, looked up
+        before anything is built (``frames``: stance_reader.frames_key of the three).
 
         pp (traced) and qf go from the arrays to the model in one C call
-        (methods/direct.py), cheaper than the ContactSet alone, and the cache then keeps
-        the model it already has for that stance, if any; the other methods validate the
-        ContactSet first and build only on a cache miss."""
-        config, settings = self.config, self.config.model_settings
-        arguments = settings.build_arguments()
-        if builds_in_one_call(**arguments):
-            return self.cache.adopt(build_from_arrays(
-                points, normals, config.friction_coefficient, config.mass, tangents,
-                config.gravity, arguments["method"], arguments["generators"],
-                arguments["emax"], arguments["linearization"]), settings)
-        contact_set = ContactSet(points, normals, config.friction_coefficient, config.mass,
-                                 tangents, config.gravity)
-        return self.cache.get(contact_set, settings)
+        (methods/direct.py), cheaper than the ContactSet alone; the other methods validate
+        the ContactSet first."""
+        one_call, parameters, arguments = self._recipe()
+        config = self.config
+
+        def build() -> EquilibriumModel:
+            if one_call:
+                return build_from_arrays(
+                    points, normals, config.friction_coefficient, config.mass, tangents,
+                    config.gravity, arguments["method"], arguments["generators"],
+                    arguments["emax"], arguments["linearization"])
+            return build_model(ContactSet(points, normals, config.friction_coefficient,
+                                          config.mass, tangents, config.gravity),
+                               config.model_settings)
+        return self.cache.fetch(ModelCache.frames_key(frames, parameters), build)
+
+    def _recipe(self) -> tuple[bool, tuple, dict]:
+        """(built in one call, the cache key's parameters, build_model's keywords) of the
+        current parameters, computed once per configuration."""
+        config = self.config
+        if self._recipe_of is not config:
+            settings = config.model_settings
+            arguments = settings.build_arguments()
+            self._recipe_value = (builds_in_one_call(**arguments), ModelCache.stance_parameters(
+                config.friction_coefficient, config.mass, config.gravity, settings), arguments)
+            self._recipe_of = config
+        return self._recipe_value
 
     def _refuse(self, stance: Stance, status: Status, reason: str) -> None:
         stance.status, stance.reason, stance.model = status, reason, None

@@ -363,7 +363,7 @@ def polygon_bytes(polygon: SupportPolygon, stance: Stance) -> bytes:
     empty region gives an empty polygon; an unbounded one its finite vertices.
     """
     vertices = polygon.vertices if not polygon.empty else np.zeros((0, 2))
-    height = float(stance.poses[:, 2].min()) if len(vertices) else 0.0
+    height = stance.lowest_z if len(vertices) else 0.0
     # one C call (stance_reader.py), the bytes of cdr.encode_polygon_stamped
     head = stance.header_bytes or cdr.encode_header(stance.header)
     return polygon_stamped(head, vertices, height)

@@ -35,6 +35,9 @@ class ContactsMessage(NamedTuple):
             (normal = the orientation's z axis, tangent t1 = its x axis, in the message's
             frame).
         same_poses: the poses equal ``previous`` value for value (np.array_equal).
+        frames_key: :func:`frames_key` of points, normals, tangents (the model cache's key
+            of the stance, cache.py).
+        lowest_z: [m] the lowest contact point's z (``points[:, 2].min()``).
     """
 
     header: cdr.Header
@@ -44,6 +47,15 @@ class ContactsMessage(NamedTuple):
     normals: np.ndarray
     tangents: np.ndarray
     same_poses: bool
+    frames_key: bytes
+    lowest_z: float
+
+
+def frames_key(points: np.ndarray, normals: np.ndarray, tangents: np.ndarray) -> bytes:
+    """The contact frames as the model cache keys them (``ModelCache.frames_key``): the
+    native float64 bytes of points, normals and tangents (k, 3), one table after the other;
+    :func:`read_contacts` writes the same bytes in C."""
+    return np.concatenate((points, normals, tangents)).astype(np.float64, copy=False).tobytes()
 
 
 def read_contacts(data: bytes, previous: np.ndarray | None = None) -> ContactsMessage | None:
@@ -58,12 +70,13 @@ def read_contacts(data: bytes, previous: np.ndarray | None = None) -> ContactsMe
     read = _stance_reader.read_contacts(data, previous)
     if read is None:
         return None
-    sec, nanosec, frame_id, header_end, same, values = read
+    sec, nanosec, frame_id, header_bytes, same, values, key, lowest_z = read
     flat = np.frombuffer(values)          # a bytearray: writable, owned by the arrays
     k = len(flat) // 16
-    frames = flat[7 * k:].reshape(3, k, 3)
-    return ContactsMessage(cdr.Header(sec, nanosec, frame_id), bytes(data[:header_end]),
-                           flat[:7 * k].reshape(k, 7), frames[0], frames[1], frames[2], same)
+    points, normals, tangents = flat[7 * k:].reshape(3, k, 3)
+    return ContactsMessage(cdr.Header(sec, nanosec, frame_id), header_bytes,
+                           flat[:7 * k].reshape(k, 7), points, normals, tangents, same, key,
+                           lowest_z)
 
 
 def locate_poses(data: bytes) -> cdr.PoseArrayLayout:
