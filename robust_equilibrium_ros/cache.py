@@ -86,6 +86,11 @@ class ModelCache:
         self._capacity = int(value)
         self._evict()
 
+    @property
+    def builder(self) -> Builder:
+        """How a missing model is built from a ContactSet (for :meth:`fetch`'s callers)."""
+        return self._builder
+
     def __len__(self) -> int:
         return len(self._models)
 

@@ -445,6 +445,8 @@ def recording_node(ros, monkeypatch):
                             lambda data, name=name: outputs.append((name, bytes(data))))
     monkeypatch.setattr(node, "_emit", lambda level, message, line: outputs.append(
         ("log", level, message)))
+    # every level reaches _emit, as under --log-level debug (the recorder is the logger)
+    monkeypatch.setattr(node, "_enabled_for", lambda severity: True)
     return node, outputs
 
 
@@ -521,4 +523,31 @@ def test_every_stance_gets_its_outputs_in_order_and_its_log_lines_keep_theirs(ro
         assert outputs[7:] == [("log", "debug", "stance 2.000000007: the same message "
                                 "again, unchanged")]
     finally:
+        node.destroy_node()
+
+
+def test_a_debug_line_reaches_the_log_only_when_the_logger_prints_debug(ros, monkeypatch):
+    """Most new stances log at debug level (engine.STANCE_INFO_INTERVAL): a node at the
+    default level drops those lines before anything else (no rate limiter entry, no held
+    line), and prints them once its logger is set to debug at run time."""
+    from rclpy.logging import LoggingSeverity
+
+    from robust_equilibrium_ros.ros.node import EquilibriumNode
+    node = EquilibriumNode(context=ros.context)
+    emitted = []
+    monkeypatch.setattr(node, "_emit", lambda level, message, line: emitted.append(
+        (level, message)))
+    logger = node.get_logger()
+    level = logger.get_effective_level()
+    try:
+        logger.set_level(LoggingSeverity.INFO)
+        node._log("debug", "stance 3.000000000: 8 contacts, pp model built")
+        node._log("info", "stance 4.000000000: 8 contacts, pp model built")
+        assert emitted == [("info", "stance 4.000000000: 8 contacts, pp model built")]
+        assert not any(key.startswith("debug") for key in node._last_logged)
+        logger.set_level(LoggingSeverity.DEBUG)
+        node._log("debug", "stance 5.000000000: 8 contacts, pp model built")
+        assert emitted[-1] == ("debug", "stance 5.000000000: 8 contacts, pp model built")
+    finally:
+        logger.set_level(level)
         node.destroy_node()

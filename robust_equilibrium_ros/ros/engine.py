@@ -14,9 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..cache import ModelCache
-from ..cones import CERTIFIED
 from ..contacts import ContactSet
-from ..methods import EquilibriumError, EquilibriumModel, build_model
+from ..methods import EquilibriumError, EquilibriumModel
 from ..methods.base import CONSERVATIVE
 from ..methods.direct import build_from_arrays, builds_in_one_call
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
@@ -274,7 +273,7 @@ class EquilibriumEngine:
             else:
                 points, normals, tangents = contact_frames(stance.poses)
                 key = frames_key(points, normals, tangents)
-            model, hit = self._model(points, normals, tangents, key)
+            model, hit, one_call = self._model(points, normals, tangents, key)
         except ValueError as error:
             self._refuse(stance, Status.STANCE_INVALID, str(error))
         except EquilibriumError as error:
@@ -290,10 +289,9 @@ class EquilibriumEngine:
             if level == "info" and now is not None:
                 level, line = self._throttled_stance_line(line, hit, now)
             self._log(level, line)
-            # only a certified model can miss its tolerance (its stats say so; reading
-            # another model's stats would make them)
-            if (self.config.cone_linearization == CERTIFIED
-                    and getattr(model.stats, "tolerance_met", True) is False):
+            # a model of the one C call is never certified (and makes its stats when
+            # first read): only the others can miss a tolerance
+            if not one_call and getattr(model.stats, "tolerance_met", True) is False:
                 self._log("warn", f"certified model of stance {stance.name} did not reach "
                           f"cone_tolerance {self.config.cone_tolerance} m (bound achieved: "
                           f"{getattr(model.stats, 'bound_achieved', float('nan'))} m)")
@@ -316,14 +314,16 @@ class EquilibriumEngine:
 
     def _model(self, points: np.ndarray, normals: np.ndarray, tangents: np.ndarray,
                frames: bytes):
-        """(model, cache hit) of a stance's frames under the current parameters, looked up
-        before anything is built (``frames``: stance_reader.frames_key of the three).
+        """(model, cache hit, built in one call) of a stance's frames under the current
+        parameters, looked up before anything is built (``frames``:
+        stance_reader.frames_key of the three).
 
         pp (traced) and qf go from the arrays to the model in one C call
         (methods/direct.py), cheaper than the ContactSet alone; the other methods validate
-        the ContactSet first."""
-        one_call, parameters, arguments = self._recipe()
+        the ContactSet first and build with the cache's builder."""
+        parameters, arguments = self._recipe()
         config = self.config
+        one_call = builds_in_one_call(**arguments)
 
         def build() -> EquilibriumModel:
             if one_call:
@@ -331,20 +331,20 @@ class EquilibriumEngine:
                     points, normals, config.friction_coefficient, config.mass, tangents,
                     config.gravity, arguments["method"], arguments["generators"],
                     arguments["emax"], arguments["linearization"])
-            return build_model(ContactSet(points, normals, config.friction_coefficient,
-                                          config.mass, tangents, config.gravity),
-                               config.model_settings)
-        return self.cache.fetch(ModelCache.frames_key(frames, parameters), build)
+            return self.cache.builder(ContactSet(
+                points, normals, config.friction_coefficient, config.mass, tangents,
+                config.gravity), config.model_settings)
+        return (*self.cache.fetch(ModelCache.frames_key(frames, parameters), build), one_call)
 
-    def _recipe(self) -> tuple[bool, tuple, dict]:
-        """(built in one call, the cache key's parameters, build_model's keywords) of the
-        current parameters, computed once per configuration."""
+    def _recipe(self) -> tuple[tuple, dict]:
+        """(the cache key's parameters, build_model's keywords) of the current
+        parameters, computed once per configuration."""
         config = self.config
         if self._recipe_of is not config:
             settings = config.model_settings
-            arguments = settings.build_arguments()
-            self._recipe_value = (builds_in_one_call(**arguments), ModelCache.stance_parameters(
-                config.friction_coefficient, config.mass, config.gravity, settings), arguments)
+            self._recipe_value = (ModelCache.stance_parameters(
+                config.friction_coefficient, config.mass, config.gravity, settings),
+                settings.build_arguments())
             self._recipe_of = config
         return self._recipe_value
 

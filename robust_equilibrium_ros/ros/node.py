@@ -53,8 +53,9 @@ try:
     from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
     from rclpy.impl.rcutils_logger import RcutilsLogger
     _RCUTILS_LOG = _rclpy.rclpy_logging_rcutils_log
+    _IS_ENABLED_FOR = _rclpy.rclpy_logging_logger_is_enabled_for
 except (ImportError, AttributeError):  # another rclpy: its logger's public methods
-    _RCUTILS_LOG = RcutilsLogger = None
+    _RCUTILS_LOG = _IS_ENABLED_FOR = RcutilsLogger = None
 _SEVERITIES = {"debug": LoggingSeverity.DEBUG, "info": LoggingSeverity.INFO,
                "warn": LoggingSeverity.WARN, "error": LoggingSeverity.ERROR}
 _THIS_FILE = os.path.abspath(__file__)
@@ -144,7 +145,8 @@ class EquilibriumNode(Node):
                 self._held_logs = []
             stance = self.engine.on_contacts(data, source)
             if stance is not None:
-                self._flush_stance()  # the previous stance's, if still pending
+                if self._pending_stance is not None:  # the previous stance's outputs
+                    self._flush_stance()
                 if self._held_logs is None:  # flushed with the new stance's lines
                     self._held_logs = []
                 self._pending_stance = (data, stance)
@@ -316,7 +318,11 @@ class EquilibriumNode(Node):
                                 values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
 
     def _log(self, level: str, message: str) -> None:
-        """Log, printing a repeated message (same first words) at most once per second."""
+        """Log, printing a repeated message (same first words) at most once per second.
+        A debug line while the logger is not enabled for debug goes nowhere at once (a
+        new stance logs one, most of them at debug level: engine.STANCE_INFO_INTERVAL)."""
+        if level == "debug" and not self._enabled_for(LoggingSeverity.DEBUG):
+            return
         key = level + message[:32]
         now = time.monotonic()
         if now - self._last_logged.get(key, -LOG_INTERVAL) < LOG_INTERVAL:
@@ -332,12 +338,20 @@ class EquilibriumNode(Node):
         else:
             self._emit(*line)
 
+    def _enabled_for(self, severity: LoggingSeverity) -> bool:
+        """Whether the node's logger prints ``severity`` now (its level can change at
+        run time)."""
+        logger = self.get_logger()
+        if _IS_ENABLED_FOR is not None and isinstance(logger, RcutilsLogger):
+            return _IS_ENABLED_FOR(logger.name, severity)  # without is_enabled_for's enum
+        return logger.is_enabled_for(severity)
+
     def _emit(self, level: str, message: str, line: int) -> None:
         """Write one log line that :meth:`_log` let through, ``line`` its call site."""
         logger = self.get_logger()
         if _RCUTILS_LOG is not None and isinstance(logger, RcutilsLogger):
             severity = _SEVERITIES[level]
-            if logger.is_enabled_for(severity):
+            if _IS_ENABLED_FOR(logger.name, severity):
                 # rclpy's own last step, with _log as the caller: RcutilsLogger.log
                 # looks its caller up with inspect (source file reads, realpath), measured
                 # at ~0.5 ms per message, more than a new stance's whole set-up

@@ -71,12 +71,16 @@ def read_contacts(data: bytes, previous: np.ndarray | None = None) -> ContactsMe
     if read is None:
         return None
     sec, nanosec, frame_id, header_bytes, same, values, key, lowest_z = read
-    flat = np.frombuffer(values)          # a bytearray: writable, owned by the arrays
-    k = len(flat) // 16
-    points, normals, tangents = flat[7 * k:].reshape(3, k, 3)
+    # views of a bytearray (writable, owned by the arrays), one constructor call each
+    k = len(values) // 128
     return ContactsMessage(cdr.Header(sec, nanosec, frame_id), header_bytes,
-                           flat[:7 * k].reshape(k, 7), points, normals, tangents, same, key,
-                           lowest_z)
+                           _ndarray((k, 7), _FLOAT64, values),
+                           _ndarray((k, 3), _FLOAT64, values, 56 * k),
+                           _ndarray((k, 3), _FLOAT64, values, 80 * k),
+                           _ndarray((k, 3), _FLOAT64, values, 104 * k), same, key, lowest_z)
+
+
+_ndarray, _FLOAT64 = np.ndarray, np.dtype(np.float64)
 
 
 def locate_poses(data: bytes) -> cdr.PoseArrayLayout:
