@@ -8,7 +8,6 @@ result is computed on exactly one stance, whose stamp the result carries.
 from __future__ import annotations
 
 import time
-from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -105,18 +104,21 @@ class TwinFilter:
 
     def __init__(self, window: float = TWIN_WINDOW, capacity: int = TWIN_CAPACITY):
         self.window, self.capacity = window, capacity
-        self._seen: OrderedDict[bytes, tuple[str, float]] = OrderedDict()  # oldest first
+        # a plain dict keeps insertion order too (oldest first), and costs less
+        self._seen: dict[bytes, tuple[str, float]] = {}
 
     def is_twin(self, data: bytes, source: str, now: float) -> bool:
         """True when ``data`` (from subscription ``source``) is a copy already handled."""
-        while self._seen and (len(self._seen) >= self.capacity
-                              or now - next(iter(self._seen.values()))[1] > self.window):
-            self._seen.popitem(last=False)
-        key = bytes(data)
-        seen = self._seen.pop(key, None)
-        if seen is not None and seen[0] != source:
+        seen = self._seen
+        while seen and (len(seen) >= self.capacity
+                        or now - next(iter(seen.values()))[1] > self.window):
+            del seen[next(iter(seen))]
+        if type(data) is not bytes:
+            data = bytes(data)
+        earlier = seen.pop(data, None)
+        if earlier is not None and earlier[0] != source:
             return True
-        self._seen[key] = (source, now)
+        seen[data] = (source, now)
         return False
 
 

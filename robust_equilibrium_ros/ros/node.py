@@ -56,8 +56,10 @@ try:
     _IS_ENABLED_FOR = _rclpy.rclpy_logging_logger_is_enabled_for
 except (ImportError, AttributeError):  # another rclpy: its logger's public methods
     _RCUTILS_LOG = _IS_ENABLED_FOR = RcutilsLogger = None
-_SEVERITIES = {"debug": LoggingSeverity.DEBUG, "info": LoggingSeverity.INFO,
-               "warn": LoggingSeverity.WARN, "error": LoggingSeverity.ERROR}
+# plain ints: rclpy's bindings take an int (an IntEnum member costs them ~0.4 us more)
+_SEVERITIES = {"debug": int(LoggingSeverity.DEBUG), "info": int(LoggingSeverity.INFO),
+               "warn": int(LoggingSeverity.WARN), "error": int(LoggingSeverity.ERROR)}
+_DEBUG = _SEVERITIES["debug"]
 _THIS_FILE = os.path.abspath(__file__)
 LOG_INTERVAL = 1.0     # [s] a repeated log message is printed at most this often
 MARKER_PERIOD = 0.1    # [s] ~/markers at most this often (Marker objects cost ~us per CoM)
@@ -80,6 +82,11 @@ class EquilibriumNode(Node):
         # a one-shot timer (reset per stance): the EventsExecutor has no guard conditions
         self._stance_outputs = self.create_timer(STANCE_OUTPUTS_DELAY, self._flush_stance)
         self._stance_outputs.cancel()
+        # its rcl handle, reset and cancelled once per stance: rclpy's Timer.reset/cancel
+        # wrap each call in the handle's use guard (4 us against 1.2 for both); the
+        # guard only matters while another thread may destroy the timer, and the node
+        # destroys it only in destroy_node, on the executor's thread, after the last flush
+        self._stance_timer = self._stance_outputs.handle
         config = param_descriptors.declare(self)
         self.engine = EquilibriumEngine(config, self._log)
         self.add_on_set_parameters_callback(
@@ -150,7 +157,7 @@ class EquilibriumNode(Node):
                 if self._held_logs is None:  # flushed with the new stance's lines
                     self._held_logs = []
                 self._pending_stance = (data, stance)
-                self._stance_outputs.reset()
+                self._stance_timer.reset_timer()
         except Exception as error:  # noqa: BLE001
             self._log("error", f"contacts callback: {type(error).__name__}: {error}")
         if self._pending_stance is None:
@@ -167,7 +174,7 @@ class EquilibriumNode(Node):
         if pending is None:
             return
         data, stance = pending
-        self._stance_outputs.cancel()
+        self._stance_timer.cancel_timer()
         self._emit_held_logs()
         try:
             self._stances.publish(bytes(data))
@@ -321,7 +328,7 @@ class EquilibriumNode(Node):
         """Log, printing a repeated message (same first words) at most once per second.
         A debug line while the logger is not enabled for debug goes nowhere at once (a
         new stance logs one, most of them at debug level: engine.STANCE_INFO_INTERVAL)."""
-        if level == "debug" and not self._enabled_for(LoggingSeverity.DEBUG):
+        if level == "debug" and not self._enabled_for(_DEBUG):
             return
         key = level + message[:32]
         now = time.monotonic()
@@ -338,7 +345,7 @@ class EquilibriumNode(Node):
         else:
             self._emit(*line)
 
-    def _enabled_for(self, severity: LoggingSeverity) -> bool:
+    def _enabled_for(self, severity: int) -> bool:
         """Whether the node's logger prints ``severity`` now (its level can change at
         run time)."""
         logger = self.get_logger()
