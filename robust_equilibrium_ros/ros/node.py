@@ -98,6 +98,11 @@ class EquilibriumNode(Node):
                                                latched_qos())
         self._polygon: SupportPolygon | None = None  # the last one published
         self._stances = self.create_publisher(PoseArray, "~/stance", latched_qos())
+        # a stance's two outputs, serialized, straight to their rcl handles (as the timer
+        # above): rclpy's Publisher.publish adds the use guard and two type checks (2.5
+        # against 1.2 us a message, warm)
+        self._publish_stance = self._stances.handle.publish_raw
+        self._publish_polygon_bytes = self._polygons.handle.publish_raw
         self._markers = None  # advertised once the markers parameter is true (start-up on)
         self._markers_due = False
         self._advertise_markers()
@@ -177,7 +182,7 @@ class EquilibriumNode(Node):
         self._stance_timer.cancel_timer()
         self._emit_held_logs()
         try:
-            self._stances.publish(bytes(data))
+            self._publish_stance(data if type(data) is bytes else bytes(data))
             self._publish_polygon(self.engine.polygon_due(time.monotonic(), True, stance),
                                   stance)
         except Exception as error:  # noqa: BLE001
@@ -231,7 +236,7 @@ class EquilibriumNode(Node):
         stance = self.engine.stance if stance is None else stance
         if polygon is None or stance is None:
             return
-        self._polygons.publish(polygon_bytes(polygon, stance))
+        self._publish_polygon_bytes(polygon_bytes(polygon, stance))
         self._polygon = polygon
         self._markers_due = True
 
