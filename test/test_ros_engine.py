@@ -209,3 +209,19 @@ def test_the_cache_tells_stances_apart_to_the_last_bit_and_reuses_an_equal_one()
     moved[3, 0] += 1e-12
     e.on_contacts(cdr.encode_pose_array(cdr.Header(4, 0, "world"), moved))
     assert e.stance.model is not first and e.cache.stats.misses == 2
+
+
+def test_a_stance_at_debug_level_is_not_written_when_debug_lines_go_nowhere():
+    """With a log that prints no debug lines (the node at its default level), the stances
+    between two info lines are not logged at all, yet counted in the next info line."""
+    logged = []
+    engine = EquilibriumEngine(NodeConfig(method=DEFAULT_METHOD),
+                               lambda level, message: logged.append((level, message)),
+                               debug_enabled=lambda: False)
+    for index in range(5):
+        engine.on_contacts(stance_bytes(stamp=index + 1, step_length=0.05 * index), "live",
+                           now=50.0 + 0.3 * index)
+    assert [message.split(":")[0] for _, message in logged] == [
+        "stance 1.000000000", "stance 5.000000000"]
+    assert {level for level, _ in logged} == {"info"}
+    assert "3 more new stances in the last 1.2 s" in logged[1][1]

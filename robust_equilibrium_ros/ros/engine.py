@@ -163,16 +163,20 @@ class EquilibriumEngine:
         log: ``log(level, message)`` with level ``"debug"``, ``"info"``, ``"warn"`` or
             ``"error"``;
             the node rate-limits repeated messages (same first 32 characters).
+        debug_enabled: ``debug_enabled()``, whether ``log`` prints debug lines now (a new
+            stance's line is not even written when not: most stances log at debug level);
+            default: always.
     """
 
-    def __init__(self, config: NodeConfig, log=lambda level, message: None):
+    def __init__(self, config: NodeConfig, log=lambda level, message: None,
+                 debug_enabled=lambda: True):
         self.config = config
         self.cache = ModelCache(config.cache_size)
         self.stance: Stance | None = None
         self.counters = EngineCounters()
         self._last_answer: Answer | tuple | None = None
         self._twins = TwinFilter()
-        self._log = log
+        self._log, self._debug_enabled = log, debug_enabled
         self._stance_info_at = -float("inf")   # [s] the last new stance's info line
         self._quiet_stances = self._quiet_builds = 0  # logged at debug since then
         self._recipe_of: NodeConfig | None = None  # the config _recipe_value is of
@@ -286,11 +290,13 @@ class EquilibriumEngine:
         else:
             stance.model, stance.contact_set = model, model.stance
             stance.region = model.region_tables()
-            line = (f"stance {stance.name}: {len(points)} contacts, "
-                    f"{self.config.method} model {'reused' if hit else 'built'}")
+            summary = ""
             if level == "info" and now is not None:
-                level, line = self._throttled_stance_line(line, hit, now)
-            self._log(level, line)
+                level, summary = self._stance_level(hit, now)
+            if level != "debug" or self._debug_enabled():
+                self._log(level, f"stance {stance.name}: {len(points)} contacts, "
+                          f"{self.config.method} model {'reused' if hit else 'built'}"
+                          f"{summary}")
             # a model of the one C call is never certified (and makes its stats when
             # first read): only the others can miss a tolerance
             if not one_call and getattr(model.stats, "tolerance_met", True) is False:
@@ -298,21 +304,22 @@ class EquilibriumEngine:
                           f"cone_tolerance {self.config.cone_tolerance} m (bound achieved: "
                           f"{getattr(model.stats, 'bound_achieved', float('nan'))} m)")
 
-    def _throttled_stance_line(self, line: str, hit: bool, now: float) -> tuple[str, str]:
-        """(level, line) of a new stance's info line: info at most once per
+    def _stance_level(self, hit: bool, now: float) -> tuple[str, str]:
+        """(level, what to append) for a new stance's line: info at most once per
         STANCE_INFO_INTERVAL, with how many stances were logged at debug level since the
         last one; debug (counted) in between."""
         since = now - self._stance_info_at
         if since < STANCE_INFO_INTERVAL:
             self._quiet_stances += 1
             self._quiet_builds += not hit
-            return "debug", line
+            return "debug", ""
         quiet, built = self._quiet_stances, self._quiet_builds
         self._stance_info_at, self._quiet_stances, self._quiet_builds = now, 0, 0
-        if quiet:
-            line += (f"; {quiet} more new stance{'s' if quiet > 1 else ''} in the last "
-                     f"{since:.1f} s at debug level ({built} built, {quiet - built} reused)")
-        return "info", line
+        if not quiet:
+            return "info", ""
+        return "info", (f"; {quiet} more new stance{'s' if quiet > 1 else ''} in the last "
+                        f"{since:.1f} s at debug level ({built} built, {quiet - built} "
+                        "reused)")
 
     def _model(self, points: np.ndarray, normals: np.ndarray, tangents: np.ndarray,
                frames: bytes):

@@ -88,7 +88,8 @@ class EquilibriumNode(Node):
         # destroys it only in destroy_node, on the executor's thread, after the last flush
         self._stance_timer = self._stance_outputs.handle
         config = param_descriptors.declare(self)
-        self.engine = EquilibriumEngine(config, self._log)
+        self.engine = EquilibriumEngine(config, self._log,
+                                        lambda: self._enabled_for(_DEBUG))
         self.add_on_set_parameters_callback(
             lambda parameters: param_descriptors.validate(parameters, self.engine.config))
         self.add_post_set_parameters_callback(self._on_parameters_set)
