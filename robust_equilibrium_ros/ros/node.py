@@ -63,7 +63,7 @@ _DEBUG = _SEVERITIES["debug"]
 _THIS_FILE = os.path.abspath(__file__)
 LOG_INTERVAL = 1.0     # [s] a repeated log message is printed at most this often
 MARKER_PERIOD = 0.1    # [s] ~/markers at most this often (Marker objects cost ~us per CoM)
-#: [s] a new stance's outputs (~/stance, ~/support_polygon, its log line: ~0.1 ms of CPU)
+#: [s] a new stance's outputs (~/stance, ~/support_polygon, its log line: ~50 us of CPU paced)
 #: follow this long after it, so that a query sent with the stance is answered first
 #: (measured: the timer runs ~0.2 ms after the stance when no query comes)
 STANCE_OUTPUTS_DELAY = 1e-4
