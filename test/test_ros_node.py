@@ -439,11 +439,9 @@ def recording_node(ros, monkeypatch):
     node = EquilibriumNode(context=ros.context,
                            parameter_overrides=[Parameter("method", value="pp")])
     outputs = []
-    monkeypatch.setattr(node._results, "publish",
-                        lambda data: outputs.append(("result", bytes(data))))
-    for attribute, name in (("_publish_stance", "stance"),
-                            ("_publish_polygon_bytes", "polygon")):
-        monkeypatch.setattr(node, attribute,
+    for attribute, name in (("_results", "result"), ("_stances", "stance"),
+                            ("_polygons", "polygon")):
+        monkeypatch.setattr(getattr(node, attribute), "publish",
                             lambda data, name=name: outputs.append((name, bytes(data))))
     monkeypatch.setattr(node, "_emit", lambda level, message, line: outputs.append(
         ("log", level, message)))

@@ -82,11 +82,6 @@ class EquilibriumNode(Node):
         # a one-shot timer (reset per stance): the EventsExecutor has no guard conditions
         self._stance_outputs = self.create_timer(STANCE_OUTPUTS_DELAY, self._flush_stance)
         self._stance_outputs.cancel()
-        # its rcl handle, reset and cancelled once per stance: rclpy's Timer.reset/cancel
-        # wrap each call in the handle's use guard (4 us against 1.2 for both); the
-        # guard only matters while another thread may destroy the timer, and the node
-        # destroys it only in destroy_node, on the executor's thread, after the last flush
-        self._stance_timer = self._stance_outputs.handle
         config = param_descriptors.declare(self)
         self.engine = EquilibriumEngine(config, self._log,
                                         lambda: self._enabled_for(_DEBUG))
@@ -99,11 +94,6 @@ class EquilibriumNode(Node):
                                                latched_qos())
         self._polygon: SupportPolygon | None = None  # the last one published
         self._stances = self.create_publisher(PoseArray, "~/stance", latched_qos())
-        # a stance's two outputs, serialized, straight to their rcl handles (as the timer
-        # above): rclpy's Publisher.publish adds the use guard and two type checks (2.5
-        # against 1.2 us a message, warm)
-        self._publish_stance = self._stances.handle.publish_raw
-        self._publish_polygon_bytes = self._polygons.handle.publish_raw
         self._markers = None  # advertised once the markers parameter is true (start-up on)
         self._markers_due = False
         self._advertise_markers()
@@ -163,7 +153,7 @@ class EquilibriumNode(Node):
                 if self._held_logs is None:  # flushed with the new stance's lines
                     self._held_logs = []
                 self._pending_stance = (data, stance)
-                self._stance_timer.reset_timer()
+                self._stance_outputs.reset()
         except Exception as error:  # noqa: BLE001
             self._log("error", f"contacts callback: {type(error).__name__}: {error}")
         if self._pending_stance is None:
@@ -180,10 +170,10 @@ class EquilibriumNode(Node):
         if pending is None:
             return
         data, stance = pending
-        self._stance_timer.cancel_timer()
+        self._stance_outputs.cancel()
         self._emit_held_logs()
         try:
-            self._publish_stance(data if type(data) is bytes else bytes(data))
+            self._stances.publish(data if type(data) is bytes else bytes(data))
             self._publish_polygon(self.engine.polygon_due(time.monotonic(), True, stance),
                                   stance)
         except Exception as error:  # noqa: BLE001
@@ -237,7 +227,7 @@ class EquilibriumNode(Node):
         stance = self.engine.stance if stance is None else stance
         if polygon is None or stance is None:
             return
-        self._publish_polygon_bytes(polygon_bytes(polygon, stance))
+        self._polygons.publish(polygon_bytes(polygon, stance))
         self._polygon = polygon
         self._markers_due = True
 
