@@ -53,14 +53,17 @@ try:
     from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
     from rclpy.impl.rcutils_logger import RcutilsLogger
     _RCUTILS_LOG = _rclpy.rclpy_logging_rcutils_log
+    _IS_ENABLED_FOR = _rclpy.rclpy_logging_logger_is_enabled_for
 except (ImportError, AttributeError):  # another rclpy: its logger's public methods
-    _RCUTILS_LOG = RcutilsLogger = None
-_SEVERITIES = {"debug": LoggingSeverity.DEBUG, "info": LoggingSeverity.INFO,
-               "warn": LoggingSeverity.WARN, "error": LoggingSeverity.ERROR}
+    _RCUTILS_LOG = _IS_ENABLED_FOR = RcutilsLogger = None
+# plain ints: rclpy's bindings take an int (an IntEnum member costs them ~0.4 us more)
+_SEVERITIES = {"debug": int(LoggingSeverity.DEBUG), "info": int(LoggingSeverity.INFO),
+               "warn": int(LoggingSeverity.WARN), "error": int(LoggingSeverity.ERROR)}
+_DEBUG = _SEVERITIES["debug"]
 _THIS_FILE = os.path.abspath(__file__)
 LOG_INTERVAL = 1.0     # [s] a repeated log message is printed at most this often
 MARKER_PERIOD = 0.1    # [s] ~/markers at most this often (Marker objects cost ~us per CoM)
-#: [s] a new stance's outputs (~/stance, ~/support_polygon, its log line: ~0.1 ms of CPU)
+#: [s] a new stance's outputs (~/stance, ~/support_polygon, its log line: ~50 us of CPU paced)
 #: follow this long after it, so that a query sent with the stance is answered first
 #: (measured: the timer runs ~0.2 ms after the stance when no query comes)
 STANCE_OUTPUTS_DELAY = 1e-4
@@ -80,7 +83,8 @@ class EquilibriumNode(Node):
         self._stance_outputs = self.create_timer(STANCE_OUTPUTS_DELAY, self._flush_stance)
         self._stance_outputs.cancel()
         config = param_descriptors.declare(self)
-        self.engine = EquilibriumEngine(config, self._log)
+        self.engine = EquilibriumEngine(config, self._log,
+                                        lambda: self._enabled_for(_DEBUG))
         self.add_on_set_parameters_callback(
             lambda parameters: param_descriptors.validate(parameters, self.engine.config))
         self.add_post_set_parameters_callback(self._on_parameters_set)
@@ -144,7 +148,8 @@ class EquilibriumNode(Node):
                 self._held_logs = []
             stance = self.engine.on_contacts(data, source)
             if stance is not None:
-                self._flush_stance()  # the previous stance's, if still pending
+                if self._pending_stance is not None:  # the previous stance's outputs
+                    self._flush_stance()
                 if self._held_logs is None:  # flushed with the new stance's lines
                     self._held_logs = []
                 self._pending_stance = (data, stance)
@@ -168,7 +173,7 @@ class EquilibriumNode(Node):
         self._stance_outputs.cancel()
         self._emit_held_logs()
         try:
-            self._stances.publish(bytes(data))
+            self._stances.publish(data if type(data) is bytes else bytes(data))
             self._publish_polygon(self.engine.polygon_due(time.monotonic(), True, stance),
                                   stance)
         except Exception as error:  # noqa: BLE001
@@ -316,7 +321,11 @@ class EquilibriumNode(Node):
                                 values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
 
     def _log(self, level: str, message: str) -> None:
-        """Log, printing a repeated message (same first words) at most once per second."""
+        """Log, printing a repeated message (same first words) at most once per second.
+        A debug line while the logger is not enabled for debug goes nowhere at once (a
+        new stance logs one, most of them at debug level: engine.STANCE_INFO_INTERVAL)."""
+        if level == "debug" and not self._enabled_for(_DEBUG):
+            return
         key = level + message[:32]
         now = time.monotonic()
         if now - self._last_logged.get(key, -LOG_INTERVAL) < LOG_INTERVAL:
@@ -332,12 +341,20 @@ class EquilibriumNode(Node):
         else:
             self._emit(*line)
 
+    def _enabled_for(self, severity: int) -> bool:
+        """Whether the node's logger prints ``severity`` now (its level can change at
+        run time)."""
+        logger = self.get_logger()
+        if _IS_ENABLED_FOR is not None and isinstance(logger, RcutilsLogger):
+            return _IS_ENABLED_FOR(logger.name, severity)  # without is_enabled_for's enum
+        return logger.is_enabled_for(severity)
+
     def _emit(self, level: str, message: str, line: int) -> None:
         """Write one log line that :meth:`_log` let through, ``line`` its call site."""
         logger = self.get_logger()
         if _RCUTILS_LOG is not None and isinstance(logger, RcutilsLogger):
             severity = _SEVERITIES[level]
-            if logger.is_enabled_for(severity):
+            if _IS_ENABLED_FOR(logger.name, severity):
                 # rclpy's own last step, with _log as the caller: RcutilsLogger.log
                 # looks its caller up with inspect (source file reads, realpath), measured
                 # at ~0.5 ms per message, more than a new stance's whole set-up
@@ -363,7 +380,7 @@ def polygon_bytes(polygon: SupportPolygon, stance: Stance) -> bytes:
     empty region gives an empty polygon; an unbounded one its finite vertices.
     """
     vertices = polygon.vertices if not polygon.empty else np.zeros((0, 2))
-    height = float(stance.poses[:, 2].min()) if len(vertices) else 0.0
+    height = stance.lowest_z if len(vertices) else 0.0
     # one C call (stance_reader.py), the bytes of cdr.encode_polygon_stamped
     head = stance.header_bytes or cdr.encode_header(stance.header)
     return polygon_stamped(head, vertices, height)
