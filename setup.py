@@ -41,7 +41,10 @@ setup(
                  # the stance message in, its polygon out (ros/_stance_reader.c)
                  Extension(PACKAGE + ".ros._stance_reader",
                            [_c("ros/_stance_reader.c"), _c("_arrays.c")],
-                           depends=[_c("_arrays.h")], extra_compile_args=C_FLAGS)],
+                           depends=[_c("_arrays.h")], extra_compile_args=C_FLAGS),
+                 # the CoM trajectories in (ros/_trajectory_reader.c)
+                 Extension(PACKAGE + ".ros._trajectory_reader",
+                           [_c("ros/_trajectory_reader.c")], extra_compile_args=C_FLAGS)],
     python_requires=">=3.10",
     install_requires=["numpy", "scipy", "pycddlib>=3", "proxsuite", "highspy"],
     zip_safe=False,

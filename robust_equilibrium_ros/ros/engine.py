@@ -25,6 +25,7 @@ from .conversions import contact_frames
 from .params import NodeConfig
 from .result_writer import answer_coms, answer_query
 from .stance_reader import locate_poses, read_contacts
+from .trajectory_reader import read_trajectory
 
 LATENCY_WINDOW = 4096  # queries kept for the latency percentiles
 TWIN_WINDOW = 2.0      # [s] how long a stance waits for its copy on the other subscription
@@ -331,7 +332,7 @@ class EquilibriumEngine:
         if topic == "queries":
             return self._decode(data, "queries")
         try:
-            return cdr.decode_multidof_trajectory(data)
+            return read_trajectory(data)      # in C (trajectory_reader.py), else cdr.py
         except cdr.CdrError as error:
             self.counters.undecodable_trajectories += 1
             self._log("error", f"query_trajectory: undecodable message, no answer possible "
