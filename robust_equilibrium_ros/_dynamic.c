@@ -411,3 +411,128 @@ release:
     array_release(views, got);
     return result;
 }
+
+/* ------------------------------------------------------------------ pair_keys() */
+const char dynamic_pair_keys_doc[] =
+"pair_keys(coms, accelerations, max_acceleration, xy, keys, invalid, moving)\n"
+"    -> None | (valid, moving, equal_rows, distinct)\n\n"
+"model.answer's per-point classification of a batch with accelerations, in one pass:\n"
+"coms (n, 3) and accelerations (n, 3) C-contiguous float64 (else None). invalid[i]\n"
+"(n,) bool: a coordinate of com i or of its acceleration is NaN or inf or an |a| is\n"
+"beyond max_acceleration [m/s^2] (status INVALID_COM); moving[i] (n,) bool: valid and\n"
+"its acceleration is not zero; xy[i] (n, 2): the CoM's xy (every row);\n"
+"keys (n, 4): the moving rows' region keys in order, (a_x, a_y, a_z, height), height 0\n"
+"without a horizontal acceleration (dynamic.region_keys). valid, moving: how many;\n"
+"equal_rows: every valid row's acceleration equals (==) the first valid one's;\n"
+"distinct: no two moving keys are equal (==, every column).";
+
+/* lexicographic order of two keys (finite: a strict weak order whose ties are ==) */
+static int compare_keys(const void *a, const void *b)
+{
+    const double *x = (const double *)a, *y = (const double *)b;
+    for (int c = 0; c < 4; ++c) {
+        if (x[c] < y[c]) return -1;
+        if (x[c] > y[c]) return 1;
+    }
+    return 0;
+}
+
+/* 1 when no two of the count keys (count, 4) are equal, 0 when two are, -1 out of memory */
+static int keys_distinct(const double *keys, Py_ssize_t count)
+{
+    if (count < 2) return 1;
+    double *sorted = (double *)malloc((size_t)(4 * count) * sizeof(double));
+    if (sorted == NULL) return -1;
+    memcpy(sorted, keys, (size_t)(4 * count) * sizeof(double));
+    qsort(sorted, (size_t)count, 4 * sizeof(double), compare_keys);
+    int distinct = 1;
+    for (Py_ssize_t i = 1; i < count && distinct; ++i)
+        distinct = compare_keys(sorted + 4 * (i - 1), sorted + 4 * i) != 0;
+    free(sorted);
+    return distinct;
+}
+
+PyObject *dynamic_pair_keys(PyObject *self, PyObject *args)
+{
+    PyObject *coms_object, *accelerations_object, *objects[4];
+    double max_acceleration;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOdOOOO", &coms_object, &accelerations_object,
+                          &max_acceleration, &objects[0], &objects[1], &objects[2],
+                          &objects[3]))
+        return NULL;
+    Py_buffer views[6];
+    int got = 0;
+    PyObject *result = NULL;
+    if (!array_float64_or_fallback(coms_object, &views[0])) Py_RETURN_NONE;
+    got = 1;
+    if (!array_float64_or_fallback(accelerations_object, &views[1])) goto none;
+    got = 2;
+    const Py_ssize_t n = views[0].ndim == 2 ? views[0].shape[0] : 0;
+    if (views[0].ndim != 2 || views[0].shape[1] != 3 || views[1].ndim != 2
+        || views[1].shape[0] != n || views[1].shape[1] != 3 || !(max_acceleration >= 0.0))
+        goto none;
+    if (!array_view(objects[0], "xy", ARRAY_FLOAT64, 2, n, 2, ARRAY_WRITABLE, &views[2], NULL,
+                    NULL))
+        goto release;
+    got = 3;
+    if (!array_view(objects[1], "keys", ARRAY_FLOAT64, 2, n, 4, ARRAY_WRITABLE, &views[3],
+                    NULL, NULL))
+        goto release;
+    got = 4;
+    if (!array_view(objects[2], "invalid", ARRAY_BOOL, 1, n, 0, ARRAY_WRITABLE, &views[4],
+                    NULL, NULL))
+        goto release;
+    got = 5;
+    if (!array_view(objects[3], "moving", ARRAY_BOOL, 1, n, 0, ARRAY_WRITABLE, &views[5],
+                    NULL, NULL))
+        goto release;
+    got = 6;
+    {
+        const double *coms = (const double *)views[0].buf;
+        const double *accelerations = (const double *)views[1].buf;
+        double *xy = (double *)views[2].buf, *keys = (double *)views[3].buf;
+        unsigned char *invalid = (unsigned char *)views[4].buf;
+        unsigned char *move = (unsigned char *)views[5].buf;
+        const double *first = NULL;
+        Py_ssize_t valid = 0, moving = 0;
+        int equal_rows = 1;
+        for (Py_ssize_t i = 0; i < n; ++i) {
+            const double *c = coms + 3 * i, *a = accelerations + 3 * i;
+            xy[2 * i] = c[0];
+            xy[2 * i + 1] = c[1];
+            invalid[i] = 0;
+            move[i] = 0;
+            /* model.answer: finite CoM, finite acceleration within the bound */
+            if (!(isfinite(c[0]) && isfinite(c[1]) && isfinite(c[2])
+                  && fabs(a[0]) <= max_acceleration && fabs(a[1]) <= max_acceleration
+                  && fabs(a[2]) <= max_acceleration)) {
+                invalid[i] = 1;
+                continue;
+            }
+            ++valid;
+            if (first == NULL) first = a;
+            else if (a[0] != first[0] || a[1] != first[1] || a[2] != first[2]) equal_rows = 0;
+            if (a[0] == 0.0 && a[1] == 0.0 && a[2] == 0.0) continue;     /* static */
+            move[i] = 1;
+            double *key = keys + 4 * moving++;
+            key[0] = a[0];
+            key[1] = a[1];
+            key[2] = a[2];
+            key[3] = a[0] != 0.0 || a[1] != 0.0 ? c[2] : 0.0;
+        }
+        const int distinct = keys_distinct(keys, moving);
+        if (distinct < 0) {
+            PyErr_NoMemory();
+            goto release;
+        }
+        result = Py_BuildValue("(nnii)", valid, moving, equal_rows, distinct);
+        goto release;
+    }
+none:
+    Py_INCREF(Py_None);
+    result = Py_None;
+release:
+    array_release(views, got);
+    return result;
+}

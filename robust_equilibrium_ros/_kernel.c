@@ -151,6 +151,7 @@ static PyMethodDef kernel_methods[] = {
     {"margin_state_wrenches", margin_state_wrenches, METH_VARARGS, margin_state_wrenches_doc},
     {"margin_state_coms", margin_state_coms, METH_VARARGS, margin_state_coms_doc},
     {"pair_margins", dynamic_pair_margins, METH_VARARGS, dynamic_pair_margins_doc},
+    {"pair_keys", dynamic_pair_keys, METH_VARARGS, dynamic_pair_keys_doc},
     /* one acceleration's region, a batch's one acceleration: _dynamic_region.c */
     {"dynamic_region", dynamic_region, METH_VARARGS, dynamic_region_doc},
     {"batch_acceleration", dynamic_batch_acceleration, METH_VARARGS,

@@ -184,6 +184,9 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args);
  * dynamic_region take them alike): 1, or 0 with a ValueError; *got views held */
 int wrench_views(PyObject *const objects[], Py_buffer views[], int *got, Py_ssize_t *n);
 extern const char dynamic_pair_margins_doc[];
+/* model.answer's classification of a batch with accelerations and its pairs' keys */
+PyObject *dynamic_pair_keys(PyObject *self, PyObject *args);
+extern const char dynamic_pair_keys_doc[];
 /* ------------------------------------------------------------------ _pair_chain.c */
 /* one pair's region system { L beta : M beta = b, beta >= 0 }, M (4, n), L (2, n), and
  * the tracer's tolerances for it */

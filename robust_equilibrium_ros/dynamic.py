@@ -385,6 +385,12 @@ class RegionCache:
         regions = self._regions
         return not regions or not any(row.tobytes() in regions for row in keys)
 
+    def any_cached(self, keys: np.ndarray) -> bool:
+        """True when a row of ``keys`` (n, 4) is cached (as ``all_new_and_distinct``
+        looks them up)."""
+        regions = self._regions
+        return bool(regions) and any(row.tobytes() in regions for row in keys)
+
     def get(self, key: np.ndarray, build) -> SupportPolygon:
         """The region of ``key``, else ``build(key)`` cached under it."""
         tag = key.tobytes()

@@ -245,6 +245,30 @@ def pair_margins(V, robust, origin, mass: float, weight: float, xy, keys, max_pi
     return out, fallback, counts
 
 
+def pair_keys(coms, accelerations, max_acceleration: float, xy: np.ndarray, keys: np.ndarray,
+              invalid: np.ndarray, moving: np.ndarray):
+    """model.answer's per-point classification of a batch with accelerations and its
+    moving points' region keys, in one C pass (_dynamic.c), for the trajectory path.
+
+    Args:
+        coms: (n, 3), accelerations: (n, 3); anything that is not C-contiguous float64 of
+            those shapes is simply not the case (None).
+        max_acceleration: [m/s^2] a larger |a| makes a point invalid.
+        xy: (n, 2) float64, receives every CoM's xy; keys: (n, 4) float64, receives the
+            moving points' keys (a_x, a_y, a_z, height) in order (dynamic.region_keys'
+            rows: height 0.0 without a horizontal acceleration).
+        invalid: (n,) bool, receives: a NaN or inf CoM coordinate or acceleration, or an
+            |a| beyond max_acceleration (status INVALID_COM); moving: (n,) bool, receives:
+            valid with a non-zero acceleration.
+    Returns:
+        None, or (valid, moving, equal_rows, distinct): how many points are valid and
+        moving, whether every valid point's acceleration equals (==) the first valid
+        one's, whether no two moving keys are equal (==).
+    """
+    return _kernel.pair_keys(coms, accelerations, float(max_acceleration), xy, keys, invalid,
+                             moving)
+
+
 #: the doubles per vertex of :func:`dynamic_region`'s tables
 REGION_TABLE_WIDTH = 14
 

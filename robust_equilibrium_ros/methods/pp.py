@@ -28,7 +28,9 @@ from ..dynamic import (MAX_ACCELERATION, DynamicWrench, PairMargins, RegionCache
                        region_margins)
 from ..kernel import STANCE_MAX_GENERATORS, StanceCode, StanceMode, batch_acceleration, \
     stance_polygon_framed
+from ..kernel import pair_keys
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
+from ..query import Answer, Query, Status
 from ..tracing import trace_stance
 from ..wrench import build_wrench_model, check_emax_against_weight
 from .base import CheckResult, PolygonModel
@@ -229,6 +231,57 @@ class PPModel(PolygonModel):
         self.stats.dynamic_regions = cache.misses
         self.stats.dynamic_cache_hits = cache.hits
         return CheckResult(margin >= -BOUNDARY_TOLERANCE, margin)
+
+    def answer(self, query: Query, stance: tuple[int, int] = (0, 0)) -> Answer:
+        """EquilibriumModel.answer; a batch whose moving points each have a dynamic region
+        of their own (a trajectory: :meth:`_answer_pairs`) without its numpy passes."""
+        answer = self._answer_pairs(query, stance)
+        return super().answer(query, stance) if answer is None else answer
+
+    def _answer_pairs(self, query: Query, stance: tuple[int, int]) -> Answer | None:
+        """The answer the general path (EquilibriumModel.answer, then check and
+        :meth:`_check_dynamic`) gives a batch with accelerations whose moving points have
+        pairwise distinct region keys, none cached, at least two valid points whose
+        accelerations are not all equal: the points classified and keyed in one C pass
+        (kernel.pair_keys), the moving ones measured in one PairMargins call over the
+        same pairs in the same order (so the same warm chains, the same bits), the static
+        ones on the static polygon. None for every other batch (and where a call fails:
+        the general path then answers it, point by point if need be)."""
+        accelerations = query.accelerations
+        if accelerations is None or self.linearization == CERTIFIED:
+            return None
+        n = query.coms.shape[0]
+        xy, keys = np.empty((n, 2)), np.empty((n, 4))
+        invalid, moving = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
+        found = pair_keys(query.coms, accelerations, MAX_ACCELERATION, xy, keys, invalid,
+                          moving)
+        if found is None:
+            return None
+        valid, count, equal_rows, distinct = found
+        if valid < 2 or count == 0 or equal_rows or not distinct:
+            return None          # one acceleration, static, or regions shared: cached
+        keys = keys[:count]
+        if self._regions.any_cached(keys):
+            return None
+        try:
+            margin_moving = self._pair_margins.margins(xy if count == n else xy[moving],
+                                                       keys, self._dynamic_region)
+            still = (None if count == valid
+                     else self._check_xy(np.ascontiguousarray(xy[~(invalid | moving)])))
+        except Exception:  # noqa: BLE001 - the general path answers (or fails) it
+            return None
+        self.stats.checks += 1
+        self.stats.coms_checked += valid
+        status = invalid.view(np.uint8) * np.uint8(Status.INVALID_COM)
+        if count == n:
+            return Answer(margin_moving >= -BOUNDARY_TOLERANCE, margin_moving, status, stance)
+        equilibrium, margin = np.zeros(n, dtype=bool), np.full(n, np.nan)
+        equilibrium[moving] = margin_moving >= -BOUNDARY_TOLERANCE
+        margin[moving] = margin_moving
+        if still is not None:
+            static = ~(invalid | moving)
+            equilibrium[static], margin[static] = still.equilibrium, still.margin
+        return Answer(equilibrium, margin, status, stance)
 
     def _dynamic_region(self, key) -> SupportPolygon:
         """The CoMs at height key[3] that balance acceleration key[:3] (dynamic.py)."""
