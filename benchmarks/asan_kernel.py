@@ -15,7 +15,8 @@ What it does, in a temporary directory (the tree's own _kernel*.so is never touc
 3. runs, with ``LD_PRELOAD=$(gcc -print-file-name=libasan.so)`` and
    ``ASAN_OPTIONS=detect_leaks=0`` (CPython's own allocations are not leaks to chase here),
    pytest on copies of test/test_kernel_trace_distance.py, test_kernel_ipr.py,
-   test_ros_fast_path.py and test_ros_stance_reader.py (the modules' hostile inputs:
+   test_ros_fast_path.py, test_ros_stance_reader.py, test_ros_trajectory_reader.py and
+   test_core_pair_answers.py (the modules' hostile inputs:
    shapes, dtypes, NaN, inf, huge values, non-contiguous and read-only arrays, random
    hostile systems and bytes; those files present) and test/test_core_tracing.py
    without its 500-stance cdd comparison (its first 2 chunks of 50 stances only;
@@ -26,6 +27,7 @@ What it does, in a temporary directory (the tree's own _kernel*.so is never touc
    strides, dtypes, lengths and magnitudes to ``_kernel.trace``, ``_kernel.signed_distance``,
    ``_kernel.stance_polygon``, ``_kernel.margin_state*`` and the ros layer's
    ``_result_writer.answer_query`` (random bytes, offsets and counts),
+   ``_trajectory_reader.read_trajectory`` (random and forged bytes), ``_kernel.pair_keys``,
    and real stances of 1-6 contacts x 3-256 generators through build_model + check.
 ASan aborts the process at its first error and writes its report to ``asan.<pid>`` files;
 the summary counts those reports ("0 errors" when there are none).
@@ -55,7 +57,8 @@ int oob(int i) { int *a = malloc(4 * sizeof(int)); int v; a[0] = 1; v = a[i]; fr
 TEST_FILES = ("test_kernel_trace_distance.py", "test_kernel_ipr.py", "test_ros_fast_path.py",
               "test_core_tracing.py", "test_core_direct.py", "test_core_trace_reference.py",
               "test_kernel_pair_margins.py", "test_kernel_dynamic_region.py",
-              "test_kernel_force_qp.py", "test_ros_stance_reader.py")
+              "test_kernel_force_qp.py", "test_ros_stance_reader.py",
+              "test_ros_trajectory_reader.py", "test_core_pair_answers.py")
 #: the force-margin kernel's tests (_margin_kernel.c against HiGHS, hostile arguments, a
 #: singular basis): the file, its tests named *margin_kernel*
 MARGIN_TEST_FILES = ("test_core_forces.py",)
@@ -64,8 +67,8 @@ PLUGIN = """
 import os
 def pytest_sessionstart(session):
     from robust_equilibrium_ros import _kernel
-    from robust_equilibrium_ros.ros import _result_writer, _stance_reader
-    for module in (_kernel, _result_writer, _stance_reader):
+    from robust_equilibrium_ros.ros import _result_writer, _stance_reader, _trajectory_reader
+    for module in (_kernel, _result_writer, _stance_reader, _trajectory_reader):
         assert module.__file__.startswith(os.environ["ASAN_TREE"]), module.__file__
 """
 FUZZ = r"""
@@ -73,7 +76,8 @@ import warnings
 import numpy as np
 warnings.simplefilter('ignore')
 from robust_equilibrium_ros import EquilibriumError, _kernel, build_from_arrays, build_model
-from robust_equilibrium_ros.ros import _result_writer
+from robust_equilibrium_ros.ros import _result_writer, _trajectory_reader
+from robust_equilibrium_ros.ros import cdr
 from robust_equilibrium_ros.examples import random_stance, random_coms
 
 rng = np.random.default_rng(802016)
@@ -143,6 +147,32 @@ for _ in range(FUZZ_COUNT):
                                     bool(rng.random() < 0.5), int(rng.integers(-1, 4)),
                                     float(rng.choice([1e-9, -1.0, np.nan])), 1, 2)
     except (ValueError, TypeError, OverflowError):
+        refused += 1
+    calls += 1
+
+    # read_trajectory (ros/_trajectory_reader.c): random bytes, and a trajectory's with
+    # words forged and bytes cut
+    n = int(rng.integers(0, 6))
+    data = bytearray(cdr.encode_multidof_trajectory(cdr.Header(1, 2, "w"), rng.normal(size=(n, 3)),
+                                                    rng.normal(size=(n, 3))))
+    if len(data) > 8 and rng.random() < 0.7:
+        at = 4 * int(rng.integers(1, len(data) // 4))
+        data[at - 4:at] = int(rng.choice([0, 1, 2 ** 31, 2 ** 32 - 1,
+                                          int(rng.integers(0, 2 ** 32))])).to_bytes(4, "little")
+    data = bytes(data[:int(rng.integers(0, len(data) + 1))]) if rng.random() < 0.5 else bytes(data)
+    _trajectory_reader.read_trajectory(data if rng.random() < 0.9 else rng.bytes(64))
+    calls += 1
+
+    # pair_keys (_dynamic.c): shapes, dtypes, NaN, inf
+    rows_k = int(rng.integers(0, 9))
+    try:
+        _kernel.pair_keys(array((rows_k, 3) if rng.random() < 0.8 else shape(), kinds[0]),
+                          array((rows_k, 3) if rng.random() < 0.8 else shape(), kinds[1]),
+                          float(rng.choice([1e4, -1.0, np.nan])),
+                          array((rows_k, 2), kinds[2]), array((rows_k, 4), kinds[3]),
+                          np.zeros(rows_k if rng.random() < 0.8 else 3, dtype=bool),
+                          np.zeros(rows_k, dtype=bool if rng.random() < 0.8 else np.uint8))
+    except (ValueError, TypeError):
         refused += 1
     calls += 1
 

@@ -18,7 +18,8 @@
  * bases of the WARM_TRIES nearest (in key) of the last WARM_SLOTS regions of the call with
  * the same sign of F_z: _pair_chain.c checks by LP duality that those bases are exactly
  * this pair's region (one pass over the columns per vertex, against a trace's ~38 pivots
- * of two passes). Where none holds, the nearest that broke is walked round, traced only
+ * of two passes), or, by the local check, that its margin is this pair's (every vertex's
+ * feasibility, a pass only on the edges that give the margin). Where none holds, the nearest that broke is walked round, traced only
  * across its breaks (pair_chain_walk); else the region is traced (tracer_run_bases,
  * _tracer.c), from a basis of that chain where one is optimal, and its chain of bases
  * kept for the next pairs. A gate (WarmGate) turns the warm attempts off for the rest of
@@ -44,26 +45,7 @@
 static int chain_distance(const double *v, Py_ssize_t count, double px, double py,
                           double min_edge, double *distance)
 {
-    double worst = -HUGE_VAL, outside = HUGE_VAL;
-    for (Py_ssize_t i = 0; i < count; ++i) {
-        const double *a = v + 2 * i, *b = v + 2 * (i + 1 < count ? i + 1 : 0);
-        const double ex = b[0] - a[0], ey = b[1] - a[1];
-        const double length = hypot(ex, ey);
-        if (!(length > min_edge)) return 0;
-        const double ux = ex / length, uy = ey / length;
-        const double rx = px - a[0], ry = py - a[1];
-        /* outward normal of a counter-clockwise edge (u_x, u_y) is (u_y, -u_x) */
-        const double violation = rx * uy - ry * ux;
-        if (violation > worst) worst = violation;
-        double along = rx * ux + ry * uy;
-        along = along > 0.0 ? along : 0.0;
-        along = along < length ? along : length;
-        /* hypot, not a sum of squares: a CoM 1e200 m out is that far, not inf */
-        const double gap = hypot(rx - along * ux, ry - along * uy);
-        if (gap < outside) outside = gap;
-    }
-    *distance = worst <= 0.0 ? -worst : -outside;
-    return 1;
+    return pair_chain_distance(v, count, px, py, min_edge, distance, NULL);
 }
 
 const char dynamic_pair_margins_doc[] =
@@ -128,17 +110,21 @@ static void keep_chain(WarmChain *slots, const double *key, int positive,
     memcpy(slot->bases, bases, (size_t)(4 * count) * sizeof(Py_ssize_t));
 }
 
-/* The pair's chain: a warm one that passes the check (*checked = 1), or the nearest
- * broken one walked round with trace pieces across its breaks (*checked = 2), else
- * traced (from a warm basis where one is optimal). 0 when out of memory; else 1 with
- * *status a TRACE_* and, when CLOSED, *vertices (count of them) valid until the next
- * call; the traces' pivots added to *pivots. */
+/* The pair's chain: a warm one whose local check gives the CoM (px, py)'s distance
+ * (*checked = 1, *measured = 1, *distance set: pair_chain_local), or that passes the whole
+ * check (*checked = 1), or the nearest broken one walked round with trace pieces across
+ * its breaks (*checked = 2), else traced (from a warm basis where one is optimal). 0 when
+ * out of memory; else 1 with *status a TRACE_* and, when CLOSED, *vertices (count of
+ * them) valid until the next call; the traces' pivots added to *pivots. */
 static int pair_chain(const PairSystem *s, const double *key, int positive, long max_pivots,
                       WarmChain *slots, int checks, unsigned long now, PairWalk *work,
+                      double px, double py, double min_edge, double max_vertex,
+                      int *measured, double *distance,
                       int *status, const double **vertices, Py_ssize_t *count,
                       TraceResult *trace, int *checked, long *pivots)
 {
     *checked = 0;
+    *measured = 0;
     unsigned int tried = 0;
     PairStart start = {0, {0, 0, 0, 0}, 1.0, 0.0, -1, -1}, found;
     WarmChain *broken = NULL;
@@ -150,7 +136,19 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
         WarmChain *warm = nearest_chain(slots, key, positive, tried);
         if (warm == NULL) break;
         tried |= 1u << (warm - slots);
-        if (!pair_chain_check(s, warm->bases, warm->count, work, &found)) {
+        /* the faces that give the distance are enough (the local check's argument) */
+        if (pair_chain_local(s, warm->bases, warm->count, work, px, py, min_edge, max_vertex,
+                             distance, 1)) {
+            memcpy(warm->key, key, sizeof warm->key);
+            warm->used = now;
+            *checked = 1;
+            *measured = 1;
+            *status = TRACE_CLOSED;
+            *vertices = work->vertices;
+            *count = warm->count;
+            return 1;
+        }
+        if (!pair_chain_check(s, warm->bases, warm->count, work, &found, 0)) {
             if (found.found && !start.found) {       /* the nearest's start */
                 start = found;
                 broken = warm;
@@ -270,6 +268,9 @@ static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const 
             fallback[k] = 1;
             continue;
         }
+        /* the CoM relative to the region's offset o_xy + (r_4, -r_3) / F_z */
+        const double px = (xy[2 * k] - origin[0]) - r4 / fz;
+        const double py = (xy[2 * k + 1] - origin[1]) + r3 / fz;
         PairSystem s;
         long passes = 0, pivots = 0;
         pair_system_init(&s, system, fz > 0.0 ? positive : negative, b, n, &passes);
@@ -277,30 +278,31 @@ static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const 
         memset(&trace, 0, sizeof trace);
         const double *vertices = NULL;
         Py_ssize_t vertex_count = 0;
-        int status, checked;
+        int status, checked, measured;
+        double distance = 0.0;
         const int tried = gate.on && slots != NULL;
         if (!pair_chain(&s, key, fz > 0.0, max_pivots, slots, gate.on, (unsigned long)k + 1,
-                        work, &status, &vertices, &vertex_count, &trace, &checked, &pivots))
+                        work, px, py, min_edge, max_vertex, &measured, &distance, &status,
+                        &vertices, &vertex_count, &trace, &checked, &pivots))
             return 0;
         counts[checked] += 1;
         counts[3] += pivots;
         if (tried) gate_record(&gate, pivots, passes, trace.pivots, checked == 0);
-        if (status == TRACE_EMPTY) {                     /* no CoM balances it */
+        if (measured) {
+            out[k] = distance;
+        } else if (status == TRACE_EMPTY) {              /* no CoM balances it */
             out[k] = -HUGE_VAL;
         } else {
-            int measured = 0;
+            int on_chain = 0;
             if (status == TRACE_CLOSED && vertex_count >= 3) {
                 double largest = 0.0;
                 for (Py_ssize_t i = 0; i < 2 * vertex_count; ++i)
                     if (fabs(vertices[i]) > largest) largest = fabs(vertices[i]);
-                /* the CoM relative to the region's offset o_xy + (r_4, -r_3) / F_z */
-                const double px = (xy[2 * k] - origin[0]) - r4 / fz;
-                const double py = (xy[2 * k + 1] - origin[1]) + r3 / fz;
                 if (!(largest > max_vertex))
-                    measured = chain_distance(vertices, vertex_count, px, py, min_edge,
+                    on_chain = chain_distance(vertices, vertex_count, px, py, min_edge,
                                               &out[k]);
             }
-            fallback[k] = !measured;
+            fallback[k] = !on_chain;
         }
         free(trace.vertices);
         free(trace.bases);

@@ -32,6 +32,8 @@
 
 #include "_arrays.h"
 
+#include <math.h>
+
 /* Column loops (the tracer's pricing, the distances' rows) compiled twice on x86-64 with
  * GCC, for AVX2 and the baseline, the CPU picking one at load time: the same IEEE
  * operations element by element (C99 does not contract a * b + c into an FMA), so the
@@ -237,7 +239,43 @@ typedef struct {
  * and, where found, the basis two vertices before it as the tracer's start (it skips
  * phase 1 and 2). count <= PAIR_CHAIN_MAX. */
 int pair_chain_check(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
-                     PairWalk *w, PairStart *start);
+                     PairWalk *w, PairStart *start, int fresh);
+/* Edge a -> b of a counter-clockwise chain and the point (px, py): *violation, how far
+ * the point lies beyond the edge's line (> 0 outside), *gap, its distance to the segment
+ * [m]; 0 when the edge is not longer than min_edge. The one arithmetic of a pair's
+ * margin (_dynamic.c's chain_distance and _pair_chain.c's local check: the same bits). */
+static inline int pair_edge_value(const double *a, const double *b, double px, double py,
+                                  double min_edge, double *violation, double *gap)
+{
+    const double ex = b[0] - a[0], ey = b[1] - a[1];
+    const double length = hypot(ex, ey);
+    if (!(length > min_edge)) return 0;
+    const double ux = ex / length, uy = ey / length;
+    const double rx = px - a[0], ry = py - a[1];
+    /* outward normal of a counter-clockwise edge (u_x, u_y) is (u_y, -u_x) */
+    *violation = rx * uy - ry * ux;
+    double along = rx * ux + ry * uy;
+    along = along > 0.0 ? along : 0.0;
+    along = along < length ? along : length;
+    /* hypot, not a sum of squares: a CoM 1e200 m out is that far, not inf */
+    *gap = hypot(rx - along * ux, ry - along * uy);
+    return 1;
+}
+/* The signed distance [m] of (px, py) to the closed counter-clockwise chain v (count >= 3)
+ * (+ inside: the least slack over its edges; outside: minus the distance to the nearest
+ * edge segment), the bits of pair_edge_value's max/min over every edge, with hypot only on
+ * the edges that can give them; critical (count, may be NULL) marks those edges. 0 where
+ * an edge is not longer than min_edge. */
+int pair_chain_distance(const double *v, Py_ssize_t count, double px, double py,
+                        double min_edge, double *distance, unsigned char *critical);
+/* The signed distance of (px, py) to the region, from the chain of bases (count, 4)
+ * without checking every vertex's optimality (_pair_chain.c's local check): 1 with
+ * *distance when every vertex is feasible, the chain convex within max_vertex, and the
+ * edges that give the distance (and their neighbours) pass (b); else 0, w->known left for
+ * pair_chain_check(..., fresh = 0). fresh = 0: w->known is this candidate's already. */
+int pair_chain_local(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
+                     PairWalk *w, double px, double py, double min_edge, double max_vertex,
+                     double *distance, int fresh);
 /* Only a start for the tracer from the chain (its first vertices, pair_chain_check's
  * rule): 1 when found. */
 int pair_chain_start(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,

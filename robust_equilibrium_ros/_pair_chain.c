@@ -35,6 +35,22 @@
  * tracer's own rule) is spliced in where its sweep records one of those bases again. So
  * every edge of the walked chain is either checked by (b) or traced, and it is convex
  * once around: the region. Each break costs the pivots across it, not a whole trace.
+ *
+ * The local check (a pair needs its margin, not its whole region). With (a) on every
+ * vertex and the chain convex, conv(v) is inside Y; let s be the CoM's signed distance to
+ * conv(v) and F the edges that give it (the least slack inside, the nearest segment
+ * outside; with ties, a nearest vertex's two edges). When (b) holds on F, those edges lie
+ * on Y's boundary lines with Y on their inner side, so the signed distance to Y is s too:
+ * inside, Y contains conv(v), whose depth is s, and no point of Y lies beyond F's least
+ * slack; outside, the nearest point of conv(v) is in Y and the CoM lies in its normal
+ * cone, which F's half-planes (containing Y) share. (b) is also checked on F's
+ * neighbours, so that F's end points are Y's vertices: the margin is computed on the same
+ * vertices (the same bases) as on Y's whole chain, the same bits where each vertex has
+ * one optimal basis. It costs (a) and a few passes instead of (a) and a pass per vertex,
+ * and it answers where a far vertex breaks the chain. pair_chain_distance computes the
+ * margin with hypot only on the edges within 1e-9 (of the chain's scale) of the best:
+ * the other edges cannot give the max or min of the exact values, so its bits are those
+ * of every edge's exact values.
  */
 #include "_kernel.h"
 #include "_tolerances.h"
@@ -167,19 +183,30 @@ static double pseudo_angle(double x, double y)
     return y >= 0.0 ? 1.0 - r : 3.0 + r;
 }
 
+/* |(x, y)| for decisions (not for a margin's bits): sqrt of the sum of squares, hypot
+ * where that would overflow or underflow */
+static double fast_length(double x, double y)
+{
+    const double square = x * x + y * y;
+    return isfinite(square) && square > 1e-280 ? sqrt(square) : hypot(x, y);
+}
+
 /* A strictly convex counter-clockwise chain that goes once around. */
 static int convex_chain(const double *v, Py_ssize_t count)
 {
     Py_ssize_t wraps = 0;
+    const double first = fast_length(v[2] - v[0], v[3] - v[1]);
+    double e = first;
     for (Py_ssize_t i = 0; i < count; ++i) {
         const double *a = v + 2 * i, *b = v + 2 * ((i + 1) % count);
         const double *c = v + 2 * ((i + 2) % count);
         const double ex = b[0] - a[0], ey = b[1] - a[1], fx = c[0] - b[0], fy = c[1] - b[1];
-        const double e = hypot(ex, ey), f = hypot(fx, fy);
+        const double f = i + 1 < count ? fast_length(fx, fy) : first;
         if (!(e > MIN_EDGE_LENGTH) || !(f > MIN_EDGE_LENGTH)) return 0;
         /* a left turn by more than the tracer's straight-on bound */
         if (!(ex * fy - ey * fx > STRAIGHT_TURN * e * f)) return 0;
         if (pseudo_angle(fx, fy) < pseudo_angle(ex, ey)) ++wraps;
+        e = f;
     }
     return wraps == 1;
 }
@@ -244,7 +271,7 @@ static int vertex_feasible(const PairSystem *s, const Py_ssize_t *bases, Py_ssiz
 }
 
 int pair_chain_check(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
-                     PairWalk *w, PairStart *start)
+                     PairWalk *w, PairStart *start, int fresh)
 {
     double *vertices = w->vertices;
     PairFactor *factors = w->factors;
@@ -252,7 +279,7 @@ int pair_chain_check(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t co
     start->found = 0;
     start->broken = -1;
     if (count < 3 || count > PAIR_CHAIN_MAX) return 0;
-    memset(known, 0, (size_t)count);
+    if (fresh) memset(known, 0, (size_t)count);
     /* (a) up to the first infeasible vertex: a chain that breaks costs that much */
     for (Py_ssize_t i = 0; i < count && start->broken < 0; ++i)
         if (!vertex_feasible(s, bases, i, vertices, factors, known)) start->broken = i;
@@ -288,6 +315,123 @@ int pair_chain_start(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t co
             && start_at(s, w->factors, w->vertices, count, i, 0, start))
             return 1;
     return 0;
+}
+
+/* ------------------------------------------------------------------ the local check */
+
+/* the exact margin's candidates: edges whose cheap value is this close to the best one,
+ * relative to the chain's scale (the cheap values err by ~1e-15 of it) */
+#define CANDIDATE_TOLERANCE 1e-9
+
+/* the exact values of every edge, the way chain_distance always computed them */
+static int exact_distance(const double *v, Py_ssize_t count, double px, double py,
+                          double min_edge, double *distance, unsigned char *critical)
+{
+    double worst = -HUGE_VAL, outside = HUGE_VAL;
+    for (Py_ssize_t i = 0; i < count; ++i) {
+        double violation, gap;
+        if (!pair_edge_value(v + 2 * i, v + 2 * (i + 1 < count ? i + 1 : 0), px, py,
+                             min_edge, &violation, &gap))
+            return 0;
+        if (violation > worst) worst = violation;
+        if (gap < outside) outside = gap;
+    }
+    *distance = worst <= 0.0 ? -worst : -outside;
+    if (critical != NULL)
+        memset(critical, 1, (size_t)count);     /* (every edge: the caller certifies all) */
+    return 1;
+}
+
+int pair_chain_distance(const double *v, Py_ssize_t count, double px, double py,
+                        double min_edge, double *distance, unsigned char *critical)
+{
+    /* cheap values (no hypot) on every edge, then pair_edge_value's exact ones on the
+     * edges whose cheap value is within the tolerance of the best: the others cannot
+     * give the max (inside) or min (outside) of the exact values, so the bits are those
+     * of exact_distance */
+    double scale = fabs(px) > fabs(py) ? fabs(px) : fabs(py);
+    for (Py_ssize_t i = 0; i < 2 * count; ++i)
+        if (fabs(v[i]) > scale) scale = fabs(v[i]);
+    if (!(scale < 1e100) || count > PAIR_CHAIN_MAX)
+        return exact_distance(v, count, px, py, min_edge, distance, critical);
+    const double tolerance = CANDIDATE_TOLERANCE * (1.0 + scale);
+    double violation[PAIR_CHAIN_MAX], gap[PAIR_CHAIN_MAX], worst = -HUGE_VAL;
+    for (Py_ssize_t i = 0; i < count; ++i) {
+        const double *a = v + 2 * i, *b = v + 2 * (i + 1 < count ? i + 1 : 0);
+        const double ex = b[0] - a[0], ey = b[1] - a[1], length = fast_length(ex, ey);
+        if (!(length > min_edge * (1.0 + 1e-12) + 1e-300))   /* near it: the exact test */
+            return exact_distance(v, count, px, py, min_edge, distance, critical);
+        const double rx = px - a[0], ry = py - a[1];
+        violation[i] = (rx * ey - ry * ex) / length;
+        if (violation[i] > worst) worst = violation[i];
+        double along = (rx * ex + ry * ey) / length;
+        along = along > 0.0 ? along : 0.0;
+        along = along < length ? along : length;
+        gap[i] = fast_length(rx - along * ex / length, ry - along * ey / length);
+    }
+    if (!(fabs(worst) > tolerance))              /* on the boundary: inside or not, exactly */
+        return exact_distance(v, count, px, py, min_edge, distance, critical);
+    const int inside = worst < 0.0;
+    double best = HUGE_VAL;
+    if (!inside)
+        for (Py_ssize_t i = 0; i < count; ++i)
+            if (gap[i] < best) best = gap[i];
+    double exact_worst = -HUGE_VAL, exact_outside = HUGE_VAL;
+    for (Py_ssize_t i = 0; i < count; ++i) {
+        const int candidate = inside ? violation[i] >= worst - tolerance
+                                     : gap[i] <= best + tolerance;
+        if (critical != NULL) critical[i] = (unsigned char)candidate;
+        if (!candidate) continue;
+        double exact_violation, exact_gap;
+        if (!pair_edge_value(v + 2 * i, v + 2 * (i + 1 < count ? i + 1 : 0), px, py,
+                             min_edge, &exact_violation, &exact_gap))
+            return 0;
+        if (exact_violation > exact_worst) exact_worst = exact_violation;
+        if (exact_gap < exact_outside) exact_outside = exact_gap;
+    }
+    *distance = inside ? -exact_worst : -exact_outside;
+    return 1;
+}
+
+/* (b) of the header for edge i of the chain (count vertices in w, factorized) */
+static int edge_optimal(const PairSystem *s, const PairWalk *w, Py_ssize_t count,
+                        Py_ssize_t i)
+{
+    const double *a = w->vertices + 2 * i, *b = w->vertices + 2 * ((i + 1) % count);
+    const double ex = b[0] - a[0], ey = b[1] - a[1], length = hypot(ex, ey);
+    return optimal_at(s, &w->factors[i], ey / length, -ex / length);
+}
+
+int pair_chain_local(const PairSystem *s, const Py_ssize_t *bases, Py_ssize_t count,
+                     PairWalk *w, double px, double py, double min_edge, double max_vertex,
+                     double *distance, int fresh)
+{
+    unsigned char critical[PAIR_CHAIN_MAX], certified[PAIR_CHAIN_MAX];
+    if (count < 3 || count > PAIR_CHAIN_MAX) return 0;
+    if (fresh) memset(w->known, 0, (size_t)count);
+    /* (a): every vertex in Y, so conv(chain) is inside Y */
+    for (Py_ssize_t i = 0; i < count; ++i)
+        if (!vertex_feasible(s, bases, i, w->vertices, w->factors, w->known)) return 0;
+    if (!convex_chain(w->vertices, count)) return 0;
+    double largest = 0.0;
+    for (Py_ssize_t i = 0; i < 2 * count; ++i)
+        if (fabs(w->vertices[i]) > largest) largest = fabs(w->vertices[i]);
+    if (largest > max_vertex
+        || !pair_chain_distance(w->vertices, count, px, py, min_edge, distance, critical))
+        return 0;
+    /* (b) on the edges that give the distance and their neighbours: those faces are Y's,
+     * their end points Y's vertices */
+    memset(certified, 0, (size_t)count);
+    for (Py_ssize_t i = 0; i < count; ++i) {
+        if (!critical[i]) continue;
+        for (Py_ssize_t step = -1; step <= 1; ++step) {
+            const Py_ssize_t e = (i + step + count) % count;
+            if (certified[e]) continue;
+            if (!edge_optimal(s, w, count, e)) return 0;
+            certified[e] = 1;
+        }
+    }
+    return 1;
 }
 
 /* ------------------------------------------------------------------ the walk */
