@@ -1,4 +1,4 @@
-"""pp's trajectory path (PPModel._answer_pairs: kernel.pair_keys classifies and keys the
+"""pp's trajectory path (PPModel._check_pairs: kernel.pair_keys classifies and keys the
 points in one C pass, one PairMargins call measures the moving ones) gives every batch
 exactly the answer of the general path (EquilibriumModel.answer, then check and
 _check_dynamic): the same statuses, verdicts and margins bit for bit, the same counters,
@@ -7,6 +7,8 @@ moving points with their own accelerations, repeated and shared accelerations, h
 that matter or not, and cached regions. The margins themselves are held to an
 independent reference in test_kernel_pair_margins.py and test_core_dynamic.py."""
 from __future__ import annotations
+
+import re
 
 import numpy as np
 import pytest
@@ -46,6 +48,15 @@ def random_batch(rng, n: int) -> Query:
     return Query(coms, accelerations)
 
 
+def general(model):
+    """``model`` answering and checking the general way (EquilibriumModel's answer and
+    _check_with_accelerations, not pp's)."""
+    model._check_with_accelerations = (
+        lambda coms, accelerations: EquilibriumModel._check_with_accelerations(
+            model, coms, accelerations))
+    return model
+
+
 def general_answer(model, query):
     return EquilibriumModel.answer(model, query, (3, 4))
 
@@ -64,6 +75,7 @@ def test_the_trajectory_path_answers_what_the_general_path_answers(seed):
     kwargs = dict(generators=int(rng.choice([4, 8, 16])), emax=float(rng.choice([0.0, 2.0])))
     fast_model, general_model, probe = (build_model(stance, "pp", **kwargs)
                                         for _ in range(3))
+    general(general_model)
     taken = 0
     for _ in range(40):
         query = random_batch(rng, int(rng.choice([1, 2, 3, 10, 60])))
@@ -71,7 +83,7 @@ def test_the_trajectory_path_answers_what_the_general_path_answers(seed):
             shared = Query(query.coms, np.tile(query.accelerations[-1], (len(query), 1)))
             probe.answer(shared, (3, 4))
             assert_same(fast_model.answer(shared, (3, 4)), general_answer(general_model, shared))
-        taken += probe._answer_pairs(query, (3, 4)) is not None
+        taken += probe._check_pairs(query.coms, query.accelerations, False) is not None
         assert_same(fast_model.answer(query, (3, 4)), general_answer(general_model, query))
         assert fast_model.stats.checks == general_model.stats.checks
         assert fast_model.stats.coms_checked == general_model.stats.coms_checked
@@ -110,3 +122,27 @@ def test_pair_keys_classify_like_numpy():
     with pytest.raises(ValueError, match="moving"):
         pair_keys(np.zeros((3, 3)), np.zeros((3, 3)), 1.0, np.empty((3, 2)),
                   np.empty((3, 4)), np.empty(3, bool), np.empty(3, np.uint8))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_check_takes_the_same_path_with_the_same_answers(seed):
+    """model.check on a batch with accelerations: the same verdicts, margin bits and
+    counters as the general path, and the same ValueError for a batch with a NaN, inf or
+    out-of-bound value."""
+    rng = np.random.default_rng(100 + seed)
+    stance = random_rectangles_stance(rng, contacts=int(rng.integers(2, 5))).contact_set()
+    fast_model, general_model = (build_model(stance, "pp", generators=8) for _ in range(2))
+    general(general_model)
+    for _ in range(40):
+        query = random_batch(rng, int(rng.choice([2, 3, 10, 60])))
+        try:
+            expected = general_model.check(query.coms, accelerations=query.accelerations)
+        except ValueError as error:
+            with pytest.raises(ValueError, match=re.escape(str(error))):
+                fast_model.check(query.coms, accelerations=query.accelerations)
+            continue
+        result = fast_model.check(query.coms, accelerations=query.accelerations)
+        np.testing.assert_array_equal(result.equilibrium, expected.equilibrium)
+        assert result.margin.tobytes() == expected.margin.tobytes()
+        assert fast_model.stats.checks == general_model.stats.checks
+        assert fast_model.stats.coms_checked == general_model.stats.coms_checked

@@ -169,13 +169,17 @@ class PPModel(PolygonModel):
     def _check_with_accelerations(self, coms, accelerations) -> CheckResult:
         """A batch at one acceleration (the common case: kernel.batch_acceleration finds
         it, validates it and takes its xy in one C pass) is measured on that
-        acceleration's cached region; anything else (and every input to refuse) goes the
-        general way, which gives such a batch the same answer."""
+        acceleration's cached region, a trajectory's pairs by :meth:`_check_pairs`;
+        anything else (and every input to refuse) goes the general way, which gives such
+        batches the same answers."""
         if self.linearization != CERTIFIED and type(coms) is np.ndarray and coms.ndim == 2:
             xy = np.empty((coms.shape[0], 2))
             found = batch_acceleration(coms, accelerations, MAX_ACCELERATION, xy)
             if found is not None:
                 return self._check_one_region(xy, *found)
+            pairs = self._check_pairs(coms, accelerations, every_point=True)
+            if pairs is not None:
+                return pairs[1]
         return super()._check_with_accelerations(coms, accelerations)
 
     def _check_one_region(self, xy: np.ndarray, tag: bytes, ax: float, ay: float, az: float,
@@ -234,31 +238,38 @@ class PPModel(PolygonModel):
 
     def answer(self, query: Query, stance: tuple[int, int] = (0, 0)) -> Answer:
         """EquilibriumModel.answer; a batch whose moving points each have a dynamic region
-        of their own (a trajectory: :meth:`_answer_pairs`) without its numpy passes."""
-        answer = self._answer_pairs(query, stance)
-        return super().answer(query, stance) if answer is None else answer
+        of their own (a trajectory: :meth:`_check_pairs`) without its numpy passes."""
+        if query.accelerations is not None:
+            found = self._check_pairs(query.coms, query.accelerations, every_point=False)
+            if found is not None:
+                invalid, result = found
+                status = invalid.view(np.uint8) * np.uint8(Status.INVALID_COM)
+                return Answer(result.equilibrium, result.margin, status, stance)
+        return super().answer(query, stance)
 
-    def _answer_pairs(self, query: Query, stance: tuple[int, int]) -> Answer | None:
-        """The answer the general path (EquilibriumModel.answer, then check and
-        :meth:`_check_dynamic`) gives a batch with accelerations whose moving points have
-        pairwise distinct region keys, none cached, at least two valid points whose
+    def _check_pairs(self, coms, accelerations,
+                     every_point: bool) -> tuple[np.ndarray, CheckResult] | None:
+        """What the general path (EquilibriumModel.answer, then check and
+        :meth:`_check_dynamic`) answers a batch with accelerations whose moving points
+        have pairwise distinct region keys, none cached, at least two valid points whose
         accelerations are not all equal: the points classified and keyed in one C pass
         (kernel.pair_keys), the moving ones measured in one PairMargins call over the
         same pairs in the same order (so the same warm chains, the same bits), the static
-        ones on the static polygon. None for every other batch (and where a call fails:
-        the general path then answers it, point by point if need be)."""
-        accelerations = query.accelerations
-        if accelerations is None or self.linearization == CERTIFIED:
+        ones on the static polygon. Returns (invalid (n,) bool: status INVALID_COM, the
+        CheckResult with False and NaN there), or None for every other batch (with
+        ``every_point``, one with an invalid point too: check() raises for it), and where a
+        call fails: the general path then answers it, point by point if need be."""
+        if self.linearization == CERTIFIED:
             return None
-        n = query.coms.shape[0]
+        n = coms.shape[0] if type(coms) is np.ndarray and coms.ndim == 2 else 0
         xy, keys = np.empty((n, 2)), np.empty((n, 4))
         invalid, moving = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
-        found = pair_keys(query.coms, accelerations, MAX_ACCELERATION, xy, keys, invalid,
-                          moving)
+        found = pair_keys(coms, accelerations, MAX_ACCELERATION, xy, keys, invalid, moving)
         if found is None:
             return None
         valid, count, equal_rows, distinct = found
-        if valid < 2 or count == 0 or equal_rows or not distinct:
+        if valid < 2 or count == 0 or equal_rows or not distinct or (every_point
+                                                                     and valid < n):
             return None          # one acceleration, static, or regions shared: cached
         keys = keys[:count]
         if self._regions.any_cached(keys):
@@ -272,16 +283,15 @@ class PPModel(PolygonModel):
             return None
         self.stats.checks += 1
         self.stats.coms_checked += valid
-        status = invalid.view(np.uint8) * np.uint8(Status.INVALID_COM)
         if count == n:
-            return Answer(margin_moving >= -BOUNDARY_TOLERANCE, margin_moving, status, stance)
+            return invalid, CheckResult(margin_moving >= -BOUNDARY_TOLERANCE, margin_moving)
         equilibrium, margin = np.zeros(n, dtype=bool), np.full(n, np.nan)
         equilibrium[moving] = margin_moving >= -BOUNDARY_TOLERANCE
         margin[moving] = margin_moving
         if still is not None:
             static = ~(invalid | moving)
             equilibrium[static], margin[static] = still.equilibrium, still.margin
-        return Answer(equilibrium, margin, status, stance)
+        return invalid, CheckResult(equilibrium, margin)
 
     def _dynamic_region(self, key) -> SupportPolygon:
         """The CoMs at height key[3] that balance acceleration key[:3] (dynamic.py)."""
