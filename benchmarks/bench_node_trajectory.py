@@ -27,6 +27,12 @@ messages without an answer 3 s after the last one was sent. Stance: examples.bip
                                                [--kinds distinct,shared,static]
 
 Results: benchmarks/results/node_trajectory.{md,json}.
+
+``--engine`` (no DDS, no node): the same messages through the node's engine in this one
+process, CPU (thread_time) per message of each stage, medians over --repeats rounds of
+--messages messages: decode (ros/trajectory_reader.py), model.answer, the result's encode,
+and the engine's whole on_trajectory (the node's callback minus rclpy's receive and
+publish, which the raw echo measures). Results: results/node_trajectory_engine.{md,json}.
 """
 from __future__ import annotations
 
@@ -122,16 +128,112 @@ class TrajectoryClient(BenchClient):
         return wait_round_trips(self.sent, self.received, achieved)
 
 
+def case_arrays(rng, batch: int, kind: str):
+    """The CoMs (batch, 3) and accelerations (batch, 3) or None of a case (module doc)."""
+    coms = np.column_stack([rng.uniform(-0.1, 0.2, (batch, 2)), np.full(batch, 0.9)])
+    accelerations = np.column_stack([rng.uniform(-2, 2, (batch, 2)),
+                                     rng.uniform(-2, 2, batch)])
+    if kind == "smooth":
+        t = np.linspace(0.0, 1.0, batch)
+        coms = np.column_stack([0.05 + 0.1 * np.sin(2 * np.pi * t),
+                                0.1 * np.cos(2 * np.pi * t),
+                                0.9 + 0.02 * np.sin(2 * np.pi * t)])
+        accelerations = np.column_stack([2.0 * np.sin(2 * np.pi * t),
+                                         1.5 * np.cos(2 * np.pi * t),
+                                         np.sin(4 * np.pi * t)])
+    if kind == "shared":
+        accelerations[:] = accelerations[0]
+    elif kind == "static":
+        accelerations = None
+    return coms, accelerations
+
+
+def engine_stages(batches: list[int], kinds: list[str], messages: int, repeats: int) -> int:
+    """``--engine``: each stage's CPU per message in this process (module doc)."""
+    import gc
+
+    from robust_equilibrium_ros.ros.conversions import contact_poses
+    from robust_equilibrium_ros.ros.engine import EquilibriumEngine
+    from robust_equilibrium_ros.ros.params import NodeConfig
+    try:
+        from robust_equilibrium_ros.ros.trajectory_reader import read_trajectory
+    except ImportError:                  # the code before the C reader: measured the same way
+        read_trajectory = cdr.decode_multidof_trajectory
+
+    info = machine()
+    engine = EquilibriumEngine(NodeConfig(method="pp"))    # config/params.yaml's values
+    engine.on_contacts(cdr.encode_pose_array(cdr.Header(1, 0, "world"),
+                                             contact_poses(*biped_stance(step_length=0.1))))
+    model = engine.stance.model
+    rng, rows = np.random.default_rng(0), []
+
+    def per_message(function, items) -> float:
+        samples = []
+        for _ in range(repeats):
+            gc.disable()
+            started = time.thread_time_ns()
+            for item in items:
+                function(item)
+            samples.append((time.thread_time_ns() - started) / len(items) / 1e3)
+            gc.enable()
+        return float(np.median(samples))
+
+    for batch in batches:
+        for kind in kinds:
+            coms, accelerations = case_arrays(rng, batch, kind)
+            data = [cdr.encode_multidof_trajectory(
+                stamp_header(index), coms,
+                None if accelerations is None else accelerations + 0.01 * np.sin(index * 0.01))
+                for index in range(messages)]
+            for message in data[:20]:                   # warm-up
+                engine.on_trajectory(message)
+            views = [read_trajectory(message) for message in data]
+            answers = [model.answer(view.query) for view in views]
+            row = {"points": batch, "accelerations": kind,
+                   "decode_us": per_message(read_trajectory, data),
+                   "answer_us": per_message(lambda view: model.answer(view.query), views),
+                   "encode_us": per_message(
+                       lambda i: cdr.encode_answer(views[i].header_bytes, views[i].query,
+                                                   answers[i]), range(messages)),
+                   "engine_us": per_message(engine.on_trajectory, data)}
+            print(json.dumps(row), flush=True)
+            rows.append(row)
+    lines = ["# The node's engine with CoM trajectories, per stage (issue 18)", "",
+             f"Command: `python -m benchmarks.bench_node_trajectory --engine --cases "
+             f"{','.join(f'{b}@0' for b in batches)} --kinds {','.join(kinds)} --messages "
+             f"{messages} --repeats {repeats}` (no DDS: the node's EquilibriumEngine in one "
+             "process, config/params.yaml's pp, the node benchmark's stance and messages); "
+             "CPU (thread_time) per message, medians over the repeats. engine = the whole "
+             "on_trajectory (decode, answer, encode, counters): the node's callback minus "
+             "rclpy's receive and publish.", "",
+             f"Machine: {machine_line(info)}.", "",
+             markdown_table(["points", "accelerations", "decode [us]", "model.answer [us]",
+                             "encode [us]", "engine [us]"],
+                            [[r["points"], r["accelerations"], f"{r['decode_us']:.0f}",
+                              f"{r['answer_us']:.0f}", f"{r['encode_us']:.0f}",
+                              f"{r['engine_us']:.0f}"] for r in rows])]
+    write_results("node_trajectory_engine", {"machine": info, "rows": rows}, "\n".join(lines))
+    print("\n".join(lines))
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--seconds", type=float, default=20.0)
     parser.add_argument("--cases", default="100@100,100@1000")
     parser.add_argument("--kinds", default="distinct")
     parser.add_argument("--serve-echo", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--engine", action="store_true",
+                        help="each stage's CPU per message in this process, no DDS")
+    parser.add_argument("--messages", type=int, default=300, help="--engine: per round")
+    parser.add_argument("--repeats", type=int, default=5, help="--engine: rounds")
     args, ros_args = parser.parse_known_args(argv)
     if args.serve_echo:
         serve_echo(ros_args)
         return 0
+    if args.engine:
+        return engine_stages(sorted({int(case.split("@")[0]) for case in args.cases.split(",")}),
+                             args.kinds.split(","), args.messages, args.repeats)
     cases = [(*(int(v) for v in case.split("@")), kind) for kind in args.kinds.split(",")
              for case in args.cases.split(",")]
     info, load_before = machine(), os.getloadavg()
@@ -159,21 +261,7 @@ def main(argv=None) -> int:
         rng = np.random.default_rng(0)
         counter = [10_000_000_000]
         for batch, rate, kind in cases:
-            coms = np.column_stack([rng.uniform(-0.1, 0.2, (batch, 2)), np.full(batch, 0.9)])
-            accelerations = np.column_stack([rng.uniform(-2, 2, (batch, 2)),
-                                             rng.uniform(-2, 2, batch)])
-            if kind == "smooth":
-                t = np.linspace(0.0, 1.0, batch)
-                coms = np.column_stack([0.05 + 0.1 * np.sin(2 * np.pi * t),
-                                        0.1 * np.cos(2 * np.pi * t),
-                                        0.9 + 0.02 * np.sin(2 * np.pi * t)])
-                accelerations = np.column_stack([2.0 * np.sin(2 * np.pi * t),
-                                                 1.5 * np.cos(2 * np.pi * t),
-                                                 np.sin(4 * np.pi * t)])
-            if kind == "shared":
-                accelerations[:] = accelerations[0]
-            elif kind == "static":
-                accelerations = None
+            coms, accelerations = case_arrays(rng, batch, kind)
             client.run("node", coms, accelerations, 50, 1.0, counter)      # warm-up
             for target in ("echo", "node"):
                 before = cpu_seconds(servers[target].pid)
