@@ -148,7 +148,7 @@ def case_arrays(rng, batch: int, kind: str):
     return coms, accelerations
 
 
-def engine_stages(batches: list[int], kinds: list[str], messages: int, repeats: int) -> int:
+def engine_stages(cases: str, kinds: list[str], messages: int, repeats: int) -> int:
     """``--engine``: each stage's CPU per message in this process (module doc)."""
     import gc
 
@@ -160,6 +160,7 @@ def engine_stages(batches: list[int], kinds: list[str], messages: int, repeats: 
     except ImportError:                  # the code before the C reader: measured the same way
         read_trajectory = cdr.decode_multidof_trajectory
 
+    batches = sorted({int(case.split("@")[0]) for case in cases.split(",")})
     info = machine()
     engine = EquilibriumEngine(NodeConfig(method="pp"))    # config/params.yaml's values
     engine.on_contacts(cdr.encode_pose_array(cdr.Header(1, 0, "world"),
@@ -200,12 +201,14 @@ def engine_stages(batches: list[int], kinds: list[str], messages: int, repeats: 
             rows.append(row)
     lines = ["# The node's engine with CoM trajectories, per stage (issue 18)", "",
              f"Command: `python -m benchmarks.bench_node_trajectory --engine --cases "
-             f"{','.join(f'{b}@0' for b in batches)} --kinds {','.join(kinds)} --messages "
+             f"{cases} --kinds {','.join(kinds)} --messages "
              f"{messages} --repeats {repeats}` (no DDS: the node's EquilibriumEngine in one "
              "process, config/params.yaml's pp, the node benchmark's stance and messages); "
              "CPU (thread_time) per message, medians over the repeats. engine = the whole "
              "on_trajectory (decode, answer, encode, counters): the node's callback minus "
-             "rclpy's receive and publish.", "",
+             "rclpy's receive and publish; a static trajectory is answered by the result "
+             "writer in one C call, not model.answer (its column: what answer would cost).",
+             "",
              f"Machine: {machine_line(info)}.", "",
              markdown_table(["points", "accelerations", "decode [us]", "model.answer [us]",
                              "encode [us]", "engine [us]"],
@@ -232,8 +235,7 @@ def main(argv=None) -> int:
         serve_echo(ros_args)
         return 0
     if args.engine:
-        return engine_stages(sorted({int(case.split("@")[0]) for case in args.cases.split(",")}),
-                             args.kinds.split(","), args.messages, args.repeats)
+        return engine_stages(args.cases, args.kinds.split(","), args.messages, args.repeats)
     cases = [(*(int(v) for v in case.split("@")), kind) for kind in args.kinds.split(",")
              for case in args.cases.split(",")]
     info, load_before = machine(), os.getloadavg()
