@@ -19,8 +19,9 @@
  * the same sign of F_z: _pair_chain.c checks by LP duality that those bases are exactly
  * this pair's region (one pass over the columns per vertex, against a trace's ~38 pivots
  * of two passes), or, by the local check, that its margin is this pair's (every vertex's
- * feasibility, a pass only on the edges that give the margin). Where none holds, the nearest that broke is walked round, traced only
- * across its breaks (pair_chain_walk); else the region is traced (tracer_run_bases,
+ * feasibility, a pass only on the edges that give the margin). Where none holds, the
+ * nearest that broke is walked round, traced only across its breaks (pair_chain_walk);
+ * else the region is traced (tracer_run_bases,
  * _tracer.c), from a basis of that chain where one is optimal, and its chain of bases
  * kept for the next pairs. A gate (WarmGate) turns the warm attempts off for the rest of
  * a call once they cost more than whole traces (random accelerations on big regions).
