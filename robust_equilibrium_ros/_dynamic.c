@@ -18,8 +18,10 @@
  * bases of the WARM_TRIES nearest (in key) of the last WARM_SLOTS regions of the call with
  * the same sign of F_z: _pair_chain.c checks by LP duality that those bases are exactly
  * this pair's region (one pass over the columns per vertex, against a trace's ~38 pivots
- * of two passes). Where none holds, the nearest that broke is walked round, traced only
- * across its breaks (pair_chain_walk); else the region is traced (tracer_run_bases,
+ * of two passes), or, by the local check, that its margin is this pair's (every vertex's
+ * feasibility, a pass only on the edges that give the margin). Where none holds, the
+ * nearest that broke is walked round, traced only across its breaks (pair_chain_walk);
+ * else the region is traced (tracer_run_bases,
  * _tracer.c), from a basis of that chain where one is optimal, and its chain of bases
  * kept for the next pairs. A gate (WarmGate) turns the warm attempts off for the rest of
  * a call once they cost more than whole traces (random accelerations on big regions).
@@ -44,26 +46,7 @@
 static int chain_distance(const double *v, Py_ssize_t count, double px, double py,
                           double min_edge, double *distance)
 {
-    double worst = -HUGE_VAL, outside = HUGE_VAL;
-    for (Py_ssize_t i = 0; i < count; ++i) {
-        const double *a = v + 2 * i, *b = v + 2 * (i + 1 < count ? i + 1 : 0);
-        const double ex = b[0] - a[0], ey = b[1] - a[1];
-        const double length = hypot(ex, ey);
-        if (!(length > min_edge)) return 0;
-        const double ux = ex / length, uy = ey / length;
-        const double rx = px - a[0], ry = py - a[1];
-        /* outward normal of a counter-clockwise edge (u_x, u_y) is (u_y, -u_x) */
-        const double violation = rx * uy - ry * ux;
-        if (violation > worst) worst = violation;
-        double along = rx * ux + ry * uy;
-        along = along > 0.0 ? along : 0.0;
-        along = along < length ? along : length;
-        /* hypot, not a sum of squares: a CoM 1e200 m out is that far, not inf */
-        const double gap = hypot(rx - along * ux, ry - along * uy);
-        if (gap < outside) outside = gap;
-    }
-    *distance = worst <= 0.0 ? -worst : -outside;
-    return 1;
+    return pair_chain_distance(v, count, px, py, min_edge, distance, NULL);
 }
 
 const char dynamic_pair_margins_doc[] =
@@ -128,17 +111,21 @@ static void keep_chain(WarmChain *slots, const double *key, int positive,
     memcpy(slot->bases, bases, (size_t)(4 * count) * sizeof(Py_ssize_t));
 }
 
-/* The pair's chain: a warm one that passes the check (*checked = 1), or the nearest
- * broken one walked round with trace pieces across its breaks (*checked = 2), else
- * traced (from a warm basis where one is optimal). 0 when out of memory; else 1 with
- * *status a TRACE_* and, when CLOSED, *vertices (count of them) valid until the next
- * call; the traces' pivots added to *pivots. */
+/* The pair's chain: a warm one whose local check gives the CoM (px, py)'s distance
+ * (*checked = 1, *measured = 1, *distance set: pair_chain_local), or that passes the whole
+ * check (*checked = 1), or the nearest broken one walked round with trace pieces across
+ * its breaks (*checked = 2), else traced (from a warm basis where one is optimal). 0 when
+ * out of memory; else 1 with *status a TRACE_* and, when CLOSED, *vertices (count of
+ * them) valid until the next call; the traces' pivots added to *pivots. */
 static int pair_chain(const PairSystem *s, const double *key, int positive, long max_pivots,
                       WarmChain *slots, int checks, unsigned long now, PairWalk *work,
+                      double px, double py, double min_edge, double max_vertex,
+                      int *measured, double *distance,
                       int *status, const double **vertices, Py_ssize_t *count,
                       TraceResult *trace, int *checked, long *pivots)
 {
     *checked = 0;
+    *measured = 0;
     unsigned int tried = 0;
     PairStart start = {0, {0, 0, 0, 0}, 1.0, 0.0, -1, -1}, found;
     WarmChain *broken = NULL;
@@ -150,7 +137,19 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
         WarmChain *warm = nearest_chain(slots, key, positive, tried);
         if (warm == NULL) break;
         tried |= 1u << (warm - slots);
-        if (!pair_chain_check(s, warm->bases, warm->count, work, &found)) {
+        /* the faces that give the distance are enough (the local check's argument) */
+        if (pair_chain_local(s, warm->bases, warm->count, work, px, py, min_edge, max_vertex,
+                             distance, 1)) {
+            memcpy(warm->key, key, sizeof warm->key);
+            warm->used = now;
+            *checked = 1;
+            *measured = 1;
+            *status = TRACE_CLOSED;
+            *vertices = work->vertices;
+            *count = warm->count;
+            return 1;
+        }
+        if (!pair_chain_check(s, warm->bases, warm->count, work, &found, 0)) {
             if (found.found && !start.found) {       /* the nearest's start */
                 start = found;
                 broken = warm;
@@ -270,6 +269,9 @@ static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const 
             fallback[k] = 1;
             continue;
         }
+        /* the CoM relative to the region's offset o_xy + (r_4, -r_3) / F_z */
+        const double px = (xy[2 * k] - origin[0]) - r4 / fz;
+        const double py = (xy[2 * k + 1] - origin[1]) + r3 / fz;
         PairSystem s;
         long passes = 0, pivots = 0;
         pair_system_init(&s, system, fz > 0.0 ? positive : negative, b, n, &passes);
@@ -277,30 +279,31 @@ static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const 
         memset(&trace, 0, sizeof trace);
         const double *vertices = NULL;
         Py_ssize_t vertex_count = 0;
-        int status, checked;
+        int status, checked, measured;
+        double distance = 0.0;
         const int tried = gate.on && slots != NULL;
         if (!pair_chain(&s, key, fz > 0.0, max_pivots, slots, gate.on, (unsigned long)k + 1,
-                        work, &status, &vertices, &vertex_count, &trace, &checked, &pivots))
+                        work, px, py, min_edge, max_vertex, &measured, &distance, &status,
+                        &vertices, &vertex_count, &trace, &checked, &pivots))
             return 0;
         counts[checked] += 1;
         counts[3] += pivots;
         if (tried) gate_record(&gate, pivots, passes, trace.pivots, checked == 0);
-        if (status == TRACE_EMPTY) {                     /* no CoM balances it */
+        if (measured) {
+            out[k] = distance;
+        } else if (status == TRACE_EMPTY) {              /* no CoM balances it */
             out[k] = -HUGE_VAL;
         } else {
-            int measured = 0;
+            int on_chain = 0;
             if (status == TRACE_CLOSED && vertex_count >= 3) {
                 double largest = 0.0;
                 for (Py_ssize_t i = 0; i < 2 * vertex_count; ++i)
                     if (fabs(vertices[i]) > largest) largest = fabs(vertices[i]);
-                /* the CoM relative to the region's offset o_xy + (r_4, -r_3) / F_z */
-                const double px = (xy[2 * k] - origin[0]) - r4 / fz;
-                const double py = (xy[2 * k + 1] - origin[1]) + r3 / fz;
                 if (!(largest > max_vertex))
-                    measured = chain_distance(vertices, vertex_count, px, py, min_edge,
+                    on_chain = chain_distance(vertices, vertex_count, px, py, min_edge,
                                               &out[k]);
             }
-            fallback[k] = !measured;
+            fallback[k] = !on_chain;
         }
         free(trace.vertices);
         free(trace.bases);
@@ -407,6 +410,131 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
         }
         result = Py_BuildValue("(nnnn)", counts[1], counts[2], counts[0], counts[3]);
     }
+release:
+    array_release(views, got);
+    return result;
+}
+
+/* ------------------------------------------------------------------ pair_keys() */
+const char dynamic_pair_keys_doc[] =
+"pair_keys(coms, accelerations, max_acceleration, xy, keys, invalid, moving)\n"
+"    -> None | (valid, moving, equal_rows, distinct)\n\n"
+"model.answer's per-point classification of a batch with accelerations, in one pass:\n"
+"coms (n, 3) and accelerations (n, 3) C-contiguous float64 (else None). invalid[i]\n"
+"(n,) bool: a coordinate of com i or of its acceleration is NaN or inf or an |a| is\n"
+"beyond max_acceleration [m/s^2] (status INVALID_COM); moving[i] (n,) bool: valid and\n"
+"its acceleration is not zero; xy[i] (n, 2): the CoM's xy (every row);\n"
+"keys (n, 4): the moving rows' region keys in order, (a_x, a_y, a_z, height), height 0\n"
+"without a horizontal acceleration (dynamic.region_keys). valid, moving: how many;\n"
+"equal_rows: every valid row's acceleration equals (==) the first valid one's;\n"
+"distinct: no two moving keys are equal (==, every column).";
+
+/* lexicographic order of two keys (finite: a strict weak order whose ties are ==) */
+static int compare_keys(const void *a, const void *b)
+{
+    const double *x = (const double *)a, *y = (const double *)b;
+    for (int c = 0; c < 4; ++c) {
+        if (x[c] < y[c]) return -1;
+        if (x[c] > y[c]) return 1;
+    }
+    return 0;
+}
+
+/* 1 when no two of the count keys (count, 4) are equal, 0 when two are, -1 out of memory */
+static int keys_distinct(const double *keys, Py_ssize_t count)
+{
+    if (count < 2) return 1;
+    double *sorted = (double *)malloc((size_t)(4 * count) * sizeof(double));
+    if (sorted == NULL) return -1;
+    memcpy(sorted, keys, (size_t)(4 * count) * sizeof(double));
+    qsort(sorted, (size_t)count, 4 * sizeof(double), compare_keys);
+    int distinct = 1;
+    for (Py_ssize_t i = 1; i < count && distinct; ++i)
+        distinct = compare_keys(sorted + 4 * (i - 1), sorted + 4 * i) != 0;
+    free(sorted);
+    return distinct;
+}
+
+PyObject *dynamic_pair_keys(PyObject *self, PyObject *args)
+{
+    PyObject *coms_object, *accelerations_object, *objects[4];
+    double max_acceleration;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "OOdOOOO", &coms_object, &accelerations_object,
+                          &max_acceleration, &objects[0], &objects[1], &objects[2],
+                          &objects[3]))
+        return NULL;
+    Py_buffer views[6];
+    int got = 0;
+    PyObject *result = NULL;
+    if (!array_float64_or_fallback(coms_object, &views[0])) Py_RETURN_NONE;
+    got = 1;
+    if (!array_float64_or_fallback(accelerations_object, &views[1])) goto none;
+    got = 2;
+    const Py_ssize_t n = views[0].ndim == 2 ? views[0].shape[0] : 0;
+    if (views[0].ndim != 2 || views[0].shape[1] != 3 || views[1].ndim != 2
+        || views[1].shape[0] != n || views[1].shape[1] != 3 || !(max_acceleration >= 0.0))
+        goto none;
+    if (!array_view(objects[0], "xy", ARRAY_FLOAT64, 2, n, 2, ARRAY_WRITABLE, &views[2], NULL,
+                    NULL))
+        goto release;
+    got = 3;
+    if (!array_view(objects[1], "keys", ARRAY_FLOAT64, 2, n, 4, ARRAY_WRITABLE, &views[3],
+                    NULL, NULL))
+        goto release;
+    got = 4;
+    if (!array_view(objects[2], "invalid", ARRAY_BOOL, 1, n, 0, ARRAY_WRITABLE, &views[4],
+                    NULL, NULL))
+        goto release;
+    got = 5;
+    if (!array_view(objects[3], "moving", ARRAY_BOOL, 1, n, 0, ARRAY_WRITABLE, &views[5],
+                    NULL, NULL))
+        goto release;
+    got = 6;
+    {
+        const double *coms = (const double *)views[0].buf;
+        const double *accelerations = (const double *)views[1].buf;
+        double *xy = (double *)views[2].buf, *keys = (double *)views[3].buf;
+        unsigned char *invalid = (unsigned char *)views[4].buf;
+        unsigned char *move = (unsigned char *)views[5].buf;
+        const double *first = NULL;
+        Py_ssize_t valid = 0, moving = 0;
+        int equal_rows = 1;
+        for (Py_ssize_t i = 0; i < n; ++i) {
+            const double *c = coms + 3 * i, *a = accelerations + 3 * i;
+            xy[2 * i] = c[0];
+            xy[2 * i + 1] = c[1];
+            invalid[i] = 0;
+            move[i] = 0;
+            /* model.answer: finite CoM, finite acceleration within the bound */
+            if (!(isfinite(c[0]) && isfinite(c[1]) && isfinite(c[2])
+                  && fabs(a[0]) <= max_acceleration && fabs(a[1]) <= max_acceleration
+                  && fabs(a[2]) <= max_acceleration)) {
+                invalid[i] = 1;
+                continue;
+            }
+            ++valid;
+            if (first == NULL) first = a;
+            else if (a[0] != first[0] || a[1] != first[1] || a[2] != first[2]) equal_rows = 0;
+            if (a[0] == 0.0 && a[1] == 0.0 && a[2] == 0.0) continue;     /* static */
+            move[i] = 1;
+            double *key = keys + 4 * moving++;
+            key[0] = a[0];
+            key[1] = a[1];
+            key[2] = a[2];
+            key[3] = a[0] != 0.0 || a[1] != 0.0 ? c[2] : 0.0;
+        }
+        const int distinct = keys_distinct(keys, moving);
+        if (distinct < 0) {
+            PyErr_NoMemory();
+            goto release;
+        }
+        result = Py_BuildValue("(nnii)", valid, moving, equal_rows, distinct);
+        goto release;
+    }
+none:
+    Py_INCREF(Py_None);
+    result = Py_None;
 release:
     array_release(views, got);
     return result;

@@ -29,7 +29,9 @@ from ..dynamic import (MAX_ACCELERATION, DynamicWrench, PairMargins, RegionCache
                        region_margins)
 from ..kernel import STANCE_MAX_GENERATORS, StanceCode, StanceMode, batch_acceleration, \
     stance_polygon_framed
+from ..kernel import pair_keys
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
+from ..query import Answer, Query, Status
 from ..tracing import trace_stance
 from ..wrench import build_wrench_model, check_emax_against_weight
 from .base import CheckResult, PolygonModel
@@ -185,13 +187,17 @@ class PPModel(PolygonModel):
     def _check_with_accelerations(self, coms, accelerations) -> CheckResult:
         """A batch at one acceleration (the common case: kernel.batch_acceleration finds
         it, validates it and takes its xy in one C pass) is measured on that
-        acceleration's cached region; anything else (and every input to refuse) goes the
-        general way, which gives such a batch the same answer."""
+        acceleration's cached region, a trajectory's pairs by :meth:`_check_pairs`;
+        anything else (and every input to refuse) goes the general way, which gives such
+        batches the same answers."""
         if self.linearization != CERTIFIED and type(coms) is np.ndarray and coms.ndim == 2:
             xy = np.empty((coms.shape[0], 2))
             found = batch_acceleration(coms, accelerations, MAX_ACCELERATION, xy)
             if found is not None:
                 return self._check_one_region(xy, *found)
+            pairs = self._check_pairs(coms, accelerations, every_point=True)
+            if pairs is not None:
+                return pairs[1]
         return super()._check_with_accelerations(coms, accelerations)
 
     def _check_one_region(self, xy: np.ndarray, tag: bytes, ax: float, ay: float, az: float,
@@ -247,6 +253,63 @@ class PPModel(PolygonModel):
         self.stats.dynamic_regions = cache.misses
         self.stats.dynamic_cache_hits = cache.hits
         return CheckResult(margin >= -BOUNDARY_TOLERANCE, margin)
+
+    def answer(self, query: Query, stance: tuple[int, int] = (0, 0)) -> Answer:
+        """EquilibriumModel.answer; a batch whose moving points each have a dynamic region
+        of their own (a trajectory: :meth:`_check_pairs`) without its numpy passes."""
+        if query.accelerations is not None:
+            found = self._check_pairs(query.coms, query.accelerations, every_point=False)
+            if found is not None:
+                invalid, result = found
+                status = invalid.view(np.uint8) * np.uint8(Status.INVALID_COM)
+                return Answer(result.equilibrium, result.margin, status, stance)
+        return super().answer(query, stance)
+
+    def _check_pairs(self, coms, accelerations,
+                     every_point: bool) -> tuple[np.ndarray, CheckResult] | None:
+        """What the general path (EquilibriumModel.answer, then check and
+        :meth:`_check_dynamic`) answers a batch with accelerations whose moving points
+        have pairwise distinct region keys, none cached, at least two valid points whose
+        accelerations are not all equal: the points classified and keyed in one C pass
+        (kernel.pair_keys), the moving ones measured in one PairMargins call over the
+        same pairs in the same order (so the same warm chains, the same bits), the static
+        ones on the static polygon. Returns (invalid (n,) bool: status INVALID_COM, the
+        CheckResult with False and NaN there), or None for every other batch (with
+        ``every_point``, one with an invalid point too: check() raises for it), and where a
+        call fails: the general path then answers it, point by point if need be."""
+        if self.linearization == CERTIFIED:
+            return None
+        n = coms.shape[0] if type(coms) is np.ndarray and coms.ndim == 2 else 0
+        xy, keys = np.empty((n, 2)), np.empty((n, 4))
+        invalid, moving = np.empty(n, dtype=bool), np.empty(n, dtype=bool)
+        found = pair_keys(coms, accelerations, MAX_ACCELERATION, xy, keys, invalid, moving)
+        if found is None:
+            return None
+        valid, count, equal_rows, distinct = found
+        if valid < 2 or count == 0 or equal_rows or not distinct or (every_point
+                                                                     and valid < n):
+            return None          # one acceleration, static, or regions shared: cached
+        keys = keys[:count]
+        if self._regions.any_cached(keys):
+            return None
+        try:
+            margin_moving = self._pair_margins.margins(xy if count == n else xy[moving],
+                                                       keys, self._dynamic_region)
+            still = (None if count == valid
+                     else self._check_xy(np.ascontiguousarray(xy[~(invalid | moving)])))
+        except Exception:  # noqa: BLE001 - the general path answers (or fails) it
+            return None
+        self.stats.checks += 1
+        self.stats.coms_checked += valid
+        if count == n:
+            return invalid, CheckResult(margin_moving >= -BOUNDARY_TOLERANCE, margin_moving)
+        equilibrium, margin = np.zeros(n, dtype=bool), np.full(n, np.nan)
+        equilibrium[moving] = margin_moving >= -BOUNDARY_TOLERANCE
+        margin[moving] = margin_moving
+        if still is not None:
+            static = ~(invalid | moving)
+            equilibrium[static], margin[static] = still.equilibrium, still.margin
+        return invalid, CheckResult(equilibrium, margin)
 
     def _dynamic_region(self, key) -> SupportPolygon:
         """The CoMs at height key[3] that balance acceleration key[:3] (dynamic.py)."""
