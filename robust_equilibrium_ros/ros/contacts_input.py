@@ -12,8 +12,16 @@ So the node keeps:
 
 - one volatile, reliable subscription, always: every reliable publisher matches it;
 - one transient-local, reliable subscription only while the ROS graph shows a
-  transient-local publisher on the topic (checked every ``GRAPH_PERIOD``), and none
-  otherwise, so a volatile publisher never meets an incompatible subscription.
+  transient-local publisher on the topic, and none otherwise, so a volatile publisher
+  never meets an incompatible subscription.
+
+The graph is looked at when it can have changed for us, not on a clock: every reliable
+publisher of the topic, of either durability, matches the volatile subscription, so its
+"matched" event (a publisher came or went) is the moment to look. The graph cache and the
+match come from the same DDS discovery but are not ordered; when the graph does not yet
+show as many reliable publishers as the subscription has matched, the look is repeated
+(every ``RECHECK_PERIOD``) until it does. An idle node so spends no CPU on the graph (a look
+costs ~80 us: 0.8 ms/s when it was polled at 10 Hz).
 
 A sample of a transient-local publisher then comes through both subscriptions; the engine
 drops the second copy (engine.TwinFilter). One case still warns: volatile and transient-
@@ -22,6 +30,8 @@ fight anyway); the node stays silent, the volatile publisher warns.
 """
 from __future__ import annotations
 
+import time
+
 from geometry_msgs.msg import PoseArray
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
@@ -29,10 +39,11 @@ from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
 from .qos import latched_qos, stream_qos
 
-#: [s] how often the publishers of ~/contacts are looked at: one look costs ~40 us
-#: (median, p99 ~70 us, measured with this node and one client), 0.04 % of a core, and
-#: delays a query that arrives meanwhile by that much at most
-GRAPH_PERIOD = 0.1
+#: [s] after a publisher came or went, how often the graph is looked at again while it
+#: disagrees with the matched count, for at most RECHECK_TIMEOUT after the event (a
+#: publisher whose other QoS policies do not match would keep them apart for ever)
+RECHECK_PERIOD = 0.05
+RECHECK_TIMEOUT = 5.0
 
 
 class ContactsInput:
@@ -52,21 +63,41 @@ class ContactsInput:
         self.live = node.create_subscription(
             PoseArray, "~/contacts", lambda data: on_contacts(data, "live"),
             stream_qos(depth), raw=True,
-            event_callbacks=SubscriptionEventCallbacks(incompatible_qos=on_incompatible))
+            event_callbacks=SubscriptionEventCallbacks(incompatible_qos=on_incompatible,
+                                                       matched=self._on_matched))
         self.topic = self.live.topic_name  # resolved: namespace and remapping applied
         self.latched = None
-        node.create_timer(GRAPH_PERIOD, self.follow_graph)
-        self.follow_graph()
+        self.looks = 0  # graph looks so far (a test and a benchmark read it)
+        # a one-shot timer, armed only while the graph disagrees with the matched count
+        self._recheck = node.create_timer(RECHECK_PERIOD, self.follow_graph)
+        self._recheck.cancel()
+        self._recheck_until = 0.0  # [s, monotonic]
+        self._on_matched(None)  # publishers discovered before the subscription's events
 
     def transient_local_publishers(self) -> int:
         """Reliable transient-local publishers of the topic the graph shows now."""
-        return sum(1 for info in self._node.get_publishers_info_by_topic(self.topic)
-                   if info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
-                   and info.qos_profile.reliability == ReliabilityPolicy.RELIABLE)
+        return self._look()[0]
+
+    def _look(self) -> tuple[int, int]:
+        """(reliable transient-local, reliable) publishers of the topic in the graph."""
+        self.looks += 1
+        reliable = [info.qos_profile.durability
+                    for info in self._node.get_publishers_info_by_topic(self.topic)
+                    if info.qos_profile.reliability == ReliabilityPolicy.RELIABLE]
+        return reliable.count(DurabilityPolicy.TRANSIENT_LOCAL), len(reliable)
+
+    def _on_matched(self, _info) -> None:
+        """A reliable publisher came or went (the volatile subscription's matched event):
+        follow the graph now, and again until it agrees with the match."""
+        self._recheck_until = time.monotonic() + RECHECK_TIMEOUT
+        self.follow_graph()
 
     def follow_graph(self) -> None:
-        """Create or destroy the transient-local subscription to match the graph."""
-        wanted = self.transient_local_publishers() > 0
+        """Create or destroy the transient-local subscription to match the graph; look
+        again later while the graph shows another number of reliable publishers than the
+        volatile subscription has matched (one of the two is behind)."""
+        transient_local, reliable = self._look()
+        wanted = transient_local > 0
         if wanted and self.latched is None:
             self.latched = self._node.create_subscription(
                 PoseArray, "~/contacts", lambda data: self._on_contacts(data, "latched"),
@@ -77,3 +108,8 @@ class ContactsInput:
         elif not wanted and self.latched is not None:
             self._node.destroy_subscription(self.latched)
             self.latched = None
+        agrees = reliable == self.live.get_publisher_count()
+        if agrees or time.monotonic() >= self._recheck_until:
+            self._recheck.cancel()
+        elif self._recheck.is_canceled():
+            self._recheck.reset()

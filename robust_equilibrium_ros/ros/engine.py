@@ -160,6 +160,10 @@ class EquilibriumEngine:
         self._last_answer: Answer | tuple | None = None
         self._twins = TwinFilter()
         self._log = log
+        #: True once a model answered in Python (the general path: ip and ipr refine their
+        #: region as they answer); the node then asks :meth:`polygon_due` and clears it.
+        #: The one-call path's models (pp, qf, certified) are fixed: no check per query.
+        self.polygon_may_have_changed = False
 
     # ------------------------------------------------------------------ stance
     def on_contacts(self, data: bytes, source: str = "contacts",
@@ -354,6 +358,7 @@ class EquilibriumEngine:
         if n == 0 or shared != _ANSWERED:
             return Answer.unanswered(n, shared, stamp)
         answer = stance.model.answer(query, stamp)
+        self.polygon_may_have_changed = True
         if answer.failure:   # a batch with accelerations was retried point by point
             self._log_failure(header, answer, query.accelerations is not None)
         if query.accelerations is not None and (answer.status == _ACCELERATION_UNSUPPORTED).any():
@@ -580,6 +585,16 @@ class EquilibriumEngine:
             return SupportPolygon.empty_region() if stance_changed else None
         stance.published_revision, stance.published_at = revision, now
         return polygon
+
+    def polygon_behind(self) -> bool:
+        """Whether :meth:`polygon_due` will have a polygon once ``polygon_update_period``
+        has passed: the active model's region changed (queries refined it: ip, ipr) since
+        its polygon was last published, and refinements are published (period > 0)."""
+        stance = self.stance
+        model = None if stance is None else stance.model
+        return (model is not None and model.has_region
+                and self.config.polygon_update_period > 0
+                and model.revision != stance.published_revision)
 
     def polygon_note(self) -> str:
         """What ``~/support_polygon`` holds, in words (for /diagnostics and RViz)."""

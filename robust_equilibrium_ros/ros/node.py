@@ -90,6 +90,12 @@ class EquilibriumNode(Node):
                                                latched_qos())
         self._polygon: SupportPolygon | None = None  # the last one published
         self._stances = self.create_publisher(PoseArray, "~/stance", latched_qos())
+        # a one-shot timer, armed only when it has something to do (the executor sleeps
+        # otherwise): a polygon that queries refined (ip, ipr) while polygon_update_period
+        # held it back, ~/markers (at most every MARKER_PERIOD)
+        self._tick = self.create_timer(MARKER_PERIOD, self._on_tick)
+        self._tick.cancel()
+        self._tick_armed = False
         self._markers = None  # advertised once the markers parameter is true (start-up on)
         self._markers_due = False
         self._advertise_markers()
@@ -102,9 +108,6 @@ class EquilibriumNode(Node):
                                        self._on_incompatible_contacts_qos)
         self._diagnostics_window = (time.monotonic(), 0)
         self.create_timer(config.diagnostics_period, self._publish_diagnostics)
-        # a polygon refined by the last queries of a burst is published even if no query
-        # follows (the query path only checks when a query arrives); markers are throttled
-        self.create_timer(MARKER_PERIOD, self._on_tick)
         self.get_logger().info(
             f"ready: method {config.method}, frame {config.frame_id or '(any)'}, "
             f"{config.generators_per_contact} generators, mu {config.friction_coefficient}, "
@@ -116,11 +119,12 @@ class EquilibriumNode(Node):
             result = self.engine.on_query(data)
             if result is not None:
                 self._results.publish(result)
-                self._markers_due = True
+                if not self._markers_due:  # (always due while markers are off)
+                    self._markers_now_due()
             if self._pending_stance is not None:  # answered: now the stance's outputs
                 self._flush_stance()
-            else:
-                self._publish_polygon(self.engine.polygon_due(time.monotonic()))
+            elif self.engine.polygon_may_have_changed:  # the general path answered (ip, ipr)
+                self._publish_refined_polygon()
         except Exception as error:  # noqa: BLE001 - an exception would stop the executor
             self._log("error", f"query callback: {type(error).__name__}: {error}")
 
@@ -129,7 +133,10 @@ class EquilibriumNode(Node):
             result = self.engine.on_trajectory(data)
             if result is not None:
                 self._results.publish(result)
-                self._markers_due = True
+                if not self._markers_due:
+                    self._markers_now_due()
+            if self.engine.polygon_may_have_changed:
+                self._publish_refined_polygon()
         except Exception as error:  # noqa: BLE001 - an exception would stop the executor
             self._log("error", f"trajectory callback: {type(error).__name__}: {error}")
 
@@ -180,10 +187,33 @@ class EquilibriumNode(Node):
             self._emit(*line)
 
     def _on_tick(self) -> None:
+        self._tick.cancel()
+        self._tick_armed = False
         self._flush_stance()
-        self._publish_polygon(self.engine.polygon_due(time.monotonic()))
+        self._publish_refined_polygon()
         if self._markers_due and self.engine.config.markers:
             self._publish_markers()
+
+    def _arm_tick(self) -> None:
+        """Run :meth:`_on_tick` once, MARKER_PERIOD from now (if it is not due already)."""
+        if not self._tick_armed:
+            self._tick_armed = True
+            self._tick.reset()
+
+    def _markers_now_due(self) -> None:
+        """Something ~/markers draws changed: republish them from the tick."""
+        self._markers_due = True
+        if self.engine.config.markers:
+            self._arm_tick()
+
+    def _publish_refined_polygon(self) -> None:
+        """The polygon that queries refined (ip, ipr), at most every polygon_update_period:
+        now, or from the tick while that period holds it back (a burst's last refinement
+        is published even if no query follows)."""
+        self.engine.polygon_may_have_changed = False
+        self._publish_polygon(self.engine.polygon_due(time.monotonic()))
+        if self.engine.polygon_behind():
+            self._arm_tick()
 
     def _on_parameters_set(self, parameters) -> None:
         self._flush_stance()
@@ -224,7 +254,7 @@ class EquilibriumNode(Node):
             return
         self._polygons.publish(polygon_bytes(polygon, stance))
         self._polygon = polygon
-        self._markers_due = True
+        self._markers_now_due()
 
     def _advertise_markers(self) -> None:
         """~/markers exists once the markers parameter is true (``ros2 topic list`` at
@@ -232,6 +262,8 @@ class EquilibriumNode(Node):
         if self.engine.config.markers and self._markers is None:
             self._markers = self.create_publisher(MarkerArray, "~/markers", 1)
             self._markers_due = True  # an empty array at once: RViz clears old markers
+        if self.engine.config.markers and self._markers_due:
+            self._arm_tick()
 
     def _publish_markers(self) -> None:
         stance = self.engine.stance
