@@ -119,7 +119,10 @@ def test_the_writer_reads_a_querys_com_array_like_the_message(name, model):
 
 def pp_engine_counting_one_calls(monkeypatch) -> tuple[EquilibriumEngine, list]:
     """A pp engine on the biped stance (stamp (9, 8), frame "world") and the list that
-    gets one entry per call of the C writer's answer_query (the one-call path)."""
+    gets one entry per answer of the C writer (the one-call path: answer_query, or the
+    QueryAnswerer that on_query calls first, when it answers)."""
+    import robust_equilibrium_ros.ros.engine as engine_module
+
     points, normals, tangents = biped_stance()
     engine = EquilibriumEngine(NodeConfig(method="pp"))
     engine.on_contacts(cdr.encode_pose_array(cdr.Header(9, 8, "world"),
@@ -127,6 +130,18 @@ def pp_engine_counting_one_calls(monkeypatch) -> tuple[EquilibriumEngine, list]:
     calls = []
     real = _result_writer.answer_query
     monkeypatch.setattr(_result_writer, "answer_query", lambda *a: calls.append(1) or real(*a))
+    make = engine_module.query_answerer
+
+    def counting_answerer(*arguments):
+        answerer = make(*arguments)
+
+        def answer(data):
+            answered = answerer(data)
+            if answered is not None:
+                calls.append(1)
+            return answered
+        return answer
+    monkeypatch.setattr(engine_module, "query_answerer", counting_answerer)
     return engine, calls
 
 

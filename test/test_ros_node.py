@@ -190,7 +190,10 @@ def test_numerical_failure_answers_status_5(client, node, monkeypatch):
     def failing(*args):
         raise EquilibriumError("LP iteration limit")
     monkeypatch.setattr(node.engine.stance.model, "check", failing)
-    # pp/qf answer in one C call (engine._answer_on_polygon); make that fail as well
+    # pp/qf answer in one C call (the engine's query answerer, then answer_query when
+    # that cannot); make both fail as well
+    monkeypatch.setattr("robust_equilibrium_ros.ros.engine.query_answerer",
+                        lambda *args: failing)
     monkeypatch.setattr("robust_equilibrium_ros.ros.engine.answer_query", failing)
     result = client.query(COMS[:4])
     assert (result.points["status"] == Status.INTERNAL_ERROR).all()

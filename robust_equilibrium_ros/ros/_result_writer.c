@@ -7,6 +7,11 @@
  *
  *   answer_query(query, poses_offset, count, big_endian, head, fields, rows, pieces,
  *                aligned, region, tolerance, stance_sec, stance_nanosec[, stride])
+ *   QueryAnswerer(rows, pieces, aligned, region, tolerance, stance_sec, stance_nanosec,
+ *                 fields, frame_id, max_count)(message)
+ *       the same answer for a whole serialized CoM query (a PoseArray) on one stance:
+ *       the region checked and laid out once per stance, the message's header read
+ *       here; None for any message that the Python path must look at.
  *
  * The module exports the layout it writes (POINT_STEP, POSE_BYTES, FIELD_OFFSETS,
  * STATUS_INVALID_COM), so that cdr.py's field table is built from these very numbers.
@@ -123,6 +128,46 @@ static Py_ssize_t write_points(const unsigned char *poses, Py_ssize_t stride, in
     return invalid;
 }
 
+/* The serialized result cloud: `head` (the query's header bytes, encapsulation included),
+ * padding to 4 (from the payload start, byte 4), height 1, width count, the `fields`
+ * bytes, is_bigendian pad3 point_step row_step data_length, the write_points points,
+ * is_dense. The caller has checked every length and the region; NULL with MemoryError. */
+static PyObject *build_result(const unsigned char *head, Py_ssize_t head_length,
+                              const unsigned char *fields, Py_ssize_t fields_length,
+                              const unsigned char *poses, Py_ssize_t stride, int big_endian,
+                              Py_ssize_t count, int region, const Rows *columns,
+                              const double *pieces, Py_ssize_t q, int aligned,
+                              double tolerance, uint32_t stance_sec, uint32_t stance_nanosec,
+                              const double *force_margins, Py_ssize_t *invalid)
+{
+    const Py_ssize_t step = force_margins != NULL ? POINT_STEP_WITH_FORCE_MARGIN : POINT_STEP;
+    Py_ssize_t pad = (4 - (head_length - 4) % 4) % 4;
+    Py_ssize_t size = head_length + pad + 8 + fields_length + 16 + step * count + 1;
+    PyObject *result = PyBytes_FromStringAndSize(NULL, size);
+    if (result == NULL) return NULL;
+    unsigned char *out = (unsigned char *)PyBytes_AS_STRING(result);
+    memset(out, 0, (size_t)size);
+    memcpy(out, head, (size_t)head_length);
+    unsigned char *cursor = out + head_length + pad;
+    put_u32(cursor, 1);
+    put_u32(cursor + 4, (uint32_t)count);
+    memcpy(cursor + 8, fields, (size_t)fields_length);
+    cursor += 8 + fields_length;
+    put_u32(cursor + 4, (uint32_t)step);
+    put_u32(cursor + 8, (uint32_t)(step * count));
+    put_u32(cursor + 12, (uint32_t)(step * count));
+    cursor += 16;
+    /* the bytes object is not shared yet and the caller holds the views (_gil.h) */
+    PyThreadState *released = gil_release((double)count * (double)(columns->e > 0
+                                                                   ? columns->e : 1));
+    *invalid = write_points(poses, stride, big_endian, count, region, columns, pieces, q,
+                            aligned, tolerance, stance_sec, stance_nanosec, force_margins,
+                            cursor);
+    gil_take(released);
+    out[size - 1] = *invalid == 0 ? 1 : 0;
+    return result;
+}
+
 static const char answer_doc[] =
 "answer_query(query, poses_offset, count, big_endian, head, fields, rows, pieces,\n"
 "             aligned, region, tolerance, stance_sec, stance_nanosec, stride=56,\n"
@@ -162,7 +207,6 @@ static PyObject *answer_query(PyObject *self, PyObject *args)
     Py_ssize_t e = 0, q = 0;
     int have_rows = 0, have_pieces = 0, have_force = 0;
     const double *force_margins = NULL;
-    Py_ssize_t step = POINT_STEP;
     /* count records of `stride` bytes, each starting with its CoM, inside the buffer */
     if (offset < 0 || count < 0 || stride < COM_BYTES || stride > STRIDE_LIMIT
         || offset > query.len || count > (query.len - offset) / stride) {
@@ -191,7 +235,6 @@ static PyObject *answer_query(PyObject *self, PyObject *args)
                                 &force_view, NULL, NULL);
         if (!have_force) goto release;
         force_margins = (const double *)force_view.buf;
-        step = POINT_STEP_WITH_FORCE_MARGIN;
     }
     const double *rows = (const double *)rows_view.buf;
     const double *pieces = (const double *)pieces_view.buf;
@@ -199,38 +242,15 @@ static PyObject *answer_query(PyObject *self, PyObject *args)
     Rows columns = {NULL, NULL, NULL, 0, 0};
     if (!rows_in_columns(rows, e, &columns)) goto release;
     {
-        /* layout: head | pad to 4 (from the payload start, byte 4) | height width | fields
-         * | is_bigendian pad3 point_step row_step data_length | points | is_dense */
-        Py_ssize_t pad = (4 - (head.len - 4) % 4) % 4;
-        Py_ssize_t size = head.len + pad + 8 + fields.len + 16 + step * count + 1;
-        result = PyBytes_FromStringAndSize(NULL, size);
-        if (result == NULL) {
-            free(columns.ax);
-            goto release;
-        }
-        unsigned char *out = (unsigned char *)PyBytes_AS_STRING(result);
-        memset(out, 0, (size_t)size);
-        memcpy(out, head.buf, (size_t)head.len);
-        unsigned char *cursor = out + head.len + pad;
-        put_u32(cursor, 1);
-        put_u32(cursor + 4, (uint32_t)count);
-        memcpy(cursor + 8, fields.buf, (size_t)fields.len);
-        cursor += 8 + fields.len;
-        put_u32(cursor + 4, (uint32_t)step);
-        put_u32(cursor + 8, (uint32_t)(step * count));
-        put_u32(cursor + 12, (uint32_t)(step * count));
-        cursor += 16;
-        const unsigned char *poses = (const unsigned char *)query.buf + offset;
-        /* the bytes object is not shared yet and the views stay held (_gil.h) */
-        PyThreadState *released = gil_release((double)count * (double)(e > 0 ? e : 1));
-        Py_ssize_t invalid = write_points(poses, stride, big_endian, count, region, &columns,
-                                          pieces, q, aligned, tolerance, (uint32_t)stance_sec,
-                                          (uint32_t)stance_nanosec, force_margins, cursor);
-        gil_take(released);
-        out[size - 1] = invalid == 0 ? 1 : 0;
+        Py_ssize_t invalid = 0;
+        PyObject *built = build_result((const unsigned char *)head.buf, head.len,
+                                       (const unsigned char *)fields.buf, fields.len,
+                                       (const unsigned char *)query.buf + offset, stride,
+                                       big_endian, count, region, &columns, pieces, q,
+                                       aligned, tolerance, (uint32_t)stance_sec,
+                                       (uint32_t)stance_nanosec, force_margins, &invalid);
         free(columns.ax);
-        PyObject *pair = Py_BuildValue("(Nn)", result, invalid);
-        result = pair;
+        if (built != NULL) result = Py_BuildValue("(Nn)", built, invalid);
     }
 release:
     if (have_rows) PyBuffer_Release(&rows_view);
@@ -241,6 +261,212 @@ release:
     PyBuffer_Release(&fields);
     return result;
 }
+
+/* ------------------------------------------------------------------ QueryAnswerer */
+#define PAYLOAD 4           /* CDR alignment counts from the end of the encapsulation */
+#define MAX_FRAME_ID 65536  /* cdr.py's bound: a longer string means garbage bytes */
+
+typedef struct {
+    PyObject_HEAD
+    Rows columns;           /* the region's rows in columns; owns columns.ax */
+    double *pieces;         /* (q, 6), a copy; NULL when q == 0 */
+    Py_ssize_t q, max_count;
+    int aligned, region;
+    double tolerance;
+    uint32_t stance_sec, stance_nanosec;
+    PyObject *fields;       /* bytes: the result's PointField block */
+    PyObject *frame_id;     /* bytes: the stance's frame_id, ASCII, no NUL */
+} QueryAnswerer;
+
+static uint32_t get_u32(const unsigned char *in)
+{
+    return (uint32_t)in[0] | (uint32_t)in[1] << 8 | (uint32_t)in[2] << 16
+           | (uint32_t)in[3] << 24;
+}
+
+/* cdr._align: the next offset >= `offset` aligned to `size` from the payload start */
+static Py_ssize_t align(Py_ssize_t offset, Py_ssize_t size)
+{
+    Py_ssize_t over = (offset - PAYLOAD) % size;
+    return over ? offset + size - over : offset;
+}
+
+static void answerer_dealloc(QueryAnswerer *self)
+{
+    free(self->columns.ax);
+    free(self->pieces);
+    Py_XDECREF(self->fields);
+    Py_XDECREF(self->frame_id);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+static PyObject *answerer_new(PyTypeObject *type, PyObject *args, PyObject *kwargs)
+{
+    PyObject *rows_object, *pieces_object, *fields, *frame_id;
+    int aligned, region;
+    double tolerance;
+    unsigned long stance_sec, stance_nanosec;
+    Py_ssize_t max_count;
+    static char *names[] = {"rows", "pieces", "aligned", "region", "tolerance", "stance_sec",
+                            "stance_nanosec", "fields", "frame_id", "max_count", NULL};
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "OOpidkkSSn:QueryAnswerer", names,
+                                     &rows_object, &pieces_object, &aligned, &region,
+                                     &tolerance, &stance_sec, &stance_nanosec, &fields,
+                                     &frame_id, &max_count))
+        return NULL;
+    if (region < REGION_POLYGON || region > REGION_WHOLE_PLANE || !(tolerance >= 0.0)
+        || !isfinite(tolerance)) {
+        PyErr_SetString(PyExc_ValueError, "region, tolerance: out of range");
+        return NULL;
+    }
+    if (stance_sec > UINT32_MAX || stance_nanosec > UINT32_MAX) {
+        PyErr_SetString(PyExc_ValueError, "stance_sec, stance_nanosec: not uint32");
+        return NULL;
+    }
+    if (PyBytes_GET_SIZE(fields) % 4 != 0) {
+        PyErr_SetString(PyExc_ValueError, "fields: not a field list");
+        return NULL;
+    }
+    const char *name = PyBytes_AS_STRING(frame_id);
+    Py_ssize_t name_length = PyBytes_GET_SIZE(frame_id);
+    int ascii = name_length < MAX_FRAME_ID;
+    for (Py_ssize_t i = 0; i < name_length && ascii; ++i)
+        ascii = name[i] != 0 && (unsigned char)name[i] <= 0x7f;
+    if (!ascii) {
+        PyErr_SetString(PyExc_ValueError, "frame_id: not an ASCII name without NUL");
+        return NULL;
+    }
+    if (max_count < 0) {
+        PyErr_SetString(PyExc_ValueError, "max_count: negative");
+        return NULL;
+    }
+    /* no more CoMs than answer_query takes in one result */
+    if (max_count > (PY_SSIZE_T_MAX - 4096) / POINT_STEP_WITH_FORCE_MARGIN)
+        max_count = (PY_SSIZE_T_MAX - 4096) / POINT_STEP_WITH_FORCE_MARGIN;
+    Py_buffer rows_view, pieces_view;
+    Py_ssize_t e = 0, q = 0;
+    if (!array_view(rows_object, "rows", ARRAY_FLOAT64, 2, ARRAY_ANY, 3, 0, &rows_view, &e,
+                    NULL))
+        return NULL;
+    if (!array_view(pieces_object, "pieces", ARRAY_FLOAT64, 2, ARRAY_ANY, 6, 0, &pieces_view,
+                    &q, NULL)) {
+        PyBuffer_Release(&rows_view);
+        return NULL;
+    }
+    QueryAnswerer *self = NULL;
+    const double *rows = (const double *)rows_view.buf;
+    const double *pieces = (const double *)pieces_view.buf;
+    if (region == REGION_POLYGON && !check_region(rows, e, pieces, q, aligned)) goto release;
+    self = (QueryAnswerer *)type->tp_alloc(type, 0);
+    if (self == NULL) goto release;
+    /* tp_alloc zeroes: a partly built answerer deallocates cleanly */
+    if (!rows_in_columns(rows, e, &self->columns)) goto failed;
+    if (q > 0) {
+        self->pieces = (double *)malloc((size_t)(6 * q) * sizeof(double));
+        if (self->pieces == NULL) {
+            PyErr_NoMemory();
+            goto failed;
+        }
+        memcpy(self->pieces, pieces, (size_t)(6 * q) * sizeof(double));
+    }
+    self->q = q;
+    self->max_count = max_count;
+    self->aligned = aligned;
+    self->region = region;
+    self->tolerance = tolerance;
+    self->stance_sec = (uint32_t)stance_sec;
+    self->stance_nanosec = (uint32_t)stance_nanosec;
+    Py_INCREF(fields);
+    self->fields = fields;
+    Py_INCREF(frame_id);
+    self->frame_id = frame_id;
+    goto release;
+failed:
+    Py_CLEAR(self);
+release:
+    PyBuffer_Release(&rows_view);
+    PyBuffer_Release(&pieces_view);
+    return (PyObject *)self;
+}
+
+/* Where the poses of `in` (size bytes) lie when it is a CoM query this answerer answers:
+ * little endian without encapsulation options, an ASCII frame_id with its NUL (the bytes
+ * cdr.encode_header writes, as _stance_reader.locate_poses takes them) equal to the
+ * stance's, 1 to max_count poses within the size. 0 otherwise. */
+static int locate_query(const QueryAnswerer *self, const unsigned char *in, Py_ssize_t size,
+                        Py_ssize_t *header_end, Py_ssize_t *offset, Py_ssize_t *count)
+{
+    if (size < PAYLOAD + 12 || in[0] != 0x00 || in[1] != 0x01 || in[2] || in[3]) return 0;
+    uint32_t length = get_u32(in + PAYLOAD + 8);
+    Py_ssize_t name_length = PyBytes_GET_SIZE(self->frame_id);
+    /* the stance's frame_id is ASCII without NUL: equal bytes are an ASCII name */
+    if ((Py_ssize_t)length != name_length + 1 || (Py_ssize_t)length > size - (PAYLOAD + 12))
+        return 0;
+    const unsigned char *name = in + PAYLOAD + 12;
+    if (name[name_length] != 0
+        || memcmp(name, PyBytes_AS_STRING(self->frame_id), (size_t)name_length) != 0)
+        return 0;
+    *header_end = PAYLOAD + 12 + (Py_ssize_t)length;
+    Py_ssize_t count_at = align(*header_end, 4);
+    if (count_at + 4 > size) return 0;
+    uint32_t poses = get_u32(in + count_at);
+    if (poses == 0 || (Py_ssize_t)poses > self->max_count) return 0;
+    *offset = align(count_at + 4, 8);
+    *count = (Py_ssize_t)poses;
+    return *offset <= size && *count <= (size - *offset) / POSE_BYTES;
+}
+
+static PyObject *answerer_call(QueryAnswerer *self, PyObject *args, PyObject *kwargs)
+{
+    PyObject *message;
+    static char *names[] = {"message", NULL};
+    if (!PyArg_ParseTupleAndKeywords(args, kwargs, "O:QueryAnswerer", names, &message))
+        return NULL;
+    Py_buffer view;
+    if (PyObject_GetBuffer(message, &view, PyBUF_SIMPLE) < 0) {
+        PyErr_Clear();
+        Py_RETURN_NONE;  /* not bytes: the Python path says what it is */
+    }
+    const unsigned char *in = (const unsigned char *)view.buf;
+    Py_ssize_t header_end, offset, count, invalid = 0;
+    PyObject *answer = NULL;
+    if (!locate_query(self, in, view.len, &header_end, &offset, &count)) {
+        Py_INCREF(Py_None);
+        answer = Py_None;
+    } else {
+        PyObject *built = build_result(in, header_end,
+                                       (const unsigned char *)PyBytes_AS_STRING(self->fields),
+                                       PyBytes_GET_SIZE(self->fields), in + offset, POSE_BYTES,
+                                       0, count, self->region, &self->columns, self->pieces,
+                                       self->q, self->aligned, self->tolerance,
+                                       self->stance_sec, self->stance_nanosec, NULL, &invalid);
+        if (built != NULL) answer = Py_BuildValue("(Nnn)", built, count, invalid);
+    }
+    PyBuffer_Release(&view);
+    return answer;
+}
+
+static const char answerer_doc[] =
+"QueryAnswerer(rows, pieces, aligned, region, tolerance, stance_sec, stance_nanosec,\n"
+"              fields, frame_id, max_count)\n\n"
+"answer_query for whole serialized CoM queries (PoseArray) on one stance, the region\n"
+"(rows, pieces, aligned, region as answer_query takes them) checked and laid out once.\n"
+"frame_id: the stance's frame (ASCII bytes, no NUL); max_count: the most CoMs answered.\n\n"
+"answerer(message) -> None or (result, count, invalid)\n"
+"    answer_query(message, offset, count, False, message[:header_end], fields, ...)\n"
+"    for a little-endian message (no encapsulation options) in the stance's frame with\n"
+"    1..max_count poses; None for any other message (the Python path decides).";
+
+static PyTypeObject QueryAnswererType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "robust_equilibrium_ros.ros._result_writer.QueryAnswerer",
+    .tp_basicsize = sizeof(QueryAnswerer),
+    .tp_dealloc = (destructor)answerer_dealloc,
+    .tp_call = (ternaryfunc)answerer_call,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = answerer_doc,
+    .tp_new = answerer_new,
+};
 
 static PyMethodDef writer_methods[] = {
     {"answer_query", answer_query, METH_VARARGS, answer_doc},
@@ -290,7 +516,15 @@ static int add_layout(PyObject *module)
 
 PyMODINIT_FUNC PyInit__result_writer(void)
 {
+    if (PyType_Ready(&QueryAnswererType) < 0) return NULL;
     PyObject *module = PyModule_Create(&writer_module);
     if (module != NULL && !add_layout(module)) Py_CLEAR(module);
+    if (module != NULL) {
+        Py_INCREF(&QueryAnswererType);
+        if (PyModule_AddObject(module, "QueryAnswerer", (PyObject *)&QueryAnswererType) < 0) {
+            Py_DECREF(&QueryAnswererType);
+            Py_CLEAR(module);
+        }
+    }
     return module;
 }

@@ -23,7 +23,7 @@ from ..query import Answer, Query, Status
 from . import cdr
 from .conversions import contact_frames
 from .params import NodeConfig
-from .result_writer import answer_coms, answer_query
+from .result_writer import answer_coms, answer_query, query_answerer
 from .stance_reader import locate_poses, read_contacts
 
 LATENCY_WINDOW = 4096  # queries kept for the latency percentiles
@@ -164,6 +164,10 @@ class EquilibriumEngine:
         #: region as they answer); the node then asks :meth:`polygon_due` and clears it.
         #: The one-call path's models (pp, qf, certified) are fixed: no check per query.
         self.polygon_may_have_changed = False
+        # the hot path's C answerer (result_writer.query_answerer) of the stance and the
+        # parameters it was made for: remade when either object is replaced
+        self._answerer = None
+        self._answerer_for: tuple = (None, None)
 
     # ------------------------------------------------------------------ stance
     def on_contacts(self, data: bytes, source: str = "contacts",
@@ -296,8 +300,41 @@ class EquilibriumEngine:
 
         Returns None only when the bytes are not a PoseArray at all (no header to answer
         to); that is counted and logged.
+
+        The usual query (little endian, in the stance's frame, 1 to max_batch_size CoMs,
+        on a pp/qf/certified model) is answered by one C call on its bytes
+        (:meth:`_query_answerer`); every other one goes :meth:`_on_message`'s way, which
+        gives the same bytes for the usual one (test_ros_fast_path).
         """
-        return self._on_message(data, "queries")
+        started = time.perf_counter()
+        stance = self.stance
+        if self._answerer_for[0] is not stance or self._answerer_for[1] is not self.config:
+            self._answerer = self._query_answerer(stance)
+        try:
+            answered = None if self._answerer is None else self._answerer(data)
+        except Exception:  # noqa: BLE001 - (out of memory) the Python path answers status 5
+            answered = None
+        if answered is None:
+            return self._on_message(data, "queries", started)
+        result, count, invalid = answered
+        stance.model.record_checks(count - invalid)
+        counters = self.counters
+        counters.count_answered(count, invalid)
+        self._last_answer = (data, result)
+        counters.record_latency(time.perf_counter() - started)
+        counters.queries += 1
+        return result
+
+    def _query_answerer(self, stance: Stance | None):
+        """The C answerer of ``stance`` under the current parameters, or None where the
+        one-call path does not apply (:meth:`_one_call_applies`) or adds force margins
+        (``report_force_margin``: :meth:`_answer_in_one_call` computes them)."""
+        self._answerer_for = (stance, self.config)
+        if not self._one_call_applies() or self.config.report_force_margin:
+            return None
+        return query_answerer(stance.region, BOUNDARY_TOLERANCE, stance.stamp,
+                              cdr.RESULT_FIELDS_BYTES, stance.header.frame_id,
+                              self.config.max_batch_size)
 
     def on_trajectory(self, data: bytes) -> bytes | None:
         """Answer one serialized MultiDOFJointTrajectory (a CoM trajectory: per point,
@@ -308,10 +345,11 @@ class EquilibriumEngine:
         """
         return self._on_message(data, "trajectories")
 
-    def _on_message(self, data: bytes, topic: str) -> bytes | None:
+    def _on_message(self, data: bytes, topic: str, started: float | None = None) -> bytes | None:
         """Both query topics' one path: the one-call answer where it applies, else
-        decode into a Query, :meth:`answer` it, encode the Answer."""
-        started = time.perf_counter()
+        decode into a Query, :meth:`answer` it, encode the Answer. ``started``: [s,
+        perf_counter] when the message came (default: now)."""
+        started = time.perf_counter() if started is None else started
         result = None
         if topic == "queries" and self._one_call_applies():
             result = self._answer_in_one_call(data)      # straight from the message bytes
@@ -520,6 +558,8 @@ class EquilibriumEngine:
         when the one-call path answered it."""
         if isinstance(self._last_answer, tuple):
             header, result = self._last_answer
+            if not isinstance(header, cdr.Header):  # the query's bytes (on_query's C path)
+                header = cdr.decode_header(header)[0]
             points = cdr.decode_result_cloud(result).points
             coms = np.column_stack([points["x"], points["y"], points["z"]])
             force_margin = (points["force_margin"] if "force_margin" in points.dtype.names

@@ -6,6 +6,9 @@ The C module also exports the point layout it writes (``POINT_STEP``, ``FIELD_OF
 ``POSE_BYTES``, ``STATUS_INVALID_COM``, ``FORCE_MARGIN_OFFSET``,
 ``POINT_STEP_WITH_FORCE_MARGIN``); cdr.py builds its field table from these, so the
 layout is written down once.
+
+:func:`query_answerer` is the node's hot path: the same answer for a whole serialized query,
+the stance's region checked and laid out once, the message's header read in C.
 """
 from __future__ import annotations
 
@@ -72,3 +75,28 @@ def answer_coms(coms: np.ndarray, head: bytes, fields: bytes, region: tuple,
         raise ValueError(f"coms: expected shape (n, 3), got {coms.shape}")
     return answer_query(coms, 0, coms.shape[0], sys.byteorder == "big", head, fields, region,
                         tolerance, stance, stride=COM_BYTES, force_margins=force_margins)
+
+
+def query_answerer(region: tuple, tolerance: float, stance: tuple[int, int], fields: bytes,
+                   frame_id: str, max_count: int):
+    """``answerer(message) -> None or (result, count, invalid)``: :func:`answer_query` of a
+    whole serialized CoM query (PoseArray) on one stance, in one C call per message.
+
+    The answerer takes a little-endian message whose header is as cdr.encode_header
+    writes it (no encapsulation options, an ASCII frame_id with its NUL), in the stance's
+    ``frame_id``, with 1 to ``max_count`` poses: its result is answer_query's for the
+    message's header bytes, poses and these arguments, and count its CoMs. Every other
+    message gives None (the caller's general path decides: another frame, no CoM, too
+    many, big endian, undecodable). None instead of an answerer when ``frame_id`` is not
+    ASCII (no message then passes that test).
+    """
+    try:
+        name = frame_id.encode("ascii")
+    except UnicodeEncodeError:
+        return None
+    if b"\0" in name:
+        return None
+    rows, pieces, aligned, code = region
+    return _result_writer.QueryAnswerer(rows, pieces, aligned, code, tolerance,
+                                        stance[0] & 0xFFFFFFFF, stance[1] & 0xFFFFFFFF,
+                                        fields, name, max_count)
