@@ -42,7 +42,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from ..polygon import SupportPolygon
-from . import NODE_NAME, cdr, markers, param_descriptors
+from . import NODE_NAME, cdr, diagnostics, markers, param_descriptors
 from .contacts_input import ContactsInput
 from .engine import EquilibriumEngine, Stance, Status
 from .executors import make_executor, spin
@@ -293,29 +293,36 @@ class EquilibriumNode(Node):
             return points, None
 
     def _publish_diagnostics(self) -> None:
-        message = DiagnosticArray()
-        message.header.stamp = self.get_clock().now().to_msg()
-        message.status = [self._status()]
-        self._diagnostics.publish(message)
+        sec, nanosec = self.get_clock().now().seconds_nanoseconds()
+        self._diagnostics.publish(diagnostics.encode_diagnostic_array(
+            sec, nanosec, [self._status_values()]))
 
     def _status(self) -> DiagnosticStatus:
+        """The status /diagnostics publishes, as a diagnostic_msgs object."""
+        status = self._status_values()
+        return DiagnosticStatus(level=bytes((status.level,)), name=status.name,
+                                message=status.message, hardware_id=status.hardware_id,
+                                values=[KeyValue(key=k, value=v) for k, v in status.values])
+
+    def _status_values(self) -> diagnostics.Status:
+        """The node's DiagnosticStatus in plain values: counters since start, the query
+        rate since the last one, latency percentiles over the last LATENCY_WINDOW
+        queries, the model's counters."""
         engine, counters, cache = self.engine, self.engine.counters, self.engine.cache.stats
         now = time.monotonic()
         since, queries_then = self._diagnostics_window
         rate = (counters.queries - queries_then) / max(now - since, 1e-9)
         self._diagnostics_window = (now, counters.queries)
-        latency = counters.latencies[np.isfinite(counters.latencies)] * 1e3
-        p50, p99, worst = (np.percentile(latency, [50, 99]).tolist() + [latency.max()]
-                           if latency.size else [float("nan")] * 3)
+        p50, p99, worst = diagnostics.latency_percentiles(counters.latencies)
         stance = engine.stance
         model_stats = engine.model_stats()
-        level, summary = DiagnosticStatus.OK, "answering"
+        level, summary = diagnostics.OK, "answering"
         if stance is None:
-            level, summary = DiagnosticStatus.WARN, "no stance yet"
+            level, summary = diagnostics.WARN, "no stance yet"
         elif stance.status != Status.ANSWERED:
-            level, summary = DiagnosticStatus.WARN, f"stance refused: {stance.reason}"
+            level, summary = diagnostics.WARN, f"stance refused: {stance.reason}"
         elif model_stats.get("tolerance_met", True) is False:
-            level, summary = DiagnosticStatus.WARN, (
+            level, summary = diagnostics.WARN, (
                 f"certified model did not reach cone_tolerance {engine.config.cone_tolerance}"
                 f" m (bound achieved: {model_stats.get('bound_achieved')} m)")
         elif stance.model is not None and not stance.model.has_region:
@@ -343,9 +350,9 @@ class EquilibriumNode(Node):
         values.update({f"points_status_{s.value}_{s.name.lower()}": int(counters.statuses[s])
                        for s in Status})
         values.update({f"model_{name}": value for name, value in model_stats.items()})
-        return DiagnosticStatus(level=level, name=f"{self.get_name()}: equilibrium",
-                                message=summary, hardware_id=self.get_fully_qualified_name(),
-                                values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
+        return diagnostics.Status(level, f"{self.get_name()}: equilibrium", summary,
+                                  self.get_fully_qualified_name(),
+                                  [(k, str(v)) for k, v in values.items()])
 
     def _log(self, level: str, message: str) -> None:
         """Log, printing a repeated message (same first words) at most once per second."""
