@@ -22,6 +22,8 @@ Usage:
     python -m benchmarks.bench_node_latency --method pp,ipr --cases 100@1000,1000@1000,100@100
     python -m benchmarks.bench_node_latency --method pp,pp+report_force_margin:=true \
         --cases 100@1000 --no-first-query --output node_latency_force_margin
+    python -m benchmarks.bench_node_latency --method pp --cases 100@1000 --duration 10 \
+        --repeats 5 --no-first-query --output node_latency_pp_1khz   # medians of 5 rounds
     python benchmarks/bench_node_latency.py --stance [--tree /tmp/older_checkout]
 Results: benchmarks/results/node_latency.md (and .json); --stance: node_stance.md (.json).
 """
@@ -208,7 +210,11 @@ def stop_server(process: subprocess.Popen) -> int:
         return process.wait()
 
 
-def measure_latency(cases, duration: float, executor_kind: str, method: str | None):
+def measure_latency(cases, duration: float, executor_kind: str, method: str | None,
+                    repeats: int = 1):
+    """Each case on each server, ``repeats`` times: echo, node, sink, then sink, node,
+    echo, and so on (the node next to the echo in every round), each row tagged with
+    its round."""
     servers = start_servers(executor_kind, method)
     rows = []
     rclpy.init()
@@ -222,15 +228,17 @@ def measure_latency(cases, duration: float, executor_kind: str, method: str | No
         idle = {name: [0.0, 0.0] for name in SERVERS}  # [CPU s, wall s] while not queried
         warm_up = {target: client.run(target, rng.uniform(-0.3, 0.3, (100, 3)), 200, 1.0,
                                       counter)["sent"] for target in client.targets}
-        for batch, rate in cases:
-            coms = np.column_stack([rng.uniform(-0.3, 0.3, (batch, 2)), np.full(batch, 0.9)])
-            for target, server in zip(client.targets, servers):
+        batches = [(case, np.column_stack([rng.uniform(-0.3, 0.3, (case[0], 2)),
+                                           np.full(case[0], 0.9)])) for case in cases]
+        for number, ((batch, rate), coms) in ((n, b) for n in range(repeats) for b in batches):
+            order = list(zip(client.targets, servers))
+            for target, server in order if number % 2 == 0 else order[::-1]:
                 load, cpu_before = os.getloadavg()[0], cpu_seconds(server.pid)
                 others = {name: cpu_seconds(other.pid) for name, other
                           in zip(SERVERS, servers) if other is not server}
                 case_started = time.monotonic()
                 row = {"target": target, "method": method or NodeConfig().method,
-                       "batch": batch, "rate_hz": rate,
+                       "batch": batch, "rate_hz": rate, "round": number,
                        "load_avg_1min": round(load, 2),
                        **client.run(target, coms, rate, duration, counter)}
                 # CPU per query barely depends on what else loads the machine
@@ -600,11 +608,70 @@ def _fmt(value) -> str:
     return "-" if value is None else f"{value:.3f}"
 
 
+_MEDIAN_KEYS = ("p50_ms", "p99_ms", "max_ms", "server_cpu_us_per_query", "load_avg_1min",
+                "rate_achieved")
+
+
+def _round_medians(latency: list[dict]) -> list[dict]:
+    """One row per method, case and target: the median over its rounds of each figure
+    (lost and sent summed), so that --rounds N reports medians."""
+    groups: dict[tuple, list[dict]] = {}
+    for row in latency:
+        key = (row.get("method", "-"), row["rate_hz"], row["batch"], row["target"])
+        groups.setdefault(key, []).append(row)
+    merged = []
+    for rows in groups.values():
+        row = dict(rows[-1], rounds=len(rows))
+        for name in _MEDIAN_KEYS:
+            values = [r[name] for r in rows if r.get(name) is not None]
+            row[name] = float(np.median(values)) if values else None
+        for name in ("sent", "lost"):
+            values = [r[name] for r in rows if r.get(name) is not None]
+            row[name] = sum(values) if values else None
+        merged.append(row)
+    return merged
+
+
+def _rounds_table(latency: list[dict]) -> list[str]:
+    """Per round, the three servers' CPU per message and the node/echo ratio (the
+    ratio's median is the figure a target is read against)."""
+    cases: dict[tuple, dict[int, dict[str, dict]]] = {}
+    for row in latency:
+        key = (row.get("method", "-"), row["rate_hz"], row["batch"])
+        cases.setdefault(key, {}).setdefault(row.get("round", 0), {})[row["target"]] = row
+    if all(len(rounds) < 2 for rounds in cases.values()):
+        return []
+    lines = ["## Rounds", "",
+             "The same case again and again on the same servers, the order echo, node, sink "
+             "then sink, node, echo (the node always next to the echo). CPU per message "
+             "[µs]; `load` = 1-min load average at the start of the node's case.", "",
+             "| method | rate [Hz] | CoMs | round | node | echo | sink | node/echo | load |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for key, rounds in sorted(cases.items(), key=lambda item: (item[0][0], -item[0][1],
+                                                              item[0][2])):
+        ratios = []
+        for number, rows in sorted(rounds.items()):
+            cpu = {name: rows.get(name, {}).get("server_cpu_us_per_query") for name in SERVERS}
+            ratio = (cpu["node"] / cpu["echo"] if cpu["node"] is not None and cpu["echo"]
+                     else None)
+            if ratio is not None:
+                ratios.append(ratio)
+            lines.append(f"| {key[0]} | {key[1]} | {key[2]} | {number} | {cpu['node']} | "
+                         f"{cpu['echo']} | {cpu['sink']} | "
+                         f"{'-' if ratio is None else f'{ratio:.3f}'} | "
+                         f"{rows.get('node', {}).get('load_avg_1min', '-')} |")
+        if ratios:
+            lines.append(f"| {key[0]} | {key[1]} | {key[2]} | median | | | | "
+                         f"**{float(np.median(ratios)):.3f}** (min {min(ratios):.3f}, max "
+                         f"{max(ratios):.3f}) | |")
+    return lines + [""]
+
+
 def _summary(latency: list[dict], engine: list[dict]) -> list[str]:
     """One line per method and case: round trips and CPU per message of the three
     servers side by side."""
     by_case: dict[tuple, dict[str, dict]] = {}
-    for row in latency:
+    for row in _round_medians(latency):
         key = (row.get("method", "-"), row["rate_hz"], row["batch"])
         by_case.setdefault(key, {})[row["target"]] = row
     costs = {(r["method"], r["rate_hz"], r["batch"]): r for r in engine}
@@ -662,6 +729,7 @@ def write_report(latency: list[dict], first: list[dict], args, elapsed: float,
              f"executor `{args.executor}`, method `{args.method or 'from config/params.yaml'}`, "
              f"{os.cpu_count()} CPUs, total {elapsed:.0f} s).", "",
              *(_summary(latency, engine) if latency else []),
+             *_rounds_table(latency),
              "## All rows", "",
              "Round trip client publish -> result bytes received, in ms. `echo` is a raw "
              "echo node (the transport floor); `node` is equilibrium_node. Both servers run "
@@ -783,6 +851,9 @@ def main() -> int:
                         help="with --stance: also measure the package of this checkout "
                              "(PYTHONPATH), side by side")
     parser.add_argument("--rounds", type=int, default=2, help="with --stance")
+    parser.add_argument("--repeats", type=int, default=1,
+                        help="each case this many times on the same servers, their order "
+                             "alternating; medians reported, and each round")
     parser.add_argument("--stance-methods", default="pp,qf,ipr", help="with --stance")
     parser.add_argument("--switch-queries", type=int, default=1000, help="with --stance")
     parser.add_argument("--serve-echo", action="store_true", help=argparse.SUPPRESS)
@@ -837,7 +908,8 @@ def main() -> int:
     latency, engine = [], []
     if not args.first_query_only:
         for method in (args.method or "").split(",") if args.method else [None]:
-            latency += measure_latency(cases, args.duration, args.executor, method)
+            latency += measure_latency(cases, args.duration, args.executor, method,
+                                       args.repeats)
             engine += engine_costs(method or NodeConfig().method, cases,
                                    0.5 if args.short else 2.0)
     first = [] if args.no_first_query else first_query_costs(10 if args.short else 50)

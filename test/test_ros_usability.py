@@ -320,6 +320,46 @@ def test_results_name_the_stance_that_answered_and_0_0_before_any(quiet):
         assert (points["stance_nanosec"] == header.nanosec).all()
 
 
+# ---------------------------------------------------------------- an idle node sleeps
+
+def test_an_idle_node_neither_polls_the_graph_nor_ticks(node, client):
+    """Between messages the node's executor has nothing to run but /diagnostics: the
+    graph is looked at only when a stance publisher comes or goes, and the markers tick
+    runs only while markers are due (here after a query, then it stops)."""
+    contacts = node._contacts
+    wait_until(lambda: contacts._recheck.is_canceled(), what="the graph agreeing")
+    client.query(COMS[:2])                     # markers on: due, the tick armed once
+    wait_until(lambda: node._tick.is_canceled() and not node._markers_due,
+               what="the markers published and the tick stopped")
+    looks = contacts.looks
+    time.sleep(0.5)                            # five periods of the old 10 Hz poll
+    assert contacts.looks == looks
+    assert node._tick.is_canceled() and contacts._recheck.is_canceled()
+
+
+def test_the_graph_is_looked_at_again_while_it_disagrees_with_the_match(node, monkeypatch):
+    """After a publisher event, a graph that shows another number of reliable publishers
+    than the subscription matched (discovery's two halves not yet in step) is looked at
+    again every RECHECK_PERIOD until both agree, then no more."""
+    contacts = node._contacts
+    real = contacts._look
+    behind = {"reliable": 1000}                # more than can ever be matched here
+
+    def look():
+        transient_local, reliable = real()
+        return transient_local, reliable + behind["reliable"]
+    monkeypatch.setattr(contacts, "_look", look)
+    looks = contacts.looks
+    entity(contacts._on_matched, None)
+    wait_until(lambda: contacts.looks >= looks + 3, what="repeated looks")
+    assert not contacts._recheck.is_canceled()
+    behind["reliable"] = 0                     # in step: the next look stops the timer
+    wait_until(lambda: contacts._recheck.is_canceled(), what="the looks stopping")
+    looks = contacts.looks
+    time.sleep(0.2)
+    assert contacts.looks == looks
+
+
 # ---------------------------------------------------------------- as a process
 
 def test_params_file_applies_under_any_namespace_and_name(tmp_path, client):
