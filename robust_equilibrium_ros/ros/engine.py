@@ -7,6 +7,8 @@ result is computed on exactly one stance, whose stamp the result carries.
 """
 from __future__ import annotations
 
+import array
+import math
 import time
 from collections import OrderedDict
 from dataclasses import dataclass, field
@@ -111,7 +113,10 @@ class TwinFilter:
 
 @dataclass
 class EngineCounters:
-    """Counters since start; ``statuses[c]`` counts result points with status c."""
+    """Counters since start; ``statuses[c]`` counts result points with status c,
+    ``latencies`` the last LATENCY_WINDOW queries' times in the engine [s] (NaN: none
+    yet). The hot path counts in plain ints and an array.array (a numpy item update
+    costs ~0.2 us); both properties hand out numpy arrays."""
 
     queries: int = 0
     points: int = 0
@@ -121,25 +126,52 @@ class EngineCounters:
     undecodable_trajectories: int = 0
     twin_contacts: int = 0  # stance copies dropped (they came through both subscriptions)
     repeated_contacts: int = 0  # the active stance's very message again (dropped)
-    statuses: np.ndarray = field(default_factory=lambda: np.zeros(len(Status), np.int64))
-    latencies: np.ndarray = field(default_factory=lambda: np.full(LATENCY_WINDOW, np.nan))
+    _statuses: np.ndarray = field(default_factory=lambda: np.zeros(len(Status), np.int64),
+                                  repr=False)
+    # points of status 0 and 1 counted by count_answered, not yet in _statuses
+    _answered: int = field(default=0, repr=False)
+    _invalid: int = field(default=0, repr=False)
+    _latencies: array.array = field(
+        default_factory=lambda: array.array("d", [math.nan]) * LATENCY_WINDOW, repr=False)
+
+    @property
+    def statuses(self) -> np.ndarray:
+        if self._answered or self._invalid:
+            self._statuses[0] += self._answered
+            self._statuses[1] += self._invalid
+            self._answered = self._invalid = 0
+        return self._statuses
+
+    @property
+    def latencies(self) -> np.ndarray:
+        """A float64 view of the window (no copy)."""
+        return np.frombuffer(self._latencies, dtype=np.float64)
 
     def count(self, status: np.ndarray) -> None:
         """Count the points of one result by status."""
         self.points += len(status)
         if status.size and status.max() == 0:  # the usual case, without bincount
-            self.statuses[0] += len(status)
+            self._answered += len(status)
         elif status.size:
-            self.statuses += np.bincount(status, minlength=len(Status))[:len(Status)]
+            self._statuses += np.bincount(status, minlength=len(Status))[:len(Status)]
 
     def count_answered(self, points: int, invalid: int) -> None:
         """Count a result whose points are all answered (0) but ``invalid`` ones (1)."""
         self.points += points
-        self.statuses[0] += points - invalid
-        self.statuses[1] += invalid
+        self._answered += points - invalid
+        self._invalid += invalid
 
     def record_latency(self, seconds: float) -> None:
-        self.latencies[self.queries % LATENCY_WINDOW] = seconds
+        self._latencies[self.queries % LATENCY_WINDOW] = seconds
+
+    def count_query(self, points: int, invalid: int, seconds: float) -> None:
+        """:meth:`count_answered`, :meth:`record_latency` and one more query, in one call
+        (the engine's hot path)."""
+        self.points += points
+        self._answered += points - invalid
+        self._invalid += invalid
+        self._latencies[self.queries % LATENCY_WINDOW] = seconds
+        self.queries += 1
 
 
 class EquilibriumEngine:
@@ -318,11 +350,8 @@ class EquilibriumEngine:
             return self._on_message(data, "queries", started)
         result, count, invalid = answered
         stance.model.record_checks(count - invalid)
-        counters = self.counters
-        counters.count_answered(count, invalid)
         self._last_answer = (data, result)
-        counters.record_latency(time.perf_counter() - started)
-        counters.queries += 1
+        self.counters.count_query(count, invalid, time.perf_counter() - started)
         return result
 
     def _query_answerer(self, stance: Stance | None):
