@@ -53,23 +53,56 @@
 /* the point's status when a CoM coordinate is NaN or inf (engine.Status.INVALID_COM) */
 #define STATUS_INVALID_COM 1
 
+/* 1 on a little-endian host (folded at compile time): the wire's order is then memory
+ * order, and a value is copied as is. Byte by byte instead, the compiler assembled each
+ * float64 in a register and stored pairs of them through the stack, where the 16-byte
+ * reload of two 8-byte stores stalled (store forwarding): ~30 % of the writer's time. */
+static int host_little_endian(void)
+{
+    const uint16_t one = 1;
+    unsigned char first;
+    memcpy(&first, &one, 1);
+    return first == 1;
+}
+
 static void put_u32(unsigned char *out, uint32_t value)
 {
+    if (host_little_endian()) {
+        memcpy(out, &value, 4);
+        return;
+    }
     for (int i = 0; i < 4; ++i) out[i] = (unsigned char)(value >> (8 * i));
 }
 
 static void put_f64(unsigned char *out, double value)
 {
+    if (host_little_endian()) {
+        memcpy(out, &value, 8);
+        return;
+    }
     uint64_t bits;
     memcpy(&bits, &value, 8);
     for (int i = 0; i < 8; ++i) out[i] = (unsigned char)(bits >> (8 * i));
 }
 
-static double get_f64(const unsigned char *in, int big_endian)
+/* A float64 stored little (or big) endian. */
+static double get_f64_le(const unsigned char *in)
+{
+    double value;
+    if (host_little_endian()) {
+        memcpy(&value, in, 8);
+        return value;
+    }
+    uint64_t bits = 0;
+    for (int i = 0; i < 8; ++i) bits |= (uint64_t)in[i] << (8 * i);
+    memcpy(&value, &bits, 8);
+    return value;
+}
+
+static double get_f64_be(const unsigned char *in)
 {
     uint64_t bits = 0;
-    for (int i = 0; i < 8; ++i)
-        bits |= (uint64_t)in[big_endian ? 7 - i : i] << (8 * i);
+    for (int i = 0; i < 8; ++i) bits |= (uint64_t)in[7 - i] << (8 * i);
     double value;
     memcpy(&value, &bits, 8);
     return value;
@@ -97,8 +130,16 @@ static Py_ssize_t write_points(const unsigned char *poses, Py_ssize_t stride, in
         for (int l = 0; l < block; ++l) {
             const unsigned char *pose = poses + stride * (k + l);
             unsigned char *point = cursor + step * (k + l);
-            double x = get_f64(pose, big_endian), y = get_f64(pose + 8, big_endian);
-            double z = get_f64(pose + 16, big_endian);
+            double x, y, z;
+            if (big_endian) {
+                x = get_f64_be(pose);
+                y = get_f64_be(pose + 8);
+                z = get_f64_be(pose + 16);
+            } else {
+                x = get_f64_le(pose);
+                y = get_f64_le(pose + 8);
+                z = get_f64_le(pose + 16);
+            }
             put_f64(point + X_OFFSET, x);
             put_f64(point + Y_OFFSET, y);
             put_f64(point + Z_OFFSET, z);
