@@ -24,6 +24,7 @@ Usage:
         --cases 100@1000 --no-first-query --output node_latency_force_margin
     python -m benchmarks.bench_node_latency --method pp --cases 100@1000 --duration 10 \
         --repeats 5 --no-first-query --output node_latency_pp_1khz   # medians of 5 rounds
+    python -m benchmarks.bench_node_latency --idle --duration 10 --repeats 5   # no traffic
     python benchmarks/bench_node_latency.py --stance [--tree /tmp/older_checkout]
 Results: benchmarks/results/node_latency.md (and .json); --stance: node_stance.md (.json).
 """
@@ -270,6 +271,70 @@ def measure_latency(cases, duration: float, executor_kind: str, method: str | No
             row["sink_received_total"] = received[0] if received else None
             row["sink_sent_total"] = sent
     return rows
+
+
+# --------------------------------------------------------------------------- idle
+
+def thread_cpu_seconds(pid: int) -> float:
+    """CPU time [s] of all threads of a process so far, at nanosecond resolution
+    (/proc/<pid>/task/*/schedstat: user + system time on a CPU)."""
+    total = 0
+    for task in os.listdir(f"/proc/{pid}/task"):
+        try:
+            total += int(Path(f"/proc/{pid}/task/{task}/schedstat").read_text().split()[0])
+        except (OSError, ValueError, IndexError):  # a thread that just ended
+            pass
+    return total * 1e-9
+
+
+def measure_idle(seconds: float, rounds: int, executor_kind: str) -> list[dict]:
+    """The three servers with no traffic at all, the node on a stance from a transient-
+    local publisher (its usual state): each server's CPU [ms/s] over ``rounds`` windows
+    of ``seconds``, all three in the same windows."""
+    servers = start_servers(executor_kind, None)
+    rows = []
+    rclpy.init()
+    try:
+        client = LatencyClient()
+        client.spin_in_background(executor_kind)
+        client.wait_matched()
+        client.publish_stance(*biped_stance(step_length=0.1), stamp_ns=1_000_000_000)
+        time.sleep(3.0)  # the stance's outputs, discovery's late events
+        for number in range(rounds):
+            before = [thread_cpu_seconds(server.pid) for server in servers]
+            started, load = time.monotonic(), os.getloadavg()[0]
+            time.sleep(seconds)
+            elapsed = time.monotonic() - started
+            rows.append({"round": number, "seconds": round(elapsed, 2),
+                         "load_avg_1min": round(load, 2),
+                         **{name: round((thread_cpu_seconds(server.pid) - cpu) / elapsed * 1e3,
+                                        3)
+                            for name, server, cpu in zip(SERVERS, servers, before)}})
+            print(json.dumps(rows[-1]), flush=True)
+    finally:
+        rclpy.try_shutdown()
+        for server in servers:
+            stop_server(server)
+    return rows
+
+
+def idle_report(rows: list[dict], command: str) -> list[str]:
+    lines = ["# Idle CPU of the node and the raw echo", "",
+             f"Command: `python {command}`. The servers of the latency benchmark (echo, "
+             "equilibrium_node with config/params.yaml, sink) with no query at all, the node "
+             "on a stance from the client's transient-local publisher; CPU [ms per s] of all "
+             "threads of each process (/proc/<pid>/task/*/schedstat), the three in the same "
+             "windows. 1 ms/s is 1 µs per message at 1 kHz.", "",
+             "| round | seconds | node | echo | sink | node - echo | load |",
+             "|---|---|---|---|---|---|---|"]
+    for row in rows:
+        lines.append(f"| {row['round']} | {row['seconds']} | {row['node']} | {row['echo']} | "
+                     f"{row['sink']} | {row['node'] - row['echo']:.3f} | "
+                     f"{row['load_avg_1min']} |")
+    medians = {name: float(np.median([row[name] for row in rows])) for name in SERVERS}
+    lines.append(f"| median | | {medians['node']:.3f} | {medians['echo']:.3f} | "
+                 f"{medians['sink']:.3f} | {medians['node'] - medians['echo']:.3f} | |")
+    return lines
 
 
 # --------------------------------------------------------------------------- executors
@@ -742,11 +807,11 @@ def write_report(latency: list[dict], first: list[dict], args, elapsed: float,
              "| method | target | CoMs | rate [Hz] | achieved [Hz] | sent | lost | p50 | p99 "
              "| max | p50 / echo | p99 / echo | server CPU/query [µs] | load |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    echo = {(r.get("method"), r["batch"], r["rate_hz"]): r for r in latency
-            if r["target"] == "echo"}
+    echo = {(r.get("method"), r["batch"], r["rate_hz"], r.get("round", 0)): r
+            for r in latency if r["target"] == "echo"}
     for row in sorted(latency, key=lambda r: (r.get("method", ""), r["rate_hz"], r["batch"],
-                                              r["target"])):
-        base = echo.get((row.get("method"), row["batch"], row["rate_hz"]))
+                                              r["target"], r.get("round", 0))):
+        base = echo.get((row.get("method"), row["batch"], row["rate_hz"], row.get("round", 0)))
         def ratio(key, row=row, base=base):
             return ("-" if row["target"] == "echo" or not base or base[key] is None
                     or row[key] is None else f"{row[key] / base[key]:.2f}")
@@ -843,6 +908,9 @@ def main() -> int:
                         help="only time rclpy message objects against ros/cdr.py")
     parser.add_argument("--executors", action="store_true",
                         help="only compare executors and spin styles on the echo node")
+    parser.add_argument("--idle", action="store_true",
+                        help="only the servers' CPU without traffic (--duration s per "
+                             "window, --repeats windows; results/node_idle_cpu.md)")
     parser.add_argument("--stance", action="store_true",
                         help="only the stance path: the stance callback's CPU and the round "
                              "trip of a query right after a new stance "
@@ -881,6 +949,12 @@ def main() -> int:
         lines += [f"| {r['poses']} | {r['rclpy_decode_us']:.1f} | {r['cdr_decode_us']:.1f} | "
                   f"{r['rclpy_encode_us']:.1f} | {r['cdr_encode_us']:.1f} |" for r in rows]
         return _write_table("node_conversions.md", lines)
+    if args.idle:
+        command = " ".join(["-m", "benchmarks.bench_node_latency"] + sys.argv[1:])
+        rows = measure_idle(args.duration, args.repeats, args.executor)
+        (RESULTS / f"{args.output or 'node_idle_cpu'}.json").write_text(json.dumps(
+            {"command": command, "rows": rows}, indent=1))
+        return _write_table(f"{args.output or 'node_idle_cpu'}.md", idle_report(rows, command))
     if args.executors:
         rows = compare_executors()
         lines = ["# Executors on the raw echo node", "",

@@ -472,8 +472,9 @@ def record_node(sections: Sections, inputs: list[tuple[str, str, bytes]]) -> Non
             else:
                 result = attempt(engine.on_trajectory, data)
             sections.add("node_results", f"{label}/{name}", result)
-        counters = attempt(lambda: {k: v for k, v in vars(engine.counters).items()
-                                    if k != "latencies"})
+        counters = attempt(lambda: engine.counters.as_dict() if hasattr(
+            engine.counters, "as_dict") else {k: v for k, v in vars(engine.counters).items()
+                                              if k != "latencies"})
         model_stats = attempt(engine.model_stats)
         if isinstance(model_stats, dict):
             model_stats = {k: v for k, v in model_stats.items() if "seconds" not in k}

@@ -12,6 +12,7 @@ import math
 import time
 from collections import OrderedDict
 from dataclasses import dataclass, field
+from dataclasses import fields as dataclass_fields
 
 import numpy as np
 
@@ -141,6 +142,14 @@ class EngineCounters:
             self._statuses[1] += self._invalid
             self._answered = self._invalid = 0
         return self._statuses
+
+    def as_dict(self) -> dict[str, object]:
+        """The counters by name, ``statuses`` with them (``latencies`` left out): what
+        the fields were before the hot path kept private tallies."""
+        values = {f.name: getattr(self, f.name) for f in dataclass_fields(self)
+                  if not f.name.startswith("_")}
+        values["statuses"] = self.statuses
+        return values
 
     @property
     def latencies(self) -> np.ndarray:
