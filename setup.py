@@ -6,11 +6,11 @@ from setuptools import Extension, find_packages, setup
 PACKAGE = "robust_equilibrium_ros"
 #: the _kernel module's C files (each one's job in _kernel.h's header comment)
 KERNEL_SOURCES = ("_kernel.c", "_arrays.c", "_tracer.c", "_distances.c", "_stance.c",
-                  "_stance_tables.c", "_dual_simplex.c", "_ipr_kernel.c", "_margin_kernel.c",
-                  "_dynamic.c", "_pair_chain.c", "_dynamic_region.c", "_force_qp.c",
-                  "_force_check.c", "_force_problem.c")
+                  "_stance_frames.c", "_stance_tables.c", "_dual_simplex.c", "_ipr_kernel.c",
+                  "_margin_kernel.c", "_dynamic.c", "_pair_chain.c", "_dynamic_region.c",
+                  "_force_qp.c", "_force_check.c", "_force_problem.c")
 HEADERS = ("_kernel.h", "_arrays.h", "_distances.h", "_gil.h", "_tolerances.h",
-           "_tracer_basis.h", "_force_qp.h", "_lu.h")
+           "_tracer_basis.h", "_tracer_pricing.h", "_force_qp.h", "_lu.h")
 C_FLAGS = ["-std=c99", "-O3", "-fno-trapping-math", "-Wall", "-Wextra"]
 
 
@@ -51,10 +51,12 @@ setup(
     license="BSD-3-Clause",
     tests_require=["pytest"],
     entry_points={
+        # light entry points: the signal handling is in place before numpy and rclpy
+        # load (ros/entry_points.py), then the real main (ros/node.py, query_tool.py, ...)
         "console_scripts": [
-            "equilibrium_node = robust_equilibrium_ros.ros.node:main",
-            "equilibrium_demo_client = robust_equilibrium_ros.ros.demo_client:main",
-            "equilibrium_query = robust_equilibrium_ros.ros.query_tool:main",
+            "equilibrium_node = robust_equilibrium_ros.ros.entry_points:node",
+            "equilibrium_demo_client = robust_equilibrium_ros.ros.entry_points:demo_client",
+            "equilibrium_query = robust_equilibrium_ros.ros.entry_points:query",
         ],
     },
 )

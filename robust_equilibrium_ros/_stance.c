@@ -6,13 +6,16 @@
  *                  weight, origin, M, L, b, offset)      pp's system of a ContactSet
  *   stance_polygon(points, normals, friction, mass, tangents, gravity, generators, emax,
  *                  mode)      raw arrays -> checks -> frames -> system -> trace -> tables
- *   stance_polygon_framed(frames, weight, generators, emax, mode)
+ *   stance_polygon_framed(frames, k, weight, generators, emax, mode)
  *                             a ContactSet's frames -> system -> trace -> tables
+ *   stance_model(..., linearization, started), stance_model_framed(stance, ...)
+ *                             the same, then the stance, polygon and model objects
+ *                             around a polygon's answer (classes from stance_objects)
  *
  * The Python wrappers (kernel.py, methods/direct.py) document the inputs; this file
- * checks every shape, dtype, stride and value it reads, with the messages of the
- * Python checks it stands in for (contacts.ContactSet), so no input can make it read or
- * write out of bounds. No third-party library.
+ * checks every shape, dtype, stride and value it reads (the stance's arrays with
+ * _stance_frames.c's stance_check, ContactSet's checks and messages), so no input can make
+ * it read or write out of bounds. No third-party library.
  */
 #include "_kernel.h"
 #include "_tolerances.h"
@@ -159,10 +162,6 @@ release:
 
 /* ------------------------------------------------------------------ stance_polygon() */
 
-static Py_ssize_t element_count(const Py_buffer *view)
-{
-    return view->len / 8;
-}
 
 
 const char kernel_stance_polygon_doc[] =
@@ -180,184 +179,6 @@ const char kernel_stance_polygon_doc[] =
 "traced or hull chain (v, 2) (c = v); 3 pp's system M (4, km), L (2, km), b (4,),\n"
 "offset (2,). code: 0 polygon, 1 empty, 2 chain only (no area), 3 trace in Python\n"
 "(unbounded, or numerical trouble), 4 qf: not quasi-flat.";
-
-/* The stance's arrays, checked in ContactSet's order with its messages; 1, 0 with a
- * ValueError set, -1 to fall back. */
-typedef struct {
-    Py_buffer views[4];          /* points, normals, friction (if an array), tangents */
-    int held[4];
-    Py_ssize_t k;
-    double friction_value, mass, gravity;
-} StanceInput;
-
-static void release_input(StanceInput *in)
-{
-    for (int i = 0; i < 4; ++i)
-        if (in->held[i]) PyBuffer_Release(&in->views[i]);
-}
-
-static int check_stance(StanceInput *in, PyObject *points, PyObject *normals,
-                        PyObject *friction, PyObject *mass, PyObject *tangents,
-                        PyObject *gravity)
-{
-    char got[200], want[200];
-    Py_buffer *p = &in->views[0], *nv = &in->views[1], *f = &in->views[2], *t = &in->views[3];
-    if (!(in->held[0] = array_float64_or_fallback(points, p))) return -1;
-    if (!(in->held[1] = array_float64_or_fallback(normals, nv))) return -1;
-    if (!array_plain_number(friction, &in->friction_value)
-        && !(in->held[2] = array_float64_or_fallback(friction, f))) return -1;
-    if (!array_plain_number(mass, &in->mass) || !array_plain_number(gravity, &in->gravity)) return -1;
-    if (tangents != Py_None && !(in->held[3] = array_float64_or_fallback(tangents, t))) return -1;
-    const double *pts = p->buf;
-    if (!array_all_finite(pts, element_count(p))) {
-        PyErr_SetString(PyExc_ValueError, "points: contains NaN or inf");
-        return 0;
-    }
-    if (p->ndim != 2 || p->shape[1] != 3) {
-        array_shape_text(p, got, sizeof got);
-        PyErr_Format(PyExc_ValueError, "points: expected shape (k, 3), got %s", got);
-        return 0;
-    }
-    const Py_ssize_t k = in->k = p->shape[0];
-    if (k == 0) {
-        PyErr_SetString(PyExc_ValueError, "points: a stance needs at least one contact point");
-        return 0;
-    }
-    for (Py_ssize_t i = 0; i < 3 * k; ++i)
-        if (fabs(pts[i]) > MAX_COORDINATE) {
-            PyErr_SetString(PyExc_ValueError, "points: coordinates beyond 1e+06 m from the "
-                            "frame's origin; express the stance in a local frame");
-            return 0;
-        }
-    if (!array_all_finite(nv->buf, element_count(nv))) {
-        PyErr_SetString(PyExc_ValueError, "normals: contains NaN or inf");
-        return 0;
-    }
-    if (nv->ndim != 2 || nv->shape[0] != k || nv->shape[1] != 3) {
-        array_shape_text(p, want, sizeof want);
-        array_shape_text(nv, got, sizeof got);
-        PyErr_Format(PyExc_ValueError, "normals: expected shape %s, got %s", want, got);
-        return 0;
-    }
-    for (Py_ssize_t i = 0; i < k; ++i) {
-        const double *n = (const double *)nv->buf + 3 * i;
-        if (sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) < MIN_NORMAL_NORM) {
-            PyErr_Format(PyExc_ValueError, "normals: row %zd has zero length", i);
-            return 0;
-        }
-    }
-    if (in->held[2]) {
-        if (!array_all_finite(f->buf, element_count(f))) {
-            PyErr_SetString(PyExc_ValueError, "friction: contains NaN or inf");
-            return 0;
-        }
-        if (f->ndim == 0) {
-            in->friction_value = *(const double *)f->buf;
-        } else if (f->ndim != 1 || f->shape[0] != k) {
-            array_shape_text(f, got, sizeof got);
-            PyErr_Format(PyExc_ValueError, "friction: expected a scalar or shape (%zd,), got %s",
-                         k, got);
-            return 0;
-        }
-    } else if (!isfinite(in->friction_value)) {
-        PyErr_SetString(PyExc_ValueError, "friction: contains NaN or inf");
-        return 0;
-    }
-    int positive = 1;
-    if (in->held[2] && f->ndim == 1) {
-        for (Py_ssize_t i = 0; i < k; ++i)
-            if (!(((const double *)f->buf)[i] > 0.0)) positive = 0;
-    } else {
-        positive = in->friction_value > 0.0;
-    }
-    if (!positive) {
-        PyErr_SetString(PyExc_ValueError, "friction: coefficients must be > 0");
-        return 0;
-    }
-    const char *scalar_names[2] = {"mass", "gravity"};
-    const double scalars[2] = {in->mass, in->gravity};
-    for (int s = 0; s < 2; ++s) {
-        if (!isfinite(scalars[s])) {
-            PyErr_Format(PyExc_ValueError, "%s: contains NaN or inf", scalar_names[s]);
-            return 0;
-        }
-        if (!(scalars[s] > 0.0)) {
-            PyErr_SetString(PyExc_ValueError, s == 0 ? "mass: must be > 0 kg"
-                            : "gravity: must be > 0 m/s^2");
-            return 0;
-        }
-    }
-    if (in->held[3]) {
-        if (!array_all_finite(t->buf, element_count(t))) {
-            PyErr_SetString(PyExc_ValueError, "tangents: contains NaN or inf");
-            return 0;
-        }
-        if (t->ndim != 2 || t->shape[0] != k || t->shape[1] != 3) {
-            array_shape_text(nv, want, sizeof want);
-            array_shape_text(t, got, sizeof got);
-            PyErr_Format(PyExc_ValueError, "tangents: expected shape %s, got %s", want, got);
-            return 0;
-        }
-    }
-    return 1;
-}
-
-/* Unit normals, tangents (given: projected on the normal's plane; else the default rule
- * of contacts.default_tangents), bitangents n x t and friction into the buffer's first
- * 13 k values; 0 with a ValueError (a tangent along its normal). */
-static int contact_frames(const StanceInput *in, double *out)
-{
-    const Py_ssize_t k = in->k;
-    const double *pts = in->views[0].buf, *raw = in->views[1].buf;
-    double *points = out, *normals = out + 3 * k, *tangents = out + 6 * k;
-    double *bitangents = out + 9 * k, *friction = out + 12 * k;
-    memcpy(points, pts, (size_t)(3 * k) * sizeof(double));
-    for (Py_ssize_t i = 0; i < k; ++i) {
-        const double *r = raw + 3 * i;
-        double *n = normals + 3 * i, *t = tangents + 3 * i, *b = bitangents + 3 * i;
-        const double norm = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-        n[0] = r[0] / norm;
-        n[1] = r[1] / norm;
-        n[2] = r[2] / norm;
-        if (in->held[3]) {
-            const double *g = (const double *)in->views[3].buf + 3 * i;
-            const double along = g[0] * n[0] + g[1] * n[1] + g[2] * n[2];
-            t[0] = g[0] - along * n[0];
-            t[1] = g[1] - along * n[1];
-            t[2] = g[2] - along * n[2];
-            const double size = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
-            if (size < MIN_TANGENT_NORM) {
-                PyErr_Format(PyExc_ValueError,
-                             "tangents: row %zd is zero or parallel to its normal", i);
-                return 0;
-            }
-            t[0] /= size;
-            t[1] /= size;
-            t[2] /= size;
-        } else {
-            /* t1 = normalize(n x e_y), or normalize(n x e_x) when n is nearly along e_y */
-            t[0] = n[1] * 0.0 - n[2] * 1.0;
-            t[1] = n[2] * 0.0 - n[0] * 0.0;
-            t[2] = n[0] * 1.0 - n[1] * 0.0;
-            double size = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
-            if (size < TANGENT_RULE_SWITCH) {
-                t[0] = n[1] * 0.0 - n[2] * 0.0;
-                t[1] = n[2] * 1.0 - n[0] * 0.0;
-                t[2] = n[0] * 0.0 - n[1] * 1.0;
-                size = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
-            }
-            t[0] /= size;
-            t[1] /= size;
-            t[2] /= size;
-        }
-        b[0] = n[1] * t[2] - n[2] * t[1];
-        b[1] = n[2] * t[0] - n[0] * t[2];
-        b[2] = n[0] * t[1] - n[1] * t[0];
-        friction[i] = in->held[2] && in->views[2].ndim == 1
-                      ? ((const double *)in->views[2].buf)[i] : in->friction_value;
-    }
-    return 1;
-}
 
 /* Up to this many chain vertices the polygon's work space is on the stack. */
 #define STACK_VERTICES 128
@@ -422,15 +243,15 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *const *args, Py_ssize_
     StanceInput in;
     memset(&in, 0, sizeof in);
     double *out = NULL;
-    int checked = check_stance(&in, points, normals, friction, mass, tangents, gravity);
+    int checked = stance_check(&in, points, normals, friction, mass, tangents, gravity);
     if (checked <= 0) {
-        release_input(&in);
+        stance_release(&in);
         if (checked < 0) Py_RETURN_NONE;
         return NULL;
     }
     const Py_ssize_t k = in.k, n = mode == STANCE_QF ? 0 : k * (Py_ssize_t)generators;
     if (n > STANCE_MAX_COLUMNS) {
-        release_input(&in);
+        stance_release(&in);
         Py_RETURN_NONE;
     }
     const double weight = in.mass * in.gravity;
@@ -440,20 +261,20 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *const *args, Py_ssize_
                  "weight (%g N); the robust shift d - A l cannot be computed in float64 "
                  "that far out", emax, MAX_EMAX_PER_WEIGHT, weight);
         PyErr_SetString(PyExc_ValueError, message);
-        release_input(&in);
+        stance_release(&in);
         return NULL;
     }
     out = stance_scratch(k, n, mode);
     if (out == NULL) {
-        release_input(&in);
+        stance_release(&in);
         return NULL;
     }
-    if (!contact_frames(&in, out)) {
+    if (!stance_frames(&in, out)) {
         free(out);
-        release_input(&in);
+        stance_release(&in);
         return NULL;
     }
-    release_input(&in);
+    stance_release(&in);
     return polygon_of_frames(out, k, weight, generators, emax, mode);
 }
 
@@ -566,31 +387,34 @@ done:
 }
 
 const char kernel_stance_polygon_framed_doc[] =
-"stance_polygon_framed(frames, weight, generators, emax, mode)\n"
+"stance_polygon_framed(frames, k, weight, generators, emax, mode)\n"
 "    -> None or (code, buffer, k, v, c, pivots)\n\n"
 "stance_polygon's answer for a stance whose frames are already made (a ContactSet's:\n"
-"build_model of pp traced): frames float64 C-contiguous (13 k,) = points, normals,\n"
-"tangents, bitangents (k, 3), friction (k,), used as they are (no normalization, so the\n"
-"system is the one kernel.support_system builds from the same arrays); weight = m g [N].\n"
-"None: frames is no such array, or k is out of range (the Python path takes it).";
+"build_model of pp traced, or of qf): frames = a C-contiguous float64 array or bytes\n"
+"whose first 13 k float64 are points, normals, tangents, bitangents (k, 3), friction\n"
+"(k,) (a ContactSet's _frames), used as they are (no normalization, so the system is the\n"
+"one kernel.support_system builds from the same arrays); weight = m g [N].\n"
+"None: frames is no such buffer, or k is out of range (the Python path takes it).";
 
-/* METH_FASTCALL (frames, weight, generators, emax, mode) */
+/* METH_FASTCALL (frames, k, weight, generators, emax, mode) */
 PyObject *kernel_stance_polygon_framed(PyObject *self, PyObject *const *args,
                                        Py_ssize_t nargs)
 {
     (void)self;
-    if (nargs != 5) {
+    if (nargs != 6) {
         PyErr_Format(PyExc_TypeError,
-                     "stance_polygon_framed() takes exactly 5 arguments (%zd given)", nargs);
+                     "stance_polygon_framed() takes exactly 6 arguments (%zd given)", nargs);
         return NULL;
     }
     int generators, mode;
-    const double weight = PyFloat_AsDouble(args[1]);
+    const Py_ssize_t k = PyLong_AsSsize_t(args[1]);
+    if (k == -1 && PyErr_Occurred()) return NULL;
+    const double weight = PyFloat_AsDouble(args[2]);
     if (weight == -1.0 && PyErr_Occurred()) return NULL;
-    if (!array_int_argument(args[2], &generators)) return NULL;
-    const double emax = PyFloat_AsDouble(args[3]);
+    if (!array_int_argument(args[3], &generators)) return NULL;
+    const double emax = PyFloat_AsDouble(args[4]);
     if (emax == -1.0 && PyErr_Occurred()) return NULL;
-    if (!array_int_argument(args[4], &mode)) return NULL;
+    if (!array_int_argument(args[5], &mode)) return NULL;
     if (generators < 3 || generators > STANCE_MAX_GENERATORS || mode < STANCE_PP_INNER
         || mode > STANCE_QF || !isfinite(emax) || emax < 0.0 || !isfinite(weight)
         || !(weight > 0.0) || emax > MAX_EMAX_PER_WEIGHT * weight) {
@@ -599,32 +423,243 @@ PyObject *kernel_stance_polygon_framed(PyObject *self, PyObject *const *args,
                         "and mode 0, 1 or 2");
         return NULL;
     }
+    const Py_ssize_t n = mode == STANCE_QF ? 0 : k * (Py_ssize_t)generators;
+    if (k < 1 || k > STANCE_MAX_POINTS || n > STANCE_MAX_COLUMNS) Py_RETURN_NONE;
     Py_buffer view;
     if (PyObject_GetBuffer(args[0], &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
         PyErr_Clear();
         Py_RETURN_NONE;
     }
-    const int float64 = view.itemsize == 8 && view.format != NULL
-                        && (strcmp(view.format, "d") == 0 || strcmp(view.format, "<d") == 0
-                            || strcmp(view.format, "=d") == 0);
-    const Py_ssize_t values = float64 ? view.len / 8 : 0, k = values / 13;
-    const Py_ssize_t n = mode == STANCE_QF ? 0 : k * (Py_ssize_t)generators;
-    if (!float64 || k < 1 || values != 13 * k || k > STANCE_MAX_POINTS
-        || n > STANCE_MAX_COLUMNS) {
+    const char *format = view.format == NULL ? "B" : view.format;
+    const int float64 = view.itemsize == 8 && (strcmp(format, "d") == 0
+                                               || strcmp(format, "<d") == 0
+                                               || strcmp(format, "=d") == 0);
+    const int raw = view.itemsize == 1 && strcmp(format, "B") == 0;     /* bytes */
+    const Py_ssize_t values = 13 * k;
+    if (!(float64 || raw) || view.len < values * (Py_ssize_t)sizeof(double)) {
         PyBuffer_Release(&view);
         Py_RETURN_NONE;
     }
-    const double *frames = (const double *)view.buf;
+    double *out = stance_scratch(k, n, mode);
+    if (out != NULL) memcpy(out, view.buf, (size_t)values * sizeof(double));   /* any alignment */
+    PyBuffer_Release(&view);
+    if (out == NULL) return NULL;
     for (Py_ssize_t i = 0; i < values; ++i) {
-        if (!isfinite(frames[i]) || (i >= 12 * k && !(frames[i] > 0.0))) {
-            PyBuffer_Release(&view);
+        if (!isfinite(out[i]) || (i >= 12 * k && !(out[i] > 0.0))) {
+            free(out);
             PyErr_SetString(PyExc_ValueError, "frames: need finite values and friction > 0");
             return NULL;
         }
     }
-    double *out = stance_scratch(k, n, mode);
-    if (out != NULL) memcpy(out, frames, (size_t)values * sizeof(double));
-    PyBuffer_Release(&view);
-    if (out == NULL) return NULL;
     return polygon_of_frames(out, k, weight, generators, emax, mode);
+}
+
+/* ------------------------------------------------------------------ stance_model() */
+/* build_from_arrays' objects made here around stance_polygon's answer (methods/direct.py
+ * registers their classes once with stance_objects): ContactSet._checked's stance,
+ * SupportPolygon._tabled's polygon, PPModel._traced_around's or PolygonModel._around's
+ * model, with exactly the attributes those Python constructors store (test_core_direct.py
+ * compares their dicts). Made by object.__new__ and generic attribute stores, as the
+ * Python constructors do, without their ~1-2 us of interpreter. */
+enum { NAME_FRAMES, NAME_K, NAME_MASS, NAME_GRAVITY, NAME_TABLES, NAME_START, NAME_COUNT,
+       NAME_STANCE, NAME_GENERATORS, NAME_EMAX, NAME_LINEARIZATION, NAME_POLYGON,
+       NAME_COUNTERS, NAME_SECONDS, NAME_PIVOTS, NAME_TRACES, NAME_USED, NAME_TOTAL };
+static const char *const model_name_text[NAME_TOTAL] = {
+    "_frames", "_k", "mass", "gravity", "_tables", "_start", "_count", "stance",
+    "_generators", "_emax", "linearization", "_polygon", "_counters", "_build_seconds",
+    "pivots", "traces", "generators_used"};
+static PyObject *model_names[NAME_TOTAL];
+/* ContactSet, the tabled polygon's class, PPModel, QFModel; time.perf_counter */
+static PyObject *model_types[4], *model_clock;
+
+const char kernel_stance_objects_doc[] =
+"stance_objects(ContactSet, TabledPolygon, PPModel, QFModel, perf_counter) -> None\n\n"
+"The classes stance_model makes its objects of, and the clock of the models'\n"
+"build_seconds (methods/direct.py calls it once, at import).";
+
+PyObject *kernel_stance_objects(PyObject *self, PyObject *args)
+{
+    PyObject *types[4], *clock;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "O!O!O!O!O", &PyType_Type, &types[0], &PyType_Type,
+                          &types[1], &PyType_Type, &types[2], &PyType_Type, &types[3],
+                          &clock))
+        return NULL;
+    if (!PyCallable_Check(clock)) {
+        PyErr_SetString(PyExc_TypeError, "perf_counter: expected a callable");
+        return NULL;
+    }
+    for (int i = 0; i < NAME_TOTAL; ++i)
+        if (model_names[i] == NULL
+            && (model_names[i] = PyUnicode_InternFromString(model_name_text[i])) == NULL)
+            return NULL;
+    for (int i = 0; i < 4; ++i) {
+        Py_INCREF(types[i]);
+        Py_XSETREF(model_types[i], types[i]);
+    }
+    Py_INCREF(clock);
+    Py_XSETREF(model_clock, clock);
+    Py_RETURN_NONE;
+}
+
+/* object.__new__(type) with the attributes names[i] = values[i] (stolen references,
+ * NULL values allowed: then nothing is made); a new reference or NULL */
+static PyObject *made_object(PyObject *type, int count, const int *names, PyObject **values)
+{
+    PyObject *object = NULL, *empty = PyTuple_New(0);
+    int ok = empty != NULL;
+    for (int i = 0; i < count; ++i) ok = ok && values[i] != NULL;
+    if (ok) object = PyBaseObject_Type.tp_new((PyTypeObject *)type, empty, NULL);
+    for (int i = 0; i < count && object != NULL; ++i)
+        if (PyObject_GenericSetAttr(object, model_names[names[i]], values[i]) < 0)
+            Py_CLEAR(object);
+    for (int i = 0; i < count; ++i) Py_XDECREF(values[i]);
+    Py_XDECREF(empty);
+    return object;
+}
+
+/* a float's exact float (float(value) in Python), a new reference */
+static PyObject *exact_float(PyObject *value)
+{
+    if (PyFloat_CheckExact(value)) {
+        Py_INCREF(value);
+        return value;
+    }
+    const double number = PyFloat_AsDouble(value);
+    return number == -1.0 && PyErr_Occurred() ? NULL : PyFloat_FromDouble(number);
+}
+
+static PyObject *new_reference(PyObject *value)
+{
+    Py_INCREF(value);
+    return value;
+}
+
+/* The polygon and the model around stance_polygon's polygon answer (its tuple), for
+ * stance (a new reference, stolen; NULL with an error set: nothing is made) with the
+ * model's generators, emax, linearization (borrowed), qf or pp; a new reference or NULL */
+static PyObject *model_around(PyObject *answer, PyObject *stance, PyObject *generators,
+                              PyObject *emax, PyObject *linearization, int qf,
+                              double started)
+{
+    PyObject *buffer = PyTuple_GET_ITEM(answer, 1), *k = PyTuple_GET_ITEM(answer, 2);
+    PyObject *v = PyTuple_GET_ITEM(answer, 3), *pivots = PyTuple_GET_ITEM(answer, 5);
+    static const int polygon_names[3] = {NAME_TABLES, NAME_START, NAME_COUNT};
+    PyObject *polygon_values[3] = {new_reference(buffer),
+                                   PyLong_FromSsize_t(13 * PyLong_AsSsize_t(k)),
+                                   new_reference(v)};
+    PyObject *polygon = made_object(model_types[1], 3, polygon_names, polygon_values);
+    PyObject *counters = qf ? NULL : PyDict_New(), *one = PyLong_FromLong(1);
+    int ok = stance != NULL && polygon != NULL && one != NULL && (qf || counters != NULL);
+    if (ok && !qf)
+        ok = PyDict_SetItem(counters, model_names[NAME_PIVOTS], pivots) == 0
+             && PyDict_SetItem(counters, model_names[NAME_TRACES], one) == 0
+             && PyDict_SetItem(counters, model_names[NAME_USED], generators) == 0;
+    Py_XDECREF(one);
+    PyObject *model = NULL;
+    if (ok) {
+        PyObject *now = PyObject_CallNoArgs(model_clock);
+        PyObject *seconds = NULL;
+        if (now != NULL) {
+            const double at = PyFloat_AsDouble(now);
+            if (!(at == -1.0 && PyErr_Occurred())) seconds = PyFloat_FromDouble(at - started);
+            Py_DECREF(now);
+        }
+        static const int names[7] = {NAME_STANCE, NAME_GENERATORS, NAME_EMAX,
+                                     NAME_LINEARIZATION, NAME_POLYGON, NAME_SECONDS,
+                                     NAME_COUNTERS};
+        PyObject *values[7] = {new_reference(stance), new_reference(generators),
+                               new_reference(emax), new_reference(linearization),
+                               new_reference(polygon), seconds, counters};
+        counters = NULL;                         /* stolen (or not made: qf) */
+        model = made_object(model_types[qf ? 3 : 2], qf ? 6 : 7, names, values);
+    }
+    Py_XDECREF(counters);
+    Py_XDECREF(stance);
+    Py_XDECREF(polygon);
+    return model;
+}
+
+/* the common checks of stance_model's extra arguments: 1, or 0 with an error */
+static int model_arguments(PyObject *linearization, PyObject *started, double *at)
+{
+    if (model_types[0] == NULL) {
+        PyErr_SetString(PyExc_RuntimeError, "stance_model: stance_objects() was not called");
+        return 0;
+    }
+    if (!PyUnicode_Check(linearization)) {
+        PyErr_SetString(PyExc_TypeError, "linearization: expected a str");
+        return 0;
+    }
+    *at = PyFloat_AsDouble(started);
+    return !(*at == -1.0 && PyErr_Occurred());
+}
+
+static int is_polygon(PyObject *answer)
+{
+    return answer != NULL && PyTuple_Check(answer)
+           && PyLong_AsLong(PyTuple_GET_ITEM(answer, 0)) == STANCE_POLYGON;
+}
+
+const char kernel_stance_model_doc[] =
+"stance_model(points, normals, friction, mass, tangents, gravity, generators, emax,\n"
+"             mode, linearization, started) -> model, or stance_polygon's answer\n\n"
+"stance_polygon, and where it answers a polygon, the model around it made here\n"
+"(methods/direct.py's build_from_arrays: the objects its Python would make, of the\n"
+"classes given to stance_objects); any other answer (None, or the tuple of another code)\n"
+"is returned as it is. linearization: the model's (a str); started: perf_counter() at\n"
+"the build's start [s].";
+
+/* METH_FASTCALL: stance_polygon's 9 arguments, linearization, started */
+PyObject *kernel_stance_model(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    double started;
+    if (nargs != 11) {
+        PyErr_Format(PyExc_TypeError, "stance_model() takes exactly 11 arguments (%zd given)",
+                     nargs);
+        return NULL;
+    }
+    if (!model_arguments(args[9], args[10], &started)) return NULL;
+    PyObject *answer = kernel_stance_polygon(self, args, 9);
+    if (!is_polygon(answer)) return answer;
+    static const int stance_names[4] = {NAME_FRAMES, NAME_K, NAME_MASS, NAME_GRAVITY};
+    PyObject *stance_values[4] = {new_reference(PyTuple_GET_ITEM(answer, 1)),
+                                  new_reference(PyTuple_GET_ITEM(answer, 2)),
+                                  exact_float(args[3]), exact_float(args[5])};
+    PyObject *stance = made_object(model_types[0], 4, stance_names, stance_values);
+    PyObject *model = model_around(answer, stance, args[6], args[7], args[9],
+                                   PyLong_AsLong(args[8]) == STANCE_QF, started);
+    Py_DECREF(answer);
+    return model;
+}
+
+const char kernel_stance_model_framed_doc[] =
+"stance_model_framed(stance, frames, k, weight, generators, emax, mode, linearization,\n"
+"                    started) -> model, or stance_polygon_framed's answer\n\n"
+"stance_polygon_framed(frames, k, weight, generators, emax, mode), and where it answers a\n"
+"polygon, the model of stance (a ContactSet: its frames) around it, made here\n"
+"(methods/direct.py's model_of_stance, build_model's way); any other answer is returned\n"
+"as it is.";
+
+/* METH_FASTCALL: stance, stance_polygon_framed's 6 arguments, linearization, started */
+PyObject *kernel_stance_model_framed(PyObject *self, PyObject *const *args,
+                                     Py_ssize_t nargs)
+{
+    double started;
+    if (nargs != 9) {
+        PyErr_Format(PyExc_TypeError,
+                     "stance_model_framed() takes exactly 9 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    if (!model_arguments(args[7], args[8], &started)) return NULL;
+    if (!PyObject_TypeCheck(args[0], (PyTypeObject *)model_types[0])) {
+        PyErr_SetString(PyExc_TypeError, "stance: expected a ContactSet");
+        return NULL;
+    }
+    PyObject *answer = kernel_stance_polygon_framed(self, args + 1, 6);
+    if (!is_polygon(answer)) return answer;
+    PyObject *model = model_around(answer, new_reference(args[0]), args[4], args[5], args[7],
+                                   PyLong_AsLong(args[6]) == STANCE_QF, started);
+    Py_DECREF(answer);
+    return model;
 }

@@ -19,7 +19,9 @@
 /* The basis helpers run over the p rows; pp's systems all have p = 4, so each helper's
  * body is an always-inlined function of p, instantiated for p = 4 (its loops unrolled at
  * compile time) and for any p: the same operations in the same order, so the same
- * answers. */
+ * answers. The dispatching wrappers (basis_solve, leaving_row, pivot) are inlined too: a
+ * pivot's few dozen operations of basis work then cost no calls (~5 % of a 4-8 generator
+ * trace). */
 #if defined(__GNUC__)
 #define ROWS_BODY static inline __attribute__((always_inline))
 #else
@@ -34,7 +36,7 @@
 typedef struct {
     int p;                       /* rows */
     Py_ssize_t n;                /* real columns; artificial column n + i is e_i */
-    double *rows;                /* p x n, row i at rows + i n, sign-flipped so b >= 0 */
+    const double *rows;          /* p x n, row i at rows + i n, sign-flipped so b >= 0 */
     double *wx, *wy;             /* (n,) the reduced costs of the current basis */
     double *key, *row;           /* (n,) pricing work: scores, a row of B^-1 M */
     double *size;                /* (n,) sum_i |M_ij| (phase 1's threshold) */
@@ -117,6 +119,30 @@ ROWS_BODY int refactor_rows(int p, Tracer *t)
     return 0;
 }
 
+/* refactor_rows for the all-artificial basis B = I: its LU (identity, no row exchange) and
+ * B^-1 = I are what refactor_rows computes, exactly (every multiplier 0, every pivot 1);
+ * only the basic values x = solve(b) are computed as it does (the same bits, signed
+ * zeros included); a TRACE_* error or 0. */
+ROWS_BODY int refactor_identity_rows(int p, Tracer *t)
+{
+    for (int i = 0; i < p; ++i) {
+        t->perm[i] = i;
+        for (int k = 0; k < p; ++k) t->lu[i * p + k] = t->inverse[i * p + k] = i == k;
+    }
+    solve(p, t, t->b, t->x);
+    for (int i = 0; i < p; ++i) {
+        if (!(t->x[i] >= -t->feasibility_tol)) return TRACE_LOST_FEASIBILITY;
+        if (t->x[i] < 0.0) t->x[i] = 0.0;
+    }
+    t->since_refactor = 0;
+    return 0;
+}
+
+static int refactor_identity(Tracer *t)
+{
+    return FOR_ROWS(t, refactor_identity_rows, t);
+}
+
 /* (not inlined: a fresh factorization is rare next to the pivots, and its unrolled body is
  * large; one copy keeps a new stance's trace on fewer cache lines) */
 #if defined(__GNUC__)
@@ -139,7 +165,7 @@ ROWS_BODY void basis_solve_rows(int p, const Tracer *t, Py_ssize_t j, double *al
     }
 }
 
-static void basis_solve(const Tracer *t, Py_ssize_t j, double *alpha)
+ROWS_BODY void basis_solve(const Tracer *t, Py_ssize_t j, double *alpha)
 {
     FOR_ROWS(t, basis_solve_rows, t, j, alpha);
 }
@@ -167,7 +193,7 @@ ROWS_BODY int leaving_row_rows(int p, const Tracer *t, const double *alpha)
     return best;
 }
 
-static int leaving_row(const Tracer *t, const double *alpha)
+ROWS_BODY int leaving_row(const Tracer *t, const double *alpha)
 {
     return FOR_ROWS(t, leaving_row_rows, t, alpha);
 }
@@ -210,7 +236,8 @@ ROWS_BODY int pivot_rows(int p, Tracer *t, int row, Py_ssize_t entering,
     return 0;
 }
 
-static int pivot(Tracer *t, int row, Py_ssize_t entering, const double *alpha, int *fresh)
+ROWS_BODY int pivot(Tracer *t, int row, Py_ssize_t entering, const double *alpha,
+                    int *fresh)
 {
     return FOR_ROWS(t, pivot_rows, t, row, entering, alpha, fresh);
 }

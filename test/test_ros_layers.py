@@ -27,13 +27,35 @@ def modules_loaded_by(module: str) -> list[str]:
 
 
 @pytest.mark.parametrize("module", [
-    "robust_equilibrium_ros",                        # the core
+    "robust_equilibrium_ros.methods",                # the core: every method (registry)
+    "robust_equilibrium_ros.forces",
+    "robust_equilibrium_ros.dynamic",
     "robust_equilibrium_ros.cache",
     "robust_equilibrium_ros.ros.engine",             # what the node computes
     "robust_equilibrium_ros.ros.params",             # the parameter table and its checks
 ])
 def test_imports_without_rclpy(module):
     assert modules_loaded_by(module) == []
+
+
+def test_the_console_scripts_entry_points_import_nothing_heavy():
+    """ros/entry_points.py (what the console scripts import first, to install their signal
+    handlers) loads neither numpy, scipy nor any ROS module, nor the core: the package's
+    public names are imported on first use."""
+    code = ("import json, sys, robust_equilibrium_ros.ros.entry_points\n"
+            "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('numpy', 'scipy', 'highspy', 'rclpy', 'rcl_interfaces') or "
+            "m.startswith('robust_equilibrium_ros.') and m != 'robust_equilibrium_ros.ros'"
+            " and m != 'robust_equilibrium_ros.ros.entry_points')))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                         text=True, check=True, timeout=120).stdout
+    assert json.loads(out.strip().splitlines()[-1]) == []
+    # control: the public names still arrive, with the core
+    code = ("import sys; from robust_equilibrium_ros import ContactSet, build_model; "
+            "print('numpy' in sys.modules, ContactSet.__module__, build_model.__module__)")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                         text=True, check=True, timeout=120).stdout.split()
+    assert out == ["True", "robust_equilibrium_ros.contacts", "robust_equilibrium_ros.methods"]
 
 
 def test_the_check_sees_rclpy_where_it_is_imported():
@@ -86,6 +108,6 @@ def test_tools_are_clients_not_the_server(path):
 def test_the_import_scan_sees_the_server_module():
     """Control: the scan finds ros.node where it is imported (relative and absolute)."""
     assert "robust_equilibrium_ros.ros.node" in imported_modules(
-        ROOT / "robust_equilibrium_ros" / "__main__.py")
+        ROOT / "robust_equilibrium_ros" / "ros" / "entry_points.py")
     assert "robust_equilibrium_ros.ros.node.EquilibriumNode" in imported_modules(
         ROOT / "test" / "ros_fixtures.py")
