@@ -7,8 +7,11 @@ result is computed on exactly one stance, whose stamp the result carries.
 """
 from __future__ import annotations
 
+import array
+import math
 import time
 from dataclasses import dataclass, field
+from dataclasses import fields as dataclass_fields
 
 import numpy as np
 
@@ -22,7 +25,7 @@ from ..query import Answer, Query, Status
 from . import cdr
 from .conversions import contact_frames
 from .params import NodeConfig
-from .result_writer import answer_coms, answer_query
+from .result_writer import answer_coms, answer_query, query_answerer
 from .stance_reader import ContactsMessage, frames_key, locate_poses, read_contacts
 from .trajectory_reader import read_trajectory
 
@@ -125,7 +128,10 @@ class TwinFilter:
 
 @dataclass
 class EngineCounters:
-    """Counters since start; ``statuses[c]`` counts result points with status c."""
+    """Counters since start; ``statuses[c]`` counts result points with status c,
+    ``latencies`` the last LATENCY_WINDOW queries' times in the engine [s] (NaN: none
+    yet). The hot path counts in plain ints and an array.array (a numpy item update
+    costs ~0.2 us); both properties hand out numpy arrays."""
 
     queries: int = 0
     points: int = 0
@@ -135,25 +141,60 @@ class EngineCounters:
     undecodable_trajectories: int = 0
     twin_contacts: int = 0  # stance copies dropped (they came through both subscriptions)
     repeated_contacts: int = 0  # the active stance's very message again (dropped)
-    statuses: np.ndarray = field(default_factory=lambda: np.zeros(len(Status), np.int64))
-    latencies: np.ndarray = field(default_factory=lambda: np.full(LATENCY_WINDOW, np.nan))
+    _statuses: np.ndarray = field(default_factory=lambda: np.zeros(len(Status), np.int64),
+                                  repr=False)
+    # points of status 0 and 1 counted by count_answered, not yet in _statuses
+    _answered: int = field(default=0, repr=False)
+    _invalid: int = field(default=0, repr=False)
+    _latencies: array.array = field(
+        default_factory=lambda: array.array("d", [math.nan]) * LATENCY_WINDOW, repr=False)
+
+    @property
+    def statuses(self) -> np.ndarray:
+        if self._answered or self._invalid:
+            self._statuses[0] += self._answered
+            self._statuses[1] += self._invalid
+            self._answered = self._invalid = 0
+        return self._statuses
+
+    def as_dict(self) -> dict[str, object]:
+        """The counters by name, ``statuses`` with them (``latencies`` left out): what
+        the fields were before the hot path kept private tallies."""
+        values = {f.name: getattr(self, f.name) for f in dataclass_fields(self)
+                  if not f.name.startswith("_")}
+        values["statuses"] = self.statuses
+        return values
+
+    @property
+    def latencies(self) -> np.ndarray:
+        """A float64 view of the window (no copy)."""
+        return np.frombuffer(self._latencies, dtype=np.float64)
 
     def count(self, status: np.ndarray) -> None:
         """Count the points of one result by status."""
         self.points += len(status)
         if status.size and status.max() == 0:  # the usual case, without bincount
-            self.statuses[0] += len(status)
+            self._answered += len(status)
         elif status.size:
-            self.statuses += np.bincount(status, minlength=len(Status))[:len(Status)]
+            self._statuses += np.bincount(status, minlength=len(Status))[:len(Status)]
 
     def count_answered(self, points: int, invalid: int) -> None:
         """Count a result whose points are all answered (0) but ``invalid`` ones (1)."""
         self.points += points
-        self.statuses[0] += points - invalid
-        self.statuses[1] += invalid
+        self._answered += points - invalid
+        self._invalid += invalid
 
     def record_latency(self, seconds: float) -> None:
-        self.latencies[self.queries % LATENCY_WINDOW] = seconds
+        self._latencies[self.queries % LATENCY_WINDOW] = seconds
+
+    def count_query(self, points: int, invalid: int, seconds: float) -> None:
+        """:meth:`count_answered`, :meth:`record_latency` and one more query, in one call
+        (the engine's hot path)."""
+        self.points += points
+        self._answered += points - invalid
+        self._invalid += invalid
+        self._latencies[self.queries % LATENCY_WINDOW] = seconds
+        self.queries += 1
 
 
 class EquilibriumEngine:
@@ -182,6 +223,14 @@ class EquilibriumEngine:
         self._quiet_stances = self._quiet_builds = 0  # logged at debug since then
         self._recipe_of: NodeConfig | None = None  # the config _recipe_value is of
         self._recipe_value: tuple = ()
+        #: True once a model answered in Python (the general path: ip and ipr refine their
+        #: region as they answer); the node then asks :meth:`polygon_due` and clears it.
+        #: The one-call path's models (pp, qf, certified) are fixed: no check per query.
+        self.polygon_may_have_changed = False
+        # the hot path's C answerer (result_writer.query_answerer) of the stance and the
+        # parameters it was made for: remade when either object is replaced
+        self._answerer = None
+        self._answerer_for: tuple = (None, None)
 
     # ------------------------------------------------------------------ stance
     def on_contacts(self, data: bytes, source: str = "contacts",
@@ -369,8 +418,38 @@ class EquilibriumEngine:
 
         Returns None only when the bytes are not a PoseArray at all (no header to answer
         to); that is counted and logged.
+
+        The usual query (little endian, in the stance's frame, 1 to max_batch_size CoMs,
+        on a pp/qf/certified model) is answered by one C call on its bytes
+        (:meth:`_query_answerer`); every other one goes :meth:`_on_message`'s way, which
+        gives the same bytes for the usual one (test_ros_fast_path).
         """
-        return self._on_message(data, "queries")
+        started = time.perf_counter()
+        stance = self.stance
+        if self._answerer_for[0] is not stance or self._answerer_for[1] is not self.config:
+            self._answerer = self._query_answerer(stance)
+        try:
+            answered = None if self._answerer is None else self._answerer(data)
+        except Exception:  # noqa: BLE001 - (out of memory) the Python path answers status 5
+            answered = None
+        if answered is None:
+            return self._on_message(data, "queries", started)
+        result, count, invalid = answered
+        stance.model.record_checks(count - invalid)
+        self._last_answer = (data, result)
+        self.counters.count_query(count, invalid, time.perf_counter() - started)
+        return result
+
+    def _query_answerer(self, stance: Stance | None):
+        """The C answerer of ``stance`` under the current parameters, or None where the
+        one-call path does not apply (:meth:`_one_call_applies`) or adds force margins
+        (``report_force_margin``: :meth:`_answer_in_one_call` computes them)."""
+        self._answerer_for = (stance, self.config)
+        if not self._one_call_applies() or self.config.report_force_margin:
+            return None
+        return query_answerer(stance.region, BOUNDARY_TOLERANCE, stance.stamp,
+                              cdr.RESULT_FIELDS_BYTES, stance.header.frame_id,
+                              self.config.max_batch_size)
 
     def on_trajectory(self, data: bytes) -> bytes | None:
         """Answer one serialized MultiDOFJointTrajectory (a CoM trajectory: per point,
@@ -381,10 +460,11 @@ class EquilibriumEngine:
         """
         return self._on_message(data, "trajectories")
 
-    def _on_message(self, data: bytes, topic: str) -> bytes | None:
+    def _on_message(self, data: bytes, topic: str, started: float | None = None) -> bytes | None:
         """Both query topics' one path: the one-call answer where it applies, else
-        decode into a Query, :meth:`answer` it, encode the Answer."""
-        started = time.perf_counter()
+        decode into a Query, :meth:`answer` it, encode the Answer. ``started``: [s,
+        perf_counter] when the message came (default: now)."""
+        started = time.perf_counter() if started is None else started
         result = None
         if topic == "queries" and self._one_call_applies():
             result = self._answer_in_one_call(data)      # straight from the message bytes
@@ -431,6 +511,7 @@ class EquilibriumEngine:
         if n == 0 or shared != _ANSWERED:
             return Answer.unanswered(n, shared, stamp)
         answer = stance.model.answer(query, stamp)
+        self.polygon_may_have_changed = True
         if answer.failure:   # a batch with accelerations was retried point by point
             self._log_failure(header, answer, query.accelerations is not None)
         if query.accelerations is not None and (answer.status == _ACCELERATION_UNSUPPORTED).any():
@@ -592,6 +673,8 @@ class EquilibriumEngine:
         when the one-call path answered it."""
         if isinstance(self._last_answer, tuple):
             header, result = self._last_answer
+            if not isinstance(header, cdr.Header):  # the query's bytes (on_query's C path)
+                header = cdr.decode_header(header)[0]
             points = cdr.decode_result_cloud(result).points
             coms = np.column_stack([points["x"], points["y"], points["z"]])
             force_margin = (points["force_margin"] if "force_margin" in points.dtype.names
@@ -657,6 +740,16 @@ class EquilibriumEngine:
             return SupportPolygon.empty_region() if stance_changed else None
         stance.published_revision, stance.published_at = revision, now
         return polygon
+
+    def polygon_behind(self) -> bool:
+        """Whether :meth:`polygon_due` will have a polygon once ``polygon_update_period``
+        has passed: the active model's region changed (queries refined it: ip, ipr) since
+        its polygon was last published, and refinements are published (period > 0)."""
+        stance = self.stance
+        model = None if stance is None else stance.model
+        return (model is not None and model.has_region
+                and self.config.polygon_update_period > 0
+                and model.revision != stance.published_revision)
 
     def polygon_note(self) -> str:
         """What ``~/support_polygon`` holds, in words (for /diagnostics and RViz)."""

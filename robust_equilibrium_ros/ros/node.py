@@ -42,7 +42,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from ..polygon import SupportPolygon
-from . import NODE_NAME, cdr, markers, param_descriptors
+from . import NODE_NAME, cdr, diagnostics, markers, param_descriptors
 from .contacts_input import ContactsInput
 from .engine import EquilibriumEngine, Stance, Status
 from .executors import make_executor, spin
@@ -94,6 +94,12 @@ class EquilibriumNode(Node):
                                                latched_qos())
         self._polygon: SupportPolygon | None = None  # the last one published
         self._stances = self.create_publisher(PoseArray, "~/stance", latched_qos())
+        # a one-shot timer, armed only when it has something to do (the executor sleeps
+        # otherwise): a polygon that queries refined (ip, ipr) while polygon_update_period
+        # held it back, ~/markers (at most every MARKER_PERIOD)
+        self._tick = self.create_timer(MARKER_PERIOD, self._on_tick)
+        self._tick.cancel()
+        self._tick_armed = False
         self._markers = None  # advertised once the markers parameter is true (start-up on)
         self._markers_due = False
         self._advertise_markers()
@@ -106,9 +112,6 @@ class EquilibriumNode(Node):
                                        self._on_incompatible_contacts_qos)
         self._diagnostics_window = (time.monotonic(), 0)
         self.create_timer(config.diagnostics_period, self._publish_diagnostics)
-        # a polygon refined by the last queries of a burst is published even if no query
-        # follows (the query path only checks when a query arrives); markers are throttled
-        self.create_timer(MARKER_PERIOD, self._on_tick)
         self.get_logger().info(
             f"ready: method {config.method}, frame {config.frame_id or '(any)'}, "
             f"{config.generators_per_contact} generators, mu {config.friction_coefficient}, "
@@ -120,11 +123,12 @@ class EquilibriumNode(Node):
             result = self.engine.on_query(data)
             if result is not None:
                 self._results.publish(result)
-                self._markers_due = True
+                if not self._markers_due:  # (always due while markers are off)
+                    self._markers_now_due()
             if self._pending_stance is not None:  # answered: now the stance's outputs
                 self._flush_stance()
-            else:
-                self._publish_polygon(self.engine.polygon_due(time.monotonic()))
+            elif self.engine.polygon_may_have_changed:  # the general path answered (ip, ipr)
+                self._publish_refined_polygon()
         except Exception as error:  # noqa: BLE001 - an exception would stop the executor
             self._log("error", f"query callback: {type(error).__name__}: {error}")
 
@@ -133,7 +137,10 @@ class EquilibriumNode(Node):
             result = self.engine.on_trajectory(data)
             if result is not None:
                 self._results.publish(result)
-                self._markers_due = True
+                if not self._markers_due:
+                    self._markers_now_due()
+            if self.engine.polygon_may_have_changed:
+                self._publish_refined_polygon()
         except Exception as error:  # noqa: BLE001 - an exception would stop the executor
             self._log("error", f"trajectory callback: {type(error).__name__}: {error}")
 
@@ -185,10 +192,33 @@ class EquilibriumNode(Node):
             self._emit(*line)
 
     def _on_tick(self) -> None:
+        self._tick.cancel()
+        self._tick_armed = False
         self._flush_stance()
-        self._publish_polygon(self.engine.polygon_due(time.monotonic()))
+        self._publish_refined_polygon()
         if self._markers_due and self.engine.config.markers:
             self._publish_markers()
+
+    def _arm_tick(self) -> None:
+        """Run :meth:`_on_tick` once, MARKER_PERIOD from now (if it is not due already)."""
+        if not self._tick_armed:
+            self._tick_armed = True
+            self._tick.reset()
+
+    def _markers_now_due(self) -> None:
+        """Something ~/markers draws changed: republish them from the tick."""
+        self._markers_due = True
+        if self.engine.config.markers:
+            self._arm_tick()
+
+    def _publish_refined_polygon(self) -> None:
+        """The polygon that queries refined (ip, ipr), at most every polygon_update_period:
+        now, or from the tick while that period holds it back (a burst's last refinement
+        is published even if no query follows)."""
+        self.engine.polygon_may_have_changed = False
+        self._publish_polygon(self.engine.polygon_due(time.monotonic()))
+        if self.engine.polygon_behind():
+            self._arm_tick()
 
     def _on_parameters_set(self, parameters) -> None:
         self._flush_stance()
@@ -229,7 +259,7 @@ class EquilibriumNode(Node):
             return
         self._polygons.publish(polygon_bytes(polygon, stance))
         self._polygon = polygon
-        self._markers_due = True
+        self._markers_now_due()
 
     def _advertise_markers(self) -> None:
         """~/markers exists once the markers parameter is true (``ros2 topic list`` at
@@ -237,6 +267,8 @@ class EquilibriumNode(Node):
         if self.engine.config.markers and self._markers is None:
             self._markers = self.create_publisher(MarkerArray, "~/markers", 1)
             self._markers_due = True  # an empty array at once: RViz clears old markers
+        if self.engine.config.markers and self._markers_due:
+            self._arm_tick()
 
     def _publish_markers(self) -> None:
         stance = self.engine.stance
@@ -266,29 +298,36 @@ class EquilibriumNode(Node):
             return points, None
 
     def _publish_diagnostics(self) -> None:
-        message = DiagnosticArray()
-        message.header.stamp = self.get_clock().now().to_msg()
-        message.status = [self._status()]
-        self._diagnostics.publish(message)
+        sec, nanosec = self.get_clock().now().seconds_nanoseconds()
+        self._diagnostics.publish(diagnostics.encode_diagnostic_array(
+            sec, nanosec, [self._status_values()]))
 
     def _status(self) -> DiagnosticStatus:
+        """The status /diagnostics publishes, as a diagnostic_msgs object."""
+        status = self._status_values()
+        return DiagnosticStatus(level=bytes((status.level,)), name=status.name,
+                                message=status.message, hardware_id=status.hardware_id,
+                                values=[KeyValue(key=k, value=v) for k, v in status.values])
+
+    def _status_values(self) -> diagnostics.Status:
+        """The node's DiagnosticStatus in plain values: counters since start, the query
+        rate since the last one, latency percentiles over the last LATENCY_WINDOW
+        queries, the model's counters."""
         engine, counters, cache = self.engine, self.engine.counters, self.engine.cache.stats
         now = time.monotonic()
         since, queries_then = self._diagnostics_window
         rate = (counters.queries - queries_then) / max(now - since, 1e-9)
         self._diagnostics_window = (now, counters.queries)
-        latency = counters.latencies[np.isfinite(counters.latencies)] * 1e3
-        p50, p99, worst = (np.percentile(latency, [50, 99]).tolist() + [latency.max()]
-                           if latency.size else [float("nan")] * 3)
+        p50, p99, worst = diagnostics.latency_percentiles(counters.latencies)
         stance = engine.stance
         model_stats = engine.model_stats()
-        level, summary = DiagnosticStatus.OK, "answering"
+        level, summary = diagnostics.OK, "answering"
         if stance is None:
-            level, summary = DiagnosticStatus.WARN, "no stance yet"
+            level, summary = diagnostics.WARN, "no stance yet"
         elif stance.status != Status.ANSWERED:
-            level, summary = DiagnosticStatus.WARN, f"stance refused: {stance.reason}"
+            level, summary = diagnostics.WARN, f"stance refused: {stance.reason}"
         elif model_stats.get("tolerance_met", True) is False:
-            level, summary = DiagnosticStatus.WARN, (
+            level, summary = diagnostics.WARN, (
                 f"certified model did not reach cone_tolerance {engine.config.cone_tolerance}"
                 f" m (bound achieved: {model_stats.get('bound_achieved')} m)")
         elif stance.model is not None and not stance.model.has_region:
@@ -316,9 +355,9 @@ class EquilibriumNode(Node):
         values.update({f"points_status_{s.value}_{s.name.lower()}": int(counters.statuses[s])
                        for s in Status})
         values.update({f"model_{name}": value for name, value in model_stats.items()})
-        return DiagnosticStatus(level=level, name=f"{self.get_name()}: equilibrium",
-                                message=summary, hardware_id=self.get_fully_qualified_name(),
-                                values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
+        return diagnostics.Status(level, f"{self.get_name()}: equilibrium", summary,
+                                  self.get_fully_qualified_name(),
+                                  [(k, str(v)) for k, v in values.items()])
 
     def _log(self, level: str, message: str) -> None:
         """Log, printing a repeated message (same first words) at most once per second.
