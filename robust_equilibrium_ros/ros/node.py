@@ -436,7 +436,7 @@ def main(args=None) -> int:
     for number in (signal.SIGINT, signal.SIGTERM):
         signal.signal(number, lambda signum, frame: stop.set())
     rclpy.init(args=args, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    node = None
+    node = executor = None
     try:
         node = EquilibriumNode()
         executor = make_executor(node.engine.config.executor)
@@ -449,6 +449,11 @@ def main(args=None) -> int:
         print(f"{NODE_NAME}: refused parameter: {error}", file=sys.stderr)
         return 2
     finally:
+        # the executor lets go of the node before the node's entities are destroyed:
+        # destroying them while an executor still holds them in its wait set (or, for the
+        # EventsExecutor, its event queue) is the order rclpy's examples avoid
+        if executor is not None:
+            executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
