@@ -11,6 +11,7 @@ KERNEL_SOURCES = ("_kernel.c", "_arrays.c", "_tracer.c", "_distances.c", "_stanc
                   "_force_qp.c", "_force_check.c", "_force_problem.c")
 HEADERS = ("_kernel.h", "_arrays.h", "_distances.h", "_gil.h", "_tolerances.h",
            "_tracer_basis.h", "_tracer_pricing.h", "_force_qp.h", "_lu.h")
+CDR_HEADER = "ros/_cdr_bytes.h"  # the ros layer's C readers' little-endian words
 C_FLAGS = ["-std=c99", "-O3", "-fno-trapping-math", "-Wall", "-Wextra"]
 
 
@@ -37,14 +38,16 @@ setup(
                            depends=[_c(name) for name in HEADERS], extra_compile_args=C_FLAGS),
                  Extension(PACKAGE + ".ros._result_writer",
                            [_c("ros/_result_writer.c"), _c("_distances.c"), _c("_arrays.c")],
-                           depends=[_c(name) for name in HEADERS], extra_compile_args=C_FLAGS),
+                           depends=[_c(name) for name in HEADERS] + [_c(CDR_HEADER)],
+                           extra_compile_args=C_FLAGS),
                  # the stance message in, its polygon out (ros/_stance_reader.c)
                  Extension(PACKAGE + ".ros._stance_reader",
                            [_c("ros/_stance_reader.c"), _c("_arrays.c")],
-                           depends=[_c("_arrays.h")], extra_compile_args=C_FLAGS),
+                           depends=[_c("_arrays.h"), _c(CDR_HEADER)], extra_compile_args=C_FLAGS),
                  # the CoM trajectories in (ros/_trajectory_reader.c)
                  Extension(PACKAGE + ".ros._trajectory_reader",
-                           [_c("ros/_trajectory_reader.c")], extra_compile_args=C_FLAGS)],
+                           [_c("ros/_trajectory_reader.c")], depends=[_c(CDR_HEADER)],
+                           extra_compile_args=C_FLAGS)],
     python_requires=">=3.10",
     install_requires=["numpy", "scipy", "pycddlib>=3", "proxsuite", "highspy"],
     zip_safe=False,

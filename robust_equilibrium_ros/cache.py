@@ -146,18 +146,7 @@ class ModelCache:
             (model, hit). A failed build (ValueError, EquilibriumError) propagates and
             caches nothing.
         """
-        key = self.key(stance, settings)
-        model = self._models.get(key)
-        if model is not None:
-            self._models.move_to_end(key)
-            self.stats.hits += 1
-            return model, True
-        started = time.perf_counter()
-        model = self._builder(stance, settings)
-        self._count_build(time.perf_counter() - started)
-        self._models[key] = model
-        self._evict()
-        return model, False
+        return self.fetch(self.key(stance, settings), lambda: self._builder(stance, settings))
 
     def adopt(self, model: EquilibriumModel, settings: Settings) -> tuple[EquilibriumModel, bool]:
         """The cached model for ``model.stance`` under ``settings`` when there is one (a

@@ -30,6 +30,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "_cdr_bytes.h"
+
 /* a geometry_msgs/Pose of the query: position x y z, orientation x y z w (float64) */
 #define POSE_BYTES 56
 /* one CoM x y z (float64): the least stride between two; strides beyond STRIDE_LIMIT are
@@ -304,7 +306,6 @@ release:
 }
 
 /* ------------------------------------------------------------------ QueryAnswerer */
-#define PAYLOAD 4           /* CDR alignment counts from the end of the encapsulation */
 #define MAX_FRAME_ID 65536  /* cdr.py's bound: a longer string means garbage bytes */
 
 typedef struct {
@@ -318,19 +319,6 @@ typedef struct {
     PyObject *fields;       /* bytes: the result's PointField block */
     PyObject *frame_id;     /* bytes: the stance's frame_id, ASCII, no NUL */
 } QueryAnswerer;
-
-static uint32_t get_u32(const unsigned char *in)
-{
-    return (uint32_t)in[0] | (uint32_t)in[1] << 8 | (uint32_t)in[2] << 16
-           | (uint32_t)in[3] << 24;
-}
-
-/* cdr._align: the next offset >= `offset` aligned to `size` from the payload start */
-static Py_ssize_t align(Py_ssize_t offset, Py_ssize_t size)
-{
-    Py_ssize_t over = (offset - PAYLOAD) % size;
-    return over ? offset + size - over : offset;
-}
 
 static void answerer_dealloc(QueryAnswerer *self)
 {

@@ -36,37 +36,16 @@
 #include <stdint.h>
 #include <string.h>
 
-#define PAYLOAD 4           /* CDR alignment counts from the end of the encapsulation */
+#include "_cdr_bytes.h"
+
 #define POSE_DOUBLES 7      /* position x y z, orientation x y z w */
 #define MAX_FRAME_ID 65536  /* cdr.py's bound: a longer string means garbage bytes */
 #define MAX_CONTACTS 4096   /* more goes the Python way (no stance has that many) */
 #define MIN_QUATERNION_NORM 1e-6  /* conversions.py's _MIN_QUATERNION_NORM */
 
-static uint32_t get_u32(const unsigned char *in)
-{
-    return (uint32_t)in[0] | (uint32_t)in[1] << 8 | (uint32_t)in[2] << 16
-           | (uint32_t)in[3] << 24;
-}
-
-static double get_f64(const unsigned char *in)
-{
-    uint64_t bits = 0;
-    double value;
-    for (int i = 0; i < 8; ++i) bits |= (uint64_t)in[i] << (8 * i);
-    memcpy(&value, &bits, 8);
-    return value;
-}
-
 static void put_u32(unsigned char *out, uint32_t value)
 {
     for (int i = 0; i < 4; ++i) out[i] = (unsigned char)(value >> (8 * i));
-}
-
-/* cdr._align: the next offset >= `offset` aligned to `size` from the payload start */
-static Py_ssize_t align(Py_ssize_t offset, Py_ssize_t size)
-{
-    Py_ssize_t over = (offset - PAYLOAD) % size;
-    return over ? offset + size - over : offset;
 }
 
 /* conversions.unit_quaternions' usual branch and contact_frames, for one pose: q scaled

@@ -31,33 +31,12 @@
 #include <stdint.h>
 #include <string.h>
 
-#define PAYLOAD 4            /* CDR alignment counts from the end of the encapsulation */
+#include "_cdr_bytes.h"
+
 #define MAX_STRING 65536     /* cdr.py's _MAX_FRAME_ID: a longer string means garbage */
 #define TRANSFORM_BYTES 56   /* translation x y z, rotation x y z w */
 #define TWIST_BYTES 48       /* linear x y z, angular x y z */
 #define MIN_POINT_BYTES 20   /* cdr._MIN_POINT_BYTES: three lengths and a Duration */
-
-static uint32_t get_u32(const unsigned char *in)
-{
-    return (uint32_t)in[0] | (uint32_t)in[1] << 8 | (uint32_t)in[2] << 16
-           | (uint32_t)in[3] << 24;
-}
-
-static double get_f64(const unsigned char *in)
-{
-    uint64_t bits = 0;
-    double value;
-    for (int i = 0; i < 8; ++i) bits |= (uint64_t)in[i] << (8 * i);
-    memcpy(&value, &bits, 8);
-    return value;
-}
-
-/* cdr._align: the next offset >= `offset` aligned to `size` from the payload start */
-static Py_ssize_t align(Py_ssize_t offset, Py_ssize_t size)
-{
-    Py_ssize_t over = (offset - PAYLOAD) % size;
-    return over ? offset + size - over : offset;
-}
 
 /* cdr._read_u32: the uint32 at the next 4-aligned offset; 0 when truncated */
 static int read_u32(const unsigned char *in, Py_ssize_t size, Py_ssize_t *offset,
