@@ -21,8 +21,3 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     np.subtract(az * bx, ax * bz, out=out[..., 1])
     np.subtract(ax * by, ay * bx, out=out[..., 2])
     return out
-
-
-def row_norms(vectors: np.ndarray) -> np.ndarray:
-    """Euclidean norm of each row of a (k, 3) array."""
-    return np.sqrt(np.einsum("ij,ij->i", vectors, vectors))
