@@ -333,6 +333,24 @@ int wrench_views(PyObject *const objects[], Py_buffer views[], int *got, Py_ssiz
     return 1;
 }
 
+/* a batch's CoMs (n, 2 or 3) and accelerations (n, 3) as float64 C-contiguous views, for
+ * a caller that leaves every other batch to the Python path (which raises the field's
+ * ValueError): 1 with *n, *width set, or 0 with no error set. *got: the views held
+ * (release them either way). */
+int batch_views(PyObject *coms, PyObject *accelerations, Py_buffer views[], int *got,
+                Py_ssize_t *n, Py_ssize_t *width)
+{
+    if (!array_float64_or_fallback(coms, &views[0])) return 0;
+    *got = 1;
+    if (!array_float64_or_fallback(accelerations, &views[1])) return 0;
+    *got = 2;
+    if (views[0].ndim != 2 || views[1].ndim != 2) return 0;
+    *n = views[0].shape[0];
+    *width = views[0].shape[1];
+    return (*width == 2 || *width == 3) && views[1].shape[0] == *n
+           && views[1].shape[1] == 3;
+}
+
 PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
 {
     PyObject *objects[7];
@@ -466,14 +484,10 @@ PyObject *dynamic_pair_keys(PyObject *self, PyObject *args)
         return NULL;
     Py_buffer views[6];
     int got = 0;
+    Py_ssize_t n = 0, width = 0;
     PyObject *result = NULL;
-    if (!array_float64_or_fallback(coms_object, &views[0])) Py_RETURN_NONE;
-    got = 1;
-    if (!array_float64_or_fallback(accelerations_object, &views[1])) goto none;
-    got = 2;
-    const Py_ssize_t n = views[0].ndim == 2 ? views[0].shape[0] : 0;
-    if (views[0].ndim != 2 || views[0].shape[1] != 3 || views[1].ndim != 2
-        || views[1].shape[0] != n || views[1].shape[1] != 3 || !(max_acceleration >= 0.0))
+    if (!batch_views(coms_object, accelerations_object, views, &got, &n, &width)
+        || width != 3 || !(max_acceleration >= 0.0))
         goto none;
     if (!array_view(objects[0], "xy", ARRAY_FLOAT64, 2, n, 2, ARRAY_WRITABLE, &views[2], NULL,
                     NULL))

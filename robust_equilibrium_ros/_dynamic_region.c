@@ -344,15 +344,10 @@ PyObject *dynamic_batch_acceleration(PyObject *self, PyObject *args)
         return NULL;
     Py_buffer views[3];
     int got = 0;
+    Py_ssize_t n = 0, width = 0;
     PyObject *result = NULL;
-    if (!array_float64_or_fallback(coms_object, &views[0])) Py_RETURN_NONE;
-    got = 1;
-    if (!array_float64_or_fallback(accelerations_object, &views[1])) goto none;
-    got = 2;
-    const Py_ssize_t n = views[0].ndim == 2 ? views[0].shape[0] : 0;
-    const Py_ssize_t width = views[0].ndim == 2 ? views[0].shape[1] : 0;
-    if (n < 2 || (width != 2 && width != 3) || views[1].ndim != 2 || views[1].shape[0] != n
-        || views[1].shape[1] != 3 || !(max_acceleration >= 0.0))
+    if (!batch_views(coms_object, accelerations_object, views, &got, &n, &width) || n < 2
+        || !(max_acceleration >= 0.0))
         goto none;
     if (!array_view(xy_object, "xy", ARRAY_FLOAT64, 2, n, 2, ARRAY_WRITABLE, &views[2], NULL,
                     NULL))

@@ -213,6 +213,10 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args);
 /* views of V (6, n), robust (6,), origin (3,), shape-checked (dynamic_pair_margins and
  * dynamic_region take them alike): 1, or 0 with a ValueError; *got views held */
 int wrench_views(PyObject *const objects[], Py_buffer views[], int *got, Py_ssize_t *n);
+/* a batch's CoMs (n, 2|3) and accelerations (n, 3) as float64 views (dynamic_pair_keys
+ * and dynamic_batch_acceleration): 1, or 0 for the Python path (no error set) */
+int batch_views(PyObject *coms, PyObject *accelerations, Py_buffer views[], int *got,
+                Py_ssize_t *n, Py_ssize_t *width);
 extern const char dynamic_pair_margins_doc[];
 /* model.answer's classification of a batch with accelerations and its pairs' keys */
 PyObject *dynamic_pair_keys(PyObject *self, PyObject *args);

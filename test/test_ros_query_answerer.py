@@ -23,7 +23,6 @@ import struct
 import numpy as np
 import pytest
 
-from robust_equilibrium_ros import ContactSet, build_model
 from robust_equilibrium_ros.examples import biped_stance
 from robust_equilibrium_ros.polygon import BOUNDARY_TOLERANCE
 from robust_equilibrium_ros.ros import _result_writer, cdr
@@ -32,22 +31,9 @@ from robust_equilibrium_ros.ros.engine import EquilibriumEngine, Status
 from robust_equilibrium_ros.ros.params import NodeConfig
 from robust_equilibrium_ros.ros.result_writer import query_answerer
 
-from stances import facing_walls, sloped_stances_that_cannot_hold_gravity
-from test_ros_fast_path import big_endian_query, general_path, one_call
+from test_ros_fast_path import big_endian_query, general_path, models, one_call
 
 STAMP = (3, 4)
-
-
-def models():
-    points, normals, tangents = biped_stance()
-    biped = ContactSet(points, normals, 0.4, tangents=tangents)
-    yield "pp", build_model(biped, "pp", 8)
-    yield "pp robust", build_model(biped, "pp", 8, 5.0)
-    yield "qf", build_model(biped, "qf")
-    yield "certified", build_model(biped, "pp", 8, linearization="certified")
-    yield "empty", build_model(sloped_stances_that_cannot_hold_gravity()["one_wall"]
-                               .contact_set(), "pp", 8)
-    yield "unbounded", build_model(facing_walls(1.0).contact_set(), "pp", 8)
 
 
 def answerer_of(model, frame="world", max_count=10000):
