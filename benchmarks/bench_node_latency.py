@@ -211,6 +211,16 @@ def stop_server(process: subprocess.Popen) -> int:
         return process.wait()
 
 
+def client_on_a_stance(executor_kind: str) -> LatencyClient:
+    """The benchmark's client, spinning, matched with the servers, after publishing the
+    biped stance (transient local) that the node answers on."""
+    client = LatencyClient()
+    client.spin_in_background(executor_kind)
+    client.wait_matched()
+    client.publish_stance(*biped_stance(step_length=0.1), stamp_ns=1_000_000_000)
+    return client
+
+
 def measure_latency(cases, duration: float, executor_kind: str, method: str | None,
                     repeats: int = 1):
     """Each case on each server, ``repeats`` times: echo, node, sink, then sink, node,
@@ -220,10 +230,7 @@ def measure_latency(cases, duration: float, executor_kind: str, method: str | No
     rows = []
     rclpy.init()
     try:
-        client = LatencyClient()
-        client.spin_in_background(executor_kind)
-        client.wait_matched()
-        client.publish_stance(*biped_stance(step_length=0.1), stamp_ns=1_000_000_000)
+        client = client_on_a_stance(executor_kind)
         rng = np.random.default_rng(0)
         counter = [10_000_000_000]
         idle = {name: [0.0, 0.0] for name in SERVERS}  # [CPU s, wall s] while not queried
@@ -295,10 +302,7 @@ def measure_idle(seconds: float, rounds: int, executor_kind: str) -> list[dict]:
     rows = []
     rclpy.init()
     try:
-        client = LatencyClient()
-        client.spin_in_background(executor_kind)
-        client.wait_matched()
-        client.publish_stance(*biped_stance(step_length=0.1), stamp_ns=1_000_000_000)
+        _client = client_on_a_stance(executor_kind)  # held: the stance's publisher
         time.sleep(3.0)  # the stance's outputs, discovery's late events
         for number in range(rounds):
             before = [thread_cpu_seconds(server.pid) for server in servers]
