@@ -98,6 +98,19 @@ ROWS_BODY void solve(int p, const Tracer *t, const double *rhs, double *out)
     }
 }
 
+/* After a fresh factorization: the basic values x = B^-1 b, feasible to the tolerance
+ * (tiny negatives clipped to 0); TRACE_LOST_FEASIBILITY or 0. */
+ROWS_BODY int fresh_basic_values(int p, Tracer *t)
+{
+    solve(p, t, t->b, t->x);
+    for (int i = 0; i < p; ++i) {
+        if (!(t->x[i] >= -t->feasibility_tol)) return TRACE_LOST_FEASIBILITY;
+        if (t->x[i] < 0.0) t->x[i] = 0.0;
+    }
+    t->since_refactor = 0;
+    return 0;
+}
+
 /* A fresh factorization: B^-1 (column by column) and the basic values from the input;
  * a TRACE_* error or 0. */
 ROWS_BODY int refactor_rows(int p, Tracer *t)
@@ -110,13 +123,7 @@ ROWS_BODY int refactor_rows(int p, Tracer *t)
         solve(p, t, unit, column);
         for (int i = 0; i < p; ++i) t->inverse[i * p + k] = column[i];
     }
-    solve(p, t, t->b, t->x);
-    for (int i = 0; i < p; ++i) {
-        if (!(t->x[i] >= -t->feasibility_tol)) return TRACE_LOST_FEASIBILITY;
-        if (t->x[i] < 0.0) t->x[i] = 0.0;
-    }
-    t->since_refactor = 0;
-    return 0;
+    return fresh_basic_values(p, t);
 }
 
 /* refactor_rows for the all-artificial basis B = I: its LU (identity, no row exchange) and
@@ -129,13 +136,7 @@ ROWS_BODY int refactor_identity_rows(int p, Tracer *t)
         t->perm[i] = i;
         for (int k = 0; k < p; ++k) t->lu[i * p + k] = t->inverse[i * p + k] = i == k;
     }
-    solve(p, t, t->b, t->x);
-    for (int i = 0; i < p; ++i) {
-        if (!(t->x[i] >= -t->feasibility_tol)) return TRACE_LOST_FEASIBILITY;
-        if (t->x[i] < 0.0) t->x[i] = 0.0;
-    }
-    t->since_refactor = 0;
-    return 0;
+    return fresh_basic_values(p, t);
 }
 
 static int refactor_identity(Tracer *t)
