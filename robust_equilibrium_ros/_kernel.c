@@ -146,6 +146,8 @@ static PyMethodDef kernel_methods[] = {
      kernel_stance_model_doc},
     {"stance_model_framed", (PyCFunction)(void (*)(void))kernel_stance_model_framed,
      METH_FASTCALL, kernel_stance_model_framed_doc},
+    {"stance_model_values", (PyCFunction)(void (*)(void))kernel_stance_model_values,
+     METH_FASTCALL, kernel_stance_model_values_doc},
     {"dual_simplex", ipr_dual_simplex, METH_VARARGS, ipr_dual_simplex_doc},  /* LP (9) */
     /* IPR's bookkeeping: _ipr_kernel.c */
     {"clip_outer", ipr_clip_outer, METH_VARARGS, ipr_clip_outer_doc},

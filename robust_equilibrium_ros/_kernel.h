@@ -154,6 +154,8 @@ PyObject *kernel_stance_model(PyObject *self, PyObject *const *args, Py_ssize_t 
 extern const char kernel_stance_model_doc[];
 PyObject *kernel_stance_model_framed(PyObject *self, PyObject *const *args,
                                      Py_ssize_t nargs);
+PyObject *kernel_stance_model_values(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
+extern const char kernel_stance_model_values_doc[];
 extern const char kernel_stance_model_framed_doc[];
 /* ------------------------------------------------------------------ _stance_frames.c */
 /* a stance's raw arrays as stance_check holds them (release with stance_release) */
@@ -162,6 +164,7 @@ typedef struct {
     int held[4];
     Py_ssize_t k;
     double friction_value, mass, gravity;
+    Py_ssize_t shape[2];         /* the (k, 3) shape of stance_check_values' views */
 } StanceInput;
 /* ContactSet's checks of the raw arguments, in its order with its messages: 1, 0 with a
  * ValueError set, -1 when an argument is no float64 C-contiguous array or plain number
@@ -171,6 +174,11 @@ int stance_check(StanceInput *in, PyObject *points, PyObject *normals, PyObject 
 /* the checked stance's frames into out (13 k doubles: points, unit normals, tangents,
  * bitangents (k, 3), friction (k,)); 0 with a ValueError (a tangent along its normal) */
 int stance_frames(const StanceInput *in, double *out);
+/* stance_check of points, normals, tangents given as values[0:9 k] ((k, 3) each, one
+ * after the other: the node's stance reader's frames), with friction, mass and gravity
+ * as stance_check takes them */
+int stance_check_values(StanceInput *in, const double *values, Py_ssize_t k,
+                        PyObject *friction, PyObject *mass, PyObject *gravity);
 void stance_release(StanceInput *in);
 PyObject *kernel_contact_set(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 extern const char kernel_contact_set_doc[];

@@ -23,6 +23,7 @@
 #include <limits.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -216,6 +217,10 @@ static double *stance_scratch(Py_ssize_t k, Py_ssize_t n, int mode)
 static PyObject *polygon_of_frames(double *out, Py_ssize_t k, double weight, int generators,
                                    double emax, int mode);
 
+static int settings_in_range(int generators, double emax, int mode);
+static PyObject *polygon_of_input(StanceInput *in, int checked, int generators, double emax,
+                                  int mode);
+
 /* METH_FASTCALL with PyArg_ParseTuple's "OOOOOOidi" conversions (its per-call cost
  * counts on a build of ~10 us) */
 PyObject *kernel_stance_polygon(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -233,48 +238,64 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *const *args, Py_ssize_
     const double emax = PyFloat_AsDouble(args[7]);
     if (emax == -1.0 && PyErr_Occurred()) return NULL;
     if (!array_int_argument(args[8], &mode)) return NULL;
+    if (!settings_in_range(generators, emax, mode)) return NULL;
+    StanceInput in;
+    memset(&in, 0, sizeof in);
+    return polygon_of_input(&in, stance_check(&in, points, normals, friction, mass, tangents,
+                                              gravity), generators, emax, mode);
+}
+
+/* stance_polygon's (and stance_model_values') checks of generators, emax and mode: 1, or
+ * 0 with a ValueError */
+static int settings_in_range(int generators, double emax, int mode)
+{
     if (generators < 3 || generators > STANCE_MAX_GENERATORS || mode < STANCE_PP_INNER
         || mode > STANCE_QF || !isfinite(emax)
         || emax < 0.0) {
         PyErr_SetString(PyExc_ValueError, "generators, emax, mode: need 3..1e5 generators, "
                         "a finite emax >= 0 and mode 0, 1 or 2");
-        return NULL;
+        return 0;
     }
-    StanceInput in;
-    memset(&in, 0, sizeof in);
+    return 1;
+}
+
+/* The rest of stance_polygon after its stance check (`checked`: stance_check's answer on
+ * `in`): the frames, then polygon_of_frames; releases `in`. */
+static PyObject *polygon_of_input(StanceInput *in, int checked, int generators, double emax,
+                                  int mode)
+{
     double *out = NULL;
-    int checked = stance_check(&in, points, normals, friction, mass, tangents, gravity);
     if (checked <= 0) {
-        stance_release(&in);
+        stance_release(in);
         if (checked < 0) Py_RETURN_NONE;
         return NULL;
     }
-    const Py_ssize_t k = in.k, n = mode == STANCE_QF ? 0 : k * (Py_ssize_t)generators;
+    const Py_ssize_t k = in->k, n = mode == STANCE_QF ? 0 : k * (Py_ssize_t)generators;
     if (n > STANCE_MAX_COLUMNS) {
-        stance_release(&in);
+        stance_release(in);
         Py_RETURN_NONE;
     }
-    const double weight = in.mass * in.gravity;
+    const double weight = in->mass * in->gravity;
     if (mode != STANCE_QF && emax > MAX_EMAX_PER_WEIGHT * weight) {
         char message[300];             /* PyErr_Format has no %g */
         snprintf(message, sizeof message, "emax: %g N is more than %g times the robot's "
                  "weight (%g N); the robust shift d - A l cannot be computed in float64 "
                  "that far out", emax, MAX_EMAX_PER_WEIGHT, weight);
         PyErr_SetString(PyExc_ValueError, message);
-        stance_release(&in);
+        stance_release(in);
         return NULL;
     }
     out = stance_scratch(k, n, mode);
     if (out == NULL) {
-        stance_release(&in);
+        stance_release(in);
         return NULL;
     }
-    if (!stance_frames(&in, out)) {
+    if (!stance_frames(in, out)) {
         free(out);
-        stance_release(&in);
+        stance_release(in);
         return NULL;
     }
-    stance_release(&in);
+    stance_release(in);
     return polygon_of_frames(out, k, weight, generators, emax, mode);
 }
 
@@ -629,6 +650,63 @@ PyObject *kernel_stance_model(PyObject *self, PyObject *const *args, Py_ssize_t 
     PyObject *stance = made_object(model_types[0], 4, stance_names, stance_values);
     PyObject *model = model_around(answer, stance, args[6], args[7], args[9],
                                    PyLong_AsLong(args[8]) == STANCE_QF, started);
+    Py_DECREF(answer);
+    return model;
+}
+
+const char kernel_stance_model_values_doc[] =
+"stance_model_values(values, k, friction, mass, gravity, generators, emax, mode,\n"
+"                    linearization, started) -> model, or stance_polygon's answer\n\n"
+"stance_model with points, normals and tangents (k, 3) given as the first 9 k float64\n"
+"of the buffer `values`, one table after the other (the node's stance reader's frames),\n"
+"checked with the same messages; None also when `values` is no such buffer (too short,\n"
+"not 8-byte aligned).";
+
+/* METH_FASTCALL: values, k, friction, mass, gravity, generators, emax, mode,
+ * linearization, started */
+PyObject *kernel_stance_model_values(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    double started;
+    (void)self;
+    if (nargs != 10) {
+        PyErr_Format(PyExc_TypeError,
+                     "stance_model_values() takes exactly 10 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    if (!model_arguments(args[8], args[9], &started)) return NULL;
+    const Py_ssize_t k = PyLong_AsSsize_t(args[1]);
+    if (k == -1 && PyErr_Occurred()) return NULL;
+    int generators, mode;
+    if (!array_int_argument(args[5], &generators)) return NULL;
+    const double emax = PyFloat_AsDouble(args[6]);
+    if (emax == -1.0 && PyErr_Occurred()) return NULL;
+    if (!array_int_argument(args[7], &mode)) return NULL;
+    if (!settings_in_range(generators, emax, mode)) return NULL;
+    if (k < 1 || k > STANCE_MAX_POINTS) Py_RETURN_NONE;
+    Py_buffer values;
+    if (PyObject_GetBuffer(args[0], &values, PyBUF_SIMPLE) < 0) {
+        PyErr_Clear();
+        Py_RETURN_NONE;
+    }
+    if (values.len < 9 * k * (Py_ssize_t)sizeof(double)
+        || (uintptr_t)values.buf % sizeof(double) != 0) {
+        PyBuffer_Release(&values);
+        Py_RETURN_NONE;
+    }
+    StanceInput in;
+    memset(&in, 0, sizeof in);
+    const int checked = stance_check_values(&in, (const double *)values.buf, k, args[2],
+                                            args[3], args[4]);
+    PyObject *answer = polygon_of_input(&in, checked, generators, emax, mode);
+    PyBuffer_Release(&values);
+    if (!is_polygon(answer)) return answer;
+    static const int stance_names[4] = {NAME_FRAMES, NAME_K, NAME_MASS, NAME_GRAVITY};
+    PyObject *stance_values[4] = {new_reference(PyTuple_GET_ITEM(answer, 1)),
+                                  new_reference(PyTuple_GET_ITEM(answer, 2)),
+                                  exact_float(args[3]), exact_float(args[4])};
+    PyObject *stance = made_object(model_types[0], 4, stance_names, stance_values);
+    PyObject *model = model_around(answer, stance, args[5], args[6], args[8],
+                                   mode == STANCE_QF, started);
     Py_DECREF(answer);
     return model;
 }

@@ -86,11 +86,12 @@ void stance_release(StanceInput *in)
         if (in->held[i]) PyBuffer_Release(&in->views[i]);
 }
 
+static int check_views(StanceInput *in);
+
 int stance_check(StanceInput *in, PyObject *points, PyObject *normals,
                  PyObject *friction, PyObject *mass, PyObject *tangents,
                  PyObject *gravity)
 {
-    char got[200], want[200];
     Py_buffer *p = &in->views[0], *nv = &in->views[1], *f = &in->views[2], *t = &in->views[3];
     if (!(in->held[0] = array_float64_or_fallback(points, p))) return -1;
     if (!(in->held[1] = array_float64_or_fallback(normals, nv))) return -1;
@@ -98,6 +99,43 @@ int stance_check(StanceInput *in, PyObject *points, PyObject *normals,
         && !(in->held[2] = array_float64_or_fallback(friction, f))) return -1;
     if (!array_plain_number(mass, &in->mass) || !array_plain_number(gravity, &in->gravity)) return -1;
     if (tangents != Py_None && !(in->held[3] = array_float64_or_fallback(tangents, t))) return -1;
+    return check_views(in);
+}
+
+/* a (k, 3) float64 view of values[0:3 k] that owns nothing (PyBuffer_Release of it is a
+ * no-op: no obj) */
+static void table_view(Py_buffer *view, const double *values, Py_ssize_t *shape)
+{
+    memset(view, 0, sizeof *view);
+    view->buf = (void *)values;
+    view->len = 3 * shape[0] * (Py_ssize_t)sizeof(double);
+    view->itemsize = sizeof(double);
+    view->readonly = 1;
+    view->ndim = 2;
+    view->format = "d";
+    view->shape = shape;
+}
+
+int stance_check_values(StanceInput *in, const double *values, Py_ssize_t k,
+                        PyObject *friction, PyObject *mass, PyObject *gravity)
+{
+    in->shape[0] = k;
+    in->shape[1] = 3;
+    table_view(&in->views[0], values, in->shape);
+    table_view(&in->views[1], values + 3 * k, in->shape);
+    table_view(&in->views[3], values + 6 * k, in->shape);
+    in->held[0] = in->held[1] = in->held[3] = 1;
+    if (!array_plain_number(friction, &in->friction_value)
+        && !(in->held[2] = array_float64_or_fallback(friction, &in->views[2]))) return -1;
+    if (!array_plain_number(mass, &in->mass) || !array_plain_number(gravity, &in->gravity)) return -1;
+    return check_views(in);
+}
+
+/* the checks of the views stance_check (or stance_check_values) holds */
+static int check_views(StanceInput *in)
+{
+    char got[200], want[200];
+    Py_buffer *p = &in->views[0], *nv = &in->views[1], *f = &in->views[2], *t = &in->views[3];
     const double *pts = p->buf;
     if (!array_all_finite(pts, element_count(p))) {
         PyErr_SetString(PyExc_ValueError, "points: contains NaN or inf");

@@ -413,6 +413,11 @@ stance_objects = _kernel.stance_objects
 #: started): the same for a ContactSet's frames (stance_polygon_framed's arguments after
 #: the stance; build_model's way, methods/direct.py's model_of_stance)
 stance_model_framed = _kernel.stance_model_framed
+#: stance_model_values(values, k, friction, mass, gravity, generators, emax, mode,
+#: linearization, started): stance_model with points, normals, tangents (k, 3) read from
+#: the first 9 k float64 of one buffer (the node's stance reader's frames bytes), checked
+#: with the same messages; None where that buffer is too short or misaligned
+stance_model_values = _kernel.stance_model_values
 
 #: stance_polygon_framed(frames, k, weight, generators, emax, mode) -> None or
 #: stance_polygon's (code, buffer, k, v, c, pivots), for a stance whose frames are made

@@ -158,6 +158,12 @@ class SupportPolygon:
         return cls(np.array(normals), np.array(offsets), _NO_ROWS, False, False,
                    np.array([along, -along]), np.array(pieces), True)
 
+    def vertex_table(self) -> tuple | None:
+        """(buffer, start, count) when the vertices (count, 2) are the float64 values
+        ``start`` to ``start + 2 count`` of ``buffer`` as the C kernel wrote them (a
+        polygon of ``_tabled``: read in place, no array made), else None."""
+        return None
+
     # ------------------------------------------------------------------ queries
     #: ``distance_tables()`` region codes of the C kernel
     REGION, EMPTY = kernel.REGION_POLYGON, kernel.REGION_EMPTY
@@ -223,6 +229,9 @@ class _TabledPolygon(SupportPolygon):
     bounded = True
     unbounded_directions = _NO_ROWS
     aligned = True
+
+    def vertex_table(self) -> tuple:
+        return self._tables, self._start, self._count
 
     @lazy
     def vertices(self) -> np.ndarray:

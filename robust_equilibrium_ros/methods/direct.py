@@ -26,7 +26,8 @@ import numpy as np
 from ..cones import INNER, OUTER, force_error_bound, generator_count
 from ..contacts import STANDARD_GRAVITY, ContactSet
 from ..kernel import (STANCE_MAX_GENERATORS, StanceCode, StanceMode, stance_model,
-                      stance_model_framed, stance_objects, stance_polygon_framed)
+                      stance_model_framed, stance_model_values, stance_objects,
+                      stance_polygon_framed)
 from ..polygon import TABLED_POLYGON_CLASS, SupportPolygon
 from ..tracing import SupportSystem, trace_system
 from ..wrench import check_emax_against_weight
@@ -116,15 +117,47 @@ def build_from_arrays(points, normals, friction=0.3, mass: float = 54.0, tangent
         stance = ContactSet(points, normals, friction=friction, mass=mass, tangents=tangents,
                             gravity=gravity)
         return build_model(stance, method, generators, emax, linearization)
-    # another code; the stance and the polygon read their arrays from the buffer when
-    # first asked
+    return _around_answer(answer, mass, gravity, count, emax, linearization, mode, started)
+
+
+def build_from_frames(frames: bytes, k: int, friction=0.3, mass: float = 54.0,
+                      gravity: float = STANDARD_GRAVITY, method: str = "pp",
+                      generators: int = 8, emax: float = 0.0,
+                      linearization: str = INNER) -> EquilibriumModel:
+    """:func:`build_from_arrays` of points, normals and tangents (k, 3) given as one
+    buffer: ``frames`` holds their float64 values one table after the other (the node's
+    stance reader writes them so: its model cache key), read in place by the C call
+    (no array made around them). The same model, bit for bit; anything the C call does
+    not take goes through :func:`build_from_arrays` on views of ``frames``."""
+    started = perf_counter()
+    mode = _plain_mode(method, generators, emax, linearization)
+    answer = None
+    if mode is not None:
+        answer = stance_model_values(frames, k, friction, mass, gravity, generators, emax,
+                                     mode, linearization, started)
+        if type(answer) is not tuple and answer is not None:
+            return answer              # a polygon: the model, made in C around it
+    if answer is None:
+        tables = np.frombuffer(frames, dtype=np.float64, count=9 * k).reshape(3, k, 3)
+        return build_from_arrays(tables[0], tables[1], friction, mass, tangents=tables[2],
+                                 gravity=gravity, method=method, generators=generators,
+                                 emax=emax, linearization=linearization)
+    return _around_answer(answer, mass, gravity, generators, emax, linearization, mode,
+                          started)
+
+
+def _around_answer(answer: tuple, mass, gravity, generators: int, emax: float,
+                   linearization: str, mode: int, started: float) -> EquilibriumModel:
+    """The model around a raw-array C call's answer other than a polygon (its ContactSet
+    made around the answer's frames, the way build_from_arrays makes it)."""
+    # the stance and the polygon read their arrays from the buffer when first asked
     stance = _new(ContactSet)
     state = stance.__dict__           # ContactSet._checked's, by item stores (cheapest)
     state["_frames"] = answer[1]
     state["_k"] = answer[2]
     state["mass"] = float(mass)
     state["gravity"] = float(gravity)
-    return _model(stance, answer, count, emax, linearization, mode, started)
+    return _model(stance, answer, generators, emax, linearization, mode, started)
 
 
 def model_of_stance(stance: ContactSet, method, generators, emax, linearization,
@@ -191,4 +224,4 @@ def _traced(buffer: bytes, k: int, generators: int, pivots: int):
     return traced.polygon, pivots + traced.pivots, traced.traces + 1
 
 
-__all__ = ["build_from_arrays", "builds_in_one_call", "model_of_stance"]
+__all__ = ["build_from_arrays", "build_from_frames", "builds_in_one_call", "model_of_stance"]

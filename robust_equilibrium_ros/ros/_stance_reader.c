@@ -81,8 +81,9 @@ static const char read_contacts_doc[] =
 "read_contacts(data, previous) -> None or (sec, nanosec, frame_id, header, same,\n"
 "    values, frames, lowest)\n\n"
 "A little-endian serialized PoseArray: its stamp, frame_id, its header's bytes\n"
-"(encapsulation included), whether its poses equal `previous` (None, or a\n"
-"C-contiguous float64 buffer of poses), a bytearray of float64: poses (k, 7) |\n"
+"(encapsulation included), whether its poses equal `previous` (None, a\n"
+"C-contiguous float64 buffer of poses, or the values bytearray of an earlier answer),\n"
+"a bytearray of float64: poses (k, 7) |\n"
 "points (k, 3) | normals (k, 3) | tangents (k, 3), the bytes of its last three\n"
 "tables (the model cache's stance key) and the lowest point's z [m]. None for\n"
 "anything cdr.py and conversions.py should see.";
@@ -92,11 +93,21 @@ static const char read_contacts_doc[] =
 static int same_poses(PyObject *previous, const double *poses, Py_ssize_t k)
 {
     Py_buffer view;
+    int same;
     if (previous == Py_None) return 0;
+    if (PyByteArray_CheckExact(previous)) {
+        /* an earlier answer's values (16 float64 per pose, the poses first): its poses */
+        const Py_ssize_t size = PyByteArray_GET_SIZE(previous);
+        const double *old = (const double *)PyByteArray_AS_STRING(previous);
+        same = size == (Py_ssize_t)(k * 16 * sizeof(double))
+               && (uintptr_t)old % sizeof(double) == 0;
+        for (Py_ssize_t i = 0; same && i < k * POSE_DOUBLES; ++i) same = old[i] == poses[i];
+        return same;
+    }
     if (!array_view(previous, "previous", ARRAY_FLOAT64, 2, ARRAY_ANY, POSE_DOUBLES, 0,
                     &view, NULL, NULL))
         return -1;
-    int same = view.len == (Py_ssize_t)(k * POSE_DOUBLES * sizeof(double));
+    same = view.len == (Py_ssize_t)(k * POSE_DOUBLES * sizeof(double));
     const double *old = (const double *)view.buf;
     for (Py_ssize_t i = 0; same && i < k * POSE_DOUBLES; ++i) same = old[i] == poses[i];
     PyBuffer_Release(&view);
@@ -234,6 +245,30 @@ static PyObject *locate_poses(PyObject *self, PyObject *args)
 }
 
 /* ------------------------------------------------------------------ polygon_stamped() */
+/* the serialized PolygonStamped of the serialized header `header` (>= PAYLOAD bytes) and
+ * the v vertices (x, y) float64 at `xy` (any alignment) at `height`; NULL on no memory */
+static PyObject *polygon_message(const Py_buffer *header, const unsigned char *xy,
+                                 Py_ssize_t v, double height)
+{
+    Py_ssize_t count_at = align(header->len, 4);
+    PyObject *answer = PyBytes_FromStringAndSize(NULL, count_at + 4 + 12 * v);
+    if (answer == NULL) return NULL;
+    unsigned char *out = (unsigned char *)PyBytes_AS_STRING(answer);
+    memcpy(out, header->buf, (size_t)header->len);
+    memset(out + header->len, 0, (size_t)(count_at - header->len));
+    put_u32(out + count_at, (uint32_t)v);
+    float z = (float)height;
+    for (Py_ssize_t i = 0; i < v; ++i) {
+        double corner[2];
+        memcpy(corner, xy + 16 * i, sizeof corner);
+        float point[3] = {(float)corner[0], (float)corner[1], z};
+        uint32_t bits[3];
+        memcpy(bits, point, sizeof(bits));
+        for (int j = 0; j < 3; ++j) put_u32(out + count_at + 4 + 12 * i + 4 * j, bits[j]);
+    }
+    return answer;
+}
+
 static const char polygon_stamped_doc[] =
 "polygon_stamped(head, vertices, height) -> bytes\n\n"
 "A serialized PolygonStamped: the serialized header `head`, then the (v, 2) float64\n"
@@ -264,28 +299,55 @@ static PyObject *polygon_stamped(PyObject *self, PyObject *args)
         PyErr_SetString(PyExc_ValueError, "head: shorter than the encapsulation header");
         goto done;
     }
-    Py_ssize_t count_at = align(header.len, 4);
-    answer = PyBytes_FromStringAndSize(NULL, count_at + 4 + 12 * v);
-    if (answer == NULL) goto done;
-    unsigned char *out = (unsigned char *)PyBytes_AS_STRING(answer);
-    memcpy(out, header.buf, (size_t)header.len);
-    memset(out + header.len, 0, (size_t)(count_at - header.len));
-    put_u32(out + count_at, (uint32_t)v);
-    const double *xy = (const double *)corners.buf;
-    float z = (float)height;
-    for (Py_ssize_t i = 0; i < v; ++i) {
-        float point[3] = {(float)xy[2 * i], (float)xy[2 * i + 1], z};
-        uint32_t bits[3];
-        memcpy(bits, point, sizeof(bits));
-        for (int j = 0; j < 3; ++j) put_u32(out + count_at + 4 + 12 * i + 4 * j, bits[j]);
-    }
+    answer = polygon_message(&header, (const unsigned char *)corners.buf, v, height);
 done:
     PyBuffer_Release(&header);
     PyBuffer_Release(&corners);
     return answer;
 }
 
+static const char polygon_stamped_values_doc[] =
+"polygon_stamped_values(head, values, start, count, height) -> bytes\n\n"
+"polygon_stamped(head, vertices, height) with the (count, 2) vertices read as the\n"
+"float64 values [start, start + 2 count) of the buffer `values` (a polygon's tables).";
+
+static PyObject *polygon_stamped_values(PyObject *self, PyObject *args)
+{
+    PyObject *head, *values, *answer = NULL;
+    Py_ssize_t start, v;
+    double height;
+    Py_buffer header, table;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "SOnnd:polygon_stamped_values", &head, &values, &start, &v,
+                          &height))
+        return NULL;
+    if (PyObject_GetBuffer(values, &table, PyBUF_SIMPLE) < 0) return NULL;
+    if (start < 0 || v < 0 || v > (Py_ssize_t)UINT32_MAX / 12
+        || start > table.len / (Py_ssize_t)sizeof(double)
+        || 2 * v > table.len / (Py_ssize_t)sizeof(double) - start) {
+        PyErr_SetString(PyExc_ValueError, "start, count: outside the buffer values");
+        PyBuffer_Release(&table);
+        return NULL;
+    }
+    if (PyObject_GetBuffer(head, &header, PyBUF_SIMPLE) < 0) {
+        PyBuffer_Release(&table);
+        return NULL;
+    }
+    if (header.len < PAYLOAD) {
+        PyErr_SetString(PyExc_ValueError, "head: shorter than the encapsulation header");
+        goto done;
+    }
+    answer = polygon_message(&header, (const unsigned char *)table.buf + 8 * start, v,
+                             height);
+done:
+    PyBuffer_Release(&header);
+    PyBuffer_Release(&table);
+    return answer;
+}
+
 static PyMethodDef reader_methods[] = {
+    {"polygon_stamped_values", polygon_stamped_values, METH_VARARGS,
+     polygon_stamped_values_doc},
     {"read_contacts", read_contacts, METH_VARARGS, read_contacts_doc},
     {"locate_poses", locate_poses, METH_VARARGS, locate_poses_doc},
     {"polygon_stamped", polygon_stamped, METH_VARARGS, polygon_stamped_doc},

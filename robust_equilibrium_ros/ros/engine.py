@@ -19,7 +19,8 @@ from ..cache import ModelCache
 from ..contacts import ContactSet
 from ..methods import EquilibriumError, EquilibriumModel
 from ..methods.base import CONSERVATIVE
-from ..methods.direct import build_from_arrays, builds_in_one_call
+from ..lazy import lazy
+from ..methods.direct import build_from_frames, builds_in_one_call
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..query import Answer, Query, Status
 from . import cdr
@@ -64,12 +65,18 @@ class Stance:
     reason: str = ""
     published_revision: int = -1  # model.revision when its polygon was last published
     published_at: float = 0.0     # [s, monotonic]
-    #: the fixed polygon of a pp/qf model, as the C kernel reads it (None otherwise)
-    region: tuple | None = None
     #: the header as cdr.encode_header serializes it, when the stance reader had it
     header_bytes: bytes | None = None
     #: [m] the lowest contact point's z (the polygon is drawn at that height); 0 for none
     lowest_z: float = 0.0
+
+    @lazy
+    def region(self) -> tuple | None:
+        """The fixed polygon of a pp/qf model as the C kernel reads it
+        (model.region_tables()), None otherwise; made when first read (by the first
+        query on the stance: a stance that no query asks about never makes it)."""
+        model = self.model
+        return None if model is None else model.region_tables()
 
     @property
     def stamp(self) -> tuple[int, int]:
@@ -79,6 +86,32 @@ class Stance:
     @property
     def name(self) -> str:
         return f"{self.header.sec}.{self.header.nanosec:09d}"
+
+
+class _ReadStance(Stance):
+    """The Stance of a message the stance reader read (on_contacts' usual case), made
+    without the dataclass constructor: the same attributes (the defaults are the class's),
+    its poses a view of the reader's values (stance_reader.ContactsMessage.values) made
+    when first read."""
+
+    @lazy
+    def poses(self) -> np.ndarray:
+        values = self.values
+        return np.ndarray((len(values) >> 7, 7), np.float64, values)
+
+
+def _read_stance(message: ContactsMessage) -> Stance:
+    """The Stance of a stance reader's message, by item stores (the cheapest way in)."""
+    stance = _new(_ReadStance)
+    state = stance.__dict__
+    state["header"] = message.header
+    state["values"] = message.values
+    state["header_bytes"] = message.header_bytes
+    state["lowest_z"] = message.lowest_z
+    return stance
+
+
+_new = object.__new__
 
 
 def _lowest_z(poses: np.ndarray) -> float:
@@ -259,8 +292,11 @@ class EquilibriumEngine:
             return None
         active = self.stance
         # the message and its contact frames in one C call (stance_reader.py), or None:
-        # cdr.py and conversions.py then decode it and say what is wrong
-        message = read_contacts(data, None if active is None else active.poses)
+        # cdr.py and conversions.py then decode it and say what is wrong; the active
+        # stance's poses to compare with are the reader's values when it read them
+        previous = None if active is None else active.__dict__.get("values")
+        message = read_contacts(data, active.poses if previous is None and active is not None
+                                else previous)
         if message is not None:
             header = message.header
             same_contacts = (message.same_poses
@@ -278,8 +314,7 @@ class EquilibriumEngine:
             return None
         self.counters.stances += 1
         if message is not None:
-            stance = Stance(header, message.poses, header_bytes=message.header_bytes,
-                            lowest_z=message.lowest_z)
+            stance = _read_stance(message)
         else:
             stance = Stance(header, view.poses, lowest_z=_lowest_z(view.poses))
         self.stance = stance
@@ -324,12 +359,11 @@ class EquilibriumEngine:
             return
         try:
             if message is not None:
-                points, normals, tangents = message.points, message.normals, message.tangents
-                key = message.frames_key
+                key, k = message.frames_key, message.count
             else:
-                points, normals, tangents = contact_frames(stance.poses)
-                key = frames_key(points, normals, tangents)
-            model, hit, one_call = self._model(points, normals, tangents, key)
+                frames = contact_frames(stance.poses)
+                key, k = frames_key(*frames), len(frames[0])
+            model, hit, one_call = self._model(key, k)
         except ValueError as error:
             self._refuse(stance, Status.STANCE_INVALID, str(error))
         except EquilibriumError as error:
@@ -339,12 +373,11 @@ class EquilibriumEngine:
                          f"{error}")
         else:
             stance.model, stance.contact_set = model, model.stance
-            stance.region = model.region_tables()
             summary = ""
             if level == "info" and now is not None:
                 level, summary = self._stance_level(hit, now)
             if level != "debug" or self._debug_enabled():
-                self._log(level, f"stance {stance.name}: {len(points)} contacts, "
+                self._log(level, f"stance {stance.name}: {k} contacts, "
                           f"{self.config.method} model {'reused' if hit else 'built'}"
                           f"{summary}")
             # a model of the one C call is never certified (and makes its stats when
@@ -371,25 +404,25 @@ class EquilibriumEngine:
                         f"{since:.1f} s at debug level ({built} built, {quiet - built} "
                         "reused)")
 
-    def _model(self, points: np.ndarray, normals: np.ndarray, tangents: np.ndarray,
-               frames: bytes):
-        """(model, cache hit, built in one call) of a stance's frames under the current
-        parameters, looked up before anything is built (``frames``:
-        stance_reader.frames_key of the three).
+    def _model(self, frames: bytes, k: int):
+        """(model, cache hit, built in one call) of a stance's k contact frames under the
+        current parameters, looked up before anything is built (``frames``:
+        stance_reader.frames_key of its points, normals and tangents (k, 3)).
 
-        pp (traced) and qf go from the arrays to the model in one C call
-        (methods/direct.py), cheaper than the ContactSet alone; the other methods validate
-        the ContactSet first and build with the cache's builder."""
+        pp (traced) and qf go from those bytes to the model in one C call
+        (methods/direct.build_from_frames), cheaper than the ContactSet alone; the other
+        methods validate the ContactSet first and build with the cache's builder."""
         parameters, arguments = self._recipe()
         config = self.config
         one_call = builds_in_one_call(**arguments)
 
         def build() -> EquilibriumModel:
             if one_call:
-                return build_from_arrays(
-                    points, normals, config.friction_coefficient, config.mass, tangents,
-                    config.gravity, arguments["method"], arguments["generators"],
-                    arguments["emax"], arguments["linearization"])
+                return build_from_frames(
+                    frames, k, config.friction_coefficient, config.mass, config.gravity,
+                    arguments["method"], arguments["generators"], arguments["emax"],
+                    arguments["linearization"])
+            points, normals, tangents = np.frombuffer(frames, np.float64).reshape(3, k, 3)
             return self.cache.builder(ContactSet(
                 points, normals, config.friction_coefficient, config.mass, tangents,
                 config.gravity), config.model_settings)

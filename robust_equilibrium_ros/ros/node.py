@@ -47,7 +47,7 @@ from .contacts_input import ContactsInput
 from .engine import EquilibriumEngine, Stance, Status
 from .executors import make_executor, spin
 from .qos import latched_qos, stream_qos
-from .stance_reader import polygon_stamped
+from .stance_reader import polygon_stamped, polygon_stamped_values
 
 try:
     from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -418,10 +418,13 @@ def polygon_bytes(polygon: SupportPolygon, stance: Stance) -> bytes:
     is a set of CoM xy positions; the height only helps RViz draw it near the feet). An
     empty region gives an empty polygon; an unbounded one its finite vertices.
     """
+    head = stance.header_bytes or cdr.encode_header(stance.header)
+    tables = polygon.vertex_table()
+    if tables is not None:          # a polygon the C kernel tabled: its vertices in place
+        return polygon_stamped_values(head, *tables, stance.lowest_z)
     vertices = polygon.vertices if not polygon.empty else np.zeros((0, 2))
     height = stance.lowest_z if len(vertices) else 0.0
     # one C call (stance_reader.py), the bytes of cdr.encode_polygon_stamped
-    head = stance.header_bytes or cdr.encode_header(stance.header)
     return polygon_stamped(head, vertices, height)
 
 

@@ -14,17 +14,16 @@ node logs. :func:`locate_poses` finds a CoM query's header and poses (cdr.locate
 """
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 
+from ..lazy import lazy
 from . import _stance_reader, cdr
 
 #: more contacts than this go the numpy way
 MAX_CONTACTS: int = _stance_reader.MAX_CONTACTS
 
 
-class ContactsMessage(NamedTuple):
+class ContactsMessage:
     """A stance message read by :func:`read_contacts`.
 
     Attributes:
@@ -36,19 +35,39 @@ class ContactsMessage(NamedTuple):
             frame).
         same_poses: the poses equal ``previous`` value for value (np.array_equal).
         frames_key: :func:`frames_key` of points, normals, tangents (the model cache's key
-            of the stance, cache.py).
+            of the stance, cache.py; methods/direct.build_from_frames builds from it).
         lowest_z: [m] the lowest contact point's z (``points[:, 2].min()``).
+        count: k; values: the bytearray the four arrays are views of (poses, points,
+            normals, tangents, one table after the other), which ``read_contacts`` also
+            takes as ``previous``.
+
+    The four arrays are writable views of ``values``, made when first read: a new
+    stance's model is built from ``frames_key`` alone, so most are never made.
     """
 
     header: cdr.Header
     header_bytes: bytes
-    poses: np.ndarray
-    points: np.ndarray
-    normals: np.ndarray
-    tangents: np.ndarray
     same_poses: bool
     frames_key: bytes
     lowest_z: float
+    count: int
+    values: bytearray
+
+    @lazy
+    def poses(self) -> np.ndarray:
+        return _ndarray((self.count, 7), _FLOAT64, self.values)
+
+    @lazy
+    def points(self) -> np.ndarray:
+        return _ndarray((self.count, 3), _FLOAT64, self.values, 56 * self.count)
+
+    @lazy
+    def normals(self) -> np.ndarray:
+        return _ndarray((self.count, 3), _FLOAT64, self.values, 80 * self.count)
+
+    @lazy
+    def tangents(self) -> np.ndarray:
+        return _ndarray((self.count, 3), _FLOAT64, self.values, 104 * self.count)
 
 
 def frames_key(points: np.ndarray, normals: np.ndarray, tangents: np.ndarray) -> bytes:
@@ -58,29 +77,32 @@ def frames_key(points: np.ndarray, normals: np.ndarray, tangents: np.ndarray) ->
     return np.concatenate((points, normals, tangents)).astype(np.float64, copy=False).tobytes()
 
 
-def read_contacts(data: bytes, previous: np.ndarray | None = None) -> ContactsMessage | None:
+def read_contacts(data: bytes, previous=None) -> ContactsMessage | None:
     """The serialized PoseArray ``data`` and its contact frames, or None for the numpy path
     (cdr.decode_pose_array and conversions.contact_frames, which raise what is wrong).
 
     Args:
         data: the serialized message.
-        previous: None, or the (n, 7) float64 C-contiguous poses to compare with (the
-            active stance's).
+        previous: None, the (n, 7) float64 C-contiguous poses to compare with (the
+            active stance's), or an earlier answer's ``values`` (its poses).
     """
     read = _stance_reader.read_contacts(data, previous)
     if read is None:
         return None
-    sec, nanosec, frame_id, header_bytes, same, values, key, lowest_z = read
-    # views of a bytearray (writable, owned by the arrays), one constructor call each
-    k = len(values) // 128
-    return ContactsMessage(cdr.Header(sec, nanosec, frame_id), header_bytes,
-                           _ndarray((k, 7), _FLOAT64, values),
-                           _ndarray((k, 3), _FLOAT64, values, 56 * k),
-                           _ndarray((k, 3), _FLOAT64, values, 80 * k),
-                           _ndarray((k, 3), _FLOAT64, values, 104 * k), same, key, lowest_z)
+    message = _new(ContactsMessage)
+    state = message.__dict__          # item stores: the cheapest way in
+    state["header"] = _new_tuple(cdr.Header, read[:3])
+    state["header_bytes"] = read[3]
+    state["same_poses"] = read[4]
+    values = state["values"] = read[5]
+    state["frames_key"] = read[6]
+    state["lowest_z"] = read[7]
+    state["count"] = len(values) >> 7      # 16 float64 per pose
+    return message
 
 
 _ndarray, _FLOAT64 = np.ndarray, np.dtype(np.float64)
+_new, _new_tuple = object.__new__, tuple.__new__
 
 
 def locate_poses(data: bytes) -> cdr.PoseArrayLayout:
@@ -104,3 +126,12 @@ def polygon_stamped(header_bytes: bytes, vertices: np.ndarray, height: float) ->
     Point32s, in one C call."""
     vertices = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 2)
     return _stance_reader.polygon_stamped(header_bytes, vertices, float(height))
+
+
+def polygon_stamped_values(header_bytes: bytes, values, start: int, count: int,
+                           height: float) -> bytes:
+    """:func:`polygon_stamped` of the (count, 2) vertices held as the float64 values
+    ``start`` to ``start + 2 count`` of the buffer ``values`` (a tabled polygon's, read in
+    place: no array made): the same bytes."""
+    return _stance_reader.polygon_stamped_values(header_bytes, values, start, count,
+                                                 float(height))
