@@ -322,7 +322,7 @@ def test_friction_at_its_limits_answers_like_the_core(method, friction):
                                    FloatingPointError("overflow"), MemoryError()])
 def test_a_failing_model_build_is_status_5_and_caches_nothing(error, monkeypatch):
     """Whichever way the model is built: the cache's builder (a ContactSet first) or the
-    one C call from the stance's arrays (pp, qf: engine._model)."""
+    one C call from the stance reader's frame bytes (pp, qf: engine._model)."""
     import robust_equilibrium_ros.ros.engine as engine_module
 
     engine, stance = good_engine()
@@ -331,7 +331,7 @@ def test_a_failing_model_build_is_status_5_and_caches_nothing(error, monkeypatch
     def failing(*args, **kwargs):
         raise error
     builder, engine.cache._builder = engine.cache._builder, failing
-    monkeypatch.setattr(engine_module, "build_from_arrays", failing)
+    monkeypatch.setattr(engine_module, "build_from_frames", failing)
     engine.on_contacts(stance_bytes(poses_of(*other), stamp=2))
     assert engine.stance.status == Status.INTERNAL_ERROR and engine.stance.reason
     assert statuses(ask(engine, PROBES[:3])) == {Status.INTERNAL_ERROR}

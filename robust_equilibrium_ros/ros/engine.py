@@ -147,9 +147,20 @@ class TwinFilter:
     def is_twin(self, data: bytes, source: str, now: float) -> bool:
         """True when ``data`` (from subscription ``source``) is a copy already handled."""
         seen = self._seen
-        while seen and (len(seen) >= self.capacity
-                        or now - next(iter(seen.values()))[1] > self.window):
-            del seen[next(iter(seen))]
+        if seen:
+            # the oldest first: those beyond the capacity or the window, in one pass
+            excess, window, stale = len(seen) - self.capacity, self.window, None
+            for key, (_, at) in seen.items():
+                if excess < 0 and now - at <= window:
+                    break
+                excess -= 1
+                if stale is None:
+                    stale = [key]
+                else:
+                    stale.append(key)
+            if stale is not None:
+                for key in stale:
+                    del seen[key]
         if type(data) is not bytes:
             data = bytes(data)
         earlier = seen.pop(data, None)
@@ -412,31 +423,33 @@ class EquilibriumEngine:
         pp (traced) and qf go from those bytes to the model in one C call
         (methods/direct.build_from_frames), cheaper than the ContactSet alone; the other
         methods validate the ContactSet first and build with the cache's builder."""
-        parameters, arguments = self._recipe()
+        parameters, one_call, settings = self._recipe()
         config = self.config
-        one_call = builds_in_one_call(**arguments)
 
         def build() -> EquilibriumModel:
             if one_call:
-                return build_from_frames(
-                    frames, k, config.friction_coefficient, config.mass, config.gravity,
-                    arguments["method"], arguments["generators"], arguments["emax"],
-                    arguments["linearization"])
+                return build_from_frames(frames, k, *settings)
             points, normals, tangents = np.frombuffer(frames, np.float64).reshape(3, k, 3)
             return self.cache.builder(ContactSet(
                 points, normals, config.friction_coefficient, config.mass, tangents,
                 config.gravity), config.model_settings)
         return (*self.cache.fetch(ModelCache.frames_key(frames, parameters), build), one_call)
 
-    def _recipe(self) -> tuple[tuple, dict]:
-        """(the cache key's parameters, build_model's keywords) of the current
-        parameters, computed once per configuration."""
+    def _recipe(self) -> tuple[tuple, bool, tuple]:
+        """(the cache key's parameters, whether build_from_frames builds the model in
+        one C call, its arguments after frames and k) of the current parameters,
+        computed once per configuration."""
         config = self.config
         if self._recipe_of is not config:
             settings = config.model_settings
-            self._recipe_value = (ModelCache.stance_parameters(
-                config.friction_coefficient, config.mass, config.gravity, settings),
-                settings.build_arguments())
+            arguments = settings.build_arguments()
+            self._recipe_value = (
+                ModelCache.stance_parameters(config.friction_coefficient, config.mass,
+                                             config.gravity, settings),
+                builds_in_one_call(**arguments),
+                (config.friction_coefficient, config.mass, config.gravity,
+                 arguments["method"], arguments["generators"], arguments["emax"],
+                 arguments["linearization"]))
             self._recipe_of = config
         return self._recipe_value
 
