@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from robust_equilibrium_ros import ContactSet, EquilibriumError, build_model
-from robust_equilibrium_ros.methods.direct import build_from_arrays
+from robust_equilibrium_ros.methods.direct import build_from_arrays, build_from_frames
 from stances import flat_biped as flat_biped_stance
 from test_core_tracing import random_point_stance, same_directions
 
@@ -400,3 +400,87 @@ def test_the_c_made_model_keeps_no_reference():
     finally:
         tracemalloc.stop()
     assert grown < 64_000, grown           # < ~20 bytes per build: nothing kept
+
+
+# ------------------------------------------------------------ build_from_frames (the node's)
+
+def _frames(points, normals, tangents) -> bytes:
+    """The stance reader's frame bytes: points, normals, tangents (k, 3) float64."""
+    return b"".join(np.ascontiguousarray(a, dtype=np.float64).tobytes()
+                    for a in (points, normals, tangents))
+
+
+def _same_bits(direct, reference):
+    """The very model: the stance's frames and the polygon's tables bit for bit."""
+    assert type(direct) is type(reference)
+    assert direct.stance._frames == reference.stance._frames
+    got, want = direct.support_polygon(), reference.support_polygon()
+    assert type(got) is type(want) and got.empty == want.empty
+    for name in ("vertices", "normals", "offsets", "pieces"):
+        assert getattr(got, name).tobytes() == getattr(want, name).tobytes(), name
+
+
+@pytest.mark.parametrize("method", ["pp", "qf"])
+def test_frames_build_is_the_arrays_build_bit_for_bit(method):
+    """build_from_frames reads points, normals, tangents from one buffer in C: the same
+    model as build_from_arrays of the arrays (held to the general path above)."""
+    rng = np.random.default_rng(4100)
+    for _ in range(60):
+        raw = random_point_stance(rng)
+        if method == "qf":
+            raw.normals[:] = np.tile([0.0, 0.0, 1.0], (len(raw.points), 1)) + rng.normal(
+                0, 0.05, raw.normals.shape)
+        generators = int(rng.choice([3, 4, 8, 16]))
+        emax = 0.0 if method == "qf" else float(rng.choice([0.0, 0.5, 5.0]))
+        linearization = str(rng.choice(["inner", "outer"]))
+        args = (0.4, 54.0, 9.81, method, generators, emax, linearization)
+        direct = outcome(build_from_frames, _frames(raw.points, raw.normals, raw.tangents),
+                         len(raw.points), *args)
+        reference = outcome(build_from_arrays, raw.points, raw.normals, 0.4, 54.0,
+                            raw.tangents, 9.81, method, generators, emax, linearization)
+        if isinstance(reference, tuple):
+            assert direct == reference
+        else:
+            _same_bits(direct, reference)
+
+
+FRAMED_HOSTILE = [name for name, v in HOSTILE.items()
+                  if all(isinstance(v[f], np.ndarray) and v[f].dtype == np.float64
+                         and v[f].shape == (K, 3) for f in ("points", "normals", "tangents"))]
+
+
+@pytest.mark.parametrize("name", sorted(FRAMED_HOSTILE))
+def test_frames_build_refuses_with_the_python_message(name):
+    """NaN, inf, zero or tiny normals, huge values, bad tangents, bad scalars: refused
+    with ContactSet's own message (the general path's), or built alike."""
+    v = dict(HOSTILE[name])
+    emax = v.pop("emax", 0.0)
+    direct = outcome(build_from_frames, _frames(v["points"], v["normals"], v["tangents"]),
+                     K, v["friction"], v["mass"], v["gravity"], "pp", 8, emax)
+    reference = outcome(general, **v, emax=emax)
+    if isinstance(reference, tuple):
+        assert direct == reference
+    else:
+        assert_same_model(direct, reference)
+
+
+def test_the_frames_c_call_leaves_what_it_cannot_read():
+    """Too short, misaligned, no buffer, k out of range: None (the caller's general
+    path); bad settings: the ValueError of stance_polygon."""
+    from robust_equilibrium_ros import _kernel
+    frames = _frames(GOOD["points"], GOOD["normals"], GOOD["tangents"])
+    call = _kernel.stance_model_values
+    args = (0.4, 50.0, 9.81, 8, 0.0, 0, "inner", 0.0)
+    assert call(frames[:-8], K, *args) is None
+    assert call(memoryview(b"\0" + frames)[1:], K, *args) is None
+    assert call("not a buffer", K, *args) is None
+    assert call(frames, 0, *args) is None and call(frames, -3, *args) is None
+    assert call(frames, 10 ** 9, *args) is None
+    model = call(bytearray(frames), K, *args)
+    assert model is not None and not isinstance(model, tuple)
+    _same_bits(model, build_from_arrays(**GOOD))
+    assert bytes(frames) == _frames(GOOD["points"], GOOD["normals"], GOOD["tangents"])
+    with pytest.raises(ValueError, match="generators, emax, mode"):
+        call(frames, K, 0.4, 50.0, 9.81, 2, 0.0, 0, "inner", 0.0)
+    with pytest.raises(TypeError):
+        call(frames, K)

@@ -219,6 +219,62 @@ def test_polygon_writer_refuses_what_is_not_a_polygon():
         _stance_reader.polygon_stamped("text", np.zeros((3, 2)), 0.0)
 
 
+def test_an_earlier_answers_values_compare_as_its_poses():
+    """``previous`` may be an earlier answer's values bytearray (the node's active
+    stance keeps it): the same verdict as its poses array."""
+    rng = np.random.default_rng(11)
+    data = biped_message(rng)
+    earlier = stance_reader.read_contacts(data)
+    assert stance_reader.read_contacts(data, earlier.values).same_poses
+    moved = bytearray(earlier.values)
+    np.ndarray((earlier.count, 7), np.float64, moved)[3, 1] += 1e-12
+    assert not stance_reader.read_contacts(data, moved).same_poses
+    other = stance_reader.read_contacts(biped_message(rng))
+    for previous in (other.values, bytearray(), bytearray(len(earlier.values) + 8)):
+        assert not stance_reader.read_contacts(data, previous).same_poses
+    assert stance_reader.read_contacts(data, bytearray(earlier.values)).same_poses
+
+
+def test_polygon_message_from_a_buffer_is_cdrs_bit_for_bit():
+    """polygon_stamped_values reads the vertices in place (a tabled polygon's buffer):
+    the bytes of cdr.encode_polygon_stamped, and of the node's polygon_bytes before."""
+    rng = np.random.default_rng(12)
+    for _ in range(200):
+        header = fuzzing.random_any_header(rng)
+        v, start = int(rng.choice([0, 1, 3, 8, 40])), int(rng.integers(0, 9))
+        values = rng.standard_normal(start + 2 * v + int(rng.integers(0, 5)))
+        values *= 10.0 ** rng.uniform(-40, 40)
+        height = float(rng.choice([0.0, -0.0, 0.3, 1e40, np.nan]))
+        vertices = values[start:start + 2 * v].reshape(v, 2)
+        with np.errstate(over="ignore"):
+            twin = cdr.encode_polygon_stamped(header, vertices, height)
+        head = cdr.encode_header(header)
+        assert stance_reader.polygon_stamped_values(head, values.tobytes(), start, v,
+                                                    height) == twin
+    head = cdr.encode_header(cdr.Header())
+    for start, count in ((-1, 1), (0, -1), (6, 0), (0, 3), (4, 1), (2 ** 40, 1)):
+        with pytest.raises(ValueError, match="start, count"):
+            stance_reader.polygon_stamped_values(head, bytes(40), start, count, 0.0)
+    with pytest.raises(ValueError, match="head"):
+        stance_reader.polygon_stamped_values(b"\x00\x01", bytes(16), 0, 1, 0.0)
+
+
+def test_the_nodes_polygon_bytes_of_a_tabled_polygon_are_cdrs():
+    """The node's ~/support_polygon bytes of a pp or qf model (its polygon tabled in C):
+    cdr.encode_polygon_stamped of the polygon's vertices at the lowest contact's z."""
+    rng = np.random.default_rng(13)
+    engine = EquilibriumEngine(NodeConfig(frame_id="world"))
+    for index in range(40):
+        data = biped_message(rng, stamp=index + 1)
+        stance = engine.on_contacts(data, "contacts", now=float(index))
+        polygon = engine.polygon_due(float(index), True, stance)
+        assert polygon.vertex_table() is not None
+        header = cdr.decode_header(data)[0]
+        twin = cdr.encode_polygon_stamped(header, polygon.vertices,
+                                          cdr.decode_pose_array(data).poses[:, 2].min())
+        assert node_module.polygon_bytes(polygon, stance) == twin
+
+
 # ------------------------------------------------------------------ the engine
 
 def engine_run(messages, with_reader: bool, monkeypatch):
