@@ -216,8 +216,12 @@ def _table(polygon: _TabledPolygon, first: int, width: int) -> np.ndarray:
     """Table rows (count, width) from value start + first * count of the polygon's
     buffer (first: the widths of the tables before it)."""
     count = polygon._count
-    return np.frombuffer(polygon._tables, count=count * width,
-                         offset=8 * (polygon._start + first * count)).reshape(count, width)
+    # one ndarray constructor (read-only: the buffer is bytes), not frombuffer + reshape
+    return _ndarray((count, width), _FLOAT64, polygon._tables,
+                    8 * (polygon._start + first * count))
+
+
+_ndarray, _FLOAT64 = np.ndarray, np.dtype(np.float64)
 
 
 class _TabledPolygon(SupportPolygon):
@@ -243,7 +247,8 @@ class _TabledPolygon(SupportPolygon):
 
     @lazy
     def offsets(self) -> np.ndarray:
-        return _table(self, 4, 1).reshape(-1)
+        return _ndarray((self._count,), _FLOAT64, self._tables,
+                        8 * (self._start + 4 * self._count))
 
     @lazy
     def pieces(self) -> np.ndarray:
