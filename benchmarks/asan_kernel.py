@@ -27,6 +27,7 @@ What it does, in a temporary directory (the tree's own _kernel*.so is never touc
    strides, dtypes, lengths and magnitudes to ``_kernel.trace``, ``_kernel.signed_distance``,
    ``_kernel.stance_polygon``, ``_kernel.contact_set`` and ``stance_polygon_framed`` (on
    its frames' bytes, cut or padded), ``stance_model(_framed)`` (the objects made in C),
+   ``stance_model_values`` (on the tables' bytes, cut, padded or misaligned),
    ``_kernel.margin_state*`` and the ros layer's
    ``_result_writer.answer_query`` (random bytes, offsets and counts),
    ``_trajectory_reader.read_trajectory`` (random and forged bytes), ``_kernel.pair_keys``,
@@ -175,6 +176,23 @@ for _ in range(FUZZ_COUNT):
             _kernel.stance_model_framed(stance, stance._frames, stance._k, 500.0,
                                         int(rng.integers(3, 40)), 0.0,
                                         int(rng.integers(0, 3)), "outer", 0.0)
+    except (ValueError, TypeError):
+        refused += 1
+    calls += 1
+
+    # stance_model_values (_stance.c): the three tables' bytes of any value, cut, padded,
+    # misaligned, with a k that does not fit them
+    values = b"".join(np.ascontiguousarray(f, dtype=np.float64).tobytes()
+                      for f in fields if f.dtype.kind in "fiu")
+    cut = int(rng.integers(-16, 16))
+    values = values[:len(values) + cut] if cut < 0 else values + rng.bytes(cut)
+    if rng.random() < 0.2:
+        values = memoryview(b"\0" + values)[1:]
+    try:
+        _kernel.stance_model_values(values, k + int(rng.integers(-1, 2)), friction,
+                                    float(rng.choice([54.0, 0.0, np.nan])), 9.81,
+                                    int(rng.integers(3, 40)), float(rng.choice([0.0, 2.0])),
+                                    int(rng.integers(0, 3)), "inner", 0.0)
     except (ValueError, TypeError):
         refused += 1
     calls += 1
