@@ -40,6 +40,51 @@ def test_params_yaml_has_every_parameter_with_its_default_and_a_comment():
         assert before.strip().startswith("#"), f"{spec.name} has no comment"
 
 
+def comment_above(name: str) -> str:
+    """The comment lines right above ``name:`` in config/params.yaml, joined."""
+    lines = (ROOT / "config" / "params.yaml").read_text().split(f"\n    {name}:")[0]
+    comment = []
+    for line in reversed(lines.splitlines()):
+        if not line.strip().startswith("#"):
+            break
+        comment.append(line.strip().lstrip("#").strip())
+    return " ".join(reversed(comment))
+
+
+NUMBER = r"(-?\d+(?:\.\d+)?(?:e-?\d+)?)"
+
+
+def written_range(comment: str) -> tuple[float, float]:
+    """(low, high) as params.yaml writes it: "a..b", or "> 0 and <= b" (low = TINY, the
+    smallest value a descriptor's inclusive range can give for "> 0")."""
+    interval = re.search(NUMBER + r"\.\." + NUMBER, comment)
+    if interval:
+        return float(interval[1]), float(interval[2])
+    positive = re.search(r"> 0 and <= " + NUMBER, comment)
+    assert positive, f"no range written in {comment!r}"
+    return params.TINY, float(positive[1])
+
+
+@pytest.mark.parametrize("spec", [spec for spec in params.SPECS if spec.low is not None],
+                         ids=lambda spec: spec.name)
+def test_params_yaml_writes_the_range_the_node_enforces(spec):
+    assert written_range(comment_above(spec.name)) == (spec.low, spec.high)
+
+
+@pytest.mark.parametrize("spec", [spec for spec in params.SPECS if spec.choices],
+                         ids=lambda spec: spec.name)
+def test_params_yaml_names_every_accepted_choice(spec):
+    words = set(re.findall(r"[a-z_]+", comment_above(spec.name)))
+    assert set(spec.allowed()) <= words, set(spec.allowed()) - words
+
+
+def test_a_range_written_wrong_is_caught():
+    # the parser above must tell a wrong range from the right one, in both spellings
+    assert written_range("Robot mass m [kg], > 0 and <= 1e5.") == (params.TINY, 1e5)
+    assert written_range("Generators, 3..64 (8 = default).") == (3.0, 64.0)
+    assert written_range("depth, 1..1e5.") != (1.0, 1e6)
+
+
 def test_node_config_defaults_match_the_table():
     config = params.NodeConfig()
     for spec in params.SPECS:
