@@ -12,6 +12,7 @@
  *   _distances.c      exact signed distances to a polygon (_distances.h)
  *   _stance.c         a stance's set-up: pp's system, raw arrays (or a ContactSet's
  *                     frames) -> polygon
+ *   _stance_model.c   the stance, polygon and model objects around _stance.c's polygon
  *   _stance_frames.c  a stance's checks and contact frames (ContactSet's, in one call)
  *   _stance_tables.c  a traced chain -> the polygon's ring and tables; qf's hull
  *   _dual_simplex.c   IPR's LP (9), the warm dual simplex (Section III-A)
@@ -148,6 +149,10 @@ extern const char kernel_stance_polygon_doc[];
 PyObject *kernel_stance_polygon_framed(PyObject *self, PyObject *const *args,
                                        Py_ssize_t nargs);
 extern const char kernel_stance_polygon_framed_doc[];
+/* stance_polygon of the node's frame bytes (the arguments of stance_model_values before
+ * linearization and started): its answer, or NULL with an error */
+PyObject *stance_polygon_values(PyObject *const *args);
+/* ------------------------------------------------------------------ _stance_model.c */
 PyObject *kernel_stance_objects(PyObject *self, PyObject *args);
 extern const char kernel_stance_objects_doc[];
 PyObject *kernel_stance_model(PyObject *self, PyObject *const *args, Py_ssize_t nargs);

@@ -275,12 +275,70 @@ def test_the_nodes_polygon_bytes_of_a_tabled_polygon_are_cdrs():
         assert node_module.polygon_bytes(polygon, stance) == twin
 
 
+# ------------------------------------------------------------------ the intake
+
+def python_intake(read):
+    """read_stance's Python twin: engine.TwinFilter.is_twin on the same table, then
+    ``read(data, previous)`` for a message that is no twin."""
+    def intake(data, previous, seen, source, now, window, capacity):
+        twins = engine_module.TwinFilter(window, capacity)
+        twins._seen = seen
+        if twins.is_twin(data, source, now):
+            return stance_reader.TWIN
+        return read(data, previous)
+    return intake
+
+
+def test_the_intakes_twin_filter_is_the_pythons():
+    """read_stance's twin verdicts and its table after every message are TwinFilter's
+    (same bytes through the other subscription within the window, not paired yet; the
+    oldest dropped beyond the capacity or the window), and its read is read_contacts'."""
+    twin_of = python_intake(lambda data, previous: "read")
+    rng = np.random.default_rng(14)
+    pool = [biped_message(rng, stamp=i) for i in range(6)] + [b"", b"\x00\x01\x00\x00"]
+    verdicts = set()
+    for _ in range(30):
+        window, capacity = float(rng.choice([0.05, 2.0])), int(rng.choice([1, 3, 64]))
+        mine, theirs, now = {}, {}, 0.0
+        for _ in range(80):
+            data = pool[int(rng.integers(len(pool)))]
+            source = str(rng.choice(["live", "latched"]))
+            now += float(rng.choice([0.0, 0.001, 0.03, 0.5]))
+            got = stance_reader.read_stance(data, None, mine, source, now, window, capacity)
+            want = twin_of(data, None, theirs, source, now, window, capacity)
+            verdicts.add(want is stance_reader.TWIN)
+            if want is stance_reader.TWIN:
+                assert got is stance_reader.TWIN
+            else:
+                assert got is not stance_reader.TWIN
+                read = stance_reader.read_contacts(data)
+                assert (got is None) == (read is None)
+                if read is not None:
+                    assert got[6] == read.frames_key and got[3] == read.header_bytes
+            assert list(mine.items()) == list(theirs.items())
+    assert verdicts == {True, False}      # both cases were met
+
+
+def test_the_intake_refuses_what_is_not_its_table():
+    data = biped_message(np.random.default_rng(15))
+    with pytest.raises(TypeError, match="data, seen"):
+        stance_reader.read_stance(bytearray(data), None, {}, "live", 0.0, 2.0, 64)
+    with pytest.raises(TypeError, match="data, seen"):
+        stance_reader.read_stance(data, None, [], "live", 0.0, 2.0, 64)
+    with pytest.raises(TypeError, match="seen: values"):
+        stance_reader.read_stance(data, None, {b"x": 1.0}, "live", 0.0, 2.0, 64)
+    with pytest.raises(TypeError, match="seen: values"):
+        stance_reader.read_stance(data, None, {b"x": ("live", "now")}, "live", 0.0, 2.0, 64)
+    with pytest.raises(TypeError):
+        stance_reader.read_stance(data, None, {}, "live", "now", 2.0, 64)
+
+
 # ------------------------------------------------------------------ the engine
 
 def engine_run(messages, with_reader: bool, monkeypatch):
     """Feed ``messages`` to a fresh engine; its log, stances and polygon bytes."""
-    if not with_reader:
-        monkeypatch.setattr(engine_module, "read_contacts", lambda data, previous=None: None)
+    if not with_reader:       # the twin filter in Python, no C reader: numpy decodes all
+        monkeypatch.setattr(engine_module, "read_stance", python_intake(lambda data, _: None))
     log = []
     engine = EquilibriumEngine(NodeConfig(frame_id="world", cache_size=8),
                                lambda level, message: log.append((level, message)))

@@ -16,6 +16,9 @@
  *       conversions.py, which raise the errors the node logs. Where it answers, it
  *       answers what they answer, bit for bit (test_ros_stance_reader.py: the same
  *       floating-point operations in the same order).
+ *   read_stance(data, previous, seen, source, now, window, capacity)
+ *       the node's stance intake in one call: its twin filter (engine.TwinFilter's
+ *       is_twin on its table `seen`), then read_contacts.
  *   locate_poses(data)
  *       cdr.locate_poses of a CoM query (a PoseArray too): its header and where its
  *       poses lie, or None for what that leaves to cdr.py (the same header rules).
@@ -153,12 +156,22 @@ static int read_poses(const unsigned char *in, Py_ssize_t k, double *values)
     return 1;
 }
 
+static PyObject *read_message(PyObject *data, PyObject *previous);
+
 static PyObject *read_contacts(PyObject *self, PyObject *args)
 {
-    PyObject *data, *previous, *values = NULL, *answer = NULL;
-    Py_buffer view;
+    PyObject *data, *previous;
     (void)self;
     if (!PyArg_ParseTuple(args, "OO:read_contacts", &data, &previous)) return NULL;
+    return read_message(data, previous);
+}
+
+/* read_contacts' answer for `data` (a new reference, Py_None to fall back, NULL with an
+ * error: a bad `previous`) */
+static PyObject *read_message(PyObject *data, PyObject *previous)
+{
+    PyObject *values = NULL, *answer = NULL;
+    Py_buffer view;
     if (PyObject_GetBuffer(data, &view, PyBUF_SIMPLE) < 0) {
         PyErr_Clear();      /* not bytes: cdr.py says so */
         Py_RETURN_NONE;
@@ -200,6 +213,91 @@ done:
     Py_XDECREF(values);
     PyBuffer_Release(&view);
     return answer;
+}
+
+/* ------------------------------------------------------------------ read_stance() */
+static const char read_stance_doc[] =
+"read_stance(data, previous, seen, source, now, window, capacity) -> TWIN, None or\n"
+"    read_contacts' answer\n\n"
+"The node's stance intake in one call: engine.TwinFilter.is_twin(data, source, now) on\n"
+"its table `seen` (a dict: message bytes -> (source, arrival [s]), oldest first; the\n"
+"same pruning by `capacity` and `window` [s], the same updates), then, when the message\n"
+"is no twin, read_contacts(data, previous). `data` must be bytes. TWIN (this module's\n"
+"constant) for a twin.";
+
+static PyObject *twin_marker;   /* the TWIN constant */
+
+/* TwinFilter.is_twin on `seen`: 1 a twin, 0 not (seen updated), -1 with an error */
+static int twin_check(PyObject *seen, PyObject *data, PyObject *source, double now,
+                      double window, Py_ssize_t capacity)
+{
+    Py_ssize_t excess = PyDict_GET_SIZE(seen) - capacity, position = 0;
+    PyObject *key, *value, *stale = NULL;
+    /* the oldest first: those beyond the capacity or the window, in one pass */
+    while (PyDict_Next(seen, &position, &key, &value)) {
+        if (!PyTuple_CheckExact(value) || PyTuple_GET_SIZE(value) != 2) {
+            PyErr_SetString(PyExc_TypeError, "seen: values must be (source, time) tuples");
+            goto failed;
+        }
+        if (!PyFloat_CheckExact(PyTuple_GET_ITEM(value, 1))) {
+            PyErr_SetString(PyExc_TypeError, "seen: values must be (source, time) tuples");
+            goto failed;
+        }
+        const double at = PyFloat_AS_DOUBLE(PyTuple_GET_ITEM(value, 1));
+        if (excess < 0 && now - at <= window) break;
+        --excess;
+        if (stale == NULL && (stale = PyList_New(0)) == NULL) goto failed;
+        if (PyList_Append(stale, key) < 0) goto failed;
+    }
+    for (Py_ssize_t i = 0; stale != NULL && i < PyList_GET_SIZE(stale); ++i)
+        if (PyDict_DelItem(seen, PyList_GET_ITEM(stale, i)) < 0) goto failed;
+    Py_CLEAR(stale);
+    PyObject *earlier = PyDict_GetItemWithError(seen, data);       /* borrowed */
+    if (earlier == NULL && PyErr_Occurred()) return -1;
+    if (earlier != NULL) {
+        if (!PyTuple_CheckExact(earlier) || PyTuple_GET_SIZE(earlier) != 2) {
+            PyErr_SetString(PyExc_TypeError, "seen: values must be (source, time) tuples");
+            return -1;
+        }
+        const int other = PyObject_RichCompareBool(PyTuple_GET_ITEM(earlier, 0), source,
+                                                   Py_NE);
+        if (other < 0 || PyDict_DelItem(seen, data) < 0) return -1;
+        if (other) return 1;
+    }
+    PyObject *at = PyFloat_FromDouble(now);
+    PyObject *entry = at == NULL ? NULL : PyTuple_Pack(2, source, at);
+    Py_XDECREF(at);
+    const int stored = entry != NULL && PyDict_SetItem(seen, data, entry) == 0;
+    Py_XDECREF(entry);
+    return stored ? 0 : -1;
+failed:
+    Py_XDECREF(stale);
+    return -1;
+}
+
+static PyObject *read_stance(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 7) {
+        PyErr_Format(PyExc_TypeError, "read_stance() takes exactly 7 arguments (%zd given)",
+                     nargs);
+        return NULL;
+    }
+    PyObject *data = args[0], *previous = args[1], *seen = args[2], *source = args[3];
+    if (!PyBytes_CheckExact(data) || !PyDict_CheckExact(seen)) {
+        PyErr_SetString(PyExc_TypeError, "data, seen: expected bytes and a dict");
+        return NULL;
+    }
+    const double now = PyFloat_AsDouble(args[4]), window = PyFloat_AsDouble(args[5]);
+    const Py_ssize_t capacity = PyLong_AsSsize_t(args[6]);
+    if (PyErr_Occurred()) return NULL;
+    const int twin = twin_check(seen, data, source, now, window, capacity);
+    if (twin < 0) return NULL;
+    if (twin) {
+        Py_INCREF(twin_marker);
+        return twin_marker;
+    }
+    return read_message(data, previous);
 }
 
 /* ------------------------------------------------------------------ locate_poses() */
@@ -346,6 +444,7 @@ done:
 }
 
 static PyMethodDef reader_methods[] = {
+    {"read_stance", (PyCFunction)(void (*)(void))read_stance, METH_FASTCALL, read_stance_doc},
     {"polygon_stamped_values", polygon_stamped_values, METH_VARARGS,
      polygon_stamped_values_doc},
     {"read_contacts", read_contacts, METH_VARARGS, read_contacts_doc},
@@ -363,6 +462,18 @@ PyMODINIT_FUNC PyInit__stance_reader(void)
     PyObject *module = PyModule_Create(&reader_module);
     if (module == NULL) return NULL;
     if (PyModule_AddIntConstant(module, "MAX_CONTACTS", MAX_CONTACTS) < 0) {
+        Py_DECREF(module);
+        return NULL;
+    }
+    /* read_stance's answer for a twin: a unique object (compared by identity) */
+    if (twin_marker == NULL
+        && (twin_marker = PyObject_CallNoArgs((PyObject *)&PyBaseObject_Type)) == NULL) {
+        Py_DECREF(module);
+        return NULL;
+    }
+    Py_INCREF(twin_marker);
+    if (PyModule_AddObject(module, "TWIN", twin_marker) < 0) {
+        Py_DECREF(twin_marker);
         Py_DECREF(module);
         return NULL;
     }

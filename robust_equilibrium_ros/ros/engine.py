@@ -27,7 +27,7 @@ from . import cdr
 from .conversions import contact_frames
 from .params import NodeConfig
 from .result_writer import answer_coms, answer_query, query_answerer
-from .stance_reader import ContactsMessage, frames_key, locate_poses, read_contacts
+from .stance_reader import TWIN, frames_key, locate_poses, read_stance
 from .trajectory_reader import read_trajectory
 
 LATENCY_WINDOW = 4096  # queries kept for the latency percentiles
@@ -100,18 +100,19 @@ class _ReadStance(Stance):
         return np.ndarray((len(values) >> 7, 7), np.float64, values)
 
 
-def _read_stance(message: ContactsMessage) -> Stance:
-    """The Stance of a stance reader's message, by item stores (the cheapest way in)."""
+def _read_stance(header: cdr.Header, read: tuple) -> Stance:
+    """The Stance of the stance reader's tuple (stance_reader.read_stance's, the fields
+    of a ContactsMessage), by item stores (the cheapest way in)."""
     stance = _new(_ReadStance)
     state = stance.__dict__
-    state["header"] = message.header
-    state["values"] = message.values
-    state["header_bytes"] = message.header_bytes
-    state["lowest_z"] = message.lowest_z
+    state["header"] = header
+    state["values"] = read[5]
+    state["header_bytes"] = read[3]
+    state["lowest_z"] = read[7]
     return stance
 
 
-_new = object.__new__
+_new, _new_tuple = object.__new__, tuple.__new__
 
 
 def _lowest_z(poses: np.ndarray) -> float:
@@ -130,7 +131,8 @@ class Reply:
 
 class TwinFilter:
     """Recognises the second copy of a stance message that came through both contacts
-    subscriptions.
+    subscriptions (the node's intake does the same in C on this filter's table:
+    stance_reader.read_stance; this class is its Python twin).
 
     The node subscribes ``~/contacts`` twice (node.py says why): a sample of a transient-
     local publisher reaches both subscriptions, one of a volatile publisher only one. A
@@ -298,20 +300,25 @@ class EquilibriumEngine:
         """
         if now is None:
             now = time.monotonic()
-        if self._twins.is_twin(data, source, now):
+        if type(data) is not bytes:
+            data = bytes(data)
+        active = self.stance
+        # the twin filter, the message and its contact frames in one C call
+        # (stance_reader.read_stance), or None: cdr.py and conversions.py then decode it
+        # and say what is wrong; the active stance's poses to compare with are the
+        # reader's values when it read them
+        previous = None if active is None else active.__dict__.get("values")
+        twins = self._twins
+        read = read_stance(data, active.poses if previous is None and active is not None
+                           else previous, twins._seen, source, now, twins.window,
+                           twins.capacity)
+        if read is TWIN:
             self.counters.twin_contacts += 1
             return None
-        active = self.stance
-        # the message and its contact frames in one C call (stance_reader.py), or None:
-        # cdr.py and conversions.py then decode it and say what is wrong; the active
-        # stance's poses to compare with are the reader's values when it read them
-        previous = None if active is None else active.__dict__.get("values")
-        message = read_contacts(data, active.poses if previous is None and active is not None
-                                else previous)
-        if message is not None:
-            header = message.header
-            same_contacts = (message.same_poses
-                             and active.header.frame_id == header.frame_id)
+        if read is not None:
+            # read: (sec, nanosec, frame_id, header bytes, same poses, values, frames, z)
+            header = _new_tuple(cdr.Header, read[:3])
+            same_contacts = read[4] and active.header.frame_id == header.frame_id
         else:
             view = self._decode(data, "contacts")
             if view is None:
@@ -324,12 +331,14 @@ class EquilibriumEngine:
             self._log("debug", f"stance {active.name}: the same message again, unchanged")
             return None
         self.counters.stances += 1
-        if message is not None:
-            stance = _read_stance(message)
+        if read is not None:
+            stance = _read_stance(header, read)
+            frames = read[6], len(read[5]) >> 7     # 16 float64 per pose
         else:
             stance = Stance(header, view.poses, lowest_z=_lowest_z(view.poses))
+            frames = None
         self.stance = stance
-        self._prepare(stance, "debug" if same_contacts else "info", message, now)
+        self._prepare(stance, "debug" if same_contacts else "info", frames, now)
         return stance
 
     def _decode(self, data: bytes, topic: str) -> cdr.PoseArrayView | None:
@@ -356,24 +365,24 @@ class EquilibriumEngine:
         return True
 
     def _prepare(self, stance: Stance, level: str = "info",
-                 message: ContactsMessage | None = None, now: float | None = None) -> None:
+                 frames: tuple[bytes, int] | None = None, now: float | None = None) -> None:
         """Validate the stance and fetch (or build) its model, logging the outcome at
         ``level`` (refusals at warn/error; a new stance's info line throttled when ``now``,
-        its arrival [s, monotonic], is given); never raises. ``message``: the stance
-        reader's, whose contact frames and cache key it computed (else
-        conversions.contact_frames of the poses and stance_reader.frames_key: the same
-        values)."""
+        its arrival [s, monotonic], is given); never raises. ``frames``: (the frames'
+        bytes, k) as the stance reader computed them (ContactsMessage.frames_key and
+        count; else they are made from the poses: conversions.contact_frames and
+        stance_reader.frames_key, the same values)."""
         frame = self.config.frame_id
         if frame and stance.header.frame_id != frame:
             self._refuse(stance, Status.STANCE_INVALID, f"contacts are in frame "
                          f"{stance.header.frame_id!r}, expected {frame!r}")
             return
         try:
-            if message is not None:
-                key, k = message.frames_key, message.count
+            if frames is not None:
+                key, k = frames
             else:
-                frames = contact_frames(stance.poses)
-                key, k = frames_key(*frames), len(frames[0])
+                tables = contact_frames(stance.poses)
+                key, k = frames_key(*tables), len(tables[0])
             model, hit, one_call = self._model(key, k)
         except ValueError as error:
             self._refuse(stance, Status.STANCE_INVALID, str(error))

@@ -101,6 +101,15 @@ def read_contacts(data: bytes, previous=None) -> ContactsMessage | None:
     return message
 
 
+#: read_stance(data, previous, seen, source, now, window, capacity) -> TWIN, None or the
+#: tuple read_contacts reads (sec, nanosec, frame_id, header_bytes, same, values, key,
+#: lowest_z): the node's stance intake in one C call, engine.TwinFilter.is_twin on its
+#: table ``seen`` (the same verdict and updates; test_ros_stance_reader holds the two to
+#: each other), then, for a message that is no twin, read_contacts (``data``: bytes)
+read_stance = _stance_reader.read_stance
+#: read_stance's answer for a twin
+TWIN = _stance_reader.TWIN
+
 _ndarray, _FLOAT64 = np.ndarray, np.dtype(np.float64)
 _new, _new_tuple = object.__new__, tuple.__new__
 
