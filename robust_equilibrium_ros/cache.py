@@ -136,7 +136,8 @@ class ModelCache:
         model = build()
         self._count_build(time.perf_counter() - started)
         self._models[key] = model
-        self._evict()
+        if len(self._models) > self._capacity:
+            self._evict()
         return model, False
 
     def get(self, stance: ContactSet, settings: Settings) -> tuple[EquilibriumModel, bool]:

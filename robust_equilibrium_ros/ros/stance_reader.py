@@ -137,10 +137,9 @@ def polygon_stamped(header_bytes: bytes, vertices: np.ndarray, height: float) ->
     return _stance_reader.polygon_stamped(header_bytes, vertices, float(height))
 
 
-def polygon_stamped_values(header_bytes: bytes, values, start: int, count: int,
-                           height: float) -> bytes:
-    """:func:`polygon_stamped` of the (count, 2) vertices held as the float64 values
-    ``start`` to ``start + 2 count`` of the buffer ``values`` (a tabled polygon's, read in
-    place: no array made): the same bytes."""
-    return _stance_reader.polygon_stamped_values(header_bytes, values, start, count,
-                                                 float(height))
+#: polygon_stamped_values(header_bytes, values, start, count, height) -> bytes:
+#: :func:`polygon_stamped` of the (count, 2) vertices held as the float64 values ``start``
+#: to ``start + 2 count`` of the buffer ``values`` (a tabled polygon's, read in place: no
+#: array made; ValueError when they are not all inside it): the same bytes. The C
+#: function itself (a new stance's polygon costs no Python frame around it).
+polygon_stamped_values = _stance_reader.polygon_stamped_values
