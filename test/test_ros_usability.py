@@ -213,7 +213,9 @@ def test_a_certified_model_short_of_its_tolerance_is_a_warning(node, client, mon
     logged = []
     monkeypatch.setattr(node.engine.cache, "_builder", short_of_tolerance)
     # the fake stands for a certified build: the cache's builder, not pp's one C call
+    # (the engine decides that once per configuration: made again with the patch)
     monkeypatch.setattr(engine_module, "builds_in_one_call", lambda **_: False)
+    monkeypatch.setattr(node.engine, "_recipe_of", None)
     monkeypatch.setattr(node.engine, "_log", lambda level, message: logged.append(
         (level, message)))
     node.engine.cache.clear()
