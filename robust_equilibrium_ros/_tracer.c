@@ -286,6 +286,9 @@ static int close_chain(Chain *chain, int p, double tolerance)
 
 /* ------------------------------------------------------------------ the sweep */
 
+/* 1 / sqrt(1 + EVENT_TURN^2), the scale of the usual turn */
+#define EVENT_TURN_SCALE (1.0 / sqrt(1.0 + EVENT_TURN * EVENT_TURN))
+
 /* Counter-clockwise pseudo-angle in [0, 4) of (x, y) (a monotone stand-in for atan2). */
 static double pseudo_angle(double x, double y)
 {
@@ -362,8 +365,9 @@ static int sweep(Tracer *t, double dx, double dy, Chain *chain, double merge_tol
         double turn = EVENT_TURN;
         if (2.0 * t->noise_tol > turn * norm) turn = 2.0 * t->noise_tol / norm;
         if (turn > MAX_EVENT_TURN) turn = MAX_EVENT_TURN;
-        /* turned by atan(turn) (turn <= 1e-3: the same angle to 3e-7 of itself) */
-        const double scale = 1.0 / sqrt(1.0 + turn * turn);
+        /* turned by atan(turn) (turn <= 1e-3: the same angle to 3e-7 of itself); the
+         * usual turn's scale is a constant (sqrt is correctly rounded: the same bits) */
+        const double scale = turn == EVENT_TURN ? EVENT_TURN_SCALE : 1.0 / sqrt(1.0 + turn * turn);
         const double nx = (ex - turn * ey) * scale, ny = (ey + turn * ex) * scale;
         const double angle = pseudo_angle(nx * start_x + ny * start_y,
                                           ny * start_x - nx * start_y);

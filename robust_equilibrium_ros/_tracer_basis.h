@@ -111,18 +111,54 @@ ROWS_BODY int fresh_basic_values(int p, Tracer *t)
     return 0;
 }
 
-/* A fresh factorization: B^-1 (column by column) and the basic values from the input;
- * a TRACE_* error or 0. */
-ROWS_BODY int refactor_rows(int p, Tracer *t)
+/* B^-1 by p solves of B column_k = e_k (column k of B^-1). */
+ROWS_BODY void inverse_by_columns(int p, Tracer *t)
 {
     double unit[MAX_ROWS], column[MAX_ROWS];
-    if (!factorize(p, t)) return TRACE_SINGULAR;
     for (int k = 0; k < p; ++k) {
         memset(unit, 0, sizeof unit);
         unit[k] = 1.0;
         solve(p, t, unit, column);
         for (int i = 0; i < p; ++i) t->inverse[i * p + k] = column[i];
     }
+}
+
+#if defined(__GNUC__)
+/* inverse_by_columns for p = 4 with the four solves side by side: lane k of each 4-double
+ * vector is the solve of e_k, so row i of B^-1 is the vector of the i-th unknowns. Each
+ * lane does solve's operations in solve's order (the same bits), but the four chains of
+ * divisions run at once instead of one after the other (a fresh factorization cost ~4x
+ * a pivot's basis work). */
+static inline __attribute__((always_inline)) void inverse_by_rows_4(Tracer *t)
+{
+    typedef double doubles4 __attribute__((vector_size(32)));
+    const double *a = t->lu;
+    doubles4 z[4], out[4];
+    for (int i = 0; i < 4; ++i) {
+        doubles4 s = {0.0, 0.0, 0.0, 0.0};
+        s[t->perm[i]] = 1.0;                   /* row perm[i] of the identity */
+        for (int c = 0; c < i; ++c) s -= a[i * 4 + c] * z[c];
+        z[i] = s;
+    }
+    for (int i = 3; i >= 0; --i) {
+        doubles4 s = z[i];
+        for (int c = i + 1; c < 4; ++c) s -= a[i * 4 + c] * out[c];
+        out[i] = s / a[i * 4 + i];
+    }
+    memcpy(t->inverse, out, sizeof out);
+}
+#endif
+
+/* A fresh factorization: B^-1 and the basic values from the input; a TRACE_* error or 0. */
+ROWS_BODY int refactor_rows(int p, Tracer *t)
+{
+    if (!factorize(p, t)) return TRACE_SINGULAR;
+#if defined(__GNUC__)
+    if (p == 4)
+        inverse_by_rows_4(t);
+    else
+#endif
+        inverse_by_columns(p, t);
     return fresh_basic_values(p, t);
 }
 
