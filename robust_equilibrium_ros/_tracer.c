@@ -404,6 +404,34 @@ int tracer_run_released(const double *M, const double *L, const double *b, int p
     return ran;
 }
 
+/* doubles of the largest work block kept on the stack (8 KiB: 5 n doubles up to n = 200) */
+#define SMALL_BLOCK_DOUBLES 1024
+
+/* max |values[j]| over finite values, as the scalar running maximum has it (a maximum
+ * rounds nothing: the same value in any order), over 4 lanes at a time. */
+static double largest_magnitude(const double *values, Py_ssize_t count)
+{
+    double lanes[4] = {0.0, 0.0, 0.0, 0.0}, largest = 0.0;
+    Py_ssize_t j = 0;
+    for (; j + 4 <= count; j += 4)
+        for (int l = 0; l < 4; ++l) {
+            const double value = fabs(values[j + l]);
+            lanes[l] = value > lanes[l] ? value : lanes[l];
+        }
+    for (; j < count; ++j) largest = fabs(values[j]) > largest ? fabs(values[j]) : largest;
+    for (int l = 0; l < 4; ++l) largest = lanes[l] > largest ? lanes[l] : largest;
+    return largest;
+}
+
+/* hypot(dx, dy), exactly: hypot(x, +-0) is |x| (C99 F.9.4.3), taken without the call for
+ * an axis direction (the usual start, (1, 0)). */
+static double direction_norm(double dx, double dy)
+{
+    if (dy == 0.0) return fabs(dx);
+    if (dx == 0.0) return fabs(dy);
+    return hypot(dx, dy);
+}
+
 /* A warm start instead of phase 1: `basis` (p distinct indices of [M | I]) primal feasible
  * with no artificial above zero; 0 when taken, else the tracer as it was. */
 static int warm_start(Tracer *t, const Py_ssize_t *basis)
@@ -455,12 +483,16 @@ int tracer_run_bases(const double *M, const double *L, const double *b, int p, P
      * is_basic (n + p) */
     const size_t copied = flipped ? (size_t)p * (size_t)n : 0;
     const size_t doubles = copied + 5 * (size_t)n;
-    double *block = (double *)malloc(doubles * sizeof(double) + (size_t)(n + p));
+    const size_t block_bytes = doubles * sizeof(double) + (size_t)(n + p);
+    /* a small trace's block on the stack (a malloc and a free less per trace) */
+    double small_block[SMALL_BLOCK_DOUBLES];
+    double *block = block_bytes <= sizeof small_block ? small_block
+                                                      : (double *)malloc(block_bytes);
     chain.vertices = (double *)malloc((size_t)chain.capacity * 2 * sizeof(double));
     if (with_bases)
         chain.bases = (Py_ssize_t *)malloc((size_t)(chain.capacity * p) * sizeof(Py_ssize_t));
     if (!block || !chain.vertices || (with_bases && !chain.bases)) {
-        free(block);
+        if (block != small_block) free(block);
         free(chain.vertices);
         free(chain.bases);
         return 0;                  /* no exception here: the caller may not hold the GIL */
@@ -487,19 +519,18 @@ int tracer_run_bases(const double *M, const double *L, const double *b, int p, P
             for (Py_ssize_t j = 0; j < n; ++j) row[j] = sign * m[j];
         }
     }
-    for (Py_ssize_t j = 0; j < 2 * n; ++j)
-        if (fabs(L[j]) > l_scale) l_scale = fabs(L[j]);
+    l_scale = largest_magnitude(L, 2 * n);
     t.feasibility_tol = TRACE_FEASIBILITY_TOL * (1.0 + b_scale);
     t.pivot_tol = TRACE_PIVOT_TOL;
     t.angle_tol = TRACE_ANGLE_TOL;
     t.flat_tol = TRACE_FLAT_TOL * (1.0 + l_scale);
     t.noise_tol = TRACE_NOISE_TOL * (1.0 + l_scale);
-    double norm = hypot(dx, dy);
+    double norm = direction_norm(dx, dy);
     int status = warm_basis != NULL ? warm_start(&t, warm_basis) : -1;
     if (status != 0) status = phase_one(&t);
     if (status == 0)
         status = sweep(&t, dx / norm, dy / norm, &chain, TRACE_MERGE_TOL * (1.0 + l_scale));
-    free(block);
+    if (block != small_block) free(block);
     if (chain.out_of_memory) {
         free(chain.vertices);
         free(chain.bases);
