@@ -32,6 +32,10 @@ static const char kernel_trace_doc[] =
 "lost feasibility). vertices: bytes of (v, 2) float64; ray: (x, y); pivots: simplex\n"
 "pivots (phase 1 included); passes: pricing passes over the columns.";
 
+/* The ray (0.0, 0.0) of every closed trace, made once (a tuple is immutable): three
+ * objects fewer per call. NULL until the first such answer. */
+static PyObject *no_ray = NULL;
+
 /* (status, vertices bytes, (ray x, ray y), pivots, passes), or NULL */
 static PyObject *trace_answer(const TraceResult *out, Py_ssize_t count)
 {
@@ -39,8 +43,16 @@ static PyObject *trace_answer(const TraceResult *out, Py_ssize_t count)
                           PyLong_FromLong(out->passes)};
     items[1] = PyBytes_FromStringAndSize((const char *)out->vertices,
                                          count * 2 * (Py_ssize_t)sizeof(double));
-    items[2] = PyTuple_New(2);
-    if (items[2] != NULL) {
+    const double zero[2] = {0.0, 0.0};
+    const int positive_zero = memcmp(out->ray, zero, sizeof zero) == 0;   /* not -0.0 */
+    if (positive_zero && no_ray == NULL) no_ray = Py_BuildValue("(dd)", 0.0, 0.0);
+    if (positive_zero && no_ray != NULL) {
+        Py_INCREF(no_ray);
+        items[2] = no_ray;
+    } else {
+        items[2] = PyTuple_New(2);
+    }
+    if (items[2] != NULL && items[2] != no_ray) {
         PyObject *x = PyFloat_FromDouble(out->ray[0]), *y = PyFloat_FromDouble(out->ray[1]);
         if (x == NULL || y == NULL) {
             Py_XDECREF(x);
@@ -77,7 +89,9 @@ static PyObject *kernel_trace(PyObject *self, PyObject *const *args, Py_ssize_t 
     if (dy == -1.0 && PyErr_Occurred()) return NULL;
     const long max_pivots = PyLong_AsLong(args[5]);
     if (max_pivots == -1 && PyErr_Occurred()) return NULL;
-    if (!(isfinite(dx) && isfinite(dy)) || hypot(dx, dy) < MIN_DIRECTION_NORM) {
+    /* hypot(x, +-0) is |x| (C99 F.9.4.3): no call for an axis direction */
+    const double norm = dy == 0.0 ? fabs(dx) : dx == 0.0 ? fabs(dy) : hypot(dx, dy);
+    if (!(isfinite(dx) && isfinite(dy)) || norm < MIN_DIRECTION_NORM) {
         PyErr_SetString(PyExc_ValueError, "direction: must be finite and non-zero");
         return NULL;
     }
