@@ -75,6 +75,8 @@ static Py_ssize_t phase_one_entering(const Tracer *t, const double *y, double th
             rows[live] = t->rows + i * n;
             factors[live++] = y[i];
         }
+    /* y = 0 (every artificial out): every cost is 0, below the positive threshold */
+    if (live == 0 && threshold > 0.0) return -1;
     for (Py_ssize_t j = 0; j < n; ++j) {
         if (t->is_basic[j]) continue;
         double cost = 0.0;
