@@ -44,7 +44,12 @@
  * trigonometry. What a pivot costs besides its columns (the ratio test, the basis update,
  * the vertex and the event, the refactorizations and phase 1 spread over the pivots) is
  * ~0.1 us, as much as ~90 columns' pricing and update: at 4 generators (32 columns) it is
- * most of a trace (benchmarks/bench_kernel.py prints the split).
+ * most of a trace (benchmarks/bench_kernel.py prints the split). Each pivot is a chain of
+ * dependent steps: pricing, then the entering column, then the ratio test, then the pivot's
+ * division, then the new row of B^-1, then every w, then the next pricing. No stage is most
+ * of it, and fusing the update into the pricing pass measured slower, as did branch-free
+ * selects in the ratio test, the LU and the lane merge (the branches are well predicted).
+ * benchmarks/results/kernel_pivot.md has the profile.
  */
 #include "_kernel.h"
 #include "_tolerances.h"
