@@ -431,7 +431,7 @@ def test_hostile_trajectories_over_dds_each_get_their_result(client, node):
 # ---------------------------------------------------------------- a new stance's outputs
 # (they wait for the queries already due: node._on_contacts, node._flush_stance)
 
-def recording_node(ros, monkeypatch):
+def recording_node(ros, monkeypatch, method: str = "pp"):
     """An EquilibriumNode on no executor (its callbacks called here), its outputs
     recorded in order: ("result", bytes), ("stance", bytes), ("polygon", bytes),
     ("log", level, message)."""
@@ -440,7 +440,7 @@ def recording_node(ros, monkeypatch):
     from robust_equilibrium_ros.ros.node import EquilibriumNode
 
     node = EquilibriumNode(context=ros.context,
-                           parameter_overrides=[Parameter("method", value="pp")])
+                           parameter_overrides=[Parameter("method", value=method)])
     outputs = []
     for attribute, name in (("_results", "result"), ("_stances", "stance"),
                             ("_polygons", "polygon")):
@@ -472,8 +472,13 @@ def test_a_query_right_after_a_stance_is_answered_before_the_stances_outputs(ros
         node._on_contacts(stance, "live")
         assert outputs == []            # built; its outputs wait for the queries due
         node._on_query(query_bytes(42))
+        # and for their timer: the result travels to the client without them on a CPU
+        assert [entry[0] for entry in outputs] == ["result"]
+        assert not node._stance_outputs.is_canceled()
+        node._flush_stance()                         # what the timer runs
         kinds = [entry[0] for entry in outputs]
         assert kinds == ["result", "log", "stance", "polygon"]
+        assert node._stance_outputs.is_canceled()
         points = cdr.decode_result_cloud(outputs[0][1]).points
         assert list(points["status"]) == [0, 0] and list(points["equilibrium"]) == [1, 0]
         assert (int(points["stance_sec"][0]), int(points["stance_nanosec"][0])) == (41, 7)
@@ -482,6 +487,23 @@ def test_a_query_right_after_a_stance_is_answered_before_the_stances_outputs(ros
         polygon = outputs[3][1]
         assert polygon[:len(cdr.encode_header(cdr.Header(41, 7, "world")))] == \
             cdr.encode_header(cdr.Header(41, 7, "world"))
+    finally:
+        node.destroy_node()
+
+
+def test_a_query_that_refines_the_polygon_releases_the_stances_outputs_first(ros,
+                                                                            monkeypatch):
+    """ipr: the first query's LPs refine the polygon; the refined one is published after
+    the stance's own (a client reading ~/support_polygon sees them in that order)."""
+    node, outputs = recording_node(ros, monkeypatch, method="ipr")
+    try:
+        stance = stance_message(np.random.default_rng(15), 61)
+        node._on_contacts(stance, "live")
+        node._on_query(query_bytes(62))
+        kinds = [entry[0] for entry in outputs if entry[0] != "log"]
+        assert kinds[:3] == ["result", "stance", "polygon"] and set(kinds[3:]) <= {"polygon"}
+        assert outputs[[entry[0] for entry in outputs].index("stance")][1] == stance
+        assert node._stance_outputs.is_canceled()    # nothing left for the timer
     finally:
         node.destroy_node()
 
@@ -500,6 +522,7 @@ def test_a_stances_copy_through_the_latched_subscription_does_not_release_its_ou
         node._on_contacts(stance, "latched")      # the twin: dropped, nothing published
         assert outputs == [] and node.engine.counters.twin_contacts == 1
         node._on_query(query_bytes(52))
+        node._flush_stance()                         # what the timer runs
         assert [entry[0] for entry in outputs] == ["result", "log", "stance", "polygon"]
     finally:
         node.destroy_node()

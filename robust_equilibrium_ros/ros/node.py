@@ -63,10 +63,12 @@ _DEBUG = _SEVERITIES["debug"]
 _THIS_FILE = os.path.abspath(__file__)
 LOG_INTERVAL = 1.0     # [s] a repeated log message is printed at most this often
 MARKER_PERIOD = 0.1    # [s] ~/markers at most this often (Marker objects cost ~us per CoM)
-#: [s] a new stance's outputs (~/stance, ~/support_polygon, its log line: ~50 us of CPU paced)
-#: follow this long after it, so that a query sent with the stance is answered first
-#: (measured: the timer runs ~0.2 ms after the stance when no query comes)
-STANCE_OUTPUTS_DELAY = 1e-4
+#: [s] a new stance's outputs (~/stance, ~/support_polygon, its log line: ~50-80 us of CPU
+#: paced) follow this long after it, so that a query sent with the stance is answered first
+#: and its result has reached the client before they take a CPU (2 ms: a result takes
+#: ~0.2-0.3 ms to a client's callback; at 0.1 ms the outputs ran while the result was on
+#: its way, or before the query: benchmarks/results/node_stance_rtt.md)
+STANCE_OUTPUTS_DELAY = 2e-3
 
 
 class EquilibriumNode(Node):
@@ -125,9 +127,12 @@ class EquilibriumNode(Node):
                 self._results.publish(result)
                 if not self._markers_due:  # (always due while markers are off)
                     self._markers_now_due()
-            if self._pending_stance is not None:  # answered: now the stance's outputs
+            # a pending stance's outputs wait for their timer (STANCE_OUTPUTS_DELAY), not
+            # for this callback's end: here they would share the CPUs with the result's
+            # way to the client; they go first only when the query refined the polygon
+            # (the general path: ip, ipr), whose update must follow the stance's polygon
+            if self.engine.polygon_may_have_changed:
                 self._flush_stance()
-            elif self.engine.polygon_may_have_changed:  # the general path answered (ip, ipr)
                 self._publish_refined_polygon()
         except Exception as error:  # noqa: BLE001 - an exception would stop the executor
             self._log("error", f"query callback: {type(error).__name__}: {error}")
