@@ -531,6 +531,7 @@ def stance_switch(queries: int = 1000, rate: float = 100.0, batch: int = 100,
         coms = com_poses(np.column_stack([rng.uniform(-0.2, 0.2, (batch, 2)),
                                           np.full(batch, 0.9)]))
         sent, after_stance, stance_of = {}, set(), {}
+        cpu_before = cpu_seconds(node.pid)
         next_time, stamp = time.perf_counter(), 10_000_000_000
         for index in range(queries):
             next_time += 1.0 / rate
@@ -546,6 +547,9 @@ def stance_switch(queries: int = 1000, rate: float = 100.0, batch: int = 100,
             sent[stamp] = client.publish_query("node", stamp, coms)
         load = os.getloadavg()[0]
         summary = wait_round_trips(sent, client.received, rate)
+        # the node process's CPU (every thread: DDS, executor, callbacks) per pair of a
+        # new stance and two queries
+        node_cpu_us = (cpu_seconds(node.pid) - cpu_before) / (queries / 2) * 1e6
         trips = {key: (client.received[key] - t) * 1e3 for key, t in sent.items()
                  if key in client.received}
         new = np.array([v for k, v in trips.items() if k in after_stance])
@@ -561,7 +565,8 @@ def stance_switch(queries: int = 1000, rate: float = 100.0, batch: int = 100,
             "after_new_stance_p90_ms": round(float(np.percentile(new, 90)), 3),
             "unchanged_stance_p90_ms": round(float(np.percentile(same, 90)), 3),
             "ratio_p50": round(float(np.median(new) / np.median(same)), 3),
-            "answered_on_the_new_stance": f"{on_new} of {len(after_stance)}"}
+            "answered_on_the_new_stance": f"{on_new} of {len(after_stance)}",
+            "node_cpu_us_per_stance_and_two_queries": round(node_cpu_us, 1)}
 
 
 def stance_report(cpu_rows: list[dict], switch_rows: list[dict], command: str) -> int:
@@ -589,14 +594,17 @@ def stance_report(cpu_rows: list[dict], switch_rows: list[dict], command: str) -
               "The client sends 100 CoMs at 100 Hz to `equilibrium_node` (config/params.yaml"
               ", pp); before every other query it publishes a new, distinct stance on "
               "`~/contacts`. Round trip [ms] of the queries sent right after a stance "
-              "against those on an unchanged stance, in the same run.", "",
+              "against those on an unchanged stance, in the same run. `node CPU` = the "
+              "node process's CPU time (all its threads; 10 ms ticks) over the run per "
+              "new stance and its two queries [µs].", "",
               "| tree | queries | lost | after new stance p50 / p90 | unchanged p50 / p90 "
-              "| ratio p50 | answered on the new stance | load |",
-              "|---|---|---|---|---|---|---|---|"]
+              "| ratio p50 | answered on the new stance | node CPU | load |",
+              "|---|---|---|---|---|---|---|---|---|"]
     lines += [f"| {r.get('tree', 'this')} | {r['queries']} | {r['lost']} | "
               f"{r['after_new_stance_p50_ms']} / {r['after_new_stance_p90_ms']} | "
               f"{r['unchanged_stance_p50_ms']} / {r['unchanged_stance_p90_ms']} | "
               f"{r['ratio_p50']} | {r['answered_on_the_new_stance']} | "
+              f"{r.get('node_cpu_us_per_stance_and_two_queries', '-')} | "
               f"{r['load_avg_1min']} |" for r in switch_rows]
     (RESULTS / "node_stance.json").write_text(json.dumps(
         {"command": command, "stance_cpu": cpu_rows, "stance_switch": switch_rows},
