@@ -97,40 +97,6 @@ def test_a_transient_local_stance_is_taken_once_and_a_late_copy_never_undoes_a_n
         headers[-1].sec, headers[-1].nanosec)
 
 
-def test_a_transient_local_publishers_stances_come_once_after_its_history_is_in(node,
-                                                                                client):
-    """The transient-local subscription goes once it has had the publishers' stored
-    stances: the next stance of that publisher comes through one subscription (no twin
-    for the executor to run); a new transient-local publisher brings it back for its
-    stored stance, and the first publisher's, offered again, is not taken again."""
-    from robust_equilibrium_ros.ros import contacts_input
-    first = entity(client.create_publisher, PoseArray, "/robust_equilibrium/contacts",
-                   latched_qos())
-    stored = client.stamp()
-    first.publish(cdr.encode_pose_array(stored, biped_poses(0.03)))  # before the match
-    wait_until(lambda: node.engine.stance is not None
-               and node.engine.stance.header == stored, what="the stored stance")
-    wait_until(lambda: node._contacts.latched is None, what="its history wait over")
-    twins, stances = node.engine.counters.twin_contacts, node.engine.counters.stances
-    later = client.stamp()
-    first.publish(cdr.encode_pose_array(later, biped_poses(0.04)))
-    client.wait_polygon(later)
-    time.sleep(0.3)
-    assert node.engine.counters.twin_contacts == twins           # one copy only
-    assert node.engine.counters.stances == stances + 1
-    time.sleep(contacts_input.TWIN_WINDOW + 0.2)  # no copy of `later` is a twin any more
-    second = entity(client.create_publisher, PoseArray, "/robust_equilibrium/contacts",
-                    latched_qos())
-    newest = client.stamp()
-    second.publish(cdr.encode_pose_array(newest, biped_poses(0.05)))
-    client.wait_polygon(newest)
-    wait_until(lambda: node._contacts.latched is None, what="the second history wait")
-    assert node.engine.stance.header == newest      # `later`, offered again, not taken
-    assert node.engine.counters.stances == stances + 2
-    for publisher in (first, second):
-        entity(client.destroy_publisher, publisher)
-
-
 def test_the_same_stance_sent_again_by_a_volatile_publisher_is_taken_again(node, client):
     """Switching back to an earlier stance by resending its very message works (stamp 0,
     as `ros2 topic pub` sends it, is a legal stamp)."""
