@@ -210,6 +210,7 @@ def decompose(trace: dict) -> list[str]:
         if e[0] == "pub":
             pubs.setdefault(e[1].rsplit("/", 1)[-1], []).append(e)
     kinds: dict[bool, list[dict]] = {True: [], False: []}
+    legs: dict[bool, list[dict]] = {True: [], False: []}
 
     def overlap(items, lo, hi):
         return sum(max(0, min(e[5], hi) - max(e[4], lo)) for e in items)
@@ -249,6 +250,25 @@ def decompose(trace: dict) -> list[str]:
             item["client: query publish call's CPU"] = cpu[1]
         if result:
             item["  result publish call's CPU"] = result[0][6]
+        copies = contacts.get(stance_stamp, []) if after else []
+        if result:  # the three legs that add up to the round trip (the means table)
+            wait = q[4] - q_start
+            first = [e for e in copies[:1] if e[4] < q[4]]
+            twin = [(first[0][5], e[5]) for e in copies[1:2] if first and e[4] < q[4]]
+            in_first = overlap(first, q_start, q[4])
+            # the twin: the executor's dispatch after the first copy, and its callback
+            in_twin = sum(max(0, min(b, q[4]) - max(a, q_start)) for a, b in twin)
+            in_timers = overlap([e for e in busy if e[0] == "timer"], q_start, q[4])
+            legs[after].append({
+                "query publish -> node query callback start": wait,
+                "  in the stance's callback": in_first,
+                "  in the stance's twin (dispatch + callback)": in_twin,
+                "  in timer callbacks": in_timers,
+                "  the rest (transport, wake-up, dispatch)":
+                    wait - in_first - in_twin - in_timers,
+                "query callback start -> result publish start": result[0][4] - q[4],
+                "result publish start -> client's result callback": r_py - result[0][4],
+                "round trip": r_py - q_start})
         if after:
             item["client: stance publish call"] = s_end - s_start
             if cpu:
@@ -273,6 +293,13 @@ def decompose(trace: dict) -> list[str]:
         lines.append(f"| {key} | {cells[0]} | {cells[1]} |")
     lines.append(f"\nqueries: {len(kinds[True])} after a new stance, {len(kinds[False])} "
                  "on an unchanged one")
+    lines += ["", "| leg [us], mean over the queries (they add up) | after a new stance "
+              "| unchanged stance | difference |", "|---|---|---|---|"]
+    for key in legs[True][0] if legs[True] and legs[False] else ():
+        means = [float(np.mean([row[key] for row in legs[after]])) * 1e-3
+                 for after in (True, False)]
+        lines.append(f"| {key} | {means[0]:.1f} | {means[1]:.1f} | "
+                     f"{means[0] - means[1]:+.1f} |")
     return lines
 
 
