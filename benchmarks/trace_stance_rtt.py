@@ -293,10 +293,19 @@ def decompose(trace: dict) -> list[str]:
         lines.append(f"| {key} | {cells[0]} | {cells[1]} |")
     lines.append(f"\nqueries: {len(kinds[True])} after a new stance, {len(kinds[False])} "
                  "on an unchanged one")
-    lines += ["", "| leg [us], mean over the queries (they add up) | after a new stance "
-              "| unchanged stance | difference |", "|---|---|---|---|"]
-    for key in legs[True][0] if legs[True] and legs[False] else ():
-        means = [float(np.mean([row[key] for row in legs[after]])) * 1e-3
+    # means add up; the queries whose round trip is above their kind's p90 are left out
+    # (a machine shared with other jobs stalls a few for milliseconds, which would own
+    # the means)
+    kept = {}
+    for after in (True, False):
+        trips = [row["round trip"] for row in legs[after]]
+        cut = np.percentile(trips, 90) if trips else 0
+        kept[after] = [row for row in legs[after] if row["round trip"] <= cut]
+    lines += ["", "| leg [us], mean over the queries up to their p90 round trip (the legs "
+              "add up) | after a new stance | unchanged stance | difference |",
+              "|---|---|---|---|"]
+    for key in kept[True][0] if kept[True] and kept[False] else ():
+        means = [float(np.mean([row[key] for row in kept[after]])) * 1e-3
                  for after in (True, False)]
         lines.append(f"| {key} | {means[0]:.1f} | {means[1]:.1f} | "
                      f"{means[0] - means[1]:+.1f} |")
