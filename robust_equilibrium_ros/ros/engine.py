@@ -19,14 +19,15 @@ from ..cache import ModelCache
 from ..contacts import ContactSet
 from ..methods import EquilibriumError, EquilibriumModel
 from ..methods.base import CONSERVATIVE
-from ..methods.direct import build_from_arrays, builds_in_one_call
+from ..lazy import lazy
+from ..methods.direct import build_from_frames, builds_in_one_call
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..query import Answer, Query, Status
 from . import cdr
 from .conversions import contact_frames
 from .params import NodeConfig
 from .result_writer import answer_coms, answer_query, query_answerer
-from .stance_reader import ContactsMessage, frames_key, locate_poses, read_contacts
+from .stance_reader import TWIN, frames_key, locate_poses, read_stance
 from .trajectory_reader import read_trajectory
 
 LATENCY_WINDOW = 4096  # queries kept for the latency percentiles
@@ -64,12 +65,18 @@ class Stance:
     reason: str = ""
     published_revision: int = -1  # model.revision when its polygon was last published
     published_at: float = 0.0     # [s, monotonic]
-    #: the fixed polygon of a pp/qf model, as the C kernel reads it (None otherwise)
-    region: tuple | None = None
     #: the header as cdr.encode_header serializes it, when the stance reader had it
     header_bytes: bytes | None = None
     #: [m] the lowest contact point's z (the polygon is drawn at that height); 0 for none
     lowest_z: float = 0.0
+
+    @lazy
+    def region(self) -> tuple | None:
+        """The fixed polygon of a pp/qf model as the C kernel reads it
+        (model.region_tables()), None otherwise; made when first read (by the first
+        query on the stance: a stance that no query asks about never makes it)."""
+        model = self.model
+        return None if model is None else model.region_tables()
 
     @property
     def stamp(self) -> tuple[int, int]:
@@ -79,6 +86,33 @@ class Stance:
     @property
     def name(self) -> str:
         return f"{self.header.sec}.{self.header.nanosec:09d}"
+
+
+class _ReadStance(Stance):
+    """The Stance of a message the stance reader read (on_contacts' usual case), made
+    without the dataclass constructor: the same attributes (the defaults are the class's),
+    its poses a view of the reader's values (stance_reader.ContactsMessage.values) made
+    when first read."""
+
+    @lazy
+    def poses(self) -> np.ndarray:
+        values = self.values
+        return np.ndarray((len(values) >> 7, 7), np.float64, values)
+
+
+def _read_stance(header: cdr.Header, read: tuple) -> Stance:
+    """The Stance of the stance reader's tuple (stance_reader.read_stance's, the fields
+    of a ContactsMessage), by item stores (the cheapest way in)."""
+    stance = _new(_ReadStance)
+    state = stance.__dict__
+    state["header"] = header
+    state["values"] = read[5]
+    state["header_bytes"] = read[3]
+    state["lowest_z"] = read[7]
+    return stance
+
+
+_new, _new_tuple = object.__new__, tuple.__new__
 
 
 def _lowest_z(poses: np.ndarray) -> float:
@@ -97,7 +131,8 @@ class Reply:
 
 class TwinFilter:
     """Recognises the second copy of a stance message that came through both contacts
-    subscriptions.
+    subscriptions (the node's intake does the same in C on this filter's table:
+    stance_reader.read_stance; this class is its Python twin).
 
     The node subscribes ``~/contacts`` twice (node.py says why): a sample of a transient-
     local publisher reaches both subscriptions, one of a volatile publisher only one. A
@@ -114,9 +149,20 @@ class TwinFilter:
     def is_twin(self, data: bytes, source: str, now: float) -> bool:
         """True when ``data`` (from subscription ``source``) is a copy already handled."""
         seen = self._seen
-        while seen and (len(seen) >= self.capacity
-                        or now - next(iter(seen.values()))[1] > self.window):
-            del seen[next(iter(seen))]
+        if seen:
+            # the oldest first: those beyond the capacity or the window, in one pass
+            excess, window, stale = len(seen) - self.capacity, self.window, None
+            for key, (_, at) in seen.items():
+                if excess < 0 and now - at <= window:
+                    break
+                excess -= 1
+                if stale is None:
+                    stale = [key]
+                else:
+                    stale.append(key)
+            if stale is not None:
+                for key in stale:
+                    del seen[key]
         if type(data) is not bytes:
             data = bytes(data)
         earlier = seen.pop(data, None)
@@ -254,17 +300,25 @@ class EquilibriumEngine:
         """
         if now is None:
             now = time.monotonic()
-        if self._twins.is_twin(data, source, now):
+        if type(data) is not bytes:
+            data = bytes(data)
+        active = self.stance
+        # the twin filter, the message and its contact frames in one C call
+        # (stance_reader.read_stance), or None: cdr.py and conversions.py then decode it
+        # and say what is wrong; the active stance's poses to compare with are the
+        # reader's values when it read them
+        previous = None if active is None else active.__dict__.get("values")
+        twins = self._twins
+        read = read_stance(data, active.poses if previous is None and active is not None
+                           else previous, twins._seen, source, now, twins.window,
+                           twins.capacity)
+        if read is TWIN:
             self.counters.twin_contacts += 1
             return None
-        active = self.stance
-        # the message and its contact frames in one C call (stance_reader.py), or None:
-        # cdr.py and conversions.py then decode it and say what is wrong
-        message = read_contacts(data, None if active is None else active.poses)
-        if message is not None:
-            header = message.header
-            same_contacts = (message.same_poses
-                             and active.header.frame_id == header.frame_id)
+        if read is not None:
+            # read: (sec, nanosec, frame_id, header bytes, same poses, values, frames, z)
+            header = _new_tuple(cdr.Header, read[:3])
+            same_contacts = read[4] and active.header.frame_id == header.frame_id
         else:
             view = self._decode(data, "contacts")
             if view is None:
@@ -277,13 +331,14 @@ class EquilibriumEngine:
             self._log("debug", f"stance {active.name}: the same message again, unchanged")
             return None
         self.counters.stances += 1
-        if message is not None:
-            stance = Stance(header, message.poses, header_bytes=message.header_bytes,
-                            lowest_z=message.lowest_z)
+        if read is not None:
+            stance = _read_stance(header, read)
+            frames = read[6], len(read[5]) >> 7     # 16 float64 per pose
         else:
             stance = Stance(header, view.poses, lowest_z=_lowest_z(view.poses))
+            frames = None
         self.stance = stance
-        self._prepare(stance, "debug" if same_contacts else "info", message, now)
+        self._prepare(stance, "debug" if same_contacts else "info", frames, now)
         return stance
 
     def _decode(self, data: bytes, topic: str) -> cdr.PoseArrayView | None:
@@ -310,26 +365,25 @@ class EquilibriumEngine:
         return True
 
     def _prepare(self, stance: Stance, level: str = "info",
-                 message: ContactsMessage | None = None, now: float | None = None) -> None:
+                 frames: tuple[bytes, int] | None = None, now: float | None = None) -> None:
         """Validate the stance and fetch (or build) its model, logging the outcome at
         ``level`` (refusals at warn/error; a new stance's info line throttled when ``now``,
-        its arrival [s, monotonic], is given); never raises. ``message``: the stance
-        reader's, whose contact frames and cache key it computed (else
-        conversions.contact_frames of the poses and stance_reader.frames_key: the same
-        values)."""
+        its arrival [s, monotonic], is given); never raises. ``frames``: (the frames'
+        bytes, k) as the stance reader computed them (ContactsMessage.frames_key and
+        count; else they are made from the poses: conversions.contact_frames and
+        stance_reader.frames_key, the same values)."""
         frame = self.config.frame_id
         if frame and stance.header.frame_id != frame:
             self._refuse(stance, Status.STANCE_INVALID, f"contacts are in frame "
                          f"{stance.header.frame_id!r}, expected {frame!r}")
             return
         try:
-            if message is not None:
-                points, normals, tangents = message.points, message.normals, message.tangents
-                key = message.frames_key
+            if frames is not None:
+                key, k = frames
             else:
-                points, normals, tangents = contact_frames(stance.poses)
-                key = frames_key(points, normals, tangents)
-            model, hit, one_call = self._model(points, normals, tangents, key)
+                tables = contact_frames(stance.poses)
+                key, k = frames_key(*tables), len(tables[0])
+            model, hit, one_call = self._model(key, k)
         except ValueError as error:
             self._refuse(stance, Status.STANCE_INVALID, str(error))
         except EquilibriumError as error:
@@ -339,12 +393,11 @@ class EquilibriumEngine:
                          f"{error}")
         else:
             stance.model, stance.contact_set = model, model.stance
-            stance.region = model.region_tables()
             summary = ""
             if level == "info" and now is not None:
                 level, summary = self._stance_level(hit, now)
             if level != "debug" or self._debug_enabled():
-                self._log(level, f"stance {stance.name}: {len(points)} contacts, "
+                self._log(level, f"stance {stance.name}: {k} contacts, "
                           f"{self.config.method} model {'reused' if hit else 'built'}"
                           f"{summary}")
             # a model of the one C call is never certified (and makes its stats when
@@ -371,39 +424,41 @@ class EquilibriumEngine:
                         f"{since:.1f} s at debug level ({built} built, {quiet - built} "
                         "reused)")
 
-    def _model(self, points: np.ndarray, normals: np.ndarray, tangents: np.ndarray,
-               frames: bytes):
-        """(model, cache hit, built in one call) of a stance's frames under the current
-        parameters, looked up before anything is built (``frames``:
-        stance_reader.frames_key of the three).
+    def _model(self, frames: bytes, k: int):
+        """(model, cache hit, built in one call) of a stance's k contact frames under the
+        current parameters, looked up before anything is built (``frames``:
+        stance_reader.frames_key of its points, normals and tangents (k, 3)).
 
-        pp (traced) and qf go from the arrays to the model in one C call
-        (methods/direct.py), cheaper than the ContactSet alone; the other methods validate
-        the ContactSet first and build with the cache's builder."""
-        parameters, arguments = self._recipe()
+        pp (traced) and qf go from those bytes to the model in one C call
+        (methods/direct.build_from_frames), cheaper than the ContactSet alone; the other
+        methods validate the ContactSet first and build with the cache's builder."""
+        parameters, one_call, settings = self._recipe()
         config = self.config
-        one_call = builds_in_one_call(**arguments)
 
         def build() -> EquilibriumModel:
             if one_call:
-                return build_from_arrays(
-                    points, normals, config.friction_coefficient, config.mass, tangents,
-                    config.gravity, arguments["method"], arguments["generators"],
-                    arguments["emax"], arguments["linearization"])
+                return build_from_frames(frames, k, *settings)
+            points, normals, tangents = np.frombuffer(frames, np.float64).reshape(3, k, 3)
             return self.cache.builder(ContactSet(
                 points, normals, config.friction_coefficient, config.mass, tangents,
                 config.gravity), config.model_settings)
         return (*self.cache.fetch(ModelCache.frames_key(frames, parameters), build), one_call)
 
-    def _recipe(self) -> tuple[tuple, dict]:
-        """(the cache key's parameters, build_model's keywords) of the current
-        parameters, computed once per configuration."""
+    def _recipe(self) -> tuple[tuple, bool, tuple]:
+        """(the cache key's parameters, whether build_from_frames builds the model in
+        one C call, its arguments after frames and k) of the current parameters,
+        computed once per configuration."""
         config = self.config
         if self._recipe_of is not config:
             settings = config.model_settings
-            self._recipe_value = (ModelCache.stance_parameters(
-                config.friction_coefficient, config.mass, config.gravity, settings),
-                settings.build_arguments())
+            arguments = settings.build_arguments()
+            self._recipe_value = (
+                ModelCache.stance_parameters(config.friction_coefficient, config.mass,
+                                             config.gravity, settings),
+                builds_in_one_call(**arguments),
+                (config.friction_coefficient, config.mass, config.gravity,
+                 arguments["method"], arguments["generators"], arguments["emax"],
+                 arguments["linearization"]))
             self._recipe_of = config
         return self._recipe_value
 
