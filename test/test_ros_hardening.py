@@ -517,7 +517,9 @@ def test_dds_bad_stances_get_their_status_and_a_good_one_recovers(node, client):
     cases.append(zero_q)
     for poses in cases:
         header = client.publish_stance_poses(poses)
-        wait_until(lambda h=header: node.engine.stance.header.stamp_ns == h.stamp_ns)
+        # the node may hold no stance yet when this test runs first (alone)
+        wait_until(lambda h=header: node.engine.stance is not None
+                   and node.engine.stance.header.stamp_ns == h.stamp_ns)
         assert node.engine.stance.status == Status.STANCE_INVALID
         assert statuses(client.query(PROBES[:4]).points) == {Status.STANCE_INVALID}
     publish_good(client, stance)
