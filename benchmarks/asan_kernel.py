@@ -5,11 +5,12 @@
     (bench_pp.py --asan runs it too)
 
 What it does, in a temporary directory (the tree's own _kernel*.so is never touched):
-1. builds the _kernel extension and the ros layer's result writer with setup.py's own
-   build_ext (their sources and flags: _kernel.c, _tracer.c, ..., ros/_result_writer.c,
-   whatever setup.py lists) with ``CFLAGS="-fsanitize=address
-   -fno-omit-frame-pointer -g" LDFLAGS=-fsanitize=address``, into the temporary directory,
-   next to a copy of the package's Python sources;
+1. builds every extension setup.py lists (_kernel and the ros layer's result writer,
+   stance reader and trajectory reader) with setup.py's own build_ext (their sources and
+   flags: _kernel.c, _tracer.c, ..., ros/_stance_reader.c, whatever setup.py lists)
+   with ``CFLAGS="-fsanitize=address -fno-omit-frame-pointer -g"
+   LDFLAGS=-fsanitize=address``, into the temporary directory, next to a copy of the
+   package's Python sources;
 2. a canary: a 4-int heap buffer read at index 4, built and run the same way, must be
    reported by ASan (so "0 errors" below means something);
 3. runs, with ``LD_PRELOAD=$(gcc -print-file-name=libasan.so)`` and
@@ -348,9 +349,10 @@ def main(argv=None) -> int:
         modules = build_kernel(work)
         for module in modules:
             shutil.copy(os.path.join(work, "lib", module), os.path.join(tree, module))
-        built = os.path.join(work, "lib", modules[0])
-        result["nm_asan"] = "__asan_report_load8" in subprocess.run(
-            ["nm", "-D", built], capture_output=True, text=True).stdout
+        # every extension instrumented, not only the first one built
+        result["nm_asan"] = all("__asan_report_load8" in subprocess.run(
+            ["nm", "-D", os.path.join(work, "lib", module)], capture_output=True,
+            text=True).stdout for module in modules)
         with open(os.path.join(work, "canary.c"), "w") as handle:
             handle.write(CANARY)
         compile_shared(os.path.join(work, "canary.c"), os.path.join(work, "canary.so"))
@@ -427,9 +429,9 @@ def _summary(result, args, crashed, chunks) -> str:
                "report(s)** (below / in the JSON)")
     seeded = " --all-seeded" if args.all_seeded else ""
     return (f"Command: `python -m benchmarks.asan_kernel{seeded} --fuzz {args.fuzz}`. The "
-            f"_kernel extension and the ros layer's result writer built by setup.py's "
-            f"build_ext (their "
-            f"sources and flags) with `{result['flags']}` (instrumented: "
+            f"extensions setup.py lists (_kernel and the ros layer's result writer, stance "
+            f"reader and trajectory reader) built by its build_ext (their sources and "
+            f"flags) with `{result['flags']}` (instrumented: "
             f"{result['nm_asan']}), loaded with `LD_PRELOAD={result['libasan']}`, "
             f"`ASAN_OPTIONS=detect_leaks=0`. Canary (a heap read one past a 4-int buffer) "
             f"caught: {result['canary_caught']}. "
