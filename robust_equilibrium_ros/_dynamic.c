@@ -13,18 +13,21 @@
  * and the pair's signed distance measured on its vertex chain: inside, min over edges of
  * the slack; outside, the distance to the nearest edge segment.
  *
- * The chain (issue 18: a trajectory's consecutive points have close accelerations, and
- * so regions whose vertices have the same bases). Each pair first tries the chains of
- * bases of the WARM_TRIES nearest (in key) of the last WARM_SLOTS regions of the call with
- * the same sign of F_z: _pair_chain.c checks by LP duality that those bases are exactly
- * this pair's region (one pass over the columns per vertex, against a trace's ~38 pivots
- * of two passes), or, by the local check, that its margin is this pair's (every vertex's
- * feasibility, a pass only on the edges that give the margin). Where none holds, the
- * nearest that broke is walked round, traced only across its breaks (pair_chain_walk);
- * else the region is traced (tracer_run_bases,
- * _tracer.c), from a basis of that chain where one is optimal, and its chain of bases
- * kept for the next pairs. A gate (WarmGate) turns the warm attempts off for the rest of
- * a call once they cost more than whole traces (random accelerations on big regions).
+ * The chain (issue 18: a stance's dynamic regions take few combinatorial shapes, and a
+ * trajectory's consecutive points have close accelerations, so a new pair's region is
+ * most often the chain of vertex bases of a region found before). Each pair first tries,
+ * nearest first in (q = F_xy / F_z, F_z, height), up to LIBRARY_TRIES chains of the chain
+ * library (ChainLibrary: the last PAIR_LIBRARY_SLOTS regions with the same sign of F_z,
+ * kept by the caller across calls) by the local check of _pair_chain.c: every vertex's
+ * feasibility and a pass over the columns only on the edges that give the margin, which
+ * proves by LP duality that the margin measured on that chain is this pair's; the first
+ * WARM_TRIES also by the whole check (exactly this pair's region: a pass per vertex,
+ * against a trace's ~38 pivots of two passes). Where none holds, the nearest that broke
+ * is walked round, traced only across its breaks (pair_chain_walk); else the region is
+ * traced (tracer_run_bases, _tracer.c), from a basis of that chain where one is optimal,
+ * and its chain of bases kept in the library. A gate (WarmGate) turns the attempts off
+ * for the rest of a call once they cost more than whole traces (random accelerations on
+ * big regions).
  * Either way each vertex is computed afresh from its basis alone (pair_chain_vertices),
  * so the margin depends on the bases and not on the path that found them: where every
  * vertex has one optimal basis, warm and traced give the same bits in any order of the
@@ -38,6 +41,7 @@
 #include "_gil.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -51,74 +55,112 @@ static int chain_distance(const double *v, Py_ssize_t count, double px, double p
 
 const char dynamic_pair_margins_doc[] =
 "pair_margins(V, robust, origin, mass, weight, xy, keys, max_pivots, free_fall,\n"
-"             max_vertex, min_edge, out, fallback, warm)\n"
+"             max_vertex, min_edge, out, fallback, warm, library=None)\n"
 "    -> (checked, repaired, traced, pivots)\n\n"
 "out[i] = the signed distance [m] of xy[i] to the CoMs at height keys[i, 3] that balance\n"
 "the acceleration keys[i, :3] (dynamic.PairMargins). V: (6, n) float64 the wrench\n"
 "generators; robust: (6,) the robust shift; origin: (3,) the moments' origin; mass [kg],\n"
 "weight [N] > 0; xy: (N, 2); keys: (N, 4); out: (N,) float64; fallback: (N,) bool, set\n"
 "where the caller must measure the pair itself (out[i] is then meaningless).\n"
-"warm: 0 traces every region; else a region may be a checked warm chain, or one\n"
-"repaired by a partial trace. checked, repaired, traced: how many regions were each;\n"
-"pivots: the traces' simplex pivots.";
+"warm: 0 traces every region; else a region may be a checked chain of the library, or\n"
+"one repaired by a partial trace. library: None (the call's own, empty), or\n"
+"PAIR_LIBRARY_WORDS int64 words that calls share (kernel.pair_library; read and\n"
+"written here, its content checked where it is read). checked, repaired, traced: how\n"
+"many regions were each; pivots: the traces' simplex pivots.";
 
-/* the warm chains of one call: the last WARM_SLOTS regions (least recently used
- * replaced), those with at most WARM_MAX_VERTICES vertices */
-#define WARM_SLOTS 16
-#define WARM_TRIES 3
-#define WARM_MAX_VERTICES PAIR_CHAIN_MAX
-
+/* The chain library: the chains of bases of the last PAIR_LIBRARY_SLOTS regions (least
+ * recently used replaced) with at most PAIR_LIBRARY_VERTICES vertices. dynamic.PairMargins
+ * keeps it across calls (a stance's regions take few shapes: a new pair's region is most
+ * often a chain some earlier call traced), a call without one uses a fresh one of its own.
+ * Nothing in it is trusted: a slot whose count is outside {0} U [3, PAIR_LIBRARY_VERTICES]
+ * or whose sign is not 0 or 1 is empty (read afresh at every use), and its bases are
+ * checked like any candidate's (factor_basis refuses indices out of range or twice). A
+ * chain is only ever a candidate, confirmed for the pair at hand by LP duality or else
+ * traced, so what the library holds decides the cost and never the verdict (the margin's
+ * last bits only, at a vertex with several optimal bases). */
 typedef struct {
-    double key[4];
-    int positive;                /* F_z > 0 (L's sign) */
-    Py_ssize_t count;            /* vertices; 0: an empty slot */
-    unsigned long used;          /* the pair that used it last */
-    Py_ssize_t bases[4 * WARM_MAX_VERTICES];
-} WarmChain;
+    double key[PAIR_LIBRARY_SLOTS][4];
+    int64_t positive[PAIR_LIBRARY_SLOTS];   /* F_z > 0 (L's sign) */
+    int64_t count[PAIR_LIBRARY_SLOTS];      /* vertices; 0: an empty slot */
+    uint64_t used[PAIR_LIBRARY_SLOTS];      /* the clock when it was last used */
+    uint64_t clock;                         /* one tick per pair */
+    Py_ssize_t bases[PAIR_LIBRARY_SLOTS][4 * PAIR_LIBRARY_VERTICES];
+} ChainLibrary;
+typedef char chain_library_fits[sizeof(ChainLibrary) <= 8 * PAIR_LIBRARY_WORDS ? 1 : -1];
 
-/* The slot whose key is nearest to `key` among those of the same sign not yet tried
- * (tried: WARM_TRIES bits, one per slot), or NULL. */
-static WarmChain *nearest_chain(WarmChain *slots, const double *key, int positive,
-                                unsigned int tried)
+/* the weights of F_z / (m |g|) and of the height [m] next to q in a chain's key */
+#define NEAR_LOAD 0.1
+#define NEAR_HEIGHT 0.01
+
+/* candidates tried per pair (the nearest first) and, of those, the first WARM_TRIES also
+ * by the whole check (whose broken chain gives the walk its start) */
+#define LIBRARY_TRIES 16
+#define WARM_TRIES 3
+
+/* slot i's vertex count, 0 when empty or not a slot's (see ChainLibrary) */
+static Py_ssize_t slot_count(const ChainLibrary *library, int i)
 {
-    WarmChain *best = NULL;
-    double closest = HUGE_VAL;
-    for (int i = 0; i < WARM_SLOTS; ++i) {
-        if (slots[i].count == 0 || slots[i].positive != positive || (tried >> i) & 1u)
-            continue;
-        double distance = 0.0;
+    const int64_t count = library->count[i], positive = library->positive[i];
+    return count >= 3 && count <= PAIR_LIBRARY_VERTICES && (positive == 0 || positive == 1)
+           ? (Py_ssize_t)count : 0;
+}
+
+/* every slot's squared distance in key to `key` (HUGE_VAL: empty or the other sign) */
+static void chain_distances(const ChainLibrary *library, const double *key, int positive,
+                            double *distance)
+{
+    for (int i = 0; i < PAIR_LIBRARY_SLOTS; ++i) {
+        distance[i] = HUGE_VAL;
+        if (library->positive[i] != positive || slot_count(library, i) == 0) continue;
+        double sum = 0.0;
         for (int c = 0; c < 4; ++c)
-            distance += (slots[i].key[c] - key[c]) * (slots[i].key[c] - key[c]);
-        if (distance < closest) {
-            closest = distance;
-            best = &slots[i];
-        }
+            sum += (library->key[i][c] - key[c]) * (library->key[i][c] - key[c]);
+        distance[i] = sum;
     }
+}
+
+/* The nearest slot not yet tried (tried: one bit per slot), or -1 (NaN is never near). */
+static int nearest_chain(const double *distance, uint64_t tried)
+{
+    int best = -1;
+    double closest = HUGE_VAL;
+    for (int i = 0; i < PAIR_LIBRARY_SLOTS; ++i)
+        if (!((tried >> i) & 1u) && distance[i] < closest) {
+            closest = distance[i];
+            best = i;
+        }
     return best;
 }
 
-/* Keep a traced chain (count <= WARM_MAX_VERTICES) in the least recently used slot. */
-static void keep_chain(WarmChain *slots, const double *key, int positive,
-                       const Py_ssize_t *bases, Py_ssize_t count, unsigned long now)
+/* slot i follows the pair that used it (a trajectory's next points are nearer) */
+static void chain_used(ChainLibrary *library, int i, const double *key)
 {
-    WarmChain *slot = &slots[0];
-    for (int i = 1; i < WARM_SLOTS && slot->count != 0; ++i)
-        if (slots[i].count == 0 || slots[i].used < slot->used) slot = &slots[i];
-    memcpy(slot->key, key, sizeof slot->key);
-    slot->positive = positive;
-    slot->count = count;
-    slot->used = now;
-    memcpy(slot->bases, bases, (size_t)(4 * count) * sizeof(Py_ssize_t));
+    memcpy(library->key[i], key, sizeof library->key[i]);
+    library->used[i] = library->clock;
 }
 
-/* The pair's chain: a warm one whose local check gives the CoM (px, py)'s distance
+/* Keep a traced chain (count <= PAIR_LIBRARY_VERTICES) in the least recently used slot. */
+static void keep_chain(ChainLibrary *library, const double *key, int positive,
+                       const Py_ssize_t *bases, Py_ssize_t count)
+{
+    int slot = 0;
+    for (int i = 0; i < PAIR_LIBRARY_SLOTS && slot_count(library, slot) != 0; ++i)
+        if (slot_count(library, i) == 0 || library->used[i] < library->used[slot]) slot = i;
+    library->count[slot] = 0;
+    memcpy(library->bases[slot], bases, (size_t)(4 * count) * sizeof(Py_ssize_t));
+    library->positive[slot] = positive;
+    chain_used(library, slot, key);
+    library->count[slot] = count;
+}
+
+/* The pair's chain: a library chain whose local check gives the CoM (px, py)'s distance
  * (*checked = 1, *measured = 1, *distance set: pair_chain_local), or that passes the whole
  * check (*checked = 1), or the nearest broken one walked round with trace pieces across
- * its breaks (*checked = 2), else traced (from a warm basis where one is optimal). 0 when
- * out of memory; else 1 with *status a TRACE_* and, when CLOSED, *vertices (count of
+ * its breaks (*checked = 2), else traced (from a chain's basis where one is optimal). 0
+ * when out of memory; else 1 with *status a TRACE_* and, when CLOSED, *vertices (count of
  * them) valid until the next call; the traces' pivots added to *pivots. */
 static int pair_chain(const PairSystem *s, const double *key, int positive, long max_pivots,
-                      WarmChain *slots, int checks, unsigned long now, PairWalk *work,
+                      ChainLibrary *library, int checks, PairWalk *work,
                       double px, double py, double min_edge, double max_vertex,
                       int *measured, double *distance,
                       int *status, const double **vertices, Py_ssize_t *count,
@@ -126,52 +168,59 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
 {
     *checked = 0;
     *measured = 0;
-    unsigned int tried = 0;
+    uint64_t tried = 0;
     PairStart start = {0, {0, 0, 0, 0}, 1.0, 0.0, -1, -1}, found;
-    WarmChain *broken = NULL;
-    if (slots != NULL && !checks) {       /* the gate is shut: only a start for the trace */
-        WarmChain *near = nearest_chain(slots, key, positive, 0);
-        if (near != NULL) pair_chain_start(s, near->bases, near->count, work, &start);
+    int broken = -1;
+    double near[PAIR_LIBRARY_SLOTS];
+    if (library != NULL) chain_distances(library, key, positive, near);
+    if (library != NULL && !checks) {     /* the gate is shut: only a start for the trace */
+        const int i = nearest_chain(near, 0);
+        const Py_ssize_t length = i < 0 ? 0 : slot_count(library, i);
+        if (length) pair_chain_start(s, library->bases[i], length, work, &start);
     }
-    for (int attempt = 0; slots != NULL && checks && attempt < WARM_TRIES; ++attempt) {
-        WarmChain *warm = nearest_chain(slots, key, positive, tried);
-        if (warm == NULL) break;
-        tried |= 1u << (warm - slots);
+    for (int attempt = 0; library != NULL && checks && attempt < LIBRARY_TRIES; ++attempt) {
+        const int i = nearest_chain(near, tried);
+        if (i < 0) break;
+        tried |= (uint64_t)1 << i;
+        const Py_ssize_t length = slot_count(library, i);
+        if (length == 0) continue;
+        const Py_ssize_t *bases = library->bases[i];
         /* the faces that give the distance are enough (the local check's argument) */
-        if (pair_chain_local(s, warm->bases, warm->count, work, px, py, min_edge, max_vertex,
-                             distance, 1)) {
-            memcpy(warm->key, key, sizeof warm->key);
-            warm->used = now;
+        if (pair_chain_local(s, bases, length, work, px, py, min_edge, max_vertex, distance,
+                             1)) {
+            chain_used(library, i, key);
             *checked = 1;
             *measured = 1;
             *status = TRACE_CLOSED;
             *vertices = work->vertices;
-            *count = warm->count;
+            *count = length;
             return 1;
         }
-        if (!pair_chain_check(s, warm->bases, warm->count, work, &found, 0)) {
+        if (attempt >= WARM_TRIES) continue;
+        if (!pair_chain_check(s, bases, length, work, &found, 0)) {
             if (found.found && !start.found) {       /* the nearest's start */
                 start = found;
-                broken = warm;
+                broken = i;
             }
             continue;
         }
-        memcpy(warm->key, key, sizeof warm->key);     /* it follows the trajectory */
-        warm->used = now;
+        chain_used(library, i, key);
         *checked = 1;
         *status = TRACE_CLOSED;
         *vertices = work->vertices;
-        *count = warm->count;
+        *count = length;
         return 1;
     }
     int walked = -1;
-    if (broken != NULL) {
+    const Py_ssize_t broken_length = broken < 0 ? 0 : slot_count(library, broken);
+    if (broken_length) {
         memset(work->known, 0, sizeof work->known);   /* (the last check's were another's) */
-        walked = pair_chain_walk(s, broken->bases, broken->count, start.at, max_pivots, work,
-                                 count, pivots, trace);
+        walked = pair_chain_walk(s, library->bases[broken], broken_length, start.at,
+                                 max_pivots, work, count, pivots, trace);
         if (walked == -2) return 0;
         if (walked == 1) {
-            keep_chain(slots, key, positive, work->out, *count, now);
+            if (*count <= PAIR_LIBRARY_VERTICES)
+                keep_chain(library, key, positive, work->out, *count);
             *checked = 2;
             *status = TRACE_CLOSED;
             *vertices = work->out_vertices;
@@ -192,8 +241,8 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
     if (trace->status == TRACE_CLOSED && trace->count >= 3 && trace->bases != NULL
         && pair_chain_vertices(s, trace->bases, trace->count, trace->vertices)) {
         /* (the vertices now from their bases; should one fail, the tracer's own stay) */
-        if (slots != NULL && trace->count <= WARM_MAX_VERTICES)
-            keep_chain(slots, key, positive, trace->bases, trace->count, now);
+        if (library != NULL && trace->count <= PAIR_LIBRARY_VERTICES)
+            keep_chain(library, key, positive, trace->bases, trace->count);
     }
     return 1;
 }
@@ -233,7 +282,7 @@ static void gate_record(WarmGate *gate, long pivots, long passes, long trace_piv
 static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const double *origin,
                      double mass, double weight, const double *xy, const double *keys,
                      Py_ssize_t count, long max_pivots, double free_fall, double max_vertex,
-                     double min_edge, double *system, WarmChain *slots, PairWalk *work,
+                     double min_edge, double *system, ChainLibrary *library, PairWalk *work,
                      double *out, unsigned char *fallback, Py_ssize_t *counts)
 {
     double *positive = system + 4 * n, *negative = positive + 2 * n;
@@ -281,9 +330,13 @@ static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const 
         Py_ssize_t vertex_count = 0;
         int status, checked, measured;
         double distance = 0.0;
-        const int tried = gate.on && slots != NULL;
-        if (!pair_chain(&s, key, fz > 0.0, max_pivots, slots, gate.on, (unsigned long)k + 1,
-                        work, px, py, min_edge, max_vertex, &measured, &distance, &status,
+        const int tried = gate.on && library != NULL;
+        if (library != NULL) library->clock += 1;
+        /* where the library looks for a chain: what the system depends on (M on
+         * q = F_xy / F_z alone, b also on F_z through the robust shift and on the height
+         * through w_0), weighted by how much each moves the region's bases */
+        const double near[4] = {qx, qy, NEAR_LOAD * fz / weight, NEAR_HEIGHT * key[3]};
+        if (!pair_chain(&s, near, fz > 0.0, max_pivots, library, gate.on, work, px, py, min_edge, max_vertex, &measured, &distance, &status,
                         &vertices, &vertex_count, &trace, &checked, &pivots))
             return 0;
         counts[checked] += 1;
@@ -353,14 +406,15 @@ int batch_views(PyObject *coms, PyObject *accelerations, Py_buffer views[], int 
 
 PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
 {
-    PyObject *objects[7];
+    PyObject *objects[8] = {NULL, NULL, NULL, NULL, NULL, NULL, NULL, Py_None};
     double mass, weight, free_fall, max_vertex, min_edge;
     long max_pivots;
     int warm;
     (void)self;
-    if (!PyArg_ParseTuple(args, "OOOddOOldddOOp", &objects[0], &objects[1], &objects[2],
+    if (!PyArg_ParseTuple(args, "OOOddOOldddOOp|O", &objects[0], &objects[1], &objects[2],
                           &mass, &weight, &objects[3], &objects[4], &max_pivots, &free_fall,
-                          &max_vertex, &min_edge, &objects[5], &objects[6], &warm))
+                          &max_vertex, &min_edge, &objects[5], &objects[6], &warm,
+                          &objects[7]))
         return NULL;
     if (!(mass > 0.0) || !isfinite(mass) || !(weight > 0.0) || !isfinite(weight)
         || !(free_fall >= 0.0) || !(max_vertex > 0.0) || !(min_edge >= 0.0)
@@ -369,7 +423,7 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
                         "mass, weight, max_pivots, free_fall, max_vertex, min_edge: out of range");
         return NULL;
     }
-    Py_buffer views[7];
+    Py_buffer views[8];
     Py_ssize_t n = 0, count = 0;
     int got = 0;
     PyObject *result = NULL;
@@ -389,6 +443,12 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
                     &views[6], NULL, NULL))
         goto release;
     got = 7;
+    if (objects[7] != Py_None) {
+        if (!array_view(objects[7], "library", ARRAY_INT64, 1, PAIR_LIBRARY_WORDS, 0,
+                        ARRAY_WRITABLE, &views[7], NULL, NULL))
+            goto release;
+        got = 8;
+    }
     static const char *const inputs[5] = {"V", "robust", "origin", "xy", "keys"};
     for (int i = 0; i < 5; ++i)
         if (!array_finite((const double *)views[i].buf,
@@ -397,14 +457,14 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
     {
         /* the system (4, n) and both signs of L (2, n): rows 0-2 and L are shared */
         double *system = (double *)malloc((size_t)(8 * n) * sizeof(double));
-        /* the warm chains and the vertices of a checked one (only for more than one pair) */
-        int warm_start = warm && count > 1;
-        WarmChain *slots = warm_start ? (WarmChain *)calloc(WARM_SLOTS, sizeof(WarmChain))
-                                      : NULL;
+        /* the chain library: the caller's, else (for more than one pair) the call's own */
+        ChainLibrary *library = NULL, *own = NULL;
+        if (warm && got == 8) library = (ChainLibrary *)views[7].buf;
+        else if (warm && count > 1) library = own = (ChainLibrary *)calloc(1, sizeof *own);
         PairWalk *work = (PairWalk *)malloc(sizeof(PairWalk));
-        if (system == NULL || work == NULL || (warm_start && slots == NULL)) {
+        if (system == NULL || work == NULL || (warm && count > 1 && library == NULL)) {
             free(system);
-            free(slots);
+            free(own);
             free(work);
             PyErr_NoMemory();
             goto release;
@@ -416,11 +476,12 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
         int done = pair_loop((const double *)views[0].buf, n, (const double *)views[1].buf,
                              (const double *)views[2].buf, mass, weight,
                              (const double *)views[3].buf, (const double *)views[4].buf, count,
-                             max_pivots, free_fall, max_vertex, min_edge, system, slots, work,
+                             max_pivots, free_fall, max_vertex, min_edge, system, library,
+                             work,
                              (double *)views[5].buf, (unsigned char *)views[6].buf, counts);
         gil_take(released);
         free(system);
-        free(slots);
+        free(own);
         free(work);
         if (!done) {
             PyErr_NoMemory();

@@ -208,7 +208,7 @@ static const struct { const char *name; long value; } int_constants[] = {
     INT_CONSTANT(FORCE_QP_OPTIMAL), INT_CONSTANT(FORCE_QP_INFEASIBLE),
     INT_CONSTANT(FORCE_QP_GAVE_UP), INT_CONSTANT(FORCE_QP_MAX_POINTS),
     INT_CONSTANT(FORCE_QP_MAX_ITERATIONS),
-    INT_CONSTANT(ARRAY_MAX_ROWS),
+    INT_CONSTANT(ARRAY_MAX_ROWS), INT_CONSTANT(PAIR_LIBRARY_WORDS),
 };
 #define FLOAT_CONSTANT(name) {#name, (double)(name)}
 static const struct { const char *name; double value; } float_constants[] = {

@@ -218,6 +218,13 @@ int wrench_views(PyObject *const objects[], Py_buffer views[], int *got, Py_ssiz
 int batch_views(PyObject *coms, PyObject *accelerations, Py_buffer views[], int *got,
                 Py_ssize_t *n, Py_ssize_t *width);
 extern const char dynamic_pair_margins_doc[];
+/* the chain library of dynamic_pair_margins (_dynamic.c's ChainLibrary): the chains of
+ * bases of the last PAIR_LIBRARY_SLOTS regions with at most PAIR_LIBRARY_VERTICES
+ * vertices, kept by the caller across calls as PAIR_LIBRARY_WORDS int64 words */
+#define PAIR_LIBRARY_SLOTS 64
+#define PAIR_LIBRARY_VERTICES 64
+#define PAIR_LIBRARY_WORDS \
+    (PAIR_LIBRARY_SLOTS * (4 + 3 + 4 * PAIR_LIBRARY_VERTICES) + 1)
 /* model.answer's classification of a batch with accelerations and its pairs' keys */
 PyObject *dynamic_pair_keys(PyObject *self, PyObject *args);
 extern const char dynamic_pair_keys_doc[];

@@ -57,7 +57,7 @@ import numpy as np
 from .contacts import as_float_array
 from .errors import EquilibriumError
 from .kernel import (REGION_EMPTY, REGION_POLYGON, REGION_TABLE_WIDTH, dynamic_region,
-                     pair_margins, signed_distance_into)
+                     pair_library, pair_margins, signed_distance_into)
 from .polygon import MIN_EDGE_LENGTH, SupportPolygon
 from .solvers import LinearProgram, LPStatus, solve_lp
 from .tracing import MAX_VERTEX_DISTANCE, PIVOTS_PER_COLUMN, SupportSystem, trace_system
@@ -478,6 +478,15 @@ class PairMargins:
         self.repaired = 0
         self.traced = 0
         self.pivots = 0
+        self._library = None
+
+    @property
+    def library(self) -> np.ndarray:
+        """The chain library every call of this model shares (kernel.pair_library), made
+        on first use."""
+        if self._library is None:
+            self._library = pair_library()
+        return self._library
 
     def margins(self, xy: np.ndarray, keys: np.ndarray, region) -> np.ndarray:
         """(n,) signed distances [m] of xy (n, 2) to the regions of keys (n, 4);
@@ -485,7 +494,8 @@ class PairMargins:
         w = self.wrench
         out, fallback, (checked, repaired, traced, pivots) = pair_margins(
             w.V, w.robust, w.origin, w.mass, w.weight, xy, keys, self._max_pivots,
-            FREE_FALL_TOLERANCE, MAX_VERTEX_DISTANCE, MIN_EDGE_LENGTH, self.warm)
+            FREE_FALL_TOLERANCE, MAX_VERTEX_DISTANCE, MIN_EDGE_LENGTH, self.warm,
+            self.library if self.warm else None)
         self.checked += checked
         self.repaired += repaired
         self.traced += traced

@@ -215,7 +215,8 @@ def trace_chain(M: np.ndarray, L: np.ndarray, b: np.ndarray,
 
 
 def pair_margins(V, robust, origin, mass: float, weight: float, xy, keys, max_pivots: int,
-                 free_fall: float, max_vertex: float, min_edge: float, warm: bool = True):
+                 free_fall: float, max_vertex: float, min_edge: float, warm: bool = True,
+                 library: np.ndarray | None = None):
     """Exact signed margins [m] of (CoM, acceleration) pairs, one dynamic region each,
     in one C call (_dynamic.c; dynamic.PairMargins is the caller, its module docstring
     derives the region system).
@@ -229,6 +230,11 @@ def pair_margins(V, robust, origin, mass: float, weight: float, xy, keys, max_pi
         warm: let a pair's region be the chain of bases of a nearby pair's region of the
             same call once LP duality confirms it (_pair_chain.c), or that chain repaired
             by a partial trace where it breaks at one vertex; False traces each.
+        library: None, or the chain library that the calls share (:func:`pair_library`):
+            the chains of bases of the regions earlier calls found, tried first (each one
+            still confirmed for the pair at hand, so it changes the cost, not the answer
+            beyond the last bits at a vertex with several optimal bases); None: the call's
+            own, empty at its start.
     Returns:
         (margins (N,), fallback (N,) bool, (checked, repaired, traced, pivots)): where
         fallback is set, the caller measures the pair on its SupportPolygon (free fall,
@@ -241,8 +247,15 @@ def pair_margins(V, robust, origin, mass: float, weight: float, xy, keys, max_pi
     counts = _kernel.pair_margins(_float64(V, "V"), _float64(robust, "robust"),
                                   _float64(origin, "origin"), float(mass), float(weight), xy,
                                   keys, int(max_pivots), float(free_fall), float(max_vertex),
-                                  float(min_edge), out, fallback, bool(warm))
+                                  float(min_edge), out, fallback, bool(warm), library)
     return out, fallback, counts
+
+
+def pair_library() -> np.ndarray:
+    """An empty chain library for :func:`pair_margins` (PAIR_LIBRARY_WORDS int64 words that
+    only the C call reads and writes; any content is safe: it is checked where it is
+    read)."""
+    return np.zeros(_kernel.PAIR_LIBRARY_WORDS, dtype=np.int64)
 
 
 def pair_keys(coms, accelerations, max_acceleration: float, xy: np.ndarray, keys: np.ndarray,
