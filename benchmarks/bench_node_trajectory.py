@@ -10,12 +10,14 @@ Two servers, alive for the whole run and queried one at a time, back to back per
 
 The client publishes 100-point trajectories (serialized MultiDOFJointTrajectory) at each
 rate for ``--seconds`` s and matches the answers by header stamp. ``--kinds`` says what the
-accelerations are: ``distinct`` (default), every point its own, drawn independently
-(|a_xy| <= 2 m/s^2, a_z in [-2, 2], the worst case for the node: one region per point, and
-consecutive points far apart, so that a point's region is seldom the previous one's chain
-of bases); ``smooth``, every point its own along a planner's trajectory (a CoM ellipse
-over the feet, a(t) = (2 sin 2 pi t, 1.5 cos 2 pi t, sin 4 pi t) m/s^2 over the 100
-knots: consecutive points close, the case the warm chains of pair_margins serve); ``shared``, one
+accelerations are: ``distinct`` (default), every point of every message its own, drawn
+independently (a_x, a_y, a_z uniform in [-2, 2] m/s^2, fresh for each message: the worst
+case for the node, one region per point, consecutive points far apart and nothing
+repeated from one message to the next); ``smooth``, every point its own along a
+planner's trajectory (a CoM ellipse over the feet, a(t) = (2 sin 2 pi t, 1.5 cos 2 pi t,
+sin 4 pi t) m/s^2 over the 100 knots: consecutive points close, the case the warm chains
+of pair_margins serve; every message shifts them by the same 0.01 sin(k / 100) m/s^2);
+``shared``, one
 acceleration per message for all its points (a controller's batch: one trace per
 message); ``static``, none (every point a = 0: the cached static polygon). Round trip =
 publish -> answer's bytes received [ms]; CPU per message = the server's user+system time
@@ -33,6 +35,10 @@ process, CPU (thread_time) per message of each stage, medians over --repeats rou
 --messages messages: decode (ros/trajectory_reader.py), model.answer, the result's encode,
 and the engine's whole on_trajectory (the node's callback minus rclpy's receive and
 publish, which the raw echo measures). Results: results/node_trajectory_engine.{md,json}.
+``--engine --baseline TREE``: also the package of another source tree (a copy of older
+code, built in place), imported under another name into this same process, its engine
+fed the same messages, the two measured alternately round by round (the ratio of one run
+on one machine state).
 """
 from __future__ import annotations
 
@@ -117,10 +123,9 @@ class TrajectoryClient(BenchClient):
             if delay > 0:
                 time.sleep(delay)
             counter[0] += 1
-            shift = np.sin(counter[0] * 0.01)           # every message its own accelerations
             data = cdr.encode_multidof_trajectory(
                 stamp_header(counter[0]), coms,
-                None if accelerations is None else accelerations + 0.01 * shift)
+                message_accelerations(accelerations, counter[0]))
             self.sent[counter[0]] = time.perf_counter()
             self.publishers_[target].publish(data)
             next_time += period
@@ -128,8 +133,29 @@ class TrajectoryClient(BenchClient):
         return wait_round_trips(self.sent, self.received, achieved)
 
 
+class FreshAccelerations:
+    """``distinct``'s accelerations: every message's drawn anew (module doc)."""
+
+    def __init__(self, batch: int, seed: int = 0):
+        self.batch, self.seed = batch, seed
+
+    def __call__(self, index: int) -> np.ndarray:
+        return np.random.default_rng((self.seed, index)).uniform(-2.0, 2.0, (self.batch, 3))
+
+
+def message_accelerations(accelerations, index: int):
+    """Message ``index``'s accelerations (batch, 3) or None from a case's (case_arrays):
+    ``distinct`` draws them anew, the others shift the case's by 0.01 sin(index / 100)."""
+    if accelerations is None:
+        return None
+    if isinstance(accelerations, FreshAccelerations):
+        return accelerations(index)
+    return accelerations + 0.01 * np.sin(index * 0.01)
+
+
 def case_arrays(rng, batch: int, kind: str):
-    """The CoMs (batch, 3) and accelerations (batch, 3) or None of a case (module doc)."""
+    """The CoMs (batch, 3) and the accelerations of a case (module doc): (batch, 3), None,
+    or for ``distinct`` a FreshAccelerations (message_accelerations gives each message's)."""
     coms = np.column_stack([rng.uniform(-0.1, 0.2, (batch, 2)), np.full(batch, 0.9)])
     accelerations = np.column_stack([rng.uniform(-2, 2, (batch, 2)),
                                      rng.uniform(-2, 2, batch)])
@@ -145,76 +171,141 @@ def case_arrays(rng, batch: int, kind: str):
         accelerations[:] = accelerations[0]
     elif kind == "static":
         accelerations = None
+    elif kind == "distinct":
+        accelerations = FreshAccelerations(batch, int(rng.integers(1 << 31)))
     return coms, accelerations
 
 
-def engine_stages(cases: str, kinds: list[str], messages: int, repeats: int) -> int:
+def package_under_another_name(tree: str, name: str = "baseline_rer"):
+    """The robust_equilibrium_ros package of source tree ``tree`` (built in place),
+    imported as ``name`` (its imports are relative: it runs beside this one)."""
+    import importlib
+    import shutil
+    import tempfile
+
+    home = tempfile.mkdtemp(prefix="bench_baseline_")
+    shutil.copytree(os.path.join(tree, "robust_equilibrium_ros"), os.path.join(home, name))
+    sys.path.insert(0, home)
+    return importlib.import_module(name)
+
+
+class EngineUnderTest:
+    """One code's engine on the benchmark's stance, and its stages (module doc)."""
+
+    def __init__(self, package):
+        import importlib
+
+        engine_module = importlib.import_module(package.__name__ + ".ros.engine")
+        params = importlib.import_module(package.__name__ + ".ros.params")
+        conversions = importlib.import_module(package.__name__ + ".ros.conversions")
+        self.cdr = importlib.import_module(package.__name__ + ".ros.cdr")
+        try:
+            reader = importlib.import_module(package.__name__ + ".ros.trajectory_reader")
+            self.read_trajectory = reader.read_trajectory
+        except ImportError:              # the code before the C reader: measured the same way
+            self.read_trajectory = self.cdr.decode_multidof_trajectory
+        self.engine = engine_module.EquilibriumEngine(params.NodeConfig(method="pp"))
+        self.engine.on_contacts(self.cdr.encode_pose_array(
+            self.cdr.Header(1, 0, "world"),
+            conversions.contact_poses(*biped_stance(step_length=0.1))))
+        self.model = self.engine.stance.model
+
+    def stages(self, decode, answer, engine, per_message) -> dict:
+        """CPU per message [us] of each stage, each on its own messages (distinct's are
+        never seen twice): decode, model.answer, encode, the whole on_trajectory."""
+        views = [self.read_trajectory(message) for message in answer]
+        answers = [self.model.answer(view.query) for view in views[:1]] * len(views)
+        return {"decode_us": per_message(self.read_trajectory, decode),
+                "answer_us": per_message(lambda view: self.model.answer(view.query), views),
+                "encode_us": per_message(
+                    lambda i: self.cdr.encode_answer(views[i].header_bytes, views[i].query,
+                                                     answers[i]), range(len(views))),
+                "engine_us": per_message(self.engine.on_trajectory, engine)}
+
+
+def engine_stages(cases: str, kinds: list[str], messages: int, repeats: int,
+                  baseline: str | None = None) -> int:
     """``--engine``: each stage's CPU per message in this process (module doc)."""
     import gc
 
-    from robust_equilibrium_ros.ros.conversions import contact_poses
-    from robust_equilibrium_ros.ros.engine import EquilibriumEngine
-    from robust_equilibrium_ros.ros.params import NodeConfig
-    try:
-        from robust_equilibrium_ros.ros.trajectory_reader import read_trajectory
-    except ImportError:                  # the code before the C reader: measured the same way
-        read_trajectory = cdr.decode_multidof_trajectory
+    import robust_equilibrium_ros
 
+    codes = {"this code": EngineUnderTest(robust_equilibrium_ros)}
+    if baseline is not None:
+        codes["baseline"] = EngineUnderTest(package_under_another_name(baseline))
     batches = sorted({int(case.split("@")[0]) for case in cases.split(",")})
     info = machine()
-    engine = EquilibriumEngine(NodeConfig(method="pp"))    # config/params.yaml's values
-    engine.on_contacts(cdr.encode_pose_array(cdr.Header(1, 0, "world"),
-                                             contact_poses(*biped_stance(step_length=0.1))))
-    model = engine.stance.model
-    rng, rows = np.random.default_rng(0), []
+    rng, rows, stamp = np.random.default_rng(0), [], [0]
 
     def per_message(function, items) -> float:
-        samples = []
-        for _ in range(repeats):
-            gc.disable()
-            started = time.thread_time_ns()
-            for item in items:
-                function(item)
-            samples.append((time.thread_time_ns() - started) / len(items) / 1e3)
-            gc.enable()
-        return float(np.median(samples))
+        gc.disable()
+        started = time.thread_time_ns()
+        for item in items:
+            function(item)
+        elapsed = (time.thread_time_ns() - started) / len(items) / 1e3
+        gc.enable()
+        return elapsed
 
     for batch in batches:
         for kind in kinds:
             coms, accelerations = case_arrays(rng, batch, kind)
-            data = [cdr.encode_multidof_trajectory(
-                stamp_header(index), coms,
-                None if accelerations is None else accelerations + 0.01 * np.sin(index * 0.01))
-                for index in range(messages)]
-            for message in data[:20]:                   # warm-up
-                engine.on_trajectory(message)
-            views = [read_trajectory(message) for message in data]
-            answers = [model.answer(view.query) for view in views]
-            row = {"points": batch, "accelerations": kind,
-                   "decode_us": per_message(read_trajectory, data),
-                   "answer_us": per_message(lambda view: model.answer(view.query), views),
-                   "encode_us": per_message(
-                       lambda i: cdr.encode_answer(views[i].header_bytes, views[i].query,
-                                                   answers[i]), range(messages)),
-                   "engine_us": per_message(engine.on_trajectory, data)}
-            print(json.dumps(row), flush=True)
-            rows.append(row)
+
+            def fresh():
+                out = []
+                for _ in range(messages):
+                    stamp[0] += 1
+                    out.append(cdr.encode_multidof_trajectory(
+                        stamp_header(stamp[0]), coms,
+                        message_accelerations(accelerations, stamp[0])))
+                return out
+
+            warm_up = fresh()[:20]
+            for code in codes.values():
+                for message in warm_up:
+                    code.engine.on_trajectory(message)
+            samples = {name: [] for name in codes}
+            for round_ in range(repeats):
+                # the same messages for every code, in turns (which goes first alternates)
+                decode, answer, engine = fresh(), fresh(), fresh()
+                names = list(codes) if round_ % 2 == 0 else list(codes)[::-1]
+                for name in names:
+                    samples[name].append(codes[name].stages(decode, answer, engine,
+                                                            per_message))
+            for name in codes:
+                row = {"code": name, "points": batch, "accelerations": kind,
+                       **{stage: float(np.median([s[stage] for s in samples[name]]))
+                          for stage in samples[name][0]}}
+                print(json.dumps(row), flush=True)
+                rows.append(row)
+    compared = f" --baseline {baseline}" if baseline else ""
     lines = ["# The node's engine with CoM trajectories, per stage (issue 18)", "",
              f"Command: `python -m benchmarks.bench_node_trajectory --engine --cases "
              f"{cases} --kinds {','.join(kinds)} --messages "
-             f"{messages} --repeats {repeats}` (no DDS: the node's EquilibriumEngine in one "
-             "process, config/params.yaml's pp, the node benchmark's stance and messages); "
-             "CPU (thread_time) per message, medians over the repeats. engine = the whole "
-             "on_trajectory (decode, answer, encode, counters): the node's callback minus "
-             "rclpy's receive and publish; a static trajectory is answered by the result "
-             "writer in one C call, not model.answer (its column: what answer would cost).",
-             "",
-             f"Machine: {machine_line(info)}.", "",
-             markdown_table(["points", "accelerations", "decode [us]", "model.answer [us]",
-                             "encode [us]", "engine [us]"],
-                            [[r["points"], r["accelerations"], f"{r['decode_us']:.0f}",
-                              f"{r['answer_us']:.0f}", f"{r['encode_us']:.0f}",
-                              f"{r['engine_us']:.0f}"] for r in rows])]
+             f"{messages} --repeats {repeats}{compared}` (no DDS: the node's "
+             "EquilibriumEngine in one process, config/params.yaml's pp, the node "
+             "benchmark's stance and messages, every stage on messages of its own); CPU "
+             "(thread_time) per message, medians over the repeats"
+             + (", the baseline's package (another tree) beside this one, fed the same "
+                "messages in alternating turns" if baseline else "")
+             + ". engine = the whole on_trajectory (decode, answer, encode, counters): the "
+             "node's callback minus rclpy's receive and publish; a static trajectory is "
+             "answered by the result writer in one C call, not model.answer (its column: "
+             "what answer would cost).", "",
+             f"Machine: {machine_line(info)}.", ""]
+    table = []
+    for r in rows:
+        ratio = ""
+        if baseline:
+            base = next(b for b in rows if b["code"] == "baseline"
+                        and b["points"] == r["points"]
+                        and b["accelerations"] == r["accelerations"])
+            ratio = f"{r['engine_us'] / base['engine_us']:.2f}x"
+        table.append([r["code"], r["points"], r["accelerations"], f"{r['decode_us']:.0f}",
+                      f"{r['answer_us']:.0f}", f"{r['encode_us']:.0f}",
+                      f"{r['engine_us']:.0f}", ratio])
+    lines.append(markdown_table(["code", "points", "accelerations", "decode [us]",
+                                 "model.answer [us]", "encode [us]", "engine [us]",
+                                 "engine / baseline"], table))
     write_results("node_trajectory_engine", {"machine": info, "rows": rows}, "\n".join(lines))
     print("\n".join(lines))
     return 0
@@ -230,12 +321,15 @@ def main(argv=None) -> int:
                         help="each stage's CPU per message in this process, no DDS")
     parser.add_argument("--messages", type=int, default=300, help="--engine: per round")
     parser.add_argument("--repeats", type=int, default=5, help="--engine: rounds")
+    parser.add_argument("--baseline", help="--engine: a source tree whose engine runs beside "
+                        "this one (module doc)")
     args, ros_args = parser.parse_known_args(argv)
     if args.serve_echo:
         serve_echo(ros_args)
         return 0
     if args.engine:
-        return engine_stages(args.cases, args.kinds.split(","), args.messages, args.repeats)
+        return engine_stages(args.cases, args.kinds.split(","), args.messages, args.repeats,
+                             args.baseline)
     cases = [(*(int(v) for v in case.split("@")), kind) for kind in args.kinds.split(",")
              for case in args.cases.split(",")]
     info, load_before = machine(), os.getloadavg()
