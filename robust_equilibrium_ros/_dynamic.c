@@ -84,6 +84,9 @@ typedef struct {
     int64_t count[PAIR_LIBRARY_SLOTS];      /* vertices; 0: an empty slot */
     uint64_t used[PAIR_LIBRARY_SLOTS];      /* the clock when it was last used */
     uint64_t clock;                         /* one tick per pair */
+    /* the tries beyond WARM_TRIES: their cost and the traces they saved, and the pivots
+     * of a trace here (a running mean), all in pivots */
+    double extra_cost, extra_saved, trace_pivots;
     Py_ssize_t bases[PAIR_LIBRARY_SLOTS][4 * PAIR_LIBRARY_VERTICES];
 } ChainLibrary;
 typedef char chain_library_fits[sizeof(ChainLibrary) <= 8 * PAIR_LIBRARY_WORDS ? 1 : -1];
@@ -96,6 +99,51 @@ typedef char chain_library_fits[sizeof(ChainLibrary) <= 8 * PAIR_LIBRARY_WORDS ?
  * by the whole check (whose broken chain gives the walk its start) */
 #define LIBRARY_TRIES 16
 #define WARM_TRIES 3
+/* The tries beyond WARM_TRIES pay where the library holds the region's chain but not as
+ * the nearest (random accelerations on a stance with few region shapes), and cost failed
+ * checks where regions vary more (four random contacts): they are made while the traces
+ * they saved (their hits times a trace's mean pivots) outweigh their cost (a basis
+ * factorized as FACTOR_PIVOTS of a pivot, a pass over the columns as 1 / PASSES_PER_PIVOT),
+ * over roughly the last EXTRA_WINDOW pivots of theirs, always over the first EXTRA_LEARN,
+ * and else on every EXTRA_PROBE-th pair, to learn again. A function of the calls made, as
+ * the library's content is. */
+#define FACTOR_PIVOTS 0.75
+#define PASSES_PER_PIVOT 4.0
+#define EXTRA_WINDOW 4096.0
+#define EXTRA_LEARN 256.0
+#define EXTRA_PROBE 16u
+
+/* whether this pair makes the tries beyond WARM_TRIES (the statistics are the caller's
+ * buffer too: anything out of range starts afresh) */
+static int extra_tries_pay(ChainLibrary *library)
+{
+    if (!(library->extra_cost >= 0.0 && library->extra_cost <= 2.0 * EXTRA_WINDOW
+          && library->extra_saved >= 0.0 && library->extra_saved <= 1e12))
+        library->extra_cost = library->extra_saved = 0.0;
+    if (library->extra_cost > EXTRA_WINDOW) {
+        library->extra_cost *= 0.5;
+        library->extra_saved *= 0.5;
+    }
+    return library->extra_cost < EXTRA_LEARN || library->extra_saved >= library->extra_cost
+           || library->clock % EXTRA_PROBE == 0;
+}
+
+/* a trace's pivots into the running mean */
+static void record_trace(ChainLibrary *library, long pivots)
+{
+    const double mean = library->trace_pivots;
+    library->trace_pivots = mean > 0.0 && mean <= (double)TRACE_MAX_PIVOTS
+                            ? 0.9 * mean + 0.1 * (double)pivots : (double)pivots;
+}
+
+/* the cost of the tries beyond WARM_TRIES since (factors, passes), a hit among them */
+static void record_extra(ChainLibrary *library, const PairSystem *s, long factors,
+                         long passes, int hit)
+{
+    library->extra_cost += (double)(*s->factors - factors) * FACTOR_PIVOTS
+                           + (double)(*s->passes - passes) / PASSES_PER_PIVOT;
+    if (hit) library->extra_saved += library->trace_pivots;
+}
 
 /* slot i's vertex count, 0 when empty or not a slot's (see ChainLibrary) */
 static Py_ssize_t slot_count(const ChainLibrary *library, int i)
@@ -178,9 +226,17 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
         const Py_ssize_t length = i < 0 ? 0 : slot_count(library, i);
         if (length) pair_chain_start(s, library->bases[i], length, work, &start);
     }
-    for (int attempt = 0; library != NULL && checks && attempt < LIBRARY_TRIES; ++attempt) {
+    const int tries = library != NULL && extra_tries_pay(library) ? LIBRARY_TRIES : WARM_TRIES;
+    long factors = 0, passes = 0;        /* at the first try beyond WARM_TRIES */
+    int extra = 0;                       /* one was made */
+    for (int attempt = 0; library != NULL && checks && attempt < tries; ++attempt) {
         const int i = nearest_chain(near, tried);
         if (i < 0) break;
+        if (attempt == WARM_TRIES) {
+            factors = *s->factors;
+            passes = *s->passes;
+            extra = 1;
+        }
         tried |= (uint64_t)1 << i;
         const Py_ssize_t length = slot_count(library, i);
         if (length == 0) continue;
@@ -189,6 +245,7 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
         if (pair_chain_local(s, bases, length, work, px, py, min_edge, max_vertex, distance,
                              1)) {
             chain_used(library, i, key);
+            if (extra) record_extra(library, s, factors, passes, 1);
             *checked = 1;
             *measured = 1;
             *status = TRACE_CLOSED;
@@ -211,6 +268,7 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
         *count = length;
         return 1;
     }
+    if (extra) record_extra(library, s, factors, passes, 0);
     int walked = -1;
     const Py_ssize_t broken_length = broken < 0 ? 0 : slot_count(library, broken);
     if (broken_length) {
@@ -234,6 +292,7 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
                               start.found ? start.basis : NULL, NULL, 0, trace))
             return 0;
         *pivots += trace->pivots;
+        if (library != NULL) record_trace(library, trace->pivots);
     }
     *status = trace->status;
     *vertices = trace->vertices;
@@ -252,7 +311,6 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
  * of a whole trace; once they cost more (after GATE_PAIRS tries), the call's remaining
  * pairs are traced. A function of the batch alone, as the answers are. */
 #define GATE_PAIRS 8
-#define PASSES_PER_PIVOT 4.0
 
 typedef struct {
     int on;
@@ -294,6 +352,7 @@ static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const 
         negative[j] = V4[j];
         negative[n + j] = -V3[j];
     }
+    const double l_scale = pair_l_scale(positive, n);
     WarmGate gate = {1, 0.0, 0, 0.0, 0};
     for (Py_ssize_t k = 0; k < count; ++k) {
         const double *key = keys + 4 * k;
@@ -322,8 +381,9 @@ static int pair_loop(const double *V, Py_ssize_t n, const double *robust, const 
         const double px = (xy[2 * k] - origin[0]) - r4 / fz;
         const double py = (xy[2 * k + 1] - origin[1]) + r3 / fz;
         PairSystem s;
-        long passes = 0, pivots = 0;
-        pair_system_init(&s, system, fz > 0.0 ? positive : negative, b, n, &passes);
+        long passes = 0, factors = 0, pivots = 0;
+        pair_system_init(&s, system, fz > 0.0 ? positive : negative, b, n, l_scale, &passes,
+                         &factors);
         TraceResult trace;
         memset(&trace, 0, sizeof trace);
         const double *vertices = NULL;

@@ -224,7 +224,7 @@ extern const char dynamic_pair_margins_doc[];
 #define PAIR_LIBRARY_SLOTS 64
 #define PAIR_LIBRARY_VERTICES 64
 #define PAIR_LIBRARY_WORDS \
-    (PAIR_LIBRARY_SLOTS * (4 + 3 + 4 * PAIR_LIBRARY_VERTICES) + 1)
+    (PAIR_LIBRARY_SLOTS * (4 + 3 + 4 * PAIR_LIBRARY_VERTICES) + 4)
 /* model.answer's classification of a batch with accelerations and its pairs' keys */
 PyObject *dynamic_pair_keys(PyObject *self, PyObject *args);
 extern const char dynamic_pair_keys_doc[];
@@ -236,9 +236,12 @@ typedef struct {
     Py_ssize_t n;
     double feasibility_tol, noise_tol;
     long *passes;        /* += the check's passes over the columns (its cost) */
+    long *factors;       /* += the bases it factorized (its cost) */
 } PairSystem;
+/* l_scale: max |L| (pair_l_scale: the same for both signs of L, so once per call) */
 void pair_system_init(PairSystem *s, const double *M, const double *L, const double *b,
-                      Py_ssize_t n, long *passes);
+                      Py_ssize_t n, double l_scale, long *passes, long *factors);
+double pair_l_scale(const double *L, Py_ssize_t n);
 /* vertices (count, 2) from the bases (count, 4) (tracer_run_bases' numbering), each from
  * a fresh factorization of its sorted basis; 0 when one is invalid, singular or
  * infeasible */

@@ -63,20 +63,27 @@
 
 /* The pair's tolerances, scaled as the tracer scales them (_tracer.c's tracer_run). */
 void pair_system_init(PairSystem *s, const double *M, const double *L, const double *b,
-                      Py_ssize_t n, long *passes)
+                      Py_ssize_t n, double l_scale, long *passes, long *factors)
 {
     s->passes = passes;
-    double b_scale = 0.0, l_scale = 0.0;
+    s->factors = factors;
+    double b_scale = 0.0;
     s->M = M;
     s->L = L;
     s->b = b;
     s->n = n;
     for (int i = 0; i < ROWS; ++i)
         if (fabs(b[i]) > b_scale) b_scale = fabs(b[i]);
-    for (Py_ssize_t j = 0; j < 2 * n; ++j)
-        if (fabs(L[j]) > l_scale) l_scale = fabs(L[j]);
     s->feasibility_tol = TRACE_FEASIBILITY_TOL * (1.0 + b_scale);
     s->noise_tol = TRACE_NOISE_TOL * (1.0 + l_scale);
+}
+
+double pair_l_scale(const double *L, Py_ssize_t n)
+{
+    double l_scale = 0.0;
+    for (Py_ssize_t j = 0; j < 2 * n; ++j)
+        if (fabs(L[j]) > l_scale) l_scale = fabs(L[j]);
+    return l_scale;
 }
 
 typedef PairFactor Factor;
@@ -84,6 +91,7 @@ typedef PairFactor Factor;
 /* Sort the basis, check its indices and factorize it; 0 when invalid or singular. */
 static int factor_basis(const PairSystem *s, const Py_ssize_t *basis, Factor *f)
 {
+    *s->factors += 1;
     const Py_ssize_t n = s->n;
     for (int k = 0; k < ROWS; ++k) {
         Py_ssize_t j = basis[k];
