@@ -4,7 +4,9 @@ Python implementation of dynamic.PairMargins (the same IEEE operations; the C pa
 computes each vertex afresh from its basis, so to rounding), and the fallback flags where
 the chain cannot be used. The warm chains (_pair_chain.c: a nearby pair's chain of bases
 confirmed by LP duality instead of a trace) against the cold path (every region traced) in
-any order of the pairs, and against HiGHS on the equations (test/dynamic_reference.py)."""
+any order of the pairs, and a chain library shared by many calls (whatever it holds)
+against the cold path too, and against HiGHS on the equations
+(test/dynamic_reference.py)."""
 from __future__ import annotations
 
 import numpy as np
@@ -15,7 +17,7 @@ from types import SimpleNamespace
 from robust_equilibrium_ros import ContactSet, build_model
 from robust_equilibrium_ros.dynamic import FREE_FALL_TOLERANCE
 from robust_equilibrium_ros.examples import biped_stance
-from robust_equilibrium_ros.kernel import TraceStatus, pair_margins, trace_chain
+from robust_equilibrium_ros.kernel import TraceStatus, pair_library, pair_margins, trace_chain
 from robust_equilibrium_ros.polygon import BOUNDARY_TOLERANCE, MIN_EDGE_LENGTH
 from robust_equilibrium_ros.tracing import MAX_VERTEX_DISTANCE, PIVOTS_PER_COLUMN
 
@@ -86,13 +88,13 @@ def chain_distance(vertices, point):
     return -float(np.hypot(gaps[:, 0], gaps[:, 1]).min())
 
 
-def c_margins(w, xy, keys, warm=False):
+def c_margins(w, xy, keys, warm=False, library=None):
     """(margins, fallback) of the C call; (checked, repaired, traced) kept in
     c_margins.counts, the traces' pivots in c_margins.pivots."""
     out, fallback, (*c_margins.counts, c_margins.pivots) = pair_margins(
         w.V, w.robust, w.origin, w.mass, w.weight, xy, keys,
         PIVOTS_PER_COLUMN * (w.V.shape[1] + 4) + 1000, FREE_FALL_TOLERANCE,
-        MAX_VERTEX_DISTANCE, MIN_EDGE_LENGTH, warm)
+        MAX_VERTEX_DISTANCE, MIN_EDGE_LENGTH, warm, library)
     c_margins.counts = tuple(c_margins.counts)
     return out, fallback
 
@@ -139,6 +141,14 @@ def test_pair_margins_refuse_bad_arrays_naming_them():
                      1e4, 1e-10)
     with pytest.raises(ValueError, match="mass"):
         pair_margins(w.V, w.robust, w.origin, -1.0, w.weight, xy, keys, 100, 1e-9, 1e4, 1e-10)
+    for library in (np.zeros(10, dtype=np.int64), pair_library().astype(float),
+                    pair_library()[::2], np.zeros((2, pair_library().size), dtype=np.int64)):
+        with pytest.raises(ValueError, match="library"):
+            c_margins(w, xy, keys, warm=True, library=library)
+    frozen = pair_library()
+    frozen.flags.writeable = False
+    with pytest.raises(ValueError, match="library"):
+        c_margins(w, xy, keys, warm=True, library=frozen)
 
 
 def trajectory_pairs(rng, stance, count: int, smooth: bool):
@@ -214,6 +224,73 @@ def test_warm_chains_on_the_flat_biped_keep_the_cold_margins():
         np.testing.assert_allclose(out, cold, atol=1e-12, rtol=0)
 
 
+def assert_cold_margins(w, xy, keys, out, fallback):
+    """The margins of every region traced: the same fallbacks and verdicts, margins to
+    1e-9 m."""
+    cold, cold_fallback = c_margins(w, xy, keys)
+    np.testing.assert_array_equal(fallback, cold_fallback)
+    kept = ~fallback
+    np.testing.assert_array_equal(out[kept] >= -BOUNDARY_TOLERANCE,
+                                  cold[kept] >= -BOUNDARY_TOLERANCE)
+    np.testing.assert_allclose(out[kept], cold[kept], atol=1e-9, rtol=0)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_a_library_kept_across_calls_gives_the_cold_margins(seed):
+    """One chain library through many calls (smooth and random trajectories, single
+    pairs, another acceleration range): every call's margins are those of every region
+    traced."""
+    rng, stance, model, _ = warm_case(seed)
+    w = model.dynamic_wrench
+    library = pair_library()
+    for call in range(8):
+        xy, keys = trajectory_pairs(rng, stance, (60, 1, 60, 7)[call % 4], call % 2 == 0)
+        if call == 5:
+            keys[:, :3] *= 2.0                   # regions the library has not seen
+        out, fallback = c_margins(w, xy, keys, warm=True, library=library)
+        assert sum(c_margins.counts) == xy.shape[0]
+        assert_cold_margins(w, xy, keys, out, fallback)
+
+
+def test_the_library_finds_the_flat_bipeds_regions_for_fresh_random_accelerations():
+    """The node's demo stance, every batch's accelerations drawn anew: after a few calls
+    most regions are a library chain confirmed for the pair (not traced), with the cold
+    margins to 1e-9 m."""
+    points, normals, tangents = biped_stance(step_length=0.1)
+    model = build_model(ContactSet(points, normals, tangents=tangents), "pp", 8)
+    w = model.dynamic_wrench
+    rng = np.random.default_rng(11)
+    flat = SimpleNamespace(points=points)
+    library, traced = pair_library(), []
+    for _ in range(12):
+        xy, keys = trajectory_pairs(rng, flat, 100, smooth=False)
+        out, fallback = c_margins(w, xy, keys, warm=True, library=library)
+        traced.append(c_margins.counts[2])
+        assert_cold_margins(w, xy, keys, out, fallback)
+    # (~5 per call of 100; with only the call's own chains ~22)
+    assert sum(traced[-4:]) < 40, traced
+
+
+def test_any_library_content_gives_the_cold_margins():
+    """The library is the caller's buffer: random words, hostile counts, bases out of
+    range or of another stance's regions change no answer and crash nothing."""
+    rng = np.random.default_rng(5)
+    stance = random_rectangles_stance(rng, 3)
+    model = build_model(stance.contact_set(), "pp", 8)
+    other = build_model(random_rectangles_stance(rng, 4).contact_set(), "pp", 16)
+    w = model.dynamic_wrench
+    xy, keys = trajectory_pairs(rng, stance, 50, smooth=True)
+    size = pair_library().size
+    foreign = pair_library()
+    c_margins(other.dynamic_wrench, xy, keys, warm=True, library=foreign)
+    words = rng.integers(np.iinfo(np.int64).min, np.iinfo(np.int64).max, size, dtype=np.int64)
+    small = rng.integers(-3, 70, size).astype(np.int64)   # counts and bases near valid ones
+    nan = np.full(size, np.float64(np.nan).view(np.int64))
+    for library in (foreign, words, small, nan, np.full(size, 3, dtype=np.int64)):
+        out, fallback = c_margins(w, xy, keys, warm=True, library=library.copy())
+        assert_cold_margins(w, xy, keys, out, fallback)
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_warm_chains_agree_with_highs(seed):
     """Per pair, HiGHS on the equations: the verdict (away from the boundary), and for a
@@ -223,6 +300,10 @@ def test_warm_chains_agree_with_highs(seed):
     w = model.dynamic_wrench
     m = (4, 8, 16)[seed % 3]
     reference = DynamicReference(stance.contact_set(), m, emax)
+    library = pair_library()                   # filled by earlier calls
+    for _ in range(3):
+        c_margins(w, *trajectory_pairs(rng, stance, 60, smooth=False), warm=True,
+                  library=library)
     xy, keys = trajectory_pairs(rng, stance, 80, smooth=True)
     # half the CoMs where flat feet would balance them (the centroid shifted by
     # z a_xy / (g + a_z)), so that both verdicts are common
@@ -230,7 +311,7 @@ def test_warm_chains_agree_with_highs(seed):
     shifted = stance.points[:, :2].mean(axis=0) + (arm / (reference.gravity + keys[:, 2]))[
         :, None] * keys[:, :2]
     xy[::2] = shifted[::2] + 0.3 * (xy[::2] - stance.points[:, :2].mean(axis=0))
-    out, fallback = c_margins(w, xy, keys, warm=True)
+    out, fallback = c_margins(w, xy, keys, warm=True, library=library)
     insiders = 0
     for i in np.flatnonzero(~fallback):
         com = np.array([*xy[i], keys[i, 3]])
