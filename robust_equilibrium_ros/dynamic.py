@@ -59,7 +59,7 @@ from .errors import EquilibriumError
 from .kernel import (REGION_EMPTY, REGION_POLYGON, REGION_TABLE_WIDTH, dynamic_region,
                      pair_library, pair_margins, signed_distance_into)
 from .polygon import MIN_EDGE_LENGTH, SupportPolygon
-from .solvers import LinearProgram, LPStatus, solve_lp
+from .solvers import LinearProgram, LPStatus, feasible, solve_lp
 from .tracing import MAX_VERTEX_DISTANCE, PIVOTS_PER_COLUMN, SupportSystem, trace_system
 from .wrench import WrenchModel, wrench_of_forces
 
@@ -266,21 +266,16 @@ class DynamicWrench:
         horizontal = float(np.hypot(F[0], F[1]))
         if horizontal <= FREE_FALL_TOLERANCE * W:
             solution = solve_lp(np.zeros(self.V.shape[1]), A_eq=self.V, b_eq=r / W)
-            if solution.status == LPStatus.OPTIMAL:
-                return SupportPolygon.whole_plane()
-            if solution.status == LPStatus.INFEASIBLE:
-                return SupportPolygon.empty_region()
-            raise EquilibriumError(f"dynamic: free-fall LP failed ({solution.status.value})")
+            return (SupportPolygon.whole_plane() if feasible(solution, "dynamic: free-fall LP")
+                    else SupportPolygon.empty_region())
         bounds = []
         for sense in (1.0, -1.0):            # max then min of V_5 beta'
             solution = solve_lp(-sense * self.V[5], A_eq=self.V[:5], b_eq=r[:5] / W)
-            if solution.status == LPStatus.INFEASIBLE:
-                return SupportPolygon.empty_region()
-            if solution.status == LPStatus.UNBOUNDED:
+            if solution.status == LPStatus.UNBOUNDED:       # (feasible, then)
                 bounds.append(sense * np.inf)
                 continue
-            if solution.status != LPStatus.OPTIMAL:
-                raise EquilibriumError(f"dynamic: free-fall LP failed ({solution.status.value})")
+            if not feasible(solution, "dynamic: free-fall LP"):
+                return SupportPolygon.empty_region()
             bounds.append(-solution.objective)
         upper_moment, lower_moment = bounds[0], -bounds[1]
         # n . c' = (V_5 beta - r_5) / |F_xy|, n = (F_y, -F_x) / |F_xy|

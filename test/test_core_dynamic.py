@@ -419,6 +419,22 @@ def test_free_fall_between_facing_walls_is_a_strip_that_matches_the_reference():
         assert np.array_equal(result.equilibrium[clear], expected[clear])
 
 
+@pytest.mark.parametrize("acceleration", [(0.0, 0.0, -GRAVITY), (0.5, 0.0, -GRAVITY)])
+def test_a_failed_free_fall_lp_is_an_error_not_a_region(monkeypatch, acceleration):
+    """The free-fall LPs' statuses (solvers/verdict.py): a solver failure raises
+    EquilibriumError naming the LP and the backend's words, never a plane, strip or
+    empty region."""
+    from robust_equilibrium_ros import EquilibriumError
+    from robust_equilibrium_ros import dynamic
+    from robust_equilibrium_ros.solvers import LPSolution, LPStatus
+
+    model = build_model(facing_walls(friction=1.0).contact_set(), "pp", 8)
+    monkeypatch.setattr(dynamic, "solve_lp", lambda *args, **kwargs: LPSolution(
+        LPStatus.ERROR, message="iteration limit"))
+    with pytest.raises(EquilibriumError, match="free-fall LP failed.*iteration limit"):
+        model.support_polygon(acceleration=acceleration, height=1.0)
+
+
 def test_newton_euler_wrench_by_hand():
     """m = 2 kg, a = (1, 0, 0), c = (0, 0, 1), g = 10: F = (2, 0, 20), c x F = (0, 2, 0);
     about o = (1, 0, 0): (c - o) x F = (-1, 0, 1) x (2, 0, 20) = (0, 22, 0)."""
