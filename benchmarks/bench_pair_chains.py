@@ -14,10 +14,11 @@ Two kinds of batch of ``--points`` pairs:
 
 Stances: the node's demo stance (examples.biped_stance, step 0.1 m) and ``--stances``
 held-out random stances (examples.random_stance, 2 and 4 contacts), m = 8 and 16. Per
-stance and kind, ``--repeats`` rounds, each timing warm, cold and hpp in a random order;
-medians over rounds, then over stances. The table also gives where the regions came
-from (checked warm chains, repaired ones, traced) and the traces' simplex pivots, which do
-not depend on the machine's load.
+stance and kind, ``--repeats`` rounds, each on a fresh batch of its own (the warm model
+keeps its chain library across calls: a batch it had seen would flatter it), timing warm,
+cold and hpp in a random order; medians over rounds, then over stances. The table also
+gives where the regions came from (checked warm chains, repaired ones, traced) and the
+traces' simplex pivots, which do not depend on the machine's load.
 
     python -m benchmarks.bench_pair_chains [--stances 3] [--repeats 7] [--points 100] [--quick]
 
@@ -59,39 +60,46 @@ def trajectory(rng, stance, count: int, kind: str):
 
 
 def measure(stance, m, kind, args, rng, hpp_ok) -> dict:
-    coms, accelerations = trajectory(rng, stance, args.points, kind)
+    """One stance, m and kind: every round its own fresh batch (the warm model's chain
+    library, kept across calls, never sees a batch twice), warm, cold and hpp timed on it
+    in a random order."""
     warm, cold = (build_model(stance, "pp", m) for _ in range(2))
     cold._pair_margins.warm = False
     hpp = HppEquilibrium(stance, m, "DLP").equilibrium if hpp_ok else None
-    tasks = {"warm": lambda: warm.check(coms, accelerations=accelerations),
-             "cold": lambda: cold.check(coms, accelerations=accelerations)}
+    coms, accelerations = trajectory(rng, stance, args.points, kind)
+    warm.check(coms, accelerations=accelerations)        # untimed: imports, first calls
+    cold.check(coms, accelerations=accelerations)
     if hpp is not None:
-        tasks["hpp"] = lambda: hpp_calls(hpp, coms, accelerations)
-    for function in tasks.values():
-        function()                                     # untimed: imports, first calls
-    ours = warm.check(coms, accelerations=accelerations)
-    reference = cold.check(coms, accelerations=accelerations)
-    times = {name: [] for name in tasks}
-    names = list(tasks)
+        hpp_calls(hpp, coms, accelerations)
+    times = {"warm": [], "cold": [], "hpp": []}
+    pairs, cold_pairs = warm._pair_margins, cold._pair_margins
+    before = (pairs.checked, pairs.repaired, pairs.traced, pairs.pivots, cold_pairs.pivots)
+    differ, largest, equal = 0, 0.0, []
     for _ in range(args.repeats):
+        coms, accelerations = trajectory(rng, stance, args.points, kind)
+        results = {}
+        tasks = {"warm": lambda: results.setdefault(
+                     "warm", warm.check(coms, accelerations=accelerations)),
+                 "cold": lambda: results.setdefault(
+                     "cold", cold.check(coms, accelerations=accelerations))}
+        if hpp is not None:
+            tasks["hpp"] = lambda: hpp_calls(hpp, coms, accelerations)
+        names = list(tasks)
         for index in rng.permutation(len(names)):
             times[names[index]].append(timed(tasks[names[index]]) / args.points)
-    pairs = warm._pair_margins
-    before = (pairs.checked, pairs.repaired, pairs.traced, pairs.pivots)
-    warm.check(coms, accelerations=accelerations)
+        ours, reference = results["warm"], results["cold"]
+        finite = np.isfinite(ours.margin) & np.isfinite(reference.margin)
+        differ += int((ours.equilibrium != reference.equilibrium).sum())
+        largest = max(largest, float(np.abs(ours.margin - reference.margin)[finite].max()))
+        equal.append(float(np.mean(ours.margin[finite] == reference.margin[finite])))
     counts = [now - then for now, then in zip((pairs.checked, pairs.repaired, pairs.traced,
-                                               pairs.pivots), before)]
-    cold_pivots = cold._pair_margins.pivots
-    cold.check(coms, accelerations=accelerations)
-    cold_pivots = cold._pair_margins.pivots - cold_pivots
-    finite = np.isfinite(ours.margin) & np.isfinite(reference.margin)
+                                               pairs.pivots, cold_pairs.pivots), before)]
     return {"warm": median(times["warm"]), "cold": median(times["cold"]),
-            "hpp": median(times["hpp"]) if "hpp" in times else None,
+            "hpp": median(times["hpp"]) if times["hpp"] else None,
             "checked": counts[0], "repaired": counts[1], "traced": counts[2],
-            "pivots": counts[3], "cold_pivots": cold_pivots,
-            "verdicts_differ": int((ours.equilibrium != reference.equilibrium).sum()),
-            "max_margin_difference": float(np.abs(ours.margin - reference.margin)[finite].max()),
-            "bits_equal": float(np.mean(ours.margin[finite] == reference.margin[finite]))}
+            "pivots": counts[3], "cold_pivots": counts[4],
+            "verdicts_differ": differ, "max_margin_difference": largest,
+            "bits_equal": median(equal)}
 
 
 def stances(args):
@@ -155,8 +163,9 @@ def main(argv=None) -> int:
     lines = ["# Warm chains of pair_margins (issue 18)", "",
              f"Command: `python -m benchmarks.bench_pair_chains --stances {args.stances} "
              f"--repeats {args.repeats} --points {args.points}` (per pair of a batch of "
-             f"{args.points} distinct accelerations; warm, cold and hpp interleaved in a "
-             "random order per round; medians over rounds, then over stances; ratios are "
+             f"{args.points} distinct accelerations, a fresh batch per round; warm, cold and "
+             "hpp interleaved in a random order per round; medians over rounds, then over "
+             "stances; ratios are "
              "medians of the per-stance ratios).", "",
              f"Machine: {machine_line(info)}. Load average before / after: "
              f"{' '.join(f'{x:.2f}' for x in load_before)} / "
