@@ -167,13 +167,14 @@ static void chain_distances(const ChainLibrary *library, const double *key, int 
     }
 }
 
-/* The nearest slot not yet tried (tried: one bit per slot), or -1 (NaN is never near). */
-static int nearest_chain(const double *distance, uint64_t tried)
+/* The nearest slot (a tried one's distance is set to HUGE_VAL), or -1 (NaN is never
+ * near). */
+static int nearest_chain(const double *distance)
 {
     int best = -1;
     double closest = HUGE_VAL;
     for (int i = 0; i < PAIR_LIBRARY_SLOTS; ++i)
-        if (!((tried >> i) & 1u) && distance[i] < closest) {
+        if (distance[i] < closest) {
             closest = distance[i];
             best = i;
         }
@@ -216,13 +217,12 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
 {
     *checked = 0;
     *measured = 0;
-    uint64_t tried = 0;
     PairStart start = {0, {0, 0, 0, 0}, 1.0, 0.0, -1, -1}, found;
     int broken = -1;
     double near[PAIR_LIBRARY_SLOTS];
     if (library != NULL) chain_distances(library, key, positive, near);
     if (library != NULL && !checks) {     /* the gate is shut: only a start for the trace */
-        const int i = nearest_chain(near, 0);
+        const int i = nearest_chain(near);
         const Py_ssize_t length = i < 0 ? 0 : slot_count(library, i);
         if (length) pair_chain_start(s, library->bases[i], length, work, &start);
     }
@@ -230,14 +230,14 @@ static int pair_chain(const PairSystem *s, const double *key, int positive, long
     long factors = 0, passes = 0;        /* at the first try beyond WARM_TRIES */
     int extra = 0;                       /* one was made */
     for (int attempt = 0; library != NULL && checks && attempt < tries; ++attempt) {
-        const int i = nearest_chain(near, tried);
+        const int i = nearest_chain(near);
         if (i < 0) break;
         if (attempt == WARM_TRIES) {
             factors = *s->factors;
             passes = *s->passes;
             extra = 1;
         }
-        tried |= (uint64_t)1 << i;
+        near[i] = HUGE_VAL;                      /* tried */
         const Py_ssize_t length = slot_count(library, i);
         if (length == 0) continue;
         const Py_ssize_t *bases = library->bases[i];
