@@ -447,12 +447,15 @@ class PairMargins:
     """Exact signed margins of (CoM, acceleration) pairs that each have a region of their
     own (a trajectory's points): each region's vertex chain and the margin measured
     straight on it, all pairs in one C call (kernel.pair_margins, _dynamic.c), without
-    building SupportPolygons. A trajectory's consecutive points have close accelerations,
-    so a region is first sought as the chain of vertex bases of a nearby region of the
-    same call, confirmed exactly by LP duality (or walked round, traced only across the
-    vertices where it breaks: _pair_chain.c), and traced where that does not pay; each
-    vertex is computed from its basis alone, so the margins do not depend on which way
-    found them, except in the last bits where a vertex has several optimal bases.
+    building SupportPolygons. A stance's regions take few combinatorial shapes and a
+    trajectory's consecutive points have close accelerations, so a region is first sought
+    as a chain of vertex bases from the chain library (``library``: the last regions of
+    this model's calls, kept across them), nearest first, confirmed exactly by LP duality
+    for the pair at hand (or walked round, traced only across the vertices where it
+    breaks: _pair_chain.c), and traced where that does not pay; each vertex is computed
+    from its basis alone, so the margins do not depend on which way found them, except in
+    the last bits where a vertex has several optimal bases (and so, in those bits, on
+    what the model answered before).
 
     Only the z-moment row, b and the offset of a pair's region system depend on its
     acceleration, L only through the sign of F_z (module docstring). A pair whose trace is
