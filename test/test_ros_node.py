@@ -423,8 +423,13 @@ def test_hostile_trajectories_over_dds_each_get_their_result(client, node):
         assert (points["status"][bad] == Status.INVALID_COM).all()
         assert (points["status"][~bad] == Status.ANSWERED).all()
     good = client.wait_result(client.send_trajectory(COMS, TRAJECTORY_ACCELERATIONS))
-    np.testing.assert_array_equal(good.points["margin"],
-                                  dynamic_core(stance, COMS, TRAJECTORY_ACCELERATIONS).margin)
+    # a fresh model's answer: the same verdicts, the margins but for their last bits (the
+    # node's model keeps the chains of the regions of the trajectories before, which may
+    # confirm another optimal basis at a vertex that has several: dynamic.PairMargins)
+    expected = dynamic_core(stance, COMS, TRAJECTORY_ACCELERATIONS)
+    np.testing.assert_array_equal(good.points["equilibrium"].astype(bool),
+                                  expected.equilibrium)
+    np.testing.assert_allclose(good.points["margin"], expected.margin, atol=1e-12, rtol=0)
     assert node.engine.counters.undecodable_trajectories >= 20
 
 

@@ -291,7 +291,12 @@ def test_fuzzed_trajectories_never_raise_and_every_decodable_one_is_answered():
     assert e.counters.undecodable_trajectories == 1500 - answered
     cloud = answer(e, good)
     expected = core_model().check(coms, accelerations=accelerations)
-    np.testing.assert_array_equal(cloud.points["margin"], expected.margin)
+    # a fresh model's answer: the same verdicts, the margins but for their last bits (the
+    # engine's model keeps the chains of the regions of the 1500 messages before, which
+    # may confirm another optimal basis at a vertex that has several: dynamic.PairMargins)
+    np.testing.assert_array_equal(cloud.points["equilibrium"].astype(bool),
+                                  expected.equilibrium)
+    np.testing.assert_allclose(cloud.points["margin"], expected.margin, atol=1e-12, rtol=0)
 
 
 def test_report_force_margin_of_a_trajectory_uses_its_accelerations():
