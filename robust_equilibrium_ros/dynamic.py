@@ -57,9 +57,9 @@ import numpy as np
 from .contacts import as_float_array
 from .errors import EquilibriumError
 from .kernel import (REGION_EMPTY, REGION_POLYGON, REGION_TABLE_WIDTH, dynamic_region,
-                     pair_margins, signed_distance_into)
+                     pair_library, pair_margins, signed_distance_into)
 from .polygon import MIN_EDGE_LENGTH, SupportPolygon
-from .solvers import LinearProgram, LPStatus, solve_lp
+from .solvers import LinearProgram, LPStatus, feasible, solve_lp
 from .tracing import MAX_VERTEX_DISTANCE, PIVOTS_PER_COLUMN, SupportSystem, trace_system
 from .wrench import WrenchModel, wrench_of_forces
 
@@ -266,21 +266,16 @@ class DynamicWrench:
         horizontal = float(np.hypot(F[0], F[1]))
         if horizontal <= FREE_FALL_TOLERANCE * W:
             solution = solve_lp(np.zeros(self.V.shape[1]), A_eq=self.V, b_eq=r / W)
-            if solution.status == LPStatus.OPTIMAL:
-                return SupportPolygon.whole_plane()
-            if solution.status == LPStatus.INFEASIBLE:
-                return SupportPolygon.empty_region()
-            raise EquilibriumError(f"dynamic: free-fall LP failed ({solution.status.value})")
+            return (SupportPolygon.whole_plane() if feasible(solution, "dynamic: free-fall LP")
+                    else SupportPolygon.empty_region())
         bounds = []
         for sense in (1.0, -1.0):            # max then min of V_5 beta'
             solution = solve_lp(-sense * self.V[5], A_eq=self.V[:5], b_eq=r[:5] / W)
-            if solution.status == LPStatus.INFEASIBLE:
-                return SupportPolygon.empty_region()
-            if solution.status == LPStatus.UNBOUNDED:
+            if solution.status == LPStatus.UNBOUNDED:       # (feasible, then)
                 bounds.append(sense * np.inf)
                 continue
-            if solution.status != LPStatus.OPTIMAL:
-                raise EquilibriumError(f"dynamic: free-fall LP failed ({solution.status.value})")
+            if not feasible(solution, "dynamic: free-fall LP"):
+                return SupportPolygon.empty_region()
             bounds.append(-solution.objective)
         upper_moment, lower_moment = bounds[0], -bounds[1]
         # n . c' = (V_5 beta - r_5) / |F_xy|, n = (F_y, -F_x) / |F_xy|
@@ -452,12 +447,15 @@ class PairMargins:
     """Exact signed margins of (CoM, acceleration) pairs that each have a region of their
     own (a trajectory's points): each region's vertex chain and the margin measured
     straight on it, all pairs in one C call (kernel.pair_margins, _dynamic.c), without
-    building SupportPolygons. A trajectory's consecutive points have close accelerations,
-    so a region is first sought as the chain of vertex bases of a nearby region of the
-    same call, confirmed exactly by LP duality (or walked round, traced only across the
-    vertices where it breaks: _pair_chain.c), and traced where that does not pay; each
-    vertex is computed from its basis alone, so the margins do not depend on which way
-    found them, except in the last bits where a vertex has several optimal bases.
+    building SupportPolygons. A stance's regions take few combinatorial shapes and a
+    trajectory's consecutive points have close accelerations, so a region is first sought
+    as a chain of vertex bases from the chain library (``library``: the last regions of
+    this model's calls, kept across them), nearest first, confirmed exactly by LP duality
+    for the pair at hand (or walked round, traced only across the vertices where it
+    breaks: _pair_chain.c), and traced where that does not pay; each vertex is computed
+    from its basis alone, so the margins do not depend on which way found them, except in
+    the last bits where a vertex has several optimal bases (and so, in those bits, on
+    what the model answered before).
 
     Only the z-moment row, b and the offset of a pair's region system depend on its
     acceleration, L only through the sign of F_z (module docstring). A pair whose trace is
@@ -478,6 +476,15 @@ class PairMargins:
         self.repaired = 0
         self.traced = 0
         self.pivots = 0
+        self._library = None
+
+    @property
+    def library(self) -> np.ndarray:
+        """The chain library every call of this model shares (kernel.pair_library), made
+        on first use."""
+        if self._library is None:
+            self._library = pair_library()
+        return self._library
 
     def margins(self, xy: np.ndarray, keys: np.ndarray, region) -> np.ndarray:
         """(n,) signed distances [m] of xy (n, 2) to the regions of keys (n, 4);
@@ -485,7 +492,8 @@ class PairMargins:
         w = self.wrench
         out, fallback, (checked, repaired, traced, pivots) = pair_margins(
             w.V, w.robust, w.origin, w.mass, w.weight, xy, keys, self._max_pivots,
-            FREE_FALL_TOLERANCE, MAX_VERTEX_DISTANCE, MIN_EDGE_LENGTH, self.warm)
+            FREE_FALL_TOLERANCE, MAX_VERTEX_DISTANCE, MIN_EDGE_LENGTH, self.warm,
+            self.library if self.warm else None)
         self.checked += checked
         self.repaired += repaired
         self.traced += traced
