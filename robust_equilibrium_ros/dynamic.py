@@ -48,6 +48,7 @@ one LP (HiGHS); -1 when a = 0 is already infeasible, inf when unbounded.
 """
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from dataclasses import dataclass
 from functools import cached_property
@@ -477,6 +478,17 @@ class PairMargins:
         self.traced = 0
         self.pivots = 0
         self._library = None
+        self._library_lock = threading.Lock()
+
+    def __getstate__(self) -> dict:
+        # a copy (pickle) starts with an empty library of its own and its own lock
+        state = dict(self.__dict__)
+        state["_library"], state["_library_lock"] = None, None
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._library_lock = threading.Lock()
 
     @property
     def library(self) -> np.ndarray:
@@ -490,10 +502,18 @@ class PairMargins:
         """(n,) signed distances [m] of xy (n, 2) to the regions of keys (n, 4);
         ``region(key)`` gives a SupportPolygon where the chain does not apply."""
         w = self.wrench
-        out, fallback, (checked, repaired, traced, pivots) = pair_margins(
-            w.V, w.robust, w.origin, w.mass, w.weight, xy, keys, self._max_pivots,
-            FREE_FALL_TOLERANCE, MAX_VERTEX_DISTANCE, MIN_EDGE_LENGTH, self.warm,
-            self.library if self.warm else None)
+        # one call at a time writes the library (the C loop runs without the GIL on big
+        # batches); a call that finds it in use goes with its own, empty one: the same
+        # verdicts and margins to the last bits that a vertex's bases decide
+        shared = self.warm and self._library_lock.acquire(blocking=False)
+        try:
+            out, fallback, (checked, repaired, traced, pivots) = pair_margins(
+                w.V, w.robust, w.origin, w.mass, w.weight, xy, keys, self._max_pivots,
+                FREE_FALL_TOLERANCE, MAX_VERTEX_DISTANCE, MIN_EDGE_LENGTH, self.warm,
+                self.library if shared else None)
+        finally:
+            if shared:
+                self._library_lock.release()
         self.checked += checked
         self.repaired += repaired
         self.traced += traced

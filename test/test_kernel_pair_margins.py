@@ -333,3 +333,58 @@ def test_warm_chains_agree_with_highs(seed):
             beyond = com + (out[i] + 1e-7) * np.array([*nearest, 0.0])
             assert not reference.feasible(beyond, acceleration)
     assert insiders > 0
+
+
+def random_pairs(rng, count: int):
+    """(coms (count, 3) over the flat biped's feet at 0.9 m, accelerations (count, 3): each
+    point its own, |a_xy| <= 2, a_z in [-2, 2] m/s^2)."""
+    coms = np.c_[rng.uniform(-0.15, 0.25, (count, 1)), rng.uniform(-0.2, 0.2, (count, 1)),
+                 np.full((count, 1), 0.9)]
+    return coms, rng.uniform(-2.0, 2.0, (count, 3))
+
+
+def flat_biped_model():
+    points, normals, tangents = biped_stance(step_length=0.1)
+    return build_model(ContactSet(points, normals, tangents=tangents), "pp", 8)
+
+
+def test_threads_sharing_a_model_get_a_fresh_models_answers():
+    """Four threads checking distinct-acceleration batches on one model at once (big enough
+    that the C loop runs without the GIL): every answer is a fresh model's, verdicts
+    exact and margins to 1e-9 m (one call at a time uses the shared chain library)."""
+    import threading
+
+    rng = np.random.default_rng(3)
+    batches = [random_pairs(rng, 200) for _ in range(16)]
+    expected = [flat_biped_model().check(coms, accelerations=accs) for coms, accs in batches]
+    shared, answers, errors = flat_biped_model(), {}, []
+
+    def work(first: int) -> None:
+        try:
+            for i in range(first, len(batches), 4):
+                answers[i] = shared.check(batches[i][0], accelerations=batches[i][1])
+        except Exception as error:  # noqa: BLE001 - reported by the assertion below
+            errors.append(error)
+
+    threads = [threading.Thread(target=work, args=(first,)) for first in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert not errors and len(answers) == len(batches)
+    for i, want in enumerate(expected):
+        np.testing.assert_array_equal(answers[i].equilibrium, want.equilibrium)
+        np.testing.assert_allclose(answers[i].margin, want.margin, atol=1e-9, rtol=0)
+
+
+def test_a_model_that_answered_accelerations_pickles_and_answers_the_same():
+    import pickle
+
+    rng = np.random.default_rng(4)
+    model = flat_biped_model()
+    coms, accs = random_pairs(rng, 100)
+    before = model.check(coms, accelerations=accs)
+    copy = pickle.loads(pickle.dumps(model))
+    after = copy.check(coms, accelerations=accs)
+    np.testing.assert_array_equal(after.equilibrium, before.equilibrium)
+    np.testing.assert_allclose(after.margin, before.margin, atol=1e-9, rtol=0)
