@@ -208,6 +208,11 @@ while time.monotonic() < deadline:
         break
 for _ in range(5):                              # late discovery events still get printed
     executor.spin_once(timeout_sec=0.1)
+# an explicit shutdown, as `ros2 topic pub` ends: leaving it to the interpreter's exit
+# once kept the process alive past its 60 s under load, after it had printed "answered"
+executor.shutdown()
+node.destroy_node()
+rclpy.try_shutdown()
 """
 
 
