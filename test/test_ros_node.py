@@ -513,6 +513,32 @@ def test_a_query_that_refines_the_polygon_releases_the_stances_outputs_first(ros
         node.destroy_node()
 
 
+@pytest.mark.parametrize("method", ["pp", "ipr"])
+def test_a_trajectory_right_after_a_stance_keeps_the_stances_outputs_in_order(
+        ros, monkeypatch, method):
+    """A trajectory (distinct accelerations) right after a new stance: its result first,
+    then the stance's log line, echo and one polygon, as for a query; pp's polygon is
+    fixed, so its outputs wait for their timer (ipr answers no acceleration: nothing to
+    refine either) and no second polygon follows."""
+    node, outputs = recording_node(ros, monkeypatch, method=method)
+    try:
+        stance = stance_message(np.random.default_rng(16), 71)
+        node._on_contacts(stance, "live")
+        coms = np.array([[0.0, 0.0, 0.9], [0.02, 0.0, 0.9], [5.0, 0.0, 0.9]])
+        accelerations = np.array([[0.5, 0.0, 0.0], [0.0, -0.4, 0.3], [0.1, 0.1, 0.0]])
+        node._on_trajectory(cdr.encode_multidof_trajectory(cdr.Header(72, 0, "world"),
+                                                           coms, accelerations))
+        assert [entry[0] for entry in outputs] == ["result"]
+        node._flush_stance()                         # what the timer runs
+        kinds = [entry[0] for entry in outputs if entry[0] != "log"]
+        assert kinds == ["result", "stance", "polygon"]
+        node._on_trajectory(cdr.encode_multidof_trajectory(cdr.Header(73, 0, "world"),
+                                                           coms, accelerations))
+        assert [entry[0] for entry in outputs if entry[0] != "log"][3:] == ["result"]
+    finally:
+        node.destroy_node()
+
+
 def polygon_stamp(polygon: bytes) -> tuple[int, int]:
     header, _, _ = cdr.decode_header(polygon)
     return header.sec, header.nanosec

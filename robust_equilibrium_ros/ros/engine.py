@@ -269,9 +269,9 @@ class EquilibriumEngine:
         self._quiet_stances = self._quiet_builds = 0  # logged at debug since then
         self._recipe_of: NodeConfig | None = None  # the config _recipe_value is of
         self._recipe_value: tuple = ()
-        #: True once a model answered in Python (the general path: ip and ipr refine their
-        #: region as they answer); the node then asks :meth:`polygon_due` and clears it.
-        #: The one-call path's models (pp, qf, certified) are fixed: no check per query.
+        #: True once a model's region changed while it answered (ip and ipr refine it as
+        #: they answer: their revision moves); the node then asks :meth:`polygon_due` and
+        #: clears it. Fixed models (pp, qf, certified) never set it.
         self.polygon_may_have_changed = False
         # the hot path's C answerer (result_writer.query_answerer) of the stance and the
         # parameters it was made for: remade when either object is replaced
@@ -565,8 +565,10 @@ class EquilibriumEngine:
         stamp = stance.stamp if stance is not None else (0, 0)
         if n == 0 or shared != _ANSWERED:
             return Answer.unanswered(n, shared, stamp)
+        revision = stance.model.revision
         answer = stance.model.answer(query, stamp)
-        self.polygon_may_have_changed = True
+        # only a model that refined its region answering (ip, ipr) has a new polygon
+        self.polygon_may_have_changed |= stance.model.revision != revision
         if answer.failure:   # a batch with accelerations was retried point by point
             self._log_failure(header, answer, query.accelerations is not None)
         if query.accelerations is not None and (answer.status == _ACCELERATION_UNSUPPORTED).any():

@@ -123,31 +123,29 @@ class EquilibriumNode(Node):
     def _on_query(self, data: bytes) -> None:
         try:
             result = self.engine.on_query(data)
-            if result is not None:
-                self._results.publish(result)
-                if not self._markers_due:  # (always due while markers are off)
-                    self._markers_now_due()
-            # a pending stance's outputs wait for their timer (STANCE_OUTPUTS_DELAY), not
-            # for this callback's end: here they would share the CPUs with the result's
-            # way to the client; they go first only when the query refined the polygon
-            # (the general path: ip, ipr), whose update must follow the stance's polygon
-            if self.engine.polygon_may_have_changed:
-                self._flush_stance()
-                self._publish_refined_polygon()
+            self._after_answer(result)
         except Exception as error:  # noqa: BLE001 - an exception would stop the executor
             self._log("error", f"query callback: {type(error).__name__}: {error}")
 
     def _on_trajectory(self, data: bytes) -> None:
         try:
-            result = self.engine.on_trajectory(data)
-            if result is not None:
-                self._results.publish(result)
-                if not self._markers_due:
-                    self._markers_now_due()
-            if self.engine.polygon_may_have_changed:
-                self._publish_refined_polygon()
+            self._after_answer(self.engine.on_trajectory(data))
         except Exception as error:  # noqa: BLE001 - an exception would stop the executor
             self._log("error", f"trajectory callback: {type(error).__name__}: {error}")
+
+    def _after_answer(self, result: bytes | None) -> None:
+        """Publish a query's or a trajectory's result. A pending stance's outputs wait for
+        their timer (STANCE_OUTPUTS_DELAY), not for this callback's end: here they would
+        share the CPUs with the result's way to the client; they go first only when the
+        answer refined the polygon (ip, ipr), whose update must follow the stance's
+        polygon."""
+        if result is not None:
+            self._results.publish(result)
+            if not self._markers_due:  # (always due while markers are off)
+                self._markers_now_due()
+        if self.engine.polygon_may_have_changed:
+            self._flush_stance()
+            self._publish_refined_polygon()
 
     def _on_contacts(self, data: bytes, source: str) -> None:
         """Make the message the active stance; its outputs follow in :meth:`_flush_stance`,
@@ -176,8 +174,8 @@ class EquilibriumNode(Node):
         its echo on ~/stance, then its polygon (a client that sees the polygon finds the
         stance). Run by the timer that _on_contacts starts (STANCE_OUTPUTS_DELAY: the
         callbacks already due run first), or earlier by whichever callback comes first
-        and must not overtake them (a query's polygon check, the tick, a parameter
-        change, the next stance)."""
+        and must not overtake them (a query's or a trajectory's refined polygon, the
+        tick, a parameter change, the next stance)."""
         pending, self._pending_stance = self._pending_stance, None
         if pending is None:
             return
