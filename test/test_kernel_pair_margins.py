@@ -351,7 +351,8 @@ def flat_biped_model():
 def test_threads_sharing_a_model_get_a_fresh_models_answers():
     """Four threads checking distinct-acceleration batches on one model at once (big enough
     that the C loop runs without the GIL): every answer is a fresh model's, verdicts
-    exact and margins to 1e-9 m (one call at a time uses the shared chain library)."""
+    exact and margins to 1e-9 m, and nothing crashes (any library content gives these
+    answers: that the library is used by one call at a time is the next test's)."""
     import threading
 
     rng = np.random.default_rng(3)
@@ -388,3 +389,26 @@ def test_a_model_that_answered_accelerations_pickles_and_answers_the_same():
     after = copy.check(coms, accelerations=accs)
     np.testing.assert_array_equal(after.equilibrium, before.equilibrium)
     np.testing.assert_allclose(after.margin, before.margin, atol=1e-9, rtol=0)
+
+
+def test_a_call_that_finds_the_chain_library_in_use_goes_with_its_own(monkeypatch):
+    """While one call holds the model's chain library, another gets none (its own, empty)
+    and the same answers; once free, calls share it again."""
+    import robust_equilibrium_ros.dynamic as dynamic
+
+    rng = np.random.default_rng(6)
+    model = flat_biped_model()
+    coms, accs = random_pairs(rng, 60)
+    expected = model.check(coms, accelerations=accs)
+    pairs = model._pair_margins
+    given = []
+    real = dynamic.pair_margins
+    monkeypatch.setattr(dynamic, "pair_margins",
+                        lambda *args: given.append(args[-1]) or real(*args))
+    with pairs._library_lock:                    # another call is in the C loop
+        during = model.check(coms, accelerations=accs)
+    after = model.check(coms, accelerations=accs)
+    assert given[0] is None and given[-1] is pairs.library
+    for answer in (during, after):
+        np.testing.assert_array_equal(answer.equilibrium, expected.equilibrium)
+        np.testing.assert_allclose(answer.margin, expected.margin, atol=1e-9, rtol=0)
