@@ -45,14 +45,11 @@ static PyObject *trace_answer(const TraceResult *out, Py_ssize_t count)
                                          count * 2 * (Py_ssize_t)sizeof(double));
     const double zero[2] = {0.0, 0.0};
     const int positive_zero = memcmp(out->ray, zero, sizeof zero) == 0;   /* not -0.0 */
-    if (positive_zero && no_ray == NULL) no_ray = Py_BuildValue("(dd)", 0.0, 0.0);
-    if (positive_zero && no_ray != NULL) {
-        Py_INCREF(no_ray);
-        items[2] = no_ray;
-    } else {
-        items[2] = PyTuple_New(2);
-    }
-    if (items[2] != NULL && items[2] != no_ray) {
+    if (positive_zero) {
+        if (no_ray == NULL) no_ray = Py_BuildValue("(dd)", 0.0, 0.0);
+        Py_XINCREF(no_ray);
+        items[2] = no_ray;         /* NULL (its error set) when it could not be made */
+    } else if ((items[2] = PyTuple_New(2)) != NULL) {
         PyObject *x = PyFloat_FromDouble(out->ray[0]), *y = PyFloat_FromDouble(out->ray[1]);
         if (x == NULL || y == NULL) {
             Py_XDECREF(x);

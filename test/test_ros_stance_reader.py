@@ -333,6 +333,27 @@ def test_the_intake_refuses_what_is_not_its_table():
         stance_reader.read_stance(data, None, {}, "live", "now", 2.0, 64)
 
 
+def test_a_refused_previous_leaves_the_table_as_it_was():
+    """A bad ``previous`` is refused before the message counts as seen (else its twin
+    through the other subscription would be dropped as handled)."""
+    data = biped_message(np.random.default_rng(16))
+    seen = {b"older": ("latched", 0.5)}
+    for previous in (np.zeros((2, 6)), np.zeros(7, dtype=np.float32), "poses"):
+        with pytest.raises((ValueError, TypeError)):
+            stance_reader.read_stance(data, previous, seen, "live", 1.0, 2.0, 64)
+        assert seen == {b"older": ("latched", 0.5)}
+
+
+def test_the_intake_takes_integer_times_as_twin_filter_does():
+    data = biped_message(np.random.default_rng(17))
+    mine, theirs = {b"older": ("live", 0)}, {b"older": ("live", 0)}
+    got = stance_reader.read_stance(data, None, mine, "live", 1.0, 2.0, 64)
+    want = python_intake(lambda data, previous: "read")(data, None, theirs, "live", 1.0,
+                                                          2.0, 64)
+    assert (got is stance_reader.TWIN) == (want is stance_reader.TWIN)
+    assert list(mine.items()) == list(theirs.items())
+
+
 # ------------------------------------------------------------------ the engine
 
 def engine_run(messages, with_reader: bool, monkeypatch):

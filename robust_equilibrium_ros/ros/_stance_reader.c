@@ -239,11 +239,16 @@ static int twin_check(PyObject *seen, PyObject *data, PyObject *source, double n
             PyErr_SetString(PyExc_TypeError, "seen: values must be (source, time) tuples");
             goto failed;
         }
-        if (!PyFloat_CheckExact(PyTuple_GET_ITEM(value, 1))) {
+        /* a float or an int, as TwinFilter takes them (no __float__: no Python code runs
+         * while the dict is walked) */
+        PyObject *time = PyTuple_GET_ITEM(value, 1);
+        if (!PyFloat_CheckExact(time) && !PyLong_CheckExact(time)) {
             PyErr_SetString(PyExc_TypeError, "seen: values must be (source, time) tuples");
             goto failed;
         }
-        const double at = PyFloat_AS_DOUBLE(PyTuple_GET_ITEM(value, 1));
+        const double at = PyFloat_CheckExact(time) ? PyFloat_AS_DOUBLE(time)
+                                                   : PyLong_AsDouble(time);
+        if (at == -1.0 && PyErr_Occurred()) goto failed;
         if (excess < 0 && now - at <= window) break;
         --excess;
         if (stale == NULL && (stale = PyList_New(0)) == NULL) goto failed;
@@ -291,6 +296,15 @@ static PyObject *read_stance(PyObject *self, PyObject *const *args, Py_ssize_t n
     const double now = PyFloat_AsDouble(args[4]), window = PyFloat_AsDouble(args[5]);
     const Py_ssize_t capacity = PyLong_AsSsize_t(args[6]);
     if (PyErr_Occurred()) return NULL;
+    /* a bad `previous` is refused before the message counts as seen (its twin through
+     * the other subscription would otherwise be dropped as handled) */
+    if (previous != Py_None && !PyByteArray_CheckExact(previous)) {
+        Py_buffer view;
+        if (!array_view(previous, "previous", ARRAY_FLOAT64, 2, ARRAY_ANY, POSE_DOUBLES, 0,
+                        &view, NULL, NULL))
+            return NULL;
+        PyBuffer_Release(&view);
+    }
     const int twin = twin_check(seen, data, source, now, window, capacity);
     if (twin < 0) return NULL;
     if (twin) {
