@@ -508,6 +508,13 @@ PyObject *dynamic_pair_margins(PyObject *self, PyObject *args)
                         ARRAY_WRITABLE, &views[7], NULL, NULL))
             goto release;
         got = 8;
+        /* read as a ChainLibrary (doubles and int64s): a buffer at an odd address is
+         * refused, not read misaligned */
+        if ((uintptr_t)views[7].buf % sizeof(int64_t) != 0) {
+            PyErr_SetString(PyExc_ValueError, "library: must be 8-byte aligned "
+                            "(kernel.pair_library makes one)");
+            goto release;
+        }
     }
     static const char *const inputs[5] = {"V", "robust", "origin", "xy", "keys"};
     for (int i = 0; i < 5; ++i)

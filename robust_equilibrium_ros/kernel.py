@@ -227,9 +227,10 @@ def pair_margins(V, robust, origin, mass: float, weight: float, xy, keys, max_pi
         xy: (N, 2) CoMs [m]; keys: (N, 4) (a_x, a_y, a_z [m/s^2], height [m]).
         max_pivots: per trace; free_fall: |F_z| <= free_fall * weight is free fall;
         max_vertex [m], min_edge [m]: chains the margin is not measured on.
-        warm: let a pair's region be the chain of bases of a nearby pair's region of the
-            same call once LP duality confirms it (_pair_chain.c), or that chain repaired
-            by a partial trace where it breaks at one vertex; False traces each.
+        warm: let a pair's region be the chain of bases of a nearby pair's region (of
+            this call, or of earlier calls through ``library``) once LP duality confirms
+            it (_pair_chain.c), or that chain repaired by a partial trace where it breaks
+            at one vertex; False traces each.
         library: None, or the chain library that the calls share (:func:`pair_library`):
             the chains of bases of the regions earlier calls found, tried first (each one
             still confirmed for the pair at hand, so it changes the cost, not the answer
@@ -254,7 +255,8 @@ def pair_margins(V, robust, origin, mass: float, weight: float, xy, keys, max_pi
 def pair_library() -> np.ndarray:
     """An empty chain library for :func:`pair_margins` (PAIR_LIBRARY_WORDS int64 words that
     only the C call reads and writes; any content is safe: it is checked where it is
-    read)."""
+    read). One call at a time may use a library (the C loop runs without the GIL on big
+    batches): dynamic.PairMargins holds a lock around it."""
     return np.zeros(_kernel.PAIR_LIBRARY_WORDS, dtype=np.int64)
 
 

@@ -149,6 +149,12 @@ def test_pair_margins_refuse_bad_arrays_naming_them():
     frozen.flags.writeable = False
     with pytest.raises(ValueError, match="library"):
         c_margins(w, xy, keys, warm=True, library=frozen)
+    raw = np.zeros(8 * pair_library().size + 4, dtype=np.uint8)    # int64s at an odd address
+    odd = np.frombuffer(raw.data, dtype=np.int64, count=pair_library().size,
+                        offset=4 if raw.ctypes.data % 8 == 0 else 0)
+    assert odd.ctypes.data % 8 != 0
+    with pytest.raises(ValueError, match="library: must be 8-byte aligned"):
+        c_margins(w, xy, keys, warm=True, library=odd)
 
 
 def trajectory_pairs(rng, stance, count: int, smooth: bool):
