@@ -7,7 +7,8 @@ PACKAGE = "robust_equilibrium_ros"
 #: the _kernel module's C files (each one's job in _kernel.h's header comment)
 KERNEL_SOURCES = ("_kernel.c", "_arrays.c", "_tracer.c", "_distances.c", "_stance.c",
                   "_stance_model.c", "_stance_frames.c", "_stance_tables.c",
-                  "_dual_simplex.c", "_ipr_kernel.c", "_margin_kernel.c", "_dynamic.c", "_pair_chain.c", "_dynamic_region.c",
+                  "_dual_simplex.c", "_ipr_kernel.c", "_margin_kernel.c", "_dynamic.c",
+                  "_pair_chain.c", "_dynamic_region.c",
                   "_force_qp.c", "_force_check.c", "_force_problem.c")
 HEADERS = ("_kernel.h", "_arrays.h", "_distances.h", "_gil.h", "_tolerances.h",
            "_tracer_basis.h", "_tracer_pricing.h", "_force_qp.h", "_lu.h")

@@ -18,9 +18,9 @@ fails on a callback that asks for it ("SystemError: null argument to internal ro
 Prints, for both kinds of query, the p50 of each interval, and writes the raw events to
 ``--out`` (JSON; ``--analyse FILE`` prints them again). Run it, like every DDS
 benchmark, with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a ROS_DOMAIN_ID of its own (we
-ran it in a network namespace of its own, so that no other process's traffic shares it). The wrappers are installed on rclpy's
-``Node`` and ``Publisher`` classes before the node module is imported; the node's code is
-the checkout's (``--tree``: another one's).
+ran it in a network namespace of its own, so that no other process's traffic shares it).
+The wrappers are installed on rclpy's ``Node`` and ``Publisher`` classes before the node
+module is imported; the node's code is the checkout's (``--tree``: another one's).
 """
 from __future__ import annotations
 
