@@ -40,6 +40,7 @@ import argparse
 import json
 import os
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -107,9 +108,16 @@ class TrajectoryClient(BenchClient):
             except cdr.CdrError:
                 pass          # the echo's bytes: a trajectory, not a result
 
+    def messages_for(self, coms, accelerations) -> TrajectoryBytes:
+        """The case's messages, encoded once and patched per message (TrajectoryBytes)."""
+        return TrajectoryBytes(coms, accelerations)
+
     def run(self, target, coms, accelerations, rate, seconds, counter) -> dict:
         self.sent.clear()
         self.received.clear()
+        messages = self.messages_for(coms, accelerations)
+        messages.check(counter[0] + 1)
+        process_before, thread_before = time.process_time(), time.thread_time()
         period, start = 1.0 / rate, time.perf_counter()
         next_time = start
         while next_time - start < seconds:
@@ -117,15 +125,65 @@ class TrajectoryClient(BenchClient):
             if delay > 0:
                 time.sleep(delay)
             counter[0] += 1
-            shift = np.sin(counter[0] * 0.01)           # every message its own accelerations
-            data = cdr.encode_multidof_trajectory(
-                stamp_header(counter[0]), coms,
-                None if accelerations is None else accelerations + 0.01 * shift)
+            data = messages.message(counter[0])
             self.sent[counter[0]] = time.perf_counter()
             self.publishers_[target].publish(data)
             next_time += period
         achieved = len(self.sent) / (time.perf_counter() - start)
-        return wait_round_trips(self.sent, self.received, achieved)
+        send_cpu = time.thread_time() - thread_before
+        summary = wait_round_trips(self.sent, self.received, achieved)
+        # the client's own CPU: the sending thread's, and the whole process's (its executor's
+        # receive path included) over the case and the wait for the last answers
+        summary["client_send_cpu_us_per_message"] = round(send_cpu / len(self.sent) * 1e6, 1)
+        summary["client_cpu_us_per_message"] = round(
+            (time.process_time() - process_before) / len(self.sent) * 1e6, 1)
+        return summary
+
+
+class TrajectoryBytes:
+    """A case's serialized trajectories, encoded once: message ``k`` is the bytes of
+    ``cdr.encode_multidof_trajectory(stamp_header(k), coms, accelerations + 0.01 sin(0.01 k))``
+    (every message its own accelerations), made by writing the stamp and the accelerations
+    into a template.
+
+    Why: that encode is a Python loop over the points, ~0.7-0.9 ms of the client's CPU per
+    100-point message; at 1 kHz it took the sender's whole period, and the client's receive
+    path (the same process, the same GIL) fell behind the answers, so the benchmark lost
+    answers and queued them for up to its history depth (1000 messages: p99 ~1 s at 1 kHz)
+    whatever the server. Patching the template costs ~10 us.
+    """
+
+    def __init__(self, coms: np.ndarray, accelerations: np.ndarray | None):
+        self.coms = np.asarray(coms, dtype=float)
+        self.accelerations = None if accelerations is None else np.asarray(accelerations,
+                                                                            dtype=float)
+        n = len(self.coms)
+        # markers: values no CoM or padding byte pattern holds, one per acceleration entry
+        markers = None if accelerations is None else 1e6 + 0.5 + np.arange(3.0 * n).reshape(n, 3)
+        template = cdr.encode_multidof_trajectory(stamp_header(0), self.coms, markers)
+        self.buffer = np.frombuffer(bytearray(template), dtype=np.uint8)
+        self.stamp = np.arange(4, 12)              # sec, nanosec: behind the encapsulation
+        self.values = np.zeros(0, dtype=np.intp)
+        if markers is not None:
+            offsets = [template.index(struct.pack("<d", value)) for value in markers.ravel()]
+            self.values = (np.asarray(offsets)[:, None] + np.arange(8)).ravel()
+
+    def message(self, stamp_ns: int) -> bytes:
+        sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        self.buffer[self.stamp] = np.array([sec, nanosec], dtype="<u4").view(np.uint8)
+        if self.accelerations is not None:
+            shifted = self.accelerations + 0.01 * np.sin(stamp_ns * 0.01)
+            self.buffer[self.values] = shifted.astype("<f8").view(np.uint8).ravel()
+        return self.buffer.tobytes()
+
+    def check(self, stamp_ns: int) -> None:
+        """The patched bytes equal the encoder's (run before the timed loop)."""
+        expected = cdr.encode_multidof_trajectory(
+            stamp_header(stamp_ns), self.coms,
+            None if self.accelerations is None
+            else self.accelerations + 0.01 * np.sin(stamp_ns * 0.01))
+        if self.message(stamp_ns) != expected:
+            raise AssertionError("TrajectoryBytes differs from cdr.encode_multidof_trajectory")
 
 
 def case_arrays(rng, batch: int, kind: str):
