@@ -9,7 +9,14 @@ Two servers, alive for the whole run and queried one at a time, back to back per
 - ``node``: ``equilibrium_node --ros-args --params-file config/params.yaml`` (pp).
 
 The client publishes 100-point trajectories (serialized MultiDOFJointTrajectory) at each
-rate for ``--seconds`` s and matches the answers by header stamp. ``--kinds`` says what the
+rate for ``--seconds`` s and matches the answers by header stamp. Each case's message is
+encoded once before the timed run and only its stamp and accelerations are written per
+message (:class:`TrajectoryBytes`, the same bytes as cdr.encode_multidof_trajectory): that
+encoder's Python loop over the points took ~0.8-1.2 ms of the client's CPU per message, so
+at 1 kHz the client, not the server, fell behind and lost answers (diag_trajectory_transport.py,
+results/trajectory_transport.md). The JSON rows give the client's own CPU per message sent
+(``client_send_cpu_us_per_message``: its sending thread; ``client_cpu_us_per_message``: the
+whole process, its receive path included). ``--kinds`` says what the
 accelerations are: ``distinct`` (default), every point its own, drawn independently
 (|a_xy| <= 2 m/s^2, a_z in [-2, 2], the worst case for the node: one region per point, and
 consecutive points far apart, so that a point's region is seldom the previous one's chain
