@@ -72,8 +72,7 @@ class EncodedEachTime:
     def message(self, stamp_ns: int) -> bytes:
         return cdr.encode_multidof_trajectory(
             bench.stamp_header(stamp_ns), self.coms,
-            None if self.accelerations is None
-            else self.accelerations + 0.01 * np.sin(stamp_ns * 0.01))
+            bench.message_accelerations(self.accelerations, stamp_ns))
 
     def check(self, stamp_ns: int) -> None:
         pass

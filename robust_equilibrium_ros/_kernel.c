@@ -160,6 +160,8 @@ static PyMethodDef kernel_methods[] = {
      kernel_stance_model_doc},
     {"stance_model_framed", (PyCFunction)(void (*)(void))kernel_stance_model_framed,
      METH_FASTCALL, kernel_stance_model_framed_doc},
+    {"stance_model_values", (PyCFunction)(void (*)(void))kernel_stance_model_values,
+     METH_FASTCALL, kernel_stance_model_values_doc},
     {"dual_simplex", ipr_dual_simplex, METH_VARARGS, ipr_dual_simplex_doc},  /* LP (9) */
     /* IPR's bookkeeping: _ipr_kernel.c */
     {"clip_outer", ipr_clip_outer, METH_VARARGS, ipr_clip_outer_doc},
@@ -222,7 +224,7 @@ static const struct { const char *name; long value; } int_constants[] = {
     INT_CONSTANT(FORCE_QP_OPTIMAL), INT_CONSTANT(FORCE_QP_INFEASIBLE),
     INT_CONSTANT(FORCE_QP_GAVE_UP), INT_CONSTANT(FORCE_QP_MAX_POINTS),
     INT_CONSTANT(FORCE_QP_MAX_ITERATIONS),
-    INT_CONSTANT(ARRAY_MAX_ROWS),
+    INT_CONSTANT(ARRAY_MAX_ROWS), INT_CONSTANT(PAIR_LIBRARY_WORDS),
 };
 #define FLOAT_CONSTANT(name) {#name, (double)(name)}
 static const struct { const char *name; double value; } float_constants[] = {

@@ -12,6 +12,7 @@
  *   _distances.c      exact signed distances to a polygon (_distances.h)
  *   _stance.c         a stance's set-up: pp's system, raw arrays (or a ContactSet's
  *                     frames) -> polygon
+ *   _stance_model.c   the stance, polygon and model objects around _stance.c's polygon
  *   _stance_frames.c  a stance's checks and contact frames (ContactSet's, in one call)
  *   _stance_tables.c  a traced chain -> the polygon's ring and tables; qf's hull
  *   _dual_simplex.c   IPR's LP (9), the warm dual simplex (Section III-A)
@@ -148,12 +149,18 @@ extern const char kernel_stance_polygon_doc[];
 PyObject *kernel_stance_polygon_framed(PyObject *self, PyObject *const *args,
                                        Py_ssize_t nargs);
 extern const char kernel_stance_polygon_framed_doc[];
+/* stance_polygon of the node's frame bytes (the arguments of stance_model_values before
+ * linearization and started): its answer, or NULL with an error */
+PyObject *stance_polygon_values(PyObject *const *args);
+/* ------------------------------------------------------------------ _stance_model.c */
 PyObject *kernel_stance_objects(PyObject *self, PyObject *args);
 extern const char kernel_stance_objects_doc[];
 PyObject *kernel_stance_model(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 extern const char kernel_stance_model_doc[];
 PyObject *kernel_stance_model_framed(PyObject *self, PyObject *const *args,
                                      Py_ssize_t nargs);
+PyObject *kernel_stance_model_values(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
+extern const char kernel_stance_model_values_doc[];
 extern const char kernel_stance_model_framed_doc[];
 /* ------------------------------------------------------------------ _stance_frames.c */
 /* a stance's raw arrays as stance_check holds them (release with stance_release) */
@@ -162,6 +169,7 @@ typedef struct {
     int held[4];
     Py_ssize_t k;
     double friction_value, mass, gravity;
+    Py_ssize_t shape[2];         /* the (k, 3) shape of stance_check_values' views */
 } StanceInput;
 /* ContactSet's checks of the raw arguments, in its order with its messages: 1, 0 with a
  * ValueError set, -1 when an argument is no float64 C-contiguous array or plain number
@@ -171,6 +179,11 @@ int stance_check(StanceInput *in, PyObject *points, PyObject *normals, PyObject 
 /* the checked stance's frames into out (13 k doubles: points, unit normals, tangents,
  * bitangents (k, 3), friction (k,)); 0 with a ValueError (a tangent along its normal) */
 int stance_frames(const StanceInput *in, double *out);
+/* stance_check of points, normals, tangents given as values[0:9 k] ((k, 3) each, one
+ * after the other: the node's stance reader's frames), with friction, mass and gravity
+ * as stance_check takes them */
+int stance_check_values(StanceInput *in, const double *values, Py_ssize_t k,
+                        PyObject *friction, PyObject *mass, PyObject *gravity);
 void stance_release(StanceInput *in);
 PyObject *kernel_contact_set(PyObject *self, PyObject *const *args, Py_ssize_t nargs);
 extern const char kernel_contact_set_doc[];
@@ -218,6 +231,13 @@ int wrench_views(PyObject *const objects[], Py_buffer views[], int *got, Py_ssiz
 int batch_views(PyObject *coms, PyObject *accelerations, Py_buffer views[], int *got,
                 Py_ssize_t *n, Py_ssize_t *width);
 extern const char dynamic_pair_margins_doc[];
+/* the chain library of dynamic_pair_margins (_dynamic.c's ChainLibrary): the chains of
+ * bases of the last PAIR_LIBRARY_SLOTS regions with at most PAIR_LIBRARY_VERTICES
+ * vertices, kept by the caller across calls as PAIR_LIBRARY_WORDS int64 words */
+#define PAIR_LIBRARY_SLOTS 64
+#define PAIR_LIBRARY_VERTICES 64
+#define PAIR_LIBRARY_WORDS \
+    (PAIR_LIBRARY_SLOTS * (4 + 3 + 4 * PAIR_LIBRARY_VERTICES) + 4)
 /* model.answer's classification of a batch with accelerations and its pairs' keys */
 PyObject *dynamic_pair_keys(PyObject *self, PyObject *args);
 extern const char dynamic_pair_keys_doc[];
@@ -229,9 +249,12 @@ typedef struct {
     Py_ssize_t n;
     double feasibility_tol, noise_tol;
     long *passes;        /* += the check's passes over the columns (its cost) */
+    long *factors;       /* += the bases it factorized (its cost) */
 } PairSystem;
+/* l_scale: max |L| (pair_l_scale: the same for both signs of L, so once per call) */
 void pair_system_init(PairSystem *s, const double *M, const double *L, const double *b,
-                      Py_ssize_t n, long *passes);
+                      Py_ssize_t n, double l_scale, long *passes, long *factors);
+double pair_l_scale(const double *L, Py_ssize_t n);
 /* vertices (count, 2) from the bases (count, 4) (tracer_run_bases' numbering), each from
  * a fresh factorization of its sorted basis; 0 when one is invalid, singular or
  * infeasible */

@@ -158,6 +158,12 @@ class SupportPolygon:
         return cls(np.array(normals), np.array(offsets), _NO_ROWS, False, False,
                    np.array([along, -along]), np.array(pieces), True)
 
+    def vertex_table(self) -> tuple | None:
+        """(buffer, start, count) when the vertices (count, 2) are the float64 values
+        ``start`` to ``start + 2 count`` of ``buffer`` as the C kernel wrote them (a
+        polygon of ``_tabled``: read in place, no array made), else None."""
+        return None
+
     # ------------------------------------------------------------------ queries
     #: ``distance_tables()`` region codes of the C kernel
     REGION, EMPTY = kernel.REGION_POLYGON, kernel.REGION_EMPTY
@@ -210,8 +216,12 @@ def _table(polygon: _TabledPolygon, first: int, width: int) -> np.ndarray:
     """Table rows (count, width) from value start + first * count of the polygon's
     buffer (first: the widths of the tables before it)."""
     count = polygon._count
-    return np.frombuffer(polygon._tables, count=count * width,
-                         offset=8 * (polygon._start + first * count)).reshape(count, width)
+    # one ndarray constructor (read-only: the buffer is bytes), not frombuffer + reshape
+    return _ndarray((count, width), _FLOAT64, polygon._tables,
+                    8 * (polygon._start + first * count))
+
+
+_ndarray, _FLOAT64 = np.ndarray, np.dtype(np.float64)
 
 
 class _TabledPolygon(SupportPolygon):
@@ -224,6 +234,9 @@ class _TabledPolygon(SupportPolygon):
     unbounded_directions = _NO_ROWS
     aligned = True
 
+    def vertex_table(self) -> tuple:
+        return self._tables, self._start, self._count
+
     @lazy
     def vertices(self) -> np.ndarray:
         return _table(self, 0, 2)
@@ -234,7 +247,8 @@ class _TabledPolygon(SupportPolygon):
 
     @lazy
     def offsets(self) -> np.ndarray:
-        return _table(self, 4, 1).reshape(-1)
+        return _ndarray((self._count,), _FLOAT64, self._tables,
+                        8 * (self._start + 4 * self._count))
 
     @lazy
     def pieces(self) -> np.ndarray:

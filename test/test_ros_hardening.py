@@ -322,7 +322,7 @@ def test_friction_at_its_limits_answers_like_the_core(method, friction):
                                    FloatingPointError("overflow"), MemoryError()])
 def test_a_failing_model_build_is_status_5_and_caches_nothing(error, monkeypatch):
     """Whichever way the model is built: the cache's builder (a ContactSet first) or the
-    one C call from the stance's arrays (pp, qf: engine._model)."""
+    one C call from the stance reader's frame bytes (pp, qf: engine._model)."""
     import robust_equilibrium_ros.ros.engine as engine_module
 
     engine, stance = good_engine()
@@ -331,7 +331,7 @@ def test_a_failing_model_build_is_status_5_and_caches_nothing(error, monkeypatch
     def failing(*args, **kwargs):
         raise error
     builder, engine.cache._builder = engine.cache._builder, failing
-    monkeypatch.setattr(engine_module, "build_from_arrays", failing)
+    monkeypatch.setattr(engine_module, "build_from_frames", failing)
     engine.on_contacts(stance_bytes(poses_of(*other), stamp=2))
     assert engine.stance.status == Status.INTERNAL_ERROR and engine.stance.reason
     assert statuses(ask(engine, PROBES[:3])) == {Status.INTERNAL_ERROR}
@@ -517,7 +517,9 @@ def test_dds_bad_stances_get_their_status_and_a_good_one_recovers(node, client):
     cases.append(zero_q)
     for poses in cases:
         header = client.publish_stance_poses(poses)
-        wait_until(lambda h=header: node.engine.stance.header.stamp_ns == h.stamp_ns)
+        # the node may hold no stance yet when this test runs first (alone)
+        wait_until(lambda h=header: node.engine.stance is not None
+                   and node.engine.stance.header.stamp_ns == h.stamp_ns)
         assert node.engine.stance.status == Status.STANCE_INVALID
         assert statuses(client.query(PROBES[:4]).points) == {Status.STANCE_INVALID}
     publish_good(client, stance)

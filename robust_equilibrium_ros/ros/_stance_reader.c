@@ -16,6 +16,9 @@
  *       conversions.py, which raise the errors the node logs. Where it answers, it
  *       answers what they answer, bit for bit (test_ros_stance_reader.py: the same
  *       floating-point operations in the same order).
+ *   read_stance(data, previous, seen, source, now, window, capacity)
+ *       the node's stance intake in one call: its twin filter (engine.TwinFilter's
+ *       is_twin on its table `seen`), then read_contacts.
  *   locate_poses(data)
  *       cdr.locate_poses of a CoM query (a PoseArray too): its header and where its
  *       poses lie, or None for what that leaves to cdr.py (the same header rules).
@@ -81,8 +84,9 @@ static const char read_contacts_doc[] =
 "read_contacts(data, previous) -> None or (sec, nanosec, frame_id, header, same,\n"
 "    values, frames, lowest)\n\n"
 "A little-endian serialized PoseArray: its stamp, frame_id, its header's bytes\n"
-"(encapsulation included), whether its poses equal `previous` (None, or a\n"
-"C-contiguous float64 buffer of poses), a bytearray of float64: poses (k, 7) |\n"
+"(encapsulation included), whether its poses equal `previous` (None, a\n"
+"C-contiguous float64 buffer of poses, or the values bytearray of an earlier answer),\n"
+"a bytearray of float64: poses (k, 7) |\n"
 "points (k, 3) | normals (k, 3) | tangents (k, 3), the bytes of its last three\n"
 "tables (the model cache's stance key) and the lowest point's z [m]. None for\n"
 "anything cdr.py and conversions.py should see.";
@@ -92,11 +96,21 @@ static const char read_contacts_doc[] =
 static int same_poses(PyObject *previous, const double *poses, Py_ssize_t k)
 {
     Py_buffer view;
+    int same;
     if (previous == Py_None) return 0;
+    if (PyByteArray_CheckExact(previous)) {
+        /* an earlier answer's values (16 float64 per pose, the poses first): its poses */
+        const Py_ssize_t size = PyByteArray_GET_SIZE(previous);
+        const double *old = (const double *)PyByteArray_AS_STRING(previous);
+        same = size == (Py_ssize_t)(k * 16 * sizeof(double))
+               && (uintptr_t)old % sizeof(double) == 0;
+        for (Py_ssize_t i = 0; same && i < k * POSE_DOUBLES; ++i) same = old[i] == poses[i];
+        return same;
+    }
     if (!array_view(previous, "previous", ARRAY_FLOAT64, 2, ARRAY_ANY, POSE_DOUBLES, 0,
                     &view, NULL, NULL))
         return -1;
-    int same = view.len == (Py_ssize_t)(k * POSE_DOUBLES * sizeof(double));
+    same = view.len == (Py_ssize_t)(k * POSE_DOUBLES * sizeof(double));
     const double *old = (const double *)view.buf;
     for (Py_ssize_t i = 0; same && i < k * POSE_DOUBLES; ++i) same = old[i] == poses[i];
     PyBuffer_Release(&view);
@@ -142,12 +156,22 @@ static int read_poses(const unsigned char *in, Py_ssize_t k, double *values)
     return 1;
 }
 
+static PyObject *read_message(PyObject *data, PyObject *previous);
+
 static PyObject *read_contacts(PyObject *self, PyObject *args)
 {
-    PyObject *data, *previous, *values = NULL, *answer = NULL;
-    Py_buffer view;
+    PyObject *data, *previous;
     (void)self;
     if (!PyArg_ParseTuple(args, "OO:read_contacts", &data, &previous)) return NULL;
+    return read_message(data, previous);
+}
+
+/* read_contacts' answer for `data` (a new reference, Py_None to fall back, NULL with an
+ * error: a bad `previous`) */
+static PyObject *read_message(PyObject *data, PyObject *previous)
+{
+    PyObject *values = NULL, *answer = NULL;
+    Py_buffer view;
     if (PyObject_GetBuffer(data, &view, PyBUF_SIMPLE) < 0) {
         PyErr_Clear();      /* not bytes: cdr.py says so */
         Py_RETURN_NONE;
@@ -189,6 +213,91 @@ done:
     Py_XDECREF(values);
     PyBuffer_Release(&view);
     return answer;
+}
+
+/* ------------------------------------------------------------------ read_stance() */
+static const char read_stance_doc[] =
+"read_stance(data, previous, seen, source, now, window, capacity) -> TWIN, None or\n"
+"    read_contacts' answer\n\n"
+"The node's stance intake in one call: engine.TwinFilter.is_twin(data, source, now) on\n"
+"its table `seen` (a dict: message bytes -> (source, arrival [s]), oldest first; the\n"
+"same pruning by `capacity` and `window` [s], the same updates), then, when the message\n"
+"is no twin, read_contacts(data, previous). `data` must be bytes. TWIN (this module's\n"
+"constant) for a twin.";
+
+static PyObject *twin_marker;   /* the TWIN constant */
+
+/* TwinFilter.is_twin on `seen`: 1 a twin, 0 not (seen updated), -1 with an error */
+static int twin_check(PyObject *seen, PyObject *data, PyObject *source, double now,
+                      double window, Py_ssize_t capacity)
+{
+    Py_ssize_t excess = PyDict_GET_SIZE(seen) - capacity, position = 0;
+    PyObject *key, *value, *stale = NULL;
+    /* the oldest first: those beyond the capacity or the window, in one pass */
+    while (PyDict_Next(seen, &position, &key, &value)) {
+        if (!PyTuple_CheckExact(value) || PyTuple_GET_SIZE(value) != 2) {
+            PyErr_SetString(PyExc_TypeError, "seen: values must be (source, time) tuples");
+            goto failed;
+        }
+        if (!PyFloat_CheckExact(PyTuple_GET_ITEM(value, 1))) {
+            PyErr_SetString(PyExc_TypeError, "seen: values must be (source, time) tuples");
+            goto failed;
+        }
+        const double at = PyFloat_AS_DOUBLE(PyTuple_GET_ITEM(value, 1));
+        if (excess < 0 && now - at <= window) break;
+        --excess;
+        if (stale == NULL && (stale = PyList_New(0)) == NULL) goto failed;
+        if (PyList_Append(stale, key) < 0) goto failed;
+    }
+    for (Py_ssize_t i = 0; stale != NULL && i < PyList_GET_SIZE(stale); ++i)
+        if (PyDict_DelItem(seen, PyList_GET_ITEM(stale, i)) < 0) goto failed;
+    Py_CLEAR(stale);
+    PyObject *earlier = PyDict_GetItemWithError(seen, data);       /* borrowed */
+    if (earlier == NULL && PyErr_Occurred()) return -1;
+    if (earlier != NULL) {
+        if (!PyTuple_CheckExact(earlier) || PyTuple_GET_SIZE(earlier) != 2) {
+            PyErr_SetString(PyExc_TypeError, "seen: values must be (source, time) tuples");
+            return -1;
+        }
+        const int other = PyObject_RichCompareBool(PyTuple_GET_ITEM(earlier, 0), source,
+                                                   Py_NE);
+        if (other < 0 || PyDict_DelItem(seen, data) < 0) return -1;
+        if (other) return 1;
+    }
+    PyObject *at = PyFloat_FromDouble(now);
+    PyObject *entry = at == NULL ? NULL : PyTuple_Pack(2, source, at);
+    Py_XDECREF(at);
+    const int stored = entry != NULL && PyDict_SetItem(seen, data, entry) == 0;
+    Py_XDECREF(entry);
+    return stored ? 0 : -1;
+failed:
+    Py_XDECREF(stale);
+    return -1;
+}
+
+static PyObject *read_stance(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    if (nargs != 7) {
+        PyErr_Format(PyExc_TypeError, "read_stance() takes exactly 7 arguments (%zd given)",
+                     nargs);
+        return NULL;
+    }
+    PyObject *data = args[0], *previous = args[1], *seen = args[2], *source = args[3];
+    if (!PyBytes_CheckExact(data) || !PyDict_CheckExact(seen)) {
+        PyErr_SetString(PyExc_TypeError, "data, seen: expected bytes and a dict");
+        return NULL;
+    }
+    const double now = PyFloat_AsDouble(args[4]), window = PyFloat_AsDouble(args[5]);
+    const Py_ssize_t capacity = PyLong_AsSsize_t(args[6]);
+    if (PyErr_Occurred()) return NULL;
+    const int twin = twin_check(seen, data, source, now, window, capacity);
+    if (twin < 0) return NULL;
+    if (twin) {
+        Py_INCREF(twin_marker);
+        return twin_marker;
+    }
+    return read_message(data, previous);
 }
 
 /* ------------------------------------------------------------------ locate_poses() */
@@ -234,6 +343,30 @@ static PyObject *locate_poses(PyObject *self, PyObject *args)
 }
 
 /* ------------------------------------------------------------------ polygon_stamped() */
+/* the serialized PolygonStamped of the serialized header `header` (>= PAYLOAD bytes) and
+ * the v vertices (x, y) float64 at `xy` (any alignment) at `height`; NULL on no memory */
+static PyObject *polygon_message(const Py_buffer *header, const unsigned char *xy,
+                                 Py_ssize_t v, double height)
+{
+    Py_ssize_t count_at = align(header->len, 4);
+    PyObject *answer = PyBytes_FromStringAndSize(NULL, count_at + 4 + 12 * v);
+    if (answer == NULL) return NULL;
+    unsigned char *out = (unsigned char *)PyBytes_AS_STRING(answer);
+    memcpy(out, header->buf, (size_t)header->len);
+    memset(out + header->len, 0, (size_t)(count_at - header->len));
+    put_u32(out + count_at, (uint32_t)v);
+    float z = (float)height;
+    for (Py_ssize_t i = 0; i < v; ++i) {
+        double corner[2];
+        memcpy(corner, xy + 16 * i, sizeof corner);
+        float point[3] = {(float)corner[0], (float)corner[1], z};
+        uint32_t bits[3];
+        memcpy(bits, point, sizeof(bits));
+        for (int j = 0; j < 3; ++j) put_u32(out + count_at + 4 + 12 * i + 4 * j, bits[j]);
+    }
+    return answer;
+}
+
 static const char polygon_stamped_doc[] =
 "polygon_stamped(head, vertices, height) -> bytes\n\n"
 "A serialized PolygonStamped: the serialized header `head`, then the (v, 2) float64\n"
@@ -264,28 +397,56 @@ static PyObject *polygon_stamped(PyObject *self, PyObject *args)
         PyErr_SetString(PyExc_ValueError, "head: shorter than the encapsulation header");
         goto done;
     }
-    Py_ssize_t count_at = align(header.len, 4);
-    answer = PyBytes_FromStringAndSize(NULL, count_at + 4 + 12 * v);
-    if (answer == NULL) goto done;
-    unsigned char *out = (unsigned char *)PyBytes_AS_STRING(answer);
-    memcpy(out, header.buf, (size_t)header.len);
-    memset(out + header.len, 0, (size_t)(count_at - header.len));
-    put_u32(out + count_at, (uint32_t)v);
-    const double *xy = (const double *)corners.buf;
-    float z = (float)height;
-    for (Py_ssize_t i = 0; i < v; ++i) {
-        float point[3] = {(float)xy[2 * i], (float)xy[2 * i + 1], z};
-        uint32_t bits[3];
-        memcpy(bits, point, sizeof(bits));
-        for (int j = 0; j < 3; ++j) put_u32(out + count_at + 4 + 12 * i + 4 * j, bits[j]);
-    }
+    answer = polygon_message(&header, (const unsigned char *)corners.buf, v, height);
 done:
     PyBuffer_Release(&header);
     PyBuffer_Release(&corners);
     return answer;
 }
 
+static const char polygon_stamped_values_doc[] =
+"polygon_stamped_values(head, values, start, count, height) -> bytes\n\n"
+"polygon_stamped(head, vertices, height) with the (count, 2) vertices read as the\n"
+"float64 values [start, start + 2 count) of the buffer `values` (a polygon's tables).";
+
+static PyObject *polygon_stamped_values(PyObject *self, PyObject *args)
+{
+    PyObject *head, *values, *answer = NULL;
+    Py_ssize_t start, v;
+    double height;
+    Py_buffer header, table;
+    (void)self;
+    if (!PyArg_ParseTuple(args, "SOnnd:polygon_stamped_values", &head, &values, &start, &v,
+                          &height))
+        return NULL;
+    if (PyObject_GetBuffer(values, &table, PyBUF_SIMPLE) < 0) return NULL;
+    if (start < 0 || v < 0 || v > (Py_ssize_t)UINT32_MAX / 12
+        || start > table.len / (Py_ssize_t)sizeof(double)
+        || 2 * v > table.len / (Py_ssize_t)sizeof(double) - start) {
+        PyErr_SetString(PyExc_ValueError, "start, count: outside the buffer values");
+        PyBuffer_Release(&table);
+        return NULL;
+    }
+    if (PyObject_GetBuffer(head, &header, PyBUF_SIMPLE) < 0) {
+        PyBuffer_Release(&table);
+        return NULL;
+    }
+    if (header.len < PAYLOAD) {
+        PyErr_SetString(PyExc_ValueError, "head: shorter than the encapsulation header");
+        goto done;
+    }
+    answer = polygon_message(&header, (const unsigned char *)table.buf + 8 * start, v,
+                             height);
+done:
+    PyBuffer_Release(&header);
+    PyBuffer_Release(&table);
+    return answer;
+}
+
 static PyMethodDef reader_methods[] = {
+    {"read_stance", (PyCFunction)(void (*)(void))read_stance, METH_FASTCALL, read_stance_doc},
+    {"polygon_stamped_values", polygon_stamped_values, METH_VARARGS,
+     polygon_stamped_values_doc},
     {"read_contacts", read_contacts, METH_VARARGS, read_contacts_doc},
     {"locate_poses", locate_poses, METH_VARARGS, locate_poses_doc},
     {"polygon_stamped", polygon_stamped, METH_VARARGS, polygon_stamped_doc},
@@ -301,6 +462,18 @@ PyMODINIT_FUNC PyInit__stance_reader(void)
     PyObject *module = PyModule_Create(&reader_module);
     if (module == NULL) return NULL;
     if (PyModule_AddIntConstant(module, "MAX_CONTACTS", MAX_CONTACTS) < 0) {
+        Py_DECREF(module);
+        return NULL;
+    }
+    /* read_stance's answer for a twin: a unique object (compared by identity) */
+    if (twin_marker == NULL
+        && (twin_marker = PyObject_CallNoArgs((PyObject *)&PyBaseObject_Type)) == NULL) {
+        Py_DECREF(module);
+        return NULL;
+    }
+    Py_INCREF(twin_marker);
+    if (PyModule_AddObject(module, "TWIN", twin_marker) < 0) {
+        Py_DECREF(twin_marker);
         Py_DECREF(module);
         return NULL;
     }
