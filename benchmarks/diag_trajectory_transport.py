@@ -29,6 +29,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -92,7 +93,7 @@ class DiagnosisClient(bench.TrajectoryClient):
 
 
 def one_run(client, sender, kind, rate, seconds, counter) -> dict:
-    count_file = f"/tmp/trajectory_echo_count_{os.getpid()}"
+    count_file = os.path.join(tempfile.gettempdir(), f"trajectory_echo_count_{os.getpid()}")
     echo = subprocess.Popen(module_command(__file__, "--serve-echo", count_file, "--ros-args",
                                            "-r", f"__node:={bench.ECHO_NAMESPACE[1:]}"),
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=ROOT)
