@@ -9,7 +9,14 @@ Two servers, alive for the whole run and queried one at a time, back to back per
 - ``node``: ``equilibrium_node --ros-args --params-file config/params.yaml`` (pp).
 
 The client publishes 100-point trajectories (serialized MultiDOFJointTrajectory) at each
-rate for ``--seconds`` s and matches the answers by header stamp. ``--kinds`` says what the
+rate for ``--seconds`` s and matches the answers by header stamp. Each case's message is
+encoded once before the timed run and only its stamp and accelerations are written per
+message (:class:`TrajectoryBytes`, the same bytes as cdr.encode_multidof_trajectory): that
+encoder's Python loop over the points took ~0.8-1.2 ms of the client's CPU per message, so
+at 1 kHz the client, not the server, fell behind and lost answers (diag_trajectory_transport.py,
+results/trajectory_transport.md). The JSON rows give the client's own CPU per message sent
+(``client_send_cpu_us_per_message``: its sending thread; ``client_cpu_us_per_message``: the
+whole process, its receive path included). ``--kinds`` says what the
 accelerations are: ``distinct`` (default), every point of every message its own, drawn
 independently (a_x, a_y, a_z uniform in [-2, 2] m/s^2, fresh for each message: the worst
 case for the node, one region per point, consecutive points far apart and nothing
@@ -46,6 +53,7 @@ import argparse
 import json
 import os
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -113,9 +121,16 @@ class TrajectoryClient(BenchClient):
             except cdr.CdrError:
                 pass          # the echo's bytes: a trajectory, not a result
 
+    def messages_for(self, coms, accelerations) -> TrajectoryBytes:
+        """The case's messages, encoded once and patched per message (TrajectoryBytes)."""
+        return TrajectoryBytes(coms, accelerations)
+
     def run(self, target, coms, accelerations, rate, seconds, counter) -> dict:
         self.sent.clear()
         self.received.clear()
+        messages = self.messages_for(coms, accelerations)
+        messages.check(counter[0] + 1)
+        process_before, thread_before = time.process_time(), time.thread_time()
         period, start = 1.0 / rate, time.perf_counter()
         next_time = start
         while next_time - start < seconds:
@@ -123,14 +138,63 @@ class TrajectoryClient(BenchClient):
             if delay > 0:
                 time.sleep(delay)
             counter[0] += 1
-            data = cdr.encode_multidof_trajectory(
-                stamp_header(counter[0]), coms,
-                message_accelerations(accelerations, counter[0]))
+            data = messages.message(counter[0])
             self.sent[counter[0]] = time.perf_counter()
             self.publishers_[target].publish(data)
             next_time += period
         achieved = len(self.sent) / (time.perf_counter() - start)
-        return wait_round_trips(self.sent, self.received, achieved)
+        send_cpu = time.thread_time() - thread_before
+        summary = wait_round_trips(self.sent, self.received, achieved)
+        # the client's own CPU: the sending thread's, and the whole process's (its executor's
+        # receive path included) over the case and the wait for the last answers
+        summary["client_send_cpu_us_per_message"] = round(send_cpu / len(self.sent) * 1e6, 1)
+        summary["client_cpu_us_per_message"] = round(
+            (time.process_time() - process_before) / len(self.sent) * 1e6, 1)
+        return summary
+
+
+class TrajectoryBytes:
+    """A case's serialized trajectories, encoded once: message ``k`` is the bytes of
+    ``cdr.encode_multidof_trajectory(stamp_header(k), coms, message_accelerations(acc, k))``
+    (every message its own accelerations), made by writing the stamp and the accelerations
+    into a template.
+
+    Why: that encode is a Python loop over the points, ~0.7-0.9 ms of the client's CPU per
+    100-point message; at 1 kHz it took the sender's whole period, and the client's receive
+    path (the same process, the same GIL) fell behind the answers, so the benchmark lost
+    answers and queued them for up to its history depth (1000 messages: p99 ~1 s at 1 kHz)
+    whatever the server. Patching the template costs ~10 us.
+    """
+
+    def __init__(self, coms: np.ndarray, accelerations):
+        self.coms = np.asarray(coms, dtype=float)
+        self.accelerations = accelerations          # case_arrays': (n, 3), None or Fresh...
+        n = len(self.coms)
+        # markers: values no CoM or padding byte pattern holds, one per acceleration entry
+        markers = None if accelerations is None else 1e6 + 0.5 + np.arange(3.0 * n).reshape(n, 3)
+        template = cdr.encode_multidof_trajectory(stamp_header(0), self.coms, markers)
+        self.buffer = np.frombuffer(bytearray(template), dtype=np.uint8)
+        self.stamp = np.arange(4, 12)              # sec, nanosec: behind the encapsulation
+        self.values = np.zeros(0, dtype=np.intp)
+        if markers is not None:
+            offsets = [template.index(struct.pack("<d", value)) for value in markers.ravel()]
+            self.values = (np.asarray(offsets)[:, None] + np.arange(8)).ravel()
+
+    def message(self, stamp_ns: int) -> bytes:
+        sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+        self.buffer[self.stamp] = np.array([sec, nanosec], dtype="<u4").view(np.uint8)
+        if self.accelerations is not None:
+            values = np.asarray(message_accelerations(self.accelerations, stamp_ns), dtype="<f8")
+            self.buffer[self.values] = values.view(np.uint8).ravel()
+        return self.buffer.tobytes()
+
+    def check(self, stamp_ns: int) -> None:
+        """The patched bytes equal the encoder's (run before the timed loop)."""
+        expected = cdr.encode_multidof_trajectory(
+            stamp_header(stamp_ns), self.coms,
+            message_accelerations(self.accelerations, stamp_ns))
+        if self.message(stamp_ns) != expected:
+            raise AssertionError("TrajectoryBytes differs from cdr.encode_multidof_trajectory")
 
 
 class FreshAccelerations:
