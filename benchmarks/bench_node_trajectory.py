@@ -243,11 +243,13 @@ def case_arrays(rng, batch: int, kind: str):
 def package_under_another_name(tree: str, name: str = "baseline_rer"):
     """The robust_equilibrium_ros package of source tree ``tree`` (built in place),
     imported as ``name`` (its imports are relative: it runs beside this one)."""
+    import atexit
     import importlib
     import shutil
     import tempfile
 
     home = tempfile.mkdtemp(prefix="bench_baseline_")
+    atexit.register(shutil.rmtree, home, True)     # the copy goes with the process
     shutil.copytree(os.path.join(tree, "robust_equilibrium_ros"), os.path.join(home, name))
     sys.path.insert(0, home)
     return importlib.import_module(name)
@@ -278,7 +280,7 @@ class EngineUnderTest:
         """CPU per message [us] of each stage, each on its own messages (distinct's are
         never seen twice): decode, model.answer, encode, the whole on_trajectory."""
         views = [self.read_trajectory(message) for message in answer]
-        answers = [self.model.answer(view.query) for view in views[:1]] * len(views)
+        answers = [self.model.answer(view.query) for view in views]   # each its own
         return {"decode_us": per_message(self.read_trajectory, decode),
                 "answer_us": per_message(lambda view: self.model.answer(view.query), views),
                 "encode_us": per_message(
