@@ -164,6 +164,24 @@ static int is_polygon(PyObject *answer)
            && PyLong_AsLong(PyTuple_GET_ITEM(answer, 0)) == STANCE_POLYGON;
 }
 
+/* The stance object (frames, k, mass, gravity) and the model around stance_polygon's
+ * polygon answer `answer` (its reference consumed), as the two stance_model entry points
+ * make them; NULL with an error */
+static PyObject *stance_and_model(PyObject *answer, PyObject *mass, PyObject *gravity,
+                                  PyObject *generators, PyObject *emax, PyObject *mode,
+                                  PyObject *linearization, double started)
+{
+    static const int stance_names[4] = {NAME_FRAMES, NAME_K, NAME_MASS, NAME_GRAVITY};
+    PyObject *stance_values[4] = {new_reference(PyTuple_GET_ITEM(answer, 1)),
+                                  new_reference(PyTuple_GET_ITEM(answer, 2)),
+                                  exact_float(mass), exact_float(gravity)};
+    PyObject *stance = made_object(model_types[0], 4, stance_names, stance_values);
+    PyObject *model = model_around(answer, stance, generators, emax, linearization,
+                                   PyLong_AsLong(mode) == STANCE_QF, started);
+    Py_DECREF(answer);
+    return model;
+}
+
 const char kernel_stance_model_doc[] =
 "stance_model(points, normals, friction, mass, tangents, gravity, generators, emax,\n"
 "             mode, linearization, started) -> model, or stance_polygon's answer\n\n"
@@ -185,15 +203,9 @@ PyObject *kernel_stance_model(PyObject *self, PyObject *const *args, Py_ssize_t 
     if (!model_arguments(args[9], args[10], &started)) return NULL;
     PyObject *answer = kernel_stance_polygon(self, args, 9);
     if (!is_polygon(answer)) return answer;
-    static const int stance_names[4] = {NAME_FRAMES, NAME_K, NAME_MASS, NAME_GRAVITY};
-    PyObject *stance_values[4] = {new_reference(PyTuple_GET_ITEM(answer, 1)),
-                                  new_reference(PyTuple_GET_ITEM(answer, 2)),
-                                  exact_float(args[3]), exact_float(args[5])};
-    PyObject *stance = made_object(model_types[0], 4, stance_names, stance_values);
-    PyObject *model = model_around(answer, stance, args[6], args[7], args[9],
-                                   PyLong_AsLong(args[8]) == STANCE_QF, started);
-    Py_DECREF(answer);
-    return model;
+    /* points, normals, friction, mass, tangents, gravity, generators, emax, mode */
+    return stance_and_model(answer, args[3], args[5], args[6], args[7], args[8], args[9],
+                            started);
 }
 
 const char kernel_stance_model_values_doc[] =
@@ -218,15 +230,9 @@ PyObject *kernel_stance_model_values(PyObject *self, PyObject *const *args, Py_s
     if (!model_arguments(args[8], args[9], &started)) return NULL;
     PyObject *answer = stance_polygon_values(args);
     if (!is_polygon(answer)) return answer;
-    static const int stance_names[4] = {NAME_FRAMES, NAME_K, NAME_MASS, NAME_GRAVITY};
-    PyObject *stance_values[4] = {new_reference(PyTuple_GET_ITEM(answer, 1)),
-                                  new_reference(PyTuple_GET_ITEM(answer, 2)),
-                                  exact_float(args[3]), exact_float(args[4])};
-    PyObject *stance = made_object(model_types[0], 4, stance_names, stance_values);
-    PyObject *model = model_around(answer, stance, args[5], args[6], args[8],
-                                   PyLong_AsLong(args[7]) == STANCE_QF, started);
-    Py_DECREF(answer);
-    return model;
+    /* values, k, friction, mass, gravity, generators, emax, mode */
+    return stance_and_model(answer, args[3], args[4], args[5], args[6], args[7], args[8],
+                            started);
 }
 
 const char kernel_stance_model_framed_doc[] =
