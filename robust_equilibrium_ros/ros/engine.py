@@ -147,7 +147,9 @@ class TwinFilter:
         self._seen: dict[bytes, tuple[str, float]] = {}
 
     def is_twin(self, data: bytes, source: str, now: float) -> bool:
-        """True when ``data`` (from subscription ``source``) is a copy already handled."""
+        """True when ``data`` (from subscription ``source``) is a copy already handled.
+        The node runs the same filter on this table in C (stance_reader.read_stance);
+        this is its Python twin, which the tests hold it to."""
         seen = self._seen
         if seen:
             # the oldest first: those beyond the capacity or the window, in one pass

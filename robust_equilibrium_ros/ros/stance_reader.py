@@ -80,6 +80,8 @@ def frames_key(points: np.ndarray, normals: np.ndarray, tangents: np.ndarray) ->
 def read_contacts(data: bytes, previous=None) -> ContactsMessage | None:
     """The serialized PoseArray ``data`` and its contact frames, or None for the numpy path
     (cdr.decode_pose_array and conversions.contact_frames, which raise what is wrong).
+    The node reads its stances through :func:`read_stance` (the twin filter and this read
+    in one call); this is the read alone, the reference its tests hold it to.
 
     Args:
         data: the serialized message.
