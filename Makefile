@@ -35,8 +35,12 @@ $(BENCH_STAMP): $(STAMP) requirements-bench.txt
 	$(PIP) install -q -r requirements-bench.txt
 	@touch $@
 
+# Whole modules on TEST_WORKERS pytest-xdist workers (a module's fixtures, processes and
+# ROS domains stay in one worker; each worker claims its own block of domains).
+TEST_WORKERS ?= 2
+
 test: $(STAMP)
-	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-61} $(PY) -m pytest -q test
+	ROS_DOMAIN_ID=$${ROS_DOMAIN_ID:-61} $(PY) -m pytest -q test -n $(TEST_WORKERS) --dist loadfile
 
 # The core demo (when present), then the ROS node: started in the background with
 # config/params.yaml, driven by the demo client, stopped with SIGINT (also on failure).
