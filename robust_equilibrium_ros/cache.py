@@ -29,6 +29,8 @@ from typing import Protocol
 from .contacts import ContactSet
 from .methods import EquilibriumModel, build_model
 
+_perf_counter = time.perf_counter
+
 
 class Settings(Protocol):
     """What the cache needs of the model settings besides the stance (the node's
@@ -119,24 +121,27 @@ class ModelCache:
         normals, friction, mass, tangents, gravity), settings)`` reads."""
         return (frames,) + parameters
 
-    def fetch(self, key: tuple, build: Callable[[], EquilibriumModel]
+    def fetch(self, key: tuple, build: Callable[..., EquilibriumModel], *arguments
               ) -> tuple[EquilibriumModel, bool]:
-        """The model cached under ``key`` (:meth:`frames_key`), else ``build()``'s, cached.
+        """The model cached under ``key`` (:meth:`frames_key`), else
+        ``build(*arguments)``'s, cached (the arguments passed on, so that a caller on a
+        hot path makes no closure per call).
 
         Returns:
             (model, hit). A failed build (ValueError, EquilibriumError) propagates and
             caches nothing.
         """
-        model = self._models.get(key)
+        models = self._models
+        model = models.get(key)
         if model is not None:
-            self._models.move_to_end(key)
+            models.move_to_end(key)
             self.stats.hits += 1
             return model, True
-        started = time.perf_counter()
-        model = build()
-        self._count_build(time.perf_counter() - started)
-        self._models[key] = model
-        if len(self._models) > self._capacity:
+        started = _perf_counter()
+        model = build(*arguments)
+        self._count_build(_perf_counter() - started)
+        models[key] = model
+        if len(models) > self._capacity:
             self._evict()
         return model, False
 

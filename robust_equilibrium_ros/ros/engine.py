@@ -100,19 +100,8 @@ class _ReadStance(Stance):
         return np.ndarray((len(values) >> 7, 7), np.float64, values)
 
 
-def _read_stance(header: cdr.Header, read: tuple) -> Stance:
-    """The Stance of the stance reader's tuple (stance_reader.read_stance's, the fields
-    of a ContactsMessage), by item stores (the cheapest way in)."""
-    stance = _new(_ReadStance)
-    state = stance.__dict__
-    state["header"] = header
-    state["values"] = read[5]
-    state["header_bytes"] = read[3]
-    state["lowest_z"] = read[7]
-    return stance
-
-
 _new, _new_tuple = object.__new__, tuple.__new__
+_Header = cdr.Header
 
 
 def _lowest_z(poses: np.ndarray) -> float:
@@ -309,39 +298,61 @@ class EquilibriumEngine:
         # (stance_reader.read_stance), or None: cdr.py and conversions.py then decode it
         # and say what is wrong; the active stance's poses to compare with are the
         # reader's values when it read them
-        previous = None if active is None else active.__dict__.get("values")
+        if active is None:
+            previous = None
+        else:
+            previous = active.__dict__.get("values")
+            if previous is None:
+                previous = active.poses
         twins = self._twins
-        read = read_stance(data, active.poses if previous is None and active is not None
-                           else previous, twins._seen, source, now, twins.window,
+        read = read_stance(data, previous, twins._seen, source, now, twins.window,
                            twins.capacity)
         if read is TWIN:
             self.counters.twin_contacts += 1
             return None
-        if read is not None:
-            # read: (sec, nanosec, frame_id, header bytes, same poses, values, frames, z)
-            header = _new_tuple(cdr.Header, read[:3])
-            same_contacts = read[4] and active.header.frame_id == header.frame_id
-        else:
-            view = self._decode(data, "contacts")
-            if view is None:
-                return None
-            header = view.header
-            same_contacts = (active is not None and active.header.frame_id
-                             == header.frame_id and np.array_equal(active.poses, view.poses))
+        if read is None:
+            return self._on_decoded_contacts(data, active, now)
+        # read: (sec, nanosec, frame_id, header bytes, same poses, values, frames, z)
+        header = _new_tuple(_Header, read[:3])
+        same_contacts = read[4] and active.header.frame_id == header.frame_id
         if same_contacts and active.header == header:
-            self.counters.repeated_contacts += 1
-            self._log("debug", f"stance {active.name}: the same message again, unchanged")
-            return None
+            return self._repeated(active)
         self.counters.stances += 1
-        if read is not None:
-            stance = _read_stance(header, read)
-            frames = read[6], len(read[5]) >> 7     # 16 float64 per pose
-        else:
-            stance = Stance(header, view.poses, lowest_z=_lowest_z(view.poses))
-            frames = None
+        # the Stance of the reader's answer (_ReadStance), by item stores: the cheapest
+        # way in, and no frame of its own on the path of every new stance
+        stance = _new(_ReadStance)
+        state = stance.__dict__
+        state["header"] = header
+        state["values"] = read[5]
+        state["header_bytes"] = read[3]
+        state["lowest_z"] = read[7]
         self.stance = stance
-        self._prepare(stance, "debug" if same_contacts else "info", frames, now)
+        self._prepare(stance, "debug" if same_contacts else "info", read[6],
+                      len(read[5]) >> 7, now)     # 16 float64 per pose
         return stance
+
+    def _on_decoded_contacts(self, data: bytes, active: Stance | None,
+                             now: float) -> Stance | None:
+        """:meth:`on_contacts` for a message the stance reader leaves to cdr.py (big
+        endian, or what is wrong with it: cdr.py and conversions.py say what)."""
+        view = self._decode(data, "contacts")
+        if view is None:
+            return None
+        header = view.header
+        same_contacts = (active is not None and active.header.frame_id
+                         == header.frame_id and np.array_equal(active.poses, view.poses))
+        if same_contacts and active.header == header:
+            return self._repeated(active)
+        self.counters.stances += 1
+        stance = Stance(header, view.poses, lowest_z=_lowest_z(view.poses))
+        self.stance = stance
+        self._prepare(stance, "debug" if same_contacts else "info", now=now)
+        return stance
+
+    def _repeated(self, active: Stance) -> None:
+        """The active stance's very message again: counted, logged at debug level."""
+        self.counters.repeated_contacts += 1
+        self._log("debug", f"stance {active.name}: the same message again, unchanged")
 
     def _decode(self, data: bytes, topic: str) -> cdr.PoseArrayView | None:
         """The PoseArray in ``data``, or None (counted, logged) when it is not one."""
@@ -366,26 +377,39 @@ class EquilibriumEngine:
         self._prepare(self.stance)
         return True
 
-    def _prepare(self, stance: Stance, level: str = "info",
-                 frames: tuple[bytes, int] | None = None, now: float | None = None) -> None:
+    def _prepare(self, stance: Stance, level: str = "info", frames: bytes | None = None,
+                 k: int = 0, now: float | None = None) -> None:
         """Validate the stance and fetch (or build) its model, logging the outcome at
         ``level`` (refusals at warn/error; a new stance's info line throttled when ``now``,
-        its arrival [s, monotonic], is given); never raises. ``frames``: (the frames'
-        bytes, k) as the stance reader computed them (ContactsMessage.frames_key and
-        count; else they are made from the poses: conversions.contact_frames and
-        stance_reader.frames_key, the same values)."""
-        frame = self.config.frame_id
+        its arrival [s, monotonic], is given); never raises. ``frames``, ``k``: the
+        frames' bytes and the contact count as the stance reader computed them
+        (ContactsMessage.frames_key and count; else they are made from the poses:
+        conversions.contact_frames and stance_reader.frames_key, the same values)."""
+        config = self.config
+        frame = config.frame_id
         if frame and stance.header.frame_id != frame:
             self._refuse(stance, Status.STANCE_INVALID, f"contacts are in frame "
                          f"{stance.header.frame_id!r}, expected {frame!r}")
             return
         try:
-            if frames is not None:
-                key, k = frames
-            else:
+            if frames is None:
                 tables = contact_frames(stance.poses)
-                key, k = frames_key(*tables), len(tables[0])
-            model, hit, one_call = self._model(key, k)
+                frames, k = frames_key(*tables), len(tables[0])
+            # the model of the k contact frames under the current parameters, looked up
+            # before anything is built: pp (traced) and qf go from the frames' bytes to
+            # the model in one C call (methods/direct.build_from_frames), cheaper than
+            # the ContactSet alone; the other methods validate a ContactSet first and
+            # build with the cache's builder (_general_model)
+            if self._recipe_of is not config:
+                self._new_recipe()
+            parameters, one_call, settings = self._recipe_value
+            # (the key: ModelCache.frames_key(frames, parameters), spelled out)
+            if one_call:
+                model, hit = self.cache.fetch((frames,) + parameters, build_from_frames,
+                                              frames, k, *settings)
+            else:
+                model, hit = self.cache.fetch((frames,) + parameters, self._general_model,
+                                              frames, k)
         except ValueError as error:
             self._refuse(stance, Status.STANCE_INVALID, str(error))
         except EquilibriumError as error:
@@ -426,43 +450,32 @@ class EquilibriumEngine:
                         f"{since:.1f} s at debug level ({built} built, {quiet - built} "
                         "reused)")
 
-    def _model(self, frames: bytes, k: int):
-        """(model, cache hit, built in one call) of a stance's k contact frames under the
-        current parameters, looked up before anything is built (``frames``:
-        stance_reader.frames_key of its points, normals and tangents (k, 3)).
-
-        pp (traced) and qf go from those bytes to the model in one C call
-        (methods/direct.build_from_frames), cheaper than the ContactSet alone; the other
-        methods validate the ContactSet first and build with the cache's builder."""
-        parameters, one_call, settings = self._recipe()
+    def _general_model(self, frames: bytes, k: int) -> EquilibriumModel:
+        """The model of the k contact frames (``frames``: stance_reader.frames_key of
+        points, normals, tangents (k, 3)) built the general way: a ContactSet (its
+        checks) and the cache's builder."""
         config = self.config
+        points, normals, tangents = np.frombuffer(frames, np.float64).reshape(3, k, 3)
+        return self.cache.builder(ContactSet(
+            points, normals, config.friction_coefficient, config.mass, tangents,
+            config.gravity), config.model_settings)
 
-        def build() -> EquilibriumModel:
-            if one_call:
-                return build_from_frames(frames, k, *settings)
-            points, normals, tangents = np.frombuffer(frames, np.float64).reshape(3, k, 3)
-            return self.cache.builder(ContactSet(
-                points, normals, config.friction_coefficient, config.mass, tangents,
-                config.gravity), config.model_settings)
-        return (*self.cache.fetch(ModelCache.frames_key(frames, parameters), build), one_call)
-
-    def _recipe(self) -> tuple[tuple, bool, tuple]:
-        """(the cache key's parameters, whether build_from_frames builds the model in
-        one C call, its arguments after frames and k) of the current parameters,
-        computed once per configuration."""
+    def _new_recipe(self) -> None:
+        """``_recipe_value``: (the cache key's parameters (ModelCache.frames_key's after
+        the frames), whether build_from_frames builds the model in one C call, its
+        arguments after frames and k) of the current parameters, made once per
+        configuration."""
         config = self.config
-        if self._recipe_of is not config:
-            settings = config.model_settings
-            arguments = settings.build_arguments()
-            self._recipe_value = (
-                ModelCache.stance_parameters(config.friction_coefficient, config.mass,
-                                             config.gravity, settings),
-                builds_in_one_call(**arguments),
-                (config.friction_coefficient, config.mass, config.gravity,
-                 arguments["method"], arguments["generators"], arguments["emax"],
-                 arguments["linearization"]))
-            self._recipe_of = config
-        return self._recipe_value
+        settings = config.model_settings
+        arguments = settings.build_arguments()
+        self._recipe_value = (
+            ModelCache.stance_parameters(config.friction_coefficient, config.mass,
+                                         config.gravity, settings),
+            builds_in_one_call(**arguments),
+            (config.friction_coefficient, config.mass, config.gravity,
+             arguments["method"], arguments["generators"], arguments["emax"],
+             arguments["linearization"]))
+        self._recipe_of = config
 
     def _refuse(self, stance: Stance, status: Status, reason: str) -> None:
         stance.status, stance.reason, stance.model = status, reason, None
