@@ -10,6 +10,7 @@ cached model of a good stance is the same object as before.
 """
 from __future__ import annotations
 
+import dataclasses
 import struct
 import time
 
@@ -322,7 +323,8 @@ def test_friction_at_its_limits_answers_like_the_core(method, friction):
                                    FloatingPointError("overflow"), MemoryError()])
 def test_a_failing_model_build_is_status_5_and_caches_nothing(error, monkeypatch):
     """Whichever way the model is built: the cache's builder (a ContactSet first) or the
-    one C call from the stance reader's frame bytes (pp, qf: engine._model)."""
+    one C call from the stance reader's frame bytes (pp, qf: the builder of
+    methods/direct.frames_builder, which the engine asks once per configuration)."""
     import robust_equilibrium_ros.ros.engine as engine_module
 
     engine, stance = good_engine()
@@ -331,13 +333,15 @@ def test_a_failing_model_build_is_status_5_and_caches_nothing(error, monkeypatch
     def failing(*args, **kwargs):
         raise error
     builder, engine.cache._builder = engine.cache._builder, failing
-    monkeypatch.setattr(engine_module, "build_from_frames", failing)
+    monkeypatch.setattr(engine_module, "frames_builder", lambda *args: (failing, ()))
+    engine.reconfigure(dataclasses.replace(engine.config))  # the same values, asked again
     engine.on_contacts(stance_bytes(poses_of(*other), stamp=2))
     assert engine.stance.status == Status.INTERNAL_ERROR and engine.stance.reason
     assert statuses(ask(engine, PROBES[:3])) == {Status.INTERNAL_ERROR}
     assert any(level == "error" for level, _ in engine.logged)
     engine.cache._builder = builder
     monkeypatch.undo()
+    engine.reconfigure(dataclasses.replace(engine.config))
     assert_recovers(engine, stance)  # the good stance's model: from the cache
     assert engine.cache.stats.hits >= 1
     assert_recovers(engine, other, stamp=100)  # built now: the failure cached nothing

@@ -19,6 +19,7 @@ needs another start direction (tracing.py traces the C call's system then).
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from time import perf_counter
 
 import numpy as np
@@ -129,21 +130,51 @@ def build_from_frames(frames: bytes, k: int, friction=0.3, mass: float = 54.0,
     stance reader writes them so: its model cache key), read in place by the C call
     (no array made around them). The same model, bit for bit; anything the C call does
     not take goes through :func:`build_from_arrays` on views of ``frames``."""
-    started = perf_counter()
+    build, arguments = frames_builder(friction, mass, gravity, method, generators, emax,
+                                      linearization)
+    return build(frames, k, *arguments)
+
+
+def frames_builder(friction=0.3, mass: float = 54.0, gravity: float = STANDARD_GRAVITY,
+                   method: str = "pp", generators: int = 8, emax: float = 0.0,
+                   linearization: str = INNER) -> tuple[Callable[..., EquilibriumModel],
+                                                        tuple]:
+    """(build, arguments): ``build(frames, k, *arguments)`` is :func:`build_from_frames`
+    of these arguments (the same model), with what depends on them alone (whether the C
+    call takes them, its mode) worked out once here, for a caller that builds many
+    stances under one set of parameters (the node: once per configuration)."""
     mode = _plain_mode(method, generators, emax, linearization)
-    answer = None
-    if mode is not None:
-        answer = stance_model_values(frames, k, friction, mass, gravity, generators, emax,
-                                     mode, linearization, started)
-        if type(answer) is not tuple and answer is not None:
-            return answer              # a polygon: the model, made in C around it
+    if mode is None:
+        return _frames_the_general_way, (friction, mass, gravity, method, generators, emax,
+                                         linearization)
+    return _plain_frames, (friction, mass, gravity, method, generators, emax, linearization,
+                           mode)
+
+
+def _plain_frames(frames: bytes, k: int, friction, mass, gravity, method: str,
+                  generators: int, emax: float, linearization: str,
+                  mode: int) -> EquilibriumModel:
+    """build_from_frames of arguments the C call takes (``mode``: _plain_mode's)."""
+    started = perf_counter()
+    answer = stance_model_values(frames, k, friction, mass, gravity, generators, emax, mode,
+                                 linearization, started)
+    if type(answer) is not tuple and answer is not None:
+        return answer                  # a polygon: the model, made in C around it
     if answer is None:
-        tables = np.frombuffer(frames, dtype=np.float64, count=9 * k).reshape(3, k, 3)
-        return build_from_arrays(tables[0], tables[1], friction, mass, tangents=tables[2],
-                                 gravity=gravity, method=method, generators=generators,
-                                 emax=emax, linearization=linearization)
+        return _frames_the_general_way(frames, k, friction, mass, gravity, method,
+                                       generators, emax, linearization)
     return _around_answer(answer, mass, gravity, generators, emax, linearization, mode,
                           started)
+
+
+def _frames_the_general_way(frames: bytes, k: int, friction, mass, gravity, method,
+                            generators, emax, linearization) -> EquilibriumModel:
+    """build_from_frames through build_from_arrays on views of ``frames`` (what the
+    frames' C call does not take: it refuses the values, or the arguments are not its)."""
+    tables = np.frombuffer(frames, dtype=np.float64, count=9 * k).reshape(3, k, 3)
+    return build_from_arrays(tables[0], tables[1], friction, mass, tangents=tables[2],
+                             gravity=gravity, method=method, generators=generators,
+                             emax=emax, linearization=linearization)
 
 
 def _around_answer(answer: tuple, mass, gravity, generators: int, emax: float,
@@ -224,4 +255,5 @@ def _traced(buffer: bytes, k: int, generators: int, pivots: int):
     return traced.polygon, pivots + traced.pivots, traced.traces + 1
 
 
-__all__ = ["build_from_arrays", "build_from_frames", "builds_in_one_call", "model_of_stance"]
+__all__ = ["build_from_arrays", "build_from_frames", "builds_in_one_call", "frames_builder",
+           "model_of_stance"]

@@ -20,7 +20,7 @@ from ..contacts import ContactSet
 from ..methods import EquilibriumError, EquilibriumModel
 from ..methods.base import CONSERVATIVE
 from ..lazy import lazy
-from ..methods.direct import build_from_frames, builds_in_one_call
+from ..methods.direct import builds_in_one_call, frames_builder
 from ..polygon import BOUNDARY_TOLERANCE, SupportPolygon
 from ..query import Answer, Query, Status
 from . import cdr
@@ -399,17 +399,14 @@ class EquilibriumEngine:
             # before anything is built: pp (traced) and qf go from the frames' bytes to
             # the model in one C call (methods/direct.build_from_frames), cheaper than
             # the ContactSet alone; the other methods validate a ContactSet first and
-            # build with the cache's builder (_general_model)
+            # build with the cache's builder (_general_model); the builder and its
+            # arguments are worked out once per configuration (_new_recipe)
             if self._recipe_of is not config:
                 self._new_recipe()
-            parameters, one_call, settings = self._recipe_value
+            parameters, one_call, build, arguments = self._recipe_value
             # (the key: ModelCache.frames_key(frames, parameters), spelled out)
-            if one_call:
-                model, hit = self.cache.fetch((frames,) + parameters, build_from_frames,
-                                              frames, k, *settings)
-            else:
-                model, hit = self.cache.fetch((frames,) + parameters, self._general_model,
-                                              frames, k)
+            model, hit = self.cache.fetch((frames,) + parameters, build, frames, k,
+                                          *arguments)
         except ValueError as error:
             self._refuse(stance, Status.STANCE_INVALID, str(error))
         except EquilibriumError as error:
@@ -462,19 +459,21 @@ class EquilibriumEngine:
 
     def _new_recipe(self) -> None:
         """``_recipe_value``: (the cache key's parameters (ModelCache.frames_key's after
-        the frames), whether build_from_frames builds the model in one C call, its
-        arguments after frames and k) of the current parameters, made once per
-        configuration."""
+        the frames), whether the model is built in one C call from the frames, and the
+        builder with its arguments after frames and k: methods/direct.frames_builder's,
+        else _general_model) of the current parameters, made once per configuration."""
         config = self.config
         settings = config.model_settings
         arguments = settings.build_arguments()
+        one_call = builds_in_one_call(**arguments)
+        build, build_arguments = (frames_builder(
+            config.friction_coefficient, config.mass, config.gravity, arguments["method"],
+            arguments["generators"], arguments["emax"], arguments["linearization"])
+            if one_call else (self._general_model, ()))
         self._recipe_value = (
             ModelCache.stance_parameters(config.friction_coefficient, config.mass,
                                          config.gravity, settings),
-            builds_in_one_call(**arguments),
-            (config.friction_coefficient, config.mass, config.gravity,
-             arguments["method"], arguments["generators"], arguments["emax"],
-             arguments["linearization"]))
+            one_call, build, build_arguments)
         self._recipe_of = config
 
     def _refuse(self, stance: Stance, status: Status, reason: str) -> None:
