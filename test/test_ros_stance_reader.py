@@ -257,6 +257,17 @@ def test_polygon_message_from_a_buffer_is_cdrs_bit_for_bit():
             stance_reader.polygon_stamped_values(head, bytes(40), start, count, 0.0)
     with pytest.raises(ValueError, match="head"):
         stance_reader.polygon_stamped_values(b"\x00\x01", bytes(16), 0, 1, 0.0)
+    # arguments of another type are refused, never read
+    for bad in ((bytearray(head), bytes(16), 0, 1, 0.0), (head, bytes(16), 0.0, 1, 0.0),
+                (head, bytes(16), 0, "1", 0.0), (head, bytes(16), 0, 1, "0"),
+                (head, [0.0, 0.0], 0, 1, 0.0), (head, bytes(16), 0, 1)):
+        with pytest.raises(TypeError):
+            stance_reader.polygon_stamped_values(*bad)
+    with pytest.raises(OverflowError):
+        stance_reader.polygon_stamped_values(head, bytes(16), 2 ** 80, 1, 0.0)
+    # an int height, as the format "d" took it
+    assert (stance_reader.polygon_stamped_values(head, bytes(16), 0, 1, 1)
+            == stance_reader.polygon_stamped_values(head, bytes(16), 0, 1, 1.0))
 
 
 def test_the_nodes_polygon_bytes_of_a_tabled_polygon_are_cdrs():

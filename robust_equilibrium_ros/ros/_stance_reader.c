@@ -423,16 +423,29 @@ static const char polygon_stamped_values_doc[] =
 "polygon_stamped(head, vertices, height) with the (count, 2) vertices read as the\n"
 "float64 values [start, start + 2 count) of the buffer `values` (a polygon's tables).";
 
-static PyObject *polygon_stamped_values(PyObject *self, PyObject *args)
+/* METH_FASTCALL: a new stance's polygon goes through here (no format string to parse) */
+static PyObject *polygon_stamped_values(PyObject *self, PyObject *const *args,
+                                        Py_ssize_t nargs)
 {
-    PyObject *head, *values, *answer = NULL;
-    Py_ssize_t start, v;
-    double height;
+    PyObject *answer = NULL;
     Py_buffer header, table;
     (void)self;
-    if (!PyArg_ParseTuple(args, "SOnnd:polygon_stamped_values", &head, &values, &start, &v,
-                          &height))
+    if (nargs != 5) {
+        PyErr_Format(PyExc_TypeError,
+                     "polygon_stamped_values() takes exactly 5 arguments (%zd given)", nargs);
         return NULL;
+    }
+    PyObject *head = args[0], *values = args[1];
+    if (!PyBytes_Check(head)) {
+        PyErr_SetString(PyExc_TypeError, "head: expected bytes");
+        return NULL;
+    }
+    const Py_ssize_t start = PyNumber_AsSsize_t(args[2], PyExc_OverflowError);
+    if (start == -1 && PyErr_Occurred()) return NULL;
+    const Py_ssize_t v = PyNumber_AsSsize_t(args[3], PyExc_OverflowError);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    const double height = PyFloat_AsDouble(args[4]);
+    if (height == -1.0 && PyErr_Occurred()) return NULL;
     if (PyObject_GetBuffer(values, &table, PyBUF_SIMPLE) < 0) return NULL;
     if (start < 0 || v < 0 || v > (Py_ssize_t)UINT32_MAX / 12
         || start > table.len / (Py_ssize_t)sizeof(double)
@@ -459,8 +472,8 @@ done:
 
 static PyMethodDef reader_methods[] = {
     {"read_stance", (PyCFunction)(void (*)(void))read_stance, METH_FASTCALL, read_stance_doc},
-    {"polygon_stamped_values", polygon_stamped_values, METH_VARARGS,
-     polygon_stamped_values_doc},
+    {"polygon_stamped_values", (PyCFunction)(void (*)(void))polygon_stamped_values,
+     METH_FASTCALL, polygon_stamped_values_doc},
     {"read_contacts", read_contacts, METH_VARARGS, read_contacts_doc},
     {"locate_poses", locate_poses, METH_VARARGS, locate_poses_doc},
     {"polygon_stamped", polygon_stamped, METH_VARARGS, polygon_stamped_doc},
