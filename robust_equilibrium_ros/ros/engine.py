@@ -418,7 +418,13 @@ class EquilibriumEngine:
             stance.model, stance.contact_set = model, model.stance
             summary = ""
             if level == "info" and now is not None:
-                level, summary = self._stance_level(hit, now)
+                if now - self._stance_info_at < STANCE_INFO_INTERVAL:
+                    # between two info lines: at debug level, counted in the next one
+                    level = "debug"
+                    self._quiet_stances += 1
+                    self._quiet_builds += not hit
+                else:
+                    summary = self._stance_info(now)
             if level != "debug" or self._debug_enabled():
                 self._log(level, f"stance {stance.name}: {k} contacts, "
                           f"{self.config.method} model {'reused' if hit else 'built'}"
@@ -430,22 +436,17 @@ class EquilibriumEngine:
                           f"cone_tolerance {self.config.cone_tolerance} m (bound achieved: "
                           f"{getattr(model.stats, 'bound_achieved', float('nan'))} m)")
 
-    def _stance_level(self, hit: bool, now: float) -> tuple[str, str]:
-        """(level, what to append) for a new stance's line: info at most once per
-        STANCE_INFO_INTERVAL, with how many stances were logged at debug level since the
-        last one; debug (counted) in between."""
+    def _stance_info(self, now: float) -> str:
+        """What a new stance's info line (at most one per STANCE_INFO_INTERVAL: the
+        stances in between are at debug level, counted by _prepare) appends: how many
+        stances were logged at debug level since the last one."""
         since = now - self._stance_info_at
-        if since < STANCE_INFO_INTERVAL:
-            self._quiet_stances += 1
-            self._quiet_builds += not hit
-            return "debug", ""
         quiet, built = self._quiet_stances, self._quiet_builds
         self._stance_info_at, self._quiet_stances, self._quiet_builds = now, 0, 0
         if not quiet:
-            return "info", ""
-        return "info", (f"; {quiet} more new stance{'s' if quiet > 1 else ''} in the last "
-                        f"{since:.1f} s at debug level ({built} built, {quiet - built} "
-                        "reused)")
+            return ""
+        return (f"; {quiet} more new stance{'s' if quiet > 1 else ''} in the last "
+                f"{since:.1f} s at debug level ({built} built, {quiet - built} reused)")
 
     def _general_model(self, frames: bytes, k: int) -> EquilibriumModel:
         """The model of the k contact frames (``frames``: stance_reader.frames_key of

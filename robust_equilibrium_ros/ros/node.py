@@ -77,6 +77,11 @@ class EquilibriumNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
+        logger = self.get_logger()
+        # rclpy's rcutils logger (the node's for its life): _enabled_for asks rcutils by
+        # this name, with no get_logger() or isinstance per call (every new stance asks)
+        self._rcutils_name = (logger.name if _IS_ENABLED_FOR is not None
+                              and isinstance(logger, RcutilsLogger) else None)
         self._last_logged: dict[str, float] = {}
         # a new stance's outputs (its echo on ~/stance, its polygon, the log lines from
         # then on) wait for the queries already received: _on_contacts, _flush_stance
@@ -192,7 +197,9 @@ class EquilibriumNode(Node):
             if polygon is not None:    # _publish_polygon's, inline
                 self._polygons.publish(polygon_bytes(polygon, stance))
                 self._polygon = polygon
-                self._markers_now_due()
+                self._markers_due = True    # _markers_now_due's, inline
+                if self.engine.config.markers:
+                    self._arm_tick()
         except Exception as error:  # noqa: BLE001
             self._log("error", f"contacts callback: {type(error).__name__}: {error}")
 
@@ -393,10 +400,9 @@ class EquilibriumNode(Node):
     def _enabled_for(self, severity: int) -> bool:
         """Whether the node's logger prints ``severity`` now (its level can change at
         run time)."""
-        logger = self.get_logger()
-        if _IS_ENABLED_FOR is not None and isinstance(logger, RcutilsLogger):
-            return _IS_ENABLED_FOR(logger.name, severity)  # without is_enabled_for's enum
-        return logger.is_enabled_for(severity)
+        if self._rcutils_name is not None:  # without is_enabled_for's enum
+            return _IS_ENABLED_FOR(self._rcutils_name, severity)
+        return self.get_logger().is_enabled_for(severity)
 
     def _emit(self, level: str, message: str, line: int) -> None:
         """Write one log line that :meth:`_log` let through, ``line`` its call site."""
