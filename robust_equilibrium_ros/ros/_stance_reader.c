@@ -197,14 +197,26 @@ static PyObject *read_message(PyObject *data, PyObject *previous)
     double lowest = points[2];
     for (Py_ssize_t i = 1; i < k; ++i)
         if (points[3 * i + 2] < lowest) lowest = points[3 * i + 2];
-    answer = Py_BuildValue("(lkNy#NOy#d)", (long)(int32_t)get_u32(in + PAYLOAD),
-                           (unsigned long)get_u32(in + PAYLOAD + 4),
-                           PyUnicode_DecodeASCII((const char *)in + PAYLOAD + 12,
-                                                 (Py_ssize_t)length - 1, "strict"),
-                           (const char *)in, (Py_ssize_t)(PAYLOAD + 12 + length),
-                           PyBool_FromLong(same), values,
-                           (const char *)points, (Py_ssize_t)(9 * k * sizeof(double)),
-                           lowest);
+    /* (sec, nanosec, frame_id, header bytes, same, values, frames, lowest): the items
+     * made one by one (no format string parsed on every new stance) */
+    PyObject *items[8] = {
+        PyLong_FromLong((long)(int32_t)get_u32(in + PAYLOAD)),
+        PyLong_FromUnsignedLong((unsigned long)get_u32(in + PAYLOAD + 4)),
+        PyUnicode_DecodeASCII((const char *)in + PAYLOAD + 12, (Py_ssize_t)length - 1,
+                              "strict"),
+        PyBytes_FromStringAndSize((const char *)in, (Py_ssize_t)(PAYLOAD + 12 + length)),
+        PyBool_FromLong(same), values,
+        PyBytes_FromStringAndSize((const char *)points, (Py_ssize_t)(9 * k * sizeof(double))),
+        PyFloat_FromDouble(lowest)};
+    values = NULL;                              /* its reference goes to items[5] */
+    int made = 1;
+    for (int i = 0; i < 8; ++i) made = made && items[i] != NULL;
+    if (made) answer = PyTuple_New(8);
+    if (answer != NULL) {
+        for (int i = 0; i < 8; ++i) PyTuple_SET_ITEM(answer, i, items[i]);
+    } else {
+        for (int i = 0; i < 8; ++i) Py_XDECREF(items[i]);
+    }
     goto done;
 fallback:
     answer = Py_None;
