@@ -197,14 +197,26 @@ static PyObject *read_message(PyObject *data, PyObject *previous)
     double lowest = points[2];
     for (Py_ssize_t i = 1; i < k; ++i)
         if (points[3 * i + 2] < lowest) lowest = points[3 * i + 2];
-    answer = Py_BuildValue("(lkNy#NOy#d)", (long)(int32_t)get_u32(in + PAYLOAD),
-                           (unsigned long)get_u32(in + PAYLOAD + 4),
-                           PyUnicode_DecodeASCII((const char *)in + PAYLOAD + 12,
-                                                 (Py_ssize_t)length - 1, "strict"),
-                           (const char *)in, (Py_ssize_t)(PAYLOAD + 12 + length),
-                           PyBool_FromLong(same), values,
-                           (const char *)points, (Py_ssize_t)(9 * k * sizeof(double)),
-                           lowest);
+    /* (sec, nanosec, frame_id, header bytes, same, values, frames, lowest): the items
+     * made one by one (no format string parsed on every new stance) */
+    PyObject *items[8] = {
+        PyLong_FromLong((long)(int32_t)get_u32(in + PAYLOAD)),
+        PyLong_FromUnsignedLong((unsigned long)get_u32(in + PAYLOAD + 4)),
+        PyUnicode_DecodeASCII((const char *)in + PAYLOAD + 12, (Py_ssize_t)length - 1,
+                              "strict"),
+        PyBytes_FromStringAndSize((const char *)in, (Py_ssize_t)(PAYLOAD + 12 + length)),
+        PyBool_FromLong(same), values,
+        PyBytes_FromStringAndSize((const char *)points, (Py_ssize_t)(9 * k * sizeof(double))),
+        PyFloat_FromDouble(lowest)};
+    values = NULL;                              /* its reference goes to items[5] */
+    int made = 1;
+    for (int i = 0; i < 8; ++i) made = made && items[i] != NULL;
+    if (made) answer = PyTuple_New(8);
+    if (answer != NULL) {
+        for (int i = 0; i < 8; ++i) PyTuple_SET_ITEM(answer, i, items[i]);
+    } else {
+        for (int i = 0; i < 8; ++i) Py_XDECREF(items[i]);
+    }
     goto done;
 fallback:
     answer = Py_None;
@@ -423,16 +435,29 @@ static const char polygon_stamped_values_doc[] =
 "polygon_stamped(head, vertices, height) with the (count, 2) vertices read as the\n"
 "float64 values [start, start + 2 count) of the buffer `values` (a polygon's tables).";
 
-static PyObject *polygon_stamped_values(PyObject *self, PyObject *args)
+/* METH_FASTCALL: a new stance's polygon goes through here (no format string to parse) */
+static PyObject *polygon_stamped_values(PyObject *self, PyObject *const *args,
+                                        Py_ssize_t nargs)
 {
-    PyObject *head, *values, *answer = NULL;
-    Py_ssize_t start, v;
-    double height;
+    PyObject *answer = NULL;
     Py_buffer header, table;
     (void)self;
-    if (!PyArg_ParseTuple(args, "SOnnd:polygon_stamped_values", &head, &values, &start, &v,
-                          &height))
+    if (nargs != 5) {
+        PyErr_Format(PyExc_TypeError,
+                     "polygon_stamped_values() takes exactly 5 arguments (%zd given)", nargs);
         return NULL;
+    }
+    PyObject *head = args[0], *values = args[1];
+    if (!PyBytes_Check(head)) {
+        PyErr_SetString(PyExc_TypeError, "head: expected bytes");
+        return NULL;
+    }
+    const Py_ssize_t start = PyNumber_AsSsize_t(args[2], PyExc_OverflowError);
+    if (start == -1 && PyErr_Occurred()) return NULL;
+    const Py_ssize_t v = PyNumber_AsSsize_t(args[3], PyExc_OverflowError);
+    if (v == -1 && PyErr_Occurred()) return NULL;
+    const double height = PyFloat_AsDouble(args[4]);
+    if (height == -1.0 && PyErr_Occurred()) return NULL;
     if (PyObject_GetBuffer(values, &table, PyBUF_SIMPLE) < 0) return NULL;
     if (start < 0 || v < 0 || v > (Py_ssize_t)UINT32_MAX / 12
         || start > table.len / (Py_ssize_t)sizeof(double)
@@ -459,8 +484,8 @@ done:
 
 static PyMethodDef reader_methods[] = {
     {"read_stance", (PyCFunction)(void (*)(void))read_stance, METH_FASTCALL, read_stance_doc},
-    {"polygon_stamped_values", polygon_stamped_values, METH_VARARGS,
-     polygon_stamped_values_doc},
+    {"polygon_stamped_values", (PyCFunction)(void (*)(void))polygon_stamped_values,
+     METH_FASTCALL, polygon_stamped_values_doc},
     {"read_contacts", read_contacts, METH_VARARGS, read_contacts_doc},
     {"locate_poses", locate_poses, METH_VARARGS, locate_poses_doc},
     {"polygon_stamped", polygon_stamped, METH_VARARGS, polygon_stamped_doc},

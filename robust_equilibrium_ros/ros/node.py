@@ -61,6 +61,7 @@ _SEVERITIES = {"debug": int(LoggingSeverity.DEBUG), "info": int(LoggingSeverity.
                "warn": int(LoggingSeverity.WARN), "error": int(LoggingSeverity.ERROR)}
 _DEBUG = _SEVERITIES["debug"]
 _THIS_FILE = os.path.abspath(__file__)
+_monotonic = time.monotonic
 LOG_INTERVAL = 1.0     # [s] a repeated log message is printed at most this often
 MARKER_PERIOD = 0.1    # [s] ~/markers at most this often (Marker objects cost ~us per CoM)
 #: [s] a new stance's outputs (~/stance, ~/support_polygon, its log line: ~50-80 us of CPU
@@ -76,6 +77,11 @@ class EquilibriumNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
+        logger = self.get_logger()
+        # rclpy's rcutils logger (the node's for its life): _enabled_for asks rcutils by
+        # this name, with no get_logger() or isinstance per call (every new stance asks)
+        self._rcutils_name = (logger.name if _IS_ENABLED_FOR is not None
+                              and isinstance(logger, RcutilsLogger) else None)
         self._last_logged: dict[str, float] = {}
         # a new stance's outputs (its echo on ~/stance, its polygon, the log lines from
         # then on) wait for the queries already received: _on_contacts, _flush_stance
@@ -181,11 +187,19 @@ class EquilibriumNode(Node):
             return
         data, stance = pending
         self._stance_outputs.cancel()
-        self._emit_held_logs()
+        held, self._held_logs = self._held_logs, None    # _emit_held_logs, inline
+        if held:
+            for line in held:
+                self._emit(*line)
         try:
             self._stances.publish(data if type(data) is bytes else bytes(data))
-            self._publish_polygon(self.engine.polygon_due(time.monotonic(), True, stance),
-                                  stance)
+            polygon = self.engine.polygon_due(_monotonic(), True, stance)
+            if polygon is not None:    # _publish_polygon's, inline
+                self._polygons.publish(polygon_bytes(polygon, stance))
+                self._polygon = polygon
+                self._markers_due = True    # _markers_now_due's, inline
+                if self.engine.config.markers:
+                    self._arm_tick()
         except Exception as error:  # noqa: BLE001
             self._log("error", f"contacts callback: {type(error).__name__}: {error}")
 
@@ -386,10 +400,9 @@ class EquilibriumNode(Node):
     def _enabled_for(self, severity: int) -> bool:
         """Whether the node's logger prints ``severity`` now (its level can change at
         run time)."""
-        logger = self.get_logger()
-        if _IS_ENABLED_FOR is not None and isinstance(logger, RcutilsLogger):
-            return _IS_ENABLED_FOR(logger.name, severity)  # without is_enabled_for's enum
-        return logger.is_enabled_for(severity)
+        if self._rcutils_name is not None:  # without is_enabled_for's enum
+            return _IS_ENABLED_FOR(self._rcutils_name, severity)
+        return self.get_logger().is_enabled_for(severity)
 
     def _emit(self, level: str, message: str, line: int) -> None:
         """Write one log line that :meth:`_log` let through, ``line`` its call site."""
