@@ -254,7 +254,8 @@ static inline PRICE_INLINE Py_ssize_t lowest_score(Tracer *t, double nx, double 
 #if defined(__GNUC__)
     typedef double doubles4 __attribute__((vector_size(32)));
     typedef long long longs4 __attribute__((vector_size(32)));
-    const double sx = -ny, sy = nx;
+    const double sx = -ny, sy = nx, back_x = -nx, back_y = -ny;
+    const double minus_angle_tol = -angle_tol, minus_noise_tol = -noise_tol;
     const long long magnitude_bits = 0x7fffffffffffffffLL;
     const longs4 magnitude = {magnitude_bits, magnitude_bits, magnitude_bits, magnitude_bits};
     const doubles4 never = {HUGE_VAL, HUGE_VAL, HUGE_VAL, HUGE_VAL};
@@ -268,13 +269,19 @@ static inline PRICE_INLINE Py_ssize_t lowest_score(Tracer *t, double nx, double 
         memcpy(&y, wy + j, sizeof y);
         const doubles4 size = (doubles4)((longs4)x & magnitude)
                               + (doubles4)((longs4)y & magnitude);
-        const doubles4 along = x * nx + y * ny;
+        /* -along as x (-nx) + y (-ny): rounding is symmetric, so the same magnitude and
+         * the opposite sign (only a zero's sign may differ: across and the tests below
+         * treat both zeros alike, and a zero never scores -along) */
+        const doubles4 against = x * back_x + y * back_y;
         const doubles4 turning = x * sx + y * sy;
-        const doubles4 across = (doubles4)((longs4)(-along) & (along < 0.0));
+        const doubles4 across = (doubles4)((longs4)against & (against > 0.0));
         const doubles4 angle = 1.0 - turning / ((doubles4)((longs4)turning & magnitude) + across);
-        const doubles4 margin = along - (angle_tol * size + noise_tol);
-        const longs4 improving = margin > 0.0, moving = size > flat_tol;
-        const longs4 value = ((longs4)(-along) & improving) | ((longs4)angle & ~improving);
+        /* along - (angle_tol size + noise_tol) > 0 exactly when -along < -angle_tol size
+         * - noise_tol (an IEEE difference is positive exactly when its first operand is
+         * the larger, and negating rounds symmetrically; NaN: neither) */
+        const longs4 improving = against < size * minus_angle_tol + minus_noise_tol;
+        const longs4 moving = size > flat_tol;
+        const longs4 value = ((longs4)against & improving) | ((longs4)angle & ~improving);
         const doubles4 score = (doubles4)((value & moving) | ((longs4)never & ~moving));
         const longs4 lower = score < low;              /* strict: NaN never wins */
         low = (doubles4)(((longs4)score & lower) | ((longs4)low & ~lower));
