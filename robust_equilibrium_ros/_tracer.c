@@ -416,7 +416,7 @@ int tracer_run_released(const double *M, const double *L, const double *b, int p
 
 /* max |values[j]| over finite values, as the scalar running maximum has it (a maximum
  * rounds nothing: the same value in any order), over 4 lanes at a time. */
-static double largest_magnitude(const double *values, Py_ssize_t count)
+KERNEL_COLUMN_LOOP static double largest_magnitude(const double *values, Py_ssize_t count)
 {
     double lanes[4] = {0.0, 0.0, 0.0, 0.0}, largest = 0.0;
     Py_ssize_t j = 0;
@@ -428,6 +428,17 @@ static double largest_magnitude(const double *values, Py_ssize_t count)
     for (; j < count; ++j) largest = fabs(values[j]) > largest ? fabs(values[j]) : largest;
     for (int l = 0; l < 4; ++l) largest = lanes[l] > largest ? lanes[l] : largest;
     return largest;
+}
+
+/* size_j = sum_i |M_ij|, summed in row order (phase 1's threshold), one pass per row. */
+KERNEL_COLUMN_LOOP static void column_sizes(const double *M, int p, Py_ssize_t n,
+                                            double *restrict size)
+{
+    memset(size, 0, (size_t)n * sizeof(double));
+    for (int i = 0; i < p; ++i) {
+        const double *restrict m = M + i * n;
+        for (Py_ssize_t j = 0; j < n; ++j) size[j] += fabs(m[j]);
+    }
 }
 
 /* hypot(dx, dy), exactly: hypot(x, +-0) is |x| (C99 F.9.4.3), taken without the call for
@@ -486,10 +497,10 @@ int tracer_run_bases(const double *M, const double *L, const double *b, int p, P
      * systems: b = (0, 0, m g, 0)), which spares a copy per trace */
     int flipped = 0;
     for (int i = 0; i < p; ++i) flipped |= b[i] < 0.0;
-    /* one block: the flipped rows (p x n, if any), wx, wy, key, row, size (n each), then
-     * is_basic (n + p) */
+    /* one block: the flipped rows (p x n, if any), wx, wy (n + p each), key, row, size
+     * (n each), then is_basic (n + p) */
     const size_t copied = flipped ? (size_t)p * (size_t)n : 0;
-    const size_t doubles = copied + 5 * (size_t)n;
+    const size_t doubles = copied + 5 * (size_t)n + 2 * (size_t)p;
     const size_t block_bytes = doubles * sizeof(double) + (size_t)(n + p);
     /* a small trace's block on the stack (a malloc and a free less per trace) */
     double small_block[SMALL_BLOCK_DOUBLES];
@@ -506,21 +517,19 @@ int tracer_run_bases(const double *M, const double *L, const double *b, int p, P
     }
     t.rows = flipped ? block : M;
     t.wx = block + copied;
-    t.wy = t.wx + n;
-    t.key = t.wy + n;
+    t.wy = t.wx + n + p;
+    t.key = t.wy + n + p;
     t.row = t.key + n;
     t.size = t.row + n;
     t.is_basic = (unsigned char *)(block + doubles);
     memset(t.is_basic, 0, (size_t)(n + p));
     double b_scale = 0.0, l_scale = 0.0;
-    memset(t.size, 0, (size_t)n * sizeof(double));
+    column_sizes(M, p, n, t.size);
     for (int i = 0; i < t.p; ++i) {
         const double sign = b[i] < 0.0 ? -1.0 : 1.0;
         t.b[i] = sign * b[i];
         if (t.b[i] > b_scale) b_scale = t.b[i];
         const double *restrict m = M + i * n;
-        double *restrict size = t.size;
-        for (Py_ssize_t j = 0; j < n; ++j) size[j] += fabs(m[j]);
         if (flipped) {
             double *restrict row = block + i * n;
             for (Py_ssize_t j = 0; j < n; ++j) row[j] = sign * m[j];

@@ -37,7 +37,8 @@ typedef struct {
     int p;                       /* rows */
     Py_ssize_t n;                /* real columns; artificial column n + i is e_i */
     const double *rows;          /* p x n, row i at rows + i n, sign-flipped so b >= 0 */
-    double *wx, *wy;             /* (n,) the reduced costs of the current basis */
+    double *wx, *wy;             /* (n,) the reduced costs of the current basis, then p
+                                  * slots for the artificial columns (written, never read) */
     double *key, *row;           /* (n,) pricing work: scores, a row of B^-1 M */
     double *size;                /* (n,) sum_i |M_ij| (phase 1's threshold) */
     const double *lx, *ly;       /* (n,) the two rows of L */

@@ -42,11 +42,11 @@ KERNEL_COLUMN_LOOP static void times_rows(const Tracer *t, const double *y, doub
     }
 }
 
-/* Basic columns have w = 0 exactly (rounding would leave ~1e-17): never priced. */
+/* Basic columns have w = 0 exactly (rounding would leave ~1e-17): never priced. An
+ * artificial basic column writes its slot past the n real ones (never read), so no test. */
 static void zero_basic(Tracer *t)
 {
-    for (int i = 0; i < t->p; ++i)
-        if (t->basis[i] < t->n) t->wx[t->basis[i]] = t->wy[t->basis[i]] = 0.0;
+    for (int i = 0; i < t->p; ++i) t->wx[t->basis[i]] = t->wy[t->basis[i]] = 0.0;
 }
 
 /* fresh_costs' p = 4 pass: w = L - y M with the rows subtracted in row order, as the
