@@ -256,13 +256,35 @@ ROWS_BODY int pivot_rows(int p, Tracer *t, int row, Py_ssize_t entering,
     }
     *fresh = 0;
     const double scale = 1.0 / alpha[row];
-    for (int k = 0; k < p; ++k) inv[row * p + k] *= scale;
-    t->x[row] *= scale;
-    for (int i = 0; i < p; ++i) {
-        if (i == row || alpha[i] == 0.0) continue;
-        const double f = alpha[i];
-        for (int k = 0; k < p; ++k) inv[i * p + k] -= f * inv[row * p + k];
-        t->x[i] -= f * t->x[row];
+#if defined(__GNUC__)
+    if (p == 4) {
+        /* the rows of B^-1 as 4-double vectors: lane k is the scalar loop's element k */
+        typedef double rows4 __attribute__((vector_size(32)));
+        rows4 pivot_row;
+        memcpy(&pivot_row, inv + 4 * row, sizeof pivot_row);
+        pivot_row *= scale;
+        memcpy(inv + 4 * row, &pivot_row, sizeof pivot_row);
+        t->x[row] *= scale;
+        for (int i = 0; i < 4; ++i) {
+            if (i == row || alpha[i] == 0.0) continue;
+            const double f = alpha[i];
+            rows4 other;
+            memcpy(&other, inv + 4 * i, sizeof other);
+            other -= f * pivot_row;
+            memcpy(inv + 4 * i, &other, sizeof other);
+            t->x[i] -= f * t->x[row];
+        }
+    } else
+#endif
+    {
+        for (int k = 0; k < p; ++k) inv[row * p + k] *= scale;
+        t->x[row] *= scale;
+        for (int i = 0; i < p; ++i) {
+            if (i == row || alpha[i] == 0.0) continue;
+            const double f = alpha[i];
+            for (int k = 0; k < p; ++k) inv[i * p + k] -= f * inv[row * p + k];
+            t->x[i] -= f * t->x[row];
+        }
     }
     for (int i = 0; i < p; ++i) {
         if (!(t->x[i] >= -t->feasibility_tol)) {   /* confirm on a fresh factorization */
