@@ -418,13 +418,31 @@ int tracer_run_released(const double *M, const double *L, const double *b, int p
  * rounds nothing: the same value in any order), over 4 lanes at a time. */
 KERNEL_COLUMN_LOOP static double largest_magnitude(const double *values, Py_ssize_t count)
 {
-    double lanes[4] = {0.0, 0.0, 0.0, 0.0}, largest = 0.0;
+    double largest = 0.0;
     Py_ssize_t j = 0;
+#if defined(__GNUC__)
+    /* the lanes as one 4-double vector, |v| by clearing the sign bit (fabs's bits), the
+     * larger by a compare and a bit-mask select */
+    typedef double doubles4 __attribute__((vector_size(32)));
+    typedef long long longs4 __attribute__((vector_size(32)));
+    const long long magnitude_bits = 0x7fffffffffffffffLL;
+    const longs4 magnitude = {magnitude_bits, magnitude_bits, magnitude_bits, magnitude_bits};
+    doubles4 lanes = {0.0, 0.0, 0.0, 0.0};
+    for (; j + 4 <= count; j += 4) {
+        doubles4 value;
+        memcpy(&value, values + j, sizeof value);
+        value = (doubles4)((longs4)value & magnitude);
+        const longs4 larger = value > lanes;
+        lanes = (doubles4)(((longs4)value & larger) | ((longs4)lanes & ~larger));
+    }
+#else
+    double lanes[4] = {0.0, 0.0, 0.0, 0.0};
     for (; j + 4 <= count; j += 4)
         for (int l = 0; l < 4; ++l) {
             const double value = fabs(values[j + l]);
             lanes[l] = value > lanes[l] ? value : lanes[l];
         }
+#endif
     for (; j < count; ++j) largest = fabs(values[j]) > largest ? fabs(values[j]) : largest;
     for (int l = 0; l < 4; ++l) largest = lanes[l] > largest ? lanes[l] : largest;
     return largest;
