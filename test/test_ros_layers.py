@@ -88,6 +88,9 @@ def imported_modules(path: Path) -> set[str]:
 TOOLS = [ROOT / "robust_equilibrium_ros" / "ros" / "query_tool.py",
          ROOT / "robust_equilibrium_ros" / "ros" / "demo_client.py",
          *sorted((ROOT / "benchmarks").glob("*.py"))]
+#: profilers that split the node's own callback by stubbing the calls it makes: they reach
+#: the server module's internals by design (and say so in their docstring)
+PROFILERS = {"node_stance_stages.py"}
 
 
 @pytest.mark.parametrize("path", TOOLS, ids=lambda path: path.name)
@@ -100,6 +103,9 @@ def test_tools_are_clients_not_the_server(path):
     borrowed = {name for name in imported
                 if name.startswith("robust_equilibrium_ros.ros.node.")
                 and name != "robust_equilibrium_ros.ros.node.EquilibriumNode"}
+    if path.name in PROFILERS:  # the exception stays only as long as it is needed
+        assert borrowed, f"{path.name} no longer needs to be in PROFILERS"
+        return
     assert not borrowed, f"{path.name} imports {sorted(borrowed)} from the server module"
     if path.parent.name == "ros":  # the package's tools do not even load it
         assert "robust_equilibrium_ros.ros.node" not in imported, path.name
