@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import signal
 import subprocess
@@ -59,7 +60,7 @@ from robust_equilibrium_ros.ros.params import NodeConfig  # noqa: E402
 
 from benchmarks.client import (NODE_NAMESPACE, BenchClient, arrival, com_poses,  # noqa: E402
                                serve_until_shutdown, wait_round_trips)
-from benchmarks.common import module_command  # noqa: E402
+from benchmarks.common import module_command, paced_ticks  # noqa: E402
 
 RESULTS = ROOT / "benchmarks" / "results"
 QOS_DEPTH = 1000
@@ -532,12 +533,8 @@ def stance_switch(queries: int = 1000, rate: float = 100.0, batch: int = 100,
                                           np.full(batch, 0.9)]))
         sent, after_stance, stance_of = {}, set(), {}
         cpu_before = cpu_seconds(node.pid)
-        next_time, stamp = time.perf_counter(), 10_000_000_000
-        for index in range(queries):
-            next_time += 1.0 / rate
-            delay = next_time - time.perf_counter()
-            if delay > 0:
-                time.sleep(delay)
+        stamp = 10_000_000_000
+        for index in paced_ticks(queries, rate):
             stamp += 1
             if index % 2:
                 stance_stamp = 2_000_000_000 + index
@@ -662,12 +659,8 @@ def engine_costs(method: str, cases, seconds: float = 2.0) -> list[dict]:
             started = time.perf_counter()
             engine.on_query(query)
             loop.append(time.perf_counter() - started)
-        paced, next_time = [], time.perf_counter()
-        while len(paced) < seconds * rate:
-            next_time += 1.0 / rate
-            delay = next_time - time.perf_counter()
-            if delay > 0:
-                time.sleep(delay)
+        paced = []
+        for _ in paced_ticks(math.ceil(seconds * rate), rate):
             started = time.perf_counter()
             engine.on_query(query)
             paced.append(time.perf_counter() - started)

@@ -84,6 +84,19 @@ def time_call(function, loops: int = 1) -> float:
         return (time.perf_counter() - started) / loops
 
 
+def paced_ticks(count: int, rate: float):
+    """``range(count)``, each index given at its tick of a ``rate`` [Hz] clock from now
+    (perf_counter); a late tick is given at once and the clock keeps its schedule, so
+    the mean rate stays ``rate``."""
+    next_time = time.perf_counter()
+    for index in range(count):
+        next_time += 1.0 / rate
+        delay = next_time - time.perf_counter()
+        if delay > 0:
+            time.sleep(delay)
+        yield index
+
+
 def median(values) -> float:
     values = [v for v in values if v is not None and np.isfinite(v)]
     return float(np.median(values)) if values else float("nan")

@@ -127,6 +127,7 @@ def run_client(queries: int, rate: float, batch: int, node_out: str,
 
     from benchmarks.bench_node_latency import (QOS_DEPTH, random_stances, stop_server)
     from benchmarks.client import NODE_NAMESPACE, BenchClient, com_poses, stamp_header
+    from benchmarks.common import paced_ticks
     from robust_equilibrium_ros.ros import cdr
     from robust_equilibrium_ros.ros.conversions import contact_poses
 
@@ -158,12 +159,8 @@ def run_client(queries: int, rate: float, batch: int, node_out: str,
                                           np.full(batch, 0.9)]))
         publisher = client.targets["node"].queries
         rows, cpus = {}, {}
-        next_time, stamp = time.perf_counter(), 10_000_000_000
-        for index in range(queries):
-            next_time += 1.0 / rate
-            delay = next_time - time.perf_counter()
-            if delay > 0:
-                time.sleep(delay)
+        stamp = 10_000_000_000
+        for index in paced_ticks(queries, rate):
             stamp += 1
             stance = (0, 0, 0)
             if index % 2:
