@@ -369,17 +369,24 @@ static PyObject *locate_poses(PyObject *self, PyObject *args)
 }
 
 /* ------------------------------------------------------------------ polygon_stamped() */
-/* the serialized PolygonStamped of the serialized header `header` (>= PAYLOAD bytes) and
- * the v vertices (x, y) float64 at `xy` (any alignment) at `height`; NULL on no memory */
-static PyObject *polygon_message(const Py_buffer *header, const unsigned char *xy,
-                                 Py_ssize_t v, double height)
+/* the serialized PolygonStamped of the serialized header `head` (a bytes object, both
+ * callers check) and the v vertices (x, y) float64 at `xy` (any alignment) at `height`;
+ * NULL with a ValueError when `head` is shorter than the encapsulation header, or on no
+ * memory */
+static PyObject *polygon_message(PyObject *head, const unsigned char *xy, Py_ssize_t v,
+                                 double height)
 {
-    Py_ssize_t count_at = align(header->len, 4);
+    const Py_ssize_t length = PyBytes_GET_SIZE(head);
+    if (length < PAYLOAD) {
+        PyErr_SetString(PyExc_ValueError, "head: shorter than the encapsulation header");
+        return NULL;
+    }
+    Py_ssize_t count_at = align(length, 4);
     PyObject *answer = PyBytes_FromStringAndSize(NULL, count_at + 4 + 12 * v);
     if (answer == NULL) return NULL;
     unsigned char *out = (unsigned char *)PyBytes_AS_STRING(answer);
-    memcpy(out, header->buf, (size_t)header->len);
-    memset(out + header->len, 0, (size_t)(count_at - header->len));
+    memcpy(out, PyBytes_AS_STRING(head), (size_t)length);
+    memset(out + length, 0, (size_t)(count_at - length));
     put_u32(out + count_at, (uint32_t)v);
     float z = (float)height;
     for (Py_ssize_t i = 0; i < v; ++i) {
@@ -402,7 +409,7 @@ static PyObject *polygon_stamped(PyObject *self, PyObject *args)
 {
     PyObject *head, *vertices, *answer = NULL;
     double height;
-    Py_buffer header, corners;
+    Py_buffer corners;
     Py_ssize_t v;
     (void)self;
     if (!PyArg_ParseTuple(args, "SOd:polygon_stamped", &head, &vertices, &height))
@@ -410,22 +417,10 @@ static PyObject *polygon_stamped(PyObject *self, PyObject *args)
     if (!array_view(vertices, "vertices", ARRAY_FLOAT64, 2, ARRAY_ANY, 2, 0, &corners, &v,
                     NULL))
         return NULL;
-    if (v > (Py_ssize_t)UINT32_MAX / 12) {
+    if (v > (Py_ssize_t)UINT32_MAX / 12)
         PyErr_SetString(PyExc_ValueError, "vertices: too many for one message");
-        PyBuffer_Release(&corners);
-        return NULL;
-    }
-    if (PyObject_GetBuffer(head, &header, PyBUF_SIMPLE) < 0) {
-        PyBuffer_Release(&corners);
-        return NULL;
-    }
-    if (header.len < PAYLOAD) {
-        PyErr_SetString(PyExc_ValueError, "head: shorter than the encapsulation header");
-        goto done;
-    }
-    answer = polygon_message(&header, (const unsigned char *)corners.buf, v, height);
-done:
-    PyBuffer_Release(&header);
+    else
+        answer = polygon_message(head, (const unsigned char *)corners.buf, v, height);
     PyBuffer_Release(&corners);
     return answer;
 }
@@ -440,7 +435,7 @@ static PyObject *polygon_stamped_values(PyObject *self, PyObject *const *args,
                                         Py_ssize_t nargs)
 {
     PyObject *answer = NULL;
-    Py_buffer header, table;
+    Py_buffer table;
     (void)self;
     if (nargs != 5) {
         PyErr_Format(PyExc_TypeError,
@@ -463,21 +458,10 @@ static PyObject *polygon_stamped_values(PyObject *self, PyObject *const *args,
         || start > table.len / (Py_ssize_t)sizeof(double)
         || 2 * v > table.len / (Py_ssize_t)sizeof(double) - start) {
         PyErr_SetString(PyExc_ValueError, "start, count: outside the buffer values");
-        PyBuffer_Release(&table);
-        return NULL;
+    } else {
+        answer = polygon_message(head, (const unsigned char *)table.buf + 8 * start, v,
+                                 height);
     }
-    if (PyObject_GetBuffer(head, &header, PyBUF_SIMPLE) < 0) {
-        PyBuffer_Release(&table);
-        return NULL;
-    }
-    if (header.len < PAYLOAD) {
-        PyErr_SetString(PyExc_ValueError, "head: shorter than the encapsulation header");
-        goto done;
-    }
-    answer = polygon_message(&header, (const unsigned char *)table.buf + 8 * start, v,
-                             height);
-done:
-    PyBuffer_Release(&header);
     PyBuffer_Release(&table);
     return answer;
 }
