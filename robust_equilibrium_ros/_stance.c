@@ -218,6 +218,8 @@ static PyObject *polygon_of_frames(double *out, Py_ssize_t k, double weight, int
                                    double emax, int mode);
 
 static int settings_in_range(int generators, double emax, int mode);
+static int settings_arguments(PyObject *const *three, int *generators, double *emax,
+                              int *mode);
 static PyObject *polygon_of_input(StanceInput *in, int checked, int generators, double emax,
                                   int mode);
 
@@ -234,15 +236,26 @@ PyObject *kernel_stance_polygon(PyObject *self, PyObject *const *args, Py_ssize_
     PyObject *points = args[0], *normals = args[1], *friction = args[2], *mass = args[3];
     PyObject *tangents = args[4], *gravity = args[5];
     int generators, mode;
-    if (!array_int_argument(args[6], &generators)) return NULL;
-    const double emax = PyFloat_AsDouble(args[7]);
-    if (emax == -1.0 && PyErr_Occurred()) return NULL;
-    if (!array_int_argument(args[8], &mode)) return NULL;
-    if (!settings_in_range(generators, emax, mode)) return NULL;
+    double emax;
+    if (!settings_arguments(args + 6, &generators, &emax, &mode)
+        || !settings_in_range(generators, emax, mode))
+        return NULL;
     StanceInput in;
     memset(&in, 0, sizeof in);
     return polygon_of_input(&in, stance_check(&in, points, normals, friction, mass, tangents,
                                               gravity), generators, emax, mode);
+}
+
+/* generators, emax, mode from three consecutive arguments (their conversions, in that
+ * order): 1, or 0 with the conversion's error; the range is checked apart (the framed
+ * entry's message also names the weight) */
+static int settings_arguments(PyObject *const *three, int *generators, double *emax,
+                              int *mode)
+{
+    if (!array_int_argument(three[0], generators)) return 0;
+    *emax = PyFloat_AsDouble(three[1]);
+    if (*emax == -1.0 && PyErr_Occurred()) return 0;
+    return array_int_argument(three[2], mode);
 }
 
 /* stance_polygon's (and stance_model_values') checks of generators, emax and mode: 1, or
@@ -428,14 +441,12 @@ PyObject *kernel_stance_polygon_framed(PyObject *self, PyObject *const *args,
         return NULL;
     }
     int generators, mode;
+    double emax;
     const Py_ssize_t k = PyLong_AsSsize_t(args[1]);
     if (k == -1 && PyErr_Occurred()) return NULL;
     const double weight = PyFloat_AsDouble(args[2]);
     if (weight == -1.0 && PyErr_Occurred()) return NULL;
-    if (!array_int_argument(args[3], &generators)) return NULL;
-    const double emax = PyFloat_AsDouble(args[4]);
-    if (emax == -1.0 && PyErr_Occurred()) return NULL;
-    if (!array_int_argument(args[5], &mode)) return NULL;
+    if (!settings_arguments(args + 3, &generators, &emax, &mode)) return NULL;
     if (generators < 3 || generators > STANCE_MAX_GENERATORS || mode < STANCE_PP_INNER
         || mode > STANCE_QF || !isfinite(emax) || emax < 0.0 || !isfinite(weight)
         || !(weight > 0.0) || emax > MAX_EMAX_PER_WEIGHT * weight) {
@@ -485,11 +496,10 @@ PyObject *stance_polygon_values(PyObject *const *args)
     const Py_ssize_t k = PyLong_AsSsize_t(args[1]);
     if (k == -1 && PyErr_Occurred()) return NULL;
     int generators, mode;
-    if (!array_int_argument(args[5], &generators)) return NULL;
-    const double emax = PyFloat_AsDouble(args[6]);
-    if (emax == -1.0 && PyErr_Occurred()) return NULL;
-    if (!array_int_argument(args[7], &mode)) return NULL;
-    if (!settings_in_range(generators, emax, mode)) return NULL;
+    double emax;
+    if (!settings_arguments(args + 5, &generators, &emax, &mode)
+        || !settings_in_range(generators, emax, mode))
+        return NULL;
     if (k < 1 || k > STANCE_MAX_POINTS) Py_RETURN_NONE;
     Py_buffer values;
     if (PyObject_GetBuffer(args[0], &values, PyBUF_SIMPLE) < 0) {
