@@ -140,20 +140,10 @@ class TwinFilter:
         The node runs the same filter on this table in C (stance_reader.read_stance);
         this is its Python twin, which the tests hold it to."""
         seen = self._seen
-        if seen:
-            # the oldest first: those beyond the capacity or the window, in one pass
-            excess, window, stale = len(seen) - self.capacity, self.window, None
-            for key, (_, at) in seen.items():
-                if excess < 0 and now - at <= window:
-                    break
-                excess -= 1
-                if stale is None:
-                    stale = [key]
-                else:
-                    stale.append(key)
-            if stale is not None:
-                for key in stale:
-                    del seen[key]
+        # the oldest first, while the table is full or its oldest entry is out of the window
+        while seen and (len(seen) >= self.capacity
+                        or now - next(iter(seen.values()))[1] > self.window):
+            del seen[next(iter(seen))]
         if type(data) is not bytes:
             data = bytes(data)
         earlier = seen.pop(data, None)
