@@ -61,7 +61,6 @@ _SEVERITIES = {"debug": int(LoggingSeverity.DEBUG), "info": int(LoggingSeverity.
                "warn": int(LoggingSeverity.WARN), "error": int(LoggingSeverity.ERROR)}
 _DEBUG = _SEVERITIES["debug"]
 _THIS_FILE = os.path.abspath(__file__)
-_monotonic = time.monotonic
 LOG_INTERVAL = 1.0     # [s] a repeated log message is printed at most this often
 MARKER_PERIOD = 0.1    # [s] ~/markers at most this often (Marker objects cost ~us per CoM)
 #: [s] a new stance's outputs (~/stance, ~/support_polygon, its log line: ~50-80 us of CPU
@@ -187,19 +186,11 @@ class EquilibriumNode(Node):
             return
         data, stance = pending
         self._stance_outputs.cancel()
-        held, self._held_logs = self._held_logs, None    # _emit_held_logs, inline
-        if held:
-            for line in held:
-                self._emit(*line)
+        self._emit_held_logs()
         try:
             self._stances.publish(data if type(data) is bytes else bytes(data))
-            polygon = self.engine.polygon_due(_monotonic(), True, stance)
-            if polygon is not None:    # _publish_polygon's, inline
-                self._polygons.publish(polygon_bytes(polygon, stance))
-                self._polygon = polygon
-                self._markers_due = True    # _markers_now_due's, inline
-                if self.engine.config.markers:
-                    self._arm_tick()
+            self._publish_polygon(self.engine.polygon_due(time.monotonic(), True, stance),
+                                  stance)
         except Exception as error:  # noqa: BLE001
             self._log("error", f"contacts callback: {type(error).__name__}: {error}")
 
