@@ -139,13 +139,7 @@ class ModelCache:
             return model, True
         started = _perf_counter()
         model = build(*arguments)
-        seconds = _perf_counter() - started
-        stats = self.stats                 # _count_build's, inline (every new stance)
-        stats.misses += 1
-        stats.build_seconds += seconds
-        stats.last_build_seconds = seconds
-        if seconds > stats.max_build_seconds:
-            stats.max_build_seconds = seconds
+        self._count_build(_perf_counter() - started)
         models[key] = model
         if len(models) > self._capacity:
             self._evict()
